@@ -1,0 +1,58 @@
+cmake_minimum_required(VERSION 3.25)
+project(bumpless
+  VERSION 0.1.0
+  DESCRIPTION "Hybrid position/force control of electrohydraulic servo-actuators with bumpless switching"
+  LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(BUMPLESS_WERROR "Treat compiler warnings as errors" OFF)
+option(BUMPLESS_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(BUMPLESS_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(BUMPLESS_BUILD_BENCHMARKS "Build the benchmark executables (never run by ctest)" ON)
+
+find_program(CCACHE_PROGRAM ccache)
+if(CCACHE_PROGRAM)
+  set(CMAKE_CXX_COMPILER_LAUNCHER "${CCACHE_PROGRAM}")
+endif()
+
+# Warnings and sanitizers apply to the project's own targets only.
+add_library(bumpless_warnings INTERFACE)
+target_compile_options(bumpless_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow -Wconversion
+  -Wno-sign-conversion $<$<BOOL:${BUMPLESS_WERROR}>:-Werror>)
+if(BUMPLESS_SANITIZE)
+  target_compile_options(bumpless_warnings INTERFACE -fsanitize=address,undefined
+    -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
+  target_link_options(bumpless_warnings INTERFACE -fsanitize=address,undefined)
+endif()
+
+# Dependencies: Debian 12 packages, found as DESIGN.md section 10 describes.
+find_package(Eigen3 3.4 REQUIRED CONFIG)
+find_package(Boost 1.74 REQUIRED)
+find_package(NLopt 2.7 REQUIRED CONFIG
+  HINTS "/usr/lib/${CMAKE_LIBRARY_ARCHITECTURE}/cmake/nlopt_cxx")
+find_package(Ceres 2.1 REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(IPOPT REQUIRED IMPORTED_TARGET ipopt>=3.11)
+pkg_check_modules(MATIO REQUIRED IMPORTED_TARGET matio)
+find_package(CLI11 2.1 REQUIRED CONFIG)
+find_package(tomlplusplus 3.3 REQUIRED CONFIG)
+find_package(nlohmann_json 3.11 REQUIRED CONFIG)
+find_package(fmt 9 REQUIRED CONFIG)
+
+add_subdirectory(core)
+add_subdirectory(optim)
+add_subdirectory(identification)
+add_subdirectory(apps)
+
+if(BUMPLESS_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest 1.12 REQUIRED CONFIG)
+  add_subdirectory(tests)
+endif()

@@ -1,0 +1,15 @@
+# bumpless_core: the plant, the control laws, trajectories, residual analysis, the switching
+# supervisor, the simulator and the metrics. Depends on Eigen only (Boost.Math's header-only
+# Lambert W is used privately inside residual.cc), so the control laws can run in a real-time loop.
+add_library(bumpless_core
+  src/params.cc
+  src/plant.cc
+  src/controllers.cc
+)
+add_library(bumpless::core ALIAS bumpless_core)
+target_include_directories(bumpless_core PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
+target_link_libraries(bumpless_core
+  PUBLIC Eigen3::Eigen
+  PRIVATE Boost::headers bumpless_warnings)
+target_compile_features(bumpless_core PUBLIC cxx_std_20)

@@ -1,0 +1,182 @@
+// The two control laws of the hybrid controller: backstepping position law (subsystem S1)
+// and Lyapunov force law (subsystem S2).
+//
+// DESIGN.md sections 2 and 3 (they correct the paper's eqs. 12-22 and 24-32).
+//
+// Position law, reference y_d in C^3 (y_d, v_d, a_d, j_d):
+//   e1 = y - y_d
+//   e2 = v - v_d + c1 e1
+//   S alpha1  = L(y, v) + M a_d - M (c1 + c2)(v - v_d) - M c1 c2 e1
+//   e3 = dP - alpha1
+//   a  = (S dP - L(y, v)) / M                                  (model acceleration)
+//   S dalpha1 = dL/dt(v, a) + M j_d - M (c1 + c2)(a - a_d) - M c1 c2 (v - v_d)
+//   num_p = beta S (1/V1 + 1/V2) v_ff + dalpha1 - c3 e3                       [Pa/s]
+// In continuous time the errors obey de/dt = A_e e,
+//   A_e = [[-c1, 1, 0], [0, -c2, S/M], [0, 0, -c3]].
+//
+// Force law, reference F_d in C^1 (F_d, dF_d), e_F = F - F_d:
+//   num_F = beta S (1/V1 + 1/V2) v_ff + (dF_d - K_f e_F) / S                  [Pa/s]
+// so that de_F/dt = -K_f e_F in continuous time.
+//
+// Both: u = num / G(sign(num)) (hydraulics.h), then saturated at +-u_max. L is the load force
+// of plant.h, evaluated with the controller's *model* parameters (which may differ from the
+// simulated plant).
+//
+// Velocity feed-forward: v_ff = v, or v + a Ts / 2 with the half-sample velocity prediction
+// (DESIGN.md section 3): the command is held for one period Ts while the mass accelerates, and
+// the prediction uses the velocity at the middle of the hold. It removes most of the apparent
+// added mass m_a ~ Kh Ts / (2 K_f) that the sampled force loop otherwise shows.
+//
+// The laws are templates on the scalar so that the sampled-data residual model linearises the
+// very code that runs (residual.h); the controller classes are the double-valued front ends.
+#pragma once
+
+#include <string_view>
+
+#include "bumpless/core/hydraulics.h"
+#include "bumpless/core/params.h"
+#include "bumpless/core/plant.h"
+
+namespace bumpless {
+
+/// Backstepping gains, poles -c1, -c2, -c3 of the error system [1/s].
+struct PositionGains {
+  double c1 = 50.0;   // [1/s]
+  double c2 = 50.0;   // [1/s]
+  double c3 = 300.0;  // [1/s]
+};
+
+/// Force-loop gain: e_F decays as exp(-K_f t) [1/s].
+struct ForceGains {
+  double K_f = 1000.0;  // [1/s]
+};
+
+/// Both laws and how they are sampled.
+struct ControllerOptions {
+  double Ts = 1e-3;                   // control period, zero-order hold [s]
+  bool velocity_prediction = true;    // v_ff = v + a Ts/2 (true) or v (false)
+  PositionGains position;
+  ForceGains force;
+};
+
+/// The paper's configuration: 1 kHz, no velocity prediction, K_f = 300 1/s.
+ControllerOptions PaperControllerOptions();
+
+/// Throws std::invalid_argument naming the field, e.g. "controller.position.c1: must be > 0".
+void Validate(const ControllerOptions& o, std::string_view prefix = "controller");
+
+/// Position reference y_d [m], v_d [m/s], a_d [m/s^2], j_d [m/s^3].
+struct PositionReference {
+  double y = 0.0;
+  double v = 0.0;
+  double a = 0.0;
+  double j = 0.0;
+};
+
+/// Force reference F_d [N], dF_d/dt [N/s].
+struct ForceReference {
+  double F = 0.0;
+  double dF = 0.0;
+};
+
+/// Velocity used in the feed-forward term beta S (1/V1 + 1/V2) v_ff [m/s].
+template <typename T>
+T FeedForwardVelocity(const PlantParamsT<T>& model, const StateT<T>& x, double Ts,
+                      bool prediction) {
+  if (!prediction) return x[kV];
+  return x[kV] + Acceleration(model, x) * T(0.5 * Ts);
+}
+
+/// Backstepping errors e1 [m], e2 [m/s], e3 [Pa].
+template <typename T>
+struct PositionErrorsT {
+  T e1;
+  T e2;
+  T e3;
+};
+
+template <typename T>
+PositionErrorsT<T> PositionLawErrors(const PlantParamsT<T>& model, const PositionGains& g,
+                                     const StateT<T>& x, const PositionReference& r) {
+  const T c1(g.c1), c2(g.c2);
+  const T e1 = x[kY] - T(r.y);
+  const T dv = x[kV] - T(r.v);
+  const T e2 = dv + c1 * e1;
+  const T alpha1 = (LoadForce(model, x[kY], x[kV]) + model.M * T(r.a) -
+                    model.M * (c1 + c2) * dv - model.M * c1 * c2 * e1) /
+                   model.S;
+  return {e1, e2, x[kP1] - x[kP2] - alpha1};
+}
+
+/// num_p of the position law [Pa/s].
+template <typename T>
+T PositionLawNumerator(const PlantParamsT<T>& model, const ControllerOptions& o,
+                       const StateT<T>& x, const PositionReference& r) {
+  const T c1(o.position.c1), c2(o.position.c2), c3(o.position.c3);
+  const PositionErrorsT<T> e = PositionLawErrors(model, o.position, x, r);
+  const T a = Acceleration(model, x);
+  const T dv = x[kV] - T(r.v);
+  const T dalpha1 = (LoadForceRate(model, x[kV], a) + model.M * T(r.j) -
+                     model.M * (c1 + c2) * (a - T(r.a)) - model.M * c1 * c2 * dv) /
+                    model.S;
+  const T v_ff = FeedForwardVelocity(model, x, o.Ts, o.velocity_prediction);
+  return VelocityPressureGain(model, x[kY]) * v_ff + dalpha1 - c3 * e.e3;
+}
+
+/// num_F of the force law [Pa/s].
+template <typename T>
+T ForceLawNumerator(const PlantParamsT<T>& model, const ControllerOptions& o,
+                    const StateT<T>& x, const ForceReference& r) {
+  const T e_F = HydraulicForce(model, x) - T(r.F);
+  const T v_ff = FeedForwardVelocity(model, x, o.Ts, o.velocity_prediction);
+  return VelocityPressureGain(model, x[kY]) * v_ff + (T(r.dF) - T(o.force.K_f) * e_F) / model.S;
+}
+
+/// u = num / G(sign(num)): the valve input that makes dP/dt + beta S (1/V1+1/V2) v = num [V].
+template <typename T>
+T InvertValve(const PlantParamsT<T>& model, const StateT<T>& x, const T& num) {
+  return num / ValveInputGain(model, x[kY], x[kP1], x[kP2], num >= T(0));
+}
+
+/// A saturated valve command.
+struct Command {
+  double u = 0.0;         // command sent to the valve, |u| <= u_max [V]
+  double u_demand = 0.0;  // the law's unsaturated output [V]
+  bool saturated = false;
+};
+
+/// Applies the valve limit.
+Command Saturate(const PlantParams& model, double u_demand);
+
+/// Backstepping position controller (subsystem S1). Stateless: Compute is a pure function of
+/// the sampled state and the reference.
+class PositionController {
+ public:
+  PositionController(const PlantParams& model, const ControllerOptions& options);
+  Command Compute(const State& x, const PositionReference& r) const;
+  PositionErrorsT<double> Errors(const State& x, const PositionReference& r) const;
+  /// The paper's Lyapunov function (eq. 21), V1 = (c1 e1^2 + c2 e2^2 + c3 (S e3 / M)^2) / 2,
+  /// with e3 expressed as an acceleration; a diagnostic (it mixes units, as the paper's does).
+  double Lyapunov(const State& x, const PositionReference& r) const;
+  const ControllerOptions& options() const { return options_; }
+
+ private:
+  PlantParams model_;
+  ControllerOptions options_;
+};
+
+/// Lyapunov force controller (subsystem S2).
+class ForceController {
+ public:
+  ForceController(const PlantParams& model, const ControllerOptions& options);
+  Command Compute(const State& x, const ForceReference& r) const;
+  /// V2 = e_F^2 / 2 [N^2].
+  double Lyapunov(const State& x, const ForceReference& r) const;
+  const ControllerOptions& options() const { return options_; }
+
+ private:
+  PlantParams model_;
+  ControllerOptions options_;
+};
+
+}  // namespace bumpless

@@ -1,0 +1,128 @@
+// Plant parameters of a double-rod cylinder driven by a servo-valve against a flexible load.
+//
+// DESIGN.md section 1. Every field is SI; the unit is in its comment. The defaults are the
+// paper's bench (Table A1) completed by the documented assumptions of DESIGN.md section 1
+// (see data/README.md for the source of each value).
+//
+//   symbol    field      unit                 meaning
+//   M         M          kg                   moving mass (piston, rod, load interface)
+//   b         b          N s/m                viscous friction
+//   k         k          N/m                  load stiffness (y measured from mid-stroke)
+//   g         g          m/s^2                gravity component along the rod axis (extension up)
+//   F_off     F_offset   N                    constant load force opposing extension (preload)
+//   F_C       F_C        N                    Coulomb friction level
+//   F_S       F_S        N                    static (breakaway) friction level
+//   v_s       v_s        m/s                  Stribeck velocity
+//   v_t       v_t        m/s                  smoothing velocity of tanh(v / v_t)
+//   S         S          m^2                  piston annulus area (same on both sides)
+//   l         stroke     m                    total stroke, |y| <= l / 2
+//   V0        V0         m^3                  chamber + line volume at mid-stroke
+//   beta      beta       Pa                   effective bulk modulus
+//   pP, pT    pP, pT     Pa                   supply and tank pressures
+//   ra        ra         m^3 s^-1 V^-1 Pa^-1/2  lumped valve flow gain r * alpha
+//   u_max     u_max      V                    valve input range, u in [-u_max, u_max]
+//   p_reg     p_reg      Pa                   signed-square-root regularisation width
+//
+// PlantParamsT is a template on the scalar so that identification can make any field an
+// automatic-differentiation variable; everything else uses PlantParams (double).
+#pragma once
+
+#include <numbers>
+#include <string>
+#include <string_view>
+
+namespace bumpless {
+
+/// Piston area of the default bench: 50 mm piston, 30 mm rod, double rod [m^2].
+inline constexpr double kDefaultPistonArea =
+    std::numbers::pi / 4.0 * (0.050 * 0.050 - 0.030 * 0.030);
+
+template <typename T>
+struct PlantParamsT {
+  // Load.
+  T M = T(5.9);          // moving mass [kg]
+  T b = T(100.0);        // viscous friction coefficient [N s/m]
+  T k = T(1000.0);       // load stiffness [N/m]
+  T g = T(9.81);         // gravity along the rod axis, extension upwards [m/s^2]
+  T F_offset = T(0.0);   // constant load force opposing extension [N]
+  // Tustin/Stribeck friction h(v); off while F_C = F_S = 0.
+  T F_C = T(0.0);        // Coulomb friction level [N]
+  T F_S = T(0.0);        // static (breakaway) friction level [N]
+  T v_s = T(0.01);       // Stribeck velocity [m/s]
+  T v_t = T(1e-3);       // tanh smoothing velocity [m/s]
+  // Cylinder.
+  T S = T(kDefaultPistonArea);  // piston annulus area [m^2]
+  T stroke = T(0.33);           // total stroke l, |y| <= l/2 [m]
+  T V0 = T(2.169e-4);           // chamber volume at mid-stroke [m^3]
+  // Fluid and supply.
+  T beta = T(1.0e9);     // effective bulk modulus [Pa]
+  T pP = T(210e5);       // supply pressure [Pa]
+  T pT = T(1e5);         // tank pressure [Pa]
+  // Valve (and interface block).
+  T ra = T(3.385e-8);    // lumped flow gain r * alpha [m^3 s^-1 V^-1 Pa^-1/2]
+  T u_max = T(10.0);     // valve input limit [V]
+  T p_reg = T(1e3);      // signed-square-root linear region half-width [Pa]
+};
+
+using PlantParams = PlantParamsT<double>;
+
+/// Calls `f(name, field, unit)` for every field, in declaration order. The names are the
+/// configuration keys and the identification parameter names; there is no other list.
+template <typename Params, typename F>
+void ForEachField(Params& p, F&& f) {
+  f("M", p.M, "kg");
+  f("b", p.b, "N s/m");
+  f("k", p.k, "N/m");
+  f("g", p.g, "m/s^2");
+  f("F_offset", p.F_offset, "N");
+  f("F_C", p.F_C, "N");
+  f("F_S", p.F_S, "N");
+  f("v_s", p.v_s, "m/s");
+  f("v_t", p.v_t, "m/s");
+  f("S", p.S, "m^2");
+  f("stroke", p.stroke, "m");
+  f("V0", p.V0, "m^3");
+  f("beta", p.beta, "Pa");
+  f("pP", p.pP, "Pa");
+  f("pT", p.pT, "Pa");
+  f("ra", p.ra, "m^3 s^-1 V^-1 Pa^-1/2");
+  f("u_max", p.u_max, "V");
+  f("p_reg", p.p_reg, "Pa");
+}
+
+/// The same parameters on another scalar type (e.g. a Ceres Jet with zero derivative part).
+template <typename T>
+PlantParamsT<T> CastParams(const PlantParams& p) {
+  PlantParamsT<T> out;
+  out.M = T(p.M);
+  out.b = T(p.b);
+  out.k = T(p.k);
+  out.g = T(p.g);
+  out.F_offset = T(p.F_offset);
+  out.F_C = T(p.F_C);
+  out.F_S = T(p.F_S);
+  out.v_s = T(p.v_s);
+  out.v_t = T(p.v_t);
+  out.S = T(p.S);
+  out.stroke = T(p.stroke);
+  out.V0 = T(p.V0);
+  out.beta = T(p.beta);
+  out.pP = T(p.pP);
+  out.pT = T(p.pT);
+  out.ra = T(p.ra);
+  out.u_max = T(p.u_max);
+  out.p_reg = T(p.p_reg);
+  return out;
+}
+
+/// Throws std::invalid_argument naming the field and the violated constraint, e.g.
+/// "plant.M: must be > 0 kg (got -1)". `prefix` names the owner in the message.
+/// Checks: positivity of M, S, stroke, V0, beta, ra, u_max, p_reg, v_s, v_t; b, k, F_C, F_S >= 0;
+/// F_S >= F_C; pP > pT >= 0; finite g and F_offset; both chambers keep a positive volume over
+/// the whole stroke (V0 > S l / 2).
+void Validate(const PlantParams& p, std::string_view prefix = "plant");
+
+/// The default bench of DESIGN.md section 1.
+inline PlantParams DefaultPlant() { return PlantParams{}; }
+
+}  // namespace bumpless

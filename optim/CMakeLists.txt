@@ -1,0 +1,10 @@
+# bumpless_optim: the tuner (NLopt) and the verifier (Ipopt). Depends on core.
+add_library(bumpless_optim
+  src/solvers.cc
+)
+add_library(bumpless::optim ALIAS bumpless_optim)
+target_include_directories(bumpless_optim PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
+target_link_libraries(bumpless_optim
+  PUBLIC bumpless::core
+  PRIVATE NLopt::nlopt_cxx PkgConfig::IPOPT bumpless_warnings)

@@ -1,0 +1,25 @@
+include(GoogleTest)
+
+# bumpless_add_test(NAME SOURCES a.cc b.cc LIBRARIES lib... [LABELS slow ...])
+function(bumpless_add_test name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;LIBRARIES;LABELS" ${ARGN})
+  add_executable(${name} ${ARG_SOURCES})
+  target_link_libraries(${name} PRIVATE ${ARG_LIBRARIES} GTest::gtest GTest::gmock
+    GTest::gtest_main bumpless_warnings)
+  target_compile_definitions(${name} PRIVATE
+    BUMPLESS_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    BUMPLESS_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
+  set(labels ${ARG_LABELS})
+  if(NOT labels)
+    set(labels fast)
+  endif()
+  gtest_discover_tests(${name} PROPERTIES LABELS "${labels}" DISCOVERY_TIMEOUT 60)
+endfunction()
+
+add_subdirectory(core)
+add_subdirectory(optim)
+add_subdirectory(identification)
+add_subdirectory(apps)
+if(BUMPLESS_BUILD_BENCHMARKS)
+  add_subdirectory(benchmarks)
+endif()

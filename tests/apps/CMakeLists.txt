@@ -1,0 +1,1 @@
+# Command-line tests run the real `bumpless` executable.

@@ -1,0 +1,2 @@
+# Benchmarks are separate executables; ctest never runs them.
+find_package(benchmark 1.7 REQUIRED CONFIG)

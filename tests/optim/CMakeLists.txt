@@ -1,0 +1,3 @@
+bumpless_add_test(optim_test
+  SOURCES solvers_test.cc
+  LIBRARIES bumpless::optim)
