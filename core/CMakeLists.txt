@@ -5,6 +5,12 @@ add_library(bumpless_core
   src/params.cc
   src/plant.cc
   src/controllers.cc
+  src/dead_zone.cc
+  src/program.cc
+  src/simulator.cc
+  src/supervisor.cc
+  src/time_series.cc
+  src/trajectory.cc
 )
 add_library(bumpless::core ALIAS bumpless_core)
 target_include_directories(bumpless_core PUBLIC

@@ -22,6 +22,7 @@
 #include <cmath>
 #include <optional>
 #include <string>
+#include <type_traits>
 
 #include <Eigen/Core>
 
@@ -44,6 +45,11 @@ T FrictionForce(const PlantParamsT<T>& p, const T& v) {
   using std::abs;
   using std::exp;
   using std::tanh;
+  // Friction off (the default) costs nothing in the simulator's inner loop. Only for plain
+  // doubles: a dual number at F_C = F_S = 0 still carries the derivative with respect to them.
+  if constexpr (std::is_same_v<T, double>) {
+    if (p.F_C == 0.0 && p.F_S == 0.0) return 0.0;
+  }
   return (p.F_C + (p.F_S - p.F_C) * exp(-abs(v) / p.v_s)) * tanh(v / p.v_t);
 }
 

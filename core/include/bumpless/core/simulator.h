@@ -67,7 +67,7 @@ struct SwitchEvent {
   double t = 0.0;             // switching instant [s]
   Mode from = Mode::kPosition;
   Mode to = Mode::kForce;
-  std::string reason;         // e.g. "scheduled", "dead zone (analytic, sampled) elapsed"
+  SwitchReason reason = SwitchReason::kForceSegmentStart;
   double dead_zone = 0.0;     // width of the dead zone before a switch back [s]
   double peak_force_deviation = 0.0;  // max |F - F_expected| over the window [N]
   double peak_velocity = 0.0;         // max |v| over the window [m/s]
@@ -85,17 +85,6 @@ struct PhaseMetrics {
   double max_error = 0.0;   // max |.| of the same [m] or [N]
 };
 
-/// The dead zone inserted after a force phase and how it was decided.
-struct DeadZoneRecord {
-  int phase = 0;
-  double t_zm = 0.0;        // end of the force segment [s]
-  double y0 = 0.0;          // y(t_ZM) - y_sp [m]
-  double v0 = 0.0;          // v(t_ZM) [m/s]
-  double width = 0.0;       // dead zone actually used [s]
-  bool feasible = true;     // false if the policy could not give a finite width (cap used)
-  std::string detail;       // the policy's explanation
-};
-
 struct SimulationResult {
   SimulationStatus status = SimulationStatus::kCompleted;
   std::string message = "Simulate was not called.";
@@ -103,7 +92,7 @@ struct SimulationResult {
   TimeSeries series;        // t, y, v, a, p1, p2, F, u, y_d, v_d, a_d, F_d, mode
   std::vector<SwitchEvent> switches;
   std::vector<PhaseMetrics> phases;
-  std::vector<DeadZoneRecord> dead_zones;
+  std::vector<DeadZoneDecision> dead_zones;  // one per force phase, in order
   std::uint64_t seed = 0;   // the noise seed used
   bool ok() const { return status == SimulationStatus::kCompleted; }
 };

@@ -21,6 +21,12 @@
 #include <string_view>
 #include <vector>
 
+#include "bumpless/core/controllers.h"
+#include "bumpless/core/params.h"
+#include "bumpless/core/plant.h"
+#include "bumpless/core/program.h"
+#include "bumpless/core/trajectory.h"
+
 namespace bumpless {
 
 /// sigma(t).
@@ -45,12 +51,6 @@ struct HysteresisOptions {
   double arm = 5e-3;      // the relay arms once the signal exceeded this [m] or [N]
 };
 
-/// How S1 -> S2 is triggered.
-enum class ForceEntry {
-  kScheduled,       // at the start of the force segment
-  kForceThreshold,  // at the first instant |F - F0| > entry_threshold after that start
-};
-
 struct SwitchingOptions {
   SwitchPolicy policy = SwitchPolicy::kAnalytic;
   ResidualModelKind residual_model = ResidualModelKind::kSampled;
@@ -60,13 +60,98 @@ struct SwitchingOptions {
   std::vector<double> supplied_widths;  // kSupplied: one width per force phase [s]
   double max_dead_zone = 10.0;  // cap on any dead zone [s]
   HysteresisOptions hysteresis;
-  ForceEntry entry = ForceEntry::kScheduled;
-  double entry_threshold = 5.0;  // kForceThreshold level [N]
   double metrics_window = 0.2;   // window after each switch for the peak metrics [s]
 };
 
 /// Throws std::invalid_argument naming the field.
 void Validate(const SwitchingOptions& o, std::string_view prefix = "switching");
+
+/// Why sigma(t) changed.
+enum class SwitchReason {
+  kForceSegmentStart,  // S1 -> S2, time-based, at the start of a force segment
+  kDeadZoneElapsed,    // S2 -> S1 after a width-based dead zone (naive, fixed, analytic, supplied)
+  kHysteresisRelease,  // S2 -> S1, the relay released
+};
+
+std::string_view ToString(SwitchReason r);
+
+/// A dead zone as decided at t_ZM.
+struct DeadZoneDecision {
+  int phase = 0;           // force phase, 0-based
+  double t_zm = 0.0;       // end of the force segment [s]
+  double y0 = 0.0;         // y(t_ZM) - y_sp [m]
+  double v0 = 0.0;         // v(t_ZM) [m/s]
+  double width = 0.0;      // chosen width [s] (hysteresis: filled in at the release)
+  bool feasible = true;    // false when the policy gave no finite width (max_dead_zone used)
+  std::string detail;      // how the width was obtained
+};
+
+/// What the supervisor tells the loop at one control instant.
+struct SupervisorOutput {
+  Mode mode = Mode::kPosition;
+  PositionReference position;  // reference of S1; in S2, the held position y_sp
+  ForceReference force;        // reference of S2; in S1, the force the position reference
+                               // implies, L(y_d, v_d) + M a_d (for metrics and plots)
+  bool switched = false;       // sigma changed at this instant
+  SwitchReason reason = SwitchReason::kForceSegmentStart;
+  bool finished = false;       // the program has ended
+};
+
+/// The dead-zone width function the analytic policy uses: T_res - t_ZM for the measured
+/// residual state. Defined in dead_zone.cc; the verifier attacks the same function.
+struct AnalyticDeadZone {
+  double width = 0.0;     // [s]
+  bool feasible = false;
+  std::string detail;
+};
+AnalyticDeadZone ComputeAnalyticDeadZone(const PlantParams& model,
+                                         const ControllerOptions& controller,
+                                         const SwitchingOptions& switching, double y_sp,
+                                         double y0, double v0);
+
+/// Walks the program at the control instants t_k = k Ts and decides sigma(t) and the
+/// references. Deterministic; no allocation per step except when a dead zone is decided.
+class Supervisor {
+ public:
+  /// `model` is the controllers' model of the plant (F0 = L(y_sp, 0) uses it).
+  Supervisor(const Program& program, const PlantParams& model,
+             const ControllerOptions& controller, const SwitchingOptions& switching);
+
+  /// The decision at control instant t [s] from the sampled state x.
+  SupervisorOutput Step(double t, const State& x);
+
+  /// Total duration of the program if every dead zone had width 0 [s].
+  double NominalDuration() const;
+  const std::vector<DeadZoneDecision>& dead_zones() const { return dead_zones_; }
+  int force_phase_count() const { return force_phases_; }
+
+ private:
+  enum class Stage { kSegment, kDeadZone, kDone };
+
+  void StartSegment(std::size_t index, double t);
+  void EnterDeadZone(double t, const State& x);
+  PositionReference HeldPosition() const { return {y_target_, 0.0, 0.0, 0.0}; }
+  ForceReference ImpliedForce(const PositionReference& r) const;
+
+  Program program_;
+  PlantParams model_;
+  ControllerOptions controller_;
+  SwitchingOptions switching_;
+  int force_phases_ = 0;
+
+  Stage stage_ = Stage::kSegment;
+  Mode mode_ = Mode::kPosition;
+  std::size_t segment_ = 0;
+  double segment_start_ = 0.0;   // [s]
+  double segment_end_ = 0.0;     // [s]
+  double y_target_ = 0.0;        // position the holds keep [m]
+  RestToRestMove move_;
+  ForceSine force_;
+  int phase_ = -1;               // current force phase
+  double switch_back_at_ = 0.0;  // [s]
+  bool relay_armed_ = false;
+  std::vector<DeadZoneDecision> dead_zones_;
+};
 
 /// Stable names used at the file boundary: "naive", "hysteresis", "fixed", "analytic",
 /// "supplied"; "sampled", "paper"; "position", "force".

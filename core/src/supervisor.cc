@@ -1,0 +1,246 @@
+#include "bumpless/core/supervisor.h"
+
+#include <cmath>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+#include <variant>
+
+namespace bumpless {
+namespace {
+
+// Control instants are computed as k * Ts; segment boundaries are sums of durations. A boundary
+// counts as reached within this fraction of a control period.
+constexpr double kInstantTolerance = 1e-6;
+
+[[noreturn]] void Fail(std::string_view prefix, std::string_view field, std::string_view what,
+                       double got) {
+  std::ostringstream msg;
+  msg << prefix << "." << field << ": " << what << " (got " << got << ")";
+  throw std::invalid_argument(msg.str());
+}
+
+double SegmentDuration(const Segment& s) {
+  if (const auto* h = std::get_if<HoldSegment>(&s)) return h->duration;
+  if (const auto* m = std::get_if<MoveSegment>(&s)) return m->duration;
+  const auto& f = std::get<ForceSineSegment>(s);
+  return f.periods / f.frequency;
+}
+
+}  // namespace
+
+std::string_view ToString(SwitchPolicy p) {
+  switch (p) {
+    case SwitchPolicy::kNaive: return "naive";
+    case SwitchPolicy::kHysteresis: return "hysteresis";
+    case SwitchPolicy::kFixed: return "fixed";
+    case SwitchPolicy::kAnalytic: return "analytic";
+    case SwitchPolicy::kSupplied: return "supplied";
+  }
+  return "unknown";
+}
+
+std::string_view ToString(ResidualModelKind k) {
+  return k == ResidualModelKind::kSampled ? "sampled" : "paper";
+}
+
+std::string_view ToString(Mode m) { return m == Mode::kPosition ? "position" : "force"; }
+
+void Validate(const SwitchingOptions& o, std::string_view prefix) {
+  if (!(o.F_tol > 0.0) || !std::isfinite(o.F_tol)) Fail(prefix, "F_tol", "must be > 0 N", o.F_tol);
+  if (!(o.eps_F >= 0.0) || !std::isfinite(o.eps_F)) {
+    Fail(prefix, "eps_F", "must be >= 0 N", o.eps_F);
+  }
+  if (!(o.fixed_width >= 0.0) || !std::isfinite(o.fixed_width)) {
+    Fail(prefix, "fixed_width", "must be >= 0 s", o.fixed_width);
+  }
+  for (std::size_t i = 0; i < o.supplied_widths.size(); ++i) {
+    if (!(o.supplied_widths[i] >= 0.0) || !std::isfinite(o.supplied_widths[i])) {
+      Fail(prefix, "supplied_widths[" + std::to_string(i) + "]", "must be >= 0 s",
+           o.supplied_widths[i]);
+    }
+  }
+  if (!(o.max_dead_zone > 0.0) || !std::isfinite(o.max_dead_zone)) {
+    Fail(prefix, "max_dead_zone", "must be > 0 s", o.max_dead_zone);
+  }
+  if (!(o.hysteresis.release > 0.0) || !std::isfinite(o.hysteresis.release)) {
+    Fail(prefix, "hysteresis.release", "must be > 0", o.hysteresis.release);
+  }
+  if (!(o.hysteresis.arm >= o.hysteresis.release) || !std::isfinite(o.hysteresis.arm)) {
+    Fail(prefix, "hysteresis.arm", "must be >= hysteresis.release", o.hysteresis.arm);
+  }
+  if (!(o.metrics_window > 0.0) || !std::isfinite(o.metrics_window)) {
+    Fail(prefix, "metrics_window", "must be > 0 s", o.metrics_window);
+  }
+}
+
+Supervisor::Supervisor(const Program& program, const PlantParams& model,
+                       const ControllerOptions& controller, const SwitchingOptions& switching)
+    : program_(program), model_(model), controller_(controller), switching_(switching) {
+  Validate(model_, "model");
+  Validate(program_, model_);
+  Validate(controller_);
+  Validate(switching_);
+  force_phases_ = CountForcePhases(program_);
+  if (switching_.policy == SwitchPolicy::kSupplied &&
+      static_cast<int>(switching_.supplied_widths.size()) != force_phases_) {
+    Fail("switching", "supplied_widths", "must give one width per force phase (" +
+         std::to_string(force_phases_) + ")", static_cast<double>(switching_.supplied_widths.size()));
+  }
+  dead_zones_.reserve(static_cast<std::size_t>(force_phases_));
+  y_target_ = program_.y_start;
+  StartSegment(0, 0.0);
+}
+
+double Supervisor::NominalDuration() const {
+  double total = 0.0;
+  for (const Segment& s : program_.segments) total += SegmentDuration(s);
+  return total;
+}
+
+ForceReference Supervisor::ImpliedForce(const PositionReference& r) const {
+  return {LoadForce(model_, r.y, r.v) + model_.M * r.a,
+          LoadForceRate(model_, r.v, r.a) + model_.M * r.j};
+}
+
+void Supervisor::StartSegment(std::size_t index, double t) {
+  segment_ = index;
+  segment_start_ = t;
+  const Segment& s = program_.segments[index];
+  segment_end_ = t + SegmentDuration(s);
+  if (const auto* m = std::get_if<MoveSegment>(&s)) {
+    move_ = RestToRestMove{t, m->duration, y_target_, m->target};
+  } else if (const auto* f = std::get_if<ForceSineSegment>(&s)) {
+    ++phase_;
+    mode_ = Mode::kForce;
+    relay_armed_ = false;
+    force_ = ForceSine{t, LoadForce(model_, y_target_, 0.0), f->amplitude, f->frequency,
+                       f->periods, f->ramp_periods};
+  }
+  stage_ = Stage::kSegment;
+}
+
+void Supervisor::EnterDeadZone(double t, const State& x) {
+  DeadZoneDecision d;
+  d.phase = phase_;
+  d.t_zm = t;
+  d.y0 = x[kY] - y_target_;
+  d.v0 = x[kV];
+  switch (switching_.policy) {
+    case SwitchPolicy::kNaive:
+      d.width = 0.0;
+      d.detail = "naive: switch back at t_ZM";
+      break;
+    case SwitchPolicy::kFixed:
+      d.width = switching_.fixed_width;
+      d.detail = "fixed width";
+      break;
+    case SwitchPolicy::kSupplied:
+      d.width = switching_.supplied_widths[static_cast<std::size_t>(phase_)];
+      d.detail = "supplied width";
+      break;
+    case SwitchPolicy::kHysteresis:
+      d.width = switching_.max_dead_zone;  // until the relay releases
+      d.detail = "hysteresis relay";
+      break;
+    case SwitchPolicy::kAnalytic: {
+      const AnalyticDeadZone a = ComputeAnalyticDeadZone(model_, controller_, switching_,
+                                                         y_target_, d.y0, d.v0);
+      d.feasible = a.feasible;
+      d.width = a.feasible ? a.width : switching_.max_dead_zone;
+      d.detail = a.detail;
+      break;
+    }
+  }
+  if (d.width > switching_.max_dead_zone) {
+    d.width = switching_.max_dead_zone;
+    d.feasible = false;
+    d.detail += "; capped at max_dead_zone";
+  }
+  switch_back_at_ = t + d.width;
+  dead_zones_.push_back(std::move(d));
+  stage_ = Stage::kDeadZone;
+}
+
+SupervisorOutput Supervisor::Step(double t, const State& x) {
+  SupervisorOutput out;
+  const double eps = kInstantTolerance * controller_.Ts;
+  const bool in_force_segment =
+      stage_ == Stage::kSegment && std::holds_alternative<ForceSineSegment>(program_.segments[segment_]);
+  if (in_force_segment || stage_ == Stage::kDeadZone) {
+    const double signal = switching_.hysteresis.signal == HysteresisSignal::kPosition
+                              ? std::abs(x[kY] - y_target_)
+                              : std::abs(HydraulicForce(model_, x) - force_.F0);
+    if (signal > switching_.hysteresis.arm) relay_armed_ = true;
+  }
+
+  // Advance through the boundaries reached at this instant.
+  for (;;) {
+    if (stage_ == Stage::kSegment && t >= segment_end_ - eps) {
+      const Segment& s = program_.segments[segment_];
+      if (std::holds_alternative<ForceSineSegment>(s)) {
+        EnterDeadZone(t, x);
+        continue;
+      }
+      if (const auto* m = std::get_if<MoveSegment>(&s)) y_target_ = m->target;
+      if (segment_ + 1 >= program_.segments.size()) {
+        stage_ = Stage::kDone;
+        break;
+      }
+      StartSegment(segment_ + 1, t);
+      if (mode_ == Mode::kForce) {
+        out.switched = true;
+        out.reason = SwitchReason::kForceSegmentStart;
+      }
+      continue;
+    }
+    if (stage_ == Stage::kDeadZone) {
+      bool release = false;
+      if (switching_.policy == SwitchPolicy::kHysteresis) {
+        const double signal = switching_.hysteresis.signal == HysteresisSignal::kPosition
+                                  ? std::abs(x[kY] - y_target_)
+                                  : std::abs(HydraulicForce(model_, x) - force_.F0);
+        release = !relay_armed_ || signal < switching_.hysteresis.release ||
+                  t >= switch_back_at_ - eps;
+        if (release) {
+          DeadZoneDecision& d = dead_zones_.back();
+          d.width = t - d.t_zm;
+          if (t >= switch_back_at_ - eps && relay_armed_ &&
+              signal >= switching_.hysteresis.release) {
+            d.feasible = false;
+            d.detail += ": did not release before max_dead_zone";
+          }
+        }
+        out.reason = SwitchReason::kHysteresisRelease;
+      } else {
+        release = t >= switch_back_at_ - eps;
+        out.reason = SwitchReason::kDeadZoneElapsed;
+      }
+      if (!release) break;
+      mode_ = Mode::kPosition;
+      out.switched = true;
+      if (segment_ + 1 >= program_.segments.size()) {
+        stage_ = Stage::kDone;
+        break;
+      }
+      StartSegment(segment_ + 1, t);
+      continue;
+    }
+    break;
+  }
+
+  out.mode = mode_;
+  out.finished = stage_ == Stage::kDone;
+  if (mode_ == Mode::kForce) {
+    out.position = HeldPosition();
+    out.force = stage_ == Stage::kSegment ? force_.Evaluate(t) : ForceReference{force_.F0, 0.0};
+  } else {
+    const bool moving = stage_ == Stage::kSegment &&
+                        std::holds_alternative<MoveSegment>(program_.segments[segment_]);
+    out.position = moving ? move_.Evaluate(t) : HeldPosition();
+    out.force = ImpliedForce(out.position);
+  }
+  return out;
+}
+
+}  // namespace bumpless

@@ -1,0 +1,144 @@
+// Control laws in closed loop: the error systems of DESIGN.md sections 2 and 3 at
+// quasi-continuous sampling, and tracking at the default 1 kHz.
+#include "bumpless/core/controllers.h"
+
+#include <cmath>
+
+#include <gtest/gtest.h>
+#include <unsupported/Eigen/MatrixFunctions>
+
+#include "bumpless/core/simulator.h"
+
+namespace bumpless {
+namespace {
+
+// DESIGN.md's acceptance tolerance: the sampled loop at 100 kHz follows the continuous error
+// system within 2 % of the initial error.
+constexpr double kQuasiContinuousTol = 0.02;
+
+Scenario QuasiContinuous() {
+  Scenario s = DefaultScenario();
+  s.controller.Ts = 1e-5;
+  s.simulation.plant_step = 1e-6;
+  return s;
+}
+
+TEST(PositionLawTest, ErrorSystemFollowsTheTriangularModel) {
+  Scenario s = QuasiContinuous();
+  s.program.segments = {HoldSegment{0.2}};
+  State x0 = EquilibriumState(s.plant, 0.0);
+  x0[kY] += 1e-3;    // [m]
+  x0[kV] += 5e-3;    // [m/s]
+  x0[kP1] += 2e5;    // [Pa]
+  x0[kP2] -= 1e5;    // [Pa]
+  s.simulation.x0 = x0;
+  const SimulationResult r = Simulate(s);
+  ASSERT_TRUE(r.ok()) << r.message;
+
+  const PlantParams& p = s.plant;
+  const PositionGains& g = s.controller.position;
+  const PositionController law(p, s.controller);
+  Eigen::Matrix3d Ae;
+  Ae << -g.c1, 1.0, 0.0, 0.0, -g.c2, p.S / p.M, 0.0, 0.0, -g.c3;
+  // Weights that put the three errors in metres: e2 / c1, e3 S / (M c1 c2).
+  const Eigen::Vector3d w(1.0, 1.0 / g.c1, p.S / (p.M * g.c1 * g.c2));
+  auto errors_at = [&](std::size_t i) {
+    const TimeSeries& ts = r.series;
+    State x;
+    x << ts.column("y")[i], ts.column("v")[i], ts.column("p1")[i], ts.column("p2")[i];
+    const PositionErrorsT<double> e = law.Errors(x, {ts.column("y_d")[i], 0.0, 0.0, 0.0});
+    return Eigen::Vector3d(e.e1, e.e2, e.e3);
+  };
+  const Eigen::Vector3d e0 = errors_at(0);
+  const double scale = e0.cwiseProduct(w).norm();
+  double worst = 0.0;
+  for (std::size_t i = 0; i < r.series.rows(); i += 50) {
+    const double t = r.series.column("t")[i];
+    const Eigen::Vector3d predicted = (Ae * t).exp() * e0;
+    worst = std::max(worst, (errors_at(i) - predicted).cwiseProduct(w).norm() / scale);
+  }
+  EXPECT_LT(worst, kQuasiContinuousTol);
+}
+
+TEST(ForceLawTest, ForceErrorDecaysAtKf) {
+  Scenario s = QuasiContinuous();
+  // One control period of position control, then a constant force reference F_d = F0.
+  s.program.segments = {HoldSegment{s.controller.Ts}, ForceSineSegment{0.0, 1.0, 0.2, 0.0}};
+  State x0 = EquilibriumState(s.plant, 0.0);
+  x0[kP1] += 2e4;  // e_F(0) of about 50 N
+  x0[kP2] -= 2e4;
+  s.simulation.x0 = x0;
+  s.switching.policy = SwitchPolicy::kNaive;
+  const SimulationResult r = Simulate(s);
+  ASSERT_TRUE(r.ok()) << r.message;
+  const auto& t = r.series.column("t");
+  const auto& F = r.series.column("F");
+  const auto& Fd = r.series.column("F_d");
+  const auto& mode = r.series.column("mode");
+  std::size_t i0 = 0;
+  while (mode[i0] != static_cast<double>(Mode::kForce)) ++i0;
+  const double e0 = F[i0] - Fd[i0];
+  ASSERT_GT(std::abs(e0), 10.0);
+  const double K_f = s.controller.force.K_f;
+  double worst = 0.0;
+  for (std::size_t i = i0; i < t.size() && t[i] < t[i0] + 5.0 / K_f; ++i) {
+    const double predicted = std::exp(-K_f * (t[i] - t[i0])) * e0;
+    worst = std::max(worst, std::abs(F[i] - Fd[i] - predicted) / std::abs(e0));
+  }
+  EXPECT_LT(worst, kQuasiContinuousTol);
+}
+
+TEST(PositionLawTest, DefaultApproachMoveIsTrackedAtOneKilohertz) {
+  Scenario s = DefaultScenario();
+  s.simulation.t_end = 2.1;  // the approach move and its static phase, up to the first switch
+  const SimulationResult r = Simulate(s);
+  ASSERT_TRUE(r.ok()) << r.message;
+  const auto& y = r.series.column("y");
+  const auto& yd = r.series.column("y_d");
+  double worst = 0.0;
+  for (std::size_t i = 0; i < y.size(); ++i) worst = std::max(worst, std::abs(y[i] - yd[i]));
+  EXPECT_LT(worst, 1e-3);                             // max |y - y_d| < 1 mm over the move
+  EXPECT_LT(std::abs(y.back() - yd.back()), 10e-6);   // < 10 um at the end of the static phase
+  EXPECT_NEAR(yd.back(), 0.050, 1e-12);
+}
+
+TEST(ControllerTest, SaturatesAtTheValveLimit) {
+  const PlantParams p = DefaultPlant();
+  const PositionController law(p, ControllerOptions{});
+  State x = EquilibriumState(p, 0.0);
+  x[kV] = 1.2;  // faster than the valve's no-load speed (0.87 m/s): the demand exceeds u_max
+  const Command c = law.Compute(x, {0.0, 1.2, 0.0, 0.0});
+  EXPECT_TRUE(c.saturated);
+  EXPECT_DOUBLE_EQ(std::abs(c.u), p.u_max);
+  EXPECT_GT(std::abs(c.u_demand), p.u_max);
+}
+
+TEST(ControllerTest, ForceLawCancelsTheHydraulicRateInContinuousTime) {
+  // With u = u_F, dF/dt = dF_d - K_f e_F exactly (the inversion uses the plant's own G).
+  PlantParams p = DefaultPlant();
+  ControllerOptions o;
+  o.velocity_prediction = false;
+  const ForceController law(p, o);
+  State x = EquilibriumState(p, 0.02);
+  x[kV] = 0.05;
+  x[kP1] += 3e4;
+  const ForceReference r{HydraulicForce(p, x) - 12.0, 400.0};
+  const double u = law.Compute(x, r).u;
+  const State dx = PlantDerivative(p, x, u);
+  const double dF = p.S * (dx[kP1] - dx[kP2]);
+  EXPECT_NEAR(dF, r.dF - o.force.K_f * 12.0, 1e-6 * std::abs(dF));
+}
+
+TEST(ControllerTest, InvalidGainsAreRejectedWithTheFieldNamed) {
+  ControllerOptions o;
+  o.position.c2 = 0.0;
+  try {
+    Validate(o);
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_STREQ(e.what(), "controller.position.c2: must be a finite number > 0 1/s (got 0)");
+  }
+}
+
+}  // namespace
+}  // namespace bumpless
