@@ -1,2 +1,11 @@
 # Benchmarks are separate executables; ctest never runs them.
 find_package(benchmark 1.7 REQUIRED CONFIG)
+
+# bumpless_add_benchmark(NAME SOURCES ... LIBRARIES ...)
+function(bumpless_add_benchmark name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;LIBRARIES" ${ARGN})
+  add_executable(${name} ${ARG_SOURCES})
+  target_link_libraries(${name} PRIVATE ${ARG_LIBRARIES} benchmark::benchmark bumpless_warnings)
+endfunction()
+
+bumpless_add_benchmark(core_benchmark SOURCES core_benchmark.cc LIBRARIES bumpless::core)

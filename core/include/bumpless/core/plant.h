@@ -98,8 +98,10 @@ StateT<T> PlantDerivative(const PlantParamsT<T>& p, const StateT<T>& x, const T&
   StateT<T> dx;
   dx[kY] = x[kV];
   dx[kV] = Acceleration(p, x);
-  dx[kP1] = p.beta / V.V1 * (Q.Q1 - p.S * x[kV]);
-  dx[kP2] = p.beta / V.V2 * (Q.Q2 + p.S * x[kV]);
+  // beta / V1 and beta / V2 with a single division (this is the simulator's inner loop).
+  const T beta_over_V1V2 = p.beta / (V.V1 * V.V2);
+  dx[kP1] = beta_over_V1V2 * V.V2 * (Q.Q1 - p.S * x[kV]);
+  dx[kP2] = beta_over_V1V2 * V.V1 * (Q.Q2 + p.S * x[kV]);
   return dx;
 }
 
