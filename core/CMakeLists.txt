@@ -6,6 +6,7 @@ add_library(bumpless_core
   src/plant.cc
   src/controllers.cc
   src/dead_zone.cc
+  src/metrics.cc
   src/program.cc
   src/simulator.cc
   src/supervisor.cc

@@ -88,6 +88,7 @@ Supervisor::Supervisor(const Program& program, const PlantParams& model,
          std::to_string(force_phases_) + ")", static_cast<double>(switching_.supplied_widths.size()));
   }
   dead_zones_.reserve(static_cast<std::size_t>(force_phases_));
+  overrides_.assign(static_cast<std::size_t>(force_phases_), -1.0);
   y_target_ = program_.y_start;
   StartSegment(0, 0.0);
 }
@@ -120,13 +121,33 @@ void Supervisor::StartSegment(std::size_t index, double t) {
   stage_ = Stage::kSegment;
 }
 
+bool Supervisor::DeadZonePending(double t) const {
+  return stage_ == Stage::kSegment &&
+         std::holds_alternative<ForceSineSegment>(program_.segments[segment_]) &&
+         t >= segment_end_ - kInstantTolerance * controller_.Ts;
+}
+
+void Supervisor::OverrideDeadZoneWidth(int phase, double width) {
+  if (phase < 0 || phase >= force_phases_) {
+    Fail("switching", "override.phase", "must name a force phase of the program", phase);
+  }
+  if (!(width >= 0.0) || !std::isfinite(width)) Fail("switching", "override.width", "must be >= 0 s", width);
+  if (phase < static_cast<int>(dead_zones_.size())) {
+    Fail("switching", "override.phase", "that dead zone is already decided", phase);
+  }
+  overrides_[static_cast<std::size_t>(phase)] = width;
+}
+
 void Supervisor::EnterDeadZone(double t, const State& x) {
   DeadZoneDecision d;
   d.phase = phase_;
   d.t_zm = t;
   d.y0 = x[kY] - y_target_;
   d.v0 = x[kV];
-  switch (switching_.policy) {
+  const double override_width = overrides_[static_cast<std::size_t>(phase_)];
+  const SwitchPolicy policy = override_width >= 0.0 ? SwitchPolicy::kSupplied : switching_.policy;
+  relay_active_ = policy == SwitchPolicy::kHysteresis;
+  switch (policy) {
     case SwitchPolicy::kNaive:
       d.width = 0.0;
       d.detail = "naive: switch back at t_ZM";
@@ -136,7 +157,9 @@ void Supervisor::EnterDeadZone(double t, const State& x) {
       d.detail = "fixed width";
       break;
     case SwitchPolicy::kSupplied:
-      d.width = switching_.supplied_widths[static_cast<std::size_t>(phase_)];
+      d.width = override_width >= 0.0
+                    ? override_width
+                    : switching_.supplied_widths[static_cast<std::size_t>(phase_)];
       d.detail = "supplied width";
       break;
     case SwitchPolicy::kHysteresis:
@@ -196,7 +219,7 @@ SupervisorOutput Supervisor::Step(double t, const State& x) {
     }
     if (stage_ == Stage::kDeadZone) {
       bool release = false;
-      if (switching_.policy == SwitchPolicy::kHysteresis) {
+      if (relay_active_) {
         const double signal = switching_.hysteresis.signal == HysteresisSignal::kPosition
                                   ? std::abs(x[kY] - y_target_)
                                   : std::abs(HydraulicForce(model_, x) - force_.F0);

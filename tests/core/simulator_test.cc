@@ -139,3 +139,36 @@ TEST(SimulatorTest, SuppliedWidthsNeedOnePerForcePhase) {
 
 }  // namespace
 }  // namespace bumpless
+
+namespace bumpless {
+namespace {
+
+TEST(SimulationTest, ACheckpointReplaysExactlyLikeARunFromTheStart) {
+  Scenario s = DefaultScenario();
+  s.switching.policy = SwitchPolicy::kSupplied;
+  s.switching.supplied_widths = {0.25, 0.4};
+  const SimulationResult reference = Simulate(s);
+
+  s.switching.supplied_widths = {9.0, 9.0};  // overridden below
+  Simulation sim(s);
+  ASSERT_TRUE(sim.RunUntilDeadZone(0));
+  EXPECT_NEAR(sim.time(), 8.1, 1e-9);
+  Simulation trial = sim;  // checkpoint at t_ZM of phase 0
+  trial.SetDeadZoneWidth(0, 0.25);
+  ASSERT_TRUE(trial.RunUntilDeadZone(1));
+  trial.SetDeadZoneWidth(1, 0.4);
+  trial.Run();
+  const SimulationResult replay = std::move(trial).Finish();
+  ASSERT_EQ(replay.series.rows(), reference.series.rows());
+  for (std::size_t c = 0; c < replay.series.columns(); ++c) {
+    EXPECT_EQ(replay.series.column(c), reference.series.column(c)) << replay.series.headers()[c];
+  }
+  ASSERT_EQ(replay.switches.size(), reference.switches.size());
+  EXPECT_EQ(replay.switches[3].peak_force_deviation, reference.switches[3].peak_force_deviation);
+  // The checkpoint itself is untouched by the trial.
+  EXPECT_NEAR(sim.time(), 8.1, 1e-9);
+  EXPECT_THROW(sim.SetDeadZoneWidth(2, 0.1), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace bumpless

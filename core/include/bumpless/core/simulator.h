@@ -7,11 +7,13 @@
 #pragma once
 
 #include <cstdint>
+#include <random>
 #include <optional>
 #include <string>
 #include <vector>
 
 #include "bumpless/core/controllers.h"
+#include "bumpless/core/metrics.h"
 #include "bumpless/core/params.h"
 #include "bumpless/core/plant.h"
 #include "bumpless/core/program.h"
@@ -60,31 +62,6 @@ enum class SimulationStatus {
 };
 std::string_view ToString(SimulationStatus s);
 
-/// One S1 <-> S2 transition and what it did to the rig.
-struct SwitchEvent {
-  int index = 0;              // 0-based
-  int phase = 0;              // force phase (0-based) the switch belongs to
-  double t = 0.0;             // switching instant [s]
-  Mode from = Mode::kPosition;
-  Mode to = Mode::kForce;
-  SwitchReason reason = SwitchReason::kForceSegmentStart;
-  double dead_zone = 0.0;     // width of the dead zone before a switch back [s]
-  double peak_force_deviation = 0.0;  // max |F - F_expected| over the window [N]
-  double peak_velocity = 0.0;         // max |v| over the window [m/s]
-  double acceleration_jump = 0.0;     // max |a - a_expected| over the window [m/s^2]
-  double position_error = 0.0;        // y - y_d at the switch [m]
-};
-
-/// Tracking quality of one program phase (a maximal interval of one mode).
-struct PhaseMetrics {
-  int index = 0;
-  Mode mode = Mode::kPosition;
-  double t_begin = 0.0;     // [s]
-  double t_end = 0.0;       // [s]
-  double rms_error = 0.0;   // RMS of y - y_d [m] (position) or F - F_d [N] (force)
-  double max_error = 0.0;   // max |.| of the same [m] or [N]
-};
-
 struct SimulationResult {
   SimulationStatus status = SimulationStatus::kCompleted;
   std::string message = "Simulate was not called.";
@@ -100,5 +77,57 @@ struct SimulationResult {
 /// Runs the scenario. Throws std::invalid_argument on invalid input (Validate); every outcome
 /// of a valid input is a status in the result.
 SimulationResult Simulate(const Scenario& scenario);
+
+/// The closed loop as an object that advances one control period at a time. A copy is a
+/// checkpoint: the tuner re-simulates from the start of a dead zone instead of from t = 0.
+///
+///   Simulation sim(scenario);
+///   sim.RunUntilDeadZone(0);            // stop just before phase 0's dead zone is decided
+///   Simulation trial = sim;             // checkpoint
+///   trial.SetDeadZoneWidth(0, 0.42);    // [s]
+///   trial.Run();
+///   SimulationResult r = std::move(trial).Finish();
+class Simulation {
+ public:
+  /// Throws std::invalid_argument on invalid input (Validate).
+  explicit Simulation(const Scenario& scenario);
+
+  /// One control period. Returns false once the run has ended (program finished, t_end
+  /// reached, or a domain event).
+  bool Step();
+  /// Steps until the end.
+  void Run();
+  /// Steps until the control instant at which the dead zone of force phase `phase` will be
+  /// decided, without deciding it. Returns false if the run ended before.
+  bool RunUntilDeadZone(int phase);
+  /// Steps while time() < t [s].
+  void RunUntil(double t);
+  /// Overrides the width of a dead zone not decided yet (policy becomes kSupplied for it) [s].
+  void SetDeadZoneWidth(int phase, double width);
+
+  double time() const;          // next control instant [s]
+  const State& state() const;   // true plant state at time()
+  bool finished() const { return finished_; }
+  const SimulationResult& result() const { return result_; }
+  /// The result, with metrics closed. The object is left empty.
+  SimulationResult Finish() &&;
+
+ private:
+  Scenario scenario_;
+  PlantParams model_;
+  PositionController position_;
+  ForceController force_;
+  Supervisor supervisor_;
+  MetricsRecorder metrics_;
+  SimulationResult result_;
+  State x_;
+  long k_ = 0;
+  long max_steps_ = 0;
+  int substeps_ = 1;
+  double h_ = 0.0;
+  bool finished_ = false;
+  std::mt19937_64 rng_;
+  std::normal_distribution<double> unit_normal_{0.0, 1.0};
+};
 
 }  // namespace bumpless

@@ -120,6 +120,13 @@ class Supervisor {
   /// The decision at control instant t [s] from the sampled state x.
   SupervisorOutput Step(double t, const State& x);
 
+  /// True if Step(t, .) will decide a dead zone (a force segment ends at t).
+  bool DeadZonePending(double t) const;
+  /// The force phase currently running or last run (-1 before the first).
+  int phase() const { return phase_; }
+  /// Forces the width of the dead zone of `phase` (not decided yet) [s]; the tuner's hook.
+  void OverrideDeadZoneWidth(int phase, double width);
+
   /// Total duration of the program if every dead zone had width 0 [s].
   double NominalDuration() const;
   const std::vector<DeadZoneDecision>& dead_zones() const { return dead_zones_; }
@@ -150,7 +157,9 @@ class Supervisor {
   int phase_ = -1;               // current force phase
   double switch_back_at_ = 0.0;  // [s]
   bool relay_armed_ = false;
+  bool relay_active_ = false;    // the current dead zone ends on the relay
   std::vector<DeadZoneDecision> dead_zones_;
+  std::vector<double> overrides_;  // per phase; negative: none [s]
 };
 
 /// Stable names used at the file boundary: "naive", "hysteresis", "fixed", "analytic",
