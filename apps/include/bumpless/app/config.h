@@ -1,0 +1,131 @@
+// Scenario configuration files (TOML): the file boundary of bumpless.
+//
+// One file describes a complete run (core's Scenario). Tables and keys:
+//
+//   include = "../bench/default.toml"   # optional: string or array of strings, resolved against
+//                                       # this file's directory; read first, this file overrides
+//   [plant]        every PlantParams field by its ForEachField name (params.h), plus the
+//                  alternatives piston_diameter + rod_diameter (instead of S:
+//                  S = pi/4 (piston^2 - rod^2), double rod) and rated_flow + rated_drop (instead
+//                  of ra: ra = Q_rated / (u_max sqrt(rated_drop / 2)), the rated drop being the
+//                  total over both metering edges, DESIGN.md section 1)
+//   [model]        the controllers' model of the plant: the plant's final values, then these
+//                  overrides (same keys as [plant]); absent = the model is the plant
+//   [controller]   preset = "default" | "paper" (applied first), Ts [s], velocity_prediction
+//                  (bool), c1, c2, c3, K_f [1/s]
+//   [program]      y_start [m]
+//   [[program.segment]]  type = "hold" (duration [s]) | "move" (target [m], duration [s]) |
+//                  "force_sine" (amplitude [N], frequency [Hz], periods, ramp_periods = 0)
+//   [switching]    policy = "naive" | "hysteresis" | "fixed" | "analytic" | "supplied",
+//                  residual_model = "sampled" | "paper", F_tol [N], eps_F [N], fixed_width [s],
+//                  supplied_widths = [s, ...], max_dead_zone [s], entry = "scheduled" |
+//                  "force_threshold", entry_threshold [N], metrics_window [s]
+//   [switching.hysteresis]  signal = "position" | "force", release, arm ([m] or [N] after signal)
+//   [simulation]   plant_step [s], decimation (integer >= 1), t_end [s] (0 = program end),
+//                  x0 = [y, v, p1, p2] (SI; default: at rest at program.y_start)
+//   [simulation.noise]  sigma_y [m], sigma_p [Pa], feed_back (bool), seed (integer >= 0)
+//
+// Quantities: a number in the key's SI unit, or a string "<number> <unit>" (units.h), e.g.
+// pP = "210 bar", stroke = "330 mm", rated_flow = "38 L/min". Absent keys keep the defaults of
+// the core structs (Scenario{}: the default bench, ControllerOptions{}, ...). Merging: included
+// files first, in order, then the including file key by key; a file with [[program.segment]]
+// replaces the whole segment list.
+//
+// Errors are ConfigError with the message "file:line: key: what was expected": unknown keys and
+// tables, wrong types, bad units, missing required segment fields, TOML syntax errors
+// ("file:line: syntax error: ..."), unreadable files ("file: cannot open: <reason>"), and the
+// range errors of core's Validate functions, mapped back to the key that set the field (or the
+// table that holds it, when the value was defaulted). Array elements are written with 0-based
+// indices, as toml++ paths are: program.segment[2].duration.
+#pragma once
+
+#include <filesystem>
+#include <functional>
+#include <map>
+#include <span>
+#include <stdexcept>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "bumpless/core/simulator.h"
+
+namespace bumpless::app {
+
+/// Where a value of a scenario was set.
+struct SourceLocation {
+  std::string file;  // display name (as given, includes normalised); empty: the command line
+  int line = 0;      // 1-based; 0 when no line applies
+  std::string key;   // as the user wrote it: "plant.pP", "program.segment[2].duration",
+                     // "--plant-step"
+};
+
+/// "file:line: key: what", "file: key: what" (no line), "key: what" (command line).
+std::string FormatLocated(const SourceLocation& where, std::string_view what);
+
+/// An invalid configuration. what() is FormatLocated(where(), expected()).
+class ConfigError : public std::runtime_error {
+ public:
+  ConfigError(SourceLocation where, std::string expected);
+  const SourceLocation& where() const { return where_; }
+  /// The part after "key: ": what was expected.
+  const std::string& expected() const { return expected_; }
+
+ private:
+  SourceLocation where_;
+  std::string expected_;
+};
+
+/// A parsed scenario and where each of its values came from.
+struct ScenarioFile {
+  Scenario scenario;
+  /// Core field path -> location of the key that set it. Paths are the ones core's Validate
+  /// functions name: "plant.M", "model.k", "controller.position.c1", "controller.Ts",
+  /// "program.segments[2].duration", "switching.hysteresis.release",
+  /// "simulation.noise.sigma_y". Tables are entered too ("plant", "program.segments[2]"), at
+  /// their header line, for values that were defaulted.
+  std::map<std::string, SourceLocation, std::less<>> sources;
+  /// Every file read: the file itself, then its includes (for refusing to overwrite them).
+  std::vector<std::filesystem::path> inputs;
+  /// Display name of the file itself.
+  std::string name;
+};
+
+/// Reads and parses `file` and its includes. Checks syntax, keys, types, units and required
+/// segment fields; does not check value ranges (see CheckScenario).
+/// @throws ConfigError
+ScenarioFile ReadScenarioFile(const std::filesystem::path& file);
+
+/// The same from text; `file_name` names it in messages and resolves its includes.
+/// @throws ConfigError
+ScenarioFile ReadScenarioString(std::string_view toml, const std::filesystem::path& file_name);
+
+/// A range check of a whole scenario that throws std::invalid_argument("<field path>: <what>"),
+/// like core's Validate functions.
+using ScenarioValidator = std::function<void(const Scenario&)>;
+
+/// The range checks core defines today: Validate(PlantParams) on the plant ("plant") and the
+/// model ("model"), Validate(ControllerOptions) ("controller").
+void ValidatePlantAndController(const Scenario& scenario);
+
+/// Runs `validate` on file.scenario and turns its std::invalid_argument into a ConfigError at
+/// the location that set the named field (the nearest enclosing table that is in the file when
+/// the field was defaulted; no line when none is).
+/// @throws ConfigError
+void CheckScenario(const ScenarioFile& file, const ScenarioValidator& validate);
+
+/// Translates a core field path to the file's key: "controller.position.c1" ->
+/// "controller.c1", "program.segments[2].duration" -> "program.segment[2].duration".
+std::string FileKeyOf(std::string_view core_path);
+
+/// ReadScenarioFile + CheckScenario(ValidatePlantAndController).
+/// TODO(issue 2): check with core's Validate(const Scenario&) once it is merged; until then
+/// `bumpless simulate` runs it through CheckScenario.
+/// @throws ConfigError
+Scenario LoadScenario(const std::filesystem::path& file);
+
+/// ReadScenarioString + CheckScenario(ValidatePlantAndController).
+/// @throws ConfigError
+Scenario LoadScenarioFromString(std::string_view toml, const std::filesystem::path& file_name);
+
+}  // namespace bumpless::app

@@ -1,0 +1,874 @@
+#include "bumpless/app/config.h"
+
+#include <array>
+#include <cerrno>
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <cstring>
+#include <limits>
+#include <memory>
+#include <numbers>
+#include <optional>
+#include <set>
+#include <utility>
+
+#include <fmt/core.h>
+#include <toml++/toml.h>
+
+#include "bumpless/app/units.h"
+#include "bumpless/core/controllers.h"
+#include "bumpless/core/params.h"
+#include "bumpless/core/program.h"
+#include "bumpless/core/supervisor.h"
+
+namespace bumpless::app {
+
+std::string FormatLocated(const SourceLocation& where, std::string_view what) {
+  std::string out;
+  if (!where.file.empty()) {
+    out += where.file;
+    if (where.line > 0) out += fmt::format(":{}", where.line);
+    out += ": ";
+  }
+  if (!where.key.empty()) {
+    out += where.key;
+    out += ": ";
+  }
+  out += what;
+  return out;
+}
+
+ConfigError::ConfigError(SourceLocation where, std::string expected)
+    : std::runtime_error(FormatLocated(where, expected)),
+      where_(std::move(where)),
+      expected_(std::move(expected)) {}
+
+namespace {
+
+// ---------------------------------------------------------------------------------------------
+// Names at the file boundary. TODO(issue 2): derive them from core's ToString overloads
+// (supervisor.h) once those are merged, so that there is one list.
+
+template <typename E>
+struct Choice {
+  std::string_view name;
+  E value;
+};
+
+enum class ControllerPreset { kDefault, kPaper };
+
+constexpr std::array kPresets{Choice<ControllerPreset>{"default", ControllerPreset::kDefault},
+                              Choice<ControllerPreset>{"paper", ControllerPreset::kPaper}};
+constexpr std::array kPolicies{Choice<SwitchPolicy>{"naive", SwitchPolicy::kNaive},
+                               Choice<SwitchPolicy>{"hysteresis", SwitchPolicy::kHysteresis},
+                               Choice<SwitchPolicy>{"fixed", SwitchPolicy::kFixed},
+                               Choice<SwitchPolicy>{"analytic", SwitchPolicy::kAnalytic},
+                               Choice<SwitchPolicy>{"supplied", SwitchPolicy::kSupplied}};
+constexpr std::array kResidualModels{
+    Choice<ResidualModelKind>{"sampled", ResidualModelKind::kSampled},
+    Choice<ResidualModelKind>{"paper", ResidualModelKind::kPaper}};
+constexpr std::array kEntries{Choice<ForceEntry>{"scheduled", ForceEntry::kScheduled},
+                              Choice<ForceEntry>{"force_threshold", ForceEntry::kForceThreshold}};
+constexpr std::array kSignals{Choice<HysteresisSignal>{"position", HysteresisSignal::kPosition},
+                              Choice<HysteresisSignal>{"force", HysteresisSignal::kForce}};
+
+enum class SegmentType { kHold, kMove, kForceSine };
+constexpr std::array kSegmentTypes{Choice<SegmentType>{"hold", SegmentType::kHold},
+                                   Choice<SegmentType>{"move", SegmentType::kMove},
+                                   Choice<SegmentType>{"force_sine", SegmentType::kForceSine}};
+
+constexpr std::array<std::string_view, 7> kRootKeys{"include",    "plant",     "model",
+                                                     "controller", "program",   "switching",
+                                                     "simulation"};
+constexpr int kMaxIncludeDepth = 16;
+
+template <typename E, std::size_t N>
+std::string DescribeChoices(const std::array<Choice<E>, N>& choices) {
+  std::string out;
+  for (std::size_t i = 0; i < N; ++i) {
+    if (i > 0) out += (i + 1 == N) ? " or " : ", ";
+    out += fmt::format("\"{}\"", choices[i].name);
+  }
+  return out;
+}
+
+std::string Join(const std::vector<std::string>& items) {
+  std::string out;
+  for (std::size_t i = 0; i < items.size(); ++i) {
+    if (i > 0) out += ", ";
+    out += items[i];
+  }
+  return out;
+}
+
+std::string_view TypeName(const toml::node& node) {
+  switch (node.type()) {
+    case toml::node_type::string: return "a string";
+    case toml::node_type::integer: return "an integer";
+    case toml::node_type::floating_point: return "a floating-point number";
+    case toml::node_type::boolean: return "a boolean";
+    case toml::node_type::array: return "an array";
+    case toml::node_type::table: return "a table";
+    case toml::node_type::date: return "a date";
+    case toml::node_type::time: return "a time";
+    case toml::node_type::date_time: return "a date-time";
+    case toml::node_type::none: break;
+  }
+  return "nothing";
+}
+
+int LineOf(const toml::source_region& region) { return static_cast<int>(region.begin.line); }
+
+std::string Join(std::string_view prefix, std::string_view name) {
+  if (prefix.empty()) return std::string(name);
+  return fmt::format("{}.{}", prefix, name);
+}
+
+/// One parsed file.
+struct Document {
+  std::string name;  // display name, also the path opened
+  toml::table root;
+};
+
+// ---------------------------------------------------------------------------------------------
+// A view of one TOML table: reads keys by name, remembers which names it accepts, and rejects
+// every other key.
+
+class TableView {
+ public:
+  TableView(const Document& doc, const toml::table& table, std::string key)
+      : doc_(doc), table_(table), key_(std::move(key)) {}
+
+  /// The node of `name`, or nullptr; `name` becomes an accepted key.
+  const toml::node* Get(std::string_view name) {
+    accepted_.emplace_back(name);
+    return table_.get(name);
+  }
+
+  /// Whether the table has `name` (does not accept it).
+  bool Has(std::string_view name) const { return table_.contains(name); }
+
+  std::string KeyOf(std::string_view name) const { return Join(key_, name); }
+
+  SourceLocation Where(std::string_view name) const {
+    const auto it = table_.find(name);
+    if (it == table_.end()) return WhereTable();
+    return {doc_.name, LineOf(it->first.source()), KeyOf(name)};
+  }
+
+  SourceLocation WhereTable() const { return {doc_.name, LineOf(table_.source()), key_}; }
+
+  [[noreturn]] void Fail(std::string_view name, std::string what) const {
+    throw ConfigError(Where(name), std::move(what));
+  }
+
+  /// For a required key that is absent: the table's line, the key's name.
+  [[noreturn]] void FailMissing(std::string_view name, std::string what) const {
+    SourceLocation where = WhereTable();
+    where.key = KeyOf(name);
+    throw ConfigError(std::move(where), std::move(what));
+  }
+
+  /// Throws for the first key (in file order) that was never asked for.
+  void RejectUnknown() const {
+    const toml::key* first_key = nullptr;
+    const toml::node* first_node = nullptr;
+    for (const auto& [key, node] : table_) {
+      bool known = false;
+      for (const std::string& a : accepted_) known = known || a == key.str();
+      if (known) continue;
+      if (first_key == nullptr || LineOf(key.source()) < LineOf(first_key->source())) {
+        first_key = &key;
+        first_node = &node;
+      }
+    }
+    if (first_key == nullptr) return;
+    std::string what = fmt::format("unknown {} (expected one of {})",
+                                   first_node->is_table() ? "table" : "key", Join(accepted_));
+    throw ConfigError({doc_.name, LineOf(first_key->source()), KeyOf(first_key->str())},
+                      std::move(what));
+  }
+
+  const Document& doc() const { return doc_; }
+  const std::string& key() const { return key_; }
+
+ private:
+  const Document& doc_;
+  const toml::table& table_;
+  std::string key_;
+  std::vector<std::string> accepted_;
+};
+
+// ---------------------------------------------------------------------------------------------
+// Values.
+
+[[noreturn]] void FailNode(const Document& doc, const toml::node& node, std::string key,
+                           std::string what) {
+  throw ConfigError({doc.name, LineOf(node.source()), std::move(key)}, std::move(what));
+}
+
+/// A quantity node: a finite number in `si`, or "<number> <unit>".
+double QuantityOf(const Document& doc, const toml::node& node, const std::string& key,
+                  std::string_view si) {
+  double value = 0.0;
+  if (const auto* i = node.as_integer()) {
+    value = static_cast<double>(i->get());
+  } else if (const auto* f = node.as_floating_point()) {
+    value = f->get();
+  } else if (const auto* s = node.as_string()) {
+    try {
+      return ParseQuantity(s->get(), si);
+    } catch (const UnitError& e) {
+      FailNode(doc, node, key, e.what());
+    }
+  } else {
+    FailNode(doc, node, key,
+             fmt::format("expected a number [{}] or a string \"<number> <unit>\" with a unit "
+                         "of {} (got {})",
+                         si, DescribeUnitsOf(si), TypeName(node)));
+  }
+  if (!std::isfinite(value)) {
+    FailNode(doc, node, key, fmt::format("expected a finite number [{}] (got {})", si, value));
+  }
+  return value;
+}
+
+std::optional<double> Quantity(TableView& view, std::string_view name, std::string_view si) {
+  const toml::node* node = view.Get(name);
+  if (node == nullptr) return std::nullopt;
+  return QuantityOf(view.doc(), *node, view.KeyOf(name), si);
+}
+
+/// A dimensionless number.
+std::optional<double> Number(TableView& view, std::string_view name) {
+  const toml::node* node = view.Get(name);
+  if (node == nullptr) return std::nullopt;
+  double value = 0.0;
+  if (const auto* i = node->as_integer()) {
+    value = static_cast<double>(i->get());
+  } else if (const auto* f = node->as_floating_point()) {
+    value = f->get();
+  } else {
+    view.Fail(name, fmt::format("expected a number (got {})", TypeName(*node)));
+  }
+  if (!std::isfinite(value)) view.Fail(name, fmt::format("expected a finite number (got {})", value));
+  return value;
+}
+
+std::optional<std::int64_t> Integer(TableView& view, std::string_view name) {
+  const toml::node* node = view.Get(name);
+  if (node == nullptr) return std::nullopt;
+  if (const auto* i = node->as_integer()) return i->get();
+  if (const auto* f = node->as_floating_point()) {
+    view.Fail(name, fmt::format("expected an integer (got {})", f->get()));
+  }
+  view.Fail(name, fmt::format("expected an integer (got {})", TypeName(*node)));
+}
+
+std::optional<bool> Bool(TableView& view, std::string_view name) {
+  const toml::node* node = view.Get(name);
+  if (node == nullptr) return std::nullopt;
+  if (const auto* b = node->as_boolean()) return b->get();
+  view.Fail(name, fmt::format("expected true or false (got {})", TypeName(*node)));
+}
+
+template <typename E, std::size_t N>
+std::optional<E> Pick(TableView& view, std::string_view name,
+                      const std::array<Choice<E>, N>& choices) {
+  const toml::node* node = view.Get(name);
+  if (node == nullptr) return std::nullopt;
+  const auto* s = node->as_string();
+  if (s == nullptr) {
+    view.Fail(name, fmt::format("expected {} (got {})", DescribeChoices(choices), TypeName(*node)));
+  }
+  for (const Choice<E>& c : choices) {
+    if (c.name == s->get()) return c.value;
+  }
+  view.Fail(name, fmt::format("expected {} (got \"{}\")", DescribeChoices(choices), s->get()));
+}
+
+const toml::table* SubTable(TableView& view, std::string_view name) {
+  const toml::node* node = view.Get(name);
+  if (node == nullptr) return nullptr;
+  const auto* t = node->as_table();
+  if (t == nullptr) view.Fail(name, fmt::format("expected a table (got {})", TypeName(*node)));
+  return t;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Reading the files.
+
+std::string ReadText(const std::filesystem::path& file, const std::string& name) {
+  std::unique_ptr<std::FILE, int (*)(std::FILE*)> f(std::fopen(file.c_str(), "rb"), &std::fclose);
+  if (!f) throw ConfigError({name, 0, ""}, fmt::format("cannot open: {}", std::strerror(errno)));
+  std::string text;
+  std::array<char, 65536> buffer{};
+  while (true) {
+    const std::size_t n = std::fread(buffer.data(), 1, buffer.size(), f.get());
+    text.append(buffer.data(), n);
+    if (n < buffer.size()) break;
+  }
+  if (std::ferror(f.get())) {
+    throw ConfigError({name, 0, ""}, fmt::format("cannot read: {}", std::strerror(errno)));
+  }
+  return text;
+}
+
+Document ParseDocument(std::string_view text, const std::string& name) {
+  try {
+    return Document{name, toml::parse(text, std::string_view(name))};
+  } catch (const toml::parse_error& e) {
+    throw ConfigError({name, LineOf(e.source()), ""},
+                      fmt::format("syntax error: {}", e.description()));
+  }
+}
+
+std::filesystem::path Identity(const std::filesystem::path& p) {
+  std::error_code ec;
+  std::filesystem::path canonical = std::filesystem::weakly_canonical(p, ec);
+  return ec ? std::filesystem::absolute(p).lexically_normal() : canonical;
+}
+
+struct Loader {
+  std::vector<Document> docs;                 // in application order: includes first
+  std::vector<std::filesystem::path> inputs;  // in reading order: the file first
+  std::vector<std::filesystem::path> stack;   // identities of the files being read
+
+  /// Checks the root of `doc`, reads its includes (recursively), then appends `doc`.
+  void Add(Document doc, bool from_disk) {
+    const std::filesystem::path file(doc.name);
+    if (from_disk) inputs.push_back(file);
+    stack.push_back(Identity(file));
+    TableView root(doc, doc.root, "");
+    std::vector<std::string> includes;
+    std::vector<SourceLocation> include_where;
+    if (const toml::node* node = root.Get("include")) {
+      auto add_one = [&](const toml::node& n, const std::string& key) {
+        const auto* s = n.as_string();
+        if (s == nullptr) {
+          FailNode(doc, n, key,
+                   fmt::format("expected a file name or an array of file names (got {})",
+                               TypeName(n)));
+        }
+        includes.push_back(s->get());
+        include_where.push_back({doc.name, LineOf(n.source()), key});
+      };
+      if (const auto* array = node->as_array()) {
+        for (std::size_t i = 0; i < array->size(); ++i) {
+          add_one(*array->get(i), fmt::format("include[{}]", i));
+        }
+      } else {
+        add_one(*node, "include");
+      }
+    }
+    for (std::size_t i = 1; i < kRootKeys.size(); ++i) {
+      if (const toml::node* node = root.Get(kRootKeys[i]); node != nullptr && !node->is_table()) {
+        root.Fail(kRootKeys[i], fmt::format("expected a table (got {})", TypeName(*node)));
+      }
+    }
+    root.RejectUnknown();
+    for (std::size_t i = 0; i < includes.size(); ++i) {
+      const std::filesystem::path target = (file.parent_path() / includes[i]).lexically_normal();
+      const std::filesystem::path identity = Identity(target);
+      for (const std::filesystem::path& open : stack) {
+        if (open == identity) {
+          throw ConfigError(include_where[i],
+                            fmt::format("\"{}\" is already being read (an include cycle)",
+                                        includes[i]));
+        }
+      }
+      if (static_cast<int>(stack.size()) >= kMaxIncludeDepth) {
+        throw ConfigError(include_where[i],
+                          fmt::format("includes nested deeper than {} files", kMaxIncludeDepth));
+      }
+      const std::string name = target.string();
+      std::string text;
+      try {
+        text = ReadText(target, name);
+      } catch (const ConfigError& e) {  // point at the include that named the file
+        throw ConfigError(include_where[i], fmt::format("{}: {}", name, e.expected()));
+      }
+      Add(ParseDocument(text, name), true);
+    }
+    stack.pop_back();
+    docs.push_back(std::move(doc));
+  }
+};
+
+const toml::table* RootTable(const Document& doc, std::string_view name) {
+  const toml::node* node = doc.root.get(name);
+  return node == nullptr ? nullptr : node->as_table();
+}
+
+using Sources = std::map<std::string, SourceLocation, std::less<>>;
+
+// ---------------------------------------------------------------------------------------------
+// [plant] and [model].
+
+/// Piston and rod diameters given instead of S.
+struct Bore {
+  double piston = 0.0;  // [m]
+  double rod = 0.0;     // [m]
+  SourceLocation where;
+};
+
+/// Rated flow at a rated total pressure drop, given instead of ra.
+struct ValveRating {
+  double flow = 0.0;  // [m^3/s]
+  double drop = 0.0;  // total over both metering edges [Pa]
+  SourceLocation where;
+};
+
+struct PlantSpec {
+  PlantParams params;
+  std::optional<Bore> bore;
+  std::optional<ValveRating> rating;
+};
+
+/// Annulus area of a double-rod cylinder; the formula of kDefaultPistonArea (params.h).
+double AnnulusArea(double piston_diameter, double rod_diameter) {
+  return std::numbers::pi / 4.0 *
+         (piston_diameter * piston_diameter - rod_diameter * rod_diameter);
+}
+
+/// ra = Q_rated / (u_max sqrt(dp_rated / 2)): the rated drop is split equally over the two
+/// metering edges at full opening (DESIGN.md section 1).
+double FlowGainFromRating(double rated_flow, double rated_drop, double u_max) {
+  return rated_flow / (u_max * std::sqrt(rated_drop / 2.0));
+}
+
+void ApplyPlant(TableView& view, std::string_view core_prefix, PlantSpec& spec,
+                Sources& sources) {
+  sources[std::string(core_prefix)] = view.WhereTable();
+  bool has_S = false;
+  bool has_ra = false;
+  ForEachField(spec.params, [&](std::string_view name, double& field, std::string_view unit) {
+    if (const std::optional<double> v = Quantity(view, name, unit)) {
+      field = *v;
+      sources[Join(core_prefix, name)] = view.Where(name);
+      has_S = has_S || name == "S";
+      has_ra = has_ra || name == "ra";
+    }
+  });
+  const std::optional<double> piston = Quantity(view, "piston_diameter", "m");
+  const std::optional<double> rod = Quantity(view, "rod_diameter", "m");
+  if (piston || rod) {
+    if (has_S) view.Fail("S", "give either S or piston_diameter and rod_diameter, not both");
+    if (!piston) view.Fail("rod_diameter", "needs piston_diameter too");
+    if (!rod) view.Fail("piston_diameter", "needs rod_diameter too");
+    if (!(*piston > 0.0)) {
+      view.Fail("piston_diameter", fmt::format("must be > 0 m (got {})", *piston));
+    }
+    if (!(*rod >= 0.0 && *rod < *piston)) {
+      view.Fail("rod_diameter",
+                fmt::format("must be >= 0 m and < piston_diameter (got {})", *rod));
+    }
+    spec.bore = Bore{*piston, *rod, view.Where("piston_diameter")};
+  } else if (has_S) {
+    spec.bore.reset();
+  }
+  const std::optional<double> flow = Quantity(view, "rated_flow", "m^3/s");
+  const std::optional<double> drop = Quantity(view, "rated_drop", "Pa");
+  if (flow || drop) {
+    if (has_ra) view.Fail("ra", "give either ra or rated_flow and rated_drop, not both");
+    if (!flow) view.Fail("rated_drop", "needs rated_flow too");
+    if (!drop) view.Fail("rated_flow", "needs rated_drop too");
+    if (!(*flow > 0.0)) view.Fail("rated_flow", fmt::format("must be > 0 m^3/s (got {})", *flow));
+    if (!(*drop > 0.0)) view.Fail("rated_drop", fmt::format("must be > 0 Pa (got {})", *drop));
+    spec.rating = ValveRating{*flow, *drop, view.Where("rated_flow")};
+  } else if (has_ra) {
+    spec.rating.reset();
+  }
+  view.RejectUnknown();
+}
+
+PlantParams Resolve(const PlantSpec& spec, std::string_view core_prefix, Sources& sources) {
+  PlantParams p = spec.params;
+  if (spec.bore) {
+    p.S = AnnulusArea(spec.bore->piston, spec.bore->rod);
+    sources[Join(core_prefix, "S")] = spec.bore->where;
+  }
+  // With u_max <= 0 ra is left alone, so that core's check names u_max, not ra.
+  if (spec.rating && p.u_max > 0.0) {
+    p.ra = FlowGainFromRating(spec.rating->flow, spec.rating->drop, p.u_max);
+    sources[Join(core_prefix, "ra")] = spec.rating->where;
+  }
+  return p;
+}
+
+// ---------------------------------------------------------------------------------------------
+// [controller].
+
+constexpr std::array<std::string_view, 6> kControllerPaths{
+    "controller.Ts",          "controller.velocity_prediction", "controller.position.c1",
+    "controller.position.c2", "controller.position.c3",         "controller.force.K_f"};
+
+void ApplyController(TableView& view, ControllerOptions& c, Sources& sources) {
+  sources["controller"] = view.WhereTable();
+  if (const std::optional<ControllerPreset> preset = Pick(view, "preset", kPresets)) {
+    c = *preset == ControllerPreset::kPaper ? PaperControllerOptions() : ControllerOptions{};
+    for (std::string_view path : kControllerPaths) sources[std::string(path)] = view.Where("preset");
+  }
+  auto quantity = [&](std::string_view name, std::string_view si, double& field,
+                      std::string_view path) {
+    if (const std::optional<double> v = Quantity(view, name, si)) {
+      field = *v;
+      sources[std::string(path)] = view.Where(name);
+    }
+  };
+  quantity("Ts", "s", c.Ts, "controller.Ts");
+  if (const std::optional<bool> v = Bool(view, "velocity_prediction")) {
+    c.velocity_prediction = *v;
+    sources["controller.velocity_prediction"] = view.Where("velocity_prediction");
+  }
+  quantity("c1", "1/s", c.position.c1, "controller.position.c1");
+  quantity("c2", "1/s", c.position.c2, "controller.position.c2");
+  quantity("c3", "1/s", c.position.c3, "controller.position.c3");
+  quantity("K_f", "1/s", c.force.K_f, "controller.force.K_f");
+  view.RejectUnknown();
+}
+
+// ---------------------------------------------------------------------------------------------
+// [program] and [[program.segment]].
+
+double Required(TableView& view, std::string_view name, std::string_view si,
+                std::string_view needs) {
+  std::optional<double> v = si.empty() ? Number(view, name) : Quantity(view, name, si);
+  if (!v) view.FailMissing(name, fmt::format("missing (needs {})", needs));
+  return *v;
+}
+
+Segment ReadSegment(TableView& view) {
+  const std::optional<SegmentType> type = Pick(view, "type", kSegmentTypes);
+  if (!type) {
+    view.FailMissing("type", fmt::format("missing (expected {})", DescribeChoices(kSegmentTypes)));
+  }
+  Segment segment;
+  switch (*type) {
+    case SegmentType::kHold: {
+      HoldSegment s;
+      s.duration = Required(view, "duration", "s", "a hold: duration [s]");
+      segment = s;
+      break;
+    }
+    case SegmentType::kMove: {
+      MoveSegment s;
+      s.target = Required(view, "target", "m", "a move: target [m] and duration [s]");
+      s.duration = Required(view, "duration", "s", "a move: target [m] and duration [s]");
+      segment = s;
+      break;
+    }
+    case SegmentType::kForceSine: {
+      constexpr std::string_view kNeeds =
+          "a force_sine: amplitude [N], frequency [Hz] and periods; ramp_periods is optional";
+      ForceSineSegment s;
+      s.amplitude = Required(view, "amplitude", "N", kNeeds);
+      s.frequency = Required(view, "frequency", "Hz", kNeeds);
+      s.periods = Required(view, "periods", "", kNeeds);
+      if (const std::optional<double> r = Number(view, "ramp_periods")) s.ramp_periods = *r;
+      segment = s;
+      break;
+    }
+  }
+  view.RejectUnknown();
+  return segment;
+}
+
+/// The fields of a segment, named as in the file and in core's Validate(Program).
+std::vector<std::string_view> SegmentFields(const Segment& segment) {
+  if (std::holds_alternative<HoldSegment>(segment)) return {"type", "duration"};
+  if (std::holds_alternative<MoveSegment>(segment)) return {"type", "target", "duration"};
+  return {"type", "amplitude", "frequency", "periods", "ramp_periods"};
+}
+
+void ApplyProgram(TableView& view, Program& program, Sources& sources) {
+  sources["program"] = view.WhereTable();
+  if (const std::optional<double> y = Quantity(view, "y_start", "m")) {
+    program.y_start = *y;
+    sources["program.y_start"] = view.Where("y_start");
+  }
+  if (const toml::node* node = view.Get("segment")) {
+    const auto* array = node->as_array();
+    bool all_tables = array != nullptr;
+    if (array != nullptr) {
+      for (const toml::node& element : *array) all_tables = all_tables && element.is_table();
+    }
+    if (!all_tables) {
+      view.Fail("segment", fmt::format("expected [[program.segment]] tables (got {})",
+                                       TypeName(*node)));
+    }
+    program.segments.clear();
+    std::erase_if(sources, [](const auto& entry) {
+      return entry.first.starts_with("program.segments[");
+    });
+    for (std::size_t i = 0; i < array->size(); ++i) {
+      TableView segment_view(view.doc(), *array->get(i)->as_table(),
+                             fmt::format("program.segment[{}]", i));
+      const std::string core = fmt::format("program.segments[{}]", i);
+      sources[core] = segment_view.WhereTable();
+      program.segments.push_back(ReadSegment(segment_view));
+      for (std::string_view field : SegmentFields(program.segments.back())) {
+        if (segment_view.Has(field)) sources[Join(core, field)] = segment_view.Where(field);
+      }
+    }
+  }
+  view.RejectUnknown();
+}
+
+// ---------------------------------------------------------------------------------------------
+// [switching].
+
+void ApplySwitching(TableView& view, SwitchingOptions& o, Sources& sources) {
+  sources["switching"] = view.WhereTable();
+  auto record = [&](std::string_view name) {
+    sources[Join("switching", name)] = view.Where(name);
+  };
+  auto quantity = [&](std::string_view name, std::string_view si, double& field) {
+    if (const std::optional<double> v = Quantity(view, name, si)) {
+      field = *v;
+      record(name);
+    }
+  };
+  if (const auto v = Pick(view, "policy", kPolicies)) {
+    o.policy = *v;
+    record("policy");
+  }
+  if (const auto v = Pick(view, "residual_model", kResidualModels)) {
+    o.residual_model = *v;
+    record("residual_model");
+  }
+  quantity("F_tol", "N", o.F_tol);
+  quantity("eps_F", "N", o.eps_F);
+  quantity("fixed_width", "s", o.fixed_width);
+  if (const toml::node* node = view.Get("supplied_widths")) {
+    const auto* array = node->as_array();
+    if (array == nullptr) {
+      view.Fail("supplied_widths",
+                fmt::format("expected an array of widths [s] (got {})", TypeName(*node)));
+    }
+    o.supplied_widths.clear();
+    for (std::size_t i = 0; i < array->size(); ++i) {
+      o.supplied_widths.push_back(QuantityOf(view.doc(), *array->get(i),
+                                             fmt::format("switching.supplied_widths[{}]", i),
+                                             "s"));
+    }
+    record("supplied_widths");
+  }
+  quantity("max_dead_zone", "s", o.max_dead_zone);
+  if (const auto v = Pick(view, "entry", kEntries)) {
+    o.entry = *v;
+    record("entry");
+  }
+  quantity("entry_threshold", "N", o.entry_threshold);
+  quantity("metrics_window", "s", o.metrics_window);
+  if (const toml::table* t = SubTable(view, "hysteresis")) {
+    TableView h(view.doc(), *t, "switching.hysteresis");
+    sources["switching.hysteresis"] = h.WhereTable();
+    if (const auto v = Pick(h, "signal", kSignals)) {
+      o.hysteresis.signal = *v;
+      sources["switching.hysteresis.signal"] = h.Where("signal");
+    }
+    const std::string_view si = o.hysteresis.signal == HysteresisSignal::kPosition ? "m" : "N";
+    if (const auto v = Quantity(h, "release", si)) {
+      o.hysteresis.release = *v;
+      sources["switching.hysteresis.release"] = h.Where("release");
+    }
+    if (const auto v = Quantity(h, "arm", si)) {
+      o.hysteresis.arm = *v;
+      sources["switching.hysteresis.arm"] = h.Where("arm");
+    }
+    h.RejectUnknown();
+  }
+  view.RejectUnknown();
+}
+
+// ---------------------------------------------------------------------------------------------
+// [simulation].
+
+void ApplySimulation(TableView& view, SimulationOptions& o, Sources& sources) {
+  sources["simulation"] = view.WhereTable();
+  auto record = [&](std::string_view name) {
+    sources[Join("simulation", name)] = view.Where(name);
+  };
+  if (const auto v = Quantity(view, "plant_step", "s")) {
+    o.plant_step = *v;
+    record("plant_step");
+  }
+  if (const auto v = Integer(view, "decimation")) {
+    if (*v < std::numeric_limits<int>::min() || *v > std::numeric_limits<int>::max()) {
+      view.Fail("decimation", fmt::format("out of the range of an int (got {})", *v));
+    }
+    o.decimation = static_cast<int>(*v);
+    record("decimation");
+  }
+  if (const auto v = Quantity(view, "t_end", "s")) {
+    o.t_end = *v;
+    record("t_end");
+  }
+  if (const toml::node* node = view.Get("x0")) {
+    constexpr std::array<std::string_view, 4> kUnits{"m", "m/s", "Pa", "Pa"};
+    const auto* array = node->as_array();
+    if (array == nullptr || array->size() != kUnits.size()) {
+      view.Fail("x0", "expected [y, v, p1, p2] ([m], [m/s], [Pa], [Pa])");
+    }
+    State x0;
+    for (std::size_t i = 0; i < kUnits.size(); ++i) {
+      x0[static_cast<Eigen::Index>(i)] =
+          QuantityOf(view.doc(), *array->get(i), fmt::format("simulation.x0[{}]", i), kUnits[i]);
+    }
+    o.x0 = x0;
+    record("x0");
+  }
+  if (const toml::table* t = SubTable(view, "noise")) {
+    TableView n(view.doc(), *t, "simulation.noise");
+    sources["simulation.noise"] = n.WhereTable();
+    auto record_noise = [&](std::string_view name) {
+      sources[Join("simulation.noise", name)] = n.Where(name);
+    };
+    if (const auto v = Quantity(n, "sigma_y", "m")) {
+      o.noise.sigma_y = *v;
+      record_noise("sigma_y");
+    }
+    if (const auto v = Quantity(n, "sigma_p", "Pa")) {
+      o.noise.sigma_p = *v;
+      record_noise("sigma_p");
+    }
+    if (const auto v = Bool(n, "feed_back")) {
+      o.noise.feed_back = *v;
+      record_noise("feed_back");
+    }
+    if (const auto v = Integer(n, "seed")) {
+      if (*v < 0) n.Fail("seed", fmt::format("must be an integer >= 0 (got {})", *v));
+      o.noise.seed = static_cast<std::uint64_t>(*v);
+      record_noise("seed");
+    }
+    n.RejectUnknown();
+  }
+  view.RejectUnknown();
+}
+
+// ---------------------------------------------------------------------------------------------
+
+ScenarioFile Build(Loader loader, std::string name) {
+  ScenarioFile out;
+  out.name = std::move(name);
+  out.inputs = std::move(loader.inputs);
+  Scenario& s = out.scenario;
+  Sources& sources = out.sources;
+
+  PlantSpec plant{s.plant, std::nullopt, std::nullopt};
+  for (const Document& doc : loader.docs) {
+    if (const toml::table* t = RootTable(doc, "plant")) {
+      TableView view(doc, *t, "plant");
+      ApplyPlant(view, "plant", plant, sources);
+    }
+  }
+  s.plant = Resolve(plant, "plant", sources);
+
+  bool has_model = false;
+  PlantSpec model = plant;
+  for (const Document& doc : loader.docs) {
+    if (const toml::table* t = RootTable(doc, "model")) {
+      has_model = true;
+      TableView view(doc, *t, "model");
+      ApplyPlant(view, "model", model, sources);
+    }
+  }
+  if (has_model) s.model = Resolve(model, "model", sources);
+
+  for (const Document& doc : loader.docs) {
+    if (const toml::table* t = RootTable(doc, "controller")) {
+      TableView view(doc, *t, "controller");
+      ApplyController(view, s.controller, sources);
+    }
+    if (const toml::table* t = RootTable(doc, "program")) {
+      TableView view(doc, *t, "program");
+      ApplyProgram(view, s.program, sources);
+    }
+    if (const toml::table* t = RootTable(doc, "switching")) {
+      TableView view(doc, *t, "switching");
+      ApplySwitching(view, s.switching, sources);
+    }
+    if (const toml::table* t = RootTable(doc, "simulation")) {
+      TableView view(doc, *t, "simulation");
+      ApplySimulation(view, s.simulation, sources);
+    }
+  }
+  return out;
+}
+
+/// Removes the last ".name" or "[i]" of a path; false when nothing is left.
+bool StripLast(std::string& path) {
+  const std::size_t cut = path.find_last_of(".[");
+  if (cut == std::string::npos || cut == 0) return false;
+  path.resize(cut);
+  return true;
+}
+
+}  // namespace
+
+ScenarioFile ReadScenarioFile(const std::filesystem::path& file) {
+  const std::string name = file.string();
+  Loader loader;
+  loader.Add(ParseDocument(ReadText(file, name), name), true);
+  return Build(std::move(loader), name);
+}
+
+ScenarioFile ReadScenarioString(std::string_view toml, const std::filesystem::path& file_name) {
+  const std::string name = file_name.string();
+  Loader loader;
+  loader.Add(ParseDocument(toml, name), false);
+  return Build(std::move(loader), name);
+}
+
+void ValidatePlantAndController(const Scenario& scenario) {
+  Validate(scenario.plant, "plant");
+  if (scenario.model) Validate(*scenario.model, "model");
+  Validate(scenario.controller, "controller");
+}
+
+std::string FileKeyOf(std::string_view core_path) {
+  std::string key(core_path);
+  for (std::string_view group : {"controller.position.", "controller.force."}) {
+    if (key.starts_with(group)) key = "controller." + key.substr(group.size());
+  }
+  constexpr std::string_view kSegments = "program.segments";
+  if (key.starts_with(kSegments)) key = "program.segment" + key.substr(kSegments.size());
+  return key;
+}
+
+void CheckScenario(const ScenarioFile& file, const ScenarioValidator& validate) {
+  try {
+    validate(file.scenario);
+  } catch (const std::invalid_argument& e) {
+    const std::string_view message = e.what();
+    const std::size_t colon = message.find(": ");
+    if (colon == std::string_view::npos) throw ConfigError({file.name, 0, ""}, std::string(message));
+    const std::string path(message.substr(0, colon));
+    const std::string what(message.substr(colon + 2));
+    std::string probe = path;
+    do {
+      if (const auto it = file.sources.find(probe); it != file.sources.end()) {
+        SourceLocation where = it->second;
+        if (probe != path) where.key = FileKeyOf(path);  // the table that holds a default
+        throw ConfigError(std::move(where), what);
+      }
+    } while (StripLast(probe));
+    throw ConfigError({file.name, 0, FileKeyOf(path)}, what);
+  }
+}
+
+Scenario LoadScenario(const std::filesystem::path& file) {
+  ScenarioFile parsed = ReadScenarioFile(file);
+  CheckScenario(parsed, ValidatePlantAndController);
+  return std::move(parsed.scenario);
+}
+
+Scenario LoadScenarioFromString(std::string_view toml, const std::filesystem::path& file_name) {
+  ScenarioFile parsed = ReadScenarioString(toml, file_name);
+  CheckScenario(parsed, ValidatePlantAndController);
+  return std::move(parsed.scenario);
+}
+
+}  // namespace bumpless::app
