@@ -1,0 +1,128 @@
+#include "bumpless/app/atomic_file.h"
+
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
+#include <string>
+#include <system_error>
+
+#include <fmt/core.h>
+
+namespace bumpless::app {
+namespace {
+
+[[noreturn]] void FailIo(const std::filesystem::path& path, std::string_view what, int error) {
+  throw OutputError(OutputError::Kind::kIo,
+                    fmt::format("{}: {}: {}", path.string(), what, std::strerror(error)));
+}
+
+/// Closes a descriptor and removes a temporary file unless released.
+class TempFile {
+ public:
+  TempFile(std::filesystem::path path, int fd) : path_(std::move(path)), fd_(fd) {}
+  TempFile(const TempFile&) = delete;
+  TempFile& operator=(const TempFile&) = delete;
+  ~TempFile() {
+    if (fd_ >= 0) ::close(fd_);
+    if (!released_) ::unlink(path_.c_str());
+  }
+  int fd() const { return fd_; }
+  const std::filesystem::path& path() const { return path_; }
+  /// Closes the descriptor; returns errno or 0.
+  int Close() {
+    const int rc = ::close(fd_);
+    fd_ = -1;
+    return rc == 0 ? 0 : errno;
+  }
+  void Release() { released_ = true; }
+
+ private:
+  std::filesystem::path path_;
+  int fd_ = -1;
+  bool released_ = false;
+};
+
+std::atomic<unsigned> temp_counter{0};
+
+TempFile CreateTemp(const std::filesystem::path& target, mode_t mode) {
+  const std::filesystem::path dir = target.parent_path();
+  for (int attempt = 0; attempt < 100; ++attempt) {
+    const std::filesystem::path temp =
+        dir / fmt::format(".{}.{}.{}.tmp", target.filename().string(), ::getpid(),
+                          temp_counter.fetch_add(1));
+    const int fd = ::open(temp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, mode);
+    if (fd >= 0) return TempFile(temp, fd);
+    if (errno != EEXIST) FailIo(target, "cannot create a temporary file", errno);
+  }
+  FailIo(target, "cannot create a temporary file", EEXIST);
+}
+
+}  // namespace
+
+void CheckOutputPath(const std::filesystem::path& output,
+                     std::span<const std::filesystem::path> inputs) {
+  std::error_code ec;
+  for (const std::filesystem::path& input : inputs) {
+    if (std::filesystem::equivalent(output, input, ec) && !ec) {
+      throw OutputError(OutputError::Kind::kOverwritesInput,
+                        fmt::format("{}: refusing to overwrite the input file {}",
+                                    output.string(), input.string()));
+    }
+  }
+  if (std::filesystem::is_directory(output, ec)) {
+    throw OutputError(OutputError::Kind::kIo,
+                      fmt::format("{}: cannot write: Is a directory", output.string()));
+  }
+  const std::filesystem::path dir =
+      output.parent_path().empty() ? std::filesystem::path(".") : output.parent_path();
+  if (!std::filesystem::is_directory(dir, ec)) {
+    throw OutputError(OutputError::Kind::kIo,
+                      fmt::format("{}: cannot write: directory {} does not exist",
+                                  output.string(), dir.string()));
+  }
+}
+
+void WriteFileAtomically(const std::filesystem::path& path, std::string_view content,
+                         std::span<const std::filesystem::path> inputs) {
+  CheckOutputPath(path, inputs);
+  const std::filesystem::path target =
+      path.parent_path().empty() ? std::filesystem::path(".") / path : path;
+
+  mode_t mode = 0666;  // the kernel applies the umask to a new file
+  struct stat existing {};
+  const bool replacing = ::stat(target.c_str(), &existing) == 0;
+  if (replacing) mode = existing.st_mode & 07777;
+
+  TempFile temp = CreateTemp(target, mode);
+  if (replacing && ::fchmod(temp.fd(), mode) != 0) FailIo(path, "cannot set the mode", errno);
+  const char* data = content.data();
+  std::size_t left = content.size();
+  while (left > 0) {
+    const ssize_t n = ::write(temp.fd(), data, left);
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      FailIo(path, "cannot write", errno);
+    }
+    data += n;
+    left -= static_cast<std::size_t>(n);
+  }
+  if (::fsync(temp.fd()) != 0) FailIo(path, "cannot sync", errno);
+  if (const int error = temp.Close(); error != 0) FailIo(path, "cannot close", error);
+  if (std::rename(temp.path().c_str(), target.c_str()) != 0) {
+    FailIo(path, "cannot rename the temporary file over it", errno);
+  }
+  temp.Release();
+  // Make the rename itself durable.
+  const int dir_fd = ::open(target.parent_path().c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+  if (dir_fd >= 0) {
+    ::fsync(dir_fd);
+    ::close(dir_fd);
+  }
+}
+
+}  // namespace bumpless::app

@@ -1,0 +1,161 @@
+#include "bumpless/app/csv.h"
+
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <limits>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include "bumpless/app/atomic_file.h"
+#include "test_files.h"
+
+namespace bumpless::app {
+namespace {
+
+using ::testing::HasSubstr;
+using testing::ReadText;
+using testing::TempDir;
+using testing::WriteText;
+
+std::vector<std::string> SplitLines(const std::string& text) {
+  std::vector<std::string> lines;
+  std::istringstream in(text);
+  for (std::string line; std::getline(in, line);) lines.push_back(line);
+  return lines;
+}
+
+TEST(CsvTest, HeaderIsTheColumnHeadersExactly) {
+  const std::vector<std::string> headers{"t [s]", "y [m]", "F [N]"};
+  const std::vector<std::vector<double>> columns{{0.0, 0.001}, {0.0, 1e-5}, {58.0, 57.5}};
+  EXPECT_EQ(FormatCsv(headers, columns), "t [s],y [m],F [N]\n0,0,58\n0.001,1e-05,57.5\n");
+}
+
+TEST(CsvTest, NumbersRoundTrip) {
+  const std::vector<double> values{1.0 / 3.0,
+                                   0.1,
+                                   -2.5e10,
+                                   1e-300,
+                                   std::numeric_limits<double>::denorm_min(),
+                                   std::numeric_limits<double>::max(),
+                                   3.385309064224043e-08,
+                                   std::nextafter(1.0, 2.0)};
+  const std::vector<std::string> headers{"x [-]"};
+  const std::vector<std::vector<double>> columns{values};
+  const std::vector<std::string> lines = SplitLines(FormatCsv(headers, columns));
+  ASSERT_EQ(lines.size(), values.size() + 1);
+  for (std::size_t i = 0; i < values.size(); ++i) {
+    EXPECT_EQ(std::strtod(lines[i + 1].c_str(), nullptr), values[i]) << lines[i + 1];
+  }
+}
+
+TEST(CsvTest, QuotesOnlyHeadersThatNeedIt) {
+  const std::vector<std::string> headers{"a,b [-]", "say \"x\" [-]"};
+  const std::vector<std::vector<double>> columns{{1.0}, {2.0}};
+  EXPECT_EQ(FormatCsv(headers, columns), "\"a,b [-]\",\"say \"\"x\"\" [-]\"\n1,2\n");
+}
+
+TEST(CsvTest, RejectsRaggedColumns) {
+  const std::vector<std::string> headers{"t [s]", "y [m]"};
+  const std::vector<std::vector<double>> columns{{0.0, 1.0}, {0.0}};
+  EXPECT_THROW(FormatCsv(headers, columns), std::invalid_argument);
+  const std::vector<std::vector<double>> one{{0.0}};
+  EXPECT_THROW(FormatCsv(headers, one), std::invalid_argument);
+}
+
+TEST(AtomicFileTest, WritesAndReplacesWithoutLeavingTemporaries) {
+  TempDir dir;
+  const std::filesystem::path out = dir / "run.csv";
+  WriteFileAtomically(out, "first\n");
+  EXPECT_EQ(ReadText(out), "first\n");
+  std::filesystem::permissions(out, std::filesystem::perms::owner_read |
+                                        std::filesystem::perms::owner_write |
+                                        std::filesystem::perms::group_read);
+  WriteFileAtomically(out, "second\n");
+  EXPECT_EQ(ReadText(out), "second\n");
+  EXPECT_EQ(std::filesystem::status(out).permissions() & std::filesystem::perms::all,
+            std::filesystem::perms::owner_read | std::filesystem::perms::owner_write |
+                std::filesystem::perms::group_read)
+      << "a replaced file keeps its mode";
+  int entries = 0;
+  for ([[maybe_unused]] const auto& entry : std::filesystem::directory_iterator(dir.path())) {
+    ++entries;
+  }
+  EXPECT_EQ(entries, 1);
+}
+
+TEST(AtomicFileTest, RelativePathInTheCurrentDirectory) {
+  TempDir dir;
+  const std::filesystem::path cwd = std::filesystem::current_path();
+  std::filesystem::current_path(dir.path());
+  WriteFileAtomically("plain.csv", "x\n");
+  std::filesystem::current_path(cwd);
+  EXPECT_EQ(ReadText(dir / "plain.csv"), "x\n");
+}
+
+TEST(AtomicFileTest, RefusesToOverwriteTheConfigFileGivenAsInput) {
+  TempDir dir;
+  const std::filesystem::path config = dir / "scenario.toml";
+  WriteText(config, "[plant]\nM = 5.9\n");
+  const std::vector<std::filesystem::path> inputs{dir / "other.toml", config};
+  // The same file under another spelling and through a symbolic link.
+  std::filesystem::create_symlink(config, dir / "link.csv");
+  for (const std::filesystem::path& target :
+       {config, dir.path() / "." / "scenario.toml", dir / "link.csv"}) {
+    try {
+      WriteTimeSeriesCsv(TimeSeries{}, target, inputs);
+      ADD_FAILURE() << "wrote over " << target;
+    } catch (const OutputError& e) {
+      EXPECT_EQ(e.kind(), OutputError::Kind::kOverwritesInput);
+      EXPECT_EQ(std::string(e.what()), target.string() +
+                                           ": refusing to overwrite the input file " +
+                                           config.string());
+    }
+  }
+  EXPECT_EQ(ReadText(config), "[plant]\nM = 5.9\n");
+  // A different file in the same directory is fine.
+  WriteTimeSeriesCsv(TimeSeries{}, dir / "run.csv", inputs);
+  EXPECT_EQ(ReadText(dir / "run.csv"), "\n");
+}
+
+TEST(AtomicFileTest, ErrorsNameThePath) {
+  TempDir dir;
+  const std::filesystem::path nowhere = dir / "no-such-dir" / "run.csv";
+  try {
+    WriteFileAtomically(nowhere, "x");
+    FAIL() << "no error";
+  } catch (const OutputError& e) {
+    EXPECT_EQ(e.kind(), OutputError::Kind::kIo);
+    EXPECT_EQ(std::string(e.what()), nowhere.string() + ": cannot write: directory " +
+                                         (dir / "no-such-dir").string() + " does not exist");
+  }
+  try {
+    WriteFileAtomically(dir.path(), "x");
+    FAIL() << "no error";
+  } catch (const OutputError& e) {
+    EXPECT_EQ(std::string(e.what()), dir.path().string() + ": cannot write: Is a directory");
+  }
+  if (::geteuid() != 0) {  // root ignores permissions
+    const std::filesystem::path locked = dir / "locked";
+    std::filesystem::create_directory(locked);
+    std::filesystem::permissions(locked, std::filesystem::perms::owner_read |
+                                             std::filesystem::perms::owner_exec);
+    try {
+      WriteFileAtomically(locked / "run.csv", "x");
+      ADD_FAILURE() << "no error";
+    } catch (const OutputError& e) {
+      EXPECT_THAT(e.what(), HasSubstr((locked / "run.csv").string() +
+                                      ": cannot create a temporary file: Permission denied"));
+    }
+    std::filesystem::permissions(locked, std::filesystem::perms::owner_all);
+  }
+}
+
+}  // namespace
+}  // namespace bumpless::app
