@@ -1,9 +1,10 @@
-#include <CLI/CLI.hpp>
-#include <fmt/core.h>
+// The `bumpless` program: everything is in bumpless::app (cli.h).
+#include <iostream>
+
+#include "bumpless/app/cli.h"
+#include "bumpless/app/core_api.h"
 
 int main(int argc, char** argv) {
-  CLI::App app{"bumpless: hybrid position/force control of electrohydraulic servo-actuators"};
-  app.set_version_flag("--version", BUMPLESS_VERSION);
-  CLI11_PARSE(app, argc, argv);
-  return 0;
+  return bumpless::app::RunCli(argc, argv, bumpless::app::LinkedCoreApi(), std::cout,
+                               std::cerr);
 }

@@ -1,0 +1,35 @@
+// `bumpless simulate`: load a scenario, run it, write the time series (CSV) and optionally the
+// events and metrics (JSON), print a summary.
+#pragma once
+
+#include <filesystem>
+#include <optional>
+#include <ostream>
+
+#include "bumpless/app/core_api.h"
+
+namespace bumpless::app {
+
+/// Exit statuses of the program.
+inline constexpr int kExitOk = 0;          // success
+inline constexpr int kExitFailure = 1;     // the run failed (status not completed, I/O error,
+                                           // simulator not in this build)
+inline constexpr int kExitBadInput = 2;    // config error, bad flag, output over an input
+
+/// Default CSV output, relative to the current directory.
+inline constexpr const char* kDefaultCsvPath = "bumpless-run.csv";
+
+struct SimulateArgs {
+  std::optional<std::filesystem::path> file;  // absent: core's DefaultScenario()
+  std::filesystem::path out = kDefaultCsvPath;
+  std::optional<std::filesystem::path> json;
+  std::optional<double> plant_step;  // overrides simulation.plant_step [s]
+  std::optional<int> decimation;     // overrides simulation.decimation
+};
+
+/// Runs the command. Prints the summary on `out` and "bumpless: <message>" lines on `err`;
+/// returns one of the exit statuses above. Never throws.
+int RunSimulate(const SimulateArgs& args, const CoreApi& api, std::ostream& out,
+                std::ostream& err);
+
+}  // namespace bumpless::app

@@ -1,0 +1,155 @@
+#include "bumpless/app/run_summary.h"
+
+#include <cmath>
+#include <iterator>
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+namespace bumpless::app {
+namespace {
+
+std::string_view StatusName(const EnumNames& names, SimulationStatus s) {
+  return names.status != nullptr ? names.status(s) : std::string_view("?");
+}
+
+std::string_view ModeName(const EnumNames& names, Mode m) {
+  return names.mode != nullptr ? names.mode(m) : std::string_view("?");
+}
+
+/// Time span of the series: its first column when that is "t [s]".
+bool TimeSpan(const TimeSeries& series, double& t0, double& t1) {
+  if (series.columns() == 0 || series.rows() == 0) return false;
+  if (!series.headers().front().starts_with("t [")) return false;
+  t0 = series.column(0).front();
+  t1 = series.column(0).back();
+  return true;
+}
+
+template <typename... Args>
+void Line(fmt::memory_buffer& out, fmt::format_string<Args...> format, Args&&... args) {
+  fmt::format_to(std::back_inserter(out), format, std::forward<Args>(args)...);
+  out.push_back('\n');
+}
+
+nlohmann::ordered_json Number(double x) {
+  if (!std::isfinite(x)) return nullptr;
+  return x;
+}
+
+}  // namespace
+
+std::string FormatSummary(const SimulationResult& result, const RunInfo& info,
+                          const EnumNames& names) {
+  fmt::memory_buffer out;
+  Line(out, "status     {}: {}", StatusName(names, result.status), result.message);
+  if (!result.ok()) Line(out, "t_event    {:.6g} s", result.t_event);
+  Line(out, "scenario   {}", info.scenario);
+  double t0 = 0.0;
+  double t1 = 0.0;
+  if (TimeSpan(result.series, t0, t1)) {
+    Line(out, "simulated  {:.6g} s to {:.6g} s, {} samples of {} columns", t0, t1,
+         result.series.rows(), result.series.columns());
+  } else {
+    Line(out, "simulated  {} samples of {} columns", result.series.rows(), result.series.columns());
+  }
+  Line(out, "seed       {}", result.seed);
+  Line(out, "csv        {}", info.csv);
+  if (!info.json.empty()) Line(out, "json       {}", info.json);
+
+  Line(out, "");
+  Line(out, "switch events ({})", result.switches.size());
+  if (!result.switches.empty()) {
+    Line(out, "{:>3} {:>5} {:>9} {:>8} {:>8} {:>12} {:>12} {:>10} {:>12} {:>11}  {}", "#", "phase",
+         "t [s]", "from", "to", "dead [s]", "|dF| [N]", "|v| [m/s]", "|da| [m/s2]",
+         "y err [m]", "reason");
+    for (const SwitchEvent& e : result.switches) {
+      Line(out, "{:>3} {:>5} {:>9.4f} {:>8} {:>8} {:>12.6g} {:>12.6g} {:>10.4g} {:>12.6g} {:>11.4g}  {}",
+           e.index, e.phase, e.t, ModeName(names, e.from), ModeName(names, e.to), e.dead_zone,
+           e.peak_force_deviation, e.peak_velocity, e.acceleration_jump, e.position_error,
+           e.reason);
+    }
+  }
+  Line(out, "");
+  Line(out, "phases ({}): tracking error y - y_d [m] under position, F - F_d [N] under force",
+       result.phases.size());
+  if (!result.phases.empty()) {
+    Line(out, "{:>3} {:>8} {:>11} {:>11} {:>12} {:>12}", "#", "mode", "begin [s]", "end [s]", "rms",
+         "max");
+    for (const PhaseMetrics& p : result.phases) {
+      Line(out, "{:>3} {:>8} {:>11.4f} {:>11.4f} {:>12.4g} {:>12.4g}", p.index, ModeName(names, p.mode),
+           p.t_begin, p.t_end, p.rms_error, p.max_error);
+    }
+  }
+  Line(out, "");
+  Line(out, "dead zones ({})", result.dead_zones.size());
+  if (!result.dead_zones.empty()) {
+    Line(out, "{:>5} {:>10} {:>11} {:>11} {:>10} {:>8}  {}", "phase", "t_ZM [s]", "y0 [m]",
+         "v0 [m/s]", "width [s]", "feasible", "detail");
+    for (const DeadZoneRecord& d : result.dead_zones) {
+      Line(out, "{:>5} {:>10.4f} {:>11.4g} {:>11.4g} {:>10.6g} {:>8}  {}", d.phase, d.t_zm, d.y0, d.v0,
+           d.width, d.feasible ? "yes" : "no", d.detail);
+    }
+  }
+  return fmt::to_string(out);
+}
+
+std::string FormatResultJson(const SimulationResult& result, const RunInfo& info,
+                             const EnumNames& names) {
+  nlohmann::ordered_json doc;
+  doc["status"] = StatusName(names, result.status);
+  doc["message"] = result.message;
+  doc["t_event"] = Number(result.t_event);
+  doc["seed"] = result.seed;
+  doc["scenario"] = info.scenario;
+  doc["csv"] = info.csv;
+  doc["samples"] = result.series.rows();
+  double t0 = 0.0;
+  double t1 = 0.0;
+  doc["t_end"] = TimeSpan(result.series, t0, t1) ? Number(t1) : nlohmann::ordered_json(nullptr);
+  nlohmann::ordered_json switches = nlohmann::ordered_json::array();
+  for (const SwitchEvent& e : result.switches) {
+    nlohmann::ordered_json j;
+    j["index"] = e.index;
+    j["phase"] = e.phase;
+    j["t"] = Number(e.t);
+    j["from"] = ModeName(names, e.from);
+    j["to"] = ModeName(names, e.to);
+    j["reason"] = e.reason;
+    j["dead_zone"] = Number(e.dead_zone);
+    j["peak_force_deviation"] = Number(e.peak_force_deviation);
+    j["peak_velocity"] = Number(e.peak_velocity);
+    j["acceleration_jump"] = Number(e.acceleration_jump);
+    j["position_error"] = Number(e.position_error);
+    switches.push_back(std::move(j));
+  }
+  doc["switches"] = std::move(switches);
+  nlohmann::ordered_json phases = nlohmann::ordered_json::array();
+  for (const PhaseMetrics& p : result.phases) {
+    nlohmann::ordered_json j;
+    j["index"] = p.index;
+    j["mode"] = ModeName(names, p.mode);
+    j["t_begin"] = Number(p.t_begin);
+    j["t_end"] = Number(p.t_end);
+    j["rms_error"] = Number(p.rms_error);
+    j["max_error"] = Number(p.max_error);
+    phases.push_back(std::move(j));
+  }
+  doc["phases"] = std::move(phases);
+  nlohmann::ordered_json dead_zones = nlohmann::ordered_json::array();
+  for (const DeadZoneRecord& d : result.dead_zones) {
+    nlohmann::ordered_json j;
+    j["phase"] = d.phase;
+    j["t_zm"] = Number(d.t_zm);
+    j["y0"] = Number(d.y0);
+    j["v0"] = Number(d.v0);
+    j["width"] = Number(d.width);
+    j["feasible"] = d.feasible;
+    j["detail"] = d.detail;
+    dead_zones.push_back(std::move(j));
+  }
+  doc["dead_zones"] = std::move(dead_zones);
+  return doc.dump(2, ' ', false, nlohmann::ordered_json::error_handler_t::replace) + "\n";
+}
+
+}  // namespace bumpless::app

@@ -1,0 +1,145 @@
+// Runs the real `bumpless` executable (BUMPLESS_EXECUTABLE) and checks exit statuses and
+// messages.
+#include <sys/wait.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <string>
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include "test_files.h"
+
+namespace bumpless::app {
+namespace {
+
+using ::testing::HasSubstr;
+using ::testing::StartsWith;
+using testing::ReadText;
+using testing::TempDir;
+using testing::WriteText;
+
+struct Outcome {
+  int status = -1;
+  std::string out;
+  std::string err;
+};
+
+std::string Quote(const std::string& s) {
+  std::string q = "'";
+  for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return q + "'";
+}
+
+/// Runs `bumpless <args>` in `dir`.
+Outcome Bumpless(const TempDir& dir, const std::string& args) {
+  const std::string command = "cd " + Quote(dir.path().string()) + " && " +
+                              Quote(BUMPLESS_EXECUTABLE) + " " + args + " >" +
+                              Quote((dir / ".stdout").string()) + " 2>" +
+                              Quote((dir / ".stderr").string());
+  const int rc = std::system(command.c_str());
+  Outcome r;
+  r.status = WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
+  r.out = ReadText(dir / ".stdout");
+  r.err = ReadText(dir / ".stderr");
+  return r;
+}
+
+TEST(CliTest, HelpExplainsEveryOptionWithUnits) {
+  TempDir dir;
+  Outcome r = Bumpless(dir, "--help");
+  EXPECT_EQ(r.status, 0);
+  EXPECT_THAT(r.out, HasSubstr("simulate"));
+  EXPECT_THAT(r.out, HasSubstr("Exit status: 0 success; 1 the run failed"));
+  r = Bumpless(dir, "simulate --help");
+  EXPECT_EQ(r.status, 0);
+  for (const char* text : {"FILE", "--out PATH", "--json PATH", "--plant-step S", "[s]",
+                           "--decimation N", "bumpless-run.csv in the current directory",
+                           "\"210 bar\""}) {
+    EXPECT_THAT(r.out, HasSubstr(text));
+  }
+  r = Bumpless(dir, "--version");
+  EXPECT_EQ(r.status, 0);
+  EXPECT_THAT(r.out, StartsWith("0."));
+}
+
+TEST(CliTest, BadFlagsExitTwo) {
+  TempDir dir;
+  Outcome r = Bumpless(dir, "");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_THAT(r.err, StartsWith("bumpless: A subcommand is required"));
+  r = Bumpless(dir, "frobnicate");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_THAT(r.err, StartsWith("bumpless: "));
+  r = Bumpless(dir, "simulate --decimation many");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_THAT(r.err, StartsWith("bumpless: "));
+  r = Bumpless(dir, "simulate --decimation 0");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_EQ(r.err, "bumpless: --decimation: must be an integer >= 1 (got 0)\n");
+  r = Bumpless(dir, "simulate --plant-step -1e-5");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_EQ(r.err, "bumpless: --plant-step: must be a finite number > 0 s (got -1e-05)\n");
+  r = Bumpless(dir, "simulate a.toml b.toml");
+  EXPECT_EQ(r.status, 2);
+}
+
+TEST(CliTest, ConfigErrorsExitTwoWithFileLineKey) {
+  TempDir dir;
+  Outcome r = Bumpless(dir, "simulate missing.toml");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_EQ(r.err, "bumpless: missing.toml: cannot open: No such file or directory\n");
+  WriteText(dir / "bad.toml", "[plant]\nM = 5.9\nmass = 3\n");
+  r = Bumpless(dir, "simulate bad.toml");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_THAT(r.err, StartsWith("bumpless: bad.toml:3: plant.mass: unknown key (expected one "
+                                "of M, b, k,"));
+  WriteText(dir / "negative.toml", "[plant]\nM = \"-5 kg\"\n");
+  r = Bumpless(dir, "simulate negative.toml");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_EQ(r.err, "bumpless: negative.toml:2: plant.M: must be > 0 kg (got -5)\n");
+  EXPECT_FALSE(std::filesystem::exists(dir / "bumpless-run.csv"));
+}
+
+TEST(CliTest, RefusesToWriteOverAnInput) {
+  TempDir dir;
+  WriteText(dir / "bench.toml", "[plant]\nM = 5.9\n");
+  WriteText(dir / "run.toml", "include = \"bench.toml\"\n");
+  Outcome r = Bumpless(dir, "simulate run.toml --out run.toml");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_EQ(r.err, "bumpless: run.toml: refusing to overwrite the input file run.toml\n");
+  r = Bumpless(dir, "simulate run.toml --out ./bench.toml");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_EQ(r.err, "bumpless: ./bench.toml: refusing to overwrite the input file bench.toml\n");
+  r = Bumpless(dir, "simulate run.toml --json bench.toml");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_EQ(ReadText(dir / "run.toml"), "include = \"bench.toml\"\n");
+  EXPECT_EQ(ReadText(dir / "bench.toml"), "[plant]\nM = 5.9\n");
+}
+
+#if BUMPLESS_APP_SIMULATOR
+TEST(CliTest, SimulatesAShortScenario) {
+  TempDir dir;
+  WriteText(dir / "short.toml",
+            "[[program.segment]]\ntype = \"hold\"\nduration = \"0.05 s\"\n"
+            "[[program.segment]]\ntype = \"move\"\ntarget = \"5 mm\"\nduration = \"0.1 s\"\n"
+            "[simulation]\ndecimation = 10\n");
+  const Outcome r = Bumpless(dir, "simulate short.toml --json run.json");
+  EXPECT_EQ(r.status, 0) << r.err;
+  EXPECT_THAT(r.out, HasSubstr("csv        bumpless-run.csv"));
+  EXPECT_THAT(ReadText(dir / "bumpless-run.csv"), StartsWith("t [s],"));
+  EXPECT_THAT(ReadText(dir / "run.json"), HasSubstr("\"status\": \"completed\""));
+}
+#else
+TEST(CliTest, WithoutCoreSimulatorAValidScenarioExitsOne) {
+  TempDir dir;
+  WriteText(dir / "ok.toml", "[plant]\nM = 5.9\n");
+  const Outcome r = Bumpless(dir, "simulate ok.toml");
+  EXPECT_EQ(r.status, 1);
+  EXPECT_THAT(r.err, HasSubstr("bumpless: simulate: this build has no simulator"));
+}
+#endif
+
+}  // namespace
+}  // namespace bumpless::app

@@ -1,0 +1,101 @@
+#include "bumpless/app/run_summary.h"
+
+#include <string>
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+namespace bumpless::app {
+namespace {
+
+using ::testing::HasSubstr;
+
+std::string_view StatusName(SimulationStatus s) {
+  return s == SimulationStatus::kCompleted ? "completed" : "diverged";
+}
+std::string_view ModeName(Mode m) { return m == Mode::kPosition ? "position" : "force"; }
+constexpr EnumNames kNames{&StatusName, &ModeName};
+
+SimulationResult SampleResult() {
+  SimulationResult r;
+  r.status = SimulationStatus::kCompleted;
+  r.message = "completed at t = 3 s";
+  r.seed = 7;
+  SwitchEvent to_force;
+  to_force.index = 0;
+  to_force.t = 2.1;
+  to_force.from = Mode::kPosition;
+  to_force.to = Mode::kForce;
+  to_force.reason = "scheduled";
+  to_force.peak_force_deviation = 0.25;
+  SwitchEvent back;
+  back.index = 1;
+  back.t = 8.6;
+  back.from = Mode::kForce;
+  back.to = Mode::kPosition;
+  back.reason = "dead zone (analytic, sampled) elapsed";
+  back.dead_zone = 0.5;
+  back.peak_force_deviation = 0.75;
+  r.switches = {to_force, back};
+  r.phases = {PhaseMetrics{0, Mode::kPosition, 0.0, 2.1, 1e-6, 3e-6},
+              PhaseMetrics{1, Mode::kForce, 2.1, 8.6, 0.1, 0.4}};
+  r.dead_zones = {DeadZoneRecord{0, 8.1, 1e-5, -2e-4, 0.5, true, "T_res from y0, v0"}};
+  return r;
+}
+
+TEST(RunSummaryTest, TextListsStatusOutputsEventsPhasesAndDeadZones) {
+  const std::string text =
+      FormatSummary(SampleResult(), RunInfo{"data/programs/default.toml", "run.csv", "run.json"},
+                    kNames);
+  EXPECT_THAT(text, HasSubstr("status     completed: completed at t = 3 s\n"));
+  EXPECT_THAT(text, HasSubstr("scenario   data/programs/default.toml\n"));
+  EXPECT_THAT(text, HasSubstr("csv        run.csv\n"));
+  EXPECT_THAT(text, HasSubstr("json       run.json\n"));
+  EXPECT_THAT(text, HasSubstr("switch events (2)\n"));
+  EXPECT_THAT(text, HasSubstr("  1     0    8.6000    force position          0.5         0.75"));
+  EXPECT_THAT(text, HasSubstr("dead zone (analytic, sampled) elapsed\n"));
+  EXPECT_THAT(text, HasSubstr("phases (2)"));
+  EXPECT_THAT(text, HasSubstr("dead zones (1)"));
+  EXPECT_THAT(text, HasSubstr("T_res from y0, v0"));
+  // Deterministic.
+  EXPECT_EQ(text, FormatSummary(SampleResult(),
+                                RunInfo{"data/programs/default.toml", "run.csv", "run.json"},
+                                kNames));
+}
+
+TEST(RunSummaryTest, FailedRunShowsTheEventTime) {
+  SimulationResult r = SampleResult();
+  r.status = SimulationStatus::kDiverged;
+  r.message = "non-finite state";
+  r.t_event = 1.25;
+  const std::string text = FormatSummary(r, RunInfo{"x.toml", "run.csv", ""}, kNames);
+  EXPECT_THAT(text, HasSubstr("status     diverged: non-finite state\nt_event    1.25 s\n"));
+  EXPECT_THAT(text, ::testing::Not(HasSubstr("json ")));
+}
+
+TEST(RunSummaryTest, JsonCarriesEventsMetricsAndStatus) {
+  SimulationResult r = SampleResult();
+  r.switches[0].position_error = std::nan("");
+  const nlohmann::json j = nlohmann::json::parse(
+      FormatResultJson(r, RunInfo{"s.toml", "run.csv", "run.json"}, kNames));
+  EXPECT_EQ(j["status"], "completed");
+  EXPECT_EQ(j["seed"], 7);
+  EXPECT_EQ(j["scenario"], "s.toml");
+  EXPECT_EQ(j["csv"], "run.csv");
+  ASSERT_EQ(j["switches"].size(), 2u);
+  EXPECT_EQ(j["switches"][1]["from"], "force");
+  EXPECT_EQ(j["switches"][1]["to"], "position");
+  EXPECT_EQ(j["switches"][1]["t"], 8.6);
+  EXPECT_EQ(j["switches"][1]["dead_zone"], 0.5);
+  EXPECT_TRUE(j["switches"][0]["position_error"].is_null()) << "NaN becomes null";
+  ASSERT_EQ(j["phases"].size(), 2u);
+  EXPECT_EQ(j["phases"][1]["mode"], "force");
+  EXPECT_EQ(j["phases"][1]["max_error"], 0.4);
+  ASSERT_EQ(j["dead_zones"].size(), 1u);
+  EXPECT_EQ(j["dead_zones"][0]["v0"], -2e-4);
+  EXPECT_EQ(j["dead_zones"][0]["feasible"], true);
+}
+
+}  // namespace
+}  // namespace bumpless::app
