@@ -30,8 +30,7 @@ lists the status, the outputs, the switch events, the phase metrics and the dead
 
 }  // namespace
 
-int RunCli(int argc, const char* const* argv, const CoreApi& api, std::ostream& out,
-           std::ostream& err) {
+int RunCli(int argc, const char* const* argv, std::ostream& out, std::ostream& err) {
   CLI::App app{"bumpless: hybrid position/force control of electrohydraulic servo-actuators "
                "with bumpless switching.",
                "bumpless"};
@@ -108,7 +107,7 @@ int RunCli(int argc, const char* const* argv, const CoreApi& api, std::ostream& 
         }
         args.decimation = decimation;
       }
-      return RunSimulate(args, api, out, err);
+      return RunSimulate(args, out, err);
     }
   } catch (const std::exception& e) {
     err << "bumpless: internal error: " << e.what() << "\n";

@@ -754,6 +754,7 @@ ScenarioFile Build(Loader loader, std::string name) {
   ScenarioFile out;
   out.name = std::move(name);
   out.inputs = std::move(loader.inputs);
+  out.scenario = DefaultScenario();  // what the files do not say keeps the defaults
   Scenario& s = out.scenario;
   Sources& sources = out.sources;
 

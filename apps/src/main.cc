@@ -2,9 +2,5 @@
 #include <iostream>
 
 #include "bumpless/app/cli.h"
-#include "bumpless/app/core_api.h"
 
-int main(int argc, char** argv) {
-  return bumpless::app::RunCli(argc, argv, bumpless::app::LinkedCoreApi(), std::cout,
-                               std::cerr);
-}
+int main(int argc, char** argv) { return bumpless::app::RunCli(argc, argv, std::cout, std::cerr); }

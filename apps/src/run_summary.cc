@@ -9,14 +9,6 @@
 namespace bumpless::app {
 namespace {
 
-std::string_view StatusName(const EnumNames& names, SimulationStatus s) {
-  return names.status != nullptr ? names.status(s) : std::string_view("?");
-}
-
-std::string_view ModeName(const EnumNames& names, Mode m) {
-  return names.mode != nullptr ? names.mode(m) : std::string_view("?");
-}
-
 /// Time span of the series: its first column when that is "t [s]".
 bool TimeSpan(const TimeSeries& series, double& t0, double& t1) {
   if (series.columns() == 0 || series.rows() == 0) return false;
@@ -39,10 +31,9 @@ nlohmann::ordered_json Number(double x) {
 
 }  // namespace
 
-std::string FormatSummary(const SimulationResult& result, const RunInfo& info,
-                          const EnumNames& names) {
+std::string FormatSummary(const SimulationResult& result, const RunInfo& info) {
   fmt::memory_buffer out;
-  Line(out, "status     {}: {}", StatusName(names, result.status), result.message);
+  Line(out, "status     {}: {}", ToString(result.status), result.message);
   if (!result.ok()) Line(out, "t_event    {:.6g} s", result.t_event);
   Line(out, "scenario   {}", info.scenario);
   double t0 = 0.0;
@@ -65,9 +56,9 @@ std::string FormatSummary(const SimulationResult& result, const RunInfo& info,
          "y err [m]", "reason");
     for (const SwitchEvent& e : result.switches) {
       Line(out, "{:>3} {:>5} {:>9.4f} {:>8} {:>8} {:>12.6g} {:>12.6g} {:>10.4g} {:>12.6g} {:>11.4g}  {}",
-           e.index, e.phase, e.t, ModeName(names, e.from), ModeName(names, e.to), e.dead_zone,
+           e.index, e.phase, e.t, ToString(e.from), ToString(e.to), e.dead_zone,
            e.peak_force_deviation, e.peak_velocity, e.acceleration_jump, e.position_error,
-           e.reason);
+           ToString(e.reason));
     }
   }
   Line(out, "");
@@ -77,7 +68,7 @@ std::string FormatSummary(const SimulationResult& result, const RunInfo& info,
     Line(out, "{:>3} {:>8} {:>11} {:>11} {:>12} {:>12}", "#", "mode", "begin [s]", "end [s]", "rms",
          "max");
     for (const PhaseMetrics& p : result.phases) {
-      Line(out, "{:>3} {:>8} {:>11.4f} {:>11.4f} {:>12.4g} {:>12.4g}", p.index, ModeName(names, p.mode),
+      Line(out, "{:>3} {:>8} {:>11.4f} {:>11.4f} {:>12.4g} {:>12.4g}", p.index, ToString(p.mode),
            p.t_begin, p.t_end, p.rms_error, p.max_error);
     }
   }
@@ -86,7 +77,7 @@ std::string FormatSummary(const SimulationResult& result, const RunInfo& info,
   if (!result.dead_zones.empty()) {
     Line(out, "{:>5} {:>10} {:>11} {:>11} {:>10} {:>8}  {}", "phase", "t_ZM [s]", "y0 [m]",
          "v0 [m/s]", "width [s]", "feasible", "detail");
-    for (const DeadZoneRecord& d : result.dead_zones) {
+    for (const DeadZoneDecision& d : result.dead_zones) {
       Line(out, "{:>5} {:>10.4f} {:>11.4g} {:>11.4g} {:>10.6g} {:>8}  {}", d.phase, d.t_zm, d.y0, d.v0,
            d.width, d.feasible ? "yes" : "no", d.detail);
     }
@@ -94,10 +85,9 @@ std::string FormatSummary(const SimulationResult& result, const RunInfo& info,
   return fmt::to_string(out);
 }
 
-std::string FormatResultJson(const SimulationResult& result, const RunInfo& info,
-                             const EnumNames& names) {
+std::string FormatResultJson(const SimulationResult& result, const RunInfo& info) {
   nlohmann::ordered_json doc;
-  doc["status"] = StatusName(names, result.status);
+  doc["status"] = ToString(result.status);
   doc["message"] = result.message;
   doc["t_event"] = Number(result.t_event);
   doc["seed"] = result.seed;
@@ -113,9 +103,9 @@ std::string FormatResultJson(const SimulationResult& result, const RunInfo& info
     j["index"] = e.index;
     j["phase"] = e.phase;
     j["t"] = Number(e.t);
-    j["from"] = ModeName(names, e.from);
-    j["to"] = ModeName(names, e.to);
-    j["reason"] = e.reason;
+    j["from"] = ToString(e.from);
+    j["to"] = ToString(e.to);
+    j["reason"] = ToString(e.reason);
     j["dead_zone"] = Number(e.dead_zone);
     j["peak_force_deviation"] = Number(e.peak_force_deviation);
     j["peak_velocity"] = Number(e.peak_velocity);
@@ -128,7 +118,7 @@ std::string FormatResultJson(const SimulationResult& result, const RunInfo& info
   for (const PhaseMetrics& p : result.phases) {
     nlohmann::ordered_json j;
     j["index"] = p.index;
-    j["mode"] = ModeName(names, p.mode);
+    j["mode"] = ToString(p.mode);
     j["t_begin"] = Number(p.t_begin);
     j["t_end"] = Number(p.t_end);
     j["rms_error"] = Number(p.rms_error);
@@ -137,7 +127,7 @@ std::string FormatResultJson(const SimulationResult& result, const RunInfo& info
   }
   doc["phases"] = std::move(phases);
   nlohmann::ordered_json dead_zones = nlohmann::ordered_json::array();
-  for (const DeadZoneRecord& d : result.dead_zones) {
+  for (const DeadZoneDecision& d : result.dead_zones) {
     nlohmann::ordered_json j;
     j["phase"] = d.phase;
     j["t_zm"] = Number(d.t_zm);

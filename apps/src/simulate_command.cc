@@ -29,21 +29,14 @@ int Fail(std::ostream& err, std::string_view message, int status) {
 
 }  // namespace
 
-int RunSimulate(const SimulateArgs& args, const CoreApi& api, std::ostream& out,
-                std::ostream& err) {
+int RunSimulate(const SimulateArgs& args, std::ostream& out, std::ostream& err) {
   try {
     // 1. The scenario.
     ScenarioFile file;
     if (args.file) {
       file = ReadScenarioFile(*args.file);
     } else {
-      if (api.default_scenario == nullptr) {
-        return Fail(err,
-                    "simulate: this build has no built-in default scenario (core's "
-                    "DefaultScenario is not linked); give a scenario FILE",
-                    kExitFailure);
-      }
-      file.scenario = api.default_scenario();
+      file.scenario = DefaultScenario();
       file.name = kDefaultScenarioName;
     }
     if (args.plant_step) {
@@ -67,18 +60,12 @@ int RunSimulate(const SimulateArgs& args, const CoreApi& api, std::ostream& out,
 
     // 3. Ranges.
     CheckScenario(file, ValidatePlantAndController);
-    if (api.validate != nullptr) CheckScenario(file, api.validate);
-    if (api.simulate == nullptr) {
-      return Fail(err,
-                  "simulate: this build has no simulator (core's Simulate is not linked; see "
-                  "apps/CMakeLists.txt)",
-                  kExitFailure);
-    }
+    CheckScenario(file, [](const Scenario& s) { Validate(s); });
 
     // 4. The run. Simulate throws std::invalid_argument only for invalid input, which
     //    CheckScenario maps back to the file.
     SimulationResult result;
-    CheckScenario(file, [&](const Scenario& s) { result = api.simulate(s); });
+    CheckScenario(file, [&](const Scenario& s) { result = Simulate(s); });
 
     // 5. Outputs.
     RunInfo info;
@@ -88,13 +75,13 @@ int RunSimulate(const SimulateArgs& args, const CoreApi& api, std::ostream& out,
     try {
       WriteTimeSeriesCsv(result.series, args.out, file.inputs);
       if (args.json) {
-        WriteFileAtomically(*args.json, FormatResultJson(result, info, api.names), file.inputs);
+        WriteFileAtomically(*args.json, FormatResultJson(result, info), file.inputs);
       }
     } catch (const OutputError& e) {
       return Fail(err, e.what(), e.kind() == OutputError::Kind::kOverwritesInput ? kExitBadInput
                                                                                  : kExitFailure);
     }
-    out << FormatSummary(result, info, api.names);
+    out << FormatSummary(result, info);
     if (!result.ok()) {
       return Fail(err, "simulate: " + std::string(result.message), kExitFailure);
     }

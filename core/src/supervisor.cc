@@ -69,6 +69,9 @@ void Validate(const SwitchingOptions& o, std::string_view prefix) {
   if (!(o.hysteresis.arm >= o.hysteresis.release) || !std::isfinite(o.hysteresis.arm)) {
     Fail(prefix, "hysteresis.arm", "must be >= hysteresis.release", o.hysteresis.arm);
   }
+  if (!(o.entry_threshold > 0.0) || !std::isfinite(o.entry_threshold)) {
+    Fail(prefix, "entry_threshold", "must be > 0 N", o.entry_threshold);
+  }
   if (!(o.metrics_window > 0.0) || !std::isfinite(o.metrics_window)) {
     Fail(prefix, "metrics_window", "must be > 0 s", o.metrics_window);
   }
@@ -195,6 +198,23 @@ SupervisorOutput Supervisor::Step(double t, const State& x) {
                               ? std::abs(x[kY] - y_target_)
                               : std::abs(HydraulicForce(model_, x) - force_.F0);
     if (signal > switching_.hysteresis.arm) relay_armed_ = true;
+  }
+
+  // Contact detection: the position segment before a force segment ends early.
+  if (switching_.entry == ForceEntry::kForceThreshold && stage_ == Stage::kSegment &&
+      mode_ == Mode::kPosition && segment_ + 1 < program_.segments.size() &&
+      std::holds_alternative<ForceSineSegment>(program_.segments[segment_ + 1])) {
+    if (t <= segment_start_ + eps) segment_start_force_ = HydraulicForce(model_, x);
+    if (std::abs(HydraulicForce(model_, x) - segment_start_force_) > switching_.entry_threshold &&
+        t < segment_end_ - eps) {
+      if (std::holds_alternative<MoveSegment>(program_.segments[segment_])) {
+        // Hold where the reference is now: cut the move short.
+        y_target_ = move_.Evaluate(t).y;
+        move_ = RestToRestMove{t - 1.0, 1.0, y_target_, y_target_};
+        program_.segments[segment_] = MoveSegment{y_target_, 1.0};
+      }
+      segment_end_ = t;
+    }
   }
 
   // Advance through the boundaries reached at this instant.

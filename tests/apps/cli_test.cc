@@ -118,7 +118,6 @@ TEST(CliTest, RefusesToWriteOverAnInput) {
   EXPECT_EQ(ReadText(dir / "bench.toml"), "[plant]\nM = 5.9\n");
 }
 
-#if BUMPLESS_APP_SIMULATOR
 TEST(CliTest, SimulatesAShortScenario) {
   TempDir dir;
   WriteText(dir / "short.toml",
@@ -131,15 +130,6 @@ TEST(CliTest, SimulatesAShortScenario) {
   EXPECT_THAT(ReadText(dir / "bumpless-run.csv"), StartsWith("t [s],"));
   EXPECT_THAT(ReadText(dir / "run.json"), HasSubstr("\"status\": \"completed\""));
 }
-#else
-TEST(CliTest, WithoutCoreSimulatorAValidScenarioExitsOne) {
-  TempDir dir;
-  WriteText(dir / "ok.toml", "[plant]\nM = 5.9\n");
-  const Outcome r = Bumpless(dir, "simulate ok.toml");
-  EXPECT_EQ(r.status, 1);
-  EXPECT_THAT(r.err, HasSubstr("bumpless: simulate: this build has no simulator"));
-}
-#endif
 
 }  // namespace
 }  // namespace bumpless::app

@@ -409,7 +409,7 @@ TEST(ConfigValuesTest, AbsentKeysKeepTheCoreDefaults) {
   ExpectControllerEq(s.controller, ControllerOptions{});
   ExpectSwitchingEq(s.switching, SwitchingOptions{});
   ExpectSimulationEq(s.simulation, SimulationOptions{});
-  ExpectProgramEq(s.program, Program{});
+  ExpectProgramEq(s.program, DefaultProgram());
 }
 
 TEST(ConfigValuesTest, ControllerPresetThenKeys) {

@@ -11,11 +11,6 @@ namespace {
 
 using ::testing::HasSubstr;
 
-std::string_view StatusName(SimulationStatus s) {
-  return s == SimulationStatus::kCompleted ? "completed" : "diverged";
-}
-std::string_view ModeName(Mode m) { return m == Mode::kPosition ? "position" : "force"; }
-constexpr EnumNames kNames{&StatusName, &ModeName};
 
 SimulationResult SampleResult() {
   SimulationResult r;
@@ -27,41 +22,39 @@ SimulationResult SampleResult() {
   to_force.t = 2.1;
   to_force.from = Mode::kPosition;
   to_force.to = Mode::kForce;
-  to_force.reason = "scheduled";
+  to_force.reason = SwitchReason::kForceSegmentStart;
   to_force.peak_force_deviation = 0.25;
   SwitchEvent back;
   back.index = 1;
   back.t = 8.6;
   back.from = Mode::kForce;
   back.to = Mode::kPosition;
-  back.reason = "dead zone (analytic, sampled) elapsed";
+  back.reason = SwitchReason::kDeadZoneElapsed;
   back.dead_zone = 0.5;
   back.peak_force_deviation = 0.75;
   r.switches = {to_force, back};
   r.phases = {PhaseMetrics{0, Mode::kPosition, 0.0, 2.1, 1e-6, 3e-6},
               PhaseMetrics{1, Mode::kForce, 2.1, 8.6, 0.1, 0.4}};
-  r.dead_zones = {DeadZoneRecord{0, 8.1, 1e-5, -2e-4, 0.5, true, "T_res from y0, v0"}};
+  r.dead_zones = {DeadZoneDecision{0, 8.1, 1e-5, -2e-4, 0.5, true, "T_res from y0, v0"}};
   return r;
 }
 
 TEST(RunSummaryTest, TextListsStatusOutputsEventsPhasesAndDeadZones) {
   const std::string text =
-      FormatSummary(SampleResult(), RunInfo{"data/programs/default.toml", "run.csv", "run.json"},
-                    kNames);
+      FormatSummary(SampleResult(), RunInfo{"data/programs/default.toml", "run.csv", "run.json"});
   EXPECT_THAT(text, HasSubstr("status     completed: completed at t = 3 s\n"));
   EXPECT_THAT(text, HasSubstr("scenario   data/programs/default.toml\n"));
   EXPECT_THAT(text, HasSubstr("csv        run.csv\n"));
   EXPECT_THAT(text, HasSubstr("json       run.json\n"));
   EXPECT_THAT(text, HasSubstr("switch events (2)\n"));
   EXPECT_THAT(text, HasSubstr("  1     0    8.6000    force position          0.5         0.75"));
-  EXPECT_THAT(text, HasSubstr("dead zone (analytic, sampled) elapsed\n"));
+  EXPECT_THAT(text, HasSubstr("dead zone elapsed\n"));
   EXPECT_THAT(text, HasSubstr("phases (2)"));
   EXPECT_THAT(text, HasSubstr("dead zones (1)"));
   EXPECT_THAT(text, HasSubstr("T_res from y0, v0"));
   // Deterministic.
   EXPECT_EQ(text, FormatSummary(SampleResult(),
-                                RunInfo{"data/programs/default.toml", "run.csv", "run.json"},
-                                kNames));
+                                RunInfo{"data/programs/default.toml", "run.csv", "run.json"}));
 }
 
 TEST(RunSummaryTest, FailedRunShowsTheEventTime) {
@@ -69,7 +62,7 @@ TEST(RunSummaryTest, FailedRunShowsTheEventTime) {
   r.status = SimulationStatus::kDiverged;
   r.message = "non-finite state";
   r.t_event = 1.25;
-  const std::string text = FormatSummary(r, RunInfo{"x.toml", "run.csv", ""}, kNames);
+  const std::string text = FormatSummary(r, RunInfo{"x.toml", "run.csv", ""});
   EXPECT_THAT(text, HasSubstr("status     diverged: non-finite state\nt_event    1.25 s\n"));
   EXPECT_THAT(text, ::testing::Not(HasSubstr("json ")));
 }
@@ -78,7 +71,7 @@ TEST(RunSummaryTest, JsonCarriesEventsMetricsAndStatus) {
   SimulationResult r = SampleResult();
   r.switches[0].position_error = std::nan("");
   const nlohmann::json j = nlohmann::json::parse(
-      FormatResultJson(r, RunInfo{"s.toml", "run.csv", "run.json"}, kNames));
+      FormatResultJson(r, RunInfo{"s.toml", "run.csv", "run.json"}));
   EXPECT_EQ(j["status"], "completed");
   EXPECT_EQ(j["seed"], 7);
   EXPECT_EQ(j["scenario"], "s.toml");

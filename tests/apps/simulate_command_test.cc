@@ -1,7 +1,7 @@
-// The simulate command with a stand-in core (the real one is exercised through the executable
-// in cli_test.cc once core's simulator is merged).
+// The simulate command, in process, on short scenarios.
 #include "bumpless/app/simulate_command.h"
 
+#include <algorithm>
 #include <sstream>
 #include <stdexcept>
 #include <string>
@@ -19,32 +19,10 @@ using testing::ReadText;
 using testing::TempDir;
 using testing::WriteText;
 
-// The stand-in core: function pointers, so the state is file-static.
-SimulationStatus g_status = SimulationStatus::kCompleted;
-std::string g_throw;  // Simulate throws std::invalid_argument(g_throw) when not empty
-Scenario g_seen;
-
-SimulationResult FakeSimulate(const Scenario& s) {
-  g_seen = s;
-  if (!g_throw.empty()) throw std::invalid_argument(g_throw);
-  SimulationResult r;
-  r.status = g_status;
-  r.message = g_status == SimulationStatus::kCompleted ? "done" : "left the physical domain";
-  return r;
-}
-std::string_view StatusName(SimulationStatus s) {
-  return s == SimulationStatus::kCompleted ? "completed" : "failed";
-}
-std::string_view ModeName(Mode) { return "mode"; }
-
-CoreApi FakeApi() {
-  g_status = SimulationStatus::kCompleted;
-  g_throw.clear();
-  CoreApi api;
-  api.simulate = &FakeSimulate;
-  api.names = {&StatusName, &ModeName};
-  return api;
-}
+// A short scenario: 50 ms of hold, a 5 mm move over 0.1 s.
+constexpr const char* kShortProgram =
+    "[[program.segment]]\ntype = \"hold\"\nduration = 0.05\n"
+    "[[program.segment]]\ntype = \"move\"\ntarget = \"5 mm\"\nduration = 0.1\n";
 
 struct Outcome {
   int status = -1;
@@ -52,11 +30,11 @@ struct Outcome {
   std::string err;
 };
 
-Outcome RunWith(const SimulateArgs& args, const CoreApi& api) {
+Outcome RunWith(const SimulateArgs& args) {
   std::ostringstream out;
   std::ostringstream err;
   Outcome r;
-  r.status = RunSimulate(args, api, out, err);
+  r.status = RunSimulate(args, out, err);
   r.out = out.str();
   r.err = err.str();
   return r;
@@ -64,34 +42,39 @@ Outcome RunWith(const SimulateArgs& args, const CoreApi& api) {
 
 TEST(SimulateCommandTest, WritesCsvAndJsonAndAppliesOverrides) {
   TempDir dir;
-  WriteText(dir / "s.toml", "[simulation]\nplant_step = 1e-5\ndecimation = 1\n");
+  WriteText(dir / "s.toml",
+            std::string(kShortProgram) + "[simulation]\nplant_step = 1e-5\ndecimation = 1\n");
   SimulateArgs args;
   args.file = dir / "s.toml";
   args.out = dir / "run.csv";
   args.json = dir / "run.json";
   args.plant_step = 2e-5;
   args.decimation = 5;
-  const Outcome r = RunWith(args, FakeApi());
+  const Outcome r = RunWith(args);
   EXPECT_EQ(r.status, kExitOk) << r.err;
   EXPECT_EQ(r.err, "");
-  EXPECT_THAT(r.out, HasSubstr("status     completed: done\n"));
-  EXPECT_EQ(g_seen.simulation.plant_step, 2e-5);
-  EXPECT_EQ(g_seen.simulation.decimation, 5);
-  EXPECT_EQ(ReadText(dir / "run.csv"), "\n");  // the stand-in logs no columns
+  EXPECT_THAT(r.out, HasSubstr("status     completed: completed\n"));
+  // 0.15 s at 1 kHz, every 5th sample: rows at 0, 5, ..., 150 ms plus the header.
+  const std::string csv = ReadText(dir / "run.csv");
+  EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 1 + 31);
+  EXPECT_THAT(csv, ::testing::StartsWith("t [s],y [m],v [m/s],"));
   EXPECT_THAT(ReadText(dir / "run.json"), HasSubstr("\"status\": \"completed\""));
 }
 
 TEST(SimulateCommandTest, FailedRunExitsOneAfterWritingItsOutputs) {
   TempDir dir;
-  WriteText(dir / "s.toml", "");
+  // 400 N on the 1000 N/m spring asks for 0.4 m: the piston reaches the end of the stroke.
+  WriteText(dir / "s.toml",
+            "[[program.segment]]\ntype = \"hold\"\nduration = 0.1\n"
+            "[[program.segment]]\ntype = \"force_sine\"\namplitude = 400\nfrequency = 1\n"
+            "periods = 1\n");
   SimulateArgs args;
   args.file = dir / "s.toml";
   args.out = dir / "run.csv";
-  CoreApi api = FakeApi();
-  g_status = SimulationStatus::kLeftPhysicalDomain;
-  const Outcome r = RunWith(args, api);
+  const Outcome r = RunWith(args);
   EXPECT_EQ(r.status, kExitFailure);
-  EXPECT_EQ(r.err, "bumpless: simulate: left the physical domain\n");
+  EXPECT_THAT(r.err, HasSubstr("bumpless: simulate: left the physical domain at t = "));
+  EXPECT_THAT(r.err, HasSubstr("end of stroke"));
   EXPECT_TRUE(std::filesystem::exists(dir / "run.csv"));
 }
 
@@ -101,18 +84,18 @@ TEST(SimulateCommandTest, CoreErrorsAreMappedToTheFileOrTheOption) {
   SimulateArgs args;
   args.file = dir / "s.toml";
   args.out = dir / "run.csv";
-  CoreApi api = FakeApi();
-  g_throw = "simulation.plant_step: Ts / plant_step must be an integer (got 3.333)";
-  Outcome r = RunWith(args, api);
+  Outcome r = RunWith(args);
   EXPECT_EQ(r.status, kExitBadInput);
   EXPECT_EQ(r.err, "bumpless: " + (dir / "s.toml").string() +
-                       ":3: simulation.plant_step: Ts / plant_step must be an integer (got "
-                       "3.333)\n");
+                       ":3: simulation.plant_step: must divide the control period "
+                       "controller.Ts an integer number of times (got 0.0003)\n");
+  WriteText(dir / "s.toml", "");
   args.plant_step = 3e-4;
-  r = RunWith(args, api);
+  r = RunWith(args);
   EXPECT_EQ(r.status, kExitBadInput);
   EXPECT_EQ(r.err,
-            "bumpless: --plant-step: Ts / plant_step must be an integer (got 3.333)\n");
+            "bumpless: --plant-step: must divide the control period controller.Ts an integer "
+            "number of times (got 0.0003)\n");
   EXPECT_FALSE(std::filesystem::exists(dir / "run.csv"));
 }
 
@@ -122,38 +105,23 @@ TEST(SimulateCommandTest, BadInputExitsTwoBeforeRunning) {
   SimulateArgs args;
   args.file = dir / "s.toml";
   args.out = dir / "run.csv";
-  Outcome r = RunWith(args, FakeApi());
+  Outcome r = RunWith(args);
   EXPECT_EQ(r.status, kExitBadInput);
   EXPECT_EQ(r.err, "bumpless: " + (dir / "s.toml").string() +
                        ":2: plant.M: must be > 0 kg (got -1)\n");
 
   WriteText(dir / "s.toml", "");
   args.out = dir / "s.toml";
-  r = RunWith(args, FakeApi());
+  r = RunWith(args);
   EXPECT_EQ(r.status, kExitBadInput);
   EXPECT_THAT(r.err, HasSubstr("refusing to overwrite the input file"));
 
   args.out = dir / "run.csv";
   args.json = dir / "run.csv";
-  r = RunWith(args, FakeApi());
+  r = RunWith(args);
   EXPECT_EQ(r.status, kExitBadInput);
   EXPECT_EQ(r.err, "bumpless: " + (dir / "run.csv").string() +
                        ": --json and --out name the same file\n");
-}
-
-TEST(SimulateCommandTest, WithoutCoreSimulatorSaysSo) {
-  TempDir dir;
-  WriteText(dir / "s.toml", "");
-  SimulateArgs args;
-  args.file = dir / "s.toml";
-  args.out = dir / "run.csv";
-  Outcome r = RunWith(args, CoreApi{});
-  EXPECT_EQ(r.status, kExitFailure);
-  EXPECT_THAT(r.err, HasSubstr("this build has no simulator"));
-  args.file.reset();
-  r = RunWith(args, CoreApi{});
-  EXPECT_EQ(r.status, kExitFailure);
-  EXPECT_THAT(r.err, HasSubstr("no built-in default scenario"));
 }
 
 }  // namespace

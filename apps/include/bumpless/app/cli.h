@@ -9,12 +9,11 @@
 
 #include <ostream>
 
-#include "bumpless/app/core_api.h"
 
 namespace bumpless::app {
 
 /// Parses the arguments and runs the command; returns the exit status. Never throws.
-int RunCli(int argc, const char* const* argv, const CoreApi& api, std::ostream& out,
+int RunCli(int argc, const char* const* argv, std::ostream& out,
            std::ostream& err);
 
 }  // namespace bumpless::app

@@ -22,12 +22,6 @@
 
 namespace bumpless::app {
 
-/// The stable names of the result's enums (core's ToString overloads).
-struct EnumNames {
-  std::string_view (*status)(SimulationStatus) = nullptr;
-  std::string_view (*mode)(Mode) = nullptr;
-};
-
 /// Where the run came from and went.
 struct RunInfo {
   std::string scenario;  // the scenario file, or a description of the built-in one
@@ -37,11 +31,9 @@ struct RunInfo {
 
 /// A few lines: status, simulated time span, outputs, then tables of the switch events, the
 /// phase metrics and the dead zones.
-std::string FormatSummary(const SimulationResult& result, const RunInfo& info,
-                          const EnumNames& names);
+std::string FormatSummary(const SimulationResult& result, const RunInfo& info);
 
 /// The JSON document above, indented by 2, ending with a newline.
-std::string FormatResultJson(const SimulationResult& result, const RunInfo& info,
-                             const EnumNames& names);
+std::string FormatResultJson(const SimulationResult& result, const RunInfo& info);
 
 }  // namespace bumpless::app

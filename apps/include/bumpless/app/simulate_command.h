@@ -6,14 +6,12 @@
 #include <optional>
 #include <ostream>
 
-#include "bumpless/app/core_api.h"
 
 namespace bumpless::app {
 
 /// Exit statuses of the program.
 inline constexpr int kExitOk = 0;          // success
-inline constexpr int kExitFailure = 1;     // the run failed (status not completed, I/O error,
-                                           // simulator not in this build)
+inline constexpr int kExitFailure = 1;     // the run failed (status not completed, I/O error)
 inline constexpr int kExitBadInput = 2;    // config error, bad flag, output over an input
 
 /// Default CSV output, relative to the current directory.
@@ -29,7 +27,6 @@ struct SimulateArgs {
 
 /// Runs the command. Prints the summary on `out` and "bumpless: <message>" lines on `err`;
 /// returns one of the exit statuses above. Never throws.
-int RunSimulate(const SimulateArgs& args, const CoreApi& api, std::ostream& out,
-                std::ostream& err);
+int RunSimulate(const SimulateArgs& args, std::ostream& out, std::ostream& err);
 
 }  // namespace bumpless::app

@@ -2,8 +2,9 @@
 // inserts a dead zone after every force segment whose width its policy decides.
 //
 // DESIGN.md section 5. Modes: S1 (position law) and S2 (force law).
-//   S1 -> S2: at the start of a force segment (time-based), or optionally when |F - F0| first
-//             exceeds a contact threshold after it.
+//   S1 -> S2: at the start of a force segment (time-based), or optionally on contact: when the
+//             force departs by a threshold from its value at the start of the position
+//             segment that precedes the force segment (ForceEntry).
 //   S2 -> S1: after the dead zone that follows the force segment (t_ZM = its end, F_d = F0).
 // Dead-zone policies:
 //   kNaive       width 0: switch back at t_ZM (the paper's Fig. 3 problem)
@@ -37,6 +38,15 @@ enum class Mode : int {
 
 enum class SwitchPolicy { kNaive, kHysteresis, kFixed, kAnalytic, kSupplied };
 
+/// How S1 -> S2 is triggered.
+enum class ForceEntry {
+  kScheduled,       // at the start of the force segment (time-based, as in the paper)
+  kForceThreshold,  // contact detection: the position segment just before a force segment
+                    // ends early once |F - F_start| > entry_threshold, F_start being the
+                    // force at that segment's start; y_sp is then the reference position at
+                    // that instant
+};
+
 /// Which residual model the analytic policy uses.
 enum class ResidualModelKind {
   kSampled,  // M_eff, b_eff of the loop as it is sampled (default)
@@ -60,6 +70,8 @@ struct SwitchingOptions {
   std::vector<double> supplied_widths;  // kSupplied: one width per force phase [s]
   double max_dead_zone = 10.0;  // cap on any dead zone [s]
   HysteresisOptions hysteresis;
+  ForceEntry entry = ForceEntry::kScheduled;
+  double entry_threshold = 5.0;  // kForceThreshold level [N]
   double metrics_window = 0.2;   // window after each switch for the peak metrics [s]
 };
 
@@ -151,6 +163,7 @@ class Supervisor {
   std::size_t segment_ = 0;
   double segment_start_ = 0.0;   // [s]
   double segment_end_ = 0.0;     // [s]
+  double segment_start_force_ = 0.0;  // measured F at the segment's start [N]
   double y_target_ = 0.0;        // position the holds keep [m]
   RestToRestMove move_;
   ForceSine force_;
