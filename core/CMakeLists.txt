@@ -5,6 +5,8 @@ add_library(bumpless_core
   src/params.cc
   src/plant.cc
   src/controllers.cc
+  src/residual.cc
+  src/sampled_model.cc
 )
 add_library(bumpless::core ALIAS bumpless_core)
 target_include_directories(bumpless_core PUBLIC

@@ -1,3 +1,11 @@
 bumpless_add_test(core_test
   SOURCES plant_test.cc
   LIBRARIES bumpless::core)
+
+bumpless_add_test(residual_test
+  SOURCES residual_test.cc
+  LIBRARIES bumpless::core)
+
+bumpless_add_test(sampled_model_test
+  SOURCES sampled_model_test.cc
+  LIBRARIES bumpless::core)

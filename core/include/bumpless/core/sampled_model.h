@@ -1,0 +1,111 @@
+// Sampled-data residual model: the force loop as it runs at Ts with a zero-order hold,
+// linearised at the static-phase operating point, and the effective load it leaves.
+//
+// DESIGN.md section 3 ("Sampling matters: the apparent added mass"). The continuous residual
+// model of the paper, M dv/dt = -k (y - y_sp) - b v + e_F with e_F decaying at K_f, ignores
+// that the velocity feed-forward beta S (1/V1 + 1/V2) v is held for a sample while the mass
+// accelerates. Sampled, the loop leaves e_F ~ -(Kh Ts / (2 K_f)) a: the load sees an added
+// mass m_a ~ Kh Ts / (2 K_f) (Kh = beta S^2 (1/V1 + 1/V2)).
+//
+// Construction (nothing is re-derived by hand: the derivatives come from automatic
+// differentiation, Eigen::AutoDiffScalar, of PlantDerivative, ForceLawNumerator, InvertValve):
+//
+//   operating point  x_op = EquilibriumState(plant, y_sp) = (y_sp, 0, p1, p2),
+//                    F_d = F0 = LoadForce(plant, y_sp, 0), dF_d = 0, u_op = 0
+//   plant            J = df/dx (4x4), Bu = df/du at u = 0 on the u >= 0 side   (plant params)
+//   controller       K = du/dx (1x4) of u = InvertValve(num_F(x)), num_F >= 0 side
+//                    (model params; the loop dF/dt = S num_F - Kh v is the same on both sides)
+//   ZOH              exp([[J, Bu], [0, 0]] Ts) = [[Ad, Bd], [0, 1]]   (exact discretisation;
+//                    the augmented matrix is diagonally balanced first, its entries span
+//                    1 .. 1e10 in SI units)
+//   closed loop      x[n+1] = Phi x[n],  Phi = Ad + Bd K   (the command computed from x[n] is
+//                    held over [n Ts, (n+1) Ts))
+//
+// Reduction to (y, v, F). Change coordinates to z = P x = (y, v, F = S (p1 - p2),
+// Sigma = p1 + p2). At the operating point u = 0 and v = 0, so
+//   - every valve-flow derivative d(ra u psi)/dp_j = ra u dpsi/dp_j vanishes, and the chamber
+//     terms d(beta/V_i)/dy (Q_i -+ S v) vanish: the plant's Jacobian has no column along
+//     Sigma (dx/dSigma = (0, 0, 1/2, 1/2): the force S (p1 - p2) / M does not see it);
+//   - num_F depends on p1, p2 only through F (in e_F and in the predicted acceleration), and
+//     du/dp_j = (dnum/dp_j) / G at num = 0 (the derivative of 1/G is multiplied by num = 0),
+//     so K has no component along Sigma either.
+// Hence P J P^-1 and P Phi P^-1 are block lower-triangular: (y, v, F) evolve on their own and
+// drive the sum mode, which is a pure integrator (eigenvalue z = 1, J's Sigma column is zero)
+// of no consequence for y, v, F. The 3x3 (y, v, F) block of P Phi P^-1 is the exact reduced
+// model, not an approximation; `reduction_error` checks it (the 3x3 block keeps three of the
+// four eigenvalues of Phi, the fourth is the sum mode).
+//
+// Effective load. The reduced model has three poles z_i; s_i = log(z_i) / Ts (principal
+// complex log) are their continuous equivalents. The two slowest (smallest |s|) are the
+// mechanical pair of M_eff s^2 + b_eff s + k, so
+//   M_eff = k / (s1 s2),   b_eff = -(s1 + s2) M_eff,
+// the third is the force pole (about -K_f). As Ts -> 0 with the law of DESIGN.md section 3 the
+// force error decouples (de_F/dt = -K_f e_F) and (M_eff, b_eff) -> (M, b).
+//
+// Symbols and units: y [m], v [m/s], p1, p2 [Pa], F [N], u [V], Ts [s], s_i [1/s], z_i [1],
+// M_eff [kg], b_eff [N s/m], k [N/m].
+//
+// Validity: small motions about a rest point inside the physical domain with the valve away
+// from saturation. With a controller model different from the plant the law's output at the
+// plant's rest point, u_op, need not vanish; the linearisation is then taken at the same point
+// (and u_op is reported) but is only approximate.
+#pragma once
+
+#include <complex>
+
+#include <Eigen/Core>
+
+#include "bumpless/core/controllers.h"
+#include "bumpless/core/params.h"
+#include "bumpless/core/plant.h"
+#include "bumpless/core/residual.h"
+
+namespace bumpless {
+
+/// Jacobians of PlantDerivative at (x, u) by automatic differentiation; the u >= 0 branch
+/// of the valve is used at u = 0.
+struct PlantLinearisation {
+  Eigen::Matrix4d J;   // df/dx, rows/cols (y, v, p1, p2) [SI units per entry]
+  Eigen::Vector4d Bu;  // df/du [(m/s, m/s^2, Pa/s, Pa/s) per V]
+};
+
+PlantLinearisation LinearisePlant(const PlantParams& plant, const State& x, double u);
+
+/// du/dx of the force law u = InvertValve(model, x, ForceLawNumerator(model, options, x, r))
+/// [V per SI unit of x]. When |num_F(x)| is at rounding level (the rest point), the num >= 0
+/// branch is used. `u` receives the law's output at x [V] (unsaturated), if not null.
+Eigen::RowVector4d LineariseForceLaw(const PlantParams& model, const ControllerOptions& options,
+                                     const State& x, const ForceReference& r,
+                                     double* u = nullptr);
+
+/// The sampled-data residual model and its diagnostics.
+struct SampledResidualModel {
+  ResidualLoad load;          // (M_eff [kg], b_eff [N s/m], k [N/m]) for the T_res formulas
+  double added_mass = 0.0;    // M_eff - M [kg]
+  bool stable = false;        // all three |z_i| < 1
+  double Ts = 0.0;            // control period [s]
+  Eigen::Vector3cd poles_z;   // discrete poles of the (y, v, F) loop, slowest first [1]
+  Eigen::Vector3cd poles_s;   // log(z_i) / Ts, same order; poles_s[0], [1] are s1, s2 [1/s]
+  std::complex<double> sum_mode_z;  // eigenvalue of the decoupled sum mode (1 in theory) [1]
+  double reduction_error = 0.0;  // max distance of a reduced pole to the nearest eigenvalue
+                                 // of the full 4x4 Phi (rounding level when exact) [1]
+  State x_op = State::Zero();  // operating point (y_sp, 0, p1, p2) [m, m/s, Pa, Pa]
+  double F0 = 0.0;             // force reference held in the dead zone [N]
+  double u_op = 0.0;           // the law's output at x_op (0 when model == plant) [V]
+  PlantLinearisation plant_jacobian;  // J, Bu at x_op
+  Eigen::RowVector4d K = Eigen::RowVector4d::Zero();  // du/dx of the force law at x_op
+  Eigen::Matrix4d Phi = Eigen::Matrix4d::Zero();      // Ad + Bd K in (y, v, p1, p2)
+  Eigen::Matrix3d Phi_r = Eigen::Matrix3d::Zero();    // reduced (y, v, F) transition
+};
+
+/// Linearises and discretises the force loop at the static phase y_sp [m] (DESIGN.md
+/// section 3). `plant` is the simulated plant, `model` the controller's model of it.
+/// @throws std::invalid_argument naming the field: invalid plant, model or controller,
+///   plant.k <= 0 (no rest point to return to), |y_sp| >= stroke / 2.
+SampledResidualModel AnalyseSampledForceLoop(const PlantParams& plant, const PlantParams& model,
+                                             const ControllerOptions& controller, double y_sp);
+
+/// The paper's continuous residual model (M, b, k) of the plant.
+ResidualLoad PaperResidualLoad(const PlantParams& plant);
+
+}  // namespace bumpless
