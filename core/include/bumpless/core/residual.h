@@ -56,7 +56,7 @@
 // at tau. So T*_i = sup{tau : E_i(tau) > eps_i}, finite iff delta_i > 0.
 //
 // Closed-form bounds T_i >= T*_i. Since G_i(tau) <= G_i(inf), |x_i(tau)| <= eps_i as soon as
-// the free-response envelope is <= delta_i. Two envelopes are used and the smaller time kept:
+// the free-response envelope is <= delta_i. Several envelopes are used, the smallest time kept:
 //
 //   (a) DESIGN.md's case formulas (levels delta below: delta_i, or the refined level):
 //       complex  |x_i| <= R_i e^{-sigma t},  R1 = sqrt(y0^2 + ((sigma y0 + v0)/wd)^2),
@@ -89,7 +89,8 @@
 //       y: A = (v0 - lf y0)/(ls - lf), B = (ls y0 - v0)/(ls - lf); v: A ls, B lf. With a share
 //       theta of delta_i for the slow term, T = max(ln(|A|/(theta delta))/|ls|,
 //       ln(|B|/((1 - theta) delta))/|lf|), theta in {0.5, 0.9, 0.99, 0.999}. DESIGN.md's (a)
-//       puts the fast mode's amplitude on the slow rate and is loose by up to ln(|lf|/|ls|).
+//       puts the fast mode's amplitude on the slow rate: loose when the fast mode carries
+//       most of x0 (heavily damped loads).
 //
 //   T_i = min of the bounds valid for the case: (b) (complex, double) or (b), (c) (real side),
 //   plus (a) outside the double-root band |b^2 - 4kM| <= rel_tol 4kM (where (a) is
