@@ -8,6 +8,8 @@ add_library(bumpless_core
   src/dead_zone.cc
   src/metrics.cc
   src/program.cc
+  src/residual.cc
+  src/sampled_model.cc
   src/simulator.cc
   src/supervisor.cc
   src/time_series.cc

@@ -9,3 +9,4 @@ function(bumpless_add_benchmark name)
 endfunction()
 
 bumpless_add_benchmark(core_benchmark SOURCES core_benchmark.cc LIBRARIES bumpless::core)
+bumpless_add_benchmark(residual_benchmark SOURCES residual_benchmark.cc LIBRARIES bumpless::core)
