@@ -2,6 +2,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <locale>
 #include <set>
 #include <sstream>
 #include <string>
@@ -498,6 +499,30 @@ TEST(SvgTest, OutputIsByteIdentical) {
   const SampleData copy;  // same values, different buffers
   EXPECT_EQ(first, RenderSvg(copy.Spec()));
   EXPECT_EQ(first, RenderSvg(data.Spec()));
+}
+
+/// A C++ locale writing "1.234,5": what a German user's global locale does to iostreams.
+struct CommaNumpunct : std::numpunct<char> {
+  char do_decimal_point() const override { return ','; }
+  char do_thousands_sep() const override { return '.'; }
+  std::string do_grouping() const override { return "\3"; }
+};
+
+TEST(SvgTest, OutputDoesNotDependOnTheGlobalLocale) {
+  const SampleData data;
+  const std::string classic = RenderSvg(data.Spec());
+  const std::string classic_html = testing::SampleReportHtml();
+  const std::locale previous =
+      std::locale::global(std::locale(std::locale::classic(), new CommaNumpunct));
+  std::ostringstream probe;
+  probe << 1234.5;
+  const std::string probe_text = probe.str();
+  const std::string localized = RenderSvg(data.Spec());
+  const std::string localized_html = testing::SampleReportHtml();
+  std::locale::global(previous);
+  ASSERT_EQ(probe_text, "1.234,5");  // the locale is really in effect for iostreams
+  EXPECT_EQ(classic, localized);
+  EXPECT_EQ(classic_html, localized_html);
 }
 
 TEST(SvgTest, PaletteAndStyles) {
