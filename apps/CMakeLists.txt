@@ -1,3 +1,5 @@
+add_subdirectory(report)
+
 # bumpless_app: everything the `bumpless` program does except main(): configuration files
 # (TOML), units, atomic file output (CSV, JSON), the command-line interface. Tests link it as
 # bumpless::app; the executable is main.cc alone.
@@ -14,13 +16,10 @@ add_library(bumpless::app ALIAS bumpless_app)
 target_include_directories(bumpless_app PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_link_libraries(bumpless_app
-  PUBLIC bumpless::core
+  PUBLIC bumpless::core bumpless::report
   PRIVATE CLI11::CLI11 fmt::fmt tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json
           bumpless_warnings)
 target_compile_definitions(bumpless_app PRIVATE BUMPLESS_VERSION="${PROJECT_VERSION}")
 
 add_executable(bumpless src/main.cc)
 target_link_libraries(bumpless PRIVATE bumpless::app bumpless::core bumpless_warnings)
-
-# Reports (apps/report/) are added here by their own CMakeLists.txt:
-# add_subdirectory(report)

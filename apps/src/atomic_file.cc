@@ -68,7 +68,12 @@ void CheckOutputPath(const std::filesystem::path& output,
                      std::span<const std::filesystem::path> inputs) {
   std::error_code ec;
   for (const std::filesystem::path& input : inputs) {
-    if (std::filesystem::equivalent(output, input, ec) && !ec) {
+    // The same file under another spelling or link; or, for an input that does not exist
+    // (yet), the same path once resolved.
+    const bool same =
+        (std::filesystem::equivalent(output, input, ec) && !ec) ||
+        std::filesystem::weakly_canonical(output, ec) == std::filesystem::weakly_canonical(input, ec);
+    if (same) {
       throw OutputError(OutputError::Kind::kOverwritesInput,
                         fmt::format("{}: refusing to overwrite the input file {}",
                                     output.string(), input.string()));

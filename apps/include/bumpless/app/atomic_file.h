@@ -29,8 +29,8 @@ class OutputError : public std::runtime_error {
 
 /// Throws OutputError(kOverwritesInput) if `output` names the same file as one of `inputs`
 /// (std::filesystem::equivalent, so links and other spellings count), and OutputError(kIo) if
-/// its directory does not exist or `output` is a directory. Inputs that do not exist are
-/// ignored.
+/// its directory does not exist or `output` is a directory. An input that does not exist is
+/// compared by its resolved path.
 void CheckOutputPath(const std::filesystem::path& output,
                      std::span<const std::filesystem::path> inputs);
 
