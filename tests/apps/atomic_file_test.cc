@@ -111,9 +111,10 @@ TEST(AtomicFileTest, MissingDirectoryIsReportedWithItsPath) {
   try {
     WriteFileAtomically(target, "x");
     FAIL() << "no exception";
-  } catch (const fs::filesystem_error& e) {
-    EXPECT_THAT(e.what(), HasSubstr("cannot create temporary file"));
-    EXPECT_THAT(e.what(), HasSubstr((dir.path() / "no_such_dir").string()));
+  } catch (const OutputError& e) {
+    EXPECT_EQ(std::string(e.what()), target.string() + ": cannot write: directory " +
+                                         (dir.path() / "no_such_dir").string() +
+                                         " does not exist");
   }
   EXPECT_TRUE(dir.Entries().empty());
   EXPECT_THROW(WriteFileAtomically(dir.path() / "", "x"), OutputError);
