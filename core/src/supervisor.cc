@@ -1,5 +1,7 @@
 #include "bumpless/core/supervisor.h"
 
+#include "bumpless/core/dead_zone.h"
+
 #include <cmath>
 #include <sstream>
 #include <stdexcept>
@@ -92,6 +94,9 @@ Supervisor::Supervisor(const Program& program, const PlantParams& model,
   }
   dead_zones_.reserve(static_cast<std::size_t>(force_phases_));
   overrides_.assign(static_cast<std::size_t>(force_phases_), -1.0);
+  if (switching_.policy == SwitchPolicy::kAnalytic) {
+    kappa_ = ComputePeakGains(model_, controller_.position);
+  }
   y_target_ = program_.y_start;
   StartSegment(0, 0.0);
 }
@@ -120,6 +125,11 @@ void Supervisor::StartSegment(std::size_t index, double t) {
     relay_armed_ = false;
     force_ = ForceSine{t, LoadForce(model_, y_target_, 0.0), f->amplitude, f->frequency,
                        f->periods, f->ramp_periods};
+    if (switching_.policy == SwitchPolicy::kAnalytic) {
+      // The residual model of this phase, prepared before its dead zone is needed.
+      analytic_ = std::make_shared<const AnalyticDeadZoneModel>(
+          PrepareAnalyticDeadZone(model_, controller_, switching_, y_target_, kappa_));
+    }
   }
   stage_ = Stage::kSegment;
 }
@@ -147,6 +157,7 @@ void Supervisor::EnterDeadZone(double t, const State& x) {
   d.t_zm = t;
   d.y0 = x[kY] - y_target_;
   d.v0 = x[kV];
+  d.e_F0 = HydraulicForce(model_, x) - force_.F0;
   const double override_width = overrides_[static_cast<std::size_t>(phase_)];
   const SwitchPolicy policy = override_width >= 0.0 ? SwitchPolicy::kSupplied : switching_.policy;
   relay_active_ = policy == SwitchPolicy::kHysteresis;
@@ -170,11 +181,11 @@ void Supervisor::EnterDeadZone(double t, const State& x) {
       d.detail = "hysteresis relay";
       break;
     case SwitchPolicy::kAnalytic: {
-      const AnalyticDeadZone a = ComputeAnalyticDeadZone(model_, controller_, switching_,
-                                                         y_target_, d.y0, d.v0);
+      const AnalyticDeadZone a = ComputeAnalyticDeadZone(*analytic_, d.y0, d.v0, d.e_F0);
       d.feasible = a.feasible;
       d.width = a.feasible ? a.width : switching_.max_dead_zone;
-      d.detail = a.detail;
+      d.detail = Describe(*analytic_);
+      if (!a.feasible) d.detail += ": infeasible: " + a.convergence.message;
       break;
     }
   }

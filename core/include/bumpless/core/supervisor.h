@@ -18,6 +18,7 @@
 //   kSupplied    one width per force phase, given by the caller (the tuner)
 #pragma once
 
+#include <memory>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -26,6 +27,7 @@
 #include "bumpless/core/params.h"
 #include "bumpless/core/plant.h"
 #include "bumpless/core/program.h"
+#include "bumpless/core/residual.h"
 #include "bumpless/core/trajectory.h"
 
 namespace bumpless {
@@ -93,6 +95,7 @@ struct DeadZoneDecision {
   double t_zm = 0.0;       // end of the force segment [s]
   double y0 = 0.0;         // y(t_ZM) - y_sp [m]
   double v0 = 0.0;         // v(t_ZM) [m/s]
+  double e_F0 = 0.0;       // F(t_ZM) - F0 [N]
   double width = 0.0;      // chosen width [s] (hysteresis: filled in at the release)
   bool feasible = true;    // false when the policy gave no finite width (max_dead_zone used)
   std::string detail;      // how the width was obtained
@@ -109,17 +112,7 @@ struct SupervisorOutput {
   bool finished = false;       // the program has ended
 };
 
-/// The dead-zone width function the analytic policy uses: T_res - t_ZM for the measured
-/// residual state. Defined in dead_zone.cc; the verifier attacks the same function.
-struct AnalyticDeadZone {
-  double width = 0.0;     // [s]
-  bool feasible = false;
-  std::string detail;
-};
-AnalyticDeadZone ComputeAnalyticDeadZone(const PlantParams& model,
-                                         const ControllerOptions& controller,
-                                         const SwitchingOptions& switching, double y_sp,
-                                         double y0, double v0);
+struct AnalyticDeadZoneModel;  // dead_zone.h
 
 /// Walks the program at the control instants t_k = k Ts and decides sigma(t) and the
 /// references. Deterministic; no allocation per step except when a dead zone is decided.
@@ -173,6 +166,8 @@ class Supervisor {
   bool relay_active_ = false;    // the current dead zone ends on the relay
   std::vector<DeadZoneDecision> dead_zones_;
   std::vector<double> overrides_;  // per phase; negative: none [s]
+  PeakGains kappa_;                // of the position loop, for the analytic policy
+  std::shared_ptr<const AnalyticDeadZoneModel> analytic_;  // of the current force phase
 };
 
 /// Stable names used at the file boundary: "naive", "hysteresis", "fixed", "analytic",
