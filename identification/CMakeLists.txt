@@ -1,10 +1,12 @@
 # bumpless_identification: parameter estimation from recorded runs (Ceres). Depends on core.
 add_library(bumpless_identification
   src/solver_info.cc
+  src/log.cc
+  src/mat_log.cc
 )
 add_library(bumpless::identification ALIAS bumpless_identification)
 target_include_directories(bumpless_identification PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_link_libraries(bumpless_identification
   PUBLIC bumpless::core
-  PRIVATE Ceres::ceres bumpless_warnings)
+  PRIVATE Ceres::ceres PkgConfig::MATIO fmt::fmt bumpless_warnings)

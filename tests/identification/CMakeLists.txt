@@ -1,3 +1,3 @@
 bumpless_add_test(identification_test
-  SOURCES solver_info_test.cc
-  LIBRARIES bumpless::identification)
+  SOURCES solver_info_test.cc log_test.cc
+  LIBRARIES bumpless::identification PkgConfig::MATIO)

@@ -1,0 +1,150 @@
+// Recorded runs: the log model and its readers (CSV / whitespace-separated text, MATLAB MAT).
+//
+// DESIGN.md section 7 (identification input). A log is a uniformly sampled record of
+//
+//   symbol  channel  unit (SI, inside)  accepted units in files     required
+//   t       t        s                  s, ms                       yes
+//   u       u        V                  V, mV                       yes (held from sample i to i+1)
+//   y       y        m                  m, mm, um                   yes
+//   v       v        m/s                m/s, mm/s                   no
+//   p1, p2  p1, p2   Pa                 Pa, kPa, MPa, bar           no (both or neither)
+//   F       F        N                  N, kN                       no (hydraulic force S dP)
+//
+// Every value read is converted once, by ToSi(), from the file's unit to SI:
+//
+//   x_SI = factor(unit) * (scale * x_raw + offset)
+//
+// where (scale, offset) come from an optional ColumnMapping (for raw DAQ exports in volts:
+// "CHANNEL0 x 10 -> mm") and default to (1, 0). The offset is in the mapped unit.
+//
+// Text files: the first `skip_lines` lines are ignored; then, if `header_row`, one row names the
+// columns "name [unit]" (e.g. "y [mm]"); then one sample per line. Fields are separated by
+// commas (or by runs of blanks for Delimiter::kWhitespace; kAuto picks comma if the first data
+// line has one). Columns that no channel uses are never parsed (a date column is fine), and
+// extra trailing fields are ignored.
+//
+// Validation (every reader; all messages name the file, the line or MAT variable, and the column):
+//   missing required column, unknown unit, unparsable or non-finite value (NaN, inf),
+//   t not strictly increasing, sampling interval deviating from the median by more than
+//   `sampling_tolerance` (relative; the message reports the jitter max |dt_i - dt_med|),
+//   fewer than `min_samples` samples. The readers never write anything.
+//
+// @throws LogError (a std::runtime_error) with the messages documented in log_test.cc.
+#pragma once
+
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace bumpless::identification {
+
+/// Thrown by the readers and by the estimators' data checks on a bad log.
+class LogError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+/// The logged channels.
+enum class Channel { kT, kU, kY, kV, kP1, kP2, kF };
+inline constexpr int kNumChannels = 7;
+
+/// "t", "u", "y", "v", "p1", "p2", "F".
+std::string_view ChannelName(Channel c);
+/// SI unit of a channel: "s", "V", "m", "m/s", "Pa", "Pa", "N".
+std::string_view ChannelUnit(Channel c);
+/// The channel called `name`, or nullopt.
+std::optional<Channel> ChannelFromName(std::string_view name);
+
+/// Factor that converts a value of `channel` in `unit` to SI; nullopt if the unit is not one
+/// of the accepted units of that channel (table above).
+std::optional<double> UnitFactor(Channel channel, std::string_view unit);
+
+/// A uniformly sampled log in SI units. Optional channels are empty vectors when absent.
+struct Log {
+  std::string source;             // file name (for messages)
+  std::vector<double> t;          // time [s]
+  std::vector<double> u;          // valve command, held over [t_i, t_i+1) [V]
+  std::vector<double> y;          // position [m]
+  std::vector<double> v;          // velocity [m/s] (optional)
+  std::vector<double> p1;         // chamber 1 pressure [Pa] (optional)
+  std::vector<double> p2;         // chamber 2 pressure [Pa] (optional)
+  std::vector<double> F;          // hydraulic force S (p1 - p2) [N] (optional)
+  std::vector<int> line;          // 1-based file line (text) or element number (MAT) per sample
+  bool mat = false;               // `line` holds MAT element numbers
+  /// Where each channel came from, for messages: "column 3 (y)" or "variable 'pos' (y)".
+  std::vector<std::string> column_label = std::vector<std::string>(kNumChannels);
+  double dt = 0.0;                // median sampling interval [s]
+  double jitter = 0.0;            // max |t_i+1 - t_i - dt| [s]
+
+  std::size_t size() const { return t.size(); }
+  bool has_v() const { return !v.empty(); }
+  bool has_pressures() const { return !p1.empty() && !p2.empty(); }
+  bool has_force() const { return !F.empty(); }
+  /// "file.csv:12" for sample i (or "file.mat, element 12").
+  std::string Where(std::size_t i) const;
+};
+
+/// Maps one source column (by header name, or by its 1-based field number when `column > 0`)
+/// to a channel, with x = scale * raw + offset in `unit`, then converted to SI.
+struct ColumnMapping {
+  std::string channel;      // "t", "u", "y", "v", "p1", "p2" or "F"
+  std::string name;         // header name of the source column (used when column == 0)
+  int column = 0;           // 1-based field number in the row (takes precedence over name)
+  double scale = 1.0;       // [unit per raw unit]
+  double offset = 0.0;      // [unit]
+  std::string unit;         // unit after scaling; empty: SI unit of the channel
+};
+
+enum class Delimiter { kAuto, kComma, kWhitespace, kSemicolon };
+
+struct LogReadOptions {
+  int skip_lines = 0;               // lines ignored before the header row / data [-]
+  bool header_row = true;           // a row naming the columns follows the skipped lines
+  Delimiter delimiter = Delimiter::kAuto;
+  /// When not empty, only these columns are read, with their scale/offset/unit; a header's own
+  /// units are then ignored. When empty, the header row must name every column "name [unit]".
+  std::vector<ColumnMapping> columns;
+  double sampling_tolerance = 0.01; // max |dt_i - dt_med| / dt_med accepted [-]
+  int min_samples = 10;             // fewer samples are rejected [-]
+
+  /// False with a message naming the field if an option is invalid.
+  bool IsValid(std::string* error) const;
+};
+
+/// Reads a CSV / delimited text log. @throws LogError, std::invalid_argument (bad options).
+Log ReadTextLog(const std::string& path, const LogReadOptions& options = {});
+
+/// Parses a log held in memory (the text of a file); `source` names it in messages.
+Log ParseTextLog(std::string_view text, std::string_view source,
+                 const LogReadOptions& options = {});
+
+/// One MAT variable (a real numeric vector) per channel.
+struct MatVariableMapping {
+  std::string channel;      // "t", "u", ...
+  std::string variable;     // MATLAB variable name
+  double scale = 1.0;       // [unit per stored unit]
+  double offset = 0.0;      // [unit]
+  std::string unit;         // unit after scaling; empty: SI unit of the channel
+};
+
+struct MatReadOptions {
+  std::vector<MatVariableMapping> variables;  // must include t, u and y
+  double sampling_tolerance = 0.01;           // as in LogReadOptions [-]
+  int min_samples = 10;                       // [-]
+  bool IsValid(std::string* error) const;
+};
+
+/// Reads a MATLAB v5 or v7.3 (HDF5) MAT file through matio. @throws LogError.
+Log ReadMatLog(const std::string& path, const MatReadOptions& options);
+
+/// The checks every reader applies (time, sampling, finiteness, lengths); also usable on a
+/// log built in memory. @throws LogError.
+void ValidateLog(Log& log, double sampling_tolerance, int min_samples);
+
+/// Throws LogError "<source>: lines a-b: N samples, but at least M are required for <what>"
+/// when log.size() < required.
+void RequireSamples(const Log& log, std::size_t required, std::string_view what);
+
+}  // namespace bumpless::identification

@@ -1,0 +1,245 @@
+// Log readers: unit conversion, column mapping, MAT files and one test per class of bad log,
+// each checking the exact message (file, line or variable, column).
+#include "bumpless/identification/log.h"
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <string>
+
+#include <gtest/gtest.h>
+#include <matio.h>
+
+namespace bumpless::identification {
+namespace {
+
+// Values are converted by exact decimal factors; 1e-15 relative covers the rounding.
+constexpr double kTol = 1e-12;
+
+std::string ErrorOf(std::string_view text, const LogReadOptions& options = {}) {
+  try {
+    ParseTextLog(text, "bench.csv", options);
+  } catch (const LogError& e) {
+    return e.what();
+  }
+  return "no error";
+}
+
+// A valid 12-sample log in mixed units.
+std::string GoodLog() {
+  std::string s = "t [s],u [V],y [mm],p1 [bar],p2 [bar],F [kN]\n";
+  for (int i = 0; i < 12; ++i) {
+    s += std::to_string(0.001 * i) + ",0.5," + std::to_string(1.0 + i) + ",100,50,0.25\n";
+  }
+  return s;
+}
+
+TEST(LogTest, ConvertsUnitsToSi) {
+  const Log log = ParseTextLog(GoodLog(), "bench.csv");
+  ASSERT_EQ(log.size(), 12u);
+  EXPECT_NEAR(log.y[3], 4e-3, kTol);
+  EXPECT_NEAR(log.p1[0], 100e5, kTol * 1e7);
+  EXPECT_NEAR(log.p2[0], 50e5, kTol * 1e7);
+  EXPECT_NEAR(log.F[0], 250.0, kTol);
+  EXPECT_NEAR(log.dt, 1e-3, kTol);
+  EXPECT_FALSE(log.has_v());
+  EXPECT_EQ(log.line.front(), 2);
+  EXPECT_EQ(log.Where(0), "bench.csv:2");
+}
+
+TEST(LogTest, ColumnMappingWithScaleOffsetAndSkippedLinesOnWhitespaceText) {
+  // A raw DAQ export: 2 lines of preamble, no header, channels in volts.
+  std::string s = "DAQ export\nrate 1000\n";
+  for (int i = 0; i < 10; ++i) {
+    s += std::to_string(i + 1) + "  0.1  " + std::to_string(0.01 * i) + "  -0.5\n";
+  }
+  LogReadOptions o;
+  o.skip_lines = 2;
+  o.header_row = false;
+  o.delimiter = Delimiter::kWhitespace;
+  o.columns = {{"t", "", 1, 1e-3, 0.0, "s"},
+               {"u", "", 2, 10.0, 0.0, "V"},
+               {"y", "", 3, 10.0, 0.2, "mm"},  // 10 mm/V, offset +0.2 mm
+               {"F", "", 4, 9806.65, 0.0, "N"}};
+  const Log log = ParseTextLog(s, "raw.txt", o);
+  ASSERT_EQ(log.size(), 10u);
+  EXPECT_NEAR(log.t[4], 5e-3, kTol);
+  EXPECT_NEAR(log.u[0], 1.0, kTol);
+  EXPECT_NEAR(log.y[5], (10.0 * 0.05 + 0.2) * 1e-3, kTol);
+  EXPECT_NEAR(log.F[0], -4903.325, 1e-9);
+  EXPECT_EQ(log.line.front(), 3);
+}
+
+TEST(LogTest, ColumnMappingByHeaderName) {
+  std::string s = "time,cmd,pos\n";
+  for (int i = 0; i < 10; ++i) s += std::to_string(0.002 * i) + ",1,3\n";
+  LogReadOptions o;
+  o.columns = {{"t", "time", 0, 1.0, 0.0, "s"},
+               {"u", "cmd", 0, 1.0, 0.0, ""},
+               {"y", "pos", 0, 1.0, 0.0, "mm"}};
+  const Log log = ParseTextLog(s, "named.csv", o);
+  EXPECT_NEAR(log.y[2], 3e-3, kTol);
+  EXPECT_NEAR(log.dt, 2e-3, kTol);
+}
+
+TEST(LogTest, RejectsMissingRequiredColumn) {
+  EXPECT_EQ(ErrorOf("t [s],y [m]\n0,0\n"),
+            "bench.csv:1: missing required column 'u' (columns: t [s], y [m])");
+  EXPECT_EQ(ErrorOf("t [s],u [V],y [m],p1 [Pa]\n0,0,0,0\n"),
+            "bench.csv:1: missing required column 'p2' (p1 and p2 go together; columns: t [s], "
+            "u [V], y [m], p1 [Pa])");
+}
+
+TEST(LogTest, RejectsUnknownUnit) {
+  EXPECT_EQ(ErrorOf("t [s],u [V],y [in]\n0,0,0\n"),
+            "bench.csv:1: column 3 'y [in]': unknown unit 'in' for y (accepted: m, mm, um)");
+  EXPECT_EQ(ErrorOf("t [s],u,y [m]\n0,0,0\n"),
+            "bench.csv:1: column 2 'u': no unit; expected 'u [unit]' with a unit among: V, mV, kV");
+}
+
+TEST(LogTest, RejectsNanAndInf) {
+  std::string s = GoodLog();
+  s.replace(s.find("\n0.003000,0.5,4.000000"), 22, "\n0.003000,0.5,nan");
+  EXPECT_EQ(ErrorOf(s), "bench.csv:5: column 3 (y): non-finite value 'nan'");
+  std::string s2 = GoodLog();
+  s2.replace(s2.find("\n0.004000,0.5"), 13, "\n0.004000,inf");
+  EXPECT_EQ(ErrorOf(s2), "bench.csv:6: column 2 (u): non-finite value 'inf'");
+}
+
+TEST(LogTest, RejectsUnparsableValue) {
+  std::string s = GoodLog();
+  s.replace(s.find("\n0.002000,0.5,3.000000,100"), 26, "\n0.002000,0.5,3.000000,1O0");
+  EXPECT_EQ(ErrorOf(s), "bench.csv:4: column 4 (p1): cannot parse '1O0' as a number");
+}
+
+TEST(LogTest, RejectsTimeNotStrictlyIncreasing) {
+  std::string s = GoodLog();
+  s.replace(s.find("\n0.007000"), 9, "\n0.006000");
+  EXPECT_EQ(ErrorOf(s),
+            "bench.csv:9: column 1 (t): time 0.006 s is not after the previous sample's 0.006 s");
+}
+
+TEST(LogTest, RejectsIrregularSamplingAndReportsTheJitter) {
+  std::string s = GoodLog();
+  s.replace(s.find("\n0.007000"), 9, "\n0.007500");
+  EXPECT_EQ(ErrorOf(s),
+            "bench.csv:9: column 1 (t): sampling interval 0.0015 s deviates from the median "
+            "0.001 s by 50 % (tolerance 1 %); jitter max |dt - dt_median| = 0.0005 s");
+  LogReadOptions loose;
+  loose.sampling_tolerance = 0.6;
+  const Log log = ParseTextLog(s, "bench.csv", loose);
+  EXPECT_NEAR(log.jitter, 5e-4, 1e-12);
+}
+
+TEST(LogTest, RejectsTooFewSamples) {
+  EXPECT_EQ(ErrorOf("t [s],u [V],y [m]\n0,0,0\n0.001,0,0\n0.002,0,0\n"),
+            "bench.csv: lines 2-4: 3 samples, but at least 10 are required for a log "
+            "(min_samples)");
+  const Log log = ParseTextLog(GoodLog(), "bench.csv");
+  try {
+    RequireSamples(log, 40, "4 free parameters");
+    FAIL() << "no error";
+  } catch (const LogError& e) {
+    EXPECT_STREQ(e.what(),
+                 "bench.csv: lines 2-13: 12 samples, but at least 40 are required for 4 free "
+                 "parameters");
+  }
+}
+
+TEST(LogTest, RejectsShortRow) {
+  std::string s = GoodLog();
+  s.replace(s.find("\n0.005000,0.5,6.000000,100,50,0.25"), 34, "\n0.005000,0.5,6.000000,100");
+  EXPECT_EQ(ErrorOf(s), "bench.csv:7: column 5 (p2): missing value (the row has 4 fields)");
+}
+
+TEST(LogTest, RejectsMappingToAMissingHeaderName) {
+  LogReadOptions o;
+  o.columns = {{"t", "time", 0, 1.0, 0.0, "s"},
+               {"u", "cmd", 0, 1.0, 0.0, ""},
+               {"y", "position", 0, 1.0, 0.0, "mm"}};
+  EXPECT_EQ(ErrorOf("time,cmd,pos\n0,0,0\n", o),
+            "bench.csv:1: column mapping for 'y': no column named 'position' (columns: time, "
+            "cmd, pos)");
+}
+
+TEST(LogTest, InvalidOptionsNameTheField) {
+  LogReadOptions o;
+  o.columns = {{"x", "", 1, 1.0, 0.0, ""}};
+  std::string error;
+  EXPECT_FALSE(o.IsValid(&error));
+  EXPECT_EQ(error, "columns[0].channel: unknown channel 'x'");
+  o.columns = {{"y", "", 1, 1.0, 0.0, "inch"}};
+  EXPECT_FALSE(o.IsValid(&error));
+  EXPECT_EQ(error, "columns[0].unit: unknown unit 'inch' for y (accepted: m, mm, um)");
+  EXPECT_THROW(ParseTextLog("", "x", o), std::invalid_argument);
+}
+
+// Writes t, u, y (in mm) as doubles to a MAT file of the given version.
+bool WriteMat(const std::string& path, mat_ft version, bool with_nan) {
+  mat_t* mat = Mat_CreateVer(path.c_str(), nullptr, version);
+  if (mat == nullptr) return false;
+  const int n = 20;
+  std::vector<double> t(n), u(n), y(n);
+  for (int i = 0; i < n; ++i) {
+    t[static_cast<std::size_t>(i)] = 1e-3 * i;
+    u[static_cast<std::size_t>(i)] = 0.1 * i;
+    y[static_cast<std::size_t>(i)] = 2.0 * i;
+  }
+  if (with_nan) y[7] = std::nan("");
+  size_t dims[2] = {static_cast<size_t>(n), 1};
+  for (auto [name, data] : {std::pair{"time", &t}, {"cmd", &u}, {"pos_mm", &y}}) {
+    matvar_t* v = Mat_VarCreate(name, MAT_C_DOUBLE, MAT_T_DOUBLE, 2, dims, data->data(), 0);
+    Mat_VarWrite(mat, v, MAT_COMPRESSION_NONE);
+    Mat_VarFree(v);
+  }
+  Mat_Close(mat);
+  return true;
+}
+
+MatReadOptions MatOptions() {
+  MatReadOptions o;
+  o.variables = {{"t", "time", 1.0, 0.0, "s"},
+                 {"u", "cmd", 1.0, 0.0, "V"},
+                 {"y", "pos_mm", 1.0, 0.5, "mm"}};
+  return o;
+}
+
+TEST(LogTest, ReadsMatV5AndV73) {
+  const auto dir = std::filesystem::temp_directory_path();
+  for (mat_ft version : {MAT_FT_MAT5, MAT_FT_MAT73}) {
+    const std::string path = (dir / ("bumpless_log_test_" + std::to_string(version) +
+                                     ".mat")).string();
+    ASSERT_TRUE(WriteMat(path, version, false)) << "matio cannot write version " << version;
+    const Log log = ReadMatLog(path, MatOptions());
+    ASSERT_EQ(log.size(), 20u);
+    EXPECT_NEAR(log.y[3], (6.0 + 0.5) * 1e-3, kTol);
+    EXPECT_NEAR(log.u[10], 1.0, kTol);
+    std::filesystem::remove(path);
+  }
+}
+
+TEST(LogTest, MatErrorsNameTheVariable) {
+  const std::string path =
+      (std::filesystem::temp_directory_path() / "bumpless_log_test_nan.mat").string();
+  ASSERT_TRUE(WriteMat(path, MAT_FT_MAT5, true));
+  try {
+    ReadMatLog(path, MatOptions());
+    FAIL() << "no error";
+  } catch (const LogError& e) {
+    EXPECT_EQ(std::string(e.what()),
+              path + ", element 8: variable 'pos_mm' (y): non-finite value 'nan'");
+  }
+  MatReadOptions o = MatOptions();
+  o.variables[1].variable = "valve";
+  try {
+    ReadMatLog(path, o);
+    FAIL() << "no error";
+  } catch (const LogError& e) {
+    EXPECT_EQ(std::string(e.what()),
+              path + ": variable 'valve' (u): missing required variable 'valve'");
+  }
+  std::filesystem::remove(path);
+}
+
+}  // namespace
+}  // namespace bumpless::identification
