@@ -3,6 +3,11 @@ add_library(bumpless_identification
   src/solver_info.cc
   src/log.cc
   src/mat_log.cc
+  src/differentiator.cc
+  src/uncertainty.cc
+  src/residuals.cc
+  src/equation_error.cc
+  src/shooting.cc
 )
 add_library(bumpless::identification ALIAS bumpless_identification)
 target_include_directories(bumpless_identification PUBLIC

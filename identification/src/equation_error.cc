@@ -1,0 +1,197 @@
+// Equation-error estimate of the mechanical parameters (estimation.h).
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <memory>
+#include <stdexcept>
+
+#include <Eigen/Dense>
+#include <fmt/format.h>
+
+#include "bumpless/identification/estimation.h"
+#include "parameter_set.h"
+#include "residuals.h"
+#include "uncertainty.h"
+
+namespace bumpless::identification {
+namespace {
+
+const std::vector<std::string_view> kAllowed = {"M", "b", "k", "F_offset", "F_C", "F_S", "v_s"};
+const std::vector<std::string_view> kLinear = {"M", "b", "k", "F_offset", "F_C"};
+
+}  // namespace
+
+bool EquationErrorOptions::IsValid(std::string* error) const {
+  auto fail = [&](std::string msg) {
+    if (error != nullptr) *error = std::move(msg);
+    return false;
+  };
+  if (free.empty()) return fail("free: no free parameter");
+  std::string sub;
+  if (!differentiator.IsValid(&sub)) return fail("differentiator." + sub);
+  if (!(sigma_F > 0.0) || !std::isfinite(sigma_F)) {
+    return fail(fmt::format("sigma_F: must be a finite number > 0 N (got {})", sigma_F));
+  }
+  if (!(loss_scale > 0.0)) return fail(fmt::format("loss_scale: must be > 0 (got {})", loss_scale));
+  if (max_iterations < 1) return fail(fmt::format("max_iterations: must be >= 1 (got {})",
+                                                  max_iterations));
+  if (!(function_tolerance > 0.0)) {
+    return fail(fmt::format("function_tolerance: must be > 0 (got {})", function_tolerance));
+  }
+  if (min_samples_per_parameter < 1) return fail("min_samples_per_parameter: must be >= 1");
+  try {
+    internal::ParameterSet(initial, free, kAllowed, bounds, static_equals_coulomb, "");
+  } catch (const std::invalid_argument& e) {
+    return fail(std::string(e.what()).substr(1));  // drop the empty prefix's '.'
+  }
+  return true;
+}
+
+IdentificationResult EstimateMechanical(const Log& log, const EquationErrorOptions& options) {
+  const auto start = std::chrono::steady_clock::now();
+  std::string error;
+  if (!options.IsValid(&error)) throw std::invalid_argument("EquationErrorOptions." + error);
+  if (log.y.size() != log.size()) throw LogError(log.source + ": missing required column 'y'");
+  if (!log.has_force() && !log.has_pressures()) {
+    throw LogError(log.source + ": missing required column 'F' (or both 'p1' and 'p2')");
+  }
+  const std::size_t m = static_cast<std::size_t>(options.differentiator.half_window);
+  RequireSamples(log,
+                 2 * m + 1 + options.min_samples_per_parameter * options.free.size(),
+                 fmt::format("the equation-error method with {} free parameters and a {}-sample "
+                             "window",
+                             options.free.size(), 2 * m + 1));
+
+  // Force: logged F, or S (p1 - p2) through the plant's own HydraulicForce.
+  std::vector<double> F(log.size());
+  for (std::size_t i = 0; i < log.size(); ++i) {
+    if (log.has_force()) {
+      F[i] = log.F[i];
+    } else {
+      State x;
+      x << log.y[i], 0.0, log.p1[i], log.p2[i];
+      F[i] = HydraulicForce(options.initial, x);
+    }
+  }
+  const Derivatives y = Differentiate(log.y, log.dt, options.differentiator);
+  const Derivatives f = Differentiate(F, log.dt, options.differentiator);
+  const std::size_t first = y.first, last = y.last;
+  const std::size_t n_used = last - first;
+
+  // Stage 1: linear least squares on the linear subset, F_S tied to F_C, v_s held.
+  std::vector<std::string> linear;
+  for (const std::string& name : options.free) {
+    if (std::find(kLinear.begin(), kLinear.end(), name) != kLinear.end()) linear.push_back(name);
+  }
+  const bool tie1 = options.static_equals_coulomb ||
+                    std::find(options.free.begin(), options.free.end(), "F_S") !=
+                        options.free.end();
+  PlantParams start_params = options.initial;
+  if (!linear.empty()) {
+    const internal::ParameterSet lin(options.initial, linear, kLinear, {}, tie1,
+                                     "EquationErrorOptions");
+    const auto nl = static_cast<Eigen::Index>(lin.size());
+    auto model = [&](const std::vector<double>& theta, std::size_t i) {
+      const PlantParams p = lin.Assemble(theta.data());
+      return p.M * y.ddx[i] + LoadForce(p, y.x[i], y.dx[i]);
+    };
+    Eigen::MatrixXd Phi(static_cast<Eigen::Index>(n_used), nl);
+    Eigen::VectorXd rhs(static_cast<Eigen::Index>(n_used));
+    std::vector<double> zero(lin.size(), 0.0);
+    for (std::size_t i = first; i < last; ++i) {
+      const auto row = static_cast<Eigen::Index>(i - first);
+      const double e0 = model(zero, i);
+      rhs[row] = f.x[i] - e0;
+      for (Eigen::Index j = 0; j < nl; ++j) {
+        std::vector<double> unit(lin.size(), 0.0);
+        unit[static_cast<std::size_t>(j)] = 1.0;
+        Phi(row, j) = model(unit, i) - e0;
+      }
+    }
+    Eigen::VectorXd norms = Phi.colwise().norm().transpose();
+    for (Eigen::Index j = 0; j < nl; ++j) norms[j] = norms[j] > 0.0 ? norms[j] : 1.0;
+    const Eigen::MatrixXd Phi_n = Phi * norms.cwiseInverse().asDiagonal();
+    const Eigen::VectorXd sol = Phi_n.colPivHouseholderQr().solve(rhs).cwiseQuotient(norms);
+    std::vector<double> theta(lin.size());
+    for (Eigen::Index j = 0; j < nl; ++j) {
+      theta[static_cast<std::size_t>(j)] = std::isfinite(sol[j]) ? sol[j] : 0.0;
+    }
+    start_params = lin.Assemble(theta.data());
+    if (!options.static_equals_coulomb) start_params.F_S = std::max(start_params.F_S,
+                                                                    start_params.F_C);
+  }
+  // Clamp the stage-1 values into the bounds of stage 2.
+  {
+    const internal::ParameterSet probe(options.initial, options.free, kAllowed, options.bounds,
+                                       options.static_equals_coulomb, "EquationErrorOptions");
+    ForEachField(start_params, [&](const char* name, double& value, const char*) {
+      const int j = probe.IndexOf(name);
+      if (j < 0) return;
+      const Bounds& b = probe.free()[static_cast<std::size_t>(j)].bounds;
+      value = std::clamp(value, b.lower, b.upper);
+    });
+  }
+
+  // Stage 2: Ceres on the full model.
+  std::map<std::string, Bounds> bounds;
+  {
+    const internal::ParameterSet probe(options.initial, options.free, kAllowed, options.bounds,
+                                       options.static_equals_coulomb, "EquationErrorOptions");
+    for (const internal::FreeParameter& p : probe.free()) bounds[p.name] = p.bounds;
+  }
+  const internal::ParameterSet set(start_params, options.free, kAllowed, bounds,
+                                   options.static_equals_coulomb, "EquationErrorOptions");
+  std::vector<double> theta = set.InitialScaled();
+  ceres::Problem::Options po;
+  po.enable_fast_removal = false;
+  ceres::Problem problem(po);
+  const double w = 1.0 / options.sigma_F;
+  for (std::size_t i = first; i < last; ++i) {
+    ceres::LossFunction* loss = nullptr;
+    if (options.loss == RobustLoss::kHuber) loss = new ceres::HuberLoss(options.loss_scale);
+    if (options.loss == RobustLoss::kCauchy) loss = new ceres::CauchyLoss(options.loss_scale);
+    problem.AddResidualBlock(
+        internal::MakeEquationErrorCost(&set, y.x[i], y.dx[i], y.ddx[i], f.x[i], w), loss,
+        theta.data());
+  }
+  for (std::size_t j = 0; j < set.size(); ++j) {
+    const internal::FreeParameter& p = set.free()[j];
+    problem.SetParameterLowerBound(theta.data(), static_cast<int>(j), p.bounds.lower / p.scale);
+    problem.SetParameterUpperBound(theta.data(), static_cast<int>(j), p.bounds.upper / p.scale);
+  }
+  ceres::Solver::Options so = internal::SolverOptions(options.max_iterations,
+                                                      options.function_tolerance, 1e6, 1);
+  so.linear_solver_type = ceres::DENSE_QR;
+  ceres::Solver::Summary summary;
+  ceres::Solve(so, &problem, &summary);
+
+  IdentificationResult result;
+  internal::CovarianceOutcome cov;
+  if (summary.IsSolutionUsable()) {
+    cov = internal::ComputeCovariance(problem, theta.data(), static_cast<int>(set.size()), {},
+                                      ceres::DENSE_SVD, 1);
+  }
+  internal::FillEstimates(set, theta, summary, cov, n_used,
+                          options.scale_covariance_by_residual_variance, &result);
+  // Report the user's initial values, not the stage-1 start.
+  for (ParameterEstimate& p : result.parameters) {
+    PlantParams copy = options.initial;
+    ForEachField(copy, [&](const char* name, double& value, const char*) {
+      if (p.name == name) p.initial = value;
+    });
+  }
+  std::vector<double> predicted, measured;
+  predicted.reserve(n_used);
+  measured.reserve(n_used);
+  for (std::size_t i = first; i < last; ++i) {
+    predicted.push_back(result.plant.M * y.ddx[i] + LoadForce(result.plant, y.x[i], y.dx[i]));
+    measured.push_back(f.x[i]);
+  }
+  result.channels.push_back(internal::FitOf("F", "N", predicted, measured));
+  result.samples_used = n_used;
+  result.solve_time =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return result;
+}
+
+}  // namespace bumpless::identification

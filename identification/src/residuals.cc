@@ -1,0 +1,82 @@
+#include "residuals.h"
+
+namespace bumpless::identification::internal {
+
+ceres::CostFunction* MakeEquationErrorCost(const ParameterSet* set, double y, double v, double a,
+                                           double F, double weight) {
+  auto* cost = new ceres::DynamicAutoDiffCostFunction<EquationErrorResidual,
+                                                      kEquationErrorStride>(
+      new EquationErrorResidual(set, y, v, a, F, weight));
+  cost->AddParameterBlock(static_cast<int>(set->size()));
+  cost->SetNumResiduals(1);
+  return cost;
+}
+
+SegmentCost::SegmentCost(const SegmentData& data) : data_(data) {
+  set_num_residuals(data_.NumResiduals());
+  mutable_parameter_block_sizes()->push_back(static_cast<int>(data_.set->size()));
+  mutable_parameter_block_sizes()->push_back(4);
+  if (data_.continuity) mutable_parameter_block_sizes()->push_back(4);
+}
+
+bool SegmentCost::Evaluate(double const* const* parameters, double* residuals,
+                           double** jacobians) const {
+  const int n = static_cast<int>(data_.set->size());
+  const int n_out = static_cast<int>(data_.count) * data_.Outputs();
+  const int n_res = num_residuals();
+  if (jacobians == nullptr) {
+    State x_end;
+    IntegrateSegment<double>(data_, parameters[0], parameters[1], residuals,
+                             data_.continuity ? &x_end : nullptr);
+    if (data_.continuity) {
+      for (int j = 0; j < 4; ++j) {
+        const auto u = static_cast<std::size_t>(j);
+        residuals[n_out + j] =
+            data_.continuity_weight[u] * (parameters[2][j] * data_.state_scale[u] - x_end[j]);
+      }
+    }
+    for (int i = 0; i < n_res; ++i) {
+      if (!std::isfinite(residuals[i])) return false;
+    }
+    return true;
+  }
+  using J = ceres::Jet<double, kShootingJet>;
+  std::array<J, kMaxShootingFree> theta;
+  for (int i = 0; i < n; ++i) theta[static_cast<std::size_t>(i)] = J(parameters[0][i], i);
+  std::array<J, 4> x0;
+  for (int j = 0; j < 4; ++j) x0[static_cast<std::size_t>(j)] = J(parameters[1][j], n + j);
+  std::vector<J> out(static_cast<std::size_t>(n_out));
+  StateT<J> x_end;
+  IntegrateSegment<J>(data_, theta.data(), x0.data(), out.data(),
+                      data_.continuity ? &x_end : nullptr);
+  std::vector<J> all(out);
+  if (data_.continuity) {
+    for (int j = 0; j < 4; ++j) {
+      const auto u = static_cast<std::size_t>(j);
+      all.push_back(J(data_.continuity_weight[u] * parameters[2][j] * data_.state_scale[u]) -
+                    J(data_.continuity_weight[u]) * x_end[j]);
+    }
+  }
+  for (int r = 0; r < n_res; ++r) {
+    const J& v = all[static_cast<std::size_t>(r)];
+    residuals[r] = v.a;
+    if (!std::isfinite(v.a)) return false;
+    if (jacobians[0] != nullptr) {
+      for (int i = 0; i < n; ++i) jacobians[0][r * n + i] = v.v[i];
+    }
+    if (jacobians[1] != nullptr) {
+      for (int j = 0; j < 4; ++j) jacobians[1][r * 4 + j] = v.v[n + j];
+    }
+    if (data_.continuity && jacobians[2] != nullptr) {
+      for (int j = 0; j < 4; ++j) {
+        const auto u = static_cast<std::size_t>(j);
+        jacobians[2][r * 4 + j] = (r - n_out == j)
+                                      ? data_.continuity_weight[u] * data_.state_scale[u]
+                                      : 0.0;
+      }
+    }
+  }
+  return true;
+}
+
+}  // namespace bumpless::identification::internal

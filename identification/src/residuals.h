@@ -1,0 +1,174 @@
+// Private: the residual block types of the two estimators (templated on the scalar, evaluated
+// on ceres::Jet for the Jacobians). Tests check each with ceres::GradientChecker.
+//
+// EquationErrorResidual, one sample i:
+//   r = w (M a_i + L(y_i, v_i; theta) - F_i)                      [-], w = 1 / sigma_F [1/N]
+//
+// SegmentCost, one shooting segment s of n samples starting at sample i0, parameter blocks
+// (theta~ [n_free], x~_s [4], x~_{s+1} [4], the last one absent for the last segment):
+//   x(t_i0) = D x~_s, D = diag(state_scale);  x(t_{i+1}) = RK4^m(x(t_i); u_i) (ZOH, m substeps)
+//   r_out,i = rho((output(x(t_i)) - measured_i) / sigma)          one per output channel
+//   r_cont  = w_c (D x~_{s+1} - x(t_{i0+n})) / sigma_state        4 residuals
+// with rho the optional robust transformation r -> sign(r) sqrt(rho(r^2)) (Huber or Cauchy of
+// scale delta), so that sum r^2 = sum rho(e^2).
+#pragma once
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <vector>
+
+#include <ceres/ceres.h>
+
+#include "bumpless/core/integrator.h"
+#include "bumpless/core/plant.h"
+#include "bumpless/identification/estimation.h"
+#include "bumpless/identification/log.h"
+#include "parameter_set.h"
+
+namespace bumpless::identification::internal {
+
+/// Stride of the dynamic autodiff of the equation-error residual (max free parameters: 7).
+inline constexpr int kEquationErrorStride = 8;
+
+class EquationErrorResidual {
+ public:
+  EquationErrorResidual(const ParameterSet* set, double y, double v, double a, double F,
+                        double weight)
+      : set_(set), y_(y), v_(v), a_(a), F_(F), weight_(weight) {}
+
+  template <typename T>
+  bool operator()(T const* const* parameters, T* residual) const {
+    const PlantParamsT<T> p = set_->Assemble(parameters[0]);
+    residual[0] = (p.M * T(a_) + LoadForce(p, T(y_), T(v_)) - T(F_)) * T(weight_);
+    return true;
+  }
+
+ private:
+  const ParameterSet* set_;
+  double y_, v_, a_, F_, weight_;
+};
+
+ceres::CostFunction* MakeEquationErrorCost(const ParameterSet* set, double y, double v, double a,
+                                           double F, double weight);
+
+/// Maximum free parameters of the shooting method and the Jet size (free + 4 state entries).
+inline constexpr int kMaxShootingFree = 10;
+inline constexpr int kShootingJet = kMaxShootingFree + 4;
+
+/// Everything a segment needs besides the parameters.
+struct SegmentData {
+  const ParameterSet* set = nullptr;
+  const Log* log = nullptr;
+  std::size_t first = 0;        // first sample
+  std::size_t count = 0;        // samples whose outputs are compared
+  bool continuity = true;       // a next segment exists (its state is sample first + count)
+  bool pressures = true;        // outputs y, p1, p2 (else y, F)
+  double integration_step = 2.5e-4;      // [s]
+  std::array<double, 4> state_scale{};   // D [m, m/s, Pa, Pa]
+  std::array<double, 4> continuity_weight{};  // w_c / sigma_state [1/unit]
+  double w_y = 1.0, w_p = 1.0, w_F = 1.0;      // 1 / sigma [1/unit]
+  RobustLoss loss = RobustLoss::kNone;
+  double loss_scale = 3.0;
+  int Outputs() const { return pressures ? 3 : 2; }
+  int NumResiduals() const {
+    return static_cast<int>(count) * Outputs() + (continuity ? 4 : 0);
+  }
+};
+
+/// sign(r) sqrt(rho(r^2)) for the robust option.
+template <typename T>
+T Robustify(const T& r, RobustLoss loss, double delta) {
+  using std::abs;
+  using std::log;
+  using std::sqrt;
+  if (loss == RobustLoss::kNone) return r;
+  const T a = abs(r);
+  if (loss == RobustLoss::kHuber) {
+    if (a <= T(delta)) return r;
+    const T s = sqrt(T(2.0 * delta) * a - T(delta * delta));
+    return r < T(0) ? -s : s;
+  }
+  if (a < T(1e-8 * delta)) return r;
+  const T s = T(delta) * sqrt(log(T(1) + (r * r) / T(delta * delta)));
+  return r < T(0) ? -s : s;
+}
+
+/// The plant state as a vector type for core's Rk4Step on any scalar. Rk4Step multiplies by
+/// integer literals (2 * k2), which Eigen does not promote to ceres::Jet; this wrapper does.
+template <typename T>
+struct OdeState {
+  StateT<T> x;
+};
+template <typename T>
+OdeState<T> operator+(const OdeState<T>& a, const OdeState<T>& b) {
+  return {StateT<T>(a.x + b.x)};
+}
+template <typename T>
+OdeState<T> operator*(double s, const OdeState<T>& a) {
+  return {StateT<T>(a.x * T(s))};
+}
+template <typename T>
+OdeState<T> operator*(int s, const OdeState<T>& a) {
+  return {StateT<T>(a.x * T(static_cast<double>(s)))};
+}
+
+/// Integrates the segment from the scaled state x0s; writes the output residuals (count *
+/// Outputs()) to `out` and the state at the end into `x_end` (physical units, if continuity).
+/// Optionally records the model outputs (physical) into `outputs` (count * Outputs()).
+template <typename T>
+void IntegrateSegment(const SegmentData& d, const T* theta, const T* x0s, T* out,
+                      StateT<T>* x_end, std::vector<double>* outputs = nullptr) {
+  const PlantParamsT<T> p = d.set->Assemble(theta);
+  const Log& log = *d.log;
+  StateT<T> x;
+  for (int j = 0; j < 4; ++j) x[j] = x0s[j] * T(d.state_scale[static_cast<std::size_t>(j)]);
+  const std::size_t last = d.first + d.count;
+  for (std::size_t i = d.first; i < last; ++i) {
+    const std::size_t k = (i - d.first) * static_cast<std::size_t>(d.Outputs());
+    const T ry = (x[kY] - T(log.y[i])) * T(d.w_y);
+    out[k] = Robustify(ry, d.loss, d.loss_scale);
+    if (d.pressures) {
+      out[k + 1] = Robustify(T((x[kP1] - T(log.p1[i])) * T(d.w_p)), d.loss, d.loss_scale);
+      out[k + 2] = Robustify(T((x[kP2] - T(log.p2[i])) * T(d.w_p)), d.loss, d.loss_scale);
+    } else {
+      out[k + 1] =
+          Robustify(T((HydraulicForce(p, x) - T(log.F[i])) * T(d.w_F)), d.loss, d.loss_scale);
+    }
+    if (outputs != nullptr) {
+      outputs->push_back(ValueOf(x[kY]));
+      if (d.pressures) {
+        outputs->push_back(ValueOf(x[kP1]));
+        outputs->push_back(ValueOf(x[kP2]));
+      } else {
+        outputs->push_back(ValueOf(HydraulicForce(p, x)));
+      }
+    }
+    if (i + 1 == last && !d.continuity) break;
+    // Zero-order hold of u_i over [t_i, t_i+1), m RK4 substeps.
+    const double dt = log.t[i + 1] - log.t[i];
+    const int m = std::max(1, static_cast<int>(std::ceil(dt / d.integration_step - 1e-9)));
+    const double h = dt / m;
+    const T u(log.u[i]);
+    auto f = [&](const OdeState<T>& s) { return OdeState<T>{PlantDerivative(p, s.x, u)}; };
+    OdeState<T> z{x};
+    for (int s = 0; s < m; ++s) z = Rk4Step(f, z, h);
+    x = z.x;
+  }
+  if (x_end != nullptr) *x_end = x;
+}
+
+/// Shooting segment residual block; Jacobians from Jets of size kShootingJet (theta, x_s), the
+/// identity block of x_{s+1} added exactly.
+class SegmentCost : public ceres::CostFunction {
+ public:
+  explicit SegmentCost(const SegmentData& data);
+  bool Evaluate(double const* const* parameters, double* residuals,
+                double** jacobians) const override;
+  const SegmentData& data() const { return data_; }
+
+ private:
+  SegmentData data_;
+};
+
+}  // namespace bumpless::identification::internal

@@ -1,0 +1,221 @@
+// Multiple-shooting estimate of the full 4-state model (estimation.h).
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <memory>
+#include <stdexcept>
+
+#include <fmt/format.h>
+
+#include "bumpless/identification/estimation.h"
+#include "parameter_set.h"
+#include "residuals.h"
+#include "uncertainty.h"
+
+namespace bumpless::identification {
+namespace {
+
+const std::vector<std::string_view> kAllowed = {"M",        "k",  "b",    "F_C", "F_S",
+                                                "v_s",      "F_offset", "ra", "beta", "V0"};
+
+// Scales of the segment states (y, v, p1, p2) [m, m/s, Pa, Pa].
+constexpr std::array<double, 4> kStateScale = {1e-3, 1e-2, 1e6, 1e6};
+
+bool Positive(double x) { return x > 0.0 && std::isfinite(x); }
+
+}  // namespace
+
+bool ShootingOptions::IsValid(std::string* error) const {
+  auto fail = [&](std::string msg) {
+    if (error != nullptr) *error = std::move(msg);
+    return false;
+  };
+  if (free.empty()) return fail("free: no free parameter");
+  if (free.size() > static_cast<std::size_t>(internal::kMaxShootingFree)) {
+    return fail(fmt::format("free: at most {} parameters (got {})", internal::kMaxShootingFree,
+                            free.size()));
+  }
+  if (segment_samples < 2) return fail(fmt::format("segment_samples: must be >= 2 (got {})",
+                                                   segment_samples));
+  if (!Positive(integration_step)) {
+    return fail(fmt::format("integration_step: must be a finite number > 0 s (got {})",
+                            integration_step));
+  }
+  if (!Positive(sigma_y)) return fail(fmt::format("sigma_y: must be > 0 m (got {})", sigma_y));
+  if (!Positive(sigma_p)) return fail(fmt::format("sigma_p: must be > 0 Pa (got {})", sigma_p));
+  if (!Positive(sigma_F)) return fail(fmt::format("sigma_F: must be > 0 N (got {})", sigma_F));
+  if (!Positive(continuity_weight)) {
+    return fail(fmt::format("continuity_weight: must be > 0 (got {})", continuity_weight));
+  }
+  if (!Positive(loss_scale)) return fail(fmt::format("loss_scale: must be > 0 (got {})",
+                                                     loss_scale));
+  if (max_iterations < 1) {
+    return fail(fmt::format("max_iterations: must be >= 1 (got {})", max_iterations));
+  }
+  if (!Positive(function_tolerance)) {
+    return fail(fmt::format("function_tolerance: must be > 0 (got {})", function_tolerance));
+  }
+  if (!Positive(max_solver_time)) {
+    return fail(fmt::format("max_solver_time: must be > 0 s (got {})", max_solver_time));
+  }
+  if (num_threads < 1) return fail(fmt::format("num_threads: must be >= 1 (got {})",
+                                               num_threads));
+  if (min_samples_per_parameter < 1) return fail("min_samples_per_parameter: must be >= 1");
+  try {
+    Validate(initial, "initial");
+    internal::ParameterSet(initial, free, kAllowed, bounds, static_equals_coulomb, "");
+  } catch (const std::invalid_argument& e) {
+    const std::string what = e.what();
+    return fail(what.front() == '.' ? what.substr(1) : what);
+  }
+  return true;
+}
+
+IdentificationResult EstimateByShooting(const Log& log, const ShootingOptions& options) {
+  const auto start = std::chrono::steady_clock::now();
+  std::string error;
+  if (!options.IsValid(&error)) throw std::invalid_argument("ShootingOptions." + error);
+  if (!log.has_pressures() && !log.has_force()) {
+    throw LogError(log.source + ": missing required column 'F' (or both 'p1' and 'p2')");
+  }
+  const std::size_t n = log.size();
+  RequireSamples(log,
+                 std::max(2 * options.segment_samples,
+                          options.min_samples_per_parameter * options.free.size()),
+                 fmt::format("multiple shooting with {} free parameters and {}-sample segments",
+                             options.free.size(), options.segment_samples));
+  const bool pressures = log.has_pressures();
+  const internal::ParameterSet set(options.initial, options.free, kAllowed, options.bounds,
+                                   options.static_equals_coulomb, "ShootingOptions");
+  std::vector<double> theta = set.InitialScaled();
+
+  // Segment initial states from the measurements.
+  const std::size_t L = options.segment_samples;
+  const std::size_t n_seg = (n + L - 1) / L;
+  std::vector<std::array<double, 4>> states(n_seg);
+  const DifferentiatorOptions diff;
+  const bool can_diff = n >= static_cast<std::size_t>(2 * diff.half_window + 1);
+  const Derivatives dy = can_diff ? Differentiate(log.y, log.dt, diff) : Derivatives{};
+  const double S = options.initial.S;
+  const double p_mean = 0.5 * (options.initial.pP + options.initial.pT);
+  for (std::size_t s = 0; s < n_seg; ++s) {
+    const std::size_t i = s * L;
+    double v = 0.0;
+    if (can_diff && i >= dy.first && i < dy.last) {
+      v = dy.dx[i];
+    } else if (i + 1 < n) {
+      v = (log.y[i + 1] - log.y[i]) / (log.t[i + 1] - log.t[i]);
+    }
+    const double p1 = pressures ? log.p1[i] : p_mean + 0.5 * log.F[i] / S;
+    const double p2 = pressures ? log.p2[i] : p_mean - 0.5 * log.F[i] / S;
+    const std::array<double, 4> x = {log.y[i], v, p1, p2};
+    for (std::size_t j = 0; j < 4; ++j) states[s][j] = x[j] / kStateScale[j];
+  }
+
+  internal::SegmentData base;
+  base.set = &set;
+  base.log = &log;
+  base.pressures = pressures;
+  base.integration_step = options.integration_step;
+  base.state_scale = kStateScale;
+  const double sigma_p = pressures ? options.sigma_p : options.sigma_F / S;
+  const std::array<double, 4> sigma_state = {options.sigma_y, options.sigma_y / log.dt, sigma_p,
+                                             sigma_p};
+  for (std::size_t j = 0; j < 4; ++j) {
+    base.continuity_weight[j] = options.continuity_weight / sigma_state[j];
+  }
+  base.w_y = 1.0 / options.sigma_y;
+  base.w_p = 1.0 / options.sigma_p;
+  base.w_F = 1.0 / options.sigma_F;
+  base.loss = options.loss;
+  base.loss_scale = options.loss_scale;
+
+  ceres::Problem problem;
+  std::vector<internal::SegmentData> segments;
+  std::size_t residuals = 0;
+  for (std::size_t s = 0; s < n_seg; ++s) {
+    internal::SegmentData d = base;
+    d.first = s * L;
+    d.count = std::min(L, n - d.first);
+    d.continuity = s + 1 < n_seg;
+    segments.push_back(d);
+    residuals += static_cast<std::size_t>(d.NumResiduals());
+    auto* cost = new internal::SegmentCost(d);
+    if (d.continuity) {
+      problem.AddResidualBlock(cost, nullptr, theta.data(), states[s].data(),
+                               states[s + 1].data());
+    } else {
+      problem.AddResidualBlock(cost, nullptr, theta.data(), states[s].data());
+    }
+  }
+  for (std::size_t j = 0; j < set.size(); ++j) {
+    const internal::FreeParameter& p = set.free()[j];
+    problem.SetParameterLowerBound(theta.data(), static_cast<int>(j), p.bounds.lower / p.scale);
+    problem.SetParameterUpperBound(theta.data(), static_cast<int>(j), p.bounds.upper / p.scale);
+  }
+  // Keep the segment pressures inside ]pT, pP[ and the position inside the stroke.
+  for (std::size_t s = 0; s < n_seg; ++s) {
+    const double half = 0.5 * options.initial.stroke / kStateScale[0];
+    problem.SetParameterLowerBound(states[s].data(), 0, -half);
+    problem.SetParameterUpperBound(states[s].data(), 0, half);
+    for (int j : {2, 3}) {
+      problem.SetParameterLowerBound(states[s].data(), j,
+                                     options.initial.pT / kStateScale[2]);
+      problem.SetParameterUpperBound(states[s].data(), j,
+                                     options.initial.pP / kStateScale[2]);
+    }
+  }
+
+  ceres::Solver::Options so =
+      internal::SolverOptions(options.max_iterations, options.function_tolerance,
+                              options.max_solver_time, options.num_threads);
+  so.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
+  ceres::Solver::Summary summary;
+  ceres::Solve(so, &problem, &summary);
+
+  IdentificationResult result;
+  internal::CovarianceOutcome cov;
+  std::vector<double*> others;
+  for (auto& s : states) others.push_back(s.data());
+  if (summary.IsSolutionUsable() && options.compute_covariance) {
+    cov = internal::ComputeCovariance(problem, theta.data(), static_cast<int>(set.size()),
+                                      others, ceres::SPARSE_QR, options.num_threads);
+  } else if (!options.compute_covariance) {
+    cov.ok = true;
+    cov.covariance = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(set.size()),
+                                           static_cast<Eigen::Index>(set.size()));
+  }
+  internal::FillEstimates(set, theta, summary, cov, residuals,
+                          options.scale_covariance_by_residual_variance, &result);
+  if (!options.compute_covariance && result.IsUsable()) {
+    result.message += " (covariance not computed: compute_covariance = false)";
+  }
+
+  // Fit per channel from the segment predictions at the solution.
+  std::vector<double> outputs;
+  outputs.reserve(n * 3);
+  std::vector<double> scratch;
+  for (std::size_t s = 0; s < n_seg; ++s) {
+    scratch.resize(segments[s].count * static_cast<std::size_t>(segments[s].Outputs()));
+    internal::IntegrateSegment<double>(segments[s], theta.data(), states[s].data(),
+                                       scratch.data(), nullptr, &outputs);
+  }
+  const std::size_t k = pressures ? 3 : 2;
+  std::vector<std::vector<double>> model(k);
+  for (std::size_t i = 0; i < n; ++i) {
+    for (std::size_t c = 0; c < k; ++c) model[c].push_back(outputs[i * k + c]);
+  }
+  result.channels.push_back(internal::FitOf("y", "m", model[0], log.y));
+  if (pressures) {
+    result.channels.push_back(internal::FitOf("p1", "Pa", model[1], log.p1));
+    result.channels.push_back(internal::FitOf("p2", "Pa", model[2], log.p2));
+  } else {
+    result.channels.push_back(internal::FitOf("F", "N", model[1], log.F));
+  }
+  result.samples_used = n;
+  result.solve_time =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return result;
+}
+
+}  // namespace bumpless::identification

@@ -1,0 +1,358 @@
+#include "uncertainty.h"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+#include <Eigen/Dense>
+#include <Eigen/Sparse>
+#include <fmt/format.h>
+
+namespace bumpless::identification {
+
+// z_{0.975} of the standard normal distribution.
+constexpr double kZ95 = 1.959963984540054;
+
+Bounds DefaultBounds(std::string_view name, double initial) {
+  if (name == "F_offset") return {-1e5, 1e5};
+  if (name == "F_C" || name == "F_S") return {0.0, std::max(1e4, 100.0 * std::abs(initial))};
+  if (name == "b" || name == "k") {
+    return {0.0, 100.0 * std::max(std::abs(initial), internal::TypicalMagnitude(name))};
+  }
+  const double a = std::max(std::abs(initial), internal::TypicalMagnitude(name));
+  return {a / 100.0, 100.0 * a};
+}
+
+std::string_view ToString(IdentificationStatus s) {
+  switch (s) {
+    case IdentificationStatus::kConverged: return "converged";
+    case IdentificationStatus::kNoConvergence: return "no convergence";
+    case IdentificationStatus::kNotIdentifiable: return "not identifiable";
+    case IdentificationStatus::kFailed: return "failed";
+  }
+  return "unknown";
+}
+
+const ParameterEstimate& IdentificationResult::Parameter(std::string_view name) const {
+  for (const ParameterEstimate& p : parameters) {
+    if (p.name == name) return p;
+  }
+  throw std::out_of_range(fmt::format("IdentificationResult: no parameter '{}'", name));
+}
+
+const ChannelFit& IdentificationResult::Channel(std::string_view name) const {
+  for (const ChannelFit& c : channels) {
+    if (c.name == name) return c;
+  }
+  throw std::out_of_range(fmt::format("IdentificationResult: no channel '{}'", name));
+}
+
+std::string IdentificationResult::BriefReport() const {
+  std::string out = fmt::format("status: {} ({})\n", ToString(status), message);
+  for (const ParameterEstimate& p : parameters) {
+    if (!p.free) continue;
+    if (p.identifiable) {
+      out += fmt::format("  {:<9} = {:.6g} {}  95 % CI [{:.6g}, {:.6g}]{}\n", p.name, p.value,
+                         p.unit, p.ci_lower, p.ci_upper, p.at_bound ? "  (at bound)" : "");
+    } else {
+      out += fmt::format("  {:<9} = {:.6g} {}  not identifiable\n", p.name, p.value, p.unit);
+    }
+  }
+  for (const ChannelFit& c : channels) {
+    out += fmt::format("  fit {:<3} RMS {:.4g} {}, NRMSE {:.4g}\n", c.name, c.rms, c.unit,
+                       c.nrmse);
+  }
+  out += fmt::format("  {} iterations, {:.3g} s, {}\n", iterations, solve_time, termination);
+  return out;
+}
+
+namespace internal {
+
+double TypicalMagnitude(std::string_view name) {
+  if (name == "M") return 1.0;
+  if (name == "b") return 100.0;
+  if (name == "k") return 1000.0;
+  if (name == "F_offset" || name == "F_C" || name == "F_S") return 10.0;
+  if (name == "v_s") return 0.01;
+  if (name == "V0") return 1e-4;
+  if (name == "beta") return 1e9;
+  if (name == "ra") return 1e-8;
+  return 1.0;
+}
+
+ParameterSet::ParameterSet(const PlantParams& base, const std::vector<std::string>& free,
+                           const std::vector<std::string_view>& allowed,
+                           const std::map<std::string, Bounds>& bounds,
+                           bool static_equals_coulomb, std::string_view prefix)
+    : base_(base), tie_(static_equals_coulomb) {
+  PlantParams copy = base;
+  std::vector<std::pair<std::string, std::pair<std::string, double>>> fields;
+  ForEachField(copy, [&](const char* name, double& value, const char* unit) {
+    fields.push_back({name, {unit, value}});
+  });
+  field_to_free_.assign(fields.size(), -1);
+  for (std::size_t i = 0; i < free.size(); ++i) {
+    const std::string& name = free[i];
+    if (std::find(allowed.begin(), allowed.end(), name) == allowed.end()) {
+      std::string list;
+      for (std::string_view a : allowed) list += (list.empty() ? "" : ", ") + std::string(a);
+      throw std::invalid_argument(fmt::format(
+          "{}.free[{}]: '{}' cannot be estimated by this method (allowed: {})", prefix, i, name,
+          list));
+    }
+    if (tie_ && name == "F_S") {
+      throw std::invalid_argument(fmt::format(
+          "{}.free[{}]: F_S cannot be free with static_equals_coulomb", prefix, i));
+    }
+    std::size_t f = 0;
+    while (fields[f].first != name) ++f;
+    if (field_to_free_[f] >= 0) {
+      throw std::invalid_argument(
+          fmt::format("{}.free[{}]: '{}' is listed twice", prefix, i, name));
+    }
+    field_to_free_[f] = static_cast<int>(free_.size());
+    FreeParameter p;
+    p.name = name;
+    p.unit = fields[f].second.first;
+    p.field = static_cast<int>(f);
+    p.initial = fields[f].second.second;
+    p.scale = std::abs(p.initial) > 0.0 ? std::abs(p.initial) : TypicalMagnitude(name);
+    const auto it = bounds.find(name);
+    p.bounds = it != bounds.end() ? it->second : DefaultBounds(name, p.initial);
+    if (!(p.bounds.lower < p.bounds.upper) || !std::isfinite(p.bounds.lower) ||
+        !std::isfinite(p.bounds.upper)) {
+      throw std::invalid_argument(fmt::format(
+          "{}.bounds[{}]: need finite lower < upper (got [{}, {}]) {}", prefix, name,
+          p.bounds.lower, p.bounds.upper, p.unit));
+    }
+    if (p.initial < p.bounds.lower || p.initial > p.bounds.upper) {
+      throw std::invalid_argument(fmt::format(
+          "{}.initial.{}: {} {} is outside its bounds [{}, {}]", prefix, name, p.initial,
+          p.unit, p.bounds.lower, p.bounds.upper));
+    }
+    free_.push_back(p);
+  }
+  for (const auto& [name, b] : bounds) {
+    if (IndexOf(name) < 0) {
+      throw std::invalid_argument(
+          fmt::format("{}.bounds[{}]: not a free parameter", prefix, name));
+    }
+  }
+}
+
+int ParameterSet::IndexOf(std::string_view name) const {
+  for (std::size_t i = 0; i < free_.size(); ++i) {
+    if (free_[i].name == name) return static_cast<int>(i);
+  }
+  return -1;
+}
+
+std::vector<double> ParameterSet::InitialScaled() const {
+  std::vector<double> x(free_.size());
+  for (std::size_t i = 0; i < free_.size(); ++i) x[i] = free_[i].initial / free_[i].scale;
+  return x;
+}
+
+Eigen::MatrixXd MarginalInformation(ceres::Problem& problem, double* theta, int n,
+                                    const std::vector<double*>& others) {
+  ceres::Problem::EvaluateOptions eo;
+  eo.parameter_blocks.push_back(theta);
+  for (double* b : others) eo.parameter_blocks.push_back(b);
+  eo.apply_loss_function = true;
+  ceres::CRSMatrix crs;
+  double cost = 0.0;
+  problem.Evaluate(eo, &cost, nullptr, nullptr, &crs);
+  using Sparse = Eigen::SparseMatrix<double>;
+  std::vector<Eigen::Triplet<double>> triplets;
+  triplets.reserve(crs.values.size());
+  for (int r = 0; r < crs.num_rows; ++r) {
+    for (int k = crs.rows[static_cast<std::size_t>(r)];
+         k < crs.rows[static_cast<std::size_t>(r) + 1]; ++k) {
+      const auto u = static_cast<std::size_t>(k);
+      triplets.emplace_back(r, crs.cols[u], crs.values[u]);
+    }
+  }
+  Sparse J(crs.num_rows, crs.num_cols);
+  J.setFromTriplets(triplets.begin(), triplets.end());
+  const Sparse A = Sparse(J.transpose()) * J;
+  const int m = crs.num_cols - n;
+  Eigen::MatrixXd Att = Eigen::MatrixXd(A.topLeftCorner(n, n));
+  if (m == 0) return Att;
+  Sparse Ass = A.bottomRightCorner(m, m);
+  const Eigen::MatrixXd Ast = Eigen::MatrixXd(A.bottomLeftCorner(m, n));
+  // A tiny relative ridge keeps the factorisation defined if a state itself is unobservable.
+  for (int i = 0; i < m; ++i) Ass.coeffRef(i, i) *= 1.0 + 1e-12;
+  Eigen::SimplicialLDLT<Sparse> ldlt(Ass);
+  const Eigen::MatrixXd X = ldlt.solve(Ast);
+  return Att - Ast.transpose() * X;
+}
+
+std::vector<int> NullSpaceParameters(const Eigen::MatrixXd& information, int* rank) {
+  const auto n = information.rows();
+  Eigen::VectorXd d = information.diagonal().cwiseAbs().cwiseSqrt();
+  for (Eigen::Index i = 0; i < n; ++i) d[i] = d[i] > 0.0 ? 1.0 / d[i] : 1.0;
+  const Eigen::MatrixXd R = d.asDiagonal() * information * d.asDiagonal();
+  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(R);
+  const double largest = eig.eigenvalues().cwiseAbs().maxCoeff();
+  std::vector<int> out;
+  int r = 0;
+  for (Eigen::Index k = 0; k < n; ++k) {
+    if (eig.eigenvalues()[k] > 1e-10 * largest) {
+      ++r;
+      continue;
+    }
+    for (Eigen::Index i = 0; i < n; ++i) {
+      if (std::abs(eig.eigenvectors()(i, k)) > 0.3 &&
+          std::find(out.begin(), out.end(), static_cast<int>(i)) == out.end()) {
+        out.push_back(static_cast<int>(i));
+      }
+    }
+  }
+  // A zero column (a parameter with no effect at all) is not identifiable either.
+  for (Eigen::Index i = 0; i < n; ++i) {
+    if (!(information(i, i) > 0.0) &&
+        std::find(out.begin(), out.end(), static_cast<int>(i)) == out.end()) {
+      out.push_back(static_cast<int>(i));
+    }
+  }
+  std::sort(out.begin(), out.end());
+  if (rank != nullptr) *rank = r;
+  return out;
+}
+
+CovarianceOutcome ComputeCovariance(ceres::Problem& problem, double* theta, int n,
+                                    const std::vector<double*>& others,
+                                    ceres::CovarianceAlgorithmType algorithm, int num_threads) {
+  CovarianceOutcome out;
+  ceres::Covariance::Options co;
+  co.algorithm_type = algorithm;
+  co.num_threads = num_threads;
+  co.min_reciprocal_condition_number = 1e-12;
+  co.apply_loss_function = true;
+  ceres::Covariance covariance(co);
+  const std::vector<std::pair<const double*, const double*>> blocks = {{theta, theta}};
+  if (covariance.Compute(blocks, &problem)) {
+    out.covariance.resize(n, n);
+    Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> c(n, n);
+    covariance.GetCovarianceBlock(theta, theta, c.data());
+    out.covariance = c;
+    out.ok = out.covariance.allFinite();
+    if (out.ok) return out;
+  }
+  const Eigen::MatrixXd info = MarginalInformation(problem, theta, n, others);
+  int rank = 0;
+  out.not_identifiable = NullSpaceParameters(info, &rank);
+  out.ok = false;
+  out.detail = fmt::format("rank {} of {}", rank, n);
+  return out;
+}
+
+IdentificationStatus StatusOf(const ceres::Solver::Summary& summary,
+                              const CovarianceOutcome& cov) {
+  switch (summary.termination_type) {
+    case ceres::CONVERGENCE:
+      return cov.ok ? IdentificationStatus::kConverged : IdentificationStatus::kNotIdentifiable;
+    case ceres::NO_CONVERGENCE:
+      return cov.ok ? IdentificationStatus::kNoConvergence
+                    : IdentificationStatus::kNotIdentifiable;
+    default:
+      return IdentificationStatus::kFailed;
+  }
+}
+
+void FillEstimates(const ParameterSet& set, const std::vector<double>& theta_scaled,
+                   const ceres::Solver::Summary& summary, const CovarianceOutcome& cov,
+                   std::size_t residuals, bool scale_by_residual_variance,
+                   IdentificationResult* result) {
+  result->residuals = residuals;
+  result->iterations = static_cast<int>(summary.iterations.size()) - 1;
+  result->initial_cost = summary.initial_cost;
+  result->final_cost = summary.final_cost;
+  const double dof = static_cast<double>(summary.num_residuals_reduced) -
+                     static_cast<double>(summary.num_effective_parameters_reduced);
+  result->residual_variance = dof > 0.0 ? 2.0 * summary.final_cost / dof : 0.0;
+  result->termination = fmt::format("{}: {}", ceres::TerminationTypeToString(
+                                                  summary.termination_type),
+                                    summary.message);
+  const double variance_factor = scale_by_residual_variance ? result->residual_variance : 1.0;
+  result->plant = set.Assemble(theta_scaled.data());
+  result->parameters.clear();
+  result->not_identifiable.clear();
+  for (std::size_t i = 0; i < set.size(); ++i) {
+    const FreeParameter& f = set.free()[i];
+    ParameterEstimate e;
+    e.name = f.name;
+    e.unit = f.unit;
+    e.free = true;
+    e.initial = f.initial;
+    e.value = theta_scaled[i] * f.scale;
+    e.identifiable =
+        std::find(cov.not_identifiable.begin(), cov.not_identifiable.end(),
+                  static_cast<int>(i)) == cov.not_identifiable.end() && cov.ok;
+    if (!cov.ok && cov.not_identifiable.empty()) e.identifiable = false;
+    const double tol = 1e-6 * f.scale;
+    e.at_bound = e.value <= f.bounds.lower + tol || e.value >= f.bounds.upper - tol;
+    if (cov.ok) {
+      const auto k = static_cast<Eigen::Index>(i);
+      e.std_error = f.scale * std::sqrt(std::max(0.0, cov.covariance(k, k) * variance_factor));
+    }
+    e.ci_lower = e.value - kZ95 * e.std_error;
+    e.ci_upper = e.value + kZ95 * e.std_error;
+    if (!e.identifiable) result->not_identifiable.push_back(e.name);
+    result->parameters.push_back(e);
+  }
+  result->status = StatusOf(summary, cov);
+  if (result->status == IdentificationStatus::kFailed) {
+    result->message = "solver failed: " + summary.message;
+  } else if (!cov.ok) {
+    std::string names;
+    for (const std::string& s : result->not_identifiable) names += (names.empty() ? "" : ", ") + s;
+    result->message = fmt::format("not identifiable: {} (information matrix {})", names,
+                                  cov.detail);
+  } else {
+    result->message = fmt::format(
+        "{} after {} iterations; 95 % CI from the covariance{}",
+        summary.termination_type == ceres::CONVERGENCE ? "converged" : "stopped",
+        result->iterations,
+        scale_by_residual_variance
+            ? fmt::format(" scaled by the residual variance {:.4g}", result->residual_variance)
+            : std::string());
+  }
+}
+
+ChannelFit FitOf(std::string name, std::string unit, const std::vector<double>& model,
+                 const std::vector<double>& measured) {
+  ChannelFit c;
+  c.name = std::move(name);
+  c.unit = std::move(unit);
+  c.samples = measured.size();
+  if (measured.empty()) return c;
+  double mean = 0.0;
+  for (double x : measured) mean += x;
+  mean /= static_cast<double>(measured.size());
+  double se = 0.0, sv = 0.0;
+  for (std::size_t i = 0; i < measured.size(); ++i) {
+    se += (model[i] - measured[i]) * (model[i] - measured[i]);
+    sv += (measured[i] - mean) * (measured[i] - mean);
+  }
+  c.rms = std::sqrt(se / static_cast<double>(measured.size()));
+  c.nrmse = sv > 0.0 ? std::sqrt(se / sv) : 0.0;
+  return c;
+}
+
+ceres::Solver::Options SolverOptions(int max_iterations, double function_tolerance,
+                                     double max_time, int num_threads) {
+  ceres::Solver::Options o;
+  o.logging_type = ceres::SILENT;
+  o.minimizer_progress_to_stdout = false;
+  o.max_num_iterations = max_iterations;
+  o.function_tolerance = function_tolerance;
+  o.gradient_tolerance = 1e-14;
+  o.parameter_tolerance = 1e-12;
+  o.max_solver_time_in_seconds = max_time;
+  o.num_threads = num_threads;
+  return o;
+}
+
+}  // namespace internal
+}  // namespace bumpless::identification

@@ -1,0 +1,116 @@
+// Test helper: a synthetic closed-loop log from the position controller and the plant, built
+// here until the core simulator (Simulate) is available; it will then be replaced by it.
+//
+// Each control period Ts = 1 ms: sample the true state, compute u with PositionController
+// (model = the true plant), log (t, u, y + n_y, p1 + n_p, p2 + n_p), then hold u over the period
+// with Ts / h RK4 steps of h = 10 us. Noise is Gaussian, seeded (std::mt19937_64).
+//
+// Reference: a sum of sines y_d(t) = w(t) sum_k A_k sin(omega_k t + phi_k) (0.3 to 11 Hz, up
+// to 30 mm), faded in by the septic smoothstep w(t) over the first second, so that y_d is C^3
+// and starts at rest at 0. Derivatives are analytic.
+#pragma once
+
+#include <cmath>
+#include <cstdint>
+#include <numbers>
+#include <random>
+#include <vector>
+
+#include "bumpless/core/controllers.h"
+#include "bumpless/core/integrator.h"
+#include "bumpless/core/params.h"
+#include "bumpless/core/plant.h"
+#include "bumpless/identification/log.h"
+
+namespace bumpless::identification::testing {
+
+struct Sine {
+  double amplitude;  // [m]
+  double frequency;  // [Hz]
+  double phase;      // [rad]
+};
+
+struct SyntheticOptions {
+  PlantParams plant;
+  double duration = 20.0;       // [s]
+  double Ts = 1e-3;             // [s]
+  int substeps = 100;           // RK4 steps per period (h = 10 us) [-]
+  double sigma_y = 1e-6;        // [m]
+  double sigma_p = 1e4;         // [Pa]
+  std::uint64_t seed = 1;
+  std::vector<Sine> reference = {{0.030, 0.31, 0.0},
+                                 {0.015, 0.97, 1.0},
+                                 {0.006, 2.3, 2.0},
+                                 {0.002, 5.3, 0.5},
+                                 {0.0007, 11.0, 1.3}};
+  bool log_force = false;       // also log F = S dP (noise-free from the noisy pressures)
+};
+
+/// The bench of the acceptance tests: default bench with k = 2500 N/m, b = 140 N s/m,
+/// F_C = F_S = 20 N and ra 10 % below the default.
+inline PlantParams AcceptanceBench() {
+  PlantParams p = DefaultPlant();
+  p.k = 2500.0;
+  p.b = 140.0;
+  p.F_C = 20.0;
+  p.F_S = 20.0;
+  p.ra = 0.9 * p.ra;
+  return p;
+}
+
+/// y_d and its first three derivatives at t.
+inline PositionReference ReferenceAt(const std::vector<Sine>& sines, double t) {
+  // Amplitude window s(t): 0 -> 1 over [0, T1] with the septic smoothstep (C^3).
+  const double T1 = 1.0;
+  double w = 1.0, w1 = 0.0, w2 = 0.0, w3 = 0.0;
+  if (t < T1) {
+    const double x = t / T1;
+    const double x2 = x * x, x3 = x2 * x, x4 = x3 * x;
+    w = x4 * (35 - 84 * x + 70 * x2 - 20 * x3);
+    w1 = (140 * x3 - 420 * x4 + 420 * x4 * x - 140 * x4 * x2) / T1;
+    w2 = (420 * x2 - 1680 * x3 + 2100 * x4 - 840 * x4 * x) / (T1 * T1);
+    w3 = (840 * x - 5040 * x2 + 8400 * x3 - 4200 * x4) / (T1 * T1 * T1);
+  }
+  double s0 = 0, s1 = 0, s2 = 0, s3 = 0;
+  for (const Sine& s : sines) {
+    const double om = 2.0 * std::numbers::pi * s.frequency;
+    const double a = om * t + s.phase;
+    s0 += s.amplitude * std::sin(a);
+    s1 += s.amplitude * om * std::cos(a);
+    s2 += -s.amplitude * om * om * std::sin(a);
+    s3 += -s.amplitude * om * om * om * std::cos(a);
+  }
+  PositionReference r;
+  r.y = w * s0;
+  r.v = w1 * s0 + w * s1;
+  r.a = w2 * s0 + 2 * w1 * s1 + w * s2;
+  r.j = w3 * s0 + 3 * w2 * s1 + 3 * w1 * s2 + w * s3;
+  return r;
+}
+
+inline Log MakeSyntheticLog(const SyntheticOptions& o) {
+  const PositionController controller(o.plant, ControllerOptions{});
+  std::mt19937_64 rng(o.seed);
+  std::normal_distribution<double> noise(0.0, 1.0);
+  State x = EquilibriumState(o.plant, 0.0);
+  const auto n = static_cast<std::size_t>(std::llround(o.duration / o.Ts));
+  Log log;
+  log.source = "synthetic";
+  const double h = o.Ts / o.substeps;
+  for (std::size_t i = 0; i < n; ++i) {
+    const double t = static_cast<double>(i) * o.Ts;
+    const double u = controller.Compute(x, ReferenceAt(o.reference, t)).u;
+    log.t.push_back(t);
+    log.u.push_back(u);
+    log.y.push_back(x[kY] + o.sigma_y * noise(rng));
+    log.p1.push_back(x[kP1] + o.sigma_p * noise(rng));
+    log.p2.push_back(x[kP2] + o.sigma_p * noise(rng));
+    if (o.log_force) log.F.push_back(o.plant.S * (log.p1.back() - log.p2.back()));
+    auto f = [&](const State& s) { return PlantDerivative(o.plant, s, u); };
+    for (int k = 0; k < o.substeps; ++k) x = Rk4Step(f, x, h);
+  }
+  ValidateLog(log, 1e-6, 10);
+  return log;
+}
+
+}  // namespace bumpless::identification::testing
