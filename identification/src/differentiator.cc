@@ -55,29 +55,29 @@ Derivatives Differentiate(const std::vector<double>& x, double dt,
   const SavitzkyGolayCoefficients c = SavitzkyGolay(options);
   const auto m = static_cast<std::size_t>(options.half_window);
   const std::size_t n = x.size();
-  if (n < 2 * m + 1) {
+  if (n < 2 * m + 3) {
     throw std::invalid_argument(fmt::format(
-        "Differentiate: {} samples, but the window needs at least {}", n, 2 * m + 1));
+        "Differentiate: {} samples, but the window needs at least {}", n, 2 * m + 3));
+  }
+  // Smoothed signal xs = c0 * x on [m, n - m).
+  std::vector<double> xs(n, 0.0);
+  for (std::size_t i = m; i < n - m; ++i) {
+    double s0 = 0.0;
+    for (std::size_t j = 0; j < 2 * m + 1; ++j) s0 += c.c0[j] * x[i - m + j];
+    xs[i] = s0;
   }
   Derivatives out;
-  out.first = m;
-  out.last = n - m;
+  out.first = m + 1;
+  out.last = n - m - 1;
   out.x.assign(n, 0.0);
   out.dx.assign(n, 0.0);
   out.ddx.assign(n, 0.0);
-  const double inv_dt = 1.0 / dt;
-  const double inv_dt2 = inv_dt * inv_dt;
-  for (std::size_t i = m; i < n - m; ++i) {
-    double s0 = 0.0, s1 = 0.0, s2 = 0.0;
-    for (std::size_t j = 0; j < 2 * m + 1; ++j) {
-      const double xi = x[i - m + j];
-      s0 += c.c0[j] * xi;
-      s1 += c.c1[j] * xi;
-      s2 += c.c2[j] * xi;
-    }
-    out.x[i] = s0;
-    out.dx[i] = s1 * inv_dt;
-    out.ddx[i] = s2 * inv_dt2;
+  const double inv_2dt = 0.5 / dt;
+  const double inv_dt2 = 1.0 / (dt * dt);
+  for (std::size_t i = out.first; i < out.last; ++i) {
+    out.x[i] = (xs[i - 1] + 4.0 * xs[i] + xs[i + 1]) / 6.0;
+    out.dx[i] = (xs[i + 1] - xs[i - 1]) * inv_2dt;
+    out.ddx[i] = (xs[i + 1] - 2.0 * xs[i] + xs[i - 1]) * inv_dt2;
   }
   return out;
 }

@@ -57,10 +57,10 @@ IdentificationResult EstimateMechanical(const Log& log, const EquationErrorOptio
   }
   const std::size_t m = static_cast<std::size_t>(options.differentiator.half_window);
   RequireSamples(log,
-                 2 * m + 1 + options.min_samples_per_parameter * options.free.size(),
+                 2 * m + 3 + options.min_samples_per_parameter * options.free.size(),
                  fmt::format("the equation-error method with {} free parameters and a {}-sample "
                              "window",
-                             options.free.size(), 2 * m + 1));
+                             options.free.size(), 2 * m + 3));
 
   // Force: logged F, or S (p1 - p2) through the plant's own HydraulicForce.
   std::vector<double> F(log.size());

@@ -94,7 +94,7 @@ IdentificationResult EstimateByShooting(const Log& log, const ShootingOptions& o
   const std::size_t n_seg = (n + L - 1) / L;
   std::vector<std::array<double, 4>> states(n_seg);
   const DifferentiatorOptions diff;
-  const bool can_diff = n >= static_cast<std::size_t>(2 * diff.half_window + 1);
+  const bool can_diff = n >= static_cast<std::size_t>(2 * diff.half_window + 3);
   const Derivatives dy = can_diff ? Differentiate(log.y, log.dt, diff) : Derivatives{};
   const double S = options.initial.S;
   const double p_mean = 0.5 * (options.initial.pP + options.initial.pT);

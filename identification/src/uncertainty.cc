@@ -224,6 +224,17 @@ CovarianceOutcome ComputeCovariance(ceres::Problem& problem, double* theta, int 
                                     const std::vector<double*>& others,
                                     ceres::CovarianceAlgorithmType algorithm, int num_threads) {
   CovarianceOutcome out;
+  // Diagnose first: ceres::Covariance reports a rank-deficient Jacobian through glog (it would
+  // print), so it is only called on a problem known to be of full rank.
+  {
+    const Eigen::MatrixXd info = MarginalInformation(problem, theta, n, others);
+    int rank = 0;
+    out.not_identifiable = NullSpaceParameters(info, &rank);
+    if (!out.not_identifiable.empty() || rank < n) {
+      out.detail = fmt::format("rank {} of {}", rank, n);
+      return out;
+    }
+  }
   ceres::Covariance::Options co;
   co.algorithm_type = algorithm;
   co.num_threads = num_threads;
@@ -239,11 +250,8 @@ CovarianceOutcome ComputeCovariance(ceres::Problem& problem, double* theta, int 
     out.ok = out.covariance.allFinite();
     if (out.ok) return out;
   }
-  const Eigen::MatrixXd info = MarginalInformation(problem, theta, n, others);
-  int rank = 0;
-  out.not_identifiable = NullSpaceParameters(info, &rank);
   out.ok = false;
-  out.detail = fmt::format("rank {} of {}", rank, n);
+  out.detail = "ceres::Covariance failed on a Jacobian of full numerical rank";
   return out;
 }
 
@@ -286,10 +294,11 @@ void FillEstimates(const ParameterSet& set, const std::vector<double>& theta_sca
     e.free = true;
     e.initial = f.initial;
     e.value = theta_scaled[i] * f.scale;
-    e.identifiable =
-        std::find(cov.not_identifiable.begin(), cov.not_identifiable.end(),
-                  static_cast<int>(i)) == cov.not_identifiable.end() && cov.ok;
-    if (!cov.ok && cov.not_identifiable.empty()) e.identifiable = false;
+    // Without a covariance and without a diagnosis (numerical failure), nothing is certified.
+    e.identifiable = cov.ok || (!cov.not_identifiable.empty() &&
+                                std::find(cov.not_identifiable.begin(),
+                                          cov.not_identifiable.end(),
+                                          static_cast<int>(i)) == cov.not_identifiable.end());
     const double tol = 1e-6 * f.scale;
     e.at_bound = e.value <= f.bounds.lower + tol || e.value >= f.bounds.upper - tol;
     if (cov.ok) {

@@ -4,3 +4,6 @@ bumpless_add_test(identification_test
 bumpless_add_test(shooting_test
   SOURCES shooting_test.cc
   LIBRARIES bumpless::identification)
+bumpless_add_test(equation_error_test
+  SOURCES equation_error_test.cc
+  LIBRARIES bumpless::identification)

@@ -1,9 +1,12 @@
 // Test helper: a synthetic closed-loop log from the position controller and the plant, built
 // here until the core simulator (Simulate) is available; it will then be replaced by it.
 //
-// Each control period Ts = 1 ms: sample the true state, compute u with PositionController
-// (model = the true plant), log (t, u, y + n_y, p1 + n_p, p2 + n_p), then hold u over the period
-// with Ts / h RK4 steps of h = 10 us. Noise is Gaussian, seeded (std::mt19937_64).
+// Each log period Ts = 1 ms: log (t, u, y + n_y, p1 + n_p, p2 + n_p) of the true state, where u
+// is computed by PositionController (model = the true plant, fed the true state) and held over
+// the period with Ts / h RK4 steps of h = 10 us. With control_per_sample = c > 1 the controller
+// runs c times per log period (period Ts / c) and the log keeps the first command of each
+// period (used only by the equation-error test, which does not read u). Noise is Gaussian,
+// seeded (std::mt19937_64).
 //
 // Reference: a sum of sines y_d(t) = w(t) sum_k A_k sin(omega_k t + phi_k) (0.3 to 11 Hz, up
 // to 30 mm), faded in by the septic smoothstep w(t) over the first second, so that y_d is C^3
@@ -44,6 +47,7 @@ struct SyntheticOptions {
                                  {0.002, 5.3, 0.5},
                                  {0.0007, 11.0, 1.3}};
   bool log_force = false;       // also log F = S dP (noise-free from the noisy pressures)
+  int control_per_sample = 1;   // controller updates per log period [-]
 };
 
 /// The bench of the acceptance tests: default bench with k = 2500 N/m, b = 140 N s/m,
@@ -89,7 +93,9 @@ inline PositionReference ReferenceAt(const std::vector<Sine>& sines, double t) {
 }
 
 inline Log MakeSyntheticLog(const SyntheticOptions& o) {
-  const PositionController controller(o.plant, ControllerOptions{});
+  ControllerOptions co;
+  co.Ts = o.Ts / o.control_per_sample;
+  const PositionController controller(o.plant, co);
   std::mt19937_64 rng(o.seed);
   std::normal_distribution<double> noise(0.0, 1.0);
   State x = EquilibriumState(o.plant, 0.0);
@@ -99,15 +105,18 @@ inline Log MakeSyntheticLog(const SyntheticOptions& o) {
   const double h = o.Ts / o.substeps;
   for (std::size_t i = 0; i < n; ++i) {
     const double t = static_cast<double>(i) * o.Ts;
-    const double u = controller.Compute(x, ReferenceAt(o.reference, t)).u;
     log.t.push_back(t);
-    log.u.push_back(u);
     log.y.push_back(x[kY] + o.sigma_y * noise(rng));
     log.p1.push_back(x[kP1] + o.sigma_p * noise(rng));
     log.p2.push_back(x[kP2] + o.sigma_p * noise(rng));
     if (o.log_force) log.F.push_back(o.plant.S * (log.p1.back() - log.p2.back()));
-    auto f = [&](const State& s) { return PlantDerivative(o.plant, s, u); };
-    for (int k = 0; k < o.substeps; ++k) x = Rk4Step(f, x, h);
+    for (int c = 0; c < o.control_per_sample; ++c) {
+      const double tc = t + c * co.Ts;
+      const double u = controller.Compute(x, ReferenceAt(o.reference, tc)).u;
+      if (c == 0) log.u.push_back(u);
+      auto f = [&](const State& s) { return PlantDerivative(o.plant, s, u); };
+      for (int k = 0; k < o.substeps / o.control_per_sample; ++k) x = Rk4Step(f, x, h);
+    }
   }
   ValidateLog(log, 1e-6, 10);
   return log;

@@ -1,0 +1,134 @@
+// Equation-error method: exact recovery on a noise-free log, identifiability diagnosis, options.
+#include <cmath>
+#include <numbers>
+
+#include <gtest/gtest.h>
+
+#include "bumpless/identification/estimation.h"
+#include "synthetic_log.h"
+
+namespace bumpless::identification {
+namespace {
+
+// Acceptance: 0.5 %. The method's own error on this log is about 0.25 % on M (the remaining
+// intersample ripple of the 10 kHz zero-order hold and the friction term evaluated on the
+// filtered velocity); the other parameters are better than 0.1 %.
+constexpr double kRelTol = 5e-3;
+
+testing::SyntheticOptions NoiseFreeBench() {
+  testing::SyntheticOptions so;
+  so.plant = testing::AcceptanceBench();
+  so.plant.F_offset = 50.0;  // a preload, so that its relative error means something
+  so.sigma_y = 0.0;
+  so.sigma_p = 0.0;
+  so.duration = 10.0;
+  // A 10 kHz loop logged at 1 kHz: with a 1 kHz ZOH loop the 250 Hz hydraulic mode makes the
+  // force between samples differ from its samples and no equation-error method on point
+  // samples can recover M (differentiator.h, "Limitation").
+  so.control_per_sample = 10;
+  return so;
+}
+
+TEST(EquationErrorTest, RecoversMassDampingStiffnessAndOffsetOnANoiseFreeLog) {
+  const testing::SyntheticOptions so = NoiseFreeBench();
+  const Log log = testing::MakeSyntheticLog(so);
+  EquationErrorOptions o;
+  o.initial = so.plant;  // friction F_C = F_S = 20 N, v_s, g and S: bench settings, fixed
+  o.initial.M = 1.0;
+  o.initial.b = 10.0;
+  o.initial.k = 100.0;
+  o.initial.F_offset = 0.0;
+  o.free = {"M", "b", "k", "F_offset"};
+  const IdentificationResult r = EstimateMechanical(log, o);
+  ASSERT_EQ(r.status, IdentificationStatus::kConverged) << r.BriefReport();
+  EXPECT_NEAR(r.Parameter("M").value, 5.9, kRelTol * 5.9) << r.BriefReport();
+  EXPECT_NEAR(r.Parameter("b").value, 140.0, kRelTol * 140.0) << r.BriefReport();
+  EXPECT_NEAR(r.Parameter("k").value, 2500.0, kRelTol * 2500.0) << r.BriefReport();
+  EXPECT_NEAR(r.Parameter("F_offset").value, 50.0, kRelTol * 50.0) << r.BriefReport();
+  EXPECT_LT(r.Channel("F").nrmse, 0.05);
+  EXPECT_EQ(r.Parameter("k").unit, "N/m");
+  EXPECT_DOUBLE_EQ(r.Parameter("k").initial, 100.0);
+}
+
+TEST(EquationErrorTest, RecoversCoulombFrictionWithTheNonlinearStage) {
+  testing::SyntheticOptions so = NoiseFreeBench();
+  // A smoother friction sign (v_t = 5 mm/s). Friction is evaluated on the filtered velocity and
+  // near reversals h(v_f) differs from the filtered h(v), which trades F_C against b (measured:
+  // -4.5 % F_C, +4.6 % b here; -8 % / +8 % with the default 1 mm/s). This method is the
+  // initial guess; multiple shooting recovers F_C within 0.1 % on such logs (shooting_test).
+  so.plant.v_t = 5e-3;
+  const Log log = testing::MakeSyntheticLog(so);
+  EquationErrorOptions o;
+  o.initial = DefaultPlant();
+  o.initial.v_t = 5e-3;
+  o.initial.F_offset = 0.0;
+  o.free = {"M", "b", "k", "F_offset", "F_C"};
+  o.static_equals_coulomb = true;
+  const IdentificationResult r = EstimateMechanical(log, o);
+  ASSERT_TRUE(r.IsUsable()) << r.BriefReport();
+  EXPECT_NEAR(r.Parameter("F_C").value, 20.0, 0.08 * 20.0) << r.BriefReport();
+  EXPECT_NEAR(r.Parameter("b").value, 140.0, 0.08 * 140.0) << r.BriefReport();
+  EXPECT_NEAR(r.Parameter("k").value, 2500.0, 0.005 * 2500.0) << r.BriefReport();
+  EXPECT_NEAR(r.Parameter("M").value, 5.9, 0.005 * 5.9) << r.BriefReport();
+}
+
+TEST(EquationErrorTest, ReportsMassAndStiffnessAsNotIdentifiableOnAPureSine) {
+  // y = A sin(w t): a = -w^2 y, so M a + k y = (k - M w^2) y and only k - M w^2 is determined.
+  Log log;
+  log.source = "sine";
+  const double w = 2.0 * std::numbers::pi * 3.0;
+  for (int i = 0; i < 4000; ++i) {
+    const double t = 1e-3 * i;
+    const double y = 0.01 * std::sin(w * t);
+    log.t.push_back(t);
+    log.u.push_back(0.0);
+    log.y.push_back(y);
+    log.F.push_back((2500.0 - 5.9 * w * w) * y + 140.0 * 0.01 * w * std::cos(w * t));
+  }
+  ValidateLog(log, 1e-6, 10);
+  EquationErrorOptions o;
+  o.initial.g = 0.0;
+  o.free = {"M", "b", "k"};
+  const IdentificationResult r = EstimateMechanical(log, o);
+  EXPECT_EQ(r.status, IdentificationStatus::kNotIdentifiable) << r.BriefReport();
+  EXPECT_EQ(r.not_identifiable, (std::vector<std::string>{"M", "k"})) << r.BriefReport();
+  EXPECT_TRUE(r.Parameter("b").identifiable);
+  EXPECT_EQ(r.message.rfind("not identifiable: M, k (information matrix rank 2 of 3)", 0), 0u)
+      << r.message;
+}
+
+TEST(EquationErrorTest, InvalidOptionsNameTheField) {
+  EquationErrorOptions o;
+  std::string error;
+  o.free = {"k", "ra"};
+  EXPECT_FALSE(o.IsValid(&error));
+  EXPECT_EQ(error,
+            "free[1]: 'ra' cannot be estimated by this method (allowed: M, b, k, F_offset, F_C, "
+            "F_S, v_s)");
+  o.free = {"k"};
+  o.sigma_F = -1.0;
+  EXPECT_FALSE(o.IsValid(&error));
+  EXPECT_EQ(error, "sigma_F: must be a finite number > 0 N (got -1)");
+  Log log;
+  EXPECT_THROW(EstimateMechanical(log, o), std::invalid_argument);
+}
+
+TEST(EquationErrorTest, RejectsALogTooShortForTheFreeParameters) {
+  testing::SyntheticOptions so = NoiseFreeBench();
+  so.duration = 0.05;
+  so.control_per_sample = 1;
+  const Log log = testing::MakeSyntheticLog(so);
+  EquationErrorOptions o;
+  o.free = {"M", "b", "k", "F_offset"};
+  try {
+    EstimateMechanical(log, o);
+    FAIL() << "no error";
+  } catch (const LogError& e) {
+    EXPECT_STREQ(e.what(),
+                 "synthetic: lines 1-50: 50 samples, but at least 103 are required for the "
+                 "equation-error method with 4 free parameters and a 23-sample window");
+  }
+}
+
+}  // namespace
+}  // namespace bumpless::identification
