@@ -3,7 +3,13 @@ bumpless_add_test(identification_test
   LIBRARIES bumpless::identification PkgConfig::MATIO)
 bumpless_add_test(shooting_test
   SOURCES shooting_test.cc
-  LIBRARIES bumpless::identification)
+  LIBRARIES bumpless::identification Ceres::ceres)
+# The residual block types are private (identification/src); the tests check their derivatives.
+target_include_directories(shooting_test PRIVATE ${PROJECT_SOURCE_DIR}/identification/src)
 bumpless_add_test(equation_error_test
   SOURCES equation_error_test.cc
   LIBRARIES bumpless::identification)
+bumpless_add_test(coverage_test
+  SOURCES coverage_test.cc
+  LIBRARIES bumpless::identification
+  LABELS slow)

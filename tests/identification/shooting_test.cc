@@ -1,23 +1,211 @@
-#include <cstdio>
+// Multiple shooting: accuracy and CIs on the acceptance bench, derivative checks of every
+// residual block type, options validation. The CI coverage sweep is in coverage_test.cc.
+#include <cmath>
+#include <memory>
 
+#include <ceres/gradient_checker.h>
 #include <gtest/gtest.h>
 
 #include "bumpless/identification/estimation.h"
+#include "parameter_set.h"
+#include "residuals.h"
 #include "synthetic_log.h"
 
 namespace bumpless::identification {
 namespace {
 
-TEST(ShootingTest, Explore) {
+ShootingOptions AcceptanceOptions() {
+  ShootingOptions o;
+  o.initial = DefaultPlant();  // k = 1000, b = 100, F_C = 0, default ra: all far from the truth
+  o.static_equals_coulomb = true;
+  o.free = {"k", "b", "F_C", "ra"};
+  o.sigma_y = 1e-6;
+  o.sigma_p = 1e4;
+  return o;
+}
+
+TEST(ShootingTest, RecoversTheAcceptanceBenchWithCisContainingTheTruth) {
   testing::SyntheticOptions so;
   so.plant = testing::AcceptanceBench();
+  so.seed = 7;
+  const Log log = testing::MakeSyntheticLog(so);  // 20 s, 1 um and 0.1 bar noise
+  const IdentificationResult r = EstimateByShooting(log, AcceptanceOptions());
+  ASSERT_EQ(r.status, IdentificationStatus::kConverged) << r.BriefReport();
+  struct Expect {
+    const char* name;
+    double truth;
+    double rel_tol;  // acceptance tolerances of issue 4
+  };
+  for (const Expect& e : {Expect{"k", so.plant.k, 0.02}, Expect{"b", so.plant.b, 0.10},
+                          Expect{"F_C", so.plant.F_C, 0.15}, Expect{"ra", so.plant.ra, 0.03}}) {
+    const ParameterEstimate& p = r.Parameter(e.name);
+    EXPECT_NEAR(p.value, e.truth, e.rel_tol * e.truth) << e.name << "\n" << r.BriefReport();
+    EXPECT_LE(p.ci_lower, e.truth) << e.name << "\n" << r.BriefReport();
+    EXPECT_GE(p.ci_upper, e.truth) << e.name << "\n" << r.BriefReport();
+    EXPECT_GT(p.std_error, 0.0);
+  }
+  // The noise is white and the model exact: the weighted residual variance is ~1 and the
+  // output residuals are the noise (RMS ~ sigma).
+  EXPECT_NEAR(r.residual_variance, 1.0, 0.05);
+  EXPECT_NEAR(r.Channel("y").rms, 1e-6, 0.1e-6);
+  EXPECT_NEAR(r.Channel("p1").rms, 1e4, 0.1e4);
+  EXPECT_GT(r.iterations, 0);
+  EXPECT_FALSE(r.termination.empty());
+}
+
+TEST(ShootingTest, IsDeterministic) {
+  testing::SyntheticOptions so;
+  so.plant = testing::AcceptanceBench();
+  so.duration = 3.0;
+  const Log log = testing::MakeSyntheticLog(so);
+  ShootingOptions o = AcceptanceOptions();
+  o.max_iterations = 5;
+  const IdentificationResult a = EstimateByShooting(log, o);
+  const IdentificationResult b = EstimateByShooting(log, o);
+  for (std::size_t i = 0; i < a.parameters.size(); ++i) {
+    EXPECT_EQ(a.parameters[i].value, b.parameters[i].value);
+    EXPECT_EQ(a.parameters[i].std_error, b.parameters[i].std_error);
+  }
+}
+
+TEST(ShootingTest, ReportsParametersWithoutEffectAsNotIdentifiable) {
+  // F_S and v_s free with F_C = F_S = 0 in the truth and the start: F_S - F_C multiplies the
+  // Stribeck term, and at F_S = F_C the derivative with respect to v_s vanishes.
+  testing::SyntheticOptions so;
+  so.plant = DefaultPlant();
+  so.duration = 3.0;
   const Log log = testing::MakeSyntheticLog(so);
   ShootingOptions o;
   o.initial = DefaultPlant();
-  o.static_equals_coulomb = true;
-  o.free = {"k", "b", "F_C", "ra"};
+  o.free = {"k", "v_s"};
+  o.max_iterations = 5;
   const IdentificationResult r = EstimateByShooting(log, o);
-  std::printf("%s\n", r.BriefReport().c_str());
+  EXPECT_EQ(r.status, IdentificationStatus::kNotIdentifiable) << r.BriefReport();
+  EXPECT_EQ(r.not_identifiable, std::vector<std::string>{"v_s"});
+  EXPECT_TRUE(r.Parameter("k").identifiable);
+}
+
+TEST(ShootingTest, InvalidOptionsNameTheField) {
+  ShootingOptions o;
+  std::string error;
+  o.free = {"k", "S"};
+  EXPECT_FALSE(o.IsValid(&error));
+  EXPECT_EQ(error,
+            "free[1]: 'S' cannot be estimated by this method (allowed: M, k, b, F_C, F_S, v_s, "
+            "F_offset, ra, beta, V0)");
+  o.free = {"k"};
+  o.bounds["k"] = {10.0, 1.0};
+  EXPECT_FALSE(o.IsValid(&error));
+  EXPECT_EQ(error, "bounds[k]: need finite lower < upper (got [10, 1]) N/m");
+  o.bounds.clear();
+  o.integration_step = 0.0;
+  EXPECT_FALSE(o.IsValid(&error));
+  EXPECT_EQ(error, "integration_step: must be a finite number > 0 s (got 0)");
+  o.integration_step = 1e-4;
+  o.initial.M = -1.0;
+  EXPECT_FALSE(o.IsValid(&error));
+  EXPECT_EQ(error.rfind("initial.M: must be", 0), 0u) << error;
+}
+
+// ---- Derivative checks of every residual block type (ceres::GradientChecker). ----
+
+// Central differences with relative step 1e-4: truncation error ~ (1e-4)^2 relative; the
+// residuals of a 20-sample RK4 segment carry rounding noise of ~1e-12 relative (pressures of
+// 1e7 Pa differenced to forces), which a 1e-6 step would amplify to ~1e-6. Hence 1e-5.
+constexpr double kGradientPrecision = 1e-5;
+
+void ExpectGradientsMatch(const ceres::CostFunction& cost,
+                          const std::vector<std::vector<double>>& blocks) {
+  ceres::NumericDiffOptions nd;
+  nd.relative_step_size = 1e-4;
+  nd.ridders_relative_initial_step_size = 1e-4;
+  const std::vector<const ceres::Manifold*>* no_manifolds = nullptr;
+  ceres::GradientChecker checker(&cost, no_manifolds, nd);
+  std::vector<const double*> ptrs;
+  for (const auto& b : blocks) ptrs.push_back(b.data());
+  ceres::GradientChecker::ProbeResults results;
+  EXPECT_TRUE(checker.Probe(ptrs.data(), kGradientPrecision, &results))
+      << results.error_log << "max relative error " << results.maximum_relative_error;
+}
+
+Log ShortLog(bool with_force_only) {
+  testing::SyntheticOptions so;
+  so.plant = testing::AcceptanceBench();
+  so.duration = 1.5;
+  so.log_force = with_force_only;
+  Log log = testing::MakeSyntheticLog(so);
+  if (with_force_only) {
+    log.p1.clear();
+    log.p2.clear();
+  }
+  return log;
+}
+
+std::vector<double> StateAt(const Log& log, std::size_t i, bool pressures, double S) {
+  const double pm = 0.5 * (210e5 + 1e5);
+  const double p1 = pressures ? log.p1[i] : pm + 0.5 * log.F[i] / S;
+  const double p2 = pressures ? log.p2[i] : pm - 0.5 * log.F[i] / S;
+  const double v = (log.y[i + 1] - log.y[i - 1]) / (log.t[i + 1] - log.t[i - 1]);
+  return {log.y[i] / 1e-3, v / 1e-2, p1 / 1e6, p2 / 1e6};
+}
+
+void CheckSegment(bool pressures, bool continuity, RobustLoss loss) {
+  const Log log = ShortLog(!pressures);
+  const PlantParams base = testing::AcceptanceBench();
+  // Every shooting parameter free, at values away from the truth.
+  const internal::ParameterSet set(
+      base, {"M", "k", "b", "F_C", "F_S", "v_s", "F_offset", "ra", "beta", "V0"},
+      {"M", "k", "b", "F_C", "F_S", "v_s", "F_offset", "ra", "beta", "V0"}, {}, false, "t");
+  std::vector<double> theta = set.InitialScaled();
+  for (std::size_t i = 0; i < theta.size(); ++i) theta[i] *= 1.0 + 0.02 * static_cast<double>(i);
+  theta[static_cast<std::size_t>(set.IndexOf("F_S"))] *= 1.5;  // a Stribeck peak
+  theta[static_cast<std::size_t>(set.IndexOf("F_offset"))] = 0.7;
+  internal::SegmentData d;
+  d.set = &set;
+  d.log = &log;
+  d.first = 1000;
+  d.count = 20;
+  d.continuity = continuity;
+  d.pressures = pressures;
+  d.state_scale = {1e-3, 1e-2, 1e6, 1e6};
+  d.continuity_weight = {100.0 / 1e-6, 100.0 / 1e-3, 100.0 / 1e4, 100.0 / 1e4};
+  d.w_y = 1e6;
+  d.w_p = 1e-4;
+  d.w_F = 0.1;
+  d.loss = loss;
+  // Residuals here range over ~0.2 ... 60; a scale of 10 puts both Huber branches in use
+  // without a residual so close to the kink that the finite-difference step straddles it.
+  d.loss_scale = 10.0;
+  const internal::SegmentCost cost(d);
+  std::vector<std::vector<double>> blocks = {theta, StateAt(log, d.first, pressures, base.S)};
+  if (continuity) blocks.push_back(StateAt(log, d.first + d.count, pressures, base.S));
+  ExpectGradientsMatch(cost, blocks);
+}
+
+TEST(ShootingGradientTest, SegmentWithContinuityAndPressures) {
+  CheckSegment(true, true, RobustLoss::kNone);
+}
+TEST(ShootingGradientTest, LastSegmentWithoutContinuity) {
+  CheckSegment(true, false, RobustLoss::kNone);
+}
+TEST(ShootingGradientTest, SegmentWithForceOutput) { CheckSegment(false, true, RobustLoss::kNone); }
+TEST(ShootingGradientTest, SegmentWithHuberLoss) { CheckSegment(true, true, RobustLoss::kHuber); }
+TEST(ShootingGradientTest, SegmentWithCauchyLoss) { CheckSegment(true, true, RobustLoss::kCauchy); }
+
+TEST(EquationErrorGradientTest, ResidualOnEveryMechanicalParameter) {
+  const PlantParams base = testing::AcceptanceBench();
+  const internal::ParameterSet set(base, {"M", "b", "k", "F_offset", "F_C", "F_S", "v_s"},
+                                   {"M", "b", "k", "F_offset", "F_C", "F_S", "v_s"}, {}, false,
+                                   "t");
+  std::vector<double> theta = set.InitialScaled();
+  theta[static_cast<std::size_t>(set.IndexOf("F_S"))] *= 1.4;
+  // Both signs, inside and at the edge of the Stribeck zone (beyond a few v_s the F_S and v_s
+  // derivatives are ~1e-8 and only rounding noise is compared).
+  for (double v : {-0.02, 0.004, 0.012}) {
+    std::unique_ptr<ceres::CostFunction> cost(
+        internal::MakeEquationErrorCost(&set, 0.01, v, 1.3, 40.0, 1.0));
+    ExpectGradientsMatch(*cost, {theta});
+  }
 }
 
 }  // namespace
