@@ -13,3 +13,6 @@ bumpless_add_test(coverage_test
   SOURCES coverage_test.cc
   LIBRARIES bumpless::identification
   LABELS slow)
+bumpless_add_test(mts_test
+  SOURCES mts_test.cc
+  LIBRARIES bumpless::identification)
