@@ -64,7 +64,11 @@ TEST(ShootingTest, IsDeterministic) {
   const IdentificationResult b = EstimateByShooting(log, o);
   for (std::size_t i = 0; i < a.parameters.size(); ++i) {
     EXPECT_EQ(a.parameters[i].value, b.parameters[i].value);
-    EXPECT_EQ(a.parameters[i].std_error, b.parameters[i].std_error);
+    // SuiteSparseQR (ceres::Covariance) runs on a multi-threaded BLAS whose summation order
+    // may vary between runs: the covariance is reproducible to rounding, not bitwise (seen:
+    // last-bit differences under load).
+    EXPECT_NEAR(a.parameters[i].std_error, b.parameters[i].std_error,
+                1e-9 * a.parameters[i].std_error);
   }
 }
 

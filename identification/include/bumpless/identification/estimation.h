@@ -46,8 +46,10 @@
 // Fit: per channel RMS = sqrt(mean(e^2)) [unit] and NRMSE = RMS / std(measured) [-], where e is
 // the simulated/predicted minus the measured signal.
 //
-// The library never prints (Ceres logging_type = SILENT) and is deterministic (one thread
-// unless num_threads > 1; Ceres results with several threads are still deterministic).
+// The library never prints (Ceres logging_type = SILENT; ceres::Covariance, which logs through
+// glog on a rank-deficient Jacobian, is only called after the identifiability check passed).
+// Estimates are bitwise reproducible (one thread by default); the covariance goes through
+// SuiteSparseQR and a possibly multi-threaded BLAS and is reproducible to rounding (~1e-15).
 #pragma once
 
 #include <cstddef>

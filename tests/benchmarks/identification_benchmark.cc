@@ -1,0 +1,74 @@
+// Identification benchmarks (Google Benchmark; not run by ctest).
+//   build/release/tests/benchmarks/identification_benchmark
+// Targets (issue 4): shooting on a 1e5-sample log with 8 free parameters < 10 s on one core;
+// the equation-error method on the same log < 0.5 s. The log is the acceptance bench's
+// closed loop (synthetic_log.h), 100 s at 1 kHz, made once outside the timing.
+#include <benchmark/benchmark.h>
+
+#include "bumpless/identification/estimation.h"
+#include "synthetic_log.h"
+
+namespace bumpless::identification {
+namespace {
+
+const Log& BenchmarkLog() {
+  static const Log log = [] {
+    testing::SyntheticOptions so;
+    so.plant = testing::AcceptanceBench();
+    so.duration = 100.0;  // 1e5 samples
+    so.log_force = false;
+    return testing::MakeSyntheticLog(so);
+  }();
+  return log;
+}
+
+void BM_Shooting8Free(benchmark::State& state) {
+  const Log& log = BenchmarkLog();
+  ShootingOptions o;
+  o.initial = DefaultPlant();
+  o.static_equals_coulomb = true;
+  o.free = {"M", "k", "b", "F_C", "F_offset", "ra", "beta", "V0"};
+  o.num_threads = 1;
+  for (auto _ : state) {
+    const IdentificationResult r = EstimateByShooting(log, o);
+    benchmark::DoNotOptimize(r.final_cost);
+    state.counters["iterations"] = r.iterations;
+    state.counters["usable"] = r.IsUsable();
+    state.counters["k_rel_err"] = r.Parameter("k").value / 2500.0 - 1.0;
+  }
+}
+BENCHMARK(BM_Shooting8Free)->Unit(benchmark::kSecond)->Iterations(1);
+
+// The same without the covariance (solve only), to separate the two costs.
+void BM_Shooting8FreeNoCovariance(benchmark::State& state) {
+  const Log& log = BenchmarkLog();
+  ShootingOptions o;
+  o.initial = DefaultPlant();
+  o.static_equals_coulomb = true;
+  o.free = {"M", "k", "b", "F_C", "F_offset", "ra", "beta", "V0"};
+  o.compute_covariance = false;
+  for (auto _ : state) {
+    const IdentificationResult r = EstimateByShooting(log, o);
+    benchmark::DoNotOptimize(r.final_cost);
+    state.counters["iterations"] = r.iterations;
+  }
+}
+BENCHMARK(BM_Shooting8FreeNoCovariance)->Unit(benchmark::kSecond)->Iterations(1);
+
+void BM_EquationError(benchmark::State& state) {
+  const Log& log = BenchmarkLog();
+  EquationErrorOptions o;
+  o.initial = DefaultPlant();
+  o.static_equals_coulomb = true;
+  o.free = {"M", "b", "k", "F_offset", "F_C"};
+  for (auto _ : state) {
+    const IdentificationResult r = EstimateMechanical(log, o);
+    benchmark::DoNotOptimize(r.final_cost);
+  }
+}
+BENCHMARK(BM_EquationError)->Unit(benchmark::kMillisecond);
+
+}  // namespace
+}  // namespace bumpless::identification
+
+BENCHMARK_MAIN();
