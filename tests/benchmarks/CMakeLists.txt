@@ -10,3 +10,7 @@ endfunction()
 
 bumpless_add_benchmark(core_benchmark SOURCES core_benchmark.cc LIBRARIES bumpless::core)
 bumpless_add_benchmark(residual_benchmark SOURCES residual_benchmark.cc LIBRARIES bumpless::core)
+bumpless_add_benchmark(identification_benchmark SOURCES identification_benchmark.cc
+  LIBRARIES bumpless::identification)
+target_include_directories(identification_benchmark PRIVATE
+  ${PROJECT_SOURCE_DIR}/tests/identification)
