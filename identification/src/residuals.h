@@ -94,25 +94,6 @@ T Robustify(const T& r, RobustLoss loss, double delta) {
   return r < T(0) ? -s : s;
 }
 
-/// The plant state as a vector type for core's Rk4Step on any scalar. Rk4Step multiplies by
-/// integer literals (2 * k2), which Eigen does not promote to ceres::Jet; this wrapper does.
-template <typename T>
-struct OdeState {
-  StateT<T> x;
-};
-template <typename T>
-OdeState<T> operator+(const OdeState<T>& a, const OdeState<T>& b) {
-  return {StateT<T>(a.x + b.x)};
-}
-template <typename T>
-OdeState<T> operator*(double s, const OdeState<T>& a) {
-  return {StateT<T>(a.x * T(s))};
-}
-template <typename T>
-OdeState<T> operator*(int s, const OdeState<T>& a) {
-  return {StateT<T>(a.x * T(static_cast<double>(s)))};
-}
-
 /// Integrates the segment from the scaled state x0s; writes the output residuals (count *
 /// Outputs()) to `out` and the state at the end into `x_end` (physical units, if continuity).
 /// Optionally records the model outputs (physical) into `outputs` (count * Outputs()).
@@ -150,10 +131,8 @@ void IntegrateSegment(const SegmentData& d, const T* theta, const T* x0s, T* out
     const int m = std::max(1, static_cast<int>(std::ceil(dt / d.integration_step - 1e-9)));
     const double h = dt / m;
     const T u(log.u[i]);
-    auto f = [&](const OdeState<T>& s) { return OdeState<T>{PlantDerivative(p, s.x, u)}; };
-    OdeState<T> z{x};
-    for (int s = 0; s < m; ++s) z = Rk4Step(f, z, h);
-    x = z.x;
+    auto f = [&](const StateT<T>& s) { return PlantDerivative(p, s, u); };
+    for (int s = 0; s < m; ++s) x = Rk4Step(f, x, h);
   }
   if (x_end != nullptr) *x_end = x;
 }
