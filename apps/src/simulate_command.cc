@@ -1,11 +1,18 @@
 #include "bumpless/app/simulate_command.h"
 
+#include <cmath>
+#include <memory>
+
 #include <exception>
 #include <stdexcept>
 #include <string>
 #include <system_error>
 
+#include <CLI/CLI.hpp>
+#include <fmt/core.h>
+
 #include "bumpless/app/atomic_file.h"
+#include "bumpless/app/command.h"
 #include "bumpless/app/config.h"
 #include "bumpless/app/csv.h"
 #include "bumpless/app/run_summary.h"
@@ -26,6 +33,27 @@ int Fail(std::ostream& err, std::string_view message, int status) {
   err << "bumpless: " << message << '\n';
   return status;
 }
+
+constexpr const char* kSimulateDescription =
+    "Simulate a scenario; write its time series (CSV) and switching metrics (JSON)";
+
+constexpr const char* kSimulateFooter = R"(
+A scenario file (TOML) gives the plant, the controllers' model of it, the position and force
+laws, the test program and the switching policy; see data/README.md. Quantities are SI numbers
+or strings "<number> <unit>", e.g. pP = "210 bar", stroke = "330 mm". The summary on stdout
+lists the status, the outputs, the switch events, the phase metrics and the dead zones.
+)";
+
+// The command-line values, alive until the command has run.
+struct SimulateFlags {
+  std::string file;
+  std::string csv = kDefaultCsvPath;
+  std::string json;
+  double plant_step = 0.0;
+  int decimation = 0;
+  CLI::Option* plant_step_option = nullptr;
+  CLI::Option* decimation_option = nullptr;
+};
 
 }  // namespace
 
@@ -94,6 +122,65 @@ int RunSimulate(const SimulateArgs& args, std::ostream& out, std::ostream& err) 
   } catch (const std::exception& e) {
     return Fail(err, std::string("simulate: ") + e.what(), kExitFailure);
   }
+}
+
+void AddSimulateCommand(CLI::App& app, CommandList& commands) {
+  auto flags = std::make_shared<SimulateFlags>();
+  CLI::App* simulate = app.add_subcommand("simulate", kSimulateDescription);
+  simulate->add_option("FILE", flags->file,
+                       "Scenario file (TOML). Default: the built-in default scenario "
+                       "(DESIGN.md sections 1 and 6, data/programs/default.toml)")
+      ->type_name("PATH");
+  simulate->add_option("--out", flags->csv,
+                       "CSV output of the time series, one column per signal with its unit "
+                       "in the header (t [s], y [m], ...). Default: bumpless-run.csv in the "
+                       "current directory. Never an input file")
+      ->option_text("PATH");
+  simulate->add_option("--json", flags->json,
+                       "Also write the status, switch events, phase metrics and dead zones as "
+                       "JSON (SI units: s, m, m/s, m/s^2, N)")
+      ->option_text("PATH");
+  flags->plant_step_option =
+      simulate
+          ->add_option("--plant-step", flags->plant_step,
+                       "RK4 plant step h [s], overriding simulation.plant_step (default 1e-5 "
+                       "s); the control period Ts must be an integer multiple of h")
+          ->option_text("S");
+  flags->decimation_option =
+      simulate
+          ->add_option("--decimation", flags->decimation,
+                       "Log every N-th control sample (N >= 1), overriding "
+                       "simulation.decimation (default 1: every control period Ts)")
+          ->option_text("N");
+  simulate->footer(std::string(kSimulateFooter) + kExitStatusHelp);
+
+  commands.push_back({simulate, [flags](std::ostream& out, std::ostream& err) {
+                        SimulateArgs args;
+                        if (!flags->file.empty()) args.file = flags->file;
+                        args.out = flags->csv;
+                        if (!flags->json.empty()) args.json = flags->json;
+                        if (flags->plant_step_option->count() > 0) {
+                          if (!(flags->plant_step > 0.0) || !std::isfinite(flags->plant_step)) {
+                            return Fail(err,
+                                        fmt::format("--plant-step: must be a finite number > 0 "
+                                                    "s (got {})",
+                                                    flags->plant_step),
+                                        kExitBadInput);
+                          }
+                          args.plant_step = flags->plant_step;
+                        }
+                        if (flags->decimation_option->count() > 0) {
+                          if (flags->decimation < 1) {
+                            return Fail(err,
+                                        fmt::format("--decimation: must be an integer >= 1 "
+                                                    "(got {})",
+                                                    flags->decimation),
+                                        kExitBadInput);
+                          }
+                          args.decimation = flags->decimation;
+                        }
+                        return RunSimulate(args, out, err);
+                      }});
 }
 
 }  // namespace bumpless::app

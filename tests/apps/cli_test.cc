@@ -51,7 +51,7 @@ TEST(CliTest, HelpExplainsEveryOptionWithUnits) {
   Outcome r = Bumpless(dir, "--help");
   EXPECT_EQ(r.status, 0);
   EXPECT_THAT(r.out, HasSubstr("simulate"));
-  EXPECT_THAT(r.out, HasSubstr("Exit status: 0 success; 1 the run failed"));
+  EXPECT_THAT(r.out, HasSubstr("Exit status: 0 success; 1 the job failed"));
   r = Bumpless(dir, "simulate --help");
   EXPECT_EQ(r.status, 0);
   for (const char* text : {"FILE", "--out PATH", "--json PATH", "--plant-step S", "[s]",

@@ -6,13 +6,10 @@
 #include <optional>
 #include <ostream>
 
+#include "bumpless/app/command.h"
+
 
 namespace bumpless::app {
-
-/// Exit statuses of the program.
-inline constexpr int kExitOk = 0;          // success
-inline constexpr int kExitFailure = 1;     // the run failed (status not completed, I/O error)
-inline constexpr int kExitBadInput = 2;    // config error, bad flag, output over an input
 
 /// Default CSV output, relative to the current directory.
 inline constexpr const char* kDefaultCsvPath = "bumpless-run.csv";
