@@ -113,6 +113,18 @@ ForceReference Supervisor::ImpliedForce(const PositionReference& r) const {
 }
 
 void Supervisor::StartSegment(std::size_t index, double t) {
+  const bool approach_starts =
+      !std::holds_alternative<ForceSineSegment>(program_.segments[index]) &&
+      (index == 0 || std::holds_alternative<ForceSineSegment>(program_.segments[index - 1]));
+  if (approach_starts) {
+    approach_pending_ = true;
+    next_force_segment_ = index;
+    while (next_force_segment_ < program_.segments.size() &&
+           !std::holds_alternative<ForceSineSegment>(program_.segments[next_force_segment_])) {
+      ++next_force_segment_;
+    }
+    if (next_force_segment_ == program_.segments.size()) next_force_segment_ = 0;  // none
+  }
   segment_ = index;
   segment_start_ = t;
   const Segment& s = program_.segments[index];
@@ -155,6 +167,7 @@ void Supervisor::EnterDeadZone(double t, const State& x) {
   DeadZoneDecision d;
   d.phase = phase_;
   d.t_zm = t;
+  d.y_sp = y_target_;
   d.y0 = x[kY] - y_target_;
   d.v0 = x[kV];
   d.e_F0 = HydraulicForce(model_, x) - force_.F0;
@@ -211,20 +224,22 @@ SupervisorOutput Supervisor::Step(double t, const State& x) {
     if (signal > switching_.hysteresis.arm) relay_armed_ = true;
   }
 
-  // Contact detection: the position segment before a force segment ends early.
+  // Contact detection: the approach (the position segments before a force segment) ends
+  // early once the force departs from its value at the approach's start.
   if (switching_.entry == ForceEntry::kForceThreshold && stage_ == Stage::kSegment &&
-      mode_ == Mode::kPosition && segment_ + 1 < program_.segments.size() &&
-      std::holds_alternative<ForceSineSegment>(program_.segments[segment_ + 1])) {
-    if (t <= segment_start_ + eps) segment_start_force_ = HydraulicForce(model_, x);
-    if (std::abs(HydraulicForce(model_, x) - segment_start_force_) > switching_.entry_threshold &&
-        t < segment_end_ - eps) {
-      if (std::holds_alternative<MoveSegment>(program_.segments[segment_])) {
-        // Hold where the reference is now: cut the move short.
+      mode_ == Mode::kPosition && next_force_segment_ > segment_) {
+    const double F = HydraulicForce(model_, x);
+    if (approach_pending_) {
+      approach_force_ = F;
+      approach_pending_ = false;
+    } else if (std::abs(F - approach_force_) > switching_.entry_threshold) {
+      // Hold where the reference is now and start the force segment at this instant.
+      if (const auto* m = std::get_if<MoveSegment>(&program_.segments[segment_]); m != nullptr) {
         y_target_ = move_.Evaluate(t).y;
-        move_ = RestToRestMove{t - 1.0, 1.0, y_target_, y_target_};
-        program_.segments[segment_] = MoveSegment{y_target_, 1.0};
       }
+      segment_ = next_force_segment_ - 1;
       segment_end_ = t;
+      cut_short_ = true;
     }
   }
 
@@ -236,7 +251,10 @@ SupervisorOutput Supervisor::Step(double t, const State& x) {
         EnterDeadZone(t, x);
         continue;
       }
-      if (const auto* m = std::get_if<MoveSegment>(&s)) y_target_ = m->target;
+      if (const auto* m = std::get_if<MoveSegment>(&s); m != nullptr && !cut_short_) {
+        y_target_ = m->target;
+      }
+      cut_short_ = false;
       if (segment_ + 1 >= program_.segments.size()) {
         stage_ = Stage::kDone;
         break;

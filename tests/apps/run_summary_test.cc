@@ -35,7 +35,7 @@ SimulationResult SampleResult() {
   r.switches = {to_force, back};
   r.phases = {PhaseMetrics{0, Mode::kPosition, 0.0, 2.1, 1e-6, 3e-6},
               PhaseMetrics{1, Mode::kForce, 2.1, 8.6, 0.1, 0.4}};
-  r.dead_zones = {DeadZoneDecision{.phase = 0, .t_zm = 8.1, .y0 = 1e-5, .v0 = -2e-4, .e_F0 = 0.3,
+  r.dead_zones = {DeadZoneDecision{.phase = 0, .t_zm = 8.1, .y_sp = 0.05, .y0 = 1e-5, .v0 = -2e-4, .e_F0 = 0.3,
                                    .width = 0.5, .feasible = true, .detail = "T_res from y0, v0"}};
   return r;
 }

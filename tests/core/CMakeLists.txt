@@ -9,3 +9,12 @@ bumpless_add_test(residual_test
 bumpless_add_test(sampled_model_test
   SOURCES sampled_model_test.cc
   LIBRARIES bumpless::core)
+
+bumpless_add_test(switching_test
+  SOURCES switching_test.cc
+  LIBRARIES bumpless::core)
+
+bumpless_add_test(switching_sweep_test
+  SOURCES switching_sweep_test.cc
+  LIBRARIES bumpless::core
+  LABELS slow)

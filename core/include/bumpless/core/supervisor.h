@@ -43,10 +43,10 @@ enum class SwitchPolicy { kNaive, kHysteresis, kFixed, kAnalytic, kSupplied };
 /// How S1 -> S2 is triggered.
 enum class ForceEntry {
   kScheduled,       // at the start of the force segment (time-based, as in the paper)
-  kForceThreshold,  // contact detection: the position segment just before a force segment
-                    // ends early once |F - F_start| > entry_threshold, F_start being the
-                    // force at that segment's start; y_sp is then the reference position at
-                    // that instant
+  kForceThreshold,  // contact detection: the approach (the position segments before a force
+                    // segment) ends early once |F - F_start| > entry_threshold, F_start being
+                    // the force at the approach's start; the force segment starts at once and
+                    // y_sp is the position reference at that instant
 };
 
 /// Which residual model the analytic policy uses.
@@ -93,6 +93,7 @@ std::string_view ToString(SwitchReason r);
 struct DeadZoneDecision {
   int phase = 0;           // force phase, 0-based
   double t_zm = 0.0;       // end of the force segment [s]
+  double y_sp = 0.0;       // static position held by the phase [m]
   double y0 = 0.0;         // y(t_ZM) - y_sp [m]
   double v0 = 0.0;         // v(t_ZM) [m/s]
   double e_F0 = 0.0;       // F(t_ZM) - F0 [N]
@@ -156,7 +157,11 @@ class Supervisor {
   std::size_t segment_ = 0;
   double segment_start_ = 0.0;   // [s]
   double segment_end_ = 0.0;     // [s]
-  double segment_start_force_ = 0.0;  // measured F at the segment's start [N]
+  // Contact detection (ForceEntry::kForceThreshold).
+  std::size_t next_force_segment_ = 0;  // index of the force segment ending the approach; 0: none
+  bool approach_pending_ = false;       // the approach's reference force is still to measure
+  double approach_force_ = 0.0;         // F at the approach's start [N]
+  bool cut_short_ = false;              // the current segment was ended by the contact
   double y_target_ = 0.0;        // position the holds keep [m]
   RestToRestMove move_;
   ForceSine force_;

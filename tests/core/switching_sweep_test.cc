@@ -1,0 +1,68 @@
+// The stiffness x damping sweep of issue 3 (slow: 36 simulations of ~15-25 simulated seconds).
+//
+// k in {1e3, 1e4, 1e5} N/m x b in {0.5, 1, 2} x 2 sqrt(k M); the force amplitudes are scaled
+// with k so the motion stays near 5 cm. The analytic dead zone from the sampled residual model
+// keeps every switch-back peak <= F_tol with the default controller; the paper's residual
+// model in the paper's configuration (1 kHz, no velocity prediction, K_f = 300 1/s) lets a
+// peak above F_tol through for at least one under-damped load.
+#include <cmath>
+#include <string>
+#include <variant>
+
+#include <gtest/gtest.h>
+
+#include "bumpless/core/simulator.h"
+
+namespace bumpless {
+namespace {
+
+Scenario SweepScenario(double k, double damping_ratio) {
+  Scenario s = DefaultScenario();
+  s.plant.k = k;
+  s.plant.b = damping_ratio * 2.0 * std::sqrt(k * s.plant.M);
+  for (Segment& seg : s.program.segments) {
+    if (auto* f = std::get_if<ForceSineSegment>(&seg)) f->amplitude *= k / 1000.0;
+  }
+  return s;
+}
+
+double WorstSwitchBackPeak(const SimulationResult& r) {
+  double worst = 0.0;
+  for (const SwitchEvent& e : r.switches) {
+    if (e.to == Mode::kPosition) worst = std::max(worst, e.peak_force_deviation);
+  }
+  return worst;
+}
+
+TEST(SwitchingSweepTest, SampledModelHoldsAndThePaperModelFailsUnderDamped) {
+  int paper_failures_underdamped = 0;
+  for (double k : {1e3, 1e4, 1e5}) {
+    for (double zeta : {0.5, 1.0, 2.0}) {
+      const std::string name = "k = " + std::to_string(k) + ", b/b_crit = " + std::to_string(zeta);
+      Scenario s = SweepScenario(k, zeta);
+      const SimulationResult sampled = Simulate(s);
+      ASSERT_TRUE(sampled.ok()) << name << ": " << sampled.message;
+      ASSERT_EQ(sampled.dead_zones.size(), 2u) << name;
+      for (const DeadZoneDecision& d : sampled.dead_zones) EXPECT_TRUE(d.feasible) << name << d.detail;
+      EXPECT_LE(WorstSwitchBackPeak(sampled), s.switching.F_tol) << name;
+
+      s.controller = PaperControllerOptions();
+      s.switching.residual_model = ResidualModelKind::kPaper;
+      const SimulationResult paper = Simulate(s);
+      // The paper's configuration can fail before any switch: its apparent added mass
+      // (M_eff ~ 30 kg at K_f = 300 1/s) puts the k = 1e3 load near resonance at 1 Hz and the
+      // piston reaches the end of the stroke. That is a domain event, not a switching peak.
+      if (!paper.ok()) {
+        EXPECT_EQ(paper.status, SimulationStatus::kLeftPhysicalDomain) << name << paper.message;
+        continue;
+      }
+      if (zeta < 1.0 && WorstSwitchBackPeak(paper) > s.switching.F_tol) {
+        ++paper_failures_underdamped;
+      }
+    }
+  }
+  EXPECT_GE(paper_failures_underdamped, 1);
+}
+
+}  // namespace
+}  // namespace bumpless
