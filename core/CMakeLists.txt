@@ -7,6 +7,7 @@ add_library(bumpless_core
   src/controllers.cc
   src/dead_zone.cc
   src/metrics.cc
+  src/policy_comparison.cc
   src/program.cc
   src/residual.cc
   src/sampled_model.cc

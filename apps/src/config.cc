@@ -823,12 +823,6 @@ ScenarioFile ReadScenarioString(std::string_view toml, const std::filesystem::pa
   return Build(std::move(loader), name);
 }
 
-void ValidatePlantAndController(const Scenario& scenario) {
-  Validate(scenario.plant, "plant");
-  if (scenario.model) Validate(*scenario.model, "model");
-  Validate(scenario.controller, "controller");
-}
-
 std::string FileKeyOf(std::string_view core_path) {
   std::string key(core_path);
   for (std::string_view group : {"controller.position.", "controller.force."}) {
@@ -862,13 +856,13 @@ void CheckScenario(const ScenarioFile& file, const ScenarioValidator& validate) 
 
 Scenario LoadScenario(const std::filesystem::path& file) {
   ScenarioFile parsed = ReadScenarioFile(file);
-  CheckScenario(parsed, ValidatePlantAndController);
+  CheckScenario(parsed, [](const Scenario& s) { Validate(s); });
   return std::move(parsed.scenario);
 }
 
 Scenario LoadScenarioFromString(std::string_view toml, const std::filesystem::path& file_name) {
   ScenarioFile parsed = ReadScenarioString(toml, file_name);
-  CheckScenario(parsed, ValidatePlantAndController);
+  CheckScenario(parsed, [](const Scenario& s) { Validate(s); });
   return std::move(parsed.scenario);
 }
 

@@ -87,7 +87,6 @@ int RunSimulate(const SimulateArgs& args, std::ostream& out, std::ostream& err) 
     }
 
     // 3. Ranges.
-    CheckScenario(file, ValidatePlantAndController);
     CheckScenario(file, [](const Scenario& s) { Validate(s); });
 
     // 4. The run. Simulate throws std::invalid_argument only for invalid input, which

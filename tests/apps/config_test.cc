@@ -50,18 +50,11 @@ std::vector<std::pair<std::string, double>> Fields(const PlantParams& p) {
 }
 
 /// Every field equal; `ra` within `ra_tolerance` (relative).
-void ExpectPlantEq(const PlantParams& actual, const PlantParams& expected,
-                   double ra_tolerance = 0.0) {
+void ExpectPlantEq(const PlantParams& actual, const PlantParams& expected) {
   const auto a = Fields(actual);
   const auto e = Fields(expected);
   ASSERT_EQ(a.size(), e.size());
-  for (std::size_t i = 0; i < a.size(); ++i) {
-    if (a[i].first == "ra" && ra_tolerance > 0.0) {
-      EXPECT_NEAR(a[i].second, e[i].second, ra_tolerance * e[i].second) << a[i].first;
-    } else {
-      EXPECT_EQ(a[i].second, e[i].second) << a[i].first;
-    }
-  }
+  for (std::size_t i = 0; i < a.size(); ++i) EXPECT_EQ(a[i].second, e[i].second) << a[i].first;
 }
 
 void ExpectControllerEq(const ControllerOptions& a, const ControllerOptions& e) {
@@ -153,25 +146,6 @@ double FirstForcePhaseEnd(const Program& p) {
     if (const auto* f = std::get_if<ForceSineSegment>(&s)) return t + f->periods / f->frequency;
   }
   return t;
-}
-
-/// DESIGN.md section 6 with the second force phase of program.h's DefaultProgram comment.
-/// TODO(issue 2): compare with core's DefaultProgram() once it is merged.
-Program Section6Program() {
-  Program p;
-  p.y_start = 0.0;
-  p.segments = {HoldSegment{0.5},
-                MoveSegment{0.050, 1.5},
-                HoldSegment{0.1},
-                ForceSineSegment{50.0, 1.0, 6.0, 0.0},
-                HoldSegment{0.4},
-                MoveSegment{0.020, 1.0},
-                HoldSegment{0.1},
-                ForceSineSegment{30.0, 2.0, 6.0, 0.0},
-                HoldSegment{0.4},
-                MoveSegment{0.0, 1.0},
-                HoldSegment{0.5}};
-  return p;
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -399,6 +373,7 @@ TEST(ConfigValuesTest, UnitConversionsAreExact) {
   const double q = 38.0 / 60000.0;  // [m^3/s]
   EXPECT_EQ(s.plant.ra, q / (10.0 * std::sqrt(35e5)));
   EXPECT_NEAR(s.plant.ra, 3.385e-8, 0.0005e-8);  // DESIGN.md's 4-digit value
+  EXPECT_EQ(s.plant.ra, kDefaultValveGain);
   EXPECT_EQ(s.plant.S, kDefaultPistonArea);
 }
 
@@ -523,21 +498,20 @@ TEST(ConfigIncludeTest, CyclesAreRejected) {
 
 TEST(DataFilesTest, DefaultBenchIsTheCoreDefaultPlant) {
   const Scenario s = LoadScenario(BUMPLESS_DATA_DIR "/bench/default.toml");
-  // ra: core stores the valve rating rounded to 4 significant digits (data/README.md).
-  ExpectPlantEq(s.plant, DefaultPlant(), 1.5e-4);
+  ExpectPlantEq(s.plant, DefaultPlant());
   EXPECT_FALSE(s.model.has_value());
 }
 
 TEST(DataFilesTest, DefaultProgramIsTheCoreDefaultScenario) {
   const ScenarioFile file = ReadScenarioFile(BUMPLESS_DATA_DIR "/programs/default.toml");
-  ASSERT_NO_THROW(CheckScenario(file, ValidatePlantAndController));
+  ASSERT_NO_THROW(CheckScenario(file, [](const Scenario& x) { Validate(x); }));
   const Scenario& s = file.scenario;
-  ExpectPlantEq(s.plant, DefaultPlant(), 1.5e-4);
+  ExpectPlantEq(s.plant, DefaultPlant());
   EXPECT_FALSE(s.model.has_value());
   ExpectControllerEq(s.controller, ControllerOptions{});
   ExpectSwitchingEq(s.switching, SwitchingOptions{});
   ExpectSimulationEq(s.simulation, SimulationOptions{});
-  ExpectProgramEq(s.program, Section6Program());
+  ExpectProgramEq(s.program, DefaultProgram());
   EXPECT_EQ(CountForcePhasesHere(s.program), 2);
   EXPECT_NEAR(FirstForcePhaseEnd(s.program), 8.1, 1e-12);  // t_ZM(1), DESIGN.md section 6
   EXPECT_EQ(file.inputs.size(), 2u);

@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include "bumpless/core/dead_zone.h"
+#include "bumpless/core/policy_comparison.h"
 #include "bumpless/core/sampled_model.h"
 #include "bumpless/core/simulator.h"
 
@@ -171,6 +172,31 @@ TEST(SwitchingTest, ContactThresholdStartsTheForcePhaseDuringTheApproach) {
   const PositionReference ref = approach.Evaluate(r.switches[0].t);
   const double rise = s.plant.k * ref.y + s.plant.b * ref.v + s.plant.M * ref.a;
   EXPECT_NEAR(rise, 20.0, 1.0);
+}
+
+}  // namespace
+}  // namespace bumpless
+
+namespace bumpless {
+namespace {
+
+TEST(PolicyComparisonTest, EveryPolicyRunsWithTheSameMetrics) {
+  const std::vector<PolicyRun> runs = ComparePolicies(DefaultScenario(), {{{0.6, 0.6}}});
+  ASSERT_EQ(runs.size(), 6u);
+  const std::vector<std::string> names = {"naive", "hysteresis", "fixed",
+                                          "analytic-paper", "analytic", "tuned"};
+  for (std::size_t i = 0; i < runs.size(); ++i) {
+    EXPECT_EQ(runs[i].name, names[i]);
+    EXPECT_EQ(runs[i].status, SimulationStatus::kCompleted) << runs[i].message;
+    EXPECT_EQ(runs[i].switches.size(), 4u) << runs[i].name;
+  }
+  EXPECT_EQ(runs[0].dead_zone, 0.0);
+  EXPECT_GE(runs[0].peak_force_deviation, 50.0);
+  EXPECT_NEAR(runs[2].dead_zone, 2 * DefaultScenario().switching.fixed_width, 1e-9);
+  EXPECT_LE(runs[4].peak_force_deviation, 1.0);
+  EXPECT_NEAR(runs[5].dead_zone, 1.2, 1e-9);
+  // Cycle time = nominal program (14.5 s) + the dead zones, to a control period each.
+  for (const PolicyRun& r : runs) EXPECT_NEAR(r.cycle_time, 14.5 + r.dead_zone, 2.1e-3) << r.name;
 }
 
 }  // namespace

@@ -104,10 +104,6 @@ ScenarioFile ReadScenarioString(std::string_view toml, const std::filesystem::pa
 /// like core's Validate functions.
 using ScenarioValidator = std::function<void(const Scenario&)>;
 
-/// The range checks core defines today: Validate(PlantParams) on the plant ("plant") and the
-/// model ("model"), Validate(ControllerOptions) ("controller").
-void ValidatePlantAndController(const Scenario& scenario);
-
 /// Runs `validate` on file.scenario and turns its std::invalid_argument into a ConfigError at
 /// the location that set the named field (the nearest enclosing table that is in the file when
 /// the field was defaulted; no line when none is).
@@ -118,13 +114,11 @@ void CheckScenario(const ScenarioFile& file, const ScenarioValidator& validate);
 /// "controller.c1", "program.segments[2].duration" -> "program.segment[2].duration".
 std::string FileKeyOf(std::string_view core_path);
 
-/// ReadScenarioFile + CheckScenario(ValidatePlantAndController).
-/// TODO(issue 2): check with core's Validate(const Scenario&) once it is merged; until then
-/// `bumpless simulate` runs it through CheckScenario.
+/// ReadScenarioFile + CheckScenario(Validate(const Scenario&)): a scenario ready to simulate.
 /// @throws ConfigError
 Scenario LoadScenario(const std::filesystem::path& file);
 
-/// ReadScenarioString + CheckScenario(ValidatePlantAndController).
+/// ReadScenarioString + CheckScenario(Validate(const Scenario&)).
 /// @throws ConfigError
 Scenario LoadScenarioFromString(std::string_view toml, const std::filesystem::path& file_name);
 

@@ -37,6 +37,11 @@ namespace bumpless {
 inline constexpr double kDefaultPistonArea =
     std::numbers::pi / 4.0 * (0.050 * 0.050 - 0.030 * 0.030);
 
+/// Valve gain of the default bench: 38 L/min at 70 bar total drop (35 bar per edge) and
+/// u_max = 10 V, ra = Q / (u_max sqrt(35e5 Pa)) = 3.3853e-8 m^3 s^-1 V^-1 Pa^-1/2 (the value to
+/// double precision, so that a bench file giving the rating reproduces it exactly).
+inline constexpr double kDefaultValveGain = (38.0 / 60000.0) / (10.0 * 1870.828693386970686);
+
 template <typename T>
 struct PlantParamsT {
   // Load.
@@ -59,7 +64,7 @@ struct PlantParamsT {
   T pP = T(210e5);       // supply pressure [Pa]
   T pT = T(1e5);         // tank pressure [Pa]
   // Valve (and interface block).
-  T ra = T(3.385e-8);    // lumped flow gain r * alpha [m^3 s^-1 V^-1 Pa^-1/2]
+  T ra = T(kDefaultValveGain);  // lumped flow gain r * alpha [m^3 s^-1 V^-1 Pa^-1/2]
   T u_max = T(10.0);     // valve input limit [V]
   T p_reg = T(1e3);      // signed-square-root linear region half-width [Pa]
 };
