@@ -11,6 +11,7 @@ add_library(bumpless_app STATIC
   src/run_summary.cc
   src/simulate_command.cc
   src/cli.cc
+  src/compare_command.cc
 )
 add_library(bumpless::app ALIAS bumpless_app)
 target_include_directories(bumpless_app PUBLIC

@@ -11,7 +11,7 @@ bumpless_add_test(apps_test
 # Command-line tests run the real `bumpless` executable.
 bumpless_add_test(cli_test
   SOURCES cli_test.cc
-  LIBRARIES bumpless::app)
+  LIBRARIES bumpless::app nlohmann_json::nlohmann_json)
 add_dependencies(cli_test bumpless)
 target_compile_definitions(cli_test PRIVATE
   BUMPLESS_EXECUTABLE="$<TARGET_FILE:bumpless>")

@@ -9,6 +9,8 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <nlohmann/json.hpp>
+
 #include "test_files.h"
 
 namespace bumpless::app {
@@ -129,6 +131,43 @@ TEST(CliTest, SimulatesAShortScenario) {
   EXPECT_THAT(r.out, HasSubstr("csv        bumpless-run.csv"));
   EXPECT_THAT(ReadText(dir / "bumpless-run.csv"), StartsWith("t [s],"));
   EXPECT_THAT(ReadText(dir / "run.json"), HasSubstr("\"status\": \"completed\""));
+}
+
+}  // namespace
+}  // namespace bumpless::app
+
+namespace bumpless::app {
+namespace {
+
+TEST(CompareCommandTest, OneRowPerPolicyAndTheJsonDocument) {
+  TempDir dir;
+  const Outcome r = Bumpless(dir, "compare --json cmp.json --tuned-widths 0.6,0.6");
+  ASSERT_EQ(r.status, 0) << r.err;
+  for (const char* name : {"naive", "hysteresis", "fixed", "analytic-paper", "analytic", "tuned"}) {
+    EXPECT_THAT(r.out, HasSubstr(std::string("\n") + name + " ")) << name;
+  }
+  const nlohmann::json j = nlohmann::json::parse(ReadText(dir / "cmp.json"));
+  ASSERT_EQ(j["policies"].size(), 6u);
+  EXPECT_EQ(j["policies"][0]["policy"], "naive");
+  EXPECT_GE(j["policies"][0]["peak_force_deviation_N"].get<double>(), 50.0);
+  EXPECT_EQ(j["policies"][4]["policy"], "analytic");
+  EXPECT_LE(j["policies"][4]["peak_force_deviation_N"].get<double>(), 1.0);
+  for (const auto& p : j["policies"]) {
+    for (const char* key : {"peak_force_deviation_N", "peak_velocity_m_s", "acceleration_jump_m_s2",
+                            "dead_zone_s", "cycle_time_s"}) {
+      EXPECT_TRUE(p[key].is_number()) << p["policy"] << " " << key;
+    }
+  }
+}
+
+TEST(CompareCommandTest, BadWidthsAreRejected) {
+  TempDir dir;
+  Outcome r = Bumpless(dir, "compare --tuned-widths 0.5");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_EQ(r.err, "bumpless: --tuned-widths: expected one width per force phase (2), got 1\n");
+  r = Bumpless(dir, "compare --tuned-widths 0.5,-1");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_EQ(r.err, "bumpless: --tuned-widths: widths must be >= 0 s (got -1)\n");
 }
 
 }  // namespace
