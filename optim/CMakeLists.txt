@@ -1,10 +1,16 @@
+find_package(Threads REQUIRED)
+
 # bumpless_optim: the tuner (NLopt) and the verifier (Ipopt). Depends on core.
 add_library(bumpless_optim
+  src/problem.cc
+  src/sampled_stability.cc
   src/solvers.cc
+  src/thread_pool.cc
+  src/tuner.cc
 )
 add_library(bumpless::optim ALIAS bumpless_optim)
 target_include_directories(bumpless_optim PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_link_libraries(bumpless_optim
   PUBLIC bumpless::core
-  PRIVATE NLopt::nlopt_cxx PkgConfig::IPOPT bumpless_warnings)
+  PRIVATE Threads::Threads NLopt::nlopt_cxx PkgConfig::IPOPT bumpless_warnings)
