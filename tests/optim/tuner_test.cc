@@ -1,0 +1,260 @@
+// Tuner (issue 5): the dead-zone-only search, joint tuning over a stiffness grid, determinism
+// across thread counts, invalid options and infeasible problems, the C-callback error path.
+#include "bumpless/optim/tuner.h"
+
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+namespace bumpless::optim {
+namespace {
+
+using ::testing::HasSubstr;
+
+// The plant step of the independent re-checks: the base scenario's own 10 us, five times finer
+// than the tuner's 100 us. Peaks differ by ~1e-4 N between the two on the default scenario.
+constexpr double kFineStep = 10e-6;  // [s]
+
+// Simulates `base` (with `k` and the gains of `c`) with one supplied width per phase.
+SimulationResult SimulateWith(Scenario s, const std::vector<double>& widths, double plant_step) {
+  s.switching.policy = SwitchPolicy::kSupplied;
+  s.switching.supplied_widths = widths;
+  s.simulation.plant_step = plant_step;
+  return Simulate(s);
+}
+
+double SwitchBackPeak(const SimulationResult& r, int phase) {
+  for (const SwitchEvent& e : r.switches) {
+    if (e.phase == phase && e.to == Mode::kPosition) return e.peak_force_deviation;
+  }
+  ADD_FAILURE() << "no switch back for phase " << phase;
+  return INFINITY;
+}
+
+TEST(TunerTest, DeadZoneOnlyWidthsAreFeasibleAndNearMinimal) {
+  const Scenario base = DefaultScenario();
+  TuneOptions o = DefaultTuneOptions(base);
+  o.threads = 2;
+  const DeadZoneSearchResult r = FindMinimalDeadZones(o);
+  ASSERT_EQ(r.status, TuneStatus::kConverged) << r.message;
+  ASSERT_EQ(r.dead_zones.size(), 2u);
+  const double F_tol = base.switching.F_tol;
+  std::vector<double> widths;
+  for (const DeadZoneReport& d : r.dead_zones) {
+    ASSERT_TRUE(d.minimal_found) << "phase " << d.phase;
+    EXPECT_LE(d.peak_at_minimal, F_tol);
+    EXPECT_GT(d.peak_below_minimal, F_tol);  // one control period shorter fails
+    EXPECT_GT(d.minimal_width, 0.0);
+    widths.push_back(d.minimal_width);
+  }
+  // Every switch back is within F_tol, with the tuner's step and with the base's finer one.
+  for (double h : {o.plant_step, kFineStep}) {
+    const SimulationResult sim = SimulateWith(base, widths, h);
+    ASSERT_TRUE(sim.ok()) << sim.message;
+    for (int p = 0; p < 2; ++p) EXPECT_LE(SwitchBackPeak(sim, p), F_tol) << "h " << h << " phase " << p;
+  }
+  // Near-minimal: 10 % shorter exceeds F_tol (the other phase at its minimal width).
+  for (int p = 0; p < 2; ++p) {
+    std::vector<double> shorter = widths;
+    shorter[static_cast<std::size_t>(p)] *= 0.9;
+    EXPECT_GT(SwitchBackPeak(SimulateWith(base, shorter, o.plant_step), p), F_tol) << "phase " << p;
+  }
+  // Settled: widths spread over [w_min, w_min + margin] stay feasible (off the search's samples).
+  for (int p = 0; p < 2; ++p) {
+    const double w = widths[static_cast<std::size_t>(p)];
+    const double margin = std::max(o.width_search.settle_abs, o.width_search.settle_rel * w);
+    for (double f : {0.07, 0.33, 0.61, 0.95}) {
+      std::vector<double> longer = widths;
+      longer[static_cast<std::size_t>(p)] = w + f * margin;
+      EXPECT_LE(SwitchBackPeak(SimulateWith(base, longer, o.plant_step), p), F_tol)
+          << "phase " << p << " width " << w + f * margin;
+    }
+  }
+  // No longer than the analytic (sampled-model) width: needs ComputeAnalyticDeadZone (issue 3).
+  bool analytic = true;
+  for (const DeadZoneReport& d : r.dead_zones) {
+    if (!d.analytic_feasible) {
+      analytic = false;
+      continue;
+    }
+    EXPECT_LE(d.minimal_width, d.analytic_width + base.controller.Ts) << "phase " << d.phase;
+  }
+  if (!analytic) {
+    GTEST_SKIP() << "minimal <= analytic width not checked: ComputeAnalyticDeadZone reports "
+                    "infeasible (\"" << r.dead_zones[0].analytic_detail
+                 << "\"); it lands with the residual analysis (issue 3)";
+  }
+}
+
+TEST(TunerTest, JointTuningOverThreeStiffnessesImprovesWithEveryConstraintMet) {
+  const Scenario base = DefaultScenario();
+  TuneOptions o = DefaultTuneOptions(base);
+  o.grid.stiffness = {1000.0, 3000.0, 10000.0};
+  o.solver.max_evaluations = 25;
+  o.threads = 2;
+  const TuneResult r = Tune(o);
+  ASSERT_TRUE(r.IsUsable()) << BriefReport(r);
+  EXPECT_TRUE(r.initial_feasible) << BriefReport(r);
+  EXPECT_LT(r.objective_best, 0.9 * r.objective_initial) << BriefReport(r);
+  EXPECT_EQ(r.history.front().objective, r.objective_initial);
+  EXPECT_EQ(r.evaluations, static_cast<int>(r.history.size()));
+  EXPECT_LE(r.evaluations, o.solver.max_evaluations);
+  EXPECT_EQ(r.seed, o.solver.seed);
+  EXPECT_THAT(r.algorithm, HasSubstr("COBYLA"));
+  ASSERT_EQ(r.scenarios.size(), 3u);
+  ASSERT_EQ(r.dead_zones.size(), 6u);
+  const double F_tol = base.switching.F_tol;
+  for (const ScenarioReport& s : r.scenarios) {
+    EXPECT_EQ(s.simulation_status, SimulationStatus::kCompleted) << s.simulation_message;
+    EXPECT_LE(s.max_violation, 0.0) << "scenario " << s.index;
+    EXPECT_LE(s.max_peak, F_tol);
+    for (double p : s.settle_peaks) EXPECT_LE(p, F_tol);
+    EXPECT_LE(s.peak_u, (1.0 - o.constraints.u_margin) * base.plant.u_max);
+    EXPECT_LE(s.spectral_radius, o.constraints.max_spectral_radius);
+    EXPECT_GT(s.spectral_radius, 0.0);
+  }
+  // Independent check at the base's 10 us plant step, with the tuned gains and widths.
+  std::vector<double> widths(2, 0.0);
+  for (const DeadZoneReport& d : r.dead_zones) widths[static_cast<std::size_t>(d.phase)] = d.tuned_width;
+  for (const DeadZoneReport& d : r.dead_zones) EXPECT_LE(d.minimal_width, d.tuned_width + 1e-12);
+  for (std::size_t i = 0; i < 3; ++i) {
+    Scenario s = base;
+    s.plant.k = o.grid.stiffness[i];
+    s.controller = r.gains_after;
+    const SimulationResult sim = SimulateWith(s, widths, kFineStep);
+    ASSERT_TRUE(sim.ok()) << sim.message;
+    // 0.5 % for the step change (the tuner's own check at 100 us is exact).
+    for (int p = 0; p < 2; ++p) EXPECT_LE(SwitchBackPeak(sim, p), 1.005 * F_tol) << "k " << s.plant.k;
+  }
+}
+
+TEST(TunerTest, SameSeedSameBitsWhateverTheThreadCount) {
+  TuneOptions o = DefaultTuneOptions(DefaultScenario());
+  o.grid.stiffness = {1000.0, 3000.0};
+  o.variables = {o.variables[0], o.variables[3]};  // c1 and K_f
+  o.solver.max_evaluations = 8;
+  o.solver.starts = 2;
+  o.solver.seed = 7;
+  o.threads = 1;
+  const TuneResult a = Tune(o);
+  o.threads = 2;
+  const TuneResult b = Tune(o);
+  ASSERT_EQ(a.history.size(), b.history.size());
+  for (std::size_t i = 0; i < a.history.size(); ++i) {
+    EXPECT_EQ(a.history[i].x, b.history[i].x) << i;
+    EXPECT_EQ(a.history[i].objective, b.history[i].objective) << i;
+    EXPECT_EQ(a.history[i].max_violation, b.history[i].max_violation) << i;
+  }
+  EXPECT_EQ(a.x_best, b.x_best);
+  EXPECT_EQ(a.objective_best, b.objective_best);
+  EXPECT_EQ(a.status, b.status);
+  EXPECT_EQ(a.simulations, b.simulations);
+  ASSERT_EQ(a.dead_zones.size(), b.dead_zones.size());
+  for (std::size_t i = 0; i < a.dead_zones.size(); ++i) {
+    EXPECT_EQ(a.dead_zones[i].tuned_width, b.dead_zones[i].tuned_width);
+    EXPECT_EQ(a.dead_zones[i].peak, b.dead_zones[i].peak);
+  }
+  EXPECT_EQ(a.seed, 7u);
+}
+
+TEST(TunerTest, InvalidOptionsThrowNamingTheField) {
+  const auto message = [](const TuneOptions& o) {
+    try {
+      Tune(o);
+    } catch (const std::invalid_argument& e) {
+      return std::string(e.what());
+    }
+    return std::string("no exception");
+  };
+  const TuneOptions good = DefaultTuneOptions(DefaultScenario());
+  TuneOptions o = good;
+  o.variables[1].lower = 200.0;  // c2 in [200, 150]
+  EXPECT_THAT(message(o), HasSubstr("tune.variables[1].lower: must be <= upper (got 200 > 150) for c2"));
+  o = good;
+  o.variables[3].lower = 0.0;
+  o.variables[3].log_scale = false;
+  EXPECT_THAT(message(o), HasSubstr("tune.variables[3].lower: a gain must be > 0 1/s (got 0) for K_f"));
+  o = good;
+  o.variables[0].lower = -5.0;
+  EXPECT_THAT(message(o), HasSubstr("tune.variables[0].lower: a gain must be > 0 1/s (got -5) for c1"));
+  o = good;
+  o.grid.stiffness.clear();
+  EXPECT_THAT(message(o), HasSubstr("tune.grid.stiffness: must not be empty"));
+  o = good;
+  o.grid.amplitude_scale.clear();
+  EXPECT_THAT(message(o), HasSubstr("tune.grid.amplitude_scale: must not be empty"));
+  o = good;
+  o.variables.push_back({TunedParameter::kDeadZoneWidth, -1, 0.0, 1.0, std::nullopt, false});
+  EXPECT_THAT(message(o), HasSubstr("tune.search_widths: excludes width"));
+  o = good;
+  o.solver.max_evaluations = 0;
+  EXPECT_THAT(message(o), HasSubstr("tune.solver.max_evaluations: must be >= 1"));
+  EXPECT_THROW(FindMinimalDeadZones(o), std::invalid_argument);
+}
+
+// Dead zones of at most 0.1 s cannot bring the switch-back peak below F_tol: a status, not an
+// exception, and the message says which constraint fails where.
+TEST(TunerTest, AnInfeasibleProblemIsAStatusWithAMessage) {
+  TuneOptions o = DefaultTuneOptions(DefaultScenario());
+  o.search_widths = false;
+  o.variables = {{TunedParameter::kDeadZoneWidth, -1, 0.0, 0.1, std::nullopt, false}};
+  o.width_search.max_width = 0.1;
+  o.solver.max_evaluations = 10;
+  o.threads = 2;
+  const TuneResult r = Tune(o);
+  EXPECT_EQ(r.status, TuneStatus::kInfeasible) << r.message;
+  EXPECT_FALSE(r.IsUsable());
+  EXPECT_THAT(r.message, HasSubstr("no evaluated point satisfies every constraint"));
+  EXPECT_THAT(r.message, HasSubstr("switch-back peak > F_tol on scenario 0 (k = 1000 N/m"));
+  EXPECT_GT(r.max_violation_best, 0.0);
+  ASSERT_EQ(r.dead_zones.size(), 2u);
+  EXPECT_FALSE(r.dead_zones[0].minimal_found);
+  const DeadZoneSearchResult s = FindMinimalDeadZones(o);
+  EXPECT_EQ(s.status, TuneStatus::kInfeasible);
+  EXPECT_THAT(s.message, HasSubstr("scenario 0 phase 0"));
+}
+
+TEST(TunerTest, AnExceptionInAnEvaluationStopsNloptAndIsReported) {
+  TuneOptions o = DefaultTuneOptions(DefaultScenario());
+  o.search_widths = false;
+  o.variables = {{TunedParameter::kDeadZoneWidth, -1, 0.3, 1.5, 1.0, false}};
+  o.solver.max_evaluations = 20;
+  int calls = 0;
+  o.progress = [&calls](const TuneProgress& p) {
+    ++calls;
+    if (p.evaluations == 3) throw std::runtime_error("disk full");
+    return true;
+  };
+  const TuneResult r = Tune(o);
+  EXPECT_EQ(r.status, TuneStatus::kEvaluationFailed);
+  EXPECT_THAT(r.message, HasSubstr("disk full"));
+  EXPECT_EQ(r.evaluations, 3);
+  EXPECT_EQ(calls, 3);
+
+  o.progress = [](const TuneProgress& p) { return p.evaluations < 4; };
+  const TuneResult c = Tune(o);
+  EXPECT_EQ(c.status, TuneStatus::kCancelled) << c.message;
+  EXPECT_EQ(c.evaluations, 4);
+}
+
+TEST(TunerTest, SampledLoopStabilityFlagsAnExcessiveForceGain) {
+  TuneOptions o = DefaultTuneOptions(DefaultScenario());
+  o.search_widths = false;
+  o.variables = {{TunedParameter::kKf, -1, 100.0, 10000.0, std::nullopt, true}};
+  const TuneResult fine = EvaluatePoint(o, {1000.0});
+  ASSERT_EQ(fine.scenarios.size(), 1u);
+  // Default gains: the slowest pole is the residual mechanical mode, |z| about 0.992 per 1 ms
+  // (damping b / (2 M_eff) of a few 1/s), well inside the unit circle.
+  EXPECT_GT(fine.scenarios[0].spectral_radius, 0.95);
+  EXPECT_LT(fine.scenarios[0].spectral_radius, 0.999);
+  const TuneResult wild = EvaluatePoint(o, {6000.0});  // K_f Ts = 6: beyond the sampling limit
+  EXPECT_GT(wild.scenarios[0].spectral_radius, 1.0);
+  EXPECT_EQ(wild.status, TuneStatus::kInfeasible);
+  EXPECT_FALSE(wild.IsUsable());
+}
+
+}  // namespace
+}  // namespace bumpless::optim
