@@ -140,9 +140,14 @@ double TuningProblem::PlanWidth(const WidthPlan& plan, const Scenario& sc, int p
 
 double TuningProblem::SpectralRadius(const Scenario& sc) const {
   double rho = 0.0;
-  for (double y_sp : y_sp_) {
-    rho = std::max(rho, ForceLoopPoles(sc, y_sp).spectral_radius);
-    rho = std::max(rho, PositionLoopPoles(sc, y_sp).spectral_radius);
+  for (double factor : options_.constraints.valve_gain_factors) {
+    Scenario perturbed = sc;
+    perturbed.model = sc.model.value_or(sc.plant);  // the controllers keep their model
+    perturbed.plant.ra *= factor;
+    for (double y_sp : y_sp_) {
+      rho = std::max(rho, ForceLoopPoles(perturbed, y_sp).spectral_radius);
+      rho = std::max(rho, PositionLoopPoles(perturbed, y_sp).spectral_radius);
+    }
   }
   return rho;
 }
@@ -469,7 +474,8 @@ DeadZoneSearchResult TuningProblem::SearchMinimalWidths(const ControllerOptions&
   const std::size_t n = scenarios_.size();
   DeadZoneSearchResult result;
   std::vector<std::vector<DeadZoneReport>> reports(n);
-  // Parallel over scenarios when there are several, else over the widths of a scan batch.
+  // Parallel over scenarios when there are several (measured faster on 2 cores for 3 scenarios
+  // than sequential scenarios with parallel scan batches), else over the widths of a batch.
   const bool inner_parallel = n == 1 && pool_.threads() > 1;
   const auto search_one = [&](std::size_t s) {
     Scenario sc = WithGains(scenarios_[s], controller);

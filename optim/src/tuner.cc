@@ -240,6 +240,9 @@ void FillResultAt(TuneResult& r, const TuningProblem& problem, const Outcome& o,
       }
       for (const DeadZoneReport& m : o.searched) {  // at the result's gains (search_widths)
         if (m.scenario == static_cast<int>(s) && m.phase == p) {
+          d.analytic_width = m.analytic_width;
+          d.analytic_feasible = m.analytic_feasible;
+          d.analytic_detail = m.analytic_detail;
           d.minimal_width = m.minimal_width;
           d.minimal_found = m.minimal_found;
           d.peak_at_minimal = m.peak_at_minimal;
@@ -446,6 +449,7 @@ void Validate(const TuneOptions& o) {
          "must lie in (0, 1] (got " + Num(o.constraints.max_spectral_radius) + ")");
   }
   ValidateNonNegative(o.constraints.tolerance, "constraints.tolerance", "");
+  ValidateList(o.constraints.valve_gain_factors, "constraints.valve_gain_factors", "");
   const WidthSearchOptions& w = o.width_search;
   if (!(w.initial_width > 0.0) || !std::isfinite(w.initial_width)) {
     Fail("width_search.initial_width", "must be > 0 s (got " + Num(w.initial_width) + ")");
@@ -587,7 +591,7 @@ TuneResult Tune(const TuneOptions& options) {
     r.objective_initial = h0.objective;
     r.max_violation_initial = h0.max_violation;
     r.initial_feasible = h0.feasible;
-  } catch (const std::exception& e) {
+  } catch (...) {
     search.error = std::current_exception();
   }
 
@@ -605,6 +609,7 @@ TuneResult Tune(const TuneOptions& options) {
       return static_cast<double>(z >> 11) * 0x1.0p-53;
     };
     for (int start = 0; start < so.starts; ++start) {
+      status = TuneStatus::kConverged;  // the last start's outcome is reported
       std::vector<double> z = z0;
       if (start > 0) {
         for (double& zi : z) zi = next_uniform();

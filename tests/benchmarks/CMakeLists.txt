@@ -9,3 +9,4 @@ function(bumpless_add_benchmark name)
 endfunction()
 
 bumpless_add_benchmark(core_benchmark SOURCES core_benchmark.cc LIBRARIES bumpless::core)
+bumpless_add_benchmark(tuner_benchmark SOURCES tuner_benchmark.cc LIBRARIES bumpless::optim)

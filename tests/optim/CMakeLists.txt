@@ -5,3 +5,9 @@ bumpless_add_test(optim_test
 bumpless_add_test(tuner_test
   SOURCES tuner_test.cc
   LIBRARIES bumpless::optim)
+
+# White box: the tuner's private sampled-loop stability check.
+bumpless_add_test(sampled_stability_test
+  SOURCES sampled_stability_test.cc
+  LIBRARIES bumpless::optim)
+target_include_directories(sampled_stability_test PRIVATE ${PROJECT_SOURCE_DIR}/optim/src)

@@ -73,19 +73,24 @@ TEST(TunerTest, DeadZoneOnlyWidthsAreFeasibleAndNearMinimal) {
           << "phase " << p << " width " << w + f * margin;
     }
   }
-  // No longer than the analytic (sampled-model) width: needs ComputeAnalyticDeadZone (issue 3).
-  bool analytic = true;
+}
+
+// Depends on ComputeAnalyticDeadZone (issue 3, residual analysis): skipped, with the reason,
+// while it reports infeasible; then the minimal width must not exceed the analytic one.
+TEST(TunerTest, DeadZoneOnlyWidthsAreNoLongerThanTheAnalyticWidth) {
+  const Scenario base = DefaultScenario();
+  TuneOptions o = DefaultTuneOptions(base);
+  o.threads = 2;
+  const DeadZoneSearchResult r = FindMinimalDeadZones(o);
+  ASSERT_EQ(r.status, TuneStatus::kConverged) << r.message;
+  ASSERT_EQ(r.dead_zones.size(), 2u);
   for (const DeadZoneReport& d : r.dead_zones) {
     if (!d.analytic_feasible) {
-      analytic = false;
-      continue;
+      GTEST_SKIP() << "ComputeAnalyticDeadZone reports infeasible for phase " << d.phase << " (\""
+                   << d.analytic_detail << "\"); the check waits for the residual analysis";
     }
+    // One control period of slack: the switch happens at a control instant.
     EXPECT_LE(d.minimal_width, d.analytic_width + base.controller.Ts) << "phase " << d.phase;
-  }
-  if (!analytic) {
-    GTEST_SKIP() << "minimal <= analytic width not checked: ComputeAnalyticDeadZone reports "
-                    "infeasible (\"" << r.dead_zones[0].analytic_detail
-                 << "\"); it lands with the residual analysis (issue 3)";
   }
 }
 
@@ -158,6 +163,23 @@ TEST(TunerTest, SameSeedSameBitsWhateverTheThreadCount) {
     EXPECT_EQ(a.dead_zones[i].peak, b.dead_zones[i].peak);
   }
   EXPECT_EQ(a.seed, 7u);
+}
+
+// Width-only candidates re-simulate from the checkpoints at t_ZM (COBYLA's first steps change
+// one width at a time): the numbers must be those of a fresh evaluation from t = 0.
+TEST(TunerTest, CheckpointedEvaluationsEqualFreshOnes) {
+  TuneOptions o = DefaultTuneOptions(DefaultScenario());
+  o.search_widths = false;
+  o.variables = {{TunedParameter::kDeadZoneWidth, 0, 0.3, 1.2, 0.8, false},
+                 {TunedParameter::kDeadZoneWidth, 1, 0.3, 1.2, 0.8, false}};
+  o.solver.max_evaluations = 6;
+  const TuneResult r = Tune(o);
+  ASSERT_EQ(r.history.size(), 6u) << r.message;
+  for (const EvaluationRecord& h : r.history) {
+    const TuneResult fresh = EvaluatePoint(o, h.x);
+    EXPECT_EQ(fresh.objective_best, h.objective) << h.index;
+    EXPECT_EQ(fresh.max_violation_best, h.max_violation) << h.index;
+  }
 }
 
 TEST(TunerTest, InvalidOptionsThrowNamingTheField) {
@@ -254,6 +276,13 @@ TEST(TunerTest, SampledLoopStabilityFlagsAnExcessiveForceGain) {
   EXPECT_GT(wild.scenarios[0].spectral_radius, 1.0);
   EXPECT_EQ(wild.status, TuneStatus::kInfeasible);
   EXPECT_FALSE(wild.IsUsable());
+  EXPECT_THAT(wild.message, HasSubstr("sampled loop unstable"));
+  // Robust stability: a plant valve gain 10 % above the controllers' model destabilises the
+  // default gains (the velocity feed-forward over-compensates: negative damping).
+  o.constraints.valve_gain_factors = {0.9, 1.0, 1.1};
+  const TuneResult robust = EvaluatePoint(o, {1000.0});
+  EXPECT_GT(robust.scenarios[0].spectral_radius, 1.0);
+  EXPECT_FALSE(robust.IsUsable());
 }
 
 }  // namespace

@@ -122,6 +122,12 @@ struct ConstraintOptions {
   /// Sampled-loop poles |z| <= this [-], in (0, 1]. The residual mechanical mode of the default
   /// bench sits at |z| = 0.992 per 1 ms; K_f near the sampling limit pushes a pole to -1.
   double max_spectral_radius = 0.999;
+  /// Robust stability: the stability constraint holds with the plant's valve gain ra multiplied
+  /// by each factor, the controllers keeping their model. Caution: with the laws of section
+  /// 2-3, a plant valve gain above the model's leaves (f - 1) Kh / K_f of negative damping
+  /// from the velocity feed-forward: at the default gains f = 1.1 gives spectral radii 1.21
+  /// (force loop) and 1.29 (position loop), so factors > 1 make the default problem infeasible.
+  std::vector<double> valve_gain_factors{1.0};
   double tolerance = 1e-4;                // NLopt's tolerance on the normalised constraints [-]
 };
 
@@ -239,7 +245,9 @@ struct DeadZoneReport {
   int scenario = 0;              // index in the grid
   int phase = 0;                 // force phase, 0-based
   int switch_index = 0;          // index of the switch back in SimulationResult::switches
-  double analytic_width = 0.0;   // ComputeAnalyticDeadZone at the measured residual state [s]
+  /// ComputeAnalyticDeadZone at the measured residual state [s]; like minimal_width, at the
+  /// result's gains with search_widths, else at the start gains.
+  double analytic_width = 0.0;
   bool analytic_feasible = false;
   std::string analytic_detail;
   /// FindMinimalDeadZones' w_min [s]: at the result's gains with search_widths, else (and in
