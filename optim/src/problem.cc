@@ -447,7 +447,8 @@ class WidthSearch {
     std::vector<long> ticks;
     for (int i = 0; i < o_.checks; ++i) {
       const double f = (i + 0.5) / o_.checks;
-      ticks.push_back(std::min(max_ticks_, b + static_cast<long>(std::lround(f * static_cast<double>(margin)))));
+      const long offset = std::lround(f * static_cast<double>(margin));
+      ticks.push_back(std::min(max_ticks_, b + offset));
     }
     Evaluate(ticks);
     for (long t : ticks) {

@@ -13,7 +13,13 @@
 namespace bumpless::optim {
 
 /// Constraints per scenario, in this order.
-enum ConstraintKind : int { kPeak = 0, kValve = 1, kDomain = 2, kStability = 3, kConstraintsPerScenario = 4 };
+enum ConstraintKind : int {
+  kPeak = 0,
+  kValve = 1,
+  kDomain = 2,
+  kStability = 3,
+  kConstraintsPerScenario = 4,
+};
 
 /// How the dead zones of a candidate are set.
 struct WidthPlan {

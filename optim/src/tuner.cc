@@ -55,7 +55,8 @@ void ValidateList(const std::vector<double>& v, const std::string& field, const 
   if (v.empty()) Fail(field, "must not be empty");
   for (std::size_t i = 0; i < v.size(); ++i) {
     if (!(v[i] > 0.0) || !std::isfinite(v[i])) {
-      Fail(field + "[" + std::to_string(i) + "]", std::string("must be > 0 ") + unit + " (got " + Num(v[i]) + ")");
+      Fail(field + "[" + std::to_string(i) + "]",
+           std::string("must be > 0 ") + unit + " (got " + Num(v[i]) + ")");
     }
   }
 }
@@ -530,7 +531,8 @@ TuneResult EvaluatePoint(const TuneOptions& options, const std::vector<double>& 
     r.history.push_back({0, x, o.objective, o.max_violation, o.feasible});
     r.evaluations = 1;
     r.status = o.feasible ? TuneStatus::kConverged : TuneStatus::kInfeasible;
-    r.message = o.feasible ? "evaluated: every constraint holds" : "evaluated: " + DescribeWorst(o, problem.grid());
+    r.message = o.feasible ? "evaluated: every constraint holds"
+                           : "evaluated: " + DescribeWorst(o, problem.grid());
   } catch (const std::exception& e) {
     r.status = TuneStatus::kEvaluationFailed;
     r.message = std::string("evaluation failed: ") + e.what();

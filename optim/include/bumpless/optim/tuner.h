@@ -27,8 +27,9 @@
 //   valve:     ln(max |u| over the logged samples / ((1 - u_margin) u_max)) <= 0
 //   domain:    the simulation completed (no end of stroke, pressure event or divergence):
 //              -1, else 1 + the fraction of the program not run
-//   stability: (rho - max_spectral_radius) / 0.01 <= 0, rho = the spectral radius of both sampled loops (ZOH at Ts), linearised at rest at the
-//              static position of every force phase
+//   stability: (rho - max_spectral_radius) / 0.01 <= 0, rho = the spectral radius of both
+//              sampled loops (ZOH at Ts), linearised at rest at the static position of every
+//              force phase (and for each of constraints.valve_gain_factors)
 // The stability check linearises the sampled map x_k -> x_{k+1} (the laws of controllers.h and
 // RK4 on PlantDerivative over one period) by central differences in (y, v, dP, p1 + p2); the
 // mean-pressure direction is neutral (eigenvalue 1, it does not feed back at rest) and is
@@ -123,10 +124,11 @@ struct ConstraintOptions {
   /// bench sits at |z| = 0.992 per 1 ms; K_f near the sampling limit pushes a pole to -1.
   double max_spectral_radius = 0.999;
   /// Robust stability: the stability constraint holds with the plant's valve gain ra multiplied
-  /// by each factor, the controllers keeping their model. Caution: with the laws of section
-  /// 2-3, a plant valve gain above the model's leaves (f - 1) Kh / K_f of negative damping
-  /// from the velocity feed-forward: at the default gains f = 1.1 gives spectral radii 1.21
-  /// (force loop) and 1.29 (position loop), so factors > 1 make the default problem infeasible.
+  /// by each factor f, the controllers keeping their model. Caution: with the laws of sections
+  /// 2-3, f > 1 leaves (f - 1) Kh / K_f of negative damping from the velocity feed-forward, so
+  /// the force loop loses stability near f = 1 + b K_f / Kh: measured between 1.006 and 1.01 at
+  /// K_f = 1000 1/s (predicted 1.007), between 1.015 and 1.025 at 2800 1/s; the position loop
+  /// near 1.013. Factors > 1 % above 1 make the default problem infeasible.
   std::vector<double> valve_gain_factors{1.0};
   double tolerance = 1e-4;                // NLopt's tolerance on the normalised constraints [-]
 };
