@@ -14,3 +14,4 @@ bumpless_add_benchmark(identification_benchmark SOURCES identification_benchmark
   LIBRARIES bumpless::identification)
 target_include_directories(identification_benchmark PRIVATE
   ${PROJECT_SOURCE_DIR}/tests/identification)
+bumpless_add_benchmark(tuner_benchmark SOURCES tuner_benchmark.cc LIBRARIES bumpless::optim)
