@@ -1,5 +1,7 @@
 #include "problem.h"
 
+#include "bumpless/core/dead_zone.h"
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -132,8 +134,10 @@ double TuningProblem::PlanWidth(const WidthPlan& plan, const Scenario& sc, int p
   // kAnalyticScale: the analytic width at the state the supervisor would measure (noise-free).
   const double y_sp = y_sp_[static_cast<std::size_t>(phase)];
   const State& x = sim.state();
-  const AnalyticDeadZone a = ComputeAnalyticDeadZone(sc.model.value_or(sc.plant), sc.controller,
-                                                     sc.switching, y_sp, x[kY] - y_sp, x[kV]);
+  const PlantParams model = sc.model.value_or(sc.plant);
+  const AnalyticDeadZoneModel m = PrepareAnalyticDeadZone(model, sc.controller, sc.switching, y_sp);
+  const AnalyticDeadZone a =
+      ComputeAnalyticDeadZone(m, x[kY] - y_sp, x[kV], HydraulicForce(model, x) - m.F0);
   const double w = a.feasible ? plan.scale * a.width : sc.switching.max_dead_zone;
   return std::min(w, sc.switching.max_dead_zone);
 }
@@ -497,11 +501,15 @@ DeadZoneSearchResult TuningProblem::SearchMinimalWidths(const ControllerOptions&
         continue;
       }
       const double y_sp = y_sp_[static_cast<std::size_t>(p)];
-      const AnalyticDeadZone a = ComputeAnalyticDeadZone(model, sc.controller, sc.switching, y_sp,
-                                                         cp.state()[kY] - y_sp, cp.state()[kV]);
+      const AnalyticDeadZoneModel m =
+          PrepareAnalyticDeadZone(model, sc.controller, sc.switching, y_sp);
+      const State& x = cp.state();
+      const AnalyticDeadZone a =
+          ComputeAnalyticDeadZone(m, x[kY] - y_sp, x[kV], HydraulicForce(model, x) - m.F0);
       rep.analytic_width = a.width;
       rep.analytic_feasible = a.feasible;
-      rep.analytic_detail = a.detail;
+      rep.analytic_detail = Describe(m);
+      if (!a.feasible) rep.analytic_detail += ": infeasible: " + a.convergence.message;
       const auto peak_of = [&](long ticks) {
         return TrialPeak(cp, p, static_cast<double>(ticks) * Ts);
       };
