@@ -172,3 +172,54 @@ TEST(CompareCommandTest, BadWidthsAreRejected) {
 
 }  // namespace
 }  // namespace bumpless::app
+
+namespace bumpless::app {
+namespace {
+
+TEST(TuneCommandTest, DeadZoneOnlyWritesJsonAndABenchThatSimulatesWithinFtol) {
+  TempDir dir;
+  const Outcome r = Bumpless(dir, "tune --dead-zone-only --json tune.json --out-bench tuned.toml");
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_THAT(r.out, HasSubstr("minimal [s]"));
+  const nlohmann::json j = nlohmann::json::parse(ReadText(dir / "tune.json"));
+  EXPECT_EQ(j["status"], "converged");
+  EXPECT_EQ(j["seed"], 1);
+  ASSERT_EQ(j["dead_zone"].size(), 2u);
+  for (const auto& d : j["dead_zone"]) {
+    EXPECT_LE(d["minimal_s"].get<double>(), d["analytic_s"].get<double>());
+    EXPECT_LE(d["peak_at_minimal_N"].get<double>(), 1.0);
+  }
+  // The bench file runs with `bumpless simulate` and keeps every switch-back within F_tol.
+  const Outcome sim = Bumpless(dir, "simulate tuned.toml --out run.csv --json run.json");
+  ASSERT_EQ(sim.status, 0) << sim.err;
+  const nlohmann::json run = nlohmann::json::parse(ReadText(dir / "run.json"));
+  int backs = 0;
+  for (const auto& e : run["switches"]) {
+    if (e["to"] != "position") continue;
+    ++backs;
+    EXPECT_LE(e["peak_force_deviation"].get<double>(), 1.0);
+  }
+  EXPECT_EQ(backs, 2);
+}
+
+TEST(TuneCommandTest, BadGridFilesAndFlagsAreRejected) {
+  TempDir dir;
+  WriteText(dir / "grid.toml", "[grid]\nstiffness = [1000, 3000]\nstifness = [1]\n");
+  Outcome r = Bumpless(dir, "tune --dead-zone-only --grid grid.toml");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_EQ(r.err, "bumpless: grid.toml:3: grid.stifness: unknown key (expected one of "
+                   "stiffness, frequency_scale, amplitude_scale)\n");
+  WriteText(dir / "grid.toml", "[grid]\nstiffness = [1000, \"-3 N/mm\"]\n");
+  r = Bumpless(dir, "tune --dead-zone-only --grid grid.toml");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_EQ(r.err, "bumpless: grid.toml:2: grid.stiffness[1]: must be a finite number > 0 (got -3000)\n");
+  r = Bumpless(dir, "tune --dead-zone-only --stiffness 1000,abc");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_THAT(r.err, HasSubstr("bumpless: --stiffness: "));
+  r = Bumpless(dir, "tune --dead-zone-only --grid grid.toml --json grid.toml");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_THAT(r.err, HasSubstr("refusing to overwrite the input file"));
+}
+
+}  // namespace
+}  // namespace bumpless::app

@@ -519,3 +519,39 @@ TEST(DataFilesTest, DefaultProgramIsTheCoreDefaultScenario) {
 
 }  // namespace
 }  // namespace bumpless::app
+
+namespace bumpless::app {
+namespace {
+
+TEST(ConfigWriterTest, AWrittenScenarioReadsBackBitForBit) {
+  Scenario s = DefaultScenario();
+  s.plant.k = 2512.345678901234;
+  s.plant.ra = kDefaultValveGain * 0.9;
+  s.plant.F_C = 20.0;
+  s.plant.F_S = 20.0;
+  s.model = s.plant;
+  s.model->k = 2400.0;
+  s.controller = PaperControllerOptions();
+  s.controller.position.c1 = 31.0 / 3.0;
+  s.switching.policy = SwitchPolicy::kSupplied;
+  s.switching.supplied_widths = {0.1 / 3.0, 0.6};
+  s.switching.hysteresis = {HysteresisSignal::kForce, 2.0, 7.5};
+  s.switching.entry = ForceEntry::kForceThreshold;
+  s.simulation.noise = {1e-6, 1e4, false, 12345678901234ULL};
+  s.simulation.x0 = EquilibriumState(s.plant, 0.01);
+  std::get<ForceSineSegment>(s.program.segments[3]).ramp_periods = 0.25;
+
+  const std::string text = FormatScenarioToml(s, "written by a test\nsecond line");
+  EXPECT_THAT(text, StartsWith("# written by a test\n# second line\n"));
+  const Scenario back = LoadScenarioFromString(text, "written.toml");
+  ExpectPlantEq(back.plant, s.plant);
+  ASSERT_TRUE(back.model.has_value());
+  ExpectPlantEq(*back.model, *s.model);
+  ExpectControllerEq(back.controller, s.controller);
+  ExpectProgramEq(back.program, s.program);
+  ExpectSwitchingEq(back.switching, s.switching);
+  ExpectSimulationEq(back.simulation, s.simulation);
+}
+
+}  // namespace
+}  // namespace bumpless::app

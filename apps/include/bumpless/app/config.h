@@ -118,6 +118,11 @@ std::string FileKeyOf(std::string_view core_path);
 /// @throws ConfigError
 Scenario LoadScenario(const std::filesystem::path& file);
 
+/// The scenario as a TOML file that ReadScenarioFile reads back to the same values, bit for bit
+/// (SI numbers in shortest round-trip form, the unit in a comment). `comment` (may span lines)
+/// heads the file, e.g. where the values came from.
+std::string FormatScenarioToml(const Scenario& scenario, std::string_view comment = {});
+
 /// ReadScenarioString + CheckScenario(Validate(const Scenario&)).
 /// @throws ConfigError
 Scenario LoadScenarioFromString(std::string_view toml, const std::filesystem::path& file_name);

@@ -1,0 +1,384 @@
+// `bumpless tune [FILE] [--grid FILE] [--stiffness K1,K2,...] [--dead-zone-only] [--seed N]
+//                [--evaluations N] [--threads N] [--json PATH] [--out-bench PATH]`
+//
+// Offline tuning (issue 5): the minimal dead-zone widths for the current gains, or a joint
+// search of c1, c2, c3, K_f with the minimal widths at every candidate (optim/tuner.h), over a
+// grid of loads. The grid file:
+//   [grid]
+//   stiffness = ["1 N/mm", 3000, "10 N/mm"]   # [N/m]
+//   frequency_scale = [1.0]                   # multiplies every force segment's frequency
+//   amplitude_scale = [1.0]                   # multiplies every force segment's amplitude
+#include <unistd.h>
+
+#include <charconv>
+#include <chrono>
+#include <cmath>
+#include <fstream>
+#include <memory>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+#include <toml++/toml.h>
+
+#include "bumpless/app/atomic_file.h"
+#include "bumpless/app/command.h"
+#include "bumpless/app/config.h"
+#include "bumpless/app/units.h"
+#include "bumpless/optim/tuner.h"
+
+namespace bumpless::app {
+namespace {
+
+constexpr const char* kTuneFooter = R"(
+Without --dead-zone-only, NLopt (COBYLA, seeded) searches c1, c2, c3 and K_f (0.3x..3x of the
+scenario's gains, log-scaled) minimising the total dead-zone time plus a weighted tracking cost,
+with the minimal dead-zone widths found at every candidate, under these constraints on every
+grid scenario: switch-back peak <= F_tol ([switching] F_tol), |u| <= 0.9 u_max, no physical-
+domain event, sampled loops stable. With --dead-zone-only, the gains stay and only the minimal
+widths are searched (1-D bracketing on the simulation), reported next to the analytic width.
+The grid defaults to the scenario's own stiffness. Progress goes to stderr when it is a terminal.
+)";
+
+struct TuneFlags {
+  std::string file;
+  std::string grid;
+  std::vector<std::string> stiffness;
+  bool dead_zone_only = false;
+  std::uint64_t seed = 1;
+  int evaluations = 0;
+  int threads = 0;
+  std::string json;
+  std::string out_bench;
+};
+
+int Fail(std::ostream& err, std::string_view message, int status) {
+  err << "bumpless: " << message << '\n';
+  return status;
+}
+
+nlohmann::ordered_json Number(double x) {
+  if (!std::isfinite(x)) return nullptr;
+  return x;
+}
+
+// [grid] of a TOML file; every key checked, errors at their line.
+optim::ScenarioGrid ReadGrid(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw ConfigError({path, 0, "grid"}, "cannot open: No such file or directory");
+  std::stringstream text;
+  text << in.rdbuf();
+  toml::table doc;
+  try {
+    doc = toml::parse(text.str(), path);
+  } catch (const toml::parse_error& e) {
+    throw ConfigError({path, static_cast<int>(e.source().begin.line), "syntax error"},
+                      std::string(e.description()));
+  }
+  auto line_of = [](const toml::node& n) { return static_cast<int>(n.source().begin.line); };
+  for (const auto& [key, node] : doc) {
+    if (key.str() != "grid") {
+      throw ConfigError({path, line_of(node), std::string(key.str())},
+                        "unknown table (expected grid)");
+    }
+  }
+  const toml::table* grid = doc["grid"].as_table();
+  if (grid == nullptr) throw ConfigError({path, 0, "grid"}, "missing table [grid]");
+  optim::ScenarioGrid out;
+  out.stiffness.clear();
+  auto read_list = [&](const toml::node& node, const std::string& key, std::string_view si) {
+    const toml::array* array = node.as_array();
+    if (array == nullptr || array->empty()) {
+      throw ConfigError({path, line_of(node), key}, "expected a non-empty array");
+    }
+    std::vector<double> values;
+    for (std::size_t i = 0; i < array->size(); ++i) {
+      const toml::node& item = *array->get(i);
+      const std::string item_key = fmt::format("{}[{}]", key, i);
+      double v = 0.0;
+      if (const auto* d = item.as_floating_point()) {
+        v = d->get();
+      } else if (const auto* n = item.as_integer()) {
+        v = static_cast<double>(n->get());
+      } else if (const auto* s = item.as_string()) {
+        try {
+          v = ParseQuantity(s->get(), si);
+        } catch (const std::exception& e) {
+          throw ConfigError({path, line_of(item), item_key}, e.what());
+        }
+      } else {
+        throw ConfigError({path, line_of(item), item_key},
+                          fmt::format("expected a number [{}] or \"<number> <unit>\"", si));
+      }
+      if (!(v > 0.0) || !std::isfinite(v)) {
+        throw ConfigError({path, line_of(item), item_key},
+                          fmt::format("must be a finite number > 0 (got {})", v));
+      }
+      values.push_back(v);
+    }
+    return values;
+  };
+  for (const auto& [key, node] : *grid) {
+    const std::string k = "grid." + std::string(key.str());
+    if (key.str() == "stiffness") {
+      out.stiffness = read_list(node, k, "N/m");
+    } else if (key.str() == "frequency_scale") {
+      out.frequency_scale = read_list(node, k, "1");
+    } else if (key.str() == "amplitude_scale") {
+      out.amplitude_scale = read_list(node, k, "1");
+    } else {
+      throw ConfigError({path, line_of(node), k},
+                        "unknown key (expected one of stiffness, frequency_scale, "
+                        "amplitude_scale)");
+    }
+  }
+  if (out.stiffness.empty()) throw ConfigError({path, 0, "grid.stiffness"}, "missing");
+  return out;
+}
+
+nlohmann::ordered_json GainsJson(const ControllerOptions& c) {
+  return {{"c1_1_s", c.position.c1}, {"c2_1_s", c.position.c2}, {"c3_1_s", c.position.c3},
+          {"K_f_1_s", c.force.K_f}};
+}
+
+nlohmann::ordered_json DeadZonesJson(const std::vector<optim::DeadZoneReport>& zones) {
+  nlohmann::ordered_json out = nlohmann::ordered_json::array();
+  for (const optim::DeadZoneReport& d : zones) {
+    out.push_back({{"scenario", d.scenario},
+                   {"phase", d.phase},
+                   {"switch", d.switch_index},
+                   {"analytic_s", d.analytic_feasible ? Number(d.analytic_width) : nullptr},
+                   {"minimal_s", d.minimal_found ? Number(d.minimal_width) : nullptr},
+                   {"tuned_s", Number(d.tuned_width)},
+                   {"peak_at_minimal_N", Number(d.peak_at_minimal)},
+                   {"peak_N", Number(d.peak)}});
+  }
+  return out;
+}
+
+// The widths to run the program with: per phase, the largest over the scenarios.
+std::vector<double> PhaseWidths(const std::vector<optim::DeadZoneReport>& zones, int phases,
+                                bool minimal) {
+  std::vector<double> widths(static_cast<std::size_t>(phases), 0.0);
+  for (const optim::DeadZoneReport& d : zones) {
+    double& w = widths[static_cast<std::size_t>(d.phase)];
+    w = std::max(w, minimal ? d.minimal_width : d.tuned_width);
+  }
+  return widths;
+}
+
+int RunTune(const TuneFlags& flags, std::ostream& out, std::ostream& err) {
+  try {
+    ScenarioFile file;
+    if (flags.file.empty()) {
+      file.scenario = DefaultScenario();
+      file.name = "built-in default scenario";
+    } else {
+      file = ReadScenarioFile(flags.file);
+    }
+    CheckScenario(file, [](const Scenario& s) { Validate(s); });
+    std::vector<std::filesystem::path> inputs = file.inputs;
+    if (!flags.grid.empty()) inputs.emplace_back(flags.grid);
+    if (!flags.json.empty()) CheckOutputPath(flags.json, inputs);
+    if (!flags.out_bench.empty()) CheckOutputPath(flags.out_bench, inputs);
+
+    optim::TuneOptions options = optim::DefaultTuneOptions(file.scenario);
+    if (!flags.grid.empty()) options.grid = ReadGrid(flags.grid);
+    if (!flags.stiffness.empty()) {
+      options.grid.stiffness.clear();
+      for (std::size_t i = 0; i < flags.stiffness.size(); ++i) {
+        double k = 0.0;
+        const std::string& text = flags.stiffness[i];
+        const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), k);
+        if (ec != std::errc() || end != text.data() + text.size()) {  // not a plain SI number
+          try {
+            k = ParseQuantity(text, "N/m");
+          } catch (const std::exception& e) {
+            return Fail(err, fmt::format("--stiffness: {}", e.what()), kExitBadInput);
+          }
+        }
+        if (!(k > 0.0) || !std::isfinite(k)) {
+          return Fail(err, fmt::format("--stiffness: must be > 0 N/m (got {})", k), kExitBadInput);
+        }
+        options.grid.stiffness.push_back(k);
+      }
+    }
+    options.solver.seed = flags.seed;
+    if (flags.evaluations > 0) options.solver.max_evaluations = flags.evaluations;
+    options.threads = flags.threads;
+    const bool terminal = ::isatty(2) == 1;
+    if (terminal) {
+      options.progress = [&err](const optim::TuneProgress& p) {
+        err << fmt::format("\rtune: {:4d} evaluations, best objective {:.4f} s ({}), {:.1f} s",
+                           p.evaluations, p.best_objective, p.feasible ? "feasible" : "infeasible",
+                           p.elapsed)
+            << std::flush;
+        return true;
+      };
+    }
+    const int phases = CountForcePhases(file.scenario.program);
+
+    nlohmann::ordered_json j;
+    j["scenario"] = file.name;
+    j["seed"] = flags.seed;
+    j["grid"] = {{"stiffness_N_m", options.grid.stiffness},
+                 {"frequency_scale", options.grid.frequency_scale},
+                 {"amplitude_scale", options.grid.amplitude_scale}};
+    Scenario tuned = file.scenario;
+    bool usable = false;
+    out << fmt::format("scenario   {}\ngrid       k = {} N/m\nF_tol      {} N\n", file.name,
+                       fmt::join(options.grid.stiffness, ", "), file.scenario.switching.F_tol);
+    std::vector<optim::DeadZoneReport> zones;
+    if (flags.dead_zone_only) {
+      const optim::DeadZoneSearchResult r = optim::FindMinimalDeadZones(options);
+      zones = r.dead_zones;
+      usable = r.status == optim::TuneStatus::kConverged;
+      out << fmt::format("status     {}: {}\nsearch     {} simulations, {:.2f} s\n\n",
+                         optim::ToString(r.status), r.message, r.simulations, r.wall_time);
+      j["mode"] = "dead-zone-only";
+      j["status"] = std::string(optim::ToString(r.status));
+      j["message"] = r.message;
+      j["gains"] = GainsJson(file.scenario.controller);
+      j["simulations"] = r.simulations;
+      j["wall_time_s"] = r.wall_time;
+      tuned.switching.supplied_widths = PhaseWidths(zones, phases, true);
+    } else {
+      const optim::TuneResult r = optim::Tune(options);
+      if (terminal) err << "\n";
+      zones = r.dead_zones;
+      usable = r.IsUsable();
+      out << fmt::format("status     {}: {}\nsearch     {}, {} evaluations, {} simulations, {:.2f} s\n",
+                         optim::ToString(r.status), r.message, r.algorithm, r.evaluations,
+                         r.simulations, r.wall_time);
+      out << fmt::format("objective  {:.4f} s -> {:.4f} s ({})\n\n", r.objective_initial,
+                         r.objective_best, r.best_feasible ? "feasible" : "infeasible");
+      out << fmt::format("{:<6} {:>12} {:>12}  [1/s]\n", "gain", "before", "after");
+      const auto& b = r.gains_before;
+      const auto& a = r.gains_after;
+      out << fmt::format("{:<6} {:>12.4g} {:>12.4g}\n{:<6} {:>12.4g} {:>12.4g}\n", "c1",
+                         b.position.c1, a.position.c1, "c2", b.position.c2, a.position.c2);
+      out << fmt::format("{:<6} {:>12.4g} {:>12.4g}\n{:<6} {:>12.4g} {:>12.4g}\n\n", "c3",
+                         b.position.c3, a.position.c3, "K_f", b.force.K_f, a.force.K_f);
+      j["mode"] = "joint";
+      j["status"] = std::string(optim::ToString(r.status));
+      j["message"] = r.message;
+      j["algorithm"] = r.algorithm;
+      j["nlopt_version"] = r.nlopt_version;
+      j["gains_before"] = GainsJson(r.gains_before);
+      j["gains"] = GainsJson(r.gains_after);
+      j["objective_initial_s"] = Number(r.objective_initial);
+      j["objective_s"] = Number(r.objective_best);
+      j["evaluations"] = r.evaluations;
+      j["simulations"] = r.simulations;
+      j["wall_time_s"] = r.wall_time;
+      nlohmann::ordered_json history = nlohmann::ordered_json::array();
+      for (const optim::EvaluationRecord& e : r.history) {
+        nlohmann::ordered_json x;
+        for (std::size_t i = 0; i < e.x.size(); ++i) x[r.variable_names[i]] = e.x[i];
+        history.push_back({{"index", e.index},
+                           {"x", x},
+                           {"objective_s", Number(e.objective)},
+                           {"max_violation", Number(e.max_violation)},
+                           {"feasible", e.feasible}});
+      }
+      j["history"] = std::move(history);
+      nlohmann::ordered_json scenarios = nlohmann::ordered_json::array();
+      for (const optim::ScenarioReport& sr : r.scenarios) {
+        scenarios.push_back({{"index", sr.index},
+                             {"stiffness_N_m", sr.grid.stiffness},
+                             {"max_peak_N", Number(sr.max_peak)},
+                             {"peak_u_V", Number(sr.peak_u)},
+                             {"spectral_radius", Number(sr.spectral_radius)},
+                             {"status", std::string(ToString(sr.simulation_status))}});
+      }
+      j["scenarios"] = std::move(scenarios);
+      tuned.controller = r.gains_after;
+      tuned.switching.supplied_widths = PhaseWidths(zones, phases, false);
+    }
+    out << fmt::format("{:<9} {:>6} {:>6} {:>13} {:>12} {:>10} {:>10}\n", "scenario", "phase",
+                       "switch", "analytic [s]", "minimal [s]", "tuned [s]", "peak [N]");
+    for (const optim::DeadZoneReport& d : zones) {
+      out << fmt::format("{:<9} {:>6} {:>6} {:>13} {:>12} {:>10.4f} {:>10.4g}\n", d.scenario,
+                         d.phase, d.switch_index,
+                         d.analytic_feasible ? fmt::format("{:.4f}", d.analytic_width) : "infeasible",
+                         d.minimal_found ? fmt::format("{:.4f}", d.minimal_width) : "none",
+                         d.tuned_width, flags.dead_zone_only ? d.peak_at_minimal : d.peak);
+    }
+    j["dead_zone"] = DeadZonesJson(zones);
+    j["widths_s"] = tuned.switching.supplied_widths;
+
+    if (!flags.json.empty()) {
+      WriteFileAtomically(flags.json, j.dump(2) + "\n", inputs);
+      out << fmt::format("\njson       {}\n", flags.json);
+    }
+    if (!flags.out_bench.empty()) {
+      if (!usable) {
+        return Fail(err, "tune: no usable result; --out-bench not written", kExitFailure);
+      }
+      tuned.switching.policy = SwitchPolicy::kSupplied;
+      WriteFileAtomically(
+          flags.out_bench,
+          FormatScenarioToml(tuned, fmt::format("Written by `bumpless tune` from {} (seed {}):\n"
+                                                "tuned gains and dead-zone widths (policy "
+                                                "\"supplied\"), one per force phase.",
+                                                file.name, flags.seed)),
+          inputs);
+      out << fmt::format("bench      {}\n", flags.out_bench);
+    }
+    return usable ? kExitOk : kExitFailure;
+  } catch (const ConfigError& e) {
+    return Fail(err, e.what(), kExitBadInput);
+  } catch (const OutputError& e) {
+    return Fail(err, e.what(),
+                e.kind() == OutputError::Kind::kOverwritesInput ? kExitBadInput : kExitFailure);
+  } catch (const std::invalid_argument& e) {
+    return Fail(err, e.what(), kExitBadInput);
+  }
+}
+
+}  // namespace
+
+void AddTuneCommand(CLI::App& app, CommandList& commands) {
+  auto flags = std::make_shared<TuneFlags>();
+  CLI::App* tune = app.add_subcommand(
+      "tune", "Tune the dead-zone widths (and the gains c1, c2, c3, K_f) over a grid of loads");
+  tune->add_option("FILE", flags->file, "Scenario file (TOML). Default: the built-in default")
+      ->type_name("PATH");
+  tune->add_option("--grid", flags->grid,
+                   "Grid file (TOML [grid]: stiffness [N/m], frequency_scale, amplitude_scale)")
+      ->option_text("PATH");
+  tune->add_option("--stiffness", flags->stiffness,
+                   "Load stiffnesses of the grid, e.g. 1000,\"3 N/mm\" [N/m] (overrides the "
+                   "grid file's)")
+      ->delimiter(',')
+      ->option_text("K1,K2,...");
+  tune->add_flag("--dead-zone-only", flags->dead_zone_only,
+                 "Keep the gains; search only the minimal dead-zone widths");
+  tune->add_option("--seed", flags->seed, "Seed of NLopt and of the multi-start (default 1)")
+      ->option_text("N");
+  tune->add_option("--evaluations", flags->evaluations,
+                   "Evaluation budget of the joint search (default 150)")
+      ->check(CLI::PositiveNumber)
+      ->option_text("N");
+  tune->add_option("--threads", flags->threads,
+                   "Simulation threads (default: all cores; results do not depend on it)")
+      ->check(CLI::NonNegativeNumber)
+      ->option_text("N");
+  tune->add_option("--json", flags->json,
+                   "Also write {\"dead_zone\": [{\"switch\", \"analytic_s\", \"minimal_s\", "
+                   "\"peak_N\", ...}], \"gains\": {...}, \"status\", \"seed\", \"history\"}")
+      ->option_text("PATH");
+  tune->add_option("--out-bench", flags->out_bench,
+                   "Write a scenario file with the tuned gains and dead-zone widths that "
+                   "`bumpless simulate` accepts")
+      ->option_text("PATH");
+  tune->footer(std::string(kTuneFooter) + kExitStatusHelp);
+  commands.push_back({tune, [flags](std::ostream& out, std::ostream& err) {
+                        return RunTune(*flags, out, err);
+                      }});
+}
+
+}  // namespace bumpless::app
