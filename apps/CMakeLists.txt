@@ -12,6 +12,7 @@ add_library(bumpless_app STATIC
   src/run_summary.cc
   src/simulate_command.cc
   src/cli.cc
+  src/command.cc
   src/compare_command.cc
   src/tune_command.cc
 )

@@ -37,21 +37,9 @@ nlohmann::ordered_json Number(double x) {
   return x;
 }
 
-int Fail(std::ostream& err, std::string_view message, int status) {
-  err << "bumpless: " << message << '\n';
-  return status;
-}
-
 int RunCompare(const CompareFlags& flags, std::ostream& out, std::ostream& err) {
-  try {
-    ScenarioFile file;
-    if (flags.file.empty()) {
-      file.scenario = DefaultScenario();
-      file.name = "built-in default scenario";
-    } else {
-      file = ReadScenarioFile(flags.file);
-    }
-    CheckScenario(file, [](const Scenario& s) { Validate(s); });
+  return RunReportingErrors(err, [&] {
+    const ScenarioFile file = LoadCheckedScenario(flags.file);
     if (!flags.json.empty()) CheckOutputPath(flags.json, file.inputs);
 
     PolicyComparisonOptions options;
@@ -115,14 +103,7 @@ int RunCompare(const CompareFlags& flags, std::ostream& out, std::ostream& err) 
       out << fmt::format("\njson       {}\n", flags.json);
     }
     return all_ok ? kExitOk : kExitFailure;
-  } catch (const ConfigError& e) {
-    return Fail(err, e.what(), kExitBadInput);
-  } catch (const OutputError& e) {
-    return Fail(err, e.what(),
-                e.kind() == OutputError::Kind::kOverwritesInput ? kExitBadInput : kExitFailure);
-  } catch (const std::invalid_argument& e) {
-    return Fail(err, e.what(), kExitBadInput);
-  }
+  });
 }
 
 }  // namespace

@@ -20,18 +20,12 @@
 namespace bumpless::app {
 namespace {
 
-constexpr const char* kDefaultScenarioName = "built-in default scenario";
 
 bool SamePath(const std::filesystem::path& a, const std::filesystem::path& b) {
   std::error_code ec;
   if (std::filesystem::equivalent(a, b, ec) && !ec) return true;
   return std::filesystem::absolute(a, ec).lexically_normal() ==
          std::filesystem::absolute(b, ec).lexically_normal();
-}
-
-int Fail(std::ostream& err, std::string_view message, int status) {
-  err << "bumpless: " << message << '\n';
-  return status;
 }
 
 constexpr const char* kSimulateDescription =
@@ -65,7 +59,7 @@ int RunSimulate(const SimulateArgs& args, std::ostream& out, std::ostream& err) 
       file = ReadScenarioFile(*args.file);
     } else {
       file.scenario = DefaultScenario();
-      file.name = kDefaultScenarioName;
+      file.name = kBuiltInScenarioName;
     }
     if (args.plant_step) {
       file.scenario.simulation.plant_step = *args.plant_step;

@@ -55,11 +55,6 @@ struct TuneFlags {
   std::string out_bench;
 };
 
-int Fail(std::ostream& err, std::string_view message, int status) {
-  err << "bumpless: " << message << '\n';
-  return status;
-}
-
 nlohmann::ordered_json Number(double x) {
   if (!std::isfinite(x)) return nullptr;
   return x;
@@ -171,15 +166,8 @@ std::vector<double> PhaseWidths(const std::vector<optim::DeadZoneReport>& zones,
 }
 
 int RunTune(const TuneFlags& flags, std::ostream& out, std::ostream& err) {
-  try {
-    ScenarioFile file;
-    if (flags.file.empty()) {
-      file.scenario = DefaultScenario();
-      file.name = "built-in default scenario";
-    } else {
-      file = ReadScenarioFile(flags.file);
-    }
-    CheckScenario(file, [](const Scenario& s) { Validate(s); });
+  return RunReportingErrors(err, [&] {
+    const ScenarioFile file = LoadCheckedScenario(flags.file);
     std::vector<std::filesystem::path> inputs = file.inputs;
     if (!flags.grid.empty()) inputs.emplace_back(flags.grid);
     if (!flags.json.empty()) CheckOutputPath(flags.json, inputs);
@@ -329,14 +317,7 @@ int RunTune(const TuneFlags& flags, std::ostream& out, std::ostream& err) {
       out << fmt::format("bench      {}\n", flags.out_bench);
     }
     return usable ? kExitOk : kExitFailure;
-  } catch (const ConfigError& e) {
-    return Fail(err, e.what(), kExitBadInput);
-  } catch (const OutputError& e) {
-    return Fail(err, e.what(),
-                e.kind() == OutputError::Kind::kOverwritesInput ? kExitBadInput : kExitFailure);
-  } catch (const std::invalid_argument& e) {
-    return Fail(err, e.what(), kExitBadInput);
-  }
+  });
 }
 
 }  // namespace

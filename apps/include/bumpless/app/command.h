@@ -5,6 +5,8 @@
 
 #include <functional>
 #include <ostream>
+#include <string>
+#include <string_view>
 #include <vector>
 
 namespace CLI {
@@ -28,6 +30,23 @@ using CommandList = std::vector<RegisteredCommand>;
 
 /// The footer every command's --help ends with.
 extern const char* const kExitStatusHelp;
+
+/// Writes "bumpless: <message>" and a newline to `err`; returns `status`.
+int Fail(std::ostream& err, std::string_view message, int status);
+
+/// Runs `body` and maps what it throws to the exit status, with the message on `err`:
+/// ConfigError and std::invalid_argument -> 2; OutputError -> 2 when it would overwrite an
+/// input, else 1. Other exceptions propagate (cli.cc reports them as internal errors).
+int RunReportingErrors(std::ostream& err, const std::function<int()>& body);
+
+struct ScenarioFile;  // config.h
+
+/// Display name of the scenario built into core (DefaultScenario()).
+inline constexpr const char* kBuiltInScenarioName = "built-in default scenario";
+
+/// The scenario of `path` (empty: the built-in default), validated; errors name the file, the
+/// line and the key. @throws ConfigError
+ScenarioFile LoadCheckedScenario(const std::string& path);
 
 // One per command, each defined in its own <name>_command.cc.
 void AddSimulateCommand(CLI::App& app, CommandList& commands);
