@@ -14,9 +14,15 @@
 #include "uncertainty.h"
 
 namespace bumpless::identification {
+
+const std::vector<std::string_view>& EquationErrorParameters() {
+  static const std::vector<std::string_view> names = {"M", "b", "k", "F_offset",
+                                                      "F_C", "F_S", "v_s"};
+  return names;
+}
+
 namespace {
 
-const std::vector<std::string_view> kAllowed = {"M", "b", "k", "F_offset", "F_C", "F_S", "v_s"};
 const std::vector<std::string_view> kLinear = {"M", "b", "k", "F_offset", "F_C"};
 
 }  // namespace
@@ -40,7 +46,8 @@ bool EquationErrorOptions::IsValid(std::string* error) const {
   }
   if (min_samples_per_parameter < 1) return fail("min_samples_per_parameter: must be >= 1");
   try {
-    internal::ParameterSet(initial, free, kAllowed, bounds, static_equals_coulomb, "");
+    internal::ParameterSet(initial, free, EquationErrorParameters(), bounds,
+                           static_equals_coulomb, "");
   } catch (const std::invalid_argument& e) {
     return fail(std::string(e.what()).substr(1));  // drop the empty prefix's '.'
   }
@@ -122,8 +129,9 @@ IdentificationResult EstimateMechanical(const Log& log, const EquationErrorOptio
   }
   // Clamp the stage-1 values into the bounds of stage 2.
   {
-    const internal::ParameterSet probe(options.initial, options.free, kAllowed, options.bounds,
-                                       options.static_equals_coulomb, "EquationErrorOptions");
+    const internal::ParameterSet probe(options.initial, options.free, EquationErrorParameters(),
+                                       options.bounds, options.static_equals_coulomb,
+                                       "EquationErrorOptions");
     ForEachField(start_params, [&](const char* name, double& value, const char*) {
       const int j = probe.IndexOf(name);
       if (j < 0) return;
@@ -135,12 +143,14 @@ IdentificationResult EstimateMechanical(const Log& log, const EquationErrorOptio
   // Stage 2: Ceres on the full model.
   std::map<std::string, Bounds> bounds;
   {
-    const internal::ParameterSet probe(options.initial, options.free, kAllowed, options.bounds,
-                                       options.static_equals_coulomb, "EquationErrorOptions");
+    const internal::ParameterSet probe(options.initial, options.free, EquationErrorParameters(),
+                                       options.bounds, options.static_equals_coulomb,
+                                       "EquationErrorOptions");
     for (const internal::FreeParameter& p : probe.free()) bounds[p.name] = p.bounds;
   }
-  const internal::ParameterSet set(start_params, options.free, kAllowed, bounds,
-                                   options.static_equals_coulomb, "EquationErrorOptions");
+  const internal::ParameterSet set(start_params, options.free, EquationErrorParameters(),
+                                   bounds, options.static_equals_coulomb,
+                                   "EquationErrorOptions");
   std::vector<double> theta = set.InitialScaled();
   ceres::Problem::Options po;
   po.enable_fast_removal = false;
@@ -169,7 +179,7 @@ IdentificationResult EstimateMechanical(const Log& log, const EquationErrorOptio
   internal::CovarianceOutcome cov;
   if (summary.IsSolutionUsable()) {
     cov = internal::ComputeCovariance(problem, theta.data(), static_cast<int>(set.size()), {},
-                                      ceres::DENSE_SVD, 1);
+                                      options.covariance, ceres::DENSE_SVD, 1);
   }
   internal::FillEstimates(set, theta, summary, cov, n_used,
                           options.scale_covariance_by_residual_variance, &result);

@@ -21,7 +21,6 @@ SegmentCost::SegmentCost(const SegmentData& data) : data_(data) {
 
 bool SegmentCost::Evaluate(double const* const* parameters, double* residuals,
                            double** jacobians) const {
-  const int n = static_cast<int>(data_.set->size());
   const int n_out = static_cast<int>(data_.count) * data_.Outputs();
   const int n_res = num_residuals();
   if (jacobians == nullptr) {
@@ -40,21 +39,44 @@ bool SegmentCost::Evaluate(double const* const* parameters, double* residuals,
     }
     return true;
   }
-  using J = ceres::Jet<double, kShootingJet>;
+  constexpr auto kSizes = kShootingJetSizes;
+  switch (jet_size()) {
+    case kSizes[0]: return EvaluateWithJets<kSizes[0]>(parameters, residuals, jacobians);
+    case kSizes[1]: return EvaluateWithJets<kSizes[1]>(parameters, residuals, jacobians);
+    case kSizes[2]: return EvaluateWithJets<kSizes[2]>(parameters, residuals, jacobians);
+    default: return EvaluateWithJets<kSizes[3]>(parameters, residuals, jacobians);
+  }
+}
+
+int SegmentCost::jet_size() const {
+  const int lanes = static_cast<int>(data_.set->size()) + 4;
+  for (int size : kShootingJetSizes) {
+    if (lanes <= size) return size;
+  }
+  return kShootingJet;
+}
+
+template <int N>
+bool SegmentCost::EvaluateWithJets(double const* const* parameters, double* residuals,
+                                   double** jacobians) const {
+  const int n = static_cast<int>(data_.set->size());
+  const int n_out = static_cast<int>(data_.count) * data_.Outputs();
+  const int n_res = num_residuals();
+  using J = ceres::Jet<double, N>;
   std::array<J, kMaxShootingFree> theta;
   for (int i = 0; i < n; ++i) theta[static_cast<std::size_t>(i)] = J(parameters[0][i], i);
   std::array<J, 4> x0;
   for (int j = 0; j < 4; ++j) x0[static_cast<std::size_t>(j)] = J(parameters[1][j], n + j);
-  std::vector<J> out(static_cast<std::size_t>(n_out));
+  std::vector<J> all(static_cast<std::size_t>(n_res));
   StateT<J> x_end;
-  IntegrateSegment<J>(data_, theta.data(), x0.data(), out.data(),
+  IntegrateSegment<J>(data_, theta.data(), x0.data(), all.data(),
                       data_.continuity ? &x_end : nullptr);
-  std::vector<J> all(out);
   if (data_.continuity) {
     for (int j = 0; j < 4; ++j) {
       const auto u = static_cast<std::size_t>(j);
-      all.push_back(J(data_.continuity_weight[u] * parameters[2][j] * data_.state_scale[u]) -
-                    J(data_.continuity_weight[u]) * x_end[j]);
+      all[static_cast<std::size_t>(n_out + j)] =
+          J(data_.continuity_weight[u] * parameters[2][j] * data_.state_scale[u]) -
+          J(data_.continuity_weight[u]) * x_end[j];
     }
   }
   for (int r = 0; r < n_res; ++r) {

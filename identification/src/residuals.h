@@ -52,9 +52,13 @@ class EquationErrorResidual {
 ceres::CostFunction* MakeEquationErrorCost(const ParameterSet* set, double y, double v, double a,
                                            double F, double weight);
 
-/// Maximum free parameters of the shooting method and the Jet size (free + 4 state entries).
+/// Maximum free parameters of the shooting method and the largest Jet size (free + 4 state
+/// entries). SegmentCost uses the smallest of the Jet sizes kShootingJetSizes that holds
+/// free + 4 derivative lanes: the cost of a Jet operation grows with its size, so 4 free
+/// parameters run on Jet<8> instead of Jet<14> (about 40 % less work per Jacobian).
 inline constexpr int kMaxShootingFree = 10;
 inline constexpr int kShootingJet = kMaxShootingFree + 4;
+inline constexpr std::array<int, 4> kShootingJetSizes = {8, 10, 12, kShootingJet};
 
 /// Everything a segment needs besides the parameters.
 struct SegmentData {
@@ -137,16 +141,21 @@ void IntegrateSegment(const SegmentData& d, const T* theta, const T* x0s, T* out
   if (x_end != nullptr) *x_end = x;
 }
 
-/// Shooting segment residual block; Jacobians from Jets of size kShootingJet (theta, x_s), the
-/// identity block of x_{s+1} added exactly.
+/// Shooting segment residual block; Jacobians from Jets (theta, x_s) of the smallest size in
+/// kShootingJetSizes that fits, the identity block of x_{s+1} added exactly.
 class SegmentCost : public ceres::CostFunction {
  public:
   explicit SegmentCost(const SegmentData& data);
   bool Evaluate(double const* const* parameters, double* residuals,
                 double** jacobians) const override;
   const SegmentData& data() const { return data_; }
+  /// The Jet size used for the Jacobians [-].
+  int jet_size() const;
 
  private:
+  template <int N>
+  bool EvaluateWithJets(double const* const* parameters, double* residuals,
+                        double** jacobians) const;
   SegmentData data_;
 };
 

@@ -13,10 +13,14 @@
 #include "uncertainty.h"
 
 namespace bumpless::identification {
-namespace {
 
-const std::vector<std::string_view> kAllowed = {"M",        "k",  "b",    "F_C", "F_S",
-                                                "v_s",      "F_offset", "ra", "beta", "V0"};
+const std::vector<std::string_view>& ShootingParameters() {
+  static const std::vector<std::string_view> names = {"M", "k", "b", "F_C", "F_S", "v_s",
+                                                      "F_offset", "ra", "beta", "V0"};
+  return names;
+}
+
+namespace {
 
 // Scales of the segment states (y, v, p1, p2) [m, m/s, Pa, Pa].
 constexpr std::array<double, 4> kStateScale = {1e-3, 1e-2, 1e6, 1e6};
@@ -63,7 +67,7 @@ bool ShootingOptions::IsValid(std::string* error) const {
   if (min_samples_per_parameter < 1) return fail("min_samples_per_parameter: must be >= 1");
   try {
     Validate(initial, "initial");
-    internal::ParameterSet(initial, free, kAllowed, bounds, static_equals_coulomb, "");
+    internal::ParameterSet(initial, free, ShootingParameters(), bounds, static_equals_coulomb, "");
   } catch (const std::invalid_argument& e) {
     const std::string what = e.what();
     return fail(what.front() == '.' ? what.substr(1) : what);
@@ -85,8 +89,9 @@ IdentificationResult EstimateByShooting(const Log& log, const ShootingOptions& o
                  fmt::format("multiple shooting with {} free parameters and {}-sample segments",
                              options.free.size(), options.segment_samples));
   const bool pressures = log.has_pressures();
-  const internal::ParameterSet set(options.initial, options.free, kAllowed, options.bounds,
-                                   options.static_equals_coulomb, "ShootingOptions");
+  const internal::ParameterSet set(options.initial, options.free, ShootingParameters(),
+                                   options.bounds, options.static_equals_coulomb,
+                                   "ShootingOptions");
   std::vector<double> theta = set.InitialScaled();
 
   // Segment initial states from the measurements.
@@ -179,7 +184,8 @@ IdentificationResult EstimateByShooting(const Log& log, const ShootingOptions& o
   for (auto& s : states) others.push_back(s.data());
   if (summary.IsSolutionUsable() && options.compute_covariance) {
     cov = internal::ComputeCovariance(problem, theta.data(), static_cast<int>(set.size()),
-                                      others, ceres::SPARSE_QR, options.num_threads);
+                                      others, options.covariance, ceres::SPARSE_QR,
+                                      options.num_threads);
   } else if (!options.compute_covariance) {
     cov.ok = true;
     cov.covariance = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(set.size()),

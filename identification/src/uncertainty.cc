@@ -222,18 +222,33 @@ std::vector<int> NullSpaceParameters(const Eigen::MatrixXd& information, int* ra
 
 CovarianceOutcome ComputeCovariance(ceres::Problem& problem, double* theta, int n,
                                     const std::vector<double*>& others,
+                                    CovarianceAlgorithm method,
                                     ceres::CovarianceAlgorithmType algorithm, int num_threads) {
   CovarianceOutcome out;
   // Diagnose first: ceres::Covariance reports a rank-deficient Jacobian through glog (it would
   // print), so it is only called on a problem known to be of full rank.
-  {
-    const Eigen::MatrixXd info = MarginalInformation(problem, theta, n, others);
-    int rank = 0;
-    out.not_identifiable = NullSpaceParameters(info, &rank);
-    if (!out.not_identifiable.empty() || rank < n) {
-      out.detail = fmt::format("rank {} of {}", rank, n);
-      return out;
-    }
+  const Eigen::MatrixXd info = MarginalInformation(problem, theta, n, others);
+  int rank = 0;
+  out.not_identifiable = NullSpaceParameters(info, &rank);
+  if (!out.not_identifiable.empty() || rank < n) {
+    out.detail = fmt::format("rank {} of {}", rank, n);
+    return out;
+  }
+  if (method == CovarianceAlgorithm::kSchurComplement) {
+    // C = I^-1 = D (D I D)^-1 D with D = diag(I)^-1/2: the scaled matrix has unit diagonal and
+    // passed the eigenvalue test above (smallest > 1e-10 largest), so LDLT is accurate.
+    const Eigen::VectorXd d = info.diagonal().cwiseSqrt().cwiseInverse();
+    const Eigen::MatrixXd R = d.asDiagonal() * info * d.asDiagonal();
+    const Eigen::LDLT<Eigen::MatrixXd> ldlt(R);
+    const Eigen::MatrixXd R_inv =
+        ldlt.solve(Eigen::MatrixXd::Identity(static_cast<Eigen::Index>(n),
+                                             static_cast<Eigen::Index>(n)));
+    out.covariance = d.asDiagonal() * R_inv * d.asDiagonal();
+    out.covariance = 0.5 * (out.covariance + out.covariance.transpose()).eval();
+    out.ok = ldlt.info() == Eigen::Success && out.covariance.allFinite();
+    if (out.ok) return out;
+    out.detail = "the marginal information matrix could not be inverted";
+    return out;
   }
   ceres::Covariance::Options co;
   co.algorithm_type = algorithm;

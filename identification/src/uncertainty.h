@@ -19,11 +19,15 @@ struct CovarianceOutcome {
   std::string detail;
 };
 
-/// Covariance of the block `theta` (size n) by ceres::Covariance; on a rank-deficient Jacobian,
-/// the Schur complement of the other blocks is analysed to name the unidentifiable parameters.
-/// `others` are the remaining (non-constant) parameter blocks of `problem`.
+/// Covariance of the block `theta` (size n), the (theta, theta) block of (J^T J)^-1 over all
+/// non-constant blocks. First the marginal information I_theta (Schur complement of `others`,
+/// the remaining non-constant parameter blocks of `problem`) is analysed; on a rank-deficient
+/// I_theta the unidentifiable parameters are named and no covariance is returned. Otherwise
+/// C = I_theta^-1 (kSchurComplement: the same matrix, inverted after scaling to unit diagonal),
+/// or ceres::Covariance with `algorithm` (kCeres, the reference; about 4 s on 1e5 samples).
 CovarianceOutcome ComputeCovariance(ceres::Problem& problem, double* theta, int n,
                                     const std::vector<double*>& others,
+                                    CovarianceAlgorithm method,
                                     ceres::CovarianceAlgorithmType algorithm, int num_threads);
 
 /// Marginal information of the first n columns of J^T J (Schur complement of the others).

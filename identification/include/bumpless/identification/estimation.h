@@ -35,21 +35,30 @@
 // the states by (1 mm, 10 mm/s, 1 MPa, 1 MPa) so the normal equations are well conditioned;
 // every free parameter has bounds (defaults documented in DefaultBounds()).
 //
-// Uncertainty: covariance of the free parameters from ceres::Covariance at the solution,
-// C = (J^T J)^-1 in the weighted residuals, multiplied by the residual variance estimate
-// sigma^2 = 2 cost / (m - n) when scale_covariance_by_residual_variance (the weights are then only
-// relative). 95 % CI = theta +- 1.96 sqrt(C_jj) (normal approximation, m - n >> 1). If the
-// Jacobian is rank deficient, the marginal information matrix of the free parameters (Schur
-// complement of the states) is analysed and the parameters with a component > 0.3 in its null
-// space are reported as not identifiable (status kNotIdentifiable; no CI for them).
+// Uncertainty: covariance of the free parameters at the solution, the (theta, theta) block of
+// C = (J^T J)^-1 in the weighted residuals (J over the free parameters and the segment states),
+// multiplied by the residual variance estimate sigma^2 = 2 cost / (m - n) when
+// scale_covariance_by_residual_variance (the weights are then only relative).
+// 95 % CI = theta +- 1.96 sqrt(C_jj) (normal approximation, m - n >> 1). The marginal
+// information matrix of the free parameters (Schur complement of the states),
+//
+//   I_theta = A_tt - A_ts A_ss^-1 A_st,   A = J^T J  (t: free parameters, s: segment states),
+//
+// is analysed first: if it is rank deficient, the parameters with a component > 0.3 in its null
+// space are reported as not identifiable (status kNotIdentifiable; no CI for them). Otherwise
+// C_theta = I_theta^-1, which is exactly the (theta, theta) block of A^-1 (block inversion):
+// CovarianceAlgorithm::kSchurComplement (default) inverts it; kCeres runs ceres::Covariance
+// (SuiteSparseQR on J) for the same block, the reference (about 4 s more on 1e5 samples; the
+// tests compare the two).
 //
 // Fit: per channel RMS = sqrt(mean(e^2)) [unit] and NRMSE = RMS / std(measured) [-], where e is
 // the simulated/predicted minus the measured signal.
 //
 // The library never prints (Ceres logging_type = SILENT; ceres::Covariance, which logs through
 // glog on a rank-deficient Jacobian, is only called after the identifiability check passed).
-// Estimates are bitwise reproducible (one thread by default); the covariance goes through
-// SuiteSparseQR and a possibly multi-threaded BLAS and is reproducible to rounding (~1e-15).
+// Estimates are bitwise reproducible (one thread by default); the covariance goes through a
+// sparse factorisation (Eigen's SimplicialLDLT, or SuiteSparseQR and a possibly multi-threaded
+// BLAS with kCeres) and is reproducible to rounding (~1e-15).
 #pragma once
 
 #include <cstddef>
@@ -76,6 +85,17 @@ struct Bounds {
 Bounds DefaultBounds(std::string_view name, double initial);
 
 enum class RobustLoss { kNone, kHuber, kCauchy };
+
+/// How the covariance of the free parameters is computed (same matrix, see above).
+enum class CovarianceAlgorithm {
+  kSchurComplement,  // inverse of the marginal information matrix (default)
+  kCeres,            // ceres::Covariance: SuiteSparseQR (shooting) or dense SVD (equation error)
+};
+
+/// The parameters EstimateMechanical can free: M, b, k, F_offset, F_C, F_S, v_s.
+const std::vector<std::string_view>& EquationErrorParameters();
+/// The parameters EstimateByShooting can free: M, k, b, F_C, F_S, v_s, F_offset, ra, beta, V0.
+const std::vector<std::string_view>& ShootingParameters();
 
 /// Outcome of an estimation.
 enum class IdentificationStatus {
@@ -152,6 +172,7 @@ struct EquationErrorOptions {
   double function_tolerance = 1e-12;    // |dcost| / cost [-]
   double sigma_F = 1.0;                 // force residual std for the weights [N]
   bool scale_covariance_by_residual_variance = true;
+  CovarianceAlgorithm covariance = CovarianceAlgorithm::kSchurComplement;
   std::size_t min_samples_per_parameter = 20;  // [-]
   bool IsValid(std::string* error) const;
 };
@@ -181,6 +202,7 @@ struct ShootingOptions {
   int num_threads = 1;                  // [-]
   bool scale_covariance_by_residual_variance = true;
   bool compute_covariance = true;
+  CovarianceAlgorithm covariance = CovarianceAlgorithm::kSchurComplement;
   std::size_t min_samples_per_parameter = 50;  // [-]
   bool IsValid(std::string* error) const;
 };
