@@ -1,8 +1,9 @@
 // Identification benchmarks (Google Benchmark; not run by ctest).
 //   build/release/tests/benchmarks/identification_benchmark
 // Targets (issue 4): shooting on a 1e5-sample log with 8 free parameters < 10 s on one core;
-// the equation-error method on the same log < 0.5 s. The log is the acceptance bench's
-// closed loop (synthetic_log.h), 100 s at 1 kHz, made once outside the timing.
+// the equation-error method on the same log < 0.5 s. The log is the commissioning run of
+// data/logs (Simulate of the acceptance bench, synthetic_log.h) with its program repeated 11
+// times, cut at 1e5 samples (100 s at 1 kHz), made once outside the timing.
 #include <benchmark/benchmark.h>
 
 #include "bumpless/identification/estimation.h"
@@ -13,11 +14,13 @@ namespace {
 
 const Log& BenchmarkLog() {
   static const Log log = [] {
-    testing::SyntheticOptions so;
-    so.plant = testing::AcceptanceBench();
-    so.duration = 100.0;  // 1e5 samples
-    so.log_force = false;
-    return testing::MakeSyntheticLog(so);
+    Scenario s = testing::CommissioningScenario();
+    const std::vector<Segment> once = s.program.segments;
+    for (int i = 1; i < 11; ++i) {
+      s.program.segments.insert(s.program.segments.end(), once.begin(), once.end());
+    }
+    s.simulation.t_end = 99.999;  // samples t = 0 ... 99.999 s: 1e5
+    return testing::SimulatedLog(s);
   }();
   return log;
 }
@@ -35,9 +38,42 @@ void BM_Shooting8Free(benchmark::State& state) {
     state.counters["iterations"] = r.iterations;
     state.counters["usable"] = r.IsUsable();
     state.counters["k_rel_err"] = r.Parameter("k").value / 2500.0 - 1.0;
+    state.counters["k_std_error"] = r.Parameter("k").std_error;
   }
 }
 BENCHMARK(BM_Shooting8Free)->Unit(benchmark::kSecond)->Iterations(1);
+
+// The same with ceres::Covariance (SuiteSparseQR) instead of the Schur complement.
+void BM_Shooting8FreeCeresCovariance(benchmark::State& state) {
+  const Log& log = BenchmarkLog();
+  ShootingOptions o;
+  o.initial = DefaultPlant();
+  o.static_equals_coulomb = true;
+  o.free = {"M", "k", "b", "F_C", "F_offset", "ra", "beta", "V0"};
+  o.covariance = CovarianceAlgorithm::kCeres;
+  for (auto _ : state) {
+    const IdentificationResult r = EstimateByShooting(log, o);
+    benchmark::DoNotOptimize(r.final_cost);
+    state.counters["k_std_error"] = r.Parameter("k").std_error;
+  }
+}
+BENCHMARK(BM_Shooting8FreeCeresCovariance)->Unit(benchmark::kSecond)->Iterations(1);
+
+// The acceptance set (4 free: Jet<8> instead of Jet<12>).
+void BM_Shooting4Free(benchmark::State& state) {
+  const Log& log = BenchmarkLog();
+  ShootingOptions o;
+  o.initial = DefaultPlant();
+  o.static_equals_coulomb = true;
+  o.free = {"k", "b", "F_C", "ra"};
+  for (auto _ : state) {
+    const IdentificationResult r = EstimateByShooting(log, o);
+    benchmark::DoNotOptimize(r.final_cost);
+    state.counters["iterations"] = r.iterations;
+    state.counters["k_rel_err"] = r.Parameter("k").value / 2500.0 - 1.0;
+  }
+}
+BENCHMARK(BM_Shooting4Free)->Unit(benchmark::kSecond)->Iterations(1);
 
 // The same without the covariance (solve only), to separate the two costs.
 void BM_Shooting8FreeNoCovariance(benchmark::State& state) {

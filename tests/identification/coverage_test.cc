@@ -1,7 +1,8 @@
-// CI coverage of multiple shooting: over 50 seeded noise realisations of the acceptance bench,
-// the 95 % intervals of k and b must contain the truth in at least 85 % of the runs (label
-// slow). Logs are 8 s instead of 20 s to keep the sweep at about a minute on one core; the
-// estimator, options and noise levels are those of the accuracy test.
+// CI coverage of multiple shooting: over 50 seeded noise realisations of the commissioning run
+// (Simulate, the acceptance bench; synthetic_log.h), the 95 % intervals of k and b must contain
+// the truth in at least 85 % of the runs (label slow). Logs are cut at 8 s (of 9.2 s) to keep
+// the sweep at about a minute on one core; the estimator, options and noise levels are those of
+// the accuracy test.
 #include <gtest/gtest.h>
 
 #include "bumpless/identification/estimation.h"
@@ -15,14 +16,11 @@ TEST(CoverageTest, NinetyFivePercentIntervalsOfKAndBCoverTheTruth) {
   // With exact 95 % coverage, P(at most 42 of 50 hits) is about 4 %; 85 % (43 of 50) therefore
   // tolerates modest under-coverage but fails on intervals that are too short.
   constexpr double kMinCoverage = 0.85;
-  const PlantParams truth = testing::AcceptanceBench();
+  const PlantParams truth = testing::CommissioningScenario().plant;
   int hits_k = 0, hits_b = 0, usable = 0;
   for (int seed = 1; seed <= kSeeds; ++seed) {
-    testing::SyntheticOptions so;
-    so.plant = truth;
-    so.duration = 8.0;
-    so.seed = static_cast<std::uint64_t>(seed);
-    const Log log = testing::MakeSyntheticLog(so);
+    const Log log =
+        testing::SimulatedLog(testing::CommissioningScenario(static_cast<std::uint64_t>(seed), 8.0));
     ShootingOptions o;
     o.initial = DefaultPlant();
     o.static_equals_coulomb = true;

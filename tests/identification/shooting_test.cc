@@ -25,10 +25,11 @@ ShootingOptions AcceptanceOptions() {
 }
 
 TEST(ShootingTest, RecoversTheAcceptanceBenchWithCisContainingTheTruth) {
-  testing::SyntheticOptions so;
-  so.plant = testing::AcceptanceBench();
-  so.seed = 7;
-  const Log log = testing::MakeSyntheticLog(so);  // 20 s, 1 um and 0.1 bar noise
+  // The commissioning run of data/logs (Simulate: nominal-model controllers, position moves and
+  // two force sines, 9.2 s at 1 kHz, 1 um and 0.1 bar noise fed back) with another noise seed.
+  const Scenario scenario = testing::CommissioningScenario(7);
+  const Log log = testing::SimulatedLog(scenario);
+  const PlantParams& truth = scenario.plant;
   const IdentificationResult r = EstimateByShooting(log, AcceptanceOptions());
   ASSERT_EQ(r.status, IdentificationStatus::kConverged) << r.BriefReport();
   struct Expect {
@@ -36,8 +37,8 @@ TEST(ShootingTest, RecoversTheAcceptanceBenchWithCisContainingTheTruth) {
     double truth;
     double rel_tol;  // acceptance tolerances of issue 4
   };
-  for (const Expect& e : {Expect{"k", so.plant.k, 0.02}, Expect{"b", so.plant.b, 0.10},
-                          Expect{"F_C", so.plant.F_C, 0.15}, Expect{"ra", so.plant.ra, 0.03}}) {
+  for (const Expect& e : {Expect{"k", truth.k, 0.02}, Expect{"b", truth.b, 0.10},
+                          Expect{"F_C", truth.F_C, 0.15}, Expect{"ra", truth.ra, 0.03}}) {
     const ParameterEstimate& p = r.Parameter(e.name);
     EXPECT_NEAR(p.value, e.truth, e.rel_tol * e.truth) << e.name << "\n" << r.BriefReport();
     EXPECT_LE(p.ci_lower, e.truth) << e.name << "\n" << r.BriefReport();
@@ -53,20 +54,38 @@ TEST(ShootingTest, RecoversTheAcceptanceBenchWithCisContainingTheTruth) {
   EXPECT_FALSE(r.termination.empty());
 }
 
+TEST(ShootingTest, SchurComplementCovarianceEqualsCeresCovariance) {
+  // Two computations of the same matrix, the (theta, theta) block of (J^T J)^-1: the inverse of
+  // the Schur complement of the states (default) and ceres::Covariance (SuiteSparseQR on J).
+  // J^T J squares the condition number of J (~1e4 here after scaling), so the two agree to
+  // ~1e-8 relative, not to rounding; 1e-6 fails on any wrong block or missing scaling.
+  const Log log = testing::SimulatedLog(testing::CommissioningScenario(3, 3.0));
+  ShootingOptions o = AcceptanceOptions();
+  o.free = {"k", "b", "F_C", "ra", "M", "V0"};
+  const IdentificationResult schur = EstimateByShooting(log, o);
+  o.covariance = CovarianceAlgorithm::kCeres;
+  const IdentificationResult ceres = EstimateByShooting(log, o);
+  ASSERT_EQ(schur.status, IdentificationStatus::kConverged) << schur.BriefReport();
+  ASSERT_EQ(ceres.status, IdentificationStatus::kConverged) << ceres.BriefReport();
+  for (std::size_t i = 0; i < schur.parameters.size(); ++i) {
+    const ParameterEstimate& a = schur.parameters[i];
+    const ParameterEstimate& b = ceres.parameters[i];
+    EXPECT_EQ(a.value, b.value) << a.name;  // the solve is the same
+    EXPECT_NEAR(a.std_error, b.std_error, 1e-6 * b.std_error) << a.name;
+  }
+}
+
 TEST(ShootingTest, IsDeterministic) {
-  testing::SyntheticOptions so;
-  so.plant = testing::AcceptanceBench();
-  so.duration = 3.0;
-  const Log log = testing::MakeSyntheticLog(so);
+  const Log log = testing::SimulatedLog(testing::CommissioningScenario(1, 3.0));
   ShootingOptions o = AcceptanceOptions();
   o.max_iterations = 5;
   const IdentificationResult a = EstimateByShooting(log, o);
   const IdentificationResult b = EstimateByShooting(log, o);
   for (std::size_t i = 0; i < a.parameters.size(); ++i) {
     EXPECT_EQ(a.parameters[i].value, b.parameters[i].value);
-    // SuiteSparseQR (ceres::Covariance) runs on a multi-threaded BLAS whose summation order
-    // may vary between runs: the covariance is reproducible to rounding, not bitwise (seen:
-    // last-bit differences under load).
+    // The covariance goes through sparse factorisations (and, with kCeres, a multi-threaded
+    // BLAS) whose summation order may vary between runs: it is reproducible to rounding, not
+    // bitwise (seen with ceres::Covariance: last-bit differences under load).
     EXPECT_NEAR(a.parameters[i].std_error, b.parameters[i].std_error,
                 1e-9 * a.parameters[i].std_error);
   }
@@ -75,10 +94,9 @@ TEST(ShootingTest, IsDeterministic) {
 TEST(ShootingTest, ReportsParametersWithoutEffectAsNotIdentifiable) {
   // F_S and v_s free with F_C = F_S = 0 in the truth and the start: F_S - F_C multiplies the
   // Stribeck term, and at F_S = F_C the derivative with respect to v_s vanishes.
-  testing::SyntheticOptions so;
-  so.plant = DefaultPlant();
-  so.duration = 3.0;
-  const Log log = testing::MakeSyntheticLog(so);
+  Scenario scenario = testing::CommissioningScenario(1, 3.0);
+  scenario.plant = DefaultPlant();
+  const Log log = testing::SimulatedLog(scenario);
   ShootingOptions o;
   o.initial = DefaultPlant();
   o.free = {"k", "v_s"};
@@ -133,11 +151,7 @@ void ExpectGradientsMatch(const ceres::CostFunction& cost,
 }
 
 Log ShortLog(bool with_force_only) {
-  testing::SyntheticOptions so;
-  so.plant = testing::AcceptanceBench();
-  so.duration = 1.5;
-  so.log_force = with_force_only;
-  Log log = testing::MakeSyntheticLog(so);
+  Log log = testing::SimulatedLog(testing::CommissioningScenario(1, 1.5), with_force_only);
   if (with_force_only) {
     log.p1.clear();
     log.p2.clear();
@@ -153,17 +167,27 @@ std::vector<double> StateAt(const Log& log, std::size_t i, bool pressures, doubl
   return {log.y[i] / 1e-3, v / 1e-2, p1 / 1e6, p2 / 1e6};
 }
 
-void CheckSegment(bool pressures, bool continuity, RobustLoss loss) {
+const std::vector<std::string> kEveryShootingParameter = {"M",        "k",  "b",    "F_C", "F_S",
+                                                          "v_s",      "F_offset", "ra", "beta",
+                                                          "V0"};
+
+// Checks the Jacobian of one segment with `free` free (default: every shooting parameter, the
+// largest Jet; fewer free parameters run on smaller Jets, expected_jet_size).
+void CheckSegment(bool pressures, bool continuity, RobustLoss loss,
+                  const std::vector<std::string>& free = kEveryShootingParameter,
+                  int expected_jet_size = internal::kShootingJet) {
   const Log log = ShortLog(!pressures);
   const PlantParams base = testing::AcceptanceBench();
-  // Every shooting parameter free, at values away from the truth.
-  const internal::ParameterSet set(
-      base, {"M", "k", "b", "F_C", "F_S", "v_s", "F_offset", "ra", "beta", "V0"},
-      {"M", "k", "b", "F_C", "F_S", "v_s", "F_offset", "ra", "beta", "V0"}, {}, false, "t");
+  // The free parameters at values away from the truth.
+  const internal::ParameterSet set(base, free, ShootingParameters(), {}, false, "t");
   std::vector<double> theta = set.InitialScaled();
   for (std::size_t i = 0; i < theta.size(); ++i) theta[i] *= 1.0 + 0.02 * static_cast<double>(i);
-  theta[static_cast<std::size_t>(set.IndexOf("F_S"))] *= 1.5;  // a Stribeck peak
-  theta[static_cast<std::size_t>(set.IndexOf("F_offset"))] = 0.7;
+  if (set.IndexOf("F_S") >= 0) {
+    theta[static_cast<std::size_t>(set.IndexOf("F_S"))] *= 1.5;  // a Stribeck peak
+  }
+  if (set.IndexOf("F_offset") >= 0) {
+    theta[static_cast<std::size_t>(set.IndexOf("F_offset"))] = 0.7;
+  }
   internal::SegmentData d;
   d.set = &set;
   d.log = &log;
@@ -181,6 +205,7 @@ void CheckSegment(bool pressures, bool continuity, RobustLoss loss) {
   // without a residual so close to the kink that the finite-difference step straddles it.
   d.loss_scale = 10.0;
   const internal::SegmentCost cost(d);
+  EXPECT_EQ(cost.jet_size(), expected_jet_size);
   std::vector<std::vector<double>> blocks = {theta, StateAt(log, d.first, pressures, base.S)};
   if (continuity) blocks.push_back(StateAt(log, d.first + d.count, pressures, base.S));
   ExpectGradientsMatch(cost, blocks);
@@ -195,6 +220,14 @@ TEST(ShootingGradientTest, LastSegmentWithoutContinuity) {
 TEST(ShootingGradientTest, SegmentWithForceOutput) { CheckSegment(false, true, RobustLoss::kNone); }
 TEST(ShootingGradientTest, SegmentWithHuberLoss) { CheckSegment(true, true, RobustLoss::kHuber); }
 TEST(ShootingGradientTest, SegmentWithCauchyLoss) { CheckSegment(true, true, RobustLoss::kCauchy); }
+TEST(ShootingGradientTest, SmallerJetsForFewerFreeParameters) {
+  // Each Jet size of kShootingJetSizes: free + 4 state lanes <= 8, 10, 12.
+  CheckSegment(true, true, RobustLoss::kNone, {"k", "b", "F_C", "ra"}, 8);
+  CheckSegment(true, true, RobustLoss::kNone, {"k", "b", "F_C", "ra", "M"}, 10);
+  CheckSegment(false, true, RobustLoss::kNone, {"k", "b", "F_C", "F_S", "v_s", "ra", "beta"},
+               12);
+  CheckSegment(true, false, RobustLoss::kNone, {"V0", "beta"}, 8);
+}
 
 TEST(EquationErrorGradientTest, ResidualOnEveryMechanicalParameter) {
   const PlantParams base = testing::AcceptanceBench();

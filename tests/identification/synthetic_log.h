@@ -1,5 +1,16 @@
-// Test helper: a synthetic closed-loop log from the position controller and the plant, built
-// here until the core simulator (Simulate) is available; it will then be replaced by it.
+// Test helpers: synthetic logs.
+//
+// SimulatedLog(): a log from core's closed-loop simulator (Simulate), the way `bumpless simulate`
+// makes one. CommissioningScenario() is the scenario of the shipped log
+// data/logs/commissioning.{toml,csv} (the acceptance bench of issue 4 under nominal-model
+// controllers: position moves of 0.1 ... 0.6 s and two force sines, 1 um / 0.1 bar sensor noise
+// fed back); tests/apps/identify_cli_test.cc checks that Simulate of this C++ scenario writes the
+// shipped CSV byte for byte, so the two cannot drift apart.
+//
+// MakeSyntheticLog(): the stand-in closed loop written before Simulate existed, kept where a test
+// needs what the program language cannot express: a position reference that is a sum of sines
+// (0.3 ... 11 Hz), which the equation-error tests use to excite the mass (Program has hold, move
+// and force-sine segments only).
 //
 // Each log period Ts = 1 ms: log (t, u, y + n_y, p1 + n_p, p2 + n_p) of the true state, where u
 // is computed by PositionController (model = the true plant, fed the true state) and held over
@@ -17,12 +28,15 @@
 #include <cstdint>
 #include <numbers>
 #include <random>
+#include <stdexcept>
 #include <vector>
 
 #include "bumpless/core/controllers.h"
 #include "bumpless/core/integrator.h"
 #include "bumpless/core/params.h"
 #include "bumpless/core/plant.h"
+#include "bumpless/core/program.h"
+#include "bumpless/core/simulator.h"
 #include "bumpless/identification/log.h"
 
 namespace bumpless::identification::testing {
@@ -118,6 +132,59 @@ inline Log MakeSyntheticLog(const SyntheticOptions& o) {
       for (int k = 0; k < o.substeps / o.control_per_sample; ++k) x = Rk4Step(f, x, h);
     }
   }
+  ValidateLog(log, 1e-6, 10);
+  return log;
+}
+
+/// The scenario of data/logs/commissioning.toml (see the top of this file).
+inline Scenario CommissioningScenario() {
+  Scenario s;
+  s.plant = DefaultPlant();
+  s.plant.k = 2500.0;
+  s.plant.b = 140.0;
+  s.plant.F_C = 20.0;
+  s.plant.F_S = 20.0;
+  s.plant.ra = 3.0465e-8;  // 0.9 x 3.385e-8
+  s.model = DefaultPlant();
+  s.program.y_start = 0.0;
+  s.program.segments = {
+      HoldSegment{0.2},          MoveSegment{0.030, 0.6},  MoveSegment{-0.025, 0.5},
+      HoldSegment{0.1},          MoveSegment{0.010, 0.3},  MoveSegment{-0.005, 0.2},
+      MoveSegment{0.008, 0.15},  MoveSegment{-0.004, 0.1}, MoveSegment{0.020, 0.4},
+      HoldSegment{0.1},          ForceSineSegment{40.0, 1.5, 3.0, 0.0},
+      HoldSegment{0.2},          MoveSegment{-0.015, 0.3}, MoveSegment{0.005, 0.12},
+      MoveSegment{-0.010, 0.2},  MoveSegment{0.0, 0.4},    HoldSegment{0.1},
+      ForceSineSegment{30.0, 4.0, 6.0, 0.0},
+      HoldSegment{0.2},          MoveSegment{0.0, 0.3},    HoldSegment{0.2},
+  };
+  s.simulation.noise.sigma_y = 1e-6;
+  s.simulation.noise.sigma_p = 1e4;
+  s.simulation.noise.feed_back = true;
+  s.simulation.noise.seed = 4;
+  return s;
+}
+
+/// The commissioning scenario with another noise seed and/or a shorter run (t_end > 0 [s]).
+inline Scenario CommissioningScenario(std::uint64_t seed, double t_end = 0.0) {
+  Scenario s = CommissioningScenario();
+  s.simulation.noise.seed = seed;
+  s.simulation.t_end = t_end;
+  return s;
+}
+
+/// The logged channels (t, u, y, p1, p2, and F = S (p1 - p2) of the noisy pressures when
+/// `with_force`) of a completed simulation. @throws std::runtime_error if it did not complete.
+inline Log SimulatedLog(const Scenario& scenario, bool with_force = false) {
+  const SimulationResult r = Simulate(scenario);
+  if (!r.ok()) throw std::runtime_error("SimulatedLog: " + r.message);
+  Log log;
+  log.source = "simulated";
+  log.t = r.series.column("t");
+  log.u = r.series.column("u");
+  log.y = r.series.column("y");
+  log.p1 = r.series.column("p1");
+  log.p2 = r.series.column("p2");
+  if (with_force) log.F = r.series.column("F");
   ValidateLog(log, 1e-6, 10);
   return log;
 }
