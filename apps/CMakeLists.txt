@@ -10,13 +10,14 @@ add_library(bumpless_app STATIC
   src/csv.cc
   src/run_summary.cc
   src/simulate_command.cc
+  src/identify_command.cc
   src/cli.cc
 )
 add_library(bumpless::app ALIAS bumpless_app)
 target_include_directories(bumpless_app PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_link_libraries(bumpless_app
-  PUBLIC bumpless::core bumpless::report
+  PUBLIC bumpless::core bumpless::report bumpless::identification
   PRIVATE CLI11::CLI11 fmt::fmt tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json
           bumpless_warnings)
 target_compile_definitions(bumpless_app PRIVATE BUMPLESS_VERSION="${PROJECT_VERSION}")

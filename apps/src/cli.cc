@@ -10,9 +10,9 @@
 namespace bumpless::app {
 
 const char* const kExitStatusHelp = R"(
-Exit status: 0 success; 1 the job failed (simulation status not "completed", a solver failed,
-an output could not be written); 2 bad input (configuration error, bad option, an output over
-an input file). Errors are printed to stderr as "bumpless: <message>", configuration errors as
+Exit status: 0 success; 1 the job failed (simulation status not "completed", an estimate not
+converged or not identifiable, a solver failed, an output could not be written); 2 bad input
+(configuration error, bad option, unreadable log, an output over an input file). Errors are printed to stderr as "bumpless: <message>", configuration errors as
 "bumpless: file:line: key: what was expected".)";
 
 int RunCli(int argc, const char* const* argv, std::ostream& out, std::ostream& err) {
@@ -25,6 +25,7 @@ int RunCli(int argc, const char* const* argv, std::ostream& out, std::ostream& e
 
   CommandList commands;
   AddSimulateCommand(app, commands);
+  AddIdentifyCommand(app, commands);
 
   try {
     app.parse(argc, argv);

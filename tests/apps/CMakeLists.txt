@@ -9,9 +9,12 @@ bumpless_add_test(apps_test
   LIBRARIES bumpless::app bumpless_report_test_util nlohmann_json::nlohmann_json)
 
 # Command-line tests run the real `bumpless` executable.
+# identify_cli_test.cc identifies the shipped commissioning log (about 2 s of CPU), writes a MAT
+# file through matio, and compares the log with tests/identification's C++ copy of its scenario.
 bumpless_add_test(cli_test
-  SOURCES cli_test.cc
-  LIBRARIES bumpless::app)
+  SOURCES cli_test.cc identify_cli_test.cc
+  LIBRARIES bumpless::app bumpless::identification nlohmann_json::nlohmann_json PkgConfig::MATIO)
+target_include_directories(cli_test PRIVATE ${PROJECT_SOURCE_DIR}/tests/identification)
 add_dependencies(cli_test bumpless)
 target_compile_definitions(cli_test PRIVATE
   BUMPLESS_EXECUTABLE="$<TARGET_FILE:bumpless>")

@@ -1,14 +1,12 @@
 // Runs the real `bumpless` executable (BUMPLESS_EXECUTABLE) and checks exit statuses and
 // messages.
-#include <sys/wait.h>
-
-#include <cstdlib>
 #include <filesystem>
 #include <string>
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include "run_bumpless.h"
 #include "test_files.h"
 
 namespace bumpless::app {
@@ -16,35 +14,11 @@ namespace {
 
 using ::testing::HasSubstr;
 using ::testing::StartsWith;
+using testing::Bumpless;
+using testing::Outcome;
 using testing::ReadText;
 using testing::TempDir;
 using testing::WriteText;
-
-struct Outcome {
-  int status = -1;
-  std::string out;
-  std::string err;
-};
-
-std::string Quote(const std::string& s) {
-  std::string q = "'";
-  for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return q + "'";
-}
-
-/// Runs `bumpless <args>` in `dir`.
-Outcome Bumpless(const TempDir& dir, const std::string& args) {
-  const std::string command = "cd " + Quote(dir.path().string()) + " && " +
-                              Quote(BUMPLESS_EXECUTABLE) + " " + args + " >" +
-                              Quote((dir / ".stdout").string()) + " 2>" +
-                              Quote((dir / ".stderr").string());
-  const int rc = std::system(command.c_str());
-  Outcome r;
-  r.status = WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
-  r.out = ReadText(dir / ".stdout");
-  r.err = ReadText(dir / ".stderr");
-  return r;
-}
 
 TEST(CliTest, HelpExplainsEveryOptionWithUnits) {
   TempDir dir;

@@ -1,0 +1,78 @@
+// `bumpless identify`: estimate plant parameters from a recorded run (DESIGN.md section 7).
+//
+// Reads a log (CSV / delimited text with "name [unit]" headers, a raw DAQ export through a
+// column mapping, or a MATLAB MAT file), runs the equation-error method (mechanics only) or
+// multiple shooting (full 4-state model) of bumpless_identification, prints the estimates with
+// their 95 % confidence intervals and the fit per channel, and optionally writes them as JSON
+// and as a bench TOML file that `bumpless simulate` accepts.
+//
+// Flags are parsed here, at the file boundary; every error names the flag and the value:
+//
+//   --free NAME[=INITIAL],...   ForEachField names (params.h) the method can estimate
+//                               (EquationErrorParameters(), ShootingParameters()); INITIAL
+//                               overrides the bench's start value
+//   --fix NAME=VALUE,...        any ForEachField name; VALUE a plain SI number or
+//                               "<number> <unit>" (units.h)
+//   --map CH=COL[:SCALE[:OFFSET[:UNIT]]],...   text logs: channel CH (t, u, y, v, p1, p2, F)
+//                               from field COL (1-based number, or a header name):
+//                               CH [UNIT] = SCALE * raw + OFFSET; UNIT defaults to the SI unit
+//   --mat-var CH=VAR[:SCALE[:OFFSET[:UNIT]]],...   MAT logs, the same per MATLAB variable
+//
+// Friction: when F_C is free and F_S is neither free nor fixed by --fix, F_S = F_C is imposed
+// (static_equals_coulomb, no Stribeck peak); the output reports it.
+//
+// Exit status (command.h): 0 converged; 1 the estimation did not converge, a parameter is not
+// identifiable, the solver failed, or an output could not be written; 2 bad input (flag, bench
+// file, log) or an output over an input.
+#pragma once
+
+#include <filesystem>
+#include <optional>
+#include <ostream>
+#include <string>
+#include <vector>
+
+#include "bumpless/app/command.h"
+#include "bumpless/core/params.h"
+
+namespace bumpless::app {
+
+enum class IdentifyMethod { kEquationError, kShooting };
+
+struct IdentifyArgs {
+  std::filesystem::path log;
+  std::optional<std::filesystem::path> bench;  // absent: DefaultPlant()
+  std::string method = "shooting";             // "equation-error" | "shooting"
+  std::vector<std::string> free;               // empty: the method's default set
+  std::vector<std::string> fix;                // "name=value"
+  std::optional<std::filesystem::path> json;
+  std::optional<std::filesystem::path> out_bench;
+  // Text logs.
+  int skip = 0;                                // lines skipped before the header / data
+  bool no_header = false;                      // no "name [unit]" header row (needs --map)
+  std::string delimiter = "auto";              // auto | comma | semicolon | whitespace
+  std::vector<std::string> map;                // "CH=COL[:SCALE[:OFFSET[:UNIT]]]"
+  // MAT logs.
+  std::vector<std::string> mat_var;            // "CH=VAR[:SCALE[:OFFSET[:UNIT]]]"
+  // Estimator settings (quantities as "<number> <unit>" or SI numbers).
+  std::optional<std::string> sigma_y;          // [m]
+  std::optional<std::string> sigma_p;          // [Pa]
+  std::optional<std::string> sigma_F;          // [N]
+  std::optional<int> segment;                  // shooting segment length [samples]
+  std::optional<int> max_iterations;           // [-]
+  std::optional<int> half_window;              // equation-error Savitzky-Golay half window
+  std::string loss = "none";                   // none | huber | cauchy
+};
+
+/// Default free parameters: k, b, F_C, ra (shooting); M, b, k, F_offset (equation error).
+std::vector<std::string> DefaultFreeParameters(IdentifyMethod method);
+
+/// The text of a bench TOML file ([plant] with every ForEachField value in SI, shortest
+/// round-trip decimal) preceded by `comment` lines (each prefixed with "# ").
+std::string FormatBenchToml(const PlantParams& plant, const std::vector<std::string>& comment);
+
+/// Runs the command. Prints the report on `out` and "bumpless: <message>" lines on `err`;
+/// returns one of the exit statuses of command.h. Never throws.
+int RunIdentify(const IdentifyArgs& args, std::ostream& out, std::ostream& err);
+
+}  // namespace bumpless::app

@@ -1,0 +1,851 @@
+#include "bumpless/app/identify_command.h"
+
+#include <algorithm>
+#include <charconv>
+#include <cmath>
+#include <exception>
+#include <memory>
+#include <stdexcept>
+#include <string>
+#include <string_view>
+#include <system_error>
+#include <utility>
+
+#include <CLI/CLI.hpp>
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include "bumpless/app/atomic_file.h"
+#include "bumpless/app/command.h"
+#include "bumpless/app/config.h"
+#include "bumpless/app/units.h"
+#include "bumpless/identification/estimation.h"
+#include "bumpless/identification/log.h"
+#include "bumpless/identification/solver_info.h"
+
+namespace bumpless::app {
+namespace {
+
+namespace id = bumpless::identification;
+
+constexpr const char* kDefaultBenchName = "built-in default bench (DESIGN.md section 1)";
+
+int Fail(std::ostream& err, std::string_view message, int status) {
+  err << "bumpless: " << message << '\n';
+  return status;
+}
+
+/// A bad flag value: "--flag: 'value': what".
+[[noreturn]] void FailFlag(std::string_view flag, std::string_view value, std::string_view what) {
+  throw ConfigError({"", 0, std::string(flag)}, fmt::format("'{}': {}", value, what));
+}
+
+[[noreturn]] void FailFlag(std::string_view flag, std::string_view what) {
+  throw ConfigError({"", 0, std::string(flag)}, std::string(what));
+}
+
+std::string_view Trim(std::string_view s) {
+  const auto first = s.find_first_not_of(" \t");
+  if (first == std::string_view::npos) return {};
+  const auto last = s.find_last_not_of(" \t");
+  return s.substr(first, last - first + 1);
+}
+
+/// The items of repeated, comma-separated flag values.
+std::vector<std::string> Items(const std::vector<std::string>& values) {
+  std::vector<std::string> out;
+  for (const std::string& v : values) {
+    std::size_t start = 0;
+    while (start <= v.size()) {
+      const std::size_t comma = std::min(v.find(',', start), v.size());
+      const std::string_view item = Trim(std::string_view(v).substr(start, comma - start));
+      if (!item.empty()) out.emplace_back(item);
+      start = comma + 1;
+    }
+  }
+  return out;
+}
+
+std::optional<double> PlainNumber(std::string_view text) {
+  text = Trim(text);
+  if (!text.empty() && text.front() == '+') text.remove_prefix(1);
+  double value = 0.0;
+  const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), value);
+  if (ec != std::errc() || text.empty() || end != text.data() + text.size()) return std::nullopt;
+  return value;
+}
+
+/// A plain SI number or "<number> <unit>" (units.h) for a quantity in `si`.
+double FlagQuantity(std::string_view flag, std::string_view item, std::string_view text,
+                    std::string_view si) {
+  if (const auto plain = PlainNumber(text)) {
+    if (!std::isfinite(*plain)) FailFlag(flag, item, fmt::format("expected a finite number [{}]", si));
+    return *plain;
+  }
+  try {
+    return ParseQuantity(text, si);
+  } catch (const UnitError& e) {
+    FailFlag(flag, item, e.what());
+  }
+}
+
+// ---- The plant's fields (ForEachField), by name. ----
+
+struct Field {
+  std::string name;
+  std::string unit;
+};
+
+std::vector<Field> PlantFields() {
+  std::vector<Field> out;
+  PlantParams p;
+  ForEachField(p, [&](const char* name, double&, const char* unit) { out.push_back({name, unit}); });
+  return out;
+}
+
+double* FieldOf(PlantParams& p, std::string_view name) {
+  double* out = nullptr;
+  ForEachField(p, [&](const char* n, double& value, const char*) {
+    if (n == name) out = &value;
+  });
+  return out;
+}
+
+std::string FieldNames() {
+  std::string out;
+  for (const Field& f : PlantFields()) out += (out.empty() ? "" : ", ") + f.name;
+  return out;
+}
+
+std::string Join(const std::vector<std::string_view>& names) {
+  std::string out;
+  for (std::string_view n : names) out += (out.empty() ? "" : ", ") + std::string(n);
+  return out;
+}
+
+std::string_view UnitOfField(std::string_view name) {
+  static const std::vector<Field> fields = PlantFields();
+  for (const Field& f : fields) {
+    if (f.name == name) return f.unit;
+  }
+  return {};
+}
+
+IdentifyMethod ParseMethod(std::string_view text) {
+  if (text == "shooting") return IdentifyMethod::kShooting;
+  if (text == "equation-error") return IdentifyMethod::kEquationError;
+  FailFlag("--method", text, "expected equation-error or shooting");
+}
+
+std::string_view MethodName(IdentifyMethod m) {
+  return m == IdentifyMethod::kShooting ? "shooting" : "equation-error";
+}
+
+const std::vector<std::string_view>& Estimable(IdentifyMethod m) {
+  return m == IdentifyMethod::kShooting ? id::ShootingParameters()
+                                        : id::EquationErrorParameters();
+}
+
+id::RobustLoss ParseLoss(std::string_view text) {
+  if (text == "none") return id::RobustLoss::kNone;
+  if (text == "huber") return id::RobustLoss::kHuber;
+  if (text == "cauchy") return id::RobustLoss::kCauchy;
+  FailFlag("--loss", text, "expected none, huber or cauchy");
+}
+
+id::Delimiter ParseDelimiter(std::string_view text) {
+  if (text == "auto") return id::Delimiter::kAuto;
+  if (text == "comma") return id::Delimiter::kComma;
+  if (text == "semicolon") return id::Delimiter::kSemicolon;
+  if (text == "whitespace") return id::Delimiter::kWhitespace;
+  FailFlag("--delimiter", text, "expected auto, comma, semicolon or whitespace");
+}
+
+// ---- Column and variable mappings. ----
+
+struct Mapping {
+  std::string channel;
+  std::string source;   // field number or header name / MAT variable
+  double scale = 1.0;
+  double offset = 0.0;
+  std::string unit;
+};
+
+constexpr const char* kChannelList = "t, u, y, v, p1, p2 or F";
+
+Mapping ParseMapping(std::string_view flag, const std::string& item, std::string_view what) {
+  const std::string syntax = fmt::format("expected CH={}[:SCALE[:OFFSET[:UNIT]]]", what);
+  const auto eq = item.find('=');
+  if (eq == std::string::npos) FailFlag(flag, item, syntax);
+  Mapping m;
+  m.channel = std::string(Trim(std::string_view(item).substr(0, eq)));
+  if (!id::ChannelFromName(m.channel)) {
+    FailFlag(flag, item, fmt::format("unknown channel '{}' (expected {})", m.channel,
+                                     kChannelList));
+  }
+  std::vector<std::string> parts;
+  std::string_view rest = std::string_view(item).substr(eq + 1);
+  while (true) {
+    const auto colon = rest.find(':');
+    parts.emplace_back(Trim(rest.substr(0, colon)));
+    if (colon == std::string_view::npos) break;
+    rest = rest.substr(colon + 1);
+  }
+  if (parts.size() > 4 || parts[0].empty()) FailFlag(flag, item, syntax);
+  m.source = parts[0];
+  if (parts.size() > 1) {
+    const auto s = PlainNumber(parts[1]);
+    if (!s || !std::isfinite(*s) || *s == 0.0) {
+      FailFlag(flag, item, fmt::format("scale '{}' is not a finite nonzero number", parts[1]));
+    }
+    m.scale = *s;
+  }
+  if (parts.size() > 2) {
+    const auto o = PlainNumber(parts[2]);
+    if (!o || !std::isfinite(*o)) {
+      FailFlag(flag, item, fmt::format("offset '{}' is not a finite number", parts[2]));
+    }
+    m.offset = *o;
+  }
+  if (parts.size() > 3) {
+    m.unit = parts[3];
+    // The reader's own check gives the list of accepted units.
+    id::LogReadOptions probe;
+    probe.columns = {{m.channel, "", 1, 1.0, 0.0, m.unit}};
+    std::string error;
+    if (!probe.IsValid(&error)) {
+      const auto colon = error.find(": ");
+      FailFlag(flag, item, colon == std::string::npos ? error : error.substr(colon + 2));
+    }
+  }
+  return m;
+}
+
+std::vector<Mapping> ParseMappings(std::string_view flag, const std::vector<std::string>& values,
+                                   std::string_view what) {
+  std::vector<Mapping> out;
+  for (const std::string& item : Items(values)) {
+    Mapping m = ParseMapping(flag, item, what);
+    for (const Mapping& other : out) {
+      if (other.channel == m.channel) {
+        FailFlag(flag, item, fmt::format("channel '{}' is mapped twice", m.channel));
+      }
+    }
+    out.push_back(std::move(m));
+  }
+  return out;
+}
+
+bool AllDigits(std::string_view s) {
+  return !s.empty() && std::all_of(s.begin(), s.end(), [](char c) { return c >= '0' && c <= '9'; });
+}
+
+// ---- Reading the log. ----
+
+bool HasMatExtension(const std::filesystem::path& p) {
+  std::string ext = p.extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  return ext == ".mat";
+}
+
+id::Log ReadLog(const IdentifyArgs& args) {
+  if (!args.mat_var.empty()) {
+    if (args.skip != 0) FailFlag("--skip", "not used with --mat-var (MAT files)");
+    if (args.no_header) FailFlag("--no-header", "not used with --mat-var (MAT files)");
+    if (!args.map.empty()) FailFlag("--map", "not used with --mat-var (MAT files)");
+    if (args.delimiter != "auto") FailFlag("--delimiter", "not used with --mat-var (MAT files)");
+    id::MatReadOptions options;
+    for (const Mapping& m : ParseMappings("--mat-var", args.mat_var, "VAR")) {
+      options.variables.push_back({m.channel, m.source, m.scale, m.offset, m.unit});
+    }
+    std::string error;
+    if (!options.IsValid(&error)) {
+      // Only "variables: missing required channel 'u'" remains possible here.
+      const auto colon = error.find(": ");
+      FailFlag("--mat-var", colon == std::string::npos ? error : error.substr(colon + 2));
+    }
+    return id::ReadMatLog(args.log.string(), options);
+  }
+  if (HasMatExtension(args.log)) {
+    FailFlag("--mat-var", fmt::format("'{}' is a MAT file: name its variables, e.g. --mat-var "
+                                      "t=time,u=valve,y=pos,p1=pA,p2=pB",
+                                      args.log.string()));
+  }
+  id::LogReadOptions options;
+  if (args.skip < 0) FailFlag("--skip", fmt::format("must be an integer >= 0 (got {})", args.skip));
+  options.skip_lines = args.skip;
+  options.header_row = !args.no_header;
+  options.delimiter = ParseDelimiter(args.delimiter);
+  for (const Mapping& m : ParseMappings("--map", args.map, "COL")) {
+    id::ColumnMapping c;
+    c.channel = m.channel;
+    if (AllDigits(m.source)) {
+      int column = 0;
+      std::from_chars(m.source.data(), m.source.data() + m.source.size(), column);
+      if (column < 1) {
+        FailFlag("--map", fmt::format("{}={}", m.channel, m.source),
+                 "field numbers start at 1");
+      }
+      c.column = column;
+    } else {
+      if (args.no_header) {
+        FailFlag("--map", fmt::format("{}={}", m.channel, m.source),
+                 "a header name needs a header row (drop --no-header, or give a field number)");
+      }
+      c.name = m.source;
+    }
+    c.scale = m.scale;
+    c.offset = m.offset;
+    c.unit = m.unit;
+    options.columns.push_back(c);
+  }
+  if (args.no_header && options.columns.empty()) {
+    FailFlag("--no-header", "a log without a header row needs --map for t, u, y and p1, p2 or F");
+  }
+  return id::ReadTextLog(args.log.string(), options);
+}
+
+// ---- Output. ----
+
+std::string Number(double x) { return fmt::format("{:.6g}", x); }
+
+/// Shortest round-trip decimal that TOML reads as a float.
+std::string TomlFloat(double x) {
+  std::string s = fmt::format("{}", x);
+  if (s.find_first_of(".eE") == std::string::npos) s += ".0";
+  return s;
+}
+
+nlohmann::ordered_json JsonNumber(double x) {
+  if (!std::isfinite(x)) return nullptr;
+  return x;
+}
+
+struct FixedValue {
+  std::string name;
+  std::string unit;
+  double value = 0.0;
+  std::string source;  // "bench", "--fix", "tied: F_S = F_C"
+};
+
+struct Report {
+  std::string log;
+  std::size_t samples = 0;
+  double dt = 0.0;
+  std::string channels;
+  std::string bench;
+  IdentifyMethod method = IdentifyMethod::kShooting;
+  std::size_t segment = 0;
+  std::vector<FixedValue> fixed;
+  bool tied = false;
+};
+
+std::string FormatText(const Report& rep, const id::IdentificationResult& r) {
+  fmt::memory_buffer out;
+  auto line = [&](std::string_view s) {
+    out.append(s);
+    out.push_back('\n');
+  };
+  line(fmt::format("log          {}: {} samples, dt = {} s, channels {}", rep.log, rep.samples,
+                   Number(rep.dt), rep.channels));
+  std::string fixed = rep.bench;
+  std::string by_flag;
+  for (const FixedValue& f : rep.fixed) {
+    if (f.source == "--fix") {
+      by_flag += fmt::format("{}{} = {} {}", by_flag.empty() ? "" : ", ", f.name, Number(f.value),
+                             f.unit);
+    }
+  }
+  if (!by_flag.empty()) fixed += "; --fix " + by_flag;
+  if (rep.tied) fixed += "; F_S = F_C (tied)";
+  line("fixed        " + fixed);
+  if (rep.method == IdentifyMethod::kShooting) {
+    line(fmt::format("method       shooting (multiple shooting, {}-sample segments)", rep.segment));
+  } else {
+    line("method       equation-error (mechanical equation M a + L(y, v) = F)");
+  }
+  line(fmt::format("status       {}: {}", id::ToString(r.status), r.message));
+  line("");
+  line(fmt::format("{:<9} | {:<12} | {:<28} | {}", "parameter", "estimate", "95 % CI", "unit"));
+  for (const id::ParameterEstimate& p : r.parameters) {
+    if (!p.free) continue;
+    std::string ci = !p.identifiable    ? std::string("not identifiable")
+                     : p.std_error > 0.0 ? fmt::format("[{}, {}]", Number(p.ci_lower),
+                                                       Number(p.ci_upper))
+                                         : std::string("n/a (no covariance)");
+    if (p.at_bound) ci += " (at bound)";
+    line(fmt::format("{:<9} | {:<12} | {:<28} | {}", p.name, Number(p.value), ci, p.unit));
+  }
+  line("");
+  line(fmt::format("{:<9} | {:<16} | {}", "channel", "RMS", "NRMSE"));
+  for (const id::ChannelFit& c : r.channels) {
+    line(fmt::format("{:<9} | {:<16} | {}", c.name, Number(c.rms) + " " + c.unit,
+                     fmt::format("{:.4g}", c.nrmse)));
+  }
+  line("");
+  line("termination  " + r.termination);
+  line(fmt::format("iterations   {}, {} residuals, residual variance {}, solve time {:.3g} s",
+                   r.iterations, r.residuals, Number(r.residual_variance), r.solve_time));
+  return fmt::to_string(out);
+}
+
+std::string FormatJson(const Report& rep, const id::IdentificationResult& r) {
+  nlohmann::ordered_json doc;
+  doc["log"] = rep.log;
+  doc["samples"] = rep.samples;
+  doc["dt"] = JsonNumber(rep.dt);
+  doc["method"] = MethodName(rep.method);
+  if (rep.method == IdentifyMethod::kShooting) doc["segment_samples"] = rep.segment;
+  doc["bench"] = rep.bench;
+  doc["status"] = id::ToString(r.status);
+  doc["message"] = r.message;
+  nlohmann::ordered_json parameters = nlohmann::ordered_json::object();
+  for (const id::ParameterEstimate& p : r.parameters) {
+    if (!p.free) continue;
+    nlohmann::ordered_json j;
+    j["estimate"] = JsonNumber(p.value);
+    const bool has_ci = p.identifiable && p.std_error > 0.0;
+    j["ci95"] = has_ci ? nlohmann::ordered_json::array({JsonNumber(p.ci_lower),
+                                                        JsonNumber(p.ci_upper)})
+                       : nlohmann::ordered_json(nullptr);
+    j["std_error"] = has_ci ? JsonNumber(p.std_error) : nlohmann::ordered_json(nullptr);
+    j["unit"] = p.unit;
+    j["initial"] = JsonNumber(p.initial);
+    j["identifiable"] = p.identifiable;
+    j["at_bound"] = p.at_bound;
+    parameters[p.name] = std::move(j);
+  }
+  doc["parameters"] = std::move(parameters);
+  nlohmann::ordered_json fixed = nlohmann::ordered_json::object();
+  for (const FixedValue& f : rep.fixed) {
+    fixed[f.name] = {{"value", JsonNumber(f.value)}, {"unit", f.unit}, {"source", f.source}};
+  }
+  doc["fixed"] = std::move(fixed);
+  nlohmann::ordered_json fit = nlohmann::ordered_json::object();
+  for (const id::ChannelFit& c : r.channels) {
+    fit[c.name] = {{"rms", JsonNumber(c.rms)},
+                   {"nrmse", JsonNumber(c.nrmse)},
+                   {"unit", c.unit},
+                   {"samples", c.samples}};
+  }
+  doc["fit"] = std::move(fit);
+  doc["termination"] = r.termination;
+  doc["iterations"] = r.iterations;
+  doc["residuals"] = r.residuals;
+  doc["samples_used"] = r.samples_used;
+  doc["initial_cost"] = JsonNumber(r.initial_cost);
+  doc["final_cost"] = JsonNumber(r.final_cost);
+  doc["residual_variance"] = JsonNumber(r.residual_variance);
+  doc["version"] = BUMPLESS_VERSION;
+  doc["solver"] = id::CeresVersion();
+  return doc.dump(2, ' ', false, nlohmann::ordered_json::error_handler_t::replace) + "\n";
+}
+
+bool SamePath(const std::filesystem::path& a, const std::filesystem::path& b) {
+  std::error_code ec;
+  if (std::filesystem::equivalent(a, b, ec) && !ec) return true;
+  return std::filesystem::absolute(a, ec).lexically_normal() ==
+         std::filesystem::absolute(b, ec).lexically_normal();
+}
+
+std::string ChannelList(const id::Log& log) {
+  std::string out = "t, u, y";
+  if (log.has_v()) out += ", v";
+  if (log.has_pressures()) out += ", p1, p2";
+  if (log.has_force()) out += ", F";
+  return out;
+}
+
+}  // namespace
+
+std::vector<std::string> DefaultFreeParameters(IdentifyMethod method) {
+  if (method == IdentifyMethod::kShooting) return {"k", "b", "F_C", "ra"};
+  return {"M", "b", "k", "F_offset"};
+}
+
+std::string FormatBenchToml(const PlantParams& plant, const std::vector<std::string>& comment) {
+  std::string out;
+  for (const std::string& c : comment) out += c.empty() ? "#\n" : "# " + c + "\n";
+  out += "\n[plant]\n";
+  PlantParams copy = plant;
+  ForEachField(copy, [&](const char* name, double& value, const char* unit) {
+    out += fmt::format("{:<9}= {:<24}# [{}]\n", name, TomlFloat(value), unit);
+  });
+  return out;
+}
+
+int RunIdentify(const IdentifyArgs& args, std::ostream& out, std::ostream& err) {
+  try {
+    const IdentifyMethod method = ParseMethod(args.method);
+    const id::RobustLoss loss = ParseLoss(args.loss);
+
+    // 1. The bench: fixed values and the free parameters' start values.
+    ScenarioFile bench;
+    if (args.bench) {
+      bench = ReadScenarioFile(*args.bench);
+    } else {
+      bench.name = kDefaultBenchName;
+    }
+    PlantParams plant = bench.scenario.plant;
+    std::vector<std::filesystem::path> inputs = {args.log};
+    inputs.insert(inputs.end(), bench.inputs.begin(), bench.inputs.end());
+
+    // 2. --free, --fix.
+    std::vector<std::string> free;
+    const std::vector<std::string> free_items =
+        args.free.empty() ? DefaultFreeParameters(method) : Items(args.free);
+    for (const std::string& item : free_items) {
+      const auto eq = item.find('=');
+      const std::string name(Trim(std::string_view(item).substr(0, eq)));
+      double* field = FieldOf(plant, name);
+      if (field == nullptr) {
+        FailFlag("--free", item, fmt::format("unknown parameter (expected one of {})",
+                                             FieldNames()));
+      }
+      const auto& allowed = Estimable(method);
+      if (std::find(allowed.begin(), allowed.end(), name) == allowed.end()) {
+        FailFlag("--free", item, fmt::format("cannot be estimated by the {} method (allowed: {})",
+                                             MethodName(method), Join(allowed)));
+      }
+      if (std::find(free.begin(), free.end(), name) != free.end()) {
+        FailFlag("--free", item, "listed twice");
+      }
+      if (eq != std::string::npos) {
+        *field = FlagQuantity("--free", item, std::string_view(item).substr(eq + 1),
+                              UnitOfField(name));
+        bench.sources["plant." + name] = SourceLocation{"", 0, "--free " + name};
+      }
+      free.push_back(name);
+    }
+    std::vector<std::string> fixed_by_flag;
+    for (const std::string& item : Items(args.fix)) {
+      const auto eq = item.find('=');
+      if (eq == std::string::npos) {
+        FailFlag("--fix", item, "expected NAME=VALUE, e.g. M=5.9 or \"M=5.9 kg\"");
+      }
+      const std::string name(Trim(std::string_view(item).substr(0, eq)));
+      double* field = FieldOf(plant, name);
+      if (field == nullptr) {
+        FailFlag("--fix", item, fmt::format("unknown parameter (expected one of {})",
+                                            FieldNames()));
+      }
+      if (std::find(free.begin(), free.end(), name) != free.end()) {
+        FailFlag("--fix", item, "is also free (--free): a parameter is free or fixed");
+      }
+      if (std::find(fixed_by_flag.begin(), fixed_by_flag.end(), name) != fixed_by_flag.end()) {
+        FailFlag("--fix", item, "fixed twice");
+      }
+      *field = FlagQuantity("--fix", item, std::string_view(item).substr(eq + 1),
+                            UnitOfField(name));
+      bench.sources["plant." + name] = SourceLocation{"", 0, "--fix " + name};
+      fixed_by_flag.push_back(name);
+    }
+    auto contains = [](const std::vector<std::string>& v, std::string_view s) {
+      return std::find(v.begin(), v.end(), s) != v.end();
+    };
+    const bool tied = contains(free, "F_C") && !contains(free, "F_S") &&
+                      !contains(fixed_by_flag, "F_S");
+    if (tied) plant.F_S = plant.F_C;
+    if (method == IdentifyMethod::kShooting) {
+      // The full model: every field must be physical (the equation-error method uses the
+      // mechanical fields alone, and M = 0, g = 0 are legitimate there, e.g. a damper test).
+      bench.scenario.plant = plant;
+      CheckScenario(bench, [](const Scenario& s) { Validate(s.plant, "plant"); });
+    }
+
+    // 3. Estimator settings.
+    auto sigma = [&](const std::optional<std::string>& text, std::string_view flag,
+                     std::string_view si, double fallback) {
+      if (!text) return fallback;
+      const double value = FlagQuantity(flag, *text, *text, si);
+      if (!(value > 0.0)) FailFlag(flag, *text, fmt::format("must be > 0 {}", si));
+      return value;
+    };
+    if (args.segment && *args.segment < 2) {
+      FailFlag("--segment", fmt::format("must be an integer >= 2 (got {})", *args.segment));
+    }
+    if (args.max_iterations && *args.max_iterations < 1) {
+      FailFlag("--max-iterations",
+               fmt::format("must be an integer >= 1 (got {})", *args.max_iterations));
+    }
+    if (args.half_window && *args.half_window < 2) {
+      FailFlag("--half-window", fmt::format("must be an integer >= 2 (got {})", *args.half_window));
+    }
+    if (method == IdentifyMethod::kShooting && args.half_window) {
+      FailFlag("--half-window", "used by --method equation-error only");
+    }
+    if (method == IdentifyMethod::kEquationError && args.segment) {
+      FailFlag("--segment", "used by --method shooting only");
+    }
+
+    // 4. The outputs, before any work.
+    if (args.json) CheckOutputPath(*args.json, inputs);
+    if (args.out_bench) CheckOutputPath(*args.out_bench, inputs);
+    if (args.json && args.out_bench && SamePath(*args.json, *args.out_bench)) {
+      return Fail(err, args.json->string() + ": --json and --out-bench name the same file",
+                  kExitBadInput);
+    }
+
+    // 5. The log.
+    const id::Log log = ReadLog(args);
+
+    // 6. The estimate.
+    id::IdentificationResult result;
+    Report rep;
+    rep.log = args.log.string();
+    rep.samples = log.size();
+    rep.dt = log.dt;
+    rep.channels = ChannelList(log);
+    rep.bench = bench.name;
+    rep.method = method;
+    rep.tied = tied;
+    if (method == IdentifyMethod::kShooting) {
+      id::ShootingOptions o;
+      o.initial = plant;
+      o.free = free;
+      o.static_equals_coulomb = tied;
+      o.loss = loss;
+      o.sigma_y = sigma(args.sigma_y, "--sigma-y", "m", o.sigma_y);
+      o.sigma_p = sigma(args.sigma_p, "--sigma-p", "Pa", o.sigma_p);
+      o.sigma_F = sigma(args.sigma_F, "--sigma-F", "N", o.sigma_F);
+      if (args.segment) o.segment_samples = static_cast<std::size_t>(*args.segment);
+      if (args.max_iterations) o.max_iterations = *args.max_iterations;
+      rep.segment = o.segment_samples;
+      result = id::EstimateByShooting(log, o);
+    } else {
+      id::EquationErrorOptions o;
+      o.initial = plant;
+      o.free = free;
+      o.static_equals_coulomb = tied;
+      o.loss = loss;
+      if (args.sigma_y || args.sigma_p) {
+        FailFlag(args.sigma_y ? "--sigma-y" : "--sigma-p", "used by --method shooting only");
+      }
+      o.sigma_F = sigma(args.sigma_F, "--sigma-F", "N", o.sigma_F);
+      if (args.max_iterations) o.max_iterations = *args.max_iterations;
+      if (args.half_window) o.differentiator.half_window = *args.half_window;
+      result = id::EstimateMechanical(log, o);
+    }
+    {
+      PlantParams copy = plant;
+      ForEachField(copy, [&](const char* name, double& value, const char* unit) {
+        if (contains(free, name)) return;
+        std::string source = "bench";
+        if (contains(fixed_by_flag, name)) source = "--fix";
+        if (tied && std::string_view(name) == "F_S") source = "tied: F_S = F_C";
+        const double v = tied && std::string_view(name) == "F_S" ? result.plant.F_S : value;
+        rep.fixed.push_back({name, unit, v, source});
+      });
+    }
+
+    // 7. Report and outputs.
+    out << FormatText(rep, result);
+    try {
+      if (args.json) {
+        WriteFileAtomically(*args.json, FormatJson(rep, result), inputs);
+        out << "json         " << args.json->string() << '\n';
+      }
+      if (args.out_bench && result.status == id::IdentificationStatus::kConverged) {
+        std::vector<std::string> comment = {
+            fmt::format("Bench identified by `bumpless identify` {} ({}), method {}, from",
+                        BUMPLESS_VERSION, id::CeresVersion(), MethodName(method)),
+            fmt::format("{} ({} samples); fixed values from {}.", rep.log, rep.samples,
+                        rep.bench),
+            "Estimates with their 95 % confidence intervals:"};
+        for (const id::ParameterEstimate& p : result.parameters) {
+          if (!p.free) continue;
+          comment.push_back(fmt::format("  {} = {} [{}, {}] {}", p.name, Number(p.value),
+                                        Number(p.ci_lower), Number(p.ci_upper), p.unit));
+        }
+        if (tied) comment.push_back("F_S = F_C (tied: no Stribeck peak).");
+        comment.push_back("SI values; use it with `bumpless simulate` or include it from a "
+                          "scenario file.");
+        WriteFileAtomically(*args.out_bench, FormatBenchToml(result.plant, comment), inputs);
+        out << "bench        " << args.out_bench->string() << '\n';
+      }
+    } catch (const OutputError& e) {
+      return Fail(err, e.what(), e.kind() == OutputError::Kind::kOverwritesInput ? kExitBadInput
+                                                                                 : kExitFailure);
+    }
+    if (result.status != id::IdentificationStatus::kConverged) {
+      if (args.out_bench) {
+        err << "bumpless: identify: " << args.out_bench->string()
+            << " not written: the estimate is not usable as a bench\n";
+      }
+      return Fail(err,
+                  fmt::format("identify: {}: {}", id::ToString(result.status), result.message),
+                  kExitFailure);
+    }
+    return kExitOk;
+  } catch (const ConfigError& e) {
+    return Fail(err, e.what(), kExitBadInput);
+  } catch (const OutputError& e) {
+    return Fail(err, e.what(), kExitBadInput);
+  } catch (const id::LogError& e) {
+    return Fail(err, e.what(), kExitBadInput);
+  } catch (const std::invalid_argument& e) {
+    // Estimator options the flags above do not cover (bounds of a start value, ...).
+    return Fail(err, std::string("identify: ") + e.what(), kExitBadInput);
+  } catch (const std::exception& e) {
+    return Fail(err, std::string("identify: ") + e.what(), kExitFailure);
+  }
+}
+
+namespace {
+
+constexpr const char* kIdentifyDescription =
+    "Estimate plant parameters from a recorded run (multiple shooting or equation error); "
+    "print them with 95 % confidence intervals";
+
+constexpr const char* kIdentifyFooter = R"(
+Logs. A CSV / text log whose header row names the columns "name [unit]" is read as is:
+  t [s|ms], u [V|mV], y [m|mm|um], v [m/s|mm/s] (optional), p1, p2 [Pa|kPa|MPa|bar], F [N|kN]
+(t, u, y required; p1 and p2 or F for the hydraulic/force side; other columns are ignored), e.g.
+the CSV that `bumpless simulate` writes. A raw DAQ export is read with a column mapping:
+  --skip N         lines before the header row (or before the data with --no-header)
+  --no-header      no header row: map the columns by number
+  --map CH=COL[:SCALE[:OFFSET[:UNIT]]],...
+                   channel CH (t, u, y, v, p1, p2, F) from field COL (1-based number, or
+                   a header name): CH [UNIT] = SCALE * raw + OFFSET; UNIT defaults to the SI
+                   unit of CH. With --map only the mapped channels are read.
+  e.g. --skip 7 --no-header --map t=1:0.001:0:s,y=3:10:0:mm,F=4:9806.65:0:N,u=5
+A MAT file (v4, v5, v7.3) needs --mat-var CH=VAR[:SCALE[:OFFSET[:UNIT]]],..., e.g.
+  --mat-var t=time,u=valve,y=pos:1:0:mm,p1=pA:1:0:bar,p2=pB:1:0:bar
+
+Parameters are the plant's field names (M, b, k, g, F_offset, F_C, F_S, v_s, v_t, S, stroke,
+V0, beta, pP, pT, ra, u_max, p_reg; data/README.md). Free ones start from the bench (--bench,
+default: the built-in default bench) or from --free NAME=VALUE; all others keep the bench's
+values or --fix NAME=VALUE. Values are SI numbers or "<number> <unit>" (e.g. "M=5.9 kg",
+"k=2.5 N/mm"). When F_C is free and F_S neither free nor fixed, F_S = F_C is imposed.
+Shooting frees M, k, b, F_C, F_S, v_s, F_offset, ra, beta, V0 (needs t, u, y and p1, p2 or F);
+equation-error frees M, b, k, F_offset, F_C, F_S, v_s (needs y and F or p1, p2).
+
+Outputs: the table "parameter | estimate | 95 % CI | unit" and the fit per channel (RMS,
+NRMSE = RMS / std(measured)) on stdout; --json FILE the same as JSON; --out-bench FILE a bench
+TOML file ([plant], SI) with the estimates, written only when the estimate converged. Outputs
+are written atomically and never over the log or the bench file.
+
+Example (the shipped synthetic commissioning log, data/README.md):
+  bumpless identify data/logs/commissioning.csv --json id.json --out-bench identified.toml
+)";
+
+// The command-line values, alive until the command has run.
+struct IdentifyFlags {
+  std::string log;
+  std::string bench;
+  std::string json;
+  std::string out_bench;
+  IdentifyArgs args;
+  int segment = 0;
+  int max_iterations = 0;
+  int half_window = 0;
+  std::string sigma_y, sigma_p, sigma_F;
+  CLI::Option* segment_option = nullptr;
+  CLI::Option* max_iterations_option = nullptr;
+  CLI::Option* half_window_option = nullptr;
+  CLI::Option* sigma_y_option = nullptr;
+  CLI::Option* sigma_p_option = nullptr;
+  CLI::Option* sigma_F_option = nullptr;
+};
+
+}  // namespace
+
+void AddIdentifyCommand(CLI::App& app, CommandList& commands) {
+  auto flags = std::make_shared<IdentifyFlags>();
+  IdentifyArgs& a = flags->args;
+  CLI::App* identify = app.add_subcommand("identify", kIdentifyDescription);
+  identify->add_option("LOG", flags->log, "Recorded run: CSV / text log, or a MAT file")
+      ->required()
+      ->type_name("PATH");
+  identify->add_option("--bench", flags->bench,
+                       "Bench or scenario file (TOML, its [plant]) giving the fixed parameters "
+                       "and the start values. Default: the built-in default bench "
+                       "(data/bench/default.toml)")
+      ->option_text("PATH");
+  identify->add_option("--method", a.method,
+                       "equation-error (mechanics: M a + b v + k y + h(v) + F_offset = F) or "
+                       "shooting (full 4-state model, multiple shooting). Default: shooting")
+      ->option_text("NAME");
+  identify->add_option("--free", a.free,
+                       "Parameters to estimate, NAME[=START],... Default: k,b,F_C,ra "
+                       "(shooting); M,b,k,F_offset (equation-error)")
+      ->option_text("LIST");
+  identify->add_option("--fix", a.fix,
+                       "Fixed values overriding the bench, NAME=VALUE,... (SI number or "
+                       "\"<number> <unit>\")")
+      ->option_text("LIST");
+  identify->add_option("--json", flags->json, "Also write the result as JSON (SI units)")
+      ->option_text("PATH");
+  identify->add_option("--out-bench", flags->out_bench,
+                       "Write the identified bench ([plant] TOML) for `bumpless simulate`")
+      ->option_text("PATH");
+  identify->add_option("--skip", a.skip, "Text logs: lines before the header row (default 0)")
+      ->option_text("N");
+  identify->add_flag("--no-header", a.no_header,
+                     "Text logs: no header row; the columns are mapped with --map by number");
+  identify->add_option("--delimiter", a.delimiter,
+                       "Text logs: auto (default: comma if the first line has one, else "
+                       "blanks), comma, semicolon or whitespace")
+      ->option_text("NAME");
+  identify->add_option("--map", a.map,
+                       "Text logs: CH=COL[:SCALE[:OFFSET[:UNIT]]],... column mapping (below)")
+      ->option_text("LIST");
+  identify->add_option("--mat-var", a.mat_var,
+                       "MAT logs: CH=VAR[:SCALE[:OFFSET[:UNIT]]],... variable mapping")
+      ->option_text("LIST");
+  flags->sigma_y_option =
+      identify->add_option("--sigma-y", flags->sigma_y,
+                           "Shooting: position noise std [m] (default 1e-6 m); only the ratio "
+                           "of the sigmas matters, the CIs are scaled by the residual variance")
+          ->option_text("Q");
+  flags->sigma_p_option =
+      identify->add_option("--sigma-p", flags->sigma_p,
+                           "Shooting: pressure noise std [Pa] (default 1e4 Pa = 0.1 bar)")
+          ->option_text("Q");
+  flags->sigma_F_option =
+      identify->add_option("--sigma-F", flags->sigma_F,
+                           "Force noise std [N] (default: 10 N shooting without pressures, "
+                           "1 N equation-error)")
+          ->option_text("Q");
+  flags->segment_option =
+      identify->add_option("--segment", flags->segment,
+                           "Shooting: samples per segment (default 100)")
+          ->option_text("N");
+  flags->max_iterations_option =
+      identify->add_option("--max-iterations", flags->max_iterations,
+                           "Solver iterations (default 50 shooting, 100 equation-error)")
+          ->option_text("N");
+  flags->half_window_option =
+      identify->add_option("--half-window", flags->half_window,
+                           "Equation-error: Savitzky-Golay half window m, 2 m + 1 samples "
+                           "(default 10)")
+          ->option_text("N");
+  identify->add_option("--loss", a.loss, "Robust loss: none (default), huber or cauchy")
+      ->option_text("NAME");
+  for (const char* name : {"--free", "--fix", "--map", "--mat-var"}) {
+    identify->get_option(name)->delimiter(',');
+  }
+  identify->footer(std::string(kIdentifyFooter) + kExitStatusHelp);
+
+  commands.push_back({identify, [flags](std::ostream& out, std::ostream& err) {
+                        IdentifyArgs args = flags->args;
+                        args.log = flags->log;
+                        if (!flags->bench.empty()) args.bench = flags->bench;
+                        if (!flags->json.empty()) args.json = flags->json;
+                        if (!flags->out_bench.empty()) args.out_bench = flags->out_bench;
+                        if (flags->sigma_y_option->count() > 0) args.sigma_y = flags->sigma_y;
+                        if (flags->sigma_p_option->count() > 0) args.sigma_p = flags->sigma_p;
+                        if (flags->sigma_F_option->count() > 0) args.sigma_F = flags->sigma_F;
+                        if (flags->segment_option->count() > 0) args.segment = flags->segment;
+                        if (flags->max_iterations_option->count() > 0) {
+                          args.max_iterations = flags->max_iterations;
+                        }
+                        if (flags->half_window_option->count() > 0) {
+                          args.half_window = flags->half_window;
+                        }
+                        return RunIdentify(args, out, err);
+                      }});
+}
+
+}  // namespace bumpless::app

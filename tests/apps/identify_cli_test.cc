@@ -1,0 +1,348 @@
+// `bumpless identify` through the real executable: accuracy on the shipped synthetic
+// commissioning log against its ground truth (the scenario TOML beside it), the JSON layout,
+// the --out-bench round trip through the configuration reader, exact messages for bad flags,
+// refusal to write over inputs, raw DAQ exports (column mapping) and MAT files, and the
+// bit-for-bit regeneration of the shipped log by `bumpless simulate`.
+#include <cstdint>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+#include <matio.h>
+#include <nlohmann/json.hpp>
+
+#include "bumpless/app/config.h"
+#include "bumpless/app/csv.h"
+#include "bumpless/core/simulator.h"
+#include "bumpless/identification/log.h"
+#include "run_bumpless.h"
+#include "synthetic_log.h"
+#include "test_files.h"
+
+namespace bumpless::app {
+namespace {
+
+using ::testing::HasSubstr;
+using ::testing::StartsWith;
+using testing::Bumpless;
+using testing::Outcome;
+using testing::Quote;
+using testing::ReadText;
+using testing::TempDir;
+using testing::WriteText;
+
+const std::string kLog = BUMPLESS_DATA_DIR "/logs/commissioning.csv";
+const std::string kTruth = BUMPLESS_DATA_DIR "/logs/commissioning.toml";
+const std::string kMts = BUMPLESS_DATA_DIR "/logs/mts/0A_chirp_slice.txt";
+
+// ---- Identification of the shipped commissioning log (one run shared by the tests). ----
+
+class CommissioningIdentify : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = new TempDir;
+    outcome_ = new Outcome(Bumpless(
+        *dir_, "identify " + Quote(kLog) + " --json id.json --out-bench identified.toml"));
+    json_ = new nlohmann::ordered_json(nlohmann::ordered_json::parse(ReadText(*dir_ / "id.json")));
+  }
+  static void TearDownTestSuite() {
+    delete json_;
+    delete outcome_;
+    delete dir_;
+  }
+  static TempDir* dir_;
+  static Outcome* outcome_;
+  static nlohmann::ordered_json* json_;
+};
+TempDir* CommissioningIdentify::dir_ = nullptr;
+Outcome* CommissioningIdentify::outcome_ = nullptr;
+nlohmann::ordered_json* CommissioningIdentify::json_ = nullptr;
+
+TEST_F(CommissioningIdentify, RecoversTheGroundTruthWithinTheIssueTolerances) {
+  ASSERT_EQ(outcome_->status, 0) << outcome_->err << outcome_->out;
+  const Scenario scenario = LoadScenario(kTruth);
+  const PlantParams& truth = scenario.plant;
+  struct Expect {
+    const char* name;
+    double truth;
+    double rel_tol;  // acceptance tolerances of issue 4
+  };
+  const nlohmann::ordered_json& p = (*json_)["parameters"];
+  for (const Expect& e : {Expect{"k", truth.k, 0.02}, Expect{"b", truth.b, 0.10},
+                          Expect{"F_C", truth.F_C, 0.15}, Expect{"ra", truth.ra, 0.03}}) {
+    const double estimate = p[e.name]["estimate"].get<double>();
+    const double lo = p[e.name]["ci95"][0].get<double>();
+    const double hi = p[e.name]["ci95"][1].get<double>();
+    EXPECT_NEAR(estimate, e.truth, e.rel_tol * e.truth) << e.name << "\n" << outcome_->out;
+    EXPECT_LE(lo, e.truth) << e.name << "\n" << outcome_->out;
+    EXPECT_GE(hi, e.truth) << e.name << "\n" << outcome_->out;
+    EXPECT_LT(lo, estimate) << e.name;
+    EXPECT_GT(hi, estimate) << e.name;
+  }
+  // The model is exact and the noise white: the output residuals are the sensor noise.
+  const SensorNoise& noise = scenario.simulation.noise;
+  EXPECT_NEAR((*json_)["fit"]["y"]["rms"].get<double>(), noise.sigma_y, 0.1 * noise.sigma_y);
+  EXPECT_NEAR((*json_)["fit"]["p1"]["rms"].get<double>(), noise.sigma_p, 0.1 * noise.sigma_p);
+  EXPECT_NEAR((*json_)["residual_variance"].get<double>(), 1.0, 0.05);
+}
+
+TEST_F(CommissioningIdentify, PrintsTheTableAndTheFit) {
+  const std::string& out = outcome_->out;
+  EXPECT_THAT(out, HasSubstr("parameter | estimate     | 95 % CI                      | unit\n"));
+  EXPECT_THAT(out, HasSubstr("\nk         | 25"));
+  EXPECT_THAT(out, HasSubstr("| N/m\n"));
+  EXPECT_THAT(out, HasSubstr("\nra        | 3.04"));
+  EXPECT_THAT(out, HasSubstr("| m^3 s^-1 V^-1 Pa^-1/2\n"));
+  EXPECT_THAT(out, HasSubstr("channel   | RMS              | NRMSE\n"));
+  EXPECT_THAT(out, HasSubstr("\ny         | "));
+  EXPECT_THAT(out, HasSubstr("\ntermination  CONVERGENCE: "));
+  EXPECT_THAT(out, HasSubstr("F_S = F_C (tied)"));
+  EXPECT_THAT(out, HasSubstr("status       converged: "));
+}
+
+TEST_F(CommissioningIdentify, JsonHasTheDocumentedLayout) {
+  const nlohmann::ordered_json& j = *json_;
+  EXPECT_EQ(j["method"], "shooting");
+  EXPECT_EQ(j["status"], "converged");
+  EXPECT_EQ(j["samples"], 9190);
+  EXPECT_THAT(j["termination"].get<std::string>(), StartsWith("CONVERGENCE: "));
+  std::vector<std::string> names;
+  for (const auto& [name, value] : j["parameters"].items()) names.push_back(name);
+  EXPECT_EQ(names, (std::vector<std::string>{"k", "b", "F_C", "ra"}));
+  for (const auto& [name, value] : j["parameters"].items()) {
+    EXPECT_TRUE(value["estimate"].is_number_float()) << name;
+    ASSERT_TRUE(value["ci95"].is_array()) << name;
+    EXPECT_EQ(value["ci95"].size(), 2u) << name;
+    EXPECT_TRUE(value["identifiable"].get<bool>()) << name;
+  }
+  EXPECT_EQ(j["parameters"]["k"]["unit"], "N/m");
+  EXPECT_EQ(j["parameters"]["b"]["unit"], "N s/m");
+  EXPECT_EQ(j["parameters"]["F_C"]["unit"], "N");
+  EXPECT_EQ(j["parameters"]["ra"]["unit"], "m^3 s^-1 V^-1 Pa^-1/2");
+  EXPECT_EQ(j["parameters"]["k"]["initial"], 1000.0);  // from the default bench
+  for (const char* channel : {"y", "p1", "p2"}) {
+    EXPECT_TRUE(j["fit"][channel]["rms"].is_number()) << channel;
+    EXPECT_TRUE(j["fit"][channel]["nrmse"].is_number()) << channel;
+  }
+  EXPECT_EQ(j["fit"]["y"]["unit"], "m");
+  EXPECT_EQ(j["fixed"]["M"]["value"], 5.9);
+  EXPECT_EQ(j["fixed"]["M"]["source"], "bench");
+  EXPECT_EQ(j["fixed"]["F_S"]["source"], "tied: F_S = F_C");
+  EXPECT_FALSE(j["fixed"].contains("k"));
+}
+
+TEST_F(CommissioningIdentify, OutBenchLoadsBackToTheEstimates) {
+  ASSERT_EQ(outcome_->status, 0) << outcome_->err;
+  // The configuration reader that `bumpless simulate` uses.
+  const PlantParams identified = LoadScenario(*dir_ / "identified.toml").plant;
+  const nlohmann::ordered_json& p = (*json_)["parameters"];
+  EXPECT_EQ(identified.k, p["k"]["estimate"].get<double>());
+  EXPECT_EQ(identified.b, p["b"]["estimate"].get<double>());
+  EXPECT_EQ(identified.F_C, p["F_C"]["estimate"].get<double>());
+  EXPECT_EQ(identified.F_S, identified.F_C);
+  EXPECT_EQ(identified.ra, p["ra"]["estimate"].get<double>());
+  // Every other field is the default bench's, exactly.
+  PlantParams expected = DefaultPlant();
+  expected.k = identified.k;
+  expected.b = identified.b;
+  expected.F_C = identified.F_C;
+  expected.F_S = identified.F_S;
+  expected.ra = identified.ra;
+  PlantParams got = identified;
+  std::vector<double> a, b;
+  ForEachField(expected, [&](const char*, double& v, const char*) { a.push_back(v); });
+  ForEachField(got, [&](const char*, double& v, const char*) { b.push_back(v); });
+  EXPECT_EQ(a, b);
+}
+
+// ---- Flags. ----
+
+TEST(IdentifyCliTest, BadFlagsAreRejectedNamingTheFlagAndTheValue) {
+  TempDir dir;
+  const std::string log = Quote(kLog);
+  struct Case {
+    std::string args;
+    std::string err;
+  };
+  const std::vector<Case> cases = {
+      {"--free kk",
+       "--free: 'kk': unknown parameter (expected one of M, b, k, g, F_offset, F_C, F_S, v_s, "
+       "v_t, S, stroke, V0, beta, pP, pT, ra, u_max, p_reg)"},
+      {"--free k,S",
+       "--free: 'S': cannot be estimated by the shooting method (allowed: M, k, b, F_C, F_S, "
+       "v_s, F_offset, ra, beta, V0)"},
+      {"--method equation-error --free k,ra",
+       "--free: 'ra': cannot be estimated by the equation-error method (allowed: M, b, k, "
+       "F_offset, F_C, F_S, v_s)"},
+      {"--free k,k", "--free: 'k': listed twice"},
+      {"--free k=stiff",
+       "--free: 'k=stiff': expected a number [N/m] or a string \"<number> <unit>\" with a unit "
+       "of N/m, N/mm, kN/m or kN/mm (got \"stiff\")"},
+      {"--free b --fix k=abc",
+       "--fix: 'k=abc': expected a number [N/m] or a string \"<number> <unit>\" with a unit of "
+       "N/m, N/mm, kN/m or kN/mm (got \"abc\")"},
+      {"--free b --fix 'k=2 bar'",
+       "--fix: 'k=2 bar': \"bar\" is a unit of Pa, not of N/m (expected N/m, N/mm, kN/m or "
+       "kN/mm)"},
+      {"--fix k=2500", "--fix: 'k=2500': is also free (--free): a parameter is free or fixed"},
+      {"--fix kk=1", "--fix: 'kk=1': unknown parameter (expected one of M, b, k, g, F_offset, "
+                     "F_C, F_S, v_s, v_t, S, stroke, V0, beta, pP, pT, ra, u_max, p_reg)"},
+      {"--fix M", "--fix: 'M': expected NAME=VALUE, e.g. M=5.9 or \"M=5.9 kg\""},
+      {"--fix 'M=-1 kg'", "--fix M: must be > 0 kg (got -1)"},
+      {"--method newton", "--method: 'newton': expected equation-error or shooting"},
+      {"--loss l1", "--loss: 'l1': expected none, huber or cauchy"},
+      {"--map q=3", "--map: 'q=3': unknown channel 'q' (expected t, u, y, v, p1, p2 or F)"},
+      {"--map y=3:x", "--map: 'y=3:x': scale 'x' is not a finite nonzero number"},
+      {"--map y=3:10:0:mmm",
+       "--map: 'y=3:10:0:mmm': unknown unit 'mmm' for y (accepted: m, mm, um)"},
+      {"--map y=0", "--map: 'y=0': field numbers start at 1"},
+      {"--map y=3,y=4", "--map: 'y=4': channel 'y' is mapped twice"},
+      {"--no-header", "--no-header: a log without a header row needs --map for t, u, y and p1, "
+                      "p2 or F"},
+      {"--sigma-y '-1 mm'", "--sigma-y: '-1 mm': must be > 0 m"},
+      {"--segment 1", "--segment: must be an integer >= 2 (got 1)"},
+      {"--half-window 20", "--half-window: used by --method equation-error only"},
+  };
+  for (const Case& c : cases) {
+    const Outcome r = Bumpless(dir, "identify " + log + " " + c.args);
+    EXPECT_EQ(r.status, 2) << c.args;
+    EXPECT_EQ(r.err, "bumpless: " + c.err + "\n") << c.args;
+    EXPECT_EQ(r.out, "") << c.args;
+  }
+  Outcome r = Bumpless(dir, "identify missing.csv");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_EQ(r.err, "bumpless: missing.csv: cannot open file\n");
+  r = Bumpless(dir, "identify");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_THAT(r.err, StartsWith("bumpless: LOG is required"));
+  r = Bumpless(dir, "identify run.mat");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_THAT(r.err, StartsWith("bumpless: --mat-var: 'run.mat' is a MAT file: name its "
+                                "variables"));
+}
+
+TEST(IdentifyCliTest, HelpDocumentsTheMappingAndTheOutputs) {
+  TempDir dir;
+  const Outcome r = Bumpless(dir, "identify --help");
+  EXPECT_EQ(r.status, 0);
+  for (const char* text : {"LOG", "--bench PATH", "--method NAME", "--free LIST", "--fix LIST",
+                           "--json PATH", "--out-bench PATH", "--skip N", "--no-header",
+                           "--map CH=COL[:SCALE[:OFFSET[:UNIT]]]", "--mat-var",
+                           "parameter | estimate | 95 % CI | unit", "Exit status"}) {
+    EXPECT_THAT(r.out, HasSubstr(text));
+  }
+}
+
+TEST(IdentifyCliTest, NeverWritesOverTheLogOrTheBench) {
+  TempDir dir;
+  const std::string log_text = ReadText(kLog);
+  WriteText(dir / "log.csv", log_text);
+  WriteText(dir / "bench.toml", "[plant]\nM = 5.9\n");
+  Outcome r = Bumpless(dir, "identify log.csv --json log.csv");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_EQ(r.err, "bumpless: log.csv: refusing to overwrite the input file log.csv\n");
+  r = Bumpless(dir, "identify log.csv --bench bench.toml --out-bench ./bench.toml");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_EQ(r.err, "bumpless: ./bench.toml: refusing to overwrite the input file bench.toml\n");
+  r = Bumpless(dir, "identify log.csv --out-bench ./log.csv");
+  EXPECT_EQ(r.status, 2);
+  r = Bumpless(dir, "identify log.csv --json same.json --out-bench same.json");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_EQ(r.err, "bumpless: same.json: --json and --out-bench name the same file\n");
+  EXPECT_EQ(ReadText(dir / "log.csv"), log_text);
+  EXPECT_EQ(ReadText(dir / "bench.toml"), "[plant]\nM = 5.9\n");
+  EXPECT_FALSE(std::filesystem::exists(dir / "same.json"));
+}
+
+TEST(IdentifyCliTest, ReadsTheRawMtsExportWithAColumnMapping) {
+  // The equation-error damper fit of tests/identification/mts_test.cc, from the command line:
+  // the same recorded values (see there for the model and its tolerances).
+  TempDir dir;
+  const Outcome r = Bumpless(
+      dir, "identify " + Quote(kMts) +
+               " --method equation-error --skip 7 --no-header"
+               " --map t=1:0.001:0:s,y=3:10:0:mm,F=4:9806.65:0:N,u=5"
+               " --free b,k,F_offset,F_C --fix M=0,g=0 --half-window 25 --json mts.json");
+  ASSERT_EQ(r.status, 0) << r.err << r.out;
+  const nlohmann::ordered_json j = nlohmann::ordered_json::parse(ReadText(dir / "mts.json"));
+  constexpr double kRel = 2e-3;
+  const nlohmann::ordered_json& p = j["parameters"];
+  EXPECT_NEAR(p["b"]["estimate"].get<double>(), 2761.24, kRel * 2761.24) << r.out;
+  EXPECT_NEAR(p["k"]["estimate"].get<double>(), 10048.9, kRel * 10048.9) << r.out;
+  EXPECT_NEAR(p["F_C"]["estimate"].get<double>(), 116.749, kRel * 116.749) << r.out;
+  EXPECT_NEAR(p["F_offset"]["estimate"].get<double>(), -258.059, kRel * 258.059) << r.out;
+  EXPECT_NEAR(j["fit"]["F"]["nrmse"].get<double>(), 0.2756, 0.002) << r.out;
+  EXPECT_EQ(j["samples"], 25000);
+  EXPECT_EQ(j["fixed"]["M"]["source"], "--fix");
+}
+
+void WriteMat(const std::filesystem::path& path,
+              const std::vector<std::pair<const char*, std::vector<double>>>& variables) {
+  mat_t* mat = Mat_CreateVer(path.c_str(), nullptr, MAT_FT_MAT5);
+  ASSERT_NE(mat, nullptr);
+  for (const auto& [name, data] : variables) {
+    std::size_t dims[2] = {data.size(), 1};
+    std::vector<double> copy = data;
+    matvar_t* v = Mat_VarCreate(name, MAT_C_DOUBLE, MAT_T_DOUBLE, 2, dims, copy.data(), 0);
+    Mat_VarWrite(mat, v, MAT_COMPRESSION_NONE);
+    Mat_VarFree(v);
+  }
+  Mat_Close(mat);
+}
+
+TEST(IdentifyCliTest, AMatFileGivesTheSameEstimateAsTheCsv) {
+  // The first 3 s of the commissioning log, once as CSV (the shipped header) and once as a MAT
+  // file with other variable names and the position stored in units of 1/1024 m (a scale
+  // exact in binary, so the two logs hold the same doubles): the estimates must be identical.
+  TempDir dir;
+  const std::string text = ReadText(kLog);
+  std::size_t end = 0;
+  for (int lines = 0; lines < 3001; ++lines) end = text.find('\n', end) + 1;
+  WriteText(dir / "short.csv", text.substr(0, end));
+  const identification::Log log = identification::ReadTextLog((dir / "short.csv").string());
+  std::vector<double> pos = log.y;
+  for (double& y : pos) y *= 1024.0;
+  WriteMat(dir / "short.mat",
+           {{"time", log.t}, {"valve", log.u}, {"pos", pos}, {"pA", log.p1}, {"pB", log.p2}});
+  const Outcome csv = Bumpless(dir, "identify short.csv --json csv.json");
+  ASSERT_EQ(csv.status, 0) << csv.err << csv.out;
+  const Outcome mat = Bumpless(dir,
+                               "identify short.mat --json mat.json --mat-var "
+                               "t=time,u=valve,y=pos:0.0009765625,p1=pA,p2=pB");
+  ASSERT_EQ(mat.status, 0) << mat.err << mat.out;
+  const nlohmann::ordered_json a = nlohmann::ordered_json::parse(ReadText(dir / "csv.json"));
+  const nlohmann::ordered_json b = nlohmann::ordered_json::parse(ReadText(dir / "mat.json"));
+  EXPECT_EQ(a["parameters"], b["parameters"]);
+  EXPECT_EQ(a["fit"], b["fit"]);
+  EXPECT_EQ(b["samples"], 3000);
+  const Outcome bad = Bumpless(dir, "identify short.mat --mat-var t=time,u=valve,y=position");
+  EXPECT_EQ(bad.status, 2);
+  EXPECT_THAT(bad.err, StartsWith("bumpless: short.mat: variable 'position' (y): missing "
+                                  "required variable 'position'"));
+}
+
+// ---- The shipped log is the output of its scenario. ----
+
+TEST(IdentifyCliTest, ShippedCommissioningLogRegeneratesBitForBit) {
+  TempDir dir;
+  const Outcome r = Bumpless(dir, "simulate " + Quote(kTruth) + " --out regenerated.csv");
+  ASSERT_EQ(r.status, 0) << r.err;
+  const std::string shipped = ReadText(kLog);
+  const std::string regenerated = ReadText(dir / "regenerated.csv");
+  EXPECT_EQ(shipped.size(), regenerated.size());
+  EXPECT_TRUE(shipped == regenerated) << "data/logs/commissioning.csv differs from the output "
+                                         "of data/logs/commissioning.toml";
+}
+
+TEST(IdentifyCliTest, TheTestsCommissioningScenarioIsTheShippedOne) {
+  // tests/identification builds the same scenario in C++ (synthetic_log.h) for the estimator's
+  // accuracy and coverage tests; it must write the shipped CSV byte for byte too.
+  const SimulationResult r = Simulate(identification::testing::CommissioningScenario());
+  ASSERT_TRUE(r.ok()) << r.message;
+  EXPECT_TRUE(FormatCsv(r.series) == ReadText(kLog));
+}
+
+}  // namespace
+}  // namespace bumpless::app
