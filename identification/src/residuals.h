@@ -153,9 +153,12 @@ class SegmentCost : public ceres::CostFunction {
   int jet_size() const;
 
  private:
+  // Flattened: everything it calls (the RK4 steps, the plant on Jets, the Jets' Eigen kernels)
+  // is inlined into it; without, GCC leaves the Jet additions as calls and they take half of
+  // the time (perf, Jet<8>).
   template <int N>
-  bool EvaluateWithJets(double const* const* parameters, double* residuals,
-                        double** jacobians) const;
+  [[gnu::flatten]] bool EvaluateWithJets(double const* const* parameters, double* residuals,
+                                         double** jacobians) const;
   SegmentData data_;
 };
 
