@@ -578,6 +578,9 @@ int RunIdentify(const IdentifyArgs& args, std::ostream& out, std::ostream& err) 
     if (method == IdentifyMethod::kEquationError && args.segment) {
       FailFlag("--segment", "used by --method shooting only");
     }
+    if (method == IdentifyMethod::kEquationError && (args.sigma_y || args.sigma_p)) {
+      FailFlag(args.sigma_y ? "--sigma-y" : "--sigma-p", "used by --method shooting only");
+    }
 
     // 4. The outputs, before any work.
     if (args.json) CheckOutputPath(*args.json, inputs);
@@ -619,9 +622,6 @@ int RunIdentify(const IdentifyArgs& args, std::ostream& out, std::ostream& err) 
       o.free = free;
       o.static_equals_coulomb = tied;
       o.loss = loss;
-      if (args.sigma_y || args.sigma_p) {
-        FailFlag(args.sigma_y ? "--sigma-y" : "--sigma-p", "used by --method shooting only");
-      }
       o.sigma_F = sigma(args.sigma_F, "--sigma-F", "N", o.sigma_F);
       if (args.max_iterations) o.max_iterations = *args.max_iterations;
       if (args.half_window) o.differentiator.half_window = *args.half_window;

@@ -1,6 +1,7 @@
 #include "bumpless/app/simulate_command.h"
 
 #include <cmath>
+#include <cstdint>
 #include <memory>
 
 #include <exception>
@@ -51,8 +52,10 @@ struct SimulateFlags {
   std::string json;
   double plant_step = 0.0;
   int decimation = 0;
+  std::int64_t seed = 0;
   CLI::Option* plant_step_option = nullptr;
   CLI::Option* decimation_option = nullptr;
+  CLI::Option* seed_option = nullptr;
 };
 
 }  // namespace
@@ -74,6 +77,10 @@ int RunSimulate(const SimulateArgs& args, std::ostream& out, std::ostream& err) 
     if (args.decimation) {
       file.scenario.simulation.decimation = *args.decimation;
       file.sources["simulation.decimation"] = SourceLocation{"", 0, "--decimation"};
+    }
+    if (args.seed) {
+      file.scenario.simulation.noise.seed = *args.seed;
+      file.sources["simulation.noise.seed"] = SourceLocation{"", 0, "--seed"};
     }
 
     // 2. The outputs, before any work.
@@ -152,6 +159,13 @@ void AddSimulateCommand(CLI::App& app, CommandList& commands) {
                        "Log every N-th control sample (N >= 1), overriding "
                        "simulation.decimation (default 1: every control period Ts)")
           ->option_text("N");
+  flags->seed_option =
+      simulate
+          ->add_option("--seed", flags->seed,
+                       "Seed of the sensor noise ([simulation.noise] sigma_y, sigma_p), "
+                       "overriding simulation.noise.seed: another noise realisation of the "
+                       "same run")
+          ->option_text("N");
   simulate->footer(std::string(kSimulateFooter) + kExitStatusHelp);
 
   commands.push_back({simulate, [flags](std::ostream& out, std::ostream& err) {
@@ -178,6 +192,15 @@ void AddSimulateCommand(CLI::App& app, CommandList& commands) {
                                         kExitBadInput);
                           }
                           args.decimation = flags->decimation;
+                        }
+                        if (flags->seed_option->count() > 0) {
+                          if (flags->seed < 0) {
+                            return Fail(err,
+                                        fmt::format("--seed: must be an integer >= 0 (got {})",
+                                                    flags->seed),
+                                        kExitBadInput);
+                          }
+                          args.seed = static_cast<std::uint64_t>(flags->seed);
                         }
                         return RunSimulate(args, out, err);
                       }});

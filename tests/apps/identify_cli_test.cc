@@ -204,6 +204,7 @@ TEST(IdentifyCliTest, BadFlagsAreRejectedNamingTheFlagAndTheValue) {
       {"--sigma-y '-1 mm'", "--sigma-y: '-1 mm': must be > 0 m"},
       {"--segment 1", "--segment: must be an integer >= 2 (got 1)"},
       {"--half-window 20", "--half-window: used by --method equation-error only"},
+      {"--method equation-error --sigma-p 1e4", "--sigma-p: used by --method shooting only"},
   };
   for (const Case& c : cases) {
     const Outcome r = Bumpless(dir, "identify " + log + " " + c.args);
@@ -334,6 +335,29 @@ TEST(IdentifyCliTest, ShippedCommissioningLogRegeneratesBitForBit) {
   EXPECT_EQ(shipped.size(), regenerated.size());
   EXPECT_TRUE(shipped == regenerated) << "data/logs/commissioning.csv differs from the output "
                                          "of data/logs/commissioning.toml";
+}
+
+TEST(IdentifyCliTest, SimulateSeedGivesAnotherNoiseRealisationOfTheSameRun) {
+  TempDir dir;
+  Outcome r = Bumpless(dir, "simulate " + Quote(kTruth) + " --seed 4 --out four.csv");
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_TRUE(ReadText(dir / "four.csv") == ReadText(kLog));  // the file's own seed
+  r = Bumpless(dir, "simulate " + Quote(kTruth) + " --seed 7 --out seven.csv");
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_THAT(r.out, HasSubstr("seed       7\n"));
+  const identification::Log four = identification::ReadTextLog((dir / "four.csv").string());
+  const identification::Log seven = identification::ReadTextLog((dir / "seven.csv").string());
+  // The analytic dead zones are decided on the noisy measured state, so the run's length
+  // changes by a few samples with the noise; the program and the sampling do not.
+  ASSERT_GT(seven.size(), 9100u);
+  EXPECT_EQ(seven.dt, four.dt);
+  const std::vector<double> t4(four.t.begin(), four.t.begin() + 9100);
+  const std::vector<double> t7(seven.t.begin(), seven.t.begin() + 9100);
+  EXPECT_EQ(t4, t7);
+  EXPECT_NE(four.y, seven.y);
+  r = Bumpless(dir, "simulate " + Quote(kTruth) + " --seed -1");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_EQ(r.err, "bumpless: --seed: must be an integer >= 0 (got -1)\n");
 }
 
 TEST(IdentifyCliTest, TheTestsCommissioningScenarioIsTheShippedOne) {

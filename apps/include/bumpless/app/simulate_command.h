@@ -2,6 +2,7 @@
 // events and metrics (JSON), print a summary.
 #pragma once
 
+#include <cstdint>
 #include <filesystem>
 #include <optional>
 #include <ostream>
@@ -20,6 +21,7 @@ struct SimulateArgs {
   std::optional<std::filesystem::path> json;
   std::optional<double> plant_step;  // overrides simulation.plant_step [s]
   std::optional<int> decimation;     // overrides simulation.decimation
+  std::optional<std::uint64_t> seed; // overrides simulation.noise.seed
 };
 
 /// Runs the command. Prints the summary on `out` and "bumpless: <message>" lines on `err`;
