@@ -4,6 +4,15 @@
 // the equation-error method on the same log < 0.5 s. The log is the commissioning run of
 // data/logs (Simulate of the acceptance bench, synthetic_log.h) with its program repeated 11
 // times, cut at 1e5 samples (100 s at 1 kHz), made once outside the timing.
+//
+// Measured (CPU time, 2-core VM shared with other builds, load average ~6, so absolute numbers
+// are inflated by ~1.3x; the commit before the Schur covariance and the Jet changes, run on the
+// same log and conditions, gave 8 free 13.3-14.1 s, 4 free 11.8-15.0 s, no covariance 9.3-11.7 s):
+//   BM_Shooting8Free                 7.3 s   (covariance from the Schur complement: ~0.8 s)
+//   BM_Shooting8FreeCeresCovariance  10.2 s  (ceres::Covariance: ~3.7 s)
+//   BM_Shooting4Free                 4.8-5.8 s (Jet<8>)
+//   BM_Shooting8FreeNoCovariance     6.1-6.5 s
+//   BM_EquationError                 0.15 s
 #include <benchmark/benchmark.h>
 
 #include "bumpless/identification/estimation.h"
