@@ -11,6 +11,7 @@ add_library(bumpless_app STATIC
   src/csv.cc
   src/run_summary.cc
   src/simulate_command.cc
+  src/identify_command.cc
   src/cli.cc
   src/command.cc
   src/compare_command.cc

@@ -52,5 +52,6 @@ ScenarioFile LoadCheckedScenario(const std::string& path);
 void AddSimulateCommand(CLI::App& app, CommandList& commands);
 void AddCompareCommand(CLI::App& app, CommandList& commands);
 void AddTuneCommand(CLI::App& app, CommandList& commands);
+void AddIdentifyCommand(CLI::App& app, CommandList& commands);
 
 }  // namespace bumpless::app
