@@ -106,7 +106,7 @@ TEST_F(CommissioningIdentify, JsonHasTheDocumentedLayout) {
   const nlohmann::ordered_json& j = *json_;
   EXPECT_EQ(j["method"], "shooting");
   EXPECT_EQ(j["status"], "converged");
-  EXPECT_EQ(j["samples"], 9190);
+  EXPECT_EQ(j["samples"], 8026);
   EXPECT_THAT(j["termination"].get<std::string>(), StartsWith("CONVERGENCE: "));
   std::vector<std::string> names;
   for (const auto& [name, value] : j["parameters"].items()) names.push_back(name);
@@ -349,10 +349,10 @@ TEST(IdentifyCliTest, SimulateSeedGivesAnotherNoiseRealisationOfTheSameRun) {
   const identification::Log seven = identification::ReadTextLog((dir / "seven.csv").string());
   // The analytic dead zones are decided on the noisy measured state, so the run's length
   // changes by a few samples with the noise; the program and the sampling do not.
-  ASSERT_GT(seven.size(), 9100u);
+  ASSERT_GT(seven.size(), 8000u);
   EXPECT_EQ(seven.dt, four.dt);
-  const std::vector<double> t4(four.t.begin(), four.t.begin() + 9100);
-  const std::vector<double> t7(seven.t.begin(), seven.t.begin() + 9100);
+  const std::vector<double> t4(four.t.begin(), four.t.begin() + 8000);
+  const std::vector<double> t7(seven.t.begin(), seven.t.begin() + 8000);
   EXPECT_EQ(t4, t7);
   EXPECT_NE(four.y, seven.y);
   r = Bumpless(dir, "simulate " + Quote(kTruth) + " --seed -1");

@@ -144,19 +144,27 @@ inline Scenario CommissioningScenario() {
   s.plant.b = 140.0;
   s.plant.F_C = 20.0;
   s.plant.F_S = 20.0;
-  s.plant.ra = 3.0465e-8;  // 0.9 x 3.385e-8
+  s.plant.ra = 0.9 * kDefaultValveGain;
   s.model = DefaultPlant();
   s.program.y_start = 0.0;
   s.program.segments = {
-      HoldSegment{0.2},          MoveSegment{0.030, 0.6},  MoveSegment{-0.025, 0.5},
-      HoldSegment{0.1},          MoveSegment{0.010, 0.3},  MoveSegment{-0.005, 0.2},
-      MoveSegment{0.008, 0.15},  MoveSegment{-0.004, 0.1}, MoveSegment{0.020, 0.4},
-      HoldSegment{0.1},          ForceSineSegment{40.0, 1.5, 3.0, 0.0},
-      HoldSegment{0.2},          MoveSegment{-0.015, 0.3}, MoveSegment{0.005, 0.12},
-      MoveSegment{-0.010, 0.2},  MoveSegment{0.0, 0.4},    HoldSegment{0.1},
-      ForceSineSegment{30.0, 4.0, 6.0, 0.0},
-      HoldSegment{0.2},          MoveSegment{0.0, 0.3},    HoldSegment{0.2},
+      HoldSegment{0.2},         MoveSegment{0.030, 0.6},  MoveSegment{-0.025, 0.5},
+      HoldSegment{0.1},         MoveSegment{0.010, 0.3},  MoveSegment{-0.005, 0.2},
+      MoveSegment{0.008, 0.15}, MoveSegment{-0.004, 0.1}, MoveSegment{0.020, 0.4},
+      HoldSegment{0.1},
+      // about 1.5 Hz back and forth
+      MoveSegment{0.015, 0.33}, MoveSegment{-0.010, 0.33}, MoveSegment{0.012, 0.33},
+      MoveSegment{-0.008, 0.33}, MoveSegment{0.010, 0.33}, MoveSegment{0.0, 0.33},
+      HoldSegment{0.2},         MoveSegment{-0.015, 0.3}, MoveSegment{0.005, 0.12},
+      MoveSegment{-0.010, 0.2}, MoveSegment{0.0, 0.4},    HoldSegment{0.1},
+      // about 4 Hz
+      MoveSegment{0.004, 0.125}, MoveSegment{-0.004, 0.125}, MoveSegment{0.004, 0.125},
+      MoveSegment{-0.004, 0.125}, MoveSegment{0.003, 0.125}, MoveSegment{-0.003, 0.125},
+      MoveSegment{0.003, 0.125}, MoveSegment{-0.003, 0.125}, MoveSegment{0.002, 0.125},
+      MoveSegment{-0.002, 0.125}, MoveSegment{0.0, 0.125},
+      HoldSegment{0.2},         MoveSegment{0.0, 0.3},    HoldSegment{0.2},
   };
+
   s.simulation.noise.sigma_y = 1e-6;
   s.simulation.noise.sigma_p = 1e4;
   s.simulation.noise.feed_back = true;
