@@ -4,6 +4,7 @@
 #include <cmath>
 #include <memory>
 #include <stdexcept>
+#include <utility>
 
 #include <fmt/format.h>
 
@@ -211,6 +212,13 @@ IdentificationResult EstimateByShooting(const Log& log, const ShootingOptions& o
     result.channels.push_back(internal::FitOf("p2", "Pa", model[2], log.p2));
   } else {
     result.channels.push_back(internal::FitOf("F", "N", model[1], log.F));
+  }
+  result.fitted.y = std::move(model[0]);
+  if (pressures) {
+    result.fitted.p1 = std::move(model[1]);
+    result.fitted.p2 = std::move(model[2]);
+  } else {
+    result.fitted.F = std::move(model[1]);
   }
   result.samples_used = n;
   result.solve_time =

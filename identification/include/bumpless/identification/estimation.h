@@ -109,12 +109,23 @@ struct ChannelFit {
   double nrmse = 0.0;          // rms / std(measured) [-]
 };
 
+/// The model's outputs at the solution, one value per log sample (shooting: each segment's
+/// prediction from its estimated initial state, the logged u held over each period, so the
+/// fit residual of sample i is fitted - measured). Channels the fit did not use are empty.
+struct FittedOutputs {
+  std::vector<double> y;   // [m]
+  std::vector<double> p1;  // [Pa] (with pressures logged)
+  std::vector<double> p2;  // [Pa]
+  std::vector<double> F;   // [N] (without pressures: the logged force channel)
+};
+
 struct IdentificationResult {
   IdentificationStatus status = IdentificationStatus::kFailed;
   std::string message = "Estimate was not called.";
   std::vector<ParameterEstimate> parameters;  // the free ones first, in option order, then none
   PlantParams plant;                          // initial with the estimates substituted
   std::vector<ChannelFit> channels;
+  FittedOutputs fitted;                       // EstimateByShooting only; empty otherwise
   std::vector<std::string> not_identifiable;  // names
   std::string termination;                    // Ceres termination type and message
   int iterations = 0;                         // Ceres iterations (0: linear only)
