@@ -1,5 +1,26 @@
 add_subdirectory(report)
 
+# The commit the program is built from, known at configure time only (the program never calls
+# git): `git describe --always --dirty`, or "unknown" outside a git checkout. Reconfigure to
+# refresh it. Only build_info.cc sees it, so a new commit recompiles one file.
+set(BUMPLESS_GIT_COMMIT "unknown")
+find_package(Git QUIET)
+if(GIT_FOUND)
+  execute_process(
+    COMMAND "${GIT_EXECUTABLE}" -C "${PROJECT_SOURCE_DIR}" describe --always --dirty --abbrev=12
+    OUTPUT_VARIABLE git_describe
+    RESULT_VARIABLE git_result
+    ERROR_QUIET OUTPUT_STRIP_TRAILING_WHITESPACE)
+  if(git_result EQUAL 0 AND NOT git_describe STREQUAL "")
+    set(BUMPLESS_GIT_COMMIT "${git_describe}")
+  endif()
+endif()
+set_source_files_properties(src/build_info.cc PROPERTIES COMPILE_DEFINITIONS
+  "BUMPLESS_GIT_COMMIT=\"${BUMPLESS_GIT_COMMIT}\"")
+
+# SHA-256 of the input files (report provenance): OpenSSL's libcrypto (Debian libssl-dev).
+find_package(OpenSSL 3 REQUIRED COMPONENTS Crypto)
+
 # bumpless_app: everything the `bumpless` program does except main(): configuration files
 # (TOML), units, atomic file output (CSV, JSON), the command-line interface. Tests link it as
 # bumpless::app; the executable is main.cc alone.
@@ -12,13 +33,15 @@ add_library(bumpless_app STATIC
   src/simulate_command.cc
   src/cli.cc
   src/compare_command.cc
+  src/build_info.cc
+  src/sha256.cc
 )
 add_library(bumpless::app ALIAS bumpless_app)
 target_include_directories(bumpless_app PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_link_libraries(bumpless_app
   PUBLIC bumpless::core bumpless::report
-  PRIVATE CLI11::CLI11 fmt::fmt tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json
+  PRIVATE OpenSSL::Crypto CLI11::CLI11 fmt::fmt tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json
           bumpless_warnings)
 target_compile_definitions(bumpless_app PRIVATE BUMPLESS_VERSION="${PROJECT_VERSION}")
 

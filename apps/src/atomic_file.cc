@@ -8,8 +8,10 @@
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
+#include <deque>
 #include <string>
 #include <system_error>
+#include <utility>
 
 #include <fmt/core.h>
 
@@ -25,6 +27,11 @@ namespace {
 class TempFile {
  public:
   TempFile(std::filesystem::path path, int fd) : path_(std::move(path)), fd_(fd) {}
+  TempFile(TempFile&& other) noexcept
+      : path_(std::move(other.path_)), fd_(other.fd_), released_(other.released_) {
+    other.fd_ = -1;
+    other.released_ = true;
+  }
   TempFile(const TempFile&) = delete;
   TempFile& operator=(const TempFile&) = delete;
   ~TempFile() {
@@ -92,41 +99,93 @@ void CheckOutputPath(const std::filesystem::path& output,
   }
 }
 
+namespace {
+
+/// A target's content in its temporary file, synced, not yet renamed.
+class PreparedFile {
+ public:
+  PreparedFile(const std::filesystem::path& path, std::string_view content)
+      : path_(path),
+        target_(path.parent_path().empty() ? std::filesystem::path(".") / path : path),
+        temp_(Prepare(path, target_, content)) {}
+
+  /// Renames the temporary file over the target and syncs the directory.
+  void Commit() {
+    if (std::rename(temp_.path().c_str(), target_.c_str()) != 0) {
+      FailIo(path_, "cannot rename the temporary file over it", errno);
+    }
+    temp_.Release();
+    // Make the rename itself durable.
+    const int dir_fd = ::open(target_.parent_path().c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+    if (dir_fd >= 0) {
+      ::fsync(dir_fd);
+      ::close(dir_fd);
+    }
+  }
+
+ private:
+  static TempFile Prepare(const std::filesystem::path& path, const std::filesystem::path& target,
+                          std::string_view content) {
+    mode_t mode = 0666;  // the kernel applies the umask to a new file
+    struct stat existing {};
+    const bool replacing = ::stat(target.c_str(), &existing) == 0;
+    if (replacing) mode = existing.st_mode & 07777;
+
+    TempFile temp = CreateTemp(target, mode);
+    if (replacing && ::fchmod(temp.fd(), mode) != 0) FailIo(path, "cannot set the mode", errno);
+    const char* data = content.data();
+    std::size_t left = content.size();
+    while (left > 0) {
+      const ssize_t n = ::write(temp.fd(), data, left);
+      if (n < 0) {
+        if (errno == EINTR) continue;
+        FailIo(path, "cannot write", errno);
+      }
+      data += n;
+      left -= static_cast<std::size_t>(n);
+    }
+    if (::fsync(temp.fd()) != 0) FailIo(path, "cannot sync", errno);
+    if (const int error = temp.Close(); error != 0) FailIo(path, "cannot close", error);
+    return temp;
+  }
+
+  std::filesystem::path path_;
+  std::filesystem::path target_;
+  TempFile temp_;
+};
+
+}  // namespace
+
 void WriteFileAtomically(const std::filesystem::path& path, std::string_view content,
                          std::span<const std::filesystem::path> inputs) {
   CheckOutputPath(path, inputs);
-  const std::filesystem::path target =
-      path.parent_path().empty() ? std::filesystem::path(".") / path : path;
+  PreparedFile prepared(path, content);
+  prepared.Commit();
+}
 
-  mode_t mode = 0666;  // the kernel applies the umask to a new file
-  struct stat existing {};
-  const bool replacing = ::stat(target.c_str(), &existing) == 0;
-  if (replacing) mode = existing.st_mode & 07777;
-
-  TempFile temp = CreateTemp(target, mode);
-  if (replacing && ::fchmod(temp.fd(), mode) != 0) FailIo(path, "cannot set the mode", errno);
-  const char* data = content.data();
-  std::size_t left = content.size();
-  while (left > 0) {
-    const ssize_t n = ::write(temp.fd(), data, left);
-    if (n < 0) {
-      if (errno == EINTR) continue;
-      FailIo(path, "cannot write", errno);
+void WriteFilesAtomically(std::span<const OutputFile> files,
+                          std::span<const std::filesystem::path> inputs) {
+  for (std::size_t i = 0; i < files.size(); ++i) {
+    CheckOutputPath(files[i].path, inputs);
+    for (std::size_t j = 0; j < i; ++j) {
+      std::error_code ec;
+      if (std::filesystem::weakly_canonical(files[i].path, ec) ==
+          std::filesystem::weakly_canonical(files[j].path, ec)) {
+        throw OutputError(OutputError::Kind::kOverwritesInput,
+                          fmt::format("{}: named twice among the outputs", files[i].path.string()));
+      }
     }
-    data += n;
-    left -= static_cast<std::size_t>(n);
   }
-  if (::fsync(temp.fd()) != 0) FailIo(path, "cannot sync", errno);
-  if (const int error = temp.Close(); error != 0) FailIo(path, "cannot close", error);
-  if (std::rename(temp.path().c_str(), target.c_str()) != 0) {
-    FailIo(path, "cannot rename the temporary file over it", errno);
-  }
-  temp.Release();
-  // Make the rename itself durable.
-  const int dir_fd = ::open(target.parent_path().c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
-  if (dir_fd >= 0) {
-    ::fsync(dir_fd);
-    ::close(dir_fd);
+  std::deque<PreparedFile> prepared;  // deque: a PreparedFile owns its temporary file, no moves
+  for (const OutputFile& f : files) prepared.emplace_back(f.path, f.content);
+  for (std::size_t i = 0; i < prepared.size(); ++i) {
+    try {
+      prepared[i].Commit();
+    } catch (const OutputError& e) {
+      if (i == 0) throw;
+      throw OutputError(e.kind(), fmt::format("{} (after {} of the {} outputs were replaced)",
+                                              e.what(), i, prepared.size()));
+    }
   }
 }
 

@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <span>
 #include <stdexcept>
+#include <string>
 #include <string_view>
 
 namespace bumpless::app {
@@ -39,5 +40,21 @@ void CheckOutputPath(const std::filesystem::path& output,
 /// @throws OutputError naming `path` and the reason.
 void WriteFileAtomically(const std::filesystem::path& path, std::string_view content,
                          std::span<const std::filesystem::path> inputs = {});
+
+/// One file of a set written together.
+struct OutputFile {
+  std::filesystem::path path;
+  std::string content;
+};
+
+/// Writes a set of files so that none is replaced before all are on disk: CheckOutputPath for
+/// every target (and no two targets the same), then every content to its own temporary file
+/// (fsynced), and only then the renames, in order. A failure before the renames leaves every
+/// target as it was (the temporary files are removed); a failure of a rename (rare: the
+/// directory vanished or became read-only) can leave the earlier targets replaced, and the
+/// message says so.
+/// @throws OutputError naming the target and the reason.
+void WriteFilesAtomically(std::span<const OutputFile> files,
+                          std::span<const std::filesystem::path> inputs = {});
 
 }  // namespace bumpless::app

@@ -1,0 +1,13 @@
+#include "bumpless/app/build_info.h"
+
+#ifndef BUMPLESS_GIT_COMMIT
+#define BUMPLESS_GIT_COMMIT "unknown"
+#endif
+
+namespace bumpless::app {
+
+std::string_view ToolkitVersion() { return BUMPLESS_VERSION; }
+
+std::string_view GitCommit() { return BUMPLESS_GIT_COMMIT; }
+
+}  // namespace bumpless::app
