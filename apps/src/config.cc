@@ -78,9 +78,9 @@ constexpr std::array kSegmentTypes{Choice<SegmentType>{"hold", SegmentType::kHol
                                    Choice<SegmentType>{"move", SegmentType::kMove},
                                    Choice<SegmentType>{"force_sine", SegmentType::kForceSine}};
 
-constexpr std::array<std::string_view, 7> kRootKeys{"include",    "plant",     "model",
-                                                     "controller", "program",   "switching",
-                                                     "simulation"};
+constexpr std::array<std::string_view, 8> kRootKeys{"include",    "plant",      "model",
+                                                     "controller", "program",    "switching",
+                                                     "simulation", "commission"};
 constexpr int kMaxIncludeDepth = 16;
 
 template <typename E, std::size_t N>
@@ -749,6 +749,70 @@ void ApplySimulation(TableView& view, SimulationOptions& o, Sources& sources) {
 }
 
 // ---------------------------------------------------------------------------------------------
+// [commission].
+
+void ApplyCommission(TableView& view, CommissionSettings& c, Sources& sources) {
+  sources["commission"] = view.WhereTable();
+  auto record = [&](std::string_view name) {
+    sources[Join("commission", name)] = view.Where(name);
+  };
+  auto positive = [&](std::string_view name, std::string_view si, double& field) {
+    if (const std::optional<double> v = Quantity(view, name, si)) {
+      if (!(*v > 0.0)) view.Fail(name, fmt::format("must be > 0 {} (got {})", si, *v));
+      field = *v;
+      record(name);
+    }
+  };
+  positive("position_max_error", "m", c.position_max_error);
+  positive("force_rms_error", "N", c.force_rms_error);
+  if (const toml::node* node = view.Get("free")) {
+    const auto* array = node->as_array();
+    if (array == nullptr || array->empty()) {
+      view.Fail("free", fmt::format("expected a non-empty array of parameter names (got {})",
+                                    array == nullptr ? TypeName(*node) : "an empty array"));
+    }
+    c.free.clear();
+    for (std::size_t i = 0; i < array->size(); ++i) {
+      const toml::node& item = *array->get(i);
+      const auto* name = item.as_string();
+      if (name == nullptr) {
+        FailNode(view.doc(), item, fmt::format("commission.free[{}]", i),
+                 fmt::format("expected a parameter name (got {})", TypeName(item)));
+      }
+      c.free.push_back(name->get());
+    }
+    record("free");
+  }
+  if (const toml::node* node = view.Get("verify_stiffness_factors")) {
+    const auto* array = node->as_array();
+    if (array == nullptr || array->empty()) {
+      view.Fail("verify_stiffness_factors",
+                fmt::format("expected a non-empty array of factors (got {})",
+                            array == nullptr ? TypeName(*node) : "an empty array"));
+    }
+    c.verify_stiffness_factors.clear();
+    for (std::size_t i = 0; i < array->size(); ++i) {
+      const toml::node& item = *array->get(i);
+      const std::string key = fmt::format("commission.verify_stiffness_factors[{}]", i);
+      double value = 0.0;
+      if (const auto* integer = item.as_integer()) {
+        value = static_cast<double>(integer->get());
+      } else if (const auto* real = item.as_floating_point()) {
+        value = real->get();
+      } else {
+        FailNode(view.doc(), item, key, fmt::format("expected a number (got {})", TypeName(item)));
+      }
+      if (!(value > 0.0) || !std::isfinite(value)) {
+        FailNode(view.doc(), item, key, fmt::format("must be a finite number > 0 (got {})", value));
+      }
+      c.verify_stiffness_factors.push_back(value);
+    }
+    record("verify_stiffness_factors");
+  }
+  view.RejectUnknown();
+}
+
+// ---------------------------------------------------------------------------------------------
 
 ScenarioFile Build(Loader loader, std::string name) {
   ScenarioFile out;
@@ -794,6 +858,10 @@ ScenarioFile Build(Loader loader, std::string name) {
     if (const toml::table* t = RootTable(doc, "simulation")) {
       TableView view(doc, *t, "simulation");
       ApplySimulation(view, s.simulation, sources);
+    }
+    if (const toml::table* t = RootTable(doc, "commission")) {
+      TableView view(doc, *t, "commission");
+      ApplyCommission(view, out.commission, sources);
     }
   }
   return out;

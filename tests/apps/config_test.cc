@@ -168,7 +168,7 @@ TEST(ConfigErrorTest, UnknownKeyIsReportedInFileOrder) {
 TEST(ConfigErrorTest, UnknownTable) {
   EXPECT_EQ(LoadError("# comment\n[plants]\nM = 1\n"),
             "scenario.toml:2: plants: unknown table (expected one of include, plant, model, "
-            "controller, program, switching, simulation)");
+            "controller, program, switching, simulation, commission)");
   EXPECT_EQ(LoadError("[plant.valve]\nra = 1\n"),
             "scenario.toml:1: plant.valve: unknown table (expected one of M, b, k, g, F_offset, "
             "F_C, F_S, v_s, v_t, S, stroke, V0, beta, pP, pT, ra, u_max, p_reg, "

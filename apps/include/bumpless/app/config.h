@@ -24,6 +24,9 @@
 //   [simulation]   plant_step [s], decimation (integer >= 1), t_end [s] (0 = program end),
 //                  x0 = [y, v, p1, p2] (SI; default: at rest at program.y_start)
 //   [simulation.noise]  sigma_y [m], sigma_p [Pa], feed_back (bool), seed (integer >= 0)
+//   [commission]   read by `bumpless commission` only (CommissionSettings below):
+//                  position_max_error [m], force_rms_error [N], free = ["k", ...],
+//                  verify_stiffness_factors = [0.8, 1, 1.25]
 //
 // Quantities: a number in the key's SI unit, or a string "<number> <unit>" (units.h), e.g.
 // pP = "210 bar", stroke = "330 mm", rated_flow = "38 L/min". Absent keys keep the defaults of
@@ -76,9 +79,25 @@ class ConfigError : public std::runtime_error {
   std::string expected_;
 };
 
+/// The [commission] table: the specification `bumpless commission` checks the commissioned
+/// rig against, and its pipeline settings (commission.h). Absent keys keep these defaults.
+struct CommissionSettings {
+  /// Limit on max |y - y_d| over every position phase of the simulated program [m], > 0.
+  double position_max_error = 0.5e-3;
+  /// Limit on the RMS of F - F_d of every force phase of the simulated program [N], > 0.
+  double force_rms_error = 5.0;
+  /// Parameters identified from the log (ShootingOptions::free; F_S is tied to F_C).
+  std::vector<std::string> free = {"k", "b", "F_C", "ra"};
+  /// The verification grid: the identified load stiffness times each factor [-], each > 0.
+  std::vector<double> verify_stiffness_factors = {0.8, 1.0, 1.25};
+};
+
 /// A parsed scenario and where each of its values came from.
 struct ScenarioFile {
   Scenario scenario;
+  /// The [commission] table (defaults when absent); its keys are in `sources` as
+  /// "commission.<key>".
+  CommissionSettings commission;
   /// Core field path -> location of the key that set it. Paths are the ones core's Validate
   /// functions name: "plant.M", "model.k", "controller.position.c1", "controller.Ts",
   /// "program.segments[2].duration", "switching.hysteresis.release",
