@@ -1,6 +1,8 @@
 # Shared helpers of the report and file tests (a sample report, scratch directories).
+find_package(ZLIB REQUIRED)
 add_library(bumpless_report_test_util STATIC report_test_util.cc)
-target_link_libraries(bumpless_report_test_util PUBLIC bumpless::report PRIVATE bumpless_warnings)
+target_link_libraries(bumpless_report_test_util PUBLIC bumpless::report
+  PRIVATE ZLIB::ZLIB bumpless_warnings)
 
 # Unit tests of the apps library (configuration, units, CSV, summaries, the simulate command).
 bumpless_add_test(apps_test
@@ -21,8 +23,8 @@ bumpless_add_test(report_test
   SOURCES report_test.cc
   LIBRARIES bumpless::report bumpless_report_test_util)
 # Headless Chromium renders the sample report (~5 s): labelled slow.
-find_package(ZLIB REQUIRED)
 bumpless_add_test(report_browser_test
   SOURCES report_browser_test.cc
-  LIBRARIES bumpless::app bumpless_report_test_util ZLIB::ZLIB
+  LIBRARIES bumpless::app bumpless_report_test_util
   LABELS slow)
+

@@ -1,9 +1,11 @@
 #include "report_test_util.h"
 
 #include <sys/wait.h>
+#include <zlib.h>
 #include <unistd.h>
 
 #include <algorithm>
+#include <cstdint>
 #include <atomic>
 #include <cmath>
 #include <cstdlib>
@@ -168,6 +170,129 @@ std::string SampleReportHtml() {
   frc.AddPre("supervisor log\n t=0.620 s  position -> force  (|e_F| < 50 N)\n"
              " t=1.410 s  force -> position  (retract)");
   return doc.Render();
+}
+
+
+
+namespace {
+std::uint32_t BigEndian32(const std::string& s, std::size_t at) {
+  return (static_cast<std::uint32_t>(static_cast<unsigned char>(s[at])) << 24) |
+         (static_cast<std::uint32_t>(static_cast<unsigned char>(s[at + 1])) << 16) |
+         (static_cast<std::uint32_t>(static_cast<unsigned char>(s[at + 2])) << 8) |
+         static_cast<std::uint32_t>(static_cast<unsigned char>(s[at + 3]));
+}
+
+int Paeth(int a, int b, int c) {
+  const int p = a + b - c;
+  const int pa = std::abs(p - a), pb = std::abs(p - b), pc = std::abs(p - c);
+  if (pa <= pb && pa <= pc) return a;
+  return pb <= pc ? b : c;
+}
+
+}  // namespace
+
+/// Decodes `png`; on failure returns an empty image and sets *error.
+Image DecodePng(const std::string& png, std::string* error) {
+  Image image;
+  const std::string signature = "\x89PNG\r\n\x1a\n";
+  if (png.compare(0, 8, signature) != 0) {
+    *error = "not a PNG signature";
+    return {};
+  }
+  int colour_type = -1, bit_depth = -1, interlace = -1;
+  std::string idat;
+  for (std::size_t at = 8; at + 12 <= png.size();) {
+    const std::uint32_t length = BigEndian32(png, at);
+    const std::string type = png.substr(at + 4, 4);
+    if (at + 12 + length > png.size()) break;
+    if (type == "IHDR") {
+      image.width = BigEndian32(png, at + 8);
+      image.height = BigEndian32(png, at + 12);
+      bit_depth = static_cast<unsigned char>(png[at + 16]);
+      colour_type = static_cast<unsigned char>(png[at + 17]);
+      interlace = static_cast<unsigned char>(png[at + 20]);
+    } else if (type == "IDAT") {
+      idat.append(png, at + 8, length);
+    } else if (type == "IEND") {
+      break;
+    }
+    at += 12 + length;
+  }
+  if (bit_depth != 8 || (colour_type != 2 && colour_type != 6) || interlace != 0) {
+    *error = "unsupported PNG: depth " + std::to_string(bit_depth) + ", colour type " +
+             std::to_string(colour_type) + ", interlace " + std::to_string(interlace);
+    return {};
+  }
+  const std::size_t channels = colour_type == 6 ? 4 : 3;
+  const std::size_t stride = image.width * channels;
+  std::vector<unsigned char> raw((stride + 1) * image.height);
+  uLongf raw_size = static_cast<uLongf>(raw.size());
+  if (::uncompress(raw.data(), &raw_size, reinterpret_cast<const Bytef*>(idat.data()),
+                   static_cast<uLong>(idat.size())) != Z_OK ||
+      raw_size != raw.size()) {
+    *error = "zlib inflate failed";
+    return {};
+  }
+  std::vector<unsigned char> previous(stride, 0), row(stride);
+  image.pixels.reserve(static_cast<std::size_t>(image.width) * image.height);
+  for (std::uint32_t y = 0; y < image.height; ++y) {
+    const unsigned char* line = raw.data() + y * (stride + 1);
+    const int filter = line[0];
+    for (std::size_t i = 0; i < stride; ++i) {
+      const int a = i >= channels ? row[i - channels] : 0;
+      const int b = previous[i];
+      const int c = i >= channels ? previous[i - channels] : 0;
+      int predictor = 0;
+      switch (filter) {
+        case 0: predictor = 0; break;
+        case 1: predictor = a; break;
+        case 2: predictor = b; break;
+        case 3: predictor = (a + b) / 2; break;
+        case 4: predictor = Paeth(a, b, c); break;
+        default: *error = "bad PNG filter " + std::to_string(filter); return {};
+      }
+      row[i] = static_cast<unsigned char>((line[1 + i] + predictor) & 0xFF);
+    }
+    for (std::uint32_t x = 0; x < image.width; ++x) {
+      const unsigned char* p = row.data() + x * channels;
+      image.pixels.push_back({p[0], p[1], p[2]});
+    }
+    previous.swap(row);
+  }
+  return image;
+}
+
+bool Near(const Rgb& a, const Rgb& b, int tolerance) {
+  return std::abs(a.r - b.r) <= tolerance && std::abs(a.g - b.g) <= tolerance &&
+         std::abs(a.b - b.b) <= tolerance;
+}
+
+std::string ChromiumCommand(const fs::path& profile, const std::string& action,
+                            const fs::path& html, int width, int height) {
+  return std::string("timeout 60 ") + kChromium +
+         " --headless --no-sandbox --disable-gpu --disable-quic --no-first-run"
+         " --disable-background-networking --disable-component-update --disable-sync"
+         " --user-data-dir='" + profile.string() + "' --window-size=" +
+         std::to_string(width) + "," + std::to_string(height) +
+         " --enable-logging=stderr --v=0 " + action + " 'file://" + html.string() + "'";
+}
+
+/// Lines of Chromium's log that come from the page (console messages, CSP refusals).
+std::vector<std::string> ConsoleLines(const std::string& log) {
+  std::vector<std::string> lines;
+  std::size_t start = 0;
+  while (start < log.size()) {
+    std::size_t end = log.find('\n', start);
+    if (end == std::string::npos) end = log.size();
+    const std::string line = log.substr(start, end - start);
+    if (line.find(":CONSOLE") != std::string::npos ||
+        line.find("Content Security Policy") != std::string::npos ||
+        line.find("Refused to") != std::string::npos) {
+      lines.push_back(line);
+    }
+    start = end + 1;
+  }
+  return lines;
 }
 
 }  // namespace bumpless::report::testing

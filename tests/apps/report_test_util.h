@@ -3,6 +3,7 @@
 // used by the xmllint and browser tests.
 #pragma once
 
+#include <cstdint>
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -50,5 +51,37 @@ std::string SampleReportHtml();
 
 /// Headings of SampleReportHtml (h2), in order.
 std::vector<std::string> SampleReportHeadings();
+
+// Headless Chromium harness: screenshot and DOM dump of a local HTML file, the PNG decoded.
+
+inline constexpr const char* kChromium = "/usr/bin/chromium";
+inline constexpr int kWindowWidth = 1200;   // [px]
+inline constexpr int kWindowHeight = 2000;  // [px]
+
+struct Rgb {
+  int r = 0, g = 0, b = 0;
+};
+
+/// A decoded 8-bit RGB or RGBA, non-interlaced PNG.
+struct Image {
+  std::uint32_t width = 0;
+  std::uint32_t height = 0;
+  std::vector<Rgb> pixels;  // row-major
+};
+
+/// Decodes `png` (zlib); on failure returns an empty image and sets *error.
+Image DecodePng(const std::string& png, std::string* error);
+
+/// Every channel of a and b within `tolerance`.
+bool Near(const Rgb& a, const Rgb& b, int tolerance);
+
+/// The shell command running headless Chromium on `html` with `action` (e.g.
+/// "--screenshot='out.png'" or "--dump-dom"), logging to stderr, with its own profile.
+std::string ChromiumCommand(const std::filesystem::path& profile, const std::string& action,
+                            const std::filesystem::path& html, int width = kWindowWidth,
+                            int height = kWindowHeight);
+
+/// Lines of Chromium's log that come from the page (console messages, CSP refusals).
+std::vector<std::string> ConsoleLines(const std::string& log);
 
 }  // namespace bumpless::report::testing
