@@ -35,12 +35,15 @@ add_library(bumpless_app STATIC
   src/compare_command.cc
   src/build_info.cc
   src/sha256.cc
+  src/commission.cc
+  src/commission_report.cc
+  src/commission_command.cc
 )
 add_library(bumpless::app ALIAS bumpless_app)
 target_include_directories(bumpless_app PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_link_libraries(bumpless_app
-  PUBLIC bumpless::core bumpless::report
+  PUBLIC bumpless::core bumpless::report bumpless::identification bumpless::optim
   PRIVATE OpenSSL::Crypto CLI11::CLI11 fmt::fmt tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json
           bumpless_warnings)
 target_compile_definitions(bumpless_app PRIVATE BUMPLESS_VERSION="${PROJECT_VERSION}")

@@ -26,6 +26,7 @@ int RunCli(int argc, const char* const* argv, std::ostream& out, std::ostream& e
   CommandList commands;
   AddSimulateCommand(app, commands);
   AddCompareCommand(app, commands);
+  AddCommissionCommand(app, commands);
 
   try {
     app.parse(argc, argv);

@@ -28,3 +28,13 @@ bumpless_add_test(report_browser_test
   LIBRARIES bumpless::app bumpless_report_test_util
   LABELS slow)
 
+# `bumpless commission` end to end (the real executable on a log made with Simulate): files,
+# rerun bytes, xmllint, headless Chromium, HTML numbers = JSON numbers, bad inputs; ~10 s per
+# run on 2 cores: labelled slow. The in-process pieces (report values, verifier hook) too.
+bumpless_add_test(commission_test
+  SOURCES commission_test.cc
+  LIBRARIES bumpless::app bumpless_report_test_util nlohmann_json::nlohmann_json
+  LABELS slow)
+add_dependencies(commission_test bumpless)
+target_compile_definitions(commission_test PRIVATE
+  BUMPLESS_EXECUTABLE="$<TARGET_FILE:bumpless>")

@@ -2,6 +2,9 @@
 //
 //   bumpless [--help] [--version] <command> ...
 //   bumpless simulate [FILE] [--out PATH] [--json PATH] [--plant-step S] [--decimation N]
+//   bumpless compare [FILE] [--json PATH] [--tuned-widths W1,W2,...]
+//   bumpless commission [FILE] [--log LOG] [--out DIR] [--seed N] [--quiet] [--tune-gains]
+//                       [--timestamp TEXT]
 //
 // Exit status: 0 success, 1 the run failed, 2 bad input (simulate_command.h). Errors go to
 // stderr as "bumpless: <message>"; help and summaries to stdout.

@@ -32,5 +32,6 @@ extern const char* const kExitStatusHelp;
 // One per command, each defined in its own <name>_command.cc.
 void AddSimulateCommand(CLI::App& app, CommandList& commands);
 void AddCompareCommand(CLI::App& app, CommandList& commands);
+void AddCommissionCommand(CLI::App& app, CommandList& commands);
 
 }  // namespace bumpless::app

@@ -1,0 +1,215 @@
+// `bumpless commission [FILE] [--log LOG] [--out DIR] [--seed N] [--quiet] [--tune-gains]
+// [--timestamp TEXT]`: identify, tune, verify, simulate, compare, report (commission.h).
+#include <unistd.h>
+
+#include <array>
+#include <cstdint>
+#include <exception>
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <system_error>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+#include <fmt/format.h>
+
+#include "bumpless/app/atomic_file.h"
+#include "bumpless/app/command.h"
+#include "bumpless/app/commission.h"
+#include "bumpless/app/commission_report.h"
+#include "bumpless/app/config.h"
+
+namespace bumpless::app {
+namespace {
+
+constexpr const char* kCommissionDescription =
+    "Commission the rig from a recorded run: identify the load, tune the dead zones, verify "
+    "the bounds, simulate the program, write a report";
+
+constexpr const char* kCommissionFooter = R"(
+Steps: identify (multiple shooting on the log; [commission] free, default k, b, F_C, ra, F_S
+tied to F_C; the bench supplies the rest), tune (minimal dead zones for the identified load;
+with --tune-gains also c1, c2, c3, K_f), verify (until the Ipopt verifier lands: a simulation
+check of the switch-back peaks against F_tol at k_hat x verify_stiffness_factors), simulate
+(the program with analytic switching, sampled residual model, on the identified plant),
+compare (every switching policy). A failed step stops the job; the report says which.
+
+Outputs, in DIR (created if missing), written only once all three are ready:
+  report.html  self-contained report (specification summary, bench, identification, tuning,
+               verification, simulated program, policy comparison, provenance)
+  report.json  every number of the report
+  run.csv      the simulated program's time series
+Specification ([commission] table of FILE): every switch-back peak <= switching.F_tol,
+max |y - y_d| over the position phases <= position_max_error (default 0.5 mm), RMS of F - F_d
+of every force phase <= force_rms_error (default 5 N), no bound falsified by the verification.
+Exit status 0 means every step ran and the specification is met; 1 that a step failed or the
+specification is not met (the report is written in both cases).
+)";
+
+struct CommissionFlags {
+  std::string file;
+  std::string log = kDefaultCommissioningLog;
+  std::string out = kDefaultCommissioningDir;
+  std::uint64_t seed = 1;
+  bool quiet = false;
+  bool tune_gains = false;
+  std::string timestamp;
+  CLI::Option* timestamp_option = nullptr;
+};
+
+int Fail(std::ostream& err, std::string_view message, int status) {
+  err << "bumpless: " << message << '\n';
+  return status;
+}
+
+/// The command line the report records: every option with its value, defaults included.
+std::string CommandLine(const CommissionOptions& o) {
+  std::string line = "bumpless commission";
+  if (o.file) line += " " + o.file->string();
+  line += " --log " + o.log.string() + " --out " + o.out_dir.string() +
+          fmt::format(" --seed {}", o.seed);
+  if (o.tune_gains) line += " --tune-gains";
+  if (o.quiet) line += " --quiet";
+  if (o.timestamp) line += " --timestamp '" + *o.timestamp + "'";
+  return line;
+}
+
+int RunCommission(const CommissionOptions& options, std::ostream& out, std::ostream& err) {
+  // 1. Inputs: nothing runs and nothing is written unless both are good.
+  CommissionInputs inputs;
+  try {
+    inputs = LoadCommissionInputs(options);
+  } catch (const ConfigError& e) {
+    return Fail(err, e.what(), kExitBadInput);
+  } catch (const identification::LogError& e) {
+    return Fail(err, e.what(), kExitBadInput);
+  } catch (const std::exception& e) {
+    return Fail(err, std::string("commission: ") + e.what(), kExitBadInput);
+  }
+
+  // 2. The output directory and files, before any work.
+  const std::filesystem::path& dir = options.out_dir;
+  const std::array<std::filesystem::path, 3> targets = {dir / kReportHtmlName,
+                                                        dir / kReportJsonName, dir / kRunCsvName};
+  const std::vector<std::filesystem::path> input_paths = inputs.paths();
+  try {
+    std::error_code ec;
+    if (std::filesystem::exists(dir, ec) && !std::filesystem::is_directory(dir, ec)) {
+      return Fail(err, dir.string() + ": --out: not a directory", kExitBadInput);
+    }
+    for (const std::filesystem::path& t : targets) {
+      if (std::filesystem::is_directory(dir, ec)) CheckOutputPath(t, input_paths);
+    }
+  } catch (const OutputError& e) {
+    return Fail(err, e.what(), kExitBadInput);
+  }
+
+  // 3. The pipeline, with progress on a terminal.
+  const bool show_progress = !options.quiet && ::isatty(2) == 1;
+  CommissionProgress progress;
+  if (show_progress) {
+    progress = [&err](const ProgressEvent& e) {
+      const int index = static_cast<int>(e.step) + 1;
+      if (!e.finished) {
+        err << fmt::format("[{}/{}] {} ... (typically {:.0f} s)\n", index, kCommissionStepCount,
+                           ToString(e.step), e.estimate);
+      } else {
+        err << fmt::format("[{}/{}] {} {} in {:.1f} s\n", index, kCommissionStepCount,
+                           ToString(e.step), ToString(e.state), e.elapsed);
+      }
+      err.flush();
+    };
+  }
+  const CommissionRun run = RunCommissioning(options, std::move(inputs), DefaultVerifier(),
+                                             progress);
+
+  // 4. The report, in memory, then all three files.
+  std::vector<OutputFile> files;
+  try {
+    const ReportData data = BuildReportData(run, CommandLine(options));
+    files.push_back({targets[0], RenderReportHtml(data, run)});
+    files.push_back({targets[1], RenderReportJson(data)});
+    files.push_back({targets[2], FormatRunCsv(run)});
+  } catch (const std::exception& e) {
+    return Fail(err, std::string("commission: cannot build the report: ") + e.what(),
+                kExitFailure);
+  }
+  try {
+    std::filesystem::create_directories(dir);
+    WriteFilesAtomically(files, input_paths);
+  } catch (const OutputError& e) {
+    return Fail(err, e.what(), e.kind() == OutputError::Kind::kOverwritesInput ? kExitBadInput
+                                                                               : kExitFailure);
+  } catch (const std::filesystem::filesystem_error& e) {
+    return Fail(err, dir.string() + ": cannot create the directory: " + e.code().message(),
+                kExitFailure);
+  }
+
+  const bool passed = Passed(run);
+  out << fmt::format("verdict    {}\n", passed ? "PASS" : "FAIL");
+  for (const StepOutcome& s : run.steps) {
+    out << fmt::format("{:<10} {}{}{}\n", ToString(s.step), ToString(s.state),
+                       s.message.empty() ? "" : ": ", s.message);
+  }
+  out << fmt::format("report     {}\n", targets[0].string());
+  if (const auto failed = run.failed_step()) {
+    for (const StepOutcome& s : run.steps) {
+      if (s.step == *failed) {
+        return Fail(err, fmt::format("commission: step \"{}\" failed: {}", ToString(s.step),
+                                     s.message),
+                    kExitFailure);
+      }
+    }
+  }
+  if (!passed) {
+    return Fail(err, "commission: the specification is not met (see the report's summary)",
+                kExitFailure);
+  }
+  return kExitOk;
+}
+
+}  // namespace
+
+void AddCommissionCommand(CLI::App& app, CommandList& commands) {
+  auto flags = std::make_shared<CommissionFlags>();
+  CLI::App* commission = app.add_subcommand("commission", kCommissionDescription);
+  commission->add_option("FILE", flags->file,
+                         "Bench/scenario file (TOML) with an optional [commission] table. "
+                         "Default: the built-in default bench and program")
+      ->type_name("PATH");
+  commission->add_option("--log", flags->log,
+                         std::string("Recorded run (CSV with 't [s]', 'u [V]', 'y [m]' and "
+                                     "'p1 [Pa]', 'p2 [Pa]' or 'F [N]'). Default: ") +
+                             kDefaultCommissioningLog)
+      ->option_text("LOG");
+  commission->add_option("--out", flags->out,
+                         std::string("Output directory (created if missing). Default: ") +
+                             kDefaultCommissioningDir + "/")
+      ->option_text("DIR");
+  commission->add_option("--seed", flags->seed, "Seed of the tuner (NLopt, multi-start). Default: 1")
+      ->option_text("N");
+  commission->add_flag("--quiet", flags->quiet, "No progress display on stderr");
+  commission->add_flag("--tune-gains", flags->tune_gains,
+                       "Tune c1, c2, c3, K_f jointly with the dead zones (slower)");
+  flags->timestamp_option =
+      commission
+          ->add_option("--timestamp", flags->timestamp,
+                       "Text printed as the report's timestamp (none by default: reruns give "
+                       "identical bytes)")
+          ->option_text("TEXT");
+  commission->footer(std::string(kCommissionFooter) + kExitStatusHelp);
+  commands.push_back({commission, [flags](std::ostream& out, std::ostream& err) {
+                        CommissionOptions o;
+                        if (!flags->file.empty()) o.file = flags->file;
+                        o.log = flags->log;
+                        o.out_dir = flags->out;
+                        o.seed = flags->seed;
+                        o.quiet = flags->quiet;
+                        o.tune_gains = flags->tune_gains;
+                        if (flags->timestamp_option->count() > 0) o.timestamp = flags->timestamp;
+                        return RunCommission(o, out, err);
+                      }});
+}
+
+}  // namespace bumpless::app

@@ -1,0 +1,764 @@
+#include "bumpless/app/commission_report.h"
+
+#include <charconv>
+#include <cmath>
+#include <limits>
+#include <map>
+#include <span>
+#include <string_view>
+#include <utility>
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include "bumpless/app/build_info.h"
+#include "bumpless/app/csv.h"
+#include "bumpless/report/html.h"
+#include "bumpless/report/svg_plot.h"
+
+namespace bumpless::app {
+
+namespace id = identification;
+using report::CellClass;
+
+ReportValue ReportNumber(double x) {
+  if (!std::isfinite(x)) return std::monostate{};
+  const std::string text = fmt::format("{:.{}g}", x, kReportDigits);
+  double rounded = 0.0;
+  std::from_chars(text.data(), text.data() + text.size(), rounded);
+  if (rounded == 0.0) rounded = 0.0;  // no "-0"
+  return rounded;
+}
+
+std::string FormatReportValue(const ReportValue& v) {
+  struct Visitor {
+    std::string operator()(std::monostate) const { return "n/a"; }
+    std::string operator()(double x) const { return fmt::format("{}", x); }
+    std::string operator()(std::int64_t x) const { return fmt::format("{}", x); }
+    std::string operator()(const std::string& s) const { return s; }
+    std::string operator()(bool b) const { return b ? "yes" : "no"; }
+  };
+  return std::visit(Visitor{}, v);
+}
+
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+ReportValue Num(double x) { return ReportNumber(x); }
+ReportValue Int(long long x) { return static_cast<std::int64_t>(x); }
+ReportValue Text(std::string s) { return s; }
+
+// ---------------------------------------------------------------------------------------------
+// Building the data.
+
+const CommissionSettings& Limits(const CommissionRun& run) { return run.inputs.bench.commission; }
+
+StepOutcome Outcome(const CommissionRun& run, CommissionStep step) {
+  for (const StepOutcome& s : run.steps) {
+    if (s.step == step) return s;
+  }
+  return {step, StepState::kNotRun, {}};
+}
+
+void SetStatus(ReportSection& section, const CommissionRun& run, CommissionStep step) {
+  const StepOutcome o = Outcome(run, step);
+  section.status = std::string(ToString(o.state));
+  section.message = o.state == StepState::kNotRun && run.failed_step()
+                        ? fmt::format("not run: step \"{}\" failed", ToString(*run.failed_step()))
+                        : o.message;
+}
+
+std::string SourceOf(const ScenarioFile& bench, const std::string& key) {
+  const auto it = bench.sources.find(key);
+  if (it == bench.sources.end()) return "default";
+  const SourceLocation& w = it->second;
+  if (w.line > 0) return fmt::format("{}:{}", w.file, w.line);
+  return w.file.empty() ? w.key : w.file;
+}
+
+ReportSection SummarySection(const CommissionRun& run) {
+  ReportSection s{"summary", "Summary", "", "", {}, {}};
+  const bool pass = Passed(run);
+  s.facts.push_back({"verdict", "verdict", Text(pass ? "PASS" : "FAIL")});
+  const auto failed = run.failed_step();
+  s.facts.push_back({"failed_step", "failed step",
+                     failed ? Text(std::string(ToString(*failed))) : Text("none")});
+  ReportTable criteria{"criteria",
+                       "Specification: each criterion on the simulated program and the "
+                       "verification",
+                       {{"criterion", "criterion"},
+                        {"value", "value"},
+                        {"limit", "limit"},
+                        {"unit", "unit"},
+                        {"result", "result"}},
+                       {}};
+  for (const CriterionResult& c : CheckSpecification(run)) {
+    criteria.rows.push_back({Text(c.criterion), c.evaluated ? Num(c.value) : ReportValue{},
+                             Num(c.limit), Text(c.unit),
+                             Text(!c.evaluated ? "not evaluated" : c.pass ? "PASS" : "FAIL")});
+  }
+  s.tables.push_back(std::move(criteria));
+  ReportTable steps{"steps",
+                    "Pipeline steps, in order; each feeds the next",
+                    {{"step", "step"}, {"status", "status"}, {"message", "message"}},
+                    {}};
+  for (const StepOutcome& o : run.steps) {
+    steps.rows.push_back({Text(std::string(ToString(o.step))),
+                          Text(std::string(ToString(o.state))), Text(o.message)});
+  }
+  s.tables.push_back(std::move(steps));
+  return s;
+}
+
+ReportSection BenchSection(const CommissionRun& run) {
+  const ScenarioFile& bench = run.inputs.bench;
+  ReportSection s{"bench", "Bench", "", "", {}, {}};
+  s.facts.push_back({"source", "bench source", Text(bench.name)});
+  if (!run.inputs.files.empty() && run.inputs.files.front().role == "bench") {
+    s.facts.push_back({"sha256", "bench file SHA-256", Text(run.inputs.files.front().sha256)});
+  }
+  const bool identified = run.identification.has_value() &&
+                          Outcome(run, CommissionStep::kIdentify).state == StepState::kDone;
+  ReportTable plant{"plant",
+                    "Plant parameters: the bench (start and fixed values of the identification) "
+                    "and the identified plant used from step 2 on",
+                    {{"parameter", "parameter"},
+                     {"unit", "unit"},
+                     {"bench", "bench"},
+                     {"identified", "identified"},
+                     {"source", "source of the bench value"}},
+                    {}};
+  PlantParams bench_plant = bench.scenario.plant;
+  PlantParams final_plant = run.identified.plant;
+  std::vector<std::pair<std::string, double>> finals;
+  ForEachField(final_plant, [&](const char* name, double& v, const char*) {
+    finals.emplace_back(name, v);
+  });
+  std::size_t i = 0;
+  ForEachField(bench_plant, [&](const char* name, double& v, const char* unit) {
+    plant.rows.push_back({Text(name), Text(unit), Num(v),
+                          identified ? Num(finals[i].second) : ReportValue{},
+                          Text(SourceOf(bench, std::string("plant.") + name))});
+    ++i;
+  });
+  s.tables.push_back(std::move(plant));
+
+  const ControllerOptions& c = bench.scenario.controller;
+  const SwitchingOptions& sw = bench.scenario.switching;
+  const CommissionSettings& lim = Limits(run);
+  ReportTable settings{"settings",
+                       "Controller, switching and specification settings of the bench",
+                       {{"setting", "setting"},
+                        {"value", "value"},
+                        {"unit", "unit"},
+                        {"source", "source"}},
+                       {}};
+  auto row = [&](const char* name, double value, const char* unit, const std::string& key) {
+    settings.rows.push_back({Text(name), Num(value), Text(unit), Text(SourceOf(bench, key))});
+  };
+  row("controller.Ts", c.Ts, "s", "controller.Ts");
+  row("controller.c1", c.position.c1, "1/s", "controller.position.c1");
+  row("controller.c2", c.position.c2, "1/s", "controller.position.c2");
+  row("controller.c3", c.position.c3, "1/s", "controller.position.c3");
+  row("controller.K_f", c.force.K_f, "1/s", "controller.force.K_f");
+  row("switching.F_tol", sw.F_tol, "N", "switching.F_tol");
+  row("switching.eps_F", sw.eps_F, "N", "switching.eps_F");
+  row("switching.metrics_window", sw.metrics_window, "s", "switching.metrics_window");
+  row("commission.position_max_error", lim.position_max_error * 1e3, "mm",
+      "commission.position_max_error");
+  row("commission.force_rms_error", lim.force_rms_error, "N", "commission.force_rms_error");
+  std::string factors;
+  for (double f : lim.verify_stiffness_factors) {
+    factors += (factors.empty() ? "" : ", ") + FormatReportValue(Num(f));
+  }
+  settings.rows.push_back({Text("commission.verify_stiffness_factors"), Text(factors), Text("-"),
+                           Text(SourceOf(bench, "commission.verify_stiffness_factors"))});
+  s.tables.push_back(std::move(settings));
+  return s;
+}
+
+ReportSection IdentificationSection(const CommissionRun& run) {
+  ReportSection s{"identification", "Identification", "", "", {}, {}};
+  SetStatus(s, run, CommissionStep::kIdentify);
+  const id::Log& log = run.inputs.log;
+  std::string free;
+  for (const std::string& f : run.shooting.free) free += (free.empty() ? "" : ", ") + f;
+  s.facts.push_back({"method", "method",
+                     Text(fmt::format("multiple shooting (Ceres), {}-sample segments, RK4 step "
+                                      "{} s, logged u held per sample{}",
+                                      run.shooting.segment_samples,
+                                      FormatReportValue(Num(run.shooting.integration_step)),
+                                      run.shooting.static_equals_coulomb ? ", F_S = F_C" : ""))});
+  s.facts.push_back({"free", "free parameters", Text(free)});
+  s.facts.push_back({"log", "log", Text(log.source)});
+  s.facts.push_back({"samples", "log samples", Int(static_cast<long long>(log.size()))});
+  s.facts.push_back({"dt_s", "sampling interval [s]", Num(log.dt)});
+  if (!run.identification) return s;
+  const id::IdentificationResult& r = *run.identification;
+  s.facts.push_back({"status", "status", Text(std::string(id::ToString(r.status)))});
+  s.facts.push_back({"iterations", "iterations", Int(r.iterations)});
+  s.facts.push_back({"initial_cost", "initial cost [-]", Num(r.initial_cost)});
+  s.facts.push_back({"final_cost", "final cost [-]", Num(r.final_cost)});
+  s.facts.push_back({"residual_variance", "residual variance [-]", Num(r.residual_variance)});
+  s.facts.push_back({"residuals", "residuals", Int(static_cast<long long>(r.residuals))});
+
+  ReportTable params{"parameters",
+                     "Estimates with 95 % confidence intervals (normal approximation, "
+                     "covariance scaled by the residual variance)",
+                     {{"parameter", "parameter"},
+                      {"unit", "unit"},
+                      {"initial", "initial"},
+                      {"estimate", "estimate"},
+                      {"std_error", "std. error"},
+                      {"ci_lower", "95 % CI low"},
+                      {"ci_upper", "95 % CI high"},
+                      {"at_bound", "at bound"},
+                      {"identifiable", "identifiable"}},
+                     {}};
+  for (const id::ParameterEstimate& p : r.parameters) {
+    if (!p.free) continue;
+    params.rows.push_back({Text(p.name), Text(p.unit), Num(p.initial), Num(p.value),
+                           p.identifiable ? Num(p.std_error) : ReportValue{},
+                           p.identifiable ? Num(p.ci_lower) : ReportValue{},
+                           p.identifiable ? Num(p.ci_upper) : ReportValue{}, p.at_bound,
+                           p.identifiable});
+  }
+  s.tables.push_back(std::move(params));
+  ReportTable channels{"channels",
+                       "Fit per channel: RMS of fitted - measured, NRMSE = RMS / std(measured)",
+                       {{"channel", "channel"},
+                        {"unit", "unit"},
+                        {"samples", "samples"},
+                        {"rms", "RMS"},
+                        {"nrmse", "NRMSE [-]"}},
+                       {}};
+  for (const id::ChannelFit& c : r.channels) {
+    channels.rows.push_back({Text(c.name), Text(c.unit), Int(static_cast<long long>(c.samples)),
+                             Num(c.rms), Num(c.nrmse)});
+  }
+  s.tables.push_back(std::move(channels));
+  return s;
+}
+
+ReportSection TuningSection(const CommissionRun& run) {
+  ReportSection s{"tuning", "Tuning", "", "", {}, {}};
+  SetStatus(s, run, CommissionStep::kTune);
+  s.facts.push_back({"mode", "mode",
+                     Text(run.options.tune_gains
+                              ? "joint: c1, c2, c3, K_f (COBYLA) with bilevel minimal dead zones"
+                              : "dead zones only: minimal widths at the bench's gains")});
+  s.facts.push_back({"seed", "seed", Int(static_cast<long long>(run.options.seed))});
+  const std::vector<optim::DeadZoneReport>* zones = nullptr;
+  if (run.dead_zone_search) {
+    const optim::DeadZoneSearchResult& r = *run.dead_zone_search;
+    s.facts.push_back({"status", "status", Text(std::string(optim::ToString(r.status)))});
+    s.facts.push_back({"simulations", "simulations", Int(r.simulations)});
+    zones = &r.dead_zones;
+  } else if (run.tune) {
+    const optim::TuneResult& r = *run.tune;
+    s.facts.push_back({"status", "status", Text(std::string(optim::ToString(r.status)))});
+    s.facts.push_back({"algorithm", "algorithm", Text(r.algorithm)});
+    s.facts.push_back({"evaluations", "evaluations", Int(r.evaluations)});
+    s.facts.push_back({"simulations", "simulations", Int(r.simulations)});
+    s.facts.push_back({"objective_initial_s", "objective before [s]", Num(r.objective_initial)});
+    s.facts.push_back({"objective_best_s", "objective after [s]", Num(r.objective_best)});
+    zones = &r.dead_zones;
+  } else {
+    return s;
+  }
+  ReportTable gains{"gains",
+                    "Controller gains before and after tuning",
+                    {{"gain", "gain"}, {"unit", "unit"}, {"before", "before"}, {"after", "after"}},
+                    {}};
+  const ControllerOptions& b = run.gains_before;
+  const ControllerOptions& a = run.gains_after;
+  gains.rows.push_back({Text("c1"), Text("1/s"), Num(b.position.c1), Num(a.position.c1)});
+  gains.rows.push_back({Text("c2"), Text("1/s"), Num(b.position.c2), Num(a.position.c2)});
+  gains.rows.push_back({Text("c3"), Text("1/s"), Num(b.position.c3), Num(a.position.c3)});
+  gains.rows.push_back({Text("K_f"), Text("1/s"), Num(b.force.K_f), Num(a.force.K_f)});
+  s.tables.push_back(std::move(gains));
+  ReportTable widths{"dead_zones",
+                     "Dead-zone widths per force phase on the identified load: analytic "
+                     "(ComputeAnalyticDeadZone at the measured residual state), minimal (the "
+                     "shortest width keeping the switch-back peak <= F_tol), tuned (used)",
+                     {{"phase", "phase"},
+                      {"analytic_width_s", "analytic [s]"},
+                      {"analytic_feasible", "analytic feasible"},
+                      {"minimal_width_s", "minimal [s]"},
+                      {"minimal_found", "minimal found"},
+                      {"peak_at_minimal_N", "peak at minimal [N]"},
+                      {"peak_below_minimal_N", "peak at minimal - Ts [N]"},
+                      {"tuned_width_s", "tuned [s]"},
+                      {"peak_N", "peak at tuned [N]"}},
+                     {}};
+  for (const optim::DeadZoneReport& d : *zones) {
+    if (d.scenario != 0) continue;
+    const bool tuned = run.tune.has_value();
+    widths.rows.push_back({Int(d.phase + 1), Num(d.analytic_width), d.analytic_feasible,
+                           Num(d.minimal_width), d.minimal_found, Num(d.peak_at_minimal),
+                           Num(d.peak_below_minimal),
+                           tuned ? Num(d.tuned_width) : Num(d.minimal_width),
+                           tuned ? Num(d.peak) : Num(d.peak_at_minimal)});
+  }
+  s.tables.push_back(std::move(widths));
+  return s;
+}
+
+ReportSection VerificationSection(const CommissionRun& run) {
+  ReportSection s{"verification", "Verification", "", "", {}, {}};
+  SetStatus(s, run, CommissionStep::kVerify);
+  if (!run.verification) return s;
+  s.facts.push_back({"method", "method", Text(run.verification->method)});
+  std::string factors;
+  for (double f : Limits(run).verify_stiffness_factors) {
+    factors += (factors.empty() ? "" : ", ") + FormatReportValue(Num(f));
+  }
+  s.facts.push_back({"stiffness_factors", "stiffness factors [-]", Text(factors)});
+  ReportTable rows{"bounds",
+                   "Verdict per bound: margin = limit - worst attained value over the cases",
+                   {{"bound", "bound"},
+                    {"residual_model", "residual model"},
+                    {"verdict", "verdict"},
+                    {"margin", "margin"},
+                    {"margin_unit", "unit"},
+                    {"worst_case", "worst case"},
+                    {"starts", "starts"},
+                    {"converged", "converged"}},
+                   {}};
+  for (const VerificationRow& r : run.verification->rows) {
+    rows.rows.push_back({Text(r.bound), Text(r.residual_model),
+                         Text(std::string(ToString(r.verdict))), Num(r.margin),
+                         Text(r.margin_unit), Text(r.worst_case), Int(r.starts),
+                         Int(r.converged)});
+  }
+  s.tables.push_back(std::move(rows));
+  return s;
+}
+
+ReportSection ProgramSection(const CommissionRun& run) {
+  ReportSection s{"program", "Simulated program", "", "", {}, {}};
+  SetStatus(s, run, CommissionStep::kSimulate);
+  s.facts.push_back({"plant", "plant", Text("identified (the controllers' model = the plant)")});
+  s.facts.push_back({"switching", "switching",
+                     Text("analytic dead zone, sampled residual model (M_eff, b_eff)")});
+  const SensorNoise& noise = run.program_scenario.simulation.noise;
+  s.facts.push_back({"noise_sigma_y_mm", "sensor noise sigma_y [mm]", Num(noise.sigma_y * 1e3)});
+  s.facts.push_back({"noise_sigma_p_bar", "sensor noise sigma_p [bar]", Num(noise.sigma_p * 1e-5)});
+  s.facts.push_back({"noise_seed", "sensor-noise seed", Int(static_cast<long long>(noise.seed))});
+  if (!run.program) return s;
+  const SimulationResult& r = *run.program;
+  s.facts.push_back({"status", "status", Text(std::string(ToString(r.status)))});
+  s.facts.push_back({"samples", "samples", Int(static_cast<long long>(r.series.rows()))});
+  if (r.series.rows() > 0) {
+    s.facts.push_back({"t_end_s", "end time [s]", Num(r.series.column(0).back())});
+  }
+  ReportTable switches{"switches",
+                       "Switching metrics per switch (window switching.metrics_window after it)",
+                       {{"index", "#"},
+                        {"phase", "phase"},
+                        {"t_s", "t [s]"},
+                        {"from", "from"},
+                        {"to", "to"},
+                        {"reason", "reason"},
+                        {"dead_zone_s", "dead zone [s]"},
+                        {"peak_force_deviation_N", "peak |F - F_exp| [N]"},
+                        {"peak_velocity_mm_s", "peak |v| [mm/s]"},
+                        {"acceleration_jump_m_s2", "|a - a_exp| [m/s^2]"},
+                        {"position_error_mm", "y - y_d [mm]"}},
+                       {}};
+  for (const SwitchEvent& e : r.switches) {
+    switches.rows.push_back({Int(e.index + 1), Int(e.phase + 1), Num(e.t),
+                             Text(std::string(ToString(e.from))),
+                             Text(std::string(ToString(e.to))),
+                             Text(std::string(ToString(e.reason))), Num(e.dead_zone),
+                             Num(e.peak_force_deviation), Num(e.peak_velocity * 1e3),
+                             Num(e.acceleration_jump), Num(e.position_error * 1e3)});
+  }
+  s.tables.push_back(std::move(switches));
+  ReportTable phases{"phases",
+                     "Tracking per phase: y - y_d under position [mm], F - F_d under force [N] "
+                     "(the dead zone belongs to the force phase)",
+                     {{"index", "#"},
+                      {"mode", "mode"},
+                      {"t_begin_s", "begin [s]"},
+                      {"t_end_s", "end [s]"},
+                      {"rms_error", "RMS error"},
+                      {"max_error", "max error"},
+                      {"unit", "unit"}},
+                     {}};
+  for (const PhaseMetrics& p : r.phases) {
+    const bool position = p.mode == Mode::kPosition;
+    const double scale = position ? 1e3 : 1.0;
+    phases.rows.push_back({Int(p.index + 1), Text(std::string(ToString(p.mode))),
+                           Num(p.t_begin), Num(p.t_end), Num(p.rms_error * scale),
+                           Num(p.max_error * scale), Text(position ? "mm" : "N")});
+  }
+  s.tables.push_back(std::move(phases));
+  ReportTable zones{"dead_zones",
+                    "Dead zones as decided at t_ZM from the measured residual state",
+                    {{"phase", "phase"},
+                     {"t_zm_s", "t_ZM [s]"},
+                     {"y0_mm", "y(t_ZM) - y_sp [mm]"},
+                     {"v0_mm_s", "v(t_ZM) [mm/s]"},
+                     {"width_s", "width [s]"},
+                     {"feasible", "feasible"},
+                     {"detail", "detail"}},
+                    {}};
+  for (const DeadZoneDecision& d : r.dead_zones) {
+    zones.rows.push_back({Int(d.phase + 1), Num(d.t_zm), Num(d.y0 * 1e3), Num(d.v0 * 1e3),
+                          Num(d.width), d.feasible, Text(d.detail)});
+  }
+  s.tables.push_back(std::move(zones));
+  return s;
+}
+
+ReportSection PoliciesSection(const CommissionRun& run) {
+  ReportSection s{"policies", "Policy comparison", "", "", {}, {}};
+  SetStatus(s, run, CommissionStep::kCompare);
+  if (!run.policies) return s;
+  const double F_tol = run.program_scenario.switching.F_tol;
+  ReportTable t{"policies",
+                "The program on the identified bench under each switching policy (worst "
+                "switch back; \"tuned\" uses the widths of the tuning step)",
+                {{"policy", "policy"},
+                 {"status", "status"},
+                 {"peak_force_deviation_N", "peak |F - F_exp| [N]"},
+                 {"peak_velocity_mm_s", "peak |v| [mm/s]"},
+                 {"acceleration_jump_m_s2", "|a - a_exp| [m/s^2]"},
+                 {"dead_zone_s", "dead-zone time [s]"},
+                 {"cycle_time_s", "cycle time [s]"},
+                 {"within_F_tol", "within F_tol"}},
+                {}};
+  for (const PolicyRun& p : *run.policies) {
+    const bool completed = p.status == SimulationStatus::kCompleted;
+    t.rows.push_back({Text(p.name), Text(std::string(ToString(p.status))),
+                      Num(p.peak_force_deviation), Num(p.peak_velocity * 1e3),
+                      Num(p.acceleration_jump), Num(p.dead_zone), Num(p.cycle_time),
+                      Text(!completed ? "n/a" : p.peak_force_deviation <= F_tol ? "PASS" : "FAIL")});
+  }
+  s.tables.push_back(std::move(t));
+  return s;
+}
+
+ReportSection ProvenanceSection(const CommissionRun& run, const std::string& command) {
+  ReportSection s{"provenance", "Provenance", "", "", {}, {}};
+  s.facts.push_back({"bumpless_version", "bumpless version", Text(std::string(ToolkitVersion()))});
+  s.facts.push_back({"git_commit", "git commit (at build)", Text(std::string(GitCommit()))});
+  s.facts.push_back({"command", "command", Text(command)});
+  if (run.options.timestamp) s.facts.push_back({"timestamp", "timestamp", Text(*run.options.timestamp)});
+  ReportTable inputs{"inputs",
+                     "Input files and their SHA-256",
+                     {{"role", "role"}, {"path", "path"}, {"sha256", "SHA-256"}},
+                     {}};
+  for (const InputFile& f : run.inputs.files) {
+    inputs.rows.push_back({Text(f.role), Text(f.path.string()), Text(f.sha256)});
+  }
+  s.tables.push_back(std::move(inputs));
+  ReportTable options{"options", "Options of the run", {{"option", "option"}, {"value", "value"}},
+                      {}};
+  const CommissionOptions& o = run.options;
+  options.rows.push_back({Text("FILE"), Text(o.file ? o.file->string() : "(default bench)")});
+  options.rows.push_back({Text("--log"), Text(o.log.string())});
+  options.rows.push_back({Text("--out"), Text(o.out_dir.string())});
+  options.rows.push_back({Text("--seed"), Int(static_cast<long long>(o.seed))});
+  options.rows.push_back({Text("--tune-gains"), o.tune_gains});
+  options.rows.push_back({Text("--quiet"), o.quiet});
+  options.rows.push_back({Text("--timestamp"), o.timestamp ? Text(*o.timestamp) : ReportValue{}});
+  s.tables.push_back(std::move(options));
+  ReportTable seeds{"seeds", "Seeds applied", {{"seed", "seed"}, {"value", "value"}}, {}};
+  seeds.rows.push_back({Text("tuner (NLopt and multi-start)"), Int(static_cast<long long>(o.seed))});
+  const SensorNoise& noise = run.program_scenario.simulation.noise;
+  const bool noisy = noise.sigma_y > 0.0 || noise.sigma_p > 0.0;
+  seeds.rows.push_back({Text(noisy ? "simulation sensor noise"
+                                   : "simulation sensor noise (unused: sigma_y = sigma_p = 0)"),
+                        Int(static_cast<long long>(noise.seed))});
+  s.tables.push_back(std::move(seeds));
+  return s;
+}
+
+// ---------------------------------------------------------------------------------------------
+// JSON.
+
+nlohmann::ordered_json ToJson(const ReportValue& v) {
+  struct Visitor {
+    nlohmann::ordered_json operator()(std::monostate) const { return nullptr; }
+    nlohmann::ordered_json operator()(double x) const { return x; }
+    nlohmann::ordered_json operator()(std::int64_t x) const { return x; }
+    nlohmann::ordered_json operator()(const std::string& s) const { return s; }
+    nlohmann::ordered_json operator()(bool b) const { return b; }
+  };
+  return std::visit(Visitor{}, v);
+}
+
+nlohmann::ordered_json ToJson(const std::vector<ReportFact>& facts) {
+  nlohmann::ordered_json j = nlohmann::ordered_json::object();
+  for (const ReportFact& f : facts) j[f.key] = ToJson(f.value);
+  return j;
+}
+
+nlohmann::ordered_json ToJson(const ReportTable& t) {
+  nlohmann::ordered_json rows = nlohmann::ordered_json::array();
+  for (const std::vector<ReportValue>& row : t.rows) {
+    nlohmann::ordered_json r = nlohmann::ordered_json::object();
+    for (std::size_t c = 0; c < t.columns.size(); ++c) r[t.columns[c].key] = ToJson(row.at(c));
+    rows.push_back(std::move(r));
+  }
+  return rows;
+}
+
+// ---------------------------------------------------------------------------------------------
+// HTML.
+
+CellClass ClassOf(const ReportValue& v) {
+  if (std::holds_alternative<double>(v) || std::holds_alternative<std::int64_t>(v)) {
+    return CellClass::kNumber;
+  }
+  if (const auto* s = std::get_if<std::string>(&v)) {
+    if (*s == "PASS" || *s == "holds" || *s == "done") return CellClass::kPass;
+    if (*s == "FAIL" || *s == "falsified" || *s == "failed") return CellClass::kFail;
+    if (*s == "inconclusive" || *s == "not run" || *s == "not evaluated") return CellClass::kWarn;
+  }
+  return CellClass::kNone;
+}
+
+report::Table ToHtml(const ReportTable& t) {
+  report::Table out;
+  out.caption = t.caption;
+  for (const ReportColumn& c : t.columns) out.header.push_back(c.heading);
+  for (const std::vector<ReportValue>& row : t.rows) {
+    std::vector<report::Cell> cells;
+    for (const ReportValue& v : row) cells.emplace_back(FormatReportValue(v), ClassOf(v));
+    out.rows.push_back(std::move(cells));
+  }
+  return out;
+}
+
+report::Table FactsTable(const ReportSection& s) {
+  report::Table out;
+  out.header = {"item", "value"};
+  for (const ReportFact& f : s.facts) {
+    out.rows.push_back({report::Cell(f.label), report::Cell(FormatReportValue(f.value),
+                                                            ClassOf(f.value))});
+  }
+  return out;
+}
+
+/// A column of `series` scaled by `factor`.
+std::vector<double> Scaled(const std::vector<double>& x, double factor) {
+  std::vector<double> out(x.size());
+  for (std::size_t i = 0; i < x.size(); ++i) out[i] = factor * x[i];
+  return out;
+}
+
+std::vector<double> Difference(const std::vector<double>& a, const std::vector<double>& b,
+                               double factor) {
+  std::vector<double> out(std::min(a.size(), b.size()));
+  for (std::size_t i = 0; i < out.size(); ++i) out[i] = factor * (a[i] - b[i]);
+  return out;
+}
+
+void AddIdentificationCharts(report::Section& section, const CommissionRun& run) {
+  if (!run.identification) return;
+  const id::Log& log = run.inputs.log;
+  const id::FittedOutputs& fit = run.identification->fitted;
+  if (fit.y.size() != log.size()) return;
+  const double S = run.identification->plant.S;
+  std::vector<double> F_meas, F_fit;
+  if (log.has_pressures() && fit.p1.size() == log.size()) {
+    F_meas = Difference(log.p1, log.p2, S);
+    F_fit = Difference(fit.p1, fit.p2, S);
+  } else if (log.has_force() && fit.F.size() == log.size()) {
+    F_meas = log.F;
+    F_fit = fit.F;
+  }
+  const std::vector<double> y_meas = Scaled(log.y, 1e3), y_fit = Scaled(fit.y, 1e3);
+  const std::vector<double> y_res = Difference(fit.y, log.y, 1e6);
+
+  report::ChartSpec y;
+  y.title = "Position: measured and fitted";
+  y.x_axis = {"t", "s", {}, {}};
+  y.y_axis = {"y", "mm", {}, {}};
+  y.series = {{"measured y", log.t, y_meas, {}, {}}, {"fitted y", log.t, y_fit, {}, report::Dash::kDashed}};
+  section.AddHeading("identification-traces", "Measured and fitted traces");
+  section.AddChart(y, "Logged position and the identified model's segment-wise prediction "
+                      "(each shooting segment from its estimated initial state, the logged u "
+                      "held per sample).");
+  if (!F_meas.empty()) {
+    report::ChartSpec f;
+    f.title = "Hydraulic force S (p1 - p2): measured and fitted";
+    f.x_axis = {"t", "s", {}, {}};
+    f.y_axis = {"F", "N", {}, {}};
+    f.series = {{"measured F", log.t, F_meas, {}, {}},
+                {"fitted F", log.t, F_fit, {}, report::Dash::kDashed}};
+    section.AddChart(f, "Hydraulic force from the logged pressures and from the fitted model.");
+  }
+  section.AddHeading("identification-residuals", "Residuals");
+  report::ChartSpec yr;
+  yr.title = "Position residual (fitted - measured)";
+  yr.x_axis = {"t", "s", {}, {}};
+  yr.y_axis = {"e_y", "um", {}, {}};
+  yr.series = {{"fitted - measured y", log.t, y_res, {}, {}}};
+  section.AddChart(yr, "Position residual; with an adequate model it is the sensor noise.");
+  if (!F_meas.empty()) {
+    const std::vector<double> f_res = Difference(F_fit, F_meas, 1.0);
+    report::ChartSpec fr;
+    fr.title = "Force residual (fitted - measured)";
+    fr.x_axis = {"t", "s", {}, {}};
+    fr.y_axis = {"e_F", "N", {}, {}};
+    fr.series = {{"fitted - measured F", log.t, f_res, {}, {}}};
+    section.AddChart(fr, "Force residual; with an adequate model it is the pressure noise times S.");
+  }
+}
+
+void AddProgramCharts(report::Section& section, const CommissionRun& run) {
+  if (!run.program || run.program->series.rows() == 0) return;
+  const SimulationResult& r = *run.program;
+  const TimeSeries& ts = r.series;
+  const std::vector<double>& t = ts.column("t");
+  std::vector<report::Marker> markers;
+  for (const SwitchEvent& e : r.switches) {
+    markers.push_back({e.t, e.to == Mode::kForce ? "S1→S2" : "S2→S1"});
+  }
+  std::vector<report::XSpan> spans;
+  for (const DeadZoneDecision& d : r.dead_zones) {
+    if (!std::isfinite(d.width)) continue;
+    spans.push_back({d.t_zm, d.t_zm + d.width, fmt::format("dead zone {}", d.phase + 1)});
+  }
+  struct Quantity {
+    const char* id;
+    const char* title;
+    const char* column;
+    const char* reference;
+    const char* symbol;
+    const char* unit;
+    double factor;
+  };
+  const Quantity quantities[] = {
+      {"program-position", "Position y and reference y_d", "y", "y_d", "y", "mm", 1e3},
+      {"program-force", "Force F and reference F_d", "F", "F_d", "F", "N", 1.0},
+      {"program-velocity", "Velocity v and reference v_d", "v", "v_d", "v", "mm/s", 1e3},
+      {"program-acceleration", "Acceleration a and reference a_d", "a", "a_d", "a", "m/s^2", 1.0},
+  };
+  section.AddHeading("program-charts", "Time histories");
+  for (const Quantity& q : quantities) {
+    const std::vector<double> value = Scaled(ts.column(q.column), q.factor);
+    const std::vector<double> reference = Scaled(ts.column(q.reference), q.factor);
+    report::ChartSpec c;
+    c.title = q.title;
+    c.x_axis = {"t", "s", {}, {}};
+    c.y_axis = {q.symbol, q.unit, {}, {}};
+    c.series = {{q.column, t, value, {}, {}},
+                {q.reference, t, reference, {}, report::Dash::kDashed}};
+    c.markers = markers;
+    c.spans = spans;
+    section.AddChart(c, fmt::format("{} (solid) and its reference {} (dashed); dashed vertical "
+                                    "lines are the switching instants, grey bands the dead "
+                                    "zones. Under force control the position reference is the "
+                                    "held y_sp; under position control F_d is the force the "
+                                    "position reference implies.",
+                                    q.column, q.reference));
+  }
+}
+
+}  // namespace
+
+ReportData BuildReportData(const CommissionRun& run, const std::string& command) {
+  ReportData d;
+  d.title = "Commissioning report: " + run.inputs.bench.name;
+  d.verdict = Passed(run) ? "PASS" : "FAIL";
+  if (const auto failed = run.failed_step()) d.failed_step = std::string(ToString(*failed));
+  d.provenance.push_back({"bumpless_version", "bumpless version", Text(std::string(ToolkitVersion()))});
+  d.provenance.push_back({"git_commit", "git commit", Text(std::string(GitCommit()))});
+  d.provenance.push_back({"command", "command", Text(command)});
+  for (std::size_t i = 0; i < run.inputs.files.size(); ++i) {
+    const InputFile& f = run.inputs.files[i];
+    const std::string key = f.role == "bench include" ? fmt::format("bench_include_{}", i)
+                                                      : f.role;
+    d.provenance.push_back({key, f.role, Text(f.path.string())});
+    d.provenance.push_back({key + "_sha256", f.role + " SHA-256", Text(f.sha256)});
+  }
+  if (run.inputs.bench.inputs.empty()) {
+    d.provenance.push_back({"bench", "bench", Text(run.inputs.bench.name)});
+  }
+  d.provenance.push_back({"tuner_seed", "tuner seed", Int(static_cast<long long>(run.options.seed))});
+  if (run.options.timestamp) d.provenance.push_back({"timestamp", "timestamp", Text(*run.options.timestamp)});
+
+  d.sections.push_back(SummarySection(run));
+  d.sections.push_back(BenchSection(run));
+  d.sections.push_back(IdentificationSection(run));
+  d.sections.push_back(TuningSection(run));
+  d.sections.push_back(VerificationSection(run));
+  d.sections.push_back(ProgramSection(run));
+  d.sections.push_back(PoliciesSection(run));
+  d.sections.push_back(ProvenanceSection(run, command));
+  return d;
+}
+
+std::string RenderReportJson(const ReportData& data) {
+  nlohmann::ordered_json doc;
+  doc["report"] = "bumpless commissioning report";
+  doc["title"] = data.title;
+  doc["verdict"] = data.verdict;
+  doc["failed_step"] =
+      data.failed_step.empty() ? nlohmann::ordered_json(nullptr) : nlohmann::ordered_json(data.failed_step);
+  doc["provenance"] = ToJson(data.provenance);
+  nlohmann::ordered_json sections = nlohmann::ordered_json::object();
+  for (const ReportSection& s : data.sections) {
+    nlohmann::ordered_json j;
+    j["heading"] = s.heading;
+    if (!s.status.empty()) {
+      j["status"] = s.status;
+      j["message"] = s.message;
+    }
+    j["facts"] = ToJson(s.facts);
+    nlohmann::ordered_json tables = nlohmann::ordered_json::object();
+    for (const ReportTable& t : s.tables) tables[t.key] = ToJson(t);
+    j["tables"] = std::move(tables);
+    sections[s.id] = std::move(j);
+  }
+  doc["sections"] = std::move(sections);
+  return doc.dump(2, ' ', false, nlohmann::ordered_json::error_handler_t::replace) + "\n";
+}
+
+std::string RenderReportHtml(const ReportData& data, const CommissionRun& run) {
+  report::HtmlDocument doc(data.title);
+  for (const ReportFact& f : data.provenance) doc.AddMeta(f.label, FormatReportValue(f.value));
+  for (const ReportSection& s : data.sections) {
+    report::Section& section = doc.AddSection(s.id, s.heading);
+    if (s.id == "summary") {
+      report::SummaryBox box;
+      const bool pass = data.verdict == "PASS";
+      box.title = pass ? "Verdict: PASS, the commissioned rig meets the specification"
+                       : data.failed_step.empty()
+                             ? "Verdict: FAIL, the specification is not met"
+                             : "Verdict: FAIL, step \"" + data.failed_step + "\" failed";
+      box.status = pass ? CellClass::kPass : CellClass::kFail;
+      for (const std::vector<ReportValue>& row : s.tables.front().rows) {
+        box.items.emplace_back(FormatReportValue(row[0]),
+                               fmt::format("{} (limit {} {}): {}", FormatReportValue(row[1]),
+                                           FormatReportValue(row[2]), FormatReportValue(row[3]),
+                                           FormatReportValue(row[4])));
+      }
+      section.AddSummary(std::move(box));
+    }
+    if (!s.status.empty()) {
+      section.AddParagraph(fmt::format("Step status: {}. {}", s.status, s.message));
+    }
+    // The summary's facts (verdict, failed step) are the summary box.
+    if (!s.facts.empty() && s.id != "summary") section.AddTable(FactsTable(s));
+    if (s.id == "program") AddProgramCharts(section, run);
+    for (const ReportTable& t : s.tables) section.AddTable(ToHtml(t));
+    if (s.id == "identification") AddIdentificationCharts(section, run);
+  }
+  return doc.Render();
+}
+
+std::string FormatRunCsv(const CommissionRun& run) {
+  if (run.program) return FormatCsv(run.program->series);
+  // Not simulated: the header row of the simulator's columns.
+  const Simulation empty(run.program_scenario);
+  return FormatCsv(empty.result().series);
+}
+
+}  // namespace bumpless::app

@@ -1,0 +1,665 @@
+// `bumpless commission` (issue 7): the real executable on a commissioning log made here with
+// Simulate (until data/logs/commissioning.csv lands), and the pipeline and report in process.
+//
+// The log: the default program on a "true" load k = 2500 N/m, b = 140 N s/m, ra 10 % below the
+// bench, controllers tuned on it, seeded sensor noise (1 um, 0.1 bar) in the log only. The
+// bench is the default one (k = 1000 N/m, b = 100 N s/m), so identification has to find it.
+#include <chrono>
+#include <cmath>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <map>
+#include <regex>
+#include <set>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "bumpless/app/atomic_file.h"
+#include "bumpless/app/commission.h"
+#include "bumpless/app/commission_report.h"
+#include "bumpless/app/config.h"
+#include "bumpless/app/csv.h"
+#include "bumpless/app/sha256.h"
+#include "bumpless/core/simulator.h"
+#include "report_test_util.h"
+
+namespace bumpless::app {
+namespace {
+
+namespace fs = std::filesystem;
+using ::testing::HasSubstr;
+using report::testing::ReadFile;
+using report::testing::RunCommandStreams;
+using report::testing::ScratchDir;
+using report::testing::WriteFile;
+
+/// Acceptance: the default commissioning on 2 cores [s].
+constexpr double kMaxDefaultRunTime = 120.0;
+
+/// The true load of the synthetic log.
+PlantParams TrueLoad() {
+  PlantParams p = DefaultPlant();
+  p.k = 2500.0;
+  p.b = 140.0;
+  p.ra = 0.9 * p.ra;
+  return p;
+}
+
+/// The commissioning log as `bumpless simulate` writes it, with seeded sensor noise.
+std::string CommissioningLogCsv() {
+  Scenario s = DefaultScenario();
+  s.plant = TrueLoad();
+  s.simulation.noise.sigma_y = 1e-6;
+  s.simulation.noise.sigma_p = 1e4;
+  s.simulation.noise.feed_back = false;
+  s.simulation.noise.seed = 7;
+  const SimulationResult r = Simulate(s);
+  EXPECT_TRUE(r.ok()) << r.message;
+  return FormatCsv(r.series);
+}
+
+std::string Quote(const std::string& s) { return "'" + s + "'"; }
+
+struct CommandRun {
+  int exit_code = -1;
+  std::string out;
+  std::string err;
+  double seconds = 0.0;
+};
+
+/// Runs the executable in `dir` (relative paths as a user would type them).
+CommandRun Commission(const fs::path& dir, const std::string& args) {
+  const auto start = std::chrono::steady_clock::now();
+  const auto r = RunCommandStreams(
+      "cd " + Quote(dir.string()) + " && " + Quote(BUMPLESS_EXECUTABLE) + " commission " + args,
+      dir);
+  CommandRun run{r.exit_code, r.out, r.err, 0.0};
+  run.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return run;
+}
+
+/// A scratch directory with the log in it and one good default run into out/.
+class CommissionRunTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    WriteFile(dir_.path() / "log.csv", CommissioningLogCsv());
+  }
+  CommandRun RunDefault(const std::string& extra = "") {
+    return Commission(dir_.path(), "--log log.csv --out out --quiet" + extra);
+  }
+  fs::path Out(const std::string& name) const { return dir_.path() / "out" / name; }
+  ScratchDir dir_{"commission"};
+};
+
+std::map<std::string, std::string> ReadOutputs(const fs::path& out) {
+  std::map<std::string, std::string> files;
+  for (const char* name : {kReportHtmlName, kReportJsonName, kRunCsvName}) {
+    files[name] = ReadFile(out / name);
+  }
+  return files;
+}
+
+// ---------------------------------------------------------------------------------------------
+
+TEST_F(CommissionRunTest, DefaultRunWritesAllThreeFilesAndARerunGivesIdenticalBytes) {
+  const CommandRun first = RunDefault();
+  ASSERT_EQ(first.exit_code, 0) << first.out << first.err;
+  EXPECT_LT(first.seconds, kMaxDefaultRunTime);
+  EXPECT_THAT(first.out, HasSubstr("verdict    PASS\n"));
+  EXPECT_THAT(first.out, HasSubstr("report     out/report.html\n"));
+  EXPECT_EQ(first.err, "") << "--quiet and not a terminal: no progress";
+  const auto files = ReadOutputs(dir_.path() / "out");
+  EXPECT_THAT(files.at(kReportHtmlName), ::testing::StartsWith("<!DOCTYPE html>"));
+  EXPECT_THAT(files.at(kRunCsvName), ::testing::StartsWith("t [s],y [m],v [m/s],a [m/s^2],"));
+  const auto json = nlohmann::json::parse(files.at(kReportJsonName));
+  EXPECT_EQ(json["verdict"], "PASS");
+  EXPECT_TRUE(json["failed_step"].is_null());
+  // Provenance: version, commit, the log's digest, the seed, the command.
+  const auto& prov = json["provenance"];
+  EXPECT_EQ(prov["log_sha256"], Sha256OfFile(dir_.path() / "log.csv"));
+  EXPECT_FALSE(prov["git_commit"].get<std::string>().empty());
+  EXPECT_EQ(prov["command"], "bumpless commission --log log.csv --out out --seed 1 --quiet");
+  EXPECT_FALSE(prov.contains("timestamp"));
+  // Identification found the true load (acceptance tolerances of issue 4) with CIs around it.
+  const auto& params = json["sections"]["identification"]["tables"]["parameters"];
+  ASSERT_EQ(params.size(), 4u);
+  const PlantParams truth = TrueLoad();
+  for (const auto& p : params) {
+    if (p["parameter"] == "k") {
+      EXPECT_NEAR(p["estimate"].get<double>(), truth.k, 0.02 * truth.k);
+    }
+    if (p["parameter"] == "b") {
+      EXPECT_NEAR(p["estimate"].get<double>(), truth.b, 0.10 * truth.b);
+    }
+    if (p["parameter"] == "ra") {
+      EXPECT_NEAR(p["estimate"].get<double>(), truth.ra, 0.03 * truth.ra);
+    }
+  }
+  std::vector<std::string> statuses;
+  for (const auto& s : json["sections"]["summary"]["tables"]["steps"]) statuses.push_back(s["status"]);
+  EXPECT_THAT(statuses, ::testing::Each(std::string("done")));
+
+  // Rerun: the same command gives the same bytes (the three files).
+  const CommandRun second = RunDefault();
+  ASSERT_EQ(second.exit_code, 0) << second.err;
+  const auto again = ReadOutputs(dir_.path() / "out");
+  for (const auto& [name, content] : files) {
+    EXPECT_TRUE(again.at(name) == content) << name << " differs on the rerun";
+  }
+  // --timestamp is the only way a time gets in.
+  const CommandRun stamped = RunDefault(" --timestamp '2024-05-01 10:00'");
+  ASSERT_EQ(stamped.exit_code, 0) << stamped.err;
+  EXPECT_THAT(ReadFile(Out(kReportHtmlName)), HasSubstr("2024-05-01 10:00"));
+  EXPECT_EQ(nlohmann::json::parse(ReadFile(Out(kReportJsonName)))["provenance"]["timestamp"],
+            "2024-05-01 10:00");
+  // No temporary files are left behind.
+  std::vector<std::string> names;
+  for (const auto& e : fs::directory_iterator(dir_.path() / "out")) {
+    names.push_back(e.path().filename().string());
+  }
+  EXPECT_THAT(names, ::testing::UnorderedElementsAre("report.html", "report.json", "run.csv"));
+}
+
+TEST_F(CommissionRunTest, TuneGainsTunesTheGainsJointlyWithTheDeadZones) {
+  const CommandRun run = RunDefault(" --tune-gains --seed 3");
+  ASSERT_EQ(run.exit_code, 0) << run.out << run.err;
+  const auto json = nlohmann::json::parse(ReadFile(Out(kReportJsonName)));
+  const auto& tuning = json["sections"]["tuning"];
+  EXPECT_EQ(tuning["status"], "done");
+  EXPECT_THAT(tuning["facts"]["mode"].get<std::string>(), HasSubstr("joint"));
+  EXPECT_EQ(tuning["facts"]["seed"], 3);
+  EXPECT_LT(tuning["facts"]["objective_best_s"].get<double>(),
+            tuning["facts"]["objective_initial_s"].get<double>());
+  bool changed = false;
+  for (const auto& g : tuning["tables"]["gains"]) changed = changed || g["before"] != g["after"];
+  EXPECT_TRUE(changed) << tuning["tables"]["gains"].dump();
+  EXPECT_EQ(json["provenance"]["tuner_seed"], 3);
+  EXPECT_EQ(json["verdict"], "PASS");
+}
+
+// ---------------------------------------------------------------------------------------------
+// xmllint
+
+/// Problems of `xmllint --html --noout` other than libxml2 2.9's "Tag X invalid" for the SVG
+/// element names (its HTML parser knows HTML4 only), as report_test.cc filters them.
+std::vector<std::string> HtmlLintProblems(const fs::path& file, const fs::path& scratch) {
+  const auto lint = report::testing::RunCommand("xmllint --html --noout " + Quote(file.string()),
+                                                scratch);
+  static const std::set<std::string> kSvgElements = {"svg", "g", "path", "line", "rect", "text",
+                                                     "title"};
+  std::vector<std::string> problems;
+  std::istringstream lines(lint.output);
+  std::string line;
+  while (std::getline(lines, line)) {
+    const std::size_t kind = line.find("HTML parser ");
+    const std::size_t colon = line.find(" : ", kind == std::string::npos ? 0 : kind);
+    if (kind == std::string::npos || colon == std::string::npos) continue;
+    const std::string message = line.substr(colon + 3);
+    const std::string prefix = "Tag ", suffix = " invalid";
+    if (message.starts_with(prefix) && message.ends_with(suffix) &&
+        kSvgElements.count(
+            message.substr(prefix.size(), message.size() - prefix.size() - suffix.size()))) {
+      continue;
+    }
+    problems.push_back(message);
+  }
+  if (lint.output.find("HTML parser ") == std::string::npos && !lint.output.empty()) {
+    problems.push_back("unexpected output: " + lint.output);
+  }
+  if (lint.exit_code != 0) problems.push_back("exit code " + std::to_string(lint.exit_code));
+  return problems;
+}
+
+/// The top-level <svg>...</svg> elements of `html` (charts nest an <svg> for clipping).
+std::vector<std::string> TopLevelSvgs(const std::string& html) {
+  std::vector<std::string> svgs;
+  std::size_t at = 0;
+  while ((at = html.find("<svg", at)) != std::string::npos) {
+    int depth = 0;
+    std::size_t i = at;
+    while (i < html.size()) {
+      if (html.compare(i, 4, "<svg") == 0) {
+        ++depth;
+        i += 4;
+      } else if (html.compare(i, 6, "</svg>") == 0) {
+        i += 6;
+        if (--depth == 0) break;
+      } else {
+        ++i;
+      }
+    }
+    svgs.push_back(html.substr(at, i - at));
+    at = i;
+  }
+  return svgs;
+}
+
+TEST_F(CommissionRunTest, ReportPassesXmllintAndEverySvgParsesAsXml) {
+  const CommandRun run = RunDefault();
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  EXPECT_THAT(HtmlLintProblems(Out(kReportHtmlName), dir_.path()), ::testing::IsEmpty());
+  const std::string html = ReadFile(Out(kReportHtmlName));
+  const std::vector<std::string> svgs = TopLevelSvgs(html);
+  // Identification: position, force, two residuals; program: y, F, v, a.
+  EXPECT_EQ(svgs.size(), 8u);
+  for (std::size_t i = 0; i < svgs.size(); ++i) {
+    const fs::path file = dir_.path() / ("chart" + std::to_string(i) + ".svg");
+    WriteFile(file, svgs[i]);
+    const auto lint = report::testing::RunCommand("xmllint --noout " + Quote(file.string()),
+                                                  dir_.path());
+    EXPECT_EQ(lint.exit_code, 0) << "chart " << i << ": " << lint.output;
+    EXPECT_EQ(lint.output, "") << "chart " << i;
+  }
+  // The check has teeth: a broken chart is reported.
+  WriteFile(dir_.path() / "broken.svg", svgs.front().substr(0, svgs.front().size() / 2));
+  EXPECT_NE(report::testing::RunCommand("xmllint --noout " +
+                                            Quote((dir_.path() / "broken.svg").string()),
+                                        dir_.path())
+                .exit_code,
+            0);
+  // Self-contained.
+  EXPECT_THAT(html, ::testing::Not(HasSubstr("<script")));
+  EXPECT_THAT(html, ::testing::Not(HasSubstr("<link")));
+  EXPECT_THAT(html, ::testing::Not(HasSubstr("url(")));
+}
+
+// ---------------------------------------------------------------------------------------------
+// Headless Chromium
+
+TEST_F(CommissionRunTest, ChromiumRendersTheReportWithItsSections) {
+  using report::testing::kChromium;
+  if (!fs::exists(kChromium)) {
+    const char* ci = std::getenv("CI");
+    if (ci != nullptr && std::string(ci) == "true") FAIL() << kChromium << " is missing";
+    GTEST_SKIP() << kChromium << " not installed";
+  }
+  const CommandRun run = RunDefault();
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  const fs::path html = fs::absolute(Out(kReportHtmlName));
+  const fs::path png = dir_.path() / "report.png";
+  fs::create_directory(dir_.path() / "profile1");
+  const auto shot = RunCommandStreams(
+      report::testing::ChromiumCommand(dir_.path() / "profile1",
+                                       "--screenshot=" + Quote(png.string()), html),
+      dir_.path());
+  ASSERT_EQ(shot.exit_code, 0) << shot.err;
+  EXPECT_THAT(report::testing::ConsoleLines(shot.err), ::testing::IsEmpty());
+  std::string error;
+  const report::testing::Image image = report::testing::DecodePng(ReadFile(png), &error);
+  ASSERT_TRUE(error.empty()) << error;
+  ASSERT_EQ(image.width, static_cast<std::uint32_t>(report::testing::kWindowWidth));
+  std::set<int> colours;
+  std::size_t non_white = 0, red_or_green = 0;
+  for (const report::testing::Rgb& p : image.pixels) {
+    colours.insert((p.r << 16) | (p.g << 8) | p.b);
+    if (!report::testing::Near(p, {255, 255, 255}, 8)) ++non_white;
+    // The verdict box's frame (the summary is at the top of the first screen).
+    if (p.g > p.r + 60 || p.r > p.g + 80) ++red_or_green;
+  }
+  const double fraction = static_cast<double>(non_white) / static_cast<double>(image.pixels.size());
+  EXPECT_GT(colours.size(), 50u) << "the page looks blank or flat";
+  EXPECT_GT(fraction, 0.02);
+  EXPECT_LT(fraction, 0.7);
+  EXPECT_GT(red_or_green, 200u) << "no coloured verdict box or pass/fail cells";
+
+  fs::create_directory(dir_.path() / "profile2");
+  const auto dom = RunCommandStreams(
+      report::testing::ChromiumCommand(dir_.path() / "profile2", "--dump-dom", html), dir_.path());
+  ASSERT_EQ(dom.exit_code, 0) << dom.err;
+  for (const char* heading : {"Summary", "Bench", "Identification", "Tuning", "Verification",
+                              "Simulated program", "Policy comparison", "Provenance"}) {
+    EXPECT_THAT(dom.out, HasSubstr(std::string("<h2>") + heading + "</h2>"));
+  }
+  EXPECT_THAT(dom.out, HasSubstr("Verdict: PASS"));
+  EXPECT_THAT(dom.out, HasSubstr("simulation check (not the Ipopt verifier)"));
+  EXPECT_THAT(report::testing::ConsoleLines(dom.err), ::testing::IsEmpty());
+  if (const char* keep = std::getenv("BUMPLESS_REPORT_ARTIFACTS")) {
+    fs::create_directories(keep);
+    fs::copy_file(html, fs::path(keep) / "commission.html", fs::copy_options::overwrite_existing);
+    fs::copy_file(png, fs::path(keep) / "commission.png", fs::copy_options::overwrite_existing);
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
+// The report's numbers are report.json's.
+
+/// HTML text back to plain text (the five escapes of EscapeHtml).
+std::string Unescape(std::string s) {
+  const std::pair<const char*, const char*> kEntities[] = {
+      {"&lt;", "<"}, {"&gt;", ">"}, {"&quot;", "\""}, {"&#39;", "'"}, {"&amp;", "&"}};
+  for (const auto& [entity, text] : kEntities) {
+    for (std::size_t at = s.find(entity); at != std::string::npos; at = s.find(entity, at + 1)) {
+      s.replace(at, std::strlen(entity), text);
+    }
+  }
+  return s;
+}
+
+/// Cells of the <table class="data"> elements of one section, table by table, row by row.
+std::vector<std::vector<std::vector<std::string>>> DataTables(const std::string& html,
+                                                               const std::string& section_id) {
+  const std::string open = "<div class=\"section\" id=\"" + section_id + "\">";
+  const std::size_t begin = html.find(open);
+  if (begin == std::string::npos) return {};
+  std::size_t end = html.find("<div class=\"section\"", begin + open.size());
+  if (end == std::string::npos) end = html.size();
+  const std::string body = html.substr(begin, end - begin);
+  std::vector<std::vector<std::vector<std::string>>> tables;
+  const std::regex row_re("<tr>(.*?)</tr>");
+  const std::regex cell_re("<td(?: class=\"[a-z]+\")?>(.*?)</td>");
+  for (std::size_t at = body.find("<table class=\"data\">"); at != std::string::npos;
+       at = body.find("<table class=\"data\">", at + 1)) {
+    const std::size_t stop = body.find("</table>", at);
+    const std::string table = body.substr(at, stop - at);
+    std::vector<std::vector<std::string>> rows;
+    for (auto r = std::sregex_iterator(table.begin(), table.end(), row_re);
+         r != std::sregex_iterator(); ++r) {
+      const std::string row = (*r)[1];
+      std::vector<std::string> cells;
+      for (auto c = std::sregex_iterator(row.begin(), row.end(), cell_re);
+           c != std::sregex_iterator(); ++c) {
+        cells.push_back(Unescape((*c)[1]));
+      }
+      if (!cells.empty()) rows.push_back(std::move(cells));  // the header row has <th> only
+    }
+    tables.push_back(std::move(rows));
+  }
+  return tables;
+}
+
+/// `cell` (HTML text) is the JSON value: a number parses to exactly the same double.
+::testing::AssertionResult SameValue(const std::string& cell, const nlohmann::json& value) {
+  if (value.is_null()) {
+    return cell == "n/a" ? ::testing::AssertionSuccess()
+                         : ::testing::AssertionFailure() << "'" << cell << "' vs null";
+  }
+  if (value.is_boolean()) {
+    return cell == (value.get<bool>() ? "yes" : "no")
+               ? ::testing::AssertionSuccess()
+               : ::testing::AssertionFailure() << "'" << cell << "' vs " << value;
+  }
+  if (value.is_number()) {
+    char* end = nullptr;
+    const double parsed = std::strtod(cell.c_str(), &end);
+    if (end != cell.c_str() + cell.size()) {
+      return ::testing::AssertionFailure() << "'" << cell << "' is not a number (JSON " << value
+                                           << ")";
+    }
+    return parsed == value.get<double>()
+               ? ::testing::AssertionSuccess()
+               : ::testing::AssertionFailure() << "'" << cell << "' vs " << value.dump();
+  }
+  return cell == value.get<std::string>()
+             ? ::testing::AssertionSuccess()
+             : ::testing::AssertionFailure() << "'" << cell << "' vs " << value;
+}
+
+TEST_F(CommissionRunTest, EveryNumberOfTheHtmlTablesIsTheJsonNumber) {
+  const CommandRun run = RunDefault();
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  const std::string html = ReadFile(Out(kReportHtmlName));
+  const auto json = nlohmann::ordered_json::parse(ReadFile(Out(kReportJsonName)));
+  int numbers = 0;
+  for (const auto& [id, section] : json["sections"].items()) {
+    SCOPED_TRACE("section " + id);
+    const auto tables = DataTables(html, id);
+    // HTML: the facts table (not in the summary, whose facts are the verdict box), then the
+    // tables in JSON order.
+    std::size_t t = 0;
+    if (id != "summary" && !section["facts"].empty()) {
+      ASSERT_LT(t, tables.size());
+      const auto& facts = tables[t++];
+      ASSERT_EQ(facts.size(), section["facts"].size());
+      std::size_t i = 0;
+      for (const auto& [key, value] : section["facts"].items()) {
+        EXPECT_TRUE(SameValue(facts[i++].at(1), value)) << key;
+        numbers += value.is_number();
+      }
+    }
+    for (const auto& [key, rows] : section["tables"].items()) {
+      SCOPED_TRACE("table " + key);
+      ASSERT_LT(t, tables.size());
+      const auto& cells = tables[t++];
+      ASSERT_EQ(cells.size(), rows.size());
+      for (std::size_t r = 0; r < rows.size(); ++r) {
+        ASSERT_EQ(cells[r].size(), rows[r].size()) << "row " << r;
+        std::size_t c = 0;
+        for (const auto& [column, value] : rows[r].items()) {
+          EXPECT_TRUE(SameValue(cells[r][c++], value)) << "row " << r << " column " << column;
+          numbers += value.is_number();
+        }
+      }
+    }
+    EXPECT_EQ(t, tables.size()) << "an HTML table that the JSON does not have";
+  }
+  EXPECT_GT(numbers, 200);
+  // The identification and metrics tables are there and full.
+  EXPECT_EQ(json["sections"]["identification"]["tables"]["parameters"].size(), 4u);
+  EXPECT_EQ(json["sections"]["program"]["tables"]["switches"].size(), 4u);
+  EXPECT_EQ(json["sections"]["program"]["tables"]["phases"].size(), 5u);
+  // The check has teeth: a changed digit is found.
+  const std::string k = json["sections"]["identification"]["tables"]["parameters"][0]["estimate"]
+                            .dump();
+  EXPECT_FALSE(SameValue(k + "1", json["sections"]["identification"]["tables"]["parameters"][0]
+                                       ["estimate"]));
+}
+
+// ---------------------------------------------------------------------------------------------
+// Bad inputs: nothing runs, nothing is written.
+
+TEST_F(CommissionRunTest, BadLogOrBenchStopsBeforeWritingAndKeepsTheEarlierReport) {
+  const CommandRun good = RunDefault();
+  ASSERT_EQ(good.exit_code, 0) << good.err;
+  const auto earlier = ReadOutputs(dir_.path() / "out");
+
+  // A log with a bad value on line 5, column y.
+  std::string log = ReadFile(dir_.path() / "log.csv");
+  std::size_t line_start = 0;
+  for (int i = 0; i < 4; ++i) line_start = log.find('\n', line_start) + 1;
+  const std::size_t comma = log.find(',', line_start);
+  log.replace(comma + 1, log.find(',', comma + 1) - comma - 1, "0.0x1");
+  WriteFile(dir_.path() / "bad.csv", log);
+  const CommandRun bad_log = Commission(dir_.path(), "--log bad.csv --out out --quiet");
+  EXPECT_EQ(bad_log.exit_code, 2);
+  EXPECT_THAT(bad_log.err, HasSubstr("bad.csv:5"));
+  EXPECT_THAT(bad_log.err, HasSubstr("(y)"));
+  EXPECT_EQ(bad_log.out, "");
+
+  // A log without the pressures or force.
+  WriteFile(dir_.path() / "noforce.csv", "t [s],u [V],y [m]\n0,0,0\n0.001,0,0\n");
+  const CommandRun no_force = Commission(dir_.path(), "--log noforce.csv --out out --quiet");
+  EXPECT_EQ(no_force.exit_code, 2);
+  EXPECT_THAT(no_force.err, HasSubstr("noforce.csv"));
+
+  // A bench with an invalid value, an unknown [commission] key, a bad free parameter.
+  WriteFile(dir_.path() / "bench.toml", "[plant]\nk = \"2 N/mm\"\nM = -1\n");
+  const CommandRun bad_bench = Commission(dir_.path(), "bench.toml --log log.csv --out out --quiet");
+  EXPECT_EQ(bad_bench.exit_code, 2);
+  EXPECT_THAT(bad_bench.err, HasSubstr("bench.toml:3: plant.M: must be > 0"));
+  WriteFile(dir_.path() / "spec.toml", "[commission]\nforce_rms_error = \"3 N\"\nposition = 1\n");
+  const CommandRun bad_key = Commission(dir_.path(), "spec.toml --log log.csv --out out --quiet");
+  EXPECT_EQ(bad_key.exit_code, 2);
+  EXPECT_THAT(bad_key.err, HasSubstr("spec.toml:3: commission.position: unknown key"));
+  WriteFile(dir_.path() / "free.toml", "[commission]\nfree = [\"k\", \"mass\"]\n");
+  const CommandRun bad_free = Commission(dir_.path(), "free.toml --log log.csv --out out --quiet");
+  EXPECT_EQ(bad_free.exit_code, 2);
+  EXPECT_THAT(bad_free.err, HasSubstr("free.toml:2: commission.free:"));
+  EXPECT_THAT(bad_free.err, HasSubstr("mass"));
+  // A missing log.
+  const CommandRun missing = Commission(dir_.path(), "--log nosuch.csv --out out --quiet");
+  EXPECT_EQ(missing.exit_code, 2);
+  EXPECT_THAT(missing.err, HasSubstr("nosuch.csv"));
+
+  // The earlier report is untouched, and nothing else appeared.
+  const auto after = ReadOutputs(dir_.path() / "out");
+  for (const auto& [name, content] : earlier) {
+    EXPECT_TRUE(after.at(name) == content) << name << " was modified";
+  }
+  std::size_t entries = 0;
+  for ([[maybe_unused]] const auto& e : fs::directory_iterator(dir_.path() / "out")) ++entries;
+  EXPECT_EQ(entries, 3u);
+  // A bad input with a new --out creates no directory.
+  const CommandRun fresh = Commission(dir_.path(), "--log bad.csv --out fresh --quiet");
+  EXPECT_EQ(fresh.exit_code, 2);
+  EXPECT_FALSE(fs::exists(dir_.path() / "fresh"));
+}
+
+// ---------------------------------------------------------------------------------------------
+// In process: the verifier hook and a failing step.
+
+TEST_F(CommissionRunTest, AFailingStepStopsThePipelineAndIsReported) {
+  CommissionOptions options;
+  options.log = dir_.path() / "log.csv";
+  options.out_dir = dir_.path() / "out";
+  CommissionInputs inputs = LoadCommissionInputs(options);
+  int calls = 0;
+  const Verifier broken = [&calls](const VerificationInput& in) -> VerificationReport {
+    ++calls;
+    EXPECT_EQ(in.scenario.switching.policy, SwitchPolicy::kAnalytic);
+    EXPECT_NE(in.identification, nullptr);
+    throw std::runtime_error("solver exploded");
+  };
+  const CommissionRun run = RunCommissioning(options, std::move(inputs), broken);
+  EXPECT_EQ(calls, 1);
+  ASSERT_EQ(run.failed_step(), CommissionStep::kVerify);
+  EXPECT_EQ(run.steps[0].state, StepState::kDone);
+  EXPECT_EQ(run.steps[1].state, StepState::kDone);
+  EXPECT_EQ(run.steps[2].state, StepState::kFailed);
+  EXPECT_EQ(run.steps[2].message, "verify: solver exploded");
+  EXPECT_EQ(run.steps[3].state, StepState::kNotRun);
+  EXPECT_EQ(run.steps[4].state, StepState::kNotRun);
+  EXPECT_FALSE(Passed(run));
+  // Still reported: the steps done, the one that failed, the ones not run.
+  const ReportData data = BuildReportData(run, "test");
+  EXPECT_EQ(data.verdict, "FAIL");
+  EXPECT_EQ(data.failed_step, "verify");
+  const std::string html = RenderReportHtml(data, run);
+  EXPECT_THAT(html, HasSubstr("Verdict: FAIL, step &quot;verify&quot; failed"));
+  EXPECT_THAT(html, HasSubstr("Step status: not run. not run: step &quot;verify&quot; failed"));
+  const auto json = nlohmann::json::parse(RenderReportJson(data));
+  EXPECT_EQ(json["failed_step"], "verify");
+  EXPECT_EQ(json["sections"]["verification"]["status"], "failed");
+  EXPECT_EQ(json["sections"]["program"]["status"], "not run");
+  EXPECT_EQ(json["sections"]["identification"]["tables"]["parameters"].size(), 4u);
+  EXPECT_EQ(FormatRunCsv(run).find('\n') + 1, FormatRunCsv(run).size()) << "header only";
+}
+
+TEST_F(CommissionRunTest, SimulationCheckHoldsTheAnalyticDeadZoneAndFalsifiesNone) {
+  CommissionOptions options;
+  options.log = dir_.path() / "log.csv";
+  CommissionInputs inputs = LoadCommissionInputs(options);
+  VerificationInput in;
+  in.scenario = inputs.bench.scenario;
+  in.scenario.plant = TrueLoad();
+  in.stiffness_factors = {1.0, 1.5};
+  const VerificationReport ok = SimulationCheck(in);
+  EXPECT_EQ(ok.method, kSimulationCheckMethod);
+  ASSERT_EQ(ok.rows.size(), 2u);
+  for (const VerificationRow& r : ok.rows) {
+    EXPECT_EQ(r.verdict, Verdict::kHolds) << r.bound;
+    EXPECT_GT(r.margin, 0.0);
+    EXPECT_EQ(r.starts, 2);
+    EXPECT_EQ(r.converged, 2);
+    EXPECT_EQ(r.margin_unit, "N");
+  }
+  // A deliberately wrong bound: no dead zone at all (the naive policy, the paper's Fig. 3
+  // problem) must be falsified.
+  in.scenario.switching.policy = SwitchPolicy::kNaive;
+  const VerificationReport wrong = SimulationCheck(in);
+  for (const VerificationRow& r : wrong.rows) {
+    EXPECT_EQ(r.verdict, Verdict::kFalsified) << r.bound;
+    EXPECT_LT(r.margin, 0.0);
+    EXPECT_THAT(r.worst_case, HasSubstr("k = "));
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Small pieces.
+
+TEST(ReportValueTest, NumbersAreRoundedOnceAndPrintedSoTheyReadBack) {
+  EXPECT_EQ(FormatReportValue(ReportNumber(2499.951234)), "2499.95");
+  EXPECT_EQ(FormatReportValue(ReportNumber(3.0467912e-8)), "3.04679e-08");
+  EXPECT_EQ(FormatReportValue(ReportNumber(0.1 + 0.2)), "0.3");
+  EXPECT_EQ(FormatReportValue(ReportNumber(-0.0)), "0");
+  EXPECT_EQ(FormatReportValue(ReportNumber(std::nan(""))), "n/a");
+  EXPECT_EQ(FormatReportValue(ReportValue{std::int64_t{15454}}), "15454");
+  EXPECT_EQ(FormatReportValue(ReportValue{true}), "yes");
+  for (double x : {1.0 / 3.0, 12345678.9, -7.77e-12, 1e300, 0.000123456789}) {
+    const ReportValue v = ReportNumber(x);
+    const std::string text = FormatReportValue(v);
+    EXPECT_EQ(std::strtod(text.c_str(), nullptr), std::get<double>(v)) << text;
+    EXPECT_EQ(nlohmann::json(std::get<double>(v)).get<double>(), std::get<double>(v));
+  }
+}
+
+TEST(Sha256Test, KnownVectors) {
+  EXPECT_EQ(Sha256Hex(""), "e3b0c44298fc1c149afbf4c8996fb92427ae41e4649b934ca495991b7852b855");
+  EXPECT_EQ(Sha256Hex("abc"), "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad");
+  ScratchDir dir("sha");
+  WriteFile(dir.path() / "abc.txt", "abc");
+  EXPECT_EQ(Sha256OfFile(dir.path() / "abc.txt"), Sha256Hex("abc"));
+  EXPECT_THROW(Sha256OfFile(dir.path() / "missing"), std::runtime_error);
+}
+
+TEST(CommissionConfigTest, TheCommissionTableIsReadWithLocations) {
+  const ScenarioFile f = ReadScenarioString(
+      "[commission]\nposition_max_error = \"0.2 mm\"\nforce_rms_error = 3\n"
+      "free = [\"k\", \"b\"]\nverify_stiffness_factors = [0.5, 2]\n",
+      "spec.toml");
+  EXPECT_EQ(f.commission.position_max_error, 0.2e-3);
+  EXPECT_EQ(f.commission.force_rms_error, 3.0);
+  EXPECT_THAT(f.commission.free, ::testing::ElementsAre("k", "b"));
+  EXPECT_THAT(f.commission.verify_stiffness_factors, ::testing::ElementsAre(0.5, 2.0));
+  EXPECT_EQ(f.sources.at("commission.free").line, 4);
+  const CommissionSettings defaults;
+  EXPECT_EQ(ReadScenarioString("", "empty.toml").commission.free, defaults.free);
+  auto error = [](const std::string& toml) {
+    try {
+      ReadScenarioString(toml, "spec.toml");
+    } catch (const ConfigError& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_EQ(error("[commission]\nforce_rms_error = -1\n"),
+            "spec.toml:2: commission.force_rms_error: must be > 0 N (got -1)");
+  EXPECT_EQ(error("[commission]\nverify_stiffness_factors = [1, 0]\n"),
+            "spec.toml:2: commission.verify_stiffness_factors[1]: must be a finite number > 0 "
+            "(got 0)");
+  EXPECT_EQ(error("[commission]\nfree = []\n"),
+            "spec.toml:2: commission.free: expected a non-empty array of parameter names (got "
+            "an empty array)");
+}
+
+TEST(WriteFilesAtomicallyTest, AllOrNothingBeforeTheRenames) {
+  ScratchDir dir("atomic_set");
+  const fs::path a = dir.path() / "a.txt", b = dir.path() / "b.txt";
+  WriteFile(a, "old a");
+  WriteFile(b, "old b");
+  const std::vector<OutputFile> files = {{a, "new a"}, {b, "new b"}};
+  WriteFilesAtomically(files);
+  EXPECT_EQ(ReadFile(a), "new a");
+  EXPECT_EQ(ReadFile(b), "new b");
+  // The second target over an input: nothing is replaced.
+  const std::vector<fs::path> inputs = {b};
+  const std::vector<OutputFile> again = {{a, "newer a"}, {b, "newer b"}};
+  EXPECT_THROW(WriteFilesAtomically(again, inputs), OutputError);
+  EXPECT_EQ(ReadFile(a), "new a");
+  // A target in a missing directory: nothing is replaced either.
+  const std::vector<OutputFile> missing = {{a, "newer a"}, {dir.path() / "no" / "c", "c"}};
+  EXPECT_THROW(WriteFilesAtomically(missing), OutputError);
+  EXPECT_EQ(ReadFile(a), "new a");
+  // The same target twice.
+  const std::vector<OutputFile> twice = {{a, "1"}, {dir.path() / "." / "a.txt", "2"}};
+  EXPECT_THROW(WriteFilesAtomically(twice), OutputError);
+  EXPECT_EQ(dir.Entries(), (std::vector<std::string>{"a.txt", "b.txt"}));
+}
+
+}  // namespace
+}  // namespace bumpless::app
