@@ -28,6 +28,7 @@ int RunCli(int argc, const char* const* argv, std::ostream& out, std::ostream& e
   AddCompareCommand(app, commands);
   AddTuneCommand(app, commands);
   AddIdentifyCommand(app, commands);
+  AddCommissionCommand(app, commands);
 
   try {
     app.parse(argc, argv);

@@ -1,6 +1,8 @@
 # Shared helpers of the report and file tests (a sample report, scratch directories).
+find_package(ZLIB REQUIRED)
 add_library(bumpless_report_test_util STATIC report_test_util.cc)
-target_link_libraries(bumpless_report_test_util PUBLIC bumpless::report PRIVATE bumpless_warnings)
+target_link_libraries(bumpless_report_test_util PUBLIC bumpless::report
+  PRIVATE ZLIB::ZLIB bumpless_warnings)
 
 # Unit tests of the apps library (configuration, units, CSV, summaries, the simulate command).
 bumpless_add_test(apps_test
@@ -24,8 +26,18 @@ bumpless_add_test(report_test
   SOURCES report_test.cc
   LIBRARIES bumpless::report bumpless_report_test_util)
 # Headless Chromium renders the sample report (~5 s): labelled slow.
-find_package(ZLIB REQUIRED)
 bumpless_add_test(report_browser_test
   SOURCES report_browser_test.cc
-  LIBRARIES bumpless::app bumpless_report_test_util ZLIB::ZLIB
+  LIBRARIES bumpless::app bumpless_report_test_util
   LABELS slow)
+
+# `bumpless commission` end to end (the real executable on a log made with Simulate): files,
+# rerun bytes, xmllint, headless Chromium, HTML numbers = JSON numbers, bad inputs; ~10 s per
+# run on 2 cores: labelled slow. The in-process pieces (report values, verifier hook) too.
+bumpless_add_test(commission_test
+  SOURCES commission_test.cc
+  LIBRARIES bumpless::app bumpless_report_test_util nlohmann_json::nlohmann_json
+  LABELS slow)
+add_dependencies(commission_test bumpless)
+target_compile_definitions(commission_test PRIVATE
+  BUMPLESS_EXECUTABLE="$<TARGET_FILE:bumpless>")

@@ -53,5 +53,6 @@ void AddSimulateCommand(CLI::App& app, CommandList& commands);
 void AddCompareCommand(CLI::App& app, CommandList& commands);
 void AddTuneCommand(CLI::App& app, CommandList& commands);
 void AddIdentifyCommand(CLI::App& app, CommandList& commands);
+void AddCommissionCommand(CLI::App& app, CommandList& commands);
 
 }  // namespace bumpless::app
