@@ -1,0 +1,235 @@
+#include "ipopt_adapter.h"
+
+#include <algorithm>
+#include <cmath>
+#include <exception>
+#include <mutex>
+
+#include <IpIpoptApplication.hpp>
+#include <IpSolveStatistics.hpp>
+#include <IpTNLP.hpp>
+
+namespace bumpless::optim::detail {
+namespace {
+
+// The one lock of every Ipopt solve in the process (see the header).
+std::mutex& IpoptMutex() {
+  static std::mutex mutex;
+  return mutex;
+}
+
+using Ipopt::Index;
+using Ipopt::Number;
+
+class Tnlp final : public Ipopt::TNLP {
+ public:
+  Tnlp(SmoothBoxProblem& problem, const std::vector<double>& start)
+      : problem_(problem), n_(problem.Dimension()) {
+    problem_.Bounds(lo_, hi_);
+    start_.resize(static_cast<size_t>(n_));
+    for (size_t i = 0; i < start_.size(); ++i) {
+      const double s = i < start.size() ? start[i] : 0.5 * (lo_[i] + hi_[i]);
+      start_[i] = std::clamp(s, lo_[i], hi_[i]);
+    }
+    gradient_.resize(static_cast<size_t>(n_));
+  }
+
+  bool get_nlp_info(Index& n, Index& m, Index& nnz_jac_g, Index& nnz_h_lag,
+                    IndexStyleEnum& index_style) override {
+    n = n_;
+    m = 0;
+    nnz_jac_g = 0;
+    nnz_h_lag = 0;
+    index_style = C_STYLE;
+    return true;
+  }
+
+  bool get_bounds_info(Index n, Number* x_l, Number* x_u, Index, Number*, Number*) override {
+    for (Index i = 0; i < n; ++i) {
+      x_l[i] = lo_[static_cast<size_t>(i)];
+      x_u[i] = hi_[static_cast<size_t>(i)];
+    }
+    return true;
+  }
+
+  bool get_scaling_parameters(Number& obj_scaling, bool& use_x_scaling, Index n,
+                              Number* x_scaling, bool& use_g_scaling, Index,
+                              Number*) override {
+    obj_scaling = 1.0;
+    use_x_scaling = true;
+    use_g_scaling = false;
+    std::vector<double> scaling;
+    problem_.Scaling(scaling);
+    for (Index i = 0; i < n; ++i) {
+      x_scaling[i] = static_cast<size_t>(i) < scaling.size() ? scaling[static_cast<size_t>(i)] : 1.0;
+    }
+    return true;
+  }
+
+  bool get_starting_point(Index n, bool init_x, Number* x, bool init_z, Number*, Number*,
+                          Index, bool init_lambda, Number*) override {
+    if (!init_x || init_z || init_lambda) return false;
+    for (Index i = 0; i < n; ++i) x[i] = start_[static_cast<size_t>(i)];
+    return true;
+  }
+
+  bool eval_f(Index, const Number* x, bool, Number& obj_value) override {
+    if (!Evaluate(x)) return false;
+    obj_value = f_;
+    return true;
+  }
+
+  bool eval_grad_f(Index n, const Number* x, bool, Number* grad_f) override {
+    if (!Evaluate(x)) return false;
+    std::copy(gradient_.begin(), gradient_.begin() + n, grad_f);
+    return true;
+  }
+
+  bool eval_g(Index, const Number*, bool, Index, Number*) override { return true; }
+
+  bool eval_jac_g(Index, const Number*, bool, Index, Index, Index*, Index*, Number*) override {
+    return true;
+  }
+
+  void finalize_solution(Ipopt::SolverReturn, Index n, const Number* x, const Number*,
+                         const Number*, Index, const Number*, const Number*, Number obj_value,
+                         const Ipopt::IpoptData*, Ipopt::IpoptCalculatedQuantities*) override {
+    final_.assign(x, x + n);
+    for (size_t i = 0; i < final_.size(); ++i) final_[i] = std::clamp(final_[i], lo_[i], hi_[i]);
+    final_f_ = obj_value;
+  }
+
+  const std::vector<double>& final_point() const { return final_; }
+  double final_f() const { return final_f_; }
+  int evaluation_errors() const { return evaluation_errors_; }
+
+ private:
+  // One evaluation per point: f and its gradient come together. Ipopt relaxes the bounds
+  // by a relative 1e-8 internally; the problem is evaluated at the point clipped into them.
+  bool Evaluate(const Number* x) {
+    if (have_ && std::equal(x, x + n_, last_.begin())) return last_ok_;
+    last_.assign(x, x + n_);
+    clipped_.resize(last_.size());
+    for (size_t i = 0; i < last_.size(); ++i) clipped_[i] = std::clamp(last_[i], lo_[i], hi_[i]);
+    have_ = true;
+    last_ok_ = false;
+    try {
+      double f = 0.0;
+      if (problem_.Evaluate(clipped_.data(), f, gradient_.data()) && std::isfinite(f) &&
+          std::all_of(gradient_.begin(), gradient_.end(),
+                      [](double g) { return std::isfinite(g); })) {
+        f_ = f;
+        last_ok_ = true;
+      }
+    } catch (...) {
+      last_ok_ = false;  // never across Ipopt's frames
+    }
+    if (!last_ok_) ++evaluation_errors_;
+    return last_ok_;
+  }
+
+  SmoothBoxProblem& problem_;
+  Index n_ = 0;
+  std::vector<double> lo_, hi_, start_, gradient_, last_, clipped_, final_;
+  double f_ = 0.0, final_f_ = 0.0;
+  bool have_ = false, last_ok_ = false;
+  int evaluation_errors_ = 0;
+};
+
+IpoptOutcome Map(Ipopt::ApplicationReturnStatus s, std::string& message) {
+  switch (s) {
+    case Ipopt::Solve_Succeeded:
+      message = "Solve_Succeeded: converged to the requested tolerance";
+      return IpoptOutcome::kConverged;
+    case Ipopt::Solved_To_Acceptable_Level:
+      message = "Solved_To_Acceptable_Level: converged to the acceptable tolerance";
+      return IpoptOutcome::kAcceptable;
+    case Ipopt::Maximum_Iterations_Exceeded:
+      message = "Maximum_Iterations_Exceeded: stopped at the iteration limit";
+      return IpoptOutcome::kIterationLimit;
+    case Ipopt::Maximum_CpuTime_Exceeded:
+      message = "Maximum_CpuTime_Exceeded: stopped at the CPU-time limit";
+      return IpoptOutcome::kCpuTimeLimit;
+    case Ipopt::Search_Direction_Becomes_Too_Small:
+      message = "Search_Direction_Becomes_Too_Small: no progress possible";
+      return IpoptOutcome::kStepFailure;
+    case Ipopt::Restoration_Failed:
+      message = "Restoration_Failed: the restoration phase failed";
+      return IpoptOutcome::kStepFailure;
+    case Ipopt::Error_In_Step_Computation:
+      message = "Error_In_Step_Computation: the step could not be computed";
+      return IpoptOutcome::kStepFailure;
+    case Ipopt::Diverging_Iterates:
+      message = "Diverging_Iterates: the iterates diverged";
+      return IpoptOutcome::kDiverging;
+    case Ipopt::Invalid_Number_Detected:
+      message = "Invalid_Number_Detected: the problem returned non-finite values";
+      return IpoptOutcome::kInvalidNumber;
+    case Ipopt::Invalid_Option:
+      message = "Invalid_Option: an Ipopt option was rejected";
+      return IpoptOutcome::kSetupFailure;
+    case Ipopt::Invalid_Problem_Definition:
+      message = "Invalid_Problem_Definition: the problem was rejected";
+      return IpoptOutcome::kSetupFailure;
+    case Ipopt::Not_Enough_Degrees_Of_Freedom:
+      message = "Not_Enough_Degrees_Of_Freedom: every variable is fixed";
+      return IpoptOutcome::kSetupFailure;
+    case Ipopt::Insufficient_Memory:
+      message = "Insufficient_Memory";
+      return IpoptOutcome::kInternalError;
+    default:
+      message = "Ipopt status " + std::to_string(static_cast<int>(s)) + ": internal failure";
+      return IpoptOutcome::kInternalError;
+  }
+}
+
+}  // namespace
+
+IpoptSolveResult SolveWithIpopt(SmoothBoxProblem& problem, const std::vector<double>& start,
+                                const IpoptSettings& settings) {
+  IpoptSolveResult result;
+  Ipopt::SmartPtr<Tnlp> tnlp = new Tnlp(problem, start);
+  {
+    const std::lock_guard<std::mutex> lock(IpoptMutex());
+    try {
+      // No console journal at all: the library never prints.
+      Ipopt::SmartPtr<Ipopt::IpoptApplication> app =
+          new Ipopt::IpoptApplication(/*create_console_out=*/false);
+      bool ok = true;
+      ok &= app->Options()->SetIntegerValue("print_level", 0);
+      ok &= app->Options()->SetStringValue("sb", "yes");
+      ok &= app->Options()->SetStringValue("linear_solver", "mumps");
+      ok &= app->Options()->SetStringValue("hessian_approximation", "limited-memory");
+      ok &= app->Options()->SetStringValue("nlp_scaling_method", "user-scaling");
+      ok &= app->Options()->SetIntegerValue("max_iter", settings.max_iterations);
+      ok &= app->Options()->SetNumericValue("tol", settings.tolerance);
+      ok &= app->Options()->SetNumericValue("acceptable_tol", settings.acceptable_tolerance);
+      ok &= app->Options()->SetIntegerValue("acceptable_iter", settings.acceptable_iterations);
+      ok &= app->Options()->SetNumericValue("max_cpu_time", settings.max_cpu_time);
+      ok &= app->Options()->SetStringValue("fixed_variable_treatment", "make_parameter");
+      ok &= app->Options()->SetStringValue("honor_original_bounds", "yes");
+      Ipopt::ApplicationReturnStatus status =
+          ok ? app->Initialize(std::string()) : Ipopt::Invalid_Option;
+      if (status == Ipopt::Solve_Succeeded) {
+        status = app->OptimizeTNLP(Ipopt::SmartPtr<Ipopt::TNLP>(Ipopt::GetRawPtr(tnlp)));
+        if (Ipopt::IsValid(app->Statistics())) {
+          result.iterations = app->Statistics()->IterationCount();
+        }
+      }
+      result.ipopt_status = static_cast<int>(status);
+      result.outcome = Map(status, result.message);
+    } catch (const std::exception& e) {
+      result.outcome = IpoptOutcome::kInternalError;
+      result.message = std::string("Ipopt threw: ") + e.what();
+    } catch (...) {
+      result.outcome = IpoptOutcome::kInternalError;
+      result.message = "Ipopt threw a non-standard exception";
+    }
+  }
+  result.z = tnlp->final_point();
+  result.f = tnlp->final_f();
+  result.evaluation_errors = tnlp->evaluation_errors();
+  return result;
+}
+
+}  // namespace bumpless::optim::detail

@@ -1,0 +1,80 @@
+// Private adapter between the verifier and Ipopt 3.11 (DESIGN.md sections 7 and 10).
+//
+// A bound-constrained smooth problem
+//
+//   minimise f(z)  subject to  lo <= z <= hi   (no other constraints)
+//
+// is solved by Ipopt's interior-point method with a limited-memory quasi-Newton Hessian, MUMPS
+// (the only linear solver of Debian's build), no output (no console journal, print_level 0,
+// sb yes) and no options file. The adapter never lets an exception cross Ipopt's callbacks:
+// a throwing or non-finite evaluation is reported to Ipopt as an evaluation error (it then
+// shortens the step) and counted.
+//
+// Thread safety: Ipopt 3.11 with MUMPS is not thread-safe (two threads solving at once crash,
+// one such crash exited 0). Every solve holds one process-wide mutex from the creation of the
+// IpoptApplication to its destruction, so concurrent callers are serialised. Parallel
+// verification has to use processes.
+#pragma once
+
+#include <string>
+#include <vector>
+
+namespace bumpless::optim::detail {
+
+/// The problem as the adapter sees it. Implementations must not throw from Evaluate (the
+/// adapter catches anyway and reports an evaluation error).
+class SmoothBoxProblem {
+ public:
+  virtual ~SmoothBoxProblem() = default;
+  virtual int Dimension() const = 0;
+  /// Bounds, both of size Dimension(); lo[i] == hi[i] fixes z[i].
+  virtual void Bounds(std::vector<double>& lo, std::vector<double>& hi) const = 0;
+  /// Ipopt's internal variable is scaling[i] * z[i] (nlp_scaling_method user-scaling); 1 by
+  /// default. A small factor makes Ipopt's quasi-Newton steps in z[i] larger.
+  virtual void Scaling(std::vector<double>& scaling) const {
+    scaling.assign(static_cast<size_t>(Dimension()), 1.0);
+  }
+  /// f(z) and its gradient (size Dimension()); false if f cannot be evaluated at z.
+  virtual bool Evaluate(const double* z, double& f, double* gradient) = 0;
+};
+
+/// Ipopt's outcome, in our words.
+enum class IpoptOutcome {
+  kConverged,           // Solve_Succeeded
+  kAcceptable,          // Solved_To_Acceptable_Level (counted as converged)
+  kIterationLimit,      // Maximum_Iterations_Exceeded
+  kCpuTimeLimit,        // Maximum_CpuTime_Exceeded
+  kStepFailure,         // Search_Direction_Becomes_Too_Small, Restoration_Failed,
+                        // Error_In_Step_Computation
+  kDiverging,           // Diverging_Iterates
+  kInvalidNumber,       // Invalid_Number_Detected (non-finite evaluations)
+  kSetupFailure,        // invalid option or problem definition, too few degrees of freedom
+  kInternalError,       // Internal_Error, Insufficient_Memory, an unexpected status or exception
+};
+
+struct IpoptSettings {
+  int max_iterations = 200;          // max_iter
+  double tolerance = 1e-6;           // tol (on the scaled KKT error)
+  double acceptable_tolerance = 1e-3;  // acceptable_tol
+  int acceptable_iterations = 5;       // acceptable_iter
+  double max_cpu_time = 30.0;        // max_cpu_time [s] (3.11 has no wall-time limit)
+};
+
+struct IpoptSolveResult {
+  IpoptOutcome outcome = IpoptOutcome::kInternalError;
+  int ipopt_status = 0;         // Ipopt's ApplicationReturnStatus as an integer
+  std::string message;          // the status name and, on failure, what it means
+  std::vector<double> z;        // final point (within the bounds)
+  double f = 0.0;               // f(z)
+  int iterations = 0;
+  int evaluation_errors = 0;    // evaluations reported to Ipopt as failed
+  bool converged() const {
+    return outcome == IpoptOutcome::kConverged || outcome == IpoptOutcome::kAcceptable;
+  }
+};
+
+/// Solves from `start` (clipped into the bounds). Takes the process-wide Ipopt mutex.
+IpoptSolveResult SolveWithIpopt(SmoothBoxProblem& problem, const std::vector<double>& start,
+                                const IpoptSettings& settings);
+
+}  // namespace bumpless::optim::detail
