@@ -1,6 +1,9 @@
 # bumpless_optim: the tuner (NLopt) and the verifier (Ipopt). Depends on core.
 add_library(bumpless_optim
   src/solvers.cc
+  src/ipopt_adapter.cc
+  src/verifier.cc
+  src/simulation_check.cc
 )
 add_library(bumpless::optim ALIAS bumpless_optim)
 target_include_directories(bumpless_optim PUBLIC

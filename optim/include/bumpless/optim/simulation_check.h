@@ -1,0 +1,48 @@
+// The analytic dead zone against the nonlinear closed loop: the realised switch-back peak of a
+// few simulated benches next to the admissible F_tol (DESIGN.md sections 4-7).
+//
+// For every stiffness k in `k`, damping ratio zeta in `zeta` (plant b = 2 zeta sqrt(k M), M of
+// the scenario's plant) and residual model in `models`, the scenario is simulated (Simulate,
+// 4th-order plant, sampled controllers) with SwitchPolicy::kAnalytic and that residual model.
+// The controllers' model is the plant itself. Force amplitudes are scaled by k / k_scenario, so
+// the motion stays the scenario's (the default program's 50 N at 1000 N/m is 5 cm). The peak is
+// the largest SwitchEvent::peak_force_deviation [N] over the S2 -> S1 switches.
+//
+// Units: k [N/m], b [N s/m], peaks and F_tol [N], widths [s].
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "bumpless/core/simulator.h"
+
+namespace bumpless::optim {
+
+struct SimulationCheckOptions {
+  Scenario scenario;                       // bench, controllers, program, F_tol, eps_F
+  std::vector<double> k = {1e3, 1e4};      // plant stiffnesses [N/m]
+  std::vector<double> zeta = {0.5, 2.0};   // plant damping ratios [1]
+  std::vector<ResidualModelKind> models = {ResidualModelKind::kSampled,
+                                           ResidualModelKind::kPaper};
+};
+
+struct SimulationCheckRow {
+  double k = 0.0;                  // [N/m]
+  double zeta = 0.0;               // [1]
+  double b = 0.0;                  // [N s/m]
+  ResidualModelKind model = ResidualModelKind::kSampled;
+  double amplitude_scale = 1.0;    // k / k_scenario [1]
+  SimulationStatus status = SimulationStatus::kCompleted;
+  std::string message;             // the simulation's
+  std::vector<double> widths;      // dead-zone widths, one per force phase [s]
+  bool all_feasible = true;        // every dead zone had a finite analytic width
+  double peak = 0.0;               // max switch-back |F - F_expected| [N]
+  double F_tol = 0.0;              // admissible peak [N]
+  bool within() const { return status == SimulationStatus::kCompleted && peak <= F_tol; }
+};
+
+/// Runs the grid serially, in the order k, zeta, model. Deterministic.
+/// @throws std::invalid_argument on an invalid scenario or an empty / non-positive grid.
+std::vector<SimulationCheckRow> CheckAgainstSimulation(const SimulationCheckOptions& options);
+
+}  // namespace bumpless::optim

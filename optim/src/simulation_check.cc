@@ -1,0 +1,68 @@
+#include "bumpless/optim/simulation_check.h"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+#include <string>
+#include <variant>
+
+namespace bumpless::optim {
+
+std::vector<SimulationCheckRow> CheckAgainstSimulation(const SimulationCheckOptions& options) {
+  Validate(options.scenario);
+  if (options.k.empty() || options.zeta.empty() || options.models.empty()) {
+    throw std::invalid_argument("simulation_check: k, zeta and models must not be empty");
+  }
+  for (double k : options.k) {
+    if (!(k > 0.0) || !std::isfinite(k)) {
+      throw std::invalid_argument("simulation_check.k: must be finite numbers > 0 N/m (got " +
+                                  std::to_string(k) + ")");
+    }
+  }
+  for (double z : options.zeta) {
+    if (!(z > 0.0) || !std::isfinite(z)) {
+      throw std::invalid_argument("simulation_check.zeta: must be finite numbers > 0 (got " +
+                                  std::to_string(z) + ")");
+    }
+  }
+  std::vector<SimulationCheckRow> rows;
+  const double k_ref = options.scenario.plant.k;
+  for (double k : options.k) {
+    for (double zeta : options.zeta) {
+      for (ResidualModelKind model : options.models) {
+        Scenario s = options.scenario;
+        s.model.reset();
+        s.plant.k = k;
+        s.plant.b = 2.0 * zeta * std::sqrt(k * s.plant.M);
+        s.switching.policy = SwitchPolicy::kAnalytic;
+        s.switching.residual_model = model;
+        SimulationCheckRow row;
+        row.k = k;
+        row.zeta = zeta;
+        row.b = s.plant.b;
+        row.model = model;
+        row.amplitude_scale = k / k_ref;
+        for (Segment& seg : s.program.segments) {
+          if (auto* f = std::get_if<ForceSineSegment>(&seg)) f->amplitude *= row.amplitude_scale;
+        }
+        row.F_tol = s.switching.F_tol;
+        const SimulationResult r = Simulate(s);
+        row.status = r.status;
+        row.message = r.message;
+        for (const DeadZoneDecision& d : r.dead_zones) {
+          row.widths.push_back(d.width);
+          row.all_feasible = row.all_feasible && d.feasible;
+        }
+        for (const SwitchEvent& e : r.switches) {
+          if (e.from == Mode::kForce && e.to == Mode::kPosition) {
+            row.peak = std::max(row.peak, e.peak_force_deviation);
+          }
+        }
+        rows.push_back(std::move(row));
+      }
+    }
+  }
+  return rows;
+}
+
+}  // namespace bumpless::optim

@@ -1,0 +1,1003 @@
+#include "bumpless/optim/verifier.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <limits>
+#include <numbers>
+#include <random>
+#include <sstream>
+#include <stdexcept>
+#include <utility>
+
+#include <unsupported/Eigen/AutoDiff>
+#include <unsupported/Eigen/MatrixFunctions>
+
+#include "bumpless/core/dead_zone.h"
+#include "bumpless/core/sampled_model.h"
+#include "ipopt_adapter.h"
+
+namespace bumpless::optim {
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+constexpr double kPi = std::numbers::pi;
+
+[[noreturn]] void Fail(std::string_view prefix, std::string_view field, std::string_view what,
+                       double got) {
+  std::ostringstream msg;
+  msg << prefix << "." << field << ": " << what << " (got " << got << ")";
+  throw std::invalid_argument(msg.str());
+}
+
+void RequireRange(std::string_view prefix, std::string_view field, const Range& r, double min,
+                  bool strict, std::string_view unit) {
+  const std::string lo = std::string(field) + ".lo", hi = std::string(field) + ".hi";
+  if (!std::isfinite(r.lo)) Fail(prefix, lo, "must be finite " + std::string(unit), r.lo);
+  if (!std::isfinite(r.hi)) Fail(prefix, hi, "must be finite " + std::string(unit), r.hi);
+  if (strict ? !(r.lo > min) : !(r.lo >= min)) {
+    std::ostringstream what;
+    what << "must be " << (strict ? "> " : ">= ") << min << " " << unit;
+    Fail(prefix, lo, what.str(), r.lo);
+  }
+  if (!(r.hi >= r.lo)) Fail(prefix, hi, "must be >= " + lo, r.hi);
+}
+
+void RequirePositive(std::string_view prefix, std::string_view field, double value,
+                     std::string_view unit) {
+  if (!(value > 0.0) || !std::isfinite(value)) {
+    Fail(prefix, field, "must be a finite number > 0 " + std::string(unit), value);
+  }
+}
+
+void RequireAtLeast(std::string_view prefix, std::string_view field, int value, int min) {
+  if (value < min) Fail(prefix, field, "must be >= " + std::to_string(min), value);
+}
+
+SolveStatus FromIpopt(detail::IpoptOutcome o) {
+  switch (o) {
+    case detail::IpoptOutcome::kConverged: return SolveStatus::kConverged;
+    case detail::IpoptOutcome::kAcceptable: return SolveStatus::kAcceptable;
+    case detail::IpoptOutcome::kIterationLimit: return SolveStatus::kIterationLimit;
+    case detail::IpoptOutcome::kCpuTimeLimit: return SolveStatus::kCpuTimeLimit;
+    case detail::IpoptOutcome::kStepFailure: return SolveStatus::kStepFailure;
+    case detail::IpoptOutcome::kDiverging: return SolveStatus::kDiverging;
+    case detail::IpoptOutcome::kInvalidNumber: return SolveStatus::kInvalidNumber;
+    case detail::IpoptOutcome::kSetupFailure: return SolveStatus::kSetupFailure;
+    case detail::IpoptOutcome::kInternalError: return SolveStatus::kInternalError;
+  }
+  return SolveStatus::kInternalError;
+}
+
+detail::IpoptSettings SettingsOf(const VerifierOptions& o) {
+  detail::IpoptSettings s;
+  s.max_iterations = o.max_iterations;
+  s.tolerance = o.tolerance;
+  s.acceptable_tolerance = o.acceptable_tolerance;
+  s.acceptable_iterations = o.acceptable_iterations;
+  s.max_cpu_time = o.max_cpu_time;
+  return s;
+}
+
+std::string Format(double x) {
+  std::ostringstream s;
+  s.precision(4);
+  s << x;
+  return s.str();
+}
+
+// ---------------------------------------------------------------------------------------------
+// Exact discretisation of the residual model, on any scalar (double or AutoDiffScalar).
+
+[[maybe_unused]] double Value(double x) { return x; }
+template <typename D>
+double Value(const Eigen::AutoDiffScalar<D>& x) {
+  return x.value();
+}
+
+template <typename T>
+struct ExactStep {
+  T phi[2][2];  // exp(A h) [1, s; 1/s, 1]
+  T gamma[2];   // int_0^h exp(A s) B ds [m/N, m s^-1 N^-1]
+};
+
+// exp(A h) = e^{-sigma h} (C I + Sn N), N = A + sigma I, N^2 = mu I (residual.h), with
+// C = sum z^n / (2n)!, Sn = h sum z^n / (2n + 1)!, z = mu h^2: cosh/sinh for z > 0, cos/sin
+// for z < 0, the series near z = 0 (no division by sqrt(|z|), smooth across the double root).
+template <typename T>
+ExactStep<T> Discretise(const T& k, const T& b, const T& M, const T& h) {
+  using std::cos;
+  using std::cosh;
+  using std::exp;
+  using std::sin;
+  using std::sinh;
+  using std::sqrt;
+  constexpr double kSeriesBand = 0.1;  // |z| below: 9 terms, truncation < 1e-20
+  constexpr int kSeriesTerms = 8;
+  const T sigma = b / (2.0 * M);
+  const T wn2 = k / M;
+  const T z = (sigma * sigma - wn2) * h * h;
+  T C, S1;
+  if (std::abs(Value(z)) < kSeriesBand) {
+    T term_c(1.0), term_s(1.0);
+    C = term_c;
+    S1 = term_s;
+    for (int n = 1; n <= kSeriesTerms; ++n) {
+      const double two_n = 2.0 * n;
+      term_c = term_c * z / ((two_n - 1.0) * two_n);
+      term_s = term_s * z / (two_n * (two_n + 1.0));
+      C = C + term_c;
+      S1 = S1 + term_s;
+    }
+  } else if (Value(z) > 0.0) {
+    const T r = sqrt(z);
+    C = cosh(r);
+    S1 = sinh(r) / r;
+  } else {
+    const T r = sqrt(-z);
+    C = cos(r);
+    S1 = sin(r) / r;
+  }
+  const T Sn = h * S1;
+  const T e = exp(-sigma * h);
+  ExactStep<T> out;
+  out.phi[0][0] = e * (C + sigma * Sn);
+  out.phi[0][1] = e * Sn;
+  out.phi[1][0] = -(e * wn2 * Sn);
+  out.phi[1][1] = e * (C - sigma * Sn);
+  out.gamma[0] = (1.0 - e * (C + sigma * Sn)) / k;
+  out.gamma[1] = e * Sn / M;
+  return out;
+}
+
+// ---------------------------------------------------------------------------------------------
+// The T_res problem.
+
+// Box coordinates, in this order, then s_tau, then the N force weights.
+enum BoxIndex : int { kK = 0, kMass = 1, kDamping = 2, kY0 = 3, kV0 = 4, kEpsF = 5 };
+constexpr int kBoxDims = 6;
+constexpr int kTauIndex = kBoxDims;  // s_tau, scaled by the horizon
+constexpr int kFirstWeight = kBoxDims + 1;
+
+using Ad = Eigen::AutoDiffScalar<Eigen::Matrix<double, kBoxDims + 1, 1>>;
+
+// Ipopt's internal variable for a force weight w_j is kWeightScaling w_j.
+constexpr double kWeightScaling = 0.01;
+
+// Everything the sub-problems of one box share.
+struct ResidualSetup {
+  const ResidualBox* box = nullptr;
+  const ConvergenceBound* bound = nullptr;
+  std::array<double, kBoxDims> lo{}, hi{};
+  std::array<bool, kBoxDims> fixed{};
+  double horizon = 0.0;  // [s]
+  int intervals = 0;     // N
+  bool symmetric = false;  // (y0, v0) box symmetric about 0: s = -1 mirrors s = +1
+
+  std::array<double, kBoxDims> Decode(const double* u) const {
+    std::array<double, kBoxDims> p{};
+    for (int j = 0; j < kBoxDims; ++j) {
+      const auto i = static_cast<size_t>(j);
+      p[i] = fixed[i] ? lo[i] : lo[i] + (hi[i] - lo[i]) * u[j];
+    }
+    return p;
+  }
+
+  ResidualLoad Load(const std::array<double, kBoxDims>& p) const {
+    const double b = box->damping == DampingCoordinate::kRatio
+                         ? p[kDamping] * 2.0 * std::sqrt(p[kK] * p[kMass])
+                         : p[kDamping];
+    return {p[kMass], b, p[kK]};
+  }
+
+  ResidualTolerances Tolerances(const std::array<double, kBoxDims>& p) const {
+    return {box->eps_y, box->eps_v, p[kEpsF]};
+  }
+
+  // The bound under test at p: max(T, 0), +inf when it claims nothing; NaN if it failed.
+  double Bound(const std::array<double, kBoxDims>& p) const {
+    try {
+      const double T = (*bound)(Load(p), Tolerances(p), ResidualState{p[kY0], p[kV0]});
+      if (std::isnan(T)) return T;
+      return std::max(T, 0.0);
+    } catch (...) {
+      return std::numeric_limits<double>::quiet_NaN();
+    }
+  }
+};
+
+class ResidualProblem final : public detail::SmoothBoxProblem {
+ public:
+  ResidualProblem(const ResidualSetup& setup, ResidualComponent component, double sign)
+      : setup_(setup), component_(component), sign_(sign),
+        eps_(component == ResidualComponent::kPosition ? setup.box->eps_y : setup.box->eps_v) {}
+
+  int Dimension() const override { return kFirstWeight + setup_.intervals; }
+
+  void Bounds(std::vector<double>& lo, std::vector<double>& hi) const override {
+    lo.assign(static_cast<size_t>(Dimension()), -1.0);
+    hi.assign(static_cast<size_t>(Dimension()), 1.0);
+    for (int j = 0; j < kBoxDims; ++j) {
+      const auto i = static_cast<size_t>(j);
+      lo[i] = 0.0;
+      hi[i] = setup_.fixed[i] ? 0.0 : 1.0;
+    }
+    lo[kTauIndex] = 0.0;
+    hi[kTauIndex] = 1.0;
+  }
+
+  // The force weights enter linearly with small gradients: scaled down for Ipopt, so that its
+  // quasi-Newton steps move them from one bound to the other in a few iterations instead of
+  // crawling (identity-like initial Hessian, no curvature along w).
+  void Scaling(std::vector<double>& scaling) const override {
+    scaling.assign(static_cast<size_t>(Dimension()), 1.0);
+    for (int j = 0; j < setup_.intervals; ++j) {
+      scaling[static_cast<size_t>(kFirstWeight + j)] = kWeightScaling;
+    }
+  }
+
+  // f = -(s x_i(tau) - eps_i) / eps_i.
+  bool Evaluate(const double* z, double& f, double* gradient) override {
+    const std::array<double, kBoxDims> p = setup_.Decode(z);
+    const double T = setup_.Bound(p);
+    if (!std::isfinite(T)) return false;
+    // dT/du_j by central differences of the black-box bound (one-sided at the box's faces
+    // or where a neighbour claims no finite T).
+    constexpr double kStep = 1e-6;  // in the scaled coordinate [1]
+    std::array<double, kBoxDims> dT{};
+    for (int j = 0; j < kBoxDims; ++j) {
+      const auto i = static_cast<size_t>(j);
+      if (setup_.fixed[i]) continue;
+      std::array<double, kBoxDims + 1> u{};
+      std::copy(z, z + kBoxDims, u.begin());
+      const double up = std::min(z[j] + kStep, 1.0), down = std::max(z[j] - kStep, 0.0);
+      u[i] = up;
+      double T_up = setup_.Bound(setup_.Decode(u.data()));
+      u[i] = down;
+      double T_down = setup_.Bound(setup_.Decode(u.data()));
+      double u_up = up, u_down = down;
+      if (!std::isfinite(T_up)) {
+        T_up = T;
+        u_up = z[j];
+      }
+      if (!std::isfinite(T_down)) {
+        T_down = T;
+        u_down = z[j];
+      }
+      dT[i] = u_up > u_down ? (T_up - T_down) / (u_up - u_down) : 0.0;
+    }
+
+    const int N = setup_.intervals;
+    const double tau_value = T + setup_.horizon * z[kTauIndex];
+    // Active variables: the physical box coordinates and tau.
+    const int nd = kBoxDims + 1;
+    const Ad k(p[kK], nd, kK), M(p[kMass], nd, kMass), d(p[kDamping], nd, kDamping);
+    const Ad y0(p[kY0], nd, kY0), v0(p[kV0], nd, kV0), eps_F(p[kEpsF], nd, kEpsF);
+    const Ad tau(tau_value, nd, kBoxDims);
+    const Ad b = setup_.box->damping == DampingCoordinate::kRatio ? Ad(d * 2.0 * sqrt(k * M))
+                                                                   : d;
+    const Ad h = tau / static_cast<double>(N);
+    const ExactStep<Ad> step = Discretise(k, b, M, h);
+    Ad x0 = y0, x1 = v0;
+    for (int j = 0; j < N; ++j) {
+      const Ad e = eps_F * z[kFirstWeight + j];
+      const Ad n0 = step.phi[0][0] * x0 + step.phi[0][1] * x1 + step.gamma[0] * e;
+      const Ad n1 = step.phi[1][0] * x0 + step.phi[1][1] * x1 + step.gamma[1] * e;
+      x0 = n0;
+      x1 = n1;
+    }
+    const Ad& xi = component_ == ResidualComponent::kPosition ? x0 : x1;
+    const double violation = sign_ * xi.value() - eps_;
+    if (!std::isfinite(violation)) return false;
+    f = -violation / eps_;
+    Track(z, violation);
+
+    const auto& g = xi.derivatives();
+    const double dV_dtau = sign_ * g[kBoxDims];
+    for (int j = 0; j < kBoxDims; ++j) {
+      const auto i = static_cast<size_t>(j);
+      const double scale = setup_.fixed[i] ? 0.0 : setup_.hi[i] - setup_.lo[i];
+      // dT is per unit of the scaled coordinate already.
+      gradient[j] = -(sign_ * g[j] * scale + dV_dtau * dT[i]) / eps_;
+    }
+    gradient[kTauIndex] = -dV_dtau * setup_.horizon / eps_;
+    // Adjoint for the weights: dx_i(tau)/dw_j = mu_{j+1}^T Gamma eps_F, mu_N = e_i,
+    // mu_j = Phi^T mu_{j+1}.
+    double phi[2][2], gamma[2];
+    for (int r = 0; r < 2; ++r) {
+      gamma[r] = step.gamma[r].value();
+      for (int c = 0; c < 2; ++c) phi[r][c] = step.phi[r][c].value();
+    }
+    double mu0 = component_ == ResidualComponent::kPosition ? 1.0 : 0.0;
+    double mu1 = 1.0 - mu0;
+    for (int j = N - 1; j >= 0; --j) {
+      gradient[kFirstWeight + j] =
+          -sign_ * (mu0 * gamma[0] + mu1 * gamma[1]) * p[kEpsF] / eps_;
+      const double m0 = phi[0][0] * mu0 + phi[1][0] * mu1;
+      const double m1 = phi[0][1] * mu0 + phi[1][1] * mu1;
+      mu0 = m0;
+      mu1 = m1;
+    }
+    return true;
+  }
+
+  bool has_best() const { return !best_z_.empty(); }
+  double best_violation() const { return best_violation_; }
+  const std::vector<double>& best_z() const { return best_z_; }
+
+ private:
+  void Track(const double* z, double violation) {
+    if (best_z_.empty() || violation > best_violation_) {
+      best_violation_ = violation;
+      best_z_.assign(z, z + Dimension());
+    }
+  }
+
+  const ResidualSetup& setup_;
+  ResidualComponent component_;
+  double sign_;
+  double eps_;
+  double best_violation_ = -kInf;
+  std::vector<double> best_z_;
+};
+
+// The point a scaled vector z stands for, with its e_F.
+ResidualPoint PointOf(const ResidualSetup& setup, const std::vector<double>& z,
+                      ResidualComponent component, double sign) {
+  const std::array<double, kBoxDims> p = setup.Decode(z.data());
+  ResidualPoint pt;
+  pt.load = setup.Load(p);
+  pt.x0 = {p[kY0], p[kV0]};
+  pt.tolerances = setup.Tolerances(p);
+  pt.T_bound = setup.Bound(p);
+  pt.tau = pt.T_bound + setup.horizon * z[kTauIndex];
+  pt.component = component;
+  pt.sign = sign;
+  const int N = setup.intervals;
+  const double h = pt.tau / N;
+  for (int j = 0; j < N; ++j) {
+    pt.e_F.t.push_back(j * h);
+    pt.e_F.value.push_back(p[kEpsF] * z[static_cast<size_t>(kFirstWeight + j)]);
+  }
+  pt.e_F.t.push_back(pt.tau);
+  pt.e_F.value.push_back(0.0);
+  return pt;
+}
+
+double Epsilon(const ResidualPoint& pt) {
+  return pt.component == ResidualComponent::kPosition ? pt.tolerances.eps_y
+                                                      : pt.tolerances.eps_v;
+}
+
+// eps_i - |x_i(tau)| by a plain re-simulation of the residual model under the found e_F.
+double ResimulatedMargin(const ResidualPoint& pt, int intervals, int steps_per_interval) {
+  const double dt = pt.tau / (static_cast<double>(intervals) * steps_per_interval);
+  if (!(pt.tau > 0.0)) {
+    const double x = pt.component == ResidualComponent::kPosition ? pt.x0.y0 : pt.x0.v0;
+    return Epsilon(pt) - std::abs(x);
+  }
+  const ResidualTrajectory traj = SimulateResidual(pt.load, pt.x0, pt.e_F, pt.tau, dt);
+  return Epsilon(pt) - std::abs(traj.x.back()[static_cast<int>(pt.component)]);
+}
+
+// Slowest decay rate and shortest half-period of A over the corners of (k, M, damping).
+struct TimeScales {
+  double slowest = 0.0;           // largest 1 / |slowest root| [s]
+  double shortest_half = kInf;    // smallest pi / wd over complex corners [s]
+};
+
+TimeScales ScalesOf(const ResidualSetup& s) {
+  TimeScales t;
+  for (int c = 0; c < 8; ++c) {
+    std::array<double, kBoxDims> p = s.lo;
+    if (c & 1) p[kK] = s.hi[kK];
+    if (c & 2) p[kMass] = s.hi[kMass];
+    if (c & 4) p[kDamping] = s.hi[kDamping];
+    const ResidualLoad load = s.Load(p);
+    const double sigma = load.b / (2.0 * load.M), wn2 = load.k / load.M;
+    const double mu = sigma * sigma - wn2;
+    const double rate = mu > 0.0 ? wn2 / (sigma + std::sqrt(mu)) : sigma;
+    t.slowest = std::max(t.slowest, 1.0 / rate);
+    if (mu < 0.0) t.shortest_half = std::min(t.shortest_half, kPi / std::sqrt(-mu));
+  }
+  return t;
+}
+
+bool Symmetric(const Range& r) { return r.lo == -r.hi; }
+
+ResidualSetup Prepare(const ResidualBox& box, const ConvergenceBound& bound,
+                      const VerifierOptions& o) {
+  constexpr double kHorizonTimeConstants = 5.0;
+  // 8 intervals per half-period of the fastest oscillation: a sign switch of the worst-case
+  // e_F falls inside an interval, which loses at most pi^2 / (8 * 8^2) ~ 2 % of that lobe's
+  // integral of |h| (about 1 % on average, on the forced part only).
+  constexpr int kIntervalsPerHalfPeriod = 8;
+  constexpr int kMaxIntervals = 1024;
+  ResidualSetup s;
+  s.box = &box;
+  s.bound = &bound;
+  const std::array<Range, kBoxDims> ranges = {box.k, box.M, box.b, box.y0, box.v0, box.eps_F};
+  for (size_t i = 0; i < ranges.size(); ++i) {
+    s.lo[i] = ranges[i].lo;
+    s.hi[i] = ranges[i].hi;
+    s.fixed[i] = ranges[i].lo == ranges[i].hi;
+  }
+  const TimeScales scales = ScalesOf(s);
+  s.horizon = box.horizon > 0.0 ? box.horizon : kHorizonTimeConstants * scales.slowest;
+  // Longest tau: the bound at the corners and the centre, plus the horizon.
+  double T_max = 0.0;
+  for (int c = 0; c <= 64; ++c) {
+    std::array<double, kBoxDims> u{};
+    for (int j = 0; j < kBoxDims; ++j) {
+      u[static_cast<size_t>(j)] = c == 64 ? 0.5 : ((c >> j) & 1 ? 1.0 : 0.0);
+    }
+    const double T = s.Bound(s.Decode(u.data()));
+    if (std::isfinite(T)) T_max = std::max(T_max, T);
+  }
+  const double tau_max = T_max + s.horizon;
+  s.intervals = o.intervals;
+  if (std::isfinite(scales.shortest_half)) {
+    const double needed = std::ceil(kIntervalsPerHalfPeriod * tau_max / scales.shortest_half);
+    s.intervals = static_cast<int>(
+        std::clamp(needed, static_cast<double>(o.intervals), static_cast<double>(kMaxIntervals)));
+  }
+  s.symmetric = Symmetric(box.y0) && Symmetric(box.v0);
+  return s;
+}
+
+std::string_view UnitOf(ResidualComponent c) {
+  return c == ResidualComponent::kPosition ? "m" : "m/s";
+}
+
+std::string_view NameOf(ResidualComponent c) {
+  return c == ResidualComponent::kPosition ? "position" : "velocity";
+}
+
+// ---------------------------------------------------------------------------------------------
+// The kappa problem.
+
+constexpr int kKappaDims = 4;  // u_t, a_y, a_v, a_e
+
+struct KappaSetup {
+  PositionErrorSystem system;
+  PeakGains kappa;
+  std::array<double, 3> max_abs{};  // y_max [m], v_max [m/s], e_max [N]
+  double t_max = 0.0;               // [s]
+  double scale = 1.0;               // objective scale: the bound at the corner [N]
+};
+
+class KappaProblem final : public detail::SmoothBoxProblem {
+ public:
+  KappaProblem(const KappaSetup& setup, int orthant) : setup_(setup) {
+    for (int j = 0; j < 3; ++j) sign_[static_cast<size_t>(j)] = (orthant >> j) & 1 ? -1.0 : 1.0;
+  }
+  int Dimension() const override { return kKappaDims; }
+  void Bounds(std::vector<double>& lo, std::vector<double>& hi) const override {
+    lo.assign(kKappaDims, 0.0);
+    hi.assign(kKappaDims, 1.0);
+    for (size_t j = 0; j < 3; ++j) {
+      if (!(setup_.max_abs[j] > 0.0)) hi[j + 1] = 0.0;
+    }
+  }
+  bool Evaluate(const double* z, double& f, double* gradient) override {
+    const double t = setup_.t_max * z[0];
+    const Eigen::Matrix3d E = (setup_.system.A_e * t).exp();
+    const Eigen::RowVector3d CE = setup_.system.C * E;
+    const Eigen::RowVector3d CAE = setup_.system.C * setup_.system.A_e * E;
+    const std::array<const Eigen::Vector3d*, 3> d = {&setup_.system.d_y, &setup_.system.d_v,
+                                                     &setup_.system.d_F};
+    const std::array<double, 3> kappa = {setup_.kappa.kappa_y, setup_.kappa.kappa_v,
+                                         setup_.kappa.kappa_F};
+    Eigen::Vector3d e0 = Eigen::Vector3d::Zero();
+    double bound = 0.0;
+    for (size_t j = 0; j < 3; ++j) {
+      const double mag = setup_.max_abs[j] * z[j + 1];
+      e0 += *d[j] * (sign_[j] * mag);
+      bound += kappa[j] * mag;
+    }
+    const double output = CE.dot(e0);
+    const double violation = output - bound;
+    if (!std::isfinite(violation)) return false;
+    f = -violation / setup_.scale;
+    gradient[0] = -CAE.dot(e0) * setup_.t_max / setup_.scale;
+    for (size_t j = 0; j < 3; ++j) {
+      gradient[j + 1] =
+          -(CE.dot(*d[j]) * sign_[j] - kappa[j]) * setup_.max_abs[j] / setup_.scale;
+    }
+    if (best_z_.empty() || violation > best_violation_) {
+      best_violation_ = violation;
+      best_z_.assign(z, z + kKappaDims);
+      best_output_ = output;
+      best_bound_ = bound;
+    }
+    return true;
+  }
+  double best_violation() const { return best_violation_; }
+  const std::vector<double>& best_z() const { return best_z_; }
+  double best_output() const { return best_output_; }
+  double best_bound() const { return best_bound_; }
+  const std::array<double, 3>& sign() const { return sign_; }
+
+ private:
+  const KappaSetup& setup_;
+  std::array<double, 3> sign_{};
+  double best_violation_ = -kInf;
+  double best_output_ = 0.0, best_bound_ = 0.0;
+  std::vector<double> best_z_;
+};
+
+// C e(t) by classical RK4 on de/dt = A_e e from e(0) = e0, fine steps (the re-simulation).
+double ResimulatedOutput(const PositionErrorSystem& sys, const Eigen::Vector3d& e0, double t) {
+  constexpr double kStepsPerFastTimeConstant = 200.0;
+  const double fastest = (-sys.A_e.diagonal()).maxCoeff();
+  const int n = std::max(1, static_cast<int>(std::ceil(t * fastest * kStepsPerFastTimeConstant)));
+  const double h = t / n;
+  Eigen::Vector3d e = e0;
+  for (int i = 0; i < n; ++i) {
+    const Eigen::Vector3d k1 = sys.A_e * e;
+    const Eigen::Vector3d k2 = sys.A_e * (e + 0.5 * h * k1);
+    const Eigen::Vector3d k3 = sys.A_e * (e + 0.5 * h * k2);
+    const Eigen::Vector3d k4 = sys.A_e * (e + h * k3);
+    e += h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+  }
+  return sys.C.dot(e);
+}
+
+}  // namespace
+
+// ---------------------------------------------------------------------------------------------
+// Bounds.
+
+ConvergenceBound CorrectedClosedFormBound() {
+  return [](const ResidualLoad& load, const ResidualTolerances& tol, const ResidualState& x0) {
+    AnalyticDeadZoneModel m;
+    m.load = load;
+    m.tolerances = tol;
+    m.slow_projection.setZero();
+    m.slow_projection.leftCols<2>().setIdentity();
+    return ComputeAnalyticDeadZone(m, x0.y0, x0.v0, 0.0).width;
+  };
+}
+
+ConvergenceBound PaperPrintedCaseOneBound() {
+  return [](const ResidualLoad& load, const ResidualTolerances& tol, const ResidualState& x0) {
+    if (ClassifyRoots(load) != RootCase::kComplex) {
+      return CorrectedClosedFormBound()(load, tol, x0);
+    }
+    const double sigma = load.b / (2.0 * load.M);  // |d|
+    const double wn = std::sqrt(load.k / load.M);  // |lambda|
+    const double wd = std::sqrt(wn * wn - sigma * sigma);
+    const double abs_gamma = 1.0 / (2.0 * wd);     // |1 / (lambda_2 - lambda_1)|
+    const double q = 2.0 * tol.eps_F / (load.M * sigma * abs_gamma);
+    const double y0 = std::abs(x0.y0), v0 = std::abs(x0.v0);
+    const double phi1 = q - 2.0 * y0 * wn / abs_gamma - 2.0 * v0 / abs_gamma;
+    const double T1 = -std::log(std::abs((tol.eps_y - q) / phi1)) / sigma;
+    const double phi2 = q * wn - 2.0 * wn * wn * y0 / abs_gamma - 2.0 * wn * v0 / abs_gamma;
+    const double T2 = -std::log(std::abs((tol.eps_v - q * wn) / phi2)) / sigma;
+    return std::max({0.0, T1, T2});
+  };
+}
+
+ConvergenceBound ScaledBound(ConvergenceBound bound, double factor) {
+  return [bound = std::move(bound), factor](const ResidualLoad& load,
+                                            const ResidualTolerances& tol,
+                                            const ResidualState& x0) {
+    return bound(load, tol, x0) * factor;
+  };
+}
+
+PeakGainBound ComputedPeakGainBound() {
+  return [](const PlantParams& plant, const PositionGains& gains) {
+    return ComputePeakGains(plant, gains);
+  };
+}
+
+// ---------------------------------------------------------------------------------------------
+// Validation and names.
+
+void Validate(const ResidualBox& box, std::string_view prefix) {
+  RequireRange(prefix, "k", box.k, 0.0, true, "N/m");
+  RequireRange(prefix, "M", box.M, 0.0, true, "kg");
+  RequireRange(prefix, "b", box.b, 0.0, true,
+               box.damping == DampingCoordinate::kRatio ? "(damping ratio)" : "N s/m");
+  RequireRange(prefix, "y0", box.y0, -kInf, false, "m");
+  RequireRange(prefix, "v0", box.v0, -kInf, false, "m/s");
+  RequireRange(prefix, "eps_F", box.eps_F, 0.0, false, "N");
+  RequirePositive(prefix, "eps_y", box.eps_y, "m");
+  RequirePositive(prefix, "eps_v", box.eps_v, "m/s");
+  if (!(box.horizon >= 0.0) || !std::isfinite(box.horizon)) {
+    Fail(prefix, "horizon", "must be a finite number >= 0 s (0: automatic)", box.horizon);
+  }
+}
+
+void Validate(const PeakGainBox& box, std::string_view prefix) {
+  Validate(box.plant, std::string(prefix) + ".plant");
+  RequirePositive(prefix, "gains.c1", box.gains.c1, "1/s");
+  RequirePositive(prefix, "gains.c2", box.gains.c2, "1/s");
+  RequirePositive(prefix, "gains.c3", box.gains.c3, "1/s");
+  RequireRange(prefix, "k", box.k, 0.0, true, "N/m");
+  RequireRange(prefix, "y", box.y, -kInf, false, "m");
+  RequireRange(prefix, "v", box.v, -kInf, false, "m/s");
+  RequireRange(prefix, "e_F", box.e_F, -kInf, false, "N");
+}
+
+void Validate(const VerifierOptions& o, std::string_view prefix) {
+  RequireAtLeast(prefix, "starts", o.starts, 1);
+  RequireAtLeast(prefix, "intervals", o.intervals, 1);
+  RequireAtLeast(prefix, "max_iterations", o.max_iterations, 1);
+  RequirePositive(prefix, "tolerance", o.tolerance, "");
+  RequirePositive(prefix, "acceptable_tolerance", o.acceptable_tolerance, "");
+  RequireAtLeast(prefix, "acceptable_iterations", o.acceptable_iterations, 1);
+  RequirePositive(prefix, "max_cpu_time", o.max_cpu_time, "s");
+  RequireAtLeast(prefix, "resimulation_steps_per_interval", o.resimulation_steps_per_interval,
+                 1);
+  RequireAtLeast(prefix, "vacuous_retries", o.vacuous_retries, 1);
+}
+
+std::string_view ToString(Verdict v) {
+  switch (v) {
+    case Verdict::kHolds: return "holds";
+    case Verdict::kFalsified: return "falsified";
+    case Verdict::kInconclusive: return "inconclusive";
+  }
+  return "?";
+}
+
+std::string_view ToString(SolveStatus s) {
+  switch (s) {
+    case SolveStatus::kConverged: return "converged";
+    case SolveStatus::kAcceptable: return "acceptable";
+    case SolveStatus::kIterationLimit: return "iteration_limit";
+    case SolveStatus::kCpuTimeLimit: return "cpu_time_limit";
+    case SolveStatus::kStepFailure: return "step_failure";
+    case SolveStatus::kDiverging: return "diverging";
+    case SolveStatus::kInvalidNumber: return "invalid_number";
+    case SolveStatus::kSetupFailure: return "setup_failure";
+    case SolveStatus::kInternalError: return "internal_error";
+    case SolveStatus::kVacuous: return "vacuous";
+  }
+  return "?";
+}
+
+bool IsConverged(SolveStatus s) {
+  return s == SolveStatus::kConverged || s == SolveStatus::kAcceptable ||
+         s == SolveStatus::kVacuous;
+}
+
+// ---------------------------------------------------------------------------------------------
+// T_res.
+
+ConvergenceVerification VerifyConvergenceBound(const ResidualBox& box,
+                                               const ConvergenceBound& bound,
+                                               const VerifierOptions& options) {
+  Validate(box);
+  Validate(options);
+  if (!bound) throw std::invalid_argument("bound: must be callable (got an empty function)");
+  // A violation counts as confirmed above this fraction of eps_i (rounding of x(tau)).
+  constexpr double kConfirmRelative = 1e-9;
+  // Initial |w_j| of the bang-bang start, inside the bounds (Ipopt pushes starts off them).
+  constexpr double kWeightStart = 0.99;
+
+  const ResidualSetup setup = Prepare(box, bound, options);
+  ConvergenceVerification out;
+  out.options = options;
+  out.intervals = setup.intervals;
+  out.horizon = setup.horizon;
+  out.starts_total = options.starts;
+  out.margin_y = kInf;
+  out.margin_v = kInf;
+  std::mt19937_64 rng(options.seed);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  const detail::IpoptSettings settings = SettingsOf(options);
+  const int n = kFirstWeight + setup.intervals;
+
+  struct Candidate {
+    ResidualPoint point;
+    double margin = 0.0;       // Ipopt's
+    double resimulated = 0.0;  // re-simulation
+  };
+  bool have_worst = false;
+  double worst_relative = -kInf;  // resimulated violation / eps_i of out.worst
+  bool unconfirmed = false;       // a violation Ipopt and the re-simulation disagree on
+  bool falsified = false;
+
+  for (int start = 0; start < options.starts; ++start) {
+    std::vector<double> z(static_cast<size_t>(n), 0.0);
+    bool claims = false;
+    for (int draw = 0; draw < options.vacuous_retries && !claims; ++draw) {
+      for (int j = 0; j < kBoxDims; ++j) {
+        z[static_cast<size_t>(j)] = setup.fixed[static_cast<size_t>(j)] ? 0.0 : unit(rng);
+      }
+      claims = std::isfinite(setup.Bound(setup.Decode(z.data())));
+    }
+    z[kTauIndex] = unit(rng);
+    for (int j = 0; j < setup.intervals; ++j) {
+      z[static_cast<size_t>(kFirstWeight + j)] = 2.0 * unit(rng) - 1.0;
+    }
+    if (!claims) {
+      ++out.starts_vacuous;
+      ++out.starts_converged;
+      SubProblemReport r;
+      r.start = start;
+      r.status = SolveStatus::kVacuous;
+      r.message = "the bound claims no finite T_res at every draw of this start";
+      r.violation = -kInf;
+      out.sub_problems.push_back(std::move(r));
+      continue;
+    }
+    bool start_converged = true;
+    for (int sub = 0; sub < 4; ++sub) {
+      const auto component = sub < 2 ? ResidualComponent::kPosition : ResidualComponent::kVelocity;
+      const double sign = sub % 2 == 0 ? 1.0 : -1.0;
+      if (sign < 0.0 && setup.symmetric) continue;  // the mirror image of s = +1
+      ResidualProblem problem(setup, component, sign);
+      // The weights start at the bang-bang sign of the adjoint at the initial point (the
+      // optimum in w for that p and tau); Ipopt then moves p, tau and w together.
+      std::vector<double> start_z = z;
+      std::vector<double> gradient(static_cast<size_t>(n));
+      double f0 = 0.0;
+      if (problem.Evaluate(z.data(), f0, gradient.data())) {
+        for (int j = 0; j < setup.intervals; ++j) {
+          const auto i = static_cast<size_t>(kFirstWeight + j);
+          start_z[i] = gradient[i] < 0.0 ? kWeightStart : (gradient[i] > 0.0 ? -kWeightStart : 0.0);
+        }
+      }
+      const detail::IpoptSolveResult solve = detail::SolveWithIpopt(problem, start_z, settings);
+      SubProblemReport r;
+      r.start = start;
+      r.sub_problem = sub;
+      r.status = FromIpopt(solve.outcome);
+      r.message = solve.message;
+      r.iterations = solve.iterations;
+      r.violation = problem.best_violation();
+      if (!IsConverged(r.status)) start_converged = false;
+      if (r.status != SolveStatus::kConverged && r.status != SolveStatus::kAcceptable &&
+          out.status == SolveStatus::kConverged) {
+        out.status = r.status;
+        out.status_message = "start " + std::to_string(start) + ", " +
+                             std::string(NameOf(component)) + (sign > 0 ? " +" : " -") + ": " +
+                             solve.message;
+      }
+      out.sub_problems.push_back(r);
+      if (!problem.has_best()) continue;
+
+      Candidate c;
+      c.point = PointOf(setup, problem.best_z(), component, sign);
+      c.margin = -problem.best_violation();
+      c.resimulated = ResimulatedMargin(c.point, setup.intervals,
+                                        options.resimulation_steps_per_interval);
+      const double eps = Epsilon(c.point);
+      double& margin_i = component == ResidualComponent::kPosition ? out.margin_y : out.margin_v;
+      margin_i = std::min(margin_i, c.resimulated);
+      // Beyond the rounding threshold in both: confirmed. Beyond it in only one: unconfirmed.
+      // Within it: tight (the bound is attained), counted as holding.
+      const bool ipopt_violates = c.margin < -kConfirmRelative * eps;
+      const bool resim_violates = c.resimulated < -kConfirmRelative * eps;
+      if (ipopt_violates && resim_violates) {
+        falsified = true;
+      } else if (ipopt_violates || resim_violates) {
+        unconfirmed = true;
+      }
+      const double relative = -c.resimulated / eps;
+      if (!have_worst || relative > worst_relative) {
+        have_worst = true;
+        worst_relative = relative;
+        out.worst = c.point;
+        out.margin = c.margin;
+        out.resimulated_margin = c.resimulated;
+      }
+    }
+    if (start_converged) ++out.starts_converged;
+  }
+  if (have_worst) {
+    out.envelope_margin =
+        Epsilon(out.worst) - WorstCaseEnvelope(out.worst.load, out.worst.tolerances.eps_F,
+                                               out.worst.x0, out.worst.component, out.worst.tau);
+  }
+  if (!std::isfinite(out.margin_y)) out.margin_y = 0.0;
+  if (!std::isfinite(out.margin_v)) out.margin_v = 0.0;
+  if (out.status_message.empty()) out.status_message = "every sub-problem converged";
+
+  std::ostringstream msg;
+  const std::string counts = std::to_string(out.starts_converged) + "/" +
+                             std::to_string(out.starts_total) + " starts converged";
+  if (falsified) {
+    out.verdict = Verdict::kFalsified;
+    msg << "falsified: at tau = " << Format(out.worst.tau) << " s >= T = "
+        << Format(out.worst.T_bound) << " s the " << NameOf(out.worst.component)
+        << " exceeds its tolerance by " << Format(-out.resimulated_margin) << " "
+        << UnitOf(out.worst.component) << " (re-simulated; " << counts << ")";
+  } else if (out.starts_vacuous == out.starts_total) {
+    out.verdict = Verdict::kHolds;
+    msg << "holds vacuously: the bound claims no finite T_res at every start (" << counts
+        << ")";
+  } else if (out.starts_converged == out.starts_total && !unconfirmed && have_worst) {
+    out.verdict = Verdict::kHolds;
+    msg << "holds: min margin " << Format(out.margin_y) << " m (position), "
+        << Format(out.margin_v) << " m/s (velocity); " << counts;
+  } else {
+    out.verdict = Verdict::kInconclusive;
+    if (unconfirmed) {
+      msg << "inconclusive: a violation that Ipopt and the re-simulation disagree on; " << counts;
+    } else {
+      msg << "inconclusive: " << counts << "; " << out.status_message;
+    }
+  }
+  out.message = msg.str();
+  return out;
+}
+
+// ---------------------------------------------------------------------------------------------
+// kappa.
+
+PeakGainVerification VerifyPeakGains(const PeakGainBox& box, const PeakGainBound& bound,
+                                     const VerifierOptions& options) {
+  Validate(box);
+  Validate(options);
+  if (!bound) throw std::invalid_argument("bound: must be callable (got an empty function)");
+  constexpr double kTimeConstants = 40.0;   // as PeakGain: the modes have died out
+  constexpr double kConfirmRelative = 1e-9;  // of the bound's value at the point
+
+  PeakGainVerification out;
+  out.options = options;
+  out.starts_total = options.starts;
+  std::mt19937_64 rng(options.seed);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  const detail::IpoptSettings settings = SettingsOf(options);
+  const auto max_abs = [](const Range& r) { return std::max(std::abs(r.lo), std::abs(r.hi)); };
+  bool have_worst = false, falsified = false, unconfirmed = false;
+  double worst_relative = -kInf;
+
+  for (int start = 0; start < options.starts; ++start) {
+    KappaSetup setup;
+    PlantParams plant = box.plant;
+    plant.k = box.k.lo == box.k.hi ? box.k.lo : box.k.lo + (box.k.hi - box.k.lo) * unit(rng);
+    setup.system = BuildPositionErrorSystem(plant, box.gains);
+    setup.kappa = bound(plant, box.gains);
+    setup.max_abs = {max_abs(box.y), max_abs(box.v), max_abs(box.e_F)};
+    setup.t_max = kTimeConstants / std::min({box.gains.c1, box.gains.c2, box.gains.c3});
+    setup.scale = setup.kappa.kappa_y * setup.max_abs[0] + setup.kappa.kappa_v * setup.max_abs[1] +
+                  setup.kappa.kappa_F * setup.max_abs[2];
+    if (!(setup.scale > 0.0) || !std::isfinite(setup.scale)) setup.scale = 1.0;
+    std::vector<double> z(kKappaDims);
+    for (double& zi : z) zi = unit(rng);
+    bool start_converged = true;
+    for (int orthant = 0; orthant < 8; ++orthant) {
+      // An orthant with a sign on an identically zero coordinate repeats another one.
+      bool redundant = false;
+      for (size_t j = 0; j < 3; ++j) {
+        redundant = redundant || (((orthant >> j) & 1) != 0 && !(setup.max_abs[j] > 0.0));
+      }
+      if (redundant) continue;
+      KappaProblem problem(setup, orthant);
+      const detail::IpoptSolveResult solve = detail::SolveWithIpopt(problem, z, settings);
+      SubProblemReport r;
+      r.start = start;
+      r.sub_problem = orthant;
+      r.status = FromIpopt(solve.outcome);
+      r.message = solve.message;
+      r.iterations = solve.iterations;
+      r.violation = problem.best_violation();
+      if (!IsConverged(r.status)) {
+        start_converged = false;
+        if (out.status == SolveStatus::kConverged) {
+          out.status = r.status;
+          out.status_message = "start " + std::to_string(start) + ", orthant " +
+                               std::to_string(orthant) + ": " + solve.message;
+        }
+      }
+      out.sub_problems.push_back(r);
+      if (problem.best_z().empty()) continue;
+      const std::vector<double>& bz = problem.best_z();
+      PeakGainPoint pt;
+      pt.k = plant.k;
+      pt.t = setup.t_max * bz[0];
+      pt.y = problem.sign()[0] * setup.max_abs[0] * bz[1];
+      pt.v = problem.sign()[1] * setup.max_abs[1] * bz[2];
+      pt.e_F = problem.sign()[2] * setup.max_abs[2] * bz[3];
+      pt.kappa = setup.kappa;
+      pt.output = problem.best_output();
+      pt.bound = problem.best_bound();
+      const Eigen::Vector3d e0 =
+          setup.system.d_y * pt.y + setup.system.d_v * pt.v + setup.system.d_F * pt.e_F;
+      const double margin = pt.bound - pt.output;
+      const double resimulated = pt.bound - std::abs(ResimulatedOutput(setup.system, e0, pt.t));
+      const double tol = kConfirmRelative * std::max(pt.bound, 1e-300);
+      if (margin < -tol && resimulated < -tol) {
+        falsified = true;
+      } else if (margin < -tol || resimulated < -tol) {
+        unconfirmed = true;
+      }
+      const double relative = -resimulated / setup.scale;
+      if (!have_worst || relative > worst_relative) {
+        have_worst = true;
+        worst_relative = relative;
+        out.worst = pt;
+        out.margin = margin;
+        out.resimulated_margin = resimulated;
+      }
+    }
+    if (start_converged) ++out.starts_converged;
+  }
+  if (out.status_message.empty()) out.status_message = "every sub-problem converged";
+  std::ostringstream msg;
+  const std::string counts = std::to_string(out.starts_converged) + "/" +
+                             std::to_string(out.starts_total) + " starts converged";
+  if (falsified) {
+    out.verdict = Verdict::kFalsified;
+    msg << "falsified: at t = " << Format(out.worst.t) << " s, k = " << Format(out.worst.k)
+        << " N/m the switch-back transient exceeds the kappa bound by "
+        << Format(-out.resimulated_margin) << " N (re-simulated; " << counts << ")";
+  } else if (out.starts_converged == out.starts_total && !unconfirmed && have_worst) {
+    out.verdict = Verdict::kHolds;
+    msg << "holds: min margin " << Format(out.resimulated_margin) << " N; " << counts;
+  } else {
+    out.verdict = Verdict::kInconclusive;
+    msg << "inconclusive: " << counts << "; "
+        << (unconfirmed ? "a violation that Ipopt and the re-simulation disagree on"
+                        : out.status_message);
+  }
+  out.message = msg.str();
+  return out;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Boxes from a bench.
+
+namespace {
+
+std::vector<double> Samples(const Range& k, int samples) {
+  if (k.lo == k.hi || samples < 2) return {k.lo};
+  std::vector<double> out;
+  for (int i = 0; i < samples; ++i) {
+    out.push_back(k.lo + (k.hi - k.lo) * i / (samples - 1.0));
+  }
+  out.back() = k.hi;
+  return out;
+}
+
+void Extend(Range& r, double x, bool first) {
+  if (first) {
+    r = {x, x};
+  } else {
+    r.lo = std::min(r.lo, x);
+    r.hi = std::max(r.hi, x);
+  }
+}
+
+}  // namespace
+
+LoadHull ResidualLoadHull(const PlantParams& plant, const ControllerOptions& controller,
+                          ResidualModelKind kind, const Range& k, double y_sp, int samples) {
+  RequireRange("ResidualLoadHull", "k", k, 0.0, true, "N/m");
+  LoadHull hull;
+  bool first = true;
+  for (double ki : Samples(k, samples)) {
+    PlantParams p = plant;
+    p.k = ki;
+    const ResidualLoad load = kind == ResidualModelKind::kPaper
+                                  ? PaperResidualLoad(p)
+                                  : AnalyseSampledForceLoop(p, p, controller, y_sp).load;
+    Extend(hull.M, load.M, first);
+    Extend(hull.b, load.b, first);
+    first = false;
+  }
+  return hull;
+}
+
+ResidualTolerances TolerancesOverStiffness(const PlantParams& plant, const PositionGains& gains,
+                                           const Range& k, double F_tol, double eps_F,
+                                           int samples) {
+  RequireRange("TolerancesOverStiffness", "k", k, 0.0, true, "N/m");
+  PeakGains worst;
+  for (double ki : Samples(k, samples)) {
+    PlantParams p = plant;
+    p.k = ki;
+    const PeakGains g = ComputePeakGains(p, gains);
+    worst.kappa_y = std::max(worst.kappa_y, g.kappa_y);
+    worst.kappa_v = std::max(worst.kappa_v, g.kappa_v);
+  }
+  return TolerancesFromPeak(worst, F_tol, eps_F);
+}
+
+}  // namespace bumpless::optim
