@@ -25,6 +25,7 @@ int RunCli(int argc, const char* const* argv, std::ostream& out, std::ostream& e
 
   CommandList commands;
   AddSimulateCommand(app, commands);
+  AddVerifyCommand(app, commands);
 
   try {
     app.parse(argc, argv);

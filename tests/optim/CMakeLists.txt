@@ -1,3 +1,9 @@
 bumpless_add_test(optim_test
   SOURCES solvers_test.cc
   LIBRARIES bumpless::optim)
+
+# The verifier (Ipopt): acceptance tests of issue 6. The shipped boxes are read through the
+# apps' box-file reader; the W_0 mutation lives here, not in the library.
+bumpless_add_test(verifier_test
+  SOURCES verifier_test.cc verifier_mutations.cc
+  LIBRARIES bumpless::optim bumpless::app Boost::headers)

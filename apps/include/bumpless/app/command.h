@@ -31,5 +31,6 @@ extern const char* const kExitStatusHelp;
 
 // One per command, each defined in its own <name>_command.cc.
 void AddSimulateCommand(CLI::App& app, CommandList& commands);
+void AddVerifyCommand(CLI::App& app, CommandList& commands);
 
 }  // namespace bumpless::app

@@ -1,0 +1,84 @@
+// Verification box files (TOML) for `bumpless verify --box FILE` (DESIGN.md section 7).
+//
+// A file declares the boxes on which the verifier attacks the analytic bounds. The residual
+// loads come from the scenario (its plant and controllers) through the residual model named
+// per box, so one box is verified once per model:
+//
+//   [defaults]         keys every [[box]] inherits unless it sets them (same keys as a box,
+//                      except name)
+//   [[box]]
+//   name     = "complex"                 required, unique
+//   models   = ["sampled", "paper"]      residual models (default: both)
+//   k        = ["1 N/mm", "10 N/mm"]     stiffness [N/m], required
+//   M        = [lo, hi]                  mass [kg]; absent: the model's, hull over k
+//   b        = [lo, hi]                  viscous coefficient [N s/m]; absent: the model's
+//   zeta     = [lo, hi]                  damping ratio instead of b: b = 2 zeta sqrt(k M)
+//   y_sp     = "50 mm"                   static position of the sampled model's linearisation
+//   y0       = ["-5 mm", "5 mm"]         residual position at t_ZM [m], required
+//   v0       = ["-50 mm/s", "50 mm/s"]   residual velocity at t_ZM [m/s], required
+//   eps_F    = ["0 N", "0.01 N"]         force-error bound [N] (default: the scenario's)
+//   F_tol    = "1 N"                     eps_y, eps_v = F_tol / (3 max kappa) over k
+//                                        (default: the scenario's switching.F_tol)
+//   eps_y, eps_v                         [m], [m/s]: both instead of F_tol
+//   horizon  = "2 s"                     tau in [T, T + horizon] (default: automatic)
+//   [peak_gains]       k = [lo, hi] (plant stiffness), y [m], v [m/s], e_F [N]: the symmetric
+//                      box |y - y_sp| <= y, ... of the kappa verification
+//   [simulation_check] k = [...] [N/m], zeta = [...], models = [...]: the closed-loop grid
+//
+// A range is a quantity (a fixed value) or an array of two quantities [lo, hi]. Quantities are
+// SI numbers or "<number> <unit>" strings (units.h). Errors are ConfigError with the message
+// "file:line: key: what was expected" (keys as box[2].k, 0-based), including the range checks
+// of the verifier's Validate functions mapped back to the key.
+#pragma once
+
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "bumpless/app/config.h"
+#include "bumpless/core/simulator.h"
+#include "bumpless/optim/simulation_check.h"
+#include "bumpless/optim/verifier.h"
+
+namespace bumpless::app {
+
+/// One box verified for one residual model.
+struct VerificationCase {
+  optim::ResidualBox box;      // derived: M, b from the model when not declared
+  ResidualModelKind model = ResidualModelKind::kSampled;
+  SourceLocation where;        // the [[box]] header
+};
+
+/// The closed-loop grid of [simulation_check].
+struct SimulationGrid {
+  std::vector<double> k;       // [N/m]
+  std::vector<double> zeta;    // [1]
+  std::vector<ResidualModelKind> models;
+};
+
+struct VerificationSet {
+  std::string name;                          // display name of the file
+  std::vector<VerificationCase> residual;    // in file order, each box's models in order
+  std::optional<optim::PeakGainBox> peak_gains;
+  std::optional<SimulationGrid> simulation;
+  std::vector<std::filesystem::path> inputs;  // the file (for refusing to overwrite it)
+};
+
+/// Reads and derives the boxes of `file` for `scenario`.
+/// @throws ConfigError
+VerificationSet ReadVerificationBoxes(const std::filesystem::path& file, const Scenario& scenario);
+
+/// The same from text; `name` names it in messages.
+/// @throws ConfigError
+VerificationSet ReadVerificationBoxesString(std::string_view toml, std::string_view name,
+                                            const Scenario& scenario);
+
+/// data/verification/boxes.toml as it was at build time (the command's default boxes).
+std::string_view DefaultVerificationBoxesToml();
+
+/// Display name of the built-in copy.
+inline constexpr const char* kDefaultBoxesName = "built-in data/verification/boxes.toml";
+
+}  // namespace bumpless::app

@@ -1,0 +1,510 @@
+#include "bumpless/app/verification_boxes.h"
+
+#include <array>
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <fstream>
+#include <iterator>
+#include <set>
+#include <stdexcept>
+#include <utility>
+#include <variant>
+
+#include <fmt/core.h>
+#include <toml++/toml.h>
+
+#include "bumpless/app/units.h"
+
+namespace bumpless::app {
+namespace {
+
+using optim::Range;
+
+int LineOf(const toml::source_region& region) { return static_cast<int>(region.begin.line); }
+
+std::string_view TypeName(const toml::node& node) {
+  switch (node.type()) {
+    case toml::node_type::string: return "a string";
+    case toml::node_type::integer: return "an integer";
+    case toml::node_type::floating_point: return "a floating-point number";
+    case toml::node_type::boolean: return "a boolean";
+    case toml::node_type::array: return "an array";
+    case toml::node_type::table: return "a table";
+    default: return "a date or time";
+  }
+}
+
+struct Doc {
+  std::string name;
+  toml::table root;
+};
+
+[[noreturn]] void FailAt(const Doc& doc, const toml::node& node, const std::string& key,
+                         std::string what) {
+  throw ConfigError({doc.name, LineOf(node.source()), key}, std::move(what));
+}
+
+// A table whose keys are read by name; unread keys are rejected.
+class Keys {
+ public:
+  Keys(const Doc& doc, const toml::table& table, std::string prefix)
+      : doc_(doc), table_(table), prefix_(std::move(prefix)) {}
+
+  const toml::node* Get(std::string_view name) {
+    accepted_.emplace_back(name);
+    return table_.get(name);
+  }
+  std::string KeyOf(std::string_view name) const {
+    return prefix_.empty() ? std::string(name) : prefix_ + "." + std::string(name);
+  }
+  SourceLocation WhereTable() const { return {doc_.name, LineOf(table_.source()), prefix_}; }
+  SourceLocation Where(std::string_view name) const {
+    const auto it = table_.find(name);
+    if (it == table_.end()) return WhereTable();
+    return {doc_.name, LineOf(it->first.source()), KeyOf(name)};
+  }
+  void RejectUnknown() const {
+    const toml::key* first = nullptr;
+    for (const auto& [key, node] : table_) {
+      bool known = false;
+      for (const std::string& a : accepted_) known = known || a == key.str();
+      if (!known && (first == nullptr || LineOf(key.source()) < LineOf(first->source()))) {
+        first = &key;
+      }
+    }
+    if (first == nullptr) return;
+    std::string list;
+    for (const std::string& a : accepted_) list += (list.empty() ? "" : ", ") + a;
+    throw ConfigError({doc_.name, LineOf(first->source()), KeyOf(first->str())},
+                      fmt::format("unknown key (expected one of {})", list));
+  }
+  const Doc& doc() const { return doc_; }
+
+ private:
+  const Doc& doc_;
+  const toml::table& table_;
+  std::string prefix_;
+  std::vector<std::string> accepted_;
+};
+
+double QuantityOf(const Doc& doc, const toml::node& node, const std::string& key,
+                  std::string_view si) {
+  double value = 0.0;
+  if (const auto* i = node.as_integer()) {
+    value = static_cast<double>(i->get());
+  } else if (const auto* f = node.as_floating_point()) {
+    value = f->get();
+  } else if (const auto* s = node.as_string()) {
+    try {
+      value = ParseQuantity(s->get(), si);
+    } catch (const UnitError& e) {
+      FailAt(doc, node, key, e.what());
+    }
+  } else {
+    FailAt(doc, node, key,
+           fmt::format("expected a number [{}] or a string \"<number> <unit>\" with a unit of {} "
+                       "(got {})",
+                       si, DescribeUnitsOf(si), TypeName(node)));
+  }
+  if (!std::isfinite(value)) {
+    FailAt(doc, node, key, fmt::format("expected a finite number [{}] (got {})", si, value));
+  }
+  return value;
+}
+
+double NumberOf(const Doc& doc, const toml::node& node, const std::string& key) {
+  double value = 0.0;
+  if (const auto* i = node.as_integer()) {
+    value = static_cast<double>(i->get());
+  } else if (const auto* f = node.as_floating_point()) {
+    value = f->get();
+  } else {
+    FailAt(doc, node, key, fmt::format("expected a number (got {})", TypeName(node)));
+  }
+  if (!std::isfinite(value)) FailAt(doc, node, key, "expected a finite number");
+  return value;
+}
+
+// A quantity (fixed) or [lo, hi]; si empty: a dimensionless number.
+Range RangeOf(const Doc& doc, const toml::node& node, const std::string& key,
+              std::string_view si) {
+  const auto one = [&](const toml::node& n, const std::string& k) {
+    return si.empty() ? NumberOf(doc, n, k) : QuantityOf(doc, n, k, si);
+  };
+  if (const auto* a = node.as_array()) {
+    const std::string what = si.empty() ? "expected [lo, hi] (two numbers)"
+                                        : fmt::format("expected [lo, hi] (two quantities [{}])", si);
+    if (a->size() != 2) FailAt(doc, node, key, fmt::format("{} (got {} elements)", what, a->size()));
+    const Range r{one(*a->get(0), key + "[0]"), one(*a->get(1), key + "[1]")};
+    if (!(r.hi >= r.lo)) {
+      FailAt(doc, node, key, fmt::format("expected lo <= hi (got [{}, {}])", r.lo, r.hi));
+    }
+    return r;
+  }
+  const double x = one(node, key);
+  return {x, x};
+}
+
+std::vector<double> ListOf(const Doc& doc, const toml::node& node, const std::string& key,
+                           std::string_view si) {
+  std::vector<double> out;
+  const auto one = [&](const toml::node& n, const std::string& k) {
+    return si.empty() ? NumberOf(doc, n, k) : QuantityOf(doc, n, k, si);
+  };
+  if (const auto* a = node.as_array()) {
+    if (a->empty()) FailAt(doc, node, key, "expected a non-empty array");
+    for (size_t i = 0; i < a->size(); ++i) out.push_back(one(*a->get(i), fmt::format("{}[{}]", key, i)));
+  } else {
+    out.push_back(one(node, key));
+  }
+  return out;
+}
+
+std::vector<ResidualModelKind> ModelsOf(const Doc& doc, const toml::node& node,
+                                        const std::string& key) {
+  constexpr const char* kExpected = "expected \"sampled\", \"paper\" or an array of them";
+  std::vector<ResidualModelKind> out;
+  const auto one = [&](const toml::node& n, const std::string& k) {
+    const auto* s = n.as_string();
+    if (s == nullptr) FailAt(doc, n, k, fmt::format("{} (got {})", kExpected, TypeName(n)));
+    if (s->get() == "sampled") return ResidualModelKind::kSampled;
+    if (s->get() == "paper") return ResidualModelKind::kPaper;
+    FailAt(doc, n, k, fmt::format("{} (got \"{}\")", kExpected, s->get()));
+  };
+  if (const auto* a = node.as_array()) {
+    if (a->empty()) FailAt(doc, node, key, kExpected);
+    for (size_t i = 0; i < a->size(); ++i) {
+      const ResidualModelKind m = one(*a->get(i), fmt::format("{}[{}]", key, i));
+      for (ResidualModelKind seen : out) {
+        if (seen == m) FailAt(doc, *a->get(i), fmt::format("{}[{}]", key, i), "duplicate model");
+      }
+      out.push_back(m);
+    }
+  } else {
+    out.push_back(one(node, key));
+  }
+  return out;
+}
+
+// The box keys, in the order of the error message's list.
+constexpr std::array<const char*, 14> kBoxKeys = {"models", "k",     "M",     "b",     "zeta",
+                                                  "y_sp",   "y0",    "v0",    "eps_F", "F_tol",
+                                                  "eps_y",  "eps_v", "horizon", "name"};
+
+// A key of a box, looked up in the box and then in [defaults].
+struct Found {
+  const toml::node* node = nullptr;
+  std::string key;
+  SourceLocation where;
+};
+
+class BoxKeys {
+ public:
+  BoxKeys(Keys& box, Keys* defaults) : box_(box), defaults_(defaults) {}
+  Found Get(std::string_view name) {
+    if (const toml::node* n = box_.Get(name)) return {n, box_.KeyOf(name), box_.Where(name)};
+    if (defaults_ != nullptr) {
+      if (const toml::node* n = defaults_->Get(name)) {
+        return {n, defaults_->KeyOf(name), defaults_->Where(name)};
+      }
+    }
+    return {nullptr, box_.KeyOf(name), box_.WhereTable()};
+  }
+
+ private:
+  Keys& box_;
+  Keys* defaults_;
+};
+
+// Position of the first force phase: the last move target (or y_start) before it [m].
+double FirstForcePosition(const Program& program) {
+  double y = program.y_start;
+  for (const Segment& s : program.segments) {
+    if (const auto* m = std::get_if<MoveSegment>(&s)) y = m->target;
+    if (std::holds_alternative<ForceSineSegment>(s)) break;
+  }
+  return y;
+}
+
+// "box.k.lo: must be ..." -> the location of the key that set k.
+SourceLocation MapField(const std::string& message, const std::map<std::string, SourceLocation>& where,
+                        const SourceLocation& fallback) {
+  const auto dot = message.find('.');
+  if (dot == std::string::npos) return fallback;
+  const auto end = message.find_first_of(".:", dot + 1);
+  const std::string field = message.substr(dot + 1, end - dot - 1);
+  const auto it = where.find(field);
+  return it == where.end() ? fallback : it->second;
+}
+
+std::string AfterField(const std::string& message) {
+  const auto colon = message.find(": ");
+  return colon == std::string::npos ? message : message.substr(colon + 2);
+}
+
+VerificationSet Read(const Doc& doc, const Scenario& scenario) {
+  VerificationSet set;
+  set.name = doc.name;
+  Keys root(doc, doc.root, "");
+  const auto table_of = [&](std::string_view name) -> const toml::table* {
+    const toml::node* n = root.Get(name);
+    if (n == nullptr) return nullptr;
+    if (!n->is_table()) {
+      FailAt(doc, *n, std::string(name), fmt::format("expected a table (got {})", TypeName(*n)));
+    }
+    return n->as_table();
+  };
+  const toml::table* defaults_table = table_of("defaults");
+  const toml::node* boxes_node = root.Get("box");
+  const toml::table* peak_table = table_of("peak_gains");
+  const toml::table* sim_table = table_of("simulation_check");
+  root.RejectUnknown();
+
+  std::optional<Keys> defaults;
+  if (defaults_table != nullptr) {
+    defaults.emplace(doc, *defaults_table, "defaults");
+    for (const char* k : kBoxKeys) {
+      if (std::string_view(k) != "name") defaults->Get(k);
+    }
+    defaults->RejectUnknown();
+    defaults.emplace(doc, *defaults_table, "defaults");  // fresh: lookups below
+  }
+
+  if (boxes_node != nullptr) {
+    const auto* boxes = boxes_node->as_array();
+    if (boxes == nullptr || !boxes->is_array_of_tables()) {
+      FailAt(doc, *boxes_node, "box", "expected an array of tables ([[box]])");
+    }
+    std::set<std::string> names;
+    for (size_t i = 0; i < boxes->size(); ++i) {
+      const toml::table& t = *boxes->get(i)->as_table();
+      Keys box(doc, t, fmt::format("box[{}]", i));
+      BoxKeys keys(box, defaults ? &*defaults : nullptr);
+      std::map<std::string, SourceLocation> where;  // field -> key that set it
+
+      const toml::node* name_node = box.Get("name");
+      if (name_node == nullptr || !name_node->is_string()) {
+        throw ConfigError({doc.name, LineOf(t.source()), box.KeyOf("name")},
+                          "expected a box name (a string)");
+      }
+      const std::string name = name_node->as_string()->get();
+      if (!names.insert(name).second) {
+        FailAt(doc, *name_node, box.KeyOf("name"), fmt::format("duplicate box name \"{}\"", name));
+      }
+      const auto required = [&](std::string_view key, std::string_view si) {
+        const Found f = keys.Get(key);
+        if (f.node == nullptr) {
+          throw ConfigError({doc.name, LineOf(t.source()), box.KeyOf(key)},
+                            fmt::format("required (a quantity [{}] or [lo, hi])", si));
+        }
+        where[std::string(key)] = f.where;
+        return RangeOf(doc, *f.node, f.key, si);
+      };
+      const auto optional = [&](std::string_view key, std::string_view si) -> std::optional<Range> {
+        const Found f = keys.Get(key);
+        if (f.node == nullptr) return std::nullopt;
+        where[std::string(key)] = f.where;
+        return RangeOf(doc, *f.node, f.key, si);
+      };
+      const Found models_found = keys.Get("models");
+      const std::vector<ResidualModelKind> models =
+          models_found.node != nullptr
+              ? ModelsOf(doc, *models_found.node, models_found.key)
+              : std::vector<ResidualModelKind>{ResidualModelKind::kSampled,
+                                               ResidualModelKind::kPaper};
+      // Of two alternative keys, one set in the box overrides the other set in [defaults].
+      const auto in_box = [&](std::string_view key) { return t.contains(key); };
+      const auto alternative = [&](std::string_view key, std::string_view other,
+                                   std::string_view si) -> std::optional<Range> {
+        if (!in_box(key) && in_box(other)) {
+          keys.Get(key);  // accepted, overridden
+          return std::nullopt;
+        }
+        return optional(key, si);
+      };
+      const Range k = required("k", "N/m");
+      const std::optional<Range> M = optional("M", "kg");
+      const std::optional<Range> b = alternative("b", "zeta", "N s/m");
+      const std::optional<Range> zeta = alternative("zeta", "b", "");
+      if (b && zeta) {
+        throw ConfigError(where["zeta"], "expected either b or zeta, not both");
+      }
+      const std::optional<Range> y_sp_range = optional("y_sp", "m");
+      if (y_sp_range && y_sp_range->lo != y_sp_range->hi) {
+        throw ConfigError(where["y_sp"], "expected one position [m], not a range");
+      }
+      const double y_sp = y_sp_range ? y_sp_range->lo : FirstForcePosition(scenario.program);
+      const Range y0 = required("y0", "m");
+      const Range v0 = required("v0", "m/s");
+      const Range eps_F =
+          optional("eps_F", "N").value_or(Range{scenario.switching.eps_F, scenario.switching.eps_F});
+      const bool box_eps = in_box("eps_y") || in_box("eps_v");
+      const std::optional<Range> F_tol =
+          box_eps && !in_box("F_tol") ? (keys.Get("F_tol"), std::nullopt) : optional("F_tol", "N");
+      const std::optional<Range> eps_y =
+          in_box("F_tol") && !box_eps ? (keys.Get("eps_y"), std::nullopt) : optional("eps_y", "m");
+      const std::optional<Range> eps_v =
+          in_box("F_tol") && !box_eps ? (keys.Get("eps_v"), std::nullopt)
+                                      : optional("eps_v", "m/s");
+      const std::optional<Range> horizon = optional("horizon", "s");
+      for (const auto& [key, r] : {std::pair{"F_tol", F_tol}, std::pair{"eps_y", eps_y},
+                                   std::pair{"eps_v", eps_v}, std::pair{"horizon", horizon}}) {
+        if (r && r->lo != r->hi) throw ConfigError(where[key], "expected one value, not a range");
+      }
+      if (eps_y.has_value() != eps_v.has_value()) {
+        throw ConfigError(eps_y ? where["eps_y"] : where["eps_v"],
+                          "expected eps_y and eps_v together (or neither: F_tol)");
+      }
+      if (eps_y && F_tol) throw ConfigError(where["F_tol"], "expected F_tol or eps_y, eps_v, not both");
+      box.RejectUnknown();
+
+      const SourceLocation header = box.WhereTable();
+      for (ResidualModelKind model : models) {
+        VerificationCase c;
+        c.model = model;
+        c.where = header;
+        optim::ResidualBox& rb = c.box;
+        rb.name = name;
+        rb.k = k;
+        rb.y0 = y0;
+        rb.v0 = v0;
+        rb.eps_F = eps_F;
+        rb.horizon = horizon ? horizon->lo : 0.0;
+        try {
+          if (!(k.lo > 0.0)) throw std::invalid_argument("box.k.lo: must be > 0 N/m");
+          const bool need_hull = !M || (!b && !zeta);
+          optim::LoadHull hull;
+          if (need_hull) {
+            hull = optim::ResidualLoadHull(scenario.plant, scenario.controller, model, k, y_sp);
+          }
+          rb.M = M ? *M : hull.M;
+          if (zeta) {
+            rb.damping = optim::DampingCoordinate::kRatio;
+            rb.b = *zeta;
+            where["b"] = where["zeta"];
+          } else {
+            rb.b = b ? *b : hull.b;
+          }
+          if (eps_y) {
+            rb.eps_y = eps_y->lo;
+            rb.eps_v = eps_v->lo;
+          } else {
+            const double f_tol = F_tol ? F_tol->lo : scenario.switching.F_tol;
+            const ResidualTolerances tol = optim::TolerancesOverStiffness(
+                scenario.plant, scenario.controller.position, k, f_tol, 0.0);
+            rb.eps_y = tol.eps_y;
+            rb.eps_v = tol.eps_v;
+            where["eps_y"] = where["eps_v"] = F_tol ? where["F_tol"] : header;
+          }
+          optim::Validate(rb, "box");
+        } catch (const std::invalid_argument& e) {
+          const std::string message = e.what();
+          // "box.<field>..." from Validate; anything else (the sampled model) at y_sp or the box.
+          if (message.rfind("box.", 0) == 0) {
+            throw ConfigError(MapField(message, where, header), AfterField(message));
+          }
+          SourceLocation at = where.count("y_sp") ? where["y_sp"] : header;
+          throw ConfigError(at, fmt::format("the {} residual model cannot be built: {}",
+                                            ToString(model), message));
+        }
+        set.residual.push_back(std::move(c));
+      }
+    }
+  }
+
+  if (peak_table != nullptr) {
+    Keys keys(doc, *peak_table, "peak_gains");
+    optim::PeakGainBox box;
+    box.name = "peak_gains";
+    box.plant = scenario.plant;
+    box.gains = scenario.controller.position;
+    const auto magnitude = [&](std::string_view key, std::string_view si) {
+      const toml::node* n = keys.Get(key);
+      if (n == nullptr) {
+        throw ConfigError({doc.name, LineOf(peak_table->source()), keys.KeyOf(key)},
+                          fmt::format("required (a quantity [{}] >= 0)", si));
+      }
+      const double x = QuantityOf(doc, *n, keys.KeyOf(key), si);
+      if (!(x >= 0.0)) FailAt(doc, *n, keys.KeyOf(key), fmt::format("expected a quantity [{}] >= 0 (got {})", si, x));
+      return Range{-x, x};
+    };
+    const toml::node* k = keys.Get("k");
+    if (k == nullptr) {
+      throw ConfigError({doc.name, LineOf(peak_table->source()), keys.KeyOf("k")},
+                        "required (a quantity [N/m] or [lo, hi])");
+    }
+    box.k = RangeOf(doc, *k, keys.KeyOf("k"), "N/m");
+    box.y = magnitude("y", "m");
+    box.v = magnitude("v", "m/s");
+    box.e_F = magnitude("e_F", "N");
+    keys.RejectUnknown();
+    try {
+      optim::Validate(box, "peak_gains");
+    } catch (const std::invalid_argument& e) {
+      // "peak_gains.<field>...: what" -> the key of <field> (the table for plant fields).
+      const std::string message = e.what();
+      const size_t start = std::string("peak_gains.").size();
+      const size_t end = message.find_first_of(".:", start);
+      throw ConfigError(keys.Where(message.substr(start, end - start)), AfterField(message));
+    }
+    set.peak_gains = std::move(box);
+  }
+
+  if (sim_table != nullptr) {
+    Keys keys(doc, *sim_table, "simulation_check");
+    SimulationGrid grid;
+    const auto positive_list = [&](std::string_view key, std::string_view si) {
+      const toml::node* n = keys.Get(key);
+      if (n == nullptr) {
+        throw ConfigError({doc.name, LineOf(sim_table->source()), keys.KeyOf(key)},
+                          "required (a number or an array of numbers)");
+      }
+      std::vector<double> v = ListOf(doc, *n, keys.KeyOf(key), si);
+      for (double x : v) {
+        if (!(x > 0.0)) FailAt(doc, *n, keys.KeyOf(key), fmt::format("expected values > 0 (got {})", x));
+      }
+      return v;
+    };
+    grid.k = positive_list("k", "N/m");
+    grid.zeta = positive_list("zeta", "");
+    const toml::node* models = keys.Get("models");
+    grid.models = models != nullptr
+                      ? ModelsOf(doc, *models, keys.KeyOf("models"))
+                      : std::vector<ResidualModelKind>{ResidualModelKind::kSampled,
+                                                       ResidualModelKind::kPaper};
+    keys.RejectUnknown();
+    set.simulation = std::move(grid);
+  }
+  return set;
+}
+
+Doc Parse(std::string_view text, std::string name) {
+  try {
+    return Doc{name, toml::parse(text, std::string_view(name))};
+  } catch (const toml::parse_error& e) {
+    throw ConfigError({name, LineOf(e.source()), ""},
+                      fmt::format("syntax error: {}", e.description()));
+  }
+}
+
+}  // namespace
+
+VerificationSet ReadVerificationBoxes(const std::filesystem::path& file,
+                                      const Scenario& scenario) {
+  const std::string name = file.string();
+  std::ifstream in(file, std::ios::binary);
+  if (!in) throw ConfigError({name, 0, ""}, fmt::format("cannot open: {}", std::strerror(errno)));
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  VerificationSet set = Read(Parse(text, name), scenario);
+  set.inputs.push_back(file);
+  return set;
+}
+
+VerificationSet ReadVerificationBoxesString(std::string_view toml, std::string_view name,
+                                            const Scenario& scenario) {
+  return Read(Parse(toml, std::string(name)), scenario);
+}
+
+}  // namespace bumpless::app

@@ -1,0 +1,383 @@
+#include "bumpless/app/verify_command.h"
+
+#include <cmath>
+#include <exception>
+#include <functional>
+#include <iterator>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include "bumpless/app/atomic_file.h"
+#include "bumpless/app/command.h"
+#include "bumpless/app/config.h"
+#include "bumpless/app/verification_boxes.h"
+#include "bumpless/optim/simulation_check.h"
+#include "bumpless/optim/solvers.h"
+#include "bumpless/optim/verifier.h"
+
+namespace bumpless::app {
+namespace {
+
+using nlohmann::ordered_json;
+
+constexpr const char* kDefaultScenarioName = "built-in default scenario";
+
+int Fail(std::ostream& err, std::string_view message, int status) {
+  err << "bumpless: " << message << '\n';
+  return status;
+}
+
+template <typename... Args>
+void Line(fmt::memory_buffer& out, fmt::format_string<Args...> format, Args&&... args) {
+  fmt::format_to(std::back_inserter(out), format, std::forward<Args>(args)...);
+  out.push_back('\n');
+}
+
+ordered_json Number(double x) {
+  if (!std::isfinite(x)) return nullptr;
+  return x;
+}
+
+std::string_view UnitOf(ResidualComponent c) {
+  return c == ResidualComponent::kPosition ? "m" : "m/s";
+}
+std::string_view NameOf(ResidualComponent c) {
+  return c == ResidualComponent::kPosition ? "position" : "velocity";
+}
+
+// A named T_res bound and whether the exit status depends on it.
+struct NamedBound {
+  std::string name;
+  optim::ConvergenceBound bound;
+  bool corrected = false;
+};
+
+struct ResidualRow {
+  const VerificationCase* c = nullptr;
+  const NamedBound* bound = nullptr;
+  optim::ConvergenceVerification result;
+};
+
+std::string MarginText(const optim::ConvergenceVerification& r) {
+  if (r.starts_vacuous == r.starts_total) return "- (no finite T_res claimed)";
+  return fmt::format("{:+.3e} {} ({})", r.resimulated_margin, UnitOf(r.worst.component),
+                     NameOf(r.worst.component));
+}
+
+std::string WorstText(const optim::ConvergenceVerification& r) {
+  if (r.starts_vacuous == r.starts_total) return "-";
+  const optim::ResidualPoint& p = r.worst;
+  return fmt::format(
+      "k={:.4g} N/m M={:.4g} kg b={:.4g} N s/m y0={:.3e} m v0={:.3e} m/s eps_F={:.3g} N "
+      "T={:.4g} s tau={:.4g} s",
+      p.load.k, p.load.M, p.load.b, p.x0.y0, p.x0.v0, p.tolerances.eps_F, p.T_bound, p.tau);
+}
+
+ordered_json ResidualJson(const ResidualRow& row) {
+  const optim::ConvergenceVerification& r = row.result;
+  ordered_json j;
+  j["box"] = row.c->box.name;
+  j["model"] = std::string(ToString(row.c->model));
+  j["bound"] = row.bound->name;
+  j["corrected"] = row.bound->corrected;
+  j["verdict"] = std::string(optim::ToString(r.verdict));
+  j["message"] = r.message;
+  j["margin"] = Number(r.resimulated_margin);
+  j["margin_unit"] = std::string(UnitOf(r.worst.component));
+  j["margin_ipopt"] = Number(r.margin);
+  j["margin_envelope"] = Number(r.envelope_margin);
+  j["margin_y_m"] = Number(r.margin_y);
+  j["margin_v_m_per_s"] = Number(r.margin_v);
+  j["starts_converged"] = r.starts_converged;
+  j["starts_total"] = r.starts_total;
+  j["starts_vacuous"] = r.starts_vacuous;
+  j["status"] = std::string(optim::ToString(r.status));
+  j["status_message"] = r.status_message;
+  const optim::ResidualPoint& p = r.worst;
+  ordered_json w;
+  w["component"] = std::string(NameOf(p.component));
+  w["sign"] = p.sign;
+  w["k_N_per_m"] = p.load.k;
+  w["M_kg"] = p.load.M;
+  w["b_N_s_per_m"] = p.load.b;
+  w["y0_m"] = p.x0.y0;
+  w["v0_m_per_s"] = p.x0.v0;
+  w["eps_F_N"] = p.tolerances.eps_F;
+  w["eps_y_m"] = p.tolerances.eps_y;
+  w["eps_v_m_per_s"] = p.tolerances.eps_v;
+  w["T_bound_s"] = Number(p.T_bound);
+  w["tau_s"] = Number(p.tau);
+  ordered_json e = ordered_json::array();
+  for (double x : p.e_F.value) e.push_back(x);
+  w["e_F_N"] = std::move(e);
+  j["worst"] = std::move(w);
+  return j;
+}
+
+constexpr const char* kVerifyDescription =
+    "Try to break the analytic bounds (T_res, peak gains) with Ipopt on declared boxes, and "
+    "check the analytic dead zone against the nonlinear closed loop";
+
+constexpr const char* kVerifyFooter = R"(
+The bench (plant, controllers, F_tol, eps_F) comes from the scenario FILE (as for simulate) or
+the built-in default. Boxes (--box, TOML; data/README.md "Verification box files") declare
+ranges of k, M, b or zeta, y0, v0, eps_F and the tolerances; M and b default to the residual
+model's (sampled or paper). Verdicts: holds (every start converged, margin >= 0), falsified (a
+violation confirmed by re-simulation; the margin is the re-simulated one), inconclusive (a
+start did not converge). Exit 0 only when every corrected bound holds.
+)";
+
+struct VerifyFlags {
+  std::string file;
+  std::string box;
+  std::string json;
+  int starts = 8;
+  std::uint64_t seed = 1;
+  int max_iterations = 400;
+  bool mutations = false;
+  bool no_simulation = false;
+};
+
+}  // namespace
+
+int RunVerify(const VerifyArgs& args, std::ostream& out, std::ostream& err) {
+  try {
+    if (args.starts < 1) {
+      return Fail(err, fmt::format("--starts: must be an integer >= 1 (got {})", args.starts),
+                  kExitBadInput);
+    }
+    if (args.max_iterations < 1) {
+      return Fail(err,
+                  fmt::format("--max-iterations: must be an integer >= 1 (got {})",
+                              args.max_iterations),
+                  kExitBadInput);
+    }
+    // 1. Scenario and boxes.
+    ScenarioFile file;
+    if (args.file) {
+      file = ReadScenarioFile(*args.file);
+      CheckScenario(file, ValidatePlantAndController);
+      CheckScenario(file, [](const Scenario& s) { Validate(s); });
+    } else {
+      file.scenario = DefaultScenario();
+      file.name = kDefaultScenarioName;
+    }
+    const VerificationSet set =
+        args.box ? ReadVerificationBoxes(*args.box, file.scenario)
+                 : ReadVerificationBoxesString(DefaultVerificationBoxesToml(), kDefaultBoxesName,
+                                               file.scenario);
+    std::vector<std::filesystem::path> inputs = file.inputs;
+    inputs.insert(inputs.end(), set.inputs.begin(), set.inputs.end());
+    if (args.json) CheckOutputPath(*args.json, inputs);
+
+    optim::VerifierOptions options;
+    options.starts = args.starts;
+    options.seed = args.seed;
+    options.max_iterations = args.max_iterations;
+
+    // 2. The bounds.
+    std::vector<NamedBound> bounds;
+    bounds.push_back({"closed form (ComputeAnalyticDeadZone)", optim::CorrectedClosedFormBound(),
+                      true});
+    if (args.mutations) {
+      bounds.push_back({"mutation: paper eq. 40/41 as printed", optim::PaperPrintedCaseOneBound(),
+                        false});
+      bounds.push_back({"mutation: closed form / 1.5",
+                        optim::ScaledBound(optim::CorrectedClosedFormBound(), 1.0 / 1.5), false});
+    }
+    std::vector<ResidualRow> rows;
+    for (const NamedBound& b : bounds) {
+      for (const VerificationCase& c : set.residual) {
+        rows.push_back({&c, &b, optim::VerifyConvergenceBound(c.box, b.bound, options)});
+      }
+    }
+    std::optional<optim::PeakGainVerification> kappa;
+    if (set.peak_gains) {
+      kappa = optim::VerifyPeakGains(*set.peak_gains, optim::ComputedPeakGainBound(), options);
+    }
+    std::vector<optim::SimulationCheckRow> sim;
+    if (args.simulation && set.simulation) {
+      optim::SimulationCheckOptions so;
+      so.scenario = file.scenario;
+      so.k = set.simulation->k;
+      so.zeta = set.simulation->zeta;
+      so.models = set.simulation->models;
+      sim = optim::CheckAgainstSimulation(so);
+    }
+
+    // 3. Exit status: the corrected bounds only.
+    bool all_hold = true;
+    for (const ResidualRow& r : rows) {
+      if (r.bound->corrected) all_hold = all_hold && r.result.ok();
+    }
+    if (kappa) all_hold = all_hold && kappa->ok();
+    const int status = all_hold ? kExitOk : kExitFailure;
+
+    // 4. Report.
+    fmt::memory_buffer text;
+    Line(text, "scenario   {}", file.name);
+    Line(text, "boxes      {}", set.name);
+    Line(text, "solver     {} (mumps), {} starts, seed {}, max {} iterations", optim::IpoptVersion(),
+         options.starts, options.seed, options.max_iterations);
+    for (const NamedBound& b : bounds) {
+      Line(text, "");
+      Line(text, "T_res bound: {}", b.name);
+      Line(text, "{:<18} {:<8} {:<13} {:<34} {:>7}  {}", "box", "model", "verdict", "margin",
+           "starts", "worst case");
+      for (const ResidualRow& r : rows) {
+        if (r.bound != &b) continue;
+        Line(text, "{:<18} {:<8} {:<13} {:<34} {:>7}  {}", r.c->box.name, ToString(r.c->model),
+             optim::ToString(r.result.verdict), MarginText(r.result),
+             fmt::format("{}/{}", r.result.starts_converged, r.result.starts_total),
+             WorstText(r.result));
+      }
+    }
+    if (kappa) {
+      const optim::PeakGainPoint& p = kappa->worst;
+      Line(text, "");
+      Line(text, "peak gains kappa (ComputePeakGains)");
+      Line(text, "{:<18} {:<13} {:<16} {:>7}  {}", "box", "verdict", "margin", "starts",
+           "worst case");
+      Line(text, "{:<18} {:<13} {:<16} {:>7}  k={:.4g} N/m t={:.4g} s y={:.3e} m v={:.3e} m/s "
+           "e_F={:.3g} N output={:.4g} N bound={:.4g} N",
+           set.peak_gains->name, optim::ToString(kappa->verdict),
+           fmt::format("{:+.3e} N", kappa->resimulated_margin),
+           fmt::format("{}/{}", kappa->starts_converged, kappa->starts_total), p.k, p.t, p.y, p.v,
+           p.e_F, p.output, p.bound);
+    }
+    if (!sim.empty()) {
+      Line(text, "");
+      Line(text, "simulation check (nonlinear closed loop, analytic dead zone)");
+      Line(text, "{:>9} {:>5} {:>11} {:<8} {:<18} {:>10} {:>9}  {}", "k [N/m]", "zeta",
+           "b [N s/m]", "model", "dead zones [s]", "peak [N]", "F_tol [N]", "result");
+      for (const optim::SimulationCheckRow& r : sim) {
+        std::string widths;
+        for (double w : r.widths) widths += fmt::format("{}{:.3f}", widths.empty() ? "" : " ", w);
+        const std::string result =
+            r.status != SimulationStatus::kCompleted ? "simulation: " + r.message
+            : r.within()                             ? "within"
+                                                     : "exceeds F_tol";
+        Line(text, "{:>9.4g} {:>5.2f} {:>11.4g} {:<8} {:<18} {:>10.4f} {:>9.3g}  {}", r.k, r.zeta,
+             r.b, ToString(r.model), widths, r.peak, r.F_tol, result);
+      }
+    }
+    Line(text, "");
+    Line(text, "result     {}", all_hold ? "every corrected bound holds"
+                                         : "a corrected bound is falsified or inconclusive");
+
+    if (args.json) {
+      ordered_json doc;
+      doc["scenario"] = file.name;
+      doc["boxes"] = set.name;
+      doc["solver"] = optim::IpoptVersion();
+      doc["starts"] = options.starts;
+      doc["seed"] = options.seed;
+      doc["max_iterations"] = options.max_iterations;
+      ordered_json tres = ordered_json::array();
+      for (const ResidualRow& r : rows) tres.push_back(ResidualJson(r));
+      doc["t_res"] = std::move(tres);
+      if (kappa) {
+        ordered_json k;
+        k["verdict"] = std::string(optim::ToString(kappa->verdict));
+        k["message"] = kappa->message;
+        k["margin_N"] = Number(kappa->resimulated_margin);
+        k["margin_ipopt_N"] = Number(kappa->margin);
+        k["starts_converged"] = kappa->starts_converged;
+        k["starts_total"] = kappa->starts_total;
+        k["status"] = std::string(optim::ToString(kappa->status));
+        k["status_message"] = kappa->status_message;
+        const optim::PeakGainPoint& p = kappa->worst;
+        k["worst"] = {{"k_N_per_m", p.k},       {"t_s", p.t},
+                      {"y_m", p.y},             {"v_m_per_s", p.v},
+                      {"e_F_N", p.e_F},         {"output_N", p.output},
+                      {"bound_N", p.bound},     {"kappa_y_N_per_m", p.kappa.kappa_y},
+                      {"kappa_v_N_s_per_m", p.kappa.kappa_v}, {"kappa_F", p.kappa.kappa_F}};
+        doc["peak_gains"] = std::move(k);
+      }
+      ordered_json s = ordered_json::array();
+      for (const optim::SimulationCheckRow& r : sim) {
+        ordered_json j;
+        j["k_N_per_m"] = r.k;
+        j["zeta"] = r.zeta;
+        j["b_N_s_per_m"] = r.b;
+        j["model"] = std::string(ToString(r.model));
+        j["status"] = std::string(ToString(r.status));
+        ordered_json w = ordered_json::array();
+        for (double x : r.widths) w.push_back(Number(x));
+        j["dead_zones_s"] = std::move(w);
+        j["peak_N"] = r.peak;
+        j["F_tol_N"] = r.F_tol;
+        j["within"] = r.within();
+        s.push_back(std::move(j));
+      }
+      doc["simulation_check"] = std::move(s);
+      doc["all_corrected_bounds_hold"] = all_hold;
+      try {
+        WriteFileAtomically(*args.json, doc.dump(2) + "\n", inputs);
+      } catch (const OutputError& e) {
+        out << fmt::to_string(text);
+        return Fail(err, e.what(), e.kind() == OutputError::Kind::kOverwritesInput
+                                       ? kExitBadInput
+                                       : kExitFailure);
+      }
+    }
+    out << fmt::to_string(text);
+    return status;
+  } catch (const ConfigError& e) {
+    return Fail(err, e.what(), kExitBadInput);
+  } catch (const OutputError& e) {
+    return Fail(err, e.what(), kExitBadInput);
+  } catch (const std::invalid_argument& e) {
+    return Fail(err, std::string("verify: ") + e.what(), kExitBadInput);
+  } catch (const std::exception& e) {
+    return Fail(err, std::string("verify: ") + e.what(), kExitFailure);
+  }
+}
+
+void AddVerifyCommand(CLI::App& app, CommandList& commands) {
+  auto flags = std::make_shared<VerifyFlags>();
+  CLI::App* verify = app.add_subcommand("verify", kVerifyDescription);
+  verify->add_option("FILE", flags->file,
+                     "Scenario file (TOML) giving the bench. Default: the built-in default "
+                     "scenario")
+      ->type_name("PATH");
+  verify->add_option("--box", flags->box,
+                     "Verification boxes (TOML). Default: the built-in copy of "
+                     "data/verification/boxes.toml")
+      ->option_text("PATH");
+  verify->add_option("--starts", flags->starts,
+                     "Multi-start initial points per verification (default 8)")
+      ->option_text("N");
+  verify->add_option("--seed", flags->seed, "Seed of the initial points (default 1)")
+      ->option_text("N");
+  verify->add_option("--max-iterations", flags->max_iterations,
+                     "Ipopt iteration limit per sub-problem (default 400)")
+      ->option_text("N");
+  verify->add_flag("--mutations", flags->mutations,
+                   "Also verify deliberately wrong bounds (the paper's printed case-1 formula, "
+                   "the closed form / 1.5); expected: falsified; not part of the exit status");
+  verify->add_flag("--no-simulation", flags->no_simulation, "Skip the simulation check");
+  verify->add_option("--json", flags->json,
+                     "Also write every result with all coordinates as JSON (SI units)")
+      ->option_text("PATH");
+  verify->footer(std::string(kVerifyFooter) + kExitStatusHelp);
+  commands.push_back({verify, [flags](std::ostream& out, std::ostream& err) {
+                        VerifyArgs args;
+                        if (!flags->file.empty()) args.file = flags->file;
+                        if (!flags->box.empty()) args.box = flags->box;
+                        if (!flags->json.empty()) args.json = flags->json;
+                        args.starts = flags->starts;
+                        args.seed = flags->seed;
+                        args.max_iterations = flags->max_iterations;
+                        args.mutations = flags->mutations;
+                        args.simulation = !flags->no_simulation;
+                        return RunVerify(args, out, err);
+                      }});
+}
+
+}  // namespace bumpless::app

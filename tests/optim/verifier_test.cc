@@ -1,0 +1,404 @@
+// The verifier (optim/include/bumpless/optim/verifier.h) against the acceptance points of
+// issue 6: the corrected T_res holds on the three root cases, the mutations are falsified on
+// the shipped verification set (and the counterexamples re-simulated here), the verifier's
+// worst case agrees with the exact one, a failed solve is never "holds", and concurrent calls
+// are safe.
+#include "bumpless/optim/verifier.h"
+
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <limits>
+#include <set>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <gtest/gtest.h>
+#include <unsupported/Eigen/MatrixFunctions>
+
+#include "bumpless/app/verification_boxes.h"
+#include "bumpless/core/residual.h"
+#include "bumpless/core/simulator.h"
+#include "verifier_mutations.h"
+
+namespace bumpless::optim {
+namespace {
+
+using app::VerificationCase;
+using app::VerificationSet;
+
+// Starts per verification in these tests (the command's default is 8).
+constexpr int kTestStarts = 4;
+// Rounding threshold of a margin relative to eps_i (the verifier's: a tight bound holds).
+constexpr double kTight = 1e-9;
+
+const VerificationSet& ShippedSet() {
+  static const VerificationSet set = app::ReadVerificationBoxes(
+      std::filesystem::path(BUMPLESS_DATA_DIR) / "verification" / "boxes.toml",
+      DefaultScenario());
+  return set;
+}
+
+VerifierOptions TestOptions(std::uint64_t seed = 1) {
+  VerifierOptions o;
+  o.starts = kTestStarts;
+  o.seed = seed;
+  return o;
+}
+
+double Eps(const ResidualPoint& p) {
+  return p.component == ResidualComponent::kPosition ? p.tolerances.eps_y : p.tolerances.eps_v;
+}
+
+// |x_i(tau)| by an independent fine re-simulation of the counterexample (here, in the test).
+double ResimulatedAbs(const ResidualPoint& p) {
+  constexpr int kSteps = 20000;  // fine grid over [0, tau]
+  const ResidualTrajectory traj =
+      SimulateResidual(p.load, p.x0, p.e_F, p.tau, p.tau / kSteps);
+  return std::abs(traj.x.back()[static_cast<int>(p.component)]);
+}
+
+// A counterexample is admissible (|e_F| <= eps_F, inside the box, tau >= T(p)) and really
+// violates the tolerance.
+void ExpectConfirmedCounterexample(const ConvergenceVerification& r, const ResidualBox& box,
+                                   const ConvergenceBound& bound, const std::string& what) {
+  ASSERT_EQ(r.verdict, Verdict::kFalsified) << what << ": " << r.message;
+  const ResidualPoint& p = r.worst;
+  const double eps_F = p.tolerances.eps_F;
+  for (double e : p.e_F.value) EXPECT_LE(std::abs(e), eps_F * (1.0 + 1e-12)) << what;
+  EXPECT_GE(p.load.k, box.k.lo * (1.0 - 1e-12)) << what;
+  EXPECT_LE(p.load.k, box.k.hi * (1.0 + 1e-12)) << what;
+  EXPECT_GE(p.x0.y0, box.y0.lo - 1e-15) << what;
+  EXPECT_LE(p.x0.y0, box.y0.hi + 1e-15) << what;
+  EXPECT_GE(p.x0.v0, box.v0.lo - 1e-15) << what;
+  EXPECT_LE(p.x0.v0, box.v0.hi + 1e-15) << what;
+  const double T = bound(p.load, p.tolerances, p.x0);
+  EXPECT_GE(p.tau, std::max(T, 0.0) * (1.0 - 1e-12)) << what;
+  const double x_abs = ResimulatedAbs(p);
+  EXPECT_GT(x_abs, Eps(p)) << what << ": the re-simulation does not confirm the violation";
+  EXPECT_NEAR(Eps(p) - x_abs, r.resimulated_margin, 1e-6 * Eps(p)) << what;
+  EXPECT_LT(r.resimulated_margin, 0.0) << what;
+}
+
+TEST(VerifierTest, ShippedSetCoversTheThreeRootCasesForBothModels) {
+  std::set<std::pair<RootCase, ResidualModelKind>> covered;
+  for (const VerificationCase& c : ShippedSet().residual) {
+    const ResidualBox& b = c.box;
+    for (int corner = 0; corner < 8; ++corner) {
+      const double k = corner & 1 ? b.k.hi : b.k.lo;
+      const double M = corner & 2 ? b.M.hi : b.M.lo;
+      const double d = corner & 4 ? b.b.hi : b.b.lo;
+      const double damping =
+          b.damping == DampingCoordinate::kRatio ? d * 2.0 * std::sqrt(k * M) : d;
+      covered.insert({ClassifyRoots({M, damping, k}), c.model});
+    }
+  }
+  for (ResidualModelKind m : {ResidualModelKind::kSampled, ResidualModelKind::kPaper}) {
+    for (RootCase rc : {RootCase::kComplex, RootCase::kDouble, RootCase::kReal}) {
+      EXPECT_TRUE(covered.count({rc, m}) == 1)
+          << "root case " << static_cast<int>(rc) << " model " << ToString(m);
+    }
+  }
+}
+
+TEST(VerifierTest, CorrectedClosedFormHoldsOnEveryShippedBox) {
+  const ConvergenceBound bound = CorrectedClosedFormBound();
+  for (const VerificationCase& c : ShippedSet().residual) {
+    const ConvergenceVerification r = VerifyConvergenceBound(c.box, bound, TestOptions());
+    const std::string what = c.box.name + " / " + std::string(ToString(c.model));
+    EXPECT_EQ(r.verdict, Verdict::kHolds) << what << ": " << r.message;
+    EXPECT_EQ(r.starts_converged, r.starts_total) << what;
+    if (r.starts_vacuous < r.starts_total) {
+      // The closed form is attained on some phases of x0 (margin 0 to rounding): >= 0 up to
+      // the verifier's rounding threshold.
+      EXPECT_GE(r.margin_y, -kTight * c.box.eps_y) << what;
+      EXPECT_GE(r.margin_v, -kTight * c.box.eps_v) << what;
+      const double eps = Eps(r.worst);
+      EXPECT_GE(r.resimulated_margin, -kTight * eps) << what;
+      // The continuous worst case at the same point is within the tolerance too.
+      EXPECT_GE(r.envelope_margin, -kTight * eps) << what;
+    }
+  }
+}
+
+// Each mutation is falsified on at least one box of the shipped set (searched in file order
+// until the first), with the counterexample confirmed by a re-simulation in this test.
+void ExpectFalsifiedSomewhere(const ConvergenceBound& bound, const std::string& name,
+                              const std::string& first = "") {
+  // The box named `first` (where the mutation is expected to fail) is tried first.
+  std::vector<const VerificationCase*> order;
+  for (const VerificationCase& c : ShippedSet().residual) {
+    if (c.box.name == first) order.insert(order.begin(), &c);
+    else order.push_back(&c);
+  }
+  int falsified = 0;
+  for (const VerificationCase* cp : order) {
+    const VerificationCase& c = *cp;
+    const ConvergenceVerification r = VerifyConvergenceBound(c.box, bound, TestOptions());
+    if (r.verdict != Verdict::kFalsified) continue;
+    ++falsified;
+    ExpectConfirmedCounterexample(r, c.box, bound,
+                                  name + " on " + c.box.name + " / " + std::string(ToString(c.model)));
+    break;
+  }
+  EXPECT_GE(falsified, 1) << name << " was not falsified on any shipped box";
+}
+
+TEST(VerifierTest, PaperPrintedCaseOneFormulaIsFalsified) {
+  ExpectFalsifiedSomewhere(PaperPrintedCaseOneBound(), "paper eq. 40/41 as printed",
+                           "paper_tolerances");
+}
+
+TEST(VerifierTest, ClosedFormDividedByOnePointFiveIsFalsified) {
+  ExpectFalsifiedSomewhere(ScaledBound(CorrectedClosedFormBound(), 1.0 / 1.5),
+                           "closed form / 1.5");
+}
+
+TEST(VerifierTest, DoubleRootFormOnTheW0BranchIsFalsified) {
+  ExpectFalsifiedSomewhere(testing::DoubleRootLambertBound(testing::LambertBranch::kW0),
+                           "double-root form on W_0", "double");
+}
+
+TEST(VerifierTest, DoubleRootFormOnTheWm1BranchIsNotFalsified) {
+  // The control of the W_0 mutation: the same formula on the right branch has no
+  // counterexample. (Not asserted "holds": its max(T_1, T_2) kinks make some velocity
+  // sub-problems stop at the iteration limit, i.e. inconclusive.)
+  const ConvergenceBound bound = testing::DoubleRootLambertBound(testing::LambertBranch::kWm1);
+  int double_boxes = 0;
+  for (const VerificationCase& c : ShippedSet().residual) {
+    if (!(c.box.damping == DampingCoordinate::kRatio && c.box.b.lo == 1.0 && c.box.b.hi == 1.0)) {
+      continue;
+    }
+    ++double_boxes;
+    const ConvergenceVerification r = VerifyConvergenceBound(c.box, bound, TestOptions());
+    EXPECT_NE(r.verdict, Verdict::kFalsified) << c.box.name << ": " << r.message;
+    EXPECT_GE(r.resimulated_margin, -kTight * Eps(r.worst)) << c.box.name;
+  }
+  EXPECT_GE(double_boxes, 1);
+}
+
+TEST(VerifierTest, PaperPrintedFormulaIsFiniteWhereNoFiniteTresExists) {
+  const ResidualLoad load{5.9, 100.0, 1000.0};
+  const ResidualTolerances paper{1e-6, 1e-6, 1e-3};
+  const ResidualState x0{1e-3, 1e-2};
+  EXPECT_FALSE(ClosedFormConvergenceTime(load, paper, x0).ok());
+  EXPECT_TRUE(std::isinf(CorrectedClosedFormBound()(load, paper, x0)));
+  EXPECT_TRUE(std::isfinite(PaperPrintedCaseOneBound()(load, paper, x0)));
+}
+
+// A box of one point: every coordinate fixed, only tau and e_F are searched.
+ResidualBox PointBox(const ResidualLoad& l, const ResidualState& x0,
+                     const ResidualTolerances& tol) {
+  ResidualBox b;
+  b.name = "point";
+  b.k = {l.k, l.k};
+  b.M = {l.M, l.M};
+  b.b = {l.b, l.b};
+  b.y0 = {x0.y0, x0.y0};
+  b.v0 = {x0.v0, x0.v0};
+  b.eps_F = {tol.eps_F, tol.eps_F};
+  b.eps_y = tol.eps_y;
+  b.eps_v = tol.eps_v;
+  return b;
+}
+
+struct PointCase {
+  ResidualLoad load;
+  ResidualState x0;
+  ResidualTolerances tol;
+};
+
+std::vector<PointCase> PointCases() {
+  const double k = 1000.0, M = 6.4;
+  const double b_crit = 2.0 * std::sqrt(k * M);
+  const ResidualTolerances tol{2.0e-5, 4.0e-4, 0.01};
+  return {{{M, 0.6 * b_crit, k}, {4e-3, -3e-2}, tol},
+          {{M, b_crit, k}, {-2e-3, 4e-2}, tol},
+          {{M, 1.8 * b_crit, k}, {3e-3, 2e-2}, tol}};
+}
+
+TEST(VerifierTest, WorstCaseAgreesWithTheExactEnvelopeAtTheVerifiersTau) {
+  // At the verifier's worst point (tau >= the corrected closed form), its best |x_i(tau)|
+  // must be the continuous worst case E_i(tau) (WorstCaseEnvelope) within 1 %.
+  constexpr double kAgreement = 0.01;
+  for (const PointCase& c : PointCases()) {
+    const ConvergenceVerification r = VerifyConvergenceBound(
+        PointBox(c.load, c.x0, c.tol), CorrectedClosedFormBound(), TestOptions());
+    ASSERT_EQ(r.verdict, Verdict::kHolds) << r.message;
+    ASSERT_GT(r.worst.tau, 0.0);
+    const ResidualPoint& p = r.worst;
+    const double found = Eps(p) - r.resimulated_margin;
+    const double exact = WorstCaseEnvelope(p.load, p.tolerances.eps_F, p.x0, p.component, p.tau);
+    EXPECT_NEAR(found, exact, kAgreement * exact) << "zeta = " << c.load.b / (2 * std::sqrt(c.load.k * c.load.M));
+    EXPECT_LE(found, exact * (1.0 + 1e-9));  // the grid's e_F is admissible: never above
+  }
+}
+
+TEST(VerifierTest, VerdictSwitchesAtTheExactWorstCaseTStarWithinOnePercent) {
+  // With T(p) = (1 -+ 1 %) T*(p) (ExactConvergenceTime) the verifier falsifies the shorter
+  // and confirms the longer one: its boundary is T* within 1 %.
+  for (const PointCase& c : PointCases()) {
+    const ConvergenceTime exact = ExactConvergenceTime(c.load, c.tol, c.x0);
+    ASSERT_TRUE(exact.ok());
+    ASSERT_GT(exact.T, 0.0);
+    const auto scaled = [](double f) -> ConvergenceBound {
+      return [f](const ResidualLoad& l, const ResidualTolerances& t, const ResidualState& x) {
+        return f * ExactConvergenceTime(l, t, x).T;
+      };
+    };
+    const ResidualBox box = PointBox(c.load, c.x0, c.tol);
+    const ConvergenceVerification below = VerifyConvergenceBound(box, scaled(0.99), TestOptions());
+    const ConvergenceVerification above = VerifyConvergenceBound(box, scaled(1.01), TestOptions());
+    EXPECT_EQ(below.verdict, Verdict::kFalsified) << below.message;
+    EXPECT_EQ(above.verdict, Verdict::kHolds) << above.message;
+    if (below.verdict == Verdict::kFalsified) {
+      EXPECT_GE(below.worst.tau, 0.99 * exact.T * (1.0 - 1e-12));
+      EXPECT_LE(below.worst.tau, exact.T * (1.0 + 1e-6));
+    }
+  }
+}
+
+TEST(VerifierTest, IterationLimitOfOneIsInconclusiveNeverHolds) {
+  VerifierOptions o = TestOptions();
+  o.max_iterations = 1;
+  const VerificationCase& c = ShippedSet().residual.front();
+  const ConvergenceVerification r = VerifyConvergenceBound(c.box, CorrectedClosedFormBound(), o);
+  EXPECT_EQ(r.verdict, Verdict::kInconclusive) << r.message;
+  EXPECT_EQ(r.status, SolveStatus::kIterationLimit) << r.status_message;
+  EXPECT_EQ(r.starts_converged, 0);
+  EXPECT_NE(r.status_message.find("Maximum_Iterations_Exceeded"), std::string::npos)
+      << r.status_message;
+  for (const SubProblemReport& s : r.sub_problems) EXPECT_FALSE(IsConverged(s.status));
+
+  const PeakGainVerification k = VerifyPeakGains(*ShippedSet().peak_gains,
+                                                 ComputedPeakGainBound(), o);
+  EXPECT_NE(k.verdict, Verdict::kHolds) << k.message;
+}
+
+TEST(VerifierTest, DeterministicForASeedAndTheSeedIsEchoed) {
+  const VerificationCase& c = ShippedSet().residual.front();
+  const ConvergenceVerification a = VerifyConvergenceBound(c.box, CorrectedClosedFormBound(),
+                                                           TestOptions(7));
+  const ConvergenceVerification b = VerifyConvergenceBound(c.box, CorrectedClosedFormBound(),
+                                                           TestOptions(7));
+  EXPECT_EQ(a.options.seed, 7u);
+  EXPECT_EQ(a.margin_y, b.margin_y);
+  EXPECT_EQ(a.margin_v, b.margin_v);
+  EXPECT_EQ(a.worst.tau, b.worst.tau);
+  EXPECT_EQ(a.worst.load.k, b.worst.load.k);
+}
+
+TEST(VerifierTest, PeakGainsHoldAndAShrunkenKappaIsFalsified) {
+  const PeakGainBox& box = *ShippedSet().peak_gains;
+  const PeakGainVerification ok = VerifyPeakGains(box, ComputedPeakGainBound(), TestOptions());
+  EXPECT_EQ(ok.verdict, Verdict::kHolds) << ok.message;
+  EXPECT_GE(ok.resimulated_margin, 0.0);
+  EXPECT_EQ(ok.starts_converged, ok.starts_total);
+
+  const PeakGainBound shrunk = [](const PlantParams& p, const PositionGains& g) {
+    PeakGains k = ComputePeakGains(p, g);
+    k.kappa_y *= 0.8;
+    k.kappa_v *= 0.8;
+    k.kappa_F *= 0.8;
+    return k;
+  };
+  const PeakGainVerification bad = VerifyPeakGains(box, shrunk, TestOptions());
+  ASSERT_EQ(bad.verdict, Verdict::kFalsified) << bad.message;
+  // Re-simulate the counterexample here: the transient exceeds the shrunken bound.
+  PlantParams plant = box.plant;
+  plant.k = bad.worst.k;
+  const PositionErrorSystem sys = BuildPositionErrorSystem(plant, box.gains);
+  const Eigen::Vector3d e0 =
+      sys.d_y * bad.worst.y + sys.d_v * bad.worst.v + sys.d_F * bad.worst.e_F;
+  const Eigen::Matrix3d E = (sys.A_e * bad.worst.t).exp();
+  const double output = sys.C.dot(E * e0);
+  const PeakGains k = shrunk(plant, box.gains);
+  const double bound = k.kappa_y * std::abs(bad.worst.y) + k.kappa_v * std::abs(bad.worst.v) +
+                       k.kappa_F * std::abs(bad.worst.e_F);
+  EXPECT_GT(std::abs(output), bound);
+  EXPECT_NEAR(bound - std::abs(output), bad.resimulated_margin, 1e-6 * bound);
+}
+
+TEST(VerifierTest, InvalidInputThrowsNamingTheField) {
+  ResidualBox box = ShippedSet().residual.front().box;
+  box.k = {2000.0, 1000.0};
+  try {
+    VerifyConvergenceBound(box, CorrectedClosedFormBound());
+    ADD_FAILURE() << "no throw";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_EQ(std::string(e.what()), "box.k.hi: must be >= k.lo (got 1000)");
+  }
+  VerifierOptions o;
+  o.starts = 0;
+  try {
+    VerifyConvergenceBound(ShippedSet().residual.front().box, CorrectedClosedFormBound(), o);
+    ADD_FAILURE() << "no throw";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_EQ(std::string(e.what()), "options.starts: must be >= 1 (got 0)");
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Eight threads at once. Ipopt 3.11 crashes when two threads solve at once, and one such crash
+// exited 0: the case runs in a child process (this binary, filtered to the disabled test
+// below), which writes a token to a marker file only after every thread's result was checked.
+// The parent requires both a zero exit status and the token.
+
+constexpr const char* kMarkerEnv = "BUMPLESS_VERIFIER_MARKER";
+constexpr const char* kToken = "eight-threads-ok";
+
+TEST(VerifierThreadsChild, DISABLED_EightThreadsAtOnce) {
+  const char* marker = std::getenv(kMarkerEnv);
+  ASSERT_NE(marker, nullptr) << "run by VerifierTest.EightThreadsCallingTheVerifierAtOnce";
+  const VerificationCase& c = ShippedSet().residual.front();
+  VerifierOptions o = TestOptions();
+  o.starts = 2;
+  const ConvergenceBound bound = CorrectedClosedFormBound();
+  const ConvergenceVerification reference = VerifyConvergenceBound(c.box, bound, o);
+  constexpr int kThreads = 8;
+  std::vector<ConvergenceVerification> results(kThreads);
+  std::vector<std::thread> threads;
+  for (int i = 0; i < kThreads; ++i) {
+    threads.emplace_back([&, i] { results[static_cast<size_t>(i)] = VerifyConvergenceBound(c.box, bound, o); });
+  }
+  for (std::thread& t : threads) t.join();
+  bool all_equal = true;
+  for (const ConvergenceVerification& r : results) {
+    EXPECT_EQ(r.verdict, reference.verdict) << r.message;
+    EXPECT_EQ(r.margin_y, reference.margin_y);
+    EXPECT_EQ(r.margin_v, reference.margin_v);
+    all_equal = all_equal && r.verdict == reference.verdict && r.margin_y == reference.margin_y &&
+                r.margin_v == reference.margin_v;
+  }
+  ASSERT_EQ(reference.verdict, Verdict::kHolds) << reference.message;
+  ASSERT_TRUE(all_equal);
+  std::ofstream(marker) << kToken;
+}
+
+TEST(VerifierTest, EightThreadsCallingTheVerifierAtOnce) {
+  const std::filesystem::path marker = std::filesystem::temp_directory_path() /
+                                       ("bumpless-verifier-marker-" + std::to_string(::getpid()));
+  std::filesystem::remove(marker);
+  const std::string self = std::filesystem::read_symlink("/proc/self/exe").string();
+  const std::string command = std::string(kMarkerEnv) + "='" + marker.string() + "' '" + self +
+                              "' --gtest_also_run_disabled_tests "
+                              "--gtest_filter=VerifierThreadsChild.DISABLED_EightThreadsAtOnce "
+                              "> /dev/null 2>&1";
+  const int status = std::system(command.c_str());
+  ASSERT_NE(status, -1);
+  EXPECT_TRUE(WIFEXITED(status)) << "the child did not exit normally (status " << status << ")";
+  EXPECT_EQ(WEXITSTATUS(status), 0);
+  std::ifstream in(marker);
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_EQ(text, kToken) << "the child exited without writing its success token";
+  std::filesystem::remove(marker);
+}
+
+}  // namespace
+}  // namespace bumpless::optim
