@@ -14,3 +14,5 @@ bumpless_add_benchmark(identification_benchmark SOURCES identification_benchmark
   LIBRARIES bumpless::identification)
 target_include_directories(identification_benchmark PRIVATE
   ${PROJECT_SOURCE_DIR}/tests/identification)
+bumpless_add_benchmark(verifier_benchmark SOURCES verifier_benchmark.cc
+  LIBRARIES bumpless::optim bumpless::app)
