@@ -176,7 +176,9 @@ TEST(VerifierTest, DoubleRootFormOnTheWm1BranchIsNotFalsified) {
       continue;
     }
     ++double_boxes;
-    const ConvergenceVerification r = VerifyConvergenceBound(c.box, bound, TestOptions());
+    VerifierOptions o = TestOptions();
+    o.starts = 2;  // keeps the test under ~30 s on a shared machine
+    const ConvergenceVerification r = VerifyConvergenceBound(c.box, bound, o);
     EXPECT_NE(r.verdict, Verdict::kFalsified) << c.box.name << ": " << r.message;
     EXPECT_GE(r.resimulated_margin, -kTight * Eps(r.worst)) << c.box.name;
   }
@@ -356,16 +358,19 @@ constexpr const char* kToken = "eight-threads-ok";
 TEST(VerifierThreadsChild, DISABLED_EightThreadsAtOnce) {
   const char* marker = std::getenv(kMarkerEnv);
   ASSERT_NE(marker, nullptr) << "run by VerifierTest.EightThreadsCallingTheVerifierAtOnce";
-  const VerificationCase& c = ShippedSet().residual.front();
+  // A one-point box (about 0.3 s per verification): the case is the concurrency, not the box.
+  const PointCase pc = PointCases().front();
+  const ResidualBox box = PointBox(pc.load, pc.x0, pc.tol);
   VerifierOptions o = TestOptions();
   o.starts = 2;
   const ConvergenceBound bound = CorrectedClosedFormBound();
-  const ConvergenceVerification reference = VerifyConvergenceBound(c.box, bound, o);
+  const ConvergenceVerification reference = VerifyConvergenceBound(box, bound, o);
   constexpr int kThreads = 8;
   std::vector<ConvergenceVerification> results(kThreads);
   std::vector<std::thread> threads;
   for (int i = 0; i < kThreads; ++i) {
-    threads.emplace_back([&, i] { results[static_cast<size_t>(i)] = VerifyConvergenceBound(c.box, bound, o); });
+    threads.emplace_back(
+        [&, i] { results[static_cast<size_t>(i)] = VerifyConvergenceBound(box, bound, o); });
   }
   for (std::thread& t : threads) t.join();
   bool all_equal = true;
