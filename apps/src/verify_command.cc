@@ -64,9 +64,15 @@ struct ResidualRow {
 };
 
 std::string MarginText(const optim::ConvergenceVerification& r) {
+  // Below this fraction of eps_i a margin is rounding: the bound is attained (tight).
+  constexpr double kTight = 1e-9;
   if (r.starts_vacuous == r.starts_total) return "- (no finite T_res claimed)";
-  return fmt::format("{:+.3e} {} ({})", r.resimulated_margin, UnitOf(r.worst.component),
-                     NameOf(r.worst.component));
+  const double eps = r.worst.component == ResidualComponent::kPosition
+                         ? r.worst.tolerances.eps_y
+                         : r.worst.tolerances.eps_v;
+  const bool tight = std::abs(r.resimulated_margin) <= kTight * eps;
+  return fmt::format("{:+.3e} {} ({}{})", r.resimulated_margin, UnitOf(r.worst.component),
+                     NameOf(r.worst.component), tight ? ", tight" : "");
 }
 
 std::string WorstText(const optim::ConvergenceVerification& r) {
@@ -241,12 +247,13 @@ int RunVerify(const VerifyArgs& args, std::ostream& out, std::ostream& err) {
       const optim::PeakGainPoint& p = kappa->worst;
       Line(text, "");
       Line(text, "peak gains kappa (ComputePeakGains)");
-      Line(text, "{:<18} {:<13} {:<16} {:>7}  {}", "box", "verdict", "margin", "starts",
+      Line(text, "{:<18} {:<13} {:<26} {:>7}  {}", "box", "verdict", "margin", "starts",
            "worst case");
-      Line(text, "{:<18} {:<13} {:<16} {:>7}  k={:.4g} N/m t={:.4g} s y={:.3e} m v={:.3e} m/s "
+      Line(text, "{:<18} {:<13} {:<26} {:>7}  k={:.4g} N/m t={:.4g} s y={:.3e} m v={:.3e} m/s "
            "e_F={:.3g} N output={:.4g} N bound={:.4g} N",
            set.peak_gains->name, optim::ToString(kappa->verdict),
-           fmt::format("{:+.3e} N", kappa->resimulated_margin),
+           fmt::format("{:+.3e} N ({:+.1f} %)", kappa->resimulated_margin,
+                       100.0 * kappa->relative_margin),
            fmt::format("{}/{}", kappa->starts_converged, kappa->starts_total), p.k, p.t, p.y, p.v,
            p.e_F, p.output, p.bound);
     }
@@ -286,6 +293,7 @@ int RunVerify(const VerifyArgs& args, std::ostream& out, std::ostream& err) {
         k["verdict"] = std::string(optim::ToString(kappa->verdict));
         k["message"] = kappa->message;
         k["margin_N"] = Number(kappa->resimulated_margin);
+        k["relative_margin"] = Number(kappa->relative_margin);
         k["margin_ipopt_N"] = Number(kappa->margin);
         k["starts_converged"] = kappa->starts_converged;
         k["starts_total"] = kappa->starts_total;

@@ -497,14 +497,19 @@ class KappaProblem final : public detail::SmoothBoxProblem {
     }
     const double output = CE.dot(e0);
     const double violation = output - bound;
-    if (!std::isfinite(violation)) return false;
-    f = -violation / setup_.scale;
-    gradient[0] = -CAE.dot(e0) * setup_.t_max / setup_.scale;
+    // The claim is homogeneous in (y, v, e): the relative violation output / bound - 1 is
+    // maximised (at the origin the absolute one is 0 = its sup for a correct bound, which says
+    // nothing). Undefined where bound = 0.
+    if (!(bound > 0.0) || !std::isfinite(violation)) return false;
+    f = -(output / bound - 1.0);
+    gradient[0] = -CAE.dot(e0) * setup_.t_max / bound;
     for (size_t j = 0; j < 3; ++j) {
-      gradient[j + 1] =
-          -(CE.dot(*d[j]) * sign_[j] - kappa[j]) * setup_.max_abs[j] / setup_.scale;
+      const double d_output = CE.dot(*d[j]) * sign_[j] * setup_.max_abs[j];
+      const double d_bound = kappa[j] * setup_.max_abs[j];
+      gradient[j + 1] = -(d_output * bound - output * d_bound) / (bound * bound);
     }
-    if (best_z_.empty() || violation > best_violation_) {
+    if (best_z_.empty() || output / bound - 1.0 > best_relative_) {
+      best_relative_ = output / bound - 1.0;
       best_violation_ = violation;
       best_z_.assign(z, z + kKappaDims);
       best_output_ = output;
@@ -513,6 +518,7 @@ class KappaProblem final : public detail::SmoothBoxProblem {
     return true;
   }
   double best_violation() const { return best_violation_; }
+  double best_relative() const { return best_relative_; }
   const std::vector<double>& best_z() const { return best_z_; }
   double best_output() const { return best_output_; }
   double best_bound() const { return best_bound_; }
@@ -522,6 +528,7 @@ class KappaProblem final : public detail::SmoothBoxProblem {
   const KappaSetup& setup_;
   std::array<double, 3> sign_{};
   double best_violation_ = -kInf;
+  double best_relative_ = -kInf;
   double best_output_ = 0.0, best_bound_ = 0.0;
   std::vector<double> best_z_;
 };
@@ -859,8 +866,12 @@ PeakGainVerification VerifyPeakGains(const PeakGainBox& box, const PeakGainBound
     setup.scale = setup.kappa.kappa_y * setup.max_abs[0] + setup.kappa.kappa_v * setup.max_abs[1] +
                   setup.kappa.kappa_F * setup.max_abs[2];
     if (!(setup.scale > 0.0) || !std::isfinite(setup.scale)) setup.scale = 1.0;
+    // t from the first 4 slowest time constants (where the transients peak; the search may
+    // still go to t_max), magnitudes away from the origin.
+    constexpr double kStartTimeFraction = 4.0 / kTimeConstants;
     std::vector<double> z(kKappaDims);
-    for (double& zi : z) zi = unit(rng);
+    z[0] = kStartTimeFraction * unit(rng);
+    for (size_t j = 1; j < z.size(); ++j) z[j] = 0.1 + 0.9 * unit(rng);
     bool start_converged = true;
     for (int orthant = 0; orthant < 8; ++orthant) {
       // An orthant with a sign on an identically zero coordinate repeats another one.
@@ -908,13 +919,14 @@ PeakGainVerification VerifyPeakGains(const PeakGainBox& box, const PeakGainBound
       } else if (margin < -tol || resimulated < -tol) {
         unconfirmed = true;
       }
-      const double relative = -resimulated / setup.scale;
+      const double relative = problem.best_relative();
       if (!have_worst || relative > worst_relative) {
         have_worst = true;
         worst_relative = relative;
         out.worst = pt;
         out.margin = margin;
         out.resimulated_margin = resimulated;
+        out.relative_margin = pt.bound > 0.0 ? resimulated / pt.bound : 0.0;
       }
     }
     if (start_converged) ++out.starts_converged;
@@ -930,7 +942,8 @@ PeakGainVerification VerifyPeakGains(const PeakGainBox& box, const PeakGainBound
         << Format(-out.resimulated_margin) << " N (re-simulated; " << counts << ")";
   } else if (out.starts_converged == out.starts_total && !unconfirmed && have_worst) {
     out.verdict = Verdict::kHolds;
-    msg << "holds: min margin " << Format(out.resimulated_margin) << " N; " << counts;
+    msg << "holds: min relative margin " << Format(out.relative_margin) << " ("
+        << Format(out.resimulated_margin) << " N at the worst point); " << counts;
   } else {
     out.verdict = Verdict::kInconclusive;
     msg << "inconclusive: " << counts << "; "

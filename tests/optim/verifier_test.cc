@@ -300,8 +300,10 @@ TEST(VerifierTest, PeakGainsHoldAndAShrunkenKappaIsFalsified) {
   const PeakGainBox& box = *ShippedSet().peak_gains;
   const PeakGainVerification ok = VerifyPeakGains(box, ComputedPeakGainBound(), TestOptions());
   EXPECT_EQ(ok.verdict, Verdict::kHolds) << ok.message;
-  EXPECT_GE(ok.resimulated_margin, 0.0);
+  EXPECT_GE(ok.resimulated_margin, -kTight * ok.worst.bound);
   EXPECT_EQ(ok.starts_converged, ok.starts_total);
+  // kappa_* are sups (PeakGain): the verifier attains the bound along one coordinate.
+  EXPECT_LT(ok.relative_margin, 1e-3) << ok.message;
 
   const PeakGainBound shrunk = [](const PlantParams& p, const PositionGains& g) {
     PeakGains k = ComputePeakGains(p, g);

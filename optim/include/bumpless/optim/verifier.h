@@ -26,8 +26,9 @@
 //
 // 2. Peak gains kappa. The claim is, for every t >= 0, y, v, e in the box,
 //      |C exp(A_e t) (d_y y + d_v v + d_F e)| <= kappa_y |y| + kappa_v |v| + kappa_F |e|
-//    (residual.h, PositionErrorSystem). The verifier maximises
-//      C exp(A_e t) (d_y y + d_v v + d_F e) - (kappa_y |y| + kappa_v |v| + kappa_F |e|)  [N]
+//    (residual.h, PositionErrorSystem). The claim is homogeneous in (y, v, e), so the
+//    verifier maximises the relative violation
+//      C exp(A_e t) (d_y y + d_v v + d_F e) / (kappa_y |y| + kappa_v |v| + kappa_F |e|) - 1
 //    over t in [0, 40 / min(c1, c2, c3)] and each of the 8 sign orthants of (y, v, e) (in an
 //    orthant |.| is linear; the opposite sign of the output is the opposite orthant). The
 //    plant stiffness k is drawn per start from its range, not optimised: kappa is a sup
@@ -255,8 +256,11 @@ struct PeakGainVerification {
   Verdict verdict = Verdict::kInconclusive;
   std::string message = "VerifyPeakGains was not called.";
   PeakGainPoint worst;
-  double margin = 0.0;               // bound - |output| at `worst` [N] (Ipopt)
-  double resimulated_margin = 0.0;   // the same with the output from RK4 of the error system
+  double margin = 0.0;               // bound - output at `worst` [N] (Ipopt)
+  double resimulated_margin = 0.0;   // bound - |output| with the output from RK4 of the
+                                     // error system [N]
+  double relative_margin = 0.0;      // resimulated_margin / bound at `worst` [1] (the claim is
+                                     // homogeneous: this is the scale-free margin)
   int starts_total = 0;
   int starts_converged = 0;
   SolveStatus status = SolveStatus::kConverged;
