@@ -21,6 +21,12 @@ set_source_files_properties(src/build_info.cc PROPERTIES COMPILE_DEFINITIONS
 # SHA-256 of the input files (report provenance): OpenSSL's libcrypto (Debian libssl-dev).
 find_package(OpenSSL 3 REQUIRED COMPONENTS Crypto)
 
+# The default verification boxes, built in (`bumpless verify` without --box).
+set(BUMPLESS_BOXES_FILE "${PROJECT_SOURCE_DIR}/data/verification/boxes.toml")
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS "${BUMPLESS_BOXES_FILE}")
+file(READ "${BUMPLESS_BOXES_FILE}" BUMPLESS_DEFAULT_BOXES)
+configure_file(src/default_boxes.cc.in "${CMAKE_CURRENT_BINARY_DIR}/default_boxes.cc" @ONLY)
+
 # bumpless_app: everything the `bumpless` program does except main(): configuration files
 # (TOML), units, atomic file output (CSV, JSON), the command-line interface. Tests link it as
 # bumpless::app; the executable is main.cc alone.
@@ -33,6 +39,9 @@ add_library(bumpless_app STATIC
   src/run_summary.cc
   src/simulate_command.cc
   src/identify_command.cc
+  src/verification_boxes.cc
+  src/verify_command.cc
+  ${CMAKE_CURRENT_BINARY_DIR}/default_boxes.cc
   src/cli.cc
   src/command.cc
   src/compare_command.cc

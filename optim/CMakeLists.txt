@@ -7,6 +7,9 @@ add_library(bumpless_optim
   src/solvers.cc
   src/thread_pool.cc
   src/tuner.cc
+  src/ipopt_adapter.cc
+  src/verifier.cc
+  src/simulation_check.cc
 )
 add_library(bumpless::optim ALIAS bumpless_optim)
 target_include_directories(bumpless_optim PUBLIC

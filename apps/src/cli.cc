@@ -29,6 +29,7 @@ int RunCli(int argc, const char* const* argv, std::ostream& out, std::ostream& e
   AddTuneCommand(app, commands);
   AddIdentifyCommand(app, commands);
   AddCommissionCommand(app, commands);
+  AddVerifyCommand(app, commands);
 
   try {
     app.parse(argc, argv);

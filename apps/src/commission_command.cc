@@ -58,11 +58,6 @@ struct CommissionFlags {
   CLI::Option* timestamp_option = nullptr;
 };
 
-int Fail(std::ostream& err, std::string_view message, int status) {
-  err << "bumpless: " << message << '\n';
-  return status;
-}
-
 /// The command line the report records: every option with its value, defaults included.
 std::string CommandLine(const CommissionOptions& o) {
   std::string line = "bumpless commission";

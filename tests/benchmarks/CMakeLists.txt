@@ -15,3 +15,5 @@ bumpless_add_benchmark(identification_benchmark SOURCES identification_benchmark
 target_include_directories(identification_benchmark PRIVATE
   ${PROJECT_SOURCE_DIR}/tests/identification)
 bumpless_add_benchmark(tuner_benchmark SOURCES tuner_benchmark.cc LIBRARIES bumpless::optim)
+bumpless_add_benchmark(verifier_benchmark SOURCES verifier_benchmark.cc
+  LIBRARIES bumpless::optim bumpless::app)

@@ -11,3 +11,8 @@ bumpless_add_test(sampled_stability_test
   SOURCES sampled_stability_test.cc
   LIBRARIES bumpless::optim)
 target_include_directories(sampled_stability_test PRIVATE ${PROJECT_SOURCE_DIR}/optim/src)
+# The verifier (Ipopt): acceptance tests of issue 6. The shipped boxes are read through the
+# apps' box-file reader; the W_0 mutation lives here, not in the library.
+bumpless_add_test(verifier_test
+  SOURCES verifier_test.cc verifier_mutations.cc
+  LIBRARIES bumpless::optim bumpless::app Boost::headers)

@@ -54,5 +54,6 @@ void AddCompareCommand(CLI::App& app, CommandList& commands);
 void AddTuneCommand(CLI::App& app, CommandList& commands);
 void AddIdentifyCommand(CLI::App& app, CommandList& commands);
 void AddCommissionCommand(CLI::App& app, CommandList& commands);
+void AddVerifyCommand(CLI::App& app, CommandList& commands);
 
 }  // namespace bumpless::app
