@@ -12,6 +12,7 @@
 #include <fmt/format.h>
 
 #include "bumpless/app/sha256.h"
+#include "bumpless/optim/verifier.h"
 
 namespace bumpless::app {
 namespace {
@@ -221,7 +222,110 @@ VerificationReport SimulationCheck(const VerificationInput& input) {
   return report;
 }
 
-Verifier DefaultVerifier() { return SimulationCheck; }
+namespace {
+
+optim::Range Around(double center, double lo_factor, double hi_factor) {
+  return {center * lo_factor, center * hi_factor};
+}
+
+VerificationRow RowOf(const optim::ConvergenceVerification& v, std::string_view model) {
+  VerificationRow row;
+  row.bound = "T_res closed form (corrected; the analytic dead zone)";
+  row.residual_model = std::string(model);
+  row.verdict = v.verdict == optim::Verdict::kHolds       ? Verdict::kHolds
+                : v.verdict == optim::Verdict::kFalsified ? Verdict::kFalsified
+                                                          : Verdict::kInconclusive;
+  // The smaller relative margin of the two components, in the unit of the worst one.
+  const bool position = v.worst.component == ResidualComponent::kPosition;
+  row.margin = position ? v.margin_y : v.margin_v;
+  row.margin_unit = position ? "m" : "m/s";
+  row.worst_case = fmt::format("k = {:.6g} N/m, M = {:.6g} kg, b = {:.6g} N s/m, y0 = {:.4g} m, "
+                               "v0 = {:.4g} m/s, tau = {:.4g} s",
+                               v.worst.load.k, v.worst.load.M, v.worst.load.b, v.worst.x0.y0,
+                               v.worst.x0.v0, v.worst.tau);
+  row.starts = v.starts_total;
+  row.converged = v.starts_converged;
+  return row;
+}
+
+}  // namespace
+
+VerificationReport IpoptVerification(const VerificationInput& input) {
+  // The Ipopt verifier (optim/verifier.h) on boxes around the identified load: k in
+  // k_hat x [min, max] of the stiffness factors, M and b the hull of the residual model over
+  // that range, the residual state of any dead zone up to 50 mm and 0.5 m/s, |e_F| <= eps_F,
+  // and the tolerances that keep the peak below F_tol over the range; then the peak gains;
+  // then the simulation check, which realises the whole loop.
+  VerificationReport report;
+  report.method =
+      "Ipopt verifier (optim/verifier.h): tries to break the corrected T_res bound and the peak "
+      "gains kappa on boxes around the identified load (4 seeded starts each), then the "
+      "simulation check of every dead zone";
+  const Scenario& s = input.scenario;
+  const PlantParams model = s.model.value_or(s.plant);
+  double lo = 1.0, hi = 1.0;
+  for (double f : input.stiffness_factors) {
+    lo = std::min(lo, f);
+    hi = std::max(hi, f);
+  }
+  const optim::Range k = Around(model.k, lo, hi);
+  double y_sp = s.program.y_start;
+  for (const Segment& seg : s.program.segments) {
+    if (const auto* m = std::get_if<MoveSegment>(&seg)) y_sp = m->target;
+    if (std::holds_alternative<ForceSineSegment>(seg)) break;
+  }
+  optim::VerifierOptions options;
+  options.starts = 4;
+  const ResidualTolerances tol = optim::TolerancesOverStiffness(
+      model, s.controller.position, k, s.switching.F_tol, s.switching.eps_F);
+  for (ResidualModelKind kind : {ResidualModelKind::kSampled, ResidualModelKind::kPaper}) {
+    const optim::LoadHull hull = optim::ResidualLoadHull(model, s.controller, kind, k, y_sp);
+    optim::ResidualBox box;
+    box.name = fmt::format("identified load, {} model", ToString(kind));
+    box.k = k;
+    box.M = hull.M;
+    box.b = hull.b;
+    box.y0 = {-0.05, 0.05};
+    box.v0 = {-0.5, 0.5};
+    box.eps_F = {0.0, s.switching.eps_F};
+    box.eps_y = tol.eps_y;
+    box.eps_v = tol.eps_v;
+    const optim::ConvergenceVerification v =
+        optim::VerifyConvergenceBound(box, optim::CorrectedClosedFormBound(), options);
+    report.rows.push_back(RowOf(v, kind == ResidualModelKind::kSampled ? "sampled (M_eff, b_eff)"
+                                                                       : "paper (M, b)"));
+  }
+  optim::PeakGainBox peak;
+  peak.name = "identified load, position loop";
+  peak.plant = model;
+  peak.gains = s.controller.position;
+  peak.k = k;
+  peak.y = {-0.05, 0.05};
+  peak.v = {-0.5, 0.5};
+  peak.e_F = {-10.0, 10.0};
+  const optim::PeakGainVerification g =
+      optim::VerifyPeakGains(peak, optim::ComputedPeakGainBound(), options);
+  VerificationRow row;
+  row.bound = "switch-back force transient <= kappa_y |y| + kappa_v |v| + kappa_F |e_F|";
+  row.residual_model = "position error system (A_e)";
+  row.verdict = g.verdict == optim::Verdict::kHolds       ? Verdict::kHolds
+                : g.verdict == optim::Verdict::kFalsified ? Verdict::kFalsified
+                                                          : Verdict::kInconclusive;
+  row.margin = g.resimulated_margin;
+  row.margin_unit = "N";
+  row.worst_case = fmt::format("k = {:.6g} N/m, t = {:.4g} s, y = {:.4g} m, v = {:.4g} m/s, "
+                               "e_F = {:.4g} N",
+                               g.worst.k, g.worst.t, g.worst.y, g.worst.v, g.worst.e_F);
+  row.starts = g.starts_total;
+  row.converged = g.starts_converged;
+  report.rows.push_back(std::move(row));
+
+  const VerificationReport simulated = SimulationCheck(input);
+  for (const VerificationRow& r : simulated.rows) report.rows.push_back(r);
+  return report;
+}
+
+Verifier DefaultVerifier() { return IpoptVerification; }
 
 // ---------------------------------------------------------------------------------------------
 // The pipeline.

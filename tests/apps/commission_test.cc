@@ -317,7 +317,7 @@ TEST_F(CommissionRunTest, ChromiumRendersTheReportWithItsSections) {
     EXPECT_THAT(dom.out, HasSubstr(std::string("<h2>") + heading + "</h2>"));
   }
   EXPECT_THAT(dom.out, HasSubstr("Verdict: PASS"));
-  EXPECT_THAT(dom.out, HasSubstr("simulation check (not the Ipopt verifier)"));
+  EXPECT_THAT(dom.out, HasSubstr("Ipopt verifier (optim/verifier.h)"));
   EXPECT_THAT(report::testing::ConsoleLines(dom.err), ::testing::IsEmpty());
   if (const char* keep = std::getenv("BUMPLESS_REPORT_ARTIFACTS")) {
     fs::create_directories(keep);
@@ -659,6 +659,33 @@ TEST(WriteFilesAtomicallyTest, AllOrNothingBeforeTheRenames) {
   const std::vector<OutputFile> twice = {{a, "1"}, {dir.path() / "." / "a.txt", "2"}};
   EXPECT_THROW(WriteFilesAtomically(twice), OutputError);
   EXPECT_EQ(dir.Entries(), (std::vector<std::string>{"a.txt", "b.txt"}));
+}
+
+}  // namespace
+}  // namespace bumpless::app
+
+namespace bumpless::app {
+namespace {
+
+TEST(IpoptVerificationTest, TheBoundsHoldOnTheBoxesAroundTheIdentifiedLoad) {
+  VerificationInput in;
+  in.scenario = DefaultScenario();
+  in.scenario.plant.k = 2500.0;
+  in.scenario.plant.b = 140.0;
+  in.scenario.model = in.scenario.plant;
+  in.stiffness_factors = {0.8, 1.0, 1.25};
+  const VerificationReport r = IpoptVerification(in);
+  // T_res (sampled, paper), the peak gains, then one simulation-check row per dead zone.
+  ASSERT_EQ(r.rows.size(), 5u);
+  EXPECT_THAT(r.rows[0].bound, ::testing::HasSubstr("T_res closed form"));
+  EXPECT_THAT(r.rows[0].residual_model, ::testing::HasSubstr("sampled"));
+  EXPECT_THAT(r.rows[1].residual_model, ::testing::HasSubstr("paper"));
+  EXPECT_THAT(r.rows[2].bound, ::testing::HasSubstr("kappa_y"));
+  for (const VerificationRow& row : r.rows) {
+    EXPECT_EQ(row.verdict, Verdict::kHolds) << row.bound << " (" << row.residual_model << ")";
+    EXPECT_EQ(row.converged, row.starts) << row.bound;
+    EXPECT_GT(row.starts, 0);
+  }
 }
 
 }  // namespace

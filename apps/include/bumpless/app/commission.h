@@ -7,8 +7,8 @@
 //   2. tune       the dead zones for the identified load: the dead-zone-only search
 //                 (FindMinimalDeadZones) at the bench's gains; with tune_gains the joint search
 //                 (Tune: c1, c2, c3, K_f with bilevel dead zones) instead
-//   3. verify     the bounds through a Verifier (below). Until the Ipopt verifier lands, the
-//                 default is SimulationCheck: the realised switch-back peaks against F_tol on the
+//   3. verify     the bounds through a Verifier (below): the Ipopt verifier on boxes around the
+//                 identified load, then SimulationCheck: the realised switch-back peaks against F_tol on the
 //                 identified bench at a few load stiffnesses, labelled as such
 //   4. simulate   the fatigue program (FILE's program or the default) on the identified plant,
 //                 the controllers' model being the identified plant, automatic switching
@@ -49,10 +49,10 @@
 
 namespace bumpless::app {
 
-/// The default commissioning log, relative to the current directory: the synthetic log made by
-/// `bumpless simulate` with seeded sensor noise, with its ground truth next to it
-/// (data/logs/commissioning.toml). It lands with `bumpless identify`; until then pass --log.
-inline constexpr const char* kDefaultCommissioningLog = "data/logs/commissioning.csv";
+/// The default commissioning log, relative to the current directory (the repository's root):
+/// the synthetic log of a rig without dry friction made by `bumpless simulate` with seeded
+/// sensor noise, its ground truth next to it (data/logs/rig.toml).
+inline constexpr const char* kDefaultCommissioningLog = "data/logs/rig.csv";
 
 /// The default output directory, relative to the current directory.
 inline constexpr const char* kDefaultCommissioningDir = "bumpless-commissioning";
@@ -137,7 +137,7 @@ using Verifier = std::function<VerificationReport(const VerificationInput&)>;
 
 /// Label of SimulationCheck's report.
 inline constexpr const char* kSimulationCheckMethod =
-    "simulation check (not the Ipopt verifier): the realised switch-back peak of every dead "
+    "simulation check: the realised switch-back peak of every dead "
     "zone against F_tol, simulated on the identified bench at the load stiffnesses k_hat x "
     "verify_stiffness_factors";
 
@@ -148,7 +148,12 @@ inline constexpr const char* kSimulationCheckMethod =
 /// holds otherwise.
 VerificationReport SimulationCheck(const VerificationInput& input);
 
-/// The verifier `bumpless commission` uses (SimulationCheck until optim/verifier.h lands).
+/// The Ipopt verifier (optim/verifier.h) on boxes around the identified load (the corrected
+/// T_res bound with the sampled and the paper residual models, the peak gains kappa), then the
+/// rows of SimulationCheck.
+VerificationReport IpoptVerification(const VerificationInput& input);
+
+/// The verifier `bumpless commission` uses: IpoptVerification.
 Verifier DefaultVerifier();
 
 // ---------------------------------------------------------------------------------------------
