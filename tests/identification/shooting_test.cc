@@ -2,6 +2,7 @@
 // residual block type, options validation. The CI coverage sweep is in coverage_test.cc.
 #include <cmath>
 #include <memory>
+#include <vector>
 
 #include <ceres/gradient_checker.h>
 #include <gtest/gtest.h>
@@ -25,10 +26,16 @@ ShootingOptions AcceptanceOptions() {
 }
 
 TEST(ShootingTest, RecoversTheAcceptanceBenchWithCisContainingTheTruth) {
-  // The commissioning run of data/logs (Simulate: nominal-model controllers, position moves and
-  // two force sines, 9.2 s at 1 kHz, 1 um and 0.1 bar noise fed back) with another noise seed.
-  const Scenario scenario = testing::CommissioningScenario(7);
+  // Issue 4's 20 s closed-loop log: the commissioning run of data/logs (Simulate, nominal-model
+  // controllers, position moves at several rates, 1 um and 0.1 bar noise fed back) played
+  // 2.5 times (8 s each), with another noise seed.
+  Scenario scenario = testing::CommissioningScenario(7);
+  const std::vector<Segment> once = scenario.program.segments;
+  scenario.program.segments.insert(scenario.program.segments.end(), once.begin(), once.end());
+  scenario.program.segments.insert(scenario.program.segments.end(), once.begin(), once.end());
+  scenario.simulation.t_end = 20.0;
   const Log log = testing::SimulatedLog(scenario);
+  ASSERT_NEAR(log.t.back() - log.t.front(), 20.0, 1e-9);
   const PlantParams& truth = scenario.plant;
   const IdentificationResult r = EstimateByShooting(log, AcceptanceOptions());
   ASSERT_EQ(r.status, IdentificationStatus::kConverged) << r.BriefReport();
