@@ -57,7 +57,7 @@ int SegmentCost::jet_size() const {
 }
 
 template <int N>
-[[gnu::flatten]] bool SegmentCost::EvaluateWithJets(double const* const* parameters, double* residuals,
+BUMPLESS_FLATTEN bool SegmentCost::EvaluateWithJets(double const* const* parameters, double* residuals,
                                    double** jacobians) const {
   const int n = static_cast<int>(data_.set->size());
   const int n_out = static_cast<int>(data_.count) * data_.Outputs();

@@ -13,6 +13,15 @@
 // scale delta), so that sum r^2 = sum rho(e^2).
 #pragma once
 
+// Inline the whole Jet evaluation of a segment (GCC otherwise leaves Eigen's Jet kernels as
+// calls, half the shooting time). Not under AddressSanitizer: flattening the instrumented code
+// makes one translation unit compile for tens of minutes.
+#if defined(__SANITIZE_ADDRESS__)
+#define BUMPLESS_FLATTEN
+#else
+#define BUMPLESS_FLATTEN [[gnu::flatten]]
+#endif
+
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -157,7 +166,7 @@ class SegmentCost : public ceres::CostFunction {
   // is inlined into it; without, GCC leaves the Jet additions as calls and they take half of
   // the time (perf, Jet<8>).
   template <int N>
-  [[gnu::flatten]] bool EvaluateWithJets(double const* const* parameters, double* residuals,
+  BUMPLESS_FLATTEN bool EvaluateWithJets(double const* const* parameters, double* residuals,
                                          double** jacobians) const;
   SegmentData data_;
 };
