@@ -30,6 +30,11 @@ if(BUMPLESS_SANITIZE)
   target_compile_options(bumpless_warnings INTERFACE -fsanitize=address,undefined
     -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
   target_link_options(bumpless_warnings INTERFACE -fsanitize=address,undefined)
+  # Eigen switches to its own aligned allocator under AddressSanitizer, while the packaged
+  # libceres (not instrumented) uses glibc's 16-byte-aligned malloc: an Eigen matrix allocated
+  # in libceres and freed in our code (ceres::GradientChecker's results) would then be freed
+  # with the wrong function. glibc's malloc on x86-64 is aligned already; say so everywhere.
+  target_compile_definitions(bumpless_warnings INTERFACE EIGEN_MALLOC_ALREADY_ALIGNED=1)
 endif()
 
 # Dependencies: Debian 12 packages, found as DESIGN.md section 10 describes.
