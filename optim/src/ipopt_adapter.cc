@@ -32,14 +32,20 @@ class Tnlp final : public Ipopt::TNLP {
       start_[i] = std::clamp(s, lo_[i], hi_[i]);
     }
     gradient_.resize(static_cast<size_t>(n_));
+    hessian_structure_ = problem_.HessianStructure();
+    hessian_.resize(hessian_structure_.size());
   }
+
+  bool has_hessian() const { return !hessian_structure_.empty(); }
+  // Whether eval_h is offered to Ipopt (get_nlp_info is asked again for every solve).
+  void set_use_hessian(bool use) { use_hessian_ = use && has_hessian(); }
 
   bool get_nlp_info(Index& n, Index& m, Index& nnz_jac_g, Index& nnz_h_lag,
                     IndexStyleEnum& index_style) override {
     n = n_;
     m = 0;
     nnz_jac_g = 0;
-    nnz_h_lag = 0;
+    nnz_h_lag = use_hessian_ ? static_cast<Index>(hessian_structure_.size()) : 0;
     index_style = C_STYLE;
     return true;
   }
@@ -91,6 +97,39 @@ class Tnlp final : public Ipopt::TNLP {
     return true;
   }
 
+  // sigma_f times the Hessian of f (there are no constraints: the multipliers play no part).
+  bool eval_h(Index, const Number* x, bool, Number obj_factor, Index, const Number*, bool,
+              Index nele_hess, Index* iRow, Index* jCol, Number* values) override {
+    if (!use_hessian_ || static_cast<size_t>(nele_hess) != hessian_structure_.size()) {
+      return false;
+    }
+    if (values == nullptr) {
+      for (size_t e = 0; e < hessian_structure_.size(); ++e) {
+        iRow[e] = hessian_structure_[e].first;
+        jCol[e] = hessian_structure_[e].second;
+      }
+      return true;
+    }
+    hessian_point_.resize(static_cast<size_t>(n_));
+    for (size_t i = 0; i < hessian_point_.size(); ++i) {
+      hessian_point_[i] = std::clamp(x[i], lo_[i], hi_[i]);
+    }
+    bool ok = false;
+    try {
+      ok = problem_.EvaluateHessian(hessian_point_.data(), hessian_.data()) &&
+           std::all_of(hessian_.begin(), hessian_.end(),
+                       [](double h) { return std::isfinite(h); });
+    } catch (...) {
+      ok = false;  // never across Ipopt's frames
+    }
+    if (!ok) {
+      ++evaluation_errors_;
+      return false;
+    }
+    for (size_t e = 0; e < hessian_.size(); ++e) values[e] = obj_factor * hessian_[e];
+    return true;
+  }
+
   void finalize_solution(Ipopt::SolverReturn, Index n, const Number* x, const Number*,
                          const Number*, Index, const Number*, const Number*, Number obj_value,
                          const Ipopt::IpoptData*, Ipopt::IpoptCalculatedQuantities*) override {
@@ -130,7 +169,10 @@ class Tnlp final : public Ipopt::TNLP {
 
   SmoothBoxProblem& problem_;
   Index n_ = 0;
-  std::vector<double> lo_, hi_, start_, gradient_, last_, clipped_, final_;
+  std::vector<double> lo_, hi_, start_, gradient_, last_, clipped_, final_, hessian_,
+      hessian_point_;
+  std::vector<std::pair<int, int>> hessian_structure_;
+  bool use_hessian_ = false;
   double f_ = 0.0, final_f_ = 0.0;
   bool have_ = false, last_ok_ = false;
   int evaluation_errors_ = 0;
@@ -189,8 +231,11 @@ IpoptSolveResult SolveWithIpopt(SmoothBoxProblem& problem, const std::vector<dou
                                 const IpoptSettings& settings) {
   IpoptSolveResult result;
   Ipopt::SmartPtr<Tnlp> tnlp = new Tnlp(problem, start);
-  {
-    const std::lock_guard<std::mutex> lock(IpoptMutex());
+  const std::lock_guard<std::mutex> lock(IpoptMutex());
+  // One Ipopt solve with the given Hessian choice and iteration limit.
+  const auto solve = [&](bool exact, int max_iterations, int& iterations, std::string& message) {
+    tnlp->set_use_hessian(exact);
+    iterations = 0;
     try {
       // No console journal at all: the library never prints.
       Ipopt::SmartPtr<Ipopt::IpoptApplication> app =
@@ -199,9 +244,10 @@ IpoptSolveResult SolveWithIpopt(SmoothBoxProblem& problem, const std::vector<dou
       ok &= app->Options()->SetIntegerValue("print_level", 0);
       ok &= app->Options()->SetStringValue("sb", "yes");
       ok &= app->Options()->SetStringValue("linear_solver", "mumps");
-      ok &= app->Options()->SetStringValue("hessian_approximation", "limited-memory");
+      ok &= app->Options()->SetStringValue("hessian_approximation",
+                                           exact ? "exact" : "limited-memory");
       ok &= app->Options()->SetStringValue("nlp_scaling_method", "user-scaling");
-      ok &= app->Options()->SetIntegerValue("max_iter", settings.max_iterations);
+      ok &= app->Options()->SetIntegerValue("max_iter", max_iterations);
       ok &= app->Options()->SetNumericValue("tol", settings.tolerance);
       ok &= app->Options()->SetNumericValue("acceptable_tol", settings.acceptable_tolerance);
       ok &= app->Options()->SetIntegerValue("acceptable_iter", settings.acceptable_iterations);
@@ -212,20 +258,44 @@ IpoptSolveResult SolveWithIpopt(SmoothBoxProblem& problem, const std::vector<dou
           ok ? app->Initialize(std::string()) : Ipopt::Invalid_Option;
       if (status == Ipopt::Solve_Succeeded) {
         status = app->OptimizeTNLP(Ipopt::SmartPtr<Ipopt::TNLP>(Ipopt::GetRawPtr(tnlp)));
-        if (Ipopt::IsValid(app->Statistics())) {
-          result.iterations = app->Statistics()->IterationCount();
-        }
+        if (Ipopt::IsValid(app->Statistics())) iterations = app->Statistics()->IterationCount();
       }
       result.ipopt_status = static_cast<int>(status);
-      result.outcome = Map(status, result.message);
+      return Map(status, message);
     } catch (const std::exception& e) {
-      result.outcome = IpoptOutcome::kInternalError;
-      result.message = std::string("Ipopt threw: ") + e.what();
+      message = std::string("Ipopt threw: ") + e.what();
     } catch (...) {
-      result.outcome = IpoptOutcome::kInternalError;
-      result.message = "Ipopt threw a non-standard exception";
+      message = "Ipopt threw a non-standard exception";
+    }
+    return IpoptOutcome::kInternalError;
+  };
+
+  const bool newton = tnlp->has_hessian() && settings.exact_hessian_iterations > 0;
+  int left = settings.max_iterations;
+  if (newton) {
+    const int limit = std::min(settings.exact_hessian_iterations, left);
+    int used = 0;
+    result.outcome = solve(/*exact=*/true, limit, used, result.message);
+    result.exact_hessian_iterations = used;
+    result.iterations = used;
+    left -= used;
+    const bool converged = result.outcome == IpoptOutcome::kConverged ||
+                           result.outcome == IpoptOutcome::kAcceptable;
+    if (converged || left <= 0 || result.outcome == IpoptOutcome::kSetupFailure) {
+      result.z = tnlp->final_point();
+      result.f = tnlp->final_f();
+      result.evaluation_errors = tnlp->evaluation_errors();
+      return result;
     }
   }
+  int used = 0;
+  std::string message;
+  result.outcome = solve(/*exact=*/false, left, used, message);
+  result.iterations += used;
+  result.quasi_newton = true;
+  result.message = newton ? "quasi-Newton after " + std::to_string(result.exact_hessian_iterations) +
+                                " exact-Hessian iterations: " + message
+                          : message;
   result.z = tnlp->final_point();
   result.f = tnlp->final_f();
   result.evaluation_errors = tnlp->evaluation_errors();

@@ -4,11 +4,20 @@
 //
 //   minimise f(z)  subject to  lo <= z <= hi   (no other constraints)
 //
-// is solved by Ipopt's interior-point method with a limited-memory quasi-Newton Hessian, MUMPS
-// (the only linear solver of Debian's build), no output (no console journal, print_level 0,
-// sb yes) and no options file. The adapter never lets an exception cross Ipopt's callbacks:
-// a throwing or non-finite evaluation is reported to Ipopt as an evaluation error (it then
-// shortens the step) and counted.
+// is solved by Ipopt's interior-point method, MUMPS (the only linear solver of Debian's build),
+// no output (no console journal, print_level 0, sb yes) and no options file. The adapter never
+// lets an exception cross Ipopt's callbacks: a throwing or non-finite evaluation is reported to
+// Ipopt as an evaluation error (it then shortens the step) and counted.
+//
+// Hessian. A problem that gives the Hessian of f (HessianStructure non-empty) is first solved
+// with it (hessian_approximation exact: one sparse factorisation per iteration, Newton's
+// convergence), for at most IpoptSettings::exact_hessian_iterations iterations. Newton's model
+// is poor where f has kinks or a flat ridge (a bound attained along a manifold, a bound's
+// max over components): Ipopt then regularises the Hessian heavily and crawls. Such a solve is
+// restarted from the same start with Ipopt's limited-memory quasi-Newton approximation for the
+// iterations left, which is robust there but slower per iteration (its low-rank update costs a
+// dozen MUMPS solves per iteration, and Ipopt's fixed cost per MUMPS call, not f, dominates)
+// and needs more of them. Without a Hessian only the quasi-Newton solve runs.
 //
 // Thread safety: Ipopt 3.11 with MUMPS is not thread-safe (two threads solving at once crash,
 // one such crash exited 0). Every solve holds one process-wide mutex from the creation of the
@@ -17,6 +26,7 @@
 #pragma once
 
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace bumpless::optim::detail {
@@ -36,6 +46,12 @@ class SmoothBoxProblem {
   }
   /// f(z) and its gradient (size Dimension()); false if f cannot be evaluated at z.
   virtual bool Evaluate(const double* z, double& f, double* gradient) = 0;
+  /// The sparsity of the Hessian of f: (row, column) pairs of its lower triangle (row >=
+  /// column), each once. Empty (the default): no Hessian, Ipopt approximates it.
+  virtual std::vector<std::pair<int, int>> HessianStructure() const { return {}; }
+  /// The Hessian's entries at z, in the order of HessianStructure(); false if they cannot be
+  /// evaluated there.
+  virtual bool EvaluateHessian(const double* /*z*/, double* /*values*/) { return false; }
 };
 
 /// Ipopt's outcome, in our words.
@@ -53,7 +69,9 @@ enum class IpoptOutcome {
 };
 
 struct IpoptSettings {
-  int max_iterations = 200;          // max_iter
+  int max_iterations = 200;          // max_iter, over both solves
+  int exact_hessian_iterations = 60;   // iterations of the exact-Hessian solve, >= 0 (0: the
+                                       // quasi-Newton solve only)
   double tolerance = 1e-6;           // tol (on the scaled KKT error)
   double acceptable_tolerance = 1e-3;  // acceptable_tol
   int acceptable_iterations = 5;       // acceptable_iter
@@ -66,7 +84,9 @@ struct IpoptSolveResult {
   std::string message;          // the status name and, on failure, what it means
   std::vector<double> z;        // final point (within the bounds)
   double f = 0.0;               // f(z)
-  int iterations = 0;
+  int iterations = 0;           // of both solves
+  int exact_hessian_iterations = 0;  // of them, with the exact Hessian
+  bool quasi_newton = false;    // the quasi-Newton solve ran (the exact one did not converge)
   int evaluation_errors = 0;    // evaluations reported to Ipopt as failed
   bool converged() const {
     return outcome == IpoptOutcome::kConverged || outcome == IpoptOutcome::kAcceptable;

@@ -8,6 +8,7 @@
 #include <random>
 #include <sstream>
 #include <stdexcept>
+#include <type_traits>
 #include <utility>
 
 #include <unsupported/Eigen/AutoDiff>
@@ -72,6 +73,7 @@ SolveStatus FromIpopt(detail::IpoptOutcome o) {
 detail::IpoptSettings SettingsOf(const VerifierOptions& o) {
   detail::IpoptSettings s;
   s.max_iterations = o.max_iterations;
+  s.exact_hessian_iterations = o.exact_hessian_iterations;
   s.tolerance = o.tolerance;
   s.acceptable_tolerance = o.acceptable_tolerance;
   s.acceptable_iterations = o.acceptable_iterations;
@@ -92,7 +94,7 @@ std::string Format(double x) {
 [[maybe_unused]] double Value(double x) { return x; }
 template <typename D>
 double Value(const Eigen::AutoDiffScalar<D>& x) {
-  return x.value();
+  return Value(x.value());  // nested scalars (second derivatives) too
 }
 
 template <typename T>
@@ -159,7 +161,51 @@ constexpr int kBoxDims = 6;
 constexpr int kTauIndex = kBoxDims;  // s_tau, scaled by the horizon
 constexpr int kFirstWeight = kBoxDims + 1;
 
-using Ad = Eigen::AutoDiffScalar<Eigen::Matrix<double, kBoxDims + 1, 1>>;
+// The physical coordinates q = (k, M, d, y0, v0, eps_F, tau) as active variables: first
+// derivatives (Ad) and, nested, second derivatives (Ad2).
+constexpr int kPhysical = kBoxDims + 1;
+using Ad = Eigen::AutoDiffScalar<Eigen::Matrix<double, kPhysical, 1>>;
+using Ad2 = Eigen::AutoDiffScalar<Eigen::Matrix<Ad, kPhysical, 1>>;
+
+template <typename T>
+T Active(double value, int index);
+template <>
+Ad Active<Ad>(double value, int index) {
+  return Ad(value, kPhysical, index);
+}
+template <>
+Ad2 Active<Ad2>(double value, int index) {
+  Ad2 x;
+  x.value() = Ad(value, kPhysical, index);
+  x.derivatives().setZero();  // (inner derivatives of the outer ones: zero)
+  for (int i = 0; i < kPhysical; ++i) x.derivatives()[i].derivatives().setZero();
+  x.derivatives()[index].value() = 1.0;
+  return x;
+}
+
+// x(tau) = Phi(h)^N x0 + sum_j Phi(h)^{N-1-j} Gamma(h) eps_F w_j, h = tau / N, on the scalar T
+// with q active: the one forward recursion of the gradient and of the Hessian.
+template <typename T>
+std::array<T, 2> FinalState(const std::array<double, kPhysical>& q, DampingCoordinate damping,
+                            const double* w, int N) {
+  using std::sqrt;
+  const T k = Active<T>(q[kK], kK), M = Active<T>(q[kMass], kMass);
+  const T d = Active<T>(q[kDamping], kDamping);
+  const T y0 = Active<T>(q[kY0], kY0), v0 = Active<T>(q[kV0], kV0);
+  const T eps_F = Active<T>(q[kEpsF], kEpsF), tau = Active<T>(q[kBoxDims], kBoxDims);
+  const T b = damping == DampingCoordinate::kRatio ? T(d * 2.0 * sqrt(k * M)) : d;
+  const T h = tau / static_cast<double>(N);
+  const ExactStep<T> step = Discretise(k, b, M, h);
+  T x0 = y0, x1 = v0;
+  for (int j = 0; j < N; ++j) {
+    const T e = eps_F * w[j];
+    const T n0 = step.phi[0][0] * x0 + step.phi[0][1] * x1 + step.gamma[0] * e;
+    const T n1 = step.phi[1][0] * x0 + step.phi[1][1] * x1 + step.gamma[1] * e;
+    x0 = n0;
+    x1 = n1;
+  }
+  return {x0, x1};
+}
 
 // Ipopt's internal variable for a force weight w_j is kWeightScaling w_j.
 constexpr double kWeightScaling = 0.01;
@@ -241,20 +287,143 @@ class ResidualProblem final : public detail::SmoothBoxProblem {
     const std::array<double, kBoxDims> p = setup_.Decode(z);
     const double T = setup_.Bound(p);
     if (!std::isfinite(T)) return false;
-    // dT/du_j by central differences of the black-box bound (one-sided at the box's faces
-    // or where a neighbour claims no finite T).
+    const std::array<double, kBoxDims> dT = BoundSlope(z, T);
+    const std::array<double, kPhysical> q = Physical(p, T, z);
+    const int N = setup_.intervals;
+    const std::array<Ad, 2> x = FinalState<Ad>(q, setup_.box->damping, z + kFirstWeight, N);
+    const Ad& xi = x[static_cast<size_t>(component_)];
+    const double violation = sign_ * xi.value() - eps_;
+    if (!std::isfinite(violation)) return false;
+    f = -violation / eps_;
+    Track(z, violation);
+
+    // df/dz = c J^T dx_i/dq with c = -s / eps_i and J = dq/dz (HeadJacobian).
+    const double c = -sign_ / eps_;
+    const auto& g = xi.derivatives();
+    const Jacobian J = HeadJacobian(dT);
+    for (int a = 0; a < kPhysical; ++a) {
+      double sum = 0.0;
+      for (int r = 0; r < kPhysical; ++r) sum += J[r][a] * g[r];
+      gradient[a] = c * sum;
+    }
+    // The weights: dx_i(tau)/dw_j = eps_F mu_{j+1}^T Gamma, mu_N = e_i, mu_j = Phi^T mu_{j+1}
+    // (the adjoint; Weights below).
+    const std::vector<double> dw = WeightSensitivities<double>(q, p[kEpsF]);
+    for (int j = 0; j < N; ++j) gradient[kFirstWeight + j] = c * dw[static_cast<size_t>(j)];
+    return true;
+  }
+
+  // The lower triangle of the Hessian: the dense block of the 7 head coordinates (box and
+  // s_tau), and every weight against every head coordinate; f is linear in the weights, so
+  // their own block is zero.
+  std::vector<std::pair<int, int>> HessianStructure() const override {
+    std::vector<std::pair<int, int>> out;
+    for (int r = 0; r < kPhysical; ++r) {
+      for (int col = 0; col <= r; ++col) out.emplace_back(r, col);
+    }
+    for (int j = 0; j < setup_.intervals; ++j) {
+      for (int col = 0; col < kPhysical; ++col) out.emplace_back(kFirstWeight + j, col);
+    }
+    return out;
+  }
+
+  // With q = q(z) (HeadJacobian J; q is linear in z but for tau = T(p(u)) + H s_tau):
+  //   d2f/dz_head2   = c (J^T X_qq J + x_tau d2T/du2),
+  //   d2f/dw_j dz_head = c J^T d/dq (dx_i/dw_j),
+  // X_qq exact (nested automatic differentiation), d/dq of the adjoint exact (automatic
+  // differentiation), dT/du and d2T/du2 by central differences of the black-box bound.
+  bool EvaluateHessian(const double* z, double* values) override {
+    const std::array<double, kBoxDims> p = setup_.Decode(z);
+    const double T = setup_.Bound(p);
+    if (!std::isfinite(T)) return false;
+    const std::array<double, kBoxDims> dT = BoundSlope(z, T);
+    const std::array<std::array<double, kBoxDims>, kBoxDims> d2T = BoundCurvature(z);
+    const std::array<double, kPhysical> q = Physical(p, T, z);
+    const int N = setup_.intervals;
+    const std::array<Ad2, 2> x = FinalState<Ad2>(q, setup_.box->damping, z + kFirstWeight, N);
+    const Ad2& xi = x[static_cast<size_t>(component_)];
+    const double c = -sign_ / eps_;
+    const Jacobian J = HeadJacobian(dT);
+    double X[kPhysical][kPhysical];
+    for (int r = 0; r < kPhysical; ++r) {
+      for (int col = 0; col < kPhysical; ++col) {
+        X[r][col] = xi.derivatives()[r].derivatives()[col];
+      }
+    }
+    const double x_tau = xi.derivatives()[kBoxDims].value();
+    size_t e = 0;
+    for (int r = 0; r < kPhysical; ++r) {
+      for (int col = 0; col <= r; ++col) {
+        double sum = 0.0;
+        for (int a = 0; a < kPhysical; ++a) {
+          for (int b = 0; b < kPhysical; ++b) sum += J[a][r] * X[a][b] * J[b][col];
+        }
+        if (r < kBoxDims && col < kBoxDims) {
+          sum += x_tau * d2T[static_cast<size_t>(r)][static_cast<size_t>(col)];
+        }
+        values[e++] = c * sum;
+      }
+    }
+    const std::vector<Ad> dw = WeightSensitivities<Ad>(q, p[kEpsF]);
+    for (int j = 0; j < N; ++j) {
+      const auto& g = dw[static_cast<size_t>(j)].derivatives();
+      for (int col = 0; col < kPhysical; ++col) {
+        double sum = 0.0;
+        for (int a = 0; a < kPhysical; ++a) sum += J[a][col] * g[a];
+        values[e++] = c * sum;
+      }
+    }
+    return true;
+  }
+
+  bool has_best() const { return !best_z_.empty(); }
+  double best_violation() const { return best_violation_; }
+  const std::vector<double>& best_z() const { return best_z_; }
+
+ private:
+  // J[r][a] = dq_r / dz_a over the head coordinates (the box in [0, 1] and s_tau).
+  using Jacobian = std::array<std::array<double, kPhysical>, kPhysical>;
+
+  std::array<double, kPhysical> Physical(const std::array<double, kBoxDims>& p, double T,
+                                         const double* z) const {
+    std::array<double, kPhysical> q{};
+    std::copy(p.begin(), p.end(), q.begin());
+    q[kBoxDims] = T + setup_.horizon * z[kTauIndex];
+    return q;
+  }
+
+  Jacobian HeadJacobian(const std::array<double, kBoxDims>& dT) const {
+    Jacobian J{};
+    for (int j = 0; j < kBoxDims; ++j) {
+      const auto i = static_cast<size_t>(j);
+      J[i][i] = setup_.fixed[i] ? 0.0 : setup_.hi[i] - setup_.lo[i];
+      J[kBoxDims][i] = dT[i];  // dT is per unit of the scaled coordinate already
+    }
+    J[kBoxDims][kBoxDims] = setup_.horizon;
+    return J;
+  }
+
+  // T at z with the box coordinates shifted by `du` (tau's coordinate is irrelevant to T).
+  double BoundAt(const double* z, const std::array<double, kBoxDims>& du) const {
+    std::array<double, kBoxDims> u{};
+    for (size_t i = 0; i < u.size(); ++i) u[i] = z[i] + du[i];
+    return setup_.Bound(setup_.Decode(u.data()));
+  }
+
+  // dT/du_j by central differences of the black-box bound (one-sided at the box's faces or
+  // where a neighbour claims no finite T).
+  std::array<double, kBoxDims> BoundSlope(const double* z, double T) const {
     constexpr double kStep = 1e-6;  // in the scaled coordinate [1]
     std::array<double, kBoxDims> dT{};
     for (int j = 0; j < kBoxDims; ++j) {
       const auto i = static_cast<size_t>(j);
       if (setup_.fixed[i]) continue;
-      std::array<double, kBoxDims + 1> u{};
-      std::copy(z, z + kBoxDims, u.begin());
       const double up = std::min(z[j] + kStep, 1.0), down = std::max(z[j] - kStep, 0.0);
-      u[i] = up;
-      double T_up = setup_.Bound(setup_.Decode(u.data()));
-      u[i] = down;
-      double T_down = setup_.Bound(setup_.Decode(u.data()));
+      std::array<double, kBoxDims> du{};
+      du[i] = up - z[j];
+      double T_up = BoundAt(z, du);
+      du[i] = down - z[j];
+      double T_down = BoundAt(z, du);
       double u_up = up, u_down = down;
       if (!std::isfinite(T_up)) {
         T_up = T;
@@ -266,66 +435,75 @@ class ResidualProblem final : public detail::SmoothBoxProblem {
       }
       dT[i] = u_up > u_down ? (T_up - T_down) / (u_up - u_down) : 0.0;
     }
+    return dT;
+  }
 
+  // d2T/du_i du_j by the four-point central stencil, the stencil shifted inside [0, 1]; an
+  // entry whose stencil touches a point where the bound claims no finite T is 0 (the Hessian
+  // is then approximate there, the gradient stays exact).
+  std::array<std::array<double, kBoxDims>, kBoxDims> BoundCurvature(const double* z) const {
+    constexpr double kStep = 1e-4;  // in the scaled coordinate: rounding ~ 1e-8 T
+    std::array<double, kBoxDims> centre{};
+    for (size_t i = 0; i < centre.size(); ++i) {
+      centre[i] = std::clamp(z[i], kStep, 1.0 - kStep) - z[i];  // offset of the stencil
+    }
+    std::array<std::array<double, kBoxDims>, kBoxDims> d2T{};
+    for (size_t i = 0; i < d2T.size(); ++i) {
+      if (setup_.fixed[i]) continue;
+      for (size_t j = 0; j <= i; ++j) {
+        if (setup_.fixed[j]) continue;
+        double sum = 0.0;
+        bool finite = true;
+        for (int si = -1; si <= 1; si += 2) {
+          for (int sj = -1; sj <= 1; sj += 2) {
+            std::array<double, kBoxDims> du = centre;
+            du[i] += si * kStep;
+            du[j] += sj * kStep;
+            const double Tij = BoundAt(z, du);
+            finite = finite && std::isfinite(Tij);
+            sum += si * sj * Tij;
+          }
+        }
+        // (i == j: the stencil is T(+2h) - 2 T(0) + T(-2h) over (2h)^2, the same formula.)
+        d2T[i][j] = d2T[j][i] = finite ? sum / (4.0 * kStep * kStep) : 0.0;
+      }
+    }
+    return d2T;
+  }
+
+  // dx_i(tau)/dw_j = eps_F mu_{j+1}^T Gamma for every j, on the scalar S (double: the values;
+  // Ad: also their derivatives in q), by the adjoint recursion mu_N = e_i,
+  // mu_j = Phi^T mu_{j+1}.
+  template <typename S>
+  std::vector<S> WeightSensitivities(const std::array<double, kPhysical>& q,
+                                     double eps_F_value) const {
+    using std::sqrt;
     const int N = setup_.intervals;
-    const double tau_value = T + setup_.horizon * z[kTauIndex];
-    // Active variables: the physical box coordinates and tau.
-    const int nd = kBoxDims + 1;
-    const Ad k(p[kK], nd, kK), M(p[kMass], nd, kMass), d(p[kDamping], nd, kDamping);
-    const Ad y0(p[kY0], nd, kY0), v0(p[kV0], nd, kV0), eps_F(p[kEpsF], nd, kEpsF);
-    const Ad tau(tau_value, nd, kBoxDims);
-    const Ad b = setup_.box->damping == DampingCoordinate::kRatio ? Ad(d * 2.0 * sqrt(k * M))
-                                                                   : d;
-    const Ad h = tau / static_cast<double>(N);
-    const ExactStep<Ad> step = Discretise(k, b, M, h);
-    Ad x0 = y0, x1 = v0;
-    for (int j = 0; j < N; ++j) {
-      const Ad e = eps_F * z[kFirstWeight + j];
-      const Ad n0 = step.phi[0][0] * x0 + step.phi[0][1] * x1 + step.gamma[0] * e;
-      const Ad n1 = step.phi[1][0] * x0 + step.phi[1][1] * x1 + step.gamma[1] * e;
-      x0 = n0;
-      x1 = n1;
-    }
-    const Ad& xi = component_ == ResidualComponent::kPosition ? x0 : x1;
-    const double violation = sign_ * xi.value() - eps_;
-    if (!std::isfinite(violation)) return false;
-    f = -violation / eps_;
-    Track(z, violation);
-
-    const auto& g = xi.derivatives();
-    const double dV_dtau = sign_ * g[kBoxDims];
-    for (int j = 0; j < kBoxDims; ++j) {
-      const auto i = static_cast<size_t>(j);
-      const double scale = setup_.fixed[i] ? 0.0 : setup_.hi[i] - setup_.lo[i];
-      // dT is per unit of the scaled coordinate already.
-      gradient[j] = -(sign_ * g[j] * scale + dV_dtau * dT[i]) / eps_;
-    }
-    gradient[kTauIndex] = -dV_dtau * setup_.horizon / eps_;
-    // Adjoint for the weights: dx_i(tau)/dw_j = mu_{j+1}^T Gamma eps_F, mu_N = e_i,
-    // mu_j = Phi^T mu_{j+1}.
-    double phi[2][2], gamma[2];
-    for (int r = 0; r < 2; ++r) {
-      gamma[r] = step.gamma[r].value();
-      for (int c = 0; c < 2; ++c) phi[r][c] = step.phi[r][c].value();
-    }
-    double mu0 = component_ == ResidualComponent::kPosition ? 1.0 : 0.0;
-    double mu1 = 1.0 - mu0;
+    std::vector<S> out(static_cast<size_t>(N));
+    const auto active = [](double v, int i) {
+      if constexpr (std::is_same_v<S, double>) {
+        (void)i;
+        return v;
+      } else {
+        return Active<S>(v, i);
+      }
+    };
+    const S k = active(q[kK], kK), M = active(q[kMass], kMass), d = active(q[kDamping], kDamping);
+    const S eps_F = active(eps_F_value, kEpsF), tau = active(q[kBoxDims], kBoxDims);
+    const S b = setup_.box->damping == DampingCoordinate::kRatio ? S(d * 2.0 * sqrt(k * M)) : d;
+    const ExactStep<S> step = Discretise(k, b, M, S(tau / static_cast<double>(N)));
+    S mu0(component_ == ResidualComponent::kPosition ? 1.0 : 0.0);
+    S mu1(component_ == ResidualComponent::kPosition ? 0.0 : 1.0);
     for (int j = N - 1; j >= 0; --j) {
-      gradient[kFirstWeight + j] =
-          -sign_ * (mu0 * gamma[0] + mu1 * gamma[1]) * p[kEpsF] / eps_;
-      const double m0 = phi[0][0] * mu0 + phi[1][0] * mu1;
-      const double m1 = phi[0][1] * mu0 + phi[1][1] * mu1;
+      out[static_cast<size_t>(j)] = eps_F * (mu0 * step.gamma[0] + mu1 * step.gamma[1]);
+      const S m0 = step.phi[0][0] * mu0 + step.phi[1][0] * mu1;
+      const S m1 = step.phi[0][1] * mu0 + step.phi[1][1] * mu1;
       mu0 = m0;
       mu1 = m1;
     }
-    return true;
+    return out;
   }
 
-  bool has_best() const { return !best_z_.empty(); }
-  double best_violation() const { return best_violation_; }
-  const std::vector<double>& best_z() const { return best_z_; }
-
- private:
   void Track(const double* z, double violation) {
     if (best_z_.empty() || violation > best_violation_) {
       best_violation_ = violation;
@@ -632,6 +810,7 @@ void Validate(const VerifierOptions& o, std::string_view prefix) {
   RequireAtLeast(prefix, "starts", o.starts, 1);
   RequireAtLeast(prefix, "intervals", o.intervals, 1);
   RequireAtLeast(prefix, "max_iterations", o.max_iterations, 1);
+  RequireAtLeast(prefix, "exact_hessian_iterations", o.exact_hessian_iterations, 0);
   RequirePositive(prefix, "tolerance", o.tolerance, "");
   RequirePositive(prefix, "acceptable_tolerance", o.acceptable_tolerance, "");
   RequireAtLeast(prefix, "acceptable_iterations", o.acceptable_iterations, 1);
@@ -756,6 +935,8 @@ ConvergenceVerification VerifyConvergenceBound(const ResidualBox& box,
       r.status = FromIpopt(solve.outcome);
       r.message = solve.message;
       r.iterations = solve.iterations;
+      r.exact_hessian_iterations = solve.exact_hessian_iterations;
+      r.quasi_newton = solve.quasi_newton;
       r.violation = problem.best_violation();
       if (!IsConverged(r.status)) start_converged = false;
       if (r.status != SolveStatus::kConverged && r.status != SolveStatus::kAcceptable &&
@@ -888,6 +1069,8 @@ PeakGainVerification VerifyPeakGains(const PeakGainBox& box, const PeakGainBound
       r.status = FromIpopt(solve.outcome);
       r.message = solve.message;
       r.iterations = solve.iterations;
+      r.exact_hessian_iterations = solve.exact_hessian_iterations;
+      r.quasi_newton = solve.quasi_newton;
       r.violation = problem.best_violation();
       if (!IsConverged(r.status)) {
         start_converged = false;
@@ -953,6 +1136,56 @@ PeakGainVerification VerifyPeakGains(const PeakGainBox& box, const PeakGainBound
   out.message = msg.str();
   return out;
 }
+
+// ---------------------------------------------------------------------------------------------
+// The sub-problems' derivatives, for tests.
+
+namespace detail {
+
+int SubProblemIntervals(const ResidualBox& box, const ConvergenceBound& bound,
+                        const VerifierOptions& options) {
+  Validate(box);
+  Validate(options);
+  return Prepare(box, bound, options).intervals;
+}
+
+SubProblemDerivatives EvaluateSubProblem(const ResidualBox& box, const ConvergenceBound& bound,
+                                         const VerifierOptions& options, int sub_problem,
+                                         const std::vector<double>& z) {
+  Validate(box);
+  Validate(options);
+  if (sub_problem < 0 || sub_problem > 3) {
+    throw std::invalid_argument("sub_problem: must be 0, 1, 2 or 3 (got " +
+                                std::to_string(sub_problem) + ")");
+  }
+  const ResidualSetup setup = Prepare(box, bound, options);
+  const auto component =
+      sub_problem < 2 ? ResidualComponent::kPosition : ResidualComponent::kVelocity;
+  ResidualProblem problem(setup, component, sub_problem % 2 == 0 ? 1.0 : -1.0);
+  const auto n = static_cast<size_t>(problem.Dimension());
+  if (z.size() != n) {
+    throw std::invalid_argument("z: must have 7 + N = " + std::to_string(n) +
+                                " entries (got " + std::to_string(z.size()) + ")");
+  }
+  SubProblemDerivatives out;
+  out.intervals = setup.intervals;
+  out.gradient.assign(n, 0.0);
+  out.hessian.assign(n * n, 0.0);
+  if (!problem.Evaluate(z.data(), out.f, out.gradient.data())) return out;
+  const std::vector<std::pair<int, int>> structure = problem.HessianStructure();
+  std::vector<double> values(structure.size());
+  if (!problem.EvaluateHessian(z.data(), values.data())) return out;
+  for (size_t e = 0; e < structure.size(); ++e) {
+    const auto r = static_cast<size_t>(structure[e].first);
+    const auto c = static_cast<size_t>(structure[e].second);
+    out.hessian[r * n + c] = values[e];
+    out.hessian[c * n + r] = values[e];
+  }
+  out.ok = true;
+  return out;
+}
+
+}  // namespace detail
 
 // ---------------------------------------------------------------------------------------------
 // Boxes from a bench.

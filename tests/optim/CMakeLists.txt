@@ -16,3 +16,9 @@ target_include_directories(sampled_stability_test PRIVATE ${PROJECT_SOURCE_DIR}/
 bumpless_add_test(verifier_test
   SOURCES verifier_test.cc verifier_mutations.cc
   LIBRARIES bumpless::optim bumpless::app Boost::headers)
+
+# White box: the Ipopt adapter's Newton-then-quasi-Newton strategy.
+bumpless_add_test(ipopt_adapter_test
+  SOURCES ipopt_adapter_test.cc
+  LIBRARIES bumpless::optim)
+target_include_directories(ipopt_adapter_test PRIVATE ${PROJECT_SOURCE_DIR}/optim/src)

@@ -8,12 +8,14 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
 #include <limits>
+#include <random>
 #include <set>
 #include <string>
 #include <thread>
@@ -266,6 +268,36 @@ TEST(VerifierTest, VerdictSwitchesAtTheExactWorstCaseTStarWithinOnePercent) {
   }
 }
 
+// The Hessian of the T_res sub-problem (nested automatic differentiation, verifier.h) is
+// right: on the complex-root boxes, where the bound is smooth, Newton's method alone solves
+// most sub-problems in a few dozen iterations. A wrong Hessian (a sign, a missing chain-rule
+// term) leaves Newton crawling to its 60-iteration cap and every solve in the quasi-Newton
+// fallback.
+TEST(VerifierTest, NewtonWithTheExactHessianSolvesTheComplexBoxes) {
+  int cases = 0;
+  for (const VerificationCase& c : ShippedSet().residual) {
+    if (c.box.name != "complex") continue;
+    ++cases;
+    const ConvergenceVerification r =
+        VerifyConvergenceBound(c.box, CorrectedClosedFormBound(), TestOptions());
+    const std::string what = c.box.name + " / " + std::string(ToString(c.model));
+    EXPECT_EQ(r.verdict, Verdict::kHolds) << what << ": " << r.message;
+    int newton = 0, solved = 0;
+    for (const SubProblemReport& s : r.sub_problems) {
+      if (s.status == SolveStatus::kVacuous) continue;
+      ++solved;
+      if (IsConverged(s.status) && !s.quasi_newton) {
+        ++newton;
+        EXPECT_EQ(s.exact_hessian_iterations, s.iterations) << what;
+        EXPECT_LE(s.iterations, 60) << what;
+      }
+    }
+    EXPECT_GE(2 * newton, solved) << what << ": " << newton << " of " << solved
+                                  << " sub-problems solved by Newton alone";
+  }
+  EXPECT_EQ(cases, 2);  // sampled and paper
+}
+
 TEST(VerifierTest, IterationLimitOfOneIsInconclusiveNeverHolds) {
   VerifierOptions o = TestOptions();
   o.max_iterations = 1;
@@ -405,6 +437,66 @@ TEST(VerifierTest, EightThreadsCallingTheVerifierAtOnce) {
   const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   EXPECT_EQ(text, kToken) << "the child exited without writing its success token";
   std::filesystem::remove(marker);
+}
+
+}  // namespace
+}  // namespace bumpless::optim
+
+namespace bumpless::optim {
+namespace {
+
+// A smooth stand-in for the bound (no kinks, unlike a max over components), so that central
+// differences of the gradient are accurate everywhere.
+ConvergenceBound SmoothBound() {
+  return [](const ResidualLoad& load, const ResidualTolerances& tol, const ResidualState& x0) {
+    return 0.05 * std::sqrt(load.M / load.k * 1000.0) *
+           (1.0 + 10.0 * x0.y0 * x0.y0 + 0.5 * x0.v0 * x0.v0 + load.b * 1e-3) +
+           0.1 * tol.eps_F;
+  };
+}
+
+// Every entry of the Hessian that Ipopt is given equals the central difference of the exact
+// gradient, on each root case (the complex, double and real branches of the discretisation,
+// the series near the double root included), for both components and signs.
+TEST(VerifierTest, SubProblemHessianMatchesDifferencesOfTheGradient) {
+  for (const VerificationCase& c : ShippedSet().residual) {
+    if (c.box.name == "paper_tolerances") continue;
+    const std::string what = c.box.name + " / " + std::string(ToString(c.model));
+    VerifierOptions o = TestOptions();
+    o.intervals = 8;  // small N: the test is about the formulae, not the grid
+    const ConvergenceBound bound = SmoothBound();
+    const int N = detail::SubProblemIntervals(c.box, bound, o);
+    const size_t n = static_cast<size_t>(7 + N);
+    std::mt19937_64 rng(3);
+    std::uniform_real_distribution<double> unit(0.05, 0.95);
+    for (int sub = 0; sub < 4; ++sub) {
+      std::vector<double> z(n);
+      for (size_t i = 0; i < 7; ++i) z[i] = unit(rng);
+      for (size_t i = 7; i < n; ++i) z[i] = 2.0 * unit(rng) - 1.0;
+      const detail::SubProblemDerivatives d = detail::EvaluateSubProblem(c.box, bound, o, sub, z);
+      ASSERT_TRUE(d.ok) << what;
+      double scale = 0.0;
+      for (double h : d.hessian) scale = std::max(scale, std::abs(h));
+      ASSERT_GT(scale, 0.0) << what;
+      constexpr double kStep = 1e-6;
+      for (size_t col = 0; col < n; ++col) {
+        std::vector<double> up = z, down = z;
+        up[col] += kStep;
+        down[col] -= kStep;
+        const detail::SubProblemDerivatives a = detail::EvaluateSubProblem(c.box, bound, o, sub, up);
+        const detail::SubProblemDerivatives b =
+            detail::EvaluateSubProblem(c.box, bound, o, sub, down);
+        ASSERT_TRUE(a.ok && b.ok) << what;
+        for (size_t row = 0; row < n; ++row) {
+          const double fd = (a.gradient[row] - b.gradient[row]) / (2.0 * kStep);
+          // The bound's own second derivatives are differences too (step 1e-4): 1e-4 of the
+          // largest entry covers both.
+          EXPECT_NEAR(d.hessian[row * n + col], fd, 1e-4 * scale)
+              << what << ", sub-problem " << sub << ", H(" << row << ", " << col << ")";
+        }
+      }
+    }
+  }
 }
 
 }  // namespace

@@ -19,6 +19,15 @@
 //    differences of the bound, which is a black box). Ipopt works on coordinates scaled to
 //    [0, 1] (box, s_tau) and on the violation relative to eps_i.
 //
+//    The Hessian is given too: V is linear in w, so it is the dense block of the 7 coordinates
+//    (p, s_tau) -- second derivatives in q = (p, tau) by nested automatic differentiation,
+//    chained through tau = T(p) + s_tau with d2T/dp2 by central differences of the bound --
+//    and the block w x (p, s_tau), the adjoint differentiated in q. Each sub-problem is solved
+//    by Newton's method (Ipopt, exact Hessian) for at most exact_hessian_iterations
+//    iterations, then, if that did not converge (kinks of the bound, a bound attained along a
+//    ridge), again from the same start with Ipopt's quasi-Newton approximation
+//    (ipopt_adapter.h).
+//
 //    A piecewise-constant e_F on N intervals is an inner approximation of the bang-bang worst
 //    case of residual.h: every violation found is real (it is re-simulated), but the grid's
 //    worst case is slightly below the continuous one. The report therefore also gives, at the
@@ -151,7 +160,9 @@ struct VerifierOptions {
   int starts = 8;               // initial points (each runs every sub-problem), >= 1
   std::uint64_t seed = 1;       // std::mt19937_64 seed of the initial points
   int intervals = 64;           // N: pieces of e_F over [0, tau], >= 1
-  int max_iterations = 400;     // Ipopt max_iter per sub-problem, >= 1
+  int max_iterations = 400;     // Ipopt max_iter per sub-problem (both solves), >= 1
+  int exact_hessian_iterations = 60;  // of them, the exact-Hessian (Newton) solve's, >= 0;
+                                      // 0: quasi-Newton only (T_res; kappa always is)
   // Ipopt's stopping tests on the scaled problem (coordinates in [0, 1], objective
   // violation / eps_i): tol, or acceptable_tol held for acceptable_iterations iterations. A
   // first-order residual of 1e-3 there is 1e-3 eps_i per unit of the box: far below the
@@ -196,7 +207,9 @@ struct SubProblemReport {
   int sub_problem = 0;          // T_res: 2 i + (s < 0); kappa: orthant bits (y, v, e)
   SolveStatus status = SolveStatus::kInternalError;
   std::string message;          // Ipopt's status name and meaning
-  int iterations = 0;
+  int iterations = 0;           // of both solves
+  int exact_hessian_iterations = 0;  // of them, Newton's (exact Hessian)
+  bool quasi_newton = false;    // the quasi-Newton solve ran (Newton did not converge)
   double violation = 0.0;       // best violation seen in this solve [m, m/s or N]
 };
 
@@ -274,6 +287,31 @@ struct PeakGainVerification {
 /// @throws std::invalid_argument on an invalid box or options.
 PeakGainVerification VerifyPeakGains(const PeakGainBox& box, const PeakGainBound& bound,
                                      const VerifierOptions& options = {});
+
+namespace detail {
+
+/// One T_res sub-problem's objective at a scaled point z (verifier.cc's coordinates: the box in
+/// [0, 1]^6, s_tau in [0, 1], then the N force weights in [-1, 1]), with its gradient and its
+/// dense Hessian (row-major, both triangles), as Ipopt is given them. For tests of the
+/// derivatives; `sub_problem` as in SubProblemReport (2 i + (s < 0)).
+struct SubProblemDerivatives {
+  bool ok = false;               // false where f cannot be evaluated (no finite T)
+  int intervals = 0;             // N
+  double f = 0.0;                // -(s x_i(tau) - eps_i) / eps_i
+  std::vector<double> gradient;  // size 7 + N
+  std::vector<double> hessian;   // (7 + N)^2
+};
+/// @throws std::invalid_argument on an invalid box, options or sub_problem, or a z of the wrong
+/// size (its size must be 7 + the N that the box and options give; N = intervals of a
+/// ConvergenceVerification).
+SubProblemDerivatives EvaluateSubProblem(const ResidualBox& box, const ConvergenceBound& bound,
+                                         const VerifierOptions& options, int sub_problem,
+                                         const std::vector<double>& z);
+/// N for the box, the bound and the options (as VerifyConvergenceBound chooses it).
+int SubProblemIntervals(const ResidualBox& box, const ConvergenceBound& bound,
+                        const VerifierOptions& options);
+
+}  // namespace detail
 
 // ---------------------------------------------------------------------------------------------
 // Building boxes from a bench.
