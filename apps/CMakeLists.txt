@@ -33,6 +33,7 @@ configure_file(src/default_boxes.cc.in "${CMAKE_CURRENT_BINARY_DIR}/default_boxe
 add_library(bumpless_app STATIC
   src/units.cc
   src/config.cc
+  src/toml_values.cc
   src/config_writer.cc
   src/atomic_file.cc
   src/csv.cc

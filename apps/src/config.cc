@@ -17,6 +17,7 @@
 #include <toml++/toml.h>
 
 #include "bumpless/app/units.h"
+#include "toml_values.h"
 #include "bumpless/core/controllers.h"
 #include "bumpless/core/params.h"
 #include "bumpless/core/program.h"
@@ -46,9 +47,12 @@ ConfigError::ConfigError(SourceLocation where, std::string expected)
 
 namespace {
 
+using toml_values::LineOf;
+using toml_values::TypeName;
+
 // ---------------------------------------------------------------------------------------------
-// Names at the file boundary. TODO(issue 2): derive them from core's ToString overloads
-// (supervisor.h) once those are merged, so that there is one list.
+// Names at the file boundary. Switching policies and residual models are named by core's
+// ToString overloads (supervisor.h), so that there is one list of names.
 
 template <typename E>
 struct Choice {
@@ -56,18 +60,20 @@ struct Choice {
   E value;
 };
 
+template <typename E, typename... Rest>
+std::array<Choice<E>, 1 + sizeof...(Rest)> NamedByCore(E first, Rest... rest) {
+  return {Choice<E>{ToString(first), first}, Choice<E>{ToString(rest), rest}...};
+}
+
 enum class ControllerPreset { kDefault, kPaper };
 
 constexpr std::array kPresets{Choice<ControllerPreset>{"default", ControllerPreset::kDefault},
                               Choice<ControllerPreset>{"paper", ControllerPreset::kPaper}};
-constexpr std::array kPolicies{Choice<SwitchPolicy>{"naive", SwitchPolicy::kNaive},
-                               Choice<SwitchPolicy>{"hysteresis", SwitchPolicy::kHysteresis},
-                               Choice<SwitchPolicy>{"fixed", SwitchPolicy::kFixed},
-                               Choice<SwitchPolicy>{"analytic", SwitchPolicy::kAnalytic},
-                               Choice<SwitchPolicy>{"supplied", SwitchPolicy::kSupplied}};
-constexpr std::array kResidualModels{
-    Choice<ResidualModelKind>{"sampled", ResidualModelKind::kSampled},
-    Choice<ResidualModelKind>{"paper", ResidualModelKind::kPaper}};
+const std::array kPolicies =
+    NamedByCore(SwitchPolicy::kNaive, SwitchPolicy::kHysteresis, SwitchPolicy::kFixed,
+                SwitchPolicy::kAnalytic, SwitchPolicy::kSupplied);
+const std::array kResidualModels =
+    NamedByCore(ResidualModelKind::kSampled, ResidualModelKind::kPaper);
 constexpr std::array kEntries{Choice<ForceEntry>{"scheduled", ForceEntry::kScheduled},
                               Choice<ForceEntry>{"force_threshold", ForceEntry::kForceThreshold}};
 constexpr std::array kSignals{Choice<HysteresisSignal>{"position", HysteresisSignal::kPosition},
@@ -102,23 +108,6 @@ std::string Join(const std::vector<std::string>& items) {
   return out;
 }
 
-std::string_view TypeName(const toml::node& node) {
-  switch (node.type()) {
-    case toml::node_type::string: return "a string";
-    case toml::node_type::integer: return "an integer";
-    case toml::node_type::floating_point: return "a floating-point number";
-    case toml::node_type::boolean: return "a boolean";
-    case toml::node_type::array: return "an array";
-    case toml::node_type::table: return "a table";
-    case toml::node_type::date: return "a date";
-    case toml::node_type::time: return "a time";
-    case toml::node_type::date_time: return "a date-time";
-    case toml::node_type::none: break;
-  }
-  return "nothing";
-}
-
-int LineOf(const toml::source_region& region) { return static_cast<int>(region.begin.line); }
 
 std::string Join(std::string_view prefix, std::string_view name) {
   if (prefix.empty()) return std::string(name);
@@ -211,27 +200,7 @@ class TableView {
 /// A quantity node: a finite number in `si`, or "<number> <unit>".
 double QuantityOf(const Document& doc, const toml::node& node, const std::string& key,
                   std::string_view si) {
-  double value = 0.0;
-  if (const auto* i = node.as_integer()) {
-    value = static_cast<double>(i->get());
-  } else if (const auto* f = node.as_floating_point()) {
-    value = f->get();
-  } else if (const auto* s = node.as_string()) {
-    try {
-      return ParseQuantity(s->get(), si);
-    } catch (const UnitError& e) {
-      FailNode(doc, node, key, e.what());
-    }
-  } else {
-    FailNode(doc, node, key,
-             fmt::format("expected a number [{}] or a string \"<number> <unit>\" with a unit "
-                         "of {} (got {})",
-                         si, DescribeUnitsOf(si), TypeName(node)));
-  }
-  if (!std::isfinite(value)) {
-    FailNode(doc, node, key, fmt::format("expected a finite number [{}] (got {})", si, value));
-  }
-  return value;
+  return toml_values::QuantityOf(doc.name, node, key, si);
 }
 
 std::optional<double> Quantity(TableView& view, std::string_view name, std::string_view si) {
@@ -244,16 +213,7 @@ std::optional<double> Quantity(TableView& view, std::string_view name, std::stri
 std::optional<double> Number(TableView& view, std::string_view name) {
   const toml::node* node = view.Get(name);
   if (node == nullptr) return std::nullopt;
-  double value = 0.0;
-  if (const auto* i = node->as_integer()) {
-    value = static_cast<double>(i->get());
-  } else if (const auto* f = node->as_floating_point()) {
-    value = f->get();
-  } else {
-    view.Fail(name, fmt::format("expected a number (got {})", TypeName(*node)));
-  }
-  if (!std::isfinite(value)) view.Fail(name, fmt::format("expected a finite number (got {})", value));
-  return value;
+  return toml_values::NumberOf(view.doc().name, *node, view.KeyOf(name));
 }
 
 std::optional<std::int64_t> Integer(TableView& view, std::string_view name) {

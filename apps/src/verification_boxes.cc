@@ -16,25 +16,16 @@
 #include <toml++/toml.h>
 
 #include "bumpless/app/units.h"
+#include "bumpless/core/supervisor.h"
+#include "toml_values.h"
 
 namespace bumpless::app {
 namespace {
 
 using optim::Range;
 
-int LineOf(const toml::source_region& region) { return static_cast<int>(region.begin.line); }
-
-std::string_view TypeName(const toml::node& node) {
-  switch (node.type()) {
-    case toml::node_type::string: return "a string";
-    case toml::node_type::integer: return "an integer";
-    case toml::node_type::floating_point: return "a floating-point number";
-    case toml::node_type::boolean: return "a boolean";
-    case toml::node_type::array: return "an array";
-    case toml::node_type::table: return "a table";
-    default: return "a date or time";
-  }
-}
+using toml_values::LineOf;
+using toml_values::TypeName;
 
 struct Doc {
   std::string name;
@@ -91,40 +82,11 @@ class Keys {
 
 double QuantityOf(const Doc& doc, const toml::node& node, const std::string& key,
                   std::string_view si) {
-  double value = 0.0;
-  if (const auto* i = node.as_integer()) {
-    value = static_cast<double>(i->get());
-  } else if (const auto* f = node.as_floating_point()) {
-    value = f->get();
-  } else if (const auto* s = node.as_string()) {
-    try {
-      value = ParseQuantity(s->get(), si);
-    } catch (const UnitError& e) {
-      FailAt(doc, node, key, e.what());
-    }
-  } else {
-    FailAt(doc, node, key,
-           fmt::format("expected a number [{}] or a string \"<number> <unit>\" with a unit of {} "
-                       "(got {})",
-                       si, DescribeUnitsOf(si), TypeName(node)));
-  }
-  if (!std::isfinite(value)) {
-    FailAt(doc, node, key, fmt::format("expected a finite number [{}] (got {})", si, value));
-  }
-  return value;
+  return toml_values::QuantityOf(doc.name, node, key, si);
 }
 
 double NumberOf(const Doc& doc, const toml::node& node, const std::string& key) {
-  double value = 0.0;
-  if (const auto* i = node.as_integer()) {
-    value = static_cast<double>(i->get());
-  } else if (const auto* f = node.as_floating_point()) {
-    value = f->get();
-  } else {
-    FailAt(doc, node, key, fmt::format("expected a number (got {})", TypeName(node)));
-  }
-  if (!std::isfinite(value)) FailAt(doc, node, key, "expected a finite number");
-  return value;
+  return toml_values::NumberOf(doc.name, node, key);
 }
 
 // A quantity (fixed) or [lo, hi]; si empty: a dimensionless number.
@@ -169,8 +131,9 @@ std::vector<ResidualModelKind> ModelsOf(const Doc& doc, const toml::node& node,
   const auto one = [&](const toml::node& n, const std::string& k) {
     const auto* s = n.as_string();
     if (s == nullptr) FailAt(doc, n, k, fmt::format("{} (got {})", kExpected, TypeName(n)));
-    if (s->get() == "sampled") return ResidualModelKind::kSampled;
-    if (s->get() == "paper") return ResidualModelKind::kPaper;
+    for (const ResidualModelKind m : {ResidualModelKind::kSampled, ResidualModelKind::kPaper}) {
+      if (s->get() == ToString(m)) return m;  // core's names (supervisor.h)
+    }
     FailAt(doc, n, k, fmt::format("{} (got \"{}\")", kExpected, s->get()));
   };
   if (const auto* a = node.as_array()) {

@@ -10,6 +10,8 @@
 #include <benchmark/benchmark.h>
 
 #include "bumpless/core/controllers.h"
+#include "bumpless/core/integrator.h"
+#include "bumpless/core/plant.h"
 #include "bumpless/core/simulator.h"
 
 namespace {
@@ -99,6 +101,49 @@ void BM_ForceLaw(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_ForceLaw);
+
+// One RK4 step of the plant alone (four PlantDerivative evaluations), each step starting from
+// the last: the latency of the simulator's inner loop without the control period's work.
+void BM_PlantRk4Step(benchmark::State& state) {
+  const PlantParams p = DefaultPlant();
+  State x = EquilibriumState(p, 0.01);
+  x[kV] = 0.01;
+  const double u = 0.2, h = 50e-6;
+  const auto rhs = [&p, u](const State& s) { return PlantDerivative(p, s, u); };
+  const State x0 = x;
+  long n = 0;
+  for (auto _ : state) {
+    x = Rk4Step(rhs, x, h);
+    if (++n % 1000 == 0) x = x0;  // stay near the operating point
+    benchmark::DoNotOptimize(x);
+  }
+}
+BENCHMARK(BM_PlantRk4Step);
+
+// The floor under any RK4 step of this model: the dependent chain that one chamber pressure
+// alone imposes, per stage x_s = x + c h k (a multiply-add), the orifice root sqrt(pP - p_s),
+// the flow and the pressure rate (a multiply-add and a multiply), four stages in sequence, and
+// nothing else (no second chamber, no mechanics, no division). The simulator's step cannot be
+// faster than this; at a 50 us plant step, 1 ms of simulation costs at least 20 of them.
+void BM_Rk4LatencyFloor(benchmark::State& state) {
+  double p1 = 1e7, k = 0.0;
+  const double pP = 2.1e7, h = 25e-6, flow = 1e-7, leak = 1e-5, gain = 1e8;
+  long n = 0;
+  for (auto _ : state) {
+    double ks[4];
+    double kprev = k;
+    for (int stage = 0; stage < 4; ++stage) {
+      const double ps = p1 + h * kprev;
+      kprev = gain * (flow * std::sqrt(pP - ps) - leak);
+      ks[stage] = kprev;
+    }
+    k = ks[3];
+    p1 += (h / 6.0) * (ks[0] + 2.0 * ks[1] + 2.0 * ks[2] + ks[3]) * 1e-9;
+    if (++n % 1000 == 0) p1 = 1e7;
+    benchmark::DoNotOptimize(p1);
+  }
+}
+BENCHMARK(BM_Rk4LatencyFloor);
 
 // Allocations of a whole run minus those of a run 10x shorter: what the stepping loop adds.
 void BM_AllocationsInTheLoop(benchmark::State& state) {

@@ -1,0 +1,32 @@
+// Private to bumpless_app: reading one TOML value of a configuration file, with the error
+// form of config.h (`file:line: key: what was expected`). Shared by the scenario reader
+// (config.cc) and the verification-box reader (verification_boxes.cc), which differ in their
+// tables, not in how a number or a quantity is read.
+#pragma once
+
+#include <string>
+#include <string_view>
+
+#include <toml++/toml.h>
+
+namespace bumpless::app::toml_values {
+
+/// The 1-based line where a region begins.
+int LineOf(const toml::source_region& region);
+
+/// "a string", "an integer", ...: what a node is, for error messages.
+std::string_view TypeName(const toml::node& node);
+
+/// @throws ConfigError at the node's line of `file`, naming `key`.
+[[noreturn]] void Fail(std::string_view file, const toml::node& node, std::string key,
+                       std::string what);
+
+/// A quantity: a finite number in the SI unit `si`, or a string "<number> <unit>" with a unit
+/// of that dimension (units.h converts it). @throws ConfigError otherwise.
+double QuantityOf(std::string_view file, const toml::node& node, const std::string& key,
+                  std::string_view si);
+
+/// A finite dimensionless number (integer or floating point). @throws ConfigError otherwise.
+double NumberOf(std::string_view file, const toml::node& node, const std::string& key);
+
+}  // namespace bumpless::app::toml_values
