@@ -15,6 +15,9 @@ endif()
 option(BUMPLESS_WERROR "Treat compiler warnings as errors" OFF)
 option(BUMPLESS_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(BUMPLESS_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(BUMPLESS_BUILD_SLOW_TESTS
+  "Also build the test executables whose tests are all labelled slow (the sanitize preset runs
+  none of them)" ON)
 option(BUMPLESS_BUILD_BENCHMARKS "Build the benchmark executables (never run by ctest)" ON)
 
 find_program(CCACHE_PROGRAM ccache)

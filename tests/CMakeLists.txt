@@ -1,8 +1,15 @@
 include(GoogleTest)
 
 # bumpless_add_test(NAME SOURCES a.cc b.cc LIBRARIES lib... [LABELS slow ...])
+# bumpless_add_test(name SOURCES ... LIBRARIES ... [LABELS ...]): a GoogleTest executable whose
+# tests ctest discovers, labelled `fast` unless LABELS says otherwise. An executable labelled
+# only `slow` is not built when BUMPLESS_BUILD_SLOW_TESTS is off (the sanitize preset, which
+# excludes that label anyway); callers test `if(TARGET name)` before touching it.
 function(bumpless_add_test name)
   cmake_parse_arguments(ARG "" "" "SOURCES;LIBRARIES;LABELS" ${ARGN})
+  if(ARG_LABELS STREQUAL "slow" AND NOT BUMPLESS_BUILD_SLOW_TESTS)
+    return()
+  endif()
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE ${ARG_LIBRARIES} GTest::gtest GTest::gmock
     GTest::gtest_main bumpless_warnings)

@@ -71,16 +71,24 @@ TempFile CreateTemp(const std::filesystem::path& target, mode_t mode) {
 
 }  // namespace
 
+bool SameFile(const std::filesystem::path& a, const std::filesystem::path& b) {
+  std::error_code ec;
+  if (std::filesystem::equivalent(a, b, ec) && !ec) return true;
+  std::error_code ec_a, ec_b;
+  const std::filesystem::path ca = std::filesystem::weakly_canonical(a, ec_a);
+  const std::filesystem::path cb = std::filesystem::weakly_canonical(b, ec_b);
+  if (ec_a || ec_b) {
+    return std::filesystem::absolute(a, ec_a).lexically_normal() ==
+           std::filesystem::absolute(b, ec_b).lexically_normal();
+  }
+  return ca == cb;
+}
+
 void CheckOutputPath(const std::filesystem::path& output,
                      std::span<const std::filesystem::path> inputs) {
   std::error_code ec;
   for (const std::filesystem::path& input : inputs) {
-    // The same file under another spelling or link; or, for an input that does not exist
-    // (yet), the same path once resolved.
-    const bool same =
-        (std::filesystem::equivalent(output, input, ec) && !ec) ||
-        std::filesystem::weakly_canonical(output, ec) == std::filesystem::weakly_canonical(input, ec);
-    if (same) {
+    if (SameFile(output, input)) {
       throw OutputError(OutputError::Kind::kOverwritesInput,
                         fmt::format("{}: refusing to overwrite the input file {}",
                                     output.string(), input.string()));

@@ -437,13 +437,6 @@ std::string FormatJson(const Report& rep, const id::IdentificationResult& r) {
   return doc.dump(2, ' ', false, nlohmann::ordered_json::error_handler_t::replace) + "\n";
 }
 
-bool SamePath(const std::filesystem::path& a, const std::filesystem::path& b) {
-  std::error_code ec;
-  if (std::filesystem::equivalent(a, b, ec) && !ec) return true;
-  return std::filesystem::absolute(a, ec).lexically_normal() ==
-         std::filesystem::absolute(b, ec).lexically_normal();
-}
-
 std::string ChannelList(const id::Log& log) {
   std::string out = "t, u, y";
   if (log.has_v()) out += ", v";
@@ -580,7 +573,7 @@ int RunIdentify(const IdentifyArgs& args, std::ostream& out, std::ostream& err) 
     // 4. The outputs, before any work.
     if (args.json) CheckOutputPath(*args.json, inputs);
     if (args.out_bench) CheckOutputPath(*args.out_bench, inputs);
-    if (args.json && args.out_bench && SamePath(*args.json, *args.out_bench)) {
+    if (args.json && args.out_bench && SameFile(*args.json, *args.out_bench)) {
       return Fail(err, args.json->string() + ": --json and --out-bench name the same file",
                   kExitBadInput);
     }

@@ -22,13 +22,6 @@ namespace bumpless::app {
 namespace {
 
 
-bool SamePath(const std::filesystem::path& a, const std::filesystem::path& b) {
-  std::error_code ec;
-  if (std::filesystem::equivalent(a, b, ec) && !ec) return true;
-  return std::filesystem::absolute(a, ec).lexically_normal() ==
-         std::filesystem::absolute(b, ec).lexically_normal();
-}
-
 constexpr const char* kSimulateDescription =
     "Simulate a scenario; write its time series (CSV) and switching metrics (JSON)";
 
@@ -81,7 +74,7 @@ int RunSimulate(const SimulateArgs& args, std::ostream& out, std::ostream& err) 
     CheckOutputPath(args.out, file.inputs);
     if (args.json) {
       CheckOutputPath(*args.json, file.inputs);
-      if (SamePath(*args.json, args.out)) {
+      if (SameFile(*args.json, args.out)) {
         return Fail(err,
                     args.json->string() + ": --json and --out name the same file", kExitBadInput);
       }

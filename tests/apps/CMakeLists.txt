@@ -38,11 +38,14 @@ bumpless_add_test(commission_test
   SOURCES commission_test.cc
   LIBRARIES bumpless::app bumpless_report_test_util nlohmann_json::nlohmann_json
   LABELS slow)
-# GCC 12 reports a false -Wmaybe-uninitialized inside <regex> (std::function in the NFA states)
-# when the code is instrumented by the sanitizers; this test parses the report's tables with it.
-if(BUMPLESS_SANITIZE)
-  target_compile_options(commission_test PRIVATE -Wno-maybe-uninitialized)
+if(TARGET commission_test)
+  # GCC 12 reports a false -Wmaybe-uninitialized inside <regex> (std::function in the NFA
+  # states) when the code is instrumented by the sanitizers; this test parses the report's
+  # tables with it.
+  if(BUMPLESS_SANITIZE)
+    target_compile_options(commission_test PRIVATE -Wno-maybe-uninitialized)
+  endif()
+  add_dependencies(commission_test bumpless)
+  target_compile_definitions(commission_test PRIVATE
+    BUMPLESS_EXECUTABLE="$<TARGET_FILE:bumpless>")
 endif()
-add_dependencies(commission_test bumpless)
-target_compile_definitions(commission_test PRIVATE
-  BUMPLESS_EXECUTABLE="$<TARGET_FILE:bumpless>")

@@ -28,6 +28,10 @@ class OutputError : public std::runtime_error {
   Kind kind_;
 };
 
+/// Whether two paths name the same file: std::filesystem::equivalent (links and other
+/// spellings count) or, for a file that does not exist (yet), the same resolved path.
+bool SameFile(const std::filesystem::path& a, const std::filesystem::path& b);
+
 /// Throws OutputError(kOverwritesInput) if `output` names the same file as one of `inputs`
 /// (std::filesystem::equivalent, so links and other spellings count), and OutputError(kIo) if
 /// its directory does not exist or `output` is a directory. An input that does not exist is
