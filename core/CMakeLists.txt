@@ -3,6 +3,7 @@
 # Lambert W is used privately inside residual.cc), so the control laws can run in a real-time loop.
 add_library(bumpless_core
   src/params.cc
+  src/validation.cc
   src/plant.cc
   src/controllers.cc
   src/dead_zone.cc

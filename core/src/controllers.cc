@@ -6,20 +6,9 @@
 #include <stdexcept>
 #include <string>
 
+#include "bumpless/core/validation.h"
+
 namespace bumpless {
-namespace {
-
-void RequirePositive(std::string_view prefix, std::string_view field, double value,
-                     std::string_view unit) {
-  if (!(value > 0.0) || !std::isfinite(value)) {
-    std::ostringstream msg;
-    msg << prefix << "." << field << ": must be a finite number > 0 " << unit << " (got "
-        << value << ")";
-    throw std::invalid_argument(msg.str());
-  }
-}
-
-}  // namespace
 
 ControllerOptions PaperControllerOptions() {
   ControllerOptions o;

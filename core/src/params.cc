@@ -5,33 +5,25 @@
 #include <stdexcept>
 #include <string>
 
+#include "bumpless/core/validation.h"
+
 namespace bumpless {
-namespace {
-
-[[noreturn]] void Fail(std::string_view prefix, std::string_view field, std::string_view what,
-                       double got) {
-  std::ostringstream msg;
-  msg << prefix << "." << field << ": " << what << " (got " << got << ")";
-  throw std::invalid_argument(msg.str());
-}
-
-}  // namespace
 
 void Validate(const PlantParams& p, std::string_view prefix) {
   bool all_finite = true;
   ForEachField(p, [&](std::string_view name, const double& value, std::string_view) {
     if (!std::isfinite(value)) {
       all_finite = false;
-      Fail(prefix, name, "must be a finite number", value);
+      FailField(prefix, name, "must be a finite number", value);
     }
   });
   (void)all_finite;
   auto positive = [&](std::string_view name, double value, std::string_view unit) {
-    if (!(value > 0.0)) Fail(prefix, name, std::string("must be > 0 ") + std::string(unit), value);
+    if (!(value > 0.0)) FailField(prefix, name, std::string("must be > 0 ") + std::string(unit), value);
   };
   auto non_negative = [&](std::string_view name, double value, std::string_view unit) {
     if (!(value >= 0.0)) {
-      Fail(prefix, name, std::string("must be >= 0 ") + std::string(unit), value);
+      FailField(prefix, name, std::string("must be >= 0 ") + std::string(unit), value);
     }
   };
   positive("M", p.M, "kg");
@@ -39,7 +31,7 @@ void Validate(const PlantParams& p, std::string_view prefix) {
   non_negative("k", p.k, "N/m");
   non_negative("F_C", p.F_C, "N");
   non_negative("F_S", p.F_S, "N");
-  if (p.F_S < p.F_C) Fail(prefix, "F_S", "must be >= F_C (the breakaway level)", p.F_S);
+  if (p.F_S < p.F_C) FailField(prefix, "F_S", "must be >= F_C (the breakaway level)", p.F_S);
   positive("v_s", p.v_s, "m/s");
   positive("v_t", p.v_t, "m/s");
   positive("S", p.S, "m^2");
@@ -47,12 +39,12 @@ void Validate(const PlantParams& p, std::string_view prefix) {
   positive("V0", p.V0, "m^3");
   positive("beta", p.beta, "Pa");
   non_negative("pT", p.pT, "Pa");
-  if (!(p.pP > p.pT)) Fail(prefix, "pP", "must be > pT", p.pP);
+  if (!(p.pP > p.pT)) FailField(prefix, "pP", "must be > pT", p.pP);
   positive("ra", p.ra, "m^3 s^-1 V^-1 Pa^-1/2");
   positive("u_max", p.u_max, "V");
   positive("p_reg", p.p_reg, "Pa");
   if (!(p.V0 > p.S * p.stroke / 2.0)) {
-    Fail(prefix, "V0", "must be > S * stroke / 2 so both chambers keep a volume at the ends",
+    FailField(prefix, "V0", "must be > S * stroke / 2 so both chambers keep a volume at the ends",
          p.V0);
   }
 }

@@ -10,30 +10,18 @@
 #include <boost/math/special_functions/lambert_w.hpp>
 #include <unsupported/Eigen/MatrixFunctions>
 
+#include "bumpless/core/validation.h"
+
 namespace bumpless {
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr double kPi = std::numbers::pi;
 
-[[noreturn]] void Fail(std::string_view prefix, std::string_view field, std::string_view what,
-                       double got) {
-  std::ostringstream msg;
-  msg << prefix << "." << field << ": " << what << " (got " << got << ")";
-  throw std::invalid_argument(msg.str());
-}
-
-void RequirePositive(std::string_view prefix, std::string_view field, double value,
-                     std::string_view unit) {
-  if (!(value > 0.0) || !std::isfinite(value)) {
-    Fail(prefix, field, std::string("must be a finite number > 0 ") + std::string(unit), value);
-  }
-}
-
 void RequireNonNegative(std::string_view prefix, std::string_view field, double value,
                         std::string_view unit) {
   if (!(value >= 0.0) || !std::isfinite(value)) {
-    Fail(prefix, field, std::string("must be a finite number >= 0 ") + std::string(unit),
+    FailField(prefix, field, std::string("must be a finite number >= 0 ") + std::string(unit),
          value);
   }
 }
@@ -41,7 +29,7 @@ void RequireNonNegative(std::string_view prefix, std::string_view field, double 
 void RequireFinite(std::string_view prefix, std::string_view field, double value,
                    std::string_view unit) {
   if (!std::isfinite(value)) {
-    Fail(prefix, field, std::string("must be a finite number [") + std::string(unit) + "]",
+    FailField(prefix, field, std::string("must be a finite number [") + std::string(unit) + "]",
          value);
   }
 }
@@ -534,7 +522,7 @@ ConvergenceTime ExactConvergenceTime(const ResidualLoad& load, const ResidualTol
   CheckInputs(load, tol, x0);
   RequirePositive("options", "time_tolerance", options.time_tolerance, "s");
   if (options.points_per_time_scale < 4) {
-    Fail("options", "points_per_time_scale", "must be >= 4",
+    FailField("options", "points_per_time_scale", "must be >= 4",
          static_cast<double>(options.points_per_time_scale));
   }
   RequireNonNegative("options", "horizon_factor", options.horizon_factor, "");
@@ -591,7 +579,7 @@ ResidualTrajectory SimulateResidual(const ResidualLoad& load, const ResidualStat
   Validate(x0);
   CheckGrid(t_end, dt);
   if (e_F.t.size() != e_F.value.size()) {
-    Fail("e_F", "value", "must have one value per breakpoint, size",
+    FailField("e_F", "value", "must have one value per breakpoint, size",
          static_cast<double>(e_F.value.size()));
   }
   const Modal m = MakeModal(load);
@@ -679,7 +667,7 @@ double PeakGain(const PositionErrorSystem& system, const Eigen::Vector3d& d, dou
   const Eigen::Vector3d rates = -system.A_e.diagonal();
   if (!(rates.minCoeff() > 0.0) || !system.A_e.allFinite() || !system.C.allFinite() ||
       !d.allFinite()) {
-    Fail("PeakGain", "A_e", "must be finite with a negative diagonal, min rate",
+    FailField("PeakGain", "A_e", "must be finite with a negative diagonal, min rate",
          rates.minCoeff());
   }
   const double horizon = kTimeConstants / rates.minCoeff();

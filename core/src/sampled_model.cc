@@ -11,15 +11,10 @@
 #include <unsupported/Eigen/AutoDiff>
 #include <unsupported/Eigen/MatrixFunctions>
 
+#include "bumpless/core/validation.h"
+
 namespace bumpless {
 namespace {
-
-[[noreturn]] void Fail(std::string_view prefix, std::string_view field, std::string_view what,
-                       double got) {
-  std::ostringstream msg;
-  msg << prefix << "." << field << ": " << what << " (got " << got << ")";
-  throw std::invalid_argument(msg.str());
-}
 
 // Diagonal similarity D^-1 A D with comparable row and column norms (Osborne's iteration, as
 // LAPACK's dgebal, with powers of 2 so the scaling itself is exact). Returns diag(D).
@@ -116,11 +111,11 @@ SampledResidualModel AnalyseSampledForceLoop(const PlantParams& plant, const Pla
   Validate(model, "model");
   Validate(controller, "controller");
   if (!(plant.k > 0.0)) {
-    Fail("plant", "k", "must be > 0 N/m for a residual model (no spring, no rest point)",
+    FailField("plant", "k", "must be > 0 N/m for a residual model (no spring, no rest point)",
          plant.k);
   }
   if (!std::isfinite(y_sp) || !(std::abs(y_sp) < 0.5 * plant.stroke)) {
-    Fail("AnalyseSampledForceLoop", "y_sp", "must be inside the stroke, |y_sp| < stroke / 2 m",
+    FailField("AnalyseSampledForceLoop", "y_sp", "must be inside the stroke, |y_sp| < stroke / 2 m",
          y_sp);
   }
   SampledResidualModel out;

@@ -1,6 +1,7 @@
 #include "bumpless/core/supervisor.h"
 
 #include "bumpless/core/dead_zone.h"
+#include "bumpless/core/validation.h"
 
 #include <cmath>
 #include <sstream>
@@ -14,13 +15,6 @@ namespace {
 // Control instants are computed as k * Ts; segment boundaries are sums of durations. A boundary
 // counts as reached within this fraction of a control period.
 constexpr double kInstantTolerance = 1e-6;
-
-[[noreturn]] void Fail(std::string_view prefix, std::string_view field, std::string_view what,
-                       double got) {
-  std::ostringstream msg;
-  msg << prefix << "." << field << ": " << what << " (got " << got << ")";
-  throw std::invalid_argument(msg.str());
-}
 
 double SegmentDuration(const Segment& s) {
   if (const auto* h = std::get_if<HoldSegment>(&s)) return h->duration;
@@ -49,33 +43,33 @@ std::string_view ToString(ResidualModelKind k) {
 std::string_view ToString(Mode m) { return m == Mode::kPosition ? "position" : "force"; }
 
 void Validate(const SwitchingOptions& o, std::string_view prefix) {
-  if (!(o.F_tol > 0.0) || !std::isfinite(o.F_tol)) Fail(prefix, "F_tol", "must be > 0 N", o.F_tol);
+  if (!(o.F_tol > 0.0) || !std::isfinite(o.F_tol)) FailField(prefix, "F_tol", "must be > 0 N", o.F_tol);
   if (!(o.eps_F >= 0.0) || !std::isfinite(o.eps_F)) {
-    Fail(prefix, "eps_F", "must be >= 0 N", o.eps_F);
+    FailField(prefix, "eps_F", "must be >= 0 N", o.eps_F);
   }
   if (!(o.fixed_width >= 0.0) || !std::isfinite(o.fixed_width)) {
-    Fail(prefix, "fixed_width", "must be >= 0 s", o.fixed_width);
+    FailField(prefix, "fixed_width", "must be >= 0 s", o.fixed_width);
   }
   for (std::size_t i = 0; i < o.supplied_widths.size(); ++i) {
     if (!(o.supplied_widths[i] >= 0.0) || !std::isfinite(o.supplied_widths[i])) {
-      Fail(prefix, "supplied_widths[" + std::to_string(i) + "]", "must be >= 0 s",
+      FailField(prefix, "supplied_widths[" + std::to_string(i) + "]", "must be >= 0 s",
            o.supplied_widths[i]);
     }
   }
   if (!(o.max_dead_zone > 0.0) || !std::isfinite(o.max_dead_zone)) {
-    Fail(prefix, "max_dead_zone", "must be > 0 s", o.max_dead_zone);
+    FailField(prefix, "max_dead_zone", "must be > 0 s", o.max_dead_zone);
   }
   if (!(o.hysteresis.release > 0.0) || !std::isfinite(o.hysteresis.release)) {
-    Fail(prefix, "hysteresis.release", "must be > 0", o.hysteresis.release);
+    FailField(prefix, "hysteresis.release", "must be > 0", o.hysteresis.release);
   }
   if (!(o.hysteresis.arm >= o.hysteresis.release) || !std::isfinite(o.hysteresis.arm)) {
-    Fail(prefix, "hysteresis.arm", "must be >= hysteresis.release", o.hysteresis.arm);
+    FailField(prefix, "hysteresis.arm", "must be >= hysteresis.release", o.hysteresis.arm);
   }
   if (!(o.entry_threshold > 0.0) || !std::isfinite(o.entry_threshold)) {
-    Fail(prefix, "entry_threshold", "must be > 0 N", o.entry_threshold);
+    FailField(prefix, "entry_threshold", "must be > 0 N", o.entry_threshold);
   }
   if (!(o.metrics_window > 0.0) || !std::isfinite(o.metrics_window)) {
-    Fail(prefix, "metrics_window", "must be > 0 s", o.metrics_window);
+    FailField(prefix, "metrics_window", "must be > 0 s", o.metrics_window);
   }
 }
 
@@ -89,7 +83,7 @@ Supervisor::Supervisor(const Program& program, const PlantParams& model,
   force_phases_ = CountForcePhases(program_);
   if (switching_.policy == SwitchPolicy::kSupplied &&
       static_cast<int>(switching_.supplied_widths.size()) != force_phases_) {
-    Fail("switching", "supplied_widths", "must give one width per force phase (" +
+    FailField("switching", "supplied_widths", "must give one width per force phase (" +
          std::to_string(force_phases_) + ")", static_cast<double>(switching_.supplied_widths.size()));
   }
   dead_zones_.reserve(static_cast<std::size_t>(force_phases_));
@@ -154,11 +148,11 @@ bool Supervisor::DeadZonePending(double t) const {
 
 void Supervisor::OverrideDeadZoneWidth(int phase, double width) {
   if (phase < 0 || phase >= force_phases_) {
-    Fail("switching", "override.phase", "must name a force phase of the program", phase);
+    FailField("switching", "override.phase", "must name a force phase of the program", phase);
   }
-  if (!(width >= 0.0) || !std::isfinite(width)) Fail("switching", "override.width", "must be >= 0 s", width);
+  if (!(width >= 0.0) || !std::isfinite(width)) FailField("switching", "override.width", "must be >= 0 s", width);
   if (phase < static_cast<int>(dead_zones_.size())) {
-    Fail("switching", "override.phase", "that dead zone is already decided", phase);
+    FailField("switching", "override.phase", "that dead zone is already decided", phase);
   }
   overrides_[static_cast<std::size_t>(phase)] = width;
 }

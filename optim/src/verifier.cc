@@ -16,6 +16,7 @@
 
 #include "bumpless/core/dead_zone.h"
 #include "bumpless/core/sampled_model.h"
+#include "bumpless/core/validation.h"
 #include "ipopt_adapter.h"
 
 namespace bumpless::optim {
@@ -24,35 +25,21 @@ namespace {
 constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr double kPi = std::numbers::pi;
 
-[[noreturn]] void Fail(std::string_view prefix, std::string_view field, std::string_view what,
-                       double got) {
-  std::ostringstream msg;
-  msg << prefix << "." << field << ": " << what << " (got " << got << ")";
-  throw std::invalid_argument(msg.str());
-}
-
 void RequireRange(std::string_view prefix, std::string_view field, const Range& r, double min,
                   bool strict, std::string_view unit) {
   const std::string lo = std::string(field) + ".lo", hi = std::string(field) + ".hi";
-  if (!std::isfinite(r.lo)) Fail(prefix, lo, "must be finite " + std::string(unit), r.lo);
-  if (!std::isfinite(r.hi)) Fail(prefix, hi, "must be finite " + std::string(unit), r.hi);
+  if (!std::isfinite(r.lo)) FailField(prefix, lo, "must be finite " + std::string(unit), r.lo);
+  if (!std::isfinite(r.hi)) FailField(prefix, hi, "must be finite " + std::string(unit), r.hi);
   if (strict ? !(r.lo > min) : !(r.lo >= min)) {
     std::ostringstream what;
     what << "must be " << (strict ? "> " : ">= ") << min << " " << unit;
-    Fail(prefix, lo, what.str(), r.lo);
+    FailField(prefix, lo, what.str(), r.lo);
   }
-  if (!(r.hi >= r.lo)) Fail(prefix, hi, "must be >= " + lo, r.hi);
-}
-
-void RequirePositive(std::string_view prefix, std::string_view field, double value,
-                     std::string_view unit) {
-  if (!(value > 0.0) || !std::isfinite(value)) {
-    Fail(prefix, field, "must be a finite number > 0 " + std::string(unit), value);
-  }
+  if (!(r.hi >= r.lo)) FailField(prefix, hi, "must be >= " + lo, r.hi);
 }
 
 void RequireAtLeast(std::string_view prefix, std::string_view field, int value, int min) {
-  if (value < min) Fail(prefix, field, "must be >= " + std::to_string(min), value);
+  if (value < min) FailField(prefix, field, "must be >= " + std::to_string(min), value);
 }
 
 SolveStatus FromIpopt(detail::IpoptOutcome o) {
@@ -68,6 +55,20 @@ SolveStatus FromIpopt(detail::IpoptOutcome o) {
     case detail::IpoptOutcome::kInternalError: return SolveStatus::kInternalError;
   }
   return SolveStatus::kInternalError;
+}
+
+SubProblemReport ReportOf(int start, int sub_problem, const detail::IpoptSolveResult& solve,
+                          double violation) {
+  SubProblemReport r;
+  r.start = start;
+  r.sub_problem = sub_problem;
+  r.status = FromIpopt(solve.outcome);
+  r.message = solve.message;
+  r.iterations = solve.iterations;
+  r.exact_hessian_iterations = solve.exact_hessian_iterations;
+  r.quasi_newton = solve.quasi_newton;
+  r.violation = violation;
+  return r;
 }
 
 detail::IpoptSettings SettingsOf(const VerifierOptions& o) {
@@ -791,7 +792,7 @@ void Validate(const ResidualBox& box, std::string_view prefix) {
   RequirePositive(prefix, "eps_y", box.eps_y, "m");
   RequirePositive(prefix, "eps_v", box.eps_v, "m/s");
   if (!(box.horizon >= 0.0) || !std::isfinite(box.horizon)) {
-    Fail(prefix, "horizon", "must be a finite number >= 0 s (0: automatic)", box.horizon);
+    FailField(prefix, "horizon", "must be a finite number >= 0 s (0: automatic)", box.horizon);
   }
 }
 
@@ -929,15 +930,7 @@ ConvergenceVerification VerifyConvergenceBound(const ResidualBox& box,
         }
       }
       const detail::IpoptSolveResult solve = detail::SolveWithIpopt(problem, start_z, settings);
-      SubProblemReport r;
-      r.start = start;
-      r.sub_problem = sub;
-      r.status = FromIpopt(solve.outcome);
-      r.message = solve.message;
-      r.iterations = solve.iterations;
-      r.exact_hessian_iterations = solve.exact_hessian_iterations;
-      r.quasi_newton = solve.quasi_newton;
-      r.violation = problem.best_violation();
+      SubProblemReport r = ReportOf(start, sub, solve, problem.best_violation());
       if (!IsConverged(r.status)) start_converged = false;
       if (r.status != SolveStatus::kConverged && r.status != SolveStatus::kAcceptable &&
           out.status == SolveStatus::kConverged) {
@@ -1063,15 +1056,7 @@ PeakGainVerification VerifyPeakGains(const PeakGainBox& box, const PeakGainBound
       if (redundant) continue;
       KappaProblem problem(setup, orthant);
       const detail::IpoptSolveResult solve = detail::SolveWithIpopt(problem, z, settings);
-      SubProblemReport r;
-      r.start = start;
-      r.sub_problem = orthant;
-      r.status = FromIpopt(solve.outcome);
-      r.message = solve.message;
-      r.iterations = solve.iterations;
-      r.exact_hessian_iterations = solve.exact_hessian_iterations;
-      r.quasi_newton = solve.quasi_newton;
-      r.violation = problem.best_violation();
+      SubProblemReport r = ReportOf(start, orthant, solve, problem.best_violation());
       if (!IsConverged(r.status)) {
         start_converged = false;
         if (out.status == SolveStatus::kConverged) {
