@@ -274,28 +274,22 @@ IpoptSolveResult SolveWithIpopt(SmoothBoxProblem& problem, const std::vector<dou
   int left = settings.max_iterations;
   if (newton) {
     const int limit = std::min(settings.exact_hessian_iterations, left);
-    int used = 0;
-    result.outcome = solve(/*exact=*/true, limit, used, result.message);
-    result.exact_hessian_iterations = used;
-    result.iterations = used;
-    left -= used;
-    const bool converged = result.outcome == IpoptOutcome::kConverged ||
-                           result.outcome == IpoptOutcome::kAcceptable;
-    if (converged || left <= 0 || result.outcome == IpoptOutcome::kSetupFailure) {
-      result.z = tnlp->final_point();
-      result.f = tnlp->final_f();
-      result.evaluation_errors = tnlp->evaluation_errors();
-      return result;
-    }
+    result.outcome = solve(/*exact=*/true, limit, result.exact_hessian_iterations, result.message);
+    result.iterations = result.exact_hessian_iterations;
+    left -= result.exact_hessian_iterations;
   }
-  int used = 0;
-  std::string message;
-  result.outcome = solve(/*exact=*/false, left, used, message);
-  result.iterations += used;
-  result.quasi_newton = true;
-  result.message = newton ? "quasi-Newton after " + std::to_string(result.exact_hessian_iterations) +
-                                " exact-Hessian iterations: " + message
-                          : message;
+  if (!newton || (!result.converged() && left > 0 &&
+                  result.outcome != IpoptOutcome::kSetupFailure)) {
+    int used = 0;
+    std::string message;
+    result.outcome = solve(/*exact=*/false, left, used, message);
+    result.iterations += used;
+    result.quasi_newton = true;
+    result.message = newton ? "quasi-Newton after " +
+                                  std::to_string(result.exact_hessian_iterations) +
+                                  " exact-Hessian iterations: " + message
+                            : message;
+  }
   result.z = tnlp->final_point();
   result.f = tnlp->final_f();
   result.evaluation_errors = tnlp->evaluation_errors();

@@ -71,6 +71,11 @@ SubProblemReport ReportOf(int start, int sub_problem, const detail::IpoptSolveRe
   return r;
 }
 
+// "c/t starts converged", for the verdict messages.
+std::string StartCounts(int converged, int total) {
+  return std::to_string(converged) + "/" + std::to_string(total) + " starts converged";
+}
+
 detail::IpoptSettings SettingsOf(const VerifierOptions& o) {
   detail::IpoptSettings s;
   s.max_iterations = o.max_iterations;
@@ -980,8 +985,7 @@ ConvergenceVerification VerifyConvergenceBound(const ResidualBox& box,
   if (out.status_message.empty()) out.status_message = "every sub-problem converged";
 
   std::ostringstream msg;
-  const std::string counts = std::to_string(out.starts_converged) + "/" +
-                             std::to_string(out.starts_total) + " starts converged";
+  const std::string counts = StartCounts(out.starts_converged, out.starts_total);
   if (falsified) {
     out.verdict = Verdict::kFalsified;
     msg << "falsified: at tau = " << Format(out.worst.tau) << " s >= T = "
@@ -1101,8 +1105,7 @@ PeakGainVerification VerifyPeakGains(const PeakGainBox& box, const PeakGainBound
   }
   if (out.status_message.empty()) out.status_message = "every sub-problem converged";
   std::ostringstream msg;
-  const std::string counts = std::to_string(out.starts_converged) + "/" +
-                             std::to_string(out.starts_total) + " starts converged";
+  const std::string counts = StartCounts(out.starts_converged, out.starts_total);
   if (falsified) {
     out.verdict = Verdict::kFalsified;
     msg << "falsified: at t = " << Format(out.worst.t) << " s, k = " << Format(out.worst.k)

@@ -186,32 +186,12 @@ TEST_F(CommissionRunTest, TuneGainsTunesTheGainsJointlyWithTheDeadZones) {
 // ---------------------------------------------------------------------------------------------
 // xmllint
 
-/// Problems of `xmllint --html --noout` other than libxml2 2.9's "Tag X invalid" for the SVG
-/// element names (its HTML parser knows HTML4 only), as report_test.cc filters them.
+/// Problems of `xmllint --html --noout` on `file` (report_test_util.h's filter) and its exit
+/// code if not 0.
 std::vector<std::string> HtmlLintProblems(const fs::path& file, const fs::path& scratch) {
   const auto lint = report::testing::RunCommand("xmllint --html --noout " + Quote(file.string()),
                                                 scratch);
-  static const std::set<std::string> kSvgElements = {"svg", "g", "path", "line", "rect", "text",
-                                                     "title"};
-  std::vector<std::string> problems;
-  std::istringstream lines(lint.output);
-  std::string line;
-  while (std::getline(lines, line)) {
-    const std::size_t kind = line.find("HTML parser ");
-    const std::size_t colon = line.find(" : ", kind == std::string::npos ? 0 : kind);
-    if (kind == std::string::npos || colon == std::string::npos) continue;
-    const std::string message = line.substr(colon + 3);
-    const std::string prefix = "Tag ", suffix = " invalid";
-    if (message.starts_with(prefix) && message.ends_with(suffix) &&
-        kSvgElements.count(
-            message.substr(prefix.size(), message.size() - prefix.size() - suffix.size()))) {
-      continue;
-    }
-    problems.push_back(message);
-  }
-  if (lint.output.find("HTML parser ") == std::string::npos && !lint.output.empty()) {
-    problems.push_back("unexpected output: " + lint.output);
-  }
+  std::vector<std::string> problems = report::testing::HtmlLintProblems(lint.output);
   if (lint.exit_code != 0) problems.push_back("exit code " + std::to_string(lint.exit_code));
   return problems;
 }

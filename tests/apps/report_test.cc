@@ -594,29 +594,7 @@ TEST(SvgTest, FixedRangesAreUsed) {
 std::vector<std::string> HtmlLintProblems(const std::string& html, int* exit_code) {
   const CommandResult lint = XmlLint(html, "--html");
   *exit_code = lint.exit_code;
-  static const std::set<std::string> kSvgElements = {"svg", "g", "path", "line", "rect", "text",
-                                                     "title"};
-  std::vector<std::string> problems;
-  std::istringstream lines(lint.output);
-  std::string line;
-  while (std::getline(lines, line)) {
-    // A diagnostic is "file:line: HTML parser error : message" + context + caret lines.
-    const std::size_t kind = line.find("HTML parser ");
-    const std::size_t colon = line.find(" : ", kind == std::string::npos ? 0 : kind);
-    if (kind == std::string::npos || colon == std::string::npos) continue;
-    const std::string message = line.substr(colon + 3);
-    const std::string prefix = "Tag ", suffix = " invalid";
-    if (message.starts_with(prefix) && message.ends_with(suffix) &&
-        kSvgElements.count(message.substr(prefix.size(),
-                                          message.size() - prefix.size() - suffix.size()))) {
-      continue;
-    }
-    problems.push_back(message);
-  }
-  if (lint.output.find("HTML parser ") == std::string::npos && !lint.output.empty()) {
-    problems.push_back("unexpected output: " + lint.output);
-  }
-  return problems;
+  return report::testing::HtmlLintProblems(lint.output);
 }
 
 TEST(HtmlTest, EscapeHtml) {

@@ -11,6 +11,7 @@
 #include <cstdlib>
 #include <fstream>
 #include <numbers>
+#include <set>
 #include <sstream>
 #include <stdexcept>
 
@@ -293,6 +294,32 @@ std::vector<std::string> ConsoleLines(const std::string& log) {
     start = end + 1;
   }
   return lines;
+}
+
+std::vector<std::string> HtmlLintProblems(const std::string& xmllint_output) {
+  static const std::set<std::string> kSvgElements = {"svg", "g", "path", "line", "rect", "text",
+                                                     "title"};
+  std::vector<std::string> problems;
+  std::istringstream lines(xmllint_output);
+  std::string line;
+  while (std::getline(lines, line)) {
+    // A diagnostic is "file:line: HTML parser error : message" + context + caret lines.
+    const std::size_t kind = line.find("HTML parser ");
+    const std::size_t colon = line.find(" : ", kind == std::string::npos ? 0 : kind);
+    if (kind == std::string::npos || colon == std::string::npos) continue;
+    const std::string message = line.substr(colon + 3);
+    const std::string prefix = "Tag ", suffix = " invalid";
+    if (message.starts_with(prefix) && message.ends_with(suffix) &&
+        kSvgElements.count(message.substr(prefix.size(),
+                                          message.size() - prefix.size() - suffix.size()))) {
+      continue;
+    }
+    problems.push_back(message);
+  }
+  if (xmllint_output.find("HTML parser ") == std::string::npos && !xmllint_output.empty()) {
+    problems.push_back("unexpected output: " + xmllint_output);
+  }
+  return problems;
 }
 
 }  // namespace bumpless::report::testing

@@ -42,6 +42,11 @@ struct CommandStreams {
 };
 CommandStreams RunCommandStreams(const std::string& command, const std::filesystem::path& scratch);
 
+/// The problems in the output of `xmllint --html --noout`: each diagnostic's message, less
+/// libxml2 2.9's "Tag X invalid" for the SVG element names (its HTML parser knows HTML4 only;
+/// inline SVG is HTML5), and any output that is not a diagnostic at all.
+std::vector<std::string> HtmlLintProblems(const std::string& xmllint_output);
+
 std::string ReadFile(const std::filesystem::path& path);
 void WriteFile(const std::filesystem::path& path, const std::string& contents);
 
