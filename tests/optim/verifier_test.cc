@@ -378,6 +378,21 @@ TEST(VerifierTest, InvalidInputThrowsNamingTheField) {
   } catch (const std::invalid_argument& e) {
     EXPECT_EQ(std::string(e.what()), "options.starts: must be >= 1 (got 0)");
   }
+  o = VerifierOptions{};
+  o.exact_hessian_iterations = -1;
+  try {
+    VerifyConvergenceBound(ShippedSet().residual.front().box, CorrectedClosedFormBound(), o);
+    ADD_FAILURE() << "no throw";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_EQ(std::string(e.what()), "options.exact_hessian_iterations: must be >= 0 (got -1)");
+  }
+  try {
+    detail::EvaluateSubProblem(ShippedSet().residual.front().box, CorrectedClosedFormBound(),
+                               VerifierOptions{}, 4, {});
+    ADD_FAILURE() << "no throw";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_EQ(std::string(e.what()), "sub_problem: must be 0, 1, 2 or 3 (got 4)");
+  }
 }
 
 // ---------------------------------------------------------------------------------------------
