@@ -218,6 +218,32 @@ TEST(AtomicFileTest, UnusableTargetsAreFoundBeforeAnyWrite) {
   EXPECT_THAT(dir.Entries(), ElementsAre(std::string(250, 'n')));
 }
 
+// A full file system is found before the job: a 128 KiB tmpfs filled to 4 KiB free (needs
+// root with CAP_SYS_ADMIN to mount; skipped otherwise).
+TEST(AtomicFileTest, AFullFileSystemIsFoundBeforeAnyWrite) {
+  ScratchDir dir("atomic");
+  const fs::path mnt = dir.path() / "tiny";
+  fs::create_directory(mnt);
+  if (std::system(("mount -t tmpfs -o size=128k tmpfs '" + mnt.string() + "' 2>/dev/null").c_str()) !=
+      0) {
+    GTEST_SKIP() << "cannot mount a tmpfs here";
+  }
+  struct Unmount {
+    fs::path path;
+    ~Unmount() { std::system(("umount '" + path.string() + "'").c_str()); }
+  } unmount{mnt};
+  CheckOutputPath(mnt / "run.csv", {});  // 128 KiB free: fine
+  WriteFile(mnt / "filler", std::string(124 * 1024, 'x'));
+  try {
+    CheckOutputPath(mnt / "run.csv", {});
+    ADD_FAILURE() << "a full file system was accepted";
+  } catch (const OutputError& e) {
+    EXPECT_EQ(e.kind(), OutputError::Kind::kUnusableTarget);
+    EXPECT_THAT(e.what(), HasSubstr("run.csv: cannot write: no space left on the file system of"));
+  }
+  EXPECT_FALSE(fs::exists(mnt / "run.csv"));
+}
+
 TEST(AtomicFileTest, StaleTemporaryFilesOfDeadProcessesAreRemoved) {
   ScratchDir dir("atomic");
   // A pid that no longer runs: a child that has exited and been reaped.
