@@ -17,6 +17,9 @@
 # label fast), so a fixed crash stays fixed in the ordinary test suite.
 
 set(BUMPLESS_FUZZ_SECONDS 30 CACHE STRING "Seconds each libFuzzer target runs under ctest")
+# libFuzzer's random seed (printed as "INFO: Seed: N"): fixed, so that a CI failure replays
+# with the same mutations (the time budget still makes the amount of work machine-dependent).
+set(BUMPLESS_FUZZ_SEED 1 CACHE STRING "libFuzzer -seed of the ctest runs")
 
 # name | seed directories | -max_len | dictionary
 set(fuzz_targets scenario text_log mat_log boxes grid)
@@ -79,7 +82,8 @@ foreach(name IN LISTS fuzz_targets)
     file(MAKE_DIRECTORY "${work}" "${artifacts}")
     # New inputs go to the build's work corpus (the first directory); the others are read.
     add_test(NAME fuzz_${name}
-      COMMAND ${exe} -max_total_time=${BUMPLESS_FUZZ_SECONDS} -timeout=10 -rss_limit_mb=2048
+      COMMAND ${exe} -seed=${BUMPLESS_FUZZ_SEED} -max_total_time=${BUMPLESS_FUZZ_SECONDS}
+              -timeout=10 -rss_limit_mb=2048
               -max_len=${fuzz_max_len_${name}} -dict=${dict} -print_final_stats=1
               -artifact_prefix=${artifacts}/${name}- ${work} ${regression} ${seeds})
     set_tests_properties(fuzz_${name} PROPERTIES LABELS fuzz
