@@ -14,6 +14,7 @@
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 
 #include "run_bumpless.h"
 #include "test_files.h"
@@ -137,18 +138,26 @@ TEST(ReliabilityCliTest, DevZeroAsScenarioIncludeOrLogExitsTwoFastInLittleMemory
 
 TEST(ReliabilityCliTest, LogsFromSpreadsheetsAndTheOneUnitTable) {
   TempDir dir;
-  // The shipped log as Excel's "CSV UTF-8" and as a tab-separated export: the same estimate.
-  const std::string csv = ReadText(kLog);
+  // The shipped log's first 2 s as Excel's "CSV UTF-8" and as a tab-separated export: the
+  // same estimate (the equation-error method: a fraction of a second, also under sanitizers).
+  const std::string shipped = ReadText(kLog);
+  std::size_t cut_at = 0;
+  for (int line = 0; line < 2001; ++line) cut_at = shipped.find('\n', cut_at) + 1;
+  const std::string csv = shipped.substr(0, cut_at);
   std::string tabbed = csv;
   for (char& ch : tabbed) ch = ch == ',' ? '\t' : ch;
   WriteText(dir / "bom.csv", "\xEF\xBB\xBF" + csv);
   WriteText(dir / "tab.txt", tabbed);
   for (const std::string name : {"bom.csv", "tab.txt"}) {
-    const Outcome r = Bumpless(dir, "identify " + name + " --json " + name + ".json");
+    const Outcome r =
+        Bumpless(dir, "identify " + name + " --method equation-error --json " + name + ".json");
     EXPECT_EQ(r.status, 0) << name << r.err;
   }
-  EXPECT_EQ(ReadText(dir / "bom.csv.json").substr(ReadText(dir / "bom.csv.json").find("\"k\"")),
-            ReadText(dir / "tab.txt.json").substr(ReadText(dir / "tab.txt.json").find("\"k\"")));
+  const auto bom = nlohmann::json::parse(ReadText(dir / "bom.csv.json"));
+  const auto tab = nlohmann::json::parse(ReadText(dir / "tab.txt.json"));
+  EXPECT_EQ(bom["samples"], 2000);
+  EXPECT_EQ(bom["parameters"], tab["parameters"]);
+  EXPECT_EQ(bom["final_cost"], tab["final_cost"]);
   // A cut last line names its line.
   std::string cut = csv.substr(0, csv.size() - 4);
   WriteText(dir / "cut.csv", cut);
@@ -164,7 +173,7 @@ TEST(ReliabilityCliTest, LogsFromSpreadsheetsAndTheOneUnitTable) {
   EXPECT_EQ(Bumpless(dir, "commission --quiet --log nope.csv").err,
             "bumpless: nope.csv: cannot open: No such file or directory\n");
   // The log headers' units are the flags' units: --sigma-y "1 um" is accepted.
-  const Outcome sigma = Bumpless(dir, "identify " + Quote(kLog) + " --sigma-y '1 um' --max-iterations 1");
+  const Outcome sigma = Bumpless(dir, "identify bom.csv --sigma-y '1 um' --max-iterations 1");
   EXPECT_EQ(sigma.err.find("unknown unit"), std::string::npos) << sigma.err;
   EXPECT_NE(sigma.status, 2) << sigma.err;
 }
@@ -283,9 +292,13 @@ TEST(ReliabilityCliTest, AbsurdSizesExitTwoNamingTheKeyOrFlag) {
   Outcome r = Bumpless(dir, "tune --dead-zone-only --threads 100000");
   EXPECT_EQ(r.status, 2);
   EXPECT_THAT(r.err, StartsWith("bumpless: --threads: must be in [0, "));
-  for (const std::string command : {"commission", "simulate", "tune", "verify"}) {
-    for (const std::string seed : {"-1", "99999999999999999999999", "18446744073709551616",
-                                    "1.5", "0x10", " 7", "+7"}) {
+  const std::vector<std::string> bad_seeds = {"-1", "99999999999999999999999",
+                                              "18446744073709551616", "1.5", "0x10", " 7", "+7"};
+  for (const std::string command : {"simulate", "commission", "tune", "verify"}) {
+    // Every form on simulate; the two of the issue on the others (one parser for all).
+    const std::size_t n = command == "simulate" ? bad_seeds.size() : 2;
+    for (std::size_t i = 0; i < n; ++i) {
+      const std::string& seed = bad_seeds[i];
       r = Bumpless(dir, command + " --seed " + Quote(seed));
       EXPECT_EQ(r.status, 2) << command << " " << seed;
       EXPECT_EQ(r.err, "bumpless: --seed: must be an integer in [0, 18446744073709551615] (got " +
