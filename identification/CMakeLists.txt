@@ -8,10 +8,11 @@ add_library(bumpless_identification
   src/residuals.cc
   src/equation_error.cc
   src/shooting.cc
+  src/checks.cc
 )
 add_library(bumpless::identification ALIAS bumpless_identification)
 target_include_directories(bumpless_identification PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_link_libraries(bumpless_identification
   PUBLIC bumpless::core
-  PRIVATE Ceres::ceres PkgConfig::MATIO fmt::fmt bumpless_warnings)
+  PRIVATE Ceres::ceres PkgConfig::MATIO fmt::fmt Boost::headers bumpless_warnings)

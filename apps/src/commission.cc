@@ -372,8 +372,11 @@ void Identify(CommissionRun& run, StepOutcome& outcome) {
   run.shooting = ShootingOptionsFor(run.inputs.bench);
   run.identification = id::EstimateByShooting(run.inputs.log, run.shooting);
   const id::IdentificationResult& r = *run.identification;
-  outcome.message = fmt::format("{}: {}", id::ToString(r.status), r.message);
-  if (!r.IsUsable()) throw StepFailure(outcome.message);
+  outcome.message = fmt::format("{}: {}; {}", id::ToString(r.status), r.message,
+                                r.adequacy.verdict);
+  // Only an estimate that may become a bench goes on: converged, every parameter identified
+  // (none at a bound), the model fits the log and its windows agree.
+  if (!r.IsTrusted()) throw StepFailure(outcome.message);
   run.identified = run.inputs.bench.scenario;
   run.identified.plant = r.plant;
   run.identified.model.reset();  // the controllers now know the load

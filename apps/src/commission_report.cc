@@ -204,38 +204,51 @@ ReportSection IdentificationSection(const CommissionRun& run) {
   s.facts.push_back({"residuals", "residuals", Int(static_cast<long long>(r.residuals))});
 
   ReportTable params{"parameters",
-                     "Estimates with 95 % confidence intervals (normal approximation, "
-                     "covariance scaled by the residual variance)",
+                     "Estimates with robust 95 % confidence intervals (HAC sandwich over the "
+                     "shooting segments, never narrower than the covariance interval; empty "
+                     "where the log's own windows disagree) and the covariance interval (white "
+                     "residuals assumed)",
                      {{"parameter", "parameter"},
                       {"unit", "unit"},
                       {"initial", "initial"},
                       {"estimate", "estimate"},
-                      {"std_error", "std. error"},
-                      {"ci_lower", "95 % CI low"},
-                      {"ci_upper", "95 % CI high"},
+                      {"std_error", "std. error (robust)"},
+                      {"ci_lower", "95 % CI low (robust)"},
+                      {"ci_upper", "95 % CI high (robust)"},
+                      {"covariance_ci_lower", "95 % CI low (covariance)"},
+                      {"covariance_ci_upper", "95 % CI high (covariance)"},
+                      {"windows_agree", "windows agree"},
                       {"at_bound", "at bound"},
                       {"identifiable", "identifiable"}},
                      {}};
   for (const id::ParameterEstimate& p : r.parameters) {
     if (!p.free) continue;
+    const bool robust = p.identifiable && p.has_robust() && p.windows_agree;
     params.rows.push_back({Text(p.name), Text(p.unit), Num(p.initial), Num(p.value),
-                           p.identifiable ? Num(p.std_error) : ReportValue{},
+                           robust ? Num(p.robust_std_error) : ReportValue{},
+                           robust ? Num(p.robust_ci_lower) : ReportValue{},
+                           robust ? Num(p.robust_ci_upper) : ReportValue{},
                            p.identifiable ? Num(p.ci_lower) : ReportValue{},
-                           p.identifiable ? Num(p.ci_upper) : ReportValue{}, p.at_bound,
-                           p.identifiable});
+                           p.identifiable ? Num(p.ci_upper) : ReportValue{}, p.windows_agree,
+                           p.at_bound, p.identifiable});
   }
+  s.facts.push_back({"verdict", "adequacy", Text(r.adequacy.verdict)});
+  s.facts.push_back({"window_check", "window check", Text(r.window_check.message)});
   s.tables.push_back(std::move(params));
   ReportTable channels{"channels",
-                       "Fit per channel: RMS of fitted - measured, NRMSE = RMS / std(measured)",
+                       "Fit per channel: RMS of fitted - measured, NRMSE = RMS / std(measured), "
+                       "fit = 100 (1 - NRMSE), residual whiteness (Ljung-Box test, 95 %)",
                        {{"channel", "channel"},
                         {"unit", "unit"},
                         {"samples", "samples"},
                         {"rms", "RMS"},
-                        {"nrmse", "NRMSE [-]"}},
+                        {"nrmse", "NRMSE [-]"},
+                        {"fit_percent", "fit [%]"},
+                        {"white", "white residual"}},
                        {}};
   for (const id::ChannelFit& c : r.channels) {
     channels.rows.push_back({Text(c.name), Text(c.unit), Int(static_cast<long long>(c.samples)),
-                             Num(c.rms), Num(c.nrmse)});
+                             Num(c.rms), Num(c.nrmse), Num(c.fit_percent), c.white});
   }
   s.tables.push_back(std::move(channels));
   return s;

@@ -4,6 +4,7 @@
 #include <charconv>
 #include <cmath>
 #include <exception>
+#include <map>
 #include <memory>
 #include <stdexcept>
 #include <string>
@@ -376,7 +377,35 @@ struct Report {
   std::size_t segment = 0;
   std::vector<FixedValue> fixed;
   bool tied = false;
+  std::string force_side;  // equation-error: how the force side is sampled
 };
+
+/// "[lo, hi]" of the robust interval, or why there is none.
+std::string RobustCi(const id::ParameterEstimate& p) {
+  if (!p.identifiable) return "not identifiable";
+  if (!p.windows_agree) return "windows disagree";
+  if (!p.has_robust()) return "n/a";
+  return fmt::format("[{}, {}]", Number(p.robust_ci_lower), Number(p.robust_ci_upper));
+}
+
+std::string GravityLine(const PlantParams& plant) {
+  if (plant.g == 0.0) {
+    return "g = 0: a horizontal axis, no weight in the load force (--fix g=9.81 for a vertical "
+           "one)";
+  }
+  return fmt::format("g = {} m/s^2 along the rod, extension {}: the load carries M g = {} N "
+                     "(--fix g=0 for a horizontal axis)",
+                     Number(plant.g), plant.g > 0.0 ? "upwards" : "downwards",
+                     Number(plant.M * plant.g));
+}
+
+std::string Whiteness(const id::ChannelFit& c) {
+  if (c.lags == 0) return "not tested";
+  return fmt::format("{} (Ljung-Box {:.4g} {} {:.4g}, lags {}-{}, {} of {} outside +-{:.2g})",
+                     c.white ? "white" : "correlated", c.ljung_box, c.white ? "<=" : ">",
+                     c.ljung_box_limit, c.first_lag, c.first_lag + c.lags - 1, c.lags_outside,
+                     c.lags, c.autocorrelation_bound);
+}
 
 std::string FormatText(const Report& rep, const id::IdentificationResult& r) {
   fmt::memory_buffer out;
@@ -397,30 +426,68 @@ std::string FormatText(const Report& rep, const id::IdentificationResult& r) {
   if (!by_flag.empty()) fixed += "; --fix " + by_flag;
   if (rep.tied) fixed += "; F_S = F_C (tied)";
   line("fixed        " + fixed);
+  line("gravity      " + GravityLine(r.plant));
   if (rep.method == IdentifyMethod::kShooting) {
     line(fmt::format("method       shooting (multiple shooting, {}-sample segments)", rep.segment));
   } else {
-    line("method       equation-error (mechanical equation M a + L(y, v) = F)");
+    line(fmt::format("method       equation-error (mechanical equation M a + L(y, v) = F; {})",
+                     rep.force_side));
   }
   line(fmt::format("status       {}: {}", id::ToString(r.status), r.message));
   line("");
-  line(fmt::format("{:<9} | {:<12} | {:<28} | {}", "parameter", "estimate", "95 % CI", "unit"));
+  line(fmt::format("{:<9} | {:<18} | {:<28} | {:<28} | {}", "parameter", "estimate",
+                   "95 % CI (covariance)", "95 % CI (robust)", "unit"));
   for (const id::ParameterEstimate& p : r.parameters) {
     if (!p.free) continue;
     std::string ci = !p.identifiable    ? std::string("not identifiable")
                      : p.std_error > 0.0 ? fmt::format("[{}, {}]", Number(p.ci_lower),
                                                        Number(p.ci_upper))
                                          : std::string("n/a (no covariance)");
-    if (p.at_bound) ci += " (at bound)";
-    line(fmt::format("{:<9} | {:<12} | {:<28} | {}", p.name, Number(p.value), ci, p.unit));
+    std::string value = Number(p.value);
+    if (p.at_bound) value += " (at bound)";
+    line(fmt::format("{:<9} | {:<18} | {:<28} | {:<28} | {}", p.name, value, ci, RobustCi(p),
+                     p.unit));
+  }
+  if (r.hac_bandwidth > 0 || std::any_of(r.parameters.begin(), r.parameters.end(),
+                                         [](const id::ParameterEstimate& p) {
+                                           return p.has_robust();
+                                         })) {
+    line(fmt::format("robust       HAC sandwich over {}-sample residual blocks, Bartlett "
+                     "bandwidth {} blocks, never narrower than the covariance interval; "
+                     "--out-bench uses it",
+                     r.hac_block, r.hac_bandwidth));
+  }
+  const id::WindowCheck& w = r.window_check;
+  if (w.windows >= 2) {
+    line(fmt::format("windows      {} disjoint windows: {}", w.windows, w.message));
+    std::string head = fmt::format("  {:<16}", "t [s]");
+    for (std::size_t j = 0; j < w.names.size(); ++j) head += fmt::format(" | {:<24}", w.names[j]);
+    line(head);
+    for (const id::WindowEstimate& e : w.estimates) {
+      std::string row = fmt::format("  {:<16}", fmt::format("{:.4g}-{:.4g}", e.t_begin, e.t_end));
+      for (std::size_t j = 0; j < e.value.size(); ++j) {
+        row += fmt::format(" | {:<24}", fmt::format("{} +- {}", Number(e.value[j]),
+                                                    Number(1.959963984540054 *
+                                                           e.robust_std_error[j])));
+      }
+      if (e.status != id::IdentificationStatus::kConverged) row += "  " + std::string(id::ToString(e.status));
+      line(row);
+    }
+  } else if (!w.message.empty()) {
+    line("windows      " + w.message);
   }
   line("");
-  line(fmt::format("{:<9} | {:<16} | {}", "channel", "RMS", "NRMSE"));
+  line(fmt::format("{:<9} | {:<16} | {:<8} | {:<8} | {}", "channel", "RMS", "NRMSE", "fit %",
+                   "residual whiteness"));
   for (const id::ChannelFit& c : r.channels) {
-    line(fmt::format("{:<9} | {:<16} | {}", c.name, Number(c.rms) + " " + c.unit,
-                     fmt::format("{:.4g}", c.nrmse)));
+    line(fmt::format("{:<9} | {:<16} | {:<8} | {:<8} | {}", c.name, Number(c.rms) + " " + c.unit,
+                     fmt::format("{:.4g}", c.nrmse), fmt::format("{:.4g}", c.fit_percent),
+                     Whiteness(c)));
   }
   line("");
+  line("verdict      " + r.adequacy.verdict);
+  if (!r.adequacy.hint.empty()) line("likely cause " + r.adequacy.hint);
+  for (const std::string& warning : r.adequacy.warnings) line("warning      " + warning);
   line("termination  " + r.termination);
   line(fmt::format("iterations   {}, {} residuals, residual variance {}, solve time {:.3g} s",
                    r.iterations, r.residuals, Number(r.residual_variance), r.solve_time));
@@ -435,6 +502,7 @@ std::string FormatJson(const Report& rep, const id::IdentificationResult& r) {
   doc["method"] = MethodName(rep.method);
   if (rep.method == IdentifyMethod::kShooting) doc["segment_samples"] = rep.segment;
   doc["bench"] = rep.bench;
+  doc["gravity"] = GravityLine(r.plant);
   doc["status"] = id::ToString(r.status);
   doc["message"] = r.message;
   nlohmann::ordered_json parameters = nlohmann::ordered_json::object();
@@ -447,8 +515,18 @@ std::string FormatJson(const Report& rep, const id::IdentificationResult& r) {
                                                         JsonNumber(p.ci_upper)})
                        : nlohmann::ordered_json(nullptr);
     j["std_error"] = has_ci ? JsonNumber(p.std_error) : nlohmann::ordered_json(nullptr);
+    const bool has_robust = p.identifiable && p.has_robust() && p.windows_agree;
+    j["robust_ci95"] = has_robust ? nlohmann::ordered_json::array(
+                                        {JsonNumber(p.robust_ci_lower),
+                                         JsonNumber(p.robust_ci_upper)})
+                                  : nlohmann::ordered_json(nullptr);
+    j["robust_std_error"] = has_robust ? JsonNumber(p.robust_std_error)
+                                       : nlohmann::ordered_json(nullptr);
+    j["windows_agree"] = p.windows_agree;
     j["unit"] = p.unit;
     j["initial"] = JsonNumber(p.initial);
+    j["bounds"] = nlohmann::ordered_json::array({JsonNumber(p.bounds.lower),
+                                                 JsonNumber(p.bounds.upper)});
     j["identifiable"] = p.identifiable;
     j["at_bound"] = p.at_bound;
     parameters[p.name] = std::move(j);
@@ -463,10 +541,46 @@ std::string FormatJson(const Report& rep, const id::IdentificationResult& r) {
   for (const id::ChannelFit& c : r.channels) {
     fit[c.name] = {{"rms", JsonNumber(c.rms)},
                    {"nrmse", JsonNumber(c.nrmse)},
+                   {"fit_percent", JsonNumber(c.fit_percent)},
                    {"unit", c.unit},
-                   {"samples", c.samples}};
+                   {"samples", c.samples},
+                   {"white", c.white},
+                   {"ljung_box", JsonNumber(c.ljung_box)},
+                   {"ljung_box_limit", JsonNumber(c.ljung_box_limit)},
+                   {"lags", {c.first_lag, c.first_lag + c.lags - 1}},
+                   {"lags_outside", c.lags_outside},
+                   {"max_autocorrelation", JsonNumber(c.max_autocorrelation)}};
   }
   doc["fit"] = std::move(fit);
+  nlohmann::ordered_json windows = nlohmann::ordered_json::object();
+  const id::WindowCheck& w = r.window_check;
+  windows["windows"] = w.windows;
+  windows["consistent"] = w.consistent;
+  windows["message"] = w.message;
+  windows["q_limit"] = JsonNumber(w.q_limit);
+  nlohmann::ordered_json q = nlohmann::ordered_json::object();
+  for (std::size_t j = 0; j < w.names.size() && j < w.q.size(); ++j) q[w.names[j]] = JsonNumber(w.q[j]);
+  windows["q"] = std::move(q);
+  nlohmann::ordered_json list = nlohmann::ordered_json::array();
+  for (const id::WindowEstimate& e : w.estimates) {
+    nlohmann::ordered_json item;
+    item["t"] = {JsonNumber(e.t_begin), JsonNumber(e.t_end)};
+    item["status"] = id::ToString(e.status);
+    nlohmann::ordered_json values = nlohmann::ordered_json::object();
+    for (std::size_t j = 0; j < e.value.size(); ++j) {
+      values[w.names[j]] = {{"estimate", JsonNumber(e.value[j])},
+                            {"robust_std_error", JsonNumber(e.robust_std_error[j])}};
+    }
+    item["parameters"] = std::move(values);
+    list.push_back(std::move(item));
+  }
+  windows["estimates"] = std::move(list);
+  doc["window_check"] = std::move(windows);
+  doc["adequacy"] = {{"fits", r.adequacy.fits},
+                     {"verdict", r.adequacy.verdict},
+                     {"hint", r.adequacy.hint},
+                     {"warnings", r.adequacy.warnings}};
+  doc["hac"] = {{"block_samples", r.hac_block}, {"bandwidth_blocks", r.hac_bandwidth}};
   doc["termination"] = r.termination;
   doc["iterations"] = r.iterations;
   doc["residuals"] = r.residuals;
@@ -578,6 +692,45 @@ int RunIdentify(const IdentifyArgs& args, std::ostream& out, std::ostream& err) 
     auto contains = [](const std::vector<std::string>& v, std::string_view s) {
       return std::find(v.begin(), v.end(), s) != v.end();
     };
+    // --bound NAME=LO:HI.
+    std::map<std::string, id::Bounds> bounds;
+    for (const std::string& item : Items(args.bound)) {
+      const auto eq = item.find('=');
+      const auto colon = item.find(':', eq == std::string::npos ? 0 : eq);
+      if (eq == std::string::npos || colon == std::string::npos) {
+        FailFlag("--bound", item, "expected NAME=LO:HI, e.g. k=1:1e6 or \"k=1 N/mm:1 kN/mm\"");
+      }
+      const std::string name(Trim(std::string_view(item).substr(0, eq)));
+      if (FieldOf(plant, name) == nullptr) {
+        FailFlag("--bound", item, fmt::format("unknown parameter (expected one of {})",
+                                              FieldNames()));
+      }
+      if (!contains(free, name)) {
+        FailFlag("--bound", item, "is not free (--free): only free parameters have bounds");
+      }
+      if (bounds.count(name) > 0) FailFlag("--bound", item, "bounded twice");
+      const std::string_view unit = UnitOfField(name);
+      const double lo = FlagQuantity("--bound", item,
+                                     std::string_view(item).substr(eq + 1, colon - eq - 1), unit);
+      const double hi = FlagQuantity("--bound", item, std::string_view(item).substr(colon + 1),
+                                     unit);
+      if (!(lo < hi)) {
+        FailFlag("--bound", item, fmt::format("the lower bound must be below the upper one (got "
+                                              "{} >= {} {})", Number(lo), Number(hi), unit));
+      }
+      double* start = FieldOf(plant, name);
+      if (*start < lo || *start > hi) {
+        FailFlag("--bound", item, fmt::format("the start value {} {} is outside [{}, {}] (give "
+                                              "one inside with --free {}=VALUE)",
+                                              Number(*start), unit, Number(lo), Number(hi),
+                                              name));
+      }
+      bounds[name] = {lo, hi};
+    }
+    if (args.windows && (*args.windows < 0 || *args.windows == 1 || *args.windows > 100)) {
+      FailFlag("--windows", fmt::format("must be 0 (no check) or 2 ... 100 (got {})",
+                                        *args.windows));
+    }
     const bool tied = contains(free, "F_C") && !contains(free, "F_S") &&
                       !contains(fixed_by_flag, "F_S");
     if (tied) plant.F_S = plant.F_C;
@@ -648,6 +801,8 @@ int RunIdentify(const IdentifyArgs& args, std::ostream& out, std::ostream& err) 
       id::ShootingOptions o;
       o.initial = plant;
       o.free = free;
+      o.bounds = bounds;
+      if (args.windows) o.uncertainty.windows = *args.windows;
       o.static_equals_coulomb = tied;
       o.loss = loss;
       o.sigma_y = sigma(args.sigma_y, "--sigma-y", "m", o.sigma_y);
@@ -661,6 +816,8 @@ int RunIdentify(const IdentifyArgs& args, std::ostream& out, std::ostream& err) 
       id::EquationErrorOptions o;
       o.initial = plant;
       o.free = free;
+      o.bounds = bounds;
+      if (args.windows) o.uncertainty.windows = *args.windows;
       o.static_equals_coulomb = tied;
       o.loss = loss;
       o.sigma_F = sigma(args.sigma_F, "--sigma-F", "N", o.sigma_F);
@@ -687,17 +844,22 @@ int RunIdentify(const IdentifyArgs& args, std::ostream& out, std::ostream& err) 
         WriteFileAtomically(*args.json, FormatJson(rep, result), inputs);
         out << "json         " << args.json->string() << '\n';
       }
-      if (args.out_bench && result.status == id::IdentificationStatus::kConverged) {
+      const bool trusted = result.IsTrusted();
+      if (args.out_bench && (trusted || args.force_bench)) {
         std::vector<std::string> comment = {
             fmt::format("Bench identified by `bumpless identify` {} ({}), method {}, from",
                         BUMPLESS_VERSION, id::CeresVersion(), MethodName(method)),
             fmt::format("{} ({} samples); fixed values from {}.", rep.log, rep.samples,
-                        rep.bench),
-            "Estimates with their 95 % confidence intervals:"};
+                        rep.bench)};
+        if (!trusted) {
+          comment.push_back(fmt::format("NOT TRUSTED (written because of --force-bench): {}: {}",
+                                        id::ToString(result.status), result.adequacy.verdict));
+        }
+        comment.push_back("Estimates with their robust 95 % confidence intervals:");
         for (const id::ParameterEstimate& p : result.parameters) {
           if (!p.free) continue;
-          comment.push_back(fmt::format("  {} = {} [{}, {}] {}", p.name, Number(p.value),
-                                        Number(p.ci_lower), Number(p.ci_upper), p.unit));
+          comment.push_back(fmt::format("  {} = {} {} {}{}", p.name, Number(p.value),
+                                        RobustCi(p), p.unit, p.at_bound ? " (at a bound)" : ""));
         }
         if (tied) comment.push_back("F_S = F_C (tied: no Stribeck peak).");
         comment.push_back("SI values; use it with `bumpless simulate` or include it from a "
@@ -708,14 +870,18 @@ int RunIdentify(const IdentifyArgs& args, std::ostream& out, std::ostream& err) 
     } catch (const OutputError& e) {
       return Fail(err, e.what(), ExitStatusOf(e));
     }
-    if (result.status != id::IdentificationStatus::kConverged) {
-      if (args.out_bench) {
+    if (!result.IsTrusted()) {
+      if (args.out_bench && !args.force_bench) {
         err << "bumpless: identify: " << args.out_bench->string()
-            << " not written: the estimate is not usable as a bench\n";
+            << " not written: the estimate is not usable as a bench (--force-bench writes it "
+               "anyway)\n";
       }
-      return Fail(err,
-                  fmt::format("identify: {}: {}", id::ToString(result.status), result.message),
-                  kExitFailure);
+      if (result.status != id::IdentificationStatus::kConverged) {
+        return Fail(err,
+                    fmt::format("identify: {}: {}", id::ToString(result.status), result.message),
+                    kExitFailure);
+      }
+      return Fail(err, "identify: " + result.adequacy.verdict, kExitFailure);
     }
     return kExitOk;
   } catch (const ConfigError& e) {
@@ -768,10 +934,28 @@ values or --fix NAME=VALUE. Values are SI numbers or "<number> <unit>" (e.g. "M=
 Shooting frees M, k, b, F_C, F_S, v_s, F_offset, ra, beta, V0 (needs t, u, y and p1, p2 or F);
 equation-error frees M, b, k, F_offset, F_C, F_S, v_s (needs y and F or p1, p2).
 
-Outputs: the table "parameter | estimate | 95 % CI | unit" and the fit per channel (RMS,
-NRMSE = RMS / std(measured)) on stdout; --json FILE the same as JSON; --out-bench FILE a bench
-TOML file ([plant], SI) with the estimates, written only when the estimate converged. Outputs
-are written atomically and never over the log or the bench file.
+Bounds: every free parameter is bounded (default: [start / 100, 100 start], from 0 for b, k,
+F_C, F_S; [-1e5, 1e5] N for F_offset). --bound NAME=LO:HI,... sets them, each end an SI number or
+"<number> <unit>" of the parameter's unit, e.g. --bound k=1:1e6 or --bound "k=1 N/mm:1 kN/mm"
+(LO < HI, the start value inside). An estimate that ends at a bound is NOT identified: the
+status says so and the exit status is 1.
+
+Outputs: the table "parameter | estimate | 95 % CI (covariance) | 95 % CI (robust) | unit":
+the covariance interval assumes white residuals; the robust one (a HAC sandwich over residual
+blocks: shooting segments, or equation-error filter windows) allows for correlated residuals
+and model error, is never narrower, and is the one --out-bench records. --windows K (default 4,
+0 = off) re-estimates the parameters on K disjoint windows of the log and checks that they
+agree within their robust intervals; where they do not, no robust interval is printed. Then
+the fit per channel (RMS, NRMSE = RMS / std(measured), fit % = 100 (1 - NRMSE), residual
+whiteness: Ljung-Box test of the residual's autocorrelation), and a verdict: "the model fits
+this log", or "the model does not fit this log: ..." with its likely cause (a channel's NRMSE
+above 0.2, parameters not identifiable or at a bound, windows that disagree, no convergence).
+The gravity assumption is printed (g along the rod, extension upwards; --fix g=0 for a
+horizontal axis); a fitted F_offset that cancels M g is warned about.
+--json FILE the same as JSON; --out-bench FILE a bench TOML file ([plant], SI) with the
+estimates, written only when the estimate converged, every parameter is identified and the
+model fits (--force-bench writes it anyway, marked as not trusted). Outputs are written
+atomically and never over the log or the bench file.
 
 Example (the shipped synthetic commissioning log, data/README.md):
   bumpless identify data/logs/commissioning.csv --json id.json --out-bench identified.toml
@@ -789,6 +973,8 @@ struct IdentifyFlags {
   int half_window = 0;
   std::string sigma_y, sigma_p, sigma_F, dt;
   CLI::Option* dt_option = nullptr;
+  int windows = 0;
+  CLI::Option* windows_option = nullptr;
   CLI::Option* segment_option = nullptr;
   CLI::Option* max_iterations_option = nullptr;
   CLI::Option* half_window_option = nullptr;
@@ -882,7 +1068,17 @@ void AddIdentifyCommand(CLI::App& app, CommandList& commands) {
           ->option_text("N");
   identify->add_option("--loss", a.loss, "Robust loss: none (default), huber or cauchy")
       ->option_text("NAME");
-  for (const char* name : {"--free", "--fix", "--map", "--mat-var"}) {
+  identify->add_option("--bound", a.bound,
+                       "Bounds of free parameters, NAME=LO:HI,... (SI numbers or \"<number> "
+                       "<unit>\", e.g. k=1:1e6)")
+      ->option_text("LIST");
+  flags->windows_option =
+      identify->add_option("--windows", flags->windows,
+                           "Disjoint windows of the consistency check (default 4; 0: none)")
+          ->option_text("K");
+  identify->add_flag("--force-bench", a.force_bench,
+                     "Write --out-bench even when the estimate is not trusted (marked so)");
+  for (const char* name : {"--free", "--fix", "--map", "--mat-var", "--bound"}) {
     identify->get_option(name)->delimiter(',');
   }
   identify->footer(std::string(kIdentifyFooter) + kExitStatusHelp);
@@ -894,6 +1090,7 @@ void AddIdentifyCommand(CLI::App& app, CommandList& commands) {
                         if (!flags->json.empty()) args.json = flags->json;
                         if (!flags->out_bench.empty()) args.out_bench = flags->out_bench;
                         if (flags->dt_option->count() > 0) args.dt = flags->dt;
+                        if (flags->windows_option->count() > 0) args.windows = flags->windows;
                         if (flags->sigma_y_option->count() > 0) args.sigma_y = flags->sigma_y;
                         if (flags->sigma_p_option->count() > 0) args.sigma_p = flags->sigma_p;
                         if (flags->sigma_F_option->count() > 0) args.sigma_F = flags->sigma_F;

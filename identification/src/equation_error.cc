@@ -9,6 +9,7 @@
 #include <fmt/format.h>
 
 #include "bumpless/identification/estimation.h"
+#include "checks.h"
 #include "parameter_set.h"
 #include "residuals.h"
 #include "uncertainty.h"
@@ -45,6 +46,7 @@ bool EquationErrorOptions::IsValid(std::string* error) const {
     return fail(fmt::format("function_tolerance: must be > 0 (got {})", function_tolerance));
   }
   if (min_samples_per_parameter < 1) return fail("min_samples_per_parameter: must be >= 1");
+  if (!uncertainty.IsValid(&sub)) return fail("uncertainty." + sub);
   try {
     internal::ParameterSet(initial, free, EquationErrorParameters(), bounds,
                            static_equals_coulomb, "");
@@ -54,10 +56,11 @@ bool EquationErrorOptions::IsValid(std::string* error) const {
   return true;
 }
 
-IdentificationResult EstimateMechanical(const Log& log, const EquationErrorOptions& options) {
+namespace {
+
+// The estimate without the window check and the verdict.
+IdentificationResult Solve(const Log& log, const EquationErrorOptions& options) {
   const auto start = std::chrono::steady_clock::now();
-  std::string error;
-  if (!options.IsValid(&error)) throw std::invalid_argument("EquationErrorOptions." + error);
   if (log.y.size() != log.size()) throw LogError(log.source + ": missing required column 'y'");
   if (!log.has_force() && !log.has_pressures()) {
     throw LogError(log.source + ": missing required column 'F' (or both 'p1' and 'p2')");
@@ -177,9 +180,19 @@ IdentificationResult EstimateMechanical(const Log& log, const EquationErrorOptio
 
   IdentificationResult result;
   internal::CovarianceOutcome cov;
+  // The robust interval's residual blocks: one filter window (2 m + 1 samples) each, since the
+  // filtered residuals are correlated over a window by construction.
+  internal::RobustRequest robust;
+  robust.bandwidth = options.uncertainty.hac_bandwidth;
+  const int block = static_cast<int>(2 * m + 1);
+  if (options.uncertainty.robust) {
+    for (std::size_t i = 0; i < n_used; i += static_cast<std::size_t>(block)) {
+      robust.block_rows.push_back(static_cast<int>(std::min<std::size_t>(block, n_used - i)));
+    }
+  }
   if (summary.IsSolutionUsable()) {
     cov = internal::ComputeCovariance(problem, theta.data(), static_cast<int>(set.size()), {},
-                                      options.covariance, ceres::DENSE_SVD, 1);
+                                      options.covariance, ceres::DENSE_SVD, 1, &robust);
   }
   internal::FillEstimates(set, theta, summary, cov, n_used,
                           options.scale_covariance_by_residual_variance, &result);
@@ -197,11 +210,20 @@ IdentificationResult EstimateMechanical(const Log& log, const EquationErrorOptio
     predicted.push_back(result.plant.M * y.ddx[i] + LoadForce(result.plant, y.x[i], y.dx[i]));
     measured.push_back(f.x[i]);
   }
-  result.channels.push_back(internal::FitOf("F", "N", predicted, measured));
+  // Whiteness beyond the filter window (the filter correlates the residuals within 2 m + 1).
+  result.channels.push_back(internal::FitOf("F", "N", predicted, measured, 2 * static_cast<int>(m) + 2,
+                                            options.uncertainty.whiteness_lags));
   result.samples_used = n_used;
+  result.hac_block = static_cast<std::size_t>(block);
   result.solve_time =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return result;
+}
+
+}  // namespace
+
+IdentificationResult EstimateMechanical(const Log& log, const EquationErrorOptions& options) {
+  return internal::EstimateWithChecks(log, options, "EquationErrorOptions", Solve);
 }
 
 }  // namespace bumpless::identification

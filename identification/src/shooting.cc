@@ -9,6 +9,7 @@
 #include <fmt/format.h>
 
 #include "bumpless/identification/estimation.h"
+#include "checks.h"
 #include "parameter_set.h"
 #include "residuals.h"
 #include "uncertainty.h"
@@ -66,6 +67,8 @@ bool ShootingOptions::IsValid(std::string* error) const {
   if (num_threads < 1) return fail(fmt::format("num_threads: must be >= 1 (got {})",
                                                num_threads));
   if (min_samples_per_parameter < 1) return fail("min_samples_per_parameter: must be >= 1");
+  std::string sub;
+  if (!uncertainty.IsValid(&sub)) return fail("uncertainty." + sub);
   try {
     Validate(initial, "initial");
     internal::ParameterSet(initial, free, ShootingParameters(), bounds, static_equals_coulomb, "");
@@ -76,10 +79,11 @@ bool ShootingOptions::IsValid(std::string* error) const {
   return true;
 }
 
-IdentificationResult EstimateByShooting(const Log& log, const ShootingOptions& options) {
+namespace {
+
+// The estimate without the window check and the verdict.
+IdentificationResult Solve(const Log& log, const ShootingOptions& options) {
   const auto start = std::chrono::steady_clock::now();
-  std::string error;
-  if (!options.IsValid(&error)) throw std::invalid_argument("ShootingOptions." + error);
   if (!log.has_pressures() && !log.has_force()) {
     throw LogError(log.source + ": missing required column 'F' (or both 'p1' and 'p2')");
   }
@@ -187,9 +191,15 @@ IdentificationResult EstimateByShooting(const Log& log, const ShootingOptions& o
   std::vector<double*> others;
   for (auto& s : states) others.push_back(s.data());
   if (summary.IsSolutionUsable() && options.compute_covariance) {
+    // The robust interval's residual blocks: one per segment (its outputs and continuity).
+    internal::RobustRequest robust;
+    robust.bandwidth = options.uncertainty.hac_bandwidth;
+    if (options.uncertainty.robust) {
+      for (const internal::SegmentData& d : segments) robust.block_rows.push_back(d.NumResiduals());
+    }
     cov = internal::ComputeCovariance(problem, theta.data(), static_cast<int>(set.size()),
                                       others, options.covariance, ceres::SPARSE_QR,
-                                      options.num_threads);
+                                      options.num_threads, &robust);
   } else if (!options.compute_covariance) {
     cov.ok = true;
     cov.covariance = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(set.size()),
@@ -215,12 +225,13 @@ IdentificationResult EstimateByShooting(const Log& log, const ShootingOptions& o
   for (std::size_t i = 0; i < n; ++i) {
     for (std::size_t c = 0; c < k; ++c) model[c].push_back(outputs[i * k + c]);
   }
-  result.channels.push_back(internal::FitOf("y", "m", model[0], log.y));
+  const int lags = options.uncertainty.whiteness_lags;
+  result.channels.push_back(internal::FitOf("y", "m", model[0], log.y, 1, lags));
   if (pressures) {
-    result.channels.push_back(internal::FitOf("p1", "Pa", model[1], log.p1));
-    result.channels.push_back(internal::FitOf("p2", "Pa", model[2], log.p2));
+    result.channels.push_back(internal::FitOf("p1", "Pa", model[1], log.p1, 1, lags));
+    result.channels.push_back(internal::FitOf("p2", "Pa", model[2], log.p2, 1, lags));
   } else {
-    result.channels.push_back(internal::FitOf("F", "N", model[1], log.F));
+    result.channels.push_back(internal::FitOf("F", "N", model[1], log.F, 1, lags));
   }
   result.fitted.y = std::move(model[0]);
   if (pressures) {
@@ -230,9 +241,16 @@ IdentificationResult EstimateByShooting(const Log& log, const ShootingOptions& o
     result.fitted.F = std::move(model[1]);
   }
   result.samples_used = n;
+  result.hac_block = L;
   result.solve_time =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return result;
+}
+
+}  // namespace
+
+IdentificationResult EstimateByShooting(const Log& log, const ShootingOptions& options) {
+  return internal::EstimateWithChecks(log, options, "ShootingOptions", Solve);
 }
 
 }  // namespace bumpless::identification

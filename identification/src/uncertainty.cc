@@ -6,6 +6,7 @@
 
 #include <Eigen/Dense>
 #include <Eigen/Sparse>
+#include <boost/math/distributions/chi_squared.hpp>
 #include <fmt/format.h>
 
 namespace bumpless::identification {
@@ -23,11 +24,32 @@ Bounds DefaultBounds(std::string_view name, double initial) {
   return {a / 100.0, 100.0 * a};
 }
 
+bool UncertaintyOptions::IsValid(std::string* error) const {
+  auto fail = [&](std::string msg) {
+    if (error != nullptr) *error = std::move(msg);
+    return false;
+  };
+  if (hac_bandwidth < 0) {
+    return fail(fmt::format("hac_bandwidth: must be >= 0 (0: automatic; got {})", hac_bandwidth));
+  }
+  if (windows < 0 || windows == 1 || windows > 100) {
+    return fail(fmt::format("windows: must be 0 (no check) or 2 ... 100 (got {})", windows));
+  }
+  if (!(max_nrmse > 0.0) || !std::isfinite(max_nrmse)) {
+    return fail(fmt::format("max_nrmse: must be a finite number > 0 (got {})", max_nrmse));
+  }
+  if (whiteness_lags < 0 || whiteness_lags > 1000) {
+    return fail(fmt::format("whiteness_lags: must be 0 ... 1000 (got {})", whiteness_lags));
+  }
+  return true;
+}
+
 std::string_view ToString(IdentificationStatus s) {
   switch (s) {
     case IdentificationStatus::kConverged: return "converged";
     case IdentificationStatus::kNoConvergence: return "no convergence";
     case IdentificationStatus::kNotIdentifiable: return "not identifiable";
+    case IdentificationStatus::kAtBound: return "not identified (at a bound)";
     case IdentificationStatus::kFailed: return "failed";
   }
   return "unknown";
@@ -154,14 +176,17 @@ std::vector<double> ParameterSet::InitialScaled() const {
 }
 
 Eigen::MatrixXd MarginalInformation(ceres::Problem& problem, double* theta, int n,
-                                    const std::vector<double*>& others) {
+                                    const std::vector<double*>& others,
+                                    const std::vector<int>* block_rows, Eigen::MatrixXd* scores) {
   ceres::Problem::EvaluateOptions eo;
   eo.parameter_blocks.push_back(theta);
   for (double* b : others) eo.parameter_blocks.push_back(b);
   eo.apply_loss_function = true;
   ceres::CRSMatrix crs;
   double cost = 0.0;
-  problem.Evaluate(eo, &cost, nullptr, nullptr, &crs);
+  std::vector<double> residuals;
+  const bool want_scores = block_rows != nullptr && scores != nullptr && !block_rows->empty();
+  problem.Evaluate(eo, &cost, want_scores ? &residuals : nullptr, nullptr, &crs);
   using Sparse = Eigen::SparseMatrix<double>;
   std::vector<Eigen::Triplet<double>> triplets;
   triplets.reserve(crs.values.size());
@@ -174,17 +199,98 @@ Eigen::MatrixXd MarginalInformation(ceres::Problem& problem, double* theta, int 
   }
   Sparse J(crs.num_rows, crs.num_cols);
   J.setFromTriplets(triplets.begin(), triplets.end());
+  std::vector<Eigen::Triplet<double>>().swap(triplets);
   const Sparse A = Sparse(J.transpose()) * J;
   const int m = crs.num_cols - n;
   Eigen::MatrixXd Att = Eigen::MatrixXd(A.topLeftCorner(n, n));
-  if (m == 0) return Att;
-  Sparse Ass = A.bottomRightCorner(m, m);
-  const Eigen::MatrixXd Ast = Eigen::MatrixXd(A.bottomLeftCorner(m, n));
-  // A tiny relative ridge keeps the factorisation defined if a state itself is unobservable.
-  for (int i = 0; i < m; ++i) Ass.coeffRef(i, i) *= 1.0 + 1e-12;
-  Eigen::SimplicialLDLT<Sparse> ldlt(Ass);
-  const Eigen::MatrixXd X = ldlt.solve(Ast);
-  return Att - Ast.transpose() * X;
+  Eigen::MatrixXd X;  // A_ss^-1 A_st (m x n)
+  if (m > 0) {
+    Sparse Ass = A.bottomRightCorner(m, m);
+    const Eigen::MatrixXd Ast = Eigen::MatrixXd(A.bottomLeftCorner(m, n));
+    // A tiny relative ridge keeps the factorisation defined if a state itself is unobservable.
+    for (int i = 0; i < m; ++i) Ass.coeffRef(i, i) *= 1.0 + 1e-12;
+    Eigen::SimplicialLDLT<Sparse> ldlt(Ass);
+    X = ldlt.solve(Ast);
+    Att -= Ast.transpose() * X;
+  }
+  if (want_scores) {
+    // Per block: u = J_b^T res_b; g_b = u_theta - X^T u_s. The rows of a block touch its own
+    // states only, so u_s is accumulated over the few columns the block touches.
+    const std::vector<int>& rows = *block_rows;
+    scores->setZero(static_cast<Eigen::Index>(rows.size()), n);
+    std::vector<double> u_s(static_cast<std::size_t>(std::max(m, 0)), 0.0);
+    std::vector<int> touched;
+    int r = 0;
+    for (std::size_t b = 0; b < rows.size(); ++b) {
+      auto g = scores->row(static_cast<Eigen::Index>(b));
+      for (int k = 0; k < rows[b] && r < crs.num_rows; ++k, ++r) {
+        const double res = residuals[static_cast<std::size_t>(r)];
+        for (int q = crs.rows[static_cast<std::size_t>(r)];
+             q < crs.rows[static_cast<std::size_t>(r) + 1]; ++q) {
+          const int c = crs.cols[static_cast<std::size_t>(q)];
+          const double v = crs.values[static_cast<std::size_t>(q)] * res;
+          if (c < n) {
+            g[c] += v;
+          } else {
+            double& slot = u_s[static_cast<std::size_t>(c - n)];
+            if (slot == 0.0) touched.push_back(c - n);
+            slot += v;
+          }
+        }
+      }
+      for (int c : touched) {
+        g -= u_s[static_cast<std::size_t>(c)] * X.row(c);
+        u_s[static_cast<std::size_t>(c)] = 0.0;
+      }
+      touched.clear();
+    }
+  }
+  return Att;
+}
+
+int AndrewsBandwidth(const Eigen::MatrixXd& scores) {
+  // Andrews (1991), eq. (6.4) with AR(1) approximations of each score component:
+  //   alpha = sum_j 4 rho_j^2 s_j^4 / ((1 - rho_j)^6 (1 + rho_j)^2) / sum_j s_j^4 / (1 - rho_j)^4,
+  //   S = 1.1447 (alpha T)^(1/3),
+  // rho_j the lag-1 autoregression of column j, s_j^2 its innovation variance; rho clipped to
+  // [-0.97, 0.97] and S to [0, T / 2].
+  const Eigen::Index T = scores.rows();
+  if (T < 4) return 0;
+  double num = 0.0, den = 0.0;
+  for (Eigen::Index j = 0; j < scores.cols(); ++j) {
+    const Eigen::VectorXd g = scores.col(j);
+    const double sxx = g.head(T - 1).squaredNorm();
+    if (!(sxx > 0.0)) continue;
+    double rho = g.head(T - 1).dot(g.tail(T - 1)) / sxx;
+    rho = std::clamp(rho, -0.97, 0.97);
+    const double s2 = (g.tail(T - 1) - rho * g.head(T - 1)).squaredNorm() /
+                      static_cast<double>(T - 1);
+    const double s4 = s2 * s2;
+    num += 4.0 * rho * rho * s4 / (std::pow(1.0 - rho, 6) * std::pow(1.0 + rho, 2));
+    den += s4 / std::pow(1.0 - rho, 4);
+  }
+  if (!(den > 0.0)) return 0;
+  const double S = 1.1447 * std::cbrt(num / den * static_cast<double>(T));
+  return static_cast<int>(std::min(std::ceil(S), static_cast<double>(T / 2)));
+}
+
+Eigen::MatrixXd HacCovariance(const Eigen::MatrixXd& information, const Eigen::MatrixXd& scores,
+                              int bandwidth, int* used) {
+  const Eigen::Index T = scores.rows(), n = scores.cols();
+  const int S = bandwidth > 0 ? static_cast<int>(std::min<Eigen::Index>(bandwidth, T - 1))
+                              : AndrewsBandwidth(scores);
+  if (used != nullptr) *used = S;
+  Eigen::MatrixXd B = scores.transpose() * scores;
+  for (int l = 1; l <= S; ++l) {
+    const double w = 1.0 - static_cast<double>(l) / (S + 1.0);
+    const Eigen::MatrixXd G = scores.topRows(T - l).transpose() * scores.bottomRows(T - l);
+    B += w * (G + G.transpose());
+  }
+  if (T > n) B *= static_cast<double>(T) / static_cast<double>(T - n);
+  const Eigen::LDLT<Eigen::MatrixXd> ldlt(information);
+  const Eigen::MatrixXd inv = ldlt.solve(Eigen::MatrixXd::Identity(n, n));
+  Eigen::MatrixXd C = inv * B * inv;
+  return 0.5 * (C + C.transpose());
 }
 
 std::vector<int> NullSpaceParameters(const Eigen::MatrixXd& information, int* rank) {
@@ -223,11 +329,15 @@ std::vector<int> NullSpaceParameters(const Eigen::MatrixXd& information, int* ra
 CovarianceOutcome ComputeCovariance(ceres::Problem& problem, double* theta, int n,
                                     const std::vector<double*>& others,
                                     CovarianceAlgorithm method,
-                                    ceres::CovarianceAlgorithmType algorithm, int num_threads) {
+                                    ceres::CovarianceAlgorithmType algorithm, int num_threads,
+                                    const RobustRequest* robust) {
   CovarianceOutcome out;
   // Diagnose first: ceres::Covariance reports a rank-deficient Jacobian through glog (it would
   // print), so it is only called on a problem known to be of full rank.
-  const Eigen::MatrixXd info = MarginalInformation(problem, theta, n, others);
+  Eigen::MatrixXd scores;
+  const Eigen::MatrixXd info =
+      MarginalInformation(problem, theta, n, others,
+                          robust != nullptr ? &robust->block_rows : nullptr, &scores);
   int rank = 0;
   out.not_identifiable = NullSpaceParameters(info, &rank);
   if (!out.not_identifiable.empty() || rank < n) {
@@ -246,6 +356,10 @@ CovarianceOutcome ComputeCovariance(ceres::Problem& problem, double* theta, int 
     out.covariance = d.asDiagonal() * R_inv * d.asDiagonal();
     out.covariance = 0.5 * (out.covariance + out.covariance.transpose()).eval();
     out.ok = ldlt.info() == Eigen::Success && out.covariance.allFinite();
+    if (out.ok && scores.rows() > n + 1) {
+      out.robust = HacCovariance(info, scores, robust->bandwidth, &out.bandwidth);
+      if (!out.robust.allFinite()) out.robust.resize(0, 0);
+    }
     if (out.ok) return out;
     out.detail = "the marginal information matrix could not be inverted";
     return out;
@@ -263,6 +377,10 @@ CovarianceOutcome ComputeCovariance(ceres::Problem& problem, double* theta, int 
     covariance.GetCovarianceBlock(theta, theta, c.data());
     out.covariance = c;
     out.ok = out.covariance.allFinite();
+    if (out.ok && scores.rows() > n + 1) {
+      out.robust = HacCovariance(info, scores, robust->bandwidth, &out.bandwidth);
+      if (!out.robust.allFinite()) out.robust.resize(0, 0);
+    }
     if (out.ok) return out;
   }
   out.ok = false;
@@ -301,6 +419,9 @@ void FillEstimates(const ParameterSet& set, const std::vector<double>& theta_sca
   result->plant = set.Assemble(theta_scaled.data());
   result->parameters.clear();
   result->not_identifiable.clear();
+  result->at_bound.clear();
+  result->hac_bandwidth = cov.robust.size() > 0 ? cov.bandwidth : 0;
+  std::string bound_list;
   for (std::size_t i = 0; i < set.size(); ++i) {
     const FreeParameter& f = set.free()[i];
     ParameterEstimate e;
@@ -308,6 +429,7 @@ void FillEstimates(const ParameterSet& set, const std::vector<double>& theta_sca
     e.unit = f.unit;
     e.free = true;
     e.initial = f.initial;
+    e.bounds = f.bounds;
     e.value = theta_scaled[i] * f.scale;
     // Without a covariance and without a diagnosis (numerical failure), nothing is certified.
     e.identifiable = cov.ok || (!cov.not_identifiable.empty() &&
@@ -315,14 +437,28 @@ void FillEstimates(const ParameterSet& set, const std::vector<double>& theta_sca
                                           cov.not_identifiable.end(),
                                           static_cast<int>(i)) == cov.not_identifiable.end());
     const double tol = 1e-6 * f.scale;
-    e.at_bound = e.value <= f.bounds.lower + tol || e.value >= f.bounds.upper - tol;
+    const bool at_lower = e.value <= f.bounds.lower + tol;
+    e.at_bound = at_lower || e.value >= f.bounds.upper - tol;
+    const auto k = static_cast<Eigen::Index>(i);
     if (cov.ok) {
-      const auto k = static_cast<Eigen::Index>(i);
       e.std_error = f.scale * std::sqrt(std::max(0.0, cov.covariance(k, k) * variance_factor));
+      if (cov.robust.size() > 0) {
+        // Never narrower than the classical interval: correlation and model error only widen
+        // the true uncertainty.
+        e.robust_std_error =
+            std::max(e.std_error, f.scale * std::sqrt(std::max(0.0, cov.robust(k, k))));
+      }
     }
     e.ci_lower = e.value - kZ95 * e.std_error;
     e.ci_upper = e.value + kZ95 * e.std_error;
+    e.robust_ci_lower = e.value - kZ95 * e.robust_std_error;
+    e.robust_ci_upper = e.value + kZ95 * e.robust_std_error;
     if (!e.identifiable) result->not_identifiable.push_back(e.name);
+    if (e.at_bound) {
+      result->at_bound.push_back(e.name);
+      bound_list += fmt::format("{}{} = {:.6g} {} ({} bound)", bound_list.empty() ? "" : ", ",
+                                e.name, e.value, e.unit, at_lower ? "lower" : "upper");
+    }
     result->parameters.push_back(e);
   }
   result->status = StatusOf(summary, cov);
@@ -331,8 +467,14 @@ void FillEstimates(const ParameterSet& set, const std::vector<double>& theta_sca
   } else if (!cov.ok) {
     std::string names;
     for (const std::string& s : result->not_identifiable) names += (names.empty() ? "" : ", ") + s;
-    result->message = fmt::format("not identifiable: {} (information matrix {})", names,
+    result->message = fmt::format("the log cannot resolve {} (information matrix {})", names,
                                   cov.detail);
+  } else if (!result->at_bound.empty()) {
+    result->status = IdentificationStatus::kAtBound;
+    result->message = fmt::format(
+        "{}: an estimate at a bound is not identified (the best fit lies at or beyond the "
+        "bound; widen the bounds if such a value is plausible)",
+        bound_list);
   } else {
     result->message = fmt::format(
         "{} after {} iterations; 95 % CI from the covariance{}",
@@ -345,22 +487,54 @@ void FillEstimates(const ParameterSet& set, const std::vector<double>& theta_sca
 }
 
 ChannelFit FitOf(std::string name, std::string unit, const std::vector<double>& model,
-                 const std::vector<double>& measured) {
+                 const std::vector<double>& measured, int first_lag, int lags) {
   ChannelFit c;
   c.name = std::move(name);
   c.unit = std::move(unit);
   c.samples = measured.size();
   if (measured.empty()) return c;
+  const std::size_t N = measured.size();
   double mean = 0.0;
   for (double x : measured) mean += x;
-  mean /= static_cast<double>(measured.size());
-  double se = 0.0, sv = 0.0;
-  for (std::size_t i = 0; i < measured.size(); ++i) {
+  mean /= static_cast<double>(N);
+  double se = 0.0, sv = 0.0, emean = 0.0;
+  for (std::size_t i = 0; i < N; ++i) {
     se += (model[i] - measured[i]) * (model[i] - measured[i]);
     sv += (measured[i] - mean) * (measured[i] - mean);
+    emean += model[i] - measured[i];
   }
-  c.rms = std::sqrt(se / static_cast<double>(measured.size()));
+  c.rms = std::sqrt(se / static_cast<double>(N));
   c.nrmse = sv > 0.0 ? std::sqrt(se / sv) : 0.0;
+  c.fit_percent = 100.0 * (1.0 - c.nrmse);
+  // Whiteness of e = model - measured (mean removed).
+  first_lag = std::max(first_lag, 1);
+  if (lags <= 0 || N < static_cast<std::size_t>(first_lag + lags) * 4) return c;
+  emean /= static_cast<double>(N);
+  double c0 = 0.0;
+  for (std::size_t i = 0; i < N; ++i) {
+    const double e = model[i] - measured[i] - emean;
+    c0 += e * e;
+  }
+  c.first_lag = first_lag;
+  c.lags = lags;
+  c.autocorrelation_bound = 1.959963984540054 / std::sqrt(static_cast<double>(N));
+  if (!(c0 > 0.0)) return c;
+  const double n = static_cast<double>(N);
+  for (int l = first_lag; l < first_lag + lags; ++l) {
+    double cl = 0.0;
+    for (std::size_t i = static_cast<std::size_t>(l); i < N; ++i) {
+      cl += (model[i] - measured[i] - emean) *
+            (model[i - static_cast<std::size_t>(l)] - measured[i - static_cast<std::size_t>(l)] -
+             emean);
+    }
+    const double rho = cl / c0;
+    c.max_autocorrelation = std::max(c.max_autocorrelation, std::abs(rho));
+    c.lags_outside += std::abs(rho) > c.autocorrelation_bound;
+    c.ljung_box += rho * rho / (n - l);
+  }
+  c.ljung_box *= n * (n + 2.0);
+  c.ljung_box_limit = boost::math::quantile(boost::math::chi_squared(lags), 0.95);
+  c.white = c.ljung_box <= c.ljung_box_limit;
   return c;
 }
 

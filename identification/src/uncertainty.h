@@ -15,8 +15,17 @@ namespace bumpless::identification::internal {
 struct CovarianceOutcome {
   bool ok = false;
   Eigen::MatrixXd covariance;          // of the scaled free parameters (unscaled weights)
+  Eigen::MatrixXd robust;              // HAC sandwich of the scaled parameters (empty: none)
+  int bandwidth = 0;                   // its Bartlett bandwidth [blocks]
   std::vector<int> not_identifiable;   // indices into the free parameters
   std::string detail;
+};
+
+/// What the robust (HAC) covariance needs: the number of residuals of each consecutive block
+/// (in the order the residual blocks were added to the problem), and the bandwidth (0: auto).
+struct RobustRequest {
+  std::vector<int> block_rows;
+  int bandwidth = 0;
 };
 
 /// Covariance of the block `theta` (size n), the (theta, theta) block of (J^T J)^-1 over all
@@ -25,14 +34,29 @@ struct CovarianceOutcome {
 /// I_theta the unidentifiable parameters are named and no covariance is returned. Otherwise
 /// C = I_theta^-1 (kSchurComplement: the same matrix, inverted after scaling to unit diagonal),
 /// or ceres::Covariance with `algorithm` (kCeres, the reference; about 4 s on 1e5 samples).
+/// With `robust` (non-empty block_rows), also the HAC sandwich (uncertainty.cc, Robust()).
 CovarianceOutcome ComputeCovariance(ceres::Problem& problem, double* theta, int n,
                                     const std::vector<double*>& others,
                                     CovarianceAlgorithm method,
-                                    ceres::CovarianceAlgorithmType algorithm, int num_threads);
+                                    ceres::CovarianceAlgorithmType algorithm, int num_threads,
+                                    const RobustRequest* robust = nullptr);
 
 /// Marginal information of the first n columns of J^T J (Schur complement of the others).
+/// With `block_rows`, `scores` receives one row per block: the block's efficient score
+/// g_b = sum_{rows r of b} (J_theta,r - J_s,r X)^T res_r, X = A_ss^-1 A_s,theta.
 Eigen::MatrixXd MarginalInformation(ceres::Problem& problem, double* theta, int n,
-                                    const std::vector<double*>& others);
+                                    const std::vector<double*>& others,
+                                    const std::vector<int>* block_rows = nullptr,
+                                    Eigen::MatrixXd* scores = nullptr);
+
+/// The HAC sandwich I^-1 B I^-1 from the block scores G (T x n) with Bartlett weights,
+/// B = sum_{|l| <= S} (1 - |l| / (S + 1)) sum_b g_b g_{b+l}^T, times T / (T - n); S =
+/// `bandwidth`, or Andrews' (1991) AR(1) plug-in when 0. `used` receives S.
+Eigen::MatrixXd HacCovariance(const Eigen::MatrixXd& information, const Eigen::MatrixXd& scores,
+                              int bandwidth, int* used);
+
+/// Andrews' AR(1) plug-in bandwidth for the Bartlett kernel on the rows of G.
+int AndrewsBandwidth(const Eigen::MatrixXd& scores);
 
 /// Indices whose component in the numerical null space of `information` (scaled to unit
 /// diagonal) exceeds 0.3; `rank` receives the numerical rank.
@@ -47,9 +71,10 @@ void FillEstimates(const ParameterSet& set, const std::vector<double>& theta_sca
                    std::size_t residuals, bool scale_by_residual_variance,
                    IdentificationResult* result);
 
-/// RMS and NRMSE of model - measured.
+/// RMS, NRMSE and fit % of model - measured, and the whiteness of the residual at lags
+/// first_lag ... first_lag + lags - 1 (lags = 0: not tested).
 ChannelFit FitOf(std::string name, std::string unit, const std::vector<double>& model,
-                 const std::vector<double>& measured);
+                 const std::vector<double>& measured, int first_lag = 1, int lags = 0);
 
 /// ceres::Solver::Options shared by both methods (silent, deterministic).
 ceres::Solver::Options SolverOptions(int max_iterations, double function_tolerance,

@@ -90,12 +90,19 @@ TEST_F(CommissioningIdentify, RecoversTheGroundTruthWithinTheIssueTolerances) {
 
 TEST_F(CommissioningIdentify, PrintsTheTableAndTheFit) {
   const std::string& out = outcome_->out;
-  EXPECT_THAT(out, HasSubstr("parameter | estimate     | 95 % CI                      | unit\n"));
+  EXPECT_THAT(out, HasSubstr("parameter | estimate           | 95 % CI (covariance)         | "
+                             "95 % CI (robust)             | unit\n"));
   EXPECT_THAT(out, HasSubstr("\nk         | 25"));
   EXPECT_THAT(out, HasSubstr("| N/m\n"));
   EXPECT_THAT(out, HasSubstr("\nra        | 3.04"));
   EXPECT_THAT(out, HasSubstr("| m^3 s^-1 V^-1 Pa^-1/2\n"));
-  EXPECT_THAT(out, HasSubstr("channel   | RMS              | NRMSE\n"));
+  EXPECT_THAT(out, HasSubstr("channel   | RMS              | NRMSE    | fit %    | residual "
+                             "whiteness\n"));
+  EXPECT_THAT(out, HasSubstr("\nverdict      the model fits this log\n"));
+  EXPECT_THAT(out, HasSubstr("\ngravity      g = 9.81 m/s^2 along the rod, extension upwards: "
+                             "the load carries M g = 57.879 N"));
+  EXPECT_THAT(out, HasSubstr("\nwindows      4 disjoint windows: the 4 windows agree within "
+                             "their robust intervals\n"));
   EXPECT_THAT(out, HasSubstr("\ny         | "));
   EXPECT_THAT(out, HasSubstr("\ntermination  CONVERGENCE: "));
   EXPECT_THAT(out, HasSubstr("F_S = F_C (tied)"));
@@ -203,6 +210,16 @@ TEST(IdentifyCliTest, BadFlagsAreRejectedNamingTheFlagAndTheValue) {
       {"--no-header", "--no-header: a log without a header row needs --map for y, t (or --dt) "
                       "and p1, p2 or F (u for the shooting method)"},
       {"--dt 0", "--dt: '0': must be > 0 s"},
+      {"--bound k=5:1", "--bound: 'k=5:1': the lower bound must be below the upper one (got 5 "
+                        ">= 1 N/m)"},
+      {"--bound 'k=1 bar:1e6'", "--bound: 'k=1 bar:1e6': \"bar\" is a unit of Pa, not of N/m "
+                                "(expected N/m, N/mm, kN/m or kN/mm)"},
+      {"--bound M=1:10", "--bound: 'M=1:10': is not free (--free): only free parameters have "
+                         "bounds"},
+      {"--bound k", "--bound: 'k': expected NAME=LO:HI, e.g. k=1:1e6 or \"k=1 N/mm:1 kN/mm\""},
+      {"--bound k=3000:1e6", "--bound: 'k=3000:1e6': the start value 1000 N/m is outside [3000, "
+                             "1e+06] (give one inside with --free k=VALUE)"},
+      {"--windows 1", "--windows: must be 0 (no check) or 2 ... 100 (got 1)"},
       {"--dt '1 parsec'", "--dt: '1 parsec': unknown unit \"parsec\" (expected s, ms, us or min)"},
       {"--sigma-y '-1 mm'", "--sigma-y: '-1 mm': must be > 0 m"},
       {"--segment 1", "--segment: must be an integer >= 2 (got 1)"},
@@ -234,7 +251,9 @@ TEST(IdentifyCliTest, HelpDocumentsTheMappingAndTheOutputs) {
   for (const char* text : {"LOG", "--bench PATH", "--method NAME", "--free LIST", "--fix LIST",
                            "--json PATH", "--out-bench PATH", "--skip N", "--no-header",
                            "--map CH=COL[:SCALE[:OFFSET[:UNIT]]]", "--mat-var",
-                           "parameter | estimate | 95 % CI | unit", "Exit status"}) {
+                           "parameter | estimate | 95 % CI (covariance) | 95 % CI (robust) | unit",
+                           "--bound LIST", "--bound k=1:1e6", "--windows K", "--force-bench",
+                           "--dt Q", "--mat-matrix NAME", "NOT identified", "Exit status"}) {
     EXPECT_THAT(r.out, HasSubstr(text));
   }
 }
@@ -260,6 +279,26 @@ TEST(IdentifyCliTest, NeverWritesOverTheLogOrTheBench) {
   EXPECT_FALSE(std::filesystem::exists(dir / "same.json"));
 }
 
+TEST(IdentifyCliTest, AnEstimateAtABoundIsNotIdentifiedAndWritesNoBench) {
+  TempDir dir;
+  const std::string args = "identify " + Quote(kLog) +
+                           " --windows 0 --bound 'k=0:2 N/mm' --out-bench b.toml";
+  const Outcome r = Bumpless(dir, args);
+  EXPECT_EQ(r.status, 1);
+  EXPECT_THAT(r.out, HasSubstr("\nk         | 2000 (at bound)  "));
+  EXPECT_THAT(r.out, HasSubstr("verdict      the model does not fit this log: "));
+  EXPECT_THAT(r.err, HasSubstr("b.toml not written: the estimate is not usable as a bench"));
+  EXPECT_THAT(r.err, HasSubstr("identify: not identified (at a bound): k = 2000 N/m (upper "
+                               "bound): an estimate at a bound is not identified"));
+  EXPECT_FALSE(std::filesystem::exists(dir / "b.toml"));
+  // Asked for explicitly, the bench is written, marked as not trusted; the exit status stays 1.
+  const Outcome forced = Bumpless(dir, args + " --force-bench");
+  EXPECT_EQ(forced.status, 1);
+  EXPECT_THAT(ReadText(dir / "b.toml"), HasSubstr("# NOT TRUSTED (written because of "
+                                                  "--force-bench): not identified (at a bound)"));
+  EXPECT_THAT(ReadText(dir / "b.toml"), HasSubstr("#   k = 2000 "));
+}
+
 TEST(IdentifyCliTest, ReadsTheRawMtsExportWithAColumnMapping) {
   // The equation-error damper fit of tests/identification/mts_test.cc, from the command line:
   // the same recorded values (see there for the model and its tolerances).
@@ -269,7 +308,9 @@ TEST(IdentifyCliTest, ReadsTheRawMtsExportWithAColumnMapping) {
                " --method equation-error --skip 7 --no-header"
                " --map t=1:0.001:0:s,y=3:10:0:mm,F=4:9806.65:0:N,u=5"
                " --free b,k,F_offset,F_C --fix M=0,g=0 --half-window 25 --json mts.json");
-  ASSERT_EQ(r.status, 0) << r.err << r.out;
+  // The damper's hysteresis is outside the model: it does not fit (exit 1), the report stands.
+  ASSERT_EQ(r.status, 1) << r.err << r.out;
+  EXPECT_THAT(r.err, HasSubstr("identify: the model does not fit this log: force NRMSE 0.276"));
   const nlohmann::ordered_json j = nlohmann::ordered_json::parse(ReadText(dir / "mts.json"));
   constexpr double kRel = 2e-3;
   const nlohmann::ordered_json& p = j["parameters"];

@@ -16,3 +16,7 @@ bumpless_add_test(coverage_test
 bumpless_add_test(mts_test
   SOURCES mts_test.cc
   LIBRARIES bumpless::identification)
+bumpless_add_test(adequacy_test
+  SOURCES adequacy_test.cc
+  LIBRARIES bumpless::identification Ceres::ceres)
+target_include_directories(adequacy_test PRIVATE ${PROJECT_SOURCE_DIR}/identification/src)

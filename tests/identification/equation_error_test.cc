@@ -2,6 +2,7 @@
 #include <cmath>
 #include <numbers>
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include "bumpless/identification/estimation.h"
@@ -93,8 +94,10 @@ TEST(EquationErrorTest, ReportsMassAndStiffnessAsNotIdentifiableOnAPureSine) {
   EXPECT_EQ(r.status, IdentificationStatus::kNotIdentifiable) << r.BriefReport();
   EXPECT_EQ(r.not_identifiable, (std::vector<std::string>{"M", "k"})) << r.BriefReport();
   EXPECT_TRUE(r.Parameter("b").identifiable);
-  EXPECT_EQ(r.message.rfind("not identifiable: M, k (information matrix rank 2 of 3)", 0), 0u)
-      << r.message;
+  EXPECT_EQ(r.message, "the log cannot resolve M, k (information matrix rank 2 of 3)");
+  EXPECT_FALSE(r.adequacy.fits);
+  EXPECT_THAT(r.adequacy.verdict, ::testing::HasSubstr("the log cannot resolve M, k"));
+  EXPECT_THAT(r.adequacy.hint, ::testing::StartsWith("no excitation of M, k"));
 }
 
 TEST(EquationErrorTest, InvalidOptionsNameTheField) {

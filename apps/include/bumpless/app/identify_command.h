@@ -66,6 +66,9 @@ struct IdentifyArgs {
   std::optional<int> max_iterations;           // [-]
   std::optional<int> half_window;              // equation-error Savitzky-Golay half window
   std::string loss = "none";                   // none | huber | cauchy
+  std::vector<std::string> bound;              // "NAME=LO:HI"
+  std::optional<int> windows;                  // windows of the consistency check (0: none)
+  bool force_bench = false;                    // write --out-bench even when not trusted
 };
 
 /// Default free parameters: k, b, F_C, ra (shooting); M, b, k, F_offset (equation error).

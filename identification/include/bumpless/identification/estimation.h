@@ -51,8 +51,50 @@
 // (SuiteSparseQR on J) for the same block, the reference (about 4 s more on 1e5 samples; the
 // tests compare the two).
 //
-// Fit: per channel RMS = sqrt(mean(e^2)) [unit] and NRMSE = RMS / std(measured) [-], where e is
-// the simulated/predicted minus the measured signal.
+// Robust interval (both methods). The covariance interval above assumes white, independent
+// residuals and a model that is right; real residuals are neither (the model misses dynamics,
+// the noise is coloured), and it is then too short. The robust interval is a HAC (heteroskedasticity
+// and autocorrelation consistent, Newey-West) sandwich over residual blocks:
+//
+//   C_rob = I^-1 B I^-1,  B = T/(T - n) sum_{|l| <= S} (1 - |l| / (S + 1)) sum_b g_b g_{b+l}^T,
+//   g_b = sum_{residuals r of block b} Jt_r^T res_r,   Jt = J_theta - J_s A_ss^-1 A_s,theta
+//
+// with I the marginal information of the free parameters (as above), res the weighted residuals
+// at the solution, Jt the Jacobian with the segment states profiled out (the efficient score,
+// so that the states' own uncertainty is accounted for), and the blocks: one shooting segment
+// (its outputs and continuity residuals), or one filter window (2 m + 1 samples) of the
+// equation-error method. The Bartlett bandwidth S (in blocks) is Andrews' (1991) AR(1) plug-in
+// S = 1.1447 (alpha T)^(1/3) unless UncertaintyOptions::hac_bandwidth fixes it. It does not
+// need the residual variance nor the sigmas, and it holds whatever the residuals' correlation
+// within S blocks and under model error (it is the variance of the estimator that minimises
+// the misfit: a quasi-maximum-likelihood sandwich). It is reported never narrower than the
+// covariance interval (robust_std_error = max of the two); it is the interval the bench file,
+// `bumpless commission` and its report use. Deterministic: no resampling, no seed.
+//
+// Window-consistency check (WindowCheck): the estimate is repeated on K disjoint windows of the
+// log (same method and options, started from the full estimate, the full estimate's bounds)
+// and Cochran's Q test asks whether they agree within their robust intervals. A record that is
+// not stationary, or a model whose error depends on the operating point, fails it: its robust
+// interval is then flagged on every parameter whose windows disagree (windows_agree = false;
+// the tools print no robust interval there), since the record itself contradicts it.
+//
+// Estimates at a bound: a free parameter that ends within 1e-6 of its scale of a bound is not
+// identified (the optimum lies on or beyond the bound): status kAtBound, listed in at_bound.
+//
+// Fit and adequacy: per channel RMS = sqrt(mean(e^2)) [unit], NRMSE = RMS / std(measured) [-],
+// fit % = 100 (1 - NRMSE), where e is the simulated/predicted minus the measured signal, and a
+// residual whiteness test (ChannelFit: autocorrelation at lags 1 ... 20, from 2 m + 2 for the
+// filtered equation-error residual, against 1.96 / sqrt(N), and the Ljung-Box Q against
+// chi^2_20(0.95)). The verdict (Adequacy) is "the model fits this log" unless one of: the solver
+// failed or did not converge; a parameter is not identifiable or at a bound; a channel's NRMSE
+// exceeds UncertaintyOptions::max_nrmse (0.2) with a correlated residual, or exceeds 1 (a white
+// residual is noise the model cannot predict, whatever its size); the windows disagree. Then it
+// reads "the model does not fit this log: <reasons>" with a likely cause (wrong model class,
+// units or sign, wrong g / orientation, no excitation, too short a log, non-stationary record,
+// missing dynamics). Gravity: M g enters the load (g along the rod, extension upwards); a
+// fitted F_offset within 25 % of -M g (g != 0), or of +-M g0 with g = 0, is warned about: the
+// orientation assumption is probably wrong. IdentificationResult::IsTrusted() = converged and
+// fits: only such an estimate may become a bench.
 //
 // The library never prints (Ceres logging_type = SILENT; ceres::Covariance, which logs through
 // glog on a rank-deficient Jacobian, is only called after the identifiability check passed).
@@ -102,6 +144,7 @@ enum class IdentificationStatus {
   kConverged,          // solver converged, covariance computed
   kNoConvergence,      // iteration or time limit reached; estimates usable with care
   kNotIdentifiable,    // converged, but some parameters are not identifiable (listed)
+  kAtBound,            // some free parameters ended at a bound: not identified (listed)
   kFailed,             // solver failure (non-finite cost, ...); estimates not usable
 };
 std::string_view ToString(IdentificationStatus s);
@@ -117,7 +160,17 @@ struct ParameterEstimate {
   double ci_lower = 0.0;       // 95 % CI lower end [unit]
   double ci_upper = 0.0;       // 95 % CI upper end [unit]
   bool identifiable = true;
-  bool at_bound = false;       // the estimate sits on one of its bounds
+  bool at_bound = false;       // the estimate sits on one of its bounds: not identified
+  Bounds bounds;               // the bounds of a free parameter [unit]
+  // Robust 95 % interval (HAC sandwich over residual blocks, see Uncertainty above), never
+  // narrower than the classical one; 0 when not computed [unit].
+  double robust_std_error = 0.0;
+  double robust_ci_lower = 0.0;
+  double robust_ci_upper = 0.0;
+  // The window-consistency check: false when the estimates of the disjoint windows disagree on
+  // this parameter (the robust interval is then contradicted by the record itself).
+  bool windows_agree = true;
+  bool has_robust() const { return robust_std_error > 0.0; }
 };
 
 /// Fit quality on one output channel.
@@ -127,6 +180,53 @@ struct ChannelFit {
   std::size_t samples = 0;
   double rms = 0.0;            // sqrt(mean((model - measured)^2)) [unit]
   double nrmse = 0.0;          // rms / std(measured) [-]
+  double fit_percent = 0.0;    // 100 (1 - nrmse) [%] (negative: worse than the mean)
+  // Residual whiteness: autocorrelation rho_l of e = model - measured at lags
+  // l = first_lag ... first_lag + lags - 1 against the 95 % bound 1.96 / sqrt(samples), and the
+  // Ljung-Box statistic Q = N (N + 2) sum rho_l^2 / (N - l) against chi^2_lags(0.95).
+  int first_lag = 1;           // [samples]
+  int lags = 0;                // lags tested (0: not tested) [-]
+  double max_autocorrelation = 0.0;  // max |rho_l| [-]
+  double autocorrelation_bound = 0.0;  // 1.96 / sqrt(N) [-]
+  int lags_outside = 0;        // lags with |rho_l| above the bound [-]
+  double ljung_box = 0.0;      // Q [-]
+  double ljung_box_limit = 0.0;  // chi^2_lags(0.95) [-]
+  bool white = true;           // Q <= limit
+};
+
+/// One window of the window-consistency check (or of a windowed long-log estimate).
+struct WindowEstimate {
+  std::size_t first = 0;       // first sample
+  std::size_t last = 0;        // one past the last sample
+  double t_begin = 0.0;        // [s]
+  double t_end = 0.0;          // [s]
+  IdentificationStatus status = IdentificationStatus::kFailed;
+  std::vector<double> value;             // per free parameter, in result order [unit]
+  std::vector<double> robust_std_error;  // [unit]
+};
+
+/// Do K disjoint windows of the log agree? Per free parameter j, with the window estimates
+/// x_w and their robust standard errors s_w, Cochran's statistic
+///   Q_j = sum_w (x_w - xbar)^2 / s_w^2,  xbar = sum_w x_w / s_w^2 / sum_w 1 / s_w^2,
+/// is compared with the chi^2_{K-1} quantile at 1 - 0.05 / n_free (Bonferroni over the free
+/// parameters, so that a stationary record that the model fits fails the check with about 5 %
+/// probability). For K = 2 this is |x_1 - x_2| <= z sqrt(s_1^2 + s_2^2).
+struct WindowCheck {
+  int windows = 0;                       // K (0: not run)
+  std::vector<WindowEstimate> estimates;
+  std::vector<std::string> names;        // the free parameters, in result order
+  std::vector<double> q;                 // Q_j [-]
+  double q_limit = 0.0;                  // the chi^2 quantile [-]
+  bool consistent = true;                // every window usable and every Q_j <= q_limit
+  std::string message;                   // e.g. "windows disagree on k (Q = 41.2 > 9.2), b"
+};
+
+/// The verdict on the model's adequacy for this log (rules in the header above).
+struct Adequacy {
+  bool fits = false;
+  std::string verdict;                   // "the model fits this log" / "... does not fit ..."
+  std::string hint;                      // the likely cause, when it does not fit
+  std::vector<std::string> warnings;     // e.g. the gravity load moved into F_offset
 };
 
 /// The model's outputs at the solution, one value per log sample (shooting: each segment's
@@ -147,6 +247,12 @@ struct IdentificationResult {
   std::vector<ChannelFit> channels;
   FittedOutputs fitted;                       // EstimateByShooting only; empty otherwise
   std::vector<std::string> not_identifiable;  // names
+  std::vector<std::string> at_bound;          // names of free parameters ended at a bound
+  WindowCheck window_check;
+  Adequacy adequacy;
+  int hac_bandwidth = 0;                      // Bartlett bandwidth of the robust interval
+                                              // [residual blocks] (0: not computed)
+  std::size_t hac_block = 0;                  // samples per residual block of the HAC [-]
   std::string termination;                    // Ceres termination type and message
   int iterations = 0;                         // Ceres iterations (0: linear only)
   double solve_time = 0.0;                    // wall time of the whole estimation [s]
@@ -161,12 +267,28 @@ struct IdentificationResult {
            status == IdentificationStatus::kNotIdentifiable ||
            status == IdentificationStatus::kNoConvergence;
   }
+  /// Converged, every free parameter identified (none at a bound) and the model fits the log:
+  /// the estimate may become a bench.
+  bool IsTrusted() const {
+    return status == IdentificationStatus::kConverged && adequacy.fits;
+  }
   /// The estimate called `name`. @throws std::out_of_range.
   const ParameterEstimate& Parameter(std::string_view name) const;
   /// The channel called `name`. @throws std::out_of_range.
   const ChannelFit& Channel(std::string_view name) const;
   /// Multi-line summary: status, one line per free parameter with CI, one per channel.
   std::string BriefReport() const;
+};
+
+/// The robust interval, the window check and the adequacy verdict (both methods).
+struct UncertaintyOptions {
+  bool robust = true;          // compute the HAC interval
+  int hac_bandwidth = 0;       // Bartlett bandwidth [blocks]; 0: automatic (Andrews 1991)
+  int windows = 4;             // K disjoint windows of the consistency check; 0: no check
+  double max_nrmse = 0.2;      // a channel with NRMSE above it and a correlated residual
+                               // (or with NRMSE > 1) does not fit [-]
+  int whiteness_lags = 20;     // lags of the whiteness test [-]
+  bool IsValid(std::string* error) const;
 };
 
 /// Options of the equation-error method.
@@ -185,6 +307,7 @@ struct EquationErrorOptions {
   bool scale_covariance_by_residual_variance = true;
   CovarianceAlgorithm covariance = CovarianceAlgorithm::kSchurComplement;
   std::size_t min_samples_per_parameter = 20;  // [-]
+  UncertaintyOptions uncertainty;
   bool IsValid(std::string* error) const;
 };
 
@@ -215,6 +338,7 @@ struct ShootingOptions {
   bool compute_covariance = true;
   CovarianceAlgorithm covariance = CovarianceAlgorithm::kSchurComplement;
   std::size_t min_samples_per_parameter = 50;  // [-]
+  UncertaintyOptions uncertainty;
   bool IsValid(std::string* error) const;
 };
 

@@ -1,0 +1,219 @@
+#include "checks.h"
+
+#include <cmath>
+
+#include <boost/math/distributions/chi_squared.hpp>
+#include <fmt/format.h>
+
+namespace bumpless::identification::internal {
+namespace {
+
+template <typename T>
+std::vector<T> Part(const std::vector<T>& x, std::size_t first, std::size_t last) {
+  if (x.empty()) return {};
+  return std::vector<T>(x.begin() + static_cast<long>(first), x.begin() + static_cast<long>(last));
+}
+
+std::string Join(const std::vector<std::string>& items, std::string_view sep = ", ") {
+  std::string out;
+  for (const std::string& s : items) out += (out.empty() ? "" : std::string(sep)) + s;
+  return out;
+}
+
+/// Human name of a channel for the verdict.
+std::string ChannelWord(const std::string& name) {
+  if (name == "y") return "position";
+  if (name == "F") return "force";
+  if (name == "p1" || name == "p2") return "pressure " + name;
+  return name;
+}
+
+}  // namespace
+
+Log SliceLog(const Log& log, std::size_t first, std::size_t last) {
+  Log out;
+  out.source = log.source;
+  out.t = Part(log.t, first, last);
+  out.u = Part(log.u, first, last);
+  out.y = Part(log.y, first, last);
+  out.v = Part(log.v, first, last);
+  out.p1 = Part(log.p1, first, last);
+  out.p2 = Part(log.p2, first, last);
+  out.F = Part(log.F, first, last);
+  out.line = Part(log.line, first, last);
+  out.mat = log.mat;
+  out.column_label = log.column_label;
+  out.dt = log.dt;
+  out.jitter = log.jitter;
+  out.uniform_grid = log.uniform_grid;
+  out.grid_deviation = log.grid_deviation;
+  return out;
+}
+
+void CompareWindows(WindowCheck* check, IdentificationResult* result) {
+  const std::size_t K = check->estimates.size(), n = check->names.size();
+  check->q.assign(n, 0.0);
+  check->consistent = true;
+  std::vector<std::string> failed_windows, disagree;
+  for (std::size_t w = 0; w < K; ++w) {
+    const WindowEstimate& e = check->estimates[w];
+    // A window whose estimate ends at a bound still has an estimate to compare.
+    if (e.status != IdentificationStatus::kConverged &&
+        e.status != IdentificationStatus::kAtBound) {
+      check->consistent = false;
+      failed_windows.push_back(fmt::format("window {} ({:.4g}-{:.4g} s): {}", w + 1, e.t_begin,
+                                           e.t_end, ToString(e.status)));
+    }
+  }
+  check->q_limit = K >= 2 && n > 0 ? boost::math::quantile(
+                                         boost::math::chi_squared(static_cast<double>(K - 1)),
+                                         1.0 - 0.05 / static_cast<double>(n))
+                                   : 0.0;
+  for (std::size_t j = 0; j < n; ++j) {
+    double sw = 0.0, swx = 0.0;
+    bool finite = true;
+    for (const WindowEstimate& e : check->estimates) {
+      const double s = e.robust_std_error[j];
+      if (!(s > 0.0) || !std::isfinite(e.value[j])) {
+        finite = false;
+        break;
+      }
+      sw += 1.0 / (s * s);
+      swx += e.value[j] / (s * s);
+    }
+    double q = std::numeric_limits<double>::infinity();
+    if (finite && sw > 0.0) {
+      const double mean = swx / sw;
+      q = 0.0;
+      for (const WindowEstimate& e : check->estimates) {
+        const double z = (e.value[j] - mean) / e.robust_std_error[j];
+        q += z * z;
+      }
+    }
+    check->q[j] = q;
+    const bool agree = q <= check->q_limit;
+    if (!agree) {
+      check->consistent = false;
+      disagree.push_back(std::isfinite(q) ? fmt::format("{} (Q = {:.3g} > {:.3g})",
+                                                        check->names[j], q, check->q_limit)
+                                          : fmt::format("{} (no interval in a window)",
+                                                        check->names[j]));
+    }
+    for (ParameterEstimate& p : result->parameters) {
+      if (p.name == check->names[j]) p.windows_agree = agree;
+    }
+  }
+  if (check->consistent) {
+    check->message = fmt::format("the {} windows agree within their robust intervals", K);
+  } else {
+    std::vector<std::string> parts;
+    if (!disagree.empty()) parts.push_back("the windows disagree on " + Join(disagree));
+    if (!failed_windows.empty()) parts.push_back(Join(failed_windows, "; "));
+    check->message = Join(parts, "; ");
+  }
+}
+
+Adequacy Assess(const IdentificationResult& r, const UncertaintyOptions& options) {
+  Adequacy a;
+  // Gravity: the load carries M g (g along the rod, extension upwards). A fitted F_offset that
+  // cancels M g says the axis is horizontal (g = 0), one of +M g0 with g = 0 that it is vertical.
+  const PlantParams& p = r.plant;
+  for (const ParameterEstimate& e : r.parameters) {
+    if (e.name != "F_offset" || !e.free || !(p.M > 0.0)) continue;
+    const double se = std::max(e.has_robust() ? e.robust_std_error : e.std_error, 1e-12);
+    constexpr double kG0 = 9.80665;
+    if (p.g != 0.0) {
+      const double Mg = p.M * p.g;
+      if (std::abs(e.value + Mg) < 0.25 * std::abs(Mg) && std::abs(Mg) > 3.0 * se) {
+        a.warnings.push_back(fmt::format(
+            "F_offset = {:.4g} N cancels the gravity load M g = {:.4g} N (g = {:.4g} m/s^2 "
+            "along the rod): the axis looks horizontal; fix g = 0 and refit",
+            e.value, Mg, p.g));
+      }
+    } else {
+      const double Mg0 = p.M * kG0;
+      if (std::abs(std::abs(e.value) - Mg0) < 0.25 * Mg0 && Mg0 > 3.0 * se) {
+        a.warnings.push_back(fmt::format(
+            "F_offset = {:.4g} N is about {}M g0 = {:.4g} N with g = 0: the axis looks vertical; "
+            "set g = {}9.81 m/s^2 and refit",
+            e.value, e.value > 0 ? "+" : "-", Mg0, e.value > 0 ? "" : "-"));
+      }
+    }
+  }
+
+  std::vector<std::string> reasons;
+  std::string hint;
+  auto set_hint = [&](std::string h) {
+    if (hint.empty()) hint = std::move(h);
+  };
+  if (!a.warnings.empty()) set_hint("wrong g / orientation: " + a.warnings.front());
+  switch (r.status) {
+    case IdentificationStatus::kFailed: reasons.push_back("the solver failed"); break;
+    case IdentificationStatus::kNoConvergence:
+      reasons.push_back("the solver did not converge");
+      break;
+    default: break;
+  }
+  double worst_nrmse = 0.0;
+  std::vector<std::string> correlated;
+  for (const ChannelFit& c : r.channels) {
+    worst_nrmse = std::max(worst_nrmse, c.nrmse);
+    // A white residual is noise the model cannot predict, whatever its size relative to the
+    // signal (a channel with little motion): the channel fails on NRMSE only with a correlated
+    // residual, or when the model does worse than the channel's mean (NRMSE > 1).
+    const bool noise_limited = c.lags > 0 && c.white;
+    if (!(c.nrmse <= options.max_nrmse) && (!noise_limited || !(c.nrmse <= 1.0))) {
+      reasons.push_back(fmt::format("{} NRMSE {:.3g} (fit {:.3g} %, limit NRMSE {:.3g})",
+                                    ChannelWord(c.name), c.nrmse, c.fit_percent,
+                                    options.max_nrmse));
+    }
+    if (c.lags > 0 && !c.white) {
+      correlated.push_back(fmt::format("{} (max |rho| {:.2g} at lags {}-{}, bound {:.2g})",
+                                       ChannelWord(c.name), c.max_autocorrelation, c.first_lag,
+                                       c.first_lag + c.lags - 1, c.autocorrelation_bound));
+    }
+  }
+  if (worst_nrmse > 0.5) {
+    set_hint("the model does not follow the log at all (NRMSE > 0.5; above 1 it is worse than "
+             "the log's mean): "
+             "a wrong model class (another kind of drive, or u not the valve input), wrong "
+             "units or sign of a channel, or a wrong g / orientation");
+  }
+  if (!r.not_identifiable.empty()) {
+    reasons.push_back("the log cannot resolve " + Join(r.not_identifiable));
+    set_hint("no excitation of " + Join(r.not_identifiable) +
+             ": the motion does not separate their effects (a longer or richer excitation, or "
+             "fix them)");
+  }
+  if (!r.at_bound.empty()) {
+    reasons.push_back(Join(r.at_bound) + " at a bound (not identified)");
+    set_hint("an estimate at its bound: a wrong unit or start value, a model term this log "
+             "does not support (fix it), or bounds too narrow for this load");
+  }
+  if (r.window_check.windows >= 2 && !r.window_check.consistent) {
+    reasons.push_back(r.window_check.message);
+    set_hint("the record is not stationary, or the model lacks dynamics that change over it "
+             "(hysteresis, friction or stiffness depending on amplitude or frequency, warming)");
+  }
+  if (r.samples_used < 1000) {
+    set_hint(fmt::format("too short a log ({} samples used)", r.samples_used));
+  }
+  if (!correlated.empty()) {
+    set_hint("the model misses dynamics: the residuals are correlated, " + Join(correlated));
+  }
+  set_hint("the model misses part of the dynamics, or the noise is larger than assumed");
+  a.fits = reasons.empty();
+  if (a.fits) {
+    a.verdict = "the model fits this log";
+    if (!correlated.empty()) {
+      a.verdict += "; its residuals are correlated (" + Join(correlated) +
+                   "): the robust intervals allow for it";
+    }
+  } else {
+    a.verdict = "the model does not fit this log: " + Join(reasons, "; ");
+    a.hint = hint;
+  }
+  return a;
+}
+
+}  // namespace bumpless::identification::internal

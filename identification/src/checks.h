@@ -1,0 +1,98 @@
+// Private: the window-consistency check and the adequacy verdict shared by both estimators
+// (estimation.h, "Robust interval, window check, adequacy").
+#pragma once
+
+#include <algorithm>
+#include <chrono>
+#include <stdexcept>
+#include <string_view>
+#include <cstddef>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "bumpless/identification/estimation.h"
+#include "bumpless/identification/log.h"
+
+namespace bumpless::identification::internal {
+
+/// Samples [first, last) of `log` as a log of its own (same source, dt, lines).
+Log SliceLog(const Log& log, std::size_t first, std::size_t last);
+
+/// Q statistics, limit and verdict of the window check from its window estimates (filled in
+/// `check`), and windows_agree of the result's parameters.
+void CompareWindows(WindowCheck* check, IdentificationResult* result);
+
+/// The adequacy verdict of `result` (channels, identifiability, bounds, window check) and the
+/// gravity warning, for the plant `plant` (with the estimates) and the free parameters.
+Adequacy Assess(const IdentificationResult& result, const UncertaintyOptions& options);
+
+/// The estimate of each of K disjoint windows with the same options, started from the full
+/// estimate (same bounds, no window check of their own), compared (CompareWindows); then the
+/// verdict. `solve(log, options)` is the estimator without the checks.
+template <typename Options, typename Solve>
+void AddChecks(const Log& log, const Options& options, const Solve& solve,
+               IdentificationResult* result) {
+  const UncertaintyOptions& u = options.uncertainty;
+  WindowCheck& check = result->window_check;
+  check = WindowCheck{};
+  const bool usable = result->status == IdentificationStatus::kConverged ||
+                      result->status == IdentificationStatus::kAtBound;
+  if (u.windows >= 2 && usable) {
+    const std::size_t K = static_cast<std::size_t>(u.windows);
+    Options o = options;
+    o.uncertainty.windows = 0;
+    o.initial = result->plant;
+    o.bounds.clear();
+    for (const ParameterEstimate& p : result->parameters) {
+      if (!p.free) continue;
+      o.bounds[p.name] = p.bounds;
+      check.names.push_back(p.name);
+    }
+    check.windows = u.windows;
+    try {
+      for (std::size_t w = 0; w < K; ++w) {
+        const std::size_t first = w * log.size() / K, last = (w + 1) * log.size() / K;
+        const Log part = SliceLog(log, first, last);
+        const IdentificationResult r = solve(part, o);
+        WindowEstimate e;
+        e.first = first;
+        e.last = last;
+        e.t_begin = log.t[first];
+        e.t_end = log.t[last - 1];
+        e.status = r.status;
+        for (const std::string& name : check.names) {
+          const ParameterEstimate& p = r.Parameter(name);
+          e.value.push_back(p.value);
+          e.robust_std_error.push_back(p.has_robust() ? p.robust_std_error : p.std_error);
+        }
+        check.estimates.push_back(std::move(e));
+      }
+      CompareWindows(&check, result);
+    } catch (const LogError& e) {
+      // A window too short for the estimator: no check.
+      check = WindowCheck{};
+      check.message = std::string("window check not run: ") + e.what();
+    }
+  }
+  result->adequacy = Assess(*result, u);
+}
+
+/// Validates the options (std::invalid_argument "<prefix>.<field>: ..."), runs `solve`, then
+/// the checks; solve_time covers all of it.
+template <typename Options, typename Solve>
+IdentificationResult EstimateWithChecks(const Log& log, const Options& options,
+                                        std::string_view prefix, const Solve& solve) {
+  const auto start = std::chrono::steady_clock::now();
+  std::string error;
+  if (!options.IsValid(&error)) {
+    throw std::invalid_argument(std::string(prefix) + "." + error);
+  }
+  IdentificationResult result = solve(log, options);
+  AddChecks(log, options, solve, &result);
+  result.solve_time =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return result;
+}
+
+}  // namespace bumpless::identification::internal

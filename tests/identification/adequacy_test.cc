@@ -1,0 +1,213 @@
+// The robust interval (HAC), the window-consistency check, estimates at a bound and the
+// adequacy verdict, on synthetic logs whose truth is known.
+#include <cmath>
+#include <random>
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include "bumpless/identification/estimation.h"
+#include "synthetic_log.h"
+#include "uncertainty.h"
+
+namespace bumpless::identification {
+namespace {
+
+using ::testing::HasSubstr;
+using ::testing::StartsWith;
+
+// Scores of T blocks, n = 2 components, AR(1) with coefficient rho, unit innovations.
+Eigen::MatrixXd Ar1Scores(int T, double rho, std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<double> z(0.0, 1.0);
+  Eigen::MatrixXd g(T, 2);
+  Eigen::RowVector2d x(0.0, 0.0);
+  for (int t = 0; t < T; ++t) {
+    x = rho * x + Eigen::RowVector2d(z(rng), z(rng));
+    g.row(t) = x;
+  }
+  return g;
+}
+
+TEST(HacTest, MatchesTheLongRunVarianceOfIidAndAr1Scores) {
+  // With information I = 1 the sandwich is the long-run variance of the summed scores:
+  // T / (1 - rho^2) * (1 + rho) / (1 - rho) ... per block, i.e. T (1 + rho) / ((1 - rho)
+  // (1 - rho^2)) = T / (1 - rho)^2 for unit innovations. Bartlett with an estimated bandwidth
+  // is biased low by O(S / T) and O(1 / S); 25 % covers both at T = 4000.
+  constexpr int T = 4000;
+  const Eigen::MatrixXd I = Eigen::MatrixXd::Identity(2, 2);
+  for (double rho : {0.0, 0.5, 0.8}) {
+    double sum = 0.0;
+    int S = 0;
+    for (std::uint64_t seed = 1; seed <= 20; ++seed) {
+      const Eigen::MatrixXd C = internal::HacCovariance(I, Ar1Scores(T, rho, seed), 0, &S);
+      sum += 0.5 * (C(0, 0) + C(1, 1));
+    }
+    const double expected = T / ((1.0 - rho) * (1.0 - rho));
+    EXPECT_NEAR(sum / 20.0 / expected, 1.0, 0.25) << "rho " << rho << ", bandwidth " << S;
+    if (rho == 0.0) {
+      EXPECT_LE(S, 20);
+    }
+    if (rho == 0.8) {
+      EXPECT_GE(S, 10);
+    }
+  }
+  // A given bandwidth is used as given.
+  int used = 0;
+  internal::HacCovariance(I, Ar1Scores(100, 0.5, 1), 7, &used);
+  EXPECT_EQ(used, 7);
+}
+
+testing::SyntheticOptions Bench(double k, double duration, std::uint64_t seed) {
+  testing::SyntheticOptions so;
+  so.plant = testing::AcceptanceBench();
+  so.plant.F_C = so.plant.F_S = 0.0;
+  so.plant.k = k;
+  so.duration = duration;
+  so.sigma_y = 1e-6;
+  so.sigma_p = 1e3;
+  so.seed = seed;
+  so.control_per_sample = 10;  // no sampled-data effect: this file tests the checks
+  return so;
+}
+
+EquationErrorOptions MechanicalOptions(const PlantParams& plant) {
+  EquationErrorOptions o;
+  o.initial = plant;
+  o.initial.k = 1000.0;
+  o.initial.b = 100.0;
+  o.free = {"M", "b", "k", "F_offset"};
+  o.differentiator.half_window = 25;
+  return o;
+}
+
+TEST(WindowCheckTest, AStationaryLogAgreesAndAStiffnessStepDoesNot) {
+  // Stationary logs: the check is a 95 % test (Bonferroni over the 4 parameters), so a false
+  // alarm is allowed now and then; over 8 noise realisations at most 2 (P about 6 % at 5 %).
+  int alarms = 0;
+  for (std::uint64_t seed = 1; seed <= 8; ++seed) {
+    const Log steady = testing::MakeSyntheticLog(Bench(2500.0, 16.0, seed));
+    const IdentificationResult r =
+        EstimateMechanical(steady, MechanicalOptions(Bench(2500.0, 1, 1).plant));
+    ASSERT_EQ(r.status, IdentificationStatus::kConverged) << r.BriefReport();
+    EXPECT_EQ(r.window_check.windows, 4);
+    ASSERT_EQ(r.window_check.estimates.size(), 4u);
+    for (const ParameterEstimate& p : r.parameters) {
+      EXPECT_GE(p.robust_std_error, p.std_error) << p.name;
+      EXPECT_LE(p.robust_ci_lower, p.value) << p.name;
+    }
+    if (!r.window_check.consistent) {
+      ++alarms;
+      EXPECT_FALSE(r.adequacy.fits);
+      continue;
+    }
+    EXPECT_EQ(r.window_check.message, "the 4 windows agree within their robust intervals");
+    EXPECT_TRUE(r.adequacy.fits) << r.adequacy.verdict;
+    EXPECT_TRUE(r.IsTrusted());
+    for (const ParameterEstimate& p : r.parameters) EXPECT_TRUE(p.windows_agree) << p.name;
+  }
+  EXPECT_LE(alarms, 2);
+
+  // The same run, its second half on a load 60 % stiffer (a joined record).
+  Log step = testing::MakeSyntheticLog(Bench(2500.0, 8.0, 3));
+  const Log stiff = testing::MakeSyntheticLog(Bench(4000.0, 8.0, 4));
+  const double t0 = step.t.back() + step.dt;
+  for (std::size_t i = 0; i < stiff.size(); ++i) {
+    step.t.push_back(t0 + stiff.t[i]);
+    step.u.push_back(stiff.u[i]);
+    step.y.push_back(stiff.y[i]);
+    step.p1.push_back(stiff.p1[i]);
+    step.p2.push_back(stiff.p2[i]);
+  }
+  ValidateLog(step, 1e-6, 10);
+  EquationErrorOptions o = MechanicalOptions(Bench(2500.0, 1, 1).plant);
+  o.uncertainty.windows = 2;
+  const IdentificationResult s = EstimateMechanical(step, o);
+  ASSERT_EQ(s.window_check.estimates.size(), 2u) << s.window_check.message;
+  EXPECT_FALSE(s.window_check.consistent);
+  EXPECT_THAT(s.window_check.message, StartsWith("the windows disagree on k (Q = "));
+  EXPECT_FALSE(s.Parameter("k").windows_agree);
+  EXPECT_NEAR(s.window_check.estimates[0].value[2], 2500.0, 50.0);  // k of the first half
+  EXPECT_NEAR(s.window_check.estimates[1].value[2], 4000.0, 80.0);
+  EXPECT_FALSE(s.adequacy.fits);
+  EXPECT_THAT(s.adequacy.verdict, HasSubstr("the windows disagree on k"));
+  EXPECT_THAT(s.adequacy.hint, StartsWith("the record is not stationary"));
+  EXPECT_FALSE(s.IsTrusted());
+}
+
+TEST(BoundsTest, AnEstimateAtABoundIsNotIdentified) {
+  const Log log = testing::MakeSyntheticLog(Bench(2500.0, 8.0, 5));
+  EquationErrorOptions o = MechanicalOptions(Bench(2500.0, 1, 1).plant);
+  o.bounds["k"] = {0.0, 2000.0};  // the truth, 2500 N/m, is outside
+  const IdentificationResult r = EstimateMechanical(log, o);
+  EXPECT_EQ(r.status, IdentificationStatus::kAtBound) << r.BriefReport();
+  EXPECT_EQ(r.at_bound, std::vector<std::string>{"k"});
+  EXPECT_TRUE(r.Parameter("k").at_bound);
+  EXPECT_DOUBLE_EQ(r.Parameter("k").bounds.upper, 2000.0);
+  EXPECT_THAT(r.message, StartsWith("k = 2000 N/m (upper bound): an estimate at a bound is not "
+                                    "identified"));
+  EXPECT_EQ(ToString(r.status), "not identified (at a bound)");
+  EXPECT_FALSE(r.adequacy.fits);
+  EXPECT_THAT(r.adequacy.verdict, HasSubstr("k at a bound (not identified)"));
+  EXPECT_FALSE(r.IsTrusted());
+  // With the truth inside the bounds: identified.
+  o.bounds["k"] = {0.0, 1e5};
+  const IdentificationResult ok = EstimateMechanical(log, o);
+  EXPECT_EQ(ok.status, IdentificationStatus::kConverged) << ok.BriefReport();
+  EXPECT_TRUE(ok.at_bound.empty());
+}
+
+TEST(GravityTest, AHorizontalAxisFittedWithGravityIsWarnedAbout) {
+  testing::SyntheticOptions so = Bench(2500.0, 8.0, 6);
+  so.plant.g = 0.0;  // a horizontal axis
+  const Log log = testing::MakeSyntheticLog(so);
+  EquationErrorOptions o = MechanicalOptions(so.plant);
+  o.initial.g = 9.81;  // the bench's vertical assumption
+  const IdentificationResult r = EstimateMechanical(log, o);
+  ASSERT_EQ(r.status, IdentificationStatus::kConverged) << r.BriefReport();
+  EXPECT_NEAR(r.Parameter("F_offset").value, -5.9 * 9.81, 1.0);  // M g went into F_offset
+  ASSERT_EQ(r.adequacy.warnings.size(), 1u);
+  EXPECT_THAT(r.adequacy.warnings[0], HasSubstr("cancels the gravity load M g = 57."));
+  EXPECT_THAT(r.adequacy.warnings[0], HasSubstr("the axis looks horizontal; fix g = 0"));
+  o.initial.g = 0.0;
+  const IdentificationResult h = EstimateMechanical(log, o);
+  EXPECT_TRUE(h.adequacy.warnings.empty()) << h.adequacy.warnings.front();
+  EXPECT_NEAR(h.Parameter("F_offset").value, 0.0, 1.0);
+}
+
+TEST(AdequacyTest, AValveInputOfTheWrongSignDoesNotFitAndSaysWhy) {
+  Log log = testing::SimulatedLog(testing::CommissioningScenario(4, 3.0));
+  for (double& u : log.u) u = -u;
+  ShootingOptions o;
+  o.initial = DefaultPlant();
+  o.static_equals_coulomb = true;
+  o.uncertainty.windows = 0;
+  const IdentificationResult r = EstimateByShooting(log, o);
+  EXPECT_FALSE(r.adequacy.fits) << r.BriefReport();
+  EXPECT_THAT(r.adequacy.verdict, StartsWith("the model does not fit this log: "));
+  EXPECT_THAT(r.adequacy.verdict, HasSubstr("position NRMSE"));
+  EXPECT_THAT(r.adequacy.hint, StartsWith("the model does not follow the log at all"));
+  EXPECT_GT(r.Channel("y").nrmse, 0.5);
+  EXPECT_FALSE(r.Channel("y").white);
+  EXPECT_FALSE(r.IsTrusted());
+}
+
+TEST(AdequacyTest, OptionsAreValidated) {
+  UncertaintyOptions u;
+  std::string error;
+  EXPECT_TRUE(u.IsValid(&error));
+  u.windows = 1;
+  EXPECT_FALSE(u.IsValid(&error));
+  EXPECT_EQ(error, "windows: must be 0 (no check) or 2 ... 100 (got 1)");
+  u = {};
+  u.max_nrmse = 0.0;
+  EXPECT_FALSE(u.IsValid(&error));
+  EXPECT_EQ(error, "max_nrmse: must be a finite number > 0 (got 0)");
+  EquationErrorOptions o;
+  o.uncertainty.hac_bandwidth = -1;
+  EXPECT_FALSE(o.IsValid(&error));
+  EXPECT_EQ(error, "uncertainty.hac_bandwidth: must be >= 0 (0: automatic; got -1)");
+}
+
+}  // namespace
+}  // namespace bumpless::identification
