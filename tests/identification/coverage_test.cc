@@ -25,6 +25,7 @@ TEST(CoverageTest, NinetyFivePercentIntervalsOfKAndBCoverTheTruth) {
     o.initial = DefaultPlant();
     o.static_equals_coulomb = true;
     o.free = {"k", "b", "F_C", "ra"};
+    o.uncertainty.windows = 0;  // the intervals only
     const IdentificationResult r = EstimateByShooting(log, o);
     if (!r.IsUsable()) continue;
     ++usable;
