@@ -401,10 +401,12 @@ std::string GravityLine(const PlantParams& plant) {
 
 std::string Whiteness(const id::ChannelFit& c) {
   if (c.lags == 0) return "not tested";
-  return fmt::format("{} (Ljung-Box {:.4g} {} {:.4g}, lags {}-{}, {} of {} outside +-{:.2g})",
-                     c.white ? "white" : "correlated", c.ljung_box, c.white ? "<=" : ">",
-                     c.ljung_box_limit, c.first_lag, c.first_lag + c.lags - 1, c.lags_outside,
-                     c.lags, c.autocorrelation_bound);
+  return fmt::format(
+      "{} (Ljung-Box {:.4g} {} {:.4g}, lags {}-{}, {} of {} outside +-{:.2g}; predictable "
+      "{:.2g} %, systematic NRMSE {:.3g})",
+      c.white ? "white" : "correlated", c.ljung_box, c.white ? "<=" : ">", c.ljung_box_limit,
+      c.first_lag, c.first_lag + c.lags - 1, c.lags_outside, c.lags, c.autocorrelation_bound,
+      100.0 * c.predictable_fraction, c.systematic_nrmse);
 }
 
 std::string FormatText(const Report& rep, const id::IdentificationResult& r) {
@@ -549,7 +551,9 @@ std::string FormatJson(const Report& rep, const id::IdentificationResult& r) {
                    {"ljung_box_limit", JsonNumber(c.ljung_box_limit)},
                    {"lags", {c.first_lag, c.first_lag + c.lags - 1}},
                    {"lags_outside", c.lags_outside},
-                   {"max_autocorrelation", JsonNumber(c.max_autocorrelation)}};
+                   {"max_autocorrelation", JsonNumber(c.max_autocorrelation)},
+                   {"predictable_fraction", JsonNumber(c.predictable_fraction)},
+                   {"systematic_nrmse", JsonNumber(c.systematic_nrmse)}};
   }
   doc["fit"] = std::move(fit);
   nlohmann::ordered_json windows = nlohmann::ordered_json::object();
@@ -947,9 +951,11 @@ and model error, is never narrower, and is the one --out-bench records. --window
 0 = off) re-estimates the parameters on K disjoint windows of the log and checks that they
 agree within their robust intervals; where they do not, no robust interval is printed. Then
 the fit per channel (RMS, NRMSE = RMS / std(measured), fit % = 100 (1 - NRMSE), residual
-whiteness: Ljung-Box test of the residual's autocorrelation), and a verdict: "the model fits
-this log", or "the model does not fit this log: ..." with its likely cause (a channel's NRMSE
-above 0.2, parameters not identifiable or at a bound, windows that disagree, no convergence).
+whiteness: Ljung-Box test of the residual's autocorrelation, the predictable share R^2 =
+sum rho_l^2 of the residual and its systematic NRMSE = NRMSE sqrt(R^2)), and a verdict: "the
+model fits this log", or "the model does not fit this log: ..." with its likely cause (a
+channel's NRMSE and systematic NRMSE above 0.2, or NRMSE above 1; parameters not identifiable
+or at a bound, windows that disagree, no convergence).
 The gravity assumption is printed (g along the rod, extension upwards; --fix g=0 for a
 horizontal axis); a fitted F_offset that cancels M g is warned about.
 --json FILE the same as JSON; --out-bench FILE a bench TOML file ([plant], SI) with the

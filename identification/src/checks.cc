@@ -159,13 +159,16 @@ Adequacy Assess(const IdentificationResult& r, const UncertaintyOptions& options
   for (const ChannelFit& c : r.channels) {
     worst_nrmse = std::max(worst_nrmse, c.nrmse);
     // A white residual is noise the model cannot predict, whatever its size relative to the
-    // signal (a channel with little motion): the channel fails on NRMSE only with a correlated
-    // residual, or when the model does worse than the channel's mean (NRMSE > 1).
-    const bool noise_limited = c.lags > 0 && c.white;
-    if (!(c.nrmse <= options.max_nrmse) && (!noise_limited || !(c.nrmse <= 1.0))) {
-      reasons.push_back(fmt::format("{} NRMSE {:.3g} (fit {:.3g} %, limit NRMSE {:.3g})",
-                                    ChannelWord(c.name), c.nrmse, c.fit_percent,
-                                    options.max_nrmse));
+    // signal (a channel with little motion): the channel fails on NRMSE only when the part of
+    // its residual that the residual's own past predicts is above the limit too, or when the
+    // model does worse than the channel's mean (NRMSE > 1). Untested whiteness counts as
+    // systematic.
+    const double systematic = c.lags > 0 ? c.systematic_nrmse : c.nrmse;
+    if (!(c.nrmse <= 1.0) ||
+        (!(c.nrmse <= options.max_nrmse) && !(systematic <= options.max_nrmse))) {
+      reasons.push_back(fmt::format(
+          "{} NRMSE {:.3g} (fit {:.3g} %, systematic part {:.3g}, limit NRMSE {:.3g})",
+          ChannelWord(c.name), c.nrmse, c.fit_percent, systematic, options.max_nrmse));
     }
     if (c.lags > 0 && !c.white) {
       correlated.push_back(fmt::format("{} (max |rho| {:.2g} at lags {}-{}, bound {:.2g})",

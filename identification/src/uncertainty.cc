@@ -510,7 +510,7 @@ ChannelFit FitOf(std::string name, std::string unit, const std::vector<double>& 
   first_lag = std::max(first_lag, 1);
   if (lags <= 0 || N < static_cast<std::size_t>(first_lag + lags) * 4) return c;
   emean /= static_cast<double>(N);
-  double c0 = 0.0;
+  double c0 = 0.0, sum_rho2 = 0.0;
   for (std::size_t i = 0; i < N; ++i) {
     const double e = model[i] - measured[i] - emean;
     c0 += e * e;
@@ -531,7 +531,10 @@ ChannelFit FitOf(std::string name, std::string unit, const std::vector<double>& 
     c.max_autocorrelation = std::max(c.max_autocorrelation, std::abs(rho));
     c.lags_outside += std::abs(rho) > c.autocorrelation_bound;
     c.ljung_box += rho * rho / (n - l);
+    sum_rho2 += rho * rho;
   }
+  c.predictable_fraction = std::min(1.0, sum_rho2);
+  c.systematic_nrmse = c.nrmse * std::sqrt(c.predictable_fraction);
   c.ljung_box *= n * (n + 2.0);
   c.ljung_box_limit = boost::math::quantile(boost::math::chi_squared(lags), 0.95);
   c.white = c.ljung_box <= c.ljung_box_limit;

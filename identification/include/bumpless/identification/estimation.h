@@ -87,8 +87,9 @@
 // filtered equation-error residual, against 1.96 / sqrt(N), and the Ljung-Box Q against
 // chi^2_20(0.95)). The verdict (Adequacy) is "the model fits this log" unless one of: the solver
 // failed or did not converge; a parameter is not identifiable or at a bound; a channel's NRMSE
-// exceeds UncertaintyOptions::max_nrmse (0.2) with a correlated residual, or exceeds 1 (a white
-// residual is noise the model cannot predict, whatever its size); the windows disagree. Then it
+// exceeds UncertaintyOptions::max_nrmse (0.2) and so does its systematic part
+// (ChannelFit::systematic_nrmse: a white residual is noise the model cannot predict, whatever its
+// size relative to a channel with little motion), or the NRMSE exceeds 1; the windows disagree. Then it
 // reads "the model does not fit this log: <reasons>" with a likely cause (wrong model class,
 // units or sign, wrong g / orientation, no excitation, too short a log, non-stationary record,
 // missing dynamics). Gravity: M g enters the load (g along the rod, extension upwards); a
@@ -192,6 +193,12 @@ struct ChannelFit {
   double ljung_box = 0.0;      // Q [-]
   double ljung_box_limit = 0.0;  // chi^2_lags(0.95) [-]
   bool white = true;           // Q <= limit
+  // The part of the residual that its own past predicts: R^2 = min(1, sum_l rho_l^2) (for an
+  // AR residual e_i = sum_l phi_l e_{i-l} + w_i with small rho, R^2 = 1 - var w / var e ~ sum
+  // rho_l^2; it over-states R^2 for larger rho, the safe side), and the NRMSE of that part,
+  // systematic_nrmse = nrmse sqrt(R^2): the misfit that is not white noise [-].
+  double predictable_fraction = 0.0;
+  double systematic_nrmse = 0.0;
 };
 
 /// One window of the window-consistency check (or of a windowed long-log estimate).
@@ -285,7 +292,7 @@ struct UncertaintyOptions {
   bool robust = true;          // compute the HAC interval
   int hac_bandwidth = 0;       // Bartlett bandwidth [blocks]; 0: automatic (Andrews 1991)
   int windows = 4;             // K disjoint windows of the consistency check; 0: no check
-  double max_nrmse = 0.2;      // a channel with NRMSE above it and a correlated residual
+  double max_nrmse = 0.2;      // a channel whose NRMSE and systematic NRMSE are above it
                                // (or with NRMSE > 1) does not fit [-]
   int whiteness_lags = 20;     // lags of the whiteness test [-]
   bool IsValid(std::string* error) const;
