@@ -561,9 +561,12 @@ std::string FormatJson(const Report& rep, const id::IdentificationResult& r) {
   windows["windows"] = w.windows;
   windows["consistent"] = w.consistent;
   windows["message"] = w.message;
-  windows["q_limit"] = JsonNumber(w.q_limit);
   nlohmann::ordered_json q = nlohmann::ordered_json::object();
-  for (std::size_t j = 0; j < w.names.size() && j < w.q.size(); ++j) q[w.names[j]] = JsonNumber(w.q[j]);
+  for (std::size_t j = 0; j < w.names.size() && j < w.q.size(); ++j) {
+    q[w.names[j]] = {{"q", JsonNumber(w.q[j])},
+                     {"q_limit", JsonNumber(w.q_limit[j])},
+                     {"windows_compared", w.compared[j]}};
+  }
   windows["q"] = std::move(q);
   nlohmann::ordered_json list = nlohmann::ordered_json::array();
   for (const id::WindowEstimate& e : w.estimates) {

@@ -53,64 +53,86 @@ Log SliceLog(const Log& log, std::size_t first, std::size_t last) {
 void CompareWindows(WindowCheck* check, IdentificationResult* result) {
   const std::size_t K = check->estimates.size(), n = check->names.size();
   check->q.assign(n, 0.0);
+  check->q_limit.assign(n, 0.0);
+  check->compared.assign(n, 0);
   check->consistent = true;
-  std::vector<std::string> failed_windows, disagree;
+  std::vector<std::string> failed_windows, disagree, unchecked, skipped;
   for (std::size_t w = 0; w < K; ++w) {
     const WindowEstimate& e = check->estimates[w];
-    // A window whose estimate ends at a bound still has an estimate to compare.
-    if (e.status != IdentificationStatus::kConverged &&
-        e.status != IdentificationStatus::kAtBound) {
+    // A window whose estimate ends at a bound, or that does not resolve every parameter, still
+    // has estimates to compare.
+    if (e.status == IdentificationStatus::kFailed ||
+        e.status == IdentificationStatus::kNoConvergence) {
       check->consistent = false;
       failed_windows.push_back(fmt::format("window {} ({:.4g}-{:.4g} s): {}", w + 1, e.t_begin,
                                            e.t_end, ToString(e.status)));
     }
   }
-  check->q_limit = K >= 2 && n > 0 ? boost::math::quantile(
-                                         boost::math::chi_squared(static_cast<double>(K - 1)),
-                                         1.0 - 0.05 / static_cast<double>(n))
-                                   : 0.0;
   for (std::size_t j = 0; j < n; ++j) {
     double sw = 0.0, swx = 0.0;
-    bool finite = true;
-    for (const WindowEstimate& e : check->estimates) {
-      const double s = e.robust_std_error[j];
-      if (!(s > 0.0) || !std::isfinite(e.value[j])) {
-        finite = false;
-        break;
+    std::vector<std::size_t> used, not_resolved;
+    for (std::size_t w = 0; w < K; ++w) {
+      const WindowEstimate& e = check->estimates[w];
+      if (e.status == IdentificationStatus::kFailed ||
+          e.status == IdentificationStatus::kNoConvergence) {
+        continue;
       }
+      const double s = e.robust_std_error[j];
+      if (!(s > 0.0) || !std::isfinite(s) || !std::isfinite(e.value[j])) {
+        not_resolved.push_back(w + 1);
+        continue;
+      }
+      used.push_back(w);
       sw += 1.0 / (s * s);
       swx += e.value[j] / (s * s);
     }
-    double q = std::numeric_limits<double>::infinity();
-    if (finite && sw > 0.0) {
-      const double mean = swx / sw;
-      q = 0.0;
-      for (const WindowEstimate& e : check->estimates) {
-        const double z = (e.value[j] - mean) / e.robust_std_error[j];
-        q += z * z;
-      }
+    check->compared[j] = static_cast<int>(used.size());
+    std::vector<std::string> numbers;
+    for (std::size_t w : not_resolved) numbers.push_back(std::to_string(w));
+    if (!not_resolved.empty()) {
+      skipped.push_back(fmt::format("{} (window{} {})", check->names[j],
+                                    not_resolved.size() > 1 ? "s" : "", Join(numbers)));
     }
+    if (used.size() < 2) {
+      unchecked.push_back(check->names[j]);
+      continue;
+    }
+    const double mean = swx / sw;
+    double q = 0.0;
+    for (std::size_t w : used) {
+      const WindowEstimate& e = check->estimates[w];
+      const double z = (e.value[j] - mean) / e.robust_std_error[j];
+      q += z * z;
+    }
+    const double limit = boost::math::quantile(
+        boost::math::chi_squared(static_cast<double>(used.size() - 1)),
+        1.0 - 0.05 / static_cast<double>(n));
     check->q[j] = q;
-    const bool agree = q <= check->q_limit;
+    check->q_limit[j] = limit;
+    const bool agree = q <= limit;
     if (!agree) {
       check->consistent = false;
-      disagree.push_back(std::isfinite(q) ? fmt::format("{} (Q = {:.3g} > {:.3g})",
-                                                        check->names[j], q, check->q_limit)
-                                          : fmt::format("{} (no interval in a window)",
-                                                        check->names[j]));
+      disagree.push_back(fmt::format("{} (Q = {:.3g} > {:.3g})", check->names[j], q, limit));
     }
     for (ParameterEstimate& p : result->parameters) {
       if (p.name == check->names[j]) p.windows_agree = agree;
     }
   }
+  std::vector<std::string> parts;
   if (check->consistent) {
-    check->message = fmt::format("the {} windows agree within their robust intervals", K);
+    parts.push_back(unchecked.size() == n
+                        ? fmt::format("no parameter resolved by 2 of the {} windows: not checked",
+                                      K)
+                        : fmt::format("the {} windows agree within their robust intervals", K));
   } else {
-    std::vector<std::string> parts;
     if (!disagree.empty()) parts.push_back("the windows disagree on " + Join(disagree));
     if (!failed_windows.empty()) parts.push_back(Join(failed_windows, "; "));
-    check->message = Join(parts, "; ");
   }
+  if (!skipped.empty()) parts.push_back("not resolved (not compared): " + Join(skipped));
+  if (!unchecked.empty() && unchecked.size() < n) {
+    parts.push_back("not checked (fewer than 2 windows resolve it): " + Join(unchecked));
+  }
+  check->message = Join(parts, "; ");
 }
 
 Adequacy Assess(const IdentificationResult& r, const UncertaintyOptions& options) {

@@ -150,7 +150,11 @@ TEST(ReliabilityCliTest, LogsFromSpreadsheetsAndTheOneUnitTable) {
   WriteText(dir / "tab.txt", tabbed);
   for (const std::string name : {"bom.csv", "tab.txt"}) {
     const Outcome r =
-        Bumpless(dir, "identify " + name + " --method equation-error --json " + name + ".json");
+        // F_C free: the log's load has 20 N Coulomb friction (without it the model rightly does
+        // not fit).
+        Bumpless(dir, "identify " + name +
+                          " --method equation-error --free M,b,k,F_offset,F_C --json " + name +
+                          ".json");
     EXPECT_EQ(r.status, 0) << name << r.err;
   }
   const auto bom = nlohmann::json::parse(ReadText(dir / "bom.csv.json"));

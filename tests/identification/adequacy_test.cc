@@ -8,6 +8,7 @@
 
 #include "bumpless/identification/estimation.h"
 #include "synthetic_log.h"
+#include "checks.h"
 #include "uncertainty.h"
 
 namespace bumpless::identification {
@@ -133,6 +134,48 @@ TEST(WindowCheckTest, AStationaryLogAgreesAndAStiffnessStepDoesNot) {
   EXPECT_THAT(s.adequacy.verdict, HasSubstr("the windows disagree on k"));
   EXPECT_THAT(s.adequacy.hint, StartsWith("the record is not stationary"));
   EXPECT_FALSE(s.IsTrusted());
+}
+
+// A window that does not resolve a parameter (no robust error: a hold, say) cannot contradict
+// the others: it is listed and left out of Q_j, whose limit then has K_j - 1 degrees of freedom;
+// a failed window still fails the check.
+TEST(WindowCheckTest, AWindowThatDoesNotResolveAParameterIsNotCompared) {
+  auto window = [](double k, double s_k, double b, double s_b, IdentificationStatus status) {
+    WindowEstimate e;
+    e.status = status;
+    e.value = {k, b};
+    e.robust_std_error = {s_k, s_b};
+    return e;
+  };
+  IdentificationResult r;
+  r.parameters.resize(2);
+  r.parameters[0].name = "k";
+  r.parameters[1].name = "b";
+  WindowCheck c;
+  c.windows = 3;
+  c.names = {"k", "b"};
+  c.estimates = {window(2500.0, 10.0, 140.0, 2.0, IdentificationStatus::kConverged),
+                 window(0.0, 0.0, 141.0, 2.0, IdentificationStatus::kNotIdentifiable),
+                 window(2510.0, 10.0, 139.0, 2.0, IdentificationStatus::kConverged)};
+  internal::CompareWindows(&c, &r);
+  EXPECT_TRUE(c.consistent) << c.message;
+  EXPECT_EQ(c.compared, (std::vector<int>{2, 3}));
+  EXPECT_NEAR(c.q[0], 0.5, 1e-12);  // (10 / sqrt(2 * 100))^2
+  EXPECT_NEAR(c.q_limit[0], 5.0239, 1e-3);  // chi^2_1 quantile at 1 - 0.05 / 2
+  EXPECT_THAT(c.message, HasSubstr("not resolved (not compared): k (window 2)"));
+  // The same window with k far off but no interval still does not count; with an interval it
+  // does.
+  c.estimates[1] = window(4000.0, 10.0, 141.0, 2.0, IdentificationStatus::kConverged);
+  internal::CompareWindows(&c, &r);
+  EXPECT_FALSE(c.consistent);
+  EXPECT_FALSE(r.Parameter("k").windows_agree);
+  EXPECT_THAT(c.message, StartsWith("the windows disagree on k (Q = "));
+  // A window whose solver failed fails the check.
+  c.estimates[1] = window(2505.0, 10.0, 141.0, 2.0, IdentificationStatus::kFailed);
+  r.parameters[0].windows_agree = true;
+  internal::CompareWindows(&c, &r);
+  EXPECT_FALSE(c.consistent);
+  EXPECT_THAT(c.message, HasSubstr("window 2 (0-0 s): failed"));
 }
 
 TEST(BoundsTest, AnEstimateAtABoundIsNotIdentified) {

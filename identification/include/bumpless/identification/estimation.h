@@ -212,19 +212,24 @@ struct WindowEstimate {
   std::vector<double> robust_std_error;  // [unit]
 };
 
-/// Do K disjoint windows of the log agree? Per free parameter j, with the window estimates
-/// x_w and their robust standard errors s_w, Cochran's statistic
+/// Do K disjoint windows of the log agree? Per free parameter j, with the estimates x_w of the
+/// K_j windows that resolve it (a robust standard error s_w > 0; a window where the log does not
+/// excite j, e.g. a hold, has no information on it and cannot contradict the others: it is
+/// listed, not compared), Cochran's statistic
 ///   Q_j = sum_w (x_w - xbar)^2 / s_w^2,  xbar = sum_w x_w / s_w^2 / sum_w 1 / s_w^2,
-/// is compared with the chi^2_{K-1} quantile at 1 - 0.05 / n_free (Bonferroni over the free
+/// is compared with the chi^2_{K_j-1} quantile at 1 - 0.05 / n_free (Bonferroni over the free
 /// parameters, so that a stationary record that the model fits fails the check with about 5 %
-/// probability). For K = 2 this is |x_1 - x_2| <= z sqrt(s_1^2 + s_2^2).
+/// probability). For K_j = 2 this is |x_1 - x_2| <= z sqrt(s_1^2 + s_2^2). A parameter that
+/// fewer than 2 windows resolve is not checked (said in the message). A window whose solver
+/// failed or did not converge fails the check.
 struct WindowCheck {
   int windows = 0;                       // K (0: not run)
   std::vector<WindowEstimate> estimates;
   std::vector<std::string> names;        // the free parameters, in result order
-  std::vector<double> q;                 // Q_j [-]
-  double q_limit = 0.0;                  // the chi^2 quantile [-]
-  bool consistent = true;                // every window usable and every Q_j <= q_limit
+  std::vector<double> q;                 // Q_j [-] (0 when not checked)
+  std::vector<double> q_limit;           // the chi^2_{K_j-1} quantile [-] (0 when not checked)
+  std::vector<int> compared;             // K_j: the windows that resolve parameter j [-]
+  bool consistent = true;                // every window usable and every Q_j <= q_limit_j
   std::string message;                   // e.g. "windows disagree on k (Q = 41.2 > 9.2), b"
 };
 
