@@ -35,9 +35,11 @@ add_library(bumpless_warnings INTERFACE)
 target_compile_options(bumpless_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow -Wconversion
   -Wno-sign-conversion $<$<BOOL:${BUMPLESS_WERROR}>:-Werror>)
 if(BUMPLESS_SANITIZE)
-  target_compile_options(bumpless_warnings INTERFACE -fsanitize=address,undefined
-    -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
-  target_link_options(bumpless_warnings INTERFACE -fsanitize=address,undefined)
+  # GCC's -fsanitize=undefined leaves out float-cast-overflow (a double outside the range of the
+  # integer it is converted to, e.g. a step count of inf): named here, as clang's group has it.
+  target_compile_options(bumpless_warnings INTERFACE -fsanitize=address,undefined,float-cast-overflow
+    -fno-sanitize-recover=undefined,float-cast-overflow -fno-omit-frame-pointer)
+  target_link_options(bumpless_warnings INTERFACE -fsanitize=address,undefined,float-cast-overflow)
   # Eigen switches to its own aligned allocator under AddressSanitizer, while the packaged
   # libceres (not instrumented) uses glibc's 16-byte-aligned malloc: an Eigen matrix allocated
   # in libceres and freed in our code (ceres::GradientChecker's results) would then be freed

@@ -262,6 +262,10 @@ TEST(ReliabilityCliTest, AFailedSimulationWritesBothOutputsAndSaysTheyArePartial
   EXPECT_THAT(ReadText(dir / "o.json"), HasSubstr("\"status\": \"left the physical domain\""));
 }
 
+// Issue 11, point 3. Under the sanitize preset (halt_on_error, float-cast-overflow named in
+// CMakeLists.txt: GCC's -fsanitize=undefined leaves it out) a UBSan report ends the run with
+// status 1, so "exit 2 with this message" also says "no report" (Ts = 5e-324 once converted
+// inf to long).
 TEST(ReliabilityCliTest, AbsurdSizesExitTwoNamingTheKeyOrFlag) {
   TempDir dir;
   struct Case {
@@ -278,7 +282,8 @@ TEST(ReliabilityCliTest, AbsurdSizesExitTwoNamingTheKeyOrFlag) {
       {"[[program.segment]]\ntype = \"hold\"\nduration = 1e300\n",
        "bumpless: s.toml:3: program.segment[0].duration: the segment lasts more than"},
       {"[controller]\nTs = 5e-324\n[simulation]\nplant_step = 5e-324\n",
-       "bumpless: s.toml:"},
+       "bumpless: s.toml: program.segment[0].duration: the segment lasts more than 2147483647 "
+       "control periods of controller.Ts = 4.94066e-324 s"},
       {"[simulation]\nplant_step = 1e-300\n",
        "bumpless: s.toml:2: simulation.plant_step: must divide the control period"},
       {"[simulation]\nt_end = \"1e5 s\"\n",
