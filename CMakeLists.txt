@@ -55,24 +55,110 @@ if(BUMPLESS_FUZZ)
   target_compile_definitions(bumpless_warnings INTERFACE EIGEN_MALLOC_ALREADY_ALIGNED=1)
 endif()
 
-# Dependencies: Debian 12 packages, found as DESIGN.md section 10 describes.
-find_package(Eigen3 3.4 REQUIRED CONFIG)
+# Modules. core needs Eigen alone (and Boost.Math's headers while it is built); each other module
+# finds its own dependencies, so a core-only configure searches for nothing else.
+option(BUMPLESS_BUILD_OPTIM "Build bumpless::optim (the tuner, NLopt; the verifier, Ipopt)" ON)
+option(BUMPLESS_BUILD_IDENTIFICATION "Build bumpless::identification (Ceres, matio)" ON)
+option(BUMPLESS_BUILD_APPS
+  "Build the bumpless program (CLI11, toml++, nlohmann_json, fmt, OpenSSL; needs optim and identification)" ON)
+option(BUMPLESS_INSTALL "Generate the install rules and the bumplessConfig.cmake package" ON)
+if(BUMPLESS_BUILD_APPS AND NOT (BUMPLESS_BUILD_OPTIM AND BUMPLESS_BUILD_IDENTIFICATION))
+  message(FATAL_ERROR "BUMPLESS_BUILD_APPS needs BUMPLESS_BUILD_OPTIM and BUMPLESS_BUILD_IDENTIFICATION:"
+    " turn them on, or configure with -DBUMPLESS_BUILD_APPS=OFF")
+endif()
+if(BUMPLESS_FUZZ AND NOT BUMPLESS_BUILD_APPS)
+  message(FATAL_ERROR "BUMPLESS_FUZZ fuzzes the file readers of the apps: it needs BUMPLESS_BUILD_APPS")
+endif()
+
+include(GNUInstallDirs)
+
+# Dependencies: Debian 12 packages, found as DESIGN.md section 10 describes. The versions and the
+# way each is found are written once, here; core/cmake/bumplessConfig.cmake.in finds the same
+# ones for an installed static library (find_dependency).
+set(BUMPLESS_EIGEN_VERSION 3.4)
+set(BUMPLESS_NLOPT_VERSION 2.7)
+set(BUMPLESS_IPOPT_VERSION 3.11)
+set(BUMPLESS_CERES_VERSION 2.1)
+set(BUMPLESS_FMT_VERSION 9)
+find_package(Eigen3 ${BUMPLESS_EIGEN_VERSION} REQUIRED CONFIG)
 find_package(Boost 1.74 REQUIRED)
-find_package(NLopt 2.7 REQUIRED CONFIG
-  HINTS "/usr/lib/${CMAKE_LIBRARY_ARCHITECTURE}/cmake/nlopt_cxx")
-find_package(Ceres 2.1 REQUIRED)
-find_package(PkgConfig REQUIRED)
-pkg_check_modules(IPOPT REQUIRED IMPORTED_TARGET ipopt>=3.11)
-pkg_check_modules(MATIO REQUIRED IMPORTED_TARGET matio)
-find_package(CLI11 2.1 REQUIRED CONFIG)
-find_package(tomlplusplus 3.3 REQUIRED CONFIG)
-find_package(nlohmann_json 3.11 REQUIRED CONFIG)
-find_package(fmt 9 REQUIRED CONFIG)
+if(BUMPLESS_BUILD_OPTIM OR BUMPLESS_BUILD_IDENTIFICATION)
+  find_package(PkgConfig REQUIRED)
+endif()
+if(BUMPLESS_BUILD_OPTIM)
+  find_package(Threads REQUIRED)
+  find_package(NLopt ${BUMPLESS_NLOPT_VERSION} REQUIRED CONFIG
+    HINTS "/usr/lib/${CMAKE_LIBRARY_ARCHITECTURE}/cmake/nlopt_cxx")
+  pkg_check_modules(IPOPT REQUIRED IMPORTED_TARGET ipopt>=${BUMPLESS_IPOPT_VERSION})
+endif()
+if(BUMPLESS_BUILD_IDENTIFICATION)
+  find_package(Ceres ${BUMPLESS_CERES_VERSION} REQUIRED)
+  pkg_check_modules(MATIO REQUIRED IMPORTED_TARGET matio)
+endif()
+if(BUMPLESS_BUILD_IDENTIFICATION OR BUMPLESS_BUILD_APPS)
+  find_package(fmt ${BUMPLESS_FMT_VERSION} REQUIRED CONFIG)
+endif()
+if(BUMPLESS_BUILD_APPS)
+  find_package(CLI11 2.1 REQUIRED CONFIG)
+  find_package(tomlplusplus 3.3 REQUIRED CONFIG)
+  find_package(nlohmann_json 3.11 REQUIRED CONFIG)
+endif()
+
+# bumpless/version.h: the toolkit's version for C++ code, generated from project(VERSION).
+configure_file(core/include/bumpless/version.h.in "${PROJECT_BINARY_DIR}/include/bumpless/version.h"
+  @ONLY)
+
+# bumpless_install_module(target component): installs a module's library as bumpless::<component>
+# (export set bumpless-<component>) and its headers. The package configuration is written at the
+# end of this file, once every module has been added.
+function(bumpless_install_module target component)
+  if(NOT BUMPLESS_INSTALL)
+    return()
+  endif()
+  set_target_properties(${target} PROPERTIES EXPORT_NAME ${component})
+  install(TARGETS ${target} EXPORT bumpless-${component}
+    ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+    LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
+    RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR}
+    INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+  install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR} FILES_MATCHING PATTERN "*.h")
+  install(EXPORT bumpless-${component} NAMESPACE bumpless::
+    FILE bumpless-${component}-targets.cmake
+    DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/bumpless)
+  set_property(GLOBAL APPEND PROPERTY BUMPLESS_INSTALLED_COMPONENTS ${component})
+endfunction()
 
 add_subdirectory(core)
-add_subdirectory(optim)
-add_subdirectory(identification)
-add_subdirectory(apps)
+if(BUMPLESS_BUILD_OPTIM)
+  add_subdirectory(optim)
+endif()
+if(BUMPLESS_BUILD_IDENTIFICATION)
+  add_subdirectory(identification)
+endif()
+if(BUMPLESS_BUILD_APPS)
+  add_subdirectory(apps)
+endif()
+
+# The CMake package: find_package(bumpless REQUIRED COMPONENTS core optim identification).
+if(BUMPLESS_INSTALL)
+  include(CMakePackageConfigHelpers)
+  get_property(BUMPLESS_COMPONENTS GLOBAL PROPERTY BUMPLESS_INSTALLED_COMPONENTS)
+  if(BUILD_SHARED_LIBS)
+    set(BUMPLESS_STATIC FALSE)
+  else()
+    set(BUMPLESS_STATIC TRUE)
+  endif()
+  install(FILES "${PROJECT_BINARY_DIR}/include/bumpless/version.h"
+    DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/bumpless)
+  configure_package_config_file(core/cmake/bumplessConfig.cmake.in
+    "${PROJECT_BINARY_DIR}/bumplessConfig.cmake"
+    INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/bumpless)
+  write_basic_package_version_file("${PROJECT_BINARY_DIR}/bumplessConfigVersion.cmake"
+    COMPATIBILITY SameMinorVersion)
+  install(FILES "${PROJECT_BINARY_DIR}/bumplessConfig.cmake"
+    "${PROJECT_BINARY_DIR}/bumplessConfigVersion.cmake"
+    DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/bumpless)
+endif()
 
 if(BUMPLESS_BUILD_TESTS)
   enable_testing()

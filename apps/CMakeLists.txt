@@ -60,7 +60,9 @@ target_link_libraries(bumpless_app
   PUBLIC bumpless::core bumpless::report bumpless::identification bumpless::optim
   PRIVATE OpenSSL::Crypto CLI11::CLI11 fmt::fmt tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json
           bumpless_warnings)
-target_compile_definitions(bumpless_app PRIVATE BUMPLESS_VERSION="${PROJECT_VERSION}")
 
 add_executable(bumpless src/main.cc)
 target_link_libraries(bumpless PRIVATE bumpless::app bumpless::core bumpless_warnings)
+if(BUMPLESS_INSTALL)
+  install(TARGETS bumpless RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+endif()

@@ -21,8 +21,12 @@ add_library(bumpless_core
 )
 add_library(bumpless::core ALIAS bumpless_core)
 target_include_directories(bumpless_core PUBLIC
-  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<BUILD_INTERFACE:${PROJECT_BINARY_DIR}/include>)
+# Boost.Math is header-only and used inside residual.cc alone: a build dependency, not one of the
+# installed package.
 target_link_libraries(bumpless_core
   PUBLIC Eigen3::Eigen
-  PRIVATE Boost::headers bumpless_warnings)
+  PRIVATE $<BUILD_INTERFACE:Boost::headers> $<BUILD_INTERFACE:bumpless_warnings>)
 target_compile_features(bumpless_core PUBLIC cxx_std_20)
+bumpless_install_module(bumpless_core core)

@@ -15,4 +15,6 @@ target_include_directories(bumpless_identification PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_link_libraries(bumpless_identification
   PUBLIC bumpless::core
-  PRIVATE Ceres::ceres PkgConfig::MATIO fmt::fmt Boost::headers bumpless_warnings)
+  PRIVATE Ceres::ceres PkgConfig::MATIO fmt::fmt $<BUILD_INTERFACE:Boost::headers>
+          $<BUILD_INTERFACE:bumpless_warnings>)
+bumpless_install_module(bumpless_identification identification)

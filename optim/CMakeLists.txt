@@ -1,5 +1,3 @@
-find_package(Threads REQUIRED)
-
 # bumpless_optim: the tuner (NLopt) and the verifier (Ipopt). Depends on core.
 add_library(bumpless_optim
   src/problem.cc
@@ -15,4 +13,5 @@ target_include_directories(bumpless_optim PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_link_libraries(bumpless_optim
   PUBLIC bumpless::core
-  PRIVATE Threads::Threads NLopt::nlopt_cxx PkgConfig::IPOPT bumpless_warnings)
+  PRIVATE Threads::Threads NLopt::nlopt_cxx PkgConfig::IPOPT $<BUILD_INTERFACE:bumpless_warnings>)
+bumpless_install_module(bumpless_optim optim)

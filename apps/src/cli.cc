@@ -10,6 +10,7 @@
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
 
+#include "bumpless/app/build_info.h"
 #include "bumpless/app/command.h"
 
 namespace bumpless::app {
@@ -136,7 +137,7 @@ int RunCli(int argc, const char* const* argv, std::ostream& out, std::ostream& e
   CLI::App app{"bumpless: hybrid position/force control of electrohydraulic servo-actuators "
                "with bumpless switching.",
                "bumpless"};
-  app.set_version_flag("--version", BUMPLESS_VERSION, "Print the version and exit");
+  app.set_version_flag("--version", std::string(ToolkitVersion()), "Print the version and exit");
   app.require_subcommand(1);
   app.footer(kExitStatusHelp);
 

@@ -17,6 +17,7 @@
 #include <nlohmann/json.hpp>
 
 #include "bumpless/app/atomic_file.h"
+#include "bumpless/app/build_info.h"
 #include "bumpless/app/command.h"
 #include "bumpless/app/config.h"
 #include "bumpless/core/units.h"
@@ -595,7 +596,7 @@ std::string FormatJson(const Report& rep, const id::IdentificationResult& r) {
   doc["initial_cost"] = JsonNumber(r.initial_cost);
   doc["final_cost"] = JsonNumber(r.final_cost);
   doc["residual_variance"] = JsonNumber(r.residual_variance);
-  doc["version"] = BUMPLESS_VERSION;
+  doc["version"] = std::string(ToolkitVersion());
   doc["solver"] = id::CeresVersion();
   return doc.dump(2, ' ', false, nlohmann::ordered_json::error_handler_t::replace) + "\n";
 }
@@ -855,7 +856,7 @@ int RunIdentify(const IdentifyArgs& args, std::ostream& out, std::ostream& err) 
       if (args.out_bench && (trusted || args.force_bench)) {
         std::vector<std::string> comment = {
             fmt::format("Bench identified by `bumpless identify` {} ({}), method {}, from",
-                        BUMPLESS_VERSION, id::CeresVersion(), MethodName(method)),
+                        ToolkitVersion(), id::CeresVersion(), MethodName(method)),
             fmt::format("{} ({} samples); fixed values from {}.", rep.log, rep.samples,
                         rep.bench)};
         if (!trusted) {

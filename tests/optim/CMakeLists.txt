@@ -8,9 +8,11 @@ bumpless_add_test(tuner_test
 
 # The verifier (Ipopt): acceptance tests of issue 6. The shipped boxes are read through the
 # apps' box-file reader; the W_0 mutation lives here, not in the library.
-bumpless_add_test(verifier_test
-  SOURCES verifier_test.cc verifier_mutations.cc
-  LIBRARIES bumpless::optim bumpless::app Boost::headers)
+if(TARGET bumpless_app)
+  bumpless_add_test(verifier_test
+    SOURCES verifier_test.cc verifier_mutations.cc
+    LIBRARIES bumpless::optim bumpless::app Boost::headers)
+endif()
 
 # White box: the Ipopt adapter's Newton-then-quasi-Newton strategy.
 bumpless_add_test(ipopt_adapter_test
