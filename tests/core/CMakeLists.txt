@@ -27,3 +27,8 @@ bumpless_add_test(switching_sweep_test
   SOURCES switching_sweep_test.cc
   LIBRARIES bumpless::core
   LABELS slow)
+
+# The residual analysis' position error system against the law and the plant it describes.
+bumpless_add_test(position_error_test
+  SOURCES position_error_test.cc
+  LIBRARIES bumpless::core)

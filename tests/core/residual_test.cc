@@ -477,6 +477,8 @@ double BruteForcePeak(const PositionErrorSystem& sys, const Eigen::Vector3d& d) 
   return best;
 }
 
+// The supremum search of PeakGain (grid and golden section) on the system as built; that the
+// system is the law's own error system is position_error_test's job.
 TEST(ResidualTest, PeakGainsMatchABruteForceSimulation) {
   // The brute-force grid misses the true sup by O((c3 kStep)^2) relative ~ 4e-7, RK4's error
   // is O(kStep^4): compare at 1e-5.
