@@ -75,8 +75,8 @@ TEST(TunerTest, DeadZoneOnlyWidthsAreFeasibleAndNearMinimal) {
   }
 }
 
-// Depends on ComputeAnalyticDeadZone (issue 3, residual analysis): skipped, with the reason,
-// while it reports infeasible; then the minimal width must not exceed the analytic one.
+// The analytic dead zone is a sufficient width: on the default bench it must be feasible for
+// every phase, and the minimal width found by simulation must not exceed it.
 TEST(TunerTest, DeadZoneOnlyWidthsAreNoLongerThanTheAnalyticWidth) {
   const Scenario base = DefaultScenario();
   TuneOptions o = DefaultTuneOptions(base);
@@ -85,10 +85,9 @@ TEST(TunerTest, DeadZoneOnlyWidthsAreNoLongerThanTheAnalyticWidth) {
   ASSERT_EQ(r.status, TuneStatus::kConverged) << r.message;
   ASSERT_EQ(r.dead_zones.size(), 2u);
   for (const DeadZoneReport& d : r.dead_zones) {
-    if (!d.analytic_feasible) {
-      GTEST_SKIP() << "ComputeAnalyticDeadZone reports infeasible for phase " << d.phase << " (\""
-                   << d.analytic_detail << "\"); the check waits for the residual analysis";
-    }
+    ASSERT_TRUE(d.analytic_feasible) << "ComputeAnalyticDeadZone reports infeasible for phase "
+                                     << d.phase << ": " << d.analytic_detail;
+    ASSERT_TRUE(d.minimal_found) << "phase " << d.phase;
     // One control period of slack: the switch happens at a control instant.
     EXPECT_LE(d.minimal_width, d.analytic_width + base.controller.Ts) << "phase " << d.phase;
   }
