@@ -17,6 +17,7 @@ constexpr std::array kUnits{
     UnitDef{"kN/m", "N/m", 1000, 1},
     UnitDef{"kN/mm", "N/m", 1e6, 1},
     UnitDef{"m/s^2", "m/s^2", 1, 1},
+    UnitDef{"m/s^3", "m/s^3", 1, 1},
     UnitDef{"N", "N", 1, 1},
     UnitDef{"daN", "N", 10, 1},
     UnitDef{"kN", "N", 1000, 1},

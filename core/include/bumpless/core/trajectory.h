@@ -11,9 +11,27 @@
 // where w is a 7th-order smooth-step envelope rising over the first r periods and falling over
 // the last r (r = ramp_periods; r = 0 gives the paper's plain sine, w = 1). With r > 0 the
 // segment joins F0 with a continuous derivative at both ends (DESIGN.md section 5).
+//
+// Re-initialised path (issue 14, the bumpless switch back): the 7th-order move class from a
+// non-zero state. Over T from (y0, v0, a0, j0) to rest at y1, tau = (t - t0) / T,
+//   p(tau) = sum_{i=0..7} c_i tau^i,  c0 = y0, c1 = v0 T, c2 = a0 T^2 / 2, c3 = j0 T^3 / 6,
+// and c4..c7 from p(1) = y1, p'(1) = p''(1) = p'''(1) = 0:
+//   [ 1  1   1   1 ] [c4]   [ y1 - (c0 + c1 + c2 + c3) ]
+//   [ 4  5   6   7 ] [c5] = [ -(c1 + 2 c2 + 3 c3)      ]
+//   [12 20  30  42 ] [c6]   [ -(2 c2 + 6 c3)           ]
+//   [24 60 120 210 ] [c7]   [ -6 c3                    ]
+// (the unique degree-7 polynomial with these eight conditions; with v0 = a0 = j0 = 0 it is the
+// rest-to-rest move above). y_d = p, v_d = p' / T, a_d = p'' / T^2, j_d = p''' / T^3: C^3, and
+// C^3-continuous with the hold at y1 that follows. PlanRestingPath picks T: the shortest T_min
+// whose planned peak jerk max |j_d| is <= j_max (found by doubling, then bisection on a grid of
+// the jerk over tau), times `time_factor` >= 1 (slower paths stop more gently), and rejects a
+// path that leaves |y| <= y_limit.
 #pragma once
 
+#include <string>
+
 #include "bumpless/core/controllers.h"
+#include "bumpless/core/program.h"
 
 namespace bumpless {
 
@@ -46,5 +64,40 @@ struct ForceSine {
   double duration() const { return periods / frequency; }  // [s]
   ForceReference Evaluate(double t) const;
 };
+
+/// A 7th-order path from a non-zero state to rest (see the header).
+struct RestingPath {
+  double t0 = 0.0;        // start [s]
+  double duration = 0.0;  // T [s], > 0
+  double c[8] = {};       // coefficients of p(tau) [m]
+  PositionReference Evaluate(double t) const;  // the hold at p(1) after t0 + T
+  double PeakJerk() const;     // max |j_d| over the path (dense grid in tau) [m/s^3]
+  double PeakVelocity() const; // max |v_d| [m/s]
+  double PeakPosition() const; // max |y_d| [m]
+  double PeakAcceleration() const;  // max |a_d| [m/s^2]
+};
+
+/// The path from (y0 [m], v0 [m/s], a0 [m/s^2], j0 [m/s^3]) at t0 [s] to rest at y1 [m] over T [s].
+RestingPath MakeRestingPath(double t0, double T, double y0, double v0, double a0, double j0,
+                            double y1);
+
+/// What PlanRestingPath decided.
+struct PathPlan {
+  bool feasible = false;
+  RestingPath path;
+  double min_duration = 0.0;  // T_min: shortest T with peak jerk <= j_max [s]
+  double peak_jerk = 0.0;     // of the chosen path [m/s^3]
+  std::string message;        // why not, when infeasible
+};
+
+/// Plans the path at t0 [s] from the measured state to rest at y1 (see the header). j_max > 0
+/// [m/s^3], time_factor >= 1, y_limit > 0 [m] (|y_d| must stay within it), max_duration [s] the
+/// longest path accepted. Never throws on a valid state; infeasibility is a result.
+PathPlan PlanRestingPath(double t0, double y0, double v0, double a0, double y1, double j_max,
+                         double time_factor, double y_limit, double max_duration);
+
+/// The largest planned jerk of the program's moves, max |y1 - y0| max|s'''| / T^3 [m/s^3]
+/// (0 when the program has no move).
+double ProgramPeakJerk(const Program& program);
 
 }  // namespace bumpless
