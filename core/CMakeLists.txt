@@ -8,6 +8,7 @@ add_library(bumpless_core
   src/plant.cc
   src/controllers.cc
   src/dead_zone.cc
+  src/friction.cc
   src/metrics.cc
   src/policy_comparison.cc
   src/program.cc

@@ -85,7 +85,7 @@ constexpr std::array kPresets{Choice<ControllerPreset>{"default", ControllerPres
                               Choice<ControllerPreset>{"paper", ControllerPreset::kPaper}};
 const std::array kPolicies =
     NamedByCore(SwitchPolicy::kNaive, SwitchPolicy::kHysteresis, SwitchPolicy::kFixed,
-                SwitchPolicy::kAnalytic, SwitchPolicy::kSupplied);
+                SwitchPolicy::kAnalytic, SwitchPolicy::kSupplied, SwitchPolicy::kReinitialised);
 const std::array kResidualModels =
     NamedByCore(ResidualModelKind::kSampled, ResidualModelKind::kPaper);
 const std::array kValveModels =
@@ -641,6 +641,16 @@ void ApplySwitching(TableView& view, SwitchingOptions& o, Sources& sources) {
   }
   quantity("entry_threshold", "N", o.entry_threshold);
   quantity("metrics_window", "s", o.metrics_window);
+  if (const std::optional<bool> v = Bool(view, "reinitialise")) {
+    o.reinitialise = *v;
+    record("reinitialise");
+  }
+  if (const std::optional<double> v = Number(view, "path_time_factor")) {
+    o.path_time_factor = *v;
+    record("path_time_factor");
+  }
+  quantity("max_path_jerk", "m/s^3", o.max_path_jerk);
+  quantity("rest_velocity", "m/s", o.rest_velocity);
   if (const toml::table* t = SubTable(view, "hysteresis")) {
     TableView h(view.doc(), *t, "switching.hysteresis");
     sources["switching.hysteresis"] = h.WhereTable();
@@ -712,6 +722,10 @@ void ApplySimulation(TableView& view, SimulationOptions& o, Sources& sources) {
     if (const auto v = Quantity(n, "sigma_p", "Pa")) {
       o.noise.sigma_p = *v;
       record_noise("sigma_p");
+    }
+    if (const auto v = Quantity(n, "sigma_v", "m/s")) {
+      o.noise.sigma_v = *v;
+      record_noise("sigma_v");
     }
     if (const auto v = Bool(n, "feed_back")) {
       o.noise.feed_back = *v;

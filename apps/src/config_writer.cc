@@ -97,6 +97,10 @@ std::string FormatScenarioToml(const Scenario& s, std::string_view comment) {
                      w.entry == ForceEntry::kScheduled ? "scheduled" : "force_threshold");
   Line(out, "entry_threshold", w.entry_threshold, "N");
   Line(out, "metrics_window", w.metrics_window, "s");
+  out += fmt::format("reinitialise = {}\n", w.reinitialise ? "true" : "false");
+  out += fmt::format("path_time_factor = {}\n", Number(w.path_time_factor));
+  Line(out, "max_path_jerk", w.max_path_jerk, "m/s^3");
+  Line(out, "rest_velocity", w.rest_velocity, "m/s");
   out += "\n[switching.hysteresis]\n";
   const bool position = w.hysteresis.signal == HysteresisSignal::kPosition;
   out += fmt::format("signal = \"{}\"\n", position ? "position" : "force");
@@ -115,6 +119,7 @@ std::string FormatScenarioToml(const Scenario& s, std::string_view comment) {
   out += "\n[simulation.noise]\n";
   Line(out, "sigma_y", o.noise.sigma_y, "m");
   Line(out, "sigma_p", o.noise.sigma_p, "Pa");
+  Line(out, "sigma_v", o.noise.sigma_v, "m/s");
   out += fmt::format("feed_back = {}\n", o.noise.feed_back ? "true" : "false");
   // A TOML integer holds seeds < 2^63; larger ones are written as a string of digits.
   if (o.noise.seed <= static_cast<std::uint64_t>(std::numeric_limits<std::int64_t>::max())) {

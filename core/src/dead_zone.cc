@@ -12,6 +12,8 @@ namespace {
 
 // Floor of the fast poles' share of the budget when eps_F = 0 [N] (1e-3 of the default F_tol).
 constexpr double kFastShareFloor = 1e-3;
+// eps_y of the rest dead zone: any position [m] (larger than any stroke).
+constexpr double kUnboundedPosition = 1e3;
 
 }  // namespace
 
@@ -103,6 +105,16 @@ AnalyticDeadZone ComputeAnalyticDeadZone(const AnalyticDeadZoneModel& m, double 
   out.width = out.feasible ? std::max(out.convergence.T, out.fast_time)
                            : std::numeric_limits<double>::infinity();
   return out;
+}
+
+AnalyticDeadZone ComputeRestDeadZone(const AnalyticDeadZoneModel& m, double y0, double v0,
+                                     double e_F0, double rest_velocity) {
+  AnalyticDeadZoneModel rest = m;
+  // Only the velocity matters: eps_y as wide as the stroke allows; the band needs no share.
+  rest.tolerances.eps_y = kUnboundedPosition;
+  rest.tolerances.eps_v = rest_velocity;
+  rest.friction_band = 0.0;
+  return ComputeAnalyticDeadZone(rest, y0, v0, e_F0);
 }
 
 std::string Describe(const AnalyticDeadZoneModel& m) {

@@ -73,6 +73,8 @@ std::vector<PolicyRun> ComparePolicies(const Scenario& base,
   runs.push_back(Run(base, "analytic-paper", o));
   o.residual_model = ResidualModelKind::kSampled;
   runs.push_back(Run(base, "analytic", o));
+  o.policy = SwitchPolicy::kReinitialised;
+  runs.push_back(Run(base, "reinitialised", o));
   if (options.tuned_widths) {
     o.policy = SwitchPolicy::kSupplied;
     o.supplied_widths = *options.tuned_widths;

@@ -166,6 +166,9 @@ void Validate(const Scenario& s) {
   if (!(o.noise.sigma_p >= 0.0) || !std::isfinite(o.noise.sigma_p)) {
     FailSimulation("noise.sigma_p", "must be >= 0 Pa", o.noise.sigma_p);
   }
+  if (!(o.noise.sigma_v >= 0.0) || !std::isfinite(o.noise.sigma_v)) {
+    FailSimulation("noise.sigma_v", "must be >= 0 m/s", o.noise.sigma_v);
+  }
   if (o.x0) {
     const DomainViolation why = CheckDomain(s.plant, *o.x0);
     if (why != DomainViolation::kNone) {
@@ -212,6 +215,8 @@ bool Simulation::Step() {
     measured[kP1] += opt.noise.sigma_p * unit_normal_(rng_);
     measured[kP2] += opt.noise.sigma_p * unit_normal_(rng_);
   }
+  // Drawn after the others, and only when on: the sequences without it are unchanged.
+  if (opt.noise.sigma_v > 0.0) measured[kV] += opt.noise.sigma_v * unit_normal_(rng_);
   const State& fed_back = opt.noise.feed_back ? measured : x_;
   const SupervisorOutput out = supervisor_.Step(t, fed_back);
   const Command cmd = out.mode == Mode::kPosition ? position_.Compute(fed_back, out.position)

@@ -1,6 +1,7 @@
 #include "bumpless/core/supervisor.h"
 
 #include "bumpless/core/dead_zone.h"
+#include "bumpless/core/friction.h"
 #include "bumpless/core/validation.h"
 
 #include <cmath>
@@ -15,6 +16,12 @@ namespace {
 // Control instants are computed as k * Ts; segment boundaries are sums of durations. A boundary
 // counts as reached within this fraction of a control period.
 constexpr double kInstantTolerance = 1e-6;
+// A re-initialised path must keep |y_d| within this share of the half stroke.
+constexpr double kPathStrokeShare = 0.98;
+// The envelope guard of WatchResidual (header) [1], and the delay after t_ZM before it watches
+// (the force pole and the spool have decayed by then) [s].
+constexpr double kEnvelopeGuard = 1.5;
+constexpr double kWatchDelay = 0.05;
 
 }  // namespace
 
@@ -25,6 +32,7 @@ std::string_view ToString(SwitchPolicy p) {
     case SwitchPolicy::kFixed: return "fixed";
     case SwitchPolicy::kAnalytic: return "analytic";
     case SwitchPolicy::kSupplied: return "supplied";
+    case SwitchPolicy::kReinitialised: return "reinitialised";
   }
   return "unknown";
 }
@@ -64,6 +72,14 @@ void Validate(const SwitchingOptions& o, std::string_view prefix) {
   if (!(o.metrics_window > 0.0) || !std::isfinite(o.metrics_window)) {
     FailField(prefix, "metrics_window", "must be > 0 s", o.metrics_window);
   }
+  if (!(o.path_time_factor >= 1.0) || !std::isfinite(o.path_time_factor)) {
+    FailField(prefix, "path_time_factor", "must be a finite number >= 1", o.path_time_factor);
+  }
+  if (!(o.max_path_jerk >= 0.0) || !std::isfinite(o.max_path_jerk)) {
+    FailField(prefix, "max_path_jerk", "must be a finite number >= 0 m/s^3 (0: the program's)",
+              o.max_path_jerk);
+  }
+  RequirePositive(prefix, "rest_velocity", o.rest_velocity, "m/s");
 }
 
 Supervisor::Supervisor(const Program& program, const PlantParams& model,
@@ -81,9 +97,13 @@ Supervisor::Supervisor(const Program& program, const PlantParams& model,
   }
   dead_zones_.reserve(static_cast<std::size_t>(force_phases_));
   overrides_.assign(static_cast<std::size_t>(force_phases_), -1.0);
-  if (switching_.policy == SwitchPolicy::kAnalytic) {
+  if (switching_.policy == SwitchPolicy::kAnalytic ||
+      switching_.policy == SwitchPolicy::kReinitialised) {
     kappa_ = ComputePeakGains(model_, controller_.position);
   }
+  if (switching_.policy == SwitchPolicy::kReinitialised) switching_.reinitialise = true;
+  path_jerk_limit_ =
+      switching_.max_path_jerk > 0.0 ? switching_.max_path_jerk : ProgramPeakJerk(program_);
   y_target_ = program_.y_start;
   StartSegment(0, 0.0);
 }
@@ -124,7 +144,8 @@ void Supervisor::StartSegment(std::size_t index, double t) {
     relay_armed_ = false;
     force_ = ForceSine{t, LoadForce(model_, y_target_, 0.0), f->amplitude, f->frequency,
                        f->periods, f->ramp_periods};
-    if (switching_.policy == SwitchPolicy::kAnalytic) {
+    if (switching_.policy == SwitchPolicy::kAnalytic ||
+        switching_.policy == SwitchPolicy::kReinitialised) {
       // The residual model of this phase, prepared before its dead zone is needed.
       analytic_ = std::make_shared<const AnalyticDeadZoneModel>(
           PrepareAnalyticDeadZone(model_, controller_, switching_, y_target_, kappa_));
@@ -180,6 +201,16 @@ void Supervisor::EnterDeadZone(double t, const State& x) {
       d.width = switching_.max_dead_zone;  // until the relay releases
       d.detail = "hysteresis relay";
       break;
+    case SwitchPolicy::kReinitialised: {
+      const AnalyticDeadZone a =
+          ComputeRestDeadZone(*analytic_, d.y0, d.v0, d.e_F0, switching_.rest_velocity);
+      d.feasible = a.feasible;
+      d.width = a.feasible ? a.width : switching_.max_dead_zone;
+      d.detail = "re-initialised; dead zone until |v| <= " +
+                 std::to_string(switching_.rest_velocity) + " m/s: " + Describe(*analytic_);
+      if (!a.feasible) d.detail += ": infeasible: " + a.convergence.message;
+      break;
+    }
     case SwitchPolicy::kAnalytic: {
       const AnalyticDeadZone a = ComputeAnalyticDeadZone(*analytic_, d.y0, d.v0, d.e_F0);
       d.feasible = a.feasible;
@@ -254,6 +285,7 @@ SupervisorOutput Supervisor::Step(double t, const State& x) {
       continue;
     }
     if (stage_ == Stage::kDeadZone) {
+      WatchResidual(t, x);
       bool release = false;
       if (relay_active_) {
         const double signal = switching_.hysteresis.signal == HysteresisSignal::kPosition
@@ -276,13 +308,35 @@ SupervisorOutput Supervisor::Step(double t, const State& x) {
         out.reason = SwitchReason::kDeadZoneElapsed;
       }
       if (!release) break;
+      if (!dead_zones_.back().residual_as_predicted) {
+        DeadZoneDecision& d = dead_zones_.back();
+        std::ostringstream why;
+        why.precision(4);
+        why << "; the residual motion left the model's envelope at t = " << d.residual_excursion_t
+            << " s (y - y_sp = " << d.residual_excursion_y << " m, v = " << d.residual_excursion_v
+            << " m/s): it does not come to rest as the model predicts (friction the model lacks, "
+               "reversed by the sampled loop? identify it): no bumpless claim";
+        d.detail += why.str();
+        d.feasible = false;
+      }
       mode_ = Mode::kPosition;
       out.switched = true;
       if (segment_ + 1 >= program_.segments.size()) {
         stage_ = Stage::kDone;
         break;
       }
+      if (switching_.reinitialise) PlanSwitchBackPath(t, x);
       StartSegment(segment_ + 1, t);
+      if (path_active_) {
+        // The path, then a rest of metrics_window at y_sp (the switch's window, metrics.h):
+        // a hold is extended to its end, a move starts there (see the header).
+        const double rest_end = path_end_ + switching_.metrics_window;
+        if (std::holds_alternative<MoveSegment>(program_.segments[segment_])) {
+          StartSegment(segment_, rest_end);
+        } else {
+          segment_end_ = std::max(segment_end_, rest_end);
+        }
+      }
       continue;
     }
     break;
@@ -294,12 +348,69 @@ SupervisorOutput Supervisor::Step(double t, const State& x) {
     out.position = HeldPosition();
     out.force = stage_ == Stage::kSegment ? force_.Evaluate(t) : ForceReference{force_.F0, 0.0};
   } else {
+    if (path_active_ && t >= path_end_ - eps) path_active_ = false;
     const bool moving = stage_ == Stage::kSegment &&
                         std::holds_alternative<MoveSegment>(program_.segments[segment_]);
-    out.position = moving ? move_.Evaluate(t) : HeldPosition();
+    if (path_active_) {
+      out.position = path_.Evaluate(t);
+      out.settle_until = path_end_;
+    } else {
+      out.position = moving ? move_.Evaluate(t) : HeldPosition();
+    }
     out.force = ImpliedForce(out.position);
   }
   return out;
+}
+
+void Supervisor::WatchResidual(double t, const State& x) {
+  DeadZoneDecision& d = dead_zones_.back();
+  if (!analytic_ || !d.residual_as_predicted || !analytic_->unusable.empty()) return;
+  const AnalyticDeadZoneModel& m = *analytic_;
+  if (watch_phase_ != d.phase) {
+    watch_x0_ = ComputeAnalyticDeadZone(m, d.y0, d.v0, d.e_F0).x_eff;
+    watch_phase_ = d.phase;
+  }
+  const ResidualState& x0 = watch_x0_;
+  const double tau = t - d.t_zm;
+  // The fast poles' part is not in the slow envelope: watch once it has decayed.
+  if (tau < kWatchDelay) return;
+  const double E_y = WorstCaseEnvelope(m.load, m.tolerances.eps_F, x0, ResidualComponent::kPosition, tau);
+  const double E_v = WorstCaseEnvelope(m.load, m.tolerances.eps_F, x0, ResidualComponent::kVelocity, tau);
+  const double y = x[kY] - d.y_sp, v = x[kV];
+  // Inside the model's band the Tustin friction lets the load creep (friction.h, point 4).
+  const double creep = CreepVelocityBound(model_, model_.k * std::abs(y) + m.tolerances.eps_F);
+  if (std::abs(y) > kEnvelopeGuard * E_y + m.friction_band + m.tolerances.eps_y ||
+      std::abs(v) > kEnvelopeGuard * (E_v + creep) + m.tolerances.eps_v) {
+    d.residual_as_predicted = false;
+    d.residual_excursion_t = t;
+    d.residual_excursion_y = y;
+    d.residual_excursion_v = v;
+  }
+}
+
+void Supervisor::PlanSwitchBackPath(double t, const State& x) {
+  DeadZoneDecision& d = dead_zones_.back();
+  d.path_start_y = x[kY];
+  d.path_start_v = x[kV];
+  // The law's own model acceleration at the measured state: with it e3 = 0 (see the header).
+  d.path_start_a = Acceleration(model_, x);
+  d.path_jerk_limit = path_jerk_limit_;
+  const PathPlan plan = PlanRestingPath(t, d.path_start_y, d.path_start_v, d.path_start_a,
+                                        y_target_, path_jerk_limit_, switching_.path_time_factor,
+                                        kPathStrokeShare * 0.5 * model_.stroke,
+                                        switching_.max_dead_zone);
+  d.path_min_duration = plan.min_duration;
+  if (!plan.feasible) {
+    d.feasible = false;
+    d.detail += "; re-initialisation not run: " + plan.message;
+    return;
+  }
+  path_ = plan.path;
+  path_active_ = true;
+  path_end_ = t + plan.path.duration;
+  d.reinitialised = true;
+  d.path_duration = plan.path.duration;
+  d.path_jerk = plan.peak_jerk;
 }
 
 }  // namespace bumpless

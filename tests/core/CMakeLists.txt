@@ -32,3 +32,17 @@ bumpless_add_test(switching_sweep_test
 bumpless_add_test(position_error_test
   SOURCES position_error_test.cc
   LIBRARIES bumpless::core)
+
+bumpless_add_test(friction_test
+  SOURCES friction_test.cc
+  LIBRARIES bumpless::core)
+
+bumpless_add_test(friction_bound_test
+  SOURCES friction_bound_test.cc
+  LIBRARIES bumpless::core
+  LABELS slow)
+
+bumpless_add_test(reinit_test
+  SOURCES reinit_test.cc
+  LIBRARIES bumpless::core
+  LABELS slow)

@@ -134,6 +134,13 @@ struct AnalyticDeadZone {
 AnalyticDeadZone ComputeAnalyticDeadZone(const AnalyticDeadZoneModel& m, double y0, double v0,
                                          double e_F0);
 
+/// The dead zone of the re-initialised switch back (supervisor.h): until the residual motion has
+/// nearly come to rest, |v| <= rest_velocity [m/s] for all later t by the frictionless
+/// worst-case envelope (the position anywhere: the path takes it), and the other poles' part
+/// decayed. Friction in the model dissipates and only shortens it (see the header).
+AnalyticDeadZone ComputeRestDeadZone(const AnalyticDeadZoneModel& m, double y0, double v0,
+                                     double e_F0, double rest_velocity);
+
 /// A short description, e.g. "analytic (sampled: M_eff = 6.37 kg, b_eff = 99.8 N s/m)".
 std::string Describe(const AnalyticDeadZoneModel& m);
 

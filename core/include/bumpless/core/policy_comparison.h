@@ -1,6 +1,7 @@
 // The same scenario under every switching policy, with the same metrics (DESIGN.md section 5):
 // naive, hysteresis relay, fixed width, analytic with the paper's residual model, analytic with
-// the sampled residual model, and optionally widths supplied by the tuner.
+// the sampled residual model, the re-initialised switch back (supervisor.h), and optionally
+// widths supplied by the tuner.
 #pragma once
 
 #include <optional>
@@ -29,7 +30,7 @@ std::optional<SwitchPeaks> WorstSwitch(const std::vector<SwitchEvent>& switches,
 /// reported as null / "n/a", never as a number.
 struct PolicyRun {
   std::string name;                   // "naive", "hysteresis", "fixed", "analytic-paper",
-                                      // "analytic", "tuned"
+                                      // "analytic", "reinitialised", "tuned"
   SwitchingOptions switching;         // as run
   SimulationStatus status = SimulationStatus::kCompleted;
   std::string message;

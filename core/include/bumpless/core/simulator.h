@@ -34,6 +34,7 @@ struct SensorNoise {
   double sigma_p = 0.0;    // chamber pressure noise, standard deviation [Pa]
   bool feed_back = true;   // the controllers see the noisy measurement too
   std::uint64_t seed = 1;  // echoed in the result
+  double sigma_v = 0.0;    // velocity noise, standard deviation [m/s] (a rig differentiates y)
 };
 
 struct SimulationOptions {

@@ -16,6 +16,40 @@
 //   kAnalytic    T_res from the measured (y(t_ZM) - y_sp, v(t_ZM)) and the residual model
 //                (residual.h; sampled or paper)
 //   kSupplied    one width per force phase, given by the caller (the tuner)
+//   kReinitialised  the re-initialised switch back (issue 14; DESIGN.md section 11, "Bumpless
+//                transfer"): a dead zone until the residual motion has nearly come to rest
+//                (|v| <= rest_velocity by the frictionless worst-case envelope of residual.h,
+//                which dissipative friction only shortens, dead_zone.h), then the switch with
+//                SwitchingOptions::reinitialise.
+//
+// Re-initialised switch back (SwitchingOptions::reinitialise, combines with every policy). At
+// the switch instant t_s the position loop is re-initialised from the measured state x(t_s):
+// the reference starts at y_d = y, v_d = v, a_d = (S dP - L(y, v)) / M (the law's own model
+// acceleration, with the law's friction term), j_d = 0, so that the law's errors are
+//   e1 = y - y_d = 0,  e2 = v - v_d + c1 e1 = 0,  e3 = dP - alpha1 = dP - (L + M a_d) / S = 0,
+// and a 7th-order path (trajectory.h, RestingPath) takes the load to rest at the program's
+// position y_sp. Rules that keep the metric honest (DESIGN.md section 11):
+//   - the path is planned at t_s from the measured state only (Step's x);
+//   - it is C^3 and its planned jerk is <= the program's moves' (ProgramPeakJerk, or
+//     max_path_jerk): T = path_time_factor * T_min, T_min the shortest within that jerk;
+//   - it ends at y_sp and the load rests there for metrics_window; a hold that follows is
+//     extended to that rest's end, a move that follows starts there (the cycle-time cost,
+//     reported), so that the program's next move is not in the switch's window;
+//   - the switch's metrics window covers the whole path and metrics_window beyond it
+//     (SupervisorOutput::settle_until), and F_expected is the force the path implies.
+// A path that leaves the stroke, or needs longer than max_dead_zone, is not run: the switch is
+// the plain one to the hold at y_sp and the dead zone is marked not feasible, with the reason.
+//
+// Watching the residual motion (analytic and re-initialised policies). The width rests on the
+// controllers' model; a plant whose friction the model lacks can make the sampled loop reverse
+// it (friction.h), and the motion then never comes to rest. During the dead zone the
+// supervisor compares the measured state with the worst-case envelopes of the model
+// (residual.h; |y - y_sp| <= E_y + X_b, |v| <= E_v + v_creep, dead_zone.h; v_creep the Tustin
+// creep inside the model's band, friction.h CreepVelocityBound), with a guard of
+// kEnvelopeGuard times the envelope plus the budget's eps_y, eps_v for the sensors. A state
+// outside them says the motion is not the model's: the dead zone is then marked not feasible
+// with the measured excursion and the likely cause, and no switch of that phase claims to be
+// within F_tol.
 #pragma once
 
 #include <memory>
@@ -38,7 +72,7 @@ enum class Mode : int {
   kForce = 2,     // S2
 };
 
-enum class SwitchPolicy { kNaive, kHysteresis, kFixed, kAnalytic, kSupplied };
+enum class SwitchPolicy { kNaive, kHysteresis, kFixed, kAnalytic, kSupplied, kReinitialised };
 
 /// How S1 -> S2 is triggered.
 enum class ForceEntry {
@@ -75,6 +109,11 @@ struct SwitchingOptions {
   ForceEntry entry = ForceEntry::kScheduled;
   double entry_threshold = 5.0;  // kForceThreshold level [N]
   double metrics_window = 0.2;   // window after each switch for the peak metrics [s]
+  // The re-initialised switch back (see the header).
+  bool reinitialise = false;     // re-initialise the position loop at every switch back
+  double path_time_factor = 3.0; // the path's duration over the shortest within the jerk [1]
+  double max_path_jerk = 0.0;    // jerk limit of the path [m/s^3]; 0: the program's moves'
+  double rest_velocity = 1e-3;   // kReinitialised: the dead zone ends once |v| <= this [m/s]
 };
 
 /// Throws std::invalid_argument naming the field.
@@ -98,8 +137,23 @@ struct DeadZoneDecision {
   double v0 = 0.0;         // v(t_ZM) [m/s]
   double e_F0 = 0.0;       // F(t_ZM) - F0 [N]
   double width = 0.0;      // chosen width [s] (hysteresis: filled in at the release)
-  bool feasible = true;    // false when the policy gave no finite width (max_dead_zone used)
+  bool feasible = true;    // false when the policy gave no finite width (max_dead_zone used),
+                           // or a re-initialisation was asked for and could not be planned
   std::string detail;      // how the width was obtained
+  // The re-initialised switch back (filled in at the switch).
+  bool reinitialised = false;    // the path was planned and run
+  double path_duration = 0.0;    // T [s]
+  double path_min_duration = 0.0;  // T_min within the jerk limit [s]
+  double path_jerk = 0.0;        // the path's planned peak jerk [m/s^3]
+  double path_jerk_limit = 0.0;  // the program's (or max_path_jerk) [m/s^3]
+  double path_start_y = 0.0;     // measured y, v, a at the switch [m], [m/s], [m/s^2]
+  double path_start_v = 0.0;
+  double path_start_a = 0.0;
+  // Watching the residual motion (see the header).
+  bool residual_as_predicted = true;  // the measured state stayed within the envelopes
+  double residual_excursion_t = 0.0;  // when it first left them [s]
+  double residual_excursion_y = 0.0;  // y - y_sp then [m]
+  double residual_excursion_v = 0.0;  // v then [m/s]
 };
 
 /// What the supervisor tells the loop at one control instant.
@@ -144,6 +198,8 @@ class Supervisor {
   enum class Stage { kSegment, kDeadZone, kDone };
 
   void StartSegment(std::size_t index, double t);
+  void PlanSwitchBackPath(double t, const State& x);
+  void WatchResidual(double t, const State& x);
   void EnterDeadZone(double t, const State& x);
   PositionReference HeldPosition() const { return {y_target_, 0.0, 0.0, 0.0}; }
   ForceReference ImpliedForce(const PositionReference& r) const;
@@ -175,10 +231,17 @@ class Supervisor {
   std::vector<double> overrides_;  // per phase; negative: none [s]
   PeakGains kappa_;                // of the position loop, for the analytic policy
   std::shared_ptr<const AnalyticDeadZoneModel> analytic_;  // of the current force phase
+  // The re-initialised switch back.
+  double path_jerk_limit_ = 0.0;  // [m/s^3]
+  RestingPath path_;
+  bool path_active_ = false;
+  double path_end_ = 0.0;         // [s]
+  ResidualState watch_x0_;        // the slow-projected state of the watched dead zone
+  int watch_phase_ = -1;
 };
 
 /// Stable names used at the file boundary: "naive", "hysteresis", "fixed", "analytic",
-/// "supplied"; "sampled", "paper"; "position", "force".
+/// "supplied", "reinitialised"; "sampled", "paper"; "position", "force".
 std::string_view ToString(SwitchPolicy p);
 std::string_view ToString(ResidualModelKind k);
 std::string_view ToString(Mode m);
