@@ -22,7 +22,12 @@ constexpr const char* kCompareFooter = R"(
 Policies: naive (switch back at t_ZM, no dead zone), hysteresis (relay on |y - y_sp| with the
 [switching.hysteresis] bands), fixed ([switching] fixed_width), analytic-paper (T_res from the
 paper's continuous residual model M, b), analytic (T_res from the sampled residual model
-M_eff, b_eff), and tuned when --tuned-widths is given. Columns: the worst force peak
+M_eff, b_eff), reinitialised (a dead zone until the load has nearly come to rest, then the
+position loop re-initialised from the measured state and a 7th-order path to y_sp within the
+program's jerk; its window covers the whole path), and tuned when --tuned-widths is given.
+Before the table, the friction analysis of every force phase: the friction the load feels in
+the sampled force loop, and whether the residual motion comes to rest; where it does not (a
+limit cycle or creep), no policy claims to be within F_tol. Columns: the worst force peak
 |F - F_expected| [N] of the switches back to position and of the switches to force, and the
 switch-backs' worst velocity [m/s], acceleration jump [m/s^2] and jerk [m/s^3], all maxima over
 every plant sub-step of the metrics window; the total dead-zone time [s] and the cycle time of
@@ -79,7 +84,13 @@ int RunCompare(const CompareFlags& flags, std::ostream& out, std::ostream& err) 
     const std::vector<PolicyRun> runs = ComparePolicies(file.scenario, options);
 
     const double F_tol = file.scenario.switching.F_tol;
-    out << fmt::format("scenario   {}\nF_tol      {} N\n\n", file.name, F_tol);
+    out << fmt::format("scenario   {}\nF_tol      {} N\n", file.name, F_tol);
+    const std::vector<PhaseFriction> friction = AnalysePhaseFriction(file.scenario);
+    for (const PhaseFriction& f : friction) {
+      out << fmt::format("friction   phase {} (y_sp = {:.4g} m): {}\n", f.phase, f.y_sp,
+                         f.analysis.message);
+    }
+    out << "\n";
     out << fmt::format("{:<15} {:>11} {:>11} {:>10} {:>11} {:>11} {:>9} {:>9}  {}\n", "policy",
                        "back dF [N]", "to-F dF [N]", "|v| [m/s]", "da [m/s^2]", "jerk [m/s3]",
                        "dead [s]", "cycle [s]", "verdict");
@@ -91,7 +102,9 @@ int RunCompare(const CompareFlags& flags, std::ostream& out, std::ostream& err) 
         all_ok = false;
       } else {
         verdict = r.WithinTolerance(F_tol) ? "within F_tol" : "exceeds F_tol";
-        if (r.switch_back && r.switch_to_force) {
+        if (!r.residual_rests) {
+          verdict = "no bumpless claim: the residual motion does not come to rest";
+        } else if (r.switch_back && r.switch_to_force) {
           if (r.switch_back->force_deviation > F_tol) verdict += " (switch back)";
           if (r.switch_to_force->force_deviation > F_tol) verdict += " (switch to force)";
         }
@@ -113,6 +126,23 @@ int RunCompare(const CompareFlags& flags, std::ostream& out, std::ostream& err) 
       nlohmann::ordered_json j;
       j["scenario"] = file.name;
       j["F_tol_N"] = file.scenario.switching.F_tol;
+      j["residual_friction"] = nlohmann::ordered_json::array();
+      for (const PhaseFriction& f : friction) {
+        nlohmann::ordered_json a;
+        a["phase"] = f.phase;
+        a["y_sp_m"] = f.y_sp;
+        a["rest"] = std::string(ToString(f.analysis.rest));
+        a["comes_to_rest"] = ComesToRest(f.analysis.rest);
+        a["loop_reaction"] = Number(f.analysis.c);
+        a["felt_coulomb_N"] = Number(f.analysis.felt_coulomb);
+        a["felt_static_N"] = Number(f.analysis.felt_static);
+        a["band_m"] = Number(f.analysis.band);
+        a["cycle_position_m"] = Number(f.analysis.cycle_position);
+        a["cycle_velocity_m_s"] = Number(f.analysis.cycle_velocity);
+        a["cycle_force_N"] = Number(f.analysis.cycle_force);
+        a["message"] = f.analysis.message;
+        j["residual_friction"].push_back(std::move(a));
+      }
       j["policies"] = nlohmann::ordered_json::array();
       for (const PolicyRun& r : runs) {
         nlohmann::ordered_json p;
@@ -129,6 +159,8 @@ int RunCompare(const CompareFlags& flags, std::ostream& out, std::ostream& err) 
                                        : nlohmann::ordered_json(nullptr);
         p["all_dead_zones_feasible"] =
             r.all_feasible ? nlohmann::ordered_json(*r.all_feasible) : nullptr;
+        p["residual_rests"] = r.residual_rests;
+        p["within_F_tol"] = r.WithinTolerance(F_tol);
         j["policies"].push_back(std::move(p));
       }
       WriteFileAtomically(flags.json, j.dump(2) + "\n", file.inputs);

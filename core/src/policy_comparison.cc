@@ -20,6 +20,7 @@ PolicyRun Run(const Scenario& base, std::string name, const SwitchingOptions& sw
   for (const DeadZoneDecision& d : r.dead_zones) {
     run.dead_zone += d.width;
     feasible = feasible && d.feasible;
+    run.residual_rests = run.residual_rests && d.residual_as_predicted;
   }
   if (r.ok()) {
     run.switch_back = WorstSwitch(r.switches, Mode::kPosition);
@@ -54,7 +55,19 @@ std::optional<double> PolicyRun::peak_force_deviation() const {
 
 bool PolicyRun::WithinTolerance(double F_tol) const {
   const std::optional<double> peak = peak_force_deviation();
-  return status == SimulationStatus::kCompleted && peak && *peak <= F_tol;
+  return status == SimulationStatus::kCompleted && residual_rests && peak && *peak <= F_tol;
+}
+
+std::vector<PhaseFriction> AnalysePhaseFriction(const Scenario& s) {
+  std::vector<PhaseFriction> out;
+  const PlantParams& model = s.model ? *s.model : s.plant;
+  const std::vector<double> y_sp = ForcePhasePositions(s.program);
+  for (std::size_t i = 0; i < y_sp.size(); ++i) {
+    out.push_back({static_cast<int>(i), y_sp[i],
+                   AnalyseResidualFriction(s.plant, model, s.controller, y_sp[i],
+                                           s.switching.eps_F)});
+  }
+  return out;
 }
 
 std::vector<PolicyRun> ComparePolicies(const Scenario& base,
@@ -80,6 +93,10 @@ std::vector<PolicyRun> ComparePolicies(const Scenario& base,
     o.supplied_widths = *options.tuned_widths;
     runs.push_back(Run(base, "tuned", o));
   }
+  // Where the analysis says the residual motion does not come to rest, no policy claims F_tol.
+  bool rests = true;
+  for (const PhaseFriction& f : AnalysePhaseFriction(base)) rests = rests && ComesToRest(f.analysis.rest);
+  for (PolicyRun& r : runs) r.residual_rests = r.residual_rests && rests;
   return runs;
 }
 

@@ -117,11 +117,18 @@ TEST(CompareCommandTest, OneRowPerPolicyAndTheJsonDocument) {
   TempDir dir;
   const Outcome r = Bumpless(dir, "compare --json cmp.json --tuned-widths 0.6,0.6");
   ASSERT_EQ(r.status, 0) << r.err;
-  for (const char* name : {"naive", "hysteresis", "fixed", "analytic-paper", "analytic", "tuned"}) {
+  for (const char* name :
+       {"naive", "hysteresis", "fixed", "analytic-paper", "analytic", "reinitialised", "tuned"}) {
     EXPECT_THAT(r.out, HasSubstr(std::string("\n") + name + " ")) << name;
   }
+  // The friction analysis of each force phase (frictionless here): it comes to rest.
+  EXPECT_THAT(r.out, HasSubstr("friction   phase 1"));
   const nlohmann::json j = nlohmann::json::parse(ReadText(dir / "cmp.json"));
-  ASSERT_EQ(j["policies"].size(), 6u);
+  ASSERT_EQ(j["residual_friction"].size(), 2u);
+  EXPECT_EQ(j["residual_friction"][0]["comes_to_rest"], true);
+  ASSERT_EQ(j["policies"].size(), 7u);
+  EXPECT_EQ(j["policies"][5]["policy"], "reinitialised");
+  EXPECT_EQ(j["policies"][5]["residual_rests"], true);
   EXPECT_EQ(j["policies"][0]["policy"], "naive");
   EXPECT_GE(j["policies"][0]["switch_back"]["peak_force_deviation_N"].get<double>(), 50.0);
   EXPECT_EQ(j["policies"][4]["policy"], "analytic");
@@ -158,9 +165,10 @@ TEST(CompareCommandTest, ARunThatLeavesTheStrokeHasNullPeaksAndNoVerdict) {
   EXPECT_THAT(r.out, HasSubstr("run failed: left the physical domain"));
   EXPECT_THAT(r.out, HasSubstr("n/a"));
   const nlohmann::json j = nlohmann::json::parse(ReadText(dir / "cmp.json"));
-  ASSERT_EQ(j["policies"].size(), 5u);
+  ASSERT_EQ(j["policies"].size(), 6u);
   for (const auto& p : j["policies"]) {
     EXPECT_EQ(p["status"], "left the physical domain") << p["policy"];
+    EXPECT_EQ(p["within_F_tol"], false) << p["policy"];
     for (const char* key : {"peak_force_deviation_N", "switch_back", "switch_to_force",
                             "all_dead_zones_feasible", "move_peak_jerk_m_s3"}) {
       EXPECT_TRUE(p[key].is_null()) << p["policy"] << " " << key;

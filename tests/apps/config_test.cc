@@ -293,7 +293,7 @@ TEST(ConfigErrorTest, DerivedKeysConflictOrLackTheirPartner) {
 TEST(ConfigErrorTest, ChoicesAndDependentUnits) {
   EXPECT_EQ(LoadError("[switching]\npolicy = \"smart\"\n"),
             "scenario.toml:2: switching.policy: expected \"naive\", \"hysteresis\", \"fixed\", "
-            "\"analytic\" or \"supplied\" (got \"smart\")");
+            "\"analytic\", \"supplied\" or \"reinitialised\" (got \"smart\")");
   EXPECT_EQ(LoadError("[controller]\npreset = \"fast\"\n"),
             "scenario.toml:2: controller.preset: expected \"default\" or \"paper\" (got "
             "\"fast\")");

@@ -46,3 +46,8 @@ bumpless_add_test(reinit_test
   SOURCES reinit_test.cc
   LIBRARIES bumpless::core
   LABELS slow)
+
+bumpless_add_test(friction_sweep_test
+  SOURCES friction_sweep_test.cc
+  LIBRARIES bumpless::core
+  LABELS slow)

@@ -142,6 +142,26 @@ TEST(ReinitialisedTest, ComparisonListsThePolicy) {
   EXPECT_LE(it->switch_back->force_deviation, 1.0);
 }
 
+// Friction unknown to the controllers: the analysis of the phase says the loop reverses it
+// into a limit cycle (about +-2 mm, 23 mm/s, issue 14), and no policy claims F_tol.
+TEST(ReinitialisedTest, UnknownFrictionNoPolicyClaimsTheTolerance) {
+  Scenario s = WithFriction(5.0);
+  s.model = s.plant;
+  s.model->F_C = s.model->F_S = 0.0;
+  s.program.segments.resize(5);  // hold, move, hold, force, hold
+  const std::vector<PhaseFriction> phases = AnalysePhaseFriction(s);
+  ASSERT_EQ(phases.size(), 1u);
+  EXPECT_EQ(phases[0].analysis.rest, ResidualRest::kLimitCycle) << phases[0].analysis.message;
+  EXPECT_GT(phases[0].analysis.cycle_position, 1e-3);
+  for (const PolicyRun& r : ComparePolicies(s)) {
+    EXPECT_FALSE(r.residual_rests) << r.name;
+    EXPECT_FALSE(r.WithinTolerance(s.switching.F_tol)) << r.name;
+  }
+  // Known, the same phase rests and the re-initialised switch back claims it.
+  s.model = s.plant;
+  EXPECT_TRUE(ComesToRest(AnalysePhaseFriction(s)[0].analysis.rest));
+}
+
 // Chattering at rest (issue 14, point 5: not reached; the measured floor). With velocity noise
 // at the level where sign(v) flips (sigma_v ~ v_t = 1 mm/s) the laws' own velocity feed-forward
 // Kh v already puts some 10 N of force noise on a frictionless hold (Kh = 1.6e7 N/m times

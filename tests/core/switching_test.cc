@@ -246,9 +246,9 @@ namespace {
 
 TEST(PolicyComparisonTest, EveryPolicyRunsWithTheSameMetrics) {
   const std::vector<PolicyRun> runs = ComparePolicies(DefaultScenario(), {{{0.6, 0.6}}});
-  ASSERT_EQ(runs.size(), 6u);
-  const std::vector<std::string> names = {"naive", "hysteresis", "fixed",
-                                          "analytic-paper", "analytic", "tuned"};
+  ASSERT_EQ(runs.size(), 7u);
+  const std::vector<std::string> names = {"naive",    "hysteresis",    "fixed", "analytic-paper",
+                                          "analytic", "reinitialised", "tuned"};
   for (std::size_t i = 0; i < runs.size(); ++i) {
     EXPECT_EQ(runs[i].name, names[i]);
     EXPECT_EQ(runs[i].status, SimulationStatus::kCompleted) << runs[i].message;

@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "bumpless/core/friction.h"
 #include "bumpless/core/simulator.h"
 
 namespace bumpless {
@@ -39,17 +40,32 @@ struct PolicyRun {
   double dead_zone = 0.0;             // total dead-zone time decided [s]
   double cycle_time = 0.0;            // duration of the whole program as run [s]
   std::optional<bool> all_feasible;   // every dead zone had a finite width
+  bool residual_rests = true;         // the friction analysis of every force phase says the
+                                      // residual motion comes to rest (friction.h), and every
+                                      // watched dead zone stayed within the model's envelopes
   double move_peak_jerk = 0.0;        // the load's largest |jerk| during the moves [m/s^3]
   std::vector<SwitchEvent> switches;
   /// The worst force peak over both directions [N]; nullopt when not completed.
   std::optional<double> peak_force_deviation() const;
-  /// Both directions measured and within F_tol [N] (false when not completed).
+  /// Both directions measured and within F_tol [N], and the residual motion comes to rest
+  /// (residual_rests: no claim over a limit cycle or creep); false when not completed.
   bool WithinTolerance(double F_tol) const;
 };
 
 struct PolicyComparisonOptions {
   std::optional<std::vector<double>> tuned_widths;  // adds a "tuned" row [s], one per phase
 };
+
+/// The friction analysis (friction.h) of one force phase of a scenario.
+struct PhaseFriction {
+  int phase = 0;              // force phase, 0-based
+  double y_sp = 0.0;          // its position [m]
+  FrictionAnalysis analysis;  // the plant against the controllers' model
+};
+
+/// AnalyseResidualFriction at every force phase of `s` (the plant, the controllers' model,
+/// eps_F of s.switching). @throws std::invalid_argument on invalid input.
+std::vector<PhaseFriction> AnalysePhaseFriction(const Scenario& s);
 
 /// Runs `base` once per policy (base.switching supplies F_tol, eps_F, the fixed width, the
 /// hysteresis bands, the metrics window). Runs that fail keep their status and message.
