@@ -181,7 +181,7 @@ TEST(ConfigErrorTest, UnknownTable) {
             "\"second_order\" (got a table)");
   EXPECT_THAT(LoadError("[simulation.noise]\nsigma = 1\n"),
               StartsWith("scenario.toml:2: simulation.noise.sigma: unknown key (expected one of "
-                         "sigma_y, sigma_p, feed_back, seed)"));
+                         "sigma_y, sigma_p, sigma_v, feed_back, seed)"));
 }
 
 TEST(ConfigErrorTest, NegativeMassFailsCoreValidationAtTheKeysLine) {

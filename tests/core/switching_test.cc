@@ -264,9 +264,16 @@ TEST(PolicyComparisonTest, EveryPolicyRunsWithTheSameMetrics) {
     EXPECT_EQ(r.switch_to_force->count, 2) << r.name;
     EXPECT_EQ(r.switch_back->count, 2) << r.name;
   }
-  EXPECT_NEAR(runs[5].dead_zone, 1.2, 1e-9);
-  // Cycle time = nominal program (14.5 s) + the dead zones, to a control period each.
-  for (const PolicyRun& r : runs) EXPECT_NEAR(r.cycle_time, 14.5 + r.dead_zone, 2.1e-3) << r.name;
+  EXPECT_NEAR(runs[6].dead_zone, 1.2, 1e-9);
+  // Cycle time = nominal program (14.5 s) + the dead zones, to a control period each; the
+  // re-initialised switch back adds the paths that outlast their holds.
+  for (const PolicyRun& r : runs) {
+    if (r.name == "reinitialised") {
+      EXPECT_GT(r.cycle_time, 14.5 + r.dead_zone) << r.name;
+    } else {
+      EXPECT_NEAR(r.cycle_time, 14.5 + r.dead_zone, 2.1e-3) << r.name;
+    }
+  }
 }
 
 }  // namespace
