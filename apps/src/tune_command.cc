@@ -302,7 +302,9 @@ void AddTuneCommand(CLI::App& app, CommandList& commands) {
       ->check(CLI::PositiveNumber)
       ->option_text("N");
   tune->add_option("--threads", flags->threads,
-                   "Simulation threads (default: all cores; results do not depend on it)")
+                   "Simulation threads (default: all cores; at most " +
+                       std::to_string(optim::kMaxThreadsPerCore) +
+                       " per core; results do not depend on it)")
       ->check(CLI::NonNegativeNumber)
       ->option_text("N");
   tune->add_option("--json", flags->json,

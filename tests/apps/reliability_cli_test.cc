@@ -301,6 +301,7 @@ TEST(ReliabilityCliTest, AbsurdSizesExitTwoNamingTheKeyOrFlag) {
   Outcome r = Bumpless(dir, "tune --dead-zone-only --threads 100000");
   EXPECT_EQ(r.status, 2);
   EXPECT_THAT(r.err, StartsWith("bumpless: --threads: must be in [0, "));
+  EXPECT_THAT(Bumpless(dir, "tune --help").out, HasSubstr("at most 4 per core"));
   const std::vector<std::string> bad_seeds = {"-1", "99999999999999999999999",
                                               "18446744073709551616", "1.5", "0x10", " 7", "+7"};
   for (const std::string command : {"simulate", "commission", "tune", "verify"}) {
