@@ -10,6 +10,7 @@
 #include <boost/math/special_functions/lambert_w.hpp>
 #include <unsupported/Eigen/MatrixFunctions>
 
+#include "bumpless/core/residual_step.h"
 #include "bumpless/core/validation.h"
 
 namespace bumpless {
@@ -37,6 +38,7 @@ void RequireFinite(std::string_view prefix, std::string_view field, double value
 // Everything about A = [[0, 1], [-k/M, -b/M]] the formulas of the header need.
 struct Modal {
   double M = 0.0, k = 0.0;  // [kg], [N/m]
+  double b = 0.0;           // [N s/m]
   double sigma = 0.0;       // b / (2M) [1/s]
   double wn2 = 0.0;         // k / M [1/s^2]
   double wn = 0.0;          // [1/s]
@@ -54,6 +56,7 @@ Modal MakeModal(const ResidualLoad& load) {
   Modal m;
   m.M = load.M;
   m.k = load.k;
+  m.b = load.b;
   m.sigma = load.b / (2.0 * load.M);
   m.wn2 = load.k / load.M;
   m.wn = std::sqrt(m.wn2);
@@ -87,32 +90,18 @@ struct Damped {
   double s = 0.0;      // e^{-sigma t} Sn(t) [s]
   double minus = 0.0;  // e^{-sigma t} (C - sigma Sn) [1]
   double plus = 0.0;   // e^{-sigma t} (C + sigma Sn) [1]
+  double fy = 0.0;     // F_y(t) = int_0^t h_y = (1 - plus) / k [m/N]
 };
 
+// From the one exact step of the residual model (residual_step.h).
 Damped Evaluate(const Modal& m, double t) {
+  const ResidualStep<double> step = ExactResidualStep(m.k, m.b, m.M, t);
   Damped d;
-  if (m.sign > 0 && m.w * t > 0.5) {
-    // Exponentials of the two real roots: no overflow of cosh, no 0 * inf.
-    const double es = std::exp(m.ls * t), ef = std::exp(m.lf * t);
-    d.c = 0.5 * (es + ef);
-    d.s = (es - ef) / (2.0 * m.w);
-    d.minus = (m.ls * es - m.lf * ef) / (2.0 * m.w);
-    d.plus = (-m.lf * es + m.ls * ef) / (2.0 * m.w);
-    return d;
-  }
-  const double e = std::exp(-m.sigma * t);
-  if (m.sign > 0) {
-    d.c = e * std::cosh(m.w * t);
-    d.s = e * std::sinh(m.w * t) / m.w;
-  } else if (m.sign < 0) {
-    d.c = e * std::cos(m.w * t);
-    d.s = e * std::sin(m.w * t) / m.w;
-  } else {
-    d.c = e;
-    d.s = e * t;
-  }
-  d.minus = d.c - m.sigma * d.s;
-  d.plus = d.c + m.sigma * d.s;
+  d.plus = step.phi[0][0];
+  d.s = step.phi[0][1];
+  d.minus = step.phi[1][1];
+  d.c = 0.5 * (d.plus + d.minus);
+  d.fy = step.gamma[0];
   return d;
 }
 
@@ -122,8 +111,6 @@ Eigen::Vector2d Free(const Modal& m, const ResidualState& x0, double t) {
           d.c * x0.v0 - d.s * (m.wn2 * x0.y0 + m.sigma * x0.v0)};
 }
 
-// F_y(t) = int_0^t h_y = (1 - e^{-sigma t}(C + sigma Sn)) / k  [m/N].
-double PrimitiveY(const Modal& m, const Damped& d) { return (1.0 - d.plus) / m.k; }
 
 ImpulseGains GainsInf(const Modal& m) {
   return {(1.0 + m.q) / (m.one_minus_q * m.k), 2.0 * m.P / m.one_minus_q};
@@ -132,7 +119,7 @@ ImpulseGains GainsInf(const Modal& m) {
 ImpulseGains GainsFinite(const Modal& m, double tau) {
   const Damped d = Evaluate(m, tau);
   const double hy = d.s / m.M;
-  const double Fy = PrimitiveY(m, d);
+  const double Fy = d.fy;
   ImpulseGains g;
   if (m.sign < 0) {
     // h_y vanishes at n pi / wd; F_y(n pi / wd) = (1 - (-q)^n) / k.
@@ -394,11 +381,11 @@ std::vector<double> ImpulseZeros(const Modal& m, ResidualComponent c, double tau
   return z;
 }
 
-// x <- exp(A h) x + (F_y(h), h_y(h)) e.
+// x <- exp(A h) x + Gamma(h) e.
 Eigen::Vector2d Step(const Modal& m, const Eigen::Vector2d& x, double h, double e) {
-  const Damped d = Evaluate(m, h);
-  return {d.c * x[0] + d.s * (m.sigma * x[0] + x[1]) + PrimitiveY(m, d) * e,
-          d.c * x[1] - d.s * (m.wn2 * x[0] + m.sigma * x[1]) + d.s / m.M * e};
+  const ResidualStep<double> s = ExactResidualStep(m.k, m.b, m.M, h);
+  return {s.phi[0][0] * x[0] + s.phi[0][1] * x[1] + s.gamma[0] * e,
+          s.phi[1][0] * x[0] + s.phi[1][1] * x[1] + s.gamma[1] * e};
 }
 
 void CheckGrid(double t_end, double dt) {

@@ -15,6 +15,7 @@
 #include <unsupported/Eigen/MatrixFunctions>
 
 #include "bumpless/core/dead_zone.h"
+#include "bumpless/core/residual_step.h"
 #include "bumpless/core/sampled_model.h"
 #include "bumpless/core/validation.h"
 #include "ipopt_adapter.h"
@@ -95,70 +96,6 @@ std::string Format(double x) {
 }
 
 // ---------------------------------------------------------------------------------------------
-// Exact discretisation of the residual model, on any scalar (double or AutoDiffScalar).
-
-[[maybe_unused]] double Value(double x) { return x; }
-template <typename D>
-double Value(const Eigen::AutoDiffScalar<D>& x) {
-  return Value(x.value());  // nested scalars (second derivatives) too
-}
-
-template <typename T>
-struct ExactStep {
-  T phi[2][2];  // exp(A h) [1, s; 1/s, 1]
-  T gamma[2];   // int_0^h exp(A s) B ds [m/N, m s^-1 N^-1]
-};
-
-// exp(A h) = e^{-sigma h} (C I + Sn N), N = A + sigma I, N^2 = mu I (residual.h), with
-// C = sum z^n / (2n)!, Sn = h sum z^n / (2n + 1)!, z = mu h^2: cosh/sinh for z > 0, cos/sin
-// for z < 0, the series near z = 0 (no division by sqrt(|z|), smooth across the double root).
-template <typename T>
-ExactStep<T> Discretise(const T& k, const T& b, const T& M, const T& h) {
-  using std::cos;
-  using std::cosh;
-  using std::exp;
-  using std::sin;
-  using std::sinh;
-  using std::sqrt;
-  constexpr double kSeriesBand = 0.1;  // |z| below: 9 terms, truncation < 1e-20
-  constexpr int kSeriesTerms = 8;
-  const T sigma = b / (2.0 * M);
-  const T wn2 = k / M;
-  const T z = (sigma * sigma - wn2) * h * h;
-  T C, S1;
-  if (std::abs(Value(z)) < kSeriesBand) {
-    T term_c(1.0), term_s(1.0);
-    C = term_c;
-    S1 = term_s;
-    for (int n = 1; n <= kSeriesTerms; ++n) {
-      const double two_n = 2.0 * n;
-      term_c = term_c * z / ((two_n - 1.0) * two_n);
-      term_s = term_s * z / (two_n * (two_n + 1.0));
-      C = C + term_c;
-      S1 = S1 + term_s;
-    }
-  } else if (Value(z) > 0.0) {
-    const T r = sqrt(z);
-    C = cosh(r);
-    S1 = sinh(r) / r;
-  } else {
-    const T r = sqrt(-z);
-    C = cos(r);
-    S1 = sin(r) / r;
-  }
-  const T Sn = h * S1;
-  const T e = exp(-sigma * h);
-  ExactStep<T> out;
-  out.phi[0][0] = e * (C + sigma * Sn);
-  out.phi[0][1] = e * Sn;
-  out.phi[1][0] = -(e * wn2 * Sn);
-  out.phi[1][1] = e * (C - sigma * Sn);
-  out.gamma[0] = (1.0 - e * (C + sigma * Sn)) / k;
-  out.gamma[1] = e * Sn / M;
-  return out;
-}
-
-// ---------------------------------------------------------------------------------------------
 // The T_res problem.
 
 // Box coordinates, in this order, then s_tau, then the N force weights.
@@ -201,7 +138,7 @@ std::array<T, 2> FinalState(const std::array<double, kPhysical>& q, DampingCoord
   const T eps_F = Active<T>(q[kEpsF], kEpsF), tau = Active<T>(q[kBoxDims], kBoxDims);
   const T b = damping == DampingCoordinate::kRatio ? T(d * 2.0 * sqrt(k * M)) : d;
   const T h = tau / static_cast<double>(N);
-  const ExactStep<T> step = Discretise(k, b, M, h);
+  const ResidualStep<T> step = ExactResidualStep(k, b, M, h);
   T x0 = y0, x1 = v0;
   for (int j = 0; j < N; ++j) {
     const T e = eps_F * w[j];
@@ -497,7 +434,7 @@ class ResidualProblem final : public detail::SmoothBoxProblem {
     const S k = active(q[kK], kK), M = active(q[kMass], kMass), d = active(q[kDamping], kDamping);
     const S eps_F = active(eps_F_value, kEpsF), tau = active(q[kBoxDims], kBoxDims);
     const S b = setup_.box->damping == DampingCoordinate::kRatio ? S(d * 2.0 * sqrt(k * M)) : d;
-    const ExactStep<S> step = Discretise(k, b, M, S(tau / static_cast<double>(N)));
+    const ResidualStep<S> step = ExactResidualStep(k, b, M, S(tau / static_cast<double>(N)));
     S mu0(component_ == ResidualComponent::kPosition ? 1.0 : 0.0);
     S mu1(component_ == ResidualComponent::kPosition ? 0.0 : 1.0);
     for (int j = N - 1; j >= 0; --j) {

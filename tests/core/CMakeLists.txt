@@ -51,3 +51,8 @@ bumpless_add_test(friction_sweep_test
   SOURCES friction_sweep_test.cc
   LIBRARIES bumpless::core
   LABELS slow)
+
+# The one exact step of the residual model (residual analysis and verifier).
+bumpless_add_test(residual_step_test
+  SOURCES residual_step_test.cc
+  LIBRARIES bumpless::core)
