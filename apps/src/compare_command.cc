@@ -103,7 +103,8 @@ int RunCompare(const CompareFlags& flags, std::ostream& out, std::ostream& err) 
       } else {
         verdict = r.WithinTolerance(F_tol) ? "within F_tol" : "exceeds F_tol";
         if (!r.residual_rests) {
-          verdict = "no bumpless claim: the residual motion does not come to rest";
+          verdict = "no bumpless claim: the residual motion does not come to rest as the model "
+                    "predicts";
         } else if (r.switch_back && r.switch_to_force) {
           if (r.switch_back->force_deviation > F_tol) verdict += " (switch back)";
           if (r.switch_to_force->force_deviation > F_tol) verdict += " (switch to force)";

@@ -285,7 +285,6 @@ SupervisorOutput Supervisor::Step(double t, const State& x) {
       continue;
     }
     if (stage_ == Stage::kDeadZone) {
-      WatchResidual(t, x);
       bool release = false;
       if (relay_active_) {
         const double signal = switching_.hysteresis.signal == HysteresisSignal::kPosition
@@ -308,6 +307,7 @@ SupervisorOutput Supervisor::Step(double t, const State& x) {
         out.reason = SwitchReason::kDeadZoneElapsed;
       }
       if (!release) break;
+      WatchResidual(t, x);
       if (!dead_zones_.back().residual_as_predicted) {
         DeadZoneDecision& d = dead_zones_.back();
         std::ostringstream why;

@@ -1,6 +1,7 @@
 // Core benchmarks (issue 2): simulation speed at plant steps 10 us and 50 us on the default
-// 10 s scenario, the force difference between the two, controller evaluation cost, and heap
-// allocations inside the stepping loop. Not run by ctest:
+// 10 s scenario, the force difference between the two, controller evaluation cost, the
+// sub-step metric and the re-initialised path per control period, the friction analysis, and
+// heap allocations inside the stepping loop. Not run by ctest:
 //   ./build/release/tests/benchmarks/core_benchmark
 #include <atomic>
 #include <cmath>
@@ -10,10 +11,12 @@
 #include <benchmark/benchmark.h>
 
 #include "bumpless/core/controllers.h"
+#include "bumpless/core/friction.h"
 #include "bumpless/core/integrator.h"
 #include "bumpless/core/metrics.h"
 #include "bumpless/core/plant.h"
 #include "bumpless/core/simulator.h"
+#include "bumpless/core/trajectory.h"
 
 namespace {
 std::atomic<long> g_allocations{0};
@@ -205,6 +208,41 @@ void BM_SubStepMetricPerControlPeriod(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_SubStepMetricPerControlPeriod)->Arg(0)->Arg(1);
+
+// The re-initialised switch back (issue 14): planning the path at the switch (once per switch
+// back: the bisection on T within the program's jerk), and evaluating it (once per control
+// period while it runs).
+void BM_PlanRestingPath(benchmark::State& state) {
+  const double j_max = ProgramPeakJerk(DefaultProgram());
+  for (auto _ : state) {
+    const PathPlan plan = PlanRestingPath(0.0, 0.0315, 1.5e-3, -0.01, 0.05, j_max, 3.0, 0.16, 20.0);
+    benchmark::DoNotOptimize(plan.path.c[7]);
+  }
+}
+BENCHMARK(BM_PlanRestingPath)->Unit(benchmark::kMicrosecond);
+
+void BM_RestingPathPerControlPeriod(benchmark::State& state) {
+  const RestingPath p = MakeRestingPath(0.0, 2.5, 0.0315, 1.5e-3, -0.01, 0.0, 0.05);
+  double t = 0.0;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(p.Evaluate(t).j);
+    t = t < 2.5 ? t + 1e-3 : 0.0;
+  }
+}
+BENCHMARK(BM_RestingPathPerControlPeriod);
+
+// The friction analysis of one force phase (friction.h), once per phase before the run.
+void BM_AnalyseResidualFriction(benchmark::State& state) {
+  PlantParams plant = DefaultPlant();
+  plant.F_C = plant.F_S = 5.0;
+  PlantParams model = plant;
+  model.F_C = model.F_S = 0.0;  // the limit-cycle case: the describing-function root too
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(
+        AnalyseResidualFriction(plant, model, ControllerOptions{}, 0.05, 0.01).cycle_velocity);
+  }
+}
+BENCHMARK(BM_AnalyseResidualFriction)->Unit(benchmark::kMicrosecond);
 
 // Allocations of a whole run minus those of a run 10x shorter: what the stepping loop adds.
 void BM_AllocationsInTheLoop(benchmark::State& state) {

@@ -42,8 +42,10 @@
 //
 // Watching the residual motion (analytic and re-initialised policies). The width rests on the
 // controllers' model; a plant whose friction the model lacks can make the sampled loop reverse
-// it (friction.h), and the motion then never comes to rest. During the dead zone the
-// supervisor compares the measured state with the worst-case envelopes of the model
+// it (friction.h), and the motion then never comes to rest. At the end of the dead zone (the
+// envelopes are not tight inside it: the paper's configuration, M_eff ~ 30 kg, leaves them
+// early without friction) the supervisor compares the measured state with the worst-case
+// envelopes of the model
 // (residual.h; |y - y_sp| <= E_y + X_b, |v| <= E_v + v_creep, dead_zone.h; v_creep the Tustin
 // creep inside the model's band, friction.h CreepVelocityBound), with a guard of
 // kEnvelopeGuard times the envelope plus the budget's eps_y, eps_v for the sensors. A state
@@ -151,7 +153,7 @@ struct DeadZoneDecision {
   double path_start_a = 0.0;
   // Watching the residual motion (see the header).
   bool residual_as_predicted = true;  // the measured state stayed within the envelopes
-  double residual_excursion_t = 0.0;  // when it first left them [s]
+  double residual_excursion_t = 0.0;  // when it was found outside them (the release) [s]
   double residual_excursion_y = 0.0;  // y - y_sp then [m]
   double residual_excursion_v = 0.0;  // v then [m/s]
 };
