@@ -7,6 +7,7 @@ add_library(bumpless_identification
   src/uncertainty.cc
   src/residuals.cc
   src/equation_error.cc
+  src/sampled_force.cc
   src/shooting.cc
   src/checks.cc
 )

@@ -767,6 +767,9 @@ int RunIdentify(const IdentifyArgs& args, std::ostream& out, std::ostream& err) 
     if (args.half_window && *args.half_window < 2) {
       FailFlag("--half-window", fmt::format("must be an integer >= 2 (got {})", *args.half_window));
     }
+    if (method == IdentifyMethod::kShooting && args.zoh_force) {
+      FailFlag("--zoh", "used by --method equation-error only");
+    }
     if (method == IdentifyMethod::kShooting && args.half_window) {
       FailFlag("--half-window", "used by --method equation-error only");
     }
@@ -831,6 +834,7 @@ int RunIdentify(const IdentifyArgs& args, std::ostream& out, std::ostream& err) 
       o.sigma_F = sigma(args.sigma_F, "--sigma-F", "N", o.sigma_F);
       if (args.max_iterations) o.max_iterations = *args.max_iterations;
       if (args.half_window) o.differentiator.half_window = *args.half_window;
+      o.zoh_force = args.zoh_force;
       result = id::EstimateMechanical(log, o);
     }
     {
@@ -947,6 +951,13 @@ F_C, F_S; [-1e5, 1e5] N for F_offset). --bound NAME=LO:HI,... sets them, each en
 "<number> <unit>" of the parameter's unit, e.g. --bound k=1:1e6 or --bound "k=1 N/mm:1 kN/mm"
 (LO < HI, the start value inside). An estimate that ends at a bound is NOT identified: the
 status says so and the exit status is 1.
+
+Equation error and sampling: the second difference of y is the acceleration averaged over two
+sample intervals, the logged force a point sample. When the controller runs at the log's rate
+(u held over each sample, as in `bumpless simulate` logs), --zoh averages the force the same
+way from its samples and the pressure rates (needs u, p1, p2); without it M is biased (about
+-20 % on a 1 kHz loop with the 250 Hz hydraulic mode). Sensor noise fed back through the loop
+biases any equation-error estimate; multiple shooting is the method for noisy closed-loop logs.
 
 Outputs: the table "parameter | estimate | 95 % CI (covariance) | 95 % CI (robust) | unit":
 the covariance interval assumes white residuals; the robust one (a HAC sandwich over residual
@@ -1086,6 +1097,10 @@ void AddIdentifyCommand(CLI::App& app, CommandList& commands) {
       identify->add_option("--windows", flags->windows,
                            "Disjoint windows of the consistency check (default 4; 0: none)")
           ->option_text("K");
+  identify->add_flag("--zoh", a.zoh_force,
+                     "Equation-error: the logged u is held over each sample (controller at the "
+                     "log rate): average the force over the interval as the position differences "
+                     "average the acceleration (no sampled-data bias in M; needs u, p1, p2)");
   identify->add_flag("--force-bench", a.force_bench,
                      "Write --out-bench even when the estimate is not trusted (marked so)");
   for (const char* name : {"--free", "--fix", "--map", "--mat-var", "--bound"}) {

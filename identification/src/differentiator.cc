@@ -50,22 +50,36 @@ SavitzkyGolayCoefficients SavitzkyGolay(const DifferentiatorOptions& o) {
   return c;
 }
 
-Derivatives Differentiate(const std::vector<double>& x, double dt,
-                          const DifferentiatorOptions& options) {
+std::vector<double> Smooth(const std::vector<double>& x, const DifferentiatorOptions& options) {
+  std::string error;
+  if (!options.IsValid(&error)) throw std::invalid_argument("DifferentiatorOptions." + error);
   const SavitzkyGolayCoefficients c = SavitzkyGolay(options);
   const auto m = static_cast<std::size_t>(options.half_window);
   const std::size_t n = x.size();
-  if (n < 2 * m + 3) {
+  if (n < 2 * m + 1) {
     throw std::invalid_argument(fmt::format(
-        "Differentiate: {} samples, but the window needs at least {}", n, 2 * m + 3));
+        "Smooth: {} samples, but the window needs at least {}", n, 2 * m + 1));
   }
-  // Smoothed signal xs = c0 * x on [m, n - m).
   std::vector<double> xs(n, 0.0);
   for (std::size_t i = m; i < n - m; ++i) {
     double s0 = 0.0;
     for (std::size_t j = 0; j < 2 * m + 1; ++j) s0 += c.c0[j] * x[i - m + j];
     xs[i] = s0;
   }
+  return xs;
+}
+
+Derivatives Differentiate(const std::vector<double>& x, double dt,
+                          const DifferentiatorOptions& options) {
+  std::string error;
+  if (!options.IsValid(&error)) throw std::invalid_argument("DifferentiatorOptions." + error);
+  const auto m = static_cast<std::size_t>(options.half_window);
+  const std::size_t n = x.size();
+  if (n < 2 * m + 3) {
+    throw std::invalid_argument(fmt::format(
+        "Differentiate: {} samples, but the window needs at least {}", n, 2 * m + 3));
+  }
+  const std::vector<double> xs = Smooth(x, options);
   Derivatives out;
   out.first = m + 1;
   out.last = n - m - 1;

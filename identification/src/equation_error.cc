@@ -12,6 +12,7 @@
 #include "checks.h"
 #include "parameter_set.h"
 #include "residuals.h"
+#include "sampled_force.h"
 #include "uncertainty.h"
 
 namespace bumpless::identification {
@@ -66,11 +67,18 @@ IdentificationResult Solve(const Log& log, const EquationErrorOptions& options) 
     throw LogError(log.source + ": missing required column 'F' (or both 'p1' and 'p2')");
   }
   const std::size_t m = static_cast<std::size_t>(options.differentiator.half_window);
-  RequireSamples(log,
-                 2 * m + 3 + options.min_samples_per_parameter * options.free.size(),
+  // The ZOH-consistent force side (sampled_force.h) when u, p1, p2 and a static valve allow it:
+  // it needs one more sample on each side and a second filter window.
+  const bool zoh = options.zoh_force;
+  if (zoh && !internal::CanAverageForce(log, options.initial)) {
+    throw LogError(log.source + ": the zero-order-hold force average (zoh_force) needs the "
+                   "channels u, p1 and p2 and a static valve");
+  }
+  const std::size_t span = zoh ? 4 * m + 5 : 2 * m + 3;
+  RequireSamples(log, span + options.min_samples_per_parameter * options.free.size(),
                  fmt::format("the equation-error method with {} free parameters and a {}-sample "
                              "window",
-                             options.free.size(), 2 * m + 3));
+                             options.free.size(), span));
 
   // Force: logged F, or S (p1 - p2) through the plant's own HydraulicForce.
   std::vector<double> F(log.size());
@@ -84,8 +92,22 @@ IdentificationResult Solve(const Log& log, const EquationErrorOptions& options) 
     }
   }
   const Derivatives y = Differentiate(log.y, log.dt, options.differentiator);
-  const Derivatives f = Differentiate(F, log.dt, options.differentiator);
-  const std::size_t first = y.first, last = y.last;
+  // The force side of M a + ... = F, filtered as y.ddx is: y.ddx = c0 * (D2 y / dt^2) and
+  // D2 y / dt^2 is the hat average of a over [t_{i-1}, t_{i+1}], so the force is c0 * (the hat
+  // average of F) (sampled_force.h), or else the sample-average kernel of differentiator.h.
+  std::size_t first = y.first, last = y.last;
+  auto zoh_force = [&](const PlantParams& p) {
+    return Smooth(internal::ZohForceAverage(p, log, F, y.dx, y.first, y.last),
+                  options.differentiator);
+  };
+  std::vector<double> force;
+  if (zoh) {
+    force = zoh_force(options.initial);
+    first = y.first + 1 + m;
+    last = y.last - 1 - m;
+  } else {
+    force = Differentiate(F, log.dt, options.differentiator).x;
+  }
   const std::size_t n_used = last - first;
 
   // Stage 1: linear least squares on the linear subset, F_S tied to F_C, v_s held.
@@ -97,7 +119,8 @@ IdentificationResult Solve(const Log& log, const EquationErrorOptions& options) 
                     std::find(options.free.begin(), options.free.end(), "F_S") !=
                         options.free.end();
   PlantParams start_params = options.initial;
-  if (!linear.empty()) {
+  auto stage1 = [&]() {
+    if (linear.empty()) return;
     const internal::ParameterSet lin(options.initial, linear, kLinear, {}, tie1,
                                      "EquationErrorOptions");
     const auto nl = static_cast<Eigen::Index>(lin.size());
@@ -111,7 +134,7 @@ IdentificationResult Solve(const Log& log, const EquationErrorOptions& options) 
     for (std::size_t i = first; i < last; ++i) {
       const auto row = static_cast<Eigen::Index>(i - first);
       const double e0 = model(zero, i);
-      rhs[row] = f.x[i] - e0;
+      rhs[row] = force[i] - e0;
       for (Eigen::Index j = 0; j < nl; ++j) {
         std::vector<double> unit(lin.size(), 0.0);
         unit[static_cast<std::size_t>(j)] = 1.0;
@@ -129,6 +152,17 @@ IdentificationResult Solve(const Log& log, const EquationErrorOptions& options) 
     start_params = lin.Assemble(theta.data());
     if (!options.static_equals_coulomb) start_params.F_S = std::max(start_params.F_S,
                                                                     start_params.F_C);
+  };
+  stage1();
+  // The hat average depends on M and k only through the hydraulic frequency (weakly: +0.4 /
+  // -0.2 % in M for M off by -30 / +30 %): one refinement with the stage-1 values.
+  if (zoh && !linear.empty()) {
+    PlantParams refined = options.initial;
+    refined.M = start_params.M > 0.0 ? start_params.M : options.initial.M;
+    refined.k = std::max(start_params.k, 0.0);
+    force = zoh_force(refined);
+    start_params = options.initial;
+    stage1();
   }
   // Clamp the stage-1 values into the bounds of stage 2.
   {
@@ -164,7 +198,7 @@ IdentificationResult Solve(const Log& log, const EquationErrorOptions& options) 
     if (options.loss == RobustLoss::kHuber) loss = new ceres::HuberLoss(options.loss_scale);
     if (options.loss == RobustLoss::kCauchy) loss = new ceres::CauchyLoss(options.loss_scale);
     problem.AddResidualBlock(
-        internal::MakeEquationErrorCost(&set, y.x[i], y.dx[i], y.ddx[i], f.x[i], w), loss,
+        internal::MakeEquationErrorCost(&set, y.x[i], y.dx[i], y.ddx[i], force[i], w), loss,
         theta.data());
   }
   for (std::size_t j = 0; j < set.size(); ++j) {
@@ -208,7 +242,7 @@ IdentificationResult Solve(const Log& log, const EquationErrorOptions& options) 
   measured.reserve(n_used);
   for (std::size_t i = first; i < last; ++i) {
     predicted.push_back(result.plant.M * y.ddx[i] + LoadForce(result.plant, y.x[i], y.dx[i]));
-    measured.push_back(f.x[i]);
+    measured.push_back(force[i]);
   }
   // Whiteness beyond the filter window (the filter correlates the residuals within 2 m + 1).
   result.channels.push_back(internal::FitOf("F", "N", predicted, measured, 2 * static_cast<int>(m) + 2,

@@ -224,6 +224,7 @@ TEST(IdentifyCliTest, BadFlagsAreRejectedNamingTheFlagAndTheValue) {
       {"--sigma-y '-1 mm'", "--sigma-y: '-1 mm': must be > 0 m"},
       {"--segment 1", "--segment: must be an integer >= 2 (got 1)"},
       {"--half-window 20", "--half-window: used by --method equation-error only"},
+      {"--zoh", "--zoh: used by --method equation-error only"},
       {"--method equation-error --sigma-p 1e4", "--sigma-p: used by --method shooting only"},
   };
   for (const Case& c : cases) {

@@ -20,3 +20,7 @@ bumpless_add_test(adequacy_test
   SOURCES adequacy_test.cc
   LIBRARIES bumpless::identification Ceres::ceres)
 target_include_directories(adequacy_test PRIVATE ${PROJECT_SOURCE_DIR}/identification/src)
+bumpless_add_test(sampled_force_test
+  SOURCES sampled_force_test.cc
+  LIBRARIES bumpless::identification)
+target_include_directories(sampled_force_test PRIVATE ${PROJECT_SOURCE_DIR}/identification/src)

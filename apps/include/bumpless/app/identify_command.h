@@ -68,6 +68,7 @@ struct IdentifyArgs {
   std::string loss = "none";                   // none | huber | cauchy
   std::vector<std::string> bound;              // "NAME=LO:HI"
   std::optional<int> windows;                  // windows of the consistency check (0: none)
+  bool zoh_force = false;                      // equation-error: u held over each sample
   bool force_bench = false;                    // write --out-bench even when not trusted
 };
 

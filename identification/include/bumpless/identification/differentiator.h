@@ -28,7 +28,9 @@
 // (250 Hz, a quarter period per sample) makes the force between samples differ
 // systematically from its samples: the point samples of a are ~0.78 of their interval average,
 // and any equation-error method on such point samples under-estimates M by ~20 %. Multiple
-// shooting, which integrates the model between samples, does not have this bias.
+// shooting, which integrates the model between samples, does not have this bias; nor does the
+// equation-error method with EquationErrorOptions::zoh_force (the hat average of the force from
+// its samples and pressure rates, src/sampled_force.h).
 //
 // Symbols: x signal [unit], dt sampling interval [s], m half window [-], d degree [-].
 #pragma once
@@ -59,6 +61,10 @@ struct SavitzkyGolayCoefficients {
   std::vector<double> c0, c1, c2;
 };
 SavitzkyGolayCoefficients SavitzkyGolay(const DifferentiatorOptions& options);
+
+/// The Savitzky-Golay smoothing alone, xs_i = sum_j c0_j x_{i+j}, on [m, n - m) (0 elsewhere).
+/// @throws std::invalid_argument if options are invalid or n < 2 m + 1.
+std::vector<double> Smooth(const std::vector<double>& x, const DifferentiatorOptions& options);
 
 /// Applies the filters. @throws std::invalid_argument if options are invalid or n < 2 m + 3.
 Derivatives Differentiate(const std::vector<double>& x, double dt,

@@ -311,6 +311,12 @@ struct EquationErrorOptions {
   std::map<std::string, Bounds> bounds; // for the nonlinear stage; default DefaultBounds
   bool static_equals_coulomb = false;   // impose F_S = F_C (F_S must then be fixed)
   DifferentiatorOptions differentiator;
+  /// The logged u is the command held over each sample interval (the controller runs at the
+  /// log's rate, zero-order hold): the force side is then its hat average over the interval
+  /// from the samples and the pressure rates (no sampled-data bias in M; sampled_force.h).
+  /// Needs u, p1, p2 and a static valve (LogError otherwise). Off: the sample-average kernel
+  /// (differentiator.h), right for a log of a faster loop or of a continuous force.
+  bool zoh_force = false;
   RobustLoss loss = RobustLoss::kNone;
   double loss_scale = 3.0;              // in units of the force residual std [-]
   int max_iterations = 100;             // [-]
