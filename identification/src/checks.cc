@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include <boost/math/distributions/chi_squared.hpp>
+#include <boost/math/distributions/normal.hpp>
 #include <fmt/format.h>
 
 namespace bumpless::identification::internal {
@@ -109,10 +110,29 @@ void CompareWindows(WindowCheck* check, IdentificationResult* result) {
         1.0 - 0.05 / static_cast<double>(n));
     check->q[j] = q;
     check->q_limit[j] = limit;
-    const bool agree = q <= limit;
+    bool agree = q <= limit;
     if (!agree) {
       check->consistent = false;
       disagree.push_back(fmt::format("{} (Q = {:.3g} > {:.3g})", check->names[j], q, limit));
+    }
+    // The whole record's interval must not be contradicted by the windows either: its estimate
+    // against the windows' pooled one, |x - xbar| <= z sqrt(s^2 + 1 / sum_w s_w^-2) (z at the
+    // same 1 - 0.05 / n_free; the two are positively correlated, so this errs towards "agree").
+    // A model that misses dynamics can give a whole-record estimate that no window supports.
+    for (const ParameterEstimate& p : result->parameters) {
+      if (!agree || p.name != check->names[j] || !p.has_robust() || !(p.robust_std_error > 0.0)) {
+        continue;
+      }
+      const double z = boost::math::quantile(boost::math::normal(),
+                                             1.0 - 0.025 / static_cast<double>(n));
+      const double se = std::sqrt(p.robust_std_error * p.robust_std_error + 1.0 / sw);
+      if (std::abs(p.value - mean) > z * se) {
+        agree = false;
+        check->consistent = false;
+        disagree.push_back(fmt::format(
+            "{} (the whole record's {:.4g} against the windows' pooled {:.4g} +- {:.3g})",
+            check->names[j], p.value, mean, z * se));
+      }
     }
     for (ParameterEstimate& p : result->parameters) {
       if (p.name == check->names[j]) p.windows_agree = agree;

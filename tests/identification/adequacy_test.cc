@@ -170,6 +170,34 @@ TEST(WindowCheckTest, AWindowThatDoesNotResolveAParameterIsNotCompared) {
   EXPECT_FALSE(c.consistent);
   EXPECT_FALSE(r.Parameter("k").windows_agree);
   EXPECT_THAT(c.message, StartsWith("the windows disagree on k (Q = "));
+  // Windows that agree with each other but not with the whole record's robust interval (MTS
+  // 0A, b: 3105 +- 206 N s/m over the record, 3546 +- 600 and 4135 +- 43 in its halves).
+  {
+    IdentificationResult whole;
+    whole.parameters.resize(1);
+    whole.parameters[0].name = "b";
+    whole.parameters[0].value = 3104.8;
+    whole.parameters[0].robust_std_error = 205.7;
+    WindowCheck halves;
+    halves.windows = 2;
+    halves.names = {"b"};
+    WindowEstimate w1, w2;
+    w1.status = w2.status = IdentificationStatus::kConverged;
+    w1.value = {3546.2};
+    w1.robust_std_error = {599.8 / 1.96};
+    w2.value = {4134.6};
+    w2.robust_std_error = {43.4 / 1.96};
+    halves.estimates = {w1, w2};
+    internal::CompareWindows(&halves, &whole);
+    EXPECT_FALSE(halves.consistent);
+    EXPECT_FALSE(whole.Parameter("b").windows_agree);
+    EXPECT_THAT(halves.message, HasSubstr("b (the whole record's 3105 against the windows' pooled"));
+    // Near the pooled value it agrees.
+    whole.parameters[0].value = 4100.0;
+    whole.parameters[0].windows_agree = true;
+    internal::CompareWindows(&halves, &whole);
+    EXPECT_TRUE(halves.consistent) << halves.message;
+  }
   // A window whose solver failed fails the check.
   c.estimates[1] = window(2505.0, 10.0, 141.0, 2.0, IdentificationStatus::kFailed);
   r.parameters[0].windows_agree = true;

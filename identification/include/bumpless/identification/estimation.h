@@ -221,7 +221,10 @@ struct WindowEstimate {
 /// parameters, so that a stationary record that the model fits fails the check with about 5 %
 /// probability). For K_j = 2 this is |x_1 - x_2| <= z sqrt(s_1^2 + s_2^2). A parameter that
 /// fewer than 2 windows resolve is not checked (said in the message). A window whose solver
-/// failed or did not converge fails the check.
+/// failed or did not converge fails the check. And the whole record's estimate x (robust error
+/// s) must agree with the windows' pooled xbar: |x - xbar| <= z sqrt(s^2 + 1 / sum_w s_w^-2),
+/// z the normal quantile at 1 - 0.025 / n_free (a model that misses dynamics can fit the whole
+/// record with a value that no window supports: MTS 0A, b).
 struct WindowCheck {
   int windows = 0;                       // K (0: not run)
   std::vector<WindowEstimate> estimates;
