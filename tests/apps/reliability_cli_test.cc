@@ -151,10 +151,11 @@ TEST(ReliabilityCliTest, LogsFromSpreadsheetsAndTheOneUnitTable) {
   for (const std::string name : {"bom.csv", "tab.txt"}) {
     const Outcome r =
         // F_C free: the log's load has 20 N Coulomb friction (without it the model rightly does
-        // not fit).
+        // not fit); --windows 0: 0.5 s windows of this 2 s cut give b ~ 400 N s/m against 200
+        // over the cut, which the window check rightly flags. This test is about reading.
         Bumpless(dir, "identify " + name +
-                          " --method equation-error --free M,b,k,F_offset,F_C --json " + name +
-                          ".json");
+                          " --method equation-error --free M,b,k,F_offset,F_C --windows 0 --json " +
+                          name + ".json");
     EXPECT_EQ(r.status, 0) << name << r.err;
   }
   const auto bom = nlohmann::json::parse(ReadText(dir / "bom.csv.json"));
