@@ -5,6 +5,7 @@
 #include <limits>
 #include <numbers>
 #include <sstream>
+#include <string>
 #include <stdexcept>
 
 #include <boost/math/special_functions/lambert_w.hpp>
@@ -391,6 +392,12 @@ Eigen::Vector2d Step(const Modal& m, const Eigen::Vector2d& x, double h, double 
 void CheckGrid(double t_end, double dt) {
   RequireNonNegative("simulate", "t_end", t_end, "s");
   RequirePositive("simulate", "dt", dt, "s");
+  // The samples are stored: an absurd t_end / dt is bad input, not an overflow of the count.
+  if (!(t_end / dt <= kMaxResidualSamples)) {
+    FailField("simulate", "dt", "gives more than 1e8 samples over t_end = " +
+                                    std::to_string(t_end) + " s (t_end / dt)",
+              t_end / dt);
+  }
 }
 
 size_t StepCount(double t_end, double dt) {

@@ -148,6 +148,12 @@ TEST(ResidualTest, InvalidInputThrowsNamingTheField) {
                      "tolerances.eps_F");
   ExpectThrowsNaming([&] { ClosedFormConvergenceTime(BenchLoad(), tol, {0.0, nan}); }, "x0.v0");
   ExpectThrowsNaming([&] { ClassifyRoots({5.9, -3.0, 1000.0}); }, "load.b");
+  // An absurd sample count is bad input naming dt, not a float-to-integer overflow (UBSan).
+  const std::function<double(double)> no_force = [](double) { return 0.0; };
+  ExpectThrowsNaming([&] { SimulateResidual(BenchLoad(), x0, no_force, 1e300, 1e-300); },
+                     "simulate.dt");
+  ExpectThrowsNaming([&] { SimulateResidual(BenchLoad(), x0, no_force, 1e3, 1e-6); },
+                     "simulate.dt");
   try {
     ClosedFormConvergenceTime({-1.0, 100.0, 1000.0}, tol, x0);
   } catch (const std::invalid_argument& e) {

@@ -262,9 +262,13 @@ struct ResidualTrajectory {
   std::vector<Eigen::Vector2d> x;  // (y - y_sp [m], v [m/s])
 };
 
+/// Largest number of samples t_end / dt a SimulateResidual stores (1e8: 2.4 GB) [-].
+inline constexpr double kMaxResidualSamples = 1e8;
+
 /// Exact simulation of dx/dt = A x + B e_F under a piecewise-constant e_F (closed-form step
-/// x <- exp(A h) x + (F_y(h), h_y(h)) e, split at every breakpoint), sampled every dt [s] on
-/// [0, t_end]. @throws std::invalid_argument on invalid input, dt <= 0 or t_end < 0.
+/// x <- exp(A h) x + Gamma(h) e, residual_step.h, split at every breakpoint), sampled every dt
+/// [s] on [0, t_end]. @throws std::invalid_argument on invalid input, dt <= 0, t_end < 0 or
+/// t_end / dt > kMaxResidualSamples ("simulate.dt").
 ResidualTrajectory SimulateResidual(const ResidualLoad& load, const ResidualState& x0,
                                     const PiecewiseConstantForce& e_F, double t_end, double dt);
 
