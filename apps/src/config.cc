@@ -474,10 +474,10 @@ PlantParams Resolve(const PlantSpec& spec, std::string_view core_prefix, Sources
 // ---------------------------------------------------------------------------------------------
 // [controller].
 
-constexpr std::array<std::string_view, 7> kControllerPaths{
+constexpr std::array<std::string_view, 8> kControllerPaths{
     "controller.Ts",          "controller.velocity_prediction", "controller.position.c1",
     "controller.position.c2", "controller.position.c3",         "controller.force.K_f",
-    "controller.valve_lead"};
+    "controller.position.valve_lead", "controller.force.valve_lead"};
 
 void ApplyController(TableView& view, ControllerOptions& c, Sources& sources) {
   sources["controller"] = view.WhereTable();
@@ -501,9 +501,18 @@ void ApplyController(TableView& view, ControllerOptions& c, Sources& sources) {
   quantity("c2", "1/s", c.position.c2, "controller.position.c2");
   quantity("c3", "1/s", c.position.c3, "controller.position.c3");
   quantity("K_f", "1/s", c.force.K_f, "controller.force.K_f");
-  if (const std::optional<double> v = Number(view, "valve_lead")) {
-    c.valve_lead = *v;
-    sources["controller.valve_lead"] = view.Where("valve_lead");
+  if (const std::optional<double> v = Number(view, "valve_lead")) {  // both laws
+    c.position.valve_lead = c.force.valve_lead = *v;
+    sources["controller.position.valve_lead"] = sources["controller.force.valve_lead"] =
+        view.Where("valve_lead");
+  }
+  for (const auto& [key, field, path] :
+       {std::tuple{"position_valve_lead", &c.position.valve_lead, "controller.position.valve_lead"},
+        std::tuple{"force_valve_lead", &c.force.valve_lead, "controller.force.valve_lead"}}) {
+    if (const std::optional<double> v = Number(view, key)) {
+      *field = *v;
+      sources[path] = view.Where(key);
+    }
   }
   view.RejectUnknown();
 }
@@ -897,7 +906,9 @@ ScenarioFile ReadScenarioString(std::string_view toml, const std::filesystem::pa
 
 std::string FileKeyOf(std::string_view core_path) {
   std::string key(core_path);
-  for (std::string_view group : {"controller.position.", "controller.force."}) {
+  for (std::string_view law : {"position", "force"}) {
+    const std::string group = "controller." + std::string(law) + ".";
+    if (key == group + "valve_lead") return "controller." + std::string(law) + "_valve_lead";
     if (key.starts_with(group)) key = "controller." + key.substr(group.size());
   }
   constexpr std::string_view kSegments = "program.segments";

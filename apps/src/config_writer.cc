@@ -55,7 +55,8 @@ std::string FormatScenarioToml(const Scenario& s, std::string_view comment) {
   Line(out, "c2", c.position.c2, "1/s");
   Line(out, "c3", c.position.c3, "1/s");
   Line(out, "K_f", c.force.K_f, "1/s");
-  Line(out, "valve_lead", c.valve_lead, "1");
+  Line(out, "position_valve_lead", c.position.valve_lead, "1");
+  Line(out, "force_valve_lead", c.force.valve_lead, "1");
 
   out += "\n[program]\n";
   Line(out, "y_start", s.program.y_start, "m");

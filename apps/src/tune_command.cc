@@ -32,7 +32,8 @@ namespace {
 
 constexpr const char* kTuneFooter = R"(
 Without --dead-zone-only, NLopt (COBYLA, seeded) searches c1, c2, c3 and K_f (0.3x..3x of the
-scenario's gains, log-scaled) minimising the total dead-zone time plus a weighted tracking cost,
+scenario's gains, log-scaled), and position_valve_lead, force_valve_lead in [0, 1] when [model]
+has spool dynamics, minimising the total dead-zone time plus a weighted tracking cost,
 with the minimal dead-zone widths found at every candidate, under these constraints on every
 grid scenario: switch-back peak <= F_tol ([switching] F_tol), |u| <= 0.9 u_max, no physical-
 domain event, sampled loops stable. With --dead-zone-only, the gains stay and only the minimal
@@ -59,7 +60,8 @@ nlohmann::ordered_json Number(double x) {
 
 nlohmann::ordered_json GainsJson(const ControllerOptions& c) {
   return {{"c1_1_s", c.position.c1}, {"c2_1_s", c.position.c2}, {"c3_1_s", c.position.c3},
-          {"K_f_1_s", c.force.K_f}};
+          {"K_f_1_s", c.force.K_f}, {"position_valve_lead", c.position.valve_lead},
+          {"force_valve_lead", c.force.valve_lead}};
 }
 
 nlohmann::ordered_json DeadZonesJson(const std::vector<optim::DeadZoneReport>& zones) {
@@ -198,8 +200,15 @@ int RunTune(const TuneFlags& flags, std::ostream& out, std::ostream& err) {
       const auto& a = r.gains_after;
       out << fmt::format("{:<6} {:>12.4g} {:>12.4g}\n{:<6} {:>12.4g} {:>12.4g}\n", "c1",
                          b.position.c1, a.position.c1, "c2", b.position.c2, a.position.c2);
-      out << fmt::format("{:<6} {:>12.4g} {:>12.4g}\n{:<6} {:>12.4g} {:>12.4g}\n\n", "c3",
+      out << fmt::format("{:<6} {:>12.4g} {:>12.4g}\n{:<6} {:>12.4g} {:>12.4g}\n", "c3",
                          b.position.c3, a.position.c3, "K_f", b.force.K_f, a.force.K_f);
+      if (file.scenario.model.value_or(file.scenario.plant).valve != ValveModel::kStatic) {
+        out << fmt::format("{:<6} {:>12.4g} {:>12.4g}  [1] position_valve_lead\n"
+                           "{:<6} {:>12.4g} {:>12.4g}  [1] force_valve_lead\n",
+                           "lead_p", b.position.valve_lead, a.position.valve_lead, "lead_F",
+                           b.force.valve_lead, a.force.valve_lead);
+      }
+      out << "\n";
       j["mode"] = "joint";
       j["status"] = std::string(optim::ToString(r.status));
       j["message"] = r.message;

@@ -11,6 +11,7 @@
 #include <unsupported/Eigen/AutoDiff>
 #include <unsupported/Eigen/MatrixFunctions>
 
+#include "bumpless/core/integrator.h"
 #include "bumpless/core/validation.h"
 
 namespace bumpless {
@@ -371,6 +372,67 @@ SampledResidualModel AnalyseSampledForceLoop(const PlantParams& plant, const Pla
   static_cast<SampledLoopModel&>(out) =
       AnalyseLoop(plant, model, controller, y_sp, SampledLoop::kForce);
   DispatchOnValve(plant.valve, [&](auto n) { MechanicalPart<decltype(n)::value - 1>(plant, out); });
+  return out;
+}
+
+namespace {
+
+template <int N>
+LoopGrowth GrowthN(const PlantParams& plant, const PlantParams& model,
+                   const ControllerOptions& controller, double y_sp, SampledLoop loop,
+                   int periods, int skip, double plant_step) {
+  constexpr int kWindow = 50;
+  const ForceController force(model, controller);
+  const PositionController position(model, controller);
+  State x0 = EquilibriumState(plant, y_sp);
+  const double F0 = HydraulicForce(plant, x0);
+  x0[kP1] += 0.25 / plant.S;  // F0 + 0.5 N
+  x0[kP2] -= 0.25 / plant.S;
+  PlantStateT<double, N> x = JoinState<N>(x0, ValveState::Zero());
+  const int sub = std::max(1, static_cast<int>(std::lround(controller.Ts / plant_step)));
+  const double h = controller.Ts / sub;
+  LoopGrowth out;
+  for (int k = 0; k < periods; ++k) {
+    const State measured = x.template head<4>();
+    const double u =
+        loop == SampledLoop::kForce
+            ? force.Compute(measured, ForceReference{F0, 0.0}).u
+            : position.Compute(measured, PositionReference{y_sp, 0.0, 0.0, 0.0}).u;
+    const auto f = [&](const PlantStateT<double, N>& s) { return PlantDerivative(plant, s, u); };
+    for (int i = 0; i < sub; ++i) x = Rk4Step(f, x, h);
+    if (CheckDomain(plant, x) != DomainViolation::kNone) {
+      out.left_domain = true;
+      out.per_period = std::numeric_limits<double>::infinity();
+      return out;
+    }
+    const double e = loop == SampledLoop::kForce ? std::abs(HydraulicForce(plant, x) - F0)
+                                                 : std::abs(x[kY] - y_sp);
+    if (k >= skip && k < skip + kWindow) out.initial = std::max(out.initial, e);
+    if (k >= periods - kWindow) out.final = std::max(out.final, e);
+  }
+  out.per_period = std::log(out.final / out.initial) /
+                   static_cast<double>(periods - kWindow - skip);
+  return out;
+}
+
+}  // namespace
+
+LoopGrowth SimulatedLoopGrowth(const PlantParams& plant, const PlantParams& model,
+                               const ControllerOptions& controller, double y_sp, SampledLoop loop,
+                               int periods, int skip, double plant_step) {
+  ValidateLoopInputs(plant, model, controller, y_sp);
+  if (skip < 0) FailField("SimulatedLoopGrowth", "skip", "must be >= 0", skip);
+  if (periods < skip + 100) {
+    FailField("SimulatedLoopGrowth", "periods", "must be >= skip + 100", periods);
+  }
+  if (!(plant_step > 0.0) || !(plant_step <= controller.Ts)) {
+    FailField("SimulatedLoopGrowth", "plant_step", "must lie in (0, controller.Ts] s", plant_step);
+  }
+  LoopGrowth out;
+  DispatchOnValve(plant.valve, [&](auto n) {
+    out = GrowthN<decltype(n)::value>(plant, model, controller, y_sp, loop, periods, skip,
+                                      plant_step);
+  });
   return out;
 }
 

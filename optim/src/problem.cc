@@ -37,7 +37,7 @@ Scenario WithGains(Scenario s, const ControllerOptions& c) {
 }
 
 bool SameGains(const PositionGains& a, const PositionGains& b) {
-  return a.c1 == b.c1 && a.c2 == b.c2 && a.c3 == b.c3;
+  return a.c1 == b.c1 && a.c2 == b.c2 && a.c3 == b.c3 && a.valve_lead == b.valve_lead;
 }
 
 // The switch back of `phase` in a result, or nullptr.
@@ -94,6 +94,8 @@ ControllerOptions TuningProblem::StartController() const {
       case TunedParameter::kC2: c.position.c2 = *v.initial; break;
       case TunedParameter::kC3: c.position.c3 = *v.initial; break;
       case TunedParameter::kKf: c.force.K_f = *v.initial; break;
+      case TunedParameter::kPositionValveLead: c.position.valve_lead = *v.initial; break;
+      case TunedParameter::kForceValveLead: c.force.valve_lead = *v.initial; break;
       default: break;
     }
   }
@@ -110,6 +112,8 @@ Candidate TuningProblem::Decode(const std::vector<double>& x) const {
       case TunedParameter::kC2: c.controller.position.c2 = x[i]; break;
       case TunedParameter::kC3: c.controller.position.c3 = x[i]; break;
       case TunedParameter::kKf: c.controller.force.K_f = x[i]; break;
+      case TunedParameter::kPositionValveLead: c.controller.position.valve_lead = x[i]; break;
+      case TunedParameter::kForceValveLead: c.controller.force.valve_lead = x[i]; break;
       case TunedParameter::kDeadZoneWidth:
         c.plan.kind = WidthPlan::Kind::kSupplied;
         c.plan.widths.resize(static_cast<std::size_t>(phases_), 0.0);
@@ -179,7 +183,8 @@ TuningProblem::Run TuningProblem::RunScenario(std::size_t s, const Candidate& c)
   ScenarioCache& cache = caches_[s];
   ++simulations_[s];
   if (!cache.valid || !SameGains(cache.position, c.controller.position) ||
-      cache.force.K_f != c.controller.force.K_f) {
+      cache.force.K_f != c.controller.force.K_f ||
+      cache.force.valve_lead != c.controller.force.valve_lead) {
     cache.valid = true;
     cache.position = c.controller.position;
     cache.force = c.controller.force;

@@ -46,6 +46,8 @@ double BaseValue(const ControllerOptions& c, TunedParameter p) {
     case TunedParameter::kC2: return c.position.c2;
     case TunedParameter::kC3: return c.position.c3;
     case TunedParameter::kKf: return c.force.K_f;
+    case TunedParameter::kPositionValveLead: return c.position.valve_lead;
+    case TunedParameter::kForceValveLead: return c.force.valve_lead;
     case TunedParameter::kAnalyticScale: return 1.0;
     case TunedParameter::kDeadZoneWidth: return 0.0;
   }
@@ -289,6 +291,8 @@ std::string_view ToString(TunedParameter p) {
     case TunedParameter::kC2: return "c2";
     case TunedParameter::kC3: return "c3";
     case TunedParameter::kKf: return "K_f";
+    case TunedParameter::kPositionValveLead: return "position_valve_lead";
+    case TunedParameter::kForceValveLead: return "force_valve_lead";
     case TunedParameter::kDeadZoneWidth: return "width";
     case TunedParameter::kAnalyticScale: return "analytic_scale";
   }
@@ -374,6 +378,19 @@ TuneOptions DefaultTuneOptions(const Scenario& base) {
   };
   o.variables = {gain(TunedParameter::kC1, c.position.c1), gain(TunedParameter::kC2, c.position.c2),
                  gain(TunedParameter::kC3, c.position.c3), gain(TunedParameter::kKf, c.force.K_f)};
+  if (base.model.value_or(base.plant).valve != ValveModel::kStatic) {
+    // The laws know the valve: how much of its lag each compensates.
+    for (const auto& [p, value] : {std::pair{TunedParameter::kPositionValveLead,
+                                             c.position.valve_lead},
+                                   std::pair{TunedParameter::kForceValveLead, c.force.valve_lead}}) {
+      DecisionVariable lead;
+      lead.parameter = p;
+      lead.lower = 0.0;
+      lead.upper = 1.0;
+      lead.initial = std::clamp(value, 0.0, 1.0);
+      o.variables.push_back(lead);
+    }
+  }
   o.search_widths = true;
   return o;
 }
@@ -410,6 +427,10 @@ void Validate(const TuneOptions& o) {
     if (v.log_scale && !(v.lower > 0.0)) Fail(f + ".log_scale", "needs lower > 0");
     if (v.initial && (!std::isfinite(*v.initial) || *v.initial < v.lower || *v.initial > v.upper)) {
       Fail(f + ".initial", "must lie in [lower, upper] (got " + Num(*v.initial) + ")");
+    }
+    if ((v.parameter == TunedParameter::kPositionValveLead ||
+         v.parameter == TunedParameter::kForceValveLead) && v.upper > 2.0) {
+      Fail(f + ".upper", "valve_lead must be <= 2 (got " + Num(v.upper) + ")");
     }
     if (v.parameter == TunedParameter::kDeadZoneWidth) {
       if (v.phase < -1 || v.phase >= phases) {

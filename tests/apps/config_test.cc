@@ -61,7 +61,8 @@ void ExpectPlantEq(const PlantParams& actual, const PlantParams& expected) {
 void ExpectControllerEq(const ControllerOptions& a, const ControllerOptions& e) {
   EXPECT_EQ(a.Ts, e.Ts);
   EXPECT_EQ(a.velocity_prediction, e.velocity_prediction);
-  EXPECT_EQ(a.valve_lead, e.valve_lead);
+  EXPECT_EQ(a.position.valve_lead, e.position.valve_lead);
+  EXPECT_EQ(a.force.valve_lead, e.force.valve_lead);
   EXPECT_EQ(a.position.c1, e.position.c1);
   EXPECT_EQ(a.position.c2, e.position.c2);
   EXPECT_EQ(a.position.c3, e.position.c3);
@@ -164,7 +165,8 @@ TEST(ConfigErrorTest, UnknownKeyNamesFileLineKeyAndTheAcceptedKeys) {
 TEST(ConfigErrorTest, UnknownKeyIsReportedInFileOrder) {
   EXPECT_EQ(LoadError("[controller]\nzz = 1\nKf = 300\n"),
             "scenario.toml:2: controller.zz: unknown key (expected one of preset, Ts, "
-            "velocity_prediction, c1, c2, c3, K_f, valve_lead)");
+            "velocity_prediction, c1, c2, c3, K_f, valve_lead, position_valve_lead, "
+            "force_valve_lead)");
 }
 
 TEST(ConfigErrorTest, UnknownTable) {
@@ -342,6 +344,8 @@ TEST(CheckScenarioTest, MapsCoreFieldPathsToTheKeyThatSetThem) {
 TEST(CheckScenarioTest, FileKeys) {
   EXPECT_EQ(FileKeyOf("controller.position.c3"), "controller.c3");
   EXPECT_EQ(FileKeyOf("controller.force.K_f"), "controller.K_f");
+  EXPECT_EQ(FileKeyOf("controller.force.valve_lead"), "controller.force_valve_lead");
+  EXPECT_EQ(FileKeyOf("controller.position.valve_lead"), "controller.position_valve_lead");
   EXPECT_EQ(FileKeyOf("program.segments[4].target"), "program.segment[4].target");
   EXPECT_EQ(FileKeyOf("plant.M"), "plant.M");
 }
@@ -423,11 +427,17 @@ TEST(ConfigValuesTest, ValveModelAndConstantsAreRead) {
   EXPECT_EQ(s.model->valve, ValveModel::kStatic);       // the controllers' model overrides it
   EXPECT_EQ(s.model->valve_bandwidth, 150.0);           // and inherits the rest
   EXPECT_EQ(LoadScenarioFromString("", "e.toml").plant.valve, ValveModel::kStatic);
-  EXPECT_EQ(LoadScenarioFromString("[controller]\nvalve_lead = 0\n", "c.toml").controller.valve_lead,
-            0.0);
-  EXPECT_EQ(LoadError("[controller]\nvalve_lead = 3\n"),
-            "scenario.toml:2: controller.valve_lead: must lie in [0, 2] (a fraction of the spool "
-            "lag tau_v) (got 3)");
+  const ControllerOptions both =
+      LoadScenarioFromString("[controller]\nvalve_lead = 0\n", "c.toml").controller;
+  EXPECT_EQ(both.position.valve_lead, 0.0);
+  EXPECT_EQ(both.force.valve_lead, 0.0);
+  const ControllerOptions apart =
+      LoadScenarioFromString("[controller]\nforce_valve_lead = 0.25\n", "c.toml").controller;
+  EXPECT_EQ(apart.position.valve_lead, 1.0);
+  EXPECT_EQ(apart.force.valve_lead, 0.25);
+  EXPECT_EQ(LoadError("[controller]\nforce_valve_lead = 3\n"),
+            "scenario.toml:2: controller.force_valve_lead: must lie in [0, 2] (a fraction of the "
+            "spool lag tau_v) (got 3)");
   EXPECT_EQ(LoadError("[plant]\nvalve = \"third_order\"\n"),
             "scenario.toml:2: plant.valve: expected \"static\", \"first_order\" or "
             "\"second_order\" (got \"third_order\")");

@@ -121,36 +121,12 @@ TEST(SampledLoopTest, ValveAwareLawsRemoveTheAddedMass) {
   }
 }
 
-// Integrates the nonlinear N-state plant under the force law holding F0 from a 0.5 N offset
-// for `periods` control periods; returns the growth rate of the force-error envelope per period:
-// ln of the ratio of the last 50 periods' max to the max over periods [300, 350) (after the
-// initial transient of the fast modes), over the periods in between.
-template <int N>
+// Growth of the force error per period under the nonlinear plant (core's simulation check).
 double SimulatedForceGrowth(const PlantParams& plant, const PlantParams& model,
                             const ControllerOptions& o, int periods) {
-  const ForceController law(model, o);
-  State x0 = EquilibriumState(plant, kYsp);
-  const double F0 = HydraulicForce(plant, x0);
-  x0[kP1] += 0.25 / plant.S;
-  x0[kP2] -= 0.25 / plant.S;
-  PlantStateT<double, N> x = JoinState<N>(x0, ValveState::Zero());
-  const int sub = 100;
-  const double h = o.Ts / sub;
-  std::vector<double> e;
-  for (int k = 0; k < periods; ++k) {
-    const double u = law.Compute(State(x.template head<4>()), {F0, 0.0}).u;
-    const auto f = [&](const PlantStateT<double, N>& s) { return PlantDerivative(plant, s, u); };
-    for (int i = 0; i < sub; ++i) x = Rk4Step(f, x, h);
-    e.push_back(std::abs(HydraulicForce(plant, x) - F0));
-  }
-  const auto envelope = [&](std::size_t from) {
-    double m = 0.0;
-    for (std::size_t i = from; i < from + 50; ++i) m = std::max(m, e[i]);
-    return m;
-  };
-  constexpr std::size_t kSkip = 300;
-  return std::log(envelope(e.size() - 50) / envelope(kSkip)) /
-         static_cast<double>(e.size() - 50 - kSkip);
+  const LoopGrowth g = SimulatedLoopGrowth(plant, model, o, kYsp, SampledLoop::kForce, periods);
+  EXPECT_FALSE(g.left_domain);
+  return g.per_period;
 }
 
 TEST(SampledLoopTest, UnknownSlowSecondOrderValveMakesTheFastModeUnstable) {
@@ -167,7 +143,7 @@ TEST(SampledLoopTest, UnknownSlowSecondOrderValveMakesTheFastModeUnstable) {
   }
   (void)worst;
   // Confirmed by the nonlinear plant: a 0.5 N force error grows at the predicted rate.
-  const double growth = SimulatedForceGrowth<6>(p, StaticModelOf(p), o, 1000);
+  const double growth = SimulatedForceGrowth(p, StaticModelOf(p), o, 1000);
   EXPECT_GT(growth, 0.0);
   EXPECT_NEAR(growth, std::log(m.spectral_radius), 0.3 * std::log(m.spectral_radius));
 }
@@ -175,28 +151,44 @@ TEST(SampledLoopTest, UnknownSlowSecondOrderValveMakesTheFastModeUnstable) {
 TEST(SampledLoopTest, StiffLoadSlowModeWithTheValve) {
   // k = 1e5 N/m, second order 150 Hz. Static-valve laws: the residual mode carries the added
   // mass (M_eff ~ 30 kg, about 9 Hz) and keeps a reduced damping; the nonlinear plant decays at
-  // the predicted rate. The valve-aware laws remove the added mass (the mode moves to
-  // sqrt(k / M) = 21 Hz) and, at K_f = 1000 1/s, its damping turns negative: unstable, and the
-  // nonlinear plant grows at the predicted rate.
+  // the predicted rate. Inverting only the lag tau_v (a first-order model with the same tau_v:
+  // the law without its curvature term j_ref / w_v^2, controllers.h) removes the added mass (the
+  // mode moves to sqrt(k / M) = 21 Hz) but leaves the damping -Kh w^2 / (w_v^2 K_f): negative,
+  // unstable, and the nonlinear plant grows at the predicted rate. The whole inversion (the
+  // valve-aware laws) keeps the 21 Hz mode damped: stable, confirmed by the nonlinear plant.
   const PlantParams p = ValvedPlant(ValveModel::kSecondOrder, 150.0, 1e5);
   const ControllerOptions o;
   const SampledResidualModel blind = AnalyseSampledForceLoop(p, StaticModelOf(p), o, kYsp);
   ASSERT_TRUE(blind.stable && blind.mechanical_pair);
   EXPECT_NEAR(std::abs(blind.poles_s[0].imag()) / (2 * std::numbers::pi), 9.2, 0.5);
   EXPECT_LT(blind.load.b, p.b);
-  const double decay = SimulatedForceGrowth<6>(p, StaticModelOf(p), o, 2000);
+  const double decay = SimulatedForceGrowth(p, StaticModelOf(p), o, 2000);
   EXPECT_NEAR(decay, std::log(blind.spectral_radius), 0.3 * std::abs(std::log(blind.spectral_radius)));
 
+  PlantParams lag_only = p;
+  lag_only.valve = ValveModel::kFirstOrder;
+  lag_only.valve_bandwidth = p.valve_bandwidth / (2.0 * p.valve_damping);  // same tau_v
+  ASSERT_NEAR(ValveLag(lag_only), ValveLag(p), 1e-15);
+  const SampledResidualModel lag = AnalyseSampledForceLoop(p, lag_only, o, kYsp);
+  ASSERT_FALSE(lag.stable);
+  ASSERT_TRUE(lag.mechanical_pair);
+  EXPECT_GE(std::abs(lag.poles_z[0]), 1.0);  // the slowest pair is the unstable one
+  EXPECT_NEAR(std::abs(lag.poles_s[0].imag()) / (2 * std::numbers::pi),
+              std::sqrt(p.k / p.M) / (2 * std::numbers::pi), 1.0);
+  EXPECT_LT(lag.load.b, 0.0);
+  const double growth = SimulatedForceGrowth(p, lag_only, o, 3000);
+  EXPECT_GT(growth, 0.0);
+  EXPECT_NEAR(growth, std::log(lag.spectral_radius), 0.3 * std::log(lag.spectral_radius));
+
   const SampledResidualModel aware = AnalyseSampledForceLoop(p, p, o, kYsp);
-  ASSERT_FALSE(aware.stable);
-  ASSERT_TRUE(aware.mechanical_pair);
-  EXPECT_GE(std::abs(aware.poles_z[0]), 1.0);  // the slowest pair is the unstable one
+  ASSERT_TRUE(aware.stable && aware.mechanical_pair);
   EXPECT_NEAR(std::abs(aware.poles_s[0].imag()) / (2 * std::numbers::pi),
               std::sqrt(p.k / p.M) / (2 * std::numbers::pi), 1.0);
-  EXPECT_LT(aware.load.b, 0.0);
-  const double growth = SimulatedForceGrowth<6>(p, p, o, 3000);
-  EXPECT_GT(growth, 0.0);
-  EXPECT_NEAR(growth, std::log(aware.spectral_radius), 0.3 * std::log(aware.spectral_radius));
+  EXPECT_GT(aware.load.b, 0.4 * p.b);
+  const double aware_decay = SimulatedForceGrowth(p, p, o, 3000);
+  EXPECT_LT(aware_decay, 0.0);
+  EXPECT_NEAR(aware_decay, std::log(aware.spectral_radius),
+              0.1 * std::abs(std::log(aware.spectral_radius)));
 }
 
 TEST(SampledLoopTest, ValveAwarePositionLawRestoresTheDesignedPoles) {

@@ -12,8 +12,9 @@
 //   [model]        the controllers' model of the plant: the plant's final values, then these
 //                  overrides (same keys as [plant]); absent = the model is the plant
 //   [controller]   preset = "default" | "paper" (applied first), Ts [s], velocity_prediction
-//                  (bool), c1, c2, c3, K_f [1/s], valve_lead (fraction of the model's spool
-//                  lag in the prediction horizon, 0..2; 0 = the static-valve laws)
+//                  (bool), c1, c2, c3, K_f [1/s], position_valve_lead, force_valve_lead
+//                  (fraction of the model's spool lag in each law's prediction horizon, 0..2;
+//                  0 = the static-valve law), valve_lead (sets both)
 //   [program]      y_start [m]
 //   [[program.segment]]  type = "hold" (duration [s]) | "move" (target [m], duration [s]) |
 //                  "force_sine" (amplitude [N], frequency [Hz], periods, ramp_periods = 0)

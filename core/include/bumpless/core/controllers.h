@@ -28,30 +28,34 @@
 // added mass m_a ~ Kh Ts / (2 K_f) that the sampled force loop otherwise shows.
 //
 // Valve-aware laws (issue 17; DESIGN.md section 11). With spool dynamics in the model (params.h
-// ValveModel) the flow follows the command with a lag. Derivation. Write the spool response to
-// the normalised command c = u / u_max as x_v = H(s) c with
-//   first order   H = 1 / (1 + s / w_v)                         = 1 - tau_v s + O(s^2),
-//   second order  H = 1 / (1 + 2 zeta_v s / w_v + s^2 / w_v^2)  = 1 - tau_v s + O(s^2),
+// ValveModel) the flow follows the command through the spool's transfer function x_v = H(s) c,
+// c = u / u_max:
+//   first order   H = 1 / (1 + s / w_v),                        1 / H = 1 + tau_v s
+//   second order  H = 1 / (1 + 2 zeta_v s / w_v + s^2 / w_v^2), 1 / H = 1 + tau_v s + s^2 / w_v^2
 //   tau_v = 1 / w_v (first order), 2 zeta_v / w_v (second order)                    [s]
-// so for the slow signals of the loop the flow lags the command by tau_v. The feed-forward
-// Kh v_ff cancels the compression flow S v of a moving piston; delivered tau_v late it leaves
+// The feed-forward Kh v_ff cancels the compression flow S v of a moving piston; passed through
+// H it arrives late: for slow signals H = 1 - tau_v s + O(s^2), and the force loop is left with
 //   e_F ~ -(Kh tau_v / K_f) a,   an added mass m_a ~ Kh tau_v / K_f
 // (Kh = beta S^2 (1/V1 + 1/V2); 23 kg for a 100 Hz first-order valve with K_f = 1000 1/s), as
-// the zero-order hold does with Ts / 2. The law therefore feeds forward the velocity tau_v ahead,
-//   v_ff = [v + a Ts / 2] + lambda tau_v a_ref,   a_ref = (F_ref - L(y, v)) / M,
-// lambda = ControllerOptions::valve_lead (1: the whole lag; 0: the static-valve laws). Over the
-// horizon tau_v the force is the one the law is producing, F_ref, not the measured F: F_ref = F_d
-// for the force law and S alpha1 for the position law (its virtual control). The measured
-// acceleration (F - L) / M in place of a_ref would feed the force error back positively with the
-// gain Kh lambda tau_v / M [1/s] (4e3 1/s at 150 Hz, four times K_f): the sampled loop with the
-// valve's phase then loses its slow modes (checked by the sampled-loop analysis of
-// sampled_model.h, issue 17 tests). The half-sample part keeps the measured acceleration, as the
-// static-valve law does, so a static model gives the static laws operation for operation.
-// With a first-order valve H(s) (1 + tau_v s) = 1: in continuous time the velocity term is
-// then delivered exactly (the force-error term still sees the lag). With a second-order valve
-// H(s) (1 + tau_v s) = 1 + O(s^2 / w_v^2): the curvature of the lag is left. The sampled-loop
-// analysis (sampled_model.h) includes the spool states exactly, and says where this law is
-// stable; the tuner may lower lambda or K_f where it is not.
+// the zero-order hold does with Ts / 2. Derivation of the compensation. 1 / H is a polynomial
+// for both models, so the feed-forward can be inverted exactly in continuous time: command
+// (1 / H)(d/dt) v instead of v,
+//   v_ff = [v + a Ts / 2] + lambda (tau_v a_ref + j_ref / w_v^2),   (the j_ref term: 2nd order)
+//   a_ref = (F_ref - L(y, v)) / M,   j_ref = (dF_ref/dt - dL/dt(v, a_ref)) / M,
+// lambda = PositionGains::valve_lead or ForceGains::valve_lead, per law (1: the whole inversion;
+// 0: the static-valve law). The derivatives of v are those of the motion the law itself is
+// producing: F_ref = F_d, dF_ref/dt = dF_d/dt for the force law, S alpha1 and S dalpha1 for the
+// position law (its virtual control). The measured acceleration (F - L) / M in their place would
+// feed the force error back positively with the gain Kh lambda tau_v / M [1/s] (4e3 1/s at
+// 150 Hz, four times K_f), and the sampled loop loses its residual mode. The curvature term
+// matters at stiff loads: without it the s^2 / w_v^2 left of 1 / H acts on the residual mode
+// (frequency w = sqrt(k / M)) as the damping -Kh w^2 / (w_v^2 K_f) (about -300 N s/m at 150 Hz
+// and k = 1e5 N/m: unstable). The half-sample part keeps the measured acceleration, as the
+// static-valve law does, so a static model gives the static laws operation for operation. What
+// the laws cannot invert is the lag of the force-error term -K_f e_F itself: with a slow
+// second-order valve and a high K_f the loop e_F' = -K_f H(s) e_F has too little phase margin
+// (the fast mode near 276 Hz at 100 Hz and K_f = 1000 1/s); the sampled-loop analysis
+// (sampled_model.h) says so, with the spool states exactly, and the tuner lowers K_f.
 //
 // The laws are templates on the scalar so that the sampled-data residual model linearises the
 // very code that runs (residual.h); the controller classes are the double-valued front ends.
@@ -70,19 +74,20 @@ struct PositionGains {
   double c1 = 50.0;   // [1/s]
   double c2 = 50.0;   // [1/s]
   double c3 = 300.0;  // [1/s]
+  double valve_lead = 1.0;  // lambda of the position law: fraction of the model's spool lag
+                            // tau_v added to its prediction horizon; 0 = static-valve law [1]
 };
 
 /// Force-loop gain: e_F decays as exp(-K_f t) [1/s].
 struct ForceGains {
   double K_f = 1000.0;  // [1/s]
+  double valve_lead = 1.0;  // lambda of the force law (see PositionGains::valve_lead) [1]
 };
 
 /// Both laws and how they are sampled.
 struct ControllerOptions {
   double Ts = 1e-3;                   // control period, zero-order hold [s]
   bool velocity_prediction = true;    // v_ff = v + a Ts/2 (true) or v (false)
-  double valve_lead = 1.0;            // lambda: fraction of the model's spool lag tau_v added to
-                                      // the prediction horizon; 0 = the static-valve laws [1]
   PositionGains position;
   ForceGains force;
 };
@@ -119,15 +124,23 @@ T ValveLag(const PlantParamsT<T>& model) {
 }
 
 /// Velocity used in the feed-forward term beta S (1/V1 + 1/V2) v_ff [m/s]; `force_ref` is the
-/// force the law is producing (F_d, or S alpha1) [N], used over the valve's lag (see the header).
+/// force the law is producing (F_d, or S alpha1) [N] and `force_ref_rate` its rate [N/s], which
+/// give the motion over the valve's lag (see the header); `lead` is lambda [1].
 template <typename T>
 T FeedForwardVelocity(const PlantParamsT<T>& model, const ControllerOptions& o,
-                      const StateT<T>& x, const T& force_ref) {
+                      const StateT<T>& x, const T& force_ref, const T& force_ref_rate,
+                      double lead) {
   T v_ff = x[kV];
   if (o.velocity_prediction) v_ff = x[kV] + Acceleration(model, x) * T(0.5 * o.Ts);
-  if (model.valve != ValveModel::kStatic && o.valve_lead != 0.0) {
+  if (model.valve != ValveModel::kStatic && lead != 0.0) {
     const T a_ref = (force_ref - LoadForce(model, x[kY], x[kV])) / model.M;
-    v_ff = v_ff + a_ref * (T(o.valve_lead) * ValveLag(model));
+    T ahead = a_ref * ValveLag(model);  // tau_v a_ref
+    if (model.valve == ValveModel::kSecondOrder) {
+      const T w = ValveAngularFrequency(model);
+      const T jerk_ref = (force_ref_rate - LoadForceRate(model, x[kV], a_ref)) / model.M;
+      ahead = ahead + jerk_ref / (w * w);  // + j_ref / w_v^2
+    }
+    v_ff = v_ff + ahead * T(lead);
   }
   return v_ff;
 }
@@ -165,7 +178,8 @@ T PositionLawNumerator(const PlantParamsT<T>& model, const ControllerOptions& o,
                      model.M * (c1 + c2) * (a - T(r.a)) - model.M * c1 * c2 * dv) /
                     model.S;
   const T S_alpha1 = HydraulicForce(model, x) - model.S * e.e3;  // the law's virtual control [N]
-  const T v_ff = FeedForwardVelocity(model, o, x, S_alpha1);
+  const T v_ff = FeedForwardVelocity(model, o, x, S_alpha1, T(model.S * dalpha1),
+                                     o.position.valve_lead);
   return VelocityPressureGain(model, x[kY]) * v_ff + dalpha1 - c3 * e.e3;
 }
 
@@ -174,7 +188,7 @@ template <typename T>
 T ForceLawNumerator(const PlantParamsT<T>& model, const ControllerOptions& o,
                     const StateT<T>& x, const ForceReference& r) {
   const T e_F = HydraulicForce(model, x) - T(r.F);
-  const T v_ff = FeedForwardVelocity(model, o, x, T(r.F));
+  const T v_ff = FeedForwardVelocity(model, o, x, T(r.F), T(r.dF), o.force.valve_lead);
   return VelocityPressureGain(model, x[kY]) * v_ff + (T(r.dF) - T(o.force.K_f) * e_F) / model.S;
 }
 

@@ -143,6 +143,24 @@ SampledLoopModel AnalyseSampledLoop(const PlantParams& plant, const PlantParams&
                                     const ControllerOptions& controller, double y_sp,
                                     SampledLoop loop);
 
+/// The simulation check of a sampled loop: the nonlinear plant (spool states included) under the
+/// law, holding rest at y_sp (force loop: F0 = L(y_sp, 0); position loop: y_sp) from a 0.5 N
+/// force offset, RK4 with plant_step inside the zero-order hold.
+struct LoopGrowth {
+  double per_period = 0.0;  // ln(envelope at the end / envelope after the transient) per control
+                            // period [1]; compare with ln(spectral_radius)
+  double initial = 0.0;     // error envelope over periods [skip, skip + 50) [N] or [m]
+  double final = 0.0;       // error envelope over the last 50 periods [N] or [m]
+  bool left_domain = false; // the motion left the physical domain (per_period = +inf)
+};
+
+/// Runs `periods` control periods (>= skip + 100) and measures the growth of |F - F0| (force
+/// loop) or |y - y_sp| (position loop); `skip` periods let the fast modes' transient pass.
+/// @throws std::invalid_argument naming the field on invalid input.
+LoopGrowth SimulatedLoopGrowth(const PlantParams& plant, const PlantParams& model,
+                               const ControllerOptions& controller, double y_sp, SampledLoop loop,
+                               int periods, int skip = 300, double plant_step = 1e-5);
+
 /// The sampled-data residual model of the force loop and its diagnostics.
 struct SampledResidualModel : SampledLoopModel {
   ResidualLoad load;          // (M_eff [kg], b_eff [N s/m], k [N/m]) for the T_res formulas

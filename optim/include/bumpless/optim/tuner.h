@@ -7,8 +7,9 @@
 //   if (r.IsUsable()) ... r.gains_after, r.dead_zones ...
 //
 // Decision vector x: any subset of c1, c2, c3 [1/s] (position law, section 2), K_f [1/s] (force
-// law, section 3), dead-zone widths [s] (one per force phase, or one for all), or a scale [-] on
-// the analytic width (section 4). Each variable has bounds and is seen by NLopt as
+// law, section 3), position_valve_lead and force_valve_lead [-] (the laws' compensation of the
+// spool lag, controllers.h; with spool dynamics in the model), dead-zone widths [s] (one per force phase, or one for all), or a
+// scale [-] on the analytic width (section 4). Each variable has bounds and is seen by NLopt as
 // z in [0, 1]: z = (x - lower) / (upper - lower), or z = ln(x / lower) / ln(upper / lower) with
 // log_scale (gains spanning decades).
 //
@@ -69,11 +70,15 @@ enum class TunedParameter {
   kC2,             // position law gain c2 [1/s]
   kC3,             // position law gain c3 [1/s]
   kKf,             // force law gain K_f [1/s]
+  kPositionValveLead,  // fraction of the model's spool lag in the position law's horizon [-]
+                       // (controllers.h)
+  kForceValveLead,     // the same for the force law [-]
   kDeadZoneWidth,  // dead-zone width [s] of one force phase, or of all of them
   kAnalyticScale,  // width = scale * analytic width (ComputeAnalyticDeadZone) [-]
 };
 
-/// "c1", "c2", "c3", "K_f", "width", "analytic_scale".
+/// "c1", "c2", "c3", "K_f", "position_valve_lead", "force_valve_lead", "width",
+/// "analytic_scale".
 std::string_view ToString(TunedParameter p);
 /// "1/s", "s" or "-".
 std::string_view UnitOf(TunedParameter p);
@@ -219,7 +224,8 @@ inline constexpr int kMaxThreadsPerCore = 4;
 int MaxThreads();
 
 /// Base scenario, its stiffness as the grid, c1, c2, c3, K_f (log-scaled, 0.3x..3x of the base
-/// gains) as the variables and search_widths (bilevel dead zones). For explicit width variables,
+/// gains) and, when the controllers' model has spool dynamics, the two valve leads in [0, 1] as the
+/// variables, and search_widths (bilevel dead zones). For explicit width variables,
 /// add one DecisionVariable per force phase, e.g. {kDeadZoneWidth, p, 0.0, 2.0}, and clear
 /// search_widths.
 TuneOptions DefaultTuneOptions(const Scenario& base);
