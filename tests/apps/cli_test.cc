@@ -176,6 +176,35 @@ TEST(CompareCommandTest, ARunThatLeavesTheStrokeHasNullPeaksAndNoVerdict) {
   }
 }
 
+// Issue 17, the baseline: a 200 Hz second-order valve (zeta 0.7) at k = 1e4 N/m unknown to the
+// controllers ([model] valve = "static": the static-valve laws, analysis and dead zone) breaks
+// F_tol, in both directions, with the analytic policy; the same rig with the valve known keeps
+// every switch within it.
+TEST(CompareCommandTest, AValveUnknownToTheControllersBreaksFtolAndAKnownOneDoesNot) {
+  TempDir dir;
+  const std::string rig =
+      "[plant]\nk = \"10 N/mm\"\nvalve = \"second_order\"\nvalve_bandwidth = \"200 Hz\"\n"
+      "valve_damping = 0.7\n";
+  WriteText(dir / "blind.toml", rig + "[model]\nvalve = \"static\"\n");
+  WriteText(dir / "known.toml", rig);
+  const auto analytic = [&](const char* file) {
+    const Outcome r = Bumpless(dir, std::string("compare ") + file + " --json cmp.json");
+    EXPECT_EQ(r.status, 0) << r.err;
+    const nlohmann::json j = nlohmann::json::parse(ReadText(dir / "cmp.json"));
+    EXPECT_EQ(j["policies"][4]["policy"], "analytic");
+    return std::pair{r, j["policies"][4]};
+  };
+  const auto [blind_out, blind] = analytic("blind.toml");
+  EXPECT_THAT(blind_out.out,
+              ::testing::ContainsRegex("\nanalytic +[^\n]*exceeds F_tol \\(switch back\\)"));
+  EXPECT_GT(blind["switch_back"]["peak_force_deviation_N"].get<double>(), 1.0);
+  EXPECT_GT(blind["switch_to_force"]["peak_force_deviation_N"].get<double>(), 1.0);
+  const auto [known_out, known] = analytic("known.toml");
+  EXPECT_LE(known["switch_back"]["peak_force_deviation_N"].get<double>(), 1.0);
+  EXPECT_LE(known["switch_to_force"]["peak_force_deviation_N"].get<double>(), 1.0);
+  EXPECT_THAT(known_out.out, ::testing::ContainsRegex("\nanalytic +[^\n]*within F_tol"));
+}
+
 TEST(CompareCommandTest, BadWidthsAreRejected) {
   TempDir dir;
   Outcome r = Bumpless(dir, "compare --tuned-widths 0.5");

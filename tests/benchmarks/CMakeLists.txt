@@ -17,3 +17,6 @@ target_include_directories(identification_benchmark PRIVATE
 bumpless_add_benchmark(tuner_benchmark SOURCES tuner_benchmark.cc LIBRARIES bumpless::optim)
 bumpless_add_benchmark(verifier_benchmark SOURCES verifier_benchmark.cc
   LIBRARIES bumpless::optim bumpless::app)
+bumpless_add_benchmark(valve_sweep_benchmark SOURCES valve_sweep_benchmark.cc
+  LIBRARIES bumpless::optim)
+target_include_directories(valve_sweep_benchmark PRIVATE ${PROJECT_SOURCE_DIR}/tests/optim)

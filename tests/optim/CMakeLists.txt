@@ -19,3 +19,9 @@ bumpless_add_test(ipopt_adapter_test
   SOURCES ipopt_adapter_test.cc
   LIBRARIES bumpless::optim)
 target_include_directories(ipopt_adapter_test PRIVATE ${PROJECT_SOURCE_DIR}/optim/src)
+
+# Issue 17: the valve sweep (valve-aware laws, analysis, dead zone, tuning of the unstable ones).
+bumpless_add_test(valve_sweep_test
+  SOURCES valve_sweep_test.cc
+  LIBRARIES bumpless::optim
+  LABELS slow)
