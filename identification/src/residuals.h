@@ -5,10 +5,12 @@
 //   r = w (M a_i + L(y_i, v_i; theta) - F_i)                      [-], w = 1 / sigma_F [1/N]
 //
 // SegmentCost, one shooting segment s of n samples starting at sample i0, parameter blocks
-// (theta~ [n_free], x~_s [4], x~_{s+1} [4], the last one absent for the last segment):
+// (theta~ [n_free], x~_s [N], x~_{s+1} [N], the last one absent for the last segment), N the
+// plant's state size (4, or 5 / 6 with spool dynamics: the spool states are segment states too,
+// not measured):
 //   x(t_i0) = D x~_s, D = diag(state_scale);  x(t_{i+1}) = RK4^m(x(t_i); u_i) (ZOH, m substeps)
 //   r_out,i = rho((output(x(t_i)) - measured_i) / sigma)          one per output channel
-//   r_cont  = w_c (D x~_{s+1} - x(t_{i0+n})) / sigma_state        4 residuals
+//   r_cont  = w_c (D x~_{s+1} - x(t_{i0+n})) / sigma_state        N residuals
 // with rho the optional robust transformation r -> sign(r) sqrt(rho(r^2)) (Huber or Cauchy of
 // scale delta), so that sum r^2 = sum rho(e^2).
 #pragma once
@@ -64,10 +66,13 @@ ceres::CostFunction* MakeEquationErrorCost(const ParameterSet* set, double y, do
 /// Maximum free parameters of the shooting method and the largest Jet size (free + 4 state
 /// entries). SegmentCost uses the smallest of the Jet sizes kShootingJetSizes that holds
 /// free + 4 derivative lanes: the cost of a Jet operation grows with its size, so 4 free
-/// parameters run on Jet<8> instead of Jet<14> (about 40 % less work per Jacobian).
+/// parameters run on Jet<8> instead of Jet<14> (about 40 % less work per Jacobian). With spool
+/// states (N = 5, 6) the segment runs on Jet<14> only (free + N <= 14), so that the flattened
+/// evaluation is instantiated six times, not twelve.
 inline constexpr int kMaxShootingFree = 10;
 inline constexpr int kShootingJet = kMaxShootingFree + 4;
 inline constexpr std::array<int, 4> kShootingJetSizes = {8, 10, 12, kShootingJet};
+inline constexpr int kMaxShootingStates = 6;
 
 /// Everything a segment needs besides the parameters.
 struct SegmentData {
@@ -77,15 +82,16 @@ struct SegmentData {
   std::size_t count = 0;        // samples whose outputs are compared
   bool continuity = true;       // a next segment exists (its state is sample first + count)
   bool pressures = true;        // outputs y, p1, p2 (else y, F)
+  int states = 4;               // N = PlantStateSize(set->base().valve) [-]
   double integration_step = 2.5e-4;      // [s]
-  std::array<double, 4> state_scale{};   // D [m, m/s, Pa, Pa]
-  std::array<double, 4> continuity_weight{};  // w_c / sigma_state [1/unit]
+  std::array<double, kMaxShootingStates> state_scale{};  // D [m, m/s, Pa, Pa[, 1[, 1/s]]]
+  std::array<double, kMaxShootingStates> continuity_weight{};  // w_c / sigma_state [1/unit]
   double w_y = 1.0, w_p = 1.0, w_F = 1.0;      // 1 / sigma [1/unit]
   RobustLoss loss = RobustLoss::kNone;
   double loss_scale = 3.0;
   int Outputs() const { return pressures ? 3 : 2; }
   int NumResiduals() const {
-    return static_cast<int>(count) * Outputs() + (continuity ? 4 : 0);
+    return static_cast<int>(count) * Outputs() + (continuity ? states : 0);
   }
 };
 
@@ -107,16 +113,16 @@ T Robustify(const T& r, RobustLoss loss, double delta) {
   return r < T(0) ? -s : s;
 }
 
-/// Integrates the segment from the scaled state x0s; writes the output residuals (count *
-/// Outputs()) to `out` and the state at the end into `x_end` (physical units, if continuity).
-/// Optionally records the model outputs (physical) into `outputs` (count * Outputs()).
-template <typename T>
+/// Integrates the segment from the scaled state x0s (NX = d.states entries); writes the output
+/// residuals (count * Outputs()) to `out` and the state at the end into `x_end` (physical units,
+/// if continuity). Optionally records the model outputs (physical) into `outputs`.
+template <typename T, int NX>
 void IntegrateSegment(const SegmentData& d, const T* theta, const T* x0s, T* out,
-                      StateT<T>* x_end, std::vector<double>* outputs = nullptr) {
+                      PlantStateT<T, NX>* x_end, std::vector<double>* outputs = nullptr) {
   const PlantParamsT<T> p = d.set->Assemble(theta);
   const Log& log = *d.log;
-  StateT<T> x;
-  for (int j = 0; j < 4; ++j) x[j] = x0s[j] * T(d.state_scale[static_cast<std::size_t>(j)]);
+  PlantStateT<T, NX> x;
+  for (int j = 0; j < NX; ++j) x[j] = x0s[j] * T(d.state_scale[static_cast<std::size_t>(j)]);
   const std::size_t last = d.first + d.count;
   for (std::size_t i = d.first; i < last; ++i) {
     const std::size_t k = (i - d.first) * static_cast<std::size_t>(d.Outputs());
@@ -144,11 +150,15 @@ void IntegrateSegment(const SegmentData& d, const T* theta, const T* x0s, T* out
     const int m = std::max(1, static_cast<int>(std::ceil(dt / d.integration_step - 1e-9)));
     const double h = dt / m;
     const T u(log.u[i]);
-    auto f = [&](const StateT<T>& s) { return PlantDerivative(p, s, u); };
+    auto f = [&](const PlantStateT<T, NX>& s) { return PlantDerivative(p, s, u); };
     for (int s = 0; s < m; ++s) x = Rk4Step(f, x, h);
   }
   if (x_end != nullptr) *x_end = x;
 }
+
+/// IntegrateSegment<double, N> with N = d.states.
+void IntegrateSegmentValues(const SegmentData& d, const double* theta, const double* x0s,
+                            double* out, std::vector<double>* outputs);
 
 /// Shooting segment residual block; Jacobians from Jets (theta, x_s) of the smallest size in
 /// kShootingJetSizes that fits, the identity block of x_{s+1} added exactly.
@@ -165,9 +175,11 @@ class SegmentCost : public ceres::CostFunction {
   // Flattened: everything it calls (the RK4 steps, the plant on Jets, the Jets' Eigen kernels)
   // is inlined into it; without, GCC leaves the Jet additions as calls and they take half of
   // the time (perf, Jet<8>).
-  template <int N>
+  template <int N, int NX>
   BUMPLESS_FLATTEN bool EvaluateWithJets(double const* const* parameters, double* residuals,
                                          double** jacobians) const;
+  template <int NX>
+  bool EvaluateValues(double const* const* parameters, double* residuals) const;
   SegmentData data_;
 };
 

@@ -3,6 +3,7 @@
 #include <chrono>
 #include <cmath>
 #include <memory>
+#include <numbers>
 #include <stdexcept>
 #include <utility>
 
@@ -17,17 +18,69 @@
 namespace bumpless::identification {
 
 const std::vector<std::string_view>& ShootingParameters() {
-  static const std::vector<std::string_view> names = {"M", "k", "b", "F_C", "F_S", "v_s",
-                                                      "F_offset", "ra", "beta", "V0"};
+  static const std::vector<std::string_view> names = {
+      "M",  "k",    "b",  "F_C",         "F_S",          "v_s", "F_offset",
+      "ra", "beta", "V0", "valve_bandwidth", "valve_damping"};
   return names;
 }
 
 namespace {
 
-// Scales of the segment states (y, v, p1, p2) [m, m/s, Pa, Pa].
+// Scales of the segment states (y, v, p1, p2) [m, m/s, Pa, Pa]; the spool's (x_v, dx_v/dt) are
+// (0.1, 0.1 w_v) [1, 1/s] and their continuity std (1e-3, 1e-3 w_v).
 constexpr std::array<double, 4> kStateScale = {1e-3, 1e-2, 1e6, 1e6};
+constexpr double kSpoolScale = 0.1;   // [1]
+constexpr double kSpoolSigma = 1e-3;  // [1]
+// The spool's largest RK4 step (the simulator's rule, data/README.md): 2 pi f_v h <= 0.5.
+constexpr double kSpoolStepLimit = 0.5;
 
 bool Positive(double x) { return x > 0.0 && std::isfinite(x); }
+
+// The RK4 step: integration_step, or finer with spool dynamics so that the fastest spool the
+// fit may try (the upper bound of valve_bandwidth when free) is resolved [s].
+double IntegrationStep(const ShootingOptions& o, const internal::ParameterSet& set) {
+  if (o.initial.valve == ValveModel::kStatic) return o.integration_step;
+  double f_max = o.initial.valve_bandwidth;
+  if (const int j = set.IndexOf("valve_bandwidth"); j >= 0) {
+    f_max = set.free()[static_cast<std::size_t>(j)].bounds.upper;
+  }
+  return std::min(o.integration_step, kSpoolStepLimit / (2.0 * std::numbers::pi * f_max));
+}
+
+// The spool states at every log sample, driven by the logged u (held over each period) from rest
+// at the first, with the constants of `p` (zero with a static valve). The spool rows of
+// PlantDerivative depend on u and the spool alone, so the hydraulic part is reset to the
+// measured one at each sample (the model is written once, plant.h).
+template <int N>
+std::vector<ValveState> SpoolAlongTheLogN(const Log& log, const PlantParams& p, double step) {
+  std::vector<ValveState> out(log.size(), ValveState::Zero());
+  if constexpr (N > 4) {
+    PlantStateT<double, N> x = PlantStateT<double, N>::Zero();
+    const State rest = EquilibriumState(p, 0.0);
+    for (std::size_t i = 0; i + 1 < log.size(); ++i) {
+      x.template head<4>() = rest;
+      const double dt = log.t[i + 1] - log.t[i];
+      const int m = std::max(1, static_cast<int>(std::ceil(dt / step - 1e-9)));
+      const auto f = [&](const PlantStateT<double, N>& s) {
+        PlantStateT<double, N> d = PlantDerivative(p, s, log.u[i]);
+        d.template head<4>().setZero();  // the spool alone
+        return d;
+      };
+      for (int s = 0; s < m; ++s) x = Rk4Step(f, x, dt / m);
+      out[i + 1] = ValveState::Zero();
+      out[i + 1].head<N - 4>() = x.template tail<N - 4>();
+    }
+  }
+  return out;
+}
+
+std::vector<ValveState> SpoolAlongTheLog(const Log& log, const PlantParams& p, double step) {
+  switch (PlantStateSize(p.valve)) {
+    case 5: return SpoolAlongTheLogN<5>(log, p, step);
+    case 6: return SpoolAlongTheLogN<6>(log, p, step);
+    default: return SpoolAlongTheLogN<4>(log, p, step);
+  }
+}
 
 }  // namespace
 
@@ -76,6 +129,27 @@ bool ShootingOptions::IsValid(std::string* error) const {
     const std::string what = e.what();
     return fail(what.front() == '.' ? what.substr(1) : what);
   }
+  // Spool dynamics: off unless initial.valve says which (the valve constants are then states'
+  // parameters like any other, free or fixed).
+  for (const std::string& name : free) {
+    if ((name == "valve_bandwidth" || name == "valve_damping") &&
+        initial.valve == ValveModel::kStatic) {
+      return fail(fmt::format("free: {} needs spool dynamics in the model (initial.valve = "
+                              "first_order or second_order; got static)", name));
+    }
+    if (name == "valve_damping" && initial.valve != ValveModel::kSecondOrder) {
+      return fail("free: valve_damping needs a second-order valve (initial.valve = "
+                  "second_order)");
+    }
+  }
+  const int states = PlantStateSize(initial.valve);
+  if (states > 4) {
+    if (static_cast<int>(free.size()) + states > internal::kShootingJet) {
+      return fail(fmt::format("free: at most {} parameters with a {} valve (got {})",
+                              internal::kShootingJet - states, ToString(initial.valve),
+                              free.size()));
+    }
+  }
   return true;
 }
 
@@ -102,10 +176,19 @@ IdentificationResult Solve(const Log& log, const ShootingOptions& options) {
                                    "ShootingOptions");
   std::vector<double> theta = set.InitialScaled();
 
-  // Segment initial states from the measurements.
+  // Segment initial states from the measurements; the spool's (not measured) from the spool
+  // alone driven by the logged u with the initial constants.
+  const int nx = PlantStateSize(options.initial.valve);
+  const double w_v = 2.0 * std::numbers::pi * options.initial.valve_bandwidth;
+  std::array<double, internal::kMaxShootingStates> scale{};
+  std::copy(kStateScale.begin(), kStateScale.end(), scale.begin());
+  scale[kXv] = kSpoolScale;
+  scale[kXvRate] = kSpoolScale * w_v;
+  const std::vector<ValveState> spool = SpoolAlongTheLog(log, options.initial,
+                                                         IntegrationStep(options, set));
   const std::size_t L = options.segment_samples;
   const std::size_t n_seg = (n + L - 1) / L;
-  std::vector<std::array<double, 4>> states(n_seg);
+  std::vector<std::array<double, internal::kMaxShootingStates>> states(n_seg);
   const DifferentiatorOptions diff;
   const bool can_diff = n >= static_cast<std::size_t>(2 * diff.half_window + 3);
   const Derivatives dy = can_diff ? Differentiate(log.y, log.dt, diff) : Derivatives{};
@@ -121,20 +204,23 @@ IdentificationResult Solve(const Log& log, const ShootingOptions& options) {
     }
     const double p1 = pressures ? log.p1[i] : p_mean + 0.5 * log.F[i] / S;
     const double p2 = pressures ? log.p2[i] : p_mean - 0.5 * log.F[i] / S;
-    const std::array<double, 4> x = {log.y[i], v, p1, p2};
-    for (std::size_t j = 0; j < 4; ++j) states[s][j] = x[j] / kStateScale[j];
+    const std::array<double, internal::kMaxShootingStates> x = {log.y[i], v,  p1, p2,
+                                                                 spool[i][0], spool[i][1]};
+    for (std::size_t j = 0; j < static_cast<std::size_t>(nx); ++j) states[s][j] = x[j] / scale[j];
   }
 
   internal::SegmentData base;
   base.set = &set;
   base.log = &log;
   base.pressures = pressures;
-  base.integration_step = options.integration_step;
-  base.state_scale = kStateScale;
+  base.states = nx;
+  base.integration_step = IntegrationStep(options, set);
+  base.state_scale = scale;
   const double sigma_p = pressures ? options.sigma_p : options.sigma_F / S;
-  const std::array<double, 4> sigma_state = {options.sigma_y, options.sigma_y / log.dt, sigma_p,
-                                             sigma_p};
-  for (std::size_t j = 0; j < 4; ++j) {
+  const std::array<double, internal::kMaxShootingStates> sigma_state = {
+      options.sigma_y, options.sigma_y / log.dt, sigma_p, sigma_p, kSpoolSigma,
+      kSpoolSigma * w_v};
+  for (std::size_t j = 0; j < static_cast<std::size_t>(nx); ++j) {
     base.continuity_weight[j] = options.continuity_weight / sigma_state[j];
   }
   base.w_y = 1.0 / options.sigma_y;
@@ -177,6 +263,10 @@ IdentificationResult Solve(const Log& log, const ShootingOptions& options) {
       problem.SetParameterUpperBound(states[s].data(), j,
                                      options.initial.pP / kStateScale[2]);
     }
+    if (nx > 4) {  // the spool near its stroke (|x_v| <= 1 opens fully; overshoot beyond)
+      problem.SetParameterLowerBound(states[s].data(), kXv, -2.0 / kSpoolScale);
+      problem.SetParameterUpperBound(states[s].data(), kXv, 2.0 / kSpoolScale);
+    }
   }
 
   ceres::Solver::Options so =
@@ -217,8 +307,8 @@ IdentificationResult Solve(const Log& log, const ShootingOptions& options) {
   std::vector<double> scratch;
   for (std::size_t s = 0; s < n_seg; ++s) {
     scratch.resize(segments[s].count * static_cast<std::size_t>(segments[s].Outputs()));
-    internal::IntegrateSegment<double>(segments[s], theta.data(), states[s].data(),
-                                       scratch.data(), nullptr, &outputs);
+    internal::IntegrateSegmentValues(segments[s], theta.data(), states[s].data(),
+                                     scratch.data(), &outputs);
   }
   const std::size_t k = pressures ? 3 : 2;
   std::vector<std::vector<double>> model(k);

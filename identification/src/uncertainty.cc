@@ -16,6 +16,10 @@ constexpr double kZ95 = 1.959963984540054;
 
 Bounds DefaultBounds(std::string_view name, double initial) {
   if (name == "F_offset") return {-1e5, 1e5};
+  // A datasheet gives the spool's class: the fit searches a factor 4 about it (and the RK4 step
+  // must resolve the upper end, ShootingOptions::IsValid).
+  if (name == "valve_bandwidth") return {initial / 4.0, 4.0 * initial};
+  if (name == "valve_damping") return {0.1, 2.0};
   if (name == "F_C" || name == "F_S") return {0.0, std::max(1e4, 100.0 * std::abs(initial))};
   if (name == "b" || name == "k") {
     return {0.0, 100.0 * std::max(std::abs(initial), internal::TypicalMagnitude(name))};
@@ -99,6 +103,7 @@ double TypicalMagnitude(std::string_view name) {
   if (name == "V0") return 1e-4;
   if (name == "beta") return 1e9;
   if (name == "ra") return 1e-8;
+  if (name == "valve_bandwidth") return 100.0;
   return 1.0;
 }
 

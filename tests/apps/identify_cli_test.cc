@@ -179,7 +179,7 @@ TEST(IdentifyCliTest, BadFlagsAreRejectedNamingTheFlagAndTheValue) {
        "v_t, S, stroke, V0, beta, pP, pT, ra, u_max, p_reg, valve_bandwidth, valve_damping)"},
       {"--free k,S",
        "--free: 'S': cannot be estimated by the shooting method (allowed: M, k, b, F_C, F_S, "
-       "v_s, F_offset, ra, beta, V0)"},
+       "v_s, F_offset, ra, beta, V0, valve_bandwidth, valve_damping)"},
       {"--method equation-error --free k,ra",
        "--free: 'ra': cannot be estimated by the equation-error method (allowed: M, b, k, "
        "F_offset, F_C, F_S, v_s)"},

@@ -24,3 +24,8 @@ bumpless_add_test(sampled_force_test
   SOURCES sampled_force_test.cc
   LIBRARIES bumpless::identification)
 target_include_directories(sampled_force_test PRIVATE ${PROJECT_SOURCE_DIR}/identification/src)
+# Issue 17: the valve's spool constants by shooting with the spool states (~13 s release).
+bumpless_add_test(valve_identification_test
+  SOURCES valve_identification_test.cc
+  LIBRARIES bumpless::identification
+  LABELS slow)

@@ -2,6 +2,7 @@
 // residual block type, options validation. The CI coverage sweep is in coverage_test.cc.
 #include <cmath>
 #include <memory>
+#include <numbers>
 #include <vector>
 
 #include <ceres/gradient_checker.h>
@@ -121,7 +122,7 @@ TEST(ShootingTest, InvalidOptionsNameTheField) {
   EXPECT_FALSE(o.IsValid(&error));
   EXPECT_EQ(error,
             "free[1]: 'S' cannot be estimated by this method (allowed: M, k, b, F_C, F_S, v_s, "
-            "F_offset, ra, beta, V0)");
+            "F_offset, ra, beta, V0, valve_bandwidth, valve_damping)");
   o.free = {"k"};
   o.bounds["k"] = {10.0, 1.0};
   EXPECT_FALSE(o.IsValid(&error));
@@ -182,9 +183,16 @@ const std::vector<std::string> kEveryShootingParameter = {"M",        "k",  "b",
 // largest Jet; fewer free parameters run on smaller Jets, expected_jet_size).
 void CheckSegment(bool pressures, bool continuity, RobustLoss loss,
                   const std::vector<std::string>& free = kEveryShootingParameter,
-                  int expected_jet_size = internal::kShootingJet) {
+                  int expected_jet_size = internal::kShootingJet,
+                  ValveModel valve = ValveModel::kStatic) {
   const Log log = ShortLog(!pressures);
-  const PlantParams base = testing::AcceptanceBench();
+  PlantParams base = testing::AcceptanceBench();
+  base.valve = valve;
+  // A 100 Hz spool: the effect of its initial state on the segment's end, exp(-w_v 20 ms) ~ 4e-6,
+  // stays far above the finite differences' rounding.
+  base.valve_bandwidth = 100.0;
+  const int nx = PlantStateSize(valve);
+  const double w_v = 2.0 * std::numbers::pi * base.valve_bandwidth;
   // The free parameters at values away from the truth.
   const internal::ParameterSet set(base, free, ShootingParameters(), {}, false, "t");
   std::vector<double> theta = set.InitialScaled();
@@ -202,8 +210,10 @@ void CheckSegment(bool pressures, bool continuity, RobustLoss loss,
   d.count = 20;
   d.continuity = continuity;
   d.pressures = pressures;
-  d.state_scale = {1e-3, 1e-2, 1e6, 1e6};
-  d.continuity_weight = {100.0 / 1e-6, 100.0 / 1e-3, 100.0 / 1e4, 100.0 / 1e4};
+  d.states = nx;
+  d.state_scale = {1e-3, 1e-2, 1e6, 1e6, 0.1, 0.1 * w_v};
+  d.continuity_weight = {100.0 / 1e-6, 100.0 / 1e-3, 100.0 / 1e4, 100.0 / 1e4, 100.0 / 1e-3,
+                         100.0 / (1e-3 * w_v)};
   d.w_y = 1e6;
   d.w_p = 1e-4;
   d.w_F = 0.1;
@@ -213,8 +223,18 @@ void CheckSegment(bool pressures, bool continuity, RobustLoss loss,
   d.loss_scale = 10.0;
   const internal::SegmentCost cost(d);
   EXPECT_EQ(cost.jet_size(), expected_jet_size);
-  std::vector<std::vector<double>> blocks = {theta, StateAt(log, d.first, pressures, base.S)};
-  if (continuity) blocks.push_back(StateAt(log, d.first + d.count, pressures, base.S));
+  // The spool states (scaled by 0.1, 0.1 w_v) near the command: x_v = 1.1 u / u_max, moving at
+  // dx_v/dt = 0.01 w_v (a spool inconsistent with the flow puts the orifice at a pressure drop
+  // where the finite differences' truncation exceeds the precision).
+  const auto state_at = [&](std::size_t i) {
+    std::vector<double> x = StateAt(log, i, pressures, base.S);
+    for (double spool : {11.0 * log.u[i] / base.u_max, 0.1}) {
+      if (static_cast<int>(x.size()) < nx) x.push_back(spool);
+    }
+    return x;
+  };
+  std::vector<std::vector<double>> blocks = {theta, state_at(d.first)};
+  if (continuity) blocks.push_back(state_at(d.first + d.count));
   ExpectGradientsMatch(cost, blocks);
 }
 
@@ -234,6 +254,18 @@ TEST(ShootingGradientTest, SmallerJetsForFewerFreeParameters) {
   CheckSegment(false, true, RobustLoss::kNone, {"k", "b", "F_C", "F_S", "v_s", "ra", "beta"},
                12);
   CheckSegment(true, false, RobustLoss::kNone, {"V0", "beta"}, 8);
+}
+
+TEST(ShootingGradientTest, SegmentWithSpoolStates) {
+  // Issue 17: the 5- and 6-state plant, the spool states as segment states, the valve constants
+  // free (on Jet<14>: free + N <= 14).
+  CheckSegment(true, true, RobustLoss::kNone, {"k", "b", "ra", "valve_bandwidth"},
+               internal::kShootingJet, ValveModel::kFirstOrder);
+  CheckSegment(true, true, RobustLoss::kNone,
+               {"k", "b", "F_C", "ra", "valve_bandwidth", "valve_damping"}, internal::kShootingJet,
+               ValveModel::kSecondOrder);
+  CheckSegment(false, false, RobustLoss::kNone, {"k", "valve_bandwidth", "valve_damping"},
+               internal::kShootingJet, ValveModel::kSecondOrder);
 }
 
 TEST(EquationErrorGradientTest, ResidualOnEveryMechanicalParameter) {

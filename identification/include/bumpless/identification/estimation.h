@@ -25,7 +25,11 @@
 // Multiple shooting (EstimateByShooting). The log is cut into segments of `segment_samples`
 // samples; segment s has its own initial state x_s = (y, v, p1, p2) as a parameter block. Over
 // a segment the 4-state model (PlantDerivative) is integrated with RK4, internal step h, the
-// logged u held over each sampling period (ZOH). Residuals, weighted by 1 / noise std:
+// logged u held over each sampling period (ZOH). With spool dynamics in initial.valve (issue 17)
+// the model is the 5- or 6-state plant and x_s carries the spool states (x_v[, dx_v/dt]), not
+// measured: started from the spool driven by the logged u with the initial constants, tied by
+// continuity with the std (1e-3, 1e-3 w_v); valve_bandwidth (and valve_damping) may then be
+// free. Residuals, weighted by 1 / noise std:
 //
 //   output:      (y_meas,i - y(t_i)) / sigma_y,  (p_meas,i - p(t_i)) / sigma_p  (or F / sigma_F)
 //   continuity:  w_c (x_{s+1} - Phi(x_s, theta)) / sigma_state,  sigma_state = (sigma_y,
@@ -124,7 +128,8 @@ struct Bounds {
 
 /// Bounds used for a free parameter with none given: [initial / 100, 100 initial] for positive
 /// parameters (M, b, k, V0, beta, ra, v_s; b and k from 0), [0, 1e4] N for F_C and F_S,
-/// [-1e5, 1e5] N for F_offset.
+/// [-1e5, 1e5] N for F_offset, [initial / 4, 4 initial] Hz for valve_bandwidth and [0.1, 2] for
+/// valve_damping.
 Bounds DefaultBounds(std::string_view name, double initial);
 
 enum class RobustLoss { kNone, kHuber, kCauchy };
@@ -137,7 +142,8 @@ enum class CovarianceAlgorithm {
 
 /// The parameters EstimateMechanical can free: M, b, k, F_offset, F_C, F_S, v_s.
 const std::vector<std::string_view>& EquationErrorParameters();
-/// The parameters EstimateByShooting can free: M, k, b, F_C, F_S, v_s, F_offset, ra, beta, V0.
+/// The parameters EstimateByShooting can free: M, k, b, F_C, F_S, v_s, F_offset, ra, beta, V0,
+/// valve_bandwidth, valve_damping (the last two need spool dynamics in initial.valve).
 const std::vector<std::string_view>& ShootingParameters();
 
 /// Outcome of an estimation.
@@ -339,12 +345,15 @@ IdentificationResult EstimateMechanical(const Log& log, const EquationErrorOptio
 /// Options of the multiple-shooting estimator.
 struct ShootingOptions {
   PlantParams initial;                  // bench and initial values
-  /// Free parameters among M, k, b, F_C, F_S, v_s, F_offset, ra, beta, V0.
+  /// Free parameters among M, k, b, F_C, F_S, v_s, F_offset, ra, beta, V0, and, with spool
+  /// dynamics in initial.valve (off by default: static), valve_bandwidth and valve_damping.
   std::vector<std::string> free = {"k", "b", "F_C", "ra"};
   std::map<std::string, Bounds> bounds; // default DefaultBounds
   bool static_equals_coulomb = false;   // impose F_S = F_C (F_S must then be fixed)
   std::size_t segment_samples = 100;    // samples per shooting segment [-]
-  double integration_step = 2.5e-4;     // RK4 step h; dt / h is rounded up to an integer [s]
+  double integration_step = 2.5e-4;     // RK4 step h; dt / h is rounded up to an integer; with
+                                        // spool dynamics at most 0.5 / (2 pi f_v), f_v the upper
+                                        // bound of valve_bandwidth when free (else its value) [s]
   double sigma_y = 1e-6;                // position noise std [m]
   double sigma_p = 1e4;                 // pressure noise std [Pa]
   double sigma_F = 10.0;                // force noise std, used without pressures [N]
