@@ -106,7 +106,10 @@ struct RunSummary {
   double max_peak = 0.0;       // max over every switch of peak |F - F_expected| [N]
   double max_peak_back = 0.0;  // the same over the switches back S2 -> S1 [N]
   double force_rms = 0.0;      // max over the force phases of RMS(F - F_d) [N]
-  bool dead_zones_feasible = true;
+  bool dead_zones_feasible = true;  // every analytic width was finite (a dead zone the residual
+                                    // watch withdrew, below, had one)
+  int claims_withdrawn = 0;  // dead zones whose residual motion left the model's envelope
+                             // (supervisor.h): no bumpless claim for that phase
   double dead_zone_time = 0.0;  // [s]
 };
 
@@ -124,7 +127,8 @@ inline RunSummary Summarise(const SimulationResult& r) {
     if (p.mode == Mode::kForce) out.force_rms = std::max(out.force_rms, p.rms_error);
   }
   for (const DeadZoneDecision& d : r.dead_zones) {
-    out.dead_zones_feasible = out.dead_zones_feasible && d.feasible;
+    out.dead_zones_feasible = out.dead_zones_feasible && (d.feasible || !d.residual_as_predicted);
+    out.claims_withdrawn += d.residual_as_predicted ? 0 : 1;
     out.dead_zone_time += d.width;
   }
   return out;

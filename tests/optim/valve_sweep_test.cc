@@ -46,7 +46,7 @@ void Simulated(SweepRow& r) { r.run = Summarise(Simulate(ValveScenario(r.c))); }
 const double kFtol = DefaultScenario().switching.F_tol;
 
 TEST(ValveSweepTest, EveryConfigurationCalledStableKeepsEverySwitchWithinFtol) {
-  int stable = 0;
+  int stable = 0, withdrawn = 0;
   for (SweepRow& r : Analysed()) {
     if (!r.verdict.stable) {
       std::printf("%-26s UNSTABLE rho %.5f  %s (tuned below)\n", Name(r.c).c_str(),
@@ -54,16 +54,21 @@ TEST(ValveSweepTest, EveryConfigurationCalledStableKeepsEverySwitchWithinFtol) {
       continue;
     }
     Simulated(r);
-    std::printf("%-26s stable   rho %.5f  peak %.3f N (back %.3f N)  force RMS %.4f N\n",
+    std::printf("%-26s stable   rho %.5f  peak %.3f N (back %.3f N)  force RMS %.4f N%s\n",
                 Name(r.c).c_str(), r.verdict.spectral_radius, r.run.max_peak, r.run.max_peak_back,
-                r.run.force_rms);
+                r.run.force_rms,
+                r.run.claims_withdrawn > 0 ? "  (residual watch withdrew a claim)" : "");
     ++stable;
     ASSERT_TRUE(r.run.completed) << Name(r.c) << ": " << r.run.message;
     EXPECT_TRUE(r.run.all_windows_complete) << Name(r.c);
     EXPECT_EQ(r.run.switches, 4) << Name(r.c);  // two force phases, both directions
     EXPECT_TRUE(r.run.dead_zones_feasible) << Name(r.c);
     EXPECT_LE(r.run.max_peak, kFtol) << Name(r.c);
+    withdrawn += r.run.claims_withdrawn;
   }
+  // The supervisor's residual watch (issue 14) may withdraw a claim whose measured peak is
+  // within F_tol (a guard near the envelope's edge with the spool's lag): reported, not hidden.
+  std::printf("claims withdrawn by the residual watch: %d\n", withdrawn);
   EXPECT_GE(stable, 1);
 }
 
