@@ -42,3 +42,19 @@ endif()
 if(BUMPLESS_INSTALL AND BUMPLESS_BUILD_APPS)
   add_subdirectory(install)
 endif()
+
+# Style (.clang-format at the top): every C++ source and header is as clang-format writes it.
+# Fix a failure with: clang-format -i <the files it names>.
+find_program(BUMPLESS_CLANG_FORMAT NAMES clang-format clang-format-14)
+if(BUMPLESS_CLANG_FORMAT)
+  file(GLOB_RECURSE bumpless_format_sources CONFIGURE_DEPENDS
+    ${PROJECT_SOURCE_DIR}/core/*.h ${PROJECT_SOURCE_DIR}/core/*.cc
+    ${PROJECT_SOURCE_DIR}/optim/*.h ${PROJECT_SOURCE_DIR}/optim/*.cc
+    ${PROJECT_SOURCE_DIR}/identification/*.h ${PROJECT_SOURCE_DIR}/identification/*.cc
+    ${PROJECT_SOURCE_DIR}/apps/*.h ${PROJECT_SOURCE_DIR}/apps/*.cc
+    ${PROJECT_SOURCE_DIR}/tests/*.h ${PROJECT_SOURCE_DIR}/tests/*.cc)
+  add_test(NAME clang_format
+    COMMAND ${BUMPLESS_CLANG_FORMAT} --dry-run -Werror --style=file ${bumpless_format_sources}
+    WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+  set_tests_properties(clang_format PROPERTIES LABELS "fast;format")
+endif()

@@ -21,11 +21,12 @@ int main() {
   if (!result.ok()) return 1;
 
   for (const bumpless::SwitchEvent& s : result.switches) {
-    std::printf("t = %7.3f s  %-8s -> %-8s  dead zone %6.3f s  peak |F - F_exp| %8.3f N  "
-                "peak |v| %7.4f m/s\n",
-                s.t, std::string(bumpless::ToString(s.from)).c_str(),
-                std::string(bumpless::ToString(s.to)).c_str(),
-                s.dead_zone, s.peak_force_deviation, s.peak_velocity);
+    std::printf(
+        "t = %7.3f s  %-8s -> %-8s  dead zone %6.3f s  peak |F - F_exp| %8.3f N  "
+        "peak |v| %7.4f m/s\n",
+        s.t, std::string(bumpless::ToString(s.from)).c_str(),
+        std::string(bumpless::ToString(s.to)).c_str(), s.dead_zone, s.peak_force_deviation,
+        s.peak_velocity);
   }
   return result.switches.empty() ? 1 : 0;
 }

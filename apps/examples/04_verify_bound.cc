@@ -14,14 +14,14 @@ namespace optim = bumpless::optim;
 int main() {
   optim::ResidualBox box;
   box.name = "example: stiff, lightly damped loads";
-  box.k = {1000.0, 10000.0};   // [N/m]
-  box.M = {6.0, 6.0};          // [kg]
-  box.b = {100.0, 100.0};      // [N s/m]
-  box.y0 = {-0.05, 0.05};      // [m]
-  box.v0 = {-0.5, 0.5};        // [m/s]
-  box.eps_F = {0.0, 0.01};     // [N]
-  box.eps_y = 1e-4;            // [m]
-  box.eps_v = 1e-3;            // [m/s]
+  box.k = {1000.0, 10000.0};  // [N/m]
+  box.M = {6.0, 6.0};         // [kg]
+  box.b = {100.0, 100.0};     // [N s/m]
+  box.y0 = {-0.05, 0.05};     // [m]
+  box.v0 = {-0.5, 0.5};       // [m/s]
+  box.eps_F = {0.0, 0.01};    // [N]
+  box.eps_y = 1e-4;           // [m]
+  box.eps_v = 1e-3;           // [m/s]
 
   optim::VerifierOptions options;
   options.starts = 2;  // a quick look; the CLI's `bumpless verify` uses 8

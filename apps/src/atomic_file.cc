@@ -43,8 +43,7 @@ constexpr unsigned long long kMinFreeBytes = 64 * 1024;
 }
 
 [[noreturn]] void FailTarget(const std::filesystem::path& path, std::string_view what) {
-  throw OutputError(OutputError::Kind::kUnusableTarget,
-                    fmt::format("{}: {}", path.string(), what));
+  throw OutputError(OutputError::Kind::kUnusableTarget, fmt::format("{}: {}", path.string(), what));
 }
 
 /// The directory a target lives in ("." for a bare name).
@@ -89,9 +88,8 @@ std::atomic<unsigned> temp_counter{0};
 std::pair<int, std::optional<TempFile>> TryCreateTemp(const std::filesystem::path& dir,
                                                       mode_t mode) {
   for (int attempt = 0; attempt < 100; ++attempt) {
-    const std::filesystem::path temp =
-        dir / fmt::format("{}{}-{}{}", kTempPrefix, ::getpid(), temp_counter.fetch_add(1),
-                          kTempSuffix);
+    const std::filesystem::path temp = dir / fmt::format("{}{}-{}{}", kTempPrefix, ::getpid(),
+                                                         temp_counter.fetch_add(1), kTempSuffix);
     const int fd = ::open(temp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, mode);
     if (fd >= 0) return {0, TempFile(temp, fd)};
     if (errno != EEXIST) return {errno, std::nullopt};
@@ -158,7 +156,8 @@ int RenameDelayMs() {
 }  // namespace
 
 bool SameFile(const std::filesystem::path& a, const std::filesystem::path& b) {
-  struct stat sa {}, sb {};
+  struct stat sa {
+  }, sb{};
   const bool a_exists = ::stat(a.c_str(), &sa) == 0;
   const bool b_exists = ::stat(b.c_str(), &sb) == 0;
   if (a_exists && b_exists) return sa.st_dev == sb.st_dev && sa.st_ino == sb.st_ino;
@@ -173,7 +172,8 @@ bool SameFile(const std::filesystem::path& a, const std::filesystem::path& b) {
     return std::filesystem::absolute(dir, ec).lexically_normal();
   };
   const std::filesystem::path da = canonical_dir(a), db = canonical_dir(b);
-  struct stat pa {}, pb {};
+  struct stat pa {
+  }, pb{};
   if (::stat(da.c_str(), &pa) == 0 && ::stat(db.c_str(), &pb) == 0) {
     return pa.st_dev == pb.st_dev && pa.st_ino == pb.st_ino;
   }
@@ -204,12 +204,13 @@ void CheckOutputPath(const std::filesystem::path& output,
     throw OutputError(OutputError::Kind::kUnusableTarget, "an output path is empty");
   }
   const std::filesystem::path name = output.filename();
-  if (name.empty() || name == "." || name == "..") FailTarget(output, "cannot write: Is a directory");
+  if (name.empty() || name == "." || name == "..")
+    FailTarget(output, "cannot write: Is a directory");
   for (const std::filesystem::path& input : inputs) {
     if (SameFile(output, input)) {
       throw OutputError(OutputError::Kind::kOverwritesInput,
-                        fmt::format("{}: refusing to overwrite the input file {}",
-                                    output.string(), input.string()));
+                        fmt::format("{}: refusing to overwrite the input file {}", output.string(),
+                                    input.string()));
     }
   }
   struct stat st {};

@@ -8,8 +8,12 @@
 
 namespace bumpless::app {
 
-std::string_view ToolkitVersion() { return BUMPLESS_VERSION_STRING; }
+std::string_view ToolkitVersion() {
+  return BUMPLESS_VERSION_STRING;
+}
 
-std::string_view GitCommit() { return BUMPLESS_GIT_COMMIT; }
+std::string_view GitCommit() {
+  return BUMPLESS_GIT_COMMIT;
+}
 
 }  // namespace bumpless::app

@@ -45,7 +45,8 @@ std::size_t EditDistance(std::string_view a, std::string_view b) {
 }
 
 /// The candidate nearest to `word`: one it starts, or one within a few edits.
-std::optional<std::string> Nearest(std::string_view word, const std::vector<std::string>& candidates) {
+std::optional<std::string> Nearest(std::string_view word,
+                                   const std::vector<std::string>& candidates) {
   std::optional<std::string> best;
   std::size_t best_distance = 0;
   for (const std::string& c : candidates) {
@@ -95,8 +96,8 @@ std::string UnknownWordMessage(const CLI::App& app) {
         return fmt::format("{}: unknown option '{}'{}; see bumpless {} --help", parsed->get_name(),
                            name, Suggest(name, OptionNames(*parsed)), parsed->get_name());
       }
-      return fmt::format("{}: unexpected argument '{}'; see bumpless {} --help",
-                         parsed->get_name(), word, parsed->get_name());
+      return fmt::format("{}: unexpected argument '{}'; see bumpless {} --help", parsed->get_name(),
+                         word, parsed->get_name());
     }
   }
   const std::vector<std::string> commands = CommandNames(app);
@@ -107,8 +108,8 @@ std::string UnknownWordMessage(const CLI::App& app) {
       return fmt::format("unknown option '{}'{}; see bumpless --help", name,
                          Suggest(name, options));
     }
-    return fmt::format("unknown command '{}'{}; the commands are {}", word,
-                       Suggest(word, commands), fmt::join(commands, ", "));
+    return fmt::format("unknown command '{}'{}; the commands are {}", word, Suggest(word, commands),
+                       fmt::join(commands, ", "));
   }
   return {};
 }
@@ -124,7 +125,8 @@ std::string EmptyPathMessage(const CLI::App& app) {
       const bool names_a_path = text == "PATH" || text == "DIR" || text == "LOG";
       if (!names_a_path || o->count() == 0) continue;
       for (const std::string& value : o->results()) {
-        if (value.empty()) return fmt::format("{}: an empty {} (give a file name)", o->get_name(), text);
+        if (value.empty())
+          return fmt::format("{}: an empty {} (give a file name)", o->get_name(), text);
       }
     }
   }
@@ -134,9 +136,10 @@ std::string EmptyPathMessage(const CLI::App& app) {
 }  // namespace
 
 int RunCli(int argc, const char* const* argv, std::ostream& out, std::ostream& err) {
-  CLI::App app{"bumpless: hybrid position/force control of electrohydraulic servo-actuators "
-               "with bumpless switching.",
-               "bumpless"};
+  CLI::App app{
+      "bumpless: hybrid position/force control of electrohydraulic servo-actuators "
+      "with bumpless switching.",
+      "bumpless"};
   app.set_version_flag("--version", std::string(ToolkitVersion()), "Print the version and exit");
   app.require_subcommand(1);
   app.footer(kExitStatusHelp);

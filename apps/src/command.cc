@@ -46,7 +46,9 @@ std::size_t MaxLogBytes(int mib) {
   return static_cast<std::size_t>(mib) << 20;
 }
 
-int ExitStatusOf(const OutputError& e) { return e.bad_input() ? kExitBadInput : kExitFailure; }
+int ExitStatusOf(const OutputError& e) {
+  return e.bad_input() ? kExitBadInput : kExitFailure;
+}
 
 int RunReportingErrors(std::ostream& err, const std::function<int()>& body) {
   try {

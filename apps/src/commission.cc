@@ -26,11 +26,16 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 /// (measured: 2, 0.1 / 7, 1.2, 0.4, 2.1 s), shown by the progress display.
 double TypicalDuration(CommissionStep step, bool tune_gains) {
   switch (step) {
-    case CommissionStep::kIdentify: return 3.0;
-    case CommissionStep::kTune: return tune_gains ? 10.0 : 1.0;
-    case CommissionStep::kVerify: return 2.0;
-    case CommissionStep::kSimulate: return 1.0;
-    case CommissionStep::kCompare: return 3.0;
+    case CommissionStep::kIdentify:
+      return 3.0;
+    case CommissionStep::kTune:
+      return tune_gains ? 10.0 : 1.0;
+    case CommissionStep::kVerify:
+      return 2.0;
+    case CommissionStep::kSimulate:
+      return 1.0;
+    case CommissionStep::kCompare:
+      return 3.0;
   }
   return 0.0;
 }
@@ -70,7 +75,9 @@ std::vector<double> SwitchBackPeaks(const SimulationResult& r, int phases) {
   return peaks;
 }
 
-std::string FormatK(double k) { return fmt::format("k = {:.6g} N/m", k); }
+std::string FormatK(double k) {
+  return fmt::format("k = {:.6g} N/m", k);
+}
 
 /// Runs `jobs[i]()` for every i on up to `threads` threads; results in their own slots.
 template <typename Result, typename Job>
@@ -125,9 +132,9 @@ CommissionInputs LoadCommissionInputs(const CommissionOptions& options) {
   }
   std::string error;
   if (!shooting.IsValid(&error)) {
-    const std::string_view what = error.starts_with("free") ? std::string_view(error).substr(
-                                                                  error.find(':') + 2)
-                                                            : std::string_view(error);
+    const std::string_view what = error.starts_with("free")
+                                      ? std::string_view(error).substr(error.find(':') + 2)
+                                      : std::string_view(error);
     throw ConfigError(WhereIn(in.bench, "commission.free"), std::string(what));
   }
   for (std::size_t i = 0; i < in.bench.inputs.size(); ++i) {
@@ -143,9 +150,9 @@ CommissionInputs LoadCommissionInputs(const CommissionOptions& options) {
     throw id::LogError(in.log.source +
                        ": missing required column 'F' (or both 'p1' and 'p2') for identification");
   }
-  id::RequireSamples(in.log, RequiredSamples(shooting),
-                     fmt::format("multiple shooting with {} free parameters",
-                                 shooting.free.size()));
+  id::RequireSamples(
+      in.log, RequiredSamples(shooting),
+      fmt::format("multiple shooting with {} free parameters", shooting.free.size()));
   in.files.push_back({"log", options.log, Sha256OfFile(options.log)});
   return in;
 }
@@ -161,9 +168,12 @@ std::vector<std::filesystem::path> CommissionInputs::paths() const {
 
 std::string_view ToString(Verdict v) {
   switch (v) {
-    case Verdict::kHolds: return "holds";
-    case Verdict::kFalsified: return "falsified";
-    case Verdict::kInconclusive: return "inconclusive";
+    case Verdict::kHolds:
+      return "holds";
+    case Verdict::kFalsified:
+      return "falsified";
+    case Verdict::kInconclusive:
+      return "inconclusive";
   }
   return "?";
 }
@@ -242,10 +252,10 @@ VerificationRow RowOf(const optim::ConvergenceVerification& v, std::string_view 
   const bool position = v.worst.component == ResidualComponent::kPosition;
   row.margin = position ? v.margin_y : v.margin_v;
   row.margin_unit = position ? "m" : "m/s";
-  row.worst_case = fmt::format("k = {:.6g} N/m, M = {:.6g} kg, b = {:.6g} N s/m, y0 = {:.4g} m, "
-                               "v0 = {:.4g} m/s, tau = {:.4g} s",
-                               v.worst.load.k, v.worst.load.M, v.worst.load.b, v.worst.x0.y0,
-                               v.worst.x0.v0, v.worst.tau);
+  row.worst_case = fmt::format(
+      "k = {:.6g} N/m, M = {:.6g} kg, b = {:.6g} N s/m, y0 = {:.4g} m, "
+      "v0 = {:.4g} m/s, tau = {:.4g} s",
+      v.worst.load.k, v.worst.load.M, v.worst.load.b, v.worst.x0.y0, v.worst.x0.v0, v.worst.tau);
   row.starts = v.starts_total;
   row.converged = v.starts_converged;
   return row;
@@ -295,8 +305,8 @@ VerificationReport IpoptVerification(const VerificationInput& input) {
     box.eps_v = tol.eps_v;
     const optim::ConvergenceVerification v =
         optim::VerifyConvergenceBound(box, optim::CorrectedClosedFormBound(), options);
-    report.rows.push_back(RowOf(v, kind == ResidualModelKind::kSampled ? "sampled (M_eff, b_eff)"
-                                                                       : "paper (M, b)"));
+    report.rows.push_back(
+        RowOf(v, kind == ResidualModelKind::kSampled ? "sampled (M_eff, b_eff)" : "paper (M, b)"));
   }
   optim::PeakGainBox peak;
   peak.name = "identified load, position loop";
@@ -316,9 +326,10 @@ VerificationReport IpoptVerification(const VerificationInput& input) {
                                                           : Verdict::kInconclusive;
   row.margin = g.resimulated_margin;
   row.margin_unit = "N";
-  row.worst_case = fmt::format("k = {:.6g} N/m, t = {:.4g} s, y = {:.4g} m, v = {:.4g} m/s, "
-                               "e_F = {:.4g} N",
-                               g.worst.k, g.worst.t, g.worst.y, g.worst.v, g.worst.e_F);
+  row.worst_case = fmt::format(
+      "k = {:.6g} N/m, t = {:.4g} s, y = {:.4g} m, v = {:.4g} m/s, "
+      "e_F = {:.4g} N",
+      g.worst.k, g.worst.t, g.worst.y, g.worst.v, g.worst.e_F);
   row.starts = g.starts_total;
   row.converged = g.starts_converged;
   report.rows.push_back(std::move(row));
@@ -328,27 +339,37 @@ VerificationReport IpoptVerification(const VerificationInput& input) {
   return report;
 }
 
-Verifier DefaultVerifier() { return IpoptVerification; }
+Verifier DefaultVerifier() {
+  return IpoptVerification;
+}
 
 // ---------------------------------------------------------------------------------------------
 // The pipeline.
 
 std::string_view ToString(CommissionStep s) {
   switch (s) {
-    case CommissionStep::kIdentify: return "identify";
-    case CommissionStep::kTune: return "tune";
-    case CommissionStep::kVerify: return "verify";
-    case CommissionStep::kSimulate: return "simulate";
-    case CommissionStep::kCompare: return "compare";
+    case CommissionStep::kIdentify:
+      return "identify";
+    case CommissionStep::kTune:
+      return "tune";
+    case CommissionStep::kVerify:
+      return "verify";
+    case CommissionStep::kSimulate:
+      return "simulate";
+    case CommissionStep::kCompare:
+      return "compare";
   }
   return "?";
 }
 
 std::string_view ToString(StepState s) {
   switch (s) {
-    case StepState::kNotRun: return "not run";
-    case StepState::kDone: return "done";
-    case StepState::kFailed: return "failed";
+    case StepState::kNotRun:
+      return "not run";
+    case StepState::kDone:
+      return "done";
+    case StepState::kFailed:
+      return "failed";
   }
   return "?";
 }
@@ -372,8 +393,8 @@ void Identify(CommissionRun& run, StepOutcome& outcome) {
   run.shooting = ShootingOptionsFor(run.inputs.bench);
   run.identification = id::EstimateByShooting(run.inputs.log, run.shooting);
   const id::IdentificationResult& r = *run.identification;
-  outcome.message = fmt::format("{}: {}; {}", id::ToString(r.status), r.message,
-                                r.adequacy.verdict);
+  outcome.message =
+      fmt::format("{}: {}; {}", id::ToString(r.status), r.message, r.adequacy.verdict);
   // Only an estimate that may become a bench goes on: converged, every parameter identified
   // (none at a bound), the model fits the log and its windows agree.
   if (!r.IsTrusted()) throw StepFailure(outcome.message);
@@ -399,8 +420,8 @@ void Tune(CommissionRun& run, StepOutcome& outcome) {
   run.tune_options.solver.max_evaluations = kCommissionTuneEvaluations;
   run.tune = optim::Tune(run.tune_options);
   const optim::TuneResult& r = *run.tune;
-  outcome.message = fmt::format("gains and dead zones: {}: {}", optim::ToString(r.status),
-                                r.message);
+  outcome.message =
+      fmt::format("gains and dead zones: {}: {}", optim::ToString(r.status), r.message);
   if (!r.IsUsable()) throw StepFailure(outcome.message);
   run.gains_after = r.gains_after;
 }
@@ -453,8 +474,8 @@ void Compare(CommissionRun& run, StepOutcome& outcome) {
   run.policies = ComparePolicies(run.program_scenario, options);
   int failed = 0;
   for (const PolicyRun& p : *run.policies) failed += p.status != SimulationStatus::kCompleted;
-  outcome.message = fmt::format("{} policies, {} runs did not complete", run.policies->size(),
-                                failed);
+  outcome.message =
+      fmt::format("{} policies, {} runs did not complete", run.policies->size(), failed);
 }
 
 }  // namespace
@@ -477,11 +498,21 @@ CommissionRun RunCommissioning(const CommissionOptions& options, CommissionInput
     if (progress) progress({outcome.step, false, StepState::kNotRun, 0.0, estimate});
     try {
       switch (outcome.step) {
-        case CommissionStep::kIdentify: Identify(run, outcome); break;
-        case CommissionStep::kTune: Tune(run, outcome); break;
-        case CommissionStep::kVerify: Verify(run, outcome, verifier); break;
-        case CommissionStep::kSimulate: SimulateProgram(run, outcome); break;
-        case CommissionStep::kCompare: Compare(run, outcome); break;
+        case CommissionStep::kIdentify:
+          Identify(run, outcome);
+          break;
+        case CommissionStep::kTune:
+          Tune(run, outcome);
+          break;
+        case CommissionStep::kVerify:
+          Verify(run, outcome, verifier);
+          break;
+        case CommissionStep::kSimulate:
+          SimulateProgram(run, outcome);
+          break;
+        case CommissionStep::kCompare:
+          Compare(run, outcome);
+          break;
       }
       outcome.state = StepState::kDone;
     } catch (const StepFailure& e) {
@@ -507,12 +538,24 @@ std::vector<CriterionResult> CheckSpecification(const CommissionRun& run) {
   std::vector<CriterionResult> out;
   const SimulationResult* program = run.program ? &*run.program : nullptr;
 
-  CriterionResult peak{"every switch-back peak |F - F_expected| <= F_tol", kNaN,
-                       run.program_scenario.switching.F_tol, "N", false, false};
+  CriterionResult peak{"every switch-back peak |F - F_expected| <= F_tol",
+                       kNaN,
+                       run.program_scenario.switching.F_tol,
+                       "N",
+                       false,
+                       false};
   CriterionResult position{"position tracking: max |y - y_d| over the position phases <= limit",
-                           kNaN, limits.position_max_error * 1e3, "mm", false, false};
-  CriterionResult force{"force tracking: RMS of F - F_d of every force phase <= limit", kNaN,
-                        limits.force_rms_error, "N", false, false};
+                           kNaN,
+                           limits.position_max_error * 1e3,
+                           "mm",
+                           false,
+                           false};
+  CriterionResult force{"force tracking: RMS of F - F_d of every force phase <= limit",
+                        kNaN,
+                        limits.force_rms_error,
+                        "N",
+                        false,
+                        false};
   if (program != nullptr) {
     double worst_position = 0.0, worst_force = 0.0;
     bool any_position = false, any_force = false;
@@ -544,8 +587,8 @@ std::vector<CriterionResult> CheckSpecification(const CommissionRun& run) {
   out.push_back(position);
   out.push_back(force);
 
-  CriterionResult bounds{"verification: no bound falsified (worst margin >= 0)", kNaN, 0.0, "N",
-                         false, false};
+  CriterionResult bounds{
+      "verification: no bound falsified (worst margin >= 0)", kNaN, 0.0, "N", false, false};
   if (run.verification && !run.verification->rows.empty()) {
     double worst = std::numeric_limits<double>::infinity();
     bool falsified = false;

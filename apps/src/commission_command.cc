@@ -122,8 +122,8 @@ int RunCommission(const CommissionOptions& options, std::ostream& out, std::ostr
       err.flush();
     };
   }
-  const CommissionRun run = RunCommissioning(options, std::move(inputs), DefaultVerifier(),
-                                             progress);
+  const CommissionRun run =
+      RunCommissioning(options, std::move(inputs), DefaultVerifier(), progress);
 
   // 4. The report, in memory, then all three files.
   std::vector<OutputFile> files;
@@ -133,8 +133,7 @@ int RunCommission(const CommissionOptions& options, std::ostream& out, std::ostr
     files.push_back({targets[1], RenderReportJson(data)});
     files.push_back({targets[2], FormatRunCsv(run)});
   } catch (const std::exception& e) {
-    return Fail(err, std::string("commission: cannot build the report: ") + e.what(),
-                kExitFailure);
+    return Fail(err, std::string("commission: cannot build the report: ") + e.what(), kExitFailure);
   }
   try {
     WriteFilesAtomically(files, input_paths);
@@ -152,8 +151,8 @@ int RunCommission(const CommissionOptions& options, std::ostream& out, std::ostr
   if (const auto failed = run.failed_step()) {
     for (const StepOutcome& s : run.steps) {
       if (s.step == *failed) {
-        return Fail(err, fmt::format("commission: step \"{}\" failed: {}", ToString(s.step),
-                                     s.message),
+        return Fail(err,
+                    fmt::format("commission: step \"{}\" failed: {}", ToString(s.step), s.message),
                     kExitFailure);
       }
     }
@@ -170,18 +169,21 @@ int RunCommission(const CommissionOptions& options, std::ostream& out, std::ostr
 void AddCommissionCommand(CLI::App& app, CommandList& commands) {
   auto flags = std::make_shared<CommissionFlags>();
   CLI::App* commission = app.add_subcommand("commission", kCommissionDescription);
-  commission->add_option("FILE", flags->file,
-                         "Bench/scenario file (TOML) with an optional [commission] table. "
-                         "Default: the built-in default bench and program")
+  commission
+      ->add_option("FILE", flags->file,
+                   "Bench/scenario file (TOML) with an optional [commission] table. "
+                   "Default: the built-in default bench and program")
       ->type_name("PATH");
-  commission->add_option("--log", flags->log,
-                         std::string("Recorded run (CSV with 't [s]', 'u [V]', 'y [m]' and "
-                                     "'p1 [Pa]', 'p2 [Pa]' or 'F [N]'). Default: ") +
-                             kDefaultCommissioningLog)
+  commission
+      ->add_option("--log", flags->log,
+                   std::string("Recorded run (CSV with 't [s]', 'u [V]', 'y [m]' and "
+                               "'p1 [Pa]', 'p2 [Pa]' or 'F [N]'). Default: ") +
+                       kDefaultCommissioningLog)
       ->option_text("LOG");
-  commission->add_option("--out", flags->out,
-                         std::string("Output directory (created if missing). Default: ") +
-                             kDefaultCommissioningDir + "/")
+  commission
+      ->add_option("--out", flags->out,
+                   std::string("Output directory (created if missing). Default: ") +
+                       kDefaultCommissioningDir + "/")
       ->option_text("DIR");
   AddMaxLogOption(*commission, flags->max_log_mib);
   AddSeedOption(*commission, flags->seed,

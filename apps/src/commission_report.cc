@@ -45,14 +45,22 @@ namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
-ReportValue Num(double x) { return ReportNumber(x); }
-ReportValue Int(long long x) { return static_cast<std::int64_t>(x); }
-ReportValue Text(std::string s) { return s; }
+ReportValue Num(double x) {
+  return ReportNumber(x);
+}
+ReportValue Int(long long x) {
+  return static_cast<std::int64_t>(x);
+}
+ReportValue Text(std::string s) {
+  return s;
+}
 
 // ---------------------------------------------------------------------------------------------
 // Building the data.
 
-const CommissionSettings& Limits(const CommissionRun& run) { return run.inputs.bench.commission; }
+const CommissionSettings& Limits(const CommissionRun& run) {
+  return run.inputs.bench.commission;
+}
 
 StepOutcome Outcome(const CommissionRun& run, CommissionStep step) {
   for (const StepOutcome& s : run.steps) {
@@ -82,8 +90,8 @@ ReportSection SummarySection(const CommissionRun& run) {
   const bool pass = Passed(run);
   s.facts.push_back({"verdict", "verdict", Text(pass ? "PASS" : "FAIL")});
   const auto failed = run.failed_step();
-  s.facts.push_back({"failed_step", "failed step",
-                     failed ? Text(std::string(ToString(*failed))) : Text("none")});
+  s.facts.push_back(
+      {"failed_step", "failed step", failed ? Text(std::string(ToString(*failed))) : Text("none")});
   ReportTable criteria{"criteria",
                        "Specification: each criterion on the simulated program and the "
                        "verification",
@@ -96,7 +104,9 @@ ReportSection SummarySection(const CommissionRun& run) {
   for (const CriterionResult& c : CheckSpecification(run)) {
     criteria.rows.push_back({Text(c.criterion), c.evaluated ? Num(c.value) : ReportValue{},
                              Num(c.limit), Text(c.unit),
-                             Text(!c.evaluated ? "not evaluated" : c.pass ? "PASS" : "FAIL")});
+                             Text(!c.evaluated ? "not evaluated"
+                                  : c.pass     ? "PASS"
+                                               : "FAIL")});
   }
   s.tables.push_back(std::move(criteria));
   ReportTable steps{"steps",
@@ -104,8 +114,8 @@ ReportSection SummarySection(const CommissionRun& run) {
                     {{"step", "step"}, {"status", "status"}, {"message", "message"}},
                     {}};
   for (const StepOutcome& o : run.steps) {
-    steps.rows.push_back({Text(std::string(ToString(o.step))),
-                          Text(std::string(ToString(o.state))), Text(o.message)});
+    steps.rows.push_back({Text(std::string(ToString(o.step))), Text(std::string(ToString(o.state))),
+                          Text(o.message)});
   }
   s.tables.push_back(std::move(steps));
   return s;
@@ -132,9 +142,8 @@ ReportSection BenchSection(const CommissionRun& run) {
   PlantParams bench_plant = bench.scenario.plant;
   PlantParams final_plant = run.identified.plant;
   std::vector<std::pair<std::string, double>> finals;
-  ForEachField(final_plant, [&](const char* name, double& v, const char*) {
-    finals.emplace_back(name, v);
-  });
+  ForEachField(final_plant,
+               [&](const char* name, double& v, const char*) { finals.emplace_back(name, v); });
   std::size_t i = 0;
   ForEachField(bench_plant, [&](const char* name, double& v, const char* unit) {
     plant.rows.push_back({Text(name), Text(unit), Num(v),
@@ -147,13 +156,11 @@ ReportSection BenchSection(const CommissionRun& run) {
   const ControllerOptions& c = bench.scenario.controller;
   const SwitchingOptions& sw = bench.scenario.switching;
   const CommissionSettings& lim = Limits(run);
-  ReportTable settings{"settings",
-                       "Controller, switching and specification settings of the bench",
-                       {{"setting", "setting"},
-                        {"value", "value"},
-                        {"unit", "unit"},
-                        {"source", "source"}},
-                       {}};
+  ReportTable settings{
+      "settings",
+      "Controller, switching and specification settings of the bench",
+      {{"setting", "setting"}, {"value", "value"}, {"unit", "unit"}, {"source", "source"}},
+      {}};
   auto row = [&](const char* name, double value, const char* unit, const std::string& key) {
     settings.rows.push_back({Text(name), Num(value), Text(unit), Text(SourceOf(bench, key))});
   };
@@ -341,9 +348,8 @@ ReportSection VerificationSection(const CommissionRun& run) {
                    {}};
   for (const VerificationRow& r : run.verification->rows) {
     rows.rows.push_back({Text(r.bound), Text(r.residual_model),
-                         Text(std::string(ToString(r.verdict))), Num(r.margin),
-                         Text(r.margin_unit), Text(r.worst_case), Int(r.starts),
-                         Int(r.converged)});
+                         Text(std::string(ToString(r.verdict))), Num(r.margin), Text(r.margin_unit),
+                         Text(r.worst_case), Int(r.starts), Int(r.converged)});
   }
   s.tables.push_back(std::move(rows));
   return s;
@@ -366,33 +372,32 @@ ReportSection ProgramSection(const CommissionRun& run) {
   if (r.series.rows() > 0) {
     s.facts.push_back({"t_end_s", "end time [s]", Num(r.series.column(0).back())});
   }
-  ReportTable switches{"switches",
-                       "Switching metrics per switch, both directions (maxima over every plant sub-step of the "
-                       "window switching.metrics_window after it)",
-                       {{"index", "#"},
-                        {"phase", "phase"},
-                        {"t_s", "t [s]"},
-                        {"from", "from"},
-                        {"to", "to"},
-                        {"reason", "reason"},
-                        {"dead_zone_s", "dead zone [s]"},
-                        {"peak_force_deviation_N", "peak |F - F_exp| [N]"},
-                        {"peak_velocity_mm_s", "peak |v| [mm/s]"},
-                        {"acceleration_jump_m_s2", "|a - a_exp| [m/s^2]"},
-                        {"peak_acceleration_m_s2", "peak |a| [m/s^2]"},
-                        {"peak_jerk_m_s3", "peak |jerk| [m/s^3]"},
-                        {"position_error_mm", "y - y_d [mm]"}},
-                       {}};
+  ReportTable switches{
+      "switches",
+      "Switching metrics per switch, both directions (maxima over every plant sub-step of the "
+      "window switching.metrics_window after it)",
+      {{"index", "#"},
+       {"phase", "phase"},
+       {"t_s", "t [s]"},
+       {"from", "from"},
+       {"to", "to"},
+       {"reason", "reason"},
+       {"dead_zone_s", "dead zone [s]"},
+       {"peak_force_deviation_N", "peak |F - F_exp| [N]"},
+       {"peak_velocity_mm_s", "peak |v| [mm/s]"},
+       {"acceleration_jump_m_s2", "|a - a_exp| [m/s^2]"},
+       {"peak_acceleration_m_s2", "peak |a| [m/s^2]"},
+       {"peak_jerk_m_s3", "peak |jerk| [m/s^3]"},
+       {"position_error_mm", "y - y_d [mm]"}},
+      {}};
   for (const SwitchEvent& e : r.switches) {
     // Peaks over a window the run did not see to its end are unknown (n/a), never a number.
     const auto peak = [&e](double x) { return e.window_complete ? Num(x) : ReportValue{}; };
-    switches.rows.push_back({Int(e.index + 1), Int(e.phase + 1), Num(e.t),
-                             Text(std::string(ToString(e.from))),
-                             Text(std::string(ToString(e.to))),
-                             Text(std::string(ToString(e.reason))), Num(e.dead_zone),
-                             peak(e.peak_force_deviation), peak(e.peak_velocity * 1e3),
-                             peak(e.acceleration_jump), peak(e.peak_acceleration),
-                             peak(e.peak_jerk), Num(e.position_error * 1e3)});
+    switches.rows.push_back(
+        {Int(e.index + 1), Int(e.phase + 1), Num(e.t), Text(std::string(ToString(e.from))),
+         Text(std::string(ToString(e.to))), Text(std::string(ToString(e.reason))), Num(e.dead_zone),
+         peak(e.peak_force_deviation), peak(e.peak_velocity * 1e3), peak(e.acceleration_jump),
+         peak(e.peak_acceleration), peak(e.peak_jerk), Num(e.position_error * 1e3)});
   }
   s.tables.push_back(std::move(switches));
   ReportTable phases{"phases",
@@ -409,9 +414,9 @@ ReportSection ProgramSection(const CommissionRun& run) {
   for (const PhaseMetrics& p : r.phases) {
     const bool position = p.mode == Mode::kPosition;
     const double scale = position ? 1e3 : 1.0;
-    phases.rows.push_back({Int(p.index + 1), Text(std::string(ToString(p.mode))),
-                           Num(p.t_begin), Num(p.t_end), Num(p.rms_error * scale),
-                           Num(p.max_error * scale), Text(position ? "mm" : "N")});
+    phases.rows.push_back({Int(p.index + 1), Text(std::string(ToString(p.mode))), Num(p.t_begin),
+                           Num(p.t_end), Num(p.rms_error * scale), Num(p.max_error * scale),
+                           Text(position ? "mm" : "N")});
   }
   s.tables.push_back(std::move(phases));
   ReportTable zones{"dead_zones",
@@ -465,7 +470,9 @@ ReportSection PoliciesSection(const CommissionRun& run) {
                       cell(p.switch_back, &SwitchPeaks::acceleration_jump, 1.0),
                       cell(p.switch_back, &SwitchPeaks::jerk, 1.0), Num(p.dead_zone),
                       Num(p.cycle_time),
-                      Text(!completed ? "n/a" : p.WithinTolerance(F_tol) ? "PASS" : "FAIL")});
+                      Text(!completed                 ? "n/a"
+                           : p.WithinTolerance(F_tol) ? "PASS"
+                                                      : "FAIL")});
   }
   s.tables.push_back(std::move(t));
   return s;
@@ -476,7 +483,8 @@ ReportSection ProvenanceSection(const CommissionRun& run, const std::string& com
   s.facts.push_back({"bumpless_version", "bumpless version", Text(std::string(ToolkitVersion()))});
   s.facts.push_back({"git_commit", "git commit (at build)", Text(std::string(GitCommit()))});
   s.facts.push_back({"command", "command", Text(command)});
-  if (run.options.timestamp) s.facts.push_back({"timestamp", "timestamp", Text(*run.options.timestamp)});
+  if (run.options.timestamp)
+    s.facts.push_back({"timestamp", "timestamp", Text(*run.options.timestamp)});
   ReportTable inputs{"inputs",
                      "Input files and their SHA-256",
                      {{"role", "role"}, {"path", "path"}, {"sha256", "SHA-256"}},
@@ -485,8 +493,8 @@ ReportSection ProvenanceSection(const CommissionRun& run, const std::string& com
     inputs.rows.push_back({Text(f.role), Text(f.path.string()), Text(f.sha256)});
   }
   s.tables.push_back(std::move(inputs));
-  ReportTable options{"options", "Options of the run", {{"option", "option"}, {"value", "value"}},
-                      {}};
+  ReportTable options{
+      "options", "Options of the run", {{"option", "option"}, {"value", "value"}}, {}};
   const CommissionOptions& o = run.options;
   options.rows.push_back({Text("FILE"), Text(o.file ? o.file->string() : "(default bench)")});
   options.rows.push_back({Text("--log"), Text(o.log.string())});
@@ -497,7 +505,8 @@ ReportSection ProvenanceSection(const CommissionRun& run, const std::string& com
   options.rows.push_back({Text("--timestamp"), o.timestamp ? Text(*o.timestamp) : ReportValue{}});
   s.tables.push_back(std::move(options));
   ReportTable seeds{"seeds", "Seeds applied", {{"seed", "seed"}, {"value", "value"}}, {}};
-  seeds.rows.push_back({Text("tuner (NLopt and multi-start)"), Int(static_cast<long long>(o.seed))});
+  seeds.rows.push_back(
+      {Text("tuner (NLopt and multi-start)"), Int(static_cast<long long>(o.seed))});
   const SensorNoise& noise = run.program_scenario.simulation.noise;
   const bool noisy = noise.sigma_y > 0.0 || noise.sigma_p > 0.0;
   seeds.rows.push_back({Text(noisy ? "simulation sensor noise"
@@ -568,8 +577,8 @@ report::Table FactsTable(const ReportSection& s) {
   report::Table out;
   out.header = {"item", "value"};
   for (const ReportFact& f : s.facts) {
-    out.rows.push_back({report::Cell(f.label), report::Cell(FormatReportValue(f.value),
-                                                            ClassOf(f.value))});
+    out.rows.push_back(
+        {report::Cell(f.label), report::Cell(FormatReportValue(f.value), ClassOf(f.value))});
   }
   return out;
 }
@@ -609,11 +618,13 @@ void AddIdentificationCharts(report::Section& section, const CommissionRun& run)
   y.title = "Position: measured and fitted";
   y.x_axis = {"t", "s", {}, {}};
   y.y_axis = {"y", "mm", {}, {}};
-  y.series = {{"measured y", log.t, y_meas, {}, {}}, {"fitted y", log.t, y_fit, {}, report::Dash::kDashed}};
+  y.series = {{"measured y", log.t, y_meas, {}, {}},
+              {"fitted y", log.t, y_fit, {}, report::Dash::kDashed}};
   section.AddHeading("identification-traces", "Measured and fitted traces");
-  section.AddChart(y, "Logged position and the identified model's segment-wise prediction "
-                      "(each shooting segment from its estimated initial state, the logged u "
-                      "held per sample).");
+  section.AddChart(y,
+                   "Logged position and the identified model's segment-wise prediction "
+                   "(each shooting segment from its estimated initial state, the logged u "
+                   "held per sample).");
   if (!F_meas.empty()) {
     report::ChartSpec f;
     f.title = "Hydraulic force S (p1 - p2): measured and fitted";
@@ -637,7 +648,8 @@ void AddIdentificationCharts(report::Section& section, const CommissionRun& run)
     fr.x_axis = {"t", "s", {}, {}};
     fr.y_axis = {"e_F", "N", {}, {}};
     fr.series = {{"fitted - measured F", log.t, f_res, {}, {}}};
-    section.AddChart(fr, "Force residual; with an adequate model it is the pressure noise times S.");
+    section.AddChart(fr,
+                     "Force residual; with an adequate model it is the pressure noise times S.");
   }
 }
 
@@ -698,21 +710,23 @@ ReportData BuildReportData(const CommissionRun& run, const std::string& command)
   d.title = "Commissioning report: " + run.inputs.bench.name;
   d.verdict = Passed(run) ? "PASS" : "FAIL";
   if (const auto failed = run.failed_step()) d.failed_step = std::string(ToString(*failed));
-  d.provenance.push_back({"bumpless_version", "bumpless version", Text(std::string(ToolkitVersion()))});
+  d.provenance.push_back(
+      {"bumpless_version", "bumpless version", Text(std::string(ToolkitVersion()))});
   d.provenance.push_back({"git_commit", "git commit", Text(std::string(GitCommit()))});
   d.provenance.push_back({"command", "command", Text(command)});
   for (std::size_t i = 0; i < run.inputs.files.size(); ++i) {
     const InputFile& f = run.inputs.files[i];
-    const std::string key = f.role == "bench include" ? fmt::format("bench_include_{}", i)
-                                                      : f.role;
+    const std::string key = f.role == "bench include" ? fmt::format("bench_include_{}", i) : f.role;
     d.provenance.push_back({key, f.role, Text(f.path.string())});
     d.provenance.push_back({key + "_sha256", f.role + " SHA-256", Text(f.sha256)});
   }
   if (run.inputs.bench.inputs.empty()) {
     d.provenance.push_back({"bench", "bench", Text(run.inputs.bench.name)});
   }
-  d.provenance.push_back({"tuner_seed", "tuner seed", Int(static_cast<long long>(run.options.seed))});
-  if (run.options.timestamp) d.provenance.push_back({"timestamp", "timestamp", Text(*run.options.timestamp)});
+  d.provenance.push_back(
+      {"tuner_seed", "tuner seed", Int(static_cast<long long>(run.options.seed))});
+  if (run.options.timestamp)
+    d.provenance.push_back({"timestamp", "timestamp", Text(*run.options.timestamp)});
 
   d.sections.push_back(SummarySection(run));
   d.sections.push_back(BenchSection(run));
@@ -730,8 +744,8 @@ std::string RenderReportJson(const ReportData& data) {
   doc["report"] = "bumpless commissioning report";
   doc["title"] = data.title;
   doc["verdict"] = data.verdict;
-  doc["failed_step"] =
-      data.failed_step.empty() ? nlohmann::ordered_json(nullptr) : nlohmann::ordered_json(data.failed_step);
+  doc["failed_step"] = data.failed_step.empty() ? nlohmann::ordered_json(nullptr)
+                                                : nlohmann::ordered_json(data.failed_step);
   doc["provenance"] = ToJson(data.provenance);
   nlohmann::ordered_json sections = nlohmann::ordered_json::object();
   for (const ReportSection& s : data.sections) {
@@ -760,9 +774,9 @@ std::string RenderReportHtml(const ReportData& data, const CommissionRun& run) {
       report::SummaryBox box;
       const bool pass = data.verdict == "PASS";
       box.title = pass ? "Verdict: PASS, the commissioned rig meets the specification"
-                       : data.failed_step.empty()
-                             ? "Verdict: FAIL, the specification is not met"
-                             : "Verdict: FAIL, step \"" + data.failed_step + "\" failed";
+                  : data.failed_step.empty()
+                      ? "Verdict: FAIL, the specification is not met"
+                      : "Verdict: FAIL, step \"" + data.failed_step + "\" failed";
       box.status = pass ? CellClass::kPass : CellClass::kFail;
       for (const std::vector<ReportValue>& row : s.tables.front().rows) {
         box.items.emplace_back(FormatReportValue(row[0]),

@@ -62,7 +62,8 @@ nlohmann::ordered_json Peaks(const std::optional<SwitchPeaks>& p) {
 int RunCompare(const CompareFlags& flags, std::ostream& out, std::ostream& err) {
   return RunReportingErrors(err, [&] {
     const ScenarioFile file = LoadCheckedScenario(flags.file);
-    if (!flags.json.empty()) CheckOutputs(std::vector<std::filesystem::path>{flags.json}, file.inputs);
+    if (!flags.json.empty())
+      CheckOutputs(std::vector<std::filesystem::path>{flags.json}, file.inputs);
 
     PolicyComparisonOptions options;
     if (!flags.tuned_widths.empty()) {
@@ -103,8 +104,9 @@ int RunCompare(const CompareFlags& flags, std::ostream& out, std::ostream& err) 
       } else {
         verdict = r.WithinTolerance(F_tol) ? "within F_tol" : "exceeds F_tol";
         if (!r.residual_rests) {
-          verdict = "no bumpless claim: the residual motion does not come to rest as the model "
-                    "predicts";
+          verdict =
+              "no bumpless claim: the residual motion does not come to rest as the model "
+              "predicts";
         } else if (r.switch_back && r.switch_to_force) {
           if (r.switch_back->force_deviation > F_tol) verdict += " (switch back)";
           if (r.switch_to_force->force_deviation > F_tol) verdict += " (switch to force)";
@@ -177,17 +179,20 @@ void AddCompareCommand(CLI::App& app, CommandList& commands) {
   auto flags = std::make_shared<CompareFlags>();
   CLI::App* compare = app.add_subcommand(
       "compare", "Run the scenario once per switching policy and compare the switching peaks");
-  compare->add_option("FILE", flags->file,
-                      "Scenario file (TOML). Default: the built-in default scenario")
+  compare
+      ->add_option("FILE", flags->file,
+                   "Scenario file (TOML). Default: the built-in default scenario")
       ->type_name("PATH");
-  compare->add_option("--json", flags->json,
-                      "Also write {\"policies\": [{\"policy\", \"peak_force_deviation_N\", "
-                      "\"switch_back\", \"switch_to_force\", \"dead_zone_s\", "
-                      "\"cycle_time_s\", ...}, ...]} (null peaks for a run that failed)")
+  compare
+      ->add_option("--json", flags->json,
+                   "Also write {\"policies\": [{\"policy\", \"peak_force_deviation_N\", "
+                   "\"switch_back\", \"switch_to_force\", \"dead_zone_s\", "
+                   "\"cycle_time_s\", ...}, ...]} (null peaks for a run that failed)")
       ->option_text("PATH");
-  compare->add_option("--tuned-widths", flags->tuned_widths,
-                      "Dead-zone widths [s], one per force phase (e.g. from `bumpless tune`), "
-                      "run as the policy \"tuned\"")
+  compare
+      ->add_option("--tuned-widths", flags->tuned_widths,
+                   "Dead-zone widths [s], one per force phase (e.g. from `bumpless tune`), "
+                   "run as the policy \"tuned\"")
       ->delimiter(',')
       ->option_text("W1,W2,...");
   compare->footer(std::string(kCompareFooter) + kExitStatusHelp);

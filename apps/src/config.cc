@@ -100,9 +100,8 @@ constexpr std::array kSegmentTypes{Choice<SegmentType>{"hold", SegmentType::kHol
                                    Choice<SegmentType>{"move", SegmentType::kMove},
                                    Choice<SegmentType>{"force_sine", SegmentType::kForceSine}};
 
-constexpr std::array<std::string_view, 8> kRootKeys{"include",    "plant",      "model",
-                                                     "controller", "program",    "switching",
-                                                     "simulation", "commission"};
+constexpr std::array<std::string_view, 8> kRootKeys{
+    "include", "plant", "model", "controller", "program", "switching", "simulation", "commission"};
 constexpr int kMaxIncludeDepth = 16;
 constexpr std::size_t kMaxIncludedFiles = 256;
 
@@ -124,7 +123,6 @@ std::string Join(const std::vector<std::string>& items) {
   }
   return out;
 }
-
 
 std::string Join(std::string_view prefix, std::string_view name) {
   if (prefix.empty()) return std::string(name);
@@ -310,9 +308,9 @@ struct Loader {
       auto add_one = [&](const toml::node& n, const std::string& key) {
         const auto* s = n.as_string();
         if (s == nullptr) {
-          FailNode(doc, n, key,
-                   fmt::format("expected a file name or an array of file names (got {})",
-                               TypeName(n)));
+          FailNode(
+              doc, n, key,
+              fmt::format("expected a file name or an array of file names (got {})", TypeName(n)));
         }
         includes.push_back(s->get());
         include_where.push_back({doc.name, LineOf(n.source()), key});
@@ -336,9 +334,9 @@ struct Loader {
       const std::filesystem::path identity = Identity(target);
       for (const std::filesystem::path& open : stack) {
         if (open == identity) {
-          throw ConfigError(include_where[i],
-                            fmt::format("\"{}\" is already being read (an include cycle)",
-                                        includes[i]));
+          throw ConfigError(
+              include_where[i],
+              fmt::format("\"{}\" is already being read (an include cycle)", includes[i]));
         }
       }
       // A file included again (a diamond, or a fan-out) is read and applied once, at its
@@ -398,8 +396,7 @@ struct PlantSpec {
 
 /// Annulus area of a double-rod cylinder; the formula of kDefaultPistonArea (params.h).
 double AnnulusArea(double piston_diameter, double rod_diameter) {
-  return std::numbers::pi / 4.0 *
-         (piston_diameter * piston_diameter - rod_diameter * rod_diameter);
+  return std::numbers::pi / 4.0 * (piston_diameter * piston_diameter - rod_diameter * rod_diameter);
 }
 
 /// ra = Q_rated / (u_max sqrt(dp_rated / 2)): the rated drop is split equally over the two
@@ -408,8 +405,7 @@ double FlowGainFromRating(double rated_flow, double rated_drop, double u_max) {
   return rated_flow / (u_max * std::sqrt(rated_drop / 2.0));
 }
 
-void ApplyPlant(TableView& view, std::string_view core_prefix, PlantSpec& spec,
-                Sources& sources) {
+void ApplyPlant(TableView& view, std::string_view core_prefix, PlantSpec& spec, Sources& sources) {
   sources[std::string(core_prefix)] = view.WhereTable();
   bool has_S = false;
   bool has_ra = false;
@@ -435,8 +431,7 @@ void ApplyPlant(TableView& view, std::string_view core_prefix, PlantSpec& spec,
       view.Fail("piston_diameter", fmt::format("must be > 0 m (got {})", *piston));
     }
     if (!(*rod >= 0.0 && *rod < *piston)) {
-      view.Fail("rod_diameter",
-                fmt::format("must be >= 0 m and < piston_diameter (got {})", *rod));
+      view.Fail("rod_diameter", fmt::format("must be >= 0 m and < piston_diameter (got {})", *rod));
     }
     spec.bore = Bore{*piston, *rod, view.Where("piston_diameter")};
   } else if (has_S) {
@@ -474,16 +469,21 @@ PlantParams Resolve(const PlantSpec& spec, std::string_view core_prefix, Sources
 // ---------------------------------------------------------------------------------------------
 // [controller].
 
-constexpr std::array<std::string_view, 8> kControllerPaths{
-    "controller.Ts",          "controller.velocity_prediction", "controller.position.c1",
-    "controller.position.c2", "controller.position.c3",         "controller.force.K_f",
-    "controller.position.valve_lead", "controller.force.valve_lead"};
+constexpr std::array<std::string_view, 8> kControllerPaths{"controller.Ts",
+                                                           "controller.velocity_prediction",
+                                                           "controller.position.c1",
+                                                           "controller.position.c2",
+                                                           "controller.position.c3",
+                                                           "controller.force.K_f",
+                                                           "controller.position.valve_lead",
+                                                           "controller.force.valve_lead"};
 
 void ApplyController(TableView& view, ControllerOptions& c, Sources& sources) {
   sources["controller"] = view.WhereTable();
   if (const std::optional<ControllerPreset> preset = Pick(view, "preset", kPresets)) {
     c = *preset == ControllerPreset::kPaper ? PaperControllerOptions() : ControllerOptions{};
-    for (std::string_view path : kControllerPaths) sources[std::string(path)] = view.Where("preset");
+    for (std::string_view path : kControllerPaths)
+      sources[std::string(path)] = view.Where("preset");
   }
   auto quantity = [&](std::string_view name, std::string_view si, double& field,
                       std::string_view path) {
@@ -583,13 +583,12 @@ void ApplyProgram(TableView& view, Program& program, Sources& sources) {
       for (const toml::node& element : *array) all_tables = all_tables && element.is_table();
     }
     if (!all_tables) {
-      view.Fail("segment", fmt::format("expected [[program.segment]] tables (got {})",
-                                       TypeName(*node)));
+      view.Fail("segment",
+                fmt::format("expected [[program.segment]] tables (got {})", TypeName(*node)));
     }
     program.segments.clear();
-    std::erase_if(sources, [](const auto& entry) {
-      return entry.first.starts_with("program.segments[");
-    });
+    std::erase_if(sources,
+                  [](const auto& entry) { return entry.first.starts_with("program.segments["); });
     for (std::size_t i = 0; i < array->size(); ++i) {
       TableView segment_view(view.doc(), *array->get(i)->as_table(),
                              fmt::format("program.segment[{}]", i));
@@ -609,9 +608,7 @@ void ApplyProgram(TableView& view, Program& program, Sources& sources) {
 
 void ApplySwitching(TableView& view, SwitchingOptions& o, Sources& sources) {
   sources["switching"] = view.WhereTable();
-  auto record = [&](std::string_view name) {
-    sources[Join("switching", name)] = view.Where(name);
-  };
+  auto record = [&](std::string_view name) { sources[Join("switching", name)] = view.Where(name); };
   auto quantity = [&](std::string_view name, std::string_view si, double& field) {
     if (const std::optional<double> v = Quantity(view, name, si)) {
       field = *v;
@@ -638,8 +635,7 @@ void ApplySwitching(TableView& view, SwitchingOptions& o, Sources& sources) {
     o.supplied_widths.clear();
     for (std::size_t i = 0; i < array->size(); ++i) {
       o.supplied_widths.push_back(QuantityOf(view.doc(), *array->get(i),
-                                             fmt::format("switching.supplied_widths[{}]", i),
-                                             "s"));
+                                             fmt::format("switching.supplied_widths[{}]", i), "s"));
     }
     record("supplied_widths");
   }
@@ -922,7 +918,8 @@ void CheckScenario(const ScenarioFile& file, const ScenarioValidator& validate) 
   } catch (const std::invalid_argument& e) {
     const std::string_view message = e.what();
     const std::size_t colon = message.find(": ");
-    if (colon == std::string_view::npos) throw ConfigError({file.name, 0, ""}, std::string(message));
+    if (colon == std::string_view::npos)
+      throw ConfigError({file.name, 0, ""}, std::string(message));
     const std::string path(message.substr(0, colon));
     const std::string what(message.substr(colon + 2));
     std::string probe = path;

@@ -12,13 +12,17 @@ namespace bumpless::app {
 namespace {
 
 // Shortest text that reads back as the same double.
-std::string Number(double x) { return fmt::format("{}", x); }
+std::string Number(double x) {
+  return fmt::format("{}", x);
+}
 
 void Line(std::string& out, std::string_view key, double value, std::string_view unit) {
   out += fmt::format("{} = {}  # [{}]\n", key, Number(value), unit);
 }
 
-std::string_view PolicyName(SwitchPolicy p) { return ToString(p); }
+std::string_view PolicyName(SwitchPolicy p) {
+  return ToString(p);
+}
 
 }  // namespace
 
@@ -28,8 +32,8 @@ std::string FormatScenarioToml(const Scenario& s, std::string_view comment) {
     std::size_t begin = 0;
     while (begin <= comment.size()) {
       const std::size_t end = comment.find('\n', begin);
-      const std::string_view line =
-          comment.substr(begin, end == std::string_view::npos ? std::string_view::npos : end - begin);
+      const std::string_view line = comment.substr(
+          begin, end == std::string_view::npos ? std::string_view::npos : end - begin);
       out += line.empty() ? "#\n" : fmt::format("# {}\n", line);
       if (end == std::string_view::npos) break;
       begin = end + 1;
@@ -43,8 +47,9 @@ std::string FormatScenarioToml(const Scenario& s, std::string_view comment) {
   out += fmt::format("valve = \"{}\"\n", ToString(s.plant.valve));
   if (s.model) {
     out += "\n[model]\n";
-    ForEachField(*s.model, [&](std::string_view name, const double& value,
-                               std::string_view unit) { Line(out, name, value, unit); });
+    ForEachField(*s.model, [&](std::string_view name, const double& value, std::string_view unit) {
+      Line(out, name, value, unit);
+    });
     out += fmt::format("valve = \"{}\"\n", ToString(s.model->valve));
   }
   const ControllerOptions& c = s.controller;

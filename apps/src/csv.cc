@@ -34,8 +34,8 @@ std::string FormatColumns(std::span<const std::string> headers, std::size_t coun
   const std::size_t rows = count == 0 ? 0 : column(0).size();
   for (std::size_t c = 0; c < count; ++c) {
     if (column(c).size() != rows) {
-      throw std::invalid_argument(fmt::format("FormatCsv: column {} ({}) has {} rows, not {}",
-                                              c, headers[c], column(c).size(), rows));
+      throw std::invalid_argument(fmt::format("FormatCsv: column {} ({}) has {} rows, not {}", c,
+                                              headers[c], column(c).size(), rows));
     }
   }
   fmt::memory_buffer out;
@@ -63,10 +63,9 @@ std::string FormatCsv(std::span<const std::string> headers,
 }
 
 std::string FormatCsv(const TimeSeries& series) {
-  return FormatColumns(series.headers(), series.columns(),
-                       [&](std::size_t c) -> const std::vector<double>& {
-                         return series.column(c);
-                       });
+  return FormatColumns(
+      series.headers(), series.columns(),
+      [&](std::size_t c) -> const std::vector<double>& { return series.column(c); });
 }
 
 void WriteTimeSeriesCsv(const TimeSeries& series, const std::filesystem::path& path,

@@ -76,7 +76,8 @@ std::optional<double> PlainNumber(std::string_view text) {
 double FlagQuantity(std::string_view flag, std::string_view item, std::string_view text,
                     std::string_view si) {
   if (const auto plain = PlainNumber(text)) {
-    if (!std::isfinite(*plain)) FailFlag(flag, item, fmt::format("expected a finite number [{}]", si));
+    if (!std::isfinite(*plain))
+      FailFlag(flag, item, fmt::format("expected a finite number [{}]", si));
     return *plain;
   }
   try {
@@ -96,7 +97,9 @@ struct Field {
 std::vector<Field> PlantFields() {
   std::vector<Field> out;
   PlantParams p;
-  ForEachField(p, [&](const char* name, double&, const char* unit) { out.push_back({name, unit}); });
+  ForEachField(p, [&](const char* name, double&, const char* unit) {
+    out.push_back({name, unit});
+  });
   return out;
 }
 
@@ -139,8 +142,7 @@ std::string_view MethodName(IdentifyMethod m) {
 }
 
 const std::vector<std::string_view>& Estimable(IdentifyMethod m) {
-  return m == IdentifyMethod::kShooting ? id::ShootingParameters()
-                                        : id::EquationErrorParameters();
+  return m == IdentifyMethod::kShooting ? id::ShootingParameters() : id::EquationErrorParameters();
 }
 
 id::RobustLoss ParseLoss(std::string_view text) {
@@ -163,7 +165,7 @@ id::Delimiter ParseDelimiter(std::string_view text) {
 
 struct Mapping {
   std::string channel;
-  std::string source;   // field number or header name / MAT variable
+  std::string source;  // field number or header name / MAT variable
   double scale = 1.0;
   double offset = 0.0;
   std::string unit;
@@ -178,8 +180,8 @@ Mapping ParseMapping(std::string_view flag, const std::string& item, std::string
   Mapping m;
   m.channel = std::string(Trim(std::string_view(item).substr(0, eq)));
   if (!id::ChannelFromName(m.channel)) {
-    FailFlag(flag, item, fmt::format("unknown channel '{}' (expected {})", m.channel,
-                                     kChannelList));
+    FailFlag(flag, item,
+             fmt::format("unknown channel '{}' (expected {})", m.channel, kChannelList));
   }
   std::vector<std::string> parts;
   std::string_view rest = std::string_view(item).substr(eq + 1);
@@ -322,8 +324,7 @@ id::Log ReadLog(const IdentifyArgs& args) {
       int column = 0;
       std::from_chars(m.source.data(), m.source.data() + m.source.size(), column);
       if (column < 1) {
-        FailFlag("--map", fmt::format("{}={}", m.channel, m.source),
-                 "field numbers start at 1");
+        FailFlag("--map", fmt::format("{}={}", m.channel, m.source), "field numbers start at 1");
       }
       c.column = column;
     } else {
@@ -339,15 +340,18 @@ id::Log ReadLog(const IdentifyArgs& args) {
     options.columns.push_back(c);
   }
   if (args.no_header && options.columns.empty()) {
-    FailFlag("--no-header", "a log without a header row needs --map for y, t (or --dt) and "
-                            "p1, p2 or F (u for the shooting method)");
+    FailFlag("--no-header",
+             "a log without a header row needs --map for y, t (or --dt) and "
+             "p1, p2 or F (u for the shooting method)");
   }
   return id::ReadTextLog(args.log.string(), options);
 }
 
 // ---- Output. ----
 
-std::string Number(double x) { return fmt::format("{:.6g}", x); }
+std::string Number(double x) {
+  return fmt::format("{:.6g}", x);
+}
 
 /// Shortest round-trip decimal that TOML reads as a float.
 std::string TomlFloat(double x) {
@@ -394,10 +398,10 @@ std::string GravityLine(const PlantParams& plant) {
     return "g = 0: a horizontal axis, no weight in the load force (--fix g=9.81 for a vertical "
            "one)";
   }
-  return fmt::format("g = {} m/s^2 along the rod, extension {}: the load carries M g = {} N "
-                     "(--fix g=0 for a horizontal axis)",
-                     Number(plant.g), plant.g > 0.0 ? "upwards" : "downwards",
-                     Number(plant.M * plant.g));
+  return fmt::format(
+      "g = {} m/s^2 along the rod, extension {}: the load carries M g = {} N "
+      "(--fix g=0 for a horizontal axis)",
+      Number(plant.g), plant.g > 0.0 ? "upwards" : "downwards", Number(plant.M * plant.g));
 }
 
 std::string Whiteness(const id::ChannelFit& c) {
@@ -422,8 +426,8 @@ std::string FormatText(const Report& rep, const id::IdentificationResult& r) {
   std::string by_flag;
   for (const FixedValue& f : rep.fixed) {
     if (f.source == "--fix") {
-      by_flag += fmt::format("{}{} = {} {}", by_flag.empty() ? "" : ", ", f.name, Number(f.value),
-                             f.unit);
+      by_flag +=
+          fmt::format("{}{} = {} {}", by_flag.empty() ? "" : ", ", f.name, Number(f.value), f.unit);
     }
   }
   if (!by_flag.empty()) fixed += "; --fix " + by_flag;
@@ -442,23 +446,23 @@ std::string FormatText(const Report& rep, const id::IdentificationResult& r) {
                    "95 % CI (covariance)", "95 % CI (robust)", "unit"));
   for (const id::ParameterEstimate& p : r.parameters) {
     if (!p.free) continue;
-    std::string ci = !p.identifiable    ? std::string("not identifiable")
-                     : p.std_error > 0.0 ? fmt::format("[{}, {}]", Number(p.ci_lower),
-                                                       Number(p.ci_upper))
-                                         : std::string("n/a (no covariance)");
+    std::string ci = !p.identifiable ? std::string("not identifiable")
+                     : p.std_error > 0.0
+                         ? fmt::format("[{}, {}]", Number(p.ci_lower), Number(p.ci_upper))
+                         : std::string("n/a (no covariance)");
     std::string value = Number(p.value);
     if (p.at_bound) value += " (at bound)";
     line(fmt::format("{:<9} | {:<18} | {:<28} | {:<28} | {}", p.name, value, ci, RobustCi(p),
                      p.unit));
   }
-  if (r.hac_bandwidth > 0 || std::any_of(r.parameters.begin(), r.parameters.end(),
-                                         [](const id::ParameterEstimate& p) {
-                                           return p.has_robust();
-                                         })) {
-    line(fmt::format("robust       HAC sandwich over {}-sample residual blocks, Bartlett "
-                     "bandwidth {} blocks, never narrower than the covariance interval; "
-                     "--out-bench uses it",
-                     r.hac_block, r.hac_bandwidth));
+  if (r.hac_bandwidth > 0 ||
+      std::any_of(r.parameters.begin(), r.parameters.end(),
+                  [](const id::ParameterEstimate& p) { return p.has_robust(); })) {
+    line(
+        fmt::format("robust       HAC sandwich over {}-sample residual blocks, Bartlett "
+                    "bandwidth {} blocks, never narrower than the covariance interval; "
+                    "--out-bench uses it",
+                    r.hac_block, r.hac_bandwidth));
   }
   const id::WindowCheck& w = r.window_check;
   if (w.windows >= 2) {
@@ -469,11 +473,12 @@ std::string FormatText(const Report& rep, const id::IdentificationResult& r) {
     for (const id::WindowEstimate& e : w.estimates) {
       std::string row = fmt::format("  {:<16}", fmt::format("{:.4g}-{:.4g}", e.t_begin, e.t_end));
       for (std::size_t j = 0; j < e.value.size(); ++j) {
-        row += fmt::format(" | {:<24}", fmt::format("{} +- {}", Number(e.value[j]),
-                                                    Number(1.959963984540054 *
-                                                           e.robust_std_error[j])));
+        row += fmt::format(" | {:<24}",
+                           fmt::format("{} +- {}", Number(e.value[j]),
+                                       Number(1.959963984540054 * e.robust_std_error[j])));
       }
-      if (e.status != id::IdentificationStatus::kConverged) row += "  " + std::string(id::ToString(e.status));
+      if (e.status != id::IdentificationStatus::kConverged)
+        row += "  " + std::string(id::ToString(e.status));
       line(row);
     }
   } else if (!w.message.empty()) {
@@ -514,22 +519,21 @@ std::string FormatJson(const Report& rep, const id::IdentificationResult& r) {
     nlohmann::ordered_json j;
     j["estimate"] = JsonNumber(p.value);
     const bool has_ci = p.identifiable && p.std_error > 0.0;
-    j["ci95"] = has_ci ? nlohmann::ordered_json::array({JsonNumber(p.ci_lower),
-                                                        JsonNumber(p.ci_upper)})
-                       : nlohmann::ordered_json(nullptr);
+    j["ci95"] =
+        has_ci ? nlohmann::ordered_json::array({JsonNumber(p.ci_lower), JsonNumber(p.ci_upper)})
+               : nlohmann::ordered_json(nullptr);
     j["std_error"] = has_ci ? JsonNumber(p.std_error) : nlohmann::ordered_json(nullptr);
     const bool has_robust = p.identifiable && p.has_robust() && p.windows_agree;
-    j["robust_ci95"] = has_robust ? nlohmann::ordered_json::array(
-                                        {JsonNumber(p.robust_ci_lower),
-                                         JsonNumber(p.robust_ci_upper)})
+    j["robust_ci95"] = has_robust ? nlohmann::ordered_json::array({JsonNumber(p.robust_ci_lower),
+                                                                   JsonNumber(p.robust_ci_upper)})
                                   : nlohmann::ordered_json(nullptr);
-    j["robust_std_error"] = has_robust ? JsonNumber(p.robust_std_error)
-                                       : nlohmann::ordered_json(nullptr);
+    j["robust_std_error"] =
+        has_robust ? JsonNumber(p.robust_std_error) : nlohmann::ordered_json(nullptr);
     j["windows_agree"] = p.windows_agree;
     j["unit"] = p.unit;
     j["initial"] = JsonNumber(p.initial);
-    j["bounds"] = nlohmann::ordered_json::array({JsonNumber(p.bounds.lower),
-                                                 JsonNumber(p.bounds.upper)});
+    j["bounds"] =
+        nlohmann::ordered_json::array({JsonNumber(p.bounds.lower), JsonNumber(p.bounds.upper)});
     j["identifiable"] = p.identifiable;
     j["at_bound"] = p.at_bound;
     parameters[p.name] = std::move(j);
@@ -602,8 +606,10 @@ std::string FormatJson(const Report& rep, const id::IdentificationResult& r) {
 }
 
 std::string ChannelList(const id::Log& log) {
-  std::string out = log.uniform_grid ? fmt::format("t (uniform grid, max |t_logged - t_grid| = "
-                                                   "{} s)", Number(log.grid_deviation))
+  std::string out = log.uniform_grid ? fmt::format(
+                                           "t (uniform grid, max |t_logged - t_grid| = "
+                                           "{} s)",
+                                           Number(log.grid_deviation))
                                      : std::string("t");
   if (log.has_u()) out += ", u";
   out += ", y";
@@ -656,20 +662,21 @@ int RunIdentify(const IdentifyArgs& args, std::ostream& out, std::ostream& err) 
       const std::string name(Trim(std::string_view(item).substr(0, eq)));
       double* field = FieldOf(plant, name);
       if (field == nullptr) {
-        FailFlag("--free", item, fmt::format("unknown parameter (expected one of {})",
-                                             FieldNames()));
+        FailFlag("--free", item,
+                 fmt::format("unknown parameter (expected one of {})", FieldNames()));
       }
       const auto& allowed = Estimable(method);
       if (std::find(allowed.begin(), allowed.end(), name) == allowed.end()) {
-        FailFlag("--free", item, fmt::format("cannot be estimated by the {} method (allowed: {})",
-                                             MethodName(method), Join(allowed)));
+        FailFlag("--free", item,
+                 fmt::format("cannot be estimated by the {} method (allowed: {})",
+                             MethodName(method), Join(allowed)));
       }
       if (std::find(free.begin(), free.end(), name) != free.end()) {
         FailFlag("--free", item, "listed twice");
       }
       if (eq != std::string::npos) {
-        *field = FlagQuantity("--free", item, std::string_view(item).substr(eq + 1),
-                              UnitOfField(name));
+        *field =
+            FlagQuantity("--free", item, std::string_view(item).substr(eq + 1), UnitOfField(name));
         bench.sources["plant." + name] = SourceLocation{"", 0, "--free " + name};
       }
       free.push_back(name);
@@ -683,8 +690,8 @@ int RunIdentify(const IdentifyArgs& args, std::ostream& out, std::ostream& err) 
       const std::string name(Trim(std::string_view(item).substr(0, eq)));
       double* field = FieldOf(plant, name);
       if (field == nullptr) {
-        FailFlag("--fix", item, fmt::format("unknown parameter (expected one of {})",
-                                            FieldNames()));
+        FailFlag("--fix", item,
+                 fmt::format("unknown parameter (expected one of {})", FieldNames()));
       }
       if (std::find(free.begin(), free.end(), name) != free.end()) {
         FailFlag("--fix", item, "is also free (--free): a parameter is free or fixed");
@@ -692,8 +699,8 @@ int RunIdentify(const IdentifyArgs& args, std::ostream& out, std::ostream& err) 
       if (std::find(fixed_by_flag.begin(), fixed_by_flag.end(), name) != fixed_by_flag.end()) {
         FailFlag("--fix", item, "fixed twice");
       }
-      *field = FlagQuantity("--fix", item, std::string_view(item).substr(eq + 1),
-                            UnitOfField(name));
+      *field =
+          FlagQuantity("--fix", item, std::string_view(item).substr(eq + 1), UnitOfField(name));
       bench.sources["plant." + name] = SourceLocation{"", 0, "--fix " + name};
       fixed_by_flag.push_back(name);
     }
@@ -710,8 +717,8 @@ int RunIdentify(const IdentifyArgs& args, std::ostream& out, std::ostream& err) 
       }
       const std::string name(Trim(std::string_view(item).substr(0, eq)));
       if (FieldOf(plant, name) == nullptr) {
-        FailFlag("--bound", item, fmt::format("unknown parameter (expected one of {})",
-                                              FieldNames()));
+        FailFlag("--bound", item,
+                 fmt::format("unknown parameter (expected one of {})", FieldNames()));
       }
       if (!contains(free, name)) {
         FailFlag("--bound", item, "is not free (--free): only free parameters have bounds");
@@ -720,27 +727,29 @@ int RunIdentify(const IdentifyArgs& args, std::ostream& out, std::ostream& err) 
       const std::string_view unit = UnitOfField(name);
       const double lo = FlagQuantity("--bound", item,
                                      std::string_view(item).substr(eq + 1, colon - eq - 1), unit);
-      const double hi = FlagQuantity("--bound", item, std::string_view(item).substr(colon + 1),
-                                     unit);
+      const double hi =
+          FlagQuantity("--bound", item, std::string_view(item).substr(colon + 1), unit);
       if (!(lo < hi)) {
-        FailFlag("--bound", item, fmt::format("the lower bound must be below the upper one (got "
-                                              "{} >= {} {})", Number(lo), Number(hi), unit));
+        FailFlag("--bound", item,
+                 fmt::format("the lower bound must be below the upper one (got "
+                             "{} >= {} {})",
+                             Number(lo), Number(hi), unit));
       }
       double* start = FieldOf(plant, name);
       if (*start < lo || *start > hi) {
-        FailFlag("--bound", item, fmt::format("the start value {} {} is outside [{}, {}] (give "
-                                              "one inside with --free {}=VALUE)",
-                                              Number(*start), unit, Number(lo), Number(hi),
-                                              name));
+        FailFlag("--bound", item,
+                 fmt::format("the start value {} {} is outside [{}, {}] (give "
+                             "one inside with --free {}=VALUE)",
+                             Number(*start), unit, Number(lo), Number(hi), name));
       }
       bounds[name] = {lo, hi};
     }
     if (args.windows && (*args.windows < 0 || *args.windows == 1 || *args.windows > 100)) {
-      FailFlag("--windows", fmt::format("must be 0 (no check) or 2 ... 100 (got {})",
-                                        *args.windows));
+      FailFlag("--windows",
+               fmt::format("must be 0 (no check) or 2 ... 100 (got {})", *args.windows));
     }
-    const bool tied = contains(free, "F_C") && !contains(free, "F_S") &&
-                      !contains(fixed_by_flag, "F_S");
+    const bool tied =
+        contains(free, "F_C") && !contains(free, "F_S") && !contains(fixed_by_flag, "F_S");
     if (tied) plant.F_S = plant.F_C;
     if (method == IdentifyMethod::kShooting) {
       // The full model: every field must be physical (the equation-error method uses the
@@ -861,8 +870,7 @@ int RunIdentify(const IdentifyArgs& args, std::ostream& out, std::ostream& err) 
         std::vector<std::string> comment = {
             fmt::format("Bench identified by `bumpless identify` {} ({}), method {}, from",
                         ToolkitVersion(), id::CeresVersion(), MethodName(method)),
-            fmt::format("{} ({} samples); fixed values from {}.", rep.log, rep.samples,
-                        rep.bench)};
+            fmt::format("{} ({} samples); fixed values from {}.", rep.log, rep.samples, rep.bench)};
         if (!trusted) {
           comment.push_back(fmt::format("NOT TRUSTED (written because of --force-bench): {}: {}",
                                         id::ToString(result.status), result.adequacy.verdict));
@@ -870,12 +878,13 @@ int RunIdentify(const IdentifyArgs& args, std::ostream& out, std::ostream& err) 
         comment.push_back("Estimates with their robust 95 % confidence intervals:");
         for (const id::ParameterEstimate& p : result.parameters) {
           if (!p.free) continue;
-          comment.push_back(fmt::format("  {} = {} {} {}{}", p.name, Number(p.value),
-                                        RobustCi(p), p.unit, p.at_bound ? " (at a bound)" : ""));
+          comment.push_back(fmt::format("  {} = {} {} {}{}", p.name, Number(p.value), RobustCi(p),
+                                        p.unit, p.at_bound ? " (at a bound)" : ""));
         }
         if (tied) comment.push_back("F_S = F_C (tied: no Stribeck peak).");
-        comment.push_back("SI values; use it with `bumpless simulate` or include it from a "
-                          "scenario file.");
+        comment.push_back(
+            "SI values; use it with `bumpless simulate` or include it from a "
+            "scenario file.");
         WriteFileAtomically(*args.out_bench, FormatBenchToml(result.plant, comment), inputs);
         out << "bench        " << args.out_bench->string() << '\n';
       }
@@ -1013,89 +1022,106 @@ void AddIdentifyCommand(CLI::App& app, CommandList& commands) {
   identify->add_option("LOG", flags->log, "Recorded run: CSV / text log, or a MAT file")
       ->required()
       ->type_name("PATH");
-  identify->add_option("--bench", flags->bench,
-                       "Bench or scenario file (TOML, its [plant]) giving the fixed parameters "
-                       "and the start values. Default: the built-in default bench "
-                       "(data/bench/default.toml)")
+  identify
+      ->add_option("--bench", flags->bench,
+                   "Bench or scenario file (TOML, its [plant]) giving the fixed parameters "
+                   "and the start values. Default: the built-in default bench "
+                   "(data/bench/default.toml)")
       ->option_text("PATH");
-  identify->add_option("--method", a.method,
-                       "equation-error (mechanics: M a + b v + k y + h(v) + F_offset = F) or "
-                       "shooting (full 4-state model, multiple shooting). Default: shooting")
+  identify
+      ->add_option("--method", a.method,
+                   "equation-error (mechanics: M a + b v + k y + h(v) + F_offset = F) or "
+                   "shooting (full 4-state model, multiple shooting). Default: shooting")
       ->option_text("NAME");
-  identify->add_option("--free", a.free,
-                       "Parameters to estimate, NAME[=START],... Default: k,b,F_C,ra "
-                       "(shooting); M,b,k,F_offset (equation-error)")
+  identify
+      ->add_option("--free", a.free,
+                   "Parameters to estimate, NAME[=START],... Default: k,b,F_C,ra "
+                   "(shooting); M,b,k,F_offset (equation-error)")
       ->option_text("LIST");
-  identify->add_option("--fix", a.fix,
-                       "Fixed values overriding the bench, NAME=VALUE,... (SI number or "
-                       "\"<number> <unit>\")")
+  identify
+      ->add_option("--fix", a.fix,
+                   "Fixed values overriding the bench, NAME=VALUE,... (SI number or "
+                   "\"<number> <unit>\")")
       ->option_text("LIST");
   identify->add_option("--json", flags->json, "Also write the result as JSON (SI units)")
       ->option_text("PATH");
-  identify->add_option("--out-bench", flags->out_bench,
-                       "Write the identified bench ([plant] TOML) for `bumpless simulate`")
+  identify
+      ->add_option("--out-bench", flags->out_bench,
+                   "Write the identified bench ([plant] TOML) for `bumpless simulate`")
       ->option_text("PATH");
   identify->add_option("--skip", a.skip, "Text logs: lines before the header row (default 0)")
       ->option_text("N");
   identify->add_flag("--no-header", a.no_header,
                      "Text logs: no header row; the columns are mapped with --map by number");
-  identify->add_option("--delimiter", a.delimiter,
-                       "Text logs: auto (default: the most frequent of tab, semicolon and "
-                       "comma on the header row, else blanks), comma, semicolon, tab or "
-                       "whitespace")
+  identify
+      ->add_option("--delimiter", a.delimiter,
+                   "Text logs: auto (default: the most frequent of tab, semicolon and "
+                   "comma on the header row, else blanks), comma, semicolon, tab or "
+                   "whitespace")
       ->option_text("NAME");
-  identify->add_option("--map", a.map,
-                       "Text logs: CH=COL[:SCALE[:OFFSET[:UNIT]]],... column mapping (below)")
+  identify
+      ->add_option("--map", a.map,
+                   "Text logs: CH=COL[:SCALE[:OFFSET[:UNIT]]],... column mapping (below)")
       ->option_text("LIST");
-  identify->add_option("--mat-var", a.mat_var,
-                       "MAT logs: CH=VAR[:SCALE[:OFFSET[:UNIT]]],... variable mapping")
+  identify
+      ->add_option("--mat-var", a.mat_var,
+                   "MAT logs: CH=VAR[:SCALE[:OFFSET[:UNIT]]],... variable mapping")
       ->option_text("LIST");
-  identify->add_option("--mat-matrix", a.mat_matrix,
-                       "MAT logs: the matrix variable whose columns --map numbers (default: "
-                       "the file's only matrix)")
+  identify
+      ->add_option("--mat-matrix", a.mat_matrix,
+                   "MAT logs: the matrix variable whose columns --map numbers (default: "
+                   "the file's only matrix)")
       ->option_text("NAME");
   AddMaxLogOption(*identify, a.max_log_mib);
   flags->dt_option =
-      identify->add_option("--dt", flags->dt,
-                           "Uniform sampling interval, e.g. \"1 ms\": t_i = t_0 + i DT (a log "
-                           "without time stamps, or with rounded ones)")
+      identify
+          ->add_option("--dt", flags->dt,
+                       "Uniform sampling interval, e.g. \"1 ms\": t_i = t_0 + i DT (a log "
+                       "without time stamps, or with rounded ones)")
           ->option_text("Q");
   flags->sigma_y_option =
-      identify->add_option("--sigma-y", flags->sigma_y,
-                           "Shooting: position noise std [m] (default 1e-6 m); only the ratio "
-                           "of the sigmas matters, the CIs are scaled by the residual variance")
+      identify
+          ->add_option("--sigma-y", flags->sigma_y,
+                       "Shooting: position noise std [m] (default 1e-6 m); only the ratio "
+                       "of the sigmas matters, the CIs are scaled by the residual variance")
           ->option_text("Q");
   flags->sigma_p_option =
-      identify->add_option("--sigma-p", flags->sigma_p,
-                           "Shooting: pressure noise std [Pa] (default 1e4 Pa = 0.1 bar)")
+      identify
+          ->add_option("--sigma-p", flags->sigma_p,
+                       "Shooting: pressure noise std [Pa] (default 1e4 Pa = 0.1 bar)")
           ->option_text("Q");
   flags->sigma_F_option =
-      identify->add_option("--sigma-F", flags->sigma_F,
-                           "Force noise std [N] (default: 10 N shooting without pressures, "
-                           "1 N equation-error)")
+      identify
+          ->add_option("--sigma-F", flags->sigma_F,
+                       "Force noise std [N] (default: 10 N shooting without pressures, "
+                       "1 N equation-error)")
           ->option_text("Q");
   flags->segment_option =
-      identify->add_option("--segment", flags->segment,
-                           "Shooting: samples per segment (default 100)")
+      identify
+          ->add_option("--segment", flags->segment, "Shooting: samples per segment (default 100)")
           ->option_text("N");
   flags->max_iterations_option =
-      identify->add_option("--max-iterations", flags->max_iterations,
-                           "Solver iterations (default 50 shooting, 100 equation-error)")
+      identify
+          ->add_option("--max-iterations", flags->max_iterations,
+                       "Solver iterations (default 50 shooting, 100 equation-error)")
           ->option_text("N");
   flags->half_window_option =
-      identify->add_option("--half-window", flags->half_window,
-                           "Equation-error: Savitzky-Golay half window m, 2 m + 1 samples "
-                           "(default 10)")
+      identify
+          ->add_option("--half-window", flags->half_window,
+                       "Equation-error: Savitzky-Golay half window m, 2 m + 1 samples "
+                       "(default 10)")
           ->option_text("N");
   identify->add_option("--loss", a.loss, "Robust loss: none (default), huber or cauchy")
       ->option_text("NAME");
-  identify->add_option("--bound", a.bound,
-                       "Bounds of free parameters, NAME=LO:HI,... (SI numbers or \"<number> "
-                       "<unit>\", e.g. k=1:1e6)")
+  identify
+      ->add_option("--bound", a.bound,
+                   "Bounds of free parameters, NAME=LO:HI,... (SI numbers or \"<number> "
+                   "<unit>\", e.g. k=1:1e6)")
       ->option_text("LIST");
   flags->windows_option =
-      identify->add_option("--windows", flags->windows,
-                           "Disjoint windows of the consistency check (default 4; 0: none)")
+      identify
+          ->add_option("--windows", flags->windows,
+                       "Disjoint windows of the consistency check (default 4; 0: none)")
           ->option_text("K");
   identify->add_flag("--zoh", a.zoh_force,
                      "Equation-error: the logged u is held over each sample (controller at the "

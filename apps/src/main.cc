@@ -3,4 +3,6 @@
 
 #include "bumpless/app/cli.h"
 
-int main(int argc, char** argv) { return bumpless::app::RunCli(argc, argv, std::cout, std::cerr); }
+int main(int argc, char** argv) {
+  return bumpless::app::RunCli(argc, argv, std::cout, std::cerr);
+}

@@ -52,16 +52,16 @@ std::string FormatSummary(const SimulationResult& result, const RunInfo& info) {
   Line(out, "switch events ({})", result.switches.size());
   if (!result.switches.empty()) {
     Line(out, "{:>3} {:>5} {:>9} {:>8} {:>8} {:>12} {:>12} {:>10} {:>12} {:>11}  {}", "#", "phase",
-         "t [s]", "from", "to", "dead [s]", "|dF| [N]", "|v| [m/s]", "|da| [m/s2]",
-         "y err [m]", "reason");
+         "t [s]", "from", "to", "dead [s]", "|dF| [N]", "|v| [m/s]", "|da| [m/s2]", "y err [m]",
+         "reason");
     for (const SwitchEvent& e : result.switches) {
       const auto peak = [&e](double x, int digits) {
         return e.window_complete ? fmt::format("{:.{}g}", x, digits) : std::string("n/a");
       };
       Line(out, "{:>3} {:>5} {:>9.4f} {:>8} {:>8} {:>12.6g} {:>12} {:>10} {:>12} {:>11.4g}  {}",
            e.index, e.phase, e.t, ToString(e.from), ToString(e.to), e.dead_zone,
-           peak(e.peak_force_deviation, 6), peak(e.peak_velocity, 4),
-           peak(e.acceleration_jump, 6), e.position_error, ToString(e.reason));
+           peak(e.peak_force_deviation, 6), peak(e.peak_velocity, 4), peak(e.acceleration_jump, 6),
+           e.position_error, ToString(e.reason));
     }
   }
   Line(out, "");
@@ -81,8 +81,8 @@ std::string FormatSummary(const SimulationResult& result, const RunInfo& info) {
     Line(out, "{:>5} {:>10} {:>11} {:>11} {:>10} {:>8}  {}", "phase", "t_ZM [s]", "y0 [m]",
          "v0 [m/s]", "width [s]", "feasible", "detail");
     for (const DeadZoneDecision& d : result.dead_zones) {
-      Line(out, "{:>5} {:>10.4f} {:>11.4g} {:>11.4g} {:>10.6g} {:>8}  {}", d.phase, d.t_zm, d.y0, d.v0,
-           d.width, d.feasible ? "yes" : "no", d.detail);
+      Line(out, "{:>5} {:>10.4f} {:>11.4g} {:>11.4g} {:>10.6g} {:>8}  {}", d.phase, d.t_zm, d.y0,
+           d.v0, d.width, d.feasible ? "yes" : "no", d.detail);
     }
   }
   return fmt::to_string(out);

@@ -22,7 +22,6 @@
 namespace bumpless::app {
 namespace {
 
-
 constexpr const char* kSimulateDescription =
     "Simulate a scenario; write its time series (CSV) and switching metrics (JSON)";
 
@@ -122,18 +121,21 @@ int RunSimulate(const SimulateArgs& args, std::ostream& out, std::ostream& err) 
 void AddSimulateCommand(CLI::App& app, CommandList& commands) {
   auto flags = std::make_shared<SimulateFlags>();
   CLI::App* simulate = app.add_subcommand("simulate", kSimulateDescription);
-  simulate->add_option("FILE", flags->file,
-                       "Scenario file (TOML). Default: the built-in default scenario "
-                       "(DESIGN.md sections 1 and 6, data/programs/default.toml)")
+  simulate
+      ->add_option("FILE", flags->file,
+                   "Scenario file (TOML). Default: the built-in default scenario "
+                   "(DESIGN.md sections 1 and 6, data/programs/default.toml)")
       ->type_name("PATH");
-  simulate->add_option("--out", flags->csv,
-                       "CSV output of the time series, one column per signal with its unit "
-                       "in the header (t [s], y [m], ...). Default: bumpless-run.csv in the "
-                       "current directory. Never an input file")
+  simulate
+      ->add_option("--out", flags->csv,
+                   "CSV output of the time series, one column per signal with its unit "
+                   "in the header (t [s], y [m], ...). Default: bumpless-run.csv in the "
+                   "current directory. Never an input file")
       ->option_text("PATH");
-  simulate->add_option("--json", flags->json,
-                       "Also write the status, switch events, phase metrics and dead zones as "
-                       "JSON (SI units: s, m, m/s, m/s^2, N)")
+  simulate
+      ->add_option("--json", flags->json,
+                   "Also write the status, switch events, phase metrics and dead zones as "
+                   "JSON (SI units: s, m, m/s, m/s^2, N)")
       ->option_text("PATH");
   flags->plant_step_option =
       simulate

@@ -59,8 +59,11 @@ nlohmann::ordered_json Number(double x) {
 }
 
 nlohmann::ordered_json GainsJson(const ControllerOptions& c) {
-  return {{"c1_1_s", c.position.c1}, {"c2_1_s", c.position.c2}, {"c3_1_s", c.position.c3},
-          {"K_f_1_s", c.force.K_f}, {"position_valve_lead", c.position.valve_lead},
+  return {{"c1_1_s", c.position.c1},
+          {"c2_1_s", c.position.c2},
+          {"c3_1_s", c.position.c3},
+          {"K_f_1_s", c.force.K_f},
+          {"position_valve_lead", c.position.valve_lead},
           {"force_valve_lead", c.force.valve_lead}};
 }
 
@@ -139,9 +142,9 @@ int RunTune(const TuneFlags& flags, std::ostream& out, std::ostream& err) {
       optim::Validate(options);
     } catch (const std::invalid_argument& e) {  // the flags' fields by their flag names
       const std::string_view message = e.what();
-      for (const auto& [field, flag] : {std::pair<std::string_view, std::string_view>{
-                                            "tune.threads: ", "--threads: "},
-                                        {"tune.solver.max_evaluations: ", "--evaluations: "}}) {
+      for (const auto& [field, flag] :
+           {std::pair<std::string_view, std::string_view>{"tune.threads: ", "--threads: "},
+            {"tune.solver.max_evaluations: ", "--evaluations: "}}) {
         if (message.starts_with(field)) {
           throw std::invalid_argument(std::string(flag) +
                                       std::string(message.substr(field.size())));
@@ -190,9 +193,10 @@ int RunTune(const TuneFlags& flags, std::ostream& out, std::ostream& err) {
       if (terminal) err << "\n";
       zones = r.dead_zones;
       usable = r.IsUsable();
-      out << fmt::format("status     {}: {}\nsearch     {}, {} evaluations, {} simulations, {:.2f} s\n",
-                         optim::ToString(r.status), r.message, r.algorithm, r.evaluations,
-                         r.simulations, r.wall_time);
+      out << fmt::format(
+          "status     {}: {}\nsearch     {}, {} evaluations, {} simulations, {:.2f} s\n",
+          optim::ToString(r.status), r.message, r.algorithm, r.evaluations, r.simulations,
+          r.wall_time);
       out << fmt::format("objective  {:.4f} s -> {:.4f} s ({})\n\n", r.objective_initial,
                          r.objective_best, r.best_feasible ? "feasible" : "infeasible");
       out << fmt::format("{:<6} {:>12} {:>12}  [1/s]\n", "gain", "before", "after");
@@ -203,10 +207,11 @@ int RunTune(const TuneFlags& flags, std::ostream& out, std::ostream& err) {
       out << fmt::format("{:<6} {:>12.4g} {:>12.4g}\n{:<6} {:>12.4g} {:>12.4g}\n", "c3",
                          b.position.c3, a.position.c3, "K_f", b.force.K_f, a.force.K_f);
       if (file.scenario.model.value_or(file.scenario.plant).valve != ValveModel::kStatic) {
-        out << fmt::format("{:<6} {:>12.4g} {:>12.4g}  [1] position_valve_lead\n"
-                           "{:<6} {:>12.4g} {:>12.4g}  [1] force_valve_lead\n",
-                           "lead_p", b.position.valve_lead, a.position.valve_lead, "lead_F",
-                           b.force.valve_lead, a.force.valve_lead);
+        out << fmt::format(
+            "{:<6} {:>12.4g} {:>12.4g}  [1] position_valve_lead\n"
+            "{:<6} {:>12.4g} {:>12.4g}  [1] force_valve_lead\n",
+            "lead_p", b.position.valve_lead, a.position.valve_lead, "lead_F", b.force.valve_lead,
+            a.force.valve_lead);
       }
       out << "\n";
       j["mode"] = "joint";
@@ -251,12 +256,13 @@ int RunTune(const TuneFlags& flags, std::ostream& out, std::ostream& err) {
     bool entries_within = true;
     for (const optim::DeadZoneReport& d : zones) {
       entries_within = entries_within && d.entry_within;
-      out << fmt::format("{:<9} {:>6} {:>6} {:>13} {:>12} {:>10.4f} {:>10.4g} {:>10.4g}{}\n",
-                         d.scenario, d.phase, d.switch_index,
-                         d.analytic_feasible ? fmt::format("{:.4f}", d.analytic_width) : "infeasible",
-                         d.minimal_found ? fmt::format("{:.4f}", d.minimal_width) : "none",
-                         d.tuned_width, flags.dead_zone_only ? d.peak_at_minimal : d.peak,
-                         d.entry_peak, d.entry_within ? "" : "  entry exceeds F_tol");
+      out << fmt::format(
+          "{:<9} {:>6} {:>6} {:>13} {:>12} {:>10.4f} {:>10.4g} {:>10.4g}{}\n", d.scenario, d.phase,
+          d.switch_index,
+          d.analytic_feasible ? fmt::format("{:.4f}", d.analytic_width) : "infeasible",
+          d.minimal_found ? fmt::format("{:.4f}", d.minimal_width) : "none", d.tuned_width,
+          flags.dead_zone_only ? d.peak_at_minimal : d.peak, d.entry_peak,
+          d.entry_within ? "" : "  entry exceeds F_tol");
     }
     if (!entries_within) {
       out << "note: an S1 -> S2 switch exceeds F_tol; no dead-zone width changes that direction "
@@ -305,7 +311,8 @@ void AddTuneCommand(CLI::App& app, CommandList& commands) {
       ->option_text("K1,K2,...");
   tune->add_flag("--dead-zone-only", flags->dead_zone_only,
                  "Keep the gains; search only the minimal dead-zone widths");
-  AddSeedOption(*tune, flags->seed, "Seed of NLopt and of the multi-start, in [0, 2^64) (default 1)");
+  AddSeedOption(*tune, flags->seed,
+                "Seed of NLopt and of the multi-start, in [0, 2^64) (default 1)");
   tune->add_option("--evaluations", flags->evaluations,
                    "Evaluation budget of the joint search (default 150)")
       ->check(CLI::PositiveNumber)
@@ -325,9 +332,8 @@ void AddTuneCommand(CLI::App& app, CommandList& commands) {
                    "`bumpless simulate` accepts")
       ->option_text("PATH");
   tune->footer(std::string(kTuneFooter) + kExitStatusHelp);
-  commands.push_back({tune, [flags](std::ostream& out, std::ostream& err) {
-                        return RunTune(*flags, out, err);
-                      }});
+  commands.push_back(
+      {tune, [flags](std::ostream& out, std::ostream& err) { return RunTune(*flags, out, err); }});
 }
 
 }  // namespace bumpless::app

@@ -90,15 +90,16 @@ double NumberOf(const Doc& doc, const toml::node& node, const std::string& key) 
 }
 
 // A quantity (fixed) or [lo, hi]; si empty: a dimensionless number.
-Range RangeOf(const Doc& doc, const toml::node& node, const std::string& key,
-              std::string_view si) {
+Range RangeOf(const Doc& doc, const toml::node& node, const std::string& key, std::string_view si) {
   const auto one = [&](const toml::node& n, const std::string& k) {
     return si.empty() ? NumberOf(doc, n, k) : QuantityOf(doc, n, k, si);
   };
   if (const auto* a = node.as_array()) {
-    const std::string what = si.empty() ? "expected [lo, hi] (two numbers)"
-                                        : fmt::format("expected [lo, hi] (two quantities [{}])", si);
-    if (a->size() != 2) FailAt(doc, node, key, fmt::format("{} (got {} elements)", what, a->size()));
+    const std::string what = si.empty()
+                                 ? "expected [lo, hi] (two numbers)"
+                                 : fmt::format("expected [lo, hi] (two quantities [{}])", si);
+    if (a->size() != 2)
+      FailAt(doc, node, key, fmt::format("{} (got {} elements)", what, a->size()));
     const Range r{one(*a->get(0), key + "[0]"), one(*a->get(1), key + "[1]")};
     if (!(r.hi >= r.lo)) {
       FailAt(doc, node, key, fmt::format("expected lo <= hi (got [{}, {}])", r.lo, r.hi));
@@ -117,7 +118,8 @@ std::vector<double> ListOf(const Doc& doc, const toml::node& node, const std::st
   };
   if (const auto* a = node.as_array()) {
     if (a->empty()) FailAt(doc, node, key, "expected a non-empty array");
-    for (size_t i = 0; i < a->size(); ++i) out.push_back(one(*a->get(i), fmt::format("{}[{}]", key, i)));
+    for (size_t i = 0; i < a->size(); ++i)
+      out.push_back(one(*a->get(i), fmt::format("{}[{}]", key, i)));
   } else {
     out.push_back(one(node, key));
   }
@@ -152,8 +154,8 @@ std::vector<ResidualModelKind> ModelsOf(const Doc& doc, const toml::node& node,
 }
 
 // The box keys, in the order of the error message's list.
-constexpr std::array<const char*, 14> kBoxKeys = {"models", "k",     "M",     "b",     "zeta",
-                                                  "y_sp",   "y0",    "v0",    "eps_F", "F_tol",
+constexpr std::array<const char*, 14> kBoxKeys = {"models", "k",     "M",       "b",     "zeta",
+                                                  "y_sp",   "y0",    "v0",      "eps_F", "F_tol",
                                                   "eps_y",  "eps_v", "horizon", "name"};
 
 // A key of a box, looked up in the box and then in [defaults].
@@ -192,7 +194,8 @@ double FirstForcePosition(const Program& program) {
 }
 
 // "box.k.lo: must be ..." -> the location of the key that set k.
-SourceLocation MapField(const std::string& message, const std::map<std::string, SourceLocation>& where,
+SourceLocation MapField(const std::string& message,
+                        const std::map<std::string, SourceLocation>& where,
                         const SourceLocation& fallback) {
   const auto dot = message.find('.');
   if (dot == std::string::npos) return fallback;
@@ -273,10 +276,9 @@ VerificationSet Read(const Doc& doc, const Scenario& scenario) {
       };
       const Found models_found = keys.Get("models");
       const std::vector<ResidualModelKind> models =
-          models_found.node != nullptr
-              ? ModelsOf(doc, *models_found.node, models_found.key)
-              : std::vector<ResidualModelKind>{ResidualModelKind::kSampled,
-                                               ResidualModelKind::kPaper};
+          models_found.node != nullptr ? ModelsOf(doc, *models_found.node, models_found.key)
+                                       : std::vector<ResidualModelKind>{ResidualModelKind::kSampled,
+                                                                        ResidualModelKind::kPaper};
       // Of two alternative keys, one set in the box overrides the other set in [defaults].
       const auto in_box = [&](std::string_view key) { return t.contains(key); };
       const auto alternative = [&](std::string_view key, std::string_view other,
@@ -301,16 +303,16 @@ VerificationSet Read(const Doc& doc, const Scenario& scenario) {
       const double y_sp = y_sp_range ? y_sp_range->lo : FirstForcePosition(scenario.program);
       const Range y0 = required("y0", "m");
       const Range v0 = required("v0", "m/s");
-      const Range eps_F =
-          optional("eps_F", "N").value_or(Range{scenario.switching.eps_F, scenario.switching.eps_F});
+      const Range eps_F = optional("eps_F", "N")
+                              .value_or(Range{scenario.switching.eps_F, scenario.switching.eps_F});
       const bool box_eps = in_box("eps_y") || in_box("eps_v");
       const std::optional<Range> F_tol =
           box_eps && !in_box("F_tol") ? (keys.Get("F_tol"), std::nullopt) : optional("F_tol", "N");
       const std::optional<Range> eps_y =
           in_box("F_tol") && !box_eps ? (keys.Get("eps_y"), std::nullopt) : optional("eps_y", "m");
-      const std::optional<Range> eps_v =
-          in_box("F_tol") && !box_eps ? (keys.Get("eps_v"), std::nullopt)
-                                      : optional("eps_v", "m/s");
+      const std::optional<Range> eps_v = in_box("F_tol") && !box_eps
+                                             ? (keys.Get("eps_v"), std::nullopt)
+                                             : optional("eps_v", "m/s");
       const std::optional<Range> horizon = optional("horizon", "s");
       for (const auto& [key, r] : {std::pair{"F_tol", F_tol}, std::pair{"eps_y", eps_y},
                                    std::pair{"eps_v", eps_v}, std::pair{"horizon", horizon}}) {
@@ -320,7 +322,8 @@ VerificationSet Read(const Doc& doc, const Scenario& scenario) {
         throw ConfigError(eps_y ? where["eps_y"] : where["eps_v"],
                           "expected eps_y and eps_v together (or neither: F_tol)");
       }
-      if (eps_y && F_tol) throw ConfigError(where["F_tol"], "expected F_tol or eps_y, eps_v, not both");
+      if (eps_y && F_tol)
+        throw ConfigError(where["F_tol"], "expected F_tol or eps_y, eps_v, not both");
       box.RejectUnknown();
 
       const SourceLocation header = box.WhereTable();
@@ -390,7 +393,9 @@ VerificationSet Read(const Doc& doc, const Scenario& scenario) {
                           fmt::format("required (a quantity [{}] >= 0)", si));
       }
       const double x = QuantityOf(doc, *n, keys.KeyOf(key), si);
-      if (!(x >= 0.0)) FailAt(doc, *n, keys.KeyOf(key), fmt::format("expected a quantity [{}] >= 0 (got {})", si, x));
+      if (!(x >= 0.0))
+        FailAt(doc, *n, keys.KeyOf(key),
+               fmt::format("expected a quantity [{}] >= 0 (got {})", si, x));
       return Range{-x, x};
     };
     const toml::node* k = keys.Get("k");
@@ -426,17 +431,17 @@ VerificationSet Read(const Doc& doc, const Scenario& scenario) {
       }
       std::vector<double> v = ListOf(doc, *n, keys.KeyOf(key), si);
       for (double x : v) {
-        if (!(x > 0.0)) FailAt(doc, *n, keys.KeyOf(key), fmt::format("expected values > 0 (got {})", x));
+        if (!(x > 0.0))
+          FailAt(doc, *n, keys.KeyOf(key), fmt::format("expected values > 0 (got {})", x));
       }
       return v;
     };
     grid.k = positive_list("k", "N/m");
     grid.zeta = positive_list("zeta", "");
     const toml::node* models = keys.Get("models");
-    grid.models = models != nullptr
-                      ? ModelsOf(doc, *models, keys.KeyOf("models"))
-                      : std::vector<ResidualModelKind>{ResidualModelKind::kSampled,
-                                                       ResidualModelKind::kPaper};
+    grid.models = models != nullptr ? ModelsOf(doc, *models, keys.KeyOf("models"))
+                                    : std::vector<ResidualModelKind>{ResidualModelKind::kSampled,
+                                                                     ResidualModelKind::kPaper};
     keys.RejectUnknown();
     set.simulation = std::move(grid);
   }
@@ -454,8 +459,7 @@ Doc Parse(std::string_view text, std::string name) {
 
 }  // namespace
 
-VerificationSet ReadVerificationBoxes(const std::filesystem::path& file,
-                                      const Scenario& scenario) {
+VerificationSet ReadVerificationBoxes(const std::filesystem::path& file, const Scenario& scenario) {
   const std::string name = file.string();
   const std::string text = toml_values::ReadConfigText(file, name);
   VerificationSet set = Read(Parse(text, name), scenario);

@@ -62,9 +62,8 @@ std::string MarginText(const optim::ConvergenceVerification& r) {
   // Below this fraction of eps_i a margin is rounding: the bound is attained (tight).
   constexpr double kTight = 1e-9;
   if (r.starts_vacuous == r.starts_total) return "- (no finite T_res claimed)";
-  const double eps = r.worst.component == ResidualComponent::kPosition
-                         ? r.worst.tolerances.eps_y
-                         : r.worst.tolerances.eps_v;
+  const double eps = r.worst.component == ResidualComponent::kPosition ? r.worst.tolerances.eps_y
+                                                                       : r.worst.tolerances.eps_v;
   const bool tight = std::abs(r.resimulated_margin) <= kTight * eps;
   return fmt::format("{:+.3e} {} ({}{})", r.resimulated_margin, UnitOf(r.worst.component),
                      NameOf(r.worst.component), tight ? ", tight" : "");
@@ -153,10 +152,10 @@ int RunVerify(const VerifyArgs& args, std::ostream& out, std::ostream& err) {
                   kExitBadInput);
     }
     if (args.max_iterations < 1) {
-      return Fail(err,
-                  fmt::format("--max-iterations: must be an integer >= 1 (got {})",
-                              args.max_iterations),
-                  kExitBadInput);
+      return Fail(
+          err,
+          fmt::format("--max-iterations: must be an integer >= 1 (got {})", args.max_iterations),
+          kExitBadInput);
     }
     // 1. Scenario and boxes.
     ScenarioFile file;
@@ -167,10 +166,10 @@ int RunVerify(const VerifyArgs& args, std::ostream& out, std::ostream& err) {
       file.scenario = DefaultScenario();
       file.name = kDefaultScenarioName;
     }
-    const VerificationSet set =
-        args.box ? ReadVerificationBoxes(*args.box, file.scenario)
-                 : ReadVerificationBoxesString(DefaultVerificationBoxesToml(), kDefaultBoxesName,
-                                               file.scenario);
+    const VerificationSet set = args.box
+                                    ? ReadVerificationBoxes(*args.box, file.scenario)
+                                    : ReadVerificationBoxesString(DefaultVerificationBoxesToml(),
+                                                                  kDefaultBoxesName, file.scenario);
     std::vector<std::filesystem::path> inputs = file.inputs;
     inputs.insert(inputs.end(), set.inputs.begin(), set.inputs.end());
     if (args.json) CheckOutputs(std::vector<std::filesystem::path>{*args.json}, inputs);
@@ -182,11 +181,11 @@ int RunVerify(const VerifyArgs& args, std::ostream& out, std::ostream& err) {
 
     // 2. The bounds.
     std::vector<NamedBound> bounds;
-    bounds.push_back({"closed form (ComputeAnalyticDeadZone)", optim::CorrectedClosedFormBound(),
-                      true});
+    bounds.push_back(
+        {"closed form (ComputeAnalyticDeadZone)", optim::CorrectedClosedFormBound(), true});
     if (args.mutations) {
-      bounds.push_back({"mutation: paper eq. 40/41 as printed", optim::PaperPrintedCaseOneBound(),
-                        false});
+      bounds.push_back(
+          {"mutation: paper eq. 40/41 as printed", optim::PaperPrintedCaseOneBound(), false});
       bounds.push_back({"mutation: closed form / 1.5",
                         optim::ScaledBound(optim::CorrectedClosedFormBound(), 1.0 / 1.5), false});
     }
@@ -222,8 +221,8 @@ int RunVerify(const VerifyArgs& args, std::ostream& out, std::ostream& err) {
     fmt::memory_buffer text;
     Line(text, "scenario   {}", file.name);
     Line(text, "boxes      {}", set.name);
-    Line(text, "solver     {} (mumps), {} starts, seed {}, max {} iterations", optim::IpoptVersion(),
-         options.starts, options.seed, options.max_iterations);
+    Line(text, "solver     {} (mumps), {} starts, seed {}, max {} iterations",
+         optim::IpoptVersion(), options.starts, options.seed, options.max_iterations);
     for (const NamedBound& b : bounds) {
       Line(text, "");
       Line(text, "T_res bound: {}", b.name);
@@ -243,7 +242,8 @@ int RunVerify(const VerifyArgs& args, std::ostream& out, std::ostream& err) {
       Line(text, "peak gains kappa (ComputePeakGains)");
       Line(text, "{:<18} {:<13} {:<26} {:>7}  {}", "box", "verdict", "margin", "starts",
            "worst case");
-      Line(text, "{:<18} {:<13} {:<26} {:>7}  k={:.4g} N/m t={:.4g} s y={:.3e} m v={:.3e} m/s "
+      Line(text,
+           "{:<18} {:<13} {:<26} {:>7}  k={:.4g} N/m t={:.4g} s y={:.3e} m v={:.3e} m/s "
            "e_F={:.3g} N output={:.4g} N bound={:.4g} N",
            set.peak_gains->name, optim::ToString(kappa->verdict),
            fmt::format("{:+.3e} N ({:+.1f} %)", kappa->resimulated_margin,
@@ -255,26 +255,26 @@ int RunVerify(const VerifyArgs& args, std::ostream& out, std::ostream& err) {
       Line(text, "");
       Line(text, "simulation check (nonlinear closed loop, analytic dead zone)");
       Line(text, "{:>9} {:>5} {:>11} {:<8} {:<18} {:>10} {:>10} {:>9}  {}", "k [N/m]", "zeta",
-           "b [N s/m]", "model", "dead zones [s]", "back [N]", "to-F [N]", "F_tol [N]",
-           "result");
+           "b [N s/m]", "model", "dead zones [s]", "back [N]", "to-F [N]", "F_tol [N]", "result");
       for (const optim::SimulationCheckRow& r : sim) {
         std::string widths;
         for (double w : r.widths) widths += fmt::format("{}{:.3f}", widths.empty() ? "" : " ", w);
-        const std::string result =
-            r.status != SimulationStatus::kCompleted ? "simulation: " + r.message
-            : r.within()                             ? "within"
-                                                     : "exceeds F_tol";
+        const std::string result = r.status != SimulationStatus::kCompleted
+                                       ? "simulation: " + r.message
+                                   : r.within() ? "within"
+                                                : "exceeds F_tol";
         const auto peak = [&r](double x) {
           return r.measured ? fmt::format("{:.4f}", x) : std::string("n/a");
         };
         Line(text, "{:>9.4g} {:>5.2f} {:>11.4g} {:<8} {:<18} {:>10} {:>10} {:>9.3g}  {}", r.k,
-             r.zeta, r.b, ToString(r.model), widths, peak(r.peak), peak(r.peak_to_force),
-             r.F_tol, result);
+             r.zeta, r.b, ToString(r.model), widths, peak(r.peak), peak(r.peak_to_force), r.F_tol,
+             result);
       }
     }
     Line(text, "");
-    Line(text, "result     {}", all_hold ? "every corrected bound holds"
-                                         : "a corrected bound is falsified or inconclusive");
+    Line(text, "result     {}",
+         all_hold ? "every corrected bound holds"
+                  : "a corrected bound is falsified or inconclusive");
 
     if (args.json) {
       ordered_json doc;
@@ -299,11 +299,16 @@ int RunVerify(const VerifyArgs& args, std::ostream& out, std::ostream& err) {
         k["status"] = std::string(optim::ToString(kappa->status));
         k["status_message"] = kappa->status_message;
         const optim::PeakGainPoint& p = kappa->worst;
-        k["worst"] = {{"k_N_per_m", p.k},       {"t_s", p.t},
-                      {"y_m", p.y},             {"v_m_per_s", p.v},
-                      {"e_F_N", p.e_F},         {"output_N", p.output},
-                      {"bound_N", p.bound},     {"kappa_y_N_per_m", p.kappa.kappa_y},
-                      {"kappa_v_N_s_per_m", p.kappa.kappa_v}, {"kappa_F", p.kappa.kappa_F}};
+        k["worst"] = {{"k_N_per_m", p.k},
+                      {"t_s", p.t},
+                      {"y_m", p.y},
+                      {"v_m_per_s", p.v},
+                      {"e_F_N", p.e_F},
+                      {"output_N", p.output},
+                      {"bound_N", p.bound},
+                      {"kappa_y_N_per_m", p.kappa.kappa_y},
+                      {"kappa_v_N_s_per_m", p.kappa.kappa_v},
+                      {"kappa_F", p.kappa.kappa_F}};
         doc["peak_gains"] = std::move(k);
       }
       ordered_json s = ordered_json::array();
@@ -348,27 +353,32 @@ int RunVerify(const VerifyArgs& args, std::ostream& out, std::ostream& err) {
 void AddVerifyCommand(CLI::App& app, CommandList& commands) {
   auto flags = std::make_shared<VerifyFlags>();
   CLI::App* verify = app.add_subcommand("verify", kVerifyDescription);
-  verify->add_option("FILE", flags->file,
-                     "Scenario file (TOML) giving the bench. Default: the built-in default "
-                     "scenario")
+  verify
+      ->add_option("FILE", flags->file,
+                   "Scenario file (TOML) giving the bench. Default: the built-in default "
+                   "scenario")
       ->type_name("PATH");
-  verify->add_option("--box", flags->box,
-                     "Verification boxes (TOML). Default: the built-in copy of "
-                     "data/verification/boxes.toml")
+  verify
+      ->add_option("--box", flags->box,
+                   "Verification boxes (TOML). Default: the built-in copy of "
+                   "data/verification/boxes.toml")
       ->option_text("PATH");
-  verify->add_option("--starts", flags->starts,
-                     "Multi-start initial points per verification (default 8)")
+  verify
+      ->add_option("--starts", flags->starts,
+                   "Multi-start initial points per verification (default 8)")
       ->option_text("N");
   AddSeedOption(*verify, flags->seed, "Seed of the initial points, in [0, 2^64) (default 1)");
-  verify->add_option("--max-iterations", flags->max_iterations,
-                     "Ipopt iteration limit per sub-problem (default 400)")
+  verify
+      ->add_option("--max-iterations", flags->max_iterations,
+                   "Ipopt iteration limit per sub-problem (default 400)")
       ->option_text("N");
   verify->add_flag("--mutations", flags->mutations,
                    "Also verify deliberately wrong bounds (the paper's printed case-1 formula, "
                    "the closed form / 1.5); expected: falsified; not part of the exit status");
   verify->add_flag("--no-simulation", flags->no_simulation, "Skip the simulation check");
-  verify->add_option("--json", flags->json,
-                     "Also write every result with all coordinates as JSON (SI units)")
+  verify
+      ->add_option("--json", flags->json,
+                   "Also write every result with all coordinates as JSON (SI units)")
       ->option_text("PATH");
   verify->footer(std::string(kVerifyFooter) + kExitStatusHelp);
   commands.push_back({verify, [flags](std::ostream& out, std::ostream& err) {

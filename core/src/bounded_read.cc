@@ -13,7 +13,9 @@
 namespace bumpless {
 namespace {
 
-[[noreturn]] void Fail(const std::string& what) { throw FileReadError(what); }
+[[noreturn]] void Fail(const std::string& what) {
+  throw FileReadError(what);
+}
 
 /// Closes a descriptor at the end of the scope.
 class Descriptor {

@@ -23,9 +23,9 @@ void Validate(const ControllerOptions& o, std::string_view prefix) {
   RequirePositive(prefix, "position.c2", o.position.c2, "1/s");
   RequirePositive(prefix, "position.c3", o.position.c3, "1/s");
   RequirePositive(prefix, "force.K_f", o.force.K_f, "1/s");
-  for (const auto& [field, lead] : {std::pair<const char*, double>{"position.valve_lead",
-                                                                    o.position.valve_lead},
-                                     {"force.valve_lead", o.force.valve_lead}}) {
+  for (const auto& [field, lead] :
+       {std::pair<const char*, double>{"position.valve_lead", o.position.valve_lead},
+        {"force.valve_lead", o.force.valve_lead}}) {
     if (!(lead >= 0.0 && lead <= 2.0)) {
       FailField(prefix, field, "must lie in [0, 2] (a fraction of the spool lag tau_v)", lead);
     }
@@ -40,8 +40,7 @@ Command Saturate(const PlantParams& model, double u_demand) {
   return c;
 }
 
-PositionController::PositionController(const PlantParams& model,
-                                       const ControllerOptions& options)
+PositionController::PositionController(const PlantParams& model, const ControllerOptions& options)
     : model_(model), options_(options) {
   Validate(model_, "controller.model");
   Validate(options_);

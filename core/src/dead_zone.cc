@@ -48,9 +48,9 @@ AnalyticDeadZoneModel PrepareAnalyticDeadZone(const PlantParams& model,
     std::ostringstream why;
     why.precision(4);
     if (!sampled.stable) {
-      why << "the sampled force loop is unstable at y_sp = " << y_sp
-          << " m (spectral radius " << sampled.spectral_radius << ", pole s = "
-          << sampled.poles_s[sampled.poles_s.size() - 1] << " 1/s)";
+      why << "the sampled force loop is unstable at y_sp = " << y_sp << " m (spectral radius "
+          << sampled.spectral_radius << ", pole s = " << sampled.poles_s[sampled.poles_s.size() - 1]
+          << " 1/s)";
     } else if (!sampled.mechanical_pair) {
       why << "the sampled force loop has no mechanical pole pair at y_sp = " << y_sp << " m";
     } else {

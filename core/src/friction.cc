@@ -36,8 +36,7 @@ double RestNumerator(const PlantParams& model, const ControllerOptions& controll
 }
 
 // The describing function of the felt friction at velocity amplitude V [m/s] -> [N].
-double DescribingFunction(const PlantParams& plant, const PlantParams& model, double c,
-                          double V) {
+double DescribingFunction(const PlantParams& plant, const PlantParams& model, double c, double V) {
   const double h = std::numbers::pi / kQuadrature;
   double sum = 0.0;
   for (int i = 0; i <= kQuadrature; ++i) {
@@ -59,11 +58,16 @@ double FeltSlope(const PlantParams& plant, const PlantParams& model, double c) {
 
 std::string_view ToString(ResidualRest r) {
   switch (r) {
-    case ResidualRest::kNoFriction: return "no dry friction";
-    case ResidualRest::kStops: return "stops in the friction band";
-    case ResidualRest::kCreeps: return "creeps to the edge of the friction band";
-    case ResidualRest::kLimitCycle: return "limit cycle";
-    case ResidualRest::kRelaxation: return "relaxation oscillation (creep back and forth)";
+    case ResidualRest::kNoFriction:
+      return "no dry friction";
+    case ResidualRest::kStops:
+      return "stops in the friction band";
+    case ResidualRest::kCreeps:
+      return "creeps to the edge of the friction band";
+    case ResidualRest::kLimitCycle:
+      return "limit cycle";
+    case ResidualRest::kRelaxation:
+      return "relaxation oscillation (creep back and forth)";
   }
   return "unknown";
 }
@@ -84,8 +88,7 @@ FrictionAnalysis AnalyseResidualFriction(const PlantParams& plant, const PlantPa
   const double n1 = RestNumerator(model, controller, y_sp, kProbeForce, kProbeForce);
   const double e = -n0 / ((n1 - n0) / kProbeForce);
   a.c = e / kProbeForce;
-  a.horizon = a.c * controller.force.K_f * model.M /
-              (VelocityPressureGain(model, y_sp) * model.S);
+  a.horizon = a.c * controller.force.K_f * model.M / (VelocityPressureGain(model, y_sp) * model.S);
   a.felt_coulomb = (1.0 - a.c) * plant.F_C + a.c * model.F_C;
   a.felt_static = (1.0 - a.c) * plant.F_S + a.c * model.F_S;
 
@@ -111,9 +114,8 @@ FrictionAnalysis AnalyseResidualFriction(const PlantParams& plant, const PlantPa
   } else if (a.load.b + FeltSlope(plant, model, a.c) > 0.0) {
     // Reversed, but weaker than the damping at every amplitude (header, point 3): rests at y_sp.
     a.damping_margin = a.load.b + FeltSlope(plant, model, a.c);
-    a.rest = a.damping_margin * a.damping_margin >= 4.0 * plant.k * a.load.M
-                 ? ResidualRest::kCreeps
-                 : ResidualRest::kStops;
+    a.rest = a.damping_margin * a.damping_margin >= 4.0 * plant.k * a.load.M ? ResidualRest::kCreeps
+                                                                             : ResidualRest::kStops;
     a.band = eps_F / plant.k;
     msg << "the sampled force loop reverses the friction (loop reaction c = " << a.c
         << ", felt phi_C = " << a.felt_coulomb << " N), but the damping b_eff = " << a.load.b
@@ -122,7 +124,9 @@ FrictionAnalysis AnalyseResidualFriction(const PlantParams& plant, const PlantPa
   } else {
     a.rest = overdamped ? ResidualRest::kRelaxation : ResidualRest::kLimitCycle;
     // The root of b_eff V + N(V) = 0 (header, point 3), bracketed by doubling.
-    const auto g = [&](double V) { return a.load.b * V + DescribingFunction(plant, model, a.c, V); };
+    const auto g = [&](double V) {
+      return a.load.b * V + DescribingFunction(plant, model, a.c, V);
+    };
     double lo = 1e-3 * std::min(plant.v_t, model.v_t), hi = lo;
     while (g(hi) < 0.0 && hi < 1e3) hi *= 2.0;
     if (g(lo) < 0.0 && g(hi) > 0.0) {
@@ -135,12 +139,13 @@ FrictionAnalysis AnalyseResidualFriction(const PlantParams& plant, const PlantPa
     }
     a.cycle_force = a.c * std::max(plant.F_S, plant.F_C);
     a.band = kInf;
-    msg << ToString(a.rest) << ": the sampled force loop reverses the friction (loop reaction c = "
-        << a.c << " > 1 on friction the controllers' model lacks: the load feels phi_C = "
+    msg << ToString(a.rest)
+        << ": the sampled force loop reverses the friction (loop reaction c = " << a.c
+        << " > 1 on friction the controllers' model lacks: the load feels phi_C = "
         << a.felt_coulomb << " N, phi_S = " << a.felt_static
-        << " N); the residual motion never comes to rest, predicted amplitude "
-        << a.cycle_position << " m, " << a.cycle_velocity << " m/s, force swing "
-        << a.cycle_force << " N. Identify the friction (so that the model carries it), or use a "
+        << " N); the residual motion never comes to rest, predicted amplitude " << a.cycle_position
+        << " m, " << a.cycle_velocity << " m/s, force swing " << a.cycle_force
+        << " N. Identify the friction (so that the model carries it), or use a "
            "configuration whose loop does not reverse it (no velocity prediction)";
   }
   a.message = msg.str();

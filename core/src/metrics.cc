@@ -5,8 +5,7 @@
 
 namespace bumpless {
 
-MetricsRecorder::MetricsRecorder(const PlantParams& model, double window,
-                                 std::size_t max_switches)
+MetricsRecorder::MetricsRecorder(const PlantParams& model, double window, std::size_t max_switches)
     : model_(model), window_(window) {
   switches_.reserve(max_switches);
   phases_.reserve(max_switches + 1);
@@ -65,9 +64,8 @@ void MetricsRecorder::Record(double t, const State& x, double a, const Superviso
 
 void MetricsRecorder::Accumulate(double t, const State& x, double a) {
   last_t_ = t;
-  const double jerk = previous_t_ >= 0.0 && t > previous_t_
-                          ? std::abs(a - previous_a_) / (t - previous_t_)
-                          : 0.0;
+  const double jerk =
+      previous_t_ >= 0.0 && t > previous_t_ ? std::abs(a - previous_a_) / (t - previous_t_) : 0.0;
   if (window_open_) {
     SwitchEvent& e = switches_.back();
     if (t > e.window_end) {

@@ -11,9 +11,12 @@ namespace bumpless {
 
 std::string_view ToString(ValveModel m) {
   switch (m) {
-    case ValveModel::kStatic: return "static";
-    case ValveModel::kFirstOrder: return "first_order";
-    case ValveModel::kSecondOrder: return "second_order";
+    case ValveModel::kStatic:
+      return "static";
+    case ValveModel::kFirstOrder:
+      return "first_order";
+    case ValveModel::kSecondOrder:
+      return "second_order";
   }
   return "unknown";
 }
@@ -28,7 +31,8 @@ void Validate(const PlantParams& p, std::string_view prefix) {
   });
   (void)all_finite;
   auto positive = [&](std::string_view name, double value, std::string_view unit) {
-    if (!(value > 0.0)) FailField(prefix, name, std::string("must be > 0 ") + std::string(unit), value);
+    if (!(value > 0.0))
+      FailField(prefix, name, std::string("must be > 0 ") + std::string(unit), value);
   };
   auto non_negative = [&](std::string_view name, double value, std::string_view unit) {
     if (!(value >= 0.0)) {
@@ -61,7 +65,7 @@ void Validate(const PlantParams& p, std::string_view prefix) {
   }
   if (!(p.V0 > p.S * p.stroke / 2.0)) {
     FailField(prefix, "V0", "must be > S * stroke / 2 so both chambers keep a volume at the ends",
-         p.V0);
+              p.V0);
   }
 }
 

@@ -63,9 +63,9 @@ std::vector<PhaseFriction> AnalysePhaseFriction(const Scenario& s) {
   const PlantParams& model = s.model ? *s.model : s.plant;
   const std::vector<double> y_sp = ForcePhasePositions(s.program);
   for (std::size_t i = 0; i < y_sp.size(); ++i) {
-    out.push_back({static_cast<int>(i), y_sp[i],
-                   AnalyseResidualFriction(s.plant, model, s.controller, y_sp[i],
-                                           s.switching.eps_F)});
+    out.push_back(
+        {static_cast<int>(i), y_sp[i],
+         AnalyseResidualFriction(s.plant, model, s.controller, y_sp[i], s.switching.eps_F)});
   }
   return out;
 }
@@ -95,7 +95,8 @@ std::vector<PolicyRun> ComparePolicies(const Scenario& base,
   }
   // Where the analysis says the residual motion does not come to rest, no policy claims F_tol.
   bool rests = true;
-  for (const PhaseFriction& f : AnalysePhaseFriction(base)) rests = rests && ComesToRest(f.analysis.rest);
+  for (const PhaseFriction& f : AnalysePhaseFriction(base))
+    rests = rests && ComesToRest(f.analysis.rest);
   for (PolicyRun& r : runs) r.residual_rests = r.residual_rests && rests;
   return runs;
 }

@@ -18,8 +18,7 @@ Overloaded(Ts...) -> Overloaded<Ts...>;
 [[noreturn]] void Fail(std::string_view prefix, std::size_t i, std::string_view field,
                        std::string_view what, double got) {
   std::ostringstream msg;
-  msg << prefix << ".segments[" << i << "]." << field << ": " << what << " (got " << got
-      << ")";
+  msg << prefix << ".segments[" << i << "]." << field << ": " << what << " (got " << got << ")";
   throw std::invalid_argument(msg.str());
 }
 
@@ -29,16 +28,11 @@ Program DefaultProgram() {
   Program p;
   p.y_start = 0.0;
   p.segments = {
-      HoldSegment{0.5},
-      MoveSegment{0.050, 1.5},
-      HoldSegment{0.1},
-      ForceSineSegment{50.0, 1.0, 6.0, 0.0},
-      HoldSegment{0.4},
-      MoveSegment{0.020, 1.0},
-      HoldSegment{0.1},
-      ForceSineSegment{30.0, 2.0, 6.0, 0.0},
-      HoldSegment{0.4},
-      MoveSegment{0.0, 1.0},
+      HoldSegment{0.5}, MoveSegment{0.050, 1.5},
+      HoldSegment{0.1}, ForceSineSegment{50.0, 1.0, 6.0, 0.0},
+      HoldSegment{0.4}, MoveSegment{0.020, 1.0},
+      HoldSegment{0.1}, ForceSineSegment{30.0, 2.0, 6.0, 0.0},
+      HoldSegment{0.4}, MoveSegment{0.0, 1.0},
       HoldSegment{0.5},
   };
   return p;
@@ -80,46 +74,46 @@ void Validate(const Program& program, const PlantParams& plant, std::string_view
   }
   bool previous_is_position = false;
   for (std::size_t i = 0; i < program.segments.size(); ++i) {
-    std::visit(
-        Overloaded{
-            [&](const HoldSegment& s) {
-              if (!(s.duration > 0.0) || !std::isfinite(s.duration)) {
-                Fail(prefix, i, "duration", "must be a finite number > 0 s", s.duration);
-              }
-              previous_is_position = true;
-            },
-            [&](const MoveSegment& s) {
-              if (!(s.duration > 0.0) || !std::isfinite(s.duration)) {
-                Fail(prefix, i, "duration", "must be a finite number > 0 s", s.duration);
-              }
-              if (!std::isfinite(s.target) || std::abs(s.target) > half) {
-                std::ostringstream what;
-                what << "must be inside the stroke, |y| <= " << half << " m";
-                Fail(prefix, i, "target", what.str(), s.target);
-              }
-              previous_is_position = true;
-            },
-            [&](const ForceSineSegment& s) {
-              if (!std::isfinite(s.amplitude)) {
-                Fail(prefix, i, "amplitude", "must be a finite number [N]", s.amplitude);
-              }
-              if (!(s.frequency > 0.0) || !std::isfinite(s.frequency)) {
-                Fail(prefix, i, "frequency", "must be a finite number > 0 Hz", s.frequency);
-              }
-              if (!(s.periods > 0.0) || !std::isfinite(s.periods)) {
-                Fail(prefix, i, "periods", "must be a finite number > 0", s.periods);
-              }
-              if (!(s.ramp_periods >= 0.0) || s.ramp_periods > 0.5 * s.periods) {
-                Fail(prefix, i, "ramp_periods", "must be in [0, periods / 2]", s.ramp_periods);
-              }
-              if (!previous_is_position) {
-                Fail(prefix, i, "type",
-                     "a force segment must follow a position segment (hold or move)", 0.0);
-              }
-              previous_is_position = false;
-            },
-        },
-        program.segments[i]);
+    std::visit(Overloaded{
+                   [&](const HoldSegment& s) {
+                     if (!(s.duration > 0.0) || !std::isfinite(s.duration)) {
+                       Fail(prefix, i, "duration", "must be a finite number > 0 s", s.duration);
+                     }
+                     previous_is_position = true;
+                   },
+                   [&](const MoveSegment& s) {
+                     if (!(s.duration > 0.0) || !std::isfinite(s.duration)) {
+                       Fail(prefix, i, "duration", "must be a finite number > 0 s", s.duration);
+                     }
+                     if (!std::isfinite(s.target) || std::abs(s.target) > half) {
+                       std::ostringstream what;
+                       what << "must be inside the stroke, |y| <= " << half << " m";
+                       Fail(prefix, i, "target", what.str(), s.target);
+                     }
+                     previous_is_position = true;
+                   },
+                   [&](const ForceSineSegment& s) {
+                     if (!std::isfinite(s.amplitude)) {
+                       Fail(prefix, i, "amplitude", "must be a finite number [N]", s.amplitude);
+                     }
+                     if (!(s.frequency > 0.0) || !std::isfinite(s.frequency)) {
+                       Fail(prefix, i, "frequency", "must be a finite number > 0 Hz", s.frequency);
+                     }
+                     if (!(s.periods > 0.0) || !std::isfinite(s.periods)) {
+                       Fail(prefix, i, "periods", "must be a finite number > 0", s.periods);
+                     }
+                     if (!(s.ramp_periods >= 0.0) || s.ramp_periods > 0.5 * s.periods) {
+                       Fail(prefix, i, "ramp_periods", "must be in [0, periods / 2]",
+                            s.ramp_periods);
+                     }
+                     if (!previous_is_position) {
+                       Fail(prefix, i, "type",
+                            "a force segment must follow a position segment (hold or move)", 0.0);
+                     }
+                     previous_is_position = false;
+                   },
+               },
+               program.segments[i]);
   }
 }
 

@@ -24,7 +24,7 @@ void RequireNonNegative(std::string_view prefix, std::string_view field, double 
                         std::string_view unit) {
   if (!(value >= 0.0) || !std::isfinite(value)) {
     FailField(prefix, field, std::string("must be a finite number >= 0 ") + std::string(unit),
-         value);
+              value);
   }
 }
 
@@ -32,25 +32,25 @@ void RequireFinite(std::string_view prefix, std::string_view field, double value
                    std::string_view unit) {
   if (!std::isfinite(value)) {
     FailField(prefix, field, std::string("must be a finite number [") + std::string(unit) + "]",
-         value);
+              value);
   }
 }
 
 // Everything about A = [[0, 1], [-k/M, -b/M]] the formulas of the header need.
 struct Modal {
-  double M = 0.0, k = 0.0;  // [kg], [N/m]
-  double b = 0.0;           // [N s/m]
-  double sigma = 0.0;       // b / (2M) [1/s]
-  double wn2 = 0.0;         // k / M [1/s^2]
-  double wn = 0.0;          // [1/s]
-  double w = 0.0;           // sqrt(|mu|): wd (complex) or r (real) [1/s]
-  int sign = 0;             // sign of mu = sign of b^2 - 4kM (exact, not banded)
+  double M = 0.0, k = 0.0;    // [kg], [N/m]
+  double b = 0.0;             // [N s/m]
+  double sigma = 0.0;         // b / (2M) [1/s]
+  double wn2 = 0.0;           // k / M [1/s^2]
+  double wn = 0.0;            // [1/s]
+  double w = 0.0;             // sqrt(|mu|): wd (complex) or r (real) [1/s]
+  int sign = 0;               // sign of mu = sign of b^2 - 4kM (exact, not banded)
   double ls = 0.0, lf = 0.0;  // slow and fast real roots; -sigma otherwise [1/s]
-  double lambda = 0.0;      // decay rate of the slowest mode, -ls or sigma [1/s]
-  double q = 0.0;           // lobe ratio exp(-pi sigma / wd), 0 unless complex [1]
-  double one_minus_q = 1.0; // 1 - q, computed without cancellation [1]
-  double t0 = 0.0;          // first zero of h_v [s]
-  double P = 0.0;           // h_y(t0) = exp(-sigma t0) / (M wn) [m/(N s)]
+  double lambda = 0.0;        // decay rate of the slowest mode, -ls or sigma [1/s]
+  double q = 0.0;             // lobe ratio exp(-pi sigma / wd), 0 unless complex [1]
+  double one_minus_q = 1.0;   // 1 - q, computed without cancellation [1]
+  double t0 = 0.0;            // first zero of h_v [s]
+  double P = 0.0;             // h_y(t0) = exp(-sigma t0) / (M wn) [m/(N s)]
 };
 
 Modal MakeModal(const ResidualLoad& load) {
@@ -111,7 +111,6 @@ Eigen::Vector2d Free(const Modal& m, const ResidualState& x0, double t) {
   return {d.c * x0.y0 + d.s * (m.sigma * x0.y0 + x0.v0),
           d.c * x0.v0 - d.s * (m.wn2 * x0.y0 + m.sigma * x0.v0)};
 }
-
 
 ImpulseGains GainsInf(const Modal& m) {
   return {(1.0 + m.q) / (m.one_minus_q * m.k), 2.0 * m.P / m.one_minus_q};
@@ -192,8 +191,7 @@ double ClosedFormComponent(const Modal& m, RootCase root_case, ResidualComponent
     const double T_hi = LambertWLastCrossing(a, cc, m.lambda, delta);
     if (T_hi == 0.0) return 0.0;
     const double K = std::cosh(m.w * T_hi);  // overflows far from the double root: skip (c)
-    T = std::isfinite(K) ? std::min(T_hi, LambertWLastCrossing(a, cc, m.sigma, delta / K))
-                         : T_hi;
+    T = std::isfinite(K) ? std::min(T_hi, LambertWLastCrossing(a, cc, m.sigma, delta / K)) : T_hi;
   } else {
     T = LambertWLastCrossing(a, cc, m.sigma, delta);
   }
@@ -237,8 +235,7 @@ double RefinedClosedForm(const Modal& m, RootCase root_case, ResidualComponent c
   return T;
 }
 
-void CheckInputs(const ResidualLoad& load, const ResidualTolerances& tol,
-                 const ResidualState& x0) {
+void CheckInputs(const ResidualLoad& load, const ResidualTolerances& tol, const ResidualState& x0) {
   Validate(load);
   Validate(tol);
   Validate(x0);
@@ -269,8 +266,7 @@ ConvergenceTime Prepare(const ResidualLoad& load, const ResidualTolerances& tol,
   }
   if (!v_ok) {
     msg << " velocity: eps_F * G_v(inf) = " << tol.eps_F << " N * " << g.G_v
-        << " m s^-1 N^-1 = " << tol.eps_F * g.G_v << " m/s >= eps_v = " << tol.eps_v
-        << " m/s;";
+        << " m s^-1 N^-1 = " << tol.eps_F * g.G_v << " m/s >= eps_v = " << tol.eps_v << " m/s;";
   }
   msg << " reduce eps_F or widen eps_y, eps_v";
   r.message = msg.str();
@@ -308,9 +304,8 @@ std::pair<double, double> GoldenMax(const F& f, double l, double r, int iteratio
 
 // Last crossing of E_i with eps_i by scanning [0, horizon], refining near-miss local maxima
 // and bisecting the last bracket.
-double ExactComponent(const Modal& m, double eps_F, const ResidualState& x0,
-                      ResidualComponent c, double eps, double T_closed,
-                      const ExactSearchOptions& o) {
+double ExactComponent(const Modal& m, double eps_F, const ResidualState& x0, ResidualComponent c,
+                      double eps, double T_closed, const ExactSearchOptions& o) {
   // A grid point near a maximum underestimates it by about (pi / (2 n))^2 / 2 relative
   // (3e-4 at n = 64 points per time scale): maxima within 1 % below eps are refined.
   constexpr double kNearMiss = 0.99;
@@ -394,9 +389,10 @@ void CheckGrid(double t_end, double dt) {
   RequirePositive("simulate", "dt", dt, "s");
   // The samples are stored: an absurd t_end / dt is bad input, not an overflow of the count.
   if (!(t_end / dt <= kMaxResidualSamples)) {
-    FailField("simulate", "dt", "gives more than 1e8 samples over t_end = " +
-                                    std::to_string(t_end) + " s (t_end / dt)",
-              t_end / dt);
+    FailField(
+        "simulate", "dt",
+        "gives more than 1e8 samples over t_end = " + std::to_string(t_end) + " s (t_end / dt)",
+        t_end / dt);
   }
 }
 
@@ -491,8 +487,7 @@ double LambertWLastCrossing(double a, double c, double lambda, double delta) {
   return std::max(0.0, -w / lambda - a / c);
 }
 
-ConvergenceTime ClosedFormConvergenceTime(const ResidualLoad& load,
-                                          const ResidualTolerances& tol,
+ConvergenceTime ClosedFormConvergenceTime(const ResidualLoad& load, const ResidualTolerances& tol,
                                           const ResidualState& x0, double rel_tol) {
   CheckInputs(load, tol, x0);
   RequireNonNegative("ClosedFormConvergenceTime", "rel_tol", rel_tol, "");
@@ -511,25 +506,24 @@ ConvergenceTime ClosedFormConvergenceTime(const ResidualLoad& load,
 }
 
 ConvergenceTime ExactConvergenceTime(const ResidualLoad& load, const ResidualTolerances& tol,
-                                     const ResidualState& x0,
-                                     const ExactSearchOptions& options) {
+                                     const ResidualState& x0, const ExactSearchOptions& options) {
   CheckInputs(load, tol, x0);
   RequirePositive("options", "time_tolerance", options.time_tolerance, "s");
   if (options.points_per_time_scale < 4) {
     FailField("options", "points_per_time_scale", "must be >= 4",
-         static_cast<double>(options.points_per_time_scale));
+              static_cast<double>(options.points_per_time_scale));
   }
   RequireNonNegative("options", "horizon_factor", options.horizon_factor, "");
   RequirePositive("options", "horizon_decay", options.horizon_decay, "");
   const ConvergenceTime closed = ClosedFormConvergenceTime(load, tol, x0);
   ConvergenceTime r = closed;
   if (r.delta_y > 0.0) {
-    r.T_y = ExactComponent(MakeModal(load), tol.eps_F, x0, ResidualComponent::kPosition,
-                           tol.eps_y, closed.T_y, options);
+    r.T_y = ExactComponent(MakeModal(load), tol.eps_F, x0, ResidualComponent::kPosition, tol.eps_y,
+                           closed.T_y, options);
   }
   if (r.delta_v > 0.0) {
-    r.T_v = ExactComponent(MakeModal(load), tol.eps_F, x0, ResidualComponent::kVelocity,
-                           tol.eps_v, closed.T_v, options);
+    r.T_v = ExactComponent(MakeModal(load), tol.eps_F, x0, ResidualComponent::kVelocity, tol.eps_v,
+                           closed.T_v, options);
   }
   Finish(r);
   return r;
@@ -542,8 +536,8 @@ double PiecewiseConstantForce::operator()(double s) const {
 }
 
 PiecewiseConstantForce WorstCaseForceError(const ResidualLoad& load, double eps_F,
-                                           const ResidualState& x0,
-                                           ResidualComponent component, double tau) {
+                                           const ResidualState& x0, ResidualComponent component,
+                                           double tau) {
   Validate(load);
   Validate(x0);
   RequireNonNegative("WorstCaseForceError", "eps_F", eps_F, "N");
@@ -567,14 +561,13 @@ PiecewiseConstantForce WorstCaseForceError(const ResidualLoad& load, double eps_
 }
 
 ResidualTrajectory SimulateResidual(const ResidualLoad& load, const ResidualState& x0,
-                                    const PiecewiseConstantForce& e_F, double t_end,
-                                    double dt) {
+                                    const PiecewiseConstantForce& e_F, double t_end, double dt) {
   Validate(load);
   Validate(x0);
   CheckGrid(t_end, dt);
   if (e_F.t.size() != e_F.value.size()) {
     FailField("e_F", "value", "must have one value per breakpoint, size",
-         static_cast<double>(e_F.value.size()));
+              static_cast<double>(e_F.value.size()));
   }
   const Modal m = MakeModal(load);
   const size_t n = StepCount(t_end, dt);
@@ -632,8 +625,7 @@ ResidualTrajectory SimulateResidual(const ResidualLoad& load, const ResidualStat
   return out;
 }
 
-PositionErrorSystem BuildPositionErrorSystem(const PlantParams& plant,
-                                             const PositionGains& gains) {
+PositionErrorSystem BuildPositionErrorSystem(const PlantParams& plant, const PositionGains& gains) {
   Validate(plant);
   RequirePositive("gains", "c1", gains.c1, "1/s");
   RequirePositive("gains", "c2", gains.c2, "1/s");
@@ -662,12 +654,11 @@ double PeakGain(const PositionErrorSystem& system, const Eigen::Vector3d& d, dou
   if (!(rates.minCoeff() > 0.0) || !system.A_e.allFinite() || !system.C.allFinite() ||
       !d.allFinite()) {
     FailField("PeakGain", "A_e", "must be finite with a negative diagonal, min rate",
-         rates.minCoeff());
+              rates.minCoeff());
   }
   const double horizon = kTimeConstants / rates.minCoeff();
   const double points = std::clamp(
-      std::ceil(horizon * rates.maxCoeff() * kPointsPerFastTimeConstant), kMinPoints,
-      kMaxPoints);
+      std::ceil(horizon * rates.maxCoeff() * kPointsPerFastTimeConstant), kMinPoints, kMaxPoints);
   const auto n = static_cast<int>(points);
   const double h = horizon / points;
   const Eigen::Matrix3d step = (system.A_e * h).exp();
@@ -682,9 +673,7 @@ double PeakGain(const PositionErrorSystem& system, const Eigen::Vector3d& d, dou
       best_i = i;
     }
   }
-  const auto output = [&](double t) {
-    return std::abs(system.C * ((system.A_e * t).exp() * d));
-  };
+  const auto output = [&](double t) { return std::abs(system.C * ((system.A_e * t).exp() * d)); };
   const double l = std::max(0.0, (best_i - 1) * h), r = (best_i + 1) * h;
   auto [t_best, refined] = GoldenMax(output, l, r);
   if (refined < best) {  // the grid point itself (e.g. t = 0 at the boundary)

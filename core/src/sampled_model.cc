@@ -183,9 +183,15 @@ void AnalyseLoopN(const PlantParams& plant, double Ts, SampledLoopModel& out) {
 template <typename F>
 void DispatchOnValve(ValveModel valve, const F& f) {
   switch (valve) {
-    case ValveModel::kStatic: f(std::integral_constant<int, 4>{}); return;
-    case ValveModel::kFirstOrder: f(std::integral_constant<int, 5>{}); return;
-    case ValveModel::kSecondOrder: f(std::integral_constant<int, 6>{}); return;
+    case ValveModel::kStatic:
+      f(std::integral_constant<int, 4>{});
+      return;
+    case ValveModel::kFirstOrder:
+      f(std::integral_constant<int, 5>{});
+      return;
+    case ValveModel::kSecondOrder:
+      f(std::integral_constant<int, 6>{});
+      return;
   }
 }
 
@@ -196,7 +202,7 @@ void ValidateLoopInputs(const PlantParams& plant, const PlantParams& model,
   Validate(controller, "controller");
   if (!std::isfinite(y_sp) || !(std::abs(y_sp) < 0.5 * plant.stroke)) {
     FailField("AnalyseSampledForceLoop", "y_sp", "must be inside the stroke, |y_sp| < stroke / 2 m",
-         y_sp);
+              y_sp);
   }
 }
 
@@ -214,7 +220,8 @@ SampledLoopModel AnalyseLoop(const PlantParams& plant, const PlantParams& model,
     out.K = LinearisePositionLaw(model, controller, out.x_op, PositionReference{y_sp, 0, 0, 0},
                                  &out.u_op);
   }
-  DispatchOnValve(plant.valve, [&](auto n) { AnalyseLoopN<decltype(n)::value>(plant, controller.Ts, out); });
+  DispatchOnValve(plant.valve,
+                  [&](auto n) { AnalyseLoopN<decltype(n)::value>(plant, controller.Ts, out); });
   return out;
 }
 
@@ -226,8 +233,7 @@ void MechanicalPart(const PlantParams& plant, SampledResidualModel& m) {
   int partner = -1;
   for (int i = 1; i < R && partner < 0; ++i) {
     const std::complex<double> si = m.poles_s[i];
-    if (s0.imag() != 0.0 ? std::abs(si - std::conj(s0)) <= 1e-9 * std::abs(s0)
-                         : si.imag() == 0.0) {
+    if (s0.imag() != 0.0 ? std::abs(si - std::conj(s0)) <= 1e-9 * std::abs(s0) : si.imag() == 0.0) {
       partner = i;
     }
   }
@@ -260,7 +266,8 @@ void MechanicalPart(const PlantParams& plant, SampledResidualModel& m) {
   }
   const Eigen::Matrix<std::complex<double>, R, R> V = eig.eigenvectors();
   const Eigen::Matrix<std::complex<double>, R, R> W = V.inverse();
-  Eigen::Matrix<std::complex<double>, R, R> slow = Eigen::Matrix<std::complex<double>, R, R>::Zero();
+  Eigen::Matrix<std::complex<double>, R, R> slow =
+      Eigen::Matrix<std::complex<double>, R, R>::Zero();
   for (int i = 0; i < R; ++i) {
     if (i == slow_index[0] || i == slow_index[1]) slow += V.col(i) * W.row(i);
   }
@@ -327,31 +334,25 @@ Eigen::RowVector4d LineariseForceLaw(const PlantParams& model, const ControllerO
   const double F = HydraulicForce(model, x);
   const double L = LoadForce(model, x[kY], x[kV]);
   const double Kh_over_S = VelocityPressureGain(model, x[kY]);  // beta S (1/V1 + 1/V2) [Pa/m]
-  const double largest_term =
-      std::max({options.force.K_f * (std::abs(F) + std::abs(r.F)) / model.S,
-                std::abs(r.dF) / model.S,
-                Kh_over_S * (std::abs(x[kV]) + 0.5 * options.Ts * (std::abs(F) + std::abs(L)) /
-                                                   model.M)});
-  return LineariseLaw(model, x, largest_term,
-                      [&](const auto& m, const auto& s) { return ForceLawNumerator(m, options, s, r); },
-                      u);
+  const double largest_term = std::max(
+      {options.force.K_f * (std::abs(F) + std::abs(r.F)) / model.S, std::abs(r.dF) / model.S,
+       Kh_over_S * (std::abs(x[kV]) + 0.5 * options.Ts * (std::abs(F) + std::abs(L)) / model.M)});
+  return LineariseLaw(
+      model, x, largest_term,
+      [&](const auto& m, const auto& s) { return ForceLawNumerator(m, options, s, r); }, u);
 }
 
-Eigen::RowVector4d LinearisePositionLaw(const PlantParams& model,
-                                        const ControllerOptions& options, const State& x,
-                                        const PositionReference& r, double* u) {
+Eigen::RowVector4d LinearisePositionLaw(const PlantParams& model, const ControllerOptions& options,
+                                        const State& x, const PositionReference& r, double* u) {
   const double F = HydraulicForce(model, x);
   const double L = LoadForce(model, x[kY], x[kV]);
   const double Kh_over_S = VelocityPressureGain(model, x[kY]);
-  const double largest_term =
-      std::max({options.position.c3 * (std::abs(F) + std::abs(L)) / model.S,
-                Kh_over_S * (std::abs(x[kV]) + 0.5 * options.Ts * (std::abs(F) + std::abs(L)) /
-                                                   model.M)});
-  return LineariseLaw(model, x, largest_term,
-                      [&](const auto& m, const auto& s) {
-                        return PositionLawNumerator(m, options, s, r);
-                      },
-                      u);
+  const double largest_term = std::max(
+      {options.position.c3 * (std::abs(F) + std::abs(L)) / model.S,
+       Kh_over_S * (std::abs(x[kV]) + 0.5 * options.Ts * (std::abs(F) + std::abs(L)) / model.M)});
+  return LineariseLaw(
+      model, x, largest_term,
+      [&](const auto& m, const auto& s) { return PositionLawNumerator(m, options, s, r); }, u);
 }
 
 SampledLoopModel AnalyseSampledLoop(const PlantParams& plant, const PlantParams& model,
@@ -366,7 +367,7 @@ SampledResidualModel AnalyseSampledForceLoop(const PlantParams& plant, const Pla
   ValidateLoopInputs(plant, model, controller, y_sp);
   if (!(plant.k > 0.0)) {
     FailField("plant", "k", "must be > 0 N/m for a residual model (no spring, no rest point)",
-         plant.k);
+              plant.k);
   }
   SampledResidualModel out;
   static_cast<SampledLoopModel&>(out) =
@@ -379,8 +380,8 @@ namespace {
 
 template <int N>
 LoopGrowth GrowthN(const PlantParams& plant, const PlantParams& model,
-                   const ControllerOptions& controller, double y_sp, SampledLoop loop,
-                   int periods, int skip, double plant_step) {
+                   const ControllerOptions& controller, double y_sp, SampledLoop loop, int periods,
+                   int skip, double plant_step) {
   constexpr int kWindow = 50;
   const ForceController force(model, controller);
   const PositionController position(model, controller);
@@ -394,10 +395,9 @@ LoopGrowth GrowthN(const PlantParams& plant, const PlantParams& model,
   LoopGrowth out;
   for (int k = 0; k < periods; ++k) {
     const State measured = x.template head<4>();
-    const double u =
-        loop == SampledLoop::kForce
-            ? force.Compute(measured, ForceReference{F0, 0.0}).u
-            : position.Compute(measured, PositionReference{y_sp, 0.0, 0.0, 0.0}).u;
+    const double u = loop == SampledLoop::kForce
+                         ? force.Compute(measured, ForceReference{F0, 0.0}).u
+                         : position.Compute(measured, PositionReference{y_sp, 0.0, 0.0, 0.0}).u;
     const auto f = [&](const PlantStateT<double, N>& s) { return PlantDerivative(plant, s, u); };
     for (int i = 0; i < sub; ++i) x = Rk4Step(f, x, h);
     if (CheckDomain(plant, x) != DomainViolation::kNone) {
@@ -410,8 +410,8 @@ LoopGrowth GrowthN(const PlantParams& plant, const PlantParams& model,
     if (k >= skip && k < skip + kWindow) out.initial = std::max(out.initial, e);
     if (k >= periods - kWindow) out.final = std::max(out.final, e);
   }
-  out.per_period = std::log(out.final / out.initial) /
-                   static_cast<double>(periods - kWindow - skip);
+  out.per_period =
+      std::log(out.final / out.initial) / static_cast<double>(periods - kWindow - skip);
   return out;
 }
 

@@ -18,13 +18,25 @@ namespace {
 constexpr double kStepRatioTolerance = 1e-9;
 
 enum Column : std::size_t {
-  kColT, kColY, kColV, kColA, kColP1, kColP2, kColF, kColU, kColYd, kColVd, kColAd, kColFd,
-  kColMode, kColumnCount
+  kColT,
+  kColY,
+  kColV,
+  kColA,
+  kColP1,
+  kColP2,
+  kColF,
+  kColU,
+  kColYd,
+  kColVd,
+  kColAd,
+  kColFd,
+  kColMode,
+  kColumnCount
 };
 
 std::vector<std::string> Headers(ValveModel valve) {
-  std::vector<std::string> h = {"t [s]",       "y [m]",   "v [m/s]",  "a [m/s^2]", "p1 [Pa]",
-                                "p2 [Pa]",     "F [N]",   "u [V]",    "y_d [m]",   "v_d [m/s]",
+  std::vector<std::string> h = {"t [s]",       "y [m]",   "v [m/s]", "a [m/s^2]", "p1 [Pa]",
+                                "p2 [Pa]",     "F [N]",   "u [V]",   "y_d [m]",   "v_d [m/s]",
                                 "a_d [m/s^2]", "F_d [N]", "mode [-]"};
   if (valve != ValveModel::kStatic) h.emplace_back("x_v [1]");
   return h;
@@ -59,8 +71,8 @@ void ValidateRunLength(const Scenario& s) {
   auto limit = [Ts](std::string_view what) {
     std::ostringstream out;
     out << what << " more than " << static_cast<long long>(kMaxControlSteps)
-        << " control periods of controller.Ts = " << Ts << " s (at most "
-        << kMaxControlSteps * Ts << " s)";
+        << " control periods of controller.Ts = " << Ts << " s (at most " << kMaxControlSteps * Ts
+        << " s)";
     return out.str();
   };
   if (o.t_end > 0.0) {
@@ -105,18 +117,24 @@ void ValidateRunLength(const Scenario& s) {
 
 std::string_view ToString(SimulationStatus s) {
   switch (s) {
-    case SimulationStatus::kCompleted: return "completed";
-    case SimulationStatus::kLeftPhysicalDomain: return "left the physical domain";
-    case SimulationStatus::kDiverged: return "diverged";
+    case SimulationStatus::kCompleted:
+      return "completed";
+    case SimulationStatus::kLeftPhysicalDomain:
+      return "left the physical domain";
+    case SimulationStatus::kDiverged:
+      return "diverged";
   }
   return "unknown";
 }
 
 std::string_view ToString(SwitchReason r) {
   switch (r) {
-    case SwitchReason::kForceSegmentStart: return "force segment start";
-    case SwitchReason::kDeadZoneElapsed: return "dead zone elapsed";
-    case SwitchReason::kHysteresisRelease: return "hysteresis release";
+    case SwitchReason::kForceSegmentStart:
+      return "force segment start";
+    case SwitchReason::kDeadZoneElapsed:
+      return "dead zone elapsed";
+    case SwitchReason::kHysteresisRelease:
+      return "hysteresis release";
   }
   return "unknown";
 }
@@ -158,7 +176,8 @@ void Validate(const Scenario& s) {
     FailSimulation("plant_step", what.str(), o.plant_step);
   }
   if (o.decimation < 1) FailSimulation("decimation", "must be >= 1", o.decimation);
-  if (!(o.t_end >= 0.0) || !std::isfinite(o.t_end)) FailSimulation("t_end", "must be >= 0 s", o.t_end);
+  if (!(o.t_end >= 0.0) || !std::isfinite(o.t_end))
+    FailSimulation("t_end", "must be >= 0 s", o.t_end);
   ValidateRunLength(s);
   if (!(o.noise.sigma_y >= 0.0) || !std::isfinite(o.noise.sigma_y)) {
     FailSimulation("noise.sigma_y", "must be >= 0 m", o.noise.sigma_y);
@@ -199,9 +218,13 @@ Simulation::Simulation(const Scenario& scenario)
   x_ = opt.x0.value_or(EquilibriumState(scenario_.plant, scenario_.program.y_start));
 }
 
-double Simulation::time() const { return static_cast<double>(k_) * scenario_.controller.Ts; }
+double Simulation::time() const {
+  return static_cast<double>(k_) * scenario_.controller.Ts;
+}
 
-const State& Simulation::state() const { return x_; }
+const State& Simulation::state() const {
+  return x_;
+}
 
 bool Simulation::Step() {
   if (finished_) return false;
@@ -228,14 +251,24 @@ bool Simulation::Step() {
   metrics_.Record(t, x_, a, out, zones.empty() ? 0.0 : zones.back().width,
                   std::max(0, out.mode == Mode::kForce ? decided : decided - 1));
 
-  const bool last = out.finished || (opt.t_end > 0.0 && t >= opt.t_end - 1e-9 * scenario_.controller.Ts) ||
+  const bool last = out.finished ||
+                    (opt.t_end > 0.0 && t >= opt.t_end - 1e-9 * scenario_.controller.Ts) ||
                     k_ >= max_steps_;
   if (k_ % opt.decimation == 0 || last) {
-    const std::array<double, kColumnCount + 1> row = {
-        t,     measured[kY],   x_[kV],         a,
-        measured[kP1], measured[kP2], plant.S * (measured[kP1] - measured[kP2]),
-        cmd.u, out.position.y, out.position.v, out.position.a,
-        out.force.F,   static_cast<double>(out.mode), valve_[0]};
+    const std::array<double, kColumnCount + 1> row = {t,
+                                                      measured[kY],
+                                                      x_[kV],
+                                                      a,
+                                                      measured[kP1],
+                                                      measured[kP2],
+                                                      plant.S * (measured[kP1] - measured[kP2]),
+                                                      cmd.u,
+                                                      out.position.y,
+                                                      out.position.v,
+                                                      out.position.a,
+                                                      out.force.F,
+                                                      static_cast<double>(out.mode),
+                                                      valve_[0]};
     result_.series.Append(std::span<const double>(row).first(result_.series.columns()));
   }
   if (last) {
@@ -245,9 +278,15 @@ bool Simulation::Step() {
 
   bool inside = false;
   switch (plant.valve) {
-    case ValveModel::kStatic: inside = IntegratePeriod<4>(t, cmd.u); break;
-    case ValveModel::kFirstOrder: inside = IntegratePeriod<5>(t, cmd.u); break;
-    case ValveModel::kSecondOrder: inside = IntegratePeriod<6>(t, cmd.u); break;
+    case ValveModel::kStatic:
+      inside = IntegratePeriod<4>(t, cmd.u);
+      break;
+    case ValveModel::kFirstOrder:
+      inside = IntegratePeriod<5>(t, cmd.u);
+      break;
+    case ValveModel::kSecondOrder:
+      inside = IntegratePeriod<6>(t, cmd.u);
+      break;
   }
   if (!inside) return false;
   ++k_;

@@ -27,12 +27,18 @@ constexpr double kWatchDelay = 0.05;
 
 std::string_view ToString(SwitchPolicy p) {
   switch (p) {
-    case SwitchPolicy::kNaive: return "naive";
-    case SwitchPolicy::kHysteresis: return "hysteresis";
-    case SwitchPolicy::kFixed: return "fixed";
-    case SwitchPolicy::kAnalytic: return "analytic";
-    case SwitchPolicy::kSupplied: return "supplied";
-    case SwitchPolicy::kReinitialised: return "reinitialised";
+    case SwitchPolicy::kNaive:
+      return "naive";
+    case SwitchPolicy::kHysteresis:
+      return "hysteresis";
+    case SwitchPolicy::kFixed:
+      return "fixed";
+    case SwitchPolicy::kAnalytic:
+      return "analytic";
+    case SwitchPolicy::kSupplied:
+      return "supplied";
+    case SwitchPolicy::kReinitialised:
+      return "reinitialised";
   }
   return "unknown";
 }
@@ -41,10 +47,13 @@ std::string_view ToString(ResidualModelKind k) {
   return k == ResidualModelKind::kSampled ? "sampled" : "paper";
 }
 
-std::string_view ToString(Mode m) { return m == Mode::kPosition ? "position" : "force"; }
+std::string_view ToString(Mode m) {
+  return m == Mode::kPosition ? "position" : "force";
+}
 
 void Validate(const SwitchingOptions& o, std::string_view prefix) {
-  if (!(o.F_tol > 0.0) || !std::isfinite(o.F_tol)) FailField(prefix, "F_tol", "must be > 0 N", o.F_tol);
+  if (!(o.F_tol > 0.0) || !std::isfinite(o.F_tol))
+    FailField(prefix, "F_tol", "must be > 0 N", o.F_tol);
   if (!(o.eps_F >= 0.0) || !std::isfinite(o.eps_F)) {
     FailField(prefix, "eps_F", "must be >= 0 N", o.eps_F);
   }
@@ -54,7 +63,7 @@ void Validate(const SwitchingOptions& o, std::string_view prefix) {
   for (std::size_t i = 0; i < o.supplied_widths.size(); ++i) {
     if (!(o.supplied_widths[i] >= 0.0) || !std::isfinite(o.supplied_widths[i])) {
       FailField(prefix, "supplied_widths[" + std::to_string(i) + "]", "must be >= 0 s",
-           o.supplied_widths[i]);
+                o.supplied_widths[i]);
     }
   }
   if (!(o.max_dead_zone > 0.0) || !std::isfinite(o.max_dead_zone)) {
@@ -92,8 +101,9 @@ Supervisor::Supervisor(const Program& program, const PlantParams& model,
   force_phases_ = CountForcePhases(program_);
   if (switching_.policy == SwitchPolicy::kSupplied &&
       static_cast<int>(switching_.supplied_widths.size()) != force_phases_) {
-    FailField("switching", "supplied_widths", "must give one width per force phase (" +
-         std::to_string(force_phases_) + ")", static_cast<double>(switching_.supplied_widths.size()));
+    FailField("switching", "supplied_widths",
+              "must give one width per force phase (" + std::to_string(force_phases_) + ")",
+              static_cast<double>(switching_.supplied_widths.size()));
   }
   dead_zones_.reserve(static_cast<std::size_t>(force_phases_));
   overrides_.assign(static_cast<std::size_t>(force_phases_), -1.0);
@@ -142,8 +152,12 @@ void Supervisor::StartSegment(std::size_t index, double t) {
     ++phase_;
     mode_ = Mode::kForce;
     relay_armed_ = false;
-    force_ = ForceSine{t, LoadForce(model_, y_target_, 0.0), f->amplitude, f->frequency,
-                       f->periods, f->ramp_periods};
+    force_ = ForceSine{t,
+                       LoadForce(model_, y_target_, 0.0),
+                       f->amplitude,
+                       f->frequency,
+                       f->periods,
+                       f->ramp_periods};
     if (switching_.policy == SwitchPolicy::kAnalytic ||
         switching_.policy == SwitchPolicy::kReinitialised) {
       // The residual model of this phase, prepared before its dead zone is needed.
@@ -164,7 +178,8 @@ void Supervisor::OverrideDeadZoneWidth(int phase, double width) {
   if (phase < 0 || phase >= force_phases_) {
     FailField("switching", "override.phase", "must name a force phase of the program", phase);
   }
-  if (!(width >= 0.0) || !std::isfinite(width)) FailField("switching", "override.width", "must be >= 0 s", width);
+  if (!(width >= 0.0) || !std::isfinite(width))
+    FailField("switching", "override.width", "must be >= 0 s", width);
   if (phase < static_cast<int>(dead_zones_.size())) {
     FailField("switching", "override.phase", "that dead zone is already decided", phase);
   }
@@ -206,8 +221,9 @@ void Supervisor::EnterDeadZone(double t, const State& x) {
           ComputeRestDeadZone(*analytic_, d.y0, d.v0, d.e_F0, switching_.rest_velocity);
       d.feasible = a.feasible;
       d.width = a.feasible ? a.width : switching_.max_dead_zone;
-      d.detail = "re-initialised; dead zone until |v| <= " +
-                 std::to_string(switching_.rest_velocity) + " m/s: " + Describe(*analytic_);
+      d.detail =
+          "re-initialised; dead zone until |v| <= " + std::to_string(switching_.rest_velocity) +
+          " m/s: " + Describe(*analytic_);
       if (!a.feasible) d.detail += ": infeasible: " + a.convergence.message;
       break;
     }
@@ -234,7 +250,8 @@ SupervisorOutput Supervisor::Step(double t, const State& x) {
   SupervisorOutput out;
   const double eps = kInstantTolerance * controller_.Ts;
   const bool in_force_segment =
-      stage_ == Stage::kSegment && std::holds_alternative<ForceSineSegment>(program_.segments[segment_]);
+      stage_ == Stage::kSegment &&
+      std::holds_alternative<ForceSineSegment>(program_.segments[segment_]);
   if (in_force_segment || stage_ == Stage::kDeadZone) {
     const double signal = switching_.hysteresis.signal == HysteresisSignal::kPosition
                               ? std::abs(x[kY] - y_target_)
@@ -290,8 +307,8 @@ SupervisorOutput Supervisor::Step(double t, const State& x) {
         const double signal = switching_.hysteresis.signal == HysteresisSignal::kPosition
                                   ? std::abs(x[kY] - y_target_)
                                   : std::abs(HydraulicForce(model_, x) - force_.F0);
-        release = !relay_armed_ || signal < switching_.hysteresis.release ||
-                  t >= switch_back_at_ - eps;
+        release =
+            !relay_armed_ || signal < switching_.hysteresis.release || t >= switch_back_at_ - eps;
         if (release) {
           DeadZoneDecision& d = dead_zones_.back();
           d.width = t - d.t_zm;
@@ -374,8 +391,10 @@ void Supervisor::WatchResidual(double t, const State& x) {
   const double tau = t - d.t_zm;
   // The fast poles' part is not in the slow envelope: watch once it has decayed.
   if (tau < kWatchDelay) return;
-  const double E_y = WorstCaseEnvelope(m.load, m.tolerances.eps_F, x0, ResidualComponent::kPosition, tau);
-  const double E_v = WorstCaseEnvelope(m.load, m.tolerances.eps_F, x0, ResidualComponent::kVelocity, tau);
+  const double E_y =
+      WorstCaseEnvelope(m.load, m.tolerances.eps_F, x0, ResidualComponent::kPosition, tau);
+  const double E_v =
+      WorstCaseEnvelope(m.load, m.tolerances.eps_F, x0, ResidualComponent::kVelocity, tau);
   const double y = x[kY] - d.y_sp, v = x[kV];
   // Inside the model's band the Tustin friction lets the load creep (friction.h, point 4).
   const double creep = CreepVelocityBound(model_, model_.k * std::abs(y) + m.tolerances.eps_F);
@@ -395,10 +414,10 @@ void Supervisor::PlanSwitchBackPath(double t, const State& x) {
   // The law's own model acceleration at the measured state: with it e3 = 0 (see the header).
   d.path_start_a = Acceleration(model_, x);
   d.path_jerk_limit = path_jerk_limit_;
-  const PathPlan plan = PlanRestingPath(t, d.path_start_y, d.path_start_v, d.path_start_a,
-                                        y_target_, path_jerk_limit_, switching_.path_time_factor,
-                                        kPathStrokeShare * 0.5 * model_.stroke,
-                                        switching_.max_dead_zone);
+  const PathPlan plan =
+      PlanRestingPath(t, d.path_start_y, d.path_start_v, d.path_start_a, y_target_,
+                      path_jerk_limit_, switching_.path_time_factor,
+                      kPathStrokeShare * 0.5 * model_.stroke, switching_.max_dead_zone);
   d.path_min_duration = plan.min_duration;
   if (!plan.feasible) {
     d.feasible = false;

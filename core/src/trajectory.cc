@@ -8,7 +8,6 @@
 
 #include <Eigen/Dense>
 
-
 namespace bumpless {
 
 SmoothStep SmoothStep7(double tau) {
@@ -70,8 +69,8 @@ double PeakOf(const RestingPath& p, int n) {
   double peak = 0.0;
   for (int i = 0; i <= kPeakGrid; ++i) {
     const double tau = static_cast<double>(i) / kPeakGrid;
-    const double value = n == 0 ? Derivative(p.c, 0, tau)
-                                : Derivative(p.c, n, tau) / std::pow(p.duration, n);
+    const double value =
+        n == 0 ? Derivative(p.c, 0, tau) : Derivative(p.c, n, tau) / std::pow(p.duration, n);
     peak = std::max(peak, std::abs(value));
   }
   return peak;
@@ -108,10 +107,18 @@ PositionReference RestingPath::Evaluate(double t) const {
           Derivative(c, 3, tau) / (T * T * T)};
 }
 
-double RestingPath::PeakJerk() const { return PeakOf(*this, 3); }
-double RestingPath::PeakVelocity() const { return PeakOf(*this, 1); }
-double RestingPath::PeakPosition() const { return PeakOf(*this, 0); }
-double RestingPath::PeakAcceleration() const { return PeakOf(*this, 2); }
+double RestingPath::PeakJerk() const {
+  return PeakOf(*this, 3);
+}
+double RestingPath::PeakVelocity() const {
+  return PeakOf(*this, 1);
+}
+double RestingPath::PeakPosition() const {
+  return PeakOf(*this, 0);
+}
+double RestingPath::PeakAcceleration() const {
+  return PeakOf(*this, 2);
+}
 
 PathPlan PlanRestingPath(double t0, double y0, double v0, double a0, double y1, double j_max,
                          double time_factor, double y_limit, double max_duration) {
@@ -130,9 +137,8 @@ PathPlan PlanRestingPath(double t0, double y0, double v0, double a0, double y1, 
     hi *= 2.0;
     if (hi > max_duration) {
       std::ostringstream msg;
-      msg << "no path within the program's jerk " << j_max << " m/s^3 shorter than "
-          << max_duration << " s from y = " << y0 << " m, v = " << v0 << " m/s, a = " << a0
-          << " m/s^2";
+      msg << "no path within the program's jerk " << j_max << " m/s^3 shorter than " << max_duration
+          << " s from y = " << y0 << " m, v = " << v0 << " m/s, a = " << a0 << " m/s^2";
       plan.message = msg.str();
       return plan;
     }
@@ -168,8 +174,8 @@ double ProgramPeakJerk(const Program& program) {
   for (const Segment& s : program.segments) {
     if (const auto* m = std::get_if<MoveSegment>(&s)) {
       // From rest, the resting path is the rest-to-rest move of the same length.
-      peak = std::max(peak,
-                      MakeRestingPath(0.0, m->duration, y, 0.0, 0.0, 0.0, m->target).PeakJerk());
+      peak =
+          std::max(peak, MakeRestingPath(0.0, m->duration, y, 0.0, 0.0, 0.0, m->target).PeakJerk());
       y = m->target;
     }
   }

@@ -53,7 +53,9 @@ constexpr std::array kUnits{
     UnitDef{"m^3 s^-1 V^-1 Pa^-1/2", "m^3 s^-1 V^-1 Pa^-1/2", 1, 1},
 };
 
-bool IsSpace(char c) { return c == ' ' || c == '\t'; }
+bool IsSpace(char c) {
+  return c == ' ' || c == '\t';
+}
 
 std::string_view Trim(std::string_view s) {
   while (!s.empty() && IsSpace(s.front())) s.remove_prefix(1);
@@ -61,11 +63,15 @@ std::string_view Trim(std::string_view s) {
   return s;
 }
 
-std::string Quoted(std::string_view s) { return "\"" + std::string(s) + "\""; }
+std::string Quoted(std::string_view s) {
+  return "\"" + std::string(s) + "\"";
+}
 
 }  // namespace
 
-std::span<const UnitDef> UnitTable() { return kUnits; }
+std::span<const UnitDef> UnitTable() {
+  return kUnits;
+}
 
 const UnitDef* FindUnit(std::string_view symbol, std::string_view si) {
   for (const UnitDef& u : kUnits) {
@@ -115,8 +121,7 @@ double ParseQuantity(std::string_view text, std::string_view si) {
                     "] or a string \"<number> <unit>\" with a unit of " + DescribeUnitsOf(si) +
                     " (got " + Quoted(text) + ")");
   }
-  const std::string_view unit =
-      Trim(number.substr(static_cast<std::size_t>(end - number.data())));
+  const std::string_view unit = Trim(number.substr(static_cast<std::size_t>(end - number.data())));
   if (unit.empty()) {
     throw UnitError(Quoted(text) + " has no unit: write a plain number for " + std::string(si) +
                     ", or add a unit (" + DescribeUnitsOf(si) + ")");

@@ -7,8 +7,7 @@
 
 namespace bumpless {
 
-void FailField(std::string_view prefix, std::string_view field, std::string_view what,
-               double got) {
+void FailField(std::string_view prefix, std::string_view field, std::string_view what, double got) {
   std::ostringstream msg;
   msg << prefix << "." << field << ": " << what << " (got " << got << ")";
   throw std::invalid_argument(msg.str());

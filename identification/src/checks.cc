@@ -105,9 +105,9 @@ void CompareWindows(WindowCheck* check, IdentificationResult* result) {
       const double z = (e.value[j] - mean) / e.robust_std_error[j];
       q += z * z;
     }
-    const double limit = boost::math::quantile(
-        boost::math::chi_squared(static_cast<double>(used.size() - 1)),
-        1.0 - 0.05 / static_cast<double>(n));
+    const double limit =
+        boost::math::quantile(boost::math::chi_squared(static_cast<double>(used.size() - 1)),
+                              1.0 - 0.05 / static_cast<double>(n));
     check->q[j] = q;
     check->q_limit[j] = limit;
     bool agree = q <= limit;
@@ -123,8 +123,8 @@ void CompareWindows(WindowCheck* check, IdentificationResult* result) {
       if (!agree || p.name != check->names[j] || !p.has_robust() || !(p.robust_std_error > 0.0)) {
         continue;
       }
-      const double z = boost::math::quantile(boost::math::normal(),
-                                             1.0 - 0.025 / static_cast<double>(n));
+      const double z =
+          boost::math::quantile(boost::math::normal(), 1.0 - 0.025 / static_cast<double>(n));
       const double se = std::sqrt(p.robust_std_error * p.robust_std_error + 1.0 / sw);
       if (std::abs(p.value - mean) > z * se) {
         agree = false;
@@ -140,10 +140,10 @@ void CompareWindows(WindowCheck* check, IdentificationResult* result) {
   }
   std::vector<std::string> parts;
   if (check->consistent) {
-    parts.push_back(unchecked.size() == n
-                        ? fmt::format("no parameter resolved by 2 of the {} windows: not checked",
-                                      K)
-                        : fmt::format("the {} windows agree within their robust intervals", K));
+    parts.push_back(
+        unchecked.size() == n
+            ? fmt::format("no parameter resolved by 2 of the {} windows: not checked", K)
+            : fmt::format("the {} windows agree within their robust intervals", K));
   } else {
     if (!disagree.empty()) parts.push_back("the windows disagree on " + Join(disagree));
     if (!failed_windows.empty()) parts.push_back(Join(failed_windows, "; "));
@@ -190,11 +190,14 @@ Adequacy Assess(const IdentificationResult& r, const UncertaintyOptions& options
   };
   if (!a.warnings.empty()) set_hint("wrong g / orientation: " + a.warnings.front());
   switch (r.status) {
-    case IdentificationStatus::kFailed: reasons.push_back("the solver failed"); break;
+    case IdentificationStatus::kFailed:
+      reasons.push_back("the solver failed");
+      break;
     case IdentificationStatus::kNoConvergence:
       reasons.push_back("the solver did not converge");
       break;
-    default: break;
+    default:
+      break;
   }
   double worst_nrmse = 0.0;
   std::vector<std::string> correlated;
@@ -208,9 +211,9 @@ Adequacy Assess(const IdentificationResult& r, const UncertaintyOptions& options
     const double systematic = c.lags > 0 ? c.systematic_nrmse : c.nrmse;
     if (!(c.nrmse <= 1.0) ||
         (!(c.nrmse <= options.max_nrmse) && !(systematic <= options.max_nrmse))) {
-      reasons.push_back(fmt::format(
-          "{} NRMSE {:.3g} (fit {:.3g} %, systematic part {:.3g}, limit NRMSE {:.3g})",
-          ChannelWord(c.name), c.nrmse, c.fit_percent, systematic, options.max_nrmse));
+      reasons.push_back(
+          fmt::format("{} NRMSE {:.3g} (fit {:.3g} %, systematic part {:.3g}, limit NRMSE {:.3g})",
+                      ChannelWord(c.name), c.nrmse, c.fit_percent, systematic, options.max_nrmse));
     }
     if (c.lags > 0 && !c.white) {
       correlated.push_back(fmt::format("{} (max |rho| {:.2g} at lags {}-{}, bound {:.2g})",
@@ -219,10 +222,11 @@ Adequacy Assess(const IdentificationResult& r, const UncertaintyOptions& options
     }
   }
   if (worst_nrmse > 0.5) {
-    set_hint("the model does not follow the log at all (NRMSE > 0.5; above 1 it is worse than "
-             "the log's mean): "
-             "a wrong model class (another kind of drive, or u not the valve input), wrong "
-             "units or sign of a channel, or a wrong g / orientation");
+    set_hint(
+        "the model does not follow the log at all (NRMSE > 0.5; above 1 it is worse than "
+        "the log's mean): "
+        "a wrong model class (another kind of drive, or u not the valve input), wrong "
+        "units or sign of a channel, or a wrong g / orientation");
   }
   if (!r.not_identifiable.empty()) {
     reasons.push_back("the log cannot resolve " + Join(r.not_identifiable));
@@ -232,13 +236,15 @@ Adequacy Assess(const IdentificationResult& r, const UncertaintyOptions& options
   }
   if (!r.at_bound.empty()) {
     reasons.push_back(Join(r.at_bound) + " at a bound (not identified)");
-    set_hint("an estimate at its bound: a wrong unit or start value, a model term this log "
-             "does not support (fix it), or bounds too narrow for this load");
+    set_hint(
+        "an estimate at its bound: a wrong unit or start value, a model term this log "
+        "does not support (fix it), or bounds too narrow for this load");
   }
   if (r.window_check.windows >= 2 && !r.window_check.consistent) {
     reasons.push_back(r.window_check.message);
-    set_hint("the record is not stationary, or the model lacks dynamics that change over it "
-             "(hysteresis, friction or stiffness depending on amplitude or frequency, warming)");
+    set_hint(
+        "the record is not stationary, or the model lacks dynamics that change over it "
+        "(hysteresis, friction or stiffness depending on amplitude or frequency, warming)");
   }
   if (r.samples_used < 1000) {
     set_hint(fmt::format("too short a log ({} samples used)", r.samples_used));

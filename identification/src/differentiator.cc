@@ -57,8 +57,8 @@ std::vector<double> Smooth(const std::vector<double>& x, const DifferentiatorOpt
   const auto m = static_cast<std::size_t>(options.half_window);
   const std::size_t n = x.size();
   if (n < 2 * m + 1) {
-    throw std::invalid_argument(fmt::format(
-        "Smooth: {} samples, but the window needs at least {}", n, 2 * m + 1));
+    throw std::invalid_argument(
+        fmt::format("Smooth: {} samples, but the window needs at least {}", n, 2 * m + 1));
   }
   std::vector<double> xs(n, 0.0);
   for (std::size_t i = m; i < n - m; ++i) {
@@ -76,8 +76,8 @@ Derivatives Differentiate(const std::vector<double>& x, double dt,
   const auto m = static_cast<std::size_t>(options.half_window);
   const std::size_t n = x.size();
   if (n < 2 * m + 3) {
-    throw std::invalid_argument(fmt::format(
-        "Differentiate: {} samples, but the window needs at least {}", n, 2 * m + 3));
+    throw std::invalid_argument(
+        fmt::format("Differentiate: {} samples, but the window needs at least {}", n, 2 * m + 3));
   }
   const std::vector<double> xs = Smooth(x, options);
   Derivatives out;

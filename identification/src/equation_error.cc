@@ -18,7 +18,7 @@
 namespace bumpless::identification {
 
 const std::vector<std::string_view>& EquationErrorParameters() {
-  static const std::vector<std::string_view> names = {"M", "b", "k", "F_offset",
+  static const std::vector<std::string_view> names = {"M",   "b",   "k",  "F_offset",
                                                       "F_C", "F_S", "v_s"};
   return names;
 }
@@ -41,16 +41,16 @@ bool EquationErrorOptions::IsValid(std::string* error) const {
     return fail(fmt::format("sigma_F: must be a finite number > 0 N (got {})", sigma_F));
   }
   if (!(loss_scale > 0.0)) return fail(fmt::format("loss_scale: must be > 0 (got {})", loss_scale));
-  if (max_iterations < 1) return fail(fmt::format("max_iterations: must be >= 1 (got {})",
-                                                  max_iterations));
+  if (max_iterations < 1)
+    return fail(fmt::format("max_iterations: must be >= 1 (got {})", max_iterations));
   if (!(function_tolerance > 0.0)) {
     return fail(fmt::format("function_tolerance: must be > 0 (got {})", function_tolerance));
   }
   if (min_samples_per_parameter < 1) return fail("min_samples_per_parameter: must be >= 1");
   if (!uncertainty.IsValid(&sub)) return fail("uncertainty." + sub);
   try {
-    internal::ParameterSet(initial, free, EquationErrorParameters(), bounds,
-                           static_equals_coulomb, "");
+    internal::ParameterSet(initial, free, EquationErrorParameters(), bounds, static_equals_coulomb,
+                           "");
   } catch (const std::invalid_argument& e) {
     return fail(std::string(e.what()).substr(1));  // drop the empty prefix's '.'
   }
@@ -71,7 +71,8 @@ IdentificationResult Solve(const Log& log, const EquationErrorOptions& options) 
   // it needs one more sample on each side and a second filter window.
   const bool zoh = options.zoh_force;
   if (zoh && !internal::CanAverageForce(log, options.initial)) {
-    throw LogError(log.source + ": the zero-order-hold force average (zoh_force) needs the "
+    throw LogError(log.source +
+                   ": the zero-order-hold force average (zoh_force) needs the "
                    "channels u, p1 and p2 and a static valve");
   }
   const std::size_t span = zoh ? 4 * m + 5 : 2 * m + 3;
@@ -115,9 +116,9 @@ IdentificationResult Solve(const Log& log, const EquationErrorOptions& options) 
   for (const std::string& name : options.free) {
     if (std::find(kLinear.begin(), kLinear.end(), name) != kLinear.end()) linear.push_back(name);
   }
-  const bool tie1 = options.static_equals_coulomb ||
-                    std::find(options.free.begin(), options.free.end(), "F_S") !=
-                        options.free.end();
+  const bool tie1 =
+      options.static_equals_coulomb ||
+      std::find(options.free.begin(), options.free.end(), "F_S") != options.free.end();
   PlantParams start_params = options.initial;
   auto stage1 = [&]() {
     if (linear.empty()) return;
@@ -150,8 +151,8 @@ IdentificationResult Solve(const Log& log, const EquationErrorOptions& options) 
       theta[static_cast<std::size_t>(j)] = std::isfinite(sol[j]) ? sol[j] : 0.0;
     }
     start_params = lin.Assemble(theta.data());
-    if (!options.static_equals_coulomb) start_params.F_S = std::max(start_params.F_S,
-                                                                    start_params.F_C);
+    if (!options.static_equals_coulomb)
+      start_params.F_S = std::max(start_params.F_S, start_params.F_C);
   };
   stage1();
   // The hat average depends on M and k only through the hydraulic frequency (weakly: +0.4 /
@@ -185,9 +186,8 @@ IdentificationResult Solve(const Log& log, const EquationErrorOptions& options) 
                                        "EquationErrorOptions");
     for (const internal::FreeParameter& p : probe.free()) bounds[p.name] = p.bounds;
   }
-  const internal::ParameterSet set(start_params, options.free, EquationErrorParameters(),
-                                   bounds, options.static_equals_coulomb,
-                                   "EquationErrorOptions");
+  const internal::ParameterSet set(start_params, options.free, EquationErrorParameters(), bounds,
+                                   options.static_equals_coulomb, "EquationErrorOptions");
   std::vector<double> theta = set.InitialScaled();
   ceres::Problem::Options po;
   po.enable_fast_removal = false;
@@ -206,8 +206,8 @@ IdentificationResult Solve(const Log& log, const EquationErrorOptions& options) 
     problem.SetParameterLowerBound(theta.data(), static_cast<int>(j), p.bounds.lower / p.scale);
     problem.SetParameterUpperBound(theta.data(), static_cast<int>(j), p.bounds.upper / p.scale);
   }
-  ceres::Solver::Options so = internal::SolverOptions(options.max_iterations,
-                                                      options.function_tolerance, 1e6, 1);
+  ceres::Solver::Options so =
+      internal::SolverOptions(options.max_iterations, options.function_tolerance, 1e6, 1);
   so.linear_solver_type = ceres::DENSE_QR;
   ceres::Solver::Summary summary;
   ceres::Solve(so, &problem, &summary);
@@ -245,7 +245,8 @@ IdentificationResult Solve(const Log& log, const EquationErrorOptions& options) 
     measured.push_back(force[i]);
   }
   // Whiteness beyond the filter window (the filter correlates the residuals within 2 m + 1).
-  result.channels.push_back(internal::FitOf("F", "N", predicted, measured, 2 * static_cast<int>(m) + 2,
+  result.channels.push_back(internal::FitOf("F", "N", predicted, measured,
+                                            2 * static_cast<int>(m) + 2,
                                             options.uncertainty.whiteness_lags));
   result.samples_used = n_used;
   result.hac_block = static_cast<std::size_t>(block);

@@ -15,12 +15,13 @@
 namespace bumpless::identification {
 namespace {
 
-constexpr std::array<std::string_view, kNumChannels> kNames = {"t", "u", "y", "v",
-                                                               "p1", "p2", "F"};
-constexpr std::array<std::string_view, kNumChannels> kSiUnits = {"s", "V", "m", "m/s",
+constexpr std::array<std::string_view, kNumChannels> kNames = {"t", "u", "y", "v", "p1", "p2", "F"};
+constexpr std::array<std::string_view, kNumChannels> kSiUnits = {"s",  "V",  "m", "m/s",
                                                                  "Pa", "Pa", "N"};
 
-std::string AcceptedUnits(Channel c) { return DescribeUnitsOf(kSiUnits[static_cast<std::size_t>(c)]); }
+std::string AcceptedUnits(Channel c) {
+  return DescribeUnitsOf(kSiUnits[static_cast<std::size_t>(c)]);
+}
 
 std::string_view Trim(std::string_view s) {
   const auto first = s.find_first_not_of(" \t\r\n");
@@ -163,18 +164,27 @@ struct ResolvedColumn {
 template <typename L>
 auto& ChannelData(L& log, Channel c) {
   switch (c) {
-    case Channel::kT: return log.t;
-    case Channel::kU: return log.u;
-    case Channel::kY: return log.y;
-    case Channel::kV: return log.v;
-    case Channel::kP1: return log.p1;
-    case Channel::kP2: return log.p2;
-    case Channel::kF: return log.F;
+    case Channel::kT:
+      return log.t;
+    case Channel::kU:
+      return log.u;
+    case Channel::kY:
+      return log.y;
+    case Channel::kV:
+      return log.v;
+    case Channel::kP1:
+      return log.p1;
+    case Channel::kP2:
+      return log.p2;
+    case Channel::kF:
+      return log.F;
   }
   return log.t;
 }
 
-int Index(Channel c) { return static_cast<int>(c); }
+int Index(Channel c) {
+  return static_cast<int>(c);
+}
 
 // Throws unless y (and t, unless `need_t` is false) are present and p1, p2 come together.
 // `where` names the header line (or the mapping) and `present` the channels found.
@@ -192,18 +202,25 @@ void CheckRequired(const std::array<bool, kNumChannels>& present, bool need_t,
   }
   if (present[Index(Channel::kP1)] != present[Index(Channel::kP2)]) {
     const Channel missing = present[Index(Channel::kP1)] ? Channel::kP2 : Channel::kP1;
-    throw LogError(fmt::format("{}: missing required column '{}' (p1 and p2 go together; "
-                               "columns: {})",
-                               where, ChannelName(missing), columns));
+    throw LogError(
+        fmt::format("{}: missing required column '{}' (p1 and p2 go together; "
+                    "columns: {})",
+                    where, ChannelName(missing), columns));
   }
 }
 
-std::string PercentString(double x) { return fmt::format("{:.3g} %", 100.0 * x); }
+std::string PercentString(double x) {
+  return fmt::format("{:.3g} %", 100.0 * x);
+}
 
 }  // namespace
 
-std::string_view ChannelName(Channel c) { return kNames[static_cast<std::size_t>(c)]; }
-std::string_view ChannelUnit(Channel c) { return kSiUnits[static_cast<std::size_t>(c)]; }
+std::string_view ChannelName(Channel c) {
+  return kNames[static_cast<std::size_t>(c)];
+}
+std::string_view ChannelUnit(Channel c) {
+  return kSiUnits[static_cast<std::size_t>(c)];
+}
 
 std::optional<Channel> ChannelFromName(std::string_view name) {
   for (int i = 0; i < kNumChannels; ++i) {
@@ -273,8 +290,8 @@ Log ReadTextLog(const std::string& path, const LogReadOptions& options) {
   if (!options.IsValid(&error)) throw std::invalid_argument("LogReadOptions." + error);
   std::string text;
   try {
-    text = ReadBoundedFile(path, {options.max_bytes, kMaxLogLineBytes,
-                                  "raise it with " + options.max_bytes_name});
+    text = ReadBoundedFile(
+        path, {options.max_bytes, kMaxLogLineBytes, "raise it with " + options.max_bytes_name});
   } catch (const FileReadError& e) {
     throw LogError(fmt::format("{}: {}", path, e.what()));
   }
@@ -335,16 +352,18 @@ Log ParseTextLog(std::string_view text, std::string_view source, const LogReadOp
       }
       const auto close = h.find(']');
       if (open == std::string_view::npos || close == std::string_view::npos || close < open) {
-        throw LogError(fmt::format("{}:{}: column {} '{}': no unit; expected '{} [unit]' "
-                                   "with a unit among: {}",
-                                   src, header_line, i + 1, h, name, AcceptedUnits(*c)));
+        throw LogError(
+            fmt::format("{}:{}: column {} '{}': no unit; expected '{} [unit]' "
+                        "with a unit among: {}",
+                        src, header_line, i + 1, h, name, AcceptedUnits(*c)));
       }
       const std::string_view unit = Trim(h.substr(open + 1, close - open - 1));
       const UnitDef* unit_def = unit.empty() ? nullptr : ChannelUnitDef(*c, unit);
       if (unit_def == nullptr) {
-        throw LogError(fmt::format("{}:{}: column {} '{}': unknown unit '{}' for {} "
-                                   "(accepted: {})",
-                                   src, header_line, i + 1, h, unit, name, AcceptedUnits(*c)));
+        throw LogError(
+            fmt::format("{}:{}: column {} '{}': unknown unit '{}' for {} "
+                        "(accepted: {})",
+                        src, header_line, i + 1, h, unit, name, AcceptedUnits(*c)));
       }
       present[Index(*c)] = true;
       resolved.push_back({*c, static_cast<int>(i), unit_def, 1.0, 0.0});
@@ -366,9 +385,10 @@ Log ParseTextLog(std::string_view text, std::string_view source, const LogReadOp
           }
         }
         if (field < 0) {
-          throw LogError(fmt::format("{}:{}: column mapping for '{}': no column named '{}' "
-                                     "(columns: {})",
-                                     src, header_line, m.channel, m.name, column_list));
+          throw LogError(
+              fmt::format("{}:{}: column mapping for '{}': no column named '{}' "
+                          "(columns: {})",
+                          src, header_line, m.channel, m.name, column_list));
         }
       }
       present[Index(c)] = true;
@@ -397,10 +417,11 @@ Log ParseTextLog(std::string_view text, std::string_view source, const LogReadOp
     if (trimmed.empty() || trimmed.front() == '#') continue;
     const int line_no = lines.number();
     if (!lines.terminated()) {
-      throw LogError(fmt::format("{}:{}: the last line has no line break: the file looks cut "
-                                 "while it was written (perhaps inside a number); complete the "
-                                 "line or delete it",
-                                 src, line_no));
+      throw LogError(
+          fmt::format("{}:{}: the last line has no line break: the file looks cut "
+                      "while it was written (perhaps inside a number); complete the "
+                      "line or delete it",
+                      src, line_no));
     }
     scratch.clear();
     const std::vector<std::string_view> fields = Split(l, delim, scratch);
@@ -461,8 +482,8 @@ void ValidateLog(Log& log, double sampling_tolerance, int min_samples) {
     const bool required = c == Channel::kT || c == Channel::kY;
     if (x.empty() && !required) continue;
     if (x.size() != n) {
-      throw LogError(fmt::format("{}: {}: {} values, but t has {}", log.source, label(c),
-                                 x.size(), n));
+      throw LogError(
+          fmt::format("{}: {}: {} values, but t has {}", log.source, label(c), x.size(), n));
     }
     for (std::size_t i = 0; i < n; ++i) {
       if (!std::isfinite(x[i])) {
@@ -499,12 +520,12 @@ void ValidateLog(Log& log, double sampling_tolerance, int min_samples) {
     }
   }
   if (jitter > sampling_tolerance * dt) {
-    throw LogError(fmt::format("{}: {}: sampling interval {:.6g} s deviates from the median "
-                               "{:.6g} s by {} (tolerance {}); jitter max |dt - dt_median| = "
-                               "{:.6g} s",
-                               log.Where(worst), label(Channel::kT), dts[worst - 1], dt,
-                               PercentString(jitter / dt), PercentString(sampling_tolerance),
-                               jitter));
+    throw LogError(
+        fmt::format("{}: {}: sampling interval {:.6g} s deviates from the median "
+                    "{:.6g} s by {} (tolerance {}); jitter max |dt - dt_median| = "
+                    "{:.6g} s",
+                    log.Where(worst), label(Channel::kT), dts[worst - 1], dt,
+                    PercentString(jitter / dt), PercentString(sampling_tolerance), jitter));
   }
   log.dt = dt;
   log.jitter = jitter;
@@ -512,8 +533,10 @@ void ValidateLog(Log& log, double sampling_tolerance, int min_samples) {
 
 void PutOnUniformGrid(Log& log, double dt) {
   if (!(dt > 0.0) || !std::isfinite(dt)) {
-    throw std::invalid_argument(fmt::format("PutOnUniformGrid: dt must be a finite number > 0 s "
-                                            "(got {})", dt));
+    throw std::invalid_argument(
+        fmt::format("PutOnUniformGrid: dt must be a finite number > 0 s "
+                    "(got {})",
+                    dt));
   }
   const std::size_t n = log.y.size();
   const double t0 = log.t.empty() ? 0.0 : log.t.front();
@@ -545,8 +568,8 @@ void RequireSamples(const Log& log, std::size_t required, std::string_view what)
   const int first = log.line.empty() ? 1 : log.line.front();
   const int last = log.line.empty() ? 0 : log.line.back();
   throw LogError(fmt::format("{}: {} {}-{}: {} samples, but at least {} are required for {}",
-                             log.source, log.mat ? "elements" : "lines", first, last,
-                             log.size(), required, what));
+                             log.source, log.mat ? "elements" : "lines", first, last, log.size(),
+                             required, what));
 }
 
 }  // namespace bumpless::identification

@@ -47,8 +47,7 @@ std::string OnlyMatrix(mat_t* mat, const std::string& path) {
                          info->class_type != MAT_C_CHAR && info->class_type != MAT_C_SPARSE &&
                          info->class_type != MAT_C_FUNCTION && info->class_type != MAT_C_OBJECT &&
                          info->class_type != MAT_C_EMPTY;
-    if (numeric && !info->isComplex && info->rank == 2 && info->dims[0] > 1 &&
-        info->dims[1] > 1) {
+    if (numeric && !info->isComplex && info->rank == 2 && info->dims[0] > 1 && info->dims[1] > 1) {
       found.emplace_back(info->name);
     }
   }
@@ -59,9 +58,10 @@ std::string OnlyMatrix(mat_t* mat, const std::string& path) {
     return out.empty() ? std::string("none") : out;
   };
   if (found.size() != 1) {
-    throw LogError(fmt::format("{}: column mappings need one matrix variable, found {} ({}); "
-                               "name it (variables: {})",
-                               path, found.size(), join(found), join(all)));
+    throw LogError(
+        fmt::format("{}: column mappings need one matrix variable, found {} ({}); "
+                    "name it (variables: {})",
+                    path, found.size(), join(found), join(all)));
   }
   return found.front();
 }
@@ -84,15 +84,17 @@ bool MatReadOptions::IsValid(std::string* error) const {
     if (!c) return fail(fmt::format("variables[{}].channel: unknown channel '{}'", i, m.channel));
     if (m.column < 0) return fail(fmt::format("variables[{}].column: must be >= 0", i));
     if (m.variable.empty() && m.column == 0) {
-      return fail(fmt::format("variables[{}].variable: empty name (give a variable, or a "
-                              "column of a matrix)", i));
+      return fail(
+          fmt::format("variables[{}].variable: empty name (give a variable, or a "
+                      "column of a matrix)",
+                      i));
     }
     if (!std::isfinite(m.scale) || m.scale == 0.0 || !std::isfinite(m.offset)) {
       return fail(fmt::format("variables[{}].scale/offset: must be finite, scale != 0", i));
     }
     if (!ChannelUnitDef(*c, m.unit)) {
-      return fail(fmt::format("variables[{}].unit: unknown unit '{}' for {}", i, m.unit,
-                              m.channel));
+      return fail(
+          fmt::format("variables[{}].unit: unknown unit '{}' for {}", i, m.unit, m.channel));
     }
     for (std::size_t j = 0; j < i; ++j) {
       if (variables[j].channel == m.channel) {
@@ -167,16 +169,16 @@ Log ReadMatLog(const std::string& path, const MatReadOptions& options) {
           bytes *= dim;
         }
         if (!fits || bytes > options.max_bytes) {
-          throw LogError(fmt::format("{}: {}: the variable is larger than the limit of {} "
-                                     "(raise it with {})",
-                                     path, label, DescribeBytes(options.max_bytes),
-                                     options.max_bytes_name));
+          throw LogError(
+              fmt::format("{}: {}: the variable is larger than the limit of {} "
+                          "(raise it with {})",
+                          path, label, DescribeBytes(options.max_bytes), options.max_bytes_name));
         }
       }
       std::unique_ptr<matvar_t, VarFreer> read(Mat_VarRead(mat.get(), m.variable.c_str()));
       if (!read) {
-        throw LogError(fmt::format("{}: {}: missing required variable '{}'", path, label,
-                                   m.variable));
+        throw LogError(
+            fmt::format("{}: {}: missing required variable '{}'", path, label, m.variable));
       }
       it = vars.emplace(m.variable, std::move(read)).first;
     }
@@ -196,20 +198,31 @@ Log ReadMatLog(const std::string& path, const MatReadOptions& options) {
       n = rows;
       first = (static_cast<std::size_t>(m.column) - 1) * rows;
     } else if (rows != 1 && cols != 1) {
-      throw LogError(fmt::format("{}: {}: not a real numeric vector ({} x {}: map one of its "
-                                 "columns)",
-                                 path, label, rows, cols));
+      throw LogError(
+          fmt::format("{}: {}: not a real numeric vector ({} x {}: map one of its "
+                      "columns)",
+                      path, label, rows, cols));
     }
     if (rows * cols > 0 && var->data == nullptr) {
       throw LogError(fmt::format("{}: {}: no data", path, label));
     }
     std::vector<double> all;
     switch (var->data_type) {
-      case MAT_T_DOUBLE: CopyAs<double>(var->data, rows * cols, all); break;
-      case MAT_T_SINGLE: CopyAs<float>(var->data, rows * cols, all); break;
-      case MAT_T_INT32: CopyAs<std::int32_t>(var->data, rows * cols, all); break;
-      case MAT_T_INT16: CopyAs<std::int16_t>(var->data, rows * cols, all); break;
-      case MAT_T_UINT16: CopyAs<std::uint16_t>(var->data, rows * cols, all); break;
+      case MAT_T_DOUBLE:
+        CopyAs<double>(var->data, rows * cols, all);
+        break;
+      case MAT_T_SINGLE:
+        CopyAs<float>(var->data, rows * cols, all);
+        break;
+      case MAT_T_INT32:
+        CopyAs<std::int32_t>(var->data, rows * cols, all);
+        break;
+      case MAT_T_INT16:
+        CopyAs<std::int16_t>(var->data, rows * cols, all);
+        break;
+      case MAT_T_UINT16:
+        CopyAs<std::uint16_t>(var->data, rows * cols, all);
+        break;
       default:
         throw LogError(fmt::format("{}: {}: unsupported MAT data type {}", path, label,
                                    static_cast<int>(var->data_type)));
@@ -217,20 +230,34 @@ Log ReadMatLog(const std::string& path, const MatReadOptions& options) {
     const UnitDef& unit = *ChannelUnitDef(c, m.unit);  // checked by IsValid
     std::vector<double>* out = nullptr;
     switch (c) {
-      case Channel::kT: out = &log.t; break;
-      case Channel::kU: out = &log.u; break;
-      case Channel::kY: out = &log.y; break;
-      case Channel::kV: out = &log.v; break;
-      case Channel::kP1: out = &log.p1; break;
-      case Channel::kP2: out = &log.p2; break;
-      case Channel::kF: out = &log.F; break;
+      case Channel::kT:
+        out = &log.t;
+        break;
+      case Channel::kU:
+        out = &log.u;
+        break;
+      case Channel::kY:
+        out = &log.y;
+        break;
+      case Channel::kV:
+        out = &log.v;
+        break;
+      case Channel::kP1:
+        out = &log.p1;
+        break;
+      case Channel::kP2:
+        out = &log.p2;
+        break;
+      case Channel::kF:
+        out = &log.F;
+        break;
     }
     out->resize(n);
     for (std::size_t i = 0; i < n; ++i) {
       const double raw = all[first + i];
       if (!std::isfinite(raw)) {
-        throw LogError(fmt::format("{}, element {}: {}: non-finite value '{}'", path, i + 1,
-                                   label, raw));
+        throw LogError(
+            fmt::format("{}, element {}: {}: non-finite value '{}'", path, i + 1, label, raw));
       }
       (*out)[i] = unit.ToSi(m.scale * raw + m.offset);
     }

@@ -16,10 +16,10 @@ namespace bumpless::identification::internal {
 struct FreeParameter {
   std::string name;
   std::string unit;
-  int field = 0;          // position in ForEachField order
-  double initial = 0.0;   // [unit]
-  double scale = 1.0;     // theta = scale * theta_scaled [unit]
-  Bounds bounds;          // [unit]
+  int field = 0;         // position in ForEachField order
+  double initial = 0.0;  // [unit]
+  double scale = 1.0;    // theta = scale * theta_scaled [unit]
+  Bounds bounds;         // [unit]
 };
 
 /// Typical magnitude of a parameter, used to scale it when its initial value is 0 [unit].

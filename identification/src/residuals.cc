@@ -4,8 +4,7 @@ namespace bumpless::identification::internal {
 
 ceres::CostFunction* MakeEquationErrorCost(const ParameterSet* set, double y, double v, double a,
                                            double F, double weight) {
-  auto* cost = new ceres::DynamicAutoDiffCostFunction<EquationErrorResidual,
-                                                      kEquationErrorStride>(
+  auto* cost = new ceres::DynamicAutoDiffCostFunction<EquationErrorResidual, kEquationErrorStride>(
       new EquationErrorResidual(set, y, v, a, F, weight));
   cost->AddParameterBlock(static_cast<int>(set->size()));
   cost->SetNumResiduals(1);
@@ -22,9 +21,12 @@ SegmentCost::SegmentCost(const SegmentData& data) : data_(data) {
 void IntegrateSegmentValues(const SegmentData& d, const double* theta, const double* x0s,
                             double* out, std::vector<double>* outputs) {
   switch (d.states) {
-    case 4: return IntegrateSegment<double, 4>(d, theta, x0s, out, nullptr, outputs);
-    case 5: return IntegrateSegment<double, 5>(d, theta, x0s, out, nullptr, outputs);
-    default: return IntegrateSegment<double, 6>(d, theta, x0s, out, nullptr, outputs);
+    case 4:
+      return IntegrateSegment<double, 4>(d, theta, x0s, out, nullptr, outputs);
+    case 5:
+      return IntegrateSegment<double, 5>(d, theta, x0s, out, nullptr, outputs);
+    default:
+      return IntegrateSegment<double, 6>(d, theta, x0s, out, nullptr, outputs);
   }
 }
 
@@ -51,19 +53,26 @@ bool SegmentCost::Evaluate(double const* const* parameters, double* residuals,
                            double** jacobians) const {
   if (jacobians == nullptr) {
     switch (data_.states) {
-      case 4: return EvaluateValues<4>(parameters, residuals);
-      case 5: return EvaluateValues<5>(parameters, residuals);
-      default: return EvaluateValues<6>(parameters, residuals);
+      case 4:
+        return EvaluateValues<4>(parameters, residuals);
+      case 5:
+        return EvaluateValues<5>(parameters, residuals);
+      default:
+        return EvaluateValues<6>(parameters, residuals);
     }
   }
   if (data_.states == 5) return EvaluateWithJets<kShootingJet, 5>(parameters, residuals, jacobians);
   if (data_.states == 6) return EvaluateWithJets<kShootingJet, 6>(parameters, residuals, jacobians);
   constexpr auto kSizes = kShootingJetSizes;
   switch (jet_size()) {
-    case kSizes[0]: return EvaluateWithJets<kSizes[0], 4>(parameters, residuals, jacobians);
-    case kSizes[1]: return EvaluateWithJets<kSizes[1], 4>(parameters, residuals, jacobians);
-    case kSizes[2]: return EvaluateWithJets<kSizes[2], 4>(parameters, residuals, jacobians);
-    default: return EvaluateWithJets<kSizes[3], 4>(parameters, residuals, jacobians);
+    case kSizes[0]:
+      return EvaluateWithJets<kSizes[0], 4>(parameters, residuals, jacobians);
+    case kSizes[1]:
+      return EvaluateWithJets<kSizes[1], 4>(parameters, residuals, jacobians);
+    case kSizes[2]:
+      return EvaluateWithJets<kSizes[2], 4>(parameters, residuals, jacobians);
+    default:
+      return EvaluateWithJets<kSizes[3], 4>(parameters, residuals, jacobians);
   }
 }
 
@@ -113,9 +122,8 @@ BUMPLESS_FLATTEN bool SegmentCost::EvaluateWithJets(double const* const* paramet
     if (data_.continuity && jacobians[2] != nullptr) {
       for (int j = 0; j < NX; ++j) {
         const auto u = static_cast<std::size_t>(j);
-        jacobians[2][r * NX + j] = (r - n_out == j)
-                                       ? data_.continuity_weight[u] * data_.state_scale[u]
-                                       : 0.0;
+        jacobians[2][r * NX + j] =
+            (r - n_out == j) ? data_.continuity_weight[u] * data_.state_scale[u] : 0.0;
       }
     }
   }

@@ -78,15 +78,15 @@ inline constexpr int kMaxShootingStates = 6;
 struct SegmentData {
   const ParameterSet* set = nullptr;
   const Log* log = nullptr;
-  std::size_t first = 0;        // first sample
-  std::size_t count = 0;        // samples whose outputs are compared
-  bool continuity = true;       // a next segment exists (its state is sample first + count)
-  bool pressures = true;        // outputs y, p1, p2 (else y, F)
-  int states = 4;               // N = PlantStateSize(set->base().valve) [-]
-  double integration_step = 2.5e-4;      // [s]
-  std::array<double, kMaxShootingStates> state_scale{};  // D [m, m/s, Pa, Pa[, 1[, 1/s]]]
+  std::size_t first = 0;             // first sample
+  std::size_t count = 0;             // samples whose outputs are compared
+  bool continuity = true;            // a next segment exists (its state is sample first + count)
+  bool pressures = true;             // outputs y, p1, p2 (else y, F)
+  int states = 4;                    // N = PlantStateSize(set->base().valve) [-]
+  double integration_step = 2.5e-4;  // [s]
+  std::array<double, kMaxShootingStates> state_scale{};        // D [m, m/s, Pa, Pa[, 1[, 1/s]]]
   std::array<double, kMaxShootingStates> continuity_weight{};  // w_c / sigma_state [1/unit]
-  double w_y = 1.0, w_p = 1.0, w_F = 1.0;      // 1 / sigma [1/unit]
+  double w_y = 1.0, w_p = 1.0, w_F = 1.0;                      // 1 / sigma [1/unit]
   RobustLoss loss = RobustLoss::kNone;
   double loss_scale = 3.0;
   int Outputs() const { return pressures ? 3 : 2; }

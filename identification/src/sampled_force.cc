@@ -12,9 +12,9 @@ namespace bumpless::identification::internal {
 std::array<double, 4> HatWeights(double x) {
   if (x < 0.05) return {7.0 / 20.0, 3.0 / 20.0, 1.0 / 20.0, -1.0 / 30.0};
   Eigen::Matrix4d A;
-  A << 1.0, 1.0, 0.0, 0.0,                             //
-      0.0, 1.0, 1.0, 1.0,                              //
-      1.0, std::cos(x), 0.0, -x * std::sin(x),         //
+  A << 1.0, 1.0, 0.0, 0.0,                      //
+      0.0, 1.0, 1.0, 1.0,                       //
+      1.0, std::cos(x), 0.0, -x * std::sin(x),  //
       0.0, std::sin(x), x, x * std::cos(x);
   const Eigen::Vector4d b(0.5, 1.0 / 6.0, (1.0 - std::cos(x)) / (x * x),
                           1.0 / x - std::sin(x) / (x * x));
@@ -42,9 +42,9 @@ std::vector<double> ZohForceAverage(const PlantParams& bench, const Log& log,
     return bench.S * (dx[kP1] - dx[kP2]);
   };
   for (std::size_t i = first + 1; i + 1 < last; ++i) {
-    const double x = bench.M > 0.0 ? 2.0 * std::numbers::pi *
-                                         HydraulicNaturalFrequency(bench, log.y[i]) * h
-                                   : 0.0;
+    const double x = bench.M > 0.0
+                         ? 2.0 * std::numbers::pi * HydraulicNaturalFrequency(bench, log.y[i]) * h
+                         : 0.0;
     const std::array<double, 4> w = HatWeights(x);
     const double jump = rate(i, log.u[i]) - rate(i, log.u[i - 1]);
     const double ends = rate(i + 1, log.u[i]) - rate(i - 1, log.u[i - 1]);

@@ -18,9 +18,18 @@
 namespace bumpless::identification {
 
 const std::vector<std::string_view>& ShootingParameters() {
-  static const std::vector<std::string_view> names = {
-      "M",  "k",    "b",  "F_C",         "F_S",          "v_s", "F_offset",
-      "ra", "beta", "V0", "valve_bandwidth", "valve_damping"};
+  static const std::vector<std::string_view> names = {"M",
+                                                      "k",
+                                                      "b",
+                                                      "F_C",
+                                                      "F_S",
+                                                      "v_s",
+                                                      "F_offset",
+                                                      "ra",
+                                                      "beta",
+                                                      "V0",
+                                                      "valve_bandwidth",
+                                                      "valve_damping"};
   return names;
 }
 
@@ -34,7 +43,9 @@ constexpr double kSpoolSigma = 1e-3;  // [1]
 // The spool's largest RK4 step (the simulator's rule, data/README.md): 2 pi f_v h <= 0.5.
 constexpr double kSpoolStepLimit = 0.5;
 
-bool Positive(double x) { return x > 0.0 && std::isfinite(x); }
+bool Positive(double x) {
+  return x > 0.0 && std::isfinite(x);
+}
 
 // The RK4 step: integration_step, or finer with spool dynamics so that the fastest spool the
 // fit may try (the upper bound of valve_bandwidth when free) is resolved [s].
@@ -76,9 +87,12 @@ std::vector<ValveState> SpoolAlongTheLogN(const Log& log, const PlantParams& p, 
 
 std::vector<ValveState> SpoolAlongTheLog(const Log& log, const PlantParams& p, double step) {
   switch (PlantStateSize(p.valve)) {
-    case 5: return SpoolAlongTheLogN<5>(log, p, step);
-    case 6: return SpoolAlongTheLogN<6>(log, p, step);
-    default: return SpoolAlongTheLogN<4>(log, p, step);
+    case 5:
+      return SpoolAlongTheLogN<5>(log, p, step);
+    case 6:
+      return SpoolAlongTheLogN<6>(log, p, step);
+    default:
+      return SpoolAlongTheLogN<4>(log, p, step);
   }
 }
 
@@ -94,11 +108,11 @@ bool ShootingOptions::IsValid(std::string* error) const {
     return fail(fmt::format("free: at most {} parameters (got {})", internal::kMaxShootingFree,
                             free.size()));
   }
-  if (segment_samples < 2) return fail(fmt::format("segment_samples: must be >= 2 (got {})",
-                                                   segment_samples));
+  if (segment_samples < 2)
+    return fail(fmt::format("segment_samples: must be >= 2 (got {})", segment_samples));
   if (!Positive(integration_step)) {
-    return fail(fmt::format("integration_step: must be a finite number > 0 s (got {})",
-                            integration_step));
+    return fail(
+        fmt::format("integration_step: must be a finite number > 0 s (got {})", integration_step));
   }
   if (!Positive(sigma_y)) return fail(fmt::format("sigma_y: must be > 0 m (got {})", sigma_y));
   if (!Positive(sigma_p)) return fail(fmt::format("sigma_p: must be > 0 Pa (got {})", sigma_p));
@@ -106,8 +120,8 @@ bool ShootingOptions::IsValid(std::string* error) const {
   if (!Positive(continuity_weight)) {
     return fail(fmt::format("continuity_weight: must be > 0 (got {})", continuity_weight));
   }
-  if (!Positive(loss_scale)) return fail(fmt::format("loss_scale: must be > 0 (got {})",
-                                                     loss_scale));
+  if (!Positive(loss_scale))
+    return fail(fmt::format("loss_scale: must be > 0 (got {})", loss_scale));
   if (max_iterations < 1) {
     return fail(fmt::format("max_iterations: must be >= 1 (got {})", max_iterations));
   }
@@ -117,8 +131,7 @@ bool ShootingOptions::IsValid(std::string* error) const {
   if (!Positive(max_solver_time)) {
     return fail(fmt::format("max_solver_time: must be > 0 s (got {})", max_solver_time));
   }
-  if (num_threads < 1) return fail(fmt::format("num_threads: must be >= 1 (got {})",
-                                               num_threads));
+  if (num_threads < 1) return fail(fmt::format("num_threads: must be >= 1 (got {})", num_threads));
   if (min_samples_per_parameter < 1) return fail("min_samples_per_parameter: must be >= 1");
   std::string sub;
   if (!uncertainty.IsValid(&sub)) return fail("uncertainty." + sub);
@@ -134,12 +147,15 @@ bool ShootingOptions::IsValid(std::string* error) const {
   for (const std::string& name : free) {
     if ((name == "valve_bandwidth" || name == "valve_damping") &&
         initial.valve == ValveModel::kStatic) {
-      return fail(fmt::format("free: {} needs spool dynamics in the model (initial.valve = "
-                              "first_order or second_order; got static)", name));
+      return fail(
+          fmt::format("free: {} needs spool dynamics in the model (initial.valve = "
+                      "first_order or second_order; got static)",
+                      name));
     }
     if (name == "valve_damping" && initial.valve != ValveModel::kSecondOrder) {
-      return fail("free: valve_damping needs a second-order valve (initial.valve = "
-                  "second_order)");
+      return fail(
+          "free: valve_damping needs a second-order valve (initial.valve = "
+          "second_order)");
     }
   }
   const int states = PlantStateSize(initial.valve);
@@ -161,9 +177,10 @@ IdentificationResult Solve(const Log& log, const ShootingOptions& options) {
   if (!log.has_pressures() && !log.has_force()) {
     throw LogError(log.source + ": missing required column 'F' (or both 'p1' and 'p2')");
   }
-  RequireChannel(log, Channel::kU, "the shooting method: it integrates the model under the "
-                                   "logged valve input; the equation-error method does not "
-                                   "need it");
+  RequireChannel(log, Channel::kU,
+                 "the shooting method: it integrates the model under the "
+                 "logged valve input; the equation-error method does not "
+                 "need it");
   const std::size_t n = log.size();
   RequireSamples(log,
                  std::max(2 * options.segment_samples,
@@ -184,8 +201,8 @@ IdentificationResult Solve(const Log& log, const ShootingOptions& options) {
   std::copy(kStateScale.begin(), kStateScale.end(), scale.begin());
   scale[kXv] = kSpoolScale;
   scale[kXvRate] = kSpoolScale * w_v;
-  const std::vector<ValveState> spool = SpoolAlongTheLog(log, options.initial,
-                                                         IntegrationStep(options, set));
+  const std::vector<ValveState> spool =
+      SpoolAlongTheLog(log, options.initial, IntegrationStep(options, set));
   const std::size_t L = options.segment_samples;
   const std::size_t n_seg = (n + L - 1) / L;
   std::vector<std::array<double, internal::kMaxShootingStates>> states(n_seg);
@@ -204,8 +221,8 @@ IdentificationResult Solve(const Log& log, const ShootingOptions& options) {
     }
     const double p1 = pressures ? log.p1[i] : p_mean + 0.5 * log.F[i] / S;
     const double p2 = pressures ? log.p2[i] : p_mean - 0.5 * log.F[i] / S;
-    const std::array<double, internal::kMaxShootingStates> x = {log.y[i], v,  p1, p2,
-                                                                 spool[i][0], spool[i][1]};
+    const std::array<double, internal::kMaxShootingStates> x = {log.y[i], v,           p1,
+                                                                p2,       spool[i][0], spool[i][1]};
     for (std::size_t j = 0; j < static_cast<std::size_t>(nx); ++j) states[s][j] = x[j] / scale[j];
   }
 
@@ -218,8 +235,7 @@ IdentificationResult Solve(const Log& log, const ShootingOptions& options) {
   base.state_scale = scale;
   const double sigma_p = pressures ? options.sigma_p : options.sigma_F / S;
   const std::array<double, internal::kMaxShootingStates> sigma_state = {
-      options.sigma_y, options.sigma_y / log.dt, sigma_p, sigma_p, kSpoolSigma,
-      kSpoolSigma * w_v};
+      options.sigma_y, options.sigma_y / log.dt, sigma_p, sigma_p, kSpoolSigma, kSpoolSigma * w_v};
   for (std::size_t j = 0; j < static_cast<std::size_t>(nx); ++j) {
     base.continuity_weight[j] = options.continuity_weight / sigma_state[j];
   }
@@ -241,8 +257,7 @@ IdentificationResult Solve(const Log& log, const ShootingOptions& options) {
     residuals += static_cast<std::size_t>(d.NumResiduals());
     auto* cost = new internal::SegmentCost(d);
     if (d.continuity) {
-      problem.AddResidualBlock(cost, nullptr, theta.data(), states[s].data(),
-                               states[s + 1].data());
+      problem.AddResidualBlock(cost, nullptr, theta.data(), states[s].data(), states[s + 1].data());
     } else {
       problem.AddResidualBlock(cost, nullptr, theta.data(), states[s].data());
     }
@@ -258,10 +273,8 @@ IdentificationResult Solve(const Log& log, const ShootingOptions& options) {
     problem.SetParameterLowerBound(states[s].data(), 0, -half);
     problem.SetParameterUpperBound(states[s].data(), 0, half);
     for (int j : {2, 3}) {
-      problem.SetParameterLowerBound(states[s].data(), j,
-                                     options.initial.pT / kStateScale[2]);
-      problem.SetParameterUpperBound(states[s].data(), j,
-                                     options.initial.pP / kStateScale[2]);
+      problem.SetParameterLowerBound(states[s].data(), j, options.initial.pT / kStateScale[2]);
+      problem.SetParameterUpperBound(states[s].data(), j, options.initial.pP / kStateScale[2]);
     }
     if (nx > 4) {  // the spool near its stroke (|x_v| <= 1 opens fully; overshoot beyond)
       problem.SetParameterLowerBound(states[s].data(), kXv, -2.0 / kSpoolScale);
@@ -287,9 +300,9 @@ IdentificationResult Solve(const Log& log, const ShootingOptions& options) {
     if (options.uncertainty.robust) {
       for (const internal::SegmentData& d : segments) robust.block_rows.push_back(d.NumResiduals());
     }
-    cov = internal::ComputeCovariance(problem, theta.data(), static_cast<int>(set.size()),
-                                      others, options.covariance, ceres::SPARSE_QR,
-                                      options.num_threads, &robust);
+    cov = internal::ComputeCovariance(problem, theta.data(), static_cast<int>(set.size()), others,
+                                      options.covariance, ceres::SPARSE_QR, options.num_threads,
+                                      &robust);
   } else if (!options.compute_covariance) {
     cov.ok = true;
     cov.covariance = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(set.size()),
@@ -307,8 +320,8 @@ IdentificationResult Solve(const Log& log, const ShootingOptions& options) {
   std::vector<double> scratch;
   for (std::size_t s = 0; s < n_seg; ++s) {
     scratch.resize(segments[s].count * static_cast<std::size_t>(segments[s].Outputs()));
-    internal::IntegrateSegmentValues(segments[s], theta.data(), states[s].data(),
-                                     scratch.data(), &outputs);
+    internal::IntegrateSegmentValues(segments[s], theta.data(), states[s].data(), scratch.data(),
+                                     &outputs);
   }
   const std::size_t k = pressures ? 3 : 2;
   std::vector<std::vector<double>> model(k);

@@ -4,6 +4,8 @@
 
 namespace bumpless::identification {
 
-std::string CeresVersion() { return std::string("Ceres ") + CERES_VERSION_STRING; }
+std::string CeresVersion() {
+  return std::string("Ceres ") + CERES_VERSION_STRING;
+}
 
 }  // namespace bumpless::identification

@@ -50,11 +50,16 @@ bool UncertaintyOptions::IsValid(std::string* error) const {
 
 std::string_view ToString(IdentificationStatus s) {
   switch (s) {
-    case IdentificationStatus::kConverged: return "converged";
-    case IdentificationStatus::kNoConvergence: return "no convergence";
-    case IdentificationStatus::kNotIdentifiable: return "not identifiable";
-    case IdentificationStatus::kAtBound: return "not identified (at a bound)";
-    case IdentificationStatus::kFailed: return "failed";
+    case IdentificationStatus::kConverged:
+      return "converged";
+    case IdentificationStatus::kNoConvergence:
+      return "no convergence";
+    case IdentificationStatus::kNotIdentifiable:
+      return "not identifiable";
+    case IdentificationStatus::kAtBound:
+      return "not identified (at a bound)";
+    case IdentificationStatus::kFailed:
+      return "failed";
   }
   return "unknown";
 }
@@ -85,8 +90,7 @@ std::string IdentificationResult::BriefReport() const {
     }
   }
   for (const ChannelFit& c : channels) {
-    out += fmt::format("  fit {:<3} RMS {:.4g} {}, NRMSE {:.4g}\n", c.name, c.rms, c.unit,
-                       c.nrmse);
+    out += fmt::format("  fit {:<3} RMS {:.4g} {}, NRMSE {:.4g}\n", c.name, c.rms, c.unit, c.nrmse);
   }
   out += fmt::format("  {} iterations, {:.3g} s, {}\n", iterations, solve_time, termination);
   return out;
@@ -109,8 +113,8 @@ double TypicalMagnitude(std::string_view name) {
 
 ParameterSet::ParameterSet(const PlantParams& base, const std::vector<std::string>& free,
                            const std::vector<std::string_view>& allowed,
-                           const std::map<std::string, Bounds>& bounds,
-                           bool static_equals_coulomb, std::string_view prefix)
+                           const std::map<std::string, Bounds>& bounds, bool static_equals_coulomb,
+                           std::string_view prefix)
     : base_(base), tie_(static_equals_coulomb) {
   PlantParams copy = base;
   std::vector<std::pair<std::string, std::pair<std::string, double>>> fields;
@@ -123,13 +127,13 @@ ParameterSet::ParameterSet(const PlantParams& base, const std::vector<std::strin
     if (std::find(allowed.begin(), allowed.end(), name) == allowed.end()) {
       std::string list;
       for (std::string_view a : allowed) list += (list.empty() ? "" : ", ") + std::string(a);
-      throw std::invalid_argument(fmt::format(
-          "{}.free[{}]: '{}' cannot be estimated by this method (allowed: {})", prefix, i, name,
-          list));
+      throw std::invalid_argument(
+          fmt::format("{}.free[{}]: '{}' cannot be estimated by this method (allowed: {})", prefix,
+                      i, name, list));
     }
     if (tie_ && name == "F_S") {
-      throw std::invalid_argument(fmt::format(
-          "{}.free[{}]: F_S cannot be free with static_equals_coulomb", prefix, i));
+      throw std::invalid_argument(
+          fmt::format("{}.free[{}]: F_S cannot be free with static_equals_coulomb", prefix, i));
     }
     std::size_t f = 0;
     while (fields[f].first != name) ++f;
@@ -148,21 +152,20 @@ ParameterSet::ParameterSet(const PlantParams& base, const std::vector<std::strin
     p.bounds = it != bounds.end() ? it->second : DefaultBounds(name, p.initial);
     if (!(p.bounds.lower < p.bounds.upper) || !std::isfinite(p.bounds.lower) ||
         !std::isfinite(p.bounds.upper)) {
-      throw std::invalid_argument(fmt::format(
-          "{}.bounds[{}]: need finite lower < upper (got [{}, {}]) {}", prefix, name,
-          p.bounds.lower, p.bounds.upper, p.unit));
+      throw std::invalid_argument(
+          fmt::format("{}.bounds[{}]: need finite lower < upper (got [{}, {}]) {}", prefix, name,
+                      p.bounds.lower, p.bounds.upper, p.unit));
     }
     if (p.initial < p.bounds.lower || p.initial > p.bounds.upper) {
-      throw std::invalid_argument(fmt::format(
-          "{}.initial.{}: {} {} is outside its bounds [{}, {}]", prefix, name, p.initial,
-          p.unit, p.bounds.lower, p.bounds.upper));
+      throw std::invalid_argument(fmt::format("{}.initial.{}: {} {} is outside its bounds [{}, {}]",
+                                              prefix, name, p.initial, p.unit, p.bounds.lower,
+                                              p.bounds.upper));
     }
     free_.push_back(p);
   }
   for (const auto& [name, b] : bounds) {
     if (IndexOf(name) < 0) {
-      throw std::invalid_argument(
-          fmt::format("{}.bounds[{}]: not a free parameter", prefix, name));
+      throw std::invalid_argument(fmt::format("{}.bounds[{}]: not a free parameter", prefix, name));
     }
   }
 }
@@ -268,8 +271,8 @@ int AndrewsBandwidth(const Eigen::MatrixXd& scores) {
     if (!(sxx > 0.0)) continue;
     double rho = g.head(T - 1).dot(g.tail(T - 1)) / sxx;
     rho = std::clamp(rho, -0.97, 0.97);
-    const double s2 = (g.tail(T - 1) - rho * g.head(T - 1)).squaredNorm() /
-                      static_cast<double>(T - 1);
+    const double s2 =
+        (g.tail(T - 1) - rho * g.head(T - 1)).squaredNorm() / static_cast<double>(T - 1);
     const double s4 = s2 * s2;
     num += 4.0 * rho * rho * s4 / (std::pow(1.0 - rho, 6) * std::pow(1.0 + rho, 2));
     den += s4 / std::pow(1.0 - rho, 4);
@@ -332,17 +335,15 @@ std::vector<int> NullSpaceParameters(const Eigen::MatrixXd& information, int* ra
 }
 
 CovarianceOutcome ComputeCovariance(ceres::Problem& problem, double* theta, int n,
-                                    const std::vector<double*>& others,
-                                    CovarianceAlgorithm method,
+                                    const std::vector<double*>& others, CovarianceAlgorithm method,
                                     ceres::CovarianceAlgorithmType algorithm, int num_threads,
                                     const RobustRequest* robust) {
   CovarianceOutcome out;
   // Diagnose first: ceres::Covariance reports a rank-deficient Jacobian through glog (it would
   // print), so it is only called on a problem known to be of full rank.
   Eigen::MatrixXd scores;
-  const Eigen::MatrixXd info =
-      MarginalInformation(problem, theta, n, others,
-                          robust != nullptr ? &robust->block_rows : nullptr, &scores);
+  const Eigen::MatrixXd info = MarginalInformation(
+      problem, theta, n, others, robust != nullptr ? &robust->block_rows : nullptr, &scores);
   int rank = 0;
   out.not_identifiable = NullSpaceParameters(info, &rank);
   if (!out.not_identifiable.empty() || rank < n) {
@@ -355,9 +356,8 @@ CovarianceOutcome ComputeCovariance(ceres::Problem& problem, double* theta, int 
     const Eigen::VectorXd d = info.diagonal().cwiseSqrt().cwiseInverse();
     const Eigen::MatrixXd R = d.asDiagonal() * info * d.asDiagonal();
     const Eigen::LDLT<Eigen::MatrixXd> ldlt(R);
-    const Eigen::MatrixXd R_inv =
-        ldlt.solve(Eigen::MatrixXd::Identity(static_cast<Eigen::Index>(n),
-                                             static_cast<Eigen::Index>(n)));
+    const Eigen::MatrixXd R_inv = ldlt.solve(
+        Eigen::MatrixXd::Identity(static_cast<Eigen::Index>(n), static_cast<Eigen::Index>(n)));
     out.covariance = d.asDiagonal() * R_inv * d.asDiagonal();
     out.covariance = 0.5 * (out.covariance + out.covariance.transpose()).eval();
     out.ok = ldlt.info() == Eigen::Success && out.covariance.allFinite();
@@ -393,14 +393,12 @@ CovarianceOutcome ComputeCovariance(ceres::Problem& problem, double* theta, int 
   return out;
 }
 
-IdentificationStatus StatusOf(const ceres::Solver::Summary& summary,
-                              const CovarianceOutcome& cov) {
+IdentificationStatus StatusOf(const ceres::Solver::Summary& summary, const CovarianceOutcome& cov) {
   switch (summary.termination_type) {
     case ceres::CONVERGENCE:
       return cov.ok ? IdentificationStatus::kConverged : IdentificationStatus::kNotIdentifiable;
     case ceres::NO_CONVERGENCE:
-      return cov.ok ? IdentificationStatus::kNoConvergence
-                    : IdentificationStatus::kNotIdentifiable;
+      return cov.ok ? IdentificationStatus::kNoConvergence : IdentificationStatus::kNotIdentifiable;
     default:
       return IdentificationStatus::kFailed;
   }
@@ -417,9 +415,8 @@ void FillEstimates(const ParameterSet& set, const std::vector<double>& theta_sca
   const double dof = static_cast<double>(summary.num_residuals_reduced) -
                      static_cast<double>(summary.num_effective_parameters_reduced);
   result->residual_variance = dof > 0.0 ? 2.0 * summary.final_cost / dof : 0.0;
-  result->termination = fmt::format("{}: {}", ceres::TerminationTypeToString(
-                                                  summary.termination_type),
-                                    summary.message);
+  result->termination = fmt::format(
+      "{}: {}", ceres::TerminationTypeToString(summary.termination_type), summary.message);
   const double variance_factor = scale_by_residual_variance ? result->residual_variance : 1.0;
   result->plant = set.Assemble(theta_scaled.data());
   result->parameters.clear();
@@ -438,8 +435,7 @@ void FillEstimates(const ParameterSet& set, const std::vector<double>& theta_sca
     e.value = theta_scaled[i] * f.scale;
     // Without a covariance and without a diagnosis (numerical failure), nothing is certified.
     e.identifiable = cov.ok || (!cov.not_identifiable.empty() &&
-                                std::find(cov.not_identifiable.begin(),
-                                          cov.not_identifiable.end(),
+                                std::find(cov.not_identifiable.begin(), cov.not_identifiable.end(),
                                           static_cast<int>(i)) == cov.not_identifiable.end());
     const double tol = 1e-6 * f.scale;
     const bool at_lower = e.value <= f.bounds.lower + tol;
@@ -472,8 +468,8 @@ void FillEstimates(const ParameterSet& set, const std::vector<double>& theta_sca
   } else if (!cov.ok) {
     std::string names;
     for (const std::string& s : result->not_identifiable) names += (names.empty() ? "" : ", ") + s;
-    result->message = fmt::format("the log cannot resolve {} (information matrix {})", names,
-                                  cov.detail);
+    result->message =
+        fmt::format("the log cannot resolve {} (information matrix {})", names, cov.detail);
   } else if (!result->at_bound.empty()) {
     result->status = IdentificationStatus::kAtBound;
     result->message = fmt::format(
@@ -528,9 +524,8 @@ ChannelFit FitOf(std::string name, std::string unit, const std::vector<double>& 
   for (int l = first_lag; l < first_lag + lags; ++l) {
     double cl = 0.0;
     for (std::size_t i = static_cast<std::size_t>(l); i < N; ++i) {
-      cl += (model[i] - measured[i] - emean) *
-            (model[i - static_cast<std::size_t>(l)] - measured[i - static_cast<std::size_t>(l)] -
-             emean);
+      cl += (model[i] - measured[i] - emean) * (model[i - static_cast<std::size_t>(l)] -
+                                                measured[i - static_cast<std::size_t>(l)] - emean);
     }
     const double rho = cl / c0;
     c.max_autocorrelation = std::max(c.max_autocorrelation, std::abs(rho));
@@ -546,8 +541,8 @@ ChannelFit FitOf(std::string name, std::string unit, const std::vector<double>& 
   return c;
 }
 
-ceres::Solver::Options SolverOptions(int max_iterations, double function_tolerance,
-                                     double max_time, int num_threads) {
+ceres::Solver::Options SolverOptions(int max_iterations, double function_tolerance, double max_time,
+                                     int num_threads) {
   ceres::Solver::Options o;
   o.logging_type = ceres::SILENT;
   o.minimizer_progress_to_stdout = false;

@@ -14,10 +14,10 @@ namespace bumpless::identification::internal {
 
 struct CovarianceOutcome {
   bool ok = false;
-  Eigen::MatrixXd covariance;          // of the scaled free parameters (unscaled weights)
-  Eigen::MatrixXd robust;              // HAC sandwich of the scaled parameters (empty: none)
-  int bandwidth = 0;                   // its Bartlett bandwidth [blocks]
-  std::vector<int> not_identifiable;   // indices into the free parameters
+  Eigen::MatrixXd covariance;         // of the scaled free parameters (unscaled weights)
+  Eigen::MatrixXd robust;             // HAC sandwich of the scaled parameters (empty: none)
+  int bandwidth = 0;                  // its Bartlett bandwidth [blocks]
+  std::vector<int> not_identifiable;  // indices into the free parameters
   std::string detail;
 };
 
@@ -36,8 +36,7 @@ struct RobustRequest {
 /// or ceres::Covariance with `algorithm` (kCeres, the reference; about 4 s on 1e5 samples).
 /// With `robust` (non-empty block_rows), also the HAC sandwich (uncertainty.cc, Robust()).
 CovarianceOutcome ComputeCovariance(ceres::Problem& problem, double* theta, int n,
-                                    const std::vector<double*>& others,
-                                    CovarianceAlgorithm method,
+                                    const std::vector<double*>& others, CovarianceAlgorithm method,
                                     ceres::CovarianceAlgorithmType algorithm, int num_threads,
                                     const RobustRequest* robust = nullptr);
 
@@ -77,7 +76,7 @@ ChannelFit FitOf(std::string name, std::string unit, const std::vector<double>& 
                  const std::vector<double>& measured, int first_lag = 1, int lags = 0);
 
 /// ceres::Solver::Options shared by both methods (silent, deterministic).
-ceres::Solver::Options SolverOptions(int max_iterations, double function_tolerance,
-                                     double max_time, int num_threads);
+ceres::Solver::Options SolverOptions(int max_iterations, double function_tolerance, double max_time,
+                                     int num_threads);
 
 }  // namespace bumpless::identification::internal

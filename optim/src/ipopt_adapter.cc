@@ -58,22 +58,22 @@ class Tnlp final : public Ipopt::TNLP {
     return true;
   }
 
-  bool get_scaling_parameters(Number& obj_scaling, bool& use_x_scaling, Index n,
-                              Number* x_scaling, bool& use_g_scaling, Index,
-                              Number*) override {
+  bool get_scaling_parameters(Number& obj_scaling, bool& use_x_scaling, Index n, Number* x_scaling,
+                              bool& use_g_scaling, Index, Number*) override {
     obj_scaling = 1.0;
     use_x_scaling = true;
     use_g_scaling = false;
     std::vector<double> scaling;
     problem_.Scaling(scaling);
     for (Index i = 0; i < n; ++i) {
-      x_scaling[i] = static_cast<size_t>(i) < scaling.size() ? scaling[static_cast<size_t>(i)] : 1.0;
+      x_scaling[i] =
+          static_cast<size_t>(i) < scaling.size() ? scaling[static_cast<size_t>(i)] : 1.0;
     }
     return true;
   }
 
-  bool get_starting_point(Index n, bool init_x, Number* x, bool init_z, Number*, Number*,
-                          Index, bool init_lambda, Number*) override {
+  bool get_starting_point(Index n, bool init_x, Number* x, bool init_z, Number*, Number*, Index,
+                          bool init_lambda, Number*) override {
     if (!init_x || init_z || init_lambda) return false;
     for (Index i = 0; i < n; ++i) x[i] = start_[static_cast<size_t>(i)];
     return true;
@@ -117,8 +117,7 @@ class Tnlp final : public Ipopt::TNLP {
     bool ok = false;
     try {
       ok = problem_.EvaluateHessian(hessian_point_.data(), hessian_.data()) &&
-           std::all_of(hessian_.begin(), hessian_.end(),
-                       [](double h) { return std::isfinite(h); });
+           std::all_of(hessian_.begin(), hessian_.end(), [](double h) { return std::isfinite(h); });
     } catch (...) {
       ok = false;  // never across Ipopt's frames
     }
@@ -278,17 +277,17 @@ IpoptSolveResult SolveWithIpopt(SmoothBoxProblem& problem, const std::vector<dou
     result.iterations = result.exact_hessian_iterations;
     left -= result.exact_hessian_iterations;
   }
-  if (!newton || (!result.converged() && left > 0 &&
-                  result.outcome != IpoptOutcome::kSetupFailure)) {
+  if (!newton ||
+      (!result.converged() && left > 0 && result.outcome != IpoptOutcome::kSetupFailure)) {
     int used = 0;
     std::string message;
     result.outcome = solve(/*exact=*/false, left, used, message);
     result.iterations += used;
     result.quasi_newton = true;
-    result.message = newton ? "quasi-Newton after " +
-                                  std::to_string(result.exact_hessian_iterations) +
-                                  " exact-Hessian iterations: " + message
-                            : message;
+    result.message = newton
+                         ? "quasi-Newton after " + std::to_string(result.exact_hessian_iterations) +
+                               " exact-Hessian iterations: " + message
+                         : message;
   }
   result.z = tnlp->final_point();
   result.f = tnlp->final_f();

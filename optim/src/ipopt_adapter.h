@@ -56,38 +56,38 @@ class SmoothBoxProblem {
 
 /// Ipopt's outcome, in our words.
 enum class IpoptOutcome {
-  kConverged,           // Solve_Succeeded
-  kAcceptable,          // Solved_To_Acceptable_Level (counted as converged)
-  kIterationLimit,      // Maximum_Iterations_Exceeded
-  kCpuTimeLimit,        // Maximum_CpuTime_Exceeded
-  kStepFailure,         // Search_Direction_Becomes_Too_Small, Restoration_Failed,
-                        // Error_In_Step_Computation
-  kDiverging,           // Diverging_Iterates
-  kInvalidNumber,       // Invalid_Number_Detected (non-finite evaluations)
-  kSetupFailure,        // invalid option or problem definition, too few degrees of freedom
-  kInternalError,       // Internal_Error, Insufficient_Memory, an unexpected status or exception
+  kConverged,       // Solve_Succeeded
+  kAcceptable,      // Solved_To_Acceptable_Level (counted as converged)
+  kIterationLimit,  // Maximum_Iterations_Exceeded
+  kCpuTimeLimit,    // Maximum_CpuTime_Exceeded
+  kStepFailure,     // Search_Direction_Becomes_Too_Small, Restoration_Failed,
+                    // Error_In_Step_Computation
+  kDiverging,       // Diverging_Iterates
+  kInvalidNumber,   // Invalid_Number_Detected (non-finite evaluations)
+  kSetupFailure,    // invalid option or problem definition, too few degrees of freedom
+  kInternalError,   // Internal_Error, Insufficient_Memory, an unexpected status or exception
 };
 
 struct IpoptSettings {
-  int max_iterations = 200;          // max_iter, over both solves
+  int max_iterations = 200;            // max_iter, over both solves
   int exact_hessian_iterations = 60;   // iterations of the exact-Hessian solve, >= 0 (0: the
                                        // quasi-Newton solve only)
-  double tolerance = 1e-6;           // tol (on the scaled KKT error)
+  double tolerance = 1e-6;             // tol (on the scaled KKT error)
   double acceptable_tolerance = 1e-3;  // acceptable_tol
   int acceptable_iterations = 5;       // acceptable_iter
-  double max_cpu_time = 30.0;        // max_cpu_time [s] (3.11 has no wall-time limit)
+  double max_cpu_time = 30.0;          // max_cpu_time [s] (3.11 has no wall-time limit)
 };
 
 struct IpoptSolveResult {
   IpoptOutcome outcome = IpoptOutcome::kInternalError;
-  int ipopt_status = 0;         // Ipopt's ApplicationReturnStatus as an integer
-  std::string message;          // the status name and, on failure, what it means
-  std::vector<double> z;        // final point (within the bounds)
-  double f = 0.0;               // f(z)
-  int iterations = 0;           // of both solves
+  int ipopt_status = 0;              // Ipopt's ApplicationReturnStatus as an integer
+  std::string message;               // the status name and, on failure, what it means
+  std::vector<double> z;             // final point (within the bounds)
+  double f = 0.0;                    // f(z)
+  int iterations = 0;                // of both solves
   int exact_hessian_iterations = 0;  // of them, with the exact Hessian
-  bool quasi_newton = false;    // the quasi-Newton solve ran (the exact one did not converge)
-  int evaluation_errors = 0;    // evaluations reported to Ipopt as failed
+  bool quasi_newton = false;         // the quasi-Newton solve ran (the exact one did not converge)
+  int evaluation_errors = 0;         // evaluations reported to Ipopt as failed
   bool converged() const {
     return outcome == IpoptOutcome::kConverged || outcome == IpoptOutcome::kAcceptable;
   }

@@ -48,7 +48,9 @@ const SwitchEvent* SwitchBack(const SimulationResult& r, int phase) {
   return nullptr;
 }
 
-double Finite(double v, double stand_in) { return std::isfinite(v) ? v : stand_in; }
+double Finite(double v, double stand_in) {
+  return std::isfinite(v) ? v : stand_in;
+}
 
 }  // namespace
 
@@ -90,13 +92,26 @@ ControllerOptions TuningProblem::StartController() const {
   for (const DecisionVariable& v : options_.variables) {
     if (!v.initial) continue;
     switch (v.parameter) {
-      case TunedParameter::kC1: c.position.c1 = *v.initial; break;
-      case TunedParameter::kC2: c.position.c2 = *v.initial; break;
-      case TunedParameter::kC3: c.position.c3 = *v.initial; break;
-      case TunedParameter::kKf: c.force.K_f = *v.initial; break;
-      case TunedParameter::kPositionValveLead: c.position.valve_lead = *v.initial; break;
-      case TunedParameter::kForceValveLead: c.force.valve_lead = *v.initial; break;
-      default: break;
+      case TunedParameter::kC1:
+        c.position.c1 = *v.initial;
+        break;
+      case TunedParameter::kC2:
+        c.position.c2 = *v.initial;
+        break;
+      case TunedParameter::kC3:
+        c.position.c3 = *v.initial;
+        break;
+      case TunedParameter::kKf:
+        c.force.K_f = *v.initial;
+        break;
+      case TunedParameter::kPositionValveLead:
+        c.position.valve_lead = *v.initial;
+        break;
+      case TunedParameter::kForceValveLead:
+        c.force.valve_lead = *v.initial;
+        break;
+      default:
+        break;
     }
   }
   return c;
@@ -108,12 +123,24 @@ Candidate TuningProblem::Decode(const std::vector<double>& x) const {
   for (std::size_t i = 0; i < options_.variables.size(); ++i) {
     const DecisionVariable& v = options_.variables[i];
     switch (v.parameter) {
-      case TunedParameter::kC1: c.controller.position.c1 = x[i]; break;
-      case TunedParameter::kC2: c.controller.position.c2 = x[i]; break;
-      case TunedParameter::kC3: c.controller.position.c3 = x[i]; break;
-      case TunedParameter::kKf: c.controller.force.K_f = x[i]; break;
-      case TunedParameter::kPositionValveLead: c.controller.position.valve_lead = x[i]; break;
-      case TunedParameter::kForceValveLead: c.controller.force.valve_lead = x[i]; break;
+      case TunedParameter::kC1:
+        c.controller.position.c1 = x[i];
+        break;
+      case TunedParameter::kC2:
+        c.controller.position.c2 = x[i];
+        break;
+      case TunedParameter::kC3:
+        c.controller.position.c3 = x[i];
+        break;
+      case TunedParameter::kKf:
+        c.controller.force.K_f = x[i];
+        break;
+      case TunedParameter::kPositionValveLead:
+        c.controller.position.valve_lead = x[i];
+        break;
+      case TunedParameter::kForceValveLead:
+        c.controller.force.valve_lead = x[i];
+        break;
       case TunedParameter::kDeadZoneWidth:
         c.plan.kind = WidthPlan::Kind::kSupplied;
         c.plan.widths.resize(static_cast<std::size_t>(phases_), 0.0);
@@ -304,8 +331,9 @@ void TuningProblem::ScoreScenario(std::size_t s, const Run& run, ScenarioReport&
   // which keeps COBYLA's linear models of the constraints sensible.
   g[kPeak] = std::log(std::max(constrained_peak, kTinyPeak) / sc.switching.F_tol);
   g[kValve] = std::log(std::max(rep.peak_u, kTinyPeak) / ((1.0 - co.u_margin) * model.u_max));
-  g[kDomain] = r.ok() ? -1.0
-                      : 1.0 + std::max(0.0, 1.0 - r.t_event / (nominal_duration_ + rep.dead_zone_time));
+  g[kDomain] =
+      r.ok() ? -1.0
+             : 1.0 + std::max(0.0, 1.0 - r.t_event / (nominal_duration_ + rep.dead_zone_time));
   g[kStability] = (rep.spectral_radius - co.max_spectral_radius) / kRadiusScale;
   for (double& v : g) v = Finite(v, kBadConstraint);
   rep.objective = Finite(rep.objective, kBadObjective);
@@ -361,8 +389,8 @@ class WidthSearch {
  public:
   using BatchPeaks = std::function<std::vector<double>(const std::vector<long>&)>;
 
-  WidthSearch(const WidthSearchOptions& o, double Ts, double F_tol, double max_width,
-              int batch, BatchPeaks peaks)
+  WidthSearch(const WidthSearchOptions& o, double Ts, double F_tol, double max_width, int batch,
+              BatchPeaks peaks)
       : o_(o), Ts_(Ts), F_tol_(F_tol), batch_(std::max(batch, 1)), peaks_(std::move(peaks)) {
     grid_ = std::max(1L, std::lround(o.grid_step / Ts));
     max_ticks_ = static_cast<long>(std::floor(max_width / Ts + 1e-9));
@@ -416,7 +444,8 @@ class WidthSearch {
   void Evaluate(const std::vector<long>& ticks) {
     std::vector<long> todo;
     for (long t : ticks) {
-      if (!memo_.count(t) && std::find(todo.begin(), todo.end(), t) == todo.end()) todo.push_back(t);
+      if (!memo_.count(t) && std::find(todo.begin(), todo.end(), t) == todo.end())
+        todo.push_back(t);
     }
     if (todo.empty()) return;
     const std::vector<double> p = peaks_(todo);
@@ -481,7 +510,7 @@ class WidthSearch {
   BatchPeaks peaks_;
   long grid_ = 1;
   long max_ticks_ = 0;
-  long floor_ = 0;  // a width known infeasible below the current scan [ticks]
+  long floor_ = 0;               // a width known infeasible below the current scan [ticks]
   std::map<long, double> memo_;  // ticks -> switch-back peak [N]
 };
 
@@ -541,8 +570,8 @@ DeadZoneSearchResult TuningProblem::SearchMinimalWidths(const ControllerOptions&
         sims += static_cast<int>(ticks.size());
         return peaks;
       };
-      WidthSearch search(options_.width_search, Ts, sc.switching.F_tol, max_width,
-                         kScanBatch, batch);
+      WidthSearch search(options_.width_search, Ts, sc.switching.F_tol, max_width, kScanBatch,
+                         batch);
       const WidthSearch::Found f = search.Run();
       rep.minimal_found = f.found;
       rep.minimal_width = f.found ? static_cast<double>(f.ticks) * Ts : max_width;
@@ -572,9 +601,9 @@ DeadZoneSearchResult TuningProblem::SearchMinimalWidths(const ControllerOptions&
     }
   }
   result.status = all ? TuneStatus::kConverged : TuneStatus::kInfeasible;
-  result.message = all ? "minimal width found for every dead zone"
-                       : "no width up to max_width keeps the switch-back peak <= F_tol for " +
-                             missing.str();
+  result.message =
+      all ? "minimal width found for every dead zone"
+          : "no width up to max_width keeps the switch-back peak <= F_tol for " + missing.str();
   result.simulations = simulations();
   result.wall_time = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return result;

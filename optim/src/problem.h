@@ -37,14 +37,14 @@ struct Candidate {
 
 /// Everything one evaluation produced.
 struct Outcome {
-  double objective = 0.0;                // [s]
-  std::vector<double> constraints;       // kConstraintsPerScenario per scenario, <= 0 satisfied
-  double max_violation = 0.0;            // max(0, max constraint)
+  double objective = 0.0;           // [s]
+  std::vector<double> constraints;  // kConstraintsPerScenario per scenario, <= 0 satisfied
+  double max_violation = 0.0;       // max(0, max constraint)
   bool feasible = false;
   std::vector<ScenarioReport> scenarios;
   std::vector<std::vector<double>> widths;       // [scenario][phase] decided widths [s]
   std::vector<std::vector<int>> switch_indices;  // [scenario][phase], -1 if not reached
-  std::vector<DeadZoneReport> searched;  // search_widths: the minimal widths at these gains
+  std::vector<DeadZoneReport> searched;          // search_widths: the minimal widths at these gains
 };
 
 class TuningProblem {
@@ -89,20 +89,20 @@ class TuningProblem {
   Run RunScenario(std::size_t s, const Candidate& c);
   /// Switch-back peak of `phase` when its dead zone, decided at the checkpoint, is `width` [N].
   double TrialPeak(const Simulation& checkpoint, int phase, double width) const;
-  double PlanWidth(const WidthPlan& plan, const Scenario& sc, int phase, const Simulation& sim) const;
+  double PlanWidth(const WidthPlan& plan, const Scenario& sc, int phase,
+                   const Simulation& sim) const;
   double SpectralRadius(const Scenario& sc) const;
-  void ScoreScenario(std::size_t s, const Run& run, ScenarioReport& rep,
-                     std::vector<double>& g, std::vector<double>& widths,
-                     std::vector<int>& switch_indices) const;
+  void ScoreScenario(std::size_t s, const Run& run, ScenarioReport& rep, std::vector<double>& g,
+                     std::vector<double>& widths, std::vector<int>& switch_indices) const;
 
   TuneOptions options_;
   std::vector<GridPoint> grid_;
   std::vector<Scenario> scenarios_;
-  std::vector<double> y_sp_;        // static position of every force phase [m]
-  double nominal_duration_ = 0.0;   // program length with zero dead zones [s]
+  std::vector<double> y_sp_;       // static position of every force phase [m]
+  double nominal_duration_ = 0.0;  // program length with zero dead zones [s]
   int phases_ = 0;
   std::vector<ScenarioCache> caches_;
-  std::vector<int> simulations_;    // per scenario (each written by its own task)
+  std::vector<int> simulations_;  // per scenario (each written by its own task)
   ThreadPool pool_;
 };
 

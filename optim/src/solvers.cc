@@ -10,6 +10,8 @@ std::string NloptVersion() {
          std::to_string(nlopt::version_minor()) + "." + std::to_string(nlopt::version_bugfix());
 }
 
-std::string IpoptVersion() { return std::string("Ipopt ") + IPOPT_VERSION; }
+std::string IpoptVersion() {
+  return std::string("Ipopt ") + IPOPT_VERSION;
+}
 
 }  // namespace bumpless::optim

@@ -42,14 +42,22 @@ bool IsGain(TunedParameter p) {
 
 double BaseValue(const ControllerOptions& c, TunedParameter p) {
   switch (p) {
-    case TunedParameter::kC1: return c.position.c1;
-    case TunedParameter::kC2: return c.position.c2;
-    case TunedParameter::kC3: return c.position.c3;
-    case TunedParameter::kKf: return c.force.K_f;
-    case TunedParameter::kPositionValveLead: return c.position.valve_lead;
-    case TunedParameter::kForceValveLead: return c.force.valve_lead;
-    case TunedParameter::kAnalyticScale: return 1.0;
-    case TunedParameter::kDeadZoneWidth: return 0.0;
+    case TunedParameter::kC1:
+      return c.position.c1;
+    case TunedParameter::kC2:
+      return c.position.c2;
+    case TunedParameter::kC3:
+      return c.position.c3;
+    case TunedParameter::kKf:
+      return c.force.K_f;
+    case TunedParameter::kPositionValveLead:
+      return c.position.valve_lead;
+    case TunedParameter::kForceValveLead:
+      return c.force.valve_lead;
+    case TunedParameter::kAnalyticScale:
+      return 1.0;
+    case TunedParameter::kDeadZoneWidth:
+      return 0.0;
   }
   return 0.0;
 }
@@ -84,9 +92,11 @@ double ToNormalised(const DecisionVariable& v, double x) {
 
 nlopt::algorithm ToNlopt(TuneAlgorithm a) {
   switch (a) {
-    case TuneAlgorithm::kCobyla: return nlopt::LN_COBYLA;
+    case TuneAlgorithm::kCobyla:
+      return nlopt::LN_COBYLA;
     case TuneAlgorithm::kAuglagBobyqa:
-    case TuneAlgorithm::kAuglagSbplx: return nlopt::AUGLAG;
+    case TuneAlgorithm::kAuglagSbplx:
+      return nlopt::AUGLAG;
   }
   return nlopt::LN_COBYLA;
 }
@@ -96,8 +106,8 @@ nlopt::algorithm ToNlopt(TuneAlgorithm a) {
 struct Search {
   const TuneOptions* options = nullptr;
   TuningProblem* problem = nullptr;
-  std::vector<std::size_t> active;   // indices of the free variables (lower < upper)
-  std::vector<double> x_fixed;       // full x with the fixed variables' values
+  std::vector<std::size_t> active;  // indices of the free variables (lower < upper)
+  std::vector<double> x_fixed;      // full x with the fixed variables' values
   Clock::time_point t0;
   nlopt::opt* opt = nullptr;
 
@@ -213,11 +223,11 @@ std::string DescribeWorst(const Outcome& o, const std::vector<GridPoint>& grid) 
   const std::size_t s = worst / kConstraintsPerScenario;
   const ScenarioReport& r = o.scenarios[s];
   std::ostringstream msg;
-  msg << kNames[worst % kConstraintsPerScenario] << " on scenario " << s << " (k = "
-      << grid[s].stiffness << " N/m, frequency x" << grid[s].frequency_scale << ", amplitude x"
-      << grid[s].amplitude_scale << "): normalised violation " << o.constraints[worst]
-      << " (peak " << r.max_peak << " N, |u| " << r.peak_u << " V, spectral radius "
-      << r.spectral_radius << ", " << r.simulation_message << ")";
+  msg << kNames[worst % kConstraintsPerScenario] << " on scenario " << s
+      << " (k = " << grid[s].stiffness << " N/m, frequency x" << grid[s].frequency_scale
+      << ", amplitude x" << grid[s].amplitude_scale << "): normalised violation "
+      << o.constraints[worst] << " (peak " << r.max_peak << " N, |u| " << r.peak_u
+      << " V, spectral radius " << r.spectral_radius << ", " << r.simulation_message << ")";
   return msg.str();
 }
 
@@ -287,14 +297,22 @@ std::vector<double> InitialX(const TuneOptions& o, const DeadZoneSearchResult* s
 
 std::string_view ToString(TunedParameter p) {
   switch (p) {
-    case TunedParameter::kC1: return "c1";
-    case TunedParameter::kC2: return "c2";
-    case TunedParameter::kC3: return "c3";
-    case TunedParameter::kKf: return "K_f";
-    case TunedParameter::kPositionValveLead: return "position_valve_lead";
-    case TunedParameter::kForceValveLead: return "force_valve_lead";
-    case TunedParameter::kDeadZoneWidth: return "width";
-    case TunedParameter::kAnalyticScale: return "analytic_scale";
+    case TunedParameter::kC1:
+      return "c1";
+    case TunedParameter::kC2:
+      return "c2";
+    case TunedParameter::kC3:
+      return "c3";
+    case TunedParameter::kKf:
+      return "K_f";
+    case TunedParameter::kPositionValveLead:
+      return "position_valve_lead";
+    case TunedParameter::kForceValveLead:
+      return "force_valve_lead";
+    case TunedParameter::kDeadZoneWidth:
+      return "width";
+    case TunedParameter::kAnalyticScale:
+      return "analytic_scale";
   }
   return "unknown";
 }
@@ -314,24 +332,36 @@ std::string VariableName(const DecisionVariable& v) {
 
 std::string_view ToString(TuneAlgorithm a) {
   switch (a) {
-    case TuneAlgorithm::kCobyla: return "cobyla";
-    case TuneAlgorithm::kAuglagBobyqa: return "auglag-bobyqa";
-    case TuneAlgorithm::kAuglagSbplx: return "auglag-sbplx";
+    case TuneAlgorithm::kCobyla:
+      return "cobyla";
+    case TuneAlgorithm::kAuglagBobyqa:
+      return "auglag-bobyqa";
+    case TuneAlgorithm::kAuglagSbplx:
+      return "auglag-sbplx";
   }
   return "unknown";
 }
 
 std::string_view ToString(TuneStatus s) {
   switch (s) {
-    case TuneStatus::kConverged: return "converged";
-    case TuneStatus::kMaxEvaluations: return "max evaluations";
-    case TuneStatus::kMaxTime: return "max time";
-    case TuneStatus::kRoundoffLimited: return "roundoff limited";
-    case TuneStatus::kInfeasible: return "infeasible";
-    case TuneStatus::kCancelled: return "cancelled";
-    case TuneStatus::kEvaluationFailed: return "evaluation failed";
-    case TuneStatus::kSolverFailed: return "solver failed";
-    case TuneStatus::kNotRun: return "not run";
+    case TuneStatus::kConverged:
+      return "converged";
+    case TuneStatus::kMaxEvaluations:
+      return "max evaluations";
+    case TuneStatus::kMaxTime:
+      return "max time";
+    case TuneStatus::kRoundoffLimited:
+      return "roundoff limited";
+    case TuneStatus::kInfeasible:
+      return "infeasible";
+    case TuneStatus::kCancelled:
+      return "cancelled";
+    case TuneStatus::kEvaluationFailed:
+      return "evaluation failed";
+    case TuneStatus::kSolverFailed:
+      return "solver failed";
+    case TuneStatus::kNotRun:
+      return "not run";
   }
   return "unknown";
 }
@@ -380,9 +410,9 @@ TuneOptions DefaultTuneOptions(const Scenario& base) {
                  gain(TunedParameter::kC3, c.position.c3), gain(TunedParameter::kKf, c.force.K_f)};
   if (base.model.value_or(base.plant).valve != ValveModel::kStatic) {
     // The laws know the valve: how much of its lag each compensates.
-    for (const auto& [p, value] : {std::pair{TunedParameter::kPositionValveLead,
-                                             c.position.valve_lead},
-                                   std::pair{TunedParameter::kForceValveLead, c.force.valve_lead}}) {
+    for (const auto& [p, value] :
+         {std::pair{TunedParameter::kPositionValveLead, c.position.valve_lead},
+          std::pair{TunedParameter::kForceValveLead, c.force.valve_lead}}) {
       DecisionVariable lead;
       lead.parameter = p;
       lead.lower = 0.0;
@@ -412,30 +442,33 @@ void Validate(const TuneOptions& o) {
     const DecisionVariable& v = o.variables[i];
     const std::string f = "variables[" + std::to_string(i) + "]";
     const std::string unit(UnitOf(v.parameter));
-    if (!std::isfinite(v.lower) || !std::isfinite(v.upper)) Fail(f + ".lower", "bounds must be finite");
+    if (!std::isfinite(v.lower) || !std::isfinite(v.upper))
+      Fail(f + ".lower", "bounds must be finite");
     if (v.lower > v.upper) {
       Fail(f + ".lower", "must be <= upper (got " + Num(v.lower) + " > " + Num(v.upper) + ") for " +
                              VariableName(v));
     }
     if (IsGain(v.parameter) && !(v.lower > 0.0)) {
-      Fail(f + ".lower", "a gain must be > 0 " + unit + " (got " + Num(v.lower) + ") for " +
-                             VariableName(v));
+      Fail(f + ".lower",
+           "a gain must be > 0 " + unit + " (got " + Num(v.lower) + ") for " + VariableName(v));
     }
     if (!IsGain(v.parameter) && v.lower < 0.0) {
-      Fail(f + ".lower", "must be >= 0 " + unit + " (got " + Num(v.lower) + ") for " + VariableName(v));
+      Fail(f + ".lower",
+           "must be >= 0 " + unit + " (got " + Num(v.lower) + ") for " + VariableName(v));
     }
     if (v.log_scale && !(v.lower > 0.0)) Fail(f + ".log_scale", "needs lower > 0");
     if (v.initial && (!std::isfinite(*v.initial) || *v.initial < v.lower || *v.initial > v.upper)) {
       Fail(f + ".initial", "must lie in [lower, upper] (got " + Num(*v.initial) + ")");
     }
     if ((v.parameter == TunedParameter::kPositionValveLead ||
-         v.parameter == TunedParameter::kForceValveLead) && v.upper > 2.0) {
+         v.parameter == TunedParameter::kForceValveLead) &&
+        v.upper > 2.0) {
       Fail(f + ".upper", "valve_lead must be <= 2 (got " + Num(v.upper) + ")");
     }
     if (v.parameter == TunedParameter::kDeadZoneWidth) {
       if (v.phase < -1 || v.phase >= phases) {
-        Fail(f + ".phase", "must be -1 or a force phase in [0, " + std::to_string(phases) + ") (got " +
-                               std::to_string(v.phase) + ")");
+        Fail(f + ".phase", "must be -1 or a force phase in [0, " + std::to_string(phases) +
+                               ") (got " + std::to_string(v.phase) + ")");
       }
       if (v.phase < 0) {
         if (all_widths || some_width) Fail(f + ".phase", "width variables overlap");
@@ -454,8 +487,8 @@ void Validate(const TuneOptions& o) {
     if (v.parameter == TunedParameter::kAnalyticScale) scale = true;
   }
   if (some_width && std::find(phase_set.begin(), phase_set.end(), false) != phase_set.end()) {
-    Fail("variables", "per-phase width variables must cover every force phase (" +
-                          std::to_string(phases) + ")");
+    Fail("variables",
+         "per-phase width variables must cover every force phase (" + std::to_string(phases) + ")");
   }
   if (scale && (all_widths || some_width)) {
     Fail("variables", "width variables and analytic_scale exclude each other");
@@ -484,7 +517,8 @@ void Validate(const TuneOptions& o) {
   }
   ValidateNonNegative(w.settle_abs, "width_search.settle_abs", "s");
   ValidateNonNegative(w.settle_rel, "width_search.settle_rel", "");
-  if (w.checks < 0) Fail("width_search.checks", "must be >= 0 (got " + std::to_string(w.checks) + ")");
+  if (w.checks < 0)
+    Fail("width_search.checks", "must be >= 0 (got " + std::to_string(w.checks) + ")");
   ValidateNonNegative(w.max_width, "width_search.max_width", "s");
   const SolverOptions& s = o.solver;
   if (s.max_evaluations < 1) {
@@ -498,7 +532,8 @@ void Validate(const TuneOptions& o) {
   }
   if (s.starts < 1) Fail("solver.starts", "must be >= 1 (got " + std::to_string(s.starts) + ")");
   ValidateNonNegative(o.plant_step, "plant_step", "s");
-  if (o.decimation < 1) Fail("decimation", "must be >= 1 (got " + std::to_string(o.decimation) + ")");
+  if (o.decimation < 1)
+    Fail("decimation", "must be >= 1 (got " + std::to_string(o.decimation) + ")");
   if (o.threads < 0 || o.threads > MaxThreads()) {
     Fail("threads", "must be in [0, " + std::to_string(MaxThreads()) + "] (0: all cores; at most " +
                         std::to_string(kMaxThreadsPerCore) + " per core) (got " +
@@ -651,9 +686,9 @@ TuneResult Tune(const TuneOptions& options) {
       nlopt::opt opt(ToNlopt(so.algorithm), static_cast<unsigned>(n));
       r.algorithm = opt.get_algorithm_name();
       if (so.algorithm != TuneAlgorithm::kCobyla) {
-        nlopt::opt local(so.algorithm == TuneAlgorithm::kAuglagBobyqa ? nlopt::LN_BOBYQA
-                                                                      : nlopt::LN_SBPLX,
-                         static_cast<unsigned>(n));
+        nlopt::opt local(
+            so.algorithm == TuneAlgorithm::kAuglagBobyqa ? nlopt::LN_BOBYQA : nlopt::LN_SBPLX,
+            static_cast<unsigned>(n));
         local.set_xtol_rel(so.xtol_rel);
         local.set_ftol_rel(so.ftol_rel);
         local.set_initial_step(so.initial_step);
@@ -718,9 +753,10 @@ TuneResult Tune(const TuneOptions& options) {
         case nlopt::STOPVAL_REACHED:
         case nlopt::FTOL_REACHED:
         case nlopt::XTOL_REACHED:
-          m << "NLopt converged (" << (code == nlopt::XTOL_REACHED   ? "xtol"
-                                       : code == nlopt::FTOL_REACHED ? "ftol"
-                                                                     : "success")
+          m << "NLopt converged ("
+            << (code == nlopt::XTOL_REACHED   ? "xtol"
+                : code == nlopt::FTOL_REACHED ? "ftol"
+                                              : "success")
             << ")";
           break;
         case nlopt::MAXEVAL_REACHED:

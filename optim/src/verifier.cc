@@ -45,15 +45,24 @@ void RequireAtLeast(std::string_view prefix, std::string_view field, int value, 
 
 SolveStatus FromIpopt(detail::IpoptOutcome o) {
   switch (o) {
-    case detail::IpoptOutcome::kConverged: return SolveStatus::kConverged;
-    case detail::IpoptOutcome::kAcceptable: return SolveStatus::kAcceptable;
-    case detail::IpoptOutcome::kIterationLimit: return SolveStatus::kIterationLimit;
-    case detail::IpoptOutcome::kCpuTimeLimit: return SolveStatus::kCpuTimeLimit;
-    case detail::IpoptOutcome::kStepFailure: return SolveStatus::kStepFailure;
-    case detail::IpoptOutcome::kDiverging: return SolveStatus::kDiverging;
-    case detail::IpoptOutcome::kInvalidNumber: return SolveStatus::kInvalidNumber;
-    case detail::IpoptOutcome::kSetupFailure: return SolveStatus::kSetupFailure;
-    case detail::IpoptOutcome::kInternalError: return SolveStatus::kInternalError;
+    case detail::IpoptOutcome::kConverged:
+      return SolveStatus::kConverged;
+    case detail::IpoptOutcome::kAcceptable:
+      return SolveStatus::kAcceptable;
+    case detail::IpoptOutcome::kIterationLimit:
+      return SolveStatus::kIterationLimit;
+    case detail::IpoptOutcome::kCpuTimeLimit:
+      return SolveStatus::kCpuTimeLimit;
+    case detail::IpoptOutcome::kStepFailure:
+      return SolveStatus::kStepFailure;
+    case detail::IpoptOutcome::kDiverging:
+      return SolveStatus::kDiverging;
+    case detail::IpoptOutcome::kInvalidNumber:
+      return SolveStatus::kInvalidNumber;
+    case detail::IpoptOutcome::kSetupFailure:
+      return SolveStatus::kSetupFailure;
+    case detail::IpoptOutcome::kInternalError:
+      return SolveStatus::kInternalError;
   }
   return SolveStatus::kInternalError;
 }
@@ -159,8 +168,8 @@ struct ResidualSetup {
   const ConvergenceBound* bound = nullptr;
   std::array<double, kBoxDims> lo{}, hi{};
   std::array<bool, kBoxDims> fixed{};
-  double horizon = 0.0;  // [s]
-  int intervals = 0;     // N
+  double horizon = 0.0;    // [s]
+  int intervals = 0;       // N
   bool symmetric = false;  // (y0, v0) box symmetric about 0: s = -1 mirrors s = +1
 
   std::array<double, kBoxDims> Decode(const double* u) const {
@@ -198,7 +207,9 @@ struct ResidualSetup {
 class ResidualProblem final : public detail::SmoothBoxProblem {
  public:
   ResidualProblem(const ResidualSetup& setup, ResidualComponent component, double sign)
-      : setup_(setup), component_(component), sign_(sign),
+      : setup_(setup),
+        component_(component),
+        sign_(sign),
         eps_(component == ResidualComponent::kPosition ? setup.box->eps_y : setup.box->eps_v) {}
 
   int Dimension() const override { return kFirstWeight + setup_.intervals; }
@@ -486,8 +497,7 @@ ResidualPoint PointOf(const ResidualSetup& setup, const std::vector<double>& z,
 }
 
 double Epsilon(const ResidualPoint& pt) {
-  return pt.component == ResidualComponent::kPosition ? pt.tolerances.eps_y
-                                                      : pt.tolerances.eps_v;
+  return pt.component == ResidualComponent::kPosition ? pt.tolerances.eps_y : pt.tolerances.eps_v;
 }
 
 // eps_i - |x_i(tau)| by a plain re-simulation of the residual model under the found e_F.
@@ -503,8 +513,8 @@ double ResimulatedMargin(const ResidualPoint& pt, int intervals, int steps_per_i
 
 // Slowest decay rate and shortest half-period of A over the corners of (k, M, damping).
 struct TimeScales {
-  double slowest = 0.0;           // largest 1 / |slowest root| [s]
-  double shortest_half = kInf;    // smallest pi / wd over complex corners [s]
+  double slowest = 0.0;         // largest 1 / |slowest root| [s]
+  double shortest_half = kInf;  // smallest pi / wd over complex corners [s]
 };
 
 TimeScales ScalesOf(const ResidualSetup& s) {
@@ -524,7 +534,9 @@ TimeScales ScalesOf(const ResidualSetup& s) {
   return t;
 }
 
-bool Symmetric(const Range& r) { return r.lo == -r.hi; }
+bool Symmetric(const Range& r) {
+  return r.lo == -r.hi;
+}
 
 ResidualSetup Prepare(const ResidualBox& box, const ConvergenceBound& bound,
                       const VerifierOptions& o) {
@@ -695,7 +707,7 @@ ConvergenceBound PaperPrintedCaseOneBound() {
     const double sigma = load.b / (2.0 * load.M);  // |d|
     const double wn = std::sqrt(load.k / load.M);  // |lambda|
     const double wd = std::sqrt(wn * wn - sigma * sigma);
-    const double abs_gamma = 1.0 / (2.0 * wd);     // |1 / (lambda_2 - lambda_1)|
+    const double abs_gamma = 1.0 / (2.0 * wd);  // |1 / (lambda_2 - lambda_1)|
     const double q = 2.0 * tol.eps_F / (load.M * sigma * abs_gamma);
     const double y0 = std::abs(x0.y0), v0 = std::abs(x0.v0);
     const double phi1 = q - 2.0 * y0 * wn / abs_gamma - 2.0 * v0 / abs_gamma;
@@ -707,8 +719,7 @@ ConvergenceBound PaperPrintedCaseOneBound() {
 }
 
 ConvergenceBound ScaledBound(ConvergenceBound bound, double factor) {
-  return [bound = std::move(bound), factor](const ResidualLoad& load,
-                                            const ResidualTolerances& tol,
+  return [bound = std::move(bound), factor](const ResidualLoad& load, const ResidualTolerances& tol,
                                             const ResidualState& x0) {
     return bound(load, tol, x0) * factor;
   };
@@ -758,32 +769,44 @@ void Validate(const VerifierOptions& o, std::string_view prefix) {
   RequirePositive(prefix, "acceptable_tolerance", o.acceptable_tolerance, "");
   RequireAtLeast(prefix, "acceptable_iterations", o.acceptable_iterations, 1);
   RequirePositive(prefix, "max_cpu_time", o.max_cpu_time, "s");
-  RequireAtLeast(prefix, "resimulation_steps_per_interval", o.resimulation_steps_per_interval,
-                 1);
+  RequireAtLeast(prefix, "resimulation_steps_per_interval", o.resimulation_steps_per_interval, 1);
   RequireAtLeast(prefix, "vacuous_retries", o.vacuous_retries, 1);
 }
 
 std::string_view ToString(Verdict v) {
   switch (v) {
-    case Verdict::kHolds: return "holds";
-    case Verdict::kFalsified: return "falsified";
-    case Verdict::kInconclusive: return "inconclusive";
+    case Verdict::kHolds:
+      return "holds";
+    case Verdict::kFalsified:
+      return "falsified";
+    case Verdict::kInconclusive:
+      return "inconclusive";
   }
   return "?";
 }
 
 std::string_view ToString(SolveStatus s) {
   switch (s) {
-    case SolveStatus::kConverged: return "converged";
-    case SolveStatus::kAcceptable: return "acceptable";
-    case SolveStatus::kIterationLimit: return "iteration_limit";
-    case SolveStatus::kCpuTimeLimit: return "cpu_time_limit";
-    case SolveStatus::kStepFailure: return "step_failure";
-    case SolveStatus::kDiverging: return "diverging";
-    case SolveStatus::kInvalidNumber: return "invalid_number";
-    case SolveStatus::kSetupFailure: return "setup_failure";
-    case SolveStatus::kInternalError: return "internal_error";
-    case SolveStatus::kVacuous: return "vacuous";
+    case SolveStatus::kConverged:
+      return "converged";
+    case SolveStatus::kAcceptable:
+      return "acceptable";
+    case SolveStatus::kIterationLimit:
+      return "iteration_limit";
+    case SolveStatus::kCpuTimeLimit:
+      return "cpu_time_limit";
+    case SolveStatus::kStepFailure:
+      return "step_failure";
+    case SolveStatus::kDiverging:
+      return "diverging";
+    case SolveStatus::kInvalidNumber:
+      return "invalid_number";
+    case SolveStatus::kSetupFailure:
+      return "setup_failure";
+    case SolveStatus::kInternalError:
+      return "internal_error";
+    case SolveStatus::kVacuous:
+      return "vacuous";
   }
   return "?";
 }
@@ -887,8 +910,8 @@ ConvergenceVerification VerifyConvergenceBound(const ResidualBox& box,
       Candidate c;
       c.point = PointOf(setup, problem.best_z(), component, sign);
       c.margin = -problem.best_violation();
-      c.resimulated = ResimulatedMargin(c.point, setup.intervals,
-                                        options.resimulation_steps_per_interval);
+      c.resimulated =
+          ResimulatedMargin(c.point, setup.intervals, options.resimulation_steps_per_interval);
       const double eps = Epsilon(c.point);
       double& margin_i = component == ResidualComponent::kPosition ? out.margin_y : out.margin_v;
       margin_i = std::min(margin_i, c.resimulated);
@@ -925,18 +948,17 @@ ConvergenceVerification VerifyConvergenceBound(const ResidualBox& box,
   const std::string counts = StartCounts(out.starts_converged, out.starts_total);
   if (falsified) {
     out.verdict = Verdict::kFalsified;
-    msg << "falsified: at tau = " << Format(out.worst.tau) << " s >= T = "
-        << Format(out.worst.T_bound) << " s the " << NameOf(out.worst.component)
+    msg << "falsified: at tau = " << Format(out.worst.tau)
+        << " s >= T = " << Format(out.worst.T_bound) << " s the " << NameOf(out.worst.component)
         << " exceeds its tolerance by " << Format(-out.resimulated_margin) << " "
         << UnitOf(out.worst.component) << " (re-simulated; " << counts << ")";
   } else if (out.starts_vacuous == out.starts_total) {
     out.verdict = Verdict::kHolds;
-    msg << "holds vacuously: the bound claims no finite T_res at every start (" << counts
-        << ")";
+    msg << "holds vacuously: the bound claims no finite T_res at every start (" << counts << ")";
   } else if (out.starts_converged == out.starts_total && !unconfirmed && have_worst) {
     out.verdict = Verdict::kHolds;
-    msg << "holds: min margin " << Format(out.margin_y) << " m (position), "
-        << Format(out.margin_v) << " m/s (velocity); " << counts;
+    msg << "holds: min margin " << Format(out.margin_y) << " m (position), " << Format(out.margin_v)
+        << " m/s (velocity); " << counts;
   } else {
     out.verdict = Verdict::kInconclusive;
     if (unconfirmed) {
@@ -957,7 +979,7 @@ PeakGainVerification VerifyPeakGains(const PeakGainBox& box, const PeakGainBound
   Validate(box);
   Validate(options);
   if (!bound) throw std::invalid_argument("bound: must be callable (got an empty function)");
-  constexpr double kTimeConstants = 40.0;   // as PeakGain: the modes have died out
+  constexpr double kTimeConstants = 40.0;    // as PeakGain: the modes have died out
   constexpr double kConfirmRelative = 1e-9;  // of the bound's value at the point
 
   PeakGainVerification out;
@@ -1089,8 +1111,8 @@ SubProblemDerivatives EvaluateSubProblem(const ResidualBox& box, const Convergen
   ResidualProblem problem(setup, component, sub_problem % 2 == 0 ? 1.0 : -1.0);
   const auto n = static_cast<size_t>(problem.Dimension());
   if (z.size() != n) {
-    throw std::invalid_argument("z: must have 7 + N = " + std::to_string(n) +
-                                " entries (got " + std::to_string(z.size()) + ")");
+    throw std::invalid_argument("z: must have 7 + N = " + std::to_string(n) + " entries (got " +
+                                std::to_string(z.size()) + ")");
   }
   SubProblemDerivatives out;
   out.intervals = setup.intervals;
@@ -1170,8 +1192,7 @@ ResidualTolerances TolerancesOverStiffness(const PlantParams& plant,
   for (double ki : Samples(k, samples)) {
     PlantParams p = plant;
     p.k = ki;
-    const ResidualTolerances t =
-        PrepareAnalyticDeadZone(p, controller, switching, y_sp).tolerances;
+    const ResidualTolerances t = PrepareAnalyticDeadZone(p, controller, switching, y_sp).tolerances;
     worst.eps_y = std::min(worst.eps_y, t.eps_y);
     worst.eps_v = std::min(worst.eps_v, t.eps_v);
   }

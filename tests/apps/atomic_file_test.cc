@@ -26,11 +26,11 @@ namespace bumpless::app {
 namespace {
 
 namespace fs = std::filesystem;
-using ::testing::ElementsAre;
-using ::testing::HasSubstr;
 using report::testing::ReadFile;
 using report::testing::ScratchDir;
 using report::testing::WriteFile;
+using ::testing::ElementsAre;
+using ::testing::HasSubstr;
 
 TEST(AtomicFileTest, CreatesAndReplacesLeavingNoTemporaryFile) {
   ScratchDir dir("atomic");
@@ -121,8 +121,7 @@ TEST(AtomicFileTest, MissingDirectoryIsReportedWithItsPath) {
     FAIL() << "no exception";
   } catch (const OutputError& e) {
     EXPECT_EQ(std::string(e.what()), target.string() + ": cannot write: directory " +
-                                         (dir.path() / "no_such_dir").string() +
-                                         " does not exist");
+                                         (dir.path() / "no_such_dir").string() + " does not exist");
   }
   EXPECT_TRUE(dir.Entries().empty());
   EXPECT_THROW(WriteFileAtomically(dir.path() / "", "x"), OutputError);
@@ -224,8 +223,8 @@ TEST(AtomicFileTest, AFullFileSystemIsFoundBeforeAnyWrite) {
   ScratchDir dir("atomic");
   const fs::path mnt = dir.path() / "tiny";
   fs::create_directory(mnt);
-  if (std::system(("mount -t tmpfs -o size=128k tmpfs '" + mnt.string() + "' 2>/dev/null").c_str()) !=
-      0) {
+  if (std::system(
+          ("mount -t tmpfs -o size=128k tmpfs '" + mnt.string() + "' 2>/dev/null").c_str()) != 0) {
     GTEST_SKIP() << "cannot mount a tmpfs here";
   }
   struct Unmount {

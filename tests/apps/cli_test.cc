@@ -14,11 +14,11 @@
 namespace bumpless::app {
 namespace {
 
-using ::testing::HasSubstr;
-using ::testing::StartsWith;
 using testing::Bumpless;
+using ::testing::HasSubstr;
 using testing::Outcome;
 using testing::ReadText;
+using ::testing::StartsWith;
 using testing::TempDir;
 using testing::WriteText;
 
@@ -30,9 +30,9 @@ TEST(CliTest, HelpExplainsEveryOptionWithUnits) {
   EXPECT_THAT(r.out, HasSubstr("Exit status: 0 success; 1 the job failed"));
   r = Bumpless(dir, "simulate --help");
   EXPECT_EQ(r.status, 0);
-  for (const char* text : {"FILE", "--out PATH", "--json PATH", "--plant-step S", "[s]",
-                           "--decimation N", "bumpless-run.csv in the current directory",
-                           "\"210 bar\""}) {
+  for (const char* text :
+       {"FILE", "--out PATH", "--json PATH", "--plant-step S", "[s]", "--decimation N",
+        "bumpless-run.csv in the current directory", "\"210 bar\""}) {
     EXPECT_THAT(r.out, HasSubstr(text));
   }
   r = Bumpless(dir, "--version");
@@ -143,9 +143,9 @@ TEST(CompareCommandTest, OneRowPerPolicyAndTheJsonDocument) {
     EXPECT_EQ(p["all_dead_zones_feasible"].is_boolean(), true) << p["policy"];
     for (const char* direction : {"switch_back", "switch_to_force"}) {
       EXPECT_EQ(p[direction]["switches"], 2) << p["policy"] << " " << direction;
-      for (const char* key : {"peak_force_deviation_N", "peak_velocity_m_s",
-                              "acceleration_jump_m_s2", "peak_acceleration_m_s2",
-                              "peak_jerk_m_s3"}) {
+      for (const char* key :
+           {"peak_force_deviation_N", "peak_velocity_m_s", "acceleration_jump_m_s2",
+            "peak_acceleration_m_s2", "peak_jerk_m_s3"}) {
         EXPECT_TRUE(p[direction][key].is_number()) << p["policy"] << " " << direction << key;
       }
     }
@@ -252,12 +252,14 @@ TEST(TuneCommandTest, BadGridFilesAndFlagsAreRejected) {
   WriteText(dir / "grid.toml", "[grid]\nstiffness = [1000, 3000]\nstifness = [1]\n");
   Outcome r = Bumpless(dir, "tune --dead-zone-only --grid grid.toml");
   EXPECT_EQ(r.status, 2);
-  EXPECT_EQ(r.err, "bumpless: grid.toml:3: grid.stifness: unknown key (expected one of "
-                   "stiffness, frequency_scale, amplitude_scale)\n");
+  EXPECT_EQ(r.err,
+            "bumpless: grid.toml:3: grid.stifness: unknown key (expected one of "
+            "stiffness, frequency_scale, amplitude_scale)\n");
   WriteText(dir / "grid.toml", "[grid]\nstiffness = [1000, \"-3 N/mm\"]\n");
   r = Bumpless(dir, "tune --dead-zone-only --grid grid.toml");
   EXPECT_EQ(r.status, 2);
-  EXPECT_EQ(r.err, "bumpless: grid.toml:2: grid.stiffness[1]: must be a finite number > 0 (got -3000)\n");
+  EXPECT_EQ(r.err,
+            "bumpless: grid.toml:2: grid.stiffness[1]: must be a finite number > 0 (got -3000)\n");
   r = Bumpless(dir, "tune --dead-zone-only --stiffness 1000,abc");
   EXPECT_EQ(r.status, 2);
   EXPECT_THAT(r.err, HasSubstr("bumpless: --stiffness: "));

@@ -38,11 +38,11 @@ namespace bumpless::app {
 namespace {
 
 namespace fs = std::filesystem;
-using ::testing::HasSubstr;
 using report::testing::ReadFile;
 using report::testing::RunCommandStreams;
 using report::testing::ScratchDir;
 using report::testing::WriteFile;
+using ::testing::HasSubstr;
 
 /// Acceptance: the default commissioning on 2 cores [s].
 constexpr double kMaxDefaultRunTime = 120.0;
@@ -69,7 +69,9 @@ std::string CommissioningLogCsv() {
   return FormatCsv(r.series);
 }
 
-std::string Quote(const std::string& s) { return "'" + s + "'"; }
+std::string Quote(const std::string& s) {
+  return "'" + s + "'";
+}
 
 struct CommandRun {
   int exit_code = -1;
@@ -92,9 +94,7 @@ CommandRun Commission(const fs::path& dir, const std::string& args) {
 /// A scratch directory with the log in it and one good default run into out/.
 class CommissionRunTest : public ::testing::Test {
  protected:
-  void SetUp() override {
-    WriteFile(dir_.path() / "log.csv", CommissioningLogCsv());
-  }
+  void SetUp() override { WriteFile(dir_.path() / "log.csv", CommissioningLogCsv()); }
   CommandRun RunDefault(const std::string& extra = "") {
     return Commission(dir_.path(), "--log log.csv --out out --quiet" + extra);
   }
@@ -147,7 +147,8 @@ TEST_F(CommissionRunTest, DefaultRunWritesAllThreeFilesAndARerunGivesIdenticalBy
     }
   }
   std::vector<std::string> statuses;
-  for (const auto& s : json["sections"]["summary"]["tables"]["steps"]) statuses.push_back(s["status"]);
+  for (const auto& s : json["sections"]["summary"]["tables"]["steps"])
+    statuses.push_back(s["status"]);
   EXPECT_THAT(statuses, ::testing::Each(std::string("done")));
 
   // Rerun: the same command gives the same bytes (the three files).
@@ -194,8 +195,8 @@ TEST_F(CommissionRunTest, TuneGainsTunesTheGainsJointlyWithTheDeadZones) {
 /// Problems of `xmllint --html --noout` on `file` (report_test_util.h's filter) and its exit
 /// code if not 0.
 std::vector<std::string> HtmlLintProblems(const fs::path& file, const fs::path& scratch) {
-  const auto lint = report::testing::RunCommand("xmllint --html --noout " + Quote(file.string()),
-                                                scratch);
+  const auto lint =
+      report::testing::RunCommand("xmllint --html --noout " + Quote(file.string()), scratch);
   std::vector<std::string> problems = report::testing::HtmlLintProblems(lint.output);
   if (lint.exit_code != 0) problems.push_back("exit code " + std::to_string(lint.exit_code));
   return problems;
@@ -236,16 +237,15 @@ TEST_F(CommissionRunTest, ReportPassesXmllintAndEverySvgParsesAsXml) {
   for (std::size_t i = 0; i < svgs.size(); ++i) {
     const fs::path file = dir_.path() / ("chart" + std::to_string(i) + ".svg");
     WriteFile(file, svgs[i]);
-    const auto lint = report::testing::RunCommand("xmllint --noout " + Quote(file.string()),
-                                                  dir_.path());
+    const auto lint =
+        report::testing::RunCommand("xmllint --noout " + Quote(file.string()), dir_.path());
     EXPECT_EQ(lint.exit_code, 0) << "chart " << i << ": " << lint.output;
     EXPECT_EQ(lint.output, "") << "chart " << i;
   }
   // The check has teeth: a broken chart is reported.
   WriteFile(dir_.path() / "broken.svg", svgs.front().substr(0, svgs.front().size() / 2));
-  EXPECT_NE(report::testing::RunCommand("xmllint --noout " +
-                                            Quote((dir_.path() / "broken.svg").string()),
-                                        dir_.path())
+  EXPECT_NE(report::testing::RunCommand(
+                "xmllint --noout " + Quote((dir_.path() / "broken.svg").string()), dir_.path())
                 .exit_code,
             0);
   // Self-contained.
@@ -269,10 +269,10 @@ TEST_F(CommissionRunTest, ChromiumRendersTheReportWithItsSections) {
   const fs::path html = fs::absolute(Out(kReportHtmlName));
   const fs::path png = dir_.path() / "report.png";
   fs::create_directory(dir_.path() / "profile1");
-  const auto shot = RunCommandStreams(
-      report::testing::ChromiumCommand(dir_.path() / "profile1",
-                                       "--screenshot=" + Quote(png.string()), html),
-      dir_.path());
+  const auto shot =
+      RunCommandStreams(report::testing::ChromiumCommand(
+                            dir_.path() / "profile1", "--screenshot=" + Quote(png.string()), html),
+                        dir_.path());
   ASSERT_EQ(shot.exit_code, 0) << shot.err;
   EXPECT_THAT(report::testing::ConsoleLines(shot.err), ::testing::IsEmpty());
   std::string error;
@@ -328,7 +328,7 @@ std::string Unescape(std::string s) {
 
 /// Cells of the <table class="data"> elements of one section, table by table, row by row.
 std::vector<std::vector<std::vector<std::string>>> DataTables(const std::string& html,
-                                                               const std::string& section_id) {
+                                                              const std::string& section_id) {
   const std::string open = "<div class=\"section\" id=\"" + section_id + "\">";
   const std::size_t begin = html.find(open);
   if (begin == std::string::npos) return {};
@@ -373,8 +373,8 @@ std::vector<std::vector<std::vector<std::string>>> DataTables(const std::string&
     char* end = nullptr;
     const double parsed = std::strtod(cell.c_str(), &end);
     if (end != cell.c_str() + cell.size()) {
-      return ::testing::AssertionFailure() << "'" << cell << "' is not a number (JSON " << value
-                                           << ")";
+      return ::testing::AssertionFailure()
+             << "'" << cell << "' is not a number (JSON " << value << ")";
     }
     return parsed == value.get<double>()
                ? ::testing::AssertionSuccess()
@@ -429,10 +429,10 @@ TEST_F(CommissionRunTest, EveryNumberOfTheHtmlTablesIsTheJsonNumber) {
   EXPECT_EQ(json["sections"]["program"]["tables"]["switches"].size(), 4u);
   EXPECT_EQ(json["sections"]["program"]["tables"]["phases"].size(), 5u);
   // The check has teeth: a changed digit is found.
-  const std::string k = json["sections"]["identification"]["tables"]["parameters"][0]["estimate"]
-                            .dump();
-  EXPECT_FALSE(SameValue(k + "1", json["sections"]["identification"]["tables"]["parameters"][0]
-                                       ["estimate"]));
+  const std::string k =
+      json["sections"]["identification"]["tables"]["parameters"][0]["estimate"].dump();
+  EXPECT_FALSE(SameValue(
+      k + "1", json["sections"]["identification"]["tables"]["parameters"][0]["estimate"]));
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -464,7 +464,8 @@ TEST_F(CommissionRunTest, BadLogOrBenchStopsBeforeWritingAndKeepsTheEarlierRepor
 
   // A bench with an invalid value, an unknown [commission] key, a bad free parameter.
   WriteFile(dir_.path() / "bench.toml", "[plant]\nk = \"2 N/mm\"\nM = -1\n");
-  const CommandRun bad_bench = Commission(dir_.path(), "bench.toml --log log.csv --out out --quiet");
+  const CommandRun bad_bench =
+      Commission(dir_.path(), "bench.toml --log log.csv --out out --quiet");
   EXPECT_EQ(bad_bench.exit_code, 2);
   EXPECT_THAT(bad_bench.err, HasSubstr("bench.toml:3: plant.M: must be > 0"));
   WriteFile(dir_.path() / "spec.toml", "[commission]\nforce_rms_error = \"3 N\"\nposition = 1\n");
@@ -588,9 +589,9 @@ TEST(CommissionConcurrencyTest, TwoRunsIntoOneFolderLeaveTheFilesOfOneRun) {
     return Quote(BUMPLESS_EXECUTABLE) + " commission " + run + ".toml --log " + log +
            " --out out --quiet --timestamp " + run + " >" + run + ".out 2>&1";
   };
-  const std::string a =
-      "cd " + Quote(dir.path().string()) +
-      " && BUMPLESS_TEST_RENAME_DELAY_MS=5000 " + command("a") + "; echo $? >a.status";
+  const std::string a = "cd " + Quote(dir.path().string()) +
+                        " && BUMPLESS_TEST_RENAME_DELAY_MS=5000 " + command("a") +
+                        "; echo $? >a.status";
   const pid_t first = ::fork();
   if (first == 0) {
     ::execl("/bin/sh", "sh", "-c", a.c_str(), static_cast<char*>(nullptr));
@@ -603,8 +604,8 @@ TEST(CommissionConcurrencyTest, TwoRunsIntoOneFolderLeaveTheFilesOfOneRun) {
          std::chrono::steady_clock::now() < deadline) {
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
-  const auto b = RunCommandStreams("cd " + Quote(dir.path().string()) + " && " + command("b"),
-                                   dir.path());
+  const auto b =
+      RunCommandStreams("cd " + Quote(dir.path().string()) + " && " + command("b"), dir.path());
   ::waitpid(first, nullptr, 0);
   EXPECT_EQ(b.exit_code, 0) << ReadFile(dir.path() / "b.out");
   EXPECT_EQ(ReadFile(dir.path() / "a.status"), "0\n") << ReadFile(dir.path() / "a.out");

@@ -129,8 +129,7 @@ void ExpectProgramEq(const Program& a, const Program& e) {
   ASSERT_EQ(a.segments.size(), e.segments.size());
   for (std::size_t i = 0; i < a.segments.size(); ++i) {
     EXPECT_TRUE(SameSegment(a.segments[i], e.segments[i]))
-        << "segment " << i << ": " << Describe(a.segments[i]) << " vs "
-        << Describe(e.segments[i]);
+        << "segment " << i << ": " << Describe(a.segments[i]) << " vs " << Describe(e.segments[i]);
   }
 }
 
@@ -223,8 +222,7 @@ TEST(ConfigErrorTest, NonNumericValue) {
             "string)");
   EXPECT_EQ(LoadError("[plant]\nM = inf\n"),
             "scenario.toml:2: plant.M: expected a finite number [kg] (got inf)");
-  EXPECT_EQ(LoadError("plant = 3\n"),
-            "scenario.toml:1: plant: expected a table (got an integer)");
+  EXPECT_EQ(LoadError("plant = 3\n"), "scenario.toml:1: plant: expected a table (got an integer)");
 }
 
 TEST(ConfigErrorTest, MissingFile) {
@@ -306,9 +304,10 @@ TEST(ConfigErrorTest, ChoicesAndDependentUnits) {
   EXPECT_EQ(LoadError("[switching]\nsupplied_widths = [0.5, \"300 mV\"]\n"),
             "scenario.toml:2: switching.supplied_widths[1]: \"mV\" is a unit of V, not of s "
             "(expected s, ms, us or min)");
-  EXPECT_EQ(LoadError("[simulation.noise]\nseed = -3\n"),
-            "scenario.toml:2: simulation.noise.seed: must be an integer in [0, 18446744073709551615] "
-            "(got -3)");
+  EXPECT_EQ(
+      LoadError("[simulation.noise]\nseed = -3\n"),
+      "scenario.toml:2: simulation.noise.seed: must be an integer in [0, 18446744073709551615] "
+      "(got -3)");
   EXPECT_EQ(LoadError("[simulation]\nx0 = [0, 0, 1e7]\n"),
             "scenario.toml:2: simulation.x0: expected [y, v, p1, p2] ([m], [m/s], [Pa], [Pa])");
 }
@@ -424,8 +423,8 @@ TEST(ConfigValuesTest, ValveModelAndConstantsAreRead) {
   EXPECT_EQ(s.plant.valve_bandwidth, 150.0);
   EXPECT_EQ(s.plant.valve_damping, 0.6);
   ASSERT_TRUE(s.model.has_value());
-  EXPECT_EQ(s.model->valve, ValveModel::kStatic);       // the controllers' model overrides it
-  EXPECT_EQ(s.model->valve_bandwidth, 150.0);           // and inherits the rest
+  EXPECT_EQ(s.model->valve, ValveModel::kStatic);  // the controllers' model overrides it
+  EXPECT_EQ(s.model->valve_bandwidth, 150.0);      // and inherits the rest
   EXPECT_EQ(LoadScenarioFromString("", "e.toml").plant.valve, ValveModel::kStatic);
   const ControllerOptions both =
       LoadScenarioFromString("[controller]\nvalve_lead = 0\n", "c.toml").controller;
@@ -521,8 +520,8 @@ TEST(ConfigIncludeTest, ErrorsNameTheIncludedFile) {
             (dir / "bench.toml").string() + ":3: plant.M: must be > 0 kg (got -1)");
   WriteText(dir / "missing.toml", "# nothing\ninclude = [\"bench.toml\", \"nope.toml\"]\n");
   EXPECT_EQ(ErrorOf([&] { LoadScenario(dir / "missing.toml"); }),
-            (dir / "missing.toml").string() + ":2: include[1]: " +
-                (dir / "nope.toml").string() + ": cannot open: No such file or directory");
+            (dir / "missing.toml").string() + ":2: include[1]: " + (dir / "nope.toml").string() +
+                ": cannot open: No such file or directory");
 }
 
 TEST(ConfigIncludeTest, CyclesAreRejected) {
@@ -586,9 +585,10 @@ TEST(ConfigIncludeTest, EndlessOrHugeFilesAreRefusedAtOneMebibyte) {
 }
 
 TEST(ConfigErrorTest, SeedsCoverZeroToTwoToTheSixtyFourMinusOne) {
-  EXPECT_EQ(LoadScenarioFromString("[simulation.noise]\nseed = \"18446744073709551615\"\n", "s.toml")
-                .simulation.noise.seed,
-            18446744073709551615ULL);
+  EXPECT_EQ(
+      LoadScenarioFromString("[simulation.noise]\nseed = \"18446744073709551615\"\n", "s.toml")
+          .simulation.noise.seed,
+      18446744073709551615ULL);
   EXPECT_EQ(LoadError("[simulation.noise]\nseed = \"18446744073709551616\"\n"),
             "scenario.toml:2: simulation.noise.seed: must be an integer in "
             "[0, 18446744073709551615] (got 18446744073709551616)");

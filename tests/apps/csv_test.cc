@@ -113,9 +113,8 @@ TEST(AtomicFileTest, RefusesToOverwriteTheConfigFileGivenAsInput) {
       ADD_FAILURE() << "wrote over " << target;
     } catch (const OutputError& e) {
       EXPECT_EQ(e.kind(), OutputError::Kind::kOverwritesInput);
-      EXPECT_EQ(std::string(e.what()), target.string() +
-                                           ": refusing to overwrite the input file " +
-                                           config.string());
+      EXPECT_EQ(std::string(e.what()),
+                target.string() + ": refusing to overwrite the input file " + config.string());
     }
   }
   EXPECT_EQ(ReadText(config), "[plant]\nM = 5.9\n");
@@ -144,8 +143,8 @@ TEST(AtomicFileTest, ErrorsNameThePath) {
   if (::geteuid() != 0) {  // root ignores permissions
     const std::filesystem::path locked = dir / "locked";
     std::filesystem::create_directory(locked);
-    std::filesystem::permissions(locked, std::filesystem::perms::owner_read |
-                                             std::filesystem::perms::owner_exec);
+    std::filesystem::permissions(
+        locked, std::filesystem::perms::owner_read | std::filesystem::perms::owner_exec);
     try {
       WriteFileAtomically(locked / "run.csv", "x");
       ADD_FAILURE() << "no error";

@@ -24,12 +24,12 @@
 namespace bumpless::app {
 namespace {
 
-using ::testing::HasSubstr;
-using ::testing::StartsWith;
 using testing::Bumpless;
+using ::testing::HasSubstr;
 using testing::Outcome;
 using testing::Quote;
 using testing::ReadText;
+using ::testing::StartsWith;
 using testing::TempDir;
 using testing::WriteText;
 
@@ -43,8 +43,8 @@ class CommissioningIdentify : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     dir_ = new TempDir;
-    outcome_ = new Outcome(Bumpless(
-        *dir_, "identify " + Quote(kLog) + " --json id.json --out-bench identified.toml"));
+    outcome_ = new Outcome(
+        Bumpless(*dir_, "identify " + Quote(kLog) + " --json id.json --out-bench identified.toml"));
     json_ = new nlohmann::ordered_json(nlohmann::ordered_json::parse(ReadText(*dir_ / "id.json")));
   }
   static void TearDownTestSuite() {
@@ -194,9 +194,10 @@ TEST(IdentifyCliTest, BadFlagsAreRejectedNamingTheFlagAndTheValue) {
        "--fix: 'k=2 bar': \"bar\" is a unit of Pa, not of N/m (expected N/m, N/mm, kN/m or "
        "kN/mm)"},
       {"--fix k=2500", "--fix: 'k=2500': is also free (--free): a parameter is free or fixed"},
-      {"--fix kk=1", "--fix: 'kk=1': unknown parameter (expected one of M, b, k, g, F_offset, "
-                     "F_C, F_S, v_s, v_t, S, stroke, V0, beta, pP, pT, ra, u_max, p_reg, "
-                     "valve_bandwidth, valve_damping)"},
+      {"--fix kk=1",
+       "--fix: 'kk=1': unknown parameter (expected one of M, b, k, g, F_offset, "
+       "F_C, F_S, v_s, v_t, S, stroke, V0, beta, pP, pT, ra, u_max, p_reg, "
+       "valve_bandwidth, valve_damping)"},
       {"--fix M", "--fix: 'M': expected NAME=VALUE, e.g. M=5.9 or \"M=5.9 kg\""},
       {"--fix 'M=-1 kg'", "--fix M: must be > 0 kg (got -1)"},
       {"--method newton", "--method: 'newton': expected equation-error or shooting"},
@@ -207,18 +208,23 @@ TEST(IdentifyCliTest, BadFlagsAreRejectedNamingTheFlagAndTheValue) {
        "--map: 'y=3:10:0:mmm': unknown unit 'mmm' for y (accepted: m, cm, mm or um)"},
       {"--map y=0", "--map: 'y=0': field numbers start at 1"},
       {"--map y=3,y=4", "--map: 'y=4': channel 'y' is mapped twice"},
-      {"--no-header", "--no-header: a log without a header row needs --map for y, t (or --dt) "
-                      "and p1, p2 or F (u for the shooting method)"},
+      {"--no-header",
+       "--no-header: a log without a header row needs --map for y, t (or --dt) "
+       "and p1, p2 or F (u for the shooting method)"},
       {"--dt 0", "--dt: '0': must be > 0 s"},
-      {"--bound k=5:1", "--bound: 'k=5:1': the lower bound must be below the upper one (got 5 "
-                        ">= 1 N/m)"},
-      {"--bound 'k=1 bar:1e6'", "--bound: 'k=1 bar:1e6': \"bar\" is a unit of Pa, not of N/m "
-                                "(expected N/m, N/mm, kN/m or kN/mm)"},
-      {"--bound M=1:10", "--bound: 'M=1:10': is not free (--free): only free parameters have "
-                         "bounds"},
+      {"--bound k=5:1",
+       "--bound: 'k=5:1': the lower bound must be below the upper one (got 5 "
+       ">= 1 N/m)"},
+      {"--bound 'k=1 bar:1e6'",
+       "--bound: 'k=1 bar:1e6': \"bar\" is a unit of Pa, not of N/m "
+       "(expected N/m, N/mm, kN/m or kN/mm)"},
+      {"--bound M=1:10",
+       "--bound: 'M=1:10': is not free (--free): only free parameters have "
+       "bounds"},
       {"--bound k", "--bound: 'k': expected NAME=LO:HI, e.g. k=1:1e6 or \"k=1 N/mm:1 kN/mm\""},
-      {"--bound k=3000:1e6", "--bound: 'k=3000:1e6': the start value 1000 N/m is outside [3000, "
-                             "1e+06] (give one inside with --free k=VALUE)"},
+      {"--bound k=3000:1e6",
+       "--bound: 'k=3000:1e6': the start value 1000 N/m is outside [3000, "
+       "1e+06] (give one inside with --free k=VALUE)"},
       {"--windows 1", "--windows: must be 0 (no check) or 2 ... 100 (got 1)"},
       {"--dt '1 parsec'", "--dt: '1 parsec': unknown unit \"parsec\" (expected s, ms, us or min)"},
       {"--sigma-y '-1 mm'", "--sigma-y: '-1 mm': must be > 0 m"},
@@ -249,12 +255,26 @@ TEST(IdentifyCliTest, HelpDocumentsTheMappingAndTheOutputs) {
   TempDir dir;
   const Outcome r = Bumpless(dir, "identify --help");
   EXPECT_EQ(r.status, 0);
-  for (const char* text : {"LOG", "--bench PATH", "--method NAME", "--free LIST", "--fix LIST",
-                           "--json PATH", "--out-bench PATH", "--skip N", "--no-header",
-                           "--map CH=COL[:SCALE[:OFFSET[:UNIT]]]", "--mat-var",
+  for (const char* text : {"LOG",
+                           "--bench PATH",
+                           "--method NAME",
+                           "--free LIST",
+                           "--fix LIST",
+                           "--json PATH",
+                           "--out-bench PATH",
+                           "--skip N",
+                           "--no-header",
+                           "--map CH=COL[:SCALE[:OFFSET[:UNIT]]]",
+                           "--mat-var",
                            "parameter | estimate | 95 % CI (covariance) | 95 % CI (robust) | unit",
-                           "--bound LIST", "--bound k=1:1e6", "--windows K", "--force-bench",
-                           "--dt Q", "--mat-matrix NAME", "NOT identified", "Exit status"}) {
+                           "--bound LIST",
+                           "--bound k=1:1e6",
+                           "--windows K",
+                           "--force-bench",
+                           "--dt Q",
+                           "--mat-matrix NAME",
+                           "NOT identified",
+                           "Exit status"}) {
     EXPECT_THAT(r.out, HasSubstr(text));
   }
 }
@@ -282,8 +302,8 @@ TEST(IdentifyCliTest, NeverWritesOverTheLogOrTheBench) {
 
 TEST(IdentifyCliTest, AnEstimateAtABoundIsNotIdentifiedAndWritesNoBench) {
   TempDir dir;
-  const std::string args = "identify " + Quote(kLog) +
-                           " --windows 0 --bound 'k=0:2 N/mm' --out-bench b.toml";
+  const std::string args =
+      "identify " + Quote(kLog) + " --windows 0 --bound 'k=0:2 N/mm' --out-bench b.toml";
   const Outcome r = Bumpless(dir, args);
   EXPECT_EQ(r.status, 1);
   EXPECT_THAT(r.out, HasSubstr("\nk         | 2000 (at bound)  "));
@@ -304,11 +324,11 @@ TEST(IdentifyCliTest, ReadsTheRawMtsExportWithAColumnMapping) {
   // The equation-error damper fit of tests/identification/mts_test.cc, from the command line:
   // the same recorded values (see there for the model and its tolerances).
   TempDir dir;
-  const Outcome r = Bumpless(
-      dir, "identify " + Quote(kMts) +
-               " --method equation-error --skip 7 --no-header"
-               " --map t=1:0.001:0:s,y=3:10:0:mm,F=4:9806.65:0:N,u=5"
-               " --free b,k,F_offset,F_C --fix M=0,g=0 --half-window 25 --json mts.json");
+  const Outcome r =
+      Bumpless(dir, "identify " + Quote(kMts) +
+                        " --method equation-error --skip 7 --no-header"
+                        " --map t=1:0.001:0:s,y=3:10:0:mm,F=4:9806.65:0:N,u=5"
+                        " --free b,k,F_offset,F_C --fix M=0,g=0 --half-window 25 --json mts.json");
   // The damper's hysteresis is outside the model: it does not fit (exit 1), the report stands.
   ASSERT_EQ(r.status, 1) << r.err << r.out;
   EXPECT_THAT(r.err, HasSubstr("identify: the model does not fit this log: force NRMSE 0.276"));
@@ -377,8 +397,8 @@ TEST(IdentifyCliTest, AMatMatrixMapsLikeTheTextExportWithoutTimeOrValveInput) {
   identification::LogReadOptions ro;
   ro.skip_lines = 7;
   ro.header_row = false;
-  ro.columns = {{"t", "", 1, 1.0, 0.0, "s"}, {"y", "", 3, 1.0, 0.0, "m"},
-                {"F", "", 4, 1.0, 0.0, "N"}};
+  ro.columns = {
+      {"t", "", 1, 1.0, 0.0, "s"}, {"y", "", 3, 1.0, 0.0, "m"}, {"F", "", 4, 1.0, 0.0, "N"}};
   const identification::Log raw = identification::ReadTextLog(kMts, ro);  // the raw numbers
   const std::size_t n = raw.size();
   std::vector<double> daq(3 * n);  // column-major: samples x (index, CHANNEL0, CHANNEL1)
@@ -402,11 +422,13 @@ TEST(IdentifyCliTest, AMatMatrixMapsLikeTheTextExportWithoutTimeOrValveInput) {
                                          " --skip 7 --no-header --json text.json"
                                          " --map t=1:0.001:0:s,y=3:10:0:mm,F=4:9806.65:0:N");
   ASSERT_NE(text.status, 2) << text.err;
-  const Outcome mat = Bumpless(dir, "identify daq.mat" + model + " --json mat.json"
-                                    " --map t=1:0.001:0:s,y=2:10:0:mm,F=3:9806.65:0:N");
+  const Outcome mat = Bumpless(dir, "identify daq.mat" + model +
+                                        " --json mat.json"
+                                        " --map t=1:0.001:0:s,y=2:10:0:mm,F=3:9806.65:0:N");
   ASSERT_NE(mat.status, 2) << mat.err;
-  const Outcome grid = Bumpless(dir, "identify daq.mat" + model + " --json grid.json"
-                                     " --dt '1 ms' --map y=2:10:0:mm,F=3:9806.65:0:N");
+  const Outcome grid = Bumpless(dir, "identify daq.mat" + model +
+                                         " --json grid.json"
+                                         " --dt '1 ms' --map y=2:10:0:mm,F=3:9806.65:0:N");
   ASSERT_NE(grid.status, 2) << grid.err;
   EXPECT_THAT(grid.out, HasSubstr("t (uniform grid"));
   const auto a = nlohmann::ordered_json::parse(ReadText(dir / "text.json"));
@@ -419,13 +441,14 @@ TEST(IdentifyCliTest, AMatMatrixMapsLikeTheTextExportWithoutTimeOrValveInput) {
           << other << " " << name;
     }
   }
-  const Outcome shooting = Bumpless(dir, "identify daq.mat --map t=1:0.001:0:s,y=2:10:0:mm,"
-                                         "F=3:9806.65:0:N");
+  const Outcome shooting = Bumpless(dir,
+                                    "identify daq.mat --map t=1:0.001:0:s,y=2:10:0:mm,"
+                                    "F=3:9806.65:0:N");
   EXPECT_EQ(shooting.status, 2);
   EXPECT_THAT(shooting.err, HasSubstr("daq.mat: missing required column 'u' (needed by the "
                                       "shooting method"));
-  const Outcome matrix = Bumpless(dir, "identify daq.mat --mat-matrix nope --map y=2,F=3 --dt 1e-3"
-                                       + model);
+  const Outcome matrix =
+      Bumpless(dir, "identify daq.mat --mat-matrix nope --map y=2,F=3 --dt 1e-3" + model);
   EXPECT_EQ(matrix.status, 2);
   EXPECT_THAT(matrix.err, HasSubstr("missing required variable 'nope'"));
 }

@@ -23,12 +23,12 @@ namespace bumpless::app {
 namespace {
 
 namespace fs = std::filesystem;
-using ::testing::HasSubstr;
-using ::testing::StartsWith;
 using testing::Bumpless;
+using ::testing::HasSubstr;
 using testing::Outcome;
 using testing::Quote;
 using testing::ReadText;
+using ::testing::StartsWith;
 using testing::TempDir;
 using testing::WriteText;
 
@@ -128,8 +128,9 @@ TEST(ReliabilityCliTest, DevZeroAsScenarioIncludeOrLogExitsTwoFastInLittleMemory
   for (const std::string command : {"identify long.csv", "commission --quiet --log long.csv"}) {
     Outcome r = Bumpless(dir, command + " --max-log-mib 1");
     EXPECT_EQ(r.status, 2) << command;
-    EXPECT_EQ(r.err, "bumpless: long.csv: larger than the limit of 1 MiB (raise it with "
-                     "--max-log-mib)\n");
+    EXPECT_EQ(r.err,
+              "bumpless: long.csv: larger than the limit of 1 MiB (raise it with "
+              "--max-log-mib)\n");
     r = Bumpless(dir, command + " --max-log-mib 0");
     EXPECT_EQ(r.status, 2);
     EXPECT_EQ(r.err, "bumpless: --max-log-mib: must be an integer in [1, 1048576] (got 0)\n");
@@ -219,8 +220,8 @@ TEST(ReliabilityCliTest, OutputAtASymlinkFifoOrDeviceIsRefusedAndTheNodeKept) {
 TEST(ReliabilityCliTest, TwoOutputsNamingOneFileExitTwoBeforeAnyWork) {
   TempDir dir;
   WriteText(dir / "short.toml", kShortScenario);
-  for (const std::string& json : {std::string("./o.csv"), (dir / "o.csv").string(),
-                                  std::string("sub/../o.csv")}) {
+  for (const std::string& json :
+       {std::string("./o.csv"), (dir / "o.csv").string(), std::string("sub/../o.csv")}) {
     fs::create_directories(dir / "sub");
     const Outcome r = Bumpless(dir, "simulate short.toml --out o.csv --json " + Quote(json));
     EXPECT_EQ(r.status, 2) << json;
@@ -229,7 +230,8 @@ TEST(ReliabilityCliTest, TwoOutputsNamingOneFileExitTwoBeforeAnyWork) {
     EXPECT_FALSE(fs::exists(dir / "o.csv"));
   }
   const auto start = std::chrono::steady_clock::now();
-  const Outcome r = Bumpless(dir, "identify " + Quote(kLog) + " --json x.toml --out-bench ./x.toml");
+  const Outcome r =
+      Bumpless(dir, "identify " + Quote(kLog) + " --json x.toml --out-bench ./x.toml");
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   EXPECT_EQ(r.status, 2);
@@ -237,8 +239,8 @@ TEST(ReliabilityCliTest, TwoOutputsNamingOneFileExitTwoBeforeAnyWork) {
   EXPECT_FALSE(fs::exists(dir / "x.toml"));
   EXPECT_LT(seconds, 2.0);  // before the estimation (about 2 s of CPU)
   // An empty path is refused, not read as "no output".
-  for (const std::string args : {"simulate short.toml --out ''", "simulate short.toml --json ''",
-                                  "simulate ''"}) {
+  for (const std::string args :
+       {"simulate short.toml --out ''", "simulate short.toml --json ''", "simulate ''"}) {
     const Outcome e = Bumpless(dir, args);
     EXPECT_EQ(e.status, 2) << args;
     EXPECT_THAT(e.err, StartsWith("bumpless: ")) << args;
@@ -274,8 +276,9 @@ TEST(ReliabilityCliTest, AbsurdSizesExitTwoNamingTheKeyOrFlag) {
     std::string error;  // the start of stderr
   };
   const std::vector<Case> cases = {
-      {"[simulation]\nt_end = \"1e9 s\"\n", "bumpless: s.toml:2: simulation.t_end: the run would "
-                                            "last more than 2147483647 control periods"},
+      {"[simulation]\nt_end = \"1e9 s\"\n",
+       "bumpless: s.toml:2: simulation.t_end: the run would "
+       "last more than 2147483647 control periods"},
       {"[[program.segment]]\ntype = \"hold\"\nduration = 0.1\n[[program.segment]]\n"
        "type = \"force_sine\"\namplitude = 10\nfrequency = 1\nperiods = 1e12\n",
        "bumpless: s.toml:8: program.segment[1].periods: the segment (periods / frequency) lasts "
@@ -303,8 +306,8 @@ TEST(ReliabilityCliTest, AbsurdSizesExitTwoNamingTheKeyOrFlag) {
   EXPECT_EQ(r.status, 2);
   EXPECT_THAT(r.err, StartsWith("bumpless: --threads: must be in [0, "));
   EXPECT_THAT(Bumpless(dir, "tune --help").out, HasSubstr("at most 4 per core"));
-  const std::vector<std::string> bad_seeds = {"-1", "99999999999999999999999",
-                                              "18446744073709551616", "1.5", "0x10", " 7", "+7"};
+  const std::vector<std::string> bad_seeds = {
+      "-1", "99999999999999999999999", "18446744073709551616", "1.5", "0x10", " 7", "+7"};
   for (const std::string command : {"simulate", "commission", "tune", "verify"}) {
     // Every form on simulate; the two of the issue on the others (one parser for all).
     const std::size_t n = command == "simulate" ? bad_seeds.size() : 2;
@@ -327,8 +330,9 @@ TEST(ReliabilityCliTest, UnknownCommandsAndOptionsAreNamedWithTheNearestOne) {
   TempDir dir;
   Outcome r = Bumpless(dir, "simulat");
   EXPECT_EQ(r.status, 2);
-  EXPECT_EQ(r.err, "bumpless: unknown command 'simulat' (did you mean 'simulate'?); the "
-                   "commands are simulate, compare, tune, identify, commission, verify\n");
+  EXPECT_EQ(r.err,
+            "bumpless: unknown command 'simulat' (did you mean 'simulate'?); the "
+            "commands are simulate, compare, tune, identify, commission, verify\n");
   r = Bumpless(dir, "comission --out x");
   EXPECT_EQ(r.status, 2);
   EXPECT_THAT(r.err, StartsWith("bumpless: unknown command 'comission' (did you mean "
@@ -338,12 +342,14 @@ TEST(ReliabilityCliTest, UnknownCommandsAndOptionsAreNamedWithTheNearestOne) {
   EXPECT_THAT(r.err, StartsWith("bumpless: unknown command 'frobnicate'; the commands are"));
   r = Bumpless(dir, "identify --frobnicate");
   EXPECT_EQ(r.status, 2);
-  EXPECT_EQ(r.err, "bumpless: identify: unknown option '--frobnicate'; see bumpless identify "
-                   "--help\n");
+  EXPECT_EQ(r.err,
+            "bumpless: identify: unknown option '--frobnicate'; see bumpless identify "
+            "--help\n");
   r = Bumpless(dir, "simulate --jsno x.json");
   EXPECT_EQ(r.status, 2);
-  EXPECT_EQ(r.err, "bumpless: simulate: unknown option '--jsno' (did you mean '--json'?); see "
-                   "bumpless simulate --help\n");
+  EXPECT_EQ(r.err,
+            "bumpless: simulate: unknown option '--jsno' (did you mean '--json'?); see "
+            "bumpless simulate --help\n");
   r = Bumpless(dir, "identify " + Quote(kLog) + " --sigma_y=1e-6");
   EXPECT_EQ(r.status, 2);
   EXPECT_THAT(r.err, StartsWith("bumpless: identify: unknown option '--sigma_y' (did you mean "

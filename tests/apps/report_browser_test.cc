@@ -22,10 +22,10 @@ namespace bumpless::report {
 namespace {
 
 namespace fs = std::filesystem;
-using ::testing::HasSubstr;
 using testing::ChromiumCommand;
 using testing::ConsoleLines;
 using testing::DecodePng;
+using ::testing::HasSubstr;
 using testing::Image;
 using testing::kChromium;
 using testing::kWindowHeight;

@@ -20,9 +20,9 @@
 namespace bumpless::report {
 namespace {
 
+using testing::CommandResult;
 using ::testing::HasSubstr;
 using ::testing::Not;
-using testing::CommandResult;
 using testing::RunCommand;
 using testing::ScratchDir;
 using testing::WriteFile;
@@ -149,8 +149,7 @@ TEST(NiceTicksTest, StepsAre125AndCoverTheRange) {
             << "tick labels must be distinct";
         for (const auto& label : labels) {
           const bool negative_zero =
-              label.front() == '-' &&
-              label.find_first_not_of("0.", 1) == std::string::npos;
+              label.front() == '-' && label.find_first_not_of("0.", 1) == std::string::npos;
           EXPECT_FALSE(negative_zero) << label;
         }
         ++checked;
@@ -199,7 +198,7 @@ TEST(DecimateTest, KeepsGlobalExtremesAndBoundsThePointCount) {
     x[i] = static_cast<double>(i) * 1e-4;
     y[i] = std::sin(x[i] * 7.0) + 0.1 * noise;
   }
-  y[31337] = 5.0;    // narrow peaks: one sample wide
+  y[31337] = 5.0;  // narrow peaks: one sample wide
   y[77777] = -4.0;
   const auto polylines = DecimateMinMax(x, y, x.front(), x.back(), kColumns);
   ASSERT_EQ(polylines.size(), 1u);
@@ -331,9 +330,9 @@ TEST(SvgTest, TickLabelsDoNotOverlap) {
     ASSERT_GE(labels.size(), 2u) << width;
     for (std::size_t k = 1; k < labels.size(); ++k) {
       // 0.62 em per glyph is the layout's (generous) estimate; require a gap beyond it.
-      const double half_widths = 0.5 * 12.0 * 0.62 *
-                                 static_cast<double>(labels[k].second.size() +
-                                                     labels[k - 1].second.size());
+      const double half_widths =
+          0.5 * 12.0 * 0.62 *
+          static_cast<double>(labels[k].second.size() + labels[k - 1].second.size());
       EXPECT_GT(labels[k].first - labels[k - 1].first, half_widths + 8.0)
           << "width " << width << ": '" << labels[k - 1].second << "' vs '" << labels[k].second
           << "'";
@@ -347,8 +346,11 @@ TEST(SvgTest, TickLabelsDoNotOverlap) {
 TEST(SvgTest, AnnotationLabelsNeverOverlap) {
   const SampleData data;
   ChartSpec spec = data.Spec();
-  spec.markers = {{0.50, "switch A"}, {0.51, "switch B"}, {0.52, "switch C"},
-                  {0.53, "switch D"}, {0.54, "switch E"}};
+  spec.markers = {{0.50, "switch A"},
+                  {0.51, "switch B"},
+                  {0.52, "switch C"},
+                  {0.53, "switch D"},
+                  {0.54, "switch E"}};
   spec.spans = {{0.45, 0.7, "dead zone"}};
   const std::string svg = RenderSvg(spec);
   const std::size_t group = svg.find("<g class=\"annotations\"");
@@ -384,8 +386,8 @@ TEST(SvgTest, AnnotationLabelsNeverOverlap) {
   ASSERT_GT(hidden, 0u);
   EXPECT_THAT(svg, HasSubstr(">" + std::to_string(hidden) + " labels hidden (overlap)</text>"));
   // Every label is still available as the tooltip of its marker or span.
-  for (const char* label : {"switch A", "switch B", "switch C", "switch D", "switch E",
-                            "dead zone"}) {
+  for (const char* label :
+       {"switch A", "switch B", "switch C", "switch D", "switch E", "dead zone"}) {
     EXPECT_THAT(svg, HasSubstr(std::string("<title>") + label + "</title>"));
   }
   EXPECT_EQ(XmlLint(svg).exit_code, 0);
@@ -399,7 +401,7 @@ TEST(SvgTest, LongTitlesWrapInsideTheChart) {
   const std::string svg = RenderSvg(spec);
   const std::size_t lines = Count(svg, "<text class=\"title\"");
   EXPECT_GE(lines, 2u);
-  EXPECT_LE(lines, 3u);  // kTitleLines
+  EXPECT_LE(lines, 3u);                                              // kTitleLines
   EXPECT_THAT(svg, HasSubstr("<title>" + spec.title + "</title>"));  // the full text is kept
   spec.title = std::string(200, 'W');  // one unbreakable word: cut with an ellipsis
   EXPECT_THAT(RenderSvg(spec), HasSubstr("W\u2026</text>"));
@@ -455,13 +457,13 @@ TEST(SvgTest, DegenerateInputsRenderValidSvg) {
   const std::vector<double> nan_x = {0, 1}, nan_y = {kNaN, kNaN};
   const std::vector<double> zero_y = {0.0, 0.0, 0.0};
   std::vector<ChartSpec> specs(6);
-  specs[0].series = {};                                    // nothing at all
-  specs[1].series = {{"empty", empty, empty, {}, {}}};     // an empty series
-  specs[2].series = {{"single", one_x, one_y, {}, {}}};    // a single point
-  specs[3].series = {{"flat", flat_x, flat_y, {}, {}}};    // constant y
-  specs[4].series = {{"all nan", nan_x, nan_y, {}, {}}};   // nothing plottable
-  specs[5].series = {{"zeros", flat_x, zero_y, {}, {}}};   // constant zero
-  specs[5].markers = {{-100.0, "outside"}};                // marker outside the range
+  specs[0].series = {};                                   // nothing at all
+  specs[1].series = {{"empty", empty, empty, {}, {}}};    // an empty series
+  specs[2].series = {{"single", one_x, one_y, {}, {}}};   // a single point
+  specs[3].series = {{"flat", flat_x, flat_y, {}, {}}};   // constant y
+  specs[4].series = {{"all nan", nan_x, nan_y, {}, {}}};  // nothing plottable
+  specs[5].series = {{"zeros", flat_x, zero_y, {}, {}}};  // constant zero
+  specs[5].markers = {{-100.0, "outside"}};               // marker outside the range
   specs[5].spans = {{50.0, 60.0, "outside too"}};
   for (std::size_t i = 0; i < specs.size(); ++i) {
     std::string svg;
@@ -650,8 +652,8 @@ TEST(HtmlTest, StructureStylesheetAndSelfContainment) {
   EXPECT_THAT(html, Not(HasSubstr("@import")));
   EXPECT_THAT(html, Not(HasSubstr("@font-face")));
   EXPECT_THAT(html, Not(HasSubstr("url(")));
-  EXPECT_EQ(Count(html, "http"), Count(html, "xmlns=\"http://www.w3.org/2000/svg\"") +
-                                     Count(html, "http-equiv"));
+  EXPECT_EQ(Count(html, "http"),
+            Count(html, "xmlns=\"http://www.w3.org/2000/svg\"") + Count(html, "http-equiv"));
   EXPECT_THAT(html, HasSubstr("Content-Security-Policy\" content=\"default-src &#39;none&#39;"));
 }
 

@@ -27,9 +27,8 @@ std::atomic<int> scratch_counter{0};
 }  // namespace
 
 ScratchDir::ScratchDir(const std::string& tag)
-    : path_(fs::temp_directory_path() /
-            ("bumpless_" + tag + "_" + std::to_string(::getpid()) + "_" +
-             std::to_string(scratch_counter.fetch_add(1)))) {
+    : path_(fs::temp_directory_path() / ("bumpless_" + tag + "_" + std::to_string(::getpid()) +
+                                         "_" + std::to_string(scratch_counter.fetch_add(1)))) {
   fs::remove_all(path_);
   fs::create_directories(path_);
 }
@@ -82,8 +81,8 @@ CommandResult RunCommand(const std::string& command, const fs::path& scratch) {
 CommandStreams RunCommandStreams(const std::string& command, const fs::path& scratch) {
   const fs::path out = scratch / "command_stdout.txt";
   const fs::path err = scratch / "command_stderr.txt";
-  const int status = std::system(
-      (command + " > '" + out.string() + "' 2> '" + err.string() + "'").c_str());
+  const int status =
+      std::system((command + " > '" + out.string() + "' 2> '" + err.string() + "'").c_str());
   CommandStreams result;
   result.exit_code = ExitCode(status);
   result.out = fs::exists(out) ? ReadFile(out) : std::string();
@@ -129,16 +128,23 @@ std::string SampleReportHtml() {
                        {{"position RMS error", "0.21 mm (limit 0.5 mm)"},
                         {"force overshoot", "3.1 % (limit 10 %)"},
                         {"switch jump", "0.62 V (limit 0.5 V)"}}});
-  overview.AddParagraph("The switching jump exceeds its limit; the other criteria are met. "
-                        "Values & limits are those of the commissioning plan.");
+  overview.AddParagraph(
+      "The switching jump exceeds its limit; the other criteria are met. "
+      "Values & limits are those of the commissioning plan.");
   overview.AddTable({"Acceptance criteria",
                      {"criterion", "value", "limit", "result"},
-                     {{"position RMS error [mm]", {"0.21", CellClass::kNumber},
-                       {"0.5", CellClass::kNumber}, {"PASS", CellClass::kPass}},
-                      {"force overshoot [%]", {"3.1", CellClass::kNumber},
-                       {"10", CellClass::kNumber}, {"PASS", CellClass::kPass}},
-                      {"switch jump |du| [V]", {"0.62", CellClass::kNumber},
-                       {"0.5", CellClass::kNumber}, {"FAIL", CellClass::kFail}}}});
+                     {{"position RMS error [mm]",
+                       {"0.21", CellClass::kNumber},
+                       {"0.5", CellClass::kNumber},
+                       {"PASS", CellClass::kPass}},
+                      {"force overshoot [%]",
+                       {"3.1", CellClass::kNumber},
+                       {"10", CellClass::kNumber},
+                       {"PASS", CellClass::kPass}},
+                      {"switch jump |du| [V]",
+                       {"0.62", CellClass::kNumber},
+                       {"0.5", CellClass::kNumber},
+                       {"FAIL", CellClass::kFail}}}});
 
   std::vector<double> t1, y1, t2, y2, t3, y3;
   DampedSine(12.0, 0.35, 3.0, 0.0, 2.0, &t1, &y1);
@@ -152,8 +158,9 @@ std::string SampleReportHtml() {
   position.spans = {{0.95, 1.2, "dead zone"}};
   Section& pos = doc.AddSection("position", headings[1]);
   pos.AddHeading("position-chart", "Position and reference");
-  pos.AddChart(position, "Figure 1: measured and reference position; dashed lines are the "
-                         "switching instants, the grey band is the dead zone.");
+  pos.AddChart(position,
+               "Figure 1: measured and reference position; dashed lines are the "
+               "switching instants, the grey band is the dead zone.");
 
   DampedSine(1500.0, 0.25, 5.0, 4000.0, 2.0, &t3, &y3);
   ChartSpec force;
@@ -168,12 +175,11 @@ std::string SampleReportHtml() {
   force.markers = {{0.62, "switch"}};
   Section& frc = doc.AddSection("force", headings[2]);
   frc.AddChart(force, "Figure 2: contact force.");
-  frc.AddPre("supervisor log\n t=0.620 s  position -> force  (|e_F| < 50 N)\n"
-             " t=1.410 s  force -> position  (retract)");
+  frc.AddPre(
+      "supervisor log\n t=0.620 s  position -> force  (|e_F| < 50 N)\n"
+      " t=1.410 s  force -> position  (retract)");
   return doc.Render();
 }
-
-
 
 namespace {
 std::uint32_t BigEndian32(const std::string& s, std::size_t at) {
@@ -245,12 +251,24 @@ Image DecodePng(const std::string& png, std::string* error) {
       const int c = i >= channels ? previous[i - channels] : 0;
       int predictor = 0;
       switch (filter) {
-        case 0: predictor = 0; break;
-        case 1: predictor = a; break;
-        case 2: predictor = b; break;
-        case 3: predictor = (a + b) / 2; break;
-        case 4: predictor = Paeth(a, b, c); break;
-        default: *error = "bad PNG filter " + std::to_string(filter); return {};
+        case 0:
+          predictor = 0;
+          break;
+        case 1:
+          predictor = a;
+          break;
+        case 2:
+          predictor = b;
+          break;
+        case 3:
+          predictor = (a + b) / 2;
+          break;
+        case 4:
+          predictor = Paeth(a, b, c);
+          break;
+        default:
+          *error = "bad PNG filter " + std::to_string(filter);
+          return {};
       }
       row[i] = static_cast<unsigned char>((line[1 + i] + predictor) & 0xFF);
     }
@@ -273,9 +291,10 @@ std::string ChromiumCommand(const fs::path& profile, const std::string& action,
   return std::string("timeout 60 ") + kChromium +
          " --headless --no-sandbox --disable-gpu --disable-quic --no-first-run"
          " --disable-background-networking --disable-component-update --disable-sync"
-         " --user-data-dir='" + profile.string() + "' --window-size=" +
-         std::to_string(width) + "," + std::to_string(height) +
-         " --enable-logging=stderr --v=0 " + action + " 'file://" + html.string() + "'";
+         " --user-data-dir='" +
+         profile.string() + "' --window-size=" + std::to_string(width) + "," +
+         std::to_string(height) + " --enable-logging=stderr --v=0 " + action + " 'file://" +
+         html.string() + "'";
 }
 
 /// Lines of Chromium's log that come from the page (console messages, CSP refusals).
@@ -297,8 +316,8 @@ std::vector<std::string> ConsoleLines(const std::string& log) {
 }
 
 std::vector<std::string> HtmlLintProblems(const std::string& xmllint_output) {
-  static const std::set<std::string> kSvgElements = {"svg", "g", "path", "line", "rect", "text",
-                                                     "title"};
+  static const std::set<std::string> kSvgElements = {"svg",  "g",    "path", "line",
+                                                     "rect", "text", "title"};
   std::vector<std::string> problems;
   std::istringstream lines(xmllint_output);
   std::string line;
@@ -310,8 +329,8 @@ std::vector<std::string> HtmlLintProblems(const std::string& xmllint_output) {
     const std::string message = line.substr(colon + 3);
     const std::string prefix = "Tag ", suffix = " invalid";
     if (message.starts_with(prefix) && message.ends_with(suffix) &&
-        kSvgElements.count(message.substr(prefix.size(),
-                                          message.size() - prefix.size() - suffix.size()))) {
+        kSvgElements.count(
+            message.substr(prefix.size(), message.size() - prefix.size() - suffix.size()))) {
       continue;
     }
     problems.push_back(message);

@@ -26,10 +26,9 @@ inline std::string Quote(const std::string& s) {
 
 /// Runs `bumpless <args>` in `dir` (`args` is passed through the shell as written).
 inline Outcome Bumpless(const TempDir& dir, const std::string& args) {
-  const std::string command = "cd " + Quote(dir.path().string()) + " && " +
-                              Quote(BUMPLESS_EXECUTABLE) + " " + args + " >" +
-                              Quote((dir / ".stdout").string()) + " 2>" +
-                              Quote((dir / ".stderr").string());
+  const std::string command =
+      "cd " + Quote(dir.path().string()) + " && " + Quote(BUMPLESS_EXECUTABLE) + " " + args + " >" +
+      Quote((dir / ".stdout").string()) + " 2>" + Quote((dir / ".stderr").string());
   const int rc = std::system(command.c_str());
   Outcome r;
   r.status = WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;

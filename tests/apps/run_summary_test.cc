@@ -11,7 +11,6 @@ namespace {
 
 using ::testing::HasSubstr;
 
-
 SimulationResult SampleResult() {
   SimulationResult r;
   r.status = SimulationStatus::kCompleted;
@@ -37,8 +36,15 @@ SimulationResult SampleResult() {
   r.switches = {to_force, back};
   r.phases = {PhaseMetrics{0, Mode::kPosition, 0.0, 2.1, 1e-6, 3e-6},
               PhaseMetrics{1, Mode::kForce, 2.1, 8.6, 0.1, 0.4}};
-  r.dead_zones = {DeadZoneDecision{.phase = 0, .t_zm = 8.1, .y_sp = 0.05, .y0 = 1e-5, .v0 = -2e-4, .e_F0 = 0.3,
-                                   .width = 0.5, .feasible = true, .detail = "T_res from y0, v0"}};
+  r.dead_zones = {DeadZoneDecision{.phase = 0,
+                                   .t_zm = 8.1,
+                                   .y_sp = 0.05,
+                                   .y0 = 1e-5,
+                                   .v0 = -2e-4,
+                                   .e_F0 = 0.3,
+                                   .width = 0.5,
+                                   .feasible = true,
+                                   .detail = "T_res from y0, v0"}};
   return r;
 }
 
@@ -73,8 +79,8 @@ TEST(RunSummaryTest, FailedRunShowsTheEventTime) {
 TEST(RunSummaryTest, JsonCarriesEventsMetricsAndStatus) {
   SimulationResult r = SampleResult();
   r.switches[0].position_error = std::nan("");
-  const nlohmann::json j = nlohmann::json::parse(
-      FormatResultJson(r, RunInfo{"s.toml", "run.csv", "run.json"}));
+  const nlohmann::json j =
+      nlohmann::json::parse(FormatResultJson(r, RunInfo{"s.toml", "run.csv", "run.json"}));
   EXPECT_EQ(j["status"], "completed");
   EXPECT_EQ(j["seed"], 7);
   EXPECT_EQ(j["scenario"], "s.toml");
@@ -97,8 +103,8 @@ TEST(RunSummaryTest, ASwitchWhoseWindowTheRunDidNotSeeHasNullPeaks) {
   SimulationResult r = SampleResult();
   r.status = SimulationStatus::kLeftPhysicalDomain;
   r.switches[1].window_complete = false;  // the run ended inside the switch-back's window
-  const nlohmann::json j = nlohmann::json::parse(
-      FormatResultJson(r, RunInfo{"s.toml", "run.csv", "run.json"}));
+  const nlohmann::json j =
+      nlohmann::json::parse(FormatResultJson(r, RunInfo{"s.toml", "run.csv", "run.json"}));
   EXPECT_EQ(j["switches"][0]["peak_force_deviation"], 0.25);
   for (const char* key : {"peak_force_deviation", "peak_velocity", "acceleration_jump",
                           "peak_acceleration", "peak_jerk"}) {

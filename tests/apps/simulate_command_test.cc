@@ -107,8 +107,8 @@ TEST(SimulateCommandTest, BadInputExitsTwoBeforeRunning) {
   args.out = dir / "run.csv";
   Outcome r = RunWith(args);
   EXPECT_EQ(r.status, kExitBadInput);
-  EXPECT_EQ(r.err, "bumpless: " + (dir / "s.toml").string() +
-                       ":2: plant.M: must be > 0 kg (got -1)\n");
+  EXPECT_EQ(r.err,
+            "bumpless: " + (dir / "s.toml").string() + ":2: plant.M: must be > 0 kg (got -1)\n");
 
   WriteText(dir / "s.toml", "");
   args.out = dir / "s.toml";
@@ -120,8 +120,8 @@ TEST(SimulateCommandTest, BadInputExitsTwoBeforeRunning) {
   args.json = dir / "run.csv";
   r = RunWith(args);
   EXPECT_EQ(r.status, kExitBadInput);
-  EXPECT_EQ(r.err, "bumpless: " + (dir / "run.csv").string() +
-                       ": --json and --out name the same file\n");
+  EXPECT_EQ(r.err,
+            "bumpless: " + (dir / "run.csv").string() + ": --json and --out name the same file\n");
 }
 
 }  // namespace

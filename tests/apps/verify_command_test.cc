@@ -135,7 +135,8 @@ TEST(VerifyCommandTest, BoxFileErrorsNameFileLineAndKey) {
   expect_error("[[box]]\nname = \"a\"\nk = 1000\ny0 = 0\nv0 = 0\nmodels = \"exact\"\n",
                "6: box[0].models: expected \"sampled\", \"paper\" or an array of them (got "
                "\"exact\")");
-  expect_error("[defaults]\nvv = 1\n", "2: defaults.vv: unknown key (expected one of models, k, "
+  expect_error("[defaults]\nvv = 1\n",
+               "2: defaults.vv: unknown key (expected one of models, k, "
                "M, b, zeta, y_sp, y0, v0, eps_F, F_tol, eps_y, eps_v, horizon)");
 }
 

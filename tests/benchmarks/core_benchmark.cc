@@ -31,8 +31,12 @@ void* operator new(std::size_t n) {
   if (void* p = std::malloc(n ? n : 1)) return p;
   throw std::bad_alloc();
 }
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+void operator delete(void* p) noexcept {
+  std::free(p);
+}
+void operator delete(void* p, std::size_t) noexcept {
+  std::free(p);
+}
 
 namespace bumpless {
 namespace {
@@ -43,9 +47,10 @@ Scenario TenSecondScenario(double plant_step) {
   Scenario s = DefaultScenario();
   s.switching.policy = SwitchPolicy::kFixed;
   s.switching.fixed_width = 0.0;
-  s.program.segments = {HoldSegment{0.5}, MoveSegment{0.05, 1.5}, HoldSegment{0.1},
-                        ForceSineSegment{50.0, 1.0, 6.0, 0.0}, HoldSegment{0.4},
-                        MoveSegment{0.0, 1.0}, HoldSegment{0.5}};
+  s.program.segments = {HoldSegment{0.5}, MoveSegment{0.05, 1.5},
+                        HoldSegment{0.1}, ForceSineSegment{50.0, 1.0, 6.0, 0.0},
+                        HoldSegment{0.4}, MoveSegment{0.0, 1.0},
+                        HoldSegment{0.5}};
   s.simulation.plant_step = plant_step;
   return s;
 }

@@ -20,9 +20,12 @@ ResidualLoad Load(int root_case) {
   const ResidualLoad bench{5.9, 100.0, 1000.0};
   const double critical = 2.0 * std::sqrt(bench.k * bench.M);
   switch (root_case) {
-    case 1: return {bench.M, critical, bench.k};
-    case 2: return {bench.M, 3.0 * critical, bench.k};
-    default: return bench;
+    case 1:
+      return {bench.M, critical, bench.k};
+    case 2:
+      return {bench.M, 3.0 * critical, bench.k};
+    default:
+      return bench;
   }
 }
 
@@ -45,7 +48,11 @@ void BM_ExactConvergenceTime(benchmark::State& state) {
   }
   state.SetLabel("time_tolerance 1e-9 s");
 }
-BENCHMARK(BM_ExactConvergenceTime)->Arg(0)->Arg(1)->Arg(2)->ArgName("case")
+BENCHMARK(BM_ExactConvergenceTime)
+    ->Arg(0)
+    ->Arg(1)
+    ->Arg(2)
+    ->ArgName("case")
     ->Unit(benchmark::kMicrosecond);
 
 void BM_AnalyseSampledForceLoop(benchmark::State& state) {
@@ -57,7 +64,10 @@ void BM_AnalyseSampledForceLoop(benchmark::State& state) {
     benchmark::DoNotOptimize(m.load.M);
   }
 }
-BENCHMARK(BM_AnalyseSampledForceLoop)->Arg(0)->Arg(1)->ArgName("defaults")
+BENCHMARK(BM_AnalyseSampledForceLoop)
+    ->Arg(0)
+    ->Arg(1)
+    ->ArgName("defaults")
     ->Unit(benchmark::kMicrosecond);
 
 void BM_ComputePeakGains(benchmark::State& state) {

@@ -21,9 +21,14 @@ void BM_DeadZoneSearchDefaultScenario(benchmark::State& state) {
     state.counters["width0_s"] = r.dead_zones.at(0).minimal_width;
     state.counters["width1_s"] = r.dead_zones.at(1).minimal_width;
   }
-  state.counters["simulations_per_s"] = benchmark::Counter(simulations, benchmark::Counter::kIsRate);
+  state.counters["simulations_per_s"] =
+      benchmark::Counter(simulations, benchmark::Counter::kIsRate);
 }
-BENCHMARK(BM_DeadZoneSearchDefaultScenario)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_DeadZoneSearchDefaultScenario)
+    ->Arg(1)
+    ->Arg(2)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 
 void BM_JointTuningThreeStiffnesses(benchmark::State& state) {
   TuneOptions o = DefaultTuneOptions(DefaultScenario());
@@ -39,7 +44,8 @@ void BM_JointTuningThreeStiffnesses(benchmark::State& state) {
     state.counters["objective_best_s"] = r.objective_best;
     state.counters["feasible"] = r.best_feasible;
   }
-  state.counters["simulations_per_s"] = benchmark::Counter(simulations, benchmark::Counter::kIsRate);
+  state.counters["simulations_per_s"] =
+      benchmark::Counter(simulations, benchmark::Counter::kIsRate);
 }
 BENCHMARK(BM_JointTuningThreeStiffnesses)
     ->Arg(25)

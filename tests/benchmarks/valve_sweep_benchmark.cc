@@ -44,12 +44,13 @@ int main(int argc, char** argv) {
     if (v.stable) {
       ++stable_total;
       stable_ok += run.completed && run.max_peak <= F_tol;
-      std::printf("  %s\n", run.completed && run.max_peak <= F_tol ? "within F_tol" : "EXCEEDS F_tol");
+      std::printf("  %s\n",
+                  run.completed && run.max_peak <= F_tol ? "within F_tol" : "EXCEEDS F_tol");
       continue;
     }
     ++unstable_total;
-    const LoopGrowth g = SimulatedLoopGrowth(s.plant, s.plant, s.controller, v.worst_y_sp,
-                                             v.worst_loop, 3000);
+    const LoopGrowth g =
+        SimulatedLoopGrowth(s.plant, s.plant, s.controller, v.worst_y_sp, v.worst_loop, 3000);
     const bool confirmed = g.per_period > 0.0;
     unstable_confirmed += confirmed;
     std::printf("  %s; sim growth %.3g/period vs ln(rho) %.3g (%s)", v.what.c_str(), g.per_period,
@@ -65,15 +66,17 @@ int main(int argc, char** argv) {
     const RunSummary tr = Summarise(Simulate(tuned));  // the base's 10 us plant step
     const bool ok = tv.stable && tr.completed && tr.max_peak <= F_tol;
     tuned_ok += ok;
-    std::printf("; tuned (%d evaluations) K_f = %.0f 1/s, force_valve_lead = %.2f: rho "
-                "%.5f, peak %.3g N (back %.3g N), RMS %.3g N (x%.2f) %s\n",
-                t.evaluations, t.gains_after.force.K_f, t.gains_after.force.valve_lead,
-                tv.spectral_radius, tr.max_peak, tr.max_peak_back,
-                tr.force_rms, tr.force_rms / static_rms, ok ? "stable, within F_tol" : "NOT OK");
+    std::printf(
+        "; tuned (%d evaluations) K_f = %.0f 1/s, force_valve_lead = %.2f: rho "
+        "%.5f, peak %.3g N (back %.3g N), RMS %.3g N (x%.2f) %s\n",
+        t.evaluations, t.gains_after.force.K_f, t.gains_after.force.valve_lead, tv.spectral_radius,
+        tr.max_peak, tr.max_peak_back, tr.force_rms, tr.force_rms / static_rms,
+        ok ? "stable, within F_tol" : "NOT OK");
   }
-  std::printf("\nstable: %d of %d within F_tol; unstable: %d of %d confirmed by simulation, %d tuned "
-              "stable and within F_tol\n",
-              stable_ok, stable_total, unstable_confirmed, unstable_total, tuned_ok);
+  std::printf(
+      "\nstable: %d of %d within F_tol; unstable: %d of %d confirmed by simulation, %d tuned "
+      "stable and within F_tol\n",
+      stable_ok, stable_total, unstable_confirmed, unstable_total, tuned_ok);
 
   std::printf("\nbaseline: the valve unknown to the laws and the analysis (static model)\n");
   for (double k : {1e3, 1e4, 1e5}) {

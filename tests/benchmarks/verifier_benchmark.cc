@@ -60,8 +60,8 @@ int Register() {
       const app::VerificationCase& c = Set().residual[i];
       const std::string name = std::string("VerifyConvergenceBound/") + names[kind] + "/" +
                                c.box.name + "/" + std::string(ToString(c.model));
-      benchmark::RegisterBenchmark(name.c_str(), BM_VerifyConvergenceBound,
-                                   static_cast<int>(i), kind)
+      benchmark::RegisterBenchmark(name.c_str(), BM_VerifyConvergenceBound, static_cast<int>(i),
+                                   kind)
           ->Unit(benchmark::kMillisecond)
           ->Iterations(1);
     }

@@ -27,10 +27,10 @@ TEST(PositionLawTest, ErrorSystemFollowsTheTriangularModel) {
   Scenario s = QuasiContinuous();
   s.program.segments = {HoldSegment{0.2}};
   State x0 = EquilibriumState(s.plant, 0.0);
-  x0[kY] += 1e-3;    // [m]
-  x0[kV] += 5e-3;    // [m/s]
-  x0[kP1] += 2e5;    // [Pa]
-  x0[kP2] -= 1e5;    // [Pa]
+  x0[kY] += 1e-3;  // [m]
+  x0[kV] += 5e-3;  // [m/s]
+  x0[kP1] += 2e5;  // [Pa]
+  x0[kP2] -= 1e5;  // [Pa]
   s.simulation.x0 = x0;
   const SimulationResult r = Simulate(s);
   ASSERT_TRUE(r.ok()) << r.message;
@@ -97,8 +97,8 @@ TEST(PositionLawTest, DefaultApproachMoveIsTrackedAtOneKilohertz) {
   const auto& yd = r.series.column("y_d");
   double worst = 0.0;
   for (std::size_t i = 0; i < y.size(); ++i) worst = std::max(worst, std::abs(y[i] - yd[i]));
-  EXPECT_LT(worst, 1e-3);                             // max |y - y_d| < 1 mm over the move
-  EXPECT_LT(std::abs(y.back() - yd.back()), 10e-6);   // < 10 um at the end of the static phase
+  EXPECT_LT(worst, 1e-3);                            // max |y - y_d| < 1 mm over the move
+  EXPECT_LT(std::abs(y.back() - yd.back()), 10e-6);  // < 10 um at the end of the static phase
   EXPECT_NEAR(yd.back(), 0.050, 1e-12);
 }
 

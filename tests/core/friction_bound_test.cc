@@ -48,9 +48,7 @@ double EntryTime(const testing::DeadZoneRun& run, double X, double eps_v) {
 TEST(FrictionBoundTest, TheTimeToEnterTheToleranceSetIsNeverExceeded) {
   std::mt19937_64 rng(kSeed);
   std::uniform_real_distribution<double> unit(0.0, 1.0);
-  const auto log_uniform = [&](double lo, double hi) {
-    return lo * std::pow(hi / lo, unit(rng));
-  };
+  const auto log_uniform = [&](double lo, double hi) { return lo * std::pow(hi / lo, unit(rng)); };
   int violations = 0, known = 0, unknown = 0, recognised = 0, no_rest = 0, skipped = 0;
   double ratio_min = 1e300, ratio_max = 0.0, ratio_sum = 0.0;
   double cycle_ratio_min = 1e300, cycle_ratio_max = 0.0;
@@ -84,8 +82,7 @@ TEST(FrictionBoundTest, TheTimeToEnterTheToleranceSetIsNeverExceeded) {
     const ResidualState x0 = ComputeAnalyticDeadZone(m, y0, v0, e_F0).x_eff;
     const double eps_v = 5.0 * plant.v_t;
     const double bound = TimeToRestBand(a, x0, kEpsY, eps_v, kEpsF);
-    const double horizon =
-        std::isfinite(bound) ? std::min(kMaxHorizon, 1.5 * bound + 2.0) : 6.0;
+    const double horizon = std::isfinite(bound) ? std::min(kMaxHorizon, 1.5 * bound + 2.0) : 6.0;
     const testing::DeadZoneRun run =
         testing::RunDeadZone(plant, model, controller, y_sp, y0, v0, e_F0, horizon, kPlantStep);
     if (!run.ok) {
@@ -151,8 +148,8 @@ TEST(FrictionBoundTest, TheTimeToEnterTheToleranceSetIsNeverExceeded) {
   RecordProperty("cycle_ratio_min", std::to_string(cycle_ratio_min));
   RecordProperty("cycle_ratio_max", std::to_string(cycle_ratio_max));
   std::cout << "friction bound: " << known << " known-friction cases, " << violations
-            << " violations, bound / simulated in [" << ratio_min << ", " << ratio_max
-            << "], mean " << (ratio_count ? ratio_sum / ratio_count : 0.0) << "; " << unknown
+            << " violations, bound / simulated in [" << ratio_min << ", " << ratio_max << "], mean "
+            << (ratio_count ? ratio_sum / ratio_count : 0.0) << "; " << unknown
             << " unknown-friction cases, " << no_rest << " predicted not to rest, " << recognised
             << " recognised (measured / predicted cycle velocity in [" << cycle_ratio_min << ", "
             << cycle_ratio_max << "]); " << skipped << " skipped (domain)\n";

@@ -55,7 +55,8 @@ Worst Measure(const SimulationResult& r) {
 
 TEST(FrictionSweepTest, ReinitialisedSwitchBackWithKnownFriction) {
   std::ostringstream table;
-  table << "F [N]  k [N/m]  b [N s/m]   back dF [N]  to-F dF [N]  jerk / moves'  dead [s]  feasible\n";
+  table << "F [N]  k [N/m]  b [N s/m]   back dF [N]  to-F dF [N]  jerk / moves'  dead [s]  "
+           "feasible\n";
   int cases = 0, back_within = 0, back_within_2 = 0;
   for (double F : {0.0, 5.0, 20.0, 50.0}) {
     for (double k : {1e3, 1e4, 1e5}) {

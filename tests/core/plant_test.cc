@@ -95,7 +95,8 @@ TEST(PlantTest, NoLoadVelocityMatchesTheOrificeLaw) {
   const double h = 1e-6;
   // 0.2 s: the pressure transient has decayed and the piston is ~0.17 m short of the far end.
   for (int i = 0; i < 200000; ++i) x = Rk4Step(f, x, h);
-  ASSERT_EQ(CheckDomain(p, x), DomainViolation::kNone) << DescribeViolation(p, x, CheckDomain(p, x));
+  ASSERT_EQ(CheckDomain(p, x), DomainViolation::kNone)
+      << DescribeViolation(p, x, CheckDomain(p, x));
   const double v_orifice = p.ra * p.u_max * std::sqrt((p.pP - p.pT) / 2.0) / p.S;
   EXPECT_NEAR(x[kV], v_orifice, 0.01 * v_orifice);
   EXPECT_NEAR(v_orifice, 0.87, 0.01);  // DESIGN.md section 1: no-load speed about 0.87 m/s
@@ -118,8 +119,8 @@ TEST(PlantTest, ValveInversionUsesTheSameOrificeRootsAsThePlant) {
   for (double u : {2.0, -3.0}) {
     const State dx = PlantDerivative(p, x, u);
     const double dP = dx[kP1] - dx[kP2];
-    const double expected =
-        ValveInputGain(p, x[kY], x[kP1], x[kP2], u >= 0) * u - VelocityPressureGain(p, x[kY]) * x[kV];
+    const double expected = ValveInputGain(p, x[kY], x[kP1], x[kP2], u >= 0) * u -
+                            VelocityPressureGain(p, x[kY]) * x[kV];
     EXPECT_NEAR(dP, expected, 1e-9 * std::abs(expected));
   }
 }

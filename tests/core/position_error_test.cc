@@ -64,8 +64,8 @@ StateT<T> ClosedLoop(const PlantParamsT<T>& p, const ControllerOptions& o, const
 }
 
 template <typename T>
-Eigen::Matrix<T, 3, 1> Errors(const PlantParamsT<T>& p, const PositionGains& g,
-                              const StateT<T>& x, double y_sp) {
+Eigen::Matrix<T, 3, 1> Errors(const PlantParamsT<T>& p, const PositionGains& g, const StateT<T>& x,
+                              double y_sp) {
   const PositionErrorsT<T> e = PositionLawErrors(p, g, x, PositionReference{y_sp, 0.0, 0.0, 0.0});
   return {e.e1, e.e2, e.e3};
 }
@@ -107,8 +107,8 @@ double RelativeError(const A& a, const B& b) {
 }
 
 const std::vector<PositionGains>& Gains() {
-  static const std::vector<PositionGains> g = {
-      PositionGains{}, PositionGains{20.0, 80.0, 250.0}, PositionGains{60.0, 60.0, 60.0}};
+  static const std::vector<PositionGains> g = {PositionGains{}, PositionGains{20.0, 80.0, 250.0},
+                                               PositionGains{60.0, 60.0, 60.0}};
   return g;
 }
 
@@ -116,8 +116,8 @@ TEST(PositionErrorSystemTest, IsTheLinearisationOfTheLawAndThePlant) {
   const PlantParams plant = FrictionFree();
   for (const PositionGains& gains : Gains()) {
     for (const double y_sp : {0.0, 0.05, -0.08}) {
-      SCOPED_TRACE(testing::Message() << "c = (" << gains.c1 << ", " << gains.c2 << ", "
-                                      << gains.c3 << ") 1/s, y_sp = " << y_sp << " m");
+      SCOPED_TRACE(testing::Message() << "c = (" << gains.c1 << ", " << gains.c2 << ", " << gains.c3
+                                      << ") 1/s, y_sp = " << y_sp << " m");
       const PositionErrorSystem sys = BuildPositionErrorSystem(plant, gains);
       const Linearisation lin = Linearise(plant, gains, y_sp);
       // Row by row: each error's rate in its own unit.
@@ -126,13 +126,14 @@ TEST(PositionErrorSystemTest, IsTheLinearisationOfTheLawAndThePlant) {
         const Eigen::RowVector4d rhs = sys.A_e.row(i) * lin.J_e;
         const Eigen::RowVector4d mag = lin.J_e.row(i).cwiseAbs() * lin.A_x.cwiseAbs() +
                                        sys.A_e.row(i).cwiseAbs() * lin.J_e.cwiseAbs();
-        EXPECT_LT(RelativeError(lhs, rhs, mag), 1e-9)
-            << "row " << i << " of J_e A_x = A_e J_e:\n" << lhs << "\nvs\n" << rhs;
+        EXPECT_LT(RelativeError(lhs, rhs, mag), 1e-9) << "row " << i << " of J_e A_x = A_e J_e:\n"
+                                                      << lhs << "\nvs\n"
+                                                      << rhs;
       }
       const Eigen::RowVector4d CJ = sys.C * lin.J_e;
       const Eigen::RowVector4d mag = sys.C.cwiseAbs() * lin.J_e.cwiseAbs();
-      EXPECT_LT(RelativeError(CJ, lin.dF, mag), 1e-12) << "C J_e = dF/dx: " << CJ << " vs "
-                                                        << lin.dF;
+      EXPECT_LT(RelativeError(CJ, lin.dF, mag), 1e-12)
+          << "C J_e = dF/dx: " << CJ << " vs " << lin.dF;
       EXPECT_LT(RelativeError(sys.d_y, Eigen::Vector3d(lin.J_e.col(kY))), 1e-12);
       EXPECT_LT(RelativeError(sys.d_v, Eigen::Vector3d(lin.J_e.col(kV))), 1e-12);
       EXPECT_LT(RelativeError(sys.d_F, Eigen::Vector3d(lin.J_e.col(kP1) / plant.S)), 1e-12);
@@ -166,8 +167,8 @@ TEST(PositionErrorSystemTest, PeakGainsAreThoseOfTheNonlinearClosedLoop) {
   const PlantParams plant = FrictionFree();
   const double y_sp = 0.05;
   for (const PositionGains& gains : Gains()) {
-    SCOPED_TRACE(testing::Message() << "c = (" << gains.c1 << ", " << gains.c2 << ", "
-                                    << gains.c3 << ") 1/s");
+    SCOPED_TRACE(testing::Message()
+                 << "c = (" << gains.c1 << ", " << gains.c2 << ", " << gains.c3 << ") 1/s");
     const PeakGains kappa = ComputePeakGains(plant, gains);
     const State x_star = EquilibriumState(plant, y_sp);
     State x = x_star;

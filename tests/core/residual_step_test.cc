@@ -35,8 +35,8 @@ Reference ByMatrixExponential(double k, double b, double M, double t) {
   aug(1, 1) = -bl / Ml;
   aug(1, 2) = 1.0L / Ml;
   const Matrix3l e = (aug * tl).exp();
-  const double floor = static_cast<double>(
-      64.0L * std::numeric_limits<long double>::epsilon() * e.cwiseAbs().maxCoeff());
+  const double floor = static_cast<double>(64.0L * std::numeric_limits<long double>::epsilon() *
+                                           e.cwiseAbs().maxCoeff());
   return {e.topLeftCorner<2, 2>().cast<double>(), e.topRightCorner<2, 1>().cast<double>(), floor};
 }
 

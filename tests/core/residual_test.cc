@@ -26,9 +26,13 @@ using ::testing::HasSubstr;
 constexpr double kSearchSlack = 2e-9;  // [s]
 
 // The bench of DESIGN.md section 1 as a residual load (complex roots: b^2 < 4 k M).
-ResidualLoad BenchLoad() { return {5.9, 100.0, 1000.0}; }
+ResidualLoad BenchLoad() {
+  return {5.9, 100.0, 1000.0};
+}
 
-double CriticalDamping(const ResidualLoad& l) { return 2.0 * std::sqrt(l.k * l.M); }
+double CriticalDamping(const ResidualLoad& l) {
+  return 2.0 * std::sqrt(l.k * l.M);
+}
 
 void ExpectThrowsNaming(const std::function<void()>& f, const std::string& field) {
   try {
@@ -80,8 +84,7 @@ TEST(ResidualTest, ImpulseGainsMatchQuadratureInAllThreeCases) {
     ResidualLoad l = bench;
     l.b = zeta * CriticalDamping(bench);
     const double sigma = l.b / (2.0 * l.M), wn = std::sqrt(l.k / l.M);
-    const double slow = zeta > 1.0 ? wn * wn / (sigma + std::sqrt(sigma * sigma - wn * wn))
-                                   : sigma;
+    const double slow = zeta > 1.0 ? wn * wn / (sigma + std::sqrt(sigma * sigma - wn * wn)) : sigma;
     const double tau = 40.0 / slow;
     const ImpulseGains exact = ImpulseResponseL1(l);
     const ImpulseGains quad = QuadratureL1(l, tau, kIntervals);
@@ -122,8 +125,8 @@ TEST(ResidualTest, FeasibleResultHasNoMessageAndIsConsistent) {
   ASSERT_TRUE(r.ok()) << r.message;
   EXPECT_TRUE(r.message.empty());
   EXPECT_EQ(r.T, std::max(r.T_y, r.T_v));
-  EXPECT_EQ(r.dominant, r.T_v > r.T_y ? ResidualComponent::kVelocity
-                                      : ResidualComponent::kPosition);
+  EXPECT_EQ(r.dominant,
+            r.T_v > r.T_y ? ResidualComponent::kVelocity : ResidualComponent::kPosition);
   EXPECT_GT(r.T, 0.0);
   // Already inside the tolerances with margin: no dead zone needed.
   const ConvergenceTime zero = ClosedFormConvergenceTime(BenchLoad(), tol, {0.0, 0.0});
@@ -136,16 +139,24 @@ TEST(ResidualTest, InvalidInputThrowsNamingTheField) {
   const ResidualTolerances tol{1e-5, 1e-4, 1e-3};
   const ResidualState x0{1e-3, 0.0};
   const double nan = std::nan("");
-  ExpectThrowsNaming([&] { ClosedFormConvergenceTime({-1.0, 100.0, 1000.0}, tol, x0); },
-                     "load.M");
+  ExpectThrowsNaming([&] { ClosedFormConvergenceTime({-1.0, 100.0, 1000.0}, tol, x0); }, "load.M");
   ExpectThrowsNaming([&] { ClosedFormConvergenceTime({5.9, 0.0, 1000.0}, tol, x0); }, "load.b");
   ExpectThrowsNaming([&] { ExactConvergenceTime({5.9, 100.0, nan}, tol, x0); }, "load.k");
-  ExpectThrowsNaming([&] { ClosedFormConvergenceTime(BenchLoad(), {-1e-5, 1e-4, 1e-3}, x0); },
-                     "tolerances.eps_y");
-  ExpectThrowsNaming([&] { ClosedFormConvergenceTime(BenchLoad(), {1e-5, nan, 1e-3}, x0); },
-                     "tolerances.eps_v");
-  ExpectThrowsNaming([&] { ClosedFormConvergenceTime(BenchLoad(), {1e-5, 1e-4, -1.0}, x0); },
-                     "tolerances.eps_F");
+  ExpectThrowsNaming(
+      [&] {
+        ClosedFormConvergenceTime(BenchLoad(), {-1e-5, 1e-4, 1e-3}, x0);
+      },
+      "tolerances.eps_y");
+  ExpectThrowsNaming(
+      [&] {
+        ClosedFormConvergenceTime(BenchLoad(), {1e-5, nan, 1e-3}, x0);
+      },
+      "tolerances.eps_v");
+  ExpectThrowsNaming(
+      [&] {
+        ClosedFormConvergenceTime(BenchLoad(), {1e-5, 1e-4, -1.0}, x0);
+      },
+      "tolerances.eps_F");
   ExpectThrowsNaming([&] { ClosedFormConvergenceTime(BenchLoad(), tol, {0.0, nan}); }, "x0.v0");
   ExpectThrowsNaming([&] { ClassifyRoots({5.9, -3.0, 1000.0}); }, "load.b");
   // An absurd sample count is bad input naming dt, not a float-to-integer overflow (UBSan).
@@ -171,18 +182,22 @@ struct RandomCase {
 
 RandomCase DrawCase(std::mt19937_64& rng, int index) {
   std::uniform_real_distribution<double> unit(0.0, 1.0);
-  const auto log_uniform = [&](double lo, double hi) {
-    return lo * std::pow(hi / lo, unit(rng));
-  };
+  const auto log_uniform = [&](double lo, double hi) { return lo * std::pow(hi / lo, unit(rng)); };
   const auto random_sign = [&] { return unit(rng) < 0.5 ? -1.0 : 1.0; };
   RandomCase c;
   c.load.M = log_uniform(1.0, 50.0);
   c.load.k = log_uniform(1e2, 1e5);
   double zeta = 1.0;
   switch (index % 3) {
-    case 0: zeta = log_uniform(0.05, 0.98); break;  // complex
-    case 1: zeta = log_uniform(1.02, 10.0); break;  // real
-    case 2: zeta = 1.0 + (unit(rng) - 0.5) * 1e-6; break;  // double (inside the 1e-6 band)
+    case 0:
+      zeta = log_uniform(0.05, 0.98);
+      break;  // complex
+    case 1:
+      zeta = log_uniform(1.02, 10.0);
+      break;  // real
+    case 2:
+      zeta = 1.0 + (unit(rng) - 0.5) * 1e-6;
+      break;  // double (inside the 1e-6 band)
   }
   c.load.b = zeta * CriticalDamping(c.load);
   const ImpulseGains g = ImpulseResponseL1(c.load);
@@ -214,8 +229,8 @@ TEST(ResidualTest, ClosedFormBoundsTheExactWorstCaseOnRandomCases) {
     ASSERT_TRUE(exact.ok()) << exact.message;
     ++per_case[static_cast<int>(closed.root_case)];
     (exact.dominant == ResidualComponent::kPosition ? dominant_y : dominant_v) += 1;
-    const bool holds = closed.T_y >= exact.T_y - kSearchSlack &&
-                       closed.T_v >= exact.T_v - kSearchSlack;
+    const bool holds =
+        closed.T_y >= exact.T_y - kSearchSlack && closed.T_v >= exact.T_v - kSearchSlack;
     if (!holds) {
       ++violations;
       ADD_FAILURE() << "case " << i << ": M = " << c.load.M << ", b = " << c.load.b
@@ -334,8 +349,7 @@ TEST(ResidualTest, SimulationMatchesTheFreeResponseAndTheCallableOverload) {
   constexpr double kTol = 1e-12;  // relative: both are exact propagations
   const ResidualLoad l = BenchLoad();
   const ResidualState x0{1e-3, -2e-2};
-  const ResidualTrajectory free =
-      SimulateResidual(l, x0, PiecewiseConstantForce{}, 1.0, 1e-3);
+  const ResidualTrajectory free = SimulateResidual(l, x0, PiecewiseConstantForce{}, 1.0, 1e-3);
   for (size_t j = 0; j < free.t.size(); j += 97) {
     const Eigen::Vector2d expected = FreeResponse(l, x0, free.t[j]);
     EXPECT_NEAR(free.x[j][0], expected[0], kTol * 1e-3);
@@ -344,8 +358,8 @@ TEST(ResidualTest, SimulationMatchesTheFreeResponseAndTheCallableOverload) {
   // A constant force: the same through both overloads; the static deflection is e / k.
   PiecewiseConstantForce step{{0.0}, {2.0}};
   const ResidualTrajectory a = SimulateResidual(l, {0.0, 0.0}, step, 3.0, 1e-3);
-  const ResidualTrajectory b =
-      SimulateResidual(l, {0.0, 0.0}, [](double) { return 2.0; }, 3.0, 1e-3);
+  const ResidualTrajectory b = SimulateResidual(
+      l, {0.0, 0.0}, [](double) { return 2.0; }, 3.0, 1e-3);
   ASSERT_EQ(a.t.size(), b.t.size());
   EXPECT_NEAR(a.x.back()[0], b.x.back()[0], 1e-15);
   EXPECT_NEAR(a.x.back()[0], 2.0 / l.k, 1e-6 * 2.0 / l.k);
@@ -400,14 +414,13 @@ TEST(ResidualTest, ClosedFormAtTheDoubleRootMatchesItsLambertWForm) {
   const ConvergenceTime r = ClosedFormConvergenceTime(l, tol, x0);
   ASSERT_TRUE(r.ok());
   EXPECT_EQ(r.root_case, RootCase::kDouble);
-  EXPECT_NEAR(r.T_y,
-              BisectLastCrossing(std::abs(x0.y0), std::abs(sigma * x0.y0 + x0.v0), sigma,
-                                 r.delta_y),
-              1e-6);
-  EXPECT_NEAR(r.T_v,
-              BisectLastCrossing(std::abs(x0.v0), std::abs(wn2 * x0.y0 + sigma * x0.v0), sigma,
-                                 r.delta_v),
-              1e-6);
+  EXPECT_NEAR(
+      r.T_y, BisectLastCrossing(std::abs(x0.y0), std::abs(sigma * x0.y0 + x0.v0), sigma, r.delta_y),
+      1e-6);
+  EXPECT_NEAR(
+      r.T_v,
+      BisectLastCrossing(std::abs(x0.v0), std::abs(wn2 * x0.y0 + sigma * x0.v0), sigma, r.delta_v),
+      1e-6);
 }
 
 TEST(ResidualTest, ClosedFormIsContinuousAcrossTheDoubleRoot) {
@@ -462,15 +475,14 @@ TEST(ResidualTest, EnvelopeBoundsTheFreeResponse) {
     const Eigen::Vector2d free = FreeResponse(l, x0, tau);
     EXPECT_DOUBLE_EQ(WorstCaseEnvelope(l, 0.0, x0, ResidualComponent::kPosition, tau),
                      std::abs(free[0]));
-    EXPECT_GE(WorstCaseEnvelope(l, 1e-3, x0, ResidualComponent::kVelocity, tau),
-              std::abs(free[1]));
+    EXPECT_GE(WorstCaseEnvelope(l, 1e-3, x0, ResidualComponent::kVelocity, tau), std::abs(free[1]));
   }
 }
 
 // Brute force: RK4 on de/dt = A_e e with a small step, max |C e| over the trajectory.
 double BruteForcePeak(const PositionErrorSystem& sys, const Eigen::Vector3d& d) {
-  constexpr double kStep = 2e-6;     // [s], 1/(1700 c3) at c3 = 300 1/s
-  constexpr double kHorizon = 1.0;   // [s], 50 slowest time constants at c = 50 1/s
+  constexpr double kStep = 2e-6;    // [s], 1/(1700 c3) at c3 = 300 1/s
+  constexpr double kHorizon = 1.0;  // [s], 50 slowest time constants at c = 50 1/s
   Eigen::Vector3d e = d;
   double best = std::abs(sys.C * e);
   const auto f = [&](const Eigen::Vector3d& x) -> Eigen::Vector3d { return sys.A_e * x; };

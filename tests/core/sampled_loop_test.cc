@@ -108,8 +108,7 @@ TEST(SampledLoopTest, AnUnknownValveAddsTheMassOfItsLag) {
 
 TEST(SampledLoopTest, ValveAwareLawsRemoveTheAddedMass) {
   const ControllerOptions o;  // valve_lead = 1
-  const double M_static =
-      AnalyseSampledForceLoop(DefaultPlant(), DefaultPlant(), o, kYsp).load.M;
+  const double M_static = AnalyseSampledForceLoop(DefaultPlant(), DefaultPlant(), o, kYsp).load.M;
   for (ValveModel v : {ValveModel::kFirstOrder, ValveModel::kSecondOrder}) {
     for (double f : {150.0, 200.0, 300.0}) {
       const PlantParams p = ValvedPlant(v, f);
@@ -163,7 +162,8 @@ TEST(SampledLoopTest, StiffLoadSlowModeWithTheValve) {
   EXPECT_NEAR(std::abs(blind.poles_s[0].imag()) / (2 * std::numbers::pi), 9.2, 0.5);
   EXPECT_LT(blind.load.b, p.b);
   const double decay = SimulatedForceGrowth(p, StaticModelOf(p), o, 2000);
-  EXPECT_NEAR(decay, std::log(blind.spectral_radius), 0.3 * std::abs(std::log(blind.spectral_radius)));
+  EXPECT_NEAR(decay, std::log(blind.spectral_radius),
+              0.3 * std::abs(std::log(blind.spectral_radius)));
 
   PlantParams lag_only = p;
   lag_only.valve = ValveModel::kFirstOrder;
@@ -202,8 +202,8 @@ TEST(SampledLoopTest, ValveAwarePositionLawRestoresTheDesignedPoles) {
     const SampledLoopModel aware = AnalyseSampledLoop(p, p, o, kYsp, SampledLoop::kPosition);
     ASSERT_TRUE(blind.stable && aware.stable);
     EXPECT_GT(-blind.poles_s[0].real(), 1.0);
-    EXPECT_LT(-blind.poles_s[0].real(), 10.0);   // slow: |Re s| < 10 1/s
-    EXPECT_GT(-aware.poles_s[0].real(), 35.0);   // near the design's 50 1/s
+    EXPECT_LT(-blind.poles_s[0].real(), 10.0);  // slow: |Re s| < 10 1/s
+    EXPECT_GT(-aware.poles_s[0].real(), 35.0);  // near the design's 50 1/s
     EXPECT_EQ(aware.poles_s[0].imag(), 0.0);
   }
 }

@@ -49,8 +49,7 @@ TEST(SampledModelTest, PaperConfigurationShowsTheAddedMass) {
 TEST(SampledModelTest, VelocityPredictionRemovesMostOfTheAddedMass) {
   constexpr double kMassTol = 0.15;  // relative to M, the acceptance criterion
   const PlantParams plant = DefaultPlant();
-  const SampledResidualModel m =
-      AnalyseSampledForceLoop(plant, plant, ControllerOptions{}, kYsp);
+  const SampledResidualModel m = AnalyseSampledForceLoop(plant, plant, ControllerOptions{}, kYsp);
   ASSERT_TRUE(m.stable);
   EXPECT_NEAR(m.load.M, plant.M, kMassTol * plant.M);
   EXPECT_NEAR(m.load.b, plant.b, kMassTol * plant.b);
@@ -150,10 +149,12 @@ TEST(SampledModelTest, AutoDiffJacobianMatchesCentralFiniteDifferences) {
     }
     // u: one-sided at u = 0 (the u >= 0 branch); the flows are linear in u on each branch.
     const double hu = cbrt_eps;
-    fd.col(4) = pt.u == 0.0 ? State((PlantDerivative(plant, pt.x, hu) -
-                                     PlantDerivative(plant, pt.x, 0.0)) / hu)
-                            : State((PlantDerivative(plant, pt.x, pt.u + hu) -
-                                     PlantDerivative(plant, pt.x, pt.u - hu)) / (2 * hu));
+    fd.col(4) =
+        pt.u == 0.0
+            ? State((PlantDerivative(plant, pt.x, hu) - PlantDerivative(plant, pt.x, 0.0)) / hu)
+            : State((PlantDerivative(plant, pt.x, pt.u + hu) -
+                     PlantDerivative(plant, pt.x, pt.u - hu)) /
+                    (2 * hu));
     Eigen::Matrix<double, 4, 5> ad;
     ad << lin.J, lin.Bu;
     for (int i = 0; i < 4; ++i) {

@@ -15,8 +15,8 @@ TEST(SimulatorTest, ColumnsCarryTheirUnits) {
   s.simulation.t_end = 0.01;
   const SimulationResult r = Simulate(s);
   const std::vector<std::string> expected = {
-      "t [s]",   "y [m]",   "v [m/s]",   "a [m/s^2]", "p1 [Pa]",     "p2 [Pa]", "F [N]",
-      "u [V]",   "y_d [m]", "v_d [m/s]", "a_d [m/s^2]", "F_d [N]", "mode [-]"};
+      "t [s]", "y [m]",   "v [m/s]",   "a [m/s^2]",   "p1 [Pa]", "p2 [Pa]", "F [N]",
+      "u [V]", "y_d [m]", "v_d [m/s]", "a_d [m/s^2]", "F_d [N]", "mode [-]"};
   EXPECT_EQ(r.series.headers(), expected);
   EXPECT_EQ(r.series.rows(), 11u);  // t = 0, 1, ..., 10 ms
 }
@@ -131,7 +131,8 @@ TEST(SimulatorTest, TheCommandIsHeldUntilTheNextControlInstant) {
   for (int k = 0; k < n; ++k) {
     const auto f = [&](const State& z) { return PlantDerivative(s.plant, z, u); };
     const State k1 = f(x), k2 = f(x + 0.5 * s.simulation.plant_step * k1),
-                k3 = f(x + 0.5 * s.simulation.plant_step * k2), k4 = f(x + s.simulation.plant_step * k3);
+                k3 = f(x + 0.5 * s.simulation.plant_step * k2),
+                k4 = f(x + s.simulation.plant_step * k3);
     x += s.simulation.plant_step / 6 * (k1 + 2 * k2 + 2 * k3 + k4);
   }
   EXPECT_NEAR(x[kY], ts.column("y")[i + 1], 1e-12);

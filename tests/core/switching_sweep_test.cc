@@ -45,7 +45,8 @@ TEST(SwitchingSweepTest, SampledModelHoldsAndThePaperModelFailsUnderDamped) {
       const SimulationResult sampled = Simulate(s);
       ASSERT_TRUE(sampled.ok()) << name << ": " << sampled.message;
       ASSERT_EQ(sampled.dead_zones.size(), 2u) << name;
-      for (const DeadZoneDecision& d : sampled.dead_zones) EXPECT_TRUE(d.feasible) << name << d.detail;
+      for (const DeadZoneDecision& d : sampled.dead_zones)
+        EXPECT_TRUE(d.feasible) << name << d.detail;
       EXPECT_LE(WorstSwitchBackPeak(sampled), s.switching.F_tol) << name;
 
       s.controller = PaperControllerOptions();

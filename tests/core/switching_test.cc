@@ -129,7 +129,8 @@ void ExpectOscillationMatchesTheSampledModel(const ControllerOptions& controller
 
 TEST(SwitchingTest, NonlinearResidualOscillationMatchesTheSampledModelPaperConfiguration) {
   const ControllerOptions paper = PaperControllerOptions();
-  const SampledResidualModel m = AnalyseSampledForceLoop(DefaultPlant(), DefaultPlant(), paper, 0.05);
+  const SampledResidualModel m =
+      AnalyseSampledForceLoop(DefaultPlant(), DefaultPlant(), paper, 0.05);
   EXPECT_GT(m.load.M, 3.0 * DefaultPlant().M);  // several times M
   ExpectOscillationMatchesTheSampledModel(paper);
 }
@@ -149,8 +150,7 @@ TEST(SwitchingTest, TheForceErrorFollowsTheResidualMotion) {
   s.controller = PaperControllerOptions();
   s.plant.k = 1e5;
   s.plant.b = 2.0 * std::sqrt(s.plant.k * s.plant.M);
-  const AnalyticDeadZoneModel m =
-      PrepareAnalyticDeadZone(s.plant, s.controller, s.switching, 0.05);
+  const AnalyticDeadZoneModel m = PrepareAnalyticDeadZone(s.plant, s.controller, s.switching, 0.05);
   // Stiff load: g_y is of the order of k, the e_F that eps_F = 0.01 N used to stand for.
   EXPECT_GT(std::abs(m.force_gain.g_y), 0.1 * s.plant.k);
   const SampledResidualModel lin = AnalyseSampledForceLoop(s.plant, s.plant, s.controller, 0.05);
@@ -175,8 +175,8 @@ TEST(SwitchingTest, TheForceErrorFollowsTheResidualMotion) {
     const double t = ts.column("t")[i];
     if (t < t_zm + 0.03 || t > t_zm + 0.25) continue;
     const double e_F = ts.column("F")[i] - ts.column("F_d")[i];
-    const double e_pred = m.force_gain.g_y * (ts.column("y")[i] - 0.05) +
-                          m.force_gain.g_v * ts.column("v")[i];
+    const double e_pred =
+        m.force_gain.g_y * (ts.column("y")[i] - 0.05) + m.force_gain.g_v * ts.column("v")[i];
     // 1 %: the linearisation about rest (e_F is some hundred newtons here).
     EXPECT_NEAR(e_F, e_pred, 0.01 * std::abs(e_F) + 0.05) << "t = " << t;
     ++checked;

@@ -160,7 +160,7 @@ TEST(WindowCheckTest, AWindowThatDoesNotResolveAParameterIsNotCompared) {
   internal::CompareWindows(&c, &r);
   EXPECT_TRUE(c.consistent) << c.message;
   EXPECT_EQ(c.compared, (std::vector<int>{2, 3}));
-  EXPECT_NEAR(c.q[0], 0.5, 1e-12);  // (10 / sqrt(2 * 100))^2
+  EXPECT_NEAR(c.q[0], 0.5, 1e-12);          // (10 / sqrt(2 * 100))^2
   EXPECT_NEAR(c.q_limit[0], 5.0239, 1e-3);  // chi^2_1 quantile at 1 - 0.05 / 2
   EXPECT_THAT(c.message, HasSubstr("not resolved (not compared): k (window 2)"));
   // The same window with k far off but no interval still does not count; with an interval it
@@ -191,7 +191,8 @@ TEST(WindowCheckTest, AWindowThatDoesNotResolveAParameterIsNotCompared) {
     internal::CompareWindows(&halves, &whole);
     EXPECT_FALSE(halves.consistent);
     EXPECT_FALSE(whole.Parameter("b").windows_agree);
-    EXPECT_THAT(halves.message, HasSubstr("b (the whole record's 3105 against the windows' pooled"));
+    EXPECT_THAT(halves.message,
+                HasSubstr("b (the whole record's 3105 against the windows' pooled"));
     // Near the pooled value it agrees.
     whole.parameters[0].value = 4100.0;
     whole.parameters[0].windows_agree = true;

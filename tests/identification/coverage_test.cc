@@ -19,8 +19,8 @@ TEST(CoverageTest, NinetyFivePercentIntervalsOfKAndBCoverTheTruth) {
   const PlantParams truth = testing::CommissioningScenario().plant;
   int hits_k = 0, hits_b = 0, usable = 0;
   for (int seed = 1; seed <= kSeeds; ++seed) {
-    const Log log =
-        testing::SimulatedLog(testing::CommissioningScenario(static_cast<std::uint64_t>(seed), 8.0));
+    const Log log = testing::SimulatedLog(
+        testing::CommissioningScenario(static_cast<std::uint64_t>(seed), 8.0));
     ShootingOptions o;
     o.initial = DefaultPlant();
     o.static_equals_coulomb = true;

@@ -254,17 +254,16 @@ bool WriteMat(const std::string& path, mat_ft version, bool with_nan) {
 
 MatReadOptions MatOptions() {
   MatReadOptions o;
-  o.variables = {{"t", "time", 1.0, 0.0, "s"},
-                 {"u", "cmd", 1.0, 0.0, "V"},
-                 {"y", "pos_mm", 1.0, 0.5, "mm"}};
+  o.variables = {
+      {"t", "time", 1.0, 0.0, "s"}, {"u", "cmd", 1.0, 0.0, "V"}, {"y", "pos_mm", 1.0, 0.5, "mm"}};
   return o;
 }
 
 TEST(LogTest, ReadsMatV5AndV73) {
   const auto dir = std::filesystem::temp_directory_path();
   for (mat_ft version : {MAT_FT_MAT5, MAT_FT_MAT73}) {
-    const std::string path = (dir / ("bumpless_log_test_" + std::to_string(version) +
-                                     ".mat")).string();
+    const std::string path =
+        (dir / ("bumpless_log_test_" + std::to_string(version) + ".mat")).string();
     ASSERT_TRUE(WriteMat(path, version, false)) << "matio cannot write version " << version;
     const Log log = ReadMatLog(path, MatOptions());
     ASSERT_EQ(log.size(), 20u);
@@ -325,14 +324,16 @@ TEST(LogTest, MatMatrixColumnsMapLikeTheTextExportAndDtGivesTheTime) {
     ReadMatLog(path, o);
     FAIL() << "no error";
   } catch (const LogError& e) {
-    EXPECT_EQ(std::string(e.what()), path + ": variable 'data' (y): not a real numeric vector "
-                                            "(20 x 3: map one of its columns)");
+    EXPECT_EQ(std::string(e.what()), path +
+                                         ": variable 'data' (y): not a real numeric vector "
+                                         "(20 x 3: map one of its columns)");
   }
   o.variables = {{"y", "data", 1.0, 0.0, "", 2}};
   std::string error;
   EXPECT_FALSE(o.IsValid(&error));
-  EXPECT_EQ(error, "variables: missing required channel 't' (a file without a time vector "
-                   "needs a sampling interval dt)");
+  EXPECT_EQ(error,
+            "variables: missing required channel 't' (a file without a time vector "
+            "needs a sampling interval dt)");
   std::filesystem::remove(path);
 }
 
@@ -364,8 +365,8 @@ TEST(LogTest, MatErrorsNameTheVariable) {
 
 /// GoodLog() with `sep` between the fields and every header quoted when `quote`.
 std::string Exported(char sep, bool quote) {
-  const std::vector<std::string> headers = {"t [s]", "u [V]", "y [mm]", "p1 [bar]", "p2 [bar]",
-                                            "F [kN]"};
+  const std::vector<std::string> headers = {"t [s]",    "u [V]",    "y [mm]",
+                                            "p1 [bar]", "p2 [bar]", "F [kN]"};
   std::string s;
   for (std::size_t i = 0; i < headers.size(); ++i) {
     if (i > 0) s += sep;
@@ -373,9 +374,9 @@ std::string Exported(char sep, bool quote) {
   }
   s += "\r\n";
   for (int i = 0; i < 12; ++i) {
-    for (const std::string& v : {std::to_string(0.001 * i), std::string("0.5"),
-                                 std::to_string(1.0 + i), std::string("100"), std::string("50"),
-                                 std::string("0.25")}) {
+    for (const std::string& v :
+         {std::to_string(0.001 * i), std::string("0.5"), std::to_string(1.0 + i),
+          std::string("100"), std::string("50"), std::string("0.25")}) {
       s += v;
       s += sep;
     }
@@ -478,8 +479,9 @@ TEST(LogExportTest, FilesThatAreNotLogsNameTheReason) {
   LogReadOptions small;
   small.max_bytes = 100;
   small.max_bytes_name = "--max-log-mib";
-  EXPECT_EQ(ReadError(big, small), big + ": larger than the limit of 100 bytes (raise it with "
-                                         "--max-log-mib)");
+  EXPECT_EQ(ReadError(big, small), big +
+                                       ": larger than the limit of 100 bytes (raise it with "
+                                       "--max-log-mib)");
   EXPECT_EQ(ReadTextLog(big).size(), 12u);
   MatReadOptions mat = MatOptions();
   mat.max_bytes = 100;
@@ -487,14 +489,16 @@ TEST(LogExportTest, FilesThatAreNotLogsNameTheReason) {
     ReadMatLog(big, mat);
     ADD_FAILURE() << "no error";
   } catch (const LogError& e) {
-    EXPECT_EQ(std::string(e.what()), big + ": larger than the limit of 100 bytes (raise it with "
-                                           "max_bytes)");
+    EXPECT_EQ(std::string(e.what()), big +
+                                         ": larger than the limit of 100 bytes (raise it with "
+                                         "max_bytes)");
   }
   try {
     ReadMatLog("/dev/zero", MatOptions());
     ADD_FAILURE() << "no error";
   } catch (const LogError& e) {
-    EXPECT_EQ(std::string(e.what()), "/dev/zero: not a regular file (a MAT file is read with seeks)");
+    EXPECT_EQ(std::string(e.what()),
+              "/dev/zero: not a regular file (a MAT file is read with seeks)");
   }
   std::filesystem::remove(big);
 }

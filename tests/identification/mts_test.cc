@@ -31,10 +31,10 @@ Log ReadMts() {
   LogReadOptions ro;
   ro.skip_lines = 7;  // the DAQ header (README: 7 lines)
   ro.header_row = false;
-  ro.columns = {{"t", "", 1, 1e-3, 0.0, "s"},          // sample number x 1 ms
-                {"y", "", 3, 10.0, 0.0, "mm"},          // CHANNEL0: 10 mm/V
-                {"F", "", 4, 9806.65, 0.0, "N"},        // CHANNEL1: 1 V = 1 tonne-force
-                {"u", "", 5, 1.0, 0.0, "V"}};           // CHANNEL2: commanded displacement
+  ro.columns = {{"t", "", 1, 1e-3, 0.0, "s"},     // sample number x 1 ms
+                {"y", "", 3, 10.0, 0.0, "mm"},    // CHANNEL0: 10 mm/V
+                {"F", "", 4, 9806.65, 0.0, "N"},  // CHANNEL1: 1 V = 1 tonne-force
+                {"u", "", 5, 1.0, 0.0, "V"}};     // CHANNEL2: commanded displacement
   return ReadTextLog(BUMPLESS_DATA_DIR "/logs/mts/0A_chirp_slice.txt", ro);
 }
 
@@ -58,8 +58,8 @@ TEST(MtsTest, ReadsTheRawDaqExportWithTheColumnMapping) {
   EXPECT_NEAR(log.dt, 1e-3, 1e-12);
   EXPECT_EQ(log.line.front(), 8);
   EXPECT_NEAR(log.t.front(), 8.001, 1e-12);
-  EXPECT_NEAR(log.y.front(), 0.374e-3, 1e-12);           // 0.0374 V x 10 mm/V
-  EXPECT_NEAR(log.F.front(), -0.0117 * 9806.65, 1e-9);   // -114.7 N
+  EXPECT_NEAR(log.y.front(), 0.374e-3, 1e-12);          // 0.0374 V x 10 mm/V
+  EXPECT_NEAR(log.F.front(), -0.0117 * 9806.65, 1e-9);  // -114.7 N
 }
 
 TEST(MtsTest, DamperFitMatchesTheRecordedResult) {

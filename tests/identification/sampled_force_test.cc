@@ -44,7 +44,8 @@ TEST(SampledForceTest, HatWeightsAreExactOnTheSlowPartAndTheHydraulicRinging) {
   EXPECT_DOUBLE_EQ(h[3], -1.0 / 30.0);
   // Continuity at the switch to the Hermite weights.
   const auto a = internal::HatWeights(0.0501);
-  for (int j = 0; j < 4; ++j) EXPECT_NEAR(a[static_cast<std::size_t>(j)], h[static_cast<std::size_t>(j)], 2e-4);
+  for (int j = 0; j < 4; ++j)
+    EXPECT_NEAR(a[static_cast<std::size_t>(j)], h[static_cast<std::size_t>(j)], 2e-4);
 }
 
 // The commissioning run of the project's simulator (1 kHz loop, ZOH command, logged at every

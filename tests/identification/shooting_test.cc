@@ -175,9 +175,8 @@ std::vector<double> StateAt(const Log& log, std::size_t i, bool pressures, doubl
   return {log.y[i] / 1e-3, v / 1e-2, p1 / 1e6, p2 / 1e6};
 }
 
-const std::vector<std::string> kEveryShootingParameter = {"M",        "k",  "b",    "F_C", "F_S",
-                                                          "v_s",      "F_offset", "ra", "beta",
-                                                          "V0"};
+const std::vector<std::string> kEveryShootingParameter = {"M",   "k",        "b",  "F_C",  "F_S",
+                                                          "v_s", "F_offset", "ra", "beta", "V0"};
 
 // Checks the Jacobian of one segment with `free` free (default: every shooting parameter, the
 // largest Jet; fewer free parameters run on smaller Jets, expected_jet_size).
@@ -212,8 +211,8 @@ void CheckSegment(bool pressures, bool continuity, RobustLoss loss,
   d.pressures = pressures;
   d.states = nx;
   d.state_scale = {1e-3, 1e-2, 1e6, 1e6, 0.1, 0.1 * w_v};
-  d.continuity_weight = {100.0 / 1e-6, 100.0 / 1e-3, 100.0 / 1e4, 100.0 / 1e4, 100.0 / 1e-3,
-                         100.0 / (1e-3 * w_v)};
+  d.continuity_weight = {100.0 / 1e-6, 100.0 / 1e-3, 100.0 / 1e4,
+                         100.0 / 1e4,  100.0 / 1e-3, 100.0 / (1e-3 * w_v)};
   d.w_y = 1e6;
   d.w_p = 1e-4;
   d.w_F = 0.1;
@@ -244,15 +243,20 @@ TEST(ShootingGradientTest, SegmentWithContinuityAndPressures) {
 TEST(ShootingGradientTest, LastSegmentWithoutContinuity) {
   CheckSegment(true, false, RobustLoss::kNone);
 }
-TEST(ShootingGradientTest, SegmentWithForceOutput) { CheckSegment(false, true, RobustLoss::kNone); }
-TEST(ShootingGradientTest, SegmentWithHuberLoss) { CheckSegment(true, true, RobustLoss::kHuber); }
-TEST(ShootingGradientTest, SegmentWithCauchyLoss) { CheckSegment(true, true, RobustLoss::kCauchy); }
+TEST(ShootingGradientTest, SegmentWithForceOutput) {
+  CheckSegment(false, true, RobustLoss::kNone);
+}
+TEST(ShootingGradientTest, SegmentWithHuberLoss) {
+  CheckSegment(true, true, RobustLoss::kHuber);
+}
+TEST(ShootingGradientTest, SegmentWithCauchyLoss) {
+  CheckSegment(true, true, RobustLoss::kCauchy);
+}
 TEST(ShootingGradientTest, SmallerJetsForFewerFreeParameters) {
   // Each Jet size of kShootingJetSizes: free + 4 state lanes <= 8, 10, 12.
   CheckSegment(true, true, RobustLoss::kNone, {"k", "b", "F_C", "ra"}, 8);
   CheckSegment(true, true, RobustLoss::kNone, {"k", "b", "F_C", "ra", "M"}, 10);
-  CheckSegment(false, true, RobustLoss::kNone, {"k", "b", "F_C", "F_S", "v_s", "ra", "beta"},
-               12);
+  CheckSegment(false, true, RobustLoss::kNone, {"k", "b", "F_C", "F_S", "v_s", "ra", "beta"}, 12);
   CheckSegment(true, false, RobustLoss::kNone, {"V0", "beta"}, 8);
 }
 

@@ -49,19 +49,19 @@ struct Sine {
 
 struct SyntheticOptions {
   PlantParams plant;
-  double duration = 20.0;       // [s]
-  double Ts = 1e-3;             // [s]
-  int substeps = 100;           // RK4 steps per period (h = 10 us) [-]
-  double sigma_y = 1e-6;        // [m]
-  double sigma_p = 1e4;         // [Pa]
+  double duration = 20.0;  // [s]
+  double Ts = 1e-3;        // [s]
+  int substeps = 100;      // RK4 steps per period (h = 10 us) [-]
+  double sigma_y = 1e-6;   // [m]
+  double sigma_p = 1e4;    // [Pa]
   std::uint64_t seed = 1;
   std::vector<Sine> reference = {{0.030, 0.31, 0.0},
                                  {0.015, 0.97, 1.0},
                                  {0.006, 2.3, 2.0},
                                  {0.002, 5.3, 0.5},
                                  {0.0007, 11.0, 1.3}};
-  bool log_force = false;       // also log F = S dP (noise-free from the noisy pressures)
-  int control_per_sample = 1;   // controller updates per log period [-]
+  bool log_force = false;      // also log F = S dP (noise-free from the noisy pressures)
+  int control_per_sample = 1;  // controller updates per log period [-]
 };
 
 /// The bench of the acceptance tests: default bench with k = 2500 N/m, b = 140 N s/m,
@@ -148,21 +148,44 @@ inline Scenario CommissioningScenario() {
   s.model = DefaultPlant();
   s.program.y_start = 0.0;
   s.program.segments = {
-      HoldSegment{0.2},         MoveSegment{0.030, 0.6},  MoveSegment{-0.025, 0.5},
-      HoldSegment{0.1},         MoveSegment{0.010, 0.3},  MoveSegment{-0.005, 0.2},
-      MoveSegment{0.008, 0.15}, MoveSegment{-0.004, 0.1}, MoveSegment{0.020, 0.4},
+      HoldSegment{0.2},
+      MoveSegment{0.030, 0.6},
+      MoveSegment{-0.025, 0.5},
+      HoldSegment{0.1},
+      MoveSegment{0.010, 0.3},
+      MoveSegment{-0.005, 0.2},
+      MoveSegment{0.008, 0.15},
+      MoveSegment{-0.004, 0.1},
+      MoveSegment{0.020, 0.4},
       HoldSegment{0.1},
       // about 1.5 Hz back and forth
-      MoveSegment{0.015, 0.33}, MoveSegment{-0.010, 0.33}, MoveSegment{0.012, 0.33},
-      MoveSegment{-0.008, 0.33}, MoveSegment{0.010, 0.33}, MoveSegment{0.0, 0.33},
-      HoldSegment{0.2},         MoveSegment{-0.015, 0.3}, MoveSegment{0.005, 0.12},
-      MoveSegment{-0.010, 0.2}, MoveSegment{0.0, 0.4},    HoldSegment{0.1},
+      MoveSegment{0.015, 0.33},
+      MoveSegment{-0.010, 0.33},
+      MoveSegment{0.012, 0.33},
+      MoveSegment{-0.008, 0.33},
+      MoveSegment{0.010, 0.33},
+      MoveSegment{0.0, 0.33},
+      HoldSegment{0.2},
+      MoveSegment{-0.015, 0.3},
+      MoveSegment{0.005, 0.12},
+      MoveSegment{-0.010, 0.2},
+      MoveSegment{0.0, 0.4},
+      HoldSegment{0.1},
       // about 4 Hz
-      MoveSegment{0.004, 0.125}, MoveSegment{-0.004, 0.125}, MoveSegment{0.004, 0.125},
-      MoveSegment{-0.004, 0.125}, MoveSegment{0.003, 0.125}, MoveSegment{-0.003, 0.125},
-      MoveSegment{0.003, 0.125}, MoveSegment{-0.003, 0.125}, MoveSegment{0.002, 0.125},
-      MoveSegment{-0.002, 0.125}, MoveSegment{0.0, 0.125},
-      HoldSegment{0.2},         MoveSegment{0.0, 0.3},    HoldSegment{0.2},
+      MoveSegment{0.004, 0.125},
+      MoveSegment{-0.004, 0.125},
+      MoveSegment{0.004, 0.125},
+      MoveSegment{-0.004, 0.125},
+      MoveSegment{0.003, 0.125},
+      MoveSegment{-0.003, 0.125},
+      MoveSegment{0.003, 0.125},
+      MoveSegment{-0.003, 0.125},
+      MoveSegment{0.002, 0.125},
+      MoveSegment{-0.002, 0.125},
+      MoveSegment{0.0, 0.125},
+      HoldSegment{0.2},
+      MoveSegment{0.0, 0.3},
+      HoldSegment{0.2},
   };
 
   s.simulation.noise.sigma_y = 1e-6;

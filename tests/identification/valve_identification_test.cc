@@ -93,8 +93,9 @@ TEST(ValveIdentificationTest, ValveOptionsAreCheckedNamingTheField) {
   ShootingOptions o;
   o.free = {"k", "valve_bandwidth"};
   EXPECT_FALSE(o.IsValid(&error));
-  EXPECT_EQ(error, "free: valve_bandwidth needs spool dynamics in the model (initial.valve = "
-                   "first_order or second_order; got static)");
+  EXPECT_EQ(error,
+            "free: valve_bandwidth needs spool dynamics in the model (initial.valve = "
+            "first_order or second_order; got static)");
   o.initial.valve = ValveModel::kFirstOrder;
   o.free = {"k", "valve_damping"};
   EXPECT_FALSE(o.IsValid(&error));

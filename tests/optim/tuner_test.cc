@@ -54,7 +54,8 @@ TEST(TunerTest, DeadZoneOnlyWidthsAreFeasibleAndNearMinimal) {
   for (double h : {o.plant_step, kFineStep}) {
     const SimulationResult sim = SimulateWith(base, widths, h);
     ASSERT_TRUE(sim.ok()) << sim.message;
-    for (int p = 0; p < 2; ++p) EXPECT_LE(SwitchBackPeak(sim, p), F_tol) << "h " << h << " phase " << p;
+    for (int p = 0; p < 2; ++p)
+      EXPECT_LE(SwitchBackPeak(sim, p), F_tol) << "h " << h << " phase " << p;
   }
   // Near-minimal: 10 % shorter exceeds F_tol (the other phase at its minimal width).
   for (int p = 0; p < 2; ++p) {
@@ -122,7 +123,8 @@ TEST(TunerTest, JointTuningOverThreeStiffnessesImprovesWithEveryConstraintMet) {
   }
   // Independent check at the base's 10 us plant step, with the tuned gains and widths.
   std::vector<double> widths(2, 0.0);
-  for (const DeadZoneReport& d : r.dead_zones) widths[static_cast<std::size_t>(d.phase)] = d.tuned_width;
+  for (const DeadZoneReport& d : r.dead_zones)
+    widths[static_cast<std::size_t>(d.phase)] = d.tuned_width;
   for (const DeadZoneReport& d : r.dead_zones) EXPECT_LE(d.minimal_width, d.tuned_width + 1e-12);
   for (std::size_t i = 0; i < 3; ++i) {
     Scenario s = base;
@@ -131,7 +133,8 @@ TEST(TunerTest, JointTuningOverThreeStiffnessesImprovesWithEveryConstraintMet) {
     const SimulationResult sim = SimulateWith(s, widths, kFineStep);
     ASSERT_TRUE(sim.ok()) << sim.message;
     // 0.5 % for the step change (the tuner's own check at 100 us is exact).
-    for (int p = 0; p < 2; ++p) EXPECT_LE(SwitchBackPeak(sim, p), 1.005 * F_tol) << "k " << s.plant.k;
+    for (int p = 0; p < 2; ++p)
+      EXPECT_LE(SwitchBackPeak(sim, p), 1.005 * F_tol) << "k " << s.plant.k;
   }
 }
 
@@ -193,14 +196,17 @@ TEST(TunerTest, InvalidOptionsThrowNamingTheField) {
   const TuneOptions good = DefaultTuneOptions(DefaultScenario());
   TuneOptions o = good;
   o.variables[1].lower = 200.0;  // c2 in [200, 150]
-  EXPECT_THAT(message(o), HasSubstr("tune.variables[1].lower: must be <= upper (got 200 > 150) for c2"));
+  EXPECT_THAT(message(o),
+              HasSubstr("tune.variables[1].lower: must be <= upper (got 200 > 150) for c2"));
   o = good;
   o.variables[3].lower = 0.0;
   o.variables[3].log_scale = false;
-  EXPECT_THAT(message(o), HasSubstr("tune.variables[3].lower: a gain must be > 0 1/s (got 0) for K_f"));
+  EXPECT_THAT(message(o),
+              HasSubstr("tune.variables[3].lower: a gain must be > 0 1/s (got 0) for K_f"));
   o = good;
   o.variables[0].lower = -5.0;
-  EXPECT_THAT(message(o), HasSubstr("tune.variables[0].lower: a gain must be > 0 1/s (got -5) for c1"));
+  EXPECT_THAT(message(o),
+              HasSubstr("tune.variables[0].lower: a gain must be > 0 1/s (got -5) for c1"));
   o = good;
   o.grid.stiffness.clear();
   EXPECT_THAT(message(o), HasSubstr("tune.grid.stiffness: must not be empty"));

@@ -57,9 +57,9 @@ struct LoopVerdict {
   bool stable = true;            // every loop stable, and the force loop leaves M_eff, b_eff > 0
   double spectral_radius = 0.0;  // max over the loops and phases [1]
   SampledLoop worst_loop = SampledLoop::kForce;
-  double worst_y_sp = 0.0;       // [m]
+  double worst_y_sp = 0.0;          // [m]
   double unstable_frequency = 0.0;  // |Im s| / 2 pi of the first pole with |z| >= 1 [Hz]
-  std::string what;              // the unstable pole, when unstable
+  std::string what;                 // the unstable pole, when unstable
 };
 
 inline LoopVerdict AnalyseLoops(const Scenario& s) {
@@ -84,8 +84,8 @@ inline LoopVerdict AnalyseLoops(const Scenario& s) {
         for (int i = 0; i < m.poles_z.size(); ++i) {
           if (std::abs(m.poles_z[i]) >= 1.0) {
             v.unstable_frequency = std::abs(m.poles_s[i].imag()) / (2 * std::numbers::pi);
-            what << ToString(loop) << " loop at y_sp = " << y_sp << " m: |z| = "
-                 << std::abs(m.poles_z[i]) << ", " << v.unstable_frequency << " Hz";
+            what << ToString(loop) << " loop at y_sp = " << y_sp
+                 << " m: |z| = " << std::abs(m.poles_z[i]) << ", " << v.unstable_frequency << " Hz";
             break;
           }
         }
@@ -103,14 +103,14 @@ struct RunSummary {
   std::string message;
   int switches = 0;                  // switch events (both directions)
   bool all_windows_complete = true;  // every switch's metrics window was seen to its end
-  double max_peak = 0.0;       // max over every switch of peak |F - F_expected| [N]
-  double max_peak_back = 0.0;  // the same over the switches back S2 -> S1 [N]
-  double force_rms = 0.0;      // max over the force phases of RMS(F - F_d) [N]
-  bool dead_zones_feasible = true;  // every analytic width was finite (a dead zone the residual
-                                    // watch withdrew, below, had one)
-  int claims_withdrawn = 0;  // dead zones whose residual motion left the model's envelope
-                             // (supervisor.h): no bumpless claim for that phase
-  double dead_zone_time = 0.0;  // [s]
+  double max_peak = 0.0;             // max over every switch of peak |F - F_expected| [N]
+  double max_peak_back = 0.0;        // the same over the switches back S2 -> S1 [N]
+  double force_rms = 0.0;            // max over the force phases of RMS(F - F_d) [N]
+  bool dead_zones_feasible = true;   // every analytic width was finite (a dead zone the residual
+                                     // watch withdrew, below, had one)
+  int claims_withdrawn = 0;          // dead zones whose residual motion left the model's envelope
+                                     // (supervisor.h): no bumpless claim for that phase
+  double dead_zone_time = 0.0;       // [s]
 };
 
 inline RunSummary Summarise(const SimulationResult& r) {
@@ -121,7 +121,8 @@ inline RunSummary Summarise(const SimulationResult& r) {
   for (const SwitchEvent& e : r.switches) {
     out.all_windows_complete = out.all_windows_complete && e.window_complete;
     out.max_peak = std::max(out.max_peak, e.peak_force_deviation);
-    if (e.to == Mode::kPosition) out.max_peak_back = std::max(out.max_peak_back, e.peak_force_deviation);
+    if (e.to == Mode::kPosition)
+      out.max_peak_back = std::max(out.max_peak_back, e.peak_force_deviation);
   }
   for (const PhaseMetrics& p : r.phases) {
     if (p.mode == Mode::kForce) out.force_rms = std::max(out.force_rms, p.rms_error);
@@ -152,8 +153,9 @@ inline TuneOptions ValveTuneOptions(const Scenario& base, int evaluations) {
     return v;
   };
   const ControllerOptions& c = base.controller;
-  o.variables = {variable(TunedParameter::kKf, 0.1 * c.force.K_f, c.force.K_f, 0.5 * c.force.K_f, true),
-                 variable(TunedParameter::kForceValveLead, 0.0, 1.0, 0.5, false)};
+  o.variables = {
+      variable(TunedParameter::kKf, 0.1 * c.force.K_f, c.force.K_f, 0.5 * c.force.K_f, true),
+      variable(TunedParameter::kForceValveLead, 0.0, 1.0, 0.5, false)};
   o.search_widths = false;  // the analytic, valve-aware dead zones of the scenario's policy
   o.solver.max_evaluations = evaluations;
   o.solver.initial_step = 0.2;

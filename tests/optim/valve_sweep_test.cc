@@ -41,7 +41,9 @@ std::vector<SweepRow> Analysed() {
   return out;
 }
 
-void Simulated(SweepRow& r) { r.run = Summarise(Simulate(ValveScenario(r.c))); }
+void Simulated(SweepRow& r) {
+  r.run = Summarise(Simulate(ValveScenario(r.c)));
+}
 
 const double kFtol = DefaultScenario().switching.F_tol;
 
@@ -104,10 +106,11 @@ TEST(ValveSweepTest, EveryConfigurationCalledUnstableIsConfirmedAndTunedStableWi
     tuned.controller = t.gains_after;
     const LoopVerdict tv = AnalyseLoops(tuned);
     const RunSummary tr = Summarise(Simulate(tuned));
-    std::printf("%-26s tuned K_f = %.0f 1/s, force_valve_lead = %.2f: rho %.5f, peak %.3f N "
-                "(back %.3f N), force RMS %.4f N\n",
-                Name(r.c).c_str(), t.gains_after.force.K_f, t.gains_after.force.valve_lead,
-                tv.spectral_radius, tr.max_peak, tr.max_peak_back, tr.force_rms);
+    std::printf(
+        "%-26s tuned K_f = %.0f 1/s, force_valve_lead = %.2f: rho %.5f, peak %.3f N "
+        "(back %.3f N), force RMS %.4f N\n",
+        Name(r.c).c_str(), t.gains_after.force.K_f, t.gains_after.force.valve_lead,
+        tv.spectral_radius, tr.max_peak, tr.max_peak_back, tr.force_rms);
     EXPECT_TRUE(tv.stable) << Name(r.c) << ": " << tv.what;
     ASSERT_TRUE(tr.completed) << Name(r.c) << ": " << tr.message;
     EXPECT_TRUE(tr.all_windows_complete) << Name(r.c);

@@ -16,8 +16,8 @@ double Crossing(double a, double c, double sigma, double delta, LambertBranch br
   const double peak = ratio >= 1.0 ? a : c / sigma * std::exp(ratio - 1.0);
   if (peak <= delta) return 0.0;
   const double arg = -(sigma * delta / c) * std::exp(-ratio);
-  const double w = branch == LambertBranch::kWm1 ? boost::math::lambert_wm1(arg)
-                                                 : boost::math::lambert_w0(arg);
+  const double w =
+      branch == LambertBranch::kWm1 ? boost::math::lambert_wm1(arg) : boost::math::lambert_w0(arg);
   return std::max(0.0, -w / sigma - a / c);
 }
 

@@ -42,8 +42,7 @@ constexpr double kTight = 1e-9;
 
 const VerificationSet& ShippedSet() {
   static const VerificationSet set = app::ReadVerificationBoxes(
-      std::filesystem::path(BUMPLESS_DATA_DIR) / "verification" / "boxes.toml",
-      DefaultScenario());
+      std::filesystem::path(BUMPLESS_DATA_DIR) / "verification" / "boxes.toml", DefaultScenario());
   return set;
 }
 
@@ -61,8 +60,7 @@ double Eps(const ResidualPoint& p) {
 // |x_i(tau)| by an independent fine re-simulation of the counterexample (here, in the test).
 double ResimulatedAbs(const ResidualPoint& p) {
   constexpr int kSteps = 20000;  // fine grid over [0, tau]
-  const ResidualTrajectory traj =
-      SimulateResidual(p.load, p.x0, p.e_F, p.tau, p.tau / kSteps);
+  const ResidualTrajectory traj = SimulateResidual(p.load, p.x0, p.e_F, p.tau, p.tau / kSteps);
   return std::abs(traj.x.back()[static_cast<int>(p.component)]);
 }
 
@@ -136,8 +134,10 @@ void ExpectFalsifiedSomewhere(const ConvergenceBound& bound, const std::string& 
   // The box named `first` (where the mutation is expected to fail) is tried first.
   std::vector<const VerificationCase*> order;
   for (const VerificationCase& c : ShippedSet().residual) {
-    if (c.box.name == first) order.insert(order.begin(), &c);
-    else order.push_back(&c);
+    if (c.box.name == first)
+      order.insert(order.begin(), &c);
+    else
+      order.push_back(&c);
   }
   int falsified = 0;
   for (const VerificationCase* cp : order) {
@@ -145,8 +145,8 @@ void ExpectFalsifiedSomewhere(const ConvergenceBound& bound, const std::string& 
     const ConvergenceVerification r = VerifyConvergenceBound(c.box, bound, TestOptions());
     if (r.verdict != Verdict::kFalsified) continue;
     ++falsified;
-    ExpectConfirmedCounterexample(r, c.box, bound,
-                                  name + " on " + c.box.name + " / " + std::string(ToString(c.model)));
+    ExpectConfirmedCounterexample(
+        r, c.box, bound, name + " on " + c.box.name + " / " + std::string(ToString(c.model)));
     break;
   }
   EXPECT_GE(falsified, 1) << name << " was not falsified on any shipped box";
@@ -158,8 +158,7 @@ TEST(VerifierTest, PaperPrintedCaseOneFormulaIsFalsified) {
 }
 
 TEST(VerifierTest, ClosedFormDividedByOnePointFiveIsFalsified) {
-  ExpectFalsifiedSomewhere(ScaledBound(CorrectedClosedFormBound(), 1.0 / 1.5),
-                           "closed form / 1.5");
+  ExpectFalsifiedSomewhere(ScaledBound(CorrectedClosedFormBound(), 1.0 / 1.5), "closed form / 1.5");
 }
 
 TEST(VerifierTest, DoubleRootFormOnTheW0BranchIsFalsified) {
@@ -239,7 +238,8 @@ TEST(VerifierTest, WorstCaseAgreesWithTheExactEnvelopeAtTheVerifiersTau) {
     const ResidualPoint& p = r.worst;
     const double found = Eps(p) - r.resimulated_margin;
     const double exact = WorstCaseEnvelope(p.load, p.tolerances.eps_F, p.x0, p.component, p.tau);
-    EXPECT_NEAR(found, exact, kAgreement * exact) << "zeta = " << c.load.b / (2 * std::sqrt(c.load.k * c.load.M));
+    EXPECT_NEAR(found, exact, kAgreement * exact)
+        << "zeta = " << c.load.b / (2 * std::sqrt(c.load.k * c.load.M));
     EXPECT_LE(found, exact * (1.0 + 1e-9));  // the grid's e_F is admissible: never above
   }
 }
@@ -310,17 +310,17 @@ TEST(VerifierTest, IterationLimitOfOneIsInconclusiveNeverHolds) {
       << r.status_message;
   for (const SubProblemReport& s : r.sub_problems) EXPECT_FALSE(IsConverged(s.status));
 
-  const PeakGainVerification k = VerifyPeakGains(*ShippedSet().peak_gains,
-                                                 ComputedPeakGainBound(), o);
+  const PeakGainVerification k =
+      VerifyPeakGains(*ShippedSet().peak_gains, ComputedPeakGainBound(), o);
   EXPECT_NE(k.verdict, Verdict::kHolds) << k.message;
 }
 
 TEST(VerifierTest, DeterministicForASeedAndTheSeedIsEchoed) {
   const VerificationCase& c = ShippedSet().residual.front();
-  const ConvergenceVerification a = VerifyConvergenceBound(c.box, CorrectedClosedFormBound(),
-                                                           TestOptions(7));
-  const ConvergenceVerification b = VerifyConvergenceBound(c.box, CorrectedClosedFormBound(),
-                                                           TestOptions(7));
+  const ConvergenceVerification a =
+      VerifyConvergenceBound(c.box, CorrectedClosedFormBound(), TestOptions(7));
+  const ConvergenceVerification b =
+      VerifyConvergenceBound(c.box, CorrectedClosedFormBound(), TestOptions(7));
   EXPECT_EQ(a.options.seed, 7u);
   EXPECT_EQ(a.margin_y, b.margin_y);
   EXPECT_EQ(a.margin_v, b.margin_v);
@@ -465,7 +465,7 @@ namespace {
 ConvergenceBound SmoothBound() {
   return [](const ResidualLoad& load, const ResidualTolerances& tol, const ResidualState& x0) {
     return 0.05 * std::sqrt(load.M / load.k * 1000.0) *
-           (1.0 + 10.0 * x0.y0 * x0.y0 + 0.5 * x0.v0 * x0.v0 + load.b * 1e-3) +
+               (1.0 + 10.0 * x0.y0 * x0.y0 + 0.5 * x0.v0 * x0.v0 + load.b * 1e-3) +
            0.1 * tol.eps_F;
   };
 }
@@ -498,7 +498,8 @@ TEST(VerifierTest, SubProblemHessianMatchesDifferencesOfTheGradient) {
         std::vector<double> up = z, down = z;
         up[col] += kStep;
         down[col] -= kStep;
-        const detail::SubProblemDerivatives a = detail::EvaluateSubProblem(c.box, bound, o, sub, up);
+        const detail::SubProblemDerivatives a =
+            detail::EvaluateSubProblem(c.box, bound, o, sub, up);
         const detail::SubProblemDerivatives b =
             detail::EvaluateSubProblem(c.box, bound, o, sub, down);
         ASSERT_TRUE(a.ok && b.ok) << what;

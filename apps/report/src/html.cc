@@ -67,11 +67,16 @@ constexpr std::string_view kContentSecurityPolicy =
 
 std::string_view ClassName(CellClass cls) {
   switch (cls) {
-    case CellClass::kNone: return "";
-    case CellClass::kPass: return "pass";
-    case CellClass::kFail: return "fail";
-    case CellClass::kWarn: return "warn";
-    case CellClass::kNumber: return "num";
+    case CellClass::kNone:
+      return "";
+    case CellClass::kPass:
+      return "pass";
+    case CellClass::kFail:
+      return "fail";
+    case CellClass::kWarn:
+      return "warn";
+    case CellClass::kNumber:
+      return "num";
   }
   return "";
 }
@@ -138,7 +143,9 @@ void RenderSummary(std::string& out, const SummaryBox& box) {
 
 }  // namespace
 
-std::string EscapeHtml(std::string_view text) { return EscapeXml(text); }
+std::string EscapeHtml(std::string_view text) {
+  return EscapeXml(text);
+}
 
 Section::Section(std::string id, std::string heading)
     : id_(std::move(id)), heading_(std::move(heading)) {
@@ -212,8 +219,7 @@ std::string HtmlDocument::Render() const {
   const auto claim = [&](const std::string& id, const Section& section) {
     if (!ids.insert(id).second) {
       throw std::invalid_argument("HtmlDocument '" + title_ + "': id '" + id +
-                                  "' is used twice (again in section '" + section.heading() +
-                                  "')");
+                                  "' is used twice (again in section '" + section.heading() + "')");
     }
   };
   for (const Section& section : sections_) {
@@ -243,8 +249,7 @@ std::string HtmlDocument::Render() const {
   if (sections_.size() >= 2) {
     out += "<div class=\"toc\">\n<p>Contents</p>\n<ol>\n";
     for (const Section& section : sections_) {
-      out += "<li><a href=\"#" + section.id_ + "\">" + EscapeHtml(section.heading_) +
-             "</a></li>\n";
+      out += "<li><a href=\"#" + section.id_ + "\">" + EscapeHtml(section.heading_) + "</a></li>\n";
     }
     out += "</ol>\n</div>\n";
   }

@@ -16,10 +16,14 @@ namespace {
 constexpr double kEpsilon = std::numeric_limits<double>::epsilon();
 
 /// 10^n for n >= 0 (exact for n <= 22, correctly rounded by glibc pow beyond).
-double Pow10(int n) { return std::pow(10.0, n); }
+double Pow10(int n) {
+  return std::pow(10.0, n);
+}
 
 /// m * 10^e, written so that negative exponents give the double nearest to the decimal.
-double ScaledDecimal(double m, int e) { return e >= 0 ? m * Pow10(e) : m / Pow10(-e); }
+double ScaledDecimal(double m, int e) {
+  return e >= 0 ? m * Pow10(e) : m / Pow10(-e);
+}
 
 std::string ToChars(double value, std::chars_format format, int precision) {
   std::array<char, 400> buffer{};
@@ -65,7 +69,9 @@ std::size_t LongestLength(const std::vector<std::string>& labels) {
 
 }  // namespace
 
-bool IsPlottable(double v) { return std::isfinite(v) && std::abs(v) <= kMaxPlottableMagnitude; }
+bool IsPlottable(double v) {
+  return std::isfinite(v) && std::abs(v) <= kMaxPlottableMagnitude;
+}
 
 TickSet NiceTicks(double lo, double hi, int target_count) {
   if (!IsPlottable(lo) || !IsPlottable(hi) || !(lo < hi)) {

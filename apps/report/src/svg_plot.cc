@@ -22,22 +22,22 @@ constexpr double kAnnotationFont = 11.0;
 // Sans digits are 0.64, Liberation/Arial 0.56) so that estimated boxes never under-reserve.
 constexpr double kGlyphWidth = 0.62;
 
-constexpr double kOuterMargin = 10.0;      // chart edge to any text [px]
-constexpr double kLegendRow = 18.0;        // legend row pitch [px]
-constexpr double kLegendSample = 26.0;     // legend line sample length [px]
-constexpr double kLegendGap = 18.0;        // between legend entries [px]
-constexpr double kBottomMargin = 46.0;     // plot bottom to chart bottom: ticks + x label [px]
-constexpr double kTickLength = 4.0;        // outward tick marks [px]
-constexpr int kAnnotationLanes = 3;        // at most this many rows of marker/span labels
-constexpr double kAnnotationLane = 14.0;   // their pitch [px]
-constexpr double kAnnotationGap = 6.0;     // least horizontal gap between two labels [px]
-constexpr int kTitleLines = 3;             // a longer title is cut with an ellipsis
-constexpr double kTitleLine = 20.0;        // title line pitch [px]
-constexpr double kXTickPitch = 75.0;       // aimed-at x tick spacing [px]
-constexpr double kYTickPitch = 40.0;       // aimed-at y tick spacing [px]
-constexpr double kYTickMinPitch = 22.0;    // least y tick spacing [px]
-constexpr double kPadFraction = 0.05;      // y auto-range padding on each side
-constexpr double kMinPlotSize = 40.0;      // smallest plot area side [px]
+constexpr double kOuterMargin = 10.0;     // chart edge to any text [px]
+constexpr double kLegendRow = 18.0;       // legend row pitch [px]
+constexpr double kLegendSample = 26.0;    // legend line sample length [px]
+constexpr double kLegendGap = 18.0;       // between legend entries [px]
+constexpr double kBottomMargin = 46.0;    // plot bottom to chart bottom: ticks + x label [px]
+constexpr double kTickLength = 4.0;       // outward tick marks [px]
+constexpr int kAnnotationLanes = 3;       // at most this many rows of marker/span labels
+constexpr double kAnnotationLane = 14.0;  // their pitch [px]
+constexpr double kAnnotationGap = 6.0;    // least horizontal gap between two labels [px]
+constexpr int kTitleLines = 3;            // a longer title is cut with an ellipsis
+constexpr double kTitleLine = 20.0;       // title line pitch [px]
+constexpr double kXTickPitch = 75.0;      // aimed-at x tick spacing [px]
+constexpr double kYTickPitch = 40.0;      // aimed-at y tick spacing [px]
+constexpr double kYTickMinPitch = 22.0;   // least y tick spacing [px]
+constexpr double kPadFraction = 0.05;     // y auto-range padding on each side
+constexpr double kMinPlotSize = 40.0;     // smallest plot area side [px]
 
 constexpr std::array<std::string_view, kPaletteSize> kPalette = {
     "#0072b2",  // blue
@@ -49,9 +49,13 @@ constexpr std::array<std::string_view, kPaletteSize> kPalette = {
     "#000000",  // black
 };
 
-std::string Px(double v) { return FormatFixed(v, 1); }
+std::string Px(double v) {
+  return FormatFixed(v, 1);
+}
 
-std::string Int(int v) { return std::to_string(v); }
+std::string Int(int v) {
+  return std::to_string(v);
+}
 
 /// Estimated rendered width of UTF-8 `text` at `font` px.
 double TextWidth(std::string_view text, double font) {
@@ -121,10 +125,14 @@ std::string AxisTitle(const AxisSpec& axis) {
 
 std::string_view DashArray(Dash dash) {
   switch (dash) {
-    case Dash::kSolid: return "";
-    case Dash::kDashed: return "6 4";
-    case Dash::kDotted: return "1.5 3";
-    case Dash::kDashDot: return "8 3 1.5 3";
+    case Dash::kSolid:
+      return "";
+    case Dash::kDashed:
+      return "6 4";
+    case Dash::kDotted:
+      return "1.5 3";
+    case Dash::kDashDot:
+      return "8 3 1.5 3";
   }
   return "";
 }
@@ -142,8 +150,8 @@ std::string Describe(double v) {
 void ValidateAxis(const ChartSpec& spec, const AxisSpec& axis, std::string_view field) {
   for (const auto& [bound, name] : {std::pair{axis.min, "min"}, std::pair{axis.max, "max"}}) {
     if (bound && !IsPlottable(*bound)) {
-      throw std::invalid_argument(ChartName(spec) + ": " + std::string(field) + "." + name +
-                                  " = " + Describe(*bound) + " is not a finite number");
+      throw std::invalid_argument(ChartName(spec) + ": " + std::string(field) + "." + name + " = " +
+                                  Describe(*bound) + " is not a finite number");
     }
   }
   if (axis.min && axis.max) {
@@ -190,9 +198,9 @@ void Validate(const ChartSpec& spec) {
                                   "] are not finite numbers");
     }
     if (span.x_end < span.x_begin) {
-      throw std::invalid_argument(ChartName(spec) + ": " + name + ".x_end = " +
-                                  Describe(span.x_end) + " is less than x_begin = " +
-                                  Describe(span.x_begin));
+      throw std::invalid_argument(ChartName(spec) + ": " + name +
+                                  ".x_end = " + Describe(span.x_end) +
+                                  " is less than x_begin = " + Describe(span.x_begin));
     }
   }
 }
@@ -352,8 +360,7 @@ std::string RenderSvg(const ChartSpec& spec) {
     bool row_used = false;
     for (std::size_t i = 0; i < spec.series.size(); ++i) {
       if (spec.series[i].name.empty()) continue;
-      const double entry =
-          kLegendSample + 6.0 + TextWidth(spec.series[i].name, kLegendFont);
+      const double entry = kLegendSample + 6.0 + TextWidth(spec.series[i].name, kLegendFont);
       if (row_used && x + entry > width - kOuterMargin) {
         if (row_top + 2.0 * kLegendRow > max_bottom) break;  // no room: legend truncated
         row_top += kLegendRow;
@@ -372,8 +379,7 @@ std::string RenderSvg(const ChartSpec& spec) {
   // Horizontal layout: y tick labels decide the left margin; x tick labels must not overlap.
   int y_target = std::max(1, static_cast<int>(std::lround(plot_h / kYTickPitch)));
   Axis y_axis = MakeAxis(y_range, y_target);
-  while (y_target > 1 &&
-         plot_h * y_axis.ticks.step / (y_range.hi - y_range.lo) < kYTickMinPitch) {
+  while (y_target > 1 && plot_h * y_axis.ticks.step / (y_range.hi - y_range.lo) < kYTickMinPitch) {
     y_axis = MakeAxis(y_range, --y_target);
   }
   const double y_label_room = AxisTitle(spec.y_axis).empty() ? 0.0 : kAxisFont + 6.0;
@@ -391,8 +397,7 @@ std::string RenderSvg(const ChartSpec& spec) {
     }
     // The last label is centred on its tick: keep it inside the chart.
     if (x_axis.ticks.values.empty()) break;
-    const double last_px =
-        plot_left + ToPixel(x_axis.ticks.values.back(), x_range, plot_w, false);
+    const double last_px = plot_left + ToPixel(x_axis.ticks.values.back(), x_range, plot_w, false);
     const double overhang =
         last_px + 0.5 * TextWidth(x_axis.labels.back(), kTickFont) + 4.0 - width;
     if (overhang <= 0.0) break;
@@ -435,8 +440,9 @@ std::string RenderSvg(const ChartSpec& spec) {
   out += "</g>\n";
 
   // Grid and frame.
-  out += "<g class=\"grid\" stroke=\"#e0e0e0\" stroke-width=\"1\" "
-         "shape-rendering=\"crispEdges\">\n";
+  out +=
+      "<g class=\"grid\" stroke=\"#e0e0e0\" stroke-width=\"1\" "
+      "shape-rendering=\"crispEdges\">\n";
   for (const double v : x_axis.ticks.values) {
     const std::string x = Px(px_x(v));
     out += "<line x1=\"" + x + "\" y1=\"" + Px(plot_top) + "\" x2=\"" + x + "\" y2=\"" +
@@ -560,8 +566,8 @@ std::string RenderSvg(const ChartSpec& spec) {
                    [](const Label& a, const Label& b) { return a.left < b.left; });
   // Lanes: the first one where the label fits after its predecessor; none free: not drawn
   // (the marker or span still carries the label as its tooltip).
-  const int lanes = std::clamp(static_cast<int>(0.5 * plot_h / kAnnotationLane), 1,
-                               kAnnotationLanes);
+  const int lanes =
+      std::clamp(static_cast<int>(0.5 * plot_h / kAnnotationLane), 1, kAnnotationLanes);
   std::array<double, kAnnotationLanes> lane_end;
   lane_end.fill(-1e9);
   std::size_t hidden = 0;
@@ -587,10 +593,9 @@ std::string RenderSvg(const ChartSpec& spec) {
   }
   if (hidden > 0) {
     // Say so in the bottom right corner of the plot area.
-    out += "<text class=\"note\" x=\"" + Px(plot_right - 4.0) + "\" y=\"" +
-           Px(plot_bottom - 5.0) + "\" text-anchor=\"end\" fill=\"#555555\">" +
-           std::to_string(hidden) + (hidden == 1 ? " label" : " labels") +
-           " hidden (overlap)</text>\n";
+    out += "<text class=\"note\" x=\"" + Px(plot_right - 4.0) + "\" y=\"" + Px(plot_bottom - 5.0) +
+           "\" text-anchor=\"end\" fill=\"#555555\">" + std::to_string(hidden) +
+           (hidden == 1 ? " label" : " labels") + " hidden (overlap)</text>\n";
   }
   out += "</g>\n";
 

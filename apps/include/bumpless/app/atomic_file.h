@@ -34,8 +34,7 @@ class OutputError : public std::runtime_error {
                        // directory not writable, name too long, no space left
     kIo,               // the system refused while writing (disk full, I/O error, rename)
   };
-  OutputError(Kind kind, const std::string& message)
-      : std::runtime_error(message), kind_(kind) {}
+  OutputError(Kind kind, const std::string& message) : std::runtime_error(message), kind_(kind) {}
   Kind kind() const { return kind_; }
   /// The user named a target that cannot be used (exit 2), as opposed to a failed write.
   bool bad_input() const { return kind_ != Kind::kIo; }

@@ -12,11 +12,9 @@
 
 #include <ostream>
 
-
 namespace bumpless::app {
 
 /// Parses the arguments and runs the command; returns the exit status. Never throws.
-int RunCli(int argc, const char* const* argv, std::ostream& out,
-           std::ostream& err);
+int RunCli(int argc, const char* const* argv, std::ostream& out, std::ostream& err);
 
 }  // namespace bumpless::app

@@ -19,10 +19,10 @@ class Option;
 namespace bumpless::app {
 
 /// Exit statuses of the program.
-inline constexpr int kExitOk = 0;          // success
-inline constexpr int kExitFailure = 1;     // the job failed (simulation status not completed,
-                                           // solver failure, I/O error)
-inline constexpr int kExitBadInput = 2;    // config error, bad flag, output over an input
+inline constexpr int kExitOk = 0;        // success
+inline constexpr int kExitFailure = 1;   // the job failed (simulation status not completed,
+                                         // solver failure, I/O error)
+inline constexpr int kExitBadInput = 2;  // config error, bad flag, output over an input
 
 /// The largest --max-log-mib (1 TiB): the flag of identify and commission that raises the
 /// log size limit (identification::kDefaultMaxLogBytes, 256 MiB).

@@ -71,23 +71,23 @@ struct CommissionOptions {
   std::filesystem::path log = kDefaultCommissioningLog;
   std::size_t max_log_bytes = identification::kDefaultMaxLogBytes;  // larger logs refused
   std::filesystem::path out_dir = kDefaultCommissioningDir;
-  std::uint64_t seed = 1;         // the tuner's seed (nlopt::srand and multi-start)
-  bool tune_gains = false;        // joint gain + dead-zone search instead of dead zones only
-  bool quiet = false;             // no progress display
+  std::uint64_t seed = 1;                // the tuner's seed (nlopt::srand and multi-start)
+  bool tune_gains = false;               // joint gain + dead-zone search instead of dead zones only
+  bool quiet = false;                    // no progress display
   std::optional<std::string> timestamp;  // printed in the report only when given
-  int threads = 2;                // tuner and verification threads
+  int threads = 2;                       // tuner and verification threads
 };
 
 /// One file read, with its digest taken when it was read.
 struct InputFile {
-  std::string role;               // "bench", "bench include", "log"
-  std::filesystem::path path;     // as given (includes: as resolved from the including file)
-  std::string sha256;             // lower-case hex
+  std::string role;            // "bench", "bench include", "log"
+  std::filesystem::path path;  // as given (includes: as resolved from the including file)
+  std::string sha256;          // lower-case hex
 };
 
 /// The checked inputs: the bench scenario with its [commission] settings, and the log.
 struct CommissionInputs {
-  ScenarioFile bench;             // name "built-in default bench" when no file was given
+  ScenarioFile bench;  // name "built-in default bench" when no file was given
   identification::Log log;
   /// Every file read, in order: the bench file and its includes, then the log.
   std::vector<InputFile> files;
@@ -110,18 +110,18 @@ std::string_view ToString(Verdict v);
 
 /// One bound tried.
 struct VerificationRow {
-  std::string bound;            // e.g. "dead zone 1: switch-back peak <= F_tol"
-  std::string residual_model;   // e.g. "sampled (M_eff, b_eff)"
+  std::string bound;           // e.g. "dead zone 1: switch-back peak <= F_tol"
+  std::string residual_model;  // e.g. "sampled (M_eff, b_eff)"
   Verdict verdict = Verdict::kInconclusive;
-  double margin = 0.0;          // worst (limit - attained) over the cases tried [margin_unit]
-  std::string margin_unit;      // e.g. "N"
-  std::string worst_case;       // the case that attained the worst margin, e.g. "k = 2000 N/m"
-  int starts = 0;               // cases / solver starts tried [-]
-  int converged = 0;            // of which completed / converged [-]
+  double margin = 0.0;      // worst (limit - attained) over the cases tried [margin_unit]
+  std::string margin_unit;  // e.g. "N"
+  std::string worst_case;   // the case that attained the worst margin, e.g. "k = 2000 N/m"
+  int starts = 0;           // cases / solver starts tried [-]
+  int converged = 0;        // of which completed / converged [-]
 };
 
 struct VerificationReport {
-  std::string method;           // what produced the rows (shown verbatim in the report)
+  std::string method;  // what produced the rows (shown verbatim in the report)
   std::vector<VerificationRow> rows;
 };
 
@@ -177,10 +177,10 @@ struct StepOutcome {
 /// Progress of the pipeline, for a display (never part of the run).
 struct ProgressEvent {
   CommissionStep step = CommissionStep::kIdentify;
-  bool finished = false;      // false: the step starts
+  bool finished = false;  // false: the step starts
   StepState state = StepState::kNotRun;
-  double elapsed = 0.0;       // since the step started [s] (0 at the start)
-  double estimate = 0.0;      // typical duration of the step on 2 cores [s]
+  double elapsed = 0.0;   // since the step started [s] (0 at the start)
+  double estimate = 0.0;  // typical duration of the step on 2 cores [s]
 };
 using CommissionProgress = std::function<void(const ProgressEvent&)>;
 
@@ -190,17 +190,17 @@ struct CommissionRun {
   CommissionInputs inputs;
   identification::ShootingOptions shooting;
   std::optional<identification::IdentificationResult> identification;
-  Scenario identified;                 // bench with the identified plant (model = plant)
+  Scenario identified;  // bench with the identified plant (model = plant)
   optim::TuneOptions tune_options;
   std::optional<optim::DeadZoneSearchResult> dead_zone_search;  // dead zones only
   std::optional<optim::TuneResult> tune;                        // tune_gains
   ControllerOptions gains_before;
   ControllerOptions gains_after;
   std::optional<VerificationReport> verification;
-  Scenario program_scenario;           // as simulated in step 4
+  Scenario program_scenario;  // as simulated in step 4
   std::optional<SimulationResult> program;
   std::optional<std::vector<PolicyRun>> policies;
-  std::vector<StepOutcome> steps;      // one per CommissionStep, in order
+  std::vector<StepOutcome> steps;  // one per CommissionStep, in order
 
   /// The first failed step, or nullopt.
   std::optional<CommissionStep> failed_step() const;
@@ -213,11 +213,11 @@ CommissionRun RunCommissioning(const CommissionOptions& options, CommissionInput
 
 /// One criterion of the specification.
 struct CriterionResult {
-  std::string criterion;      // e.g. "every switch-back peak <= F_tol"
-  double value = 0.0;         // attained (worst) value [unit]; NaN when not available
-  double limit = 0.0;         // [unit]
+  std::string criterion;  // e.g. "every switch-back peak <= F_tol"
+  double value = 0.0;     // attained (worst) value [unit]; NaN when not available
+  double limit = 0.0;     // [unit]
   std::string unit;
-  bool evaluated = false;     // false when the step it needs did not run
+  bool evaluated = false;  // false when the step it needs did not run
   bool pass = false;
 };
 

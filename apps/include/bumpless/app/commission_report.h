@@ -60,25 +60,25 @@ struct ReportTable {
 };
 
 struct ReportFact {
-  std::string key;      // JSON member of the section's "facts"
-  std::string label;    // HTML label, with the unit
+  std::string key;    // JSON member of the section's "facts"
+  std::string label;  // HTML label, with the unit
   ReportValue value;
 };
 
 struct ReportSection {
-  std::string id;        // HTML id and JSON key
+  std::string id;  // HTML id and JSON key
   std::string heading;
-  std::string status;    // "done", "failed", "not run", or "" (no step behind the section)
-  std::string message;   // the step's message
+  std::string status;   // "done", "failed", "not run", or "" (no step behind the section)
+  std::string message;  // the step's message
   std::vector<ReportFact> facts;
   std::vector<ReportTable> tables;
 };
 
 struct ReportData {
   std::string title;
-  std::string verdict;                   // "PASS" or "FAIL"
-  std::string failed_step;               // empty: none
-  std::vector<ReportFact> provenance;    // also the lines under the HTML title
+  std::string verdict;                 // "PASS" or "FAIL"
+  std::string failed_step;             // empty: none
+  std::vector<ReportFact> provenance;  // also the lines under the HTML title
   std::vector<ReportSection> sections;
 };
 

@@ -48,28 +48,28 @@ struct IdentifyArgs {
   std::optional<std::filesystem::path> json;
   std::optional<std::filesystem::path> out_bench;
   // Text logs.
-  int skip = 0;                                // lines skipped before the header / data
-  bool no_header = false;                      // no "name [unit]" header row (needs --map)
-  std::string delimiter = "auto";              // auto | comma | semicolon | tab | whitespace
-  std::vector<std::string> map;                // "CH=COL[:SCALE[:OFFSET[:UNIT]]]"
+  int skip = 0;                    // lines skipped before the header / data
+  bool no_header = false;          // no "name [unit]" header row (needs --map)
+  std::string delimiter = "auto";  // auto | comma | semicolon | tab | whitespace
+  std::vector<std::string> map;    // "CH=COL[:SCALE[:OFFSET[:UNIT]]]"
   // MAT logs.
-  std::vector<std::string> mat_var;            // "CH=VAR[:SCALE[:OFFSET[:UNIT]]]"
-  std::string mat_matrix;                      // matrix variable of --map columns (MAT logs)
+  std::vector<std::string> mat_var;  // "CH=VAR[:SCALE[:OFFSET[:UNIT]]]"
+  std::string mat_matrix;            // matrix variable of --map columns (MAT logs)
   // Both.
-  std::optional<std::string> dt;               // uniform sampling interval [s]
-  int max_log_mib = 256;                       // larger log files are refused [MiB], >= 1
+  std::optional<std::string> dt;  // uniform sampling interval [s]
+  int max_log_mib = 256;          // larger log files are refused [MiB], >= 1
   // Estimator settings (quantities as "<number> <unit>" or SI numbers).
-  std::optional<std::string> sigma_y;          // [m]
-  std::optional<std::string> sigma_p;          // [Pa]
-  std::optional<std::string> sigma_F;          // [N]
-  std::optional<int> segment;                  // shooting segment length [samples]
-  std::optional<int> max_iterations;           // [-]
-  std::optional<int> half_window;              // equation-error Savitzky-Golay half window
-  std::string loss = "none";                   // none | huber | cauchy
-  std::vector<std::string> bound;              // "NAME=LO:HI"
-  std::optional<int> windows;                  // windows of the consistency check (0: none)
-  bool zoh_force = false;                      // equation-error: u held over each sample
-  bool force_bench = false;                    // write --out-bench even when not trusted
+  std::optional<std::string> sigma_y;  // [m]
+  std::optional<std::string> sigma_p;  // [Pa]
+  std::optional<std::string> sigma_F;  // [N]
+  std::optional<int> segment;          // shooting segment length [samples]
+  std::optional<int> max_iterations;   // [-]
+  std::optional<int> half_window;      // equation-error Savitzky-Golay half window
+  std::string loss = "none";           // none | huber | cauchy
+  std::vector<std::string> bound;      // "NAME=LO:HI"
+  std::optional<int> windows;          // windows of the consistency check (0: none)
+  bool zoh_force = false;              // equation-error: u held over each sample
+  bool force_bench = false;            // write --out-bench even when not trusted
 };
 
 /// Default free parameters: k, b, F_C, ra (shooting); M, b, k, F_offset (equation error).

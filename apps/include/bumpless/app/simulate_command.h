@@ -9,7 +9,6 @@
 
 #include "bumpless/app/command.h"
 
-
 namespace bumpless::app {
 
 /// Default CSV output, relative to the current directory.
@@ -19,9 +18,9 @@ struct SimulateArgs {
   std::optional<std::filesystem::path> file;  // absent: core's DefaultScenario()
   std::filesystem::path out = kDefaultCsvPath;
   std::optional<std::filesystem::path> json;
-  std::optional<double> plant_step;  // overrides simulation.plant_step [s]
-  std::optional<int> decimation;     // overrides simulation.decimation
-  std::optional<std::uint64_t> seed; // overrides simulation.noise.seed
+  std::optional<double> plant_step;   // overrides simulation.plant_step [s]
+  std::optional<int> decimation;      // overrides simulation.decimation
+  std::optional<std::uint64_t> seed;  // overrides simulation.noise.seed
 };
 
 /// Runs the command. Prints the summary on `out` and "bumpless: <message>" lines on `err`;

@@ -46,21 +46,21 @@ namespace bumpless::app {
 
 /// One box verified for one residual model.
 struct VerificationCase {
-  optim::ResidualBox box;      // derived: M, b from the model when not declared
+  optim::ResidualBox box;  // derived: M, b from the model when not declared
   ResidualModelKind model = ResidualModelKind::kSampled;
-  SourceLocation where;        // the [[box]] header
+  SourceLocation where;  // the [[box]] header
 };
 
 /// The closed-loop grid of [simulation_check].
 struct SimulationGrid {
-  std::vector<double> k;       // [N/m]
-  std::vector<double> zeta;    // [1]
+  std::vector<double> k;     // [N/m]
+  std::vector<double> zeta;  // [1]
   std::vector<ResidualModelKind> models;
 };
 
 struct VerificationSet {
-  std::string name;                          // display name of the file
-  std::vector<VerificationCase> residual;    // in file order, each box's models in order
+  std::string name;                        // display name of the file
+  std::vector<VerificationCase> residual;  // in file order, each box's models in order
   std::optional<optim::PeakGainBox> peak_gains;
   std::optional<SimulationGrid> simulation;
   std::vector<std::filesystem::path> inputs;  // the file (for refusing to overwrite it)

@@ -24,11 +24,11 @@ struct VerifyArgs {
   std::optional<std::filesystem::path> file;  // scenario; absent: core's DefaultScenario()
   std::optional<std::filesystem::path> box;   // boxes; absent: the built-in default boxes
   std::optional<std::filesystem::path> json;
-  int starts = 8;                 // multi-start initial points per verification, >= 1
-  std::uint64_t seed = 1;         // std::mt19937_64 seed, echoed
-  int max_iterations = 400;       // Ipopt max_iter per sub-problem, >= 1
-  bool mutations = false;         // also verify the wrong bounds (expected: falsified)
-  bool simulation = true;         // run the simulation check
+  int starts = 8;            // multi-start initial points per verification, >= 1
+  std::uint64_t seed = 1;    // std::mt19937_64 seed, echoed
+  int max_iterations = 400;  // Ipopt max_iter per sub-problem, >= 1
+  bool mutations = false;    // also verify the wrong bounds (expected: falsified)
+  bool simulation = true;    // run the simulation check
 };
 
 /// Runs the command; prints on `out`, "bumpless: <message>" lines on `err`. Never throws.

@@ -71,23 +71,23 @@ namespace bumpless {
 
 /// Backstepping gains, poles -c1, -c2, -c3 of the error system [1/s].
 struct PositionGains {
-  double c1 = 50.0;   // [1/s]
-  double c2 = 50.0;   // [1/s]
-  double c3 = 300.0;  // [1/s]
+  double c1 = 50.0;         // [1/s]
+  double c2 = 50.0;         // [1/s]
+  double c3 = 300.0;        // [1/s]
   double valve_lead = 1.0;  // lambda of the position law: fraction of the model's spool lag
                             // tau_v added to its prediction horizon; 0 = static-valve law [1]
 };
 
 /// Force-loop gain: e_F decays as exp(-K_f t) [1/s].
 struct ForceGains {
-  double K_f = 1000.0;  // [1/s]
+  double K_f = 1000.0;      // [1/s]
   double valve_lead = 1.0;  // lambda of the force law (see PositionGains::valve_lead) [1]
 };
 
 /// Both laws and how they are sampled.
 struct ControllerOptions {
-  double Ts = 1e-3;                   // control period, zero-order hold [s]
-  bool velocity_prediction = true;    // v_ff = v + a Ts/2 (true) or v (false)
+  double Ts = 1e-3;                 // control period, zero-order hold [s]
+  bool velocity_prediction = true;  // v_ff = v + a Ts/2 (true) or v (false)
   PositionGains position;
   ForceGains force;
 };
@@ -116,9 +116,12 @@ struct ForceReference {
 template <typename T>
 T ValveLag(const PlantParamsT<T>& model) {
   switch (model.valve) {
-    case ValveModel::kStatic: return T(0);
-    case ValveModel::kFirstOrder: return T(1) / ValveAngularFrequency(model);
-    case ValveModel::kSecondOrder: return T(2) * model.valve_damping / ValveAngularFrequency(model);
+    case ValveModel::kStatic:
+      return T(0);
+    case ValveModel::kFirstOrder:
+      return T(1) / ValveAngularFrequency(model);
+    case ValveModel::kSecondOrder:
+      return T(2) * model.valve_damping / ValveAngularFrequency(model);
   }
   return T(0);
 }
@@ -127,9 +130,8 @@ T ValveLag(const PlantParamsT<T>& model) {
 /// force the law is producing (F_d, or S alpha1) [N] and `force_ref_rate` its rate [N/s], which
 /// give the motion over the valve's lag (see the header); `lead` is lambda [1].
 template <typename T>
-T FeedForwardVelocity(const PlantParamsT<T>& model, const ControllerOptions& o,
-                      const StateT<T>& x, const T& force_ref, const T& force_ref_rate,
-                      double lead) {
+T FeedForwardVelocity(const PlantParamsT<T>& model, const ControllerOptions& o, const StateT<T>& x,
+                      const T& force_ref, const T& force_ref_rate, double lead) {
   T v_ff = x[kV];
   if (o.velocity_prediction) v_ff = x[kV] + Acceleration(model, x) * T(0.5 * o.Ts);
   if (model.valve != ValveModel::kStatic && lead != 0.0) {
@@ -160,16 +162,16 @@ PositionErrorsT<T> PositionLawErrors(const PlantParamsT<T>& model, const Positio
   const T e1 = x[kY] - T(r.y);
   const T dv = x[kV] - T(r.v);
   const T e2 = dv + c1 * e1;
-  const T alpha1 = (LoadForce(model, x[kY], x[kV]) + model.M * T(r.a) -
-                    model.M * (c1 + c2) * dv - model.M * c1 * c2 * e1) /
+  const T alpha1 = (LoadForce(model, x[kY], x[kV]) + model.M * T(r.a) - model.M * (c1 + c2) * dv -
+                    model.M * c1 * c2 * e1) /
                    model.S;
   return {e1, e2, x[kP1] - x[kP2] - alpha1};
 }
 
 /// num_p of the position law [Pa/s].
 template <typename T>
-T PositionLawNumerator(const PlantParamsT<T>& model, const ControllerOptions& o,
-                       const StateT<T>& x, const PositionReference& r) {
+T PositionLawNumerator(const PlantParamsT<T>& model, const ControllerOptions& o, const StateT<T>& x,
+                       const PositionReference& r) {
   const T c1(o.position.c1), c2(o.position.c2), c3(o.position.c3);
   const PositionErrorsT<T> e = PositionLawErrors(model, o.position, x, r);
   const T a = Acceleration(model, x);
@@ -178,15 +180,15 @@ T PositionLawNumerator(const PlantParamsT<T>& model, const ControllerOptions& o,
                      model.M * (c1 + c2) * (a - T(r.a)) - model.M * c1 * c2 * dv) /
                     model.S;
   const T S_alpha1 = HydraulicForce(model, x) - model.S * e.e3;  // the law's virtual control [N]
-  const T v_ff = FeedForwardVelocity(model, o, x, S_alpha1, T(model.S * dalpha1),
-                                     o.position.valve_lead);
+  const T v_ff =
+      FeedForwardVelocity(model, o, x, S_alpha1, T(model.S * dalpha1), o.position.valve_lead);
   return VelocityPressureGain(model, x[kY]) * v_ff + dalpha1 - c3 * e.e3;
 }
 
 /// num_F of the force law [Pa/s].
 template <typename T>
-T ForceLawNumerator(const PlantParamsT<T>& model, const ControllerOptions& o,
-                    const StateT<T>& x, const ForceReference& r) {
+T ForceLawNumerator(const PlantParamsT<T>& model, const ControllerOptions& o, const StateT<T>& x,
+                    const ForceReference& r) {
   const T e_F = HydraulicForce(model, x) - T(r.F);
   const T v_ff = FeedForwardVelocity(model, o, x, T(r.F), T(r.dF), o.force.valve_lead);
   return VelocityPressureGain(model, x[kY]) * v_ff + (T(r.dF) - T(o.force.K_f) * e_F) / model.S;

@@ -94,20 +94,20 @@ namespace bumpless {
 /// What the analytic policy needs for one force phase.
 struct AnalyticDeadZoneModel {
   ResidualModelKind kind = ResidualModelKind::kSampled;
-  double y_sp = 0.0;                 // static-phase position [m]
-  double F0 = 0.0;                   // static force L(y_sp, 0) [N]
-  ResidualLoad load;                 // (M_eff, b_eff, k) or (M, b, k)
-  PeakGains kappa;                   // peak gains of the position loop at the switch back
-  ResidualTolerances tolerances;     // eps_y [m], eps_v [m/s], eps_F [N]
+  double y_sp = 0.0;              // static-phase position [m]
+  double F0 = 0.0;                // static force L(y_sp, 0) [N]
+  ResidualLoad load;              // (M_eff, b_eff, k) or (M, b, k)
+  PeakGains kappa;                // peak gains of the position loop at the switch back
+  ResidualTolerances tolerances;  // eps_y [m], eps_v [m/s], eps_F [N]
   Eigen::Matrix<double, 2, 3> slow_projection = Eigen::Matrix<double, 2, 3>::Zero();
-                                     // (y0, v0, e_F0) -> (y0_eff, v0_eff); paper: [I 0]
-  std::string unusable;              // non-empty: the sampled loop gives no residual model
-                                     // (unstable, or no positive M_eff, b_eff); why. Every
-                                     // width is then infeasible.
-  ForceErrorGain force_gain;         // e_F = g (y - y_sp, v) on the slow subspace; paper: 0
-  FastModes fast;                    // the other poles' part of the transient; paper: none
-  double Ts = 0.0;                   // control period [s]
-  double friction_band = 0.0;        // X_b = F_S / k of the model: where the load rests [m]
+  // (y0, v0, e_F0) -> (y0_eff, v0_eff); paper: [I 0]
+  std::string unusable;        // non-empty: the sampled loop gives no residual model
+                               // (unstable, or no positive M_eff, b_eff); why. Every
+                               // width is then infeasible.
+  ForceErrorGain force_gain;   // e_F = g (y - y_sp, v) on the slow subspace; paper: 0
+  FastModes fast;              // the other poles' part of the transient; paper: none
+  double Ts = 0.0;             // control period [s]
+  double friction_band = 0.0;  // X_b = F_S / k of the model: where the load rests [m]
 };
 
 /// @throws std::invalid_argument on invalid input (field named).
@@ -122,10 +122,10 @@ AnalyticDeadZoneModel PrepareAnalyticDeadZone(const PlantParams& model,
 
 /// The analytic dead-zone width.
 struct AnalyticDeadZone {
-  double width = 0.0;       // max(T_res, T_f) - t_ZM [s]; +inf when infeasible
+  double width = 0.0;  // max(T_res, T_f) - t_ZM [s]; +inf when infeasible
   bool feasible = false;
-  ResidualState x_eff;      // the residual state the bound was computed from
-  double fast_time = 0.0;   // T_f: the other poles' part of the transient is <= kappa_F eps_F [s]
+  ResidualState x_eff;     // the residual state the bound was computed from
+  double fast_time = 0.0;  // T_f: the other poles' part of the transient is <= kappa_F eps_F [s]
   ConvergenceTime convergence;  // the closed form's details (T_y, T_v, root case, message)
 };
 

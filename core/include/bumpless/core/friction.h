@@ -70,11 +70,11 @@ namespace bumpless {
 
 /// How the residual motion ends (see the header).
 enum class ResidualRest {
-  kNoFriction,   // no dry friction felt: the linear residual analysis applies (to y_sp)
-  kStops,        // dissipative, under-damped: stops in the band in finite time
-  kCreeps,       // dissipative, at or above critical damping: creeps to the band's edge
-  kLimitCycle,   // the loop reverses the friction, under-damped: never rests
-  kRelaxation,   // the loop reverses the friction, over-damped: creeps back and forth
+  kNoFriction,  // no dry friction felt: the linear residual analysis applies (to y_sp)
+  kStops,       // dissipative, under-damped: stops in the band in finite time
+  kCreeps,      // dissipative, at or above critical damping: creeps to the band's edge
+  kLimitCycle,  // the loop reverses the friction, under-damped: never rests
+  kRelaxation,  // the loop reverses the friction, over-damped: creeps back and forth
 };
 std::string_view ToString(ResidualRest r);
 /// True for kNoFriction, kStops, kCreeps: the motion enters the tolerance set.

@@ -81,8 +81,7 @@ T VelocityPressureGain(const PlantParamsT<T>& p, const T& y) {
 
 /// G(d) of the control laws with floored radicands: dP/dt per volt [Pa s^-1 V^-1], > 0.
 template <typename T>
-T ValveInputGain(const PlantParamsT<T>& p, const T& y, const T& p1, const T& p2,
-                 bool positive) {
+T ValveInputGain(const PlantParamsT<T>& p, const T& y, const T& p1, const T& p2, bool positive) {
   using std::max;
   const OrificeRoots<T> r = ValveOrificeRoots(p, p1, p2, positive);
   const T floor = T(std::sqrt(ValueOf(p.p_reg)));

@@ -52,13 +52,13 @@ namespace bumpless {
 
 /// One S1 <-> S2 transition and what it did to the rig (maxima over every plant sub-step).
 struct SwitchEvent {
-  int index = 0;              // 0-based
-  int phase = 0;              // force phase (0-based) the switch belongs to
-  double t = 0.0;             // switching instant [s]
+  int index = 0;   // 0-based
+  int phase = 0;   // force phase (0-based) the switch belongs to
+  double t = 0.0;  // switching instant [s]
   Mode from = Mode::kPosition;
   Mode to = Mode::kForce;
   SwitchReason reason = SwitchReason::kForceSegmentStart;
-  double dead_zone = 0.0;     // width of the dead zone before a switch back [s]
+  double dead_zone = 0.0;             // width of the dead zone before a switch back [s]
   double peak_force_deviation = 0.0;  // max |F - F_expected| over the window [N]
   double peak_velocity = 0.0;         // max |v| over the window [m/s]
   double acceleration_jump = 0.0;     // max |a - a_expected| over the window [m/s^2]
@@ -73,10 +73,10 @@ struct SwitchEvent {
 struct PhaseMetrics {
   int index = 0;
   Mode mode = Mode::kPosition;
-  double t_begin = 0.0;     // [s]
-  double t_end = 0.0;       // [s]
-  double rms_error = 0.0;   // RMS of y - y_d [m] (position) or F - F_d [N] (force)
-  double max_error = 0.0;   // max |.| of the same [m] or [N]
+  double t_begin = 0.0;    // [s]
+  double t_end = 0.0;      // [s]
+  double rms_error = 0.0;  // RMS of y - y_d [m] (position) or F - F_d [N] (force)
+  double max_error = 0.0;  // max |.| of the same [m] or [N]
 };
 
 /// Accumulates the metrics: Record once per control instant, then RecordSubStep for every
@@ -121,18 +121,18 @@ class MetricsRecorder {
   double sum_sq_ = 0.0;
   long samples_ = 0;
   // The reference of the current control period (see the header).
-  double t_k_ = 0.0;          // [s]
+  double t_k_ = 0.0;  // [s]
   Mode mode_ = Mode::kPosition;
-  double F_exp_ = 0.0;        // [N]
-  double dF_exp_ = 0.0;       // [N/s]
-  double a_d_ = 0.0;          // [m/s^2]
-  double j_d_ = 0.0;          // [m/s^3]
+  double F_exp_ = 0.0;   // [N]
+  double dF_exp_ = 0.0;  // [N/s]
+  double a_d_ = 0.0;     // [m/s^2]
+  double j_d_ = 0.0;     // [m/s^3]
   bool window_open_ = false;
-  bool moving_ = false;       // the position reference moves in this period, no window open
-  double previous_a_ = 0.0;   // [m/s^2]
-  double previous_t_ = -1.0;  // [s]; < 0: no previous sub-step
+  bool moving_ = false;          // the position reference moves in this period, no window open
+  double previous_a_ = 0.0;      // [m/s^2]
+  double previous_t_ = -1.0;     // [s]; < 0: no previous sub-step
   double move_peak_jerk_ = 0.0;  // [m/s^3]
-  double last_t_ = 0.0;       // last time recorded [s]
+  double last_t_ = 0.0;          // last time recorded [s]
 };
 
 }  // namespace bumpless

@@ -55,7 +55,9 @@ inline constexpr double kDefaultValveGain = (38.0 / 60000.0) / (10.0 * 1870.8286
 enum class ValveModel : int { kStatic = 0, kFirstOrder = 1, kSecondOrder = 2 };
 
 /// Number of spool states of a valve model: 0, 1 (x_v) or 2 (x_v, dx_v/dt).
-constexpr int ValveStateCount(ValveModel m) { return static_cast<int>(m); }
+constexpr int ValveStateCount(ValveModel m) {
+  return static_cast<int>(m);
+}
 
 /// Stable names at the file boundary: "static", "first_order", "second_order".
 std::string_view ToString(ValveModel m);
@@ -70,28 +72,28 @@ inline constexpr double kDefaultValveDamping = 0.7;  // [1]
 template <typename T>
 struct PlantParamsT {
   // Load.
-  T M = T(5.9);          // moving mass [kg]
-  T b = T(100.0);        // viscous friction coefficient [N s/m]
-  T k = T(1000.0);       // load stiffness [N/m]
-  T g = T(9.81);         // gravity along the rod axis, extension upwards [m/s^2]
-  T F_offset = T(0.0);   // constant load force opposing extension [N]
+  T M = T(5.9);         // moving mass [kg]
+  T b = T(100.0);       // viscous friction coefficient [N s/m]
+  T k = T(1000.0);      // load stiffness [N/m]
+  T g = T(9.81);        // gravity along the rod axis, extension upwards [m/s^2]
+  T F_offset = T(0.0);  // constant load force opposing extension [N]
   // Tustin/Stribeck friction h(v); off while F_C = F_S = 0.
-  T F_C = T(0.0);        // Coulomb friction level [N]
-  T F_S = T(0.0);        // static (breakaway) friction level [N]
-  T v_s = T(0.01);       // Stribeck velocity [m/s]
-  T v_t = T(1e-3);       // tanh smoothing velocity [m/s]
+  T F_C = T(0.0);   // Coulomb friction level [N]
+  T F_S = T(0.0);   // static (breakaway) friction level [N]
+  T v_s = T(0.01);  // Stribeck velocity [m/s]
+  T v_t = T(1e-3);  // tanh smoothing velocity [m/s]
   // Cylinder.
   T S = T(kDefaultPistonArea);  // piston annulus area [m^2]
   T stroke = T(0.33);           // total stroke l, |y| <= l/2 [m]
   T V0 = T(2.169e-4);           // chamber volume at mid-stroke [m^3]
   // Fluid and supply.
-  T beta = T(1.0e9);     // effective bulk modulus [Pa]
-  T pP = T(210e5);       // supply pressure [Pa]
-  T pT = T(1e5);         // tank pressure [Pa]
+  T beta = T(1.0e9);  // effective bulk modulus [Pa]
+  T pP = T(210e5);    // supply pressure [Pa]
+  T pT = T(1e5);      // tank pressure [Pa]
   // Valve (and interface block).
   T ra = T(kDefaultValveGain);  // lumped flow gain r * alpha [m^3 s^-1 V^-1 Pa^-1/2]
-  T u_max = T(10.0);     // valve input limit [V]
-  T p_reg = T(1e3);      // signed-square-root linear region half-width [Pa]
+  T u_max = T(10.0);            // valve input limit [V]
+  T p_reg = T(1e3);             // signed-square-root linear region half-width [Pa]
   // Spool dynamics (static by default: the constants below are then unused).
   ValveModel valve = ValveModel::kStatic;
   T valve_bandwidth = T(kDefaultValveBandwidth);  // f_v, see ValveModel [Hz]
@@ -164,6 +166,8 @@ PlantParamsT<T> CastParams(const PlantParams& p) {
 void Validate(const PlantParams& p, std::string_view prefix = "plant");
 
 /// The default bench of DESIGN.md section 1.
-inline PlantParams DefaultPlant() { return PlantParams{}; }
+inline PlantParams DefaultPlant() {
+  return PlantParams{};
+}
 
 }  // namespace bumpless

@@ -67,7 +67,9 @@ using State = StateT<double>;
 enum StateIndex : int { kY = 0, kV = 1, kP1 = 2, kP2 = 3, kXv = 4, kXvRate = 5 };
 
 /// Size of the plant state for a valve model.
-constexpr int PlantStateSize(ValveModel m) { return 4 + ValveStateCount(m); }
+constexpr int PlantStateSize(ValveModel m) {
+  return 4 + ValveStateCount(m);
+}
 
 /// The valve states (x_v [1], dx_v/dt [1/s]); unused entries are 0.
 using ValveState = Eigen::Vector2d;
@@ -195,10 +197,10 @@ double HydraulicNaturalFrequency(const PlantParams& p, double y = 0.0);
 /// Why a state is outside the physical domain.
 enum class DomainViolation {
   kNone,
-  kEndOfStroke,       // |y| > l/2
-  kPressureLow,       // p1 or p2 <= pT
-  kPressureHigh,      // p1 or p2 >= pP
-  kNotFinite,         // a NaN or an infinity in the state
+  kEndOfStroke,   // |y| > l/2
+  kPressureLow,   // p1 or p2 <= pT
+  kPressureHigh,  // p1 or p2 >= pP
+  kNotFinite,     // a NaN or an infinity in the state
 };
 
 /// Checks |y| <= l/2 and pT < p1, p2 < pP.

@@ -15,12 +15,12 @@ namespace bumpless {
 
 /// The worst switch of one direction (maxima over the plant sub-steps, metrics.h).
 struct SwitchPeaks {
-  int count = 0;                      // switches of this direction
-  double force_deviation = 0.0;       // max |F - F_expected| [N]
-  double velocity = 0.0;              // max |v| [m/s]
-  double acceleration_jump = 0.0;     // max |a - a_expected| [m/s^2]
-  double acceleration = 0.0;          // max |a| [m/s^2]
-  double jerk = 0.0;                  // max |da/dt| [m/s^3]
+  int count = 0;                   // switches of this direction
+  double force_deviation = 0.0;    // max |F - F_expected| [N]
+  double velocity = 0.0;           // max |v| [m/s]
+  double acceleration_jump = 0.0;  // max |a - a_expected| [m/s^2]
+  double acceleration = 0.0;       // max |a| [m/s^2]
+  double jerk = 0.0;               // max |da/dt| [m/s^3]
 };
 
 /// The worst over `switches` of direction `to`, or nothing if a window is incomplete (the run
@@ -30,20 +30,20 @@ std::optional<SwitchPeaks> WorstSwitch(const std::vector<SwitchEvent>& switches,
 /// One policy's run. A run that did not complete has no peaks and no feasibility (nullopt):
 /// reported as null / "n/a", never as a number.
 struct PolicyRun {
-  std::string name;                   // "naive", "hysteresis", "fixed", "analytic-paper",
-                                      // "analytic", "reinitialised", "tuned"
-  SwitchingOptions switching;         // as run
+  std::string name;            // "naive", "hysteresis", "fixed", "analytic-paper",
+                               // "analytic", "reinitialised", "tuned"
+  SwitchingOptions switching;  // as run
   SimulationStatus status = SimulationStatus::kCompleted;
   std::string message;
   std::optional<SwitchPeaks> switch_back;      // S2 -> S1
   std::optional<SwitchPeaks> switch_to_force;  // S1 -> S2
-  double dead_zone = 0.0;             // total dead-zone time decided [s]
-  double cycle_time = 0.0;            // duration of the whole program as run [s]
-  std::optional<bool> all_feasible;   // every dead zone had a finite width
-  bool residual_rests = true;         // the friction analysis of every force phase says the
-                                      // residual motion comes to rest (friction.h), and every
-                                      // watched dead zone stayed within the model's envelopes
-  double move_peak_jerk = 0.0;        // the load's largest |jerk| during the moves [m/s^3]
+  double dead_zone = 0.0;                      // total dead-zone time decided [s]
+  double cycle_time = 0.0;                     // duration of the whole program as run [s]
+  std::optional<bool> all_feasible;            // every dead zone had a finite width
+  bool residual_rests = true;   // the friction analysis of every force phase says the
+                                // residual motion comes to rest (friction.h), and every
+                                // watched dead zone stayed within the model's envelopes
+  double move_peak_jerk = 0.0;  // the load's largest |jerk| during the moves [m/s^3]
   std::vector<SwitchEvent> switches;
   /// The worst force peak over both directions [N]; nullopt when not completed.
   std::optional<double> peak_force_deviation() const;

@@ -38,8 +38,8 @@ struct ForceSineSegment {
 using Segment = std::variant<HoldSegment, MoveSegment, ForceSineSegment>;
 
 struct Program {
-  double y_start = 0.0;            // initial position, at rest [m]
-  std::vector<Segment> segments;   // executed in order
+  double y_start = 0.0;           // initial position, at rest [m]
+  std::vector<Segment> segments;  // executed in order
 };
 
 /// DESIGN.md section 6 with a second force phase of another amplitude and frequency.

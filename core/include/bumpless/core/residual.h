@@ -207,9 +207,9 @@ enum class ConvergenceStatus {
 /// side), and T = +infinity; never read T without checking ok().
 struct ConvergenceTime {
   ConvergenceStatus status = ConvergenceStatus::kInfeasible;
-  double T = 0.0;      // max(T_y, T_v) [s]
-  double T_y = 0.0;    // position component [s]
-  double T_v = 0.0;    // velocity component [s]
+  double T = 0.0;                                             // max(T_y, T_v) [s]
+  double T_y = 0.0;                                           // position component [s]
+  double T_v = 0.0;                                           // velocity component [s]
   ResidualComponent dominant = ResidualComponent::kPosition;  // argmax of (T_y, T_v)
   RootCase root_case = RootCase::kComplex;
   double delta_y = 0.0;  // eps_y - eps_F G_y(inf) [m]
@@ -220,14 +220,13 @@ struct ConvergenceTime {
 
 /// Closed-form bound T_i >= T*_i (see the header). Real-time: no allocation when feasible.
 /// @throws std::invalid_argument on invalid input.
-ConvergenceTime ClosedFormConvergenceTime(const ResidualLoad& load,
-                                          const ResidualTolerances& tol,
+ConvergenceTime ClosedFormConvergenceTime(const ResidualLoad& load, const ResidualTolerances& tol,
                                           const ResidualState& x0,
                                           double rel_tol = kDoubleRootRelTol);
 
 /// Options of the exact 1-D search.
 struct ExactSearchOptions {
-  double time_tolerance = 1e-9;  // bisection stops when the bracket is shorter [s]
+  double time_tolerance = 1e-9;    // bisection stops when the bracket is shorter [s]
   int points_per_time_scale = 64;  // grid points per min(pi / wd, 1 / lambda) [1]
   // The scan covers [0, horizon_factor * T_closed + horizon_decay / lambda] so that the
   // exact search checks the closed form instead of trusting it.
@@ -244,8 +243,8 @@ ConvergenceTime ExactConvergenceTime(const ResidualLoad& load, const ResidualTol
 
 /// A piecewise-constant force error: value[j] on [t[j], t[j+1]), value.back() for t >= t.back().
 struct PiecewiseConstantForce {
-  std::vector<double> t;      // breakpoints, t[0] = 0, strictly increasing [s]
-  std::vector<double> value;  // force error on each piece [N]
+  std::vector<double> t;              // breakpoints, t[0] = 0, strictly increasing [s]
+  std::vector<double> value;          // force error on each piece [N]
   double operator()(double s) const;  // e_F(s) [N]; 0 before t[0] or when empty
 };
 
@@ -253,8 +252,8 @@ struct PiecewiseConstantForce {
 /// e_F(s) = eps_F sign((exp(A tau) x0)_i) sign(h_i(tau - s)) on [0, tau], 0 afterwards.
 /// Breakpoints are at tau - z for the zeros z of h_i in (0, tau).
 PiecewiseConstantForce WorstCaseForceError(const ResidualLoad& load, double eps_F,
-                                           const ResidualState& x0,
-                                           ResidualComponent component, double tau);
+                                           const ResidualState& x0, ResidualComponent component,
+                                           double tau);
 
 /// Samples of the residual model.
 struct ResidualTrajectory {
@@ -280,17 +279,16 @@ ResidualTrajectory SimulateResidual(const ResidualLoad& load, const ResidualStat
 
 /// The error system of the position law after the switch back (DESIGN.md section 4).
 struct PositionErrorSystem {
-  Eigen::Matrix3d A_e;    // [[-c1, 1, 0], [0, -c2, S/M], [0, 0, -c3]] (units per entry)
-  Eigen::RowVector3d C;   // force output row [N/m, N s/m, m^2]
-  Eigen::Vector3d d_y;    // errors per unit y - y_sp [1, 1/s, Pa/m]
-  Eigen::Vector3d d_v;    // errors per unit v [s, 1, Pa s/m]
-  Eigen::Vector3d d_F;    // errors per unit e_F [0, 0, 1/m^2]
+  Eigen::Matrix3d A_e;   // [[-c1, 1, 0], [0, -c2, S/M], [0, 0, -c3]] (units per entry)
+  Eigen::RowVector3d C;  // force output row [N/m, N s/m, m^2]
+  Eigen::Vector3d d_y;   // errors per unit y - y_sp [1, 1/s, Pa/m]
+  Eigen::Vector3d d_v;   // errors per unit v [s, 1, Pa s/m]
+  Eigen::Vector3d d_F;   // errors per unit e_F [0, 0, 1/m^2]
 };
 
 /// Builds A_e, C, d_* from M, b, k, S of `plant` and c1, c2, c3.
 /// @throws std::invalid_argument on an invalid plant or non-positive gains.
-PositionErrorSystem BuildPositionErrorSystem(const PlantParams& plant,
-                                             const PositionGains& gains);
+PositionErrorSystem BuildPositionErrorSystem(const PlantParams& plant, const PositionGains& gains);
 
 /// sup_{t >= 0} |C exp(A_e t) d| [unit of C d]: dense grid over 40 slowest time constants,
 /// then golden-section refinement around the best grid point. `t_peak` receives the argmax.
@@ -326,7 +324,7 @@ struct ForceErrorGain {
 struct FastModes {
   static constexpr int kMax = 4;
   int count = 0;
-  std::array<double, kMax> rate{};  // |z_i| [1], < 1 for a stable loop
+  std::array<double, kMax> rate{};           // |z_i| [1], < 1 for a stable loop
   std::array<Eigen::Matrix3cd, kMax> map{};  // (y0 [m], v0 [m/s], e_F0 [N]) -> (y, v, e_F)
   /// sum_i kappa_y |y_i| + kappa_v |v_i| + kappa_F |e_F,i| at n = 0 [N].
   double Transient(const PeakGains& kappa, const Eigen::Vector3d& x0) const;

@@ -84,13 +84,13 @@ ResidualStep<T> ExactResidualStep(const T& k, const T& b, const T& M, const T& t
   using std::sin;
   using std::sinh;
   using std::sqrt;
-  constexpr double kSeriesBand = 0.1;  // |z| below: the series
-  constexpr int kSeriesTerms = 8;      // terms after the first
+  constexpr double kSeriesBand = 0.1;        // |z| below: the series
+  constexpr int kSeriesTerms = 8;            // terms after the first
   constexpr double kRootExponentials = 0.5;  // r above (real roots): the roots' exponentials
-  constexpr double kShortStep = 0.1;   // (sigma + w_n) t below: Gamma by its Taylor series
-  constexpr int kShortStepTerms = 12;  // truncation below 0.1^13 / 14! ~ 1e-24 relative
-  constexpr double kStrongDamping = 0.01;  // (w_n t)^2 below, past the short step: see below
-  constexpr double kRootsApart = 0.0025;   // and (w t)^2 = z above: real roots, w t >= 0.05
+  constexpr double kShortStep = 0.1;         // (sigma + w_n) t below: Gamma by its Taylor series
+  constexpr int kShortStepTerms = 12;        // truncation below 0.1^13 / 14! ~ 1e-24 relative
+  constexpr double kStrongDamping = 0.01;    // (w_n t)^2 below, past the short step: see below
+  constexpr double kRootsApart = 0.0025;     // and (w t)^2 = z above: real roots, w t >= 0.05
   const T sigma = b / (2.0 * M);
   const T wn2 = k / M;
   const T mu = sigma * sigma - wn2;

@@ -101,13 +101,12 @@ PlantLinearisation LinearisePlant(const PlantParams& plant, const State& x, doub
 /// [V per SI unit of x]. When |num_F(x)| is at rounding level (the rest point), the num >= 0
 /// branch is used. `u` receives the law's output at x [V] (unsaturated), if not null.
 Eigen::RowVector4d LineariseForceLaw(const PlantParams& model, const ControllerOptions& options,
-                                     const State& x, const ForceReference& r,
-                                     double* u = nullptr);
+                                     const State& x, const ForceReference& r, double* u = nullptr);
 
 /// The same for the position law u = InvertValve(model, x, PositionLawNumerator(...)).
-Eigen::RowVector4d LinearisePositionLaw(const PlantParams& model,
-                                        const ControllerOptions& options, const State& x,
-                                        const PositionReference& r, double* u = nullptr);
+Eigen::RowVector4d LinearisePositionLaw(const PlantParams& model, const ControllerOptions& options,
+                                        const State& x, const PositionReference& r,
+                                        double* u = nullptr);
 
 /// Which sampled loop: the force law holding F0 (a dead zone) or the position law holding y_sp.
 enum class SampledLoop { kForce, kPosition };
@@ -122,17 +121,17 @@ struct SampledLoopModel {
   State x_op = State::Zero();  // operating point (y_sp, 0, p1, p2) [m, m/s, Pa, Pa]; spool at 0
   double F0 = 0.0;             // force at the operating point L(y_sp, 0) [N]
   double u_op = 0.0;           // the law's output at x_op (0 when model == plant) [V]
-  PlantLinearisation plant_jacobian;  // J, Bu at x_op
+  PlantLinearisation plant_jacobian;                  // J, Bu at x_op
   Eigen::RowVector4d K = Eigen::RowVector4d::Zero();  // du/dx of the law at x_op (measured x)
-  SampledMatrix Phi;          // Ad + Bd K, N x N, in (y, v, p1, p2[, valve])
-  SampledMatrix Phi_r;        // reduced (y, v, F[, valve]) transition, N - 1 square
-  SampledComplexVector poles_z;  // discrete poles of Phi_r, slowest (smallest |s|) first [1]
-  SampledComplexVector poles_s;  // log(z_i) / Ts, same order [1/s]
+  SampledMatrix Phi;                // Ad + Bd K, N x N, in (y, v, p1, p2[, valve])
+  SampledMatrix Phi_r;              // reduced (y, v, F[, valve]) transition, N - 1 square
+  SampledComplexVector poles_z;     // discrete poles of Phi_r, slowest (smallest |s|) first [1]
+  SampledComplexVector poles_s;     // log(z_i) / Ts, same order [1/s]
   std::complex<double> sum_mode_z;  // eigenvalue of the decoupled sum mode (1 in theory) [1]
-  double reduction_error = 0.0;  // max distance of a reduced pole to the nearest eigenvalue
-                                 // of the full Phi (rounding level when exact) [1]
-  double spectral_radius = 0.0;  // max |z_i| of the reduced poles [1]
-  bool stable = false;           // spectral_radius < 1
+  double reduction_error = 0.0;     // max distance of a reduced pole to the nearest eigenvalue
+                                    // of the full Phi (rounding level when exact) [1]
+  double spectral_radius = 0.0;     // max |z_i| of the reduced poles [1]
+  bool stable = false;              // spectral_radius < 1
 };
 
 /// Linearises and discretises the sampled loop at the static phase y_sp [m]. `plant` is the
@@ -147,11 +146,11 @@ SampledLoopModel AnalyseSampledLoop(const PlantParams& plant, const PlantParams&
 /// law, holding rest at y_sp (force loop: F0 = L(y_sp, 0); position loop: y_sp) from a 0.5 N
 /// force offset, RK4 with plant_step inside the zero-order hold.
 struct LoopGrowth {
-  double per_period = 0.0;  // ln(envelope at the end / envelope after the transient) per control
-                            // period [1]; compare with ln(spectral_radius)
-  double initial = 0.0;     // error envelope over periods [skip, skip + 50) [N] or [m]
-  double final = 0.0;       // error envelope over the last 50 periods [N] or [m]
-  bool left_domain = false; // the motion left the physical domain (per_period = +inf)
+  double per_period = 0.0;   // ln(envelope at the end / envelope after the transient) per control
+                             // period [1]; compare with ln(spectral_radius)
+  double initial = 0.0;      // error envelope over periods [skip, skip + 50) [N] or [m]
+  double final = 0.0;        // error envelope over the last 50 periods [N] or [m]
+  bool left_domain = false;  // the motion left the physical domain (per_period = +inf)
 };
 
 /// Runs `periods` control periods (>= skip + 100) and measures the growth of |F - F0| (force
@@ -163,14 +162,14 @@ LoopGrowth SimulatedLoopGrowth(const PlantParams& plant, const PlantParams& mode
 
 /// The sampled-data residual model of the force loop and its diagnostics.
 struct SampledResidualModel : SampledLoopModel {
-  ResidualLoad load;          // (M_eff [kg], b_eff [N s/m], k [N/m]) for the T_res formulas
-  double added_mass = 0.0;    // M_eff - M [kg]
+  ResidualLoad load;             // (M_eff [kg], b_eff [N s/m], k [N/m]) for the T_res formulas
+  double added_mass = 0.0;       // M_eff - M [kg]
   bool mechanical_pair = false;  // a mechanical pair was found (see the header); load is
                                  // meaningful only with it and `stable`
-  int pair[2] = {0, 1};       // indices of the mechanical pair in poles_z / poles_s
+  int pair[2] = {0, 1};          // indices of the mechanical pair in poles_z / poles_s
   Eigen::Matrix<double, 2, 3> slow_projection = Eigen::Matrix<double, 2, 3>::Zero();
-                              // (y0, v0, e_F0) -> (y0_eff, v0_eff) on the mechanical pair,
-                              // spool completed quasi-statically (dead_zone.h)
+  // (y0, v0, e_F0) -> (y0_eff, v0_eff) on the mechanical pair,
+  // spool completed quasi-statically (dead_zone.h)
   ForceErrorGain force_gain;  // e_F = g (y - y_sp, v) on the pair's subspace (dead_zone.h)
   FastModes fast;             // the other poles and their part of the state (dead_zone.h)
 };

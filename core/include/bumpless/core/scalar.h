@@ -7,16 +7,22 @@
 namespace bumpless {
 
 /// The plain value of a scalar: the scalar itself, or the value part of a dual number.
-inline double ValueOf(double x) { return x; }
+inline double ValueOf(double x) {
+  return x;
+}
 
 template <typename T>
-  requires requires(const T& t) { t.a; }  // ceres::Jet
+requires requires(const T& t) {
+  t.a;
+}  // ceres::Jet
 double ValueOf(const T& x) {
   return ValueOf(x.a);
 }
 
 template <typename T>
-  requires requires(const T& t) { t.value(); }  // Eigen::AutoDiffScalar
+requires requires(const T& t) {
+  t.value();
+}  // Eigen::AutoDiffScalar
 double ValueOf(const T& x) {
   return ValueOf(x.value());
 }

@@ -38,11 +38,11 @@ struct SensorNoise {
 };
 
 struct SimulationOptions {
-  double plant_step = 1e-5;        // RK4 step h [s]; Ts / h must be an integer
-  int decimation = 1;              // log every n-th control sample
-  double t_end = 0.0;              // stop time [s]; 0 runs the program to its end
-  std::optional<State> x0;         // initial state; default: at rest at program.y_start
-                                   // (the spool, if it has dynamics, starts at rest at 0)
+  double plant_step = 1e-5;  // RK4 step h [s]; Ts / h must be an integer
+  int decimation = 1;        // log every n-th control sample
+  double t_end = 0.0;        // stop time [s]; 0 runs the program to its end
+  std::optional<State> x0;   // initial state; default: at rest at program.y_start
+                             // (the spool, if it has dynamics, starts at rest at 0)
   SensorNoise noise;
 };
 
@@ -86,14 +86,14 @@ std::string_view ToString(SimulationStatus s);
 struct SimulationResult {
   SimulationStatus status = SimulationStatus::kCompleted;
   std::string message = "Simulate was not called.";
-  double t_event = 0.0;     // time of the domain event or divergence [s]
-  TimeSeries series;        // t, y, v, a, p1, p2, F, u, y_d, v_d, a_d, F_d, mode[, x_v]
+  double t_event = 0.0;  // time of the domain event or divergence [s]
+  TimeSeries series;     // t, y, v, a, p1, p2, F, u, y_d, v_d, a_d, F_d, mode[, x_v]
   std::vector<SwitchEvent> switches;
   std::vector<PhaseMetrics> phases;
   std::vector<DeadZoneDecision> dead_zones;  // one per force phase, in order
   double move_peak_jerk = 0.0;  // largest |jerk| of the load during the program's moves, over
                                 // the plant sub-steps (metrics.h) [m/s^3]
-  std::uint64_t seed = 0;   // the noise seed used
+  std::uint64_t seed = 0;       // the noise seed used
   bool ok() const { return status == SimulationStatus::kCompleted; }
 };
 
@@ -128,8 +128,8 @@ class Simulation {
   /// Overrides the width of a dead zone not decided yet (policy becomes kSupplied for it) [s].
   void SetDeadZoneWidth(int phase, double width);
 
-  double time() const;          // next control instant [s]
-  const State& state() const;   // true plant state at time()
+  double time() const;                                      // next control instant [s]
+  const State& state() const;                               // true plant state at time()
   const ValveState& valve_state() const { return valve_; }  // spool (x_v [1], dx_v/dt [1/s])
   bool finished() const { return finished_; }
   const SimulationResult& result() const { return result_; }

@@ -102,20 +102,20 @@ struct HysteresisOptions {
 struct SwitchingOptions {
   SwitchPolicy policy = SwitchPolicy::kAnalytic;
   ResidualModelKind residual_model = ResidualModelKind::kSampled;
-  double F_tol = 1.0;           // admissible switch-back force peak [N]
-  double eps_F = 0.01;          // bound on |F - F0| during the dead zone [N]
-  double fixed_width = 0.5;     // dead-zone width of kFixed [s]
+  double F_tol = 1.0;                   // admissible switch-back force peak [N]
+  double eps_F = 0.01;                  // bound on |F - F0| during the dead zone [N]
+  double fixed_width = 0.5;             // dead-zone width of kFixed [s]
   std::vector<double> supplied_widths;  // kSupplied: one width per force phase [s]
-  double max_dead_zone = 10.0;  // cap on any dead zone [s]
+  double max_dead_zone = 10.0;          // cap on any dead zone [s]
   HysteresisOptions hysteresis;
   ForceEntry entry = ForceEntry::kScheduled;
   double entry_threshold = 5.0;  // kForceThreshold level [N]
   double metrics_window = 0.2;   // window after each switch for the peak metrics [s]
   // The re-initialised switch back (see the header).
-  bool reinitialise = false;     // re-initialise the position loop at every switch back
-  double path_time_factor = 3.0; // the path's duration over the shortest within the jerk [1]
-  double max_path_jerk = 0.0;    // jerk limit of the path [m/s^3]; 0: the program's moves'
-  double rest_velocity = 1e-3;   // kReinitialised: the dead zone ends once |v| <= this [m/s]
+  bool reinitialise = false;      // re-initialise the position loop at every switch back
+  double path_time_factor = 3.0;  // the path's duration over the shortest within the jerk [1]
+  double max_path_jerk = 0.0;     // jerk limit of the path [m/s^3]; 0: the program's moves'
+  double rest_velocity = 1e-3;    // kReinitialised: the dead zone ends once |v| <= this [m/s]
 };
 
 /// Throws std::invalid_argument naming the field.
@@ -132,23 +132,23 @@ std::string_view ToString(SwitchReason r);
 
 /// A dead zone as decided at t_ZM.
 struct DeadZoneDecision {
-  int phase = 0;           // force phase, 0-based
-  double t_zm = 0.0;       // end of the force segment [s]
-  double y_sp = 0.0;       // static position held by the phase [m]
-  double y0 = 0.0;         // y(t_ZM) - y_sp [m]
-  double v0 = 0.0;         // v(t_ZM) [m/s]
-  double e_F0 = 0.0;       // F(t_ZM) - F0 [N]
-  double width = 0.0;      // chosen width [s] (hysteresis: filled in at the release)
-  bool feasible = true;    // false when the policy gave no finite width (max_dead_zone used),
-                           // or a re-initialisation was asked for and could not be planned
-  std::string detail;      // how the width was obtained
+  int phase = 0;         // force phase, 0-based
+  double t_zm = 0.0;     // end of the force segment [s]
+  double y_sp = 0.0;     // static position held by the phase [m]
+  double y0 = 0.0;       // y(t_ZM) - y_sp [m]
+  double v0 = 0.0;       // v(t_ZM) [m/s]
+  double e_F0 = 0.0;     // F(t_ZM) - F0 [N]
+  double width = 0.0;    // chosen width [s] (hysteresis: filled in at the release)
+  bool feasible = true;  // false when the policy gave no finite width (max_dead_zone used),
+                         // or a re-initialisation was asked for and could not be planned
+  std::string detail;    // how the width was obtained
   // The re-initialised switch back (filled in at the switch).
-  bool reinitialised = false;    // the path was planned and run
-  double path_duration = 0.0;    // T [s]
+  bool reinitialised = false;      // the path was planned and run
+  double path_duration = 0.0;      // T [s]
   double path_min_duration = 0.0;  // T_min within the jerk limit [s]
-  double path_jerk = 0.0;        // the path's planned peak jerk [m/s^3]
-  double path_jerk_limit = 0.0;  // the program's (or max_path_jerk) [m/s^3]
-  double path_start_y = 0.0;     // measured y, v, a at the switch [m], [m/s], [m/s^2]
+  double path_jerk = 0.0;          // the path's planned peak jerk [m/s^3]
+  double path_jerk_limit = 0.0;    // the program's (or max_path_jerk) [m/s^3]
+  double path_start_y = 0.0;       // measured y, v, a at the switch [m], [m/s], [m/s^2]
   double path_start_v = 0.0;
   double path_start_a = 0.0;
   // Watching the residual motion (see the header).
@@ -166,9 +166,9 @@ struct SupervisorOutput {
                                // implies, L(y_d, v_d) + M a_d (for metrics and plots)
   bool switched = false;       // sigma changed at this instant
   SwitchReason reason = SwitchReason::kForceSegmentStart;
-  bool finished = false;       // the program has ended
-  double settle_until = 0.0;   // a re-planned reference runs until this time [s]: the switch's
-                               // metrics window covers it (metrics.h); 0: none
+  bool finished = false;      // the program has ended
+  double settle_until = 0.0;  // a re-planned reference runs until this time [s]: the switch's
+                              // metrics window covers it (metrics.h); 0: none
 };
 
 struct AnalyticDeadZoneModel;  // dead_zone.h
@@ -178,8 +178,8 @@ struct AnalyticDeadZoneModel;  // dead_zone.h
 class Supervisor {
  public:
   /// `model` is the controllers' model of the plant (F0 = L(y_sp, 0) uses it).
-  Supervisor(const Program& program, const PlantParams& model,
-             const ControllerOptions& controller, const SwitchingOptions& switching);
+  Supervisor(const Program& program, const PlantParams& model, const ControllerOptions& controller,
+             const SwitchingOptions& switching);
 
   /// The decision at control instant t [s] from the sampled state x.
   SupervisorOutput Step(double t, const State& x);
@@ -215,20 +215,20 @@ class Supervisor {
   Stage stage_ = Stage::kSegment;
   Mode mode_ = Mode::kPosition;
   std::size_t segment_ = 0;
-  double segment_start_ = 0.0;   // [s]
-  double segment_end_ = 0.0;     // [s]
+  double segment_start_ = 0.0;  // [s]
+  double segment_end_ = 0.0;    // [s]
   // Contact detection (ForceEntry::kForceThreshold).
   std::size_t next_force_segment_ = 0;  // index of the force segment ending the approach; 0: none
   bool approach_pending_ = false;       // the approach's reference force is still to measure
   double approach_force_ = 0.0;         // F at the approach's start [N]
   bool cut_short_ = false;              // the current segment was ended by the contact
-  double y_target_ = 0.0;        // position the holds keep [m]
+  double y_target_ = 0.0;               // position the holds keep [m]
   RestToRestMove move_;
   ForceSine force_;
   int phase_ = -1;               // current force phase
   double switch_back_at_ = 0.0;  // [s]
   bool relay_armed_ = false;
-  bool relay_active_ = false;    // the current dead zone ends on the relay
+  bool relay_active_ = false;  // the current dead zone ends on the relay
   std::vector<DeadZoneDecision> dead_zones_;
   std::vector<double> overrides_;  // per phase; negative: none [s]
   PeakGains kappa_;                // of the position loop, for the analytic policy
@@ -237,8 +237,8 @@ class Supervisor {
   double path_jerk_limit_ = 0.0;  // [m/s^3]
   RestingPath path_;
   bool path_active_ = false;
-  double path_end_ = 0.0;         // [s]
-  ResidualState watch_x0_;        // the slow-projected state of the watched dead zone
+  double path_end_ = 0.0;   // [s]
+  ResidualState watch_x0_;  // the slow-projected state of the watched dead zone
   int watch_phase_ = -1;
 };
 

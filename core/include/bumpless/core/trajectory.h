@@ -55,25 +55,25 @@ struct RestToRestMove {
 
 /// Force sine segment with an optional smooth envelope.
 struct ForceSine {
-  double t0 = 0.0;            // start [s]
-  double F0 = 0.0;            // static force [N]
-  double amplitude = 0.0;     // A [N]
-  double frequency = 1.0;     // f [Hz], > 0
-  double periods = 1.0;       // n, > 0
-  double ramp_periods = 0.0;  // r, 0 <= r <= n / 2
+  double t0 = 0.0;                                         // start [s]
+  double F0 = 0.0;                                         // static force [N]
+  double amplitude = 0.0;                                  // A [N]
+  double frequency = 1.0;                                  // f [Hz], > 0
+  double periods = 1.0;                                    // n, > 0
+  double ramp_periods = 0.0;                               // r, 0 <= r <= n / 2
   double duration() const { return periods / frequency; }  // [s]
   ForceReference Evaluate(double t) const;
 };
 
 /// A 7th-order path from a non-zero state to rest (see the header).
 struct RestingPath {
-  double t0 = 0.0;        // start [s]
-  double duration = 0.0;  // T [s], > 0
-  double c[8] = {};       // coefficients of p(tau) [m]
+  double t0 = 0.0;                             // start [s]
+  double duration = 0.0;                       // T [s], > 0
+  double c[8] = {};                            // coefficients of p(tau) [m]
   PositionReference Evaluate(double t) const;  // the hold at p(1) after t0 + T
-  double PeakJerk() const;     // max |j_d| over the path (dense grid in tau) [m/s^3]
-  double PeakVelocity() const; // max |v_d| [m/s]
-  double PeakPosition() const; // max |y_d| [m]
+  double PeakJerk() const;          // max |j_d| over the path (dense grid in tau) [m/s^3]
+  double PeakVelocity() const;      // max |v_d| [m/s]
+  double PeakPosition() const;      // max |y_d| [m]
   double PeakAcceleration() const;  // max |a_d| [m/s^2]
 };
 

@@ -9,8 +9,8 @@
 namespace bumpless {
 
 /// @throws std::invalid_argument "<prefix>.<field>: <what> (got <got>)".
-[[noreturn]] void FailField(std::string_view prefix, std::string_view field,
-                            std::string_view what, double got);
+[[noreturn]] void FailField(std::string_view prefix, std::string_view field, std::string_view what,
+                            double got);
 
 /// FailField unless `value` is finite and > 0 ("must be a finite number > 0 <unit>").
 void RequirePositive(std::string_view prefix, std::string_view field, double value,

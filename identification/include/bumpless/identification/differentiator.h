@@ -42,18 +42,18 @@
 namespace bumpless::identification {
 
 struct DifferentiatorOptions {
-  int half_window = 10;       // m: the window has 2 m + 1 samples [-]
-  int polynomial_order = 3;   // d, 2 <= d < 2 m (d >= 2 for a second derivative) [-]
+  int half_window = 10;      // m: the window has 2 m + 1 samples [-]
+  int polynomial_order = 3;  // d, 2 <= d < 2 m (d >= 2 for a second derivative) [-]
   bool IsValid(std::string* error) const;
 };
 
 /// Filtered signal and its derivatives on samples [first, last) of the input.
 struct Derivatives {
-  std::size_t first = 0;         // first valid sample (= m + 1)
-  std::size_t last = 0;          // one past the last valid sample (= n - m - 1)
-  std::vector<double> x;         // sample-averaged smoothed signal, size n (0 outside) [unit]
-  std::vector<double> dx;        // first derivative [unit/s]
-  std::vector<double> ddx;       // second derivative [unit/s^2]
+  std::size_t first = 0;    // first valid sample (= m + 1)
+  std::size_t last = 0;     // one past the last valid sample (= n - m - 1)
+  std::vector<double> x;    // sample-averaged smoothed signal, size n (0 outside) [unit]
+  std::vector<double> dx;   // first derivative [unit/s]
+  std::vector<double> ddx;  // second derivative [unit/s^2]
 };
 
 /// Coefficients c0, c1, c2 (each 2 m + 1 long, index j + m for offset j).

@@ -148,27 +148,27 @@ const std::vector<std::string_view>& ShootingParameters();
 
 /// Outcome of an estimation.
 enum class IdentificationStatus {
-  kConverged,          // solver converged, covariance computed
-  kNoConvergence,      // iteration or time limit reached; estimates usable with care
-  kNotIdentifiable,    // converged, but some parameters are not identifiable (listed)
-  kAtBound,            // some free parameters ended at a bound: not identified (listed)
-  kFailed,             // solver failure (non-finite cost, ...); estimates not usable
+  kConverged,        // solver converged, covariance computed
+  kNoConvergence,    // iteration or time limit reached; estimates usable with care
+  kNotIdentifiable,  // converged, but some parameters are not identifiable (listed)
+  kAtBound,          // some free parameters ended at a bound: not identified (listed)
+  kFailed,           // solver failure (non-finite cost, ...); estimates not usable
 };
 std::string_view ToString(IdentificationStatus s);
 
 /// One parameter's estimate [unit in `unit`].
 struct ParameterEstimate {
-  std::string name;            // ForEachField key, e.g. "k"
-  std::string unit;            // e.g. "N/m"
+  std::string name;  // ForEachField key, e.g. "k"
+  std::string unit;  // e.g. "N/m"
   bool free = false;
-  double initial = 0.0;        // [unit]
-  double value = 0.0;          // estimate (= initial when fixed) [unit]
-  double std_error = 0.0;      // standard error, 0 if fixed or not identifiable [unit]
-  double ci_lower = 0.0;       // 95 % CI lower end [unit]
-  double ci_upper = 0.0;       // 95 % CI upper end [unit]
+  double initial = 0.0;    // [unit]
+  double value = 0.0;      // estimate (= initial when fixed) [unit]
+  double std_error = 0.0;  // standard error, 0 if fixed or not identifiable [unit]
+  double ci_lower = 0.0;   // 95 % CI lower end [unit]
+  double ci_upper = 0.0;   // 95 % CI upper end [unit]
   bool identifiable = true;
-  bool at_bound = false;       // the estimate sits on one of its bounds: not identified
-  Bounds bounds;               // the bounds of a free parameter [unit]
+  bool at_bound = false;  // the estimate sits on one of its bounds: not identified
+  Bounds bounds;          // the bounds of a free parameter [unit]
   // Robust 95 % interval (HAC sandwich over residual blocks, see Uncertainty above), never
   // narrower than the classical one; 0 when not computed [unit].
   double robust_std_error = 0.0;
@@ -182,23 +182,23 @@ struct ParameterEstimate {
 
 /// Fit quality on one output channel.
 struct ChannelFit {
-  std::string name;            // "y", "p1", "p2", "F"
-  std::string unit;            // SI unit
+  std::string name;  // "y", "p1", "p2", "F"
+  std::string unit;  // SI unit
   std::size_t samples = 0;
-  double rms = 0.0;            // sqrt(mean((model - measured)^2)) [unit]
-  double nrmse = 0.0;          // rms / std(measured) [-]
-  double fit_percent = 0.0;    // 100 (1 - nrmse) [%] (negative: worse than the mean)
+  double rms = 0.0;          // sqrt(mean((model - measured)^2)) [unit]
+  double nrmse = 0.0;        // rms / std(measured) [-]
+  double fit_percent = 0.0;  // 100 (1 - nrmse) [%] (negative: worse than the mean)
   // Residual whiteness: autocorrelation rho_l of e = model - measured at lags
   // l = first_lag ... first_lag + lags - 1 against the 95 % bound 1.96 / sqrt(samples), and the
   // Ljung-Box statistic Q = N (N + 2) sum rho_l^2 / (N - l) against chi^2_lags(0.95).
-  int first_lag = 1;           // [samples]
-  int lags = 0;                // lags tested (0: not tested) [-]
-  double max_autocorrelation = 0.0;  // max |rho_l| [-]
+  int first_lag = 1;                   // [samples]
+  int lags = 0;                        // lags tested (0: not tested) [-]
+  double max_autocorrelation = 0.0;    // max |rho_l| [-]
   double autocorrelation_bound = 0.0;  // 1.96 / sqrt(N) [-]
-  int lags_outside = 0;        // lags with |rho_l| above the bound [-]
-  double ljung_box = 0.0;      // Q [-]
-  double ljung_box_limit = 0.0;  // chi^2_lags(0.95) [-]
-  bool white = true;           // Q <= limit
+  int lags_outside = 0;                // lags with |rho_l| above the bound [-]
+  double ljung_box = 0.0;              // Q [-]
+  double ljung_box_limit = 0.0;        // chi^2_lags(0.95) [-]
+  bool white = true;                   // Q <= limit
   // The part of the residual that its own past predicts: R^2 = min(1, sum_l rho_l^2) (for an
   // AR residual e_i = sum_l phi_l e_{i-l} + w_i with small rho, R^2 = 1 - var w / var e ~ sum
   // rho_l^2; it over-states R^2 for larger rho, the safe side), and the NRMSE of that part,
@@ -209,10 +209,10 @@ struct ChannelFit {
 
 /// One window of the window-consistency check (or of a windowed long-log estimate).
 struct WindowEstimate {
-  std::size_t first = 0;       // first sample
-  std::size_t last = 0;        // one past the last sample
-  double t_begin = 0.0;        // [s]
-  double t_end = 0.0;          // [s]
+  std::size_t first = 0;  // first sample
+  std::size_t last = 0;   // one past the last sample
+  double t_begin = 0.0;   // [s]
+  double t_end = 0.0;     // [s]
   IdentificationStatus status = IdentificationStatus::kFailed;
   std::vector<double> value;             // per free parameter, in result order [unit]
   std::vector<double> robust_std_error;  // [unit]
@@ -232,22 +232,22 @@ struct WindowEstimate {
 /// z the normal quantile at 1 - 0.025 / n_free (a model that misses dynamics can fit the whole
 /// record with a value that no window supports: MTS 0A, b).
 struct WindowCheck {
-  int windows = 0;                       // K (0: not run)
+  int windows = 0;  // K (0: not run)
   std::vector<WindowEstimate> estimates;
-  std::vector<std::string> names;        // the free parameters, in result order
-  std::vector<double> q;                 // Q_j [-] (0 when not checked)
-  std::vector<double> q_limit;           // the chi^2_{K_j-1} quantile [-] (0 when not checked)
-  std::vector<int> compared;             // K_j: the windows that resolve parameter j [-]
-  bool consistent = true;                // every window usable and every Q_j <= q_limit_j
-  std::string message;                   // e.g. "windows disagree on k (Q = 41.2 > 9.2), b"
+  std::vector<std::string> names;  // the free parameters, in result order
+  std::vector<double> q;           // Q_j [-] (0 when not checked)
+  std::vector<double> q_limit;     // the chi^2_{K_j-1} quantile [-] (0 when not checked)
+  std::vector<int> compared;       // K_j: the windows that resolve parameter j [-]
+  bool consistent = true;          // every window usable and every Q_j <= q_limit_j
+  std::string message;             // e.g. "windows disagree on k (Q = 41.2 > 9.2), b"
 };
 
 /// The verdict on the model's adequacy for this log (rules in the header above).
 struct Adequacy {
   bool fits = false;
-  std::string verdict;                   // "the model fits this log" / "... does not fit ..."
-  std::string hint;                      // the likely cause, when it does not fit
-  std::vector<std::string> warnings;     // e.g. the gravity load moved into F_offset
+  std::string verdict;                // "the model fits this log" / "... does not fit ..."
+  std::string hint;                   // the likely cause, when it does not fit
+  std::vector<std::string> warnings;  // e.g. the gravity load moved into F_offset
 };
 
 /// The model's outputs at the solution, one value per log sample (shooting: each segment's
@@ -271,17 +271,17 @@ struct IdentificationResult {
   std::vector<std::string> at_bound;          // names of free parameters ended at a bound
   WindowCheck window_check;
   Adequacy adequacy;
-  int hac_bandwidth = 0;                      // Bartlett bandwidth of the robust interval
-                                              // [residual blocks] (0: not computed)
-  std::size_t hac_block = 0;                  // samples per residual block of the HAC [-]
-  std::string termination;                    // Ceres termination type and message
-  int iterations = 0;                         // Ceres iterations (0: linear only)
-  double solve_time = 0.0;                    // wall time of the whole estimation [s]
-  double initial_cost = 0.0;                  // 1/2 sum r^2 at the start [-]
-  double final_cost = 0.0;                    // 1/2 sum r^2 at the end [-]
-  double residual_variance = 0.0;             // 2 cost / (m - n) [-]
-  std::size_t residuals = 0;                  // m
-  std::size_t samples_used = 0;               // log samples entering the fit
+  int hac_bandwidth = 0;           // Bartlett bandwidth of the robust interval
+                                   // [residual blocks] (0: not computed)
+  std::size_t hac_block = 0;       // samples per residual block of the HAC [-]
+  std::string termination;         // Ceres termination type and message
+  int iterations = 0;              // Ceres iterations (0: linear only)
+  double solve_time = 0.0;         // wall time of the whole estimation [s]
+  double initial_cost = 0.0;       // 1/2 sum r^2 at the start [-]
+  double final_cost = 0.0;         // 1/2 sum r^2 at the end [-]
+  double residual_variance = 0.0;  // 2 cost / (m - n) [-]
+  std::size_t residuals = 0;       // m
+  std::size_t samples_used = 0;    // log samples entering the fit
 
   bool IsUsable() const {
     return status == IdentificationStatus::kConverged ||
@@ -290,9 +290,7 @@ struct IdentificationResult {
   }
   /// Converged, every free parameter identified (none at a bound) and the model fits the log:
   /// the estimate may become a bench.
-  bool IsTrusted() const {
-    return status == IdentificationStatus::kConverged && adequacy.fits;
-  }
+  bool IsTrusted() const { return status == IdentificationStatus::kConverged && adequacy.fits; }
   /// The estimate called `name`. @throws std::out_of_range.
   const ParameterEstimate& Parameter(std::string_view name) const;
   /// The channel called `name`. @throws std::out_of_range.
@@ -303,22 +301,22 @@ struct IdentificationResult {
 
 /// The robust interval, the window check and the adequacy verdict (both methods).
 struct UncertaintyOptions {
-  bool robust = true;          // compute the HAC interval
-  int hac_bandwidth = 0;       // Bartlett bandwidth [blocks]; 0: automatic (Andrews 1991)
-  int windows = 4;             // K disjoint windows of the consistency check; 0: no check
-  double max_nrmse = 0.2;      // a channel whose NRMSE and systematic NRMSE are above it
-                               // (or with NRMSE > 1) does not fit [-]
-  int whiteness_lags = 20;     // lags of the whiteness test [-]
+  bool robust = true;       // compute the HAC interval
+  int hac_bandwidth = 0;    // Bartlett bandwidth [blocks]; 0: automatic (Andrews 1991)
+  int windows = 4;          // K disjoint windows of the consistency check; 0: no check
+  double max_nrmse = 0.2;   // a channel whose NRMSE and systematic NRMSE are above it
+                            // (or with NRMSE > 1) does not fit [-]
+  int whiteness_lags = 20;  // lags of the whiteness test [-]
   bool IsValid(std::string* error) const;
 };
 
 /// Options of the equation-error method.
 struct EquationErrorOptions {
-  PlantParams initial;                  // bench (S, g, v_t) and initial values
+  PlantParams initial;  // bench (S, g, v_t) and initial values
   /// Free parameters among M, b, k, F_offset, F_C, F_S, v_s.
   std::vector<std::string> free = {"M", "b", "k", "F_offset"};
-  std::map<std::string, Bounds> bounds; // for the nonlinear stage; default DefaultBounds
-  bool static_equals_coulomb = false;   // impose F_S = F_C (F_S must then be fixed)
+  std::map<std::string, Bounds> bounds;  // for the nonlinear stage; default DefaultBounds
+  bool static_equals_coulomb = false;    // impose F_S = F_C (F_S must then be fixed)
   DifferentiatorOptions differentiator;
   /// The logged u is the command held over each sample interval (the controller runs at the
   /// log's rate, zero-order hold): the force side is then its hat average over the interval
@@ -327,10 +325,10 @@ struct EquationErrorOptions {
   /// (differentiator.h), right for a log of a faster loop or of a continuous force.
   bool zoh_force = false;
   RobustLoss loss = RobustLoss::kNone;
-  double loss_scale = 3.0;              // in units of the force residual std [-]
-  int max_iterations = 100;             // [-]
-  double function_tolerance = 1e-12;    // |dcost| / cost [-]
-  double sigma_F = 1.0;                 // force residual std for the weights [N]
+  double loss_scale = 3.0;            // in units of the force residual std [-]
+  int max_iterations = 100;           // [-]
+  double function_tolerance = 1e-12;  // |dcost| / cost [-]
+  double sigma_F = 1.0;               // force residual std for the weights [N]
   bool scale_covariance_by_residual_variance = true;
   CovarianceAlgorithm covariance = CovarianceAlgorithm::kSchurComplement;
   std::size_t min_samples_per_parameter = 20;  // [-]
@@ -344,26 +342,26 @@ IdentificationResult EstimateMechanical(const Log& log, const EquationErrorOptio
 
 /// Options of the multiple-shooting estimator.
 struct ShootingOptions {
-  PlantParams initial;                  // bench and initial values
+  PlantParams initial;  // bench and initial values
   /// Free parameters among M, k, b, F_C, F_S, v_s, F_offset, ra, beta, V0, and, with spool
   /// dynamics in initial.valve (off by default: static), valve_bandwidth and valve_damping.
   std::vector<std::string> free = {"k", "b", "F_C", "ra"};
-  std::map<std::string, Bounds> bounds; // default DefaultBounds
-  bool static_equals_coulomb = false;   // impose F_S = F_C (F_S must then be fixed)
-  std::size_t segment_samples = 100;    // samples per shooting segment [-]
-  double integration_step = 2.5e-4;     // RK4 step h; dt / h is rounded up to an integer; with
-                                        // spool dynamics at most 0.5 / (2 pi f_v), f_v the upper
-                                        // bound of valve_bandwidth when free (else its value) [s]
-  double sigma_y = 1e-6;                // position noise std [m]
-  double sigma_p = 1e4;                 // pressure noise std [Pa]
-  double sigma_F = 10.0;                // force noise std, used without pressures [N]
-  double continuity_weight = 100.0;     // w_c [-]
-  RobustLoss loss = RobustLoss::kNone;  // applied per output residual
-  double loss_scale = 3.0;              // Huber/Cauchy scale in units of sigma [-]
-  int max_iterations = 50;              // [-]
-  double function_tolerance = 1e-10;    // |dcost| / cost [-]
-  double max_solver_time = 1e6;         // [s]
-  int num_threads = 1;                  // [-]
+  std::map<std::string, Bounds> bounds;  // default DefaultBounds
+  bool static_equals_coulomb = false;    // impose F_S = F_C (F_S must then be fixed)
+  std::size_t segment_samples = 100;     // samples per shooting segment [-]
+  double integration_step = 2.5e-4;      // RK4 step h; dt / h is rounded up to an integer; with
+                                         // spool dynamics at most 0.5 / (2 pi f_v), f_v the upper
+                                         // bound of valve_bandwidth when free (else its value) [s]
+  double sigma_y = 1e-6;                 // position noise std [m]
+  double sigma_p = 1e4;                  // pressure noise std [Pa]
+  double sigma_F = 10.0;                 // force noise std, used without pressures [N]
+  double continuity_weight = 100.0;      // w_c [-]
+  RobustLoss loss = RobustLoss::kNone;   // applied per output residual
+  double loss_scale = 3.0;               // Huber/Cauchy scale in units of sigma [-]
+  int max_iterations = 50;               // [-]
+  double function_tolerance = 1e-10;     // |dcost| / cost [-]
+  double max_solver_time = 1e6;          // [s]
+  int num_threads = 1;                   // [-]
   bool scale_covariance_by_residual_variance = true;
   bool compute_covariance = true;
   CovarianceAlgorithm covariance = CovarianceAlgorithm::kSchurComplement;

@@ -81,22 +81,22 @@ const UnitDef* ChannelUnitDef(Channel channel, std::string_view unit);
 
 /// A uniformly sampled log in SI units. Optional channels are empty vectors when absent.
 struct Log {
-  std::string source;             // file name (for messages)
-  std::vector<double> t;          // time [s]
-  std::vector<double> u;          // valve command, held over [t_i, t_i+1) [V]
-  std::vector<double> y;          // position [m]
-  std::vector<double> v;          // velocity [m/s] (optional)
-  std::vector<double> p1;         // chamber 1 pressure [Pa] (optional)
-  std::vector<double> p2;         // chamber 2 pressure [Pa] (optional)
-  std::vector<double> F;          // hydraulic force S (p1 - p2) [N] (optional)
-  std::vector<int> line;          // 1-based file line (text) or element number (MAT) per sample
-  bool mat = false;               // `line` holds MAT element numbers
+  std::string source;      // file name (for messages)
+  std::vector<double> t;   // time [s]
+  std::vector<double> u;   // valve command, held over [t_i, t_i+1) [V]
+  std::vector<double> y;   // position [m]
+  std::vector<double> v;   // velocity [m/s] (optional)
+  std::vector<double> p1;  // chamber 1 pressure [Pa] (optional)
+  std::vector<double> p2;  // chamber 2 pressure [Pa] (optional)
+  std::vector<double> F;   // hydraulic force S (p1 - p2) [N] (optional)
+  std::vector<int> line;   // 1-based file line (text) or element number (MAT) per sample
+  bool mat = false;        // `line` holds MAT element numbers
   /// Where each channel came from, for messages: "column 3 (y)" or "variable 'pos' (y)".
   std::vector<std::string> column_label = std::vector<std::string>(kNumChannels);
-  double dt = 0.0;                // median sampling interval [s]
-  double jitter = 0.0;            // max |t_i+1 - t_i - dt| [s]
-  bool uniform_grid = false;      // t was set by a given dt (t_i = t_0 + i dt)
-  double grid_deviation = 0.0;    // with uniform_grid and a logged t: max |t_logged - t_i| [s]
+  double dt = 0.0;              // median sampling interval [s]
+  double jitter = 0.0;          // max |t_i+1 - t_i - dt| [s]
+  bool uniform_grid = false;    // t was set by a given dt (t_i = t_0 + i dt)
+  double grid_deviation = 0.0;  // with uniform_grid and a logged t: max |t_logged - t_i| [s]
 
   std::size_t size() const { return t.size(); }
   bool has_u() const { return !u.empty(); }
@@ -110,12 +110,12 @@ struct Log {
 /// Maps one source column (by header name, or by its 1-based field number when `column > 0`)
 /// to a channel, with x = scale * raw + offset in `unit`, then converted to SI.
 struct ColumnMapping {
-  std::string channel;      // "t", "u", "y", "v", "p1", "p2" or "F"
-  std::string name;         // header name of the source column (used when column == 0)
-  int column = 0;           // 1-based field number in the row (takes precedence over name)
-  double scale = 1.0;       // [unit per raw unit]
-  double offset = 0.0;      // [unit]
-  std::string unit;         // unit after scaling; empty: SI unit of the channel
+  std::string channel;  // "t", "u", "y", "v", "p1", "p2" or "F"
+  std::string name;     // header name of the source column (used when column == 0)
+  int column = 0;       // 1-based field number in the row (takes precedence over name)
+  double scale = 1.0;   // [unit per raw unit]
+  double offset = 0.0;  // [unit]
+  std::string unit;     // unit after scaling; empty: SI unit of the channel
 };
 
 enum class Delimiter { kAuto, kComma, kWhitespace, kSemicolon, kTab };
@@ -125,15 +125,15 @@ enum class Delimiter { kAuto, kComma, kWhitespace, kSemicolon, kTab };
 inline constexpr std::size_t kDefaultMaxLogBytes = std::size_t{256} * 1024 * 1024;
 
 struct LogReadOptions {
-  int skip_lines = 0;               // lines ignored before the header row / data [-]
-  bool header_row = true;           // a row naming the columns follows the skipped lines
+  int skip_lines = 0;      // lines ignored before the header row / data [-]
+  bool header_row = true;  // a row naming the columns follows the skipped lines
   Delimiter delimiter = Delimiter::kAuto;
   /// When not empty, only these columns are read, with their scale/offset/unit; a header's own
   /// units are then ignored. When empty, the header row must name every column "name [unit]".
   std::vector<ColumnMapping> columns;
-  double sampling_tolerance = 0.01; // max |dt_i - dt_med| / dt_med accepted [-]
-  int min_samples = 10;             // fewer samples are rejected [-]
-  double dt = 0.0;                  // > 0: uniform grid t_i = t_0 + i dt (above); 0: use t [s]
+  double sampling_tolerance = 0.01;  // max |dt_i - dt_med| / dt_med accepted [-]
+  int min_samples = 10;              // fewer samples are rejected [-]
+  double dt = 0.0;                   // > 0: uniform grid t_i = t_0 + i dt (above); 0: use t [s]
   /// A larger file is refused (ReadTextLog) [bytes], > 0. An endless source (/dev/zero) stops
   /// at its first 1 MiB without a line break.
   std::size_t max_bytes = kDefaultMaxLogBytes;
@@ -153,24 +153,24 @@ Log ParseTextLog(std::string_view text, std::string_view source,
 
 /// One MAT variable (a real numeric vector) per channel, or one column of a matrix variable.
 struct MatVariableMapping {
-  std::string channel;      // "t", "u", ...
-  std::string variable;     // MATLAB variable name (a vector, or with `column` > 0 a matrix;
-                            // empty with `column` > 0: MatReadOptions::matrix)
-  double scale = 1.0;       // [unit per stored unit]
-  double offset = 0.0;      // [unit]
-  std::string unit;         // unit after scaling; empty: SI unit of the channel
-  int column = 0;           // > 0: 1-based column of a matrix variable (samples x columns, as
-                            // a DAQ export: the same mapping as ColumnMapping::column)
+  std::string channel;   // "t", "u", ...
+  std::string variable;  // MATLAB variable name (a vector, or with `column` > 0 a matrix;
+                         // empty with `column` > 0: MatReadOptions::matrix)
+  double scale = 1.0;    // [unit per stored unit]
+  double offset = 0.0;   // [unit]
+  std::string unit;      // unit after scaling; empty: SI unit of the channel
+  int column = 0;        // > 0: 1-based column of a matrix variable (samples x columns, as
+                         // a DAQ export: the same mapping as ColumnMapping::column)
 };
 
 struct MatReadOptions {
-  std::vector<MatVariableMapping> variables;  // must include y, and t unless dt > 0
-  double sampling_tolerance = 0.01;           // as in LogReadOptions [-]
-  int min_samples = 10;                       // [-]
-  double dt = 0.0;                            // > 0: uniform grid, as in LogReadOptions [s]
+  std::vector<MatVariableMapping> variables;    // must include y, and t unless dt > 0
+  double sampling_tolerance = 0.01;             // as in LogReadOptions [-]
+  int min_samples = 10;                         // [-]
+  double dt = 0.0;                              // > 0: uniform grid, as in LogReadOptions [s]
   std::size_t max_bytes = kDefaultMaxLogBytes;  // larger files are refused [bytes], > 0; also
                                                 // bounds a variable's declared size
-  std::string max_bytes_name = "max_bytes";   // as in LogReadOptions
+  std::string max_bytes_name = "max_bytes";     // as in LogReadOptions
   /// The matrix of the column mappings without a variable name; empty: the file's only real
   /// numeric matrix (rows and columns > 1).
   std::string matrix;

@@ -19,27 +19,26 @@
 namespace bumpless::optim {
 
 struct SimulationCheckOptions {
-  Scenario scenario;                       // bench, controllers, program, F_tol, eps_F
-  std::vector<double> k = {1e3, 1e4};      // plant stiffnesses [N/m]
-  std::vector<double> zeta = {0.5, 2.0};   // plant damping ratios [1]
-  std::vector<ResidualModelKind> models = {ResidualModelKind::kSampled,
-                                           ResidualModelKind::kPaper};
+  Scenario scenario;                      // bench, controllers, program, F_tol, eps_F
+  std::vector<double> k = {1e3, 1e4};     // plant stiffnesses [N/m]
+  std::vector<double> zeta = {0.5, 2.0};  // plant damping ratios [1]
+  std::vector<ResidualModelKind> models = {ResidualModelKind::kSampled, ResidualModelKind::kPaper};
 };
 
 struct SimulationCheckRow {
-  double k = 0.0;                  // [N/m]
-  double zeta = 0.0;               // [1]
-  double b = 0.0;                  // [N s/m]
+  double k = 0.0;     // [N/m]
+  double zeta = 0.0;  // [1]
+  double b = 0.0;     // [N s/m]
   ResidualModelKind model = ResidualModelKind::kSampled;
-  double amplitude_scale = 1.0;    // k / k_scenario [1]
+  double amplitude_scale = 1.0;  // k / k_scenario [1]
   SimulationStatus status = SimulationStatus::kCompleted;
-  std::string message;             // the simulation's
-  std::vector<double> widths;      // dead-zone widths, one per force phase [s]
-  bool all_feasible = true;        // every dead zone had a finite analytic width
-  bool measured = false;           // the run completed and saw every switch's window
-  double peak = 0.0;               // max switch-back (S2 -> S1) |F - F_expected| [N]
-  double peak_to_force = 0.0;      // max S1 -> S2 |F - F_expected| [N]
-  double F_tol = 0.0;              // admissible peak [N]
+  std::string message;         // the simulation's
+  std::vector<double> widths;  // dead-zone widths, one per force phase [s]
+  bool all_feasible = true;    // every dead zone had a finite analytic width
+  bool measured = false;       // the run completed and saw every switch's window
+  double peak = 0.0;           // max switch-back (S2 -> S1) |F - F_expected| [N]
+  double peak_to_force = 0.0;  // max S1 -> S2 |F - F_expected| [N]
+  double F_tol = 0.0;          // admissible peak [N]
   bool within() const {
     return status == SimulationStatus::kCompleted && measured && peak <= F_tol &&
            peak_to_force <= F_tol;

@@ -66,15 +66,15 @@ namespace bumpless::optim {
 
 /// What a decision variable sets.
 enum class TunedParameter {
-  kC1,             // position law gain c1 [1/s]
-  kC2,             // position law gain c2 [1/s]
-  kC3,             // position law gain c3 [1/s]
-  kKf,             // force law gain K_f [1/s]
+  kC1,                 // position law gain c1 [1/s]
+  kC2,                 // position law gain c2 [1/s]
+  kC3,                 // position law gain c3 [1/s]
+  kKf,                 // force law gain K_f [1/s]
   kPositionValveLead,  // fraction of the model's spool lag in the position law's horizon [-]
                        // (controllers.h)
   kForceValveLead,     // the same for the force law [-]
-  kDeadZoneWidth,  // dead-zone width [s] of one force phase, or of all of them
-  kAnalyticScale,  // width = scale * analytic width (ComputeAnalyticDeadZone) [-]
+  kDeadZoneWidth,      // dead-zone width [s] of one force phase, or of all of them
+  kAnalyticScale,      // width = scale * analytic width (ComputeAnalyticDeadZone) [-]
 };
 
 /// "c1", "c2", "c3", "K_f", "position_valve_lead", "force_valve_lead", "width",
@@ -86,9 +86,9 @@ std::string_view UnitOf(TunedParameter p);
 /// One component of the decision vector.
 struct DecisionVariable {
   TunedParameter parameter = TunedParameter::kC1;
-  int phase = -1;       // kDeadZoneWidth only: force phase (0-based) it sets; -1: every phase
-  double lower = 0.0;   // lower bound, in the parameter's unit
-  double upper = 0.0;   // upper bound; lower == upper fixes the variable
+  int phase = -1;      // kDeadZoneWidth only: force phase (0-based) it sets; -1: every phase
+  double lower = 0.0;  // lower bound, in the parameter's unit
+  double upper = 0.0;  // upper bound; lower == upper fixes the variable
   /// Start value. Default: the base scenario's gain; for a width, the largest minimal width
   /// (FindMinimalDeadZones at the start gains) over the scenarios and the phases it sets,
   /// clamped to the bounds; for the analytic scale, 1.
@@ -101,9 +101,9 @@ std::string VariableName(const DecisionVariable& v);
 
 /// The scenarios the constraints must hold on: every combination of the three lists.
 struct ScenarioGrid {
-  std::vector<double> stiffness;              // load stiffness k [N/m] (plant, and model if set)
-  std::vector<double> frequency_scale{1.0};   // multiplies every force segment's frequency [-]
-  std::vector<double> amplitude_scale{1.0};   // multiplies every force segment's amplitude [-]
+  std::vector<double> stiffness;             // load stiffness k [N/m] (plant, and model if set)
+  std::vector<double> frequency_scale{1.0};  // multiplies every force segment's frequency [-]
+  std::vector<double> amplitude_scale{1.0};  // multiplies every force segment's amplitude [-]
 };
 
 /// One grid point.
@@ -119,14 +119,14 @@ std::vector<Scenario> BuildScenarioGrid(const Scenario& base, const ScenarioGrid
 
 /// Weights of the objective [s per unit of each term].
 struct ObjectiveWeights {
-  double dead_zone = 1.0;          // on the total dead-zone time [s/s]
-  double position_tracking = 10.0; // on the sum of position-phase RMS errors [s/m]
-  double force_tracking = 0.05;    // on the sum of force-phase RMS errors [s/N]
+  double dead_zone = 1.0;           // on the total dead-zone time [s/s]
+  double position_tracking = 10.0;  // on the sum of position-phase RMS errors [s/m]
+  double force_tracking = 0.05;     // on the sum of force-phase RMS errors [s/N]
 };
 
 /// Constraint limits (F_tol is the base scenario's switching.F_tol).
 struct ConstraintOptions {
-  double u_margin = 0.1;                  // max |u| <= (1 - u_margin) u_max [-], in [0, 1)
+  double u_margin = 0.1;  // max |u| <= (1 - u_margin) u_max [-], in [0, 1)
   /// Sampled-loop poles |z| <= this [-], in (0, 1]. The residual mechanical mode of the default
   /// bench sits at |z| = 0.992 per 1 ms; K_f near the sampling limit pushes a pole to -1.
   double max_spectral_radius = 0.999;
@@ -137,7 +137,7 @@ struct ConstraintOptions {
   /// K_f = 1000 1/s (predicted 1.007), between 1.015 and 1.025 at 2800 1/s; the position loop
   /// near 1.013. Factors > 1 % above 1 make the default problem infeasible.
   std::vector<double> valve_gain_factors{1.0};
-  double tolerance = 1e-4;                // NLopt's tolerance on the normalised constraints [-]
+  double tolerance = 1e-4;  // NLopt's tolerance on the normalised constraints [-]
 };
 
 /// The 1-D minimal-width search (FindMinimalDeadZones).
@@ -176,13 +176,13 @@ std::string_view ToString(TuneAlgorithm a);
 
 struct SolverOptions {
   TuneAlgorithm algorithm = TuneAlgorithm::kCobyla;
-  int max_evaluations = 150;    // over all starts (distinct points evaluated)
-  double max_time = 0.0;        // wall-clock limit [s]; 0: none
-  double xtol_rel = 1e-3;       // NLopt relative tolerance on z [-]
-  double ftol_rel = 1e-5;       // NLopt relative tolerance on the objective [-]
-  double initial_step = 0.05;   // NLopt's first step, fraction of each z range (0, 1]
-  int starts = 1;               // 1: from the initial point; n > 1 adds n - 1 seeded random starts
-  std::uint64_t seed = 1;       // nlopt::srand(seed) and the multi-start generator; echoed
+  int max_evaluations = 150;   // over all starts (distinct points evaluated)
+  double max_time = 0.0;       // wall-clock limit [s]; 0: none
+  double xtol_rel = 1e-3;      // NLopt relative tolerance on z [-]
+  double ftol_rel = 1e-5;      // NLopt relative tolerance on the objective [-]
+  double initial_step = 0.05;  // NLopt's first step, fraction of each z range (0, 1]
+  int starts = 1;              // 1: from the initial point; n > 1 adds n - 1 seeded random starts
+  std::uint64_t seed = 1;      // nlopt::srand(seed) and the multi-start generator; echoed
 };
 
 /// Called after every evaluation (from the thread that called Tune). Returning false stops the
@@ -196,9 +196,9 @@ struct TuneProgress {
 using ProgressCallback = std::function<bool(const TuneProgress&)>;
 
 struct TuneOptions {
-  Scenario base;                           // plant, model, gains, program, switching, F_tol
-  ScenarioGrid grid;                       // must not be empty
-  std::vector<DecisionVariable> variables; // may be empty (evaluate / search only)
+  Scenario base;                            // plant, model, gains, program, switching, F_tol
+  ScenarioGrid grid;                        // must not be empty
+  std::vector<DecisionVariable> variables;  // may be empty (evaluate / search only)
   ObjectiveWeights weights;
   ConstraintOptions constraints;
   WidthSearchOptions width_search;
@@ -251,18 +251,18 @@ std::string_view ToString(TuneStatus s);
 
 /// One distinct point the search evaluated.
 struct EvaluationRecord {
-  int index = 0;                // 0-based; 0 is the initial point
-  std::vector<double> x;        // decision vector, in the variables' units
-  double objective = 0.0;       // [s]
-  double max_violation = 0.0;   // max(0, max normalised constraint) [-]
-  bool feasible = false;        // every constraint <= 0
+  int index = 0;               // 0-based; 0 is the initial point
+  std::vector<double> x;       // decision vector, in the variables' units
+  double objective = 0.0;      // [s]
+  double max_violation = 0.0;  // max(0, max normalised constraint) [-]
+  bool feasible = false;       // every constraint <= 0
 };
 
 /// A dead zone of one scenario.
 struct DeadZoneReport {
-  int scenario = 0;              // index in the grid
-  int phase = 0;                 // force phase, 0-based
-  int switch_index = 0;          // index of the switch back in SimulationResult::switches
+  int scenario = 0;      // index in the grid
+  int phase = 0;         // force phase, 0-based
+  int switch_index = 0;  // index of the switch back in SimulationResult::switches
   /// ComputeAnalyticDeadZone at the measured residual state [s]; like minimal_width, at the
   /// result's gains with search_widths, else at the start gains.
   double analytic_width = 0.0;
@@ -271,11 +271,11 @@ struct DeadZoneReport {
   /// FindMinimalDeadZones' w_min [s]: at the result's gains with search_widths, else (and in
   /// analytic_width) at the start gains.
   double minimal_width = 0.0;
-  bool minimal_found = false;    // false: no width <= max_width keeps the peak <= F_tol
-  double peak_at_minimal = 0.0;  // switch-back peak at w_min [N]
+  bool minimal_found = false;       // false: no width <= max_width keeps the peak <= F_tol
+  double peak_at_minimal = 0.0;     // switch-back peak at w_min [N]
   double peak_below_minimal = 0.0;  // at w_min - Ts [N] (> F_tol by construction)
-  double tuned_width = 0.0;      // width used at the result's point [s]
-  double peak = 0.0;             // switch-back peak at the result's point [N]
+  double tuned_width = 0.0;         // width used at the result's point [s]
+  double peak = 0.0;                // switch-back peak at the result's point [N]
   /// The S1 -> S2 switch of this phase, as the width search's checkpoint saw it [N]: measured
   /// and judged against F_tol (entry_within), not a constraint (see the header).
   double entry_peak = 0.0;
@@ -288,43 +288,43 @@ struct ScenarioReport {
   GridPoint grid;
   SimulationStatus simulation_status = SimulationStatus::kCompleted;
   std::string simulation_message;
-  double objective = 0.0;             // J_s [s]
-  double dead_zone_time = 0.0;        // sum of the widths [s]
-  double position_rms_sum = 0.0;      // [m]
-  double force_rms_sum = 0.0;         // [N]
-  std::vector<double> peaks;          // switch-back peaks, one per force phase [N]
-  std::vector<double> entry_peaks;    // S1 -> S2 peaks, one per force phase [N] (reported,
-                                      // not constrained: see the header)
+  double objective = 0.0;           // J_s [s]
+  double dead_zone_time = 0.0;      // sum of the widths [s]
+  double position_rms_sum = 0.0;    // [m]
+  double force_rms_sum = 0.0;       // [N]
+  std::vector<double> peaks;        // switch-back peaks, one per force phase [N]
+  std::vector<double> entry_peaks;  // S1 -> S2 peaks, one per force phase [N] (reported,
+                                    // not constrained: see the header)
   /// Per force phase: the largest switch-back peak over the `checks` widths spread over
   /// [w, w + margin(w)] above the width w used (WidthSearchOptions), each simulated from the
   /// phase's checkpoint [N]. The peak constraint covers them too: a width must sit at the start
   /// of a settled run, as the minimal-width search requires, not in a narrow feasible window.
   /// Zero when the widths come from the scenario's own policy (no width variable).
   std::vector<double> settle_peaks;
-  double max_peak = 0.0;              // [N]
-  double peak_u = 0.0;                // max |u| logged [V]
-  double spectral_radius = 0.0;       // max over loops and phases [-]
-  double max_violation = 0.0;         // [-]
+  double max_peak = 0.0;         // [N]
+  double peak_u = 0.0;           // max |u| logged [V]
+  double spectral_radius = 0.0;  // max over loops and phases [-]
+  double max_violation = 0.0;    // [-]
 };
 
 /// The result of FindMinimalDeadZones.
 struct DeadZoneSearchResult {
   TuneStatus status = TuneStatus::kNotRun;  // kConverged, kInfeasible or kEvaluationFailed
   std::string message = "FindMinimalDeadZones was not called.";
-  std::vector<DeadZoneReport> dead_zones;   // scenario-major, then phase
-  int simulations = 0;                      // simulation runs (full or from a checkpoint)
-  double wall_time = 0.0;                   // [s]
+  std::vector<DeadZoneReport> dead_zones;  // scenario-major, then phase
+  int simulations = 0;                     // simulation runs (full or from a checkpoint)
+  double wall_time = 0.0;                  // [s]
 };
 
 struct TuneResult {
   TuneStatus status = TuneStatus::kNotRun;
   std::string message = "Tune was not called.";
-  std::uint64_t seed = 0;          // the seed applied (nlopt::srand and multi-start)
-  std::string algorithm;           // NLopt's name, e.g. "COBYLA (Constrained Optimization BY ..."
-  std::string nlopt_version;       // e.g. "NLopt 2.7.1"
+  std::uint64_t seed = 0;     // the seed applied (nlopt::srand and multi-start)
+  std::string algorithm;      // NLopt's name, e.g. "COBYLA (Constrained Optimization BY ..."
+  std::string nlopt_version;  // e.g. "NLopt 2.7.1"
   std::vector<std::string> variable_names;
   std::vector<std::string> variable_units;
-  std::vector<double> x_initial;   // in the variables' units
+  std::vector<double> x_initial;  // in the variables' units
   std::vector<double> x_best;
   double objective_initial = 0.0;  // [s]
   double objective_best = 0.0;     // [s]
@@ -334,12 +334,12 @@ struct TuneResult {
   bool best_feasible = false;
   ControllerOptions gains_before;
   ControllerOptions gains_after;
-  std::vector<DeadZoneReport> dead_zones;   // at x_best, scenario-major, then phase
-  std::vector<ScenarioReport> scenarios;    // at x_best
+  std::vector<DeadZoneReport> dead_zones;  // at x_best, scenario-major, then phase
+  std::vector<ScenarioReport> scenarios;   // at x_best
   std::vector<EvaluationRecord> history;
-  int evaluations = 0;             // distinct points evaluated
-  int simulations = 0;             // simulation runs (full or from a checkpoint)
-  double wall_time = 0.0;          // [s]
+  int evaluations = 0;     // distinct points evaluated
+  int simulations = 0;     // simulation runs (full or from a checkpoint)
+  double wall_time = 0.0;  // [s]
 
   /// A feasible point was found (x_best satisfies every constraint).
   bool IsUsable() const { return best_feasible; }

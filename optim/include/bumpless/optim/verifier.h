@@ -84,8 +84,8 @@ namespace bumpless::optim {
 
 /// A T_res bound under test: the dead-zone width T [s] for (load, tolerances, x0), or
 /// +infinity when it claims that no finite T_res exists. Must be callable concurrently.
-using ConvergenceBound = std::function<double(const ResidualLoad&, const ResidualTolerances&,
-                                              const ResidualState&)>;
+using ConvergenceBound =
+    std::function<double(const ResidualLoad&, const ResidualTolerances&, const ResidualState&)>;
 
 /// The corrected closed form, through ComputeAnalyticDeadZone (dead_zone.h: the one function
 /// every analytic width comes from) with the residual state taken as given (identity
@@ -120,17 +120,17 @@ enum class DampingCoordinate {
 /// The declared box of a T_res verification. Tolerances eps_y, eps_v are fixed per box.
 struct ResidualBox {
   std::string name;
-  Range k;                     // [N/m], > 0
-  Range M;                     // [kg], > 0
+  Range k;  // [N/m], > 0
+  Range M;  // [kg], > 0
   DampingCoordinate damping = DampingCoordinate::kViscous;
-  Range b;                     // [N s/m] (kViscous) or [1] (kRatio), > 0
-  Range y0;                    // [m]
-  Range v0;                    // [m/s]
-  Range eps_F;                 // [N], >= 0
-  double eps_y = 0.0;          // [m], > 0
-  double eps_v = 0.0;          // [m/s], > 0
-  double horizon = 0.0;        // tau in [T, T + horizon] [s]; 0: 10 slowest time constants
-                               // (1 / |slowest root|, largest over the box corners)
+  Range b;               // [N s/m] (kViscous) or [1] (kRatio), > 0
+  Range y0;              // [m]
+  Range v0;              // [m/s]
+  Range eps_F;           // [N], >= 0
+  double eps_y = 0.0;    // [m], > 0
+  double eps_v = 0.0;    // [m/s], > 0
+  double horizon = 0.0;  // tau in [T, T + horizon] [s]; 0: 10 slowest time constants
+                         // (1 / |slowest root|, largest over the box corners)
 };
 
 /// @throws std::invalid_argument naming the field ("box.k.lo: ...").
@@ -139,12 +139,12 @@ void Validate(const ResidualBox& box, std::string_view prefix = "box");
 /// The declared box of a peak-gain verification.
 struct PeakGainBox {
   std::string name;
-  PlantParams plant;           // M, b, S of the plant the position loop acts on
-  PositionGains gains;         // c1, c2, c3 [1/s]
-  Range k;                     // plant stiffness [N/m], drawn per start
-  Range y;                     // y - y_sp [m]
-  Range v;                     // [m/s]
-  Range e_F;                   // [N]
+  PlantParams plant;    // M, b, S of the plant the position loop acts on
+  PositionGains gains;  // c1, c2, c3 [1/s]
+  Range k;              // plant stiffness [N/m], drawn per start
+  Range y;              // y - y_sp [m]
+  Range v;              // [m/s]
+  Range e_F;            // [N]
 };
 
 /// @throws std::invalid_argument naming the field.
@@ -157,22 +157,22 @@ using PeakGainBound = std::function<PeakGains(const PlantParams&, const Position
 PeakGainBound ComputedPeakGainBound();
 
 struct VerifierOptions {
-  int starts = 8;               // initial points (each runs every sub-problem), >= 1
-  std::uint64_t seed = 1;       // std::mt19937_64 seed of the initial points
-  int intervals = 64;           // N: pieces of e_F over [0, tau], >= 1
-  int max_iterations = 400;     // Ipopt max_iter per sub-problem (both solves), >= 1
+  int starts = 8;                     // initial points (each runs every sub-problem), >= 1
+  std::uint64_t seed = 1;             // std::mt19937_64 seed of the initial points
+  int intervals = 64;                 // N: pieces of e_F over [0, tau], >= 1
+  int max_iterations = 400;           // Ipopt max_iter per sub-problem (both solves), >= 1
   int exact_hessian_iterations = 60;  // of them, the exact-Hessian (Newton) solve's, >= 0;
                                       // 0: quasi-Newton only (T_res; kappa always is)
   // Ipopt's stopping tests on the scaled problem (coordinates in [0, 1], objective
   // violation / eps_i): tol, or acceptable_tol held for acceptable_iterations iterations. A
   // first-order residual of 1e-3 there is 1e-3 eps_i per unit of the box: far below the
   // margins that decide a verdict, which are re-simulated anyway.
-  double tolerance = 1e-6;      // Ipopt tol
-  double acceptable_tolerance = 1e-3;  // Ipopt acceptable_tol
-  int acceptable_iterations = 5;       // Ipopt acceptable_iter
-  double max_cpu_time = 30.0;   // Ipopt max_cpu_time per sub-problem [s]
+  double tolerance = 1e-6;                   // Ipopt tol
+  double acceptable_tolerance = 1e-3;        // Ipopt acceptable_tol
+  int acceptable_iterations = 5;             // Ipopt acceptable_iter
+  double max_cpu_time = 30.0;                // Ipopt max_cpu_time per sub-problem [s]
   int resimulation_steps_per_interval = 16;  // re-simulation grid: dt = tau / (N * this)
-  int vacuous_retries = 16;     // draws per start until the bound claims a finite T
+  int vacuous_retries = 16;                  // draws per start until the bound claims a finite T
 };
 
 /// @throws std::invalid_argument naming the field.
@@ -203,49 +203,49 @@ bool IsConverged(SolveStatus s);
 
 /// One sub-problem of one start.
 struct SubProblemReport {
-  int start = 0;                // 0-based start index
-  int sub_problem = 0;          // T_res: 2 i + (s < 0); kappa: orthant bits (y, v, e)
+  int start = 0;        // 0-based start index
+  int sub_problem = 0;  // T_res: 2 i + (s < 0); kappa: orthant bits (y, v, e)
   SolveStatus status = SolveStatus::kInternalError;
-  std::string message;          // Ipopt's status name and meaning
-  int iterations = 0;           // of both solves
+  std::string message;               // Ipopt's status name and meaning
+  int iterations = 0;                // of both solves
   int exact_hessian_iterations = 0;  // of them, Newton's (exact Hessian)
-  bool quasi_newton = false;    // the quasi-Newton solve ran (Newton did not converge)
-  double violation = 0.0;       // best violation seen in this solve [m, m/s or N]
+  bool quasi_newton = false;         // the quasi-Newton solve ran (Newton did not converge)
+  double violation = 0.0;            // best violation seen in this solve [m, m/s or N]
 };
 
 /// A point of the T_res search and what happens there.
 struct ResidualPoint {
-  ResidualLoad load;                 // M [kg], b [N s/m], k [N/m]
-  ResidualState x0;                  // y0 [m], v0 [m/s]
-  ResidualTolerances tolerances;     // eps_y [m], eps_v [m/s], eps_F [N]
-  double T_bound = 0.0;              // the bound under test at this point [s]
-  double tau = 0.0;                  // the time attacked, >= T_bound [s]
+  ResidualLoad load;              // M [kg], b [N s/m], k [N/m]
+  ResidualState x0;               // y0 [m], v0 [m/s]
+  ResidualTolerances tolerances;  // eps_y [m], eps_v [m/s], eps_F [N]
+  double T_bound = 0.0;           // the bound under test at this point [s]
+  double tau = 0.0;               // the time attacked, >= T_bound [s]
   ResidualComponent component = ResidualComponent::kPosition;
-  double sign = 1.0;                 // s of the sub-problem
-  PiecewiseConstantForce e_F;        // the force error found (N pieces on [0, tau]) [N]
+  double sign = 1.0;           // s of the sub-problem
+  PiecewiseConstantForce e_F;  // the force error found (N pieces on [0, tau]) [N]
 };
 
 struct ConvergenceVerification {
   Verdict verdict = Verdict::kInconclusive;
   std::string message = "VerifyConvergenceBound was not called.";
   // Minimum margins over everything searched, eps_i - |x_i(tau)| (negative: violated).
-  double margin_y = 0.0;             // [m]
-  double margin_v = 0.0;             // [m/s]
+  double margin_y = 0.0;  // [m]
+  double margin_v = 0.0;  // [m/s]
   // The worst point (largest violation relative to eps_i) and its margins in its unit
   // (m for kPosition, m/s for kVelocity).
   ResidualPoint worst;
-  double margin = 0.0;               // Ipopt's margin at `worst`
-  double resimulated_margin = 0.0;   // eps_i - |x_i(tau)| by SimulateResidual at `worst`
-  double envelope_margin = 0.0;      // eps_i - WorstCaseEnvelope at `worst` (continuous e_F)
+  double margin = 0.0;              // Ipopt's margin at `worst`
+  double resimulated_margin = 0.0;  // eps_i - |x_i(tau)| by SimulateResidual at `worst`
+  double envelope_margin = 0.0;     // eps_i - WorstCaseEnvelope at `worst` (continuous e_F)
   int starts_total = 0;
-  int starts_converged = 0;          // including vacuous ones
+  int starts_converged = 0;  // including vacuous ones
   int starts_vacuous = 0;
   SolveStatus status = SolveStatus::kConverged;  // the first failure, or kConverged
-  std::string status_message;        // its message
+  std::string status_message;                    // its message
   std::vector<SubProblemReport> sub_problems;
-  int intervals = 0;                 // N used for e_F on this box
-  double horizon = 0.0;              // tau in [T, T + horizon] [s]
-  VerifierOptions options;           // echoed (seed included)
+  int intervals = 0;        // N used for e_F on this box
+  double horizon = 0.0;     // tau in [T, T + horizon] [s]
+  VerifierOptions options;  // echoed (seed included)
   bool ok() const { return verdict == Verdict::kHolds; }
 };
 
@@ -257,23 +257,23 @@ ConvergenceVerification VerifyConvergenceBound(const ResidualBox& box,
 
 /// A point of the kappa search.
 struct PeakGainPoint {
-  double k = 0.0;                    // plant stiffness [N/m]
-  double t = 0.0;                    // time after the switch back [s]
+  double k = 0.0;                      // plant stiffness [N/m]
+  double t = 0.0;                      // time after the switch back [s]
   double y = 0.0, v = 0.0, e_F = 0.0;  // [m], [m/s], [N]
-  PeakGains kappa;                   // the bound's gains at k
-  double output = 0.0;               // C exp(A_e t) (d_y y + d_v v + d_F e) [N]
-  double bound = 0.0;                // kappa_y |y| + kappa_v |v| + kappa_F |e| [N]
+  PeakGains kappa;                     // the bound's gains at k
+  double output = 0.0;                 // C exp(A_e t) (d_y y + d_v v + d_F e) [N]
+  double bound = 0.0;                  // kappa_y |y| + kappa_v |v| + kappa_F |e| [N]
 };
 
 struct PeakGainVerification {
   Verdict verdict = Verdict::kInconclusive;
   std::string message = "VerifyPeakGains was not called.";
   PeakGainPoint worst;
-  double margin = 0.0;               // bound - output at `worst` [N] (Ipopt)
-  double resimulated_margin = 0.0;   // bound - |output| with the output from RK4 of the
-                                     // error system [N]
-  double relative_margin = 0.0;      // resimulated_margin / bound at `worst` [1] (the claim is
-                                     // homogeneous: this is the scale-free margin)
+  double margin = 0.0;              // bound - output at `worst` [N] (Ipopt)
+  double resimulated_margin = 0.0;  // bound - |output| with the output from RK4 of the
+                                    // error system [N]
+  double relative_margin = 0.0;     // resimulated_margin / bound at `worst` [1] (the claim is
+                                    // homogeneous: this is the scale-free margin)
   int starts_total = 0;
   int starts_converged = 0;
   SolveStatus status = SolveStatus::kConverged;
@@ -327,8 +327,7 @@ struct LoadHull {
 
 /// @throws std::invalid_argument (from the sampled-model analysis, field named).
 LoadHull ResidualLoadHull(const PlantParams& plant, const ControllerOptions& controller,
-                          ResidualModelKind kind, const Range& k, double y_sp,
-                          int samples = 5);
+                          ResidualModelKind kind, const Range& k, double y_sp, int samples = 5);
 
 /// Tolerances that keep the switch-back peak below F_tol [N] for every stiffness of the range:
 /// the smallest eps_y, eps_v of the sound budget (residual.h, SwitchBackBudget; dead_zone.h
