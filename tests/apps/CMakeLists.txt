@@ -49,3 +49,22 @@ if(TARGET commission_test)
   target_compile_definitions(commission_test PRIVATE
     BUMPLESS_EXECUTABLE="$<TARGET_FILE:bumpless>")
 endif()
+
+# Golden outputs (issue 12 acceptance): simulate --json and compare --json on the default
+# scenario (~3 s) against tests/apps/golden/, modulo README.md's changelog of renamed keys.
+bumpless_add_test(golden_test
+  SOURCES golden_test.cc
+  LIBRARIES nlohmann_json::nlohmann_json)
+add_dependencies(golden_test bumpless)
+target_compile_definitions(golden_test PRIVATE BUMPLESS_EXECUTABLE="$<TARGET_FILE:bumpless>")
+# The same for `bumpless commission`'s report.json on the default bench and data/logs/rig.csv
+# (one commissioning run, ~8 s on a loaded 2-core machine): labelled slow.
+bumpless_add_test(golden_commission_test
+  SOURCES golden_commission_test.cc
+  LIBRARIES nlohmann_json::nlohmann_json
+  LABELS slow)
+if(TARGET golden_commission_test)
+  add_dependencies(golden_commission_test bumpless)
+  target_compile_definitions(golden_commission_test PRIVATE
+    BUMPLESS_EXECUTABLE="$<TARGET_FILE:bumpless>")
+endif()

@@ -1,0 +1,165 @@
+// Golden outputs (issue 12 acceptance): the JSON documents that `bumpless simulate --json`,
+// `bumpless compare --json` and `bumpless commission` (report.json) write on the default
+// scenario, compared with the ones captured from main before the library redesign
+// (tests/apps/golden/*.json, tests/apps/golden/README.md says how they were made).
+//
+// Two documents agree when
+//   - they have the same keys, in any order, modulo the renames of the "Changelog" table of
+//     README.md (a golden key `old` of output `doc` is looked up as `new`), and no key more;
+//     every row of that table must rename a key of its golden document;
+//   - their arrays have the same length and agree element by element;
+//   - their numbers agree to |a - b| <= kRelativeTolerance * max(|a|, |b|) (so integers and
+//     zero exactly);
+//   - their strings, booleans and nulls are equal;
+// apart from the keys named in kIgnoredKeys, whose values are not results of the computation
+// (the toolkit's version and commit, file hashes, file paths and the command line echoed).
+#pragma once
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <map>
+#include <set>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+namespace bumpless::app::testing {
+
+/// Numbers are equal to 1e-9 relative: the outputs are deterministic (same inputs, same seeds,
+/// same bits on one build), and 1e-9 leaves room only for a changed order of floating-point
+/// operations, not for a changed result. report.json prints 6 significant digits, so there a
+/// changed number shows as a changed digit.
+inline constexpr double kRelativeTolerance = 1e-9;
+
+/// Keys skipped by name, wherever they are: version, commit, hashes, paths, the command line.
+inline const std::set<std::string>& IgnoredKeys() {
+  static const std::set<std::string> keys = {
+      "bumpless_version", "git_commit", "log_sha256", "sha256", "scenario", "csv", "log", "path",
+      "command"};
+  return keys;
+}
+
+/// One row of README.md's changelog table: in output `document`, key `from` is now `to`.
+struct Rename {
+  std::string document;  // "simulate --json", "compare --json", "commission report.json"
+  std::string from;
+  std::string to;
+};
+
+/// The rows of the table under "## Changelog" in `readme` (markdown rows
+/// "| `document` | `old` | `new` | why |"; the header and separator rows are skipped).
+inline std::vector<Rename> ReadRenames(const std::string& readme) {
+  std::istringstream in(readme);
+  std::string line;
+  bool inside = false;
+  std::vector<Rename> out;
+  auto cell = [](const std::string& row, std::size_t index) {
+    std::size_t begin = 0;
+    for (std::size_t i = 0; i <= index; ++i) begin = row.find('|', begin) + 1;
+    const std::size_t end = row.find('|', begin);
+    std::string c = row.substr(begin, end - begin);
+    c.erase(std::remove(c.begin(), c.end(), '`'), c.end());
+    const std::size_t first = c.find_first_not_of(' ');
+    const std::size_t last = c.find_last_not_of(' ');
+    return first == std::string::npos ? std::string() : c.substr(first, last - first + 1);
+  };
+  while (std::getline(in, line)) {
+    if (line.starts_with("## ")) {
+      inside = line == "## Changelog";
+      continue;
+    }
+    if (!inside || !line.starts_with("| `")) continue;
+    if (std::count(line.begin(), line.end(), '|') < 4) continue;
+    out.push_back({cell(line, 0), cell(line, 1), cell(line, 2)});
+  }
+  return out;
+}
+
+/// Compares `actual` with `golden` (rules above); every difference is appended to `errors` as
+/// "<JSON path>: <what>". `used` collects the renames applied ("from" keys).
+class GoldenComparison {
+ public:
+  GoldenComparison(const std::string& document, const std::vector<Rename>& renames)
+      : document_(document) {
+    for (const Rename& r : renames) {
+      if (r.document == document) renames_[r.from] = r.to;
+    }
+  }
+
+  void Compare(const nlohmann::json& golden, const nlohmann::json& actual,
+               const std::string& path = "") {
+    if (golden.is_object()) {
+      if (!actual.is_object()) return Error(path, "expected an object, got " + actual.dump());
+      std::set<std::string> expected;
+      for (const auto& [key, value] : golden.items()) {
+        const auto rename = renames_.find(key);
+        const std::string name = rename == renames_.end() ? key : rename->second;
+        if (rename != renames_.end()) used_.insert(key);
+        expected.insert(name);
+        if (!actual.contains(name)) {
+          Error(path + "." + name, rename == renames_.end()
+                                       ? "missing (a key of the golden output)"
+                                       : "missing (renamed from '" + key + "')");
+          continue;
+        }
+        if (IgnoredKeys().contains(key)) continue;
+        Compare(value, actual.at(name), path + "." + name);
+      }
+      for (const auto& [key, value] : actual.items()) {
+        if (!expected.contains(key)) Error(path + "." + key, "a key the golden output lacks");
+      }
+    } else if (golden.is_array()) {
+      if (!actual.is_array()) return Error(path, "expected an array, got " + actual.dump());
+      if (golden.size() != actual.size()) {
+        return Error(path, "expected " + std::to_string(golden.size()) + " elements, got " +
+                               std::to_string(actual.size()));
+      }
+      for (std::size_t i = 0; i < golden.size(); ++i) {
+        Compare(golden[i], actual[i], path + "[" + std::to_string(i) + "]");
+      }
+    } else if (golden.is_number()) {
+      if (!actual.is_number()) return Error(path, "expected a number, got " + actual.dump());
+      const double a = golden.get<double>();
+      const double b = actual.get<double>();
+      if (!(std::abs(a - b) <= kRelativeTolerance * std::max(std::abs(a), std::abs(b)))) {
+        std::ostringstream msg;
+        msg.precision(17);
+        msg << "expected " << a << ", got " << b;
+        Error(path, msg.str());
+      }
+    } else if (golden != actual) {
+      Error(path, "expected " + golden.dump() + ", got " + actual.dump());
+    }
+  }
+
+  /// Differences found so far, one per line.
+  const std::vector<std::string>& errors() const { return errors_; }
+  /// Renames of this document's table rows that matched no key of the golden output.
+  std::vector<std::string> UnusedRenames() const {
+    std::vector<std::string> out;
+    for (const auto& [from, to] : renames_) {
+      if (!used_.contains(from)) out.push_back(from + " -> " + to);
+    }
+    return out;
+  }
+
+ private:
+  void Error(const std::string& path, const std::string& what) {
+    errors_.push_back(document_ + " " + (path.empty() ? "(root)" : path) + ": " + what);
+  }
+
+  std::string document_;
+  std::map<std::string, std::string> renames_;
+  std::set<std::string> used_;
+  std::vector<std::string> errors_;
+};
+
+inline nlohmann::json ReadJsonFile(const std::string& path) {
+  std::ifstream in(path);
+  return nlohmann::json::parse(in, nullptr, /*allow_exceptions=*/false);
+}
+
+}  // namespace bumpless::app::testing

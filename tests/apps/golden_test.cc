@@ -1,0 +1,131 @@
+// Golden outputs (issue 12 acceptance), the fast part: `bumpless simulate --json` and
+// `bumpless compare --json` on the built-in default scenario and on data/programs/default.toml
+// give the documents captured in tests/apps/golden/ (rules in golden_json.h); and the
+// comparison itself fails on each kind of difference it exists to catch.
+#include <filesystem>
+#include <string>
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+
+#include "golden_json.h"
+#include "run_bumpless.h"
+#include "test_files.h"
+
+namespace bumpless::app {
+namespace {
+
+using testing::Bumpless;
+using testing::GoldenComparison;
+using testing::Outcome;
+using testing::ReadJsonFile;
+using testing::ReadRenames;
+using testing::ReadText;
+using testing::Rename;
+using testing::TempDir;
+
+const std::string kGolden = BUMPLESS_SOURCE_DIR "/tests/apps/golden/";
+
+std::vector<Rename> Renames() {
+  return ReadRenames(ReadText(BUMPLESS_SOURCE_DIR "/README.md"));
+}
+
+/// Compares the JSON file `actual` with the golden `golden_name` under `document`'s renames;
+/// a copy of the actual output is kept in the test's working directory (golden-actual/) to diff.
+void ExpectGolden(const std::string& document, const std::string& golden_name,
+                  const std::filesystem::path& actual) {
+  const nlohmann::json golden = ReadJsonFile(kGolden + golden_name);
+  ASSERT_FALSE(golden.is_discarded()) << kGolden + golden_name;
+  const nlohmann::json output = ReadJsonFile(actual.string());
+  ASSERT_FALSE(output.is_discarded()) << actual;
+  std::filesystem::create_directories("golden-actual");
+  std::filesystem::copy_file(actual, "golden-actual/" + golden_name,
+                             std::filesystem::copy_options::overwrite_existing);
+  GoldenComparison comparison(document, Renames());
+  comparison.Compare(golden, output);
+  EXPECT_THAT(comparison.errors(), ::testing::IsEmpty())
+      << "the output differs from " << kGolden + golden_name
+      << "; a change that legitimately changes it updates the golden file (with the reason "
+         "in the commit) or, for a renamed key, README.md's changelog table";
+  EXPECT_THAT(comparison.UnusedRenames(), ::testing::IsEmpty())
+      << "README.md's changelog renames keys that " << golden_name << " does not have";
+}
+
+TEST(GoldenTest, SimulateJsonOfTheDefaultScenario) {
+  TempDir dir;
+  const Outcome r = Bumpless(dir, "simulate --json run.json --out run.csv");
+  ASSERT_EQ(r.status, 0) << r.err;
+  ExpectGolden("simulate --json", "simulate.json", dir / "run.json");
+}
+
+TEST(GoldenTest, CompareJsonOfTheDefaultScenario) {
+  TempDir dir;
+  const Outcome r = Bumpless(dir, "compare --json compare.json");
+  ASSERT_EQ(r.status, 0) << r.err;
+  ExpectGolden("compare --json", "compare.json", dir / "compare.json");
+}
+
+TEST(GoldenTest, CompareJsonOfTheShippedDefaultProgram) {
+  // data/programs/default.toml is the built-in scenario written out: the same document.
+  TempDir dir;
+  const Outcome r = Bumpless(dir, "compare --json compare.json " +
+                                      testing::Quote(BUMPLESS_DATA_DIR "/programs/default.toml"));
+  ASSERT_EQ(r.status, 0) << r.err;
+  ExpectGolden("compare --json", "compare.json", dir / "compare.json");
+}
+
+// The comparison fails on each difference it is there to catch.
+TEST(GoldenTest, ComparisonCatchesChangedNumbersKeysAndStaleRenames) {
+  const nlohmann::json golden = nlohmann::json::parse(
+      R"({"a": 1.0, "peak": 2.0, "list": [1, 2], "git_commit": "abc", "s": "x"})");
+  auto errors = [&](const std::string& actual, std::vector<Rename> renames = {}) {
+    GoldenComparison c("doc", renames);
+    c.Compare(golden, nlohmann::json::parse(actual));
+    std::vector<std::string> all = c.errors();
+    for (const std::string& u : c.UnusedRenames()) all.push_back("unused rename " + u);
+    return all;
+  };
+  const std::string same =
+      R"({"a": 1.0, "peak": 2.0, "list": [1, 2], "git_commit": "def", "s": "x"})";
+  EXPECT_THAT(errors(same), ::testing::IsEmpty());
+  // Within the tolerance, and beyond it.
+  EXPECT_THAT(errors(R"({"a": 1.0000000000001, "peak": 2.0, "list": [1, 2], "git_commit": "",
+                         "s": "x"})"),
+              ::testing::IsEmpty());
+  EXPECT_THAT(errors(R"({"a": 1.00000001, "peak": 2.0, "list": [1, 2], "git_commit": "",
+                         "s": "x"})"),
+              ::testing::ElementsAre(::testing::HasSubstr("doc .a: expected 1")));
+  EXPECT_THAT(errors(R"({"a": 1.0, "peak": 2.0, "list": [1, 3], "git_commit": "", "s": "x"})"),
+              ::testing::ElementsAre(::testing::HasSubstr(".list[1]")));
+  EXPECT_THAT(errors(R"({"a": 1.0, "peak": 2.0, "list": [1], "git_commit": "", "s": "x"})"),
+              ::testing::ElementsAre(::testing::HasSubstr("expected 2 elements")));
+  EXPECT_THAT(errors(R"({"a": 1.0, "peak": 2.0, "list": [1, 2], "git_commit": "", "s": "y"})"),
+              ::testing::ElementsAre(::testing::HasSubstr(".s: expected \"x\"")));
+  // A key renamed without a changelog row: one missing, one new.
+  const std::string renamed =
+      R"({"a": 1.0, "peak_N": 2.0, "list": [1, 2], "git_commit": "", "s": "x"})";
+  EXPECT_EQ(errors(renamed).size(), 2u);
+  EXPECT_THAT(errors(renamed, {{"doc", "peak", "peak_N"}}), ::testing::IsEmpty());
+  // A row of another document does not apply; a row whose key is not there is reported.
+  EXPECT_EQ(errors(renamed, {{"other", "peak", "peak_N"}}).size(), 2u);
+  EXPECT_THAT(errors(same, {{"doc", "nope", "nope_N"}}),
+              ::testing::ElementsAre("unused rename nope -> nope_N"));
+  // An ignored key must still be there.
+  EXPECT_EQ(errors(R"({"a": 1.0, "peak": 2.0, "list": [1, 2], "s": "x"})").size(), 1u);
+}
+
+TEST(GoldenTest, ChangelogTableIsRead) {
+  const std::vector<Rename> rows = ReadRenames(
+      "# x\n## Changelog\n| output | old key | new key | why |\n| --- | --- | --- | --- |\n"
+      "| `simulate --json` | `peak_jerk` | `peak_jerk_m_s3` | unit |\n## Next\n"
+      "| `simulate --json` | `a` | `b` | not in the changelog |\n");
+  ASSERT_EQ(rows.size(), 1u);
+  EXPECT_EQ(rows[0].document, "simulate --json");
+  EXPECT_EQ(rows[0].from, "peak_jerk");
+  EXPECT_EQ(rows[0].to, "peak_jerk_m_s3");
+}
+
+}  // namespace
+}  // namespace bumpless::app
