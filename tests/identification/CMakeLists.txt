@@ -9,6 +9,7 @@ target_include_directories(shooting_test PRIVATE ${PROJECT_SOURCE_DIR}/identific
 bumpless_add_test(equation_error_test
   SOURCES equation_error_test.cc
   LIBRARIES bumpless::identification)
+# Issue 16: coverage over 200 seeds, matched and mismatched (~12 s of one core each, release).
 bumpless_add_test(coverage_test
   SOURCES coverage_test.cc
   LIBRARIES bumpless::identification
