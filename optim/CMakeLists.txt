@@ -6,6 +6,10 @@ add_library(bumpless_optim
   src/tuner.cc
   src/ipopt_adapter.cc
   src/verifier.cc
+  src/verifier_bounds.cc
+  src/verifier_boxes.cc
+  src/verifier_peak_gains.cc
+  src/verifier_residual.cc
   src/simulation_check.cc
 )
 add_library(bumpless::optim ALIAS bumpless_optim)
