@@ -8,6 +8,7 @@
 #include <random>
 #include <sstream>
 #include <stdexcept>
+#include <utility>
 #include <vector>
 
 #include <unsupported/Eigen/MatrixFunctions>
@@ -88,6 +89,59 @@ class KappaProblem final : public detail::SmoothBoxProblem {
       best_z_.assign(z, z + kKappaDims);
       best_output_ = output;
       best_bound_ = bound;
+    }
+    return true;
+  }
+  // The Hessian of f = -(r - 1), r = o / b, o = C E(t) e0 (e0 linear in a = z[1..3], t =
+  // t_max z[0]), b = sum_j kappa_j m_j a_j (linear in a): with o_t = C A E e0 t_max,
+  // o_tt = C A^2 E e0 t_max^2, o_j = C E d_j s_j m_j, o_tj = C A E d_j s_j m_j t_max,
+  // o_jk = 0, b_j = kappa_j m_j, b_t = 0 and no second derivatives of b,
+  //   r_xy = o_xy / b - (o_x b_y + o_y b_x) / b^2 + 2 o b_x b_y / b^3.
+  // Dense 4 x 4 (lower triangle).
+  std::vector<std::pair<int, int>> HessianStructure() const override {
+    std::vector<std::pair<int, int>> out;
+    for (int r = 0; r < kKappaDims; ++r) {
+      for (int c = 0; c <= r; ++c) out.emplace_back(r, c);
+    }
+    return out;
+  }
+  bool EvaluateHessian(const double* z, double* values) override {
+    const double t = setup_.t_max * z[0];
+    const Eigen::Matrix3d& A = setup_.system.A_e;
+    const Eigen::Matrix3d E = (A * t).exp();
+    const Eigen::RowVector3d CE = setup_.system.C * E;
+    const Eigen::RowVector3d CAE = setup_.system.C * A * E;
+    const Eigen::RowVector3d CAAE = setup_.system.C * A * A * E;
+    const std::array<const Eigen::Vector3d*, 3> d = {&setup_.system.d_y, &setup_.system.d_v,
+                                                     &setup_.system.d_F};
+    const std::array<double, 3> kappa = {setup_.kappa.kappa_y, setup_.kappa.kappa_v,
+                                         setup_.kappa.kappa_F};
+    Eigen::Vector3d e0 = Eigen::Vector3d::Zero();
+    double b = 0.0;
+    for (size_t j = 0; j < 3; ++j) {
+      const double mag = setup_.max_abs[j] * z[j + 1];
+      e0 += *d[j] * (sign_[j] * mag);
+      b += kappa[j] * mag;
+    }
+    if (!(b > 0.0)) return false;
+    const double o = CE.dot(e0);
+    std::array<double, kKappaDims> o1{}, b1{};
+    std::array<std::array<double, kKappaDims>, kKappaDims> o2{};
+    o1[0] = CAE.dot(e0) * setup_.t_max;
+    o2[0][0] = CAAE.dot(e0) * setup_.t_max * setup_.t_max;
+    for (size_t j = 0; j < 3; ++j) {
+      const double scale = sign_[j] * setup_.max_abs[j];
+      o1[j + 1] = CE.dot(*d[j]) * scale;
+      o2[j + 1][0] = o2[0][j + 1] = CAE.dot(*d[j]) * scale * setup_.t_max;
+      b1[j + 1] = kappa[j] * setup_.max_abs[j];
+    }
+    size_t e = 0;
+    for (size_t r = 0; r < kKappaDims; ++r) {
+      for (size_t c = 0; c <= r; ++c) {
+        const double r_xy = o2[r][c] / b - (o1[r] * b1[c] + o1[c] * b1[r]) / (b * b) +
+                            2.0 * o * b1[r] * b1[c] / (b * b * b);
+        values[e++] = -r_xy;
+      }
     }
     return true;
   }

@@ -10,6 +10,13 @@ bumpless_add_test(apps_test
           atomic_file_test.cc verify_command_test.cc
   LIBRARIES bumpless::app bumpless_report_test_util nlohmann_json::nlohmann_json)
 
+# Every verdict of `verify --mutations` on the built-in boxes, pinned (issue 15; ~10 s of CPU
+# after the speed-up, 40 s before): labelled slow.
+bumpless_add_test(verify_verdicts_test
+  SOURCES verify_verdicts_test.cc
+  LIBRARIES bumpless::app
+  LABELS slow)
+
 # Command-line tests run the real `bumpless` executable.
 # identify_cli_test.cc identifies the shipped commissioning log (about 2 s of CPU), writes a MAT
 # file through matio, and compares the log with tests/identification's C++ copy of its scenario.

@@ -29,28 +29,42 @@ void BM_VerifyConvergenceBound(benchmark::State& state, int index, int bound_kin
                                      : ScaledBound(CorrectedClosedFormBound(), 1.0 / 1.5);
   VerifierOptions o;
   o.starts = 8;
-  int iterations = 0, sub_problems = 0;
+  int iterations = 0, sub_problems = 0, exact = 0, quasi_newton = 0, intervals = 0;
   for (auto _ : state) {
     const ConvergenceVerification r = VerifyConvergenceBound(c.box, bound, o);
+    intervals = r.intervals;
     benchmark::DoNotOptimize(r.margin_y);
     state.SetLabel(std::string(ToString(r.verdict)) + " " + std::to_string(r.starts_converged) +
                    "/" + std::to_string(r.starts_total));
+    iterations = exact = quasi_newton = 0;
+    sub_problems = static_cast<int>(r.sub_problems.size());
+    for (const SubProblemReport& s : r.sub_problems) {
+      iterations += s.iterations;
+      exact += s.exact_hessian_iterations;
+      quasi_newton += s.quasi_newton ? 1 : 0;
+    }
+  }
+  state.counters["ipopt_iterations"] = iterations;
+  state.counters["exact_hessian_iterations"] = exact;
+  state.counters["quasi_newton_solves"] = quasi_newton;
+  state.counters["sub_problems"] = sub_problems;
+  state.counters["intervals"] = intervals;
+}
+
+void BM_VerifyPeakGains(benchmark::State& state) {
+  VerifierOptions o;
+  o.starts = 8;
+  int iterations = 0, sub_problems = 0;
+  for (auto _ : state) {
+    const PeakGainVerification r = VerifyPeakGains(*Set().peak_gains, ComputedPeakGainBound(), o);
+    benchmark::DoNotOptimize(r.margin);
+    state.SetLabel(std::string(ToString(r.verdict)));
     iterations = 0;
     sub_problems = static_cast<int>(r.sub_problems.size());
     for (const SubProblemReport& s : r.sub_problems) iterations += s.iterations;
   }
   state.counters["ipopt_iterations"] = iterations;
   state.counters["sub_problems"] = sub_problems;
-}
-
-void BM_VerifyPeakGains(benchmark::State& state) {
-  VerifierOptions o;
-  o.starts = 8;
-  for (auto _ : state) {
-    const PeakGainVerification r = VerifyPeakGains(*Set().peak_gains, ComputedPeakGainBound(), o);
-    benchmark::DoNotOptimize(r.margin);
-    state.SetLabel(std::string(ToString(r.verdict)));
-  }
 }
 
 int Register() {

@@ -336,6 +336,17 @@ TEST(VerifierTest, PeakGainsHoldAndAShrunkenKappaIsFalsified) {
   EXPECT_EQ(ok.starts_converged, ok.starts_total);
   // kappa_* are sups (PeakGain): the verifier attains the bound along one coordinate.
   EXPECT_LT(ok.relative_margin, 1e-3) << ok.message;
+  // The work (issue 15), robust to load: every orthant is solved by Newton with the exact
+  // Hessian (a wrong Hessian stalls Newton, which then falls back to quasi-Newton, at three
+  // times the cost per iteration), in about 14 iterations per sub-problem (measured: 881
+  // for 8 starts x 8 orthants with the Hessian, 1063 by quasi-Newton).
+  int iterations = 0, quasi_newton = 0;
+  for (const SubProblemReport& s : ok.sub_problems) {
+    iterations += s.iterations;
+    quasi_newton += s.quasi_newton ? 1 : 0;
+  }
+  EXPECT_EQ(quasi_newton, 0);
+  EXPECT_LE(iterations, 20 * static_cast<int>(ok.sub_problems.size()));
 
   const PeakGainBound shrunk = [](const PlantParams& p, const PositionGains& g) {
     PeakGains k = ComputePeakGains(p, g);

@@ -41,7 +41,10 @@
 //    over t in [0, 40 / min(c1, c2, c3)] and each of the 8 sign orthants of (y, v, e) (in an
 //    orthant |.| is linear; the opposite sign of the output is the opposite orthant). The
 //    plant stiffness k is drawn per start from its range, not optimised: kappa is a sup
-//    computed by a grid search, not worth differentiating in k.
+//    computed by a grid search, not worth differentiating in k. The Hessian in (t, y, v, e)
+//    is given (C A^2 exp(A_e t) e0 and the quotient rule, verifier_peak_gains.cc), so each
+//    orthant is solved by Newton like the T_res sub-problems (issue 15: a third of the CPU
+//    time of the quasi-Newton solve).
 //
 // Multi-start: `starts` initial points from std::mt19937_64(seed) (the seed is echoed); each
 // start runs every sub-problem (4 for T_res: i x s; 8 orthants for kappa) from the same
@@ -162,7 +165,7 @@ struct VerifierOptions {
   int intervals = 64;                 // N: pieces of e_F over [0, tau], >= 1
   int max_iterations = 400;           // Ipopt max_iter per sub-problem (both solves), >= 1
   int exact_hessian_iterations = 60;  // of them, the exact-Hessian (Newton) solve's, >= 0;
-                                      // 0: quasi-Newton only (T_res; kappa always is)
+                                      // 0: quasi-Newton only
   // Ipopt's stopping tests on the scaled problem (coordinates in [0, 1], objective
   // violation / eps_i): tol, or acceptable_tol held for acceptable_iterations iterations. A
   // first-order residual of 1e-3 there is 1e-3 eps_i per unit of the box: far below the

@@ -1,0 +1,90 @@
+// Every verdict of `bumpless verify --mutations` on the built-in scenario and boxes, pinned
+// (issue 15: the verifier is made faster with the same verdicts). In process, default options
+// (8 starts, seed 1, 400 iterations), the simulation check included; ~10 s of CPU: labelled
+// slow.
+#include <gtest/gtest.h>
+
+#include <regex>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "bumpless/app/verify_command.h"
+
+namespace bumpless::app {
+namespace {
+
+// "section | box | model | verdict" for the T_res rows, "kappa | verdict" and
+// "simulation | k | zeta | model | result" for the others, in the order printed.
+std::vector<std::string> Verdicts(const std::string& text) {
+  const std::regex section("^T_res bound: (.*)$");
+  const std::regex residual("^(\\S+) +(sampled|paper) +(holds|falsified|inconclusive) ");
+  const std::regex kappa("^peak_gains +(holds|falsified|inconclusive) ");
+  const std::regex simulation(
+      "^ +(\\S+) +(\\S+) +\\S+ (sampled|paper) .* (within F_tol|exceeds F_tol)$");
+  std::vector<std::string> out;
+  std::istringstream in(text);
+  std::string line, bound;
+  std::smatch m;
+  while (std::getline(in, line)) {
+    if (std::regex_match(line, m, section)) {
+      bound = m[1];
+    } else if (std::regex_search(line, m, residual)) {
+      out.push_back(bound + " | " + std::string(m[1]) + " | " + std::string(m[2]) + " | " +
+                    std::string(m[3]));
+    } else if (std::regex_search(line, m, kappa)) {
+      out.push_back("kappa | " + std::string(m[1]));
+    } else if (std::regex_match(line, m, simulation)) {
+      out.push_back("simulation | " + std::string(m[1]) + " | " + std::string(m[2]) + " | " +
+                    std::string(m[3]) + " | " + std::string(m[4]));
+    }
+  }
+  return out;
+}
+
+TEST(VerifyVerdictsTest, EveryVerdictOfVerifyMutationsIsPinned) {
+  VerifyArgs args;
+  args.mutations = true;
+  std::ostringstream out, err;
+  const int status = RunVerify(args, out, err);
+  EXPECT_EQ(status, 0) << err.str();
+  const std::string closed = "closed form (ComputeAnalyticDeadZone)";
+  const std::string paper = "mutation: paper eq. 40/41 as printed";
+  const std::string scaled = "mutation: closed form / 1.5";
+  const std::vector<std::string> expected = {
+      closed + " | complex | sampled | holds",
+      closed + " | complex | paper | holds",
+      closed + " | double | sampled | holds",
+      closed + " | double | paper | holds",
+      closed + " | real | sampled | holds",
+      closed + " | real | paper | holds",
+      closed + " | paper_tolerances | paper | holds",
+      paper + " | complex | sampled | inconclusive",
+      paper + " | complex | paper | inconclusive",
+      paper + " | double | sampled | holds",
+      paper + " | double | paper | holds",
+      paper + " | real | sampled | holds",
+      paper + " | real | paper | holds",
+      paper + " | paper_tolerances | paper | falsified",
+      scaled + " | complex | sampled | falsified",
+      scaled + " | complex | paper | falsified",
+      scaled + " | double | sampled | falsified",
+      scaled + " | double | paper | falsified",
+      scaled + " | real | sampled | falsified",
+      scaled + " | real | paper | falsified",
+      scaled + " | paper_tolerances | paper | holds",
+      "kappa | holds",
+      "simulation | 1000 | 0.50 | sampled | exceeds F_tol",
+      "simulation | 1000 | 0.50 | paper | exceeds F_tol",
+      "simulation | 1000 | 2.00 | sampled | exceeds F_tol",
+      "simulation | 1000 | 2.00 | paper | exceeds F_tol",
+      "simulation | 1e+04 | 0.50 | sampled | exceeds F_tol",
+      "simulation | 1e+04 | 0.50 | paper | exceeds F_tol",
+      "simulation | 1e+04 | 2.00 | sampled | exceeds F_tol",
+      "simulation | 1e+04 | 2.00 | paper | exceeds F_tol",
+  };
+  EXPECT_EQ(Verdicts(out.str()), expected) << out.str();
+}
+
+}  // namespace
+}  // namespace bumpless::app
