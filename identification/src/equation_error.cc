@@ -1,5 +1,6 @@
 // Equation-error estimate of the mechanical parameters (estimation.h).
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <memory>
@@ -48,6 +49,21 @@ bool EquationErrorOptions::IsValid(std::string* error) const {
   }
   if (min_samples_per_parameter < 1) return fail("min_samples_per_parameter: must be >= 1");
   if (!uncertainty.IsValid(&sub)) return fail("uncertainty." + sub);
+  if (!reference.empty()) {
+    if (std::find(free.begin(), free.end(), "v_s") != free.end()) {
+      return fail(
+          "reference: instrumental variables need a model linear in the free "
+          "parameters; v_s cannot be free");
+    }
+    if (loss != RobustLoss::kNone) {
+      return fail("reference: instrumental variables take no robust loss (loss must be none)");
+    }
+    for (std::size_t i = 0; i < reference.size(); ++i) {
+      if (!std::isfinite(reference[i])) {
+        return fail(fmt::format("reference[{}]: not a finite number", i));
+      }
+    }
+  }
   try {
     internal::ParameterSet(initial, free, EquationErrorParameters(), bounds, static_equals_coulomb,
                            "");
@@ -58,6 +74,114 @@ bool EquationErrorOptions::IsValid(std::string* error) const {
 }
 
 namespace {
+
+// Instrumental variables with the reference as instrument (estimation.h, "Instrumental
+// variables"). The model is linear in the free parameters (v_s fixed), so the weighted residual
+// is r = w (e0 + J theta~ - force), J_j = w (model(unit_j) - model(0)) at the measured
+// (y, v, a), theta~ the scaled parameters; the instruments Z_j are the same columns at the
+// reference's (y_d, v_d, a_d) from the same filter, and Jh = Z (Z^T Z)^-1 Z^T J:
+//   theta~ = (Jh^T J)^-1 Jh^T (w force - w e0),  C = s^2 (Jh^T Jh)^-1,  C_rob = HAC over Jh.
+IdentificationResult InstrumentalEstimate(const Log& log, const EquationErrorOptions& options,
+                                          const Derivatives& y, const std::vector<double>& force,
+                                          std::size_t first, std::size_t last,
+                                          std::chrono::steady_clock::time_point start) {
+  const internal::ParameterSet set(options.initial, options.free, EquationErrorParameters(),
+                                   options.bounds, options.static_equals_coulomb,
+                                   "EquationErrorOptions");
+  const auto n = static_cast<Eigen::Index>(set.size());
+  const double w = 1.0 / options.sigma_F;
+  if (options.reference.size() != log.size()) {
+    throw std::invalid_argument(fmt::format(
+        "EquationErrorOptions.reference: {} samples, the log {} has {} (one reference position "
+        "per log sample)",
+        options.reference.size(), log.source, log.size()));
+  }
+  const Derivatives yr = Differentiate(options.reference, log.dt, options.differentiator);
+  auto model = [&](const std::vector<double>& theta, const Derivatives& d, std::size_t i) {
+    const PlantParams p = set.Assemble(theta.data());
+    return p.M * d.ddx[i] + LoadForce(p, d.x[i], d.dx[i]);
+  };
+  const std::size_t N = last - first;
+  const auto rows = static_cast<Eigen::Index>(N);
+  Eigen::MatrixXd J(rows, n), Z(rows, n);
+  Eigen::VectorXd rhs(rows);
+  const std::vector<double> zero(set.size(), 0.0);
+  std::vector<double> unit(set.size(), 0.0);
+  for (std::size_t i = first; i < last; ++i) {
+    const auto row = static_cast<Eigen::Index>(i - first);
+    const double e0 = model(zero, y, i);
+    const double z0 = model(zero, yr, i);
+    rhs[row] = w * (force[i] - e0);
+    for (Eigen::Index j = 0; j < n; ++j) {
+      unit[static_cast<std::size_t>(j)] = 1.0;
+      J(row, j) = w * (model(unit, y, i) - e0);
+      Z(row, j) = w * (model(unit, yr, i) - z0);
+      unit[static_cast<std::size_t>(j)] = 0.0;
+    }
+  }
+  // Projection by a column-scaled QR of Z (Z^T Z is ill conditioned in raw units).
+  Eigen::VectorXd zn = Z.colwise().norm().transpose();
+  for (Eigen::Index j = 0; j < n; ++j) zn[j] = zn[j] > 0.0 ? 1.0 / zn[j] : 1.0;
+  const Eigen::MatrixXd Zs = Z * zn.asDiagonal();
+  const Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(Zs);
+  const Eigen::MatrixXd Jh = Zs * qr.solve(J);  // P_Z J
+  const Eigen::MatrixXd A = Jh.transpose() * J;
+  const Eigen::VectorXd theta_v = A.colPivHouseholderQr().solve(Jh.transpose() * rhs);
+  std::vector<double> theta(theta_v.data(), theta_v.data() + n);
+  const Eigen::VectorXd res = J * theta_v - rhs;  // the structural residual, weighted
+
+  internal::CovarianceOutcome cov;
+  const Eigen::MatrixXd info = Jh.transpose() * Jh;
+  int rank = 0;
+  cov.not_identifiable = internal::NullSpaceParameters(info, &rank);
+  if (cov.not_identifiable.empty() && rank == n && theta_v.allFinite()) {
+    const Eigen::VectorXd d = info.diagonal().cwiseSqrt().cwiseInverse();
+    const Eigen::MatrixXd R = d.asDiagonal() * info * d.asDiagonal();
+    const Eigen::LDLT<Eigen::MatrixXd> ldlt(R);
+    cov.covariance = d.asDiagonal() * ldlt.solve(Eigen::MatrixXd::Identity(n, n)) * d.asDiagonal();
+    cov.ok = ldlt.info() == Eigen::Success && cov.covariance.allFinite();
+    if (cov.ok && options.uncertainty.robust) {
+      const std::size_t m = static_cast<std::size_t>(options.differentiator.half_window);
+      const auto block = static_cast<Eigen::Index>(2 * m + 1);
+      const Eigen::Index blocks = (rows + block - 1) / block;
+      Eigen::MatrixXd scores = Eigen::MatrixXd::Zero(blocks, n);
+      for (Eigen::Index r = 0; r < rows; ++r) scores.row(r / block) += Jh.row(r) * res[r];
+      if (blocks > n + 1) {
+        cov.robust = internal::HacCovariance(info, scores, options.uncertainty.hac_bandwidth,
+                                             &cov.bandwidth);
+        if (!cov.robust.allFinite()) cov.robust.resize(0, 0);
+      }
+    }
+  } else {
+    cov.detail = fmt::format("rank {} of {}", rank, n);
+  }
+  ceres::Solver::Summary summary;
+  summary.termination_type = theta_v.allFinite() ? ceres::CONVERGENCE : ceres::FAILURE;
+  summary.message = "instrumental variables (closed form)";
+  summary.iterations.resize(1);
+  summary.initial_cost = summary.final_cost = 0.5 * res.squaredNorm();
+  summary.num_residuals_reduced = static_cast<int>(rows);
+  summary.num_effective_parameters_reduced = static_cast<int>(n);
+
+  IdentificationResult result;
+  internal::FillEstimates(set, theta, summary, cov, N,
+                          options.scale_covariance_by_residual_variance, &result);
+  result.hac_block = 2 * static_cast<std::size_t>(options.differentiator.half_window) + 1;
+  std::vector<double> predicted, measured;
+  predicted.reserve(N);
+  measured.reserve(N);
+  for (std::size_t i = first; i < last; ++i) {
+    predicted.push_back(result.plant.M * y.ddx[i] + LoadForce(result.plant, y.x[i], y.dx[i]));
+    measured.push_back(force[i]);
+  }
+  const int m = options.differentiator.half_window;
+  result.channels.push_back(internal::FitOf("F", "N", predicted, measured, 2 * m + 2,
+                                            options.uncertainty.whiteness_lags));
+  result.samples_used = N;
+  result.solve_time =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return result;
+}
 
 // The estimate without the window check and the verdict.
 IdentificationResult Solve(const Log& log, const EquationErrorOptions& options) {
@@ -176,6 +300,10 @@ IdentificationResult Solve(const Log& log, const EquationErrorOptions& options) 
       const Bounds& b = probe.free()[static_cast<std::size_t>(j)].bounds;
       value = std::clamp(value, b.lower, b.upper);
     });
+  }
+
+  if (!options.reference.empty()) {
+    return InstrumentalEstimate(log, options, y, force, first, last, start);
   }
 
   // Stage 2: Ceres on the full model.

@@ -133,5 +133,61 @@ TEST(EquationErrorTest, RejectsALogTooShortForTheFreeParameters) {
   }
 }
 
+// Instrumental variables (issue 16, deliver 3) on data/logs/rig.csv: the project's 1 kHz closed
+// loop with 1 um / 0.1 bar sensor noise fed back (truth in data/logs/rig.toml: M = 5.9 kg,
+// b = 140 N s/m, k = 2500 N/m). Least squares takes the noise for motion: b +18 %, and the truth
+// outside its robust interval. The reference y_d (logged by `bumpless simulate`) as instrument
+// removes that bias: b +1.0 %, k +0.03 %, every truth inside its robust 95 % interval. M is not
+// within 1 %: the reference's slow moves carry little information on M (robust interval about
+// +-30 %; multiple shooting gets it from the pressure dynamics, 5.908 kg [5.895, 5.922]).
+TEST(EquationErrorTest, TheReferenceAsInstrumentRemovesTheNoiseBiasOnANoisyClosedLoopLog) {
+  const Log log = ReadTextLog(BUMPLESS_DATA_DIR "/logs/rig.csv");
+  LogReadOptions ro;
+  ro.columns = {{"t", "t", 0, 1.0, 0.0, "s"}, {"y", "y_d", 0, 1.0, 0.0, "m"}};
+  const Log reference = ReadTextLog(BUMPLESS_DATA_DIR "/logs/rig.csv", ro);
+  EquationErrorOptions o;
+  o.initial = DefaultPlant();
+  o.free = {"M", "b", "k", "F_offset"};
+  o.uncertainty.windows = 0;
+  const IdentificationResult ls = EstimateMechanical(log, o);
+  o.reference = reference.y;
+  const IdentificationResult iv = EstimateMechanical(log, o);
+  ASSERT_EQ(ls.status, IdentificationStatus::kConverged) << ls.BriefReport();
+  ASSERT_EQ(iv.status, IdentificationStatus::kConverged) << iv.BriefReport();
+  const double truth_M = 5.9, truth_b = 140.0, truth_k = 2500.0;
+  auto inside = [](const ParameterEstimate& p, double truth) {
+    return p.robust_ci_lower <= truth && truth <= p.robust_ci_upper;
+  };
+  // The bias is there without the instrument.
+  EXPECT_GT(ls.Parameter("b").value, 1.1 * truth_b) << ls.BriefReport();
+  EXPECT_FALSE(inside(ls.Parameter("b"), truth_b)) << ls.BriefReport();
+  EXPECT_FALSE(inside(ls.Parameter("M"), truth_M)) << ls.BriefReport();
+  // And gone with it.
+  EXPECT_NEAR(iv.Parameter("b").value, truth_b, 0.015 * truth_b) << iv.BriefReport();
+  EXPECT_NEAR(iv.Parameter("k").value, truth_k, 0.01 * truth_k) << iv.BriefReport();
+  EXPECT_TRUE(inside(iv.Parameter("b"), truth_b)) << iv.BriefReport();
+  EXPECT_TRUE(inside(iv.Parameter("k"), truth_k)) << iv.BriefReport();
+  EXPECT_TRUE(inside(iv.Parameter("M"), truth_M)) << iv.BriefReport();
+  std::printf(
+      "least squares: M %.4g b %.4g k %.5g; reference IV: M %.4g [%.4g, %.4g] b %.4g k %.5g\n",
+      ls.Parameter("M").value, ls.Parameter("b").value, ls.Parameter("k").value,
+      iv.Parameter("M").value, iv.Parameter("M").robust_ci_lower, iv.Parameter("M").robust_ci_upper,
+      iv.Parameter("b").value, iv.Parameter("k").value);
+}
+
+TEST(EquationErrorTest, AReferenceOfTheWrongLengthIsRejectedNamingTheField) {
+  const Log log = ReadTextLog(BUMPLESS_DATA_DIR "/logs/rig.csv");
+  EquationErrorOptions o;
+  o.initial = DefaultPlant();
+  o.reference.assign(log.size() - 1, 0.0);
+  EXPECT_THAT([&] { EstimateMechanical(log, o); },
+              ::testing::ThrowsMessage<std::invalid_argument>(
+                  ::testing::HasSubstr("EquationErrorOptions.reference")));
+  o.reference.assign(log.size(), 0.0);
+  o.free = {"M", "b", "k", "v_s"};
+  EXPECT_THAT([&] { EstimateMechanical(log, o); }, ::testing::ThrowsMessage<std::invalid_argument>(
+                                                       ::testing::HasSubstr("v_s cannot be free")));
+}
+
 }  // namespace
 }  // namespace bumpless::identification

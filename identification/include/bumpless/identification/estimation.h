@@ -22,6 +22,31 @@
 // filtered residuals are correlated over about one window, so the CIs of this method are
 // optimistic by roughly sqrt(window / decorrelation length); they are indicative only.
 //
+// Instrumental variables (EquationErrorOptions::reference). On a closed-loop log the sensor
+// noise is fed back: the controller's command at t_i answers the noise at t_i, so the true motion
+// and force after t_i depend on it, and the zero-phase filter window around t_j (samples
+// j - m ... j + m) mixes that noise with the motion it caused. The measured regressors
+// x_j = (a_j, v_j, y_j, 1, ...) are then correlated with the equation error e_j (noise of the
+// filtered second difference and of the filtered force), and least squares is biased
+// (measured on data/logs/rig.csv: b +18 %, M +36 %, the truths outside their intervals). An
+// instrument z_j correlated with x_j but not with any noise removes that: the reference
+// position y_d of the program (independent of the noise: the program does not look at the
+// sensors) through the same filter, z_j = the regressor columns at (y_d, v_d, a_d)_j. With J the
+// weighted regressors (rows j, columns the free parameters), Z the instruments and the
+// projection P = Z (Z^T Z)^-1 Z^T (column-scaled QR), the two-stage least-squares estimate is
+//
+//   theta = (J^T P J)^-1 J^T P (F - e0),   E[Z^T e] = 0  =>  theta consistent,
+//
+// (the model is linear in the free parameters: v_s fixed, F_S fixed or tied), and its covariance
+// s^2 (Jh^T Jh)^-1, Jh = P J, s^2 = |e|^2 / (N - n) with e the structural residual
+// F - e0 - J theta (not the projected one); the robust interval is the HAC sandwich of the
+// scores Jh_j^T e_j over filter windows, as below. No nonlinear stage (least squares would undo
+// the instrument). The price is precision where the reference carries little of a regressor's
+// variance: on rig.csv b +1.0 %, k +0.03 % (141.4, 2500.8), but M 5.38 kg with a robust interval
+// of about +-30 % (the slow moves of y_d hardly excite M; shooting resolves M to 0.2 % from the
+// pressures). Use it without zoh_force: the ZOH average's rates at the noisy pressures under the
+// bench's nominal ra move M to 6.66 kg with the truth outside its interval (measured).
+//
 // Multiple shooting (EstimateByShooting). The log is cut into segments of `segment_samples`
 // samples; segment s has its own initial state x_s = (y, v, p1, p2) as a parameter block. Over
 // a segment the 4-state model (PlantDerivative) is integrated with RK4, internal step h, the
@@ -324,6 +349,10 @@ struct EquationErrorOptions {
   /// Needs u, p1, p2 and a static valve (LogError otherwise). Off: the sample-average kernel
   /// (differentiator.h), right for a log of a faster loop or of a continuous force.
   bool zoh_force = false;
+  /// Not empty: instrumental variables (see the header) with the reference position y_d, one
+  /// per log sample [m], as instrument: the estimate for a closed-loop log with noisy sensors.
+  /// Needs every free parameter to enter linearly (v_s fixed) and no robust loss.
+  std::vector<double> reference;
   RobustLoss loss = RobustLoss::kNone;
   double loss_scale = 3.0;            // in units of the force residual std [-]
   int max_iterations = 100;           // [-]
