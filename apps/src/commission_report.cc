@@ -82,7 +82,7 @@ std::string SourceOf(const ScenarioFile& bench, const std::string& key) {
   if (it == bench.sources.end()) return "default";
   const SourceLocation& w = it->second;
   if (w.line > 0) return fmt::format("{}:{}", w.file, w.line);
-  return w.file.empty() ? w.key : w.file;
+  return w.file.empty() ? w.path : w.file;
 }
 
 ReportSection SummarySection(const CommissionRun& run) {

@@ -39,26 +39,6 @@ std::string DescribeSeedError(std::string_view text) {
                      std::numeric_limits<std::uint64_t>::max(), text);
 }
 
-std::string FormatLocated(const SourceLocation& where, std::string_view what) {
-  std::string out;
-  if (!where.file.empty()) {
-    out += where.file;
-    if (where.line > 0) out += fmt::format(":{}", where.line);
-    out += ": ";
-  }
-  if (!where.key.empty()) {
-    out += where.key;
-    out += ": ";
-  }
-  out += what;
-  return out;
-}
-
-ConfigError::ConfigError(SourceLocation where, std::string expected)
-    : std::runtime_error(FormatLocated(where, expected)),
-      where_(std::move(where)),
-      expected_(std::move(expected)) {}
-
 namespace {
 
 using toml_values::LineOf;
@@ -170,7 +150,7 @@ class TableView {
   /// For a required key that is absent: the table's line, the key's name.
   [[noreturn]] void FailMissing(std::string_view name, std::string what) const {
     SourceLocation where = WhereTable();
-    where.key = KeyOf(name);
+    where.path = KeyOf(name);
     throw ConfigError(std::move(where), std::move(what));
   }
 
@@ -355,7 +335,7 @@ struct Loader {
       try {
         text = toml_values::ReadConfigText(target, name);
       } catch (const ConfigError& e) {  // point at the include that named the file
-        throw ConfigError(include_where[i], fmt::format("{}: {}", name, e.expected()));
+        throw ConfigError(include_where[i], fmt::format("{}: {}", name, e.detail()));
       }
       Add(ParseDocument(text, name), true);
     }
@@ -915,22 +895,21 @@ std::string FileKeyOf(std::string_view core_path) {
 void CheckScenario(const ScenarioFile& file, const ScenarioValidator& validate) {
   try {
     validate(file.scenario);
-  } catch (const std::invalid_argument& e) {
-    const std::string_view message = e.what();
-    const std::size_t colon = message.find(": ");
-    if (colon == std::string_view::npos)
-      throw ConfigError({file.name, 0, ""}, std::string(message));
-    const std::string path(message.substr(0, colon));
-    const std::string what(message.substr(colon + 2));
-    std::string probe = path;
+  } catch (const FieldError& e) {
+    if (!e.where().file.empty()) throw;  // located already
+    // The key that set the field, else the nearest enclosing table that is in the file.
+    std::string probe = e.path();
     do {
       if (const auto it = file.sources.find(probe); it != file.sources.end()) {
         SourceLocation where = it->second;
-        if (probe != path) where.key = FileKeyOf(path);  // the table that holds a default
-        throw ConfigError(std::move(where), what);
+        if (probe != e.path()) where.path = FileKeyOf(e.path());  // a table holding a default
+        throw e.At(std::move(where));
       }
     } while (StripLast(probe));
-    throw ConfigError({file.name, 0, FileKeyOf(path)}, what);
+    throw e.At({file.name, 0, FileKeyOf(e.path())});
+  } catch (const std::invalid_argument& e) {
+    // Not a field error: the file as a whole.
+    throw ConfigError({file.name, 0, ""}, e.what());
   }
 }
 

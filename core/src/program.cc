@@ -5,6 +5,8 @@
 #include <stdexcept>
 #include <string>
 
+#include "bumpless/core/validation.h"
+
 namespace bumpless {
 namespace {
 
@@ -17,9 +19,9 @@ Overloaded(Ts...) -> Overloaded<Ts...>;
 
 [[noreturn]] void Fail(std::string_view prefix, std::size_t i, std::string_view field,
                        std::string_view what, double got) {
-  std::ostringstream msg;
-  msg << prefix << ".segments[" << i << "]." << field << ": " << what << " (got " << got << ")";
-  throw std::invalid_argument(msg.str());
+  std::ostringstream path;
+  path << prefix << ".segments[" << i << "]." << field;
+  throw FieldError(path.str(), std::string(what), FieldValueText(got));
 }
 
 }  // namespace
@@ -64,13 +66,12 @@ std::vector<double> ForcePhasePositions(const Program& program) {
 void Validate(const Program& program, const PlantParams& plant, std::string_view prefix) {
   const double half = 0.5 * plant.stroke;
   if (!std::isfinite(program.y_start) || std::abs(program.y_start) > half) {
-    std::ostringstream msg;
-    msg << prefix << ".y_start: must be inside the stroke, |y| <= " << half << " m (got "
-        << program.y_start << ")";
-    throw std::invalid_argument(msg.str());
+    std::ostringstream what;
+    what << "must be inside the stroke, |y| <= " << half << " m";
+    throw FieldError(std::string(prefix) + ".y_start", what.str(), FieldValueText(program.y_start));
   }
   if (program.segments.empty()) {
-    throw std::invalid_argument(std::string(prefix) + ".segments: must not be empty");
+    throw FieldError(std::string(prefix) + ".segments", "must not be empty");
   }
   bool previous_is_position = false;
   for (std::size_t i = 0; i < program.segments.size(); ++i) {

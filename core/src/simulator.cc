@@ -43,9 +43,7 @@ std::vector<std::string> Headers(ValveModel valve) {
 }
 
 [[noreturn]] void FailSimulation(std::string_view field, std::string_view what, double got) {
-  std::ostringstream msg;
-  msg << "simulation." << field << ": " << what << " (got " << got << ")";
-  throw std::invalid_argument(msg.str());
+  throw FieldError("simulation." + std::string(field), std::string(what), FieldValueText(got));
 }
 
 /// How long a run lasts [s]: t_end, or the program's segments plus one max_dead_zone per force
@@ -191,7 +189,7 @@ void Validate(const Scenario& s) {
   if (o.x0) {
     const DomainViolation why = CheckDomain(s.plant, *o.x0);
     if (why != DomainViolation::kNone) {
-      throw std::invalid_argument("simulation.x0: " + DescribeViolation(s.plant, *o.x0, why));
+      throw FieldError("simulation.x0", DescribeViolation(s.plant, *o.x0, why));
     }
   }
 }

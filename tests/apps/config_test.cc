@@ -322,22 +322,45 @@ TEST(CheckScenarioTest, MapsCoreFieldPathsToTheKeyThatSetThem) {
       "[[program.segment]]\ntype = \"move\"\ntarget = \"50 mm\"\nduration = -1\n\n"
       "[switching]\npolicy = \"fixed\"\n",
       "p.toml");
-  auto fail_with = [&](std::string message) {
+  // The validator's FieldError names the field by its path; CheckScenario reads path() and
+  // detail(), never the message text.
+  auto fail_with = [&](std::string path, std::string expected, std::string got = {}) {
     return ErrorOf([&] {
-      CheckScenario(file, [&](const Scenario&) { throw std::invalid_argument(message); });
+      CheckScenario(file, [&](const Scenario&) { throw FieldError(path, expected, got); });
     });
   };
-  EXPECT_EQ(fail_with("program.segments[1].duration: must be > 0 s (got -1)"),
+  EXPECT_EQ(fail_with("program.segments[1].duration", "must be > 0 s", "-1"),
             "p.toml:11: program.segment[1].duration: must be > 0 s (got -1)");
-  EXPECT_EQ(fail_with("program.segments[0]: a force segment must follow a position segment"),
+  EXPECT_EQ(fail_with("program.segments[0]", "a force segment must follow a position segment"),
             "p.toml:4: program.segment[0]: a force segment must follow a position segment");
   // Defaulted: the table that would hold it.
-  EXPECT_EQ(fail_with("switching.F_tol: must be > 0 N (got 0)"),
+  EXPECT_EQ(fail_with("switching.F_tol", "must be > 0 N", "0"),
             "p.toml:13: switching.F_tol: must be > 0 N (got 0)");
   // Defaulted and no table in the file: no line.
-  EXPECT_EQ(fail_with("simulation.plant_step: must divide Ts"),
+  EXPECT_EQ(fail_with("simulation.plant_step", "must divide Ts"),
             "p.toml: simulation.plant_step: must divide Ts");
-  EXPECT_EQ(fail_with("no field named"), "p.toml: no field named");
+  // A message that looks like a field path is not parsed: only a FieldError names a field.
+  EXPECT_EQ(ErrorOf([&] {
+              CheckScenario(file, [](const Scenario&) {
+                throw std::invalid_argument("switching.F_tol: must be > 0 N (got 0)");
+              });
+            }),
+            "p.toml: switching.F_tol: must be > 0 N (got 0)");
+  EXPECT_EQ(ErrorOf([&] {
+              CheckScenario(file, [](const Scenario&) { throw std::invalid_argument("no field"); });
+            }),
+            "p.toml: no field");
+  // The structured error keeps its parts at the new place.
+  try {
+    CheckScenario(file, [](const Scenario&) { throw FieldError("switching.F_tol", "> 0", "0"); });
+    ADD_FAILURE() << "no throw";
+  } catch (const FieldError& e) {
+    EXPECT_EQ(e.where().file, "p.toml");
+    EXPECT_EQ(e.where().line, 13);
+    EXPECT_EQ(e.path(), "switching.F_tol");
+    EXPECT_EQ(e.expected(), "> 0");
+    EXPECT_EQ(e.got(), "0");
+  }
 }
 
 TEST(CheckScenarioTest, FileKeys) {

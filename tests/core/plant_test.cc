@@ -9,6 +9,7 @@
 #include <gtest/gtest.h>
 
 #include "bumpless/core/integrator.h"
+#include "bumpless/core/validation.h"
 
 namespace bumpless {
 namespace {
@@ -157,6 +158,31 @@ TEST(PlantTest, DomainViolationsAreNamed) {
   EXPECT_EQ(CheckDomain(p, x), DomainViolation::kPressureHigh);
   x[kV] = std::nan("");
   EXPECT_EQ(CheckDomain(p, x), DomainViolation::kNotFinite);
+}
+
+// The structured error (validation.h): a caller reads the path, what was expected and what
+// was got without parsing the message, and relocating it to a file keeps the parts.
+TEST(PlantTest, ValidateThrowsAFieldErrorWithItsParts) {
+  PlantParams p = DefaultPlant();
+  p.M = -1.0;
+  try {
+    Validate(p, "model");
+    FAIL() << "negative mass accepted";
+  } catch (const FieldError& e) {
+    EXPECT_EQ(e.path(), "model.M");
+    EXPECT_EQ(e.expected(), "must be > 0 kg");
+    EXPECT_EQ(e.got(), "-1");
+    EXPECT_EQ(e.detail(), "must be > 0 kg (got -1)");
+    EXPECT_TRUE(e.where().file.empty());
+    const FieldError at = e.At({"bench.toml", 7, "model.M"});
+    EXPECT_STREQ(at.what(), "bench.toml:7: model.M: must be > 0 kg (got -1)");
+    EXPECT_EQ(at.got(), "-1");
+    EXPECT_STREQ(e.At({"bench.toml", 0, "model"}).what(),
+                 "bench.toml: model: must be > 0 kg (got -1)");
+  }
+  EXPECT_STREQ(FieldError("x", "must be set").what(), "x: must be set");
+  EXPECT_STREQ(FieldError(FieldLocation{"f.toml", 3, ""}, "syntax error").what(),
+               "f.toml:3: syntax error");
 }
 
 TEST(PlantTest, ValidateNamesTheFieldAndTheConstraint) {

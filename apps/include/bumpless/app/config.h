@@ -61,16 +61,18 @@
 #include <vector>
 
 #include "bumpless/core/simulator.h"
+#include "bumpless/core/validation.h"
 
 namespace bumpless::app {
 
-/// Where a value of a scenario was set.
-struct SourceLocation {
-  std::string file;  // display name (as given, includes normalised); empty: the command line
-  int line = 0;      // 1-based; 0 when no line applies
-  std::string key;   // as the user wrote it: "plant.pP", "program.segment[2].duration",
-                     // "--plant-step"
-};
+/// Where a value of a scenario was set: the file (display name, as given, includes
+/// normalised; empty: the command line), the 1-based line (0 when none applies) and the key as
+/// the user wrote it ("plant.pP", "program.segment[2].duration", "--plant-step").
+using SourceLocation = FieldLocation;
+
+/// An invalid configuration: core's FieldError at the key that set the field, what() being
+/// FormatLocated(where(), detail()), "file:line: key: what was expected".
+using ConfigError = FieldError;
 
 /// A seed as text: decimal digits only (no sign, no blanks), a value in [0, 2^64); nullopt
 /// otherwise. Scenario files take an integer >= 0 or such a string (for seeds >= 2^63, which a
@@ -79,22 +81,6 @@ std::optional<std::uint64_t> ParseSeed(std::string_view text);
 
 /// "must be an integer in [0, 18446744073709551615] (got <text>)".
 std::string DescribeSeedError(std::string_view text);
-
-/// "file:line: key: what", "file: key: what" (no line), "key: what" (command line).
-std::string FormatLocated(const SourceLocation& where, std::string_view what);
-
-/// An invalid configuration. what() is FormatLocated(where(), expected()).
-class ConfigError : public std::runtime_error {
- public:
-  ConfigError(SourceLocation where, std::string expected);
-  const SourceLocation& where() const { return where_; }
-  /// The part after "key: ": what was expected.
-  const std::string& expected() const { return expected_; }
-
- private:
-  SourceLocation where_;
-  std::string expected_;
-};
 
 /// The [commission] table: the specification `bumpless commission` checks the commissioned
 /// rig against, and its pipeline settings (commission.h). Absent keys keep these defaults.
