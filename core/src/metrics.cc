@@ -102,4 +102,29 @@ void MetricsRecorder::Close(double t, bool program_finished) {
   window_open_ = false;
 }
 
+std::optional<SwitchPeaks> WorstSwitch(const std::vector<SwitchEvent>& switches, Mode to) {
+  SwitchPeaks p;
+  for (const SwitchEvent& e : switches) {
+    if (e.to != to) continue;
+    if (!e.window_complete) return std::nullopt;
+    ++p.count;
+    p.force_deviation = std::max(p.force_deviation, e.peak_force_deviation);
+    p.velocity = std::max(p.velocity, e.peak_velocity);
+    p.acceleration_jump = std::max(p.acceleration_jump, e.acceleration_jump);
+    p.acceleration = std::max(p.acceleration, e.peak_acceleration);
+    p.jerk = std::max(p.jerk, e.peak_jerk);
+  }
+  return p;
+}
+
+std::optional<double> SwitchBackPeak(const std::vector<SwitchEvent>& switches, int phase) {
+  std::optional<double> peak;
+  for (const SwitchEvent& e : switches) {
+    if (e.phase != phase || e.to != Mode::kPosition) continue;
+    if (!e.window_complete) return std::nullopt;
+    peak = std::max(peak.value_or(0.0), e.peak_force_deviation);
+  }
+  return peak;
+}
+
 }  // namespace bumpless

@@ -33,21 +33,6 @@ PolicyRun Run(const Scenario& base, std::string name, const SwitchingOptions& sw
 
 }  // namespace
 
-std::optional<SwitchPeaks> WorstSwitch(const std::vector<SwitchEvent>& switches, Mode to) {
-  SwitchPeaks p;
-  for (const SwitchEvent& e : switches) {
-    if (e.to != to) continue;
-    if (!e.window_complete) return std::nullopt;
-    ++p.count;
-    p.force_deviation = std::max(p.force_deviation, e.peak_force_deviation);
-    p.velocity = std::max(p.velocity, e.peak_velocity);
-    p.acceleration_jump = std::max(p.acceleration_jump, e.acceleration_jump);
-    p.acceleration = std::max(p.acceleration, e.peak_acceleration);
-    p.jerk = std::max(p.jerk, e.peak_jerk);
-  }
-  return p;
-}
-
 std::optional<double> PolicyRun::peak_force_deviation() const {
   if (!switch_back || !switch_to_force) return std::nullopt;
   return std::max(switch_back->force_deviation, switch_to_force->force_deviation);

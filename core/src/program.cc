@@ -47,6 +47,12 @@ double SegmentDuration(const Segment& s) {
   return f.periods / f.frequency;
 }
 
+double ProgramDuration(const Program& program) {
+  double total = 0.0;
+  for (const Segment& s : program.segments) total += SegmentDuration(s);
+  return total;
+}
+
 int CountForcePhases(const Program& program) {
   int n = 0;
   for (const Segment& s : program.segments) n += std::holds_alternative<ForceSineSegment>(s);

@@ -50,9 +50,7 @@ std::vector<std::string> Headers(ValveModel valve) {
 /// phase (the longest the supervisor can take).
 double RunHorizon(const Scenario& s) {
   if (s.simulation.t_end > 0.0) return s.simulation.t_end;
-  double total = 0.0;
-  for (const Segment& segment : s.program.segments) total += SegmentDuration(segment);
-  return total + CountForcePhases(s.program) * s.switching.max_dead_zone;
+  return ProgramDuration(s.program) + CountForcePhases(s.program) * s.switching.max_dead_zone;
 }
 
 /// The number of control steps of a run, the last one included.
@@ -121,18 +119,6 @@ std::string_view ToString(SimulationStatus s) {
       return "left the physical domain";
     case SimulationStatus::kDiverged:
       return "diverged";
-  }
-  return "unknown";
-}
-
-std::string_view ToString(SwitchReason r) {
-  switch (r) {
-    case SwitchReason::kForceSegmentStart:
-      return "force segment start";
-    case SwitchReason::kDeadZoneElapsed:
-      return "dead zone elapsed";
-    case SwitchReason::kHysteresisRelease:
-      return "hysteresis release";
   }
   return "unknown";
 }

@@ -119,9 +119,7 @@ Supervisor::Supervisor(const Program& program, const PlantParams& model,
 }
 
 double Supervisor::NominalDuration() const {
-  double total = 0.0;
-  for (const Segment& s : program_.segments) total += SegmentDuration(s);
-  return total;
+  return ProgramDuration(program_);
 }
 
 ForceReference Supervisor::ImpliedForce(const PositionReference& r) const {
@@ -430,6 +428,18 @@ void Supervisor::PlanSwitchBackPath(double t, const State& x) {
   d.reinitialised = true;
   d.path_duration = plan.path.duration;
   d.path_jerk = plan.peak_jerk;
+}
+
+std::string_view ToString(SwitchReason r) {
+  switch (r) {
+    case SwitchReason::kForceSegmentStart:
+      return "force segment start";
+    case SwitchReason::kDeadZoneElapsed:
+      return "dead zone elapsed";
+    case SwitchReason::kHysteresisRelease:
+      return "hysteresis release";
+  }
+  return "unknown";
 }
 
 }  // namespace bumpless

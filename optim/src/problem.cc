@@ -54,16 +54,6 @@ double Finite(double v, double stand_in) {
 
 }  // namespace
 
-double ProgramDuration(const Program& program) {
-  double total = 0.0;
-  for (const Segment& s : program.segments) {
-    if (const auto* h = std::get_if<HoldSegment>(&s)) total += h->duration;
-    if (const auto* m = std::get_if<MoveSegment>(&s)) total += m->duration;
-    if (const auto* f = std::get_if<ForceSineSegment>(&s)) total += f->periods / f->frequency;
-  }
-  return total;
-}
-
 TuningProblem::TuningProblem(const TuneOptions& options)
     : options_(options),
       grid_(GridPoints(options.grid)),

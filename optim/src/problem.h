@@ -106,7 +106,4 @@ class TuningProblem {
   ThreadPool pool_;
 };
 
-/// Sum of the segment durations of a program [s].
-double ProgramDuration(const Program& program);
-
 }  // namespace bumpless::optim

@@ -2,6 +2,7 @@
 // law's errors at the switch, the switch with known friction, and no chattering at rest.
 #include <algorithm>
 #include <cmath>
+#include <optional>
 #include <numeric>
 #include <variant>
 
@@ -79,12 +80,11 @@ TEST(ReinitialisedTest, TheLawsErrorsAreZeroAtTheSwitch) {
   }
 }
 
+/// The worst switch-back peak [N] (metrics.h); a run without a complete one fails the test.
 double WorstBack(const SimulationResult& r) {
-  double w = 0.0;
-  for (const SwitchEvent& e : r.switches) {
-    if (e.to == Mode::kPosition) w = std::max(w, e.peak_force_deviation);
-  }
-  return w;
+  const std::optional<SwitchPeaks> back = WorstSwitch(r.switches, Mode::kPosition);
+  if (!back || back->count == 0) ADD_FAILURE() << "no complete switch back";
+  return back ? back->force_deviation : INFINITY;
 }
 
 TEST(ReinitialisedTest, KnownFrictionSwitchesBackWithinFtolOverTheWholePath) {

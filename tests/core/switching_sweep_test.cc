@@ -8,6 +8,7 @@
 // model in the paper's configuration (1 kHz, no velocity prediction, K_f = 300 1/s) lets a
 // peak above F_tol through for at least one under-damped load.
 #include <cmath>
+#include <optional>
 #include <string>
 #include <variant>
 
@@ -28,12 +29,11 @@ Scenario SweepScenario(double k, double damping_ratio) {
   return s;
 }
 
+/// The worst switch-back peak [N] (metrics.h); a run without a complete one fails the test.
 double WorstSwitchBackPeak(const SimulationResult& r) {
-  double worst = 0.0;
-  for (const SwitchEvent& e : r.switches) {
-    if (e.to == Mode::kPosition) worst = std::max(worst, e.peak_force_deviation);
-  }
-  return worst;
+  const std::optional<SwitchPeaks> back = WorstSwitch(r.switches, Mode::kPosition);
+  if (!back || back->count == 0) ADD_FAILURE() << "no complete switch back";
+  return back ? back->force_deviation : INFINITY;
 }
 
 TEST(SwitchingSweepTest, SampledModelHoldsAndThePaperModelFailsUnderDamped) {

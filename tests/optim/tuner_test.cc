@@ -3,6 +3,7 @@
 #include "bumpless/optim/tuner.h"
 
 #include <cmath>
+#include <optional>
 #include <stdexcept>
 #include <string>
 
@@ -27,11 +28,9 @@ SimulationResult SimulateWith(Scenario s, const std::vector<double>& widths, dou
 }
 
 double SwitchBackPeak(const SimulationResult& r, int phase) {
-  for (const SwitchEvent& e : r.switches) {
-    if (e.phase == phase && e.to == Mode::kPosition) return e.peak_force_deviation;
-  }
-  ADD_FAILURE() << "no switch back for phase " << phase;
-  return INFINITY;
+  const std::optional<double> peak = bumpless::SwitchBackPeak(r.switches, phase);
+  if (!peak) ADD_FAILURE() << "no complete switch back for phase " << phase;
+  return peak.value_or(INFINITY);
 }
 
 TEST(TunerTest, DeadZoneOnlyWidthsAreFeasibleAndNearMinimal) {

@@ -42,6 +42,7 @@
 // allocation per sample.
 #pragma once
 
+#include <optional>
 #include <vector>
 
 #include "bumpless/core/params.h"
@@ -68,6 +69,25 @@ struct SwitchEvent {
   double window_end = 0.0;            // end of the window the peaks cover [s]
   bool window_complete = false;       // the run saw the whole window (else the peaks are partial)
 };
+
+/// The worst switch of one direction (maxima over the plant sub-steps, metrics.h).
+struct SwitchPeaks {
+  int count = 0;                   // switches of this direction
+  double force_deviation = 0.0;    // max |F - F_expected| [N]
+  double velocity = 0.0;           // max |v| [m/s]
+  double acceleration_jump = 0.0;  // max |a - a_expected| [m/s^2]
+  double acceleration = 0.0;       // max |a| [m/s^2]
+  double jerk = 0.0;               // max |da/dt| [m/s^3]
+};
+
+/// The worst over `switches` of direction `to`, or nothing if a window is incomplete (the run
+/// did not see it to its end: its peaks are unknown, never a value).
+std::optional<SwitchPeaks> WorstSwitch(const std::vector<SwitchEvent>& switches, Mode to);
+
+/// The switch back (S2 -> S1) of force phase `phase` (0-based): its peak |F - F_expected| [N]
+/// (the largest if a relay switched back more than once), or nothing if the phase has no
+/// switch back or a window is incomplete (unknown, never a value). The one definition of "the switch-back peak" that tests, tuner and reports use.
+std::optional<double> SwitchBackPeak(const std::vector<SwitchEvent>& switches, int phase);
 
 /// Tracking quality of one program phase (a maximal interval of one mode).
 struct PhaseMetrics {

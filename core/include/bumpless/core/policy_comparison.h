@@ -13,20 +13,6 @@
 
 namespace bumpless {
 
-/// The worst switch of one direction (maxima over the plant sub-steps, metrics.h).
-struct SwitchPeaks {
-  int count = 0;                   // switches of this direction
-  double force_deviation = 0.0;    // max |F - F_expected| [N]
-  double velocity = 0.0;           // max |v| [m/s]
-  double acceleration_jump = 0.0;  // max |a - a_expected| [m/s^2]
-  double acceleration = 0.0;       // max |a| [m/s^2]
-  double jerk = 0.0;               // max |da/dt| [m/s^3]
-};
-
-/// The worst over `switches` of direction `to`, or nothing if a window is incomplete (the run
-/// did not see it to its end: its peaks are unknown, never a value).
-std::optional<SwitchPeaks> WorstSwitch(const std::vector<SwitchEvent>& switches, Mode to);
-
 /// One policy's run. A run that did not complete has no peaks and no feasibility (nullopt):
 /// reported as null / "n/a", never as a number.
 struct PolicyRun {

@@ -54,6 +54,10 @@ void Validate(const Program& program, const PlantParams& plant,
 /// Duration of a segment [s]: a hold's or move's duration, a force segment's periods / frequency.
 double SegmentDuration(const Segment& s);
 
+/// Nominal duration of the program [s]: the sum of its segments' durations (dead zones and
+/// re-planned paths excluded; they are decided at run time).
+double ProgramDuration(const Program& program);
+
 /// Number of force segments.
 int CountForcePhases(const Program& program);
 
