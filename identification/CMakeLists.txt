@@ -1,8 +1,8 @@
-# bumpless_identification: parameter estimation from recorded runs (Ceres). Depends on core.
+# bumpless_identification: parameter estimation from recorded runs (Ceres). Depends on core; its
+# log files are read by bumpless_io (apps/io).
 add_library(bumpless_identification
   src/solver_info.cc
   src/log.cc
-  src/mat_log.cc
   src/differentiator.cc
   src/uncertainty.cc
   src/residuals.cc
@@ -16,6 +16,6 @@ target_include_directories(bumpless_identification PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_link_libraries(bumpless_identification
   PUBLIC bumpless::core
-  PRIVATE Ceres::ceres PkgConfig::MATIO fmt::fmt $<BUILD_INTERFACE:Boost::headers>
+  PRIVATE Ceres::ceres fmt::fmt $<BUILD_INTERFACE:Boost::headers>
           $<BUILD_INTERFACE:bumpless_warnings>)
 bumpless_install_module(bumpless_identification identification)

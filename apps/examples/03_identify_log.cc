@@ -12,7 +12,7 @@
 
 #include "bumpless/core/params.h"
 #include "bumpless/identification/estimation.h"
-#include "bumpless/identification/log.h"
+#include "bumpless/io/log_reader.h"
 
 namespace id = bumpless::identification;
 
@@ -24,7 +24,7 @@ int main(int argc, char** argv) {
   try {
     // The reader converts every column to SI and checks time, sampling and finiteness; a bad
     // file is an id::LogError naming the file and line.
-    const id::Log log = id::ReadTextLog(argv[1]);
+    const id::Log log = bumpless::io::ReadTextLog(argv[1]);
 
     id::ShootingOptions options;
     options.initial = bumpless::DefaultPlant();  // the bench (S, M, V0, ...) and initial values

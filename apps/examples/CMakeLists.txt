@@ -8,7 +8,7 @@
 cmake_minimum_required(VERSION 3.25)
 project(bumpless_examples LANGUAGES CXX)
 
-find_package(bumpless 0.1 REQUIRED COMPONENTS core optim identification)
+find_package(bumpless 0.1 REQUIRED COMPONENTS core optim identification io)
 
 add_executable(01_simulate 01_simulate.cc)
 target_link_libraries(01_simulate PRIVATE bumpless::core)
@@ -17,7 +17,7 @@ add_executable(02_dead_zone 02_dead_zone.cc)
 target_link_libraries(02_dead_zone PRIVATE bumpless::core)
 
 add_executable(03_identify_log 03_identify_log.cc)
-target_link_libraries(03_identify_log PRIVATE bumpless::identification)
+target_link_libraries(03_identify_log PRIVATE bumpless::identification bumpless::io)
 
 add_executable(04_verify_bound 04_verify_bound.cc)
 target_link_libraries(04_verify_bound PRIVATE bumpless::optim)

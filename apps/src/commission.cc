@@ -1,3 +1,4 @@
+#include "bumpless/io/log_reader.h"
 #include "bumpless/app/commission.h"
 
 #include <algorithm>
@@ -142,10 +143,10 @@ CommissionInputs LoadCommissionInputs(const CommissionOptions& options) {
     in.files.push_back({i == 0 ? "bench" : "bench include", f, Sha256OfFile(f)});
   }
 
-  id::LogReadOptions log_options;
+  io::LogReadOptions log_options;
   log_options.max_bytes = options.max_log_bytes;
   log_options.max_bytes_name = "--max-log-mib";
-  in.log = id::ReadTextLog(options.log.string(), log_options);
+  in.log = io::ReadTextLog(options.log.string(), log_options);
   if (!in.log.has_pressures() && !in.log.has_force()) {
     throw id::LogError(in.log.source +
                        ": missing required column 'F' (or both 'p1' and 'p2') for identification");

@@ -23,6 +23,7 @@
 #include "bumpless/core/units.h"
 #include "bumpless/identification/estimation.h"
 #include "bumpless/identification/log.h"
+#include "bumpless/io/log_reader.h"
 #include "bumpless/identification/solver_info.h"
 
 namespace bumpless::app {
@@ -152,12 +153,12 @@ id::RobustLoss ParseLoss(std::string_view text) {
   FailFlag("--loss", text, "expected none, huber or cauchy");
 }
 
-id::Delimiter ParseDelimiter(std::string_view text) {
-  if (text == "auto") return id::Delimiter::kAuto;
-  if (text == "comma") return id::Delimiter::kComma;
-  if (text == "semicolon") return id::Delimiter::kSemicolon;
-  if (text == "tab") return id::Delimiter::kTab;
-  if (text == "whitespace") return id::Delimiter::kWhitespace;
+io::Delimiter ParseDelimiter(std::string_view text) {
+  if (text == "auto") return io::Delimiter::kAuto;
+  if (text == "comma") return io::Delimiter::kComma;
+  if (text == "semicolon") return io::Delimiter::kSemicolon;
+  if (text == "tab") return io::Delimiter::kTab;
+  if (text == "whitespace") return io::Delimiter::kWhitespace;
   FailFlag("--delimiter", text, "expected auto, comma, semicolon, tab or whitespace");
 }
 
@@ -210,7 +211,7 @@ Mapping ParseMapping(std::string_view flag, const std::string& item, std::string
   if (parts.size() > 3) {
     m.unit = parts[3];
     // The reader's own check gives the list of accepted units.
-    id::LogReadOptions probe;
+    io::LogReadOptions probe;
     probe.columns = {{m.channel, "", 1, 1.0, 0.0, m.unit}};
     std::string error;
     if (!probe.IsValid(&error)) {
@@ -268,7 +269,7 @@ id::Log ReadLog(const IdentifyArgs& args) {
     if (!args.map.empty() && !args.mat_var.empty()) {
       FailFlag("--map", "give --map (matrix columns, variable names) or --mat-var, not both");
     }
-    id::MatReadOptions options;
+    io::MatReadOptions options;
     options.dt = dt;
     options.max_bytes = max_bytes;
     options.max_bytes_name = "--max-log-mib";
@@ -306,10 +307,10 @@ id::Log ReadLog(const IdentifyArgs& args) {
       FailFlag(args.mat_var.empty() ? "--map" : "--mat-var",
                colon == std::string::npos ? error : error.substr(colon + 2));
     }
-    return id::ReadMatLog(args.log.string(), options);
+    return io::ReadMatLog(args.log.string(), options);
   }
   if (!args.mat_matrix.empty()) FailFlag("--mat-matrix", "used with MAT files only");
-  id::LogReadOptions options;
+  io::LogReadOptions options;
   if (args.skip < 0) FailFlag("--skip", fmt::format("must be an integer >= 0 (got {})", args.skip));
   options.skip_lines = args.skip;
   options.header_row = !args.no_header;
@@ -318,7 +319,7 @@ id::Log ReadLog(const IdentifyArgs& args) {
   options.max_bytes = max_bytes;
   options.max_bytes_name = "--max-log-mib";
   for (const Mapping& m : ParseMappings("--map", args.map, "COL")) {
-    id::ColumnMapping c;
+    io::ColumnMapping c;
     c.channel = m.channel;
     if (AllDigits(m.source)) {
       int column = 0;
@@ -344,7 +345,7 @@ id::Log ReadLog(const IdentifyArgs& args) {
              "a log without a header row needs --map for y, t (or --dt) and "
              "p1, p2 or F (u for the shooting method)");
   }
-  return id::ReadTextLog(args.log.string(), options);
+  return io::ReadTextLog(args.log.string(), options);
 }
 
 // ---- Output. ----

@@ -22,7 +22,8 @@ bumpless_add_test(verify_verdicts_test
 # file through matio, and compares the log with tests/identification's C++ copy of its scenario.
 bumpless_add_test(cli_test
   SOURCES cli_test.cc identify_cli_test.cc reliability_cli_test.cc
-  LIBRARIES bumpless::app bumpless::identification nlohmann_json::nlohmann_json PkgConfig::MATIO)
+  LIBRARIES bumpless::app bumpless::identification bumpless::io nlohmann_json::nlohmann_json
+            PkgConfig::MATIO)
 target_include_directories(cli_test PRIVATE ${PROJECT_SOURCE_DIR}/tests/identification)
 add_dependencies(cli_test bumpless)
 target_compile_definitions(cli_test PRIVATE

@@ -19,11 +19,8 @@ namespace bumpless::app {
 namespace {
 
 using testing::Bumpless;
-using testing::GoldenComparison;
+using testing::ExpectGolden;
 using testing::Outcome;
-using testing::ReadJsonFile;
-using testing::ReadRenames;
-using testing::ReadText;
 using testing::TempDir;
 
 TEST(GoldenCommissionTest, ReportJsonOfTheDefaultBench) {
@@ -32,22 +29,7 @@ TEST(GoldenCommissionTest, ReportJsonOfTheDefaultBench) {
   std::filesystem::copy_file(BUMPLESS_DATA_DIR "/logs/rig.csv", dir / "data/logs/rig.csv");
   const Outcome r = Bumpless(dir, "commission --quiet --out out");
   ASSERT_EQ(r.status, 0) << r.err;
-  const std::string golden_file = BUMPLESS_SOURCE_DIR "/tests/apps/golden/commission_report.json";
-  const nlohmann::json golden = ReadJsonFile(golden_file);
-  ASSERT_FALSE(golden.is_discarded()) << golden_file;
-  const nlohmann::json output = ReadJsonFile((dir / "out/report.json").string());
-  ASSERT_FALSE(output.is_discarded());
-  std::filesystem::create_directories("golden-actual");
-  std::filesystem::copy_file(dir / "out/report.json", "golden-actual/commission_report.json",
-                             std::filesystem::copy_options::overwrite_existing);
-  GoldenComparison comparison("commission report.json",
-                              ReadRenames(ReadText(BUMPLESS_SOURCE_DIR "/README.md")));
-  comparison.Compare(golden, output);
-  EXPECT_THAT(comparison.errors(), ::testing::IsEmpty())
-      << "report.json differs from " << golden_file
-      << "; a change that legitimately changes it updates the golden file (with the reason in "
-         "the commit) or, for a renamed key, README.md's changelog table";
-  EXPECT_THAT(comparison.UnusedRenames(), ::testing::IsEmpty());
+  ExpectGolden("commission report.json", "commission_report.json", dir / "out/report.json");
 }
 
 }  // namespace

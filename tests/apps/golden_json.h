@@ -17,13 +17,17 @@
 
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <map>
 #include <set>
 #include <sstream>
 #include <string>
 #include <vector>
 
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
 namespace bumpless::app::testing {
@@ -160,6 +164,32 @@ class GoldenComparison {
 inline nlohmann::json ReadJsonFile(const std::string& path) {
   std::ifstream in(path);
   return nlohmann::json::parse(in, nullptr, /*allow_exceptions=*/false);
+}
+
+/// Compares the JSON file `actual` with tests/apps/golden/`golden_name` under the renames of
+/// `document` in README.md's changelog (gtest expectations); a copy of the actual output is
+/// kept in the test's working directory (golden-actual/) to diff.
+inline void ExpectGolden(const std::string& document, const std::string& golden_name,
+                         const std::filesystem::path& actual) {
+  const std::string golden_file = BUMPLESS_SOURCE_DIR "/tests/apps/golden/" + golden_name;
+  const nlohmann::json golden = ReadJsonFile(golden_file);
+  ASSERT_FALSE(golden.is_discarded()) << golden_file;
+  const nlohmann::json output = ReadJsonFile(actual.string());
+  ASSERT_FALSE(output.is_discarded()) << actual;
+  std::filesystem::create_directories("golden-actual");
+  std::filesystem::copy_file(actual, "golden-actual/" + golden_name,
+                             std::filesystem::copy_options::overwrite_existing);
+  std::ifstream readme(BUMPLESS_SOURCE_DIR "/README.md");
+  const std::string text((std::istreambuf_iterator<char>(readme)),
+                         std::istreambuf_iterator<char>());
+  GoldenComparison comparison(document, ReadRenames(text));
+  comparison.Compare(golden, output);
+  EXPECT_THAT(comparison.errors(), ::testing::IsEmpty())
+      << "the output differs from " << golden_file
+      << "; a change that legitimately changes it updates the golden file (with the reason "
+         "in the commit) or, for a renamed key, README.md's changelog table";
+  EXPECT_THAT(comparison.UnusedRenames(), ::testing::IsEmpty())
+      << "README.md's changelog renames keys that " << golden_name << " does not have";
 }
 
 }  // namespace bumpless::app::testing

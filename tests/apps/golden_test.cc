@@ -18,40 +18,12 @@ namespace bumpless::app {
 namespace {
 
 using testing::Bumpless;
+using testing::ExpectGolden;
 using testing::GoldenComparison;
 using testing::Outcome;
-using testing::ReadJsonFile;
 using testing::ReadRenames;
-using testing::ReadText;
 using testing::Rename;
 using testing::TempDir;
-
-const std::string kGolden = BUMPLESS_SOURCE_DIR "/tests/apps/golden/";
-
-std::vector<Rename> Renames() {
-  return ReadRenames(ReadText(BUMPLESS_SOURCE_DIR "/README.md"));
-}
-
-/// Compares the JSON file `actual` with the golden `golden_name` under `document`'s renames;
-/// a copy of the actual output is kept in the test's working directory (golden-actual/) to diff.
-void ExpectGolden(const std::string& document, const std::string& golden_name,
-                  const std::filesystem::path& actual) {
-  const nlohmann::json golden = ReadJsonFile(kGolden + golden_name);
-  ASSERT_FALSE(golden.is_discarded()) << kGolden + golden_name;
-  const nlohmann::json output = ReadJsonFile(actual.string());
-  ASSERT_FALSE(output.is_discarded()) << actual;
-  std::filesystem::create_directories("golden-actual");
-  std::filesystem::copy_file(actual, "golden-actual/" + golden_name,
-                             std::filesystem::copy_options::overwrite_existing);
-  GoldenComparison comparison(document, Renames());
-  comparison.Compare(golden, output);
-  EXPECT_THAT(comparison.errors(), ::testing::IsEmpty())
-      << "the output differs from " << kGolden + golden_name
-      << "; a change that legitimately changes it updates the golden file (with the reason "
-         "in the commit) or, for a renamed key, README.md's changelog table";
-  EXPECT_THAT(comparison.UnusedRenames(), ::testing::IsEmpty())
-      << "README.md's changelog renames keys that " << golden_name << " does not have";
-}
 
 TEST(GoldenTest, SimulateJsonOfTheDefaultScenario) {
   TempDir dir;

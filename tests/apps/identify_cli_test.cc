@@ -13,6 +13,7 @@
 #include <matio.h>
 #include <nlohmann/json.hpp>
 
+#include "bumpless/io/log_reader.h"
 #include "bumpless/app/config.h"
 #include "bumpless/app/csv.h"
 #include "bumpless/core/simulator.h"
@@ -367,7 +368,7 @@ TEST(IdentifyCliTest, AMatFileGivesTheSameEstimateAsTheCsv) {
   std::size_t end = 0;
   for (int lines = 0; lines < 3001; ++lines) end = text.find('\n', end) + 1;
   WriteText(dir / "short.csv", text.substr(0, end));
-  const identification::Log log = identification::ReadTextLog((dir / "short.csv").string());
+  const identification::Log log = io::ReadTextLog((dir / "short.csv").string());
   std::vector<double> pos = log.y;
   for (double& y : pos) y *= 1024.0;
   WriteMat(dir / "short.mat",
@@ -394,12 +395,12 @@ TEST(IdentifyCliTest, AMatMatrixMapsLikeTheTextExportWithoutTimeOrValveInput) {
   // matrix, mapped with the text export's --map; then without its time column (--dt 1 ms) and
   // without u: the equation-error estimates agree, and the shooting method asks for u.
   TempDir dir;
-  identification::LogReadOptions ro;
+  io::LogReadOptions ro;
   ro.skip_lines = 7;
   ro.header_row = false;
   ro.columns = {
       {"t", "", 1, 1.0, 0.0, "s"}, {"y", "", 3, 1.0, 0.0, "m"}, {"F", "", 4, 1.0, 0.0, "N"}};
-  const identification::Log raw = identification::ReadTextLog(kMts, ro);  // the raw numbers
+  const identification::Log raw = io::ReadTextLog(kMts, ro);  // the raw numbers
   const std::size_t n = raw.size();
   std::vector<double> daq(3 * n);  // column-major: samples x (index, CHANNEL0, CHANNEL1)
   for (std::size_t i = 0; i < n; ++i) {
@@ -474,8 +475,8 @@ TEST(IdentifyCliTest, SimulateSeedGivesAnotherNoiseRealisationOfTheSameRun) {
   r = Bumpless(dir, "simulate " + Quote(kTruth) + " --seed 7 --out seven.csv");
   ASSERT_EQ(r.status, 0) << r.err;
   EXPECT_THAT(r.out, HasSubstr("seed       7\n"));
-  const identification::Log four = identification::ReadTextLog((dir / "four.csv").string());
-  const identification::Log seven = identification::ReadTextLog((dir / "seven.csv").string());
+  const identification::Log four = io::ReadTextLog((dir / "four.csv").string());
+  const identification::Log seven = io::ReadTextLog((dir / "seven.csv").string());
   // The analytic dead zones are decided on the noisy measured state, so the run's length
   // changes by a few samples with the noise; the program and the sampling do not.
   ASSERT_GT(seven.size(), 8000u);

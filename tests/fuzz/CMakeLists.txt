@@ -55,15 +55,17 @@ if(BUMPLESS_FUZZ)
     ${PROJECT_SOURCE_DIR}/apps/src/grid.cc
     ${PROJECT_SOURCE_DIR}/apps/src/verification_boxes.cc
     ${PROJECT_SOURCE_DIR}/identification/src/log.cc
-    ${PROJECT_SOURCE_DIR}/identification/src/mat_log.cc)
+    ${PROJECT_SOURCE_DIR}/apps/io/src/text_log.cc
+    ${PROJECT_SOURCE_DIR}/apps/io/src/mat_log.cc)
   target_include_directories(bumpless_fuzz_readers PUBLIC
-    ${PROJECT_SOURCE_DIR}/apps/include ${PROJECT_SOURCE_DIR}/identification/include)
+    ${PROJECT_SOURCE_DIR}/apps/include ${PROJECT_SOURCE_DIR}/apps/io/include
+    ${PROJECT_SOURCE_DIR}/identification/include)
   target_link_libraries(bumpless_fuzz_readers
     PUBLIC bumpless::core bumpless::optim
     PRIVATE fmt::fmt tomlplusplus::tomlplusplus PkgConfig::MATIO bumpless_warnings)
   set(fuzz_readers bumpless_fuzz_readers)
 else()
-  set(fuzz_readers bumpless::app bumpless::identification)
+  set(fuzz_readers bumpless::app bumpless::identification bumpless::io)
 endif()
 
 add_custom_target(bumpless_fuzzers)

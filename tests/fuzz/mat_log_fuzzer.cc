@@ -12,6 +12,7 @@
 #include <string>
 
 #include "bumpless/identification/log.h"
+#include "bumpless/io/log_reader.h"
 
 namespace id = bumpless::identification;
 
@@ -34,21 +35,21 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     written += static_cast<std::size_t>(n);
   }
   const std::string path = "/proc/self/fd/" + std::to_string(fd);
-  id::MatReadOptions vectors;
+  bumpless::io::MatReadOptions vectors;
   vectors.variables = {{"t", "t", 1.0, 0.0, "s", 0},
                        {"u", "u", 1.0, 0.0, "V", 0},
                        {"y", "y", 1.0, 0.0, "mm", 0},
                        {"F", "F", 1.0, 0.0, "kN", 0}};
   vectors.min_samples = 2;
   vectors.max_bytes = 1 << 20;
-  id::MatReadOptions matrix;
+  bumpless::io::MatReadOptions matrix;
   matrix.variables = {{"y", "", 10.0, 0.0, "mm", 2}, {"F", "", 9806.65, 0.0, "N", 3}};
   matrix.dt = 1e-3;
   matrix.min_samples = 2;
   matrix.max_bytes = 1 << 20;
-  for (const id::MatReadOptions* options : {&vectors, &matrix}) {
+  for (const bumpless::io::MatReadOptions* options : {&vectors, &matrix}) {
     try {
-      id::ReadMatLog(path, *options);
+      bumpless::io::ReadMatLog(path, *options);
     } catch (const id::LogError&) {
     }
   }

@@ -9,6 +9,7 @@
 #include <string_view>
 
 #include "bumpless/identification/log.h"
+#include "bumpless/io/log_reader.h"
 
 namespace id = bumpless::identification;
 
@@ -16,10 +17,11 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   if (size == 0) return 0;
   const unsigned choice = data[0];
   const std::string_view text(reinterpret_cast<const char*>(data) + 1, size - 1);
-  id::LogReadOptions options;
-  constexpr id::Delimiter kDelimiters[] = {id::Delimiter::kAuto, id::Delimiter::kComma,
-                                           id::Delimiter::kSemicolon, id::Delimiter::kTab,
-                                           id::Delimiter::kWhitespace};
+  bumpless::io::LogReadOptions options;
+  constexpr bumpless::io::Delimiter kDelimiters[] = {
+      bumpless::io::Delimiter::kAuto, bumpless::io::Delimiter::kComma,
+      bumpless::io::Delimiter::kSemicolon, bumpless::io::Delimiter::kTab,
+      bumpless::io::Delimiter::kWhitespace};
   options.delimiter = kDelimiters[choice % 5];
   if (choice & 0x08) {  // a raw DAQ export: no header row, columns by number, scaled
     options.header_row = false;
@@ -34,7 +36,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   if (choice & 0x20) options.dt = 1e-3;
   options.min_samples = 2;
   try {
-    const id::Log log = id::ParseTextLog(text, "fuzz.csv", options);
+    const id::Log log = bumpless::io::ParseTextLog(text, "fuzz.csv", options);
     // What the readers promise: finite values, time strictly increasing, equal lengths.
     for (std::size_t i = 0; i < log.size(); ++i) {
       if (!std::isfinite(log.t[i]) || !std::isfinite(log.y[i])) std::abort();

@@ -1,22 +1,22 @@
 bumpless_add_test(identification_test
-  SOURCES solver_info_test.cc log_test.cc
-  LIBRARIES bumpless::identification PkgConfig::MATIO fmt::fmt)
+  SOURCES solver_info_test.cc
+  LIBRARIES bumpless::identification)
 bumpless_add_test(shooting_test
   SOURCES shooting_test.cc
   LIBRARIES bumpless::identification Ceres::ceres)
 # The residual block types are private (identification/src); the tests check their derivatives.
 target_include_directories(shooting_test PRIVATE ${PROJECT_SOURCE_DIR}/identification/src)
-bumpless_add_test(equation_error_test
-  SOURCES equation_error_test.cc
-  LIBRARIES bumpless::identification)
+# Reads data/logs/rig.csv through bumpless_io (when it is built).
+if(BUMPLESS_BUILD_IO)
+  bumpless_add_test(equation_error_test
+    SOURCES equation_error_test.cc
+    LIBRARIES bumpless::identification bumpless::io)
+endif()
 # Issue 16: coverage over 200 seeds, matched and mismatched (~12 s of one core each, release).
 bumpless_add_test(coverage_test
   SOURCES coverage_test.cc
   LIBRARIES bumpless::identification
   LABELS slow)
-bumpless_add_test(mts_test
-  SOURCES mts_test.cc
-  LIBRARIES bumpless::identification)
 bumpless_add_test(adequacy_test
   SOURCES adequacy_test.cc
   LIBRARIES bumpless::identification Ceres::ceres)

@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include "bumpless/identification/estimation.h"
+#include "bumpless/io/log_reader.h"
 #include "synthetic_log.h"
 
 namespace bumpless::identification {
@@ -141,10 +142,10 @@ TEST(EquationErrorTest, RejectsALogTooShortForTheFreeParameters) {
 // within 1 %: the reference's slow moves carry little information on M (robust interval about
 // +-30 %; multiple shooting gets it from the pressure dynamics, 5.908 kg [5.895, 5.922]).
 TEST(EquationErrorTest, TheReferenceAsInstrumentRemovesTheNoiseBiasOnANoisyClosedLoopLog) {
-  const Log log = ReadTextLog(BUMPLESS_DATA_DIR "/logs/rig.csv");
-  LogReadOptions ro;
+  const Log log = io::ReadTextLog(BUMPLESS_DATA_DIR "/logs/rig.csv");
+  io::LogReadOptions ro;
   ro.columns = {{"t", "t", 0, 1.0, 0.0, "s"}, {"y", "y_d", 0, 1.0, 0.0, "m"}};
-  const Log reference = ReadTextLog(BUMPLESS_DATA_DIR "/logs/rig.csv", ro);
+  const Log reference = io::ReadTextLog(BUMPLESS_DATA_DIR "/logs/rig.csv", ro);
   EquationErrorOptions o;
   o.initial = DefaultPlant();
   o.free = {"M", "b", "k", "F_offset"};
@@ -176,7 +177,7 @@ TEST(EquationErrorTest, TheReferenceAsInstrumentRemovesTheNoiseBiasOnANoisyClose
 }
 
 TEST(EquationErrorTest, AReferenceOfTheWrongLengthIsRejectedNamingTheField) {
-  const Log log = ReadTextLog(BUMPLESS_DATA_DIR "/logs/rig.csv");
+  const Log log = io::ReadTextLog(BUMPLESS_DATA_DIR "/logs/rig.csv");
   EquationErrorOptions o;
   o.initial = DefaultPlant();
   o.reference.assign(log.size() - 1, 0.0);

@@ -15,10 +15,17 @@
 #include <matio.h>
 
 #include "bumpless/core/bounded_read.h"
-#include "bumpless/identification/log.h"
+#include "bumpless/io/log_reader.h"
 
-namespace bumpless::identification {
+namespace bumpless::io {
 namespace {
+
+using identification::Channel;
+using identification::ChannelFromName;
+using identification::ChannelName;
+using identification::ChannelUnitDef;
+using identification::PutOnUniformGrid;
+using identification::ValidateLog;
 
 struct MatCloser {
   void operator()(mat_t* m) const { Mat_Close(m); }
@@ -228,30 +235,7 @@ Log ReadMatLog(const std::string& path, const MatReadOptions& options) {
                                    static_cast<int>(var->data_type)));
     }
     const UnitDef& unit = *ChannelUnitDef(c, m.unit);  // checked by IsValid
-    std::vector<double>* out = nullptr;
-    switch (c) {
-      case Channel::kT:
-        out = &log.t;
-        break;
-      case Channel::kU:
-        out = &log.u;
-        break;
-      case Channel::kY:
-        out = &log.y;
-        break;
-      case Channel::kV:
-        out = &log.v;
-        break;
-      case Channel::kP1:
-        out = &log.p1;
-        break;
-      case Channel::kP2:
-        out = &log.p2;
-        break;
-      case Channel::kF:
-        out = &log.F;
-        break;
-    }
+    std::vector<double>* out = &log.data(c);
     out->resize(n);
     for (std::size_t i = 0; i < n; ++i) {
       const double raw = all[first + i];
@@ -267,4 +251,4 @@ Log ReadMatLog(const std::string& path, const MatReadOptions& options) {
   return log;
 }
 
-}  // namespace bumpless::identification
+}  // namespace bumpless::io

@@ -1,6 +1,6 @@
 // Log readers: unit conversion, column mapping, MAT files and one test per class of bad log,
 // each checking the exact message (file, line or variable, column).
-#include "bumpless/identification/log.h"
+#include "bumpless/io/log_reader.h"
 
 #include <cmath>
 #include <cstdio>
@@ -12,8 +12,10 @@
 #include <gtest/gtest.h>
 #include <matio.h>
 
-namespace bumpless::identification {
+namespace bumpless::io {
 namespace {
+
+using namespace bumpless::identification;
 
 // Values are converted by exact decimal factors; 1e-15 relative covers the rounding.
 constexpr double kTol = 1e-12;
@@ -504,4 +506,4 @@ TEST(LogExportTest, FilesThatAreNotLogsNameTheReason) {
 }
 
 }  // namespace
-}  // namespace bumpless::identification
+}  // namespace bumpless::io

@@ -21,9 +21,12 @@
 #include <gtest/gtest.h>
 
 #include "bumpless/identification/estimation.h"
+#include "bumpless/io/log_reader.h"
 
-namespace bumpless::identification {
+namespace bumpless::io {
 namespace {
+
+using namespace bumpless::identification;
 
 constexpr double kRel = 2e-3;
 
@@ -79,4 +82,4 @@ TEST(MtsTest, DamperFitMatchesTheRecordedResult) {
 }
 
 }  // namespace
-}  // namespace bumpless::identification
+}  // namespace bumpless::io

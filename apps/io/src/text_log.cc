@@ -1,0 +1,425 @@
+// CSV / delimited text and raw DAQ exports into identification's Log (log_reader.h).
+#include "bumpless/io/log_reader.h"
+
+#include <algorithm>
+#include <array>
+#include <charconv>
+#include <cmath>
+#include <deque>
+#include <optional>
+#include <stdexcept>
+#include <utility>
+
+#include <fmt/format.h>
+
+#include "bumpless/core/bounded_read.h"
+
+namespace bumpless::io {
+namespace {
+
+using identification::Channel;
+using identification::ChannelFromName;
+using identification::ChannelName;
+using identification::ChannelUnit;
+using identification::ChannelUnitDef;
+using identification::kNumChannels;
+using identification::PutOnUniformGrid;
+using identification::ValidateLog;
+
+std::string AcceptedUnits(Channel c) {
+  return DescribeUnitsOf(ChannelUnit(c));
+}
+
+std::string_view Trim(std::string_view s) {
+  const auto first = s.find_first_not_of(" \t\r\n");
+  if (first == std::string_view::npos) return {};
+  const auto last = s.find_last_not_of(" \t\r\n");
+  return s.substr(first, last - first + 1);
+}
+
+/// The longest line a text log may have [bytes]: any real record is far shorter; a binary file
+/// or an endless source (/dev/zero) stops here.
+constexpr std::size_t kMaxLogLineBytes = 1024 * 1024;
+
+/// The lines of a text, one at a time (1-based numbers; "\r\n" and "\n" both end a line). A
+/// text ending with a line break has no empty line after it.
+class LineReader {
+ public:
+  explicit LineReader(std::string_view text) : text_(text) { Find(); }
+  bool AtEnd() const { return pos_ >= text_.size(); }
+  /// The current line, without its line break.
+  std::string_view line() const { return line_; }
+  int number() const { return number_; }
+  /// Whether the current line ends with a line break.
+  bool terminated() const { return end_ < text_.size(); }
+  void Advance() {
+    pos_ = end_ + 1;
+    ++number_;
+    Find();
+  }
+
+ private:
+  void Find() {
+    if (AtEnd()) {
+      line_ = {};
+      end_ = text_.size();
+      return;
+    }
+    end_ = text_.find('\n', pos_);
+    if (end_ == std::string_view::npos) end_ = text_.size();
+    line_ = text_.substr(pos_, end_ - pos_);
+    if (!line_.empty() && line_.back() == '\r') line_.remove_suffix(1);
+  }
+
+  std::string_view text_;
+  std::size_t pos_ = 0;
+  std::size_t end_ = 0;
+  std::string_view line_;
+  int number_ = 1;
+};
+
+/// The separator chosen by Delimiter::kAuto on `line`: the most frequent of tab, semicolon and
+/// comma outside double quotes (ties in that order), else blanks.
+Delimiter DetectDelimiter(std::string_view line) {
+  int tabs = 0, semicolons = 0, commas = 0;
+  bool quoted = false;
+  for (char c : line) {
+    if (c == '"') quoted = !quoted;
+    if (quoted) continue;
+    tabs += c == '\t';
+    semicolons += c == ';';
+    commas += c == ',';
+  }
+  if (tabs > 0 && tabs >= semicolons && tabs >= commas) return Delimiter::kTab;
+  if (semicolons > 0 && semicolons >= commas) return Delimiter::kSemicolon;
+  if (commas > 0) return Delimiter::kComma;
+  return Delimiter::kWhitespace;
+}
+
+/// The fields of a line, trimmed, with double quotes removed from quoted fields ("" inside is
+/// a quote; the separator inside quotes does not split). A field with "" is unescaped into
+/// `scratch`, which the returned views may point into.
+std::vector<std::string_view> Split(std::string_view line, Delimiter d,
+                                    std::deque<std::string>& scratch) {
+  std::vector<std::string_view> out;
+  const bool blanks = d == Delimiter::kWhitespace;
+  const char sep = d == Delimiter::kSemicolon ? ';' : d == Delimiter::kTab ? '\t' : ',';
+  auto is_blank = [](char c) { return c == ' ' || c == '\t' || c == '\r'; };
+  std::size_t i = 0;
+  while (true) {
+    while (i < line.size() && is_blank(line[i]) && !(line[i] == sep && !blanks)) ++i;
+    if (blanks && i >= line.size()) break;
+    std::string_view field;
+    if (i < line.size() && line[i] == '"') {  // a quoted field
+      std::size_t j = i + 1;
+      bool escaped = false;
+      while (j < line.size()) {
+        if (line[j] == '"') {
+          if (j + 1 < line.size() && line[j + 1] == '"') {
+            escaped = true;
+            j += 2;
+            continue;
+          }
+          break;
+        }
+        ++j;
+      }
+      field = line.substr(i + 1, std::min(j, line.size()) - i - 1);
+      if (escaped) {
+        std::string unescaped;
+        for (std::size_t k = 0; k < field.size(); ++k) {
+          unescaped += field[k];
+          if (field[k] == '"') ++k;  // the second quote of ""
+        }
+        scratch.push_back(std::move(unescaped));
+        field = scratch.back();
+      }
+      i = std::min(j + 1, line.size());
+      // Up to the separator (anything after the closing quote is ignored but blanks).
+      while (i < line.size() && !(blanks ? is_blank(line[i]) : line[i] == sep)) ++i;
+    } else {
+      std::size_t j = i;
+      while (j < line.size() && !(blanks ? is_blank(line[j]) : line[j] == sep)) ++j;
+      field = Trim(line.substr(i, j - i));
+      i = j;
+    }
+    out.push_back(field);
+    if (i >= line.size()) break;
+    if (!blanks) ++i;  // past the separator
+  }
+  return out;
+}
+
+// Parses a number; nullopt if the text is not one (NaN and inf parse and are caught later).
+std::optional<double> ParseNumber(std::string_view s) {
+  if (!s.empty() && s.front() == '+') s.remove_prefix(1);
+  double value = 0.0;
+  const auto [ptr, ec] = std::from_chars(s.data(), s.data() + s.size(), value);
+  if (ec != std::errc() || ptr != s.data() + s.size() || s.empty()) return std::nullopt;
+  return value;
+}
+
+struct ResolvedColumn {
+  Channel channel;
+  int field = 0;                  // 0-based field index
+  const UnitDef* unit = nullptr;  // the unit of the (scaled) values, converted to SI
+  double scale = 1.0;
+  double offset = 0.0;
+};
+
+int Index(Channel c) {
+  return static_cast<int>(c);
+}
+
+// Throws unless y (and t, unless `need_t` is false) are present and p1, p2 come together.
+// `where` names the header line (or the mapping) and `present` the channels found.
+void CheckRequired(const std::array<bool, kNumChannels>& present, bool need_t,
+                   const std::string& where, const std::string& columns) {
+  for (Channel c : {Channel::kT, Channel::kY}) {
+    if (c == Channel::kT && !need_t) continue;
+    if (!present[Index(c)]) {
+      throw LogError(fmt::format("{}: missing required column '{}' (columns: {}){}", where,
+                                 ChannelName(c), columns,
+                                 c == Channel::kT ? "; a log without time stamps needs a "
+                                                    "sampling interval (dt)"
+                                                  : ""));
+    }
+  }
+  if (present[Index(Channel::kP1)] != present[Index(Channel::kP2)]) {
+    const Channel missing = present[Index(Channel::kP1)] ? Channel::kP2 : Channel::kP1;
+    throw LogError(
+        fmt::format("{}: missing required column '{}' (p1 and p2 go together; "
+                    "columns: {})",
+                    where, ChannelName(missing), columns));
+  }
+}
+
+}  // namespace
+
+bool LogReadOptions::IsValid(std::string* error) const {
+  auto fail = [&](std::string msg) {
+    if (error != nullptr) *error = std::move(msg);
+    return false;
+  };
+  if (skip_lines < 0) return fail(fmt::format("skip_lines: must be >= 0 (got {})", skip_lines));
+  if (!(sampling_tolerance > 0.0) || !std::isfinite(sampling_tolerance)) {
+    return fail(fmt::format("sampling_tolerance: must be a finite number > 0 (got {})",
+                            sampling_tolerance));
+  }
+  if (min_samples < 2) return fail(fmt::format("min_samples: must be >= 2 (got {})", min_samples));
+  if (!(dt >= 0.0) || !std::isfinite(dt)) {
+    return fail(fmt::format("dt: must be a finite number >= 0 s (got {})", dt));
+  }
+  for (std::size_t i = 0; i < columns.size(); ++i) {
+    const ColumnMapping& m = columns[i];
+    const auto c = ChannelFromName(m.channel);
+    if (!c) return fail(fmt::format("columns[{}].channel: unknown channel '{}'", i, m.channel));
+    if (m.column < 0) return fail(fmt::format("columns[{}].column: must be >= 0", i));
+    if (m.column == 0 && m.name.empty()) {
+      return fail(fmt::format("columns[{}]: give a column number or a header name", i));
+    }
+    if (m.column == 0 && !header_row) {
+      return fail(fmt::format("columns[{}].name: mapping by name needs header_row = true", i));
+    }
+    if (!std::isfinite(m.scale) || m.scale == 0.0 || !std::isfinite(m.offset)) {
+      return fail(fmt::format("columns[{}].scale/offset: must be finite, scale != 0", i));
+    }
+    if (!ChannelUnitDef(*c, m.unit)) {
+      return fail(fmt::format("columns[{}].unit: unknown unit '{}' for {} (accepted: {})", i,
+                              m.unit, m.channel, AcceptedUnits(*c)));
+    }
+    for (std::size_t j = 0; j < i; ++j) {
+      if (columns[j].channel == m.channel) {
+        return fail(fmt::format("columns[{}].channel: '{}' is mapped twice", i, m.channel));
+      }
+    }
+  }
+  if (!header_row && columns.empty()) {
+    return fail("columns: a file without a header row needs a column mapping");
+  }
+  if (max_bytes == 0) return fail("max_bytes: must be > 0");
+  return true;
+}
+
+Log ReadTextLog(const std::string& path, const LogReadOptions& options) {
+  std::string error;
+  if (!options.IsValid(&error)) throw std::invalid_argument("LogReadOptions." + error);
+  std::string text;
+  try {
+    text = ReadBoundedFile(
+        path, {options.max_bytes, kMaxLogLineBytes, "raise it with " + options.max_bytes_name});
+  } catch (const FileReadError& e) {
+    throw LogError(fmt::format("{}: {}", path, e.what()));
+  }
+  return ParseTextLog(text, path, options);
+}
+
+Log ParseTextLog(std::string_view text, std::string_view source, const LogReadOptions& options) {
+  std::string error;
+  if (!options.IsValid(&error)) throw std::invalid_argument("LogReadOptions." + error);
+  const std::string src(source);
+
+  // The encoding: UTF-8 (or ASCII), its byte order mark skipped.
+  if (text.starts_with("\xEF\xBB\xBF")) {
+    text.remove_prefix(3);
+  } else if (text.starts_with("\xFF\xFE") || text.starts_with("\xFE\xFF")) {
+    throw LogError(fmt::format("{}:1: the file is UTF-16 text; save it as UTF-8 (or ASCII)", src));
+  }
+  LineReader lines(text);
+  for (int i = 0; i < options.skip_lines && !lines.AtEnd(); ++i) lines.Advance();
+  while (!lines.AtEnd() && Trim(lines.line()).empty()) lines.Advance();
+
+  // Delimiter: decided on the header row or on the first data line.
+  Delimiter delim = options.delimiter;
+  if (delim == Delimiter::kAuto) delim = DetectDelimiter(lines.line());
+  std::deque<std::string> scratch;  // unescaped quoted fields
+
+  std::vector<ResolvedColumn> resolved;
+  std::array<bool, kNumChannels> present{};
+  Log log;
+  log.source = src;
+  std::string column_list;
+
+  std::vector<std::string_view> header;
+  int header_line = 0;
+  if (options.header_row) {
+    if (lines.AtEnd()) {
+      throw LogError(fmt::format("{}:{}: missing header row", src, lines.number()));
+    }
+    header_line = lines.number();
+    header = Split(lines.line(), delim, scratch);
+    lines.Advance();
+    for (std::size_t i = 0; i < header.size(); ++i) {
+      if (i > 0) column_list += ", ";
+      column_list += Trim(header[i]);
+    }
+  }
+
+  if (options.columns.empty()) {
+    for (std::size_t i = 0; i < header.size(); ++i) {
+      const std::string_view h = Trim(header[i]);
+      const auto open = h.find('[');
+      const std::string_view name = Trim(h.substr(0, open));
+      const auto c = ChannelFromName(name);
+      if (!c) continue;  // columns of no channel are ignored
+      if (present[Index(*c)]) {
+        throw LogError(fmt::format("{}:{}: column {} '{}': channel '{}' appears twice", src,
+                                   header_line, i + 1, h, name));
+      }
+      const auto close = h.find(']');
+      if (open == std::string_view::npos || close == std::string_view::npos || close < open) {
+        throw LogError(
+            fmt::format("{}:{}: column {} '{}': no unit; expected '{} [unit]' "
+                        "with a unit among: {}",
+                        src, header_line, i + 1, h, name, AcceptedUnits(*c)));
+      }
+      const std::string_view unit = Trim(h.substr(open + 1, close - open - 1));
+      const UnitDef* unit_def = unit.empty() ? nullptr : ChannelUnitDef(*c, unit);
+      if (unit_def == nullptr) {
+        throw LogError(
+            fmt::format("{}:{}: column {} '{}': unknown unit '{}' for {} "
+                        "(accepted: {})",
+                        src, header_line, i + 1, h, unit, name, AcceptedUnits(*c)));
+      }
+      present[Index(*c)] = true;
+      resolved.push_back({*c, static_cast<int>(i), unit_def, 1.0, 0.0});
+      log.column_label[static_cast<std::size_t>(Index(*c))] =
+          fmt::format("column {} ({})", i + 1, name);
+    }
+    CheckRequired(present, !(options.dt > 0.0), fmt::format("{}:{}", src, header_line),
+                  column_list);
+  } else {
+    for (const ColumnMapping& m : options.columns) {
+      const Channel c = *ChannelFromName(m.channel);
+      int field = m.column - 1;
+      if (m.column == 0) {
+        for (std::size_t i = 0; i < header.size(); ++i) {
+          const std::string_view h = Trim(header[i]);
+          if (Trim(h.substr(0, h.find('['))) == m.name || h == m.name) {
+            field = static_cast<int>(i);
+            break;
+          }
+        }
+        if (field < 0) {
+          throw LogError(
+              fmt::format("{}:{}: column mapping for '{}': no column named '{}' "
+                          "(columns: {})",
+                          src, header_line, m.channel, m.name, column_list));
+        }
+      }
+      present[Index(c)] = true;
+      resolved.push_back({c, field, ChannelUnitDef(c, m.unit), m.scale, m.offset});
+      log.column_label[static_cast<std::size_t>(Index(c))] =
+          fmt::format("column {} ({})", field + 1, m.channel);
+    }
+    std::string mapped;
+    for (const ColumnMapping& m : options.columns) {
+      if (!mapped.empty()) mapped += ", ";
+      mapped += m.channel;
+    }
+    CheckRequired(present, !(options.dt > 0.0),
+                  options.header_row ? fmt::format("{}:{}: column mapping", src, header_line)
+                                     : fmt::format("{}: column mapping", src),
+                  mapped);
+  }
+
+  int needed_fields = 0;
+  for (const ResolvedColumn& r : resolved) needed_fields = std::max(needed_fields, r.field + 1);
+
+  // Data rows.
+  for (; !lines.AtEnd(); lines.Advance()) {
+    const std::string_view l = lines.line();
+    const std::string_view trimmed = Trim(l);
+    if (trimmed.empty() || trimmed.front() == '#') continue;
+    const int line_no = lines.number();
+    if (!lines.terminated()) {
+      throw LogError(
+          fmt::format("{}:{}: the last line has no line break: the file looks cut "
+                      "while it was written (perhaps inside a number); complete the "
+                      "line or delete it",
+                      src, line_no));
+    }
+    scratch.clear();
+    const std::vector<std::string_view> fields = Split(l, delim, scratch);
+    if (static_cast<int>(fields.size()) < needed_fields) {
+      // Name the first column that the row lacks.
+      const ResolvedColumn* lacking = nullptr;
+      for (const ResolvedColumn& r : resolved) {
+        if (r.field >= static_cast<int>(fields.size()) &&
+            (lacking == nullptr || r.field < lacking->field)) {
+          lacking = &r;
+        }
+      }
+      throw LogError(fmt::format("{}:{}: column {} ({}): missing value (the row has {} fields)",
+                                 src, line_no, lacking->field + 1, ChannelName(lacking->channel),
+                                 fields.size()));
+    }
+    for (const ResolvedColumn& r : resolved) {
+      const std::string_view f = Trim(fields[static_cast<std::size_t>(r.field)]);
+      const auto value = ParseNumber(f);
+      if (!value) {
+        std::string pointed(f);
+        std::replace(pointed.begin(), pointed.end(), ',', '.');
+        const bool decimal_comma = delim != Delimiter::kComma &&
+                                   f.find(',') != std::string_view::npos &&
+                                   ParseNumber(pointed).has_value();
+        throw LogError(fmt::format("{}:{}: column {} ({}): cannot parse '{}' as a number{}", src,
+                                   line_no, r.field + 1, ChannelName(r.channel), f,
+                                   decimal_comma ? " (a decimal comma? write numbers with a "
+                                                   "decimal point)"
+                                                 : ""));
+      }
+      if (!std::isfinite(*value)) {
+        throw LogError(fmt::format("{}:{}: column {} ({}): non-finite value '{}'", src, line_no,
+                                   r.field + 1, ChannelName(r.channel), f));
+      }
+      log.data(r.channel).push_back(r.unit->ToSi(r.scale * *value + r.offset));
+    }
+    log.line.push_back(line_no);
+  }
+  if (options.dt > 0.0) PutOnUniformGrid(log, options.dt);
+  ValidateLog(log, options.sampling_tolerance, options.min_samples);
+  return log;
+}
+
+}  // namespace bumpless::io
