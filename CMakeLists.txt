@@ -63,13 +63,19 @@ include(CMakeDependentOption)
 cmake_dependent_option(BUMPLESS_BUILD_IO
   "Build bumpless::io, the file boundary (log readers: matio; needs identification)" ON
   "BUMPLESS_BUILD_IDENTIFICATION" OFF)
+option(BUMPLESS_BUILD_COMMISSIONING
+  "Build bumpless::commissioning (the commissioning pipeline; needs optim and identification; fmt)" ON)
 option(BUMPLESS_BUILD_APPS
-  "Build the bumpless program (CLI11, toml++, nlohmann_json, fmt, OpenSSL; needs optim and identification)" ON)
+  "Build the bumpless program (CLI11, toml++, nlohmann_json, fmt, OpenSSL; needs optim, identification and commissioning)" ON)
 option(BUMPLESS_INSTALL "Generate the install rules and the bumplessConfig.cmake package" ON)
-if(BUMPLESS_BUILD_APPS AND NOT (BUMPLESS_BUILD_OPTIM AND BUMPLESS_BUILD_IDENTIFICATION
-                                 AND BUMPLESS_BUILD_IO))
-  message(FATAL_ERROR "BUMPLESS_BUILD_APPS needs BUMPLESS_BUILD_OPTIM, BUMPLESS_BUILD_IDENTIFICATION"
-    " and BUMPLESS_BUILD_IO: turn them on, or configure with -DBUMPLESS_BUILD_APPS=OFF")
+if(BUMPLESS_BUILD_COMMISSIONING AND NOT (BUMPLESS_BUILD_OPTIM AND BUMPLESS_BUILD_IDENTIFICATION))
+  message(FATAL_ERROR "BUMPLESS_BUILD_COMMISSIONING needs BUMPLESS_BUILD_OPTIM and"
+    " BUMPLESS_BUILD_IDENTIFICATION: turn them on, or configure with -DBUMPLESS_BUILD_COMMISSIONING=OFF")
+endif()
+if(BUMPLESS_BUILD_APPS AND NOT (BUMPLESS_BUILD_COMMISSIONING AND BUMPLESS_BUILD_IO))
+  message(FATAL_ERROR "BUMPLESS_BUILD_APPS needs BUMPLESS_BUILD_IO and BUMPLESS_BUILD_COMMISSIONING (and so"
+    " BUMPLESS_BUILD_OPTIM and BUMPLESS_BUILD_IDENTIFICATION): turn them on, or configure with"
+    " -DBUMPLESS_BUILD_APPS=OFF")
 endif()
 if(BUMPLESS_FUZZ AND NOT BUMPLESS_BUILD_APPS)
   message(FATAL_ERROR "BUMPLESS_FUZZ fuzzes the file readers of the apps: it needs BUMPLESS_BUILD_APPS")
@@ -102,7 +108,7 @@ endif()
 if(BUMPLESS_BUILD_IO)
   pkg_check_modules(MATIO REQUIRED IMPORTED_TARGET matio)
 endif()
-if(BUMPLESS_BUILD_IDENTIFICATION OR BUMPLESS_BUILD_APPS)
+if(BUMPLESS_BUILD_IDENTIFICATION OR BUMPLESS_BUILD_COMMISSIONING OR BUMPLESS_BUILD_APPS)
   find_package(fmt ${BUMPLESS_FMT_VERSION} REQUIRED CONFIG)
 endif()
 if(BUMPLESS_BUILD_APPS)
@@ -144,6 +150,11 @@ if(BUMPLESS_BUILD_IDENTIFICATION)
 endif()
 if(BUMPLESS_BUILD_IO)
   add_subdirectory(apps/io)
+endif()
+# optim/commissioning: a module of its own inside optim/ (the top level is fixed), built after
+# identification, which it needs besides optim.
+if(BUMPLESS_BUILD_COMMISSIONING)
+  add_subdirectory(optim/commissioning)
 endif()
 if(BUMPLESS_BUILD_APPS)
   add_subdirectory(apps)

@@ -58,6 +58,7 @@ target_include_directories(bumpless_app PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_link_libraries(bumpless_app
   PUBLIC bumpless::core bumpless::report bumpless::identification bumpless::io bumpless::optim
+         bumpless::commissioning
   PRIVATE OpenSSL::Crypto CLI11::CLI11 fmt::fmt tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json
           bumpless_warnings)
 

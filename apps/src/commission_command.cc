@@ -23,6 +23,8 @@
 namespace bumpless::app {
 namespace {
 
+using namespace commissioning;  // steps, progress events, the run
+
 constexpr const char* kCommissionDescription =
     "Commission the rig from a recorded run: identify the load, tune the dead zones, verify "
     "the bounds, simulate the program, write a report";
@@ -122,14 +124,15 @@ int RunCommission(const CommissionOptions& options, std::ostream& out, std::ostr
       err.flush();
     };
   }
-  const CommissionRun run =
-      RunCommissioning(options, std::move(inputs), DefaultVerifier(), progress);
+  const CommissionRecord record =
+      RunCommissioningOn(options, std::move(inputs), commissioning::DefaultVerifier(), progress);
+  const commissioning::CommissionRun& run = record.run;
 
   // 4. The report, in memory, then all three files.
   std::vector<OutputFile> files;
   try {
-    const ReportData data = BuildReportData(run, CommandLine(options));
-    files.push_back({targets[0], RenderReportHtml(data, run)});
+    const ReportData data = BuildReportData(record, CommandLine(options));
+    files.push_back({targets[0], RenderReportHtml(data, record)});
     files.push_back({targets[1], RenderReportJson(data)});
     files.push_back({targets[2], FormatRunCsv(run)});
   } catch (const std::exception& e) {
@@ -141,7 +144,7 @@ int RunCommission(const CommissionOptions& options, std::ostream& out, std::ostr
     return Fail(err, e.what(), ExitStatusOf(e));
   }
 
-  const bool passed = Passed(run);
+  const bool passed = run.ok();
   out << fmt::format("verdict    {}\n", passed ? "PASS" : "FAIL");
   for (const StepOutcome& s : run.steps) {
     out << fmt::format("{:<10} {}{}{}\n", ToString(s.step), ToString(s.state),

@@ -20,6 +20,7 @@ namespace bumpless::app {
 
 namespace id = identification;
 using report::CellClass;
+using namespace commissioning;  // the run the report describes (bumpless/commissioning)
 
 ReportValue ReportNumber(double x) {
   if (!std::isfinite(x)) return std::monostate{};
@@ -59,7 +60,7 @@ ReportValue Text(std::string s) {
 // Building the data.
 
 const CommissionSettings& Limits(const CommissionRun& run) {
-  return run.inputs.bench.commission;
+  return run.options.settings;
 }
 
 StepOutcome Outcome(const CommissionRun& run, CommissionStep step) {
@@ -87,7 +88,7 @@ std::string SourceOf(const ScenarioFile& bench, const std::string& key) {
 
 ReportSection SummarySection(const CommissionRun& run) {
   ReportSection s{"summary", "Summary", "", "", {}, {}};
-  const bool pass = Passed(run);
+  const bool pass = run.ok();
   s.facts.push_back({"verdict", "verdict", Text(pass ? "PASS" : "FAIL")});
   const auto failed = run.failed_step();
   s.facts.push_back(
@@ -121,12 +122,13 @@ ReportSection SummarySection(const CommissionRun& run) {
   return s;
 }
 
-ReportSection BenchSection(const CommissionRun& run) {
-  const ScenarioFile& bench = run.inputs.bench;
+ReportSection BenchSection(const CommissionRecord& record) {
+  const CommissionRun& run = record.run;
+  const ScenarioFile& bench = record.inputs.bench;
   ReportSection s{"bench", "Bench", "", "", {}, {}};
   s.facts.push_back({"source", "bench source", Text(bench.name)});
-  if (!run.inputs.files.empty() && run.inputs.files.front().role == "bench") {
-    s.facts.push_back({"sha256", "bench file SHA-256", Text(run.inputs.files.front().sha256)});
+  if (!record.inputs.files.empty() && record.inputs.files.front().role == "bench") {
+    s.facts.push_back({"sha256", "bench file SHA-256", Text(record.inputs.files.front().sha256)});
   }
   const bool identified = run.identification.has_value() &&
                           Outcome(run, CommissionStep::kIdentify).state == StepState::kDone;
@@ -185,10 +187,11 @@ ReportSection BenchSection(const CommissionRun& run) {
   return s;
 }
 
-ReportSection IdentificationSection(const CommissionRun& run) {
+ReportSection IdentificationSection(const CommissionRecord& record) {
+  const CommissionRun& run = record.run;
   ReportSection s{"identification", "Identification", "", "", {}, {}};
   SetStatus(s, run, CommissionStep::kIdentify);
-  const id::Log& log = run.inputs.log;
+  const id::Log& log = record.inputs.log;
   std::string free;
   for (const std::string& f : run.shooting.free) free += (free.empty() ? "" : ", ") + f;
   s.facts.push_back({"method", "method",
@@ -478,24 +481,25 @@ ReportSection PoliciesSection(const CommissionRun& run) {
   return s;
 }
 
-ReportSection ProvenanceSection(const CommissionRun& run, const std::string& command) {
+ReportSection ProvenanceSection(const CommissionRecord& record, const std::string& command) {
+  const CommissionRun& run = record.run;
   ReportSection s{"provenance", "Provenance", "", "", {}, {}};
   s.facts.push_back({"bumpless_version", "bumpless version", Text(std::string(ToolkitVersion()))});
   s.facts.push_back({"git_commit", "git commit (at build)", Text(std::string(GitCommit()))});
   s.facts.push_back({"command", "command", Text(command)});
-  if (run.options.timestamp)
-    s.facts.push_back({"timestamp", "timestamp", Text(*run.options.timestamp)});
+  if (record.options.timestamp)
+    s.facts.push_back({"timestamp", "timestamp", Text(*record.options.timestamp)});
   ReportTable inputs{"inputs",
                      "Input files and their SHA-256",
                      {{"role", "role"}, {"path", "path"}, {"sha256", "SHA-256"}},
                      {}};
-  for (const InputFile& f : run.inputs.files) {
+  for (const InputFile& f : record.inputs.files) {
     inputs.rows.push_back({Text(f.role), Text(f.path.string()), Text(f.sha256)});
   }
   s.tables.push_back(std::move(inputs));
   ReportTable options{
       "options", "Options of the run", {{"option", "option"}, {"value", "value"}}, {}};
-  const CommissionOptions& o = run.options;
+  const CommissionOptions& o = record.options;
   options.rows.push_back({Text("FILE"), Text(o.file ? o.file->string() : "(default bench)")});
   options.rows.push_back({Text("--log"), Text(o.log.string())});
   options.rows.push_back({Text("--out"), Text(o.out_dir.string())});
@@ -597,9 +601,10 @@ std::vector<double> Difference(const std::vector<double>& a, const std::vector<d
   return out;
 }
 
-void AddIdentificationCharts(report::Section& section, const CommissionRun& run) {
+void AddIdentificationCharts(report::Section& section, const CommissionRecord& record) {
+  const CommissionRun& run = record.run;
   if (!run.identification) return;
-  const id::Log& log = run.inputs.log;
+  const id::Log& log = record.inputs.log;
   const id::FittedOutputs& fit = run.identification->fitted;
   if (fit.y.size() != log.size()) return;
   const double S = run.identification->plant.S;
@@ -705,37 +710,38 @@ void AddProgramCharts(report::Section& section, const CommissionRun& run) {
 
 }  // namespace
 
-ReportData BuildReportData(const CommissionRun& run, const std::string& command) {
+ReportData BuildReportData(const CommissionRecord& record, const std::string& command) {
+  const CommissionRun& run = record.run;
   ReportData d;
-  d.title = "Commissioning report: " + run.inputs.bench.name;
-  d.verdict = Passed(run) ? "PASS" : "FAIL";
+  d.title = "Commissioning report: " + record.inputs.bench.name;
+  d.verdict = run.ok() ? "PASS" : "FAIL";
   if (const auto failed = run.failed_step()) d.failed_step = std::string(ToString(*failed));
   d.provenance.push_back(
       {"bumpless_version", "bumpless version", Text(std::string(ToolkitVersion()))});
   d.provenance.push_back({"git_commit", "git commit", Text(std::string(GitCommit()))});
   d.provenance.push_back({"command", "command", Text(command)});
-  for (std::size_t i = 0; i < run.inputs.files.size(); ++i) {
-    const InputFile& f = run.inputs.files[i];
+  for (std::size_t i = 0; i < record.inputs.files.size(); ++i) {
+    const InputFile& f = record.inputs.files[i];
     const std::string key = f.role == "bench include" ? fmt::format("bench_include_{}", i) : f.role;
     d.provenance.push_back({key, f.role, Text(f.path.string())});
     d.provenance.push_back({key + "_sha256", f.role + " SHA-256", Text(f.sha256)});
   }
-  if (run.inputs.bench.inputs.empty()) {
-    d.provenance.push_back({"bench", "bench", Text(run.inputs.bench.name)});
+  if (record.inputs.bench.inputs.empty()) {
+    d.provenance.push_back({"bench", "bench", Text(record.inputs.bench.name)});
   }
   d.provenance.push_back(
       {"tuner_seed", "tuner seed", Int(static_cast<long long>(run.options.seed))});
-  if (run.options.timestamp)
-    d.provenance.push_back({"timestamp", "timestamp", Text(*run.options.timestamp)});
+  if (record.options.timestamp)
+    d.provenance.push_back({"timestamp", "timestamp", Text(*record.options.timestamp)});
 
   d.sections.push_back(SummarySection(run));
-  d.sections.push_back(BenchSection(run));
-  d.sections.push_back(IdentificationSection(run));
+  d.sections.push_back(BenchSection(record));
+  d.sections.push_back(IdentificationSection(record));
   d.sections.push_back(TuningSection(run));
   d.sections.push_back(VerificationSection(run));
   d.sections.push_back(ProgramSection(run));
   d.sections.push_back(PoliciesSection(run));
-  d.sections.push_back(ProvenanceSection(run, command));
+  d.sections.push_back(ProvenanceSection(record, command));
   return d;
 }
 
@@ -765,7 +771,8 @@ std::string RenderReportJson(const ReportData& data) {
   return doc.dump(2, ' ', false, nlohmann::ordered_json::error_handler_t::replace) + "\n";
 }
 
-std::string RenderReportHtml(const ReportData& data, const CommissionRun& run) {
+std::string RenderReportHtml(const ReportData& data, const CommissionRecord& record) {
+  const CommissionRun& run = record.run;
   report::HtmlDocument doc(data.title);
   for (const ReportFact& f : data.provenance) doc.AddMeta(f.label, FormatReportValue(f.value));
   for (const ReportSection& s : data.sections) {
@@ -793,7 +800,7 @@ std::string RenderReportHtml(const ReportData& data, const CommissionRun& run) {
     if (!s.facts.empty() && s.id != "summary") section.AddTable(FactsTable(s));
     if (s.id == "program") AddProgramCharts(section, run);
     for (const ReportTable& t : s.tables) section.AddTable(ToHtml(t));
-    if (s.id == "identification") AddIdentificationCharts(section, run);
+    if (s.id == "identification") AddIdentificationCharts(section, record);
   }
   return doc.Render();
 }

@@ -38,6 +38,7 @@ namespace bumpless::app {
 namespace {
 
 namespace fs = std::filesystem;
+using namespace commissioning;  // the pipeline's types (bumpless/commissioning)
 using report::testing::ReadFile;
 using report::testing::RunCommandStreams;
 using report::testing::ScratchDir;
@@ -511,7 +512,8 @@ TEST_F(CommissionRunTest, AFailingStepStopsThePipelineAndIsReported) {
     EXPECT_NE(in.identification, nullptr);
     throw std::runtime_error("solver exploded");
   };
-  const CommissionRun run = RunCommissioning(options, std::move(inputs), broken);
+  const CommissionRecord record = RunCommissioningOn(options, std::move(inputs), broken);
+  const commissioning::CommissionRun& run = record.run;
   EXPECT_EQ(calls, 1);
   ASSERT_EQ(run.failed_step(), CommissionStep::kVerify);
   EXPECT_EQ(run.steps[0].state, StepState::kDone);
@@ -520,12 +522,13 @@ TEST_F(CommissionRunTest, AFailingStepStopsThePipelineAndIsReported) {
   EXPECT_EQ(run.steps[2].message, "verify: solver exploded");
   EXPECT_EQ(run.steps[3].state, StepState::kNotRun);
   EXPECT_EQ(run.steps[4].state, StepState::kNotRun);
-  EXPECT_FALSE(Passed(run));
+  EXPECT_FALSE(run.ok());
+  EXPECT_EQ(run.message(), "step \"verify\" failed: verify: solver exploded");
   // Still reported: the steps done, the one that failed, the ones not run.
-  const ReportData data = BuildReportData(run, "test");
+  const ReportData data = BuildReportData(record, "test");
   EXPECT_EQ(data.verdict, "FAIL");
   EXPECT_EQ(data.failed_step, "verify");
-  const std::string html = RenderReportHtml(data, run);
+  const std::string html = RenderReportHtml(data, record);
   EXPECT_THAT(html, HasSubstr("Verdict: FAIL, step &quot;verify&quot; failed"));
   EXPECT_THAT(html, HasSubstr("Step status: not run. not run: step &quot;verify&quot; failed"));
   const auto json = nlohmann::json::parse(RenderReportJson(data));
@@ -534,35 +537,6 @@ TEST_F(CommissionRunTest, AFailingStepStopsThePipelineAndIsReported) {
   EXPECT_EQ(json["sections"]["program"]["status"], "not run");
   EXPECT_EQ(json["sections"]["identification"]["tables"]["parameters"].size(), 4u);
   EXPECT_EQ(FormatRunCsv(run).find('\n') + 1, FormatRunCsv(run).size()) << "header only";
-}
-
-TEST_F(CommissionRunTest, SimulationCheckHoldsTheAnalyticDeadZoneAndFalsifiesNone) {
-  CommissionOptions options;
-  options.log = dir_.path() / "log.csv";
-  CommissionInputs inputs = LoadCommissionInputs(options);
-  VerificationInput in;
-  in.scenario = inputs.bench.scenario;
-  in.scenario.plant = TrueLoad();
-  in.stiffness_factors = {1.0, 1.5};
-  const VerificationReport ok = SimulationCheck(in);
-  EXPECT_EQ(ok.method, kSimulationCheckMethod);
-  ASSERT_EQ(ok.rows.size(), 2u);
-  for (const VerificationRow& r : ok.rows) {
-    EXPECT_EQ(r.verdict, Verdict::kHolds) << r.bound;
-    EXPECT_GT(r.margin, 0.0);
-    EXPECT_EQ(r.starts, 2);
-    EXPECT_EQ(r.converged, 2);
-    EXPECT_EQ(r.margin_unit, "N");
-  }
-  // A deliberately wrong bound: no dead zone at all (the naive policy, the paper's Fig. 3
-  // problem) must be falsified.
-  in.scenario.switching.policy = SwitchPolicy::kNaive;
-  const VerificationReport wrong = SimulationCheck(in);
-  for (const VerificationRow& r : wrong.rows) {
-    EXPECT_EQ(r.verdict, Verdict::kFalsified) << r.bound;
-    EXPECT_LT(r.margin, 0.0);
-    EXPECT_THAT(r.worst_case, HasSubstr("k = "));
-  }
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -701,33 +675,6 @@ TEST(WriteFilesAtomicallyTest, AllOrNothingBeforeTheRenames) {
   const std::vector<OutputFile> twice = {{a, "1"}, {dir.path() / "." / "a.txt", "2"}};
   EXPECT_THROW(WriteFilesAtomically(twice), OutputError);
   EXPECT_EQ(dir.Entries(), (std::vector<std::string>{"a.txt", "b.txt"}));
-}
-
-}  // namespace
-}  // namespace bumpless::app
-
-namespace bumpless::app {
-namespace {
-
-TEST(IpoptVerificationTest, TheBoundsHoldOnTheBoxesAroundTheIdentifiedLoad) {
-  VerificationInput in;
-  in.scenario = DefaultScenario();
-  in.scenario.plant.k = 2500.0;
-  in.scenario.plant.b = 140.0;
-  in.scenario.model = in.scenario.plant;
-  in.stiffness_factors = {0.8, 1.0, 1.25};
-  const VerificationReport r = IpoptVerification(in);
-  // T_res (sampled, paper), the peak gains, then one simulation-check row per dead zone.
-  ASSERT_EQ(r.rows.size(), 5u);
-  EXPECT_THAT(r.rows[0].bound, ::testing::HasSubstr("T_res closed form"));
-  EXPECT_THAT(r.rows[0].residual_model, ::testing::HasSubstr("sampled"));
-  EXPECT_THAT(r.rows[1].residual_model, ::testing::HasSubstr("paper"));
-  EXPECT_THAT(r.rows[2].bound, ::testing::HasSubstr("kappa_y"));
-  for (const VerificationRow& row : r.rows) {
-    EXPECT_EQ(row.verdict, Verdict::kHolds) << row.bound << " (" << row.residual_model << ")";
-    EXPECT_EQ(row.converged, row.starts) << row.bound;
-    EXPECT_GT(row.starts, 0);
-  }
 }
 
 }  // namespace

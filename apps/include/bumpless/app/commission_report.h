@@ -1,4 +1,5 @@
-// The commissioning report: one data structure (ReportData) built from a CommissionRun, and two
+// The commissioning report: one data structure (ReportData) built from a CommissionRecord (the
+// library's CommissionRun with the command's options and inputs), and two
 // pure renderers of it, report.html and report.json, plus run.csv (commission.h, issue 7).
 //
 // Every number of the report is a ReportValue built once by ReportNumber (rounded to
@@ -83,17 +84,17 @@ struct ReportData {
 };
 
 /// The report's content. `command` is the command line as given (for the provenance).
-ReportData BuildReportData(const CommissionRun& run, const std::string& command);
+ReportData BuildReportData(const CommissionRecord& record, const std::string& command);
 
 /// report.json (indented by 2, ending with a newline).
 std::string RenderReportJson(const ReportData& data);
 
 /// report.html: `data` plus the charts drawn from `run`.
 /// @throws what the report kit throws (a bug: invalid ids or chart specs).
-std::string RenderReportHtml(const ReportData& data, const CommissionRun& run);
+std::string RenderReportHtml(const ReportData& data, const CommissionRecord& record);
 
 /// run.csv: the simulated program's time series (csv.h format); only the header row when the
 /// program was not simulated.
-std::string FormatRunCsv(const CommissionRun& run);
+std::string FormatRunCsv(const commissioning::CommissionRun& run);
 
 }  // namespace bumpless::app

@@ -27,7 +27,7 @@
 //                  x0 = [y, v, p1, p2] (SI; default: at rest at program.y_start)
 //   [simulation.noise]  sigma_y [m], sigma_p [Pa], feed_back (bool), seed (integer in
 //                  [0, 2^64): a TOML integer >= 0, or a string of digits for any value)
-//   [commission]   read by `bumpless commission` only (CommissionSettings below):
+//   [commission]   read by `bumpless commission` only (commissioning/settings.h):
 //                  position_max_error [m], force_rms_error [N], free = ["k", ...],
 //                  verify_stiffness_factors = [0.8, 1, 1.25]
 //
@@ -60,6 +60,7 @@
 #include <string_view>
 #include <vector>
 
+#include "bumpless/commissioning/settings.h"
 #include "bumpless/core/simulator.h"
 #include "bumpless/core/validation.h"
 
@@ -83,17 +84,9 @@ std::optional<std::uint64_t> ParseSeed(std::string_view text);
 std::string DescribeSeedError(std::string_view text);
 
 /// The [commission] table: the specification `bumpless commission` checks the commissioned
-/// rig against, and its pipeline settings (commission.h). Absent keys keep these defaults.
-struct CommissionSettings {
-  /// Limit on max |y - y_d| over every position phase of the simulated program [m], > 0.
-  double position_max_error = 0.5e-3;
-  /// Limit on the RMS of F - F_d of every force phase of the simulated program [N], > 0.
-  double force_rms_error = 5.0;
-  /// Parameters identified from the log (ShootingOptions::free; F_S is tied to F_C).
-  std::vector<std::string> free = {"k", "b", "F_C", "ra"};
-  /// The verification grid: the identified load stiffness times each factor [-], each > 0.
-  std::vector<double> verify_stiffness_factors = {0.8, 1.0, 1.25};
-};
+/// rig against, and its pipeline settings (bumpless/commissioning/settings.h). Absent keys keep
+/// its defaults.
+using commissioning::CommissionSettings;
 
 /// A parsed scenario and where each of its values came from.
 struct ScenarioFile {

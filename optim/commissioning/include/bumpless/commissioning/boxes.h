@@ -1,0 +1,47 @@
+// The verification boxes around an identified bench (the verify step of commissioning.h).
+//
+// The load is known to within the identification; the boxes cover the stiffness range the
+// commissioning verifies, k in k_hat x [min(1, f_min), max(1, f_max)] of the stiffness factors,
+// and the residual state any dead zone of the program can leave:
+//
+//   residual boxes (one per residual model, sampled and paper; optim::ResidualBox)
+//     k            the range above [N/m]
+//     M, b         the hull of the residual model's (M, b) over k (optim::ResidualLoadHull)
+//     y0, v0       +-kResidualPositionHalfWidth [m], +-kResidualVelocityHalfWidth [m/s]
+//     eps_F        [0, switching.eps_F] [N]
+//     eps_y, eps_v the tolerances that keep the switch-back peak below F_tol over k with the
+//                  force error eps_F reserved (optim::TolerancesOverStiffness, the sound budget
+//                  of residual.h's SwitchBackBudget, as the analytic dead zone uses them)
+//   peak-gain box (optim::PeakGainBox): the model and the position gains of the bench, k as
+//                  above, |y|, |v| within the residual half-widths, |e_F| <= kPeakGainForceError
+//
+// All at y_sp = the position of the first force phase (program.h; y_start without one). The
+// half-widths cover what the default program leaves at t_ZM (-33 mm, 0.25 m/s and -24 mm, 0.002 m/s; data/README.md);
+// data/verification/boxes.toml, the boxes of `bumpless verify`, declares the same y0 and v0.
+#pragma once
+
+#include <utility>
+#include <vector>
+
+#include "bumpless/core/simulator.h"
+#include "bumpless/optim/verifier.h"
+
+namespace bumpless::commissioning {
+
+inline constexpr double kResidualPositionHalfWidth = 0.05;  // |y0| bound of the boxes [m]
+inline constexpr double kResidualVelocityHalfWidth = 0.5;   // |v0| bound of the boxes [m/s]
+inline constexpr double kPeakGainForceError = 10.0;         // |e_F| bound of the kappa box [N]
+
+struct BenchBoxes {
+  /// The sampled model's box, then the paper model's.
+  std::vector<std::pair<ResidualModelKind, optim::ResidualBox>> residual;
+  optim::PeakGainBox peak_gains;
+};
+
+/// The boxes around `bench` (its model, or its plant when the controllers have none) for the
+/// stiffness factors [-] (each > 0).
+/// @throws std::invalid_argument naming the field (a factor <= 0, a model the sampled analysis
+///         cannot linearise).
+BenchBoxes BoxesAroundBench(const Scenario& bench, const std::vector<double>& stiffness_factors);
+
+}  // namespace bumpless::commissioning

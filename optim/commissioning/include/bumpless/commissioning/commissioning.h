@@ -1,0 +1,155 @@
+// The commissioning pipeline (issue 7; a library since issue 12): from a recorded run of the
+// rig to a commissioned controller and the evidence that it meets the specification.
+//
+//   1. identify   the load from the log: multiple shooting (EstimateByShooting), free k, b, F_C,
+//                 ra by default (CommissionSettings::free), F_S tied to F_C; the bench supplies
+//                 every other parameter and the start values
+//   2. tune       the dead zones for the identified load: the dead-zone-only search
+//                 (FindMinimalDeadZones) at the bench's gains; with tune_gains the joint search
+//                 (Tune: c1, c2, c3, K_f with bilevel dead zones) instead
+//   3. verify     the bounds through a Verifier (verification.h): the Ipopt verifier on boxes
+//                 around the identified load (boxes.h), then SimulationCheck: the realised
+//                 switch-back peaks against F_tol on the identified bench at a few load
+//                 stiffnesses, labelled as such
+//   4. simulate   the bench's program on the identified plant, the controllers' model being the
+//                 identified plant, automatic switching (analytic dead zone, sampled residual
+//                 model), the tuned gains with tune_gains
+//   5. compare    ComparePolicies on the identified bench (naive, hysteresis, fixed,
+//                 analytic-paper, analytic, and the widths of step 2 as "tuned": TunedWidths)
+// Each step feeds the next. A step that fails (an unusable estimate, an infeasible tuning, a
+// simulation that leaves the physical domain, an exception) stops the pipeline; the steps after
+// it are "not run" and the run is still returned, with the failure recorded.
+//
+// Specification (CheckSpecification; limits from CommissionSettings):
+//   every switch-back peak |F - F_expected| of the simulated program <= switching.F_tol
+//   max |y - y_d| over the position phases <= position_max_error      (default 0.5 mm)
+//   RMS of F - F_d of every force phase    <= force_rms_error         (default 5 N)
+//   no bound falsified by the verification step
+//
+// Inputs are values: a Scenario (the bench), an identification Log already read, settings.
+// The library reads no file, writes none, prints nothing; the `bumpless commission` command
+// (apps/) reads the bench and the log, shows the progress and writes the report.
+// Deterministic: the same inputs and options give the same CommissionRun (the estimates are
+// bitwise reproducible, their covariance to rounding, ~1e-15; the tuner does not depend on the
+// thread count). Wall times are measured for the progress display only and kept out of the run.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <functional>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "bumpless/commissioning/settings.h"
+#include "bumpless/commissioning/verification.h"
+#include "bumpless/core/policy_comparison.h"
+#include "bumpless/core/simulator.h"
+#include "bumpless/identification/estimation.h"
+#include "bumpless/identification/log.h"
+#include "bumpless/optim/tuner.h"
+
+namespace bumpless::commissioning {
+
+/// Iterations of the joint search with tune_gains (SolverOptions::max_evaluations).
+inline constexpr int kCommissionTuneEvaluations = 30;
+
+/// What to commission and how.
+struct CommissioningOptions {
+  Scenario bench;               // start and fixed values of the identification, gains, program
+  CommissionSettings settings;  // free parameters, verification grid, specification limits
+  std::uint64_t seed = 1;       // the tuner's seed (nlopt::srand and multi-start)
+  bool tune_gains = false;      // joint gain + dead-zone search instead of dead zones only
+  int threads = 2;              // tuner and verification threads (results do not depend on it)
+};
+
+/// The shooting options of step 1: the bench as start and fixed values, the free parameters of
+/// the settings, F_S tied to F_C when F_C is free and F_S is not.
+identification::ShootingOptions ShootingOptionsFor(const Scenario& bench,
+                                                   const CommissionSettings& settings);
+
+/// Samples step 1 needs from the log (EstimateByShooting's requirement, estimation.h) [-].
+std::size_t RequiredSamples(const identification::ShootingOptions& options);
+
+enum class CommissionStep { kIdentify, kTune, kVerify, kSimulate, kCompare };
+inline constexpr int kCommissionStepCount = 5;
+/// "identify", "tune", "verify", "simulate", "compare".
+std::string_view ToString(CommissionStep s);
+
+enum class StepState { kNotRun, kDone, kFailed };
+/// "not run", "done", "failed".
+std::string_view ToString(StepState s);
+
+struct StepOutcome {
+  CommissionStep step = CommissionStep::kIdentify;
+  StepState state = StepState::kNotRun;
+  std::string message;
+};
+
+/// Progress of the pipeline, for a display (never part of the run).
+struct ProgressEvent {
+  CommissionStep step = CommissionStep::kIdentify;
+  bool finished = false;  // false: the step starts
+  StepState state = StepState::kNotRun;
+  double elapsed = 0.0;   // since the step started [s] (0 at the start)
+  double estimate = 0.0;  // typical duration of the step on 2 cores [s]
+};
+using CommissionProgress = std::function<void(const ProgressEvent&)>;
+
+/// Everything the pipeline did, in the order it did it.
+struct CommissionRun {
+  CommissioningOptions options;
+  identification::ShootingOptions shooting;
+  std::optional<identification::IdentificationResult> identification;
+  Scenario identified;  // bench with the identified plant (model = plant)
+  optim::TuneOptions tune_options;
+  std::optional<optim::DeadZoneSearchResult> dead_zone_search;  // dead zones only
+  std::optional<optim::TuneResult> tune;                        // tune_gains
+  ControllerOptions gains_before;
+  ControllerOptions gains_after;
+  std::optional<VerificationReport> verification;
+  Scenario program_scenario;  // as simulated in step 4
+  std::optional<SimulationResult> program;
+  std::optional<std::vector<PolicyRun>> policies;
+  std::vector<StepOutcome> steps;  // one per CommissionStep, in order
+
+  /// The first failed step, or nullopt.
+  std::optional<CommissionStep> failed_step() const;
+  /// Every step done and every criterion of CheckSpecification evaluated and met.
+  bool ok() const;
+  /// "specification met", "step \"tune\" failed: <its message>", or
+  /// "specification not met: <the first criterion that fails or was not evaluated>".
+  std::string message() const;
+};
+
+/// Throws std::invalid_argument naming the field ("<prefix>.free: ...",
+/// "<prefix>.verify_stiffness_factors[1]: must be > 0 (got 0)") for settings the pipeline
+/// cannot run with: a free parameter unknown or listed twice, F_S below F_C in the start values
+/// when tied (ShootingOptions::IsValid), a limit or factor not > 0, no factor.
+void Validate(const CommissionSettings& settings, const Scenario& bench,
+              std::string_view prefix = "commission");
+
+/// Runs the pipeline on `log` (already read; identification/log.h). Never throws for a failing
+/// step (the step records it).
+/// @throws std::invalid_argument naming the field for invalid options: the bench (core's
+///         Validate, "bench.plant.M: ..."), the settings (Validate above, "settings.free: ..."),
+///         threads < 1 ("threads: ...").
+CommissionRun RunCommissioning(const CommissioningOptions& options, const identification::Log& log,
+                               const Verifier& verifier = DefaultVerifier(),
+                               const CommissionProgress& progress = {});
+
+/// One criterion of the specification.
+struct CriterionResult {
+  std::string criterion;  // e.g. "every switch-back peak <= F_tol"
+  double value = 0.0;     // attained (worst) value [unit]; NaN when not available
+  double limit = 0.0;     // [unit]
+  std::string unit;
+  bool evaluated = false;  // false when the step it needs did not run
+  bool pass = false;
+};
+
+/// The specification checks on a run (the summary of the report).
+std::vector<CriterionResult> CheckSpecification(const CommissionRun& run);
+
+}  // namespace bumpless::commissioning

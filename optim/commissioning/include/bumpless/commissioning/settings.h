@@ -1,0 +1,23 @@
+// The settings of a commissioning (commissioning.h): what to identify, where to verify, and the
+// limits of the specification. A bench file's [commission] table (apps/, config.h) is read into
+// this struct; the header needs nothing but the standard library.
+#pragma once
+
+#include <string>
+#include <vector>
+
+namespace bumpless::commissioning {
+
+/// The settings of a commissioning (the [commission] table of a bench file).
+struct CommissionSettings {
+  /// Limit on max |y - y_d| over every position phase of the simulated program [m], > 0.
+  double position_max_error = 0.5e-3;
+  /// Limit on the RMS of F - F_d of every force phase of the simulated program [N], > 0.
+  double force_rms_error = 5.0;
+  /// Parameters identified from the log (ShootingOptions::free; F_S is tied to F_C).
+  std::vector<std::string> free = {"k", "b", "F_C", "ra"};
+  /// The verification grid: the identified load stiffness times each factor [-], each > 0.
+  std::vector<double> verify_stiffness_factors = {0.8, 1.0, 1.25};
+};
+
+}  // namespace bumpless::commissioning

@@ -1,0 +1,71 @@
+// The verification step of the commissioning pipeline (commissioning.h): one interface, so that
+// the Ipopt verifier (optim/verifier.h, also behind `bumpless verify`) and the simulation check
+// are interchangeable (DefaultVerifier), and a caller or a test can put its own in.
+//
+// The verdict is optim's (optim/verifier.h): one Verdict type for the verifier and the rows of
+// a commissioning run.
+#pragma once
+
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "bumpless/core/simulator.h"
+#include "bumpless/identification/estimation.h"
+#include "bumpless/optim/verifier.h"
+
+namespace bumpless::commissioning {
+
+/// holds / falsified / inconclusive (optim/verifier.h; ToString there).
+using Verdict = optim::Verdict;
+
+/// One bound tried.
+struct VerificationRow {
+  std::string bound;           // e.g. "dead zone 1: switch-back peak <= F_tol"
+  std::string residual_model;  // e.g. "sampled (M_eff, b_eff)"
+  Verdict verdict = Verdict::kInconclusive;
+  double margin = 0.0;      // worst (limit - attained) over the cases tried [margin_unit]
+  std::string margin_unit;  // e.g. "N"
+  std::string worst_case;   // the case that attained the worst margin, e.g. "k = 2000 N/m"
+  int starts = 0;           // cases / solver starts tried [-]
+  int converged = 0;        // of which completed / converged [-]
+};
+
+struct VerificationReport {
+  std::string method;  // what produced the rows (shown verbatim in the report)
+  std::vector<VerificationRow> rows;
+};
+
+/// What a verifier gets: the commissioned scenario (identified plant = model, the gains in
+/// use, analytic switching) and the identification it rests on.
+struct VerificationInput {
+  Scenario scenario;
+  const identification::IdentificationResult* identification = nullptr;
+  std::vector<double> stiffness_factors;  // CommissionSettings::verify_stiffness_factors [-]
+  int threads = 2;
+};
+
+using Verifier = std::function<VerificationReport(const VerificationInput&)>;
+
+/// Label of SimulationCheck's report.
+inline constexpr const char* kSimulationCheckMethod =
+    "simulation check: the realised switch-back peak of every dead "
+    "zone against F_tol, simulated on the identified bench at the load stiffnesses k_hat x "
+    "verify_stiffness_factors";
+
+/// The closed-loop check: per force phase, the program is simulated at each stiffness
+/// k = factor k_hat (plant and model), and the row gives margin = F_tol - max peak [N] over the
+/// cases, the worst case's k, and how many runs completed. Verdict: falsified if a completed
+/// run's peak exceeds F_tol, inconclusive if a run did not complete (and none falsified),
+/// holds otherwise. Results do not depend on input.threads.
+VerificationReport SimulationCheck(const VerificationInput& input);
+
+/// The Ipopt verifier (optim/verifier.h) on the boxes around the identified load
+/// (BoxesAroundBench, boxes.h): the corrected T_res bound with the sampled and the paper
+/// residual models, the peak gains kappa; then the rows of SimulationCheck.
+VerificationReport IpoptVerification(const VerificationInput& input);
+
+/// The verifier RunCommissioning uses by default: IpoptVerification.
+Verifier DefaultVerifier();
+
+}  // namespace bumpless::commissioning

@@ -1,0 +1,59 @@
+#include "bumpless/commissioning/boxes.h"
+
+#include <algorithm>
+#include <stdexcept>
+#include <string>
+
+#include <fmt/format.h>
+
+#include "bumpless/core/program.h"
+
+namespace bumpless::commissioning {
+
+BenchBoxes BoxesAroundBench(const Scenario& bench, const std::vector<double>& stiffness_factors) {
+  const PlantParams model = bench.model.value_or(bench.plant);
+  double lo = 1.0, hi = 1.0;
+  for (std::size_t i = 0; i < stiffness_factors.size(); ++i) {
+    const double f = stiffness_factors[i];
+    if (!(f > 0.0)) {
+      throw std::invalid_argument(
+          fmt::format("verify_stiffness_factors[{}]: must be > 0 (got {})", i, f));
+    }
+    lo = std::min(lo, f);
+    hi = std::max(hi, f);
+  }
+  const optim::Range k{model.k * lo, model.k * hi};
+  const std::vector<double> positions = ForcePhasePositions(bench.program);
+  const double y_sp = positions.empty() ? bench.program.y_start : positions.front();
+  const double F_tol = bench.switching.F_tol;
+  const double eps_F = bench.switching.eps_F;
+
+  BenchBoxes boxes;
+  for (ResidualModelKind kind : {ResidualModelKind::kSampled, ResidualModelKind::kPaper}) {
+    const ResidualTolerances tol =
+        optim::TolerancesOverStiffness(model, bench.controller, kind, k, y_sp, F_tol, eps_F);
+    const optim::LoadHull hull = optim::ResidualLoadHull(model, bench.controller, kind, k, y_sp);
+    optim::ResidualBox box;
+    box.name = fmt::format("identified load, {} model", ToString(kind));
+    box.k = k;
+    box.M = hull.M;
+    box.b = hull.b;
+    box.y0 = {-kResidualPositionHalfWidth, kResidualPositionHalfWidth};
+    box.v0 = {-kResidualVelocityHalfWidth, kResidualVelocityHalfWidth};
+    box.eps_F = {0.0, eps_F};
+    box.eps_y = tol.eps_y;
+    box.eps_v = tol.eps_v;
+    boxes.residual.emplace_back(kind, std::move(box));
+  }
+  optim::PeakGainBox& peak = boxes.peak_gains;
+  peak.name = "identified load, position loop";
+  peak.plant = model;
+  peak.gains = bench.controller.position;
+  peak.k = k;
+  peak.y = {-kResidualPositionHalfWidth, kResidualPositionHalfWidth};
+  peak.v = {-kResidualVelocityHalfWidth, kResidualVelocityHalfWidth};
+  peak.e_F = {-kPeakGainForceError, kPeakGainForceError};
+  return boxes;
+}
+
+}  // namespace bumpless::commissioning

@@ -1,0 +1,385 @@
+#include "bumpless/commissioning/commissioning.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <exception>
+#include <limits>
+#include <stdexcept>
+#include <utility>
+
+#include <fmt/format.h>
+
+#include "bumpless/core/program.h"
+
+namespace bumpless::commissioning {
+namespace {
+
+namespace id = identification;
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+/// Typical step durations [s] on 2 loaded cores with a 15 s log of the default program
+/// (measured: 2, 0.1 / 7, 1.2, 0.4, 2.1 s), shown by a progress display.
+double TypicalDuration(CommissionStep step, bool tune_gains) {
+  switch (step) {
+    case CommissionStep::kIdentify:
+      return 3.0;
+    case CommissionStep::kTune:
+      return tune_gains ? 10.0 : 1.0;
+    case CommissionStep::kVerify:
+      return 2.0;
+    case CommissionStep::kSimulate:
+      return 1.0;
+    case CommissionStep::kCompare:
+      return 3.0;
+  }
+  return 0.0;
+}
+
+bool Contains(const std::vector<std::string>& list, std::string_view name) {
+  return std::find(list.begin(), list.end(), name) != list.end();
+}
+
+}  // namespace
+
+// ---------------------------------------------------------------------------------------------
+// Settings.
+
+id::ShootingOptions ShootingOptionsFor(const Scenario& bench, const CommissionSettings& settings) {
+  id::ShootingOptions o;
+  o.initial = bench.plant;
+  o.free = settings.free;
+  o.static_equals_coulomb = Contains(o.free, "F_C") && !Contains(o.free, "F_S");
+  return o;
+}
+
+std::size_t RequiredSamples(const id::ShootingOptions& o) {
+  return std::max(2 * o.segment_samples, o.min_samples_per_parameter * o.free.size());
+}
+
+void Validate(const CommissionSettings& settings, const Scenario& bench, std::string_view prefix) {
+  const auto positive = [&](std::string_view name, double x, std::string_view unit) {
+    if (!(x > 0.0)) {
+      throw std::invalid_argument(fmt::format("{}.{}: must be > 0{}{} (got {})", prefix, name,
+                                              unit.empty() ? "" : " ", unit, x));
+    }
+  };
+  positive("position_max_error", settings.position_max_error, "m");
+  positive("force_rms_error", settings.force_rms_error, "N");
+  if (settings.verify_stiffness_factors.empty()) {
+    throw std::invalid_argument(fmt::format("{}.verify_stiffness_factors: empty", prefix));
+  }
+  for (std::size_t i = 0; i < settings.verify_stiffness_factors.size(); ++i) {
+    positive(fmt::format("verify_stiffness_factors[{}]", i), settings.verify_stiffness_factors[i],
+             "");
+  }
+  const id::ShootingOptions shooting = ShootingOptionsFor(bench, settings);
+  for (std::size_t i = 0; i < shooting.free.size(); ++i) {
+    for (std::size_t j = 0; j < i; ++j) {
+      if (shooting.free[i] == shooting.free[j]) {
+        throw std::invalid_argument(
+            fmt::format("{}.free: \"{}\" is listed twice", prefix, shooting.free[i]));
+      }
+    }
+  }
+  std::string error;
+  if (!shooting.IsValid(&error)) {
+    // ShootingOptions names its own fields ("free[2]: ..."): the settings' list is the same.
+    const std::string_view what = error.starts_with("free")
+                                      ? std::string_view(error).substr(error.find(':') + 2)
+                                      : std::string_view(error);
+    throw std::invalid_argument(fmt::format("{}.free: {}", prefix, what));
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
+// The pipeline.
+
+std::string_view ToString(CommissionStep s) {
+  switch (s) {
+    case CommissionStep::kIdentify:
+      return "identify";
+    case CommissionStep::kTune:
+      return "tune";
+    case CommissionStep::kVerify:
+      return "verify";
+    case CommissionStep::kSimulate:
+      return "simulate";
+    case CommissionStep::kCompare:
+      return "compare";
+  }
+  return "?";
+}
+
+std::string_view ToString(StepState s) {
+  switch (s) {
+    case StepState::kNotRun:
+      return "not run";
+    case StepState::kDone:
+      return "done";
+    case StepState::kFailed:
+      return "failed";
+  }
+  return "?";
+}
+
+std::optional<CommissionStep> CommissionRun::failed_step() const {
+  for (const StepOutcome& s : steps) {
+    if (s.state == StepState::kFailed) return s.step;
+  }
+  return std::nullopt;
+}
+
+bool CommissionRun::ok() const {
+  return message() == "specification met";
+}
+
+std::string CommissionRun::message() const {
+  for (const StepOutcome& s : steps) {
+    if (s.state == StepState::kFailed) {
+      return fmt::format("step \"{}\" failed: {}", ToString(s.step), s.message);
+    }
+  }
+  for (const StepOutcome& s : steps) {
+    if (s.state != StepState::kDone) return fmt::format("step \"{}\" not run", ToString(s.step));
+  }
+  if (steps.empty()) return "no step run";
+  for (const CriterionResult& c : CheckSpecification(*this)) {
+    if (!c.evaluated) return "specification not met: not evaluated: " + c.criterion;
+    if (!c.pass) {
+      return fmt::format("specification not met: {} ({:.6g} {}, limit {:.6g} {})", c.criterion,
+                         c.value, c.unit, c.limit, c.unit);
+    }
+  }
+  return "specification met";
+}
+
+namespace {
+
+/// Thrown inside a step to fail it with a message.
+class StepFailure : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+void Identify(CommissionRun& run, const id::Log& log, StepOutcome& outcome) {
+  run.shooting = ShootingOptionsFor(run.options.bench, run.options.settings);
+  run.identification = id::EstimateByShooting(log, run.shooting);
+  const id::IdentificationResult& r = *run.identification;
+  outcome.message =
+      fmt::format("{}: {}; {}", id::ToString(r.status), r.message, r.adequacy.verdict);
+  // Only an estimate that may become a bench goes on: converged, every parameter identified
+  // (none at a bound), the model fits the log and its windows agree.
+  if (!r.IsTrusted()) throw StepFailure(outcome.message);
+  run.identified = run.options.bench;
+  run.identified.plant = r.plant;
+  run.identified.model.reset();  // the controllers now know the load
+  Validate(run.identified);
+}
+
+void Tune(CommissionRun& run, StepOutcome& outcome) {
+  run.tune_options = optim::DefaultTuneOptions(run.identified);
+  run.tune_options.threads = run.options.threads;
+  run.tune_options.solver.seed = run.options.seed;
+  run.gains_before = run.identified.controller;
+  run.gains_after = run.gains_before;
+  if (!run.options.tune_gains) {
+    run.dead_zone_search = optim::FindMinimalDeadZones(run.tune_options);
+    const optim::DeadZoneSearchResult& r = *run.dead_zone_search;
+    outcome.message = fmt::format("dead zones only: {}: {}", optim::ToString(r.status), r.message);
+    if (r.status != optim::TuneStatus::kConverged) throw StepFailure(outcome.message);
+    return;
+  }
+  run.tune_options.solver.max_evaluations = kCommissionTuneEvaluations;
+  run.tune = optim::Tune(run.tune_options);
+  const optim::TuneResult& r = *run.tune;
+  outcome.message =
+      fmt::format("gains and dead zones: {}: {}", optim::ToString(r.status), r.message);
+  if (!r.IsUsable()) throw StepFailure(outcome.message);
+  run.gains_after = r.gains_after;
+}
+
+/// The commissioned scenario: identified plant, gains in use, analytic sampled switching.
+Scenario Commissioned(const CommissionRun& run) {
+  Scenario s = run.identified;
+  s.controller = run.gains_after;
+  s.switching.policy = SwitchPolicy::kAnalytic;
+  s.switching.residual_model = ResidualModelKind::kSampled;
+  return s;
+}
+
+void Verify(CommissionRun& run, StepOutcome& outcome, const Verifier& verifier) {
+  VerificationInput input;
+  input.scenario = Commissioned(run);
+  input.identification = &*run.identification;
+  input.stiffness_factors = run.options.settings.verify_stiffness_factors;
+  input.threads = run.options.threads;
+  run.verification = verifier(input);
+  int holds = 0, falsified = 0, inconclusive = 0;
+  for (const VerificationRow& r : run.verification->rows) {
+    holds += r.verdict == Verdict::kHolds;
+    falsified += r.verdict == Verdict::kFalsified;
+    inconclusive += r.verdict == Verdict::kInconclusive;
+  }
+  outcome.message = fmt::format("{} bounds: {} hold, {} falsified, {} inconclusive",
+                                run.verification->rows.size(), holds, falsified, inconclusive);
+}
+
+void SimulateProgram(CommissionRun& run, StepOutcome& outcome) {
+  run.program_scenario = Commissioned(run);
+  run.program = Simulate(run.program_scenario);
+  outcome.message = run.program->message;
+  if (!run.program->ok()) throw StepFailure("simulation " + run.program->message);
+}
+
+void Compare(CommissionRun& run, StepOutcome& outcome) {
+  PolicyComparisonOptions options;
+  std::vector<double> widths;
+  const std::vector<optim::DeadZoneReport>& zones =
+      run.tune ? run.tune->dead_zones : run.dead_zone_search->dead_zones;
+  for (const optim::DeadZoneReport& d : zones) {
+    if (d.scenario != 0) continue;
+    widths.push_back(run.tune ? d.tuned_width : d.minimal_width);
+  }
+  if (static_cast<int>(widths.size()) == CountForcePhases(run.program_scenario.program)) {
+    options.tuned_widths = widths;
+  }
+  run.policies = ComparePolicies(run.program_scenario, options);
+  int failed = 0;
+  for (const PolicyRun& p : *run.policies) failed += p.status != SimulationStatus::kCompleted;
+  outcome.message =
+      fmt::format("{} policies, {} runs did not complete", run.policies->size(), failed);
+}
+
+}  // namespace
+
+CommissionRun RunCommissioning(const CommissioningOptions& options, const id::Log& log,
+                               const Verifier& verifier, const CommissionProgress& progress) {
+  Validate(options.bench);
+  Validate(options.settings, options.bench, "settings");
+  if (options.threads < 1) {
+    throw std::invalid_argument(fmt::format("threads: must be >= 1 (got {})", options.threads));
+  }
+  CommissionRun run;
+  run.options = options;
+  run.identified = options.bench;
+  run.program_scenario = run.identified;
+  run.gains_before = run.identified.controller;
+  run.gains_after = run.gains_before;
+  for (int i = 0; i < kCommissionStepCount; ++i) {
+    run.steps.push_back({static_cast<CommissionStep>(i), StepState::kNotRun, {}});
+  }
+  for (StepOutcome& outcome : run.steps) {
+    const auto start = std::chrono::steady_clock::now();
+    const double estimate = TypicalDuration(outcome.step, options.tune_gains);
+    if (progress) progress({outcome.step, false, StepState::kNotRun, 0.0, estimate});
+    try {
+      switch (outcome.step) {
+        case CommissionStep::kIdentify:
+          Identify(run, log, outcome);
+          break;
+        case CommissionStep::kTune:
+          Tune(run, outcome);
+          break;
+        case CommissionStep::kVerify:
+          Verify(run, outcome, verifier);
+          break;
+        case CommissionStep::kSimulate:
+          SimulateProgram(run, outcome);
+          break;
+        case CommissionStep::kCompare:
+          Compare(run, outcome);
+          break;
+      }
+      outcome.state = StepState::kDone;
+    } catch (const StepFailure& e) {
+      outcome.state = StepState::kFailed;
+      outcome.message = e.what();
+    } catch (const std::exception& e) {
+      outcome.state = StepState::kFailed;
+      outcome.message = fmt::format("{}: {}", ToString(outcome.step), e.what());
+    }
+    const double elapsed =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    if (progress) progress({outcome.step, true, outcome.state, elapsed, estimate});
+    if (outcome.state == StepState::kFailed) break;
+  }
+  return run;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Specification.
+
+std::vector<CriterionResult> CheckSpecification(const CommissionRun& run) {
+  const CommissionSettings& limits = run.options.settings;
+  std::vector<CriterionResult> out;
+  const SimulationResult* program = run.program ? &*run.program : nullptr;
+
+  CriterionResult peak{"every switch-back peak |F - F_expected| <= F_tol",
+                       kNaN,
+                       run.program_scenario.switching.F_tol,
+                       "N",
+                       false,
+                       false};
+  CriterionResult position{"position tracking: max |y - y_d| over the position phases <= limit",
+                           kNaN,
+                           limits.position_max_error * 1e3,
+                           "mm",
+                           false,
+                           false};
+  CriterionResult force{"force tracking: RMS of F - F_d of every force phase <= limit",
+                        kNaN,
+                        limits.force_rms_error,
+                        "N",
+                        false,
+                        false};
+  if (program != nullptr) {
+    double worst_position = 0.0, worst_force = 0.0;
+    bool any_position = false, any_force = false;
+    // Maxima over the plant sub-steps (metrics.h); unknown when a window was not seen to its end.
+    const auto judge = [&](CriterionResult& c, Mode to) {
+      const std::optional<SwitchPeaks> w = WorstSwitch(program->switches, to);
+      c.evaluated = program->ok() && w && w->count > 0;
+      c.value = c.evaluated ? w->force_deviation : kNaN;
+      c.pass = c.evaluated && w->force_deviation <= c.limit;
+    };
+    judge(peak, Mode::kPosition);
+    for (const PhaseMetrics& p : program->phases) {
+      if (p.mode == Mode::kPosition) {
+        worst_position = std::max(worst_position, p.max_error);
+        any_position = true;
+      } else {
+        worst_force = std::max(worst_force, p.rms_error);
+        any_force = true;
+      }
+    }
+    position.evaluated = any_position;
+    position.value = any_position ? worst_position * 1e3 : kNaN;
+    position.pass = any_position && worst_position <= limits.position_max_error;
+    force.evaluated = any_force;
+    force.value = any_force ? worst_force : kNaN;
+    force.pass = any_force && worst_force <= force.limit;
+  }
+  out.push_back(peak);
+  out.push_back(position);
+  out.push_back(force);
+
+  CriterionResult bounds{
+      "verification: no bound falsified (worst margin >= 0)", kNaN, 0.0, "N", false, false};
+  if (run.verification && !run.verification->rows.empty()) {
+    double worst = std::numeric_limits<double>::infinity();
+    bool falsified = false;
+    for (const VerificationRow& r : run.verification->rows) {
+      falsified = falsified || r.verdict == Verdict::kFalsified;
+      if (std::isfinite(r.margin)) worst = std::min(worst, r.margin);
+    }
+    bounds.evaluated = true;
+    bounds.value = std::isfinite(worst) ? worst : kNaN;
+    bounds.pass = !falsified;
+  }
+  out.push_back(bounds);
+  return out;
+}
+
+}  // namespace bumpless::commissioning

@@ -1,0 +1,155 @@
+#include "bumpless/commissioning/verification.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <string_view>
+#include <utility>
+
+#include <fmt/format.h>
+
+#include "bumpless/commissioning/boxes.h"
+#include "bumpless/core/program.h"
+#include "parallel.h"
+
+namespace bumpless::commissioning {
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+/// Switch-back peaks per force phase [N]; NaN for a phase without a switch back.
+std::vector<double> SwitchBackPeaks(const SimulationResult& r, int phases) {
+  std::vector<double> peaks(static_cast<std::size_t>(phases), kNaN);
+  for (const SwitchEvent& e : r.switches) {
+    if (e.to == Mode::kPosition && e.phase >= 0 && e.phase < phases) {
+      peaks[static_cast<std::size_t>(e.phase)] = e.peak_force_deviation;
+    }
+  }
+  return peaks;
+}
+
+std::string FormatK(double k) {
+  return fmt::format("k = {:.6g} N/m", k);
+}
+
+std::string_view ModelLabel(ResidualModelKind kind) {
+  return kind == ResidualModelKind::kSampled ? "sampled (M_eff, b_eff)" : "paper (M, b)";
+}
+
+VerificationRow RowOf(const optim::ConvergenceVerification& v, std::string_view model) {
+  VerificationRow row;
+  row.bound = "T_res closed form (corrected; the analytic dead zone)";
+  row.residual_model = std::string(model);
+  row.verdict = v.verdict;
+  // The smaller relative margin of the two components, in the unit of the worst one.
+  const bool position = v.worst.component == ResidualComponent::kPosition;
+  row.margin = position ? v.margin_y : v.margin_v;
+  row.margin_unit = position ? "m" : "m/s";
+  row.worst_case = fmt::format(
+      "k = {:.6g} N/m, M = {:.6g} kg, b = {:.6g} N s/m, y0 = {:.4g} m, "
+      "v0 = {:.4g} m/s, tau = {:.4g} s",
+      v.worst.load.k, v.worst.load.M, v.worst.load.b, v.worst.x0.y0, v.worst.x0.v0, v.worst.tau);
+  row.starts = v.starts_total;
+  row.converged = v.starts_converged;
+  return row;
+}
+
+}  // namespace
+
+VerificationReport SimulationCheck(const VerificationInput& input) {
+  VerificationReport report;
+  report.method = kSimulationCheckMethod;
+  const Scenario& base = input.scenario;
+  const int phases = CountForcePhases(base.program);
+  const double k_hat = base.plant.k;
+  std::vector<Scenario> cases;
+  for (double f : input.stiffness_factors) {
+    Scenario s = base;
+    s.plant.k = f * k_hat;
+    if (s.model) s.model->k = f * k_hat;
+    cases.push_back(std::move(s));
+  }
+  const std::vector<SimulationResult> runs = detail::RunParallel<SimulationResult>(
+      cases.size(), input.threads, [&](std::size_t i) { return Simulate(cases[i]); });
+
+  const double F_tol = base.switching.F_tol;
+  const std::string model(ModelLabel(base.switching.residual_model));
+  for (int p = 0; p < phases; ++p) {
+    VerificationRow row;
+    row.bound = fmt::format("dead zone {}: switch-back peak <= F_tol = {:.6g} N", p + 1, F_tol);
+    row.residual_model = model;
+    row.margin_unit = std::string("N");  // (GCC 12: -Wrestrict false positive on a literal)
+    row.margin = std::numeric_limits<double>::infinity();
+    bool incomplete = false;
+    for (std::size_t i = 0; i < runs.size(); ++i) {
+      ++row.starts;
+      const double peak = SwitchBackPeaks(runs[i], phases)[static_cast<std::size_t>(p)];
+      if (!runs[i].ok() || !std::isfinite(peak)) {
+        incomplete = true;
+        if (!std::isfinite(row.margin) && row.worst_case.empty()) {
+          row.worst_case = FormatK(cases[i].plant.k) + " (did not complete)";
+        }
+        continue;
+      }
+      ++row.converged;
+      const double margin = F_tol - peak;
+      if (margin < row.margin) {
+        row.margin = margin;
+        row.worst_case = FormatK(cases[i].plant.k);
+      }
+    }
+    if (!std::isfinite(row.margin)) row.margin = kNaN;
+    if (std::isfinite(row.margin) && row.margin < 0.0) {
+      row.verdict = Verdict::kFalsified;
+    } else if (incomplete || !std::isfinite(row.margin)) {
+      row.verdict = Verdict::kInconclusive;
+    } else {
+      row.verdict = Verdict::kHolds;
+    }
+    report.rows.push_back(std::move(row));
+  }
+  return report;
+}
+
+VerificationReport IpoptVerification(const VerificationInput& input) {
+  // The Ipopt verifier on the boxes around the identified load (boxes.h); then the peak gains;
+  // then the simulation check, which realises the whole loop.
+  VerificationReport report;
+  report.method =
+      "Ipopt verifier (optim/verifier.h): tries to break the corrected T_res bound and the peak "
+      "gains kappa on boxes around the identified load (4 seeded starts each), then the "
+      "simulation check of every dead zone";
+  const BenchBoxes boxes = BoxesAroundBench(input.scenario, input.stiffness_factors);
+  optim::VerifierOptions options;
+  options.starts = 4;
+  for (const auto& [kind, box] : boxes.residual) {
+    const optim::ConvergenceVerification v =
+        optim::VerifyConvergenceBound(box, optim::CorrectedClosedFormBound(), options);
+    report.rows.push_back(RowOf(v, ModelLabel(kind)));
+  }
+  const optim::PeakGainVerification g =
+      optim::VerifyPeakGains(boxes.peak_gains, optim::ComputedPeakGainBound(), options);
+  VerificationRow row;
+  row.bound = "switch-back force transient <= kappa_y |y| + kappa_v |v| + kappa_F |e_F|";
+  row.residual_model = "position error system (A_e)";
+  row.verdict = g.verdict;
+  row.margin = g.resimulated_margin;
+  row.margin_unit = std::string("N");
+  row.worst_case = fmt::format(
+      "k = {:.6g} N/m, t = {:.4g} s, y = {:.4g} m, v = {:.4g} m/s, "
+      "e_F = {:.4g} N",
+      g.worst.k, g.worst.t, g.worst.y, g.worst.v, g.worst.e_F);
+  row.starts = g.starts_total;
+  row.converged = g.starts_converged;
+  report.rows.push_back(std::move(row));
+
+  const VerificationReport simulated = SimulationCheck(input);
+  for (const VerificationRow& r : simulated.rows) report.rows.push_back(r);
+  return report;
+}
+
+Verifier DefaultVerifier() {
+  return IpoptVerification;
+}
+
+}  // namespace bumpless::commissioning

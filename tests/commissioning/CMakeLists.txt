@@ -1,0 +1,13 @@
+# bumpless::commissioning as a library: the pipeline on the repository's default log, the
+# specification check, the verification boxes and verifiers. Links no apps code; the log is read
+# with bumpless::io.
+if(NOT BUMPLESS_BUILD_IO)
+  return()
+endif()
+bumpless_add_test(commissioning_test
+  SOURCES commissioning_test.cc
+  LIBRARIES bumpless::commissioning bumpless::io)
+bumpless_add_test(commissioning_pipeline_test
+  SOURCES commissioning_pipeline_test.cc
+  LIBRARIES bumpless::commissioning bumpless::io
+  LABELS slow)
