@@ -112,7 +112,8 @@ AnalyticDeadZone ComputeRestDeadZone(const AnalyticDeadZoneModel& m, double y0, 
   AnalyticDeadZoneModel rest = m;
   // Only the velocity matters: eps_y as wide as the stroke allows; the band needs no share.
   rest.tolerances.eps_y = kUnboundedPosition;
-  rest.tolerances.eps_v = rest_velocity;
+  // The path absorbs the position, not the velocity: the budget's velocity share still holds.
+  rest.tolerances.eps_v = std::min(rest_velocity, m.tolerances.eps_v);
   rest.friction_band = 0.0;
   return ComputeAnalyticDeadZone(rest, y0, v0, e_F0);
 }

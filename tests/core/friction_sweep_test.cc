@@ -38,16 +38,38 @@ Scenario SweepCase(double F, double k, double b) {
 
 struct Worst {
   double back = 0.0, to_force = 0.0, jerk = 0.0;
+  double floor = 0.0;            // the force loop's own tracking floor after the windows [N]
+  double to_force_excess = 0.0;  // max over the switches of peak - max(F_tol, floor) [N]
 };
 
-Worst Measure(const SimulationResult& r) {
+// The sampled force loop's tracking floor of a force phase: max |F - F_d| at the control
+// instants from the end of its S1 -> S2 window to the end of the force segment (the dead zone
+// is F_d = F0, not the sine).
+double ForceFloor(const SimulationResult& r, const SwitchEvent& e, double t_zm) {
+  const auto& t = r.series.column("t");
+  const auto& F = r.series.column("F");
+  const auto& F_d = r.series.column("F_d");
+  double floor = 0.0;
+  for (std::size_t i = 0; i < t.size(); ++i) {
+    if (t[i] > e.window_end && t[i] < t_zm) floor = std::max(floor, std::abs(F[i] - F_d[i]));
+  }
+  return floor;
+}
+
+Worst Measure(const SimulationResult& r, double F_tol) {
   Worst w;
+  w.to_force_excess = -1e300;
   for (const SwitchEvent& e : r.switches) {
     if (e.to == Mode::kPosition) {
       w.back = std::max(w.back, e.peak_force_deviation);
       w.jerk = std::max(w.jerk, e.peak_jerk);
     } else {
       w.to_force = std::max(w.to_force, e.peak_force_deviation);
+      const double t_zm = r.dead_zones.at(static_cast<std::size_t>(e.phase)).t_zm;
+      const double floor = ForceFloor(r, e, t_zm);
+      w.floor = std::max(w.floor, floor);
+      w.to_force_excess =
+          std::max(w.to_force_excess, e.peak_force_deviation - std::max(F_tol, floor));
     }
   }
   return w;
@@ -55,8 +77,8 @@ Worst Measure(const SimulationResult& r) {
 
 TEST(FrictionSweepTest, ReinitialisedSwitchBackWithKnownFriction) {
   std::ostringstream table;
-  table << "F [N]  k [N/m]  b [N s/m]   back dF [N]  to-F dF [N]  jerk / moves'  dead [s]  "
-           "feasible\n";
+  table << "F [N]  k [N/m]  b [N s/m]   back dF [N]  to-F dF [N]  F floor [N]  jerk / moves'  "
+           "dead [s]  feasible\n";
   int cases = 0, back_within = 0, back_within_2 = 0;
   for (double F : {0.0, 5.0, 20.0, 50.0}) {
     for (double k : {1e3, 1e4, 1e5}) {
@@ -65,7 +87,7 @@ TEST(FrictionSweepTest, ReinitialisedSwitchBackWithKnownFriction) {
         const double b = critical ? 2.0 * std::sqrt(k * M) : 100.0;
         const SimulationResult r = Simulate(SweepCase(F, k, b));
         ASSERT_TRUE(r.ok()) << F << " N, k = " << k << ", b = " << b << ": " << r.message;
-        const Worst w = Measure(r);
+        const Worst w = Measure(r, 1.0);
         double dead = 0.0;
         bool feasible = true;
         for (const DeadZoneDecision& d : r.dead_zones) {
@@ -75,20 +97,34 @@ TEST(FrictionSweepTest, ReinitialisedSwitchBackWithKnownFriction) {
         ++cases;
         if (w.back <= 1.0) ++back_within;
         if (w.back <= 2.0) ++back_within_2;
-        char line[160];
-        std::snprintf(line, sizeof line, "%5.0f  %7.0e  %9.1f  %12.4g %12.4g %14.3g %9.3f  %s\n", F,
-                      k, b, w.back, w.to_force, w.jerk / r.move_peak_jerk, dead,
+        char line[200];
+        std::snprintf(line, sizeof line,
+                      "%5.0f  %7.0e  %9.1f  %12.4g %12.4g %12.4g %14.3g %9.3f  %s\n", F, k, b,
+                      w.back, w.to_force, w.floor, w.jerk / r.move_peak_jerk, dead,
                       feasible ? "yes" : "no");
         table << line;
         // Holds on every case: the switch back's measured jerk is no larger than the
         // program's own moves' at the same sampling.
         EXPECT_LE(w.jerk, r.move_peak_jerk) << F << " N, k = " << k << ", b = " << b;
-        // Holds with up to 5 N of known friction on the softer springs (k <= 1e4 N/m): the
-        // re-initialised switch back within F_tol. Not yet (measured floors, the issue note):
-        // 20 N ~1.0-1.14 N, 50 N ~4.6 N, and k = 1e5 N/m at critical damping 2.8-18 N (there
-        // F - F_expected is k times the position law's tracking error along the path).
-        if (F <= 5.0 && k <= 1e4) {
+        // Holds on every case with friction (issue 14 acceptance): the re-initialised switch
+        // back within F_tol, 5 to 50 N of known friction, k = 1e3..1e5 N/m, under- and
+        // critically damped. It broke (up to 4.6 N at 50 N, 1.14 N at 20 N) with the position
+        // law's friction term at the measured velocity (controllers.h). Frictionless, the
+        // supervisor's best policy is the analytic dead zone where the re-initialised one is
+        // not within F_tol (k = 1e5 N/m, critical damping: 1.09 N with the rest velocity at the
+        // budget's eps_v, 2.8 N at 1 mm/s; dead_zone.h).
+        EXPECT_TRUE(feasible) << F << " N, k = " << k << ", b = " << b;
+        if (F > 0.0) {
           EXPECT_LE(w.back, 1.0) << F << " N, k = " << k << ", b = " << b;
+        } else if (w.back > 1.0) {
+          Scenario analytic = SweepCase(F, k, b);
+          analytic.switching.policy = SwitchPolicy::kAnalytic;
+          const SimulationResult a = Simulate(analytic);
+          ASSERT_TRUE(a.ok()) << a.message;
+          const double back = Measure(a, 1.0).back;
+          std::snprintf(line, sizeof line, "    (frictionless, analytic: back dF %.4g N)\n", back);
+          table << line;
+          EXPECT_LE(back, 1.0) << "frictionless, k = " << k << ", b = " << b;
         }
       }
     }

@@ -18,6 +18,27 @@
 //   num_F = beta S (1/V1 + 1/V2) v_ff + (dF_d - K_f e_F) / S                  [Pa/s]
 // so that de_F/dt = -K_f e_F in continuous time.
 //
+// Friction compensation at the reference velocity (issue 14). The position law's load force is
+//   L_p(y, v; v_d) = L(y, v) - h(v) + h(v_d)   (PositionLawLoad; h of plant.h)
+// in alpha1, and its rate dL_p/dt = k v + b a + h'(v_d) a_d in dalpha1; the model acceleration a
+// (and so the prediction v_ff, the (a - a_d) term and e3) keeps the friction at the measured v.
+// Derivation. With the plant M dv/dt = S dP - L(y, v) and S dP = S (e3 + alpha1),
+//   M (dv/dt - a_d) = S e3 - M (c1 + c2)(v - v_d) - M c1 c2 e1 + d,   d = h(v_d) - h(v),
+// so the errors obey de/dt = A_e e + (0, d / M, 0): the continuous-time error system of the
+// header plus a disturbance in e2 that vanishes when v = v_d (e3's equation is unchanged: S
+// dalpha1 is the exact rate of S alpha1 along the motion, a being the plant's acceleration when
+// the model is exact). h is non-decreasing, so d (v - v_d) <= 0: the disturbance is
+// dissipative in the velocity error, and |d| <= 2 max|h| bounds it otherwise. Why not h(v):
+// (1) in the sampled loop the friction's slope at rest, F_S / v_t (5e4 N s/m at 50 N and v_t =
+// 1 mm/s), relaxes the load's velocity within 0.1 ms, far inside one control period: a law
+// that compensates h at the measured v re-supplies whatever velocity the load has, and a
+// velocity error near rest decays only by M (c1 + c2) / (F_S / v_t) per period (85 ms at 50 N)
+// instead of at c1, c2; with h(v_d) the load is pushed to the reference velocity in one period.
+// (2) At v_d = 0 the term does not switch on the sign of a noisy measured velocity (point 5
+// of issue 14: no chattering at rest). Without friction in the model (F_C = F_S = 0) the law
+// is unchanged; at the re-initialised switch (supervisor.h) v_d = v, so L_p = L there and e3 = 0
+// still holds with a_d = (S dP - L(y, v)) / M.
+//
 // Both: u = num / G(sign(num)) (hydraulics.h), then saturated at +-u_max. L is the load force
 // of plant.h, evaluated with the controller's *model* parameters (which may differ from the
 // simulated plant).
@@ -147,6 +168,23 @@ T FeedForwardVelocity(const PlantParamsT<T>& model, const ControllerOptions& o, 
   return v_ff;
 }
 
+/// The position law's load force [N]: L(y, v) with the friction at the reference velocity,
+/// L(y, v) - h(v) + h(v_d) (see the header, "Friction compensation at the reference velocity").
+template <typename T>
+T PositionLawLoad(const PlantParamsT<T>& model, const StateT<T>& x, const PositionReference& r) {
+  return LoadForce(model, x[kY], x[kV]) - FrictionForce(model, x[kV]) +
+         FrictionForce(model, T(r.v));
+}
+
+/// Its rate along the motion [N/s]: dL/dt(v, a) - h'(v) a + h'(v_d) a_d, with the model
+/// acceleration a [m/s^2].
+template <typename T>
+T PositionLawLoadRate(const PlantParamsT<T>& model, const StateT<T>& x, const PositionReference& r,
+                      const T& a) {
+  return LoadForceRate(model, x[kV], a) - FrictionSlope(model, x[kV]) * a +
+         FrictionSlope(model, T(r.v)) * T(r.a);
+}
+
 /// Backstepping errors e1 [m], e2 [m/s], e3 [Pa].
 template <typename T>
 struct PositionErrorsT {
@@ -162,7 +200,7 @@ PositionErrorsT<T> PositionLawErrors(const PlantParamsT<T>& model, const Positio
   const T e1 = x[kY] - T(r.y);
   const T dv = x[kV] - T(r.v);
   const T e2 = dv + c1 * e1;
-  const T alpha1 = (LoadForce(model, x[kY], x[kV]) + model.M * T(r.a) - model.M * (c1 + c2) * dv -
+  const T alpha1 = (PositionLawLoad(model, x, r) + model.M * T(r.a) - model.M * (c1 + c2) * dv -
                     model.M * c1 * c2 * e1) /
                    model.S;
   return {e1, e2, x[kP1] - x[kP2] - alpha1};
@@ -176,7 +214,7 @@ T PositionLawNumerator(const PlantParamsT<T>& model, const ControllerOptions& o,
   const PositionErrorsT<T> e = PositionLawErrors(model, o.position, x, r);
   const T a = Acceleration(model, x);
   const T dv = x[kV] - T(r.v);
-  const T dalpha1 = (LoadForceRate(model, x[kV], a) + model.M * T(r.j) -
+  const T dalpha1 = (PositionLawLoadRate(model, x, r, a) + model.M * T(r.j) -
                      model.M * (c1 + c2) * (a - T(r.a)) - model.M * c1 * c2 * dv) /
                     model.S;
   const T S_alpha1 = HydraulicForce(model, x) - model.S * e.e3;  // the law's virtual control [N]

@@ -135,9 +135,13 @@ AnalyticDeadZone ComputeAnalyticDeadZone(const AnalyticDeadZoneModel& m, double 
                                          double e_F0);
 
 /// The dead zone of the re-initialised switch back (supervisor.h): until the residual motion has
-/// nearly come to rest, |v| <= rest_velocity [m/s] for all later t by the frictionless
-/// worst-case envelope (the position anywhere: the path takes it), and the other poles' part
-/// decayed. Friction in the model dissipates and only shortens it (see the header).
+/// nearly come to rest, |v| <= min(rest_velocity, eps_v) [m/s] for all later t by the
+/// frictionless worst-case envelope (the position anywhere: the path takes it; eps_v the
+/// budget's velocity share, kappa_v eps_v <= F_tol / 3, which the path does not absorb: a load
+/// still moving at the switch makes the path carry its velocity and acceleration out and back,
+/// 2.8 N at k = 1e5 N/m, b = 2 sqrt(k M) with 1 mm/s, 0.85 N with eps_v = 0.44 mm/s), and the
+/// other poles' part decayed. Friction in the model dissipates and only shortens it (see the
+/// header).
 AnalyticDeadZone ComputeRestDeadZone(const AnalyticDeadZoneModel& m, double y0, double v0,
                                      double e_F0, double rest_velocity);
 

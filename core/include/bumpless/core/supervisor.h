@@ -18,7 +18,8 @@
 //   kSupplied    one width per force phase, given by the caller (the tuner)
 //   kReinitialised  the re-initialised switch back (issue 14; DESIGN.md section 11, "Bumpless
 //                transfer"): a dead zone until the residual motion has nearly come to rest
-//                (|v| <= rest_velocity by the frictionless worst-case envelope of residual.h,
+//                (|v| <= min(rest_velocity, the budget's eps_v) by the frictionless
+//                worst-case envelope of residual.h,
 //                which dissipative friction only shortens, dead_zone.h), then the switch with
 //                SwitchingOptions::reinitialise.
 //
