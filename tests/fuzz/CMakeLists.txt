@@ -59,7 +59,7 @@ if(BUMPLESS_FUZZ)
     ${PROJECT_SOURCE_DIR}/apps/io/src/mat_log.cc)
   target_include_directories(bumpless_fuzz_readers PUBLIC
     ${PROJECT_SOURCE_DIR}/apps/include ${PROJECT_SOURCE_DIR}/apps/io/include
-    ${PROJECT_SOURCE_DIR}/identification/include)
+    ${PROJECT_SOURCE_DIR}/identification/include ${PROJECT_SOURCE_DIR}/optim/commissioning/include)
   target_link_libraries(bumpless_fuzz_readers
     PUBLIC bumpless::core bumpless::optim
     PRIVATE fmt::fmt tomlplusplus::tomlplusplus PkgConfig::MATIO bumpless_warnings)
