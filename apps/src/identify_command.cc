@@ -845,6 +845,10 @@ int RunIdentify(const IdentifyArgs& args, std::ostream& out, std::ostream& err) 
       if (args.max_iterations) o.max_iterations = *args.max_iterations;
       if (args.half_window) o.differentiator.half_window = *args.half_window;
       o.zoh_force = args.zoh_force;
+      rep.force_side = fmt::format("force {}, filtered like y (Savitzky-Golay half window {})",
+                                   o.zoh_force ? "averaged over the ZOH intervals (--zoh)"
+                                               : "with the sample-average kernel (1, 4, 1) / 6",
+                                   o.differentiator.half_window);
       result = id::EstimateMechanical(log, o);
     }
     {

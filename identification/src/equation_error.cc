@@ -2,9 +2,11 @@
 #include <algorithm>
 #include <array>
 #include <chrono>
+#include <map>
 #include <cmath>
 #include <memory>
 #include <stdexcept>
+#include <string>
 
 #include <Eigen/Dense>
 #include <fmt/format.h>
@@ -246,7 +248,15 @@ IdentificationResult Solve(const Log& log, const EquationErrorOptions& options) 
   PlantParams start_params = options.initial;
   auto stage1 = [&]() {
     if (linear.empty()) return;
-    const internal::ParameterSet lin(options.initial, linear, kLinear, {}, tie1,
+    // Unbounded least squares; the given bounds only so that a start value outside the
+    // default bounds but inside the given ones is accepted (a window of the check starts at
+    // the whole record's estimate, e.g. M = 0.0066 kg with --bound M=0:10).
+    std::map<std::string, Bounds> given;
+    for (const std::string& name : linear) {
+      const auto it = options.bounds.find(name);
+      if (it != options.bounds.end()) given.insert(*it);
+    }
+    const internal::ParameterSet lin(options.initial, linear, kLinear, given, tie1,
                                      "EquationErrorOptions");
     const auto nl = static_cast<Eigen::Index>(lin.size());
     auto model = [&](const std::vector<double>& theta, std::size_t i) {

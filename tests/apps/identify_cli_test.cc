@@ -322,7 +322,7 @@ TEST(IdentifyCliTest, AnEstimateAtABoundIsNotIdentifiedAndWritesNoBench) {
 }
 
 TEST(IdentifyCliTest, ReadsTheRawMtsExportWithAColumnMapping) {
-  // The equation-error damper fit of tests/identification/mts_test.cc, from the command line:
+  // The equation-error damper fit of tests/io/mts_test.cc, from the command line:
   // the same recorded values (see there for the model and its tolerances).
   TempDir dir;
   const Outcome r =

@@ -2,6 +2,7 @@
 // adequacy verdict, on synthetic logs whose truth is known.
 #include <cmath>
 #include <random>
+#include <string>
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -227,6 +228,28 @@ TEST(BoundsTest, AnEstimateAtABoundIsNotIdentified) {
   const IdentificationResult ok = EstimateMechanical(log, o);
   EXPECT_EQ(ok.status, IdentificationStatus::kConverged) << ok.BriefReport();
   EXPECT_TRUE(ok.at_bound.empty());
+}
+
+TEST(BoundsTest, AStartBelowTheDefaultBoundsIsAcceptedInsideTheGivenOnes) {
+  // A start value that the given bounds admit but the default ones do not ([M / 100, 100 M]
+  // from the start, so [0.01, 100] kg for M = 0.005 kg): the linear stage is unbounded and
+  // must not refuse it. This is what each window of the check gets when the whole record's
+  // estimate is that small (the FASTER record with --bound M=0:10: M = 0.0066 "kg").
+  const Log log = testing::MakeSyntheticLog(Bench(2500.0, 8.0, 5));
+  EquationErrorOptions o = MechanicalOptions(Bench(2500.0, 1, 1).plant);
+  o.initial.M = 0.005;
+  o.bounds["M"] = {0.0, 10.0};
+  const IdentificationResult r = EstimateMechanical(log, o);
+  EXPECT_EQ(r.status, IdentificationStatus::kConverged) << r.BriefReport();
+  EXPECT_EQ(r.window_check.windows, 4) << r.window_check.message;
+  EXPECT_NEAR(r.Parameter("M").value, Bench(2500.0, 1, 1).plant.M,
+              4.0 * r.Parameter("M").robust_std_error)
+      << r.BriefReport();
+  // Without the bounds the default ones apply and the start value is outside them.
+  o.bounds.clear();
+  std::string error;
+  EXPECT_FALSE(o.IsValid(&error));
+  EXPECT_THAT(error, HasSubstr("initial.M: 0.005 kg is outside its bounds [0.01, 100]"));
 }
 
 TEST(GravityTest, AHorizontalAxisFittedWithGravityIsWarnedAbout) {
