@@ -1,6 +1,7 @@
 # bumpless_core: the plant, the control laws, trajectories, residual analysis, the switching
-# supervisor, the simulator and the metrics. Depends on Eigen only (Boost.Math's header-only
-# Lambert W is used privately inside residual.cc), so the control laws can run in a real-time loop.
+# supervisor, the simulator, the metrics and the thread pool. Depends on Eigen only (Boost.Math's
+# header-only Lambert W is used privately inside residual.cc; the thread pool uses the standard
+# library's threads), so the control laws can run in a real-time loop.
 add_library(bumpless_core
   src/params.cc
   src/validation.cc
@@ -16,6 +17,7 @@ add_library(bumpless_core
   src/sampled_model.cc
   src/simulator.cc
   src/supervisor.cc
+  src/thread_pool.cc
   src/time_series.cc
   src/trajectory.cc
   src/units.cc
@@ -28,6 +30,6 @@ target_include_directories(bumpless_core PUBLIC
 # installed package.
 target_link_libraries(bumpless_core
   PUBLIC Eigen3::Eigen
-  PRIVATE $<BUILD_INTERFACE:Boost::headers> $<BUILD_INTERFACE:bumpless_warnings>)
+  PRIVATE Threads::Threads $<BUILD_INTERFACE:Boost::headers> $<BUILD_INTERFACE:bumpless_warnings>)
 target_compile_features(bumpless_core PUBLIC cxx_std_20)
 bumpless_install_module(bumpless_core core)

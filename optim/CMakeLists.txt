@@ -2,7 +2,6 @@
 add_library(bumpless_optim
   src/problem.cc
   src/solvers.cc
-  src/thread_pool.cc
   src/tuner.cc
   src/ipopt_adapter.cc
   src/verifier.cc

@@ -1,5 +1,6 @@
 // `bumpless commission [FILE] [--log LOG] [--out DIR] [--seed N] [--quiet] [--tune-gains]
-// [--timestamp TEXT]`: identify, tune, verify, simulate, compare, report (commission.h).
+// [--timestamp TEXT] [--threads N]`: identify, tune, verify, simulate, compare, report
+// (commission.h).
 #include <unistd.h>
 
 #include <array>
@@ -18,6 +19,7 @@
 #include "bumpless/app/command.h"
 #include "bumpless/app/commission.h"
 #include "bumpless/app/commission_report.h"
+#include "bumpless/core/thread_pool.h"
 #include "bumpless/app/config.h"
 
 namespace bumpless::app {
@@ -59,9 +61,11 @@ struct CommissionFlags {
   bool tune_gains = false;
   std::string timestamp;
   CLI::Option* timestamp_option = nullptr;
+  int threads = 2;
 };
 
-/// The command line the report records: every option with its value, defaults included.
+/// The command line the report records: every option with its value, defaults included, but
+/// --threads, which changes no result (reruns on other thread counts give identical bytes).
 std::string CommandLine(const CommissionOptions& o) {
   std::string line = "bumpless commission";
   if (o.file) line += " " + o.file->string();
@@ -200,6 +204,14 @@ void AddCommissionCommand(CLI::App& app, CommandList& commands) {
                        "Text printed as the report's timestamp (none by default: reruns give "
                        "identical bytes)")
           ->option_text("TEXT");
+  commission
+      ->add_option("--threads", flags->threads,
+                   "Threads of the tuner, the verifier's simulation checks and compare "
+                   "(default 2; at most " +
+                       std::to_string(kMaxThreadsPerCore) +
+                       " per core; results do not depend on it)")
+      ->check(CLI::Range(1, MaxThreads()))
+      ->option_text("N");
   commission->footer(std::string(kCommissionFooter) + kExitStatusHelp);
   commands.push_back({commission, [flags](std::ostream& out, std::ostream& err) {
                         CommissionOptions o;
@@ -214,6 +226,7 @@ void AddCommissionCommand(CLI::App& app, CommandList& commands) {
                         o.seed = flags->seed;
                         o.quiet = flags->quiet;
                         o.tune_gains = flags->tune_gains;
+                        o.threads = flags->threads;
                         if (flags->timestamp_option->count() > 0) o.timestamp = flags->timestamp;
                         return RunCommission(o, out, err);
                       }});

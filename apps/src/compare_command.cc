@@ -1,8 +1,10 @@
-// `bumpless compare [FILE] [--json PATH] [--tuned-widths W1,W2,...]`: the scenario once per
-// switching policy, one row per policy with the same switching metrics.
+// `bumpless compare [FILE] [--json PATH] [--tuned-widths W1,W2,...] [--threads N]`: the scenario
+// once per switching policy (the policies in parallel), one row per policy with the same
+// switching metrics.
 #include <cmath>
 #include <memory>
 #include <optional>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -14,6 +16,8 @@
 #include "bumpless/app/command.h"
 #include "bumpless/app/config.h"
 #include "bumpless/core/policy_comparison.h"
+#include "bumpless/core/thread_pool.h"
+#include "bumpless/core/validation.h"
 
 namespace bumpless::app {
 namespace {
@@ -39,6 +43,7 @@ struct CompareFlags {
   std::string file;
   std::string json;
   std::vector<double> tuned_widths;
+  int threads = 0;  // policies run at once; 0: all cores
 };
 
 nlohmann::ordered_json Number(double x) {
@@ -82,7 +87,14 @@ int RunCompare(const CompareFlags& flags, std::ostream& out, std::ostream& err) 
       }
       options.tuned_widths = flags.tuned_widths;
     }
-    const std::vector<PolicyRun> runs = ComparePolicies(file.scenario, options);
+    options.threads = flags.threads;
+    std::vector<PolicyRun> runs;
+    try {
+      runs = ComparePolicies(file.scenario, options);
+    } catch (const FieldError& e) {  // the flag by its name
+      if (e.path() != "compare.threads") throw;
+      throw std::invalid_argument("--threads: " + e.detail());
+    }
 
     const double F_tol = file.scenario.switching.F_tol;
     out << fmt::format("scenario   {}\nF_tol      {} N\n", file.name, F_tol);
@@ -195,6 +207,13 @@ void AddCompareCommand(CLI::App& app, CommandList& commands) {
                    "run as the policy \"tuned\"")
       ->delimiter(',')
       ->option_text("W1,W2,...");
+  compare
+      ->add_option("--threads", flags->threads,
+                   "Policies simulated at once (default: all cores; at most " +
+                       std::to_string(kMaxThreadsPerCore) +
+                       " per core; results do not depend on it)")
+      ->check(CLI::NonNegativeNumber)
+      ->option_text("N");
   compare->footer(std::string(kCompareFooter) + kExitStatusHelp);
   commands.push_back({compare, [flags](std::ostream& out, std::ostream& err) {
                         return RunCompare(*flags, out, err);

@@ -1,16 +1,21 @@
 #include "bumpless/core/policy_comparison.h"
 
 #include <algorithm>
+#include <string>
+#include <utility>
+
+#include "bumpless/core/thread_pool.h"
+#include "bumpless/core/validation.h"
 
 namespace bumpless {
 namespace {
 
-PolicyRun Run(const Scenario& base, std::string name, const SwitchingOptions& switching) {
+PolicyRun Run(const Scenario& base, const std::string& name, const SwitchingOptions& switching) {
   Scenario s = base;
   s.switching = switching;
   const SimulationResult r = Simulate(s);
   PolicyRun run;
-  run.name = std::move(name);
+  run.name = name;
   run.switching = switching;
   run.status = r.status;
   run.message = r.message;
@@ -58,26 +63,37 @@ std::vector<PhaseFriction> AnalysePhaseFriction(const Scenario& s) {
 std::vector<PolicyRun> ComparePolicies(const Scenario& base,
                                        const PolicyComparisonOptions& options) {
   Validate(base);
-  std::vector<PolicyRun> runs;
+  if (options.threads < 0 || options.threads > MaxThreads()) {
+    throw FieldError("compare.threads",
+                     "must be in [0, " + std::to_string(MaxThreads()) +
+                         "] (0: all cores; at most " + std::to_string(kMaxThreadsPerCore) +
+                         " per core)",
+                     std::to_string(options.threads));
+  }
+  std::vector<std::pair<std::string, SwitchingOptions>> policies;
   SwitchingOptions o = base.switching;
   o.policy = SwitchPolicy::kNaive;
-  runs.push_back(Run(base, "naive", o));
+  policies.emplace_back("naive", o);
   o.policy = SwitchPolicy::kHysteresis;
-  runs.push_back(Run(base, "hysteresis", o));
+  policies.emplace_back("hysteresis", o);
   o.policy = SwitchPolicy::kFixed;
-  runs.push_back(Run(base, "fixed", o));
+  policies.emplace_back("fixed", o);
   o.policy = SwitchPolicy::kAnalytic;
   o.residual_model = ResidualModelKind::kPaper;
-  runs.push_back(Run(base, "analytic-paper", o));
+  policies.emplace_back("analytic-paper", o);
   o.residual_model = ResidualModelKind::kSampled;
-  runs.push_back(Run(base, "analytic", o));
+  policies.emplace_back("analytic", o);
   o.policy = SwitchPolicy::kReinitialised;
-  runs.push_back(Run(base, "reinitialised", o));
+  policies.emplace_back("reinitialised", o);
   if (options.tuned_widths) {
     o.policy = SwitchPolicy::kSupplied;
     o.supplied_widths = *options.tuned_widths;
-    runs.push_back(Run(base, "tuned", o));
+    policies.emplace_back("tuned", o);
   }
+  // One run per policy, each in its own slot (in the order above, whatever the thread count).
+  std::vector<PolicyRun> runs = ParallelMap<PolicyRun>(
+      policies.size(), options.threads,
+      [&](std::size_t i) { return Run(base, policies[i].first, policies[i].second); });
   // Where the analysis says the residual motion does not come to rest, no policy claims F_tol.
   bool rests = true;
   for (const PhaseFriction& f : AnalysePhaseFriction(base))

@@ -8,7 +8,7 @@
 
 #include "bumpless/optim/tuner.h"
 #include "bumpless/core/sampled_model.h"
-#include "thread_pool.h"
+#include "bumpless/core/thread_pool.h"
 
 namespace bumpless::optim {
 

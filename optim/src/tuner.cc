@@ -10,7 +10,6 @@
 #include <nlopt.hpp>
 #include <sstream>
 #include <stdexcept>
-#include <thread>
 #include <variant>
 
 #include "bumpless/optim/solvers.h"
@@ -549,10 +548,6 @@ void Validate(const TuneOptions& o) {
       throw std::invalid_argument(std::string("tune.grid scenario: ") + e.what());
     }
   }
-}
-
-int MaxThreads() {
-  return kMaxThreadsPerCore * std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
 }
 
 DeadZoneSearchResult FindMinimalDeadZones(const TuneOptions& options) {

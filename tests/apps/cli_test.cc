@@ -1,7 +1,9 @@
 // Runs the real `bumpless` executable (BUMPLESS_EXECUTABLE) and checks exit statuses and
 // messages.
 #include <filesystem>
+#include <optional>
 #include <string>
+#include <utility>
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -203,6 +205,39 @@ TEST(CompareCommandTest, AValveUnknownToTheControllersBreaksFtolAndAKnownOneDoes
   EXPECT_LE(known["switch_back"]["peak_force_deviation_N"].get<double>(), 1.0);
   EXPECT_LE(known["switch_to_force"]["peak_force_deviation_N"].get<double>(), 1.0);
   EXPECT_THAT(known_out.out, ::testing::ContainsRegex("\nanalytic +[^\n]*within F_tol"));
+}
+
+// Issue 15: the policies run in parallel, each into its own slot; the table and the JSON are the
+// same bytes whatever the thread count (a run that fails included).
+TEST(CompareCommandTest, IdenticalBytesForAnyThreadCount) {
+  TempDir dir;
+  WriteText(dir / "stroke.toml",
+            "[[program.segment]]\ntype = \"hold\"\nduration = \"0.1 s\"\n"
+            "[[program.segment]]\ntype = \"force_sine\"\namplitude = \"400 N\"\n"
+            "frequency = \"1 Hz\"\nperiods = 1\n");
+  for (const std::string scenario : {"--tuned-widths 0.6,0.6", "stroke.toml"}) {
+    std::optional<std::pair<Outcome, std::string>> first;
+    for (int threads : {1, 2, 4}) {
+      const Outcome r = Bumpless(
+          dir, "compare " + scenario + " --json cmp.json --threads " + std::to_string(threads));
+      EXPECT_EQ(r.status, scenario == "stroke.toml" ? 1 : 0) << r.err;
+      const std::string json = ReadText(dir / "cmp.json");
+      EXPECT_THAT(json, HasSubstr("\"reinitialised\"")) << scenario;
+      if (!first) {
+        first.emplace(r, json);
+        continue;
+      }
+      EXPECT_EQ(r.out, first->first.out) << scenario << ", " << threads << " threads";
+      EXPECT_EQ(r.err, first->first.err) << scenario << ", " << threads << " threads";
+      EXPECT_EQ(json, first->second) << scenario << ", " << threads << " threads";
+    }
+  }
+  Outcome bad = Bumpless(dir, "compare --threads -1");
+  EXPECT_EQ(bad.status, 2);
+  EXPECT_THAT(bad.err, HasSubstr("--threads"));
+  bad = Bumpless(dir, "compare --threads 100000");
+  EXPECT_EQ(bad.status, 2);
+  EXPECT_THAT(bad.err, StartsWith("bumpless: --threads: must be in [0, "));
 }
 
 TEST(CompareCommandTest, BadWidthsAreRejected) {

@@ -152,12 +152,13 @@ TEST_F(CommissionRunTest, DefaultRunWritesAllThreeFilesAndARerunGivesIdenticalBy
     statuses.push_back(s["status"]);
   EXPECT_THAT(statuses, ::testing::Each(std::string("done")));
 
-  // Rerun: the same command gives the same bytes (the three files).
-  const CommandRun second = RunDefault();
+  // Rerun on one thread (tune, the verifier's simulation checks and compare run on 2 by
+  // default): the same bytes (the three files); --threads changes no result and is not recorded.
+  const CommandRun second = RunDefault(" --threads 1");
   ASSERT_EQ(second.exit_code, 0) << second.err;
   const auto again = ReadOutputs(dir_.path() / "out");
   for (const auto& [name, content] : files) {
-    EXPECT_TRUE(again.at(name) == content) << name << " differs on the rerun";
+    EXPECT_TRUE(again.at(name) == content) << name << " differs on the rerun on one thread";
   }
   // --timestamp is the only way a time gets in.
   const CommandRun stamped = RunDefault(" --timestamp '2024-05-01 10:00'");

@@ -22,16 +22,19 @@
 #include "bumpless/commissioning/verification.h"
 #include "bumpless/core/program.h"
 #include "bumpless/core/simulator.h"
+#include "bumpless/core/thread_pool.h"
 #include "bumpless/identification/log.h"
 #include "commissioning_test_util.h"
 
 namespace bumpless::commissioning {
 namespace {
 
+using ::testing::EndsWith;
 using ::testing::HasSubstr;
 using testing::kTrueB;
 using testing::kTrueK;
 using testing::RigLog;
+using ::testing::StartsWith;
 
 TEST(CommissioningTest, AFailingVerifierStopsThePipelineAtItsStep) {
   CommissioningOptions options;
@@ -85,7 +88,10 @@ TEST(CommissioningTest, InvalidSettingsThrowNamingTheField) {
   EXPECT_EQ(message(factor), "settings.verify_stiffness_factors[1]: must be > 0 (got 0)");
   CommissioningOptions threads = options;
   threads.threads = 0;
-  EXPECT_EQ(message(threads), "threads: must be >= 1 (got 0)");
+  EXPECT_THAT(message(threads), StartsWith("threads: must be in [1, "));
+  EXPECT_THAT(message(threads), EndsWith(" per core) (got 0)"));
+  threads.threads = MaxThreads() + 1;
+  EXPECT_THAT(message(threads), EndsWith("(got " + std::to_string(MaxThreads() + 1) + ")"));
   CommissioningOptions bench = options;
   bench.bench.plant.M = -1.0;
   EXPECT_THAT(message(bench), HasSubstr("plant.M"));

@@ -3,6 +3,11 @@ bumpless_add_test(core_test
           metrics_test.cc
   LIBRARIES bumpless::core)
 
+# The one thread pool (tune, compare, commission).
+bumpless_add_test(core_support_test
+  SOURCES thread_pool_test.cc
+  LIBRARIES bumpless::core)
+
 bumpless_add_test(valve_test
   SOURCES valve_test.cc
   LIBRARIES bumpless::core)

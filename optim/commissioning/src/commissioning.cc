@@ -11,6 +11,7 @@
 #include <fmt/format.h>
 
 #include "bumpless/core/program.h"
+#include "bumpless/core/thread_pool.h"
 
 namespace bumpless::commissioning {
 namespace {
@@ -245,6 +246,7 @@ void Compare(CommissionRun& run, StepOutcome& outcome) {
   if (static_cast<int>(widths.size()) == CountForcePhases(run.program_scenario.program)) {
     options.tuned_widths = widths;
   }
+  options.threads = run.options.threads;  // the runs in parallel (results do not depend on it)
   run.policies = ComparePolicies(run.program_scenario, options);
   int failed = 0;
   for (const PolicyRun& p : *run.policies) failed += p.status != SimulationStatus::kCompleted;
@@ -258,8 +260,10 @@ CommissionRun RunCommissioning(const CommissioningOptions& options, const id::Lo
                                const Verifier& verifier, const CommissionProgress& progress) {
   Validate(options.bench);
   Validate(options.settings, options.bench, "settings");
-  if (options.threads < 1) {
-    throw std::invalid_argument(fmt::format("threads: must be >= 1 (got {})", options.threads));
+  if (options.threads < 1 || options.threads > MaxThreads()) {
+    throw std::invalid_argument(
+        fmt::format("threads: must be in [1, {}] (at most {} per core) (got {})", MaxThreads(),
+                    kMaxThreadsPerCore, options.threads));
   }
   CommissionRun run;
   run.options = options;

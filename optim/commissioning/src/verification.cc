@@ -10,7 +10,7 @@
 
 #include "bumpless/commissioning/boxes.h"
 #include "bumpless/core/program.h"
-#include "parallel.h"
+#include "bumpless/core/thread_pool.h"
 
 namespace bumpless::commissioning {
 namespace {
@@ -69,7 +69,7 @@ VerificationReport SimulationCheck(const VerificationInput& input) {
     if (s.model) s.model->k = f * k_hat;
     cases.push_back(std::move(s));
   }
-  const std::vector<SimulationResult> runs = detail::RunParallel<SimulationResult>(
+  const std::vector<SimulationResult> runs = ParallelMap<SimulationResult>(
       cases.size(), input.threads, [&](std::size_t i) { return Simulate(cases[i]); });
 
   const double F_tol = base.switching.F_tol;

@@ -50,7 +50,7 @@ struct CommissionOptions {
   bool tune_gains = false;               // joint gain + dead-zone search instead of dead zones only
   bool quiet = false;                    // no progress display
   std::optional<std::string> timestamp;  // printed in the report only when given
-  int threads = 2;                       // tuner and verification threads
+  int threads = 2;                       // tuner, verification and compare threads
 };
 
 /// One file read, with its digest taken when it was read.

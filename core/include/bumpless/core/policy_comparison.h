@@ -40,6 +40,9 @@ struct PolicyRun {
 
 struct PolicyComparisonOptions {
   std::optional<std::vector<double>> tuned_widths;  // adds a "tuned" row [s], one per phase
+  /// Policies simulated at once (thread_pool.h), 0 <= threads <= MaxThreads(); 0: all cores.
+  /// The runs are the same for any value.
+  int threads = 1;
 };
 
 /// The friction analysis (friction.h) of one force phase of a scenario.
@@ -54,8 +57,10 @@ struct PhaseFriction {
 std::vector<PhaseFriction> AnalysePhaseFriction(const Scenario& s);
 
 /// Runs `base` once per policy (base.switching supplies F_tol, eps_F, the fixed width, the
-/// hysteresis bands, the metrics window). Runs that fail keep their status and message.
-/// @throws std::invalid_argument on invalid input.
+/// hysteresis bands, the metrics window). Runs that fail keep their status and message. The
+/// policies run in parallel on options.threads threads; the runs are in the order above.
+/// @throws std::invalid_argument on invalid input (FieldError "compare.threads: ..." for the
+///         thread count).
 std::vector<PolicyRun> ComparePolicies(const Scenario& base,
                                        const PolicyComparisonOptions& options = {});
 

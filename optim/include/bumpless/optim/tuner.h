@@ -61,6 +61,7 @@
 
 #include "bumpless/core/controllers.h"
 #include "bumpless/core/simulator.h"
+#include "bumpless/core/thread_pool.h"
 
 namespace bumpless::optim {
 
@@ -216,12 +217,10 @@ struct TuneOptions {
   ProgressCallback progress;  // optional
 };
 
-/// Threads per core allowed in TuneOptions::threads (more only add switching overhead: the
-/// grid simulations are CPU-bound).
-inline constexpr int kMaxThreadsPerCore = 4;
-
-/// kMaxThreadsPerCore x std::thread::hardware_concurrency() (x 1 when it is unknown).
-int MaxThreads();
+/// Threads per core allowed in TuneOptions::threads, and their most (core/thread_pool.h, whose
+/// pool runs the grid simulations).
+using bumpless::kMaxThreadsPerCore;
+using bumpless::MaxThreads;
 
 /// Base scenario, its stiffness as the grid, c1, c2, c3, K_f (log-scaled, 0.3x..3x of the base
 /// gains) and, when the controllers' model has spool dynamics, the two valve leads in [0, 1] as the

@@ -61,7 +61,8 @@ struct CommissioningOptions {
   CommissionSettings settings;  // free parameters, verification grid, specification limits
   std::uint64_t seed = 1;       // the tuner's seed (nlopt::srand and multi-start)
   bool tune_gains = false;      // joint gain + dead-zone search instead of dead zones only
-  int threads = 2;              // tuner and verification threads (results do not depend on it)
+  int threads = 2;  // tuner, verification and compare threads, in [1, MaxThreads()] (results
+                    // do not depend on it)
 };
 
 /// The shooting options of step 1: the bench as start and fixed values, the free parameters of
@@ -134,7 +135,7 @@ void Validate(const CommissionSettings& settings, const Scenario& bench,
 /// step (the step records it).
 /// @throws std::invalid_argument naming the field for invalid options: the bench (core's
 ///         Validate, "bench.plant.M: ..."), the settings (Validate above, "settings.free: ..."),
-///         threads < 1 ("threads: ...").
+///         threads outside [1, MaxThreads()] ("threads: ...").
 CommissionRun RunCommissioning(const CommissioningOptions& options, const identification::Log& log,
                                const Verifier& verifier = DefaultVerifier(),
                                const CommissionProgress& progress = {});

@@ -1,8 +1,12 @@
-#include "thread_pool.h"
+#include "bumpless/core/thread_pool.h"
 
 #include <algorithm>
 
-namespace bumpless::optim {
+namespace bumpless {
+
+int MaxThreads() {
+  return kMaxThreadsPerCore * std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
+}
 
 ThreadPool::ThreadPool(int threads) {
   int n = threads > 0 ? threads : static_cast<int>(std::thread::hardware_concurrency());
@@ -71,4 +75,4 @@ void ThreadPool::ParallelFor(std::size_t n, const std::function<void(std::size_t
   }
 }
 
-}  // namespace bumpless::optim
+}  // namespace bumpless
