@@ -452,9 +452,13 @@ std::string FormatText(const Report& rep, const id::IdentificationResult& r) {
                          ? fmt::format("[{}, {}]", Number(p.ci_lower), Number(p.ci_upper))
                          : std::string("n/a (no covariance)");
     std::string value = Number(p.value);
-    if (p.at_bound) value += " (at bound)";
-    line(fmt::format("{:<9} | {:<18} | {:<28} | {:<28} | {}", p.name, value, ci, RobustCi(p),
-                     p.unit));
+    std::string robust = RobustCi(p);
+    if (p.at_bound) {
+      // The optimum lies on or beyond the bound: an interval about it would say otherwise.
+      value += " (at bound)";
+      ci = robust = "none: not identified";
+    }
+    line(fmt::format("{:<9} | {:<18} | {:<28} | {:<28} | {}", p.name, value, ci, robust, p.unit));
   }
   if (r.hac_bandwidth > 0 ||
       std::any_of(r.parameters.begin(), r.parameters.end(),

@@ -173,8 +173,10 @@ TEST(RealLogsCliTest, Mts1aAtTheDefaultBoundsIsNotIdentifiedAndWiderBoundsGiveAV
   EXPECT_FALSE(std::filesystem::exists(dir / "1a.toml"));
   EXPECT_THAT(r.out, HasSubstr("\nstatus       not identified (at a bound): b = 10000 N s/m "
                                "(upper bound), k = 100000 N/m (upper bound)"));
-  EXPECT_THAT(r.out, HasSubstr("\nb         | 10000 (at bound) "));
-  EXPECT_THAT(r.out, HasSubstr("\nk         | 100000 (at bound) "));
+  // No interval about an estimate at a bound (its covariance interval would straddle it).
+  EXPECT_THAT(TableRow(r.out, "b"), HasSubstr("| 10000 (at bound)   | none: not identified "
+                                              "        | none: not identified         | N s/m"));
+  EXPECT_THAT(TableRow(r.out, "k"), HasSubstr("| 100000 (at bound)  | none: not identified "));
   EXPECT_THAT(r.err, HasSubstr("identify: not identified (at a bound): "));
   const json j = ReadJson(dir / "1a.json");
   EXPECT_EQ(j["samples"], 59100);
