@@ -38,6 +38,9 @@ with --tune-gains also c1, c2, c3, K_f), verify (until the Ipopt verifier lands:
 check of the switch-back peaks against F_tol at k_hat x verify_stiffness_factors), simulate
 (the program with analytic switching, sampled residual model, on the identified plant),
 compare (every switching policy). A failed step stops the job; the report says which.
+The servo-valve is the bench's [plant] valve; with spool dynamics, valve_bandwidth (and
+valve_damping) may be free in [commission] free. The summary line "valve" and the report say
+which valve constants were identified from the log and which were assumed from the bench.
 
 Outputs, in DIR (created if missing), written only once all three are ready:
   report.html  self-contained report (specification summary, bench, identification, tuning,
@@ -154,6 +157,7 @@ int RunCommission(const CommissionOptions& options, std::ostream& out, std::ostr
     out << fmt::format("{:<10} {}{}{}\n", ToString(s.step), ToString(s.state),
                        s.message.empty() ? "" : ": ", s.message);
   }
+  out << fmt::format("valve      {}\n", run.valve.Describe());
   out << fmt::format("report     {}\n", targets[0].string());
   if (const auto failed = run.failed_step()) {
     for (const StepOutcome& s : run.steps) {

@@ -93,6 +93,7 @@ ReportSection SummarySection(const CommissionRun& run) {
   const auto failed = run.failed_step();
   s.facts.push_back(
       {"failed_step", "failed step", failed ? Text(std::string(ToString(*failed))) : Text("none")});
+  s.facts.push_back({"valve", "servo-valve (assumed or identified)", Text(run.valve.Describe())});
   ReportTable criteria{"criteria",
                        "Specification: each criterion on the simulated program and the "
                        "verification",
@@ -154,6 +155,33 @@ ReportSection BenchSection(const CommissionRecord& record) {
     ++i;
   });
   s.tables.push_back(std::move(plant));
+
+  // The valve the commissioning used from step 2 on (CommissionRun::valve, issue 17).
+  const CommissionValve& v = run.valve;
+  ReportTable valve{"valve",
+                    "Servo-valve of the commissioned plant: the spool model of the bench and its "
+                    "constants, identified from the log where free, else assumed from the bench "
+                    "(95 % interval of an identified constant: robust where available)",
+                    {{"quantity", "quantity"},
+                     {"value", "value"},
+                     {"unit", "unit"},
+                     {"origin", "origin"},
+                     {"ci_lower", "95 % CI low"},
+                     {"ci_upper", "95 % CI high"},
+                     {"source", "source of the bench value"}},
+                    {}};
+  valve.rows.push_back({Text("valve"), Text(std::string(ToString(v.model))), Text("-"),
+                        Text("assumed from the bench"), ReportValue{}, ReportValue{},
+                        Text(SourceOf(bench, "plant.valve"))});
+  const auto constant = [&](const char* name, const ValveConstant& k, const char* unit) {
+    const bool used = k.source != ValveConstantSource::kUnused;
+    valve.rows.push_back({Text(name), used ? Num(k.value) : ReportValue{}, Text(unit),
+                          Text(std::string(ToString(k.source))), Num(k.ci_lower), Num(k.ci_upper),
+                          Text(SourceOf(bench, std::string("plant.") + name))});
+  };
+  constant("valve_bandwidth", v.bandwidth, "Hz");
+  constant("valve_damping", v.damping, "1");
+  s.tables.push_back(std::move(valve));
 
   const ControllerOptions& c = bench.scenario.controller;
   const SwitchingOptions& sw = bench.scenario.switching;
@@ -790,6 +818,9 @@ std::string RenderReportHtml(const ReportData& data, const CommissionRecord& rec
                                fmt::format("{} (limit {} {}): {}", FormatReportValue(row[1]),
                                            FormatReportValue(row[2]), FormatReportValue(row[3]),
                                            FormatReportValue(row[4])));
+      }
+      for (const ReportFact& f : s.facts) {
+        if (f.key == "valve") box.items.emplace_back(f.label, FormatReportValue(f.value));
       }
       section.AddSummary(std::move(box));
     }

@@ -7,6 +7,7 @@
 #include <cstring>
 #include <fstream>
 #include <iterator>
+#include <numbers>
 #include <set>
 #include <stdexcept>
 #include <utility>
@@ -154,9 +155,21 @@ std::vector<ResidualModelKind> ModelsOf(const Doc& doc, const toml::node& node,
 }
 
 // The box keys, in the order of the error message's list.
-constexpr std::array<const char*, 14> kBoxKeys = {"models", "k",     "M",       "b",     "zeta",
-                                                  "y_sp",   "y0",    "v0",      "eps_F", "F_tol",
-                                                  "eps_y",  "eps_v", "horizon", "name"};
+constexpr std::array<const char*, 15> kBoxKeys = {"models",
+                                                  "k",
+                                                  "M",
+                                                  "b",
+                                                  "zeta",
+                                                  "y_sp",
+                                                  "y0",
+                                                  "v0",
+                                                  "eps_F",
+                                                  "F_tol",
+                                                  "eps_y",
+                                                  "eps_v",
+                                                  "valve_bandwidth",
+                                                  "horizon",
+                                                  "name"};
 
 // A key of a box, looked up in the box and then in [defaults].
 struct Found {
@@ -191,6 +204,30 @@ double FirstForcePosition(const Program& program) {
     if (std::holds_alternative<ForceSineSegment>(s)) break;
   }
   return y;
+}
+
+// Grid points per coordinate of the hulls over k (and valve_bandwidth) (verifier.h's default).
+constexpr int kHullSamples = 5;
+
+// A box's valve_bandwidth range [Hz]: the scenario's valve must have spool dynamics, the range
+// must be > 0 and its upper end resolved by the simulation's RK4 step (core's rule,
+// simulator.cc: 2 pi f_v plant_step <= 0.5), so that every valve of the box could be simulated.
+void CheckValveBandwidth(const Range& f, const SourceLocation& where, const Scenario& scenario) {
+  if (scenario.plant.valve == ValveModel::kStatic) {
+    throw ConfigError(where,
+                      "needs spool dynamics in the scenario's [plant] valve (got \"static\")");
+  }
+  if (!std::isfinite(f.lo) || !std::isfinite(f.hi) || !(f.lo > 0.0)) {
+    throw ConfigError(where, fmt::format("expected bandwidths > 0 Hz (got [{}, {}])", f.lo, f.hi));
+  }
+  const double h = scenario.simulation.plant_step;
+  const double f_max = 0.5 / (2.0 * std::numbers::pi * h);
+  if (!(f.hi <= f_max)) {
+    throw ConfigError(where, fmt::format("expected at most {:.6g} Hz, the fastest spool the "
+                                         "simulation resolves (2 pi f_v plant_step <= 0.5 with "
+                                         "plant_step = {} s; got {} Hz)",
+                                         f_max, h, f.hi));
+  }
 }
 
 // "box.k.lo: must be ..." -> the location of the key that set k.
@@ -313,6 +350,7 @@ VerificationSet Read(const Doc& doc, const Scenario& scenario) {
       const std::optional<Range> eps_v = in_box("F_tol") && !box_eps
                                              ? (keys.Get("eps_v"), std::nullopt)
                                              : optional("eps_v", "m/s");
+      const std::optional<Range> valve_bandwidth = optional("valve_bandwidth", "Hz");
       const std::optional<Range> horizon = optional("horizon", "s");
       for (const auto& [key, r] : {std::pair{"F_tol", F_tol}, std::pair{"eps_y", eps_y},
                                    std::pair{"eps_v", eps_v}, std::pair{"horizon", horizon}}) {
@@ -325,12 +363,15 @@ VerificationSet Read(const Doc& doc, const Scenario& scenario) {
       if (eps_y && F_tol)
         throw ConfigError(where["F_tol"], "expected F_tol or eps_y, eps_v, not both");
       box.RejectUnknown();
+      if (valve_bandwidth)
+        CheckValveBandwidth(*valve_bandwidth, where["valve_bandwidth"], scenario);
 
       const SourceLocation header = box.WhereTable();
       for (ResidualModelKind model : models) {
         VerificationCase c;
         c.model = model;
         c.where = header;
+        c.valve_bandwidth = valve_bandwidth;
         optim::ResidualBox& rb = c.box;
         rb.name = name;
         rb.k = k;
@@ -343,7 +384,8 @@ VerificationSet Read(const Doc& doc, const Scenario& scenario) {
           const bool need_hull = !M || (!b && !zeta);
           optim::LoadHull hull;
           if (need_hull) {
-            hull = optim::ResidualLoadHull(scenario.plant, scenario.controller, model, k, y_sp);
+            hull = optim::ResidualLoadHull(scenario.plant, scenario.controller, model, k, y_sp,
+                                           kHullSamples, valve_bandwidth);
           }
           rb.M = M ? *M : hull.M;
           if (zeta) {
@@ -358,8 +400,9 @@ VerificationSet Read(const Doc& doc, const Scenario& scenario) {
             rb.eps_v = eps_v->lo;
           } else {
             const double f_tol = F_tol ? F_tol->lo : scenario.switching.F_tol;
-            const ResidualTolerances tol = optim::TolerancesOverStiffness(
-                scenario.plant, scenario.controller, model, k, y_sp, f_tol, 0.0);
+            const ResidualTolerances tol =
+                optim::TolerancesOverStiffness(scenario.plant, scenario.controller, model, k, y_sp,
+                                               f_tol, 0.0, kHullSamples, valve_bandwidth);
             rb.eps_y = tol.eps_y;
             rb.eps_v = tol.eps_v;
             where["eps_y"] = where["eps_v"] = F_tol ? where["F_tol"] : header;

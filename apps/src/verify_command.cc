@@ -83,6 +83,9 @@ ordered_json ResidualJson(const ResidualRow& row) {
   ordered_json j;
   j["box"] = row.c->box.name;
   j["model"] = std::string(ToString(row.c->model));
+  if (const std::optional<optim::Range>& f = row.c->valve_bandwidth) {
+    j["valve_bandwidth_Hz"] = ordered_json::array({f->lo, f->hi});
+  }
   j["bound"] = row.bound->name;
   j["corrected"] = row.bound->corrected;
   j["verdict"] = std::string(optim::ToString(r.verdict));

@@ -1,10 +1,14 @@
 // Boxes from a bench (verifier.h): the hull of the residual loads and the tightest tolerances
 // over a stiffness range.
 #include <algorithm>
+#include <optional>
+#include <string>
+#include <string_view>
 #include <vector>
 
 #include "bumpless/core/dead_zone.h"
 #include "bumpless/core/sampled_model.h"
+#include "bumpless/core/validation.h"
 #include "bumpless/optim/verifier.h"
 #include "verifier_common.h"
 
@@ -37,16 +41,40 @@ void Extend(Range& r, double x, bool first) {
   }
 }
 
+// The plants of the grid: `samples` stiffnesses of k times `samples` valve bandwidths of
+// `valve_bandwidth` (or plant.valve_bandwidth alone), checked with the caller's name.
+std::vector<PlantParams> Grid(std::string_view caller, const PlantParams& plant, const Range& k,
+                              int samples, const std::optional<Range>& valve_bandwidth) {
+  RequireRange(caller, "k", k, 0.0, true, "N/m");
+  std::vector<double> bandwidths = {plant.valve_bandwidth};
+  if (valve_bandwidth) {
+    RequireRange(caller, "valve_bandwidth", *valve_bandwidth, 0.0, true, "Hz");
+    if (plant.valve == ValveModel::kStatic) {
+      throw FieldError(std::string(caller) + ".valve_bandwidth",
+                       "needs spool dynamics in plant.valve", "static");
+    }
+    bandwidths = Samples(*valve_bandwidth, samples);
+  }
+  std::vector<PlantParams> out;
+  for (double ki : Samples(k, samples)) {
+    for (double f : bandwidths) {
+      PlantParams p = plant;
+      p.k = ki;
+      p.valve_bandwidth = f;
+      out.push_back(p);
+    }
+  }
+  return out;
+}
+
 }  // namespace
 
 LoadHull ResidualLoadHull(const PlantParams& plant, const ControllerOptions& controller,
-                          ResidualModelKind kind, const Range& k, double y_sp, int samples) {
-  RequireRange("ResidualLoadHull", "k", k, 0.0, true, "N/m");
+                          ResidualModelKind kind, const Range& k, double y_sp, int samples,
+                          const std::optional<Range>& valve_bandwidth) {
   LoadHull hull;
   bool first = true;
-  for (double ki : Samples(k, samples)) {
-    PlantParams p = plant;
-    p.k = ki;
+  for (PlantParams p : Grid("ResidualLoadHull", plant, k, samples, valve_bandwidth)) {
     p.F_C = p.F_S = 0.0;  // linearised without the friction, as the dead zone is (dead_zone.h)
     const ResidualLoad load = kind == ResidualModelKind::kPaper
                                   ? PaperResidualLoad(p)
@@ -61,16 +89,14 @@ LoadHull ResidualLoadHull(const PlantParams& plant, const ControllerOptions& con
 ResidualTolerances TolerancesOverStiffness(const PlantParams& plant,
                                            const ControllerOptions& controller,
                                            ResidualModelKind kind, const Range& k, double y_sp,
-                                           double F_tol, double eps_F, int samples) {
-  RequireRange("TolerancesOverStiffness", "k", k, 0.0, true, "N/m");
+                                           double F_tol, double eps_F, int samples,
+                                           const std::optional<Range>& valve_bandwidth) {
   ResidualTolerances worst{kInf, kInf, eps_F};
   SwitchingOptions switching;
   switching.residual_model = kind;
   switching.F_tol = F_tol;
   switching.eps_F = eps_F;
-  for (double ki : Samples(k, samples)) {
-    PlantParams p = plant;
-    p.k = ki;
+  for (const PlantParams& p : Grid("TolerancesOverStiffness", plant, k, samples, valve_bandwidth)) {
     const ResidualTolerances t = PrepareAnalyticDeadZone(p, controller, switching, y_sp).tolerances;
     worst.eps_y = std::min(worst.eps_y, t.eps_y);
     worst.eps_v = std::min(worst.eps_v, t.eps_v);

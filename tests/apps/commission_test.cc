@@ -119,6 +119,7 @@ TEST_F(CommissionRunTest, DefaultRunWritesAllThreeFilesAndARerunGivesIdenticalBy
   EXPECT_LT(first.seconds, kMaxDefaultRunTime);
   EXPECT_THAT(first.out, HasSubstr("verdict    PASS\n"));
   EXPECT_THAT(first.out, HasSubstr("report     out/report.html\n"));
+  EXPECT_THAT(first.out, HasSubstr("\nvalve      static (no spool dynamics)\n"));
   EXPECT_EQ(first.err, "") << "--quiet and not a terminal: no progress";
   const auto files = ReadOutputs(dir_.path() / "out");
   EXPECT_THAT(files.at(kReportHtmlName), ::testing::StartsWith("<!DOCTYPE html>"));

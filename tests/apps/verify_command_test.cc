@@ -1,6 +1,8 @@
 // The verify command, in process, on small boxes (few starts, no long simulations).
 #include "bumpless/app/verify_command.h"
 
+#include <cmath>
+#include <cstdio>
 #include <sstream>
 #include <string>
 
@@ -9,6 +11,7 @@
 #include <nlohmann/json.hpp>
 
 #include "bumpless/app/verification_boxes.h"
+#include "bumpless/core/sampled_model.h"
 #include "test_files.h"
 
 namespace bumpless::app {
@@ -124,7 +127,7 @@ TEST(VerifyCommandTest, BoxFileErrorsNameFileLineAndKey) {
                "3: box[0].k: expected lo <= hi (got [2000, 1000])");
   expect_error("[[box]]\nname = \"a\"\nk = 1000\ny0 = 0\nv0 = 0\nkk = 1\n",
                "6: box[0].kk: unknown key (expected one of name, models, k, M, b, zeta, y_sp, "
-               "y0, v0, eps_F, F_tol, eps_y, eps_v, horizon)");
+               "y0, v0, eps_F, F_tol, eps_y, eps_v, valve_bandwidth, horizon)");
   expect_error("[[box]]\nname = \"a\"\nk = \"1 bar\"\ny0 = 0\nv0 = 0\n",
                "3: box[0].k: \"bar\" is a unit of Pa, not of N/m (expected N/m, N/mm, kN/m or "
                "kN/mm)");
@@ -137,7 +140,163 @@ TEST(VerifyCommandTest, BoxFileErrorsNameFileLineAndKey) {
                "\"exact\")");
   expect_error("[defaults]\nvv = 1\n",
                "2: defaults.vv: unknown key (expected one of models, k, "
-               "M, b, zeta, y_sp, y0, v0, eps_F, F_tol, eps_y, eps_v, horizon)");
+               "M, b, zeta, y_sp, y0, v0, eps_F, F_tol, eps_y, eps_v, valve_bandwidth, horizon)");
+}
+
+// ---- Boxes over the valve's bandwidth (issue 17, deliver 5). ----
+
+/// The default scenario with a second-order spool (zeta 0.7) at f_v [Hz].
+Scenario ValvedScenario(double f_v) {
+  Scenario s = DefaultScenario();
+  s.plant.valve = ValveModel::kSecondOrder;
+  s.plant.valve_bandwidth = f_v;
+  s.plant.valve_damping = 0.7;
+  return s;
+}
+
+constexpr const char* kValveBoxes = R"(
+[[box]]
+name = "valve"
+models = ["sampled", "paper"]
+k = ["1 N/mm", "2 N/mm"]
+valve_bandwidth = ["150 Hz", "300 Hz"]
+y0 = ["-1 mm", "1 mm"]
+v0 = ["-10 mm/s", "10 mm/s"]
+eps_F = "0.01 N"
+
+[[box]]
+name = "one_valve"
+models = ["sampled"]
+k = "1 N/mm"
+valve_bandwidth = "150 Hz"
+y0 = ["-1 mm", "1 mm"]
+v0 = ["-10 mm/s", "10 mm/s"]
+)";
+
+TEST(VerificationBoxesValveTest, ABoxOverTheValveBandwidthUsesTheValvedSampledModel) {
+  const Scenario s = ValvedScenario(150.0);
+  const VerificationSet set = ReadVerificationBoxesString(kValveBoxes, "valve.toml", s);
+  ASSERT_EQ(set.residual.size(), 3u);
+  const VerificationCase& sampled = set.residual[0];
+  const VerificationCase& paper = set.residual[1];
+  const VerificationCase& one = set.residual[2];
+  ASSERT_TRUE(sampled.valve_bandwidth.has_value());
+  EXPECT_EQ(sampled.valve_bandwidth->lo, 150.0);
+  EXPECT_EQ(sampled.valve_bandwidth->hi, 300.0);
+  const double y_sp = 0.05;  // the default program's first force phase
+  // M, b: the hull of core's sampled-loop analysis with the spool states over k x f_v.
+  const optim::LoadHull hull =
+      optim::ResidualLoadHull(s.plant, s.controller, ResidualModelKind::kSampled, {1000.0, 2000.0},
+                              y_sp, 5, optim::Range{150.0, 300.0});
+  EXPECT_EQ(sampled.box.M.lo, hull.M.lo);
+  EXPECT_EQ(sampled.box.M.hi, hull.M.hi);
+  EXPECT_EQ(sampled.box.b.lo, hull.b.lo);
+  EXPECT_EQ(sampled.box.b.hi, hull.b.hi);
+  // A fixed bandwidth: exactly AnalyseSampledForceLoop of the valved plant (the laws knowing the
+  // valve), not the static valve's M_eff: the spool's lag is an added mass (issue 17).
+  PlantParams p = s.plant;
+  p.k = 1000.0;
+  const ResidualLoad valved = AnalyseSampledForceLoop(p, p, s.controller, y_sp).load;
+  PlantParams static_valve = p;
+  static_valve.valve = ValveModel::kStatic;
+  const ResidualLoad ideal =
+      AnalyseSampledForceLoop(static_valve, static_valve, s.controller, y_sp).load;
+  EXPECT_EQ(one.box.M.lo, valved.M);
+  EXPECT_EQ(one.box.M.hi, valved.M);
+  EXPECT_EQ(one.box.b.lo, valved.b);
+  EXPECT_GT(std::abs(valved.M - ideal.M), 1e-3 * ideal.M)
+      << "M_eff " << valved.M << " kg with the valve, " << ideal.M << " kg without";
+  std::printf(
+      "M_eff at k = 1 N/mm: %.6g kg with a 150 Hz second-order valve, %.6g kg static; "
+      "hull over [150, 300] Hz x [1, 2] N/mm: [%.6g, %.6g] kg\n",
+      valved.M, ideal.M, hull.M.lo, hull.M.hi);
+  // The paper model does not depend on the valve: (M, b) of the plant.
+  EXPECT_EQ(paper.box.M.lo, s.plant.M);
+  EXPECT_EQ(paper.box.M.hi, s.plant.M);
+  // Without the key: the scenario's valve, as before.
+  const VerificationSet plain = ReadVerificationBoxesString(kSmallBoxes, "small.toml", s);
+  EXPECT_FALSE(plain.residual[0].valve_bandwidth.has_value());
+}
+
+TEST(VerificationBoxesValveTest, BadValveBandwidthsNameTheFieldAndTheLine) {
+  const auto message = [](const std::string& value, const Scenario& s) {
+    const std::string toml =
+        "[[box]]\nname = \"a\"\nk = 1000\ny0 = 0\nv0 = 0\n"
+        "valve_bandwidth = " +
+        value + "\n";
+    try {
+      ReadVerificationBoxesString(toml, "bad.toml", s);
+    } catch (const ConfigError& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  const Scenario valved = ValvedScenario(150.0);
+  EXPECT_EQ(message("\"-5 Hz\"", valved),
+            "bad.toml:6: box[0].valve_bandwidth: expected bandwidths > 0 Hz (got [-5, -5])");
+  EXPECT_EQ(message("0", valved),
+            "bad.toml:6: box[0].valve_bandwidth: expected bandwidths > 0 Hz (got [0, 0])");
+  EXPECT_EQ(message("[\"200 Hz\", \"100 Hz\"]", valved),
+            "bad.toml:6: box[0].valve_bandwidth: expected lo <= hi (got [200, 100])");
+  EXPECT_EQ(message("[\"100 Hz\", 1e4]", valved),
+            "bad.toml:6: box[0].valve_bandwidth: expected at most 7957.75 Hz, the fastest spool "
+            "the simulation resolves (2 pi f_v plant_step <= 0.5 with plant_step = 1e-05 s; got "
+            "10000 Hz)");
+  EXPECT_EQ(message("\"150 N\"", valved).rfind("bad.toml:6: box[0].valve_bandwidth: ", 0), 0u)
+      << message("\"150 N\"", valved);
+  EXPECT_EQ(message("\"150 Hz\"", DefaultScenario()),
+            "bad.toml:6: box[0].valve_bandwidth: needs spool dynamics in the scenario's [plant] "
+            "valve (got \"static\")");
+  // In [defaults], at the line that set it.
+  EXPECT_THROW(ReadVerificationBoxesString("[defaults]\nvalve_bandwidth = -1\n[[box]]\nname = "
+                                           "\"a\"\nk = 1000\ny0 = 0\nv0 = 0\n",
+                                           "bad.toml", valved),
+               ConfigError);
+  try {
+    ReadVerificationBoxesString(
+        "[defaults]\nvalve_bandwidth = -1\n[[box]]\nname = \"a\"\nk = 1000\ny0 = 0\nv0 = 0\n",
+        "bad.toml", valved);
+  } catch (const ConfigError& e) {
+    EXPECT_EQ(std::string(e.what()),
+              "bad.toml:2: defaults.valve_bandwidth: expected bandwidths > 0 Hz (got [-1, -1])");
+  }
+  // The library's own check names its field too.
+  try {
+    optim::ResidualLoadHull(DefaultPlant(), DefaultScenario().controller,
+                            ResidualModelKind::kSampled, {1000.0, 1000.0}, 0.05, 5,
+                            optim::Range{150.0, 150.0});
+    ADD_FAILURE() << "no error";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_EQ(std::string(e.what()),
+              "ResidualLoadHull.valve_bandwidth: needs spool dynamics in plant.valve (got static)");
+  }
+}
+
+TEST(VerificationBoxesValveTest, TheVerifierRunsOnAValveBox) {
+  TempDir dir;
+  WriteText(dir / "valved.toml",
+            "[plant]\nvalve = \"second_order\"\nvalve_bandwidth = \"150 Hz\"\n"
+            "valve_damping = 0.7\n");
+  WriteText(dir / "boxes.toml", kValveBoxes);
+  VerifyArgs args;
+  args.file = dir / "valved.toml";
+  args.box = dir / "boxes.toml";
+  args.starts = 2;
+  args.simulation = false;
+  args.json = dir / "out.json";
+  const Outcome r = RunCommand(args);
+  EXPECT_EQ(r.status, 0) << r.out << r.err;
+  const auto json = nlohmann::json::parse(ReadText(dir / "out.json"));
+  int valved = 0;
+  ASSERT_EQ(json["t_res"].size(), 3u);
+  for (const auto& row : json["t_res"]) {
+    EXPECT_EQ(row["verdict"], "holds") << row.dump();
+    if (row["box"] == "valve") {
+      EXPECT_EQ(row["valve_bandwidth_Hz"], nlohmann::json::array({150.0, 300.0}));
+      ++valved;
+    }
+  }
+  EXPECT_EQ(valved, 2);
 }
 
 TEST(VerifyCommandTest, BadOptionsAndOutputsExitTwo) {

@@ -11,3 +11,8 @@ bumpless_add_test(commissioning_pipeline_test
   SOURCES commissioning_pipeline_test.cc
   LIBRARIES bumpless::commissioning bumpless::io
   LABELS slow)
+if(TARGET commissioning_pipeline_test)
+  # The valved run's log is made by tests/identification's synthetic_log.h (Simulate).
+  target_include_directories(commissioning_pipeline_test PRIVATE
+    ${PROJECT_SOURCE_DIR}/tests/identification)
+endif()

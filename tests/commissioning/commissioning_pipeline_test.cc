@@ -4,6 +4,7 @@
 // (data/logs/rig.toml), and CheckSpecification on runs derived from it failing each limit the
 // derived run misses. Links no apps code.
 #include <cmath>
+#include <cstdio>
 #include <string>
 #include <vector>
 
@@ -14,6 +15,7 @@
 #include "bumpless/core/program.h"
 #include "bumpless/core/simulator.h"
 #include "commissioning_test_util.h"
+#include "synthetic_log.h"
 
 namespace bumpless::commissioning {
 namespace {
@@ -133,7 +135,79 @@ TEST(CommissioningPipelineTest, TheDefaultLogIsCommissionedAndEachMissedLimitFai
   ASSERT_TRUE(run.policies.has_value());
   EXPECT_EQ(run.policies->size(), 7u);
 
+  // The bench's static valve is reported as assumed (issue 17, deliver 4).
+  EXPECT_EQ(run.valve.model, ValveModel::kStatic);
+  EXPECT_FALSE(run.valve.identified());
+  EXPECT_EQ(run.valve.Describe(), "static (no spool dynamics)");
+
   ExpectEachMissedLimitFails(run);
+}
+
+// Issue 17, deliver 4: a rig with a 150 Hz second-order spool (zeta 0.7), commissioned from a
+// 10 s log (valve_identification_test.cc's run: the commissioning moves twice, 1 um / 0.1 bar
+// noise; here without its 20 N of dry friction, which no dead zone alone can bring within
+// F_tol, so that the steps after identification run) on a bench that declares a second-order
+// valve of its class at 120 Hz with k, b, ra and valve_bandwidth free. The run reports the
+// bandwidth as identified (within 10 %, the truth in its 95 % interval), the damping as assumed
+// from the bench, and every later step uses the identified valve.
+TEST(CommissioningPipelineTest, ASecondOrderValveIsIdentifiedReportedAndUsedByTheLaterSteps) {
+  Scenario truth = identification::testing::CommissioningScenario(11);
+  truth.plant.valve = ValveModel::kSecondOrder;
+  truth.plant.valve_bandwidth = 150.0;
+  truth.plant.valve_damping = 0.7;
+  truth.plant.F_C = truth.plant.F_S = 0.0;
+  const std::vector<Segment> once = truth.program.segments;
+  truth.program.segments.insert(truth.program.segments.end(), once.begin(), once.end());
+  truth.simulation.t_end = 10.0;
+  const identification::Log log = identification::testing::SimulatedLog(truth);
+
+  CommissioningOptions options;
+  options.bench = DefaultScenario();
+  options.bench.plant.valve = ValveModel::kSecondOrder;
+  options.bench.plant.valve_bandwidth = 120.0;
+  options.bench.plant.valve_damping = 0.7;
+  // Friction fixed at the bench's (none, the truth): free at 0 N it would sit at its bound.
+  options.settings.free = {"k", "b", "ra", "valve_bandwidth"};
+  const CommissionRun run = RunCommissioning(options, log);
+  ASSERT_EQ(run.steps[0].state, StepState::kDone) << run.steps[0].message;
+  const CommissionValve& v = run.valve;
+  std::printf("valve: %s\n", v.Describe().c_str());
+  EXPECT_EQ(v.model, ValveModel::kSecondOrder);
+  EXPECT_TRUE(v.identified());
+  EXPECT_EQ(v.bandwidth.source, ValveConstantSource::kIdentified);
+  EXPECT_NEAR(v.bandwidth.value, 150.0, 15.0);
+  EXPECT_LE(v.bandwidth.ci_lower, 150.0);
+  EXPECT_GE(v.bandwidth.ci_upper, 150.0);
+  EXPECT_EQ(v.damping.source, ValveConstantSource::kBench);
+  EXPECT_EQ(v.damping.value, 0.7);
+  EXPECT_THAT(v.Describe(), HasSubstr("f_v = "));
+  EXPECT_THAT(v.Describe(), HasSubstr(" Hz (identified from the log, 95 % CI ["));
+  // The identified plant carries the estimate into tuning, verification, simulation, compare.
+  EXPECT_EQ(run.identified.plant.valve, ValveModel::kSecondOrder);
+  EXPECT_EQ(run.identified.plant.valve_bandwidth, v.bandwidth.value);
+  EXPECT_EQ(run.identification->Parameter("valve_bandwidth").value, v.bandwidth.value);
+  for (const StepOutcome& s : run.steps) {
+    std::printf("%-9s %s: %s\n", ToString(s.step).data(), ToString(s.state).data(),
+                s.message.c_str());
+  }
+  for (const StepOutcome& s : run.steps) {
+    EXPECT_EQ(s.state, StepState::kDone) << ToString(s.step) << ": " << s.message;
+  }
+  ASSERT_TRUE(run.program.has_value());
+  EXPECT_EQ(run.program_scenario.plant.valve, ValveModel::kSecondOrder);
+  EXPECT_EQ(run.program_scenario.plant.valve_bandwidth, v.bandwidth.value);
+  EXPECT_FALSE(run.program_scenario.model.has_value()) << "the laws know the identified valve";
+  // The verification's boxes cover the bandwidth's interval; its simulation rows name the valve.
+  ASSERT_TRUE(run.verification.has_value());
+  bool named = false;
+  for (const VerificationRow& r : run.verification->rows) {
+    named = named || r.worst_case.find("second_order valve f_v = ") != std::string::npos;
+  }
+  EXPECT_TRUE(named);
+  for (const CriterionResult& c : CheckSpecification(run)) {
+    std::printf("%s: %.4g %s (limit %.4g): %s\n", c.criterion.c_str(), c.value, c.unit.c_str(),
+                c.limit, c.pass ? "pass" : "FAIL");
+  }
 }
 
 }  // namespace

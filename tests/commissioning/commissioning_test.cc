@@ -8,10 +8,12 @@
 // b = 140 N s/m, ra = 0.9 x the bench rating, no dry friction; the bench the pipeline starts
 // from is the default one (k = 1000 N/m, b = 100 N s/m), so the identification has to find it.
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <limits>
 #include <stdexcept>
 #include <string>
+#include <variant>
 #include <vector>
 
 #include <gmock/gmock.h>
@@ -24,6 +26,7 @@
 #include "bumpless/core/simulator.h"
 #include "bumpless/core/thread_pool.h"
 #include "bumpless/identification/log.h"
+#include "bumpless/optim/simulation_check.h"
 #include "commissioning_test_util.h"
 
 namespace bumpless::commissioning {
@@ -108,6 +111,67 @@ TEST(CommissioningTest, StepOneTiesStaticToCoulombFrictionOnlyWhenFCIsFreeAndFSI
 }
 
 // ---------------------------------------------------------------------------------------------
+// The valve the commissioning assumed or identified (issue 17, deliver 4).
+
+TEST(CommissionValveTest, SaysWhichValveConstantsAreAssumedFromTheBench) {
+  PlantParams plant = DefaultPlant();
+  const std::vector<std::string> load = {"k", "b", "F_C", "ra"};
+  // The paper's static valve: no spool constant is used.
+  CommissionValve v = ValveOf(plant, load, nullptr);
+  EXPECT_EQ(v.model, ValveModel::kStatic);
+  EXPECT_EQ(v.bandwidth.source, ValveConstantSource::kUnused);
+  EXPECT_EQ(v.damping.source, ValveConstantSource::kUnused);
+  EXPECT_FALSE(v.identified());
+  EXPECT_EQ(v.Describe(), "static (no spool dynamics)");
+  // A second-order spool on the bench, not free: both constants assumed from it.
+  plant.valve = ValveModel::kSecondOrder;
+  plant.valve_bandwidth = 120.0;
+  plant.valve_damping = 0.7;
+  v = ValveOf(plant, load, nullptr);
+  EXPECT_EQ(v.model, ValveModel::kSecondOrder);
+  EXPECT_EQ(v.bandwidth.source, ValveConstantSource::kBench);
+  EXPECT_EQ(v.bandwidth.value, 120.0);
+  EXPECT_EQ(v.damping.source, ValveConstantSource::kBench);
+  EXPECT_TRUE(std::isnan(v.bandwidth.ci_lower));
+  EXPECT_EQ(v.Describe(),
+            "second_order: f_v = 120 Hz (assumed from the bench), zeta_v = 0.7 (assumed from the "
+            "bench)");
+  // Free, but no usable estimate (step 1 failed or did not run): never called identified.
+  std::vector<std::string> free = load;
+  free.push_back("valve_bandwidth");
+  v = ValveOf(plant, free, nullptr);
+  EXPECT_EQ(v.bandwidth.source, ValveConstantSource::kIdentificationFailed);
+  EXPECT_EQ(v.bandwidth.value, 120.0);
+  EXPECT_FALSE(v.identified());
+  EXPECT_THAT(v.Describe(), HasSubstr("f_v = 120 Hz (not identified (step identify failed)"));
+  // A first-order spool has no damping.
+  plant.valve = ValveModel::kFirstOrder;
+  v = ValveOf(plant, load, nullptr);
+  EXPECT_EQ(v.damping.source, ValveConstantSource::kUnused);
+  EXPECT_EQ(v.Describe(), "first_order: f_v = 120 Hz (assumed from the bench)");
+}
+
+TEST(CommissionValveTest, TheRunReportsTheBenchValveWhenStepOneFails) {
+  // An empty log: identification fails; the run still says which valve the bench assumed.
+  CommissioningOptions options;
+  options.bench = DefaultScenario();
+  options.bench.plant.valve = ValveModel::kSecondOrder;
+  options.bench.plant.valve_bandwidth = 150.0;
+  options.settings.free = {"k", "b", "F_C", "ra", "valve_bandwidth"};
+  identification::Log log = RigLog();  // its first 50 samples: too few to identify
+  for (std::vector<double>* c : {&log.t, &log.u, &log.y, &log.v, &log.p1, &log.p2, &log.F}) {
+    if (!c->empty()) c->resize(50);
+  }
+  if (!log.line.empty()) log.line.resize(50);
+  const CommissionRun run = RunCommissioning(options, log);
+  EXPECT_EQ(run.failed_step(), CommissionStep::kIdentify);
+  EXPECT_EQ(run.valve.model, ValveModel::kSecondOrder);
+  EXPECT_EQ(run.valve.bandwidth.source, ValveConstantSource::kIdentificationFailed);
+  EXPECT_EQ(run.valve.damping.source, ValveConstantSource::kBench);
+  EXPECT_EQ(run.valve.bandwidth.value, 150.0);
+}
+
+// ---------------------------------------------------------------------------------------------
 // Boxes and verifiers.
 
 Scenario IdentifiedBench() {
@@ -180,6 +244,121 @@ TEST(SimulationCheckTest, HoldsTheAnalyticDeadZoneAndFalsifiesNoDeadZone) {
     EXPECT_LT(r.margin, 0.0);
     EXPECT_THAT(r.worst_case, HasSubstr("k = "));
   }
+}
+
+// Issue 17, deliver 5: the simulation checks run the plant with its servo-valve.
+Scenario ValvedBench(double f_v) {
+  Scenario s = IdentifiedBench();
+  s.model.reset();
+  s.plant.valve = ValveModel::kSecondOrder;
+  s.plant.valve_bandwidth = f_v;
+  s.plant.valve_damping = 0.7;
+  return s;
+}
+
+/// The switch-back peak of phase `phase` of a run [N] (NaN without one).
+double SwitchBackPeak(const SimulationResult& r, int phase) {
+  for (const SwitchEvent& e : r.switches) {
+    if (e.to == Mode::kPosition && e.phase == phase) return e.peak_force_deviation;
+  }
+  return std::numeric_limits<double>::quiet_NaN();
+}
+
+TEST(SimulationCheckTest, AValvedBenchIsSimulatedWithItsSpool) {
+  VerificationInput in;
+  in.scenario = ValvedBench(150.0);
+  in.scenario.switching.policy = SwitchPolicy::kAnalytic;
+  in.scenario.switching.residual_model = ResidualModelKind::kSampled;
+  in.stiffness_factors = {1.0};
+  const VerificationReport valved = SimulationCheck(in);
+  VerificationInput ideal = in;
+  ideal.scenario.plant.valve = ValveModel::kStatic;
+  const VerificationReport static_valve = SimulationCheck(ideal);
+  // The direct run of the same valved bench.
+  const SimulationResult direct = Simulate(in.scenario);
+  ASSERT_TRUE(direct.ok()) << direct.message;
+  const int phases = CountForcePhases(in.scenario.program);
+  ASSERT_EQ(valved.rows.size(), static_cast<std::size_t>(phases));
+  for (int p = 0; p < phases; ++p) {
+    const VerificationRow& row = valved.rows[static_cast<std::size_t>(p)];
+    const double peak = SwitchBackPeak(direct, p);
+    ASSERT_TRUE(std::isfinite(peak));
+    EXPECT_EQ(row.margin, in.scenario.switching.F_tol - peak) << row.bound;
+    EXPECT_NE(row.margin, static_valve.rows[static_cast<std::size_t>(p)].margin) << row.bound;
+    EXPECT_THAT(row.worst_case, HasSubstr("second_order valve f_v = 150 Hz"));
+    EXPECT_THAT(static_valve.rows[static_cast<std::size_t>(p)].worst_case,
+                ::testing::Not(HasSubstr("valve")));
+    std::printf(
+        "dead zone %d: switch-back peak %.4g N with the 150 Hz valve, %.4g N static\n", p + 1,
+        in.scenario.switching.F_tol - row.margin,
+        in.scenario.switching.F_tol - static_valve.rows[static_cast<std::size_t>(p)].margin);
+  }
+  // The force history differs from the static valve's run too (not only the switch peaks).
+  const SimulationResult ideal_run = Simulate(ideal.scenario);
+  ASSERT_TRUE(ideal_run.ok());
+  EXPECT_NE(direct.series.column("F"), ideal_run.series.column("F"));
+}
+
+TEST(SimulationCheckTest, VerifysGridSimulatesTheScenariosValve) {
+  // optim::CheckAgainstSimulation (`bumpless verify`'s simulation check) on the valved bench.
+  optim::SimulationCheckOptions o;
+  o.scenario = ValvedBench(150.0);
+  o.k = {kTrueK};
+  o.zeta = {0.7};
+  o.models = {ResidualModelKind::kSampled};
+  const std::vector<optim::SimulationCheckRow> valved = optim::CheckAgainstSimulation(o);
+  optim::SimulationCheckOptions ideal = o;
+  ideal.scenario.plant.valve = ValveModel::kStatic;
+  const std::vector<optim::SimulationCheckRow> static_valve = optim::CheckAgainstSimulation(ideal);
+  ASSERT_EQ(valved.size(), 1u);
+  ASSERT_TRUE(valved[0].measured) << valved[0].message;
+  ASSERT_TRUE(static_valve[0].measured) << static_valve[0].message;
+  // The same run by hand: the row's scenario with the valve.
+  Scenario s = o.scenario;
+  s.plant.k = kTrueK;
+  s.plant.b = 2.0 * 0.7 * std::sqrt(kTrueK * s.plant.M);
+  s.switching.policy = SwitchPolicy::kAnalytic;
+  s.switching.residual_model = ResidualModelKind::kSampled;
+  for (Segment& seg : s.program.segments) {
+    if (auto* f = std::get_if<ForceSineSegment>(&seg)) f->amplitude *= valved[0].amplitude_scale;
+  }
+  const SimulationResult direct = Simulate(s);
+  ASSERT_TRUE(direct.ok()) << direct.message;
+  EXPECT_EQ(valved[0].peak, WorstSwitch(direct.switches, Mode::kPosition)->force_deviation);
+  EXPECT_NE(valved[0].peak, static_valve[0].peak);
+  EXPECT_NE(valved[0].widths, static_valve[0].widths);
+  std::printf(
+      "verify's simulation check at k = %.0f N/m: switch-back peak %.4g N with the "
+      "150 Hz valve, %.4g N static; widths %.4g s vs %.4g s\n",
+      kTrueK, valved[0].peak, static_valve[0].peak, valved[0].widths.front(),
+      static_valve[0].widths.front());
+}
+
+TEST(IpoptVerificationTest, TheBoxesCoverAnIdentifiedValveBandwidth) {
+  // BoxesAroundBench over a bandwidth range: the sampled box's (M, b) hull and tolerances are
+  // those of the k x f_v grid, wider than at the bench's one bandwidth.
+  const Scenario s = ValvedBench(150.0);
+  const optim::Range f{135.0, 165.0};
+  const BenchBoxes plain = BoxesAroundBench(s, {0.8, 1.0, 1.25});
+  const BenchBoxes over = BoxesAroundBench(s, {0.8, 1.0, 1.25}, f);
+  const double y_sp = ForcePhasePositions(s.program).front();
+  const optim::Range k = over.residual[0].second.k;
+  const optim::LoadHull hull =
+      optim::ResidualLoadHull(s.plant, s.controller, ResidualModelKind::kSampled, k, y_sp, 5, f);
+  EXPECT_EQ(over.residual[0].second.M.lo, hull.M.lo);
+  EXPECT_EQ(over.residual[0].second.M.hi, hull.M.hi);
+  EXPECT_LE(over.residual[0].second.M.lo, plain.residual[0].second.M.lo);
+  EXPECT_GE(over.residual[0].second.M.hi, plain.residual[0].second.M.hi);
+  EXPECT_THAT(over.residual[0].second.name, HasSubstr("identified load and valve"));
+  EXPECT_THROW(BoxesAroundBench(IdentifiedBench(), {1.0}, f), std::invalid_argument);
+  // The verifier on it: the corrected T_res bound holds on the valved box.
+  optim::VerifierOptions options;
+  options.starts = 2;
+  const optim::ConvergenceVerification v = optim::VerifyConvergenceBound(
+      over.residual[0].second, optim::CorrectedClosedFormBound(), options);
+  EXPECT_EQ(v.verdict, Verdict::kHolds) << v.message;
+  // No interval without a free, identified bandwidth.
+  EXPECT_FALSE(IdentifiedValveBandwidth(nullptr).has_value());
 }
 
 TEST(IpoptVerificationTest, TheBoundsHoldOnTheBoxesAroundTheIdentifiedLoad) {

@@ -10,7 +10,24 @@
 
 namespace bumpless::commissioning {
 
-BenchBoxes BoxesAroundBench(const Scenario& bench, const std::vector<double>& stiffness_factors) {
+std::optional<optim::Range> IdentifiedValveBandwidth(
+    const identification::IdentificationResult* identification) {
+  if (identification == nullptr) return std::nullopt;
+  for (const identification::ParameterEstimate& p : identification->parameters) {
+    if (p.name != "valve_bandwidth" || !p.free || !p.identifiable || p.at_bound) continue;
+    const bool robust = p.has_robust() && p.windows_agree;
+    optim::Range r{robust ? p.robust_ci_lower : p.ci_lower,
+                   robust ? p.robust_ci_upper : p.ci_upper};
+    r.lo = std::max(r.lo, 0.5 * p.value);  // an interval reaching 0 Hz: kept > 0
+    r.lo = std::min(r.lo, p.value);
+    r.hi = std::max(r.hi, p.value);
+    return r;
+  }
+  return std::nullopt;
+}
+
+BenchBoxes BoxesAroundBench(const Scenario& bench, const std::vector<double>& stiffness_factors,
+                            const std::optional<optim::Range>& valve_bandwidth) {
   const PlantParams model = bench.model.value_or(bench.plant);
   double lo = 1.0, hi = 1.0;
   for (std::size_t i = 0; i < stiffness_factors.size(); ++i) {
@@ -30,11 +47,14 @@ BenchBoxes BoxesAroundBench(const Scenario& bench, const std::vector<double>& st
 
   BenchBoxes boxes;
   for (ResidualModelKind kind : {ResidualModelKind::kSampled, ResidualModelKind::kPaper}) {
-    const ResidualTolerances tol =
-        optim::TolerancesOverStiffness(model, bench.controller, kind, k, y_sp, F_tol, eps_F);
-    const optim::LoadHull hull = optim::ResidualLoadHull(model, bench.controller, kind, k, y_sp);
+    constexpr int kSamples = 5;  // per coordinate (verifier.h's default)
+    const ResidualTolerances tol = optim::TolerancesOverStiffness(
+        model, bench.controller, kind, k, y_sp, F_tol, eps_F, kSamples, valve_bandwidth);
+    const optim::LoadHull hull =
+        optim::ResidualLoadHull(model, bench.controller, kind, k, y_sp, kSamples, valve_bandwidth);
     optim::ResidualBox box;
-    box.name = fmt::format("identified load, {} model", ToString(kind));
+    box.name = valve_bandwidth ? fmt::format("identified load and valve, {} model", ToString(kind))
+                               : fmt::format("identified load, {} model", ToString(kind));
     box.k = k;
     box.M = hull.M;
     box.b = hull.b;

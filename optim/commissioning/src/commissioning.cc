@@ -95,6 +95,76 @@ void Validate(const CommissionSettings& settings, const Scenario& bench, std::st
 }
 
 // ---------------------------------------------------------------------------------------------
+// The valve.
+
+std::string_view ToString(ValveConstantSource s) {
+  switch (s) {
+    case ValveConstantSource::kBench:
+      return "assumed from the bench";
+    case ValveConstantSource::kIdentified:
+      return "identified from the log";
+    case ValveConstantSource::kIdentificationFailed:
+      return "not identified (step identify failed): the bench's value";
+    case ValveConstantSource::kUnused:
+      return "unused by the valve model";
+  }
+  return "?";
+}
+
+bool CommissionValve::identified() const {
+  return bandwidth.source == ValveConstantSource::kIdentified ||
+         damping.source == ValveConstantSource::kIdentified;
+}
+
+std::string CommissionValve::Describe() const {
+  if (model == ValveModel::kStatic) return "static (no spool dynamics)";
+  const auto constant = [](std::string_view symbol, const ValveConstant& c, std::string_view unit) {
+    std::string text =
+        fmt::format("{} = {:.6g}{}{}", symbol, c.value, unit.empty() ? "" : " ", unit);
+    if (c.source == ValveConstantSource::kIdentified && std::isfinite(c.ci_lower)) {
+      return fmt::format("{} ({}, 95 % CI [{:.6g}, {:.6g}]{}{})", text, ToString(c.source),
+                         c.ci_lower, c.ci_upper, unit.empty() ? "" : " ", unit);
+    }
+    return fmt::format("{} ({})", text, ToString(c.source));
+  };
+  std::string out = fmt::format("{}: {}", ToString(model), constant("f_v", bandwidth, "Hz"));
+  if (model == ValveModel::kSecondOrder) out += ", " + constant("zeta_v", damping, "");
+  return out;
+}
+
+CommissionValve ValveOf(const PlantParams& plant, const std::vector<std::string>& free,
+                        const id::IdentificationResult* identification) {
+  CommissionValve v;
+  v.model = plant.valve;
+  v.bandwidth.value = plant.valve_bandwidth;
+  v.damping.value = plant.valve_damping;
+  const bool trusted = identification != nullptr && identification->IsTrusted();
+  const auto fill = [&](ValveConstant& c, std::string_view name, bool used) {
+    if (!used) {
+      c.source = ValveConstantSource::kUnused;
+      return;
+    }
+    if (!Contains(free, name)) {
+      c.source = ValveConstantSource::kBench;
+      return;
+    }
+    if (!trusted) {
+      c.source = ValveConstantSource::kIdentificationFailed;
+      return;
+    }
+    const id::ParameterEstimate& p = identification->Parameter(name);
+    c.source = ValveConstantSource::kIdentified;
+    c.value = p.value;
+    const bool robust = p.identifiable && p.has_robust() && p.windows_agree;
+    c.ci_lower = robust ? p.robust_ci_lower : p.ci_lower;
+    c.ci_upper = robust ? p.robust_ci_upper : p.ci_upper;
+  };
+  fill(v.bandwidth, "valve_bandwidth", plant.valve != ValveModel::kStatic);
+  fill(v.damping, "valve_damping", plant.valve == ValveModel::kSecondOrder);
+  return v;
+}
+
+// ---------------------------------------------------------------------------------------------
 // The pipeline.
 
 std::string_view ToString(CommissionStep s) {
@@ -176,6 +246,7 @@ void Identify(CommissionRun& run, const id::Log& log, StepOutcome& outcome) {
   run.identified = run.options.bench;
   run.identified.plant = r.plant;
   run.identified.model.reset();  // the controllers now know the load
+  run.valve = ValveOf(run.identified.plant, run.shooting.free, &r);
   Validate(run.identified);
 }
 
@@ -268,6 +339,8 @@ CommissionRun RunCommissioning(const CommissioningOptions& options, const id::Lo
   CommissionRun run;
   run.options = options;
   run.identified = options.bench;
+  // Until step 1 succeeds, the bench's valve (its free constants marked not identified).
+  run.valve = ValveOf(options.bench.plant, options.settings.free, nullptr);
   run.program_scenario = run.identified;
   run.gains_before = run.identified.controller;
   run.gains_after = run.gains_before;

@@ -28,8 +28,11 @@ std::vector<double> SwitchBackPeaks(const SimulationResult& r, int phases) {
   return peaks;
 }
 
-std::string FormatK(double k) {
-  return fmt::format("k = {:.6g} N/m", k);
+/// The case's stiffness, and its valve when it has spool dynamics (the check simulates it).
+std::string FormatCase(const PlantParams& p) {
+  if (p.valve == ValveModel::kStatic) return fmt::format("k = {:.6g} N/m", p.k);
+  return fmt::format("k = {:.6g} N/m, {} valve f_v = {:.6g} Hz", p.k, ToString(p.valve),
+                     p.valve_bandwidth);
 }
 
 std::string_view ModelLabel(ResidualModelKind kind) {
@@ -87,7 +90,7 @@ VerificationReport SimulationCheck(const VerificationInput& input) {
       if (!runs[i].ok() || !std::isfinite(peak)) {
         incomplete = true;
         if (!std::isfinite(row.margin) && row.worst_case.empty()) {
-          row.worst_case = FormatK(cases[i].plant.k) + " (did not complete)";
+          row.worst_case = FormatCase(cases[i].plant) + " (did not complete)";
         }
         continue;
       }
@@ -95,7 +98,7 @@ VerificationReport SimulationCheck(const VerificationInput& input) {
       const double margin = F_tol - peak;
       if (margin < row.margin) {
         row.margin = margin;
-        row.worst_case = FormatK(cases[i].plant.k);
+        row.worst_case = FormatCase(cases[i].plant);
       }
     }
     if (!std::isfinite(row.margin)) row.margin = kNaN;
@@ -119,7 +122,9 @@ VerificationReport IpoptVerification(const VerificationInput& input) {
       "Ipopt verifier (optim/verifier.h): tries to break the corrected T_res bound and the peak "
       "gains kappa on boxes around the identified load (4 seeded starts each), then the "
       "simulation check of every dead zone";
-  const BenchBoxes boxes = BoxesAroundBench(input.scenario, input.stiffness_factors);
+  // An identified valve bandwidth: the boxes cover its 95 % interval (issue 17, deliver 5).
+  const BenchBoxes boxes = BoxesAroundBench(input.scenario, input.stiffness_factors,
+                                            IdentifiedValveBandwidth(input.identification));
   optim::VerifierOptions options;
   options.starts = 4;
   for (const auto& [kind, box] : boxes.residual) {

@@ -20,6 +20,11 @@
 //   F_tol    = "1 N"                     eps_y, eps_v = F_tol / (3 max kappa) over k
 //                                        (default: the scenario's switching.F_tol)
 //   eps_y, eps_v                         [m], [m/s]: both instead of F_tol
+//   valve_bandwidth = ["100 Hz", "200 Hz"]  the valve's f_v [Hz] (issue 17; the scenario's
+//                                        [plant] valve must have spool dynamics): M, b and
+//                                        eps_y, eps_v derived over k x f_v (ResidualLoadHull);
+//                                        absent: the scenario's valve_bandwidth. Bounded by
+//                                        > 0 and 2 pi f_v simulation.plant_step <= 0.5
 //   horizon  = "2 s"                     tau in [T, T + horizon] (default: automatic)
 //   [peak_gains]       k = [lo, hi] (plant stiffness), y [m], v [m/s], e_F [N]: the symmetric
 //                      box |y - y_sp| <= y, ... of the kappa verification
@@ -48,7 +53,8 @@ namespace bumpless::app {
 struct VerificationCase {
   optim::ResidualBox box;  // derived: M, b from the model when not declared
   ResidualModelKind model = ResidualModelKind::kSampled;
-  SourceLocation where;  // the [[box]] header
+  SourceLocation where;                         // the [[box]] header
+  std::optional<optim::Range> valve_bandwidth;  // [Hz] the box's valve_bandwidth, if declared
 };
 
 /// The closed-loop grid of [simulation_check].

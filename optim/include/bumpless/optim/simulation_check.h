@@ -4,7 +4,9 @@
 // For every stiffness k in `k`, damping ratio zeta in `zeta` (plant b = 2 zeta sqrt(k M), M of
 // the scenario's plant) and residual model in `models`, the scenario is simulated (Simulate,
 // 4th-order plant, sampled controllers) with SwitchPolicy::kAnalytic and that residual model.
-// The controllers' model is the plant itself. Force amplitudes are scaled by k / k_scenario, so
+// The plant keeps the scenario's servo-valve: with spool dynamics in plant.valve (issue 17) the
+// state carries the 1 or 2 spool states and the dead zone comes from the valve-aware sampled
+// model. The controllers' model is the plant itself (the laws know the valve). Force amplitudes are scaled by k / k_scenario, so
 // the motion stays the scenario's (the default program's 50 N at 1000 N/m is 5 cm). The peak is
 // the largest SwitchEvent::peak_force_deviation [N] over the S2 -> S1 switches.
 //

@@ -74,6 +74,7 @@
 
 #include <cstdint>
 #include <functional>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -321,25 +322,36 @@ int SubProblemIntervals(const ResidualBox& box, const ConvergenceBound& bound,
 
 /// The ranges of a residual model's (M, b) over a stiffness range: the hull of the values at
 /// `samples` equally spaced stiffnesses of [k.lo, k.hi] (ends included) of `plant`. The sampled
-/// model linearises the loop at y_sp [m] (AnalyseSampledForceLoop, plant = model); the paper
-/// model is (plant.M, plant.b) whatever k.
+/// model linearises the loop at y_sp [m] (AnalyseSampledForceLoop, plant = model: the spool
+/// states of plant.valve included, the laws knowing the valve); the paper model is
+/// (plant.M, plant.b) whatever k.
+///
+/// With `valve_bandwidth` [Hz] (issue 17: a box over the valve's bandwidth; plant.valve must
+/// have spool dynamics), the hull is over the grid of `samples` stiffnesses times `samples`
+/// equally spaced bandwidths of [lo, hi] (ends included), plant.valve_bandwidth set to each;
+/// without it, at plant.valve_bandwidth. (A sampled hull: between the grid points M_eff, b_eff
+/// are smooth in k and f_v on the boxes verified, but not proven monotone.)
 struct LoadHull {
   Range M;  // [kg]
   Range b;  // [N s/m]
 };
 
-/// @throws std::invalid_argument (from the sampled-model analysis, field named).
+/// @throws std::invalid_argument naming the field: valve_bandwidth not finite, lo <= 0 or
+///         hi < lo ("ResidualLoadHull.valve_bandwidth.lo: ..."), or given with a static valve;
+///         from the sampled-model analysis.
 LoadHull ResidualLoadHull(const PlantParams& plant, const ControllerOptions& controller,
-                          ResidualModelKind kind, const Range& k, double y_sp, int samples = 5);
+                          ResidualModelKind kind, const Range& k, double y_sp, int samples = 5,
+                          const std::optional<Range>& valve_bandwidth = std::nullopt);
 
 /// Tolerances that keep the switch-back peak below F_tol [N] for every stiffness of the range:
 /// the smallest eps_y, eps_v of the sound budget (residual.h, SwitchBackBudget; dead_zone.h
 /// derives it) over `samples` stiffnesses of [k.lo, k.hi], each with the peak gains of `plant`
 /// at that k and, for the sampled model, the force-error gain g of the sampled loop at y_sp [m]
-/// (the paper model: g = 0). eps_F passed through.
-ResidualTolerances TolerancesOverStiffness(const PlantParams& plant,
-                                           const ControllerOptions& controller,
-                                           ResidualModelKind kind, const Range& k, double y_sp,
-                                           double F_tol, double eps_F, int samples = 5);
+/// (the paper model: g = 0). eps_F passed through. With `valve_bandwidth` [Hz], the smallest over
+/// the stiffness x bandwidth grid as in ResidualLoadHull (same checks).
+ResidualTolerances TolerancesOverStiffness(
+    const PlantParams& plant, const ControllerOptions& controller, ResidualModelKind kind,
+    const Range& k, double y_sp, double F_tol, double eps_F, int samples = 5,
+    const std::optional<Range>& valve_bandwidth = std::nullopt);
 
 }  // namespace bumpless::optim

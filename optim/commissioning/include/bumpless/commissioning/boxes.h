@@ -20,10 +20,12 @@
 // data/verification/boxes.toml, the boxes of `bumpless verify`, declares the same y0 and v0.
 #pragma once
 
+#include <optional>
 #include <utility>
 #include <vector>
 
 #include "bumpless/core/simulator.h"
+#include "bumpless/identification/estimation.h"
 #include "bumpless/optim/verifier.h"
 
 namespace bumpless::commissioning {
@@ -39,9 +41,19 @@ struct BenchBoxes {
 };
 
 /// The boxes around `bench` (its model, or its plant when the controllers have none) for the
-/// stiffness factors [-] (each > 0).
-/// @throws std::invalid_argument naming the field (a factor <= 0, a model the sampled analysis
-///         cannot linearise).
-BenchBoxes BoxesAroundBench(const Scenario& bench, const std::vector<double>& stiffness_factors);
+/// stiffness factors [-] (each > 0). With `valve_bandwidth` [Hz] (issue 17: the 95 % interval
+/// of an identified bandwidth; the model's valve must have spool dynamics), M, b, eps_y and
+/// eps_v are taken over the stiffness x bandwidth grid (optim::ResidualLoadHull,
+/// TolerancesOverStiffness); without it, at the model's valve_bandwidth.
+/// @throws std::invalid_argument naming the field (a factor <= 0, a bandwidth range not > 0 or
+///         with a static valve, a model the sampled analysis cannot linearise).
+BenchBoxes BoxesAroundBench(const Scenario& bench, const std::vector<double>& stiffness_factors,
+                            const std::optional<optim::Range>& valve_bandwidth = std::nullopt);
+
+/// The bandwidth range of the boxes for an identification: the 95 % interval of
+/// valve_bandwidth (the robust one where available, else the covariance one) when it was free
+/// and identifiable, with its lower end kept > 0; nullopt otherwise (nullptr included).
+std::optional<optim::Range> IdentifiedValveBandwidth(
+    const identification::IdentificationResult* identification);
 
 }  // namespace bumpless::commissioning

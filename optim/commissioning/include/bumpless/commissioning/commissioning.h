@@ -3,7 +3,10 @@
 //
 //   1. identify   the load from the log: multiple shooting (EstimateByShooting), free k, b, F_C,
 //                 ra by default (CommissionSettings::free), F_S tied to F_C; the bench supplies
-//                 every other parameter and the start values
+//                 every other parameter and the start values; with spool dynamics in the
+//                 bench's [plant] valve, valve_bandwidth (and valve_damping) may be free too:
+//                 CommissionRun::valve says which valve constants were identified and which
+//                 were assumed from the bench
 //   2. tune       the dead zones for the identified load: the dead-zone-only search
 //                 (FindMinimalDeadZones) at the bench's gains; with tune_gains the joint search
 //                 (Tune: c1, c2, c3, K_f with bilevel dead zones) instead
@@ -37,6 +40,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <functional>
+#include <limits>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -98,12 +102,54 @@ struct ProgressEvent {
 };
 using CommissionProgress = std::function<void(const ProgressEvent&)>;
 
+/// Where a valve constant the commissioning used came from (issue 17, deliver 4).
+enum class ValveConstantSource {
+  kBench,                 // assumed: the bench's value, not free in the identification
+  kIdentified,            // estimated from the log (free in CommissionSettings::free)
+  kIdentificationFailed,  // free, but step 1 gave no usable estimate: the bench's value
+  kUnused,                // the valve model has no such constant (static; damping of 1st order)
+};
+/// "assumed from the bench", "identified from the log", "not identified (step identify
+/// failed): the bench's value", "unused by the valve model".
+std::string_view ToString(ValveConstantSource s);
+
+/// One spool constant of the valve the commissioning used.
+struct ValveConstant {
+  double value = 0.0;  // [Hz] (bandwidth) or [1] (damping)
+  ValveConstantSource source = ValveConstantSource::kUnused;
+  // 95 % interval of an identified constant (the robust one where the estimator gives it and
+  // the log's windows agree, else the covariance one); NaN otherwise [unit of value].
+  double ci_lower = std::numeric_limits<double>::quiet_NaN();
+  double ci_upper = std::numeric_limits<double>::quiet_NaN();
+};
+
+/// The servo-valve the commissioning assumed or identified (issue 17): the bench's spool model
+/// (params.h ValveModel; the model itself is never identified), with its bandwidth f_v and
+/// damping zeta_v identified from the log where they are free, the bench's otherwise. The
+/// identified plant (CommissionRun::identified) carries these values into steps 2 to 5.
+struct CommissionValve {
+  ValveModel model = ValveModel::kStatic;
+  ValveConstant bandwidth;  // f_v [Hz] (params.h valve_bandwidth)
+  ValveConstant damping;    // zeta_v [1] (params.h valve_damping)
+  /// True when at least one constant was identified from the log.
+  bool identified() const;
+  /// One line, e.g. "second_order: f_v = 152.3 Hz (identified from the log, 95 % CI
+  /// [141.2, 163.4] Hz), zeta_v = 0.7 (assumed from the bench)"; "static (no spool dynamics)".
+  std::string Describe() const;
+};
+
+/// The valve of `plant` with the sources implied by the free parameters `free` of step 1 and
+/// its outcome `identification` (nullptr or not trusted: not identified).
+CommissionValve ValveOf(const PlantParams& plant, const std::vector<std::string>& free,
+                        const identification::IdentificationResult* identification);
+
 /// Everything the pipeline did, in the order it did it.
 struct CommissionRun {
   CommissioningOptions options;
   identification::ShootingOptions shooting;
   std::optional<identification::IdentificationResult> identification;
-  Scenario identified;  // bench with the identified plant (model = plant)
+  Scenario identified;    // bench with the identified plant (model = plant)
+  CommissionValve valve;  // the valve of `identified`: assumed from the bench or identified
   optim::TuneOptions tune_options;
   std::optional<optim::DeadZoneSearchResult> dead_zone_search;  // dead zones only
   std::optional<optim::TuneResult> tune;                        // tune_gains

@@ -54,14 +54,16 @@ inline constexpr const char* kSimulationCheckMethod =
     "verify_stiffness_factors";
 
 /// The closed-loop check: per force phase, the program is simulated at each stiffness
-/// k = factor k_hat (plant and model), and the row gives margin = F_tol - max peak [N] over the
-/// cases, the worst case's k, and how many runs completed. Verdict: falsified if a completed
+/// k = factor k_hat (plant and model; the plant with the scenario's servo-valve, spool dynamics
+/// included, issue 17), and the row gives margin = F_tol - max peak [N] over the cases, the
+/// worst case's k (and valve, when it has spool dynamics), and how many runs completed. Verdict: falsified if a completed
 /// run's peak exceeds F_tol, inconclusive if a run did not complete (and none falsified),
 /// holds otherwise. Results do not depend on input.threads.
 VerificationReport SimulationCheck(const VerificationInput& input);
 
 /// The Ipopt verifier (optim/verifier.h) on the boxes around the identified load
-/// (BoxesAroundBench, boxes.h): the corrected T_res bound with the sampled and the paper
+/// (BoxesAroundBench, boxes.h; with an identified valve bandwidth, over its 95 % interval:
+/// IdentifiedValveBandwidth): the corrected T_res bound with the sampled and the paper
 /// residual models, the peak gains kappa; then the rows of SimulationCheck.
 VerificationReport IpoptVerification(const VerificationInput& input);
 
