@@ -443,7 +443,12 @@ std::string FormatText(const Report& rep, const id::IdentificationResult& r) {
   }
   line(fmt::format("status       {}: {}", id::ToString(r.status), r.message));
   line("");
-  line(fmt::format("{:<9} | {:<18} | {:<28} | {:<28} | {}", "parameter", "estimate",
+  // The name column fits the longest free name (valve_bandwidth), at least "parameter".
+  std::size_t width = 9;
+  for (const id::ParameterEstimate& p : r.parameters) {
+    if (p.free) width = std::max(width, p.name.size());
+  }
+  line(fmt::format("{:<{}} | {:<18} | {:<28} | {:<28} | {}", "parameter", width, "estimate",
                    "95 % CI (covariance)", "95 % CI (robust)", "unit"));
   for (const id::ParameterEstimate& p : r.parameters) {
     if (!p.free) continue;
@@ -458,7 +463,8 @@ std::string FormatText(const Report& rep, const id::IdentificationResult& r) {
       value += " (at bound)";
       ci = robust = "none: not identified";
     }
-    line(fmt::format("{:<9} | {:<18} | {:<28} | {:<28} | {}", p.name, value, ci, robust, p.unit));
+    line(fmt::format("{:<{}} | {:<18} | {:<28} | {:<28} | {}", p.name, width, value, ci, robust,
+                     p.unit));
   }
   if (r.hac_bandwidth > 0 ||
       std::any_of(r.parameters.begin(), r.parameters.end(),
@@ -635,6 +641,12 @@ std::string FormatBenchToml(const PlantParams& plant, const std::vector<std::str
   std::string out;
   for (const std::string& c : comment) out += c.empty() ? "#\n" : "# " + c + "\n";
   out += "\n[plant]\n";
+  // The spool model, the one non-scalar field (params.h): written when it has spool dynamics, so
+  // that the bench read back simulates the valve whose constants were identified.
+  if (plant.valve != ValveModel::kStatic) {
+    out += fmt::format("{:<9}= {:<24}# spool dynamics\n", "valve",
+                       fmt::format("\"{}\"", ToString(plant.valve)));
+  }
   PlantParams copy = plant;
   ForEachField(copy, [&](const char* name, double& value, const char* unit) {
     out += fmt::format("{:<9}= {:<24}# [{}]\n", name, TomlFloat(value), unit);

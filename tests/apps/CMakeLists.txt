@@ -31,6 +31,19 @@ add_dependencies(cli_test bumpless)
 target_compile_definitions(cli_test PRIVATE
   BUMPLESS_EXECUTABLE="$<TARGET_FILE:bumpless>")
 
+# Issue 17: `identify --free valve_bandwidth` on a 10 s log of a 150 Hz second-order valve
+# (~15 s of CPU): labelled slow.
+bumpless_add_test(identify_valve_cli_test
+  SOURCES identify_valve_cli_test.cc
+  LIBRARIES bumpless::app nlohmann_json::nlohmann_json
+  LABELS slow)
+if(TARGET identify_valve_cli_test)
+  target_include_directories(identify_valve_cli_test PRIVATE ${PROJECT_SOURCE_DIR}/tests/identification)
+  add_dependencies(identify_valve_cli_test bumpless)
+  target_compile_definitions(identify_valve_cli_test PRIVATE
+    BUMPLESS_EXECUTABLE="$<TARGET_FILE:bumpless>")
+endif()
+
 # Report kit: charts, HTML (xmllint from libxml2-utils is run by the tests).
 bumpless_add_test(report_test
   SOURCES report_test.cc

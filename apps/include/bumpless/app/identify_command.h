@@ -76,7 +76,8 @@ struct IdentifyArgs {
 std::vector<std::string> DefaultFreeParameters(IdentifyMethod method);
 
 /// The text of a bench TOML file ([plant] with every ForEachField value in SI, shortest
-/// round-trip decimal) preceded by `comment` lines (each prefixed with "# ").
+/// round-trip decimal, and `valve` when it is not static) preceded by `comment` lines (each
+/// prefixed with "# ").
 std::string FormatBenchToml(const PlantParams& plant, const std::vector<std::string>& comment);
 
 /// Runs the command. Prints the report on `out` and "bumpless: <message>" lines on `err`;
