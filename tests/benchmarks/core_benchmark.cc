@@ -78,6 +78,31 @@ BENCHMARK(BM_Simulate)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
 
+// The default program (DefaultScenario: analytic sampled dead zones, 10 us plant step) with
+// range(0) the valve model (0 static, 1 first order, 2 second order; 150 Hz, zeta 0.7; known to
+// the controllers, as after commissioning): simulated seconds per wall-clock second (issue 17).
+void BM_SimulateDefaultProgram(benchmark::State& state) {
+  Scenario s = DefaultScenario();
+  s.plant.valve = static_cast<ValveModel>(state.range(0));
+  s.plant.valve_bandwidth = 150.0;
+  s.plant.valve_damping = 0.7;
+  double simulated = 0.0;
+  for (auto _ : state) {
+    const SimulationResult r = Simulate(s);
+    if (!r.ok()) state.SkipWithError(r.message.c_str());
+    benchmark::DoNotOptimize(r.series.rows());
+    simulated += r.series.column("t").back();
+  }
+  state.counters["realtime_factor"] =
+      benchmark::Counter(simulated, benchmark::Counter::kIsRate);  // simulated s per wall s
+}
+BENCHMARK(BM_SimulateDefaultProgram)
+    ->Arg(0)
+    ->Arg(1)
+    ->Arg(2)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+
 void BM_ForceDifference10vs50us(benchmark::State& state) {
   double max_diff = 0.0;
   for (auto _ : state) {
