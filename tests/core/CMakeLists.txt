@@ -61,3 +61,8 @@ bumpless_add_test(friction_sweep_test
 bumpless_add_test(residual_step_test
   SOURCES residual_step_test.cc
   LIBRARIES bumpless::core)
+
+# No chattering at rest (issue 14, point 5): the laws' friction terms with a noisy velocity.
+bumpless_add_test(friction_rest_test
+  SOURCES friction_rest_test.cc
+  LIBRARIES bumpless::core)

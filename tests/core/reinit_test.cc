@@ -162,13 +162,17 @@ TEST(ReinitialisedTest, UnknownFrictionNoPolicyClaimsTheTolerance) {
   EXPECT_TRUE(ComesToRest(AnalysePhaseFriction(s)[0].analysis.rest));
 }
 
-// Chattering at rest (issue 14, point 5: not reached; the measured floor). With velocity noise
-// at the level where sign(v) flips (sigma_v ~ v_t = 1 mm/s) the laws' own velocity feed-forward
-// Kh v already puts some 10 N of force noise on a frictionless hold (Kh = 1.6e7 N/m times
-// 1 mm/s is 16 N per control period): the laws need a clean velocity (an observer) before a
-// friction term can be judged. The friction term h(v) then adds to it; a term at the
-// reference velocity h(v_d) instead leaves the friction to the sampled loop, which reverses it
-// (friction.h, c = 1.35) and hunts. Measured here so that a change to the laws shows.
+// The force floor of a noisy hold (issue 14, point 5; the friction terms themselves are
+// friction_rest_test's). With velocity noise at the level where sign(v) flips (sigma_v ~ v_t =
+// 1 mm/s) the laws' own velocity feed-forward Kh v puts some 10 N of force noise on a
+// frictionless hold (Kh = 1.6e7 N/m times 1 mm/s is 16 N per control period): a clean velocity
+// (an observer) is what would lower it. The laws' model acceleration no longer switches on
+// sign(v) (LawFriction, controllers.h), but the spread is still larger with 20 N of stiction
+// (15.8 N against 10.6 N): the stuck piston turns the feed-forward's noise flow into pressure
+// instead of motion. (With the friction at the measured v, a hold at 50 mm, seed 3, gave 12.5 N
+// where it gives 16.9 N now: that term, F_S tanh(v / v_t) Kh Ts / (2 M), cancelled 1.7 times
+// the feed-forward's Kh v for |v| < v_t and switched with sign(v) beyond.) Measured here so
+// that a change to the laws shows.
 double ForceSpreadAtRest(double friction, double sigma_v) {
   Scenario s = WithFriction(friction);
   s.program.segments = {HoldSegment{1.0}};
@@ -194,9 +198,9 @@ TEST(ReinitialisedTest, VelocityNoiseAtRestMeasuredFloor) {
   RecordProperty("F_std_no_noise_N", std::to_string(clean));
   RecordProperty("F_std_frictionless_sigma_v_1mm_s_N", std::to_string(frictionless));
   RecordProperty("F_std_20N_friction_sigma_v_1mm_s_N", std::to_string(with_friction));
-  EXPECT_LT(clean, 0.2);  // measured 0.077 N: the 1 um position noise alone
+  EXPECT_LT(clean, 0.2);  // measured 0.0043 N: the 1 um position noise alone
   EXPECT_GT(frictionless, 5.0) << "the velocity feed-forward floor";
-  EXPECT_GT(with_friction, frictionless) << "h(v) on a noisy v adds to it";
+  EXPECT_GT(with_friction, frictionless) << "the stuck piston compresses the noise flow";
 }
 
 }  // namespace

@@ -35,9 +35,37 @@
 // velocity error near rest decays only by M (c1 + c2) / (F_S / v_t) per period (85 ms at 50 N)
 // instead of at c1, c2; with h(v_d) the load is pushed to the reference velocity in one period.
 // (2) At v_d = 0 the term does not switch on the sign of a noisy measured velocity (point 5
-// of issue 14: no chattering at rest). Without friction in the model (F_C = F_S = 0) the law
-// is unchanged; at the re-initialised switch (supervisor.h) v_d = v, so L_p = L there and e3 = 0
-// still holds with a_d = (S dP - L(y, v)) / M.
+// of issue 14: no chattering at rest; the model acceleration's friction, below, is the other
+// half of it). Without friction in the model (F_C = F_S = 0) the law is unchanged; at the
+// re-initialised switch (supervisor.h) v_d = v, so L_p = L there and e3 = 0 still holds with
+// a_d = (S dP - L(y, v)) / M.
+//
+// No switching at rest: the model acceleration's friction (issue 14, point 5). Both laws use
+// the model acceleration a_m = (S dP - L_0(y, v) - h_a) / M (L_0 = L - h, the load without its
+// friction) in the prediction v_ff, and the position law in its (a - a_d) and b a terms. With
+// h_a = h(v) at the measured v, a velocity noise of the order of v_t (1 mm/s: a differentiated
+// encoder) makes h_a = +-F_S tanh(v / v_t) a sign of the noise, and the prediction alone turns
+// it into Kh (Ts / 2) 2 F_S / M of force per control period (about 2.5 F_S on the default
+// bench, K_h = 1.5e7 N/m: 50 N at 20 N of friction; friction_rest_test measures 25 N for one
+// sign), whatever v_d is. LawFriction gives instead
+//   h_a = sat(S dP - L_0(y, v), +-F_S)               for |v| <= v_r   (the stiction that holds)
+//   h_a = h(v)                                       for |v| >= 2 v_r
+//   h_a = held + w (h(v) - held), w = s^2 (3 - 2 s), s = |v| / v_r - 1, in between (C^1 in v),
+//   v_r = F_S Ts / M                                                                 [m/s]
+// (F_S >= F_C, so F_S = max |h|). Why it keeps the law exact where it matters: a load held by
+// its stiction has a = 0 and a friction S dP - L_0 within +-F_S, which is h_a; a load sliding
+// at |v| >= 2 v_r has h = h(v), which is h_a. Only a load sliding below 2 v_r is
+// mis-estimated, by at most 2 F_S / M in acceleration, and not for long: v_r is the velocity
+// the friction alone takes out of the load within one control period, so such a load stops
+// (or leaves the band) within about two periods. Keeping the held friction in a_m (rather
+// than dropping the friction from it) matters: a_m = (S dP - L_0) / M on a stuck load would be
+// the held force over M, which the prediction turns into an e3 (or e_F) of c times that force
+// (c = Kh Ts / (2 c3 M) ~ 4 for the position law, 1.35 for the force law, friction.h): the
+// sampled loop would reverse the stiction and hunt. The noise now enters the friction only
+// continuously, with the slope F_S / v_r instead of F_S / v_t (M / Ts = 5.9e3 N s/m on the
+// default bench against F_S / v_t = 2e4 N s/m at 20 N), and not at all while |v| <= v_r
+// (3.4 mm/s at 20 N). Without friction in the model v_r = 0 and a_m is the plain model
+// acceleration, operation for operation.
 //
 // Both: u = num / G(sign(num)) (hydraulics.h), then saturated at +-u_max. L is the load force
 // of plant.h, evaluated with the controller's *model* parameters (which may differ from the
@@ -87,6 +115,7 @@
 #include "bumpless/core/hydraulics.h"
 #include "bumpless/core/params.h"
 #include "bumpless/core/plant.h"
+#include "bumpless/core/scalar.h"
 
 namespace bumpless {
 
@@ -147,6 +176,41 @@ T ValveLag(const PlantParamsT<T>& model) {
   return T(0);
 }
 
+/// The friction in the laws' model acceleration h_a [N] and the weight w of h(v) in it [1]
+/// (see the header, "No switching at rest"); Ts is the control period [s].
+template <typename T>
+struct LawFrictionT {
+  T force;
+  T weight;
+};
+
+template <typename T>
+LawFrictionT<T> LawFriction(const PlantParamsT<T>& model, const StateT<T>& x, double Ts) {
+  const T h = FrictionForce(model, x[kV]);
+  const T v_r = model.F_S * T(Ts) / model.M;  // [m/s]
+  if (!(ValueOf(v_r) > 0.0)) return {h, T(1)};
+  const T speed = x[kV] >= T(0) ? x[kV] : T(-x[kV]);
+  if (speed >= T(2) * v_r) return {h, T(1)};
+  // The stiction that holds the load: what the rest of the load leaves, within +-F_S.
+  T held = HydraulicForce(model, x) - (LoadForce(model, x[kY], x[kV]) - h);
+  if (held > model.F_S) held = model.F_S;
+  if (held < -model.F_S) held = -model.F_S;
+  if (speed <= v_r) return {held, T(0)};
+  const T s = speed / v_r - T(1);
+  const T w = s * s * (T(3) - T(2) * s);
+  return {held + w * (h - held), w};
+}
+
+/// The laws' model acceleration a_m = (S dP - L_0(y, v) - h_a) / M [m/s^2] (see the header).
+template <typename T>
+T LawAcceleration(const PlantParamsT<T>& model, const StateT<T>& x, double Ts) {
+  const LawFrictionT<T> f = LawFriction(model, x, Ts);
+  if (ValueOf(f.weight) == 1.0) return Acceleration(model, x);
+  return (HydraulicForce(model, x) - LoadForce(model, x[kY], x[kV]) + FrictionForce(model, x[kV]) -
+          f.force) /
+         model.M;
+}
+
 /// Velocity used in the feed-forward term beta S (1/V1 + 1/V2) v_ff [m/s]; `force_ref` is the
 /// force the law is producing (F_d, or S alpha1) [N] and `force_ref_rate` its rate [N/s], which
 /// give the motion over the valve's lag (see the header); `lead` is lambda [1].
@@ -154,13 +218,18 @@ template <typename T>
 T FeedForwardVelocity(const PlantParamsT<T>& model, const ControllerOptions& o, const StateT<T>& x,
                       const T& force_ref, const T& force_ref_rate, double lead) {
   T v_ff = x[kV];
-  if (o.velocity_prediction) v_ff = x[kV] + Acceleration(model, x) * T(0.5 * o.Ts);
+  if (o.velocity_prediction) v_ff = x[kV] + LawAcceleration(model, x, o.Ts) * T(0.5 * o.Ts);
   if (model.valve != ValveModel::kStatic && lead != 0.0) {
-    const T a_ref = (force_ref - LoadForce(model, x[kY], x[kV])) / model.M;
+    // The load with the law's friction h_a (see the header, "No switching at rest").
+    const LawFrictionT<T> f = LawFriction(model, x, o.Ts);
+    const T load = LoadForce(model, x[kY], x[kV]) - FrictionForce(model, x[kV]) + f.force;
+    const T a_ref = (force_ref - load) / model.M;
     T ahead = a_ref * ValveLag(model);  // tau_v a_ref
     if (model.valve == ValveModel::kSecondOrder) {
       const T w = ValveAngularFrequency(model);
-      const T jerk_ref = (force_ref_rate - LoadForceRate(model, x[kV], a_ref)) / model.M;
+      const T load_rate = LoadForceRate(model, x[kV], a_ref) -
+                          (T(1) - f.weight) * FrictionSlope(model, x[kV]) * a_ref;
+      const T jerk_ref = (force_ref_rate - load_rate) / model.M;
       ahead = ahead + jerk_ref / (w * w);  // + j_ref / w_v^2
     }
     v_ff = v_ff + ahead * T(lead);
@@ -212,7 +281,7 @@ T PositionLawNumerator(const PlantParamsT<T>& model, const ControllerOptions& o,
                        const PositionReference& r) {
   const T c1(o.position.c1), c2(o.position.c2), c3(o.position.c3);
   const PositionErrorsT<T> e = PositionLawErrors(model, o.position, x, r);
-  const T a = Acceleration(model, x);
+  const T a = LawAcceleration(model, x, o.Ts);  // see the header, "No switching at rest"
   const T dv = x[kV] - T(r.v);
   const T dalpha1 = (PositionLawLoadRate(model, x, r, a) + model.M * T(r.j) -
                      model.M * (c1 + c2) * (a - T(r.a)) - model.M * c1 * c2 * dv) /
