@@ -1,4 +1,5 @@
-// The friction sweep of issue 14 (slow: 24 runs of the default program, ~20 simulated s each).
+// The friction sweep of issue 14 (slow: 48 runs of the default program, ~20 simulated s each,
+// half of them the smooth-start diagnostic below).
 //
 // F_C = F_S in {0, 5, 20, 50} N x k in {1e3, 1e4, 1e5} N/m x b in {100 N s/m, 2 sqrt(k M)},
 // the friction known to the controllers (their model is the plant, as after identification),
@@ -7,9 +8,22 @@
 // peak |F - F_expected| (sub-step maxima over the whole path and the rest after it), the worst
 // position-to-force peak, and the load's jerk around the switches back against the program's
 // moves'. The table is printed and recorded; the assertions are the points that hold (see
-// each), the others are the floors reported in the issue note. The position-to-force column is
-// the force law's tracking error of the (k-scaled) sine over the window, not a transient of
-// the switch (it grows with the amplitude, not with the friction).
+// each), the others are the floors reported in the issue note.
+//
+// Position-to-force switches (the acceptance asks for F_tol; not reached, measured). The peak
+// over the S1 -> S2 window is the force law's error against the program's sine, which starts at
+// full slope F_max w (ramp_periods = 0; 50 N k / (1000 N/m) at 1 Hz: 314 N/s to 31 kN/s). Per
+// case the table prints it (to-F dF: 2.1 to 91 N) beside the tracking floor of the sampled
+// force loop over the rest of the sine (F floor: 0.33 to 52 N, growing with the amplitude,
+// i.e. with k, and with the friction). Diagnostic: the same case with a smooth start
+// (ramp_periods = 0.25, a different program, chosen before the run; column smooth to-F: 2.1 to
+// 47 N) is lower at k = 1e5 N/m, b = 100 N s/m (40.5 against 77.7 N) but higher at k = 1e4 N/m,
+// b = 100 N s/m (44 against 24 N) and at k = 1e3 N/m below 50 N: the slope step at the switch
+// is not the main cause. What bounds the S1 -> S2 peak is the force loop's tracking of a fast,
+// k-scaled sine on a lightly damped load, far above 1 N wherever the floor is; only at k = 1e3
+// N/m with 50 N of friction (the load stuck, floor 0.33 to 0.41 N) is the 2.1 N peak a switch
+// transient of its own. (Numbers: this test, ctest -R friction_sweep.)
+
 #include <algorithm>
 #include <cmath>
 #include <iostream>
@@ -78,8 +92,9 @@ Worst Measure(const SimulationResult& r, double F_tol) {
 TEST(FrictionSweepTest, ReinitialisedSwitchBackWithKnownFriction) {
   std::ostringstream table;
   table << "F [N]  k [N/m]  b [N s/m]   back dF [N]  to-F dF [N]  F floor [N]  jerk / moves'  "
-           "dead [s]  feasible\n";
+           "dead [s]  feasible  smooth to-F [N]\n";
   int cases = 0, back_within = 0, back_within_2 = 0;
+  double smooth_worst = 0.0;  // [N]
   for (double F : {0.0, 5.0, 20.0, 50.0}) {
     for (double k : {1e3, 1e4, 1e5}) {
       for (bool critical : {false, true}) {
@@ -97,11 +112,20 @@ TEST(FrictionSweepTest, ReinitialisedSwitchBackWithKnownFriction) {
         ++cases;
         if (w.back <= 1.0) ++back_within;
         if (w.back <= 2.0) ++back_within_2;
+        // The diagnostic of the header: the same case, its force segments started smoothly.
+        Scenario smooth = SweepCase(F, k, b);
+        for (Segment& seg : smooth.program.segments) {
+          if (auto* f = std::get_if<ForceSineSegment>(&seg)) f->ramp_periods = 0.25;
+        }
+        const SimulationResult rs = Simulate(smooth);
+        ASSERT_TRUE(rs.ok()) << rs.message;
+        const double smooth_to_force = Measure(rs, 1.0).to_force;
+        smooth_worst = std::max(smooth_worst, smooth_to_force);
         char line[200];
         std::snprintf(line, sizeof line,
-                      "%5.0f  %7.0e  %9.1f  %12.4g %12.4g %12.4g %14.3g %9.3f  %s\n", F, k, b,
-                      w.back, w.to_force, w.floor, w.jerk / r.move_peak_jerk, dead,
-                      feasible ? "yes" : "no");
+                      "%5.0f  %7.0e  %9.1f  %12.4g %12.4g %12.4g %14.3g %9.3f  %-8s  %12.4g\n", F,
+                      k, b, w.back, w.to_force, w.floor, w.jerk / r.move_peak_jerk, dead,
+                      feasible ? "yes" : "no", smooth_to_force);
         table << line;
         // Holds on every case: the switch back's measured jerk is no larger than the
         // program's own moves' at the same sampling.
@@ -134,6 +158,7 @@ TEST(FrictionSweepTest, ReinitialisedSwitchBackWithKnownFriction) {
   RecordProperty("switch_back_within_1N", back_within);
   RecordProperty("switch_back_within_2N", back_within_2);
   RecordProperty("cases", cases);
+  RecordProperty("smooth_start_to_force_worst_N", std::to_string(smooth_worst));
 }
 
 }  // namespace
