@@ -60,11 +60,11 @@ endif()
 option(BUMPLESS_BUILD_OPTIM "Build bumpless::optim (the tuner, NLopt; the verifier, Ipopt)" ON)
 option(BUMPLESS_BUILD_IDENTIFICATION "Build bumpless::identification (Ceres)" ON)
 include(CMakeDependentOption)
-cmake_dependent_option(BUMPLESS_BUILD_IO
-  "Build bumpless::io, the file boundary (log readers: matio; needs identification)" ON
-  "BUMPLESS_BUILD_IDENTIFICATION" OFF)
 option(BUMPLESS_BUILD_COMMISSIONING
   "Build bumpless::commissioning (the commissioning pipeline; needs optim and identification; fmt)" ON)
+cmake_dependent_option(BUMPLESS_BUILD_IO
+  "Build bumpless::io, the file boundary (log, scenario, grid readers: matio, toml++; needs commissioning)"
+  ON "BUMPLESS_BUILD_COMMISSIONING" OFF)
 option(BUMPLESS_BUILD_APPS
   "Build the bumpless program (CLI11, toml++, nlohmann_json, fmt, OpenSSL; needs optim, identification and commissioning)" ON)
 option(BUMPLESS_INSTALL "Generate the install rules and the bumplessConfig.cmake package" ON)
@@ -111,9 +111,12 @@ endif()
 if(BUMPLESS_BUILD_IDENTIFICATION OR BUMPLESS_BUILD_COMMISSIONING OR BUMPLESS_BUILD_APPS)
   find_package(fmt ${BUMPLESS_FMT_VERSION} REQUIRED CONFIG)
 endif()
+set(BUMPLESS_TOMLPLUSPLUS_VERSION 3.3)
+if(BUMPLESS_BUILD_IO OR BUMPLESS_BUILD_APPS)
+  find_package(tomlplusplus ${BUMPLESS_TOMLPLUSPLUS_VERSION} REQUIRED CONFIG)
+endif()
 if(BUMPLESS_BUILD_APPS)
   find_package(CLI11 2.1 REQUIRED CONFIG)
-  find_package(tomlplusplus 3.3 REQUIRED CONFIG)
   find_package(nlohmann_json 3.11 REQUIRED CONFIG)
 endif()
 
@@ -148,13 +151,15 @@ endif()
 if(BUMPLESS_BUILD_IDENTIFICATION)
   add_subdirectory(identification)
 endif()
-if(BUMPLESS_BUILD_IO)
-  add_subdirectory(apps/io)
-endif()
 # optim/commissioning: a module of its own inside optim/ (the top level is fixed), built after
 # identification, which it needs besides optim.
 if(BUMPLESS_BUILD_COMMISSIONING)
   add_subdirectory(optim/commissioning)
+endif()
+# apps/io: the file boundary, above every library module (the [commission] table of a scenario
+# file is commissioning's settings).
+if(BUMPLESS_BUILD_IO)
+  add_subdirectory(apps/io)
 endif()
 if(BUMPLESS_BUILD_APPS)
   add_subdirectory(apps)

@@ -22,6 +22,10 @@ target_link_libraries(03_identify_log PRIVATE bumpless::identification bumpless:
 add_executable(04_verify_bound 04_verify_bound.cc)
 target_link_libraries(04_verify_bound PRIVATE bumpless::optim)
 
+# bumpless::io alone: the scenario reader and writer, without the program's CLI11 or OpenSSL.
+add_executable(05_read_scenario 05_read_scenario.cc)
+target_link_libraries(05_read_scenario PRIVATE bumpless::io)
+
 # The examples' data: the sample commissioning log of the repository (data/logs/rig.csv).
 set(BUMPLESS_EXAMPLE_LOG "${CMAKE_CURRENT_SOURCE_DIR}/../../data/logs/rig.csv"
   CACHE FILEPATH "Log identified by 03_identify_log")
@@ -31,3 +35,4 @@ add_test(NAME 01_simulate COMMAND 01_simulate)
 add_test(NAME 02_dead_zone COMMAND 02_dead_zone)
 add_test(NAME 03_identify_log COMMAND 03_identify_log "${BUMPLESS_EXAMPLE_LOG}")
 add_test(NAME 04_verify_bound COMMAND 04_verify_bound)
+add_test(NAME 05_read_scenario COMMAND 05_read_scenario)

@@ -1,13 +1,28 @@
-# bumpless_io: the file boundary (issue 12). Log readers (CSV / delimited text, raw DAQ exports,
-# MATLAB MAT through matio) into identification's Log. Depends on core and identification.
+# bumpless_io: the file boundary (issue 12). A C++ (or future Python) user reads and writes the
+# project's files by linking bumpless::io alone, without the CLI (CLI11) or the report's hashing
+# (OpenSSL):
+#   log readers      CSV / delimited text, raw DAQ exports, MATLAB MAT (matio) into
+#                    identification's Log (log_reader.h);
+#   scenario files   the TOML reader with includes, units and field locations, the writer that
+#                    reads back bit for bit, the [commission] table (config.h; toml++);
+#   grid files       `tune --grid` (grid.h);
+#   CSV text         of a time series (csv.h; apps/ writes it atomically).
+# Depends on core, identification, optim (the grid's ScenarioGrid) and commissioning (the
+# [commission] table's CommissionSettings). toml++ stays private: src/toml_values.h is not
+# installed.
 add_library(bumpless_io
   src/text_log.cc
   src/mat_log.cc
+  src/config.cc
+  src/config_writer.cc
+  src/toml_values.cc
+  src/grid.cc
+  src/csv.cc
 )
 add_library(bumpless::io ALIAS bumpless_io)
 target_include_directories(bumpless_io PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_link_libraries(bumpless_io
-  PUBLIC bumpless::core bumpless::identification
-  PRIVATE PkgConfig::MATIO fmt::fmt $<BUILD_INTERFACE:bumpless_warnings>)
+  PUBLIC bumpless::core bumpless::identification bumpless::optim bumpless::commissioning
+  PRIVATE PkgConfig::MATIO fmt::fmt tomlplusplus::tomlplusplus $<BUILD_INTERFACE:bumpless_warnings>)
 bumpless_install_module(bumpless_io io)

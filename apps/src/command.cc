@@ -8,7 +8,7 @@
 #include <fmt/format.h>
 
 #include "bumpless/app/atomic_file.h"
-#include "bumpless/app/config.h"
+#include "bumpless/io/config.h"
 
 namespace bumpless::app {
 
@@ -21,8 +21,8 @@ CLI::Option* AddSeedOption(CLI::App& command, std::uint64_t& seed, const std::st
   CLI::Option* option = command.add_option_function<std::string>(
       "--seed",
       [&seed](const std::string& text) {
-        const std::optional<std::uint64_t> parsed = ParseSeed(text);
-        if (!parsed) throw CLI::ValidationError("--seed", DescribeSeedError(text));
+        const std::optional<std::uint64_t> parsed = io::ParseSeed(text);
+        if (!parsed) throw CLI::ValidationError("--seed", io::DescribeSeedError(text));
         seed = *parsed;
       },
       help);
@@ -40,8 +40,8 @@ CLI::Option* AddMaxLogOption(CLI::App& command, int& mib) {
 
 std::size_t MaxLogBytes(int mib) {
   if (mib < 1 || mib > kMaxLogMib) {
-    throw ConfigError({"", 0, "--max-log-mib"},
-                      fmt::format("must be an integer in [1, {}] (got {})", kMaxLogMib, mib));
+    throw io::ConfigError({"", 0, "--max-log-mib"},
+                          fmt::format("must be an integer in [1, {}] (got {})", kMaxLogMib, mib));
   }
   return static_cast<std::size_t>(mib) << 20;
 }
@@ -53,7 +53,7 @@ int ExitStatusOf(const OutputError& e) {
 int RunReportingErrors(std::ostream& err, const std::function<int()>& body) {
   try {
     return body();
-  } catch (const ConfigError& e) {
+  } catch (const io::ConfigError& e) {
     return Fail(err, e.what(), kExitBadInput);
   } catch (const OutputError& e) {
     return Fail(err, e.what(), ExitStatusOf(e));
@@ -62,15 +62,15 @@ int RunReportingErrors(std::ostream& err, const std::function<int()>& body) {
   }
 }
 
-ScenarioFile LoadCheckedScenario(const std::string& path) {
-  ScenarioFile file;
+io::ScenarioFile LoadCheckedScenario(const std::string& path) {
+  io::ScenarioFile file;
   if (path.empty()) {
     file.scenario = DefaultScenario();
     file.name = kBuiltInScenarioName;
   } else {
-    file = ReadScenarioFile(path);
+    file = io::ReadScenarioFile(path);
   }
-  CheckScenario(file, [](const Scenario& s) { Validate(s); });
+  io::CheckScenario(file, [](const Scenario& s) { Validate(s); });
   return file;
 }
 

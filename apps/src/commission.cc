@@ -17,9 +17,9 @@ namespace id = identification;
 
 constexpr const char* kDefaultBenchName = "built-in default bench";
 
-SourceLocation WhereIn(const ScenarioFile& bench, const std::string& key) {
+io::SourceLocation WhereIn(const io::ScenarioFile& bench, const std::string& key) {
   const auto it = bench.sources.find(key);
-  return it != bench.sources.end() ? it->second : SourceLocation{bench.name, 0, key};
+  return it != bench.sources.end() ? it->second : io::SourceLocation{bench.name, 0, key};
 }
 
 }  // namespace
@@ -27,12 +27,12 @@ SourceLocation WhereIn(const ScenarioFile& bench, const std::string& key) {
 CommissionInputs LoadCommissionInputs(const CommissionOptions& options) {
   CommissionInputs in;
   if (options.file) {
-    in.bench = ReadScenarioFile(*options.file);
+    in.bench = io::ReadScenarioFile(*options.file);
   } else {
     in.bench.scenario = DefaultScenario();
     in.bench.name = kDefaultBenchName;
   }
-  CheckScenario(in.bench, [](const Scenario& s) { Validate(s); });
+  io::CheckScenario(in.bench, [](const Scenario& s) { Validate(s); });
   // [commission]: the library's checks (free names, duplicates, F_S >= F_C of the start
   // values), at the key that set the field ("commission.free: what").
   try {
@@ -40,8 +40,8 @@ CommissionInputs LoadCommissionInputs(const CommissionOptions& options) {
   } catch (const std::invalid_argument& e) {
     const std::string message = e.what();
     const std::size_t colon = message.find(": ");
-    if (colon == std::string::npos) throw ConfigError(WhereIn(in.bench, "commission"), message);
-    throw ConfigError(WhereIn(in.bench, message.substr(0, colon)), message.substr(colon + 2));
+    if (colon == std::string::npos) throw io::ConfigError(WhereIn(in.bench, "commission"), message);
+    throw io::ConfigError(WhereIn(in.bench, message.substr(0, colon)), message.substr(colon + 2));
   }
   const id::ShootingOptions shooting =
       commissioning::ShootingOptionsFor(in.bench.scenario, in.bench.commission);

@@ -20,7 +20,7 @@
 #include "bumpless/app/commission.h"
 #include "bumpless/app/commission_report.h"
 #include "bumpless/core/thread_pool.h"
-#include "bumpless/app/config.h"
+#include "bumpless/io/config.h"
 
 namespace bumpless::app {
 namespace {
@@ -85,7 +85,7 @@ int RunCommission(const CommissionOptions& options, std::ostream& out, std::ostr
   CommissionInputs inputs;
   try {
     inputs = LoadCommissionInputs(options);
-  } catch (const ConfigError& e) {
+  } catch (const io::ConfigError& e) {
     return Fail(err, e.what(), kExitBadInput);
   } catch (const identification::LogError& e) {
     return Fail(err, e.what(), kExitBadInput);
@@ -223,7 +223,7 @@ void AddCommissionCommand(CLI::App& app, CommandList& commands) {
                         o.log = flags->log;
                         try {
                           o.max_log_bytes = MaxLogBytes(flags->max_log_mib);
-                        } catch (const ConfigError& e) {
+                        } catch (const io::ConfigError& e) {
                           return Fail(err, e.what(), kExitBadInput);
                         }
                         o.out_dir = flags->out;

@@ -12,7 +12,7 @@
 #include <nlohmann/json.hpp>
 
 #include "bumpless/app/build_info.h"
-#include "bumpless/app/csv.h"
+#include "bumpless/io/csv.h"
 #include "bumpless/report/html.h"
 #include "bumpless/report/svg_plot.h"
 
@@ -78,10 +78,10 @@ void SetStatus(ReportSection& section, const CommissionRun& run, CommissionStep 
                         : o.message;
 }
 
-std::string SourceOf(const ScenarioFile& bench, const std::string& key) {
+std::string SourceOf(const io::ScenarioFile& bench, const std::string& key) {
   const auto it = bench.sources.find(key);
   if (it == bench.sources.end()) return "default";
-  const SourceLocation& w = it->second;
+  const io::SourceLocation& w = it->second;
   if (w.line > 0) return fmt::format("{}:{}", w.file, w.line);
   return w.file.empty() ? w.path : w.file;
 }
@@ -125,7 +125,7 @@ ReportSection SummarySection(const CommissionRun& run) {
 
 ReportSection BenchSection(const CommissionRecord& record) {
   const CommissionRun& run = record.run;
-  const ScenarioFile& bench = record.inputs.bench;
+  const io::ScenarioFile& bench = record.inputs.bench;
   ReportSection s{"bench", "Bench", "", "", {}, {}};
   s.facts.push_back({"source", "bench source", Text(bench.name)});
   if (!record.inputs.files.empty() && record.inputs.files.front().role == "bench") {
@@ -837,10 +837,10 @@ std::string RenderReportHtml(const ReportData& data, const CommissionRecord& rec
 }
 
 std::string FormatRunCsv(const CommissionRun& run) {
-  if (run.program) return FormatCsv(run.program->series);
+  if (run.program) return io::FormatCsv(run.program->series);
   // Not simulated: the header row of the simulator's columns.
   const Simulation empty(run.program_scenario);
-  return FormatCsv(empty.result().series);
+  return io::FormatCsv(empty.result().series);
 }
 
 }  // namespace bumpless::app

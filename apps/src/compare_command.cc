@@ -14,7 +14,7 @@
 
 #include "bumpless/app/atomic_file.h"
 #include "bumpless/app/command.h"
-#include "bumpless/app/config.h"
+#include "bumpless/io/config.h"
 #include "bumpless/core/policy_comparison.h"
 #include "bumpless/core/thread_pool.h"
 #include "bumpless/core/validation.h"
@@ -66,7 +66,7 @@ nlohmann::ordered_json Peaks(const std::optional<SwitchPeaks>& p) {
 
 int RunCompare(const CompareFlags& flags, std::ostream& out, std::ostream& err) {
   return RunReportingErrors(err, [&] {
-    const ScenarioFile file = LoadCheckedScenario(flags.file);
+    const io::ScenarioFile file = LoadCheckedScenario(flags.file);
     if (!flags.json.empty())
       CheckOutputs(std::vector<std::filesystem::path>{flags.json}, file.inputs);
 

@@ -19,7 +19,7 @@
 #include "bumpless/app/atomic_file.h"
 #include "bumpless/app/build_info.h"
 #include "bumpless/app/command.h"
-#include "bumpless/app/config.h"
+#include "bumpless/io/config.h"
 #include "bumpless/core/units.h"
 #include "bumpless/identification/estimation.h"
 #include "bumpless/identification/log.h"
@@ -35,11 +35,11 @@ constexpr const char* kDefaultBenchName = "built-in default bench (DESIGN.md sec
 
 /// A bad flag value: "--flag: 'value': what".
 [[noreturn]] void FailFlag(std::string_view flag, std::string_view value, std::string_view what) {
-  throw ConfigError({"", 0, std::string(flag)}, fmt::format("'{}': {}", value, what));
+  throw io::ConfigError({"", 0, std::string(flag)}, fmt::format("'{}': {}", value, what));
 }
 
 [[noreturn]] void FailFlag(std::string_view flag, std::string_view what) {
-  throw ConfigError({"", 0, std::string(flag)}, std::string(what));
+  throw io::ConfigError({"", 0, std::string(flag)}, std::string(what));
 }
 
 std::string_view Trim(std::string_view s) {
@@ -660,9 +660,9 @@ int RunIdentify(const IdentifyArgs& args, std::ostream& out, std::ostream& err) 
     const id::RobustLoss loss = ParseLoss(args.loss);
 
     // 1. The bench: fixed values and the free parameters' start values.
-    ScenarioFile bench;
+    io::ScenarioFile bench;
     if (args.bench) {
-      bench = ReadScenarioFile(*args.bench);
+      bench = io::ReadScenarioFile(*args.bench);
     } else {
       bench.name = kDefaultBenchName;
     }
@@ -694,7 +694,7 @@ int RunIdentify(const IdentifyArgs& args, std::ostream& out, std::ostream& err) 
       if (eq != std::string::npos) {
         *field =
             FlagQuantity("--free", item, std::string_view(item).substr(eq + 1), UnitOfField(name));
-        bench.sources["plant." + name] = SourceLocation{"", 0, "--free " + name};
+        bench.sources["plant." + name] = io::SourceLocation{"", 0, "--free " + name};
       }
       free.push_back(name);
     }
@@ -718,7 +718,7 @@ int RunIdentify(const IdentifyArgs& args, std::ostream& out, std::ostream& err) 
       }
       *field =
           FlagQuantity("--fix", item, std::string_view(item).substr(eq + 1), UnitOfField(name));
-      bench.sources["plant." + name] = SourceLocation{"", 0, "--fix " + name};
+      bench.sources["plant." + name] = io::SourceLocation{"", 0, "--fix " + name};
       fixed_by_flag.push_back(name);
     }
     auto contains = [](const std::vector<std::string>& v, std::string_view s) {
@@ -772,7 +772,7 @@ int RunIdentify(const IdentifyArgs& args, std::ostream& out, std::ostream& err) 
       // The full model: every field must be physical (the equation-error method uses the
       // mechanical fields alone, and M = 0, g = 0 are legitimate there, e.g. a damper test).
       bench.scenario.plant = plant;
-      CheckScenario(bench, [](const Scenario& s) { Validate(s.plant, "plant"); });
+      io::CheckScenario(bench, [](const Scenario& s) { Validate(s.plant, "plant"); });
     }
 
     // 3. Estimator settings.
@@ -926,7 +926,7 @@ int RunIdentify(const IdentifyArgs& args, std::ostream& out, std::ostream& err) 
       return Fail(err, "identify: " + result.adequacy.verdict, kExitFailure);
     }
     return kExitOk;
-  } catch (const ConfigError& e) {
+  } catch (const io::ConfigError& e) {
     return Fail(err, e.what(), kExitBadInput);
   } catch (const OutputError& e) {
     return Fail(err, e.what(), ExitStatusOf(e));

@@ -15,8 +15,8 @@
 
 #include "bumpless/app/atomic_file.h"
 #include "bumpless/app/command.h"
-#include "bumpless/app/config.h"
-#include "bumpless/app/csv.h"
+#include "bumpless/io/config.h"
+#include "bumpless/io/csv.h"
 #include "bumpless/app/run_summary.h"
 
 namespace bumpless::app {
@@ -50,24 +50,24 @@ struct SimulateFlags {
 int RunSimulate(const SimulateArgs& args, std::ostream& out, std::ostream& err) {
   try {
     // 1. The scenario.
-    ScenarioFile file;
+    io::ScenarioFile file;
     if (args.file) {
-      file = ReadScenarioFile(*args.file);
+      file = io::ReadScenarioFile(*args.file);
     } else {
       file.scenario = DefaultScenario();
       file.name = kBuiltInScenarioName;
     }
     if (args.plant_step) {
       file.scenario.simulation.plant_step = *args.plant_step;
-      file.sources["simulation.plant_step"] = SourceLocation{"", 0, "--plant-step"};
+      file.sources["simulation.plant_step"] = io::SourceLocation{"", 0, "--plant-step"};
     }
     if (args.decimation) {
       file.scenario.simulation.decimation = *args.decimation;
-      file.sources["simulation.decimation"] = SourceLocation{"", 0, "--decimation"};
+      file.sources["simulation.decimation"] = io::SourceLocation{"", 0, "--decimation"};
     }
     if (args.seed) {
       file.scenario.simulation.noise.seed = *args.seed;
-      file.sources["simulation.noise.seed"] = SourceLocation{"", 0, "--seed"};
+      file.sources["simulation.noise.seed"] = io::SourceLocation{"", 0, "--seed"};
     }
 
     // 2. The outputs, before any work.
@@ -80,12 +80,12 @@ int RunSimulate(const SimulateArgs& args, std::ostream& out, std::ostream& err) 
     CheckOutputs(outputs, file.inputs, names);
 
     // 3. Ranges.
-    CheckScenario(file, [](const Scenario& s) { Validate(s); });
+    io::CheckScenario(file, [](const Scenario& s) { Validate(s); });
 
     // 4. The run. Simulate throws std::invalid_argument only for invalid input, which
     //    CheckScenario maps back to the file.
     SimulationResult result;
-    CheckScenario(file, [&](const Scenario& s) { result = Simulate(s); });
+    io::CheckScenario(file, [&](const Scenario& s) { result = Simulate(s); });
 
     // 5. Outputs.
     RunInfo info;
@@ -95,7 +95,7 @@ int RunSimulate(const SimulateArgs& args, std::ostream& out, std::ostream& err) 
     // Both outputs as one set. A failed run (exit 1) writes them too: they hold the partial
     // run up to the event, the diagnosis of the failure, and stderr says so.
     try {
-      std::vector<OutputFile> files = {{args.out, FormatCsv(result.series)}};
+      std::vector<OutputFile> files = {{args.out, io::FormatCsv(result.series)}};
       if (args.json) files.push_back({*args.json, FormatResultJson(result, info)});
       WriteFilesAtomically(files, file.inputs);
     } catch (const OutputError& e) {
@@ -108,7 +108,7 @@ int RunSimulate(const SimulateArgs& args, std::ostream& out, std::ostream& err) 
                   kExitFailure);
     }
     return kExitOk;
-  } catch (const ConfigError& e) {
+  } catch (const io::ConfigError& e) {
     return Fail(err, e.what(), kExitBadInput);
   } catch (const OutputError& e) {
     // From the checks before the run: an unusable target, or one over an input.

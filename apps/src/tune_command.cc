@@ -22,8 +22,8 @@
 
 #include "bumpless/app/atomic_file.h"
 #include "bumpless/app/command.h"
-#include "bumpless/app/config.h"
-#include "bumpless/app/grid.h"
+#include "bumpless/io/config.h"
+#include "bumpless/io/grid.h"
 #include "bumpless/core/units.h"
 #include "bumpless/optim/tuner.h"
 
@@ -97,7 +97,7 @@ std::vector<double> PhaseWidths(const std::vector<optim::DeadZoneReport>& zones,
 
 int RunTune(const TuneFlags& flags, std::ostream& out, std::ostream& err) {
   return RunReportingErrors(err, [&] {
-    const ScenarioFile file = LoadCheckedScenario(flags.file);
+    const io::ScenarioFile file = LoadCheckedScenario(flags.file);
     std::vector<std::filesystem::path> inputs = file.inputs;
     if (!flags.grid.empty()) inputs.emplace_back(flags.grid);
     {
@@ -115,7 +115,7 @@ int RunTune(const TuneFlags& flags, std::ostream& out, std::ostream& err) {
     }
 
     optim::TuneOptions options = optim::DefaultTuneOptions(file.scenario);
-    if (!flags.grid.empty()) options.grid = ReadGrid(flags.grid);
+    if (!flags.grid.empty()) options.grid = io::ReadGrid(flags.grid);
     if (!flags.stiffness.empty()) {
       options.grid.stiffness.clear();
       for (std::size_t i = 0; i < flags.stiffness.size(); ++i) {
@@ -280,13 +280,13 @@ int RunTune(const TuneFlags& flags, std::ostream& out, std::ostream& err) {
         return Fail(err, "tune: no usable result; --out-bench not written", kExitFailure);
       }
       tuned.switching.policy = SwitchPolicy::kSupplied;
-      WriteFileAtomically(
-          flags.out_bench,
-          FormatScenarioToml(tuned, fmt::format("Written by `bumpless tune` from {} (seed {}):\n"
-                                                "tuned gains and dead-zone widths (policy "
-                                                "\"supplied\"), one per force phase.",
-                                                file.name, flags.seed)),
-          inputs);
+      WriteFileAtomically(flags.out_bench,
+                          io::FormatScenarioToml(
+                              tuned, fmt::format("Written by `bumpless tune` from {} (seed {}):\n"
+                                                 "tuned gains and dead-zone widths (policy "
+                                                 "\"supplied\"), one per force phase.",
+                                                 file.name, flags.seed)),
+                          inputs);
       out << fmt::format("bench      {}\n", flags.out_bench);
     }
     return usable ? kExitOk : kExitFailure;

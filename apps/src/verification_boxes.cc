@@ -23,6 +23,11 @@
 namespace bumpless::app {
 namespace {
 
+// The file boundary's names (bumpless/io/config.h; toml_values.h is private to bumpless_io,
+// reached until this reader moves there).
+using io::ConfigError;
+using io::SourceLocation;
+namespace toml_values = io::toml_values;
 using optim::Range;
 
 using toml_values::LineOf;

@@ -14,7 +14,7 @@
 
 #include "bumpless/app/atomic_file.h"
 #include "bumpless/app/command.h"
-#include "bumpless/app/config.h"
+#include "bumpless/io/config.h"
 #include "bumpless/app/verification_boxes.h"
 #include "bumpless/optim/simulation_check.h"
 #include "bumpless/optim/solvers.h"
@@ -161,10 +161,10 @@ int RunVerify(const VerifyArgs& args, std::ostream& out, std::ostream& err) {
           kExitBadInput);
     }
     // 1. Scenario and boxes.
-    ScenarioFile file;
+    io::ScenarioFile file;
     if (args.file) {
-      file = ReadScenarioFile(*args.file);
-      CheckScenario(file, [](const Scenario& s) { Validate(s); });
+      file = io::ReadScenarioFile(*args.file);
+      io::CheckScenario(file, [](const Scenario& s) { Validate(s); });
     } else {
       file.scenario = DefaultScenario();
       file.name = kDefaultScenarioName;
@@ -342,7 +342,7 @@ int RunVerify(const VerifyArgs& args, std::ostream& out, std::ostream& err) {
     }
     out << fmt::to_string(text);
     return status;
-  } catch (const ConfigError& e) {
+  } catch (const io::ConfigError& e) {
     return Fail(err, e.what(), kExitBadInput);
   } catch (const OutputError& e) {
     return Fail(err, e.what(), ExitStatusOf(e));

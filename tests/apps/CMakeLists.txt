@@ -4,9 +4,9 @@ add_library(bumpless_report_test_util STATIC report_test_util.cc)
 target_link_libraries(bumpless_report_test_util PUBLIC bumpless::report
   PRIVATE ZLIB::ZLIB bumpless_warnings)
 
-# Unit tests of the apps library (configuration, units, CSV, summaries, the simulate command).
+# Unit tests of the apps library (CSV files, atomic output, summaries, the simulate command).
 bumpless_add_test(apps_test
-  SOURCES config_test.cc csv_test.cc run_summary_test.cc simulate_command_test.cc
+  SOURCES csv_test.cc run_summary_test.cc simulate_command_test.cc
           atomic_file_test.cc verify_command_test.cc commission_report_test.cc
   LIBRARIES bumpless::app bumpless_report_test_util nlohmann_json::nlohmann_json)
 

@@ -12,7 +12,7 @@
 
 #include "bumpless/app/commission.h"
 #include "bumpless/app/commission_report.h"
-#include "bumpless/app/config.h"
+#include "bumpless/io/config.h"
 
 namespace bumpless::app {
 namespace {
@@ -30,7 +30,7 @@ valve_damping = 0.7
 /// A record of a run whose steps did not run, with `valve` as the valve it used.
 CommissionRecord RecordWith(const CommissionValve& valve) {
   CommissionRecord record;
-  record.inputs.bench = ReadScenarioString(kValvedBench, "valved.toml");
+  record.inputs.bench = io::ReadScenarioString(kValvedBench, "valved.toml");
   record.run.options.bench = record.inputs.bench.scenario;
   record.run.identified = record.inputs.bench.scenario;
   record.run.valve = valve;

@@ -28,8 +28,8 @@
 #include "bumpless/app/atomic_file.h"
 #include "bumpless/app/commission.h"
 #include "bumpless/app/commission_report.h"
-#include "bumpless/app/config.h"
-#include "bumpless/app/csv.h"
+#include "bumpless/io/config.h"
+#include "bumpless/io/csv.h"
 #include "bumpless/app/sha256.h"
 #include "bumpless/core/simulator.h"
 #include "report_test_util.h"
@@ -67,7 +67,7 @@ std::string CommissioningLogCsv() {
   s.simulation.noise.seed = 7;
   const SimulationResult r = Simulate(s);
   EXPECT_TRUE(r.ok()) << r.message;
-  return FormatCsv(r.series);
+  return io::FormatCsv(r.series);
 }
 
 std::string Quote(const std::string& s) {
@@ -626,7 +626,7 @@ TEST(Sha256Test, KnownVectors) {
 }
 
 TEST(CommissionConfigTest, TheCommissionTableIsReadWithLocations) {
-  const ScenarioFile f = ReadScenarioString(
+  const io::ScenarioFile f = io::ReadScenarioString(
       "[commission]\nposition_max_error = \"0.2 mm\"\nforce_rms_error = 3\n"
       "free = [\"k\", \"b\"]\nverify_stiffness_factors = [0.5, 2]\n",
       "spec.toml");
@@ -636,11 +636,11 @@ TEST(CommissionConfigTest, TheCommissionTableIsReadWithLocations) {
   EXPECT_THAT(f.commission.verify_stiffness_factors, ::testing::ElementsAre(0.5, 2.0));
   EXPECT_EQ(f.sources.at("commission.free").line, 4);
   const CommissionSettings defaults;
-  EXPECT_EQ(ReadScenarioString("", "empty.toml").commission.free, defaults.free);
+  EXPECT_EQ(io::ReadScenarioString("", "empty.toml").commission.free, defaults.free);
   auto error = [](const std::string& toml) {
     try {
-      ReadScenarioString(toml, "spec.toml");
-    } catch (const ConfigError& e) {
+      io::ReadScenarioString(toml, "spec.toml");
+    } catch (const io::ConfigError& e) {
       return std::string(e.what());
     }
     return std::string("no error");

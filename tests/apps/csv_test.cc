@@ -1,4 +1,4 @@
-#include "bumpless/app/csv.h"
+#include "bumpless/io/csv.h"
 
 #include <unistd.h>
 
@@ -34,7 +34,7 @@ std::vector<std::string> SplitLines(const std::string& text) {
 TEST(CsvTest, HeaderIsTheColumnHeadersExactly) {
   const std::vector<std::string> headers{"t [s]", "y [m]", "F [N]"};
   const std::vector<std::vector<double>> columns{{0.0, 0.001}, {0.0, 1e-5}, {58.0, 57.5}};
-  EXPECT_EQ(FormatCsv(headers, columns), "t [s],y [m],F [N]\n0,0,58\n0.001,1e-05,57.5\n");
+  EXPECT_EQ(io::FormatCsv(headers, columns), "t [s],y [m],F [N]\n0,0,58\n0.001,1e-05,57.5\n");
 }
 
 TEST(CsvTest, NumbersRoundTrip) {
@@ -48,7 +48,7 @@ TEST(CsvTest, NumbersRoundTrip) {
                                    std::nextafter(1.0, 2.0)};
   const std::vector<std::string> headers{"x [-]"};
   const std::vector<std::vector<double>> columns{values};
-  const std::vector<std::string> lines = SplitLines(FormatCsv(headers, columns));
+  const std::vector<std::string> lines = SplitLines(io::FormatCsv(headers, columns));
   ASSERT_EQ(lines.size(), values.size() + 1);
   for (std::size_t i = 0; i < values.size(); ++i) {
     EXPECT_EQ(std::strtod(lines[i + 1].c_str(), nullptr), values[i]) << lines[i + 1];
@@ -58,15 +58,15 @@ TEST(CsvTest, NumbersRoundTrip) {
 TEST(CsvTest, QuotesOnlyHeadersThatNeedIt) {
   const std::vector<std::string> headers{"a,b [-]", "say \"x\" [-]"};
   const std::vector<std::vector<double>> columns{{1.0}, {2.0}};
-  EXPECT_EQ(FormatCsv(headers, columns), "\"a,b [-]\",\"say \"\"x\"\" [-]\"\n1,2\n");
+  EXPECT_EQ(io::FormatCsv(headers, columns), "\"a,b [-]\",\"say \"\"x\"\" [-]\"\n1,2\n");
 }
 
 TEST(CsvTest, RejectsRaggedColumns) {
   const std::vector<std::string> headers{"t [s]", "y [m]"};
   const std::vector<std::vector<double>> columns{{0.0, 1.0}, {0.0}};
-  EXPECT_THROW(FormatCsv(headers, columns), std::invalid_argument);
+  EXPECT_THROW(io::FormatCsv(headers, columns), std::invalid_argument);
   const std::vector<std::vector<double>> one{{0.0}};
-  EXPECT_THROW(FormatCsv(headers, one), std::invalid_argument);
+  EXPECT_THROW(io::FormatCsv(headers, one), std::invalid_argument);
 }
 
 TEST(AtomicFileTest, WritesAndReplacesWithoutLeavingTemporaries) {
@@ -109,7 +109,7 @@ TEST(AtomicFileTest, RefusesToOverwriteTheConfigFileGivenAsInput) {
   for (const std::filesystem::path& target :
        {config, dir.path() / "." / "scenario.toml", dir / "link.csv"}) {
     try {
-      WriteTimeSeriesCsv(TimeSeries{}, target, inputs);
+      WriteFileAtomically(target, io::FormatCsv(TimeSeries{}), inputs);
       ADD_FAILURE() << "wrote over " << target;
     } catch (const OutputError& e) {
       EXPECT_EQ(e.kind(), OutputError::Kind::kOverwritesInput);
@@ -119,7 +119,7 @@ TEST(AtomicFileTest, RefusesToOverwriteTheConfigFileGivenAsInput) {
   }
   EXPECT_EQ(ReadText(config), "[plant]\nM = 5.9\n");
   // A different file in the same directory is fine.
-  WriteTimeSeriesCsv(TimeSeries{}, dir / "run.csv", inputs);
+  WriteFileAtomically(dir / "run.csv", io::FormatCsv(TimeSeries{}), inputs);
   EXPECT_EQ(ReadText(dir / "run.csv"), "\n");
 }
 

@@ -14,8 +14,8 @@
 #include <nlohmann/json.hpp>
 
 #include "bumpless/io/log_reader.h"
-#include "bumpless/app/config.h"
-#include "bumpless/app/csv.h"
+#include "bumpless/io/config.h"
+#include "bumpless/io/csv.h"
 #include "bumpless/core/simulator.h"
 #include "bumpless/identification/log.h"
 #include "run_bumpless.h"
@@ -63,7 +63,7 @@ nlohmann::ordered_json* CommissioningIdentify::json_ = nullptr;
 
 TEST_F(CommissioningIdentify, RecoversTheGroundTruthWithinTheIssueTolerances) {
   ASSERT_EQ(outcome_->status, 0) << outcome_->err << outcome_->out;
-  const Scenario scenario = LoadScenario(kTruth);
+  const Scenario scenario = io::LoadScenario(kTruth);
   const PlantParams& truth = scenario.plant;
   struct Expect {
     const char* name;
@@ -144,7 +144,7 @@ TEST_F(CommissioningIdentify, JsonHasTheDocumentedLayout) {
 TEST_F(CommissioningIdentify, OutBenchLoadsBackToTheEstimates) {
   ASSERT_EQ(outcome_->status, 0) << outcome_->err;
   // The configuration reader that `bumpless simulate` uses.
-  const PlantParams identified = LoadScenario(*dir_ / "identified.toml").plant;
+  const PlantParams identified = io::LoadScenario(*dir_ / "identified.toml").plant;
   const nlohmann::ordered_json& p = (*json_)["parameters"];
   EXPECT_EQ(identified.k, p["k"]["estimate"].get<double>());
   EXPECT_EQ(identified.b, p["b"]["estimate"].get<double>());
@@ -495,7 +495,7 @@ TEST(IdentifyCliTest, TheTestsCommissioningScenarioIsTheShippedOne) {
   // accuracy and coverage tests; it must write the shipped CSV byte for byte too.
   const SimulationResult r = Simulate(identification::testing::CommissioningScenario());
   ASSERT_TRUE(r.ok()) << r.message;
-  EXPECT_TRUE(FormatCsv(r.series) == ReadText(kLog));
+  EXPECT_TRUE(io::FormatCsv(r.series) == ReadText(kLog));
 }
 
 }  // namespace

@@ -15,8 +15,8 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
-#include "bumpless/app/config.h"
-#include "bumpless/app/csv.h"
+#include "bumpless/io/config.h"
+#include "bumpless/io/csv.h"
 #include "bumpless/core/simulator.h"
 #include "run_bumpless.h"
 #include "synthetic_log.h"
@@ -56,7 +56,7 @@ TEST(IdentifyValveCliTest, FreeValveBandwidthOfA150HzSecondOrderValveWithin10Per
   TempDir dir;
   const SimulationResult run = Simulate(ValvedRig());
   ASSERT_TRUE(run.ok()) << run.message;
-  WriteText(dir / "valved.csv", FormatCsv(run.series));
+  WriteText(dir / "valved.csv", io::FormatCsv(run.series));
   WriteText(dir / "bench.toml", kBench);
   const Outcome r =
       Bumpless(dir,
@@ -86,7 +86,7 @@ TEST(IdentifyValveCliTest, FreeValveBandwidthOfA150HzSecondOrderValveWithin10Per
   EXPECT_THAT(r.out, HasSubstr("\nk               | 2"));
   EXPECT_THAT(r.out, HasSubstr("\nvalve_bandwidth | 1"));
   // The bench written back carries the valve model and the estimate.
-  const PlantParams identified = LoadScenario(dir / "identified.toml").plant;
+  const PlantParams identified = io::LoadScenario(dir / "identified.toml").plant;
   EXPECT_EQ(identified.valve, ValveModel::kSecondOrder);
   EXPECT_EQ(identified.valve_bandwidth, estimate);
   EXPECT_EQ(identified.valve_damping, 0.7);

@@ -226,7 +226,7 @@ TEST(VerificationBoxesValveTest, BadValveBandwidthsNameTheFieldAndTheLine) {
         value + "\n";
     try {
       ReadVerificationBoxesString(toml, "bad.toml", s);
-    } catch (const ConfigError& e) {
+    } catch (const io::ConfigError& e) {
       return std::string(e.what());
     }
     return std::string("no error");
@@ -251,12 +251,12 @@ TEST(VerificationBoxesValveTest, BadValveBandwidthsNameTheFieldAndTheLine) {
   EXPECT_THROW(ReadVerificationBoxesString("[defaults]\nvalve_bandwidth = -1\n[[box]]\nname = "
                                            "\"a\"\nk = 1000\ny0 = 0\nv0 = 0\n",
                                            "bad.toml", valved),
-               ConfigError);
+               io::ConfigError);
   try {
     ReadVerificationBoxesString(
         "[defaults]\nvalve_bandwidth = -1\n[[box]]\nname = \"a\"\nk = 1000\ny0 = 0\nv0 = 0\n",
         "bad.toml", valved);
-  } catch (const ConfigError& e) {
+  } catch (const io::ConfigError& e) {
     EXPECT_EQ(std::string(e.what()),
               "bad.toml:2: defaults.valve_bandwidth: expected bandwidths > 0 Hz (got [-1, -1])");
   }

@@ -48,18 +48,23 @@ set(fuzz_asan_mat_log "max_allocation_size_mb=64:allocator_may_return_null=1:")
 if(BUMPLESS_FUZZ)
   # The readers alone (not the solvers' and estimators' translation units), instrumented for
   # coverage through bumpless_warnings. The verification boxes use optim (box derivation).
+  # The include directories are those of the libraries the sources belong to, read from the
+  # targets (a header directory added to one of them is seen here too), plus io's private
+  # directory (toml_values.h, which verification_boxes.cc uses).
   add_library(bumpless_fuzz_readers STATIC
-    ${PROJECT_SOURCE_DIR}/apps/src/config.cc
-    ${PROJECT_SOURCE_DIR}/apps/src/config_writer.cc
-    ${PROJECT_SOURCE_DIR}/apps/src/toml_values.cc
-    ${PROJECT_SOURCE_DIR}/apps/src/grid.cc
+    ${PROJECT_SOURCE_DIR}/apps/io/src/config.cc
+    ${PROJECT_SOURCE_DIR}/apps/io/src/config_writer.cc
+    ${PROJECT_SOURCE_DIR}/apps/io/src/toml_values.cc
+    ${PROJECT_SOURCE_DIR}/apps/io/src/grid.cc
     ${PROJECT_SOURCE_DIR}/apps/src/verification_boxes.cc
     ${PROJECT_SOURCE_DIR}/identification/src/log.cc
     ${PROJECT_SOURCE_DIR}/apps/io/src/text_log.cc
     ${PROJECT_SOURCE_DIR}/apps/io/src/mat_log.cc)
-  target_include_directories(bumpless_fuzz_readers PUBLIC
-    ${PROJECT_SOURCE_DIR}/apps/include ${PROJECT_SOURCE_DIR}/apps/io/include
-    ${PROJECT_SOURCE_DIR}/identification/include ${PROJECT_SOURCE_DIR}/optim/commissioning/include)
+  foreach(owner bumpless_app bumpless_io bumpless_identification bumpless_commissioning)
+    target_include_directories(bumpless_fuzz_readers PUBLIC
+      $<TARGET_PROPERTY:${owner},INTERFACE_INCLUDE_DIRECTORIES>)
+  endforeach()
+  target_include_directories(bumpless_fuzz_readers PRIVATE ${PROJECT_SOURCE_DIR}/apps/io/src)
   target_link_libraries(bumpless_fuzz_readers
     PUBLIC bumpless::core bumpless::optim
     PRIVATE fmt::fmt tomlplusplus::tomlplusplus PkgConfig::MATIO bumpless_warnings)

@@ -4,7 +4,7 @@
 #include <cstdint>
 #include <string_view>
 
-#include "bumpless/app/config.h"
+#include "bumpless/io/config.h"
 #include "bumpless/app/verification_boxes.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
@@ -12,7 +12,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   const std::string_view text(reinterpret_cast<const char*>(data), size);
   try {
     bumpless::app::ReadVerificationBoxesString(text, "boxes.toml", scenario);
-  } catch (const bumpless::app::ConfigError&) {
+  } catch (const bumpless::io::ConfigError&) {
   }
   return 0;
 }

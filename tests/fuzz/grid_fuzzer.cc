@@ -6,17 +6,17 @@
 #include <cstdlib>
 #include <string_view>
 
-#include "bumpless/app/config.h"
-#include "bumpless/app/grid.h"
+#include "bumpless/io/config.h"
+#include "bumpless/io/grid.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   const std::string_view text(reinterpret_cast<const char*>(data), size);
   try {
-    const bumpless::optim::ScenarioGrid grid = bumpless::app::ReadGridString(text, "grid.toml");
+    const bumpless::optim::ScenarioGrid grid = bumpless::io::ReadGridString(text, "grid.toml");
     for (double k : grid.stiffness) {
       if (!(k > 0.0) || !std::isfinite(k)) std::abort();  // the reader promises finite, > 0
     }
-  } catch (const bumpless::app::ConfigError&) {
+  } catch (const bumpless::io::ConfigError&) {
   }
   return 0;
 }

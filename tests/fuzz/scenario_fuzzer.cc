@@ -7,20 +7,20 @@
 #include <cstdint>
 #include <string_view>
 
-#include "bumpless/app/config.h"
+#include "bumpless/io/config.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   const std::string_view text(reinterpret_cast<const char*>(data), size);
-  bumpless::app::ScenarioFile file;
+  bumpless::io::ScenarioFile file;
   try {
     // Includes resolve against a directory that does not exist: the fuzzer reads no files.
-    file = bumpless::app::ReadScenarioString(text, "/nonexistent-bumpless-fuzz/scenario.toml");
-    bumpless::app::CheckScenario(file, [](const bumpless::Scenario& s) { bumpless::Validate(s); });
-  } catch (const bumpless::app::ConfigError&) {
+    file = bumpless::io::ReadScenarioString(text, "/nonexistent-bumpless-fuzz/scenario.toml");
+    bumpless::io::CheckScenario(file, [](const bumpless::Scenario& s) { bumpless::Validate(s); });
+  } catch (const bumpless::io::ConfigError&) {
     return 0;
   }
   // Valid: the writer's output loads back (FormatScenarioToml's round trip).
-  bumpless::app::LoadScenarioFromString(bumpless::app::FormatScenarioToml(file.scenario),
-                                        "written.toml");
+  bumpless::io::LoadScenarioFromString(bumpless::io::FormatScenarioToml(file.scenario),
+                                       "written.toml");
   return 0;
 }

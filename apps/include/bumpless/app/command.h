@@ -16,6 +16,10 @@ class App;
 class Option;
 }  // namespace CLI
 
+namespace bumpless::io {
+struct ScenarioFile;  // bumpless/io/config.h
+}  // namespace bumpless::io
+
 namespace bumpless::app {
 
 /// Exit statuses of the program.
@@ -61,14 +65,12 @@ int RunReportingErrors(std::ostream& err, const std::function<int()>& body);
 /// in [0, 2^64); anything else is a parse error naming --seed, exit 2).
 CLI::Option* AddSeedOption(CLI::App& command, std::uint64_t& seed, const std::string& help);
 
-struct ScenarioFile;  // config.h
-
 /// Display name of the scenario built into core (DefaultScenario()).
 inline constexpr const char* kBuiltInScenarioName = "built-in default scenario";
 
 /// The scenario of `path` (empty: the built-in default), validated; errors name the file, the
 /// line and the key. @throws ConfigError
-ScenarioFile LoadCheckedScenario(const std::string& path);
+io::ScenarioFile LoadCheckedScenario(const std::string& path);
 
 // One per command, each defined in its own <name>_command.cc.
 void AddSimulateCommand(CLI::App& app, CommandList& commands);

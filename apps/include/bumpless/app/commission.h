@@ -17,7 +17,7 @@
 #include <string_view>
 #include <vector>
 
-#include "bumpless/app/config.h"
+#include "bumpless/io/config.h"
 #include "bumpless/commissioning/commissioning.h"
 #include "bumpless/core/policy_comparison.h"
 #include "bumpless/core/simulator.h"
@@ -62,7 +62,7 @@ struct InputFile {
 
 /// The checked inputs: the bench scenario with its [commission] settings, and the log.
 struct CommissionInputs {
-  ScenarioFile bench;  // name "built-in default bench" when no file was given
+  io::ScenarioFile bench;  // name "built-in default bench" when no file was given
   identification::Log log;
   /// Every file read, in order: the bench file and its includes, then the log.
   std::vector<InputFile> files;

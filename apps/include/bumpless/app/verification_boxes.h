@@ -42,7 +42,7 @@
 #include <string_view>
 #include <vector>
 
-#include "bumpless/app/config.h"
+#include "bumpless/io/config.h"
 #include "bumpless/core/simulator.h"
 #include "bumpless/optim/simulation_check.h"
 #include "bumpless/optim/verifier.h"
@@ -53,7 +53,7 @@ namespace bumpless::app {
 struct VerificationCase {
   optim::ResidualBox box;  // derived: M, b from the model when not declared
   ResidualModelKind model = ResidualModelKind::kSampled;
-  SourceLocation where;                         // the [[box]] header
+  io::SourceLocation where;                     // the [[box]] header
   std::optional<optim::Range> valve_bandwidth;  // [Hz] the box's valve_bandwidth, if declared
 };
 

@@ -1,6 +1,6 @@
 // The settings of a commissioning (commissioning.h): what to identify, where to verify, and the
-// limits of the specification. A bench file's [commission] table (apps/, config.h) is read into
-// this struct; the header needs nothing but the standard library.
+// limits of the specification. A bench file's [commission] table (bumpless_io, config.h) is read
+// into this struct; the header needs nothing but the standard library.
 #pragma once
 
 #include <string>

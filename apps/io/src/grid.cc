@@ -1,4 +1,4 @@
-#include "bumpless/app/grid.h"
+#include "bumpless/io/grid.h"
 
 #include <string>
 #include <vector>
@@ -6,10 +6,10 @@
 #include <fmt/format.h>
 #include <toml++/toml.h>
 
-#include "bumpless/app/config.h"
+#include "bumpless/io/config.h"
 #include "toml_values.h"
 
-namespace bumpless::app {
+namespace bumpless::io {
 
 optim::ScenarioGrid ReadGrid(const std::filesystem::path& file) {
   const std::string name = file.string();
@@ -74,4 +74,4 @@ optim::ScenarioGrid ReadGridString(std::string_view toml, std::string_view name)
   return out;
 }
 
-}  // namespace bumpless::app
+}  // namespace bumpless::io

@@ -1,4 +1,4 @@
-// CSV output of a time series.
+// CSV text of a time series (bumpless_io; apps/ writes it to files, atomic_file.h).
 //
 // Format: one header row with the column headers exactly as the series names them
 // ("t [s],y [m],..."), then one row per sample; fields separated by ',', rows ended by '\n'.
@@ -7,14 +7,13 @@
 // '"' or a line break is quoted as RFC 4180 says (none of core's headers does).
 #pragma once
 
-#include <filesystem>
 #include <span>
 #include <string>
 #include <vector>
 
 #include "bumpless/core/time_series.h"
 
-namespace bumpless::app {
+namespace bumpless::io {
 
 /// The CSV text of columns given as headers and equally long value vectors.
 /// @throws std::invalid_argument if the counts or lengths disagree.
@@ -24,10 +23,4 @@ std::string FormatCsv(std::span<const std::string> headers,
 /// The CSV text of a time series.
 std::string FormatCsv(const TimeSeries& series);
 
-/// Writes FormatCsv(series) to `path` atomically, refusing to write over any of `inputs`
-/// (atomic_file.h).
-/// @throws OutputError naming `path`.
-void WriteTimeSeriesCsv(const TimeSeries& series, const std::filesystem::path& path,
-                        std::span<const std::filesystem::path> inputs = {});
-
-}  // namespace bumpless::app
+}  // namespace bumpless::io

@@ -1,7 +1,9 @@
-// Private to bumpless_app: reading one TOML value of a configuration file, with the error
-// form of config.h (`file:line: key: what was expected`). Shared by the scenario reader
-// (config.cc) and the verification-box reader (verification_boxes.cc), which differ in their
-// tables, not in how a number or a quantity is read.
+// Private to bumpless_io (not installed; no toml++ in io's public headers): reading one TOML
+// value of a configuration file, with the error form of config.h (`file:line: key: what was
+// expected`). Shared by the scenario reader (config.cc), the grid reader (grid.cc) and, until it
+// moves into bumpless_io, apps' verification-box reader (verification_boxes.cc, which reaches
+// this directory through a private include path of bumpless_app), which differ in their tables,
+// not in how a number or a quantity is read.
 #pragma once
 
 #include <cstddef>
@@ -11,7 +13,7 @@
 
 #include <toml++/toml.h>
 
-namespace bumpless::app::toml_values {
+namespace bumpless::io::toml_values {
 
 /// Largest configuration file read (scenario, include, grid, verification boxes) [bytes]: the
 /// shipped ones are a few KiB; an endless source (/dev/zero) stops here.
@@ -39,4 +41,4 @@ double QuantityOf(std::string_view file, const toml::node& node, const std::stri
 /// A finite dimensionless number (integer or floating point). @throws ConfigError otherwise.
 double NumberOf(std::string_view file, const toml::node& node, const std::string& key);
 
-}  // namespace bumpless::app::toml_values
+}  // namespace bumpless::io::toml_values

@@ -5,11 +5,11 @@
 
 #include <fmt/core.h>
 
-#include "bumpless/app/config.h"
+#include "bumpless/io/config.h"
 #include "bumpless/core/units.h"
 #include "bumpless/core/bounded_read.h"
 
-namespace bumpless::app::toml_values {
+namespace bumpless::io::toml_values {
 
 std::string ReadConfigText(const std::filesystem::path& file, const std::string& name) {
   try {
@@ -93,4 +93,4 @@ double NumberOf(std::string_view file, const toml::node& node, const std::string
   return value;
 }
 
-}  // namespace bumpless::app::toml_values
+}  // namespace bumpless::io::toml_values

@@ -1,4 +1,5 @@
-// Scenario configuration files (TOML): the file boundary of bumpless.
+// Scenario configuration files (TOML), read and written by bumpless_io (the file boundary:
+// link bumpless::io; no CLI11 or OpenSSL).
 //
 // One file describes a complete run (core's Scenario). Tables and keys:
 //
@@ -64,7 +65,7 @@
 #include "bumpless/core/simulator.h"
 #include "bumpless/core/validation.h"
 
-namespace bumpless::app {
+namespace bumpless::io {
 
 /// Where a value of a scenario was set: the file (display name, as given, includes
 /// normalised; empty: the command line), the 1-based line (0 when none applies) and the key as
@@ -142,4 +143,4 @@ std::string FormatScenarioToml(const Scenario& scenario, std::string_view commen
 /// @throws ConfigError
 Scenario LoadScenarioFromString(std::string_view toml, const std::filesystem::path& file_name);
 
-}  // namespace bumpless::app
+}  // namespace bumpless::io

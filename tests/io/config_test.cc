@@ -1,4 +1,4 @@
-#include "bumpless/app/config.h"
+#include "bumpless/io/config.h"
 
 #include <chrono>
 #include <cmath>
@@ -18,13 +18,13 @@
 #include "bumpless/core/supervisor.h"
 #include "test_files.h"
 
-namespace bumpless::app {
+namespace bumpless::io {
 namespace {
 
+using app::testing::TempDir;
+using app::testing::WriteText;
 using ::testing::HasSubstr;
 using ::testing::StartsWith;
-using testing::TempDir;
-using testing::WriteText;
 
 /// The message of the ConfigError that `load` throws, or "(no error)".
 template <typename F>
@@ -649,9 +649,9 @@ TEST(DataFilesTest, DefaultProgramIsTheCoreDefaultScenario) {
 }
 
 }  // namespace
-}  // namespace bumpless::app
+}  // namespace bumpless::io
 
-namespace bumpless::app {
+namespace bumpless::io {
 namespace {
 
 TEST(ConfigWriterTest, AWrittenScenarioReadsBackBitForBit) {
@@ -685,4 +685,4 @@ TEST(ConfigWriterTest, AWrittenScenarioReadsBackBitForBit) {
 }
 
 }  // namespace
-}  // namespace bumpless::app
+}  // namespace bumpless::io

@@ -1,4 +1,4 @@
-#include "bumpless/app/config.h"
+#include "bumpless/io/config.h"
 
 #include <array>
 #include <charconv>
@@ -24,7 +24,7 @@
 #include "bumpless/core/program.h"
 #include "bumpless/core/supervisor.h"
 
-namespace bumpless::app {
+namespace bumpless::io {
 
 std::optional<std::uint64_t> ParseSeed(std::string_view text) {
   if (text.empty() || text.front() < '0' || text.front() > '9') return std::nullopt;
@@ -925,4 +925,4 @@ Scenario LoadScenarioFromString(std::string_view toml, const std::filesystem::pa
   return std::move(parsed.scenario);
 }
 
-}  // namespace bumpless::app
+}  // namespace bumpless::io

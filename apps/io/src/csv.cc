@@ -1,13 +1,11 @@
-#include "bumpless/app/csv.h"
+#include "bumpless/io/csv.h"
 
 #include <iterator>
 #include <stdexcept>
 
 #include <fmt/format.h>
 
-#include "bumpless/app/atomic_file.h"
-
-namespace bumpless::app {
+namespace bumpless::io {
 namespace {
 
 void AppendField(fmt::memory_buffer& out, std::string_view text) {
@@ -68,9 +66,4 @@ std::string FormatCsv(const TimeSeries& series) {
       [&](std::size_t c) -> const std::vector<double>& { return series.column(c); });
 }
 
-void WriteTimeSeriesCsv(const TimeSeries& series, const std::filesystem::path& path,
-                        std::span<const std::filesystem::path> inputs) {
-  WriteFileAtomically(path, FormatCsv(series), inputs);
-}
-
-}  // namespace bumpless::app
+}  // namespace bumpless::io

@@ -6,9 +6,9 @@
 
 #include <fmt/format.h>
 
-#include "bumpless/app/config.h"
+#include "bumpless/io/config.h"
 
-namespace bumpless::app {
+namespace bumpless::io {
 namespace {
 
 // Shortest text that reads back as the same double.
@@ -136,4 +136,4 @@ std::string FormatScenarioToml(const Scenario& s, std::string_view comment) {
   return out;
 }
 
-}  // namespace bumpless::app
+}  // namespace bumpless::io

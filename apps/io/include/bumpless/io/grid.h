@@ -13,7 +13,7 @@
 
 #include "bumpless/optim/tuner.h"
 
-namespace bumpless::app {
+namespace bumpless::io {
 
 /// Reads and checks a grid file. @throws ConfigError
 optim::ScenarioGrid ReadGrid(const std::filesystem::path& file);
@@ -21,4 +21,4 @@ optim::ScenarioGrid ReadGrid(const std::filesystem::path& file);
 /// The same from text; `name` names it in messages. @throws ConfigError
 optim::ScenarioGrid ReadGridString(std::string_view toml, std::string_view name);
 
-}  // namespace bumpless::app
+}  // namespace bumpless::io
