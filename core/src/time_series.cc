@@ -17,6 +17,19 @@ TimeSeries::TimeSeries(std::vector<std::string> headers) : headers_(std::move(he
   columns_.resize(headers_.size());
 }
 
+TimeSeries::TimeSeries(const TimeSeries& other) : headers_(other.headers_) {
+  columns_.resize(other.columns_.size());
+  for (std::size_t i = 0; i < columns_.size(); ++i) {
+    columns_[i].reserve(other.columns_[i].capacity());
+    columns_[i].assign(other.columns_[i].begin(), other.columns_[i].end());
+  }
+}
+
+TimeSeries& TimeSeries::operator=(const TimeSeries& other) {
+  if (this != &other) *this = TimeSeries(other);  // copy, then move: unchanged if it throws
+  return *this;
+}
+
 void TimeSeries::Reserve(std::size_t rows) {
   for (auto& c : columns_) c.reserve(rows);
 }

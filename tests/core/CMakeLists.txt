@@ -3,9 +3,9 @@ bumpless_add_test(core_test
           metrics_test.cc
   LIBRARIES bumpless::core)
 
-# The one thread pool (tune, compare, commission).
+# The one thread pool (tune, compare, commission) and the time series.
 bumpless_add_test(core_support_test
-  SOURCES thread_pool_test.cc
+  SOURCES thread_pool_test.cc time_series_test.cc
   LIBRARIES bumpless::core)
 
 bumpless_add_test(valve_test

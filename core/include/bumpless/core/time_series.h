@@ -1,4 +1,6 @@
-// A time series with named, unit-carrying columns ("y [m]"), stored column-wise.
+// A time series with named, unit-carrying columns ("y [m]"), stored column-wise. A copy keeps the
+// room its original has (Reserve), so that appending to a copy (a simulation resumed from a
+// checkpoint) does not reallocate every column.
 #pragma once
 
 #include <cstddef>
@@ -14,6 +16,12 @@ class TimeSeries {
   TimeSeries() = default;
   /// `headers` are "name [unit]" strings, e.g. "t [s]"; names must be unique.
   explicit TimeSeries(std::vector<std::string> headers);
+  /// Copies keep the capacity of every column of `other` (std::vector's copy would drop it).
+  TimeSeries(const TimeSeries& other);
+  TimeSeries& operator=(const TimeSeries& other);
+  TimeSeries(TimeSeries&&) noexcept = default;
+  TimeSeries& operator=(TimeSeries&&) noexcept = default;
+  ~TimeSeries() = default;
 
   /// Reserves room for `rows` rows so that Append does not allocate.
   void Reserve(std::size_t rows);
