@@ -144,6 +144,21 @@ function(bumpless_install_module target component)
   set_property(GLOBAL APPEND PROPERTY BUMPLESS_INSTALLED_COMPONENTS ${component})
 endfunction()
 
+# bumpless_add_module(<target> <component> SOURCES ... [PUBLIC deps...] [PRIVATE deps...]): a
+# module's static library with its alias bumpless::<component>, its include/ folder, the project's
+# warnings and its installation (bumpless_install_module). Called from the module's folder.
+function(bumpless_add_module target component)
+  cmake_parse_arguments(PARSE_ARGV 2 ARG "" "" "SOURCES;PUBLIC;PRIVATE")
+  add_library(${target} ${ARG_SOURCES})
+  add_library(bumpless::${component} ALIAS ${target})
+  target_include_directories(${target} PUBLIC
+    $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
+  target_link_libraries(${target}
+    PUBLIC ${ARG_PUBLIC}
+    PRIVATE ${ARG_PRIVATE} $<BUILD_INTERFACE:bumpless_warnings>)
+  bumpless_install_module(${target} ${component})
+endfunction()
+
 add_subdirectory(core)
 if(BUMPLESS_BUILD_OPTIM)
   add_subdirectory(optim)

@@ -10,19 +10,14 @@
 # Depends on core, identification, optim (the grid's ScenarioGrid) and commissioning (the
 # [commission] table's CommissionSettings). toml++ stays private: src/toml_values.h is not
 # installed.
-add_library(bumpless_io
-  src/text_log.cc
-  src/mat_log.cc
-  src/config.cc
-  src/config_writer.cc
-  src/toml_values.cc
-  src/grid.cc
-  src/csv.cc
-)
-add_library(bumpless::io ALIAS bumpless_io)
-target_include_directories(bumpless_io PUBLIC
-  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
-target_link_libraries(bumpless_io
+bumpless_add_module(bumpless_io io
+  SOURCES
+    src/text_log.cc
+    src/mat_log.cc
+    src/config.cc
+    src/config_writer.cc
+    src/toml_values.cc
+    src/grid.cc
+    src/csv.cc
   PUBLIC bumpless::core bumpless::identification bumpless::optim bumpless::commissioning
-  PRIVATE PkgConfig::MATIO fmt::fmt tomlplusplus::tomlplusplus $<BUILD_INTERFACE:bumpless_warnings>)
-bumpless_install_module(bumpless_io io)
+  PRIVATE PkgConfig::MATIO fmt::fmt tomlplusplus::tomlplusplus)
