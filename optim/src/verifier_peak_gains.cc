@@ -55,21 +55,11 @@ class KappaProblem final : public detail::SmoothBoxProblem {
     }
   }
   bool Evaluate(const double* z, double& f, double* gradient) override {
-    const double t = setup_.t_max * z[0];
-    const Eigen::Matrix3d E = (setup_.system.A_e * t).exp();
-    const Eigen::RowVector3d CE = setup_.system.C * E;
-    const Eigen::RowVector3d CAE = setup_.system.C * setup_.system.A_e * E;
-    const std::array<const Eigen::Vector3d*, 3> d = {&setup_.system.d_y, &setup_.system.d_v,
-                                                     &setup_.system.d_F};
-    const std::array<double, 3> kappa = {setup_.kappa.kappa_y, setup_.kappa.kappa_v,
-                                         setup_.kappa.kappa_F};
-    Eigen::Vector3d e0 = Eigen::Vector3d::Zero();
-    double bound = 0.0;
-    for (size_t j = 0; j < 3; ++j) {
-      const double mag = setup_.max_abs[j] * z[j + 1];
-      e0 += *d[j] * (sign_[j] * mag);
-      bound += kappa[j] * mag;
-    }
+    const Point p = At(z);
+    const Eigen::RowVector3d& CE = p.CE;
+    const Eigen::RowVector3d& CAE = p.CAE;
+    const Eigen::Vector3d& e0 = p.e0;
+    const double bound = p.bound;
     const double output = CE.dot(e0);
     const double violation = output - bound;
     // The claim is homogeneous in (y, v, e): the relative violation output / bound - 1 is
@@ -79,8 +69,8 @@ class KappaProblem final : public detail::SmoothBoxProblem {
     f = -(output / bound - 1.0);
     gradient[0] = -CAE.dot(e0) * setup_.t_max / bound;
     for (size_t j = 0; j < 3; ++j) {
-      const double d_output = CE.dot(*d[j]) * sign_[j] * setup_.max_abs[j];
-      const double d_bound = kappa[j] * setup_.max_abs[j];
+      const double d_output = CE.dot(*p.d[j]) * sign_[j] * setup_.max_abs[j];
+      const double d_bound = p.kappa[j] * setup_.max_abs[j];
       gradient[j + 1] = -(d_output * bound - output * d_bound) / (bound * bound);
     }
     if (best_z_.empty() || output / bound - 1.0 > best_relative_) {
@@ -106,23 +96,14 @@ class KappaProblem final : public detail::SmoothBoxProblem {
     return out;
   }
   bool EvaluateHessian(const double* z, double* values) override {
-    const double t = setup_.t_max * z[0];
-    const Eigen::Matrix3d& A = setup_.system.A_e;
-    const Eigen::Matrix3d E = (A * t).exp();
-    const Eigen::RowVector3d CE = setup_.system.C * E;
-    const Eigen::RowVector3d CAE = setup_.system.C * A * E;
-    const Eigen::RowVector3d CAAE = setup_.system.C * A * A * E;
-    const std::array<const Eigen::Vector3d*, 3> d = {&setup_.system.d_y, &setup_.system.d_v,
-                                                     &setup_.system.d_F};
-    const std::array<double, 3> kappa = {setup_.kappa.kappa_y, setup_.kappa.kappa_v,
-                                         setup_.kappa.kappa_F};
-    Eigen::Vector3d e0 = Eigen::Vector3d::Zero();
-    double b = 0.0;
-    for (size_t j = 0; j < 3; ++j) {
-      const double mag = setup_.max_abs[j] * z[j + 1];
-      e0 += *d[j] * (sign_[j] * mag);
-      b += kappa[j] * mag;
-    }
+    const Point p = At(z);
+    const Eigen::RowVector3d& CE = p.CE;
+    const Eigen::RowVector3d& CAE = p.CAE;
+    const Eigen::RowVector3d CAAE = CAE * setup_.system.A_e;  // = C A^2 E: E commutes with A
+    const Eigen::Vector3d& e0 = p.e0;
+    const double b = p.bound;
+    const auto& d = p.d;
+    const auto& kappa = p.kappa;
     if (!(b > 0.0)) return false;
     const double o = CE.dot(e0);
     std::array<double, kKappaDims> o1{}, b1{};
@@ -153,6 +134,31 @@ class KappaProblem final : public detail::SmoothBoxProblem {
   const std::array<double, 3>& sign() const { return sign_; }
 
  private:
+  // What the objective, gradient and Hessian share at z: the output map C E(t), its time
+  // derivative C A E(t), the initial error e0 and the claimed bound sum_j kappa_j m_j z_j.
+  struct Point {
+    Eigen::RowVector3d CE, CAE;
+    Eigen::Vector3d e0 = Eigen::Vector3d::Zero();
+    double bound = 0.0;  // [N]
+    std::array<const Eigen::Vector3d*, 3> d{};
+    std::array<double, 3> kappa{};
+  };
+  Point At(const double* z) const {
+    const PositionErrorSystem& sys = setup_.system;
+    Point p;
+    const Eigen::Matrix3d E = (sys.A_e * (setup_.t_max * z[0])).exp();
+    p.CE = sys.C * E;
+    p.CAE = sys.C * sys.A_e * E;
+    p.d = {&sys.d_y, &sys.d_v, &sys.d_F};
+    p.kappa = {setup_.kappa.kappa_y, setup_.kappa.kappa_v, setup_.kappa.kappa_F};
+    for (size_t j = 0; j < 3; ++j) {
+      const double mag = setup_.max_abs[j] * z[j + 1];
+      p.e0 += *p.d[j] * (sign_[j] * mag);
+      p.bound += p.kappa[j] * mag;
+    }
+    return p;
+  }
+
   const KappaSetup& setup_;
   std::array<double, 3> sign_{};
   double best_violation_ = -kInf;
