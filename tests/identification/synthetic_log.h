@@ -26,6 +26,7 @@
 
 #include <cmath>
 #include <cstdint>
+#include <initializer_list>
 #include <numbers>
 #include <random>
 #include <stdexcept>
@@ -137,6 +138,12 @@ inline Log MakeSyntheticLog(const SyntheticOptions& o) {
 }
 
 /// The scenario of data/logs/commissioning.toml (see the top of this file).
+/// Appends one move per target [m], each lasting `duration` [s].
+inline void AppendMoves(std::vector<Segment>& segments, std::initializer_list<double> targets,
+                        double duration) {
+  for (const double target : targets) segments.push_back(MoveSegment{target, duration});
+}
+
 inline Scenario CommissioningScenario() {
   Scenario s;
   s.plant = DefaultPlant();
@@ -148,45 +155,26 @@ inline Scenario CommissioningScenario() {
   s.model = DefaultPlant();
   s.program.y_start = 0.0;
   s.program.segments = {
-      HoldSegment{0.2},
-      MoveSegment{0.030, 0.6},
-      MoveSegment{-0.025, 0.5},
+      HoldSegment{0.2},         MoveSegment{0.030, 0.6},  MoveSegment{-0.025, 0.5},
+      HoldSegment{0.1},         MoveSegment{0.010, 0.3},  MoveSegment{-0.005, 0.2},
+      MoveSegment{0.008, 0.15}, MoveSegment{-0.004, 0.1}, MoveSegment{0.020, 0.4},
       HoldSegment{0.1},
-      MoveSegment{0.010, 0.3},
-      MoveSegment{-0.005, 0.2},
-      MoveSegment{0.008, 0.15},
-      MoveSegment{-0.004, 0.1},
-      MoveSegment{0.020, 0.4},
-      HoldSegment{0.1},
-      // about 1.5 Hz back and forth
-      MoveSegment{0.015, 0.33},
-      MoveSegment{-0.010, 0.33},
-      MoveSegment{0.012, 0.33},
-      MoveSegment{-0.008, 0.33},
-      MoveSegment{0.010, 0.33},
-      MoveSegment{0.0, 0.33},
-      HoldSegment{0.2},
-      MoveSegment{-0.015, 0.3},
-      MoveSegment{0.005, 0.12},
-      MoveSegment{-0.010, 0.2},
-      MoveSegment{0.0, 0.4},
-      HoldSegment{0.1},
-      // about 4 Hz
-      MoveSegment{0.004, 0.125},
-      MoveSegment{-0.004, 0.125},
-      MoveSegment{0.004, 0.125},
-      MoveSegment{-0.004, 0.125},
-      MoveSegment{0.003, 0.125},
-      MoveSegment{-0.003, 0.125},
-      MoveSegment{0.003, 0.125},
-      MoveSegment{-0.003, 0.125},
-      MoveSegment{0.002, 0.125},
-      MoveSegment{-0.002, 0.125},
-      MoveSegment{0.0, 0.125},
-      HoldSegment{0.2},
-      MoveSegment{0.0, 0.3},
-      HoldSegment{0.2},
   };
+  // about 1.5 Hz back and forth
+  AppendMoves(s.program.segments, {0.015, -0.010, 0.012, -0.008, 0.010, 0.0}, 0.33);
+  s.program.segments.push_back(HoldSegment{0.2});
+  s.program.segments.push_back(MoveSegment{-0.015, 0.3});
+  s.program.segments.push_back(MoveSegment{0.005, 0.12});
+  s.program.segments.push_back(MoveSegment{-0.010, 0.2});
+  s.program.segments.push_back(MoveSegment{0.0, 0.4});
+  s.program.segments.push_back(HoldSegment{0.1});
+  // about 4 Hz, decaying
+  AppendMoves(s.program.segments,
+              {0.004, -0.004, 0.004, -0.004, 0.003, -0.003, 0.003, -0.003, 0.002, -0.002, 0.0},
+              0.125);
+  s.program.segments.push_back(HoldSegment{0.2});
+  s.program.segments.push_back(MoveSegment{0.0, 0.3});
+  s.program.segments.push_back(HoldSegment{0.2});
 
   s.simulation.noise.sigma_y = 1e-6;
   s.simulation.noise.sigma_p = 1e4;
