@@ -119,17 +119,35 @@ TEST(ValveSweepTest, EveryConfigurationCalledUnstableIsConfirmedAndTunedStableWi
   EXPECT_GE(unstable, 1);  // the fast mode above
 }
 
+// Two baselines on the ideal (static) valve. `still`: today's static-valve laws, the issue's
+// reference (no lead term: tau_v = 0). `led`: the same static plant, its model given a 1 kHz
+// first-order valve, so the laws carry the valve lead's reference feed-forward
+// lambda (tau_v a_ref) with a short tau_v and no spool lag to cover. The lead feed-forward also
+// removes most of the static law's own tracking error (a leftover added mass of 2-3 kg at
+// k = 1e3), so `still` alone would credit the valve-aware laws with that; the valve-aware RMS is
+// held within 2x of both. RMS is of F - F_d at the control instants over whole force phases.
 TEST(ValveSweepTest, ValveAwareForceRmsIsWithinTwiceTheStaticValveAt150HzAndAbove) {
   for (double k : {1e3, 1e4, 1e5}) {
     const RunSummary still = Summarise(Simulate(ValveScenario({ValveModel::kStatic, 0.0, k})));
     ASSERT_TRUE(still.completed) << still.message;
+    Scenario with_lead = ValveScenario({ValveModel::kStatic, 0.0, k});
+    PlantParams lead_model = with_lead.plant;
+    lead_model.valve = ValveModel::kFirstOrder;
+    lead_model.valve_bandwidth = 1000.0;
+    with_lead.model = lead_model;
+    const RunSummary led = Summarise(Simulate(with_lead));
+    ASSERT_TRUE(led.completed) << led.message;
     for (SweepRow& r : Analysed()) {
       if (r.c.k != k || r.c.bandwidth < 150.0) continue;
       Simulated(r);
       ASSERT_TRUE(r.run.completed) << Name(r.c) << ": " << r.run.message;
-      std::printf("%-26s force RMS %.4f N, static valve %.4f N (x%.2f)\n", Name(r.c).c_str(),
-                  r.run.force_rms, still.force_rms, r.run.force_rms / still.force_rms);
+      std::printf(
+          "%-26s force RMS %.4f N; static valve: today's laws %.4f N (x%.2f), with a 1 kHz "
+          "lead %.4f N (x%.2f)\n",
+          Name(r.c).c_str(), r.run.force_rms, still.force_rms, r.run.force_rms / still.force_rms,
+          led.force_rms, r.run.force_rms / led.force_rms);
       EXPECT_LE(r.run.force_rms, 2.0 * still.force_rms) << Name(r.c);
+      EXPECT_LE(r.run.force_rms, 2.0 * led.force_rms) << Name(r.c) << " against the led baseline";
     }
   }
 }
