@@ -44,8 +44,6 @@ std::string FormatReportValue(const ReportValue& v) {
 
 namespace {
 
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-
 ReportValue Num(double x) {
   return ReportNumber(x);
 }
