@@ -18,6 +18,9 @@ std::mutex& IpoptMutex() {
   return mutex;
 }
 
+// Extra MUMPS workspace [%] (see SolveWithIpopt).
+constexpr int kMumpsMemPercent = 100;
+
 using Ipopt::Index;
 using Ipopt::Number;
 
@@ -243,6 +246,11 @@ IpoptSolveResult SolveWithIpopt(SmoothBoxProblem& problem, const std::vector<dou
       ok &= app->Options()->SetIntegerValue("print_level", 0);
       ok &= app->Options()->SetStringValue("sb", "yes");
       ok &= app->Options()->SetStringValue("linear_solver", "mumps");
+      // MUMPS's workspace is its estimate plus this percentage. Ipopt's default, 1000, makes
+      // every factorisation allocate, page in and return 11x the estimate: 30 % of verify's CPU
+      // time on these problems of 4 to 177 variables went to the kernel's page faults and to
+      // malloc's trimming. Ipopt doubles the percentage and refactorises when MUMPS runs short.
+      ok &= app->Options()->SetIntegerValue("mumps_mem_percent", kMumpsMemPercent);
       ok &= app->Options()->SetStringValue("hessian_approximation",
                                            exact ? "exact" : "limited-memory");
       ok &= app->Options()->SetStringValue("nlp_scaling_method", "user-scaling");
