@@ -28,10 +28,10 @@ int main(int argc, char** argv) {
 
     id::ShootingOptions options;
     options.initial = bumpless::DefaultPlant();  // the bench (S, M, V0, ...) and initial values
-    options.free = {"k", "b", "F_C", "ra"};
+    options.free = id::DefaultShootingFree();    // k, b, F_C, ra
     // Static friction is not excited enough to be told apart from Coulomb friction by a
     // commissioning log: tie it, F_S = F_C (as `bumpless identify` does unless F_S is free).
-    options.static_equals_coulomb = true;
+    options.static_equals_coulomb = id::TiesStaticToCoulomb(options.free);
     options.initial.F_S = options.initial.F_C;
     const id::IdentificationResult result = id::EstimateByShooting(log, options);
 

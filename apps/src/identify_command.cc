@@ -22,6 +22,7 @@
 #include "bumpless/io/config.h"
 #include "bumpless/core/units.h"
 #include "bumpless/identification/estimation.h"
+#include "bumpless/identification/free_parameters.h"
 #include "bumpless/identification/log.h"
 #include "bumpless/io/log_reader.h"
 #include "bumpless/identification/solver_info.h"
@@ -354,13 +355,6 @@ std::string Number(double x) {
   return fmt::format("{:.6g}", x);
 }
 
-/// Shortest round-trip decimal that TOML reads as a float.
-std::string TomlFloat(double x) {
-  std::string s = fmt::format("{}", x);
-  if (s.find_first_of(".eE") == std::string::npos) s += ".0";
-  return s;
-}
-
 nlohmann::ordered_json JsonNumber(double x) {
   if (!std::isfinite(x)) return nullptr;
   return x;
@@ -633,25 +627,8 @@ std::string ChannelList(const id::Log& log) {
 }  // namespace
 
 std::vector<std::string> DefaultFreeParameters(IdentifyMethod method) {
-  if (method == IdentifyMethod::kShooting) return {"k", "b", "F_C", "ra"};
-  return {"M", "b", "k", "F_offset"};
-}
-
-std::string FormatBenchToml(const PlantParams& plant, const std::vector<std::string>& comment) {
-  std::string out;
-  for (const std::string& c : comment) out += c.empty() ? "#\n" : "# " + c + "\n";
-  out += "\n[plant]\n";
-  // The spool model, the one non-scalar field (params.h): written when it has spool dynamics, so
-  // that the bench read back simulates the valve whose constants were identified.
-  if (plant.valve != ValveModel::kStatic) {
-    out += fmt::format("{:<9}= {:<24}# spool dynamics\n", "valve",
-                       fmt::format("\"{}\"", ToString(plant.valve)));
-  }
-  PlantParams copy = plant;
-  ForEachField(copy, [&](const char* name, double& value, const char* unit) {
-    out += fmt::format("{:<9}= {:<24}# [{}]\n", name, TomlFloat(value), unit);
-  });
-  return out;
+  return method == IdentifyMethod::kShooting ? id::DefaultShootingFree()
+                                             : id::DefaultEquationErrorFree();
 }
 
 int RunIdentify(const IdentifyArgs& args, std::ostream& out, std::ostream& err) {
@@ -765,8 +742,7 @@ int RunIdentify(const IdentifyArgs& args, std::ostream& out, std::ostream& err) 
       FailFlag("--windows",
                fmt::format("must be 0 (no check) or 2 ... 100 (got {})", *args.windows));
     }
-    const bool tied =
-        contains(free, "F_C") && !contains(free, "F_S") && !contains(fixed_by_flag, "F_S");
+    const bool tied = id::TiesStaticToCoulomb(free, contains(fixed_by_flag, "F_S"));
     if (tied) plant.F_S = plant.F_C;
     if (method == IdentifyMethod::kShooting) {
       // The full model: every field must be physical (the equation-error method uses the
@@ -906,7 +882,9 @@ int RunIdentify(const IdentifyArgs& args, std::ostream& out, std::ostream& err) 
         comment.push_back(
             "SI values; use it with `bumpless simulate` or include it from a "
             "scenario file.");
-        WriteFileAtomically(*args.out_bench, FormatBenchToml(result.plant, comment), inputs);
+        std::string heading;
+        for (std::size_t i = 0; i < comment.size(); ++i) heading += (i ? "\n" : "") + comment[i];
+        WriteFileAtomically(*args.out_bench, io::FormatBenchToml(result.plant, heading), inputs);
         out << "bench        " << args.out_bench->string() << '\n';
       }
     } catch (const OutputError& e) {

@@ -118,7 +118,7 @@ TEST_F(CommissioningIdentify, JsonHasTheDocumentedLayout) {
   EXPECT_THAT(j["termination"].get<std::string>(), StartsWith("CONVERGENCE: "));
   std::vector<std::string> names;
   for (const auto& [name, value] : j["parameters"].items()) names.push_back(name);
-  EXPECT_EQ(names, (std::vector<std::string>{"k", "b", "F_C", "ra"}));
+  EXPECT_EQ(names, bumpless::identification::DefaultShootingFree());
   for (const auto& [name, value] : j["parameters"].items()) {
     EXPECT_TRUE(value["estimate"].is_number_float()) << name;
     ASSERT_TRUE(value["ci95"].is_array()) << name;

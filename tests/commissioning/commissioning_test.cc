@@ -102,6 +102,8 @@ TEST(CommissioningTest, InvalidSettingsThrowNamingTheField) {
 
 TEST(CommissioningTest, StepOneTiesStaticToCoulombFrictionOnlyWhenFCIsFreeAndFSIsNot) {
   CommissionSettings s;
+  // The settings' default is identification's one list, and so is identify's (cli tests).
+  EXPECT_EQ(s.free, identification::DefaultShootingFree());
   EXPECT_TRUE(ShootingOptionsFor(DefaultScenario(), s).static_equals_coulomb);
   s.free = {"k", "b", "F_C", "F_S", "ra"};
   EXPECT_FALSE(ShootingOptionsFor(DefaultScenario(), s).static_equals_coulomb);

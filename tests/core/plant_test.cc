@@ -35,6 +35,14 @@ TEST(PlantTest, EquilibriumHasZeroDerivative) {
   }
 }
 
+TEST(PlantTest, DefaultValveGainIsItsRatingThroughTheOneFormula) {
+  // kDefaultValveGain is written with sqrt(35e5 Pa) as a literal (constexpr): the same double.
+  EXPECT_EQ(kDefaultValveGain,
+            ValveGainFromRating(kDefaultRatedFlow, kDefaultRatedDrop, DefaultPlant().u_max));
+  EXPECT_EQ(DefaultPlant().ra, kDefaultValveGain);
+  EXPECT_EQ(DefaultPlant().S, kDefaultPistonArea);
+}
+
 TEST(PlantTest, DefaultBenchHydraulicFrequencyIs250HzWithinOnePercent) {
   EXPECT_NEAR(HydraulicNaturalFrequency(DefaultPlant()), 250.0, 2.5);
 }

@@ -654,6 +654,24 @@ TEST(DataFilesTest, DefaultProgramIsTheCoreDefaultScenario) {
 namespace bumpless::io {
 namespace {
 
+TEST(ConfigWriterTest, ABenchFileIsTheScenarioFilesPlantTableAndReadsBackWithItsValve) {
+  PlantParams p = DefaultPlant();
+  p.k = 2512.345678901234;
+  p.ra = kDefaultValveGain * 0.9;
+  p.valve = ValveModel::kSecondOrder;
+  p.valve_bandwidth = 187.5;
+  const std::string bench = FormatBenchToml(p, "identified by a test\nsecond line");
+  EXPECT_THAT(bench, StartsWith("# identified by a test\n# second line\n"));
+  Scenario s = DefaultScenario();
+  s.plant = p;
+  // One [plant] writer: the scenario file begins with the bench file.
+  EXPECT_THAT(FormatScenarioToml(s, "identified by a test\nsecond line"), StartsWith(bench));
+  const Scenario back = LoadScenarioFromString(bench, "bench.toml");
+  ExpectPlantEq(back.plant, p);
+  EXPECT_EQ(back.plant.valve, ValveModel::kSecondOrder);
+  EXPECT_FALSE(back.model.has_value());
+}
+
 TEST(ConfigWriterTest, AWrittenScenarioReadsBackBitForBit) {
   Scenario s = DefaultScenario();
   s.plant.k = 2512.345678901234;

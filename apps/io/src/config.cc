@@ -374,17 +374,6 @@ struct PlantSpec {
   std::optional<ValveRating> rating;
 };
 
-/// Annulus area of a double-rod cylinder; the formula of kDefaultPistonArea (params.h).
-double AnnulusArea(double piston_diameter, double rod_diameter) {
-  return std::numbers::pi / 4.0 * (piston_diameter * piston_diameter - rod_diameter * rod_diameter);
-}
-
-/// ra = Q_rated / (u_max sqrt(dp_rated / 2)): the rated drop is split equally over the two
-/// metering edges at full opening (DESIGN.md section 1).
-double FlowGainFromRating(double rated_flow, double rated_drop, double u_max) {
-  return rated_flow / (u_max * std::sqrt(rated_drop / 2.0));
-}
-
 void ApplyPlant(TableView& view, std::string_view core_prefix, PlantSpec& spec, Sources& sources) {
   sources[std::string(core_prefix)] = view.WhereTable();
   bool has_S = false;
@@ -440,7 +429,7 @@ PlantParams Resolve(const PlantSpec& spec, std::string_view core_prefix, Sources
   }
   // With u_max <= 0 ra is left alone, so that core's check names u_max, not ra.
   if (spec.rating && p.u_max > 0.0) {
-    p.ra = FlowGainFromRating(spec.rating->flow, spec.rating->drop, p.u_max);
+    p.ra = ValveGainFromRating(spec.rating->flow, spec.rating->drop, p.u_max);
     sources[Join(core_prefix, "ra")] = spec.rating->where;
   }
   return p;

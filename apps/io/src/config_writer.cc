@@ -24,10 +24,8 @@ std::string_view PolicyName(SwitchPolicy p) {
   return ToString(p);
 }
 
-}  // namespace
-
-std::string FormatScenarioToml(const Scenario& s, std::string_view comment) {
-  std::string out;
+// `comment` as "# " lines and the note on the values; nothing for an empty comment.
+void Comment(std::string& out, std::string_view comment) {
   if (!comment.empty()) {
     std::size_t begin = 0;
     while (begin <= comment.size()) {
@@ -40,17 +38,31 @@ std::string FormatScenarioToml(const Scenario& s, std::string_view comment) {
     }
     out += "# Values in SI units, written to round-trip exactly.\n\n";
   }
-  out += "[plant]\n";
-  ForEachField(s.plant, [&](std::string_view name, const double& value, std::string_view unit) {
+}
+
+// The table [<table>] of a plant: every ForEachField value, then the valve model.
+void PlantTable(std::string& out, std::string_view table, const PlantParams& p) {
+  out += fmt::format("[{}]\n", table);
+  ForEachField(p, [&](std::string_view name, const double& value, std::string_view unit) {
     Line(out, name, value, unit);
   });
-  out += fmt::format("valve = \"{}\"\n", ToString(s.plant.valve));
+  out += fmt::format("valve = \"{}\"\n", ToString(p.valve));
+}
+
+}  // namespace
+
+std::string FormatBenchToml(const PlantParams& plant, std::string_view comment) {
+  std::string out;
+  Comment(out, comment);
+  PlantTable(out, "plant", plant);
+  return out;
+}
+
+std::string FormatScenarioToml(const Scenario& s, std::string_view comment) {
+  std::string out = FormatBenchToml(s.plant, comment);
   if (s.model) {
-    out += "\n[model]\n";
-    ForEachField(*s.model, [&](std::string_view name, const double& value, std::string_view unit) {
-      Line(out, name, value, unit);
-    });
-    out += fmt::format("valve = \"{}\"\n", ToString(s.model->valve));
+    out += "\n";
+    PlantTable(out, "model", *s.model);
   }
   const ControllerOptions& c = s.controller;
   out += "\n[controller]\n";

@@ -51,7 +51,7 @@ id::ShootingOptions ShootingOptionsFor(const Scenario& bench, const CommissionSe
   id::ShootingOptions o;
   o.initial = bench.plant;
   o.free = settings.free;
-  o.static_equals_coulomb = Contains(o.free, "F_C") && !Contains(o.free, "F_S");
+  o.static_equals_coulomb = id::TiesStaticToCoulomb(o.free);
   return o;
 }
 

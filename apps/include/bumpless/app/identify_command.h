@@ -72,13 +72,9 @@ struct IdentifyArgs {
   bool force_bench = false;            // write --out-bench even when not trusted
 };
 
-/// Default free parameters: k, b, F_C, ra (shooting); M, b, k, F_offset (equation error).
+/// Default free parameters of `method` (bumpless/identification/free_parameters.h):
+/// DefaultShootingFree() or DefaultEquationErrorFree().
 std::vector<std::string> DefaultFreeParameters(IdentifyMethod method);
-
-/// The text of a bench TOML file ([plant] with every ForEachField value in SI, shortest
-/// round-trip decimal, and `valve` when it is not static) preceded by `comment` lines (each
-/// prefixed with "# ").
-std::string FormatBenchToml(const PlantParams& plant, const std::vector<std::string>& comment);
 
 /// Runs the command. Prints the report on `out` and "bumpless: <message>" lines on `err`;
 /// returns one of the exit statuses of command.h. Never throws.

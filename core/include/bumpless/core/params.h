@@ -31,20 +31,40 @@
 // automatic-differentiation variable; everything else uses PlantParams (double).
 #pragma once
 
+#include <cmath>
+#include <cmath>
 #include <numbers>
 #include <string>
 #include <string_view>
 
 namespace bumpless {
 
-/// Piston area of the default bench: 50 mm piston, 30 mm rod, double rod [m^2].
-inline constexpr double kDefaultPistonArea =
-    std::numbers::pi / 4.0 * (0.050 * 0.050 - 0.030 * 0.030);
+/// Piston annulus area of a double-rod cylinder, S = pi/4 (D^2 - d^2) [m^2], from the piston
+/// (bore) diameter D and the rod diameter d [m] (a bench file's piston_diameter, rod_diameter).
+constexpr double AnnulusArea(double piston_diameter, double rod_diameter) {
+  return std::numbers::pi / 4.0 * (piston_diameter * piston_diameter - rod_diameter * rod_diameter);
+}
 
-/// Valve gain of the default bench: 38 L/min at 70 bar total drop (35 bar per edge) and
-/// u_max = 10 V, ra = Q / (u_max sqrt(35e5 Pa)) = 3.3853e-8 m^3 s^-1 V^-1 Pa^-1/2 (the value to
-/// double precision, so that a bench file giving the rating reproduces it exactly).
-inline constexpr double kDefaultValveGain = (38.0 / 60000.0) / (10.0 * 1870.828693386970686);
+/// Lumped flow gain of a valve from its rating, ra = Q_rated / (u_max sqrt(dp_rated / 2))
+/// [m^3 s^-1 V^-1 Pa^-1/2]: rated flow Q_rated [m^3/s] at the rated total pressure drop
+/// dp_rated [Pa], split equally over the two metering edges at full opening (DESIGN.md
+/// section 1), and full command u_max [V] (a bench file's rated_flow, rated_drop).
+inline double ValveGainFromRating(double rated_flow, double rated_drop, double u_max) {
+  return rated_flow / (u_max * std::sqrt(rated_drop / 2.0));
+}
+
+/// Piston area of the default bench: 50 mm piston, 30 mm rod, double rod [m^2].
+inline constexpr double kDefaultPistonArea = AnnulusArea(0.050, 0.030);
+
+/// Rating of the default bench's valve: 38 L/min [m^3/s] at 70 bar total drop [Pa].
+inline constexpr double kDefaultRatedFlow = 38.0 / 60000.0;
+inline constexpr double kDefaultRatedDrop = 70e5;
+
+/// Valve gain of the default bench, ValveGainFromRating(kDefaultRatedFlow, kDefaultRatedDrop,
+/// 10 V) = 3.3853e-8 m^3 s^-1 V^-1 Pa^-1/2, written with sqrt(35e5 Pa) as the correctly rounded
+/// literal because std::sqrt is not constexpr in C++20; plant_test checks that both are the same
+/// double, so that a bench file giving the rating reproduces it exactly.
+inline constexpr double kDefaultValveGain = kDefaultRatedFlow / (10.0 * 1870.828693386970686);
 
 /// Servo-valve spool dynamics (DESIGN.md section 11), in the normalised spool position
 /// x_v = (spool stroke) / (full stroke), the flow opening saturated at |x_v| = 1:

@@ -141,6 +141,7 @@
 
 #include "bumpless/core/params.h"
 #include "bumpless/identification/differentiator.h"
+#include "bumpless/identification/free_parameters.h"
 #include "bumpless/identification/log.h"
 
 namespace bumpless::identification {
@@ -339,7 +340,7 @@ struct UncertaintyOptions {
 struct EquationErrorOptions {
   PlantParams initial;  // bench (S, g, v_t) and initial values
   /// Free parameters among M, b, k, F_offset, F_C, F_S, v_s.
-  std::vector<std::string> free = {"M", "b", "k", "F_offset"};
+  std::vector<std::string> free = DefaultEquationErrorFree();
   std::map<std::string, Bounds> bounds;  // for the nonlinear stage; default DefaultBounds
   bool static_equals_coulomb = false;    // impose F_S = F_C (F_S must then be fixed)
   DifferentiatorOptions differentiator;
@@ -374,7 +375,7 @@ struct ShootingOptions {
   PlantParams initial;  // bench and initial values
   /// Free parameters among M, k, b, F_C, F_S, v_s, F_offset, ra, beta, V0, and, with spool
   /// dynamics in initial.valve (off by default: static), valve_bandwidth and valve_damping.
-  std::vector<std::string> free = {"k", "b", "F_C", "ra"};
+  std::vector<std::string> free = DefaultShootingFree();
   std::map<std::string, Bounds> bounds;  // default DefaultBounds
   bool static_equals_coulomb = false;    // impose F_S = F_C (F_S must then be fixed)
   std::size_t segment_samples = 100;     // samples per shooting segment [-]

@@ -136,8 +136,14 @@ Scenario LoadScenario(const std::filesystem::path& file);
 
 /// The scenario as a TOML file that ReadScenarioFile reads back to the same values, bit for bit
 /// (SI numbers in shortest round-trip form, the unit in a comment). `comment` (may span lines)
-/// heads the file, e.g. where the values came from.
+/// heads the file, e.g. where the values came from. It begins with FormatBenchToml(plant,
+/// comment).
 std::string FormatScenarioToml(const Scenario& scenario, std::string_view comment = {});
+
+/// A bench file: `comment` as in FormatScenarioToml, then the [plant] table alone (every
+/// PlantParams field and the valve model), read back bit for bit; a scenario file includes it
+/// (`include = "bench.toml"`).
+std::string FormatBenchToml(const PlantParams& plant, std::string_view comment = {});
 
 /// ReadScenarioString + CheckScenario(Validate(const Scenario&)).
 /// @throws ConfigError

@@ -1,10 +1,13 @@
 // The settings of a commissioning (commissioning.h): what to identify, where to verify, and the
 // limits of the specification. A bench file's [commission] table (bumpless_io, config.h) is read
-// into this struct; the header needs nothing but the standard library.
+// into this struct; the header needs nothing but the standard library and identification's
+// free_parameters.h (standard library only).
 #pragma once
 
 #include <string>
 #include <vector>
+
+#include "bumpless/identification/free_parameters.h"
 
 namespace bumpless::commissioning {
 
@@ -15,7 +18,7 @@ struct CommissionSettings {
   /// Limit on the RMS of F - F_d of every force phase of the simulated program [N], > 0.
   double force_rms_error = 5.0;
   /// Parameters identified from the log (ShootingOptions::free; F_S is tied to F_C).
-  std::vector<std::string> free = {"k", "b", "F_C", "ra"};
+  std::vector<std::string> free = identification::DefaultShootingFree();
   /// The verification grid: the identified load stiffness times each factor [-], each > 0.
   std::vector<double> verify_stiffness_factors = {0.8, 1.0, 1.25};
 };
