@@ -28,15 +28,15 @@ file(READ "${BUMPLESS_BOXES_FILE}" BUMPLESS_DEFAULT_BOXES)
 configure_file(src/default_boxes.cc.in "${CMAKE_CURRENT_BINARY_DIR}/default_boxes.cc" @ONLY)
 
 # bumpless_app: everything the `bumpless` program does except main(): the command-line
-# interface, atomic file output (CSV, JSON), the verification-box files, the report. The file
-# formats it reads and writes are bumpless_io's (apps/io). Tests link it as bumpless::app; the
+# interface, atomic file output (CSV, JSON), the built-in verification boxes, the report. The
+# file formats it reads and writes are bumpless_io's (apps/io), the verification-box files
+# included. Tests link it as bumpless::app; the
 # executable is main.cc alone.
 add_library(bumpless_app STATIC
   src/atomic_file.cc
   src/run_summary.cc
   src/simulate_command.cc
   src/identify_command.cc
-  src/verification_boxes.cc
   src/verify_command.cc
   ${CMAKE_CURRENT_BINARY_DIR}/default_boxes.cc
   src/cli.cc
@@ -52,9 +52,6 @@ add_library(bumpless_app STATIC
 add_library(bumpless::app ALIAS bumpless_app)
 target_include_directories(bumpless_app PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
-# verification_boxes.cc reads TOML values as the scenario reader does (io's private
-# toml_values.h) until it moves into bumpless_io.
-target_include_directories(bumpless_app PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/io/src)
 target_link_libraries(bumpless_app
   PUBLIC bumpless::core bumpless::report bumpless::identification bumpless::io bumpless::optim
          bumpless::commissioning

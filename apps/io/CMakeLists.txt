@@ -6,10 +6,12 @@
 #   scenario files   the TOML reader with includes, units and field locations, the writer that
 #                    reads back bit for bit, the [commission] table (config.h; toml++);
 #   grid files       `tune --grid` (grid.h);
+#   box files        `verify --box`: the verification boxes, derived for a scenario
+#                    (verification_boxes.h);
 #   CSV text         of a time series (csv.h; apps/ writes it atomically).
-# Depends on core, identification, optim (the grid's ScenarioGrid) and commissioning (the
-# [commission] table's CommissionSettings). toml++ stays private: src/toml_values.h is not
-# installed.
+# Depends on core, identification, optim (the grid's ScenarioGrid, the boxes' ResidualBox) and
+# commissioning (the [commission] table's CommissionSettings). toml++ stays private:
+# src/toml_values.h is not installed.
 bumpless_add_module(bumpless_io io
   SOURCES
     src/text_log.cc
@@ -18,6 +20,7 @@ bumpless_add_module(bumpless_io io
     src/config_writer.cc
     src/toml_values.cc
     src/grid.cc
+    src/verification_boxes.cc
     src/csv.cc
   PUBLIC bumpless::core bumpless::identification bumpless::optim bumpless::commissioning
   PRIVATE PkgConfig::MATIO fmt::fmt tomlplusplus::tomlplusplus)

@@ -15,7 +15,8 @@
 #include "bumpless/app/atomic_file.h"
 #include "bumpless/app/command.h"
 #include "bumpless/io/config.h"
-#include "bumpless/app/verification_boxes.h"
+#include "bumpless/app/default_boxes.h"
+#include "bumpless/io/verification_boxes.h"
 #include "bumpless/optim/simulation_check.h"
 #include "bumpless/optim/solvers.h"
 #include "bumpless/optim/verifier.h"
@@ -23,6 +24,10 @@
 namespace bumpless::app {
 namespace {
 
+using io::ReadVerificationBoxes;
+using io::ReadVerificationBoxesString;
+using io::VerificationCase;
+using io::VerificationSet;
 using nlohmann::ordered_json;
 
 constexpr const char* kDefaultScenarioName = "built-in default scenario";

@@ -10,13 +10,17 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
-#include "bumpless/app/verification_boxes.h"
+#include "bumpless/app/default_boxes.h"
+#include "bumpless/io/verification_boxes.h"
 #include "bumpless/core/sampled_model.h"
 #include "test_files.h"
 
 namespace bumpless::app {
 namespace {
 
+using io::ReadVerificationBoxesString;
+using io::VerificationCase;
+using io::VerificationSet;
 using ::testing::HasSubstr;
 using testing::ReadText;
 using testing::TempDir;

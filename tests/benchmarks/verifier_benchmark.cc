@@ -8,21 +8,22 @@
 #include <string>
 #include <vector>
 
-#include "bumpless/app/verification_boxes.h"
+#include "bumpless/app/default_boxes.h"
+#include "bumpless/io/verification_boxes.h"
 #include "bumpless/core/simulator.h"
 #include "bumpless/optim/verifier.h"
 
 namespace bumpless::optim {
 namespace {
 
-const app::VerificationSet& Set() {
-  static const app::VerificationSet set = app::ReadVerificationBoxesString(
+const io::VerificationSet& Set() {
+  static const io::VerificationSet set = io::ReadVerificationBoxesString(
       app::DefaultVerificationBoxesToml(), app::kDefaultBoxesName, DefaultScenario());
   return set;
 }
 
 void BM_VerifyConvergenceBound(benchmark::State& state, int index, int bound_kind) {
-  const app::VerificationCase& c = Set().residual[static_cast<size_t>(index)];
+  const io::VerificationCase& c = Set().residual[static_cast<size_t>(index)];
   const ConvergenceBound bound = bound_kind == 0 ? CorrectedClosedFormBound()
                                  : bound_kind == 1
                                      ? PaperPrintedCaseOneBound()
@@ -71,7 +72,7 @@ int Register() {
   const char* names[] = {"closed_form", "paper_printed", "closed_form_div_1.5"};
   for (int kind = 0; kind < 3; ++kind) {
     for (size_t i = 0; i < Set().residual.size(); ++i) {
-      const app::VerificationCase& c = Set().residual[i];
+      const io::VerificationCase& c = Set().residual[i];
       const std::string name = std::string("VerifyConvergenceBound/") + names[kind] + "/" +
                                c.box.name + "/" + std::string(ToString(c.model));
       benchmark::RegisterBenchmark(name.c_str(), BM_VerifyConvergenceBound, static_cast<int>(i),

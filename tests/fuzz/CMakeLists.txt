@@ -50,17 +50,17 @@ if(BUMPLESS_FUZZ)
   # coverage through bumpless_warnings. The verification boxes use optim (box derivation).
   # The include directories are those of the libraries the sources belong to, read from the
   # targets (a header directory added to one of them is seen here too), plus io's private
-  # directory (toml_values.h, which verification_boxes.cc uses).
+  # directory (toml_values.h, which the TOML readers use).
   add_library(bumpless_fuzz_readers STATIC
     ${PROJECT_SOURCE_DIR}/apps/io/src/config.cc
     ${PROJECT_SOURCE_DIR}/apps/io/src/config_writer.cc
     ${PROJECT_SOURCE_DIR}/apps/io/src/toml_values.cc
     ${PROJECT_SOURCE_DIR}/apps/io/src/grid.cc
-    ${PROJECT_SOURCE_DIR}/apps/src/verification_boxes.cc
+    ${PROJECT_SOURCE_DIR}/apps/io/src/verification_boxes.cc
     ${PROJECT_SOURCE_DIR}/identification/src/log.cc
     ${PROJECT_SOURCE_DIR}/apps/io/src/text_log.cc
     ${PROJECT_SOURCE_DIR}/apps/io/src/mat_log.cc)
-  foreach(owner bumpless_app bumpless_io bumpless_identification bumpless_commissioning)
+  foreach(owner bumpless_io bumpless_identification bumpless_commissioning)
     target_include_directories(bumpless_fuzz_readers PUBLIC
       $<TARGET_PROPERTY:${owner},INTERFACE_INCLUDE_DIRECTORIES>)
   endforeach()
@@ -70,7 +70,7 @@ if(BUMPLESS_FUZZ)
     PRIVATE fmt::fmt tomlplusplus::tomlplusplus PkgConfig::MATIO bumpless_warnings)
   set(fuzz_readers bumpless_fuzz_readers)
 else()
-  set(fuzz_readers bumpless::app bumpless::identification bumpless::io)
+  set(fuzz_readers bumpless::identification bumpless::io)
 endif()
 
 add_custom_target(bumpless_fuzzers)

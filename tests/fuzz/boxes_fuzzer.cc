@@ -5,13 +5,13 @@
 #include <string_view>
 
 #include "bumpless/io/config.h"
-#include "bumpless/app/verification_boxes.h"
+#include "bumpless/io/verification_boxes.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   static const bumpless::Scenario scenario = bumpless::DefaultScenario();
   const std::string_view text(reinterpret_cast<const char*>(data), size);
   try {
-    bumpless::app::ReadVerificationBoxesString(text, "boxes.toml", scenario);
+    bumpless::io::ReadVerificationBoxesString(text, "boxes.toml", scenario);
   } catch (const bumpless::io::ConfigError&) {
   }
   return 0;

@@ -6,12 +6,12 @@ bumpless_add_test(tuner_test
   SOURCES tuner_test.cc
   LIBRARIES bumpless::optim)
 
-# The verifier (Ipopt): acceptance tests of issue 6. The shipped boxes are read through the
-# apps' box-file reader; the W_0 mutation lives here, not in the library.
-if(TARGET bumpless_app)
+# The verifier (Ipopt): acceptance tests of issue 6. The shipped boxes are read through
+# bumpless_io's box-file reader; the W_0 mutation lives here, not in the library.
+if(BUMPLESS_BUILD_IO)
   bumpless_add_test(verifier_test
     SOURCES verifier_test.cc verifier_mutations.cc
-    LIBRARIES bumpless::optim bumpless::app Boost::headers)
+    LIBRARIES bumpless::optim bumpless::io Boost::headers)
 endif()
 
 # White box: the Ipopt adapter's Newton-then-quasi-Newton strategy.

@@ -24,7 +24,7 @@
 #include <gtest/gtest.h>
 #include <unsupported/Eigen/MatrixFunctions>
 
-#include "bumpless/app/verification_boxes.h"
+#include "bumpless/io/verification_boxes.h"
 #include "bumpless/core/residual.h"
 #include "bumpless/core/simulator.h"
 #include "verifier_mutations.h"
@@ -32,8 +32,8 @@
 namespace bumpless::optim {
 namespace {
 
-using app::VerificationCase;
-using app::VerificationSet;
+using io::VerificationCase;
+using io::VerificationSet;
 
 // Starts per verification in these tests (the command's default is 8).
 constexpr int kTestStarts = 4;
@@ -41,7 +41,7 @@ constexpr int kTestStarts = 4;
 constexpr double kTight = 1e-9;
 
 const VerificationSet& ShippedSet() {
-  static const VerificationSet set = app::ReadVerificationBoxes(
+  static const VerificationSet set = io::ReadVerificationBoxes(
       std::filesystem::path(BUMPLESS_DATA_DIR) / "verification" / "boxes.toml", DefaultScenario());
   return set;
 }

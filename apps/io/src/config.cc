@@ -41,7 +41,13 @@ std::string DescribeSeedError(std::string_view text) {
 
 namespace {
 
+using toml_values::Document;
+using toml_values::FailNode;
+using toml_values::JoinKey;
 using toml_values::LineOf;
+using toml_values::ParseDocument;
+using toml_values::SubTable;
+using toml_values::TableView;
 using toml_values::TypeName;
 
 // ---------------------------------------------------------------------------------------------
@@ -95,102 +101,8 @@ std::string DescribeChoices(const std::array<Choice<E>, N>& choices) {
   return out;
 }
 
-std::string Join(const std::vector<std::string>& items) {
-  std::string out;
-  for (std::size_t i = 0; i < items.size(); ++i) {
-    if (i > 0) out += ", ";
-    out += items[i];
-  }
-  return out;
-}
-
-std::string Join(std::string_view prefix, std::string_view name) {
-  if (prefix.empty()) return std::string(name);
-  return fmt::format("{}.{}", prefix, name);
-}
-
-/// One parsed file.
-struct Document {
-  std::string name;  // display name, also the path opened
-  toml::table root;
-};
-
-// ---------------------------------------------------------------------------------------------
-// A view of one TOML table: reads keys by name, remembers which names it accepts, and rejects
-// every other key.
-
-class TableView {
- public:
-  TableView(const Document& doc, const toml::table& table, std::string key)
-      : doc_(doc), table_(table), key_(std::move(key)) {}
-
-  /// The node of `name`, or nullptr; `name` becomes an accepted key.
-  const toml::node* Get(std::string_view name) {
-    accepted_.emplace_back(name);
-    return table_.get(name);
-  }
-
-  /// Whether the table has `name` (does not accept it).
-  bool Has(std::string_view name) const { return table_.contains(name); }
-
-  std::string KeyOf(std::string_view name) const { return Join(key_, name); }
-
-  SourceLocation Where(std::string_view name) const {
-    const auto it = table_.find(name);
-    if (it == table_.end()) return WhereTable();
-    return {doc_.name, LineOf(it->first.source()), KeyOf(name)};
-  }
-
-  SourceLocation WhereTable() const { return {doc_.name, LineOf(table_.source()), key_}; }
-
-  [[noreturn]] void Fail(std::string_view name, std::string what) const {
-    throw ConfigError(Where(name), std::move(what));
-  }
-
-  /// For a required key that is absent: the table's line, the key's name.
-  [[noreturn]] void FailMissing(std::string_view name, std::string what) const {
-    SourceLocation where = WhereTable();
-    where.path = KeyOf(name);
-    throw ConfigError(std::move(where), std::move(what));
-  }
-
-  /// Throws for the first key (in file order) that was never asked for.
-  void RejectUnknown() const {
-    const toml::key* first_key = nullptr;
-    const toml::node* first_node = nullptr;
-    for (const auto& [key, node] : table_) {
-      bool known = false;
-      for (const std::string& a : accepted_) known = known || a == key.str();
-      if (known) continue;
-      if (first_key == nullptr || LineOf(key.source()) < LineOf(first_key->source())) {
-        first_key = &key;
-        first_node = &node;
-      }
-    }
-    if (first_key == nullptr) return;
-    std::string what = fmt::format("unknown {} (expected one of {})",
-                                   first_node->is_table() ? "table" : "key", Join(accepted_));
-    throw ConfigError({doc_.name, LineOf(first_key->source()), KeyOf(first_key->str())},
-                      std::move(what));
-  }
-
-  const Document& doc() const { return doc_; }
-  const std::string& key() const { return key_; }
-
- private:
-  const Document& doc_;
-  const toml::table& table_;
-  std::string key_;
-  std::vector<std::string> accepted_;
-};
-
 // ---------------------------------------------------------------------------------------------
 // Values.
-
-[[noreturn]] void FailNode(const Document& doc, const toml::node& node, std::string key,
-                           std::string what) {
-  throw ConfigError({doc.name, LineOf(node.source()), std::move(key)}, std::move(what));
-}
 
 /// A quantity node: a finite number in `si`, or "<number> <unit>".
 double QuantityOf(const Document& doc, const toml::node& node, const std::string& key,
@@ -243,25 +155,8 @@ std::optional<E> Pick(TableView& view, std::string_view name,
   view.Fail(name, fmt::format("expected {} (got \"{}\")", DescribeChoices(choices), s->get()));
 }
 
-const toml::table* SubTable(TableView& view, std::string_view name) {
-  const toml::node* node = view.Get(name);
-  if (node == nullptr) return nullptr;
-  const auto* t = node->as_table();
-  if (t == nullptr) view.Fail(name, fmt::format("expected a table (got {})", TypeName(*node)));
-  return t;
-}
-
 // ---------------------------------------------------------------------------------------------
 // Reading the files.
-
-Document ParseDocument(std::string_view text, const std::string& name) {
-  try {
-    return Document{name, toml::parse(text, std::string_view(name))};
-  } catch (const toml::parse_error& e) {
-    throw ConfigError({name, LineOf(e.source()), ""},
-                      fmt::format("syntax error: {}", e.description()));
-  }
-}
 
 std::filesystem::path Identity(const std::filesystem::path& p) {
   std::error_code ec;
@@ -381,14 +276,14 @@ void ApplyPlant(TableView& view, std::string_view core_prefix, PlantSpec& spec, 
   ForEachField(spec.params, [&](std::string_view name, double& field, std::string_view unit) {
     if (const std::optional<double> v = Quantity(view, name, unit)) {
       field = *v;
-      sources[Join(core_prefix, name)] = view.Where(name);
+      sources[JoinKey(core_prefix, name)] = view.Where(name);
       has_S = has_S || name == "S";
       has_ra = has_ra || name == "ra";
     }
   });
   if (const std::optional<ValveModel> valve = Pick(view, "valve", kValveModels)) {
     spec.params.valve = *valve;
-    sources[Join(core_prefix, "valve")] = view.Where("valve");
+    sources[JoinKey(core_prefix, "valve")] = view.Where("valve");
   }
   const std::optional<double> piston = Quantity(view, "piston_diameter", "m");
   const std::optional<double> rod = Quantity(view, "rod_diameter", "m");
@@ -425,12 +320,12 @@ PlantParams Resolve(const PlantSpec& spec, std::string_view core_prefix, Sources
   PlantParams p = spec.params;
   if (spec.bore) {
     p.S = AnnulusArea(spec.bore->piston, spec.bore->rod);
-    sources[Join(core_prefix, "S")] = spec.bore->where;
+    sources[JoinKey(core_prefix, "S")] = spec.bore->where;
   }
   // With u_max <= 0 ra is left alone, so that core's check names u_max, not ra.
   if (spec.rating && p.u_max > 0.0) {
     p.ra = ValveGainFromRating(spec.rating->flow, spec.rating->drop, p.u_max);
-    sources[Join(core_prefix, "ra")] = spec.rating->where;
+    sources[JoinKey(core_prefix, "ra")] = spec.rating->where;
   }
   return p;
 }
@@ -565,7 +460,7 @@ void ApplyProgram(TableView& view, Program& program, Sources& sources) {
       sources[core] = segment_view.WhereTable();
       program.segments.push_back(ReadSegment(segment_view));
       for (std::string_view field : SegmentFields(program.segments.back())) {
-        if (segment_view.Has(field)) sources[Join(core, field)] = segment_view.Where(field);
+        if (segment_view.Has(field)) sources[JoinKey(core, field)] = segment_view.Where(field);
       }
     }
   }
@@ -577,7 +472,9 @@ void ApplyProgram(TableView& view, Program& program, Sources& sources) {
 
 void ApplySwitching(TableView& view, SwitchingOptions& o, Sources& sources) {
   sources["switching"] = view.WhereTable();
-  auto record = [&](std::string_view name) { sources[Join("switching", name)] = view.Where(name); };
+  auto record = [&](std::string_view name) {
+    sources[JoinKey("switching", name)] = view.Where(name);
+  };
   auto quantity = [&](std::string_view name, std::string_view si, double& field) {
     if (const std::optional<double> v = Quantity(view, name, si)) {
       field = *v;
@@ -652,7 +549,7 @@ void ApplySwitching(TableView& view, SwitchingOptions& o, Sources& sources) {
 void ApplySimulation(TableView& view, SimulationOptions& o, Sources& sources) {
   sources["simulation"] = view.WhereTable();
   auto record = [&](std::string_view name) {
-    sources[Join("simulation", name)] = view.Where(name);
+    sources[JoinKey("simulation", name)] = view.Where(name);
   };
   if (const auto v = Quantity(view, "plant_step", "s")) {
     o.plant_step = *v;
@@ -687,7 +584,7 @@ void ApplySimulation(TableView& view, SimulationOptions& o, Sources& sources) {
     TableView n(view.doc(), *t, "simulation.noise");
     sources["simulation.noise"] = n.WhereTable();
     auto record_noise = [&](std::string_view name) {
-      sources[Join("simulation.noise", name)] = n.Where(name);
+      sources[JoinKey("simulation.noise", name)] = n.Where(name);
     };
     if (const auto v = Quantity(n, "sigma_y", "m")) {
       o.noise.sigma_y = *v;
@@ -732,7 +629,7 @@ void ApplySimulation(TableView& view, SimulationOptions& o, Sources& sources) {
 void ApplyCommission(TableView& view, CommissionSettings& c, Sources& sources) {
   sources["commission"] = view.WhereTable();
   auto record = [&](std::string_view name) {
-    sources[Join("commission", name)] = view.Where(name);
+    sources[JoinKey("commission", name)] = view.Where(name);
   };
   auto positive = [&](std::string_view name, std::string_view si, double& field) {
     if (const std::optional<double> v = Quantity(view, name, si)) {

@@ -93,4 +93,66 @@ double NumberOf(std::string_view file, const toml::node& node, const std::string
   return value;
 }
 
+Document ParseDocument(std::string_view text, const std::string& name) {
+  try {
+    return Document{name, toml::parse(text, std::string_view(name))};
+  } catch (const toml::parse_error& e) {
+    throw ConfigError({name, LineOf(e.source()), ""},
+                      fmt::format("syntax error: {}", e.description()));
+  }
+}
+
+std::string JoinKey(std::string_view prefix, std::string_view name) {
+  if (prefix.empty()) return std::string(name);
+  return fmt::format("{}.{}", prefix, name);
+}
+
+void FailNode(const Document& doc, const toml::node& node, std::string key, std::string what) {
+  Fail(doc.name, node, std::move(key), std::move(what));
+}
+
+SourceLocation TableView::Where(std::string_view name) const {
+  const auto it = table_.find(name);
+  if (it == table_.end()) return WhereTable();
+  return {doc_.name, LineOf(it->first.source()), KeyOf(name)};
+}
+
+SourceLocation TableView::WhereTable() const {
+  return {doc_.name, LineOf(table_.source()), key_};
+}
+
+void TableView::FailMissing(std::string_view name, std::string what) const {
+  SourceLocation where = WhereTable();
+  where.path = KeyOf(name);
+  throw ConfigError(std::move(where), std::move(what));
+}
+
+void TableView::RejectUnknown() const {
+  const toml::key* first_key = nullptr;
+  const toml::node* first_node = nullptr;
+  for (const auto& [key, node] : table_) {
+    bool known = false;
+    for (const std::string& a : accepted_) known = known || a == key.str();
+    if (known) continue;
+    if (first_key == nullptr || LineOf(key.source()) < LineOf(first_key->source())) {
+      first_key = &key;
+      first_node = &node;
+    }
+  }
+  if (first_key == nullptr) return;
+  std::string list;
+  for (const std::string& a : accepted_) list += (list.empty() ? "" : ", ") + a;
+  throw ConfigError({doc_.name, LineOf(first_key->source()), KeyOf(first_key->str())},
+                    fmt::format("unknown {} (expected one of {})",
+                                first_node->is_table() ? "table" : "key", list));
+}
+
+const toml::table* SubTable(TableView& view, std::string_view name) {
+  const toml::node* node = view.Get(name);
+  if (node == nullptr) return nullptr;
+  const auto* t = node->as_table();
+  if (t == nullptr) view.Fail(name, fmt::format("expected a table (got {})", TypeName(*node)));
+  return t;
+}
+
 }  // namespace bumpless::io::toml_values

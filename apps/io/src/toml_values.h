@@ -1,17 +1,20 @@
-// Private to bumpless_io (not installed; no toml++ in io's public headers): reading one TOML
-// value of a configuration file, with the error form of config.h (`file:line: key: what was
-// expected`). Shared by the scenario reader (config.cc), the grid reader (grid.cc) and, until it
-// moves into bumpless_io, apps' verification-box reader (verification_boxes.cc, which reaches
-// this directory through a private include path of bumpless_app), which differ in their tables,
-// not in how a number or a quantity is read.
+// Private to bumpless_io (not installed; no toml++ in io's public headers): reading a TOML
+// configuration file, one table and one value at a time, with the error form of config.h
+// (`file:line: key: what was expected`). Shared by the scenario reader (config.cc), the grid
+// reader (grid.cc) and the verification-box reader (verification_boxes.cc), which differ in
+// their tables, not in how a table is walked or a number or a quantity is read.
 #pragma once
 
 #include <cstddef>
 #include <filesystem>
 #include <string>
 #include <string_view>
+#include <utility>
+#include <vector>
 
 #include <toml++/toml.h>
+
+#include "bumpless/io/config.h"
 
 namespace bumpless::io::toml_values {
 
@@ -40,5 +43,71 @@ double QuantityOf(std::string_view file, const toml::node& node, const std::stri
 
 /// A finite dimensionless number (integer or floating point). @throws ConfigError otherwise.
 double NumberOf(std::string_view file, const toml::node& node, const std::string& key);
+
+/// One parsed file.
+struct Document {
+  std::string name;  // display name, also the path opened
+  toml::table root;
+};
+
+/// @throws ConfigError "<name>:<line>: syntax error: <description>"
+Document ParseDocument(std::string_view text, const std::string& name);
+
+/// "prefix.name", or "name" when prefix is empty: the key of a table's entry.
+std::string JoinKey(std::string_view prefix, std::string_view name);
+
+/// @throws ConfigError at the node's line of `doc`, naming `key`.
+[[noreturn]] void FailNode(const Document& doc, const toml::node& node, std::string key,
+                           std::string what);
+
+/// A view of one TOML table of a document: reads keys by name, remembers which names it
+/// accepts, and rejects every other key (RejectUnknown).
+class TableView {
+ public:
+  /// `key`: the table's own key ("plant", "box[2]"; empty for the root).
+  TableView(const Document& doc, const toml::table& table, std::string key)
+      : doc_(doc), table_(table), key_(std::move(key)) {}
+
+  /// The node of `name`, or nullptr; `name` becomes an accepted key.
+  const toml::node* Get(std::string_view name) {
+    accepted_.emplace_back(name);
+    return table_.get(name);
+  }
+
+  /// Whether the table has `name` (does not accept it).
+  bool Has(std::string_view name) const { return table_.contains(name); }
+
+  std::string KeyOf(std::string_view name) const { return JoinKey(key_, name); }
+
+  /// The line of `name`'s key; the table's line when the table lacks it.
+  SourceLocation Where(std::string_view name) const;
+  /// The table's line, the table's key.
+  SourceLocation WhereTable() const;
+
+  [[noreturn]] void Fail(std::string_view name, std::string what) const {
+    throw ConfigError(Where(name), std::move(what));
+  }
+
+  /// For a required key that is absent: the table's line, the key's name.
+  [[noreturn]] void FailMissing(std::string_view name, std::string what) const;
+
+  /// @throws ConfigError "unknown key|table (expected one of <accepted>)" for the first key (in
+  ///         file order) that was never asked for.
+  void RejectUnknown() const;
+
+  const Document& doc() const { return doc_; }
+  const toml::table& table() const { return table_; }
+  const std::string& key() const { return key_; }
+
+ private:
+  const Document& doc_;
+  const toml::table& table_;
+  std::string key_;
+  std::vector<std::string> accepted_;
+};
+
+/// The table of `name` in `view` (accepted), or nullptr when absent.
+/// @throws ConfigError "expected a table (got ...)" when `name` is not a table.
+const toml::table* SubTable(TableView& view, std::string_view name);
 
 }  // namespace bumpless::io::toml_values

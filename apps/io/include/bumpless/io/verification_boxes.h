@@ -47,13 +47,13 @@
 #include "bumpless/optim/simulation_check.h"
 #include "bumpless/optim/verifier.h"
 
-namespace bumpless::app {
+namespace bumpless::io {
 
 /// One box verified for one residual model.
 struct VerificationCase {
   optim::ResidualBox box;  // derived: M, b from the model when not declared
   ResidualModelKind model = ResidualModelKind::kSampled;
-  io::SourceLocation where;                     // the [[box]] header
+  SourceLocation where;                         // the [[box]] header
   std::optional<optim::Range> valve_bandwidth;  // [Hz] the box's valve_bandwidth, if declared
 };
 
@@ -81,10 +81,4 @@ VerificationSet ReadVerificationBoxes(const std::filesystem::path& file, const S
 VerificationSet ReadVerificationBoxesString(std::string_view toml, std::string_view name,
                                             const Scenario& scenario);
 
-/// data/verification/boxes.toml as it was at build time (the command's default boxes).
-std::string_view DefaultVerificationBoxesToml();
-
-/// Display name of the built-in copy.
-inline constexpr const char* kDefaultBoxesName = "built-in data/verification/boxes.toml";
-
-}  // namespace bumpless::app
+}  // namespace bumpless::io

@@ -1,4 +1,4 @@
-#include "bumpless/app/verification_boxes.h"
+#include "bumpless/io/verification_boxes.h"
 
 #include <array>
 #include <cerrno>
@@ -20,136 +20,77 @@
 #include "bumpless/core/supervisor.h"
 #include "toml_values.h"
 
-namespace bumpless::app {
+namespace bumpless::io {
 namespace {
 
-// The file boundary's names (bumpless/io/config.h; toml_values.h is private to bumpless_io,
-// reached until this reader moves there).
-using io::ConfigError;
-using io::SourceLocation;
-namespace toml_values = io::toml_values;
 using optim::Range;
 
+using toml_values::Document;
+using toml_values::FailNode;
 using toml_values::LineOf;
+using toml_values::ParseDocument;
+using toml_values::SubTable;
+using toml_values::TableView;
 using toml_values::TypeName;
 
-struct Doc {
-  std::string name;
-  toml::table root;
-};
-
-[[noreturn]] void FailAt(const Doc& doc, const toml::node& node, const std::string& key,
-                         std::string what) {
-  throw ConfigError({doc.name, LineOf(node.source()), key}, std::move(what));
-}
-
-// A table whose keys are read by name; unread keys are rejected.
-class Keys {
- public:
-  Keys(const Doc& doc, const toml::table& table, std::string prefix)
-      : doc_(doc), table_(table), prefix_(std::move(prefix)) {}
-
-  const toml::node* Get(std::string_view name) {
-    accepted_.emplace_back(name);
-    return table_.get(name);
-  }
-  std::string KeyOf(std::string_view name) const {
-    return prefix_.empty() ? std::string(name) : prefix_ + "." + std::string(name);
-  }
-  SourceLocation WhereTable() const { return {doc_.name, LineOf(table_.source()), prefix_}; }
-  SourceLocation Where(std::string_view name) const {
-    const auto it = table_.find(name);
-    if (it == table_.end()) return WhereTable();
-    return {doc_.name, LineOf(it->first.source()), KeyOf(name)};
-  }
-  void RejectUnknown() const {
-    const toml::key* first = nullptr;
-    for (const auto& [key, node] : table_) {
-      bool known = false;
-      for (const std::string& a : accepted_) known = known || a == key.str();
-      if (!known && (first == nullptr || LineOf(key.source()) < LineOf(first->source()))) {
-        first = &key;
-      }
-    }
-    if (first == nullptr) return;
-    std::string list;
-    for (const std::string& a : accepted_) list += (list.empty() ? "" : ", ") + a;
-    throw ConfigError({doc_.name, LineOf(first->source()), KeyOf(first->str())},
-                      fmt::format("unknown key (expected one of {})", list));
-  }
-  const Doc& doc() const { return doc_; }
-
- private:
-  const Doc& doc_;
-  const toml::table& table_;
-  std::string prefix_;
-  std::vector<std::string> accepted_;
-};
-
-double QuantityOf(const Doc& doc, const toml::node& node, const std::string& key,
-                  std::string_view si) {
-  return toml_values::QuantityOf(doc.name, node, key, si);
-}
-
-double NumberOf(const Doc& doc, const toml::node& node, const std::string& key) {
-  return toml_values::NumberOf(doc.name, node, key);
+// A quantity [si], or a dimensionless number when si is empty.
+double ValueOf(const Document& doc, const toml::node& node, const std::string& key,
+               std::string_view si) {
+  return si.empty() ? toml_values::NumberOf(doc.name, node, key)
+                    : toml_values::QuantityOf(doc.name, node, key, si);
 }
 
 // A quantity (fixed) or [lo, hi]; si empty: a dimensionless number.
-Range RangeOf(const Doc& doc, const toml::node& node, const std::string& key, std::string_view si) {
-  const auto one = [&](const toml::node& n, const std::string& k) {
-    return si.empty() ? NumberOf(doc, n, k) : QuantityOf(doc, n, k, si);
-  };
+Range RangeOf(const Document& doc, const toml::node& node, const std::string& key,
+              std::string_view si) {
   if (const auto* a = node.as_array()) {
     const std::string what = si.empty()
                                  ? "expected [lo, hi] (two numbers)"
                                  : fmt::format("expected [lo, hi] (two quantities [{}])", si);
     if (a->size() != 2)
-      FailAt(doc, node, key, fmt::format("{} (got {} elements)", what, a->size()));
-    const Range r{one(*a->get(0), key + "[0]"), one(*a->get(1), key + "[1]")};
+      FailNode(doc, node, key, fmt::format("{} (got {} elements)", what, a->size()));
+    const Range r{ValueOf(doc, *a->get(0), key + "[0]", si),
+                  ValueOf(doc, *a->get(1), key + "[1]", si)};
     if (!(r.hi >= r.lo)) {
-      FailAt(doc, node, key, fmt::format("expected lo <= hi (got [{}, {}])", r.lo, r.hi));
+      FailNode(doc, node, key, fmt::format("expected lo <= hi (got [{}, {}])", r.lo, r.hi));
     }
     return r;
   }
-  const double x = one(node, key);
+  const double x = ValueOf(doc, node, key, si);
   return {x, x};
 }
 
-std::vector<double> ListOf(const Doc& doc, const toml::node& node, const std::string& key,
+std::vector<double> ListOf(const Document& doc, const toml::node& node, const std::string& key,
                            std::string_view si) {
   std::vector<double> out;
-  const auto one = [&](const toml::node& n, const std::string& k) {
-    return si.empty() ? NumberOf(doc, n, k) : QuantityOf(doc, n, k, si);
-  };
   if (const auto* a = node.as_array()) {
-    if (a->empty()) FailAt(doc, node, key, "expected a non-empty array");
+    if (a->empty()) FailNode(doc, node, key, "expected a non-empty array");
     for (size_t i = 0; i < a->size(); ++i)
-      out.push_back(one(*a->get(i), fmt::format("{}[{}]", key, i)));
+      out.push_back(ValueOf(doc, *a->get(i), fmt::format("{}[{}]", key, i), si));
   } else {
-    out.push_back(one(node, key));
+    out.push_back(ValueOf(doc, node, key, si));
   }
   return out;
 }
 
-std::vector<ResidualModelKind> ModelsOf(const Doc& doc, const toml::node& node,
+std::vector<ResidualModelKind> ModelsOf(const Document& doc, const toml::node& node,
                                         const std::string& key) {
   constexpr const char* kExpected = "expected \"sampled\", \"paper\" or an array of them";
   std::vector<ResidualModelKind> out;
   const auto one = [&](const toml::node& n, const std::string& k) {
     const auto* s = n.as_string();
-    if (s == nullptr) FailAt(doc, n, k, fmt::format("{} (got {})", kExpected, TypeName(n)));
+    if (s == nullptr) FailNode(doc, n, k, fmt::format("{} (got {})", kExpected, TypeName(n)));
     for (const ResidualModelKind m : {ResidualModelKind::kSampled, ResidualModelKind::kPaper}) {
       if (s->get() == ToString(m)) return m;  // core's names (supervisor.h)
     }
-    FailAt(doc, n, k, fmt::format("{} (got \"{}\")", kExpected, s->get()));
+    FailNode(doc, n, k, fmt::format("{} (got \"{}\")", kExpected, s->get()));
   };
   if (const auto* a = node.as_array()) {
-    if (a->empty()) FailAt(doc, node, key, kExpected);
+    if (a->empty()) FailNode(doc, node, key, kExpected);
     for (size_t i = 0; i < a->size(); ++i) {
       const ResidualModelKind m = one(*a->get(i), fmt::format("{}[{}]", key, i));
       for (ResidualModelKind seen : out) {
-        if (seen == m) FailAt(doc, *a->get(i), fmt::format("{}[{}]", key, i), "duplicate model");
+        if (seen == m) FailNode(doc, *a->get(i), fmt::format("{}[{}]", key, i), "duplicate model");
       }
       out.push_back(m);
     }
@@ -185,7 +126,7 @@ struct Found {
 
 class BoxKeys {
  public:
-  BoxKeys(Keys& box, Keys* defaults) : box_(box), defaults_(defaults) {}
+  BoxKeys(TableView& box, TableView* defaults) : box_(box), defaults_(defaults) {}
   Found Get(std::string_view name) {
     if (const toml::node* n = box_.Get(name)) return {n, box_.KeyOf(name), box_.Where(name)};
     if (defaults_ != nullptr) {
@@ -197,8 +138,8 @@ class BoxKeys {
   }
 
  private:
-  Keys& box_;
-  Keys* defaults_;
+  TableView& box_;
+  TableView* defaults_;
 };
 
 // Position of the first force phase: the last move target (or y_start) before it [m].
@@ -252,25 +193,17 @@ std::string AfterField(const std::string& message) {
   return colon == std::string::npos ? message : message.substr(colon + 2);
 }
 
-VerificationSet Read(const Doc& doc, const Scenario& scenario) {
+VerificationSet Read(const Document& doc, const Scenario& scenario) {
   VerificationSet set;
   set.name = doc.name;
-  Keys root(doc, doc.root, "");
-  const auto table_of = [&](std::string_view name) -> const toml::table* {
-    const toml::node* n = root.Get(name);
-    if (n == nullptr) return nullptr;
-    if (!n->is_table()) {
-      FailAt(doc, *n, std::string(name), fmt::format("expected a table (got {})", TypeName(*n)));
-    }
-    return n->as_table();
-  };
-  const toml::table* defaults_table = table_of("defaults");
+  TableView root(doc, doc.root, "");
+  const toml::table* defaults_table = SubTable(root, "defaults");
   const toml::node* boxes_node = root.Get("box");
-  const toml::table* peak_table = table_of("peak_gains");
-  const toml::table* sim_table = table_of("simulation_check");
+  const toml::table* peak_table = SubTable(root, "peak_gains");
+  const toml::table* sim_table = SubTable(root, "simulation_check");
   root.RejectUnknown();
 
-  std::optional<Keys> defaults;
+  std::optional<TableView> defaults;
   if (defaults_table != nullptr) {
     defaults.emplace(doc, *defaults_table, "defaults");
     for (const char* k : kBoxKeys) {
@@ -283,12 +216,12 @@ VerificationSet Read(const Doc& doc, const Scenario& scenario) {
   if (boxes_node != nullptr) {
     const auto* boxes = boxes_node->as_array();
     if (boxes == nullptr || !boxes->is_array_of_tables()) {
-      FailAt(doc, *boxes_node, "box", "expected an array of tables ([[box]])");
+      FailNode(doc, *boxes_node, "box", "expected an array of tables ([[box]])");
     }
     std::set<std::string> names;
     for (size_t i = 0; i < boxes->size(); ++i) {
       const toml::table& t = *boxes->get(i)->as_table();
-      Keys box(doc, t, fmt::format("box[{}]", i));
+      TableView box(doc, t, fmt::format("box[{}]", i));
       BoxKeys keys(box, defaults ? &*defaults : nullptr);
       std::map<std::string, SourceLocation> where;  // field -> key that set it
 
@@ -299,7 +232,8 @@ VerificationSet Read(const Doc& doc, const Scenario& scenario) {
       }
       const std::string name = name_node->as_string()->get();
       if (!names.insert(name).second) {
-        FailAt(doc, *name_node, box.KeyOf("name"), fmt::format("duplicate box name \"{}\"", name));
+        FailNode(doc, *name_node, box.KeyOf("name"),
+                 fmt::format("duplicate box name \"{}\"", name));
       }
       const auto required = [&](std::string_view key, std::string_view si) {
         const Found f = keys.Get(key);
@@ -429,7 +363,7 @@ VerificationSet Read(const Doc& doc, const Scenario& scenario) {
   }
 
   if (peak_table != nullptr) {
-    Keys keys(doc, *peak_table, "peak_gains");
+    TableView keys(doc, *peak_table, "peak_gains");
     optim::PeakGainBox box;
     box.name = "peak_gains";
     box.plant = scenario.plant;
@@ -440,10 +374,10 @@ VerificationSet Read(const Doc& doc, const Scenario& scenario) {
         throw ConfigError({doc.name, LineOf(peak_table->source()), keys.KeyOf(key)},
                           fmt::format("required (a quantity [{}] >= 0)", si));
       }
-      const double x = QuantityOf(doc, *n, keys.KeyOf(key), si);
+      const double x = toml_values::QuantityOf(doc.name, *n, keys.KeyOf(key), si);
       if (!(x >= 0.0))
-        FailAt(doc, *n, keys.KeyOf(key),
-               fmt::format("expected a quantity [{}] >= 0 (got {})", si, x));
+        FailNode(doc, *n, keys.KeyOf(key),
+                 fmt::format("expected a quantity [{}] >= 0 (got {})", si, x));
       return Range{-x, x};
     };
     const toml::node* k = keys.Get("k");
@@ -469,7 +403,7 @@ VerificationSet Read(const Doc& doc, const Scenario& scenario) {
   }
 
   if (sim_table != nullptr) {
-    Keys keys(doc, *sim_table, "simulation_check");
+    TableView keys(doc, *sim_table, "simulation_check");
     SimulationGrid grid;
     const auto positive_list = [&](std::string_view key, std::string_view si) {
       const toml::node* n = keys.Get(key);
@@ -480,7 +414,7 @@ VerificationSet Read(const Doc& doc, const Scenario& scenario) {
       std::vector<double> v = ListOf(doc, *n, keys.KeyOf(key), si);
       for (double x : v) {
         if (!(x > 0.0))
-          FailAt(doc, *n, keys.KeyOf(key), fmt::format("expected values > 0 (got {})", x));
+          FailNode(doc, *n, keys.KeyOf(key), fmt::format("expected values > 0 (got {})", x));
       }
       return v;
     };
@@ -496,28 +430,19 @@ VerificationSet Read(const Doc& doc, const Scenario& scenario) {
   return set;
 }
 
-Doc Parse(std::string_view text, std::string name) {
-  try {
-    return Doc{name, toml::parse(text, std::string_view(name))};
-  } catch (const toml::parse_error& e) {
-    throw ConfigError({name, LineOf(e.source()), ""},
-                      fmt::format("syntax error: {}", e.description()));
-  }
-}
-
 }  // namespace
 
 VerificationSet ReadVerificationBoxes(const std::filesystem::path& file, const Scenario& scenario) {
   const std::string name = file.string();
   const std::string text = toml_values::ReadConfigText(file, name);
-  VerificationSet set = Read(Parse(text, name), scenario);
+  VerificationSet set = Read(ParseDocument(text, name), scenario);
   set.inputs.push_back(file);
   return set;
 }
 
 VerificationSet ReadVerificationBoxesString(std::string_view toml, std::string_view name,
                                             const Scenario& scenario) {
-  return Read(Parse(toml, std::string(name)), scenario);
+  return Read(ParseDocument(toml, std::string(name)), scenario);
 }
 
-}  // namespace bumpless::app
+}  // namespace bumpless::io
