@@ -11,6 +11,7 @@
 #include <cmath>
 #include <fstream>
 #include <memory>
+#include <optional>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -82,17 +83,6 @@ nlohmann::ordered_json DeadZonesJson(const std::vector<optim::DeadZoneReport>& z
                    {"entry_within_F_tol", d.entry_within}});
   }
   return out;
-}
-
-// The widths to run the program with: per phase, the largest over the scenarios.
-std::vector<double> PhaseWidths(const std::vector<optim::DeadZoneReport>& zones, int phases,
-                                bool minimal) {
-  std::vector<double> widths(static_cast<std::size_t>(phases), 0.0);
-  for (const optim::DeadZoneReport& d : zones) {
-    double& w = widths[static_cast<std::size_t>(d.phase)];
-    w = std::max(w, minimal ? d.minimal_width : d.tuned_width);
-  }
-  return widths;
 }
 
 int RunTune(const TuneFlags& flags, std::ostream& out, std::ostream& err) {
@@ -175,6 +165,7 @@ int RunTune(const TuneFlags& flags, std::ostream& out, std::ostream& err) {
     out << fmt::format("scenario   {}\ngrid       k = {} N/m\nF_tol      {} N\n", file.name,
                        fmt::join(options.grid.stiffness, ", "), file.scenario.switching.F_tol);
     std::vector<optim::DeadZoneReport> zones;
+    std::optional<std::vector<double>> widths;  // supplied_widths [s]; nullopt: not all phases
     if (flags.dead_zone_only) {
       const optim::DeadZoneSearchResult r = optim::FindMinimalDeadZones(options);
       zones = r.dead_zones;
@@ -187,7 +178,7 @@ int RunTune(const TuneFlags& flags, std::ostream& out, std::ostream& err) {
       j["gains"] = GainsJson(file.scenario.controller);
       j["simulations"] = r.simulations;
       j["wall_time_s"] = r.wall_time;
-      tuned.switching.supplied_widths = PhaseWidths(zones, phases, true);
+      widths = optim::SuppliedWidths(zones, phases, optim::ReportedWidth::kMinimal);
     } else {
       const optim::TuneResult r = optim::Tune(options);
       if (terminal) err << "\n";
@@ -248,7 +239,7 @@ int RunTune(const TuneFlags& flags, std::ostream& out, std::ostream& err) {
       }
       j["scenarios"] = std::move(scenarios);
       tuned.controller = r.gains_after;
-      tuned.switching.supplied_widths = PhaseWidths(zones, phases, false);
+      widths = optim::SuppliedWidths(zones, phases, optim::ReportedWidth::kTuned);
     }
     out << fmt::format("{:<9} {:>6} {:>6} {:>13} {:>12} {:>10} {:>10} {:>10}\n", "scenario",
                        "phase", "switch", "analytic [s]", "minimal [s]", "tuned [s]", "peak [N]",
@@ -269,7 +260,8 @@ int RunTune(const TuneFlags& flags, std::ostream& out, std::ostream& err) {
              "(the force loop tracking the start of the force segment)\n";
     }
     j["dead_zone"] = DeadZonesJson(zones);
-    j["widths_s"] = tuned.switching.supplied_widths;
+    tuned.switching.supplied_widths = widths.value_or(std::vector<double>{});
+    j["widths_s"] = widths ? nlohmann::ordered_json(*widths) : nlohmann::ordered_json(nullptr);
 
     if (!flags.json.empty()) {
       WriteFileAtomically(flags.json, j.dump(2) + "\n", inputs);
@@ -278,6 +270,11 @@ int RunTune(const TuneFlags& flags, std::ostream& out, std::ostream& err) {
     if (!flags.out_bench.empty()) {
       if (!usable) {
         return Fail(err, "tune: no usable result; --out-bench not written", kExitFailure);
+      }
+      if (!widths) {
+        return Fail(err,
+                    "tune: no dead zone measured for every force phase; --out-bench not written",
+                    kExitFailure);
       }
       tuned.switching.policy = SwitchPolicy::kSupplied;
       WriteFileAtomically(flags.out_bench,

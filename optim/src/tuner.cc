@@ -7,11 +7,14 @@
 #include <exception>
 #include <iomanip>
 #include <map>
+#include <optional>
 #include <nlopt.hpp>
 #include <sstream>
 #include <stdexcept>
+#include <string>
 #include <variant>
 
+#include "bumpless/core/validation.h"
 #include "bumpless/optim/solvers.h"
 #include "problem.h"
 
@@ -825,6 +828,29 @@ std::string BriefReport(const TuneResult& r) {
       << d.minimal_width << " s, tuned " << d.tuned_width << " s, peak " << d.peak << " N";
   }
   return s.str();
+}
+
+std::optional<std::vector<double>> SuppliedWidths(const std::vector<DeadZoneReport>& zones,
+                                                  int phases, ReportedWidth which) {
+  if (phases < 0) throw FieldError("phases", "must be >= 0", std::to_string(phases));
+  std::vector<std::optional<double>> widths(static_cast<std::size_t>(phases));
+  for (std::size_t i = 0; i < zones.size(); ++i) {
+    const DeadZoneReport& d = zones[i];
+    if (d.phase < 0 || d.phase >= phases) {
+      throw FieldError("zones[" + std::to_string(i) + "].phase",
+                       "must be in [0, " + std::to_string(phases) + ") (a force phase)",
+                       std::to_string(d.phase));
+    }
+    const double w = which == ReportedWidth::kMinimal ? d.minimal_width : d.tuned_width;
+    std::optional<double>& out = widths[static_cast<std::size_t>(d.phase)];
+    out = std::max(out.value_or(w), w);
+  }
+  std::vector<double> out;
+  for (const std::optional<double>& w : widths) {
+    if (!w) return std::nullopt;
+    out.push_back(*w);
+  }
+  return out;
 }
 
 }  // namespace bumpless::optim

@@ -10,6 +10,8 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include "bumpless/core/validation.h"
+
 namespace bumpless::optim {
 namespace {
 
@@ -287,6 +289,35 @@ TEST(TunerTest, SampledLoopStabilityFlagsAnExcessiveForceGain) {
   const TuneResult robust = EvaluatePoint(o, {1000.0});
   EXPECT_GT(robust.scenarios[0].spectral_radius, 1.0);
   EXPECT_FALSE(robust.IsUsable());
+}
+
+// The one rule from dead zones to supplied widths (tune --out-bench and commissioning's tuned
+// row): per phase, the largest width over the grid's scenarios, the minimal or the tuned one.
+TEST(SuppliedWidthsTest, EachPhaseTakesItsLargestWidthOverTheScenarios) {
+  const auto zone = [](int scenario, int phase, double minimal, double tuned) {
+    DeadZoneReport d;
+    d.scenario = scenario;
+    d.phase = phase;
+    d.minimal_width = minimal;
+    d.tuned_width = tuned;
+    return d;
+  };
+  // Scenario-major, as the searches report them; scenario 1 needs the wider zone in phase 0,
+  // scenario 0 in phase 1 (and the tuned widths order the other way).
+  const std::vector<DeadZoneReport> zones = {zone(0, 0, 0.10, 0.40), zone(0, 1, 0.30, 0.20),
+                                             zone(1, 0, 0.25, 0.15), zone(1, 1, 0.05, 0.35)};
+  EXPECT_EQ(SuppliedWidths(zones, 2, ReportedWidth::kMinimal), (std::vector<double>{0.25, 0.30}));
+  EXPECT_EQ(SuppliedWidths(zones, 2, ReportedWidth::kTuned), (std::vector<double>{0.40, 0.35}));
+  // A phase without a measured dead zone has no width: no widths at all, not a 0 s zone.
+  EXPECT_EQ(SuppliedWidths(zones, 3, ReportedWidth::kMinimal), std::nullopt);
+  EXPECT_EQ(SuppliedWidths({}, 0, ReportedWidth::kTuned), std::vector<double>{});
+  // A report of a phase the program does not have names the report.
+  try {
+    SuppliedWidths(zones, 1, ReportedWidth::kTuned);
+    ADD_FAILURE() << "expected a FieldError";
+  } catch (const FieldError& e) {
+    EXPECT_EQ(e.path(), "zones[1].phase");
+  }
 }
 
 }  // namespace

@@ -307,16 +307,12 @@ void SimulateProgram(CommissionRun& run, StepOutcome& outcome) {
 
 void Compare(CommissionRun& run, StepOutcome& outcome) {
   PolicyComparisonOptions options;
-  std::vector<double> widths;
-  const std::vector<optim::DeadZoneReport>& zones =
-      run.tune ? run.tune->dead_zones : run.dead_zone_search->dead_zones;
-  for (const optim::DeadZoneReport& d : zones) {
-    if (d.scenario != 0) continue;
-    widths.push_back(run.tune ? d.tuned_width : d.minimal_width);
-  }
-  if (static_cast<int>(widths.size()) == CountForcePhases(run.program_scenario.program)) {
-    options.tuned_widths = widths;
-  }
+  // The widths `bumpless tune --out-bench` would write (optim::SuppliedWidths); no "tuned" row
+  // when a force phase has no measured dead zone.
+  options.tuned_widths = optim::SuppliedWidths(
+      run.tune ? run.tune->dead_zones : run.dead_zone_search->dead_zones,
+      CountForcePhases(run.program_scenario.program),
+      run.tune ? optim::ReportedWidth::kTuned : optim::ReportedWidth::kMinimal);
   options.threads = run.options.threads;  // the runs in parallel (results do not depend on it)
   run.policies = ComparePolicies(run.program_scenario, options);
   int failed = 0;

@@ -360,4 +360,19 @@ TuneResult Tune(const TuneOptions& options);
 /// A short multi-line human-readable report (no trailing newline).
 std::string BriefReport(const TuneResult& r);
 
+/// Which width of a DeadZoneReport a program is run with.
+enum class ReportedWidth {
+  kMinimal,  // minimal_width: FindMinimalDeadZones' w_min
+  kTuned,    // tuned_width: the width at Tune's result
+};
+
+/// The one rule from a search's dead zones to SwitchingOptions::supplied_widths (policy
+/// kSupplied; `bumpless tune --out-bench` and commissioning's tuned policy row): one width per
+/// force phase 0 .. phases-1 [s], the largest `which` width over the grid's scenarios, so that
+/// one set of widths serves every load of the grid. nullopt when some phase has no report (no
+/// switch back of that phase was measured): no width is known for it.
+/// @throws FieldError for phases < 0 or a report's phase outside [0, phases).
+std::optional<std::vector<double>> SuppliedWidths(const std::vector<DeadZoneReport>& zones,
+                                                  int phases, ReportedWidth which);
+
 }  // namespace bumpless::optim
