@@ -4,6 +4,7 @@
 #include "bumpless/core/friction.h"
 #include "bumpless/core/validation.h"
 
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 #include <stdexcept>
@@ -89,6 +90,10 @@ void Validate(const SwitchingOptions& o, std::string_view prefix) {
               o.max_path_jerk);
   }
   RequirePositive(prefix, "rest_velocity", o.rest_velocity, "m/s");
+  if (!(o.force_start_periods >= 0.0) || !std::isfinite(o.force_start_periods)) {
+    FailField(prefix, "force_start_periods", "must be a finite number >= 0 (0: off)",
+              o.force_start_periods);
+  }
 }
 
 Supervisor::Supervisor(const Program& program, const PlantParams& model,
@@ -296,6 +301,7 @@ SupervisorOutput Supervisor::Step(double t, const State& x) {
       if (mode_ == Mode::kForce) {
         out.switched = true;
         out.reason = SwitchReason::kForceSegmentStart;
+        PlanForceStart(t, x);
       }
       continue;
     }
@@ -362,6 +368,12 @@ SupervisorOutput Supervisor::Step(double t, const State& x) {
   if (mode_ == Mode::kForce) {
     out.position = HeldPosition();
     out.force = stage_ == Stage::kSegment ? force_.Evaluate(t) : ForceReference{force_.F0, 0.0};
+    if (stage_ == Stage::kSegment && force_blend_.duration > 0.0) {
+      out.force = force_blend_.Apply(t, out.force);
+      // The switch's window covers the whole blend (metrics.h), as a re-planned path's does.
+      const double blend_end = force_blend_.t0 + force_blend_.duration;
+      if (t < blend_end - eps) out.settle_until = blend_end;
+    }
   } else {
     if (path_active_ && t >= path_end_ - eps) path_active_ = false;
     const bool moving = stage_ == Stage::kSegment &&
@@ -374,7 +386,18 @@ SupervisorOutput Supervisor::Step(double t, const State& x) {
     }
     out.force = ImpliedForce(out.position);
   }
+  implied_rate_ = mode_ == Mode::kPosition ? out.force.dF : 0.0;
   return out;
+}
+
+void Supervisor::PlanForceStart(double t, const State& x) {
+  force_blend_ = ForceStartBlend{};
+  if (!(switching_.force_start_periods > 0.0)) return;
+  // The measured F, at the rate of the force the position reference implied (see the header).
+  // Within the segment (the dead zone after it holds F0): at most half of it.
+  const double T =
+      std::min(switching_.force_start_periods, 0.5 * force_.periods) / force_.frequency;
+  force_blend_ = ForceStartBlend{t, T, force_.F0, HydraulicForce(model_, x), implied_rate_};
 }
 
 void Supervisor::WatchResidual(double t, const State& x) {

@@ -48,6 +48,16 @@ ForceReference ForceSine::Evaluate(double t) const {
   return {F0 + amplitude * env * s, amplitude * (denv * s + env * w * c)};
 }
 
+ForceReference ForceStartBlend::Apply(double t, const ForceReference& program) const {
+  const double dt = t - t0;
+  if (!(duration > 0.0) || dt < 0.0 || dt >= duration) return program;
+  const SmoothStep s = SmoothStep7(dt / duration);
+  const double start = F_m - F0 + dF_m * dt;  // the measured start, extended at its rate [N]
+  const double wave = program.F - F0;         // the program's [N]
+  return {F0 + wave * s.s + start * (1.0 - s.s),
+          program.dF * s.s + dF_m * (1.0 - s.s) + (wave - start) * s.ds / duration};
+}
+
 namespace {
 
 // Grid of the path's derivatives over tau for the peak searches: the jerk is a 4th-degree

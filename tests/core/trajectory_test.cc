@@ -62,6 +62,35 @@ TEST(TrajectoryTest, RampedForceSineJoinsF0WithZeroSlope) {
   EXPECT_NEAR(f.Evaluate(1.125).F, 60.0, 1e-9);  // full amplitude in the middle
 }
 
+// The bumpless start of a force phase (trajectory.h): from the measured force and rate at the
+// switch to the program's sine, C^1 (the force law's need) and equal to it after T.
+TEST(TrajectoryTest, ForceStartBlendStartsAtTheMeasuredForceAndJoinsTheProgram) {
+  const ForceSine sine{2.0, 100.0, 50.0, 1.0, 6.0, 0.0};
+  const ForceStartBlend blend{2.0, 0.75, 100.0, 102.1, -3.0};
+  const ForceReference start = blend.Apply(2.0, sine.Evaluate(2.0));
+  EXPECT_NEAR(start.F, 102.1, 1e-12);
+  EXPECT_NEAR(start.dF, -3.0, 1e-12);
+  for (double t : {2.75, 3.0, 5.0}) {
+    const ForceReference program = sine.Evaluate(t);
+    const ForceReference r = blend.Apply(t, program);
+    EXPECT_EQ(r.F, program.F) << t;
+    EXPECT_EQ(r.dF, program.dF) << t;
+  }
+  // dF is the derivative of F (central differences), and both are continuous at t0 + T.
+  const double h = 1e-6;
+  for (double t = 2.001; t < 2.75; t += 0.0371) {
+    const double numeric =
+        (blend.Apply(t + h, sine.Evaluate(t + h)).F - blend.Apply(t - h, sine.Evaluate(t - h)).F) /
+        (2.0 * h);
+    EXPECT_NEAR(blend.Apply(t, sine.Evaluate(t)).dF, numeric, 1e-4) << t;
+  }
+  const double end = 2.75;
+  EXPECT_NEAR(blend.Apply(end - 1e-9, sine.Evaluate(end - 1e-9)).F, sine.Evaluate(end).F, 1e-6);
+  EXPECT_NEAR(blend.Apply(end - 1e-9, sine.Evaluate(end - 1e-9)).dF, sine.Evaluate(end).dF, 1e-4);
+  // A zero duration is no blend.
+  EXPECT_EQ(ForceStartBlend{}.Apply(2.1, sine.Evaluate(2.1)).F, sine.Evaluate(2.1).F);
+}
+
 TEST(ProgramTest, DefaultProgramHasTwoDifferentForcePhases) {
   const Program p = DefaultProgram();
   ASSERT_EQ(CountForcePhases(p), 2);

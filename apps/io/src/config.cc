@@ -522,6 +522,10 @@ void ApplySwitching(TableView& view, SwitchingOptions& o, Sources& sources) {
   }
   quantity("max_path_jerk", "m/s^3", o.max_path_jerk);
   quantity("rest_velocity", "m/s", o.rest_velocity);
+  if (const std::optional<double> v = Number(view, "force_start_periods")) {
+    o.force_start_periods = *v;
+    record("force_start_periods");
+  }
   if (const toml::table* t = SubTable(view, "hysteresis")) {
     TableView h(view.doc(), *t, "switching.hysteresis");
     sources["switching.hysteresis"] = h.WhereTable();

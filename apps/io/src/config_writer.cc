@@ -119,6 +119,7 @@ std::string FormatScenarioToml(const Scenario& s, std::string_view comment) {
   out += fmt::format("path_time_factor = {}\n", Number(w.path_time_factor));
   Line(out, "max_path_jerk", w.max_path_jerk, "m/s^3");
   Line(out, "rest_velocity", w.rest_velocity, "m/s");
+  out += fmt::format("force_start_periods = {}\n", Number(w.force_start_periods));
   out += "\n[switching.hysteresis]\n";
   const bool position = w.hysteresis.signal == HysteresisSignal::kPosition;
   out += fmt::format("signal = \"{}\"\n", position ? "position" : "force");

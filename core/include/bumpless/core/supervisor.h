@@ -41,6 +41,16 @@
 // A path that leaves the stroke, or needs longer than max_dead_zone, is not run: the switch is
 // the plain one to the hold at y_sp and the dead zone is marked not feasible, with the reason.
 //
+// Bumpless start of a force phase (SwitchingOptions::force_start_periods > 0, combines with every
+// policy; issue 14, the S1 -> S2 direction). At S1 -> S2 the force reference starts from the
+// measured F, at the rate of the force the position reference implied (which the position loop
+// was tracking; a backward difference of the measured F would carry the pressure noise divided
+// by Ts into the plan), and fades the program's sine in over that many of its periods (at most
+// half the segment; trajectory.h, ForceStartBlend). The switch's metrics window covers the
+// whole blend and metrics_window after it (settle_until), and F_expected is the blended
+// reference, planned at the switch from the measured F and the references known before it
+// only. Its cost is the departure from the program's sine during the blend.
+//
 // Watching the residual motion (analytic and re-initialised policies). The width rests on the
 // controllers' model; a plant whose friction the model lacks can make the sampled loop reverse
 // it (friction.h), and the motion then never comes to rest. At the end of the dead zone (the
@@ -117,6 +127,11 @@ struct SwitchingOptions {
   double path_time_factor = 3.0;  // the path's duration over the shortest within the jerk [1]
   double max_path_jerk = 0.0;     // jerk limit of the path [m/s^3]; 0: the program's moves'
   double rest_velocity = 1e-3;    // kReinitialised: the dead zone ends once |v| <= this [m/s]
+  // The bumpless start of a force phase (trajectory.h, ForceStartBlend): the force reference
+  // starts from the measured force and rate at S1 -> S2 and blends into the program's over
+  // this many periods of the segment's sine (at most half the segment) [1]; 0: the program's
+  // reference from the switch on.
+  double force_start_periods = 0.0;
 };
 
 /// Throws std::invalid_argument naming the field.
@@ -202,6 +217,7 @@ class Supervisor {
 
   void StartSegment(std::size_t index, double t);
   void PlanSwitchBackPath(double t, const State& x);
+  void PlanForceStart(double t, const State& x);
   void WatchResidual(double t, const State& x);
   void EnterDeadZone(double t, const State& x);
   PositionReference HeldPosition() const { return {y_target_, 0.0, 0.0, 0.0}; }
@@ -226,6 +242,9 @@ class Supervisor {
   double y_target_ = 0.0;               // position the holds keep [m]
   RestToRestMove move_;
   ForceSine force_;
+  ForceStartBlend force_blend_;  // of the current force phase
+  double implied_rate_ = 0.0;    // dF of the position reference's implied force at the
+                                 // previous control instant [N/s] (the force start's rate)
   int phase_ = -1;               // current force phase
   double switch_back_at_ = 0.0;  // [s]
   bool relay_armed_ = false;

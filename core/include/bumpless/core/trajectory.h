@@ -26,6 +26,19 @@
 // whose planned peak jerk max |j_d| is <= j_max (found by doubling, then bisection on a grid of
 // the jerk over tau), times `time_factor` >= 1 (slower paths stop more gently), and rejects a
 // path that leaves |y| <= y_limit.
+//
+// Bumpless start of a force phase (issue 14, the S1 -> S2 direction): the force law's bumpless
+// transfer. At the switch t0 the reference starts from the measured force F_m = F(t0) at a rate
+// dF_m consistent with the motion (the supervisor's: the rate of the force the position
+// reference implied, which the position loop was tracking), and blends into
+// the program's F_p (F_p - F0 = A sin(...) for the sine) over T:
+//   F_d(t) = F0 + (F_p(t) - F0) s(tau) + (F_m - F0 + dF_m (t - t0)) (1 - s(tau)),
+//   tau = (t - t0) / T,
+// s the 7th-order smooth step above (its first three derivatives vanish at 0 and 1), so
+// F_d(t0) = F_m, dF_d(t0) = dF_m, and F_d = F_p from t0 + T on, C^3 across both ends. The
+// program's sine is faded in (an envelope, not a catch-up), so the reference deviates from the
+// program by at most |F_p - F0| + |F_m - F0| + |dF_m| T during the blend. It is planned at t0,
+// from data known then only.
 #pragma once
 
 #include <string>
@@ -63,6 +76,18 @@ struct ForceSine {
   double ramp_periods = 0.0;                               // r, 0 <= r <= n / 2
   double duration() const { return periods / frequency; }  // [s]
   ForceReference Evaluate(double t) const;
+};
+
+/// Bumpless start of a force phase (see the header): from t0 [s] over T [s], the reference
+/// goes from the measured force F_m [N], at the rate dF_m [N/s], to the program's, C^3 in t.
+struct ForceStartBlend {
+  double t0 = 0.0;        // the switch [s]
+  double duration = 0.0;  // T [s]; 0: no blend
+  double F0 = 0.0;        // the program's static force L(y_sp, 0) [N]
+  double F_m = 0.0;       // measured F at t0 [N]
+  double dF_m = 0.0;      // the start's rate dF/dt at t0 [N/s]
+  /// The reference at t [s] given the program's there.
+  ForceReference Apply(double t, const ForceReference& program) const;
 };
 
 /// A 7th-order path from a non-zero state to rest (see the header).
