@@ -18,7 +18,9 @@
 #include <cstring>
 #include <ctime>
 #include <deque>
+#include <memory>
 #include <optional>
+#include <stdexcept>
 #include <string>
 #include <system_error>
 #include <thread>
@@ -272,15 +274,39 @@ void CheckOutputs(std::span<const std::filesystem::path> outputs,
   }
 }
 
-namespace {
+namespace detail_atomic {
 
-/// A target's content in its temporary file, synced, not yet renamed.
+/// A target's content in its temporary file: written (Write), synced (Finish), then renamed
+/// over the target (Commit). Destroyed before Commit, it removes the temporary file.
 class PreparedFile {
  public:
-  PreparedFile(const std::filesystem::path& path, std::string_view content)
+  explicit PreparedFile(const std::filesystem::path& path)
       : path_(path),
         target_(path.parent_path().empty() ? std::filesystem::path(".") / path : path),
-        temp_(Prepare(path, target_, content)) {}
+        temp_(Create(path, target_)) {}
+
+  void Write(std::string_view content) {
+    const char* data = content.data();
+    std::size_t left = content.size();
+    while (left > 0) {
+      const ssize_t n = ::write(temp_.fd(), data, left);
+      if (n < 0) {
+        if (errno == EINTR) continue;
+        FailIo(path_, "cannot write", errno);
+      }
+      data += n;
+      left -= static_cast<std::size_t>(n);
+    }
+  }
+
+  /// Syncs and closes the temporary file (once; later calls do nothing).
+  void Finish() {
+    if (temp_.fd() < 0) return;
+    if (::fsync(temp_.fd()) != 0) FailIo(path_, "cannot sync", errno);
+    if (const int close_error = temp_.Close(); close_error != 0) {
+      FailIo(path_, "cannot close", close_error);
+    }
+  }
 
   /// Renames the temporary file over the target and syncs the directory.
   void Commit() {
@@ -296,9 +322,10 @@ class PreparedFile {
     }
   }
 
+  const std::filesystem::path& path() const { return path_; }
+
  private:
-  static TempFile Prepare(const std::filesystem::path& path, const std::filesystem::path& target,
-                          std::string_view content) {
+  static TempFile Create(const std::filesystem::path& path, const std::filesystem::path& target) {
     mode_t mode = 0666;  // the kernel applies the umask to a new file
     struct stat existing {};
     const bool replacing = ::stat(target.c_str(), &existing) == 0;
@@ -308,21 +335,6 @@ class PreparedFile {
     if (!created) FailIo(path, "cannot create a temporary file", error);
     TempFile temp = std::move(*created);
     if (replacing && ::fchmod(temp.fd(), mode) != 0) FailIo(path, "cannot set the mode", errno);
-    const char* data = content.data();
-    std::size_t left = content.size();
-    while (left > 0) {
-      const ssize_t n = ::write(temp.fd(), data, left);
-      if (n < 0) {
-        if (errno == EINTR) continue;
-        FailIo(path, "cannot write", errno);
-      }
-      data += n;
-      left -= static_cast<std::size_t>(n);
-    }
-    if (::fsync(temp.fd()) != 0) FailIo(path, "cannot sync", errno);
-    if (const int close_error = temp.Close(); close_error != 0) {
-      FailIo(path, "cannot close", close_error);
-    }
     return temp;
   }
 
@@ -331,7 +343,7 @@ class PreparedFile {
   TempFile temp_;
 };
 
-}  // namespace
+}  // namespace detail_atomic
 
 void WriteFileAtomically(const std::filesystem::path& path, std::string_view content,
                          std::span<const std::filesystem::path> inputs) {
@@ -340,8 +352,15 @@ void WriteFileAtomically(const std::filesystem::path& path, std::string_view con
 }
 
 void WriteFilesAtomically(std::span<const OutputFile> files,
-                          std::span<const std::filesystem::path> inputs) {
+                          std::span<const std::filesystem::path> inputs,
+                          std::span<OutputStream* const> streams) {
   std::vector<std::filesystem::path> paths;
+  for (const OutputStream* stream : streams) {
+    if (stream == nullptr || stream->committed_) {
+      throw std::invalid_argument("WriteFilesAtomically: a stream is null or committed already");
+    }
+    paths.push_back(stream->path());
+  }
   for (const OutputFile& f : files) paths.push_back(f.path);
   CheckOutputs(paths, inputs);
 
@@ -360,19 +379,52 @@ void WriteFilesAtomically(std::span<const OutputFile> files,
   std::deque<DirectoryLock> locks;
   for (const auto& d : dirs) locks.emplace_back(d.second);
 
+  // Streams first (they are written already), then the files, in order.
+  using detail_atomic::PreparedFile;
+  std::vector<PreparedFile*> ready;
+  for (OutputStream* stream : streams) {
+    stream->file_->Finish();
+    ready.push_back(stream->file_.get());
+  }
   std::deque<PreparedFile> prepared;  // deque: a PreparedFile owns its temporary file, no moves
-  for (const OutputFile& f : files) prepared.emplace_back(f.path, f.content);
+  for (const OutputFile& f : files) {
+    PreparedFile& file = prepared.emplace_back(f.path);
+    file.Write(f.content);
+    file.Finish();
+    ready.push_back(&file);
+  }
   const int delay_ms = RenameDelayMs();
-  for (std::size_t i = 0; i < prepared.size(); ++i) {
+  for (std::size_t i = 0; i < ready.size(); ++i) {
     if (i > 0 && delay_ms > 0) std::this_thread::sleep_for(std::chrono::milliseconds(delay_ms));
     try {
-      prepared[i].Commit();
+      ready[i]->Commit();
     } catch (const OutputError& e) {
       if (i == 0) throw;
       throw OutputError(e.kind(), fmt::format("{} (after {} of the {} outputs were replaced)",
-                                              e.what(), i, prepared.size()));
+                                              e.what(), i, ready.size()));
     }
   }
+  for (OutputStream* stream : streams) stream->committed_ = true;
+}
+
+OutputStream::OutputStream(const std::filesystem::path& path,
+                           std::span<const std::filesystem::path> inputs) {
+  CheckOutputPath(path, inputs);
+  file_ = std::make_unique<detail_atomic::PreparedFile>(path);
+}
+
+OutputStream::~OutputStream() = default;
+
+void OutputStream::Write(std::string_view data) {
+  if (committed_) {
+    throw OutputError(OutputError::Kind::kIo,
+                      fmt::format("{}: written after it was committed", file_->path().string()));
+  }
+  file_->Write(data);
+}
+
+const std::filesystem::path& OutputStream::path() const {
+  return file_->path();
 }
 
 }  // namespace bumpless::app

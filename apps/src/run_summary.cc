@@ -9,15 +9,6 @@
 namespace bumpless::app {
 namespace {
 
-/// Time span of the series: its first column when that is "t [s]".
-bool TimeSpan(const TimeSeries& series, double& t0, double& t1) {
-  if (series.columns() == 0 || series.rows() == 0) return false;
-  if (!series.headers().front().starts_with("t [")) return false;
-  t0 = series.column(0).front();
-  t1 = series.column(0).back();
-  return true;
-}
-
 template <typename... Args>
 void Line(fmt::memory_buffer& out, fmt::format_string<Args...> format, Args&&... args) {
   fmt::format_to(std::back_inserter(out), format, std::forward<Args>(args)...);
@@ -36,13 +27,11 @@ std::string FormatSummary(const SimulationResult& result, const RunInfo& info) {
   Line(out, "status     {}: {}", ToString(result.status), result.message);
   if (!result.ok()) Line(out, "t_event    {:.6g} s", result.t_event);
   Line(out, "scenario   {}", info.scenario);
-  double t0 = 0.0;
-  double t1 = 0.0;
-  if (TimeSpan(result.series, t0, t1)) {
-    Line(out, "simulated  {:.6g} s to {:.6g} s, {} samples of {} columns", t0, t1,
-         result.series.rows(), result.series.columns());
+  if (result.samples > 0) {
+    Line(out, "simulated  {:.6g} s to {:.6g} s, {} samples of {} columns", result.t_first,
+         result.t_last, result.samples, result.series.columns());
   } else {
-    Line(out, "simulated  {} samples of {} columns", result.series.rows(), result.series.columns());
+    Line(out, "simulated  {} samples of {} columns", result.samples, result.series.columns());
   }
   Line(out, "seed       {}", result.seed);
   Line(out, "csv        {}", info.csv);
@@ -96,10 +85,8 @@ std::string FormatResultJson(const SimulationResult& result, const RunInfo& info
   doc["seed"] = result.seed;
   doc["scenario"] = info.scenario;
   doc["csv"] = info.csv;
-  doc["samples"] = result.series.rows();
-  double t0 = 0.0;
-  double t1 = 0.0;
-  doc["t_end"] = TimeSpan(result.series, t0, t1) ? Number(t1) : nlohmann::ordered_json(nullptr);
+  doc["samples"] = result.samples;
+  doc["t_end"] = result.samples > 0 ? Number(result.t_last) : nlohmann::ordered_json(nullptr);
   nlohmann::ordered_json switches = nlohmann::ordered_json::array();
   for (const SwitchEvent& e : result.switches) {
     nlohmann::ordered_json j;

@@ -80,12 +80,15 @@ int RunSimulate(const SimulateArgs& args, std::ostream& out, std::ostream& err) 
     CheckOutputs(outputs, file.inputs, names);
 
     // 3. Ranges.
-    io::CheckScenario(file, [](const Scenario& s) { Validate(s); });
+    io::CheckScenario(file, [](const Scenario& s) { Validate(s, SeriesStorage::kStreamed); });
 
-    // 4. The run. Simulate throws std::invalid_argument only for invalid input, which
-    //    CheckScenario maps back to the file.
+    // 4. The run, its CSV streamed to the output's temporary file as it runs (constant memory
+    //    for a program of any length). Simulate throws std::invalid_argument only for invalid
+    //    input, which CheckScenario maps back to the file.
+    OutputStream csv(args.out, file.inputs);
+    io::CsvSink sink([&csv](std::string_view text) { csv.Write(text); });
     SimulationResult result;
-    io::CheckScenario(file, [&](const Scenario& s) { result = Simulate(s); });
+    io::CheckScenario(file, [&](const Scenario& s) { result = Simulate(s, sink); });
 
     // 5. Outputs.
     RunInfo info;
@@ -95,9 +98,11 @@ int RunSimulate(const SimulateArgs& args, std::ostream& out, std::ostream& err) 
     // Both outputs as one set. A failed run (exit 1) writes them too: they hold the partial
     // run up to the event, the diagnosis of the failure, and stderr says so.
     try {
-      std::vector<OutputFile> files = {{args.out, io::FormatCsv(result.series)}};
+      sink.Flush();
+      std::vector<OutputFile> files;
       if (args.json) files.push_back({*args.json, FormatResultJson(result, info)});
-      WriteFilesAtomically(files, file.inputs);
+      OutputStream* const streams[] = {&csv};
+      WriteFilesAtomically(files, file.inputs, streams);
     } catch (const OutputError& e) {
       return Fail(err, e.what(), ExitStatusOf(e));
     }

@@ -60,7 +60,7 @@ double ControlSteps(const Scenario& s) {
 
 /// The size limits of simulator.h: the run's control periods and its logged samples, naming
 /// the key that makes the run too long.
-void ValidateRunLength(const Scenario& s) {
+void ValidateRunLength(const Scenario& s, SeriesStorage storage) {
   const double Ts = s.controller.Ts;
   const SimulationOptions& o = s.simulation;
   auto too_long = [Ts](double duration) { return !(duration / Ts <= kMaxControlSteps); };
@@ -99,7 +99,7 @@ void ValidateRunLength(const Scenario& s) {
     }
   }
   const double samples = ControlSteps(s) / o.decimation + 2.0;
-  if (samples > kMaxLoggedSamples) {
+  if (storage == SeriesStorage::kHeld && samples > kMaxLoggedSamples) {
     std::ostringstream what;
     what << "the run would log " << static_cast<long long>(samples) << " samples, more than "
          << static_cast<long long>(kMaxLoggedSamples)
@@ -129,7 +129,7 @@ Scenario DefaultScenario() {
   return s;
 }
 
-void Validate(const Scenario& s) {
+void Validate(const Scenario& s, SeriesStorage storage) {
   Validate(s.plant, "plant");
   if (s.model) Validate(*s.model, "model");
   Validate(s.controller, "controller");
@@ -162,7 +162,7 @@ void Validate(const Scenario& s) {
   if (o.decimation < 1) FailSimulation("decimation", "must be >= 1", o.decimation);
   if (!(o.t_end >= 0.0) || !std::isfinite(o.t_end))
     FailSimulation("t_end", "must be >= 0 s", o.t_end);
-  ValidateRunLength(s);
+  ValidateRunLength(s, storage);
   if (!(o.noise.sigma_y >= 0.0) || !std::isfinite(o.noise.sigma_y)) {
     FailSimulation("noise.sigma_y", "must be >= 0 m", o.noise.sigma_y);
   }
@@ -180,8 +180,10 @@ void Validate(const Scenario& s) {
   }
 }
 
-Simulation::Simulation(const Scenario& scenario)
-    : scenario_((Validate(scenario), scenario)),
+Simulation::Simulation(const Scenario& scenario, SampleSink* sink)
+    : scenario_(
+          (Validate(scenario, sink ? SeriesStorage::kStreamed : SeriesStorage::kHeld), scenario)),
+      sink_(sink),
       model_(scenario.model.value_or(scenario.plant)),
       position_(model_, scenario.controller),
       force_(model_, scenario.controller),
@@ -196,7 +198,11 @@ Simulation::Simulation(const Scenario& scenario)
   max_steps_ = static_cast<long>(ControlSteps(scenario_));  // <= kMaxControlSteps + 1 (Validate)
   result_.seed = opt.noise.seed;
   result_.series = TimeSeries(Headers(scenario_.plant.valve));
-  result_.series.Reserve(static_cast<std::size_t>(max_steps_ / opt.decimation + 2));
+  if (sink_ != nullptr) {
+    sink_->Headers(result_.series.headers());
+  } else {
+    result_.series.Reserve(static_cast<std::size_t>(max_steps_ / opt.decimation + 2));
+  }
   result_.status = SimulationStatus::kCompleted;
   result_.message = "completed";
   x_ = opt.x0.value_or(EquilibriumState(scenario_.plant, scenario_.program.y_start));
@@ -253,7 +259,16 @@ bool Simulation::Step() {
                                                       out.force.F,
                                                       static_cast<double>(out.mode),
                                                       valve_[0]};
-    result_.series.Append(std::span<const double>(row).first(result_.series.columns()));
+    const std::span<const double> logged =
+        std::span<const double>(row).first(result_.series.columns());
+    if (sink_ != nullptr) {
+      sink_->Append(logged);
+    } else {
+      result_.series.Append(logged);
+    }
+    if (result_.samples == 0) result_.t_first = t;
+    result_.t_last = t;
+    ++result_.samples;
   }
   if (last) {
     finished_ = true;
@@ -332,9 +347,7 @@ void Simulation::SetDeadZoneWidth(int phase, double width) {
 }
 
 SimulationResult Simulation::Finish() && {
-  if (result_.series.rows() > 0) {
-    metrics_.Close(result_.series.column(kColT).back(), result_.ok());
-  }
+  if (result_.samples > 0) metrics_.Close(result_.t_last, result_.ok());
   result_.move_peak_jerk = metrics_.move_peak_jerk();
   result_.switches = metrics_.TakeSwitches();
   result_.phases = metrics_.TakePhases();
@@ -344,6 +357,12 @@ SimulationResult Simulation::Finish() && {
 
 SimulationResult Simulate(const Scenario& scenario) {
   Simulation simulation(scenario);
+  simulation.Run();
+  return std::move(simulation).Finish();
+}
+
+SimulationResult Simulate(const Scenario& scenario, SampleSink& sink) {
+  Simulation simulation(scenario, &sink);
   simulation.Run();
   return std::move(simulation).Finish();
 }

@@ -8,6 +8,7 @@
 #include <limits>
 #include <sstream>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include <gmock/gmock.h>
@@ -67,6 +68,74 @@ TEST(CsvTest, RejectsRaggedColumns) {
   EXPECT_THROW(io::FormatCsv(headers, columns), std::invalid_argument);
   const std::vector<std::vector<double>> one{{0.0}};
   EXPECT_THROW(io::FormatCsv(headers, one), std::invalid_argument);
+}
+
+TEST(CsvTest, AStreamedRunIsFormatCsvOfTheHeldSeriesByteForByteInAnyChunking) {
+  Scenario s = DefaultScenario();
+  s.simulation.t_end = 4.0;
+  s.simulation.decimation = 7;
+  s.simulation.noise = {1e-6, 1e4, true, 3};
+  const std::string held = io::FormatCsv(Simulate(s).series);
+  for (const std::size_t chunk : {std::size_t{1}, std::size_t{97}, std::size_t{1} << 16}) {
+    std::string text;
+    int writes = 0;
+    io::CsvSink sink(
+        [&](std::string_view part) {
+          text.append(part);
+          ++writes;
+        },
+        chunk);
+    const SimulationResult r = Simulate(s, sink);
+    sink.Flush();
+    EXPECT_EQ(text, held) << "chunk " << chunk;
+    EXPECT_EQ(sink.rows(), r.samples);
+    if (chunk == 1) {
+      EXPECT_EQ(writes, static_cast<int>(r.samples) + 1);  // a write per row
+    }
+  }
+}
+
+TEST(CsvTest, ASinkRejectsARowOfTheWrongWidth) {
+  io::CsvSink sink([](std::string_view) {});
+  const std::vector<std::string> headers{"t [s]", "y [m]"};
+  sink.Headers(headers);
+  const std::vector<double> row{1.0, 2.0, 3.0};
+  EXPECT_THROW(sink.Append(row), std::invalid_argument);
+}
+
+TEST(AtomicFileTest, AStreamReplacesItsTargetOnlyWhenItsSetIsCommitted) {
+  TempDir dir;
+  const std::filesystem::path csv = dir / "run.csv", json = dir / "run.json";
+  WriteText(csv, "old\n");
+  const auto only_targets = [&] {
+    int entries = 0;
+    for ([[maybe_unused]] const auto& e : std::filesystem::directory_iterator(dir.path())) {
+      ++entries;
+    }
+    return entries;
+  };
+  {
+    OutputStream stream(csv, {});
+    stream.Write("new ");
+    stream.Write("rows\n");
+    EXPECT_EQ(ReadText(csv), "old\n");  // not replaced while it is written
+    EXPECT_EQ(only_targets(), 2);       // run.csv and the stream's temporary file
+  }                                     // destroyed uncommitted
+  EXPECT_EQ(ReadText(csv), "old\n");
+  EXPECT_EQ(only_targets(), 1);  // no temporary file left
+  OutputStream stream(csv, {});
+  stream.Write("new rows\n");
+  const std::vector<OutputFile> files = {{json, "{}\n"}};
+  OutputStream* const streams[] = {&stream};
+  WriteFilesAtomically(files, {}, streams);
+  EXPECT_EQ(ReadText(csv), "new rows\n");
+  EXPECT_EQ(ReadText(json), "{}\n");
+  EXPECT_EQ(only_targets(), 2);
+  EXPECT_THROW(stream.Write("late"), OutputError);
+  EXPECT_THROW(WriteFilesAtomically({}, {}, streams), std::invalid_argument);
+  // A stream over an input is refused before anything is created.
+  const std::vector<std::filesystem::path> inputs = {csv};
+  EXPECT_THROW(OutputStream(csv, inputs), OutputError);
 }
 
 TEST(AtomicFileTest, WritesAndReplacesWithoutLeavingTemporaries) {

@@ -10,6 +10,7 @@
 #include <algorithm>
 #include <chrono>
 #include <filesystem>
+#include <fstream>
 #include <string>
 
 #include <gmock/gmock.h>
@@ -290,10 +291,6 @@ TEST(ReliabilityCliTest, AbsurdSizesExitTwoNamingTheKeyOrFlag) {
        "control periods of controller.Ts = 4.94066e-324 s"},
       {"[simulation]\nplant_step = 1e-300\n",
        "bumpless: s.toml:2: simulation.plant_step: must divide the control period"},
-      {"[simulation]\nt_end = \"1e5 s\"\n",
-       "bumpless: s.toml:1: simulation.decimation: the run would log 100000003 samples, more "
-       "than 16777216 (rows of up to 14 columns of 8 bytes); a run this long needs decimation "
-       ">= 6 (got 1)"},
   };
   for (const Case& c : cases) {
     WriteText(dir / "s.toml", c.toml);
@@ -302,6 +299,14 @@ TEST(ReliabilityCliTest, AbsurdSizesExitTwoNamingTheKeyOrFlag) {
     EXPECT_THAT(r.err, StartsWith(c.error)) << c.toml;
     EXPECT_EQ(r.err.find("bad_alloc"), std::string::npos);
   }
+  // A command that holds the run's series in memory refuses more rows than it can hold
+  // (simulate streams its rows to the CSV, so it has no such limit).
+  WriteText(dir / "s.toml", "[simulation]\nt_end = \"1e5 s\"\n");
+  const Outcome held = Bumpless(dir, "compare s.toml");
+  EXPECT_EQ(held.status, 2) << held.err;
+  EXPECT_THAT(held.err, HasSubstr("simulation.decimation: the run would log 100000003 samples, "
+                                  "more than 16777216 (rows of up to 14 columns of 8 bytes); a "
+                                  "run this long needs decimation >= 6 (got 1)"));
   Outcome r = Bumpless(dir, "tune --dead-zone-only --threads 100000");
   EXPECT_EQ(r.status, 2);
   EXPECT_THAT(r.err, StartsWith("bumpless: --threads: must be in [0, "));
@@ -324,6 +329,31 @@ TEST(ReliabilityCliTest, AbsurdSizesExitTwoNamingTheKeyOrFlag) {
   r = Bumpless(dir, "simulate short.toml --seed 18446744073709551615 --json run.json");
   EXPECT_EQ(r.status, 0) << r.err;
   EXPECT_THAT(ReadText(dir / "run.json"), HasSubstr("\"seed\": 18446744073709551615"));
+}
+
+// Issue 15: simulate writes its CSV while it runs, so its memory does not grow with the
+// program. 60 s and 1200 s of the default bench at 1 kHz (10 RK4 steps per period): held as a
+// series and one CSV string, the longer run would take about 1.14 M rows x 13 x 8 B = 119 MiB
+// more for the series alone.
+TEST(ReliabilityCliTest, SimulateTakesConstantMemoryForAnyProgramLength) {
+  TempDir dir;
+  const auto run = [&](const std::string& seconds) {
+    WriteText(dir / "long.toml", "[[program.segment]]\ntype = \"hold\"\nduration = \"" + seconds +
+                                     " s\"\n[simulation]\nplant_step = 1e-4\n");
+    const Measured m = RunMeasured(dir, {"simulate", "long.toml", "--out", "long.csv"});
+    EXPECT_EQ(m.status, 0) << m.err;
+    RecordProperty("simulate_" + seconds + "_s_max_rss_mib", std::to_string(m.max_rss_mib));
+    return m;
+  };
+  const Measured short_run = run("60");
+  const Measured long_run = run("1200");
+  // Every row is there: the header and t = 0, 1 ms, ..., 1200 s.
+  std::ifstream csv(dir / "long.csv");
+  std::size_t lines = 0;
+  for (std::string line; std::getline(csv, line);) ++lines;
+  EXPECT_EQ(lines, 1u + 1200001u);
+  EXPECT_LT(long_run.max_rss_mib - short_run.max_rss_mib, 4.0)
+      << short_run.max_rss_mib << " MiB for 60 s, " << long_run.max_rss_mib << " MiB for 1200 s";
 }
 
 TEST(ReliabilityCliTest, UnknownCommandsAndOptionsAreNamedWithTheNearestOne) {

@@ -2,8 +2,10 @@
 #include "bumpless/core/simulator.h"
 
 #include <cmath>
+#include <span>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -19,6 +21,66 @@ TEST(SimulatorTest, ColumnsCarryTheirUnits) {
       "u [V]", "y_d [m]", "v_d [m/s]", "a_d [m/s^2]", "F_d [N]", "mode [-]"};
   EXPECT_EQ(r.series.headers(), expected);
   EXPECT_EQ(r.series.rows(), 11u);  // t = 0, 1, ..., 10 ms
+}
+
+/// Keeps what a SampleSink is given.
+class RecordingSink final : public SampleSink {
+ public:
+  void Headers(std::span<const std::string> headers) override {
+    ++header_calls;
+    series = TimeSeries(std::vector<std::string>(headers.begin(), headers.end()));
+  }
+  void Append(std::span<const double> row) override { series.Append(row); }
+  int header_calls = 0;
+  TimeSeries series;
+};
+
+TEST(SimulatorTest, ASinkGetsTheRowsTheSeriesWouldHoldAndTheResultIsOtherwiseTheSame) {
+  Scenario s = DefaultScenario();
+  s.simulation.decimation = 3;  // the last row is logged off the decimation grid
+  s.simulation.noise = {1e-6, 1e4, true, 5};
+  const SimulationResult held = Simulate(s);
+  RecordingSink sink;
+  const SimulationResult streamed = Simulate(s, sink);
+  EXPECT_EQ(sink.header_calls, 1);
+  ASSERT_EQ(sink.series.headers(), held.series.headers());
+  ASSERT_EQ(sink.series.rows(), held.series.rows());
+  for (std::size_t c = 0; c < held.series.columns(); ++c) {
+    EXPECT_EQ(sink.series.column(c), held.series.column(c)) << held.series.headers()[c];
+  }
+  EXPECT_EQ(streamed.series.headers(), held.series.headers());
+  EXPECT_EQ(streamed.series.rows(), 0u);
+  EXPECT_EQ(streamed.samples, held.series.rows());
+  EXPECT_EQ(held.samples, held.series.rows());
+  EXPECT_EQ(streamed.t_first, 0.0);
+  EXPECT_EQ(streamed.t_last, held.series.column("t").back());
+  EXPECT_EQ(held.t_last, held.series.column("t").back());
+  ASSERT_EQ(streamed.switches.size(), held.switches.size());
+  for (std::size_t i = 0; i < held.switches.size(); ++i) {
+    EXPECT_EQ(streamed.switches[i].peak_force_deviation, held.switches[i].peak_force_deviation);
+    EXPECT_EQ(streamed.switches[i].t, held.switches[i].t);
+  }
+  ASSERT_EQ(streamed.phases.size(), held.phases.size());
+  for (std::size_t i = 0; i < held.phases.size(); ++i) {
+    EXPECT_EQ(streamed.phases[i].rms_error, held.phases[i].rms_error);
+    EXPECT_EQ(streamed.phases[i].t_end, held.phases[i].t_end);
+  }
+  EXPECT_EQ(streamed.move_peak_jerk, held.move_peak_jerk);
+  EXPECT_EQ(streamed.status, held.status);
+}
+
+TEST(SimulatorTest, OnlyAHeldSeriesLimitsTheLoggedRows) {
+  // A 24-hour hold at 1 kHz logs 86.4 million rows: too many to hold (kMaxLoggedSamples), fine
+  // to stream.
+  Scenario s = DefaultScenario();
+  s.program.segments = {HoldSegment{86400.0}};
+  try {
+    Validate(s);
+    FAIL() << "a 24-hour held series was accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("simulation.decimation"), std::string::npos) << e.what();
+  }
+  EXPECT_NO_THROW(Validate(s, SeriesStorage::kStreamed));
 }
 
 TEST(SimulatorTest, SameInputGivesTheSameBits) {

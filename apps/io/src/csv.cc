@@ -1,7 +1,9 @@
 #include "bumpless/io/csv.h"
 
+#include <algorithm>
 #include <iterator>
 #include <stdexcept>
+#include <utility>
 
 #include <fmt/format.h>
 
@@ -21,6 +23,24 @@ void AppendField(fmt::memory_buffer& out, std::string_view text) {
   out.push_back('"');
 }
 
+void AppendHeaderRow(fmt::memory_buffer& out, std::span<const std::string> headers) {
+  for (std::size_t c = 0; c < headers.size(); ++c) {
+    if (c > 0) out.push_back(',');
+    AppendField(out, headers[c]);
+  }
+  out.push_back('\n');
+}
+
+/// One data row; `value(c)` returns the row's c-th value.
+template <typename ValueFn>
+void AppendRow(fmt::memory_buffer& out, std::size_t count, ValueFn&& value) {
+  for (std::size_t c = 0; c < count; ++c) {
+    if (c > 0) out.push_back(',');
+    fmt::format_to(std::back_inserter(out), "{}", value(c));
+  }
+  out.push_back('\n');
+}
+
 /// `column(c)` returns the c-th column as a const std::vector<double>&.
 template <typename ColumnFn>
 std::string FormatColumns(std::span<const std::string> headers, std::size_t count,
@@ -37,17 +57,9 @@ std::string FormatColumns(std::span<const std::string> headers, std::size_t coun
     }
   }
   fmt::memory_buffer out;
-  for (std::size_t c = 0; c < headers.size(); ++c) {
-    if (c > 0) out.push_back(',');
-    AppendField(out, headers[c]);
-  }
-  out.push_back('\n');
+  AppendHeaderRow(out, headers);
   for (std::size_t r = 0; r < rows; ++r) {
-    for (std::size_t c = 0; c < count; ++c) {
-      if (c > 0) out.push_back(',');
-      fmt::format_to(std::back_inserter(out), "{}", column(c)[r]);
-    }
-    out.push_back('\n');
+    AppendRow(out, count, [&](std::size_t c) { return column(c)[r]; });
   }
   return fmt::to_string(out);
 }
@@ -64,6 +76,37 @@ std::string FormatCsv(const TimeSeries& series) {
   return FormatColumns(
       series.headers(), series.columns(),
       [&](std::size_t c) -> const std::vector<double>& { return series.column(c); });
+}
+
+CsvSink::CsvSink(std::function<void(std::string_view)> write, std::size_t chunk_bytes)
+    : write_(std::move(write)), chunk_bytes_(std::max<std::size_t>(chunk_bytes, 1)) {
+  if (!write_) throw std::invalid_argument("CsvSink: write must be callable");
+}
+
+void CsvSink::Headers(std::span<const std::string> headers) {
+  columns_ = headers.size();
+  AppendHeaderRow(buffer_, headers);
+  FlushIfFull();
+}
+
+void CsvSink::Append(std::span<const double> row) {
+  if (row.size() != columns_) {
+    throw std::invalid_argument(
+        fmt::format("CsvSink: a row of {} values for {} columns", row.size(), columns_));
+  }
+  AppendRow(buffer_, row.size(), [&](std::size_t c) { return row[c]; });
+  ++rows_;
+  FlushIfFull();
+}
+
+void CsvSink::Flush() {
+  if (buffer_.size() == 0) return;
+  write_(std::string_view(buffer_.data(), buffer_.size()));
+  buffer_.clear();
+}
+
+void CsvSink::FlushIfFull() {
+  if (buffer_.size() >= chunk_bytes_) Flush();
 }
 
 }  // namespace bumpless::io

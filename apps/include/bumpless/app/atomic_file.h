@@ -18,6 +18,7 @@
 #pragma once
 
 #include <filesystem>
+#include <memory>
 #include <span>
 #include <stdexcept>
 #include <string>
@@ -84,6 +85,35 @@ struct OutputFile {
   std::string content;
 };
 
+namespace detail_atomic {
+class PreparedFile;
+}
+
+/// An output produced as a stream (a long run's CSV): what is written goes to a temporary file
+/// in the target's directory at once, so memory does not grow with the output. The target is
+/// replaced only when the stream is committed with the rest of its set (WriteFilesAtomically);
+/// destroyed before that, the stream removes its temporary file and the target stays as it was.
+class OutputStream {
+ public:
+  /// CheckOutputPath(path, inputs), then creates the temporary file.
+  /// @throws OutputError as CheckOutputPath, or kIo if the temporary file cannot be created.
+  OutputStream(const std::filesystem::path& path, std::span<const std::filesystem::path> inputs);
+  OutputStream(const OutputStream&) = delete;
+  OutputStream& operator=(const OutputStream&) = delete;
+  ~OutputStream();
+
+  /// Appends to the temporary file. @throws OutputError (kIo) naming the target.
+  void Write(std::string_view data);
+  const std::filesystem::path& path() const;
+
+ private:
+  friend void WriteFilesAtomically(std::span<const OutputFile>,
+                                   std::span<const std::filesystem::path>,
+                                   std::span<OutputStream* const>);
+  std::unique_ptr<detail_atomic::PreparedFile> file_;
+  bool committed_ = false;
+};
+
 /// Writes a set of files so that none is replaced before all are on disk: CheckOutputs, then an
 /// exclusive flock on every target directory (in a fixed order), every content to its own
 /// temporary file (fsynced), and only then the renames, in order, before the locks are
@@ -95,7 +125,10 @@ struct OutputFile {
 /// integer, the call sleeps that long before each rename after the first (so a test can run a
 /// second writer while the first is half-way through its renames).
 /// @throws OutputError naming the target and the reason.
+/// `streams` (OutputStream, written already) belong to the set too: they are synced with the
+/// files and renamed first, in order.
 void WriteFilesAtomically(std::span<const OutputFile> files,
-                          std::span<const std::filesystem::path> inputs = {});
+                          std::span<const std::filesystem::path> inputs = {},
+                          std::span<OutputStream* const> streams = {});
 
 }  // namespace bumpless::app

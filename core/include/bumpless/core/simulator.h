@@ -13,8 +13,9 @@
 #pragma once
 
 #include <cstdint>
-#include <random>
 #include <optional>
+#include <random>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -71,10 +72,29 @@ inline constexpr double kMaxControlSteps = 2147483647.0;
 inline constexpr double kMaxSubsteps = 1e6;
 inline constexpr double kMaxLoggedSamples = 16777216.0;
 
+/// Where a run's logged rows go: held in the result's series, or streamed to a SampleSink.
+enum class SeriesStorage {
+  kHeld,      // SimulationResult::series holds every row (kMaxLoggedSamples applies)
+  kStreamed,  // each row goes to a SampleSink as it is logged; memory does not grow with the run
+};
+
 /// Throws std::invalid_argument naming the field of the first invalid input, including the
 /// size limits above: "simulation.t_end", "program.segments[i].duration" or "...periods",
-/// "switching.max_dead_zone", "simulation.plant_step", "simulation.decimation".
-void Validate(const Scenario& s);
+/// "switching.max_dead_zone", "simulation.plant_step", "simulation.decimation" (the
+/// logged-rows limit only for SeriesStorage::kHeld).
+void Validate(const Scenario& s, SeriesStorage storage = SeriesStorage::kHeld);
+
+/// Receives the logged rows of a run instead of SimulationResult::series (a fatigue program of
+/// hours would need gigabytes as a series). Headers is called once, by the Simulation's
+/// constructor, with the series' column headers ("t [s]", "y [m]", ...); Append then once per
+/// logged row, in the order of the headers. Either may throw (a full disk): the exception
+/// leaves the Simulation's constructor or Step, and the run is abandoned.
+class SampleSink {
+ public:
+  virtual ~SampleSink() = default;
+  virtual void Headers(std::span<const std::string> headers) = 0;
+  virtual void Append(std::span<const double> row) = 0;
+};
 
 enum class SimulationStatus {
   kCompleted,
@@ -86,8 +106,12 @@ std::string_view ToString(SimulationStatus s);
 struct SimulationResult {
   SimulationStatus status = SimulationStatus::kCompleted;
   std::string message = "Simulate was not called.";
-  double t_event = 0.0;  // time of the domain event or divergence [s]
-  TimeSeries series;     // t, y, v, a, p1, p2, F, u, y_d, v_d, a_d, F_d, mode[, x_v]
+  double t_event = 0.0;     // time of the domain event or divergence [s]
+  TimeSeries series;        // t, y, v, a, p1, p2, F, u, y_d, v_d, a_d, F_d, mode[, x_v]; its
+                            // headers only (no rows) when the rows went to a SampleSink
+  std::size_t samples = 0;  // rows logged (in series, or given to the SampleSink)
+  double t_first = 0.0;     // time of the first logged row [s] (when samples > 0)
+  double t_last = 0.0;      // time of the last logged row [s] (when samples > 0)
   std::vector<SwitchEvent> switches;
   std::vector<PhaseMetrics> phases;
   std::vector<DeadZoneDecision> dead_zones;  // one per force phase, in order
@@ -100,6 +124,9 @@ struct SimulationResult {
 /// Runs the scenario. Throws std::invalid_argument on invalid input (Validate); every outcome
 /// of a valid input is a status in the result.
 SimulationResult Simulate(const Scenario& scenario);
+/// Runs the scenario with its logged rows streamed to `sink` (SeriesStorage::kStreamed): the
+/// result's series holds the headers only; every other field is as Simulate's.
+SimulationResult Simulate(const Scenario& scenario, SampleSink& sink);
 
 /// The closed loop as an object that advances one control period at a time. A copy is a
 /// checkpoint: the tuner re-simulates from the start of a dead zone instead of from t = 0.
@@ -112,8 +139,10 @@ SimulationResult Simulate(const Scenario& scenario);
 ///   SimulationResult r = std::move(trial).Finish();
 class Simulation {
  public:
-  /// Throws std::invalid_argument on invalid input (Validate).
-  explicit Simulation(const Scenario& scenario);
+  /// Throws std::invalid_argument on invalid input (Validate). With a `sink`, the logged rows
+  /// go to it (SeriesStorage::kStreamed) and the series is not reserved; the sink must outlive
+  /// the Simulation, and a copy (a checkpoint) streams to the same sink.
+  explicit Simulation(const Scenario& scenario, SampleSink* sink = nullptr);
 
   /// One control period. Returns false once the run has ended (program finished, t_end
   /// reached, or a domain event).
@@ -145,6 +174,7 @@ class Simulation {
   bool IntegratePeriod(double t, double u);
 
   Scenario scenario_;
+  SampleSink* sink_ = nullptr;
   PlantParams model_;
   PositionController position_;
   ForceController force_;
