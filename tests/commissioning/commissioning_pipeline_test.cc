@@ -3,6 +3,7 @@
 // done and the specification met, the identified load that of the log's ground truth
 // (data/logs/rig.toml), and CheckSpecification on runs derived from it failing each limit the
 // derived run misses. Links no apps code.
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <string>
@@ -106,10 +107,14 @@ TEST(CommissioningPipelineTest, TheDefaultLogIsCommissionedAndEachMissedLimitFai
   EXPECT_FALSE(run.tune.has_value());
   EXPECT_EQ(run.dead_zone_search->status, optim::TuneStatus::kConverged);
 
-  // Step 3: T_res (sampled, paper), kappa, one simulation-check row per force phase; all hold.
+  // Step 3: T_res (sampled at every force phase's position, paper once: its box does not
+  // depend on the position), kappa, one simulation-check row per force phase; all hold.
   ASSERT_TRUE(run.verification.has_value());
   const int phases = CountForcePhases(run.options.bench.program);
-  ASSERT_EQ(run.verification->rows.size(), static_cast<std::size_t>(3 + phases));
+  std::vector<double> positions = ForcePhasePositions(run.options.bench.program);
+  std::sort(positions.begin(), positions.end());
+  const auto distinct = std::unique(positions.begin(), positions.end()) - positions.begin();
+  ASSERT_EQ(run.verification->rows.size(), static_cast<std::size_t>(distinct + 2 + phases));
   for (const VerificationRow& r : run.verification->rows) {
     EXPECT_EQ(r.verdict, Verdict::kHolds) << r.bound;
     EXPECT_GT(r.starts, 0) << r.bound;

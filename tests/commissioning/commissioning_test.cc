@@ -187,11 +187,26 @@ Scenario IdentifiedBench() {
 TEST(BoxesAroundBenchTest, CoverTheStiffnessRangeAndTheResidualStateWithTheSoundBudget) {
   const Scenario s = IdentifiedBench();
   const BenchBoxes boxes = BoxesAroundBench(s, {0.8, 1.0, 1.25});
-  ASSERT_EQ(boxes.residual.size(), 2u);
-  EXPECT_EQ(boxes.residual[0].first, ResidualModelKind::kSampled);
-  EXPECT_EQ(boxes.residual[1].first, ResidualModelKind::kPaper);
-  const double y_sp = ForcePhasePositions(s.program).front();
-  for (const auto& [kind, box] : boxes.residual) {
+  // The default program holds its two force phases at 50 mm and 20 mm: a sampled box at each
+  // (the chambers' volumes differ), one paper box for both (M, b are the plant's anywhere).
+  ASSERT_EQ(ForcePhasePositions(s.program), (std::vector<double>{0.050, 0.020}));
+  ASSERT_EQ(boxes.residual.size(), 3u);
+  EXPECT_EQ(boxes.residual[0].model, ResidualModelKind::kSampled);
+  EXPECT_EQ(boxes.residual[0].phases, std::vector<int>{0});
+  EXPECT_EQ(boxes.residual[1].model, ResidualModelKind::kSampled);
+  EXPECT_EQ(boxes.residual[1].phases, std::vector<int>{1});
+  EXPECT_EQ(boxes.residual[1].y_sp, std::vector<double>{0.020});
+  EXPECT_EQ(boxes.residual[2].model, ResidualModelKind::kPaper);
+  EXPECT_EQ(boxes.residual[2].phases, (std::vector<int>{0, 1}));
+  EXPECT_THAT(boxes.residual[1].box.name, HasSubstr("dead zone 2 (y_sp = 0.02 m)"));
+  EXPECT_THAT(boxes.residual[2].box.name, HasSubstr("dead zones 1, 2 (y_sp = 0.05, 0.02 m)"));
+  // The second phase's box is not the first's.
+  EXPECT_NE(boxes.residual[0].box.M.lo, boxes.residual[1].box.M.lo);
+  for (const BenchResidualBox& r : boxes.residual) {
+    const optim::ResidualBox& box = r.box;
+    const ResidualModelKind kind = r.model;
+    ASSERT_FALSE(r.y_sp.empty());
+    const double y_sp = r.y_sp.front();
     EXPECT_DOUBLE_EQ(box.k.lo, 0.8 * kTrueK);
     EXPECT_DOUBLE_EQ(box.k.hi, 1.25 * kTrueK);
     EXPECT_EQ(box.y0.lo, -kResidualPositionHalfWidth);
@@ -212,10 +227,30 @@ TEST(BoxesAroundBenchTest, CoverTheStiffnessRangeAndTheResidualStateWithTheSound
     EXPECT_EQ(box.b.hi, hull.b.hi);
   }
   EXPECT_EQ(boxes.peak_gains.e_F.hi, kPeakGainForceError);
-  EXPECT_EQ(boxes.peak_gains.k.lo, boxes.residual[0].second.k.lo);
+  EXPECT_EQ(boxes.peak_gains.k.lo, boxes.residual[0].box.k.lo);
   // Factors above 1 only: the range still contains k_hat.
   EXPECT_DOUBLE_EQ(BoxesAroundBench(s, {1.5, 2.0}).peak_gains.k.lo, kTrueK);
   EXPECT_THROW(BoxesAroundBench(s, {1.0, -1.0}), std::invalid_argument);
+}
+
+TEST(BoxesAroundBenchTest, TwoForcePhasesAtOnePositionShareTheirBoxes) {
+  Scenario s = IdentifiedBench();
+  for (Segment& segment : s.program.segments) {  // the second phase at the first's 50 mm
+    if (auto* m = std::get_if<MoveSegment>(&segment); m != nullptr && m->target == 0.020) {
+      m->target = 0.050;
+    }
+  }
+  ASSERT_EQ(ForcePhasePositions(s.program), (std::vector<double>{0.050, 0.050}));
+  const BenchBoxes boxes = BoxesAroundBench(s, {0.8, 1.0, 1.25});
+  ASSERT_EQ(boxes.residual.size(), 2u);
+  for (const BenchResidualBox& r : boxes.residual) {
+    EXPECT_EQ(r.phases, (std::vector<int>{0, 1}));
+    EXPECT_EQ(r.y_sp, std::vector<double>{0.050});
+  }
+  // The first phase's boxes are those of the default program.
+  const BenchBoxes two = BoxesAroundBench(IdentifiedBench(), {0.8, 1.0, 1.25});
+  EXPECT_EQ(boxes.residual[0].box.M.lo, two.residual[0].box.M.lo);
+  EXPECT_EQ(boxes.residual[0].box.eps_y, two.residual[0].box.eps_y);
 }
 
 TEST(SimulationCheckTest, HoldsTheAnalyticDeadZoneAndFalsifiesNoDeadZone) {
@@ -344,20 +379,20 @@ TEST(IpoptVerificationTest, TheBoxesCoverAnIdentifiedValveBandwidth) {
   const BenchBoxes plain = BoxesAroundBench(s, {0.8, 1.0, 1.25});
   const BenchBoxes over = BoxesAroundBench(s, {0.8, 1.0, 1.25}, f);
   const double y_sp = ForcePhasePositions(s.program).front();
-  const optim::Range k = over.residual[0].second.k;
+  const optim::Range k = over.residual[0].box.k;
   const optim::LoadHull hull =
       optim::ResidualLoadHull(s.plant, s.controller, ResidualModelKind::kSampled, k, y_sp, 5, f);
-  EXPECT_EQ(over.residual[0].second.M.lo, hull.M.lo);
-  EXPECT_EQ(over.residual[0].second.M.hi, hull.M.hi);
-  EXPECT_LE(over.residual[0].second.M.lo, plain.residual[0].second.M.lo);
-  EXPECT_GE(over.residual[0].second.M.hi, plain.residual[0].second.M.hi);
-  EXPECT_THAT(over.residual[0].second.name, HasSubstr("identified load and valve"));
+  EXPECT_EQ(over.residual[0].box.M.lo, hull.M.lo);
+  EXPECT_EQ(over.residual[0].box.M.hi, hull.M.hi);
+  EXPECT_LE(over.residual[0].box.M.lo, plain.residual[0].box.M.lo);
+  EXPECT_GE(over.residual[0].box.M.hi, plain.residual[0].box.M.hi);
+  EXPECT_THAT(over.residual[0].box.name, HasSubstr("identified load and valve"));
   EXPECT_THROW(BoxesAroundBench(IdentifiedBench(), {1.0}, f), std::invalid_argument);
   // The verifier on it: the corrected T_res bound holds on the valved box.
   optim::VerifierOptions options;
   options.starts = 2;
   const optim::ConvergenceVerification v = optim::VerifyConvergenceBound(
-      over.residual[0].second, optim::CorrectedClosedFormBound(), options);
+      over.residual[0].box, optim::CorrectedClosedFormBound(), options);
   EXPECT_EQ(v.verdict, Verdict::kHolds) << v.message;
   // No interval without a free, identified bandwidth.
   EXPECT_FALSE(IdentifiedValveBandwidth(nullptr).has_value());
@@ -368,12 +403,16 @@ TEST(IpoptVerificationTest, TheBoundsHoldOnTheBoxesAroundTheIdentifiedLoad) {
   in.scenario = IdentifiedBench();
   in.stiffness_factors = {0.8, 1.0, 1.25};
   const VerificationReport r = IpoptVerification(in);
-  // T_res (sampled, paper), the peak gains, then one simulation-check row per dead zone.
-  ASSERT_EQ(r.rows.size(), 5u);
+  // T_res (sampled at each force phase's position, paper), the peak gains, then one
+  // simulation-check row per dead zone.
+  ASSERT_EQ(r.rows.size(), 6u);
   EXPECT_THAT(r.rows[0].bound, HasSubstr("T_res closed form"));
+  EXPECT_THAT(r.rows[0].bound, HasSubstr("dead zone 1 (y_sp = 0.05 m)"));
   EXPECT_THAT(r.rows[0].residual_model, HasSubstr("sampled"));
-  EXPECT_THAT(r.rows[1].residual_model, HasSubstr("paper"));
-  EXPECT_THAT(r.rows[2].bound, HasSubstr("kappa_y"));
+  EXPECT_THAT(r.rows[1].bound, HasSubstr("dead zone 2 (y_sp = 0.02 m)"));
+  EXPECT_THAT(r.rows[1].residual_model, HasSubstr("sampled"));
+  EXPECT_THAT(r.rows[2].residual_model, HasSubstr("paper"));
+  EXPECT_THAT(r.rows[3].bound, HasSubstr("kappa_y"));
   for (const VerificationRow& row : r.rows) {
     EXPECT_EQ(row.verdict, Verdict::kHolds) << row.bound << " (" << row.residual_model << ")";
     EXPECT_EQ(row.converged, row.starts) << row.bound;

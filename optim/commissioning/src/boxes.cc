@@ -3,8 +3,11 @@
 #include <algorithm>
 #include <stdexcept>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include "bumpless/core/program.h"
 
@@ -26,6 +29,16 @@ std::optional<optim::Range> IdentifiedValveBandwidth(
   return std::nullopt;
 }
 
+std::string DescribePhases(const BenchResidualBox& box) {
+  std::vector<int> numbers;
+  for (int p : box.phases) numbers.push_back(p + 1);
+  const std::string zones = box.phases.empty()
+                                ? "y_start"
+                                : fmt::format("dead zone{} {}", box.phases.size() > 1 ? "s" : "",
+                                              fmt::join(numbers, ", "));
+  return fmt::format("{} (y_sp = {:.6g} m)", zones, fmt::join(box.y_sp, ", "));
+}
+
 BenchBoxes BoxesAroundBench(const Scenario& bench, const std::vector<double>& stiffness_factors,
                             const std::optional<optim::Range>& valve_bandwidth) {
   const PlantParams model = bench.model.value_or(bench.plant);
@@ -41,29 +54,54 @@ BenchBoxes BoxesAroundBench(const Scenario& bench, const std::vector<double>& st
   }
   const optim::Range k{model.k * lo, model.k * hi};
   const std::vector<double> positions = ForcePhasePositions(bench.program);
-  const double y_sp = positions.empty() ? bench.program.y_start : positions.front();
   const double F_tol = bench.switching.F_tol;
   const double eps_F = bench.switching.eps_F;
 
   BenchBoxes boxes;
   for (ResidualModelKind kind : {ResidualModelKind::kSampled, ResidualModelKind::kPaper}) {
-    constexpr int kSamples = 5;  // per coordinate (verifier.h's default)
-    const ResidualTolerances tol = optim::TolerancesOverStiffness(
-        model, bench.controller, kind, k, y_sp, F_tol, eps_F, kSamples, valve_bandwidth);
-    const optim::LoadHull hull =
-        optim::ResidualLoadHull(model, bench.controller, kind, k, y_sp, kSamples, valve_bandwidth);
-    optim::ResidualBox box;
-    box.name = valve_bandwidth ? fmt::format("identified load and valve, {} model", ToString(kind))
-                               : fmt::format("identified load, {} model", ToString(kind));
-    box.k = k;
-    box.M = hull.M;
-    box.b = hull.b;
-    box.y0 = {-kResidualPositionHalfWidth, kResidualPositionHalfWidth};
-    box.v0 = {-kResidualVelocityHalfWidth, kResidualVelocityHalfWidth};
-    box.eps_F = {0.0, eps_F};
-    box.eps_y = tol.eps_y;
-    box.eps_v = tol.eps_v;
-    boxes.residual.emplace_back(kind, std::move(box));
+    const std::size_t first_of_kind = boxes.residual.size();
+    // Every force phase's position; y_start when the program has none.
+    const std::size_t phases = std::max<std::size_t>(positions.size(), 1);
+    for (std::size_t p = 0; p < phases; ++p) {
+      const double y_sp = positions.empty() ? bench.program.y_start : positions[p];
+      constexpr int kSamples = 5;  // per coordinate (verifier.h's default)
+      const ResidualTolerances tol = optim::TolerancesOverStiffness(
+          model, bench.controller, kind, k, y_sp, F_tol, eps_F, kSamples, valve_bandwidth);
+      const optim::LoadHull hull = optim::ResidualLoadHull(model, bench.controller, kind, k, y_sp,
+                                                           kSamples, valve_bandwidth);
+      optim::ResidualBox box;
+      box.k = k;
+      box.M = hull.M;
+      box.b = hull.b;
+      box.y0 = {-kResidualPositionHalfWidth, kResidualPositionHalfWidth};
+      box.v0 = {-kResidualVelocityHalfWidth, kResidualVelocityHalfWidth};
+      box.eps_F = {0.0, eps_F};
+      box.eps_y = tol.eps_y;
+      box.eps_v = tol.eps_v;
+      // The same box as one of this model's already derived: it covers this phase too.
+      BenchResidualBox* same = nullptr;
+      for (std::size_t i = first_of_kind; i < boxes.residual.size(); ++i) {
+        const optim::ResidualBox& b = boxes.residual[i].box;
+        if (b.M.lo == box.M.lo && b.M.hi == box.M.hi && b.b.lo == box.b.lo && b.b.hi == box.b.hi &&
+            b.eps_y == box.eps_y && b.eps_v == box.eps_v) {
+          same = &boxes.residual[i];
+        }
+      }
+      if (same == nullptr) {
+        boxes.residual.push_back({kind, {}, {}, std::move(box)});
+        same = &boxes.residual.back();
+      }
+      if (!positions.empty()) same->phases.push_back(static_cast<int>(p));
+      if (std::find(same->y_sp.begin(), same->y_sp.end(), y_sp) == same->y_sp.end()) {
+        same->y_sp.push_back(y_sp);
+      }
+    }
+    for (std::size_t i = first_of_kind; i < boxes.residual.size(); ++i) {
+      BenchResidualBox& r = boxes.residual[i];
+      r.box.name = fmt::format("{}, {} model, {}",
+                               valve_bandwidth ? "identified load and valve" : "identified load",
+                               ToString(kind), DescribePhases(r));
+    }
   }
   optim::PeakGainBox& peak = boxes.peak_gains;
   peak.name = "identified load, position loop";

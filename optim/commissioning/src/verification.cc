@@ -127,10 +127,12 @@ VerificationReport IpoptVerification(const VerificationInput& input) {
                                             IdentifiedValveBandwidth(input.identification));
   optim::VerifierOptions options;
   options.starts = 4;
-  for (const auto& [kind, box] : boxes.residual) {
+  for (const BenchResidualBox& r : boxes.residual) {
     const optim::ConvergenceVerification v =
-        optim::VerifyConvergenceBound(box, optim::CorrectedClosedFormBound(), options);
-    report.rows.push_back(RowOf(v, ModelLabel(kind)));
+        optim::VerifyConvergenceBound(r.box, optim::CorrectedClosedFormBound(), options);
+    VerificationRow row = RowOf(v, ModelLabel(r.model));
+    row.bound += ", " + DescribePhases(r);
+    report.rows.push_back(std::move(row));
   }
   const optim::PeakGainVerification g =
       optim::VerifyPeakGains(boxes.peak_gains, optim::ComputedPeakGainBound(), options);

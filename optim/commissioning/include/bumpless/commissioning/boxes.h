@@ -15,13 +15,16 @@
 //   peak-gain box (optim::PeakGainBox): the model and the position gains of the bench, k as
 //                  above, |y|, |v| within the residual half-widths, |e_F| <= kPeakGainForceError
 //
-// All at y_sp = the position of the first force phase (program.h; y_start without one). The
-// half-widths cover what the default program leaves at t_ZM (-33 mm, 0.25 m/s and -24 mm, 0.002 m/s; data/README.md);
+// The residual boxes are derived at the static position y_sp of every force phase (program.h's
+// ForcePhasePositions; y_start for a program without one): the sampled model's load and
+// tolerances depend on it (the chambers' volumes), so each distinct position gets its box; a
+// box equal to one already derived for the same model (the paper model's M, b are the plant's
+// at any position) is not repeated but serves both phases. The half-widths cover what the default program leaves at t_ZM (-33 mm, 0.25 m/s and -24 mm, 0.002 m/s; data/README.md);
 // data/verification/boxes.toml, the boxes of `bumpless verify`, declares the same y0 and v0.
 #pragma once
 
 #include <optional>
-#include <utility>
+#include <string>
 #include <vector>
 
 #include "bumpless/core/simulator.h"
@@ -34,11 +37,23 @@ inline constexpr double kResidualPositionHalfWidth = 0.05;  // |y0| bound of the
 inline constexpr double kResidualVelocityHalfWidth = 0.5;   // |v0| bound of the boxes [m/s]
 inline constexpr double kPeakGainForceError = 10.0;         // |e_F| bound of the kappa box [N]
 
+/// A residual box and the force phases it verifies.
+struct BenchResidualBox {
+  ResidualModelKind model = ResidualModelKind::kSampled;
+  std::vector<int> phases;   // force phases (0-based) whose dead zone it covers; empty: none
+  std::vector<double> y_sp;  // their static positions [m], distinct, in program order
+  optim::ResidualBox box;
+};
+
 struct BenchBoxes {
-  /// The sampled model's box, then the paper model's.
-  std::vector<std::pair<ResidualModelKind, optim::ResidualBox>> residual;
+  /// The sampled model's boxes, then the paper model's, each in the order of the phases.
+  std::vector<BenchResidualBox> residual;
   optim::PeakGainBox peak_gains;
 };
+
+/// "dead zone 1 (y_sp = 0.05 m)", "dead zones 1, 2 (y_sp = 0.05, 0.02 m)": which dead zones of
+/// the program a box covers (1-based, as the reports number them); "y_start" without a phase.
+std::string DescribePhases(const BenchResidualBox& box);
 
 /// The boxes around `bench` (its model, or its plant when the controllers have none) for the
 /// stiffness factors [-] (each > 0). With `valve_bandwidth` [Hz] (issue 17: the 95 % interval

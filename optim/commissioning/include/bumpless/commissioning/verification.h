@@ -63,8 +63,9 @@ VerificationReport SimulationCheck(const VerificationInput& input);
 
 /// The Ipopt verifier (optim/verifier.h) on the boxes around the identified load
 /// (BoxesAroundBench, boxes.h; with an identified valve bandwidth, over its 95 % interval:
-/// IdentifiedValveBandwidth): the corrected T_res bound with the sampled and the paper
-/// residual models, the peak gains kappa; then the rows of SimulationCheck.
+/// IdentifiedValveBandwidth): the corrected T_res bound with the sampled residual model at every
+/// force phase's position and the paper model (one row per box; its bound names the dead zones
+/// it covers, DescribePhases), the peak gains kappa; then the rows of SimulationCheck.
 VerificationReport IpoptVerification(const VerificationInput& input);
 
 /// The verifier RunCommissioning uses by default: IpoptVerification.
