@@ -137,6 +137,18 @@ TEST(VerifyCommandTest, BoxFileErrorsNameFileLineAndKey) {
                "kN/mm)");
   expect_error("[[box]]\nname = \"a\"\nk = 1000\nM = -1\ny0 = 0\nv0 = 0\n",
                "4: box[0].M: must be > 0 kg (got -1)");
+  // The verifier's Validate errors, mapped to the key through FieldError::path(): k, a zeta
+  // (Validate's b), a [peak_gains] key.
+  expect_error("[[box]]\nname = \"a\"\nk = 0\ny0 = 0\nv0 = 0\n",
+               "3: box[0].k: must be > 0 N/m (got 0)");
+  expect_error("[[box]]\nname = \"a\"\nk = 1000\nM = 5\nzeta = -1\ny0 = 0\nv0 = 0\n",
+               "5: box[0].zeta: must be > 0 (damping ratio) (got -1)");
+  expect_error("[peak_gains]\nk = 1000\ny = 0\nv = \"-1 m/s\"\ne_F = 0\n",
+               "4: peak_gains.v: expected a quantity [m/s] >= 0 (got -1)");
+  expect_error("[peak_gains]\nk = [2000, 0]\ny = 0\nv = 0\ne_F = 0\n",
+               "2: peak_gains.k: expected lo <= hi (got [2000, 0])");
+  expect_error("[peak_gains]\nk = [0, 2000]\ny = 0\nv = 0\ne_F = 0\n",
+               "2: peak_gains.k: must be > 0 N/m (got 0)");
   expect_error("[[box]]\nname = \"a\"\nk = 1000\nv0 = 0\n",
                "1: box[0].y0: required (a quantity [m] or [lo, hi])");
   expect_error("[[box]]\nname = \"a\"\nk = 1000\ny0 = 0\nv0 = 0\nmodels = \"exact\"\n",

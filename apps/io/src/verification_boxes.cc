@@ -7,6 +7,7 @@
 #include <cstring>
 #include <fstream>
 #include <iterator>
+#include <map>
 #include <numbers>
 #include <set>
 #include <stdexcept>
@@ -176,21 +177,24 @@ void CheckValveBandwidth(const Range& f, const SourceLocation& where, const Scen
   }
 }
 
-// "box.k.lo: must be ..." -> the location of the key that set k.
-SourceLocation MapField(const std::string& message,
-                        const std::map<std::string, SourceLocation>& where,
-                        const SourceLocation& fallback) {
-  const auto dot = message.find('.');
-  if (dot == std::string::npos) return fallback;
-  const auto end = message.find_first_of(".:", dot + 1);
-  const std::string field = message.substr(dot + 1, end - dot - 1);
-  const auto it = where.find(field);
-  return it == where.end() ? fallback : it->second;
+// The first name of a field path below `prefix`: "box.k.lo" below "box" -> "k",
+// "peak_gains.plant.M" below "peak_gains" -> "plant"; empty when the path is not below it.
+std::string FieldBelow(const std::string& path, std::string_view prefix) {
+  if (!(path.size() > prefix.size() && path.starts_with(prefix) && path[prefix.size()] == '.')) {
+    return "";
+  }
+  const std::size_t start = prefix.size() + 1;
+  return path.substr(start, path.find_first_of(".[", start) - start);
 }
 
-std::string AfterField(const std::string& message) {
-  const auto colon = message.find(": ");
-  return colon == std::string::npos ? message : message.substr(colon + 2);
+// Anything else from deriving a box (the sampled model): at y_sp, or the box.
+[[noreturn]] void ThrowModelError(ResidualModelKind model, std::string_view message,
+                                  const std::map<std::string, SourceLocation>& where,
+                                  const SourceLocation& header) {
+  const auto it = where.find("y_sp");
+  throw ConfigError(
+      it != where.end() ? it->second : header,
+      fmt::format("the {} residual model cannot be built: {}", ToString(model), message));
 }
 
 VerificationSet Read(const Document& doc, const Scenario& scenario) {
@@ -319,7 +323,7 @@ VerificationSet Read(const Document& doc, const Scenario& scenario) {
         rb.eps_F = eps_F;
         rb.horizon = horizon ? horizon->lo : 0.0;
         try {
-          if (!(k.lo > 0.0)) throw std::invalid_argument("box.k.lo: must be > 0 N/m");
+          if (!(k.lo > 0.0)) throw FieldError("box.k.lo", "must be > 0 N/m", FieldValueText(k.lo));
           const bool need_hull = !M || (!b && !zeta);
           optim::LoadHull hull;
           if (need_hull) {
@@ -347,15 +351,14 @@ VerificationSet Read(const Document& doc, const Scenario& scenario) {
             where["eps_y"] = where["eps_v"] = F_tol ? where["F_tol"] : header;
           }
           optim::Validate(rb, "box");
+        } catch (const FieldError& e) {
+          // Validate's "box.<field>[.lo|.hi]": at the key that set <field>, named by it.
+          const auto it = where.find(FieldBelow(e.path(), "box"));
+          if (it != where.end()) throw e.At(it->second);
+          if (!FieldBelow(e.path(), "box").empty()) throw e.At(header);
+          ThrowModelError(model, e.what(), where, header);
         } catch (const std::invalid_argument& e) {
-          const std::string message = e.what();
-          // "box.<field>..." from Validate; anything else (the sampled model) at y_sp or the box.
-          if (message.rfind("box.", 0) == 0) {
-            throw ConfigError(MapField(message, where, header), AfterField(message));
-          }
-          SourceLocation at = where.count("y_sp") ? where["y_sp"] : header;
-          throw ConfigError(at, fmt::format("the {} residual model cannot be built: {}",
-                                            ToString(model), message));
+          ThrowModelError(model, e.what(), where, header);
         }
         set.residual.push_back(std::move(c));
       }
@@ -392,12 +395,9 @@ VerificationSet Read(const Document& doc, const Scenario& scenario) {
     keys.RejectUnknown();
     try {
       optim::Validate(box, "peak_gains");
-    } catch (const std::invalid_argument& e) {
-      // "peak_gains.<field>...: what" -> the key of <field> (the table for plant fields).
-      const std::string message = e.what();
-      const size_t start = std::string("peak_gains.").size();
-      const size_t end = message.find_first_of(".:", start);
-      throw ConfigError(keys.Where(message.substr(start, end - start)), AfterField(message));
+    } catch (const FieldError& e) {
+      // "peak_gains.<field>..." -> the key of <field> (the table for the plant's fields).
+      throw e.At(keys.Where(FieldBelow(e.path(), "peak_gains")));
     }
     set.peak_gains = std::move(box);
   }
