@@ -9,6 +9,7 @@
 #include <fmt/format.h>
 
 #include "bumpless/app/sha256.h"
+#include "bumpless/core/validation.h"
 
 namespace bumpless::app {
 namespace {
@@ -37,11 +38,10 @@ CommissionInputs LoadCommissionInputs(const CommissionOptions& options) {
   // values), at the key that set the field ("commission.free: what").
   try {
     commissioning::Validate(in.bench.commission, in.bench.scenario, "commission");
-  } catch (const std::invalid_argument& e) {
-    const std::string message = e.what();
-    const std::size_t colon = message.find(": ");
-    if (colon == std::string::npos) throw io::ConfigError(WhereIn(in.bench, "commission"), message);
-    throw io::ConfigError(WhereIn(in.bench, message.substr(0, colon)), message.substr(colon + 2));
+  } catch (const FieldError& e) {
+    throw e.At(WhereIn(in.bench, e.path()));
+  } catch (const std::invalid_argument& e) {  // not a field: the table as a whole
+    throw io::ConfigError(WhereIn(in.bench, "commission"), e.what());
   }
   const id::ShootingOptions shooting =
       commissioning::ShootingOptionsFor(in.bench.scenario, in.bench.commission);

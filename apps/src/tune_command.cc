@@ -23,6 +23,7 @@
 
 #include "bumpless/app/atomic_file.h"
 #include "bumpless/app/command.h"
+#include "bumpless/core/validation.h"
 #include "bumpless/io/config.h"
 #include "bumpless/io/grid.h"
 #include "bumpless/core/units.h"
@@ -130,15 +131,11 @@ int RunTune(const TuneFlags& flags, std::ostream& out, std::ostream& err) {
     options.threads = flags.threads;
     try {
       optim::Validate(options);
-    } catch (const std::invalid_argument& e) {  // the flags' fields by their flag names
-      const std::string_view message = e.what();
+    } catch (const FieldError& e) {  // the flags' fields by their flag names
       for (const auto& [field, flag] :
-           {std::pair<std::string_view, std::string_view>{"tune.threads: ", "--threads: "},
-            {"tune.solver.max_evaluations: ", "--evaluations: "}}) {
-        if (message.starts_with(field)) {
-          throw std::invalid_argument(std::string(flag) +
-                                      std::string(message.substr(field.size())));
-        }
+           {std::pair<std::string_view, std::string_view>{"tune.threads", "--threads"},
+            {"tune.solver.max_evaluations", "--evaluations"}}) {
+        if (e.path() == field) throw e.At({"", 0, std::string(flag)});
       }
       throw;
     }

@@ -28,7 +28,7 @@ double Seconds(Clock::time_point since) {
 }
 
 [[noreturn]] void Fail(const std::string& field, const std::string& what) {
-  throw std::invalid_argument("tune." + field + ": " + what);
+  throw FieldError("tune." + field, what);
 }
 
 std::string Num(double v) {
@@ -430,6 +430,8 @@ TuneOptions DefaultTuneOptions(const Scenario& base) {
 void Validate(const TuneOptions& o) {
   try {
     Validate(o.base);
+  } catch (const FieldError& e) {
+    throw FieldError("tune.base." + e.path(), e.expected(), e.got());
   } catch (const std::invalid_argument& e) {
     throw std::invalid_argument(std::string("tune.base.") + e.what());
   }

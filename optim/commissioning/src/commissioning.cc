@@ -11,6 +11,7 @@
 #include <fmt/format.h>
 
 #include "bumpless/core/program.h"
+#include "bumpless/core/validation.h"
 #include "bumpless/core/thread_pool.h"
 
 namespace bumpless::commissioning {
@@ -62,14 +63,15 @@ std::size_t RequiredSamples(const id::ShootingOptions& o) {
 void Validate(const CommissionSettings& settings, const Scenario& bench, std::string_view prefix) {
   const auto positive = [&](std::string_view name, double x, std::string_view unit) {
     if (!(x > 0.0)) {
-      throw std::invalid_argument(fmt::format("{}.{}: must be > 0{}{} (got {})", prefix, name,
-                                              unit.empty() ? "" : " ", unit, x));
+      throw FieldError(fmt::format("{}.{}", prefix, name),
+                       fmt::format("must be > 0{}{}", unit.empty() ? "" : " ", unit),
+                       fmt::format("{}", x));
     }
   };
   positive("position_max_error", settings.position_max_error, "m");
   positive("force_rms_error", settings.force_rms_error, "N");
   if (settings.verify_stiffness_factors.empty()) {
-    throw std::invalid_argument(fmt::format("{}.verify_stiffness_factors: empty", prefix));
+    throw FieldError(fmt::format("{}.verify_stiffness_factors", prefix), "empty");
   }
   for (std::size_t i = 0; i < settings.verify_stiffness_factors.size(); ++i) {
     positive(fmt::format("verify_stiffness_factors[{}]", i), settings.verify_stiffness_factors[i],
@@ -79,8 +81,8 @@ void Validate(const CommissionSettings& settings, const Scenario& bench, std::st
   for (std::size_t i = 0; i < shooting.free.size(); ++i) {
     for (std::size_t j = 0; j < i; ++j) {
       if (shooting.free[i] == shooting.free[j]) {
-        throw std::invalid_argument(
-            fmt::format("{}.free: \"{}\" is listed twice", prefix, shooting.free[i]));
+        throw FieldError(fmt::format("{}.free", prefix),
+                         fmt::format("\"{}\" is listed twice", shooting.free[i]));
       }
     }
   }
@@ -90,7 +92,7 @@ void Validate(const CommissionSettings& settings, const Scenario& bench, std::st
     const std::string_view what = error.starts_with("free")
                                       ? std::string_view(error).substr(error.find(':') + 2)
                                       : std::string_view(error);
-    throw std::invalid_argument(fmt::format("{}.free: {}", prefix, what));
+    throw FieldError(fmt::format("{}.free", prefix), std::string(what));
   }
 }
 

@@ -170,7 +170,7 @@ struct CommissionRun {
   std::string message() const;
 };
 
-/// Throws std::invalid_argument naming the field ("<prefix>.free: ...",
+/// Throws FieldError (path() names the field: "<prefix>.free: ...",
 /// "<prefix>.verify_stiffness_factors[1]: must be > 0 (got 0)") for settings the pipeline
 /// cannot run with: a free parameter unknown or listed twice, F_S below F_C in the start values
 /// when tied (ShootingOptions::IsValid), a limit or factor not > 0, no factor.
