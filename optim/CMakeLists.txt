@@ -1,4 +1,5 @@
-# bumpless_optim: the tuner (NLopt) and the verifier (Ipopt). Depends on core.
+# bumpless_optim: the tuner (NLopt), the verifier (Ipopt) and the robustness study (issue 18).
+# Depends on core.
 bumpless_add_module(bumpless_optim optim
   SOURCES
     src/problem.cc
@@ -11,5 +12,6 @@ bumpless_add_module(bumpless_optim optim
     src/verifier_peak_gains.cc
     src/verifier_residual.cc
     src/simulation_check.cc
+    src/robustness.cc
   PUBLIC bumpless::core
   PRIVATE Threads::Threads NLopt::nlopt_cxx PkgConfig::IPOPT)

@@ -25,3 +25,14 @@ bumpless_add_test(valve_sweep_test
   SOURCES valve_sweep_test.cc
   LIBRARIES bumpless::optim
   LABELS slow)
+
+# Issue 18: the robustness study (estimate, threads, intervals, bad input).
+bumpless_add_test(robustness_test
+  SOURCES robustness_test.cc
+  LIBRARIES bumpless::optim)
+
+# Issue 18: the robust dead zone on a fresh sample set (about 1500 short runs).
+bumpless_add_test(robust_dead_zone_test
+  SOURCES robust_dead_zone_test.cc
+  LIBRARIES bumpless::optim
+  LABELS slow)

@@ -1,0 +1,215 @@
+// Robustness to parameter uncertainty: the probability of a bump (issue 18).
+//
+// A Monte Carlo study of one scenario. Sample i draws the plant (the true rig) from the
+// declared uncertainty, while the controllers keep the scenario's model of it (the nominal or
+// identified bench: Scenario::model, or the scenario's plant when it has none), runs the
+// program with the scenario's policy and dead zone (scenario.switching), and measures the peak
+// |F - F_expected| of every switch (metrics.h: maxima over the plant sub-steps of the window).
+//
+// Sampling, per sample i (0-based), from its own generator std::mt19937_64 seeded with
+// SampleSeed(seed, i), so that a sample does not depend on which worker or rank runs it:
+//   box:      each ParameterRange, in order, uniform on [lo, hi];
+//   gaussian: then x = mean + L z, L L^T = covariance (Cholesky; LDLT for a semi-definite
+//             one), z standard normal; a draw that leaves the plant's valid domain
+//             (Validate(PlantParams)) is redrawn, up to kMaxGaussianRedraws times: a truncated
+//             normal. A parameter may appear in one of the two only;
+//   noise:    the scenario's sensor noise (simulation.noise), its seed the generator's next
+//             output.
+//
+// Per switch s (in program order: each force phase's switch to force, then its switch back),
+// with n samples and x_s the samples whose peak exceeds F_tol (switching.F_tol) or is unknown
+// (a run that left the physical domain or diverged before the switch's window ended: counted
+// as a bump, never as a pass):
+//   p_s = x_s / n, with a two-sided interval at `confidence`:
+//     Wilson          (x + z^2/2)/(n + z^2) -+ z/(n + z^2) sqrt(x (n - x)/n + z^2/4),
+//                     z = Phi^-1(1 - (1 - confidence)/2);
+//     Clopper-Pearson p_lo: P(X >= x | p_lo) = (1 - confidence)/2, p_hi: P(X <= x | p_hi) =
+//                     (1 - confidence)/2 (binomial tails; exact, conservative).
+//   margin F_tol - peak [N] over the samples with a known peak: min, quantiles, mean.
+// The worst cases are the samples of the smallest margin over their switches (unknown peaks
+// first), with their parameters and seeds: SampleScenario(options, i) reruns one.
+//
+// The robust dead zone (RobustDeadZone): per force phase p in order, the shortest width w_p
+// (on the control-period grid) such that the upper end of the interval of P(peak of the
+// switch back of p > F_tol) is <= target, with the earlier phases at their robust widths and
+// the later ones at the scenario's policy. Found by bisection on the same samples: it assumes
+// that fewer samples exceed F_tol at a longer width (the residual motion decays); the test
+// checks the width on a fresh sample set.
+//
+// Deterministic: the result depends on the options only, not on `threads` (ThreadPool, results
+// in index order). Never prints: `progress` is called with the samples done so far, under a
+// lock, from any worker thread.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <functional>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "bumpless/core/simulator.h"
+
+namespace bumpless::optim {
+
+/// A box side: one plant parameter drawn uniformly from [lo, hi].
+struct ParameterRange {
+  std::string name;  // a PlantParams field (ForEachField key): "k", "b", "valve_bandwidth"
+  double lo = 0.0;   // [unit of the field]
+  double hi = 0.0;   // [unit of the field], >= lo
+};
+
+/// Plant parameters drawn from a normal distribution: an identified bench's estimates and
+/// their covariance (identification's ParameterEstimate value, std_error squared on the
+/// diagonal when no correlation is known).
+struct ParameterGaussian {
+  std::vector<std::string> names;  // PlantParams fields
+  Eigen::VectorXd mean;            // [units of the fields]
+  Eigen::MatrixXd covariance;      // symmetric positive semi-definite [unit_i unit_j]
+};
+
+inline constexpr int kMaxGaussianRedraws = 1000;
+
+enum class IntervalMethod { kWilson, kClopperPearson };
+std::string_view ToString(IntervalMethod m);
+
+struct RobustnessOptions {
+  Scenario scenario;  // program, controllers, model, switching (policy, dead zone, F_tol), noise
+  std::vector<ParameterRange> box;
+  std::optional<ParameterGaussian> gaussian;
+  std::size_t samples = 1000;  // n >= 1
+  std::uint64_t seed = 1;      // echoed
+  int threads = 1;             // 0: all cores; at most MaxThreads(); results do not depend on it
+  double confidence = 0.95;    // of the intervals, in ]0, 1[
+  IntervalMethod interval = IntervalMethod::kWilson;
+  std::size_t worst_cases = 5;  // how many worst samples the result lists
+  /// Called with (samples done, samples in all) after each sample, under a lock.
+  std::function<void(std::size_t, std::size_t)> progress;
+};
+
+/// @throws FieldError naming the field: "robustness.box[i].lo" (lo > hi, not finite, or a
+/// value the plant rejects, e.g. a bandwidth <= 0), "robustness.gaussian.covariance",
+/// "robustness.samples", "robustness.threads", "robustness.confidence", and the scenario's own
+/// fields (Validate(Scenario)).
+void Validate(const RobustnessOptions& o);
+
+/// The seed of sample `index` of a study seeded `seed` (SplitMix64 of both).
+std::uint64_t SampleSeed(std::uint64_t seed, std::size_t index);
+
+/// Names of the sampled parameters: the box's, then the gaussian's.
+std::vector<std::string> SampledParameterNames(const RobustnessOptions& o);
+
+/// The scenario sample `index` runs: the plant drawn, the model the scenario's, the noise
+/// seeded. `parameters`, if given, receives the drawn values (SampledParameterNames order).
+Scenario SampleScenario(const RobustnessOptions& o, std::size_t index,
+                        std::vector<double>* parameters = nullptr);
+
+/// The switches the study measures, in program order.
+struct SwitchId {
+  int phase = 0;  // force phase, 0-based
+  Mode to = Mode::kForce;
+  std::string name;  // "phase 0 to force", "phase 0 switch back"
+};
+std::vector<SwitchId> StudiedSwitches(const Scenario& s);
+
+/// Peak |F - F_expected| of switch `id` in a run [N] (the largest if it happened more than
+/// once); NaN when unknown (no such switch, or its window incomplete).
+double SwitchPeak(const std::vector<SwitchEvent>& switches, const SwitchId& id);
+
+/// One sample's run.
+struct RobustnessSample {
+  std::size_t index = 0;
+  std::uint64_t seed = 0;          // SampleSeed(seed, index)
+  std::vector<double> parameters;  // SampledParameterNames order [units of the fields]
+  SimulationStatus status = SimulationStatus::kCompleted;
+  std::vector<double> peaks;  // per studied switch [N]; NaN: unknown
+};
+
+/// Samples [begin, end) of the study (end <= o.samples), in index order, on o.threads threads.
+/// The pieces an MPI rank runs; SummariseRobustness joins them.
+std::vector<RobustnessSample> RunRobustnessSamples(const RobustnessOptions& o, std::size_t begin,
+                                                   std::size_t end);
+
+/// Margin F_tol - peak over the samples with a known peak [N].
+struct MarginDistribution {
+  std::size_t known = 0;  // samples with a known peak
+  double min = 0.0, q01 = 0.0, q05 = 0.0, q50 = 0.0, q95 = 0.0, max = 0.0, mean = 0.0;  // [N]
+};
+
+struct Interval {
+  double lo = 0.0, hi = 1.0;  // [1]
+};
+
+/// The two-sided interval of a binomial proportion x / n at `confidence`.
+/// @throws FieldError on x > n, n = 0 or confidence outside ]0, 1[.
+Interval BinomialInterval(std::size_t x, std::size_t n, double confidence, IntervalMethod method);
+
+struct SwitchRobustness {
+  SwitchId id;
+  std::size_t samples = 0;
+  std::size_t exceedances = 0;  // peak > F_tol or unknown
+  std::size_t unknown = 0;      // of which unknown
+  double probability = 0.0;     // exceedances / samples [1]
+  Interval interval;            // [1]
+  MarginDistribution margin;
+};
+
+struct WorstCase {
+  std::size_t index = 0;
+  std::uint64_t seed = 0;
+  std::vector<double> parameters;  // SampledParameterNames order
+  SimulationStatus status = SimulationStatus::kCompleted;
+  int worst_switch = 0;  // index into the studied switches
+  double peak = 0.0;     // its peak [N]; NaN: unknown
+  double margin = 0.0;   // F_tol - peak [N]; -inf: unknown
+};
+
+struct RobustnessResult {
+  std::uint64_t seed = 0;  // echoed
+  std::size_t samples = 0;
+  double F_tol = 0.0;  // [N]
+  double confidence = 0.95;
+  IntervalMethod interval = IntervalMethod::kWilson;
+  std::vector<std::string> parameter_names;
+  std::vector<std::string> parameter_units;
+  std::vector<SwitchRobustness> switches;
+  std::vector<WorstCase> worst;
+  std::size_t failed_runs = 0;         // samples whose run did not complete
+  std::vector<RobustnessSample> runs;  // every sample, in index order
+};
+
+/// The study from its samples (all of them, in index order: RunRobustnessSamples(o, 0, n)).
+RobustnessResult SummariseRobustness(const RobustnessOptions& o,
+                                     std::vector<RobustnessSample> runs);
+
+/// RunRobustnessSamples(o, 0, o.samples), summarised. @throws FieldError (Validate).
+RobustnessResult StudyRobustness(const RobustnessOptions& o);
+
+/// The largest exceedance count x <= n whose interval's upper end is <= target; nullopt when
+/// even x = 0 is above it (too few samples for the target).
+std::optional<std::size_t> AllowedExceedances(std::size_t n, double target, double confidence,
+                                              IntervalMethod method);
+
+struct RobustWidth {
+  int phase = 0;
+  bool found = false;           // false: even max_width exceeds the target, or too few samples
+  double width = 0.0;           // [s]
+  std::size_t exceedances = 0;  // of the switch back at that width
+  Interval interval;            // [1]
+  int evaluations = 0;          // sample sets run
+  std::string message;
+};
+
+struct RobustDeadZoneOptions {
+  double target = 0.01;    // P(peak > F_tol) allowed, in ]0, 1[
+  double max_width = 0.0;  // upper end of the search [s]; 0: switching.max_dead_zone
+};
+
+/// The robust dead zone (see the header), one per force phase.
+/// @throws FieldError: "robust_dead_zone.target", "robust_dead_zone.max_width", and Validate's.
+std::vector<RobustWidth> RobustDeadZone(const RobustnessOptions& o, const RobustDeadZoneOptions& r);
+
+}  // namespace bumpless::optim

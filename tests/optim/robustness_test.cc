@@ -1,0 +1,250 @@
+// Robustness study (issue 18): the estimate against a brute-force loop, thread-count
+// independence, the intervals' coverage, bad input.
+#include "bumpless/optim/robustness.h"
+
+#include <cmath>
+#include <cstdint>
+#include <optional>
+#include <random>
+#include <string>
+#include <vector>
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include "bumpless/core/metrics.h"
+#include "bumpless/core/validation.h"
+#include "robustness_test_util.h"
+
+namespace bumpless::optim {
+namespace {
+
+using ::testing::HasSubstr;
+
+TEST(RobustnessTest, EstimateEqualsABruteForceLoopOverTheSameSamples) {
+  // A deliberately short fixed dead zone: some loads of the box have come to rest, others not.
+  RobustnessOptions o = testing::ShortStudy(24);
+  o.threads = 2;
+  const RobustnessResult r = StudyRobustness(o);
+  ASSERT_EQ(r.runs.size(), o.samples);
+  ASSERT_EQ(r.switches.size(), 2u);  // phase 0 to force, phase 0 switch back
+  const SwitchRobustness& back = r.switches[1];
+  EXPECT_EQ(back.id.to, Mode::kPosition);
+
+  // Brute force: the plant from each sample's echoed parameters, the controllers' model the
+  // nominal plant, the full log (decimation 1), the core's definition of the switch-back peak.
+  std::size_t bumps = 0;
+  for (const RobustnessSample& sample : r.runs) {
+    Scenario s = o.scenario;
+    s.model = o.scenario.plant;
+    s.simulation.decimation = 1;
+    for (std::size_t j = 0; j < r.parameter_names.size(); ++j) {
+      ForEachField(s.plant, [&](std::string_view name, double& field, std::string_view) {
+        if (name == r.parameter_names[j]) field = sample.parameters[j];
+      });
+    }
+    const SimulationResult run = Simulate(s);
+    const std::optional<double> peak = SwitchBackPeak(run.switches, 0);
+    if (!peak || *peak > s.switching.F_tol) ++bumps;
+    ASSERT_TRUE(peak.has_value()) << "sample " << sample.index << ": " << run.message;
+    EXPECT_EQ(*peak, sample.peaks[1]) << "sample " << sample.index;
+  }
+  EXPECT_EQ(back.exceedances, bumps);
+  EXPECT_DOUBLE_EQ(back.probability, static_cast<double>(bumps) / 24.0);
+  // The case is not trivial: some samples bump, some do not.
+  EXPECT_GT(bumps, 0u);
+  EXPECT_LT(bumps, 24u);
+  EXPECT_LE(back.interval.lo, back.probability);
+  EXPECT_GE(back.interval.hi, back.probability);
+  EXPECT_EQ(r.seed, o.seed);
+  // The worst case is the sample of the smallest margin, and reproduces.
+  ASSERT_FALSE(r.worst.empty());
+  double smallest = INFINITY;
+  for (const RobustnessSample& sample : r.runs) {
+    for (double p : sample.peaks) smallest = std::min(smallest, o.scenario.switching.F_tol - p);
+  }
+  EXPECT_EQ(r.worst[0].margin, smallest);
+  EXPECT_EQ(
+      back.margin.min, o.scenario.switching.F_tol - [&] {
+        double m = 0.0;
+        for (const RobustnessSample& sample : r.runs) m = std::max(m, sample.peaks[1]);
+        return m;
+      }());
+}
+
+TEST(RobustnessTest, ResultsAreIdenticalFor1And2And4Threads) {
+  RobustnessOptions o = testing::ShortStudy(12);
+  o.scenario.simulation.noise.sigma_y = 1e-6;  // the noise seeds enter too
+  o.scenario.simulation.noise.sigma_p = 1e3;
+  std::optional<RobustnessResult> first;
+  for (int threads : {1, 2, 4}) {
+    o.threads = threads;
+    const RobustnessResult r = StudyRobustness(o);
+    if (!first) {
+      first = r;
+      continue;
+    }
+    ASSERT_EQ(r.runs.size(), first->runs.size());
+    for (std::size_t i = 0; i < r.runs.size(); ++i) {
+      EXPECT_EQ(r.runs[i].seed, first->runs[i].seed);
+      EXPECT_EQ(r.runs[i].parameters, first->runs[i].parameters) << threads << " threads";
+      EXPECT_EQ(r.runs[i].peaks, first->runs[i].peaks) << threads << " threads";
+    }
+    for (std::size_t s = 0; s < r.switches.size(); ++s) {
+      EXPECT_EQ(r.switches[s].exceedances, first->switches[s].exceedances);
+      EXPECT_EQ(r.switches[s].margin.q50, first->switches[s].margin.q50);
+    }
+  }
+  // Noise does enter: the seeds differ between samples.
+  EXPECT_NE(first->runs[0].seed, first->runs[1].seed);
+}
+
+TEST(RobustnessTest, SamplesArePiecewiseTheSame) {
+  // An MPI rank runs a slice; the slices joined equal the whole.
+  RobustnessOptions o = testing::ShortStudy(6);
+  std::vector<RobustnessSample> joined = RunRobustnessSamples(o, 0, 2);
+  for (RobustnessSample& s : RunRobustnessSamples(o, 2, 6)) joined.push_back(std::move(s));
+  const std::vector<RobustnessSample> whole = RunRobustnessSamples(o, 0, 6);
+  ASSERT_EQ(joined.size(), whole.size());
+  for (std::size_t i = 0; i < whole.size(); ++i) {
+    EXPECT_EQ(joined[i].index, i);
+    EXPECT_EQ(joined[i].peaks, whole[i].peaks);
+  }
+}
+
+// Exact coverage of a two-sided interval for X ~ Binomial(n, p): sum of P(X = x) over the x
+// whose interval holds p.
+double Coverage(std::size_t n, double p, IntervalMethod m) {
+  double coverage = 0.0;
+  for (std::size_t x = 0; x <= n; ++x) {
+    const Interval ci = BinomialInterval(x, n, 0.95, m);
+    const double nd = static_cast<double>(n), xd = static_cast<double>(x);
+    const double pmf =
+        std::exp(std::lgamma(nd + 1) - std::lgamma(xd + 1) - std::lgamma(nd - xd + 1) +
+                 xd * std::log(p) + (nd - xd) * std::log1p(-p));
+    if (ci.lo <= p && p <= ci.hi) coverage += pmf;
+  }
+  return coverage;
+}
+
+TEST(RobustnessTest, IntervalsCoverAKnownProbability) {
+  // Clopper-Pearson is exact: coverage >= 95 % for every p. Wilson's coverage oscillates about
+  // 95 % (Brown, Cai & DasGupta 2001): its minimum over these p stays above 92 % and its mean
+  // near 95 %.
+  double wilson_min = 1.0, wilson_sum = 0.0;
+  int cases = 0;
+  for (std::size_t n : {20u, 100u, 400u}) {
+    for (double p : {0.01, 0.02, 0.05, 0.1, 0.2, 0.3, 0.5}) {
+      EXPECT_GE(Coverage(n, p, IntervalMethod::kClopperPearson), 0.95) << n << " " << p;
+      const double w = Coverage(n, p, IntervalMethod::kWilson);
+      wilson_min = std::min(wilson_min, w);
+      wilson_sum += w;
+      ++cases;
+    }
+  }
+  EXPECT_GT(wilson_min, 0.92);
+  EXPECT_NEAR(wilson_sum / cases, 0.95, 0.01);
+  // Known values: Wilson 0/100 -> [0, 0.0370]; Clopper-Pearson 0/100 -> upper 1 - 0.025^(1/100).
+  EXPECT_NEAR(BinomialInterval(0, 100, 0.95, IntervalMethod::kWilson).hi, 3.8415 / 103.8415, 1e-4);
+  EXPECT_NEAR(BinomialInterval(0, 100, 0.95, IntervalMethod::kClopperPearson).hi,
+              1.0 - std::pow(0.025, 0.01), 1e-9);
+}
+
+TEST(RobustnessTest, ABernoulliSampleOfKnownPIsCovered) {
+  // Seeded Bernoulli draws of p = 0.1, n = 200, 400 repetitions: the Clopper-Pearson interval
+  // holds p in at least 95 % of them less 3 standard errors of the count.
+  std::mt19937_64 rng(7);
+  std::bernoulli_distribution bump(0.1);
+  int covered = 0;
+  const int repetitions = 400;
+  for (int rep = 0; rep < repetitions; ++rep) {
+    std::size_t x = 0;
+    for (int i = 0; i < 200; ++i) x += bump(rng) ? 1 : 0;
+    const Interval ci = BinomialInterval(x, 200, 0.95, IntervalMethod::kClopperPearson);
+    covered += (ci.lo <= 0.1 && 0.1 <= ci.hi) ? 1 : 0;
+  }
+  EXPECT_GE(covered, static_cast<int>(repetitions * (0.95 - 3 * std::sqrt(0.95 * 0.05 / 400))));
+}
+
+std::string ErrorPath(const RobustnessOptions& o) {
+  try {
+    Validate(o);
+  } catch (const FieldError& e) {
+    return e.path();
+  }
+  return "no error";
+}
+
+TEST(RobustnessTest, BadInputNamesTheField) {
+  RobustnessOptions o = testing::ShortStudy(4);
+  o.box[0].lo = o.box[0].hi + 1.0;
+  EXPECT_EQ(ErrorPath(o), "robustness.box[0].lo");
+
+  o = testing::ShortStudy(4);
+  o.scenario.plant.valve = ValveModel::kFirstOrder;
+  o.scenario.plant.valve_bandwidth = 200.0;
+  o.box.push_back({"valve_bandwidth", -10.0, 200.0});
+  EXPECT_EQ(ErrorPath(o), "robustness.box[3].lo");
+
+  o = testing::ShortStudy(4);
+  o.box[1].name = "stiffness";
+  EXPECT_EQ(ErrorPath(o), "robustness.box[1].name");
+
+  for (double c : {0.0, 1.0, 1.5}) {
+    o = testing::ShortStudy(4);
+    o.confidence = c;
+    EXPECT_EQ(ErrorPath(o), "robustness.confidence");
+  }
+  o = testing::ShortStudy(4);
+  o.samples = 0;
+  EXPECT_EQ(ErrorPath(o), "robustness.samples");
+
+  o = testing::ShortStudy(4);
+  o.gaussian = ParameterGaussian{
+      {"k"}, Eigen::VectorXd::Constant(1, 1000.0), Eigen::MatrixXd::Constant(1, 1, -1.0)};
+  EXPECT_EQ(ErrorPath(o), "robustness.gaussian.covariance");
+  o.gaussian->covariance(0, 0) = 100.0;
+  EXPECT_EQ(ErrorPath(o), "robustness.parameters");  // k in the box and the gaussian
+
+  o = testing::ShortStudy(4);
+  for (double target : {0.0, 1.0, -0.1, 2.0}) {
+    try {
+      RobustDeadZone(o, {target, 0.0});
+      ADD_FAILURE() << "no exception for target " << target;
+    } catch (const FieldError& e) {
+      EXPECT_EQ(e.path(), "robust_dead_zone.target");
+      EXPECT_THAT(e.what(), HasSubstr("]0, 1["));
+    }
+  }
+}
+
+TEST(RobustnessTest, GaussianDrawsFollowTheCovariance) {
+  // Mean and covariance of 4000 draws of (k, b) with a correlation of 0.8, against the given
+  // ones within 4 standard errors; no simulation runs (SampleScenario only).
+  RobustnessOptions o = testing::ShortStudy(4000);
+  o.box.clear();
+  Eigen::MatrixXd c(2, 2);
+  c << 100.0 * 100.0, 0.8 * 100.0 * 10.0, 0.8 * 100.0 * 10.0, 10.0 * 10.0;
+  o.gaussian = ParameterGaussian{{"k", "b"}, Eigen::Vector2d(1000.0, 100.0), c};
+  Validate(o);
+  Eigen::Vector2d sum = Eigen::Vector2d::Zero();
+  Eigen::Matrix2d sum2 = Eigen::Matrix2d::Zero();
+  for (std::size_t i = 0; i < o.samples; ++i) {
+    std::vector<double> p;
+    SampleScenario(o, i, &p);
+    const Eigen::Vector2d x(p[0], p[1]);
+    sum += x;
+    sum2 += x * x.transpose();
+  }
+  const double n = static_cast<double>(o.samples);
+  const Eigen::Vector2d mean = sum / n;
+  const Eigen::Matrix2d cov = sum2 / n - mean * mean.transpose();
+  EXPECT_NEAR(mean[0], 1000.0, 4 * 100.0 / std::sqrt(n));
+  EXPECT_NEAR(mean[1], 100.0, 4 * 10.0 / std::sqrt(n));
+  EXPECT_NEAR(cov(0, 0) / c(0, 0), 1.0, 4 * std::sqrt(2.0 / n));
+  EXPECT_NEAR(cov(1, 1) / c(1, 1), 1.0, 4 * std::sqrt(2.0 / n));
+  EXPECT_NEAR(cov(0, 1) / std::sqrt(cov(0, 0) * cov(1, 1)), 0.8, 4 * (1 - 0.64) / std::sqrt(n));
+}
+
+}  // namespace
+}  // namespace bumpless::optim
