@@ -67,6 +67,8 @@ cmake_dependent_option(BUMPLESS_BUILD_IO
   ON "BUMPLESS_BUILD_COMMISSIONING" OFF)
 option(BUMPLESS_BUILD_APPS
   "Build the bumpless program (CLI11, toml++, nlohmann_json, fmt, OpenSSL; needs optim, identification and commissioning)" ON)
+option(BUMPLESS_MPI
+  "Run `bumpless robustness` over MPI ranks under mpirun where MPI is found (Open MPI: libopenmpi-dev)" ON)
 option(BUMPLESS_INSTALL "Generate the install rules and the bumplessConfig.cmake package" ON)
 if(BUMPLESS_BUILD_COMMISSIONING AND NOT (BUMPLESS_BUILD_OPTIM AND BUMPLESS_BUILD_IDENTIFICATION))
   message(FATAL_ERROR "BUMPLESS_BUILD_COMMISSIONING needs BUMPLESS_BUILD_OPTIM and"
@@ -118,6 +120,9 @@ endif()
 if(BUMPLESS_BUILD_APPS)
   find_package(CLI11 2.1 REQUIRED CONFIG)
   find_package(nlohmann_json 3.11 REQUIRED CONFIG)
+  if(BUMPLESS_MPI)
+    find_package(MPI COMPONENTS CXX)  # optional: without it robustness runs on one process
+  endif()
 endif()
 
 # bumpless/version.h: the toolkit's version for C++ code, generated from project(VERSION).

@@ -48,6 +48,7 @@ add_library(bumpless_app STATIC
   src/commission.cc
   src/commission_report.cc
   src/commission_command.cc
+  src/robustness_command.cc
 )
 add_library(bumpless::app ALIAS bumpless_app)
 target_include_directories(bumpless_app PUBLIC
@@ -57,6 +58,17 @@ target_link_libraries(bumpless_app
          bumpless::commissioning
   PRIVATE OpenSSL::Crypto CLI11::CLI11 fmt::fmt tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json
           bumpless_warnings)
+
+# `bumpless robustness` under mpirun (issue 18): the samples over the ranks when MPI is found.
+if(BUMPLESS_MPI AND MPI_CXX_FOUND)
+  target_sources(bumpless_app PRIVATE src/robustness_mpi.cc)
+  # The C API only: no C++ bindings (deprecated, and not warning-clean).
+  set_source_files_properties(src/robustness_mpi.cc PROPERTIES COMPILE_DEFINITIONS
+    "OMPI_SKIP_MPICXX=1;MPICH_SKIP_MPICXX=1")
+  target_link_libraries(bumpless_app PRIVATE MPI::MPI_CXX)
+else()
+  target_sources(bumpless_app PRIVATE src/robustness_local.cc)
+endif()
 
 add_executable(bumpless src/main.cc)
 target_link_libraries(bumpless PRIVATE bumpless::app bumpless::core bumpless_warnings)

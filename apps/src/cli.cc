@@ -151,6 +151,7 @@ int RunCli(int argc, const char* const* argv, std::ostream& out, std::ostream& e
   AddIdentifyCommand(app, commands);
   AddCommissionCommand(app, commands);
   AddVerifyCommand(app, commands);
+  AddRobustnessCommand(app, commands);
 
   try {
     app.parse(argc, argv);

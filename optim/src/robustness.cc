@@ -138,6 +138,14 @@ void ValidateRange(const Scenario& base, const ParameterRange& r, std::size_t i)
                        FieldValueText(value));
     }
   }
+  if ((r.name == "valve_bandwidth" || r.name == "valve_damping") &&
+      base.plant.valve == ValveModel::kStatic) {
+    throw FieldError(prefix + ".name",
+                     "needs a plant valve with spool dynamics (plant.valve = first_order or "
+                     "second_order): the static valve has no " +
+                         r.name,
+                     r.name);
+  }
 }
 
 void ValidateGaussian(const Scenario& base, const ParameterGaussian& g) {
@@ -476,9 +484,7 @@ std::optional<std::size_t> AllowedExceedances(std::size_t n, double target, doub
   return allowed;
 }
 
-std::vector<RobustWidth> RobustDeadZone(const RobustnessOptions& o,
-                                        const RobustDeadZoneOptions& ro) {
-  Validate(o);
+void Validate(const RobustDeadZoneOptions& ro) {
   if (!(ro.target > 0.0 && ro.target < 1.0)) {
     throw FieldError("robust_dead_zone.target", "must be in ]0, 1[", FieldValueText(ro.target));
   }
@@ -488,6 +494,12 @@ std::vector<RobustWidth> RobustDeadZone(const RobustnessOptions& o,
                      "switching.max_dead_zone)",
                      FieldValueText(ro.max_width));
   }
+}
+
+std::vector<RobustWidth> RobustDeadZone(const RobustnessOptions& o,
+                                        const RobustDeadZoneOptions& ro) {
+  Validate(o);
+  Validate(ro);
   const double Ts = o.scenario.controller.Ts;
   const double max_width = ro.max_width > 0.0 ? ro.max_width : o.scenario.switching.max_dead_zone;
   const long max_steps = static_cast<long>(std::floor(max_width / Ts + 1e-9));

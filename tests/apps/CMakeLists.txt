@@ -91,3 +91,21 @@ if(TARGET golden_commission_test)
   target_compile_definitions(golden_commission_test PRIVATE
     BUMPLESS_EXECUTABLE="$<TARGET_FILE:bumpless>")
 endif()
+
+# Issue 18: `bumpless robustness` (threads, bad input), and under mpirun with 2 ranks against the
+# threaded run, byte for byte (when built with MPI; not under the sanitizers, whose leak check
+# reports Open MPI's own allocations at exit).
+bumpless_add_test(robustness_cli_test
+  SOURCES robustness_cli_test.cc
+  LIBRARIES bumpless::app nlohmann_json::nlohmann_json)
+add_dependencies(robustness_cli_test bumpless)
+target_compile_definitions(robustness_cli_test PRIVATE
+  BUMPLESS_EXECUTABLE="$<TARGET_FILE:bumpless>")
+if(BUMPLESS_MPI AND MPI_CXX_FOUND AND NOT BUMPLESS_SANITIZE)
+  add_test(NAME robustness_mpi
+    COMMAND ${CMAKE_COMMAND} -DBUMPLESS=$<TARGET_FILE:bumpless> -DMPIEXEC=${MPIEXEC_EXECUTABLE}
+            -DSCENARIO=${PROJECT_SOURCE_DIR}/tests/apps/data/robustness_short.toml
+            -DDIR=${CMAKE_CURRENT_BINARY_DIR}/robustness_mpi
+            -P ${CMAKE_CURRENT_SOURCE_DIR}/robustness_mpi_test.cmake)
+  set_tests_properties(robustness_mpi PROPERTIES LABELS fast TIMEOUT 120)
+endif()

@@ -362,7 +362,7 @@ TEST(ReliabilityCliTest, UnknownCommandsAndOptionsAreNamedWithTheNearestOne) {
   EXPECT_EQ(r.status, 2);
   EXPECT_EQ(r.err,
             "bumpless: unknown command 'simulat' (did you mean 'simulate'?); the "
-            "commands are simulate, compare, tune, identify, commission, verify\n");
+            "commands are simulate, compare, tune, identify, commission, verify, robustness\n");
   r = Bumpless(dir, "comission --out x");
   EXPECT_EQ(r.status, 2);
   EXPECT_THAT(r.err, StartsWith("bumpless: unknown command 'comission' (did you mean "

@@ -186,6 +186,10 @@ TEST(RobustnessTest, BadInputNamesTheField) {
   o.box.push_back({"valve_bandwidth", -10.0, 200.0});
   EXPECT_EQ(ErrorPath(o), "robustness.box[3].lo");
 
+  o = testing::ShortStudy(4);  // a static valve has no bandwidth to sample
+  o.box.push_back({"valve_bandwidth", 100.0, 200.0});
+  EXPECT_EQ(ErrorPath(o), "robustness.box[3].name");
+
   o = testing::ShortStudy(4);
   o.box[1].name = "stiffness";
   EXPECT_EQ(ErrorPath(o), "robustness.box[1].name");

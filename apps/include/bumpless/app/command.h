@@ -79,5 +79,6 @@ void AddTuneCommand(CLI::App& app, CommandList& commands);
 void AddIdentifyCommand(CLI::App& app, CommandList& commands);
 void AddCommissionCommand(CLI::App& app, CommandList& commands);
 void AddVerifyCommand(CLI::App& app, CommandList& commands);
+void AddRobustnessCommand(CLI::App& app, CommandList& commands);
 
 }  // namespace bumpless::app

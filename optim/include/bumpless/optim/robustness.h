@@ -208,6 +208,9 @@ struct RobustDeadZoneOptions {
   double max_width = 0.0;  // upper end of the search [s]; 0: switching.max_dead_zone
 };
 
+/// @throws FieldError "robust_dead_zone.target" (outside ]0, 1[), "robust_dead_zone.max_width".
+void Validate(const RobustDeadZoneOptions& r);
+
 /// The robust dead zone (see the header), one per force phase.
 /// @throws FieldError: "robust_dead_zone.target", "robust_dead_zone.max_width", and Validate's.
 std::vector<RobustWidth> RobustDeadZone(const RobustnessOptions& o, const RobustDeadZoneOptions& r);

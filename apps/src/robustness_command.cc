@@ -1,0 +1,384 @@
+// `bumpless robustness [FILE] --vary NAME=LO:HI ... [--normal NAME=MEAN:SD ...] [--samples N]
+// [--seed N] [--threads N] [--confidence C] [--interval wilson|clopper-pearson] [--worst N]
+// [--target P] [--json PATH] [--quiet]`: the probability of a bump under parameter uncertainty
+// (issue 18; optim/robustness.h). Thin: flags to RobustnessOptions, the study, the table.
+// Built with MPI (BUMPLESS_MPI), `mpirun -n N bumpless robustness ...` splits the samples over
+// the ranks and rank 0 writes the outputs (robustness_mpi.h).
+#include <unistd.h>
+
+#include <cmath>
+#include <memory>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <string_view>
+#include <tuple>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include "bumpless/app/atomic_file.h"
+#include "bumpless/app/command.h"
+#include "bumpless/core/thread_pool.h"
+#include "bumpless/core/units.h"
+#include "bumpless/core/validation.h"
+#include "bumpless/io/config.h"
+#include "bumpless/optim/robustness.h"
+#include "robustness_mpi.h"
+
+namespace bumpless::app {
+namespace {
+
+constexpr const char* kRobustnessFooter = R"(
+Each sample draws the plant (the rig) from --vary (uniform on [LO, HI]) and --normal
+(independent normal, truncated to the valid plant), runs the scenario with its own policy and
+dead zone while the controllers keep the scenario's model, and measures the peak
+|F - F_expected| [N] of every switch (maxima over the plant sub-steps of the metrics window).
+Sensor noise is the scenario's [simulation.noise]. Per switch: P(peak > F_tol) with its
+two-sided interval at --confidence (a run that fails before the switch's window ends counts as
+a bump), and the margin F_tol - peak [N] (min, 5 %, 50 %, 95 %). Sample i is seeded from
+(--seed, i): the result does not depend on --threads, nor on the MPI ranks. --target P adds
+the robust dead zone: per force phase the shortest width [s] whose interval's upper end is
+<= P. Exit 0 when the study ran.
+)";
+
+struct RobustnessFlags {
+  std::string file;
+  std::vector<std::string> vary;
+  std::vector<std::string> normal;
+  std::size_t samples = 1000;
+  std::uint64_t seed = 1;
+  int threads = 0;
+  double confidence = 0.95;
+  std::string interval = "wilson";
+  std::size_t worst = 5;
+  std::optional<double> target;
+  std::string json;
+  bool quiet = false;
+};
+
+nlohmann::ordered_json Number(double x) {
+  if (!std::isfinite(x)) return nullptr;
+  return x;
+}
+
+std::string UnitOf(std::string_view name) {
+  PlantParams p;
+  std::string unit;
+  ForEachField(p, [&](std::string_view n, double&, std::string_view u) {
+    if (n == name) unit = std::string(u);
+  });
+  return unit;
+}
+
+[[noreturn]] void FailFlag(std::string_view flag, std::string_view item, std::string_view what) {
+  throw std::invalid_argument(fmt::format("{} {}: {}", flag, item, what));
+}
+
+double FlagQuantity(std::string_view flag, std::string_view item, std::string_view text,
+                    std::string_view unit) {
+  try {
+    return ParseQuantity(text, unit);
+  } catch (const std::exception&) {
+  }
+  std::size_t used = 0;
+  try {
+    const double v = std::stod(std::string(text), &used);
+    if (used == text.size()) return v;
+  } catch (const std::exception&) {
+  }
+  FailFlag(flag, item, fmt::format("expected a number [{}], got \"{}\"", unit, text));
+}
+
+// "NAME=A:B" -> (name, a, b).
+std::tuple<std::string, double, double> NamePair(std::string_view flag, const std::string& item) {
+  const auto eq = item.find('=');
+  const auto colon = item.find(':', eq == std::string::npos ? 0 : eq);
+  if (eq == std::string::npos || colon == std::string::npos) {
+    FailFlag(flag, item, "expected NAME=A:B, e.g. k=800:1200 or \"k=0.8 N/mm:1.2 N/mm\"");
+  }
+  const std::string name = item.substr(0, eq);
+  const std::string unit = UnitOf(name);
+  if (unit.empty()) FailFlag(flag, item, "unknown plant parameter " + name);
+  return {name,
+          FlagQuantity(flag, item, std::string_view(item).substr(eq + 1, colon - eq - 1), unit),
+          FlagQuantity(flag, item, std::string_view(item).substr(colon + 1), unit)};
+}
+
+// A library FieldError as the flag that set the field.
+[[noreturn]] void RethrowAsFlag(const FieldError& e, const RobustnessFlags& flags) {
+  const std::string& path = e.path();
+  if (path.starts_with("robustness.box[")) {
+    const std::size_t i = std::stoul(path.substr(15));
+    if (i < flags.vary.size()) {
+      throw std::invalid_argument(fmt::format("--vary {}: {}: {}", flags.vary[i],
+                                              path.substr(path.find(']') + 2), e.detail()));
+    }
+  }
+  if (path.starts_with("robustness.gaussian") || path == "robustness.parameters") {
+    throw std::invalid_argument(fmt::format("--normal: {}: {}", path, e.detail()));
+  }
+  for (const auto& [field, flag] :
+       {std::pair<std::string_view, std::string_view>{"robustness.samples", "--samples"},
+        {"robustness.threads", "--threads"},
+        {"robustness.confidence", "--confidence"},
+        {"robust_dead_zone.target", "--target"}}) {
+    if (path == field) throw std::invalid_argument(fmt::format("{}: {}", flag, e.detail()));
+  }
+  throw e;
+}
+
+optim::RobustnessOptions OptionsOf(const RobustnessFlags& flags, const Scenario& scenario) {
+  optim::RobustnessOptions o;
+  o.scenario = scenario;
+  for (const std::string& item : flags.vary) {
+    const auto [name, lo, hi] = NamePair("--vary", item);
+    o.box.push_back({name, lo, hi});
+  }
+  if (!flags.normal.empty()) {
+    optim::ParameterGaussian g;
+    const auto n = static_cast<Eigen::Index>(flags.normal.size());
+    g.mean.resize(n);
+    g.covariance = Eigen::MatrixXd::Zero(n, n);
+    for (Eigen::Index j = 0; j < n; ++j) {
+      const std::string& item = flags.normal[static_cast<std::size_t>(j)];
+      const auto [name, mean, sd] = NamePair("--normal", item);
+      if (!(sd >= 0.0) || !std::isfinite(sd)) {
+        FailFlag("--normal", item, "the standard deviation must be a finite number >= 0");
+      }
+      g.names.push_back(name);
+      g.mean[j] = mean;
+      g.covariance(j, j) = sd * sd;
+    }
+    o.gaussian = std::move(g);
+  }
+  o.samples = flags.samples;
+  o.seed = flags.seed;
+  o.threads = flags.threads;
+  o.confidence = flags.confidence;
+  if (flags.interval == "wilson") {
+    o.interval = optim::IntervalMethod::kWilson;
+  } else if (flags.interval == "clopper-pearson") {
+    o.interval = optim::IntervalMethod::kClopperPearson;
+  } else {
+    throw std::invalid_argument("--interval: must be wilson or clopper-pearson (got " +
+                                flags.interval + ")");
+  }
+  o.worst_cases = flags.worst;
+  return o;
+}
+
+std::string Pct(double p) {
+  return fmt::format("{:.3g} %", 100.0 * p);
+}
+
+int RunRobustness(const RobustnessFlags& flags, std::ostream& out, std::ostream& err) {
+  const DistributedRun mpi = DistributedRun::Begin();
+  return RunReportingErrors(err, [&] {
+    const io::ScenarioFile file = LoadCheckedScenario(flags.file);
+    if (!flags.json.empty() && mpi.root())
+      CheckOutputs(std::vector<std::filesystem::path>{flags.json}, file.inputs);
+    optim::RobustnessOptions o = OptionsOf(flags, file.scenario);
+    if (flags.vary.empty() && flags.normal.empty()) {
+      throw std::invalid_argument("--vary or --normal: give at least one sampled parameter");
+    }
+    try {
+      optim::Validate(o);
+      if (flags.target) optim::Validate(optim::RobustDeadZoneOptions{*flags.target, 0.0});
+    } catch (const FieldError& e) {
+      RethrowAsFlag(e, flags);
+    }
+    if (mpi.root() && !flags.quiet && ::isatty(2) == 1) {
+      o.progress = [&err, step = std::max<std::size_t>(1, o.samples / mpi.size() / 100)](
+                       std::size_t done, std::size_t total) {
+        if (done % step == 0 || done == total) {
+          err << fmt::format("\rrobustness: {}/{} samples", done, total) << std::flush;
+          if (done == total) err << '\n';
+        }
+      };
+    }
+    std::optional<std::vector<optim::RobustnessSample>> runs = mpi.RunSamples(o);
+    if (!mpi.root()) return kExitOk;
+    const optim::RobustnessResult r = optim::SummariseRobustness(o, std::move(*runs));
+    std::vector<optim::RobustWidth> robust;
+    if (flags.target) {
+      o.progress = nullptr;
+      robust = optim::RobustDeadZone(o, {*flags.target, 0.0});
+    }
+
+    const std::vector<std::string>& names = r.parameter_names;
+    out << fmt::format("scenario   {}\nsamples    {} (seed {}, {} rank(s))\nF_tol      {} N\n",
+                       file.name, r.samples, r.seed, mpi.size(), r.F_tol);
+    for (const optim::ParameterRange& b : o.box) {
+      out << fmt::format("sampled    {} [{}] uniform on [{:.6g}, {:.6g}]\n", b.name, UnitOf(b.name),
+                         b.lo, b.hi);
+    }
+    if (o.gaussian) {
+      for (std::size_t j = 0; j < o.gaussian->names.size(); ++j) {
+        const auto jj = static_cast<Eigen::Index>(j);
+        out << fmt::format("sampled    {} [{}] normal, mean {:.6g}, sd {:.6g} (truncated)\n",
+                           o.gaussian->names[j], UnitOf(o.gaussian->names[j]), o.gaussian->mean[jj],
+                           std::sqrt(o.gaussian->covariance(jj, jj)));
+      }
+    }
+    out << fmt::format("failed     {} run(s) did not complete\n\n", r.failed_runs);
+    const std::string ci =
+        fmt::format("{:g} % {} interval", 100.0 * r.confidence, optim::ToString(r.interval));
+    out << fmt::format("{:<22} {:>9} {:>10} {:>26} {:>8} {:>10} {:>10} {:>10}\n", "switch",
+                       "exceed", "P", ci, "unknown", "min [N]", "5 % [N]", "50 % [N]");
+    for (const optim::SwitchRobustness& s : r.switches) {
+      out << fmt::format("{:<22} {:>9} {:>10} {:>26} {:>8} {:>10.4g} {:>10.4g} {:>10.4g}\n",
+                         s.id.name, s.exceedances, Pct(s.probability),
+                         fmt::format("[{}, {}]", Pct(s.interval.lo), Pct(s.interval.hi)), s.unknown,
+                         s.margin.min, s.margin.q05, s.margin.q50);
+    }
+    out << "(margin F_tol - peak over the samples with a known peak)\n\nworst cases\n";
+    for (const optim::WorstCase& w : r.worst) {
+      std::string params;
+      for (std::size_t j = 0; j < names.size(); ++j) {
+        params += fmt::format(" {}={:.6g}", names[j], w.parameters[j]);
+      }
+      out << fmt::format("  sample {:<6} seed {:<20} {:<22} peak {:>9.4g} N  margin {:>9.4g} N{}\n",
+                         w.index, w.seed, r.switches[w.worst_switch].id.name, w.peak, w.margin,
+                         params);
+    }
+    if (flags.target) {
+      out << fmt::format("\nrobust dead zone (P(switch-back peak > F_tol) <= {}, {})\n",
+                         Pct(*flags.target), ci);
+      for (const optim::RobustWidth& w : robust) {
+        out << fmt::format(
+            "  phase {}  {}  width {:.4f} s, {} exceedances, interval [{}, {}], "
+            "{} sample sets\n",
+            w.phase, w.found ? "found" : "NOT FOUND", w.width, w.exceedances, Pct(w.interval.lo),
+            Pct(w.interval.hi), w.evaluations);
+        if (!w.found) out << "    " << w.message << '\n';
+      }
+    }
+
+    if (!flags.json.empty()) {
+      nlohmann::ordered_json j;
+      j["scenario"] = file.name;
+      j["seed"] = r.seed;
+      j["samples"] = r.samples;
+      j["F_tol_N"] = r.F_tol;
+      j["confidence"] = r.confidence;
+      j["interval"] = std::string(optim::ToString(r.interval));
+      j["parameters"] = nlohmann::ordered_json::array();
+      for (const optim::ParameterRange& b : o.box) {
+        j["parameters"].push_back({{"name", b.name},
+                                   {"unit", UnitOf(b.name)},
+                                   {"distribution", "uniform"},
+                                   {"lo", b.lo},
+                                   {"hi", b.hi}});
+      }
+      if (o.gaussian) {
+        for (std::size_t k = 0; k < o.gaussian->names.size(); ++k) {
+          const auto kk = static_cast<Eigen::Index>(k);
+          j["parameters"].push_back({{"name", o.gaussian->names[k]},
+                                     {"unit", UnitOf(o.gaussian->names[k])},
+                                     {"distribution", "normal"},
+                                     {"mean", o.gaussian->mean[kk]},
+                                     {"sd", std::sqrt(o.gaussian->covariance(kk, kk))}});
+        }
+      }
+      j["failed_runs"] = r.failed_runs;
+      j["switches"] = nlohmann::ordered_json::array();
+      for (const optim::SwitchRobustness& s : r.switches) {
+        nlohmann::ordered_json a;
+        a["switch"] = s.id.name;
+        a["phase"] = s.id.phase;
+        a["to"] = std::string(ToString(s.id.to));
+        a["exceedances"] = s.exceedances;
+        a["unknown"] = s.unknown;
+        a["probability"] = s.probability;
+        a["interval"] = {s.interval.lo, s.interval.hi};
+        a["margin_N"] = {{"known", s.margin.known},     {"min", Number(s.margin.min)},
+                         {"q01", Number(s.margin.q01)}, {"q05", Number(s.margin.q05)},
+                         {"q50", Number(s.margin.q50)}, {"q95", Number(s.margin.q95)},
+                         {"max", Number(s.margin.max)}, {"mean", Number(s.margin.mean)}};
+        j["switches"].push_back(std::move(a));
+      }
+      j["worst_cases"] = nlohmann::ordered_json::array();
+      for (const optim::WorstCase& w : r.worst) {
+        nlohmann::ordered_json a;
+        a["sample"] = w.index;
+        a["seed"] = w.seed;
+        a["status"] = std::string(ToString(w.status));
+        a["switch"] = r.switches[w.worst_switch].id.name;
+        a["peak_N"] = Number(w.peak);
+        a["margin_N"] = Number(w.margin);
+        nlohmann::ordered_json p;
+        for (std::size_t k = 0; k < names.size(); ++k) p[names[k]] = w.parameters[k];
+        a["parameters"] = std::move(p);
+        j["worst_cases"].push_back(std::move(a));
+      }
+      if (flags.target) {
+        j["robust_dead_zone"] = {{"target", *flags.target},
+                                 {"phases", nlohmann::ordered_json::array()}};
+        for (const optim::RobustWidth& w : robust) {
+          j["robust_dead_zone"]["phases"].push_back({{"phase", w.phase},
+                                                     {"found", w.found},
+                                                     {"width_s", w.width},
+                                                     {"exceedances", w.exceedances},
+                                                     {"interval", {w.interval.lo, w.interval.hi}},
+                                                     {"sample_sets", w.evaluations},
+                                                     {"message", w.message}});
+        }
+      }
+      WriteFileAtomically(flags.json, j.dump(2) + "\n", file.inputs);
+      out << fmt::format("\njson       {}\n", flags.json);
+    }
+    return kExitOk;
+  });
+}
+
+}  // namespace
+
+void AddRobustnessCommand(CLI::App& app, CommandList& commands) {
+  auto flags = std::make_shared<RobustnessFlags>();
+  CLI::App* cmd = app.add_subcommand(
+      "robustness",
+      "The probability of a bump per switch under parameter uncertainty (Monte Carlo)");
+  cmd->add_option("FILE", flags->file,
+                  "Scenario file (TOML). Default: the built-in default scenario")
+      ->type_name("PATH");
+  cmd->add_option("--vary", flags->vary,
+                  "A plant parameter drawn uniformly on [LO, HI] (SI or \"<number> <unit>\"); "
+                  "repeatable")
+      ->option_text("NAME=LO:HI");
+  cmd->add_option("--normal", flags->normal,
+                  "A plant parameter drawn from a normal distribution (an identified estimate "
+                  "and its standard error); repeatable")
+      ->option_text("NAME=MEAN:SD");
+  cmd->add_option("--samples", flags->samples, "Number of samples (default 1000)")
+      ->option_text("N");
+  AddSeedOption(*cmd, flags->seed, "Seed of the study (default 1); sample i from (seed, i)");
+  cmd->add_option("--threads", flags->threads,
+                  "Samples simulated at once (default: all cores; at most " +
+                      std::to_string(kMaxThreadsPerCore) +
+                      " per core; results do not depend on it)")
+      ->check(CLI::NonNegativeNumber)
+      ->option_text("N");
+  cmd->add_option("--confidence", flags->confidence, "Confidence of the intervals (default 0.95)")
+      ->option_text("C");
+  cmd->add_option("--interval", flags->interval,
+                  "wilson (default) or clopper-pearson (exact, conservative)")
+      ->option_text("METHOD");
+  cmd->add_option("--worst", flags->worst, "Worst cases listed (default 5)")->option_text("N");
+  cmd->add_option("--target", flags->target,
+                  "Also find the robust dead zone: P(switch-back peak > F_tol) <= P, in ]0, 1[")
+      ->option_text("P");
+  cmd->add_option("--json", flags->json,
+                  "Also write {\"switches\": [{\"switch\", \"probability\", \"interval\", "
+                  "\"margin_N\", ...}], \"worst_cases\": [...], ...}")
+      ->option_text("PATH");
+  cmd->add_flag("--quiet", flags->quiet, "No progress display on stderr");
+  cmd->footer(std::string(kRobustnessFooter) + kExitStatusHelp);
+  commands.push_back({cmd, [flags](std::ostream& out, std::ostream& err) {
+                        return RunRobustness(*flags, out, err);
+                      }});
+}
+
+}  // namespace bumpless::app

@@ -1,0 +1,24 @@
+// DistributedRun without MPI (robustness_mpi.h): one rank runs every sample.
+#include <utility>
+
+#include "robustness_mpi.h"
+
+namespace bumpless::app {
+
+DistributedRun DistributedRun::Begin() {
+  return DistributedRun();
+}
+
+DistributedRun::~DistributedRun() = default;
+
+DistributedRun::DistributedRun(DistributedRun&& other) noexcept
+    : rank_(other.rank_),
+      size_(other.size_),
+      initialised_(std::exchange(other.initialised_, false)) {}
+
+std::optional<std::vector<optim::RobustnessSample>> DistributedRun::RunSamples(
+    const optim::RobustnessOptions& o) const {
+  return optim::RunRobustnessSamples(o, 0, o.samples);
+}
+
+}  // namespace bumpless::app

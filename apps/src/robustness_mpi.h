@@ -1,0 +1,41 @@
+// The samples of `bumpless robustness` over MPI ranks (issue 18, deliver 3). Built with
+// BUMPLESS_MPI (CMake found MPI): under mpirun (OMPI_COMM_WORLD_SIZE or PMI_SIZE set) rank r of
+// N runs the samples [r n / N, (r + 1) n / N) on its own threads, and rank 0 gathers them in
+// index order (each sample seeded from (seed, index): the same samples as a threaded run, byte
+// for byte). Without MPI, or outside mpirun, one rank runs them all.
+#pragma once
+
+#include <optional>
+#include <vector>
+
+#include "bumpless/optim/robustness.h"
+
+namespace bumpless::app {
+
+class DistributedRun {
+ public:
+  /// Initialises MPI when built with it and launched by mpirun; finalised by the destructor.
+  static DistributedRun Begin();
+  ~DistributedRun();
+  DistributedRun(DistributedRun&& other) noexcept;
+  DistributedRun(const DistributedRun&) = delete;
+  DistributedRun& operator=(const DistributedRun&) = delete;
+  DistributedRun& operator=(DistributedRun&&) = delete;
+
+  int rank() const { return rank_; }
+  int size() const { return size_; }
+  bool root() const { return rank_ == 0; }
+
+  /// Every sample of the study on rank 0 (in index order); nullopt on the other ranks. A rank
+  /// that throws makes every rank throw (rank 0 its message when it is its own).
+  std::optional<std::vector<optim::RobustnessSample>> RunSamples(
+      const optim::RobustnessOptions& o) const;
+
+ private:
+  DistributedRun() = default;
+  int rank_ = 0;
+  int size_ = 1;
+  bool initialised_ = false;  // this object called MPI_Init
+};
+
+}  // namespace bumpless::app
