@@ -20,3 +20,5 @@ bumpless_add_benchmark(verifier_benchmark SOURCES verifier_benchmark.cc
 bumpless_add_benchmark(valve_sweep_benchmark SOURCES valve_sweep_benchmark.cc
   LIBRARIES bumpless::optim)
 target_include_directories(valve_sweep_benchmark PRIVATE ${PROJECT_SOURCE_DIR}/tests/optim)
+bumpless_add_benchmark(robustness_benchmark SOURCES robustness_benchmark.cc
+  LIBRARIES bumpless::optim)
