@@ -85,6 +85,39 @@ endif()
 
 include(GNUInstallDirs)
 
+# The Python module `bumpless` (apps/python, pybind11): on where pybind11 and a Python 3 with its
+# development files are found (Debian: pybind11-dev, python3-dev; the tests: python3-numpy,
+# python3-pytest, python3-matplotlib). Off under the sanitizers and the fuzzer: an extension
+# built with ASan cannot be loaded by the uninstrumented interpreter without preloading the ASan
+# runtime, whose reports would then cover the interpreter too (the sanitize preset turns it off).
+# Debian's /usr/bin/python3 is preferred to another python3 on PATH (a pyenv shim without numpy);
+# -DPython3_EXECUTABLE=... chooses another. The module links the static libraries into a shared
+# object, so with the option on they are compiled as position-independent code (-fPIC).
+option(BUMPLESS_BUILD_PYTHON
+  "Build the Python module bumpless (pybind11; needs bumpless::io) where pybind11 and Python 3 are found" ON)
+set(BUMPLESS_PYTHON OFF)
+if(BUMPLESS_BUILD_PYTHON)
+  if(BUMPLESS_SANITIZE OR BUMPLESS_FUZZ)
+    message(STATUS "bumpless: the Python module is not built with the sanitizers (BUMPLESS_SANITIZE, BUMPLESS_FUZZ)")
+  elseif(NOT BUMPLESS_BUILD_IO)
+    message(STATUS "bumpless: the Python module needs BUMPLESS_BUILD_IO; not built")
+  else()
+    if(NOT DEFINED Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
+      set(Python3_EXECUTABLE /usr/bin/python3)
+    endif()
+    find_package(Python3 3.9 COMPONENTS Interpreter Development.Module)
+    if(Python3_FOUND)
+      find_package(pybind11 2.10 CONFIG QUIET)
+    endif()
+    if(Python3_FOUND AND pybind11_FOUND)
+      set(BUMPLESS_PYTHON ON)
+    else()
+      message(STATUS "bumpless: Python 3 (Interpreter, Development.Module) or pybind11 not found;"
+        " the Python module is not built")
+    endif()
+  endif()
+endif()
+
 # Dependencies: Debian 12 packages, found as DESIGN.md section 10 describes. The versions and the
 # way each is found are written once, here; core/cmake/bumplessConfig.cmake.in finds the same
 # ones for an installed static library (find_dependency).
@@ -161,6 +194,11 @@ function(bumpless_add_module target component)
   target_link_libraries(${target}
     PUBLIC ${ARG_PUBLIC}
     PRIVATE ${ARG_PRIVATE} $<BUILD_INTERFACE:bumpless_warnings>)
+  # -fPIC whenever the option is on, found or not, so that a tree without Python (install's
+  # core_only test) compiles the libraries with the same flags (ccache).
+  if(BUMPLESS_BUILD_PYTHON)
+    set_target_properties(${target} PROPERTIES POSITION_INDEPENDENT_CODE ON)
+  endif()
   bumpless_install_module(${target} ${component})
 endfunction()
 
@@ -183,6 +221,9 @@ if(BUMPLESS_BUILD_IO)
 endif()
 if(BUMPLESS_BUILD_APPS)
   add_subdirectory(apps)
+endif()
+if(BUMPLESS_PYTHON)
+  add_subdirectory(apps/python)
 endif()
 
 # The CMake package: find_package(bumpless REQUIRED COMPONENTS core optim identification).

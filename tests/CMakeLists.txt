@@ -48,6 +48,9 @@ endif()
 if(BUMPLESS_INSTALL AND BUMPLESS_BUILD_APPS)
   add_subdirectory(install)
 endif()
+if(TARGET bumpless_python)
+  add_subdirectory(python)
+endif()
 
 # Style (.clang-format at the top): every C++ source and header is as clang-format writes it.
 # Fix a failure with: clang-format -i <the files it names>.

@@ -1,0 +1,268 @@
+# Type stubs of the Python module bumpless (apps/python), for editors and type checkers.
+# SI units everywhere; the unit of each field is in its comment (and in its docstring at run time).
+import enum
+import os
+from typing import Iterator, Optional, Sequence, Union
+
+import numpy as np
+import numpy.typing as npt
+
+__version__: str
+
+class FieldError(ValueError):
+    """Invalid input naming the field; str(e) is the CLI's text."""
+    field: str     # the field's path, e.g. "plant.M" (a file's key for a value read from a file)
+    expected: str  # what the field must be: "must be a finite number > 0 kg"
+    got: str       # the value found, as text ("" when none is named)
+    file: str      # the file that set it ("" when not from a file)
+    line: int      # 1-based line in that file (0: none)
+
+class ValveModel(enum.Enum):
+    static = 0
+    first_order = 1
+    second_order = 2
+
+class PlantParams:
+    M: float                # moving mass [kg]
+    b: float                # viscous friction coefficient [N s/m]
+    k: float                # load stiffness [N/m]
+    g: float                # gravity along the rod axis, extension upwards [m/s^2]
+    F_offset: float         # constant load force opposing extension [N]
+    F_C: float              # Coulomb friction level [N]
+    F_S: float              # static (breakaway) friction level [N]
+    v_s: float              # Stribeck velocity [m/s]
+    v_t: float              # tanh smoothing velocity [m/s]
+    S: float                # piston annulus area [m^2]
+    stroke: float           # total stroke, |y| <= stroke / 2 [m]
+    V0: float               # chamber volume at mid-stroke [m^3]
+    beta: float             # effective bulk modulus [Pa]
+    pP: float               # supply pressure [Pa]
+    pT: float               # tank pressure [Pa]
+    ra: float               # lumped valve flow gain [m^3 s^-1 V^-1 Pa^-1/2]
+    u_max: float            # valve input limit [V]
+    p_reg: float            # signed-square-root regularisation half-width [Pa]
+    valve: ValveModel       # spool dynamics
+    valve_bandwidth: float  # spool corner / natural frequency [Hz]
+    valve_damping: float    # second-order spool damping ratio [1]
+    def __init__(self, **kwargs: float) -> None: ...
+    def validate(self) -> None: ...
+
+def default_plant() -> PlantParams: ...
+
+class PositionGains:
+    c1: float          # [1/s]
+    c2: float          # [1/s]
+    c3: float          # [1/s]
+    valve_lead: float  # [1]
+    def __init__(self, *, c1: float = ..., c2: float = ..., c3: float = ...,
+                 valve_lead: float = ...) -> None: ...
+
+class ForceGains:
+    K_f: float         # [1/s]
+    valve_lead: float  # [1]
+    def __init__(self, *, K_f: float = ..., valve_lead: float = ...) -> None: ...
+
+class ControllerOptions:
+    Ts: float                   # control period [s]
+    velocity_prediction: bool
+    position: PositionGains
+    force: ForceGains
+    def __init__(self, *, Ts: float = ..., velocity_prediction: bool = ...,
+                 position: PositionGains = ..., force: ForceGains = ...) -> None: ...
+
+def paper_controller_options() -> ControllerOptions: ...
+
+class HoldSegment:
+    duration: float  # [s]
+    def __init__(self, *, duration: float = ...) -> None: ...
+
+class MoveSegment:
+    target: float    # [m]
+    duration: float  # [s]
+    def __init__(self, *, target: float = ..., duration: float = ...) -> None: ...
+
+class ForceSineSegment:
+    amplitude: float     # [N]
+    frequency: float     # [Hz]
+    periods: float       # [1]
+    ramp_periods: float  # [1]
+    def __init__(self, *, amplitude: float = ..., frequency: float = ..., periods: float = ...,
+                 ramp_periods: float = ...) -> None: ...
+
+Segment = Union[HoldSegment, MoveSegment, ForceSineSegment]
+
+class Program:
+    y_start: float  # [m]
+    segments: list[Segment]  # a copy: assign a new list to change it
+    @property
+    def duration(self) -> float: ...  # [s]
+    def __init__(self, *, y_start: float = ..., segments: Sequence[Segment] = ...) -> None: ...
+
+def default_program() -> Program: ...
+
+class SwitchPolicy(enum.Enum):
+    naive = 0
+    hysteresis = 1
+    fixed = 2
+    analytic = 3
+    supplied = 4
+    reinitialised = 5
+
+class ResidualModel(enum.Enum):
+    sampled = 0
+    paper = 1
+
+class HysteresisSignal(enum.Enum):
+    position = 0
+    force = 1
+
+class ForceEntry(enum.Enum):
+    scheduled = 0
+    force_threshold = 1
+
+class HysteresisOptions:
+    signal: HysteresisSignal
+    release: float  # [m] or [N]
+    arm: float      # [m] or [N]
+    def __init__(self, **kwargs: object) -> None: ...
+
+class SwitchingOptions:
+    policy: SwitchPolicy
+    residual_model: ResidualModel
+    F_tol: float            # [N]
+    eps_F: float            # [N]
+    fixed_width: float      # [s]
+    supplied_widths: list[float]  # [s]
+    max_dead_zone: float    # [s]
+    hysteresis: HysteresisOptions
+    entry: ForceEntry
+    entry_threshold: float  # [N]
+    metrics_window: float   # [s]
+    reinitialise: bool
+    path_time_factor: float  # [1]
+    max_path_jerk: float    # [m/s^3]
+    rest_velocity: float    # [m/s]
+    def __init__(self, **kwargs: object) -> None: ...
+
+class SensorNoise:
+    sigma_y: float  # [m]
+    sigma_p: float  # [Pa]
+    sigma_v: float  # [m/s]
+    feed_back: bool
+    seed: int
+    def __init__(self, **kwargs: object) -> None: ...
+
+class SimulationOptions:
+    plant_step: float  # [s]
+    decimation: int
+    t_end: float       # [s]
+    x0: Optional[npt.NDArray[np.float64]]  # (y [m], v [m/s], p1 [Pa], p2 [Pa])
+    noise: SensorNoise
+    def __init__(self, **kwargs: object) -> None: ...
+
+class Scenario:
+    plant: PlantParams
+    model: Optional[PlantParams]
+    controller: ControllerOptions
+    program: Program
+    switching: SwitchingOptions
+    simulation: SimulationOptions
+    def __init__(self, *, plant: PlantParams = ..., model: Optional[PlantParams] = ...,
+                 controller: ControllerOptions = ..., program: Program = ...,
+                 switching: SwitchingOptions = ..., simulation: SimulationOptions = ...) -> None: ...
+    def to_toml(self, comment: str = "") -> str: ...
+    def save(self, path: Union[str, os.PathLike[str]], comment: str = "") -> None: ...
+    def validate(self) -> None: ...
+
+def default_scenario() -> Scenario: ...
+def load_scenario(path: Union[str, os.PathLike[str]]) -> Scenario: ...
+def scenario_from_toml(text: str, file_name: str = "<string>") -> Scenario: ...
+
+class TimeSeries:
+    def __getitem__(self, name: str) -> npt.NDArray[np.float64]: ...  # read-only view, no copy
+    def __contains__(self, name: str) -> bool: ...
+    def __len__(self) -> int: ...
+    def __iter__(self) -> Iterator[str]: ...
+    def keys(self) -> list[str]: ...
+    @property
+    def columns(self) -> list[str]: ...
+    @property
+    def units(self) -> dict[str, str]: ...
+    @property
+    def headers(self) -> list[str]: ...
+    @property
+    def rows(self) -> int: ...
+    def to_dict(self) -> dict[str, npt.NDArray[np.float64]]: ...
+    def to_array(self) -> npt.NDArray[np.float64]: ...  # (rows, columns), a copy
+
+class Mode(enum.Enum):
+    position = 1
+    force = 2
+
+class SwitchReason(enum.Enum):
+    force_segment_start = 0
+    dead_zone_elapsed = 1
+    hysteresis_release = 2
+
+class SimulationStatus(enum.Enum):
+    completed = 0
+    left_physical_domain = 1
+    diverged = 2
+
+class SwitchEvent:
+    index: int
+    phase: int
+    t: float                     # [s]
+    from_mode: Mode
+    to_mode: Mode
+    reason: SwitchReason
+    dead_zone: float             # [s]
+    peak_force_deviation: float  # [N]
+    peak_velocity: float         # [m/s]
+    acceleration_jump: float     # [m/s^2]
+    peak_acceleration: float     # [m/s^2]
+    peak_jerk: float             # [m/s^3]
+    position_error: float        # [m]
+    window_end: float            # [s]
+    window_complete: bool
+
+class PhaseMetrics:
+    index: int
+    mode: Mode
+    t_begin: float    # [s]
+    t_end: float      # [s]
+    rms_error: float  # [m] (position) or [N] (force)
+    max_error: float  # [m] or [N]
+
+class DeadZoneDecision:
+    phase: int
+    t_zm: float  # [s]
+    y_sp: float  # [m]
+    y0: float    # [m]
+    v0: float    # [m/s]
+    e_F0: float  # [N]
+    width: float  # [s]
+    feasible: bool
+    detail: str
+    reinitialised: bool
+    path_duration: float      # [s]
+    path_min_duration: float  # [s]
+    path_jerk: float          # [m/s^3]
+    path_jerk_limit: float    # [m/s^3]
+    residual_as_predicted: bool
+
+class SimulationResult:
+    status: SimulationStatus
+    message: str
+    t_event: float  # [s]
+    @property
+    def series(self) -> TimeSeries: ...
+    switches: list[SwitchEvent]
+    phases: list[PhaseMetrics]
+    dead_zones: list[DeadZoneDecision]
+    move_peak_jerk: float  # [m/s^3]
+    seed: int
+    @property
+    def ok(self) -> bool: ...
+
+def simulate(scenario: Scenario, *, seed: Optional[int] = None) -> SimulationResult: ...
