@@ -5,7 +5,8 @@
 pybind11_add_module(bumpless_python MODULE NO_EXTRAS
   src/module.cc
   src/bind_scenario.cc
-  src/bind_simulate.cc)
+  src/bind_simulate.cc
+  src/bind_analysis.cc)
 set_target_properties(bumpless_python PROPERTIES
   OUTPUT_NAME bumpless
   LIBRARY_OUTPUT_DIRECTORY "${PROJECT_BINARY_DIR}/python")

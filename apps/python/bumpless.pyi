@@ -266,3 +266,93 @@ class SimulationResult:
     def ok(self) -> bool: ...
 
 def simulate(scenario: Scenario, *, seed: Optional[int] = None) -> SimulationResult: ...
+
+# compare, compute_dead_zone and the residual analysis (bind_analysis.cc).
+class SwitchPeaks:
+    count: int
+    force_deviation: float    # [N]
+    velocity: float           # [m/s]
+    acceleration_jump: float  # [m/s^2]
+    acceleration: float       # [m/s^2]
+    jerk: float               # [m/s^3]
+
+class PolicyRun:
+    name: str
+    switching: SwitchingOptions
+    status: SimulationStatus
+    message: str
+    switch_back: Optional[SwitchPeaks]
+    switch_to_force: Optional[SwitchPeaks]
+    dead_zone: float   # [s]
+    cycle_time: float  # [s]
+    all_feasible: Optional[bool]
+    residual_rests: bool
+    move_peak_jerk: float  # [m/s^3]
+    switches: list[SwitchEvent]
+    @property
+    def peak_force_deviation(self) -> Optional[float]: ...  # [N]
+    def within_tolerance(self, F_tol: float) -> bool: ...
+
+def compare(scenario: Scenario, *, tuned_widths: Optional[Sequence[float]] = None,
+            threads: int = 1) -> list[PolicyRun]: ...
+
+class RootCase(enum.Enum):
+    complex = 0
+    double = 1
+    real = 2
+
+class ConvergenceTime:
+    @property
+    def ok(self) -> bool: ...
+    T: float    # [s]
+    T_y: float  # [s]
+    T_v: float  # [s]
+    root_case: RootCase
+    delta_y: float  # [m]
+    delta_v: float  # [m/s]
+    message: str
+
+class AnalyticDeadZone:
+    width: float  # [s]
+    feasible: bool
+    @property
+    def y0_eff(self) -> float: ...  # [m]
+    @property
+    def v0_eff(self) -> float: ...  # [m/s]
+    fast_time: float  # [s]
+    convergence: ConvergenceTime
+
+def compute_dead_zone(scenario: Scenario, y_sp: float, y0: float, v0: float,
+                      e_F0: float = 0.0) -> tuple[AnalyticDeadZone, str]: ...
+
+class ResidualLoad:
+    M: float  # [kg]
+    b: float  # [N s/m]
+    k: float  # [N/m]
+    def __init__(self, M: float = ..., b: float = ..., k: float = ...) -> None: ...
+
+def convergence_time(load: ResidualLoad, eps_y: float, eps_v: float, eps_F: float, y0: float,
+                     v0: float) -> ConvergenceTime: ...
+
+class ResidualRest(enum.Enum):
+    no_friction = 0
+    stops = 1
+    creeps = 2
+    limit_cycle = 3
+    relaxation = 4
+
+class FrictionAnalysis:
+    c: float             # [1]
+    horizon: float       # [s]
+    felt_coulomb: float  # [N]
+    felt_static: float   # [N]
+    load: ResidualLoad
+    band: float            # [m]
+    damping_margin: float  # [N s/m]
+    rest: ResidualRest
+    cycle_velocity: float  # [m/s]
+    cycle_position: float  # [m]
+    cycle_force: float     # [N]
+    message: str
+
+def analyse_phase_friction(scenario: Scenario) -> list[tuple[int, float, FrictionAnalysis]]: ...

@@ -16,6 +16,9 @@ void BindScenario(py::module_& m);
 /// simulate and its result (SimulationResult, TimeSeries, SwitchEvent, PhaseMetrics, ...).
 void BindSimulate(py::module_& m);
 
+/// compare, compute_dead_zone, convergence_time, analyse_phase_friction (bind_analysis.cc).
+void BindAnalysis(py::module_& m);
+
 /// Sets the attributes named in `kwargs` on `self` (a freshly built object of a bound class),
 /// refusing a name the class has no attribute for (TypeError, as Python does for an unknown
 /// keyword argument).

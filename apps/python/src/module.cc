@@ -59,4 +59,5 @@ PYBIND11_MODULE(bumpless, m) {
 
   bumpless::python::BindScenario(m);
   bumpless::python::BindSimulate(m);
+  bumpless::python::BindAnalysis(m);
 }
