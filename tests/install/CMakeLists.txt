@@ -22,9 +22,14 @@ set(common_args
   -DBUILD_TYPE=${CMAKE_BUILD_TYPE}
   -DCTEST_COMMAND=${CMAKE_CTEST_COMMAND})
 
+# With the Python module, install_consumer also imports it from the install and simulates.
+set(python_args)
+if(BUMPLESS_PYTHON)
+  set(python_args -DPYTHON=${Python3_EXECUTABLE} -DPYTHON_SITE=${BUMPLESS_PYTHON_INSTALL_DIR})
+endif()
 add_test(NAME install_consumer
-  COMMAND ${CMAKE_COMMAND} ${common_args} -DMODE=consumer -DBUILD_DIR=${PROJECT_BINARY_DIR}
-          -P "${install_script}")
+  COMMAND ${CMAKE_COMMAND} ${common_args} ${python_args} -DMODE=consumer
+          -DBUILD_DIR=${PROJECT_BINARY_DIR} -P "${install_script}")
 # The core-only tree sits beside this one, at the same depth, so that ccache (CCACHE_BASEDIR at
 # the checkout) finds core's objects of this build: identical flags and relative paths.
 add_test(NAME core_only

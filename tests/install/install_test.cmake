@@ -1,5 +1,6 @@
 # cmake -DMODE=consumer|core_only -DSOURCE_DIR=... -DWORK_DIR=... [-DBUILD_DIR=...]
-#       -DCXX_COMPILER=... -DCOMPILER_LAUNCHER=... -DBUILD_TYPE=... -P install_test.cmake
+#       -DCXX_COMPILER=... -DCOMPILER_LAUNCHER=... -DBUILD_TYPE=... [-DPYTHON=... -DPYTHON_SITE=...]
+#       -P install_test.cmake
 # See CMakeLists.txt beside it. Any failing step fails the test with its output.
 cmake_minimum_required(VERSION 3.25)
 
@@ -39,6 +40,16 @@ if(MODE STREQUAL "consumer")
   endif()
   run(${CMAKE_COMMAND} --build "${examples}" -j2)
   run(${CTEST_COMMAND} --test-dir "${examples}" --output-on-failure)
+  # The Python module (issue 13's acceptance command) from the install alone.
+  if(PYTHON)
+    set(site "${prefix}/${PYTHON_SITE}")
+    if(NOT EXISTS "${site}/bumpless.pyi")
+      message(FATAL_ERROR "the install lacks ${site}/bumpless.pyi")
+    endif()
+    run(${CMAKE_COMMAND} -E env "PYTHONPATH=${site}" ${PYTHON} -c
+        "import bumpless, sys; assert bumpless.__file__.startswith(sys.argv[1]), bumpless.__file__; r = bumpless.simulate(bumpless.default_scenario()); print(r.status, r.series['F'].max())"
+        "${site}")
+  endif()
   # A component that was not built is a clear failure, not a silent partial package.
   file(WRITE "${WORK_DIR}/missing/CMakeLists.txt"
     "cmake_minimum_required(VERSION 3.25)\nproject(missing LANGUAGES CXX)\n"
