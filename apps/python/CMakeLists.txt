@@ -6,11 +6,15 @@ pybind11_add_module(bumpless_python MODULE NO_EXTRAS
   src/module.cc
   src/bind_scenario.cc
   src/bind_simulate.cc
-  src/bind_analysis.cc)
+  src/bind_analysis.cc
+  src/bind_identify.cc
+  src/bind_tune.cc
+  src/bind_commission.cc)
 set_target_properties(bumpless_python PROPERTIES
   OUTPUT_NAME bumpless
   LIBRARY_OUTPUT_DIRECTORY "${PROJECT_BINARY_DIR}/python")
-target_link_libraries(bumpless_python PRIVATE bumpless::core bumpless::io bumpless_warnings)
+target_link_libraries(bumpless_python PRIVATE bumpless::core bumpless::optim bumpless::identification
+  bumpless::commissioning bumpless::io bumpless_warnings)
 # The stubs next to the module, in the build tree as after install.
 configure_file(bumpless.pyi "${PROJECT_BINARY_DIR}/python/bumpless.pyi" COPYONLY)
 

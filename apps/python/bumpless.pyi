@@ -142,6 +142,7 @@ class SwitchingOptions:
     path_time_factor: float  # [1]
     max_path_jerk: float    # [m/s^3]
     rest_velocity: float    # [m/s]
+    force_start_periods: float  # [1]
     def __init__(self, **kwargs: object) -> None: ...
 
 class SensorNoise:
@@ -356,3 +357,176 @@ class FrictionAnalysis:
     message: str
 
 def analyse_phase_friction(scenario: Scenario) -> list[tuple[int, float, FrictionAnalysis]]: ...
+
+# identify (bind_identify.cc).
+class LogError(ValueError): ...
+
+class IdentificationStatus(enum.Enum):
+    converged = 0
+    no_convergence = 1
+    not_identifiable = 2
+    at_bound = 3
+    failed = 4
+
+class ParameterEstimate:
+    name: str
+    unit: str
+    free: bool
+    initial: float   # [unit]
+    value: float     # [unit]
+    std_error: float  # [unit]
+    ci_lower: float  # [unit]
+    ci_upper: float  # [unit]
+    identifiable: bool
+    at_bound: bool
+    @property
+    def bounds(self) -> tuple[float, float]: ...  # [unit]
+    robust_std_error: float  # [unit]
+    robust_ci_lower: float   # [unit]
+    robust_ci_upper: float   # [unit]
+    windows_agree: bool
+
+class ChannelFit:
+    name: str
+    unit: str
+    rms: float          # [unit]
+    nrmse: float        # [1]
+    fit_percent: float  # [%]
+
+class IdentificationResult:
+    status: IdentificationStatus
+    message: str
+    parameters: list[ParameterEstimate]
+    plant: PlantParams
+    channels: list[ChannelFit]
+    not_identifiable: list[str]
+    at_bound: list[str]
+    iterations: int
+    solve_time: float  # [s]
+    samples_used: int
+    @property
+    def fits(self) -> bool: ...
+    @property
+    def warnings(self) -> list[str]: ...
+    @property
+    def usable(self) -> bool: ...
+    @property
+    def trusted(self) -> bool: ...
+    def parameter(self, name: str) -> ParameterEstimate: ...
+    def brief_report(self) -> str: ...
+
+def identify(log: Union[str, os.PathLike[str], dict[str, npt.ArrayLike]], *,
+             plant: Optional[PlantParams] = None, free: Optional[Sequence[str]] = None,
+             units: dict[str, str] = {}, dt: float = 0.0,
+             bounds: dict[str, tuple[float, float]] = {},
+             method: str = "shooting") -> IdentificationResult: ...
+
+# tune (bind_tune.cc).
+class TuneStatus(enum.Enum):
+    converged = 0
+    max_evaluations = 1
+    max_time = 2
+    roundoff_limited = 3
+    infeasible = 4
+    cancelled = 5
+    evaluation_failed = 6
+    solver_failed = 7
+    not_run = 8
+
+class DeadZoneReport:
+    scenario: int
+    phase: int
+    analytic_width: float  # [s]
+    minimal_width: float   # [s]
+    minimal_found: bool
+    tuned_width: float     # [s]
+    peak: float            # [N]
+    entry_peak: float      # [N]
+
+class TuneResult:
+    status: TuneStatus
+    message: str
+    seed: int
+    algorithm: str
+    variable_names: list[str]
+    variable_units: list[str]
+    x_initial: list[float]
+    x_best: list[float]
+    objective_initial: float  # [s]
+    objective_best: float     # [s]
+    best_feasible: bool
+    gains_before: ControllerOptions
+    gains_after: ControllerOptions
+    dead_zones: list[DeadZoneReport]
+    evaluations: int
+    simulations: int
+    wall_time: float  # [s]
+    def brief_report(self) -> str: ...
+
+def tune(scenario: Scenario, *, stiffness: Optional[Sequence[float]] = None,
+         max_evaluations: int = 150, seed: int = 1, threads: int = 0, search_widths: bool = True,
+         max_time: float = 0.0) -> TuneResult: ...
+
+# verify, commission (bind_commission.cc).
+class Verdict(enum.Enum):
+    holds = 0
+    falsified = 1
+    inconclusive = 2
+
+class VerificationRow:
+    bound: str
+    residual_model: str
+    verdict: Verdict
+    margin: float  # [margin_unit]
+    margin_unit: str
+    worst_case: str
+    starts: int
+    converged: int
+
+class VerificationReport:
+    method: str
+    rows: list[VerificationRow]
+
+def verify(scenario: Scenario, *, stiffness_factors: Sequence[float] = (0.8, 1.0, 1.25),
+           threads: int = 2, method: str = "ipopt") -> VerificationReport: ...
+
+class StepState(enum.Enum):
+    not_run = 0
+    done = 1
+    failed = 2
+
+class StepOutcome:
+    @property
+    def step(self) -> str: ...
+    state: StepState
+    message: str
+
+class CriterionResult:
+    criterion: str
+    value: float  # [unit]
+    limit: float  # [unit]
+    unit: str
+    evaluated: bool
+    passed: bool
+
+class CommissionRun:
+    @property
+    def ok(self) -> bool: ...
+    @property
+    def message(self) -> str: ...
+    steps: list[StepOutcome]
+    identification: Optional[IdentificationResult]
+    identified: Scenario
+    tune: Optional[TuneResult]
+    gains_before: ControllerOptions
+    gains_after: ControllerOptions
+    verification: Optional[VerificationReport]
+    program: Optional[SimulationResult]
+    policies: Optional[list[PolicyRun]]
+    @property
+    def specification(self) -> list[CriterionResult]: ...
+
+def commission(log: Union[str, os.PathLike[str], dict[str, npt.ArrayLike]], *,
+               bench: Optional[Scenario] = None, units: dict[str, str] = {}, dt: float = 0.0,
+               seed: int = 1, tune_gains: bool = False, threads: int = 2,
+               free: Optional[Sequence[str]] = None) -> CommissionRun: ...

@@ -9,7 +9,7 @@ set(bumpless_pytest_env
 if(TARGET bumpless)
   list(APPEND bumpless_pytest_env "BUMPLESS_CLI=$<TARGET_FILE:bumpless>")
 endif()
-foreach(name scenario simulate analysis gil)
+foreach(name scenario simulate analysis identify_tune examples gil)
   add_test(NAME python_${name}
     COMMAND "${Python3_EXECUTABLE}" -m pytest -q -rs -p no:cacheprovider
             "${CMAKE_CURRENT_SOURCE_DIR}/test_${name}.py"
@@ -18,3 +18,10 @@ foreach(name scenario simulate analysis gil)
     LABELS "fast;python" ENVIRONMENT "${bumpless_pytest_env}" TIMEOUT 300)
 endforeach()
 set_tests_properties(python_gil PROPERTIES RUN_SERIAL TRUE)
+# Two commissioning runs (the CLI's and Python's): slow.
+add_test(NAME python_commission
+  COMMAND "${Python3_EXECUTABLE}" -m pytest -q -rs -p no:cacheprovider
+          "${CMAKE_CURRENT_SOURCE_DIR}/test_commission.py"
+  WORKING_DIRECTORY "${CMAKE_CURRENT_BINARY_DIR}")
+set_tests_properties(python_commission PROPERTIES
+  LABELS "slow;python" ENVIRONMENT "${bumpless_pytest_env}" TIMEOUT 900)

@@ -14,6 +14,7 @@
 #include "bumpless/core/dead_zone.h"
 #include "bumpless/core/friction.h"
 #include "bumpless/core/policy_comparison.h"
+#include "bumpless/core/validation.h"
 #include "bumpless/core/residual.h"
 #include "bumpless/core/simulator.h"
 

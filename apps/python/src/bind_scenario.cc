@@ -258,7 +258,10 @@ void BindSwitching(py::module_& m) {
       .def_readwrite("max_path_jerk", &SwitchingOptions::max_path_jerk,
                      "jerk limit of the path; 0: the program's moves' [m/s^3]")
       .def_readwrite("rest_velocity", &SwitchingOptions::rest_velocity,
-                     "'reinitialised': the dead zone ends once |v| <= this [m/s]");
+                     "'reinitialised': the dead zone ends once |v| <= this [m/s]")
+      .def_readwrite("force_start_periods", &SwitchingOptions::force_start_periods,
+                     "bumpless start of a force phase: the program's sine faded in over this "
+                     "many of its periods; 0: off [1]");
   AddKeywordInit(sw, "SwitchingOptions",
                  {"policy", "residual_model", "F_tol", "eps_F", "fixed_width", "supplied_widths",
                   "max_dead_zone", "entry", "metrics_window", "reinitialise"});

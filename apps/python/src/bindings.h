@@ -1,9 +1,12 @@
 // The pieces of the Python module bumpless (module.cc) shared by its translation units.
 #pragma once
 
+#include <map>
 #include <string>
 
 #include <pybind11/pybind11.h>
+
+#include "bumpless/identification/log.h"
 
 namespace bumpless::python {
 
@@ -18,6 +21,21 @@ void BindSimulate(py::module_& m);
 
 /// compare, compute_dead_zone, convergence_time, analyse_phase_friction (bind_analysis.cc).
 void BindAnalysis(py::module_& m);
+
+/// identify, its result and LogError (bind_identify.cc).
+void BindIdentify(py::module_& m);
+
+/// tune (bind_tune.cc).
+void BindTune(py::module_& m);
+
+/// verify, commission (bind_commission.cc).
+void BindCommission(py::module_& m);
+
+/// A log from a path (bumpless_io's text reader, dt > 0: a uniform grid [s]) or from a dict of
+/// 1-D arrays named after the channels, each in units[name] (default SI). @throws FieldError,
+/// identification::LogError.
+identification::Log LogFromPython(py::object source,
+                                  const std::map<std::string, std::string>& units, double dt);
 
 /// Sets the attributes named in `kwargs` on `self` (a freshly built object of a bound class),
 /// refusing a name the class has no attribute for (TypeError, as Python does for an unknown

@@ -60,4 +60,7 @@ PYBIND11_MODULE(bumpless, m) {
   bumpless::python::BindScenario(m);
   bumpless::python::BindSimulate(m);
   bumpless::python::BindAnalysis(m);
+  bumpless::python::BindIdentify(m);
+  bumpless::python::BindTune(m);
+  bumpless::python::BindCommission(m);
 }

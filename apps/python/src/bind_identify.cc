@@ -1,0 +1,230 @@
+// Python bindings of identification: identify a plant from a log file (bumpless_io's text
+// reader, the CLI's) or from numpy arrays with their units given, by multiple shooting (the
+// default of `bumpless identify`) or by the equation-error method. The estimation releases the
+// GIL; Ceres offers no cancellation hook to this library, so Ctrl-C is seen when it returns.
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "bindings.h"
+#include "bumpless/core/params.h"
+#include "bumpless/core/validation.h"
+#include "bumpless/identification/estimation.h"
+#include "bumpless/identification/free_parameters.h"
+#include "bumpless/identification/log.h"
+#include "bumpless/io/log_reader.h"
+
+namespace bumpless::python {
+namespace {
+
+namespace id = identification;
+
+// A log from a mapping channel name -> 1-D array, each in units[name] (default: SI).
+id::Log LogFromArrays(const py::dict& channels, const std::map<std::string, std::string>& units,
+                      double dt) {
+  id::Log log;
+  log.source = "<arrays>";
+  for (const auto& [key, value] : channels) {
+    const std::string name = py::str(key);
+    const std::optional<id::Channel> channel = id::ChannelFromName(name);
+    if (!channel) {
+      throw FieldError("log." + name, "must be one of the channels t, u, y, v, p1, p2, F");
+    }
+    std::string unit;
+    if (const auto u = units.find(name); u != units.end()) unit = u->second;
+    const UnitDef* def = id::ChannelUnitDef(*channel, unit);
+    if (!def) {
+      throw FieldError("units." + name,
+                       "must be a unit of " + std::string(id::ChannelUnit(*channel)) + ": " +
+                           DescribeUnitsOf(id::ChannelUnit(*channel)),
+                       unit);
+    }
+    const auto array =
+        py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(value);
+    if (!array || array.ndim() != 1) {
+      throw FieldError("log." + name, "must be a one-dimensional array of numbers");
+    }
+    std::vector<double>& out = log.data(*channel);
+    out.resize(static_cast<std::size_t>(array.size()));
+    for (py::ssize_t i = 0; i < array.size(); ++i) {
+      out[static_cast<std::size_t>(i)] = def->ToSi(array.at(i));
+    }
+    log.column_label[static_cast<std::size_t>(*channel)] = "array '" + name + "'";
+  }
+  for (const auto& [name, unit] : units) {
+    if (!channels.contains(name)) throw FieldError("units." + name, "names no given channel");
+  }
+  log.line.resize(log.size());
+  for (std::size_t i = 0; i < log.line.size(); ++i) log.line[i] = static_cast<int>(i) + 1;
+  if (dt > 0.0) id::PutOnUniformGrid(log, dt);
+  const io::LogReadOptions defaults;
+  id::ValidateLog(log, defaults.sampling_tolerance, defaults.min_samples);
+  return log;
+}
+
+}  // namespace
+
+identification::Log LogFromPython(py::object source,
+                                  const std::map<std::string, std::string>& units, double dt) {
+  if (py::isinstance<py::dict>(source)) return LogFromArrays(source.cast<py::dict>(), units, dt);
+  if (!units.empty()) {
+    throw FieldError("units", "applies to arrays only (a file's header names its units)");
+  }
+  io::LogReadOptions options;
+  options.dt = dt;
+  const std::string path = py::str(py::module_::import("os").attr("fspath")(source));
+  py::gil_scoped_release release;
+  return io::ReadTextLog(path, options);
+}
+
+namespace {
+
+void BindResult(py::module_& m) {
+  py::enum_<id::IdentificationStatus>(m, "IdentificationStatus", "Outcome of an estimation.")
+      .value("converged", id::IdentificationStatus::kConverged)
+      .value("no_convergence", id::IdentificationStatus::kNoConvergence)
+      .value("not_identifiable", id::IdentificationStatus::kNotIdentifiable)
+      .value("at_bound", id::IdentificationStatus::kAtBound)
+      .value("failed", id::IdentificationStatus::kFailed);
+
+  py::class_<id::ParameterEstimate>(m, "ParameterEstimate",
+                                    "One parameter's estimate, in the unit `unit` (SI).")
+      .def_readonly("name", &id::ParameterEstimate::name, "PlantParams field, e.g. 'k'")
+      .def_readonly("unit", &id::ParameterEstimate::unit, "its SI unit, e.g. 'N/m'")
+      .def_readonly("free", &id::ParameterEstimate::free, "estimated (else fixed)")
+      .def_readonly("initial", &id::ParameterEstimate::initial, "initial value [unit]")
+      .def_readonly("value", &id::ParameterEstimate::value, "estimate [unit]")
+      .def_readonly("std_error", &id::ParameterEstimate::std_error, "standard error [unit]")
+      .def_readonly("ci_lower", &id::ParameterEstimate::ci_lower, "95 % CI lower end [unit]")
+      .def_readonly("ci_upper", &id::ParameterEstimate::ci_upper, "95 % CI upper end [unit]")
+      .def_readonly("identifiable", &id::ParameterEstimate::identifiable, "")
+      .def_readonly("at_bound", &id::ParameterEstimate::at_bound,
+                    "the estimate sits on a bound: not identified")
+      .def_property_readonly(
+          "bounds",
+          [](const id::ParameterEstimate& p) {
+            return py::make_tuple(p.bounds.lower, p.bounds.upper);
+          },
+          "(lower, upper) of a free parameter [unit]")
+      .def_readonly("robust_std_error", &id::ParameterEstimate::robust_std_error,
+                    "HAC standard error; 0 when not computed [unit]")
+      .def_readonly("robust_ci_lower", &id::ParameterEstimate::robust_ci_lower,
+                    "robust 95 % interval, lower end [unit]")
+      .def_readonly("robust_ci_upper", &id::ParameterEstimate::robust_ci_upper,
+                    "robust 95 % interval, upper end [unit]")
+      .def_readonly("windows_agree", &id::ParameterEstimate::windows_agree,
+                    "the disjoint windows' estimates agree")
+      .def("__repr__", [](const id::ParameterEstimate& p) {
+        auto num = [](double x) { return py::repr(py::float_(x)).cast<std::string>(); };
+        return "ParameterEstimate(" + p.name + " = " + num(p.value) + " " + p.unit + ", 95 % [" +
+               num(p.ci_lower) + ", " + num(p.ci_upper) + "]" + (p.free ? "" : ", fixed") + ")";
+      });
+
+  py::class_<id::ChannelFit>(m, "ChannelFit", "Fit quality on one output channel.")
+      .def_readonly("name", &id::ChannelFit::name, "channel")
+      .def_readonly("unit", &id::ChannelFit::unit, "its SI unit")
+      .def_readonly("rms", &id::ChannelFit::rms, "RMS of model - measured [unit]")
+      .def_readonly("nrmse", &id::ChannelFit::nrmse, "rms / std(measured) [1]")
+      .def_readonly("fit_percent", &id::ChannelFit::fit_percent, "100 (1 - nrmse) [%]");
+
+  py::class_<id::IdentificationResult>(m, "IdentificationResult",
+                                       "The outcome of identify: a status (never an exception), "
+                                       "the estimates with their intervals, the fit.")
+      .def_readonly("status", &id::IdentificationResult::status, "IdentificationStatus")
+      .def_readonly("message", &id::IdentificationResult::message, "the status in words")
+      .def_readonly("parameters", &id::IdentificationResult::parameters,
+                    "list of ParameterEstimate: the free ones first")
+      .def_readonly("plant", &id::IdentificationResult::plant,
+                    "the initial plant with the estimates substituted (PlantParams)")
+      .def_readonly("channels", &id::IdentificationResult::channels, "list of ChannelFit")
+      .def_readonly("not_identifiable", &id::IdentificationResult::not_identifiable, "names")
+      .def_readonly("at_bound", &id::IdentificationResult::at_bound, "names")
+      .def_readonly("iterations", &id::IdentificationResult::iterations, "Ceres iterations")
+      .def_readonly("solve_time", &id::IdentificationResult::solve_time,
+                    "wall time of the estimation [s]")
+      .def_readonly("samples_used", &id::IdentificationResult::samples_used, "log samples used")
+      .def_property_readonly(
+          "fits", [](const id::IdentificationResult& r) { return r.adequacy.fits; },
+          "the model fits the log (adequacy verdict)")
+      .def_property_readonly(
+          "warnings", [](const id::IdentificationResult& r) { return r.adequacy.warnings; },
+          "adequacy warnings")
+      .def_property_readonly("usable", &id::IdentificationResult::IsUsable,
+                             "estimates usable (possibly with care)")
+      .def_property_readonly("trusted", &id::IdentificationResult::IsTrusted,
+                             "converged, every free parameter identified, the model fits")
+      .def(
+          "parameter",
+          [](const id::IdentificationResult& r, const std::string& name) {
+            for (const id::ParameterEstimate& p : r.parameters) {
+              if (p.name == name) return p;
+            }
+            throw py::key_error(name);
+          },
+          py::arg("name"), "The estimate called `name` (KeyError if absent).")
+      .def("brief_report", &id::IdentificationResult::BriefReport,
+           "status, one line per free parameter with its interval, one per channel")
+      .def("__repr__", &id::IdentificationResult::BriefReport);
+}
+
+}  // namespace
+
+void BindIdentify(py::module_& m) {
+  py::register_exception<id::LogError>(m, "LogError", PyExc_ValueError).doc() =
+      "A log that cannot be used (a ValueError), naming the file and line.";
+  BindResult(m);
+
+  m.def(
+      "identify",
+      [](py::object log_source, std::optional<PlantParams> plant,
+         std::optional<std::vector<std::string>> free_parameters,
+         std::map<std::string, std::string> units, double dt,
+         std::map<std::string, std::pair<double, double>> bounds, const std::string& method) {
+        const id::Log log = LogFromPython(log_source, units, dt);
+        std::map<std::string, id::Bounds> given;
+        for (const auto& [name, b] : bounds) given[name] = id::Bounds{b.first, b.second};
+        const PlantParams initial = plant.value_or(DefaultPlant());
+        if (method == "shooting") {
+          id::ShootingOptions options;
+          options.initial = initial;
+          if (free_parameters) options.free = *free_parameters;
+          options.bounds = given;
+          options.static_equals_coulomb = id::TiesStaticToCoulomb(options.free);
+          if (options.static_equals_coulomb) options.initial.F_S = options.initial.F_C;
+          py::gil_scoped_release release;
+          return id::EstimateByShooting(log, options);
+        }
+        if (method == "equation_error") {
+          id::EquationErrorOptions options;
+          options.initial = initial;
+          if (free_parameters) options.free = *free_parameters;
+          options.bounds = given;
+          py::gil_scoped_release release;
+          return id::EstimateMechanical(log, options);
+        }
+        throw FieldError("method", "must be 'shooting' or 'equation_error'", method);
+      },
+      py::arg("log"), py::kw_only(), py::arg("plant") = py::none(), py::arg("free") = py::none(),
+      py::arg("units") = std::map<std::string, std::string>{}, py::arg("dt") = 0.0,
+      py::arg("bounds") = std::map<std::string, std::pair<double, double>>{},
+      py::arg("method") = "shooting",
+      "identify(log, *, plant=None, free=None, units={}, dt=0.0, bounds={}, method='shooting') "
+      "-> IdentificationResult\n\n"
+      "Estimates plant parameters from a log: a file path (CSV / delimited text whose header "
+      "names every column 'name [unit]', as `bumpless identify` reads it) or a dict of 1-D arrays "
+      "named t [s], u [V], y [m], v [m/s], p1 [Pa], p2 [Pa], F [N], each in SI or in the unit "
+      "units[name] gives (e.g. {'y': 'mm', 'p1': 'bar'}). dt > 0 [s] puts the samples on a "
+      "uniform grid. `plant` gives the bench and the initial values (default: the default bench); "
+      "`free` the parameters to estimate (default k, b, F_C, ra for shooting); `bounds` "
+      "name -> (lower, upper) in SI. method 'shooting' (multiple shooting on y, p1, p2) or "
+      "'equation_error' (the force balance). Every estimate has its 95 % interval, classical and "
+      "robust. Raises FieldError or LogError on invalid input; a failed estimation is the "
+      "result's status. Releases the GIL.");
+}
+
+}  // namespace bumpless::python

@@ -1,0 +1,117 @@
+// Python bindings of the tuner: tune (optim's Tune on DefaultTuneOptions(scenario), the grid of
+// stiffnesses, the budget and the seed given). The search releases the GIL; its progress callback
+// (called after every evaluation, from the calling thread) takes the GIL back to check for Ctrl-C
+// and stops the search when one came: tune then raises KeyboardInterrupt.
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "bindings.h"
+#include "bumpless/optim/tuner.h"
+
+namespace bumpless::python {
+
+void BindTune(py::module_& m) {
+  py::enum_<optim::TuneStatus>(m, "TuneStatus", "Outcome of tune.")
+      .value("converged", optim::TuneStatus::kConverged)
+      .value("max_evaluations", optim::TuneStatus::kMaxEvaluations)
+      .value("max_time", optim::TuneStatus::kMaxTime)
+      .value("roundoff_limited", optim::TuneStatus::kRoundoffLimited)
+      .value("infeasible", optim::TuneStatus::kInfeasible)
+      .value("cancelled", optim::TuneStatus::kCancelled)
+      .value("evaluation_failed", optim::TuneStatus::kEvaluationFailed)
+      .value("solver_failed", optim::TuneStatus::kSolverFailed)
+      .value("not_run", optim::TuneStatus::kNotRun);
+
+  py::class_<optim::DeadZoneReport>(m, "DeadZoneReport", "A dead zone of one grid scenario.")
+      .def_readonly("scenario", &optim::DeadZoneReport::scenario, "index in the grid")
+      .def_readonly("phase", &optim::DeadZoneReport::phase, "force phase, 0-based")
+      .def_readonly("analytic_width", &optim::DeadZoneReport::analytic_width,
+                    "the analytic width at the measured residual state [s]")
+      .def_readonly("minimal_width", &optim::DeadZoneReport::minimal_width,
+                    "the smallest width keeping the switch-back peak <= F_tol [s]")
+      .def_readonly("minimal_found", &optim::DeadZoneReport::minimal_found, "")
+      .def_readonly("tuned_width", &optim::DeadZoneReport::tuned_width,
+                    "width used at the result's point [s]")
+      .def_readonly("peak", &optim::DeadZoneReport::peak,
+                    "switch-back peak at the result's point [N]")
+      .def_readonly("entry_peak", &optim::DeadZoneReport::entry_peak, "S1 -> S2 peak [N]");
+
+  py::class_<optim::DeadZoneSearchResult>(m, "DeadZoneSearchResult",
+                                          "The minimal dead zones at fixed gains.")
+      .def_readonly("status", &optim::DeadZoneSearchResult::status, "TuneStatus")
+      .def_readonly("message", &optim::DeadZoneSearchResult::message, "the status in words")
+      .def_readonly("dead_zones", &optim::DeadZoneSearchResult::dead_zones,
+                    "list of DeadZoneReport, scenario-major, then phase")
+      .def_readonly("simulations", &optim::DeadZoneSearchResult::simulations, "simulation runs");
+
+  py::class_<optim::TuneResult>(m, "TuneResult",
+                                "The outcome of tune: a status (never an exception), the best "
+                                "point, the gains before and after, the dead zones.")
+      .def_readonly("status", &optim::TuneResult::status, "TuneStatus")
+      .def_readonly("message", &optim::TuneResult::message, "the status in words")
+      .def_readonly("seed", &optim::TuneResult::seed, "the seed applied")
+      .def_readonly("algorithm", &optim::TuneResult::algorithm, "NLopt's algorithm")
+      .def_readonly("variable_names", &optim::TuneResult::variable_names, "e.g. c1, K_f")
+      .def_readonly("variable_units", &optim::TuneResult::variable_units, "e.g. 1/s")
+      .def_readonly("x_initial", &optim::TuneResult::x_initial, "start point [variable units]")
+      .def_readonly("x_best", &optim::TuneResult::x_best, "best point [variable units]")
+      .def_readonly("objective_initial", &optim::TuneResult::objective_initial, "[s]")
+      .def_readonly("objective_best", &optim::TuneResult::objective_best, "[s]")
+      .def_readonly("best_feasible", &optim::TuneResult::best_feasible,
+                    "x_best satisfies every constraint")
+      .def_readonly("gains_before", &optim::TuneResult::gains_before, "ControllerOptions")
+      .def_readonly("gains_after", &optim::TuneResult::gains_after, "ControllerOptions")
+      .def_readonly("dead_zones", &optim::TuneResult::dead_zones, "list of DeadZoneReport")
+      .def_readonly("evaluations", &optim::TuneResult::evaluations, "distinct points evaluated")
+      .def_readonly("simulations", &optim::TuneResult::simulations, "simulation runs")
+      .def_readonly("wall_time", &optim::TuneResult::wall_time, "[s]")
+      .def("brief_report", &optim::BriefReport, "a multi-line summary")
+      .def("__repr__", &optim::BriefReport);
+
+  m.def(
+      "tune",
+      [](const Scenario& scenario, std::optional<std::vector<double>> stiffness,
+         int max_evaluations, std::uint64_t seed, int threads, bool search_widths,
+         double max_time) {
+        optim::TuneOptions options = optim::DefaultTuneOptions(scenario);
+        if (stiffness) options.grid.stiffness = *stiffness;
+        options.solver.max_evaluations = max_evaluations;
+        options.solver.seed = seed;
+        options.solver.max_time = max_time;
+        options.threads = threads;
+        options.search_widths = search_widths;
+        bool interrupted = false;
+        options.progress = [&interrupted](const optim::TuneProgress&) {
+          py::gil_scoped_acquire acquire;
+          if (PyErr_CheckSignals() != 0) interrupted = true;
+          return !interrupted;
+        };
+        optim::TuneResult result;
+        {
+          py::gil_scoped_release release;
+          result = optim::Tune(options);
+        }
+        if (interrupted) throw py::error_already_set();
+        return result;
+      },
+      py::arg("scenario"), py::kw_only(), py::arg("stiffness") = py::none(),
+      py::arg("max_evaluations") = 150, py::arg("seed") = 1, py::arg("threads") = 0,
+      py::arg("search_widths") = true, py::arg("max_time") = 0.0,
+      "tune(scenario, *, stiffness=None, max_evaluations=150, seed=1, threads=0, "
+      "search_widths=True, max_time=0.0) -> TuneResult\n\n"
+      "Tunes c1, c2, c3 [1/s] and K_f [1/s] (and the valve leads with spool dynamics in the "
+      "model) for the least dead-zone time [s] plus tracking terms, every switch-back peak <= "
+      "F_tol [N] on every stiffness of the grid (`stiffness` [N/m]; default: the scenario's), "
+      "with the minimal dead zones searched at every candidate (search_widths). `seed` seeds "
+      "NLopt and is echoed; `threads` simulation threads (0: all cores; the result is the same "
+      "for any value); max_time [s] (0: none). Raises FieldError on invalid input; every outcome "
+      "of the search is the result's status. Releases the GIL; Ctrl-C stops the search "
+      "(KeyboardInterrupt).");
+}
+
+}  // namespace bumpless::python

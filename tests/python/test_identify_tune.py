@@ -1,0 +1,67 @@
+# identify (from a file, from numpy arrays with units) and tune from Python.
+import numpy as np
+import pytest
+
+import bumpless
+
+CHANNELS = ["t", "u", "y", "v", "p1", "p2", "F"]
+
+
+def rig_arrays(data_dir):
+    header = (data_dir / "logs" / "rig.csv").read_text().splitlines()[0].split(",")
+    columns = {h.split(" [")[0]: i for i, h in enumerate(header)}
+    raw = np.loadtxt(data_dir / "logs" / "rig.csv", delimiter=",", skiprows=1)
+    return {c: raw[:, columns[c]].copy() for c in CHANNELS}
+
+
+def test_identify_from_arrays_equals_identify_from_the_file(data_dir):
+    from_file = bumpless.identify(data_dir / "logs" / "rig.csv")
+    assert from_file.usable, from_file.message
+    assert [p.name for p in from_file.parameters if p.free] == ["k", "b", "F_C", "ra"]
+    k = from_file.parameter("k")
+    assert k.unit == "N/m" and k.ci_lower < k.value < k.ci_upper
+    from_arrays = bumpless.identify(rig_arrays(data_dir))
+    assert from_arrays.status == from_file.status
+    for a, b in zip(from_arrays.parameters, from_file.parameters):
+        assert (a.name, a.value, a.ci_lower, a.ci_upper) == (b.name, b.value, b.ci_lower, b.ci_upper)
+    assert "k" in repr(from_file)
+
+
+def test_identify_arrays_in_other_units(data_dir):
+    si = rig_arrays(data_dir)
+    scaled = dict(si, y=si["y"] * 1e3, p1=si["p1"] / 1e5, p2=si["p2"] / 1e5)
+    r = bumpless.identify(scaled, units={"y": "mm", "p1": "bar", "p2": "bar"},
+                          free=["k", "b"], method="shooting")
+    ref = bumpless.identify(si, free=["k", "b"])
+    assert r.parameter("k").value == pytest.approx(ref.parameter("k").value, rel=1e-6)
+
+
+def test_identify_refuses_bad_input_naming_the_field(data_dir):
+    si = rig_arrays(data_dir)
+    with pytest.raises(bumpless.FieldError) as info:
+        bumpless.identify(si, units={"y": "bar"})
+    assert info.value.field == "units.y"
+    with pytest.raises(bumpless.FieldError) as info:
+        bumpless.identify(dict(si, w=si["y"]))
+    assert info.value.field == "log.w"
+    with pytest.raises(bumpless.FieldError) as info:
+        bumpless.identify(si, method="magic")
+    assert info.value.field == "method"
+    with pytest.raises(bumpless.LogError):
+        bumpless.identify(data_dir / "no_such_log.csv")
+
+
+def test_tune_seed_is_an_argument_and_echoed():
+    s = bumpless.default_scenario()
+    s.simulation.t_end = 9.5
+    a = bumpless.tune(s, stiffness=[1000.0], max_evaluations=4, seed=3, threads=1,
+                      search_widths=False)
+    b = bumpless.tune(s, stiffness=[1000.0], max_evaluations=4, seed=3, threads=2,
+                      search_widths=False)
+    assert a.seed == 3 and a.evaluations <= 4
+    assert a.variable_names[:4] == ["c1", "c2", "c3", "K_f"]
+    assert a.x_best == b.x_best and a.objective_best == b.objective_best
+    assert a.status in (bumpless.TuneStatus.max_evaluations, bumpless.TuneStatus.converged,
+                        bumpless.TuneStatus.infeasible)
+    with pytest.raises(ValueError, match="stiffness"):
+        bumpless.tune(s, stiffness=[], max_evaluations=4)
