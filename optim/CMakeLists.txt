@@ -9,6 +9,7 @@ bumpless_add_module(bumpless_optim optim
     src/verifier.cc
     src/verifier_bounds.cc
     src/verifier_boxes.cc
+    src/verifier_friction.cc
     src/verifier_peak_gains.cc
     src/verifier_residual.cc
     src/simulation_check.cc

@@ -14,6 +14,12 @@ if(BUMPLESS_BUILD_IO)
     LIBRARIES bumpless::optim bumpless::io Boost::headers)
 endif()
 
+# Issue 14: Ipopt against the friction time-to-rest bound, boxes over F_C and F_S.
+bumpless_add_test(verifier_friction_test
+  SOURCES verifier_friction_test.cc
+  LIBRARIES bumpless::optim
+  LABELS slow)
+
 # White box: the Ipopt adapter's Newton-then-quasi-Newton strategy.
 bumpless_add_test(ipopt_adapter_test
   SOURCES ipopt_adapter_test.cc
