@@ -64,15 +64,6 @@ nlohmann::ordered_json Number(double x) {
   return x;
 }
 
-std::string UnitOf(std::string_view name) {
-  PlantParams p;
-  std::string unit;
-  ForEachField(p, [&](std::string_view n, double&, std::string_view u) {
-    if (n == name) unit = std::string(u);
-  });
-  return unit;
-}
-
 [[noreturn]] void FailFlag(std::string_view flag, std::string_view item, std::string_view what) {
   throw std::invalid_argument(fmt::format("{} {}: {}", flag, item, what));
 }
@@ -100,7 +91,7 @@ std::tuple<std::string, double, double> NamePair(std::string_view flag, const st
     FailFlag(flag, item, "expected NAME=A:B, e.g. k=800:1200 or \"k=0.8 N/mm:1.2 N/mm\"");
   }
   const std::string name = item.substr(0, eq);
-  const std::string unit = UnitOf(name);
+  const std::string unit = optim::ParameterUnit(name);
   if (unit.empty()) FailFlag(flag, item, "unknown plant parameter " + name);
   return {name,
           FlagQuantity(flag, item, std::string_view(item).substr(eq + 1, colon - eq - 1), unit),
@@ -212,15 +203,15 @@ int RunRobustness(const RobustnessFlags& flags, std::ostream& out, std::ostream&
     out << fmt::format("scenario   {}\nsamples    {} (seed {}, {} rank(s))\nF_tol      {} N\n",
                        file.name, r.samples, r.seed, mpi.size(), r.F_tol);
     for (const optim::ParameterRange& b : o.box) {
-      out << fmt::format("sampled    {} [{}] uniform on [{:.6g}, {:.6g}]\n", b.name, UnitOf(b.name),
-                         b.lo, b.hi);
+      out << fmt::format("sampled    {} [{}] uniform on [{:.6g}, {:.6g}]\n", b.name,
+                         optim::ParameterUnit(b.name), b.lo, b.hi);
     }
     if (o.gaussian) {
       for (std::size_t j = 0; j < o.gaussian->names.size(); ++j) {
         const auto jj = static_cast<Eigen::Index>(j);
         out << fmt::format("sampled    {} [{}] normal, mean {:.6g}, sd {:.6g} (truncated)\n",
-                           o.gaussian->names[j], UnitOf(o.gaussian->names[j]), o.gaussian->mean[jj],
-                           std::sqrt(o.gaussian->covariance(jj, jj)));
+                           o.gaussian->names[j], optim::ParameterUnit(o.gaussian->names[j]),
+                           o.gaussian->mean[jj], std::sqrt(o.gaussian->covariance(jj, jj)));
       }
     }
     out << fmt::format("failed     {} run(s) did not complete\n\n", r.failed_runs);
@@ -268,7 +259,7 @@ int RunRobustness(const RobustnessFlags& flags, std::ostream& out, std::ostream&
       j["parameters"] = nlohmann::ordered_json::array();
       for (const optim::ParameterRange& b : o.box) {
         j["parameters"].push_back({{"name", b.name},
-                                   {"unit", UnitOf(b.name)},
+                                   {"unit", optim::ParameterUnit(b.name)},
                                    {"distribution", "uniform"},
                                    {"lo", b.lo},
                                    {"hi", b.hi}});
@@ -277,7 +268,7 @@ int RunRobustness(const RobustnessFlags& flags, std::ostream& out, std::ostream&
         for (std::size_t k = 0; k < o.gaussian->names.size(); ++k) {
           const auto kk = static_cast<Eigen::Index>(k);
           j["parameters"].push_back({{"name", o.gaussian->names[k]},
-                                     {"unit", UnitOf(o.gaussian->names[k])},
+                                     {"unit", optim::ParameterUnit(o.gaussian->names[k])},
                                      {"distribution", "normal"},
                                      {"mean", o.gaussian->mean[kk]},
                                      {"sd", std::sqrt(o.gaussian->covariance(kk, kk))}});

@@ -39,15 +39,6 @@ double* FieldOf(PlantParams& p, std::string_view name) {
   return found;
 }
 
-std::string UnitOf(std::string_view name) {
-  PlantParams p;
-  std::string unit;
-  ForEachField(p, [&](std::string_view n, double&, std::string_view u) {
-    if (n == name) unit = std::string(u);
-  });
-  return unit;
-}
-
 std::string Indexed(std::string_view prefix, std::size_t i) {
   return std::string(prefix) + "[" + std::to_string(i) + "]";
 }
@@ -216,6 +207,15 @@ std::vector<Result> MapSamples(const RobustnessOptions& o, std::size_t begin, st
 }
 
 }  // namespace
+
+std::string ParameterUnit(std::string_view name) {
+  PlantParams p;
+  std::string unit;
+  ForEachField(p, [&](std::string_view n, double&, std::string_view u) {
+    if (n == name) unit = std::string(u);
+  });
+  return unit;
+}
 
 std::string_view ToString(IntervalMethod m) {
   switch (m) {
@@ -405,7 +405,8 @@ RobustnessResult SummariseRobustness(const RobustnessOptions& o,
   r.confidence = o.confidence;
   r.interval = o.interval;
   r.parameter_names = SampledParameterNames(o);
-  for (const std::string& name : r.parameter_names) r.parameter_units.push_back(UnitOf(name));
+  for (const std::string& name : r.parameter_names)
+    r.parameter_units.push_back(ParameterUnit(name));
   const std::vector<SwitchId> ids = StudiedSwitches(o.scenario);
   for (std::size_t s = 0; s < ids.size(); ++s) {
     SwitchRobustness sw;

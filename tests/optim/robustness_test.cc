@@ -21,6 +21,12 @@ namespace {
 
 using ::testing::HasSubstr;
 
+TEST(RobustnessTest, ParameterUnitsAreThePlantFieldsUnits) {
+  EXPECT_EQ(ParameterUnit("k"), "N/m");
+  EXPECT_EQ(ParameterUnit("M"), "kg");
+  EXPECT_EQ(ParameterUnit("no_such_field"), "");
+}
+
 TEST(RobustnessTest, EstimateEqualsABruteForceLoopOverTheSameSamples) {
   // A deliberately short fixed dead zone: some loads of the box have come to rest, others not.
   RobustnessOptions o = testing::ShortStudy(24);
