@@ -436,12 +436,25 @@ class TuneStatus(enum.Enum):
 class DeadZoneReport:
     scenario: int
     phase: int
-    analytic_width: float  # [s]
-    minimal_width: float   # [s]
+    switch_index: int
+    analytic_width: float      # [s]
+    analytic_feasible: bool
+    analytic_detail: str
+    minimal_width: float       # [s]
     minimal_found: bool
-    tuned_width: float     # [s]
-    peak: float            # [N]
-    entry_peak: float      # [N]
+    peak_at_minimal: float     # [N]
+    peak_below_minimal: float  # [N]
+    tuned_width: float         # [s]
+    peak: float                # [N]
+    entry_peak: float          # [N]
+    entry_within: bool
+
+class DeadZoneSearchResult:
+    status: TuneStatus
+    message: str
+    dead_zones: list[DeadZoneReport]  # scenario-major, then phase
+    simulations: int
+    wall_time: float  # [s]
 
 class TuneResult:
     status: TuneStatus
@@ -466,6 +479,8 @@ class TuneResult:
 def tune(scenario: Scenario, *, stiffness: Optional[Sequence[float]] = None,
          max_evaluations: int = 150, seed: int = 1, threads: int = 0, search_widths: bool = True,
          max_time: float = 0.0) -> TuneResult: ...
+def find_minimal_dead_zones(scenario: Scenario, *, stiffness: Optional[Sequence[float]] = None,
+                            threads: int = 0) -> DeadZoneSearchResult: ...
 
 # verify, commission (bind_commission.cc).
 class Verdict(enum.Enum):
@@ -518,6 +533,7 @@ class CommissionRun:
     identification: Optional[IdentificationResult]
     identified: Scenario
     tune: Optional[TuneResult]
+    dead_zone_search: Optional[DeadZoneSearchResult]  # the minimal widths, when not tuned
     gains_before: ControllerOptions
     gains_after: ControllerOptions
     verification: Optional[VerificationReport]

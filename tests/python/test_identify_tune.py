@@ -1,4 +1,7 @@
 # identify (from a file, from numpy arrays with units) and tune from Python.
+import json
+import subprocess
+
 import numpy as np
 import pytest
 
@@ -65,3 +68,28 @@ def test_tune_seed_is_an_argument_and_echoed():
                         bumpless.TuneStatus.infeasible)
     with pytest.raises(ValueError, match="stiffness"):
         bumpless.tune(s, stiffness=[], max_evaluations=4)
+
+
+def test_find_minimal_dead_zones_equals_the_clis_dead_zone_only_tune(tmp_path, cli):
+    # The same search as `bumpless tune --dead-zone-only` on the built-in default, field by field.
+    out = tmp_path / "tune.json"
+    subprocess.run([str(cli), "tune", "--dead-zone-only", "--threads", "1", "--json", str(out)],
+                   check=True, capture_output=True)
+    expected = json.loads(out.read_text())
+    r = bumpless.find_minimal_dead_zones(bumpless.default_scenario(), threads=2)
+    assert r.status == bumpless.TuneStatus.converged, r.message
+    assert r.simulations == expected["simulations"]
+    assert len(r.dead_zones) == len(expected["dead_zone"]) == 2
+    for z, e in zip(r.dead_zones, expected["dead_zone"]):
+        assert (z.scenario, z.phase, z.switch_index) == (e["scenario"], e["phase"], e["switch"])
+        assert z.minimal_found and z.analytic_feasible
+        assert z.minimal_width == pytest.approx(e["minimal_s"], rel=1e-12)
+        assert z.analytic_width == pytest.approx(e["analytic_s"], rel=1e-12)
+        assert z.peak_at_minimal == pytest.approx(e["peak_at_minimal_N"], rel=1e-12)
+        assert z.entry_peak == pytest.approx(e["entry_peak_N"], rel=1e-12)
+        assert z.entry_within == e["entry_within_F_tol"]
+        # The search's own claim: the peak at w_min keeps F_tol, one sample less does not.
+        assert z.peak_at_minimal <= bumpless.default_scenario().switching.F_tol
+        assert z.peak_below_minimal > bumpless.default_scenario().switching.F_tol
+    with pytest.raises(ValueError, match="stiffness"):
+        bumpless.find_minimal_dead_zones(bumpless.default_scenario(), stiffness=[-1.0])

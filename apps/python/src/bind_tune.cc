@@ -30,16 +30,29 @@ void BindTune(py::module_& m) {
   py::class_<optim::DeadZoneReport>(m, "DeadZoneReport", "A dead zone of one grid scenario.")
       .def_readonly("scenario", &optim::DeadZoneReport::scenario, "index in the grid")
       .def_readonly("phase", &optim::DeadZoneReport::phase, "force phase, 0-based")
+      .def_readonly("switch_index", &optim::DeadZoneReport::switch_index,
+                    "index of the switch back in SimulationResult.switches")
       .def_readonly("analytic_width", &optim::DeadZoneReport::analytic_width,
                     "the analytic width at the measured residual state [s]")
+      .def_readonly("analytic_feasible", &optim::DeadZoneReport::analytic_feasible,
+                    "the analytic width exists (else analytic_detail says why)")
+      .def_readonly("analytic_detail", &optim::DeadZoneReport::analytic_detail,
+                    "the analytic computation in words")
       .def_readonly("minimal_width", &optim::DeadZoneReport::minimal_width,
                     "the smallest width keeping the switch-back peak <= F_tol [s]")
-      .def_readonly("minimal_found", &optim::DeadZoneReport::minimal_found, "")
+      .def_readonly("minimal_found", &optim::DeadZoneReport::minimal_found,
+                    "False: no width up to the search's maximum keeps the peak <= F_tol")
+      .def_readonly("peak_at_minimal", &optim::DeadZoneReport::peak_at_minimal,
+                    "switch-back peak at minimal_width [N]")
+      .def_readonly("peak_below_minimal", &optim::DeadZoneReport::peak_below_minimal,
+                    "switch-back peak one sample below minimal_width (> F_tol) [N]")
       .def_readonly("tuned_width", &optim::DeadZoneReport::tuned_width,
                     "width used at the result's point [s]")
       .def_readonly("peak", &optim::DeadZoneReport::peak,
                     "switch-back peak at the result's point [N]")
-      .def_readonly("entry_peak", &optim::DeadZoneReport::entry_peak, "S1 -> S2 peak [N]");
+      .def_readonly("entry_peak", &optim::DeadZoneReport::entry_peak,
+                    "S1 -> S2 (position-to-force) peak [N]")
+      .def_readonly("entry_within", &optim::DeadZoneReport::entry_within, "entry_peak <= F_tol");
 
   py::class_<optim::DeadZoneSearchResult>(m, "DeadZoneSearchResult",
                                           "The minimal dead zones at fixed gains.")
@@ -47,7 +60,8 @@ void BindTune(py::module_& m) {
       .def_readonly("message", &optim::DeadZoneSearchResult::message, "the status in words")
       .def_readonly("dead_zones", &optim::DeadZoneSearchResult::dead_zones,
                     "list of DeadZoneReport, scenario-major, then phase")
-      .def_readonly("simulations", &optim::DeadZoneSearchResult::simulations, "simulation runs");
+      .def_readonly("simulations", &optim::DeadZoneSearchResult::simulations, "simulation runs")
+      .def_readonly("wall_time", &optim::DeadZoneSearchResult::wall_time, "[s]");
 
   py::class_<optim::TuneResult>(m, "TuneResult",
                                 "The outcome of tune: a status (never an exception), the best "
@@ -112,6 +126,23 @@ void BindTune(py::module_& m) {
       "for any value); max_time [s] (0: none). Raises FieldError on invalid input; every outcome "
       "of the search is the result's status. Releases the GIL; Ctrl-C stops the search "
       "(KeyboardInterrupt).");
+
+  m.def(
+      "find_minimal_dead_zones",
+      [](const Scenario& scenario, std::optional<std::vector<double>> stiffness, int threads) {
+        optim::TuneOptions options = optim::DefaultTuneOptions(scenario);
+        if (stiffness) options.grid.stiffness = *stiffness;
+        options.threads = threads;
+        py::gil_scoped_release release;
+        return optim::FindMinimalDeadZones(options);
+      },
+      py::arg("scenario"), py::kw_only(), py::arg("stiffness") = py::none(), py::arg("threads") = 0,
+      "find_minimal_dead_zones(scenario, *, stiffness=None, threads=0) -> DeadZoneSearchResult\n\n"
+      "The minimal dead-zone width [s] of every switch at the scenario's gains, next to the "
+      "analytic width (the CLI's `tune --dead-zone-only`), on every stiffness of the grid "
+      "(`stiffness` [N/m]; default: the scenario's). `threads` simulation threads (0: all "
+      "cores; the result is the same for any value). Raises FieldError on invalid input; every "
+      "outcome is the result's status. Releases the GIL.");
 }
 
 }  // namespace bumpless::python
