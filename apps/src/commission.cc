@@ -18,11 +18,6 @@ namespace id = identification;
 
 constexpr const char* kDefaultBenchName = "built-in default bench";
 
-io::SourceLocation WhereIn(const io::ScenarioFile& bench, const std::string& key) {
-  const auto it = bench.sources.find(key);
-  return it != bench.sources.end() ? it->second : io::SourceLocation{bench.name, 0, key};
-}
-
 }  // namespace
 
 CommissionInputs LoadCommissionInputs(const CommissionOptions& options) {
@@ -35,14 +30,10 @@ CommissionInputs LoadCommissionInputs(const CommissionOptions& options) {
   }
   io::CheckScenario(in.bench, [](const Scenario& s) { Validate(s); });
   // [commission]: the library's checks (free names, duplicates, F_S >= F_C of the start
-  // values), at the key that set the field ("commission.free: what").
-  try {
-    commissioning::Validate(in.bench.commission, in.bench.scenario, "commission");
-  } catch (const FieldError& e) {
-    throw e.At(WhereIn(in.bench, e.path()));
-  } catch (const std::invalid_argument& e) {  // not a field: the table as a whole
-    throw io::ConfigError(WhereIn(in.bench, "commission"), e.what());
-  }
+  // values), at the key that set the field ("commission.free[1]: what").
+  io::CheckScenario(in.bench, [&](const Scenario& s) {
+    commissioning::Validate(in.bench.commission, s, "commission");
+  });
   const id::ShootingOptions shooting =
       commissioning::ShootingOptionsFor(in.bench.scenario, in.bench.commission);
   for (std::size_t i = 0; i < in.bench.inputs.size(); ++i) {

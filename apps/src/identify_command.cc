@@ -214,10 +214,10 @@ Mapping ParseMapping(std::string_view flag, const std::string& item, std::string
     // The reader's own check gives the list of accepted units.
     io::LogReadOptions probe;
     probe.columns = {{m.channel, "", 1, 1.0, 0.0, m.unit}};
-    std::string error;
-    if (!probe.IsValid(&error)) {
-      const auto colon = error.find(": ");
-      FailFlag(flag, item, colon == std::string::npos ? error : error.substr(colon + 2));
+    try {
+      io::Validate(probe);
+    } catch (const FieldError& e) {
+      FailFlag(flag, item, e.detail());
     }
   }
   return m;
@@ -301,12 +301,11 @@ id::Log ReadLog(const IdentifyArgs& args) {
                                         "of its matrix, e.g. --map t=1:0.001:0:s,y=3:10:0:mm",
                                         args.log.string()));
     }
-    std::string error;
-    if (!options.IsValid(&error)) {
+    try {
+      io::Validate(options);
+    } catch (const FieldError& e) {
       // Only "variables: missing required channel ..." remains possible here.
-      const auto colon = error.find(": ");
-      FailFlag(args.mat_var.empty() ? "--map" : "--mat-var",
-               colon == std::string::npos ? error : error.substr(colon + 2));
+      FailFlag(args.mat_var.empty() ? "--map" : "--mat-var", e.detail());
     }
     return io::ReadMatLog(args.log.string(), options);
   }

@@ -78,16 +78,13 @@ void AddChecks(const Log& log, const Options& options, const Solve& solve,
   result->adequacy = Assess(*result, u);
 }
 
-/// Validates the options (std::invalid_argument "<prefix>.<field>: ..."), runs `solve`, then
+/// Validates the options (FieldError "<prefix>.<field>: ..."), runs `solve`, then
 /// the checks; solve_time covers all of it.
 template <typename Options, typename Solve>
 IdentificationResult EstimateWithChecks(const Log& log, const Options& options,
                                         std::string_view prefix, const Solve& solve) {
   const auto start = std::chrono::steady_clock::now();
-  std::string error;
-  if (!options.IsValid(&error)) {
-    throw std::invalid_argument(std::string(prefix) + "." + error);
-  }
+  Validate(options, prefix);
   IdentificationResult result = solve(log, options);
   AddChecks(log, options, solve, &result);
   result.solve_time =

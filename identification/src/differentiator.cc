@@ -8,26 +8,25 @@
 #include <Eigen/Dense>
 #include <fmt/format.h>
 
+#include "bumpless/core/validation.h"
+
 namespace bumpless::identification {
 
-bool DifferentiatorOptions::IsValid(std::string* error) const {
-  if (half_window < 1) {
-    if (error) *error = fmt::format("half_window: must be >= 1 (got {})", half_window);
-    return false;
+void Validate(const DifferentiatorOptions& o, std::string_view prefix) {
+  if (o.half_window < 1) {
+    throw FieldError(fmt::format("{}.half_window", prefix), "must be >= 1",
+                     std::to_string(o.half_window));
   }
-  if (polynomial_order < 2 || polynomial_order >= 2 * half_window) {
-    if (error) {
-      *error = fmt::format("polynomial_order: must be in [2, 2 half_window - 1] = [2, {}] (got {})",
-                           2 * half_window - 1, polynomial_order);
-    }
-    return false;
+  if (o.polynomial_order < 2 || o.polynomial_order >= 2 * o.half_window) {
+    throw FieldError(
+        fmt::format("{}.polynomial_order", prefix),
+        fmt::format("must be in [2, 2 half_window - 1] = [2, {}]", 2 * o.half_window - 1),
+        std::to_string(o.polynomial_order));
   }
-  return true;
 }
 
 SavitzkyGolayCoefficients SavitzkyGolay(const DifferentiatorOptions& o) {
-  std::string error;
-  if (!o.IsValid(&error)) throw std::invalid_argument("DifferentiatorOptions." + error);
+  Validate(o);
   const int m = o.half_window;
   const int d = o.polynomial_order;
   // Vandermonde A (N x (d+1)), A_jk = j^k; the fit's coefficients are (A^T A)^-1 A^T x, and the
@@ -51,8 +50,7 @@ SavitzkyGolayCoefficients SavitzkyGolay(const DifferentiatorOptions& o) {
 }
 
 std::vector<double> Smooth(const std::vector<double>& x, const DifferentiatorOptions& options) {
-  std::string error;
-  if (!options.IsValid(&error)) throw std::invalid_argument("DifferentiatorOptions." + error);
+  Validate(options);
   const SavitzkyGolayCoefficients c = SavitzkyGolay(options);
   const auto m = static_cast<std::size_t>(options.half_window);
   const std::size_t n = x.size();
@@ -71,8 +69,7 @@ std::vector<double> Smooth(const std::vector<double>& x, const DifferentiatorOpt
 
 Derivatives Differentiate(const std::vector<double>& x, double dt,
                           const DifferentiatorOptions& options) {
-  std::string error;
-  if (!options.IsValid(&error)) throw std::invalid_argument("DifferentiatorOptions." + error);
+  Validate(options);
   const auto m = static_cast<std::size_t>(options.half_window);
   const std::size_t n = x.size();
   if (n < 2 * m + 3) {

@@ -11,6 +11,8 @@
 #include <Eigen/Dense>
 #include <fmt/format.h>
 
+#include "bumpless/core/validation.h"
+
 #include "bumpless/identification/estimation.h"
 #include "checks.h"
 #include "parameter_set.h"
@@ -32,47 +34,46 @@ const std::vector<std::string_view> kLinear = {"M", "b", "k", "F_offset", "F_C"}
 
 }  // namespace
 
-bool EquationErrorOptions::IsValid(std::string* error) const {
-  auto fail = [&](std::string msg) {
-    if (error != nullptr) *error = std::move(msg);
-    return false;
-  };
-  if (free.empty()) return fail("free: no free parameter");
-  std::string sub;
-  if (!differentiator.IsValid(&sub)) return fail("differentiator." + sub);
-  if (!(sigma_F > 0.0) || !std::isfinite(sigma_F)) {
-    return fail(fmt::format("sigma_F: must be a finite number > 0 N (got {})", sigma_F));
+void Validate(const EquationErrorOptions& o, std::string_view prefix) {
+  const auto field = [&](std::string_view name) { return fmt::format("{}.{}", prefix, name); };
+  if (o.free.empty()) throw FieldError(field("free"), "no free parameter");
+  Validate(o.differentiator, field("differentiator"));
+  if (!(o.sigma_F > 0.0) || !std::isfinite(o.sigma_F)) {
+    throw FieldError(field("sigma_F"), "must be a finite number > 0 N",
+                     fmt::format("{}", o.sigma_F));
   }
-  if (!(loss_scale > 0.0)) return fail(fmt::format("loss_scale: must be > 0 (got {})", loss_scale));
-  if (max_iterations < 1)
-    return fail(fmt::format("max_iterations: must be >= 1 (got {})", max_iterations));
-  if (!(function_tolerance > 0.0)) {
-    return fail(fmt::format("function_tolerance: must be > 0 (got {})", function_tolerance));
+  if (!(o.loss_scale > 0.0)) {
+    throw FieldError(field("loss_scale"), "must be > 0", fmt::format("{}", o.loss_scale));
   }
-  if (min_samples_per_parameter < 1) return fail("min_samples_per_parameter: must be >= 1");
-  if (!uncertainty.IsValid(&sub)) return fail("uncertainty." + sub);
-  if (!reference.empty()) {
-    if (std::find(free.begin(), free.end(), "v_s") != free.end()) {
-      return fail(
-          "reference: instrumental variables need a model linear in the free "
-          "parameters; v_s cannot be free");
+  if (o.max_iterations < 1) {
+    throw FieldError(field("max_iterations"), "must be >= 1", std::to_string(o.max_iterations));
+  }
+  if (!(o.function_tolerance > 0.0)) {
+    throw FieldError(field("function_tolerance"), "must be > 0",
+                     fmt::format("{}", o.function_tolerance));
+  }
+  if (o.min_samples_per_parameter < 1) {
+    throw FieldError(field("min_samples_per_parameter"), "must be >= 1");
+  }
+  Validate(o.uncertainty, field("uncertainty"));
+  if (!o.reference.empty()) {
+    if (std::find(o.free.begin(), o.free.end(), "v_s") != o.free.end()) {
+      throw FieldError(field("reference"),
+                       "instrumental variables need a model linear in the free parameters; v_s "
+                       "cannot be free");
     }
-    if (loss != RobustLoss::kNone) {
-      return fail("reference: instrumental variables take no robust loss (loss must be none)");
+    if (o.loss != RobustLoss::kNone) {
+      throw FieldError(field("reference"),
+                       "instrumental variables take no robust loss (loss must be none)");
     }
-    for (std::size_t i = 0; i < reference.size(); ++i) {
-      if (!std::isfinite(reference[i])) {
-        return fail(fmt::format("reference[{}]: not a finite number", i));
+    for (std::size_t i = 0; i < o.reference.size(); ++i) {
+      if (!std::isfinite(o.reference[i])) {
+        throw FieldError(fmt::format("{}.reference[{}]", prefix, i), "not a finite number");
       }
     }
   }
-  try {
-    internal::ParameterSet(initial, free, EquationErrorParameters(), bounds, static_equals_coulomb,
-                           "");
-  } catch (const std::invalid_argument& e) {
-    return fail(std::string(e.what()).substr(1));  // drop the empty prefix's '.'
-  }
-  return true;
+  internal::ParameterSet(o.initial, o.free, EquationErrorParameters(), o.bounds,
+                         o.static_equals_coulomb, prefix);
 }
 
 namespace {

@@ -27,7 +27,7 @@ double TypicalMagnitude(std::string_view name);
 
 class ParameterSet {
  public:
-  /// @throws std::invalid_argument naming `prefix`.free[i] for an unknown, disallowed or
+  /// @throws FieldError naming `prefix`.free[i] for an unknown, disallowed or
   /// duplicated name, or `prefix`.bounds[name] for invalid bounds.
   ParameterSet(const PlantParams& base, const std::vector<std::string>& free,
                const std::vector<std::string_view>& allowed,

@@ -9,6 +9,8 @@
 
 #include <fmt/format.h>
 
+#include "bumpless/core/validation.h"
+
 #include "bumpless/identification/estimation.h"
 #include "checks.h"
 #include "parameter_set.h"
@@ -98,75 +100,66 @@ std::vector<ValveState> SpoolAlongTheLog(const Log& log, const PlantParams& p, d
 
 }  // namespace
 
-bool ShootingOptions::IsValid(std::string* error) const {
-  auto fail = [&](std::string msg) {
-    if (error != nullptr) *error = std::move(msg);
-    return false;
+void Validate(const ShootingOptions& o, std::string_view prefix) {
+  const auto field = [&](std::string_view name) { return fmt::format("{}.{}", prefix, name); };
+  const auto positive = [&](std::string_view name, double x, std::string_view expected) {
+    if (!Positive(x)) throw FieldError(field(name), std::string(expected), fmt::format("{}", x));
   };
-  if (free.empty()) return fail("free: no free parameter");
-  if (free.size() > static_cast<std::size_t>(internal::kMaxShootingFree)) {
-    return fail(fmt::format("free: at most {} parameters (got {})", internal::kMaxShootingFree,
-                            free.size()));
+  if (o.free.empty()) throw FieldError(field("free"), "no free parameter");
+  if (o.free.size() > static_cast<std::size_t>(internal::kMaxShootingFree)) {
+    throw FieldError(field("free"),
+                     fmt::format("at most {} parameters", internal::kMaxShootingFree),
+                     std::to_string(o.free.size()));
   }
-  if (segment_samples < 2)
-    return fail(fmt::format("segment_samples: must be >= 2 (got {})", segment_samples));
-  if (!Positive(integration_step)) {
-    return fail(
-        fmt::format("integration_step: must be a finite number > 0 s (got {})", integration_step));
+  if (o.segment_samples < 2) {
+    throw FieldError(field("segment_samples"), "must be >= 2",
+                     fmt::format("{}", o.segment_samples));
   }
-  if (!Positive(sigma_y)) return fail(fmt::format("sigma_y: must be > 0 m (got {})", sigma_y));
-  if (!Positive(sigma_p)) return fail(fmt::format("sigma_p: must be > 0 Pa (got {})", sigma_p));
-  if (!Positive(sigma_F)) return fail(fmt::format("sigma_F: must be > 0 N (got {})", sigma_F));
-  if (!Positive(continuity_weight)) {
-    return fail(fmt::format("continuity_weight: must be > 0 (got {})", continuity_weight));
+  positive("integration_step", o.integration_step, "must be a finite number > 0 s");
+  positive("sigma_y", o.sigma_y, "must be > 0 m");
+  positive("sigma_p", o.sigma_p, "must be > 0 Pa");
+  positive("sigma_F", o.sigma_F, "must be > 0 N");
+  positive("continuity_weight", o.continuity_weight, "must be > 0");
+  positive("loss_scale", o.loss_scale, "must be > 0");
+  if (o.max_iterations < 1) {
+    throw FieldError(field("max_iterations"), "must be >= 1", std::to_string(o.max_iterations));
   }
-  if (!Positive(loss_scale))
-    return fail(fmt::format("loss_scale: must be > 0 (got {})", loss_scale));
-  if (max_iterations < 1) {
-    return fail(fmt::format("max_iterations: must be >= 1 (got {})", max_iterations));
+  positive("function_tolerance", o.function_tolerance, "must be > 0");
+  positive("max_solver_time", o.max_solver_time, "must be > 0 s");
+  if (o.num_threads < 1) {
+    throw FieldError(field("num_threads"), "must be >= 1", std::to_string(o.num_threads));
   }
-  if (!Positive(function_tolerance)) {
-    return fail(fmt::format("function_tolerance: must be > 0 (got {})", function_tolerance));
+  if (o.min_samples_per_parameter < 1) {
+    throw FieldError(field("min_samples_per_parameter"), "must be >= 1");
   }
-  if (!Positive(max_solver_time)) {
-    return fail(fmt::format("max_solver_time: must be > 0 s (got {})", max_solver_time));
-  }
-  if (num_threads < 1) return fail(fmt::format("num_threads: must be >= 1 (got {})", num_threads));
-  if (min_samples_per_parameter < 1) return fail("min_samples_per_parameter: must be >= 1");
-  std::string sub;
-  if (!uncertainty.IsValid(&sub)) return fail("uncertainty." + sub);
-  try {
-    Validate(initial, "initial");
-    internal::ParameterSet(initial, free, ShootingParameters(), bounds, static_equals_coulomb, "");
-  } catch (const std::invalid_argument& e) {
-    const std::string what = e.what();
-    return fail(what.front() == '.' ? what.substr(1) : what);
-  }
+  Validate(o.uncertainty, field("uncertainty"));
+  Validate(o.initial, field("initial"));
+  internal::ParameterSet(o.initial, o.free, ShootingParameters(), o.bounds, o.static_equals_coulomb,
+                         prefix);
   // Spool dynamics: off unless initial.valve says which (the valve constants are then states'
   // parameters like any other, free or fixed).
-  for (const std::string& name : free) {
+  for (const std::string& name : o.free) {
     if ((name == "valve_bandwidth" || name == "valve_damping") &&
-        initial.valve == ValveModel::kStatic) {
-      return fail(
-          fmt::format("free: {} needs spool dynamics in the model (initial.valve = "
-                      "first_order or second_order; got static)",
-                      name));
+        o.initial.valve == ValveModel::kStatic) {
+      throw FieldError(field("free"),
+                       fmt::format("{} needs spool dynamics in the model (initial.valve = "
+                                   "first_order or second_order; got static)",
+                                   name));
     }
-    if (name == "valve_damping" && initial.valve != ValveModel::kSecondOrder) {
-      return fail(
-          "free: valve_damping needs a second-order valve (initial.valve = "
-          "second_order)");
+    if (name == "valve_damping" && o.initial.valve != ValveModel::kSecondOrder) {
+      throw FieldError(field("free"),
+                       "valve_damping needs a second-order valve (initial.valve = second_order)");
     }
   }
-  const int states = PlantStateSize(initial.valve);
+  const int states = PlantStateSize(o.initial.valve);
   if (states > 4) {
-    if (static_cast<int>(free.size()) + states > internal::kShootingJet) {
-      return fail(fmt::format("free: at most {} parameters with a {} valve (got {})",
-                              internal::kShootingJet - states, ToString(initial.valve),
-                              free.size()));
+    if (static_cast<int>(o.free.size()) + states > internal::kShootingJet) {
+      throw FieldError(field("free"),
+                       fmt::format("at most {} parameters with a {} valve",
+                                   internal::kShootingJet - states, ToString(o.initial.valve)),
+                       std::to_string(o.free.size()));
     }
   }
-  return true;
 }
 
 namespace {

@@ -9,6 +9,8 @@
 #include <boost/math/distributions/chi_squared.hpp>
 #include <fmt/format.h>
 
+#include "bumpless/core/validation.h"
+
 namespace bumpless::identification {
 
 // z_{0.975} of the standard normal distribution.
@@ -17,7 +19,7 @@ constexpr double kZ95 = 1.959963984540054;
 Bounds DefaultBounds(std::string_view name, double initial) {
   if (name == "F_offset") return {-1e5, 1e5};
   // A datasheet gives the spool's class: the fit searches a factor 4 about it (and the RK4 step
-  // must resolve the upper end, ShootingOptions::IsValid).
+  // must resolve the upper end, Validate(ShootingOptions)).
   if (name == "valve_bandwidth") return {initial / 4.0, 4.0 * initial};
   if (name == "valve_damping") return {0.1, 2.0};
   if (name == "F_C" || name == "F_S") return {0.0, std::max(1e4, 100.0 * std::abs(initial))};
@@ -28,24 +30,24 @@ Bounds DefaultBounds(std::string_view name, double initial) {
   return {a / 100.0, 100.0 * a};
 }
 
-bool UncertaintyOptions::IsValid(std::string* error) const {
-  auto fail = [&](std::string msg) {
-    if (error != nullptr) *error = std::move(msg);
-    return false;
-  };
-  if (hac_bandwidth < 0) {
-    return fail(fmt::format("hac_bandwidth: must be >= 0 (0: automatic; got {})", hac_bandwidth));
+void Validate(const UncertaintyOptions& o, std::string_view prefix) {
+  const auto field = [&](std::string_view name) { return fmt::format("{}.{}", prefix, name); };
+  if (o.hac_bandwidth < 0) {
+    throw FieldError(field("hac_bandwidth"), "must be >= 0 (0: automatic)",
+                     std::to_string(o.hac_bandwidth));
   }
-  if (windows < 0 || windows == 1 || windows > 100) {
-    return fail(fmt::format("windows: must be 0 (no check) or 2 ... 100 (got {})", windows));
+  if (o.windows < 0 || o.windows == 1 || o.windows > 100) {
+    throw FieldError(field("windows"), "must be 0 (no check) or 2 ... 100",
+                     std::to_string(o.windows));
   }
-  if (!(max_nrmse > 0.0) || !std::isfinite(max_nrmse)) {
-    return fail(fmt::format("max_nrmse: must be a finite number > 0 (got {})", max_nrmse));
+  if (!(o.max_nrmse > 0.0) || !std::isfinite(o.max_nrmse)) {
+    throw FieldError(field("max_nrmse"), "must be a finite number > 0",
+                     fmt::format("{}", o.max_nrmse));
   }
-  if (whiteness_lags < 0 || whiteness_lags > 1000) {
-    return fail(fmt::format("whiteness_lags: must be 0 ... 1000 (got {})", whiteness_lags));
+  if (o.whiteness_lags < 0 || o.whiteness_lags > 1000) {
+    throw FieldError(field("whiteness_lags"), "must be 0 ... 1000",
+                     std::to_string(o.whiteness_lags));
   }
-  return true;
 }
 
 std::string_view ToString(IdentificationStatus s) {
@@ -127,19 +129,19 @@ ParameterSet::ParameterSet(const PlantParams& base, const std::vector<std::strin
     if (std::find(allowed.begin(), allowed.end(), name) == allowed.end()) {
       std::string list;
       for (std::string_view a : allowed) list += (list.empty() ? "" : ", ") + std::string(a);
-      throw std::invalid_argument(
-          fmt::format("{}.free[{}]: '{}' cannot be estimated by this method (allowed: {})", prefix,
-                      i, name, list));
+      throw FieldError(
+          fmt::format("{}.free[{}]", prefix, i),
+          fmt::format("'{}' cannot be estimated by this method (allowed: {})", name, list));
     }
     if (tie_ && name == "F_S") {
-      throw std::invalid_argument(
-          fmt::format("{}.free[{}]: F_S cannot be free with static_equals_coulomb", prefix, i));
+      throw FieldError(fmt::format("{}.free[{}]", prefix, i),
+                       "F_S cannot be free with static_equals_coulomb");
     }
     std::size_t f = 0;
     while (fields[f].first != name) ++f;
     if (field_to_free_[f] >= 0) {
-      throw std::invalid_argument(
-          fmt::format("{}.free[{}]: '{}' is listed twice", prefix, i, name));
+      throw FieldError(fmt::format("{}.free[{}]", prefix, i),
+                       fmt::format("'{}' is listed twice", name));
     }
     field_to_free_[f] = static_cast<int>(free_.size());
     FreeParameter p;
@@ -152,20 +154,20 @@ ParameterSet::ParameterSet(const PlantParams& base, const std::vector<std::strin
     p.bounds = it != bounds.end() ? it->second : DefaultBounds(name, p.initial);
     if (!(p.bounds.lower < p.bounds.upper) || !std::isfinite(p.bounds.lower) ||
         !std::isfinite(p.bounds.upper)) {
-      throw std::invalid_argument(
-          fmt::format("{}.bounds[{}]: need finite lower < upper (got [{}, {}]) {}", prefix, name,
-                      p.bounds.lower, p.bounds.upper, p.unit));
+      throw FieldError(fmt::format("{}.bounds[{}]", prefix, name),
+                       fmt::format("need finite lower < upper (got [{}, {}]) {}", p.bounds.lower,
+                                   p.bounds.upper, p.unit));
     }
     if (p.initial < p.bounds.lower || p.initial > p.bounds.upper) {
-      throw std::invalid_argument(fmt::format("{}.initial.{}: {} {} is outside its bounds [{}, {}]",
-                                              prefix, name, p.initial, p.unit, p.bounds.lower,
-                                              p.bounds.upper));
+      throw FieldError(fmt::format("{}.initial.{}", prefix, name),
+                       fmt::format("{} {} is outside its bounds [{}, {}]", p.initial, p.unit,
+                                   p.bounds.lower, p.bounds.upper));
     }
     free_.push_back(p);
   }
   for (const auto& [name, b] : bounds) {
     if (IndexOf(name) < 0) {
-      throw std::invalid_argument(fmt::format("{}.bounds[{}]: not a free parameter", prefix, name));
+      throw FieldError(fmt::format("{}.bounds[{}]", prefix, name), "not a free parameter");
     }
   }
 }

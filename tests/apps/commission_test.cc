@@ -478,8 +478,8 @@ TEST_F(CommissionRunTest, BadLogOrBenchStopsBeforeWritingAndKeepsTheEarlierRepor
   WriteFile(dir_.path() / "free.toml", "[commission]\nfree = [\"k\", \"mass\"]\n");
   const CommandRun bad_free = Commission(dir_.path(), "free.toml --log log.csv --out out --quiet");
   EXPECT_EQ(bad_free.exit_code, 2);
-  EXPECT_THAT(bad_free.err, HasSubstr("free.toml:2: commission.free:"));
-  EXPECT_THAT(bad_free.err, HasSubstr("mass"));
+  EXPECT_THAT(bad_free.err,
+              HasSubstr("free.toml:2: commission.free[1]: 'mass' cannot be estimated"));
   // A missing log.
   const CommandRun missing = Commission(dir_.path(), "--log nosuch.csv --out out --quiet");
   EXPECT_EQ(missing.exit_code, 2);

@@ -84,8 +84,8 @@ TEST(CommissioningTest, InvalidSettingsThrowNamingTheField) {
   EXPECT_EQ(message(twice), "settings.free: \"k\" is listed twice");
   CommissioningOptions unknown = options;
   unknown.settings.free = {"k", "mass"};
-  EXPECT_THAT(message(unknown), HasSubstr("settings.free: "));
-  EXPECT_THAT(message(unknown), HasSubstr("mass"));
+  EXPECT_THAT(message(unknown),
+              StartsWith("settings.free[1]: 'mass' cannot be estimated by this method"));
   CommissioningOptions factor = options;
   factor.settings.verify_stiffness_factors = {1.0, 0.0};
   EXPECT_EQ(message(factor), "settings.verify_stiffness_factors[1]: must be > 0 (got 0)");

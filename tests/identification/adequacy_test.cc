@@ -7,6 +7,8 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include "../validation_test_util.h"
+#include "bumpless/core/validation.h"
 #include "bumpless/identification/estimation.h"
 #include "synthetic_log.h"
 #include "checks.h"
@@ -247,9 +249,9 @@ TEST(BoundsTest, AStartBelowTheDefaultBoundsIsAcceptedInsideTheGivenOnes) {
       << r.BriefReport();
   // Without the bounds the default ones apply and the start value is outside them.
   o.bounds.clear();
-  std::string error;
-  EXPECT_FALSE(o.IsValid(&error));
-  EXPECT_THAT(error, HasSubstr("initial.M: 0.005 kg is outside its bounds [0.01, 100]"));
+  EXPECT_THAT([&] { Validate(o); },
+              ::testing::ThrowsMessage<FieldError>(HasSubstr(
+                  "EquationErrorOptions.initial.M: 0.005 kg is outside its bounds [0.01, 100]")));
 }
 
 TEST(GravityTest, AHorizontalAxisFittedWithGravityIsWarnedAbout) {
@@ -289,19 +291,18 @@ TEST(AdequacyTest, AValveInputOfTheWrongSignDoesNotFitAndSaysWhy) {
 
 TEST(AdequacyTest, OptionsAreValidated) {
   UncertaintyOptions u;
-  std::string error;
-  EXPECT_TRUE(u.IsValid(&error));
+  EXPECT_EQ(FieldErrorOf(u), "valid");
   u.windows = 1;
-  EXPECT_FALSE(u.IsValid(&error));
-  EXPECT_EQ(error, "windows: must be 0 (no check) or 2 ... 100 (got 1)");
+  EXPECT_EQ(FieldErrorOf(u),
+            "UncertaintyOptions.windows | must be 0 (no check) or 2 ... 100 (got 1)");
   u = {};
   u.max_nrmse = 0.0;
-  EXPECT_FALSE(u.IsValid(&error));
-  EXPECT_EQ(error, "max_nrmse: must be a finite number > 0 (got 0)");
+  EXPECT_EQ(FieldErrorOf(u), "UncertaintyOptions.max_nrmse | must be a finite number > 0 (got 0)");
   EquationErrorOptions o;
   o.uncertainty.hac_bandwidth = -1;
-  EXPECT_FALSE(o.IsValid(&error));
-  EXPECT_EQ(error, "uncertainty.hac_bandwidth: must be >= 0 (0: automatic; got -1)");
+  EXPECT_EQ(
+      FieldErrorOf(o),
+      "EquationErrorOptions.uncertainty.hac_bandwidth | must be >= 0 (0: automatic) (got -1)");
 }
 
 }  // namespace

@@ -5,6 +5,8 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include "../validation_test_util.h"
+#include "bumpless/core/validation.h"
 #include "bumpless/identification/estimation.h"
 #include "bumpless/io/log_reader.h"
 #include "synthetic_log.h"
@@ -103,18 +105,17 @@ TEST(EquationErrorTest, ReportsMassAndStiffnessAsNotIdentifiableOnAPureSine) {
 
 TEST(EquationErrorTest, InvalidOptionsNameTheField) {
   EquationErrorOptions o;
-  std::string error;
   o.free = {"k", "ra"};
-  EXPECT_FALSE(o.IsValid(&error));
-  EXPECT_EQ(error,
-            "free[1]: 'ra' cannot be estimated by this method (allowed: M, b, k, F_offset, F_C, "
+  EXPECT_EQ(FieldErrorOf(o),
+            "EquationErrorOptions.free[1] | 'ra' cannot be estimated by this method (allowed: M, "
+            "b, k, F_offset, F_C, "
             "F_S, v_s)");
   o.free = {"k"};
   o.sigma_F = -1.0;
-  EXPECT_FALSE(o.IsValid(&error));
-  EXPECT_EQ(error, "sigma_F: must be a finite number > 0 N (got -1)");
+  EXPECT_EQ(FieldErrorOf(o),
+            "EquationErrorOptions.sigma_F | must be a finite number > 0 N (got -1)");
   Log log;
-  EXPECT_THROW(EstimateMechanical(log, o), std::invalid_argument);
+  EXPECT_THROW(EstimateMechanical(log, o), FieldError);
 }
 
 TEST(EquationErrorTest, RejectsALogTooShortForTheFreeParameters) {

@@ -6,8 +6,11 @@
 #include <vector>
 
 #include <ceres/gradient_checker.h>
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include "../validation_test_util.h"
+#include "bumpless/core/validation.h"
 #include "bumpless/identification/estimation.h"
 #include "parameter_set.h"
 #include "residuals.h"
@@ -117,24 +120,22 @@ TEST(ShootingTest, ReportsParametersWithoutEffectAsNotIdentifiable) {
 
 TEST(ShootingTest, InvalidOptionsNameTheField) {
   ShootingOptions o;
-  std::string error;
   o.free = {"k", "S"};
-  EXPECT_FALSE(o.IsValid(&error));
-  EXPECT_EQ(error,
-            "free[1]: 'S' cannot be estimated by this method (allowed: M, k, b, F_C, F_S, v_s, "
+  EXPECT_EQ(FieldErrorOf(o),
+            "ShootingOptions.free[1] | 'S' cannot be estimated by this method (allowed: M, k, b, "
+            "F_C, F_S, v_s, "
             "F_offset, ra, beta, V0, valve_bandwidth, valve_damping)");
   o.free = {"k"};
   o.bounds["k"] = {10.0, 1.0};
-  EXPECT_FALSE(o.IsValid(&error));
-  EXPECT_EQ(error, "bounds[k]: need finite lower < upper (got [10, 1]) N/m");
+  EXPECT_EQ(FieldErrorOf(o),
+            "ShootingOptions.bounds[k] | need finite lower < upper (got [10, 1]) N/m");
   o.bounds.clear();
   o.integration_step = 0.0;
-  EXPECT_FALSE(o.IsValid(&error));
-  EXPECT_EQ(error, "integration_step: must be a finite number > 0 s (got 0)");
+  EXPECT_EQ(FieldErrorOf(o),
+            "ShootingOptions.integration_step | must be a finite number > 0 s (got 0)");
   o.integration_step = 1e-4;
   o.initial.M = -1.0;
-  EXPECT_FALSE(o.IsValid(&error));
-  EXPECT_EQ(error.rfind("initial.M: must be", 0), 0u) << error;
+  EXPECT_THAT(FieldErrorOf(o), ::testing::StartsWith("ShootingOptions.initial.M | must be"));
 }
 
 // ---- Derivative checks of every residual block type (ceres::GradientChecker). ----

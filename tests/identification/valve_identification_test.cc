@@ -8,6 +8,8 @@
 
 #include <gtest/gtest.h>
 
+#include "../validation_test_util.h"
+#include "bumpless/core/validation.h"
 #include "bumpless/identification/estimation.h"
 #include "synthetic_log.h"
 
@@ -89,24 +91,24 @@ TEST(ValveIdentificationTest, AStaticValveModelCannotMissTheSpoolSilently) {
 }
 
 TEST(ValveIdentificationTest, ValveOptionsAreCheckedNamingTheField) {
-  std::string error;
   ShootingOptions o;
   o.free = {"k", "valve_bandwidth"};
-  EXPECT_FALSE(o.IsValid(&error));
-  EXPECT_EQ(error,
-            "free: valve_bandwidth needs spool dynamics in the model (initial.valve = "
-            "first_order or second_order; got static)");
+  EXPECT_EQ(
+      FieldErrorOf(o),
+      "ShootingOptions.free | valve_bandwidth needs spool dynamics in the model (initial.valve = "
+      "first_order or second_order; got static)");
   o.initial.valve = ValveModel::kFirstOrder;
   o.free = {"k", "valve_damping"};
-  EXPECT_FALSE(o.IsValid(&error));
-  EXPECT_EQ(error, "free: valve_damping needs a second-order valve (initial.valve = second_order)");
+  EXPECT_EQ(FieldErrorOf(o),
+            "ShootingOptions.free | valve_damping needs a second-order valve (initial.valve = "
+            "second_order)");
   o.initial.valve = ValveModel::kSecondOrder;
   o.initial.valve_bandwidth = 150.0;
   o.free = {"k", "valve_bandwidth"};
-  EXPECT_TRUE(o.IsValid(&error)) << error;
+  EXPECT_EQ(FieldErrorOf(o), "valid");
   o.free = {"M", "k", "b", "F_C", "F_S", "v_s", "ra", "beta", "valve_bandwidth"};  // 9 + 6 > 14
-  EXPECT_FALSE(o.IsValid(&error));
-  EXPECT_EQ(error, "free: at most 8 parameters with a second_order valve (got 9)");
+  EXPECT_EQ(FieldErrorOf(o),
+            "ShootingOptions.free | at most 8 parameters with a second_order valve (got 9)");
 }
 
 }  // namespace

@@ -12,6 +12,9 @@
 #include <gtest/gtest.h>
 #include <matio.h>
 
+#include "../validation_test_util.h"
+#include "bumpless/core/validation.h"
+
 namespace bumpless::io {
 namespace {
 
@@ -141,9 +144,9 @@ TEST(LogTest, AGivenIntervalPutsTheSamplesOnAUniformGrid) {
   EXPECT_GT(grid.grid_deviation, 1e-5);
   EXPECT_LE(grid.jitter, 1e-15);
   o.dt = -1.0;
-  std::string error;
-  EXPECT_FALSE(o.IsValid(&error));
-  EXPECT_EQ(error, "dt: must be a finite number >= 0 s (got -1)");
+  EXPECT_THAT([&] { Validate(o); },
+              ::testing::ThrowsMessage<FieldError>(
+                  ::testing::StrEq("LogReadOptions.dt: must be a finite number >= 0 s (got -1)")));
 }
 
 TEST(LogTest, RejectsUnknownUnit) {
@@ -223,13 +226,12 @@ TEST(LogTest, RejectsMappingToAMissingHeaderName) {
 TEST(LogTest, InvalidOptionsNameTheField) {
   LogReadOptions o;
   o.columns = {{"x", "", 1, 1.0, 0.0, ""}};
-  std::string error;
-  EXPECT_FALSE(o.IsValid(&error));
-  EXPECT_EQ(error, "columns[0].channel: unknown channel 'x'");
+  EXPECT_EQ(FieldErrorOf(o), "LogReadOptions.columns[0].channel | unknown channel 'x'");
   o.columns = {{"y", "", 1, 1.0, 0.0, "inch"}};
-  EXPECT_FALSE(o.IsValid(&error));
-  EXPECT_EQ(error, "columns[0].unit: unknown unit 'inch' for y (accepted: m, cm, mm or um)");
-  EXPECT_THROW(ParseTextLog("", "x", o), std::invalid_argument);
+  EXPECT_EQ(FieldErrorOf(o),
+            "LogReadOptions.columns[0].unit | unknown unit 'inch' for y (accepted: m, cm, mm or "
+            "um)");
+  EXPECT_THROW(ParseTextLog("", "x", o), FieldError);
 }
 
 // Writes t, u, y (in mm) as doubles to a MAT file of the given version.
@@ -331,11 +333,15 @@ TEST(LogTest, MatMatrixColumnsMapLikeTheTextExportAndDtGivesTheTime) {
                                          "(20 x 3: map one of its columns)");
   }
   o.variables = {{"y", "data", 1.0, 0.0, "", 2}};
-  std::string error;
-  EXPECT_FALSE(o.IsValid(&error));
-  EXPECT_EQ(error,
-            "variables: missing required channel 't' (a file without a time vector "
-            "needs a sampling interval dt)");
+  try {
+    Validate(o);
+    ADD_FAILURE() << "valid";
+  } catch (const FieldError& e) {
+    EXPECT_EQ(e.path(), "MatReadOptions.variables");
+    EXPECT_EQ(e.detail(),
+              "missing required channel 't' (a file without a time vector needs a sampling "
+              "interval dt)");
+  }
   std::filesystem::remove(path);
 }
 

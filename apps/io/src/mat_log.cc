@@ -15,6 +15,7 @@
 #include <matio.h>
 
 #include "bumpless/core/bounded_read.h"
+#include "bumpless/core/validation.h"
 #include "bumpless/io/log_reader.h"
 
 namespace bumpless::io {
@@ -75,62 +76,62 @@ std::string OnlyMatrix(mat_t* mat, const std::string& path) {
 
 }  // namespace
 
-bool MatReadOptions::IsValid(std::string* error) const {
-  auto fail = [&](std::string msg) {
-    if (error != nullptr) *error = std::move(msg);
-    return false;
+void Validate(const MatReadOptions& o, std::string_view prefix) {
+  const auto field = [&](std::string_view name) { return fmt::format("{}.{}", prefix, name); };
+  const auto variable = [&](std::size_t i, std::string_view name) {
+    return fmt::format("{}.variables[{}].{}", prefix, i, name);
   };
-  if (!(sampling_tolerance > 0.0) || !std::isfinite(sampling_tolerance)) {
-    return fail(fmt::format("sampling_tolerance: must be a finite number > 0 (got {})",
-                            sampling_tolerance));
+  if (!(o.sampling_tolerance > 0.0) || !std::isfinite(o.sampling_tolerance)) {
+    throw FieldError(field("sampling_tolerance"), "must be a finite number > 0",
+                     fmt::format("{}", o.sampling_tolerance));
   }
-  if (min_samples < 2) return fail(fmt::format("min_samples: must be >= 2 (got {})", min_samples));
-  for (std::size_t i = 0; i < variables.size(); ++i) {
-    const MatVariableMapping& m = variables[i];
+  if (o.min_samples < 2) {
+    throw FieldError(field("min_samples"), "must be >= 2", fmt::format("{}", o.min_samples));
+  }
+  for (std::size_t i = 0; i < o.variables.size(); ++i) {
+    const MatVariableMapping& m = o.variables[i];
     const auto c = ChannelFromName(m.channel);
-    if (!c) return fail(fmt::format("variables[{}].channel: unknown channel '{}'", i, m.channel));
-    if (m.column < 0) return fail(fmt::format("variables[{}].column: must be >= 0", i));
+    if (!c)
+      throw FieldError(variable(i, "channel"), fmt::format("unknown channel '{}'", m.channel));
+    if (m.column < 0) throw FieldError(variable(i, "column"), "must be >= 0");
     if (m.variable.empty() && m.column == 0) {
-      return fail(
-          fmt::format("variables[{}].variable: empty name (give a variable, or a "
-                      "column of a matrix)",
-                      i));
+      throw FieldError(variable(i, "variable"),
+                       "empty name (give a variable, or a column of a matrix)");
     }
     if (!std::isfinite(m.scale) || m.scale == 0.0 || !std::isfinite(m.offset)) {
-      return fail(fmt::format("variables[{}].scale/offset: must be finite, scale != 0", i));
+      throw FieldError(variable(i, "scale/offset"), "must be finite, scale != 0");
     }
     if (!ChannelUnitDef(*c, m.unit)) {
-      return fail(
-          fmt::format("variables[{}].unit: unknown unit '{}' for {}", i, m.unit, m.channel));
+      throw FieldError(variable(i, "unit"),
+                       fmt::format("unknown unit '{}' for {}", m.unit, m.channel));
     }
     for (std::size_t j = 0; j < i; ++j) {
-      if (variables[j].channel == m.channel) {
-        return fail(fmt::format("variables[{}].channel: '{}' is mapped twice", i, m.channel));
+      if (o.variables[j].channel == m.channel) {
+        throw FieldError(variable(i, "channel"), fmt::format("'{}' is mapped twice", m.channel));
       }
     }
   }
-  if (!(dt >= 0.0) || !std::isfinite(dt)) {
-    return fail(fmt::format("dt: must be a finite number >= 0 s (got {})", dt));
+  if (!(o.dt >= 0.0) || !std::isfinite(o.dt)) {
+    throw FieldError(field("dt"), "must be a finite number >= 0 s", fmt::format("{}", o.dt));
   }
   for (const char* required : {"t", "y"}) {
-    if (std::string_view(required) == "t" && dt > 0.0) continue;
+    if (std::string_view(required) == "t" && o.dt > 0.0) continue;
     bool found = false;
-    for (const MatVariableMapping& m : variables) found = found || m.channel == required;
+    for (const MatVariableMapping& m : o.variables) found = found || m.channel == required;
     if (!found) {
-      return fail(fmt::format("variables: missing required channel '{}'{}", required,
-                              std::string_view(required) == "t"
-                                  ? " (a file without a time vector needs a sampling "
-                                    "interval dt)"
-                                  : ""));
+      throw FieldError(field("variables"),
+                       fmt::format("missing required channel '{}'{}", required,
+                                   std::string_view(required) == "t"
+                                       ? " (a file without a time vector needs a sampling "
+                                         "interval dt)"
+                                       : ""));
     }
   }
-  if (max_bytes == 0) return fail("max_bytes: must be > 0");
-  return true;
+  if (o.max_bytes == 0) throw FieldError(field("max_bytes"), "must be > 0");
 }
 
 Log ReadMatLog(const std::string& path, const MatReadOptions& options) {
-  std::string error;
-  if (!options.IsValid(&error)) throw std::invalid_argument("MatReadOptions." + error);
+  Validate(options);
   // matio seeks in the file: a regular file of bounded size only (not a FIFO or /dev/zero).
   struct stat st {};
   if (::stat(path.c_str(), &st) != 0) {
@@ -234,7 +235,7 @@ Log ReadMatLog(const std::string& path, const MatReadOptions& options) {
         throw LogError(fmt::format("{}: {}: unsupported MAT data type {}", path, label,
                                    static_cast<int>(var->data_type)));
     }
-    const UnitDef& unit = *ChannelUnitDef(c, m.unit);  // checked by IsValid
+    const UnitDef& unit = *ChannelUnitDef(c, m.unit);  // checked by Validate
     std::vector<double>* out = &log.data(c);
     out->resize(n);
     for (std::size_t i = 0; i < n; ++i) {

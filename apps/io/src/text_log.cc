@@ -13,6 +13,7 @@
 #include <fmt/format.h>
 
 #include "bumpless/core/bounded_read.h"
+#include "bumpless/core/validation.h"
 
 namespace bumpless::io {
 namespace {
@@ -196,54 +197,56 @@ void CheckRequired(const std::array<bool, kNumChannels>& present, bool need_t,
 
 }  // namespace
 
-bool LogReadOptions::IsValid(std::string* error) const {
-  auto fail = [&](std::string msg) {
-    if (error != nullptr) *error = std::move(msg);
-    return false;
+void Validate(const LogReadOptions& o, std::string_view prefix) {
+  const auto field = [&](std::string_view name) { return fmt::format("{}.{}", prefix, name); };
+  const auto column = [&](std::size_t i, std::string_view name) {
+    return fmt::format("{}.columns[{}]{}", prefix, i, name);
   };
-  if (skip_lines < 0) return fail(fmt::format("skip_lines: must be >= 0 (got {})", skip_lines));
-  if (!(sampling_tolerance > 0.0) || !std::isfinite(sampling_tolerance)) {
-    return fail(fmt::format("sampling_tolerance: must be a finite number > 0 (got {})",
-                            sampling_tolerance));
+  if (o.skip_lines < 0) {
+    throw FieldError(field("skip_lines"), "must be >= 0", std::to_string(o.skip_lines));
   }
-  if (min_samples < 2) return fail(fmt::format("min_samples: must be >= 2 (got {})", min_samples));
-  if (!(dt >= 0.0) || !std::isfinite(dt)) {
-    return fail(fmt::format("dt: must be a finite number >= 0 s (got {})", dt));
+  if (!(o.sampling_tolerance > 0.0) || !std::isfinite(o.sampling_tolerance)) {
+    throw FieldError(field("sampling_tolerance"), "must be a finite number > 0",
+                     fmt::format("{}", o.sampling_tolerance));
   }
-  for (std::size_t i = 0; i < columns.size(); ++i) {
-    const ColumnMapping& m = columns[i];
+  if (o.min_samples < 2) {
+    throw FieldError(field("min_samples"), "must be >= 2", fmt::format("{}", o.min_samples));
+  }
+  if (!(o.dt >= 0.0) || !std::isfinite(o.dt)) {
+    throw FieldError(field("dt"), "must be a finite number >= 0 s", fmt::format("{}", o.dt));
+  }
+  for (std::size_t i = 0; i < o.columns.size(); ++i) {
+    const ColumnMapping& m = o.columns[i];
     const auto c = ChannelFromName(m.channel);
-    if (!c) return fail(fmt::format("columns[{}].channel: unknown channel '{}'", i, m.channel));
-    if (m.column < 0) return fail(fmt::format("columns[{}].column: must be >= 0", i));
+    if (!c) throw FieldError(column(i, ".channel"), fmt::format("unknown channel '{}'", m.channel));
+    if (m.column < 0) throw FieldError(column(i, ".column"), "must be >= 0");
     if (m.column == 0 && m.name.empty()) {
-      return fail(fmt::format("columns[{}]: give a column number or a header name", i));
+      throw FieldError(column(i, ""), "give a column number or a header name");
     }
-    if (m.column == 0 && !header_row) {
-      return fail(fmt::format("columns[{}].name: mapping by name needs header_row = true", i));
+    if (m.column == 0 && !o.header_row) {
+      throw FieldError(column(i, ".name"), "mapping by name needs header_row = true");
     }
     if (!std::isfinite(m.scale) || m.scale == 0.0 || !std::isfinite(m.offset)) {
-      return fail(fmt::format("columns[{}].scale/offset: must be finite, scale != 0", i));
+      throw FieldError(column(i, ".scale/offset"), "must be finite, scale != 0");
     }
     if (!ChannelUnitDef(*c, m.unit)) {
-      return fail(fmt::format("columns[{}].unit: unknown unit '{}' for {} (accepted: {})", i,
-                              m.unit, m.channel, AcceptedUnits(*c)));
+      throw FieldError(column(i, ".unit"), fmt::format("unknown unit '{}' for {} (accepted: {})",
+                                                       m.unit, m.channel, AcceptedUnits(*c)));
     }
     for (std::size_t j = 0; j < i; ++j) {
-      if (columns[j].channel == m.channel) {
-        return fail(fmt::format("columns[{}].channel: '{}' is mapped twice", i, m.channel));
+      if (o.columns[j].channel == m.channel) {
+        throw FieldError(column(i, ".channel"), fmt::format("'{}' is mapped twice", m.channel));
       }
     }
   }
-  if (!header_row && columns.empty()) {
-    return fail("columns: a file without a header row needs a column mapping");
+  if (!o.header_row && o.columns.empty()) {
+    throw FieldError(field("columns"), "a file without a header row needs a column mapping");
   }
-  if (max_bytes == 0) return fail("max_bytes: must be > 0");
-  return true;
+  if (o.max_bytes == 0) throw FieldError(field("max_bytes"), "must be > 0");
 }
 
 Log ReadTextLog(const std::string& path, const LogReadOptions& options) {
-  std::string error;
-  if (!options.IsValid(&error)) throw std::invalid_argument("LogReadOptions." + error);
+  Validate(options);
   std::string text;
   try {
     text = ReadBoundedFile(
@@ -255,8 +258,7 @@ Log ReadTextLog(const std::string& path, const LogReadOptions& options) {
 }
 
 Log ParseTextLog(std::string_view text, std::string_view source, const LogReadOptions& options) {
-  std::string error;
-  if (!options.IsValid(&error)) throw std::invalid_argument("LogReadOptions." + error);
+  Validate(options);
   const std::string src(source);
 
   // The encoding: UTF-8 (or ASCII), its byte order mark skipped.

@@ -86,13 +86,23 @@ void Validate(const CommissionSettings& settings, const Scenario& bench, std::st
       }
     }
   }
-  std::string error;
-  if (!shooting.IsValid(&error)) {
-    // ShootingOptions names its own fields ("free[2]: ..."): the settings' list is the same.
-    const std::string_view what = error.starts_with("free")
-                                      ? std::string_view(error).substr(error.find(':') + 2)
-                                      : std::string_view(error);
-    throw FieldError(fmt::format("{}.free", prefix), std::string(what));
+  try {
+    id::Validate(shooting, "shooting");
+  } catch (const FieldError& e) {
+    // The shooting options' free list is the settings' (shooting.free[2] is <prefix>.free[2]);
+    // the rest of them is the bench's plant (shooting.initial.F_C is plant.F_C) or defaults.
+    const std::string_view path = e.path();
+    if (path.starts_with("shooting.free")) {
+      throw FieldError(
+          fmt::format("{}{}", prefix, path.substr(std::string_view("shooting").size())),
+          e.expected(), e.got());
+    }
+    if (path.starts_with("shooting.initial")) {
+      throw FieldError(
+          fmt::format("plant{}", path.substr(std::string_view("shooting.initial").size())),
+          e.expected(), e.got());
+    }
+    throw;
   }
 }
 

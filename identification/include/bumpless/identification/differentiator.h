@@ -37,6 +37,7 @@
 
 #include <cstddef>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace bumpless::identification {
@@ -44,8 +45,10 @@ namespace bumpless::identification {
 struct DifferentiatorOptions {
   int half_window = 10;      // m: the window has 2 m + 1 samples [-]
   int polynomial_order = 3;  // d, 2 <= d < 2 m (d >= 2 for a second derivative) [-]
-  bool IsValid(std::string* error) const;
 };
+
+/// @throws FieldError "<prefix>.<field>: ..." (core/validation.h) if an option is invalid.
+void Validate(const DifferentiatorOptions& o, std::string_view prefix = "DifferentiatorOptions");
 
 /// Filtered signal and its derivatives on samples [first, last) of the input.
 struct Derivatives {

@@ -333,8 +333,10 @@ struct UncertaintyOptions {
   double max_nrmse = 0.2;   // a channel whose NRMSE and systematic NRMSE are above it
                             // (or with NRMSE > 1) does not fit [-]
   int whiteness_lags = 20;  // lags of the whiteness test [-]
-  bool IsValid(std::string* error) const;
 };
+
+/// @throws FieldError "<prefix>.<field>: ..." (core/validation.h) if an option is invalid.
+void Validate(const UncertaintyOptions& o, std::string_view prefix = "UncertaintyOptions");
 
 /// Options of the equation-error method.
 struct EquationErrorOptions {
@@ -363,8 +365,11 @@ struct EquationErrorOptions {
   CovarianceAlgorithm covariance = CovarianceAlgorithm::kSchurComplement;
   std::size_t min_samples_per_parameter = 20;  // [-]
   UncertaintyOptions uncertainty;
-  bool IsValid(std::string* error) const;
 };
+
+/// @throws FieldError "<prefix>.<field>: ..." if an option is invalid, the free parameters,
+/// bounds and initial values included.
+void Validate(const EquationErrorOptions& o, std::string_view prefix = "EquationErrorOptions");
 
 /// Equation-error estimate of the mechanical parameters. Needs y and F or (p1, p2); not u.
 /// @throws std::invalid_argument (options), LogError (log lacks a channel or samples).
@@ -397,8 +402,11 @@ struct ShootingOptions {
   CovarianceAlgorithm covariance = CovarianceAlgorithm::kSchurComplement;
   std::size_t min_samples_per_parameter = 50;  // [-]
   UncertaintyOptions uncertainty;
-  bool IsValid(std::string* error) const;
 };
+
+/// @throws FieldError "<prefix>.<field>: ..." if an option is invalid, the free parameters,
+/// bounds, initial values and the valve model they need included.
+void Validate(const ShootingOptions& o, std::string_view prefix = "ShootingOptions");
 
 /// Multiple-shooting estimate of the full model. Needs t, u, y and (p1, p2) or F.
 /// @throws std::invalid_argument (options), LogError (log lacks a channel or samples).

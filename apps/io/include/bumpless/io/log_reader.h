@@ -92,10 +92,10 @@ struct LogReadOptions {
   std::size_t max_bytes = kDefaultMaxLogBytes;
   /// How the caller lets the user raise max_bytes, named in the message ("--max-log-mib").
   std::string max_bytes_name = "max_bytes";
-
-  /// False with a message naming the field if an option is invalid.
-  bool IsValid(std::string* error) const;
 };
+
+/// @throws FieldError "<prefix>.<field>: ..." (core/validation.h) if an option is invalid.
+void Validate(const LogReadOptions& o, std::string_view prefix = "LogReadOptions");
 
 /// Reads a CSV / delimited text log. @throws LogError, std::invalid_argument (bad options).
 Log ReadTextLog(const std::string& path, const LogReadOptions& options = {});
@@ -127,8 +127,11 @@ struct MatReadOptions {
   /// The matrix of the column mappings without a variable name; empty: the file's only real
   /// numeric matrix (rows and columns > 1).
   std::string matrix;
-  bool IsValid(std::string* error) const;
 };
+
+/// @throws FieldError "<prefix>.<field>: ..." if an option is invalid (a required channel
+/// unmapped included).
+void Validate(const MatReadOptions& o, std::string_view prefix = "MatReadOptions");
 
 /// Reads a MATLAB v5 or v7.3 (HDF5) MAT file through matio. @throws LogError.
 Log ReadMatLog(const std::string& path, const MatReadOptions& options);

@@ -170,10 +170,11 @@ struct CommissionRun {
   std::string message() const;
 };
 
-/// Throws FieldError (path() names the field: "<prefix>.free: ...",
-/// "<prefix>.verify_stiffness_factors[1]: must be > 0 (got 0)") for settings the pipeline
-/// cannot run with: a free parameter unknown or listed twice, F_S below F_C in the start values
-/// when tied (ShootingOptions::IsValid), a limit or factor not > 0, no factor.
+/// Throws FieldError (path() names the field: "<prefix>.free[1]: ...",
+/// "<prefix>.verify_stiffness_factors[1]: must be > 0 (got 0)", "plant.F_S: ..." for the bench's
+/// start values) for settings the pipeline cannot run with: a free parameter unknown or listed
+/// twice, F_S below F_C in the start values when tied (Validate(ShootingOptions)), a limit or
+/// factor not > 0, no factor.
 void Validate(const CommissionSettings& settings, const Scenario& bench,
               std::string_view prefix = "commission");
 
