@@ -94,13 +94,13 @@ include(GNUInstallDirs)
 # -DPython3_EXECUTABLE=... chooses another. The module links the static libraries into a shared
 # object, so with the option on they are compiled as position-independent code (-fPIC).
 option(BUMPLESS_BUILD_PYTHON
-  "Build the Python module bumpless (pybind11; needs bumpless::io) where pybind11 and Python 3 are found" ON)
+  "Build the Python module bumpless (pybind11; needs bumpless::io and the apps layer's report writer) where pybind11 and Python 3 are found" ON)
 set(BUMPLESS_PYTHON OFF)
 if(BUMPLESS_BUILD_PYTHON)
   if(BUMPLESS_SANITIZE OR BUMPLESS_FUZZ)
     message(STATUS "bumpless: the Python module is not built with the sanitizers (BUMPLESS_SANITIZE, BUMPLESS_FUZZ)")
-  elseif(NOT BUMPLESS_BUILD_IO)
-    message(STATUS "bumpless: the Python module needs BUMPLESS_BUILD_IO; not built")
+  elseif(NOT BUMPLESS_BUILD_IO OR NOT BUMPLESS_BUILD_APPS)
+    message(STATUS "bumpless: the Python module needs BUMPLESS_BUILD_IO and BUMPLESS_BUILD_APPS (its report writer); not built")
   else()
     if(NOT DEFINED Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
       set(Python3_EXECUTABLE /usr/bin/python3)

@@ -27,13 +27,33 @@ set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS "${BUMPLESS_BOXES
 file(READ "${BUMPLESS_BOXES_FILE}" BUMPLESS_DEFAULT_BOXES)
 configure_file(src/default_boxes.cc.in "${CMAKE_CURRENT_BINARY_DIR}/default_boxes.cc" @ONLY)
 
-# bumpless_app: everything the `bumpless` program does except main(): the command-line
-# interface, atomic file output (CSV, JSON), the built-in verification boxes, the report. The
-# file formats it reads and writes are bumpless_io's (apps/io), the verification-box files
-# included. Tests link it as bumpless::app; the
-# executable is main.cc alone.
-add_library(bumpless_app STATIC
+# bumpless_output: the apps layer's file output without the command line: atomic files (CSV,
+# JSON), the commissioning inputs with their SHA-256, and the commissioning report (HTML, JSON,
+# run.csv). The `bumpless` program and the Python module (commission(..., out=DIR)) write the
+# report through it; position-independent when the Python module links it.
+add_library(bumpless_output STATIC
   src/atomic_file.cc
+  src/build_info.cc
+  src/sha256.cc
+  src/commission.cc
+  src/commission_report.cc
+)
+add_library(bumpless::output ALIAS bumpless_output)
+target_include_directories(bumpless_output PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
+target_link_libraries(bumpless_output
+  PUBLIC bumpless::core bumpless::report bumpless::identification bumpless::io bumpless::optim
+         bumpless::commissioning
+  PRIVATE OpenSSL::Crypto fmt::fmt nlohmann_json::nlohmann_json bumpless_warnings)
+if(BUMPLESS_PYTHON)
+  set_target_properties(bumpless_output bumpless_report PROPERTIES POSITION_INDEPENDENT_CODE ON)
+endif()
+
+# bumpless_app: everything else the `bumpless` program does except main(): the command-line
+# interface and the built-in verification boxes. The file formats it reads and writes are
+# bumpless_io's (apps/io), the verification-box files included. Tests link it as bumpless::app;
+# the executable is main.cc alone.
+add_library(bumpless_app STATIC
   src/run_summary.cc
   src/simulate_command.cc
   src/identify_command.cc
@@ -43,10 +63,6 @@ add_library(bumpless_app STATIC
   src/command.cc
   src/compare_command.cc
   src/tune_command.cc
-  src/build_info.cc
-  src/sha256.cc
-  src/commission.cc
-  src/commission_report.cc
   src/commission_command.cc
   src/robustness_command.cc
 )
@@ -54,9 +70,9 @@ add_library(bumpless::app ALIAS bumpless_app)
 target_include_directories(bumpless_app PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_link_libraries(bumpless_app
-  PUBLIC bumpless::core bumpless::report bumpless::identification bumpless::io bumpless::optim
-         bumpless::commissioning
-  PRIVATE OpenSSL::Crypto CLI11::CLI11 fmt::fmt tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json
+  PUBLIC bumpless::output bumpless::core bumpless::report bumpless::identification bumpless::io
+         bumpless::optim bumpless::commissioning
+  PRIVATE CLI11::CLI11 fmt::fmt tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json
           bumpless_warnings)
 
 # `bumpless robustness` under mpirun (issue 18): the samples over the ranks when MPI is found.

@@ -1,5 +1,5 @@
 # The Python module `bumpless` (issue 13): pybind11 bindings of the library (core, io and the
-# modules above them). Built into <build>/python/ so that PYTHONPATH=<build>/python imports it
+# modules above them, and the apps layer's report writer, bumpless_output). Built into <build>/python/ so that PYTHONPATH=<build>/python imports it
 # from the build tree; `cmake --install` puts it with its type stubs (bumpless.pyi) into the
 # interpreter's site directory (BUMPLESS_PYTHON_INSTALL_DIR).
 pybind11_add_module(bumpless_python MODULE NO_EXTRAS
@@ -14,7 +14,7 @@ set_target_properties(bumpless_python PROPERTIES
   OUTPUT_NAME bumpless
   LIBRARY_OUTPUT_DIRECTORY "${PROJECT_BINARY_DIR}/python")
 target_link_libraries(bumpless_python PRIVATE bumpless::core bumpless::optim bumpless::identification
-  bumpless::commissioning bumpless::io bumpless_warnings)
+  bumpless::commissioning bumpless::io bumpless::output bumpless_warnings)
 # The stubs next to the module, in the build tree as after install.
 configure_file(bumpless.pyi "${PROJECT_BINARY_DIR}/python/bumpless.pyi" COPYONLY)
 

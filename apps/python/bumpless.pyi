@@ -545,4 +545,6 @@ class CommissionRun:
 def commission(log: Union[str, os.PathLike[str], dict[str, npt.ArrayLike]], *,
                bench: Optional[Scenario] = None, units: dict[str, str] = {}, dt: float = 0.0,
                seed: int = 1, tune_gains: bool = False, threads: int = 2,
-               free: Optional[Sequence[str]] = None) -> CommissionRun: ...
+               free: Optional[Sequence[str]] = None,
+               out: Optional[Union[str, os.PathLike[str]]] = None,
+               timestamp: Optional[str] = None) -> CommissionRun: ...

@@ -3,11 +3,14 @@
 
 #include <stdexcept>
 #include <string>
+#include <system_error>
 #include <string_view>
 #include <utility>
 
 #include <fmt/format.h>
 
+#include "bumpless/app/atomic_file.h"
+#include "bumpless/app/commission_report.h"
 #include "bumpless/app/sha256.h"
 #include "bumpless/core/validation.h"
 
@@ -80,6 +83,42 @@ CommissionRecord RunCommissioningOn(const CommissionOptions& options, Commission
   record.run = commissioning::RunCommissioning(CommissioningOptionsFor(options, record.inputs),
                                                record.inputs.log, verifier, progress);
   return record;
+}
+
+std::array<std::filesystem::path, 3> ReportFiles(const std::filesystem::path& dir) {
+  return {dir / kReportHtmlName, dir / kReportJsonName, dir / kRunCsvName};
+}
+
+void PrepareReportDirectory(const std::filesystem::path& dir,
+                            std::span<const std::filesystem::path> inputs,
+                            std::string_view option) {
+  if (dir.empty()) throw std::invalid_argument(fmt::format("{}: an empty directory name", option));
+  std::error_code ec;
+  if (std::filesystem::exists(dir, ec) && !std::filesystem::is_directory(dir, ec)) {
+    throw std::invalid_argument(fmt::format("{}: {}: not a directory", dir.string(), option));
+  }
+  // Created now, so that the targets are checked for writability in it before the job.
+  std::filesystem::create_directories(dir, ec);
+  if (ec) {
+    throw std::invalid_argument(
+        fmt::format("{}: {}: cannot create the directory: {}", dir.string(), option, ec.message()));
+  }
+  const std::array<std::filesystem::path, 3> targets = ReportFiles(dir);
+  CheckOutputs(targets, inputs);
+}
+
+void WriteCommissionReport(const CommissionRecord& record, const std::string& command) {
+  const std::array<std::filesystem::path, 3> targets = ReportFiles(record.options.out_dir);
+  std::vector<OutputFile> files;
+  try {
+    const ReportData data = BuildReportData(record, command);
+    files.push_back({targets[0], RenderReportHtml(data, record)});
+    files.push_back({targets[1], RenderReportJson(data)});
+    files.push_back({targets[2], FormatRunCsv(record.run)});
+  } catch (const std::exception& e) {
+    throw ReportError(std::string("cannot build the report: ") + e.what());
+  }
+  WriteFilesAtomically(files, record.inputs.paths());
 }
 
 }  // namespace bumpless::app

@@ -94,25 +94,12 @@ int RunCommission(const CommissionOptions& options, std::ostream& out, std::ostr
   }
 
   // 2. The output directory and files, before any work.
-  const std::filesystem::path& dir = options.out_dir;
-  const std::array<std::filesystem::path, 3> targets = {dir / kReportHtmlName,
-                                                        dir / kReportJsonName, dir / kRunCsvName};
-  const std::vector<std::filesystem::path> input_paths = inputs.paths();
   try {
-    std::error_code ec;
-    if (dir.empty()) return Fail(err, "--out: an empty directory name", kExitBadInput);
-    if (std::filesystem::exists(dir, ec) && !std::filesystem::is_directory(dir, ec)) {
-      return Fail(err, dir.string() + ": --out: not a directory", kExitBadInput);
-    }
-    // Created now (the inputs are good, and the report is written whatever the outcome), so
-    // that the targets are checked for writability in it before the job.
-    std::filesystem::create_directories(dir);
-    CheckOutputs(targets, input_paths);
+    PrepareReportDirectory(options.out_dir, inputs.paths(), "--out");
   } catch (const OutputError& e) {
     return Fail(err, e.what(), ExitStatusOf(e));
-  } catch (const std::filesystem::filesystem_error& e) {
-    return Fail(err, dir.string() + ": --out: cannot create the directory: " + e.code().message(),
-                kExitBadInput);
+  } catch (const std::invalid_argument& e) {
+    return Fail(err, e.what(), kExitBadInput);
   }
 
   // 3. The pipeline, with progress on a terminal.
@@ -136,17 +123,10 @@ int RunCommission(const CommissionOptions& options, std::ostream& out, std::ostr
   const commissioning::CommissionRun& run = record.run;
 
   // 4. The report, in memory, then all three files.
-  std::vector<OutputFile> files;
   try {
-    const ReportData data = BuildReportData(record, CommandLine(options));
-    files.push_back({targets[0], RenderReportHtml(data, record)});
-    files.push_back({targets[1], RenderReportJson(data)});
-    files.push_back({targets[2], FormatRunCsv(run)});
-  } catch (const std::exception& e) {
-    return Fail(err, std::string("commission: cannot build the report: ") + e.what(), kExitFailure);
-  }
-  try {
-    WriteFilesAtomically(files, input_paths);
+    WriteCommissionReport(record, CommandLine(options));
+  } catch (const ReportError& e) {
+    return Fail(err, std::string("commission: ") + e.what(), kExitFailure);
   } catch (const OutputError& e) {
     return Fail(err, e.what(), ExitStatusOf(e));
   }
@@ -158,7 +138,7 @@ int RunCommission(const CommissionOptions& options, std::ostream& out, std::ostr
                        s.message.empty() ? "" : ": ", s.message);
   }
   out << fmt::format("valve      {}\n", run.valve.Describe());
-  out << fmt::format("report     {}\n", targets[0].string());
+  out << fmt::format("report     {}\n", ReportFiles(options.out_dir)[0].string());
   if (const auto failed = run.failed_step()) {
     for (const StepOutcome& s : run.steps) {
       if (s.step == *failed) {

@@ -14,7 +14,7 @@ def test_commission_gives_the_clis_specification(tmp_path, cli, data_dir):
     report = json.loads((tmp_path / "out" / "report.json").read_text())
     criteria = report["sections"]["summary"]["tables"]["criteria"]
 
-    run = bumpless.commission(log, seed=1)
+    run = bumpless.commission(log, seed=1, out=tmp_path / "py")
     assert run.ok == (report["verdict"] == "PASS"), run.message
     assert [s.state for s in run.steps] == [bumpless.StepState.done] * 5
     assert run.identification is not None and run.identification.usable
@@ -26,6 +26,36 @@ def test_commission_gives_the_clis_specification(tmp_path, cli, data_dir):
         assert mine.passed == (theirs["result"] == "PASS")
     assert run.verification is not None and run.verification.rows
     assert run.program is not None and run.program.ok
+
+    # The report written from Python is the CLI's: the same sections (apart from the provenance,
+    # which records how it was asked for), the same run.csv byte for byte.
+    mine = json.loads((tmp_path / "py" / "report.json").read_text())
+    assert mine["verdict"] == report["verdict"] and mine["failed_step"] == report["failed_step"]
+    assert list(mine["sections"]) == list(report["sections"])
+    for key in report["sections"]:
+        if key != "provenance":
+            assert mine["sections"][key] == report["sections"][key], key
+    provenance = mine["provenance"]
+    assert provenance["command"].startswith("bumpless.commission(")
+    assert "seed=1" in provenance["command"]
+    assert provenance["log_sha256"] == report["provenance"]["log_sha256"]
+    assert (tmp_path / "py" / "run.csv").read_bytes() == (tmp_path / "out" / "run.csv").read_bytes()
+    html = (tmp_path / "py" / "report.html").read_text()
+    assert html.startswith("<!DOCTYPE html>") and "<svg" in html
+
+
+def test_commission_checks_the_report_directory_before_the_run(tmp_path, data_dir):
+    log = data_dir / "logs" / "rig.csv"
+    blocker = tmp_path / "a_file"
+    blocker.write_text("not a directory\n")
+    with pytest.raises(ValueError, match="out: not a directory"):
+        bumpless.commission(log, out=blocker)
+    # A report file that would overwrite the log is refused, and the log is untouched.
+    copy = tmp_path / "run.csv"
+    copy.write_bytes(log.read_bytes())
+    with pytest.raises(RuntimeError, match="run.csv"):
+        bumpless.commission(copy, out=tmp_path)
+    assert copy.read_bytes() == log.read_bytes()
 
 
 def test_verify_simulation_check_on_the_default_scenario():

@@ -3,9 +3,10 @@
 // check; or the simulation check alone) and commission (RunCommissioning: identify, tune,
 // verify, simulate, compare, and the specification check). Both release the GIL. The library's
 // commissioning progress callback cannot stop the pipeline, and the verifier has no
-// cancellation hook: Ctrl-C is seen when they return. The HTML/JSON report of `bumpless
-// commission` is the apps layer's (apps/src/commission_report.cc), not linked into the module:
-// the run's values are all here, the report files are the CLI's.
+// cancellation hook: Ctrl-C is seen when they return. commission(..., out=DIR) writes the
+// report of `bumpless commission` (report.html, report.json, run.csv) through the apps layer's
+// bumpless_output, the CLI's own writer: the same files, checked before the run and written
+// atomically, never over the log.
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
@@ -16,6 +17,8 @@
 #include <vector>
 
 #include "bindings.h"
+#include "bumpless/app/commission.h"
+#include "bumpless/app/sha256.h"
 #include "bumpless/commissioning/commissioning.h"
 #include "bumpless/commissioning/verification.h"
 #include "bumpless/core/validation.h"
@@ -139,31 +142,66 @@ void BindCommission(py::module_& m) {
       "commission",
       [](py::object log_source, std::optional<Scenario> bench,
          std::map<std::string, std::string> units, double dt, std::uint64_t seed, bool tune_gains,
-         int threads, std::optional<std::vector<std::string>> free_parameters) {
-        const identification::Log log = LogFromPython(log_source, units, dt);
-        cm::CommissioningOptions options;
-        options.bench = bench.value_or(DefaultScenario());
+         int threads, std::optional<std::vector<std::string>> free_parameters,
+         std::optional<py::object> out, std::optional<std::string> timestamp) {
+        const auto fspath = [](const py::handle& p) {
+          return py::str(py::module_::import("os").attr("fspath")(p)).cast<std::string>();
+        };
+        // The CLI's record of the run (app::CommissionRecord), so that the report is the CLI's.
+        app::CommissionOptions options;
         options.seed = seed;
         options.tune_gains = tune_gains;
         options.threads = threads;
-        if (free_parameters) options.settings.free = *free_parameters;
-        py::gil_scoped_release release;
-        return cm::RunCommissioning(options, log);
+        options.quiet = true;
+        options.timestamp = timestamp;
+        app::CommissionInputs inputs;
+        inputs.log = LogFromPython(log_source, units, dt);
+        inputs.bench.scenario = bench.value_or(DefaultScenario());
+        inputs.bench.name = bench ? "bench given in Python" : "built-in default bench";
+        if (free_parameters) inputs.bench.commission.free = *free_parameters;
+        std::string command = "bumpless.commission(";
+        if (py::isinstance<py::dict>(log_source)) {
+          options.log = "(arrays)";
+          command += "{arrays}";
+        } else {
+          options.log = fspath(log_source);
+          inputs.files.push_back({"log", options.log, app::Sha256OfFile(options.log)});
+          command += py::repr(py::str(options.log.string())).cast<std::string>();
+        }
+        if (out) {
+          options.out_dir = fspath(*out);
+          app::PrepareReportDirectory(options.out_dir, inputs.paths(), "out");
+          command += ", out=" + py::repr(py::str(options.out_dir.string())).cast<std::string>();
+        }
+        command += ", seed=" + std::to_string(seed) +
+                   ", tune_gains=" + (tune_gains ? "True" : "False") +
+                   ", threads=" + std::to_string(threads) + ")";
+        app::CommissionRecord record;
+        {
+          py::gil_scoped_release release;
+          record = app::RunCommissioningOn(options, std::move(inputs));
+          if (out) app::WriteCommissionReport(record, command);
+        }
+        return std::move(record.run);
       },
       py::arg("log"), py::kw_only(), py::arg("bench") = py::none(),
       py::arg("units") = std::map<std::string, std::string>{}, py::arg("dt") = 0.0,
       py::arg("seed") = 1, py::arg("tune_gains") = false, py::arg("threads") = 2,
-      py::arg("free") = py::none(),
+      py::arg("free") = py::none(), py::arg("out") = py::none(), py::arg("timestamp") = py::none(),
       "commission(log, *, bench=None, units={}, dt=0.0, seed=1, tune_gains=False, threads=2, "
-      "free=None) -> CommissionRun\n\n"
+      "free=None, out=None, timestamp=None) -> CommissionRun\n\n"
       "The commissioning pipeline of `bumpless commission`: identify the load from `log` (a path "
       "or a dict of arrays as identify takes), tune the dead zones (or, with tune_gains, the "
       "gains too; `seed` seeds the tuner), verify the bounds, simulate the bench's program on "
       "the identified plant and compare the policies; then the specification check "
       "(run.specification: switch-back peaks <= F_tol [N], position error [m], force RMS [N]). "
       "`bench` (a Scenario) gives the fixed values and the program (default: the default "
-      "scenario). A failing step is recorded in run.steps, never raised; invalid input raises "
-      "FieldError. Releases the GIL. The report files are the CLI's (`bumpless commission`).");
+      "scenario). With `out` (a directory, created if missing), the CLI's report is written "
+      "there whatever the outcome: report.html, report.json and run.csv, all three or none, "
+      "never over the log; the directory is checked before the run (ValueError, or RuntimeError "
+      "for a target that cannot be written). `timestamp` (text) is printed in the report only "
+      "when given. A failing step is recorded in run.steps, never raised; invalid input raises "
+      "FieldError. Releases the GIL.");
 }
 
 }  // namespace bumpless::python

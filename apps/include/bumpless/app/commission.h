@@ -9,8 +9,11 @@
 // bench or log is a ConfigError / LogError naming the file, the line and the field.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <filesystem>
+#include <span>
+#include <stdexcept>
 #include <functional>
 #include <optional>
 #include <string>
@@ -91,5 +94,27 @@ CommissionRecord RunCommissioningOn(
     const CommissionOptions& options, CommissionInputs inputs,
     const commissioning::Verifier& verifier = commissioning::DefaultVerifier(),
     const commissioning::CommissionProgress& progress = {});
+
+/// The report files in `dir`: report.html, report.json, run.csv.
+std::array<std::filesystem::path, 3> ReportFiles(const std::filesystem::path& dir);
+
+/// Before any work: creates `dir` (the report is written whatever the outcome) and checks that
+/// each report file can be written there and is none of `inputs`. `option` names the setting in
+/// the messages ("--out" for the CLI, "out" for Python).
+/// @throws std::invalid_argument (no directory name, not a directory, cannot create it),
+///         OutputError (a target over an input, or unusable).
+void PrepareReportDirectory(const std::filesystem::path& dir,
+                            std::span<const std::filesystem::path> inputs, std::string_view option);
+
+/// A report that could not be built (a bug in the report kit: invalid ids or chart specs).
+class ReportError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+/// Builds the report of `record` (`command` as the provenance's command line) and writes
+/// ReportFiles(record.options.out_dir) atomically, all three or none, never over an input.
+/// @throws ReportError (building), OutputError (writing).
+void WriteCommissionReport(const CommissionRecord& record, const std::string& command);
 
 }  // namespace bumpless::app
