@@ -180,7 +180,7 @@ int RunTune(const TuneFlags& flags, std::ostream& out, std::ostream& err) {
       const optim::TuneResult r = optim::Tune(options);
       if (terminal) err << "\n";
       zones = r.dead_zones;
-      usable = r.IsUsable();
+      usable = r.ok();
       out << fmt::format(
           "status     {}: {}\nsearch     {}, {} evaluations, {} simulations, {:.2f} s\n",
           optim::ToString(r.status), r.message, r.algorithm, r.evaluations, r.simulations,

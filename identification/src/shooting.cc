@@ -303,7 +303,7 @@ IdentificationResult Solve(const Log& log, const ShootingOptions& options) {
   }
   internal::FillEstimates(set, theta, summary, cov, residuals,
                           options.scale_covariance_by_residual_variance, &result);
-  if (!options.compute_covariance && result.IsUsable()) {
+  if (!options.compute_covariance && result.ok()) {
     result.message += " (covariance not computed: compute_covariance = false)";
   }
 

@@ -812,7 +812,8 @@ TuneResult Tune(const TuneOptions& options) {
   return r;
 }
 
-std::string BriefReport(const TuneResult& r) {
+std::string TuneResult::BriefReport() const {
+  const TuneResult& r = *this;
   std::ostringstream s;
   s << std::setprecision(6);
   s << "tune: " << ToString(r.status) << " - " << r.message << "\n";

@@ -45,7 +45,7 @@ void BM_Shooting8Free(benchmark::State& state) {
     const IdentificationResult r = EstimateByShooting(log, o);
     benchmark::DoNotOptimize(r.final_cost);
     state.counters["iterations"] = r.iterations;
-    state.counters["usable"] = r.IsUsable();
+    state.counters["usable"] = r.ok();
     state.counters["k_rel_err"] = r.Parameter("k").value / 2500.0 - 1.0;
     state.counters["k_std_error"] = r.Parameter("k").std_error;
   }

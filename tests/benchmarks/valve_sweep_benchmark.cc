@@ -56,7 +56,7 @@ int main(int argc, char** argv) {
     std::printf("  %s; sim growth %.3g/period vs ln(rho) %.3g (%s)", v.what.c_str(), g.per_period,
                 std::log(v.spectral_radius), confirmed ? "confirmed" : "NOT confirmed");
     const TuneResult t = Tune(ValveTuneOptions(s, evaluations));
-    if (!t.IsUsable()) {
+    if (!t.ok()) {
       std::printf("; tune %s: %s\n", ToString(t.status).data(), t.message.c_str());
       continue;
     }

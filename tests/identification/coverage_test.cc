@@ -63,7 +63,7 @@ Coverage Sweep(double F_S) {
     o.segment_samples = 25;
     o.uncertainty.windows = 0;  // the intervals only
     const IdentificationResult r = EstimateByShooting(log, o);
-    if (!r.IsUsable()) continue;
+    if (!r.ok()) continue;
     ++c.usable;
     const ParameterEstimate& k = r.Parameter("k");
     const ParameterEstimate& b = r.Parameter("b");

@@ -69,7 +69,7 @@ TEST(EquationErrorTest, RecoversCoulombFrictionWithTheNonlinearStage) {
   o.free = {"M", "b", "k", "F_offset", "F_C"};
   o.static_equals_coulomb = true;
   const IdentificationResult r = EstimateMechanical(log, o);
-  ASSERT_TRUE(r.IsUsable()) << r.BriefReport();
+  ASSERT_TRUE(r.ok()) << r.BriefReport();
   EXPECT_NEAR(r.Parameter("F_C").value, 20.0, 0.08 * 20.0) << r.BriefReport();
   EXPECT_NEAR(r.Parameter("b").value, 140.0, 0.08 * 140.0) << r.BriefReport();
   EXPECT_NEAR(r.Parameter("k").value, 2500.0, 0.005 * 2500.0) << r.BriefReport();

@@ -82,14 +82,14 @@ class SampledForceLogTest : public ::testing::Test {
 
 TEST_F(SampledForceLogTest, TheHeldCommandsForceAverageRemovesTheSampledDataBiasInM) {
   const IdentificationResult zoh = EstimateMechanical(*log_, Options(true));
-  ASSERT_TRUE(zoh.IsUsable()) << zoh.BriefReport();
+  ASSERT_TRUE(zoh.ok()) << zoh.BriefReport();
   EXPECT_NEAR(zoh.Parameter("M").value, truth_.M, 0.01 * truth_.M) << zoh.BriefReport();
   EXPECT_NEAR(zoh.Parameter("b").value, truth_.b, 0.01 * truth_.b) << zoh.BriefReport();
   EXPECT_NEAR(zoh.Parameter("k").value, truth_.k, 0.01 * truth_.k) << zoh.BriefReport();
   // The point samples of the force (the kernel (1, 4, 1) / 6) are biased by ~20 % here: the
   // bias this removes is there.
   const IdentificationResult samples = EstimateMechanical(*log_, Options(false));
-  ASSERT_TRUE(samples.IsUsable()) << samples.BriefReport();
+  ASSERT_TRUE(samples.ok()) << samples.BriefReport();
   EXPECT_LT(samples.Parameter("M").value, 0.85 * truth_.M) << samples.BriefReport();
   RecordProperty("M_zoh", std::to_string(zoh.Parameter("M").value));
   RecordProperty("M_samples", std::to_string(samples.Parameter("M").value));
@@ -108,7 +108,7 @@ TEST_F(SampledForceLogTest, TheAverageNeedsTheValveInputAndThePressures) {
         << e.what();
   }
   // Without the option, u is not needed.
-  EXPECT_TRUE(EstimateMechanical(no_u, Options(false)).IsUsable());
+  EXPECT_TRUE(EstimateMechanical(no_u, Options(false)).ok());
 }
 
 }  // namespace

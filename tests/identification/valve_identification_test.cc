@@ -81,7 +81,7 @@ TEST(ValveIdentificationTest, AStaticValveModelCannotMissTheSpoolSilently) {
               r.residual_variance);
   // Never a clean fit: an estimate driven to a bound (not usable), or residuals far above the
   // noise.
-  EXPECT_TRUE(!r.IsUsable() || r.residual_variance > 2.0) << r.BriefReport();
+  EXPECT_TRUE(!r.ok() || r.residual_variance > 2.0) << r.BriefReport();
   EXPECT_GT(r.residual_variance, 2.0) << r.BriefReport();
   o.initial.valve = ValveModel::kSecondOrder;  // the spool in the model: back to the noise
   o.free.push_back("valve_bandwidth");

@@ -102,9 +102,9 @@ TEST(TunerTest, JointTuningOverThreeStiffnessesImprovesWithEveryConstraintMet) {
   o.solver.max_evaluations = 25;
   o.threads = 2;
   const TuneResult r = Tune(o);
-  ASSERT_TRUE(r.IsUsable()) << BriefReport(r);
-  EXPECT_TRUE(r.initial_feasible) << BriefReport(r);
-  EXPECT_LT(r.objective_best, 0.9 * r.objective_initial) << BriefReport(r);
+  ASSERT_TRUE(r.ok()) << r.BriefReport();
+  EXPECT_TRUE(r.initial_feasible) << r.BriefReport();
+  EXPECT_LT(r.objective_best, 0.9 * r.objective_initial) << r.BriefReport();
   EXPECT_EQ(r.history.front().objective, r.objective_initial);
   EXPECT_EQ(r.evaluations, static_cast<int>(r.history.size()));
   EXPECT_LE(r.evaluations, o.solver.max_evaluations);
@@ -234,7 +234,7 @@ TEST(TunerTest, AnInfeasibleProblemIsAStatusWithAMessage) {
   o.threads = 2;
   const TuneResult r = Tune(o);
   EXPECT_EQ(r.status, TuneStatus::kInfeasible) << r.message;
-  EXPECT_FALSE(r.IsUsable());
+  EXPECT_FALSE(r.ok());
   EXPECT_THAT(r.message, HasSubstr("no evaluated point satisfies every constraint"));
   EXPECT_THAT(r.message, HasSubstr("switch-back peak > F_tol on scenario 0 (k = 1000 N/m"));
   EXPECT_GT(r.max_violation_best, 0.0);
@@ -281,14 +281,14 @@ TEST(TunerTest, SampledLoopStabilityFlagsAnExcessiveForceGain) {
   const TuneResult wild = EvaluatePoint(o, {6000.0});  // K_f Ts = 6: beyond the sampling limit
   EXPECT_GT(wild.scenarios[0].spectral_radius, 1.0);
   EXPECT_EQ(wild.status, TuneStatus::kInfeasible);
-  EXPECT_FALSE(wild.IsUsable());
+  EXPECT_FALSE(wild.ok());
   EXPECT_THAT(wild.message, HasSubstr("sampled loop unstable"));
   // Robust stability: a plant valve gain 10 % above the controllers' model destabilises the
   // default gains (the velocity feed-forward over-compensates: negative damping).
   o.constraints.valve_gain_factors = {0.9, 1.0, 1.1};
   const TuneResult robust = EvaluatePoint(o, {1000.0});
   EXPECT_GT(robust.scenarios[0].spectral_radius, 1.0);
-  EXPECT_FALSE(robust.IsUsable());
+  EXPECT_FALSE(robust.ok());
 }
 
 // The one rule from dead zones to supplied widths (tune --out-bench and commissioning's tuned

@@ -101,7 +101,7 @@ TEST(ValveSweepTest, EveryConfigurationCalledUnstableIsConfirmedAndTunedStableWi
         << Name(r.c);
     // A tuned gain set: stable by the analysis, and every switch within F_tol.
     const TuneResult t = Tune(ValveTuneOptions(s, 40));
-    ASSERT_TRUE(t.IsUsable()) << Name(r.c) << ": " << t.message;
+    ASSERT_TRUE(t.ok()) << Name(r.c) << ": " << t.message;
     Scenario tuned = s;
     tuned.controller = t.gains_after;
     const LoopVerdict tv = AnalyseLoops(tuned);

@@ -154,7 +154,7 @@ void BindResult(py::module_& m) {
       .def_property_readonly(
           "warnings", [](const id::IdentificationResult& r) { return r.adequacy.warnings; },
           "adequacy warnings")
-      .def_property_readonly("usable", &id::IdentificationResult::IsUsable,
+      .def_property_readonly("usable", &id::IdentificationResult::ok,
                              "estimates usable (possibly with care)")
       .def_property_readonly("trusted", &id::IdentificationResult::IsTrusted,
                              "converged, every free parameter identified, the model fits")

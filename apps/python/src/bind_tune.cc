@@ -84,8 +84,8 @@ void BindTune(py::module_& m) {
       .def_readonly("evaluations", &optim::TuneResult::evaluations, "distinct points evaluated")
       .def_readonly("simulations", &optim::TuneResult::simulations, "simulation runs")
       .def_readonly("wall_time", &optim::TuneResult::wall_time, "[s]")
-      .def("brief_report", &optim::BriefReport, "a multi-line summary")
-      .def("__repr__", &optim::BriefReport);
+      .def("brief_report", &optim::TuneResult::BriefReport, "a multi-line summary")
+      .def("__repr__", &optim::TuneResult::BriefReport);
 
   m.def(
       "tune",

@@ -280,7 +280,7 @@ void Tune(CommissionRun& run, StepOutcome& outcome) {
   const optim::TuneResult& r = *run.tune;
   outcome.message =
       fmt::format("gains and dead zones: {}: {}", optim::ToString(r.status), r.message);
-  if (!r.IsUsable()) throw StepFailure(outcome.message);
+  if (!r.ok()) throw StepFailure(outcome.message);
   run.gains_after = r.gains_after;
 }
 

@@ -309,7 +309,9 @@ struct IdentificationResult {
   std::size_t residuals = 0;       // m
   std::size_t samples_used = 0;    // log samples entering the fit
 
-  bool IsUsable() const {
+  /// An estimate was made (converged, not identifiable or not converged; not failed, not at a
+  /// bound): the parameters and intervals are numbers. IsTrusted() is the stricter test.
+  bool ok() const {
     return status == IdentificationStatus::kConverged ||
            status == IdentificationStatus::kNotIdentifiable ||
            status == IdentificationStatus::kNoConvergence;

@@ -4,7 +4,7 @@
 //   TuneOptions options = DefaultTuneOptions(DefaultScenario());
 //   options.grid.stiffness = {1000.0, 3000.0, 10000.0};
 //   TuneResult r = Tune(options);                 // Options -> Solve -> Result
-//   if (r.IsUsable()) ... r.gains_after, r.dead_zones ...
+//   if (r.ok()) ... r.gains_after, r.dead_zones ...   r.BriefReport()
 //
 // Decision vector x: any subset of c1, c2, c3 [1/s] (position law, section 2), K_f [1/s] (force
 // law, section 3), position_valve_lead and force_valve_lead [-] (the laws' compensation of the
@@ -341,7 +341,9 @@ struct TuneResult {
   double wall_time = 0.0;  // [s]
 
   /// A feasible point was found (x_best satisfies every constraint).
-  bool IsUsable() const { return best_feasible; }
+  bool ok() const { return best_feasible; }
+  /// A short multi-line human-readable report (no trailing newline).
+  std::string BriefReport() const;
 };
 
 /// Dead-zone-only search at the base gains (plus the start values of the gain variables):
@@ -356,9 +358,6 @@ TuneResult EvaluatePoint(const TuneOptions& options, const std::vector<double>& 
 
 /// The search. Throws std::invalid_argument on invalid options; every other outcome is a status.
 TuneResult Tune(const TuneOptions& options);
-
-/// A short multi-line human-readable report (no trailing newline).
-std::string BriefReport(const TuneResult& r);
 
 /// Which width of a DeadZoneReport a program is run with.
 enum class ReportedWidth {
