@@ -81,34 +81,34 @@ std::string FormatResultJson(const SimulationResult& result, const RunInfo& info
   nlohmann::ordered_json doc;
   doc["status"] = ToString(result.status);
   doc["message"] = result.message;
-  doc["t_event"] = Number(result.t_event);
+  doc["t_event_s"] = Number(result.t_event);
   doc["seed"] = result.seed;
   doc["scenario"] = info.scenario;
   doc["csv"] = info.csv;
   doc["samples"] = result.samples;
-  doc["t_end"] = result.samples > 0 ? Number(result.t_last) : nlohmann::ordered_json(nullptr);
+  doc["t_end_s"] = result.samples > 0 ? Number(result.t_last) : nlohmann::ordered_json(nullptr);
   nlohmann::ordered_json switches = nlohmann::ordered_json::array();
   for (const SwitchEvent& e : result.switches) {
     nlohmann::ordered_json j;
     j["index"] = e.index;
     j["phase"] = e.phase;
-    j["t"] = Number(e.t);
+    j["t_s"] = Number(e.t);
     j["from"] = ToString(e.from);
     j["to"] = ToString(e.to);
     j["reason"] = ToString(e.reason);
-    j["dead_zone"] = Number(e.dead_zone);
+    j["dead_zone_s"] = Number(e.dead_zone);
     // A window the run did not see to its end has unknown peaks: null, never a partial value.
     const auto peak = [&e](double x) {
       return e.window_complete ? Number(x) : nlohmann::ordered_json(nullptr);
     };
-    j["window_end"] = Number(e.window_end);
+    j["window_end_s"] = Number(e.window_end);
     j["window_complete"] = e.window_complete;
-    j["peak_force_deviation"] = peak(e.peak_force_deviation);
-    j["peak_velocity"] = peak(e.peak_velocity);
-    j["acceleration_jump"] = peak(e.acceleration_jump);
-    j["peak_acceleration"] = peak(e.peak_acceleration);
-    j["peak_jerk"] = peak(e.peak_jerk);
-    j["position_error"] = Number(e.position_error);
+    j["peak_force_deviation_N"] = peak(e.peak_force_deviation);
+    j["peak_velocity_m_s"] = peak(e.peak_velocity);
+    j["acceleration_jump_m_s2"] = peak(e.acceleration_jump);
+    j["peak_acceleration_m_s2"] = peak(e.peak_acceleration);
+    j["peak_jerk_m_s3"] = peak(e.peak_jerk);
+    j["position_error_m"] = Number(e.position_error);
     switches.push_back(std::move(j));
   }
   doc["switches"] = std::move(switches);
@@ -117,10 +117,11 @@ std::string FormatResultJson(const SimulationResult& result, const RunInfo& info
     nlohmann::ordered_json j;
     j["index"] = p.index;
     j["mode"] = ToString(p.mode);
-    j["t_begin"] = Number(p.t_begin);
-    j["t_end"] = Number(p.t_end);
+    j["t_begin_s"] = Number(p.t_begin);
+    j["t_end_s"] = Number(p.t_end);
     j["rms_error"] = Number(p.rms_error);
     j["max_error"] = Number(p.max_error);
+    j["unit"] = p.mode == Mode::kPosition ? "m" : "N";  // of rms_error and max_error
     phases.push_back(std::move(j));
   }
   doc["phases"] = std::move(phases);
@@ -128,10 +129,10 @@ std::string FormatResultJson(const SimulationResult& result, const RunInfo& info
   for (const DeadZoneDecision& d : result.dead_zones) {
     nlohmann::ordered_json j;
     j["phase"] = d.phase;
-    j["t_zm"] = Number(d.t_zm);
-    j["y0"] = Number(d.y0);
-    j["v0"] = Number(d.v0);
-    j["width"] = Number(d.width);
+    j["t_zm_s"] = Number(d.t_zm);
+    j["y0_m"] = Number(d.y0);
+    j["v0_m_s"] = Number(d.v0);
+    j["width_s"] = Number(d.width);
     j["feasible"] = d.feasible;
     j["detail"] = d.detail;
     dead_zones.push_back(std::move(j));

@@ -277,7 +277,7 @@ TEST(TuneCommandTest, DeadZoneOnlyWritesJsonAndABenchThatSimulatesWithinFtol) {
   for (const auto& e : run["switches"]) {
     if (e["to"] != "position") continue;
     ++backs;
-    EXPECT_LE(e["peak_force_deviation"].get<double>(), 1.0);
+    EXPECT_LE(e["peak_force_deviation_N"].get<double>(), 1.0);
   }
   EXPECT_EQ(backs, 2);
 }

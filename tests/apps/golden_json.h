@@ -5,8 +5,9 @@
 //
 // Two documents agree when
 //   - they have the same keys, in any order, modulo the renames of the "Changelog" table of
-//     README.md (a golden key `old` of output `doc` is looked up as `new`), and no key more;
-//     every row of that table must rename a key of its golden document;
+//     README.md (a golden key `old` of output `doc` is looked up as `new`; a row whose old key
+//     is "(new)" names a key added since), and no key more; every row of that table must
+//     rename a key of its golden document, or name an added key that the output has;
 //   - their arrays have the same length and agree element by element;
 //   - their numbers agree to |a - b| <= kRelativeTolerance * max(|a|, |b|) (so integers and
 //     zero exactly);
@@ -89,9 +90,17 @@ class GoldenComparison {
   GoldenComparison(const std::string& document, const std::vector<Rename>& renames)
       : document_(document) {
     for (const Rename& r : renames) {
-      if (r.document == document) renames_[r.from] = r.to;
+      if (r.document != document) continue;
+      if (r.from == kAddedKey) {
+        added_.insert(r.to);
+      } else {
+        renames_[r.from] = r.to;
+      }
     }
   }
+
+  /// The old key of a changelog row that names a key added since the capture.
+  static constexpr const char* kAddedKey = "(new)";
 
   void Compare(const nlohmann::json& golden, const nlohmann::json& actual,
                const std::string& path = "") {
@@ -113,7 +122,12 @@ class GoldenComparison {
         Compare(value, actual.at(name), path + "." + name);
       }
       for (const auto& [key, value] : actual.items()) {
-        if (!expected.contains(key)) Error(path + "." + key, "a key the golden output lacks");
+        if (expected.contains(key)) continue;
+        if (added_.contains(key)) {
+          used_added_.insert(key);
+        } else {
+          Error(path + "." + key, "a key the golden output lacks");
+        }
       }
     } else if (golden.is_array()) {
       if (!actual.is_array()) return Error(path, "expected an array, got " + actual.dump());
@@ -147,6 +161,9 @@ class GoldenComparison {
     for (const auto& [from, to] : renames_) {
       if (!used_.contains(from)) out.push_back(from + " -> " + to);
     }
+    for (const std::string& key : added_) {
+      if (!used_added_.contains(key)) out.push_back(std::string(kAddedKey) + " -> " + key);
+    }
     return out;
   }
 
@@ -158,6 +175,8 @@ class GoldenComparison {
   std::string document_;
   std::map<std::string, std::string> renames_;
   std::set<std::string> used_;
+  std::set<std::string> added_;       // keys added since the capture
+  std::set<std::string> used_added_;  // ... that the output has
   std::vector<std::string> errors_;
 };
 

@@ -84,6 +84,14 @@ TEST(GoldenTest, ComparisonCatchesChangedNumbersKeysAndStaleRenames) {
   EXPECT_EQ(errors(renamed, {{"other", "peak", "peak_N"}}).size(), 2u);
   EXPECT_THAT(errors(same, {{"doc", "nope", "nope_N"}}),
               ::testing::ElementsAre("unused rename nope -> nope_N"));
+  // A key added since the capture passes only with its "(new)" row, which must then be used.
+  const std::string added =
+      R"({"a": 1.0, "peak": 2.0, "list": [1, 2], "git_commit": "", "s": "x", "unit": "N"})";
+  EXPECT_THAT(errors(added),
+              ::testing::ElementsAre(::testing::HasSubstr(".unit: a key the golden")));
+  EXPECT_THAT(errors(added, {{"doc", "(new)", "unit"}}), ::testing::IsEmpty());
+  EXPECT_THAT(errors(same, {{"doc", "(new)", "unit"}}),
+              ::testing::ElementsAre("unused rename (new) -> unit"));
   // An ignored key must still be there.
   EXPECT_EQ(errors(R"({"a": 1.0, "peak": 2.0, "list": [1, 2], "s": "x"})").size(), 1u);
 }

@@ -88,14 +88,16 @@ TEST(RunSummaryTest, JsonCarriesEventsMetricsAndStatus) {
   ASSERT_EQ(j["switches"].size(), 2u);
   EXPECT_EQ(j["switches"][1]["from"], "force");
   EXPECT_EQ(j["switches"][1]["to"], "position");
-  EXPECT_EQ(j["switches"][1]["t"], 8.6);
-  EXPECT_EQ(j["switches"][1]["dead_zone"], 0.5);
-  EXPECT_TRUE(j["switches"][0]["position_error"].is_null()) << "NaN becomes null";
+  EXPECT_EQ(j["switches"][1]["t_s"], 8.6);
+  EXPECT_EQ(j["switches"][1]["dead_zone_s"], 0.5);
+  EXPECT_TRUE(j["switches"][0]["position_error_m"].is_null()) << "NaN becomes null";
   ASSERT_EQ(j["phases"].size(), 2u);
   EXPECT_EQ(j["phases"][1]["mode"], "force");
   EXPECT_EQ(j["phases"][1]["max_error"], 0.4);
+  EXPECT_EQ(j["phases"][1]["unit"], "N");
+  EXPECT_EQ(j["phases"][0]["unit"], "m");
   ASSERT_EQ(j["dead_zones"].size(), 1u);
-  EXPECT_EQ(j["dead_zones"][0]["v0"], -2e-4);
+  EXPECT_EQ(j["dead_zones"][0]["v0_m_s"], -2e-4);
   EXPECT_EQ(j["dead_zones"][0]["feasible"], true);
 }
 
@@ -105,9 +107,9 @@ TEST(RunSummaryTest, ASwitchWhoseWindowTheRunDidNotSeeHasNullPeaks) {
   r.switches[1].window_complete = false;  // the run ended inside the switch-back's window
   const nlohmann::json j =
       nlohmann::json::parse(FormatResultJson(r, RunInfo{"s.toml", "run.csv", "run.json"}));
-  EXPECT_EQ(j["switches"][0]["peak_force_deviation"], 0.25);
-  for (const char* key : {"peak_force_deviation", "peak_velocity", "acceleration_jump",
-                          "peak_acceleration", "peak_jerk"}) {
+  EXPECT_EQ(j["switches"][0]["peak_force_deviation_N"], 0.25);
+  for (const char* key : {"peak_force_deviation_N", "peak_velocity_m_s", "acceleration_jump_m_s2",
+                          "peak_acceleration_m_s2", "peak_jerk_m_s3"}) {
     EXPECT_TRUE(j["switches"][1][key].is_null()) << key;
   }
   EXPECT_EQ(j["switches"][1]["window_complete"], false);
