@@ -8,6 +8,7 @@
 #include <fmt/format.h>
 
 #include "bumpless/app/atomic_file.h"
+#include "bumpless/core/thread_pool.h"
 #include "bumpless/io/config.h"
 
 namespace bumpless::app {
@@ -15,6 +16,16 @@ namespace bumpless::app {
 int Fail(std::ostream& err, std::string_view message, int status) {
   err << "bumpless: " << message << '\n';
   return status;
+}
+
+CLI::Option* AddThreadsOption(CLI::App& command, int& threads, std::string_view what) {
+  return command
+      .add_option("--threads", threads,
+                  fmt::format("{} (default: all cores; at most {} per core; results do not "
+                              "depend on it)",
+                              what, kMaxThreadsPerCore))
+      ->check(CLI::NonNegativeNumber)
+      ->option_text("N");
 }
 
 CLI::Option* AddSeedOption(CLI::App& command, std::uint64_t& seed, const std::string& help) {

@@ -207,13 +207,7 @@ void AddCompareCommand(CLI::App& app, CommandList& commands) {
                    "run as the policy \"tuned\"")
       ->delimiter(',')
       ->option_text("W1,W2,...");
-  compare
-      ->add_option("--threads", flags->threads,
-                   "Policies simulated at once (default: all cores; at most " +
-                       std::to_string(kMaxThreadsPerCore) +
-                       " per core; results do not depend on it)")
-      ->check(CLI::NonNegativeNumber)
-      ->option_text("N");
+  AddThreadsOption(*compare, flags->threads, "Policies simulated at once");
   compare->footer(std::string(kCompareFooter) + kExitStatusHelp);
   commands.push_back({compare, [flags](std::ostream& out, std::ostream& err) {
                         return RunCompare(*flags, out, err);

@@ -346,12 +346,7 @@ void AddRobustnessCommand(CLI::App& app, CommandList& commands) {
   cmd->add_option("--samples", flags->samples, "Number of samples (default 1000)")
       ->option_text("N");
   AddSeedOption(*cmd, flags->seed, "Seed of the study (default 1); sample i from (seed, i)");
-  cmd->add_option("--threads", flags->threads,
-                  "Samples simulated at once (default: all cores; at most " +
-                      std::to_string(kMaxThreadsPerCore) +
-                      " per core; results do not depend on it)")
-      ->check(CLI::NonNegativeNumber)
-      ->option_text("N");
+  AddThreadsOption(*cmd, flags->threads, "Samples simulated at once");
   cmd->add_option("--confidence", flags->confidence, "Confidence of the intervals (default 0.95)")
       ->option_text("C");
   cmd->add_option("--interval", flags->interval,

@@ -11,11 +11,6 @@ DistributedRun DistributedRun::Begin() {
 
 DistributedRun::~DistributedRun() = default;
 
-DistributedRun::DistributedRun(DistributedRun&& other) noexcept
-    : rank_(other.rank_),
-      size_(other.size_),
-      initialised_(std::exchange(other.initialised_, false)) {}
-
 std::optional<std::vector<optim::RobustnessSample>> DistributedRun::RunSamples(
     const optim::RobustnessOptions& o) const {
   return optim::RunRobustnessSamples(o, 0, o.samples);

@@ -78,11 +78,6 @@ DistributedRun::~DistributedRun() {
   if (initialised_) PMPI_Finalize();
 }
 
-DistributedRun::DistributedRun(DistributedRun&& other) noexcept
-    : rank_(other.rank_),
-      size_(other.size_),
-      initialised_(std::exchange(other.initialised_, false)) {}
-
 std::optional<std::vector<optim::RobustnessSample>> DistributedRun::RunSamples(
     const optim::RobustnessOptions& o) const {
   if (size_ == 1) return optim::RunRobustnessSamples(o, 0, o.samples);

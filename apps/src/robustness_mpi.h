@@ -6,6 +6,7 @@
 #pragma once
 
 #include <optional>
+#include <utility>
 #include <vector>
 
 #include "bumpless/optim/robustness.h"
@@ -17,7 +18,11 @@ class DistributedRun {
   /// Initialises MPI when built with it and launched by mpirun; finalised by the destructor.
   static DistributedRun Begin();
   ~DistributedRun();
-  DistributedRun(DistributedRun&& other) noexcept;
+  /// The moved-from object no longer finalises MPI (one definition for both builds).
+  DistributedRun(DistributedRun&& other) noexcept
+      : rank_(other.rank_),
+        size_(other.size_),
+        initialised_(std::exchange(other.initialised_, false)) {}
   DistributedRun(const DistributedRun&) = delete;
   DistributedRun& operator=(const DistributedRun&) = delete;
   DistributedRun& operator=(DistributedRun&&) = delete;

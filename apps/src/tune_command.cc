@@ -311,12 +311,7 @@ void AddTuneCommand(CLI::App& app, CommandList& commands) {
                    "Evaluation budget of the joint search (default 150)")
       ->check(CLI::PositiveNumber)
       ->option_text("N");
-  tune->add_option("--threads", flags->threads,
-                   "Simulation threads (default: all cores; at most " +
-                       std::to_string(optim::kMaxThreadsPerCore) +
-                       " per core; results do not depend on it)")
-      ->check(CLI::NonNegativeNumber)
-      ->option_text("N");
+  AddThreadsOption(*tune, flags->threads, "Simulation threads");
   tune->add_option("--json", flags->json,
                    "Also write {\"dead_zone\": [{\"switch\", \"analytic_s\", \"minimal_s\", "
                    "\"peak_N\", ...}], \"gains\": {...}, \"status\", \"seed\", \"history\"}")

@@ -65,6 +65,11 @@ int RunReportingErrors(std::ostream& err, const std::function<int()>& body);
 /// in [0, 2^64); anything else is a parse error naming --seed, exit 2).
 CLI::Option* AddSeedOption(CLI::App& command, std::uint64_t& seed, const std::string& help);
 
+/// Adds "--threads N" to `command` (0, the default: all cores; at most kMaxThreadsPerCore per
+/// core), its help "<what> (default: all cores; at most 4 per core; results do not depend on
+/// it)". tune, compare and robustness share it.
+CLI::Option* AddThreadsOption(CLI::App& command, int& threads, std::string_view what);
+
 /// Display name of the scenario built into core (DefaultScenario()).
 inline constexpr const char* kBuiltInScenarioName = "built-in default scenario";
 
