@@ -91,6 +91,8 @@ ordered_json ResidualJson(const ResidualRow& row) {
   if (const std::optional<optim::Range>& f = row.c->valve_bandwidth) {
     j["valve_bandwidth_Hz"] = ordered_json::array({f->lo, f->hi});
   }
+  j["y_sp_m"] = row.c->y_sp;
+  j["y_sp_from"] = row.c->y_sp_declared ? "box" : "first force phase";
   j["bound"] = row.bound->name;
   j["corrected"] = row.bound->corrected;
   j["verdict"] = std::string(optim::ToString(r.verdict));

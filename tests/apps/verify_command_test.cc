@@ -12,6 +12,7 @@
 
 #include "bumpless/app/default_boxes.h"
 #include "bumpless/io/verification_boxes.h"
+#include "bumpless/core/program.h"
 #include "bumpless/core/sampled_model.h"
 #include "test_files.h"
 
@@ -232,6 +233,31 @@ TEST(VerificationBoxesValveTest, ABoxOverTheValveBandwidthUsesTheValvedSampledMo
   // Without the key: the scenario's valve, as before.
   const VerificationSet plain = ReadVerificationBoxesString(kSmallBoxes, "small.toml", s);
   EXPECT_FALSE(plain.residual[0].valve_bandwidth.has_value());
+}
+
+TEST(VerificationBoxesTest, WithoutYSpTheFirstForcePhaseIsTakenOrTheBoxMustGiveIt) {
+  const Scenario s = DefaultScenario();
+  const VerificationSet set = ReadVerificationBoxesString(kSmallBoxes, "small.toml", s);
+  ASSERT_EQ(set.residual.size(), 1u);
+  ASSERT_FALSE(ForcePhasePositions(s.program).empty());
+  EXPECT_EQ(set.residual[0].y_sp, ForcePhasePositions(s.program).front());
+  EXPECT_FALSE(set.residual[0].y_sp_declared);
+  // Given, it is the box's.
+  std::string given = kSmallBoxes;
+  given.replace(given.find("eps_F"), 0, "y_sp = \"20 mm\"\n");
+  const VerificationSet declared = ReadVerificationBoxesString(given, "given.toml", s);
+  EXPECT_DOUBLE_EQ(declared.residual[0].y_sp, 0.02);
+  EXPECT_TRUE(declared.residual[0].y_sp_declared);
+  // A program without a force phase has no position to take: the box must give it.
+  Scenario moves = s;
+  std::erase_if(moves.program.segments,
+                [](const Segment& g) { return std::holds_alternative<ForceSineSegment>(g); });
+  ASSERT_TRUE(ForcePhasePositions(moves.program).empty());
+  EXPECT_THAT([&] { ReadVerificationBoxesString(kSmallBoxes, "small.toml", moves); },
+              ::testing::ThrowsMessage<io::ConfigError>(
+                  HasSubstr("small.toml:2: box[0].y_sp: required: the scenario's program has no "
+                            "force phase")));
+  EXPECT_DOUBLE_EQ(ReadVerificationBoxesString(given, "given.toml", moves).residual[0].y_sp, 0.02);
 }
 
 TEST(VerificationBoxesValveTest, BadValveBandwidthsNameTheFieldAndTheLine) {

@@ -17,6 +17,7 @@
 #include <fmt/core.h>
 #include <toml++/toml.h>
 
+#include "bumpless/core/program.h"
 #include "bumpless/core/units.h"
 #include "bumpless/core/supervisor.h"
 #include "toml_values.h"
@@ -142,16 +143,6 @@ class BoxKeys {
   TableView& box_;
   TableView* defaults_;
 };
-
-// Position of the first force phase: the last move target (or y_start) before it [m].
-double FirstForcePosition(const Program& program) {
-  double y = program.y_start;
-  for (const Segment& s : program.segments) {
-    if (const auto* m = std::get_if<MoveSegment>(&s)) y = m->target;
-    if (std::holds_alternative<ForceSineSegment>(s)) break;
-  }
-  return y;
-}
 
 // Grid points per coordinate of the hulls over k (and valve_bandwidth) (verifier.h's default).
 constexpr int kHullSamples = 5;
@@ -280,7 +271,15 @@ VerificationSet Read(const Document& doc, const Scenario& scenario) {
       if (y_sp_range && y_sp_range->lo != y_sp_range->hi) {
         throw ConfigError(where["y_sp"], "expected one position [m], not a range");
       }
-      const double y_sp = y_sp_range ? y_sp_range->lo : FirstForcePosition(scenario.program);
+      // Without y_sp: the program's first force phase (ForcePhasePositions, program.h); a
+      // program without one has no position to take, and the box must give it.
+      const std::vector<double> force_positions = ForcePhasePositions(scenario.program);
+      if (!y_sp_range && force_positions.empty()) {
+        throw ConfigError({doc.name, LineOf(t.source()), box.KeyOf("y_sp")},
+                          "required: the scenario's program has no force phase to take the "
+                          "linearisation point from");
+      }
+      const double y_sp = y_sp_range ? y_sp_range->lo : force_positions.front();
       const Range y0 = required("y0", "m");
       const Range v0 = required("v0", "m/s");
       const Range eps_F = optional("eps_F", "N")
@@ -315,6 +314,8 @@ VerificationSet Read(const Document& doc, const Scenario& scenario) {
         c.model = model;
         c.where = header;
         c.valve_bandwidth = valve_bandwidth;
+        c.y_sp = y_sp;
+        c.y_sp_declared = y_sp_range.has_value();
         optim::ResidualBox& rb = c.box;
         rb.name = name;
         rb.k = k;

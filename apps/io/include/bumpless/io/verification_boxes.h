@@ -14,6 +14,8 @@
 //   b        = [lo, hi]                  viscous coefficient [N s/m]; absent: the model's
 //   zeta     = [lo, hi]                  damping ratio instead of b: b = 2 zeta sqrt(k M)
 //   y_sp     = "50 mm"                   static position of the sampled model's linearisation
+//                                        (default: the program's first force phase, named in
+//                                        verify's output; no force phase: required)
 //   y0       = ["-5 mm", "5 mm"]         residual position at t_ZM [m], required
 //   v0       = ["-50 mm/s", "50 mm/s"]   residual velocity at t_ZM [m/s], required
 //   eps_F    = ["0 N", "0.01 N"]         force-error bound [N] (default: the scenario's)
@@ -55,6 +57,8 @@ struct VerificationCase {
   ResidualModelKind model = ResidualModelKind::kSampled;
   SourceLocation where;                         // the [[box]] header
   std::optional<optim::Range> valve_bandwidth;  // [Hz] the box's valve_bandwidth, if declared
+  double y_sp = 0.0;           // [m] where the loads and tolerances were derived (sampled model)
+  bool y_sp_declared = false;  // the box's y_sp; false: the program's first force phase
 };
 
 /// The closed-loop grid of [simulation_check].
