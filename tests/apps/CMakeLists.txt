@@ -2,7 +2,7 @@
 find_package(ZLIB REQUIRED)
 add_library(bumpless_report_test_util STATIC report_test_util.cc)
 target_link_libraries(bumpless_report_test_util PUBLIC bumpless::report
-  PRIVATE ZLIB::ZLIB bumpless_warnings)
+  PRIVATE ZLIB::ZLIB GTest::gtest bumpless_warnings)
 
 # Unit tests of the apps library (CSV files, atomic output, summaries, the simulate command).
 bumpless_add_test(apps_test

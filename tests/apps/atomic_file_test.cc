@@ -21,33 +21,34 @@
 #include <gtest/gtest.h>
 
 #include "report_test_util.h"
+#include "test_files.h"
 
 namespace bumpless::app {
 namespace {
 
 namespace fs = std::filesystem;
-using report::testing::ReadFile;
-using report::testing::ScratchDir;
-using report::testing::WriteFile;
+using app::testing::ReadText;
+using app::testing::TempDir;
+using app::testing::WriteText;
 using ::testing::ElementsAre;
 using ::testing::HasSubstr;
 
 TEST(AtomicFileTest, CreatesAndReplacesLeavingNoTemporaryFile) {
-  ScratchDir dir("atomic");
+  TempDir dir;
   const fs::path out = dir.path() / "report.html";
   WriteFileAtomically(out, "first");
-  EXPECT_EQ(ReadFile(out), "first");
+  EXPECT_EQ(ReadText(out), "first");
   WriteFileAtomically(out, std::string(100000, 'x'));
-  EXPECT_EQ(ReadFile(out), std::string(100000, 'x'));
+  EXPECT_EQ(ReadText(out), std::string(100000, 'x'));
   WriteFileAtomically(out, "");
-  EXPECT_EQ(ReadFile(out), "");
+  EXPECT_EQ(ReadText(out), "");
   EXPECT_THAT(dir.Entries(), ElementsAre("report.html"));
 }
 
 TEST(AtomicFileTest, RefusesToOverwriteAnInputUnderAnySpelling) {
-  ScratchDir dir("atomic");
+  TempDir dir;
   const fs::path input = dir.path() / "log.csv";
-  WriteFile(input, "t,y\n0,1\n");
+  WriteText(input, "t,y\n0,1\n");
   fs::create_symlink(input, dir.path() / "link.csv");
   fs::create_hard_link(input, dir.path() / "hard.csv");
   const std::vector<fs::path> inputs = {dir.path() / "config.toml", input};
@@ -66,18 +67,18 @@ TEST(AtomicFileTest, RefusesToOverwriteAnInputUnderAnySpelling) {
   }
   // An input that does not exist yet is protected by its path.
   EXPECT_THROW(WriteFileAtomically(dir.path() / "config.toml", "x", inputs), OutputError);
-  EXPECT_EQ(ReadFile(input), "t,y\n0,1\n");
+  EXPECT_EQ(ReadText(input), "t,y\n0,1\n");
   EXPECT_THAT(dir.Entries(), ElementsAre("hard.csv", "link.csv", "log.csv", "sub"));
   // Other outputs next to the inputs are fine.
   WriteFileAtomically(dir.path() / "report.html", "ok", inputs);
-  EXPECT_EQ(ReadFile(dir.path() / "report.html"), "ok");
+  EXPECT_EQ(ReadText(dir.path() / "report.html"), "ok");
 }
 
 TEST(AtomicFileTest, FailedRenameRemovesTheTemporaryFile) {
-  ScratchDir dir("atomic");
+  TempDir dir;
   const fs::path target = dir.path() / "out";
   fs::create_directory(target);
-  WriteFile(target / "keep", "k");  // rename(file, non-empty directory) fails
+  WriteText(target / "keep", "k");  // rename(file, non-empty directory) fails
   try {
     WriteFileAtomically(target, "data");
     FAIL() << "no exception";
@@ -86,13 +87,13 @@ TEST(AtomicFileTest, FailedRenameRemovesTheTemporaryFile) {
     EXPECT_EQ(std::string(e.what()), target.string() + ": cannot write: Is a directory");
   }
   EXPECT_THAT(dir.Entries(), ElementsAre("out"));
-  EXPECT_EQ(ReadFile(target / "keep"), "k");
+  EXPECT_EQ(ReadText(target / "keep"), "k");
 }
 
 TEST(AtomicFileTest, FailedWriteRemovesTheTemporaryFile) {
-  ScratchDir dir("atomic");
+  TempDir dir;
   const fs::path target = dir.path() / "big.csv";
-  WriteFile(target, "old");
+  WriteText(target, "old");
   // Limit the file size so that write() fails with EFBIG (SIGXFSZ ignored), then restore.
   rlimit saved{};
   ASSERT_EQ(::getrlimit(RLIMIT_FSIZE, &saved), 0);
@@ -109,12 +110,12 @@ TEST(AtomicFileTest, FailedWriteRemovesTheTemporaryFile) {
   ::setrlimit(RLIMIT_FSIZE, &saved);
   ::signal(SIGXFSZ, old_handler);
   EXPECT_EQ(message, target.string() + ": cannot write: File too large");
-  EXPECT_EQ(ReadFile(target), "old");  // the target is untouched
+  EXPECT_EQ(ReadText(target), "old");  // the target is untouched
   EXPECT_THAT(dir.Entries(), ElementsAre("big.csv"));
 }
 
 TEST(AtomicFileTest, MissingDirectoryIsReportedWithItsPath) {
-  ScratchDir dir("atomic");
+  TempDir dir;
   const fs::path target = dir.path() / "no_such_dir" / "report.html";
   try {
     WriteFileAtomically(target, "x");
@@ -129,9 +130,9 @@ TEST(AtomicFileTest, MissingDirectoryIsReportedWithItsPath) {
 
 // Issue 11, point 1: a symbolic link, a FIFO or a device node at the target is never replaced.
 TEST(AtomicFileTest, NonRegularTargetsAreRefusedAndLeftAsTheyAre) {
-  ScratchDir dir("atomic");
+  TempDir dir;
   const fs::path real = dir.path() / "real.csv";
-  WriteFile(real, "kept");
+  WriteText(real, "kept");
   const fs::path link = dir.path() / "link.csv";
   fs::create_symlink(real, link);
   const fs::path fifo = dir.path() / "fifo.csv";
@@ -161,12 +162,12 @@ TEST(AtomicFileTest, NonRegularTargetsAreRefusedAndLeftAsTheyAre) {
     EXPECT_EQ(after.st_mode & S_IFMT, before.st_mode & S_IFMT) << node;
     EXPECT_EQ(after.st_ino, before.st_ino) << node;
   }
-  EXPECT_EQ(ReadFile(real), "kept");
+  EXPECT_EQ(ReadText(real), "kept");
   if (!have_device) GTEST_SKIP() << "mknod not permitted: device node not tested";
 }
 
 TEST(AtomicFileTest, SpellingsOfOneNewFileAreTheSameFile) {
-  ScratchDir dir("atomic");
+  TempDir dir;
   fs::create_directory(dir.path() / "sub");
   const fs::path a = dir.path() / "o.csv";
   for (const fs::path& b : {dir.path() / "." / "o.csv", dir.path() / "sub" / ".." / "o.csv",
@@ -186,13 +187,13 @@ TEST(AtomicFileTest, SpellingsOfOneNewFileAreTheSameFile) {
   EXPECT_FALSE(SameFile(a, dir.path() / "p.csv"));
   EXPECT_TRUE(dir.Entries() == std::vector<std::string>{"sub"});  // nothing written
   // Existing files: by device and inode (a hard link is the same file).
-  WriteFile(a, "x");
+  WriteText(a, "x");
   fs::create_hard_link(a, dir.path() / "sub" / "hard.csv");
   EXPECT_TRUE(SameFile(dir.path() / "sub" / "hard.csv", dir.path() / "sub/../o.csv"));
 }
 
 TEST(AtomicFileTest, UnusableTargetsAreFoundBeforeAnyWrite) {
-  ScratchDir dir("atomic");
+  TempDir dir;
   auto kind_of = [](const fs::path& p) {
     try {
       CheckOutputPath(p, {});
@@ -210,7 +211,7 @@ TEST(AtomicFileTest, UnusableTargetsAreFoundBeforeAnyWrite) {
   // A name of 250 bytes is written (the temporary name does not depend on it); 256 is refused.
   const fs::path long_name = dir.path() / std::string(250, 'n');
   WriteFileAtomically(long_name, "long");
-  EXPECT_EQ(ReadFile(long_name), "long");
+  EXPECT_EQ(ReadText(long_name), "long");
   const auto too_long = kind_of(dir.path() / std::string(256, 'n'));
   EXPECT_EQ(too_long.first, OutputError::Kind::kUnusableTarget);
   EXPECT_THAT(too_long.second, HasSubstr("the file name is 256 bytes, longer than the 255 bytes"));
@@ -220,7 +221,7 @@ TEST(AtomicFileTest, UnusableTargetsAreFoundBeforeAnyWrite) {
 // A full file system is found before the job: a 128 KiB tmpfs filled to 4 KiB free (needs
 // root with CAP_SYS_ADMIN to mount; skipped otherwise).
 TEST(AtomicFileTest, AFullFileSystemIsFoundBeforeAnyWrite) {
-  ScratchDir dir("atomic");
+  TempDir dir;
   const fs::path mnt = dir.path() / "tiny";
   fs::create_directory(mnt);
   if (std::system(
@@ -232,7 +233,7 @@ TEST(AtomicFileTest, AFullFileSystemIsFoundBeforeAnyWrite) {
     ~Unmount() { std::system(("umount '" + path.string() + "'").c_str()); }
   } unmount{mnt};
   CheckOutputPath(mnt / "run.csv", {});  // 128 KiB free: fine
-  WriteFile(mnt / "filler", std::string(124 * 1024, 'x'));
+  WriteText(mnt / "filler", std::string(124 * 1024, 'x'));
   try {
     CheckOutputPath(mnt / "run.csv", {});
     ADD_FAILURE() << "a full file system was accepted";
@@ -244,7 +245,7 @@ TEST(AtomicFileTest, AFullFileSystemIsFoundBeforeAnyWrite) {
 }
 
 TEST(AtomicFileTest, StaleTemporaryFilesOfDeadProcessesAreRemoved) {
-  ScratchDir dir("atomic");
+  TempDir dir;
   // A pid that no longer runs: a child that has exited and been reaped.
   const pid_t child = ::fork();
   if (child == 0) ::_exit(0);
@@ -254,7 +255,7 @@ TEST(AtomicFileTest, StaleTemporaryFilesOfDeadProcessesAreRemoved) {
   const fs::path young = dir.path() / (".bumpless-" + std::to_string(child) + "-4.tmp");
   const fs::path alive = dir.path() / (".bumpless-" + std::to_string(::getppid()) + "-0.tmp");
   const fs::path other = dir.path() / ".bumpless-notes.tmp";
-  for (const fs::path& p : {stale, young, alive, other}) WriteFile(p, "partial");
+  for (const fs::path& p : {stale, young, alive, other}) WriteText(p, "partial");
   const auto old = fs::file_time_type::clock::now() - std::chrono::hours(1);
   for (const fs::path& p : {stale, alive, other}) fs::last_write_time(p, old);
   WriteFileAtomically(dir.path() / "run.csv", "new");
@@ -268,7 +269,7 @@ TEST(AtomicFileTest, StaleTemporaryFilesOfDeadProcessesAreRemoved) {
 // Issue 11, point 5: two writers of one set, the first delayed half-way through its renames by
 // the test hook, leave the three files of one of them.
 TEST(AtomicFileTest, ConcurrentSetsInOneDirectoryDoNotMix) {
-  ScratchDir dir("atomic");
+  TempDir dir;
   auto set_of = [&](const std::string& run) {
     return std::vector<OutputFile>{{dir.path() / "report.html", run + " html"},
                                    {dir.path() / "report.json", run + " json"},
@@ -294,11 +295,11 @@ TEST(AtomicFileTest, ConcurrentSetsInOneDirectoryDoNotMix) {
   int status = 0;
   ::waitpid(first, &status, 0);
   ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0);
-  const std::string html = ReadFile(dir.path() / "report.html");
+  const std::string html = ReadText(dir.path() / "report.html");
   ASSERT_FALSE(html.empty());
   const std::string run = html.substr(0, 1);
-  EXPECT_EQ(ReadFile(dir.path() / "report.json"), run + " json");
-  EXPECT_EQ(ReadFile(dir.path() / "run.csv"), run + " csv");
+  EXPECT_EQ(ReadText(dir.path() / "report.json"), run + " json");
+  EXPECT_EQ(ReadText(dir.path() / "run.csv"), run + " csv");
   EXPECT_EQ(run, "B");  // B waited for A's lock, then replaced all three
   EXPECT_THAT(dir.Entries(), ElementsAre("report.html", "report.json", "run.csv"));
 }

@@ -33,16 +33,17 @@
 #include "bumpless/app/sha256.h"
 #include "bumpless/core/simulator.h"
 #include "report_test_util.h"
+#include "test_files.h"
 
 namespace bumpless::app {
 namespace {
 
 namespace fs = std::filesystem;
 using namespace commissioning;  // the pipeline's types (bumpless/commissioning)
-using report::testing::ReadFile;
+using app::testing::ReadText;
+using app::testing::TempDir;
+using app::testing::WriteText;
 using report::testing::RunCommandStreams;
-using report::testing::ScratchDir;
-using report::testing::WriteFile;
 using ::testing::HasSubstr;
 
 /// Acceptance: the default commissioning on 2 cores [s].
@@ -95,18 +96,18 @@ CommandRun Commission(const fs::path& dir, const std::string& args) {
 /// A scratch directory with the log in it and one good default run into out/.
 class CommissionRunTest : public ::testing::Test {
  protected:
-  void SetUp() override { WriteFile(dir_.path() / "log.csv", CommissioningLogCsv()); }
+  void SetUp() override { WriteText(dir_.path() / "log.csv", CommissioningLogCsv()); }
   CommandRun RunDefault(const std::string& extra = "") {
     return Commission(dir_.path(), "--log log.csv --out out --quiet" + extra);
   }
   fs::path Out(const std::string& name) const { return dir_.path() / "out" / name; }
-  ScratchDir dir_{"commission"};
+  TempDir dir_;
 };
 
 std::map<std::string, std::string> ReadOutputs(const fs::path& out) {
   std::map<std::string, std::string> files;
   for (const char* name : {kReportHtmlName, kReportJsonName, kRunCsvName}) {
-    files[name] = ReadFile(out / name);
+    files[name] = ReadText(out / name);
   }
   return files;
 }
@@ -164,8 +165,8 @@ TEST_F(CommissionRunTest, DefaultRunWritesAllThreeFilesAndARerunGivesIdenticalBy
   // --timestamp is the only way a time gets in.
   const CommandRun stamped = RunDefault(" --timestamp '2024-05-01 10:00'");
   ASSERT_EQ(stamped.exit_code, 0) << stamped.err;
-  EXPECT_THAT(ReadFile(Out(kReportHtmlName)), HasSubstr("2024-05-01 10:00"));
-  EXPECT_EQ(nlohmann::json::parse(ReadFile(Out(kReportJsonName)))["provenance"]["timestamp"],
+  EXPECT_THAT(ReadText(Out(kReportHtmlName)), HasSubstr("2024-05-01 10:00"));
+  EXPECT_EQ(nlohmann::json::parse(ReadText(Out(kReportJsonName)))["provenance"]["timestamp"],
             "2024-05-01 10:00");
   // No temporary files are left behind.
   std::vector<std::string> names;
@@ -178,7 +179,7 @@ TEST_F(CommissionRunTest, DefaultRunWritesAllThreeFilesAndARerunGivesIdenticalBy
 TEST_F(CommissionRunTest, TuneGainsTunesTheGainsJointlyWithTheDeadZones) {
   const CommandRun run = RunDefault(" --tune-gains --seed 3");
   ASSERT_EQ(run.exit_code, 0) << run.out << run.err;
-  const auto json = nlohmann::json::parse(ReadFile(Out(kReportJsonName)));
+  const auto json = nlohmann::json::parse(ReadText(Out(kReportJsonName)));
   const auto& tuning = json["sections"]["tuning"];
   EXPECT_EQ(tuning["status"], "done");
   EXPECT_THAT(tuning["facts"]["mode"].get<std::string>(), HasSubstr("joint"));
@@ -233,20 +234,20 @@ TEST_F(CommissionRunTest, ReportPassesXmllintAndEverySvgParsesAsXml) {
   const CommandRun run = RunDefault();
   ASSERT_EQ(run.exit_code, 0) << run.err;
   EXPECT_THAT(HtmlLintProblems(Out(kReportHtmlName), dir_.path()), ::testing::IsEmpty());
-  const std::string html = ReadFile(Out(kReportHtmlName));
+  const std::string html = ReadText(Out(kReportHtmlName));
   const std::vector<std::string> svgs = TopLevelSvgs(html);
   // Identification: position, force, two residuals; program: y, F, v, a.
   EXPECT_EQ(svgs.size(), 8u);
   for (std::size_t i = 0; i < svgs.size(); ++i) {
     const fs::path file = dir_.path() / ("chart" + std::to_string(i) + ".svg");
-    WriteFile(file, svgs[i]);
+    WriteText(file, svgs[i]);
     const auto lint =
         report::testing::RunCommand("xmllint --noout " + Quote(file.string()), dir_.path());
     EXPECT_EQ(lint.exit_code, 0) << "chart " << i << ": " << lint.output;
     EXPECT_EQ(lint.output, "") << "chart " << i;
   }
   // The check has teeth: a broken chart is reported.
-  WriteFile(dir_.path() / "broken.svg", svgs.front().substr(0, svgs.front().size() / 2));
+  WriteText(dir_.path() / "broken.svg", svgs.front().substr(0, svgs.front().size() / 2));
   EXPECT_NE(report::testing::RunCommand(
                 "xmllint --noout " + Quote((dir_.path() / "broken.svg").string()), dir_.path())
                 .exit_code,
@@ -279,7 +280,7 @@ TEST_F(CommissionRunTest, ChromiumRendersTheReportWithItsSections) {
   ASSERT_EQ(shot.exit_code, 0) << shot.err;
   EXPECT_THAT(report::testing::ConsoleLines(shot.err), ::testing::IsEmpty());
   std::string error;
-  const report::testing::Image image = report::testing::DecodePng(ReadFile(png), &error);
+  const report::testing::Image image = report::testing::DecodePng(ReadText(png), &error);
   ASSERT_TRUE(error.empty()) << error;
   ASSERT_EQ(image.width, static_cast<std::uint32_t>(report::testing::kWindowWidth));
   std::set<int> colours;
@@ -391,8 +392,8 @@ std::vector<std::vector<std::vector<std::string>>> DataTables(const std::string&
 TEST_F(CommissionRunTest, EveryNumberOfTheHtmlTablesIsTheJsonNumber) {
   const CommandRun run = RunDefault();
   ASSERT_EQ(run.exit_code, 0) << run.err;
-  const std::string html = ReadFile(Out(kReportHtmlName));
-  const auto json = nlohmann::ordered_json::parse(ReadFile(Out(kReportJsonName)));
+  const std::string html = ReadText(Out(kReportHtmlName));
+  const auto json = nlohmann::ordered_json::parse(ReadText(Out(kReportJsonName)));
   int numbers = 0;
   for (const auto& [id, section] : json["sections"].items()) {
     SCOPED_TRACE("section " + id);
@@ -447,12 +448,12 @@ TEST_F(CommissionRunTest, BadLogOrBenchStopsBeforeWritingAndKeepsTheEarlierRepor
   const auto earlier = ReadOutputs(dir_.path() / "out");
 
   // A log with a bad value on line 5, column y.
-  std::string log = ReadFile(dir_.path() / "log.csv");
+  std::string log = ReadText(dir_.path() / "log.csv");
   std::size_t line_start = 0;
   for (int i = 0; i < 4; ++i) line_start = log.find('\n', line_start) + 1;
   const std::size_t comma = log.find(',', line_start);
   log.replace(comma + 1, log.find(',', comma + 1) - comma - 1, "0.0x1");
-  WriteFile(dir_.path() / "bad.csv", log);
+  WriteText(dir_.path() / "bad.csv", log);
   const CommandRun bad_log = Commission(dir_.path(), "--log bad.csv --out out --quiet");
   EXPECT_EQ(bad_log.exit_code, 2);
   EXPECT_THAT(bad_log.err, HasSubstr("bad.csv:5"));
@@ -460,22 +461,22 @@ TEST_F(CommissionRunTest, BadLogOrBenchStopsBeforeWritingAndKeepsTheEarlierRepor
   EXPECT_EQ(bad_log.out, "");
 
   // A log without the pressures or force.
-  WriteFile(dir_.path() / "noforce.csv", "t [s],u [V],y [m]\n0,0,0\n0.001,0,0\n");
+  WriteText(dir_.path() / "noforce.csv", "t [s],u [V],y [m]\n0,0,0\n0.001,0,0\n");
   const CommandRun no_force = Commission(dir_.path(), "--log noforce.csv --out out --quiet");
   EXPECT_EQ(no_force.exit_code, 2);
   EXPECT_THAT(no_force.err, HasSubstr("noforce.csv"));
 
   // A bench with an invalid value, an unknown [commission] key, a bad free parameter.
-  WriteFile(dir_.path() / "bench.toml", "[plant]\nk = \"2 N/mm\"\nM = -1\n");
+  WriteText(dir_.path() / "bench.toml", "[plant]\nk = \"2 N/mm\"\nM = -1\n");
   const CommandRun bad_bench =
       Commission(dir_.path(), "bench.toml --log log.csv --out out --quiet");
   EXPECT_EQ(bad_bench.exit_code, 2);
   EXPECT_THAT(bad_bench.err, HasSubstr("bench.toml:3: plant.M: must be > 0"));
-  WriteFile(dir_.path() / "spec.toml", "[commission]\nforce_rms_error = \"3 N\"\nposition = 1\n");
+  WriteText(dir_.path() / "spec.toml", "[commission]\nforce_rms_error = \"3 N\"\nposition = 1\n");
   const CommandRun bad_key = Commission(dir_.path(), "spec.toml --log log.csv --out out --quiet");
   EXPECT_EQ(bad_key.exit_code, 2);
   EXPECT_THAT(bad_key.err, HasSubstr("spec.toml:3: commission.position: unknown key"));
-  WriteFile(dir_.path() / "free.toml", "[commission]\nfree = [\"k\", \"mass\"]\n");
+  WriteText(dir_.path() / "free.toml", "[commission]\nfree = [\"k\", \"mass\"]\n");
   const CommandRun bad_free = Commission(dir_.path(), "free.toml --log log.csv --out out --quiet");
   EXPECT_EQ(bad_free.exit_code, 2);
   EXPECT_THAT(bad_free.err,
@@ -549,10 +550,10 @@ TEST_F(CommissionRunTest, AFailingStepStopsThePipelineAndIsReported) {
 // folder lock the second run's three renames land between the first run's, and the folder
 // holds report.html from B with report.json and run.csv from A. ~15 s (5 s + 5 s of delay).
 TEST(CommissionConcurrencyTest, TwoRunsIntoOneFolderLeaveTheFilesOfOneRun) {
-  ScratchDir dir("concurrent");
+  TempDir dir;
   // Short programs of different lengths, so that run.csv tells the runs apart too.
   for (const auto& [name, periods] : {std::pair<std::string, int>{"a.toml", 2}, {"b.toml", 3}}) {
-    WriteFile(dir.path() / name,
+    WriteText(dir.path() / name,
               "[[program.segment]]\ntype = \"hold\"\nduration = 0.2\n"
               "[[program.segment]]\ntype = \"move\"\ntarget = \"10 mm\"\nduration = 0.3\n"
               "[[program.segment]]\ntype = \"force_sine\"\namplitude = 20\nfrequency = 2\n"
@@ -583,13 +584,13 @@ TEST(CommissionConcurrencyTest, TwoRunsIntoOneFolderLeaveTheFilesOfOneRun) {
   const auto b =
       RunCommandStreams("cd " + Quote(dir.path().string()) + " && " + command("b"), dir.path());
   ::waitpid(first, nullptr, 0);
-  EXPECT_EQ(b.exit_code, 0) << ReadFile(dir.path() / "b.out");
-  EXPECT_EQ(ReadFile(dir.path() / "a.status"), "0\n") << ReadFile(dir.path() / "a.out");
+  EXPECT_EQ(b.exit_code, 0) << ReadText(dir.path() / "b.out");
+  EXPECT_EQ(ReadText(dir.path() / "a.status"), "0\n") << ReadText(dir.path() / "a.out");
 
-  const auto json = nlohmann::json::parse(ReadFile(dir.path() / "out" / kReportJsonName));
+  const auto json = nlohmann::json::parse(ReadText(dir.path() / "out" / kReportJsonName));
   const std::string run = json["provenance"]["timestamp"].get<std::string>();
-  const std::string html = ReadFile(dir.path() / "out" / kReportHtmlName);
-  const std::string csv = ReadFile(dir.path() / "out" / kRunCsvName);
+  const std::string html = ReadText(dir.path() / "out" / kReportHtmlName);
+  const std::string csv = ReadText(dir.path() / "out" / kRunCsvName);
   const long rows = static_cast<long>(std::count(csv.begin(), csv.end(), '\n')) - 1;
   EXPECT_EQ(rows, json["sections"]["program"]["facts"]["samples"].get<long>())
       << "run.csv and report.json come from different runs";
@@ -619,8 +620,8 @@ TEST(ReportValueTest, NumbersAreRoundedOnceAndPrintedSoTheyReadBack) {
 TEST(Sha256Test, KnownVectors) {
   EXPECT_EQ(Sha256Hex(""), "e3b0c44298fc1c149afbf4c8996fb92427ae41e4649b934ca495991b7852b855");
   EXPECT_EQ(Sha256Hex("abc"), "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad");
-  ScratchDir dir("sha");
-  WriteFile(dir.path() / "abc.txt", "abc");
+  TempDir dir;
+  WriteText(dir.path() / "abc.txt", "abc");
   EXPECT_EQ(Sha256OfFile(dir.path() / "abc.txt"), Sha256Hex("abc"));
   EXPECT_THROW(Sha256OfFile(dir.path() / "missing"), std::runtime_error);
 }
@@ -656,23 +657,23 @@ TEST(CommissionConfigTest, TheCommissionTableIsReadWithLocations) {
 }
 
 TEST(WriteFilesAtomicallyTest, AllOrNothingBeforeTheRenames) {
-  ScratchDir dir("atomic_set");
+  TempDir dir;
   const fs::path a = dir.path() / "a.txt", b = dir.path() / "b.txt";
-  WriteFile(a, "old a");
-  WriteFile(b, "old b");
+  WriteText(a, "old a");
+  WriteText(b, "old b");
   const std::vector<OutputFile> files = {{a, "new a"}, {b, "new b"}};
   WriteFilesAtomically(files);
-  EXPECT_EQ(ReadFile(a), "new a");
-  EXPECT_EQ(ReadFile(b), "new b");
+  EXPECT_EQ(ReadText(a), "new a");
+  EXPECT_EQ(ReadText(b), "new b");
   // The second target over an input: nothing is replaced.
   const std::vector<fs::path> inputs = {b};
   const std::vector<OutputFile> again = {{a, "newer a"}, {b, "newer b"}};
   EXPECT_THROW(WriteFilesAtomically(again, inputs), OutputError);
-  EXPECT_EQ(ReadFile(a), "new a");
+  EXPECT_EQ(ReadText(a), "new a");
   // A target in a missing directory: nothing is replaced either.
   const std::vector<OutputFile> missing = {{a, "newer a"}, {dir.path() / "no" / "c", "c"}};
   EXPECT_THROW(WriteFilesAtomically(missing), OutputError);
-  EXPECT_EQ(ReadFile(a), "new a");
+  EXPECT_EQ(ReadText(a), "new a");
   // The same target twice.
   const std::vector<OutputFile> twice = {{a, "1"}, {dir.path() / "." / "a.txt", "2"}};
   EXPECT_THROW(WriteFilesAtomically(twice), OutputError);

@@ -17,11 +17,14 @@
 
 #include "bumpless/app/atomic_file.h"
 #include "report_test_util.h"
+#include "test_files.h"
 
 namespace bumpless::report {
 namespace {
 
 namespace fs = std::filesystem;
+using app::testing::ReadText;
+using app::testing::TempDir;
 using testing::ChromiumCommand;
 using testing::ConsoleLines;
 using testing::DecodePng;
@@ -31,10 +34,8 @@ using testing::kChromium;
 using testing::kWindowHeight;
 using testing::kWindowWidth;
 using testing::Near;
-using testing::ReadFile;
 using testing::Rgb;
 using testing::RunCommandStreams;
-using testing::ScratchDir;
 
 TEST(ReportBrowserTest, ChromiumRendersTheSampleReport) {
   if (!fs::exists(kChromium)) {
@@ -44,7 +45,7 @@ TEST(ReportBrowserTest, ChromiumRendersTheSampleReport) {
     }
     GTEST_SKIP() << kChromium << " not installed (apt-get install chromium)";
   }
-  ScratchDir dir("browser");
+  TempDir dir;
   const fs::path html = dir.path() / "report.html";
   const fs::path png = dir.path() / "report.png";
   app::WriteFileAtomically(html, testing::SampleReportHtml());
@@ -58,7 +59,7 @@ TEST(ReportBrowserTest, ChromiumRendersTheSampleReport) {
   ASSERT_TRUE(fs::exists(png)) << shot.err;
   EXPECT_THAT(ConsoleLines(shot.err), ::testing::IsEmpty());
   std::string error;
-  const Image image = DecodePng(ReadFile(png), &error);
+  const Image image = DecodePng(ReadText(png), &error);
   ASSERT_TRUE(error.empty()) << error;
   EXPECT_EQ(image.width, static_cast<std::uint32_t>(kWindowWidth));
   EXPECT_EQ(image.height, static_cast<std::uint32_t>(kWindowHeight));

@@ -16,25 +16,26 @@
 #include "bumpless/report/plot_scale.h"
 #include "bumpless/report/svg_plot.h"
 #include "report_test_util.h"
+#include "test_files.h"
 
 namespace bumpless::report {
 namespace {
 
+using app::testing::TempDir;
+using app::testing::WriteText;
 using testing::CommandResult;
 using ::testing::HasSubstr;
 using ::testing::Not;
 using testing::RunCommand;
-using testing::ScratchDir;
-using testing::WriteFile;
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
 /// xmllint in XML mode on `text`: exit code and diagnostics.
 CommandResult XmlLint(const std::string& text, const std::string& mode_flags = "") {
-  ScratchDir dir("xmllint");
+  TempDir dir;
   const auto file = dir.path() / "doc.xml";
-  WriteFile(file, text);
+  WriteText(file, text);
   return RunCommand("xmllint " + mode_flags + " --noout '" + file.string() + "'", dir.path());
 }
 

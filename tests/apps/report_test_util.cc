@@ -17,49 +17,11 @@
 
 #include "bumpless/report/html.h"
 #include "bumpless/report/svg_plot.h"
+#include "test_files.h"
 
 namespace bumpless::report::testing {
 
 namespace fs = std::filesystem;
-
-namespace {
-std::atomic<int> scratch_counter{0};
-}  // namespace
-
-ScratchDir::ScratchDir(const std::string& tag)
-    : path_(fs::temp_directory_path() / ("bumpless_" + tag + "_" + std::to_string(::getpid()) +
-                                         "_" + std::to_string(scratch_counter.fetch_add(1)))) {
-  fs::remove_all(path_);
-  fs::create_directories(path_);
-}
-
-ScratchDir::~ScratchDir() {
-  std::error_code ec;
-  fs::remove_all(path_, ec);
-}
-
-std::vector<std::string> ScratchDir::Entries() const {
-  std::vector<std::string> names;
-  for (const auto& entry : fs::directory_iterator(path_)) {
-    names.push_back(entry.path().filename().string());
-  }
-  std::sort(names.begin(), names.end());
-  return names;
-}
-
-std::string ReadFile(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw std::runtime_error("cannot read " + path.string());
-  std::ostringstream buffer;
-  buffer << in.rdbuf();
-  return buffer.str();
-}
-
-void WriteFile(const fs::path& path, const std::string& contents) {
-  std::ofstream out(path, std::ios::binary);
-  out << contents;
-  if (!out) throw std::runtime_error("cannot write " + path.string());
-}
 
 namespace {
 int ExitCode(int status) {
@@ -73,7 +35,7 @@ CommandResult RunCommand(const std::string& command, const fs::path& scratch) {
   const int status = std::system((command + " > '" + output.string() + "' 2>&1").c_str());
   CommandResult result;
   result.exit_code = ExitCode(status);
-  result.output = fs::exists(output) ? ReadFile(output) : std::string();
+  result.output = fs::exists(output) ? app::testing::ReadText(output) : std::string();
   fs::remove(output);
   return result;
 }
@@ -85,8 +47,8 @@ CommandStreams RunCommandStreams(const std::string& command, const fs::path& scr
       std::system((command + " > '" + out.string() + "' 2> '" + err.string() + "'").c_str());
   CommandStreams result;
   result.exit_code = ExitCode(status);
-  result.out = fs::exists(out) ? ReadFile(out) : std::string();
-  result.err = fs::exists(err) ? ReadFile(err) : std::string();
+  result.out = fs::exists(out) ? app::testing::ReadText(out) : std::string();
+  result.err = fs::exists(err) ? app::testing::ReadText(err) : std::string();
   fs::remove(out);
   fs::remove(err);
   return result;

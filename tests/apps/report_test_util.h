@@ -1,5 +1,5 @@
-// Helpers shared by the report kit tests: a scratch directory, running a shell command with its
-// output captured, and the sample report (two charts of 5e4 points, a table, a summary box)
+// Helpers shared by the report kit tests (scratch directories and files: test_files.h): running
+// a shell command with its output captured, and the sample report (two charts of 5e4 points, a table, a summary box)
 // used by the xmllint and browser tests.
 #pragma once
 
@@ -9,21 +9,6 @@
 #include <vector>
 
 namespace bumpless::report::testing {
-
-/// A fresh directory under the system temp directory, removed (recursively) on destruction.
-class ScratchDir {
- public:
-  explicit ScratchDir(const std::string& tag);
-  ScratchDir(const ScratchDir&) = delete;
-  ScratchDir& operator=(const ScratchDir&) = delete;
-  ~ScratchDir();
-  const std::filesystem::path& path() const { return path_; }
-  /// Names of the entries of the directory, sorted.
-  std::vector<std::string> Entries() const;
-
- private:
-  std::filesystem::path path_;
-};
 
 /// Exit code (-1 if the shell did not exit normally) and combined stdout + stderr.
 struct CommandResult {
@@ -46,9 +31,6 @@ CommandStreams RunCommandStreams(const std::string& command, const std::filesyst
 /// libxml2 2.9's "Tag X invalid" for the SVG element names (its HTML parser knows HTML4 only;
 /// inline SVG is HTML5), and any output that is not a diagnostic at all.
 std::vector<std::string> HtmlLintProblems(const std::string& xmllint_output);
-
-std::string ReadFile(const std::filesystem::path& path);
-void WriteFile(const std::filesystem::path& path, const std::string& contents);
 
 /// The whole sample report: sections "overview", "position", "force"; two charts (damped
 /// sines, 5e4 points each, a shaded span and two markers), a pass/fail table, a summary box.
