@@ -132,15 +132,21 @@ struct ResidualSetup {
   }
 };
 
+// The sub-problem of one (i, s). Formulation kEliminated (verifier.h): the variables are the 7
+// head coordinates (box, s_tau), the weights are the sign vector w(q) = sign(s g(q)) of the
+// closed-form inner maximum; kVariables: the 7 + N coordinates with the weights as variables
+// (the reference formulation).
 class ResidualProblem final : public detail::SmoothBoxProblem {
  public:
-  ResidualProblem(const ResidualSetup& setup, ResidualComponent component, double sign)
+  ResidualProblem(const ResidualSetup& setup, ResidualComponent component, double sign,
+                  WeightFormulation formulation)
       : setup_(setup),
         component_(component),
         sign_(sign),
-        eps_(component == ResidualComponent::kPosition ? setup.box->eps_y : setup.box->eps_v) {}
+        eps_(component == ResidualComponent::kPosition ? setup.box->eps_y : setup.box->eps_v),
+        eliminated_(formulation == WeightFormulation::kEliminated) {}
 
-  int Dimension() const override { return kFirstWeight + setup_.intervals; }
+  int Dimension() const override { return kFirstWeight + (eliminated_ ? 0 : setup_.intervals); }
 
   void Bounds(std::vector<double>& lo, std::vector<double>& hi) const override {
     lo.assign(static_cast<size_t>(Dimension()), -1.0);
@@ -159,12 +165,13 @@ class ResidualProblem final : public detail::SmoothBoxProblem {
   // crawling (identity-like initial Hessian, no curvature along w).
   void Scaling(std::vector<double>& scaling) const override {
     scaling.assign(static_cast<size_t>(Dimension()), 1.0);
-    for (int j = 0; j < setup_.intervals; ++j) {
-      scaling[static_cast<size_t>(kFirstWeight + j)] = kWeightScaling;
+    for (int j = kFirstWeight; j < Dimension(); ++j) {
+      scaling[static_cast<size_t>(j)] = kWeightScaling;
     }
   }
 
-  // f = -(s x_i(tau) - eps_i) / eps_i.
+  // f = -(s x_i(tau) - eps_i) / eps_i, x_i(tau) under the weights w (the variables, or the
+  // inner maximiser w(q)).
   bool Evaluate(const double* z, double& f, double* gradient) override {
     const std::array<double, kBoxDims> p = setup_.Decode(z);
     const double T = setup_.Bound(p);
@@ -172,14 +179,18 @@ class ResidualProblem final : public detail::SmoothBoxProblem {
     const std::array<double, kBoxDims> dT = BoundSlope(z, T);
     const std::array<double, kPhysical> q = Physical(p, T, z);
     const int N = setup_.intervals;
-    const std::array<Ad, 2> x = FinalState<Ad>(q, setup_.box->damping, z + kFirstWeight, N);
+    const double* w = Weights(z, q);
+    const std::array<Ad, 2> x = FinalState<Ad>(q, setup_.box->damping, w, N);
     const Ad& xi = x[static_cast<size_t>(component_)];
     const double violation = sign_ * xi.value() - eps_;
     if (!std::isfinite(violation)) return false;
     f = -violation / eps_;
-    Track(z, violation);
+    Track(z, w, violation);
 
-    // df/dz = c J^T dx_i/dq with c = -s / eps_i and J = dq/dz (HeadJacobian).
+    // df/dz = c J^T dx_i/dq with c = -s / eps_i and J = dq/dz (HeadJacobian). Eliminated:
+    // the same formula at w = w(q) is the gradient of the inner maximum (Danskin: max over w
+    // of a function linear in w; where a g_j = 0 the pieces w_j = +-1 agree in value and this
+    // is the gradient of one of them).
     const double c = -sign_ / eps_;
     const auto& g = xi.derivatives();
     const Jacobian J = HeadJacobian(dT);
@@ -188,6 +199,7 @@ class ResidualProblem final : public detail::SmoothBoxProblem {
       for (int r = 0; r < kPhysical; ++r) sum += J[r][a] * g[r];
       gradient[a] = c * sum;
     }
+    if (eliminated_) return true;
     // The weights: dx_i(tau)/dw_j = eps_F mu_{j+1}^T Gamma, mu_N = e_i, mu_j = Phi^T mu_{j+1}
     // (the adjoint; Weights below).
     const std::vector<double> dw = WeightSensitivities<double>(q, p[kEpsF]);
@@ -196,15 +208,15 @@ class ResidualProblem final : public detail::SmoothBoxProblem {
   }
 
   // The lower triangle of the Hessian: the dense block of the 7 head coordinates (box and
-  // s_tau), and every weight against every head coordinate; f is linear in the weights, so
-  // their own block is zero.
+  // s_tau), and (kVariables) every weight against every head coordinate; f is linear in the
+  // weights, so their own block is zero.
   std::vector<std::pair<int, int>> HessianStructure() const override {
     std::vector<std::pair<int, int>> out;
     for (int r = 0; r < kPhysical; ++r) {
       for (int col = 0; col <= r; ++col) out.emplace_back(r, col);
     }
-    for (int j = 0; j < setup_.intervals; ++j) {
-      for (int col = 0; col < kPhysical; ++col) out.emplace_back(kFirstWeight + j, col);
+    for (int j = kFirstWeight; j < Dimension(); ++j) {
+      for (int col = 0; col < kPhysical; ++col) out.emplace_back(j, col);
     }
     return out;
   }
@@ -214,6 +226,8 @@ class ResidualProblem final : public detail::SmoothBoxProblem {
   //   d2f/dw_j dz_head = c J^T d/dq (dx_i/dw_j),
   // X_qq exact (nested automatic differentiation), d/dq of the adjoint exact (automatic
   // differentiation), dT/du and d2T/du2 by central differences of the black-box bound.
+  // Eliminated: the head block at w = w(q), the Hessian of the piece w(q) is constant on
+  // (w(q) changes only where a g_j crosses 0).
   bool EvaluateHessian(const double* z, double* values) override {
     const std::array<double, kBoxDims> p = setup_.Decode(z);
     const double T = setup_.Bound(p);
@@ -222,7 +236,7 @@ class ResidualProblem final : public detail::SmoothBoxProblem {
     const std::array<std::array<double, kBoxDims>, kBoxDims> d2T = BoundCurvature(z);
     const std::array<double, kPhysical> q = Physical(p, T, z);
     const int N = setup_.intervals;
-    const std::array<Ad2, 2> x = FinalState<Ad2>(q, setup_.box->damping, z + kFirstWeight, N);
+    const std::array<Ad2, 2> x = FinalState<Ad2>(q, setup_.box->damping, Weights(z, q), N);
     const Ad2& xi = x[static_cast<size_t>(component_)];
     const double c = -sign_ / eps_;
     const Jacobian J = HeadJacobian(dT);
@@ -246,6 +260,7 @@ class ResidualProblem final : public detail::SmoothBoxProblem {
         values[e++] = c * sum;
       }
     }
+    if (eliminated_) return true;
     const std::vector<Ad> dw = WeightSensitivities<Ad>(q, p[kEpsF]);
     for (int j = 0; j < N; ++j) {
       const auto& g = dw[static_cast<size_t>(j)].derivatives();
@@ -260,7 +275,22 @@ class ResidualProblem final : public detail::SmoothBoxProblem {
 
   bool has_best() const { return !best_z_.empty(); }
   double best_violation() const { return best_violation_; }
+  // The best point in the 7 + N coordinates (eliminated: its head and w(q)).
   const std::vector<double>& best_z() const { return best_z_; }
+
+  // The weights at z: the variables, or w(q) = sign(s g(q)) (eliminated).
+  const double* Weights(const double* z, const std::array<double, kPhysical>& q) {
+    if (!eliminated_) return z + kFirstWeight;
+    // The sign of dx_i/dw_j = eps_F g_j with eps_F >= 0: g at eps_F = 1, so that the sign
+    // (and with it the one-sided derivative in eps_F) is defined at eps_F = 0 too.
+    const std::vector<double> g = WeightSensitivities<double>(q, 1.0);
+    signs_.resize(g.size());
+    for (size_t j = 0; j < g.size(); ++j) {
+      const double sg = sign_ * g[j];
+      signs_[j] = sg > 0.0 ? 1.0 : (sg < 0.0 ? -1.0 : 0.0);
+    }
+    return signs_.data();
+  }
 
  private:
   // J[r][a] = dq_r / dz_a over the head coordinates (the box in [0, 1] and s_tau).
@@ -386,10 +416,11 @@ class ResidualProblem final : public detail::SmoothBoxProblem {
     return out;
   }
 
-  void Track(const double* z, double violation) {
+  void Track(const double* z, const double* w, double violation) {
     if (best_z_.empty() || violation > best_violation_) {
       best_violation_ = violation;
-      best_z_.assign(z, z + Dimension());
+      best_z_.assign(z, z + kFirstWeight);
+      best_z_.insert(best_z_.end(), w, w + setup_.intervals);
     }
   }
 
@@ -397,8 +428,10 @@ class ResidualProblem final : public detail::SmoothBoxProblem {
   ResidualComponent component_;
   double sign_;
   double eps_;
+  bool eliminated_;
   double best_violation_ = -kInf;
   std::vector<double> best_z_;
+  std::vector<double> signs_;  // w(q) of the last Weights call (eliminated)
 };
 
 // The point a scaled vector z stands for, with its e_F.
@@ -563,6 +596,8 @@ ConvergenceVerification VerifyConvergenceBound(const ResidualBox& box,
       claims = std::isfinite(setup.Bound(setup.Decode(z.data())));
     }
     z[kTauIndex] = unit(rng);
+    // (Drawn in both formulations, so that every start's head is the same in both; the
+    // eliminated one does not use them.)
     for (int j = 0; j < setup.intervals; ++j) {
       z[static_cast<size_t>(kFirstWeight + j)] = 2.0 * unit(rng) - 1.0;
     }
@@ -582,16 +617,19 @@ ConvergenceVerification VerifyConvergenceBound(const ResidualBox& box,
       const auto component = sub < 2 ? ResidualComponent::kPosition : ResidualComponent::kVelocity;
       const double sign = sub % 2 == 0 ? 1.0 : -1.0;
       if (sign < 0.0 && setup.symmetric) continue;  // the mirror image of s = +1
-      ResidualProblem problem(setup, component, sign);
-      // The weights start at the bang-bang sign of the adjoint at the initial point (the
-      // optimum in w for that p and tau); Ipopt then moves p, tau and w together.
-      std::vector<double> start_z = z;
-      std::vector<double> gradient(static_cast<size_t>(n));
-      double f0 = 0.0;
-      if (problem.Evaluate(z.data(), f0, gradient.data())) {
-        for (int j = 0; j < setup.intervals; ++j) {
-          const auto i = static_cast<size_t>(kFirstWeight + j);
-          start_z[i] = gradient[i] < 0.0 ? kWeightStart : (gradient[i] > 0.0 ? -kWeightStart : 0.0);
+      ResidualProblem problem(setup, component, sign, options.weights);
+      std::vector<double> start_z(z.begin(), z.begin() + problem.Dimension());
+      if (options.weights == WeightFormulation::kVariables) {
+        // The weights start at the bang-bang sign of the adjoint at the initial point (the
+        // optimum in w for that p and tau); Ipopt then moves p, tau and w together.
+        std::vector<double> gradient(static_cast<size_t>(n));
+        double f0 = 0.0;
+        if (problem.Evaluate(z.data(), f0, gradient.data())) {
+          for (int j = 0; j < setup.intervals; ++j) {
+            const auto i = static_cast<size_t>(kFirstWeight + j);
+            start_z[i] =
+                gradient[i] < 0.0 ? kWeightStart : (gradient[i] > 0.0 ? -kWeightStart : 0.0);
+          }
         }
       }
       const detail::IpoptSolveResult solve = detail::SolveWithIpopt(problem, start_z, settings);
@@ -695,17 +733,21 @@ SubProblemDerivatives EvaluateSubProblem(const ResidualBox& box, const Convergen
   const ResidualSetup setup = Prepare(box, bound, options);
   const auto component =
       sub_problem < 2 ? ResidualComponent::kPosition : ResidualComponent::kVelocity;
-  ResidualProblem problem(setup, component, sub_problem % 2 == 0 ? 1.0 : -1.0);
+  ResidualProblem problem(setup, component, sub_problem % 2 == 0 ? 1.0 : -1.0, options.weights);
   const auto n = static_cast<size_t>(problem.Dimension());
   if (z.size() != n) {
-    throw std::invalid_argument("z: must have 7 + N = " + std::to_string(n) + " entries (got " +
-                                std::to_string(z.size()) + ")");
+    throw std::invalid_argument(
+        std::string("z: must have ") +
+        (options.weights == WeightFormulation::kEliminated ? "7" : "7 + N") + " = " +
+        std::to_string(n) + " entries (got " + std::to_string(z.size()) + ")");
   }
   SubProblemDerivatives out;
   out.intervals = setup.intervals;
   out.gradient.assign(n, 0.0);
   out.hessian.assign(n * n, 0.0);
   if (!problem.Evaluate(z.data(), out.f, out.gradient.data())) return out;
+  out.weights = problem.best_z();  // the one point evaluated: its head and weights
+  out.weights.erase(out.weights.begin(), out.weights.begin() + kFirstWeight);
   const std::vector<std::pair<int, int>> structure = problem.HessianStructure();
   std::vector<double> values(structure.size());
   if (!problem.EvaluateHessian(z.data(), values.data())) return out;

@@ -99,6 +99,11 @@ TEST(VerifyCommandTest, MutationsAreReportedFalsifiedWithoutChangingTheExitStatu
   TempDir dir;
   VerifyArgs args = SmallArgs(dir);
   args.mutations = true;
+  // The command's default of 8 starts: with the force weights eliminated (issue 15) the
+  // violation of the closed form / 1.5 on this box (x0 small, eps_F fixed: the forced part
+  // dominates) is found from 8 starts, not from the first 2 or 4 (it was from 2 with the
+  // weights as Ipopt's variables; the small box costs ~30 Ipopt iterations per start).
+  args.starts = 8;
   const Outcome r = RunCommand(args);
   EXPECT_EQ(r.status, kExitOk) << r.err;
   EXPECT_THAT(r.out, HasSubstr("T_res bound: mutation: closed form / 1.5"));

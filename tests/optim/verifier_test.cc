@@ -484,46 +484,156 @@ ConvergenceBound SmoothBound() {
 // Every entry of the Hessian that Ipopt is given equals the central difference of the exact
 // gradient, on each root case (the complex, double and real branches of the discretisation,
 // the series near the double root included), for both components and signs.
+// Both formulations: the weights as variables (7 + N) and eliminated (7; the Hessian of the
+// piece w(q), which is constant between sign changes of g: a step of 1e-6 crosses none here).
 TEST(VerifierTest, SubProblemHessianMatchesDifferencesOfTheGradient) {
-  for (const VerificationCase& c : ShippedSet().residual) {
-    if (c.box.name == "paper_tolerances") continue;
-    const std::string what = c.box.name + " / " + std::string(ToString(c.model));
-    VerifierOptions o = TestOptions();
-    o.intervals = 8;  // small N: the test is about the formulae, not the grid
-    const ConvergenceBound bound = SmoothBound();
-    const int N = detail::SubProblemIntervals(c.box, bound, o);
-    const size_t n = static_cast<size_t>(7 + N);
-    std::mt19937_64 rng(3);
-    std::uniform_real_distribution<double> unit(0.05, 0.95);
-    for (int sub = 0; sub < 4; ++sub) {
-      std::vector<double> z(n);
-      for (size_t i = 0; i < 7; ++i) z[i] = unit(rng);
-      for (size_t i = 7; i < n; ++i) z[i] = 2.0 * unit(rng) - 1.0;
-      const detail::SubProblemDerivatives d = detail::EvaluateSubProblem(c.box, bound, o, sub, z);
-      ASSERT_TRUE(d.ok) << what;
-      double scale = 0.0;
-      for (double h : d.hessian) scale = std::max(scale, std::abs(h));
-      ASSERT_GT(scale, 0.0) << what;
-      constexpr double kStep = 1e-6;
-      for (size_t col = 0; col < n; ++col) {
-        std::vector<double> up = z, down = z;
-        up[col] += kStep;
-        down[col] -= kStep;
-        const detail::SubProblemDerivatives a =
-            detail::EvaluateSubProblem(c.box, bound, o, sub, up);
-        const detail::SubProblemDerivatives b =
-            detail::EvaluateSubProblem(c.box, bound, o, sub, down);
-        ASSERT_TRUE(a.ok && b.ok) << what;
-        for (size_t row = 0; row < n; ++row) {
-          const double fd = (a.gradient[row] - b.gradient[row]) / (2.0 * kStep);
-          // The bound's own second derivatives are differences too (step 1e-4): 1e-4 of the
-          // largest entry covers both.
-          EXPECT_NEAR(d.hessian[row * n + col], fd, 1e-4 * scale)
-              << what << ", sub-problem " << sub << ", H(" << row << ", " << col << ")";
+  for (const WeightFormulation formulation :
+       {WeightFormulation::kVariables, WeightFormulation::kEliminated}) {
+    for (const VerificationCase& c : ShippedSet().residual) {
+      if (c.box.name == "paper_tolerances") continue;
+      const std::string what =
+          c.box.name + " / " + std::string(ToString(c.model)) +
+          (formulation == WeightFormulation::kEliminated ? " / eliminated" : " / variables");
+      VerifierOptions o = TestOptions();
+      o.intervals = 8;  // small N: the test is about the formulae, not the grid
+      o.weights = formulation;
+      const ConvergenceBound bound = SmoothBound();
+      const int N = detail::SubProblemIntervals(c.box, bound, o);
+      const size_t n =
+          static_cast<size_t>(formulation == WeightFormulation::kEliminated ? 7 : 7 + N);
+      std::mt19937_64 rng(3);
+      std::uniform_real_distribution<double> unit(0.05, 0.95);
+      for (int sub = 0; sub < 4; ++sub) {
+        std::vector<double> z(n);
+        for (size_t i = 0; i < 7; ++i) z[i] = unit(rng);
+        for (size_t i = 7; i < n; ++i) z[i] = 2.0 * unit(rng) - 1.0;
+        const detail::SubProblemDerivatives d = detail::EvaluateSubProblem(c.box, bound, o, sub, z);
+        ASSERT_TRUE(d.ok) << what;
+        double scale = 0.0;
+        for (double h : d.hessian) scale = std::max(scale, std::abs(h));
+        ASSERT_GT(scale, 0.0) << what;
+        constexpr double kStep = 1e-6;
+        for (size_t col = 0; col < n; ++col) {
+          std::vector<double> up = z, down = z;
+          up[col] += kStep;
+          down[col] -= kStep;
+          const detail::SubProblemDerivatives a =
+              detail::EvaluateSubProblem(c.box, bound, o, sub, up);
+          const detail::SubProblemDerivatives b =
+              detail::EvaluateSubProblem(c.box, bound, o, sub, down);
+          ASSERT_TRUE(a.ok && b.ok) << what;
+          for (size_t row = 0; row < n; ++row) {
+            const double fd = (a.gradient[row] - b.gradient[row]) / (2.0 * kStep);
+            // The bound's own second derivatives are differences too (step 1e-4): 1e-4 of the
+            // largest entry covers both.
+            EXPECT_NEAR(d.hessian[row * n + col], fd, 1e-4 * scale)
+                << what << ", sub-problem " << sub << ", H(" << row << ", " << col << ")";
+          }
         }
       }
     }
   }
+}
+
+// The elimination of the weights (verifier.h, 1.): at a point (p, s_tau), the eliminated
+// objective is the minimum over w in [-1, 1]^N of the weights-as-variables objective (f is
+// minus the violation), attained at the returned sign vector w(q): f with those weights is the
+// same number, no single flipped weight and no random w gives a smaller f, and the gradient is
+// that of the full objective in (p, s_tau) at w(q). Fails with a wrong sign rule (w = sign(g)
+// instead of sign(s g), or the signs of eps_F g at eps_F = 0).
+TEST(VerifierTest, EliminatedWeightsAreTheInnerMaximumOverTheWeightBox) {
+  int checked = 0;
+  for (const VerificationCase& c : ShippedSet().residual) {
+    if (c.box.name == "paper_tolerances") continue;
+    const std::string what = c.box.name + " / " + std::string(ToString(c.model));
+    VerifierOptions reduced = TestOptions(), full = TestOptions();
+    reduced.weights = WeightFormulation::kEliminated;
+    full.weights = WeightFormulation::kVariables;
+    const ConvergenceBound bound = CorrectedClosedFormBound();
+    const int N = detail::SubProblemIntervals(c.box, bound, full);
+    std::mt19937_64 rng(5);
+    std::uniform_real_distribution<double> unit(0.0, 1.0);
+    for (int point = 0; point < 4; ++point) {
+      std::vector<double> head(7);
+      for (double& u : head) u = unit(rng);
+      if (point == 0) head[5] = 0.0;  // eps_F at its lower end, 0 N: the signs still matter
+      for (int sub = 0; sub < 4; ++sub) {
+        const detail::SubProblemDerivatives r =
+            detail::EvaluateSubProblem(c.box, bound, reduced, sub, head);
+        if (!r.ok) continue;
+        ASSERT_EQ(r.weights.size(), static_cast<size_t>(N)) << what;
+        std::vector<double> z = head;
+        z.insert(z.end(), r.weights.begin(), r.weights.end());
+        const detail::SubProblemDerivatives at =
+            detail::EvaluateSubProblem(c.box, bound, full, sub, z);
+        ASSERT_TRUE(at.ok) << what;
+        const double scale = std::max(1.0, std::abs(r.f));
+        EXPECT_NEAR(at.f, r.f, 1e-12 * scale) << what << ", sub-problem " << sub;
+        for (size_t i = 0; i < 7; ++i) {
+          EXPECT_NEAR(at.gradient[i], r.gradient[i], 1e-9 * std::max(1.0, std::abs(r.gradient[i])))
+              << what << ", sub-problem " << sub << ", df/dz_" << i;
+        }
+        for (int j = point; j < N; j += 5) {  // a fifth of the weights per point
+          std::vector<double> flipped = z;
+          double& w = flipped[static_cast<size_t>(7 + j)];
+          w = w == 0.0 ? 1.0 : -w;
+          const detail::SubProblemDerivatives f =
+              detail::EvaluateSubProblem(c.box, bound, full, sub, flipped);
+          EXPECT_GE(f.f, r.f - 1e-12 * scale) << what << ", sub-problem " << sub << ", w_" << j;
+        }
+        for (int draw = 0; draw < 4; ++draw) {
+          std::vector<double> random = head;
+          for (int j = 0; j < N; ++j) random.push_back(2.0 * unit(rng) - 1.0);
+          const detail::SubProblemDerivatives f =
+              detail::EvaluateSubProblem(c.box, bound, full, sub, random);
+          EXPECT_GE(f.f, r.f - 1e-12 * scale) << what << ", sub-problem " << sub;
+        }
+        ++checked;
+      }
+    }
+  }
+  EXPECT_GE(checked, 48) << "points where the bound claims a finite T";
+}
+
+// The same optimum in both formulations, from the same starts: the minimum re-simulated margins
+// (position and velocity) of the closed form / 1.5 (falsified on every box, so the optimum is
+// a definite violation, not a tight 0) on the complex, double and real boxes, as shipped and
+// with eps_F fixed at its 0.01 N (so that the eliminated forced part eps_F sum |g_j| is in
+// the optimum: as shipped, the worst points have eps_F ~ 1e-10 N). Ipopt solves the 7 + N
+// variable problem and the 7 variable one independently. A wrong reduction (a missing or
+// wrong inner maximum) finds less violation than the reference: the eliminated margins must
+// be at most the reference's, and equal to 1e-4 relative in all but one of the 12 (measured:
+// 11 agree to 1e-6; on real / sampled with eps_F fixed the reference stops at a position
+// margin of +2.9e-5 m where the eliminated problem finds -4.5e-4 m).
+TEST(VerifierTest, EliminatedAndVariableWeightsFindTheSameWorstCase) {
+  const ConvergenceBound bound = ScaledBound(CorrectedClosedFormBound(), 1.0 / 1.5);
+  int cases = 0, equal = 0, compared = 0;
+  for (const VerificationCase& c : ShippedSet().residual) {
+    if (c.box.name == "paper_tolerances" || c.model != ResidualModelKind::kSampled) continue;
+    for (const bool forced : {false, true}) {
+      ResidualBox box = c.box;
+      if (forced) box.eps_F = {box.eps_F.hi, box.eps_F.hi};
+      const std::string what =
+          c.box.name + " / " + std::string(ToString(c.model)) + (forced ? " / eps_F fixed" : "");
+      VerifierOptions reduced = TestOptions(), full = TestOptions();
+      reduced.weights = WeightFormulation::kEliminated;
+      full.weights = WeightFormulation::kVariables;
+      const ConvergenceVerification a = VerifyConvergenceBound(box, bound, reduced);
+      const ConvergenceVerification b = VerifyConvergenceBound(box, bound, full);
+      EXPECT_EQ(a.verdict, Verdict::kFalsified) << what << ": " << a.message;
+      EXPECT_EQ(b.verdict, Verdict::kFalsified) << what << ": " << b.message;
+      for (const auto& [eliminated, variables] :
+           {std::pair{a.margin_y, b.margin_y}, std::pair{a.margin_v, b.margin_v}}) {
+        const double tol = 1e-4 * std::abs(variables);
+        EXPECT_LE(eliminated, variables + tol) << what;
+        ++compared;
+        if (std::abs(eliminated - variables) <= tol) ++equal;
+      }
+      ++cases;
+    }
+  }
+  EXPECT_EQ(cases, 6);
+  EXPECT_GE(equal, compared - 1) << equal << " of " << compared << " margins agree";
 }
 
 }  // namespace

@@ -28,6 +28,28 @@
 //    ridge), again from the same start with Ipopt's quasi-Newton approximation
 //    (ipopt_adapter.h).
 //
+//    The weights are eliminated (WeightFormulation::kEliminated, the default; issue 15). With
+//    mu_N = s e_i, mu_j = Phi^T mu_{j+1} (the adjoint) and g_j = e_i^T Phi^{N-1-j} Gamma,
+//      V_{i,s}(p, tau, w) = s e_i^T Phi^N x0 + eps_F sum_j s g_j w_j - eps_i,
+//    affine in w for fixed (p, tau), and eps_F >= 0: over the box [-1, 1]^N its maximum is at
+//    the vertex w_j = sign(s g_j) (any w_j where g_j = 0), so
+//      V*_{i,s}(p, tau) = max_w V = s e_i^T Phi^N x0 + eps_F sum_j |g_j| - eps_i,
+//    and max over (p, tau, w) of V = max over (p, tau) of V*: the same optimum, attained at
+//    w(p, tau) = sign(s g(p, tau)). Ipopt then sees 7 variables (p, s_tau) instead of 7 + N:
+//    a 7 x 7 Hessian and KKT system per iteration instead of 7 N more entries, and no
+//    barrier terms of N weights pushed to their bounds. V* is smooth except where a g_j changes sign, and
+//    there it is the larger of the two adjacent smooth pieces V(p, tau, w), a kink
+//    that only raises V*: a local maximiser of V* is a local maximiser of every piece that
+//    attains it, hence a first-order point of the weights-as-variables problem too (whose
+//    KKT conditions put w_j at sign(s g_j) wherever g_j != 0). Ipopt is given the gradient and
+//    Hessian of the piece w(p, tau), the exact gradient of V* wherever it is differentiable
+//    (Danskin). g is evaluated at eps_F = 1 for the signs, so they are defined (and the
+//    one-sided derivative in eps_F is sum |g_j|) at eps_F = 0. kVariables keeps the weights
+//    as Ipopt's variables (7 + N, started at the same bang-bang signs): the reference
+//    formulation, for tests. Measured on the shipped boxes (closed form / 1.5, 4 starts,
+//    verifier_test EliminatedAndVariableWeightsFindTheSameWorstCase): the same minimum margins
+//    to 1e-6 but where the reference stops short.
+//
 //    A piecewise-constant e_F on N intervals is an inner approximation of the bang-bang worst
 //    case of residual.h: every violation found is real (it is re-simulated), but the grid's
 //    worst case is slightly below the continuous one. The report therefore also gives, at the
@@ -160,6 +182,12 @@ using PeakGainBound = std::function<PeakGains(const PlantParams&, const Position
 /// ComputePeakGains.
 PeakGainBound ComputedPeakGainBound();
 
+/// How a T_res sub-problem treats the force weights w (see 1. above).
+enum class WeightFormulation {
+  kEliminated,  // maximised in closed form, w = sign(s g(p, tau)): Ipopt sees (p, s_tau)
+  kVariables,   // Ipopt's variables, -1 <= w_j <= 1, with (p, s_tau)
+};
+
 struct VerifierOptions {
   int starts = 8;                     // initial points (each runs every sub-problem), >= 1
   std::uint64_t seed = 1;             // std::mt19937_64 seed of the initial points
@@ -177,6 +205,9 @@ struct VerifierOptions {
   double max_cpu_time = 30.0;                // Ipopt max_cpu_time per sub-problem [s]
   int resimulation_steps_per_interval = 16;  // re-simulation grid: dt = tau / (N * this)
   int vacuous_retries = 16;                  // draws per start until the bound claims a finite T
+  // T_res: the force weights eliminated by their closed-form maximum (the default; 7
+  // variables per sub-problem), or Ipopt's variables (7 + N; the reference formulation).
+  WeightFormulation weights = WeightFormulation::kEliminated;
 };
 
 /// @throws std::invalid_argument naming the field.
@@ -298,15 +329,18 @@ namespace detail {
 /// [0, 1]^6, s_tau in [0, 1], then the N force weights in [-1, 1]), with its gradient and its
 /// dense Hessian (row-major, both triangles), as Ipopt is given them. For tests of the
 /// derivatives; `sub_problem` as in SubProblemReport (2 i + (s < 0)).
+/// options.weights chooses the formulation: kEliminated, z is the 7 head coordinates and the
+/// weights are w(q) = sign(s g(q)); kVariables, z has the N weights after them.
 struct SubProblemDerivatives {
   bool ok = false;               // false where f cannot be evaluated (no finite T)
   int intervals = 0;             // N
   double f = 0.0;                // -(s x_i(tau) - eps_i) / eps_i
-  std::vector<double> gradient;  // size 7 + N
-  std::vector<double> hessian;   // (7 + N)^2
+  std::vector<double> gradient;  // size n = 7 (kEliminated) or 7 + N (kVariables)
+  std::vector<double> hessian;   // n^2
+  std::vector<double> weights;   // the N weights f was evaluated with (w(q), or z's)
 };
 /// @throws std::invalid_argument on an invalid box, options or sub_problem, or a z of the wrong
-/// size (its size must be 7 + the N that the box and options give; N = intervals of a
+/// size (7, or 7 + the N that the box and options give; N = intervals of a
 /// ConvergenceVerification).
 SubProblemDerivatives EvaluateSubProblem(const ResidualBox& box, const ConvergenceBound& bound,
                                          const VerifierOptions& options, int sub_problem,
