@@ -180,6 +180,21 @@ double TuningProblem::SpectralRadius(const Scenario& sc) const {
   return rho;
 }
 
+void PeakCommandSink::Headers(std::span<const std::string> headers) {
+  for (std::size_t i = 0; i < headers.size(); ++i) {
+    if (TimeSeries::NameOf(headers[i]) == "u") {
+      u_ = i;
+      have_u_ = true;
+    }
+  }
+}
+
+void PeakCommandSink::Append(std::span<const double> row) {
+  if (target_ != nullptr && have_u_ && u_ < row.size()) {
+    *target_ = std::max(*target_, std::abs(row[u_]));
+  }
+}
+
 double TuningProblem::TrialPeak(const Simulation& checkpoint, int phase, double width) const {
   Simulation trial = checkpoint;
   const double Ts = options_.base.controller.Ts;
@@ -212,15 +227,25 @@ TuningProblem::Run TuningProblem::RunScenario(std::size_t s, const Candidate& c)
   }
   Run out;
   out.settle_peaks.assign(static_cast<std::size_t>(phases_), 0.0);
+  PeakCommandSink& sink = *cache.sink;
+  // Whatever leaves this function, the sink points at no run afterwards.
+  struct Untarget {
+    PeakCommandSink& sink;
+    ~Untarget() { sink.set_target(nullptr); }
+  } untarget{sink};
   if (c.plan.kind == WidthPlan::Kind::kPolicy || phases_ == 0) {
-    out.result = Simulate(cache.scenario);
+    sink.set_target(&out.peak_u);
+    out.result = Simulate(cache.scenario, sink);
+    sink.set_target(nullptr);
     return out;
   }
 
   if (!cache.at_phase[0]) {
-    Simulation sim(cache.scenario);
+    double peak_u = 0.0;
+    sink.set_target(&peak_u);
+    Simulation sim(cache.scenario, &sink);
     sim.RunUntilDeadZone(0);
-    cache.at_phase[0] = Checkpoint{{}, std::move(sim)};
+    cache.at_phase[0] = Checkpoint{{}, std::move(sim), peak_u};
   }
   // Follow the cached checkpoints as long as the widths before them are the candidate's.
   std::vector<double> widths;
@@ -238,17 +263,20 @@ TuningProblem::Run TuningProblem::RunScenario(std::size_t s, const Candidate& c)
     break;
   }
   Simulation work = cache.at_phase[static_cast<std::size_t>(q)]->sim;
+  out.peak_u = cache.at_phase[static_cast<std::size_t>(q)]->peak_u;
+  sink.set_target(&out.peak_u);
   if (!work.finished()) work.SetDeadZoneWidth(q, widths.back());
   // A checkpoint is valid for its gains and widths_before whenever it was made (the simulation
   // is deterministic), so entries are only ever replaced, never invalidated.
   for (int r = q + 1; r < phases_; ++r) {
     if (!work.RunUntilDeadZone(r)) break;
-    cache.at_phase[static_cast<std::size_t>(r)] = Checkpoint{widths, work};
+    cache.at_phase[static_cast<std::size_t>(r)] = Checkpoint{widths, work, out.peak_u};
     widths.push_back(PlanWidth(c.plan, cache.scenario, r, work));
     work.SetDeadZoneWidth(r, widths.back());
   }
   work.Run();
   out.result = std::move(work).Finish();
+  sink.set_target(nullptr);  // the trials below: discarded
   // The settle check: the widths the minimal-width search checks above a width (tuner.h), each
   // from the phase's checkpoint, so that a candidate cannot sit in a narrow feasible window of
   // the oscillating peak.
@@ -311,8 +339,7 @@ void TuningProblem::ScoreScenario(std::size_t s, const Run& run, ScenarioReport&
   for (double p : rep.peaks) rep.max_peak = std::max(rep.max_peak, p);
   double constrained_peak = rep.max_peak;
   for (double p : rep.settle_peaks) constrained_peak = std::max(constrained_peak, p);
-  rep.peak_u = 0.0;
-  for (double u : r.series.column("u")) rep.peak_u = std::max(rep.peak_u, std::abs(u));
+  rep.peak_u = run.peak_u;
   rep.spectral_radius = caches_[s].spectral_radius;
 
   const ConstraintOptions& co = options_.constraints;

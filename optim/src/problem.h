@@ -3,6 +3,9 @@
 #pragma once
 
 #include <cstddef>
+#include <memory>
+#include <span>
+#include <string>
 #include <optional>
 #include <vector>
 
@@ -47,6 +50,25 @@ struct Outcome {
   std::vector<DeadZoneReport> searched;          // search_widths: the minimal widths at these gains
 };
 
+/// The sink of every run the tuner makes from a checkpoint (issue 15): the rows are not held,
+/// so that a checkpoint copy (a trial, a resumed run) copies no time series; it keeps the
+/// largest |u| [V] of the rows logged while `target` points at a run's running maximum
+/// (the one column the tuner reads from a run), and discards the rows otherwise (the trials
+/// of TrialPeak). Not thread-safe while a target is set: set one only on the scenario's own
+/// thread.
+class PeakCommandSink final : public SampleSink {
+ public:
+  void Headers(std::span<const std::string> headers) override;
+  void Append(std::span<const double> row) override;
+  /// Rows go into max(*target, |u|) from now on; nullptr: discarded.
+  void set_target(double* target) { target_ = target; }
+
+ private:
+  std::size_t u_ = 0;  // column of "u [V]" (Headers)
+  bool have_u_ = false;
+  double* target_ = nullptr;
+};
+
 class TuningProblem {
  public:
   /// `options` must be valid (Validate).
@@ -71,7 +93,8 @@ class TuningProblem {
  private:
   struct Checkpoint {
     std::vector<double> widths_before;  // widths of the phases before this one [s]
-    Simulation sim;
+    Simulation sim;                     // streaming to its ScenarioCache's sink
+    double peak_u = 0.0;                // max |u| over the rows logged before it [V]
   };
   struct ScenarioCache {
     bool valid = false;
@@ -80,10 +103,14 @@ class TuningProblem {
     Scenario scenario;
     double spectral_radius = 0.0;
     std::vector<std::optional<Checkpoint>> at_phase;
+    // The rows of this scenario's runs; a unique_ptr so that the Simulations' pointer to it
+    // survives moves of the cache.
+    std::unique_ptr<PeakCommandSink> sink = std::make_unique<PeakCommandSink>();
   };
 
   struct Run {
-    SimulationResult result;
+    SimulationResult result;           // its series empty (the rows went to the cache's sink)
+    double peak_u = 0.0;               // max |u| over the run's logged rows [V]
     std::vector<double> settle_peaks;  // per phase: max peak over the widths checked above [N]
   };
   Run RunScenario(std::size_t s, const Candidate& c);
