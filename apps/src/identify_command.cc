@@ -387,6 +387,32 @@ std::string RobustCi(const id::ParameterEstimate& p) {
   return fmt::format("[{}, {}]", Number(p.robust_ci_lower), Number(p.robust_ci_upper));
 }
 
+/// The bench file: [plant], and [uncertainty] when the estimate has a correlation: the free
+/// parameters' robust standard errors (the classical one where none was computed) and their
+/// correlation; a tied F_S = F_C moves with F_C (correlation 1).
+std::string BenchText(const id::IdentificationResult& result, bool tied, std::string_view heading) {
+  io::PlantUncertainty u;
+  for (const id::ParameterEstimate& p : result.parameters) {
+    if (!p.free) break;
+    u.names.push_back(p.name);
+    u.std_error.push_back(p.has_robust() ? p.robust_std_error : p.std_error);
+  }
+  const auto n = static_cast<Eigen::Index>(u.names.size());
+  if (n == 0 || result.correlation.rows() != n) return io::FormatBenchToml(result.plant, heading);
+  u.correlation = result.correlation;
+  const auto coulomb = std::find(u.names.begin(), u.names.end(), "F_C");
+  if (tied && coulomb != u.names.end()) {
+    const auto c = static_cast<Eigen::Index>(coulomb - u.names.begin());
+    u.std_error.push_back(u.std_error[static_cast<std::size_t>(c)]);
+    u.names.push_back("F_S");
+    u.correlation.conservativeResize(n + 1, n + 1);
+    u.correlation.row(n).head(n) = u.correlation.row(c).head(n);
+    u.correlation.col(n).head(n) = u.correlation.col(c).head(n);
+    u.correlation(n, n) = 1.0;
+  }
+  return io::FormatBenchToml(result.plant, u, heading);
+}
+
 std::string GravityLine(const PlantParams& plant) {
   if (plant.g == 0.0) {
     return "g = 0: a horizontal axis, no weight in the load force (--fix g=9.81 for a vertical "
@@ -883,7 +909,7 @@ int RunIdentify(const IdentifyArgs& args, std::ostream& out, std::ostream& err) 
             "scenario file.");
         std::string heading;
         for (std::size_t i = 0; i < comment.size(); ++i) heading += (i ? "\n" : "") + comment[i];
-        WriteFileAtomically(*args.out_bench, io::FormatBenchToml(result.plant, heading), inputs);
+        WriteFileAtomically(*args.out_bench, BenchText(result, tied, heading), inputs);
         out << "bench        " << args.out_bench->string() << '\n';
       }
     } catch (const OutputError& e) {

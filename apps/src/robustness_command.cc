@@ -1,4 +1,5 @@
-// `bumpless robustness [FILE] --vary NAME=LO:HI ... [--normal NAME=MEAN:SD ...] [--samples N]
+// `bumpless robustness [FILE] --vary NAME=LO:HI ... [--normal NAME=MEAN:SD ...] [--bench FILE]
+// [--samples N]
 // [--seed N] [--threads N] [--confidence C] [--interval wilson|clopper-pearson] [--worst N]
 // [--target P] [--json PATH] [--quiet]`: the probability of a bump under parameter uncertainty
 // (issue 18; optim/robustness.h). Thin: flags to RobustnessOptions, the study, the table.
@@ -7,6 +8,7 @@
 #include <unistd.h>
 
 #include <cmath>
+#include <filesystem>
 #include <memory>
 #include <optional>
 #include <stdexcept>
@@ -21,6 +23,8 @@
 
 #include "bumpless/app/atomic_file.h"
 #include "bumpless/app/command.h"
+#include "bumpless/app/robustness_command.h"
+#include "bumpless/core/params.h"
 #include "bumpless/core/thread_pool.h"
 #include "bumpless/core/units.h"
 #include "bumpless/core/validation.h"
@@ -33,8 +37,11 @@ namespace {
 
 constexpr const char* kRobustnessFooter = R"(
 Each sample draws the plant (the rig) from --vary (uniform on [LO, HI]) and --normal
-(independent normal, truncated to the valid plant), runs the scenario with its own policy and
-dead zone while the controllers keep the scenario's model, and measures the peak
+(independent normal, truncated to the valid plant) and --bench (an identified bench: its
+[plant] is the scenario's plant and the means, its [uncertainty] the standard errors and
+correlation of a multivariate normal, truncated likewise), runs the scenario with its own
+policy and dead zone while the controllers keep the scenario's model (the bench's plant with
+--bench, unless the scenario sets a [model]), and measures the peak
 |F - F_expected| [N] of every switch (maxima over the plant sub-steps of the metrics window).
 Sensor noise is the scenario's [simulation.noise]. Per switch: P(peak > F_tol) with its
 two-sided interval at --confidence (a run that fails before the switch's window ends counts as
@@ -48,6 +55,7 @@ struct RobustnessFlags {
   std::string file;
   std::vector<std::string> vary;
   std::vector<std::string> normal;
+  std::string bench;
   std::size_t samples = 1000;
   std::uint64_t seed = 1;
   int threads = 0;
@@ -109,7 +117,10 @@ std::tuple<std::string, double, double> NamePair(std::string_view flag, const st
     }
   }
   if (path.starts_with("robustness.gaussian") || path == "robustness.parameters") {
-    throw std::invalid_argument(fmt::format("--normal: {}: {}", path, e.detail()));
+    const std::string flag = flags.bench.empty()    ? "--normal"
+                             : flags.normal.empty() ? "--bench " + flags.bench
+                                                    : "--bench " + flags.bench + " or --normal";
+    throw std::invalid_argument(fmt::format("{}: {}: {}", flag, path, e.detail()));
   }
   for (const auto& [field, flag] :
        {std::pair<std::string_view, std::string_view>{"robustness.samples", "--samples"},
@@ -121,20 +132,50 @@ std::tuple<std::string, double, double> NamePair(std::string_view flag, const st
   throw e;
 }
 
-optim::RobustnessOptions OptionsOf(const RobustnessFlags& flags, const Scenario& scenario) {
+// The identified bench of --bench: its plant, and its [uncertainty] (required).
+struct Bench {
+  PlantParams plant;
+  io::PlantUncertainty uncertainty;
+  std::vector<std::filesystem::path> inputs;
+};
+
+Bench ReadBench(const std::string& path) {
+  io::ScenarioFile file = io::ReadScenarioFile(path);
+  io::CheckScenario(file, [](const Scenario& s) { Validate(s.plant, "plant"); });
+  if (!file.uncertainty) {
+    throw std::invalid_argument(fmt::format(
+        "--bench {}: has no [uncertainty] table (the standard errors and correlation that "
+        "`bumpless identify --out-bench` writes)",
+        path));
+  }
+  return {file.scenario.plant, std::move(*file.uncertainty), std::move(file.inputs)};
+}
+
+optim::RobustnessOptions OptionsOf(const RobustnessFlags& flags, const Scenario& scenario,
+                                   const std::optional<Bench>& bench) {
   optim::RobustnessOptions o;
   o.scenario = scenario;
   for (const std::string& item : flags.vary) {
     const auto [name, lo, hi] = NamePair("--vary", item);
     o.box.push_back({name, lo, hi});
   }
-  if (!flags.normal.empty()) {
+  // The bench's multivariate normal first, then the independent --normal ones.
+  const std::size_t from_bench = bench ? bench->uncertainty.names.size() : 0;
+  if (bench) o.scenario.plant = bench->plant;
+  if (from_bench + flags.normal.size() > 0) {
     optim::ParameterGaussian g;
-    const auto n = static_cast<Eigen::Index>(flags.normal.size());
+    const auto n = static_cast<Eigen::Index>(from_bench + flags.normal.size());
+    const auto nb = static_cast<Eigen::Index>(from_bench);
     g.mean.resize(n);
     g.covariance = Eigen::MatrixXd::Zero(n, n);
-    for (Eigen::Index j = 0; j < n; ++j) {
-      const std::string& item = flags.normal[static_cast<std::size_t>(j)];
+    if (bench) {
+      const optim::ParameterGaussian b = BenchGaussian(bench->plant, bench->uncertainty);
+      g.names = b.names;
+      g.mean.head(nb) = b.mean;
+      g.covariance.topLeftCorner(nb, nb) = b.covariance;
+    }
+    for (Eigen::Index j = nb; j < n; ++j) {
+      const std::string& item = flags.normal[static_cast<std::size_t>(j - nb)];
       const auto [name, mean, sd] = NamePair("--normal", item);
       if (!(sd >= 0.0) || !std::isfinite(sd)) {
         FailFlag("--normal", item, "the standard deviation must be a finite number >= 0");
@@ -169,11 +210,16 @@ int RunRobustness(const RobustnessFlags& flags, std::ostream& out, std::ostream&
   const DistributedRun mpi = DistributedRun::Begin();
   return RunReportingErrors(err, [&] {
     const io::ScenarioFile file = LoadCheckedScenario(flags.file);
+    std::optional<Bench> bench;
+    if (!flags.bench.empty()) bench = ReadBench(flags.bench);
+    std::vector<std::filesystem::path> inputs = file.inputs;
+    if (bench) inputs.insert(inputs.end(), bench->inputs.begin(), bench->inputs.end());
     if (!flags.json.empty() && mpi.root())
-      CheckOutputs(std::vector<std::filesystem::path>{flags.json}, file.inputs);
-    optim::RobustnessOptions o = OptionsOf(flags, file.scenario);
-    if (flags.vary.empty() && flags.normal.empty()) {
-      throw std::invalid_argument("--vary or --normal: give at least one sampled parameter");
+      CheckOutputs(std::vector<std::filesystem::path>{flags.json}, inputs);
+    optim::RobustnessOptions o = OptionsOf(flags, file.scenario, bench);
+    if (flags.vary.empty() && flags.normal.empty() && !bench) {
+      throw std::invalid_argument(
+          "--vary, --normal or --bench: give at least one sampled parameter");
     }
     try {
       optim::Validate(o);
@@ -209,9 +255,12 @@ int RunRobustness(const RobustnessFlags& flags, std::ostream& out, std::ostream&
     if (o.gaussian) {
       for (std::size_t j = 0; j < o.gaussian->names.size(); ++j) {
         const auto jj = static_cast<Eigen::Index>(j);
-        out << fmt::format("sampled    {} [{}] normal, mean {:.6g}, sd {:.6g} (truncated)\n",
+        out << fmt::format("sampled    {} [{}] normal, mean {:.6g}, sd {:.6g} (truncated){}\n",
                            o.gaussian->names[j], optim::ParameterUnit(o.gaussian->names[j]),
-                           o.gaussian->mean[jj], std::sqrt(o.gaussian->covariance(jj, jj)));
+                           o.gaussian->mean[jj], std::sqrt(o.gaussian->covariance(jj, jj)),
+                           bench && j < bench->uncertainty.names.size()
+                               ? ", correlated: --bench " + flags.bench
+                               : std::string());
       }
     }
     out << fmt::format("failed     {} run(s) did not complete\n\n", r.failed_runs);
@@ -274,6 +323,18 @@ int RunRobustness(const RobustnessFlags& flags, std::ostream& out, std::ostream&
                                      {"sd", std::sqrt(o.gaussian->covariance(kk, kk))}});
         }
       }
+      if (bench) {
+        nlohmann::ordered_json rows = nlohmann::ordered_json::array();
+        const Eigen::MatrixXd& corr = bench->uncertainty.correlation;
+        for (Eigen::Index row_i = 0; row_i < corr.rows(); ++row_i) {
+          nlohmann::ordered_json row = nlohmann::ordered_json::array();
+          for (Eigen::Index col = 0; col < corr.cols(); ++col) row.push_back(corr(row_i, col));
+          rows.push_back(std::move(row));
+        }
+        j["bench"] = {{"file", flags.bench},
+                      {"names", bench->uncertainty.names},
+                      {"correlation", std::move(rows)}};
+      }
       j["failed_runs"] = r.failed_runs;
       j["switches"] = nlohmann::ordered_json::array();
       for (const optim::SwitchRobustness& s : r.switches) {
@@ -318,7 +379,7 @@ int RunRobustness(const RobustnessFlags& flags, std::ostream& out, std::ostream&
                                                      {"message", w.message}});
         }
       }
-      WriteFileAtomically(flags.json, j.dump(2) + "\n", file.inputs);
+      WriteFileAtomically(flags.json, j.dump(2) + "\n", inputs);
       out << fmt::format("\njson       {}\n", flags.json);
     }
     return kExitOk;
@@ -326,6 +387,21 @@ int RunRobustness(const RobustnessFlags& flags, std::ostream& out, std::ostream&
 }
 
 }  // namespace
+
+optim::ParameterGaussian BenchGaussian(const PlantParams& plant, const io::PlantUncertainty& u) {
+  io::Validate(u);
+  optim::ParameterGaussian g;
+  g.names = u.names;
+  g.mean.resize(static_cast<Eigen::Index>(u.names.size()));
+  PlantParams copy = plant;
+  for (std::size_t j = 0; j < u.names.size(); ++j) {
+    ForEachField(copy, [&](std::string_view n, double& v, std::string_view) {
+      if (n == u.names[j]) g.mean[static_cast<Eigen::Index>(j)] = v;
+    });
+  }
+  g.covariance = io::CovarianceOf(u);
+  return g;
+}
 
 void AddRobustnessCommand(CLI::App& app, CommandList& commands) {
   auto flags = std::make_shared<RobustnessFlags>();
@@ -343,6 +419,11 @@ void AddRobustnessCommand(CLI::App& app, CommandList& commands) {
                   "A plant parameter drawn from a normal distribution (an identified estimate "
                   "and its standard error); repeatable")
       ->option_text("NAME=MEAN:SD");
+  cmd->add_option("--bench", flags->bench,
+                  "An identified bench (TOML, `bumpless identify --out-bench`): its [plant] "
+                  "replaces the scenario's, and the rig is drawn from the multivariate normal of "
+                  "its [uncertainty] (standard errors, correlation)")
+      ->type_name("PATH");
   cmd->add_option("--samples", flags->samples, "Number of samples (default 1000)")
       ->option_text("N");
   AddSeedOption(*cmd, flags->seed, "Seed of the study (default 1); sample i from (seed, i)");

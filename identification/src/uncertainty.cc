@@ -464,6 +464,20 @@ void FillEstimates(const ParameterSet& set, const std::vector<double>& theta_sca
     }
     result->parameters.push_back(e);
   }
+  result->correlation.resize(0, 0);
+  if (cov.ok) {
+    // Scale-free: the correlation of the scaled parameters is the parameters' own.
+    const Eigen::MatrixXd& c = cov.robust.size() > 0 ? cov.robust : cov.covariance;
+    const Eigen::Index n = c.rows();
+    result->correlation = Eigen::MatrixXd::Identity(n, n);
+    for (Eigen::Index i = 0; i < n; ++i) {
+      for (Eigen::Index j = 0; j < i; ++j) {
+        const double d = std::sqrt(c(i, i) * c(j, j));
+        const double r = d > 0.0 ? std::clamp(0.5 * (c(i, j) + c(j, i)) / d, -1.0, 1.0) : 0.0;
+        result->correlation(i, j) = result->correlation(j, i) = r;
+      }
+    }
+  }
   result->status = StatusOf(summary, cov);
   if (result->status == IdentificationStatus::kFailed) {
     result->message = "solver failed: " + summary.message;

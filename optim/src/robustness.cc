@@ -139,6 +139,21 @@ void ValidateRange(const Scenario& base, const ParameterRange& r, std::size_t i)
   }
 }
 
+// The correlation R of a covariance c = S R S (S = diag(sd)); a parameter of variance 0 gets
+// a unit row and column of R (it does not move).
+Eigen::MatrixXd CorrelationOf(const Eigen::MatrixXd& c, Eigen::VectorXd* sd_out) {
+  const Eigen::VectorXd sd = c.diagonal().cwiseMax(0.0).cwiseSqrt();
+  const Eigen::Index n = c.rows();
+  Eigen::MatrixXd r = Eigen::MatrixXd::Identity(n, n);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    for (Eigen::Index j = 0; j < n; ++j) {
+      if (i != j && sd[i] > 0.0 && sd[j] > 0.0) r(i, j) = c(i, j) / (sd[i] * sd[j]);
+    }
+  }
+  if (sd_out) *sd_out = sd;
+  return r;
+}
+
 void ValidateGaussian(const Scenario& base, const ParameterGaussian& g) {
   const std::string prefix = "robustness.gaussian";
   const Eigen::Index n = static_cast<Eigen::Index>(g.names.size());
@@ -170,22 +185,36 @@ void ValidateGaussian(const Scenario& base, const ParameterGaussian& g) {
   if (!g.covariance.allFinite() || !g.covariance.isApprox(g.covariance.transpose(), 1e-12)) {
     throw FieldError(prefix + ".covariance", "must be finite and symmetric");
   }
+  if ((g.covariance.diagonal().array() < 0.0).any()) {
+    throw FieldError(prefix + ".covariance", "must have variances >= 0 on its diagonal");
+  }
+  for (Eigen::Index i = 0; i < n; ++i) {
+    for (Eigen::Index j = 0; j < n; ++j) {
+      if (i != j && g.covariance(i, i) == 0.0 && g.covariance(i, j) != 0.0) {
+        throw FieldError(prefix + ".covariance",
+                         "must be positive semi-definite (a variance 0 with a covariance != 0)");
+      }
+    }
+  }
   if (n > 0) {
-    const Eigen::LDLT<Eigen::MatrixXd> ldlt(g.covariance);
-    const double scale = std::max(g.covariance.diagonal().cwiseAbs().maxCoeff(), 1e-300);
-    if (ldlt.info() != Eigen::Success || (ldlt.vectorD().array() < -1e-12 * scale).any()) {
+    // On the correlation, so that parameters of very different scales (ra ~ 1e-8, k ~ 1e3)
+    // do not hide a negative direction in the rounding of the large ones.
+    const Eigen::LDLT<Eigen::MatrixXd> ldlt(CorrelationOf(g.covariance, nullptr));
+    if (ldlt.info() != Eigen::Success || (ldlt.vectorD().array() < -1e-9).any()) {
       throw FieldError(prefix + ".covariance", "must be positive semi-definite");
     }
   }
 }
 
-// L with L L^T = covariance (LDLT: P^T L D L^T P; semi-definite allowed).
+// L with L L^T = covariance: S L_R, S = diag(sd), L_R L_R^T = R the correlation (LDLT:
+// P^T L D L^T P; semi-definite allowed).
 Eigen::MatrixXd CovarianceFactor(const Eigen::MatrixXd& c) {
   if (c.rows() == 0) return c;
-  const Eigen::LDLT<Eigen::MatrixXd> ldlt(c);
+  Eigen::VectorXd sd;
+  const Eigen::LDLT<Eigen::MatrixXd> ldlt(CorrelationOf(c, &sd));
   const Eigen::VectorXd d = ldlt.vectorD().cwiseMax(0.0).cwiseSqrt();
   Eigen::MatrixXd L = ldlt.matrixL();
-  L = ldlt.transpositionsP().transpose() * (L * d.asDiagonal());
+  L = sd.asDiagonal() * (ldlt.transpositionsP().transpose() * (L * d.asDiagonal()));
   return L;
 }
 

@@ -1,11 +1,18 @@
 // `bumpless robustness` (issue 18) on the real executable: thread counts give the same bytes,
 // bad input exits 2 naming the flag and the field, no progress when stderr is not a terminal.
+#include <cmath>
 #include <string>
+#include <vector>
+
+#include <Eigen/Core>
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "bumpless/app/robustness_command.h"
+#include "bumpless/core/simulator.h"
+#include "bumpless/io/config.h"
 #include "run_bumpless.h"
 #include "test_files.h"
 
@@ -17,6 +24,7 @@ using ::testing::HasSubstr;
 using testing::Outcome;
 using testing::ReadText;
 using testing::TempDir;
+using testing::WriteText;
 
 const std::string kScenario = BUMPLESS_SOURCE_DIR "/tests/apps/data/robustness_short.toml";
 const std::string kBox = " --vary k=995:1005 --vary b=50:200 --vary \"M=5.88 kg:5.92 kg\" ";
@@ -60,12 +68,147 @@ TEST(RobustnessCliTest, BadInputExits2NamingTheField) {
       {"--vary k=1:2 --confidence 1", "bumpless: --confidence: must be in ]0, 1[ (got 1)"},
       {"--vary stiffness=1:2", "--vary stiffness=1:2: unknown plant parameter stiffness"},
       {"--normal k=1000:-5", "the standard deviation must be a finite number >= 0"},
-      {"", "--vary or --normal: give at least one sampled parameter"},
+      {"", "--vary, --normal or --bench: give at least one sampled parameter"},
   };
   for (const Case& c : cases) {
     const Outcome r = Bumpless(dir, "robustness " + kScenario + " --samples 2 " + c.args);
     EXPECT_EQ(r.status, 2) << c.args;
     EXPECT_THAT(r.err, HasSubstr(c.message)) << c.args;
+  }
+}
+
+// ---- --bench: the rig drawn from an identified bench's covariance. ----
+
+// A bench of k, b, M with standard errors 50 N/m, 10 N s/m, 0.1 kg and correlations
+// r(k, b) = -0.6, r(k, M) = 0.3, r(b, M) = 0.5 (positive definite: determinant 0.12).
+io::PlantUncertainty ThreeParameterUncertainty() {
+  io::PlantUncertainty u;
+  u.names = {"k", "b", "M"};
+  u.std_error = {50.0, 10.0, 0.1};
+  u.correlation.resize(3, 3);
+  u.correlation << 1.0, -0.6, 0.3, -0.6, 1.0, 0.5, 0.3, 0.5, 1.0;
+  return u;
+}
+
+TEST(RobustnessBenchTest, TheSampleCovarianceIsTheBenchsCovariance) {
+  // The bench file as identify writes it, read back, sampled 4000 times (no simulation runs):
+  // every variance within 4 standard errors (sqrt(2 / n) relative), every correlation within
+  // 4 (1 - r^2) / sqrt(n), the means within 4 sd / sqrt(n).
+  TempDir dir;
+  const io::PlantUncertainty u = ThreeParameterUncertainty();
+  WriteText(dir / "bench.toml", io::FormatBenchToml(DefaultPlant(), u, "a test bench"));
+  const io::ScenarioFile bench = io::ReadScenarioFile(dir / "bench.toml");
+  ASSERT_TRUE(bench.uncertainty.has_value());
+  optim::RobustnessOptions o;
+  o.scenario = DefaultScenario();
+  o.scenario.plant = bench.scenario.plant;
+  o.gaussian = BenchGaussian(bench.scenario.plant, *bench.uncertainty);
+  o.samples = 4000;
+  o.seed = 11;
+  optim::Validate(o);
+  const Eigen::Index n = 3;
+  Eigen::VectorXd sum = Eigen::VectorXd::Zero(n);
+  Eigen::MatrixXd sum2 = Eigen::MatrixXd::Zero(n, n);
+  for (std::size_t i = 0; i < o.samples; ++i) {
+    std::vector<double> p;
+    const Scenario s = optim::SampleScenario(o, i, &p);
+    ASSERT_EQ(p.size(), 3u);
+    EXPECT_EQ(s.plant.k, p[0]);
+    EXPECT_EQ(s.plant.M, p[2]);
+    const Eigen::Vector3d x(p[0], p[1], p[2]);
+    sum += x;
+    sum2 += x * x.transpose();
+  }
+  const double N = static_cast<double>(o.samples);
+  const Eigen::VectorXd mean = sum / N;
+  const Eigen::MatrixXd cov = sum2 / N - mean * mean.transpose();
+  const Eigen::Vector3d truth(DefaultPlant().k, DefaultPlant().b, DefaultPlant().M);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const double sd = u.std_error[static_cast<std::size_t>(i)];
+    EXPECT_NEAR(mean[i], truth[i], 4.0 * sd / std::sqrt(N)) << u.names[i];
+    EXPECT_NEAR(cov(i, i) / (sd * sd), 1.0, 4.0 * std::sqrt(2.0 / N)) << u.names[i];
+    for (Eigen::Index j = 0; j < i; ++j) {
+      const double r = u.correlation(i, j);
+      EXPECT_NEAR(cov(i, j) / std::sqrt(cov(i, i) * cov(j, j)), r,
+                  4.0 * (1.0 - r * r) / std::sqrt(N))
+          << u.names[i] << ", " << u.names[j];
+    }
+  }
+}
+
+TEST(RobustnessBenchTest, TheCommandSamplesTheBenchAndRejectsABadMatrix) {
+  TempDir dir;
+  PlantParams plant = DefaultPlant();
+  plant.k = 1010.0;  // the bench's plant is the mean
+  WriteText(dir / "bench.toml",
+            io::FormatBenchToml(plant, ThreeParameterUncertainty(), "a test bench"));
+  const Outcome r = Bumpless(
+      dir, "robustness " + kScenario + " --bench bench.toml --samples 3 --threads 1 --json b.json");
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_THAT(r.out, HasSubstr("sampled    k [N/m] normal, mean 1010, sd 50 (truncated), "
+                               "correlated: --bench bench.toml"));
+  const nlohmann::json j = nlohmann::json::parse(ReadText(dir / "b.json"));
+  ASSERT_EQ(j["parameters"].size(), 3u);
+  EXPECT_EQ(j["parameters"][0]["name"], "k");
+  EXPECT_EQ(j["parameters"][0]["mean"], 1010.0);
+  EXPECT_EQ(j["parameters"][1]["sd"], 10.0);
+  EXPECT_EQ(j["bench"]["correlation"][0][1], -0.6);
+  EXPECT_EQ(j["bench"]["names"][2], "M");
+
+  struct Case {
+    std::string table;
+    std::string message;
+  };
+  const std::string head = "[uncertainty]\nnames = [\"k\", \"b\"]\nstd_error = [10, 1]\n";
+  const Case cases[] = {
+      {head + "correlation = [[1, 0.5], [0.4, 1]]\n",
+       "bad.toml:4: uncertainty.correlation: must be symmetric: [0][1] = 0.5 but [1][0] = 0.4"},
+      {"[uncertainty]\nnames = [\"k\", \"b\", \"M\"]\nstd_error = [10, 1, 0.1]\n"
+       "correlation = [[1, 0.9, -0.9], [0.9, 1, 0.9], [-0.9, 0.9, 1]]\n",
+       "bad.toml:4: uncertainty.correlation: must be positive semi-definite"},
+      {head + "correlation = [[1, 0.5]]\n", "bad.toml:4: uncertainty.correlation: must be 2 x 2"},
+      {"[plant]\nk = 1000\n", "--bench bad.toml: has no [uncertainty] table"},
+  };
+  for (const Case& c : cases) {
+    WriteText(dir / "bad.toml", c.table);
+    const Outcome bad =
+        Bumpless(dir, "robustness " + kScenario + " --bench bad.toml --samples 2 --threads 1");
+    EXPECT_EQ(bad.status, 2) << c.table;
+    EXPECT_THAT(bad.err, HasSubstr(c.message)) << c.table;
+  }
+}
+
+TEST(RobustnessBenchTest, IdentifyWritesTheCovarianceThatRobustnessSamples) {
+  // identify --out-bench on the shipped commissioning log (F_S tied to F_C), then robustness
+  // --bench on the file: the table holds the free parameters' robust standard errors of the
+  // JSON, the tied F_S with correlation 1 to F_C, and every draw keeps F_S = F_C.
+  TempDir dir;
+  const Outcome id =
+      Bumpless(dir, "identify " + testing::Quote(BUMPLESS_DATA_DIR "/logs/commissioning.csv") +
+                        " --json id.json --out-bench identified.toml");
+  ASSERT_EQ(id.status, 0) << id.err;
+  const nlohmann::json j = nlohmann::json::parse(ReadText(dir / "id.json"));
+  const io::ScenarioFile bench = io::ReadScenarioFile(dir / "identified.toml");
+  ASSERT_TRUE(bench.uncertainty.has_value());
+  const io::PlantUncertainty& u = *bench.uncertainty;
+  ASSERT_EQ(u.names, (std::vector<std::string>{"k", "b", "F_C", "ra", "F_S"}));
+  for (std::size_t i = 0; i + 1 < u.names.size(); ++i) {
+    EXPECT_EQ(u.std_error[i], static_cast<double>(j["parameters"][u.names[i]]["robust_std_error"]))
+        << u.names[i];
+  }
+  EXPECT_EQ(u.std_error[4], u.std_error[2]);
+  EXPECT_EQ(u.correlation(4, 2), 1.0);
+  EXPECT_EQ(u.correlation.row(4).head(4), u.correlation.row(2).head(4));
+  EXPECT_GT(u.correlation(0, 1), 0.0);  // k and b: both from the force's slope
+  const Outcome r =
+      Bumpless(dir, "robustness " + kScenario +
+                        " --bench identified.toml --samples 4 --worst 4 --json r.json");
+  ASSERT_EQ(r.status, 0) << r.err;
+  const nlohmann::json rj = nlohmann::json::parse(ReadText(dir / "r.json"));
+  ASSERT_EQ(rj["worst_cases"].size(), 4u);
+  for (const nlohmann::json& w : rj["worst_cases"]) {
+    EXPECT_EQ(w["parameters"]["F_S"], w["parameters"]["F_C"]);
+    EXPECT_NE(w["parameters"]["k"], j["parameters"]["k"]["estimate"]);
   }
 }
 

@@ -23,6 +23,7 @@ namespace {
 
 using app::testing::TempDir;
 using app::testing::WriteText;
+using ::testing::AllOf;
 using ::testing::HasSubstr;
 using ::testing::StartsWith;
 
@@ -171,7 +172,7 @@ TEST(ConfigErrorTest, UnknownKeyIsReportedInFileOrder) {
 TEST(ConfigErrorTest, UnknownTable) {
   EXPECT_EQ(LoadError("# comment\n[plants]\nM = 1\n"),
             "scenario.toml:2: plants: unknown table (expected one of include, plant, model, "
-            "controller, program, switching, simulation, commission)");
+            "controller, program, switching, simulation, commission, uncertainty)");
   EXPECT_EQ(LoadError("[plant.pump]\nra = 1\n"),
             "scenario.toml:1: plant.pump: unknown table (expected one of M, b, k, g, F_offset, "
             "F_C, F_S, v_s, v_t, S, stroke, V0, beta, pP, pT, ra, u_max, p_reg, "
@@ -670,6 +671,76 @@ TEST(ConfigWriterTest, ABenchFileIsTheScenarioFilesPlantTableAndReadsBackWithIts
   ExpectPlantEq(back.plant, p);
   EXPECT_EQ(back.plant.valve, ValveModel::kSecondOrder);
   EXPECT_FALSE(back.model.has_value());
+}
+
+// Issue 18: an identified bench keeps the covariance of its free parameters.
+TEST(ConfigWriterTest, ABenchsUncertaintyReadsBackBitForBit) {
+  PlantParams p = DefaultPlant();
+  p.k = 2512.345678901234;
+  PlantUncertainty u;
+  u.names = {"k", "b", "M"};
+  u.std_error = {12.345678901234, 0.1 / 3.0, 0.0};
+  u.correlation.resize(3, 3);
+  u.correlation << 1.0, -0.7 / 3.0, 0.0, -0.7 / 3.0, 1.0, 0.0, 0.0, 0.0, 1.0;
+  const std::string bench = FormatBenchToml(p, u, "identified by a test");
+  EXPECT_THAT(bench, StartsWith(FormatBenchToml(p, "identified by a test")));
+  const ScenarioFile back = ReadScenarioString(bench, "bench.toml");
+  ExpectPlantEq(back.scenario.plant, p);
+  ASSERT_TRUE(back.uncertainty.has_value());
+  EXPECT_EQ(back.uncertainty->names, u.names);
+  EXPECT_EQ(back.uncertainty->std_error, u.std_error);
+  EXPECT_EQ(back.uncertainty->correlation, u.correlation);
+  EXPECT_GT(back.sources.at("uncertainty.correlation").line, 0);
+  const Eigen::MatrixXd c = CovarianceOf(*back.uncertainty);
+  EXPECT_DOUBLE_EQ(c(0, 1), u.std_error[0] * u.std_error[1] * u.correlation(0, 1));
+  EXPECT_EQ(c(2, 2), 0.0);
+}
+
+TEST(ConfigTest, ABadUncertaintyTableNamesTheField) {
+  const std::string head = "[uncertainty]\nnames = [\"k\", \"b\"]\nstd_error = [10, 1]\n";
+  const auto error = [&](const std::string& correlation) {
+    return LoadError(head + "correlation = " + correlation + "\n", "bench.toml");
+  };
+  EXPECT_EQ(error("[[1, 0.5], [0.5, 1]]"), "(no error)");
+  EXPECT_THAT(error("[[1, 0.5], [0.4, 1]]"),
+              AllOf(HasSubstr("bench.toml:4: uncertainty.correlation: must be symmetric"),
+                    HasSubstr("[0][1] = 0.5 but [1][0] = 0.4")));
+  EXPECT_THAT(error("[[1, 0.5], [0.5, 1], [0, 0]]"),
+              HasSubstr("bench.toml:4: uncertainty.correlation: must be 2 x 2"));
+  EXPECT_THAT(error("[[1, 0.5], [0.5]]"),
+              HasSubstr("bench.toml:4: uncertainty.correlation: row 1 must have 2 values"));
+  EXPECT_THAT(error("[[1, 0.5], [0.5, 2]]"),
+              HasSubstr("uncertainty.correlation: [1][1] (the diagonal) must be 1"));
+  EXPECT_THAT(error("[[1, 1.5], [1.5, 1]]"),
+              HasSubstr("uncertainty.correlation: [0][1] must be in [-1, 1]"));
+  EXPECT_THAT(error("[[1, \"x\"], [0.5, 1]]"), HasSubstr("uncertainty.correlation[0][1]"));
+  // Every entry within [-1, 1], symmetric, unit diagonal, yet no correlation matrix.
+  EXPECT_THAT(LoadError("[uncertainty]\nnames = [\"k\", \"b\", \"M\"]\n"
+                        "std_error = [10, 1, 0.1]\ncorrelation = [[1, 0.9, -0.9], "
+                        "[0.9, 1, 0.9], [-0.9, 0.9, 1]]\n",
+                        "bench.toml"),
+              HasSubstr("bench.toml:4: uncertainty.correlation: must be positive semi-definite"));
+  EXPECT_THAT(LoadError("[uncertainty]\nnames = [\"k\", \"kk\"]\nstd_error = [10, 1]\n"
+                        "correlation = [[1, 0], [0, 1]]\n",
+                        "bench.toml"),
+              HasSubstr("bench.toml:2: uncertainty.names[1]: must be a plant parameter"));
+  EXPECT_THAT(LoadError("[uncertainty]\nnames = [\"k\", \"b\"]\nstd_error = [10]\n"
+                        "correlation = [[1, 0], [0, 1]]\n",
+                        "bench.toml"),
+              HasSubstr("bench.toml:3: uncertainty.std_error: must have one value per name"));
+  EXPECT_THAT(LoadError("[uncertainty]\nnames = [\"k\", \"b\"]\nstd_error = [10, -1]\n"
+                        "correlation = [[1, 0], [0, 1]]\n",
+                        "bench.toml"),
+              HasSubstr("bench.toml:3: uncertainty.std_error[1]: must be a finite number >= 0"));
+  EXPECT_THAT(
+      LoadError("[uncertainty]\nnames = [\"k\"]\nstd_error = [\"10 N/mm\"]\n", "bench.toml"),
+      HasSubstr("uncertainty.correlation: required in [uncertainty]"));
+  // A quantity with its unit: the field's.
+  const ScenarioFile units = ReadScenarioString(
+      "[uncertainty]\nnames = [\"k\"]\nstd_error = [\"10 N/mm\"]\ncorrelation = [[1]]\n",
+      "bench.toml");
+  ASSERT_TRUE(units.uncertainty.has_value());
+  EXPECT_DOUBLE_EQ(units.uncertainty->std_error[0], 1e4);
 }
 
 TEST(ConfigWriterTest, AWrittenScenarioReadsBackBitForBit) {

@@ -14,6 +14,7 @@
 #include <set>
 #include <utility>
 
+#include <Eigen/Eigenvalues>
 #include <fmt/core.h>
 #include <toml++/toml.h>
 
@@ -86,8 +87,9 @@ constexpr std::array kSegmentTypes{Choice<SegmentType>{"hold", SegmentType::kHol
                                    Choice<SegmentType>{"move", SegmentType::kMove},
                                    Choice<SegmentType>{"force_sine", SegmentType::kForceSine}};
 
-constexpr std::array<std::string_view, 8> kRootKeys{
-    "include", "plant", "model", "controller", "program", "switching", "simulation", "commission"};
+constexpr std::array<std::string_view, 9> kRootKeys{"include",    "plant",      "model",
+                                                    "controller", "program",    "switching",
+                                                    "simulation", "commission", "uncertainty"};
 constexpr int kMaxIncludeDepth = 16;
 constexpr std::size_t kMaxIncludedFiles = 256;
 
@@ -692,6 +694,86 @@ void ApplyCommission(TableView& view, CommissionSettings& c, Sources& sources) {
 }
 
 // ---------------------------------------------------------------------------------------------
+// [uncertainty].
+
+// The array `name` of the table, each element read by `element(node, key)`.
+template <typename F>
+void ReadArray(TableView& view, std::string_view name, const F& element) {
+  const toml::node* node = view.Get(name);
+  if (node == nullptr) view.FailMissing(name, "required in [uncertainty]");
+  const auto* array = node->as_array();
+  if (array == nullptr) {
+    view.Fail(name, fmt::format("expected an array (got {})", TypeName(*node)));
+  }
+  for (std::size_t i = 0; i < array->size(); ++i) {
+    element(*array->get(i), fmt::format("{}[{}]", view.KeyOf(name), i));
+  }
+}
+
+PlantUncertainty ReadUncertainty(TableView& view, Sources& sources) {
+  sources["uncertainty"] = view.WhereTable();
+  PlantUncertainty u;
+  ReadArray(view, "names", [&](const toml::node& n, const std::string& key) {
+    const auto* s = n.as_string();
+    if (s == nullptr) {
+      FailNode(view.doc(), n, key, fmt::format("expected a parameter name (got {})", TypeName(n)));
+    }
+    u.names.push_back(s->get());
+  });
+  std::vector<std::vector<double>> rows;
+  ReadArray(view, "correlation", [&](const toml::node& n, const std::string& key) {
+    const auto* row = n.as_array();
+    if (row == nullptr) {
+      FailNode(view.doc(), n, key,
+               fmt::format("expected a row (an array of numbers) (got {})", TypeName(n)));
+    }
+    rows.emplace_back();
+    for (std::size_t j = 0; j < row->size(); ++j) {
+      rows.back().push_back(
+          toml_values::NumberOf(view.doc().name, *row->get(j), fmt::format("{}[{}]", key, j)));
+    }
+  });
+  const std::size_t n = u.names.size();
+  // std_error after the names: each in its field's unit.
+  ReadArray(view, "std_error", [&](const toml::node& node, const std::string& key) {
+    const std::size_t i = u.std_error.size();
+    std::string unit;
+    if (i < n) {
+      PlantParams probe;
+      ForEachField(probe, [&](std::string_view field, double&, std::string_view field_unit) {
+        if (field == u.names[i]) unit = std::string(field_unit);
+      });
+    }
+    u.std_error.push_back(unit.empty() ? toml_values::NumberOf(view.doc().name, node, key)
+                                       : QuantityOf(view.doc(), node, key, unit));
+  });
+  u.correlation = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(rows.size()),
+                                        static_cast<Eigen::Index>(rows.empty() ? 0 : n));
+  for (std::size_t i = 0; i < rows.size(); ++i) {
+    if (rows[i].size() != n) {
+      view.Fail("correlation", fmt::format("row {} must have {} values (one per name), not {}", i,
+                                           n, rows[i].size()));
+    }
+    for (std::size_t j = 0; j < n; ++j) {
+      u.correlation(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(j)) = rows[i][j];
+    }
+  }
+  for (std::string_view key : {"names", "std_error", "correlation"}) {
+    sources[JoinKey("uncertainty", key)] = view.Where(key);
+  }
+  view.RejectUnknown();
+  try {
+    Validate(u);
+  } catch (const FieldError& e) {
+    const std::string key = e.path().substr(e.path().find('.') + 1);
+    SourceLocation where = view.Where(key.substr(0, key.find('[')));
+    where.path = e.path();
+    throw e.At(std::move(where));
+  }
+  return u;
+}
+
+// ---------------------------------------------------------------------------------------------
 
 ScenarioFile Build(Loader loader, std::string name) {
   ScenarioFile out;
@@ -742,6 +824,10 @@ ScenarioFile Build(Loader loader, std::string name) {
       TableView view(doc, *t, "commission");
       ApplyCommission(view, out.commission, sources);
     }
+    if (const toml::table* t = RootTable(doc, "uncertainty")) {
+      TableView view(doc, *t, "uncertainty");
+      out.uncertainty = ReadUncertainty(view, sources);
+    }
   }
   return out;
 }
@@ -755,6 +841,83 @@ bool StripLast(std::string& path) {
 }
 
 }  // namespace
+
+void Validate(const PlantUncertainty& u) {
+  const std::size_t n = u.names.size();
+  PlantParams probe;
+  for (std::size_t i = 0; i < n; ++i) {
+    bool known = false;
+    ForEachField(probe, [&](std::string_view field, double&, std::string_view) {
+      known = known || field == u.names[i];
+    });
+    if (!known) {
+      throw FieldError(fmt::format("uncertainty.names[{}]", i),
+                       "must be a plant parameter (params.h ForEachField)", u.names[i]);
+    }
+    for (std::size_t j = 0; j < i; ++j) {
+      if (u.names[j] == u.names[i]) {
+        throw FieldError(fmt::format("uncertainty.names[{}]", i), "must name each parameter once",
+                         u.names[i]);
+      }
+    }
+  }
+  if (u.std_error.size() != n) {
+    throw FieldError("uncertainty.std_error", fmt::format("must have one value per name ({})", n),
+                     std::to_string(u.std_error.size()));
+  }
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!(u.std_error[i] >= 0.0) || !std::isfinite(u.std_error[i])) {
+      throw FieldError(fmt::format("uncertainty.std_error[{}]", i), "must be a finite number >= 0",
+                       FieldValueText(u.std_error[i]));
+    }
+  }
+  const Eigen::MatrixXd& r = u.correlation;
+  const auto size = static_cast<Eigen::Index>(n);
+  if (r.rows() != size || r.cols() != size) {
+    throw FieldError("uncertainty.correlation",
+                     fmt::format("must be {} x {} (one row and column per name)", n, n),
+                     fmt::format("{} x {}", r.rows(), r.cols()));
+  }
+  constexpr double kTol = 1e-12;  // written values round-trip exactly: rounding only
+  for (Eigen::Index i = 0; i < size; ++i) {
+    for (Eigen::Index j = 0; j < size; ++j) {
+      const std::string at = fmt::format("[{}][{}]", i, j);
+      if (!std::isfinite(r(i, j))) {
+        throw FieldError("uncertainty.correlation", at + " must be finite",
+                         FieldValueText(r(i, j)));
+      }
+      if (i == j && std::abs(r(i, i) - 1.0) > kTol) {
+        throw FieldError("uncertainty.correlation", at + " (the diagonal) must be 1",
+                         FieldValueText(r(i, i)));
+      }
+      if (std::abs(r(i, j)) > 1.0 + kTol) {
+        throw FieldError("uncertainty.correlation", at + " must be in [-1, 1]",
+                         FieldValueText(r(i, j)));
+      }
+      if (std::abs(r(i, j) - r(j, i)) > kTol) {
+        throw FieldError("uncertainty.correlation",
+                         fmt::format("must be symmetric: {} = {} but [{}][{}] = {}", at,
+                                     FieldValueText(r(i, j)), j, i, FieldValueText(r(j, i))));
+      }
+    }
+  }
+  if (size > 0) {
+    const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eigen(r, Eigen::EigenvaluesOnly);
+    const double smallest = eigen.eigenvalues().minCoeff();
+    if (eigen.info() != Eigen::Success || smallest < -1e-9) {
+      throw FieldError("uncertainty.correlation",
+                       "must be positive semi-definite (smallest eigenvalue " +
+                           FieldValueText(smallest) + " < 0): not a correlation matrix");
+    }
+  }
+}
+
+Eigen::MatrixXd CovarianceOf(const PlantUncertainty& u) {
+  const Eigen::VectorXd d = Eigen::Map<const Eigen::VectorXd>(
+      u.std_error.data(), static_cast<Eigen::Index>(u.std_error.size()));
+  Eigen::MatrixXd c = d.asDiagonal() * u.correlation * d.asDiagonal();
+  return 0.5 * (c + c.transpose());
+}
 
 ScenarioFile ReadScenarioFile(const std::filesystem::path& file) {
   const std::string name = file.string();

@@ -58,6 +58,40 @@ std::string FormatBenchToml(const PlantParams& plant, std::string_view comment) 
   return out;
 }
 
+std::string FormatBenchToml(const PlantParams& plant, const PlantUncertainty& u,
+                            std::string_view comment) {
+  std::string out = FormatBenchToml(plant, comment);
+  const std::size_t n = u.names.size();
+  out += "\n[uncertainty]\n";
+  out +=
+      "# The free parameters' standard errors and correlation: covariance D R D, D = "
+      "diag(std_error);\n";
+  out += "# the means are the [plant] values.\n";
+  std::string names, errors, units;
+  for (std::size_t i = 0; i < n; ++i) {
+    names += fmt::format("{}\"{}\"", i ? ", " : "", u.names[i]);
+    errors += fmt::format("{}{}", i ? ", " : "", Number(u.std_error[i]));
+    std::string unit;
+    PlantParams probe;
+    ForEachField(probe, [&](std::string_view field, const double&, std::string_view field_unit) {
+      if (field == u.names[i]) unit = std::string(field_unit);
+    });
+    units += fmt::format("{}{}", i ? ", " : "", unit);
+  }
+  out += fmt::format("names = [{}]\n", names);
+  out += fmt::format("std_error = [{}]  # [{}]\n", errors, units);
+  out += "correlation = [  # [1]\n";
+  for (Eigen::Index i = 0; i < u.correlation.rows(); ++i) {
+    std::string row;
+    for (Eigen::Index j = 0; j < u.correlation.cols(); ++j) {
+      row += fmt::format("{}{}", j ? ", " : "", Number(u.correlation(i, j)));
+    }
+    out += fmt::format("  [{}],\n", row);
+  }
+  out += "]\n";
+  return out;
+}
+
 std::string FormatScenarioToml(const Scenario& s, std::string_view comment) {
   std::string out = FormatBenchToml(s.plant, comment);
   if (s.model) {

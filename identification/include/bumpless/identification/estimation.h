@@ -139,6 +139,8 @@
 #include <string_view>
 #include <vector>
 
+#include <Eigen/Core>
+
 #include "bumpless/core/params.h"
 #include "bumpless/identification/differentiator.h"
 #include "bumpless/identification/free_parameters.h"
@@ -290,7 +292,12 @@ struct IdentificationResult {
   IdentificationStatus status = IdentificationStatus::kFailed;
   std::string message = "Estimate was not called.";
   std::vector<ParameterEstimate> parameters;  // the free ones first, in option order, then none
-  PlantParams plant;                          // initial with the estimates substituted
+  // Correlation of the free parameters (rows and columns in `parameters` order): of the robust
+  // (HAC) covariance when it was computed, else of the classical one; empty without a
+  // covariance [1]. With the robust standard errors D (robust_std_error, else std_error),
+  // D R D is the covariance the bench file records (`identify --out-bench`, [uncertainty]).
+  Eigen::MatrixXd correlation;
+  PlantParams plant;  // initial with the estimates substituted
   std::vector<ChannelFit> channels;
   FittedOutputs fitted;                       // EstimateByShooting only; empty otherwise
   std::vector<std::string> not_identifiable;  // names

@@ -9,10 +9,12 @@
 // Sampling, per sample i (0-based), from its own generator std::mt19937_64 seeded with
 // SampleSeed(seed, i), so that a sample does not depend on which worker or rank runs it:
 //   box:      each ParameterRange, in order, uniform on [lo, hi];
-//   gaussian: then x = mean + L z, L L^T = covariance (Cholesky; LDLT for a semi-definite
-//             one), z standard normal; a draw that leaves the plant's valid domain
-//             (Validate(PlantParams)) is redrawn, up to kMaxGaussianRedraws times: a truncated
-//             normal. A parameter may appear in one of the two only;
+//   gaussian: then x = mean + S L z, covariance = S R S with S = diag(sd) and R the
+//             correlation, L L^T = R (LDLT, a semi-definite R allowed: a parameter tied to
+//             another by a correlation of 1 moves with it), z standard normal; a draw that
+//             leaves the plant's valid domain (Validate(PlantParams)) is redrawn, up to
+//             kMaxGaussianRedraws times: a truncated normal. A parameter may appear in one of
+//             the two only;
 //   noise:    the scenario's sensor noise (simulation.noise), its seed the generator's next
 //             output.
 //

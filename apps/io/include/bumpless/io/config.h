@@ -28,6 +28,12 @@
 //                  x0 = [y, v, p1, p2] (SI; default: at rest at program.y_start)
 //   [simulation.noise]  sigma_y [m], sigma_p [Pa], feed_back (bool), seed (integer in
 //                  [0, 2^64): a TOML integer >= 0, or a string of digits for any value)
+//   [uncertainty]  a bench's identified uncertainty (written by `bumpless identify --out-bench`,
+//                  read by `bumpless robustness --bench`): names = ["k", ...] (PlantParams
+//                  fields, each once), std_error = [...] (one per name, in the field's SI
+//                  unit, >= 0), correlation = [[1, r01, ...], ...] (n x n, symmetric, unit
+//                  diagonal, |r| <= 1, positive semi-definite [1]). The means are the final
+//                  [plant] values of those fields. Included files: the last table read wins.
 //   [commission]   read by `bumpless commission` only (commissioning/settings.h):
 //                  position_max_error [m], force_rms_error [N], free = ["k", ...],
 //                  verify_stiffness_factors = [0.8, 1, 1.25]
@@ -61,6 +67,8 @@
 #include <string_view>
 #include <vector>
 
+#include <Eigen/Core>
+
 #include "bumpless/commissioning/settings.h"
 #include "bumpless/core/simulator.h"
 #include "bumpless/core/validation.h"
@@ -89,12 +97,31 @@ std::string DescribeSeedError(std::string_view text);
 /// its defaults.
 using commissioning::CommissionSettings;
 
+/// The [uncertainty] table: the free parameters of an identified bench, their standard errors
+/// and their correlation. The covariance is D R D, D = diag(std_error) (CovarianceOf).
+struct PlantUncertainty {
+  std::vector<std::string> names;  // PlantParams fields (ForEachField keys), each once
+  std::vector<double> std_error;   // one per name [unit of the field], finite, >= 0
+  Eigen::MatrixXd correlation;     // n x n, symmetric, unit diagonal, PSD [1]
+};
+
+/// @throws FieldError "uncertainty.names" (not a plant field, or twice),
+/// "uncertainty.std_error" (count, not finite, < 0), "uncertainty.correlation" (not n x n, not
+/// finite, not symmetric, diagonal not 1, |r| > 1, not positive semi-definite).
+void Validate(const PlantUncertainty& u);
+
+/// D R D [unit_i unit_j]: the covariance of the fields named.
+Eigen::MatrixXd CovarianceOf(const PlantUncertainty& u);
+
 /// A parsed scenario and where each of its values came from.
 struct ScenarioFile {
   Scenario scenario;
   /// The [commission] table (defaults when absent); its keys are in `sources` as
   /// "commission.<key>".
   CommissionSettings commission;
+  /// The [uncertainty] table, validated (Validate(PlantUncertainty)); its keys are in `sources`
+  /// as "uncertainty.<key>".
+  std::optional<PlantUncertainty> uncertainty;
   /// Core field path -> location of the key that set it. Paths are the ones core's Validate
   /// functions name: "plant.M", "model.k", "controller.position.c1", "controller.Ts",
   /// "program.segments[2].duration", "switching.hysteresis.release",
@@ -144,6 +171,10 @@ std::string FormatScenarioToml(const Scenario& scenario, std::string_view commen
 /// PlantParams field and the valve model), read back bit for bit; a scenario file includes it
 /// (`include = "bench.toml"`).
 std::string FormatBenchToml(const PlantParams& plant, std::string_view comment = {});
+
+/// The same with the [uncertainty] table after [plant] (values round-trip bit for bit).
+std::string FormatBenchToml(const PlantParams& plant, const PlantUncertainty& uncertainty,
+                            std::string_view comment = {});
 
 /// ReadScenarioString + CheckScenario(Validate(const Scenario&)).
 /// @throws ConfigError
