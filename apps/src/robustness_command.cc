@@ -56,6 +56,7 @@ struct RobustnessFlags {
   std::vector<std::string> vary;
   std::vector<std::string> normal;
   std::string bench;
+  std::optional<int> control_delay;
   std::size_t samples = 1000;
   std::uint64_t seed = 1;
   int threads = 0;
@@ -126,6 +127,7 @@ std::tuple<std::string, double, double> NamePair(std::string_view flag, const st
        {std::pair<std::string_view, std::string_view>{"robustness.samples", "--samples"},
         {"robustness.threads", "--threads"},
         {"robustness.confidence", "--confidence"},
+        {"simulation.control_delay", "--control-delay"},
         {"robust_dead_zone.target", "--target"}}) {
     if (path == field) throw std::invalid_argument(fmt::format("{}: {}", flag, e.detail()));
   }
@@ -186,6 +188,7 @@ optim::RobustnessOptions OptionsOf(const RobustnessFlags& flags, const Scenario&
     }
     o.gaussian = std::move(g);
   }
+  if (flags.control_delay) o.scenario.simulation.control_delay = *flags.control_delay;
   o.samples = flags.samples;
   o.seed = flags.seed;
   o.threads = flags.threads;
@@ -263,6 +266,8 @@ int RunRobustness(const RobustnessFlags& flags, std::ostream& out, std::ostream&
                                : std::string());
       }
     }
+    out << fmt::format("delay      {} control period(s) from computing a command to applying it\n",
+                       o.scenario.simulation.control_delay);
     out << fmt::format("failed     {} run(s) did not complete\n\n", r.failed_runs);
     const std::string ci =
         fmt::format("{:g} % {} interval", 100.0 * r.confidence, optim::ToString(r.interval));
@@ -335,6 +340,7 @@ int RunRobustness(const RobustnessFlags& flags, std::ostream& out, std::ostream&
                       {"names", bench->uncertainty.names},
                       {"correlation", std::move(rows)}};
       }
+      j["control_delay"] = o.scenario.simulation.control_delay;
       j["failed_runs"] = r.failed_runs;
       j["switches"] = nlohmann::ordered_json::array();
       for (const optim::SwitchRobustness& s : r.switches) {
@@ -424,6 +430,10 @@ void AddRobustnessCommand(CLI::App& app, CommandList& commands) {
                   "replaces the scenario's, and the rig is drawn from the multivariate normal of "
                   "its [uncertainty] (standard errors, correlation)")
       ->type_name("PATH");
+  cmd->add_option("--control-delay", flags->control_delay,
+                  "0 or 1: every sample applies the command computed at sample k at k + 1 (1), "
+                  "overriding simulation.control_delay")
+      ->option_text("N");
   cmd->add_option("--samples", flags->samples, "Number of samples (default 1000)")
       ->option_text("N");
   AddSeedOption(*cmd, flags->seed, "Seed of the study (default 1); sample i from (seed, i)");

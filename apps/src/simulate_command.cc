@@ -40,7 +40,9 @@ struct SimulateFlags {
   double plant_step = 0.0;
   int decimation = 0;
   std::uint64_t seed = 0;
+  int control_delay = 0;
   CLI::Option* plant_step_option = nullptr;
+  CLI::Option* control_delay_option = nullptr;
   CLI::Option* decimation_option = nullptr;
   CLI::Option* seed_option = nullptr;
 };
@@ -68,6 +70,10 @@ int RunSimulate(const SimulateArgs& args, std::ostream& out, std::ostream& err) 
     if (args.seed) {
       file.scenario.simulation.noise.seed = *args.seed;
       file.sources["simulation.noise.seed"] = io::SourceLocation{"", 0, "--seed"};
+    }
+    if (args.control_delay) {
+      file.scenario.simulation.control_delay = *args.control_delay;
+      file.sources["simulation.control_delay"] = io::SourceLocation{"", 0, "--control-delay"};
     }
 
     // 2. The outputs, before any work.
@@ -154,6 +160,12 @@ void AddSimulateCommand(CLI::App& app, CommandList& commands) {
                        "Log every N-th control sample (N >= 1), overriding "
                        "simulation.decimation (default 1: every control period Ts)")
           ->option_text("N");
+  flags->control_delay_option =
+      simulate
+          ->add_option("--control-delay", flags->control_delay,
+                       "0 or 1: the command computed at sample k is applied at k + 1 (1), "
+                       "overriding simulation.control_delay (default 0)")
+          ->option_text("N");
   flags->seed_option =
       AddSeedOption(*simulate, flags->seed,
                     "Seed of the sensor noise ([simulation.noise] sigma_y, sigma_p), in "
@@ -187,6 +199,9 @@ void AddSimulateCommand(CLI::App& app, CommandList& commands) {
                           args.decimation = flags->decimation;
                         }
                         if (flags->seed_option->count() > 0) args.seed = flags->seed;
+                        if (flags->control_delay_option->count() > 0) {
+                          args.control_delay = flags->control_delay;
+                        }
                         return RunSimulate(args, out, err);
                       }});
 }

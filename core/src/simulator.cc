@@ -160,6 +160,9 @@ void Validate(const Scenario& s, SeriesStorage storage) {
     FailSimulation("plant_step", what.str(), o.plant_step);
   }
   if (o.decimation < 1) FailSimulation("decimation", "must be >= 1", o.decimation);
+  if (o.control_delay != 0 && o.control_delay != 1) {
+    FailSimulation("control_delay", "must be 0 or 1 (control periods)", o.control_delay);
+  }
   if (!(o.t_end >= 0.0) || !std::isfinite(o.t_end))
     FailSimulation("t_end", "must be >= 0 s", o.t_end);
   ValidateRunLength(s, storage);
@@ -234,7 +237,10 @@ bool Simulation::Step() {
   const SupervisorOutput out = supervisor_.Step(t, fed_back);
   const Command cmd = out.mode == Mode::kPosition ? position_.Compute(fed_back, out.position)
                                                   : force_.Compute(fed_back, out.force);
-  const double a = PlantDerivative(plant, x_, cmd.u)[kV];
+  // The command applied over this period: this sample's, or the previous one's.
+  const double u = opt.control_delay == 1 ? computed_u_ : cmd.u;
+  computed_u_ = cmd.u;
+  const double a = PlantDerivative(plant, x_, u)[kV];
 
   const auto& zones = supervisor_.dead_zones();
   const int decided = static_cast<int>(zones.size());
@@ -252,7 +258,7 @@ bool Simulation::Step() {
                                                       measured[kP1],
                                                       measured[kP2],
                                                       plant.S * (measured[kP1] - measured[kP2]),
-                                                      cmd.u,
+                                                      u,
                                                       out.position.y,
                                                       out.position.v,
                                                       out.position.a,
@@ -278,13 +284,13 @@ bool Simulation::Step() {
   bool inside = false;
   switch (plant.valve) {
     case ValveModel::kStatic:
-      inside = IntegratePeriod<4>(t, cmd.u);
+      inside = IntegratePeriod<4>(t, u);
       break;
     case ValveModel::kFirstOrder:
-      inside = IntegratePeriod<5>(t, cmd.u);
+      inside = IntegratePeriod<5>(t, u);
       break;
     case ValveModel::kSecondOrder:
-      inside = IntegratePeriod<6>(t, cmd.u);
+      inside = IntegratePeriod<6>(t, u);
       break;
   }
   if (!inside) return false;

@@ -66,6 +66,7 @@ TEST(RobustnessCliTest, BadInputExits2NamingTheField) {
       {"--vary k=1:2 --target 1.5", "bumpless: --target: must be in ]0, 1[ (got 1.5)"},
       {"--vary k=1:2 --target 0", "bumpless: --target: must be in ]0, 1[ (got 0)"},
       {"--vary k=1:2 --confidence 1", "bumpless: --confidence: must be in ]0, 1[ (got 1)"},
+      {"--vary k=1:2 --control-delay 2", "bumpless: --control-delay: must be 0 or 1"},
       {"--vary stiffness=1:2", "--vary stiffness=1:2: unknown plant parameter stiffness"},
       {"--normal k=1000:-5", "the standard deviation must be a finite number >= 0"},
       {"", "--vary, --normal or --bench: give at least one sampled parameter"},
@@ -75,6 +76,25 @@ TEST(RobustnessCliTest, BadInputExits2NamingTheField) {
     EXPECT_EQ(r.status, 2) << c.args;
     EXPECT_THAT(r.err, HasSubstr(c.message)) << c.args;
   }
+}
+
+TEST(RobustnessCliTest, TheControlDelayIsAFactorOfTheStudy) {
+  // The same samples with and without the one-sample delay: the study says which it ran,
+  // and the delay moves the switch-back peaks.
+  TempDir dir;
+  for (const char* delay : {"0", "1"}) {
+    const Outcome r = Bumpless(dir, "robustness " + kScenario + kBox +
+                                        "--samples 3 --threads 1 --control-delay " + delay +
+                                        " --json d" + delay + ".json");
+    ASSERT_EQ(r.status, 0) << r.err;
+    EXPECT_THAT(r.out, HasSubstr(std::string("delay      ") + delay + " control period(s)"));
+  }
+  const nlohmann::json d0 = nlohmann::json::parse(ReadText(dir / "d0.json"));
+  const nlohmann::json d1 = nlohmann::json::parse(ReadText(dir / "d1.json"));
+  EXPECT_EQ(d0["control_delay"], 0);
+  EXPECT_EQ(d1["control_delay"], 1);
+  EXPECT_EQ(d0["worst_cases"].size(), d1["worst_cases"].size());
+  EXPECT_NE(d0["switches"][1]["margin_N"]["min"], d1["switches"][1]["margin_N"]["min"]);
 }
 
 // ---- --bench: the rig drawn from an identified bench's covariance. ----

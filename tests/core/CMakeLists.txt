@@ -8,6 +8,11 @@ bumpless_add_test(core_support_test
   SOURCES thread_pool_test.cc time_series_test.cc
   LIBRARIES bumpless::core)
 
+# Issue 18: the optional one-sample control delay.
+bumpless_add_test(control_delay_test
+  SOURCES control_delay_test.cc
+  LIBRARIES bumpless::core)
+
 bumpless_add_test(valve_test
   SOURCES valve_test.cc
   LIBRARIES bumpless::core)

@@ -89,6 +89,7 @@ void ExpectSwitchingEq(const SwitchingOptions& a, const SwitchingOptions& e) {
 void ExpectSimulationEq(const SimulationOptions& a, const SimulationOptions& e) {
   EXPECT_EQ(a.plant_step, e.plant_step);
   EXPECT_EQ(a.decimation, e.decimation);
+  EXPECT_EQ(a.control_delay, e.control_delay);
   EXPECT_EQ(a.t_end, e.t_end);
   EXPECT_EQ(a.x0.has_value(), e.x0.has_value());
   EXPECT_EQ(a.noise.sigma_y, e.noise.sigma_y);
@@ -216,6 +217,9 @@ TEST(ConfigErrorTest, NonNumericValue) {
   EXPECT_EQ(LoadError("[plant]\nM = [1, 2]\n"),
             "scenario.toml:2: plant.M: expected a number [kg] or a string \"<number> <unit>\" "
             "with a unit of kg or g (got an array)");
+  EXPECT_EQ(LoadError("[simulation]\ncontrol_delay = 2\n"),
+            "scenario.toml:2: simulation.control_delay: must be 0 or 1 (control periods) (got "
+            "2)");
   EXPECT_EQ(LoadError("[simulation]\ndecimation = 2.5\n"),
             "scenario.toml:2: simulation.decimation: expected an integer (got 2.5)");
   EXPECT_EQ(LoadError("[controller]\nvelocity_prediction = \"yes\"\n"),
@@ -758,6 +762,7 @@ TEST(ConfigWriterTest, AWrittenScenarioReadsBackBitForBit) {
   s.switching.hysteresis = {HysteresisSignal::kForce, 2.0, 7.5};
   s.switching.entry = ForceEntry::kForceThreshold;
   s.simulation.noise = {1e-6, 1e4, false, 12345678901234ULL};
+  s.simulation.control_delay = 1;
   s.simulation.x0 = EquilibriumState(s.plant, 0.01);
   std::get<ForceSineSegment>(s.program.segments[3]).ramp_periods = 0.25;
 

@@ -568,6 +568,13 @@ void ApplySimulation(TableView& view, SimulationOptions& o, Sources& sources) {
     o.decimation = static_cast<int>(*v);
     record("decimation");
   }
+  if (const auto v = Integer(view, "control_delay")) {
+    if (*v != 0 && *v != 1) {
+      view.Fail("control_delay", fmt::format("must be 0 or 1 (control periods) (got {})", *v));
+    }
+    o.control_delay = static_cast<int>(*v);
+    record("control_delay");
+  }
   if (const auto v = Quantity(view, "t_end", "s")) {
     o.t_end = *v;
     record("t_end");

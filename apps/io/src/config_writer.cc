@@ -164,6 +164,9 @@ std::string FormatScenarioToml(const Scenario& s, std::string_view comment) {
   out += "\n[simulation]\n";
   Line(out, "plant_step", o.plant_step, "s");
   out += fmt::format("decimation = {}\n", o.decimation);
+  if (o.control_delay != 0) {
+    out += fmt::format("control_delay = {}  # [control periods]\n", o.control_delay);
+  }
   Line(out, "t_end", o.t_end, "s");
   if (o.x0) {
     out += fmt::format("x0 = [{}, {}, {}, {}]  # [m, m/s, Pa, Pa]\n", Number((*o.x0)[0]),

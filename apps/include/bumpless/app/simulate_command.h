@@ -21,6 +21,7 @@ struct SimulateArgs {
   std::optional<double> plant_step;   // overrides simulation.plant_step [s]
   std::optional<int> decimation;      // overrides simulation.decimation
   std::optional<std::uint64_t> seed;  // overrides simulation.noise.seed
+  std::optional<int> control_delay;   // overrides simulation.control_delay [control periods]
 };
 
 /// Runs the command. Prints the summary on `out` and "bumpless: <message>" lines on `err`;

@@ -2,7 +2,8 @@
 //
 // Each control period Ts: sample the state, let the supervisor choose the mode and reference,
 // evaluate the active law once, hold u (zero-order hold) while n = Ts / h classical RK4 steps
-// of size h integrate the plant. Deterministic; never prints; no heap allocation in the loop
+// of size h integrate the plant (with simulation.control_delay = 1, the u held is the one
+// computed at the previous sample). Deterministic; never prints; no heap allocation in the loop
 // once the result is reserved.
 //
 // With spool dynamics (plant.valve, plant.h) the plant state carries the valve states; the
@@ -45,6 +46,11 @@ struct SimulationOptions {
   std::optional<State> x0;   // initial state; default: at rest at program.y_start
                              // (the spool, if it has dynamics, starts at rest at 0)
   SensorNoise noise;
+  /// Control periods between computing a command and applying it: 0 (applied over its own
+  /// period) or 1 (the command computed at sample k is applied over period k + 1, u = 0 V over
+  /// the first period: a rig whose output waits for the next sample). The log's u and a are
+  /// the applied command's [-].
+  int control_delay = 0;
 };
 
 /// A complete run description: the plant simulated, the controllers' model of it, the laws,
@@ -81,7 +87,7 @@ enum class SeriesStorage {
 /// Throws std::invalid_argument naming the field of the first invalid input, including the
 /// size limits above: "simulation.t_end", "program.segments[i].duration" or "...periods",
 /// "switching.max_dead_zone", "simulation.plant_step", "simulation.decimation" (the
-/// logged-rows limit only for SeriesStorage::kHeld).
+/// logged-rows limit only for SeriesStorage::kHeld), "simulation.control_delay".
 void Validate(const Scenario& s, SeriesStorage storage = SeriesStorage::kHeld);
 
 /// Receives the logged rows of a run instead of SimulationResult::series (a fatigue program of
@@ -187,6 +193,7 @@ class Simulation {
   long max_steps_ = 0;
   int substeps_ = 1;
   double h_ = 0.0;
+  double computed_u_ = 0.0;  // the command computed at the previous sample [V]
   bool finished_ = false;
   std::mt19937_64 rng_;
   std::normal_distribution<double> unit_normal_{0.0, 1.0};

@@ -25,7 +25,9 @@
 //                  "force_threshold", entry_threshold [N], metrics_window [s]
 //   [switching.hysteresis]  signal = "position" | "force", release, arm ([m] or [N] after signal)
 //   [simulation]   plant_step [s], decimation (integer >= 1), t_end [s] (0 = program end),
-//                  x0 = [y, v, p1, p2] (SI; default: at rest at program.y_start)
+//                  x0 = [y, v, p1, p2] (SI; default: at rest at program.y_start),
+//                  control_delay = 0 | 1 (control periods from computing a command to
+//                  applying it)
 //   [simulation.noise]  sigma_y [m], sigma_p [Pa], feed_back (bool), seed (integer in
 //                  [0, 2^64): a TOML integer >= 0, or a string of digits for any value)
 //   [uncertainty]  a bench's identified uncertainty (written by `bumpless identify --out-bench`,
