@@ -209,6 +209,7 @@ class SimulationStatus(enum.Enum):
     completed = 0
     left_physical_domain = 1
     diverged = 2
+    cancelled = 3
 
 class SwitchEvent:
     index: int
@@ -501,6 +502,7 @@ class VerificationRow:
 class VerificationReport:
     method: str
     rows: list[VerificationRow]
+    cancelled: bool  # a Ctrl-C (stop request) ended it: rows are missing
 
 def verify(scenario: Scenario, *, stiffness_factors: Sequence[float] = (0.8, 1.0, 1.25),
            threads: int = 2, method: str = "ipopt") -> VerificationReport: ...

@@ -78,10 +78,12 @@ commissioning::CommissioningOptions CommissioningOptionsFor(const CommissionOpti
 
 CommissionRecord RunCommissioningOn(const CommissionOptions& options, CommissionInputs inputs,
                                     const commissioning::Verifier& verifier,
-                                    const commissioning::CommissionProgress& progress) {
+                                    const commissioning::CommissionProgress& progress,
+                                    std::stop_token stop) {
   CommissionRecord record{options, std::move(inputs), {}};
-  record.run = commissioning::RunCommissioning(CommissioningOptionsFor(options, record.inputs),
-                                               record.inputs.log, verifier, progress);
+  commissioning::CommissioningOptions o = CommissioningOptionsFor(options, record.inputs);
+  o.stop = std::move(stop);
+  record.run = commissioning::RunCommissioning(o, record.inputs.log, verifier, progress);
   return record;
 }
 

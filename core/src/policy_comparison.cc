@@ -10,10 +10,11 @@
 namespace bumpless {
 namespace {
 
-PolicyRun Run(const Scenario& base, const std::string& name, const SwitchingOptions& switching) {
+PolicyRun Run(const Scenario& base, const std::string& name, const SwitchingOptions& switching,
+              std::stop_token stop) {
   Scenario s = base;
   s.switching = switching;
-  const SimulationResult r = Simulate(s);
+  const SimulationResult r = Simulate(s, std::move(stop));
   PolicyRun run;
   run.name = name;
   run.switching = switching;
@@ -91,9 +92,10 @@ std::vector<PolicyRun> ComparePolicies(const Scenario& base,
     policies.emplace_back("tuned", o);
   }
   // One run per policy, each in its own slot (in the order above, whatever the thread count).
-  std::vector<PolicyRun> runs = ParallelMap<PolicyRun>(
-      policies.size(), options.threads,
-      [&](std::size_t i) { return Run(base, policies[i].first, policies[i].second); });
+  std::vector<PolicyRun> runs =
+      ParallelMap<PolicyRun>(policies.size(), options.threads, [&](std::size_t i) {
+        return Run(base, policies[i].first, policies[i].second, options.stop);
+      });
   // Where the analysis says the residual motion does not come to rest, no policy claims F_tol.
   bool rests = true;
   for (const PhaseFriction& f : AnalysePhaseFriction(base))

@@ -119,6 +119,8 @@ std::string_view ToString(SimulationStatus s) {
       return "left the physical domain";
     case SimulationStatus::kDiverged:
       return "diverged";
+    case SimulationStatus::kCancelled:
+      return "cancelled";
   }
   return "unknown";
 }
@@ -335,6 +337,22 @@ void Simulation::Run() {
   }
 }
 
+void Simulation::Run(std::stop_token stop) {
+  if (!stop.stop_possible()) return Run();
+  for (long n = 0; !finished_; ++n) {
+    if (n % kStopCheckPeriods == 0 && stop.stop_requested()) {
+      finished_ = true;
+      result_.status = SimulationStatus::kCancelled;
+      result_.t_event = time();
+      std::ostringstream msg;
+      msg << "cancelled at t = " << result_.t_event << " s";
+      result_.message = msg.str();
+      return;
+    }
+    Step();
+  }
+}
+
 bool Simulation::RunUntilDeadZone(int phase) {
   while (!finished_) {
     if (supervisor_.phase() == phase && supervisor_.DeadZonePending(time())) return true;
@@ -361,15 +379,15 @@ SimulationResult Simulation::Finish() && {
   return std::move(result_);
 }
 
-SimulationResult Simulate(const Scenario& scenario) {
+SimulationResult Simulate(const Scenario& scenario, std::stop_token stop) {
   Simulation simulation(scenario);
-  simulation.Run();
+  simulation.Run(std::move(stop));
   return std::move(simulation).Finish();
 }
 
-SimulationResult Simulate(const Scenario& scenario, SampleSink& sink) {
+SimulationResult Simulate(const Scenario& scenario, SampleSink& sink, std::stop_token stop) {
   Simulation simulation(scenario, &sink);
-  simulation.Run();
+  simulation.Run(std::move(stop));
   return std::move(simulation).Finish();
 }
 

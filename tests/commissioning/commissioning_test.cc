@@ -12,6 +12,7 @@
 #include <filesystem>
 #include <limits>
 #include <stdexcept>
+#include <stop_token>
 #include <string>
 #include <variant>
 #include <vector>
@@ -65,6 +66,33 @@ TEST(CommissioningTest, AFailingVerifierStopsThePipelineAtItsStep) {
   EXPECT_TRUE(events[5].finished);
   EXPECT_EQ(events[5].step, CommissionStep::kVerify);
   EXPECT_EQ(events[5].state, StepState::kFailed);
+}
+
+TEST(CommissioningTest, AStopRequestFailsTheStepRunningAndRunsNoOther) {
+  CommissioningOptions options;
+  options.bench = DefaultScenario();
+  std::stop_source source;
+  source.request_stop();
+  options.stop = source.get_token();
+  const CommissionRun run = RunCommissioning(options, RigLog());
+  ASSERT_EQ(run.failed_step(), CommissionStep::kIdentify);
+  EXPECT_EQ(run.steps[0].message, "identify: cancelled");
+  for (int i = 1; i < kCommissionStepCount; ++i) EXPECT_EQ(run.steps[i].state, StepState::kNotRun);
+  EXPECT_FALSE(run.ok());
+
+  // The verifier stops between its problems: no row after the request, `cancelled` set.
+  VerificationInput input;
+  input.scenario = DefaultScenario();
+  input.stiffness_factors = {1.0};
+  input.stop = source.get_token();
+  const VerificationReport ipopt = IpoptVerification(input);
+  EXPECT_TRUE(ipopt.cancelled);
+  EXPECT_TRUE(ipopt.rows.empty());
+  const VerificationReport simulated = SimulationCheck(input);
+  EXPECT_TRUE(simulated.cancelled);
+  EXPECT_TRUE(simulated.rows.empty());
+  input.stop = {};
+  EXPECT_FALSE(SimulationCheck(input).cancelled);
 }
 
 TEST(CommissioningTest, InvalidSettingsThrowNamingTheField) {

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <stop_token>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -147,6 +148,22 @@ TEST(MetricsTest, ARunThatLeavesTheStrokeHasNoPeaks) {
     EXPECT_NE(p.status, SimulationStatus::kCompleted) << p.name;
     EXPECT_FALSE(p.switch_back) << p.name;
     EXPECT_FALSE(p.switch_to_force) << p.name;
+    EXPECT_FALSE(p.peak_force_deviation()) << p.name;
+    EXPECT_FALSE(p.all_feasible) << p.name;
+    EXPECT_FALSE(p.WithinTolerance(1e9)) << p.name;
+  }
+}
+
+TEST(PolicyComparisonTest, AStopRequestCancelsEveryRunAndClaimsNoPeak) {
+  std::stop_source source;
+  source.request_stop();
+  PolicyComparisonOptions options;
+  options.threads = 2;
+  options.stop = source.get_token();
+  const std::vector<PolicyRun> runs = ComparePolicies(DefaultScenario(), options);
+  ASSERT_EQ(runs.size(), 6u);
+  for (const PolicyRun& p : runs) {
+    EXPECT_EQ(p.status, SimulationStatus::kCancelled) << p.name;
     EXPECT_FALSE(p.peak_force_deviation()) << p.name;
     EXPECT_FALSE(p.all_feasible) << p.name;
     EXPECT_FALSE(p.WithinTolerance(1e9)) << p.name;

@@ -3,6 +3,7 @@
 
 #include <cmath>
 #include <span>
+#include <stop_token>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -273,6 +274,51 @@ TEST(SimulationTest, ACheckpointReplaysExactlyLikeARunFromTheStart) {
   // The checkpoint itself is untouched by the trial.
   EXPECT_NEAR(sim.time(), 8.1, 1e-9);
   EXPECT_THROW(sim.SetDeadZoneWidth(2, 0.1), std::invalid_argument);
+}
+
+/// Requests a stop once it has been given `after` rows (a stop arriving mid-run, at a known row).
+class StoppingSink final : public SampleSink {
+ public:
+  StoppingSink(std::stop_source source, std::size_t after) : source_(source), after_(after) {}
+  void Headers(std::span<const std::string>) override {}
+  void Append(std::span<const double>) override {
+    if (++rows == after_) source_.request_stop();
+  }
+  std::size_t rows = 0;
+
+ private:
+  std::stop_source source_;
+  std::size_t after_;
+};
+
+TEST(SimulatorTest, AStopRequestEndsTheRunCancelledWithinTheCheckPeriod) {
+  const Scenario s = DefaultScenario();
+  std::stop_source before;
+  before.request_stop();
+  const SimulationResult at_once = Simulate(s, before.get_token());
+  EXPECT_EQ(at_once.status, SimulationStatus::kCancelled);
+  EXPECT_FALSE(at_once.ok());
+  EXPECT_EQ(at_once.samples, 0u);
+  EXPECT_EQ(at_once.message, "cancelled at t = 0 s");
+
+  // Requested at row 1000 (t = 0.999 s of a 1 kHz log): the run ends at the next look, at most
+  // kStopCheckPeriods periods later, long before the program's end.
+  const SimulationResult full = Simulate(s);
+  std::stop_source mid;
+  StoppingSink sink(mid, 1000);
+  const SimulationResult r = Simulate(s, sink, mid.get_token());
+  EXPECT_EQ(r.status, SimulationStatus::kCancelled);
+  EXPECT_GE(r.samples, 1000u);
+  EXPECT_LE(r.samples, 1000u + static_cast<std::size_t>(kStopCheckPeriods));
+  EXPECT_LT(r.samples, full.samples);
+  EXPECT_NEAR(r.t_event, r.t_last + s.controller.Ts, 1e-12);
+  EXPECT_EQ(ToString(r.status), "cancelled");
+  // A token nobody can stop changes nothing.
+  std::stop_source never;
+  StoppingSink counting(never, 0);
+  const SimulationResult same = Simulate(s, counting, std::stop_token{});
+  EXPECT_TRUE(same.ok());
+  EXPECT_EQ(same.samples, full.samples);
 }
 
 }  // namespace

@@ -9,7 +9,7 @@ set(bumpless_pytest_env
 if(TARGET bumpless)
   list(APPEND bumpless_pytest_env "BUMPLESS_CLI=$<TARGET_FILE:bumpless>")
 endif()
-foreach(name scenario simulate analysis identify_tune examples stubs gil)
+foreach(name scenario simulate analysis identify_tune examples stubs interrupt gil)
   add_test(NAME python_${name}
     COMMAND "${Python3_EXECUTABLE}" -m pytest -q -rs -p no:cacheprovider
             "${CMAKE_CURRENT_SOURCE_DIR}/test_${name}.py"

@@ -72,8 +72,10 @@ void BindCompare(py::module_& m) {
         PolicyComparisonOptions options;
         options.tuned_widths = std::move(tuned_widths);
         options.threads = threads;
-        py::gil_scoped_release release;
-        return ComparePolicies(scenario, options);
+        return RunInterruptibly([&](std::stop_token stop) {
+          options.stop = std::move(stop);
+          return ComparePolicies(scenario, options);
+        });
       },
       py::arg("scenario"), py::kw_only(), py::arg("tuned_widths") = py::none(),
       py::arg("threads") = 1,
@@ -83,8 +85,7 @@ void BindCompare(py::module_& m) {
       "that order, with the same metrics: switch-back and switch-to-force peaks |F - F_expected| "
       "[N], |v| [m/s], |a| [m/s^2], jerk [m/s^3], dead-zone total and cycle time [s]. `threads` "
       "policies run at once (0: all cores); the runs are the same for any value. Releases the "
-      "GIL (not interruptible: the library has no cancellation hook). Raises FieldError on "
-      "invalid input.");
+      "GIL; Ctrl-C stops the runs (KeyboardInterrupt). Raises FieldError on invalid input.");
 }
 
 void BindDeadZone(py::module_& m) {

@@ -1,9 +1,10 @@
 // Python bindings of verification and commissioning: verify (the commissioning module's
 // verifiers on a scenario: the Ipopt verifier on the boxes around its load, then the simulation
 // check; or the simulation check alone) and commission (RunCommissioning: identify, tune,
-// verify, simulate, compare, and the specification check). Both release the GIL. The library's
-// commissioning progress callback cannot stop the pipeline, and the verifier has no
-// cancellation hook: Ctrl-C is seen when they return. commission(..., out=DIR) writes the
+// verify, simulate, compare, and the specification check). Both release the GIL and run on a
+// worker thread (RunInterruptibly): Ctrl-C requests the library's stop (std::stop_token), which
+// the verifier sees between its problems and the pipeline at the tuner's evaluations, in its
+// simulations and between its steps, and raises KeyboardInterrupt. commission(..., out=DIR) writes the
 // report of `bumpless commission` (report.html, report.json, run.csv) through the apps layer's
 // bumpless_output, the CLI's own writer: the same files, checked before the run and written
 // atomically, never over the log.
@@ -50,7 +51,9 @@ void BindVerification(py::module_& m) {
       });
   py::class_<cm::VerificationReport>(m, "VerificationReport", "A verifier's rows.")
       .def_readonly("method", &cm::VerificationReport::method, "what produced the rows")
-      .def_readonly("rows", &cm::VerificationReport::rows, "list of VerificationRow");
+      .def_readonly("rows", &cm::VerificationReport::rows, "list of VerificationRow")
+      .def_readonly("cancelled", &cm::VerificationReport::cancelled,
+                    "a stop request ended it: rows are missing");
 
   m.def(
       "verify",
@@ -63,8 +66,10 @@ void BindVerification(py::module_& m) {
         if (method != "ipopt" && method != "simulation") {
           throw FieldError("method", "must be 'ipopt' or 'simulation'", method);
         }
-        py::gil_scoped_release release;
-        return method == "ipopt" ? cm::IpoptVerification(input) : cm::SimulationCheck(input);
+        return RunInterruptibly([&](std::stop_token stop) {
+          input.stop = std::move(stop);
+          return method == "ipopt" ? cm::IpoptVerification(input) : cm::SimulationCheck(input);
+        });
       },
       py::arg("scenario"), py::kw_only(),
       py::arg("stiffness_factors") = std::vector<double>{0.8, 1.0, 1.25}, py::arg("threads") = 2,
@@ -75,7 +80,8 @@ void BindVerification(py::module_& m) {
       "residual models) and the peak gains on boxes around the scenario's load, then the "
       "simulation check; 'simulation': the check alone, the realised switch-back peak [N] of "
       "every dead zone against F_tol [N] at the stiffnesses k x stiffness_factors [N/m]. Each row "
-      "has its verdict and margin. Releases the GIL.");
+      "has its verdict and margin. Releases the GIL; Ctrl-C stops it between problems "
+      "(KeyboardInterrupt).");
 }
 
 void BindCommissionRun(py::module_& m) {
@@ -176,13 +182,12 @@ void BindCommission(py::module_& m) {
         command += ", seed=" + std::to_string(seed) +
                    ", tune_gains=" + (tune_gains ? "True" : "False") +
                    ", threads=" + std::to_string(threads) + ")";
-        app::CommissionRecord record;
-        {
-          py::gil_scoped_release release;
-          record = app::RunCommissioningOn(options, std::move(inputs));
+        return RunInterruptibly([&](std::stop_token stop) {
+          app::CommissionRecord record = app::RunCommissioningOn(
+              options, std::move(inputs), cm::DefaultVerifier(), {}, std::move(stop));
           if (out) app::WriteCommissionReport(record, command);
-        }
-        return std::move(record.run);
+          return std::move(record.run);
+        });
       },
       py::arg("log"), py::kw_only(), py::arg("bench") = py::none(),
       py::arg("units") = std::map<std::string, std::string>{}, py::arg("dt") = 0.0,
@@ -201,7 +206,8 @@ void BindCommission(py::module_& m) {
       "never over the log; the directory is checked before the run (ValueError, or RuntimeError "
       "for a target that cannot be written). `timestamp` (text) is printed in the report only "
       "when given. A failing step is recorded in run.steps, never raised; invalid input raises "
-      "FieldError. Releases the GIL.");
+      "FieldError. Releases the GIL; Ctrl-C stops the pipeline (KeyboardInterrupt, no report "
+      "written).");
 }
 
 }  // namespace bumpless::python

@@ -130,7 +130,8 @@ void BindEvents(py::module_& m) {
       .value("completed", SimulationStatus::kCompleted)
       .value("left_physical_domain", SimulationStatus::kLeftPhysicalDomain,
              "end of stroke or a pressure outside ]pT, pP[")
-      .value("diverged", SimulationStatus::kDiverged, "non-finite state");
+      .value("diverged", SimulationStatus::kDiverged, "non-finite state")
+      .value("cancelled", SimulationStatus::kCancelled, "a stop request (Ctrl-C) ended it");
 
   py::class_<SwitchEvent>(m, "SwitchEvent",
                           "One S1 <-> S2 transition and what it did to the rig (maxima over "

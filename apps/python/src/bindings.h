@@ -1,8 +1,12 @@
 // The pieces of the Python module bumpless (module.cc) shared by its translation units.
 #pragma once
 
+#include <chrono>
+#include <future>
 #include <map>
+#include <stop_token>
 #include <string>
+#include <type_traits>
 
 #include <pybind11/pybind11.h>
 
@@ -36,6 +40,34 @@ void BindCommission(py::module_& m);
 /// identification::LogError.
 identification::Log LogFromPython(py::object source,
                                   const std::map<std::string, std::string>& units, double dt);
+
+/// Runs work(stop_token) with the GIL released on a worker thread while the calling thread
+/// looks for Ctrl-C every 50 ms (PyErr_CheckSignals, with the GIL). On a signal it requests the
+/// stop, waits for the work to return (the library ends within its stop granularity) and raises
+/// what the signal handler set (KeyboardInterrupt). Otherwise it returns the work's result or
+/// rethrows its exception. `work` must not touch Python objects.
+template <typename Work>
+auto RunInterruptibly(Work&& work) -> std::invoke_result_t<Work&, std::stop_token> {
+  std::stop_source source;
+  bool interrupted = false;
+  auto future = [&] {
+    py::gil_scoped_release release;
+    auto f =
+        std::async(std::launch::async, [&work, token = source.get_token()] { return work(token); });
+    while (f.wait_for(std::chrono::milliseconds(50)) != std::future_status::ready) {
+      py::gil_scoped_acquire acquire;
+      if (PyErr_CheckSignals() != 0) {
+        interrupted = true;
+        source.request_stop();
+        break;
+      }
+    }
+    f.wait();
+    return f;
+  }();
+  if (interrupted) throw py::error_already_set();
+  return future.get();
+}
 
 /// Sets the attributes named in `kwargs` on `self` (a freshly built object of a bound class),
 /// refusing a name the class has no attribute for (TypeError, as Python does for an unknown

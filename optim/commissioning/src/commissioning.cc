@@ -276,6 +276,11 @@ void Tune(CommissionRun& run, StepOutcome& outcome) {
     return;
   }
   run.tune_options.solver.max_evaluations = kCommissionTuneEvaluations;
+  if (run.options.stop.stop_possible()) {
+    run.tune_options.progress = [stop = run.options.stop](const optim::TuneProgress&) {
+      return !stop.stop_requested();
+    };
+  }
   run.tune = optim::Tune(run.tune_options);
   const optim::TuneResult& r = *run.tune;
   outcome.message =
@@ -299,7 +304,9 @@ void Verify(CommissionRun& run, StepOutcome& outcome, const Verifier& verifier) 
   input.identification = &*run.identification;
   input.stiffness_factors = run.options.settings.verify_stiffness_factors;
   input.threads = run.options.threads;
+  input.stop = run.options.stop;
   run.verification = verifier(input);
+  if (run.verification->cancelled) throw StepFailure("verify: cancelled");
   int holds = 0, falsified = 0, inconclusive = 0;
   for (const VerificationRow& r : run.verification->rows) {
     holds += r.verdict == Verdict::kHolds;
@@ -312,7 +319,7 @@ void Verify(CommissionRun& run, StepOutcome& outcome, const Verifier& verifier) 
 
 void SimulateProgram(CommissionRun& run, StepOutcome& outcome) {
   run.program_scenario = Commissioned(run);
-  run.program = Simulate(run.program_scenario);
+  run.program = Simulate(run.program_scenario, run.options.stop);
   outcome.message = run.program->message;
   if (!run.program->ok()) throw StepFailure("simulation " + run.program->message);
 }
@@ -326,7 +333,9 @@ void Compare(CommissionRun& run, StepOutcome& outcome) {
       CountForcePhases(run.program_scenario.program),
       run.tune ? optim::ReportedWidth::kTuned : optim::ReportedWidth::kMinimal);
   options.threads = run.options.threads;  // the runs in parallel (results do not depend on it)
+  options.stop = run.options.stop;
   run.policies = ComparePolicies(run.program_scenario, options);
+  if (run.options.stop.stop_requested()) throw StepFailure("compare: cancelled");
   int failed = 0;
   for (const PolicyRun& p : *run.policies) failed += p.status != SimulationStatus::kCompleted;
   outcome.message =
@@ -356,6 +365,11 @@ CommissionRun RunCommissioning(const CommissioningOptions& options, const id::Lo
     run.steps.push_back({static_cast<CommissionStep>(i), StepState::kNotRun, {}});
   }
   for (StepOutcome& outcome : run.steps) {
+    if (options.stop.stop_requested()) {
+      outcome.state = StepState::kFailed;
+      outcome.message = fmt::format("{}: cancelled", ToString(outcome.step));
+      break;
+    }
     const auto start = std::chrono::steady_clock::now();
     const double estimate = TypicalDuration(outcome.step, options.tune_gains);
     if (progress) progress({outcome.step, false, StepState::kNotRun, 0.0, estimate});

@@ -73,7 +73,11 @@ VerificationReport SimulationCheck(const VerificationInput& input) {
     cases.push_back(std::move(s));
   }
   const std::vector<SimulationResult> runs = ParallelMap<SimulationResult>(
-      cases.size(), input.threads, [&](std::size_t i) { return Simulate(cases[i]); });
+      cases.size(), input.threads, [&](std::size_t i) { return Simulate(cases[i], input.stop); });
+  if (input.stop.stop_requested()) {
+    report.cancelled = true;
+    return report;
+  }
 
   const double F_tol = base.switching.F_tol;
   const std::string model(ModelLabel(base.switching.residual_model));
@@ -127,13 +131,19 @@ VerificationReport IpoptVerification(const VerificationInput& input) {
                                             IdentifiedValveBandwidth(input.identification));
   optim::VerifierOptions options;
   options.starts = 4;
+  const auto cancelled = [&] {
+    report.cancelled = input.stop.stop_requested();
+    return report.cancelled;
+  };
   for (const BenchResidualBox& r : boxes.residual) {
+    if (cancelled()) return report;
     const optim::ConvergenceVerification v =
         optim::VerifyConvergenceBound(r.box, optim::CorrectedClosedFormBound(), options);
     VerificationRow row = RowOf(v, ModelLabel(r.model));
     row.bound += ", " + DescribePhases(r);
     report.rows.push_back(std::move(row));
   }
+  if (cancelled()) return report;
   const optim::PeakGainVerification g =
       optim::VerifyPeakGains(boxes.peak_gains, optim::ComputedPeakGainBound(), options);
   VerificationRow row;
@@ -150,8 +160,10 @@ VerificationReport IpoptVerification(const VerificationInput& input) {
   row.converged = g.starts_converged;
   report.rows.push_back(std::move(row));
 
+  if (cancelled()) return report;
   const VerificationReport simulated = SimulationCheck(input);
   for (const VerificationRow& r : simulated.rows) report.rows.push_back(r);
+  report.cancelled = simulated.cancelled;
   return report;
 }
 

@@ -14,6 +14,7 @@
 #include <filesystem>
 #include <span>
 #include <stdexcept>
+#include <stop_token>
 #include <functional>
 #include <optional>
 #include <string>
@@ -89,11 +90,12 @@ struct CommissionRecord {
   commissioning::CommissionRun run;
 };
 
-/// Runs the library's pipeline (commissioning::RunCommissioning) on checked inputs.
+/// Runs the library's pipeline (commissioning::RunCommissioning) on checked inputs; `stop` is
+/// CommissioningOptions::stop.
 CommissionRecord RunCommissioningOn(
     const CommissionOptions& options, CommissionInputs inputs,
     const commissioning::Verifier& verifier = commissioning::DefaultVerifier(),
-    const commissioning::CommissionProgress& progress = {});
+    const commissioning::CommissionProgress& progress = {}, std::stop_token stop = {});
 
 /// The report files in `dir`: report.html, report.json, run.csv.
 std::array<std::filesystem::path, 3> ReportFiles(const std::filesystem::path& dir);

@@ -5,6 +5,7 @@
 #pragma once
 
 #include <optional>
+#include <stop_token>
 #include <string>
 #include <vector>
 
@@ -43,6 +44,8 @@ struct PolicyComparisonOptions {
   /// Policies simulated at once (thread_pool.h), 0 <= threads <= MaxThreads(); 0: all cores.
   /// The runs are the same for any value.
   int threads = 1;
+  /// A stop request ends the runs still going with status kCancelled (Simulate).
+  std::stop_token stop{};
 };
 
 /// The friction analysis (friction.h) of one force phase of a scenario.

@@ -16,6 +16,7 @@
 #include <cstdint>
 #include <optional>
 #include <random>
+#include <stop_token>
 #include <span>
 #include <string>
 #include <vector>
@@ -106,6 +107,7 @@ enum class SimulationStatus {
   kCompleted,
   kLeftPhysicalDomain,  // end of stroke or a pressure outside ]pT, pP[; time in t_event
   kDiverged,            // non-finite state
+  kCancelled,           // a stop was requested (std::stop_token) before the end; time in t_event
 };
 std::string_view ToString(SimulationStatus s);
 
@@ -128,11 +130,17 @@ struct SimulationResult {
 };
 
 /// Runs the scenario. Throws std::invalid_argument on invalid input (Validate); every outcome
-/// of a valid input is a status in the result.
-SimulationResult Simulate(const Scenario& scenario);
+/// of a valid input is a status in the result. A stop requested through `stop` (from another
+/// thread: a Ctrl-C in the Python module, a cancelled job) ends the run within
+/// kStopCheckPeriods control periods with status kCancelled.
+SimulationResult Simulate(const Scenario& scenario, std::stop_token stop = {});
 /// Runs the scenario with its logged rows streamed to `sink` (SeriesStorage::kStreamed): the
 /// result's series holds the headers only; every other field is as Simulate's.
-SimulationResult Simulate(const Scenario& scenario, SampleSink& sink);
+SimulationResult Simulate(const Scenario& scenario, SampleSink& sink, std::stop_token stop = {});
+
+/// Control periods between two looks at a stop request in Simulate and Simulation::Run
+/// (an atomic load each): 256 periods are 0.26 ms of a 1 kHz loop's run time.
+inline constexpr long kStopCheckPeriods = 256;
 
 /// The closed loop as an object that advances one control period at a time. A copy is a
 /// checkpoint: the tuner re-simulates from the start of a dead zone instead of from t = 0.
@@ -155,6 +163,9 @@ class Simulation {
   bool Step();
   /// Steps until the end.
   void Run();
+  /// Steps until the end or until a stop is requested (checked every kStopCheckPeriods control
+  /// periods): then the run ends with status kCancelled at time().
+  void Run(std::stop_token stop);
   /// Steps until the control instant at which the dead zone of force phase `phase` will be
   /// decided, without deciding it. Returns false if the run ended before.
   bool RunUntilDeadZone(int phase);

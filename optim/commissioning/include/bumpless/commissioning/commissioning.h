@@ -42,6 +42,7 @@
 #include <functional>
 #include <limits>
 #include <optional>
+#include <stop_token>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -67,6 +68,11 @@ struct CommissioningOptions {
   bool tune_gains = false;      // joint gain + dead-zone search instead of dead zones only
   int threads = 2;  // tuner, verification and compare threads, in [1, MaxThreads()] (results
                     // do not depend on it)
+  /// A stop request (from another thread) ends the pipeline: the step running fails with
+  /// "cancelled" as soon as it looks (the tuner at each evaluation, the verifier between its
+  /// problems, a simulation every kStopCheckPeriods control periods; identification runs to its
+  /// end), and the steps after it are not run.
+  std::stop_token stop{};
 };
 
 /// The shooting options of step 1: the bench as start and fixed values, the free parameters of

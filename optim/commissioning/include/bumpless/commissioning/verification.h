@@ -7,6 +7,7 @@
 #pragma once
 
 #include <functional>
+#include <stop_token>
 #include <string>
 #include <vector>
 
@@ -34,6 +35,7 @@ struct VerificationRow {
 struct VerificationReport {
   std::string method;  // what produced the rows (shown verbatim in the report)
   std::vector<VerificationRow> rows;
+  bool cancelled = false;  // a stop request (VerificationInput::stop) ended it: rows are missing
 };
 
 /// What a verifier gets: the commissioned scenario (identified plant = model, the gains in
@@ -43,6 +45,9 @@ struct VerificationInput {
   const identification::IdentificationResult* identification = nullptr;
   std::vector<double> stiffness_factors;  // CommissionSettings::verify_stiffness_factors [-]
   int threads = 2;
+  /// A stop request ends the verification between its problems (and its simulations within
+  /// kStopCheckPeriods control periods), with `cancelled` set in the report.
+  std::stop_token stop{};
 };
 
 using Verifier = std::function<VerificationReport(const VerificationInput&)>;
