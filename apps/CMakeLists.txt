@@ -69,9 +69,9 @@ add_library(bumpless_app STATIC
 add_library(bumpless::app ALIAS bumpless_app)
 target_include_directories(bumpless_app PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
+# The library modules come through bumpless::output's public links.
 target_link_libraries(bumpless_app
-  PUBLIC bumpless::output bumpless::core bumpless::report bumpless::identification bumpless::io
-         bumpless::optim bumpless::commissioning
+  PUBLIC bumpless::output
   PRIVATE CLI11::CLI11 fmt::fmt tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json
           bumpless_warnings)
 
