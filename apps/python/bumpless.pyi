@@ -58,9 +58,11 @@ class PositionGains:
                  valve_lead: float = ...) -> None: ...
 
 class ForceGains:
-    K_f: float         # [1/s]
-    valve_lead: float  # [1]
-    def __init__(self, *, K_f: float = ..., valve_lead: float = ...) -> None: ...
+    K_f: float               # [1/s]
+    valve_lead: float        # [1]
+    sampled_force_law: bool  # the exact-ZOH force law (static valve)
+    def __init__(self, *, K_f: float = ..., valve_lead: float = ...,
+                 sampled_force_law: bool = ...) -> None: ...
 
 class ControllerOptions:
     Ts: float                   # control period [s]

@@ -140,5 +140,43 @@ TEST(ControllerTest, InvalidGainsAreRejectedWithTheFieldNamed) {
   }
 }
 
+// The sampled-data force law (controllers.h, "Sampled-data force law") meets its own
+// sampled-data condition on the plant: one hold of its command, integrated by the simulator's
+// RK4 at 10 us from a moving load with a force error, gives E(Ts/2) and E(Ts) that satisfy
+//   (3/4 + phi/4) E(Ts) + ((1 - phi)/2) E(Ts/2) = (1/4 + 3 phi/4) e_k,   phi = exp(-K_f Ts),
+// to what freezing Kh and the valve gain over the hold leaves. The continuous law misses it by
+// the apparent added mass. Without and with friction in the model (the nonlinear prediction).
+TEST(ForceLawTest, SampledLawMeetsItsHoldConditionOnThePlant) {
+  for (double friction : {0.0, 20.0}) {
+    PlantParams plant = DefaultPlant();
+    plant.F_C = plant.F_S = friction;
+    State x = EquilibriumState(plant, 0.05);
+    x[kV] = 0.05;  // [m/s]: sliding, against the friction
+    const double F = HydraulicForce(plant, x);
+    const ForceReference r{F + 5.0, 300.0};  // e_k = -5 N, dF_d = 300 N/s
+    const auto residual = [&](bool sampled) {
+      ControllerOptions o;
+      o.force.sampled_force_law = sampled;
+      const double u = ForceController(plant, o).Compute(x, r).u;
+      const double h = 1e-5;
+      const int n = static_cast<int>(std::lround(o.Ts / h));
+      State z = x;
+      double E_half = 0.0;
+      for (int i = 0; i < n; ++i) {
+        z = Rk4Step([&](const State& s) { return PlantDerivative<double, 4>(plant, s, u); }, z, h);
+        if (2 * (i + 1) == n) E_half = HydraulicForce(plant, z) - (r.F + r.dF * 0.5 * o.Ts);
+      }
+      const double E_one = HydraulicForce(plant, z) - (r.F + r.dF * o.Ts);
+      const double phi = std::exp(-o.force.K_f * o.Ts);
+      return (0.75 + 0.25 * phi) * E_one + 0.5 * (1.0 - phi) * E_half -
+             (0.25 + 0.75 * phi) * (F - r.F);
+    };
+    // [N]: the frozen Kh and valve gain over a hold (F moves by ~5 N, y by 50 um).
+    constexpr double kHoldTol = 0.05;
+    EXPECT_LE(std::abs(residual(true)), kHoldTol) << friction << " N";
+    EXPECT_GT(std::abs(residual(false)), 10.0 * kHoldTol) << friction << " N";
+  }
+}
+
 }  // namespace
 }  // namespace bumpless

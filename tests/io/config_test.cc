@@ -166,8 +166,8 @@ TEST(ConfigErrorTest, UnknownKeyNamesFileLineKeyAndTheAcceptedKeys) {
 TEST(ConfigErrorTest, UnknownKeyIsReportedInFileOrder) {
   EXPECT_EQ(LoadError("[controller]\nzz = 1\nKf = 300\n"),
             "scenario.toml:2: controller.zz: unknown key (expected one of preset, Ts, "
-            "velocity_prediction, c1, c2, c3, K_f, valve_lead, position_valve_lead, "
-            "force_valve_lead)");
+            "velocity_prediction, c1, c2, c3, K_f, valve_lead, sampled_force_law, "
+            "position_valve_lead, force_valve_lead)");
 }
 
 TEST(ConfigErrorTest, UnknownTable) {

@@ -335,14 +335,15 @@ PlantParams Resolve(const PlantSpec& spec, std::string_view core_prefix, Sources
 // ---------------------------------------------------------------------------------------------
 // [controller].
 
-constexpr std::array<std::string_view, 8> kControllerPaths{"controller.Ts",
+constexpr std::array<std::string_view, 9> kControllerPaths{"controller.Ts",
                                                            "controller.velocity_prediction",
                                                            "controller.position.c1",
                                                            "controller.position.c2",
                                                            "controller.position.c3",
                                                            "controller.force.K_f",
                                                            "controller.position.valve_lead",
-                                                           "controller.force.valve_lead"};
+                                                           "controller.force.valve_lead",
+                                                           "controller.force.sampled_force_law"};
 
 void ApplyController(TableView& view, ControllerOptions& c, Sources& sources) {
   sources["controller"] = view.WhereTable();
@@ -371,6 +372,10 @@ void ApplyController(TableView& view, ControllerOptions& c, Sources& sources) {
     c.position.valve_lead = c.force.valve_lead = *v;
     sources["controller.position.valve_lead"] = sources["controller.force.valve_lead"] =
         view.Where("valve_lead");
+  }
+  if (const std::optional<bool> v = Bool(view, "sampled_force_law")) {
+    c.force.sampled_force_law = *v;
+    sources["controller.force.sampled_force_law"] = view.Where("sampled_force_law");
   }
   for (const auto& [key, field, path] :
        {std::tuple{"position_valve_lead", &c.position.valve_lead, "controller.position.valve_lead"},

@@ -108,6 +108,7 @@ std::string FormatScenarioToml(const Scenario& s, std::string_view comment) {
   Line(out, "K_f", c.force.K_f, "1/s");
   Line(out, "position_valve_lead", c.position.valve_lead, "1");
   Line(out, "force_valve_lead", c.force.valve_lead, "1");
+  out += fmt::format("sampled_force_law = {}\n", c.force.sampled_force_law ? "true" : "false");
 
   out += "\n[program]\n";
   Line(out, "y_start", s.program.y_start, "m");

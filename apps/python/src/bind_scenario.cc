@@ -153,8 +153,10 @@ void BindController(py::module_& m) {
   py::class_<ForceGains> force(m, "ForceGains", "Force-loop gain: e_F decays as exp(-K_f t).");
   force.def_readwrite("K_f", &ForceGains::K_f, "force-loop gain [1/s]")
       .def_readwrite("valve_lead", &ForceGains::valve_lead,
-                     "fraction of the model's spool lag added to the force law's horizon [1]");
-  AddKeywordInit(force, "ForceGains", {"K_f", "valve_lead"});
+                     "fraction of the model's spool lag added to the force law's horizon [1]")
+      .def_readwrite("sampled_force_law", &ForceGains::sampled_force_law,
+                     "the exact-ZOH force law (controllers.h, static valve)");
+  AddKeywordInit(force, "ForceGains", {"K_f", "valve_lead", "sampled_force_law"});
 
   py::class_<ControllerOptions> controller(m, "ControllerOptions",
                                            "Both laws and how they are sampled.");

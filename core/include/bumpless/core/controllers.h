@@ -106,13 +106,48 @@
 // (the fast mode near 276 Hz at 100 Hz and K_f = 1000 1/s); the sampled-loop analysis
 // (sampled_model.h) says so, with the spool states exactly, and the tuner lowers K_f.
 //
+// Sampled-data force law (ForceGains::sampled_force_law, off by default; issue 14, the
+// position-to-force switches). The law above cancels the compression flow of the velocity at the
+// middle of the hold; it leaves e_F ~ -2.5 to -3 N per m/s^2 of load acceleration on the default
+// bench (the hydraulic mode, w_h Ts = 1.6 to 2.1 rad, is not slow against the 1 kHz hold). The
+// sampled law predicts the period instead. Over one hold, with the command held and the valve
+// gain, Kh and the law's friction h_a (LawFriction) frozen at the sample,
+//   d/dt (y, v, F) = A (y, v, F) + (0, -(L_0 + h_a) / M, c),
+//   A = [[0, 1, 0], [-k/M, -b/M, 1/M], [0, -Kh, 0]],   L_0 = M g + F_offset,   c = S G u [N/s],
+// so F(t_k + tau) = P(tau) + G(tau) c exactly (ZOH), P and G from the Taylor series of exp(A tau)
+// (kSampledLawTerms terms; |A Ts| ~ w_h Ts <= 2.1 on the default bench). The expected force over
+// the hold is the metrics' first-order extension F_d + dF_d tau (metrics.h), E(tau) = F(tau) -
+// F_d - dF_d tau. Within a hold F bulges from its chord by R ~ Kh a Ts^2 / 8 (the piston's
+// velocity changes linearly while the valve's flow is held), which no held command removes; the
+// law centres it: with e_k = E(0) and R = E(Ts/2) - (e_k + E(Ts)) / 2, it chooses c so that
+//   E(Ts) + R / 2 = phi (e_k + R / 2),   phi = exp(-K_f Ts),
+// i.e. the centred error decays as the continuous law's e_F (exp(-K_f t) at the samples), and in
+// steady tracking E(0) = E(Ts) = -R / 2, E(Ts/2) = R / 2: the smallest max |E| over the hold a
+// held command can give. Linear in c:
+//   (3/4 + phi/4) E(Ts) + ((1 - phi)/2) E(Ts/2) = (1/4 + 3 phi/4) e_k.
+// With friction in the model the friction changes within the hold (a reversal, or a load that
+// sticks, changes it by up to 2 F_C within |v| < v_t, far inside one period; the compression flow
+// of the velocity lost then misses Kh v Ts / 2 of force), so P is then taken from the model's own
+// nonlinear period (PlantDerivative, RK4 with h (b + F_S / v_t) / M <= 1, at least
+// kSampledLawSteps steps, the linear solution's command held) less G c. Without friction in the
+// model the linear prediction is used alone. The floor that remains (friction_sweep_test): half
+// the bulge, R / 2 ~ Kh |a| Ts^2 / 16 (the sweep's position-to-force peaks are 0.89 to 1.12 times
+// it, |a| the switch window's peak), so a held command cannot track a sine that accelerates the
+// load at |a| better than that between samples: 3.3 N on the default program at k = 1e3 N/m, whose
+// 2 Hz phase drives the load near its 2.07 Hz resonance at up to 3.7 m/s^2. The static
+// valve only (with spool dynamics the laws above apply).
+//
 // The laws are templates on the scalar so that the sampled-data residual model linearises the
 // very code that runs (residual.h); the controller classes are the double-valued front ends.
 #pragma once
 
+#include <algorithm>
+#include <array>
+#include <cmath>
 #include <string_view>
 
 #include "bumpless/core/hydraulics.h"
+#include "bumpless/core/integrator.h"
 #include "bumpless/core/params.h"
 #include "bumpless/core/plant.h"
 #include "bumpless/core/scalar.h"
@@ -130,8 +165,9 @@ struct PositionGains {
 
 /// Force-loop gain: e_F decays as exp(-K_f t) [1/s].
 struct ForceGains {
-  double K_f = 1000.0;      // [1/s]
-  double valve_lead = 1.0;  // lambda of the force law (see PositionGains::valve_lead) [1]
+  double K_f = 1000.0;             // [1/s]
+  bool sampled_force_law = false;  // the exact-ZOH force law (see the header; static valve)
+  double valve_lead = 1.0;         // lambda of the force law (see PositionGains::valve_lead) [1]
 };
 
 /// Both laws and how they are sampled.
@@ -147,6 +183,12 @@ ControllerOptions PaperControllerOptions();
 
 /// Throws std::invalid_argument naming the field, e.g. "controller.position.c1: must be > 0".
 void Validate(const ControllerOptions& o, std::string_view prefix = "controller");
+
+/// Terms of the Taylor series of the period's transition in the sampled force law (|A Ts| <=
+/// w_h Ts ~ 2 on the default bench: the 24th term is 2^24 / 24! ~ 3e-17).
+inline constexpr int kSampledLawTerms = 24;
+/// RK4 steps of the sampled force law's nonlinear period prediction (sliding load with friction).
+inline constexpr int kSampledLawSteps = 10;
 
 /// Position reference y_d [m], v_d [m/s], a_d [m/s^2], j_d [m/s^3].
 struct PositionReference {
@@ -292,10 +334,77 @@ T PositionLawNumerator(const PlantParamsT<T>& model, const ControllerOptions& o,
   return VelocityPressureGain(model, x[kY]) * v_ff + dalpha1 - c3 * e.e3;
 }
 
+/// num_F of the exact-ZOH force law [Pa/s] (see the header, "Sampled-data force law").
+template <typename T>
+T SampledForceLawNumerator(const PlantParamsT<T>& model, const ControllerOptions& o,
+                           const StateT<T>& x, const ForceReference& r) {
+  const double Ts = o.Ts;
+  const T Kh = VelocityPressureGain(model, x[kY]) * model.S;  // [N/m]
+  const T F = HydraulicForce(model, x);
+  const T h_a = LawFriction(model, x, Ts).force;
+  // The load's constant part (M g + F_offset) and the law's friction, held over the period.
+  const T rest = LoadForce(model, x[kY], x[kV]) - FrictionForce(model, x[kV]) - model.k * x[kY] -
+                 model.b * x[kV] + h_a;
+  // Rows r_n = e_F^T A^n of the period's linear model, A = [[0, 1, 0], [-k/M, -b/M, 1/M],
+  // [0, -Kh, 0]], state (y, v, F), input c = dF/dt of the valve [N/s] on F, d = (0, -rest/M, 0).
+  std::array<T, 3> row{T(0), T(0), T(1)};
+  const T km = model.k / model.M, bm = model.b / model.M, im = T(1) / model.M;
+  const T d_v = -rest / model.M;
+  // Free response P(tau) = sum tau^n/n! r_n z0 + tau^(n+1)/(n+1)! r_n d, gain G(tau) on c.
+  T P_half = F, P_one = F, G_half(0), G_one(0);
+  double c_half = 1.0, c_one = 1.0;  // tau^n / n!
+  for (int n = 0; n < kSampledLawTerms; ++n) {
+    const double q_half = c_half * 0.5 * Ts / (n + 1), q_one = c_one * Ts / (n + 1);
+    const T rd = row[1] * d_v;
+    P_half = P_half + T(q_half) * rd;
+    P_one = P_one + T(q_one) * rd;
+    G_half = G_half + T(q_half) * row[2];
+    G_one = G_one + T(q_one) * row[2];
+    const std::array<T, 3> next{-row[1] * km, row[0] - row[1] * bm - row[2] * Kh, row[1] * im};
+    row = next;
+    c_half = q_half;
+    c_one = q_one;
+    const T rz = row[0] * x[kY] + row[1] * x[kV] + row[2] * F;
+    P_half = P_half + T(c_half) * rz;
+    P_one = P_one + T(c_one) * rz;
+  }
+  const double phi = std::exp(-o.force.K_f * Ts);
+  const T e_k = F - T(r.F);
+  const T E_half = P_half - T(r.F + r.dF * 0.5 * Ts), E_one = P_one - T(r.F + r.dF * Ts);
+  // (3/4 + phi/4) E(Ts) + ((1 - phi)/2) E(Ts/2) = (1/4 + 3 phi/4) e_k, with E = P + G c.
+  const double w1 = 0.75 + 0.25 * phi, wh = 0.5 * (1.0 - phi), w0 = 0.25 + 0.75 * phi;
+  const T den = T(w1) * G_one + T(wh) * G_half;
+  T c = (T(w0) * e_k - T(w1) * E_one - T(wh) * E_half) / den;
+  // A sliding load with friction in the model: the friction changes within the period (a
+  // reversal flips it by 2 F_C within |v| < v_t, far inside one period), which the held h_a
+  // misses. The free response is then taken from the model's own nonlinear period (RK4,
+  // kSampledLawSteps steps, the linear solution's command held), less the linear gain's share.
+  if (ValueOf(model.F_S) > 0.0) {
+    const T u0 = c / model.S / ValveInputGain(model, x[kY], x[kP1], x[kP2], c >= T(0));
+    const auto f = [&](const StateT<T>& z) { return PlantDerivative<T, 4>(model, z, u0); };
+    // Steps: h (b + F_S / v_t) / M <= 1 (RK4 is stable to 2.78 on the friction's slope at rest).
+    const double slope = ValueOf((model.b + model.F_S / model.v_t) / model.M);  // [1/s]
+    const int half = std::max(kSampledLawSteps / 2, static_cast<int>(std::ceil(0.5 * Ts * slope)));
+    StateT<T> z = x;
+    T F_half = F;
+    for (int i = 0; i < 2 * half; ++i) {
+      z = Rk4Step(f, z, Ts / (2 * half));
+      if (i + 1 == half) F_half = HydraulicForce(model, z);
+    }
+    const T En_half = F_half - G_half * c - T(r.F + r.dF * 0.5 * Ts);
+    const T En_one = HydraulicForce(model, z) - G_one * c - T(r.F + r.dF * Ts);
+    c = (T(w0) * e_k - T(w1) * En_one - T(wh) * En_half) / den;
+  }
+  return c / model.S;
+}
+
 /// num_F of the force law [Pa/s].
 template <typename T>
 T ForceLawNumerator(const PlantParamsT<T>& model, const ControllerOptions& o, const StateT<T>& x,
                     const ForceReference& r) {
+  if (o.force.sampled_force_law && model.valve == ValveModel::kStatic) {
+    return SampledForceLawNumerator(model, o, x, r);
+  }
   const T e_F = HydraulicForce(model, x) - T(r.F);
   const T v_ff = FeedForwardVelocity(model, o, x, T(r.F), T(r.dF), o.force.valve_lead);
   return VelocityPressureGain(model, x[kY]) * v_ff + (T(r.dF) - T(o.force.K_f) * e_F) / model.S;
