@@ -20,6 +20,7 @@
 #include "bumpless/optim/simulation_check.h"
 #include "bumpless/optim/solvers.h"
 #include "bumpless/optim/verifier.h"
+#include "bumpless/optim/verifier_friction.h"
 
 namespace bumpless::app {
 namespace {
@@ -129,6 +130,66 @@ ordered_json ResidualJson(const ResidualRow& row) {
   return j;
 }
 
+// A named friction time-to-rest bound and whether the exit status depends on it.
+struct NamedFrictionBound {
+  std::string name;
+  optim::FrictionRestBound bound;
+  bool corrected = false;
+};
+
+struct FrictionRow {
+  const io::FrictionCase* c = nullptr;
+  const NamedFrictionBound* bound = nullptr;
+  optim::FrictionVerification result;
+};
+
+std::string FrictionMarginText(const optim::FrictionVerification& r) {
+  return fmt::format("{:+.3e} {} ({})", r.resimulated_margin, UnitOf(r.worst.component),
+                     NameOf(r.worst.component));
+}
+
+std::string FrictionWorstText(const optim::FrictionVerification& r) {
+  const optim::FrictionPoint& p = r.worst;
+  return fmt::format(
+      "k={:.4g} N/m M={:.4g} kg b={:.4g} N s/m F_C={:.4g} N F_S={:.4g} N y0={:.3e} m "
+      "v0={:.3e} m/s T={:.4g} s tau={:.4g} s",
+      p.k, p.M, p.b, p.F_C, p.F_S, p.y0, p.v0, p.T_bound, p.tau);
+}
+
+ordered_json FrictionJson(const FrictionRow& row) {
+  const optim::FrictionVerification& r = row.result;
+  const optim::FrictionBox& box = row.c->box;
+  ordered_json j;
+  j["box"] = box.name;
+  j["bound"] = row.bound->name;
+  j["corrected"] = row.bound->corrected;
+  j["F_C_N"] = ordered_json::array({box.F_C.lo, box.F_C.hi});
+  j["F_S_minus_F_C_N"] = ordered_json::array({box.static_excess.lo, box.static_excess.hi});
+  j["verdict"] = std::string(optim::ToString(r.verdict));
+  j["message"] = r.message;
+  j["margin"] = Number(r.resimulated_margin);
+  j["margin_unit"] = std::string(UnitOf(r.worst.component));
+  j["margin_y_m"] = Number(r.margin_y);
+  j["margin_v_m_per_s"] = Number(r.margin_v);
+  j["solves_converged"] = r.solves_converged;
+  j["solves"] = r.solves;
+  j["starts_total"] = r.starts_total;
+  j["seed"] = r.options.seed;
+  const optim::FrictionPoint& p = r.worst;
+  j["worst"] = {{"component", std::string(NameOf(p.component))},
+                {"sign", p.sign},
+                {"k_N_per_m", p.k},
+                {"M_kg", p.M},
+                {"b_N_s_per_m", p.b},
+                {"F_C_N", p.F_C},
+                {"F_S_N", p.F_S},
+                {"y0_m", p.y0},
+                {"v0_m_per_s", p.v0},
+                {"T_bound_s", Number(p.T_bound)},
+                {"tau_s", Number(p.tau)}};
+  return j;
+}
+
 constexpr const char* kVerifyDescription =
     "Try to break the analytic bounds (T_res, peak gains) with Ipopt on declared boxes, and "
     "check the analytic dead zone against the nonlinear closed loop";
@@ -140,6 +201,8 @@ ranges of k, M, b or zeta, y0, v0, eps_F and the tolerances; M and b default to 
 model's (sampled or paper). Verdicts: holds (every start converged, margin >= 0), falsified (a
 violation confirmed by re-simulation; the margin is the re-simulated one), inconclusive (a
 start did not converge). Exit 0 only when every corrected bound holds.
+Friction boxes ([[friction_box]]: k, zeta, F_C, F_S - F_C, y0, v0, ...) verify the time-to-rest
+bound of the friction analysis (friction.h) the same way; with --mutations also a third of it.
 )";
 
 struct VerifyFlags {
@@ -205,6 +268,23 @@ int RunVerify(const VerifyArgs& args, std::ostream& out, std::ostream& err) {
         rows.push_back({&c, &b, optim::VerifyConvergenceBound(c.box, b.bound, options)});
       }
     }
+    std::vector<NamedFrictionBound> friction_bounds;
+    friction_bounds.push_back(
+        {"time to rest band (TimeToRestBand)", optim::TimeToRestBandBound(), true});
+    if (args.mutations) {
+      friction_bounds.push_back(
+          {"mutation: time to rest band / 3",
+           optim::ScaledFrictionBound(optim::TimeToRestBandBound(), 1.0 / 3.0), false});
+    }
+    std::vector<FrictionRow> friction_rows;
+    for (const NamedFrictionBound& b : friction_bounds) {
+      for (const io::FrictionCase& c : set.friction) {
+        optim::FrictionVerifierOptions fo = c.options;
+        fo.starts = args.starts;
+        fo.seed = args.seed;
+        friction_rows.push_back({&c, &b, optim::VerifyFrictionRestBound(c.box, b.bound, fo)});
+      }
+    }
     std::optional<optim::PeakGainVerification> kappa;
     if (set.peak_gains) {
       kappa = optim::VerifyPeakGains(*set.peak_gains, optim::ComputedPeakGainBound(), options);
@@ -222,6 +302,9 @@ int RunVerify(const VerifyArgs& args, std::ostream& out, std::ostream& err) {
     // 3. Exit status: the corrected bounds only.
     bool all_hold = true;
     for (const ResidualRow& r : rows) {
+      if (r.bound->corrected) all_hold = all_hold && r.result.ok();
+    }
+    for (const FrictionRow& r : friction_rows) {
       if (r.bound->corrected) all_hold = all_hold && r.result.ok();
     }
     if (kappa) all_hold = all_hold && kappa->ok();
@@ -244,6 +327,23 @@ int RunVerify(const VerifyArgs& args, std::ostream& out, std::ostream& err) {
              optim::ToString(r.result.verdict), MarginText(r.result),
              fmt::format("{}/{}", r.result.starts_converged, r.result.starts_total),
              WorstText(r.result));
+      }
+    }
+    if (!set.friction.empty()) {
+      for (const NamedFrictionBound& b : friction_bounds) {
+        Line(text, "");
+        Line(text, "friction bound: {}", b.name);
+        Line(text, "{:<18} {:<15} {:<13} {:<30} {:>7}  {}", "friction box", "F_C [N]", "verdict",
+             "margin", "solves", "worst case");
+        for (const FrictionRow& r : friction_rows) {
+          if (r.bound != &b) continue;
+          const optim::FrictionBox& box = r.c->box;
+          Line(text, "{:<18} {:<15} {:<13} {:<30} {:>7}  {}", box.name,
+               fmt::format("{:g}..{:g}", box.F_C.lo, box.F_C.hi), optim::ToString(r.result.verdict),
+               FrictionMarginText(r.result),
+               fmt::format("{}/{}", r.result.solves_converged, r.result.solves),
+               FrictionWorstText(r.result));
+        }
       }
     }
     if (kappa) {
@@ -297,6 +397,9 @@ int RunVerify(const VerifyArgs& args, std::ostream& out, std::ostream& err) {
       ordered_json tres = ordered_json::array();
       for (const ResidualRow& r : rows) tres.push_back(ResidualJson(r));
       doc["t_res"] = std::move(tres);
+      ordered_json friction = ordered_json::array();
+      for (const FrictionRow& r : friction_rows) friction.push_back(FrictionJson(r));
+      doc["friction"] = std::move(friction);
       if (kappa) {
         ordered_json k;
         k["verdict"] = std::string(optim::ToString(kappa->verdict));

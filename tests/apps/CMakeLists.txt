@@ -17,6 +17,13 @@ bumpless_add_test(verify_verdicts_test
   LIBRARIES bumpless::app
   LABELS slow)
 
+# `verify` on a friction box (issue 14): the friction verifier through the command (about 1 min
+# of CPU): labelled slow.
+bumpless_add_test(verify_friction_cli_test
+  SOURCES verify_friction_cli_test.cc
+  LIBRARIES bumpless::app nlohmann_json::nlohmann_json
+  LABELS slow)
+
 # Command-line tests run the real `bumpless` executable.
 # identify_cli_test.cc identifies the shipped commissioning log (about 2 s of CPU), writes a MAT
 # file through matio, and compares the log with tests/identification's C++ copy of its scenario.

@@ -346,6 +346,33 @@ TEST(VerificationBoxesValveTest, TheVerifierRunsOnAValveBox) {
   EXPECT_EQ(valved, 2);
 }
 
+// [[friction_box]] errors name the file, the line and the key (issue 14; the verification
+// itself: verify_friction_cli_test, slow).
+TEST(VerifyCommandTest, FrictionBoxErrorsNameFileLineAndKey) {
+  TempDir dir;
+  const auto expect_error = [&](const std::string& toml, const std::string& message) {
+    WriteText(dir / "bad.toml", toml);
+    VerifyArgs args;
+    args.box = dir / "bad.toml";
+    args.simulation = false;
+    const Outcome r = RunCommand(args);
+    EXPECT_EQ(r.status, kExitBadInput) << toml;
+    EXPECT_EQ(r.err, "bumpless: " + (dir / "bad.toml").string() + ":" + message + "\n") << toml;
+  };
+  const std::string box = "[[friction_box]]\nname = \"f\"\nk = \"1 N/mm\"\nzeta = 0.5\n";
+  expect_error(box + "F_C = [\"-1 N\", \"5 N\"]\ny0 = 0\nv0 = 0\n",
+               "5: friction_box[0].F_C: must be >= 0 N (got -1)");
+  expect_error(box + "y0 = 0\nv0 = 0\n",
+               "1: friction_box[0].F_C: required (a quantity [N] or "
+               "[lo, hi])");
+  expect_error(box + "F_C = \"5 N\"\ny0 = 0\nv0 = 0\nintervals = 0\n",
+               "8: friction_box[0].intervals: expected an integer in [1, 1e6]");
+  expect_error(box + "F_C = \"5 N\"\ny0 = 0\nv0 = 0\nF_S = 1\n",
+               "8: friction_box[0].F_S: unknown key (expected one of name, k, M, zeta, F_C, "
+               "static_excess, y0, v0, v_s, v_t, eps_F, eps_y, eps_v, horizon, intervals, "
+               "max_iterations, max_step, max_cpu_time)");
+}
+
 TEST(VerifyCommandTest, BadOptionsAndOutputsExitTwo) {
   TempDir dir;
   VerifyArgs args = SmallArgs(dir);

@@ -196,6 +196,7 @@ VerificationSet Read(const Document& doc, const Scenario& scenario) {
   const toml::node* boxes_node = root.Get("box");
   const toml::table* peak_table = SubTable(root, "peak_gains");
   const toml::table* sim_table = SubTable(root, "simulation_check");
+  const toml::node* friction_node = root.Get("friction_box");
   root.RejectUnknown();
 
   std::optional<TableView> defaults;
@@ -427,6 +428,89 @@ VerificationSet Read(const Document& doc, const Scenario& scenario) {
                                                                      ResidualModelKind::kPaper};
     keys.RejectUnknown();
     set.simulation = std::move(grid);
+  }
+
+  if (friction_node != nullptr) {
+    const auto* boxes = friction_node->as_array();
+    if (boxes == nullptr || !boxes->is_array_of_tables()) {
+      FailNode(doc, *friction_node, "friction_box",
+               "expected an array of tables ([[friction_box]])");
+    }
+    std::set<std::string> names;
+    for (size_t i = 0; i < boxes->size(); ++i) {
+      const toml::table& t = *boxes->get(i)->as_table();
+      TableView keys(doc, t, fmt::format("friction_box[{}]", i));
+      std::map<std::string, SourceLocation> where;  // field -> key that set it
+      const toml::node* name_node = keys.Get("name");
+      if (name_node == nullptr || !name_node->is_string()) {
+        throw ConfigError({doc.name, LineOf(t.source()), keys.KeyOf("name")},
+                          "expected a box name (a string)");
+      }
+      FrictionCase c;
+      c.where = keys.WhereTable();
+      optim::FrictionBox& box = c.box;
+      box.name = name_node->as_string()->get();
+      if (!names.insert(box.name).second) {
+        FailNode(doc, *name_node, keys.KeyOf("name"),
+                 fmt::format("duplicate box name \"{}\"", box.name));
+      }
+      const auto range = [&](std::string_view key, std::string_view si,
+                             std::optional<Range> fallback) {
+        const toml::node* n = keys.Get(key);
+        if (n == nullptr) {
+          if (fallback) return *fallback;
+          throw ConfigError({doc.name, LineOf(t.source()), keys.KeyOf(key)},
+                            fmt::format("required (a quantity [{}] or [lo, hi])", si));
+        }
+        where[std::string(key)] = keys.Where(key);
+        return RangeOf(doc, *n, keys.KeyOf(key), si);
+      };
+      const auto value = [&](std::string_view key, std::string_view si, double fallback) {
+        const toml::node* n = keys.Get(key);
+        if (n == nullptr) return fallback;
+        where[std::string(key)] = keys.Where(key);
+        return ValueOf(doc, *n, keys.KeyOf(key), si);
+      };
+      const PlantParams& plant = scenario.plant;
+      box.k = range("k", "N/m", std::nullopt);
+      box.M = range("M", "kg", Range{plant.M, plant.M});
+      box.zeta = range("zeta", "", std::nullopt);
+      box.F_C = range("F_C", "N", std::nullopt);
+      box.static_excess = range("static_excess", "N", Range{0.0, 0.0});
+      box.y0 = range("y0", "m", std::nullopt);
+      box.v0 = range("v0", "m/s", std::nullopt);
+      box.v_s = value("v_s", "m/s", plant.v_s);
+      box.v_t = value("v_t", "m/s", plant.v_t);
+      box.eps_F = value("eps_F", "N", scenario.switching.eps_F);
+      box.eps_y = value("eps_y", "m", box.eps_y);
+      box.eps_v = value("eps_v", "m/s", box.eps_v);
+      box.horizon = value("horizon", "s", box.horizon);
+      optim::FrictionVerifierOptions& o = c.options;
+      const auto count = [&](std::string_view key, int fallback) {
+        const toml::node* n = keys.Get(key);
+        if (n == nullptr) return fallback;
+        where[std::string(key)] = keys.Where(key);
+        const auto* v = n->as_integer();
+        if (v == nullptr || v->get() < 1 || v->get() > 1000000) {
+          FailNode(doc, *n, keys.KeyOf(key), "expected an integer in [1, 1e6]");
+        }
+        return static_cast<int>(v->get());
+      };
+      o.intervals = count("intervals", o.intervals);
+      o.max_iterations = count("max_iterations", o.max_iterations);
+      o.max_step = value("max_step", "s", o.max_step);
+      o.max_cpu_time = value("max_cpu_time", "s", o.max_cpu_time);
+      keys.RejectUnknown();
+      try {
+        optim::Validate(box, "friction_box");
+        optim::Validate(o, "friction_box");
+      } catch (const FieldError& e) {
+        // "friction_box.<field>[.lo|.hi]": at the key that set <field>, else the header.
+        const auto it = where.find(FieldBelow(e.path(), "friction_box"));
+        throw e.At(it != where.end() ? it->second : c.where);
+      }
+      set.friction.push_back(std::move(c));
+    }
   }
   return set;
 }

@@ -31,6 +31,17 @@
 //   [peak_gains]       k = [lo, hi] (plant stiffness), y [m], v [m/s], e_F [N]: the symmetric
 //                      box |y - y_sp| <= y, ... of the kappa verification
 //   [simulation_check] k = [...] [N/m], zeta = [...], models = [...]: the closed-loop grid
+//   [[friction_box]]   the friction time-to-rest bound (friction.h, verifier_friction.h; issue
+//                      14): the residual motion M x'' + b x' + k x = -h(x') + d, |d| <= eps_F,
+//                      with Coulomb/Stribeck friction known to the controllers. Keys (no
+//                      [defaults]): name (required, unique), k [N/m] and zeta [1] (b = 2 zeta
+//                      sqrt(k M)), F_C [N], y0 [m], v0 [m/s] (required ranges); M [kg] (default:
+//                      the scenario's plant M), static_excess = F_S - F_C [N] (default 0),
+//                      v_s, v_t [m/s] (default: the scenario's plant), eps_F [N] (default: the
+//                      scenario's), eps_y [m], eps_v [m/s], horizon [s] (fixed values; defaults
+//                      of optim::FrictionBox); the search: intervals, max_iterations, max_step
+//                      [s], max_cpu_time [s] (defaults of optim::FrictionVerifierOptions; the
+//                      command line gives starts and seed)
 //
 // A range is a quantity (a fixed value) or an array of two quantities [lo, hi]. Quantities are
 // SI numbers or "<number> <unit>" strings (units.h). Errors are ConfigError with the message
@@ -48,6 +59,7 @@
 #include "bumpless/core/simulator.h"
 #include "bumpless/optim/simulation_check.h"
 #include "bumpless/optim/verifier.h"
+#include "bumpless/optim/verifier_friction.h"
 
 namespace bumpless::io {
 
@@ -59,6 +71,13 @@ struct VerificationCase {
   std::optional<optim::Range> valve_bandwidth;  // [Hz] the box's valve_bandwidth, if declared
   double y_sp = 0.0;           // [m] where the loads and tolerances were derived (sampled model)
   bool y_sp_declared = false;  // the box's y_sp; false: the program's first force phase
+};
+
+/// One [[friction_box]]: the box and the search's options (starts and seed: the caller's).
+struct FrictionCase {
+  optim::FrictionBox box;
+  optim::FrictionVerifierOptions options;
+  SourceLocation where;  // the [[friction_box]] header
 };
 
 /// The closed-loop grid of [simulation_check].
@@ -73,6 +92,7 @@ struct VerificationSet {
   std::vector<VerificationCase> residual;  // in file order, each box's models in order
   std::optional<optim::PeakGainBox> peak_gains;
   std::optional<SimulationGrid> simulation;
+  std::vector<FrictionCase> friction;         // in file order
   std::vector<std::filesystem::path> inputs;  // the file (for refusing to overwrite it)
 };
 
