@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
+#include <unordered_map>
+#include <utility>
 
 #include <Eigen/Dense>
 #include <Eigen/Sparse>
@@ -188,71 +190,126 @@ std::vector<double> ParameterSet::InitialScaled() const {
 Eigen::MatrixXd MarginalInformation(ceres::Problem& problem, double* theta, int n,
                                     const std::vector<double*>& others,
                                     const std::vector<int>* block_rows, Eigen::MatrixXd* scores) {
-  ceres::Problem::EvaluateOptions eo;
-  eo.parameter_blocks.push_back(theta);
-  for (double* b : others) eo.parameter_blocks.push_back(b);
-  eo.apply_loss_function = true;
-  ceres::CRSMatrix crs;
-  double cost = 0.0;
-  std::vector<double> residuals;
-  const bool want_scores = block_rows != nullptr && scores != nullptr && !block_rows->empty();
-  problem.Evaluate(eo, &cost, want_scores ? &residuals : nullptr, nullptr, &crs);
+  // One residual block at a time (no global Jacobian: its CRS copy took about 1 KB per sample
+  // of a shooting log): A = J^T J accumulated as A_tt (dense n x n), A_st (dense m x n) and the
+  // sparse A_ss; per HAC block, u = J_b^T res_b (its theta part into `scores`, its state part
+  // kept as the few (column, value) pairs the block touches).
   using Sparse = Eigen::SparseMatrix<double>;
-  std::vector<Eigen::Triplet<double>> triplets;
-  triplets.reserve(crs.values.size());
-  for (int r = 0; r < crs.num_rows; ++r) {
-    for (int k = crs.rows[static_cast<std::size_t>(r)];
-         k < crs.rows[static_cast<std::size_t>(r) + 1]; ++k) {
-      const auto u = static_cast<std::size_t>(k);
-      triplets.emplace_back(r, crs.cols[u], crs.values[u]);
+  using RowMajor = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+  std::unordered_map<const double*, int> offset;
+  offset[theta] = 0;
+  int cols = n;
+  for (double* b : others) {
+    offset[b] = cols;
+    cols += problem.ParameterBlockTangentSize(b);
+  }
+  const int m = cols - n;
+  const bool want_scores = block_rows != nullptr && scores != nullptr && !block_rows->empty();
+  Eigen::MatrixXd Att = Eigen::MatrixXd::Zero(n, n);
+  Eigen::MatrixXd Ast = Eigen::MatrixXd::Zero(m, n);
+  std::vector<Eigen::Triplet<double>> ass;
+  std::vector<std::vector<std::pair<int, double>>> u_s;
+  std::size_t hac_block = 0;
+  int hac_left = 0;
+  if (want_scores) {
+    scores->setZero(static_cast<Eigen::Index>(block_rows->size()), n);
+    u_s.resize(block_rows->size());
+    hac_left = block_rows->front();
+  }
+  std::vector<ceres::ResidualBlockId> ids;
+  problem.GetResidualBlocks(&ids);
+  std::vector<double*> blocks;
+  std::vector<int> block_offset, block_size;
+  std::vector<RowMajor> jac;
+  std::vector<double*> jac_ptr;
+  std::vector<double> res;
+  for (const ceres::ResidualBlockId id : ids) {
+    problem.GetParameterBlocksForResidualBlock(id, &blocks);
+    const int rows = problem.GetCostFunctionForResidualBlock(id)->num_residuals();
+    const std::size_t nb = blocks.size();
+    block_offset.assign(nb, -1);
+    block_size.assign(nb, 0);
+    jac.resize(nb);
+    jac_ptr.assign(nb, nullptr);
+    res.resize(static_cast<std::size_t>(rows));
+    for (std::size_t k = 0; k < nb; ++k) {
+      const auto it = offset.find(blocks[k]);
+      block_size[k] = problem.ParameterBlockTangentSize(blocks[k]);
+      jac[k].resize(rows, block_size[k]);
+      if (it == offset.end()) continue;  // held constant here: no Jacobian
+      block_offset[k] = it->second;
+      jac_ptr[k] = jac[k].data();
+    }
+    double cost = 0.0;
+    if (!problem.EvaluateResidualBlock(id, true, &cost, res.data(), jac_ptr.data())) {
+      throw std::runtime_error("MarginalInformation: a residual block could not be evaluated");
+    }
+    for (std::size_t p = 0; p < nb; ++p) {
+      if (block_offset[p] < 0) continue;
+      for (std::size_t q = 0; q < nb; ++q) {
+        if (block_offset[q] < 0) continue;
+        const int op = block_offset[p], oq = block_offset[q];
+        if (op < n && oq < n) {
+          Att.noalias() += jac[p].transpose() * jac[q];
+        } else if (op >= n && oq < n) {
+          Ast.block(op - n, 0, block_size[p], n).noalias() += jac[p].transpose() * jac[q];
+        } else if (op >= n && oq >= n) {
+          const Eigen::MatrixXd c = jac[p].transpose() * jac[q];
+          for (Eigen::Index i = 0; i < c.rows(); ++i) {
+            for (Eigen::Index j = 0; j < c.cols(); ++j) {
+              ass.emplace_back(op - n + static_cast<int>(i), oq - n + static_cast<int>(j), c(i, j));
+            }
+          }
+        }
+      }
+    }
+    if (!want_scores) continue;
+    for (int r = 0; r < rows; ++r) {
+      while (hac_left == 0 && hac_block + 1 < block_rows->size()) {
+        hac_left = (*block_rows)[++hac_block];
+      }
+      if (hac_left == 0) break;  // rows beyond the blocks given
+      --hac_left;
+      const double e = res[static_cast<std::size_t>(r)];
+      auto g = scores->row(static_cast<Eigen::Index>(hac_block));
+      for (std::size_t k = 0; k < nb; ++k) {
+        const int o = block_offset[k];
+        if (o < 0) continue;
+        for (int c = 0; c < block_size[k]; ++c) {
+          const double v = jac[k](r, c) * e;
+          if (o < n) {
+            g[o + c] += v;
+          } else {
+            auto& list = u_s[hac_block];
+            const int col = o - n + c;
+            auto at = std::find_if(list.begin(), list.end(),
+                                   [&](const std::pair<int, double>& x) { return x.first == col; });
+            if (at == list.end()) {
+              list.emplace_back(col, v);
+            } else {
+              at->second += v;
+            }
+          }
+        }
+      }
     }
   }
-  Sparse J(crs.num_rows, crs.num_cols);
-  J.setFromTriplets(triplets.begin(), triplets.end());
-  std::vector<Eigen::Triplet<double>>().swap(triplets);
-  const Sparse A = Sparse(J.transpose()) * J;
-  const int m = crs.num_cols - n;
-  Eigen::MatrixXd Att = Eigen::MatrixXd(A.topLeftCorner(n, n));
   Eigen::MatrixXd X;  // A_ss^-1 A_st (m x n)
   if (m > 0) {
-    Sparse Ass = A.bottomRightCorner(m, m);
-    const Eigen::MatrixXd Ast = Eigen::MatrixXd(A.bottomLeftCorner(m, n));
+    Sparse Ass(m, m);
+    Ass.setFromTriplets(ass.begin(), ass.end());
+    std::vector<Eigen::Triplet<double>>().swap(ass);
     // A tiny relative ridge keeps the factorisation defined if a state itself is unobservable.
     for (int i = 0; i < m; ++i) Ass.coeffRef(i, i) *= 1.0 + 1e-12;
     Eigen::SimplicialLDLT<Sparse> ldlt(Ass);
     X = ldlt.solve(Ast);
     Att -= Ast.transpose() * X;
   }
-  if (want_scores) {
-    // Per block: u = J_b^T res_b; g_b = u_theta - X^T u_s. The rows of a block touch its own
-    // states only, so u_s is accumulated over the few columns the block touches.
-    const std::vector<int>& rows = *block_rows;
-    scores->setZero(static_cast<Eigen::Index>(rows.size()), n);
-    std::vector<double> u_s(static_cast<std::size_t>(std::max(m, 0)), 0.0);
-    std::vector<int> touched;
-    int r = 0;
-    for (std::size_t b = 0; b < rows.size(); ++b) {
+  if (want_scores && m > 0) {
+    // g_b = u_theta - X^T u_s.
+    for (std::size_t b = 0; b < u_s.size(); ++b) {
       auto g = scores->row(static_cast<Eigen::Index>(b));
-      for (int k = 0; k < rows[b] && r < crs.num_rows; ++k, ++r) {
-        const double res = residuals[static_cast<std::size_t>(r)];
-        for (int q = crs.rows[static_cast<std::size_t>(r)];
-             q < crs.rows[static_cast<std::size_t>(r) + 1]; ++q) {
-          const int c = crs.cols[static_cast<std::size_t>(q)];
-          const double v = crs.values[static_cast<std::size_t>(q)] * res;
-          if (c < n) {
-            g[c] += v;
-          } else {
-            double& slot = u_s[static_cast<std::size_t>(c - n)];
-            if (slot == 0.0) touched.push_back(c - n);
-            slot += v;
-          }
-        }
-      }
-      for (int c : touched) {
-        g -= u_s[static_cast<std::size_t>(c)] * X.row(c);
-        u_s[static_cast<std::size_t>(c)] = 0.0;
-      }
-      touched.clear();
+      for (const auto& [c, v] : u_s[b]) g -= v * X.row(c);
     }
   }
   return Att;
