@@ -49,7 +49,9 @@ std::string DescribeBytes(std::size_t bytes) {
   return out.str();
 }
 
-std::string ReadBoundedFile(const std::filesystem::path& path, const ReadLimits& limits) {
+std::size_t ReadBoundedFileChunks(const std::filesystem::path& path, const ReadLimits& limits,
+                                  const std::function<void(std::string_view)>& chunk,
+                                  std::size_t* size_hint) {
   // O_NONBLOCK so that opening a FIFO without a writer does not hang; cleared before reading.
   const Descriptor fd(::open(path.c_str(), O_RDONLY | O_CLOEXEC | O_NONBLOCK));
   if (fd.get() < 0) Fail(std::string("cannot open: ") + std::strerror(errno));
@@ -65,35 +67,52 @@ std::string ReadBoundedFile(const std::filesystem::path& path, const ReadLimits&
     Fail(what);
   };
   if (S_ISREG(st.st_mode) && static_cast<std::size_t>(st.st_size) > limits.max_bytes) too_large();
+  if (size_hint != nullptr)
+    *size_hint = S_ISREG(st.st_mode) ? static_cast<std::size_t>(st.st_size) : 0;
 
-  std::string text;
-  if (S_ISREG(st.st_mode)) text.reserve(static_cast<std::size_t>(st.st_size));
-  std::size_t line_start = 0;  // offset of the current line in `text`
+  std::size_t total = 0;
+  std::size_t line_start = 0;  // offset of the current line
   std::size_t line_number = 1;
   char buffer[65536];
   while (true) {
-    const std::size_t want = std::min(sizeof buffer, limits.max_bytes + 1 - text.size());
+    const std::size_t want = std::min(sizeof buffer, limits.max_bytes + 1 - total);
     const ssize_t n = ::read(fd.get(), buffer, want);
     if (n < 0) {
       if (errno == EINTR) continue;
       Fail(std::string("cannot read: ") + std::strerror(errno));
     }
     if (n == 0) break;
-    const std::size_t old_size = text.size();
-    text.append(buffer, static_cast<std::size_t>(n));
+    const std::size_t got = static_cast<std::size_t>(n);
     if (limits.max_line_bytes > 0) {
-      for (std::size_t i = old_size; i < text.size(); ++i) {
-        if (text[i] != '\n') continue;
-        line_start = i + 1;
+      for (std::size_t i = 0; i < got; ++i) {
+        if (buffer[i] != '\n') continue;
+        line_start = total + i + 1;
         ++line_number;
       }
-      if (text.size() - line_start > limits.max_line_bytes) {
+      if (total + got - line_start > limits.max_line_bytes) {
         Fail("line " + std::to_string(line_number) + " is longer than " +
              DescribeBytes(limits.max_line_bytes) + " (not a text file?)");
       }
     }
-    if (text.size() > limits.max_bytes) too_large();
+    total += got;
+    if (total > limits.max_bytes) too_large();
+    chunk(std::string_view(buffer, got));
   }
+  return total;
+}
+
+std::string ReadBoundedFile(const std::filesystem::path& path, const ReadLimits& limits) {
+  std::string text;
+  std::size_t size = 0;
+  bool reserved = false;
+  ReadBoundedFileChunks(
+      path, limits,
+      [&](std::string_view piece) {
+        if (!reserved && size > 0) text.reserve(size);
+        reserved = true;
+        text.append(piece);
+      },
+      &size);
   return text;
 }
 

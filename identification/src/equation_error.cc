@@ -264,23 +264,46 @@ IdentificationResult Solve(const Log& log, const EquationErrorOptions& options) 
       const PlantParams p = lin.Assemble(theta.data());
       return p.M * y.ddx[i] + LoadForce(p, y.x[i], y.dx[i]);
     };
-    Eigen::MatrixXd Phi(static_cast<Eigen::Index>(n_used), nl);
-    Eigen::VectorXd rhs(static_cast<Eigen::Index>(n_used));
-    std::vector<double> zero(lin.size(), 0.0);
-    for (std::size_t i = first; i < last; ++i) {
-      const auto row = static_cast<Eigen::Index>(i - first);
+    // Phi theta = rhs by a column-scaled QR, streamed: the rows of [Phi rhs] are computed
+    // twice (column norms, then chunks of rows stacked under the running triangle R and
+    // re-factored), so no N x n matrix is held (long logs; the same R as the QR of the whole).
+    const std::vector<double> zero(lin.size(), 0.0);
+    std::vector<double> unit(lin.size(), 0.0);
+    auto row_of = [&](std::size_t i, double* phi) {
       const double e0 = model(zero, i);
-      rhs[row] = force[i] - e0;
       for (Eigen::Index j = 0; j < nl; ++j) {
-        std::vector<double> unit(lin.size(), 0.0);
         unit[static_cast<std::size_t>(j)] = 1.0;
-        Phi(row, j) = model(unit, i) - e0;
+        phi[j] = model(unit, i) - e0;
+        unit[static_cast<std::size_t>(j)] = 0.0;
       }
+      phi[nl] = force[i] - e0;
+    };
+    Eigen::VectorXd row(nl + 1);
+    Eigen::VectorXd norms = Eigen::VectorXd::Zero(nl);
+    for (std::size_t i = first; i < last; ++i) {
+      row_of(i, row.data());
+      norms += row.head(nl).cwiseAbs2();
     }
-    Eigen::VectorXd norms = Phi.colwise().norm().transpose();
+    norms = norms.cwiseSqrt();
     for (Eigen::Index j = 0; j < nl; ++j) norms[j] = norms[j] > 0.0 ? norms[j] : 1.0;
-    const Eigen::MatrixXd Phi_n = Phi * norms.cwiseInverse().asDiagonal();
-    const Eigen::VectorXd sol = Phi_n.colPivHouseholderQr().solve(rhs).cwiseQuotient(norms);
+    constexpr Eigen::Index kChunk = 4096;
+    Eigen::MatrixXd R = Eigen::MatrixXd::Zero(nl, nl + 1);  // [R Q^T rhs], top nl rows
+    Eigen::MatrixXd stack(nl + kChunk, nl + 1);
+    for (std::size_t i0 = first; i0 < last; i0 += static_cast<std::size_t>(kChunk)) {
+      const auto rows = static_cast<Eigen::Index>(
+          std::min<std::size_t>(static_cast<std::size_t>(kChunk), last - i0));
+      stack.topRows(nl) = R;
+      for (Eigen::Index r = 0; r < rows; ++r) {
+        row_of(i0 + static_cast<std::size_t>(r), row.data());
+        stack.row(nl + r).head(nl) = row.head(nl).cwiseQuotient(norms).transpose();
+        stack(nl + r, nl) = row[nl];
+      }
+      const Eigen::HouseholderQR<Eigen::MatrixXd> qr(stack.topRows(nl + rows));
+      R = qr.matrixQR().topRows(nl).triangularView<Eigen::Upper>();
+    }
+    const Eigen::MatrixXd Rt = R.leftCols(nl);
+    const Eigen::VectorXd sol =
+        Rt.colPivHouseholderQr().solve(Eigen::VectorXd(R.col(nl))).cwiseQuotient(norms);
     std::vector<double> theta(lin.size());
     for (Eigen::Index j = 0; j < nl; ++j) {
       theta[static_cast<std::size_t>(j)] = std::isfinite(sol[j]) ? sol[j] : 0.0;
@@ -332,13 +355,30 @@ IdentificationResult Solve(const Log& log, const EquationErrorOptions& options) 
   po.enable_fast_removal = false;
   ceres::Problem problem(po);
   const double w = 1.0 / options.sigma_F;
-  for (std::size_t i = first; i < last; ++i) {
-    ceres::LossFunction* loss = nullptr;
-    if (options.loss == RobustLoss::kHuber) loss = new ceres::HuberLoss(options.loss_scale);
-    if (options.loss == RobustLoss::kCauchy) loss = new ceres::CauchyLoss(options.loss_scale);
-    problem.AddResidualBlock(
-        internal::MakeEquationErrorCost(&set, y.x[i], y.dx[i], y.ddx[i], force[i], w), loss,
-        theta.data());
+  if (options.loss == RobustLoss::kNone) {
+    // Chunks of samples per residual block (residuals.h, EquationErrorChunkCost).
+    constexpr std::size_t kChunk = 1024;
+    for (std::size_t i = first; i < last; i += kChunk) {
+      internal::EquationErrorChunk c;
+      c.set = &set;
+      c.y = y.x.data() + i;
+      c.v = y.dx.data() + i;
+      c.a = y.ddx.data() + i;
+      c.F = force.data() + i;
+      c.count = static_cast<int>(std::min(kChunk, last - i));
+      c.weight = w;
+      problem.AddResidualBlock(new internal::EquationErrorChunkCost(c), nullptr, theta.data());
+    }
+  } else {
+    // A robust loss applies per sample: one residual block each.
+    for (std::size_t i = first; i < last; ++i) {
+      ceres::LossFunction* loss = nullptr;
+      if (options.loss == RobustLoss::kHuber) loss = new ceres::HuberLoss(options.loss_scale);
+      if (options.loss == RobustLoss::kCauchy) loss = new ceres::CauchyLoss(options.loss_scale);
+      problem.AddResidualBlock(
+          internal::MakeEquationErrorCost(&set, y.x[i], y.dx[i], y.ddx[i], force[i], w), loss,
+          theta.data());
+    }
   }
   for (std::size_t j = 0; j < set.size(); ++j) {
     const internal::FreeParameter& p = set.free()[j];
@@ -347,7 +387,7 @@ IdentificationResult Solve(const Log& log, const EquationErrorOptions& options) 
   }
   ceres::Solver::Options so =
       internal::SolverOptions(options.max_iterations, options.function_tolerance, 1e6, 1);
-  so.linear_solver_type = ceres::DENSE_QR;
+  so.linear_solver_type = ceres::DENSE_NORMAL_CHOLESKY;
   ceres::Solver::Summary summary;
   ceres::Solve(so, &problem, &summary);
 

@@ -11,6 +11,36 @@ ceres::CostFunction* MakeEquationErrorCost(const ParameterSet* set, double y, do
   return cost;
 }
 
+EquationErrorChunkCost::EquationErrorChunkCost(const EquationErrorChunk& chunk) : c_(chunk) {
+  set_num_residuals(c_.count);
+  mutable_parameter_block_sizes()->push_back(static_cast<int>(c_.set->size()));
+}
+
+bool EquationErrorChunkCost::Evaluate(double const* const* parameters, double* residuals,
+                                      double** jacobians) const {
+  const int n = static_cast<int>(c_.set->size());
+  if (jacobians == nullptr || jacobians[0] == nullptr) {
+    const PlantParams p = c_.set->Assemble(parameters[0]);
+    for (int i = 0; i < c_.count; ++i) {
+      residuals[i] = (p.M * c_.a[i] + LoadForce(p, c_.y[i], c_.v[i]) - c_.F[i]) * c_.weight;
+      if (!std::isfinite(residuals[i])) return false;
+    }
+    return true;
+  }
+  using J = ceres::Jet<double, kEquationErrorStride>;
+  std::array<J, kEquationErrorStride> theta;
+  for (int j = 0; j < n; ++j) theta[static_cast<std::size_t>(j)] = J(parameters[0][j], j);
+  const PlantParamsT<J> p = c_.set->Assemble(theta.data());
+  for (int i = 0; i < c_.count; ++i) {
+    const J r =
+        (p.M * J(c_.a[i]) + LoadForce(p, J(c_.y[i]), J(c_.v[i])) - J(c_.F[i])) * J(c_.weight);
+    residuals[i] = r.a;
+    if (!std::isfinite(r.a)) return false;
+    for (int j = 0; j < n; ++j) jacobians[0][i * n + j] = r.v[j];
+  }
+  return true;
+}
+
 SegmentCost::SegmentCost(const SegmentData& data) : data_(data) {
   set_num_residuals(data_.NumResiduals());
   mutable_parameter_block_sizes()->push_back(static_cast<int>(data_.set->size()));

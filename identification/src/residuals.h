@@ -60,6 +60,30 @@ class EquationErrorResidual {
   double y_, v_, a_, F_, weight_;
 };
 
+/// Consecutive samples of the equation-error residual in one residual block (no loss): one
+/// cost function per chunk instead of per sample keeps Ceres' per-block objects off long logs
+/// (issue 16: about 300 B per sample). The residuals are EquationErrorResidual's, the
+/// parameters assembled once per evaluation; Jacobians from Jet<double, kEquationErrorStride>.
+struct EquationErrorChunk {
+  const ParameterSet* set = nullptr;
+  const double* y = nullptr;  // filtered position [m]
+  const double* v = nullptr;  // [m/s]
+  const double* a = nullptr;  // [m/s^2]
+  const double* F = nullptr;  // filtered force side [N]
+  int count = 0;              // samples [-]
+  double weight = 1.0;        // 1 / sigma_F [1/N]
+};
+
+class EquationErrorChunkCost : public ceres::CostFunction {
+ public:
+  explicit EquationErrorChunkCost(const EquationErrorChunk& chunk);
+  bool Evaluate(double const* const* parameters, double* residuals,
+                double** jacobians) const override;
+
+ private:
+  EquationErrorChunk c_;
+};
+
 ceres::CostFunction* MakeEquationErrorCost(const ParameterSet* set, double y, double v, double a,
                                            double F, double weight);
 

@@ -6,6 +6,8 @@
 #include <charconv>
 #include <cmath>
 #include <deque>
+#include <filesystem>
+#include <system_error>
 #include <optional>
 #include <stdexcept>
 #include <utility>
@@ -100,9 +102,10 @@ Delimiter DetectDelimiter(std::string_view line) {
 /// The fields of a line, trimmed, with double quotes removed from quoted fields ("" inside is
 /// a quote; the separator inside quotes does not split). A field with "" is unescaped into
 /// `scratch`, which the returned views may point into.
-std::vector<std::string_view> Split(std::string_view line, Delimiter d,
-                                    std::deque<std::string>& scratch) {
-  std::vector<std::string_view> out;
+void Split(std::string_view line, Delimiter d, std::deque<std::string>& scratch,
+           std::vector<std::string_view>* fields) {
+  std::vector<std::string_view>& out = *fields;
+  out.clear();
   const bool blanks = d == Delimiter::kWhitespace;
   const char sep = d == Delimiter::kSemicolon ? ';' : d == Delimiter::kTab ? '\t' : ',';
   auto is_blank = [](char c) { return c == ' ' || c == '\t' || c == '\r'; };
@@ -148,6 +151,12 @@ std::vector<std::string_view> Split(std::string_view line, Delimiter d,
     if (i >= line.size()) break;
     if (!blanks) ++i;  // past the separator
   }
+}
+
+std::vector<std::string_view> Split(std::string_view line, Delimiter d,
+                                    std::deque<std::string>& scratch) {
+  std::vector<std::string_view> out;
+  Split(line, d, scratch, &out);
   return out;
 }
 
@@ -245,183 +254,285 @@ void Validate(const LogReadOptions& o, std::string_view prefix) {
   if (o.max_bytes == 0) throw FieldError(field("max_bytes"), "must be > 0");
 }
 
-Log ReadTextLog(const std::string& path, const LogReadOptions& options) {
-  Validate(options);
-  std::string text;
-  try {
-    text = ReadBoundedFile(
-        path, {options.max_bytes, kMaxLogLineBytes, "raise it with " + options.max_bytes_name});
-  } catch (const FileReadError& e) {
-    throw LogError(fmt::format("{}: {}", path, e.what()));
-  }
-  return ParseTextLog(text, path, options);
-}
+namespace {
 
-Log ParseTextLog(std::string_view text, std::string_view source, const LogReadOptions& options) {
-  Validate(options);
-  const std::string src(source);
-
-  // The encoding: UTF-8 (or ASCII), its byte order mark skipped.
-  if (text.starts_with("\xEF\xBB\xBF")) {
-    text.remove_prefix(3);
-  } else if (text.starts_with("\xFF\xFE") || text.starts_with("\xFE\xFF")) {
-    throw LogError(fmt::format("{}:1: the file is UTF-16 text; save it as UTF-8 (or ASCII)", src));
-  }
-  LineReader lines(text);
-  for (int i = 0; i < options.skip_lines && !lines.AtEnd(); ++i) lines.Advance();
-  while (!lines.AtEnd() && Trim(lines.line()).empty()) lines.Advance();
-
-  // Delimiter: decided on the header row or on the first data line.
-  Delimiter delim = options.delimiter;
-  if (delim == Delimiter::kAuto) delim = DetectDelimiter(lines.line());
-  std::deque<std::string> scratch;  // unescaped quoted fields
-
-  std::vector<ResolvedColumn> resolved;
-  std::array<bool, kNumChannels> present{};
-  Log log;
-  log.source = src;
-  std::string column_list;
-
-  std::vector<std::string_view> header;
-  int header_line = 0;
-  if (options.header_row) {
-    if (lines.AtEnd()) {
-      throw LogError(fmt::format("{}:{}: missing header row", src, lines.number()));
-    }
-    header_line = lines.number();
-    header = Split(lines.line(), delim, scratch);
-    lines.Advance();
-    for (std::size_t i = 0; i < header.size(); ++i) {
-      if (i > 0) column_list += ", ";
-      column_list += Trim(header[i]);
-    }
+/// The parser of a text log, fed one line at a time (so that a file is parsed as it is read and
+/// never held whole): Line() for each line in order, then Finish().
+class TextLogParser {
+ public:
+  TextLogParser(std::string_view source, const LogReadOptions& options)
+      : o_(options), src_(source) {
+    log_.source = src_;
   }
 
-  if (options.columns.empty()) {
-    for (std::size_t i = 0; i < header.size(); ++i) {
-      const std::string_view h = Trim(header[i]);
-      const auto open = h.find('[');
-      const std::string_view name = Trim(h.substr(0, open));
-      const auto c = ChannelFromName(name);
-      if (!c) continue;  // columns of no channel are ignored
-      if (present[Index(*c)]) {
-        throw LogError(fmt::format("{}:{}: column {} '{}': channel '{}' appears twice", src,
-                                   header_line, i + 1, h, name));
-      }
-      const auto close = h.find(']');
-      if (open == std::string_view::npos || close == std::string_view::npos || close < open) {
+  /// Samples expected (an upper bound, e.g. the lines of the file): the channels' storage is
+  /// reserved once, so that no vector doubles past the log's size.
+  void Reserve(std::size_t samples) { reserve_ = samples; }
+
+  /// One line without its line break ("\r\n" or "\n"), its 1-based number, whether a line
+  /// break ended it.
+  void Line(std::string_view l, int number, bool terminated) {
+    next_line_ = number + 1;
+    if (number == 1) {
+      // The encoding: UTF-8 (or ASCII), its byte order mark skipped.
+      if (l.starts_with("\xEF\xBB\xBF")) {
+        l.remove_prefix(3);
+      } else if (l.starts_with("\xFF\xFE") || l.starts_with("\xFE\xFF")) {
         throw LogError(
-            fmt::format("{}:{}: column {} '{}': no unit; expected '{} [unit]' "
-                        "with a unit among: {}",
-                        src, header_line, i + 1, h, name, AcceptedUnits(*c)));
+            fmt::format("{}:1: the file is UTF-16 text; save it as UTF-8 (or ASCII)", src_));
       }
-      const std::string_view unit = Trim(h.substr(open + 1, close - open - 1));
-      const UnitDef* unit_def = unit.empty() ? nullptr : ChannelUnitDef(*c, unit);
-      if (unit_def == nullptr) {
-        throw LogError(
-            fmt::format("{}:{}: column {} '{}': unknown unit '{}' for {} "
-                        "(accepted: {})",
-                        src, header_line, i + 1, h, unit, name, AcceptedUnits(*c)));
-      }
-      present[Index(*c)] = true;
-      resolved.push_back({*c, static_cast<int>(i), unit_def, 1.0, 0.0});
-      log.column_label[static_cast<std::size_t>(Index(*c))] =
-          fmt::format("column {} ({})", i + 1, name);
     }
-    CheckRequired(present, !(options.dt > 0.0), fmt::format("{}:{}", src, header_line),
-                  column_list);
-  } else {
-    for (const ColumnMapping& m : options.columns) {
-      const Channel c = *ChannelFromName(m.channel);
-      int field = m.column - 1;
-      if (m.column == 0) {
-        for (std::size_t i = 0; i < header.size(); ++i) {
-          const std::string_view h = Trim(header[i]);
-          if (Trim(h.substr(0, h.find('['))) == m.name || h == m.name) {
-            field = static_cast<int>(i);
-            break;
+    if (skipped_ < o_.skip_lines) {
+      ++skipped_;
+      return;
+    }
+    if (!resolved_) {
+      if (Trim(l).empty()) return;
+      // Delimiter: decided on the header row or on the first data line.
+      delim_ = o_.delimiter == Delimiter::kAuto ? DetectDelimiter(l) : o_.delimiter;
+      if (o_.header_row) {
+        header_line_ = number;
+        header_text_ = std::string(l);
+        Resolve();
+        return;
+      }
+      Resolve();
+    }
+    Data(l, number, terminated);
+  }
+
+  Log Finish() {
+    if (!resolved_) {
+      if (o_.header_row) {
+        throw LogError(fmt::format("{}:{}: missing header row", src_, next_line_));
+      }
+      delim_ = o_.delimiter == Delimiter::kAuto ? DetectDelimiter({}) : o_.delimiter;
+      Resolve();
+    }
+    if (o_.dt > 0.0) PutOnUniformGrid(log_, o_.dt);
+    ValidateLog(log_, o_.sampling_tolerance, o_.min_samples);
+    return std::move(log_);
+  }
+
+ private:
+  void Resolve() {
+    resolved_ = true;
+    std::vector<std::string_view> header;
+    std::array<bool, kNumChannels> present{};
+    std::string column_list;
+    std::deque<std::string> header_scratch;
+    if (o_.header_row) {
+      header = Split(header_text_, delim_, header_scratch);
+      for (std::size_t i = 0; i < header.size(); ++i) {
+        if (i > 0) column_list += ", ";
+        column_list += Trim(header[i]);
+      }
+    }
+    if (o_.columns.empty()) {
+      for (std::size_t i = 0; i < header.size(); ++i) {
+        const std::string_view h = Trim(header[i]);
+        const auto open = h.find('[');
+        const std::string_view name = Trim(h.substr(0, open));
+        const auto c = ChannelFromName(name);
+        if (!c) continue;  // columns of no channel are ignored
+        if (present[Index(*c)]) {
+          throw LogError(fmt::format("{}:{}: column {} '{}': channel '{}' appears twice", src_,
+                                     header_line_, i + 1, h, name));
+        }
+        const auto close = h.find(']');
+        if (open == std::string_view::npos || close == std::string_view::npos || close < open) {
+          throw LogError(
+              fmt::format("{}:{}: column {} '{}': no unit; expected '{} [unit]' "
+                          "with a unit among: {}",
+                          src_, header_line_, i + 1, h, name, AcceptedUnits(*c)));
+        }
+        const std::string_view unit = Trim(h.substr(open + 1, close - open - 1));
+        const UnitDef* unit_def = unit.empty() ? nullptr : ChannelUnitDef(*c, unit);
+        if (unit_def == nullptr) {
+          throw LogError(
+              fmt::format("{}:{}: column {} '{}': unknown unit '{}' for {} "
+                          "(accepted: {})",
+                          src_, header_line_, i + 1, h, unit, name, AcceptedUnits(*c)));
+        }
+        present[Index(*c)] = true;
+        resolved_columns_.push_back({*c, static_cast<int>(i), unit_def, 1.0, 0.0});
+        log_.column_label[static_cast<std::size_t>(Index(*c))] =
+            fmt::format("column {} ({})", i + 1, name);
+      }
+      CheckRequired(present, !(o_.dt > 0.0), fmt::format("{}:{}", src_, header_line_), column_list);
+    } else {
+      for (const ColumnMapping& m : o_.columns) {
+        const Channel c = *ChannelFromName(m.channel);
+        int field = m.column - 1;
+        if (m.column == 0) {
+          for (std::size_t i = 0; i < header.size(); ++i) {
+            const std::string_view h = Trim(header[i]);
+            if (Trim(h.substr(0, h.find('['))) == m.name || h == m.name) {
+              field = static_cast<int>(i);
+              break;
+            }
+          }
+          if (field < 0) {
+            throw LogError(
+                fmt::format("{}:{}: column mapping for '{}': no column named '{}' "
+                            "(columns: {})",
+                            src_, header_line_, m.channel, m.name, column_list));
           }
         }
-        if (field < 0) {
-          throw LogError(
-              fmt::format("{}:{}: column mapping for '{}': no column named '{}' "
-                          "(columns: {})",
-                          src, header_line, m.channel, m.name, column_list));
-        }
+        present[Index(c)] = true;
+        resolved_columns_.push_back({c, field, ChannelUnitDef(c, m.unit), m.scale, m.offset});
+        log_.column_label[static_cast<std::size_t>(Index(c))] =
+            fmt::format("column {} ({})", field + 1, m.channel);
       }
-      present[Index(c)] = true;
-      resolved.push_back({c, field, ChannelUnitDef(c, m.unit), m.scale, m.offset});
-      log.column_label[static_cast<std::size_t>(Index(c))] =
-          fmt::format("column {} ({})", field + 1, m.channel);
+      std::string mapped;
+      for (const ColumnMapping& m : o_.columns) {
+        if (!mapped.empty()) mapped += ", ";
+        mapped += m.channel;
+      }
+      CheckRequired(present, !(o_.dt > 0.0),
+                    o_.header_row ? fmt::format("{}:{}: column mapping", src_, header_line_)
+                                  : fmt::format("{}: column mapping", src_),
+                    mapped);
     }
-    std::string mapped;
-    for (const ColumnMapping& m : options.columns) {
-      if (!mapped.empty()) mapped += ", ";
-      mapped += m.channel;
+    for (const ResolvedColumn& r : resolved_columns_) {
+      needed_fields_ = std::max(needed_fields_, r.field + 1);
     }
-    CheckRequired(present, !(options.dt > 0.0),
-                  options.header_row ? fmt::format("{}:{}: column mapping", src, header_line)
-                                     : fmt::format("{}: column mapping", src),
-                  mapped);
+    if (reserve_ > 0) {
+      for (const ResolvedColumn& r : resolved_columns_) log_.data(r.channel).reserve(reserve_);
+      log_.line.reserve(reserve_);
+    }
   }
 
-  int needed_fields = 0;
-  for (const ResolvedColumn& r : resolved) needed_fields = std::max(needed_fields, r.field + 1);
-
-  // Data rows.
-  for (; !lines.AtEnd(); lines.Advance()) {
-    const std::string_view l = lines.line();
+  void Data(std::string_view l, int line_no, bool terminated) {
     const std::string_view trimmed = Trim(l);
-    if (trimmed.empty() || trimmed.front() == '#') continue;
-    const int line_no = lines.number();
-    if (!lines.terminated()) {
+    if (trimmed.empty() || trimmed.front() == '#') return;
+    if (!terminated) {
       throw LogError(
           fmt::format("{}:{}: the last line has no line break: the file looks cut "
                       "while it was written (perhaps inside a number); complete the "
                       "line or delete it",
-                      src, line_no));
+                      src_, line_no));
     }
-    scratch.clear();
-    const std::vector<std::string_view> fields = Split(l, delim, scratch);
-    if (static_cast<int>(fields.size()) < needed_fields) {
+    scratch_.clear();
+    Split(l, delim_, scratch_, &fields_);
+    if (static_cast<int>(fields_.size()) < needed_fields_) {
       // Name the first column that the row lacks.
       const ResolvedColumn* lacking = nullptr;
-      for (const ResolvedColumn& r : resolved) {
-        if (r.field >= static_cast<int>(fields.size()) &&
+      for (const ResolvedColumn& r : resolved_columns_) {
+        if (r.field >= static_cast<int>(fields_.size()) &&
             (lacking == nullptr || r.field < lacking->field)) {
           lacking = &r;
         }
       }
       throw LogError(fmt::format("{}:{}: column {} ({}): missing value (the row has {} fields)",
-                                 src, line_no, lacking->field + 1, ChannelName(lacking->channel),
-                                 fields.size()));
+                                 src_, line_no, lacking->field + 1, ChannelName(lacking->channel),
+                                 fields_.size()));
     }
-    for (const ResolvedColumn& r : resolved) {
-      const std::string_view f = Trim(fields[static_cast<std::size_t>(r.field)]);
+    for (const ResolvedColumn& r : resolved_columns_) {
+      const std::string_view f = Trim(fields_[static_cast<std::size_t>(r.field)]);
       const auto value = ParseNumber(f);
       if (!value) {
         std::string pointed(f);
         std::replace(pointed.begin(), pointed.end(), ',', '.');
-        const bool decimal_comma = delim != Delimiter::kComma &&
+        const bool decimal_comma = delim_ != Delimiter::kComma &&
                                    f.find(',') != std::string_view::npos &&
                                    ParseNumber(pointed).has_value();
-        throw LogError(fmt::format("{}:{}: column {} ({}): cannot parse '{}' as a number{}", src,
+        throw LogError(fmt::format("{}:{}: column {} ({}): cannot parse '{}' as a number{}", src_,
                                    line_no, r.field + 1, ChannelName(r.channel), f,
                                    decimal_comma ? " (a decimal comma? write numbers with a "
                                                    "decimal point)"
                                                  : ""));
       }
       if (!std::isfinite(*value)) {
-        throw LogError(fmt::format("{}:{}: column {} ({}): non-finite value '{}'", src, line_no,
+        throw LogError(fmt::format("{}:{}: column {} ({}): non-finite value '{}'", src_, line_no,
                                    r.field + 1, ChannelName(r.channel), f));
       }
-      log.data(r.channel).push_back(r.unit->ToSi(r.scale * *value + r.offset));
+      log_.data(r.channel).push_back(r.unit->ToSi(r.scale * *value + r.offset));
     }
-    log.line.push_back(line_no);
+    log_.line.push_back(line_no);
   }
-  if (options.dt > 0.0) PutOnUniformGrid(log, options.dt);
-  ValidateLog(log, options.sampling_tolerance, options.min_samples);
-  return log;
+
+  const LogReadOptions& o_;
+  std::string src_;
+  Log log_;
+  std::size_t reserve_ = 0;
+  int skipped_ = 0;
+  int next_line_ = 1;
+  bool resolved_ = false;
+  Delimiter delim_ = Delimiter::kWhitespace;
+  int header_line_ = 0;
+  std::string header_text_;
+  std::vector<ResolvedColumn> resolved_columns_;
+  int needed_fields_ = 0;
+  std::deque<std::string> scratch_;  // unescaped quoted fields
+  std::vector<std::string_view> fields_;
+};
+
+}  // namespace
+
+Log ReadTextLog(const std::string& path, const LogReadOptions& options) {
+  Validate(options);
+  TextLogParser parser(path, options);
+  const ReadLimits limits{options.max_bytes, kMaxLogLineBytes,
+                          "raise it with " + options.max_bytes_name};
+  // First pass (a regular file only: a FIFO cannot be read twice): count the lines, so that the
+  // channels are reserved once.
+  std::size_t size = 0;
+  std::size_t lines = 0;
+  std::error_code ec;
+  try {
+    if (std::filesystem::is_regular_file(path, ec)) {
+      ReadBoundedFileChunks(
+          path, limits,
+          [&](std::string_view piece) {
+            lines += static_cast<std::size_t>(std::count(piece.begin(), piece.end(), '\n'));
+          },
+          &size);
+    }
+  } catch (const FileReadError& e) {
+    throw LogError(fmt::format("{}: {}", path, e.what()));
+  }
+  if (size > 0) parser.Reserve(lines + 1);
+  // Second pass: the lines as they come; a line cut by a chunk's end is completed in `pending`.
+  std::string pending;
+  int number = 0;
+  try {
+    ReadBoundedFileChunks(path, limits, [&](std::string_view piece) {
+      while (!piece.empty()) {
+        const std::size_t nl = piece.find('\n');
+        if (nl == std::string_view::npos) {
+          pending.append(piece);
+          return;
+        }
+        std::string_view line = piece.substr(0, nl);
+        if (!pending.empty()) {
+          pending.append(line);
+          line = pending;
+        }
+        if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
+        parser.Line(line, ++number, true);
+        pending.clear();
+        piece.remove_prefix(nl + 1);
+      }
+    });
+  } catch (const FileReadError& e) {
+    throw LogError(fmt::format("{}: {}", path, e.what()));
+  }
+  if (!pending.empty()) {
+    std::string_view line = pending;
+    if (line.back() == '\r') line.remove_suffix(1);
+    parser.Line(line, ++number, false);
+  }
+  return parser.Finish();
+}
+
+Log ParseTextLog(std::string_view text, std::string_view source, const LogReadOptions& options) {
+  Validate(options);
+  TextLogParser parser(source, options);
+  for (LineReader lines(text); !lines.AtEnd(); lines.Advance()) {
+    parser.Line(lines.line(), lines.number(), lines.terminated());
+  }
+  return parser.Finish();
 }
 
 }  // namespace bumpless::io

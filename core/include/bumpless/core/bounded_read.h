@@ -8,8 +8,10 @@
 
 #include <cstddef>
 #include <filesystem>
+#include <functional>
 #include <stdexcept>
 #include <string>
+#include <string_view>
 
 namespace bumpless {
 
@@ -33,6 +35,15 @@ struct ReadLimits {
 /// read (a FIFO, /dev/stdin) is read, but never more than limits.max_bytes (+ 1 to detect the
 /// excess). @throws FileReadError
 std::string ReadBoundedFile(const std::filesystem::path& path, const ReadLimits& limits);
+
+/// The same reading and the same limits as ReadBoundedFile, but the content is handed to `chunk`
+/// piece by piece (up to 64 KiB each, in order) instead of being held: a long log is parsed as
+/// it is read. Returns the number of bytes read; `size_hint` receives the file's size when it
+/// is a regular file (0 otherwise; may be null). @throws FileReadError, and whatever `chunk`
+/// throws.
+std::size_t ReadBoundedFileChunks(const std::filesystem::path& path, const ReadLimits& limits,
+                                  const std::function<void(std::string_view)>& chunk,
+                                  std::size_t* size_hint = nullptr);
 
 /// "256 MiB", "1 MiB", "512 KiB", "100 bytes": a size for messages.
 std::string DescribeBytes(std::size_t bytes);
