@@ -38,6 +38,18 @@ add_dependencies(cli_test bumpless)
 target_compile_definitions(cli_test PRIVATE
   BUMPLESS_EXECUTABLE="$<TARGET_FILE:bumpless>")
 
+# Issue 16, long logs: peak RSS of `identify --method equation-error` on a 1-hour 1 kHz log
+# (3.6 M samples, a 190 MB file written by the test; ~30 s): labelled slow.
+bumpless_add_test(long_log_cli_test
+  SOURCES long_log_cli_test.cc
+  LIBRARIES bumpless::app nlohmann_json::nlohmann_json
+  LABELS slow)
+if(TARGET long_log_cli_test)
+  add_dependencies(long_log_cli_test bumpless)
+  target_compile_definitions(long_log_cli_test PRIVATE
+    BUMPLESS_EXECUTABLE="$<TARGET_FILE:bumpless>")
+endif()
+
 # Issue 17: `identify --free valve_bandwidth` on a 10 s log of a 150 Hz second-order valve
 # (~15 s of CPU): labelled slow.
 bumpless_add_test(identify_valve_cli_test

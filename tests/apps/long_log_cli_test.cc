@@ -1,0 +1,123 @@
+// Issue 16, long logs: `bumpless identify --method equation-error` on a 1-hour log at 1 kHz
+// (3.6 million samples) stays under 1 GiB of peak resident memory, at most about 200 B per
+// sample above the executable's own footprint.
+//
+// The log: y(t) = sum of five sines (0.31 ... 11 Hz, up to 30 mm) with analytic v and a, and the
+// force of the mechanics without friction, F = M a + b v + k y + F_offset, with seeded Gaussian
+// noise (1 um on y, 5 N on F; std::mt19937_64, seed 16), written as "t [s],y [m],F [N]" (about
+// 190 MB). Peak RSS is the child's ru_maxrss (getrusage(RUSAGE_CHILDREN): the largest of the
+// processes this test has waited for, the executable's `--version` run first as the
+// baseline). Measured (Debian 12, release, 2 shared cores): peak 495 MB over a 19 MB baseline,
+// 132 B per sample, 18 s; M -0.28 %, b, k, F_offset within 0.02 % of the truth.
+// Shooting is not covered: its Ceres Jacobian alone holds 3 x (n_free + 8) doubles per sample
+// (the report of issue 16 gives its measured bytes per sample).
+#include <sys/resource.h>
+
+#include <cmath>
+#include <cstdio>
+#include <numbers>
+#include <random>
+#include <string>
+
+#include <fmt/format.h>
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "run_bumpless.h"
+#include "test_files.h"
+
+namespace bumpless::app {
+namespace {
+
+using testing::Bumpless;
+using testing::Outcome;
+using testing::Quote;
+using testing::ReadText;
+using testing::TempDir;
+
+// Largest resident set of the waited-for children so far [bytes] (Linux: ru_maxrss in KiB).
+double ChildrenPeakRss() {
+  rusage u{};
+  getrusage(RUSAGE_CHILDREN, &u);
+  return static_cast<double>(u.ru_maxrss) * 1024.0;
+}
+
+struct Truth {
+  double M = 5.9, b = 140.0, k = 2500.0, F_offset = -30.0;  // [kg, N s/m, N/m, N]
+};
+
+// Writes the 1-hour log; returns the number of samples.
+std::size_t WriteLongLog(const std::filesystem::path& path, const Truth& p) {
+  struct Sine {
+    double amplitude, frequency, phase;  // [m, Hz, rad]
+  };
+  const Sine sines[] = {{0.030, 0.31, 0.0},
+                        {0.015, 0.97, 1.0},
+                        {0.006, 2.3, 2.0},
+                        {0.002, 5.3, 0.5},
+                        {0.0007, 11.0, 1.3}};
+  std::mt19937_64 rng(16);
+  std::normal_distribution<double> noise(0.0, 1.0);
+  const double dt = 1e-3;             // [s]
+  const std::size_t n = 3600 * 1000;  // one hour at 1 kHz
+  std::FILE* f = std::fopen(path.c_str(), "w");
+  if (f == nullptr) return 0;
+  std::fputs("t [s],y [m],F [N]\n", f);
+  fmt::memory_buffer line;
+  for (std::size_t i = 0; i < n; ++i) {
+    const double t = static_cast<double>(i) * dt;
+    double y = 0.0, v = 0.0, a = 0.0;
+    for (const Sine& s : sines) {
+      const double om = 2.0 * std::numbers::pi * s.frequency;
+      y += s.amplitude * std::sin(om * t + s.phase);
+      v += s.amplitude * om * std::cos(om * t + s.phase);
+      a -= s.amplitude * om * om * std::sin(om * t + s.phase);
+    }
+    const double F = p.M * a + p.b * v + p.k * y + p.F_offset;
+    line.clear();
+    fmt::format_to(std::back_inserter(line), "{:.3f},{:.9g},{:.7g}\n", t, y + 1e-6 * noise(rng),
+                   F + 5.0 * noise(rng));
+    std::fwrite(line.data(), 1, line.size(), f);
+  }
+  std::fclose(f);
+  return n;
+}
+
+TEST(LongLogCliTest, OneHourAt1kHzByEquationErrorStaysUnder1GiBAndAbout200BytesPerSample) {
+  TempDir dir;
+  const Truth truth;
+  const std::size_t n = WriteLongLog(dir / "hour.csv", truth);
+  ASSERT_EQ(n, 3600000u);
+  const Outcome version = Bumpless(dir, "--version");
+  ASSERT_EQ(version.status, 0) << version.err;
+  const double baseline = ChildrenPeakRss();
+  const Outcome r = Bumpless(dir,
+                             "identify hour.csv --method equation-error --max-log-mib 1024 "
+                             "--free M,b,k,F_offset --fix F_C=0,F_S=0,g=0 --json hour.json");
+  const double peak = ChildrenPeakRss();
+  ASSERT_EQ(r.status, 0) << r.err << r.out;
+  const double per_sample = (peak - baseline) / static_cast<double>(n);
+  std::printf("1-hour log: %zu samples, peak RSS %.1f MB (baseline %.1f MB), %.0f B/sample\n", n,
+              peak / 1e6, baseline / 1e6, per_sample);
+  RecordProperty("peak_rss_bytes", fmt::format("{:.0f}", peak));
+  RecordProperty("bytes_per_sample", fmt::format("{:.0f}", per_sample));
+  EXPECT_LT(peak, 1024.0 * 1024.0 * 1024.0);
+  EXPECT_LT(per_sample, 200.0);
+
+  // And the estimate is the log's, within 1 % of the truth (the filtered y noise biases M by
+  // about -0.3 % here, beyond its interval of +-0.02 % on 3.6 M samples: errors in variables).
+  const auto j = nlohmann::json::parse(ReadText(dir / "hour.json"));
+  EXPECT_EQ(j["samples"], 3600000);
+  for (const auto& [name, value] : {std::pair<std::string, double>{"M", truth.M},
+                                    {"b", truth.b},
+                                    {"k", truth.k},
+                                    {"F_offset", truth.F_offset}}) {
+    const double x = j["parameters"][name]["estimate"].get<double>();
+    std::printf("%s = %.6g (truth %.6g, %+.3f %%)\n", name.c_str(), x, value,
+                100.0 * (x / value - 1.0));
+    EXPECT_NEAR(x, value, 0.01 * std::abs(value)) << name;
+  }
+}
+
+}  // namespace
+}  // namespace bumpless::app
