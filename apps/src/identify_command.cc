@@ -379,12 +379,20 @@ struct Report {
   std::string force_side;  // equation-error: how the force side is sampled
 };
 
+/// "[lo, hi]", an end cut at the parameter's bound marked "(bound)".
+std::string Interval(double lo, double hi, const id::ParameterEstimate& p) {
+  auto end = [&](double x, double bound) {
+    return x == bound ? Number(x) + " (bound)" : Number(x);
+  };
+  return fmt::format("[{}, {}]", end(lo, p.bounds.lower), end(hi, p.bounds.upper));
+}
+
 /// "[lo, hi]" of the robust interval, or why there is none.
 std::string RobustCi(const id::ParameterEstimate& p) {
   if (!p.identifiable) return "not identifiable";
   if (!p.windows_agree) return "windows disagree";
   if (!p.has_robust()) return "n/a";
-  return fmt::format("[{}, {}]", Number(p.robust_ci_lower), Number(p.robust_ci_upper));
+  return Interval(p.robust_ci_lower, p.robust_ci_upper, p);
 }
 
 /// The bench file: [plant], and [uncertainty] when the estimate has a correlation: the free
@@ -471,10 +479,9 @@ std::string FormatText(const Report& rep, const id::IdentificationResult& r) {
                    "95 % CI (covariance)", "95 % CI (robust)", "unit"));
   for (const id::ParameterEstimate& p : r.parameters) {
     if (!p.free) continue;
-    std::string ci = !p.identifiable ? std::string("not identifiable")
-                     : p.std_error > 0.0
-                         ? fmt::format("[{}, {}]", Number(p.ci_lower), Number(p.ci_upper))
-                         : std::string("n/a (no covariance)");
+    std::string ci = !p.identifiable     ? std::string("not identifiable")
+                     : p.std_error > 0.0 ? Interval(p.ci_lower, p.ci_upper, p)
+                                         : std::string("n/a (no covariance)");
     std::string value = Number(p.value);
     std::string robust = RobustCi(p);
     if (p.at_bound) {
@@ -559,6 +566,8 @@ std::string FormatJson(const Report& rep, const id::IdentificationResult& r) {
                                   : nlohmann::ordered_json(nullptr);
     j["robust_std_error"] =
         has_robust ? JsonNumber(p.robust_std_error) : nlohmann::ordered_json(nullptr);
+    j["ci95_clipped"] = has_ci && p.ci_clipped;
+    j["robust_ci95_clipped"] = has_robust && p.robust_ci_clipped;
     j["windows_agree"] = p.windows_agree;
     j["unit"] = p.unit;
     j["initial"] = JsonNumber(p.initial);
@@ -983,7 +992,9 @@ Bounds: every free parameter is bounded (default: [start / 100, 100 start], from
 F_C, F_S; [-1e5, 1e5] N for F_offset). --bound NAME=LO:HI,... sets them, each end an SI number or
 "<number> <unit>" of the parameter's unit, e.g. --bound k=1:1e6 or --bound "k=1 N/mm:1 kN/mm"
 (LO < HI, the start value inside). An estimate that ends at a bound is NOT identified: the
-status says so and the exit status is 1.
+status says so and the exit status is 1. Both intervals are cut to the bounds (a parameter
+cannot leave them): a cut end is printed as LO (bound), and flagged ci95_clipped /
+robust_ci95_clipped in --json.
 
 Equation error and sampling: the second difference of y is the acceleration averaged over two
 sample intervals, the logged force a point sample. When the controller runs at the log's rate

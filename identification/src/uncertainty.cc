@@ -513,6 +513,18 @@ void FillEstimates(const ParameterSet& set, const std::vector<double>& theta_sca
     e.ci_upper = e.value + kZ95 * e.std_error;
     e.robust_ci_lower = e.value - kZ95 * e.robust_std_error;
     e.robust_ci_upper = e.value + kZ95 * e.robust_std_error;
+    // The parameter cannot leave its bounds: an interval reaching past one is cut there, and
+    // says so (the normal approximation does not hold at that end).
+    auto clip = [&](double& lo, double& hi) {
+      const bool cut = lo < f.bounds.lower || hi > f.bounds.upper;
+      lo = std::max(lo, f.bounds.lower);
+      hi = std::min(hi, f.bounds.upper);
+      return cut;
+    };
+    if (e.std_error > 0.0) e.ci_clipped = clip(e.ci_lower, e.ci_upper);
+    if (e.robust_std_error > 0.0) {
+      e.robust_ci_clipped = clip(e.robust_ci_lower, e.robust_ci_upper);
+    }
     if (!e.identifiable) result->not_identifiable.push_back(e.name);
     if (e.at_bound) {
       result->at_bound.push_back(e.name);

@@ -229,6 +229,15 @@ TEST(RealLogsCliTest, FasterOnAUniformGridGetsAClearVerdictAndNoBench) {
   EXPECT_THAT(r.out, HasSubstr("\nlikely cause the record is not stationary"));
   EXPECT_THAT(r.err, HasSubstr("f.toml not written: the estimate is not usable as a bench"));
   EXPECT_NEAR(j["parameters"]["k"]["estimate"].get<double>(), 208.972, kRel * 208.972) << r.out;
+  // M >= 0 (--bound M=0:10): its robust interval, +-0.029 about 0.0066, is cut at the bound
+  // and says so, in the table and in the JSON.
+  const json& M = j["parameters"]["M"];
+  ASSERT_FALSE(M["robust_ci95"].is_null()) << r.out;
+  EXPECT_EQ(M["robust_ci95"][0].get<double>(), 0.0) << r.out;
+  EXPECT_TRUE(M["robust_ci95_clipped"].get<bool>());
+  EXPECT_GT(M["estimate"].get<double>() - 1.96 * M["robust_std_error"].get<double>(), -1.0);
+  EXPECT_LT(M["estimate"].get<double>() - 1.96 * M["robust_std_error"].get<double>(), 0.0);
+  EXPECT_THAT(TableRow(r.out, "M"), HasSubstr("[0 (bound), ")) << r.out;
 }
 
 }  // namespace

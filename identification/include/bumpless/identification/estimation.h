@@ -107,6 +107,9 @@
 // interval is then flagged on every parameter whose windows disagree (windows_agree = false;
 // the tools print no robust interval there), since the record itself contradicts it.
 //
+// Intervals at a bound: both 95 % intervals are cut to the parameter's bounds (a mass interval
+// never reaches below 0 with M >= 0), flagged by ci_clipped / robust_ci_clipped.
+//
 // Estimates at a bound: a free parameter that ends within 1e-6 of its scale of a bound is not
 // identified (the optimum lies on or beyond the bound): status kAtBound, listed in at_bound.
 //
@@ -205,6 +208,10 @@ struct ParameterEstimate {
   // The window-consistency check: false when the estimates of the disjoint windows disagree on
   // this parameter (the robust interval is then contradicted by the record itself).
   bool windows_agree = true;
+  // An interval that reached past a bound is cut to it (ci_lower >= bounds.lower, ...): the end
+  // at the bound is the bound, not the normal approximation, which does not hold there.
+  bool ci_clipped = false;         // the covariance interval was cut
+  bool robust_ci_clipped = false;  // the robust interval was cut
   bool has_robust() const { return robust_std_error > 0.0; }
 };
 
