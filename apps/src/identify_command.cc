@@ -806,6 +806,24 @@ int RunIdentify(const IdentifyArgs& args, std::ostream& out, std::ostream& err) 
     if (method == IdentifyMethod::kShooting && args.zoh_force) {
       FailFlag("--zoh", "used by --method equation-error only");
     }
+    if (method == IdentifyMethod::kShooting && args.iv_lag != 0) {
+      FailFlag("--iv-lag", "used by --method equation-error only");
+    }
+    if (args.iv_lag < 0) {
+      FailFlag("--iv-lag", fmt::format("must be an integer >= 0 (got {})", args.iv_lag));
+    }
+    if (args.iv_lag > 0) {
+      const int m = args.half_window.value_or(id::DifferentiatorOptions{}.half_window);
+      const int minimum = args.zoh_force ? 4 * m + 6 : 2 * m + 3;
+      if (args.iv_lag < minimum) {
+        FailFlag("--iv-lag",
+                 fmt::format("must be at least {} samples ({}, half window m = {}): a shorter lag "
+                             "is inside the filter windows, so its instruments are not "
+                             "independent of the equation error (got {})",
+                             minimum, args.zoh_force ? "4 m + 6 with --zoh" : "2 m + 3", m,
+                             args.iv_lag));
+      }
+    }
     if (method == IdentifyMethod::kShooting && args.half_window) {
       FailFlag("--half-window", "used by --method equation-error only");
     }
@@ -871,10 +889,15 @@ int RunIdentify(const IdentifyArgs& args, std::ostream& out, std::ostream& err) 
       if (args.max_iterations) o.max_iterations = *args.max_iterations;
       if (args.half_window) o.differentiator.half_window = *args.half_window;
       o.zoh_force = args.zoh_force;
+      o.instrument_lag = args.iv_lag;
       rep.force_side = fmt::format("force {}, filtered like y (Savitzky-Golay half window {})",
                                    o.zoh_force ? "averaged over the ZOH intervals (--zoh)"
                                                : "with the sample-average kernel (1, 4, 1) / 6",
                                    o.differentiator.half_window);
+      if (o.instrument_lag > 0) {
+        rep.force_side += fmt::format("; instrumental variables: the regressors {} samples earlier",
+                                      o.instrument_lag);
+      }
       result = id::EstimateMechanical(log, o);
     }
     {
@@ -1002,6 +1025,9 @@ sample intervals, the logged force a point sample. When the controller runs at t
 way from its samples and the pressure rates (needs u, p1, p2); without it M is biased (about
 -20 % on a 1 kHz loop with the 250 Hz hydraulic mode). Sensor noise fed back through the loop
 biases any equation-error estimate; multiple shooting is the method for noisy closed-loop logs.
+--iv-lag N removes that bias with instrumental variables, the regressors N samples earlier
+(beyond the filter windows) as instruments: consistent, but far less precise where the motion
+decorrelates within N samples (rig.csv, --iv-lag 60: M 5.65 kg, robust interval 0.57 ... 10.7).
 
 Outputs: the table "parameter | estimate | 95 % CI (covariance) | 95 % CI (robust) | unit":
 the covariance interval assumes white residuals; the robust one (a HAC sandwich over residual
@@ -1162,6 +1188,12 @@ void AddIdentifyCommand(CLI::App& app, CommandList& commands) {
                      "Equation-error: the logged u is held over each sample (controller at the "
                      "log rate): average the force over the interval as the position differences "
                      "average the acceleration (no sampled-data bias in M; needs u, p1, p2)");
+  identify
+      ->add_option("--iv-lag", a.iv_lag,
+                   "Equation-error: instrumental variables, the regressors N samples earlier as "
+                   "instruments (for a closed-loop log whose sensor noise is fed back; N >= 2 m + "
+                   "3, 4 m + 6 with --zoh; default 0: least squares)")
+      ->option_text("N");
   identify->add_flag("--force-bench", a.force_bench,
                      "Write --out-bench even when the estimate is not trusted (marked so)");
   for (const char* name : {"--free", "--fix", "--map", "--mat-var", "--bound"}) {

@@ -56,7 +56,27 @@ void Validate(const EquationErrorOptions& o, std::string_view prefix) {
     throw FieldError(field("min_samples_per_parameter"), "must be >= 1");
   }
   Validate(o.uncertainty, field("uncertainty"));
-  if (!o.reference.empty()) {
+  if (o.instrument_lag < 0) {
+    throw FieldError(field("instrument_lag"), "must be >= 0 samples",
+                     std::to_string(o.instrument_lag));
+  }
+  if (o.instrument_lag > 0) {
+    if (!o.reference.empty()) {
+      throw FieldError(field("instrument_lag"),
+                       "give the reference or a lag as instruments, not both");
+    }
+    const int m = o.differentiator.half_window;
+    const int minimum = o.zoh_force ? 4 * m + 6 : 2 * m + 3;
+    if (o.instrument_lag < minimum) {
+      throw FieldError(field("instrument_lag"),
+                       fmt::format("at least {} samples (2 m + 3{}, m = {}): a shorter lag is "
+                                   "within the filter windows, its instruments not independent "
+                                   "of the equation error",
+                                   minimum, o.zoh_force ? ", 4 m + 6 with zoh_force" : "", m),
+                       std::to_string(o.instrument_lag));
+    }
+  }
+  if (!o.reference.empty() || o.instrument_lag > 0) {
     if (std::find(o.free.begin(), o.free.end(), "v_s") != o.free.end()) {
       throw FieldError(field("reference"),
                        "instrumental variables need a model linear in the free parameters; v_s "
@@ -93,13 +113,19 @@ IdentificationResult InstrumentalEstimate(const Log& log, const EquationErrorOpt
                                    "EquationErrorOptions");
   const auto n = static_cast<Eigen::Index>(set.size());
   const double w = 1.0 / options.sigma_F;
-  if (options.reference.size() != log.size()) {
+  const bool lagged = options.reference.empty();
+  const std::size_t L = lagged ? static_cast<std::size_t>(options.instrument_lag) : 0;
+  if (!lagged && options.reference.size() != log.size()) {
     throw std::invalid_argument(fmt::format(
         "EquationErrorOptions.reference: {} samples, the log {} has {} (one reference position "
         "per log sample)",
         options.reference.size(), log.source, log.size()));
   }
-  const Derivatives yr = Differentiate(options.reference, log.dt, options.differentiator);
+  const Derivatives yr =
+      lagged ? Derivatives{} : Differentiate(options.reference, log.dt, options.differentiator);
+  // The instruments' sample: the reference at i, or the measured regressors L samples before.
+  const Derivatives& zd = lagged ? y : yr;
+  first += L;
   auto model = [&](const std::vector<double>& theta, const Derivatives& d, std::size_t i) {
     const PlantParams p = set.Assemble(theta.data());
     return p.M * d.ddx[i] + LoadForce(p, d.x[i], d.dx[i]);
@@ -113,12 +139,12 @@ IdentificationResult InstrumentalEstimate(const Log& log, const EquationErrorOpt
   for (std::size_t i = first; i < last; ++i) {
     const auto row = static_cast<Eigen::Index>(i - first);
     const double e0 = model(zero, y, i);
-    const double z0 = model(zero, yr, i);
+    const double z0 = model(zero, zd, i - L);
     rhs[row] = w * (force[i] - e0);
     for (Eigen::Index j = 0; j < n; ++j) {
       unit[static_cast<std::size_t>(j)] = 1.0;
       J(row, j) = w * (model(unit, y, i) - e0);
-      Z(row, j) = w * (model(unit, yr, i) - z0);
+      Z(row, j) = w * (model(unit, zd, i - L) - z0);
       unit[static_cast<std::size_t>(j)] = 0.0;
     }
   }
@@ -202,7 +228,8 @@ IdentificationResult Solve(const Log& log, const EquationErrorOptions& options) 
                    ": the zero-order-hold force average (zoh_force) needs the "
                    "channels u, p1 and p2 and a static valve");
   }
-  const std::size_t span = zoh ? 4 * m + 5 : 2 * m + 3;
+  const std::size_t span =
+      (zoh ? 4 * m + 5 : 2 * m + 3) + static_cast<std::size_t>(options.instrument_lag);
   RequireSamples(log, span + options.min_samples_per_parameter * options.free.size(),
                  fmt::format("the equation-error method with {} free parameters and a {}-sample "
                              "window",
@@ -336,7 +363,7 @@ IdentificationResult Solve(const Log& log, const EquationErrorOptions& options) 
     });
   }
 
-  if (!options.reference.empty()) {
+  if (!options.reference.empty() || options.instrument_lag > 0) {
     return InstrumentalEstimate(log, options, y, force, first, last, start);
   }
 

@@ -321,6 +321,37 @@ TEST(IdentifyCliTest, AnEstimateAtABoundIsNotIdentifiedAndWritesNoBench) {
   EXPECT_THAT(ReadText(dir / "b.toml"), HasSubstr("#   k = 2000 "));
 }
 
+// Equation error with instrumental variables (--iv-lag) on the closed-loop log data/logs/rig.csv,
+// whose sensor noise is fed back (truth in data/logs/rig.toml: M 5.9 kg, b 140 N s/m, k 2500
+// N/m). Least squares puts the truth outside its intervals (equation_error_test.cc); the
+// lagged instruments do not, at a price in precision (recorded: --iv-lag 60 gives M 5.65 kg,
+// robust [0.57, 10.7]; b 149.5 [130.4, 168.6]; k 2473.7 [2383.7, 2563.7]).
+TEST(IdentifyCliTest, InstrumentalVariablesByLagPutTheTruthInsideTheRobustIntervals) {
+  TempDir dir;
+  const std::string rig = BUMPLESS_DATA_DIR "/logs/rig.csv";
+  const Outcome r = Bumpless(
+      dir, "identify " + Quote(rig) + " --method equation-error --iv-lag 60 --json iv.json");
+  ASSERT_NE(r.status, 2) << r.err;
+  EXPECT_THAT(r.out, HasSubstr("instrumental variables: the regressors 60 samples earlier"));
+  const auto j = nlohmann::ordered_json::parse(ReadText(dir / "iv.json"));
+  for (const auto& [name, truth] :
+       {std::pair<std::string, double>{"M", 5.9}, {"b", 140.0}, {"k", 2500.0}}) {
+    const auto& p = j["parameters"][name];
+    ASSERT_FALSE(p["robust_ci95"].is_null()) << name << r.out;
+    EXPECT_LE(p["robust_ci95"][0].get<double>(), truth) << name << r.out;
+    EXPECT_GE(p["robust_ci95"][1].get<double>(), truth) << name << r.out;
+  }
+  // A lag inside the filter windows, or with the shooting method, is refused naming the flag.
+  const Outcome short_lag =
+      Bumpless(dir, "identify " + Quote(rig) + " --method equation-error --iv-lag 10");
+  EXPECT_EQ(short_lag.status, 2);
+  EXPECT_THAT(short_lag.err, HasSubstr("--iv-lag: must be at least 23 samples (2 m + 3, half "
+                                       "window m = 10)"));
+  const Outcome shooting = Bumpless(dir, "identify " + Quote(rig) + " --iv-lag 60");
+  EXPECT_EQ(shooting.status, 2);
+  EXPECT_THAT(shooting.err, HasSubstr("--iv-lag"));
+}
+
 TEST(IdentifyCliTest, ReadsTheRawMtsExportWithAColumnMapping) {
   // The equation-error damper fit of tests/io/mts_test.cc, from the command line:
   // the same recorded values (see there for the model and its tolerances).

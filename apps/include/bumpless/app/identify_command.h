@@ -69,7 +69,8 @@ struct IdentifyArgs {
   std::vector<std::string> bound;      // "NAME=LO:HI"
   std::optional<int> windows;          // windows of the consistency check (0: none)
   bool zoh_force = false;              // equation-error: u held over each sample
-  bool force_bench = false;            // write --out-bench even when not trusted
+  int iv_lag = 0;  // equation-error: instruments = the regressors this many samples earlier
+  bool force_bench = false;  // write --out-bench even when not trusted
 };
 
 /// Default free parameters of `method` (bumpless/identification/free_parameters.h):

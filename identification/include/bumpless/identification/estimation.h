@@ -46,6 +46,13 @@
 // of about +-30 % (the slow moves of y_d hardly excite M; shooting resolves M to 0.2 % from the
 // pressures). Use it without zoh_force: the ZOH average's rates at the noisy pressures under the
 // bench's nominal ra move M to 6.66 kg with the truth outside its interval (measured).
+// Without a reference, instrument_lag = L > 0 takes the measured regressors L samples earlier
+// as instruments, z_j = x_{j-L}: the noise in x_{j-L}, and the state it reflects (which the
+// fed-back noise reaches only after it), is independent of the noise in e_j once L is beyond
+// the filter windows (L >= 2 m + 3). Consistent, but weak where the motion decorrelates within
+// L samples: on rig.csv, L = 60, M 5.65 kg with a robust interval [0.57, 10.7] kg, b 149.5, k
+// 2474 (truths 5.9, 140, 2500 inside; `bumpless identify data/logs/rig.csv --method
+// equation-error --iv-lag 60`). The instrument matrices are held whole (N x n each).
 //
 // Multiple shooting (EstimateByShooting). The log is cut into segments of `segment_samples`
 // samples; segment s has its own initial state x_s = (y, v, p1, p2) as a parameter block. Over
@@ -372,6 +379,11 @@ struct EquationErrorOptions {
   /// per log sample [m], as instrument: the estimate for a closed-loop log with noisy sensors.
   /// Needs every free parameter to enter linearly (v_s fixed) and no robust loss.
   std::vector<double> reference;
+  /// > 0 (and no reference): instrumental variables with the measured regressors L samples
+  /// earlier as instruments, z_j = x_{j-L} (see the header). Valid when the noise in x_{j-L}
+  /// and in the state it reflects is independent of the equation error e_j, i.e. L beyond the
+  /// filter windows: L >= 2 m + 3, or 4 m + 6 with zoh_force [samples].
+  int instrument_lag = 0;
   RobustLoss loss = RobustLoss::kNone;
   double loss_scale = 3.0;            // in units of the force residual std [-]
   int max_iterations = 100;           // [-]
