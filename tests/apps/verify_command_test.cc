@@ -68,6 +68,17 @@ VerifyArgs SmallArgs(const TempDir& dir) {
   return args;
 }
 
+/// A box file `toml` is refused with exit 2 and "bumpless: <dir>/bad.toml:<message>".
+void ExpectBoxFileError(const TempDir& dir, const std::string& toml, const std::string& message) {
+  WriteText(dir / "bad.toml", toml);
+  VerifyArgs args;
+  args.box = dir / "bad.toml";
+  args.simulation = false;
+  const Outcome r = RunCommand(args);
+  EXPECT_EQ(r.status, kExitBadInput) << toml;
+  EXPECT_EQ(r.err, "bumpless: " + (dir / "bad.toml").string() + ":" + message + "\n") << toml;
+}
+
 TEST(VerifyCommandTest, HoldingBoundsExitZeroWithRowsAndJson) {
   TempDir dir;
   VerifyArgs args = SmallArgs(dir);
@@ -125,13 +136,7 @@ TEST(VerifyCommandTest, FailedSolvesExitOneAsInconclusive) {
 TEST(VerifyCommandTest, BoxFileErrorsNameFileLineAndKey) {
   TempDir dir;
   const auto expect_error = [&](const std::string& toml, const std::string& message) {
-    WriteText(dir / "bad.toml", toml);
-    VerifyArgs args;
-    args.box = dir / "bad.toml";
-    args.simulation = false;
-    const Outcome r = RunCommand(args);
-    EXPECT_EQ(r.status, kExitBadInput) << toml;
-    EXPECT_EQ(r.err, "bumpless: " + (dir / "bad.toml").string() + ":" + message + "\n") << toml;
+    ExpectBoxFileError(dir, toml, message);
   };
   expect_error("[[box]]\nname = \"a\"\nk = [\"2 N/mm\", \"1 N/mm\"]\ny0 = 0\nv0 = 0\n",
                "3: box[0].k: expected lo <= hi (got [2000, 1000])");
@@ -351,13 +356,7 @@ TEST(VerificationBoxesValveTest, TheVerifierRunsOnAValveBox) {
 TEST(VerifyCommandTest, FrictionBoxErrorsNameFileLineAndKey) {
   TempDir dir;
   const auto expect_error = [&](const std::string& toml, const std::string& message) {
-    WriteText(dir / "bad.toml", toml);
-    VerifyArgs args;
-    args.box = dir / "bad.toml";
-    args.simulation = false;
-    const Outcome r = RunCommand(args);
-    EXPECT_EQ(r.status, kExitBadInput) << toml;
-    EXPECT_EQ(r.err, "bumpless: " + (dir / "bad.toml").string() + ":" + message + "\n") << toml;
+    ExpectBoxFileError(dir, toml, message);
   };
   const std::string box = "[[friction_box]]\nname = \"f\"\nk = \"1 N/mm\"\nzeta = 0.5\n";
   expect_error(box + "F_C = [\"-1 N\", \"5 N\"]\ny0 = 0\nv0 = 0\n",
