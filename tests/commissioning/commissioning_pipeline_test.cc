@@ -54,6 +54,9 @@ void ExpectEachMissedLimitFails(const CommissionRun& good) {
   const CriterionResult& bounds = Criterion(CheckSpecification(falsified), "no bound falsified");
   EXPECT_TRUE(bounds.evaluated);
   EXPECT_FALSE(bounds.pass);
+  EXPECT_EQ(bounds.value, 1.0);
+  EXPECT_EQ(bounds.unit, "bounds");
+  EXPECT_EQ(Criterion(CheckSpecification(good), "no bound falsified").value, 0.0);
   EXPECT_FALSE(falsified.ok());
 
   // A switch back above F_tol fails the peak criterion.

@@ -464,18 +464,19 @@ std::vector<CriterionResult> CheckSpecification(const CommissionRun& run) {
   out.push_back(position);
   out.push_back(force);
 
+  // The count of falsified bounds: the rows' margins have their own units (m for T_res, m/s,
+  // N for the peak gains), so their minimum is no quantity; each row's margin is in the
+  // verification table.
   CriterionResult bounds{
-      "verification: no bound falsified (worst margin >= 0)", kNaN, 0.0, "N", false, false};
+      "verification: no bound falsified (falsified bounds = 0)", kNaN, 0.0, "bounds", false, false};
   if (run.verification && !run.verification->rows.empty()) {
-    double worst = std::numeric_limits<double>::infinity();
-    bool falsified = false;
+    int falsified = 0;
     for (const VerificationRow& r : run.verification->rows) {
-      falsified = falsified || r.verdict == Verdict::kFalsified;
-      if (std::isfinite(r.margin)) worst = std::min(worst, r.margin);
+      falsified += r.verdict == Verdict::kFalsified;
     }
     bounds.evaluated = true;
-    bounds.value = std::isfinite(worst) ? worst : kNaN;
-    bounds.pass = !falsified;
+    bounds.value = falsified;
+    bounds.pass = falsified == 0;
   }
   out.push_back(bounds);
   return out;
