@@ -12,6 +12,7 @@
 #include <filesystem>
 #include <limits>
 #include <stdexcept>
+#include <memory>
 #include <stop_token>
 #include <string>
 #include <variant>
@@ -71,9 +72,11 @@ TEST(CommissioningTest, AFailingVerifierStopsThePipelineAtItsStep) {
 TEST(CommissioningTest, AStopRequestFailsTheStepRunningAndRunsNoOther) {
   CommissioningOptions options;
   options.bench = DefaultScenario();
-  std::stop_source source;
-  source.request_stop();
-  options.stop = source.get_token();
+  // On the heap: GCC 12 under -fsanitize=address reads a local stop_source's constructor
+  // (_M_state(*this)) as a use of it uninitialised (-Wmaybe-uninitialized).
+  const auto source = std::make_unique<std::stop_source>();
+  source->request_stop();
+  options.stop = source->get_token();
   const CommissionRun run = RunCommissioning(options, RigLog());
   ASSERT_EQ(run.failed_step(), CommissionStep::kIdentify);
   EXPECT_EQ(run.steps[0].message, "identify: cancelled");
@@ -84,7 +87,7 @@ TEST(CommissioningTest, AStopRequestFailsTheStepRunningAndRunsNoOther) {
   VerificationInput input;
   input.scenario = DefaultScenario();
   input.stiffness_factors = {1.0};
-  input.stop = source.get_token();
+  input.stop = source->get_token();
   const VerificationReport ipopt = IpoptVerification(input);
   EXPECT_TRUE(ipopt.cancelled);
   EXPECT_TRUE(ipopt.rows.empty());

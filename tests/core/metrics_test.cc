@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <memory>
 #include <stop_token>
 #include <vector>
 
@@ -155,11 +156,13 @@ TEST(MetricsTest, ARunThatLeavesTheStrokeHasNoPeaks) {
 }
 
 TEST(PolicyComparisonTest, AStopRequestCancelsEveryRunAndClaimsNoPeak) {
-  std::stop_source source;
-  source.request_stop();
+  // On the heap: GCC 12 under -fsanitize=address reads a local stop_source's constructor
+  // (_M_state(*this)) as a use of it uninitialised (-Wmaybe-uninitialized).
+  const auto source = std::make_unique<std::stop_source>();
+  source->request_stop();
   PolicyComparisonOptions options;
   options.threads = 2;
-  options.stop = source.get_token();
+  options.stop = source->get_token();
   const std::vector<PolicyRun> runs = ComparePolicies(DefaultScenario(), options);
   ASSERT_EQ(runs.size(), 6u);
   for (const PolicyRun& p : runs) {
