@@ -161,6 +161,7 @@ class SimulationOptions:
     t_end: float       # [s]
     x0: Optional[npt.NDArray[np.float64]]  # (y [m], v [m/s], p1 [Pa], p2 [Pa])
     noise: SensorNoise
+    control_delay: int  # [1] 0 or 1 control periods
     def __init__(self, **kwargs: object) -> None: ...
 
 class Scenario:
@@ -370,6 +371,7 @@ class IdentificationStatus(enum.Enum):
     not_identifiable = 2
     at_bound = 3
     failed = 4
+    cancelled = 5
 
 class ParameterEstimate:
     name: str
@@ -388,6 +390,8 @@ class ParameterEstimate:
     robust_ci_lower: float   # [unit]
     robust_ci_upper: float   # [unit]
     windows_agree: bool
+    ci_clipped: bool
+    robust_ci_clipped: bool
 
 class ChannelFit:
     name: str
@@ -407,6 +411,7 @@ class IdentificationResult:
     iterations: int
     solve_time: float  # [s]
     samples_used: int
+    correlation: npt.NDArray[np.float64]  # [1] n_free x n_free
     @property
     def fits(self) -> bool: ...
     @property

@@ -13,6 +13,7 @@
 
 #include "bumpless/identification/estimation.h"
 #include "bumpless/identification/log.h"
+#include "uncertainty.h"
 
 namespace bumpless::identification::internal {
 
@@ -52,6 +53,7 @@ void AddChecks(const Log& log, const Options& options, const Solve& solve,
     check.windows = u.windows;
     try {
       for (std::size_t w = 0; w < K; ++w) {
+        if (options.stop.stop_requested()) return;
         const std::size_t first = w * log.size() / K, last = (w + 1) * log.size() / K;
         const Log part = SliceLog(log, first, last);
         const IdentificationResult r = solve(part, o);
@@ -86,7 +88,8 @@ IdentificationResult EstimateWithChecks(const Log& log, const Options& options,
   const auto start = std::chrono::steady_clock::now();
   Validate(options, prefix);
   IdentificationResult result = solve(log, options);
-  AddChecks(log, options, solve, &result);
+  if (!options.stop.stop_requested()) AddChecks(log, options, solve, &result);
+  if (options.stop.stop_requested()) result = Cancelled();
   result.solve_time =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return result;

@@ -412,11 +412,13 @@ IdentificationResult Solve(const Log& log, const EquationErrorOptions& options) 
     problem.SetParameterLowerBound(theta.data(), static_cast<int>(j), p.bounds.lower / p.scale);
     problem.SetParameterUpperBound(theta.data(), static_cast<int>(j), p.bounds.upper / p.scale);
   }
+  internal::StopOnRequest stop(options.stop);
   ceres::Solver::Options so =
-      internal::SolverOptions(options.max_iterations, options.function_tolerance, 1e6, 1);
+      internal::SolverOptions(options.max_iterations, options.function_tolerance, 1e6, 1, &stop);
   so.linear_solver_type = ceres::DENSE_NORMAL_CHOLESKY;
   ceres::Solver::Summary summary;
   ceres::Solve(so, &problem, &summary);
+  if (options.stop.stop_requested()) return internal::Cancelled();
 
   IdentificationResult result;
   internal::CovarianceOutcome cov;

@@ -275,12 +275,14 @@ IdentificationResult Solve(const Log& log, const ShootingOptions& options) {
     }
   }
 
+  internal::StopOnRequest stop(options.stop);
   ceres::Solver::Options so =
       internal::SolverOptions(options.max_iterations, options.function_tolerance,
-                              options.max_solver_time, options.num_threads);
+                              options.max_solver_time, options.num_threads, &stop);
   so.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
   ceres::Solver::Summary summary;
   ceres::Solve(so, &problem, &summary);
+  if (options.stop.stop_requested()) return internal::Cancelled();
 
   IdentificationResult result;
   internal::CovarianceOutcome cov;

@@ -64,6 +64,8 @@ std::string_view ToString(IdentificationStatus s) {
       return "not identified (at a bound)";
     case IdentificationStatus::kFailed:
       return "failed";
+    case IdentificationStatus::kCancelled:
+      return "cancelled";
   }
   return "unknown";
 }
@@ -627,8 +629,9 @@ ChannelFit FitOf(std::string name, std::string unit, const std::vector<double>& 
 }
 
 ceres::Solver::Options SolverOptions(int max_iterations, double function_tolerance, double max_time,
-                                     int num_threads) {
+                                     int num_threads, StopOnRequest* stop) {
   ceres::Solver::Options o;
+  o.callbacks.push_back(stop);
   o.logging_type = ceres::SILENT;
   o.minimizer_progress_to_stdout = false;
   o.max_num_iterations = max_iterations;
@@ -638,6 +641,14 @@ ceres::Solver::Options SolverOptions(int max_iterations, double function_toleran
   o.max_solver_time_in_seconds = max_time;
   o.num_threads = num_threads;
   return o;
+}
+
+IdentificationResult Cancelled() {
+  IdentificationResult r;
+  r.status = IdentificationStatus::kCancelled;
+  r.message = "cancelled: a stop request ended the estimation";
+  r.termination = "USER_FAILURE: stop requested";
+  return r;
 }
 
 }  // namespace internal

@@ -1,6 +1,7 @@
 // Private: covariance of the free parameters, identifiability diagnosis, result assembly.
 #pragma once
 
+#include <stop_token>
 #include <string>
 #include <vector>
 
@@ -75,8 +76,25 @@ void FillEstimates(const ParameterSet& set, const std::vector<double>& theta_sca
 ChannelFit FitOf(std::string name, std::string unit, const std::vector<double>& model,
                  const std::vector<double>& measured, int first_lag = 1, int lags = 0);
 
-/// ceres::Solver::Options shared by both methods (silent, deterministic).
+/// Ends a Ceres solve at its next iteration once `stop` is requested (SOLVER_ABORT, termination
+/// USER_FAILURE). Outlives the solve it is handed to.
+class StopOnRequest final : public ceres::IterationCallback {
+ public:
+  explicit StopOnRequest(std::stop_token stop) : stop_(std::move(stop)) {}
+  ceres::CallbackReturnType operator()(const ceres::IterationSummary& /*summary*/) override {
+    return stop_.stop_requested() ? ceres::SOLVER_ABORT : ceres::SOLVER_CONTINUE;
+  }
+
+ private:
+  std::stop_token stop_;
+};
+
+/// ceres::Solver::Options shared by both methods (silent, deterministic); `stop` (not null) is
+/// called after every iteration.
 ceres::Solver::Options SolverOptions(int max_iterations, double function_tolerance, double max_time,
-                                     int num_threads);
+                                     int num_threads, StopOnRequest* stop);
+
+/// The result of an estimation that a stop request ended (kCancelled, no estimate).
+IdentificationResult Cancelled();
 
 }  // namespace bumpless::identification::internal

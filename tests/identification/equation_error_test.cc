@@ -1,6 +1,8 @@
 // Equation-error method: exact recovery on a noise-free log, identifiability diagnosis, options.
 #include <cmath>
+#include <memory>
 #include <numbers>
+#include <stop_token>
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -74,6 +76,25 @@ TEST(EquationErrorTest, RecoversCoulombFrictionWithTheNonlinearStage) {
   EXPECT_NEAR(r.Parameter("b").value, 140.0, 0.08 * 140.0) << r.BriefReport();
   EXPECT_NEAR(r.Parameter("k").value, 2500.0, 0.005 * 2500.0) << r.BriefReport();
   EXPECT_NEAR(r.Parameter("M").value, 5.9, 0.005 * 5.9) << r.BriefReport();
+}
+
+TEST(EquationErrorTest, AStopRequestEndsTheEstimationCancelled) {
+  // As shooting (shooting_test): a stop request before the call gives kCancelled and no
+  // estimate, not a converged linear stage. (The stop_source on the heap: GCC 12 sanitize.)
+  const testing::SyntheticOptions so = NoiseFreeBench();
+  const Log log = testing::MakeSyntheticLog(so);
+  EquationErrorOptions o;
+  o.initial = DefaultPlant();
+  o.free = {"M", "b", "k", "F_offset", "F_C"};
+  o.static_equals_coulomb = true;
+  ASSERT_TRUE(EstimateMechanical(log, o).ok());
+  auto source = std::make_unique<std::stop_source>();
+  source->request_stop();
+  o.stop = source->get_token();
+  const IdentificationResult r = EstimateMechanical(log, o);
+  EXPECT_EQ(r.status, IdentificationStatus::kCancelled) << r.BriefReport();
+  EXPECT_TRUE(r.parameters.empty());
+  EXPECT_FALSE(r.ok());
 }
 
 TEST(EquationErrorTest, ReportsMassAndStiffnessAsNotIdentifiableOnAPureSine) {

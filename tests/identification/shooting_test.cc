@@ -1,8 +1,11 @@
 // Multiple shooting: accuracy and CIs on the acceptance bench, derivative checks of every
 // residual block type, options validation. The CI coverage sweep is in coverage_test.cc.
+#include <chrono>
 #include <cmath>
 #include <memory>
 #include <numbers>
+#include <stop_token>
+#include <thread>
 #include <vector>
 
 #include <ceres/gradient_checker.h>
@@ -100,6 +103,47 @@ TEST(ShootingTest, IsDeterministic) {
     EXPECT_NEAR(a.parameters[i].std_error, b.parameters[i].std_error,
                 1e-9 * a.parameters[i].std_error);
   }
+}
+
+TEST(ShootingTest, AStopRequestEndsTheEstimationCancelled) {
+  // The options' stop_token (Python's Ctrl-C, a cancelled commissioning) ends the solve at
+  // Ceres's next iteration (an IterationCallback returning SOLVER_ABORT) and skips the
+  // covariance and the window check. The stop_source lives on the heap: GCC 12 under
+  // -fsanitize=address misreads a local one's constructor (-Wmaybe-uninitialized).
+  const Log log = testing::SimulatedLog(testing::CommissioningScenario(1, 3.0));
+  ShootingOptions o = AcceptanceOptions();
+  using Clock = std::chrono::steady_clock;
+  const auto t0 = Clock::now();
+  const IdentificationResult full = EstimateByShooting(log, o);
+  const double full_time = std::chrono::duration<double>(Clock::now() - t0).count();
+  ASSERT_EQ(full.status, IdentificationStatus::kConverged) << full.BriefReport();
+  ASSERT_GT(full.iterations, 2);
+
+  auto before = std::make_unique<std::stop_source>();
+  before->request_stop();
+  o.stop = before->get_token();
+  const IdentificationResult r = EstimateByShooting(log, o);
+  EXPECT_EQ(r.status, IdentificationStatus::kCancelled);
+  EXPECT_FALSE(r.ok());
+  EXPECT_TRUE(r.parameters.empty());
+  EXPECT_NE(r.message.find("cancelled"), std::string::npos) << r.message;
+  EXPECT_EQ(ToString(r.status), "cancelled");
+
+  // Requested 1 ms into the call, from another thread: far sooner than the solve, its
+  // covariance and its four windows can end, so the result must be the cancelled one, and it
+  // comes sooner than the full estimate.
+  auto during = std::make_unique<std::stop_source>();
+  o.stop = during->get_token();
+  const auto t1 = Clock::now();
+  std::jthread stopper([&] {
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    during->request_stop();
+  });
+  const IdentificationResult mid = EstimateByShooting(log, o);
+  const double mid_time = std::chrono::duration<double>(Clock::now() - t1).count();
+  stopper.join();
+  EXPECT_EQ(mid.status, IdentificationStatus::kCancelled);
+  EXPECT_LT(mid_time, full_time) << "cancelled " << mid_time << " s, full " << full_time << " s";
 }
 
 TEST(ShootingTest, ReportsParametersWithoutEffectAsNotIdentifiable) {

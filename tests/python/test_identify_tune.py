@@ -93,3 +93,29 @@ def test_find_minimal_dead_zones_equals_the_clis_dead_zone_only_tune(tmp_path, c
         assert z.peak_below_minimal > bumpless.default_scenario().switching.F_tol
     with pytest.raises(ValueError, match="stiffness"):
         bumpless.find_minimal_dead_zones(bumpless.default_scenario(), stiffness=[-1.0])
+
+
+def test_correlation_and_clipped_flags_equal_the_clis_bench(tmp_path, cli, data_dir):
+    import tomllib
+    log = data_dir / "logs" / "rig.csv"
+    bench = tmp_path / "bench.toml"
+    subprocess.run([str(cli), "identify", str(log), "--out-bench", str(bench)], check=True,
+                   capture_output=True)
+    written = tomllib.loads(bench.read_text())["uncertainty"]
+    r = bumpless.identify(log)
+    free = [p.name for p in r.parameters if p.free]
+    # The bench adds the fields tied to a free one (F_S = F_C) after the free ones.
+    n = len(free)
+    assert written["names"][:n] == free
+    c = np.asarray(r.correlation)
+    assert c.shape == (n, n)
+    assert np.allclose(c, c.T) and np.allclose(np.diag(c), 1.0)
+    # The bench file holds each number in its shortest round-trip form.
+    assert np.array_equal(c, np.asarray(written["correlation"])[:n, :n])
+    for p, s in zip(r.parameters, written["std_error"]):
+        assert (p.robust_std_error if p.robust_std_error > 0 else p.std_error) == s
+        assert isinstance(p.ci_clipped, bool) and isinstance(p.robust_ci_clipped, bool)
+        # A cut interval ends at the bound; an uncut one reaches past no bound.
+        lo, hi = p.bounds
+        assert lo <= p.ci_lower and p.ci_upper <= hi
+        assert p.ci_clipped == (p.ci_lower == lo or p.ci_upper == hi)

@@ -59,3 +59,14 @@ def test_without_ctrl_c_the_calls_return_their_results():
     report = bumpless.verify(bumpless.default_scenario(), method="simulation",
                              stiffness_factors=[1.0])
     assert report.rows and not report.cancelled
+
+
+def test_ctrl_c_stops_identify_at_the_solvers_next_iteration(data_dir):
+    log = data_dir / "logs" / "rig.csv"
+    t0 = time.perf_counter()
+    full = bumpless.identify(log)
+    full_time = time.perf_counter() - t0
+    assert full.status != bumpless.IdentificationStatus.cancelled
+    elapsed = interrupted(lambda: bumpless.identify(log), after=0.1 * full_time)
+    print(f"identify takes {full_time:.2f} s; stopped after {elapsed:.2f} s")
+    assert elapsed < 0.8 * full_time

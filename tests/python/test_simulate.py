@@ -99,3 +99,21 @@ def test_a_domain_event_is_a_status_not_an_exception():
     r = bumpless.simulate(s)
     assert r.status == bumpless.SimulationStatus.left_physical_domain
     assert not r.ok and r.message
+
+
+def test_control_delay_applies_each_command_one_period_later():
+    s = bumpless.default_scenario()
+    s.simulation.t_end = 0.5
+    now = bumpless.simulate(s)
+    s.simulation.control_delay = 1
+    late = bumpless.simulate(s)
+    assert now.ok and late.ok
+    # The log's u is the applied command: 0 V over the first period, and the command the law
+    # computed then over the next (the C++ test asserts it against the law itself).
+    assert late.series["u"][0] == 0.0
+    assert not np.array_equal(now.series["u"], late.series["u"])
+    with pytest.raises(bumpless.FieldError) as info:
+        s.simulation.control_delay = 2
+        bumpless.simulate(s)
+    assert info.value.field == "simulation.control_delay"
+    assert bumpless.SimulationOptions(control_delay=1).control_delay == 1

@@ -2,6 +2,7 @@
 // reader, the CLI's) or from numpy arrays with their units given, by multiple shooting (the
 // default of `bumpless identify`) or by the equation-error method. The estimation releases the
 // GIL; Ceres offers no cancellation hook to this library, so Ctrl-C is seen when it returns.
+#include <pybind11/eigen.h>
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
@@ -90,7 +91,8 @@ void BindResult(py::module_& m) {
       .value("no_convergence", id::IdentificationStatus::kNoConvergence)
       .value("not_identifiable", id::IdentificationStatus::kNotIdentifiable)
       .value("at_bound", id::IdentificationStatus::kAtBound)
-      .value("failed", id::IdentificationStatus::kFailed);
+      .value("failed", id::IdentificationStatus::kFailed)
+      .value("cancelled", id::IdentificationStatus::kCancelled);
 
   py::class_<id::ParameterEstimate>(m, "ParameterEstimate",
                                     "One parameter's estimate, in the unit `unit` (SI).")
@@ -119,6 +121,10 @@ void BindResult(py::module_& m) {
                     "robust 95 % interval, upper end [unit]")
       .def_readonly("windows_agree", &id::ParameterEstimate::windows_agree,
                     "the disjoint windows' estimates agree")
+      .def_readonly("ci_clipped", &id::ParameterEstimate::ci_clipped,
+                    "the covariance interval reached past a bound and was cut to it")
+      .def_readonly("robust_ci_clipped", &id::ParameterEstimate::robust_ci_clipped,
+                    "the robust interval reached past a bound and was cut to it")
       .def("__repr__", [](const id::ParameterEstimate& p) {
         auto num = [](double x) { return py::repr(py::float_(x)).cast<std::string>(); };
         return "ParameterEstimate(" + p.name + " = " + num(p.value) + " " + p.unit + ", 95 % [" +
@@ -148,6 +154,10 @@ void BindResult(py::module_& m) {
       .def_readonly("solve_time", &id::IdentificationResult::solve_time,
                     "wall time of the estimation [s]")
       .def_readonly("samples_used", &id::IdentificationResult::samples_used, "log samples used")
+      .def_readonly("correlation", &id::IdentificationResult::correlation,
+                    "correlation of the free parameters, in `parameters` order, of the robust "
+                    "covariance when computed, else of the classical one; 0 x 0 without a "
+                    "covariance [1]")
       .def_property_readonly(
           "fits", [](const id::IdentificationResult& r) { return r.adequacy.fits; },
           "the model fits the log (adequacy verdict)")
@@ -196,16 +206,20 @@ void BindIdentify(py::module_& m) {
           options.bounds = given;
           options.static_equals_coulomb = id::TiesStaticToCoulomb(options.free);
           if (options.static_equals_coulomb) options.initial.F_S = options.initial.F_C;
-          py::gil_scoped_release release;
-          return id::EstimateByShooting(log, options);
+          return RunInterruptibly([&](std::stop_token stop) {
+            options.stop = std::move(stop);
+            return id::EstimateByShooting(log, options);
+          });
         }
         if (method == "equation_error") {
           id::EquationErrorOptions options;
           options.initial = initial;
           if (free_parameters) options.free = *free_parameters;
           options.bounds = given;
-          py::gil_scoped_release release;
-          return id::EstimateMechanical(log, options);
+          return RunInterruptibly([&](std::stop_token stop) {
+            options.stop = std::move(stop);
+            return id::EstimateMechanical(log, options);
+          });
         }
         throw FieldError("method", "must be 'shooting' or 'equation_error'", method);
       },
@@ -224,7 +238,8 @@ void BindIdentify(py::module_& m) {
       "name -> (lower, upper) in SI. method 'shooting' (multiple shooting on y, p1, p2) or "
       "'equation_error' (the force balance). Every estimate has its 95 % interval, classical and "
       "robust. Raises FieldError or LogError on invalid input; a failed estimation is the "
-      "result's status. Releases the GIL.");
+      "result's status. Releases the GIL; Ctrl-C stops the solver at its next iteration "
+      "(KeyboardInterrupt).");
 }
 
 }  // namespace bumpless::python

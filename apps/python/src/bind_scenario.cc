@@ -291,8 +291,12 @@ void BindSimulationOptions(py::module_& m) {
       .def_readwrite("x0", &SimulationOptions::x0,
                      "initial state (y [m], v [m/s], p1 [Pa], p2 [Pa]) or None: at rest at "
                      "program.y_start")
-      .def_readwrite("noise", &SimulationOptions::noise, "sensor noise (SensorNoise)");
-  AddKeywordInit(sim, "SimulationOptions", {"plant_step", "decimation", "t_end", "x0", "noise"});
+      .def_readwrite("noise", &SimulationOptions::noise, "sensor noise (SensorNoise)")
+      .def_readwrite("control_delay", &SimulationOptions::control_delay,
+                     "control periods between computing a command and applying it: 0 (over "
+                     "its own period) or 1 (over the next; u = 0 V over the first) [1]");
+  AddKeywordInit(sim, "SimulationOptions",
+                 {"plant_step", "decimation", "t_end", "x0", "noise", "control_delay"});
 }
 
 void BindScenarioClass(py::module_& m) {

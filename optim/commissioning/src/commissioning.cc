@@ -248,6 +248,7 @@ class StepFailure : public std::runtime_error {
 
 void Identify(CommissionRun& run, const id::Log& log, StepOutcome& outcome) {
   run.shooting = ShootingOptionsFor(run.options.bench, run.options.settings);
+  run.shooting.stop = run.options.stop;
   run.identification = id::EstimateByShooting(log, run.shooting);
   const id::IdentificationResult& r = *run.identification;
   outcome.message =

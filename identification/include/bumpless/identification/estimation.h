@@ -145,6 +145,7 @@
 
 #include <cstddef>
 #include <map>
+#include <stop_token>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -191,6 +192,7 @@ enum class IdentificationStatus {
   kNotIdentifiable,  // converged, but some parameters are not identifiable (listed)
   kAtBound,          // some free parameters ended at a bound: not identified (listed)
   kFailed,           // solver failure (non-finite cost, ...); estimates not usable
+  kCancelled,        // a stop request (the options' `stop`) ended the estimation; no estimate
 };
 std::string_view ToString(IdentificationStatus s);
 
@@ -393,6 +395,9 @@ struct EquationErrorOptions {
   CovarianceAlgorithm covariance = CovarianceAlgorithm::kSchurComplement;
   std::size_t min_samples_per_parameter = 20;  // [-]
   UncertaintyOptions uncertainty;
+  /// A stop request ends the estimation at the solver's next iteration (or before the next
+  /// window of the check) with kCancelled: Ctrl-C in Python, a cancelled commissioning.
+  std::stop_token stop;
 };
 
 /// @throws FieldError "<prefix>.<field>: ..." if an option is invalid, the free parameters,
@@ -430,6 +435,9 @@ struct ShootingOptions {
   CovarianceAlgorithm covariance = CovarianceAlgorithm::kSchurComplement;
   std::size_t min_samples_per_parameter = 50;  // [-]
   UncertaintyOptions uncertainty;
+  /// A stop request ends the estimation at the solver's next iteration (or before the next
+  /// window of the check) with kCancelled: Ctrl-C in Python, a cancelled commissioning.
+  std::stop_token stop;
 };
 
 /// @throws FieldError "<prefix>.<field>: ..." if an option is invalid, the free parameters,
