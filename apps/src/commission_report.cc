@@ -1,11 +1,14 @@
 #include "bumpless/app/commission_report.h"
 
+#include <algorithm>
+#include <array>
 #include <charconv>
 #include <cmath>
 #include <limits>
 #include <map>
 #include <span>
 #include <string_view>
+#include <tuple>
 #include <utility>
 
 #include <fmt/format.h>
@@ -466,6 +469,153 @@ ReportSection ProgramSection(const CommissionRun& run) {
   return s;
 }
 
+// ---------------------------------------------------------------------------------------------
+// Switch zooms (issue 14, deliver 6): every switch of the program, both directions, as each
+// policy of the comparison ran it, from the control-sample traces of the comparison's own runs
+// (PolicyRun::traces, switch_trace.h).
+
+/// One quantity of the zooms: where its trace and its sub-step peak are, and its report unit.
+/// The one place where the zooms convert SI to the report's units.
+struct ZoomQuantity {
+  const char* key;     // JSON key stem
+  const char* title;   // chart title
+  const char* symbol;  // axis label
+  const char* unit;    // report unit
+  const char* suffix;  // unit suffix of the JSON keys
+  double factor;       // SI -> report unit
+  std::vector<double> SwitchTrace::*trace;
+  double SwitchEvent::*peak;  // its sub-step maximum of |.| (metrics.h)
+};
+
+constexpr ZoomQuantity kZoomQuantities[] = {
+    {"force_deviation", "F - F_expected", "F - F_exp", "N", "N", 1.0, &SwitchTrace::force_deviation,
+     &SwitchEvent::peak_force_deviation},
+    {"velocity", "Velocity v", "v", "mm/s", "mm_s", 1e3, &SwitchTrace::v,
+     &SwitchEvent::peak_velocity},
+    {"acceleration", "Acceleration a", "a", "m/s^2", "m_s2", 1.0, &SwitchTrace::a,
+     &SwitchEvent::peak_acceleration},
+};
+
+/// One switch of the program (force phase, direction, occurrence within the phase) as every
+/// policy ran it: each policy's own switching instant, trace and switch event.
+struct SwitchZoom {
+  int phase = 0;
+  Mode to = Mode::kForce;
+  int occurrence = 0;  // 0-based, among the switches of this phase and direction
+  struct PolicyTrace {
+    std::size_t policy = 0;  // index in CommissionRun::policies (its palette entry)
+    const PolicyRun* run = nullptr;
+    const SwitchTrace* trace = nullptr;
+    const SwitchEvent* event = nullptr;
+  };
+  std::vector<PolicyTrace> traces;
+
+  std::string Id() const {
+    return fmt::format("zoom-phase{}-{}{}", phase + 1, to == Mode::kForce ? "s1-s2" : "s2-s1",
+                       occurrence == 0 ? std::string() : fmt::format("-{}", occurrence + 1));
+  }
+  std::string Direction() const { return to == Mode::kForce ? "S1→S2" : "S2→S1"; }
+  std::string Label() const {
+    return fmt::format("force phase {}, {} ({}){}", phase + 1, Direction(),
+                       to == Mode::kForce ? "position to force" : "force to position",
+                       occurrence == 0 ? std::string() : fmt::format(", #{}", occurrence + 1));
+  }
+};
+
+std::vector<SwitchZoom> SwitchZooms(const CommissionRun& run) {
+  std::vector<SwitchZoom> zooms;
+  if (!run.policies) return zooms;
+  for (std::size_t p = 0; p < run.policies->size(); ++p) {
+    const PolicyRun& policy = (*run.policies)[p];
+    std::map<std::pair<int, Mode>, int> seen;
+    for (const SwitchTrace& trace : policy.traces) {
+      if (trace.index < 0 || static_cast<std::size_t>(trace.index) >= policy.switches.size()) {
+        continue;
+      }
+      const SwitchEvent& e = policy.switches[static_cast<std::size_t>(trace.index)];
+      const int occurrence = seen[{e.phase, e.to}]++;
+      auto it = std::find_if(zooms.begin(), zooms.end(), [&](const SwitchZoom& z) {
+        return z.phase == e.phase && z.to == e.to && z.occurrence == occurrence;
+      });
+      if (it == zooms.end()) {
+        zooms.push_back({e.phase, e.to, occurrence, {}});
+        it = std::prev(zooms.end());
+      }
+      it->traces.push_back({p, &policy, &trace, &e});
+    }
+  }
+  // In program order: by phase, the switch to force before the switch back, then occurrence.
+  std::sort(zooms.begin(), zooms.end(), [](const SwitchZoom& a, const SwitchZoom& b) {
+    return std::tuple(a.phase, a.to == Mode::kPosition, a.occurrence) <
+           std::tuple(b.phase, b.to == Mode::kPosition, b.occurrence);
+  });
+  return zooms;
+}
+
+/// The end of the part of a trace the switch's metrics cover: [t_switch, window_end].
+double MetricsEnd(const SwitchZoom::PolicyTrace& p) {
+  return std::min(p.trace->t_end, p.event->window_end);
+}
+
+/// max |x| of the trace's samples in [t_switch, MetricsEnd] (SI).
+double TracePeak(const SwitchZoom::PolicyTrace& p, const std::vector<double>& x) {
+  double peak = 0.0;
+  const double end = MetricsEnd(p);
+  for (std::size_t i = 0; i < x.size() && i < p.trace->t.size(); ++i) {
+    const double t = p.trace->t[i];
+    if (t >= p.trace->t_switch && t <= end) peak = std::max(peak, std::abs(x[i]));
+  }
+  return peak;
+}
+
+/// The zooms as a table of the policies section: per switch and policy the window drawn, the
+/// control-sample trace's maximum over the metrics window and the sub-step peak the tables
+/// report.
+ReportTable SwitchZoomTable(const CommissionRun& run) {
+  ReportTable t{"switch_zooms",
+                "Switch zooms (charts below): per switch and policy, the window of the "
+                "control-sample trace drawn, and over the metrics window [t_s, window end] "
+                "the trace's largest |.| beside the sub-step peak the tables report (maxima "
+                "over every RK4 sub-step, so the trace's is never larger without sensor noise)",
+                {{"zoom", "zoom"},
+                 {"phase", "phase"},
+                 {"direction", "direction"},
+                 {"policy", "policy"},
+                 {"t_switch_s", "t_s [s]"},
+                 {"window_begin_s", "drawn from [s]"},
+                 {"window_end_s", "drawn to [s]"},
+                 {"metrics_window_end_s", "metrics window end [s]"},
+                 {"samples", "control samples"}},
+                {}};
+  for (const ZoomQuantity& q : kZoomQuantities) {
+    t.columns.push_back({fmt::format("trace_peak_{}_{}", q.key, q.suffix),
+                         fmt::format("trace max |{}| [{}]", q.symbol, q.unit)});
+    t.columns.push_back({fmt::format("peak_{}_{}", q.key, q.suffix),
+                         fmt::format("sub-step peak |{}| [{}]", q.symbol, q.unit)});
+  }
+  for (const SwitchZoom& z : SwitchZooms(run)) {
+    for (const SwitchZoom::PolicyTrace& p : z.traces) {
+      std::vector<ReportValue> row = {Text(z.Id()),
+                                      Int(z.phase + 1),
+                                      Text(z.Direction()),
+                                      Text(p.run->name),
+                                      Num(p.trace->t_switch),
+                                      Num(p.trace->t_begin),
+                                      Num(p.trace->t_end),
+                                      Num(p.event->window_end),
+                                      Int(static_cast<long long>(p.trace->t.size()))};
+      for (const ZoomQuantity& q : kZoomQuantities) {
+        row.push_back(Num(TracePeak(p, (*p.trace).*q.trace) * q.factor));
+        // A window the run did not see to its end has no peak (n/a), never a partial one.
+        row.push_back(p.event->window_complete ? Num((*p.event).*q.peak * q.factor)
+                                               : ReportValue{});
+      }
+      t.rows.push_back(std::move(row));
+    }
+  }
+  return t;
+}
+
 ReportSection PoliciesSection(const CommissionRun& run) {
   ReportSection s{"policies", "Policy comparison", "", "", {}, {}};
   SetStatus(s, run, CommissionStep::kCompare);
@@ -504,6 +654,7 @@ ReportSection PoliciesSection(const CommissionRun& run) {
                                                       : "FAIL")});
   }
   s.tables.push_back(std::move(t));
+  s.tables.push_back(SwitchZoomTable(run));
   return s;
 }
 
@@ -734,6 +885,61 @@ void AddProgramCharts(report::Section& section, const CommissionRun& run) {
   }
 }
 
+/// Per switch (both directions), a zoom of F - F_expected, v and a: one line per policy of the
+/// comparison against t - t_s of its own switch, and per policy a dotted level at the sub-step
+/// peak of the switch table (the sign of the trace's extreme in the metrics window).
+void AddSwitchZoomCharts(report::Section& section, const CommissionRun& run) {
+  const std::vector<SwitchZoom> zooms = SwitchZooms(run);
+  if (zooms.empty()) return;
+  const double period =
+      run.program_scenario.controller.Ts * run.program_scenario.simulation.decimation;
+  for (const SwitchZoom& z : zooms) {
+    section.AddHeading(z.Id(), "Switch zoom: " + z.Label());
+    for (const ZoomQuantity& q : kZoomQuantities) {
+      // The data the chart's spans view, alive until AddChart has rendered it.
+      std::vector<std::vector<double>> x(z.traces.size()), y(z.traces.size());
+      std::vector<std::array<double, 2>> peak_x(z.traces.size()), peak_y(z.traces.size());
+      report::ChartSpec c;
+      c.title = fmt::format("{}: {} around the switch", z.Label(), q.title);
+      c.x_axis = {"t - t_s", "s", {}, {}};
+      c.y_axis = {q.symbol, q.unit, {}, {}};
+      for (std::size_t i = 0; i < z.traces.size(); ++i) {
+        const SwitchZoom::PolicyTrace& p = z.traces[i];
+        const std::vector<double>& value = (*p.trace).*q.trace;
+        x[i].resize(p.trace->t.size());
+        y[i].resize(value.size());
+        double extreme = 0.0;
+        for (std::size_t k = 0; k < p.trace->t.size() && k < value.size(); ++k) {
+          x[i][k] = p.trace->t[k] - p.trace->t_switch;
+          y[i][k] = value[k] * q.factor;
+          const double t = p.trace->t[k];
+          if (t >= p.trace->t_switch && t <= MetricsEnd(p) &&
+              std::abs(value[k]) > std::abs(extreme))
+            extreme = value[k];
+        }
+        c.series.push_back({p.run->name, x[i], y[i], p.policy, report::Dash::kSolid});
+        if (p.event->window_complete) {
+          const double level = (extreme < 0.0 ? -1.0 : 1.0) * (*p.event).*q.peak * q.factor;
+          peak_x[i] = {0.0, MetricsEnd(p) - p.trace->t_switch};
+          peak_y[i] = {level, level};
+          c.series.push_back({"", peak_x[i], peak_y[i], p.policy, report::Dash::kDotted});
+        }
+      }
+      c.markers = {{0.0, z.Direction()}};
+      section.AddChart(
+          c, fmt::format("{} around {}: control-sample trace (the logged rows at the control "
+                         "instants, every {} s) of each policy's run of the comparison, against "
+                         "the time since that run's own switching instant t_s. The dotted line of "
+                         "each policy's colour is the sub-step peak |{}| of its switch (the "
+                         "maximum over every RK4 sub-step of the metrics window, as the tables "
+                         "report it), drawn over that window at the sign of the trace's extreme: "
+                         "after t_s, between the control samples, the rig can exceed the "
+                         "trace, never the dotted line.",
+                         q.title, z.Label(), FormatReportValue(Num(period)), q.symbol));
+    }
+  }
+}
+
 }  // namespace
 
 ReportData BuildReportData(const CommissionRecord& record, const std::string& command) {
@@ -830,6 +1036,7 @@ std::string RenderReportHtml(const ReportData& data, const CommissionRecord& rec
     if (s.id == "program") AddProgramCharts(section, run);
     for (const ReportTable& t : s.tables) section.AddTable(ToHtml(t));
     if (s.id == "identification") AddIdentificationCharts(section, record);
+    if (s.id == "policies") AddSwitchZoomCharts(section, run);
   }
   return doc.Render();
 }

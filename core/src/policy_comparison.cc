@@ -1,6 +1,7 @@
 #include "bumpless/core/policy_comparison.h"
 
 #include <algorithm>
+#include <span>
 #include <string>
 #include <utility>
 
@@ -10,17 +11,33 @@
 namespace bumpless {
 namespace {
 
+/// Drops the rows: the comparison needs the metrics only.
+class DiscardingSink final : public SampleSink {
+ public:
+  void Headers(std::span<const std::string>) override {}
+  void Append(std::span<const double>) override {}
+};
+
 PolicyRun Run(const Scenario& base, const std::string& name, const SwitchingOptions& switching,
-              std::stop_token stop) {
+              const std::optional<SwitchTraceOptions>& traces, std::stop_token stop) {
   Scenario s = base;
   s.switching = switching;
-  const SimulationResult r = Simulate(s, std::move(stop));
   PolicyRun run;
+  SimulationResult r;
+  if (traces) {
+    SwitchTraceSink sink(s, *traces);
+    r = Simulate(s, sink, std::move(stop));
+    run.traces = sink.TakeTraces();
+    run.traces_omitted = sink.omitted();
+  } else {
+    DiscardingSink sink;
+    r = Simulate(s, sink, std::move(stop));
+  }
   run.name = name;
   run.switching = switching;
   run.status = r.status;
   run.message = r.message;
-  run.cycle_time = r.series.rows() > 0 ? r.series.column("t").back() : 0.0;
+  run.cycle_time = r.samples > 0 ? r.t_last : 0.0;
   run.move_peak_jerk = r.move_peak_jerk;
   bool feasible = true;
   for (const DeadZoneDecision& d : r.dead_zones) {
@@ -63,7 +80,7 @@ std::vector<PhaseFriction> AnalysePhaseFriction(const Scenario& s) {
 
 std::vector<PolicyRun> ComparePolicies(const Scenario& base,
                                        const PolicyComparisonOptions& options) {
-  Validate(base);
+  Validate(base, SeriesStorage::kStreamed);  // the runs stream their rows (Run)
   if (options.threads < 0 || options.threads > MaxThreads()) {
     throw FieldError("compare.threads",
                      "must be in [0, " + std::to_string(MaxThreads()) +
@@ -71,6 +88,7 @@ std::vector<PolicyRun> ComparePolicies(const Scenario& base,
                          " per core)",
                      std::to_string(options.threads));
   }
+  if (options.traces) Validate(*options.traces, "compare.traces");
   std::vector<std::pair<std::string, SwitchingOptions>> policies;
   SwitchingOptions o = base.switching;
   o.policy = SwitchPolicy::kNaive;
@@ -94,7 +112,7 @@ std::vector<PolicyRun> ComparePolicies(const Scenario& base,
   // One run per policy, each in its own slot (in the order above, whatever the thread count).
   std::vector<PolicyRun> runs =
       ParallelMap<PolicyRun>(policies.size(), options.threads, [&](std::size_t i) {
-        return Run(base, policies[i].first, policies[i].second, options.stop);
+        return Run(base, policies[i].first, policies[i].second, options.traces, options.stop);
       });
   // Where the analysis says the residual motion does not come to rest, no policy claims F_tol.
   bool rests = true;

@@ -3,8 +3,12 @@
 // summary's fact and the bench's "valve" table, with the key that set each bench value) and in
 // the HTML (the verdict box and the table). The pipeline that fills CommissionRun::valve is
 // tested in tests/commissioning; `bumpless commission`'s summary line in commission_test.cc.
+#include <algorithm>
 #include <limits>
+#include <map>
+#include <set>
 #include <string>
+#include <utility>
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -12,6 +16,7 @@
 
 #include "bumpless/app/commission.h"
 #include "bumpless/app/commission_report.h"
+#include "bumpless/core/policy_comparison.h"
 #include "bumpless/io/config.h"
 
 namespace bumpless::app {
@@ -98,6 +103,89 @@ TEST(CommissionReportValveTest, AStaticValveHasNoConstants) {
   for (const char* q : {"valve_bandwidth", "valve_damping"}) {
     EXPECT_TRUE(RowOf(table, q)["value"].is_null()) << q;
     EXPECT_EQ(RowOf(table, q)["origin"], "unused by the valve model") << q;
+  }
+}
+
+// Issue 14, deliver 6: the switch zooms. Every switch of the program (both directions) has a
+// zoom with one trace per policy of the comparison, from the comparison's own runs: report.json's
+// table switch_zooms gives its window and, over the metrics window, the control-sample trace's
+// largest value beside the sub-step peak that the policy table reports; report.html draws it.
+TEST(CommissionReportZoomTest, EverySwitchHasAZoomPerPolicyWithTheTablesPeaks) {
+  CommissionRecord record = RecordWith(ValveOf(DefaultPlant(), CommissionSettings{}.free, nullptr));
+  record.run.program_scenario = DefaultScenario();
+  PolicyComparisonOptions options;
+  SwitchTraceOptions traces;  // as the pipeline asks (commissioning.cc)
+  traces.after = record.run.program_scenario.switching.metrics_window;
+  options.traces = traces;
+  options.threads = 2;
+  record.run.policies = ComparePolicies(record.run.program_scenario, options);
+  const std::size_t policies = record.run.policies->size();
+  ASSERT_EQ(policies, 6u);  // no tuned widths here
+
+  const ReportData data = BuildReportData(record, "test");
+  const auto json = nlohmann::json::parse(RenderReportJson(data));
+  const auto& section = json["sections"]["policies"]["tables"];
+  const auto& zooms = section["switch_zooms"];
+  // Two force phases, each switched to and back: 4 zooms of 6 policies.
+  ASSERT_EQ(zooms.size(), 4u * policies);
+  std::map<std::string, std::set<std::string>> policies_of;
+  // The worst sub-step peak of each policy and direction, from the zoom rows.
+  std::map<std::pair<std::string, std::string>, double> worst;
+  for (const auto& row : zooms) {
+    const std::string zoom = row["zoom"];
+    SCOPED_TRACE(zoom + " " + row["policy"].get<std::string>());
+    policies_of[zoom].insert(row["policy"].get<std::string>());
+    const double t_s = row["t_switch_s"];
+    EXPECT_NEAR(row["window_begin_s"].get<double>(), t_s - traces.before, 1e-5 * t_s);
+    EXPECT_NEAR(row["window_end_s"].get<double>(), t_s + traces.after, 1e-5 * t_s);
+    EXPECT_GE(row["metrics_window_end_s"].get<double>(), t_s + traces.after - 1e-5 * t_s);
+    // 50 ms before, 200 ms after, at 1 kHz, the switch sample included.
+    EXPECT_EQ(row["samples"], 251);
+    for (const char* q : {"force_deviation_N", "velocity_mm_s", "acceleration_m_s2"}) {
+      const double trace = row[std::string("trace_peak_") + q];
+      const double peak = row[std::string("peak_") + q];
+      EXPECT_LE(trace, peak) << q;
+      EXPECT_GT(peak, 0.0) << q;
+    }
+    auto& w = worst[{row["policy"].get<std::string>(), row["direction"].get<std::string>()}];
+    w = std::max(w, row["peak_force_deviation_N"].get<double>());
+  }
+  const std::set<std::string> ids = {"zoom-phase1-s1-s2", "zoom-phase1-s2-s1", "zoom-phase2-s1-s2",
+                                     "zoom-phase2-s2-s1"};
+  ASSERT_EQ(policies_of.size(), ids.size());
+  for (const auto& [zoom, names] : policies_of) {
+    EXPECT_TRUE(ids.contains(zoom)) << zoom;
+    EXPECT_EQ(names.size(), policies) << zoom;
+  }
+  // The peaks drawn are the policy table's: its worst switch of each direction.
+  for (const auto& row : section["policies"]) {
+    const std::string name = row["policy"];
+    EXPECT_EQ(row["switch_back_peak_N"].get<double>(), (worst[{name, "S2→S1"}])) << name;
+    EXPECT_EQ(row["switch_to_force_peak_N"].get<double>(), (worst[{name, "S1→S2"}])) << name;
+  }
+
+  // report.html: per zoom a heading and three charts (F - F_exp, v, a), each with a line of
+  // every policy in its legend, and the caption saying what the trace is.
+  const std::string html = RenderReportHtml(data, record);
+  for (const std::string& id : ids) {
+    SCOPED_TRACE(id);
+    const std::size_t begin = html.find("id=\"" + id + "\"");
+    ASSERT_NE(begin, std::string::npos);
+    const std::size_t end =
+        std::min(html.find("<h3", begin), html.find("<div class=\"section\"", begin));
+    const std::string zoom = html.substr(begin, end - begin);
+    std::size_t charts = 0;
+    for (std::size_t at = zoom.find("<div class=\"figure\">"); at != std::string::npos;
+         at = zoom.find("<div class=\"figure\">", at + 1)) {
+      const std::string chart = zoom.substr(at, zoom.find("</div>", at) - at);
+      ++charts;
+      for (const PolicyRun& p : *record.run.policies) {
+        EXPECT_THAT(chart, HasSubstr(">" + p.name + "</text>")) << "chart " << charts;
+      }
+      EXPECT_THAT(chart, HasSubstr("control-sample trace"));
+      EXPECT_THAT(chart, HasSubstr("sub-step peak"));
+    }
+    EXPECT_EQ(charts, 3u);
   }
 }
 

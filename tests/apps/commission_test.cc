@@ -236,8 +236,9 @@ TEST_F(CommissionRunTest, ReportPassesXmllintAndEverySvgParsesAsXml) {
   EXPECT_THAT(HtmlLintProblems(Out(kReportHtmlName), dir_.path()), ::testing::IsEmpty());
   const std::string html = ReadText(Out(kReportHtmlName));
   const std::vector<std::string> svgs = TopLevelSvgs(html);
-  // Identification: position, force, two residuals; program: y, F, v, a.
-  EXPECT_EQ(svgs.size(), 8u);
+  // Identification: position, force, two residuals; program: y, F, v, a; the policy
+  // comparison's switch zooms: F - F_exp, v, a for each of the 4 switches.
+  EXPECT_EQ(svgs.size(), 8u + 3u * 4u);
   for (std::size_t i = 0; i < svgs.size(); ++i) {
     const fs::path file = dir_.path() / ("chart" + std::to_string(i) + ".svg");
     WriteText(file, svgs[i]);

@@ -71,3 +71,8 @@ bumpless_add_test(residual_step_test
 bumpless_add_test(friction_rest_test
   SOURCES friction_rest_test.cc
   LIBRARIES bumpless::core)
+
+# Issue 14, deliver 6: the control-sample traces around the switches (the report's zooms).
+bumpless_add_test(switch_trace_test
+  SOURCES switch_trace_test.cc
+  LIBRARIES bumpless::core)

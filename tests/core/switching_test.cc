@@ -245,7 +245,9 @@ namespace bumpless {
 namespace {
 
 TEST(PolicyComparisonTest, EveryPolicyRunsWithTheSameMetrics) {
-  const std::vector<PolicyRun> runs = ComparePolicies(DefaultScenario(), {{{0.6, 0.6}}});
+  PolicyComparisonOptions options;
+  options.tuned_widths = std::vector<double>{0.6, 0.6};
+  const std::vector<PolicyRun> runs = ComparePolicies(DefaultScenario(), options);
   ASSERT_EQ(runs.size(), 7u);
   const std::vector<std::string> names = {"naive",    "hysteresis",    "fixed", "analytic-paper",
                                           "analytic", "reinitialised", "tuned"};

@@ -43,6 +43,21 @@ def test_commission_gives_the_clis_specification(tmp_path, cli, data_dir):
     html = (tmp_path / "py" / "report.html").read_text()
     assert html.startswith("<!DOCTYPE html>") and "<svg" in html
 
+    # The switch zooms (issue 14): every switch of every policy's run, with its heading in the
+    # HTML, and no control-sample trace above the sub-step peak that the tables report.
+    tables = mine["sections"]["policies"]["tables"]
+    zooms = tables["switch_zooms"]
+    switches = len(mine["sections"]["program"]["tables"]["switches"])
+    for policy in tables["policies"]:
+        rows = [z for z in zooms if z["policy"] == policy["policy"]]
+        assert len(rows) >= switches, policy["policy"]
+        back = [z["peak_force_deviation_N"] for z in rows if z["direction"] == "S2→S1"]
+        assert max(back) == policy["switch_back_peak_N"], policy["policy"]
+    for z in zooms:
+        assert f'id="{z["zoom"]}"' in html
+        assert z["window_begin_s"] < z["t_switch_s"] < z["window_end_s"]
+        assert z["trace_peak_force_deviation_N"] <= z["peak_force_deviation_N"]
+
 
 def test_commission_checks_the_report_directory_before_the_run(tmp_path, data_dir):
     log = data_dir / "logs" / "rig.csv"

@@ -335,6 +335,11 @@ void Compare(CommissionRun& run, StepOutcome& outcome) {
       run.tune ? optim::ReportedWidth::kTuned : optim::ReportedWidth::kMinimal);
   options.threads = run.options.threads;  // the runs in parallel (results do not depend on it)
   options.stop = run.options.stop;
+  // The report's switch zooms (issue 14): from the same runs, 50 ms before each switch to the
+  // end of its metrics window (the traces only: the runs stream their rows).
+  SwitchTraceOptions traces;
+  traces.after = run.program_scenario.switching.metrics_window;
+  options.traces = traces;
   run.policies = ComparePolicies(run.program_scenario, options);
   if (run.options.stop.stop_requested()) throw StepFailure("compare: cancelled");
   int failed = 0;

@@ -20,7 +20,11 @@
 // report.html: the report kit's HtmlDocument (html.h): title, provenance lines, table of
 // contents, one section per id above; inline SVG charts (svg_plot.h): identification (measured
 // vs fitted position and force, their residuals) and the program (position, force, velocity,
-// acceleration with their references, switching instants as markers, dead zones shaded).
+// acceleration with their references, switching instants as markers, dead zones shaded), and
+// the policy comparison's switch zooms (issue 14): per switch, both directions, F - F_expected,
+// v and a against t - t_s, one control-sample trace per policy from the comparison's own runs
+// (PolicyRun::traces, switch_trace.h), each with a dotted level at the sub-step peak the tables
+// report; their numbers are the policies section's table switch_zooms.
 //
 // Deterministic: no clock, no environment; the same run gives the same bytes. A timestamp
 // appears only when the user gave one (CommissionOptions::timestamp).

@@ -11,6 +11,7 @@
 
 #include "bumpless/core/friction.h"
 #include "bumpless/core/simulator.h"
+#include "bumpless/core/switch_trace.h"
 
 namespace bumpless {
 
@@ -32,6 +33,10 @@ struct PolicyRun {
                                 // watched dead zone stayed within the model's envelopes
   double move_peak_jerk = 0.0;  // the load's largest |jerk| during the moves [m/s^3]
   std::vector<SwitchEvent> switches;
+  /// With PolicyComparisonOptions::traces: the control-sample trace of each switch of this
+  /// run (switch_trace.h), traces[i].index naming its switch in `switches`; empty otherwise.
+  std::vector<SwitchTrace> traces;
+  int traces_omitted = 0;  // switches beyond SwitchTraceOptions::max_traces (not traced)
   /// The worst force peak over both directions [N]; nullopt when not completed.
   std::optional<double> peak_force_deviation() const;
   /// Both directions measured and within F_tol [N], and the residual motion comes to rest
@@ -46,6 +51,10 @@ struct PolicyComparisonOptions {
   int threads = 1;
   /// A stop request ends the runs still going with status kCancelled (Simulate).
   std::stop_token stop{};
+  /// Also keep, from the same runs, the control-sample trace around every switch
+  /// (SwitchTraceSink: bounded memory). The runs stream their rows either way: no run holds
+  /// its whole series.
+  std::optional<SwitchTraceOptions> traces;
 };
 
 /// The friction analysis (friction.h) of one force phase of a scenario.
@@ -63,7 +72,7 @@ std::vector<PhaseFriction> AnalysePhaseFriction(const Scenario& s);
 /// hysteresis bands, the metrics window). Runs that fail keep their status and message. The
 /// policies run in parallel on options.threads threads; the runs are in the order above.
 /// @throws std::invalid_argument on invalid input (FieldError "compare.threads: ..." for the
-///         thread count).
+///         thread count, "compare.traces.<field>: ..." for the trace options).
 std::vector<PolicyRun> ComparePolicies(const Scenario& base,
                                        const PolicyComparisonOptions& options = {});
 
