@@ -7,6 +7,7 @@
 bumpless_add_module(bumpless_core core
   SOURCES
     src/params.cc
+    src/plant_fields.cc
     src/validation.cc
     src/bounded_read.cc
     src/plant.cc

@@ -11,5 +11,6 @@ bumpless_add_module(bumpless_identification identification
     src/sampled_force.cc
     src/shooting.cc
     src/checks.cc
+    src/identify.cc
   PUBLIC bumpless::core
   PRIVATE Ceres::ceres fmt::fmt $<BUILD_INTERFACE:Boost::headers>)

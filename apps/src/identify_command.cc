@@ -4,6 +4,7 @@
 #include <charconv>
 #include <cmath>
 #include <exception>
+#include <limits>
 #include <map>
 #include <memory>
 #include <stdexcept>
@@ -20,9 +21,10 @@
 #include "bumpless/app/build_info.h"
 #include "bumpless/app/command.h"
 #include "bumpless/io/config.h"
+#include "bumpless/core/plant_fields.h"
 #include "bumpless/core/units.h"
 #include "bumpless/identification/estimation.h"
-#include "bumpless/identification/free_parameters.h"
+#include "bumpless/identification/identify.h"
 #include "bumpless/identification/log.h"
 #include "bumpless/io/log_reader.h"
 #include "bumpless/identification/solver_info.h"
@@ -89,62 +91,10 @@ double FlagQuantity(std::string_view flag, std::string_view item, std::string_vi
   }
 }
 
-// ---- The plant's fields (ForEachField), by name. ----
-
-struct Field {
-  std::string name;
-  std::string unit;
-};
-
-std::vector<Field> PlantFields() {
-  std::vector<Field> out;
-  PlantParams p;
-  ForEachField(p, [&](const char* name, double&, const char* unit) {
-    out.push_back({name, unit});
-  });
-  return out;
-}
-
-double* FieldOf(PlantParams& p, std::string_view name) {
-  double* out = nullptr;
-  ForEachField(p, [&](const char* n, double& value, const char*) {
-    if (n == name) out = &value;
-  });
-  return out;
-}
-
-std::string FieldNames() {
-  std::string out;
-  for (const Field& f : PlantFields()) out += (out.empty() ? "" : ", ") + f.name;
-  return out;
-}
-
-std::string Join(const std::vector<std::string_view>& names) {
-  std::string out;
-  for (std::string_view n : names) out += (out.empty() ? "" : ", ") + std::string(n);
-  return out;
-}
-
-std::string_view UnitOfField(std::string_view name) {
-  static const std::vector<Field> fields = PlantFields();
-  for (const Field& f : fields) {
-    if (f.name == name) return f.unit;
-  }
-  return {};
-}
-
-IdentifyMethod ParseMethod(std::string_view text) {
-  if (text == "shooting") return IdentifyMethod::kShooting;
-  if (text == "equation-error") return IdentifyMethod::kEquationError;
+id::IdentifyMethod ParseMethod(std::string_view text) {
+  if (text == "shooting") return id::IdentifyMethod::kShooting;
+  if (text == "equation-error") return id::IdentifyMethod::kEquationError;
   FailFlag("--method", text, "expected equation-error or shooting");
-}
-
-std::string_view MethodName(IdentifyMethod m) {
-  return m == IdentifyMethod::kShooting ? "shooting" : "equation-error";
-}
-
-const std::vector<std::string_view>& Estimable(IdentifyMethod m) {
-  return m == IdentifyMethod::kShooting ? id::ShootingParameters() : id::EquationErrorParameters();
 }
 
 id::RobustLoss ParseLoss(std::string_view text) {
@@ -359,22 +309,15 @@ nlohmann::ordered_json JsonNumber(double x) {
   return x;
 }
 
-struct FixedValue {
-  std::string name;
-  std::string unit;
-  double value = 0.0;
-  std::string source;  // "bench", "--fix", "tied: F_S = F_C"
-};
-
 struct Report {
   std::string log;
   std::size_t samples = 0;
   double dt = 0.0;
   std::string channels;
   std::string bench;
-  IdentifyMethod method = IdentifyMethod::kShooting;
+  id::IdentifyMethod method = id::IdentifyMethod::kShooting;
   std::size_t segment = 0;
-  std::vector<FixedValue> fixed;
+  std::vector<id::FixedParameter> fixed;
   bool tied = false;
   std::string force_side;  // equation-error: how the force side is sampled
 };
@@ -395,30 +338,27 @@ std::string RobustCi(const id::ParameterEstimate& p) {
   return Interval(p.robust_ci_lower, p.robust_ci_upper, p);
 }
 
-/// The bench file: [plant], and [uncertainty] when the estimate has a correlation: the free
-/// parameters' robust standard errors (the classical one where none was computed) and their
-/// correlation; a tied F_S = F_C moves with F_C (correlation 1).
-std::string BenchText(const id::IdentificationResult& result, bool tied, std::string_view heading) {
-  io::PlantUncertainty u;
-  for (const id::ParameterEstimate& p : result.parameters) {
-    if (!p.free) break;
-    u.names.push_back(p.name);
-    u.std_error.push_back(p.has_robust() ? p.robust_std_error : p.std_error);
+/// The bench file: [plant], and [uncertainty] when the estimate has a correlation
+/// (Identification::BenchUncertainty).
+std::string BenchText(const id::Identification& identification, std::string_view heading) {
+  id::ParameterUncertainty bench = identification.BenchUncertainty();
+  if (bench.names.empty()) return io::FormatBenchToml(identification.result.plant, heading);
+  io::PlantUncertainty u{std::move(bench.names), std::move(bench.std_error),
+                         std::move(bench.correlation)};
+  return io::FormatBenchToml(identification.result.plant, u, heading);
+}
+
+/// Where a fixed value came from, in the CLI's words.
+std::string_view SourceName(id::ValueSource s) {
+  switch (s) {
+    case id::ValueSource::kFixed:
+      return "--fix";
+    case id::ValueSource::kTied:
+      return "tied: F_S = F_C";
+    case id::ValueSource::kBench:
+      break;
   }
-  const auto n = static_cast<Eigen::Index>(u.names.size());
-  if (n == 0 || result.correlation.rows() != n) return io::FormatBenchToml(result.plant, heading);
-  u.correlation = result.correlation;
-  const auto coulomb = std::find(u.names.begin(), u.names.end(), "F_C");
-  if (tied && coulomb != u.names.end()) {
-    const auto c = static_cast<Eigen::Index>(coulomb - u.names.begin());
-    u.std_error.push_back(u.std_error[static_cast<std::size_t>(c)]);
-    u.names.push_back("F_S");
-    u.correlation.conservativeResize(n + 1, n + 1);
-    u.correlation.row(n).head(n) = u.correlation.row(c).head(n);
-    u.correlation.col(n).head(n) = u.correlation.col(c).head(n);
-    u.correlation(n, n) = 1.0;
-  }
-  return io::FormatBenchToml(result.plant, u, heading);
+  return "bench";
 }
 
 std::string GravityLine(const PlantParams& plant) {
@@ -452,8 +392,8 @@ std::string FormatText(const Report& rep, const id::IdentificationResult& r) {
                    Number(rep.dt), rep.channels));
   std::string fixed = rep.bench;
   std::string by_flag;
-  for (const FixedValue& f : rep.fixed) {
-    if (f.source == "--fix") {
+  for (const id::FixedParameter& f : rep.fixed) {
+    if (f.source == id::ValueSource::kFixed) {
       by_flag +=
           fmt::format("{}{} = {} {}", by_flag.empty() ? "" : ", ", f.name, Number(f.value), f.unit);
     }
@@ -462,7 +402,7 @@ std::string FormatText(const Report& rep, const id::IdentificationResult& r) {
   if (rep.tied) fixed += "; F_S = F_C (tied)";
   line("fixed        " + fixed);
   line("gravity      " + GravityLine(r.plant));
-  if (rep.method == IdentifyMethod::kShooting) {
+  if (rep.method == id::IdentifyMethod::kShooting) {
     line(fmt::format("method       shooting (multiple shooting, {}-sample segments)", rep.segment));
   } else {
     line(fmt::format("method       equation-error (mechanical equation M a + L(y, v) = F; {})",
@@ -544,8 +484,8 @@ std::string FormatJson(const Report& rep, const id::IdentificationResult& r) {
   doc["log"] = rep.log;
   doc["samples"] = rep.samples;
   doc["dt"] = JsonNumber(rep.dt);
-  doc["method"] = MethodName(rep.method);
-  if (rep.method == IdentifyMethod::kShooting) doc["segment_samples"] = rep.segment;
+  doc["method"] = id::ToString(rep.method);
+  if (rep.method == id::IdentifyMethod::kShooting) doc["segment_samples"] = rep.segment;
   doc["bench"] = rep.bench;
   doc["gravity"] = GravityLine(r.plant);
   doc["status"] = id::ToString(r.status);
@@ -579,8 +519,9 @@ std::string FormatJson(const Report& rep, const id::IdentificationResult& r) {
   }
   doc["parameters"] = std::move(parameters);
   nlohmann::ordered_json fixed = nlohmann::ordered_json::object();
-  for (const FixedValue& f : rep.fixed) {
-    fixed[f.name] = {{"value", JsonNumber(f.value)}, {"unit", f.unit}, {"source", f.source}};
+  for (const id::FixedParameter& f : rep.fixed) {
+    fixed[f.name] = {
+        {"value", JsonNumber(f.value)}, {"unit", f.unit}, {"source", SourceName(f.source)}};
   }
   doc["fixed"] = std::move(fixed);
   nlohmann::ordered_json fit = nlohmann::ordered_json::object();
@@ -660,15 +601,12 @@ std::string ChannelList(const id::Log& log) {
 
 }  // namespace
 
-std::vector<std::string> DefaultFreeParameters(IdentifyMethod method) {
-  return method == IdentifyMethod::kShooting ? id::DefaultShootingFree()
-                                             : id::DefaultEquationErrorFree();
-}
-
 int RunIdentify(const IdentifyArgs& args, std::ostream& out, std::ostream& err) {
   try {
-    const IdentifyMethod method = ParseMethod(args.method);
-    const id::RobustLoss loss = ParseLoss(args.loss);
+    id::IdentifyOptions request;
+    request.method = ParseMethod(args.method);
+    request.loss = ParseLoss(args.loss);
+    const id::IdentifyMethod method = request.method;
 
     // 1. The bench: fixed values and the free parameters' start values.
     io::ScenarioFile bench;
@@ -677,118 +615,77 @@ int RunIdentify(const IdentifyArgs& args, std::ostream& out, std::ostream& err) 
     } else {
       bench.name = kDefaultBenchName;
     }
-    PlantParams plant = bench.scenario.plant;
+    request.bench = bench.scenario.plant;
     std::vector<std::filesystem::path> inputs = {args.log};
     inputs.insert(inputs.end(), bench.inputs.begin(), bench.inputs.end());
 
-    // 2. --free, --fix.
-    std::vector<std::string> free;
-    const std::vector<std::string> free_items =
-        args.free.empty() ? DefaultFreeParameters(method) : Items(args.free);
-    for (const std::string& item : free_items) {
+    // 2. --free, --fix, --bound, parsed; what they may name is the library's call
+    // (identify.h), whose errors name the paths below, mapped back to the flag and its item.
+    const id::IdentifyOptionNames flag_names{"--free",    "--free",   "--fix", "--bound",
+                                             "--windows", "--iv-lag", "--zoh", "--free {}=VALUE"};
+    std::map<std::string, std::pair<std::string_view, std::string>> items;
+    auto name_of = [](const std::string& item, std::size_t end) {
+      return std::string(Trim(std::string_view(item).substr(0, end)));
+    };
+    for (const std::string& item : Items(args.free)) {
       const auto eq = item.find('=');
-      const std::string name(Trim(std::string_view(item).substr(0, eq)));
-      double* field = FieldOf(plant, name);
-      if (field == nullptr) {
-        FailFlag("--free", item,
-                 fmt::format("unknown parameter (expected one of {})", FieldNames()));
-      }
-      const auto& allowed = Estimable(method);
-      if (std::find(allowed.begin(), allowed.end(), name) == allowed.end()) {
-        FailFlag("--free", item,
-                 fmt::format("cannot be estimated by the {} method (allowed: {})",
-                             MethodName(method), Join(allowed)));
-      }
-      if (std::find(free.begin(), free.end(), name) != free.end()) {
-        FailFlag("--free", item, "listed twice");
-      }
-      if (eq != std::string::npos) {
-        *field =
-            FlagQuantity("--free", item, std::string_view(item).substr(eq + 1), UnitOfField(name));
+      const std::string name = name_of(item, eq);
+      items[fmt::format("--free[{}]", request.free.size())] = {"--free", item};
+      items["--free." + name] = {"--free", item};
+      request.free.push_back(name);
+      // An unknown name is the library's error (free[i]): no unit to read a value in.
+      if (eq != std::string::npos && FindPlantField(name) != nullptr) {
+        request.start[name] = FlagQuantity("--free", item, std::string_view(item).substr(eq + 1),
+                                           PlantFieldUnit(name));
         bench.sources["plant." + name] = io::SourceLocation{"", 0, "--free " + name};
       }
-      free.push_back(name);
     }
-    std::vector<std::string> fixed_by_flag;
     for (const std::string& item : Items(args.fix)) {
       const auto eq = item.find('=');
       if (eq == std::string::npos) {
         FailFlag("--fix", item, "expected NAME=VALUE, e.g. M=5.9 or \"M=5.9 kg\"");
       }
-      const std::string name(Trim(std::string_view(item).substr(0, eq)));
-      double* field = FieldOf(plant, name);
-      if (field == nullptr) {
-        FailFlag("--fix", item,
-                 fmt::format("unknown parameter (expected one of {})", FieldNames()));
+      const std::string name = name_of(item, eq);
+      if (request.fixed.count(name) > 0) FailFlag("--fix", item, "fixed twice");
+      items["--fix." + name] = {"--fix", item};
+      request.fixed[name] = std::numeric_limits<double>::quiet_NaN();
+      if (FindPlantField(name) == nullptr ||
+          std::find(request.free.begin(), request.free.end(), name) != request.free.end()) {
+        continue;  // the library's error, on fixed.NAME
       }
-      if (std::find(free.begin(), free.end(), name) != free.end()) {
-        FailFlag("--fix", item, "is also free (--free): a parameter is free or fixed");
-      }
-      if (std::find(fixed_by_flag.begin(), fixed_by_flag.end(), name) != fixed_by_flag.end()) {
-        FailFlag("--fix", item, "fixed twice");
-      }
-      *field =
-          FlagQuantity("--fix", item, std::string_view(item).substr(eq + 1), UnitOfField(name));
+      request.fixed[name] =
+          FlagQuantity("--fix", item, std::string_view(item).substr(eq + 1), PlantFieldUnit(name));
       bench.sources["plant." + name] = io::SourceLocation{"", 0, "--fix " + name};
-      fixed_by_flag.push_back(name);
     }
-    auto contains = [](const std::vector<std::string>& v, std::string_view s) {
-      return std::find(v.begin(), v.end(), s) != v.end();
-    };
-    // --bound NAME=LO:HI.
-    std::map<std::string, id::Bounds> bounds;
     for (const std::string& item : Items(args.bound)) {
       const auto eq = item.find('=');
       const auto colon = item.find(':', eq == std::string::npos ? 0 : eq);
       if (eq == std::string::npos || colon == std::string::npos) {
         FailFlag("--bound", item, "expected NAME=LO:HI, e.g. k=1:1e6 or \"k=1 N/mm:1 kN/mm\"");
       }
-      const std::string name(Trim(std::string_view(item).substr(0, eq)));
-      if (FieldOf(plant, name) == nullptr) {
-        FailFlag("--bound", item,
-                 fmt::format("unknown parameter (expected one of {})", FieldNames()));
+      const std::string name = name_of(item, eq);
+      if (request.bounds.count(name) > 0) FailFlag("--bound", item, "bounded twice");
+      items["--bound." + name] = {"--bound", item};
+      const double nan = std::numeric_limits<double>::quiet_NaN();
+      request.bounds[name] = {nan, nan};
+      const std::vector<std::string>& free =
+          request.free.empty() ? id::DefaultFreeParameters(method) : request.free;
+      if (FindPlantField(name) == nullptr ||
+          std::find(free.begin(), free.end(), name) == free.end()) {
+        continue;  // the library's error, on bounds.NAME
       }
-      if (!contains(free, name)) {
-        FailFlag("--bound", item, "is not free (--free): only free parameters have bounds");
-      }
-      if (bounds.count(name) > 0) FailFlag("--bound", item, "bounded twice");
-      const std::string_view unit = UnitOfField(name);
-      const double lo = FlagQuantity("--bound", item,
-                                     std::string_view(item).substr(eq + 1, colon - eq - 1), unit);
-      const double hi =
-          FlagQuantity("--bound", item, std::string_view(item).substr(colon + 1), unit);
-      if (!(lo < hi)) {
-        FailFlag("--bound", item,
-                 fmt::format("the lower bound must be below the upper one (got "
-                             "{} >= {} {})",
-                             Number(lo), Number(hi), unit));
-      }
-      double* start = FieldOf(plant, name);
-      if (*start < lo || *start > hi) {
-        FailFlag("--bound", item,
-                 fmt::format("the start value {} {} is outside [{}, {}] (give "
-                             "one inside with --free {}=VALUE)",
-                             Number(*start), unit, Number(lo), Number(hi), name));
-      }
-      bounds[name] = {lo, hi};
+      const std::string_view unit = PlantFieldUnit(name);
+      request.bounds[name] = {
+          FlagQuantity("--bound", item, std::string_view(item).substr(eq + 1, colon - eq - 1),
+                       unit),
+          FlagQuantity("--bound", item, std::string_view(item).substr(colon + 1), unit)};
     }
-    if (args.windows && (*args.windows < 0 || *args.windows == 1 || *args.windows > 100)) {
-      FailFlag("--windows",
-               fmt::format("must be 0 (no check) or 2 ... 100 (got {})", *args.windows));
-    }
-    const bool tied = id::TiesStaticToCoulomb(free, contains(fixed_by_flag, "F_S"));
-    if (tied) plant.F_S = plant.F_C;
-    if (method == IdentifyMethod::kShooting) {
-      // The full model: every field must be physical (the equation-error method uses the
-      // mechanical fields alone, and M = 0, g = 0 are legitimate there, e.g. a damper test).
-      bench.scenario.plant = plant;
-      io::CheckScenario(bench, [](const Scenario& s) { Validate(s.plant, "plant"); });
-    }
+    request.windows = args.windows;
 
     // 3. Estimator settings.
     auto sigma = [&](const std::optional<std::string>& text, std::string_view flag,
-                     std::string_view si, double fallback) {
-      if (!text) return fallback;
+                     std::string_view si) -> std::optional<double> {
+      if (!text) return std::nullopt;
       const double value = FlagQuantity(flag, *text, *text, si);
       if (!(value > 0.0)) FailFlag(flag, *text, fmt::format("must be > 0 {}", si));
       return value;
@@ -803,35 +700,44 @@ int RunIdentify(const IdentifyArgs& args, std::ostream& out, std::ostream& err) 
     if (args.half_window && *args.half_window < 2) {
       FailFlag("--half-window", fmt::format("must be an integer >= 2 (got {})", *args.half_window));
     }
-    if (method == IdentifyMethod::kShooting && args.zoh_force) {
+    if (method == id::IdentifyMethod::kShooting && args.zoh_force) {
       FailFlag("--zoh", "used by --method equation-error only");
     }
-    if (method == IdentifyMethod::kShooting && args.iv_lag != 0) {
+    if (method == id::IdentifyMethod::kShooting && args.iv_lag != 0) {
       FailFlag("--iv-lag", "used by --method equation-error only");
     }
-    if (args.iv_lag < 0) {
-      FailFlag("--iv-lag", fmt::format("must be an integer >= 0 (got {})", args.iv_lag));
-    }
-    if (args.iv_lag > 0) {
-      const int m = args.half_window.value_or(id::DifferentiatorOptions{}.half_window);
-      const int minimum = args.zoh_force ? 4 * m + 6 : 2 * m + 3;
-      if (args.iv_lag < minimum) {
-        FailFlag("--iv-lag",
-                 fmt::format("must be at least {} samples ({}, half window m = {}): a shorter lag "
-                             "is inside the filter windows, so its instruments are not "
-                             "independent of the equation error (got {})",
-                             minimum, args.zoh_force ? "4 m + 6 with --zoh" : "2 m + 3", m,
-                             args.iv_lag));
-      }
-    }
-    if (method == IdentifyMethod::kShooting && args.half_window) {
+    if (method == id::IdentifyMethod::kShooting && args.half_window) {
       FailFlag("--half-window", "used by --method equation-error only");
     }
-    if (method == IdentifyMethod::kEquationError && args.segment) {
+    if (method == id::IdentifyMethod::kEquationError && args.segment) {
       FailFlag("--segment", "used by --method shooting only");
     }
-    if (method == IdentifyMethod::kEquationError && (args.sigma_y || args.sigma_p)) {
+    if (method == id::IdentifyMethod::kEquationError && (args.sigma_y || args.sigma_p)) {
       FailFlag(args.sigma_y ? "--sigma-y" : "--sigma-p", "used by --method shooting only");
+    }
+    request.sigma_y = sigma(args.sigma_y, "--sigma-y", "m");
+    request.sigma_p = sigma(args.sigma_p, "--sigma-p", "Pa");
+    request.sigma_F = sigma(args.sigma_F, "--sigma-F", "N");
+    if (args.segment) request.segment_samples = static_cast<std::size_t>(*args.segment);
+    request.max_iterations = args.max_iterations;
+    request.half_window = args.half_window;
+    request.zoh_force = args.zoh_force;
+    request.instrument_lag = args.iv_lag;
+
+    id::IdentifyPlan plan;
+    try {
+      plan = id::PlanIdentification(request, flag_names);
+    } catch (const FieldError& e) {
+      if (const auto it = items.find(e.path()); it != items.end()) {
+        FailFlag(it->second.first, it->second.second, e.detail());
+      }
+      FailFlag(e.path(), e.detail());
+    }
+    if (method == id::IdentifyMethod::kShooting) {
+      // The full model: every field must be physical (the equation-error method uses the
+      // mechanical fields alone, and M = 0, g = 0 are legitimate there, e.g. a damper test).
+      bench.scenario.plant = plan.plant;
+      io::CheckScenario(bench, [](const Scenario& s) { Validate(s.plant, "plant"); });
     }
 
     // 4. The outputs, before any work.
@@ -853,7 +759,8 @@ int RunIdentify(const IdentifyArgs& args, std::ostream& out, std::ostream& err) 
     const id::Log log = ReadLog(args);
 
     // 6. The estimate.
-    id::IdentificationResult result;
+    const id::Identification identification = id::RunIdentification(log, plan);
+    const id::IdentificationResult& result = identification.result;
     Report rep;
     rep.log = args.log.string();
     rep.samples = log.size();
@@ -861,35 +768,12 @@ int RunIdentify(const IdentifyArgs& args, std::ostream& out, std::ostream& err) 
     rep.channels = ChannelList(log);
     rep.bench = bench.name;
     rep.method = method;
-    rep.tied = tied;
-    if (method == IdentifyMethod::kShooting) {
-      id::ShootingOptions o;
-      o.initial = plant;
-      o.free = free;
-      o.bounds = bounds;
-      if (args.windows) o.uncertainty.windows = *args.windows;
-      o.static_equals_coulomb = tied;
-      o.loss = loss;
-      o.sigma_y = sigma(args.sigma_y, "--sigma-y", "m", o.sigma_y);
-      o.sigma_p = sigma(args.sigma_p, "--sigma-p", "Pa", o.sigma_p);
-      o.sigma_F = sigma(args.sigma_F, "--sigma-F", "N", o.sigma_F);
-      if (args.segment) o.segment_samples = static_cast<std::size_t>(*args.segment);
-      if (args.max_iterations) o.max_iterations = *args.max_iterations;
-      rep.segment = o.segment_samples;
-      result = id::EstimateByShooting(log, o);
+    rep.tied = plan.tied;
+    rep.fixed = identification.fixed;
+    if (method == id::IdentifyMethod::kShooting) {
+      rep.segment = plan.shooting.segment_samples;
     } else {
-      id::EquationErrorOptions o;
-      o.initial = plant;
-      o.free = free;
-      o.bounds = bounds;
-      if (args.windows) o.uncertainty.windows = *args.windows;
-      o.static_equals_coulomb = tied;
-      o.loss = loss;
-      o.sigma_F = sigma(args.sigma_F, "--sigma-F", "N", o.sigma_F);
-      if (args.max_iterations) o.max_iterations = *args.max_iterations;
-      if (args.half_window) o.differentiator.half_window = *args.half_window;
-      o.zoh_force = args.zoh_force;
-      o.instrument_lag = args.iv_lag;
+      const id::EquationErrorOptions& o = plan.equation_error;
       rep.force_side = fmt::format("force {}, filtered like y (Savitzky-Golay half window {})",
                                    o.zoh_force ? "averaged over the ZOH intervals (--zoh)"
                                                : "with the sample-average kernel (1, 4, 1) / 6",
@@ -898,32 +782,20 @@ int RunIdentify(const IdentifyArgs& args, std::ostream& out, std::ostream& err) 
         rep.force_side += fmt::format("; instrumental variables: the regressors {} samples earlier",
                                       o.instrument_lag);
       }
-      result = id::EstimateMechanical(log, o);
-    }
-    {
-      PlantParams copy = plant;
-      ForEachField(copy, [&](const char* name, double& value, const char* unit) {
-        if (contains(free, name)) return;
-        std::string source = "bench";
-        if (contains(fixed_by_flag, name)) source = "--fix";
-        if (tied && std::string_view(name) == "F_S") source = "tied: F_S = F_C";
-        const double v = tied && std::string_view(name) == "F_S" ? result.plant.F_S : value;
-        rep.fixed.push_back({name, unit, v, source});
-      });
     }
 
     // 7. Report and outputs.
     out << FormatText(rep, result);
+    const bool trusted = result.IsTrusted();
     try {
       if (args.json) {
         WriteFileAtomically(*args.json, FormatJson(rep, result), inputs);
         out << "json         " << args.json->string() << '\n';
       }
-      const bool trusted = result.IsTrusted();
-      if (args.out_bench && (trusted || args.force_bench)) {
+      if (args.out_bench && identification.WritesBench(args.force_bench)) {
         std::vector<std::string> comment = {
             fmt::format("Bench identified by `bumpless identify` {} ({}), method {}, from",
-                        ToolkitVersion(), id::CeresVersion(), MethodName(method)),
+                        ToolkitVersion(), id::CeresVersion(), id::ToString(method)),
             fmt::format("{} ({} samples); fixed values from {}.", rep.log, rep.samples, rep.bench)};
         if (!trusted) {
           comment.push_back(fmt::format("NOT TRUSTED (written because of --force-bench): {}: {}",
@@ -935,30 +807,25 @@ int RunIdentify(const IdentifyArgs& args, std::ostream& out, std::ostream& err) 
           comment.push_back(fmt::format("  {} = {} {} {}{}", p.name, Number(p.value), RobustCi(p),
                                         p.unit, p.at_bound ? " (at a bound)" : ""));
         }
-        if (tied) comment.push_back("F_S = F_C (tied: no Stribeck peak).");
+        if (plan.tied) comment.push_back("F_S = F_C (tied: no Stribeck peak).");
         comment.push_back(
             "SI values; use it with `bumpless simulate` or include it from a "
             "scenario file.");
         std::string heading;
         for (std::size_t i = 0; i < comment.size(); ++i) heading += (i ? "\n" : "") + comment[i];
-        WriteFileAtomically(*args.out_bench, BenchText(result, tied, heading), inputs);
+        WriteFileAtomically(*args.out_bench, BenchText(identification, heading), inputs);
         out << "bench        " << args.out_bench->string() << '\n';
       }
     } catch (const OutputError& e) {
       return Fail(err, e.what(), ExitStatusOf(e));
     }
-    if (!result.IsTrusted()) {
+    if (!trusted) {
       if (args.out_bench && !args.force_bench) {
         err << "bumpless: identify: " << args.out_bench->string()
             << " not written: the estimate is not usable as a bench (--force-bench writes it "
                "anyway)\n";
       }
-      if (result.status != id::IdentificationStatus::kConverged) {
-        return Fail(err,
-                    fmt::format("identify: {}: {}", id::ToString(result.status), result.message),
-                    kExitFailure);
-      }
-      return Fail(err, "identify: " + result.adequacy.verdict, kExitFailure);
+      return Fail(err, "identify: " + identification.Distrust(), kExitFailure);
     }
     return kExitOk;
   } catch (const io::ConfigError& e) {

@@ -25,6 +25,7 @@
 #include "bumpless/app/command.h"
 #include "bumpless/app/robustness_command.h"
 #include "bumpless/core/params.h"
+#include "bumpless/core/plant_fields.h"
 #include "bumpless/core/thread_pool.h"
 #include "bumpless/core/units.h"
 #include "bumpless/core/validation.h"
@@ -100,7 +101,7 @@ std::tuple<std::string, double, double> NamePair(std::string_view flag, const st
     FailFlag(flag, item, "expected NAME=A:B, e.g. k=800:1200 or \"k=0.8 N/mm:1.2 N/mm\"");
   }
   const std::string name = item.substr(0, eq);
-  const std::string unit = optim::ParameterUnit(name);
+  const std::string unit(PlantFieldUnit(name));
   if (unit.empty()) FailFlag(flag, item, "unknown plant parameter " + name);
   return {name,
           FlagQuantity(flag, item, std::string_view(item).substr(eq + 1, colon - eq - 1), unit),
@@ -253,13 +254,13 @@ int RunRobustness(const RobustnessFlags& flags, std::ostream& out, std::ostream&
                        file.name, r.samples, r.seed, mpi.size(), r.F_tol);
     for (const optim::ParameterRange& b : o.box) {
       out << fmt::format("sampled    {} [{}] uniform on [{:.6g}, {:.6g}]\n", b.name,
-                         optim::ParameterUnit(b.name), b.lo, b.hi);
+                         PlantFieldUnit(b.name), b.lo, b.hi);
     }
     if (o.gaussian) {
       for (std::size_t j = 0; j < o.gaussian->names.size(); ++j) {
         const auto jj = static_cast<Eigen::Index>(j);
         out << fmt::format("sampled    {} [{}] normal, mean {:.6g}, sd {:.6g} (truncated){}\n",
-                           o.gaussian->names[j], optim::ParameterUnit(o.gaussian->names[j]),
+                           o.gaussian->names[j], PlantFieldUnit(o.gaussian->names[j]),
                            o.gaussian->mean[jj], std::sqrt(o.gaussian->covariance(jj, jj)),
                            bench && j < bench->uncertainty.names.size()
                                ? ", correlated: --bench " + flags.bench
@@ -313,7 +314,7 @@ int RunRobustness(const RobustnessFlags& flags, std::ostream& out, std::ostream&
       j["parameters"] = nlohmann::ordered_json::array();
       for (const optim::ParameterRange& b : o.box) {
         j["parameters"].push_back({{"name", b.name},
-                                   {"unit", optim::ParameterUnit(b.name)},
+                                   {"unit", std::string(PlantFieldUnit(b.name))},
                                    {"distribution", "uniform"},
                                    {"lo", b.lo},
                                    {"hi", b.hi}});
@@ -322,7 +323,7 @@ int RunRobustness(const RobustnessFlags& flags, std::ostream& out, std::ostream&
         for (std::size_t k = 0; k < o.gaussian->names.size(); ++k) {
           const auto kk = static_cast<Eigen::Index>(k);
           j["parameters"].push_back({{"name", o.gaussian->names[k]},
-                                     {"unit", optim::ParameterUnit(o.gaussian->names[k])},
+                                     {"unit", std::string(PlantFieldUnit(o.gaussian->names[k]))},
                                      {"distribution", "normal"},
                                      {"mean", o.gaussian->mean[kk]},
                                      {"sd", std::sqrt(o.gaussian->covariance(kk, kk))}});

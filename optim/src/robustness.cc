@@ -12,6 +12,7 @@
 
 #include "bumpless/core/metrics.h"
 #include "bumpless/core/params.h"
+#include "bumpless/core/plant_fields.h"
 #include "bumpless/core/program.h"
 #include "bumpless/core/thread_pool.h"
 #include "bumpless/core/validation.h"
@@ -237,15 +238,6 @@ std::vector<Result> MapSamples(const RobustnessOptions& o, std::size_t begin, st
 
 }  // namespace
 
-std::string ParameterUnit(std::string_view name) {
-  PlantParams p;
-  std::string unit;
-  ForEachField(p, [&](std::string_view n, double&, std::string_view u) {
-    if (n == name) unit = std::string(u);
-  });
-  return unit;
-}
-
 std::string_view ToString(IntervalMethod m) {
   switch (m) {
     case IntervalMethod::kWilson:
@@ -435,7 +427,7 @@ RobustnessResult SummariseRobustness(const RobustnessOptions& o,
   r.interval = o.interval;
   r.parameter_names = SampledParameterNames(o);
   for (const std::string& name : r.parameter_names)
-    r.parameter_units.push_back(ParameterUnit(name));
+    r.parameter_units.emplace_back(PlantFieldUnit(name));
   const std::vector<SwitchId> ids = StudiedSwitches(o.scenario);
   for (std::size_t s = 0; s < ids.size(); ++s) {
     SwitchRobustness sw;

@@ -1,5 +1,5 @@
 bumpless_add_test(identification_test
-  SOURCES solver_info_test.cc free_parameters_test.cc
+  SOURCES solver_info_test.cc free_parameters_test.cc identify_test.cc
   LIBRARIES bumpless::identification)
 bumpless_add_test(shooting_test
   SOURCES shooting_test.cc

@@ -13,6 +13,7 @@
 #include <gtest/gtest.h>
 
 #include "bumpless/core/metrics.h"
+#include "bumpless/core/plant_fields.h"
 #include "bumpless/core/validation.h"
 #include "robustness_test_util.h"
 
@@ -22,9 +23,9 @@ namespace {
 using ::testing::HasSubstr;
 
 TEST(RobustnessTest, ParameterUnitsAreThePlantFieldsUnits) {
-  EXPECT_EQ(ParameterUnit("k"), "N/m");
-  EXPECT_EQ(ParameterUnit("M"), "kg");
-  EXPECT_EQ(ParameterUnit("no_such_field"), "");
+  EXPECT_EQ(PlantFieldUnit("k"), "N/m");
+  EXPECT_EQ(PlantFieldUnit("M"), "kg");
+  EXPECT_EQ(PlantFieldUnit("no_such_field"), "");
 }
 
 TEST(RobustnessTest, EstimateEqualsABruteForceLoopOverTheSameSamples) {

@@ -16,7 +16,7 @@
 #include "bumpless/core/params.h"
 #include "bumpless/core/validation.h"
 #include "bumpless/identification/estimation.h"
-#include "bumpless/identification/free_parameters.h"
+#include "bumpless/identification/identify.h"
 #include "bumpless/identification/log.h"
 #include "bumpless/io/log_reader.h"
 
@@ -195,33 +195,24 @@ void BindIdentify(py::module_& m) {
          std::optional<std::vector<std::string>> free_parameters,
          std::map<std::string, std::string> units, double dt,
          std::map<std::string, std::pair<double, double>> bounds, const std::string& method) {
-        const id::Log log = LogFromPython(log_source, units, dt);
-        std::map<std::string, id::Bounds> given;
-        for (const auto& [name, b] : bounds) given[name] = id::Bounds{b.first, b.second};
-        const PlantParams initial = plant.value_or(DefaultPlant());
+        id::IdentifyOptions options;
         if (method == "shooting") {
-          id::ShootingOptions options;
-          options.initial = initial;
-          if (free_parameters) options.free = *free_parameters;
-          options.bounds = given;
-          options.static_equals_coulomb = id::TiesStaticToCoulomb(options.free);
-          if (options.static_equals_coulomb) options.initial.F_S = options.initial.F_C;
-          return RunInterruptibly([&](std::stop_token stop) {
-            options.stop = std::move(stop);
-            return id::EstimateByShooting(log, options);
-          });
+          options.method = id::IdentifyMethod::kShooting;
+        } else if (method == "equation_error") {
+          options.method = id::IdentifyMethod::kEquationError;
+        } else {
+          throw FieldError("method", "must be 'shooting' or 'equation_error'", method);
         }
-        if (method == "equation_error") {
-          id::EquationErrorOptions options;
-          options.initial = initial;
-          if (free_parameters) options.free = *free_parameters;
-          options.bounds = given;
-          return RunInterruptibly([&](std::stop_token stop) {
-            options.stop = std::move(stop);
-            return id::EstimateMechanical(log, options);
-          });
-        }
-        throw FieldError("method", "must be 'shooting' or 'equation_error'", method);
+        const id::Log log = LogFromPython(log_source, units, dt);
+        options.bench = plant.value_or(DefaultPlant());
+        if (free_parameters) options.free = *free_parameters;
+        for (const auto& [name, b] : bounds) options.bounds[name] = id::Bounds{b.first, b.second};
+        // The library's plan (identify.h), as `bumpless identify` makes it: the defaults, the
+        // tie F_S = F_C, the bounds' checks.
+        return RunInterruptibly([&](std::stop_token stop) {
+          options.stop = std::move(stop);
+          return id::Identify(log, options).result;
+        });
       },
       py::arg("log"), py::kw_only(), py::arg("plant") = py::none(), py::arg("free") = py::none(),
       py::arg("units") = std::map<std::string, std::string>{}, py::arg("dt") = 0.0,

@@ -6,7 +6,10 @@
 // their 95 % confidence intervals and the fit per channel, and optionally writes them as JSON
 // and as a bench TOML file that `bumpless simulate` accepts.
 //
-// Flags are parsed here, at the file boundary; every error names the flag and the value:
+// Flags are parsed here, at the file boundary, into identification::IdentifyOptions
+// (bumpless/identification/identify.h), which decides what is free, fixed, tied and bounded,
+// the verdict and whether a bench may be written; its errors are mapped back to the flag and
+// the item. Every error names the flag and the value:
 //
 //   --free NAME[=INITIAL],...   ForEachField names (params.h) the method can estimate
 //                               (EquationErrorParameters(), ShootingParameters()); INITIAL
@@ -36,8 +39,6 @@
 #include "bumpless/core/params.h"
 
 namespace bumpless::app {
-
-enum class IdentifyMethod { kEquationError, kShooting };
 
 struct IdentifyArgs {
   std::filesystem::path log;
@@ -72,10 +73,6 @@ struct IdentifyArgs {
   int iv_lag = 0;  // equation-error: instruments = the regressors this many samples earlier
   bool force_bench = false;  // write --out-bench even when not trusted
 };
-
-/// Default free parameters of `method` (bumpless/identification/free_parameters.h):
-/// DefaultShootingFree() or DefaultEquationErrorFree().
-std::vector<std::string> DefaultFreeParameters(IdentifyMethod method);
 
 /// Runs the command. Prints the report on `out` and "bumpless: <message>" lines on `err`;
 /// returns one of the exit statuses of command.h. Never throws.

@@ -101,10 +101,6 @@ void Validate(const RobustnessOptions& o);
 /// The seed of sample `index` of a study seeded `seed` (SplitMix64 of both).
 std::uint64_t SampleSeed(std::uint64_t seed, std::size_t index);
 
-/// The unit of the PlantParams field `name` ("N/m" for "k"), as ForEachField gives it; empty
-/// when there is no such field.
-std::string ParameterUnit(std::string_view name);
-
 /// Names of the sampled parameters: the box's, then the gaussian's.
 std::vector<std::string> SampledParameterNames(const RobustnessOptions& o);
 

@@ -1,0 +1,147 @@
+// One identification request, as `bumpless identify` and Python's `identify` make it: the method,
+// the bench, which parameters are free (with start values) or fixed, their bounds, the window
+// check and the estimator settings -> Identify -> Identification (the estimate, what was fixed
+// and from where, the verdict and the bench it may become). The CLI parses flags and units,
+// reads the files and prints; the decisions are here (issues 12 and 16).
+//
+//   free      the method's default set (free_parameters.h) unless given; each must be a field the
+//             method can estimate (ShootingParameters(), EquationErrorParameters()), once
+//   start     start values of free parameters, replacing the bench's [unit of the field]
+//   fixed     values of parameters that are not free, replacing the bench's [unit]
+//   tie       F_S = F_C when F_C is free and F_S neither free nor fixed (TiesStaticToCoulomb)
+//   bounds    of free parameters only, lower < upper, the start value inside; the others
+//             DefaultBounds (estimation.h)
+//   bench     written only for a trusted estimate (IdentificationResult::IsTrusted()), or when
+//             asked for regardless (WritesBench(true)); its uncertainty is the free parameters'
+//             robust standard errors and correlation, a tied F_S moving with F_C
+//
+// Invalid input throws FieldError (core/validation.h). The paths use IdentifyOptionNames, so that
+// each caller's errors name its own spelling of the option: "free[1]: cannot be estimated by the
+// shooting method (allowed: ...)" from a library call, "--free[1]" from the CLI (which maps the
+// path back to the flag's item).
+#pragma once
+
+#include <cstddef>
+#include <map>
+#include <optional>
+#include <stop_token>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "bumpless/core/params.h"
+#include "bumpless/identification/estimation.h"
+
+namespace bumpless::identification {
+
+enum class IdentifyMethod { kShooting, kEquationError };
+
+/// "shooting" / "equation-error".
+std::string_view ToString(IdentifyMethod m);
+
+/// The parameters `m` can free (ShootingParameters() or EquationErrorParameters()).
+const std::vector<std::string_view>& EstimableParameters(IdentifyMethod m);
+
+/// The default free parameters of `m` (DefaultShootingFree() or DefaultEquationErrorFree()).
+std::vector<std::string> DefaultFreeParameters(IdentifyMethod m);
+
+struct IdentifyOptions {
+  IdentifyMethod method = IdentifyMethod::kShooting;
+  PlantParams bench = DefaultPlant();    // fixed values and the free parameters' start values
+  std::vector<std::string> free;         // empty: DefaultFreeParameters(method)
+  std::map<std::string, double> start;   // start values of free parameters [unit of the field]
+  std::map<std::string, double> fixed;   // values of parameters that are not free [unit]
+  std::map<std::string, Bounds> bounds;  // of free parameters [unit]; others DefaultBounds
+  std::optional<int> windows;            // of the window check (0: none); default 4
+  RobustLoss loss = RobustLoss::kNone;
+  // Estimator settings; absent: the method's default (estimation.h).
+  std::optional<double> sigma_y;               // shooting [m]
+  std::optional<double> sigma_p;               // shooting [Pa]
+  std::optional<double> sigma_F;               // [N]
+  std::optional<std::size_t> segment_samples;  // shooting [-]
+  std::optional<int> max_iterations;           // [-]
+  std::optional<int> half_window;              // equation error, Savitzky-Golay m [-]
+  bool zoh_force = false;                      // equation error (EquationErrorOptions)
+  int instrument_lag = 0;                      // equation error [samples]
+  std::stop_token stop;  // a stop request ends the estimation (the methods' options' `stop`)
+};
+
+/// The names the errors give the options (paths "<free>[i]", "<start>.NAME", "<fixed>.NAME",
+/// "<bounds>.NAME", "<windows>", "<instrument_lag>").
+struct IdentifyOptionNames {
+  std::string free = "free";
+  std::string start = "start";
+  std::string fixed = "fixed";
+  std::string bounds = "bounds";
+  std::string windows = "windows";
+  std::string instrument_lag = "instrument_lag";
+  std::string zoh_force = "zoh_force";
+  /// How to give parameter NAME a start value, "{}" standing for NAME.
+  std::string start_hint = "start['{}']";
+};
+
+/// @throws FieldError (paths above) for an unknown, not estimable or twice-listed free
+/// parameter; a start value of a parameter that is not free; a fixed value of an unknown or
+/// free parameter; bounds of an unknown or not free parameter, not finite, lower >= upper, or
+/// the start value outside; windows not 0 or 2 ... 100; an instrument lag < 0, inside the
+/// filter windows (< 2 m + 3, 4 m + 6 with zoh_force), or with the shooting method.
+void Validate(const IdentifyOptions& o, const IdentifyOptionNames& names = {});
+
+/// Where a parameter that is not free got its value.
+enum class ValueSource { kBench, kFixed, kTied };
+
+struct FixedParameter {
+  std::string name;
+  std::string unit;
+  double value = 0.0;  // [unit]
+  ValueSource source = ValueSource::kBench;
+};
+
+/// A validated request, resolved: the free list, the start plant, the tie and the method's
+/// options.
+struct IdentifyPlan {
+  IdentifyMethod method = IdentifyMethod::kShooting;
+  std::vector<std::string> free;
+  std::vector<std::string> fixed;  // the parameters given a fixed value (IdentifyOptions::fixed)
+  PlantParams plant;         // the bench with the start and fixed values (F_S = F_C when tied)
+  bool tied = false;         // F_S = F_C imposed
+  ShootingOptions shooting;  // method kShooting
+  EquationErrorOptions equation_error;  // method kEquationError
+};
+
+/// @throws FieldError as Validate.
+IdentifyPlan PlanIdentification(const IdentifyOptions& o, const IdentifyOptionNames& names = {});
+
+/// The free parameters' standard errors and correlation, for a bench's [uncertainty].
+struct ParameterUncertainty {
+  std::vector<std::string> names;  // free parameters, then F_S when tied
+  std::vector<double> std_error;   // robust where computed, else classical [unit]
+  Eigen::MatrixXd correlation;     // [1]; empty: no covariance
+};
+
+struct Identification {
+  IdentifyPlan plan;
+  IdentificationResult result;
+  std::vector<FixedParameter> fixed;  // every parameter not free, ForEachField order (a tied
+                                      // F_S at the estimate's value)
+
+  /// Whether the bench may be written: a trusted estimate, or any when `force`.
+  bool WritesBench(bool force) const { return force || result.IsTrusted(); }
+  /// Why the estimate is not trusted: "<status>: <message>" when it did not converge, else the
+  /// adequacy verdict; empty when trusted.
+  std::string Distrust() const;
+  /// The bench's uncertainty; empty names when there is no covariance of the free parameters.
+  ParameterUncertainty BenchUncertainty() const;
+};
+
+/// Runs the plan on `log`. @throws LogError (log lacks a channel or samples),
+/// std::invalid_argument (options the plan did not cover).
+Identification RunIdentification(const Log& log, const IdentifyPlan& plan);
+
+/// PlanIdentification then RunIdentification.
+Identification Identify(const Log& log, const IdentifyOptions& o,
+                        const IdentifyOptionNames& names = {});
+
+}  // namespace bumpless::identification

@@ -1,0 +1,229 @@
+#include "bumpless/identification/identify.h"
+
+#include <algorithm>
+#include <cmath>
+#include <string>
+#include <utility>
+
+#include <fmt/format.h>
+
+#include "bumpless/core/plant_fields.h"
+#include "bumpless/core/validation.h"
+#include "bumpless/identification/free_parameters.h"
+
+namespace bumpless::identification {
+namespace {
+
+std::string Number(double x) {
+  return fmt::format("{:.6g}", x);
+}
+
+bool Contains(const std::vector<std::string>& v, std::string_view s) {
+  return std::find(v.begin(), v.end(), s) != v.end();
+}
+
+std::string Join(const std::vector<std::string_view>& names) {
+  std::string out;
+  for (std::string_view n : names) out += (out.empty() ? "" : ", ") + std::string(n);
+  return out;
+}
+
+[[noreturn]] void FailUnknown(const std::string& path) {
+  throw FieldError(path, fmt::format("unknown parameter (expected one of {})", PlantFieldList()));
+}
+
+/// The settings both methods' options have.
+template <typename Options>
+void SetShared(Options& out, const IdentifyPlan& plan, const IdentifyOptions& o) {
+  out.initial = plan.plant;
+  out.free = plan.free;
+  out.bounds = o.bounds;
+  if (o.windows) out.uncertainty.windows = *o.windows;
+  out.static_equals_coulomb = plan.tied;
+  out.loss = o.loss;
+  out.sigma_F = o.sigma_F.value_or(out.sigma_F);
+  out.max_iterations = o.max_iterations.value_or(out.max_iterations);
+  out.stop = o.stop;
+}
+
+}  // namespace
+
+std::string_view ToString(IdentifyMethod m) {
+  return m == IdentifyMethod::kShooting ? "shooting" : "equation-error";
+}
+
+const std::vector<std::string_view>& EstimableParameters(IdentifyMethod m) {
+  return m == IdentifyMethod::kShooting ? ShootingParameters() : EquationErrorParameters();
+}
+
+std::vector<std::string> DefaultFreeParameters(IdentifyMethod m) {
+  return m == IdentifyMethod::kShooting ? DefaultShootingFree() : DefaultEquationErrorFree();
+}
+
+void Validate(const IdentifyOptions& o, const IdentifyOptionNames& names) {
+  const std::vector<std::string> free = o.free.empty() ? DefaultFreeParameters(o.method) : o.free;
+  const auto& allowed = EstimableParameters(o.method);
+  for (std::size_t i = 0; i < free.size(); ++i) {
+    const std::string path = fmt::format("{}[{}]", names.free, i);
+    if (FindPlantField(free[i]) == nullptr) FailUnknown(path);
+    if (std::find(allowed.begin(), allowed.end(), free[i]) == allowed.end()) {
+      throw FieldError(path, fmt::format("cannot be estimated by the {} method (allowed: {})",
+                                         ToString(o.method), Join(allowed)));
+    }
+    if (std::find(free.begin(), free.begin() + static_cast<long>(i), free[i]) !=
+        free.begin() + static_cast<long>(i)) {
+      throw FieldError(path, "listed twice");
+    }
+  }
+  for (const auto& [name, value] : o.start) {
+    const std::string path = fmt::format("{}.{}", names.start, name);
+    if (FindPlantField(name) == nullptr) FailUnknown(path);
+    if (!Contains(free, name)) throw FieldError(path, "is not free: only free parameters start");
+    if (!std::isfinite(value)) throw FieldError(path, "must be a finite number", Number(value));
+  }
+  for (const auto& [name, value] : o.fixed) {
+    const std::string path = fmt::format("{}.{}", names.fixed, name);
+    if (FindPlantField(name) == nullptr) FailUnknown(path);
+    if (Contains(free, name)) {
+      throw FieldError(path,
+                       fmt::format("is also free ({}): a parameter is free or fixed", names.free));
+    }
+    if (!std::isfinite(value)) throw FieldError(path, "must be a finite number", Number(value));
+  }
+  PlantParams start = o.bench;
+  for (const auto& [name, value] : o.start) *PlantFieldOf(start, name) = value;
+  for (const auto& [name, b] : o.bounds) {
+    const std::string path = fmt::format("{}.{}", names.bounds, name);
+    if (FindPlantField(name) == nullptr) FailUnknown(path);
+    if (!Contains(free, name)) {
+      throw FieldError(
+          path, fmt::format("is not free ({}): only free parameters have bounds", names.free));
+    }
+    const std::string_view unit = PlantFieldUnit(name);
+    if (!std::isfinite(b.lower) || !std::isfinite(b.upper)) {
+      throw FieldError(path, "must be finite numbers",
+                       fmt::format("[{}, {}] {}", Number(b.lower), Number(b.upper), unit));
+    }
+    if (!(b.lower < b.upper)) {
+      throw FieldError(path, "the lower bound must be below the upper one",
+                       fmt::format("{} >= {} {}", Number(b.lower), Number(b.upper), unit));
+    }
+    const double x = *PlantFieldOf(start, name);
+    if (x < b.lower || x > b.upper) {
+      throw FieldError(path, fmt::format("the start value {} {} is outside [{}, {}] (give one "
+                                         "inside with {})",
+                                         Number(x), unit, Number(b.lower), Number(b.upper),
+                                         fmt::format(fmt::runtime(names.start_hint), name)));
+    }
+  }
+  if (o.windows && (*o.windows < 0 || *o.windows == 1 || *o.windows > 100)) {
+    throw FieldError(names.windows, "must be 0 (no check) or 2 ... 100",
+                     std::to_string(*o.windows));
+  }
+  if (o.instrument_lag != 0 && o.method == IdentifyMethod::kShooting) {
+    throw FieldError(names.instrument_lag, "used by the equation-error method only");
+  }
+  if (o.instrument_lag < 0) {
+    throw FieldError(names.instrument_lag, "must be an integer >= 0",
+                     std::to_string(o.instrument_lag));
+  }
+  if (o.instrument_lag > 0) {
+    const int m = o.half_window.value_or(DifferentiatorOptions{}.half_window);
+    const int minimum = o.zoh_force ? 4 * m + 6 : 2 * m + 3;
+    if (o.instrument_lag < minimum) {
+      throw FieldError(
+          names.instrument_lag,
+          fmt::format("must be at least {} samples ({}, half window m = {}): a shorter lag is "
+                      "inside the filter windows, so its instruments are not independent of "
+                      "the equation error",
+                      minimum, o.zoh_force ? "4 m + 6 with " + names.zoh_force : "2 m + 3", m),
+          std::to_string(o.instrument_lag));
+    }
+  }
+}
+
+IdentifyPlan PlanIdentification(const IdentifyOptions& o, const IdentifyOptionNames& names) {
+  Validate(o, names);
+  IdentifyPlan plan;
+  plan.method = o.method;
+  plan.free = o.free.empty() ? DefaultFreeParameters(o.method) : o.free;
+  plan.plant = o.bench;
+  for (const auto& [name, value] : o.fixed) plan.fixed.push_back(name);
+  for (const auto& [name, value] : o.start) *PlantFieldOf(plan.plant, name) = value;
+  for (const auto& [name, value] : o.fixed) *PlantFieldOf(plan.plant, name) = value;
+  plan.tied = TiesStaticToCoulomb(plan.free, o.fixed.count("F_S") > 0);
+  if (plan.tied) plan.plant.F_S = plan.plant.F_C;
+  if (o.method == IdentifyMethod::kShooting) {
+    ShootingOptions& s = plan.shooting;
+    SetShared(s, plan, o);
+    s.sigma_y = o.sigma_y.value_or(s.sigma_y);
+    s.sigma_p = o.sigma_p.value_or(s.sigma_p);
+    s.segment_samples = o.segment_samples.value_or(s.segment_samples);
+  } else {
+    EquationErrorOptions& e = plan.equation_error;
+    SetShared(e, plan, o);
+    e.differentiator.half_window = o.half_window.value_or(e.differentiator.half_window);
+    e.zoh_force = o.zoh_force;
+    e.instrument_lag = o.instrument_lag;
+  }
+  return plan;
+}
+
+Identification RunIdentification(const Log& log, const IdentifyPlan& plan) {
+  Identification out;
+  out.plan = plan;
+  out.result = plan.method == IdentifyMethod::kShooting
+                   ? EstimateByShooting(log, plan.shooting)
+                   : EstimateMechanical(log, plan.equation_error);
+  PlantParams copy = plan.plant;
+  ForEachField(copy, [&](const char* name, double& value, const char* unit) {
+    if (Contains(plan.free, name)) return;
+    FixedParameter f{name, unit, value, ValueSource::kBench};
+    if (Contains(plan.fixed, name)) f.source = ValueSource::kFixed;
+    if (plan.tied && std::string_view(name) == "F_S") {
+      f.source = ValueSource::kTied;
+      f.value = out.result.plant.F_S;
+    }
+    out.fixed.push_back(std::move(f));
+  });
+  return out;
+}
+
+Identification Identify(const Log& log, const IdentifyOptions& o,
+                        const IdentifyOptionNames& names) {
+  return RunIdentification(log, PlanIdentification(o, names));
+}
+
+std::string Identification::Distrust() const {
+  if (result.IsTrusted()) return {};
+  if (result.status != IdentificationStatus::kConverged) {
+    return fmt::format("{}: {}", ToString(result.status), result.message);
+  }
+  return result.adequacy.verdict;
+}
+
+ParameterUncertainty Identification::BenchUncertainty() const {
+  ParameterUncertainty u;
+  for (const ParameterEstimate& p : result.parameters) {
+    if (!p.free) break;
+    u.names.push_back(p.name);
+    u.std_error.push_back(p.has_robust() ? p.robust_std_error : p.std_error);
+  }
+  const auto n = static_cast<Eigen::Index>(u.names.size());
+  if (n == 0 || result.correlation.rows() != n) return {};
+  u.correlation = result.correlation;
+  const auto coulomb = std::find(u.names.begin(), u.names.end(), "F_C");
+  if (plan.tied && coulomb != u.names.end()) {
+    // F_S = F_C moves with F_C: its row is F_C's, their correlation 1.
+    const auto c = static_cast<Eigen::Index>(coulomb - u.names.begin());
+    u.std_error.push_back(u.std_error[static_cast<std::size_t>(c)]);
+    u.names.push_back("F_S");
+    u.correlation.conservativeResize(n + 1, n + 1);
+    u.correlation.row(n).head(n) = u.correlation.row(c).head(n);
+    u.correlation.col(n).head(n) = u.correlation.col(c).head(n);
+    u.correlation(n, n) = 1.0;
+  }
+  return u;
+}
+
+}  // namespace bumpless::identification

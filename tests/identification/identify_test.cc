@@ -1,0 +1,180 @@
+// identify.h: one request -> plan -> estimate, the decisions `bumpless identify` and Python's
+// identify share.
+#include "bumpless/identification/identify.h"
+
+#include <cmath>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "bumpless/core/plant_fields.h"
+#include "bumpless/core/validation.h"
+#include "bumpless/identification/free_parameters.h"
+#include "synthetic_log.h"
+
+namespace bumpless::identification {
+namespace {
+
+TEST(PlantFieldsTest, TheTableIsForEachFieldsNamesAndUnits) {
+  PlantParams p;
+  std::vector<std::string> names, units;
+  ForEachField(p, [&](const char* n, double&, const char* u) {
+    names.push_back(n);
+    units.push_back(u);
+  });
+  ASSERT_EQ(PlantFields().size(), names.size());
+  for (std::size_t i = 0; i < names.size(); ++i) {
+    EXPECT_EQ(PlantFields()[i].name, names[i]);
+    EXPECT_EQ(PlantFieldUnit(names[i]), units[i]);
+  }
+  EXPECT_EQ(PlantFieldUnit("kk"), "");
+  EXPECT_EQ(FindPlantField("kk"), nullptr);
+  EXPECT_EQ(PlantFieldOf(p, "k"), &p.k);
+  EXPECT_EQ(PlantFieldOf(p, "kk"), nullptr);
+  EXPECT_EQ(PlantFieldList().substr(0, 14), "M, b, k, g, F_");
+}
+
+TEST(IdentifyTest, InvalidRequestsNameTheOptionAndTheEntry) {
+  const auto error = [](const IdentifyOptions& o) {
+    try {
+      Validate(o);
+    } catch (const FieldError& e) {
+      return e.path() + " | " + e.detail();
+    }
+    return std::string("valid");
+  };
+  IdentifyOptions o;
+  EXPECT_EQ(error(o), "valid");
+  o.free = {"k", "S"};
+  EXPECT_EQ(error(o),
+            "free[1] | cannot be estimated by the shooting method (allowed: M, k, b, F_C, F_S, "
+            "v_s, F_offset, ra, beta, V0, valve_bandwidth, valve_damping)");
+  o.free = {"k", "kk"};
+  EXPECT_TRUE(error(o).starts_with("free[1] | unknown parameter (expected one of M, b, k, "))
+      << error(o);
+  o.free = {"k", "k"};
+  EXPECT_EQ(error(o), "free[1] | listed twice");
+  o = {};
+  o.fixed["k"] = 2500.0;  // k is free by default
+  EXPECT_EQ(error(o), "fixed.k | is also free (free): a parameter is free or fixed");
+  o = {};
+  o.start["M"] = 5.0;
+  EXPECT_EQ(error(o), "start.M | is not free: only free parameters start");
+  o = {};
+  o.bounds["M"] = {1.0, 10.0};
+  EXPECT_EQ(error(o), "bounds.M | is not free (free): only free parameters have bounds");
+  o.bounds = {{"k", {5.0, 1.0}}};
+  EXPECT_EQ(error(o), "bounds.k | the lower bound must be below the upper one (got 5 >= 1 N/m)");
+  o.bounds = {{"k", {3000.0, 1e6}}};
+  EXPECT_EQ(error(o),
+            "bounds.k | the start value 1000 N/m is outside [3000, 1e+06] (give one inside with "
+            "start['k'])");
+  o.start["k"] = 4000.0;  // a start inside makes the bounds valid
+  EXPECT_EQ(error(o), "valid");
+  o = {};
+  o.windows = 1;
+  EXPECT_EQ(error(o), "windows | must be 0 (no check) or 2 ... 100 (got 1)");
+  o = {};
+  o.method = IdentifyMethod::kEquationError;
+  o.instrument_lag = 22;
+  EXPECT_EQ(error(o),
+            "instrument_lag | must be at least 23 samples (2 m + 3, half window m = 10): a "
+            "shorter lag is inside the filter windows, so its instruments are not independent of "
+            "the equation error (got 22)");
+  o.zoh_force = true;
+  o.instrument_lag = 45;
+  EXPECT_TRUE(error(o).starts_with(
+      "instrument_lag | must be at least 46 samples (4 m + 6 with zoh_force, half window m = 10)"))
+      << error(o);
+}
+
+TEST(IdentifyTest, ThePlanAppliesTheDefaultsTheStartAndFixedValuesAndTheTie) {
+  IdentifyOptions o;
+  o.bench.F_C = 20.0;
+  o.bench.F_S = 30.0;
+  o.fixed["M"] = 7.0;
+  o.start["k"] = 4000.0;
+  o.bounds["k"] = {100.0, 1e5};
+  o.windows = 0;
+  o.segment_samples = 50;
+  IdentifyPlan plan = PlanIdentification(o);
+  EXPECT_EQ(plan.free, DefaultShootingFree());
+  EXPECT_TRUE(plan.tied);  // F_C free, F_S neither free nor fixed
+  EXPECT_EQ(plan.plant.F_S, 20.0);
+  EXPECT_EQ(plan.plant.M, 7.0);
+  EXPECT_EQ(plan.plant.k, 4000.0);
+  EXPECT_EQ(plan.fixed, std::vector<std::string>{"M"});
+  EXPECT_EQ(plan.shooting.initial.k, 4000.0);
+  EXPECT_TRUE(plan.shooting.static_equals_coulomb);
+  EXPECT_EQ(plan.shooting.bounds.at("k").lower, 100.0);
+  EXPECT_EQ(plan.shooting.uncertainty.windows, 0);
+  EXPECT_EQ(plan.shooting.segment_samples, 50u);
+  // A fixed F_S is the user's value: no tie.
+  o.fixed["F_S"] = 25.0;
+  plan = PlanIdentification(o);
+  EXPECT_FALSE(plan.tied);
+  EXPECT_EQ(plan.plant.F_S, 25.0);
+  // The equation-error options get the method's own settings.
+  IdentifyOptions e;
+  e.method = IdentifyMethod::kEquationError;
+  e.free = {"M", "b", "k", "F_C"};
+  e.half_window = 12;
+  e.zoh_force = true;
+  plan = PlanIdentification(e);
+  EXPECT_TRUE(plan.tied);
+  EXPECT_TRUE(plan.equation_error.static_equals_coulomb);
+  EXPECT_EQ(plan.equation_error.differentiator.half_window, 12);
+  EXPECT_TRUE(plan.equation_error.zoh_force);
+}
+
+TEST(IdentifyTest, IdentifyIsTheEstimatorOnThePlansOptionsAndNamesWhereEachValueCameFrom) {
+  testing::SyntheticOptions so;
+  so.plant = testing::AcceptanceBench();
+  so.duration = 6.0;
+  so.log_force = true;
+  const Log log = testing::MakeSyntheticLog(so);
+  IdentifyOptions o;
+  o.method = IdentifyMethod::kEquationError;
+  o.bench = so.plant;
+  o.free = {"M", "b", "k", "F_C"};
+  o.fixed["g"] = so.plant.g;
+  o.windows = 0;
+  const Identification id = Identify(log, o);
+  const IdentificationResult direct = EstimateMechanical(log, PlanIdentification(o).equation_error);
+  ASSERT_EQ(id.result.parameters.size(), direct.parameters.size());
+  for (std::size_t i = 0; i < direct.parameters.size(); ++i) {
+    EXPECT_EQ(id.result.parameters[i].value, direct.parameters[i].value);
+    EXPECT_EQ(id.result.parameters[i].robust_std_error, direct.parameters[i].robust_std_error);
+  }
+  std::size_t fields = 0;
+  for (const FixedParameter& f : id.fixed) {
+    ++fields;
+    EXPECT_EQ(f.unit, PlantFieldUnit(f.name));
+    if (f.name == "g") {
+      EXPECT_EQ(f.source, ValueSource::kFixed);
+    } else if (f.name == "S") {
+      EXPECT_EQ(f.source, ValueSource::kBench);
+    }
+    if (f.name == "F_S") {
+      EXPECT_EQ(f.source, ValueSource::kTied);
+      EXPECT_EQ(f.value, id.result.Parameter("F_C").value);
+    }
+  }
+  EXPECT_EQ(fields, PlantFields().size() - o.free.size());
+  EXPECT_EQ(id.WritesBench(true), true);
+  EXPECT_EQ(id.WritesBench(false), id.result.IsTrusted());
+  EXPECT_EQ(id.Distrust().empty(), id.result.IsTrusted());
+  // The bench's uncertainty: the free parameters, then the tied F_S moving with F_C.
+  const ParameterUncertainty u = id.BenchUncertainty();
+  ASSERT_EQ(u.names, (std::vector<std::string>{"M", "b", "k", "F_C", "F_S"}));
+  ASSERT_EQ(u.correlation.rows(), 5);
+  EXPECT_EQ(u.std_error[4], u.std_error[3]);
+  EXPECT_EQ(u.std_error[3], id.result.Parameter("F_C").robust_std_error);
+  EXPECT_EQ(u.correlation(4, 4), 1.0);
+  EXPECT_EQ(u.correlation(4, 0), u.correlation(3, 0));
+  EXPECT_EQ(u.correlation(2, 4), u.correlation(2, 3));
+}
+
+}  // namespace
+}  // namespace bumpless::identification
