@@ -28,6 +28,16 @@ void CompareWindows(WindowCheck* check, IdentificationResult* result);
 /// gravity warning, for the plant `plant` (with the estimates) and the free parameters.
 Adequacy Assess(const IdentificationResult& result, const UncertaintyOptions& options);
 
+/// The options of the window [first, last) of the log: per-sample options cut to it (the
+/// equation error's reference, one position per log sample); the others as given.
+inline void CutToWindow(ShootingOptions&, const ShootingOptions&, std::size_t, std::size_t) {}
+inline void CutToWindow(EquationErrorOptions& window, const EquationErrorOptions& full,
+                        std::size_t first, std::size_t last) {
+  if (full.reference.empty()) return;
+  window.reference.assign(full.reference.begin() + static_cast<std::ptrdiff_t>(first),
+                          full.reference.begin() + static_cast<std::ptrdiff_t>(last));
+}
+
 /// The estimate of each of K disjoint windows with the same options, started from the full
 /// estimate (same bounds, no window check of their own), compared (CompareWindows); then the
 /// verdict. `solve(log, options)` is the estimator without the checks.
@@ -56,6 +66,7 @@ void AddChecks(const Log& log, const Options& options, const Solve& solve,
         if (options.stop.stop_requested()) return;
         const std::size_t first = w * log.size() / K, last = (w + 1) * log.size() / K;
         const Log part = SliceLog(log, first, last);
+        CutToWindow(o, options, first, last);
         const IdentificationResult r = solve(part, o);
         WindowEstimate e;
         e.first = first;

@@ -198,6 +198,49 @@ TEST(EquationErrorTest, TheReferenceAsInstrumentRemovesTheNoiseBiasOnANoisyClose
       iv.Parameter("b").value, iv.Parameter("k").value);
 }
 
+// The window check of the reference IV: each window gets the reference's samples of that window.
+// It got the whole record's, and the estimate threw "EquationErrorOptions.reference: 8026
+// samples, the log .../rig.csv has 2006" under the default 4 windows. A window's estimate is the
+// estimate on that window alone.
+TEST(EquationErrorTest, TheReferenceIVWindowCheckGivesEachWindowItsPartOfTheReference) {
+  const Log log = io::ReadTextLog(BUMPLESS_DATA_DIR "/logs/rig.csv");
+  io::LogReadOptions ro;
+  ro.columns = {{"t", "t", 0, 1.0, 0.0, "s"}, {"y", "y_d", 0, 1.0, 0.0, "m"}};
+  EquationErrorOptions o;
+  o.initial = DefaultPlant();
+  o.free = {"M", "b", "k", "F_offset"};
+  o.reference = io::ReadTextLog(BUMPLESS_DATA_DIR "/logs/rig.csv", ro).y;
+  o.uncertainty.windows = 4;
+  IdentificationResult iv;
+  ASSERT_NO_THROW(iv = EstimateMechanical(log, o));
+  ASSERT_EQ(iv.status, IdentificationStatus::kConverged) << iv.BriefReport();
+  const WindowCheck& w = iv.window_check;
+  ASSERT_EQ(w.windows, 4) << w.message;
+  ASSERT_EQ(w.estimates.size(), 4u) << w.message;
+  // Window 2 by hand: its samples, its part of the reference, started from the full estimate.
+  const WindowEstimate& e = w.estimates[2];
+  Log part = log;
+  auto cut = [&](auto& v) {
+    if (v.empty()) return;
+    v.assign(v.begin() + static_cast<long>(e.first), v.begin() + static_cast<long>(e.last));
+  };
+  cut(part.t), cut(part.u), cut(part.y), cut(part.v), cut(part.p1), cut(part.p2), cut(part.F);
+  cut(part.line);
+  EquationErrorOptions alone = o;
+  cut(alone.reference);
+  alone.uncertainty.windows = 0;
+  alone.initial = iv.plant;
+  for (const ParameterEstimate& p : iv.parameters) {
+    if (p.free) alone.bounds[p.name] = p.bounds;
+  }
+  const IdentificationResult direct = EstimateMechanical(part, alone);
+  EXPECT_EQ(e.status, direct.status);
+  for (std::size_t j = 0; j < w.names.size(); ++j) {
+    EXPECT_EQ(e.value[j], direct.Parameter(w.names[j]).value) << w.names[j];
+  }
+  std::printf("reference IV, 4 windows: %s\n", w.message.c_str());
+}
+
 TEST(EquationErrorTest, AReferenceOfTheWrongLengthIsRejectedNamingTheField) {
   const Log log = io::ReadTextLog(BUMPLESS_DATA_DIR "/logs/rig.csv");
   EquationErrorOptions o;
