@@ -246,7 +246,8 @@ ReportSection IdentificationSection(const CommissionRecord& record) {
                      "Estimates with robust 95 % confidence intervals (HAC sandwich over the "
                      "shooting segments, never narrower than the covariance interval; empty "
                      "where the log's own windows disagree) and the covariance interval (white "
-                     "residuals assumed)",
+                     "residuals assumed); an interval that reached past a parameter bound is cut "
+                     "to it, and flagged",
                      {{"parameter", "parameter"},
                       {"unit", "unit"},
                       {"initial", "initial"},
@@ -256,6 +257,8 @@ ReportSection IdentificationSection(const CommissionRecord& record) {
                       {"ci_upper", "95 % CI high (robust)"},
                       {"covariance_ci_lower", "95 % CI low (covariance)"},
                       {"covariance_ci_upper", "95 % CI high (covariance)"},
+                      {"ci_clipped", "robust CI cut at a bound"},
+                      {"covariance_ci_clipped", "covariance CI cut at a bound"},
                       {"windows_agree", "windows agree"},
                       {"at_bound", "at bound"},
                       {"identifiable", "identifiable"}},
@@ -268,8 +271,9 @@ ReportSection IdentificationSection(const CommissionRecord& record) {
                            robust ? Num(p.robust_ci_lower) : ReportValue{},
                            robust ? Num(p.robust_ci_upper) : ReportValue{},
                            p.identifiable ? Num(p.ci_lower) : ReportValue{},
-                           p.identifiable ? Num(p.ci_upper) : ReportValue{}, p.windows_agree,
-                           p.at_bound, p.identifiable});
+                           p.identifiable ? Num(p.ci_upper) : ReportValue{},
+                           robust && p.robust_ci_clipped, p.identifiable && p.ci_clipped,
+                           p.windows_agree, p.at_bound, p.identifiable});
   }
   s.facts.push_back({"verdict", "adequacy", Text(r.adequacy.verdict)});
   s.facts.push_back({"window_check", "window check", Text(r.window_check.message)});

@@ -189,5 +189,54 @@ TEST(CommissionReportZoomTest, EverySwitchHasAZoomPerPolicyWithTheTablesPeaks) {
   }
 }
 
+// An interval cut at a parameter bound is flagged in the identification table (report.json and
+// the HTML), as `bumpless identify` prints "LO (bound)" and --json ci95_clipped (issue 16).
+TEST(CommissionReportIdentificationTest, AnIntervalCutAtABoundIsFlagged) {
+  CommissionRecord record = RecordWith(ValveOf(DefaultPlant(), CommissionSettings{}.free, nullptr));
+  identification::IdentificationResult r;
+  r.status = identification::IdentificationStatus::kConverged;
+  identification::ParameterEstimate k;
+  k.name = "k";
+  k.unit = "N/m";
+  k.free = true;
+  k.value = 2500.0;
+  k.std_error = 10.0;
+  k.ci_lower = 2480.4;
+  k.ci_upper = 2519.6;
+  k.robust_std_error = 20.0;
+  k.robust_ci_lower = 2460.8;
+  k.robust_ci_upper = 2539.2;
+  k.bounds = {0.0, 1e5};
+  identification::ParameterEstimate friction = k;
+  friction.name = "F_C";
+  friction.unit = "N";
+  friction.value = 0.07;
+  friction.std_error = 0.04;
+  friction.ci_lower = 0.0;  // 0.07 - 1.96 * 0.04 < 0, cut to the bound F_C >= 0
+  friction.ci_upper = 0.148;
+  friction.ci_clipped = true;
+  friction.robust_std_error = 0.08;
+  friction.robust_ci_lower = 0.0;
+  friction.robust_ci_upper = 0.227;
+  friction.robust_ci_clipped = true;
+  friction.bounds = {0.0, 1e4};
+  r.parameters = {k, friction};
+  record.run.identification = r;
+  const ReportData data = BuildReportData(record, "test");
+  const auto json = nlohmann::json::parse(RenderReportJson(data));
+  const auto& rows = json["sections"]["identification"]["tables"]["parameters"];
+  ASSERT_EQ(rows.size(), 2u) << rows;
+  EXPECT_EQ(rows[0]["parameter"], "k");
+  EXPECT_EQ(rows[0]["ci_clipped"], false);
+  EXPECT_EQ(rows[0]["covariance_ci_clipped"], false);
+  EXPECT_EQ(rows[1]["parameter"], "F_C");
+  EXPECT_EQ(rows[1]["ci_lower"], 0.0);
+  EXPECT_EQ(rows[1]["ci_clipped"], true);
+  EXPECT_EQ(rows[1]["covariance_ci_clipped"], true);
+  const std::string html = RenderReportHtml(data, record);
+  EXPECT_THAT(html, HasSubstr("robust CI cut at a bound"));
+  EXPECT_THAT(html, HasSubstr("covariance CI cut at a bound"));
+}
+
 }  // namespace
 }  // namespace bumpless::app
