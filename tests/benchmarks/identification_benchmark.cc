@@ -13,6 +13,14 @@
 //   BM_Shooting4Free                 4.8-5.8 s (Jet<8>)
 //   BM_Shooting8FreeNoCovariance     6.1-6.5 s
 //   BM_EquationError                 0.15 s
+// The robust interval and the window check apart (2026-12-24, load average ~11, CPU time, mean of
+// 3 with --benchmark_repetitions=3; the (1, 4) rows from one run):
+//   BM_Shooting4FreeChecks/0/0   3.37 s   (estimate and covariance)
+//   BM_Shooting4FreeChecks/1/0   3.35 s   (+ HAC interval: no cost above the noise, < 1 %)
+//   BM_Shooting4FreeChecks/1/4   5.08 s   (+ 4-window check: +1.7 s, +50 %)
+//   BM_EquationErrorChecks/0/0   35.8 ms
+//   BM_EquationErrorChecks/1/0   36.8 ms  (+ HAC interval: +1.0 ms, +3 %)
+//   BM_EquationErrorChecks/1/4   74.1 ms  (+ 4-window check: +37 ms, about 2x)
 #include <benchmark/benchmark.h>
 
 #include "bumpless/identification/estimation.h"
@@ -112,6 +120,49 @@ void BM_EquationError(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_EquationError)->Unit(benchmark::kMillisecond);
+
+// The cost of the robust interval and of the window check apart (issue 16, benchmark): the
+// acceptance set with Args({robust, windows}): (0, 0) the estimate and the covariance only, (1, 0)
+// with the HAC interval, (1, 4) with the 4-window check as `bumpless identify` runs it.
+void BM_Shooting4FreeChecks(benchmark::State& state) {
+  const Log& log = BenchmarkLog();
+  ShootingOptions o;
+  o.initial = DefaultPlant();
+  o.static_equals_coulomb = true;
+  o.free = {"k", "b", "F_C", "ra"};
+  o.uncertainty.robust = state.range(0) != 0;
+  o.uncertainty.windows = static_cast<int>(state.range(1));
+  for (auto _ : state) {
+    const IdentificationResult r = EstimateByShooting(log, o);
+    benchmark::DoNotOptimize(r.final_cost);
+    state.counters["k_robust_std_error"] = r.Parameter("k").robust_std_error;
+  }
+}
+BENCHMARK(BM_Shooting4FreeChecks)
+    ->Args({0, 0})
+    ->Args({1, 0})
+    ->Args({1, 4})
+    ->Unit(benchmark::kSecond)
+    ->Iterations(1);
+
+void BM_EquationErrorChecks(benchmark::State& state) {
+  const Log& log = BenchmarkLog();
+  EquationErrorOptions o;
+  o.initial = DefaultPlant();
+  o.static_equals_coulomb = true;
+  o.free = {"M", "b", "k", "F_offset", "F_C"};
+  o.uncertainty.robust = state.range(0) != 0;
+  o.uncertainty.windows = static_cast<int>(state.range(1));
+  for (auto _ : state) {
+    const IdentificationResult r = EstimateMechanical(log, o);
+    benchmark::DoNotOptimize(r.final_cost);
+  }
+}
+BENCHMARK(BM_EquationErrorChecks)
+    ->Args({0, 0})
+    ->Args({1, 0})
+    ->Args({1, 4})
+    ->Unit(benchmark::kMillisecond);
 
 }  // namespace
 }  // namespace bumpless::identification
