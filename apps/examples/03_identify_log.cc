@@ -11,7 +11,7 @@
 #include <string>
 
 #include "bumpless/core/params.h"
-#include "bumpless/identification/estimation.h"
+#include "bumpless/identification/identify.h"
 #include "bumpless/io/log_reader.h"
 
 namespace id = bumpless::identification;
@@ -26,14 +26,15 @@ int main(int argc, char** argv) {
     // file is an id::LogError naming the file and line.
     const id::Log log = bumpless::io::ReadTextLog(argv[1]);
 
-    id::ShootingOptions options;
-    options.initial = bumpless::DefaultPlant();  // the bench (S, M, V0, ...) and initial values
-    options.free = id::DefaultShootingFree();    // k, b, F_C, ra
-    // Static friction is not excited enough to be told apart from Coulomb friction by a
-    // commissioning log: tie it, F_S = F_C (as `bumpless identify` does unless F_S is free).
-    options.static_equals_coulomb = id::TiesStaticToCoulomb(options.free);
-    options.initial.F_S = options.initial.F_C;
-    const id::IdentificationResult result = id::EstimateByShooting(log, options);
+    // The request `bumpless identify` makes by default: multiple shooting on the default bench,
+    // k, b, F_C, ra free (id::DefaultShootingFree()). Static friction is not excited enough to
+    // be told apart from Coulomb friction by a commissioning log, so the plan ties F_S = F_C
+    // (unless F_S is free or fixed); bounds, the window check and the verdict as the CLI's.
+    id::IdentifyOptions options;
+    options.method = id::IdentifyMethod::kShooting;
+    options.bench = bumpless::DefaultPlant();  // the bench (S, M, V0, ...) and start values
+    const id::Identification identification = id::Identify(log, options);
+    const id::IdentificationResult& result = identification.result;
 
     std::printf("%s: %zu samples, dt = %g s\n%s", log.source.c_str(), log.size(), log.dt,
                 result.BriefReport().c_str());
