@@ -8,6 +8,7 @@ bumpless_add_module(bumpless_optim optim
     src/ipopt_adapter.cc
     src/verifier.cc
     src/verifier_bounds.cc
+    src/bounds_under_test.cc
     src/verifier_boxes.cc
     src/verifier_friction.cc
     src/verifier_peak_gains.cc

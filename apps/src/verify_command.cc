@@ -17,6 +17,7 @@
 #include "bumpless/io/config.h"
 #include "bumpless/app/default_boxes.h"
 #include "bumpless/io/verification_boxes.h"
+#include "bumpless/optim/bounds_under_test.h"
 #include "bumpless/optim/simulation_check.h"
 #include "bumpless/optim/solvers.h"
 #include "bumpless/optim/verifier.h"
@@ -51,12 +52,8 @@ std::string_view NameOf(ResidualComponent c) {
   return c == ResidualComponent::kPosition ? "position" : "velocity";
 }
 
-// A named T_res bound and whether the exit status depends on it.
-struct NamedBound {
-  std::string name;
-  optim::ConvergenceBound bound;
-  bool corrected = false;
-};
+using NamedBound = optim::NamedConvergenceBound;
+using optim::NamedFrictionBound;
 
 struct ResidualRow {
   const VerificationCase* c = nullptr;
@@ -84,6 +81,30 @@ std::string WorstText(const optim::ConvergenceVerification& r) {
       p.load.k, p.load.M, p.load.b, p.x0.y0, p.x0.v0, p.tolerances.eps_F, p.T_bound, p.tau);
 }
 
+// The JSON keys the T_res and the friction rows share, in the order both write them.
+template <typename Named>
+void BoundJson(ordered_json& j, const Named& bound) {
+  j["bound"] = bound.name;
+  j["corrected"] = bound.corrected;
+}
+template <typename Verification>
+void VerdictJson(ordered_json& j, const Verification& r) {
+  j["verdict"] = std::string(optim::ToString(r.verdict));
+  j["message"] = r.message;
+  j["margin"] = Number(r.resimulated_margin);
+  j["margin_unit"] = std::string(UnitOf(r.worst.component));
+}
+template <typename Verification>
+void ComponentMarginsJson(ordered_json& j, const Verification& r) {
+  j["margin_y_m"] = Number(r.margin_y);
+  j["margin_v_m_per_s"] = Number(r.margin_v);
+}
+template <typename Point>
+void WorstHeadJson(ordered_json& w, const Point& p) {
+  w["component"] = std::string(NameOf(p.component));
+  w["sign"] = p.sign;
+}
+
 ordered_json ResidualJson(const ResidualRow& row) {
   const optim::ConvergenceVerification& r = row.result;
   ordered_json j;
@@ -94,16 +115,11 @@ ordered_json ResidualJson(const ResidualRow& row) {
   }
   j["y_sp_m"] = row.c->y_sp;
   j["y_sp_from"] = row.c->y_sp_declared ? "box" : "first force phase";
-  j["bound"] = row.bound->name;
-  j["corrected"] = row.bound->corrected;
-  j["verdict"] = std::string(optim::ToString(r.verdict));
-  j["message"] = r.message;
-  j["margin"] = Number(r.resimulated_margin);
-  j["margin_unit"] = std::string(UnitOf(r.worst.component));
+  BoundJson(j, *row.bound);
+  VerdictJson(j, r);
   j["margin_ipopt"] = Number(r.margin);
   j["margin_envelope"] = Number(r.envelope_margin);
-  j["margin_y_m"] = Number(r.margin_y);
-  j["margin_v_m_per_s"] = Number(r.margin_v);
+  ComponentMarginsJson(j, r);
   j["starts_converged"] = r.starts_converged;
   j["starts_total"] = r.starts_total;
   j["starts_vacuous"] = r.starts_vacuous;
@@ -111,8 +127,7 @@ ordered_json ResidualJson(const ResidualRow& row) {
   j["status_message"] = r.status_message;
   const optim::ResidualPoint& p = r.worst;
   ordered_json w;
-  w["component"] = std::string(NameOf(p.component));
-  w["sign"] = p.sign;
+  WorstHeadJson(w, p);
   w["k_N_per_m"] = p.load.k;
   w["M_kg"] = p.load.M;
   w["b_N_s_per_m"] = p.load.b;
@@ -129,13 +144,6 @@ ordered_json ResidualJson(const ResidualRow& row) {
   j["worst"] = std::move(w);
   return j;
 }
-
-// A named friction time-to-rest bound and whether the exit status depends on it.
-struct NamedFrictionBound {
-  std::string name;
-  optim::FrictionRestBound bound;
-  bool corrected = false;
-};
 
 struct FrictionRow {
   const io::FrictionCase* c = nullptr;
@@ -161,32 +169,28 @@ ordered_json FrictionJson(const FrictionRow& row) {
   const optim::FrictionBox& box = row.c->box;
   ordered_json j;
   j["box"] = box.name;
-  j["bound"] = row.bound->name;
-  j["corrected"] = row.bound->corrected;
+  BoundJson(j, *row.bound);
   j["F_C_N"] = ordered_json::array({box.F_C.lo, box.F_C.hi});
   j["F_S_minus_F_C_N"] = ordered_json::array({box.static_excess.lo, box.static_excess.hi});
-  j["verdict"] = std::string(optim::ToString(r.verdict));
-  j["message"] = r.message;
-  j["margin"] = Number(r.resimulated_margin);
-  j["margin_unit"] = std::string(UnitOf(r.worst.component));
-  j["margin_y_m"] = Number(r.margin_y);
-  j["margin_v_m_per_s"] = Number(r.margin_v);
+  VerdictJson(j, r);
+  ComponentMarginsJson(j, r);
   j["solves_converged"] = r.solves_converged;
   j["solves"] = r.solves;
   j["starts_total"] = r.starts_total;
   j["seed"] = r.options.seed;
   const optim::FrictionPoint& p = r.worst;
-  j["worst"] = {{"component", std::string(NameOf(p.component))},
-                {"sign", p.sign},
-                {"k_N_per_m", p.k},
-                {"M_kg", p.M},
-                {"b_N_s_per_m", p.b},
-                {"F_C_N", p.F_C},
-                {"F_S_N", p.F_S},
-                {"y0_m", p.y0},
-                {"v0_m_per_s", p.v0},
-                {"T_bound_s", Number(p.T_bound)},
-                {"tau_s", Number(p.tau)}};
+  ordered_json w;
+  WorstHeadJson(w, p);
+  w.update(ordered_json{{"k_N_per_m", p.k},
+                        {"M_kg", p.M},
+                        {"b_N_s_per_m", p.b},
+                        {"F_C_N", p.F_C},
+                        {"F_S_N", p.F_S},
+                        {"y0_m", p.y0},
+                        {"v0_m_per_s", p.v0},
+                        {"T_bound_s", Number(p.T_bound)},
+                        {"tau_s", Number(p.tau)}});
+  j["worst"] = std::move(w);
   return j;
 }
 
@@ -252,30 +256,18 @@ int RunVerify(const VerifyArgs& args, std::ostream& out, std::ostream& err) {
     options.seed = args.seed;
     options.max_iterations = args.max_iterations;
 
-    // 2. The bounds.
-    std::vector<NamedBound> bounds;
-    bounds.push_back(
-        {"closed form (ComputeAnalyticDeadZone)", optim::CorrectedClosedFormBound(), true});
-    if (args.mutations) {
-      bounds.push_back(
-          {"mutation: paper eq. 40/41 as printed", optim::PaperPrintedCaseOneBound(), false});
-      bounds.push_back({"mutation: closed form / 1.5",
-                        optim::ScaledBound(optim::CorrectedClosedFormBound(), 1.0 / 1.5), false});
-    }
-    std::vector<ResidualRow> rows;
-    for (const NamedBound& b : bounds) {
-      for (const VerificationCase& c : set.residual) {
-        rows.push_back({&c, &b, optim::VerifyConvergenceBound(c.box, b.bound, options)});
+    // 2. The bounds (bounds_under_test.h); each distinct solve once per box.
+    const std::vector<NamedBound> bounds = optim::ConvergenceBoundsUnderTest(args.mutations);
+    std::vector<ResidualRow> rows(bounds.size() * set.residual.size());
+    for (size_t c = 0; c < set.residual.size(); ++c) {
+      optim::ConvergenceVerifications v =
+          optim::VerifyConvergenceBounds(set.residual[c].box, bounds, options);
+      for (size_t b = 0; b < bounds.size(); ++b) {
+        rows[b * set.residual.size() + c] = {&set.residual[c], &bounds[b], std::move(v.results[b])};
       }
     }
-    std::vector<NamedFrictionBound> friction_bounds;
-    friction_bounds.push_back(
-        {"time to rest band (TimeToRestBand)", optim::TimeToRestBandBound(), true});
-    if (args.mutations) {
-      friction_bounds.push_back(
-          {"mutation: time to rest band / 3",
-           optim::ScaledFrictionBound(optim::TimeToRestBandBound(), 1.0 / 3.0), false});
-    }
+    const std::vector<NamedFrictionBound> friction_bounds =
+        optim::FrictionBoundsUnderTest(args.mutations);
     std::vector<FrictionRow> friction_rows;
     for (const NamedFrictionBound& b : friction_bounds) {
       for (const io::FrictionCase& c : set.friction) {

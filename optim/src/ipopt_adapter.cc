@@ -1,7 +1,9 @@
 #include "ipopt_adapter.h"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
+#include <ctime>
 #include <exception>
 #include <mutex>
 
@@ -9,8 +11,44 @@
 #include <IpSolveStatistics.hpp>
 #include <IpTNLP.hpp>
 
-namespace bumpless::optim::detail {
 namespace {
+// Calls of the replaced clocks below (a test checks that libipopt's calls reach them).
+std::atomic<long> ipopt_clock_calls{0};
+}  // namespace
+
+// Ipopt 3.11 times each of its internal tasks with CpuTime() and SysTime(), each a getrusage
+// system call, about 100 calls per iteration and no option to turn them off (timing_statistics
+// came with 3.12). On the verifier's problems of a handful of variables these calls and the
+// kernel's share of them were about 20 % of `bumpless verify`'s CPU time (perf). libipopt calls
+// both through its PLT, so these definitions in the executable replace them: no system call,
+// and Ipopt's timing statistics (never printed here, print_level 0) read 0. Ipopt's own
+// max_cpu_time test reads CpuTime() too; the adapter enforces max_cpu_time itself, once per
+// iteration in intermediate_callback (Tnlp below).
+namespace Ipopt {
+Number CpuTime() {
+  ipopt_clock_calls.fetch_add(1, std::memory_order_relaxed);
+  return 0.0;
+}
+Number SysTime() {
+  ipopt_clock_calls.fetch_add(1, std::memory_order_relaxed);
+  return 0.0;
+}
+}  // namespace Ipopt
+
+namespace bumpless::optim::detail {
+
+long IpoptClockCallsForTesting() {
+  return ipopt_clock_calls.load(std::memory_order_relaxed);
+}
+
+namespace {
+
+// This process's CPU time [s] (one system call).
+double ProcessCpuSeconds() {
+  timespec t{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
+}
 
 // The one lock of every Ipopt solve in the process (see the header).
 std::mutex& IpoptMutex() {
@@ -40,6 +78,20 @@ class Tnlp final : public Ipopt::TNLP {
   }
 
   bool has_hessian() const { return !hessian_structure_.empty(); }
+  // max_cpu_time [s] of the next solve, counted from now (see Ipopt::CpuTime above).
+  void start_cpu_clock(double max_cpu_time) {
+    cpu_deadline_ = ProcessCpuSeconds() + max_cpu_time;
+    cpu_limit_hit_ = false;
+  }
+  bool cpu_limit_hit() const { return cpu_limit_hit_; }
+
+  // Once per iteration: false (Ipopt stops with User_Requested_Stop) past max_cpu_time.
+  bool intermediate_callback(Ipopt::AlgorithmMode, Index, Number, Number, Number, Number, Number,
+                             Number, Number, Number, Index, const Ipopt::IpoptData*,
+                             Ipopt::IpoptCalculatedQuantities*) override {
+    if (ProcessCpuSeconds() >= cpu_deadline_) cpu_limit_hit_ = true;
+    return !cpu_limit_hit_;
+  }
   // Whether eval_h is offered to Ipopt (get_nlp_info is asked again for every solve).
   void set_use_hessian(bool use) { use_hessian_ = use && has_hessian(); }
 
@@ -178,6 +230,8 @@ class Tnlp final : public Ipopt::TNLP {
   double f_ = 0.0, final_f_ = 0.0;
   bool have_ = false, last_ok_ = false;
   int evaluation_errors_ = 0;
+  double cpu_deadline_ = 0.0;
+  bool cpu_limit_hit_ = false;
 };
 
 IpoptOutcome Map(Ipopt::ApplicationReturnStatus s, std::string& message) {
@@ -258,13 +312,17 @@ IpoptSolveResult SolveWithIpopt(SmoothBoxProblem& problem, const std::vector<dou
       ok &= app->Options()->SetNumericValue("tol", settings.tolerance);
       ok &= app->Options()->SetNumericValue("acceptable_tol", settings.acceptable_tolerance);
       ok &= app->Options()->SetIntegerValue("acceptable_iter", settings.acceptable_iterations);
-      ok &= app->Options()->SetNumericValue("max_cpu_time", settings.max_cpu_time);
       ok &= app->Options()->SetStringValue("fixed_variable_treatment", "make_parameter");
       ok &= app->Options()->SetStringValue("honor_original_bounds", "yes");
       Ipopt::ApplicationReturnStatus status =
           ok ? app->Initialize(std::string()) : Ipopt::Invalid_Option;
       if (status == Ipopt::Solve_Succeeded) {
+        tnlp->start_cpu_clock(settings.max_cpu_time);
         status = app->OptimizeTNLP(Ipopt::SmartPtr<Ipopt::TNLP>(Ipopt::GetRawPtr(tnlp)));
+        // The adapter's max_cpu_time (Ipopt's own reads the replaced clock, always 0).
+        if (status == Ipopt::User_Requested_Stop && tnlp->cpu_limit_hit()) {
+          status = Ipopt::Maximum_CpuTime_Exceeded;
+        }
         if (Ipopt::IsValid(app->Statistics())) iterations = app->Statistics()->IterationCount();
       }
       result.ipopt_status = static_cast<int>(status);

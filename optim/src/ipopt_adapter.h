@@ -19,6 +19,10 @@
 // dozen MUMPS solves per iteration, and Ipopt's fixed cost per MUMPS call, not f, dominates)
 // and needs more of them. Without a Hessian only the quasi-Newton solve runs.
 //
+// Clocks. Ipopt 3.11's timers call getrusage about 100 times per iteration; the adapter
+// replaces libipopt's Ipopt::CpuTime and Ipopt::SysTime in the process (ipopt_adapter.cc) and
+// enforces IpoptSettings::max_cpu_time itself, once per iteration.
+//
 // Thread safety: Ipopt 3.11 with MUMPS is not thread-safe (two threads solving at once crash,
 // one such crash exited 0). Every solve holds one process-wide mutex from the creation of the
 // IpoptApplication to its destruction, so concurrent callers are serialised. Parallel
@@ -75,7 +79,9 @@ struct IpoptSettings {
   double tolerance = 1e-6;             // tol (on the scaled KKT error)
   double acceptable_tolerance = 1e-3;  // acceptable_tol
   int acceptable_iterations = 5;       // acceptable_iter
-  double max_cpu_time = 30.0;          // max_cpu_time [s] (3.11 has no wall-time limit)
+  double max_cpu_time = 30.0;          // CPU-time limit [s] of each of the two solves, checked
+                                       // by the adapter once per iteration (3.11 has no
+                                       // wall-time limit)
 };
 
 struct IpoptSolveResult {
@@ -92,6 +98,10 @@ struct IpoptSolveResult {
     return outcome == IpoptOutcome::kConverged || outcome == IpoptOutcome::kAcceptable;
   }
 };
+
+/// How often libipopt called the adapter's replacements of Ipopt::CpuTime and Ipopt::SysTime
+/// (ipopt_adapter.cc): 0 after a solve means libipopt's getrusage clocks are back.
+long IpoptClockCallsForTesting();
 
 /// Solves from `start` (clipped into the bounds). Takes the process-wide Ipopt mutex.
 IpoptSolveResult SolveWithIpopt(SmoothBoxProblem& problem, const std::vector<double>& start,

@@ -121,5 +121,28 @@ TEST(IpoptAdapterTest, TheIterationLimitCoversBothSolves) {
   EXPECT_EQ(r.iterations, 1);
 }
 
+// The adapter replaces libipopt's getrusage clocks (ipopt_adapter.cc: about 20 % of `bumpless
+// verify`'s CPU time). If libipopt's calls stop reaching the replacements (a link change, a
+// removed definition), no call is counted and this fails.
+TEST(IpoptAdapterTest, IpoptsTimersCallTheAdaptersClockNotGetrusage) {
+  Rosenbrock problem(/*with_hessian=*/true);
+  const long before = IpoptClockCallsForTesting();
+  const IpoptSolveResult r = SolveWithIpopt(problem, kStart, IpoptSettings{});
+  EXPECT_TRUE(r.converged()) << r.message;
+  EXPECT_GT(IpoptClockCallsForTesting() - before, r.iterations);
+}
+
+// Ipopt's own max_cpu_time reads the replaced clock (always 0): the adapter's check stops both
+// solves instead.
+TEST(IpoptAdapterTest, TheCpuTimeLimitStillStopsBothSolves) {
+  Rosenbrock problem(/*with_hessian=*/true);
+  IpoptSettings s;
+  s.max_cpu_time = 0.0;  // the CPU clock has moved on by the first iteration
+  const IpoptSolveResult r = SolveWithIpopt(problem, kStart, s);
+  EXPECT_EQ(r.outcome, IpoptOutcome::kCpuTimeLimit) << r.message;
+  EXPECT_TRUE(r.quasi_newton);
+  EXPECT_LE(r.iterations, 2);
+}
+
 }  // namespace
 }  // namespace bumpless::optim::detail

@@ -25,6 +25,7 @@
 #include <unsupported/Eigen/MatrixFunctions>
 
 #include "bumpless/io/verification_boxes.h"
+#include "bumpless/optim/bounds_under_test.h"
 #include "bumpless/core/residual.h"
 #include "bumpless/core/simulator.h"
 #include "verifier_mutations.h"
@@ -125,6 +126,39 @@ TEST(VerifierTest, CorrectedClosedFormHoldsOnEveryShippedBox) {
       EXPECT_GE(r.envelope_margin, -kTight * eps) << what;
     }
   }
+}
+
+// bounds_under_test.h: the paper mutation equals the closed form where the roots are not
+// complex, so on the double and real boxes its verification is the closed form's, copied
+// (`verify --mutations` solved these four boxes twice: about 3 s of CPU). On the complex box
+// it is solved. Either way the result is the mutation's own verification, point for point.
+TEST(VerifierTest, ThePaperMutationIsSolvedAgainOnlyWhereItDiffersFromTheClosedForm) {
+  const std::vector<NamedConvergenceBound> bounds = ConvergenceBoundsUnderTest(true);
+  ASSERT_EQ(bounds.size(), 3u);
+  EXPECT_TRUE(bounds[0].corrected);
+  VerifierOptions o = TestOptions();
+  o.starts = 2;
+  int reused = 0;
+  for (const VerificationCase& c : ShippedSet().residual) {
+    if (c.model != ResidualModelKind::kSampled || c.box.name == "paper_tolerances") continue;
+    const std::string what = c.box.name;
+    const ConvergenceVerifications v = VerifyConvergenceBounds(c.box, bounds, o);
+    ASSERT_EQ(v.results.size(), 3u);
+    EXPECT_EQ(v.reused[1], c.box.name != "complex") << what;
+    EXPECT_FALSE(v.reused[2]) << what;
+    reused += v.reused[1] ? 1 : 0;
+    const ConvergenceVerification own = VerifyConvergenceBound(c.box, bounds[1].bound, o);
+    const ConvergenceVerification& r = v.results[1];
+    EXPECT_EQ(r.verdict, own.verdict) << what;
+    EXPECT_EQ(r.resimulated_margin, own.resimulated_margin) << what;
+    EXPECT_EQ(r.margin, own.margin) << what;
+    EXPECT_EQ(r.worst.load.k, own.worst.load.k) << what;
+    EXPECT_EQ(r.worst.x0.v0, own.worst.x0.v0) << what;
+    EXPECT_EQ(r.worst.tau, own.worst.tau) << what;
+    EXPECT_EQ(r.starts_converged, own.starts_converged) << what;
+    EXPECT_EQ(r.sub_problems.size(), own.sub_problems.size()) << what;
+  }
+  EXPECT_EQ(reused, 2);  // double and real
 }
 
 // Each mutation is falsified on at least one box of the shipped set (searched in file order

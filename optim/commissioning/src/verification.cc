@@ -9,6 +9,7 @@
 #include <fmt/format.h>
 
 #include "bumpless/commissioning/boxes.h"
+#include "bumpless/optim/bounds_under_test.h"
 #include "bumpless/core/program.h"
 #include "bumpless/core/thread_pool.h"
 
@@ -135,10 +136,12 @@ VerificationReport IpoptVerification(const VerificationInput& input) {
     report.cancelled = input.stop.stop_requested();
     return report.cancelled;
   };
+  // The corrected T_res bound, the first of `bumpless verify`'s list (bounds_under_test.h).
+  const optim::ConvergenceBound corrected = optim::ConvergenceBoundsUnderTest(false).front().bound;
   for (const BenchResidualBox& r : boxes.residual) {
     if (cancelled()) return report;
     const optim::ConvergenceVerification v =
-        optim::VerifyConvergenceBound(r.box, optim::CorrectedClosedFormBound(), options);
+        optim::VerifyConvergenceBound(r.box, corrected, options);
     VerificationRow row = RowOf(v, ModelLabel(r.model));
     row.bound += ", " + DescribePhases(r);
     report.rows.push_back(std::move(row));
