@@ -28,8 +28,8 @@ file(READ "${BUMPLESS_BOXES_FILE}" BUMPLESS_DEFAULT_BOXES)
 configure_file(src/default_boxes.cc.in "${CMAKE_CURRENT_BINARY_DIR}/default_boxes.cc" @ONLY)
 
 # bumpless_output: the apps layer's file output without the command line: atomic files (CSV,
-# JSON), the commissioning inputs with their SHA-256, and the commissioning report (HTML, JSON,
-# run.csv). The `bumpless` program and the Python module (commission(..., out=DIR)) write the
+# JSON), the one JSON form of each result type (result_json.h, nlohmann_json public), the
+# commissioning inputs with their SHA-256, and the commissioning report (HTML, JSON, run.csv). The `bumpless` program and the Python module (commission(..., out=DIR)) write the
 # report through it; position-independent when the Python module links it.
 add_library(bumpless_output STATIC
   src/atomic_file.cc
@@ -37,14 +37,15 @@ add_library(bumpless_output STATIC
   src/sha256.cc
   src/commission.cc
   src/commission_report.cc
+  src/result_json.cc
 )
 add_library(bumpless::output ALIAS bumpless_output)
 target_include_directories(bumpless_output PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_link_libraries(bumpless_output
   PUBLIC bumpless::core bumpless::report bumpless::identification bumpless::io bumpless::optim
-         bumpless::commissioning
-  PRIVATE OpenSSL::Crypto fmt::fmt nlohmann_json::nlohmann_json bumpless_warnings)
+         bumpless::commissioning nlohmann_json::nlohmann_json
+  PRIVATE OpenSSL::Crypto fmt::fmt bumpless_warnings)
 if(BUMPLESS_PYTHON)
   set_target_properties(bumpless_output bumpless_report PROPERTIES POSITION_INDEPENDENT_CODE ON)
 endif()

@@ -15,6 +15,7 @@
 #include <nlohmann/json.hpp>
 
 #include "bumpless/app/build_info.h"
+#include "bumpless/app/result_json.h"
 #include "bumpless/io/csv.h"
 #include "bumpless/report/html.h"
 #include "bumpless/report/svg_plot.h"
@@ -55,6 +56,20 @@ ReportValue Int(long long x) {
 }
 ReportValue Text(std::string s) {
   return s;
+}
+
+/// The report's length unit: mm from the SI metre (the one conversion factor of its tables).
+constexpr double kMillimetresPerMetre = 1e3;
+
+/// A value of a result's JSON form (result_json.h) as a report value, a number times `factor`
+/// (kMillimetresPerMetre for m -> mm): the report's tables read the numbers that every command
+/// writes, not the result's fields a second time.
+ReportValue FromJson(const nlohmann::ordered_json& v, double factor = 1.0) {
+  if (v.is_boolean()) return v.get<bool>();
+  if (v.is_number_integer()) return Int(v.get<long long>());
+  if (v.is_number()) return Num(v.get<double>() * factor);
+  if (v.is_string()) return Text(v.get<std::string>());
+  return {};  // null: unknown (n/a)
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -203,7 +218,7 @@ ReportSection BenchSection(const CommissionRecord& record) {
   row("switching.F_tol", sw.F_tol, "N", "switching.F_tol");
   row("switching.eps_F", sw.eps_F, "N", "switching.eps_F");
   row("switching.metrics_window", sw.metrics_window, "s", "switching.metrics_window");
-  row("commission.position_max_error", lim.position_max_error * 1e3, "mm",
+  row("commission.position_max_error", lim.position_max_error * kMillimetresPerMetre, "mm",
       "commission.position_max_error");
   row("commission.force_rms_error", lim.force_rms_error, "N", "commission.force_rms_error");
   std::string factors;
@@ -398,7 +413,8 @@ ReportSection ProgramSection(const CommissionRun& run) {
   s.facts.push_back({"switching", "switching",
                      Text("analytic dead zone, sampled residual model (M_eff, b_eff)")});
   const SensorNoise& noise = run.program_scenario.simulation.noise;
-  s.facts.push_back({"noise_sigma_y_mm", "sensor noise sigma_y [mm]", Num(noise.sigma_y * 1e3)});
+  s.facts.push_back(
+      {"noise_sigma_y_mm", "sensor noise sigma_y [mm]", Num(noise.sigma_y * kMillimetresPerMetre)});
   s.facts.push_back({"noise_sigma_p_bar", "sensor noise sigma_p [bar]", Num(noise.sigma_p * 1e-5)});
   s.facts.push_back({"noise_seed", "sensor-noise seed", Int(static_cast<long long>(noise.seed))});
   if (!run.program) return s;
@@ -427,13 +443,16 @@ ReportSection ProgramSection(const CommissionRun& run) {
        {"position_error_mm", "y - y_d [mm]"}},
       {}};
   for (const SwitchEvent& e : r.switches) {
-    // Peaks over a window the run did not see to its end are unknown (n/a), never a number.
-    const auto peak = [&e](double x) { return e.window_complete ? Num(x) : ReportValue{}; };
+    // The switch's JSON form (null peaks over a window the run did not see to its end).
+    const nlohmann::ordered_json j = ToJson(e);
     switches.rows.push_back(
-        {Int(e.index + 1), Int(e.phase + 1), Num(e.t), Text(std::string(ToString(e.from))),
-         Text(std::string(ToString(e.to))), Text(std::string(ToString(e.reason))), Num(e.dead_zone),
-         peak(e.peak_force_deviation), peak(e.peak_velocity * 1e3), peak(e.acceleration_jump),
-         peak(e.peak_acceleration), peak(e.peak_jerk), Num(e.position_error * 1e3)});
+        {Int(e.index + 1), Int(e.phase + 1), FromJson(j.at("t_s")), FromJson(j.at("from")),
+         FromJson(j.at("to")), FromJson(j.at("reason")), FromJson(j.at("dead_zone_s")),
+         FromJson(j.at("peak_force_deviation_N")),
+         FromJson(j.at("peak_velocity_m_s"), kMillimetresPerMetre),
+         FromJson(j.at("acceleration_jump_m_s2")), FromJson(j.at("peak_acceleration_m_s2")),
+         FromJson(j.at("peak_jerk_m_s3")),
+         FromJson(j.at("position_error_m"), kMillimetresPerMetre)});
   }
   s.tables.push_back(std::move(switches));
   ReportTable phases{"phases",
@@ -449,10 +468,11 @@ ReportSection ProgramSection(const CommissionRun& run) {
                      {}};
   for (const PhaseMetrics& p : r.phases) {
     const bool position = p.mode == Mode::kPosition;
-    const double scale = position ? 1e3 : 1.0;
-    phases.rows.push_back({Int(p.index + 1), Text(std::string(ToString(p.mode))), Num(p.t_begin),
-                           Num(p.t_end), Num(p.rms_error * scale), Num(p.max_error * scale),
-                           Text(position ? "mm" : "N")});
+    const double scale = position ? kMillimetresPerMetre : 1.0;
+    const nlohmann::ordered_json j = ToJson(p);  // rms_error, max_error in m or N
+    phases.rows.push_back({Int(p.index + 1), FromJson(j.at("mode")), FromJson(j.at("t_begin_s")),
+                           FromJson(j.at("t_end_s")), FromJson(j.at("rms_error"), scale),
+                           FromJson(j.at("max_error"), scale), Text(position ? "mm" : "N")});
   }
   s.tables.push_back(std::move(phases));
   ReportTable zones{"dead_zones",
@@ -466,8 +486,11 @@ ReportSection ProgramSection(const CommissionRun& run) {
                      {"detail", "detail"}},
                     {}};
   for (const DeadZoneDecision& d : r.dead_zones) {
-    zones.rows.push_back({Int(d.phase + 1), Num(d.t_zm), Num(d.y0 * 1e3), Num(d.v0 * 1e3),
-                          Num(d.width), d.feasible, Text(d.detail)});
+    const nlohmann::ordered_json j = ToJson(d);
+    zones.rows.push_back({Int(d.phase + 1), FromJson(j.at("t_zm_s")),
+                          FromJson(j.at("y0_m"), kMillimetresPerMetre),
+                          FromJson(j.at("v0_m_s"), kMillimetresPerMetre), FromJson(j.at("width_s")),
+                          FromJson(j.at("feasible")), FromJson(j.at("detail"))});
   }
   s.tables.push_back(std::move(zones));
   return s;
@@ -494,7 +517,7 @@ struct ZoomQuantity {
 constexpr ZoomQuantity kZoomQuantities[] = {
     {"force_deviation", "F - F_expected", "F - F_exp", "N", "N", 1.0, &SwitchTrace::force_deviation,
      &SwitchEvent::peak_force_deviation},
-    {"velocity", "Velocity v", "v", "mm/s", "mm_s", 1e3, &SwitchTrace::v,
+    {"velocity", "Velocity v", "v", "mm/s", "mm_s", kMillimetresPerMetre, &SwitchTrace::v,
      &SwitchEvent::peak_velocity},
     {"acceleration", "Acceleration a", "a", "m/s^2", "m_s2", 1.0, &SwitchTrace::a,
      &SwitchEvent::peak_acceleration},
@@ -642,17 +665,18 @@ ReportSection PoliciesSection(const CommissionRun& run) {
                 {}};
   for (const PolicyRun& p : *run.policies) {
     const bool completed = p.status == SimulationStatus::kCompleted;
-    const auto cell = [](const std::optional<SwitchPeaks>& peaks, double SwitchPeaks::*field,
-                         double scale) {
-      return peaks ? Num((*peaks).*field * scale) : ReportValue{};
+    // Each direction's JSON form, as compare --json writes it (null when not completed).
+    const nlohmann::ordered_json back = ToJson(p.switch_back);
+    const nlohmann::ordered_json to_force = ToJson(p.switch_to_force);
+    const auto cell = [](const nlohmann::ordered_json& peaks, const char* key, double factor) {
+      return peaks.is_null() ? ReportValue{} : FromJson(peaks.at(key), factor);
     };
     t.rows.push_back({Text(p.name), Text(std::string(ToString(p.status))),
-                      cell(p.switch_back, &SwitchPeaks::force_deviation, 1.0),
-                      cell(p.switch_to_force, &SwitchPeaks::force_deviation, 1.0),
-                      cell(p.switch_back, &SwitchPeaks::velocity, 1e3),
-                      cell(p.switch_back, &SwitchPeaks::acceleration_jump, 1.0),
-                      cell(p.switch_back, &SwitchPeaks::jerk, 1.0), Num(p.dead_zone),
-                      Num(p.cycle_time),
+                      cell(back, "peak_force_deviation_N", 1.0),
+                      cell(to_force, "peak_force_deviation_N", 1.0),
+                      cell(back, "peak_velocity_m_s", kMillimetresPerMetre),
+                      cell(back, "acceleration_jump_m_s2", 1.0), cell(back, "peak_jerk_m_s3", 1.0),
+                      Num(p.dead_zone), Num(p.cycle_time),
                       Text(!completed                 ? "n/a"
                            : p.WithinTolerance(F_tol) ? "PASS"
                                                       : "FAIL")});
@@ -797,7 +821,8 @@ void AddIdentificationCharts(report::Section& section, const CommissionRecord& r
     F_meas = log.F;
     F_fit = fit.F;
   }
-  const std::vector<double> y_meas = Scaled(log.y, 1e3), y_fit = Scaled(fit.y, 1e3);
+  const std::vector<double> y_meas = Scaled(log.y, kMillimetresPerMetre),
+                            y_fit = Scaled(fit.y, kMillimetresPerMetre);
   const std::vector<double> y_res = Difference(fit.y, log.y, 1e6);
 
   report::ChartSpec y;
@@ -863,9 +888,11 @@ void AddProgramCharts(report::Section& section, const CommissionRun& run) {
     double factor;
   };
   const Quantity quantities[] = {
-      {"program-position", "Position y and reference y_d", "y", "y_d", "y", "mm", 1e3},
+      {"program-position", "Position y and reference y_d", "y", "y_d", "y", "mm",
+       kMillimetresPerMetre},
       {"program-force", "Force F and reference F_d", "F", "F_d", "F", "N", 1.0},
-      {"program-velocity", "Velocity v and reference v_d", "v", "v_d", "v", "mm/s", 1e3},
+      {"program-velocity", "Velocity v and reference v_d", "v", "v_d", "v", "mm/s",
+       kMillimetresPerMetre},
       {"program-acceleration", "Acceleration a and reference a_d", "a", "a_d", "a", "m/s^2", 1.0},
   };
   section.AddHeading("program-charts", "Time histories");

@@ -12,6 +12,7 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
+#include "bumpless/app/result_json.h"
 #include "bumpless/app/atomic_file.h"
 #include "bumpless/app/command.h"
 #include "bumpless/io/config.h"
@@ -45,24 +46,6 @@ struct CompareFlags {
   std::vector<double> tuned_widths;
   int threads = 0;  // policies run at once; 0: all cores
 };
-
-nlohmann::ordered_json Number(double x) {
-  if (!std::isfinite(x)) return nullptr;
-  return x;
-}
-
-// One direction's worst switch; null when the run did not complete.
-nlohmann::ordered_json Peaks(const std::optional<SwitchPeaks>& p) {
-  if (!p) return nullptr;
-  nlohmann::ordered_json j;
-  j["switches"] = p->count;
-  j["peak_force_deviation_N"] = Number(p->force_deviation);
-  j["peak_velocity_m_s"] = Number(p->velocity);
-  j["acceleration_jump_m_s2"] = Number(p->acceleration_jump);
-  j["peak_acceleration_m_s2"] = Number(p->acceleration);
-  j["peak_jerk_m_s3"] = Number(p->jerk);
-  return j;
-}
 
 int RunCompare(const CompareFlags& flags, std::ostream& out, std::ostream& err) {
   return RunReportingErrors(err, [&] {
@@ -148,13 +131,13 @@ int RunCompare(const CompareFlags& flags, std::ostream& out, std::ostream& err) 
         a["y_sp_m"] = f.y_sp;
         a["rest"] = std::string(ToString(f.analysis.rest));
         a["comes_to_rest"] = ComesToRest(f.analysis.rest);
-        a["loop_reaction"] = Number(f.analysis.c);
-        a["felt_coulomb_N"] = Number(f.analysis.felt_coulomb);
-        a["felt_static_N"] = Number(f.analysis.felt_static);
-        a["band_m"] = Number(f.analysis.band);
-        a["cycle_position_m"] = Number(f.analysis.cycle_position);
-        a["cycle_velocity_m_s"] = Number(f.analysis.cycle_velocity);
-        a["cycle_force_N"] = Number(f.analysis.cycle_force);
+        a["loop_reaction"] = JsonNumber(f.analysis.c);
+        a["felt_coulomb_N"] = JsonNumber(f.analysis.felt_coulomb);
+        a["felt_static_N"] = JsonNumber(f.analysis.felt_static);
+        a["band_m"] = JsonNumber(f.analysis.band);
+        a["cycle_position_m"] = JsonNumber(f.analysis.cycle_position);
+        a["cycle_velocity_m_s"] = JsonNumber(f.analysis.cycle_velocity);
+        a["cycle_force_N"] = JsonNumber(f.analysis.cycle_force);
         a["message"] = f.analysis.message;
         j["residual_friction"].push_back(std::move(a));
       }
@@ -164,13 +147,13 @@ int RunCompare(const CompareFlags& flags, std::ostream& out, std::ostream& err) 
         p["policy"] = r.name;
         p["status"] = std::string(ToString(r.status));
         const std::optional<double> worst = r.peak_force_deviation();
-        p["peak_force_deviation_N"] = worst ? Number(*worst) : nullptr;
-        p["switch_back"] = Peaks(r.switch_back);
-        p["switch_to_force"] = Peaks(r.switch_to_force);
-        p["dead_zone_s"] = Number(r.dead_zone);
-        p["cycle_time_s"] = Number(r.cycle_time);
+        p["peak_force_deviation_N"] = worst ? JsonNumber(*worst) : nullptr;
+        p["switch_back"] = ToJson(r.switch_back);  // null when not completed
+        p["switch_to_force"] = ToJson(r.switch_to_force);
+        p["dead_zone_s"] = JsonNumber(r.dead_zone);
+        p["cycle_time_s"] = JsonNumber(r.cycle_time);
         p["move_peak_jerk_m_s3"] = r.status == SimulationStatus::kCompleted
-                                       ? Number(r.move_peak_jerk)
+                                       ? JsonNumber(r.move_peak_jerk)
                                        : nlohmann::ordered_json(nullptr);
         p["all_dead_zones_feasible"] =
             r.all_feasible ? nlohmann::ordered_json(*r.all_feasible) : nullptr;

@@ -21,6 +21,7 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
+#include "bumpless/app/result_json.h"
 #include "bumpless/app/atomic_file.h"
 #include "bumpless/app/command.h"
 #include "bumpless/app/robustness_command.h"
@@ -68,11 +69,6 @@ struct RobustnessFlags {
   std::string json;
   bool quiet = false;
 };
-
-nlohmann::ordered_json Number(double x) {
-  if (!std::isfinite(x)) return nullptr;
-  return x;
-}
 
 [[noreturn]] void FailFlag(std::string_view flag, std::string_view item, std::string_view what) {
   throw std::invalid_argument(fmt::format("{} {}: {}", flag, item, what));
@@ -353,10 +349,10 @@ int RunRobustness(const RobustnessFlags& flags, std::ostream& out, std::ostream&
         a["unknown"] = s.unknown;
         a["probability"] = s.probability;
         a["interval"] = {s.interval.lo, s.interval.hi};
-        a["margin_N"] = {{"known", s.margin.known},     {"min", Number(s.margin.min)},
-                         {"q01", Number(s.margin.q01)}, {"q05", Number(s.margin.q05)},
-                         {"q50", Number(s.margin.q50)}, {"q95", Number(s.margin.q95)},
-                         {"max", Number(s.margin.max)}, {"mean", Number(s.margin.mean)}};
+        a["margin_N"] = {{"known", s.margin.known},         {"min", JsonNumber(s.margin.min)},
+                         {"q01", JsonNumber(s.margin.q01)}, {"q05", JsonNumber(s.margin.q05)},
+                         {"q50", JsonNumber(s.margin.q50)}, {"q95", JsonNumber(s.margin.q95)},
+                         {"max", JsonNumber(s.margin.max)}, {"mean", JsonNumber(s.margin.mean)}};
         j["switches"].push_back(std::move(a));
       }
       j["worst_cases"] = nlohmann::ordered_json::array();
@@ -366,8 +362,8 @@ int RunRobustness(const RobustnessFlags& flags, std::ostream& out, std::ostream&
         a["seed"] = w.seed;
         a["status"] = std::string(ToString(w.status));
         a["switch"] = r.switches[w.worst_switch].id.name;
-        a["peak_N"] = Number(w.peak);
-        a["margin_N"] = Number(w.margin);
+        a["peak_N"] = JsonNumber(w.peak);
+        a["margin_N"] = JsonNumber(w.margin);
         nlohmann::ordered_json p;
         for (std::size_t k = 0; k < names.size(); ++k) p[names[k]] = w.parameters[k];
         a["parameters"] = std::move(p);

@@ -6,6 +6,8 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
+#include "bumpless/app/result_json.h"
+
 namespace bumpless::app {
 namespace {
 
@@ -13,11 +15,6 @@ template <typename... Args>
 void Line(fmt::memory_buffer& out, fmt::format_string<Args...> format, Args&&... args) {
   fmt::format_to(std::back_inserter(out), format, std::forward<Args>(args)...);
   out.push_back('\n');
-}
-
-nlohmann::ordered_json Number(double x) {
-  if (!std::isfinite(x)) return nullptr;
-  return x;
 }
 
 }  // namespace
@@ -81,63 +78,19 @@ std::string FormatResultJson(const SimulationResult& result, const RunInfo& info
   nlohmann::ordered_json doc;
   doc["status"] = ToString(result.status);
   doc["message"] = result.message;
-  doc["t_event_s"] = Number(result.t_event);
+  doc["t_event_s"] = JsonNumber(result.t_event);
   doc["seed"] = result.seed;
   doc["scenario"] = info.scenario;
   doc["csv"] = info.csv;
   doc["samples"] = result.samples;
-  doc["t_end_s"] = result.samples > 0 ? Number(result.t_last) : nlohmann::ordered_json(nullptr);
-  nlohmann::ordered_json switches = nlohmann::ordered_json::array();
-  for (const SwitchEvent& e : result.switches) {
-    nlohmann::ordered_json j;
-    j["index"] = e.index;
-    j["phase"] = e.phase;
-    j["t_s"] = Number(e.t);
-    j["from"] = ToString(e.from);
-    j["to"] = ToString(e.to);
-    j["reason"] = ToString(e.reason);
-    j["dead_zone_s"] = Number(e.dead_zone);
-    // A window the run did not see to its end has unknown peaks: null, never a partial value.
-    const auto peak = [&e](double x) {
-      return e.window_complete ? Number(x) : nlohmann::ordered_json(nullptr);
-    };
-    j["window_end_s"] = Number(e.window_end);
-    j["window_complete"] = e.window_complete;
-    j["peak_force_deviation_N"] = peak(e.peak_force_deviation);
-    j["peak_velocity_m_s"] = peak(e.peak_velocity);
-    j["acceleration_jump_m_s2"] = peak(e.acceleration_jump);
-    j["peak_acceleration_m_s2"] = peak(e.peak_acceleration);
-    j["peak_jerk_m_s3"] = peak(e.peak_jerk);
-    j["position_error_m"] = Number(e.position_error);
-    switches.push_back(std::move(j));
-  }
-  doc["switches"] = std::move(switches);
-  nlohmann::ordered_json phases = nlohmann::ordered_json::array();
-  for (const PhaseMetrics& p : result.phases) {
-    nlohmann::ordered_json j;
-    j["index"] = p.index;
-    j["mode"] = ToString(p.mode);
-    j["t_begin_s"] = Number(p.t_begin);
-    j["t_end_s"] = Number(p.t_end);
-    j["rms_error"] = Number(p.rms_error);
-    j["max_error"] = Number(p.max_error);
-    j["unit"] = p.mode == Mode::kPosition ? "m" : "N";  // of rms_error and max_error
-    phases.push_back(std::move(j));
-  }
-  doc["phases"] = std::move(phases);
-  nlohmann::ordered_json dead_zones = nlohmann::ordered_json::array();
-  for (const DeadZoneDecision& d : result.dead_zones) {
-    nlohmann::ordered_json j;
-    j["phase"] = d.phase;
-    j["t_zm_s"] = Number(d.t_zm);
-    j["y0_m"] = Number(d.y0);
-    j["v0_m_s"] = Number(d.v0);
-    j["width_s"] = Number(d.width);
-    j["feasible"] = d.feasible;
-    j["detail"] = d.detail;
-    dead_zones.push_back(std::move(j));
-  }
-  doc["dead_zones"] = std::move(dead_zones);
+  doc["t_end_s"] = result.samples > 0 ? JsonNumber(result.t_last) : nlohmann::ordered_json(nullptr);
+  // One JSON form per result type (result_json.h), as every command and the report write it.
+  doc["switches"] = nlohmann::ordered_json::array();
+  for (const SwitchEvent& e : result.switches) doc["switches"].push_back(ToJson(e));
+  doc["phases"] = nlohmann::ordered_json::array();
+  for (const PhaseMetrics& p : result.phases) doc["phases"].push_back(ToJson(p));
+  doc["dead_zones"] = nlohmann::ordered_json::array();
+  for (const DeadZoneDecision& d : result.dead_zones) doc["dead_zones"].push_back(ToJson(d));
   return doc.dump(2, ' ', false, nlohmann::ordered_json::error_handler_t::replace) + "\n";
 }
 

@@ -21,6 +21,7 @@
 #include <nlohmann/json.hpp>
 #include <toml++/toml.h>
 
+#include "bumpless/app/result_json.h"
 #include "bumpless/app/atomic_file.h"
 #include "bumpless/app/command.h"
 #include "bumpless/core/validation.h"
@@ -55,11 +56,6 @@ struct TuneFlags {
   std::string out_bench;
 };
 
-nlohmann::ordered_json Number(double x) {
-  if (!std::isfinite(x)) return nullptr;
-  return x;
-}
-
 nlohmann::ordered_json GainsJson(const ControllerOptions& c) {
   return {{"c1_1_s", c.position.c1},
           {"c2_1_s", c.position.c2},
@@ -75,12 +71,12 @@ nlohmann::ordered_json DeadZonesJson(const std::vector<optim::DeadZoneReport>& z
     out.push_back({{"scenario", d.scenario},
                    {"phase", d.phase},
                    {"switch", d.switch_index},
-                   {"analytic_s", d.analytic_feasible ? Number(d.analytic_width) : nullptr},
-                   {"minimal_s", d.minimal_found ? Number(d.minimal_width) : nullptr},
-                   {"tuned_s", Number(d.tuned_width)},
-                   {"peak_at_minimal_N", Number(d.peak_at_minimal)},
-                   {"peak_N", Number(d.peak)},
-                   {"entry_peak_N", Number(d.entry_peak)},
+                   {"analytic_s", d.analytic_feasible ? JsonNumber(d.analytic_width) : nullptr},
+                   {"minimal_s", d.minimal_found ? JsonNumber(d.minimal_width) : nullptr},
+                   {"tuned_s", JsonNumber(d.tuned_width)},
+                   {"peak_at_minimal_N", JsonNumber(d.peak_at_minimal)},
+                   {"peak_N", JsonNumber(d.peak)},
+                   {"entry_peak_N", JsonNumber(d.entry_peak)},
                    {"entry_within_F_tol", d.entry_within}});
   }
   return out;
@@ -209,8 +205,8 @@ int RunTune(const TuneFlags& flags, std::ostream& out, std::ostream& err) {
       j["nlopt_version"] = r.nlopt_version;
       j["gains_before"] = GainsJson(r.gains_before);
       j["gains"] = GainsJson(r.gains_after);
-      j["objective_initial_s"] = Number(r.objective_initial);
-      j["objective_s"] = Number(r.objective_best);
+      j["objective_initial_s"] = JsonNumber(r.objective_initial);
+      j["objective_s"] = JsonNumber(r.objective_best);
       j["evaluations"] = r.evaluations;
       j["simulations"] = r.simulations;
       j["wall_time_s"] = r.wall_time;
@@ -220,8 +216,8 @@ int RunTune(const TuneFlags& flags, std::ostream& out, std::ostream& err) {
         for (std::size_t i = 0; i < e.x.size(); ++i) x[r.variable_names[i]] = e.x[i];
         history.push_back({{"index", e.index},
                            {"x", x},
-                           {"objective_s", Number(e.objective)},
-                           {"max_violation", Number(e.max_violation)},
+                           {"objective_s", JsonNumber(e.objective)},
+                           {"max_violation", JsonNumber(e.max_violation)},
                            {"feasible", e.feasible}});
       }
       j["history"] = std::move(history);
@@ -229,9 +225,9 @@ int RunTune(const TuneFlags& flags, std::ostream& out, std::ostream& err) {
       for (const optim::ScenarioReport& sr : r.scenarios) {
         scenarios.push_back({{"index", sr.index},
                              {"stiffness_N_m", sr.grid.stiffness},
-                             {"max_peak_N", Number(sr.max_peak)},
-                             {"peak_u_V", Number(sr.peak_u)},
-                             {"spectral_radius", Number(sr.spectral_radius)},
+                             {"max_peak_N", JsonNumber(sr.max_peak)},
+                             {"peak_u_V", JsonNumber(sr.peak_u)},
+                             {"spectral_radius", JsonNumber(sr.spectral_radius)},
                              {"status", std::string(ToString(sr.simulation_status))}});
       }
       j["scenarios"] = std::move(scenarios);

@@ -12,6 +12,7 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
+#include "bumpless/app/result_json.h"
 #include "bumpless/app/atomic_file.h"
 #include "bumpless/app/command.h"
 #include "bumpless/io/config.h"
@@ -38,11 +39,6 @@ template <typename... Args>
 void Line(fmt::memory_buffer& out, fmt::format_string<Args...> format, Args&&... args) {
   fmt::format_to(std::back_inserter(out), format, std::forward<Args>(args)...);
   out.push_back('\n');
-}
-
-ordered_json Number(double x) {
-  if (!std::isfinite(x)) return nullptr;
-  return x;
 }
 
 std::string_view UnitOf(ResidualComponent c) {
@@ -91,13 +87,13 @@ template <typename Verification>
 void VerdictJson(ordered_json& j, const Verification& r) {
   j["verdict"] = std::string(optim::ToString(r.verdict));
   j["message"] = r.message;
-  j["margin"] = Number(r.resimulated_margin);
+  j["margin"] = JsonNumber(r.resimulated_margin);
   j["margin_unit"] = std::string(UnitOf(r.worst.component));
 }
 template <typename Verification>
 void ComponentMarginsJson(ordered_json& j, const Verification& r) {
-  j["margin_y_m"] = Number(r.margin_y);
-  j["margin_v_m_per_s"] = Number(r.margin_v);
+  j["margin_y_m"] = JsonNumber(r.margin_y);
+  j["margin_v_m_per_s"] = JsonNumber(r.margin_v);
 }
 template <typename Point>
 void WorstHeadJson(ordered_json& w, const Point& p) {
@@ -117,8 +113,8 @@ ordered_json ResidualJson(const ResidualRow& row) {
   j["y_sp_from"] = row.c->y_sp_declared ? "box" : "first force phase";
   BoundJson(j, *row.bound);
   VerdictJson(j, r);
-  j["margin_ipopt"] = Number(r.margin);
-  j["margin_envelope"] = Number(r.envelope_margin);
+  j["margin_ipopt"] = JsonNumber(r.margin);
+  j["margin_envelope"] = JsonNumber(r.envelope_margin);
   ComponentMarginsJson(j, r);
   j["starts_converged"] = r.starts_converged;
   j["starts_total"] = r.starts_total;
@@ -136,8 +132,8 @@ ordered_json ResidualJson(const ResidualRow& row) {
   w["eps_F_N"] = p.tolerances.eps_F;
   w["eps_y_m"] = p.tolerances.eps_y;
   w["eps_v_m_per_s"] = p.tolerances.eps_v;
-  w["T_bound_s"] = Number(p.T_bound);
-  w["tau_s"] = Number(p.tau);
+  w["T_bound_s"] = JsonNumber(p.T_bound);
+  w["tau_s"] = JsonNumber(p.tau);
   ordered_json e = ordered_json::array();
   for (double x : p.e_F.value) e.push_back(x);
   w["e_F_N"] = std::move(e);
@@ -188,8 +184,8 @@ ordered_json FrictionJson(const FrictionRow& row) {
                         {"F_S_N", p.F_S},
                         {"y0_m", p.y0},
                         {"v0_m_per_s", p.v0},
-                        {"T_bound_s", Number(p.T_bound)},
-                        {"tau_s", Number(p.tau)}});
+                        {"T_bound_s", JsonNumber(p.T_bound)},
+                        {"tau_s", JsonNumber(p.tau)}});
   j["worst"] = std::move(w);
   return j;
 }
@@ -396,9 +392,9 @@ int RunVerify(const VerifyArgs& args, std::ostream& out, std::ostream& err) {
         ordered_json k;
         k["verdict"] = std::string(optim::ToString(kappa->verdict));
         k["message"] = kappa->message;
-        k["margin_N"] = Number(kappa->resimulated_margin);
-        k["relative_margin"] = Number(kappa->relative_margin);
-        k["margin_ipopt_N"] = Number(kappa->margin);
+        k["margin_N"] = JsonNumber(kappa->resimulated_margin);
+        k["relative_margin"] = JsonNumber(kappa->relative_margin);
+        k["margin_ipopt_N"] = JsonNumber(kappa->margin);
         k["starts_converged"] = kappa->starts_converged;
         k["starts_total"] = kappa->starts_total;
         k["status"] = std::string(optim::ToString(kappa->status));
@@ -425,10 +421,10 @@ int RunVerify(const VerifyArgs& args, std::ostream& out, std::ostream& err) {
         j["model"] = std::string(ToString(r.model));
         j["status"] = std::string(ToString(r.status));
         ordered_json w = ordered_json::array();
-        for (double x : r.widths) w.push_back(Number(x));
+        for (double x : r.widths) w.push_back(JsonNumber(x));
         j["dead_zones_s"] = std::move(w);
-        j["peak_N"] = r.measured ? Number(r.peak) : ordered_json(nullptr);
-        j["peak_to_force_N"] = r.measured ? Number(r.peak_to_force) : ordered_json(nullptr);
+        j["peak_N"] = r.measured ? JsonNumber(r.peak) : ordered_json(nullptr);
+        j["peak_to_force_N"] = r.measured ? JsonNumber(r.peak_to_force) : ordered_json(nullptr);
         j["F_tol_N"] = r.F_tol;
         j["within"] = r.within();
         s.push_back(std::move(j));

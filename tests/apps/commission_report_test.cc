@@ -16,6 +16,8 @@
 
 #include "bumpless/app/commission.h"
 #include "bumpless/app/commission_report.h"
+#include "bumpless/app/result_json.h"
+#include "bumpless/app/run_summary.h"
 #include "bumpless/core/policy_comparison.h"
 #include "bumpless/io/config.h"
 
@@ -236,6 +238,45 @@ TEST(CommissionReportIdentificationTest, AnIntervalCutAtABoundIsFlagged) {
   const std::string html = RenderReportHtml(data, record);
   EXPECT_THAT(html, HasSubstr("robust CI cut at a bound"));
   EXPECT_THAT(html, HasSubstr("covariance CI cut at a bound"));
+}
+
+// Issue 12, one JSON form per result type: simulate --json and the report's program tables
+// write a SwitchEvent, PhaseMetrics and DeadZoneDecision through result_json.h; the report's mm
+// columns are the same numbers times 1e3.
+TEST(ResultJsonTest, SimulateAndTheReportWriteTheSameForm) {
+  CommissionRecord record = RecordWith(ValveOf(DefaultPlant(), CommissionSettings{}.free, nullptr));
+  record.run.program_scenario = DefaultScenario();
+  record.run.program = Simulate(record.run.program_scenario);
+  const SimulationResult& r = *record.run.program;
+  ASSERT_TRUE(r.ok()) << r.message;
+  const auto simulate = nlohmann::json::parse(FormatResultJson(r, {"default", "run.csv", ""}));
+  const auto report = nlohmann::json::parse(RenderReportJson(BuildReportData(record, "test")));
+  const auto& tables = report["sections"]["program"]["tables"];
+  ASSERT_EQ(simulate["switches"].size(), r.switches.size());
+  ASSERT_EQ(tables["switches"].size(), r.switches.size());
+  for (std::size_t i = 0; i < r.switches.size(); ++i) {
+    const nlohmann::json form = nlohmann::json::parse(ToJson(r.switches[i]).dump());
+    EXPECT_EQ(simulate["switches"][i], form);
+    const auto& row = tables["switches"][i];
+    EXPECT_EQ(row["t_s"], std::get<double>(ReportNumber(form["t_s"].get<double>())));
+    EXPECT_EQ(row["peak_velocity_mm_s"],
+              std::get<double>(ReportNumber(form["peak_velocity_m_s"].get<double>() * 1e3)));
+    EXPECT_EQ(row["position_error_mm"],
+              std::get<double>(ReportNumber(form["position_error_m"].get<double>() * 1e3)));
+    EXPECT_EQ(row["peak_force_deviation_N"],
+              std::get<double>(ReportNumber(form["peak_force_deviation_N"].get<double>())));
+  }
+  ASSERT_EQ(tables["dead_zones"].size(), r.dead_zones.size());
+  for (std::size_t i = 0; i < r.dead_zones.size(); ++i) {
+    const nlohmann::json form = nlohmann::json::parse(ToJson(r.dead_zones[i]).dump());
+    EXPECT_EQ(simulate["dead_zones"][i], form);
+    EXPECT_EQ(tables["dead_zones"][i]["y0_mm"],
+              std::get<double>(ReportNumber(form["y0_m"].get<double>() * 1e3)));
+  }
+  ASSERT_EQ(tables["phases"].size(), r.phases.size());
+  for (std::size_t i = 0; i < r.phases.size(); ++i) {
+    EXPECT_EQ(simulate["phases"][i], nlohmann::json::parse(ToJson(r.phases[i]).dump()));
+  }
 }
 
 }  // namespace

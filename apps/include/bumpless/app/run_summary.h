@@ -1,17 +1,17 @@
 // What `bumpless simulate` tells the user about a run: a short text summary for the terminal
 // and a JSON document for programs. Pure formatting: the same result gives the same bytes.
 //
-// JSON document (units as in simulator.h: s, m, m/s, m/s^2, N):
+// JSON document (SI, the unit in each key):
 //   {
-//     "status": "completed", "message": "...", "t_event": 0.0, "seed": 1,
+//     "status": "completed", "message": "...", "t_event_s": 0.0, "seed": 1,
 //     "scenario": "data/programs/default.toml", "csv": "bumpless-run.csv",
-//     "samples": 14601, "t_end": 14.6,
-//     "switches":   [{"index", "phase", "t", "from", "to", "reason", "dead_zone",
-//                     "peak_force_deviation", "peak_velocity", "acceleration_jump",
-//                     "position_error"}, ...],
-//     "phases":     [{"index", "mode", "t_begin", "t_end", "rms_error", "max_error"}, ...],
-//     "dead_zones": [{"phase", "t_zm", "y0", "v0", "width", "feasible", "detail"}, ...]
+//     "samples": 14601, "t_end_s": 14.6,
+//     "switches":   [SwitchEvent, ...],
+//     "phases":     [PhaseMetrics, ...],
+//     "dead_zones": [DeadZoneDecision, ...]
 //   }
+// each element in the one JSON form of its type (result_json.h) that the other commands and the
+// commissioning report use.
 // Non-finite numbers are written as null.
 #pragma once
 

@@ -1,0 +1,73 @@
+#include "bumpless/app/result_json.h"
+
+#include <cmath>
+#include <string>
+
+namespace bumpless::app {
+
+nlohmann::ordered_json JsonNumber(double x) {
+  if (!std::isfinite(x)) return nullptr;
+  return x;
+}
+
+nlohmann::ordered_json ToJson(const SwitchEvent& e) {
+  nlohmann::ordered_json j;
+  j["index"] = e.index;
+  j["phase"] = e.phase;
+  j["t_s"] = JsonNumber(e.t);
+  j["from"] = std::string(ToString(e.from));
+  j["to"] = std::string(ToString(e.to));
+  j["reason"] = std::string(ToString(e.reason));
+  j["dead_zone_s"] = JsonNumber(e.dead_zone);
+  // A window the run did not see to its end has unknown peaks: null, never a partial value.
+  const auto peak = [&e](double x) {
+    return e.window_complete ? JsonNumber(x) : nlohmann::ordered_json(nullptr);
+  };
+  j["window_end_s"] = JsonNumber(e.window_end);
+  j["window_complete"] = e.window_complete;
+  j["peak_force_deviation_N"] = peak(e.peak_force_deviation);
+  j["peak_velocity_m_s"] = peak(e.peak_velocity);
+  j["acceleration_jump_m_s2"] = peak(e.acceleration_jump);
+  j["peak_acceleration_m_s2"] = peak(e.peak_acceleration);
+  j["peak_jerk_m_s3"] = peak(e.peak_jerk);
+  j["position_error_m"] = JsonNumber(e.position_error);
+  return j;
+}
+
+nlohmann::ordered_json ToJson(const std::optional<SwitchPeaks>& p) {
+  if (!p) return nullptr;
+  nlohmann::ordered_json j;
+  j["switches"] = p->count;
+  j["peak_force_deviation_N"] = JsonNumber(p->force_deviation);
+  j["peak_velocity_m_s"] = JsonNumber(p->velocity);
+  j["acceleration_jump_m_s2"] = JsonNumber(p->acceleration_jump);
+  j["peak_acceleration_m_s2"] = JsonNumber(p->acceleration);
+  j["peak_jerk_m_s3"] = JsonNumber(p->jerk);
+  return j;
+}
+
+nlohmann::ordered_json ToJson(const PhaseMetrics& p) {
+  nlohmann::ordered_json j;
+  j["index"] = p.index;
+  j["mode"] = std::string(ToString(p.mode));
+  j["t_begin_s"] = JsonNumber(p.t_begin);
+  j["t_end_s"] = JsonNumber(p.t_end);
+  j["rms_error"] = JsonNumber(p.rms_error);
+  j["max_error"] = JsonNumber(p.max_error);
+  j["unit"] = p.mode == Mode::kPosition ? "m" : "N";  // of rms_error and max_error
+  return j;
+}
+
+nlohmann::ordered_json ToJson(const DeadZoneDecision& d) {
+  nlohmann::ordered_json j;
+  j["phase"] = d.phase;
+  j["t_zm_s"] = JsonNumber(d.t_zm);
+  j["y0_m"] = JsonNumber(d.y0);
+  j["v0_m_s"] = JsonNumber(d.v0);
+  j["width_s"] = JsonNumber(d.width);
+  j["feasible"] = d.feasible;
+  j["detail"] = d.detail;
+  return j;
+}
+
+}  // namespace bumpless::app
