@@ -49,6 +49,11 @@ double DescribingFunction(const PlantParams& plant, const PlantParams& model, do
   return 2.0 / std::numbers::pi * sum * h / 3.0;
 }
 
+// The sampled-data force law runs (controllers.h ForceLawNumerator: static valve only).
+bool SampledForceLawActive(const PlantParams& model, const ControllerOptions& controller) {
+  return controller.force.sampled_force_law && model.valve == ValveModel::kStatic;
+}
+
 // h_felt'(0) = (1 - c) F_S,p / v_t,p + c F_S,m / v_t,m [N s/m] (header, point 3).
 double FeltSlope(const PlantParams& plant, const PlantParams& model, double c) {
   return (1.0 - c) * plant.F_S / plant.v_t + c * model.F_S / model.v_t;
@@ -83,19 +88,22 @@ FrictionAnalysis AnalyseResidualFriction(const PlantParams& plant, const PlantPa
     throw std::invalid_argument("AnalyseResidualFriction.eps_F: must be a finite number >= 0 N");
   }
   FrictionAnalysis a;
-  // The loop's reaction c (header, point 1): e_F = c f at the law's rest equilibrium.
-  const double n0 = RestNumerator(model, controller, y_sp, 0.0, kProbeForce);
-  const double n1 = RestNumerator(model, controller, y_sp, kProbeForce, kProbeForce);
+  PlantParams linear = plant;
+  linear.F_C = linear.F_S = 0.0;
+  PlantParams linear_model = model;
+  linear_model.F_C = linear_model.F_S = 0.0;
+  // The loop's reaction c (header, points 1 and 5): e_F = c f at the law's rest equilibrium, f
+  // a force the model does not predict. Probed on the model without its friction: with it, the
+  // laws' friction term (LawFriction) reads a probe inside the band as held stiction (f_m = f),
+  // and the sampled law's nonlinear period reads the Tustin creep it starts; neither is the
+  // reaction to an unpredicted force, which the felt friction weighs.
+  const double n0 = RestNumerator(linear_model, controller, y_sp, 0.0, kProbeForce);
+  const double n1 = RestNumerator(linear_model, controller, y_sp, kProbeForce, kProbeForce);
   const double e = -n0 / ((n1 - n0) / kProbeForce);
   a.c = e / kProbeForce;
   a.horizon = a.c * controller.force.K_f * model.M / (VelocityPressureGain(model, y_sp) * model.S);
   a.felt_coulomb = (1.0 - a.c) * plant.F_C + a.c * model.F_C;
   a.felt_static = (1.0 - a.c) * plant.F_S + a.c * model.F_S;
-
-  PlantParams linear = plant;
-  linear.F_C = linear.F_S = 0.0;
-  PlantParams linear_model = model;
-  linear_model.F_C = linear_model.F_S = 0.0;
   a.load = AnalyseSampledForceLoop(linear, linear_model, controller, y_sp).load;
   const double wn = std::sqrt(plant.k / a.load.M);
   const bool overdamped = a.load.b * a.load.b >= 4.0 * plant.k * a.load.M;
@@ -145,8 +153,15 @@ FrictionAnalysis AnalyseResidualFriction(const PlantParams& plant, const PlantPa
         << a.felt_coulomb << " N, phi_S = " << a.felt_static
         << " N); the residual motion never comes to rest, predicted amplitude " << a.cycle_position
         << " m, " << a.cycle_velocity << " m/s, force swing " << a.cycle_force
-        << " N. Identify the friction (so that the model carries it), or use a "
-           "configuration whose loop does not reverse it (no velocity prediction)";
+        << " N. Identify the friction (so that the model carries it)";
+    if (SampledForceLawActive(model, controller)) {
+      // Header, point 5: the sampled law predicts the hold whatever velocity_prediction says.
+      msg << "; the sampled force law reverses it in every configuration (c = " << a.c
+          << ", the hold's prediction of an unpredicted force), so only a model that carries "
+             "the friction cures it";
+    } else {
+      msg << ", or use a configuration whose loop does not reverse it (no velocity prediction)";
+    }
   }
   a.message = msg.str();
   return a;

@@ -76,3 +76,8 @@ bumpless_add_test(friction_rest_test
 bumpless_add_test(switch_trace_test
   SOURCES switch_trace_test.cc
   LIBRARIES bumpless::core)
+
+# The friction analyses under the sampled-data force law (issue 14; friction.h point 5).
+bumpless_add_test(sampled_law_friction_test
+  SOURCES sampled_law_friction_test.cc
+  LIBRARIES bumpless::core)

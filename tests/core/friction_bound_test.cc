@@ -12,7 +12,8 @@
 // controllers a model without the friction: where the analysis says the loop reverses it
 // (limit cycle or relaxation), the simulated motion must persist (its velocity over the last
 // second at least half the predicted cycle velocity V*), and where it says it rests, the run
-// must enter the set.
+// must enter the set. Both force laws: the continuous-time one and the sampled-data one
+// (controllers.h, ForceGains::sampled_force_law; friction.h, point 5), the same seeded cases.
 #include <algorithm>
 #include <cmath>
 #include <random>
@@ -45,7 +46,10 @@ double EntryTime(const testing::DeadZoneRun& run, double X, double eps_v) {
   return last;
 }
 
-TEST(FrictionBoundTest, TheTimeToEnterTheToleranceSetIsNeverExceeded) {
+// The cases under the force law of `controller` (the continuous-time law, or the sampled-data
+// law: friction.h, point 5).
+void CheckTheBound(const ControllerOptions& controller) {
+  const bool sampled = controller.force.sampled_force_law;
   std::mt19937_64 rng(kSeed);
   std::uniform_real_distribution<double> unit(0.0, 1.0);
   const auto log_uniform = [&](double lo, double hi) { return lo * std::pow(hi / lo, unit(rng)); };
@@ -70,7 +74,6 @@ TEST(FrictionBoundTest, TheTimeToEnterTheToleranceSetIsNeverExceeded) {
     const bool friction_known = unit(rng) < 0.75;
     PlantParams model = plant;
     if (!friction_known) model.F_C = model.F_S = 0.0;
-    const ControllerOptions controller;  // default: half-sample prediction
     const FrictionAnalysis a = AnalyseResidualFriction(plant, model, controller, y_sp, kEpsF);
     SwitchingOptions sw;
     sw.eps_F = kEpsF;
@@ -93,7 +96,10 @@ TEST(FrictionBoundTest, TheTimeToEnterTheToleranceSetIsNeverExceeded) {
     const double entry = EntryTime(run, X, eps_v);
     if (friction_known) {
       ++known;
-      ASSERT_TRUE(ComesToRest(a.rest)) << a.message;
+      if (!ComesToRest(a.rest)) {
+        ADD_FAILURE() << a.message;
+        return;
+      }
       if (!(bound >= entry)) {
         ++violations;
         worst << "case " << i << ": bound " << bound << " s < simulated " << entry << " s ("
@@ -110,11 +116,16 @@ TEST(FrictionBoundTest, TheTimeToEnterTheToleranceSetIsNeverExceeded) {
     } else {
       ++unknown;
       // Rest predicted: the run enters the set. No rest predicted: the motion persists, its
-      // velocity over the last second at least half the predicted V* (a small cycle may live
-      // inside the tolerance set).
+      // velocity over the window at least half the predicted V* (a small cycle may live inside
+      // the tolerance set). The window is the last second under the continuous law. Under the
+      // sampled law the reaction is larger (c = 1.6 to 2.6) and its relaxation oscillations
+      // creep for seconds between the fast swings (case 383: +-0.16 m, a period of about 7 s,
+      // 11 to 20 mm/s of creep over the whole 6 s run, V* = 0.29 m/s): the window is then the
+      // run after its first second, or else the run must still be outside the set at its end.
+      const double window_start = sampled ? 1.0 : run.t.back() - 1.0;  // [s]
       double v_last = 0.0;
       for (std::size_t j = 0; j < run.t.size(); ++j) {
-        if (run.t[j] >= run.t.back() - 1.0) v_last = std::max(v_last, std::abs(run.v[j]));
+        if (run.t[j] >= window_start) v_last = std::max(v_last, std::abs(run.v[j]));
       }
       const bool rests = std::isfinite(entry);
       bool ok = false;
@@ -122,7 +133,7 @@ TEST(FrictionBoundTest, TheTimeToEnterTheToleranceSetIsNeverExceeded) {
         ok = rests;
       } else {
         ++no_rest;
-        ok = a.cycle_velocity > 0.0 && v_last >= 0.5 * a.cycle_velocity;
+        ok = a.cycle_velocity > 0.0 && (v_last >= 0.5 * a.cycle_velocity || (sampled && !rests));
         cycle_ratio_min = std::min(cycle_ratio_min, v_last / a.cycle_velocity);
         cycle_ratio_max = std::max(cycle_ratio_max, v_last / a.cycle_velocity);
       }
@@ -130,23 +141,24 @@ TEST(FrictionBoundTest, TheTimeToEnterTheToleranceSetIsNeverExceeded) {
         ++recognised;
       } else {
         worst << "case " << i << " (friction unknown): analysis '" << ToString(a.rest)
-              << "', simulation " << (rests ? "rests" : "does not rest") << ", last-second |v| "
+              << "', simulation " << (rests ? "rests" : "does not rest") << ", window |v| "
               << v_last << " m/s (" << a.message << ")\n";
       }
     }
   }
-  RecordProperty("cases", kCases);
-  RecordProperty("known", known);
-  RecordProperty("violations", violations);
-  RecordProperty("ratio_min", std::to_string(ratio_min));
-  RecordProperty("ratio_mean", std::to_string(ratio_count ? ratio_sum / ratio_count : 0.0));
-  RecordProperty("ratio_max", std::to_string(ratio_max));
-  RecordProperty("unknown", unknown);
-  RecordProperty("no_rest_predicted", no_rest);
-  RecordProperty("recognised", recognised);
-  RecordProperty("skipped", skipped);
-  RecordProperty("cycle_ratio_min", std::to_string(cycle_ratio_min));
-  RecordProperty("cycle_ratio_max", std::to_string(cycle_ratio_max));
+  ::testing::Test::RecordProperty("cases", kCases);
+  ::testing::Test::RecordProperty("known", known);
+  ::testing::Test::RecordProperty("violations", violations);
+  ::testing::Test::RecordProperty("ratio_min", std::to_string(ratio_min));
+  ::testing::Test::RecordProperty("ratio_mean",
+                                  std::to_string(ratio_count ? ratio_sum / ratio_count : 0.0));
+  ::testing::Test::RecordProperty("ratio_max", std::to_string(ratio_max));
+  ::testing::Test::RecordProperty("unknown", unknown);
+  ::testing::Test::RecordProperty("no_rest_predicted", no_rest);
+  ::testing::Test::RecordProperty("recognised", recognised);
+  ::testing::Test::RecordProperty("skipped", skipped);
+  ::testing::Test::RecordProperty("cycle_ratio_min", std::to_string(cycle_ratio_min));
+  ::testing::Test::RecordProperty("cycle_ratio_max", std::to_string(cycle_ratio_max));
   std::cout << "friction bound: " << known << " known-friction cases, " << violations
             << " violations, bound / simulated in [" << ratio_min << ", " << ratio_max << "], mean "
             << (ratio_count ? ratio_sum / ratio_count : 0.0) << "; " << unknown
@@ -157,6 +169,16 @@ TEST(FrictionBoundTest, TheTimeToEnterTheToleranceSetIsNeverExceeded) {
   EXPECT_EQ(recognised, unknown) << worst.str();
   EXPECT_GE(known, 1000);
   EXPECT_GT(no_rest, 0);
+}
+
+TEST(FrictionBoundTest, TheTimeToEnterTheToleranceSetIsNeverExceeded) {
+  CheckTheBound(ControllerOptions{});  // default: half-sample prediction
+}
+
+TEST(FrictionBoundTest, TheTimeToEnterTheToleranceSetIsNeverExceededUnderTheSampledLaw) {
+  ControllerOptions controller;
+  controller.force.sampled_force_law = true;
+  CheckTheBound(controller);
 }
 
 }  // namespace

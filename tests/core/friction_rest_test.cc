@@ -129,6 +129,39 @@ TEST(FrictionRestTest, ForceLawsFrictionTermDoesNotSwitchOnANoisyVelocity) {
   }
 }
 
+// The sampled-data force law (controllers.h, ForceGains::sampled_force_law) predicts the held
+// period, with the friction in the model's nonlinear period. There the difference to the
+// frictionless law is no friction term: the frictionless prediction carries the compression flow
+// Kh v Ts of the noisy velocity in full (about 16 N per mm/s), while the model with the friction
+// stops a load with |v| ~ v_t within 0.1 ms (slope F_S / v_t) and carries little of it. So the
+// difference follows sign(v) because the frictionless law's noise does. The measure of switching
+// here is the law's own departure from its noise-free command: a term that switched on sign(v)
+// would add about 2 c F_S (c ~ 1.6, friction.h point 5) to what the noisy velocity does to the
+// frictionless law; the law with the friction must depart less than that one (measured: worst
+// 23 to 28 N against 49 N).
+TEST(FrictionRestTest, SampledForceLawIsNoNoisierWithTheFrictionThanWithout) {
+  const PlantParams model = WithFriction(kFriction);
+  PlantParams frictionless = model;
+  frictionless.F_C = frictionless.F_S = 0.0;
+  ControllerOptions o;
+  o.force.sampled_force_law = true;
+  const ForceReference r{LoadForce(model, 0.05, 0.0), 0.0};
+  for (double f_net : {0.0, 10.0, -10.0}) {
+    const State rest = RestState(model, 0.05, f_net);
+    const auto command = [&](const PlantParams& m) {
+      return [&](const State& x) { return m.S * ForceLawNumerator(m, o, x, r) * o.Ts; };
+    };
+    const TermSpread with = Spread(rest, model.F_S, command(model));
+    const TermSpread without = Spread(rest, model.F_S, command(frictionless));
+    const std::string where = "f_net = " + std::to_string(f_net) + " N: with the friction " +
+                              Describe(with) + "; frictionless " + Describe(without);
+    RecordProperty("sampled_force_f_net_" + std::to_string(static_cast<int>(f_net)), where);
+    std::printf("%s\n", where.c_str());
+    EXPECT_LT(with.worst, without.worst) << where;
+    EXPECT_LE(with.share, without.share) << where;
+  }
+}
+
 // The closed loop: the position law holding y_d = 50 mm at rest, the plant with its friction
 // (known to the law), integrated by RK4 at 10 us under the held command, seeded sensor noise fed
 // back (sigma_v [m/s], a differentiated encoder; sigma_y = 1 um). The load slips now and then:

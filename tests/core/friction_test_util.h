@@ -50,7 +50,7 @@ inline Cycle MeasureDeadZoneCycle(Scenario s, double width) {
 /// plant integrated by RK4 at h [s] under the held command; (y - y_sp, v) at every control
 /// instant up to t_end [s]. Stops early (returns what it has) if the state leaves the domain.
 struct DeadZoneRun {
-  std::vector<double> t, y, v;  // [s], [m], [m/s]
+  std::vector<double> t, y, v, e_F;  // [s], [m], [m/s], F - F0 [N]
   bool ok = true;
 };
 
@@ -71,6 +71,7 @@ inline DeadZoneRun RunDeadZone(const PlantParams& plant, const PlantParams& mode
     run.t.push_back(static_cast<double>(k) * controller.Ts);
     run.y.push_back(x[kY] - y_sp);
     run.v.push_back(x[kV]);
+    run.e_F.push_back(HydraulicForce(plant, x) - r.F);
     const double u = law.Compute(x, r).u;
     const auto rhs = [&plant, u](const State& s) { return PlantDerivative(plant, s, u); };
     for (int i = 0; i < n; ++i) x = Rk4Step(rhs, x, controller.Ts / n);

@@ -129,7 +129,12 @@
 // sticks, changes it by up to 2 F_C within |v| < v_t, far inside one period; the compression flow
 // of the velocity lost then misses Kh v Ts / 2 of force), so P is then taken from the model's own
 // nonlinear period (PlantDerivative, RK4 with h (b + F_S / v_t) / M <= 1, at least
-// kSampledLawSteps steps, the linear solution's command held) less G c. Without friction in the
+// kSampledLawSteps steps): the law's equation is solved on it by a Newton step with the linear
+// gain from the linear solution's command, then a secant step through both nonlinear periods.
+// The secant matters at a load held or creeping on the friction's steep slope: the command's force
+// then does not accelerate the load, the gain on c is about tau, not the frictionless G(tau), and
+// the Newton step alone left a persistent force error (40 to 100 N at a creeping load with 56 N
+// of stiction, M = 3 kg, k = 4e4 N/m: friction.h point 5). Without friction in the
 // model the linear prediction is used alone. The floor that remains (friction_sweep_test): half
 // the bulge, R / 2 ~ Kh |a| Ts^2 / 16 (the sweep's position-to-force peaks are 0.89 to 1.12 times
 // it, |a| the switch window's peak), so a held command cannot track a sine that accelerates the
@@ -380,20 +385,34 @@ T SampledForceLawNumerator(const PlantParamsT<T>& model, const ControllerOptions
   // misses. The free response is then taken from the model's own nonlinear period (RK4,
   // kSampledLawSteps steps, the linear solution's command held), less the linear gain's share.
   if (ValueOf(model.F_S) > 0.0) {
-    const T u0 = c / model.S / ValveInputGain(model, x[kY], x[kP1], x[kP2], c >= T(0));
-    const auto f = [&](const StateT<T>& z) { return PlantDerivative<T, 4>(model, z, u0); };
     // Steps: h (b + F_S / v_t) / M <= 1 (RK4 is stable to 2.78 on the friction's slope at rest).
     const double slope = ValueOf((model.b + model.F_S / model.v_t) / model.M);  // [1/s]
     const int half = std::max(kSampledLawSteps / 2, static_cast<int>(std::ceil(0.5 * Ts * slope)));
-    StateT<T> z = x;
-    T F_half = F;
-    for (int i = 0; i < 2 * half; ++i) {
-      z = Rk4Step(f, z, Ts / (2 * half));
-      if (i + 1 == half) F_half = HydraulicForce(model, z);
-    }
-    const T En_half = F_half - G_half * c - T(r.F + r.dF * 0.5 * Ts);
-    const T En_one = HydraulicForce(model, z) - G_one * c - T(r.F + r.dF * Ts);
-    c = (T(w0) * e_k - T(w1) * En_one - T(wh) * En_half) / den;
+    // The law's equation's residual w1 E(Ts) + wh E(Ts/2) - w0 e_k [N] over the model's
+    // nonlinear period with the rate c held.
+    const auto residual = [&](const T& rate) {
+      const T u0 = rate / model.S / ValveInputGain(model, x[kY], x[kP1], x[kP2], rate >= T(0));
+      const auto f = [&](const StateT<T>& z) { return PlantDerivative<T, 4>(model, z, u0); };
+      StateT<T> z = x;
+      T F_half = F;
+      for (int i = 0; i < 2 * half; ++i) {
+        z = Rk4Step(f, z, Ts / (2 * half));
+        if (i + 1 == half) F_half = HydraulicForce(model, z);
+      }
+      return T(w1) * (HydraulicForce(model, z) - T(r.F + r.dF * Ts)) +
+             T(wh) * (F_half - T(r.F + r.dF * 0.5 * Ts)) - T(w0) * e_k;
+    };
+    // A Newton step with the linear gain den from the linear solution, then a secant step
+    // through both nonlinear periods: the linear gain is the frictionless load's, which a load
+    // held or creeping on the friction's steep slope does not have (the command's force then
+    // does not accelerate it: the gain is about Ts, not den), and a Newton step alone left the
+    // fixed point off by (1 - den / gain) of the correction (friction.h, point 5: 40 to 100 N of
+    // persistent force error at a creeping load, friction_bound_test under the sampled law).
+    const T c_a = c, R_a = residual(c_a);
+    const T c_b = c_a - R_a / den, R_b = residual(c_b);
+    c = c_b;
+    const T dR = R_b - R_a, dc = c_b - c_a;
+    if (ValueOf(dc) != 0.0 && ValueOf(dR / dc) > 0.0) c = c_b - R_b * dc / dR;
   }
   return c / model.S;
 }

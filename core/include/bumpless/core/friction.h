@@ -54,6 +54,53 @@
 //    for v >= 0 when F_S >= F_C, so the root v_c of b v + F_C tanh(v / v_t) = f (monotone in
 //    v, one root) bounds it: CreepVelocityBound. Without dry friction in the model it is
 //    f / b, the linear motion's, which the envelope already carries: 0 is returned then.
+// 5. The sampled-data force law (controllers.h, ForceGains::sampled_force_law). It has no
+//    velocity feed-forward to mis-time: it predicts the held period with the model's linear
+//    period, z = (y, v, F), dz/dt = A z + d + e_F c_u, A = [[0, 1, 0], [-k/M, -b/M, 1/M],
+//    [0, -Kh, 0]], d = (0, -(L_0 + h_a) / M, 0), and chooses the held rate c_u from
+//      w1 E(Ts) + wh E(Ts/2) = w0 e_k,   w1 = (3 + phi) / 4, wh = (1 - phi) / 2,
+//      w0 = (1 + 3 phi) / 4,  phi = exp(-K_f Ts),   w1 + wh - w0 = 1 - phi.
+//    A force f_p on the plant (its friction) that the model does not predict (its h_a = f_m)
+//    makes the model's acceleration a_m = a + (f_p - f_m) / M. Since exp(A tau) z0 - z0 =
+//    int_0^tau exp(A s) ds A z0, the predicted period differs from the load's by the response
+//    to that extra acceleration, held over the period:
+//      E_pred(tau) = E(tau) + (a_m - a) Gamma(tau),   Gamma(tau) = e_F^T int_0^tau exp(A s) ds e_v
+//    (Gamma = -Kh tau^2 / 2 (1 + O((w_h tau)^2)), [N s^2/m]). At the loop's equilibrium the
+//    load's force is steady, E(0) = E(Ts/2) = E(Ts) = e_F (a load at rest, or sliding at a steady
+//    v whose compression flow Kh v the prediction carries), so the law's equation gives
+//      (1 - phi) e_F = -(w1 Gamma(Ts) + wh Gamma(Ts/2)) (f_p - f_m) / M:
+//      e_F = c (f_p - f_m),   c = -(w1 Gamma(Ts) + wh Gamma(Ts/2)) / ((1 - phi) M)
+//                               ~ Kh Ts^2 (7 + phi) / (16 (1 - phi) M)   (leading order),
+//    the structure of point 1 with this c. 1.58 at y_sp = 50 mm on the default bench (K_f =
+//    1000 1/s; the leading order says 1.96: w_h Ts ~ 2 is not small), 4.0 at the paper's K_f =
+//    300 1/s; as Ts -> 0 it tends to point 1's Kh Ts / (2 K_f M), the same half-sample error.
+//    velocity_prediction does not enter: the sampled law predicts the hold in every
+//    configuration. c falls with K_f towards -(3 Gamma(Ts) / 4 + Gamma(Ts/2) / 2) / M (0.96 on
+//    the default bench; 1.01 at K_f = 3000 1/s, 11 at 100 1/s) and grows with Kh away from
+//    mid-stroke (1.47 at y = 0, 2.0 at +-0.1 m). Hence:
+//    - friction known (h_m = h_p: the law's held h_a is the plant's stiction at rest, its
+//      nonlinear period the plant's friction when sliding): h_felt = h_p, e_F = 0, and points 2
+//      and 4 hold unchanged (kStops / kCreeps, band X_b, TimeToRestBand). e_F = 0 needs the law
+//      to solve its equation on the nonlinear period (controllers.h: the secant step): a load
+//      held or creeping on the friction's steep slope takes the commanded force without moving,
+//      and the frictionless gain G(tau) alone left e_F = (1 - G / tau)-share of the correction
+//      standing (a creep with 40 to 100 N of e_F that broke away after 1.2 s, the one violation
+//      of 1013 cases in friction_bound_test before the secant);
+//    - friction unknown (h_m = 0): h_felt = (1 - c) h_p reversed (c > 1), point 3's limit cycle
+//      or relaxation, in the paper's configuration too (which the continuous law's c = 0 spared).
+//      A stuck load is no rest either: stuck, f_p = e_F - k x, so de_F/dt ~ -K_f ((1 - c) e_F +
+//      c k x) grows for c > 1 until f_p passes the stiction, whatever F_S (c < 1, e.g. M = 30 kg,
+//      it is the equilibrium e_F = c f_p);
+//    - the rest condition, the band and the time-to-rest bound are points 2-4 with this c and
+//      with (M_eff, b_eff) of the sampled law's own loop: the sampled residual model
+//      (sampled_model.h) linearises ForceLawNumerator, which is the sampled law when it is on.
+//    c is probed from the law's code (AnalyseResidualFriction) on the model without its friction:
+//    with it, the laws' friction term reads a probe inside the band as held stiction (f_m = f) and
+//    the sampled law's nonlinear period reads the Tustin creep; neither is the reaction to an
+//    unpredicted force. H is then reported as the equivalent horizon c K_f M / Kh.
+//    Checked against the closed loop in sampled_law_friction_test.cc (c against the stuck load
+//    and Gamma, the limit cycle, the rest with known friction, the residual model's motion) and
+//    friction_bound_test.cc (the time-to-rest bound under the sampled law).
 //
 // Symbols: c [1], H [s], Kh [N/m], K_f [1/s], M, M_eff [kg], b_eff [N s/m], k [N/m], phi_C,
 // phi_S, eps_F [N], X_b, eps_y [m], V*, eps_v [m/s], w_n = sqrt(k / M_eff) [1/s].
@@ -82,7 +129,8 @@ bool ComesToRest(ResidualRest r);
 
 struct FrictionAnalysis {
   double c = 0.0;               // the loop's friction reaction, e_F = c (f_p - f_m) [1]
-  double horizon = 0.0;         // H of the force law's prediction [s]
+  double horizon = 0.0;         // H of the force law's prediction (sampled law: the equivalent
+                                // horizon c K_f M / Kh, point 5) [s]
   double felt_coulomb = 0.0;    // phi_C [N]
   double felt_static = 0.0;     // phi_S [N]
   ResidualLoad load;            // the frictionless sampled residual load (M_eff, b_eff, k)
