@@ -262,5 +262,57 @@ TEST(FrictionRestTest, TheHoldsFrictionTermDoesNotFollowTheNoise) {
   }
 }
 
+// The closed loop in the dead zone (issue 14, point 5, with sensor noise on): the force law
+// holding F0 at y_sp = 50 mm, the plant with 20 N of friction known to the law, seeded noise fed
+// back (sigma_v [m/s], sigma_y = 1 um), RK4 at 10 us under the held command; the spread (std) of
+// F - F0 over 0.1..1 s against the same run without friction. A friction term that switched on
+// sign(v) would add about 2 c F_S of swing to the noise's own; the sampled-data law's holds F0
+// more steadily with the friction than without (measured std 0.36 / 4.75 / 24.3 N against 0.96 /
+// 9.53 / 28.5 N at sigma_v = 0.1 / 1 / 3 mm/s, seed 3): the model's friction stops the
+// noisy velocity in its predicted period instead of compensating its compression flow.
+double DeadZoneForceSpread(double friction, double sigma_v, std::uint64_t seed) {
+  const PlantParams plant = WithFriction(friction);
+  ControllerOptions o;
+  o.force.sampled_force_law = true;
+  const ForceController law(plant, o);
+  const ForceReference r{LoadForce(plant, 0.05, 0.0), 0.0};
+  State x = RestState(plant, 0.05, 0.0);
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<double> unit(0.0, 1.0);
+  std::vector<double> e;
+  for (int k = 0; k < 1000; ++k) {
+    State measured = x;
+    measured[kY] += 1e-6 * unit(rng);
+    measured[kV] += sigma_v * unit(rng);
+    const double u = law.Compute(measured, r).u;
+    const auto rhs = [&plant, u](const State& s) { return PlantDerivative(plant, s, u); };
+    for (int i = 0; i < 100; ++i) x = Rk4Step(rhs, x, o.Ts / 100);
+    EXPECT_EQ(CheckDomain(plant, x), DomainViolation::kNone);
+    if (k >= 100) e.push_back(HydraulicForce(plant, x) - r.F);
+  }
+  double mean = 0.0, var = 0.0;
+  for (double v : e) mean += v;
+  mean /= static_cast<double>(e.size());
+  for (double v : e) var += (v - mean) * (v - mean);
+  return std::sqrt(var / static_cast<double>(e.size()));
+}
+
+TEST(FrictionRestTest, TheSampledLawsDeadZoneHoldDoesNotChatterWithNoise) {
+  for (double sigma_v : {1e-4, 1e-3, 3e-3}) {
+    for (std::uint64_t seed : {3u, 11u}) {
+      const double known = DeadZoneForceSpread(kFriction, sigma_v, seed);
+      const double frictionless = DeadZoneForceSpread(0.0, sigma_v, seed);
+      char line[160];
+      std::snprintf(line, sizeof line,
+                    "sampled law, dead zone, sigma_v %.0e m/s, seed %llu: std F %.4g N "
+                    "(frictionless %.4g N)",
+                    sigma_v, static_cast<unsigned long long>(seed), known, frictionless);
+      RecordProperty("dead_zone_" + std::to_string(sigma_v) + "_" + std::to_string(seed), line);
+      std::printf("%s\n", line);
+      EXPECT_LT(known, frictionless) << line;
+    }
+  }
+}
+
 }  // namespace
 }  // namespace bumpless
