@@ -70,6 +70,8 @@ commissioning::CommissioningOptions CommissioningOptionsFor(const CommissionOpti
   commissioning::CommissioningOptions o;
   o.bench = inputs.bench.scenario;
   o.settings = inputs.bench.commission;
+  if (options.robust_target) o.settings.robust_target = *options.robust_target;
+  if (options.robust_samples) o.settings.robust_samples = *options.robust_samples;
   o.seed = options.seed;
   o.tune_gains = options.tune_gains;
   o.threads = options.threads;

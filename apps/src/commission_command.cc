@@ -8,6 +8,7 @@
 #include <exception>
 #include <filesystem>
 #include <memory>
+#include <optional>
 #include <string>
 #include <system_error>
 #include <vector>
@@ -38,6 +39,12 @@ with --tune-gains also c1, c2, c3, K_f), verify (until the Ipopt verifier lands:
 check of the switch-back peaks against F_tol at k_hat x verify_stiffness_factors), simulate
 (the program with analytic switching, sampled residual model, on the identified plant),
 compare (every switching policy). A failed step stops the job; the report says which.
+With --robust-target P ([commission] robust_target, robust_samples, robust_confidence), step
+4 also draws --robust-samples rigs from the identified estimates' covariance (seeded with
+--seed, sample i from (seed, i)) and reports, in the report's robustness section, P(peak >
+F_tol) per switch with its Wilson interval, the worst cases with their parameters, and the
+robust dead zone per force phase (the shortest width whose interval's upper end is <= P) next
+to the analytic and minimal widths. It is reported, not part of the specification.
 The servo-valve is the bench's [plant] valve; with spool dynamics, valve_bandwidth (and
 valve_damping) may be free in [commission] free. The summary line "valve" and the report say
 which valve constants were identified from the log and which were assumed from the bench.
@@ -65,6 +72,8 @@ struct CommissionFlags {
   std::string timestamp;
   CLI::Option* timestamp_option = nullptr;
   int threads = 2;
+  std::optional<double> robust_target;
+  std::optional<std::size_t> robust_samples;
 };
 
 /// The command line the report records: every option with its value, defaults included, but
@@ -75,6 +84,8 @@ std::string CommandLine(const CommissionOptions& o) {
   line += " --log " + o.log.string() + " --out " + o.out_dir.string() +
           fmt::format(" --seed {}", o.seed);
   if (o.tune_gains) line += " --tune-gains";
+  if (o.robust_target) line += fmt::format(" --robust-target {}", *o.robust_target);
+  if (o.robust_samples) line += fmt::format(" --robust-samples {}", *o.robust_samples);
   if (o.quiet) line += " --quiet";
   if (o.timestamp) line += " --timestamp '" + *o.timestamp + "'";
   return line;
@@ -182,6 +193,20 @@ void AddCommissionCommand(CLI::App& app, CommandList& commands) {
   commission->add_flag("--quiet", flags->quiet, "No progress display on stderr");
   commission->add_flag("--tune-gains", flags->tune_gains,
                        "Tune c1, c2, c3, K_f jointly with the dead zones (slower)");
+  commission
+      ->add_option("--robust-target", flags->robust_target,
+                   "Also study the robustness (issue 18): draw the rig from the identified "
+                   "estimates' covariance and find the robust dead zone, P(switch-back peak > "
+                   "F_tol) <= P per force phase, in ]0, 1[ (0: none; over [commission] "
+                   "robust_target)")
+      ->check(CLI::Range(0.0, 1.0))
+      ->option_text("P");
+  commission
+      ->add_option("--robust-samples", flags->robust_samples,
+                   "Rigs drawn for the robustness study (default 200; over [commission] "
+                   "robust_samples)")
+      ->check(CLI::PositiveNumber)
+      ->option_text("N");
   flags->timestamp_option =
       commission
           ->add_option("--timestamp", flags->timestamp,
@@ -211,6 +236,8 @@ void AddCommissionCommand(CLI::App& app, CommandList& commands) {
                         o.quiet = flags->quiet;
                         o.tune_gains = flags->tune_gains;
                         o.threads = flags->threads;
+                        o.robust_target = flags->robust_target;
+                        o.robust_samples = flags->robust_samples;
                         if (flags->timestamp_option->count() > 0) o.timestamp = flags->timestamp;
                         return RunCommission(o, out, err);
                       }});

@@ -686,6 +686,132 @@ ReportSection PoliciesSection(const CommissionRun& run) {
   return s;
 }
 
+// The robustness section (issue 18, deliver 4), only when the study was asked for
+// (CommissionRun::robustness): its own functions, apart from the other sections.
+
+/// A JSON key from a parameter and its unit: "k_N_m" for k [N/m].
+std::string RobustnessKey(const std::string& name, const std::string& unit) {
+  std::string key = name;
+  if (!unit.empty()) key += "_";
+  for (char c : unit) {
+    const bool alnum = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9');
+    if (alnum) {
+      key += c;
+    } else if (key.back() != '_') {
+      key += '_';
+    }
+  }
+  while (key.back() == '_') key.pop_back();
+  return key;
+}
+
+ReportTable RobustnessSwitchTable(const optim::RobustnessResult& r) {
+  ReportTable t{"switches",
+                fmt::format("P(peak |F - F_expected| > F_tol) per switch over the drawn rigs, with "
+                            "its {:g} % {} interval (a run ended before the switch's window counts "
+                            "as a bump), and the margin F_tol - peak over the known peaks",
+                            100.0 * r.confidence, optim::ToString(r.interval)),
+                {{"switch", "switch"},
+                 {"exceedances", "exceedances"},
+                 {"unknown", "unknown"},
+                 {"probability", "P [1]"},
+                 {"interval_lo", "interval lower [1]"},
+                 {"interval_hi", "interval upper [1]"},
+                 {"margin_min_N", "margin min [N]"},
+                 {"margin_q05_N", "margin 5 % [N]"},
+                 {"margin_q50_N", "margin 50 % [N]"}},
+                {}};
+  for (const optim::SwitchRobustness& sw : r.switches) {
+    const bool known = sw.margin.known > 0;
+    t.rows.push_back(
+        {Text(sw.id.name), Int(static_cast<long long>(sw.exceedances)),
+         Int(static_cast<long long>(sw.unknown)), Num(sw.probability), Num(sw.interval.lo),
+         Num(sw.interval.hi), known ? Num(sw.margin.min) : ReportValue{},
+         known ? Num(sw.margin.q05) : ReportValue{}, known ? Num(sw.margin.q50) : ReportValue{}});
+  }
+  return t;
+}
+
+ReportTable RobustnessWorstTable(const optim::RobustnessResult& r) {
+  ReportTable t{"worst_cases",
+                "The rigs of the smallest margin (over their switches), with their drawn "
+                "parameters and seeds",
+                {{"sample", "sample"},
+                 {"seed", "seed"},
+                 {"status", "run"},
+                 {"switch", "worst switch"},
+                 {"peak_N", "peak [N]"},
+                 {"margin_N", "margin [N]"}},
+                {}};
+  for (std::size_t j = 0; j < r.parameter_names.size(); ++j) {
+    t.columns.push_back({RobustnessKey(r.parameter_names[j], r.parameter_units[j]),
+                         fmt::format("{} [{}]", r.parameter_names[j], r.parameter_units[j])});
+  }
+  for (const optim::WorstCase& w : r.worst) {
+    std::vector<ReportValue> row{Int(static_cast<long long>(w.index)),
+                                 Text(fmt::format("{}", w.seed)),
+                                 Text(std::string(ToString(w.status))),
+                                 Text(r.switches[static_cast<std::size_t>(w.worst_switch)].id.name),
+                                 Num(w.peak),
+                                 Num(w.margin)};
+    for (double x : w.parameters) row.push_back(Num(x));
+    t.rows.push_back(std::move(row));
+  }
+  return t;
+}
+
+ReportTable RobustWidthTable(const CommissionRobustness& rb) {
+  ReportTable t{"robust_dead_zone",
+                fmt::format("Dead-zone widths per force phase: analytic and minimal (step 2, the "
+                            "identified load) and robust: the shortest width on the control-period "
+                            "grid whose interval of P(switch-back peak > F_tol) over the drawn "
+                            "rigs ends <= the target {:g} %",
+                            100.0 * rb.target),
+                {{"phase", "phase"},
+                 {"analytic_width_s", "analytic [s]"},
+                 {"minimal_width_s", "minimal [s]"},
+                 {"robust_width_s", "robust [s]"},
+                 {"robust_found", "robust found"},
+                 {"exceedances", "exceedances at robust"},
+                 {"interval_lo", "interval lower [1]"},
+                 {"interval_hi", "interval upper [1]"},
+                 {"sample_sets", "sample sets run"},
+                 {"message", "message"}},
+                {}};
+  for (std::size_t p = 0; p < rb.widths.size(); ++p) {
+    const optim::RobustWidth& w = rb.widths[p];
+    t.rows.push_back({Int(w.phase + 1), Num(rb.analytic_widths[p]), Num(rb.minimal_widths[p]),
+                      Num(w.width), w.found, Int(static_cast<long long>(w.exceedances)),
+                      Num(w.interval.lo), Num(w.interval.hi), Int(w.evaluations), Text(w.message)});
+  }
+  return t;
+}
+
+ReportSection RobustnessSection(const CommissionRun& run) {
+  const CommissionRobustness& rb = *run.robustness;
+  ReportSection s{"robustness", "Robustness", "", "", {}, {}};
+  s.facts.push_back({"message", "study", Text(rb.message)});
+  s.facts.push_back({"target", "target P(switch-back peak > F_tol) [1]", Num(rb.target)});
+  if (!rb.study) return s;
+  const optim::RobustnessResult& r = *rb.study;
+  s.facts.push_back({"samples", "rigs drawn", Int(static_cast<long long>(r.samples))});
+  s.facts.push_back(
+      {"seed", "seed (sample i from (seed, i))", Int(static_cast<long long>(r.seed))});
+  s.facts.push_back({"distribution", "drawn from",
+                     Text(fmt::format("the identified estimates' covariance (truncated "
+                                      "multivariate normal): {}",
+                                      fmt::join(r.parameter_names, ", ")))});
+  s.facts.push_back({"confidence", "confidence [1]", Num(r.confidence)});
+  s.facts.push_back({"interval", "interval", Text(std::string(optim::ToString(r.interval)))});
+  s.facts.push_back({"F_tol_N", "F_tol [N]", Num(r.F_tol)});
+  s.facts.push_back(
+      {"failed_runs", "runs that did not complete", Int(static_cast<long long>(r.failed_runs))});
+  s.tables.push_back(RobustnessSwitchTable(r));
+  s.tables.push_back(RobustnessWorstTable(r));
+  s.tables.push_back(RobustWidthTable(rb));
+  return s;
+}
+
 ReportSection ProvenanceSection(const CommissionRecord& record, const std::string& command) {
   const CommissionRun& run = record.run;
   ReportSection s{"provenance", "Provenance", "", "", {}, {}};
@@ -712,6 +838,11 @@ ReportSection ProvenanceSection(const CommissionRecord& record, const std::strin
   options.rows.push_back({Text("--tune-gains"), o.tune_gains});
   options.rows.push_back({Text("--quiet"), o.quiet});
   options.rows.push_back({Text("--timestamp"), o.timestamp ? Text(*o.timestamp) : ReportValue{}});
+  if (o.robust_target) options.rows.push_back({Text("--robust-target"), Num(*o.robust_target)});
+  if (o.robust_samples) {
+    options.rows.push_back(
+        {Text("--robust-samples"), Int(static_cast<long long>(*o.robust_samples))});
+  }
   s.tables.push_back(std::move(options));
   ReportTable seeds{"seeds", "Seeds applied", {{"seed", "seed"}, {"value", "value"}}, {}};
   seeds.rows.push_back(
@@ -721,6 +852,10 @@ ReportSection ProvenanceSection(const CommissionRecord& record, const std::strin
   seeds.rows.push_back({Text(noisy ? "simulation sensor noise"
                                    : "simulation sensor noise (unused: sigma_y = sigma_p = 0)"),
                         Int(static_cast<long long>(noise.seed))});
+  if (run.robustness && run.robustness->study) {
+    seeds.rows.push_back({Text("robustness rigs (sample i from (seed, i))"),
+                          Int(static_cast<long long>(run.robustness->study->seed))});
+  }
   s.tables.push_back(std::move(seeds));
   return s;
 }
@@ -1004,6 +1139,7 @@ ReportData BuildReportData(const CommissionRecord& record, const std::string& co
   d.sections.push_back(VerificationSection(run));
   d.sections.push_back(ProgramSection(run));
   d.sections.push_back(PoliciesSection(run));
+  if (run.robustness) d.sections.push_back(RobustnessSection(run));
   d.sections.push_back(ProvenanceSection(record, command));
   return d;
 }

@@ -55,15 +55,9 @@ the robust dead zone: per force phase the shortest width [s] whose interval's up
 
 struct RobustnessFlags {
   std::string file;
-  std::vector<std::string> vary;
-  std::vector<std::string> normal;
-  std::string bench;
-  std::optional<int> control_delay;
-  std::size_t samples = 1000;
+  SamplingFlags sampling;
   std::uint64_t seed = 1;
   int threads = 0;
-  double confidence = 0.95;
-  std::string interval = "wilson";
   std::size_t worst = 5;
   std::optional<double> target;
   std::string json;
@@ -104,8 +98,9 @@ std::tuple<std::string, double, double> NamePair(std::string_view flag, const st
           FlagQuantity(flag, item, std::string_view(item).substr(colon + 1), unit)};
 }
 
-// A library FieldError as the flag that set the field.
-[[noreturn]] void RethrowAsFlag(const FieldError& e, const RobustnessFlags& flags) {
+}  // namespace
+
+void RethrowSamplingError(const FieldError& e, const SamplingFlags& flags) {
   const std::string& path = e.path();
   if (path.starts_with("robustness.box[")) {
     const std::size_t i = std::stoul(path.substr(15));
@@ -122,23 +117,28 @@ std::tuple<std::string, double, double> NamePair(std::string_view flag, const st
   }
   for (const auto& [field, flag] :
        {std::pair<std::string_view, std::string_view>{"robustness.samples", "--samples"},
-        {"robustness.threads", "--threads"},
         {"robustness.confidence", "--confidence"},
-        {"simulation.control_delay", "--control-delay"},
-        {"robust_dead_zone.target", "--target"}}) {
+        {"simulation.control_delay", "--control-delay"}}) {
     if (path == field) throw std::invalid_argument(fmt::format("{}: {}", flag, e.detail()));
+  }
+}
+
+namespace {
+
+// A library FieldError as the flag that set the field.
+[[noreturn]] void RethrowAsFlag(const FieldError& e, const RobustnessFlags& flags) {
+  RethrowSamplingError(e, flags.sampling);
+  for (const auto& [field, flag] :
+       {std::pair<std::string_view, std::string_view>{"robustness.threads", "--threads"},
+        {"robust_dead_zone.target", "--target"}}) {
+    if (e.path() == field) throw std::invalid_argument(fmt::format("{}: {}", flag, e.detail()));
   }
   throw e;
 }
 
-// The identified bench of --bench: its plant, and its [uncertainty] (required).
-struct Bench {
-  PlantParams plant;
-  io::PlantUncertainty uncertainty;
-  std::vector<std::filesystem::path> inputs;
-};
+}  // namespace
 
-Bench ReadBench(const std::string& path) {
+SamplingBench ReadSamplingBench(const std::string& path) {
   io::ScenarioFile file = io::ReadScenarioFile(path);
   io::CheckScenario(file, [](const Scenario& s) { Validate(s.plant, "plant"); });
   if (!file.uncertainty) {
@@ -150,8 +150,8 @@ Bench ReadBench(const std::string& path) {
   return {file.scenario.plant, std::move(*file.uncertainty), std::move(file.inputs)};
 }
 
-optim::RobustnessOptions OptionsOf(const RobustnessFlags& flags, const Scenario& scenario,
-                                   const std::optional<Bench>& bench) {
+optim::RobustnessOptions SamplingOptionsOf(const SamplingFlags& flags, const Scenario& scenario,
+                                           const std::optional<SamplingBench>& bench) {
   optim::RobustnessOptions o;
   o.scenario = scenario;
   for (const std::string& item : flags.vary) {
@@ -187,8 +187,6 @@ optim::RobustnessOptions OptionsOf(const RobustnessFlags& flags, const Scenario&
   }
   if (flags.control_delay) o.scenario.simulation.control_delay = *flags.control_delay;
   o.samples = flags.samples;
-  o.seed = flags.seed;
-  o.threads = flags.threads;
   o.confidence = flags.confidence;
   if (flags.interval == "wilson") {
     o.interval = optim::IntervalMethod::kWilson;
@@ -198,9 +196,48 @@ optim::RobustnessOptions OptionsOf(const RobustnessFlags& flags, const Scenario&
     throw std::invalid_argument("--interval: must be wilson or clopper-pearson (got " +
                                 flags.interval + ")");
   }
-  o.worst_cases = flags.worst;
   return o;
 }
+
+nlohmann::ordered_json RobustWidthJson(const optim::RobustWidth& w) {
+  return {{"phase", w.phase},
+          {"found", w.found},
+          {"width_s", w.width},
+          {"exceedances", w.exceedances},
+          {"interval", {w.interval.lo, w.interval.hi}},
+          {"sample_sets", w.evaluations},
+          {"message", w.message}};
+}
+
+void AddSamplingOptions(CLI::App& cmd, SamplingFlags& flags) {
+  cmd.add_option("--vary", flags.vary,
+                 "A plant parameter drawn uniformly on [LO, HI] (SI or \"<number> <unit>\"); "
+                 "repeatable")
+      ->option_text("NAME=LO:HI");
+  cmd.add_option("--normal", flags.normal,
+                 "A plant parameter drawn from a normal distribution (an identified estimate "
+                 "and its standard error); repeatable")
+      ->option_text("NAME=MEAN:SD");
+  cmd.add_option("--bench", flags.bench,
+                 "An identified bench (TOML, `bumpless identify --out-bench`): its [plant] "
+                 "replaces the scenario's, and the rig is drawn from the multivariate normal of "
+                 "its [uncertainty] (standard errors, correlation)")
+      ->type_name("PATH");
+  cmd.add_option("--control-delay", flags.control_delay,
+                 "0 or 1: every sample applies the command computed at sample k at k + 1 (1), "
+                 "overriding simulation.control_delay")
+      ->option_text("N");
+  cmd.add_option("--samples", flags.samples,
+                 fmt::format("Number of samples (default {})", flags.samples))
+      ->option_text("N");
+  cmd.add_option("--confidence", flags.confidence, "Confidence of the intervals (default 0.95)")
+      ->option_text("C");
+  cmd.add_option("--interval", flags.interval,
+                 "wilson (default) or clopper-pearson (exact, conservative)")
+      ->option_text("METHOD");
+}
+
+namespace {
 
 std::string Pct(double p) {
   return fmt::format("{:.3g} %", 100.0 * p);
@@ -210,20 +247,27 @@ int RunRobustness(const RobustnessFlags& flags, std::ostream& out, std::ostream&
   const DistributedRun mpi = DistributedRun::Begin();
   return RunReportingErrors(err, [&] {
     const io::ScenarioFile file = LoadCheckedScenario(flags.file);
-    std::optional<Bench> bench;
-    if (!flags.bench.empty()) bench = ReadBench(flags.bench);
+    std::optional<SamplingBench> bench;
+    if (!flags.sampling.bench.empty()) bench = ReadSamplingBench(flags.sampling.bench);
     std::vector<std::filesystem::path> inputs = file.inputs;
     if (bench) inputs.insert(inputs.end(), bench->inputs.begin(), bench->inputs.end());
     if (!flags.json.empty() && mpi.root())
       CheckOutputs(std::vector<std::filesystem::path>{flags.json}, inputs);
-    optim::RobustnessOptions o = OptionsOf(flags, file.scenario, bench);
-    if (flags.vary.empty() && flags.normal.empty() && !bench) {
+    optim::RobustnessOptions o = SamplingOptionsOf(flags.sampling, file.scenario, bench);
+    o.seed = flags.seed;
+    o.threads = flags.threads;
+    o.worst_cases = flags.worst;
+    if (flags.sampling.vary.empty() && flags.sampling.normal.empty() && !bench) {
       throw std::invalid_argument(
           "--vary, --normal or --bench: give at least one sampled parameter");
     }
     try {
       optim::Validate(o);
-      if (flags.target) optim::Validate(optim::RobustDeadZoneOptions{*flags.target, 0.0});
+      if (flags.target) {
+        optim::RobustDeadZoneOptions search;
+        search.target = *flags.target;
+        optim::Validate(search);
+      }
     } catch (const FieldError& e) {
       RethrowAsFlag(e, flags);
     }
@@ -237,13 +281,16 @@ int RunRobustness(const RobustnessFlags& flags, std::ostream& out, std::ostream&
       };
     }
     std::optional<std::vector<optim::RobustnessSample>> runs = mpi.RunSamples(o);
-    if (!mpi.root()) return kExitOk;
-    const optim::RobustnessResult r = optim::SummariseRobustness(o, std::move(*runs));
+    // The robust width search on every rank, its sample sets split as the study's.
     std::vector<optim::RobustWidth> robust;
     if (flags.target) {
       o.progress = nullptr;
-      robust = optim::RobustDeadZone(o, {*flags.target, 0.0});
+      optim::RobustDeadZoneOptions search;
+      search.target = *flags.target;
+      robust = mpi.RobustDeadZone(o, search);
     }
+    if (!mpi.root()) return kExitOk;
+    const optim::RobustnessResult r = optim::SummariseRobustness(o, std::move(*runs));
 
     const std::vector<std::string>& names = r.parameter_names;
     out << fmt::format("scenario   {}\nsamples    {} (seed {}, {} rank(s))\nF_tol      {} N\n",
@@ -259,7 +306,7 @@ int RunRobustness(const RobustnessFlags& flags, std::ostream& out, std::ostream&
                            o.gaussian->names[j], PlantFieldUnit(o.gaussian->names[j]),
                            o.gaussian->mean[jj], std::sqrt(o.gaussian->covariance(jj, jj)),
                            bench && j < bench->uncertainty.names.size()
-                               ? ", correlated: --bench " + flags.bench
+                               ? ", correlated: --bench " + flags.sampling.bench
                                : std::string());
       }
     }
@@ -333,7 +380,7 @@ int RunRobustness(const RobustnessFlags& flags, std::ostream& out, std::ostream&
           for (Eigen::Index col = 0; col < corr.cols(); ++col) row.push_back(corr(row_i, col));
           rows.push_back(std::move(row));
         }
-        j["bench"] = {{"file", flags.bench},
+        j["bench"] = {{"file", flags.sampling.bench},
                       {"names", bench->uncertainty.names},
                       {"correlation", std::move(rows)}};
       }
@@ -373,13 +420,7 @@ int RunRobustness(const RobustnessFlags& flags, std::ostream& out, std::ostream&
         j["robust_dead_zone"] = {{"target", *flags.target},
                                  {"phases", nlohmann::ordered_json::array()}};
         for (const optim::RobustWidth& w : robust) {
-          j["robust_dead_zone"]["phases"].push_back({{"phase", w.phase},
-                                                     {"found", w.found},
-                                                     {"width_s", w.width},
-                                                     {"exceedances", w.exceedances},
-                                                     {"interval", {w.interval.lo, w.interval.hi}},
-                                                     {"sample_sets", w.evaluations},
-                                                     {"message", w.message}});
+          j["robust_dead_zone"]["phases"].push_back(RobustWidthJson(w));
         }
       }
       WriteFileAtomically(flags.json, j.dump(2) + "\n", inputs);
@@ -414,32 +455,9 @@ void AddRobustnessCommand(CLI::App& app, CommandList& commands) {
   cmd->add_option("FILE", flags->file,
                   "Scenario file (TOML). Default: the built-in default scenario")
       ->type_name("PATH");
-  cmd->add_option("--vary", flags->vary,
-                  "A plant parameter drawn uniformly on [LO, HI] (SI or \"<number> <unit>\"); "
-                  "repeatable")
-      ->option_text("NAME=LO:HI");
-  cmd->add_option("--normal", flags->normal,
-                  "A plant parameter drawn from a normal distribution (an identified estimate "
-                  "and its standard error); repeatable")
-      ->option_text("NAME=MEAN:SD");
-  cmd->add_option("--bench", flags->bench,
-                  "An identified bench (TOML, `bumpless identify --out-bench`): its [plant] "
-                  "replaces the scenario's, and the rig is drawn from the multivariate normal of "
-                  "its [uncertainty] (standard errors, correlation)")
-      ->type_name("PATH");
-  cmd->add_option("--control-delay", flags->control_delay,
-                  "0 or 1: every sample applies the command computed at sample k at k + 1 (1), "
-                  "overriding simulation.control_delay")
-      ->option_text("N");
-  cmd->add_option("--samples", flags->samples, "Number of samples (default 1000)")
-      ->option_text("N");
+  AddSamplingOptions(*cmd, flags->sampling);
   AddSeedOption(*cmd, flags->seed, "Seed of the study (default 1); sample i from (seed, i)");
   AddThreadsOption(*cmd, flags->threads, "Samples simulated at once");
-  cmd->add_option("--confidence", flags->confidence, "Confidence of the intervals (default 0.95)")
-      ->option_text("C");
-  cmd->add_option("--interval", flags->interval,
-                  "wilson (default) or clopper-pearson (exact, conservative)")
-      ->option_text("METHOD");
   cmd->add_option("--worst", flags->worst, "Worst cases listed (default 5)")->option_text("N");
   cmd->add_option("--target", flags->target,
                   "Also find the robust dead zone: P(switch-back peak > F_tol) <= P, in ]0, 1[")

@@ -16,4 +16,9 @@ std::optional<std::vector<optim::RobustnessSample>> DistributedRun::RunSamples(
   return optim::RunRobustnessSamples(o, 0, o.samples);
 }
 
+std::vector<optim::RobustWidth> DistributedRun::RobustDeadZone(
+    const optim::RobustnessOptions& o, optim::RobustDeadZoneOptions r) const {
+  return optim::RobustDeadZone(o, r);
+}
+
 }  // namespace bumpless::app

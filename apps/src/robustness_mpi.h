@@ -36,6 +36,12 @@ class DistributedRun {
   std::optional<std::vector<optim::RobustnessSample>> RunSamples(
       const optim::RobustnessOptions& o) const;
 
+  /// optim::RobustDeadZone with each sample set split over the ranks as RunSamples splits the
+  /// study (the exceedance counts summed over the ranks): every rank calls it and gets the
+  /// one-rank result.
+  std::vector<optim::RobustWidth> RobustDeadZone(const optim::RobustnessOptions& o,
+                                                 optim::RobustDeadZoneOptions r) const;
+
  private:
   DistributedRun() = default;
   int rank_ = 0;

@@ -13,6 +13,7 @@
 #include <memory>
 #include <optional>
 #include <sstream>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -24,10 +25,12 @@
 #include "bumpless/app/result_json.h"
 #include "bumpless/app/atomic_file.h"
 #include "bumpless/app/command.h"
+#include "bumpless/app/robustness_command.h"
 #include "bumpless/core/validation.h"
 #include "bumpless/io/config.h"
 #include "bumpless/io/grid.h"
 #include "bumpless/core/units.h"
+#include "bumpless/optim/robustness.h"
 #include "bumpless/optim/tuner.h"
 
 namespace bumpless::app {
@@ -42,6 +45,10 @@ grid scenario: switch-back peak <= F_tol ([switching] F_tol), |u| <= 0.9 u_max, 
 domain event, sampled loops stable. With --dead-zone-only, the gains stay and only the minimal
 widths are searched (1-D bracketing on the simulation), reported next to the analytic width.
 The grid defaults to the scenario's own stiffness. Progress goes to stderr when it is a terminal.
+With --robust-target P and the rig drawn by --vary, --normal or --bench (as `bumpless
+robustness`; --samples default 200), the robust dead zone is found on the tuned gains and
+printed next to the analytic and minimal widths (JSON "robust_dead_zone"); --out-bench keeps
+the tuned or minimal widths.
 )";
 
 struct TuneFlags {
@@ -54,6 +61,9 @@ struct TuneFlags {
   int threads = 0;
   std::string json;
   std::string out_bench;
+  // The robust dead zone (issue 18): P(switch-back peak > F_tol) allowed, and the rigs drawn.
+  std::optional<double> robust_target;
+  SamplingFlags sampling;  // --samples default 200 (AddTuneCommand)
 };
 
 nlohmann::ordered_json GainsJson(const ControllerOptions& c) {
@@ -82,11 +92,102 @@ nlohmann::ordered_json DeadZonesJson(const std::vector<optim::DeadZoneReport>& z
   return out;
 }
 
+/// The rigs of --robust-target, checked before the tuning runs (exit 2 naming the flag).
+std::optional<optim::RobustnessOptions> RobustOptionsOf(
+    const TuneFlags& flags, const Scenario& scenario, std::vector<std::filesystem::path>& inputs) {
+  const SamplingFlags& f = flags.sampling;
+  const bool sampled = !f.vary.empty() || !f.normal.empty() || !f.bench.empty();
+  if (!flags.robust_target) {
+    if (sampled) {
+      throw std::invalid_argument(
+          "--vary, --normal, --bench: sample the rig of --robust-target; give --robust-target P");
+    }
+    return std::nullopt;
+  }
+  if (!sampled) {
+    throw std::invalid_argument(
+        "--robust-target: give at least one sampled parameter (--vary, --normal or --bench)");
+  }
+  std::optional<SamplingBench> bench;
+  if (!f.bench.empty()) {
+    bench = ReadSamplingBench(f.bench);
+    inputs.insert(inputs.end(), bench->inputs.begin(), bench->inputs.end());
+  }
+  optim::RobustnessOptions o = SamplingOptionsOf(f, scenario, bench);
+  o.seed = flags.seed;
+  o.threads = flags.threads;
+  try {
+    optim::Validate(o);
+    optim::RobustDeadZoneOptions search;
+    search.target = *flags.robust_target;
+    optim::Validate(search);
+  } catch (const FieldError& e) {
+    RethrowSamplingError(e, f);
+    if (e.path() == "robust_dead_zone.target" || e.path() == "robustness.threads") {
+      throw std::invalid_argument(
+          fmt::format("{}: {}", e.path() == "robustness.threads" ? "--threads" : "--robust-target",
+                      e.detail()));
+    }
+    throw;
+  }
+  return o;
+}
+
+/// The robust widths of --robust-target on the tuned scenario, printed and in the JSON next to
+/// the analytic and minimal widths of the grid's first scenario.
+void RobustDeadZoneReport(const TuneFlags& flags, optim::RobustnessOptions o, const Scenario& tuned,
+                          const std::vector<optim::DeadZoneReport>& zones, std::ostream& out,
+                          nlohmann::ordered_json& j) {
+  o.scenario.controller = tuned.controller;
+  const double target = *flags.robust_target;
+  optim::RobustDeadZoneOptions search;
+  search.target = target;
+  const std::vector<optim::RobustWidth> robust = optim::RobustDeadZone(o, search);
+  const optim::NominalWidths nominal =
+      optim::NominalWidthsOf(zones, static_cast<int>(robust.size()));
+  const std::vector<std::string> names = optim::SampledParameterNames(o);
+  out << fmt::format(
+      "\nrobust dead zone: P(switch-back peak > F_tol) <= {:g} % at {:g} % ({}), {} rigs "
+      "(seed {}) drawn in {}\n",
+      100.0 * target, 100.0 * o.confidence, optim::ToString(o.interval), o.samples, o.seed,
+      fmt::join(names, ", "));
+  out << fmt::format("{:>6} {:>13} {:>12} {:>11} {:>7} {:>22}\n", "phase", "analytic [s]",
+                     "minimal [s]", "robust [s]", "exceed", "interval");
+  nlohmann::ordered_json phases = nlohmann::ordered_json::array();
+  for (std::size_t p = 0; p < robust.size(); ++p) {
+    const optim::RobustWidth& w = robust[p];
+    const auto width = [](double x) {
+      return std::isfinite(x) ? fmt::format("{:.4f}", x) : "none";
+    };
+    out << fmt::format(
+        "{:>6} {:>13} {:>12} {:>11} {:>7} {:>22}{}\n", w.phase, width(nominal.analytic[p]),
+        width(nominal.minimal[p]), w.found ? fmt::format("{:.4f}", w.width) : "NOT FOUND",
+        w.exceedances,
+        fmt::format("[{:.3g}, {:.3g}] %", 100.0 * w.interval.lo, 100.0 * w.interval.hi),
+        w.found ? "" : "  " + w.message);
+    nlohmann::ordered_json row = RobustWidthJson(w);
+    row["analytic_s"] = JsonNumber(nominal.analytic[p]);
+    row["minimal_s"] = JsonNumber(nominal.minimal[p]);
+    row["robust_s"] = w.found ? JsonNumber(w.width) : nlohmann::ordered_json(nullptr);
+    phases.push_back(std::move(row));
+  }
+  j["robust_dead_zone"] = {{"target", target},
+                           {"samples", o.samples},
+                           {"seed", o.seed},
+                           {"confidence", o.confidence},
+                           {"interval", std::string(optim::ToString(o.interval))},
+                           {"control_delay", o.scenario.simulation.control_delay},
+                           {"parameters", names},
+                           {"phases", std::move(phases)}};
+}
+
 int RunTune(const TuneFlags& flags, std::ostream& out, std::ostream& err) {
   return RunReportingErrors(err, [&] {
     const io::ScenarioFile file = LoadCheckedScenario(flags.file);
     std::vector<std::filesystem::path> inputs = file.inputs;
     if (!flags.grid.empty()) inputs.emplace_back(flags.grid);
+    const std::optional<optim::RobustnessOptions> robust =
+        RobustOptionsOf(flags, file.scenario, inputs);
     {
       std::vector<std::filesystem::path> outputs;
       std::vector<std::string_view> names;
@@ -253,6 +354,7 @@ int RunTune(const TuneFlags& flags, std::ostream& out, std::ostream& err) {
              "(the force loop tracking the start of the force segment)\n";
     }
     j["dead_zone"] = DeadZonesJson(zones);
+    if (robust) RobustDeadZoneReport(flags, *robust, tuned, zones, out, j);
     tuned.switching.supplied_widths = widths.value_or(std::vector<double>{});
     j["widths_s"] = widths ? nlohmann::ordered_json(*widths) : nlohmann::ordered_json(nullptr);
 
@@ -308,6 +410,14 @@ void AddTuneCommand(CLI::App& app, CommandList& commands) {
       ->check(CLI::PositiveNumber)
       ->option_text("N");
   AddThreadsOption(*tune, flags->threads, "Simulation threads");
+  tune->add_option("--robust-target", flags->robust_target,
+                   "Also find the robust dead zone (issue 18) on the tuned gains: per force phase "
+                   "the shortest width whose interval of P(switch-back peak > F_tol) over the "
+                   "rigs drawn by --vary, --normal, --bench ends <= P, in ]0, 1[ (seeded by "
+                   "--seed)")
+      ->option_text("P");
+  flags->sampling.samples = 200;
+  AddSamplingOptions(*tune, flags->sampling);
   tune->add_option("--json", flags->json,
                    "Also write {\"dead_zone\": [{\"switch\", \"analytic_s\", \"minimal_s\", "
                    "\"peak_N\", ...}], \"gains\": {...}, \"status\", \"seed\", \"history\"}")

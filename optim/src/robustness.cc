@@ -16,6 +16,7 @@
 #include "bumpless/core/program.h"
 #include "bumpless/core/thread_pool.h"
 #include "bumpless/core/validation.h"
+#include "bumpless/optim/tuner.h"
 
 namespace bumpless::optim {
 namespace {
@@ -518,6 +519,21 @@ void Validate(const RobustDeadZoneOptions& ro) {
   }
 }
 
+NominalWidths NominalWidthsOf(const std::vector<DeadZoneReport>& zones, int phases) {
+  const auto n = static_cast<std::size_t>(std::max(phases, 0));
+  NominalWidths out{std::vector<double>(n, kNaN), std::vector<double>(n, kNaN)};
+  std::vector<bool> seen(n, false);
+  for (const DeadZoneReport& d : zones) {
+    if (d.scenario != 0 || d.phase < 0 || d.phase >= phases) continue;
+    const auto p = static_cast<std::size_t>(d.phase);
+    if (seen[p]) continue;
+    seen[p] = true;
+    if (d.analytic_feasible) out.analytic[p] = d.analytic_width;
+    if (d.minimal_found) out.minimal[p] = d.minimal_width;
+  }
+  return out;
+}
+
 std::vector<RobustWidth> RobustDeadZone(const RobustnessOptions& o,
                                         const RobustDeadZoneOptions& ro) {
   Validate(o);
@@ -527,6 +543,14 @@ std::vector<RobustWidth> RobustDeadZone(const RobustnessOptions& o,
   const long max_steps = static_cast<long>(std::floor(max_width / Ts + 1e-9));
   const std::optional<std::size_t> allowed =
       AllowedExceedances(o.samples, ro.target, o.confidence, o.interval);
+  const std::size_t begin = ro.begin;
+  const std::size_t end = ro.end == RobustDeadZoneOptions::kAllSamples ? o.samples : ro.end;
+  if (end > o.samples || begin > end) {
+    throw FieldError("robust_dead_zone.end",
+                     "must be in [begin, samples] = [" + std::to_string(begin) + ", " +
+                         std::to_string(o.samples) + "]",
+                     std::to_string(ro.end));
+  }
   const int phases = CountForcePhases(o.scenario.program);
   std::vector<RobustWidth> out;
   std::vector<double> widths;  // robust widths of the phases done [s]
@@ -537,7 +561,7 @@ std::vector<RobustWidth> RobustDeadZone(const RobustnessOptions& o,
     // Exceedances of phase p's switch back at width steps * Ts.
     const auto exceedances = [&](long steps) {
       ++rw.evaluations;
-      const std::vector<char> bumps = MapSamples<char>(o, 0, o.samples, [&](std::size_t i) {
+      const std::vector<char> bumps = MapSamples<char>(o, begin, end, [&](std::size_t i) {
         Simulation sim(SampleScenario(o, i));
         for (int q = 0; q < p; ++q) sim.SetDeadZoneWidth(q, widths[q]);
         sim.SetDeadZoneWidth(p, static_cast<double>(steps) * Ts);
@@ -551,7 +575,7 @@ std::vector<RobustWidth> RobustDeadZone(const RobustnessOptions& o,
       });
       std::size_t x = 0;
       for (char b : bumps) x += static_cast<std::size_t>(b);
-      return x;
+      return ro.sum ? ro.sum(x) : x;
     };
     if (!allowed) {
       rw.message = "too few samples: even no exceedance has an interval above the target";

@@ -4,11 +4,13 @@
 // the HTML (the verdict box and the table). The pipeline that fills CommissionRun::valve is
 // tested in tests/commissioning; `bumpless commission`'s summary line in commission_test.cc.
 #include <algorithm>
+#include <cstddef>
 #include <limits>
 #include <map>
 #include <set>
 #include <string>
 #include <utility>
+#include <variant>
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -19,7 +21,10 @@
 #include "bumpless/app/result_json.h"
 #include "bumpless/app/run_summary.h"
 #include "bumpless/core/policy_comparison.h"
+#include "bumpless/core/program.h"
+#include "bumpless/core/validation.h"
 #include "bumpless/io/config.h"
+#include "bumpless/optim/robustness.h"
 
 namespace bumpless::app {
 namespace {
@@ -276,6 +281,124 @@ TEST(ResultJsonTest, SimulateAndTheReportWriteTheSameForm) {
   ASSERT_EQ(tables["phases"].size(), r.phases.size());
   for (std::size_t i = 0; i < r.phases.size(); ++i) {
     EXPECT_EQ(simulate["phases"][i], nlohmann::json::parse(ToJson(r.phases[i]).dump()));
+  }
+}
+
+// The robustness section (issue 18, deliver 4): only when the study ran; the probability per
+// switch with its interval, the worst cases with their drawn parameters, the samples and the
+// seed, and the robust width per phase next to the analytic and minimal ones.
+TEST(CommissionReportRobustnessTest, TheSectionCarriesTheProbabilitiesTheWorstCaseAndTheSamples) {
+  CommissionRecord record = RecordWith(ValveOf(DefaultPlant(), CommissionSettings{}.free, nullptr));
+  const auto without = nlohmann::json::parse(RenderReportJson(BuildReportData(record, "test")));
+  EXPECT_FALSE(without["sections"].contains("robustness"));
+
+  optim::RobustnessOptions o;
+  o.scenario = DefaultScenario();
+  o.box = {{"k", 700.0, 1300.0}};
+  o.samples = 6;
+  o.seed = 7;
+  o.worst_cases = 2;
+  CommissionRobustness rb;
+  rb.target = 0.2;
+  rb.study = optim::StudyRobustness(o);
+  rb.message = "study message";
+  const int phases = CountForcePhases(o.scenario.program);
+  for (int p = 0; p < phases; ++p) {
+    optim::RobustWidth w;
+    w.phase = p;
+    w.found = p == 0;
+    w.width = 0.5 + 0.125 * p;
+    w.exceedances = static_cast<std::size_t>(p);
+    w.interval =
+        optim::BinomialInterval(w.exceedances, o.samples, 0.95, optim::IntervalMethod::kWilson);
+    w.evaluations = 3 + p;
+    w.message = p == 0 ? "found" : "not met";
+    rb.widths.push_back(w);
+    rb.analytic_widths.push_back(0.25 + 0.125 * p);
+    rb.minimal_widths.push_back(p == 0 ? 0.375 : std::numeric_limits<double>::quiet_NaN());
+  }
+  record.run.robustness = rb;
+  const ReportData data = BuildReportData(record, "test");
+  const auto json = nlohmann::json::parse(RenderReportJson(data));
+  ASSERT_TRUE(json["sections"].contains("robustness"));
+  const auto& section = json["sections"]["robustness"];
+  const optim::RobustnessResult& r = *rb.study;
+  EXPECT_EQ(section["facts"]["samples"], 6);
+  EXPECT_EQ(section["facts"]["seed"], 7);
+  EXPECT_EQ(section["facts"]["target"], 0.2);
+  EXPECT_EQ(section["facts"]["message"], "study message");
+  EXPECT_EQ(section["facts"]["failed_runs"], r.failed_runs);
+  const auto& switches = section["tables"]["switches"];
+  ASSERT_EQ(switches.size(), r.switches.size());
+  for (std::size_t i = 0; i < r.switches.size(); ++i) {
+    const optim::SwitchRobustness& sw = r.switches[i];
+    EXPECT_EQ(switches[i]["switch"], sw.id.name);
+    EXPECT_EQ(switches[i]["exceedances"], sw.exceedances);
+    EXPECT_NEAR(switches[i]["probability"].get<double>(), static_cast<double>(sw.exceedances) / 6.0,
+                1e-9);
+    // The report's numbers are rounded once to kReportDigits (ReportNumber).
+    EXPECT_EQ(switches[i]["interval_lo"].get<double>(),
+              std::get<double>(ReportNumber(sw.interval.lo)));
+    EXPECT_EQ(switches[i]["interval_hi"].get<double>(),
+              std::get<double>(ReportNumber(sw.interval.hi)));
+  }
+  const auto& worst = section["tables"]["worst_cases"];
+  ASSERT_EQ(worst.size(), 2u);
+  for (std::size_t i = 0; i < worst.size(); ++i) {
+    EXPECT_EQ(worst[i]["sample"], r.worst[i].index);
+    EXPECT_EQ(worst[i]["seed"], std::to_string(r.worst[i].seed));
+    EXPECT_EQ(worst[i]["k_N_m"].get<double>(),
+              std::get<double>(ReportNumber(r.worst[i].parameters[0])));
+    EXPECT_EQ(worst[i]["switch"],
+              r.switches[static_cast<std::size_t>(r.worst[i].worst_switch)].id.name);
+  }
+  const auto& widths = section["tables"]["robust_dead_zone"];
+  ASSERT_EQ(widths.size(), static_cast<std::size_t>(phases));
+  for (int p = 0; p < phases; ++p) {
+    const auto& row = widths[static_cast<std::size_t>(p)];
+    EXPECT_EQ(row["phase"], p + 1);
+    EXPECT_EQ(row["robust_width_s"], rb.widths[static_cast<std::size_t>(p)].width);
+    EXPECT_EQ(row["analytic_width_s"], rb.analytic_widths[static_cast<std::size_t>(p)]);
+    EXPECT_EQ(row["robust_found"], p == 0);
+    EXPECT_EQ(row["sample_sets"], 3 + p);
+  }
+  EXPECT_TRUE(widths.size() < 2 || widths[1]["minimal_width_s"].is_null());
+  const std::string html = RenderReportHtml(data, record);
+  EXPECT_THAT(html, HasSubstr("id=\"robustness\""));
+  EXPECT_THAT(html, HasSubstr("k [N/m]"));
+}
+
+TEST(CommissionReportRobustnessTest, TheCommissionTableSetsTheStudyAndNamesABadKey) {
+  const io::ScenarioFile f = io::ReadScenarioString(
+      "[commission]\nrobust_target = 0.05\nrobust_samples = 300\nrobust_confidence = 0.9\n",
+      "spec.toml");
+  EXPECT_EQ(f.commission.robust_target, 0.05);
+  EXPECT_EQ(f.commission.robust_samples, 300u);
+  EXPECT_EQ(f.commission.robust_confidence, 0.9);
+  EXPECT_EQ(f.sources.at("commission.robust_samples").line, 3);
+  EXPECT_EQ(io::ReadScenarioString("", "empty.toml").commission.robust_target, 0.0);  // no study
+  const auto error = [](const std::string& toml) {
+    try {
+      io::ReadScenarioString(toml, "spec.toml");
+    } catch (const io::ConfigError& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_EQ(error("[commission]\nrobust_target = 1.5\n"),
+            "spec.toml:2: commission.robust_target: must be in ]0, 1[ (0: no study) (got 1.5)");
+  EXPECT_EQ(error("[commission]\nrobust_samples = 0\n"),
+            "spec.toml:2: commission.robust_samples: must be >= 1 (got 0)");
+  EXPECT_EQ(error("[commission]\nrobust_confidence = 1\n"),
+            "spec.toml:2: commission.robust_confidence: must be in ]0, 1[ (got 1)");
+  // The library's own check names the settings' field.
+  CommissionSettings settings;
+  settings.robust_target = -0.1;
+  try {
+    Validate(settings, DefaultScenario(), "settings");
+    ADD_FAILURE() << "no exception";
+  } catch (const FieldError& e) {
+    EXPECT_EQ(e.path(), "settings.robust_target");
   }
 }
 

@@ -193,6 +193,47 @@ TEST_F(CommissionRunTest, TuneGainsTunesTheGainsJointlyWithTheDeadZones) {
   EXPECT_EQ(json["verdict"], "PASS");
 }
 
+TEST_F(CommissionRunTest, RobustTargetAddsTheRobustnessSectionNextToTheTunedWidths) {
+  // Issue 18, delivers 2 and 4: rigs drawn from the identified covariance; the section gives
+  // the probability per switch with its interval, the worst cases with their parameters, the
+  // samples and seed, and the robust width per phase next to step 2's analytic and minimal.
+  const CommandRun run = RunDefault(" --seed 4 --robust-target 0.4 --robust-samples 8");
+  ASSERT_NE(run.exit_code, 2) << run.out << run.err;
+  const auto json = nlohmann::json::parse(ReadText(Out(kReportJsonName)));
+  ASSERT_TRUE(json["sections"].contains("robustness")) << run.out;
+  const auto& section = json["sections"]["robustness"];
+  EXPECT_EQ(section["facts"]["samples"], 8);
+  EXPECT_EQ(section["facts"]["seed"], 4);
+  EXPECT_EQ(section["facts"]["target"], 0.4);
+  EXPECT_THAT(section["facts"]["distribution"].get<std::string>(), HasSubstr("k, b"));
+  const auto& switches = section["tables"]["switches"];
+  ASSERT_GE(switches.size(), 2u);
+  for (const auto& sw : switches) {
+    const double p = sw["probability"];
+    EXPECT_NEAR(p, sw["exceedances"].get<double>() / 8.0, 1e-9) << sw.dump();
+    EXPECT_LE(sw["interval_lo"].get<double>(), p);
+    EXPECT_GE(sw["interval_hi"].get<double>(), p);
+  }
+  const auto& worst = section["tables"]["worst_cases"];
+  ASSERT_FALSE(worst.empty());
+  EXPECT_TRUE(worst[0].contains("k_N_m")) << worst[0].dump();
+  EXPECT_TRUE(worst[0].contains("F_S_N")) << worst[0].dump();  // tied to F_C
+  const auto& widths = section["tables"]["robust_dead_zone"];
+  const auto& tuned = json["sections"]["tuning"]["tables"]["dead_zones"];
+  ASSERT_EQ(widths.size(), tuned.size());
+  for (std::size_t p = 0; p < widths.size(); ++p) {
+    EXPECT_EQ(widths[p]["analytic_width_s"], tuned[p]["analytic_width_s"]);
+    EXPECT_EQ(widths[p]["minimal_width_s"], tuned[p]["minimal_width_s"]);
+    if (widths[p]["robust_found"].get<bool>()) {
+      EXPECT_LE(widths[p]["interval_hi"].get<double>(), 0.4) << widths[p].dump();
+    }
+  }
+  EXPECT_THAT(json["provenance"]["command"].get<std::string>(),
+              HasSubstr("--robust-target 0.4 --robust-samples 8"));
+  EXPECT_THAT(ReadText(Out(kReportHtmlName)), HasSubstr("id=\"robustness\""));
+  EXPECT_THAT(run.out, HasSubstr("robustness: 8 rigs (seed 4)"));
+}
+
 // ---------------------------------------------------------------------------------------------
 // xmllint
 

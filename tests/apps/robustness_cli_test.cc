@@ -97,6 +97,63 @@ TEST(RobustnessCliTest, TheControlDelayIsAFactorOfTheStudy) {
   EXPECT_NE(d0["switches"][1]["margin_N"]["min"], d1["switches"][1]["margin_N"]["min"]);
 }
 
+// ---- tune --robust-target: the robust dead zone in `tune` (issue 18, deliver 2). ----
+
+TEST(RobustnessCliTest, TuneFindsTheRobustDeadZoneOfTheRobustnessCommand) {
+  // The same rigs (box, samples, seed) and target: tune's robust widths are the robustness
+  // command's, next to tune's own analytic and minimal widths.
+  TempDir dir;
+  const std::string rigs = kBox + "--samples 12 --seed 3 --threads 2 ";
+  const Outcome robustness =
+      Bumpless(dir, "robustness " + kScenario + rigs + "--target 0.4 --quiet --json r.json");
+  ASSERT_EQ(robustness.status, 0) << robustness.err;
+  const Outcome tune = Bumpless(
+      dir, "tune " + kScenario + " --dead-zone-only --robust-target 0.4" + rigs + "--json t.json");
+  ASSERT_EQ(tune.status, 0) << tune.err;
+  const nlohmann::json r = nlohmann::json::parse(ReadText(dir / "r.json"));
+  const nlohmann::json t = nlohmann::json::parse(ReadText(dir / "t.json"));
+  const nlohmann::json& robust = t["robust_dead_zone"];
+  EXPECT_EQ(robust["target"], 0.4);
+  EXPECT_EQ(robust["samples"], 12);
+  EXPECT_EQ(robust["seed"], 3);
+  EXPECT_EQ(robust["parameters"], (std::vector<std::string>{"k", "b", "M"}));
+  ASSERT_EQ(robust["phases"].size(), r["robust_dead_zone"]["phases"].size());
+  ASSERT_EQ(robust["phases"].size(), 1u);
+  for (std::size_t p = 0; p < robust["phases"].size(); ++p) {
+    const nlohmann::json& a = robust["phases"][p];
+    const nlohmann::json& b = r["robust_dead_zone"]["phases"][p];
+    EXPECT_EQ(a["found"], b["found"]);
+    EXPECT_EQ(a["width_s"], b["width_s"]);
+    EXPECT_EQ(a["robust_s"], a["found"].get<bool>() ? a["width_s"] : nlohmann::json(nullptr));
+    EXPECT_EQ(a["exceedances"], b["exceedances"]);
+    EXPECT_EQ(a["interval"], b["interval"]);
+    EXPECT_EQ(a["sample_sets"], b["sample_sets"]);
+    EXPECT_LE(static_cast<double>(a["interval"][1]), 0.4);
+    EXPECT_EQ(a["analytic_s"], t["dead_zone"][p]["analytic_s"]);
+    EXPECT_EQ(a["minimal_s"], t["dead_zone"][p]["minimal_s"]);
+  }
+  EXPECT_THAT(tune.out, HasSubstr("robust dead zone: P(switch-back peak > F_tol) <= 40 %"));
+
+  struct Case {
+    std::string args;
+    std::string message;
+  };
+  const Case bad[] = {
+      {"--robust-target 1.5 --vary k=1:2",
+       "bumpless: --robust-target: must be in ]0, 1[ (got 1.5)"},
+      {"--robust-target 0.1", "--robust-target: give at least one sampled parameter"},
+      {"--vary k=1:2", "give --robust-target P"},
+      {"--robust-target 0.1 --vary k=2000:1000", "--vary k=2000:1000: lo: must be <= hi"},
+      {"--robust-target 0.1 --vary k=1:2 --confidence 0", "--confidence: must be in ]0, 1["},
+  };
+  for (const Case& c : bad) {
+    const Outcome o =
+        Bumpless(dir, "tune " + kScenario + " --dead-zone-only --samples 2 " + c.args);
+    EXPECT_EQ(o.status, 2) << c.args;
+    EXPECT_THAT(o.err, HasSubstr(c.message)) << c.args;
+  }
+}
+
 // ---- --bench: the rig drawn from an identified bench's covariance. ----
 
 // A bench of k, b, M with standard errors 50 N/m, 10 N s/m, 0.1 kg and correlations

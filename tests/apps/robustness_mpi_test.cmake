@@ -1,8 +1,9 @@
-# `mpirun -n 2 bumpless robustness ...` against the threaded run, byte for byte (issue 18).
+# `mpirun -n 2 bumpless robustness ...` against the threaded run, byte for byte (issue 18),
+# with the robust width search (--target) in the JSON.
 # -DBUMPLESS=<exe> -DMPIEXEC=<mpiexec> -DSCENARIO=<toml> -DDIR=<scratch directory>
 file(MAKE_DIRECTORY "${DIR}")
 set(study robustness "${SCENARIO}" --vary k=995:1005 --vary b=50:200 --vary M=5.88:5.92
-  --samples 12 --seed 9 --quiet)
+  --samples 12 --seed 9 --target 0.4 --quiet)
 execute_process(COMMAND "${BUMPLESS}" ${study} --threads 2 --json "${DIR}/threaded.json"
   RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
 if(NOT rc EQUAL 0)
@@ -22,4 +23,7 @@ file(READ "${DIR}/mpi.json" mpi)
 if(NOT threaded STREQUAL mpi)
   message(FATAL_ERROR "the MPI result differs from the threaded one:\n${mpi}\n---\n${threaded}")
 endif()
-message(STATUS "2 MPI ranks and 2 threads: the same JSON, byte for byte")
+if(NOT mpi MATCHES "\"robust_dead_zone\"")
+  message(FATAL_ERROR "no robust_dead_zone in the MPI result:\n${mpi}")
+endif()
+message(STATUS "2 MPI ranks and 2 threads: the same JSON, robust dead zone included, byte for byte")

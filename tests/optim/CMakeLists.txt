@@ -37,6 +37,13 @@ bumpless_add_test(robustness_test
   SOURCES robustness_test.cc
   LIBRARIES bumpless::optim)
 
+# Issue 18: the intervals' coverage of a known probability of simulated bumps (about 2000 short
+# runs).
+bumpless_add_test(robustness_coverage_test
+  SOURCES robustness_coverage_test.cc
+  LIBRARIES bumpless::optim
+  LABELS slow)
+
 # Issue 18: the robust dead zone on a fresh sample set (about 1500 short runs).
 bumpless_add_test(robust_dead_zone_test
   SOURCES robust_dead_zone_test.cc

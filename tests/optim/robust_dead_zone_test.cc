@@ -24,7 +24,10 @@ TEST(RobustDeadZoneTest, KeepsTheExceedanceOfAFreshSampleSetBelowTheTarget) {
   RobustnessOptions o = testing::ShortStudy(100);
   o.threads = 2;
   const double target = 0.05;
-  const std::vector<RobustWidth> widths = RobustDeadZone(o, {target, 2.0});
+  RobustDeadZoneOptions search;
+  search.target = target;
+  search.max_width = 2.0;
+  const std::vector<RobustWidth> widths = RobustDeadZone(o, search);
   ASSERT_EQ(widths.size(), 1u);
   const RobustWidth& w = widths[0];
   ASSERT_TRUE(w.found) << w.message;

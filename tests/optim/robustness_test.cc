@@ -2,9 +2,12 @@
 // independence, the intervals' coverage, bad input.
 #include "bumpless/optim/robustness.h"
 
+#include <array>
+#include <barrier>
 #include <cmath>
 #include <cstdint>
 #include <optional>
+#include <thread>
 #include <random>
 #include <string>
 #include <vector>
@@ -173,6 +176,61 @@ TEST(RobustnessTest, ABernoulliSampleOfKnownPIsCovered) {
   EXPECT_GE(covered, static_cast<int>(repetitions * (0.95 - 3 * std::sqrt(0.95 * 0.05 / 400))));
 }
 
+TEST(RobustnessTest, TheRobustWidthSplitOverProcessesIsTheOneProcessWidth) {
+  // Two "processes" (threads with a barrier-based all-reduce, as the MPI ranks do with
+  // MPI_Allreduce) each run their slice of every sample set: both follow the same bisection
+  // and return the one-process result; the slices' counts add up to the whole set's.
+  const RobustnessOptions o = testing::ShortStudy(12);
+  RobustDeadZoneOptions whole;
+  whole.target = 0.4;
+  const std::vector<RobustWidth> one = RobustDeadZone(o, whole);
+  ASSERT_EQ(one.size(), 1u);
+
+  std::array<std::size_t, 2> counts{};
+  std::array<int, 2> calls{};
+  std::barrier sync(2);
+  std::array<std::vector<RobustWidth>, 2> split;
+  const std::array<std::size_t, 3> slices{0, 5, 12};
+  const auto process = [&](int r) {
+    RobustDeadZoneOptions part = whole;
+    part.begin = slices[static_cast<std::size_t>(r)];
+    part.end = slices[static_cast<std::size_t>(r) + 1];
+    part.sum = [&, r](std::size_t mine) {
+      ++calls[static_cast<std::size_t>(r)];
+      counts[static_cast<std::size_t>(r)] = mine;
+      sync.arrive_and_wait();
+      const std::size_t total = counts[0] + counts[1];
+      sync.arrive_and_wait();  // both have read before the next set writes
+      return total;
+    };
+    split[static_cast<std::size_t>(r)] = RobustDeadZone(o, part);
+  };
+  std::thread first(process, 0), second(process, 1);
+  first.join();
+  second.join();
+  for (const std::vector<RobustWidth>& w : split) {
+    ASSERT_EQ(w.size(), 1u);
+    EXPECT_EQ(w[0].found, one[0].found);
+    EXPECT_EQ(w[0].width, one[0].width);
+    EXPECT_EQ(w[0].exceedances, one[0].exceedances);
+    EXPECT_EQ(w[0].evaluations, one[0].evaluations);
+    EXPECT_EQ(w[0].interval.hi, one[0].interval.hi);
+  }
+  EXPECT_EQ(calls[0], one[0].evaluations);
+  EXPECT_EQ(calls[1], one[0].evaluations);
+  EXPECT_GT(one[0].evaluations, 2);  // a bisection ran, not only the two ends
+
+  RobustDeadZoneOptions bad = whole;
+  bad.begin = 5;
+  bad.end = 13;
+  try {
+    RobustDeadZone(o, bad);
+    ADD_FAILURE() << "no exception for a slice past the samples";
+  } catch (const FieldError& e) {
+    EXPECT_EQ(e.path(), "robust_dead_zone.end");
+  }
+}
+
 std::string ErrorPath(const RobustnessOptions& o) {
   try {
     Validate(o);
@@ -220,7 +278,9 @@ TEST(RobustnessTest, BadInputNamesTheField) {
   o = testing::ShortStudy(4);
   for (double target : {0.0, 1.0, -0.1, 2.0}) {
     try {
-      RobustDeadZone(o, {target, 0.0});
+      RobustDeadZoneOptions search;
+      search.target = target;
+      RobustDeadZone(o, search);
       ADD_FAILURE() << "no exception for target " << target;
     } catch (const FieldError& e) {
       EXPECT_EQ(e.path(), "robust_dead_zone.target");

@@ -676,6 +676,26 @@ void ApplyCommission(TableView& view, CommissionSettings& c, Sources& sources) {
     }
     record("free");
   }
+  // The robustness study (issue 18): robust_target 0 (default) runs none.
+  if (const std::optional<double> v = Number(view, "robust_target")) {
+    if (!(*v >= 0.0 && *v < 1.0)) {
+      view.Fail("robust_target", fmt::format("must be in ]0, 1[ (0: no study) (got {})", *v));
+    }
+    c.robust_target = *v;
+    record("robust_target");
+  }
+  if (const std::optional<std::int64_t> v = Integer(view, "robust_samples")) {
+    if (*v < 1) view.Fail("robust_samples", fmt::format("must be >= 1 (got {})", *v));
+    c.robust_samples = static_cast<std::size_t>(*v);
+    record("robust_samples");
+  }
+  if (const std::optional<double> v = Number(view, "robust_confidence")) {
+    if (!(*v > 0.0 && *v < 1.0)) {
+      view.Fail("robust_confidence", fmt::format("must be in ]0, 1[ (got {})", *v));
+    }
+    c.robust_confidence = *v;
+    record("robust_confidence");
+  }
   if (const toml::node* node = view.Get("verify_stiffness_factors")) {
     const auto* array = node->as_array();
     if (array == nullptr || array->empty()) {

@@ -10,6 +10,7 @@
 
 #include <fmt/format.h>
 
+#include "bumpless/core/params.h"
 #include "bumpless/core/program.h"
 #include "bumpless/core/validation.h"
 #include "bumpless/core/thread_pool.h"
@@ -70,6 +71,19 @@ void Validate(const CommissionSettings& settings, const Scenario& bench, std::st
   };
   positive("position_max_error", settings.position_max_error, "m");
   positive("force_rms_error", settings.force_rms_error, "N");
+  if (settings.robust_target != 0.0 &&
+      !(settings.robust_target > 0.0 && settings.robust_target < 1.0)) {
+    throw FieldError(fmt::format("{}.robust_target", prefix), "must be in ]0, 1[ (0: no study)",
+                     fmt::format("{}", settings.robust_target));
+  }
+  if (settings.robust_samples < 1) {
+    throw FieldError(fmt::format("{}.robust_samples", prefix), "must be >= 1",
+                     fmt::format("{}", settings.robust_samples));
+  }
+  if (!(settings.robust_confidence > 0.0 && settings.robust_confidence < 1.0)) {
+    throw FieldError(fmt::format("{}.robust_confidence", prefix), "must be in ]0, 1[",
+                     fmt::format("{}", settings.robust_confidence));
+  }
   if (settings.verify_stiffness_factors.empty()) {
     throw FieldError(fmt::format("{}.verify_stiffness_factors", prefix), "empty");
   }
@@ -177,6 +191,89 @@ CommissionValve ValveOf(const PlantParams& plant, const std::vector<std::string>
 }
 
 // ---------------------------------------------------------------------------------------------
+// Robustness (issue 18).
+
+std::optional<optim::ParameterGaussian> IdentifiedGaussian(const id::IdentificationResult& r,
+                                                           const id::ShootingOptions& shooting) {
+  optim::ParameterGaussian g;
+  std::vector<double> sd;
+  for (const id::ParameterEstimate& p : r.parameters) {
+    if (!p.free) break;
+    g.names.push_back(p.name);
+    sd.push_back(p.has_robust() ? p.robust_std_error : p.std_error);
+  }
+  const auto n = static_cast<Eigen::Index>(g.names.size());
+  if (n == 0 || r.correlation.rows() != n || r.correlation.cols() != n) return std::nullopt;
+  Eigen::MatrixXd corr = r.correlation;
+  // A tied F_S = F_C moves with F_C (correlation 1), as in the bench file's [uncertainty].
+  const auto coulomb = std::find(g.names.begin(), g.names.end(), "F_C");
+  if (shooting.static_equals_coulomb && coulomb != g.names.end()) {
+    const auto c = static_cast<Eigen::Index>(coulomb - g.names.begin());
+    sd.push_back(sd[static_cast<std::size_t>(c)]);
+    g.names.push_back("F_S");
+    corr.conservativeResize(n + 1, n + 1);
+    corr.row(n).head(n) = corr.row(c).head(n);
+    corr.col(n).head(n) = corr.col(c).head(n);
+    corr(n, n) = 1.0;
+  }
+  const Eigen::VectorXd d = Eigen::Map<const Eigen::VectorXd>(sd.data(), corr.rows());
+  g.covariance = d.asDiagonal() * corr * d.asDiagonal();
+  g.mean.resize(corr.rows());
+  PlantParams plant = r.plant;
+  for (std::size_t j = 0; j < g.names.size(); ++j) {
+    ForEachField(plant, [&](std::string_view name, double& v, std::string_view) {
+      if (name == g.names[j]) g.mean[static_cast<Eigen::Index>(j)] = v;
+    });
+  }
+  return g;
+}
+
+CommissionRobustness StudyCommissionRobustness(const CommissionRun& run) {
+  CommissionRobustness out;
+  const CommissionSettings& settings = run.options.settings;
+  out.target = settings.robust_target;
+  if (!run.identification) {
+    out.message = "not run: no identification";
+    return out;
+  }
+  std::optional<optim::ParameterGaussian> g = IdentifiedGaussian(*run.identification, run.shooting);
+  if (!g) {
+    out.message = "not run: the identification gave no covariance of its estimates";
+    return out;
+  }
+  optim::RobustnessOptions o;
+  o.scenario = run.program_scenario;
+  o.scenario.model = run.program_scenario.plant;  // the controllers keep the identified load
+  o.gaussian = std::move(g);
+  o.samples = settings.robust_samples;
+  o.seed = run.options.seed;
+  o.threads = run.options.threads;
+  o.confidence = settings.robust_confidence;
+  o.interval = optim::IntervalMethod::kWilson;
+  out.study = optim::StudyRobustness(o);
+  optim::RobustDeadZoneOptions search;
+  search.target = settings.robust_target;
+  out.widths = optim::RobustDeadZone(o, search);
+  const optim::NominalWidths nominal =
+      optim::NominalWidthsOf(run.tune               ? run.tune->dead_zones
+                             : run.dead_zone_search ? run.dead_zone_search->dead_zones
+                                                    : std::vector<optim::DeadZoneReport>{},
+                             CountForcePhases(o.scenario.program));
+  out.analytic_widths = nominal.analytic;
+  out.minimal_widths = nominal.minimal;
+  int found = 0;
+  for (const optim::RobustWidth& w : out.widths) found += w.found;
+  double worst = 0.0;
+  for (const optim::SwitchRobustness& s : out.study->switches) {
+    if (s.id.to == Mode::kPosition) worst = std::max(worst, s.probability);
+  }
+  out.message = fmt::format(
+      "{} rigs (seed {}): P(switch-back bump) up to {:.3g} % at the commissioned dead zones; "
+      "robust width found for {} of {} force phases (target {:.3g} %)",
+      o.samples, o.seed, 100.0 * worst, found, out.widths.size(), 100.0 * out.target);
+  return out;
+}
+
 // The pipeline.
 
 std::string_view ToString(CommissionStep s) {
@@ -323,6 +420,10 @@ void SimulateProgram(CommissionRun& run, StepOutcome& outcome) {
   run.program = Simulate(run.program_scenario, run.options.stop);
   outcome.message = run.program->message;
   if (!run.program->ok()) throw StepFailure("simulation " + run.program->message);
+  if (run.options.settings.robust_target > 0.0) {
+    run.robustness = StudyCommissionRobustness(run);
+    outcome.message += "; robustness: " + run.robustness->message;
+  }
 }
 
 void Compare(CommissionRun& run, StepOutcome& outcome) {

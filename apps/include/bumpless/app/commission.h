@@ -55,6 +55,10 @@ struct CommissionOptions {
   bool quiet = false;                    // no progress display
   std::optional<std::string> timestamp;  // printed in the report only when given
   int threads = 2;                       // tuner, verification and compare threads
+  // The robustness study (issue 18), over the bench's [commission] robust_target and
+  // robust_samples when given (CommissionSettings).
+  std::optional<double> robust_target;  // [1], in ]0, 1[; 0: no study
+  std::optional<std::size_t> robust_samples;
 };
 
 /// One file read, with its digest taken when it was read.

@@ -46,6 +46,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <functional>
+#include <limits>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -208,10 +209,31 @@ struct RobustWidth {
 struct RobustDeadZoneOptions {
   double target = 0.01;    // P(peak > F_tol) allowed, in ]0, 1[
   double max_width = 0.0;  // upper end of the search [s]; 0: switching.max_dead_zone
+  /// Split over processes (MPI ranks): this process runs samples [begin, end) of every sample
+  /// set (end = kAllSamples: to the last one), and `sum` adds a count over the
+  /// processes (every process calls it at the same points, the same number of times: an
+  /// all-reduce); empty: this process is alone. Every process then follows the same bisection
+  /// and returns the one-process result.
+  static constexpr std::size_t kAllSamples = std::numeric_limits<std::size_t>::max();
+  std::size_t begin = 0;
+  std::size_t end = kAllSamples;
+  std::function<std::size_t(std::size_t)> sum;
 };
 
-/// @throws FieldError "robust_dead_zone.target" (outside ]0, 1[), "robust_dead_zone.max_width".
+/// @throws FieldError "robust_dead_zone.target" (outside ]0, 1[), "robust_dead_zone.max_width",
+/// "robust_dead_zone.end" (the slice [begin, end) not within the samples).
 void Validate(const RobustDeadZoneOptions& r);
+
+struct DeadZoneReport;  // tuner.h
+
+/// The nominal widths a robust one is shown next to: per force phase, the analytic and the
+/// minimal width of grid scenario 0's first dead-zone report of that phase (tuner.h); NaN where
+/// there is none, or the analytic width is infeasible, or no minimal width was found [s].
+struct NominalWidths {
+  std::vector<double> analytic;  // [s]
+  std::vector<double> minimal;   // [s]
+};
+NominalWidths NominalWidthsOf(const std::vector<DeadZoneReport>& zones, int phases);
 
 /// The robust dead zone (see the header), one per force phase.
 /// @throws FieldError: "robust_dead_zone.target", "robust_dead_zone.max_width", and Validate's.

@@ -53,6 +53,7 @@
 #include "bumpless/core/simulator.h"
 #include "bumpless/identification/estimation.h"
 #include "bumpless/identification/log.h"
+#include "bumpless/optim/robustness.h"
 #include "bumpless/optim/tuner.h"
 
 namespace bumpless::commissioning {
@@ -149,6 +150,35 @@ struct CommissionValve {
 CommissionValve ValveOf(const PlantParams& plant, const std::vector<std::string>& free,
                         const identification::IdentificationResult* identification);
 
+/// The robustness of the commissioned rig (issue 18, delivers 2 and 4), when
+/// settings.robust_target > 0: at the end of step 4, `robust_samples` rigs drawn from the
+/// identified estimates' covariance (IdentifiedGaussian), each running step 4's scenario (the
+/// commissioned dead zones) while the controllers keep the identified load; per switch
+/// P(peak > F_tol) with its Wilson interval at robust_confidence, the worst cases, and the robust
+/// dead zone (optim::RobustDeadZone: per force phase the shortest width whose interval's upper
+/// end is <= robust_target) on the same rigs. Seeded with the pipeline's seed (sample i from
+/// (seed, i)); the result does not depend on the thread count.
+struct CommissionRobustness {
+  double target = 0.0;                           // [1]
+  std::optional<optim::RobustnessResult> study;  // nullopt: not run (see message)
+  std::vector<optim::RobustWidth> widths;        // per force phase
+  std::vector<double> analytic_widths;           // of the identified load, per phase [s]; NaN: none
+  std::vector<double> minimal_widths;            // step 2's, per phase [s]; NaN: none
+  std::string message;
+};
+
+/// The multivariate normal of the identified free parameters: means the estimates, covariance
+/// D R D (D the robust standard errors where computed, else the classical ones; R
+/// IdentificationResult::correlation), F_S moving with F_C when tied (as `identify
+/// --out-bench`'s [uncertainty]); nullopt without a correlation.
+std::optional<optim::ParameterGaussian> IdentifiedGaussian(
+    const identification::IdentificationResult& r, const identification::ShootingOptions& shooting);
+
+struct CommissionRun;
+/// The study of CommissionRobustness on a run whose step 4 is done. @throws FieldError (the
+/// study's Validate).
+CommissionRobustness StudyCommissionRobustness(const CommissionRun& run);
+
 /// Everything the pipeline did, in the order it did it.
 struct CommissionRun {
   CommissioningOptions options;
@@ -165,7 +195,8 @@ struct CommissionRun {
   Scenario program_scenario;  // as simulated in step 4
   std::optional<SimulationResult> program;
   std::optional<std::vector<PolicyRun>> policies;
-  std::vector<StepOutcome> steps;  // one per CommissionStep, in order
+  std::optional<CommissionRobustness> robustness;  // settings.robust_target > 0, step 4 done
+  std::vector<StepOutcome> steps;                  // one per CommissionStep, in order
 
   /// The first failed step, or nullopt.
   std::optional<CommissionStep> failed_step() const;

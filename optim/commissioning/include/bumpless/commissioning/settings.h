@@ -4,6 +4,7 @@
 // free_parameters.h (standard library only).
 #pragma once
 
+#include <cstddef>
 #include <string>
 #include <vector>
 
@@ -21,6 +22,13 @@ struct CommissionSettings {
   std::vector<std::string> free = identification::DefaultShootingFree();
   /// The verification grid: the identified load stiffness times each factor [-], each > 0.
   std::vector<double> verify_stiffness_factors = {0.8, 1.0, 1.25};
+  /// The robustness study and robust dead zone (issue 18; commissioning.h, CommissionRobustness):
+  /// P(switch-back peak > F_tol) allowed per force phase, in ]0, 1[; 0: no study [1].
+  double robust_target = 0.0;
+  /// Rigs drawn from the identified estimates' covariance, >= 1 [-].
+  std::size_t robust_samples = 200;
+  /// Confidence of the probability's (Wilson) interval, in ]0, 1[ [1].
+  double robust_confidence = 0.95;
 };
 
 }  // namespace bumpless::commissioning
