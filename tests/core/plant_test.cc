@@ -3,6 +3,8 @@
 #include "bumpless/core/plant.h"
 
 #include <cmath>
+#include <string_view>
+#include <vector>
 
 #include <Eigen/Eigenvalues>
 
@@ -41,6 +43,25 @@ TEST(PlantTest, DefaultValveGainIsItsRatingThroughTheOneFormula) {
             ValveGainFromRating(kDefaultRatedFlow, kDefaultRatedDrop, DefaultPlant().u_max));
   EXPECT_EQ(DefaultPlant().ra, kDefaultValveGain);
   EXPECT_EQ(DefaultPlant().S, kDefaultPistonArea);
+}
+
+TEST(PlantTest, CastParamsCarriesEveryFieldForEachFieldNames) {
+  // Distinct values in every field: a field CastParams dropped or swapped would keep its
+  // default or another field's value.
+  PlantParams p;
+  double value = 1.0;
+  ForEachField(p, [&](std::string_view, double& x, std::string_view) { x = (value += 0.125); });
+  p.valve = ValveModel::kSecondOrder;
+  const PlantParamsT<long double> q = CastParams<long double>(p);
+  std::vector<double> want, got;
+  ForEachField(p, [&](std::string_view, double& x, std::string_view) { want.push_back(x); });
+  PlantParamsT<long double> r = q;
+  ForEachField(r, [&](std::string_view, long double& x, std::string_view) {
+    got.push_back(static_cast<double>(x));
+  });
+  EXPECT_EQ(got, want);
+  EXPECT_EQ(got.size(), kPlantFieldCount);
+  EXPECT_EQ(q.valve, ValveModel::kSecondOrder);
 }
 
 TEST(PlantTest, DefaultBenchHydraulicFrequencyIs250HzWithinOnePercent) {

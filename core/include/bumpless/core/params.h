@@ -31,8 +31,9 @@
 // automatic-differentiation variable; everything else uses PlantParams (double).
 #pragma once
 
+#include <array>
 #include <cmath>
-#include <cmath>
+#include <cstddef>
 #include <numbers>
 #include <string>
 #include <string_view>
@@ -126,7 +127,7 @@ using PlantParams = PlantParamsT<double>;
 /// the configuration keys and the identification parameter names; there is no other list.
 /// (`valve`, the one non-scalar field, is named "valve" at the file boundary.)
 template <typename Params, typename F>
-void ForEachField(Params& p, F&& f) {
+constexpr void ForEachField(Params& p, F&& f) {
   f("M", p.M, "kg");
   f("b", p.b, "N s/m");
   f("k", p.k, "N/m");
@@ -149,31 +150,25 @@ void ForEachField(Params& p, F&& f) {
   f("valve_damping", p.valve_damping, "1");
 }
 
-/// The same parameters on another scalar type (e.g. a Ceres Jet with zero derivative part).
+/// Number of scalar fields ForEachField visits.
+inline constexpr std::size_t kPlantFieldCount = [] {
+  PlantParams p;
+  std::size_t n = 0;
+  ForEachField(p, [&n](std::string_view, double&, std::string_view) { ++n; });
+  return n;
+}();
+
+/// The same parameters on another scalar type (e.g. a Ceres Jet with zero derivative part):
+/// every field ForEachField visits, paired by its visiting order, and `valve`.
 template <typename T>
 PlantParamsT<T> CastParams(const PlantParams& p) {
+  std::array<double, kPlantFieldCount> values{};
+  std::size_t i = 0;
+  ForEachField(p, [&](std::string_view, const double& x, std::string_view) { values[i++] = x; });
   PlantParamsT<T> out;
-  out.M = T(p.M);
-  out.b = T(p.b);
-  out.k = T(p.k);
-  out.g = T(p.g);
-  out.F_offset = T(p.F_offset);
-  out.F_C = T(p.F_C);
-  out.F_S = T(p.F_S);
-  out.v_s = T(p.v_s);
-  out.v_t = T(p.v_t);
-  out.S = T(p.S);
-  out.stroke = T(p.stroke);
-  out.V0 = T(p.V0);
-  out.beta = T(p.beta);
-  out.pP = T(p.pP);
-  out.pT = T(p.pT);
-  out.ra = T(p.ra);
-  out.u_max = T(p.u_max);
-  out.p_reg = T(p.p_reg);
+  i = 0;
+  ForEachField(out, [&](std::string_view, T& x, std::string_view) { x = T(values[i++]); });
   out.valve = p.valve;
-  out.valve_bandwidth = T(p.valve_bandwidth);
-  out.valve_damping = T(p.valve_damping);
   return out;
 }
 
