@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <string>
+#include <string_view>
 #include <utility>
 
 #include <fmt/format.h>
@@ -13,6 +14,16 @@
 
 namespace bumpless::identification {
 namespace {
+
+/// `hint` with each "{}" replaced by `name` (the hint is text, not a format string: braces of
+/// its own stay as they are).
+std::string StartHint(std::string hint, std::string_view name) {
+  for (std::size_t at = hint.find("{}"); at != std::string::npos; at = hint.find("{}", at)) {
+    hint.replace(at, 2, name);
+    at += name.size();
+  }
+  return hint;
+}
 
 std::string Number(double x) {
   return fmt::format("{:.6g}", x);
@@ -113,7 +124,7 @@ void Validate(const IdentifyOptions& o, const IdentifyOptionNames& names) {
       throw FieldError(path, fmt::format("the start value {} {} is outside [{}, {}] (give one "
                                          "inside with {})",
                                          Number(x), unit, Number(b.lower), Number(b.upper),
-                                         fmt::format(fmt::runtime(names.start_hint), name)));
+                                         StartHint(names.start_hint, name)));
     }
   }
   if (o.windows && (*o.windows < 0 || *o.windows == 1 || *o.windows > 100)) {

@@ -70,6 +70,18 @@ TEST(IdentifyTest, InvalidRequestsNameTheOptionAndTheEntry) {
   EXPECT_EQ(error(o),
             "bounds.k | the start value 1000 N/m is outside [3000, 1e+06] (give one inside with "
             "start['k'])");
+  // The hint is text with "{}" for the name, not a format string: other braces stay.
+  IdentifyOptionNames names;
+  names.start_hint = "--start {}=VALUE {or {{}} a bench}";
+  try {
+    Validate(o, names);
+    ADD_FAILURE() << "the start outside its bounds was accepted";
+  } catch (const FieldError& e) {
+    EXPECT_TRUE(std::string(e.detail())
+                    .ends_with("(give one inside with --start k=VALUE {or {k} a "
+                               "bench})"))
+        << e.detail();
+  }
   o.start["k"] = 4000.0;  // a start inside makes the bounds valid
   EXPECT_EQ(error(o), "valid");
   o = {};
