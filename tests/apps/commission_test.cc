@@ -176,6 +176,29 @@ TEST_F(CommissionRunTest, DefaultRunWritesAllThreeFilesAndARerunGivesIdenticalBy
   EXPECT_THAT(names, ::testing::UnorderedElementsAre("report.html", "report.json", "run.csv"));
 }
 
+TEST_F(CommissionRunTest, TheFrictionLogPassesWithTheReinitialisedSwitchBack) {
+  // Issue 14's acceptance: data/logs/commissioning.csv (20 N Coulomb friction) with the default
+  // bench. The identified static friction exceeds F_tol, so the pipeline turns on the
+  // re-initialised switch back and says so; before, tune was infeasible and the verdict FAIL.
+  const CommandRun run =
+      Commission(dir_.path(), "--log " + Quote(BUMPLESS_DATA_DIR "/logs/commissioning.csv") +
+                                  " --out friction --quiet");
+  ASSERT_EQ(run.exit_code, 0) << run.out << run.err;
+  EXPECT_THAT(run.out, HasSubstr("verdict    PASS\n"));
+  EXPECT_THAT(run.out, HasSubstr("re-initialised switch back: the static friction can reach"));
+  const auto json = nlohmann::json::parse(ReadText(dir_.path() / "friction" / kReportJsonName));
+  EXPECT_EQ(json["verdict"], "PASS");
+  for (const auto& p : json["sections"]["identification"]["tables"]["parameters"]) {
+    if (p["parameter"] == "F_C") {
+      EXPECT_GT(p["ci_lower"].get<double>(), 1.0) << "the log's friction is 20 N";
+    }
+  }
+  // The frictionless default log keeps the plain switch (no reason in its output).
+  const CommandRun plain = RunDefault();
+  ASSERT_EQ(plain.exit_code, 0) << plain.err;
+  EXPECT_THAT(plain.out, ::testing::Not(HasSubstr("re-initialised switch back")));
+}
+
 TEST_F(CommissionRunTest, TuneGainsTunesTheGainsJointlyWithTheDeadZones) {
   const CommandRun run = RunDefault(" --tune-gains --seed 3");
   ASSERT_EQ(run.exit_code, 0) << run.out << run.err;

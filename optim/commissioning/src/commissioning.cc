@@ -343,6 +343,30 @@ class StepFailure : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+/// The re-initialised switch back where the identified friction needs it (see the header): a
+/// load at rest in its friction band sits up to F_S / k from y_sp, and a plain switch to the
+/// hold at y_sp pulls it there against up to F_S. So when the static friction can exceed F_tol
+/// (the upper end of its 95 % interval, robust where computed; F_S tied to F_C takes F_C's),
+/// the commissioned bench re-initialises the position loop at every switch back.
+void RequireReinitialisationOverFriction(CommissionRun& run) {
+  Scenario& s = run.identified;
+  if (s.switching.reinitialise) return;  // the bench asked for it already
+  double upper = s.plant.F_S;
+  for (const id::ParameterEstimate& p : run.identification->parameters) {
+    const bool static_level =
+        p.name == "F_S" || (p.name == "F_C" && run.shooting.static_equals_coulomb);
+    if (p.free && static_level) {
+      upper = std::max(upper, p.has_robust() ? p.robust_ci_upper : p.ci_upper);
+    }
+  }
+  if (upper <= s.switching.F_tol) return;
+  s.switching.reinitialise = true;
+  run.reinitialise_reason = fmt::format(
+      "re-initialised switch back: the static friction can reach {:.4g} N (F_S {:.4g} N, upper "
+      "end of its 95 % interval), above F_tol = {:.4g} N",
+      upper, s.plant.F_S, s.switching.F_tol);
+}
+
 void Identify(CommissionRun& run, const id::Log& log, StepOutcome& outcome) {
   run.shooting = ShootingOptionsFor(run.options.bench, run.options.settings);
   run.shooting.stop = run.options.stop;
@@ -356,6 +380,8 @@ void Identify(CommissionRun& run, const id::Log& log, StepOutcome& outcome) {
   run.identified = run.options.bench;
   run.identified.plant = r.plant;
   run.identified.model.reset();  // the controllers now know the load
+  RequireReinitialisationOverFriction(run);
+  if (!run.reinitialise_reason.empty()) outcome.message += "; " + run.reinitialise_reason;
   run.valve = ValveOf(run.identified.plant, run.shooting.free, &r);
   Validate(run.identified);
 }

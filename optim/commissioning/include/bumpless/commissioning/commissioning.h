@@ -17,6 +17,13 @@
 //   4. simulate   the bench's program on the identified plant, the controllers' model being the
 //                 identified plant, automatic switching (analytic dead zone, sampled residual
 //                 model), the tuned gains with tune_gains
+// Dry friction (issue 14): a load at rest in its friction band, |k (y - y_sp)| <= F_S, sits up
+// to F_S / k from y_sp, and the plain switch to the hold at y_sp pulls it there against up to
+// F_S: no dead zone keeps that within F_tol once F_S > F_tol. So when the identified static
+// friction can exceed F_tol (the upper end of its 95 % interval), step 1 turns on the
+// re-initialised switch back (SwitchingOptions::reinitialise, supervisor.h) for every later
+// step, the comparison's policies included, and says so (CommissionRun::reinitialise_reason,
+// the identify step's message). A bench that sets it keeps it.
 //   5. compare    ComparePolicies on the identified bench (naive, hysteresis, fixed,
 //                 analytic-paper, analytic, and the widths of step 2 as "tuned": TunedWidths)
 // Each step feeds the next. A step that fails (an unusable estimate, an infeasible tuning, a
@@ -184,7 +191,10 @@ struct CommissionRun {
   CommissioningOptions options;
   identification::ShootingOptions shooting;
   std::optional<identification::IdentificationResult> identification;
-  Scenario identified;    // bench with the identified plant (model = plant)
+  Scenario identified;  // bench with the identified plant (model = plant)
+  /// Not empty: the pipeline turned on identified.switching.reinitialise, and why (the
+  /// identified static friction can exceed F_tol; see the header).
+  std::string reinitialise_reason;
   CommissionValve valve;  // the valve of `identified`: assumed from the bench or identified
   optim::TuneOptions tune_options;
   std::optional<optim::DeadZoneSearchResult> dead_zone_search;  // dead zones only
