@@ -3,7 +3,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <string>
 #include <vector>
+
+#include <gtest/gtest.h>
 
 #include "bumpless/core/controllers.h"
 #include "bumpless/core/integrator.h"
@@ -81,6 +84,33 @@ inline DeadZoneRun RunDeadZone(const PlantParams& plant, const PlantParams& mode
     }
   }
   return run;
+}
+
+/// The supervisor recognises unknown friction before the switch under `controller`: the
+/// measured motion leaves the model's envelope and no dead zone is feasible (no bumpless
+/// claim), with the analytic and the re-initialised policy; with the friction in the model the
+/// same run is as predicted.
+inline void ExpectTheSupervisorSaysSoWhenTheMotionDoesNotRest(const ControllerOptions& controller) {
+  Scenario s = DefaultScenario();
+  s.controller = controller;
+  s.plant.F_C = s.plant.F_S = 5.0;
+  s.model = s.plant;
+  s.model->F_C = s.model->F_S = 0.0;
+  for (SwitchPolicy policy : {SwitchPolicy::kAnalytic, SwitchPolicy::kReinitialised}) {
+    s.switching.policy = policy;
+    const SimulationResult r = Simulate(s);
+    ASSERT_TRUE(r.ok()) << r.message;
+    for (const DeadZoneDecision& d : r.dead_zones) {
+      EXPECT_FALSE(d.residual_as_predicted) << ToString(policy);
+      EXPECT_FALSE(d.feasible) << ToString(policy);
+      EXPECT_NE(d.detail.find("does not come to rest"), std::string::npos) << d.detail;
+    }
+  }
+  s.model = s.plant;
+  s.switching.policy = SwitchPolicy::kReinitialised;
+  const SimulationResult r = Simulate(s);
+  ASSERT_TRUE(r.ok()) << r.message;
+  for (const DeadZoneDecision& d : r.dead_zones) EXPECT_TRUE(d.residual_as_predicted) << d.detail;
 }
 
 }  // namespace bumpless::testing

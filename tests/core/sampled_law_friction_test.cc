@@ -246,26 +246,7 @@ TEST(SampledLawFrictionTest, UnknownFrictionIsReversedIntoALimitCycleThatTheSimu
 }
 
 TEST(SampledLawFrictionTest, TheSupervisorSaysSoWhenTheMotionDoesNotRest) {
-  Scenario s = DefaultScenario();
-  s.controller = SampledLaw();
-  s.plant.F_C = s.plant.F_S = 5.0;
-  s.model = s.plant;
-  s.model->F_C = s.model->F_S = 0.0;
-  for (SwitchPolicy policy : {SwitchPolicy::kAnalytic, SwitchPolicy::kReinitialised}) {
-    s.switching.policy = policy;
-    const SimulationResult r = Simulate(s);
-    ASSERT_TRUE(r.ok()) << r.message;
-    for (const DeadZoneDecision& d : r.dead_zones) {
-      EXPECT_FALSE(d.residual_as_predicted) << ToString(policy);
-      EXPECT_FALSE(d.feasible) << ToString(policy);
-      EXPECT_NE(d.detail.find("does not come to rest"), std::string::npos) << d.detail;
-    }
-  }
-  s.model = s.plant;
-  s.switching.policy = SwitchPolicy::kReinitialised;
-  const SimulationResult r = Simulate(s);
-  ASSERT_TRUE(r.ok()) << r.message;
-  for (const DeadZoneDecision& d : r.dead_zones) EXPECT_TRUE(d.residual_as_predicted) << d.detail;
+  testing::ExpectTheSupervisorSaysSoWhenTheMotionDoesNotRest(SampledLaw());
 }
 
 // The sampled residual model linearises the sampled law: its spectral radius is the simulated
