@@ -188,6 +188,19 @@ TEST_F(CommissionRunTest, TheFrictionLogPassesWithTheReinitialisedSwitchBack) {
   EXPECT_THAT(run.out, HasSubstr("re-initialised switch back: the static friction can reach"));
   const auto json = nlohmann::json::parse(ReadText(dir_.path() / "friction" / kReportJsonName));
   EXPECT_EQ(json["verdict"], "PASS");
+  // The program runs the re-initialised policy: each dead zone ends when the load rests (well
+  // before max_dead_zone), is feasible, and its switch back keeps F_tol.
+  const auto& program = json["sections"]["program"]["tables"];
+  ASSERT_EQ(program["dead_zones"].size(), 2u);
+  for (const auto& d : program["dead_zones"]) {
+    EXPECT_TRUE(d["feasible"].get<bool>()) << d.dump();
+    EXPECT_LT(d["width_s"].get<double>(), 5.0) << d.dump();
+  }
+  for (const auto& s : program["switches"]) {
+    if (s["to"] == "position") {
+      EXPECT_LE(s["peak_force_deviation_N"].get<double>(), 1.0) << s.dump();
+    }
+  }
   for (const auto& p : json["sections"]["identification"]["tables"]["parameters"]) {
     if (p["parameter"] == "F_C") {
       EXPECT_GT(p["ci_lower"].get<double>(), 1.0) << "the log's friction is 20 N";

@@ -413,11 +413,16 @@ void Tune(CommissionRun& run, StepOutcome& outcome) {
   run.gains_after = r.gains_after;
 }
 
-/// The commissioned scenario: identified plant, gains in use, analytic sampled switching.
+/// The commissioned scenario: identified plant, gains in use, analytic sampled switching, or
+/// the re-initialised policy (a dead zone until the load rests, then the re-initialised switch
+/// back) where the identified friction needs it (RequireReinitialisationOverFriction): there
+/// the analytic width is infeasible (the friction band does not fit eps_y) and would run to
+/// max_dead_zone.
 Scenario Commissioned(const CommissionRun& run) {
   Scenario s = run.identified;
   s.controller = run.gains_after;
-  s.switching.policy = SwitchPolicy::kAnalytic;
+  s.switching.policy =
+      run.reinitialise_reason.empty() ? SwitchPolicy::kAnalytic : SwitchPolicy::kReinitialised;
   s.switching.residual_model = ResidualModelKind::kSampled;
   return s;
 }

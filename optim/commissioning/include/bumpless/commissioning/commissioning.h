@@ -22,8 +22,11 @@
 // F_S: no dead zone keeps that within F_tol once F_S > F_tol. So when the identified static
 // friction can exceed F_tol (the upper end of its 95 % interval), step 1 turns on the
 // re-initialised switch back (SwitchingOptions::reinitialise, supervisor.h) for every later
-// step, the comparison's policies included, and says so (CommissionRun::reinitialise_reason,
-// the identify step's message). A bench that sets it keeps it.
+// step, the comparison's policies included, verifies and simulates the program with the
+// re-initialised policy (a dead zone until the load rests, then that switch; the analytic
+// width is infeasible there and would run to max_dead_zone), and says so
+// (CommissionRun::reinitialise_reason, the identify step's message). A bench that sets it
+// keeps it.
 //   5. compare    ComparePolicies on the identified bench (naive, hysteresis, fixed,
 //                 analytic-paper, analytic, and the widths of step 2 as "tuned": TunedWidths)
 // Each step feeds the next. A step that fails (an unusable estimate, an infeasible tuning, a
