@@ -303,8 +303,11 @@ TEST(IdentifyCliTest, NeverWritesOverTheLogOrTheBench) {
 
 TEST(IdentifyCliTest, AnEstimateAtABoundIsNotIdentifiedAndWritesNoBench) {
   TempDir dir;
+  // Five iterations reach the bound already (k is there after two); the default 50 took
+  // 131 s under the sanitizers in CI, for the same verdict.
   const std::string args =
-      "identify " + Quote(kLog) + " --windows 0 --bound 'k=0:2 N/mm' --out-bench b.toml";
+      "identify " + Quote(kLog) +
+      " --windows 0 --max-iterations 5 --bound 'k=0:2 N/mm' --out-bench b.toml";
   const Outcome r = Bumpless(dir, args);
   EXPECT_EQ(r.status, 1);
   EXPECT_THAT(r.out, HasSubstr("\nk         | 2000 (at bound)  "));
