@@ -171,6 +171,7 @@ ordered_json FrictionJson(const FrictionRow& row) {
   VerdictJson(j, r);
   ComponentMarginsJson(j, r);
   j["solves_converged"] = r.solves_converged;
+  j["solves_polished"] = r.solves_polished;  // of them, by the derivative-free polish
   j["solves"] = r.solves;
   j["starts_total"] = r.starts_total;
   j["seed"] = r.options.seed;

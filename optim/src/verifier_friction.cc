@@ -9,6 +9,8 @@
 #include <utility>
 #include <vector>
 
+#include <nlopt.hpp>
+
 #include "bumpless/core/plant.h"
 #include "bumpless/core/validation.h"
 #include "verifier_common.h"
@@ -174,6 +176,39 @@ class FrictionProblem : public detail::SmoothBoxProblem {
   double min_margin_ = kInf;
 };
 
+// The derivative-free polish of a solve (header, "The search"): Subplex from the better of
+// Ipopt's final point and the best point it searched, on the same objective (every point it
+// evaluates is tracked, as Ipopt's are). True when it stops on its own tolerance (xtol or
+// ftol), not on its evaluation budget.
+bool PolishConverged(FrictionProblem& problem, std::vector<double> z,
+                     const FrictionVerifierOptions& o) {
+  const auto n = static_cast<unsigned>(problem.Dimension());
+  std::vector<double> lo, hi;
+  problem.Bounds(lo, hi);
+  for (std::size_t i = 0; i < z.size(); ++i) z[i] = std::clamp(z[i], lo[i], hi[i]);
+  nlopt::opt opt(nlopt::LN_SBPLX, n);
+  opt.set_lower_bounds(lo);
+  opt.set_upper_bounds(hi);
+  opt.set_min_objective(
+      [](unsigned, const double* x, double*, void* data) {
+        double f = 0.0;
+        // An evaluation outside the bound's domain (T infinite) is no candidate.
+        return static_cast<FrictionProblem*>(data)->Evaluate(x, f, nullptr) ? f : 1e30;
+      },
+      &problem);
+  opt.set_xtol_abs(o.polish_xtol);
+  opt.set_ftol_abs(o.polish_ftol);
+  opt.set_initial_step(0.05);
+  opt.set_maxeval(o.polish_evaluations);
+  double f = 0.0;
+  try {
+    const nlopt::result code = opt.optimize(z, f);
+    return code == nlopt::XTOL_REACHED || code == nlopt::FTOL_REACHED;
+  } catch (const nlopt::roundoff_limited&) {
+    return false;
+  }
+}
+
 }  // namespace
 
 FrictionRestBound TimeToRestBandBound() {
@@ -213,6 +248,9 @@ void Validate(const FrictionVerifierOptions& o, std::string_view prefix) {
   RequirePositive(prefix, "max_step", o.max_step, "s");
   RequirePositive(prefix, "max_cpu_time", o.max_cpu_time, "s");
   RequirePositive(prefix, "difference_step", o.difference_step, "");
+  detail::RequireAtLeast(prefix, "polish_evaluations", o.polish_evaluations, 0);
+  RequirePositive(prefix, "polish_xtol", o.polish_xtol, "");
+  RequirePositive(prefix, "polish_ftol", o.polish_ftol, "");
 }
 
 FrictionVerification VerifyFrictionRestBound(const FrictionBox& box, const FrictionRestBound& bound,
@@ -254,8 +292,14 @@ FrictionVerification VerifyFrictionRestBound(const FrictionBox& box, const Frict
       FrictionProblem problem(box, bound, options, component, sign);
       const detail::IpoptSolveResult solve = detail::SolveWithIpopt(problem, z, settings);
       ++out.solves;
-      if (solve.converged()) ++out.solves_converged;
-      all_converged = all_converged && solve.converged();
+      bool converged = solve.converged();
+      if (!converged && options.polish_evaluations > 0) {
+        const bool best_searched = !problem.best_z().empty();
+        converged = PolishConverged(problem, best_searched ? problem.best_z() : solve.z, options);
+        if (converged) ++out.solves_polished;
+      }
+      if (converged) ++out.solves_converged;
+      all_converged = all_converged && converged;
       double& margin = component == 0 ? out.margin_y : out.margin_v;
       margin = std::min(margin, problem.min_margin());
       if (problem.best_relative() > worst_relative && !problem.best_z().empty()) {
@@ -285,7 +329,8 @@ FrictionVerification VerifyFrictionRestBound(const FrictionBox& box, const Frict
   out.resimulated_margin = fine.limit - fine.value;
   const std::string margin_unit = worst_component == 0 ? " m" : " m/s";
   std::ostringstream msg;
-  if (out.resimulated_margin < 0.0) {
+  const double tolerance = detail::kConfirmRelative * fine.limit;
+  if (out.resimulated_margin < -tolerance) {
     out.verdict = Verdict::kFalsified;
     msg << "falsified: at k = " << detail::Format(p.k) << " N/m, M = " << detail::Format(p.M)
         << " kg, b = " << detail::Format(p.b) << " N s/m, F_C = " << detail::Format(p.F_C)
@@ -294,11 +339,12 @@ FrictionVerification VerifyFrictionRestBound(const FrictionBox& box, const Frict
         << " s >= T = " << detail::Format(fine.T) << " s, the "
         << (worst_component == 0 ? "position" : "velocity") << " exceeds its limit by "
         << detail::Format(-out.resimulated_margin) << margin_unit;
-  } else if (all_converged && worst_relative <= 0.0) {
+  } else if (all_converged && worst_relative <= detail::kConfirmRelative) {
     out.verdict = Verdict::kHolds;
     msg << "holds: minimum margins " << detail::Format(out.margin_y) << " m, "
         << detail::Format(out.margin_v) << " m/s (" << out.solves_converged << "/" << out.solves
-        << " solves converged)";
+        << " solves converged, " << out.solves_polished
+        << " of them by the derivative-free polish)";
   } else {
     out.verdict = Verdict::kInconclusive;
     msg << "inconclusive: no violation confirmed (minimum margins " << detail::Format(out.margin_y)

@@ -194,8 +194,7 @@ PeakGainVerification VerifyPeakGains(const PeakGainBox& box, const PeakGainBound
   Validate(box);
   Validate(options);
   if (!bound) throw std::invalid_argument("bound: must be callable (got an empty function)");
-  constexpr double kTimeConstants = 40.0;    // as PeakGain: the modes have died out
-  constexpr double kConfirmRelative = 1e-9;  // of the bound's value at the point
+  constexpr double kTimeConstants = 40.0;  // as PeakGain: the modes have died out
 
   PeakGainVerification out;
   out.options = options;
@@ -259,7 +258,7 @@ PeakGainVerification VerifyPeakGains(const PeakGainBox& box, const PeakGainBound
           setup.system.d_y * pt.y + setup.system.d_v * pt.v + setup.system.d_F * pt.e_F;
       const double margin = pt.bound - pt.output;
       const double resimulated = pt.bound - std::abs(ResimulatedOutput(setup.system, e0, pt.t));
-      const double tol = kConfirmRelative * std::max(pt.bound, 1e-300);
+      const double tol = detail::kConfirmRelative * std::max(pt.bound, 1e-300);
       if (margin < -tol && resimulated < -tol) {
         falsified = true;
       } else if (margin < -tol || resimulated < -tol) {

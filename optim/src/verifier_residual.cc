@@ -558,8 +558,6 @@ ConvergenceVerification VerifyConvergenceBound(const ResidualBox& box,
   Validate(box);
   Validate(options);
   if (!bound) throw std::invalid_argument("bound: must be callable (got an empty function)");
-  // A violation counts as confirmed above this fraction of eps_i (rounding of x(tau)).
-  constexpr double kConfirmRelative = 1e-9;
   // Initial |w_j| of the bang-bang start, inside the bounds (Ipopt pushes starts off them).
   constexpr double kWeightStart = 0.99;
 
@@ -655,8 +653,8 @@ ConvergenceVerification VerifyConvergenceBound(const ResidualBox& box,
       margin_i = std::min(margin_i, c.resimulated);
       // Beyond the rounding threshold in both: confirmed. Beyond it in only one: unconfirmed.
       // Within it: tight (the bound is attained), counted as holding.
-      const bool ipopt_violates = c.margin < -kConfirmRelative * eps;
-      const bool resim_violates = c.resimulated < -kConfirmRelative * eps;
+      const bool ipopt_violates = c.margin < -detail::kConfirmRelative * eps;
+      const bool resim_violates = c.resimulated < -detail::kConfirmRelative * eps;
       if (ipopt_violates && resim_violates) {
         falsified = true;
       } else if (ipopt_violates || resim_violates) {

@@ -72,12 +72,14 @@ TEST(VerifyFrictionCliTest, FrictionBoxesGetAVerdictAndTheWeakenedBoundIsFalsifi
   EXPECT_EQ(real["seed"], 14);
   EXPECT_EQ(real["F_C_N"][1], 5.0);
   EXPECT_EQ(real["F_S_minus_F_C_N"][1], 2.0);
-  // The real bound is not falsified (holds, or inconclusive when a solve ends short of its
-  // tolerance on this non-smooth problem); the exit status says which.
-  EXPECT_NE(real["verdict"], "falsified") << real.dump(2);
-  EXPECT_EQ(status, real["verdict"] == "holds" ? kExitOk : kExitFailure);
-  EXPECT_EQ(j["all_corrected_bounds_hold"], real["verdict"] == "holds");
-  EXPECT_THAT(text, ContainsRegex("under-damped +0\\.\\.5 +(holds|inconclusive) "));
+  // The real bound holds: every solve converged (Ipopt, then the derivative-free polish where
+  // Ipopt ends short of its tolerance on this non-smooth problem), and the exit status is 0.
+  EXPECT_EQ(real["verdict"], "holds") << real.dump(2);
+  EXPECT_EQ(status, kExitOk);
+  EXPECT_EQ(j["all_corrected_bounds_hold"], true);
+  EXPECT_EQ(real["solves_converged"], real["solves"]);
+  EXPECT_GT(real["solves_polished"].get<int>(), 0);
+  EXPECT_THAT(text, ContainsRegex("under-damped +0\\.\\.5 +holds +.* 8/8 "));
   // The weakened bound is falsified, with a confirmed negative margin, and does not set the
   // exit status.
   EXPECT_EQ(weak["corrected"], false);

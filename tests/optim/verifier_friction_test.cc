@@ -43,17 +43,39 @@ FrictionVerifierOptions TestOptions() {
   return o;
 }
 
-TEST(FrictionVerifierTest, TheTimeToRestBandIsNotFalsified) {
+// Every solve ends on a convergence criterion (Ipopt's, or the derivative-free polish's after
+// it: Ipopt alone converged 0 of 8 here, and the verdict was kInconclusive), and none finds a
+// violation above rounding: the bound holds. Its worst point is the frictionless corner, where
+// the bound is attained.
+TEST(FrictionVerifierTest, TheTimeToRestBandHolds) {
   const FrictionVerification v =
       VerifyFrictionRestBound(TestBox(), TimeToRestBandBound(), TestOptions());
-  EXPECT_NE(v.verdict, Verdict::kFalsified) << v.message;
-  EXPECT_GE(v.resimulated_margin, 0.0) << v.message;
+  EXPECT_EQ(v.verdict, Verdict::kHolds) << v.message;
+  EXPECT_EQ(v.solves, 8);
+  EXPECT_EQ(v.solves_converged, v.solves) << v.message;
+  EXPECT_GT(v.solves_polished, 0) << v.message;
+  // Within rounding of the limit (1e-9 of it; the smaller limit is eps_y = 0.5 mm).
+  EXPECT_GE(v.resimulated_margin, -1e-9 * TestBox().eps_y) << v.message;
   EXPECT_EQ(v.starts_total, 2);
   EXPECT_EQ(v.options.seed, 14u);
   RecordProperty("verdict", std::string(ToString(v.verdict)));
   RecordProperty("message", v.message);
   RecordProperty("margin_y_m", std::to_string(v.margin_y));
   RecordProperty("margin_v_m_per_s", std::to_string(v.margin_v));
+  std::cout << v.message << "\n";
+}
+
+// Away from the frictionless corner (F_C >= 2 N, so the load always ends in a band of at least
+// 0.2 mm and sticks there): the bound holds on the friction it is about.
+TEST(FrictionVerifierTest, TheTimeToRestBandHoldsWhereTheFrictionStopsTheLoad) {
+  FrictionBox box = TestBox();
+  box.name = "friction >= 2 N, under-damped";
+  box.F_C = {2.0, 5.0};
+  const FrictionVerification v = VerifyFrictionRestBound(box, TimeToRestBandBound(), TestOptions());
+  EXPECT_EQ(v.verdict, Verdict::kHolds) << v.message;
+  EXPECT_EQ(v.solves_converged, v.solves) << v.message;
+  EXPECT_GE(v.worst.F_C, 2.0);
+  RecordProperty("message", v.message);
   std::cout << v.message << "\n";
 }
 

@@ -17,11 +17,20 @@
 // slope F_S / v_t at rest makes it stiff: the step must resolve M v_t / F_S). The problem is
 // not smooth (the bound's closed form has kinks, the motion sticks and slips), so its gradient
 // is by central differences on the scaled coordinates and Ipopt runs quasi-Newton
-// (ipopt_adapter.h). Every violation found is re-simulated at a quarter of the step.
+// (ipopt_adapter.h). Where Ipopt ends short of its tolerance (it does on every solve of the
+// shipped test box: its line search stalls at the kinks), a derivative-free local search
+// (NLopt's Subplex, which needs no gradient and is made for non-smooth objectives) continues
+// from the best point Ipopt searched, on the same objective, until its step in every scaled
+// coordinate is below polish_xtol or its objective changes by less than polish_ftol. That is a
+// local search that ended on its own criterion: "converged" in the sense a falsification search
+// can have on a non-smooth problem. Every violation found is re-simulated at a quarter of the step.
 //
-// Verdicts (as verifier.h): kFalsified when the re-simulation confirms a violation > 0;
-// kHolds when every solve converged and none was found; kInconclusive otherwise (a
-// non-smooth problem often ends Ipopt short of its tolerance: the margin is still reported).
+// Verdicts (as verifier.h, with its rounding tolerance of 1e-9 of the limit): kFalsified when
+// the re-simulation confirms a violation above it; kHolds when every solve converged (by
+// Ipopt, or by the polish after it) and no violation above it was found (the bound may be
+// attained: the polish drives the frictionless corner of the test box to |x'(tau)| = eps_v
+// within 1e-14 m/s);
+// kInconclusive otherwise (an evaluation budget ran out: the margin is still reported).
 //
 // Deterministic for a seed; every solve takes the process-wide Ipopt mutex (ipopt_adapter.h).
 #pragma once
@@ -77,6 +86,10 @@ struct FrictionVerifierOptions {
   double max_step = 1e-4;         // RK4 step limit [s], > 0
   double max_cpu_time = 20.0;     // Ipopt max_cpu_time per sub-problem [s], > 0
   double difference_step = 1e-6;  // central-difference step on the scaled coordinates, > 0
+  int polish_evaluations = 4000;  // Subplex budget after a solve Ipopt did not converge, >= 0
+                                  // (0: no polish)
+  double polish_xtol = 1e-4;      // Subplex step tolerance on the scaled coordinates [1], > 0
+  double polish_ftol = 1e-6;      // Subplex tolerance on the relative violation [1], > 0
 };
 
 /// @throws std::invalid_argument naming the field.
@@ -102,7 +115,8 @@ struct FrictionVerification {
   double resimulated_margin = 0.0;  // limit - |x_i(tau)| at `worst`, at a quarter step [m, m/s]
   int starts_total = 0;
   int solves = 0;
-  int solves_converged = 0;
+  int solves_converged = 0;         // by Ipopt or by the polish
+  int solves_polished = 0;          // of them, by the derivative-free polish
   FrictionVerifierOptions options;  // echoed (seed included)
   bool ok() const { return verdict == Verdict::kHolds; }
 };
