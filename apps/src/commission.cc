@@ -37,8 +37,6 @@ CommissionInputs LoadCommissionInputs(const CommissionOptions& options) {
   io::CheckScenario(in.bench, [&](const Scenario& s) {
     commissioning::Validate(in.bench.commission, s, "commission");
   });
-  const id::ShootingOptions shooting =
-      commissioning::ShootingOptionsFor(in.bench.scenario, in.bench.commission);
   for (std::size_t i = 0; i < in.bench.inputs.size(); ++i) {
     const std::filesystem::path& f = in.bench.inputs[i];
     in.files.push_back({i == 0 ? "bench" : "bench include", f, Sha256OfFile(f)});
@@ -48,13 +46,8 @@ CommissionInputs LoadCommissionInputs(const CommissionOptions& options) {
   log_options.max_bytes = options.max_log_bytes;
   log_options.max_bytes_name = "--max-log-mib";
   in.log = io::ReadTextLog(options.log.string(), log_options);
-  if (!in.log.has_pressures() && !in.log.has_force()) {
-    throw id::LogError(in.log.source +
-                       ": missing required column 'F' (or both 'p1' and 'p2') for identification");
-  }
-  id::RequireSamples(
-      in.log, commissioning::RequiredSamples(shooting),
-      fmt::format("multiple shooting with {} free parameters", shooting.free.size()));
+  // Step 1's own log checks (channels, samples), before the job: a log it cannot use exits 2.
+  id::RequireLog(in.log, commissioning::PlanStepOne(in.bench.scenario, in.bench.commission));
   in.files.push_back({"log", options.log, Sha256OfFile(options.log)});
   return in;
 }

@@ -237,13 +237,13 @@ ReportSection IdentificationSection(const CommissionRecord& record) {
   SetStatus(s, run, CommissionStep::kIdentify);
   const id::Log& log = record.inputs.log;
   std::string free;
-  for (const std::string& f : run.shooting.free) free += (free.empty() ? "" : ", ") + f;
+  for (const std::string& f : run.plan.free) free += (free.empty() ? "" : ", ") + f;
   s.facts.push_back({"method", "method",
                      Text(fmt::format("multiple shooting (Ceres), {}-sample segments, RK4 step "
                                       "{} s, logged u held per sample{}",
-                                      run.shooting.segment_samples,
-                                      FormatReportValue(Num(run.shooting.integration_step)),
-                                      run.shooting.static_equals_coulomb ? ", F_S = F_C" : ""))});
+                                      run.plan.shooting.segment_samples,
+                                      FormatReportValue(Num(run.plan.shooting.integration_step)),
+                                      run.plan.tied ? ", F_S = F_C" : ""))});
   s.facts.push_back({"free", "free parameters", Text(free)});
   s.facts.push_back({"log", "log", Text(log.source)});
   s.facts.push_back({"samples", "log samples", Int(static_cast<long long>(log.size()))});

@@ -96,6 +96,28 @@ void Validate(const EquationErrorOptions& o, std::string_view prefix) {
                          o.static_equals_coulomb, prefix);
 }
 
+void RequireEquationErrorLog(const Log& log, const EquationErrorOptions& options) {
+  if (log.y.size() != log.size()) throw LogError(log.source + ": missing required column 'y'");
+  if (!log.has_force() && !log.has_pressures()) {
+    throw LogError(log.source + ": missing required column 'F' (or both 'p1' and 'p2')");
+  }
+  const std::size_t m = static_cast<std::size_t>(options.differentiator.half_window);
+  // The ZOH-consistent force side (sampled_force.h) when u, p1, p2 and a static valve allow it:
+  // it needs one more sample on each side and a second filter window.
+  const bool zoh = options.zoh_force;
+  if (zoh && !internal::CanAverageForce(log, options.initial)) {
+    throw LogError(log.source +
+                   ": the zero-order-hold force average (zoh_force) needs the "
+                   "channels u, p1 and p2 and a static valve");
+  }
+  const std::size_t span =
+      (zoh ? 4 * m + 5 : 2 * m + 3) + static_cast<std::size_t>(options.instrument_lag);
+  RequireSamples(log, span + options.min_samples_per_parameter * options.free.size(),
+                 fmt::format("the equation-error method with {} free parameters and a {}-sample "
+                             "window",
+                             options.free.size(), span));
+}
+
 namespace {
 
 // Instrumental variables with the reference as instrument (estimation.h, "Instrumental
@@ -215,25 +237,9 @@ IdentificationResult InstrumentalEstimate(const Log& log, const EquationErrorOpt
 // The estimate without the window check and the verdict.
 IdentificationResult Solve(const Log& log, const EquationErrorOptions& options) {
   const auto start = std::chrono::steady_clock::now();
-  if (log.y.size() != log.size()) throw LogError(log.source + ": missing required column 'y'");
-  if (!log.has_force() && !log.has_pressures()) {
-    throw LogError(log.source + ": missing required column 'F' (or both 'p1' and 'p2')");
-  }
+  RequireEquationErrorLog(log, options);
   const std::size_t m = static_cast<std::size_t>(options.differentiator.half_window);
-  // The ZOH-consistent force side (sampled_force.h) when u, p1, p2 and a static valve allow it:
-  // it needs one more sample on each side and a second filter window.
   const bool zoh = options.zoh_force;
-  if (zoh && !internal::CanAverageForce(log, options.initial)) {
-    throw LogError(log.source +
-                   ": the zero-order-hold force average (zoh_force) needs the "
-                   "channels u, p1 and p2 and a static valve");
-  }
-  const std::size_t span =
-      (zoh ? 4 * m + 5 : 2 * m + 3) + static_cast<std::size_t>(options.instrument_lag);
-  RequireSamples(log, span + options.min_samples_per_parameter * options.free.size(),
-                 fmt::format("the equation-error method with {} free parameters and a {}-sample "
-                             "window",
-                             options.free.size(), span));
 
   // Force: logged F, or S (p1 - p2) through the plant's own HydraulicForce.
   std::vector<double> F(log.size());

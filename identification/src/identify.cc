@@ -213,7 +213,15 @@ std::string Identification::Distrust() const {
   return result.adequacy.verdict;
 }
 
-ParameterUncertainty Identification::BenchUncertainty() const {
+void RequireLog(const Log& log, const IdentifyPlan& plan) {
+  if (plan.method == IdentifyMethod::kShooting) {
+    RequireShootingLog(log, plan.shooting);
+  } else {
+    RequireEquationErrorLog(log, plan.equation_error);
+  }
+}
+
+ParameterUncertainty BenchUncertainty(const IdentificationResult& result, bool tied) {
   ParameterUncertainty u;
   for (const ParameterEstimate& p : result.parameters) {
     if (!p.free) break;
@@ -224,7 +232,7 @@ ParameterUncertainty Identification::BenchUncertainty() const {
   if (n == 0 || result.correlation.rows() != n) return {};
   u.correlation = result.correlation;
   const auto coulomb = std::find(u.names.begin(), u.names.end(), "F_C");
-  if (plan.tied && coulomb != u.names.end()) {
+  if (tied && coulomb != u.names.end()) {
     // F_S = F_C moves with F_C: its row is F_C's, their correlation 1.
     const auto c = static_cast<Eigen::Index>(coulomb - u.names.begin());
     u.std_error.push_back(u.std_error[static_cast<std::size_t>(c)]);

@@ -162,11 +162,7 @@ void Validate(const ShootingOptions& o, std::string_view prefix) {
   }
 }
 
-namespace {
-
-// The estimate without the window check and the verdict.
-IdentificationResult Solve(const Log& log, const ShootingOptions& options) {
-  const auto start = std::chrono::steady_clock::now();
+void RequireShootingLog(const Log& log, const ShootingOptions& options) {
   if (!log.has_pressures() && !log.has_force()) {
     throw LogError(log.source + ": missing required column 'F' (or both 'p1' and 'p2')");
   }
@@ -174,12 +170,20 @@ IdentificationResult Solve(const Log& log, const ShootingOptions& options) {
                  "the shooting method: it integrates the model under the "
                  "logged valve input; the equation-error method does not "
                  "need it");
-  const std::size_t n = log.size();
   RequireSamples(log,
                  std::max(2 * options.segment_samples,
                           options.min_samples_per_parameter * options.free.size()),
                  fmt::format("multiple shooting with {} free parameters and {}-sample segments",
                              options.free.size(), options.segment_samples));
+}
+
+namespace {
+
+// The estimate without the window check and the verdict.
+IdentificationResult Solve(const Log& log, const ShootingOptions& options) {
+  const auto start = std::chrono::steady_clock::now();
+  RequireShootingLog(log, options);
+  const std::size_t n = log.size();
   const bool pressures = log.has_pressures();
   const internal::ParameterSet set(options.initial, options.free, ShootingParameters(),
                                    options.bounds, options.static_equals_coulomb,

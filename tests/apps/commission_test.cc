@@ -558,7 +558,7 @@ TEST_F(CommissionRunTest, BadLogOrBenchStopsBeforeWritingAndKeepsTheEarlierRepor
   const CommandRun bad_free = Commission(dir_.path(), "free.toml --log log.csv --out out --quiet");
   EXPECT_EQ(bad_free.exit_code, 2);
   EXPECT_THAT(bad_free.err,
-              HasSubstr("free.toml:2: commission.free[1]: 'mass' cannot be estimated"));
+              HasSubstr("free.toml:2: commission.free[1]: unknown parameter (expected one of"));
   // A missing log.
   const CommandRun missing = Commission(dir_.path(), "--log nosuch.csv --out out --quiet");
   EXPECT_EQ(missing.exit_code, 2);

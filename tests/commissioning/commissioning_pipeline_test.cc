@@ -103,7 +103,7 @@ TEST(CommissioningPipelineTest, TheDefaultLogIsCommissionedAndEachMissedLimitFai
   EXPECT_NEAR(run.identified.plant.b, kTrueB, 0.05 * kTrueB);
   EXPECT_NEAR(run.identified.plant.ra, 0.9 * DefaultPlant().ra, 0.02 * DefaultPlant().ra);
   EXPECT_FALSE(run.identified.model.has_value()) << "the controllers know the identified load";
-  EXPECT_TRUE(run.shooting.static_equals_coulomb) << "F_C free, F_S not: tied";
+  EXPECT_TRUE(run.plan.tied) << "F_C free, F_S not: tied";
 
   // Step 2: a minimal width for every dead zone of the program.
   ASSERT_TRUE(run.dead_zone_search.has_value());

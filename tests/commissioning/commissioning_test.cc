@@ -112,11 +112,13 @@ TEST(CommissioningTest, InvalidSettingsThrowNamingTheField) {
   };
   CommissioningOptions twice = options;
   twice.settings.free = {"k", "b", "k"};
-  EXPECT_EQ(message(twice), "settings.free: \"k\" is listed twice");
+  EXPECT_EQ(message(twice), "settings.free[2]: listed twice");
   CommissioningOptions unknown = options;
   unknown.settings.free = {"k", "mass"};
-  EXPECT_THAT(message(unknown),
-              StartsWith("settings.free[1]: 'mass' cannot be estimated by this method"));
+  EXPECT_THAT(message(unknown), StartsWith("settings.free[1]: unknown parameter (expected one of"));
+  CommissioningOptions none = options;
+  none.settings.free = {};
+  EXPECT_EQ(message(none), "settings.free: no free parameter");
   CommissioningOptions factor = options;
   factor.settings.verify_stiffness_factors = {1.0, 0.0};
   EXPECT_EQ(message(factor), "settings.verify_stiffness_factors[1]: must be > 0 (got 0)");
@@ -135,12 +137,15 @@ TEST(CommissioningTest, StepOneTiesStaticToCoulombFrictionOnlyWhenFCIsFreeAndFSI
   CommissionSettings s;
   // The settings' default is identification's one list, and so is identify's (cli tests).
   EXPECT_EQ(s.free, identification::DefaultShootingFree());
-  EXPECT_TRUE(ShootingOptionsFor(DefaultScenario(), s).static_equals_coulomb);
+  // Step 1's plan is identify.h's, so the tie is decided there and carried to the estimator.
+  EXPECT_TRUE(PlanStepOne(DefaultScenario(), s).tied);
+  EXPECT_TRUE(PlanStepOne(DefaultScenario(), s).shooting.static_equals_coulomb);
   s.free = {"k", "b", "F_C", "F_S", "ra"};
-  EXPECT_FALSE(ShootingOptionsFor(DefaultScenario(), s).static_equals_coulomb);
+  EXPECT_FALSE(PlanStepOne(DefaultScenario(), s).shooting.static_equals_coulomb);
   s.free = {"k", "b", "ra"};
-  EXPECT_FALSE(ShootingOptionsFor(DefaultScenario(), s).static_equals_coulomb);
-  EXPECT_EQ(ShootingOptionsFor(DefaultScenario(), s).initial.k, DefaultPlant().k);
+  EXPECT_FALSE(PlanStepOne(DefaultScenario(), s).shooting.static_equals_coulomb);
+  EXPECT_EQ(PlanStepOne(DefaultScenario(), s).shooting.initial.k, DefaultPlant().k);
+  EXPECT_EQ(PlanStepOne(DefaultScenario(), s).free, s.free);
 }
 
 // ---------------------------------------------------------------------------------------------

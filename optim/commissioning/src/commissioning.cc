@@ -49,16 +49,19 @@ bool Contains(const std::vector<std::string>& list, std::string_view name) {
 // ---------------------------------------------------------------------------------------------
 // Settings.
 
-id::ShootingOptions ShootingOptionsFor(const Scenario& bench, const CommissionSettings& settings) {
-  id::ShootingOptions o;
-  o.initial = bench.plant;
+id::IdentifyOptions IdentifyOptionsFor(const Scenario& bench, const CommissionSettings& settings) {
+  id::IdentifyOptions o;
+  o.method = id::IdentifyMethod::kShooting;
+  o.bench = bench.plant;
   o.free = settings.free;
-  o.static_equals_coulomb = id::TiesStaticToCoulomb(o.free);
   return o;
 }
 
-std::size_t RequiredSamples(const id::ShootingOptions& o) {
-  return std::max(2 * o.segment_samples, o.min_samples_per_parameter * o.free.size());
+id::IdentifyPlan PlanStepOne(const Scenario& bench, const CommissionSettings& settings,
+                             std::string_view prefix) {
+  id::IdentifyOptionNames names;
+  names.free = fmt::format("{}.free", prefix);
+  return id::PlanIdentification(IdentifyOptionsFor(bench, settings), names);
 }
 
 void Validate(const CommissionSettings& settings, const Scenario& bench, std::string_view prefix) {
@@ -91,15 +94,12 @@ void Validate(const CommissionSettings& settings, const Scenario& bench, std::st
     positive(fmt::format("verify_stiffness_factors[{}]", i), settings.verify_stiffness_factors[i],
              "");
   }
-  const id::ShootingOptions shooting = ShootingOptionsFor(bench, settings);
-  for (std::size_t i = 0; i < shooting.free.size(); ++i) {
-    for (std::size_t j = 0; j < i; ++j) {
-      if (shooting.free[i] == shooting.free[j]) {
-        throw FieldError(fmt::format("{}.free", prefix),
-                         fmt::format("\"{}\" is listed twice", shooting.free[i]));
-      }
-    }
+  // An empty list would be the method's default in the request (identify.h): here it is an
+  // error, the settings' default being that list already.
+  if (settings.free.empty()) {
+    throw FieldError(fmt::format("{}.free", prefix), "no free parameter");
   }
+  const id::ShootingOptions shooting = PlanStepOne(bench, settings, prefix).shooting;
   try {
     id::Validate(shooting, "shooting");
   } catch (const FieldError& e) {
@@ -194,31 +194,16 @@ CommissionValve ValveOf(const PlantParams& plant, const std::vector<std::string>
 // Robustness (issue 18).
 
 std::optional<optim::ParameterGaussian> IdentifiedGaussian(const id::IdentificationResult& r,
-                                                           const id::ShootingOptions& shooting) {
+                                                           const id::IdentifyPlan& plan) {
+  // The bench file's [uncertainty] (identify.h): a tied F_S = F_C moves with F_C.
+  const id::ParameterUncertainty u = id::BenchUncertainty(r, plan.tied);
+  const auto n = static_cast<Eigen::Index>(u.names.size());
+  if (n == 0 || u.correlation.rows() != n || u.correlation.cols() != n) return std::nullopt;
   optim::ParameterGaussian g;
-  std::vector<double> sd;
-  for (const id::ParameterEstimate& p : r.parameters) {
-    if (!p.free) break;
-    g.names.push_back(p.name);
-    sd.push_back(p.has_robust() ? p.robust_std_error : p.std_error);
-  }
-  const auto n = static_cast<Eigen::Index>(g.names.size());
-  if (n == 0 || r.correlation.rows() != n || r.correlation.cols() != n) return std::nullopt;
-  Eigen::MatrixXd corr = r.correlation;
-  // A tied F_S = F_C moves with F_C (correlation 1), as in the bench file's [uncertainty].
-  const auto coulomb = std::find(g.names.begin(), g.names.end(), "F_C");
-  if (shooting.static_equals_coulomb && coulomb != g.names.end()) {
-    const auto c = static_cast<Eigen::Index>(coulomb - g.names.begin());
-    sd.push_back(sd[static_cast<std::size_t>(c)]);
-    g.names.push_back("F_S");
-    corr.conservativeResize(n + 1, n + 1);
-    corr.row(n).head(n) = corr.row(c).head(n);
-    corr.col(n).head(n) = corr.col(c).head(n);
-    corr(n, n) = 1.0;
-  }
-  const Eigen::VectorXd d = Eigen::Map<const Eigen::VectorXd>(sd.data(), corr.rows());
-  g.covariance = d.asDiagonal() * corr * d.asDiagonal();
-  g.mean.resize(corr.rows());
+  g.names = u.names;
+  const Eigen::VectorXd d = Eigen::Map<const Eigen::VectorXd>(u.std_error.data(), n);
+  g.covariance = d.asDiagonal() * u.correlation * d.asDiagonal();
+  g.mean.resize(n);
   PlantParams plant = r.plant;
   for (std::size_t j = 0; j < g.names.size(); ++j) {
     ForEachField(plant, [&](std::string_view name, double& v, std::string_view) {
@@ -236,7 +221,7 @@ CommissionRobustness StudyCommissionRobustness(const CommissionRun& run) {
     out.message = "not run: no identification";
     return out;
   }
-  std::optional<optim::ParameterGaussian> g = IdentifiedGaussian(*run.identification, run.shooting);
+  std::optional<optim::ParameterGaussian> g = IdentifiedGaussian(*run.identification, run.plan);
   if (!g) {
     out.message = "not run: the identification gave no covariance of its estimates";
     return out;
@@ -353,8 +338,7 @@ void RequireReinitialisationOverFriction(CommissionRun& run) {
   if (s.switching.reinitialise) return;  // the bench asked for it already
   double upper = s.plant.F_S;
   for (const id::ParameterEstimate& p : run.identification->parameters) {
-    const bool static_level =
-        p.name == "F_S" || (p.name == "F_C" && run.shooting.static_equals_coulomb);
+    const bool static_level = p.name == "F_S" || (p.name == "F_C" && run.plan.tied);
     if (p.free && static_level) {
       upper = std::max(upper, p.has_robust() ? p.robust_ci_upper : p.ci_upper);
     }
@@ -368,21 +352,22 @@ void RequireReinitialisationOverFriction(CommissionRun& run) {
 }
 
 void Identify(CommissionRun& run, const id::Log& log, StepOutcome& outcome) {
-  run.shooting = ShootingOptionsFor(run.options.bench, run.options.settings);
-  run.shooting.stop = run.options.stop;
-  run.identification = id::EstimateByShooting(log, run.shooting);
+  id::Identification done = id::RunIdentification(log, run.plan);
+  // Only an estimate that may become a bench goes on (identify.h WritesBench, not forced):
+  // converged, every parameter identified (none at a bound), the model fits the log and its
+  // windows agree.
+  const bool trusted = done.WritesBench(false);
+  run.identification = std::move(done.result);
   const id::IdentificationResult& r = *run.identification;
   outcome.message =
       fmt::format("{}: {}; {}", id::ToString(r.status), r.message, r.adequacy.verdict);
-  // Only an estimate that may become a bench goes on: converged, every parameter identified
-  // (none at a bound), the model fits the log and its windows agree.
-  if (!r.IsTrusted()) throw StepFailure(outcome.message);
+  if (!trusted) throw StepFailure(outcome.message);
   run.identified = run.options.bench;
   run.identified.plant = r.plant;
   run.identified.model.reset();  // the controllers now know the load
   RequireReinitialisationOverFriction(run);
   if (!run.reinitialise_reason.empty()) outcome.message += "; " + run.reinitialise_reason;
-  run.valve = ValveOf(run.identified.plant, run.shooting.free, &r);
+  run.valve = ValveOf(run.identified.plant, run.plan.free, &r);
   Validate(run.identified);
 }
 
@@ -493,6 +478,8 @@ CommissionRun RunCommissioning(const CommissioningOptions& options, const id::Lo
   }
   CommissionRun run;
   run.options = options;
+  run.plan = PlanStepOne(options.bench, options.settings);
+  run.plan.shooting.stop = options.stop;
   run.identified = options.bench;
   // Until step 1 succeeds, the bench's valve (its free constants marked not identified).
   run.valve = ValveOf(options.bench.plant, options.settings.free, nullptr);

@@ -404,6 +404,11 @@ struct EquationErrorOptions {
 /// bounds and initial values included.
 void Validate(const EquationErrorOptions& o, std::string_view prefix = "EquationErrorOptions");
 
+/// The log checks EstimateMechanical makes before it solves (y, F or p1 and p2, the channels of
+/// zoh_force, enough samples for the filter windows and the free parameters), for a caller that
+/// checks its inputs before a longer job. @throws LogError naming what is missing.
+void RequireEquationErrorLog(const Log& log, const EquationErrorOptions& options);
+
 /// Equation-error estimate of the mechanical parameters. Needs y and F or (p1, p2); not u.
 /// @throws std::invalid_argument (options), LogError (log lacks a channel or samples).
 IdentificationResult EstimateMechanical(const Log& log, const EquationErrorOptions& options);
@@ -443,6 +448,11 @@ struct ShootingOptions {
 /// @throws FieldError "<prefix>.<field>: ..." if an option is invalid, the free parameters,
 /// bounds, initial values and the valve model they need included.
 void Validate(const ShootingOptions& o, std::string_view prefix = "ShootingOptions");
+
+/// The log checks EstimateByShooting makes before it solves (F or p1 and p2, u, and
+/// max(2 segment_samples, min_samples_per_parameter * free.size()) samples), for a caller that
+/// checks its inputs before a longer job. @throws LogError naming what is missing.
+void RequireShootingLog(const Log& log, const ShootingOptions& options);
 
 /// Multiple-shooting estimate of the full model. Needs t, u, y and (p1, p2) or F.
 /// @throws std::invalid_argument (options), LogError (log lacks a channel or samples).

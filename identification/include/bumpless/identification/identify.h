@@ -121,6 +121,10 @@ struct ParameterUncertainty {
   Eigen::MatrixXd correlation;     // [1]; empty: no covariance
 };
 
+/// The free parameters' uncertainty of `result`, F_S moving with F_C (its row F_C's,
+/// correlation 1) when `tied`; empty names when there is no covariance of the free parameters.
+ParameterUncertainty BenchUncertainty(const IdentificationResult& result, bool tied);
+
 struct Identification {
   IdentifyPlan plan;
   IdentificationResult result;
@@ -133,8 +137,15 @@ struct Identification {
   /// adequacy verdict; empty when trusted.
   std::string Distrust() const;
   /// The bench's uncertainty; empty names when there is no covariance of the free parameters.
-  ParameterUncertainty BenchUncertainty() const;
+  ParameterUncertainty BenchUncertainty() const {
+    return identification::BenchUncertainty(result, plan.tied);
+  }
 };
+
+/// The log checks the plan's method makes before it solves (RequireShootingLog or
+/// RequireEquationErrorLog), for a caller that checks its inputs before a longer job.
+/// @throws LogError naming what is missing.
+void RequireLog(const Log& log, const IdentifyPlan& plan);
 
 /// Runs the plan on `log`. @throws LogError (log lacks a channel or samples),
 /// std::invalid_argument (options the plan did not cover).

@@ -1,8 +1,9 @@
 // The commissioning pipeline (issue 7; a library since issue 12): from a recorded run of the
 // rig to a commissioned controller and the evidence that it meets the specification.
 //
-//   1. identify   the load from the log: multiple shooting (EstimateByShooting), free k, b, F_C,
-//                 ra by default (CommissionSettings::free), F_S tied to F_C; the bench supplies
+//   1. identify   the load from the log: `bumpless identify`'s request (identify.h, through
+//                 IdentifyOptionsFor), multiple shooting, free k, b, F_C, ra by default
+//                 (CommissionSettings::free), F_S tied to F_C; the bench supplies
 //                 every other parameter and the start values; with spool dynamics in the
 //                 bench's [plant] valve, valve_bandwidth (and valve_damping) may be free too:
 //                 CommissionRun::valve says which valve constants were identified and which
@@ -62,6 +63,7 @@
 #include "bumpless/core/policy_comparison.h"
 #include "bumpless/core/simulator.h"
 #include "bumpless/identification/estimation.h"
+#include "bumpless/identification/identify.h"
 #include "bumpless/identification/log.h"
 #include "bumpless/optim/robustness.h"
 #include "bumpless/optim/tuner.h"
@@ -86,13 +88,17 @@ struct CommissioningOptions {
   std::stop_token stop{};
 };
 
-/// The shooting options of step 1: the bench as start and fixed values, the free parameters of
-/// the settings, F_S tied to F_C when F_C is free and F_S is not.
-identification::ShootingOptions ShootingOptionsFor(const Scenario& bench,
+/// Step 1's request, the one `bumpless identify` makes (identification/identify.h): the
+/// shooting method, the bench's plant as fixed and start values, the settings' free parameters.
+/// The identification library decides the rest: the F_S = F_C tie (F_C free, F_S not), the
+/// bounds, the window check, the method's options and the verdict.
+identification::IdentifyOptions IdentifyOptionsFor(const Scenario& bench,
                                                    const CommissionSettings& settings);
 
-/// Samples step 1 needs from the log (EstimateByShooting's requirement, estimation.h) [-].
-std::size_t RequiredSamples(const identification::ShootingOptions& options);
+/// PlanIdentification of IdentifyOptionsFor, its errors naming "<prefix>.free[i]".
+/// @throws FieldError (identify.h Validate).
+identification::IdentifyPlan PlanStepOne(const Scenario& bench, const CommissionSettings& settings,
+                                         std::string_view prefix = "settings");
 
 enum class CommissionStep { kIdentify, kTune, kVerify, kSimulate, kCompare };
 inline constexpr int kCommissionStepCount = 5;
@@ -182,7 +188,7 @@ struct CommissionRobustness {
 /// IdentificationResult::correlation), F_S moving with F_C when tied (as `identify
 /// --out-bench`'s [uncertainty]); nullopt without a correlation.
 std::optional<optim::ParameterGaussian> IdentifiedGaussian(
-    const identification::IdentificationResult& r, const identification::ShootingOptions& shooting);
+    const identification::IdentificationResult& r, const identification::IdentifyPlan& plan);
 
 struct CommissionRun;
 /// The study of CommissionRobustness on a run whose step 4 is done. @throws FieldError (the
@@ -192,7 +198,7 @@ CommissionRobustness StudyCommissionRobustness(const CommissionRun& run);
 /// Everything the pipeline did, in the order it did it.
 struct CommissionRun {
   CommissioningOptions options;
-  identification::ShootingOptions shooting;
+  identification::IdentifyPlan plan;  // step 1's request, resolved (PlanStepOne)
   std::optional<identification::IdentificationResult> identification;
   Scenario identified;  // bench with the identified plant (model = plant)
   /// Not empty: the pipeline turned on identified.switching.reinitialise, and why (the
