@@ -9,6 +9,7 @@ bumpless_add_module(bumpless_identification identification
     src/residuals.cc
     src/equation_error.cc
     src/sampled_force.cc
+    src/segment_solver.cc
     src/shooting.cc
     src/checks.cc
     src/identify.cc

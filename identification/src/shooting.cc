@@ -2,6 +2,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <memory>
 #include <numbers>
 #include <stdexcept>
@@ -15,6 +16,7 @@
 #include "checks.h"
 #include "parameter_set.h"
 #include "residuals.h"
+#include "segment_solver.h"
 #include "uncertainty.h"
 
 namespace bumpless::identification {
@@ -60,13 +62,14 @@ double IntegrationStep(const ShootingOptions& o, const internal::ParameterSet& s
   return std::min(o.integration_step, kSpoolStepLimit / (2.0 * std::numbers::pi * f_max));
 }
 
-// The spool states at every log sample, driven by the logged u (held over each period) from rest
+// The spool states at the segment starts (samples 0, L, 2 L, ...), driven by the logged u (held over each period) from rest
 // at the first, with the constants of `p` (zero with a static valve). The spool rows of
 // PlantDerivative depend on u and the spool alone, so the hydraulic part is reset to the
 // measured one at each sample (the model is written once, plant.h).
 template <int N>
-std::vector<ValveState> SpoolAlongTheLogN(const Log& log, const PlantParams& p, double step) {
-  std::vector<ValveState> out(log.size(), ValveState::Zero());
+std::vector<ValveState> SpoolAlongTheLogN(const Log& log, const PlantParams& p, double step,
+                                          std::size_t L) {
+  std::vector<ValveState> out((log.size() + L - 1) / L, ValveState::Zero());
   if constexpr (N > 4) {
     PlantStateT<double, N> x = PlantStateT<double, N>::Zero();
     const State rest = EquilibriumState(p, 0.0);
@@ -80,21 +83,21 @@ std::vector<ValveState> SpoolAlongTheLogN(const Log& log, const PlantParams& p, 
         return d;
       };
       for (int s = 0; s < m; ++s) x = Rk4Step(f, x, dt / m);
-      out[i + 1] = ValveState::Zero();
-      out[i + 1].head<N - 4>() = x.template tail<N - 4>();
+      if ((i + 1) % L == 0) out[(i + 1) / L].head<N - 4>() = x.template tail<N - 4>();
     }
   }
   return out;
 }
 
-std::vector<ValveState> SpoolAlongTheLog(const Log& log, const PlantParams& p, double step) {
+std::vector<ValveState> SpoolAlongTheLog(const Log& log, const PlantParams& p, double step,
+                                         std::size_t L) {
   switch (PlantStateSize(p.valve)) {
     case 5:
-      return SpoolAlongTheLogN<5>(log, p, step);
+      return SpoolAlongTheLogN<5>(log, p, step, L);
     case 6:
-      return SpoolAlongTheLogN<6>(log, p, step);
+      return SpoolAlongTheLogN<6>(log, p, step, L);
     default:
-      return SpoolAlongTheLogN<4>(log, p, step);
+      return SpoolAlongTheLogN<4>(log, p, step, L);
   }
 }
 
@@ -198,28 +201,35 @@ IdentificationResult Solve(const Log& log, const ShootingOptions& options) {
   std::copy(kStateScale.begin(), kStateScale.end(), scale.begin());
   scale[kXv] = kSpoolScale;
   scale[kXvRate] = kSpoolScale * w_v;
-  const std::vector<ValveState> spool =
-      SpoolAlongTheLog(log, options.initial, IntegrationStep(options, set));
   const std::size_t L = options.segment_samples;
   const std::size_t n_seg = (n + L - 1) / L;
+  const std::vector<ValveState> spool =
+      SpoolAlongTheLog(log, options.initial, IntegrationStep(options, set), L);
   std::vector<std::array<double, internal::kMaxShootingStates>> states(n_seg);
   const DifferentiatorOptions diff;
   const bool can_diff = n >= static_cast<std::size_t>(2 * diff.half_window + 3);
-  const Derivatives dy = can_diff ? Differentiate(log.y, log.dt, diff) : Derivatives{};
+  // The velocity at the segment starts only (not the whole log's derivatives: long logs).
+  std::vector<double> v_start(n_seg, 0.0);
+  {
+    const Derivatives dy = can_diff ? Differentiate(log.y, log.dt, diff) : Derivatives{};
+    for (std::size_t s = 0; s < n_seg; ++s) {
+      const std::size_t i = s * L;
+      if (can_diff && i >= dy.first && i < dy.last) {
+        v_start[s] = dy.dx[i];
+      } else if (i + 1 < n) {
+        v_start[s] = (log.y[i + 1] - log.y[i]) / (log.t[i + 1] - log.t[i]);
+      }
+    }
+  }
   const double S = options.initial.S;
   const double p_mean = 0.5 * (options.initial.pP + options.initial.pT);
   for (std::size_t s = 0; s < n_seg; ++s) {
     const std::size_t i = s * L;
-    double v = 0.0;
-    if (can_diff && i >= dy.first && i < dy.last) {
-      v = dy.dx[i];
-    } else if (i + 1 < n) {
-      v = (log.y[i + 1] - log.y[i]) / (log.t[i + 1] - log.t[i]);
-    }
+    const double v = v_start[s];
     const double p1 = pressures ? log.p1[i] : p_mean + 0.5 * log.F[i] / S;
     const double p2 = pressures ? log.p2[i] : p_mean - 0.5 * log.F[i] / S;
     const std::array<double, internal::kMaxShootingStates> x = {log.y[i], v,           p1,
-                                                                p2,       spool[i][0], spool[i][1]};
+                                                                p2,       spool[s][0], spool[s][1]};
     for (std::size_t j = 0; j < static_cast<std::size_t>(nx); ++j) states[s][j] = x[j] / scale[j];
   }
 
@@ -242,7 +252,6 @@ IdentificationResult Solve(const Log& log, const ShootingOptions& options) {
   base.loss = options.loss;
   base.loss_scale = options.loss_scale;
 
-  ceres::Problem problem;
   std::vector<internal::SegmentData> segments;
   std::size_t residuals = 0;
   for (std::size_t s = 0; s < n_seg; ++s) {
@@ -252,56 +261,76 @@ IdentificationResult Solve(const Log& log, const ShootingOptions& options) {
     d.continuity = s + 1 < n_seg;
     segments.push_back(d);
     residuals += static_cast<std::size_t>(d.NumResiduals());
-    auto* cost = new internal::SegmentCost(d);
-    if (d.continuity) {
-      problem.AddResidualBlock(cost, nullptr, theta.data(), states[s].data(), states[s + 1].data());
-    } else {
-      problem.AddResidualBlock(cost, nullptr, theta.data(), states[s].data());
-    }
   }
+  // The problem segment by segment (segment_solver.h): no Jacobian of the whole log is kept.
+  internal::ShootingProblem problem;
+  problem.segments = &segments;
+  problem.n = static_cast<int>(set.size());
+  problem.nx = nx;
+  problem.num_threads = options.num_threads;
   for (std::size_t j = 0; j < set.size(); ++j) {
     const internal::FreeParameter& p = set.free()[j];
-    problem.SetParameterLowerBound(theta.data(), static_cast<int>(j), p.bounds.lower / p.scale);
-    problem.SetParameterUpperBound(theta.data(), static_cast<int>(j), p.bounds.upper / p.scale);
+    problem.theta_lower.push_back(p.bounds.lower / p.scale);
+    problem.theta_upper.push_back(p.bounds.upper / p.scale);
   }
   // Keep the segment pressures inside ]pT, pP[ and the position inside the stroke.
-  for (std::size_t s = 0; s < n_seg; ++s) {
-    const double half = 0.5 * options.initial.stroke / kStateScale[0];
-    problem.SetParameterLowerBound(states[s].data(), 0, -half);
-    problem.SetParameterUpperBound(states[s].data(), 0, half);
-    for (int j : {2, 3}) {
-      problem.SetParameterLowerBound(states[s].data(), j, options.initial.pT / kStateScale[2]);
-      problem.SetParameterUpperBound(states[s].data(), j, options.initial.pP / kStateScale[2]);
-    }
-    if (nx > 4) {  // the spool near its stroke (|x_v| <= 1 opens fully; overshoot beyond)
-      problem.SetParameterLowerBound(states[s].data(), kXv, -2.0 / kSpoolScale);
-      problem.SetParameterUpperBound(states[s].data(), kXv, 2.0 / kSpoolScale);
-    }
+  constexpr double kInf = std::numeric_limits<double>::infinity();
+  problem.state_lower.fill(-kInf);
+  problem.state_upper.fill(kInf);
+  const double half = 0.5 * options.initial.stroke / kStateScale[0];
+  problem.state_lower[0] = -half;
+  problem.state_upper[0] = half;
+  for (int j : {2, 3}) {
+    problem.state_lower[static_cast<std::size_t>(j)] = options.initial.pT / kStateScale[2];
+    problem.state_upper[static_cast<std::size_t>(j)] = options.initial.pP / kStateScale[2];
+  }
+  if (nx > 4) {  // the spool near its stroke (|x_v| <= 1 opens fully; overshoot beyond)
+    problem.state_lower[kXv] = -2.0 / kSpoolScale;
+    problem.state_upper[kXv] = 2.0 / kSpoolScale;
   }
 
-  internal::StopOnRequest stop(options.stop);
-  ceres::Solver::Options so =
-      internal::SolverOptions(options.max_iterations, options.function_tolerance,
-                              options.max_solver_time, options.num_threads, &stop);
-  so.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
-  ceres::Solver::Summary summary;
-  ceres::Solve(so, &problem, &summary);
+  internal::ShootingSolveOptions so;
+  so.max_iterations = options.max_iterations;
+  so.function_tolerance = options.function_tolerance;
+  so.max_time = options.max_solver_time;
+  so.stop = options.stop;
+  const ceres::Solver::Summary summary = internal::SolveShooting(problem, so, &theta, &states);
   if (options.stop.stop_requested()) return internal::Cancelled();
 
   IdentificationResult result;
   internal::CovarianceOutcome cov;
-  std::vector<double*> others;
-  for (auto& s : states) others.push_back(s.data());
   if (summary.IsSolutionUsable() && options.compute_covariance) {
     // The robust interval's residual blocks: one per segment (its outputs and continuity).
-    internal::RobustRequest robust;
-    robust.bandwidth = options.uncertainty.hac_bandwidth;
-    if (options.uncertainty.robust) {
-      for (const internal::SegmentData& d : segments) robust.block_rows.push_back(d.NumResiduals());
+    if (options.covariance == CovarianceAlgorithm::kSchurComplement) {
+      Eigen::MatrixXd scores;
+      const Eigen::MatrixXd info = internal::ShootingMarginalInformation(
+          problem, theta, states, options.uncertainty.robust ? &scores : nullptr);
+      cov = internal::CovarianceFromInformation(info, scores, options.uncertainty.hac_bandwidth);
+    } else {
+      // The reference: ceres::Covariance on the whole problem at the solution (the Jacobian of
+      // the whole log in memory).
+      ceres::Problem whole;
+      for (std::size_t s = 0; s < n_seg; ++s) {
+        auto* cost = new internal::SegmentCost(segments[s]);
+        if (segments[s].continuity) {
+          whole.AddResidualBlock(cost, nullptr, theta.data(), states[s].data(),
+                                 states[s + 1].data());
+        } else {
+          whole.AddResidualBlock(cost, nullptr, theta.data(), states[s].data());
+        }
+      }
+      std::vector<double*> others;
+      for (auto& s : states) others.push_back(s.data());
+      internal::RobustRequest robust;
+      robust.bandwidth = options.uncertainty.hac_bandwidth;
+      if (options.uncertainty.robust) {
+        for (const internal::SegmentData& d : segments)
+          robust.block_rows.push_back(d.NumResiduals());
+      }
+      cov = internal::ComputeCovariance(whole, theta.data(), static_cast<int>(set.size()), others,
+                                        options.covariance, ceres::SPARSE_QR, options.num_threads,
+                                        &robust);
     }
-    cov = internal::ComputeCovariance(problem, theta.data(), static_cast<int>(set.size()), others,
-                                      options.covariance, ceres::SPARSE_QR, options.num_threads,
-                                      &robust);
   } else if (!options.compute_covariance) {
     cov.ok = true;
     cov.covariance = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(set.size()),
@@ -314,18 +343,16 @@ IdentificationResult Solve(const Log& log, const ShootingOptions& options) {
   }
 
   // Fit per channel from the segment predictions at the solution.
-  std::vector<double> outputs;
-  outputs.reserve(n * 3);
-  std::vector<double> scratch;
-  for (std::size_t s = 0; s < n_seg; ++s) {
-    scratch.resize(segments[s].count * static_cast<std::size_t>(segments[s].Outputs()));
-    internal::IntegrateSegmentValues(segments[s], theta.data(), states[s].data(), scratch.data(),
-                                     &outputs);
-  }
   const std::size_t k = pressures ? 3 : 2;
   std::vector<std::vector<double>> model(k);
-  for (std::size_t i = 0; i < n; ++i) {
-    for (std::size_t c = 0; c < k; ++c) model[c].push_back(outputs[i * k + c]);
+  for (std::vector<double>& m : model) m.reserve(n);
+  std::vector<double> outputs, scratch;
+  for (std::size_t s = 0; s < n_seg; ++s) {
+    scratch.resize(segments[s].count * static_cast<std::size_t>(segments[s].Outputs()));
+    outputs.clear();
+    internal::IntegrateSegmentValues(segments[s], theta.data(), states[s].data(), scratch.data(),
+                                     &outputs);
+    for (std::size_t i = 0; i < outputs.size(); ++i) model[i % k].push_back(outputs[i]);
   }
   const int lags = options.uncertainty.whiteness_lags;
   result.channels.push_back(internal::FitOf("y", "m", model[0], log.y, 1, lags));

@@ -395,39 +395,53 @@ std::vector<int> NullSpaceParameters(const Eigen::MatrixXd& information, int* ra
   return out;
 }
 
-CovarianceOutcome ComputeCovariance(ceres::Problem& problem, double* theta, int n,
-                                    const std::vector<double*>& others, CovarianceAlgorithm method,
-                                    ceres::CovarianceAlgorithmType algorithm, int num_threads,
-                                    const RobustRequest* robust) {
+CovarianceOutcome CovarianceFromInformation(const Eigen::MatrixXd& info,
+                                            const Eigen::MatrixXd& scores, int bandwidth) {
   CovarianceOutcome out;
-  // Diagnose first: ceres::Covariance reports a rank-deficient Jacobian through glog (it would
-  // print), so it is only called on a problem known to be of full rank.
-  Eigen::MatrixXd scores;
-  const Eigen::MatrixXd info = MarginalInformation(
-      problem, theta, n, others, robust != nullptr ? &robust->block_rows : nullptr, &scores);
+  const auto n = static_cast<int>(info.rows());
   int rank = 0;
   out.not_identifiable = NullSpaceParameters(info, &rank);
   if (!out.not_identifiable.empty() || rank < n) {
     out.detail = fmt::format("rank {} of {}", rank, n);
     return out;
   }
+  // C = I^-1 = D (D I D)^-1 D with D = diag(I)^-1/2: the scaled matrix has unit diagonal and
+  // passed the eigenvalue test above (smallest > 1e-10 largest), so LDLT is accurate.
+  const Eigen::VectorXd d = info.diagonal().cwiseSqrt().cwiseInverse();
+  const Eigen::MatrixXd R = d.asDiagonal() * info * d.asDiagonal();
+  const Eigen::LDLT<Eigen::MatrixXd> ldlt(R);
+  const Eigen::MatrixXd R_inv = ldlt.solve(
+      Eigen::MatrixXd::Identity(static_cast<Eigen::Index>(n), static_cast<Eigen::Index>(n)));
+  out.covariance = d.asDiagonal() * R_inv * d.asDiagonal();
+  out.covariance = 0.5 * (out.covariance + out.covariance.transpose()).eval();
+  out.ok = ldlt.info() == Eigen::Success && out.covariance.allFinite();
+  if (out.ok && scores.rows() > n + 1) {
+    out.robust = HacCovariance(info, scores, bandwidth, &out.bandwidth);
+    if (!out.robust.allFinite()) out.robust.resize(0, 0);
+  }
+  if (out.ok) return out;
+  out.detail = "the marginal information matrix could not be inverted";
+  return out;
+}
+
+CovarianceOutcome ComputeCovariance(ceres::Problem& problem, double* theta, int n,
+                                    const std::vector<double*>& others, CovarianceAlgorithm method,
+                                    ceres::CovarianceAlgorithmType algorithm, int num_threads,
+                                    const RobustRequest* robust) {
+  // Diagnose first: ceres::Covariance reports a rank-deficient Jacobian through glog (it would
+  // print), so it is only called on a problem known to be of full rank.
+  Eigen::MatrixXd scores;
+  const Eigen::MatrixXd info = MarginalInformation(
+      problem, theta, n, others, robust != nullptr ? &robust->block_rows : nullptr, &scores);
+  const int bandwidth = robust != nullptr ? robust->bandwidth : 0;
   if (method == CovarianceAlgorithm::kSchurComplement) {
-    // C = I^-1 = D (D I D)^-1 D with D = diag(I)^-1/2: the scaled matrix has unit diagonal and
-    // passed the eigenvalue test above (smallest > 1e-10 largest), so LDLT is accurate.
-    const Eigen::VectorXd d = info.diagonal().cwiseSqrt().cwiseInverse();
-    const Eigen::MatrixXd R = d.asDiagonal() * info * d.asDiagonal();
-    const Eigen::LDLT<Eigen::MatrixXd> ldlt(R);
-    const Eigen::MatrixXd R_inv = ldlt.solve(
-        Eigen::MatrixXd::Identity(static_cast<Eigen::Index>(n), static_cast<Eigen::Index>(n)));
-    out.covariance = d.asDiagonal() * R_inv * d.asDiagonal();
-    out.covariance = 0.5 * (out.covariance + out.covariance.transpose()).eval();
-    out.ok = ldlt.info() == Eigen::Success && out.covariance.allFinite();
-    if (out.ok && scores.rows() > n + 1) {
-      out.robust = HacCovariance(info, scores, robust->bandwidth, &out.bandwidth);
-      if (!out.robust.allFinite()) out.robust.resize(0, 0);
-    }
-    if (out.ok) return out;
-    out.detail = "the marginal information matrix could not be inverted";
+    return CovarianceFromInformation(info, scores, bandwidth);
+  }
+  CovarianceOutcome out;
+  int rank = 0;
+  out.not_identifiable = NullSpaceParameters(info, &rank);
+  if (!out.not_identifiable.empty() || rank < n) {
+    out.detail = fmt::format("rank {} of {}", rank, n);
     return out;
   }
   ceres::Covariance::Options co;
@@ -444,7 +458,7 @@ CovarianceOutcome ComputeCovariance(ceres::Problem& problem, double* theta, int 
     out.covariance = c;
     out.ok = out.covariance.allFinite();
     if (out.ok && scores.rows() > n + 1) {
-      out.robust = HacCovariance(info, scores, robust->bandwidth, &out.bandwidth);
+      out.robust = HacCovariance(info, scores, bandwidth, &out.bandwidth);
       if (!out.robust.allFinite()) out.robust.resize(0, 0);
     }
     if (out.ok) return out;

@@ -41,6 +41,12 @@ CovarianceOutcome ComputeCovariance(ceres::Problem& problem, double* theta, int 
                                     ceres::CovarianceAlgorithmType algorithm, int num_threads,
                                     const RobustRequest* robust = nullptr);
 
+/// The diagnosis and the kSchurComplement covariance (and, with scores of more than n + 1 rows,
+/// the HAC interval of `bandwidth`, 0: automatic) from the marginal information `info` and the
+/// block scores (ComputeCovariance's, from matrices computed elsewhere: the shooting solver's).
+CovarianceOutcome CovarianceFromInformation(const Eigen::MatrixXd& info,
+                                            const Eigen::MatrixXd& scores, int bandwidth);
+
 /// Marginal information of the first n columns of J^T J (Schur complement of the others).
 /// With `block_rows`, `scores` receives one row per block: the block's efficient score
 /// g_b = sum_{rows r of b} (J_theta,r - J_s,r X)^T res_r, X = A_ss^-1 A_s,theta.

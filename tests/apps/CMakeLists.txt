@@ -38,13 +38,15 @@ add_dependencies(cli_test bumpless)
 target_compile_definitions(cli_test PRIVATE
   BUMPLESS_EXECUTABLE="$<TARGET_FILE:bumpless>")
 
-# Issue 16, long logs: peak RSS of `identify --method equation-error` on a 1-hour 1 kHz log
-# (3.6 M samples, a 190 MB file written by the test; ~30 s): labelled slow.
+# Issue 16, long logs: peak RSS of `identify --method equation-error` and of the shooting method
+# on 1-hour 1 kHz logs (3.6 M samples, files of 190 and 330 MB written by the test; ~30 s and a few
+# minutes): labelled slow.
 bumpless_add_test(long_log_cli_test
   SOURCES long_log_cli_test.cc
   LIBRARIES bumpless::app nlohmann_json::nlohmann_json
   LABELS slow)
 if(TARGET long_log_cli_test)
+  target_include_directories(long_log_cli_test PRIVATE ${PROJECT_SOURCE_DIR}/tests/identification)
   add_dependencies(long_log_cli_test bumpless)
   target_compile_definitions(long_log_cli_test PRIVATE
     BUMPLESS_EXECUTABLE="$<TARGET_FILE:bumpless>")

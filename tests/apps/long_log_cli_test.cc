@@ -9,8 +9,14 @@
 // processes this test has waited for, the executable's `--version` run first as the
 // baseline). Measured (Debian 12, release, 2 shared cores): peak 495 MB over a 19 MB baseline,
 // 132 B per sample, 18 s; M -0.28 %, b, k, F_offset within 0.02 % of the truth.
-// Shooting is not covered: its Ceres Jacobian alone holds 3 x (n_free + 8) doubles per sample
-// (the report of issue 16 gives its measured bytes per sample).
+//
+// Shooting (OneHourAt1kHzByShooting...): the closed loop of synthetic_log.h (the default bench
+// with k = 2500 N/m, b = 140 N s/m, no dry friction, ra 10 % below the rating, under the position
+// law with the true model, tracking the five sines of SyntheticOptions) at 1 kHz for one hour,
+// RK4 with h = 250 us (the estimator's step), 1 um / 0.1 bar seeded sensor noise (seed 16),
+// streamed to "t [s],u [V],y [m],p1 [Pa],p2 [Pa]" (about 250 MB); `identify` frees k, b, ra.
+// Before the segment-wise solver (segment_solver.h) Ceres held the whole Jacobian: about 730 B
+// per sample (190 MB at 240 k samples), some 2.6 GB for this log.
 #include <sys/resource.h>
 
 #include <cmath>
@@ -23,7 +29,11 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "bumpless/core/controllers.h"
+#include "bumpless/core/integrator.h"
+#include "bumpless/core/plant.h"
 #include "run_bumpless.h"
+#include "synthetic_log.h"
 #include "test_files.h"
 
 namespace bumpless::app {
@@ -116,6 +126,81 @@ TEST(LongLogCliTest, OneHourAt1kHzByEquationErrorStaysUnder1GiBAndAbout200BytesP
     std::printf("%s = %.6g (truth %.6g, %+.3f %%)\n", name.c_str(), x, value,
                 100.0 * (x / value - 1.0));
     EXPECT_NEAR(x, value, 0.01 * std::abs(value)) << name;
+  }
+}
+
+// The truth of the shooting log.
+PlantParams ShootingTruth() {
+  PlantParams p = identification::testing::AcceptanceBench();
+  p.F_C = 0.0;
+  p.F_S = 0.0;
+  return p;
+}
+
+// Writes the 1-hour closed-loop log of the hydraulic plant; returns the number of samples.
+std::size_t WriteLongShootingLog(const std::filesystem::path& path, const PlantParams& plant) {
+  const identification::testing::SyntheticOptions o;
+  ControllerOptions co;
+  co.Ts = 1e-3;
+  const PositionController controller(plant, co);
+  std::mt19937_64 rng(16);
+  std::normal_distribution<double> noise(0.0, 1.0);
+  const std::size_t n = 3600 * 1000;
+  const int substeps = 4;  // h = 250 us
+  const double h = co.Ts / substeps;
+  State x = EquilibriumState(plant, 0.0);
+  std::FILE* f = std::fopen(path.c_str(), "w");
+  if (f == nullptr) return 0;
+  std::fputs("t [s],u [V],y [m],p1 [Pa],p2 [Pa]\n", f);
+  fmt::memory_buffer line;
+  for (std::size_t i = 0; i < n; ++i) {
+    const double t = static_cast<double>(i) * co.Ts;
+    const double u = controller.Compute(x, identification::testing::ReferenceAt(o.reference, t)).u;
+    line.clear();
+    fmt::format_to(std::back_inserter(line), "{:.3f},{:.17g},{:.17g},{:.17g},{:.17g}\n", t, u,
+                   x[kY] + 1e-6 * noise(rng), x[kP1] + 1e4 * noise(rng), x[kP2] + 1e4 * noise(rng));
+    std::fwrite(line.data(), 1, line.size(), f);
+    auto dx = [&](const State& s) { return PlantDerivative(plant, s, u); };
+    for (int k = 0; k < substeps; ++k) x = Rk4Step(dx, x, h);
+  }
+  std::fclose(f);
+  return n;
+}
+
+TEST(LongLogCliTest, OneHourAt1kHzByShootingStaysUnder1GiBAndAbout200BytesPerSample) {
+  TempDir dir;
+  const PlantParams truth = ShootingTruth();
+  const std::size_t n = WriteLongShootingLog(dir / "hour.csv", truth);
+  ASSERT_EQ(n, 3600000u);
+  const Outcome version = Bumpless(dir, "--version");
+  ASSERT_EQ(version.status, 0) << version.err;
+  const double baseline = ChildrenPeakRss();
+  const Outcome r = Bumpless(dir,
+                             "identify hour.csv --max-log-mib 1024 --windows 0 --free k,b,ra "
+                             "--fix F_C=0,F_S=0 --json hour.json");
+  const double peak = ChildrenPeakRss();
+  ASSERT_EQ(r.status, 0) << r.err << r.out;
+  const double per_sample = (peak - baseline) / static_cast<double>(n);
+  std::printf(
+      "1-hour log, shooting: %zu samples, peak RSS %.1f MB (baseline %.1f MB), %.0f B/sample\n", n,
+      peak / 1e6, baseline / 1e6, per_sample);
+  RecordProperty("peak_rss_bytes", fmt::format("{:.0f}", peak));
+  RecordProperty("bytes_per_sample", fmt::format("{:.0f}", per_sample));
+  EXPECT_LT(peak, 1024.0 * 1024.0 * 1024.0);
+  EXPECT_LT(per_sample, 200.0);
+
+  // The estimate is the log's: the truth inside the 95 % intervals.
+  const auto j = nlohmann::json::parse(ReadText(dir / "hour.json"));
+  EXPECT_EQ(j["samples"], 3600000);
+  for (const auto& [name, value] :
+       {std::pair<std::string, double>{"k", truth.k}, {"b", truth.b}, {"ra", truth.ra}}) {
+    const auto& e = j["parameters"][name];
+    const double x = e["estimate"].get<double>();
+    std::printf("%s = %.8g (truth %.8g, %+.4f %%)\n", name.c_str(), x, value,
+                100.0 * (x / value - 1.0));
+    EXPECT_NEAR(x, value, 0.01 * std::abs(value)) << name;
+    EXPECT_LE(e["robust_ci95"][0].get<double>(), value) << name;
+    EXPECT_GE(e["robust_ci95"][1].get<double>(), value) << name;
   }
 }
 
