@@ -462,17 +462,23 @@ ReportSection ProgramSection(const CommissionRun& run) {
                       {"mode", "mode"},
                       {"t_begin_s", "begin [s]"},
                       {"t_end_s", "end [s]"},
-                      {"rms_error", "RMS error"},
-                      {"max_error", "max error"},
-                      {"unit", "unit"}},
+                      {"rms_error_mm", "RMS y - y_d [mm]"},
+                      {"max_error_mm", "max |y - y_d| [mm]"},
+                      {"rms_error_N", "RMS F - F_d [N]"},
+                      {"max_error_N", "max |F - F_d| [N]"}},
                      {}};
   for (const PhaseMetrics& p : r.phases) {
+    const nlohmann::ordered_json j = ToJson(p);  // rms_error_m, max_error_m or _N (by mode)
     const bool position = p.mode == Mode::kPosition;
-    const double scale = position ? kMillimetresPerMetre : 1.0;
-    const nlohmann::ordered_json j = ToJson(p);  // rms_error, max_error in m or N
+    const auto error = [&](std::string_view what, bool in_mode) {
+      if (!in_mode) return ReportValue{};  // the other mode's column: empty
+      return position ? FromJson(j.at(std::string(what) + "_m"), kMillimetresPerMetre)
+                      : FromJson(j.at(std::string(what) + "_N"));
+    };
     phases.rows.push_back({Int(p.index + 1), FromJson(j.at("mode")), FromJson(j.at("t_begin_s")),
-                           FromJson(j.at("t_end_s")), FromJson(j.at("rms_error"), scale),
-                           FromJson(j.at("max_error"), scale), Text(position ? "mm" : "N")});
+                           FromJson(j.at("t_end_s")), error("rms_error", position),
+                           error("max_error", position), error("rms_error", !position),
+                           error("max_error", !position)});
   }
   s.tables.push_back(std::move(phases));
   ReportTable zones{"dead_zones",

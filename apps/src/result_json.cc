@@ -52,9 +52,10 @@ nlohmann::ordered_json ToJson(const PhaseMetrics& p) {
   j["mode"] = std::string(ToString(p.mode));
   j["t_begin_s"] = JsonNumber(p.t_begin);
   j["t_end_s"] = JsonNumber(p.t_end);
-  j["rms_error"] = JsonNumber(p.rms_error);
-  j["max_error"] = JsonNumber(p.max_error);
-  j["unit"] = p.mode == Mode::kPosition ? "m" : "N";  // of rms_error and max_error
+  // y - y_d under position [m], F - F_d under force [N]: the unit in the key, by mode.
+  const std::string unit = p.mode == Mode::kPosition ? "m" : "N";
+  j["rms_error_" + unit] = JsonNumber(p.rms_error);
+  j["max_error_" + unit] = JsonNumber(p.max_error);
   return j;
 }
 

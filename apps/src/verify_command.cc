@@ -44,6 +44,10 @@ void Line(fmt::memory_buffer& out, fmt::format_string<Args...> format, Args&&...
 std::string_view UnitOf(ResidualComponent c) {
   return c == ResidualComponent::kPosition ? "m" : "m/s";
 }
+/// The unit of a component's margin as JSON keys spell it ("margin_m", "margin_m_per_s").
+std::string KeyUnitOf(ResidualComponent c) {
+  return c == ResidualComponent::kPosition ? "m" : "m_per_s";
+}
 std::string_view NameOf(ResidualComponent c) {
   return c == ResidualComponent::kPosition ? "position" : "velocity";
 }
@@ -87,8 +91,8 @@ template <typename Verification>
 void VerdictJson(ordered_json& j, const Verification& r) {
   j["verdict"] = std::string(optim::ToString(r.verdict));
   j["message"] = r.message;
-  j["margin"] = JsonNumber(r.resimulated_margin);
-  j["margin_unit"] = std::string(UnitOf(r.worst.component));
+  // The worst component's margin, the unit in the key (margin_m or margin_m_per_s).
+  j["margin_" + KeyUnitOf(r.worst.component)] = JsonNumber(r.resimulated_margin);
 }
 template <typename Verification>
 void ComponentMarginsJson(ordered_json& j, const Verification& r) {
@@ -113,8 +117,8 @@ ordered_json ResidualJson(const ResidualRow& row) {
   j["y_sp_from"] = row.c->y_sp_declared ? "box" : "first force phase";
   BoundJson(j, *row.bound);
   VerdictJson(j, r);
-  j["margin_ipopt"] = JsonNumber(r.margin);
-  j["margin_envelope"] = JsonNumber(r.envelope_margin);
+  j["margin_ipopt_" + KeyUnitOf(r.worst.component)] = JsonNumber(r.margin);
+  j["margin_envelope_" + KeyUnitOf(r.worst.component)] = JsonNumber(r.envelope_margin);
   ComponentMarginsJson(j, r);
   j["starts_converged"] = r.starts_converged;
   j["starts_total"] = r.starts_total;

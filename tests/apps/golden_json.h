@@ -7,7 +7,13 @@
 //   - they have the same keys, in any order, modulo the renames of the "Changelog" table of
 //     README.md (a golden key `old` of output `doc` is looked up as `new`; a row whose old key
 //     is "(new)" names a key added since), and no key more; every row of that table must
-//     rename a key of its golden document, or name an added key that the output has;
+//     rename a key of its golden document, or name an added key that the output has. An old
+//     key renamed by several rows (a unit that depends on the row, e.g. rms_error ->
+//     rms_error_m under position, rms_error_N under force) is looked up as the first of its new
+//     keys the output has with a value that is not null, else the first it has, and the others
+//     it has are not extra keys. An old key "parent.key" renames `key` only in the objects of
+//     the array or object `parent`; a new key "(removed)" names a golden key dropped since
+//     (e.g. a unit now in the key names);
 //   - their arrays have the same length and agree element by element;
 //   - their numbers agree to |a - b| <= kRelativeTolerance * max(|a|, |b|) (so integers and
 //     zero exactly);
@@ -94,23 +100,52 @@ class GoldenComparison {
       if (r.from == kAddedKey) {
         added_.insert(r.to);
       } else {
-        renames_[r.from] = r.to;
+        renames_[r.from].push_back(r.to);
       }
     }
   }
 
   /// The old key of a changelog row that names a key added since the capture.
   static constexpr const char* kAddedKey = "(new)";
+  /// The new key of a changelog row that names a golden key dropped since the capture.
+  static constexpr const char* kRemovedKey = "(removed)";
 
   void Compare(const nlohmann::json& golden, const nlohmann::json& actual,
                const std::string& path = "") {
     if (golden.is_object()) {
       if (!actual.is_object()) return Error(path, "expected an object, got " + actual.dump());
       std::set<std::string> expected;
+      const std::string parent = ParentName(path);
       for (const auto& [key, value] : golden.items()) {
-        const auto rename = renames_.find(key);
-        const std::string name = rename == renames_.end() ? key : rename->second;
-        if (rename != renames_.end()) used_.insert(key);
+        auto rename = renames_.find(parent + "." + key);
+        if (rename == renames_.end()) rename = renames_.find(key);
+        std::string name = key;
+        if (rename != renames_.end()) {
+          const std::vector<std::string>& to = rename->second;
+          if (to.front() == kRemovedKey) {
+            used_.insert(rename->first + " -> " + to.front());
+            continue;
+          }
+          name = to.front();
+          bool chosen = false;
+          for (const std::string& candidate : to) {
+            if (!actual.contains(candidate)) continue;
+            expected.insert(candidate);
+            if (!chosen && !actual.at(candidate).is_null()) {
+              name = candidate;
+              chosen = true;
+            }
+          }
+          if (!chosen) {
+            for (const std::string& candidate : to) {
+              if (actual.contains(candidate)) {
+                name = candidate;
+                break;
+              }
+            }
+          }
+          used_.insert(rename->first + " -> " + name);
+        }
         expected.insert(name);
         if (!actual.contains(name)) {
           Error(path + "." + name, rename == renames_.end()
@@ -159,7 +194,9 @@ class GoldenComparison {
   std::vector<std::string> UnusedRenames() const {
     std::vector<std::string> out;
     for (const auto& [from, to] : renames_) {
-      if (!used_.contains(from)) out.push_back(from + " -> " + to);
+      for (const std::string& t : to) {
+        if (!used_.contains(from + " -> " + t)) out.push_back(from + " -> " + t);
+      }
     }
     for (const std::string& key : added_) {
       if (!used_added_.contains(key)) out.push_back(std::string(kAddedKey) + " -> " + key);
@@ -172,11 +209,18 @@ class GoldenComparison {
     errors_.push_back(document_ + " " + (path.empty() ? "(root)" : path) + ": " + what);
   }
 
+  /// The key holding the object at `path`: ".a.phases[2]" -> "phases", ".a.b" -> "b".
+  static std::string ParentName(std::string path) {
+    while (!path.empty() && path.back() == ']') path.erase(path.rfind('['));
+    const std::size_t dot = path.rfind('.');
+    return dot == std::string::npos ? path : path.substr(dot + 1);
+  }
+
   std::string document_;
-  std::map<std::string, std::string> renames_;
-  std::set<std::string> used_;
-  std::set<std::string> added_;       // keys added since the capture
-  std::set<std::string> used_added_;  // ... that the output has
+  std::map<std::string, std::vector<std::string>> renames_;  // old key -> new keys, in order
+  std::set<std::string> used_;                               // "old -> new" applied
+  std::set<std::string> added_;                              // keys added since the capture
+  std::set<std::string> used_added_;                         // ... that the output has
   std::vector<std::string> errors_;
 };
 

@@ -92,6 +92,31 @@ TEST(GoldenTest, ComparisonCatchesChangedNumbersKeysAndStaleRenames) {
   EXPECT_THAT(errors(added, {{"doc", "(new)", "unit"}}), ::testing::IsEmpty());
   EXPECT_THAT(errors(same, {{"doc", "(new)", "unit"}}),
               ::testing::ElementsAre("unused rename (new) -> unit"));
+  // A key renamed by the row's unit: the new key with a value; "parent.key" only below
+  // parent; a removed key.
+  const nlohmann::json rows = nlohmann::json::parse(
+      R"({"phases": [{"e": 1.0, "unit": "m"}, {"e": 2.0, "unit": "N"}], "unit": "s"})");
+  const auto row_errors = [&](const std::string& actual, std::vector<Rename> renames) {
+    GoldenComparison c("doc", renames);
+    c.Compare(rows, nlohmann::json::parse(actual));
+    std::vector<std::string> all = c.errors();
+    for (const std::string& u : c.UnusedRenames()) all.push_back("unused rename " + u);
+    return all;
+  };
+  const std::vector<Rename> by_unit = {
+      {"doc", "e", "e_m"}, {"doc", "e", "e_N"}, {"doc", "phases.unit", "(removed)"}};
+  EXPECT_THAT(row_errors(R"({"phases": [{"e_m": 1.0}, {"e_N": 2.0}], "unit": "s"})", by_unit),
+              ::testing::IsEmpty());
+  EXPECT_THAT(row_errors(R"({"phases": [{"e_m": 1.0, "e_N": null}, {"e_m": null, "e_N": 2.0}],
+                             "unit": "s"})",
+                         by_unit),
+              ::testing::IsEmpty());
+  EXPECT_THAT(row_errors(R"({"phases": [{"e_m": 1.0}, {"e_N": 3.0}], "unit": "s"})", by_unit),
+              ::testing::ElementsAre(::testing::HasSubstr(".phases[1].e_N: expected 2")));
+  // The top-level "unit" is not below phases: it stays, and must be there.
+  EXPECT_EQ(row_errors(R"({"phases": [{"e_m": 1.0}, {"e_N": 2.0}]})", by_unit).size(), 1u);
+  EXPECT_THAT(row_errors(R"({"phases": [{"e_m": 1.0}, {"e_m": 2.0}], "unit": "s"})", by_unit),
+              ::testing::ElementsAre("unused rename e -> e_N"));
   // An ignored key must still be there.
   EXPECT_EQ(errors(R"({"a": 1.0, "peak": 2.0, "list": [1, 2], "s": "x"})").size(), 1u);
 }

@@ -93,9 +93,12 @@ TEST(RunSummaryTest, JsonCarriesEventsMetricsAndStatus) {
   EXPECT_TRUE(j["switches"][0]["position_error_m"].is_null()) << "NaN becomes null";
   ASSERT_EQ(j["phases"].size(), 2u);
   EXPECT_EQ(j["phases"][1]["mode"], "force");
-  EXPECT_EQ(j["phases"][1]["max_error"], 0.4);
-  EXPECT_EQ(j["phases"][1]["unit"], "N");
-  EXPECT_EQ(j["phases"][0]["unit"], "m");
+  // The unit in the key, by mode: N under force, m under position, and no "unit" key.
+  EXPECT_EQ(j["phases"][1]["max_error_N"], 0.4);
+  EXPECT_FALSE(j["phases"][1].contains("max_error_m"));
+  EXPECT_TRUE(j["phases"][0].contains("max_error_m"));
+  EXPECT_TRUE(j["phases"][0].contains("rms_error_m"));
+  EXPECT_FALSE(j["phases"][0].contains("unit"));
   ASSERT_EQ(j["dead_zones"].size(), 1u);
   EXPECT_EQ(j["dead_zones"][0]["v0_m_s"], -2e-4);
   EXPECT_EQ(j["dead_zones"][0]["feasible"], true);

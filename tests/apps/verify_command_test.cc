@@ -98,7 +98,13 @@ TEST(VerifyCommandTest, HoldingBoundsExitZeroWithRowsAndJson) {
   ASSERT_EQ(j["t_res"].size(), 1u);
   EXPECT_EQ(j["t_res"][0]["verdict"], "holds");
   EXPECT_EQ(j["t_res"][0]["model"], "sampled");
-  EXPECT_GE(j["t_res"][0]["margin"].get<double>(), 0.0);
+  // The worst component's margin, the unit in the key.
+  const std::string margin =
+      j["t_res"][0]["worst"]["component"] == "position" ? "margin_m" : "margin_m_per_s";
+  EXPECT_GE(j["t_res"][0][margin].get<double>(), 0.0);
+  EXPECT_TRUE(j["t_res"][0].contains("margin_ipopt_" + margin.substr(7)));
+  EXPECT_FALSE(j["t_res"][0].contains("margin"));
+  EXPECT_FALSE(j["t_res"][0].contains("margin_unit"));
   EXPECT_EQ(j["t_res"][0]["worst"]["e_F_N"].size(),
             j["t_res"][0]["worst"]["e_F_N"].size());  // present
   EXPECT_TRUE(j["t_res"][0]["worst"].contains("tau_s"));

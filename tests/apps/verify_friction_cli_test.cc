@@ -84,7 +84,9 @@ TEST(VerifyFrictionCliTest, FrictionBoxesGetAVerdictAndTheWeakenedBoundIsFalsifi
   // exit status.
   EXPECT_EQ(weak["corrected"], false);
   EXPECT_EQ(weak["verdict"], "falsified") << weak.dump(2);
-  EXPECT_LT(weak["margin"].get<double>(), 0.0);
+  const std::string margin =
+      weak["worst"]["component"] == "position" ? "margin_m" : "margin_m_per_s";
+  EXPECT_LT(weak[margin].get<double>(), 0.0);
   EXPECT_GE(weak["worst"]["tau_s"].get<double>(), weak["worst"]["T_bound_s"].get<double>());
   EXPECT_GE(weak["worst"]["F_S_N"].get<double>(), weak["worst"]["F_C_N"].get<double>());
   EXPECT_THAT(text, ContainsRegex("under-damped +0\\.\\.5 +falsified +-"));
