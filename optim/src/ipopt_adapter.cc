@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <cstdint>
 #include <ctime>
 #include <exception>
 #include <mutex>
@@ -35,10 +36,38 @@ Number SysTime() {
 }
 }  // namespace Ipopt
 
+namespace {
+// Calls of the replaced MUMPS routine below.
+std::atomic<long> mumps_memory_save_calls{0};
+}  // namespace
+
+// MUMPS 5 (Debian's 5.5) ends every call of its driver (analysis, factorisation, solve) and its
+// solve driver by DMUMPS_COMPUTE_MEMORY_SAVE(id, FILE_SIZE, STRUC_SIZE): the size a save file of
+// the instance would have (JOB = 7, save/restore), walking about 200 components of the
+// structure by name with Fortran string selects. The two sizes only fill the informative
+// RINFO(7:8), RINFOG(17:18) and KEEP8(55:58); Ipopt never saves an instance nor reads them. On
+// the verifier's KKT systems of 4 to 284 unknowns this walk was 31 % of `bumpless verify
+// --no-simulation`'s CPU time (perf), more than the factorisations. libdmumps calls it through
+// its PLT, so this definition in the program replaces it: both sizes read 0 (no save file),
+// nothing else changes (the factors and solutions are MUMPS's, bit for bit).
+extern "C" void BumplessMumpsComputeMemorySave(
+    void* id, std::int64_t* file_size,
+    std::int64_t* struc_size) __asm__("__dmumps_save_restore_MOD_dmumps_compute_memory_save");
+extern "C" void BumplessMumpsComputeMemorySave(void* /*id*/, std::int64_t* file_size,
+                                               std::int64_t* struc_size) {
+  mumps_memory_save_calls.fetch_add(1, std::memory_order_relaxed);
+  *file_size = 0;
+  *struc_size = 0;
+}
+
 namespace bumpless::optim::detail {
 
 long IpoptClockCallsForTesting() {
   return ipopt_clock_calls.load(std::memory_order_relaxed);
+}
+
+long MumpsMemorySaveCallsForTesting() {
+  return mumps_memory_save_calls.load(std::memory_order_relaxed);
 }
 
 namespace {

@@ -23,6 +23,11 @@
 // replaces libipopt's Ipopt::CpuTime and Ipopt::SysTime in the process (ipopt_adapter.cc) and
 // enforces IpoptSettings::max_cpu_time itself, once per iteration.
 //
+// MUMPS's save-file size. MUMPS 5 walks its whole instance by component name after every
+// factorisation and solve to fill two informative sizes of its save/restore feature, which
+// Ipopt does not use; the adapter replaces that routine too (ipopt_adapter.cc): the factors and
+// solutions are unchanged, the walk was 31 % of `bumpless verify --no-simulation`.
+//
 // Thread safety: Ipopt 3.11 with MUMPS is not thread-safe (two threads solving at once crash,
 // one such crash exited 0). Every solve holds one process-wide mutex from the creation of the
 // IpoptApplication to its destruction, so concurrent callers are serialised. Parallel
@@ -102,6 +107,10 @@ struct IpoptSolveResult {
 /// How often libipopt called the adapter's replacements of Ipopt::CpuTime and Ipopt::SysTime
 /// (ipopt_adapter.cc): 0 after a solve means libipopt's getrusage clocks are back.
 long IpoptClockCallsForTesting();
+
+/// How often libdmumps called the adapter's replacement of MUMPS's
+/// DMUMPS_COMPUTE_MEMORY_SAVE (ipopt_adapter.cc): 0 after a solve means MUMPS's own is back.
+long MumpsMemorySaveCallsForTesting();
 
 /// Solves from `start` (clipped into the bounds). Takes the process-wide Ipopt mutex.
 IpoptSolveResult SolveWithIpopt(SmoothBoxProblem& problem, const std::vector<double>& start,

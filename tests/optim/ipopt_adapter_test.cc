@@ -132,6 +132,21 @@ TEST(IpoptAdapterTest, IpoptsTimersCallTheAdaptersClockNotGetrusage) {
   EXPECT_GT(IpoptClockCallsForTesting() - before, r.iterations);
 }
 
+// MUMPS's per-call size walk of a save file (DMUMPS_COMPUTE_MEMORY_SAVE) reaches the adapter's
+// replacement, at least once per factorisation and once per solve, and the solve is unchanged
+// in substance: Rosenbrock's minimum (1, 1) to Ipopt's tolerance. It fails when the definition
+// is renamed or no longer exported from the program (MUMPS's own walk runs again).
+TEST(IpoptAdapterTest, MumpsSaveFileSizeWalkCallsTheAdaptersReplacement) {
+  Rosenbrock problem(/*with_hessian=*/true);
+  const long before = MumpsMemorySaveCallsForTesting();
+  const IpoptSolveResult r = SolveWithIpopt(problem, kStart, IpoptSettings{});
+  ASSERT_TRUE(r.converged()) << r.message;
+  EXPECT_GE(MumpsMemorySaveCallsForTesting() - before, 2L * r.iterations);
+  ASSERT_EQ(r.z.size(), 2u);
+  EXPECT_NEAR(r.z[0], 1.0, 1e-6);
+  EXPECT_NEAR(r.z[1], 1.0, 1e-6);
+}
+
 // Ipopt's own max_cpu_time reads the replaced clock (always 0): the adapter's check stops both
 // solves instead.
 TEST(IpoptAdapterTest, TheCpuTimeLimitStillStopsBothSolves) {
