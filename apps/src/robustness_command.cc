@@ -41,11 +41,15 @@ constexpr const char* kRobustnessFooter = R"(
 Each sample draws the plant (the rig) from --vary (uniform on [LO, HI]) and --normal
 (independent normal, truncated to the valid plant) and --bench (an identified bench: its
 [plant] is the scenario's plant and the means, its [uncertainty] the standard errors and
-correlation of a multivariate normal, truncated likewise), runs the scenario with its own
+correlation of a multivariate normal, truncated likewise; the keys of its [switching] table,
+if it has one, e.g. policy = "reinitialised" and reinitialise = true for a load whose friction
+needs the re-initialised switch back, override the scenario's), runs the scenario with its own
 policy and dead zone while the controllers keep the scenario's model (the bench's plant with
 --bench, unless the scenario sets a [model]), and measures the peak
 |F - F_expected| [N] of every switch (maxima over the plant sub-steps of the metrics window).
-Sensor noise is the scenario's [simulation.noise]. Per switch: P(peak > F_tol) with its
+Sensor noise is the scenario's [simulation.noise]. --delay-probability Q gives each sample,
+drawn from its own stream, the one-sample control delay with probability Q (the worst cases
+say which ran with it). Per switch: P(peak > F_tol) with its
 two-sided interval at --confidence (a run that fails before the switch's window ends counts as
 a bump), and the margin F_tol - peak [N] (min, 5 %, 50 %, 95 %). Sample i is seeded from
 (--seed, i): the result does not depend on --threads, nor on the MPI ranks. --target P adds
@@ -118,6 +122,7 @@ void RethrowSamplingError(const FieldError& e, const SamplingFlags& flags) {
   for (const auto& [field, flag] :
        {std::pair<std::string_view, std::string_view>{"robustness.samples", "--samples"},
         {"robustness.confidence", "--confidence"},
+        {"robustness.delay_probability", "--delay-probability"},
         {"simulation.control_delay", "--control-delay"}}) {
     if (path == field) throw std::invalid_argument(fmt::format("{}: {}", flag, e.detail()));
   }
@@ -147,8 +152,43 @@ SamplingBench ReadSamplingBench(const std::string& path) {
         "`bumpless identify --out-bench` writes)",
         path));
   }
-  return {file.scenario.plant, std::move(*file.uncertainty), std::move(file.inputs)};
+  std::vector<std::string> keys;
+  for (const auto& entry : file.sources) {
+    const std::string& key = entry.first;
+    if (key.starts_with("switching.")) keys.push_back(key.substr(std::string("switching.").size()));
+  }
+  return {file.scenario.plant, std::move(*file.uncertainty), std::move(file.inputs),
+          file.scenario.switching, std::move(keys)};
 }
+
+namespace {
+
+// The [switching] keys a bench file sets, over the scenario's (ReadSamplingBench).
+void OverrideSwitching(SwitchingOptions& to, const SamplingBench& bench) {
+  const SwitchingOptions& b = bench.switching;
+  for (const std::string& key : bench.switching_keys) {
+    if (key == "policy") to.policy = b.policy;
+    if (key == "residual_model") to.residual_model = b.residual_model;
+    if (key == "F_tol") to.F_tol = b.F_tol;
+    if (key == "eps_F") to.eps_F = b.eps_F;
+    if (key == "fixed_width") to.fixed_width = b.fixed_width;
+    if (key == "supplied_widths") to.supplied_widths = b.supplied_widths;
+    if (key == "max_dead_zone") to.max_dead_zone = b.max_dead_zone;
+    if (key == "entry") to.entry = b.entry;
+    if (key == "entry_threshold") to.entry_threshold = b.entry_threshold;
+    if (key == "metrics_window") to.metrics_window = b.metrics_window;
+    if (key == "reinitialise") to.reinitialise = b.reinitialise;
+    if (key == "path_time_factor") to.path_time_factor = b.path_time_factor;
+    if (key == "max_path_jerk") to.max_path_jerk = b.max_path_jerk;
+    if (key == "rest_velocity") to.rest_velocity = b.rest_velocity;
+    if (key == "force_start_periods") to.force_start_periods = b.force_start_periods;
+    if (key == "hysteresis.signal") to.hysteresis.signal = b.hysteresis.signal;
+    if (key == "hysteresis.release") to.hysteresis.release = b.hysteresis.release;
+    if (key == "hysteresis.arm") to.hysteresis.arm = b.hysteresis.arm;
+  }
+}
+
+}  // namespace
 
 optim::RobustnessOptions SamplingOptionsOf(const SamplingFlags& flags, const Scenario& scenario,
                                            const std::optional<SamplingBench>& bench) {
@@ -160,7 +200,10 @@ optim::RobustnessOptions SamplingOptionsOf(const SamplingFlags& flags, const Sce
   }
   // The bench's multivariate normal first, then the independent --normal ones.
   const std::size_t from_bench = bench ? bench->uncertainty.names.size() : 0;
-  if (bench) o.scenario.plant = bench->plant;
+  if (bench) {
+    o.scenario.plant = bench->plant;
+    OverrideSwitching(o.scenario.switching, *bench);
+  }
   if (from_bench + flags.normal.size() > 0) {
     optim::ParameterGaussian g;
     const auto n = static_cast<Eigen::Index>(from_bench + flags.normal.size());
@@ -186,6 +229,14 @@ optim::RobustnessOptions SamplingOptionsOf(const SamplingFlags& flags, const Sce
     o.gaussian = std::move(g);
   }
   if (flags.control_delay) o.scenario.simulation.control_delay = *flags.control_delay;
+  if (flags.delay_probability) {
+    if (flags.control_delay) {
+      throw std::invalid_argument(
+          "--delay-probability: draws each sample's control delay; give it or --control-delay, "
+          "not both");
+    }
+    o.delay_probability = *flags.delay_probability;
+  }
   o.samples = flags.samples;
   o.confidence = flags.confidence;
   if (flags.interval == "wilson") {
@@ -227,6 +278,11 @@ void AddSamplingOptions(CLI::App& cmd, SamplingFlags& flags) {
                  "0 or 1: every sample applies the command computed at sample k at k + 1 (1), "
                  "overriding simulation.control_delay")
       ->option_text("N");
+  cmd.add_option("--delay-probability", flags.delay_probability,
+                 "Q in [0, 1]: each sample draws, from its own (seed, index) stream, whether it "
+                 "runs with the one-sample control delay (probability Q), overriding "
+                 "simulation.control_delay")
+      ->option_text("Q");
   cmd.add_option("--samples", flags.samples,
                  fmt::format("Number of samples (default {})", flags.samples))
       ->option_text("N");
@@ -310,8 +366,22 @@ int RunRobustness(const RobustnessFlags& flags, std::ostream& out, std::ostream&
                                : std::string());
       }
     }
-    out << fmt::format("delay      {} control period(s) from computing a command to applying it\n",
-                       o.scenario.simulation.control_delay);
+    if (o.delay_probability > 0.0) {
+      out << fmt::format(
+          "delay      one control period from computing a command to applying it with "
+          "probability {:g}, drawn per sample: {} of {} samples delayed\n",
+          o.delay_probability, r.delayed, r.samples);
+    } else {
+      out << fmt::format(
+          "delay      {} control period(s) from computing a command to applying it\n",
+          o.scenario.simulation.control_delay);
+    }
+    if (bench && !bench->switching_keys.empty()) {
+      out << fmt::format(
+          "switching  policy {}, re-initialised switch back {} (--bench {} sets {})\n",
+          ToString(o.scenario.switching.policy), o.scenario.switching.reinitialise ? "on" : "off",
+          flags.sampling.bench, fmt::join(bench->switching_keys, ", "));
+    }
     out << fmt::format("failed     {} run(s) did not complete\n\n", r.failed_runs);
     const std::string ci =
         fmt::format("{:g} % {} interval", 100.0 * r.confidence, optim::ToString(r.interval));
@@ -323,12 +393,21 @@ int RunRobustness(const RobustnessFlags& flags, std::ostream& out, std::ostream&
                          fmt::format("[{}, {}]", Pct(s.interval.lo), Pct(s.interval.hi)), s.unknown,
                          s.margin.min, s.margin.q05, s.margin.q50);
     }
-    out << "(margin F_tol - peak over the samples with a known peak)\n\nworst cases\n";
+    out << "(margin F_tol - peak over the samples with a known peak)\n";
+    for (const optim::SwitchRobustness& s : r.switches) {
+      if (s.static_exceedances == 0) continue;
+      out << fmt::format(
+          "{}: {} of {} rigs have a static force step |L(y_sp, 0) - L_model(y_sp, 0)| > F_tol "
+          "(up to {:.4g} N): the specimen sees it at the switch back whatever the dead zone\n",
+          s.id.name, s.static_exceedances, s.samples, s.static_step_max);
+    }
+    out << "\nworst cases\n";
     for (const optim::WorstCase& w : r.worst) {
       std::string params;
       for (std::size_t j = 0; j < names.size(); ++j) {
         params += fmt::format(" {}={:.6g}", names[j], w.parameters[j]);
       }
+      if (o.delay_probability > 0.0) params += fmt::format(" delay={}", w.control_delay);
       out << fmt::format("  sample {:<6} seed {:<20} {:<22} peak {:>9.4g} N  margin {:>9.4g} N{}\n",
                          w.index, w.seed, r.switches[w.worst_switch].id.name, w.peak, w.margin,
                          params);
@@ -385,6 +464,10 @@ int RunRobustness(const RobustnessFlags& flags, std::ostream& out, std::ostream&
                       {"correlation", std::move(rows)}};
       }
       j["control_delay"] = o.scenario.simulation.control_delay;
+      j["delay_probability"] = o.delay_probability;
+      j["delayed_samples"] = r.delayed;
+      j["switching"] = {{"policy", std::string(ToString(o.scenario.switching.policy))},
+                        {"reinitialise", o.scenario.switching.reinitialise}};
       j["failed_runs"] = r.failed_runs;
       j["switches"] = nlohmann::ordered_json::array();
       for (const optim::SwitchRobustness& s : r.switches) {
@@ -394,6 +477,8 @@ int RunRobustness(const RobustnessFlags& flags, std::ostream& out, std::ostream&
         a["to"] = std::string(ToString(s.id.to));
         a["exceedances"] = s.exceedances;
         a["unknown"] = s.unknown;
+        a["static_exceedances"] = s.static_exceedances;
+        a["static_step_max_N"] = s.static_step_max;
         a["probability"] = s.probability;
         a["interval"] = {s.interval.lo, s.interval.hi};
         a["margin_N"] = {{"known", s.margin.known},         {"min", JsonNumber(s.margin.min)},
@@ -411,6 +496,7 @@ int RunRobustness(const RobustnessFlags& flags, std::ostream& out, std::ostream&
         a["switch"] = r.switches[w.worst_switch].id.name;
         a["peak_N"] = JsonNumber(w.peak);
         a["margin_N"] = JsonNumber(w.margin);
+        a["control_delay"] = w.control_delay;
         nlohmann::ordered_json p;
         for (std::size_t k = 0; k < names.size(); ++k) p[names[k]] = w.parameters[k];
         a["parameters"] = std::move(p);

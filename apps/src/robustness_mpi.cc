@@ -24,16 +24,18 @@ bool LaunchedByMpirun() {
          std::getenv("PMIX_RANK") != nullptr;
 }
 
-// A sample as 8-byte words: index, seed, status, the parameters, the peaks.
+// A sample as 8-byte words: index, seed, status, control delay, the parameters, the peaks.
 void Pack(const optim::RobustnessSample& s, std::vector<unsigned char>& out) {
   const auto word = [&out](const void* p) {
     const auto* b = static_cast<const unsigned char*>(p);
     out.insert(out.end(), b, b + 8);
   };
-  const std::uint64_t index = s.index, status = static_cast<std::uint64_t>(s.status);
+  const std::uint64_t index = s.index, status = static_cast<std::uint64_t>(s.status),
+                      delay = static_cast<std::uint64_t>(s.control_delay);
   word(&index);
   word(&s.seed);
   word(&status);
+  word(&delay);
   for (const double& x : s.parameters) word(&x);
   for (const double& x : s.peaks) word(&x);
 }
@@ -44,12 +46,14 @@ optim::RobustnessSample Unpack(const unsigned char* p, std::size_t parameters, s
     p += 8;
   };
   optim::RobustnessSample s;
-  std::uint64_t index = 0, status = 0;
+  std::uint64_t index = 0, status = 0, delay = 0;
   word(&index);
   word(&s.seed);
   word(&status);
+  word(&delay);
   s.index = static_cast<std::size_t>(index);
   s.status = static_cast<SimulationStatus>(status);
+  s.control_delay = static_cast<int>(delay);
   s.parameters.resize(parameters);
   for (double& x : s.parameters) word(&x);
   s.peaks.resize(peaks);
@@ -139,7 +143,7 @@ std::optional<std::vector<optim::RobustnessSample>> DistributedRun::RunSamples(
   if (!root()) return std::nullopt;
   const std::size_t parameters = optim::SampledParameterNames(o).size();
   const std::size_t peaks = optim::StudiedSwitches(o.scenario).size();
-  const std::size_t record = 8 * (3 + parameters + peaks);
+  const std::size_t record = 8 * (4 + parameters + peaks);
   std::vector<optim::RobustnessSample> samples;
   samples.reserve(o.samples);
   for (std::size_t at = 0; at + record <= all.size(); at += record) {

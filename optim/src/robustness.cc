@@ -12,6 +12,7 @@
 
 #include "bumpless/core/metrics.h"
 #include "bumpless/core/params.h"
+#include "bumpless/core/plant.h"
 #include "bumpless/core/plant_fields.h"
 #include "bumpless/core/program.h"
 #include "bumpless/core/thread_pool.h"
@@ -267,6 +268,10 @@ void Validate(const RobustnessOptions& o) {
   if (!(o.confidence > 0.0 && o.confidence < 1.0)) {
     throw FieldError("robustness.confidence", "must be in ]0, 1[", FieldValueText(o.confidence));
   }
+  if (!(o.delay_probability >= 0.0 && o.delay_probability <= 1.0)) {
+    throw FieldError("robustness.delay_probability", "must be in [0, 1]",
+                     FieldValueText(o.delay_probability));
+  }
   if (o.interval != IntervalMethod::kWilson && o.interval != IntervalMethod::kClopperPearson) {
     throw FieldError("robustness.interval", "must be wilson or clopper-pearson");
   }
@@ -332,8 +337,19 @@ Scenario SampleScenario(const RobustnessOptions& o, std::size_t index,
     }
   }
   s.simulation.noise.seed = rng();
+  if (o.delay_probability > 0.0) {  // after the noise seed: q = 0 leaves the stream as it was
+    const double u = static_cast<double>(rng() >> 11) * 0x1.0p-53;
+    s.simulation.control_delay = u < o.delay_probability ? 1 : 0;
+  }
   if (parameters) *parameters = std::move(drawn);
   return s;
+}
+
+double StaticForceStep(const Scenario& sample, int phase) {
+  const std::vector<double> positions = ForcePhasePositions(sample.program);
+  const double y = positions.at(static_cast<std::size_t>(phase));
+  const PlantParams& model = sample.model.value_or(sample.plant);
+  return std::abs(LoadForce(sample.plant, y, 0.0) - LoadForce(model, y, 0.0));
 }
 
 std::vector<SwitchId> StudiedSwitches(const Scenario& s) {
@@ -371,7 +387,13 @@ std::vector<RobustnessSample> RunRobustnessSamples(const RobustnessOptions& o, s
     sample.index = i;
     sample.seed = SampleSeed(o.seed, i);
     const Scenario s = SampleScenario(o, i, &sample.parameters);
-    const SimulationResult r = Simulate(s);
+    sample.control_delay = s.simulation.control_delay;
+    if (o.stop.stop_requested()) {  // not started: cancelled, its peaks unknown
+      sample.status = SimulationStatus::kCancelled;
+      sample.peaks.assign(ids.size(), kNaN);
+      return sample;
+    }
+    const SimulationResult r = Simulate(s, o.stop);
     sample.status = r.status;
     for (const SwitchId& id : ids) sample.peaks.push_back(SwitchPeak(r.switches, id));
     return sample;
@@ -426,6 +448,7 @@ RobustnessResult SummariseRobustness(const RobustnessOptions& o,
   r.F_tol = o.scenario.switching.F_tol;
   r.confidence = o.confidence;
   r.interval = o.interval;
+  r.delay_probability = o.delay_probability;
   r.parameter_names = SampledParameterNames(o);
   for (const std::string& name : r.parameter_names)
     r.parameter_units.emplace_back(PlantFieldUnit(name));
@@ -448,6 +471,13 @@ RobustnessResult SummariseRobustness(const RobustnessOptions& o,
     }
     sw.probability = static_cast<double>(sw.exceedances) / static_cast<double>(sw.samples);
     sw.interval = BinomialInterval(sw.exceedances, sw.samples, o.confidence, o.interval);
+    if (sw.id.to == Mode::kPosition) {  // the static step, from each sample's drawn plant
+      for (const RobustnessSample& run : runs) {
+        const double step = StaticForceStep(SampleScenario(o, run.index), sw.id.phase);
+        sw.static_step_max = std::max(sw.static_step_max, step);
+        if (step > r.F_tol) ++sw.static_exceedances;
+      }
+    }
     std::sort(margins.begin(), margins.end());
     sw.margin.known = margins.size();
     if (!margins.empty()) {
@@ -467,10 +497,13 @@ RobustnessResult SummariseRobustness(const RobustnessOptions& o,
   std::vector<WorstCase> all;
   for (const RobustnessSample& run : runs) {
     if (run.status != SimulationStatus::kCompleted) ++r.failed_runs;
+    if (run.status == SimulationStatus::kCancelled) r.cancelled = true;
+    r.delayed += run.control_delay > 0 ? 1 : 0;
     WorstCase w;
     w.index = run.index;
     w.seed = run.seed;
     w.parameters = run.parameters;
+    w.control_delay = run.control_delay;
     w.status = run.status;
     w.margin = std::numeric_limits<double>::infinity();
     w.peak = kNaN;
@@ -517,6 +550,14 @@ void Validate(const RobustDeadZoneOptions& ro) {
                      "switching.max_dead_zone)",
                      FieldValueText(ro.max_width));
   }
+  for (std::size_t i = 0; i < ro.fallback.size(); ++i) {
+    const double w = ro.fallback[i];
+    if (!std::isnan(w) && !(w >= 0.0 && std::isfinite(w))) {
+      throw FieldError(Indexed("robust_dead_zone.fallback", i),
+                       "must be a finite width >= 0 s, or NaN (the scenario's policy)",
+                       FieldValueText(w));
+    }
+  }
 }
 
 NominalWidths NominalWidthsOf(const std::vector<DeadZoneReport>& zones, int phases) {
@@ -553,7 +594,11 @@ std::vector<RobustWidth> RobustDeadZone(const RobustnessOptions& o,
   }
   const int phases = CountForcePhases(o.scenario.program);
   std::vector<RobustWidth> out;
-  std::vector<double> widths;  // robust widths of the phases done [s]
+  std::vector<double> widths;  // widths of the phases done [s]: robust, fallback or NaN (policy)
+  const auto fallback = [&](int p) {
+    const auto q = static_cast<std::size_t>(p);
+    return q < ro.fallback.size() ? ro.fallback[q] : kNaN;
+  };
   for (int p = 0; p < phases; ++p) {
     RobustWidth rw;
     rw.phase = p;
@@ -562,11 +607,15 @@ std::vector<RobustWidth> RobustDeadZone(const RobustnessOptions& o,
     const auto exceedances = [&](long steps) {
       ++rw.evaluations;
       const std::vector<char> bumps = MapSamples<char>(o, begin, end, [&](std::size_t i) {
+        if (o.stop.stop_requested()) return char{0};  // the caller sees the stop
         Simulation sim(SampleScenario(o, i));
-        for (int q = 0; q < p; ++q) sim.SetDeadZoneWidth(q, widths[q]);
+        for (int q = 0; q < p; ++q) {
+          if (std::isfinite(widths[q])) sim.SetDeadZoneWidth(q, widths[q]);
+        }
         sim.SetDeadZoneWidth(p, static_cast<double>(steps) * Ts);
         double peak = kNaN;
         while (sim.Step()) {
+          if (o.stop.stop_requested()) return char{0};
           peak = SwitchPeak(sim.switches(), back);
           if (!std::isnan(peak)) break;
         }
@@ -577,20 +626,48 @@ std::vector<RobustWidth> RobustDeadZone(const RobustnessOptions& o,
       for (char b : bumps) x += static_cast<std::size_t>(b);
       return ro.sum ? ro.sum(x) : x;
     };
+    const auto cancelled = [&] {
+      if (!o.stop.stop_requested()) return false;
+      rw.found = false;
+      rw.cancelled = true;
+      rw.message = "cancelled: a stop was requested";
+      return true;
+    };
+    if (cancelled()) {
+      out.push_back(rw);
+      widths.push_back(fallback(p));
+      continue;
+    }
     if (!allowed) {
       rw.message = "too few samples: even no exceedance has an interval above the target";
       out.push_back(rw);
-      widths.push_back(max_width);
+      widths.push_back(fallback(p));
       continue;
     }
     std::size_t x_hi = exceedances(max_steps);
+    if (cancelled()) {
+      out.push_back(rw);
+      widths.push_back(fallback(p));
+      continue;
+    }
     if (x_hi > *allowed) {
       rw.width = static_cast<double>(max_steps) * Ts;
       rw.exceedances = x_hi;
+      std::size_t static_steps = 0;  // over every sample: drawn, not simulated
+      for (std::size_t i = 0; i < o.samples; ++i) {
+        static_steps +=
+            StaticForceStep(SampleScenario(o, i), p) > o.scenario.switching.F_tol ? 1 : 0;
+      }
       rw.message = "the target is not met at the largest width";
+      if (static_steps > 0) {
+        rw.message += "; " + std::to_string(static_steps) + " of " + std::to_string(o.samples) +
+                      " rigs have a static force step |L(y_sp, 0) - L_model(y_sp, 0)| > F_tol "
+                      "at this switch back (a load-model error, e.g. in k, that no dead zone "
+                      "removes)";
+      }
       rw.interval = BinomialInterval(x_hi, o.samples, o.confidence, o.interval);
       out.push_back(rw);
-      widths.push_back(rw.width);
+      widths.push_back(fallback(p));
       continue;
     }
     long lo = 0, hi = max_steps;  // lo fails, hi passes
@@ -599,7 +676,7 @@ std::vector<RobustWidth> RobustDeadZone(const RobustnessOptions& o,
       hi = 0;
       x_hi = x0;
     }
-    while (hi - lo > 1) {
+    while (hi - lo > 1 && !o.stop.stop_requested()) {
       const long mid = lo + (hi - lo) / 2;
       const std::size_t x = exceedances(mid);
       if (x <= *allowed) {
@@ -608,6 +685,11 @@ std::vector<RobustWidth> RobustDeadZone(const RobustnessOptions& o,
       } else {
         lo = mid;
       }
+    }
+    if (cancelled()) {
+      out.push_back(rw);
+      widths.push_back(fallback(p));
+      continue;
     }
     rw.found = true;
     rw.width = static_cast<double>(hi) * Ts;

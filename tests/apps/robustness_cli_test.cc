@@ -97,6 +97,37 @@ TEST(RobustnessCliTest, TheControlDelayIsAFactorOfTheStudy) {
   EXPECT_NE(d0["switches"][1]["margin_N"]["min"], d1["switches"][1]["margin_N"]["min"]);
 }
 
+TEST(RobustnessCliTest, TheDelayProbabilityDrawsTheDelayPerSample) {
+  // --delay-probability Q: each sample draws its own delay; the worst cases say which ran with
+  // it, and the JSON does not depend on the thread count.
+  TempDir dir;
+  for (const char* threads : {"1", "2"}) {
+    const Outcome r = Bumpless(dir, "robustness " + kScenario + kBox +
+                                        "--samples 8 --seed 2 --worst 8 --delay-probability 0.5 "
+                                        "--threads " +
+                                        threads + " --json q" + threads + ".json");
+    ASSERT_EQ(r.status, 0) << r.err;
+    EXPECT_THAT(r.out, HasSubstr("with probability 0.5, drawn per sample"));
+    EXPECT_THAT(r.out, HasSubstr(" delay="));
+  }
+  EXPECT_EQ(ReadText(dir / "q1.json"), ReadText(dir / "q2.json"));
+  const nlohmann::json j = nlohmann::json::parse(ReadText(dir / "q1.json"));
+  EXPECT_EQ(j["delay_probability"], 0.5);
+  int delayed = 0;
+  ASSERT_EQ(j["worst_cases"].size(), 8u);  // every sample listed
+  for (const nlohmann::json& w : j["worst_cases"]) delayed += w["control_delay"].get<int>();
+  EXPECT_EQ(j["delayed_samples"], delayed);
+
+  const Outcome both = Bumpless(dir, "robustness " + kScenario + kBox +
+                                         "--samples 2 --delay-probability 0.5 --control-delay 1");
+  EXPECT_EQ(both.status, 2);
+  EXPECT_THAT(both.err, HasSubstr("--delay-probability: draws each sample's control delay"));
+  const Outcome bad =
+      Bumpless(dir, "robustness " + kScenario + kBox + "--samples 2 --delay-probability 1.5");
+  EXPECT_EQ(bad.status, 2);
+  EXPECT_THAT(bad.err, HasSubstr("bumpless: --delay-probability: must be in [0, 1] (got 1.5)"));
+}
+
 // ---- tune --robust-target: the robust dead zone in `tune` (issue 18, deliver 2). ----
 
 TEST(RobustnessCliTest, TuneFindsTheRobustDeadZoneOfTheRobustnessCommand) {
@@ -253,6 +284,31 @@ TEST(RobustnessBenchTest, TheCommandSamplesTheBenchAndRejectsABadMatrix) {
     EXPECT_EQ(bad.status, 2) << c.table;
     EXPECT_THAT(bad.err, HasSubstr(c.message)) << c.table;
   }
+}
+
+TEST(RobustnessBenchTest, TheBenchsSwitchingKeysOverrideTheScenarios) {
+  // A bench commissioned with the re-initialised switch back says so in its [switching]
+  // table: the study runs that policy (the keys it sets; the scenario's other keys stay).
+  TempDir dir;
+  const std::string bench = io::FormatBenchToml(DefaultPlant(), ThreeParameterUncertainty(), "b");
+  WriteText(dir / "plain.toml", bench);
+  WriteText(dir / "reinit.toml",
+            bench + "\n[switching]\npolicy = \"reinitialised\"\nreinitialise = true\n");
+  for (const char* name : {"plain", "reinit"}) {
+    const Outcome r = Bumpless(dir, "robustness " + kScenario + " --bench " + name +
+                                        ".toml --samples 2 --threads 1 --json " + name + ".json");
+    ASSERT_EQ(r.status, 0) << r.err;
+  }
+  const nlohmann::json plain = nlohmann::json::parse(ReadText(dir / "plain.json"));
+  const nlohmann::json reinit = nlohmann::json::parse(ReadText(dir / "reinit.json"));
+  const io::ScenarioFile scenario = io::ReadScenarioFile(kScenario);
+  EXPECT_EQ(plain["switching"]["policy"],
+            std::string(ToString(scenario.scenario.switching.policy)));
+  EXPECT_EQ(plain["switching"]["reinitialise"], false);
+  EXPECT_EQ(reinit["switching"]["policy"], "reinitialised");
+  EXPECT_EQ(reinit["switching"]["reinitialise"], true);
+  EXPECT_EQ(reinit["F_tol_N"], plain["F_tol_N"]);  // a key the bench does not set
+  EXPECT_NE(reinit["switches"][1]["margin_N"]["min"], plain["switches"][1]["margin_N"]["min"]);
 }
 
 TEST(RobustnessBenchTest, IdentifyWritesTheCovarianceThatRobustnessSamples) {

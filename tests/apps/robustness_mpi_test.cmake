@@ -1,9 +1,10 @@
 # `mpirun -n 2 bumpless robustness ...` against the threaded run, byte for byte (issue 18),
-# with the robust width search (--target) in the JSON.
+# with the robust width search (--target) and the per-sample control delay (--delay-probability)
+# in the JSON.
 # -DBUMPLESS=<exe> -DMPIEXEC=<mpiexec> -DSCENARIO=<toml> -DDIR=<scratch directory>
 file(MAKE_DIRECTORY "${DIR}")
 set(study robustness "${SCENARIO}" --vary k=995:1005 --vary b=50:200 --vary M=5.88:5.92
-  --samples 12 --seed 9 --target 0.4 --quiet)
+  --samples 12 --seed 9 --target 0.4 --delay-probability 0.5 --quiet)
 execute_process(COMMAND "${BUMPLESS}" ${study} --threads 2 --json "${DIR}/threaded.json"
   RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
 if(NOT rc EQUAL 0)

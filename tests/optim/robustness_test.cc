@@ -4,6 +4,9 @@
 
 #include <array>
 #include <barrier>
+#include <chrono>
+#include <memory>
+#include <stop_token>
 #include <cmath>
 #include <cstdint>
 #include <optional>
@@ -315,6 +318,96 @@ TEST(RobustnessTest, GaussianDrawsFollowTheCovariance) {
   EXPECT_NEAR(cov(0, 0) / c(0, 0), 1.0, 4 * std::sqrt(2.0 / n));
   EXPECT_NEAR(cov(1, 1) / c(1, 1), 1.0, 4 * std::sqrt(2.0 / n));
   EXPECT_NEAR(cov(0, 1) / std::sqrt(cov(0, 0) * cov(1, 1)), 0.8, 4 * (1 - 0.64) / std::sqrt(n));
+}
+
+TEST(RobustnessTest, TheControlDelayIsDrawnPerSampleFromItsOwnStream) {
+  // delay_probability q: each sample draws its one-sample delay after its parameters and noise
+  // seed, so those stay as without it; the runs are the core's with that delay, and the result
+  // does not depend on the thread count.
+  RobustnessOptions o = testing::ShortStudy(16);
+  o.scenario.simulation.noise.sigma_y = 1e-6;
+  const RobustnessResult plain = StudyRobustness(o);
+  o.delay_probability = 0.5;
+  o.threads = 1;
+  const RobustnessResult one = StudyRobustness(o);
+  o.threads = 2;
+  const RobustnessResult two = StudyRobustness(o);
+  ASSERT_EQ(one.runs.size(), 16u);
+  std::size_t delayed = 0;
+  for (std::size_t i = 0; i < one.runs.size(); ++i) {
+    const RobustnessSample& r = one.runs[i];
+    EXPECT_EQ(r.parameters, plain.runs[i].parameters) << i;
+    EXPECT_EQ(SampleScenario(o, i).simulation.noise.seed, [&] {
+      RobustnessOptions q0 = o;
+      q0.delay_probability = 0.0;
+      return SampleScenario(q0, i).simulation.noise.seed;
+    }()) << i;
+    EXPECT_EQ(r.control_delay, SampleScenario(o, i).simulation.control_delay) << i;
+    EXPECT_EQ(r.control_delay, two.runs[i].control_delay) << i;
+    EXPECT_EQ(r.peaks, two.runs[i].peaks) << i;
+    delayed += static_cast<std::size_t>(r.control_delay);
+    // The run is the core's with the drawn delay.
+    const SimulationResult run = Simulate(SampleScenario(o, i));
+    EXPECT_EQ(SwitchPeak(run.switches, StudiedSwitches(o.scenario)[1]), r.peaks[1]) << i;
+    if (r.control_delay == 0) {
+      EXPECT_EQ(r.peaks, plain.runs[i].peaks) << i;
+    }
+  }
+  EXPECT_EQ(one.delayed, delayed);
+  EXPECT_EQ(one.delay_probability, 0.5);
+  EXPECT_GT(delayed, 0u);  // both kinds drawn (16 draws at q = 0.5)
+  EXPECT_LT(delayed, 16u);
+  for (const WorstCase& w : one.worst) EXPECT_EQ(w.control_delay, one.runs[w.index].control_delay);
+  // q = 1: every sample delayed; q outside [0, 1] names the field.
+  o.samples = 3;
+  o.delay_probability = 1.0;
+  for (std::size_t i = 0; i < 3; ++i) EXPECT_EQ(SampleScenario(o, i).simulation.control_delay, 1);
+  for (double q : {-0.1, 1.5}) {
+    o.delay_probability = q;
+    EXPECT_EQ(ErrorPath(o), "robustness.delay_probability") << q;
+  }
+}
+
+TEST(RobustnessTest, AStopRequestEndsTheStudyAndTheSearchCancelled) {
+  // A stop requested once the first sample is done (from the progress callback, as a Ctrl-C
+  // handler's thread would): the samples not started are cancelled at once, and so is the
+  // robust width's search after its first sample.
+  const auto source = std::make_unique<std::stop_source>();  // on the heap: see commissioning_test
+  RobustnessOptions o = testing::ShortStudy(8);
+  o.threads = 1;
+  o.stop = source->get_token();
+  o.progress = [&](std::size_t done, std::size_t) {
+    if (done == 1) source->request_stop();
+  };
+  const auto start = std::chrono::steady_clock::now();
+  const RobustnessResult r = StudyRobustness(o);
+  EXPECT_TRUE(r.cancelled);
+  EXPECT_EQ(r.runs[0].status, SimulationStatus::kCompleted);
+  for (std::size_t i = 1; i < r.runs.size(); ++i) {
+    EXPECT_EQ(r.runs[i].status, SimulationStatus::kCancelled) << i;
+    EXPECT_TRUE(std::isnan(r.runs[i].peaks[1])) << i;
+  }
+  EXPECT_EQ(r.failed_runs, 7u);
+
+  const auto search_source = std::make_unique<std::stop_source>();
+  o.stop = search_source->get_token();
+  o.progress = [&](std::size_t done, std::size_t) {
+    if (done == 1) search_source->request_stop();
+  };
+  RobustDeadZoneOptions search;
+  search.target = 0.4;
+  const std::vector<RobustWidth> w = RobustDeadZone(o, search);
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  ASSERT_EQ(w.size(), 1u);
+  EXPECT_TRUE(w[0].cancelled);
+  EXPECT_FALSE(w[0].found);
+  EXPECT_EQ(w[0].evaluations, 1);  // no sample set after the stop
+  EXPECT_THAT(w[0].message, HasSubstr("cancelled"));
+  // Promptly: two samples run (0.08 s in a release build on 2 loaded cores), where the search
+  // alone runs 8 samples per set over a bisection's sets (TheRobustWidthSplitOverProcesses...
+  // runs it on 12 samples in about 7 s).
+  EXPECT_LT(seconds, 3.0);
 }
 
 }  // namespace

@@ -27,6 +27,7 @@ struct SamplingFlags {
   std::vector<std::string> normal;  // NAME=MEAN:SD
   std::string bench;                // identified bench file; empty: none
   std::optional<int> control_delay;
+  std::optional<double> delay_probability;  // P(a sample runs with the one-sample delay) [1]
   std::size_t samples = 1000;
   double confidence = 0.95;
   std::string interval = "wilson";  // or "clopper-pearson"
@@ -35,11 +36,15 @@ struct SamplingFlags {
 /// Adds the SamplingFlags options to `cmd` (the default of --samples is flags.samples).
 void AddSamplingOptions(CLI::App& cmd, SamplingFlags& flags);
 
-/// The identified bench of --bench: its plant, and its [uncertainty] (required).
+/// The identified bench of --bench: its plant, and its [uncertainty] (required), and the keys
+/// of its [switching] table, when it has one (e.g. policy = "reinitialised", reinitialise =
+/// true, as the commissioning of a load with friction picks): they override the scenario's.
 struct SamplingBench {
   PlantParams plant;
   io::PlantUncertainty uncertainty;
   std::vector<std::filesystem::path> inputs;
+  SwitchingOptions switching;               // the bench file's, defaults where it sets none
+  std::vector<std::string> switching_keys;  // the [switching] keys it sets ("policy", ...)
 };
 /// @throws std::invalid_argument naming --bench when the file has no [uncertainty].
 SamplingBench ReadSamplingBench(const std::string& path);

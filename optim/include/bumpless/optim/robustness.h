@@ -16,7 +16,11 @@
 //             kMaxGaussianRedraws times: a truncated normal. A parameter may appear in one of
 //             the two only;
 //   noise:    the scenario's sensor noise (simulation.noise), its seed the generator's next
-//             output.
+//             output;
+//   delay:    with delay_probability = q > 0, the generator's next output u (53 bits on [0, 1))
+//             gives the sample the one-sample control delay (simulation.control_delay = 1)
+//             when u < q, none otherwise (over the scenario's control_delay); q = 0 draws
+//             nothing, so the samples of a study without it are unchanged.
 //
 // Per switch s (in program order: each force phase's switch to force, then its switch back),
 // with n samples and x_s the samples whose peak exceeds F_tol (switching.F_tol) or is unknown
@@ -31,9 +35,21 @@
 // The worst cases are the samples of the smallest margin over their switches (unknown peaks
 // first), with their parameters and seeds: SampleScenario(options, i) reruns one.
 //
+// The static force step (switch backs). The force hold of phase p ends at F0 = L_model(y_sp,
+// 0), the model's force at the phase's position (program.h), and after the switch back the
+// load rests at y_sp, where the rig pushes L(y_sp, 0) (plant.h, friction at rest aside): the
+// specimen sees the step s_p = |L(y_sp, 0) - L_model(y_sp, 0)| = |(M - M_m) g + (k - k_m) y_sp
+// + F_offset - F_offset_m| whatever the dead zone, and the metric (F_expected = the model's
+// force at the reference) reads it too. It is a real force change at the switch, so it counts
+// as what it is, a peak; SwitchRobustness::static_exceedances counts the samples whose s_p >
+// F_tol alone, the bumps no dead-zone width can remove (a load-model error, e.g. in k), and a
+// robust width not found says so.
+//
 // The robust dead zone (RobustDeadZone): per force phase p in order, the shortest width w_p
 // (on the control-period grid) such that the upper end of the interval of P(peak of the
-// switch back of p > F_tol) is <= target, with the earlier phases at their robust widths and
+// switch back of p > F_tol) is <= target, with the earlier phases at their robust widths (an
+// earlier phase whose robust width was not found at RobustDeadZoneOptions::fallback[q], the
+// width the caller uses for it instead, or at the scenario's policy when it gives none) and
 // the later ones at the scenario's policy. Found by bisection on the same samples: it assumes
 // that fewer samples exceed F_tol at a longer width (the residual motion decays); the test
 // checks the width on a fresh sample set.
@@ -41,6 +57,11 @@
 // Deterministic: the result depends on the options only, not on `threads` (ThreadPool, results
 // in index order). Never prints: `progress` is called with the samples done so far, under a
 // lock, from any worker thread.
+//
+// Cancellation: a stop request (RobustnessOptions::stop) ends the runs at their next check
+// (a simulation every kStopCheckPeriods control periods, a sample not started at once): their
+// samples have status kCancelled, the result says cancelled, and RobustDeadZone returns the
+// phases not searched yet as not found, cancelled.
 #pragma once
 
 #include <cstddef>
@@ -48,6 +69,7 @@
 #include <functional>
 #include <limits>
 #include <optional>
+#include <stop_token>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -89,13 +111,19 @@ struct RobustnessOptions {
   double confidence = 0.95;    // of the intervals, in ]0, 1[
   IntervalMethod interval = IntervalMethod::kWilson;
   std::size_t worst_cases = 5;  // how many worst samples the result lists
+  /// P(a sample runs with the one-sample control delay), in [0, 1]; 0: every sample keeps the
+  /// scenario's simulation.control_delay (see the header) [1].
+  double delay_probability = 0.0;
+  /// A stop request ends the study (see the header).
+  std::stop_token stop{};
   /// Called with (samples done, samples in all) after each sample, under a lock.
   std::function<void(std::size_t, std::size_t)> progress;
 };
 
 /// @throws FieldError naming the field: "robustness.box[i].lo" (lo > hi, not finite, or a
 /// value the plant rejects, e.g. a bandwidth <= 0), "robustness.gaussian.covariance",
-/// "robustness.samples", "robustness.threads", "robustness.confidence", and the scenario's own
+/// "robustness.samples", "robustness.threads", "robustness.confidence",
+/// "robustness.delay_probability" (outside [0, 1]), and the scenario's own
 /// fields (Validate(Scenario)).
 void Validate(const RobustnessOptions& o);
 
@@ -109,6 +137,10 @@ std::vector<std::string> SampledParameterNames(const RobustnessOptions& o);
 /// seeded. `parameters`, if given, receives the drawn values (SampledParameterNames order).
 Scenario SampleScenario(const RobustnessOptions& o, std::size_t index,
                         std::vector<double>* parameters = nullptr);
+
+/// The static force step of force phase `phase` in a sample's scenario: |L(y_sp, 0) -
+/// L_model(y_sp, 0)| [N] (see the header), the model the scenario's (its plant without one).
+double StaticForceStep(const Scenario& sample, int phase);
 
 /// The switches the study measures, in program order.
 struct SwitchId {
@@ -127,6 +159,7 @@ struct RobustnessSample {
   std::size_t index = 0;
   std::uint64_t seed = 0;          // SampleSeed(seed, index)
   std::vector<double> parameters;  // SampledParameterNames order [units of the fields]
+  int control_delay = 0;           // control periods the sample ran with (0 or 1)
   SimulationStatus status = SimulationStatus::kCompleted;
   std::vector<double> peaks;  // per studied switch [N]; NaN: unknown
 };
@@ -155,8 +188,11 @@ struct SwitchRobustness {
   std::size_t samples = 0;
   std::size_t exceedances = 0;  // peak > F_tol or unknown
   std::size_t unknown = 0;      // of which unknown
-  double probability = 0.0;     // exceedances / samples [1]
-  Interval interval;            // [1]
+  /// Switch backs: samples whose static force step s_p (see the header) alone is > F_tol [-].
+  std::size_t static_exceedances = 0;
+  double static_step_max = 0.0;  // largest s_p over the samples [N]; 0 for a switch to force
+  double probability = 0.0;      // exceedances / samples [1]
+  Interval interval;             // [1]
   MarginDistribution margin;
 };
 
@@ -164,6 +200,7 @@ struct WorstCase {
   std::size_t index = 0;
   std::uint64_t seed = 0;
   std::vector<double> parameters;  // SampledParameterNames order
+  int control_delay = 0;           // control periods (0 or 1)
   SimulationStatus status = SimulationStatus::kCompleted;
   int worst_switch = 0;  // index into the studied switches
   double peak = 0.0;     // its peak [N]; NaN: unknown
@@ -181,6 +218,9 @@ struct RobustnessResult {
   std::vector<SwitchRobustness> switches;
   std::vector<WorstCase> worst;
   std::size_t failed_runs = 0;         // samples whose run did not complete
+  double delay_probability = 0.0;      // echoed [1]
+  std::size_t delayed = 0;             // samples that ran with the one-sample delay
+  bool cancelled = false;              // a stop request ended runs early (kCancelled samples)
   std::vector<RobustnessSample> runs;  // every sample, in index order
 };
 
@@ -203,12 +243,17 @@ struct RobustWidth {
   std::size_t exceedances = 0;  // of the switch back at that width
   Interval interval;            // [1]
   int evaluations = 0;          // sample sets run
+  bool cancelled = false;       // a stop request ended the search (found is false)
   std::string message;
 };
 
 struct RobustDeadZoneOptions {
   double target = 0.01;    // P(peak > F_tol) allowed, in ]0, 1[
   double max_width = 0.0;  // upper end of the search [s]; 0: switching.max_dead_zone
+  /// Per force phase, the width the caller uses where the robust one is not found (tune's
+  /// minimal or tuned width, commission's analytic one), for the later phases' searches [s];
+  /// NaN or missing: the scenario's policy decides that phase.
+  std::vector<double> fallback;
   /// Split over processes (MPI ranks): this process runs samples [begin, end) of every sample
   /// set (end = kAllSamples: to the last one), and `sum` adds a count over the
   /// processes (every process calls it at the same points, the same number of times: an
