@@ -40,11 +40,14 @@ check of the switch-back peaks against F_tol at k_hat x verify_stiffness_factors
 (the program with analytic switching, sampled residual model, on the identified plant),
 compare (every switching policy). A failed step stops the job; the report says which.
 With --robust-target P ([commission] robust_target, robust_samples, robust_confidence), step
-4 also draws --robust-samples rigs from the identified estimates' covariance (seeded with
---seed, sample i from (seed, i)) and reports, in the report's robustness section, P(peak >
-F_tol) per switch with its Wilson interval, the worst cases with their parameters, and the
-robust dead zone per force phase (the shortest width whose interval's upper end is <= P) next
-to the analytic and minimal widths. It is reported, not part of the specification.
+2 also draws --robust-samples rigs from the identified estimates' covariance (seeded with
+--seed, sample i from (seed, i)), runs them under the policy steps 3 to 5 verify (analytic, or
+re-initialised where the friction needs it) and reports, in the report's robustness section,
+P(peak > F_tol) per switch with its Wilson interval, the worst cases with their parameters, and
+the robust dead zone per force phase (the shortest width whose interval's upper end is <= P)
+next to the analytic and minimal widths. Where a robust width is found, verify, simulate and
+compare use it (policy supplied; a phase without one keeps the policy's width on the
+identified load, and the report says which and why). Ctrl-C stops the study.
 The servo-valve is the bench's [plant] valve; with spool dynamics, valve_bandwidth (and
 valve_damping) may be free in [commission] free. The summary line "valve" and the report say
 which valve constants were identified from the log and which were assumed from the bench.

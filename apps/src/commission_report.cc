@@ -715,11 +715,14 @@ ReportTable RobustnessSwitchTable(const optim::RobustnessResult& r) {
   ReportTable t{"switches",
                 fmt::format("P(peak |F - F_expected| > F_tol) per switch over the drawn rigs, with "
                             "its {:g} % {} interval (a run ended before the switch's window counts "
-                            "as a bump), and the margin F_tol - peak over the known peaks",
+                            "as a bump), the rigs whose static force step at the switch back, "
+                            "|L(y_sp, 0) - L_model(y_sp, 0)|, alone exceeds F_tol (no dead zone "
+                            "removes it), and the margin F_tol - peak over the known peaks",
                             100.0 * r.confidence, optim::ToString(r.interval)),
                 {{"switch", "switch"},
                  {"exceedances", "exceedances"},
                  {"unknown", "unknown"},
+                 {"static_exceedances", "static step > F_tol"},
                  {"probability", "P [1]"},
                  {"interval_lo", "interval lower [1]"},
                  {"interval_hi", "interval upper [1]"},
@@ -731,8 +734,9 @@ ReportTable RobustnessSwitchTable(const optim::RobustnessResult& r) {
     const bool known = sw.margin.known > 0;
     t.rows.push_back(
         {Text(sw.id.name), Int(static_cast<long long>(sw.exceedances)),
-         Int(static_cast<long long>(sw.unknown)), Num(sw.probability), Num(sw.interval.lo),
-         Num(sw.interval.hi), known ? Num(sw.margin.min) : ReportValue{},
+         Int(static_cast<long long>(sw.unknown)),
+         Int(static_cast<long long>(sw.static_exceedances)), Num(sw.probability),
+         Num(sw.interval.lo), Num(sw.interval.hi), known ? Num(sw.margin.min) : ReportValue{},
          known ? Num(sw.margin.q05) : ReportValue{}, known ? Num(sw.margin.q50) : ReportValue{}});
   }
   return t;
@@ -771,24 +775,35 @@ ReportTable RobustWidthTable(const CommissionRobustness& rb) {
                 fmt::format("Dead-zone widths per force phase: analytic and minimal (step 2, the "
                             "identified load) and robust: the shortest width on the control-period "
                             "grid whose interval of P(switch-back peak > F_tol) over the drawn "
-                            "rigs ends <= the target {:g} %",
+                            "rigs ends <= the target {:g} %; used: the width steps 3 to 5 use "
+                            "(the robust one where found, else the commissioned policy's on the "
+                            "identified load), and why",
                             100.0 * rb.target),
                 {{"phase", "phase"},
                  {"analytic_width_s", "analytic [s]"},
                  {"minimal_width_s", "minimal [s]"},
+                 {"nominal_width_s", "commissioned policy's [s]"},
                  {"robust_width_s", "robust [s]"},
                  {"robust_found", "robust found"},
                  {"exceedances", "exceedances at robust"},
                  {"interval_lo", "interval lower [1]"},
                  {"interval_hi", "interval upper [1]"},
                  {"sample_sets", "sample sets run"},
-                 {"message", "message"}},
+                 {"message", "message"},
+                 {"used_width_s", "used [s]"},
+                 {"choice", "choice"}},
                 {}};
+  const auto at = [](const std::vector<double>& v, std::size_t p) {
+    return p < v.size() ? Num(v[p]) : ReportValue{};
+  };
   for (std::size_t p = 0; p < rb.widths.size(); ++p) {
     const optim::RobustWidth& w = rb.widths[p];
     t.rows.push_back({Int(w.phase + 1), Num(rb.analytic_widths[p]), Num(rb.minimal_widths[p]),
-                      Num(w.width), w.found, Int(static_cast<long long>(w.exceedances)),
-                      Num(w.interval.lo), Num(w.interval.hi), Int(w.evaluations), Text(w.message)});
+                      at(rb.nominal_widths, p), Num(w.width), w.found,
+                      Int(static_cast<long long>(w.exceedances)), Num(w.interval.lo),
+                      Num(w.interval.hi), Int(w.evaluations), Text(w.message),
+                      at(rb.used_widths, p),
+                      Text(p < rb.choices.size() ? rb.choices[p] : std::string())});
   }
   return t;
 }
@@ -798,6 +813,9 @@ ReportSection RobustnessSection(const CommissionRun& run) {
   ReportSection s{"robustness", "Robustness", "", "", {}, {}};
   s.facts.push_back({"message", "study", Text(rb.message)});
   s.facts.push_back({"target", "target P(switch-back peak > F_tol) [1]", Num(rb.target)});
+  s.facts.push_back({"policy", "policy of the study (the commissioned one)",
+                     Text(fmt::format("{}{}", ToString(rb.policy),
+                                      rb.reinitialise ? ", re-initialised switch back" : ""))});
   if (!rb.study) return s;
   const optim::RobustnessResult& r = *rb.study;
   s.facts.push_back({"samples", "rigs drawn", Int(static_cast<long long>(r.samples))});

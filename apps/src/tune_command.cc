@@ -47,8 +47,9 @@ widths are searched (1-D bracketing on the simulation), reported next to the ana
 The grid defaults to the scenario's own stiffness. Progress goes to stderr when it is a terminal.
 With --robust-target P and the rig drawn by --vary, --normal or --bench (as `bumpless
 robustness`; --samples default 200), the robust dead zone is found on the tuned gains and
-printed next to the analytic and minimal widths (JSON "robust_dead_zone"); --out-bench keeps
-the tuned or minimal widths.
+printed next to the analytic and minimal widths (JSON "robust_dead_zone"), and --out-bench
+writes, per force phase, the robust width where it was found and the tuned or minimal width
+where it was not (the later phases' searches assume those), saying which ("used_s", "choice").
 )";
 
 struct TuneFlags {
@@ -134,14 +135,18 @@ std::optional<optim::RobustnessOptions> RobustOptionsOf(
 }
 
 /// The robust widths of --robust-target on the tuned scenario, printed and in the JSON next to
-/// the analytic and minimal widths of the grid's first scenario.
+/// the analytic and minimal widths of the grid's first scenario. `widths` (the tuned or minimal
+/// ones, one per phase, when measured for every phase) become the widths --out-bench writes:
+/// the robust one of each phase where found.
 void RobustDeadZoneReport(const TuneFlags& flags, optim::RobustnessOptions o, const Scenario& tuned,
-                          const std::vector<optim::DeadZoneReport>& zones, std::ostream& out,
+                          const std::vector<optim::DeadZoneReport>& zones,
+                          std::optional<std::vector<double>>& widths, std::ostream& out,
                           nlohmann::ordered_json& j) {
   o.scenario.controller = tuned.controller;
   const double target = *flags.robust_target;
   optim::RobustDeadZoneOptions search;
   search.target = target;
+  if (widths) search.fallback = *widths;  // the later phases' searches assume what is used
   const std::vector<optim::RobustWidth> robust = optim::RobustDeadZone(o, search);
   const optim::NominalWidths nominal =
       optim::NominalWidthsOf(zones, static_cast<int>(robust.size()));
@@ -169,6 +174,22 @@ void RobustDeadZoneReport(const TuneFlags& flags, optim::RobustnessOptions o, co
     row["analytic_s"] = JsonNumber(nominal.analytic[p]);
     row["minimal_s"] = JsonNumber(nominal.minimal[p]);
     row["robust_s"] = w.found ? JsonNumber(w.width) : nlohmann::ordered_json(nullptr);
+    std::string choice;
+    const char* kept = flags.dead_zone_only ? "minimal" : "tuned";
+    if (widths && w.found) {
+      choice = fmt::format("robust width {:.4f} s used (the {} width was {:.4f} s)", w.width, kept,
+                           (*widths)[p]);
+      (*widths)[p] = w.width;
+    } else if (widths) {
+      choice = fmt::format(
+          "no robust width ({}): the {} width {:.4f} s kept, P(bump) not shown <= the target",
+          w.message, kept, (*widths)[p]);
+    } else {
+      choice = "no width measured for every force phase: nothing written";
+    }
+    out << "       " << choice << '\n';
+    row["used_s"] = widths ? JsonNumber((*widths)[p]) : nlohmann::ordered_json(nullptr);
+    row["choice"] = choice;
     phases.push_back(std::move(row));
   }
   j["robust_dead_zone"] = {{"target", target},
@@ -177,6 +198,7 @@ void RobustDeadZoneReport(const TuneFlags& flags, optim::RobustnessOptions o, co
                            {"confidence", o.confidence},
                            {"interval", std::string(optim::ToString(o.interval))},
                            {"control_delay", o.scenario.simulation.control_delay},
+                           {"delay_probability", o.delay_probability},
                            {"parameters", names},
                            {"phases", std::move(phases)}};
 }
@@ -354,7 +376,7 @@ int RunTune(const TuneFlags& flags, std::ostream& out, std::ostream& err) {
              "(the force loop tracking the start of the force segment)\n";
     }
     j["dead_zone"] = DeadZonesJson(zones);
-    if (robust) RobustDeadZoneReport(flags, *robust, tuned, zones, out, j);
+    if (robust) RobustDeadZoneReport(flags, *robust, tuned, zones, widths, out, j);
     tuned.switching.supplied_widths = widths.value_or(std::vector<double>{});
     j["widths_s"] = widths ? nlohmann::ordered_json(*widths) : nlohmann::ordered_json(nullptr);
 
@@ -372,13 +394,18 @@ int RunTune(const TuneFlags& flags, std::ostream& out, std::ostream& err) {
                     kExitFailure);
       }
       tuned.switching.policy = SwitchPolicy::kSupplied;
-      WriteFileAtomically(flags.out_bench,
-                          io::FormatScenarioToml(
-                              tuned, fmt::format("Written by `bumpless tune` from {} (seed {}):\n"
-                                                 "tuned gains and dead-zone widths (policy "
-                                                 "\"supplied\"), one per force phase.",
-                                                 file.name, flags.seed)),
-                          inputs);
+      WriteFileAtomically(
+          flags.out_bench,
+          io::FormatScenarioToml(
+              tuned, fmt::format("Written by `bumpless tune` from {} (seed {}):\n"
+                                 "tuned gains and dead-zone widths (policy "
+                                 "\"supplied\"), one per force phase{}.",
+                                 file.name, flags.seed,
+                                 robust ? fmt::format(", robust (P(bump) <= {:g}) where "
+                                                      "found",
+                                                      *flags.robust_target)
+                                        : std::string())),
+          inputs);
       out << fmt::format("bench      {}\n", flags.out_bench);
     }
     return usable ? kExitOk : kExitFailure;

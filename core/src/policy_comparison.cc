@@ -109,6 +109,11 @@ std::vector<PolicyRun> ComparePolicies(const Scenario& base,
     o.supplied_widths = *options.tuned_widths;
     policies.emplace_back("tuned", o);
   }
+  if (options.robust_widths) {
+    o.policy = SwitchPolicy::kSupplied;
+    o.supplied_widths = *options.robust_widths;
+    policies.emplace_back("robust", o);
+  }
   // One run per policy, each in its own slot (in the order above, whatever the thread count).
   std::vector<PolicyRun> runs =
       ParallelMap<PolicyRun>(policies.size(), options.threads, [&](std::size_t i) {

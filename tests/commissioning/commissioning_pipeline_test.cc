@@ -218,5 +218,65 @@ TEST(CommissioningPipelineTest, ASecondOrderValveIsIdentifiedReportedAndUsedByTh
   }
 }
 
+TEST(CommissioningPipelineTest, TheRobustWidthsAreTheOnesStepsThreeToFiveUse) {
+  // --robust-target (issue 18): the study runs at the end of step 2 under the commissioned
+  // policy; where it finds a robust width, verify, simulate and compare use it (policy
+  // "supplied"), a phase without one keeps the commissioned policy's width on the identified
+  // load, and each choice is stated.
+  CommissioningOptions options;
+  options.bench = DefaultScenario();
+  options.seed = 4;
+  options.settings.robust_target = 0.4;
+  options.settings.robust_samples = 8;
+  std::vector<SwitchingOptions> verified;
+  const Verifier recording = [&](const VerificationInput& in) {
+    verified.push_back(in.scenario.switching);
+    return SimulationCheck(in);
+  };
+  const CommissionRun run = RunCommissioning(options, RigLog(), recording);
+  ASSERT_EQ(run.failed_step(), std::nullopt) << run.message();
+  ASSERT_TRUE(run.robustness.has_value());
+  const CommissionRobustness& rb = *run.robustness;
+  ASSERT_TRUE(rb.study.has_value()) << rb.message;
+  EXPECT_FALSE(rb.cancelled);
+  EXPECT_EQ(rb.policy, run.reinitialise_reason.empty() ? SwitchPolicy::kAnalytic
+                                                       : SwitchPolicy::kReinitialised);
+  const std::size_t phases =
+      static_cast<std::size_t>(CountForcePhases(run.program_scenario.program));
+  ASSERT_EQ(rb.widths.size(), phases);
+  ASSERT_EQ(rb.nominal_widths.size(), phases);
+  ASSERT_EQ(rb.choices.size(), phases);
+  ASSERT_EQ(verified.size(), 1u);
+  int found = 0;
+  for (const optim::RobustWidth& w : rb.widths) found += w.found;
+  if (found > 0) {
+    ASSERT_EQ(rb.used_widths.size(), phases);
+    for (std::size_t p = 0; p < phases; ++p) {
+      const optim::RobustWidth& w = rb.widths[p];
+      EXPECT_EQ(rb.used_widths[p], w.found ? w.width : rb.nominal_widths[p]) << p;
+      EXPECT_THAT(rb.choices[p], HasSubstr(w.found ? "robust width" : "kept")) << p;
+    }
+    for (const SwitchingOptions& s : {verified[0], run.program_scenario.switching}) {
+      EXPECT_EQ(s.policy, SwitchPolicy::kSupplied);
+      EXPECT_EQ(s.supplied_widths, rb.used_widths);
+    }
+    ASSERT_TRUE(run.program.has_value());
+    for (std::size_t p = 0; p < phases; ++p) {
+      EXPECT_NEAR(run.program->dead_zones[p].width, rb.used_widths[p], 1e-9) << p;
+    }
+    ASSERT_TRUE(run.policies.has_value());
+    const auto robust = std::find_if(run.policies->begin(), run.policies->end(),
+                                     [](const PolicyRun& r) { return r.name == "robust"; });
+    ASSERT_NE(robust, run.policies->end());
+    EXPECT_THAT(run.steps[3].message, HasSubstr("from the robustness study"));
+  } else {
+    EXPECT_TRUE(rb.used_widths.empty());
+    EXPECT_EQ(verified[0].policy, rb.policy);
+    EXPECT_EQ(run.program_scenario.switching.policy, rb.policy);
+    for (const std::string& c : rb.choices) EXPECT_THAT(c, HasSubstr("kept"));
+  }
+  EXPECT_THAT(run.steps[1].message, HasSubstr("robustness: 8 rigs (seed 4)"));
+}
+
 }  // namespace
 }  // namespace bumpless::commissioning

@@ -98,6 +98,33 @@ TEST(CommissioningTest, AStopRequestFailsTheStepRunningAndRunsNoOther) {
   EXPECT_FALSE(SimulationCheck(input).cancelled);
 }
 
+TEST(CommissioningTest, AStopRequestEndsTheRobustnessStudyOfStepTwoCancelled) {
+  // Ctrl-C while step 2 runs (issue 18): the robustness study that ends it sees the stop at
+  // once, step 2 fails "cancelled" and no later step runs. A stop in the middle of the study's
+  // samples: RobustnessTest.AStopRequestEndsTheStudyAndTheSearchCancelled.
+  CommissioningOptions options;
+  options.bench = DefaultScenario();
+  options.settings.robust_target = 0.4;
+  options.settings.robust_samples = 200;  // minutes of runs, were they not cancelled
+  const auto source = std::make_unique<std::stop_source>();  // heap: see the test above
+  options.stop = source->get_token();
+  double tune_seconds = -1.0;
+  const CommissionRun run =
+      RunCommissioning(options, RigLog(), DefaultVerifier(), [&](const ProgressEvent& e) {
+        if (e.step == CommissionStep::kTune && !e.finished) source->request_stop();
+        if (e.step == CommissionStep::kTune && e.finished) tune_seconds = e.elapsed;
+      });
+  ASSERT_EQ(run.failed_step(), CommissionStep::kTune);
+  EXPECT_THAT(run.steps[1].message, HasSubstr("cancelled"));
+  for (int i = 2; i < kCommissionStepCount; ++i) EXPECT_EQ(run.steps[i].state, StepState::kNotRun);
+  ASSERT_TRUE(run.robustness.has_value());
+  EXPECT_TRUE(run.robustness->cancelled);
+  EXPECT_TRUE(run.robustness->used_widths.empty());
+  EXPECT_EQ(run.robustness->message, "cancelled: a stop was requested");
+  EXPECT_GE(tune_seconds, 0.0);
+  EXPECT_LT(tune_seconds, 60.0);  // the dead-zone search only, not 200 rigs' study
+}
+
 TEST(CommissioningTest, InvalidSettingsThrowNamingTheField) {
   const identification::Log empty;
   CommissioningOptions options;

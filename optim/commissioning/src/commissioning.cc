@@ -44,6 +44,31 @@ bool Contains(const std::vector<std::string>& list, std::string_view name) {
   return std::find(list.begin(), list.end(), name) != list.end();
 }
 
+/// The commissioned policy without the robust widths: identified plant, gains in use, analytic
+/// sampled switching, or the re-initialised policy (a dead zone until the load rests, then the
+/// re-initialised switch back) where the identified friction needs it
+/// (RequireReinitialisationOverFriction): there the analytic width is infeasible (the friction
+/// band does not fit eps_y) and would run to max_dead_zone.
+Scenario CommissionedPolicy(const CommissionRun& run) {
+  Scenario s = run.identified;
+  s.controller = run.gains_after;
+  s.switching.policy =
+      run.reinitialise_reason.empty() ? SwitchPolicy::kAnalytic : SwitchPolicy::kReinitialised;
+  s.switching.residual_model = ResidualModelKind::kSampled;
+  return s;
+}
+
+/// The commissioned scenario of steps 3 to 5: CommissionedPolicy, with the widths of the
+/// robustness study where it found robust ones (CommissionRobustness::used_widths).
+Scenario Commissioned(const CommissionRun& run) {
+  Scenario s = CommissionedPolicy(run);
+  if (run.robustness && !run.robustness->used_widths.empty()) {
+    s.switching.policy = SwitchPolicy::kSupplied;  // reinitialise stays as it was
+    s.switching.supplied_widths = run.robustness->used_widths;
+  }
+  return s;
+}
+
 }  // namespace
 
 // ---------------------------------------------------------------------------------------------
@@ -227,35 +252,86 @@ CommissionRobustness StudyCommissionRobustness(const CommissionRun& run) {
     return out;
   }
   optim::RobustnessOptions o;
-  o.scenario = run.program_scenario;
-  o.scenario.model = run.program_scenario.plant;  // the controllers keep the identified load
+  o.scenario = CommissionedPolicy(run);
+  o.scenario.model = o.scenario.plant;  // the controllers keep the identified load
   o.gaussian = std::move(g);
   o.samples = settings.robust_samples;
   o.seed = run.options.seed;
   o.threads = run.options.threads;
   o.confidence = settings.robust_confidence;
   o.interval = optim::IntervalMethod::kWilson;
+  o.stop = run.options.stop;
+  out.policy = o.scenario.switching.policy;
+  out.reinitialise = o.scenario.switching.reinitialise;
+  const int phases = CountForcePhases(o.scenario.program);
+  const auto cancel = [&out] {
+    out.cancelled = true;
+    out.used_widths.clear();
+    out.message = "cancelled: a stop was requested";
+    return out;
+  };
+  // The widths the commissioned policy decides on the identified load (one nominal run).
+  const SimulationResult nominal = Simulate(o.scenario, o.stop);
+  if (nominal.status == SimulationStatus::kCancelled) return cancel();
+  out.nominal_widths.assign(static_cast<std::size_t>(phases), kNaN);
+  for (const DeadZoneDecision& d : nominal.dead_zones) {
+    if (d.phase >= 0 && d.phase < phases && d.feasible) {
+      out.nominal_widths[static_cast<std::size_t>(d.phase)] = d.width;
+    }
+  }
   out.study = optim::StudyRobustness(o);
+  if (out.study->cancelled) return cancel();
   optim::RobustDeadZoneOptions search;
   search.target = settings.robust_target;
+  search.fallback = out.nominal_widths;
   out.widths = optim::RobustDeadZone(o, search);
-  const optim::NominalWidths nominal =
+  if (o.stop.stop_requested()) return cancel();
+  const optim::NominalWidths nominal_zones =
       optim::NominalWidthsOf(run.tune               ? run.tune->dead_zones
                              : run.dead_zone_search ? run.dead_zone_search->dead_zones
                                                     : std::vector<optim::DeadZoneReport>{},
-                             CountForcePhases(o.scenario.program));
-  out.analytic_widths = nominal.analytic;
-  out.minimal_widths = nominal.minimal;
+                             phases);
+  out.analytic_widths = nominal_zones.analytic;
+  out.minimal_widths = nominal_zones.minimal;
+  // The widths used (see the header): robust where found, else the nominal one.
+  const std::string_view policy_name =
+      out.policy == SwitchPolicy::kReinitialised ? "re-initialised" : "analytic";
   int found = 0;
-  for (const optim::RobustWidth& w : out.widths) found += w.found;
+  bool complete = true;
+  std::vector<double> used;
+  for (const optim::RobustWidth& w : out.widths) {
+    const double nominal_width = out.nominal_widths[static_cast<std::size_t>(w.phase)];
+    found += w.found;
+    if (w.found) {
+      used.push_back(w.width);
+      out.choices.push_back(fmt::format(
+          "phase {}: robust width {:.4g} s used ({} of {} rigs bump, interval up to {:.3g} % <= "
+          "target {:.3g} %; the {} policy's width on the identified load is {:.4g} s)",
+          w.phase, w.width, w.exceedances, o.samples, 100.0 * w.interval.hi, 100.0 * out.target,
+          policy_name, nominal_width));
+    } else {
+      used.push_back(nominal_width);
+      complete = complete && std::isfinite(nominal_width);
+      out.choices.push_back(fmt::format(
+          "phase {}: no robust width ({}); the {} policy's width on the identified load, {:.4g} "
+          "s, kept: P(bump) there is not shown to be <= the target",
+          w.phase, w.message, policy_name, nominal_width));
+    }
+  }
+  if (found > 0 && complete) out.used_widths = std::move(used);
   double worst = 0.0;
-  for (const optim::SwitchRobustness& s : out.study->switches) {
-    if (s.id.to == Mode::kPosition) worst = std::max(worst, s.probability);
+  for (const optim::SwitchRobustness& sw : out.study->switches) {
+    if (sw.id.to == Mode::kPosition) worst = std::max(worst, sw.probability);
   }
   out.message = fmt::format(
-      "{} rigs (seed {}): P(switch-back bump) up to {:.3g} % at the commissioned dead zones; "
-      "robust width found for {} of {} force phases (target {:.3g} %)",
-      o.samples, o.seed, 100.0 * worst, found, out.widths.size(), 100.0 * out.target);
+      "{} rigs (seed {}): P(switch-back bump) up to {:.3g} % under the {} policy; robust width "
+      "found for {} of {} force phases (target {:.3g} %); {}",
+      o.samples, o.seed, 100.0 * worst, policy_name, found, out.widths.size(), 100.0 * out.target,
+      !out.used_widths.empty()
+          ? fmt::format("steps 3-5 use the widths [{:.4g}] s", fmt::join(out.used_widths, ", "))
+      : found > 0 ? "a phase without a robust width has no nominal width: the " +
+                        std::string(policy_name) + " policy is kept"
+                  : "the " + std::string(policy_name) + " policy is kept");
   return out;
 }
 
@@ -398,18 +474,13 @@ void Tune(CommissionRun& run, StepOutcome& outcome) {
   run.gains_after = r.gains_after;
 }
 
-/// The commissioned scenario: identified plant, gains in use, analytic sampled switching, or
-/// the re-initialised policy (a dead zone until the load rests, then the re-initialised switch
-/// back) where the identified friction needs it (RequireReinitialisationOverFriction): there
-/// the analytic width is infeasible (the friction band does not fit eps_y) and would run to
-/// max_dead_zone.
-Scenario Commissioned(const CommissionRun& run) {
-  Scenario s = run.identified;
-  s.controller = run.gains_after;
-  s.switching.policy =
-      run.reinitialise_reason.empty() ? SwitchPolicy::kAnalytic : SwitchPolicy::kReinitialised;
-  s.switching.residual_model = ResidualModelKind::kSampled;
-  return s;
+/// The robustness study at the end of step 2, where asked for: its widths are the commissioned
+/// ones of steps 3 to 5 where it found robust ones (CommissionRobustness).
+void StudyRobustnessAfterTune(CommissionRun& run, StepOutcome& outcome) {
+  if (!(run.options.settings.robust_target > 0.0)) return;
+  run.robustness = StudyCommissionRobustness(run);
+  if (run.robustness->cancelled) throw StepFailure("tune: robustness study cancelled");
+  outcome.message += "; robustness: " + run.robustness->message;
 }
 
 void Verify(CommissionRun& run, StepOutcome& outcome, const Verifier& verifier) {
@@ -436,9 +507,9 @@ void SimulateProgram(CommissionRun& run, StepOutcome& outcome) {
   run.program = Simulate(run.program_scenario, run.options.stop);
   outcome.message = run.program->message;
   if (!run.program->ok()) throw StepFailure("simulation " + run.program->message);
-  if (run.options.settings.robust_target > 0.0) {
-    run.robustness = StudyCommissionRobustness(run);
-    outcome.message += "; robustness: " + run.robustness->message;
+  if (run.robustness && !run.robustness->used_widths.empty()) {
+    outcome.message += fmt::format("; dead zones [{:.4g}] s from the robustness study",
+                                   fmt::join(run.robustness->used_widths, ", "));
   }
 }
 
@@ -450,6 +521,9 @@ void Compare(CommissionRun& run, StepOutcome& outcome) {
       run.tune ? run.tune->dead_zones : run.dead_zone_search->dead_zones,
       CountForcePhases(run.program_scenario.program),
       run.tune ? optim::ReportedWidth::kTuned : optim::ReportedWidth::kMinimal);
+  if (run.robustness && !run.robustness->used_widths.empty()) {
+    options.robust_widths = run.robustness->used_widths;  // the commissioned widths, a row
+  }
   options.threads = run.options.threads;  // the runs in parallel (results do not depend on it)
   options.stop = run.options.stop;
   // The report's switch zooms (issue 14): from the same runs, 50 ms before each switch to the
@@ -505,6 +579,7 @@ CommissionRun RunCommissioning(const CommissioningOptions& options, const id::Lo
           break;
         case CommissionStep::kTune:
           Tune(run, outcome);
+          StudyRobustnessAfterTune(run, outcome);
           break;
         case CommissionStep::kVerify:
           Verify(run, outcome, verifier);

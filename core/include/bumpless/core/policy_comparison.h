@@ -19,7 +19,7 @@ namespace bumpless {
 /// reported as null / "n/a", never as a number.
 struct PolicyRun {
   std::string name;            // "naive", "hysteresis", "fixed", "analytic-paper",
-                               // "analytic", "reinitialised", "tuned"
+                               // "analytic", "reinitialised", "tuned", "robust"
   SwitchingOptions switching;  // as run
   SimulationStatus status = SimulationStatus::kCompleted;
   std::string message;
@@ -46,6 +46,9 @@ struct PolicyRun {
 
 struct PolicyComparisonOptions {
   std::optional<std::vector<double>> tuned_widths;  // adds a "tuned" row [s], one per phase
+  /// Adds a "robust" row [s], one per phase: the robust dead zone (optim/robustness.h) where
+  /// commissioning uses it (policy supplied, the rest of base.switching kept).
+  std::optional<std::vector<double>> robust_widths;
   /// Policies simulated at once (thread_pool.h), 0 <= threads <= MaxThreads(); 0: all cores.
   /// The runs are the same for any value.
   int threads = 1;

@@ -167,19 +167,37 @@ CommissionValve ValveOf(const PlantParams& plant, const std::vector<std::string>
                         const identification::IdentificationResult* identification);
 
 /// The robustness of the commissioned rig (issue 18, delivers 2 and 4), when
-/// settings.robust_target > 0: at the end of step 4, `robust_samples` rigs drawn from the
-/// identified estimates' covariance (IdentifiedGaussian), each running step 4's scenario (the
-/// commissioned dead zones) while the controllers keep the identified load; per switch
-/// P(peak > F_tol) with its Wilson interval at robust_confidence, the worst cases, and the robust
-/// dead zone (optim::RobustDeadZone: per force phase the shortest width whose interval's upper
-/// end is <= robust_target) on the same rigs. Seeded with the pipeline's seed (sample i from
-/// (seed, i)); the result does not depend on the thread count.
+/// settings.robust_target > 0: at the end of step 2, `robust_samples` rigs drawn from the
+/// identified estimates' covariance (IdentifiedGaussian), each running the commissioned
+/// scenario (the policy steps 3 to 5 verify: analytic, or re-initialised where the friction
+/// needs it) while the controllers keep the identified load; per switch P(peak > F_tol) with
+/// its Wilson interval at robust_confidence, the worst cases, and the robust dead zone
+/// (optim::RobustDeadZone: per force phase the shortest width whose interval's upper end is <=
+/// robust_target) on the same rigs. Seeded with the pipeline's seed (sample i from (seed, i));
+/// the result does not depend on the thread count.
+///
+/// The widths used: where a robust width is found, steps 3 to 5 use it (policy "supplied", the
+/// re-initialised switch back kept where it was on); a phase without one keeps the width the
+/// commissioned policy decides on the identified load (`nominal_widths`, from one run of the
+/// commissioned scenario; the later phases' searches assume it too). When no phase has a robust
+/// width, the commissioned policy is kept as it is. `choices` says per phase which and why.
+///
+/// A stop request (CommissioningOptions::stop) ends the study at the next sample or within
+/// kStopCheckPeriods control periods: `cancelled`, and step 2 fails with "cancelled".
 struct CommissionRobustness {
-  double target = 0.0;                           // [1]
-  std::optional<optim::RobustnessResult> study;  // nullopt: not run (see message)
-  std::vector<optim::RobustWidth> widths;        // per force phase
-  std::vector<double> analytic_widths;           // of the identified load, per phase [s]; NaN: none
-  std::vector<double> minimal_widths;            // step 2's, per phase [s]; NaN: none
+  double target = 0.0;                            // [1]
+  SwitchPolicy policy = SwitchPolicy::kAnalytic;  // of the study: the commissioned one
+  bool reinitialise = false;                      // the study's re-initialised switch back
+  std::optional<optim::RobustnessResult> study;   // nullopt: not run (see message)
+  std::vector<optim::RobustWidth> widths;         // per force phase
+  std::vector<double> analytic_widths;  // of the identified load, per phase [s]; NaN: none
+  std::vector<double> minimal_widths;   // step 2's, per phase [s]; NaN: none
+  std::vector<double> nominal_widths;   // the commissioned policy's on the identified load [s]
+  /// Per force phase, the width steps 3 to 5 use [s]; empty: no robust width was found (or a
+  /// phase has no nominal width), the commissioned policy is kept.
+  std::vector<double> used_widths;
+  std::vector<std::string> choices;  // per force phase: the width used and why
+  bool cancelled = false;            // a stop request ended the study
   std::string message;
 };
 
@@ -191,8 +209,8 @@ std::optional<optim::ParameterGaussian> IdentifiedGaussian(
     const identification::IdentificationResult& r, const identification::IdentifyPlan& plan);
 
 struct CommissionRun;
-/// The study of CommissionRobustness on a run whose step 4 is done. @throws FieldError (the
-/// study's Validate).
+/// The study of CommissionRobustness on a run whose step 2 is done (run.robustness not yet set:
+/// the study runs the commissioned policy). @throws FieldError (the study's Validate).
 CommissionRobustness StudyCommissionRobustness(const CommissionRun& run);
 
 /// Everything the pipeline did, in the order it did it.
