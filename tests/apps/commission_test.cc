@@ -201,6 +201,18 @@ TEST_F(CommissionRunTest, TheFrictionLogPassesWithTheReinitialisedSwitchBack) {
       EXPECT_LE(s["peak_force_deviation_N"].get<double>(), 1.0) << s.dump();
     }
   }
+  // Both directions judged (issue 14): the position-to-force switches, under the sampled-data
+  // force law the pipeline turned on, add at most F_tol to their hold-ripple floor.
+  EXPECT_THAT(run.out, HasSubstr("sampled-data force law: the continuous-time law leaves"));
+  bool judged = false;
+  for (const auto& c : json["sections"]["summary"]["tables"]["criteria"]) {
+    if (c["criterion"].get<std::string>().starts_with("every position-to-force peak")) {
+      judged = true;
+      EXPECT_EQ(c["result"], "PASS") << c.dump();
+      EXPECT_LE(c["value"].get<double>(), 1.0) << c.dump();
+    }
+  }
+  EXPECT_TRUE(judged);
   for (const auto& p : json["sections"]["identification"]["tables"]["parameters"]) {
     if (p["parameter"] == "F_C") {
       EXPECT_GT(p["ci_lower"].get<double>(), 1.0) << "the log's friction is 20 N";

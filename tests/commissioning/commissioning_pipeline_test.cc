@@ -68,11 +68,33 @@ void ExpectEachMissedLimitFails(const CommissionRun& good) {
   EXPECT_FALSE(Criterion(CheckSpecification(peak), "switch-back peak").pass);
   EXPECT_FALSE(peak.ok());
 
+  // A position-to-force switch F_tol above its hold-ripple floor (plus a margin) fails the
+  // position-to-force criterion; the good run's value is its largest peak - floor.
+  double excess = -1e300;
+  for (const SwitchEvent& e : good.program->switches) {
+    if (e.to != Mode::kForce) continue;
+    const double floor = PositionToForceFloor(good, e);
+    EXPECT_GT(floor, 0.0) << "the sine accelerates the load: " << e.peak_acceleration;
+    EXPECT_LT(floor, e.peak_force_deviation);
+    excess = std::max(excess, e.peak_force_deviation - floor);
+  }
+  EXPECT_EQ(Criterion(CheckSpecification(good), "position-to-force peak").value, excess);
+  CommissionRun to_force = good;
+  for (SwitchEvent& e : to_force.program->switches) {
+    if (e.to != Mode::kForce) continue;
+    e.peak_force_deviation =
+        PositionToForceFloor(to_force, e) + 1.5 * to_force.program_scenario.switching.F_tol;
+  }
+  EXPECT_FALSE(Criterion(CheckSpecification(to_force), "position-to-force peak").pass);
+  EXPECT_FALSE(to_force.ok());
+  EXPECT_THAT(to_force.message(), HasSubstr("specification not met: every position-to-force"));
+
   // A program that did not run: its criteria are not evaluated, and the run is not ok.
   CommissionRun not_run = good;
   not_run.program.reset();
   not_run.steps[3].state = StepState::kNotRun;
-  for (const char* what : {"switch-back peak", "position tracking", "force tracking"}) {
+  for (const char* what :
+       {"switch-back peak", "position-to-force peak", "position tracking", "force tracking"}) {
     const CriterionResult& c = Criterion(CheckSpecification(not_run), what);
     EXPECT_FALSE(c.evaluated) << what;
     EXPECT_FALSE(c.pass) << what;
@@ -104,6 +126,10 @@ TEST(CommissioningPipelineTest, TheDefaultLogIsCommissionedAndEachMissedLimitFai
   EXPECT_NEAR(run.identified.plant.ra, 0.9 * DefaultPlant().ra, 0.02 * DefaultPlant().ra);
   EXPECT_FALSE(run.identified.model.has_value()) << "the controllers know the identified load";
   EXPECT_TRUE(run.plan.tied) << "F_C free, F_S not: tied";
+  // The static valve: the sampled-data force law for every later step, and the step says why.
+  EXPECT_TRUE(run.identified.controller.force.sampled_force_law);
+  EXPECT_THAT(run.steps[0].message, HasSubstr(run.force_law_reason));
+  EXPECT_FALSE(run.force_law_reason.empty());
 
   // Step 2: a minimal width for every dead zone of the program.
   ASSERT_TRUE(run.dead_zone_search.has_value());
@@ -130,7 +156,7 @@ TEST(CommissioningPipelineTest, TheDefaultLogIsCommissionedAndEachMissedLimitFai
   EXPECT_EQ(run.program_scenario.switching.policy, SwitchPolicy::kAnalytic);
   EXPECT_EQ(run.program_scenario.plant.k, run.identified.plant.k);
   const std::vector<CriterionResult> spec = CheckSpecification(run);
-  ASSERT_EQ(spec.size(), 4u);
+  ASSERT_EQ(spec.size(), 5u);
   for (const CriterionResult& c : spec) {
     EXPECT_TRUE(c.evaluated) << c.criterion;
     EXPECT_TRUE(c.pass) << c.criterion << ": " << c.value << " " << c.unit;

@@ -10,6 +10,7 @@
 
 #include <fmt/format.h>
 
+#include "bumpless/core/hydraulics.h"
 #include "bumpless/core/params.h"
 #include "bumpless/core/program.h"
 #include "bumpless/core/validation.h"
@@ -427,6 +428,18 @@ void RequireReinitialisationOverFriction(CommissionRun& run) {
       upper, s.plant.F_S, s.switching.F_tol);
 }
 
+/// The sampled-data force law for the position-to-force switches (see the header): with a
+/// static valve the continuous-time law's tracking of the program's sine, not the switch, sets
+/// their peaks. A bench that sets it keeps it.
+void RequireSampledForceLaw(CommissionRun& run) {
+  ControllerOptions& c = run.identified.controller;
+  if (c.force.sampled_force_law || run.identified.plant.valve != ValveModel::kStatic) return;
+  c.force.sampled_force_law = true;
+  run.force_law_reason =
+      "sampled-data force law: the continuous-time law leaves e_F ~ -2.5 N per m/s^2 of load "
+      "acceleration in the force phases, which the position-to-force criterion judges";
+}
+
 void Identify(CommissionRun& run, const id::Log& log, StepOutcome& outcome) {
   id::Identification done = id::RunIdentification(log, run.plan);
   // Only an estimate that may become a bench goes on (identify.h WritesBench, not forced):
@@ -443,6 +456,8 @@ void Identify(CommissionRun& run, const id::Log& log, StepOutcome& outcome) {
   run.identified.model.reset();  // the controllers now know the load
   RequireReinitialisationOverFriction(run);
   if (!run.reinitialise_reason.empty()) outcome.message += "; " + run.reinitialise_reason;
+  RequireSampledForceLaw(run);
+  if (!run.force_law_reason.empty()) outcome.message += "; " + run.force_law_reason;
   run.valve = ValveOf(run.identified.plant, run.plan.free, &r);
   Validate(run.identified);
 }
@@ -610,6 +625,19 @@ CommissionRun RunCommissioning(const CommissioningOptions& options, const id::Lo
 // ---------------------------------------------------------------------------------------------
 // Specification.
 
+double PositionToForceFloor(const CommissionRun& run, const SwitchEvent& e) {
+  const Scenario& s = run.program_scenario;
+  if (!run.program || e.phase < 0 ||
+      static_cast<std::size_t>(e.phase) >= run.program->dead_zones.size()) {
+    return 0.0;
+  }
+  const double y_sp = run.program->dead_zones[static_cast<std::size_t>(e.phase)].y_sp;
+  const double Kh = VelocityPressureGain(s.plant, y_sp) * s.plant.S;  // [N/m]
+  const double a = std::max(0.0, e.peak_acceleration - e.acceleration_jump);
+  const double Ts = s.controller.Ts;
+  return Kh * a * Ts * Ts / 16.0;
+}
+
 std::vector<CriterionResult> CheckSpecification(const CommissionRun& run) {
   const CommissionSettings& limits = run.options.settings;
   std::vector<CriterionResult> out;
@@ -621,6 +649,14 @@ std::vector<CriterionResult> CheckSpecification(const CommissionRun& run) {
                        "N",
                        false,
                        false};
+  CriterionResult to_force{
+      "every position-to-force peak |F - F_expected| <= F_tol above its hold-ripple floor Kh |a| "
+      "Ts^2 / 16 (value: the largest peak - floor)",
+      kNaN,
+      run.program_scenario.switching.F_tol,
+      "N",
+      false,
+      false};
   CriterionResult position{"position tracking: max |y - y_d| over the position phases <= limit",
                            kNaN,
                            limits.position_max_error * 1e3,
@@ -644,6 +680,19 @@ std::vector<CriterionResult> CheckSpecification(const CommissionRun& run) {
       c.pass = c.evaluated && w->force_deviation <= c.limit;
     };
     judge(peak, Mode::kPosition);
+    // Position-to-force: what each switch adds to its floor (see the header); unknown when a
+    // window was not seen to its end.
+    if (const std::optional<SwitchPeaks> w = WorstSwitch(program->switches, Mode::kForce);
+        program->ok() && w && w->count > 0) {
+      double excess = -std::numeric_limits<double>::infinity();
+      for (const SwitchEvent& e : program->switches) {
+        if (e.to != Mode::kForce) continue;
+        excess = std::max(excess, e.peak_force_deviation - PositionToForceFloor(run, e));
+      }
+      to_force.evaluated = true;
+      to_force.value = excess;
+      to_force.pass = excess <= to_force.limit;
+    }
     for (const PhaseMetrics& p : program->phases) {
       if (p.mode == Mode::kPosition) {
         worst_position = std::max(worst_position, p.max_error);
@@ -661,6 +710,7 @@ std::vector<CriterionResult> CheckSpecification(const CommissionRun& run) {
     force.pass = any_force && worst_force <= force.limit;
   }
   out.push_back(peak);
+  out.push_back(to_force);
   out.push_back(position);
   out.push_back(force);
 
