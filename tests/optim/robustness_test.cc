@@ -410,5 +410,34 @@ TEST(RobustnessTest, AStopRequestEndsTheStudyAndTheSearchCancelled) {
   EXPECT_LT(seconds, 3.0);
 }
 
+TEST(RobustnessTest, TheStaticForceStepIsCountedAndNamedWhereNoWidthHelps) {
+  // Rigs 10-12 % stiffer than the controllers' model: at the switch back the load rests at
+  // y_sp = 50 mm where the rig pushes k y_sp + M g against the model's F0, a static step of
+  // (k - k_m) y_sp = 5-6 N > F_tol that no dead zone removes. The study counts it per rig, and
+  // the robust width, not found, says why.
+  RobustnessOptions o = testing::ShortStudy(3);
+  o.box = {{"k", 1100.0, 1120.0}};
+  const RobustnessResult r = StudyRobustness(o);
+  const SwitchRobustness& back = r.switches[1];
+  ASSERT_EQ(back.id.to, Mode::kPosition);
+  EXPECT_EQ(back.static_exceedances, 3u);
+  EXPECT_EQ(r.switches[0].static_exceedances, 0u);  // a switch to force has none
+  double largest = 0.0;
+  for (const RobustnessSample& s : r.runs) {
+    const double step = (s.parameters[0] - o.scenario.plant.k) * 0.05;  // [N]
+    EXPECT_NEAR(StaticForceStep(SampleScenario(o, s.index), 0), step, 1e-9 * step);
+    EXPECT_GE(s.peaks[1], step - 1e-6) << s.index;  // the metric reads at least the step
+    largest = std::max(largest, step);
+  }
+  EXPECT_NEAR(back.static_step_max, largest, 1e-9 * largest);
+  RobustDeadZoneOptions search;
+  search.target = 0.7;  // 3 samples: 0 exceedances allowed (Wilson upper end 0.56)
+  search.max_width = 2.0;
+  const std::vector<RobustWidth> w = RobustDeadZone(o, search);
+  ASSERT_EQ(w.size(), 1u);
+  EXPECT_FALSE(w[0].found);
+  EXPECT_THAT(w[0].message, HasSubstr("3 of 3 rigs have a static force step"));
+}
+
 }  // namespace
 }  // namespace bumpless::optim
