@@ -21,6 +21,13 @@
 //   BM_EquationErrorChecks/0/0   35.8 ms
 //   BM_EquationErrorChecks/1/0   36.8 ms  (+ HAC interval: +1.0 ms, +3 %)
 //   BM_EquationErrorChecks/1/4   74.1 ms  (+ 4-window check: +37 ms, about 2x)
+// The shooting solve segment by segment (segment_solver.h, issue 16 long logs; 2026-12-24, load
+// average ~12, CPU time, one run each; the rows above were Ceres on the whole Jacobian):
+//   BM_Shooting4FreeChecks/0/0   2.02 s   (3.37 s before: 49,500 samples/s against 29,700)
+//   BM_Shooting4FreeChecks/1/4   3.09 s   (5.08 s before)
+//   BM_Shooting4Free             3.10 s   (10 iterations)
+//   BM_Shooting8Free             6.21 s   (11 iterations)
+// Peak memory: 120 B per sample (tests/apps/long_log_cli_test.cc, a 1-hour 1 kHz log: 452 MB).
 #include <benchmark/benchmark.h>
 
 #include "bumpless/identification/estimation.h"

@@ -105,9 +105,30 @@ TEST(ShootingTest, IsDeterministic) {
   }
 }
 
+TEST(ShootingTest, TheResultDoesNotDependOnTheThreadCount) {
+  // The segment-wise solver (segment_solver.h) evaluates the segments on num_threads threads
+  // and sums them in segment order: the same bits on 1 and 3 threads, the covariance included.
+  const Log log = testing::SimulatedLog(testing::CommissioningScenario(1, 3.0));
+  ShootingOptions o = AcceptanceOptions();
+  o.max_iterations = 5;
+  o.uncertainty.windows = 0;
+  const IdentificationResult one = EstimateByShooting(log, o);
+  o.num_threads = 3;
+  const IdentificationResult three = EstimateByShooting(log, o);
+  ASSERT_TRUE(one.ok()) << one.BriefReport();
+  EXPECT_EQ(one.iterations, three.iterations);
+  EXPECT_EQ(one.final_cost, three.final_cost);
+  for (std::size_t i = 0; i < one.parameters.size(); ++i) {
+    EXPECT_EQ(one.parameters[i].value, three.parameters[i].value) << one.parameters[i].name;
+    EXPECT_EQ(one.parameters[i].std_error, three.parameters[i].std_error) << one.parameters[i].name;
+    EXPECT_EQ(one.parameters[i].robust_std_error, three.parameters[i].robust_std_error)
+        << one.parameters[i].name;
+  }
+}
+
 TEST(ShootingTest, AStopRequestEndsTheEstimationCancelled) {
   // The options' stop_token (Python's Ctrl-C, a cancelled commissioning) ends the solve at
-  // Ceres's next iteration (an IterationCallback returning SOLVER_ABORT) and skips the
+  // the solver's next iteration (segment_solver.h checks it before each step) and skips the
   // covariance and the window check. The stop_source lives on the heap: GCC 12 under
   // -fsanitize=address misreads a local one's constructor (-Wmaybe-uninitialized).
   const Log log = testing::SimulatedLog(testing::CommissioningScenario(1, 3.0));

@@ -69,7 +69,12 @@
 //
 // Free parameters are scaled theta_j = s_j theta~_j (s_j = |initial| or a typical value) and
 // the states by (1 mm, 10 mm/s, 1 MPa, 1 MPa) so the normal equations are well conditioned;
-// every free parameter has bounds (defaults documented in DefaultBounds()).
+// every free parameter has bounds (defaults documented in DefaultBounds()). The least-squares
+// problem is solved segment by segment (src/segment_solver.h: Ceres' Levenberg-Marquardt
+// iteration on J^T J and J^T r formed from each segment's own Jacobian, the step from a
+// block-tridiagonal Cholesky of the states and the Schur complement on theta), so no Jacobian
+// of the whole log is held: about 120 B per sample in all (a 1-hour 1 kHz log: 452 MB peak RSS,
+// tests/apps/long_log_cli_test.cc), independent of num_threads in every bit.
 //
 // Uncertainty: covariance of the free parameters at the solution, the (theta, theta) block of
 // C = (J^T J)^-1 in the weighted residuals (J over the free parameters and the segment states),
