@@ -82,22 +82,12 @@ DistributedRun::~DistributedRun() {
   if (initialised_) PMPI_Finalize();
 }
 
-namespace {
-
-// The first sample of rank r of `size` over n samples.
-std::size_t Slice(std::size_t n, int r, int size) {
-  // n <= 1e8 samples and r <= size < 2^31: the product fits 64 bits.
-  return static_cast<std::size_t>(static_cast<std::uint64_t>(n) * static_cast<std::uint64_t>(r) /
-                                  static_cast<std::uint64_t>(size));
-}
-
-}  // namespace
-
 std::vector<optim::RobustWidth> DistributedRun::RobustDeadZone(
     const optim::RobustnessOptions& o, optim::RobustDeadZoneOptions r) const {
   if (size_ == 1) return optim::RobustDeadZone(o, r);
-  r.begin = Slice(o.samples, rank_, size_);
-  r.end = Slice(o.samples, rank_ + 1, size_);
+  const optim::SampleSlice slice = optim::SliceOfSamples(o.samples, rank_, size_);
+  r.begin = slice.begin;
+  r.end = slice.end;
   r.sum = [](std::size_t mine) {
     const auto local = static_cast<std::uint64_t>(mine);
     std::uint64_t total = 0;
@@ -110,12 +100,12 @@ std::vector<optim::RobustWidth> DistributedRun::RobustDeadZone(
 std::optional<std::vector<optim::RobustnessSample>> DistributedRun::RunSamples(
     const optim::RobustnessOptions& o) const {
   if (size_ == 1) return optim::RunRobustnessSamples(o, 0, o.samples);
-  const auto slice = [&](int r) { return Slice(o.samples, r, size_); };
+  const optim::SampleSlice slice = optim::SliceOfSamples(o.samples, rank_, size_);
   std::vector<unsigned char> mine;
   std::exception_ptr error;
   try {
     for (const optim::RobustnessSample& s :
-         optim::RunRobustnessSamples(o, slice(rank_), slice(rank_ + 1))) {
+         optim::RunRobustnessSamples(o, slice.begin, slice.end)) {
       Pack(s, mine);
     }
   } catch (...) {

@@ -1,6 +1,7 @@
 // The samples of `bumpless robustness` over MPI ranks (issue 18, deliver 3). Built with
 // BUMPLESS_MPI (CMake found MPI): under mpirun (OMPI_COMM_WORLD_SIZE or PMI_SIZE set) rank r of
-// N runs the samples [r n / N, (r + 1) n / N) on its own threads, and rank 0 gathers them in
+// N runs the samples optim::SliceOfSamples(n, r, N) = [r n / N, (r + 1) n / N) on its own
+// threads (the split is the library's; this file is the transport), and rank 0 gathers them in
 // index order (each sample seeded from (seed, index): the same samples as a threaded run, byte
 // for byte). Without MPI, or outside mpirun, one rank runs them all.
 #pragma once

@@ -2,9 +2,11 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <limits>
 #include <mutex>
 #include <random>
+#include <stdexcept>
 #include <string>
 #include <utility>
 
@@ -372,6 +374,20 @@ double SwitchPeak(const std::vector<SwitchEvent>& switches, const SwitchId& id) 
     peak = std::max(peak, e.peak_force_deviation);
   }
   return seen ? peak : kNaN;
+}
+
+SampleSlice SliceOfSamples(std::size_t samples, int part, int parts) {
+  if (!(parts >= 1 && part >= 0 && part < parts)) {
+    throw std::invalid_argument("SliceOfSamples: part " + std::to_string(part) + " of " +
+                                std::to_string(parts) + ": expected 0 <= part < parts");
+  }
+  // samples <= kMaxSamples (1e8) and part <= parts < 2^31: the product fits 64 bits.
+  const auto first = [&](int r) {
+    return static_cast<std::size_t>(static_cast<std::uint64_t>(samples) *
+                                    static_cast<std::uint64_t>(r) /
+                                    static_cast<std::uint64_t>(parts));
+  };
+  return {first(part), first(part + 1)};
 }
 
 std::vector<RobustnessSample> RunRobustnessSamples(const RobustnessOptions& o, std::size_t begin,

@@ -179,6 +179,28 @@ TEST(RobustnessTest, ABernoulliSampleOfKnownPIsCovered) {
   EXPECT_GE(covered, static_cast<int>(repetitions * (0.95 - 3 * std::sqrt(0.95 * 0.05 / 400))));
 }
 
+TEST(RobustnessTest, TheSlicesOfASplitStudyCoverEverySampleOnceInOrder) {
+  for (const std::size_t n : {std::size_t{1}, std::size_t{7}, std::size_t{12}, std::size_t{100}}) {
+    for (int parts = 1; parts <= 5; ++parts) {
+      std::size_t next = 0, smallest = n, largest = 0;
+      for (int r = 0; r < parts; ++r) {
+        const SampleSlice s = SliceOfSamples(n, r, parts);
+        EXPECT_EQ(s.begin, next) << n << " samples, part " << r << " of " << parts;
+        EXPECT_LE(s.begin, s.end);
+        smallest = std::min(smallest, s.end - s.begin);
+        largest = std::max(largest, s.end - s.begin);
+        next = s.end;
+      }
+      EXPECT_EQ(next, n) << n << " samples, " << parts << " parts";
+      EXPECT_LE(largest - smallest, 1u) << n << " samples, " << parts << " parts";
+    }
+  }
+  EXPECT_EQ(SliceOfSamples(12, 1, 2).begin, 6u);
+  EXPECT_THROW(SliceOfSamples(12, 2, 2), std::invalid_argument);
+  EXPECT_THROW(SliceOfSamples(12, -1, 2), std::invalid_argument);
+  EXPECT_THROW(SliceOfSamples(12, 0, 0), std::invalid_argument);
+}
+
 TEST(RobustnessTest, TheRobustWidthSplitOverProcessesIsTheOneProcessWidth) {
   // Two "processes" (threads with a barrier-based all-reduce, as the MPI ranks do with
   // MPI_Allreduce) each run their slice of every sample set: both follow the same bisection

@@ -164,6 +164,17 @@ struct RobustnessSample {
   std::vector<double> peaks;  // per studied switch [N]; NaN: unknown
 };
 
+/// The samples [begin, end) that part `part` of `parts` runs when a study of `samples` is split
+/// over processes (the MPI ranks of `bumpless robustness`): [part n / parts, (part + 1) n /
+/// parts), so the parts cover 0 ... n - 1 once, in order, and differ in size by at most one.
+/// For RunRobustnessSamples and RobustDeadZoneOptions::begin, end. @throws
+/// std::invalid_argument unless 0 <= part < parts.
+struct SampleSlice {
+  std::size_t begin = 0;
+  std::size_t end = 0;
+};
+SampleSlice SliceOfSamples(std::size_t samples, int part, int parts);
+
 /// Samples [begin, end) of the study (end <= o.samples), in index order, on o.threads threads.
 /// The pieces an MPI rank runs; SummariseRobustness joins them.
 std::vector<RobustnessSample> RunRobustnessSamples(const RobustnessOptions& o, std::size_t begin,
