@@ -46,6 +46,11 @@ target_link_libraries(bumpless_output
   PUBLIC bumpless::core bumpless::report bumpless::identification bumpless::io bumpless::optim
          bumpless::commissioning nlohmann_json::nlohmann_json
   PRIVATE OpenSSL::Crypto fmt::fmt bumpless_warnings)
+# The default commissioning log where `bumpless commission` runs from another folder
+# (FindDefaultCommissioningLog): the installed copy (below) and the source tree's.
+target_compile_definitions(bumpless_output PRIVATE
+  BUMPLESS_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  BUMPLESS_INSTALL_DATADIR="${CMAKE_INSTALL_DATADIR}")
 if(BUMPLESS_PYTHON)
   set_target_properties(bumpless_output bumpless_report PROPERTIES POSITION_INDEPENDENT_CODE ON)
 endif()
@@ -91,4 +96,7 @@ add_executable(bumpless src/main.cc)
 target_link_libraries(bumpless PRIVATE bumpless::app bumpless::core bumpless_warnings)
 if(BUMPLESS_INSTALL)
   install(TARGETS bumpless RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+  # The default commissioning log and its ground truth (data/logs/README.md).
+  install(FILES "${PROJECT_SOURCE_DIR}/data/logs/rig.csv" "${PROJECT_SOURCE_DIR}/data/logs/rig.toml"
+    DESTINATION ${CMAKE_INSTALL_DATADIR}/bumpless/logs)
 endif()

@@ -1,11 +1,13 @@
 #include "bumpless/io/log_reader.h"
 #include "bumpless/app/commission.h"
 
+#include <filesystem>
 #include <stdexcept>
 #include <string>
 #include <system_error>
 #include <string_view>
 #include <utility>
+#include <vector>
 
 #include <fmt/format.h>
 
@@ -116,6 +118,23 @@ void WriteCommissionReport(const CommissionRecord& record, const std::string& co
     throw ReportError(std::string("cannot build the report: ") + e.what());
   }
   WriteFilesAtomically(files, record.inputs.paths());
+}
+
+std::filesystem::path FindDefaultCommissioningLog(std::vector<std::filesystem::path>* tried) {
+  namespace fs = std::filesystem;
+  std::vector<fs::path> places{fs::path(kDefaultCommissioningLog)};
+  std::error_code ec;
+  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
+  if (!ec && exe.has_parent_path()) {
+    places.push_back(exe.parent_path() / ".." / BUMPLESS_INSTALL_DATADIR / "bumpless" / "logs" /
+                     fs::path(kDefaultCommissioningLog).filename());
+  }
+  places.push_back(fs::path(BUMPLESS_SOURCE_DIR) / kDefaultCommissioningLog);
+  if (tried != nullptr) *tried = places;
+  for (const fs::path& p : places) {
+    if (fs::is_regular_file(p, ec)) return p.lexically_normal();
+  }
+  return {};
 }
 
 }  // namespace bumpless::app

@@ -70,6 +70,7 @@ specification is not met (the report is written in both cases).
 struct CommissionFlags {
   std::string file;
   std::string log = kDefaultCommissioningLog;
+  CLI::Option* log_option = nullptr;
   std::string out = kDefaultCommissioningDir;
   std::uint64_t seed = 1;
   int max_log_mib = 256;
@@ -182,12 +183,14 @@ void AddCommissionCommand(CLI::App& app, CommandList& commands) {
                    "Bench/scenario file (TOML) with an optional [commission] table. "
                    "Default: the built-in default bench and program")
       ->type_name("PATH");
-  commission
-      ->add_option("--log", flags->log,
-                   std::string("Recorded run (CSV with 't [s]', 'u [V]', 'y [m]' and "
-                               "'p1 [Pa]', 'p2 [Pa]' or 'F [N]'). Default: ") +
-                       kDefaultCommissioningLog)
-      ->option_text("LOG");
+  flags->log_option =
+      commission
+          ->add_option("--log", flags->log,
+                       std::string("Recorded run (CSV with 't [s]', 'u [V]', 'y [m]' and "
+                                   "'p1 [Pa]', 'p2 [Pa]' or 'F [N]'). Default: ") +
+                           kDefaultCommissioningLog +
+                           " (here, else the installed copy, else the source tree's)")
+          ->option_text("LOG");
   commission
       ->add_option("--out", flags->out,
                    std::string("Output directory (created if missing). Default: ") +
@@ -232,6 +235,21 @@ void AddCommissionCommand(CLI::App& app, CommandList& commands) {
                         CommissionOptions o;
                         if (!flags->file.empty()) o.file = flags->file;
                         o.log = flags->log;
+                        if (flags->log_option->count() == 0) {
+                          std::vector<std::filesystem::path> tried;
+                          o.log = FindDefaultCommissioningLog(&tried);
+                          if (o.log.empty()) {
+                            std::string places;
+                            for (const auto& p : tried) {
+                              places += (places.empty() ? "" : ", ") + p.string();
+                            }
+                            return Fail(err,
+                                        fmt::format("{}: the default commissioning log is not "
+                                                    "found (looked at {}); give --log LOG",
+                                                    kDefaultCommissioningLog, places),
+                                        kExitBadInput);
+                          }
+                        }
                         try {
                           o.max_log_bytes = MaxLogBytes(flags->max_log_mib);
                         } catch (const io::ConfigError& e) {

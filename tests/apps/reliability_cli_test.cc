@@ -92,6 +92,24 @@ Measured RunMeasured(const TempDir& dir, const std::vector<std::string>& args) {
 }
 
 // Issue 11, point 4: an endless input is refused quickly and in little memory.
+// `bumpless commission` without --log reads the default log from any folder (it used to be
+// "data/logs/rig.csv: cannot open" outside the repository's root). Run with a 1 MiB read limit,
+// so it stops at the 1.7 MB log: the error names the file it found, in the source tree.
+TEST(ReliabilityCliTest, CommissionFindsItsDefaultLogFromAnyFolder) {
+  TempDir dir;
+  const Outcome r = Bumpless(dir, "commission --quiet --max-log-mib 1");
+  EXPECT_EQ(r.status, 2);
+  const std::string source_log =
+      (fs::path(BUMPLESS_DATA_DIR) / "logs" / "rig.csv").lexically_normal().string();
+  EXPECT_THAT(r.err, HasSubstr(source_log + ": larger than the limit of 1 MiB")) << r.err;
+  // A copy where the user stands comes first (the repository's root: the provenance's path).
+  fs::create_directories(dir / "data" / "logs");
+  WriteText(dir / "data" / "logs" / "rig.csv", "t [s],y [m]\n");
+  const Outcome here = Bumpless(dir, "commission --quiet --max-log-mib 1");
+  EXPECT_EQ(here.status, 2);
+  EXPECT_THAT(here.err, HasSubstr("bumpless: data/logs/rig.csv: ")) << here.err;
+}
+
 TEST(ReliabilityCliTest, DevZeroAsScenarioIncludeOrLogExitsTwoFastInLittleMemory) {
   TempDir dir;
   WriteText(dir / "zero.toml", "include = \"/dev/zero\"\n");

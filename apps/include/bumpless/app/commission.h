@@ -36,6 +36,15 @@ namespace bumpless::app {
 /// sensor noise, its ground truth next to it (data/logs/rig.toml).
 inline constexpr const char* kDefaultCommissioningLog = "data/logs/rig.csv";
 
+/// Where the default log is, so that `bumpless commission` runs from any folder: the first of
+/// kDefaultCommissioningLog relative to the current directory (the repository's root: the path
+/// the report's provenance has always shown), the installed copy
+/// (<bin>/../<datadir>/bumpless/logs/rig.csv beside the running executable), and the copy in
+/// the source tree the program was built from. Empty when none exists; `tried` (when given)
+/// receives every place looked at, in that order.
+std::filesystem::path FindDefaultCommissioningLog(
+    std::vector<std::filesystem::path>* tried = nullptr);
+
 /// The default output directory, relative to the current directory.
 inline constexpr const char* kDefaultCommissioningDir = "bumpless-commissioning";
 
