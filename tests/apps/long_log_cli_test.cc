@@ -52,6 +52,26 @@ double ChildrenPeakRss() {
   return static_cast<double>(u.ru_maxrss) * 1024.0;
 }
 
+// Runs `identify ARGS` on the n-sample log in dir and checks the memory targets: peak
+// RSS under 1 GiB and under 200 B per sample above the `--version` baseline. Prints and records
+// the figures under `label`.
+void IdentifyWithinTheMemoryTarget(const TempDir& dir, const std::string& args, std::size_t n,
+                                   const char* label) {
+  const Outcome version = Bumpless(dir, "--version");
+  ASSERT_EQ(version.status, 0) << version.err;
+  const double baseline = ChildrenPeakRss();
+  const Outcome r = Bumpless(dir, args);
+  const double peak = ChildrenPeakRss();
+  ASSERT_EQ(r.status, 0) << r.err << r.out;
+  const double per_sample = (peak - baseline) / static_cast<double>(n);
+  std::printf("1-hour log, %s: %zu samples, peak RSS %.1f MB (baseline %.1f MB), %.0f B/sample\n",
+              label, n, peak / 1e6, baseline / 1e6, per_sample);
+  ::testing::Test::RecordProperty("peak_rss_bytes", fmt::format("{:.0f}", peak));
+  ::testing::Test::RecordProperty("bytes_per_sample", fmt::format("{:.0f}", per_sample));
+  EXPECT_LT(peak, 1024.0 * 1024.0 * 1024.0);
+  EXPECT_LT(per_sample, 200.0);
+}
+
 struct Truth {
   double M = 5.9, b = 140.0, k = 2500.0, F_offset = -30.0;  // [kg, N s/m, N/m, N]
 };
@@ -98,21 +118,11 @@ TEST(LongLogCliTest, OneHourAt1kHzByEquationErrorStaysUnder1GiBAndAbout200BytesP
   const Truth truth;
   const std::size_t n = WriteLongLog(dir / "hour.csv", truth);
   ASSERT_EQ(n, 3600000u);
-  const Outcome version = Bumpless(dir, "--version");
-  ASSERT_EQ(version.status, 0) << version.err;
-  const double baseline = ChildrenPeakRss();
-  const Outcome r = Bumpless(dir,
-                             "identify hour.csv --method equation-error --max-log-mib 1024 "
-                             "--free M,b,k,F_offset --fix F_C=0,F_S=0,g=0 --json hour.json");
-  const double peak = ChildrenPeakRss();
-  ASSERT_EQ(r.status, 0) << r.err << r.out;
-  const double per_sample = (peak - baseline) / static_cast<double>(n);
-  std::printf("1-hour log: %zu samples, peak RSS %.1f MB (baseline %.1f MB), %.0f B/sample\n", n,
-              peak / 1e6, baseline / 1e6, per_sample);
-  RecordProperty("peak_rss_bytes", fmt::format("{:.0f}", peak));
-  RecordProperty("bytes_per_sample", fmt::format("{:.0f}", per_sample));
-  EXPECT_LT(peak, 1024.0 * 1024.0 * 1024.0);
-  EXPECT_LT(per_sample, 200.0);
+  IdentifyWithinTheMemoryTarget(dir,
+                                "identify hour.csv --method equation-error --max-log-mib 1024 "
+                                "--free M,b,k,F_offset --fix F_C=0,F_S=0,g=0 --json hour.json",
+                                n, "equation error");
+  if (HasFatalFailure()) return;
 
   // And the estimate is the log's, within 1 % of the truth (the filtered y noise biases M by
   // about -0.3 % here, beyond its interval of +-0.02 % on 3.6 M samples: errors in variables).
@@ -172,22 +182,11 @@ TEST(LongLogCliTest, OneHourAt1kHzByShootingStaysUnder1GiBAndAbout200BytesPerSam
   const PlantParams truth = ShootingTruth();
   const std::size_t n = WriteLongShootingLog(dir / "hour.csv", truth);
   ASSERT_EQ(n, 3600000u);
-  const Outcome version = Bumpless(dir, "--version");
-  ASSERT_EQ(version.status, 0) << version.err;
-  const double baseline = ChildrenPeakRss();
-  const Outcome r = Bumpless(dir,
-                             "identify hour.csv --max-log-mib 1024 --windows 0 --free k,b,ra "
-                             "--fix F_C=0,F_S=0 --json hour.json");
-  const double peak = ChildrenPeakRss();
-  ASSERT_EQ(r.status, 0) << r.err << r.out;
-  const double per_sample = (peak - baseline) / static_cast<double>(n);
-  std::printf(
-      "1-hour log, shooting: %zu samples, peak RSS %.1f MB (baseline %.1f MB), %.0f B/sample\n", n,
-      peak / 1e6, baseline / 1e6, per_sample);
-  RecordProperty("peak_rss_bytes", fmt::format("{:.0f}", peak));
-  RecordProperty("bytes_per_sample", fmt::format("{:.0f}", per_sample));
-  EXPECT_LT(peak, 1024.0 * 1024.0 * 1024.0);
-  EXPECT_LT(per_sample, 200.0);
+  IdentifyWithinTheMemoryTarget(dir,
+                                "identify hour.csv --max-log-mib 1024 --windows 0 --free k,b,ra "
+                                "--fix F_C=0,F_S=0 --json hour.json",
+                                n, "shooting");
+  if (HasFatalFailure()) return;
 
   // The estimate is the log's: the truth inside the 95 % intervals.
   const auto j = nlohmann::json::parse(ReadText(dir / "hour.json"));
