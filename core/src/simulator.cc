@@ -3,12 +3,12 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
-#include <numbers>
 #include <span>
 #include <sstream>
 #include <stdexcept>
 
 #include "bumpless/core/integrator.h"
+#include "bumpless/core/spool_step.h"
 #include "bumpless/core/validation.h"
 
 namespace bumpless {
@@ -148,9 +148,9 @@ void Validate(const Scenario& s, SeriesStorage storage) {
                    "must divide the control period controller.Ts an integer number of times",
                    o.plant_step);
   }
-  // RK4 on the spool: w_v h <= 0.5 keeps its step error below 0.03 % (2.8 is the stability edge).
+  // RK4 on the spool (spool_step.h).
   if (s.plant.valve != ValveModel::kStatic &&
-      !(2.0 * std::numbers::pi * s.plant.valve_bandwidth * o.plant_step <= 0.5)) {
+      !ResolvesSpool(s.plant.valve_bandwidth, o.plant_step)) {
     FailSimulation("plant_step",
                    "must resolve the spool dynamics, 2 pi plant.valve_bandwidth plant_step <= 0.5",
                    o.plant_step);

@@ -8,7 +8,6 @@
 #include <fstream>
 #include <iterator>
 #include <map>
-#include <numbers>
 #include <set>
 #include <stdexcept>
 #include <utility>
@@ -18,6 +17,7 @@
 #include <toml++/toml.h>
 
 #include "bumpless/core/program.h"
+#include "bumpless/core/spool_step.h"
 #include "bumpless/core/units.h"
 #include "bumpless/core/supervisor.h"
 #include "toml_values.h"
@@ -149,7 +149,7 @@ constexpr int kHullSamples = 5;
 
 // A box's valve_bandwidth range [Hz]: the scenario's valve must have spool dynamics, the range
 // must be > 0 and its upper end resolved by the simulation's RK4 step (core's rule,
-// simulator.cc: 2 pi f_v plant_step <= 0.5), so that every valve of the box could be simulated.
+// spool_step.h: 2 pi f_v plant_step <= 0.5), so that every valve of the box could be simulated.
 void CheckValveBandwidth(const Range& f, const SourceLocation& where, const Scenario& scenario) {
   if (scenario.plant.valve == ValveModel::kStatic) {
     throw ConfigError(where,
@@ -159,8 +159,8 @@ void CheckValveBandwidth(const Range& f, const SourceLocation& where, const Scen
     throw ConfigError(where, fmt::format("expected bandwidths > 0 Hz (got [{}, {}])", f.lo, f.hi));
   }
   const double h = scenario.simulation.plant_step;
-  const double f_max = 0.5 / (2.0 * std::numbers::pi * h);
-  if (!(f.hi <= f_max)) {
+  const double f_max = FastestResolvedSpool(h);
+  if (!ResolvesSpool(f.hi, h)) {
     throw ConfigError(where, fmt::format("expected at most {:.6g} Hz, the fastest spool the "
                                          "simulation resolves (2 pi f_v plant_step <= 0.5 with "
                                          "plant_step = {} s; got {} Hz)",
