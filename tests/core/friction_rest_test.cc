@@ -195,6 +195,15 @@ std::array<double, 2> Moments(const std::vector<double>& a, const std::vector<do
   return {std::sqrt(raa / count), saa > 0.0 && sbb > 0.0 ? sab / std::sqrt(saa * sbb) : 0.0};
 }
 
+// The standard deviation about the mean (1/n) of x [its unit].
+double Spread(const std::vector<double>& x) {
+  double mean = 0.0, var = 0.0;
+  for (double v : x) mean += v;
+  mean /= static_cast<double>(x.size());
+  for (double v : x) var += (v - mean) * (v - mean);
+  return std::sqrt(var / static_cast<double>(x.size()));
+}
+
 HoldRun RunHold(double friction, double sigma_v, std::uint64_t seed) {
   const PlantParams plant = WithFriction(friction);
   const ControllerOptions o;
@@ -229,11 +238,7 @@ HoldRun RunHold(double friction, double sigma_v, std::uint64_t seed) {
   const auto m = Moments(at_measured, sign);
   out.at_measured = m[0];
   out.at_measured_follow = m[1];
-  double mean = 0.0, var = 0.0;
-  for (double f : force) mean += f;
-  mean /= static_cast<double>(force.size());
-  for (double f : force) var += (f - mean) * (f - mean);
-  out.force_spread = std::sqrt(var / static_cast<double>(force.size()));
+  out.force_spread = Spread(force);
   return out;
 }
 
@@ -290,11 +295,7 @@ double DeadZoneForceSpread(double friction, double sigma_v, std::uint64_t seed) 
     EXPECT_EQ(CheckDomain(plant, x), DomainViolation::kNone);
     if (k >= 100) e.push_back(HydraulicForce(plant, x) - r.F);
   }
-  double mean = 0.0, var = 0.0;
-  for (double v : e) mean += v;
-  mean /= static_cast<double>(e.size());
-  for (double v : e) var += (v - mean) * (v - mean);
-  return std::sqrt(var / static_cast<double>(e.size()));
+  return Spread(e);
 }
 
 TEST(FrictionRestTest, TheSampledLawsDeadZoneHoldDoesNotChatterWithNoise) {
