@@ -621,8 +621,21 @@ int RunIdentify(const IdentifyArgs& args, std::ostream& out, std::ostream& err) 
 
     // 2. --free, --fix, --bound, parsed; what they may name is the library's call
     // (identify.h), whose errors name the paths below, mapped back to the flag and its item.
-    const id::IdentifyOptionNames flag_names{"--free",    "--free",   "--fix", "--bound",
-                                             "--windows", "--iv-lag", "--zoh", "--free {}=VALUE"};
+    const id::IdentifyOptionNames flag_names{.free = "--free",
+                                             .start = "--free",
+                                             .fixed = "--fix",
+                                             .bounds = "--bound",
+                                             .windows = "--windows",
+                                             .sigma_y = "--sigma-y",
+                                             .sigma_p = "--sigma-p",
+                                             .sigma_F = "--sigma-F",
+                                             .segment_samples = "--segment",
+                                             .max_iterations = "--max-iterations",
+                                             .half_window = "--half-window",
+                                             .zoh_force = "--zoh",
+                                             .instrument_lag = "--iv-lag",
+                                             .start_hint = "--free {}=VALUE",
+                                             .method_hint = "--method {}"};
     std::map<std::string, std::pair<std::string_view, std::string>> items;
     auto name_of = [](const std::string& item, std::size_t end) {
       return std::string(Trim(std::string_view(item).substr(0, end)));
@@ -682,43 +695,17 @@ int RunIdentify(const IdentifyArgs& args, std::ostream& out, std::ostream& err) 
     }
     request.windows = args.windows;
 
-    // 3. Estimator settings.
+    // 3. Estimator settings: their ranges, and which method uses each, are the library's
+    // (Validate(IdentifyOptions)), on the flag names above.
     auto sigma = [&](const std::optional<std::string>& text, std::string_view flag,
                      std::string_view si) -> std::optional<double> {
       if (!text) return std::nullopt;
-      const double value = FlagQuantity(flag, *text, *text, si);
-      if (!(value > 0.0)) FailFlag(flag, *text, fmt::format("must be > 0 {}", si));
-      return value;
+      return FlagQuantity(flag, *text, *text, si);
     };
-    if (args.segment && *args.segment < 2) {
-      FailFlag("--segment", fmt::format("must be an integer >= 2 (got {})", *args.segment));
-    }
-    if (args.max_iterations && *args.max_iterations < 1) {
-      FailFlag("--max-iterations",
-               fmt::format("must be an integer >= 1 (got {})", *args.max_iterations));
-    }
-    if (args.half_window && *args.half_window < 2) {
-      FailFlag("--half-window", fmt::format("must be an integer >= 2 (got {})", *args.half_window));
-    }
-    if (method == id::IdentifyMethod::kShooting && args.zoh_force) {
-      FailFlag("--zoh", "used by --method equation-error only");
-    }
-    if (method == id::IdentifyMethod::kShooting && args.iv_lag != 0) {
-      FailFlag("--iv-lag", "used by --method equation-error only");
-    }
-    if (method == id::IdentifyMethod::kShooting && args.half_window) {
-      FailFlag("--half-window", "used by --method equation-error only");
-    }
-    if (method == id::IdentifyMethod::kEquationError && args.segment) {
-      FailFlag("--segment", "used by --method shooting only");
-    }
-    if (method == id::IdentifyMethod::kEquationError && (args.sigma_y || args.sigma_p)) {
-      FailFlag(args.sigma_y ? "--sigma-y" : "--sigma-p", "used by --method shooting only");
-    }
     request.sigma_y = sigma(args.sigma_y, "--sigma-y", "m");
     request.sigma_p = sigma(args.sigma_p, "--sigma-p", "Pa");
     request.sigma_F = sigma(args.sigma_F, "--sigma-F", "N");
-    if (args.segment) request.segment_samples = static_cast<std::size_t>(*args.segment);
+    request.segment_samples = args.segment;
     request.max_iterations = args.max_iterations;
     request.half_window = args.half_window;
     request.zoh_force = args.zoh_force;

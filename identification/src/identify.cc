@@ -17,7 +17,7 @@ namespace {
 
 /// `hint` with each "{}" replaced by `name` (the hint is text, not a format string: braces of
 /// its own stay as they are).
-std::string StartHint(std::string hint, std::string_view name) {
+std::string Hint(std::string hint, std::string_view name) {
   for (std::size_t at = hint.find("{}"); at != std::string::npos; at = hint.find("{}", at)) {
     hint.replace(at, 2, name);
     at += name.size();
@@ -37,6 +37,40 @@ std::string Join(const std::vector<std::string_view>& names) {
   std::string out;
   for (std::string_view n : names) out += (out.empty() ? "" : ", ") + std::string(n);
   return out;
+}
+
+/// The estimator settings: each used by its method only, each in its range (the checks of
+/// Validate(ShootingOptions) and Validate(EquationErrorOptions), on this request's names).
+void ValidateSettings(const IdentifyOptions& o, const IdentifyOptionNames& names) {
+  const auto at_least = [](const std::optional<int>& x, int minimum, const std::string& path) {
+    if (x && *x < minimum) {
+      throw FieldError(path, fmt::format("must be an integer >= {}", minimum), std::to_string(*x));
+    }
+  };
+  at_least(o.segment_samples, 2, names.segment_samples);
+  at_least(o.max_iterations, 1, names.max_iterations);
+  at_least(o.half_window, 2, names.half_window);
+  const auto only = [&](bool given, IdentifyMethod user, const std::string& path) {
+    if (given && o.method != user) {
+      throw FieldError(path,
+                       fmt::format("used by {} only", Hint(names.method_hint, ToString(user))));
+    }
+  };
+  only(o.zoh_force, IdentifyMethod::kEquationError, names.zoh_force);
+  only(o.instrument_lag != 0, IdentifyMethod::kEquationError, names.instrument_lag);
+  only(o.half_window.has_value(), IdentifyMethod::kEquationError, names.half_window);
+  only(o.segment_samples.has_value(), IdentifyMethod::kShooting, names.segment_samples);
+  only(o.sigma_y.has_value(), IdentifyMethod::kShooting, names.sigma_y);
+  only(o.sigma_p.has_value(), IdentifyMethod::kShooting, names.sigma_p);
+  const auto positive = [](const std::optional<double>& x, std::string_view unit,
+                           const std::string& path) {
+    if (x && !(std::isfinite(*x) && *x > 0.0)) {
+      throw FieldError(path, fmt::format("must be > 0 {}", unit), Number(*x));
+    }
+  };
+  positive(o.sigma_y, "m", names.sigma_y);
+  positive(o.sigma_p, "Pa", names.sigma_p);
+  positive(o.sigma_F, "N", names.sigma_F);
 }
 
 [[noreturn]] void FailUnknown(const std::string& path) {
@@ -72,6 +106,7 @@ std::vector<std::string> DefaultFreeParameters(IdentifyMethod m) {
 }
 
 void Validate(const IdentifyOptions& o, const IdentifyOptionNames& names) {
+  ValidateSettings(o, names);
   const std::vector<std::string> free = o.free.empty() ? DefaultFreeParameters(o.method) : o.free;
   const auto& allowed = EstimableParameters(o.method);
   for (std::size_t i = 0; i < free.size(); ++i) {
@@ -124,15 +159,12 @@ void Validate(const IdentifyOptions& o, const IdentifyOptionNames& names) {
       throw FieldError(path, fmt::format("the start value {} {} is outside [{}, {}] (give one "
                                          "inside with {})",
                                          Number(x), unit, Number(b.lower), Number(b.upper),
-                                         StartHint(names.start_hint, name)));
+                                         Hint(names.start_hint, name)));
     }
   }
   if (o.windows && (*o.windows < 0 || *o.windows == 1 || *o.windows > 100)) {
     throw FieldError(names.windows, "must be 0 (no check) or 2 ... 100",
                      std::to_string(*o.windows));
-  }
-  if (o.instrument_lag != 0 && o.method == IdentifyMethod::kShooting) {
-    throw FieldError(names.instrument_lag, "used by the equation-error method only");
   }
   if (o.instrument_lag < 0) {
     throw FieldError(names.instrument_lag, "must be an integer >= 0",
@@ -169,7 +201,7 @@ IdentifyPlan PlanIdentification(const IdentifyOptions& o, const IdentifyOptionNa
     SetShared(s, plan, o);
     s.sigma_y = o.sigma_y.value_or(s.sigma_y);
     s.sigma_p = o.sigma_p.value_or(s.sigma_p);
-    s.segment_samples = o.segment_samples.value_or(s.segment_samples);
+    if (o.segment_samples) s.segment_samples = static_cast<std::size_t>(*o.segment_samples);
   } else {
     EquationErrorOptions& e = plan.equation_error;
     SetShared(e, plan, o);

@@ -228,7 +228,7 @@ TEST(IdentifyCliTest, BadFlagsAreRejectedNamingTheFlagAndTheValue) {
        "1e+06] (give one inside with --free k=VALUE)"},
       {"--windows 1", "--windows: must be 0 (no check) or 2 ... 100 (got 1)"},
       {"--dt '1 parsec'", "--dt: '1 parsec': unknown unit \"parsec\" (expected s, ms, us or min)"},
-      {"--sigma-y '-1 mm'", "--sigma-y: '-1 mm': must be > 0 m"},
+      {"--sigma-y '-1 mm'", "--sigma-y: must be > 0 m (got -0.001)"},
       {"--segment 1", "--segment: must be an integer >= 2 (got 1)"},
       {"--half-window 20", "--half-window: used by --method equation-error only"},
       {"--zoh", "--zoh: used by --method equation-error only"},

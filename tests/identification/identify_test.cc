@@ -101,6 +101,79 @@ TEST(IdentifyTest, InvalidRequestsNameTheOptionAndTheEntry) {
       << error(o);
 }
 
+// The estimator settings are checked by the request (as `bumpless identify` needs them, before
+// the log is read): each error names the setting's path, in the caller's spelling when given.
+TEST(IdentifyTest, InvalidEstimatorSettingsNameTheirOption) {
+  const auto error = [](const IdentifyOptions& o, const IdentifyOptionNames& names) {
+    try {
+      Validate(o, names);
+    } catch (const FieldError& e) {
+      return e.path() + " | " + e.detail();
+    }
+    return std::string("valid");
+  };
+  IdentifyOptionNames flags;
+  flags.segment_samples = "--segment";
+  flags.max_iterations = "--max-iterations";
+  flags.half_window = "--half-window";
+  flags.sigma_y = "--sigma-y";
+  flags.sigma_p = "--sigma-p";
+  flags.sigma_F = "--sigma-F";
+  flags.zoh_force = "--zoh";
+  flags.instrument_lag = "--iv-lag";
+  flags.method_hint = "--method {}";
+  struct Case {
+    IdentifyMethod method;
+    void (*set)(IdentifyOptions&);
+    std::string library;  // with the default names
+    std::string renamed;  // with `flags`
+  };
+  const IdentifyMethod shooting = IdentifyMethod::kShooting;
+  const IdentifyMethod equation_error = IdentifyMethod::kEquationError;
+  const std::vector<Case> cases = {
+      {shooting, [](IdentifyOptions& o) { o.segment_samples = 1; },
+       "segment_samples | must be an integer >= 2 (got 1)",
+       "--segment | must be an integer >= 2 (got 1)"},
+      {shooting, [](IdentifyOptions& o) { o.max_iterations = 0; },
+       "max_iterations | must be an integer >= 1 (got 0)",
+       "--max-iterations | must be an integer >= 1 (got 0)"},
+      {equation_error, [](IdentifyOptions& o) { o.half_window = 1; },
+       "half_window | must be an integer >= 2 (got 1)",
+       "--half-window | must be an integer >= 2 (got 1)"},
+      {shooting, [](IdentifyOptions& o) { o.sigma_y = -1e-3; },
+       "sigma_y | must be > 0 m (got -0.001)", "--sigma-y | must be > 0 m (got -0.001)"},
+      {shooting, [](IdentifyOptions& o) { o.sigma_p = 0.0; }, "sigma_p | must be > 0 Pa (got 0)",
+       "--sigma-p | must be > 0 Pa (got 0)"},
+      {equation_error, [](IdentifyOptions& o) { o.sigma_F = std::nan(""); },
+       "sigma_F | must be > 0 N (got nan)", "--sigma-F | must be > 0 N (got nan)"},
+      {shooting, [](IdentifyOptions& o) { o.zoh_force = true; },
+       "zoh_force | used by the equation-error method only",
+       "--zoh | used by --method equation-error only"},
+      {shooting, [](IdentifyOptions& o) { o.instrument_lag = 60; },
+       "instrument_lag | used by the equation-error method only",
+       "--iv-lag | used by --method equation-error only"},
+      {shooting, [](IdentifyOptions& o) { o.half_window = 20; },
+       "half_window | used by the equation-error method only",
+       "--half-window | used by --method equation-error only"},
+      {equation_error, [](IdentifyOptions& o) { o.segment_samples = 50; },
+       "segment_samples | used by the shooting method only",
+       "--segment | used by --method shooting only"},
+      {equation_error, [](IdentifyOptions& o) { o.sigma_y = 1e-5; },
+       "sigma_y | used by the shooting method only", "--sigma-y | used by --method shooting only"},
+      {equation_error, [](IdentifyOptions& o) { o.sigma_p = 1e4; },
+       "sigma_p | used by the shooting method only", "--sigma-p | used by --method shooting only"},
+  };
+  for (const Case& c : cases) {
+    IdentifyOptions o;
+    o.method = c.method;
+    EXPECT_EQ(error(o, {}), "valid") << c.library;
+    c.set(o);
+    EXPECT_EQ(error(o, {}), c.library);
+    EXPECT_EQ(error(o, flags), c.renamed);
+    EXPECT_THROW(PlanIdentification(o), FieldError) << c.library;  // the plan refuses it too
+  }
+}
+
 TEST(IdentifyTest, ThePlanAppliesTheDefaultsTheStartAndFixedValuesAndTheTie) {
   IdentifyOptions o;
   o.bench.F_C = 20.0;

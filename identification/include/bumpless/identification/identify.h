@@ -57,36 +57,48 @@ struct IdentifyOptions {
   std::optional<int> windows;            // of the window check (0: none); default 4
   RobustLoss loss = RobustLoss::kNone;
   // Estimator settings; absent: the method's default (estimation.h).
-  std::optional<double> sigma_y;               // shooting [m]
-  std::optional<double> sigma_p;               // shooting [Pa]
-  std::optional<double> sigma_F;               // [N]
-  std::optional<std::size_t> segment_samples;  // shooting [-]
-  std::optional<int> max_iterations;           // [-]
-  std::optional<int> half_window;              // equation error, Savitzky-Golay m [-]
-  bool zoh_force = false;                      // equation error (EquationErrorOptions)
-  int instrument_lag = 0;                      // equation error [samples]
+  std::optional<double> sigma_y;       // shooting [m]
+  std::optional<double> sigma_p;       // shooting [Pa]
+  std::optional<double> sigma_F;       // [N]
+  std::optional<int> segment_samples;  // shooting, >= 2 [samples]
+  std::optional<int> max_iterations;   // >= 1 [-]
+  std::optional<int> half_window;      // equation error, Savitzky-Golay m >= 2 [samples]
+  bool zoh_force = false;              // equation error (EquationErrorOptions)
+  int instrument_lag = 0;              // equation error [samples]
   std::stop_token stop;  // a stop request ends the estimation (the methods' options' `stop`)
 };
 
 /// The names the errors give the options (paths "<free>[i]", "<start>.NAME", "<fixed>.NAME",
-/// "<bounds>.NAME", "<windows>", "<instrument_lag>").
+/// "<bounds>.NAME", and the setting's name for the others). One table a caller fills with its own
+/// spelling, e.g. the CLI's flags.
 struct IdentifyOptionNames {
   std::string free = "free";
   std::string start = "start";
   std::string fixed = "fixed";
   std::string bounds = "bounds";
   std::string windows = "windows";
-  std::string instrument_lag = "instrument_lag";
+  std::string sigma_y = "sigma_y";
+  std::string sigma_p = "sigma_p";
+  std::string sigma_F = "sigma_F";
+  std::string segment_samples = "segment_samples";
+  std::string max_iterations = "max_iterations";
+  std::string half_window = "half_window";
   std::string zoh_force = "zoh_force";
+  std::string instrument_lag = "instrument_lag";
   /// How to give parameter NAME a start value, "{}" standing for NAME.
   std::string start_hint = "start['{}']";
+  /// How to choose method NAME ("shooting", "equation-error"), "{}" standing for NAME: the
+  /// errors of a setting the other method uses say "used by <method_hint> only".
+  std::string method_hint = "the {} method";
 };
 
-/// @throws FieldError (paths above) for an unknown, not estimable or twice-listed free
-/// parameter; a start value of a parameter that is not free; a fixed value of an unknown or
-/// free parameter; bounds of an unknown or not free parameter, not finite, lower >= upper, or
+/// @throws FieldError (paths above) for a setting the other method uses (sigma_y, sigma_p,
+/// segment_samples: shooting; half_window, zoh_force, instrument_lag: equation error); a
+/// segment_samples < 2, max_iterations < 1, half_window < 2, or a sigma not finite and > 0; an
+/// unknown, not estimable or twice-listed free parameter; a start value of a parameter that is
+/// not free; a fixed value of an unknown or free parameter; bounds of an unknown or not free parameter, not finite, lower >= upper, or
 /// the start value outside; windows not 0 or 2 ... 100; an instrument lag < 0, inside the
-/// filter windows (< 2 m + 3, 4 m + 6 with zoh_force), or with the shooting method.
+/// filter windows (< 2 m + 3, 4 m + 6 with zoh_force).
 void Validate(const IdentifyOptions& o, const IdentifyOptionNames& names = {});
 
 /// Where a parameter that is not free got its value.
