@@ -63,7 +63,7 @@ include(CMakeDependentOption)
 option(BUMPLESS_BUILD_COMMISSIONING
   "Build bumpless::commissioning (the commissioning pipeline; needs optim and identification; fmt)" ON)
 cmake_dependent_option(BUMPLESS_BUILD_IO
-  "Build bumpless::io, the file boundary (log, scenario, grid readers: matio, toml++; needs commissioning)"
+  "Build bumpless::io, the file boundary (log, scenario, grid readers: matio, loaded at run time; toml++; needs commissioning)"
   ON "BUMPLESS_BUILD_COMMISSIONING" OFF)
 option(BUMPLESS_BUILD_APPS
   "Build the bumpless program (CLI11, toml++, nlohmann_json, fmt, OpenSSL; needs optim, identification and commissioning)" ON)
@@ -142,6 +142,30 @@ if(BUMPLESS_BUILD_IDENTIFICATION)
 endif()
 if(BUMPLESS_BUILD_IO)
   pkg_check_modules(MATIO REQUIRED IMPORTED_TARGET matio)
+  # bumpless_io does not link matio (with HDF5, curl and a TLS stack behind it, it cost every
+  # command 32 shared objects at start-up): it loads the library at the first MAT read
+  # (apps/io/src/matio_library.h) by the SONAME of the file pkg-config gives, then by its path.
+  set(BUMPLESS_MATIO_FILE "")
+  foreach(library IN LISTS MATIO_LINK_LIBRARIES)
+    if(library MATCHES "/libmatio[^/]*\\.so")
+      set(BUMPLESS_MATIO_FILE "${library}")
+      break()
+    endif()
+  endforeach()
+  if(BUMPLESS_MATIO_FILE STREQUAL "")
+    message(FATAL_ERROR "matio: no shared library libmatio.so among pkg-config's libraries"
+      " (${MATIO_LINK_LIBRARIES}); bumpless_io loads it at run time (Debian: libmatio-dev)")
+  endif()
+  execute_process(COMMAND "${CMAKE_OBJDUMP}" -p "${BUMPLESS_MATIO_FILE}"
+    OUTPUT_VARIABLE matio_headers RESULT_VARIABLE matio_result ERROR_QUIET)
+  if(NOT matio_result EQUAL 0 OR NOT matio_headers MATCHES "SONAME +([^ \t\r\n]+)")
+    message(FATAL_ERROR "matio: cannot read the SONAME of ${BUMPLESS_MATIO_FILE}"
+      " (`${CMAKE_OBJDUMP} -p`: ${matio_result})")
+  endif()
+  set(BUMPLESS_MATIO_SONAME "${CMAKE_MATCH_1}")
+  get_filename_component(matio_directory "${BUMPLESS_MATIO_FILE}" DIRECTORY)
+  set(BUMPLESS_MATIO_FILE "${matio_directory}/${BUMPLESS_MATIO_SONAME}")
+  message(STATUS "bumpless: MAT files are read through ${BUMPLESS_MATIO_SONAME}, loaded at run time")
 endif()
 if(BUMPLESS_BUILD_IDENTIFICATION OR BUMPLESS_BUILD_COMMISSIONING OR BUMPLESS_BUILD_APPS)
   find_package(fmt ${BUMPLESS_FMT_VERSION} REQUIRED CONFIG)

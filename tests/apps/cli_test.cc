@@ -1,5 +1,6 @@
 // Runs the real `bumpless` executable (BUMPLESS_EXECUTABLE) and checks exit statuses and
 // messages.
+#include <cstdlib>
 #include <filesystem>
 #include <optional>
 #include <string>
@@ -40,6 +41,25 @@ TEST(CliTest, HelpExplainsEveryOptionWithUnits) {
   r = Bumpless(dir, "--version");
   EXPECT_EQ(r.status, 0);
   EXPECT_THAT(r.out, StartsWith("0."));
+}
+
+// Issue 15, deliver 6: the program does not link matio, whose HDF5 brings curl, GnuTLS, libssl,
+// Kerberos, LDAP and SASL (32 shared objects, about 11 ms of CPU at every start). The dynamic
+// loader lists every object it would map (LD_TRACE_LOADED_OBJECTS, what ldd runs); the MAT
+// reader loads libmatio at its first read, which IdentifyCliTest's MAT files exercise through
+// this program.
+TEST(CliTest, StartUpLoadsNoMatioHdf5OrTls) {
+  TempDir dir;
+  const std::string listing = (dir / "loaded.txt").string();
+  const std::string command = "LD_TRACE_LOADED_OBJECTS=1 " + testing::Quote(BUMPLESS_EXECUTABLE) +
+                              " >" + testing::Quote(listing);
+  ASSERT_EQ(std::system(command.c_str()), 0);
+  const std::string loaded = ReadText(listing);
+  ASSERT_THAT(loaded, HasSubstr("libstdc++")) << "the loader lists the shared objects";
+  for (const char* library :
+       {"libmatio", "libhdf5", "libcurl", "libgnutls", "libssl.", "libkrb5", "libldap"}) {
+    EXPECT_THAT(loaded, ::testing::Not(HasSubstr(library))) << library << " at start-up";
+  }
 }
 
 TEST(CliTest, BadFlagsExitTwo) {

@@ -59,7 +59,8 @@ if(BUMPLESS_FUZZ)
     ${PROJECT_SOURCE_DIR}/apps/io/src/verification_boxes.cc
     ${PROJECT_SOURCE_DIR}/identification/src/log.cc
     ${PROJECT_SOURCE_DIR}/apps/io/src/text_log.cc
-    ${PROJECT_SOURCE_DIR}/apps/io/src/mat_log.cc)
+    ${PROJECT_SOURCE_DIR}/apps/io/src/mat_log.cc
+    ${PROJECT_SOURCE_DIR}/apps/io/src/matio_library.cc)
   foreach(owner bumpless_io bumpless_identification bumpless_commissioning)
     target_include_directories(bumpless_fuzz_readers PUBLIC
       $<TARGET_PROPERTY:${owner},INTERFACE_INCLUDE_DIRECTORIES>)
@@ -67,7 +68,12 @@ if(BUMPLESS_FUZZ)
   target_include_directories(bumpless_fuzz_readers PRIVATE ${PROJECT_SOURCE_DIR}/apps/io/src)
   target_link_libraries(bumpless_fuzz_readers
     PUBLIC bumpless::core bumpless::optim
-    PRIVATE fmt::fmt tomlplusplus::tomlplusplus PkgConfig::MATIO bumpless_warnings)
+    PRIVATE fmt::fmt tomlplusplus::tomlplusplus ${CMAKE_DL_LIBS} bumpless_warnings)
+  # As bumpless_io: matio's headers, the library loaded at the first MAT read.
+  target_include_directories(bumpless_fuzz_readers PRIVATE
+    $<TARGET_PROPERTY:PkgConfig::MATIO,INTERFACE_INCLUDE_DIRECTORIES>)
+  target_compile_definitions(bumpless_fuzz_readers PRIVATE
+    BUMPLESS_MATIO_SONAME="${BUMPLESS_MATIO_SONAME}" BUMPLESS_MATIO_FILE="${BUMPLESS_MATIO_FILE}")
   set(fuzz_readers bumpless_fuzz_readers)
 else()
   set(fuzz_readers bumpless::identification bumpless::io)

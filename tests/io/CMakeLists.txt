@@ -12,3 +12,9 @@ bumpless_add_test(io_config_test
   SOURCES config_test.cc
   LIBRARIES bumpless::io)
 target_include_directories(io_config_test PRIVATE ${PROJECT_SOURCE_DIR}/tests/apps)
+
+# libmatio loaded at the first MAT read (issue 15, start-up): linked with bumpless::io and not
+# matio, as the `bumpless` program is; checks /proc/self/maps before and after a read.
+bumpless_add_test(io_mat_loading_test
+  SOURCES mat_loading_test.cc
+  LIBRARIES bumpless::io)

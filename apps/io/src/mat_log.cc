@@ -1,4 +1,5 @@
-// MATLAB MAT-file reader (v4, v5 and v7.3 through matio).
+// MATLAB MAT-file reader (v4, v5 and v7.3 through matio, loaded at the first read:
+// matio_library.h).
 #include <sys/stat.h>
 
 #include <algorithm>
@@ -17,6 +18,7 @@
 #include "bumpless/core/bounded_read.h"
 #include "bumpless/core/validation.h"
 #include "bumpless/io/log_reader.h"
+#include "matio_library.h"
 
 namespace bumpless::io {
 namespace {
@@ -28,11 +30,15 @@ using identification::ChannelUnitDef;
 using identification::PutOnUniformGrid;
 using identification::ValidateLog;
 
+using detail::MatioFunctions;
+
 struct MatCloser {
-  void operator()(mat_t* m) const { Mat_Close(m); }
+  decltype(MatioFunctions::close) close;
+  void operator()(mat_t* m) const { close(m); }
 };
 struct VarFreer {
-  void operator()(matvar_t* v) const { Mat_VarFree(v); }
+  decltype(MatioFunctions::var_free) var_free;
+  void operator()(matvar_t* v) const { var_free(v); }
 };
 
 template <typename S>
@@ -43,11 +49,12 @@ void CopyAs(const void* data, std::size_t n, std::vector<double>& out) {
 }
 
 // The name of the file's only real numeric matrix (rows and columns > 1). @throws LogError.
-std::string OnlyMatrix(mat_t* mat, const std::string& path) {
+std::string OnlyMatrix(const MatioFunctions& matio, mat_t* mat, const std::string& path) {
   std::vector<std::string> found, all;
-  Mat_Rewind(mat);
+  matio.rewind(mat);
   while (true) {
-    std::unique_ptr<matvar_t, VarFreer> info(Mat_VarReadNextInfo(mat));
+    std::unique_ptr<matvar_t, VarFreer> info(matio.var_read_next_info(mat),
+                                             VarFreer{matio.var_free});
     if (!info) break;
     if (info->name == nullptr) continue;
     all.emplace_back(info->name);
@@ -59,7 +66,7 @@ std::string OnlyMatrix(mat_t* mat, const std::string& path) {
       found.emplace_back(info->name);
     }
   }
-  Mat_Rewind(mat);
+  matio.rewind(mat);
   auto join = [](const std::vector<std::string>& v) {
     std::string out;
     for (const std::string& s : v) out += (out.empty() ? "" : ", ") + s;
@@ -145,17 +152,20 @@ Log ReadMatLog(const std::string& path, const MatReadOptions& options) {
     throw LogError(fmt::format("{}: larger than the limit of {} (raise it with {})", path,
                                DescribeBytes(options.max_bytes), options.max_bytes_name));
   }
-  std::unique_ptr<mat_t, MatCloser> mat(Mat_Open(path.c_str(), MAT_ACC_RDONLY));
+  const MatioFunctions& matio = detail::Matio(path);
+  std::unique_ptr<mat_t, MatCloser> mat(matio.open(path.c_str(), MAT_ACC_RDONLY),
+                                        MatCloser{matio.close});
   if (!mat) throw LogError(fmt::format("{}: cannot open as a MAT file", path));
   Log log;
   log.source = path;
   log.mat = true;
   // Variables read once each (a matrix may feed several channels).
-  std::map<std::string, std::unique_ptr<matvar_t, VarFreer>> vars;
+  using Variable = std::unique_ptr<matvar_t, VarFreer>;
+  std::map<std::string, Variable> vars;
   std::string matrix = options.matrix;
   for (MatVariableMapping m : options.variables) {
     if (m.variable.empty()) {
-      if (matrix.empty()) matrix = OnlyMatrix(mat.get(), path);
+      if (matrix.empty()) matrix = OnlyMatrix(matio, mat.get(), path);
       m.variable = matrix;
     }
     const Channel c = *ChannelFromName(m.channel);
@@ -167,9 +177,9 @@ Log ReadMatLog(const std::string& path, const MatReadOptions& options) {
     if (it == vars.end()) {
       // The declared size first: a small (compressed) file must not make matio allocate more
       // than the limit.
-      std::unique_ptr<matvar_t, VarFreer> info(Mat_VarReadInfo(mat.get(), m.variable.c_str()));
+      Variable info(matio.var_read_info(mat.get(), m.variable.c_str()), VarFreer{matio.var_free});
       if (info) {
-        std::size_t bytes = std::max<std::size_t>(Mat_SizeOf(info->data_type), 1);
+        std::size_t bytes = std::max<std::size_t>(matio.size_of(info->data_type), 1);
         bool fits = info->rank >= 0;
         for (int d = 0; fits && d < info->rank; ++d) {
           const std::size_t dim = info->dims[d];
@@ -183,7 +193,7 @@ Log ReadMatLog(const std::string& path, const MatReadOptions& options) {
                           path, label, DescribeBytes(options.max_bytes), options.max_bytes_name));
         }
       }
-      std::unique_ptr<matvar_t, VarFreer> read(Mat_VarRead(mat.get(), m.variable.c_str()));
+      Variable read(matio.var_read(mat.get(), m.variable.c_str()), VarFreer{matio.var_free});
       if (!read) {
         throw LogError(
             fmt::format("{}: {}: missing required variable '{}'", path, label, m.variable));
