@@ -343,6 +343,10 @@ IpoptSolveResult SolveWithIpopt(SmoothBoxProblem& problem, const std::vector<dou
       ok &= app->Options()->SetIntegerValue("acceptable_iter", settings.acceptable_iterations);
       ok &= app->Options()->SetStringValue("fixed_variable_treatment", "make_parameter");
       ok &= app->Options()->SetStringValue("honor_original_bounds", "yes");
+      if (settings.adaptive_mu) {
+        ok &= app->Options()->SetStringValue("mu_strategy", "adaptive");
+        ok &= app->Options()->SetNumericValue("mu_init", settings.mu_init);
+      }
       Ipopt::ApplicationReturnStatus status =
           ok ? app->Initialize(std::string()) : Ipopt::Invalid_Option;
       if (status == Ipopt::Solve_Succeeded) {

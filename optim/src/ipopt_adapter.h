@@ -87,6 +87,12 @@ struct IpoptSettings {
   double max_cpu_time = 30.0;          // CPU-time limit [s] of each of the two solves, checked
                                        // by the adapter once per iteration (3.11 has no
                                        // wall-time limit)
+  // Barrier parameter update: false keeps Ipopt's default (mu_strategy monotone, mu_init 0.1);
+  // true selects mu_strategy adaptive starting from mu_init. Adaptive lowers mu as fast as the
+  // iterates allow, which on the T_res sub-problems (a tight bound attained at interior
+  // points) takes a quarter fewer iterations (verifier_residual.cc).
+  bool adaptive_mu = false;
+  double mu_init = 0.1;  // initial barrier parameter (mu_init) [1]
 };
 
 struct IpoptSolveResult {

@@ -571,7 +571,16 @@ ConvergenceVerification VerifyConvergenceBound(const ResidualBox& box,
   out.margin_v = kInf;
   std::mt19937_64 rng(options.seed);
   std::uniform_real_distribution<double> unit(0.0, 1.0);
-  const detail::IpoptSettings settings = SettingsOf(options);
+  // The eliminated formulation (verify's) with the adaptive barrier update from mu_init 0.01:
+  // on the shipped boxes `bumpless verify` 2.81 -> 2.42 s CPU, every verdict the same
+  // (verify_verdicts_test); its worst points are other points where the bound is as tight. The
+  // 7 + N variable formulation (a test's reference) keeps Ipopt's monotone default: adaptive
+  // made it slower (verifier_test's EliminatedAndVariableWeights... 1.14 -> 1.70 s CPU).
+  detail::IpoptSettings settings = SettingsOf(options);
+  if (options.weights == WeightFormulation::kEliminated) {
+    settings.adaptive_mu = true;
+    settings.mu_init = 0.01;
+  }
   const int n = kFirstWeight + setup.intervals;
 
   struct Candidate {
