@@ -16,6 +16,7 @@ bumpless_add_module(bumpless_core core
     src/friction.cc
     src/metrics.cc
     src/policy_comparison.cc
+    src/switch_floor.cc
     src/switch_trace.cc
     src/program.cc
     src/residual.cc

@@ -102,9 +102,9 @@ int RunCompare(const CompareFlags& flags, std::ostream& out, std::ostream& err) 
           verdict =
               "no bumpless claim: the residual motion does not come to rest as the model "
               "predicts";
-        } else if (r.switch_back && r.switch_to_force) {
+        } else if (r.switch_back && r.switch_to_force_excess) {
           if (r.switch_back->force_deviation > F_tol) verdict += " (switch back)";
-          if (r.switch_to_force->force_deviation > F_tol) verdict += " (switch to force)";
+          if (*r.switch_to_force_excess > F_tol) verdict += " (switch to force, above its floor)";
         }
         if (r.all_feasible && !*r.all_feasible) verdict += " (a dead zone was infeasible: capped)";
       }

@@ -48,6 +48,10 @@ PolicyRun Run(const Scenario& base, const std::string& name, const SwitchingOpti
   if (r.ok()) {
     run.switch_back = WorstSwitch(r.switches, Mode::kPosition);
     run.switch_to_force = WorstSwitch(r.switches, Mode::kForce);
+    if (const std::optional<ToForceExcess> x = WorstToForceExcess(s, r)) {
+      run.switch_to_force_floor = x->floor;
+      run.switch_to_force_excess = x->excess;
+    }
     run.all_feasible = feasible;
   }
   run.switches = r.switches;
@@ -62,8 +66,9 @@ std::optional<double> PolicyRun::peak_force_deviation() const {
 }
 
 bool PolicyRun::WithinTolerance(double F_tol) const {
-  const std::optional<double> peak = peak_force_deviation();
-  return status == SimulationStatus::kCompleted && residual_rests && peak && *peak <= F_tol;
+  return status == SimulationStatus::kCompleted && residual_rests && switch_back &&
+         switch_to_force_excess && switch_back->force_deviation <= F_tol &&
+         *switch_to_force_excess <= F_tol;
 }
 
 std::vector<PhaseFriction> AnalysePhaseFriction(const Scenario& s) {

@@ -1,6 +1,7 @@
 #include "problem.h"
 
 #include "bumpless/core/dead_zone.h"
+#include "bumpless/core/switch_floor.h"
 
 #include <algorithm>
 #include <chrono>
@@ -312,6 +313,7 @@ void TuningProblem::ScoreScenario(std::size_t s, const Run& run, ScenarioReport&
   switch_indices.assign(static_cast<std::size_t>(phases_), -1);
   rep.peaks.assign(static_cast<std::size_t>(phases_), 0.0);
   rep.entry_peaks.assign(static_cast<std::size_t>(phases_), 0.0);
+  rep.entry_floors.assign(static_cast<std::size_t>(phases_), 0.0);
   for (const DeadZoneDecision& d : r.dead_zones) {
     if (d.phase >= 0 && d.phase < phases_) widths[static_cast<std::size_t>(d.phase)] = d.width;
   }
@@ -320,6 +322,8 @@ void TuningProblem::ScoreScenario(std::size_t s, const Run& run, ScenarioReport&
     if (e.phase < 0 || e.phase >= phases_) continue;
     if (e.to == Mode::kForce) {
       rep.entry_peaks[static_cast<std::size_t>(e.phase)] = e.peak_force_deviation;
+      rep.entry_floors[static_cast<std::size_t>(e.phase)] =
+          HoldRippleFloor(sc.plant, sc.controller.Ts, y_sp_[static_cast<std::size_t>(e.phase)], e);
       continue;
     }
     rep.peaks[static_cast<std::size_t>(e.phase)] = e.peak_force_deviation;
@@ -559,11 +563,14 @@ DeadZoneSearchResult TuningProblem::SearchMinimalWidths(const ControllerOptions&
         reports[s].push_back(rep);
         continue;
       }
-      for (const SwitchEvent& e : cp.switches()) {
-        if (e.phase == p && e.to == Mode::kForce) rep.entry_peak = e.peak_force_deviation;
-      }
-      rep.entry_within = rep.entry_peak <= sc.switching.F_tol;
       const double y_sp = y_sp_[static_cast<std::size_t>(p)];
+      for (const SwitchEvent& e : cp.switches()) {
+        if (e.phase == p && e.to == Mode::kForce) {
+          rep.entry_peak = e.peak_force_deviation;
+          rep.entry_floor = HoldRippleFloor(sc.plant, Ts, y_sp, e);
+        }
+      }
+      rep.entry_within = rep.entry_peak - rep.entry_floor <= sc.switching.F_tol;
       const AnalyticDeadZoneModel m =
           PrepareAnalyticDeadZone(model, sc.controller, sc.switching, y_sp);
       const State& x = cp.state();

@@ -1,6 +1,7 @@
 #include "bumpless/optim/simulation_check.h"
 
 #include "bumpless/core/policy_comparison.h"
+#include "bumpless/core/switch_floor.h"
 
 #include <algorithm>
 #include <cmath>
@@ -57,10 +58,13 @@ std::vector<SimulationCheckRow> CheckAgainstSimulation(const SimulationCheckOpti
         }
         const std::optional<SwitchPeaks> back = WorstSwitch(r.switches, Mode::kPosition);
         const std::optional<SwitchPeaks> to_force = WorstSwitch(r.switches, Mode::kForce);
-        row.measured = r.ok() && back && to_force;
+        const std::optional<ToForceExcess> excess = WorstToForceExcess(s, r);
+        row.measured = r.ok() && back && to_force && excess;
         if (row.measured) {
           row.peak = back->force_deviation;
           row.peak_to_force = to_force->force_deviation;
+          row.floor_to_force = excess->floor;
+          row.excess_to_force = excess->excess;
         }
         rows.push_back(std::move(row));
       }

@@ -271,7 +271,8 @@ void FillResultAt(TuneResult& r, const TuningProblem& problem, const Outcome& o,
       d.tuned_width = o.widths[s][static_cast<std::size_t>(p)];
       d.peak = o.scenarios[s].peaks[static_cast<std::size_t>(p)];
       d.entry_peak = o.scenarios[s].entry_peaks[static_cast<std::size_t>(p)];
-      d.entry_within = d.entry_peak <= problem.scenarios()[s].switching.F_tol;
+      d.entry_floor = o.scenarios[s].entry_floors[static_cast<std::size_t>(p)];
+      d.entry_within = d.entry_peak - d.entry_floor <= problem.scenarios()[s].switching.F_tol;
       r.dead_zones.push_back(std::move(d));
     }
   }

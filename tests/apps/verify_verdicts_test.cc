@@ -20,8 +20,7 @@ std::vector<std::string> Verdicts(const std::string& text) {
   const std::regex section("^T_res bound: (.*)$");
   const std::regex residual("^(\\S+) +(sampled|paper) +(holds|falsified|inconclusive) ");
   const std::regex kappa("^peak_gains +(holds|falsified|inconclusive) ");
-  const std::regex simulation(
-      "^ +(\\S+) +(\\S+) +\\S+ (sampled|paper) .* (within F_tol|exceeds F_tol)$");
+  const std::regex simulation("^ +(\\S+) +(\\S+) +\\S+ (sampled|paper) .* (within|exceeds F_tol)$");
   std::vector<std::string> out;
   std::istringstream in(text);
   std::string line, bound;
@@ -76,8 +75,10 @@ TEST(VerifyVerdictsTest, EveryVerdictOfVerifyMutationsIsPinned) {
       "kappa | holds",
       "simulation | 1000 | 0.50 | sampled | exceeds F_tol",
       "simulation | 1000 | 0.50 | paper | exceeds F_tol",
-      "simulation | 1000 | 2.00 | sampled | exceeds F_tol",
-      "simulation | 1000 | 2.00 | paper | exceeds F_tol",
+      // The switches to force judged by their excess over the hold-ripple floor
+      // (core/switch_floor.h): at zeta = 2 the 1.62 N peaks are within F_tol above it.
+      "simulation | 1000 | 2.00 | sampled | within",
+      "simulation | 1000 | 2.00 | paper | within",
       "simulation | 1e+04 | 0.50 | sampled | exceeds F_tol",
       "simulation | 1e+04 | 0.50 | paper | exceeds F_tol",
       "simulation | 1e+04 | 2.00 | sampled | exceeds F_tol",

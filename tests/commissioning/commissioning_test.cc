@@ -13,6 +13,7 @@
 #include <limits>
 #include <stdexcept>
 #include <memory>
+#include <optional>
 #include <stop_token>
 #include <string>
 #include <variant>
@@ -26,6 +27,7 @@
 #include "bumpless/commissioning/verification.h"
 #include "bumpless/core/program.h"
 #include "bumpless/core/simulator.h"
+#include "bumpless/core/switch_floor.h"
 #include "bumpless/core/thread_pool.h"
 #include "bumpless/identification/log.h"
 #include "bumpless/optim/simulation_check.h"
@@ -425,6 +427,16 @@ TEST(SimulationCheckTest, VerifysGridSimulatesTheScenariosValve) {
   const SimulationResult direct = Simulate(s);
   ASSERT_TRUE(direct.ok()) << direct.message;
   EXPECT_EQ(valved[0].peak, WorstSwitch(direct.switches, Mode::kPosition)->force_deviation);
+  // The switches to force by their excess over the hold-ripple floor (core/switch_floor.h), as
+  // compare and commission judge them; the row is within when both directions are.
+  const std::optional<ToForceExcess> excess = WorstToForceExcess(s, direct);
+  ASSERT_TRUE(excess);
+  EXPECT_EQ(valved[0].peak_to_force, WorstSwitch(direct.switches, Mode::kForce)->force_deviation);
+  EXPECT_EQ(valved[0].floor_to_force, excess->floor);
+  EXPECT_EQ(valved[0].excess_to_force, excess->excess);
+  EXPECT_GT(valved[0].floor_to_force, 0.0);
+  EXPECT_EQ(valved[0].within(),
+            valved[0].peak <= valved[0].F_tol && excess->excess <= valved[0].F_tol);
   EXPECT_NE(valved[0].peak, static_valve[0].peak);
   EXPECT_NE(valved[0].widths, static_valve[0].widths);
   std::printf(
@@ -432,6 +444,29 @@ TEST(SimulationCheckTest, VerifysGridSimulatesTheScenariosValve) {
       "150 Hz valve, %.4g N static; widths %.4g s vs %.4g s\n",
       kTrueK, valved[0].peak, static_valve[0].peak, valved[0].widths.front(),
       static_valve[0].widths.front());
+}
+
+// A simulation-check row is within when its switch-back peak and its switches' to force excess
+// over their floor are: a to-force peak 1.5 F_tol above its floor is not, one 0.999 F_tol above
+// it is, however large the peak itself.
+TEST(SimulationCheckTest, ARowJudgesTheSwitchToForceByItsExcessOverItsFloor) {
+  optim::SimulationCheckRow row;
+  row.measured = true;
+  row.F_tol = 1.0;
+  row.peak = 0.5;
+  row.floor_to_force = 2.5;
+  row.peak_to_force = 2.5 + 0.999;
+  row.excess_to_force = 0.999;
+  EXPECT_TRUE(row.within());
+  row.peak_to_force = 2.5 + 1.5;
+  row.excess_to_force = 1.5;
+  EXPECT_FALSE(row.within());
+  row.excess_to_force = 0.5;
+  row.peak = 1.001;  // the switch back has no floor
+  EXPECT_FALSE(row.within());
+  row.peak = 0.5;
+  row.measured = false;
+  EXPECT_FALSE(row.within());
 }
 
 TEST(IpoptVerificationTest, TheBoxesCoverAnIdentifiedValveBandwidth) {

@@ -13,6 +13,7 @@
 #include "bumpless/core/integrator.h"
 #include "bumpless/core/policy_comparison.h"
 #include "bumpless/core/simulator.h"
+#include "bumpless/core/switch_floor.h"
 
 namespace bumpless {
 namespace {
@@ -170,6 +171,94 @@ TEST(PolicyComparisonTest, AStopRequestCancelsEveryRunAndClaimsNoPeak) {
     EXPECT_FALSE(p.peak_force_deviation()) << p.name;
     EXPECT_FALSE(p.all_feasible) << p.name;
     EXPECT_FALSE(p.WithinTolerance(1e9)) << p.name;
+  }
+}
+
+// The hold-ripple floor of a switch to force (switch_floor.h): Kh(y_sp) |a| Ts^2 / 16 with
+// Kh = beta S^2 (1/V1 + 1/V2) written out here from the chambers' volumes, |a| the expected
+// acceleration's lower bound; none for a switch back. 0.99 N per m/s^2 at y_sp = 50 mm on the
+// default bench (the figure its header quotes).
+TEST(SwitchFloorTest, TheFloorIsTheHoldRippleAtTheHeldPosition) {
+  const PlantParams p = DefaultScenario().plant;
+  const double Ts = 1e-3, y_sp = 0.05;
+  const double V1 = p.V0 + p.S * y_sp, V2 = p.V0 - p.S * y_sp;
+  const double Kh = p.beta * p.S * p.S * (1.0 / V1 + 1.0 / V2);  // [N/m]
+  SwitchEvent e;
+  e.to = Mode::kForce;
+  e.peak_acceleration = 2.0;
+  e.acceleration_jump = 0.5;
+  EXPECT_NEAR(HoldRippleFloor(p, Ts, y_sp, e), Kh * 1.5 * Ts * Ts / 16.0, 1e-12);
+  EXPECT_NEAR(HoldRippleFloor(p, Ts, y_sp, e) / 1.5, 0.99, 0.005);
+  // An acceleration the switch itself causes raises the peak, not the floor.
+  e.acceleration_jump = 2.5;
+  EXPECT_EQ(HoldRippleFloor(p, Ts, y_sp, e), 0.0);
+  // Half the period, a quarter of the floor.
+  e.acceleration_jump = 0.5;
+  EXPECT_NEAR(HoldRippleFloor(p, Ts / 2.0, y_sp, e), HoldRippleFloor(p, Ts, y_sp, e) / 4.0, 1e-12);
+  e.to = Mode::kPosition;
+  EXPECT_EQ(HoldRippleFloor(p, Ts, y_sp, e), 0.0);
+}
+
+// PolicyRun::WithinTolerance judges a switch back by its peak and a switch to force by its
+// excess over its floor: a to-force peak 1.5 F_tol above its floor fails, one just under F_tol
+// above it passes, whatever the peak itself; a switch back has no floor.
+TEST(PolicyRunTest, ASwitchToForceIsJudgedByItsExcessOverItsFloor) {
+  const double F_tol = 1.0;
+  PolicyRun r;
+  r.status = SimulationStatus::kCompleted;
+  r.switch_back = SwitchPeaks{2, 0.5, 0.0, 0.0, 0.0, 0.0};
+  r.switch_to_force = SwitchPeaks{2, 3.4, 0.0, 0.0, 0.0, 0.0};
+  r.switch_to_force_floor = 2.5;
+  r.switch_to_force_excess = 3.4 - 2.5;
+  EXPECT_TRUE(r.WithinTolerance(F_tol));
+  r.switch_to_force->force_deviation = 2.5 + 0.999 * F_tol;
+  r.switch_to_force_excess = 0.999 * F_tol;
+  EXPECT_TRUE(r.WithinTolerance(F_tol));
+  r.switch_to_force->force_deviation = 2.5 + 1.5 * F_tol;
+  r.switch_to_force_excess = 1.5 * F_tol;
+  EXPECT_FALSE(r.WithinTolerance(F_tol));
+  // The switch back: its peak as it is.
+  r.switch_to_force_excess = 0.5;
+  r.switch_back->force_deviation = 1.001 * F_tol;
+  EXPECT_FALSE(r.WithinTolerance(F_tol));
+  r.switch_back->force_deviation = 0.999 * F_tol;
+  EXPECT_TRUE(r.WithinTolerance(F_tol));
+  // Unknown excess (an incomplete window): no claim.
+  r.switch_to_force_excess.reset();
+  EXPECT_FALSE(r.WithinTolerance(F_tol));
+}
+
+// ComparePolicies fills the excess from the run's own switches: the largest peak - floor over
+// the switches to force, each at its phase's y_sp (recomputed here from the program), and the
+// verdict flips exactly where F_tol crosses the larger of the switch-back peak and that excess.
+TEST(PolicyComparisonTest, TheExcessIsTheRunsLargestPeakAboveItsFloor) {
+  const Scenario s = DefaultScenario();
+  const std::vector<double> y_sp = ForcePhasePositions(s.program);
+  for (const PolicyRun& r : ComparePolicies(s)) {
+    ASSERT_EQ(r.status, SimulationStatus::kCompleted) << r.name;
+    ASSERT_TRUE(r.switch_to_force_excess && r.switch_to_force_floor && r.switch_back) << r.name;
+    double excess = -1e300, floor = 0.0;
+    int count = 0;
+    for (const SwitchEvent& e : r.switches) {
+      if (e.to != Mode::kForce) continue;
+      ++count;
+      const double f =
+          HoldRippleFloor(s.plant, s.controller.Ts, y_sp.at(static_cast<std::size_t>(e.phase)), e);
+      EXPECT_GT(f, 0.0) << r.name << ": the sine accelerates the load";
+      EXPECT_LT(f, e.peak_force_deviation) << r.name;
+      if (e.peak_force_deviation - f > excess) {
+        excess = e.peak_force_deviation - f;
+        floor = f;
+      }
+    }
+    ASSERT_EQ(count, 2) << r.name;
+    EXPECT_DOUBLE_EQ(*r.switch_to_force_excess, excess) << r.name;
+    EXPECT_DOUBLE_EQ(*r.switch_to_force_floor, floor) << r.name;
+    EXPECT_LT(excess, r.switch_to_force->force_deviation) << r.name;
+    const double worst = std::max(r.switch_back->force_deviation, excess);
+    EXPECT_TRUE(r.residual_rests) << r.name << ": frictionless";
+    EXPECT_TRUE(r.WithinTolerance(worst * (1.0 + 1e-12))) << r.name;
+    EXPECT_FALSE(r.WithinTolerance(worst * (1.0 - 1e-9))) << r.name;
   }
 }
 

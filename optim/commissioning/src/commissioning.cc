@@ -626,16 +626,9 @@ CommissionRun RunCommissioning(const CommissioningOptions& options, const id::Lo
 // Specification.
 
 double PositionToForceFloor(const CommissionRun& run, const SwitchEvent& e) {
+  if (!run.program) return 0.0;
   const Scenario& s = run.program_scenario;
-  if (!run.program || e.phase < 0 ||
-      static_cast<std::size_t>(e.phase) >= run.program->dead_zones.size()) {
-    return 0.0;
-  }
-  const double y_sp = run.program->dead_zones[static_cast<std::size_t>(e.phase)].y_sp;
-  const double Kh = VelocityPressureGain(s.plant, y_sp) * s.plant.S;  // [N/m]
-  const double a = std::max(0.0, e.peak_acceleration - e.acceleration_jump);
-  const double Ts = s.controller.Ts;
-  return Kh * a * Ts * Ts / 16.0;
+  return HoldRippleFloor(s.plant, s.controller.Ts, PhasePosition(s, *run.program, e.phase), e);
 }
 
 std::vector<CriterionResult> CheckSpecification(const CommissionRun& run) {
@@ -680,18 +673,13 @@ std::vector<CriterionResult> CheckSpecification(const CommissionRun& run) {
       c.pass = c.evaluated && w->force_deviation <= c.limit;
     };
     judge(peak, Mode::kPosition);
-    // Position-to-force: what each switch adds to its floor (see the header); unknown when a
-    // window was not seen to its end.
-    if (const std::optional<SwitchPeaks> w = WorstSwitch(program->switches, Mode::kForce);
-        program->ok() && w && w->count > 0) {
-      double excess = -std::numeric_limits<double>::infinity();
-      for (const SwitchEvent& e : program->switches) {
-        if (e.to != Mode::kForce) continue;
-        excess = std::max(excess, e.peak_force_deviation - PositionToForceFloor(run, e));
-      }
+    // Position-to-force: what each switch adds to its floor (core/switch_floor.h); unknown
+    // when a window was not seen to its end.
+    if (const std::optional<ToForceExcess> x = WorstToForceExcess(run.program_scenario, *program);
+        x && x->count > 0) {
       to_force.evaluated = true;
-      to_force.value = excess;
-      to_force.pass = excess <= to_force.limit;
+      to_force.value = x->excess;
+      to_force.pass = x->excess <= to_force.limit;
     }
     for (const PhaseMetrics& p : program->phases) {
       if (p.mode == Mode::kPosition) {

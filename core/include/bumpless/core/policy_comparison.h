@@ -11,6 +11,7 @@
 
 #include "bumpless/core/friction.h"
 #include "bumpless/core/simulator.h"
+#include "bumpless/core/switch_floor.h"
 #include "bumpless/core/switch_trace.h"
 
 namespace bumpless {
@@ -25,13 +26,18 @@ struct PolicyRun {
   std::string message;
   std::optional<SwitchPeaks> switch_back;      // S2 -> S1
   std::optional<SwitchPeaks> switch_to_force;  // S1 -> S2
-  double dead_zone = 0.0;                      // total dead-zone time decided [s]
-  double cycle_time = 0.0;                     // duration of the whole program as run [s]
-  std::optional<bool> all_feasible;            // every dead zone had a finite width
-  bool residual_rests = true;   // the friction analysis of every force phase says the
-                                // residual motion comes to rest (friction.h), and every
-                                // watched dead zone stayed within the model's envelopes
-  double move_peak_jerk = 0.0;  // the load's largest |jerk| during the moves [m/s^3]
+  /// S1 -> S2 against its hold-ripple floor (switch_floor.h), at the switch that rises most
+  /// above it: that switch's F_floor [N] and the largest peak - F_floor over the run's S1 -> S2
+  /// switches [N]; nullopt when not completed.
+  std::optional<double> switch_to_force_floor;
+  std::optional<double> switch_to_force_excess;
+  double dead_zone = 0.0;            // total dead-zone time decided [s]
+  double cycle_time = 0.0;           // duration of the whole program as run [s]
+  std::optional<bool> all_feasible;  // every dead zone had a finite width
+  bool residual_rests = true;        // the friction analysis of every force phase says the
+                                     // residual motion comes to rest (friction.h), and every
+                                     // watched dead zone stayed within the model's envelopes
+  double move_peak_jerk = 0.0;       // the load's largest |jerk| during the moves [m/s^3]
   std::vector<SwitchEvent> switches;
   /// With PolicyComparisonOptions::traces: the control-sample trace of each switch of this
   /// run (switch_trace.h), traces[i].index naming its switch in `switches`; empty otherwise.
@@ -39,8 +45,10 @@ struct PolicyRun {
   int traces_omitted = 0;  // switches beyond SwitchTraceOptions::max_traces (not traced)
   /// The worst force peak over both directions [N]; nullopt when not completed.
   std::optional<double> peak_force_deviation() const;
-  /// Both directions measured and within F_tol [N], and the residual motion comes to rest
-  /// (residual_rests: no claim over a limit cycle or creep); false when not completed.
+  /// Both directions measured and judged against F_tol [N] (switch_floor.h): every switch
+  /// back's peak <= F_tol, every position-to-force switch's excess over its hold-ripple floor
+  /// <= F_tol; and the residual motion comes to rest (residual_rests: no claim over a limit
+  /// cycle or creep). False when not completed.
   bool WithinTolerance(double F_tol) const;
 };
 

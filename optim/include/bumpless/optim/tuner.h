@@ -27,8 +27,10 @@
 //              settle-check widths above it (ScenarioReport::settle_peaks). The S1 -> S2 peaks
 //              are measured and reported (ScenarioReport::entry_peaks) but not constrained:
 //              no dead-zone width changes them, and with a plain-sine force segment at 1 kHz
-//              they sit on the zero-order-hold floor Kh |a| Ts^2 / 8 of the force loop
-//              tracking the sine's start (metrics_test.cc), above F_tol on the default bench
+//              they sit on the zero-order-hold floor of the force loop tracking the sine's
+//              start (metrics_test.cc), above F_tol on the default bench; each is judged, as
+//              compare and commission judge it, by its excess over the hold-ripple floor
+//              (bumpless/core/switch_floor.h: DeadZoneReport::entry_within)
 //   valve:     ln(max |u| over the logged samples / ((1 - u_margin) u_max)) <= 0
 //   domain:    the simulation completed (no end of stroke, pressure event or divergence):
 //              -1, else 1 + the fraction of the program not run
@@ -278,7 +280,8 @@ struct DeadZoneReport {
   /// The S1 -> S2 switch of this phase, as the width search's checkpoint saw it [N]: measured
   /// and judged against F_tol (entry_within), not a constraint (see the header).
   double entry_peak = 0.0;
-  bool entry_within = false;
+  double entry_floor = 0.0;   // its hold-ripple floor F_floor (core/switch_floor.h) [N]
+  bool entry_within = false;  // entry_peak - entry_floor <= F_tol
 };
 
 /// Outcome on one scenario at the result's point.
@@ -287,13 +290,14 @@ struct ScenarioReport {
   GridPoint grid;
   SimulationStatus simulation_status = SimulationStatus::kCompleted;
   std::string simulation_message;
-  double objective = 0.0;           // J_s [s]
-  double dead_zone_time = 0.0;      // sum of the widths [s]
-  double position_rms_sum = 0.0;    // [m]
-  double force_rms_sum = 0.0;       // [N]
-  std::vector<double> peaks;        // switch-back peaks, one per force phase [N]
-  std::vector<double> entry_peaks;  // S1 -> S2 peaks, one per force phase [N] (reported,
-                                    // not constrained: see the header)
+  double objective = 0.0;            // J_s [s]
+  double dead_zone_time = 0.0;       // sum of the widths [s]
+  double position_rms_sum = 0.0;     // [m]
+  double force_rms_sum = 0.0;        // [N]
+  std::vector<double> peaks;         // switch-back peaks, one per force phase [N]
+  std::vector<double> entry_peaks;   // S1 -> S2 peaks, one per force phase [N] (reported,
+                                     // not constrained: see the header)
+  std::vector<double> entry_floors;  // their hold-ripple floors (core/switch_floor.h) [N]
   /// Per force phase: the largest switch-back peak over the `checks` widths spread over
   /// [w, w + margin(w)] above the width w used (WidthSearchOptions), each simulated from the
   /// phase's checkpoint [N]. The peak constraint covers them too: a width must sit at the start

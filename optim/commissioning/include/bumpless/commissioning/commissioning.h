@@ -28,34 +28,14 @@
 // width is infeasible there and would run to max_dead_zone), and says so
 // (CommissionRun::reinitialise_reason, the identify step's message). A bench that sets it
 // keeps it.
-// Position-to-force switches (issue 14, "both directions judged"). What F - F_expected does at
-// S1 -> S2 (measured on data/logs/commissioning.csv and rig.csv, `bumpless commission`, run.csv):
-// the position loop leaves e_F = F - F0 = 0.65 to 0.73 N before the switch; the force law takes
-// it to 0.1 to 0.2 N within one control period (K_f Ts = 1) and the load starts from rest,
-// |v| < 0.1 mm/s. So the switch itself is no bump: the peak of the window (0.2 s) is the force
-// law's tracking of the program's sine, which accelerates the load from the first sample on:
-//   - the continuous-time law (controllers.h) leaves e_F ~ -2.5 to -3 N per m/s^2 of load
-//     acceleration (its half-sample prediction misses the hydraulic mode) and, with friction,
-//     the stick events (a load that sticks within a hold loses the compression flow of its
-//     velocity): 1.91 and 5.02 N on commissioning.csv (20 N of friction), 2.40 and 3.29 N on
-//     rig.csv, and the same again later in each force phase (its max |F - F_d| 4.29 and 7.12 N);
-//   - the sampled-data law (ForceGains::sampled_force_law) predicts the hold and centres the
-//     ripple no held command removes: within a hold the piston's velocity changes by a Ts while
-//     the valve's flow is held, so F bulges from its chord by Kh a Ts^2 / 8, and the smallest
-//     max |E| a held command gives is half of it,
-//       F_floor = Kh(y_sp) |a| Ts^2 / 16,   Kh = beta S^2 (1/V1 + 1/V2)          [N]
-//     (0.94 N per m/s^2 at y_sp = 50 mm on the default bench; controllers.h). Any controller
-//     held over Ts leaves it while the program accelerates the load; it is not the switch's.
-// So with a static valve step 1 turns on the sampled-data force law for every later step
-// (CommissionRun::force_law_reason; with spool dynamics the valve-aware law applies instead),
-// and the specification judges each position-to-force switch by what it adds to that floor:
-//   peak |F - F_expected| - F_floor <= F_tol,   |a| = max(0, |a|_max - |a - a_expected|_max)
-// over the switch's window (metrics.h: sub-step maxima; F_expected the force reference, planned
-// before the switch). |a| is the expected acceleration's lower bound (|a_expected| >= |a| -
-// |a - a_expected| at every sub-step), so an acceleration the switch itself causes raises its
-// peak, not its floor. PositionToForceFloor computes it. Measured (`bumpless commission --log
-// data/logs/commissioning.csv`, and on rig.csv): peaks 1.10 / 1.26 N and 1.38 / 1.93 N, the
-// largest 0.15 N (commissioning.csv) and 0.24 N (rig.csv) above its floor.
+// Position-to-force switches (issue 14, "both directions judged"): under the sampled-data law
+// (ForceGains::sampled_force_law) their peak is the hold ripple F_floor = Kh(y_sp) |a| Ts^2 / 16
+// no held command removes while the program's sine accelerates the load, not a bump of the
+// switch (derived and measured in bumpless/core/switch_floor.h, where compare, verify and tune
+// take it from too). So with a static valve step 1 turns on the sampled-data force law for every
+// later step (CommissionRun::force_law_reason; with spool dynamics the valve-aware law applies
+// instead), and the specification judges each position-to-force switch by what it adds to that
+// floor, peak |F - F_expected| - F_floor <= F_tol (PositionToForceFloor, WorstToForceExcess).
 //   5. compare    ComparePolicies on the identified bench (naive, hysteresis, fixed,
 //                 analytic-paper, analytic, and the widths of step 2 as "tuned": TunedWidths)
 // Each step feeds the next. A step that fails (an unusable estimate, an infeasible tuning, a
@@ -303,9 +283,10 @@ struct CriterionResult {
   bool pass = false;
 };
 
-/// The hold-ripple floor F_floor [N] of a position-to-force switch `e` of `run.program` (see the
-/// header): Kh(y_sp) max(0, |a|_max - |a - a_expected|_max) Ts^2 / 16 on the simulated plant at
-/// the phase's y_sp (the held position; its dead zone's y_sp).
+/// The hold-ripple floor F_floor [N] of a position-to-force switch `e` of `run.program`
+/// (HoldRippleFloor, bumpless/core/switch_floor.h): Kh(y_sp) max(0, |a|_max - |a -
+/// a_expected|_max) Ts^2 / 16 on the simulated plant at the phase's y_sp (PhasePosition: the
+/// held position, its dead zone's y_sp); 0 without a simulated program.
 double PositionToForceFloor(const CommissionRun& run, const SwitchEvent& e);
 
 /// The specification checks on a run (the summary of the report).
