@@ -118,6 +118,24 @@ if(BUMPLESS_BUILD_PYTHON)
   endif()
 endif()
 
+# bumpless_runtime_library(<prefix> <file>): for a shared library the program loads at run time
+# (dlopen, bumpless/io/runtime_library.h) rather than links, so that only the commands that use
+# it pay its start-up: sets <prefix>_SONAME, the name the dynamic loader searches as for a linked
+# library (read with objdump -p from `file`, e.g. libmatio.so.11), and <prefix>_FILE, the same
+# file by its full path in file's folder.
+function(bumpless_runtime_library prefix file)
+  execute_process(COMMAND "${CMAKE_OBJDUMP}" -p "${file}"
+    OUTPUT_VARIABLE headers RESULT_VARIABLE result ERROR_QUIET)
+  if(NOT result EQUAL 0 OR NOT headers MATCHES "SONAME +([^ \t\r\n]+)")
+    message(FATAL_ERROR "cannot read the SONAME of ${file} (`${CMAKE_OBJDUMP} -p`: ${result});"
+      " bumpless loads it at run time")
+  endif()
+  get_filename_component(directory "${file}" DIRECTORY)
+  set(${prefix}_SONAME "${CMAKE_MATCH_1}" PARENT_SCOPE)
+  set(${prefix}_FILE "${directory}/${CMAKE_MATCH_1}" PARENT_SCOPE)
+  message(STATUS "bumpless: ${CMAKE_MATCH_1} loaded at run time, where it is used")
+endfunction()
+
 # Dependencies: Debian 12 packages, found as DESIGN.md section 10 describes. The versions and the
 # way each is found are written once, here; core/cmake/bumplessConfig.cmake.in finds the same
 # ones for an installed static library (find_dependency).
@@ -144,28 +162,19 @@ if(BUMPLESS_BUILD_IO)
   pkg_check_modules(MATIO REQUIRED IMPORTED_TARGET matio)
   # bumpless_io does not link matio (with HDF5, curl and a TLS stack behind it, it cost every
   # command 32 shared objects at start-up): it loads the library at the first MAT read
-  # (apps/io/src/matio_library.h) by the SONAME of the file pkg-config gives, then by its path.
-  set(BUMPLESS_MATIO_FILE "")
+  # (apps/io/src/matio_library.h; bumpless_runtime_library above).
+  set(matio_file "")
   foreach(library IN LISTS MATIO_LINK_LIBRARIES)
     if(library MATCHES "/libmatio[^/]*\\.so")
-      set(BUMPLESS_MATIO_FILE "${library}")
+      set(matio_file "${library}")
       break()
     endif()
   endforeach()
-  if(BUMPLESS_MATIO_FILE STREQUAL "")
+  if(matio_file STREQUAL "")
     message(FATAL_ERROR "matio: no shared library libmatio.so among pkg-config's libraries"
       " (${MATIO_LINK_LIBRARIES}); bumpless_io loads it at run time (Debian: libmatio-dev)")
   endif()
-  execute_process(COMMAND "${CMAKE_OBJDUMP}" -p "${BUMPLESS_MATIO_FILE}"
-    OUTPUT_VARIABLE matio_headers RESULT_VARIABLE matio_result ERROR_QUIET)
-  if(NOT matio_result EQUAL 0 OR NOT matio_headers MATCHES "SONAME +([^ \t\r\n]+)")
-    message(FATAL_ERROR "matio: cannot read the SONAME of ${BUMPLESS_MATIO_FILE}"
-      " (`${CMAKE_OBJDUMP} -p`: ${matio_result})")
-  endif()
-  set(BUMPLESS_MATIO_SONAME "${CMAKE_MATCH_1}")
-  get_filename_component(matio_directory "${BUMPLESS_MATIO_FILE}" DIRECTORY)
-  set(BUMPLESS_MATIO_FILE "${matio_directory}/${BUMPLESS_MATIO_SONAME}")
-  message(STATUS "bumpless: MAT files are read through ${BUMPLESS_MATIO_SONAME}, loaded at run time")
+  bumpless_runtime_library(BUMPLESS_MATIO "${matio_file}")
 endif()
 if(BUMPLESS_BUILD_IDENTIFICATION OR BUMPLESS_BUILD_COMMISSIONING OR BUMPLESS_BUILD_APPS)
   find_package(fmt ${BUMPLESS_FMT_VERSION} REQUIRED CONFIG)

@@ -18,8 +18,11 @@ endif()
 set_source_files_properties(src/build_info.cc PROPERTIES COMPILE_DEFINITIONS
   "BUMPLESS_GIT_COMMIT=\"${BUMPLESS_GIT_COMMIT}\"")
 
-# SHA-256 of the input files (report provenance): OpenSSL's libcrypto (Debian libssl-dev).
+# SHA-256 of the input files (report provenance): OpenSSL's libcrypto (Debian libssl-dev),
+# loaded at the first digest rather than linked (src/sha256.cc): only `commission` hashes files,
+# and linked, libcrypto cost every command about 3 ms of CPU at start-up.
 find_package(OpenSSL 3 REQUIRED COMPONENTS Crypto)
+bumpless_runtime_library(BUMPLESS_CRYPTO "${OPENSSL_CRYPTO_LIBRARY}")
 
 # The default verification boxes, built in (`bumpless verify` without --box).
 set(BUMPLESS_BOXES_FILE "${PROJECT_SOURCE_DIR}/data/verification/boxes.toml")
@@ -45,7 +48,12 @@ target_include_directories(bumpless_output PUBLIC
 target_link_libraries(bumpless_output
   PUBLIC bumpless::core bumpless::report bumpless::identification bumpless::io bumpless::optim
          bumpless::commissioning nlohmann_json::nlohmann_json
-  PRIVATE OpenSSL::Crypto fmt::fmt bumpless_warnings)
+  PRIVATE fmt::fmt bumpless_warnings)
+# OpenSSL's headers only (the library is loaded by src/sha256.cc).
+target_include_directories(bumpless_output PRIVATE
+  $<TARGET_PROPERTY:OpenSSL::Crypto,INTERFACE_INCLUDE_DIRECTORIES>)
+set_source_files_properties(src/sha256.cc PROPERTIES COMPILE_DEFINITIONS
+  "BUMPLESS_CRYPTO_SONAME=\"${BUMPLESS_CRYPTO_SONAME}\";BUMPLESS_CRYPTO_FILE=\"${BUMPLESS_CRYPTO_FILE}\"")
 # The default commissioning log where `bumpless commission` runs from another folder
 # (FindDefaultCommissioningLog): the installed copy (below) and the source tree's.
 target_compile_definitions(bumpless_output PRIVATE

@@ -17,6 +17,7 @@ bumpless_add_module(bumpless_io io
     src/text_log.cc
     src/mat_log.cc
     src/matio_library.cc
+    src/runtime_library.cc
     src/config.cc
     src/config_writer.cc
     src/toml_values.cc

@@ -44,11 +44,12 @@ TEST(CliTest, HelpExplainsEveryOptionWithUnits) {
 }
 
 // Issue 15, deliver 6: the program does not link matio, whose HDF5 brings curl, GnuTLS, libssl,
-// Kerberos, LDAP and SASL (32 shared objects, about 11 ms of CPU at every start). The dynamic
-// loader lists every object it would map (LD_TRACE_LOADED_OBJECTS, what ldd runs); the MAT
-// reader loads libmatio at its first read, which IdentifyCliTest's MAT files exercise through
-// this program.
-TEST(CliTest, StartUpLoadsNoMatioHdf5OrTls) {
+// Kerberos, LDAP and SASL (32 shared objects, about 11 ms of CPU at every start), nor OpenSSL's
+// libcrypto (about 3 ms), which only the report's SHA-256 uses. The dynamic loader lists every
+// object it would map (LD_TRACE_LOADED_OBJECTS, what ldd runs); both are loaded at their first
+// use, which IdentifyCliTest's MAT files and the commission tests exercise through this
+// program.
+TEST(CliTest, StartUpLoadsNeitherMatioNorOpenSsl) {
   TempDir dir;
   const std::string listing = (dir / "loaded.txt").string();
   const std::string command = "LD_TRACE_LOADED_OBJECTS=1 " + testing::Quote(BUMPLESS_EXECUTABLE) +
@@ -56,8 +57,8 @@ TEST(CliTest, StartUpLoadsNoMatioHdf5OrTls) {
   ASSERT_EQ(std::system(command.c_str()), 0);
   const std::string loaded = ReadText(listing);
   ASSERT_THAT(loaded, HasSubstr("libstdc++")) << "the loader lists the shared objects";
-  for (const char* library :
-       {"libmatio", "libhdf5", "libcurl", "libgnutls", "libssl.", "libkrb5", "libldap"}) {
+  for (const char* library : {"libmatio", "libhdf5", "libcurl", "libgnutls", "libssl.", "libkrb5",
+                              "libldap", "libcrypto."}) {
     EXPECT_THAT(loaded, ::testing::Not(HasSubstr(library))) << library << " at start-up";
   }
 }

@@ -60,7 +60,8 @@ if(BUMPLESS_FUZZ)
     ${PROJECT_SOURCE_DIR}/identification/src/log.cc
     ${PROJECT_SOURCE_DIR}/apps/io/src/text_log.cc
     ${PROJECT_SOURCE_DIR}/apps/io/src/mat_log.cc
-    ${PROJECT_SOURCE_DIR}/apps/io/src/matio_library.cc)
+    ${PROJECT_SOURCE_DIR}/apps/io/src/matio_library.cc
+    ${PROJECT_SOURCE_DIR}/apps/io/src/runtime_library.cc)
   foreach(owner bumpless_io bumpless_identification bumpless_commissioning)
     target_include_directories(bumpless_fuzz_readers PUBLIC
       $<TARGET_PROPERTY:${owner},INTERFACE_INCLUDE_DIRECTORIES>)

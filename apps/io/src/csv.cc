@@ -1,10 +1,10 @@
 #include "bumpless/io/csv.h"
 
 #include <algorithm>
-#include <iterator>
 #include <stdexcept>
 #include <utility>
 
+#include <fmt/compile.h>
 #include <fmt/format.h>
 
 namespace bumpless::io {
@@ -31,12 +31,14 @@ void AppendHeaderRow(fmt::memory_buffer& out, std::span<const std::string> heade
   out.push_back('\n');
 }
 
-/// One data row; `value(c)` returns the row's c-th value.
+/// One data row; `value(c)` returns the row's c-th value. The format string is compiled
+/// (FMT_COMPILE): the same shortest round-trip text as "{}" at run time, without parsing it for
+/// every value (issue 15: a default `simulate` formats 211,549 values).
 template <typename ValueFn>
 void AppendRow(fmt::memory_buffer& out, std::size_t count, ValueFn&& value) {
   for (std::size_t c = 0; c < count; ++c) {
     if (c > 0) out.push_back(',');
-    fmt::format_to(std::back_inserter(out), "{}", value(c));
+    fmt::format_to(fmt::appender(out), FMT_COMPILE("{}"), value(c));
   }
   out.push_back('\n');
 }
