@@ -5,11 +5,22 @@
 
 #include <algorithm>
 #include <cmath>
+#include <span>
 #include <stdexcept>
 #include <string>
 #include <variant>
 
 namespace bumpless::optim {
+
+namespace {
+// The check reads the result's switches and dead zones only: the logged rows are dropped (a
+// held series is 13 columns of 8 bytes per control sample, reserved and filled for nothing).
+class DiscardingSink final : public SampleSink {
+ public:
+  void Headers(std::span<const std::string>) override {}
+  void Append(std::span<const double>) override {}
+};
+}  // namespace
 
 std::vector<SimulationCheckRow> CheckAgainstSimulation(const SimulationCheckOptions& options) {
   Validate(options.scenario);
@@ -49,7 +60,8 @@ std::vector<SimulationCheckRow> CheckAgainstSimulation(const SimulationCheckOpti
           if (auto* f = std::get_if<ForceSineSegment>(&seg)) f->amplitude *= row.amplitude_scale;
         }
         row.F_tol = s.switching.F_tol;
-        const SimulationResult r = Simulate(s);
+        DiscardingSink sink;
+        const SimulationResult r = Simulate(s, sink);
         row.status = r.status;
         row.message = r.message;
         for (const DeadZoneDecision& d : r.dead_zones) {
