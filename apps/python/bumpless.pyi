@@ -288,6 +288,8 @@ class PolicyRun:
     message: str
     switch_back: Optional[SwitchPeaks]
     switch_to_force: Optional[SwitchPeaks]
+    switch_to_force_floor: Optional[float]   # [N]
+    switch_to_force_excess: Optional[float]  # [N]
     dead_zone: float   # [s]
     cycle_time: float  # [s]
     all_feasible: Optional[bool]
@@ -455,6 +457,7 @@ class DeadZoneReport:
     tuned_width: float         # [s]
     peak: float                # [N]
     entry_peak: float          # [N]
+    entry_floor: float         # [N]
     entry_within: bool
 
 class DeadZoneSearchResult:

@@ -657,11 +657,15 @@ ReportSection PoliciesSection(const CommissionRun& run) {
   ReportTable t{"policies",
                 "The program on the identified bench under each switching policy (worst "
                 "switch of each direction, maxima over the plant sub-steps; \"tuned\" uses the "
-                "widths of the tuning step)",
+                "widths of the tuning step). Within F_tol: every switch back's peak, and every "
+                "switch to force's peak above its hold-ripple floor Kh(y_sp) |a| Ts^2 / 16 (the "
+                "floor and excess of the switch that rises most above it)",
                 {{"policy", "policy"},
                  {"status", "status"},
                  {"switch_back_peak_N", "switch back: peak |F - F_exp| [N]"},
                  {"switch_to_force_peak_N", "switch to force: peak |F - F_exp| [N]"},
+                 {"to_force_floor_N", "switch to force: its hold-ripple floor [N]"},
+                 {"to_force_excess_N", "switch to force: peak - floor [N]"},
                  {"peak_velocity_mm_s", "switch back: peak |v| [mm/s]"},
                  {"acceleration_jump_m_s2", "switch back: |a - a_exp| [m/s^2]"},
                  {"peak_jerk_m_s3", "switch back: peak |jerk| [m/s^3]"},
@@ -680,6 +684,8 @@ ReportSection PoliciesSection(const CommissionRun& run) {
     t.rows.push_back({Text(p.name), Text(std::string(ToString(p.status))),
                       cell(back, "peak_force_deviation_N", 1.0),
                       cell(to_force, "peak_force_deviation_N", 1.0),
+                      p.switch_to_force_floor ? Num(*p.switch_to_force_floor) : ReportValue{},
+                      p.switch_to_force_excess ? Num(*p.switch_to_force_excess) : ReportValue{},
                       cell(back, "peak_velocity_m_s", kMillimetresPerMetre),
                       cell(back, "acceleration_jump_m_s2", 1.0), cell(back, "peak_jerk_m_s3", 1.0),
                       Num(p.dead_zone), Num(p.cycle_time),

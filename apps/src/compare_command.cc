@@ -33,11 +33,14 @@ program's jerk; its window covers the whole path), and tuned when --tuned-widths
 Before the table, the friction analysis of every force phase: the friction the load feels in
 the sampled force loop, and whether the residual motion comes to rest; where it does not (a
 limit cycle or creep), no policy claims to be within F_tol. Columns: the worst force peak
-|F - F_expected| [N] of the switches back to position and of the switches to force, and the
-switch-backs' worst velocity [m/s], acceleration jump [m/s^2] and jerk [m/s^3], all maxima over
-every plant sub-step of the metrics window; the total dead-zone time [s] and the cycle time of
-the program [s]. Both directions are judged against F_tol; a run that did not complete shows
-n/a (null in the JSON).
+|F - F_expected| [N] of the switches back to position and of the switches to force; for the
+switch to force that rises most above it, its hold-ripple floor Kh(y_sp) |a| Ts^2 / 16 [N] (the
+ripple no command held over Ts removes while the program accelerates the load) and that excess,
+peak - floor [N]; the switch-backs' worst velocity [m/s], acceleration jump [m/s^2] and jerk
+[m/s^3]; all maxima over every plant sub-step of the metrics window; the total dead-zone time
+[s] and the cycle time of the program [s]. Both directions are judged against F_tol: every
+switch back by its peak, every switch to force by its excess over its floor. A run that did
+not complete shows n/a (null in the JSON).
 )";
 
 struct CompareFlags {
@@ -87,9 +90,10 @@ int RunCompare(const CompareFlags& flags, std::ostream& out, std::ostream& err) 
                          f.analysis.message);
     }
     out << "\n";
-    out << fmt::format("{:<15} {:>11} {:>11} {:>10} {:>11} {:>11} {:>9} {:>9}  {}\n", "policy",
-                       "back dF [N]", "to-F dF [N]", "|v| [m/s]", "da [m/s^2]", "jerk [m/s3]",
-                       "dead [s]", "cycle [s]", "verdict");
+    out << fmt::format("{:<15} {:>11} {:>11} {:>11} {:>11} {:>10} {:>11} {:>11} {:>9} {:>9}  {}\n",
+                       "policy", "back dF [N]", "to-F dF [N]", "floor [N]", "excess [N]",
+                       "|v| [m/s]", "da [m/s^2]", "jerk [m/s3]", "dead [s]", "cycle [s]",
+                       "verdict");
     bool all_ok = true;
     for (const PolicyRun& r : runs) {
       std::string verdict;
@@ -111,13 +115,16 @@ int RunCompare(const CompareFlags& flags, std::ostream& out, std::ostream& err) 
       const auto cell = [](const std::optional<SwitchPeaks>& p, double SwitchPeaks::*field) {
         return p ? fmt::format("{:.4g}", (*p).*field) : std::string("n/a");
       };
-      out << fmt::format("{:<15} {:>11} {:>11} {:>10} {:>11} {:>11} {:>9.4f} {:>9.4f}  {}\n",
-                         r.name, cell(r.switch_back, &SwitchPeaks::force_deviation),
-                         cell(r.switch_to_force, &SwitchPeaks::force_deviation),
-                         cell(r.switch_back, &SwitchPeaks::velocity),
-                         cell(r.switch_back, &SwitchPeaks::acceleration_jump),
-                         cell(r.switch_back, &SwitchPeaks::jerk), r.dead_zone, r.cycle_time,
-                         verdict);
+      const auto number = [](const std::optional<double>& x) {
+        return x ? fmt::format("{:.4g}", *x) : std::string("n/a");
+      };
+      out << fmt::format(
+          "{:<15} {:>11} {:>11} {:>11} {:>11} {:>10} {:>11} {:>11} {:>9.4f} {:>9.4f}  {}\n", r.name,
+          cell(r.switch_back, &SwitchPeaks::force_deviation),
+          cell(r.switch_to_force, &SwitchPeaks::force_deviation), number(r.switch_to_force_floor),
+          number(r.switch_to_force_excess), cell(r.switch_back, &SwitchPeaks::velocity),
+          cell(r.switch_back, &SwitchPeaks::acceleration_jump),
+          cell(r.switch_back, &SwitchPeaks::jerk), r.dead_zone, r.cycle_time, verdict);
     }
 
     if (!flags.json.empty()) {
@@ -150,6 +157,12 @@ int RunCompare(const CompareFlags& flags, std::ostream& out, std::ostream& err) 
         p["peak_force_deviation_N"] = worst ? JsonNumber(*worst) : nullptr;
         p["switch_back"] = ToJson(r.switch_back);  // null when not completed
         p["switch_to_force"] = ToJson(r.switch_to_force);
+        // The switch to force that rises most above its hold-ripple floor (switch_floor.h).
+        const auto json = [](const std::optional<double>& x) {
+          return x ? JsonNumber(*x) : nlohmann::ordered_json(nullptr);
+        };
+        p["to_force_floor_N"] = json(r.switch_to_force_floor);
+        p["to_force_excess_N"] = json(r.switch_to_force_excess);
         p["dead_zone_s"] = JsonNumber(r.dead_zone);
         p["cycle_time_s"] = JsonNumber(r.cycle_time);
         p["move_peak_jerk_m_s3"] = r.status == SimulationStatus::kCompleted
@@ -181,7 +194,8 @@ void AddCompareCommand(CLI::App& app, CommandList& commands) {
   compare
       ->add_option("--json", flags->json,
                    "Also write {\"policies\": [{\"policy\", \"peak_force_deviation_N\", "
-                   "\"switch_back\", \"switch_to_force\", \"dead_zone_s\", "
+                   "\"switch_back\", \"switch_to_force\", \"to_force_floor_N\", "
+                   "\"to_force_excess_N\", \"dead_zone_s\", "
                    "\"cycle_time_s\", ...}, ...]} (null peaks for a run that failed)")
       ->option_text("PATH");
   compare

@@ -88,6 +88,8 @@ nlohmann::ordered_json DeadZonesJson(const std::vector<optim::DeadZoneReport>& z
                    {"peak_at_minimal_N", JsonNumber(d.peak_at_minimal)},
                    {"peak_N", JsonNumber(d.peak)},
                    {"entry_peak_N", JsonNumber(d.entry_peak)},
+                   {"entry_floor_N", JsonNumber(d.entry_floor)},
+                   {"entry_excess_N", JsonNumber(d.entry_peak - d.entry_floor)},
                    {"entry_within_F_tol", d.entry_within}});
   }
   return out;
@@ -357,23 +359,24 @@ int RunTune(const TuneFlags& flags, std::ostream& out, std::ostream& err) {
       tuned.controller = r.gains_after;
       widths = optim::SuppliedWidths(zones, phases, optim::ReportedWidth::kTuned);
     }
-    out << fmt::format("{:<9} {:>6} {:>6} {:>13} {:>12} {:>10} {:>10} {:>10}\n", "scenario",
+    out << fmt::format("{:<9} {:>6} {:>6} {:>13} {:>12} {:>10} {:>10} {:>10} {:>10}\n", "scenario",
                        "phase", "switch", "analytic [s]", "minimal [s]", "tuned [s]", "peak [N]",
-                       "entry [N]");
+                       "entry [N]", "floor [N]");
     bool entries_within = true;
     for (const optim::DeadZoneReport& d : zones) {
       entries_within = entries_within && d.entry_within;
       out << fmt::format(
-          "{:<9} {:>6} {:>6} {:>13} {:>12} {:>10.4f} {:>10.4g} {:>10.4g}{}\n", d.scenario, d.phase,
-          d.switch_index,
+          "{:<9} {:>6} {:>6} {:>13} {:>12} {:>10.4f} {:>10.4g} {:>10.4g} {:>10.4g}{}\n", d.scenario,
+          d.phase, d.switch_index,
           d.analytic_feasible ? fmt::format("{:.4f}", d.analytic_width) : "infeasible",
           d.minimal_found ? fmt::format("{:.4f}", d.minimal_width) : "none", d.tuned_width,
-          flags.dead_zone_only ? d.peak_at_minimal : d.peak, d.entry_peak,
-          d.entry_within ? "" : "  entry exceeds F_tol");
+          flags.dead_zone_only ? d.peak_at_minimal : d.peak, d.entry_peak, d.entry_floor,
+          d.entry_within ? "" : "  entry exceeds F_tol above its floor");
     }
     if (!entries_within) {
-      out << "note: an S1 -> S2 switch exceeds F_tol; no dead-zone width changes that direction "
-             "(the force loop tracking the start of the force segment)\n";
+      out << "note: an S1 -> S2 switch exceeds F_tol above its hold-ripple floor Kh |a| Ts^2 / 16; "
+             "no dead-zone width changes that direction (the force loop tracking the start of "
+             "the force segment)\n";
     }
     j["dead_zone"] = DeadZonesJson(zones);
     if (robust) RobustDeadZoneReport(flags, *robust, tuned, zones, widths, out, j);

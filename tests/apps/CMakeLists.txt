@@ -14,7 +14,7 @@ bumpless_add_test(apps_test
 # after the speed-up, 40 s before): labelled slow.
 bumpless_add_test(verify_verdicts_test
   SOURCES verify_verdicts_test.cc
-  LIBRARIES bumpless::app
+  LIBRARIES bumpless::app nlohmann_json::nlohmann_json
   LABELS slow)
 
 # `verify` on a friction box (issue 14): the friction verifier through the command (about 1 min

@@ -164,6 +164,17 @@ TEST(CompareCommandTest, OneRowPerPolicyAndTheJsonDocument) {
       EXPECT_TRUE(p[key].is_number()) << p["policy"] << " " << key;
     }
     EXPECT_EQ(p["all_dead_zones_feasible"].is_boolean(), true) << p["policy"];
+    // The switch to force that rises most above its hold-ripple floor (switch_floor.h).
+    EXPECT_GT(p["to_force_floor_N"].get<double>(), 0.0) << p["policy"];
+    EXPECT_LE(p["to_force_excess_N"].get<double>(),
+              p["switch_to_force"]["peak_force_deviation_N"].get<double>() -
+                  p["to_force_floor_N"].get<double>() + 1e-12)
+        << p["policy"];
+    EXPECT_EQ(p["within_F_tol"].get<bool>(),
+              p["residual_rests"].get<bool>() &&
+                  p["switch_back"]["peak_force_deviation_N"].get<double>() <= j["F_tol_N"] &&
+                  p["to_force_excess_N"].get<double>() <= j["F_tol_N"])
+        << p["policy"];
     for (const char* direction : {"switch_back", "switch_to_force"}) {
       EXPECT_EQ(p[direction]["switches"], 2) << p["policy"] << " " << direction;
       for (const char* key :
@@ -192,11 +203,41 @@ TEST(CompareCommandTest, ARunThatLeavesTheStrokeHasNullPeaksAndNoVerdict) {
   for (const auto& p : j["policies"]) {
     EXPECT_EQ(p["status"], "left the physical domain") << p["policy"];
     EXPECT_EQ(p["within_F_tol"], false) << p["policy"];
-    for (const char* key : {"peak_force_deviation_N", "switch_back", "switch_to_force",
-                            "all_dead_zones_feasible", "move_peak_jerk_m_s3"}) {
+    for (const char* key :
+         {"peak_force_deviation_N", "switch_back", "switch_to_force", "to_force_floor_N",
+          "to_force_excess_N", "all_dead_zones_feasible", "move_peak_jerk_m_s3"}) {
       EXPECT_TRUE(p[key].is_null()) << p["policy"] << " " << key;
     }
   }
+}
+
+// Issue 14, "both directions judged ... in compare": the bench identified from data/logs/rig.csv
+// with the sampled-data force law, as commission runs it. Its switches to force peak above
+// F_tol (the hold ripple of the sine's start), so a strict F_tol would fail every policy;
+// judged by their excess over the floor, as commission's specification judges them, the
+// analytic policy is within F_tol, and the row shows peak, floor and excess.
+TEST(CompareCommandTest, TheRigLogsBenchIsWithinFtolAboveTheHoldRippleFloor) {
+  TempDir dir;
+  const Outcome id = Bumpless(dir, "identify " + testing::Quote(BUMPLESS_DATA_DIR "/logs/rig.csv") +
+                                       " --out-bench rig_bench.toml");
+  ASSERT_EQ(id.status, 0) << id.err;
+  WriteText(dir / "rig.toml",
+            "include = \"rig_bench.toml\"\n[controller]\nsampled_force_law = true\n");
+  const Outcome r = Bumpless(dir, "compare rig.toml --json cmp.json");
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_THAT(r.out, HasSubstr("floor [N]  excess [N]"));
+  EXPECT_THAT(r.out, ::testing::ContainsRegex("\nanalytic +[^\n]*within F_tol\n"));
+  const nlohmann::json j = nlohmann::json::parse(ReadText(dir / "cmp.json"));
+  const nlohmann::json& analytic = j["policies"][4];
+  ASSERT_EQ(analytic["policy"], "analytic");
+  const double F_tol = j["F_tol_N"].get<double>();
+  EXPECT_GT(analytic["switch_to_force"]["peak_force_deviation_N"].get<double>(), F_tol);
+  EXPECT_LE(analytic["to_force_excess_N"].get<double>(), F_tol);
+  EXPECT_LE(analytic["switch_back"]["peak_force_deviation_N"].get<double>(), F_tol);
+  EXPECT_EQ(analytic["within_F_tol"], true);
+  // Naive still fails, by its switch back.
+  EXPECT_EQ(j["policies"][0]["within_F_tol"], false);
+  EXPECT_GT(j["policies"][0]["switch_back"]["peak_force_deviation_N"].get<double>(), F_tol);
 }
 
 // Issue 17, the baseline: a 200 Hz second-order valve (zeta 0.7) at k = 1e4 N/m unknown to the

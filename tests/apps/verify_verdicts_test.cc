@@ -3,6 +3,7 @@
 // (8 starts, seed 1, 400 iterations), the simulation check included; ~10 s of CPU: labelled
 // slow.
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 
 #include <regex>
 #include <sstream>
@@ -10,6 +11,7 @@
 #include <vector>
 
 #include "bumpless/app/verify_command.h"
+#include "test_files.h"
 
 namespace bumpless::app {
 namespace {
@@ -42,8 +44,10 @@ std::vector<std::string> Verdicts(const std::string& text) {
 }
 
 TEST(VerifyVerdictsTest, EveryVerdictOfVerifyMutationsIsPinned) {
+  testing::TempDir dir;
   VerifyArgs args;
   args.mutations = true;
+  args.json = dir / "verify.json";
   std::ostringstream out, err;
   const int status = RunVerify(args, out, err);
   EXPECT_EQ(status, 0) << err.str();
@@ -85,6 +89,19 @@ TEST(VerifyVerdictsTest, EveryVerdictOfVerifyMutationsIsPinned) {
       "simulation | 1e+04 | 2.00 | paper | exceeds F_tol",
   };
   EXPECT_EQ(Verdicts(out.str()), expected) << out.str();
+  // The simulation check's rows: the switches to force by their excess over the hold-ripple
+  // floor (core/switch_floor.h), the switch backs by their peak.
+  const nlohmann::json j = nlohmann::json::parse(testing::ReadText(dir / "verify.json"));
+  ASSERT_EQ(j["simulation_check"].size(), 8u);
+  for (const auto& row : j["simulation_check"]) {
+    const double F_tol = row["F_tol_N"].get<double>();
+    const double floor = row["floor_to_force_N"].get<double>();
+    const double excess = row["excess_to_force_N"].get<double>();
+    EXPECT_GT(floor, 0.0) << row;
+    EXPECT_LE(excess, row["peak_to_force_N"].get<double>() - floor + 1e-12) << row;
+    EXPECT_EQ(row["within"].get<bool>(), row["peak_N"].get<double>() <= F_tol && excess <= F_tol)
+        << row;
+  }
 }
 
 }  // namespace

@@ -44,9 +44,17 @@ def test_compare_runs_every_policy_the_same_for_any_thread_count():
     analytic = one[4]
     assert analytic.switch_back.count == 1
     assert analytic.switch_back.force_deviation <= s.switching.F_tol
-    # Both directions count: the S1 -> S2 peak of the default bench is above F_tol.
+    # Both directions count: the switch back by its peak, the S1 -> S2 switches by their excess
+    # over the hold-ripple floor (core/switch_floor.h), on the default bench's continuous-time
+    # force law above F_tol.
+    assert 0.0 < analytic.switch_to_force_floor < analytic.switch_to_force.force_deviation
+    assert analytic.switch_to_force_excess <= (analytic.switch_to_force.force_deviation
+                                               - analytic.switch_to_force_floor) + 1e-12
+    assert analytic.switch_to_force_excess > s.switching.F_tol
     assert analytic.within_tolerance(s.switching.F_tol) == (
-        analytic.peak_force_deviation <= s.switching.F_tol and analytic.residual_rests)
+        analytic.switch_back.force_deviation <= s.switching.F_tol
+        and analytic.switch_to_force_excess <= s.switching.F_tol and analytic.residual_rests)
+    assert not analytic.within_tolerance(s.switching.F_tol)
     assert one[0].switch_back.force_deviation > s.switching.F_tol  # naive: no dead zone
     tuned = bumpless.compare(s, tuned_widths=[1.0, 1.0])
     assert tuned[-1].name == "tuned"

@@ -87,7 +87,11 @@ def test_find_minimal_dead_zones_equals_the_clis_dead_zone_only_tune(tmp_path, c
         assert z.analytic_width == pytest.approx(e["analytic_s"], rel=1e-12)
         assert z.peak_at_minimal == pytest.approx(e["peak_at_minimal_N"], rel=1e-12)
         assert z.entry_peak == pytest.approx(e["entry_peak_N"], rel=1e-12)
+        assert z.entry_floor == pytest.approx(e["entry_floor_N"], rel=1e-12)
         assert z.entry_within == e["entry_within_F_tol"]
+        assert z.entry_floor > 0.0  # the sine accelerates the load from the switch on
+        assert z.entry_within == (
+            z.entry_peak - z.entry_floor <= bumpless.default_scenario().switching.F_tol)
         # The search's own claim: the peak at w_min keeps F_tol, one sample less does not.
         assert z.peak_at_minimal <= bumpless.default_scenario().switching.F_tol
         assert z.peak_below_minimal > bumpless.default_scenario().switching.F_tol

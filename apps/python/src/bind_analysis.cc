@@ -43,6 +43,12 @@ void BindCompare(py::module_& m) {
       .def_readonly("switch_back", &PolicyRun::switch_back, "S2 -> S1 peaks (SwitchPeaks) or None")
       .def_readonly("switch_to_force", &PolicyRun::switch_to_force,
                     "S1 -> S2 peaks (SwitchPeaks) or None")
+      .def_readonly("switch_to_force_floor", &PolicyRun::switch_to_force_floor,
+                    "hold-ripple floor Kh(y_sp) |a| Ts^2 / 16 of the S1 -> S2 switch that rises "
+                    "most above it [N]; None when not completed")
+      .def_readonly("switch_to_force_excess", &PolicyRun::switch_to_force_excess,
+                    "the largest S1 -> S2 peak - floor [N], judged against F_tol; None when not "
+                    "completed")
       .def_readonly("dead_zone", &PolicyRun::dead_zone, "total dead-zone time decided [s]")
       .def_readonly("cycle_time", &PolicyRun::cycle_time, "duration of the program as run [s]")
       .def_readonly("all_feasible", &PolicyRun::all_feasible,
@@ -56,7 +62,8 @@ void BindCompare(py::module_& m) {
                              "the worst force peak over both directions [N]; None when not "
                              "completed")
       .def("within_tolerance", &PolicyRun::WithinTolerance, py::arg("F_tol"),
-           "Both directions measured and within F_tol [N], and the residual motion rests.")
+           "Both directions measured and judged against F_tol [N] (every switch back's peak, "
+           "every switch to force's excess over its floor), and the residual motion rests.")
       .def("__repr__", [](const PolicyRun& r) {
         std::string peak = "n/a";
         if (const auto p = r.peak_force_deviation()) peak = py::repr(py::float_(*p));

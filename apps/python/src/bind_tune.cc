@@ -52,7 +52,10 @@ void BindTune(py::module_& m) {
                     "switch-back peak at the result's point [N]")
       .def_readonly("entry_peak", &optim::DeadZoneReport::entry_peak,
                     "S1 -> S2 (position-to-force) peak [N]")
-      .def_readonly("entry_within", &optim::DeadZoneReport::entry_within, "entry_peak <= F_tol");
+      .def_readonly("entry_floor", &optim::DeadZoneReport::entry_floor,
+                    "hold-ripple floor Kh(y_sp) |a| Ts^2 / 16 of that switch [N]")
+      .def_readonly("entry_within", &optim::DeadZoneReport::entry_within,
+                    "entry_peak - entry_floor <= F_tol");
 
   py::class_<optim::DeadZoneSearchResult>(m, "DeadZoneSearchResult",
                                           "The minimal dead zones at fixed gains.")
