@@ -104,4 +104,21 @@ ResidualTolerances TolerancesOverStiffness(const PlantParams& plant,
   return worst;
 }
 
+void DeriveResidualBox(ResidualBox& box, const PlantParams& plant,
+                       const ControllerOptions& controller, const ResidualBoxDerivation& d) {
+  if (d.load) {
+    const LoadHull hull =
+        ResidualLoadHull(plant, controller, d.model, box.k, d.y_sp, d.samples, d.valve_bandwidth);
+    box.M = hull.M;
+    box.b = hull.b;
+  }
+  if (d.tolerances) {
+    const ResidualTolerances tol =
+        TolerancesOverStiffness(plant, controller, d.model, box.k, d.y_sp, d.F_tol,
+                                d.eps_F_reserved, d.samples, d.valve_bandwidth);
+    box.eps_y = tol.eps_y;
+    box.eps_v = tol.eps_v;
+  }
+}
+
 }  // namespace bumpless::optim

@@ -670,5 +670,52 @@ TEST(VerifierTest, EliminatedAndVariableWeightsFindTheSameWorstCase) {
   EXPECT_GE(equal, compared - 1) << equal << " of " << compared << " margins agree";
 }
 
+// The one derivation of a box's fields from a bench (commissioning's boxes, a box file's
+// omitted keys): it sets what it is asked to, from the hull and the tolerances over k, and
+// leaves every other field as it was.
+TEST(DeriveResidualBoxTest, DerivesTheLoadAndTheTolerancesAskedForAndNothingElse) {
+  const Scenario s = DefaultScenario();
+  const double y_sp = 0.05;
+  ResidualBox box;
+  box.k = {800.0, 1200.0};
+  box.M = {1.0, 2.0};
+  box.b = {3.0, 4.0};
+  box.y0 = {-0.01, 0.01};
+  box.eps_y = 7.0;
+  box.eps_v = 8.0;
+  ResidualBoxDerivation d;
+  d.y_sp = y_sp;
+  d.F_tol = s.switching.F_tol;
+  d.eps_F_reserved = s.switching.eps_F;
+  d.tolerances = false;
+  ResidualBox load = box;
+  DeriveResidualBox(load, s.plant, s.controller, d);
+  const LoadHull hull =
+      ResidualLoadHull(s.plant, s.controller, ResidualModelKind::kSampled, box.k, y_sp);
+  EXPECT_EQ(load.M.lo, hull.M.lo);
+  EXPECT_EQ(load.M.hi, hull.M.hi);
+  EXPECT_EQ(load.b.lo, hull.b.lo);
+  EXPECT_EQ(load.b.hi, hull.b.hi);
+  EXPECT_EQ(load.eps_y, 7.0);
+  EXPECT_EQ(load.eps_v, 8.0);
+  EXPECT_EQ(load.y0.hi, 0.01);
+  d.load = false;
+  d.tolerances = true;
+  ResidualBox tolerances = box;
+  DeriveResidualBox(tolerances, s.plant, s.controller, d);
+  const ResidualTolerances tol =
+      TolerancesOverStiffness(s.plant, s.controller, ResidualModelKind::kSampled, box.k, y_sp,
+                              s.switching.F_tol, s.switching.eps_F);
+  EXPECT_EQ(tolerances.eps_y, tol.eps_y);
+  EXPECT_EQ(tolerances.eps_v, tol.eps_v);
+  EXPECT_EQ(tolerances.M.lo, 1.0);
+  EXPECT_EQ(tolerances.b.hi, 4.0);
+  // The reserve is the caller's: none leaves the whole budget to eps_y, eps_v.
+  d.eps_F_reserved = 0.0;
+  ResidualBox unreserved = box;
+  DeriveResidualBox(unreserved, s.plant, s.controller, d);
+  EXPECT_GT(unreserved.eps_y, tolerances.eps_y);
+}
+
 }  // namespace
 }  // namespace bumpless::optim

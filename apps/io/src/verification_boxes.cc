@@ -144,9 +144,6 @@ class BoxKeys {
   TableView* defaults_;
 };
 
-// Grid points per coordinate of the hulls over k (and valve_bandwidth) (verifier.h's default).
-constexpr int kHullSamples = 5;
-
 // A box's valve_bandwidth range [Hz]: the scenario's valve must have spool dynamics, the range
 // must be > 0 and its upper end resolved by the simulation's RK4 step (core's rule,
 // spool_step.h: 2 pi f_v plant_step <= 0.5), so that every valve of the box could be simulated.
@@ -326,30 +323,31 @@ VerificationSet Read(const Document& doc, const Scenario& scenario) {
         rb.horizon = horizon ? horizon->lo : 0.0;
         try {
           if (!(k.lo > 0.0)) throw FieldError("box.k.lo", "must be > 0 N/m", FieldValueText(k.lo));
-          const bool need_hull = !M || (!b && !zeta);
-          optim::LoadHull hull;
-          if (need_hull) {
-            hull = optim::ResidualLoadHull(scenario.plant, scenario.controller, model, k, y_sp,
-                                           kHullSamples, valve_bandwidth);
-          }
-          rb.M = M ? *M : hull.M;
+          // What the box leaves out is derived from the scenario (optim::DeriveResidualBox,
+          // the derivation of commissioning's boxes), with no force error reserved: the
+          // tolerances are F_tol's budget alone (the reader's rule before the derivation was
+          // shared; commissioning reserves its boxes' eps_F).
+          optim::ResidualBoxDerivation derive;
+          derive.model = model;
+          derive.y_sp = y_sp;
+          derive.load = !M || (!b && !zeta);
+          derive.tolerances = !eps_y;
+          derive.F_tol = F_tol ? F_tol->lo : scenario.switching.F_tol;
+          derive.eps_F_reserved = 0.0;
+          derive.valve_bandwidth = valve_bandwidth;
+          optim::DeriveResidualBox(rb, scenario.plant, scenario.controller, derive);
+          if (M) rb.M = *M;
           if (zeta) {
             rb.damping = optim::DampingCoordinate::kRatio;
             rb.b = *zeta;
             where["b"] = where["zeta"];
-          } else {
-            rb.b = b ? *b : hull.b;
+          } else if (b) {
+            rb.b = *b;
           }
           if (eps_y) {
             rb.eps_y = eps_y->lo;
             rb.eps_v = eps_v->lo;
           } else {
-            const double f_tol = F_tol ? F_tol->lo : scenario.switching.F_tol;
-            const ResidualTolerances tol =
-                optim::TolerancesOverStiffness(scenario.plant, scenario.controller, model, k, y_sp,
-                                               f_tol, 0.0, kHullSamples, valve_bandwidth);
-            rb.eps_y = tol.eps_y;
-            rb.eps_v = tol.eps_v;
             where["eps_y"] = where["eps_v"] = F_tol ? where["F_tol"] : header;
           }
           optim::Validate(rb, "box");

@@ -64,20 +64,18 @@ BenchBoxes BoxesAroundBench(const Scenario& bench, const std::vector<double>& st
     const std::size_t phases = std::max<std::size_t>(positions.size(), 1);
     for (std::size_t p = 0; p < phases; ++p) {
       const double y_sp = positions.empty() ? bench.program.y_start : positions[p];
-      constexpr int kSamples = 5;  // per coordinate (verifier.h's default)
-      const ResidualTolerances tol = optim::TolerancesOverStiffness(
-          model, bench.controller, kind, k, y_sp, F_tol, eps_F, kSamples, valve_bandwidth);
-      const optim::LoadHull hull = optim::ResidualLoadHull(model, bench.controller, kind, k, y_sp,
-                                                           kSamples, valve_bandwidth);
       optim::ResidualBox box;
       box.k = k;
-      box.M = hull.M;
-      box.b = hull.b;
       box.y0 = {-kResidualPositionHalfWidth, kResidualPositionHalfWidth};
       box.v0 = {-kResidualVelocityHalfWidth, kResidualVelocityHalfWidth};
       box.eps_F = {0.0, eps_F};
-      box.eps_y = tol.eps_y;
-      box.eps_v = tol.eps_v;
+      optim::ResidualBoxDerivation derive;
+      derive.model = kind;
+      derive.y_sp = y_sp;
+      derive.F_tol = F_tol;
+      derive.eps_F_reserved = eps_F;  // the box's largest force error
+      derive.valve_bandwidth = valve_bandwidth;
+      optim::DeriveResidualBox(box, model, bench.controller, derive);
       // The same box as one of this model's already derived: it covers this phase too.
       BenchResidualBox* same = nullptr;
       for (std::size_t i = first_of_kind; i < boxes.residual.size(); ++i) {

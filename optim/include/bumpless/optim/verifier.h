@@ -354,6 +354,10 @@ int SubProblemIntervals(const ResidualBox& box, const ConvergenceBound& bound,
 // ---------------------------------------------------------------------------------------------
 // Building boxes from a bench.
 
+/// The grid points per coordinate of the boxes derived from a bench (ResidualLoadHull,
+/// TolerancesOverStiffness, DeriveResidualBox): commissioning's and a box file's.
+inline constexpr int kBoxGridSamples = 5;
+
 /// The ranges of a residual model's (M, b) over a stiffness range: the hull of the values at
 /// `samples` equally spaced stiffnesses of [k.lo, k.hi] (ends included) of `plant`. The sampled
 /// model linearises the loop at y_sp [m] (AnalyseSampledForceLoop, plant = model: the spool
@@ -374,7 +378,8 @@ struct LoadHull {
 ///         hi < lo ("ResidualLoadHull.valve_bandwidth.lo: ..."), or given with a static valve;
 ///         from the sampled-model analysis.
 LoadHull ResidualLoadHull(const PlantParams& plant, const ControllerOptions& controller,
-                          ResidualModelKind kind, const Range& k, double y_sp, int samples = 5,
+                          ResidualModelKind kind, const Range& k, double y_sp,
+                          int samples = kBoxGridSamples,
                           const std::optional<Range>& valve_bandwidth = std::nullopt);
 
 /// Tolerances that keep the switch-back peak below F_tol [N] for every stiffness of the range:
@@ -385,7 +390,27 @@ LoadHull ResidualLoadHull(const PlantParams& plant, const ControllerOptions& con
 /// the stiffness x bandwidth grid as in ResidualLoadHull (same checks).
 ResidualTolerances TolerancesOverStiffness(
     const PlantParams& plant, const ControllerOptions& controller, ResidualModelKind kind,
-    const Range& k, double y_sp, double F_tol, double eps_F, int samples = 5,
+    const Range& k, double y_sp, double F_tol, double eps_F, int samples = kBoxGridSamples,
     const std::optional<Range>& valve_bandwidth = std::nullopt);
+
+/// Which fields of a residual box DeriveResidualBox derives, and from what.
+struct ResidualBoxDerivation {
+  ResidualModelKind model = ResidualModelKind::kSampled;
+  double y_sp = 0.0;            // static position of the sampled model's linearisation [m]
+  bool load = true;             // M, b: the hull over k (ResidualLoadHull)
+  bool tolerances = true;       // eps_y, eps_v: the smallest over k (TolerancesOverStiffness)
+  double F_tol = 0.0;           // switch-back peak the tolerances keep below [N]
+  double eps_F_reserved = 0.0;  // force error the tolerances leave room for [N]
+  std::optional<Range> valve_bandwidth;  // [Hz]: over k x f_v; absent: plant.valve_bandwidth
+  int samples = kBoxGridSamples;
+};
+
+/// The one derivation of a residual box's fields from the bench it is verified on (the boxes
+/// around an identified bench, commissioning/boxes.h, and the fields a box file leaves out,
+/// io/verification_boxes.h): sets box.M, box.b (d.load) and box.eps_y, box.eps_v
+/// (d.tolerances) for box.k, the other fields as they are. @throws as ResidualLoadHull and
+/// TolerancesOverStiffness.
+void DeriveResidualBox(ResidualBox& box, const PlantParams& plant,
+                       const ControllerOptions& controller, const ResidualBoxDerivation& d);
 
 }  // namespace bumpless::optim
