@@ -773,7 +773,7 @@ int RunIdentify(const IdentifyArgs& args, std::ostream& out, std::ostream& err) 
 
     // 7. Report and outputs.
     out << FormatText(rep, result);
-    const bool trusted = result.IsTrusted();
+    const bool trusted = result.trusted();
     try {
       if (args.json) {
         WriteFileAtomically(*args.json, FormatJson(rep, result), inputs);

@@ -238,7 +238,7 @@ Identification Identify(const Log& log, const IdentifyOptions& o,
 }
 
 std::string Identification::Distrust() const {
-  if (result.IsTrusted()) return {};
+  if (result.trusted()) return {};
   if (result.status != IdentificationStatus::kConverged) {
     return fmt::format("{}: {}", ToString(result.status), result.message);
   }

@@ -120,7 +120,7 @@ TEST(CommissioningPipelineTest, TheDefaultLogIsCommissionedAndEachMissedLimitFai
 
   // Step 1 found the load of the log, not the bench's start values.
   ASSERT_TRUE(run.identification.has_value());
-  EXPECT_TRUE(run.identification->IsTrusted()) << run.identification->message;
+  EXPECT_TRUE(run.identification->trusted()) << run.identification->message;
   EXPECT_NEAR(run.identified.plant.k, kTrueK, 0.02 * kTrueK);
   EXPECT_NEAR(run.identified.plant.b, kTrueB, 0.05 * kTrueB);
   EXPECT_NEAR(run.identified.plant.ra, 0.9 * DefaultPlant().ra, 0.02 * DefaultPlant().ra);

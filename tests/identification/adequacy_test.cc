@@ -107,7 +107,7 @@ TEST(WindowCheckTest, AStationaryLogAgreesAndAStiffnessStepDoesNot) {
     }
     EXPECT_EQ(r.window_check.message, "the 4 windows agree within their robust intervals");
     EXPECT_TRUE(r.adequacy.fits) << r.adequacy.verdict;
-    EXPECT_TRUE(r.IsTrusted());
+    EXPECT_TRUE(r.trusted());
     for (const ParameterEstimate& p : r.parameters) EXPECT_TRUE(p.windows_agree) << p.name;
   }
   EXPECT_LE(alarms, 2);
@@ -136,7 +136,7 @@ TEST(WindowCheckTest, AStationaryLogAgreesAndAStiffnessStepDoesNot) {
   EXPECT_FALSE(s.adequacy.fits);
   EXPECT_THAT(s.adequacy.verdict, HasSubstr("the windows disagree on k"));
   EXPECT_THAT(s.adequacy.hint, StartsWith("the record is not stationary"));
-  EXPECT_FALSE(s.IsTrusted());
+  EXPECT_FALSE(s.trusted());
 }
 
 // A window that does not resolve a parameter (no robust error: a hold, say) cannot contradict
@@ -224,7 +224,7 @@ TEST(BoundsTest, AnEstimateAtABoundIsNotIdentified) {
   EXPECT_EQ(ToString(r.status), "not identified (at a bound)");
   EXPECT_FALSE(r.adequacy.fits);
   EXPECT_THAT(r.adequacy.verdict, HasSubstr("k at a bound (not identified)"));
-  EXPECT_FALSE(r.IsTrusted());
+  EXPECT_FALSE(r.trusted());
   // With the truth inside the bounds: identified.
   o.bounds["k"] = {0.0, 1e5};
   const IdentificationResult ok = EstimateMechanical(log, o);
@@ -286,7 +286,7 @@ TEST(AdequacyTest, AValveInputOfTheWrongSignDoesNotFitAndSaysWhy) {
   EXPECT_THAT(r.adequacy.hint, StartsWith("the model does not follow the log at all"));
   EXPECT_GT(r.Channel("y").nrmse, 0.5);
   EXPECT_FALSE(r.Channel("y").white);
-  EXPECT_FALSE(r.IsTrusted());
+  EXPECT_FALSE(r.trusted());
 }
 
 TEST(AdequacyTest, OptionsAreValidated) {

@@ -248,8 +248,8 @@ TEST(IdentifyTest, IdentifyIsTheEstimatorOnThePlansOptionsAndNamesWhereEachValue
   }
   EXPECT_EQ(fields, PlantFields().size() - o.free.size());
   EXPECT_EQ(id.WritesBench(true), true);
-  EXPECT_EQ(id.WritesBench(false), id.result.IsTrusted());
-  EXPECT_EQ(id.Distrust().empty(), id.result.IsTrusted());
+  EXPECT_EQ(id.WritesBench(false), id.result.trusted());
+  EXPECT_EQ(id.Distrust().empty(), id.result.trusted());
   // The bench's uncertainty: the free parameters, then the tied F_S moving with F_C.
   const ParameterUncertainty u = id.BenchUncertainty();
   ASSERT_EQ(u.names, (std::vector<std::string>{"M", "b", "k", "F_C", "F_S"}));

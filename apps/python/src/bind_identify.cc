@@ -166,7 +166,7 @@ void BindResult(py::module_& m) {
           "adequacy warnings")
       .def_property_readonly("usable", &id::IdentificationResult::ok,
                              "estimates usable (possibly with care)")
-      .def_property_readonly("trusted", &id::IdentificationResult::IsTrusted,
+      .def_property_readonly("trusted", &id::IdentificationResult::trusted,
                              "converged, every free parameter identified, the model fits")
       .def(
           "parameter",

@@ -190,7 +190,7 @@ CommissionValve ValveOf(const PlantParams& plant, const std::vector<std::string>
   v.model = plant.valve;
   v.bandwidth.value = plant.valve_bandwidth;
   v.damping.value = plant.valve_damping;
-  const bool trusted = identification != nullptr && identification->IsTrusted();
+  const bool trusted = identification != nullptr && identification->trusted();
   const auto fill = [&](ValveConstant& c, std::string_view name, bool used) {
     if (!used) {
       c.source = ValveConstantSource::kUnused;

@@ -138,7 +138,7 @@
 // units or sign, wrong g / orientation, no excitation, too short a log, non-stationary record,
 // missing dynamics). Gravity: M g enters the load (g along the rod, extension upwards); a
 // fitted F_offset within 25 % of -M g (g != 0), or of +-M g0 with g = 0, is warned about: the
-// orientation assumption is probably wrong. IdentificationResult::IsTrusted() = converged and
+// orientation assumption is probably wrong. IdentificationResult::trusted() = converged and
 // fits: only such an estimate may become a bench.
 //
 // The library never prints (Ceres logging_type = SILENT; ceres::Covariance, which logs through
@@ -338,7 +338,7 @@ struct IdentificationResult {
   std::size_t samples_used = 0;    // log samples entering the fit
 
   /// An estimate was made (converged, not identifiable or not converged; not failed, not at a
-  /// bound): the parameters and intervals are numbers. IsTrusted() is the stricter test.
+  /// bound): the parameters and intervals are numbers. trusted() is the stricter test.
   bool ok() const {
     return status == IdentificationStatus::kConverged ||
            status == IdentificationStatus::kNotIdentifiable ||
@@ -346,7 +346,7 @@ struct IdentificationResult {
   }
   /// Converged, every free parameter identified (none at a bound) and the model fits the log:
   /// the estimate may become a bench.
-  bool IsTrusted() const { return status == IdentificationStatus::kConverged && adequacy.fits; }
+  bool trusted() const { return status == IdentificationStatus::kConverged && adequacy.fits; }
   /// The estimate called `name`. @throws std::out_of_range.
   const ParameterEstimate& Parameter(std::string_view name) const;
   /// The channel called `name`. @throws std::out_of_range.

@@ -11,7 +11,7 @@
 //   tie       F_S = F_C when F_C is free and F_S neither free nor fixed (TiesStaticToCoulomb)
 //   bounds    of free parameters only, lower < upper, the start value inside; the others
 //             DefaultBounds (estimation.h)
-//   bench     written only for a trusted estimate (IdentificationResult::IsTrusted()), or when
+//   bench     written only for a trusted estimate (IdentificationResult::trusted()), or when
 //             asked for regardless (WritesBench(true)); its uncertainty is the free parameters'
 //             robust standard errors and correlation, a tied F_S moving with F_C
 //
@@ -144,7 +144,7 @@ struct Identification {
                                       // F_S at the estimate's value)
 
   /// Whether the bench may be written: a trusted estimate, or any when `force`.
-  bool WritesBench(bool force) const { return force || result.IsTrusted(); }
+  bool WritesBench(bool force) const { return force || result.trusted(); }
   /// Why the estimate is not trusted: "<status>: <message>" when it did not converge, else the
   /// adequacy verdict; empty when trusted.
   std::string Distrust() const;
