@@ -29,17 +29,22 @@
 // the hold exactly (ZOH of the linearised period, the model's nonlinear period with friction) and
 // centres the ripple that no held command removes: within a hold F bulges from its chord by about
 // Kh a Ts^2 / 8 while the load accelerates at a (the piston's velocity changes linearly while the
-// valve's flow is held). What is left is that ripple, column "ripple" = Kh(y_sp) |a|_max Ts^2 / 16
-// per switch (|a|_max: the switch's own sub-step peak acceleration): a held command cannot
-// track the sine better between samples. It is within F_tol except at k = 1e3 N/m (the 2 Hz
-// phase sits at the load's 2.07 Hz resonance, |a| up to 3.7 m/s^2: 3.3 N frictionless) and one
-// case at k = 1e4 N/m (5 N, b = 100 N s/m: 1.07 N). So the test asserts F_tol where the
-// ripple floor allows it, and everywhere at most kRippleShare times the ripple floor. Measured
+// valve's flow is held). What is left is that ripple, column "ripple" = Kh(y_sp) |a| Ts^2 / 16
+// per switch (switch_floor.h HoldRippleFloor; |a| the window's lower bound on the planned
+// acceleration): a held command cannot track the sine better between samples. Every case is
+// also held to the rule compare, tune, verify and commission apply: the switch's peak at most
+// F_tol above that floor (switch_floor.h WorstToForceExcess; measured: at most 0.366 N, at
+// k = 1e3 N/m, frictionless, b = 100 N s/m). The peak is within F_tol except at k = 1e3 N/m
+// (the 2 Hz phase sits at the load's 2.07 Hz resonance, |a| up to 3.7 m/s^2: 3.3 N
+// frictionless) and one case at k = 1e4 N/m (5 N, b = 100 N s/m: 1.07 N). So the test asserts
+// F_tol where the ripple floor allows it, and everywhere at most kRippleShare times the ripple
+// floor. Measured
 // (ctest -R FrictionSweep -V): see the table.
 
 #include <algorithm>
 #include <cmath>
 #include <iostream>
+#include <optional>
 #include <sstream>
 #include <string>
 #include <variant>
@@ -48,6 +53,7 @@
 
 #include "bumpless/core/hydraulics.h"
 #include "bumpless/core/simulator.h"
+#include "bumpless/core/switch_floor.h"
 #include "bumpless/core/trajectory.h"
 
 namespace bumpless {
@@ -57,7 +63,7 @@ namespace {
 // in periods of the segment's sine [1].
 constexpr double kStartPeriods = 0.75;
 // The position-to-force peak against the hold's ripple floor Kh |a| Ts^2 / 16 [1] (see the
-// header; measured at most 1.1).
+// header; measured at most 1.24 with the floor of switch_floor.h).
 constexpr double kRippleShare = 1.25;
 
 struct Variant {
@@ -100,9 +106,8 @@ Worst Measure(const Scenario& s, const SimulationResult& r) {
       w.jerk = std::max(w.jerk, e.peak_jerk);
       continue;
     }
-    const double y_sp = r.dead_zones.at(static_cast<std::size_t>(e.phase)).y_sp;
-    const double Kh = VelocityPressureGain(s.plant, y_sp) * s.plant.S;  // [N/m]
-    const double ripple = Kh * e.peak_acceleration * Ts * Ts / 16.0;
+    // The floor of switch_floor.h, from the window's lower bound on the planned acceleration.
+    const double ripple = HoldRippleFloor(s.plant, Ts, PhasePosition(s, r, e.phase), e);
     w.within_floor =
         w.within_floor && e.peak_force_deviation <= std::max(F_tol, kRippleShare * ripple);
     w.floor_allows = w.floor_allows && kRippleShare * ripple <= F_tol;
@@ -119,6 +124,7 @@ TEST(FrictionSweepTest, ReinitialisedSwitchBackWithKnownFriction) {
   std::ostringstream table;
   table << "F [N]  k [N/m]  b [N s/m]  back dF [N]  to-F cont. [N]  to-F [N]  ripple [N]  "
            "to-F / ripple  k-scaled to-F [N]  (ripple) [N]  jerk / moves'  dead [s]  feasible\n";
+  double worst_excess = 0.0;  // the largest to-force peak above its floor [N]
   int cases = 0, back_within = 0, to_force_within = 0, to_force_within_2 = 0, floor_allows = 0;
   for (double F : {0.0, 5.0, 20.0, 50.0}) {
     for (double k : {1e3, 1e4, 1e5}) {
@@ -129,6 +135,11 @@ TEST(FrictionSweepTest, ReinitialisedSwitchBackWithKnownFriction) {
         const SimulationResult r = Simulate(scenario);
         ASSERT_TRUE(r.ok()) << F << " N, k = " << k << ", b = " << b << ": " << r.message;
         const Worst w = Measure(scenario, r);
+        // The rule compare, tune, verify and commission judge a switch to force by
+        // (switch_floor.h): its peak above its hold-ripple floor.
+        const std::optional<ToForceExcess> excess = WorstToForceExcess(scenario, r);
+        ASSERT_TRUE(excess.has_value()) << F << " N, k = " << k << ", b = " << b;
+        worst_excess = std::max(worst_excess, excess->excess);
         double dead = 0.0;
         bool feasible = true;
         for (const DeadZoneDecision& d : r.dead_zones) {
@@ -187,11 +198,16 @@ TEST(FrictionSweepTest, ReinitialisedSwitchBackWithKnownFriction) {
           EXPECT_LE(w.to_force, 1.0) << where;
         }
         EXPECT_TRUE(w.within_floor) << where << ": " << w.to_force << " N, ripple " << w.ripple;
+        // Every case (issue 14 acceptance, as the toolkit judges it): the switch to force adds
+        // at most F_tol to its floor.
+        EXPECT_LE(excess->excess, scenario.switching.F_tol)
+            << where << ": peak " << excess->peak << " N, floor " << excess->floor << " N";
         // The sampled law is never worse than the continuous one where that one exceeds F_tol.
         EXPECT_LE(w.to_force, std::max(1.0, c.to_force)) << where;
       }
     }
   }
+  table << "worst to-F peak above its floor: " << worst_excess << " N\n";
   std::cout << table.str();
   // The within-F_tol assertion above is not vacuous (measured: 17 of 24 cases within F_tol,
   // 20 within 2 N; the continuous law: 10 and 15).
@@ -202,6 +218,7 @@ TEST(FrictionSweepTest, ReinitialisedSwitchBackWithKnownFriction) {
   RecordProperty("to_force_within_1N", to_force_within);
   RecordProperty("to_force_within_2N", to_force_within_2);
   RecordProperty("cases", cases);
+  RecordProperty("worst_to_force_excess_N", std::to_string(worst_excess));
 }
 
 }  // namespace
