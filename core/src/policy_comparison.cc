@@ -28,6 +28,7 @@ PolicyRun Run(const Scenario& base, const std::string& name, const SwitchingOpti
     SwitchTraceSink sink(s, *traces);
     r = Simulate(s, sink, std::move(stop));
     run.traces = sink.TakeTraces();
+    MatchTracesToSwitches(run.traces, r.switches, s.controller.Ts * s.simulation.decimation);
     run.traces_omitted = sink.omitted();
   } else {
     DiscardingSink sink;

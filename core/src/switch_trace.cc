@@ -88,4 +88,17 @@ void SwitchTraceSink::Append(std::span<const double> row) {
   ring_count_ = std::min(ring_count_ + 1, ring_.size());
 }
 
+void MatchTracesToSwitches(std::vector<SwitchTrace>& traces,
+                           const std::vector<SwitchEvent>& switches, double period) {
+  RequirePositive("traces", "period", period, "s");
+  const double eps = 1e-9 * period;
+  for (SwitchTrace& trace : traces) {
+    trace.index = -1;
+    for (const SwitchEvent& e : switches) {
+      if (e.t > trace.t_switch + eps) break;
+      if (e.to == trace.to && e.t >= trace.t_switch - period - eps) trace.index = e.index;
+    }
+  }
+}
+
 }  // namespace bumpless

@@ -25,6 +25,56 @@ double TraceMax(const SwitchTrace& tr, const std::vector<double>& x, double end)
   return peak;
 }
 
+// A run logged every 2nd control instant that switches S1 -> S2 -> S1 within one logged period
+// (a chattering relay): the logged mode shows no change there, so the sink's count of changes
+// names the later traces' switches wrong, and MatchTracesToSwitches names them by their instants.
+TEST(SwitchTraceTest, TracesAreMatchedToTheirSwitchesByTimeNotByOrder) {
+  Scenario s = DefaultScenario();
+  s.simulation.decimation = 2;
+  const double Ts = s.controller.Ts, period = Ts * s.simulation.decimation;
+  SwitchTraceOptions o;
+  o.before = 0.0;
+  o.after = 4.0 * period;
+  SwitchTraceSink sink(s, o);
+  const std::vector<std::string> headers{"t [s]", "v [m/s]", "a [m/s^2]",
+                                         "F [N]", "F_d [N]", "mode [-]"};
+  sink.Headers(headers);
+  const auto P = static_cast<double>(Mode::kPosition), F = static_cast<double>(Mode::kForce);
+  // The switches at control instants (Ts; a row logs the mode after the switches at its
+  // instant): 0 at 3 Ts (to S2), 1 at 9 Ts (to S1), 2 at 10 Ts (to S2; 1 and 2 are not seen in
+  // the rows logged at 8 Ts and 10 Ts, both in S2), 3 at 20 Ts (to S1).
+  std::vector<SwitchEvent> switches(4);
+  const double instants[] = {3, 9, 10, 20};
+  const Mode to[] = {Mode::kForce, Mode::kPosition, Mode::kForce, Mode::kPosition};
+  for (int i = 0; i < 4; ++i) {
+    switches[static_cast<std::size_t>(i)].index = i;
+    switches[static_cast<std::size_t>(i)].t = instants[i] * Ts;
+    switches[static_cast<std::size_t>(i)].to = to[i];
+    switches[static_cast<std::size_t>(i)].from =
+        to[i] == Mode::kForce ? Mode::kPosition : Mode::kForce;
+  }
+  for (int k = 0; k <= 30; k += 2) {  // the logged rows (decimation 2)
+    const double mode = k < 3 ? P : k < 9 ? F : k < 10 ? P : k < 20 ? F : P;
+    const std::vector<double> row{k * Ts, 0.0, 0.0, 0.0, 0.0, mode};
+    sink.Append(row);
+  }
+  std::vector<SwitchTrace> traces = sink.TakeTraces();
+  ASSERT_EQ(traces.size(), 2u);  // the rows show two changes: at 4 Ts and 20 Ts
+  EXPECT_EQ(traces[0].to, Mode::kForce);
+  EXPECT_EQ(traces[1].to, Mode::kPosition);
+  EXPECT_EQ(traces[1].index, 1);  // by count: the second change, but switch 1 is at 9 Ts
+  MatchTracesToSwitches(traces, switches, period);
+  EXPECT_EQ(traces[0].index, 0);
+  EXPECT_EQ(traces[1].index, 3);  // by time: the switch back at 20 Ts
+  // A trace with no switch of its direction within one logged period names none.
+  std::vector<SwitchTrace> lone(1);
+  lone[0].to = Mode::kForce;
+  lone[0].t_switch = 16 * Ts;
+  MatchTracesToSwitches(lone, switches, period);
+  EXPECT_EQ(lone[0].index, -1);
+  EXPECT_THROW(MatchTracesToSwitches(traces, switches, 0.0), FieldError);
+}
+
 TEST(SwitchTraceTest, TracesAreTheHeldSeriesRowsOfEachWindow) {
   Scenario s = DefaultScenario();
   s.switching.policy = SwitchPolicy::kNaive;

@@ -45,6 +45,7 @@ void Validate(const SwitchTraceOptions& o, std::string_view prefix = "traces");
 /// One switch's control-sample trace (see the header).
 struct SwitchTrace {
   int index = 0;                        // the switch's 0-based index among the run's switches
+                                        // (by count in the sink; MatchTracesToSwitches: by time)
   Mode to = Mode::kForce;               // mode switched to (kForce: S1 -> S2, kPosition: S2 -> S1)
   double t_switch = 0.0;                // first logged row in the new mode [s]
   double t_begin = 0.0;                 // window kept: t_switch - before [s]
@@ -88,5 +89,18 @@ class SwitchTraceSink final : public SampleSink {
   int omitted_ = 0;
   std::vector<SwitchTrace> traces_;
 };
+
+/// Names each trace's switch by its instant, not by its order. The sink counts the mode changes
+/// of the logged rows, and a run logged every decimation-th control instant can switch twice
+/// within one logged period (S1 -> S2 -> S1, a chattering relay): the rows then show no change
+/// and counting would name every later trace's switch wrong. The first logged row in the new
+/// mode comes at most one logged period after the switch, so a trace's switch is the last of
+/// `switches` in its direction with
+///   t_switch - period <= e.t <= t_switch      (period = Ts decimation [s], to 1e-9 of it),
+/// and SwitchTrace::index is set to its SwitchEvent::index; -1 where no switch matches (the
+/// caller skips that trace). `switches` in time order, as SimulationResult::switches.
+/// @throws std::invalid_argument if period is not finite and > 0.
+void MatchTracesToSwitches(std::vector<SwitchTrace>& traces,
+                           const std::vector<SwitchEvent>& switches, double period);
 
 }  // namespace bumpless
