@@ -334,6 +334,7 @@ std::string Interval(double lo, double hi, const id::ParameterEstimate& p) {
 std::string RobustCi(const id::ParameterEstimate& p) {
   if (!p.identifiable) return "not identifiable";
   if (!p.windows_agree) return "windows disagree";
+  if (!p.filter_agree) return "filter check fails";
   if (!p.has_robust()) return "n/a";
   return Interval(p.robust_ci_lower, p.robust_ci_upper, p);
 }
@@ -461,6 +462,7 @@ std::string FormatText(const Report& rep, const id::IdentificationResult& r) {
   } else if (!w.message.empty()) {
     line("windows      " + w.message);
   }
+  if (!r.filter_check.message.empty()) line("filter       " + r.filter_check.message);
   line("");
   line(fmt::format("{:<9} | {:<16} | {:<8} | {:<8} | {}", "channel", "RMS", "NRMSE", "fit %",
                    "residual whiteness"));
@@ -500,7 +502,7 @@ std::string FormatJson(const Report& rep, const id::IdentificationResult& r) {
         has_ci ? nlohmann::ordered_json::array({JsonNumber(p.ci_lower), JsonNumber(p.ci_upper)})
                : nlohmann::ordered_json(nullptr);
     j["std_error"] = has_ci ? JsonNumber(p.std_error) : nlohmann::ordered_json(nullptr);
-    const bool has_robust = p.identifiable && p.has_robust() && p.windows_agree;
+    const bool has_robust = p.identifiable && p.has_robust() && p.windows_agree && p.filter_agree;
     j["robust_ci95"] = has_robust ? nlohmann::ordered_json::array({JsonNumber(p.robust_ci_lower),
                                                                    JsonNumber(p.robust_ci_upper)})
                                   : nlohmann::ordered_json(nullptr);
@@ -509,6 +511,7 @@ std::string FormatJson(const Report& rep, const id::IdentificationResult& r) {
     j["ci95_clipped"] = has_ci && p.ci_clipped;
     j["robust_ci95_clipped"] = has_robust && p.robust_ci_clipped;
     j["windows_agree"] = p.windows_agree;
+    j["filter_agree"] = p.filter_agree;
     j["unit"] = p.unit;
     j["initial"] = JsonNumber(p.initial);
     j["bounds"] =
@@ -568,6 +571,19 @@ std::string FormatJson(const Report& rep, const id::IdentificationResult& r) {
   }
   windows["estimates"] = std::move(list);
   doc["window_check"] = std::move(windows);
+  const id::FilterCheck& fc = r.filter_check;
+  nlohmann::ordered_json filter = nlohmann::ordered_json::object();
+  filter["half_window"] = fc.half_window;
+  filter["consistent"] = fc.consistent;
+  filter["message"] = fc.message;
+  nlohmann::ordered_json at = nlohmann::ordered_json::object();
+  for (std::size_t j = 0; j < fc.names.size() && j < fc.value.size(); ++j) {
+    at[fc.names[j]] = {{"estimate", JsonNumber(fc.value[j])},
+                       {"robust_std_error", JsonNumber(fc.robust_std_error[j])},
+                       {"limit", JsonNumber(j < fc.limit.size() ? fc.limit[j] : 0.0)}};
+  }
+  filter["parameters"] = std::move(at);
+  doc["filter_check"] = std::move(filter);
   doc["adequacy"] = {{"fits", r.adequacy.fits},
                      {"verdict", r.adequacy.verdict},
                      {"hint", r.adequacy.hint},
@@ -634,6 +650,7 @@ int RunIdentify(const IdentifyArgs& args, std::ostream& out, std::ostream& err) 
                                              .half_window = "--half-window",
                                              .zoh_force = "--zoh",
                                              .instrument_lag = "--iv-lag",
+                                             .filter_check = "--filter-check",
                                              .start_hint = "--free {}=VALUE",
                                              .method_hint = "--method {}"};
     std::map<std::string, std::pair<std::string_view, std::string>> items;
@@ -710,6 +727,7 @@ int RunIdentify(const IdentifyArgs& args, std::ostream& out, std::ostream& err) 
     request.half_window = args.half_window;
     request.zoh_force = args.zoh_force;
     request.instrument_lag = args.iv_lag;
+    request.filter_check = args.filter_check;
 
     id::IdentifyPlan plan;
     try {
@@ -879,6 +897,11 @@ sample intervals, the logged force a point sample. When the controller runs at t
 way from its samples and the pressure rates (needs u, p1, p2); without it M is biased (about
 -20 % on a 1 kHz loop with the 250 Hz hydraulic mode). Sensor noise fed back through the loop
 biases any equation-error estimate; multiple shooting is the method for noisy closed-loop logs.
+--filter-check F (default 4; 0: off) repeats the estimate with the filter's half window times F
+and compares each parameter: the noise fed back and the sampled-data mismatch move the
+estimate with the filter window, where an open-loop log with white noise does not; a parameter
+that moves gets no robust interval ("filter check fails") and the verdict is "does not fit"
+(rig.csv: M 8.01 kg at m = 10, 5.43 at m = 40, truth 5.9; the time windows cannot see it).
 --iv-lag N removes that bias with instrumental variables, the regressors N samples earlier
 (beyond the filter windows) as instruments: consistent, but far less precise where the motion
 decorrelates within N samples (rig.csv, --iv-lag 60: M 5.65 kg, robust interval 0.57 ... 10.7).
@@ -916,6 +939,8 @@ struct IdentifyFlags {
   int segment = 0;
   int max_iterations = 0;
   int half_window = 0;
+  int filter_check = 0;
+  CLI::Option* filter_check_option = nullptr;
   std::string sigma_y, sigma_p, sigma_F, dt;
   CLI::Option* dt_option = nullptr;
   int windows = 0;
@@ -1042,6 +1067,12 @@ void AddIdentifyCommand(CLI::App& app, CommandList& commands) {
                      "Equation-error: the logged u is held over each sample (controller at the "
                      "log rate): average the force over the interval as the position differences "
                      "average the acceleration (no sampled-data bias in M; needs u, p1, p2)");
+  flags->filter_check_option =
+      identify
+          ->add_option("--filter-check", flags->filter_check,
+                       "Equation-error: repeat the estimate with the filter's half window times "
+                       "F and check that it agrees (default 4; 0: no check)")
+          ->option_text("F");
   identify
       ->add_option("--iv-lag", a.iv_lag,
                    "Equation-error: instrumental variables, the regressors N samples earlier as "
@@ -1072,6 +1103,9 @@ void AddIdentifyCommand(CLI::App& app, CommandList& commands) {
                         }
                         if (flags->half_window_option->count() > 0) {
                           args.half_window = flags->half_window;
+                        }
+                        if (flags->filter_check_option->count() > 0) {
+                          args.filter_check = flags->filter_check;
                         }
                         return RunIdentify(args, out, err);
                       }});

@@ -246,6 +246,17 @@ Adequacy Assess(const IdentificationResult& r, const UncertaintyOptions& options
         "the record is not stationary, or the model lacks dynamics that change over it "
         "(hysteresis, friction or stiffness depending on amplitude or frequency, warming)");
   }
+  if (r.filter_check.half_window > 0 && !r.filter_check.consistent) {
+    reasons.push_back(r.filter_check.message);
+    const std::string why =
+        "the filtered equation is not consistent: sensor noise fed back through a closed loop "
+        "(the smoothing window reaches samples that already answer the noise), a force sampled "
+        "differently from the position (--zoh), noise in the filtered position, or dynamics "
+        "the model lacks between the two filter bandwidths; multiple shooting (the default "
+        "method) is the estimator for noisy closed-loop logs";
+    // With another cause named already (the time windows disagree too), both are likely.
+    hint = hint.empty() ? why : hint + "; or " + why;
+  }
   if (r.samples_used < 1000) {
     set_hint(fmt::format("too short a log ({} samples used)", r.samples_used));
   }

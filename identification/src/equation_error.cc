@@ -9,6 +9,7 @@
 #include <string>
 
 #include <Eigen/Dense>
+#include <boost/math/distributions/normal.hpp>
 #include <fmt/format.h>
 
 #include "bumpless/core/validation.h"
@@ -56,6 +57,10 @@ void Validate(const EquationErrorOptions& o, std::string_view prefix) {
     throw FieldError(field("min_samples_per_parameter"), "must be >= 1");
   }
   Validate(o.uncertainty, field("uncertainty"));
+  if (o.filter_check_factor < 0 || o.filter_check_factor == 1) {
+    throw FieldError(field("filter_check_factor"), "must be 0 (no check) or >= 2",
+                     std::to_string(o.filter_check_factor));
+  }
   if (o.instrument_lag < 0) {
     throw FieldError(field("instrument_lag"), "must be >= 0 samples",
                      std::to_string(o.instrument_lag));
@@ -471,8 +476,117 @@ IdentificationResult Solve(const Log& log, const EquationErrorOptions& options) 
 
 }  // namespace
 
+namespace {
+
+// The filter-window check (estimation.h, "Filter-window check"): the estimate with the half
+// window times filter_check_factor, started from the full estimate within the same bounds,
+// compared parameter by parameter; then the verdict again.
+void AddFilterCheck(const Log& log, const EquationErrorOptions& options,
+                    IdentificationResult* result) {
+  FilterCheck& check = result->filter_check;
+  check = FilterCheck{};
+  if (options.filter_check_factor == 0 || result->status != IdentificationStatus::kConverged) {
+    return;
+  }
+  EquationErrorOptions o = options;
+  o.differentiator.half_window = options.differentiator.half_window * options.filter_check_factor;
+  // The instruments' lag grows with the window it must clear (L >= 2 m + 3).
+  o.instrument_lag = options.instrument_lag * options.filter_check_factor;
+  o.uncertainty.windows = 0;
+  o.initial = result->plant;
+  o.bounds.clear();
+  for (const ParameterEstimate& p : result->parameters) {
+    if (!p.free) continue;
+    o.bounds[p.name] = p.bounds;
+    check.names.push_back(p.name);
+  }
+  IdentificationResult wide;
+  try {
+    Validate(o, "EquationErrorOptions");
+    wide = Solve(log, o);
+  } catch (const std::exception& e) {
+    // Too short a log for the wider window, or an instrument lag within it: no check.
+    check = FilterCheck{};
+    check.message = fmt::format("filter check not run (half window {}): {}",
+                                o.differentiator.half_window, e.what());
+    return;
+  }
+  check.half_window = o.differentiator.half_window;
+  const double n = static_cast<double>(check.names.size());
+  const double z = boost::math::quantile(boost::math::normal(), 1.0 - 0.025 / n);
+  std::vector<std::string> moved;
+  // A wider window that cannot resolve a parameter (at a bound, not identifiable: the others
+  // then compensate for it) or did not converge says nothing about a bias: no comparison.
+  if (wide.status != IdentificationStatus::kConverged) {
+    const int m_wide = check.half_window;
+    std::string which;
+    for (const std::string& name : wide.at_bound) which += (which.empty() ? ": " : ", ") + name;
+    for (const std::string& name : wide.not_identifiable) {
+      which += (which.empty() ? ": " : ", ") + name;
+    }
+    check = FilterCheck{};
+    check.message = fmt::format("filter check not run: the estimate with half window {} is {}{}",
+                                m_wide, ToString(wide.status), which);
+    return;
+  }
+  std::vector<std::string> skipped;
+  for (const std::string& name : check.names) {
+    ParameterEstimate& p =
+        *std::find_if(result->parameters.begin(), result->parameters.end(),
+                      [&](const ParameterEstimate& e) { return e.name == name; });
+    const ParameterEstimate& q = wide.Parameter(name);
+    const double s = p.has_robust() ? p.robust_std_error : p.std_error;
+    const double s_wide = q.has_robust() ? q.robust_std_error : q.std_error;
+    check.value.push_back(q.value);
+    check.robust_std_error.push_back(s_wide);
+    if (q.at_bound || !q.identifiable || !(s > 0.0) || !(s_wide > 0.0)) {
+      check.limit.push_back(0.0);
+      skipped.push_back(name);
+      continue;
+    }
+    const double limit = z * std::sqrt(s * s + s_wide * s_wide);
+    check.limit.push_back(limit);
+    if (std::abs(p.value - q.value) > limit) {
+      p.filter_agree = false;
+      moved.push_back(fmt::format("{} {:.4g} -> {:.4g} {} (|d| {:.3g} > {:.3g})", name, p.value,
+                                  q.value, p.unit, std::abs(p.value - q.value), limit));
+    }
+  }
+  auto join = [](const std::vector<std::string>& items) {
+    std::string list;
+    for (const std::string& m : items) list += (list.empty() ? "" : ", ") + m;
+    return list;
+  };
+  if (!moved.empty()) {
+    check.consistent = false;
+    check.message =
+        fmt::format("the estimate moves with the filter window (half window {} -> {}): {}",
+                    options.differentiator.half_window, check.half_window, join(moved));
+  } else {
+    check.message = fmt::format(
+        "the estimates with half window {} agree within their robust intervals", check.half_window);
+  }
+  if (!skipped.empty()) {
+    check.message += fmt::format("; not resolved with half window {} (not compared): {}",
+                                 check.half_window, join(skipped));
+  }
+}
+
+}  // namespace
+
 IdentificationResult EstimateMechanical(const Log& log, const EquationErrorOptions& options) {
-  return internal::EstimateWithChecks(log, options, "EquationErrorOptions", Solve);
+  const auto start = std::chrono::steady_clock::now();
+  IdentificationResult result =
+      internal::EstimateWithChecks(log, options, "EquationErrorOptions", Solve);
+  if (options.stop.stop_requested() || result.status == IdentificationStatus::kCancelled) {
+    return result;
+  }
+  AddFilterCheck(log, options, &result);
+  if (options.stop.stop_requested()) return internal::Cancelled();
+  result.adequacy = internal::Assess(result, options.uncertainty);
+  result.solve_time =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return result;
 }
 
 }  // namespace bumpless::identification

@@ -58,6 +58,11 @@ void ValidateSettings(const IdentifyOptions& o, const IdentifyOptionNames& names
   };
   only(o.zoh_force, IdentifyMethod::kEquationError, names.zoh_force);
   only(o.instrument_lag != 0, IdentifyMethod::kEquationError, names.instrument_lag);
+  only(o.filter_check.has_value(), IdentifyMethod::kEquationError, names.filter_check);
+  if (o.filter_check && (*o.filter_check < 0 || *o.filter_check == 1 || *o.filter_check > 10)) {
+    throw FieldError(names.filter_check, "must be 0 (no check) or 2 ... 10",
+                     std::to_string(*o.filter_check));
+  }
   only(o.half_window.has_value(), IdentifyMethod::kEquationError, names.half_window);
   only(o.segment_samples.has_value(), IdentifyMethod::kShooting, names.segment_samples);
   only(o.sigma_y.has_value(), IdentifyMethod::kShooting, names.sigma_y);
@@ -208,6 +213,7 @@ IdentifyPlan PlanIdentification(const IdentifyOptions& o, const IdentifyOptionNa
     e.differentiator.half_window = o.half_window.value_or(e.differentiator.half_window);
     e.zoh_force = o.zoh_force;
     e.instrument_lag = o.instrument_lag;
+    if (o.filter_check) e.filter_check_factor = *o.filter_check;
   }
   return plan;
 }

@@ -355,6 +355,57 @@ TEST(IdentifyCliTest, InstrumentalVariablesByLagPutTheTruthInsideTheRobustInterv
   EXPECT_THAT(shooting.err, HasSubstr("--iv-lag"));
 }
 
+// Least squares on the closed-loop log data/logs/rig.csv (truth in data/logs/rig.toml): the
+// sensor noise fed back biases M (8.01 kg, robust [7.72, 8.30] before the filter check; 8.90
+// with --zoh), and the time windows cannot see it (each has the bias). The filter check can: M
+// moves to 5.43 kg (6.50 with --zoh) at half window 40. So M gets no robust interval, the verdict
+// is "does not fit", exit 1, no bench; every robust interval still printed holds the truth.
+TEST(IdentifyCliTest, EquationErrorPrintsNoRobustIntervalThatItsFilterCheckContradicts) {
+  TempDir dir;
+  const std::string rig = BUMPLESS_DATA_DIR "/logs/rig.csv";
+  for (const std::string variant : {"", " --zoh"}) {
+    const Outcome r = Bumpless(dir, "identify " + Quote(rig) + " --method equation-error" +
+                                        variant + " --json ls.json --out-bench ls.toml");
+    ASSERT_EQ(r.status, 1) << variant << r.err << r.out;
+    EXPECT_THAT(r.out, HasSubstr("\nfilter       the estimate moves with the filter window "
+                                 "(half window 10 -> 40): M "))
+        << variant << r.out;
+    const std::size_t row = r.out.find("\nM         | ");
+    ASSERT_NE(row, std::string::npos) << r.out;
+    EXPECT_THAT(r.out.substr(row, r.out.find('\n', row + 1) - row),
+                HasSubstr("| filter check fails "))
+        << variant;
+    EXPECT_THAT(r.out, HasSubstr("sensor noise fed back through a closed loop")) << variant;
+    EXPECT_THAT(r.err, HasSubstr("the model does not fit this log"));
+    EXPECT_FALSE(std::filesystem::exists(dir / "ls.toml")) << variant;
+    const auto j = nlohmann::ordered_json::parse(ReadText(dir / "ls.json"));
+    EXPECT_FALSE(j["adequacy"]["fits"].get<bool>());
+    EXPECT_FALSE(j["filter_check"]["consistent"].get<bool>());
+    EXPECT_EQ(j["filter_check"]["half_window"], 40);
+    EXPECT_FALSE(j["parameters"]["M"]["filter_agree"].get<bool>());
+    EXPECT_TRUE(j["parameters"]["M"]["robust_ci95"].is_null());
+    int printed = 0;
+    for (const auto& [name, truth] : {std::pair<std::string, double>{"M", 5.9},
+                                      {"b", 140.0},
+                                      {"k", 2500.0},
+                                      {"F_offset", 0.0}}) {
+      const auto& ci = j["parameters"][name]["robust_ci95"];
+      if (ci.is_null()) continue;
+      ++printed;
+      EXPECT_LE(ci[0].get<double>(), truth) << variant << " " << name << r.out;
+      EXPECT_GE(ci[1].get<double>(), truth) << variant << " " << name << r.out;
+    }
+    EXPECT_GE(printed, 1) << variant << r.out;  // k: 2503.5 [2431, 2576]
+  }
+  const Outcome bad =
+      Bumpless(dir, "identify " + Quote(rig) + " --method equation-error --filter-check 1");
+  EXPECT_EQ(bad.status, 2);
+  EXPECT_THAT(bad.err, HasSubstr("--filter-check: must be 0 (no check) or 2 ... 10 (got 1)"));
+  const Outcome shooting = Bumpless(dir, "identify " + Quote(rig) + " --filter-check 4");
+  EXPECT_EQ(shooting.status, 2);
+  EXPECT_THAT(shooting.err, HasSubstr("--filter-check: used by --method equation-error only"));
+}
+
 TEST(IdentifyCliTest, ReadsTheRawMtsExportWithAColumnMapping) {
   // The equation-error damper fit of tests/io/mts_test.cc, from the command line:
   // the same recorded values (see there for the model and its tolerances).

@@ -172,9 +172,12 @@ TEST(ReliabilityCliTest, LogsFromSpreadsheetsAndTheOneUnitTable) {
     const Outcome r =
         // F_C free: the log's load has 20 N Coulomb friction (without it the model rightly does
         // not fit); --windows 0: 0.5 s windows of this 2 s cut give b ~ 400 N s/m against 200
-        // over the cut, which the window check rightly flags. This test is about reading.
+        // over the cut, which the window check rightly flags; --filter-check 0: the closed
+        // loop's noise moves M with the filter window (7.75 kg at m = 10, 3.0 at 40), which the
+        // filter check rightly flags. This test is about reading.
         Bumpless(dir, "identify " + name +
-                          " --method equation-error --free M,b,k,F_offset,F_C --windows 0 --json " +
+                          " --method equation-error --free M,b,k,F_offset,F_C --windows 0 "
+                          "--filter-check 0 --json " +
                           name + ".json");
     EXPECT_EQ(r.status, 0) << name << r.err;
   }

@@ -7,6 +7,8 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <Eigen/Dense>
+
 #include "../validation_test_util.h"
 #include "bumpless/core/validation.h"
 #include "bumpless/identification/estimation.h"
@@ -54,6 +56,41 @@ TEST(EquationErrorTest, RecoversMassDampingStiffnessAndOffsetOnANoiseFreeLog) {
   EXPECT_LT(r.Channel("F").nrmse, 0.05);
   EXPECT_EQ(r.Parameter("k").unit, "N/m");
   EXPECT_DOUBLE_EQ(r.Parameter("k").initial, 100.0);
+}
+
+// The filter-window check (estimation.h) raises no false alarm where the filtered equation is
+// consistent: sensor noise that is not fed back (the stand-in loop's controller reads the true
+// state), a 10 kHz loop logged at 1 kHz, friction free. The estimate at m = 40 agrees with the one
+// at m = 10 on every parameter, and the verdict is not moved by it.
+TEST(EquationErrorTest, TheFilterCheckAgreesWhereTheNoiseIsNotFedBack) {
+  testing::SyntheticOptions so = NoiseFreeBench();
+  so.plant.F_C = so.plant.F_S = 0.0;
+  so.sigma_y = 1e-6;
+  so.sigma_p = 1e4;
+  const Log log = testing::MakeSyntheticLog(so);
+  EquationErrorOptions o;
+  o.initial = so.plant;
+  o.free = {"M", "b", "k", "F_offset"};
+  const IdentificationResult r = EstimateMechanical(log, o);
+  ASSERT_EQ(r.status, IdentificationStatus::kConverged) << r.BriefReport();
+  const FilterCheck& c = r.filter_check;
+  EXPECT_EQ(c.half_window, 40) << c.message;
+  EXPECT_TRUE(c.consistent) << c.message;
+  ASSERT_EQ(c.names.size(), 4u) << c.message;
+  for (std::size_t j = 0; j < c.names.size(); ++j) {
+    EXPECT_GT(c.limit[j], 0.0) << c.names[j];
+    EXPECT_LE(std::abs(r.Parameter(c.names[j]).value - c.value[j]), c.limit[j]) << c.names[j];
+    EXPECT_TRUE(r.Parameter(c.names[j]).filter_agree) << c.names[j];
+  }
+  EXPECT_THAT(r.adequacy.verdict, ::testing::Not(::testing::HasSubstr("filter window")));
+  std::printf("filter check: %s\n", c.message.c_str());
+  // Off with factor 0; a factor of 1 is refused naming the field.
+  o.filter_check_factor = 0;
+  EXPECT_EQ(EstimateMechanical(log, o).filter_check.half_window, 0);
+  o.filter_check_factor = 1;
+  EXPECT_THAT([&] { EstimateMechanical(log, o); },
+              ::testing::ThrowsMessage<std::invalid_argument>(
+                  ::testing::HasSubstr("EquationErrorOptions.filter_check_factor")));
 }
 
 TEST(EquationErrorTest, RecoversCoulombFrictionWithTheNonlinearStage) {
@@ -202,6 +239,49 @@ TEST(EquationErrorTest, TheReferenceAsInstrumentRemovesTheNoiseBiasOnANoisyClose
 // It got the whole record's, and the estimate threw "EquationErrorOptions.reference: 8026
 // samples, the log .../rig.csv has 2006" under the default 4 windows. A window's estimate is the
 // estimate on that window alone.
+// The floor of any estimate that regresses the logged force on the motion of data/logs/rig.csv
+// (8 s at 1 kHz, 0.1 bar pressure noise: about 14 N of white noise on F = S (p1 - p2)), measured
+// with the motion known exactly: the raw force samples against the log's true a and v columns
+// (`bumpless simulate` logs them), F_i = M (a_i + g) + b v_i + k y_i + c. Least squares is
+// unbiased and efficient here (white noise, regressors exact and not answering the noise at
+// t_i), and its 95 % half-width on M is +-3.6 %: M within 1 % on this log cannot be promised
+// by the equation-error method (any estimator of it carries this noise and more); it needs a
+// log (3.6 / 1)^2 = 13 times longer (about 100 s) at this noise, or 3.6 times less pressure
+// noise. Multiple shooting gets below it because it also uses the pressure dynamics and the
+// logged command (M 5.908 kg [5.895, 5.922] on this log).
+TEST(EquationErrorTest, TheForceNoiseOfTheRigLogLeavesMassAFloorAbove1Percent) {
+  io::LogReadOptions ro;
+  ro.columns = {{"t", "t", 0, 1.0, 0.0, "s"},
+                {"y", "y", 0, 1.0, 0.0, "m"},
+                {"v", "v", 0, 1.0, 0.0, "m/s"},
+                {"F", "F", 0, 1.0, 0.0, "N"},
+                {"u", "a", 0, 1.0, 0.0, "V"}};  // the true acceleration [m/s^2], in u's place
+  const Log log = io::ReadTextLog(BUMPLESS_DATA_DIR "/logs/rig.csv", ro);
+  const auto n = static_cast<Eigen::Index>(log.size());
+  ASSERT_GT(n, 8000);
+  const double g = DefaultPlant().g;
+  Eigen::MatrixXd X(n, 4);
+  Eigen::VectorXd F(n);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const auto j = static_cast<std::size_t>(i);
+    X.row(i) << log.u[j] + g, log.v[j], log.y[j], 1.0;
+    F[i] = log.F[j];
+  }
+  const Eigen::VectorXd theta = X.colPivHouseholderQr().solve(F);
+  const double s2 = (F - X * theta).squaredNorm() / static_cast<double>(n - 4);
+  const Eigen::MatrixXd C = s2 * (X.transpose() * X).inverse();
+  const double M = theta[0], half_width = 1.959963984540054 * std::sqrt(C(0, 0));
+  const double truth_M = 5.9;  // data/logs/rig.toml
+  std::printf(
+      "raw F on the true a, v of rig.csv: M %.4g kg +- %.3g (%.2f %%), F noise %.3g N; "
+      "M within 1 %% needs about %.0f s of log\n",
+      M, half_width, 100.0 * half_width / truth_M, std::sqrt(s2),
+      8.0 * std::pow(half_width / (0.01 * truth_M), 2.0));
+  EXPECT_LE(std::abs(M - truth_M), half_width);                       // the truth inside
+  EXPECT_GT(half_width, 0.03 * truth_M);                              // the floor: well above 1 %
+  EXPECT_NEAR(std::sqrt(s2), 1.2566e-3 * std::sqrt(2.0) * 1e4, 1.5);  // S sqrt(2) sigma_p
+}
+
 TEST(EquationErrorTest, TheReferenceIVWindowCheckGivesEachWindowItsPartOfTheReference) {
   const Log log = io::ReadTextLog(BUMPLESS_DATA_DIR "/logs/rig.csv");
   io::LogReadOptions ro;

@@ -71,7 +71,8 @@ struct IdentifyArgs {
   std::optional<int> windows;          // windows of the consistency check (0: none)
   bool zoh_force = false;              // equation-error: u held over each sample
   int iv_lag = 0;  // equation-error: instruments = the regressors this many samples earlier
-  bool force_bench = false;  // write --out-bench even when not trusted
+  std::optional<int> filter_check;  // equation-error: filter-check factor (0: none; default 4)
+  bool force_bench = false;         // write --out-bench even when not trusted
 };
 
 /// Runs the command. Prints the report on `out` and "bumpless: <message>" lines on `err`;

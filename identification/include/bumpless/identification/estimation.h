@@ -119,6 +119,24 @@
 // interval is then flagged on every parameter whose windows disagree (windows_agree = false;
 // the tools print no robust interval there), since the record itself contradicts it.
 //
+// Filter-window check (equation error, FilterCheck). The equation-error estimate is repeated
+// with the Savitzky-Golay half window times EquationErrorOptions::filter_check_factor (default 4:
+// m = 10 -> 40, the -3 dB frequency 72 -> about 18 Hz at 1 kHz) and each free parameter compared,
+// |x_m - x_4m| <= z sqrt(s_m^2 + s_4m^2) (robust errors; z the normal quantile at
+// 1 - 0.025 / n_free; the two estimates are positively correlated, so this errs towards
+// "agree"). On an open-loop log with white sensor noise and a model that holds, every filter
+// window estimates the same parameters (the filter is applied to both sides of the linear
+// equation). It moves when the filtered equation is not consistent: sensor noise fed back
+// through a closed loop (the zero-phase window around t_j reaches samples that already answer
+// the noise in the force at t_j: measured on data/logs/rig.csv, M 8.01 kg at m = 10, 6.85 at 20,
+// 5.43 at 40, truth 5.9, each with an interval of +-0.15 ... 1.1 kg that excludes the others'),
+// the force sampled differently from the position (--zoh), errors in the filtered position
+// (noise attenuating M) or dynamics the model lacks between the two bandwidths. The time windows
+// cannot see such a bias (every window has it); the filter check can, and where it fails the
+// parameter's robust interval is contradicted (filter_agree = false; the tools print none) and
+// the verdict is "does not fit". A necessary check, not a sufficient one: two windows biased
+// alike pass it.
+//
 // Intervals at a bound: both 95 % intervals are cut to the parameter's bounds (a mass interval
 // never reaches below 0 with M >= 0), flagged by ci_clipped / robust_ci_clipped.
 //
@@ -133,7 +151,7 @@
 // failed or did not converge; a parameter is not identifiable or at a bound; a channel's NRMSE
 // exceeds UncertaintyOptions::max_nrmse (0.2) and so does its systematic part
 // (ChannelFit::systematic_nrmse: a white residual is noise the model cannot predict, whatever its
-// size relative to a channel with little motion), or the NRMSE exceeds 1; the windows disagree. Then it
+// size relative to a channel with little motion), or the NRMSE exceeds 1; the windows or the filter windows disagree. Then it
 // reads "the model does not fit this log: <reasons>" with a likely cause (wrong model class,
 // units or sign, wrong g / orientation, no excitation, too short a log, non-stationary record,
 // missing dynamics). Gravity: M g enters the load (g along the rod, extension upwards); a
@@ -222,6 +240,9 @@ struct ParameterEstimate {
   // The window-consistency check: false when the estimates of the disjoint windows disagree on
   // this parameter (the robust interval is then contradicted by the record itself).
   bool windows_agree = true;
+  // The filter-window check (equation error): false when the estimate with the check's wider
+  // filter window disagrees (the robust interval is then contradicted as well).
+  bool filter_agree = true;
   // An interval that reached past a bound is cut to it (ci_lower >= bounds.lower, ...): the end
   // at the bound is the bound, not the normal approximation, which does not hold there.
   bool ci_clipped = false;         // the covariance interval was cut
@@ -291,6 +312,18 @@ struct WindowCheck {
   std::string message;             // e.g. "windows disagree on k (Q = 41.2 > 9.2), b"
 };
 
+/// The equation-error estimate repeated with a wider filter window (see the header).
+struct FilterCheck {
+  int half_window = 0;                   // the check's half window m' [-] (0: not run)
+  std::vector<std::string> names;        // the free parameters, in result order
+  std::vector<double> value;             // the estimates at m' [unit]
+  std::vector<double> robust_std_error;  // at m' [unit]
+  std::vector<double> limit;             // z sqrt(s_m^2 + s_m'^2) [unit] (0: not compared)
+  bool consistent = true;                // every compared |x_m - x_m'| <= limit
+  std::string message;  // e.g. "the estimate moves with the filter window (half window 10 ->
+                        // 40): M 8.011 -> 5.434 kg (|d| 2.58 > 1.39)"
+};
+
 /// The verdict on the model's adequacy for this log (rules in the header above).
 struct Adequacy {
   bool fits = false;
@@ -324,6 +357,7 @@ struct IdentificationResult {
   std::vector<std::string> not_identifiable;  // names
   std::vector<std::string> at_bound;          // names of free parameters ended at a bound
   WindowCheck window_check;
+  FilterCheck filter_check;  // EstimateMechanical only
   Adequacy adequacy;
   int hac_bandwidth = 0;           // Bartlett bandwidth of the robust interval
                                    // [residual blocks] (0: not computed)
@@ -391,6 +425,9 @@ struct EquationErrorOptions {
   /// and in the state it reflects is independent of the equation error e_j, i.e. L beyond the
   /// filter windows: L >= 2 m + 3, or 4 m + 6 with zoh_force [samples].
   int instrument_lag = 0;
+  /// The filter-window check (see the header): the estimate repeated with the half window
+  /// times this factor; 0: no check [-] (0 or >= 2).
+  int filter_check_factor = 4;
   RobustLoss loss = RobustLoss::kNone;
   double loss_scale = 3.0;            // in units of the force residual std [-]
   int max_iterations = 100;           // [-]
