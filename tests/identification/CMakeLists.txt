@@ -30,3 +30,8 @@ bumpless_add_test(valve_identification_test
   SOURCES valve_identification_test.cc
   LIBRARIES bumpless::identification
   LABELS slow)
+# Issue 16: equation error on a 120 s noisy closed loop, no interval excluding the truth (~20 s).
+bumpless_add_test(closed_loop_test
+  SOURCES closed_loop_test.cc
+  LIBRARIES bumpless::identification
+  LABELS slow)

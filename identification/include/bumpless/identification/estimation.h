@@ -44,8 +44,13 @@
 // the instrument). The price is precision where the reference carries little of a regressor's
 // variance: on rig.csv b +1.0 %, k +0.03 % (141.4, 2500.8), but M 5.38 kg with a robust interval
 // of about +-30 % (the slow moves of y_d hardly excite M; shooting resolves M to 0.2 % from the
-// pressures). Use it without zoh_force: the ZOH average's rates at the noisy pressures under the
-// bench's nominal ra move M to 6.66 kg with the truth outside its interval (measured).
+// pressures). Neither kernel makes it unbiased on a noisy 1 kHz ZOH loop (measured on 120 s of
+// the rig's loop, tests/identification/closed_loop_test.cc): with the sample kernel M 4.81 kg,
+// robust [4.30, 5.33], the sampled-data bias (-18 %; the filter check below does not see it:
+// it does not depend on the window), with zoh_force 6.09 [5.57, 6.61] (+3 %; on 480 s of the
+// same loop about +7 %, the truth outside, by a replica of these filters: a bias of the ZOH
+// average under fed-back noise, not understood). On rig.csv (8 s) both intervals hold the truth
+// only because they are wide (5.38 [3.58, 7.19] and 6.65 [4.85, 8.46]).
 // Without a reference, instrument_lag = L > 0 takes the measured regressors L samples earlier
 // as instruments, z_j = x_{j-L}: the noise in x_{j-L}, and the state it reflects (which the
 // fed-back noise reaches only after it), is independent of the noise in e_j once L is beyond
