@@ -120,12 +120,15 @@ TEST(LongLogCliTest, OneHourAt1kHzByEquationErrorStaysUnder1GiBAndAbout200BytesP
   ASSERT_EQ(n, 3600000u);
   IdentifyWithinTheMemoryTarget(dir,
                                 "identify hour.csv --method equation-error --max-log-mib 1024 "
-                                "--free M,b,k,F_offset --fix F_C=0,F_S=0,g=0 --json hour.json",
+                                "--half-window 40 --free M,b,k,F_offset --fix F_C=0,F_S=0,g=0 "
+                                "--json hour.json",
                                 n, "equation error");
   if (HasFatalFailure()) return;
 
-  // And the estimate is the log's, within 1 % of the truth (the filtered y noise biases M by
-  // about -0.3 % here, beyond its interval of +-0.02 % on 3.6 M samples: errors in variables).
+  // And the estimate is the log's, within 1 % of the truth. Half window 40: at the default 10
+  // the filtered y noise biases M by -0.28 % (5.883 kg, interval [5.8828, 5.8841] on 3.6 M
+  // samples: errors in variables), which the filter check finds (5.897 kg at half window 40),
+  // so that estimate is rightly not trusted (exit 1).
   const auto j = nlohmann::json::parse(ReadText(dir / "hour.json"));
   EXPECT_EQ(j["samples"], 3600000);
   for (const auto& [name, value] : {std::pair<std::string, double>{"M", truth.M},

@@ -80,13 +80,13 @@ TEST(ClosedLoopTest, EquationErrorPrintsNoRobustIntervalThatExcludesTheTruthOnA1
       EXPECT_LE(p.robust_ci_lower, t.value) << v.label << " " << t.name << "\n" << r.BriefReport();
       EXPECT_GE(p.robust_ci_upper, t.value) << v.label << " " << t.name << "\n" << r.BriefReport();
     }
-    if (r.IsTrusted()) {
+    if (r.trusted()) {
       EXPECT_EQ(shown, 4) << v.label;
     }
     if (!v.instrument) {
       // The bias of least squares is found, not printed as an interval.
       EXPECT_FALSE(M.filter_agree) << v.label << " " << r.filter_check.message;
-      EXPECT_FALSE(r.IsTrusted()) << v.label;
+      EXPECT_FALSE(r.trusted()) << v.label;
     }
   }
 }
