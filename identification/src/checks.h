@@ -38,6 +38,24 @@ inline void CutToWindow(EquationErrorOptions& window, const EquationErrorOptions
                           full.reference.begin() + static_cast<std::ptrdiff_t>(last));
 }
 
+/// The options of a re-estimation of `result`'s free parameters (the window and the filter
+/// checks): `options` started from the estimate, with the same bounds and no window check of
+/// its own; the free parameters' names, in order, appended to `names`.
+template <typename Options>
+Options ReestimationOptions(const Options& options, const IdentificationResult& result,
+                            std::vector<std::string>* names) {
+  Options o = options;
+  o.uncertainty.windows = 0;
+  o.initial = result.plant;
+  o.bounds.clear();
+  for (const ParameterEstimate& p : result.parameters) {
+    if (!p.free) continue;
+    o.bounds[p.name] = p.bounds;
+    names->push_back(p.name);
+  }
+  return o;
+}
+
 /// The estimate of each of K disjoint windows with the same options, started from the full
 /// estimate (same bounds, no window check of their own), compared (CompareWindows); then the
 /// verdict. `solve(log, options)` is the estimator without the checks.
@@ -51,15 +69,7 @@ void AddChecks(const Log& log, const Options& options, const Solve& solve,
                       result->status == IdentificationStatus::kAtBound;
   if (u.windows >= 2 && usable) {
     const std::size_t K = static_cast<std::size_t>(u.windows);
-    Options o = options;
-    o.uncertainty.windows = 0;
-    o.initial = result->plant;
-    o.bounds.clear();
-    for (const ParameterEstimate& p : result->parameters) {
-      if (!p.free) continue;
-      o.bounds[p.name] = p.bounds;
-      check.names.push_back(p.name);
-    }
+    Options o = ReestimationOptions(options, *result, &check.names);
     check.windows = u.windows;
     try {
       for (std::size_t w = 0; w < K; ++w) {

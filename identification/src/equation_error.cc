@@ -488,18 +488,10 @@ void AddFilterCheck(const Log& log, const EquationErrorOptions& options,
   if (options.filter_check_factor == 0 || result->status != IdentificationStatus::kConverged) {
     return;
   }
-  EquationErrorOptions o = options;
+  EquationErrorOptions o = internal::ReestimationOptions(options, *result, &check.names);
   o.differentiator.half_window = options.differentiator.half_window * options.filter_check_factor;
   // The instruments' lag grows with the window it must clear (L >= 2 m + 3).
   o.instrument_lag = options.instrument_lag * options.filter_check_factor;
-  o.uncertainty.windows = 0;
-  o.initial = result->plant;
-  o.bounds.clear();
-  for (const ParameterEstimate& p : result->parameters) {
-    if (!p.free) continue;
-    o.bounds[p.name] = p.bounds;
-    check.names.push_back(p.name);
-  }
   IdentificationResult wide;
   try {
     Validate(o, "EquationErrorOptions");

@@ -43,14 +43,7 @@ TEST(ClosedLoopTest, EquationErrorPrintsNoRobustIntervalThatExcludesTheTruthOnA1
   }
   const SimulationResult sim = Simulate(s);
   ASSERT_TRUE(sim.ok()) << sim.message;
-  Log log;
-  log.source = "closed loop, 120 s";
-  log.t = sim.series.column("t");
-  log.u = sim.series.column("u");
-  log.y = sim.series.column("y");
-  log.p1 = sim.series.column("p1");
-  log.p2 = sim.series.column("p2");
-  ValidateLog(log, 1e-6, 10);
+  const Log log = testing::LogOf(sim, "closed loop, 120 s");
   ASSERT_GT(log.size(), 119000u);
   const std::vector<double> reference = sim.series.column("y_d");
 

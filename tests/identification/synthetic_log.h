@@ -28,6 +28,7 @@
 #include <cstdint>
 #include <initializer_list>
 #include <numbers>
+#include <string>
 #include <random>
 #include <stdexcept>
 #include <vector>
@@ -192,12 +193,13 @@ inline Scenario CommissioningScenario(std::uint64_t seed, double t_end = 0.0) {
 }
 
 /// The logged channels (t, u, y, p1, p2, and F = S (p1 - p2) of the noisy pressures when
-/// `with_force`) of a completed simulation. @throws std::runtime_error if it did not complete.
-inline Log SimulatedLog(const Scenario& scenario, bool with_force = false) {
-  const SimulationResult r = Simulate(scenario);
+/// `with_force`) of a completed run `r`, as a validated log named `source`.
+/// @throws std::runtime_error if the run did not complete.
+inline Log LogOf(const SimulationResult& r, const std::string& source = "simulated",
+                 bool with_force = false) {
   if (!r.ok()) throw std::runtime_error("SimulatedLog: " + r.message);
   Log log;
-  log.source = "simulated";
+  log.source = source;
   log.t = r.series.column("t");
   log.u = r.series.column("u");
   log.y = r.series.column("y");
@@ -206,6 +208,11 @@ inline Log SimulatedLog(const Scenario& scenario, bool with_force = false) {
   if (with_force) log.F = r.series.column("F");
   ValidateLog(log, 1e-6, 10);
   return log;
+}
+
+/// LogOf the simulation of `scenario`. @throws std::runtime_error if it did not complete.
+inline Log SimulatedLog(const Scenario& scenario, bool with_force = false) {
+  return LogOf(Simulate(scenario), "simulated", with_force);
 }
 
 }  // namespace bumpless::identification::testing
