@@ -90,12 +90,33 @@ target_link_libraries(bumpless_app
           bumpless_warnings)
 
 # `bumpless robustness` under mpirun (issue 18): the samples over the ranks when MPI is found.
+# The MPI calls are in a module of their own, bumpless_mpi_transport.so (src/mpi_transport.h),
+# which the program loads (bumpless/io/runtime_library.h) only when mpirun launched it: linked,
+# libmpi and its 10 libraries cost every command their start-up, and Open MPI's build RUNPATH
+# had an empty entry (the current folder). The module sits beside the program in the build tree
+# and in the library folder of the installed tree; src/robustness_mpi.cc looks in both.
 if(BUMPLESS_MPI AND MPI_CXX_FOUND)
+  add_library(bumpless_mpi_transport MODULE src/mpi_transport.cc)
+  # The installed module's RUNPATH from the start: Open MPI's library folder (link path), built
+  # in, so that CMake does not pad the build tree's with an empty entry (the current folder) to
+  # rewrite it at install.
+  set_target_properties(bumpless_mpi_transport PROPERTIES PREFIX "" BUILD_WITH_INSTALL_RPATH ON
+    INSTALL_RPATH_USE_LINK_PATH ON)
+  # The C API only: no C++ bindings (deprecated, and not warning-clean); --as-needed drops
+  # libmpi_cxx, which FindMPI's CXX component links.
+  target_compile_definitions(bumpless_mpi_transport PRIVATE OMPI_SKIP_MPICXX=1 MPICH_SKIP_MPICXX=1)
+  target_link_libraries(bumpless_mpi_transport PRIVATE MPI::MPI_CXX bumpless_warnings)
+  target_link_options(bumpless_mpi_transport PRIVATE LINKER:--as-needed)
+  add_dependencies(bumpless_app bumpless_mpi_transport)
+  file(RELATIVE_PATH mpi_transport_from_bindir "${CMAKE_INSTALL_FULL_BINDIR}"
+    "${CMAKE_INSTALL_FULL_LIBDIR}")
   target_sources(bumpless_app PRIVATE src/robustness_mpi.cc)
-  # The C API only: no C++ bindings (deprecated, and not warning-clean).
   set_source_files_properties(src/robustness_mpi.cc PROPERTIES COMPILE_DEFINITIONS
-    "OMPI_SKIP_MPICXX=1;MPICH_SKIP_MPICXX=1")
-  target_link_libraries(bumpless_app PRIVATE MPI::MPI_CXX)
+    "BUMPLESS_MPI_TRANSPORT=\"bumpless_mpi_transport${CMAKE_SHARED_MODULE_SUFFIX}\";BUMPLESS_MPI_TRANSPORT_FROM_BINDIR=\"${mpi_transport_from_bindir}\"")
+  target_link_libraries(bumpless_app PRIVATE ${CMAKE_DL_LIBS})
+  if(BUMPLESS_INSTALL)
+    install(TARGETS bumpless_mpi_transport LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+  endif()
 else()
   target_sources(bumpless_app PRIVATE src/robustness_local.cc)
 endif()

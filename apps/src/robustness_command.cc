@@ -300,7 +300,15 @@ std::string Pct(double p) {
 }
 
 int RunRobustness(const RobustnessFlags& flags, std::ostream& out, std::ostream& err) {
-  const DistributedRun mpi = DistributedRun::Begin();
+  // Under mpirun: MPI initialised, or the transport module missing (its message, exit 1).
+  std::optional<DistributedRun> started;
+  try {
+    started.emplace(DistributedRun::Begin());
+  } catch (const std::runtime_error& e) {
+    err << "bumpless: " << e.what() << "\n";
+    return kExitFailure;
+  }
+  const DistributedRun& mpi = *started;
   return RunReportingErrors(err, [&] {
     const io::ScenarioFile file = LoadCheckedScenario(flags.file);
     std::optional<SamplingBench> bench;

@@ -1,23 +1,108 @@
-// DistributedRun over MPI (robustness_mpi.h).
-//
-// The calls go to the profiling entry points PMPI_* of the MPI standard, which every MPI
-// library exports: the sequential MUMPS that Ipopt links (libdmumps_seq) exports stubs of
-// MPI_Init, MPI_Comm_rank and MPI_Finalize, which come before libmpi in the program's lookup
-// order and made a 2-rank run call the stub MPI_Init and the real MPI_Comm_size ("called before
-// MPI_INIT"). No PMPI_ stub exists in it.
+// DistributedRun over MPI (robustness_mpi.h): the samples' split and their bytes here, the MPI
+// calls in bumpless_mpi_transport.so (mpi_transport.h), loaded only when mpirun launched the
+// program.
 #include "robustness_mpi.h"
 
-#include <mpi.h>
+#include <dlfcn.h>
+#include <link.h>
 
 #include <cstdint>
 #include <cstdlib>
 #include <cstring>
 #include <exception>
+#include <filesystem>
 #include <stdexcept>
+#include <string>
+#include <system_error>
 #include <utility>
+
+#include <fmt/format.h>
+
+#include "bumpless/io/runtime_library.h"
+#include "mpi_transport.h"
+
+// The module's file name, and the installed module's folder relative to the installed program's
+// (apps/CMakeLists.txt).
+#ifndef BUMPLESS_MPI_TRANSPORT
+#error \
+    "BUMPLESS_MPI_TRANSPORT (the MPI transport module's file name) is defined by apps/CMakeLists.txt"
+#endif
+#ifndef BUMPLESS_MPI_TRANSPORT_FROM_BINDIR
+#error \
+    "BUMPLESS_MPI_TRANSPORT_FROM_BINDIR (the module's folder from the program's) is defined by apps/CMakeLists.txt"
+#endif
 
 namespace bumpless::app {
 namespace {
+
+/// The transport's functions (mpi_transport.h).
+struct Transport {
+  decltype(&::bumpless_mpi_begin) begin = nullptr;
+  decltype(&::bumpless_mpi_end) end = nullptr;
+  decltype(&::bumpless_mpi_sum) sum = nullptr;
+  decltype(&::bumpless_mpi_max) max = nullptr;
+  decltype(&::bumpless_mpi_gather_count) gather_count = nullptr;
+  decltype(&::bumpless_mpi_gather_bytes) gather_bytes = nullptr;
+  std::string error;  // empty: every function resolved
+};
+
+// Marks this file's object (the program, or a shared library linking bumpless_app) for dladdr.
+const char kHere = 0;
+
+/// The folder of the object this code is in: the shared library's, or the program's
+/// (/proc/self/exe: the main program's name in the link map is empty).
+std::filesystem::path FolderOfThisObject() {
+  Dl_info info{};
+  link_map* map = nullptr;
+  if (::dladdr1(&kHere, &info, reinterpret_cast<void**>(&map), RTLD_DL_LINKMAP) != 0 &&
+      map != nullptr && map->l_name != nullptr && map->l_name[0] == '/') {
+    return std::filesystem::path(map->l_name).parent_path();
+  }
+  std::error_code e;
+  const std::filesystem::path program = std::filesystem::read_symlink("/proc/self/exe", e);
+  return e ? std::filesystem::path() : program.parent_path();
+}
+
+/// The module beside the program or library (the build tree), then in the installed tree's
+/// library folder.
+Transport LoadTransport() {
+  Transport t;
+  const std::filesystem::path here = FolderOfThisObject();
+  const std::string beside = (here / BUMPLESS_MPI_TRANSPORT).string();
+  const std::string installed = (here / BUMPLESS_MPI_TRANSPORT_FROM_BINDIR / BUMPLESS_MPI_TRANSPORT)
+                                    .lexically_normal()
+                                    .string();
+  io::RuntimeLibrary library = io::RuntimeLibrary::Open({beside.c_str(), installed.c_str()});
+  if (!library.loaded()) {
+    t.error = fmt::format(
+        "robustness: mpirun launched the program, and its MPI transport {} cannot be loaded "
+        "({}); it is built beside the program and installed in its library folder with Open "
+        "MPI's libmpi (Debian: libopenmpi3)",
+        BUMPLESS_MPI_TRANSPORT, library.error());
+    return t;
+  }
+  if (!(library.Resolve("bumpless_mpi_begin", t.begin) &&
+        library.Resolve("bumpless_mpi_end", t.end) && library.Resolve("bumpless_mpi_sum", t.sum) &&
+        library.Resolve("bumpless_mpi_max", t.max) &&
+        library.Resolve("bumpless_mpi_gather_count", t.gather_count) &&
+        library.Resolve("bumpless_mpi_gather_bytes", t.gather_bytes))) {
+    t.error = "robustness: " + library.error();
+  }
+  return t;
+}
+
+/// @throws std::runtime_error when the module cannot be loaded.
+const Transport& LoadedTransport() {
+  static const Transport transport = LoadTransport();  // once per process
+  if (!transport.error.empty()) throw std::runtime_error(transport.error);
+  return transport;
+}
+
+/// @throws std::runtime_error when an MPI call failed (MPI's default handler aborts first).
+void Check(int status, const char* call) {
+  if (status != 0)
+    throw std::runtime_error(fmt::format("robustness: {} failed ({})", call, status));
+}
 
 bool LaunchedByMpirun() {
   return std::getenv("OMPI_COMM_WORLD_SIZE") != nullptr || std::getenv("PMI_SIZE") != nullptr ||
@@ -65,21 +150,16 @@ optim::RobustnessSample Unpack(const unsigned char* p, std::size_t parameters, s
 
 DistributedRun DistributedRun::Begin() {
   DistributedRun run;
-  int already = 0;
-  PMPI_Initialized(&already);
-  if (!already && LaunchedByMpirun()) {
-    PMPI_Init(nullptr, nullptr);
-    run.initialised_ = true;
-  }
-  if (run.initialised_ || already) {
-    PMPI_Comm_rank(MPI_COMM_WORLD, &run.rank_);
-    PMPI_Comm_size(MPI_COMM_WORLD, &run.size_);
-  }
+  if (!LaunchedByMpirun()) return run;
+  const Transport& mpi = LoadedTransport();
+  int initialised = 0;
+  Check(mpi.begin(&run.rank_, &run.size_, &initialised), "MPI_Init");
+  run.initialised_ = initialised != 0;
   return run;
 }
 
 DistributedRun::~DistributedRun() {
-  if (initialised_) PMPI_Finalize();
+  if (initialised_) LoadedTransport().end();
 }
 
 std::vector<optim::RobustWidth> DistributedRun::RobustDeadZone(
@@ -89,9 +169,8 @@ std::vector<optim::RobustWidth> DistributedRun::RobustDeadZone(
   r.begin = slice.begin;
   r.end = slice.end;
   r.sum = [](std::size_t mine) {
-    const auto local = static_cast<std::uint64_t>(mine);
     std::uint64_t total = 0;
-    PMPI_Allreduce(&local, &total, 1, MPI_UINT64_T, MPI_SUM, MPI_COMM_WORLD);
+    Check(LoadedTransport().sum(static_cast<std::uint64_t>(mine), &total), "MPI_Allreduce");
     return static_cast<std::size_t>(total);
   };
   return optim::RobustDeadZone(o, r);
@@ -112,13 +191,14 @@ std::optional<std::vector<optim::RobustnessSample>> DistributedRun::RunSamples(
     error = std::current_exception();
   }
   int failed = error ? 1 : 0, any_failed = 0;
-  PMPI_Allreduce(&failed, &any_failed, 1, MPI_INT, MPI_MAX, MPI_COMM_WORLD);
+  const Transport& mpi = LoadedTransport();
+  Check(mpi.max(failed, &any_failed), "MPI_Allreduce");
   if (error) std::rethrow_exception(error);
   if (any_failed) throw std::runtime_error("robustness: another MPI rank failed");
 
   const int bytes = static_cast<int>(mine.size());
   std::vector<int> counts(static_cast<std::size_t>(size_)), offsets(counts.size());
-  PMPI_Gather(&bytes, 1, MPI_INT, counts.data(), 1, MPI_INT, 0, MPI_COMM_WORLD);
+  Check(mpi.gather_count(bytes, counts.data()), "MPI_Gather");
   std::vector<unsigned char> all;
   if (root()) {
     std::size_t total = 0;
@@ -128,8 +208,8 @@ std::optional<std::vector<optim::RobustnessSample>> DistributedRun::RunSamples(
     }
     all.resize(total);
   }
-  PMPI_Gatherv(mine.data(), bytes, MPI_BYTE, all.data(), counts.data(), offsets.data(), MPI_BYTE, 0,
-               MPI_COMM_WORLD);
+  Check(mpi.gather_bytes(mine.data(), bytes, all.data(), counts.data(), offsets.data()),
+        "MPI_Gatherv");
   if (!root()) return std::nullopt;
   const std::size_t parameters = optim::SampledParameterNames(o).size();
   const std::size_t peaks = optim::StudiedSwitches(o.scenario).size();

@@ -1,5 +1,7 @@
 // The samples of `bumpless robustness` over MPI ranks (issue 18, deliver 3). Built with
-// BUMPLESS_MPI (CMake found MPI): under mpirun (OMPI_COMM_WORLD_SIZE or PMI_SIZE set) rank r of
+// BUMPLESS_MPI (CMake found MPI), the MPI calls are in the module bumpless_mpi_transport.so
+// (mpi_transport.h), loaded only under mpirun (issue 15: no other command maps Open MPI). Under
+// mpirun (OMPI_COMM_WORLD_SIZE, PMI_SIZE or PMIX_RANK set) rank r of
 // N runs the samples optim::SliceOfSamples(n, r, N) = [r n / N, (r + 1) n / N) on its own
 // threads (the split is the library's; this file is the transport), and rank 0 gathers them in
 // index order (each sample seeded from (seed, index): the same samples as a threaded run, byte
@@ -17,6 +19,7 @@ namespace bumpless::app {
 class DistributedRun {
  public:
   /// Initialises MPI when built with it and launched by mpirun; finalised by the destructor.
+  /// @throws std::runtime_error when the transport module cannot be loaded (under mpirun).
   static DistributedRun Begin();
   ~DistributedRun();
   /// The moved-from object no longer finalises MPI (one definition for both builds).

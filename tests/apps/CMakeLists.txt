@@ -36,7 +36,11 @@ bumpless_add_test(cli_test
 target_include_directories(cli_test PRIVATE ${PROJECT_SOURCE_DIR}/tests/identification)
 add_dependencies(cli_test bumpless)
 target_compile_definitions(cli_test PRIVATE
-  BUMPLESS_EXECUTABLE="$<TARGET_FILE:bumpless>")
+  BUMPLESS_EXECUTABLE="$<TARGET_FILE:bumpless>" BUMPLESS_READELF="${CMAKE_READELF}")
+if(TARGET bumpless_mpi_transport)
+  target_compile_definitions(cli_test PRIVATE
+    BUMPLESS_MPI_TRANSPORT_FILE="$<TARGET_FILE:bumpless_mpi_transport>")
+endif()
 
 # Issue 16, long logs: peak RSS of `identify --method equation-error` and of the shooting method
 # on 1-hour 1 kHz logs (3.6 M samples, files of 190 and 330 MB written by the test; ~30 s and a few
@@ -122,6 +126,9 @@ bumpless_add_test(robustness_cli_test
 add_dependencies(robustness_cli_test bumpless)
 target_compile_definitions(robustness_cli_test PRIVATE
   BUMPLESS_EXECUTABLE="$<TARGET_FILE:bumpless>")
+if(TARGET bumpless_mpi_transport)
+  target_compile_definitions(robustness_cli_test PRIVATE BUMPLESS_MPI_TRANSPORT_BUILT=1)
+endif()
 if(BUMPLESS_MPI AND MPI_CXX_FOUND AND NOT BUMPLESS_SANITIZE)
   add_test(NAME robustness_mpi
     COMMAND ${CMAKE_COMMAND} -DBUMPLESS=$<TARGET_FILE:bumpless> -DMPIEXEC=${MPIEXEC_EXECUTABLE}

@@ -5,6 +5,7 @@
 #include <optional>
 #include <string>
 #include <utility>
+#include <vector>
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -60,6 +61,69 @@ TEST(CliTest, StartUpLoadsNeitherMatioNorOpenSsl) {
   for (const char* library : {"libmatio", "libhdf5", "libcurl", "libgnutls", "libssl.", "libkrb5",
                               "libldap", "libcrypto."}) {
     EXPECT_THAT(loaded, ::testing::Not(HasSubstr(library))) << library << " at start-up";
+  }
+}
+
+// Issue 15: Open MPI is `robustness`'s transport under mpirun, in a module the program loads
+// then (bumpless_mpi_transport.so): no command maps libmpi, Open MPI's runtime (open-rte,
+// open-pal), hwloc or libevent at start-up.
+TEST(CliTest, StartUpLoadsNoMpi) {
+  TempDir dir;
+  const std::string listing = (dir / "loaded.txt").string();
+  const std::string command = "LD_TRACE_LOADED_OBJECTS=1 " + testing::Quote(BUMPLESS_EXECUTABLE) +
+                              " --version >" + testing::Quote(listing);
+  ASSERT_EQ(std::system(command.c_str()), 0);
+  const std::string loaded = ReadText(listing);
+  ASSERT_THAT(loaded, HasSubstr("libstdc++")) << "the loader lists the shared objects";
+  for (const char* library : {"libmpi", "libopen-rte", "libopen-pal", "libhwloc", "libevent"}) {
+    EXPECT_THAT(loaded, ::testing::Not(HasSubstr(library))) << library << " at start-up";
+  }
+}
+
+/// The entries of each RUNPATH and RPATH that `readelf -d` shows for `file` ("Library runpath:
+/// [a:b]"), with the number of such tags in `tags`.
+std::vector<std::string> SearchPathEntries(const std::string& file, int& tags) {
+  TempDir dir;
+  const std::string listing = (dir / "dynamic.txt").string();
+  const std::string command = testing::Quote(BUMPLESS_READELF) + " -d " + testing::Quote(file) +
+                              " >" + testing::Quote(listing);
+  EXPECT_EQ(std::system(command.c_str()), 0) << command;
+  const std::string text = ReadText(listing);
+  EXPECT_THAT(text, HasSubstr("Dynamic section")) << file;
+  std::vector<std::string> entries;
+  tags = 0;
+  std::size_t at = 0;
+  while ((at = text.find("Library r", at)) != std::string::npos) {
+    const std::size_t open = text.find('[', at), close = text.find(']', open);
+    if (open == std::string::npos || close == std::string::npos) break;
+    ++tags;
+    const std::string value = text.substr(open + 1, close - open - 1);
+    std::size_t begin = 0;
+    for (std::size_t colon; (colon = value.find(':', begin)) != std::string::npos;) {
+      entries.push_back(value.substr(begin, colon - begin));
+      begin = colon + 1;
+    }
+    entries.push_back(value.substr(begin));
+    at = close;
+  }
+  return entries;
+}
+
+// An empty entry of a RUNPATH or RPATH ("/usr/lib/x86_64-linux-gnu/openmpi/lib:", the build
+// tree's program when it linked Open MPI) makes the dynamic loader search the current folder
+// for the program's libraries: a library planted there would be loaded. Neither the program nor
+// the MPI transport module has one.
+TEST(CliTest, NoEmptyEntryInTheLibrarySearchPath) {
+  std::vector<std::string> files = {BUMPLESS_EXECUTABLE};
+#ifdef BUMPLESS_MPI_TRANSPORT_FILE
+  files.push_back(BUMPLESS_MPI_TRANSPORT_FILE);
+#endif
+  for (const std::string& file : files) {
+    int tags = 0;
+    for (const std::string& entry : SearchPathEntries(file, tags)) {
+      EXPECT_FALSE(entry.empty()) << file << ": an empty RUNPATH/RPATH entry (" << tags
+                                  << " tag(s))";
+    }
   }
 }
 

@@ -1,6 +1,10 @@
 // `bumpless robustness` (issue 18) on the real executable: thread counts give the same bytes,
 // bad input exits 2 naming the flag and the field, no progress when stderr is not a terminal.
+#include <sys/wait.h>
+
 #include <cmath>
+#include <cstdlib>
+#include <filesystem>
 #include <string>
 #include <vector>
 
@@ -343,6 +347,33 @@ TEST(RobustnessBenchTest, IdentifyWritesTheCovarianceThatRobustnessSamples) {
     EXPECT_EQ(w["parameters"]["F_S"], w["parameters"]["F_C"]);
     EXPECT_NE(w["parameters"]["k"], j["parameters"]["k"]["estimate"]);
   }
+}
+
+// Issue 15: under mpirun the program loads its MPI transport, bumpless_mpi_transport.so, from
+// beside itself or from the installed tree's library folder. A copy of the program in a folder
+// without it, run as mpirun runs a rank (OMPI_COMM_WORLD_SIZE set; the module is missing, so MPI
+// is never initialised), fails naming the module, the loader's reason and the Debian package.
+TEST(RobustnessCliTest, UnderMpirunAMissingTransportIsNamed) {
+#ifndef BUMPLESS_MPI_TRANSPORT_BUILT
+  GTEST_SKIP() << "built without MPI: robustness runs on one rank under mpirun";
+#else
+  TempDir dir;
+  const std::filesystem::path copy = dir / "bumpless";
+  std::filesystem::copy_file(BUMPLESS_EXECUTABLE, copy);
+  const std::string command = "cd " + testing::Quote(dir.path().string()) +
+                              " && OMPI_COMM_WORLD_SIZE=2 " + testing::Quote(copy.string()) +
+                              " robustness " + kScenario + kBox + "--samples 2 >out.txt 2>err.txt";
+  const int rc = std::system(command.c_str());
+  ASSERT_TRUE(WIFEXITED(rc)) << command;
+  EXPECT_EQ(WEXITSTATUS(rc), 1);
+  const std::string err = ReadText(dir / "err.txt");
+  EXPECT_THAT(err, ::testing::StartsWith("bumpless: robustness: mpirun launched the program"));
+  for (const char* text :
+       {"bumpless_mpi_transport.so cannot be loaded", "No such file or directory", "libopenmpi3"}) {
+    EXPECT_THAT(err, HasSubstr(text));
+  }
+  EXPECT_EQ(ReadText(dir / "out.txt"), "");
+#endif
 }
 
 }  // namespace
