@@ -27,8 +27,15 @@ set(python_args)
 if(BUMPLESS_PYTHON)
   set(python_args -DPYTHON=${Python3_EXECUTABLE} -DPYTHON_SITE=${BUMPLESS_PYTHON_INSTALL_DIR})
 endif()
+# With MPI, it also runs the installed program under mpirun (the transport module's install).
+set(mpi_args)
+if(TARGET bumpless_mpi_transport)
+  set(mpi_args
+    -DMPI_TRANSPORT=${CMAKE_INSTALL_LIBDIR}/bumpless_mpi_transport${CMAKE_SHARED_MODULE_SUFFIX}
+    -DMPIEXEC=${MPIEXEC_EXECUTABLE})
+endif()
 add_test(NAME install_consumer
-  COMMAND ${CMAKE_COMMAND} ${common_args} ${python_args} -DMODE=consumer
+  COMMAND ${CMAKE_COMMAND} ${common_args} ${python_args} ${mpi_args} -DMODE=consumer
           -DBUILD_DIR=${PROJECT_BINARY_DIR} -P "${install_script}")
 # The core-only tree sits beside this one, at the same depth, so that ccache (CCACHE_BASEDIR at
 # the checkout) finds core's objects of this build: identical flags and relative paths.

@@ -1,5 +1,6 @@
 # cmake -DMODE=consumer|core_only -DSOURCE_DIR=... -DWORK_DIR=... [-DBUILD_DIR=...]
 #       -DCXX_COMPILER=... -DCOMPILER_LAUNCHER=... -DBUILD_TYPE=... [-DPYTHON=... -DPYTHON_SITE=...]
+#       [-DMPI_TRANSPORT=<the module, relative to the prefix> -DMPIEXEC=...]
 #       -P install_test.cmake
 # See CMakeLists.txt beside it. Any failing step fails the test with its output.
 cmake_minimum_required(VERSION 3.25)
@@ -28,6 +29,16 @@ if(MODE STREQUAL "consumer")
       message(FATAL_ERROR "the install lacks ${f}")
     endif()
   endforeach()
+  # The MPI transport (issue 15), when built: installed in the library folder, where the
+  # installed program finds it under mpirun (a rank that cannot load it exits 1 naming it).
+  if(MPI_TRANSPORT)
+    if(NOT EXISTS "${prefix}/${MPI_TRANSPORT}")
+      message(FATAL_ERROR "the install lacks ${MPI_TRANSPORT}")
+    endif()
+    run(${MPIEXEC} --allow-run-as-root --oversubscribe -n 2 "${prefix}/bin/bumpless" robustness
+        "${SOURCE_DIR}/tests/apps/data/robustness_short.toml" --vary k=995:1005 --samples 2
+        --quiet)
+  endif()
   # The consumer sees the installed tree only: not this build tree, not the source's headers.
   run(${CMAKE_COMMAND} -S "${SOURCE_DIR}/apps/examples" -B "${examples}" ${toolchain}
       -DCMAKE_PREFIX_PATH=${prefix} -DCMAKE_FIND_USE_PACKAGE_REGISTRY=OFF
