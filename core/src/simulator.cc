@@ -370,6 +370,11 @@ void Simulation::SetDeadZoneWidth(int phase, double width) {
   supervisor_.OverrideDeadZoneWidth(phase, width);
 }
 
+void Simulation::SetResidualModel(ResidualModelKind kind) {
+  scenario_.switching.residual_model = kind;
+  supervisor_.SetResidualModel(kind);
+}
+
 SimulationResult Simulation::Finish() && {
   if (result_.samples > 0) metrics_.Close(result_.t_last, result_.ok());
   result_.move_peak_jerk = metrics_.move_peak_jerk();

@@ -189,6 +189,16 @@ void Supervisor::OverrideDeadZoneWidth(int phase, double width) {
   overrides_[static_cast<std::size_t>(phase)] = width;
 }
 
+void Supervisor::SetResidualModel(ResidualModelKind kind) {
+  switching_.residual_model = kind;
+  const bool undecided = stage_ == Stage::kSegment &&
+                         std::holds_alternative<ForceSineSegment>(program_.segments[segment_]);
+  if (analytic_ && undecided) {
+    analytic_ = std::make_shared<const AnalyticDeadZoneModel>(
+        PrepareAnalyticDeadZone(model_, controller_, switching_, y_target_, kappa_));
+  }
+}
+
 void Supervisor::EnterDeadZone(double t, const State& x) {
   DeadZoneDecision d;
   d.phase = phase_;

@@ -41,27 +41,38 @@ std::vector<SimulationCheckRow> CheckAgainstSimulation(const SimulationCheckOpti
   }
   std::vector<SimulationCheckRow> rows;
   const double k_ref = options.scenario.plant.k;
+  DiscardingSink sink;
   for (double k : options.k) {
     for (double zeta : options.zeta) {
+      Scenario bench = options.scenario;
+      bench.model.reset();
+      bench.plant.k = k;
+      bench.plant.b = 2.0 * zeta * std::sqrt(k * bench.plant.M);
+      bench.switching.policy = SwitchPolicy::kAnalytic;
+      bench.switching.residual_model = options.models.front();
+      const double amplitude_scale = k / k_ref;
+      for (Segment& seg : bench.program.segments) {
+        if (auto* f = std::get_if<ForceSineSegment>(&seg)) f->amplitude *= amplitude_scale;
+      }
+      // The run up to its first dead zone's decision does not depend on the residual model:
+      // simulated once, then continued from a copy (a checkpoint) for each model. Every run is
+      // the one Simulate would give, bit for bit; about a quarter of the check's plant steps.
+      Simulation prefix(bench, &sink);
+      prefix.RunUntilDeadZone(0);
       for (ResidualModelKind model : options.models) {
-        Scenario s = options.scenario;
-        s.model.reset();
-        s.plant.k = k;
-        s.plant.b = 2.0 * zeta * std::sqrt(k * s.plant.M);
-        s.switching.policy = SwitchPolicy::kAnalytic;
+        Scenario s = bench;
         s.switching.residual_model = model;
         SimulationCheckRow row;
         row.k = k;
         row.zeta = zeta;
         row.b = s.plant.b;
         row.model = model;
-        row.amplitude_scale = k / k_ref;
-        for (Segment& seg : s.program.segments) {
-          if (auto* f = std::get_if<ForceSineSegment>(&seg)) f->amplitude *= row.amplitude_scale;
-        }
+        row.amplitude_scale = amplitude_scale;
         row.F_tol = s.switching.F_tol;
-        DiscardingSink sink;
-        const SimulationResult r = Simulate(s, sink);
+        Simulation run = prefix;
+        run.SetResidualModel(model);
+        run.Run();
+        const SimulationResult r = std::move(run).Finish();
         row.status = r.status;
         row.message = r.message;
         for (const DeadZoneDecision& d : r.dead_zones) {

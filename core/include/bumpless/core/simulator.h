@@ -173,6 +173,8 @@ class Simulation {
   void RunUntil(double t);
   /// Overrides the width of a dead zone not decided yet (policy becomes kSupplied for it) [s].
   void SetDeadZoneWidth(int phase, double width);
+  /// The residual model (switching.residual_model) of the dead zones not decided yet.
+  void SetResidualModel(ResidualModelKind kind);
 
   double time() const;                                      // next control instant [s]
   const State& state() const;                               // true plant state at time()

@@ -206,6 +206,10 @@ class Supervisor {
   int phase() const { return phase_; }
   /// Forces the width of the dead zone of `phase` (not decided yet) [s]; the tuner's hook.
   void OverrideDeadZoneWidth(int phase, double width);
+  /// Sets switching.residual_model for the dead zones not decided yet (the current force
+  /// phase's model is prepared again); the prefix of a run before its first dead zone does not
+  /// depend on it, so a checkpoint there serves both models.
+  void SetResidualModel(ResidualModelKind kind);
 
   /// Total duration of the program if every dead zone had width 0 [s].
   double NominalDuration() const;
