@@ -276,6 +276,42 @@ TEST(SimulationTest, ACheckpointReplaysExactlyLikeARunFromTheStart) {
   EXPECT_THROW(sim.SetDeadZoneWidth(2, 0.1), std::invalid_argument);
 }
 
+// The run before the first dead zone does not depend on the residual model: a checkpoint there,
+// switched to the other model, gives exactly the run of that model from the start (the
+// simulation check of `bumpless verify` runs each bench's prefix once).
+TEST(SimulationTest, ACheckpointSwitchedToTheOtherResidualModelRunsLikeThatModelFromTheStart) {
+  Scenario s = DefaultScenario();
+  s.switching.policy = SwitchPolicy::kAnalytic;
+  s.switching.residual_model = ResidualModelKind::kPaper;
+  const SimulationResult reference = Simulate(s);
+
+  s.switching.residual_model = ResidualModelKind::kSampled;
+  const SimulationResult sampled = Simulate(s);
+  Simulation sim(s);
+  ASSERT_TRUE(sim.RunUntilDeadZone(0));
+  Simulation trial = sim;
+  trial.SetResidualModel(ResidualModelKind::kPaper);
+  trial.Run();
+  const SimulationResult replay = std::move(trial).Finish();
+  ASSERT_EQ(replay.dead_zones.size(), 2u);
+  ASSERT_EQ(reference.dead_zones.size(), 2u);
+  for (std::size_t p = 0; p < 2; ++p) {
+    EXPECT_EQ(replay.dead_zones[p].width, reference.dead_zones[p].width) << p;
+    EXPECT_EQ(replay.dead_zones[p].detail, reference.dead_zones[p].detail) << p;
+    // The models differ: the check is not vacuous.
+    EXPECT_NE(replay.dead_zones[p].width, sampled.dead_zones[p].width) << p;
+  }
+  ASSERT_EQ(replay.series.rows(), reference.series.rows());
+  for (std::size_t c = 0; c < replay.series.columns(); ++c) {
+    EXPECT_EQ(replay.series.column(c), reference.series.column(c)) << replay.series.headers()[c];
+  }
+  ASSERT_EQ(replay.switches.size(), reference.switches.size());
+  for (std::size_t i = 0; i < replay.switches.size(); ++i) {
+    EXPECT_EQ(replay.switches[i].peak_force_deviation, reference.switches[i].peak_force_deviation)
+        << i;
+  }
+}
+
 /// Requests a stop once it has been given `after` rows (a stop arriving mid-run, at a known row).
 class StoppingSink final : public SampleSink {
  public:
