@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <random>
 #include <sstream>
@@ -177,6 +178,7 @@ class ResidualProblem final : public detail::SmoothBoxProblem {
     const double T = setup_.Bound(p);
     if (!std::isfinite(T)) return false;
     const std::array<double, kBoxDims> dT = BoundSlope(z, T);
+    Remember(z, T, dT);
     const std::array<double, kPhysical> q = Physical(p, T, z);
     const int N = setup_.intervals;
     const double* w = Weights(z, q);
@@ -230,10 +232,13 @@ class ResidualProblem final : public detail::SmoothBoxProblem {
   // (w(q) changes only where a g_j crosses 0).
   bool EvaluateHessian(const double* z, double* values) override {
     const std::array<double, kBoxDims> p = setup_.Decode(z);
-    const double T = setup_.Bound(p);
+    // Ipopt asks for the Hessian at the iterate whose f and gradient it has just had: T and
+    // dT/du of that evaluation (the same box coordinates, bit for bit) are reused.
+    const bool known = Remembers(z);
+    const double T = known ? remembered_T_ : setup_.Bound(p);
     if (!std::isfinite(T)) return false;
-    const std::array<double, kBoxDims> dT = BoundSlope(z, T);
-    const std::array<std::array<double, kBoxDims>, kBoxDims> d2T = BoundCurvature(z);
+    const std::array<double, kBoxDims> dT = known ? remembered_dT_ : BoundSlope(z, T);
+    const std::array<std::array<double, kBoxDims>, kBoxDims> d2T = BoundCurvature(z, T);
     const std::array<double, kPhysical> q = Physical(p, T, z);
     const int N = setup_.intervals;
     const std::array<Ad2, 2> x = FinalState<Ad2>(q, setup_.box->damping, Weights(z, q), N);
@@ -317,9 +322,30 @@ class ResidualProblem final : public detail::SmoothBoxProblem {
 
   // T at z with the box coordinates shifted by `du` (tau's coordinate is irrelevant to T).
   double BoundAt(const double* z, const std::array<double, kBoxDims>& du) const {
+    return setup_.Bound(setup_.Decode(Shifted(z, du).data()));
+  }
+
+  static std::array<double, kBoxDims> Shifted(const double* z,
+                                              const std::array<double, kBoxDims>& du) {
     std::array<double, kBoxDims> u{};
     for (size_t i = 0; i < u.size(); ++i) u[i] = z[i] + du[i];
-    return setup_.Bound(setup_.Decode(u.data()));
+    return u;
+  }
+
+  // The same box coordinates, bit for bit (T is a function of them alone).
+  static bool SameBox(const double* a, const double* b) {
+    return std::memcmp(a, b, sizeof(double) * kBoxDims) == 0;
+  }
+
+  // T and dT/du at the box coordinates of z, the last Evaluate's (one entry).
+  void Remember(const double* z, double T, const std::array<double, kBoxDims>& dT) {
+    std::copy(z, z + kBoxDims, remembered_z_.begin());
+    remembered_T_ = T;
+    remembered_dT_ = dT;
+    have_remembered_ = true;
+  }
+  bool Remembers(const double* z) const {
+    return have_remembered_ && SameBox(z, remembered_z_.data());
   }
 
   // dT/du_j by central differences of the black-box bound (one-sided at the box's faces or
@@ -352,8 +378,11 @@ class ResidualProblem final : public detail::SmoothBoxProblem {
 
   // d2T/du_i du_j by the four-point central stencil, the stencil shifted inside [0, 1]; an
   // entry whose stencil touches a point where the bound claims no finite T is 0 (the Hessian
-  // is then approximate there, the gradient stays exact).
-  std::array<std::array<double, kBoxDims>, kBoxDims> BoundCurvature(const double* z) const {
+  // is then approximate there, the gradient stays exact). A diagonal stencil's two middle
+  // points are one point, often z itself (T_z, the bound there): evaluated once, and not at
+  // all at z (a stencil point equal to an evaluated one bit for bit has its T).
+  std::array<std::array<double, kBoxDims>, kBoxDims> BoundCurvature(const double* z,
+                                                                    double T_z) const {
     constexpr double kStep = 1e-4;  // in the scaled coordinate: rounding ~ 1e-8 T
     std::array<double, kBoxDims> centre{};
     for (size_t i = 0; i < centre.size(); ++i) {
@@ -366,12 +395,26 @@ class ResidualProblem final : public detail::SmoothBoxProblem {
         if (setup_.fixed[j]) continue;
         double sum = 0.0;
         bool finite = true;
+        std::array<double, kBoxDims> middle{};  // the diagonal's first middle point
+        double T_middle = 0.0;
         for (int si = -1; si <= 1; si += 2) {
           for (int sj = -1; sj <= 1; sj += 2) {
             std::array<double, kBoxDims> du = centre;
             du[i] += si * kStep;
             du[j] += sj * kStep;
-            const double Tij = BoundAt(z, du);
+            const std::array<double, kBoxDims> u = Shifted(z, du);
+            double Tij = 0.0;
+            if (SameBox(u.data(), z)) {
+              Tij = T_z;
+            } else if (i == j && si > 0 && sj < 0 && SameBox(u.data(), middle.data())) {
+              Tij = T_middle;
+            } else {
+              Tij = setup_.Bound(setup_.Decode(u.data()));
+            }
+            if (i == j && si < 0 && sj > 0) {
+              middle = u;
+              T_middle = Tij;
+            }
             finite = finite && std::isfinite(Tij);
             sum += si * sj * Tij;
           }
@@ -431,6 +474,9 @@ class ResidualProblem final : public detail::SmoothBoxProblem {
   bool eliminated_;
   double best_violation_ = -kInf;
   std::vector<double> best_z_;
+  std::array<double, kBoxDims> remembered_z_{}, remembered_dT_{};
+  double remembered_T_ = 0.0;
+  bool have_remembered_ = false;
   std::vector<double> signs_;  // w(q) of the last Weights call (eliminated)
 };
 
