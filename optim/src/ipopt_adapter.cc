@@ -322,9 +322,14 @@ IpoptSolveResult SolveWithIpopt(SmoothBoxProblem& problem, const std::vector<dou
     tnlp->set_use_hessian(exact);
     iterations = 0;
     try {
-      // No console journal at all: the library never prints.
-      Ipopt::SmartPtr<Ipopt::IpoptApplication> app =
+      // A new application per solve, with an empty options list of its own, from a prototype
+      // that registered Ipopt's options once (clone: the same registered options and journalist,
+      // a copy of the options list): registering them for every solve was 3.6 % of
+      // `bumpless verify --no-simulation` (perf record). No console journal at all: the library
+      // never prints.
+      static const Ipopt::SmartPtr<Ipopt::IpoptApplication> prototype =
           new Ipopt::IpoptApplication(/*create_console_out=*/false);
+      Ipopt::SmartPtr<Ipopt::IpoptApplication> app = prototype->clone();
       bool ok = true;
       ok &= app->Options()->SetIntegerValue("print_level", 0);
       ok &= app->Options()->SetStringValue("sb", "yes");
