@@ -8,7 +8,7 @@ target_link_libraries(bumpless_report_test_util PUBLIC bumpless::report
 bumpless_add_test(apps_test
   SOURCES csv_test.cc run_summary_test.cc simulate_command_test.cc
           atomic_file_test.cc verify_command_test.cc commission_report_test.cc
-  LIBRARIES bumpless::app bumpless_report_test_util nlohmann_json::nlohmann_json)
+  LIBRARIES bumpless::app bumpless_report_test_util nlohmann_json::nlohmann_json fmt::fmt)
 
 # Every verdict of `verify --mutations` on the built-in boxes, pinned (issue 15; ~10 s of CPU
 # after the speed-up, 40 s before): labelled slow.

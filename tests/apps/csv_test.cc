@@ -11,6 +11,7 @@
 #include <string_view>
 #include <vector>
 
+#include <fmt/format.h>
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
@@ -54,6 +55,32 @@ TEST(CsvTest, NumbersRoundTrip) {
   for (std::size_t i = 0; i < values.size(); ++i) {
     EXPECT_EQ(std::strtod(lines[i + 1].c_str(), nullptr), values[i]) << lines[i + 1];
   }
+}
+
+// The row formatter writes each value into room for the longest text of a double (csv.cc): the
+// longest texts in both forms, with their sign, and the non-finite ones, are fmt's "{}" text.
+TEST(CsvTest, TheLongestTextsOfADoubleAreWrittenWhole) {
+  const std::vector<double> values{-2.2250738585072014e-308,
+                                   -std::numeric_limits<double>::max(),
+                                   -0.00012345678901234567,
+                                   -1234567890123456.7,
+                                   -std::numeric_limits<double>::denorm_min(),
+                                   -std::numeric_limits<double>::infinity(),
+                                   std::numeric_limits<double>::quiet_NaN()};
+  std::vector<std::vector<double>> columns;
+  std::vector<std::string> headers;
+  std::string row;
+  for (double v : values) {
+    columns.push_back({v, v});
+    headers.push_back(fmt::format("x{} [-]", headers.size()));
+    if (!row.empty()) row += ',';
+    row += fmt::format("{}", v);
+  }
+  const std::vector<std::string> lines = SplitLines(io::FormatCsv(headers, columns));
+  ASSERT_EQ(lines.size(), 3u);
+  EXPECT_EQ(lines[1], row);
+  EXPECT_EQ(lines[2], row);
+  EXPECT_EQ(fmt::format("{}", values[0]).size(), 24u);  // the longest
 }
 
 TEST(CsvTest, QuotesOnlyHeadersThatNeedIt) {
