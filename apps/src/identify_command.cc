@@ -335,6 +335,7 @@ std::string RobustCi(const id::ParameterEstimate& p) {
   if (!p.identifiable) return "not identifiable";
   if (!p.windows_agree) return "windows disagree";
   if (!p.filter_agree) return "filter check fails";
+  if (!p.sampling_agree) return "sampling check fails";
   if (!p.has_robust()) return "n/a";
   return Interval(p.robust_ci_lower, p.robust_ci_upper, p);
 }
@@ -463,6 +464,7 @@ std::string FormatText(const Report& rep, const id::IdentificationResult& r) {
     line("windows      " + w.message);
   }
   if (!r.filter_check.message.empty()) line("filter       " + r.filter_check.message);
+  if (!r.sampling_check.message.empty()) line("sampling     " + r.sampling_check.message);
   line("");
   line(fmt::format("{:<9} | {:<16} | {:<8} | {:<8} | {}", "channel", "RMS", "NRMSE", "fit %",
                    "residual whiteness"));
@@ -502,7 +504,8 @@ std::string FormatJson(const Report& rep, const id::IdentificationResult& r) {
         has_ci ? nlohmann::ordered_json::array({JsonNumber(p.ci_lower), JsonNumber(p.ci_upper)})
                : nlohmann::ordered_json(nullptr);
     j["std_error"] = has_ci ? JsonNumber(p.std_error) : nlohmann::ordered_json(nullptr);
-    const bool has_robust = p.identifiable && p.has_robust() && p.windows_agree && p.filter_agree;
+    const bool has_robust =
+        p.identifiable && p.has_robust() && p.windows_agree && p.filter_agree && p.sampling_agree;
     j["robust_ci95"] = has_robust ? nlohmann::ordered_json::array({JsonNumber(p.robust_ci_lower),
                                                                    JsonNumber(p.robust_ci_upper)})
                                   : nlohmann::ordered_json(nullptr);
@@ -512,6 +515,7 @@ std::string FormatJson(const Report& rep, const id::IdentificationResult& r) {
     j["robust_ci95_clipped"] = has_robust && p.robust_ci_clipped;
     j["windows_agree"] = p.windows_agree;
     j["filter_agree"] = p.filter_agree;
+    j["sampling_agree"] = p.sampling_agree;
     j["unit"] = p.unit;
     j["initial"] = JsonNumber(p.initial);
     j["bounds"] =
@@ -584,6 +588,19 @@ std::string FormatJson(const Report& rep, const id::IdentificationResult& r) {
   }
   filter["parameters"] = std::move(at);
   doc["filter_check"] = std::move(filter);
+  const id::SamplingCheck& sc = r.sampling_check;
+  nlohmann::ordered_json sampling = nlohmann::ordered_json::object();
+  sampling["run"] = sc.run;
+  sampling["consistent"] = sc.consistent;
+  sampling["message"] = sc.message;
+  nlohmann::ordered_json zoh = nlohmann::ordered_json::object();
+  for (std::size_t j = 0; j < sc.names.size() && j < sc.value.size(); ++j) {
+    zoh[sc.names[j]] = {{"estimate", JsonNumber(sc.value[j])},
+                        {"robust_std_error", JsonNumber(sc.robust_std_error[j])},
+                        {"limit", JsonNumber(j < sc.limit.size() ? sc.limit[j] : 0.0)}};
+  }
+  sampling["parameters"] = std::move(zoh);
+  doc["sampling_check"] = std::move(sampling);
   doc["adequacy"] = {{"fits", r.adequacy.fits},
                      {"verdict", r.adequacy.verdict},
                      {"hint", r.adequacy.hint},

@@ -257,6 +257,15 @@ Adequacy Assess(const IdentificationResult& r, const UncertaintyOptions& options
     // With another cause named already (the time windows disagree too), both are likely.
     hint = hint.empty() ? why : hint + "; or " + why;
   }
+  if (r.sampling_check.run && !r.sampling_check.consistent) {
+    reasons.push_back(r.sampling_check.message);
+    const std::string why =
+        "the force between samples is not the line between them: if u is held over each "
+        "logged interval (a controller at the log's rate), the ZOH force average (--zoh) is "
+        "the model; if the loop is faster than the log, the sample kernel is, and the check "
+        "does not apply (EquationErrorOptions::sampling_check)";
+    hint = hint.empty() ? why : hint + "; or " + why;
+  }
   if (r.samples_used < 1000) {
     set_hint(fmt::format("too short a log ({} samples used)", r.samples_used));
   }

@@ -478,6 +478,100 @@ IdentificationResult Solve(const Log& log, const EquationErrorOptions& options) 
 
 namespace {
 
+std::string Join(const std::vector<std::string>& items) {
+  std::string list;
+  for (const std::string& m : items) list += (list.empty() ? "" : ", ") + m;
+  return list;
+}
+
+// A check's re-estimate `other` against `result`, parameter by parameter (the names):
+// |x - x'| <= z sqrt(s^2 + s'^2), s the robust errors, z the normal quantile at
+// 1 - 0.025 / n_free; a parameter that moves gets `agree` false. One that `other` does not
+// resolve (at a bound, not identifiable, no error) is skipped.
+struct Comparison {
+  std::vector<double> value, robust_std_error, limit;  // of `other`, per name [unit]
+  std::vector<std::string> moved, skipped;             // descriptions, names
+};
+Comparison Compare(const IdentificationResult& other, const std::vector<std::string>& names,
+                   bool ParameterEstimate::*agree, IdentificationResult* result) {
+  Comparison c;
+  const double n = static_cast<double>(names.size());
+  const double z = boost::math::quantile(boost::math::normal(), 1.0 - 0.025 / n);
+  for (const std::string& name : names) {
+    ParameterEstimate& p =
+        *std::find_if(result->parameters.begin(), result->parameters.end(),
+                      [&](const ParameterEstimate& e) { return e.name == name; });
+    const ParameterEstimate& q = other.Parameter(name);
+    const double s = p.has_robust() ? p.robust_std_error : p.std_error;
+    const double s_other = q.has_robust() ? q.robust_std_error : q.std_error;
+    c.value.push_back(q.value);
+    c.robust_std_error.push_back(s_other);
+    if (q.at_bound || !q.identifiable || !(s > 0.0) || !(s_other > 0.0)) {
+      c.limit.push_back(0.0);
+      c.skipped.push_back(name);
+      continue;
+    }
+    const double limit = z * std::sqrt(s * s + s_other * s_other);
+    c.limit.push_back(limit);
+    if (std::abs(p.value - q.value) > limit) {
+      p.*agree = false;
+      c.moved.push_back(fmt::format("{} {:.4g} -> {:.4g} {} (|d| {:.3g} > {:.3g})", name, p.value,
+                                    q.value, p.unit, std::abs(p.value - q.value), limit));
+    }
+  }
+  return c;
+}
+
+// The force-sampling check (estimation.h, "Force-sampling check"): with the sample kernel, on
+// a log that allows it, the estimate with the ZOH force average, started from the kernel's
+// estimate within the same bounds, compared parameter by parameter.
+void AddSamplingCheck(const Log& log, const EquationErrorOptions& options,
+                      IdentificationResult* result) {
+  SamplingCheck& check = result->sampling_check;
+  check = SamplingCheck{};
+  if (!options.sampling_check || options.zoh_force ||
+      result->status != IdentificationStatus::kConverged ||
+      !internal::CanAverageForce(log, options.initial)) {
+    return;
+  }
+  EquationErrorOptions o = internal::ReestimationOptions(options, *result, &check.names);
+  o.zoh_force = true;
+  IdentificationResult zoh;
+  try {
+    Validate(o, "EquationErrorOptions");
+    zoh = Solve(log, o);
+  } catch (const std::exception& e) {
+    // Too short a log for the ZOH average's wider span, or an instrument lag within it.
+    check = SamplingCheck{};
+    check.message = fmt::format("force-sampling check not run: {}", e.what());
+    return;
+  }
+  if (zoh.status != IdentificationStatus::kConverged) {
+    check = SamplingCheck{};
+    check.message =
+        fmt::format("force-sampling check not run: the estimate with the ZOH force average is {}",
+                    ToString(zoh.status));
+    return;
+  }
+  check.run = true;
+  const Comparison c = Compare(zoh, check.names, &ParameterEstimate::sampling_agree, result);
+  check.value = c.value;
+  check.robust_std_error = c.robust_std_error;
+  check.limit = c.limit;
+  if (!c.moved.empty()) {
+    check.consistent = false;
+    check.message = fmt::format(
+        "the estimate depends on the force between samples (sample kernel -> ZOH average): {}",
+        Join(c.moved));
+  } else {
+    check.message = "the estimates with the ZOH force average agree within their robust intervals";
+  }
+  if (!c.skipped.empty()) {
+    check.message +=
+        fmt::format("; not resolved with the ZOH average (not compared): {}", Join(c.skipped));
+  }
+}
+
 // The filter-window check (estimation.h, "Filter-window check"): the estimate with the half
 // window times filter_check_factor, started from the full estimate within the same bounds,
 // compared parameter by parameter; then the verdict again.
@@ -504,9 +598,6 @@ void AddFilterCheck(const Log& log, const EquationErrorOptions& options,
     return;
   }
   check.half_window = o.differentiator.half_window;
-  const double n = static_cast<double>(check.names.size());
-  const double z = boost::math::quantile(boost::math::normal(), 1.0 - 0.025 / n);
-  std::vector<std::string> moved;
   // A wider window that cannot resolve a parameter (at a bound, not identifiable: the others
   // then compensate for it) or did not converge says nothing about a bias: no comparison.
   if (wide.status != IdentificationStatus::kConverged) {
@@ -521,46 +612,24 @@ void AddFilterCheck(const Log& log, const EquationErrorOptions& options,
                                 m_wide, ToString(wide.status), which);
     return;
   }
-  std::vector<std::string> skipped;
-  for (const std::string& name : check.names) {
-    ParameterEstimate& p =
-        *std::find_if(result->parameters.begin(), result->parameters.end(),
-                      [&](const ParameterEstimate& e) { return e.name == name; });
-    const ParameterEstimate& q = wide.Parameter(name);
-    const double s = p.has_robust() ? p.robust_std_error : p.std_error;
-    const double s_wide = q.has_robust() ? q.robust_std_error : q.std_error;
-    check.value.push_back(q.value);
-    check.robust_std_error.push_back(s_wide);
-    if (q.at_bound || !q.identifiable || !(s > 0.0) || !(s_wide > 0.0)) {
-      check.limit.push_back(0.0);
-      skipped.push_back(name);
-      continue;
-    }
-    const double limit = z * std::sqrt(s * s + s_wide * s_wide);
-    check.limit.push_back(limit);
-    if (std::abs(p.value - q.value) > limit) {
-      p.filter_agree = false;
-      moved.push_back(fmt::format("{} {:.4g} -> {:.4g} {} (|d| {:.3g} > {:.3g})", name, p.value,
-                                  q.value, p.unit, std::abs(p.value - q.value), limit));
-    }
-  }
-  auto join = [](const std::vector<std::string>& items) {
-    std::string list;
-    for (const std::string& m : items) list += (list.empty() ? "" : ", ") + m;
-    return list;
-  };
+  const Comparison c = Compare(wide, check.names, &ParameterEstimate::filter_agree, result);
+  check.value = c.value;
+  check.robust_std_error = c.robust_std_error;
+  check.limit = c.limit;
+  const std::vector<std::string>& moved = c.moved;
+  const std::vector<std::string>& skipped = c.skipped;
   if (!moved.empty()) {
     check.consistent = false;
     check.message =
         fmt::format("the estimate moves with the filter window (half window {} -> {}): {}",
-                    options.differentiator.half_window, check.half_window, join(moved));
+                    options.differentiator.half_window, check.half_window, Join(moved));
   } else {
     check.message = fmt::format(
         "the estimates with half window {} agree within their robust intervals", check.half_window);
   }
   if (!skipped.empty()) {
     check.message += fmt::format("; not resolved with half window {} (not compared): {}",
-                                 check.half_window, join(skipped));
+                                 check.half_window, Join(skipped));
   }
 }
 
@@ -574,6 +643,8 @@ IdentificationResult EstimateMechanical(const Log& log, const EquationErrorOptio
     return result;
   }
   AddFilterCheck(log, options, &result);
+  if (options.stop.stop_requested()) return internal::Cancelled();
+  AddSamplingCheck(log, options, &result);
   if (options.stop.stop_requested()) return internal::Cancelled();
   result.adequacy = internal::Assess(result, options.uncertainty);
   result.solve_time =

@@ -82,6 +82,9 @@ EquationErrorOptions MechanicalOptions(const PlantParams& plant) {
   o.initial.b = 100.0;
   o.free = {"M", "b", "k", "F_offset"};
   o.differentiator.half_window = 25;
+  // A 10 kHz loop logged at 1 kHz: the sample kernel is right and the ZOH average is not (M +21
+  // %), so the force-sampling check does not apply (estimation.h).
+  o.sampling_check = false;
   return o;
 }
 

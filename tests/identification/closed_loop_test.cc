@@ -5,15 +5,16 @@
 //
 // Measured here (printed): least squares M 8.06 kg, with --zoh 8.94, both far outside their
 // robust intervals (+-0.07 kg): the noise fed back through the loop; the filter check
-// (estimation.h) finds it (M 8.06 -> 5.63 kg at half window 40). The reference y_d as instrument
-// with zoh_force: M 6.09 kg [5.57, 6.61] (+3 %; on 480 s of the same loop about 6.33 [6.04,
-// 6.62], +7 %, the truth outside, measured by a replica of the filters: a bias of the ZOH force
-// average under fed-back noise that is not understood). NOT held here: the reference IV with the
-// sample kernel, M 4.81 kg [4.30, 5.33] and F_offset [5.48, ...] N, both excluding the truth
-// (the sampled-data bias, -18 %, which does not depend on the filter window, so the filter
-// check does not see it): a defect left open (the reference IV is not offered by the CLI).
-// No variant of the equation-error method is within 1 % here; what this test holds is that the
-// CLI's variants (and the zoh reference IV) print no robust interval that excludes the truth.
+// (estimation.h) finds it (M 8.06 -> 5.63 kg at half window 40). The reference y_d as instrument:
+// with the sample kernel M 4.81 kg [4.30, 5.33] and F_offset about 10.6 N, both excluding the
+// truth: the kernel's sampled-data bias (-21.5 % on the same loop without noise, by least
+// squares and the IV alike; it does not depend on the filter window, so the filter check does
+// not see it), found by the force-sampling check (M 4.81 -> 6.09 kg with the ZOH average), which
+// withholds those intervals; with zoh_force M 6.09 kg [5.57, 6.61] (+3 %, the truth inside).
+// No variant of the equation-error method is within 1 % here; what this test holds is that no
+// variant prints a robust interval that excludes the truth.
+#include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <string>
 #include <vector>
@@ -52,8 +53,9 @@ TEST(ClosedLoopTest, EquationErrorPrintsNoRobustIntervalThatExcludesTheTruthOnA1
     bool zoh;
     bool instrument;
   };
-  for (const Variant v : {Variant{"least squares", false, false}, Variant{"--zoh", true, false},
-                          Variant{"reference IV, zoh", true, true}}) {
+  for (const Variant v :
+       {Variant{"least squares", false, false}, Variant{"--zoh", true, false},
+        Variant{"reference IV", false, true}, Variant{"reference IV, zoh", true, true}}) {
     EquationErrorOptions o;
     o.initial = DefaultPlant();
     o.free = {"M", "b", "k", "F_offset"};
@@ -62,13 +64,17 @@ TEST(ClosedLoopTest, EquationErrorPrintsNoRobustIntervalThatExcludesTheTruthOnA1
     const IdentificationResult r = EstimateMechanical(log, o);
     ASSERT_EQ(r.status, IdentificationStatus::kConverged) << v.label << r.BriefReport();
     const ParameterEstimate& M = r.Parameter("M");
-    std::printf("%-18s M %.4g kg robust [%.4g, %.4g]%s; %s\n", v.label, M.value, M.robust_ci_lower,
-                M.robust_ci_upper, M.filter_agree && M.windows_agree ? "" : " (contradicted)",
-                r.filter_check.message.c_str());
+    std::printf("%-18s M %.4g kg robust [%.4g, %.4g]%s; %s; %s\n", v.label, M.value,
+                M.robust_ci_lower, M.robust_ci_upper,
+                M.filter_agree && M.windows_agree && M.sampling_agree ? "" : " (contradicted)",
+                r.filter_check.message.c_str(), r.sampling_check.message.c_str());
     int shown = 0;
     for (const Truth& t : kTruth) {
       const ParameterEstimate& p = r.Parameter(t.name);
-      if (!(p.has_robust() && p.identifiable && p.windows_agree && p.filter_agree)) continue;
+      if (!(p.has_robust() && p.identifiable && p.windows_agree && p.filter_agree &&
+            p.sampling_agree)) {
+        continue;
+      }
       ++shown;
       EXPECT_LE(p.robust_ci_lower, t.value) << v.label << " " << t.name << "\n" << r.BriefReport();
       EXPECT_GE(p.robust_ci_upper, t.value) << v.label << " " << t.name << "\n" << r.BriefReport();
@@ -81,7 +87,77 @@ TEST(ClosedLoopTest, EquationErrorPrintsNoRobustIntervalThatExcludesTheTruthOnA1
       EXPECT_FALSE(M.filter_agree) << v.label << " " << r.filter_check.message;
       EXPECT_FALSE(r.trusted()) << v.label;
     }
+    if (v.instrument && !v.zoh) {
+      // The kernel's sampled-data bias is found by the force-sampling check (the filter check
+      // cannot see it), not printed as an interval.
+      EXPECT_FALSE(M.sampling_agree) << v.label << " " << r.sampling_check.message;
+      EXPECT_FALSE(r.trusted()) << v.label;
+    }
   }
+}
+
+}  // namespace
+}  // namespace bumpless::identification
+
+namespace bumpless::identification {
+namespace {
+
+// The reference IV with zoh_force over noise seeds (issue 16: "--zoh gives a +5-7 % M bias
+// under fed-back noise"). Seed 7's 6.09 kg above (and about 6.3 on 480 s of the same loop, the
+// truth outside) is one draw: over seeds 100 ... 109 of the same 120 s loop, the noise fed back,
+// the mean M is within 3 standard errors of the mean of the noise-free estimate (5.926 kg: the
+// bench's nominal ra, 10 % above the plant's, in the rates, +0.44 %), and the robust standard
+// error it reports is not smaller than the seeds' spread. No bias of the ZOH average under
+// fed-back noise: the instrument is independent of the noise, and the force average is linear in
+// the pressure samples (the rates' square roots barely bend 0.1 bar of noise).
+TEST(ClosedLoopTest, TheZohReferenceIVIsUnbiasedOverNoiseSeedsOfTheFedBackLoop) {
+  auto loop = [](std::uint64_t seed, bool noise) {
+    Scenario s = testing::CommissioningScenario(seed);
+    s.plant.F_C = s.plant.F_S = 0.0;
+    const std::vector<Segment> once = s.program.segments;
+    for (int r = 1; r < 15; ++r) {
+      s.program.segments.insert(s.program.segments.end(), once.begin(), once.end());
+    }
+    if (!noise) s.simulation.noise.sigma_y = s.simulation.noise.sigma_p = 0.0;
+    return Simulate(s);
+  };
+  auto estimate = [](const SimulationResult& sim) {
+    EquationErrorOptions o;
+    o.initial = DefaultPlant();
+    o.free = {"M", "b", "k", "F_offset"};
+    o.zoh_force = true;
+    o.reference = sim.series.column("y_d");
+    o.uncertainty.windows = 0;
+    o.filter_check_factor = 0;
+    return EstimateMechanical(testing::LogOf(sim, "closed loop, 120 s"), o);
+  };
+  const SimulationResult clean = loop(7, false);
+  ASSERT_TRUE(clean.ok()) << clean.message;
+  const IdentificationResult r0 = estimate(clean);
+  ASSERT_EQ(r0.status, IdentificationStatus::kConverged) << r0.BriefReport();
+  const double M0 = r0.Parameter("M").value;
+  constexpr int kSeeds = 10;
+  double sum = 0.0, sum2 = 0.0, se2 = 0.0;
+  for (int k = 0; k < kSeeds; ++k) {
+    const SimulationResult sim = loop(100 + static_cast<std::uint64_t>(k), true);
+    ASSERT_TRUE(sim.ok()) << sim.message;
+    const IdentificationResult r = estimate(sim);
+    ASSERT_EQ(r.status, IdentificationStatus::kConverged) << r.BriefReport();
+    const ParameterEstimate& M = r.Parameter("M");
+    sum += M.value;
+    sum2 += M.value * M.value;
+    se2 += M.robust_std_error * M.robust_std_error;
+  }
+  const double mean = sum / kSeeds;
+  const double spread = std::sqrt((sum2 - kSeeds * mean * mean) / (kSeeds - 1));
+  const double se = std::sqrt(se2 / kSeeds);
+  std::printf(
+      "reference IV, zoh: noise free M %.4f kg; %d seeds fed back: mean %.4f kg, spread %.4f, "
+      "mean robust standard error %.4f\n",
+      M0, kSeeds, mean, spread, se);
+  EXPECT_NEAR(M0, 5.9, 0.01 * 5.9);
+  EXPECT_LE(std::abs(mean - M0), 3.0 * spread / std::sqrt(kSeeds));
+  EXPECT_GE(se, spread);
 }
 
 }  // namespace

@@ -1,9 +1,13 @@
 // The zero-order-hold-consistent force side of the equation-error method (sampled_force.h):
 // its weights, and M on the project's own 1 kHz closed loop (the controller at the log rate).
 #include <cmath>
+#include <cstdio>
+#include <string>
+#include <vector>
 
 #include <gtest/gtest.h>
 
+#include "bumpless/core/simulator.h"
 #include "bumpless/identification/estimation.h"
 #include "sampled_force.h"
 #include "synthetic_log.h"
@@ -59,11 +63,15 @@ class SampledForceLogTest : public ::testing::Test {
     s.simulation.noise.sigma_y = 0.0;
     s.simulation.noise.sigma_p = 0.0;
     truth_ = s.plant;
-    log_ = new Log(testing::SimulatedLog(s));
+    const SimulationResult sim = Simulate(s);
+    log_ = new Log(testing::LogOf(sim));
+    reference_ = new std::vector<double>(sim.series.column("y_d"));
   }
   static void TearDownTestSuite() {
     delete log_;
     log_ = nullptr;
+    delete reference_;
+    reference_ = nullptr;
   }
   static EquationErrorOptions Options(bool zoh) {
     EquationErrorOptions o;
@@ -77,6 +85,7 @@ class SampledForceLogTest : public ::testing::Test {
     return o;
   }
   static inline Log* log_ = nullptr;
+  static inline std::vector<double>* reference_ = nullptr;  // y_d [m]
   static inline PlantParams truth_;
 };
 
@@ -95,6 +104,55 @@ TEST_F(SampledForceLogTest, TheHeldCommandsForceAverageRemovesTheSampledDataBias
   RecordProperty("M_samples", std::to_string(samples.Parameter("M").value));
   std::printf("M: zoh %.5g kg, sample kernel %.5g kg, truth %.5g kg\n", zoh.Parameter("M").value,
               samples.Parameter("M").value, truth_.M);
+}
+
+// The force-sampling check (estimation.h): with the sample kernel this log's M is biased by
+// -21.5 % and its robust interval excludes the truth, by least squares and with the reference as
+// instrument alike (the bias is the kernel's model of the force between samples, not noise: this
+// log has none, and the filter check cannot see it). The check repeats the estimate with the ZOH
+// force average, finds M (and F_offset, through M g) moved, withholds their intervals and says
+// the model does not fit. Every interval still shown holds the truth; without the check the
+// kernel's M interval excluding the truth would be shown.
+TEST_F(SampledForceLogTest, TheSamplingCheckWithholdsTheKernelsIntervalsOnALoopAtTheLogRate) {
+  for (const bool instrument : {false, true}) {
+    EquationErrorOptions o = Options(false);
+    if (instrument) o.reference = *reference_;
+    const char* label = instrument ? "reference IV" : "least squares";
+    const IdentificationResult r = EstimateMechanical(*log_, o);
+    ASSERT_EQ(r.status, IdentificationStatus::kConverged) << label << r.BriefReport();
+    const ParameterEstimate& M = r.Parameter("M");
+    // The defect the check is for: the kernel's interval excludes the truth.
+    EXPECT_LT(M.robust_ci_upper, truth_.M) << label << r.BriefReport();
+    ASSERT_TRUE(r.sampling_check.run) << label << r.sampling_check.message;
+    EXPECT_FALSE(r.sampling_check.consistent) << label << r.sampling_check.message;
+    EXPECT_FALSE(M.sampling_agree) << label << r.sampling_check.message;
+    EXPECT_FALSE(r.Parameter("F_offset").sampling_agree) << label << r.sampling_check.message;
+    EXPECT_FALSE(r.trusted()) << label;
+    EXPECT_NE(r.adequacy.verdict.find("force between samples"), std::string::npos)
+        << label << r.adequacy.verdict;
+    EXPECT_NE(r.adequacy.hint.find("--zoh"), std::string::npos) << label << r.adequacy.hint;
+    const struct {
+      const char* name;
+      double value;
+    } truths[] = {{"M", truth_.M}, {"b", truth_.b}, {"k", truth_.k}, {"F_offset", 0.0}};
+    for (const auto& t : truths) {
+      const ParameterEstimate& p = r.Parameter(t.name);
+      if (!(p.has_robust() && p.windows_agree && p.filter_agree && p.sampling_agree)) continue;
+      EXPECT_LE(p.robust_ci_lower, t.value) << label << " " << t.name << r.BriefReport();
+      EXPECT_GE(p.robust_ci_upper, t.value) << label << " " << t.name << r.BriefReport();
+    }
+    std::printf("%s, sample kernel: %s\n", label, r.sampling_check.message.c_str());
+    // Off: no check, and M's interval would be shown.
+    o.sampling_check = false;
+    const IdentificationResult off = EstimateMechanical(*log_, o);
+    EXPECT_FALSE(off.sampling_check.run) << label;
+    EXPECT_TRUE(off.Parameter("M").sampling_agree) << label;
+  }
+  // With zoh_force, or without the channels the average needs, the check does not run.
+  EXPECT_FALSE(EstimateMechanical(*log_, Options(true)).sampling_check.run);
+  Log no_u = *log_;
+  no_u.u.clear();
+  EXPECT_FALSE(EstimateMechanical(no_u, Options(false)).sampling_check.run);
 }
 
 TEST_F(SampledForceLogTest, TheAverageNeedsTheValveInputAndThePressures) {

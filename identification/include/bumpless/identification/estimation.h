@@ -44,13 +44,14 @@
 // the instrument). The price is precision where the reference carries little of a regressor's
 // variance: on rig.csv b +1.0 %, k +0.03 % (141.4, 2500.8), but M 5.38 kg with a robust interval
 // of about +-30 % (the slow moves of y_d hardly excite M; shooting resolves M to 0.2 % from the
-// pressures). Neither kernel makes it unbiased on a noisy 1 kHz ZOH loop (measured on 120 s of
-// the rig's loop, tests/identification/closed_loop_test.cc): with the sample kernel M 4.81 kg,
-// robust [4.30, 5.33], the sampled-data bias (-18 %; the filter check below does not see it:
-// it does not depend on the window), with zoh_force 6.09 [5.57, 6.61] (+3 %; on 480 s of the
-// same loop about +7 %, the truth outside, by a replica of these filters: a bias of the ZOH
-// average under fed-back noise, not understood). On rig.csv (8 s) both intervals hold the truth
-// only because they are wide (5.38 [3.58, 7.19] and 6.65 [4.85, 8.46]).
+// pressures). On a 1 kHz ZOH loop (the controller at the log rate) it needs zoh_force: with the
+// sample kernel the instrument removes the noise bias but not the kernel's sampled-data bias,
+// which is not noise (M 4.632 kg on 120 s of the rig's loop without noise, truth 5.9; the
+// force-sampling check below finds it and withholds the interval); with zoh_force, over 10 noise
+// seeds of that 120 s loop with the noise fed back, M 5.898 kg on average, spread 0.179 kg,
+// mean robust standard error 0.271 kg (5.926 without noise, the bench's nominal ra in the
+// rates; ClosedLoopTest.TheZohReferenceIVIsUnbiasedOverNoiseSeedsOfTheFedBackLoop). On rig.csv (8 s) both intervals hold the truth
+// (5.38 [3.58, 7.19] and 6.65 [4.85, 8.46]): they are wide.
 // Without a reference, instrument_lag = L > 0 takes the measured regressors L samples earlier
 // as instruments, z_j = x_{j-L}: the noise in x_{j-L}, and the state it reflects (which the
 // fed-back noise reaches only after it), is independent of the noise in e_j once L is beyond
@@ -141,6 +142,30 @@
 // parameter's robust interval is contradicted (filter_agree = false; the tools print none) and
 // the verdict is "does not fit". A necessary check, not a sufficient one: two windows biased
 // alike pass it.
+//
+// Force-sampling check (equation error with the sample kernel, SamplingCheck). The kernel
+// (1, 4, 1) / 6 of differentiator.h takes the force between two samples as the line between
+// them; in a loop that holds u over each logged interval (a controller at the log rate) the
+// pressure rates jump at every sample and the force rings at the hydraulic frequency within the
+// interval, so the hat average that the second difference of y measures is not the kernel's
+// (sampled_force.h). The error is a sample-scale term proportional to the acceleration (the
+// rate jump is about Kh dv), so it biases M and, through M g, F_offset; both sides of the
+// equation pass the same Savitzky-Golay filter, so the bias does not depend on the window and
+// the filter check cannot see it, nor can an instrument remove it (it is not noise: it is there
+// without noise). Measured on the commissioning run without noise (8 s, 1 kHz ZOH loop;
+// ./tests/identification/sampled_force_test prints it): M 4.631 kg by least squares and 4.632
+// by the reference IV with the kernel (truth 5.9, -21.5 %), 5.899 with zoh_force; with the
+// noise fed back on 120 s of the rig's loop the reference IV with the kernel gives 4.81 kg
+// [4.30, 5.33] (closed_loop_test): the instrument removes the noise bias, not this one, which
+// is not noise. So where the log allows the ZOH average (u, p1, p2, a static valve) and the kernel was
+// used, the estimate is repeated with zoh_force and compared as in the filter check,
+// |x_kernel - x_zoh| <= z sqrt(s_kernel^2 + s_zoh^2); a parameter that moves gets no robust
+// interval (sampling_agree = false) and the verdict is "does not fit": the estimate depends on
+// how the force moves between the samples, which the kernel assumes and the log does not say.
+// The check cannot tell a ZOH loop at the log rate (zoh_force right) from a faster loop logged
+// slower (the kernel right: +21 % in M with zoh_force on the 10 kHz loop logged at 1 kHz of
+// equation_error_test): EquationErrorOptions::sampling_check = false for a log known to be of
+// the latter kind. Conservative like the filter check (the two estimates share the noise).
 //
 // Intervals at a bound: both 95 % intervals are cut to the parameter's bounds (a mass interval
 // never reaches below 0 with M >= 0), flagged by ci_clipped / robust_ci_clipped.
@@ -248,6 +273,10 @@ struct ParameterEstimate {
   // The filter-window check (equation error): false when the estimate with the check's wider
   // filter window disagrees (the robust interval is then contradicted as well).
   bool filter_agree = true;
+  // The force-sampling check (equation error with the sample kernel): false when the estimate
+  // with the ZOH force average disagrees (the robust interval then depends on how the force
+  // moves between samples, which the log does not say).
+  bool sampling_agree = true;
   // An interval that reached past a bound is cut to it (ci_lower >= bounds.lower, ...): the end
   // at the bound is the bound, not the normal approximation, which does not hold there.
   bool ci_clipped = false;         // the covariance interval was cut
@@ -329,6 +358,18 @@ struct FilterCheck {
                         // 40): M 8.011 -> 5.434 kg (|d| 2.58 > 1.39)"
 };
 
+/// The equation-error estimate with the sample kernel repeated with zoh_force (see the header).
+struct SamplingCheck {
+  bool run = false;                      // the check ran
+  std::vector<std::string> names;        // the free parameters, in result order
+  std::vector<double> value;             // the estimates with zoh_force [unit]
+  std::vector<double> robust_std_error;  // with zoh_force [unit]
+  std::vector<double> limit;             // z sqrt(s^2 + s_zoh^2) [unit] (0: not compared)
+  bool consistent = true;                // every compared |x - x_zoh| <= limit
+  std::string message;  // e.g. "the estimate depends on the force between samples (sample
+                        // kernel -> ZOH average): M 4.814 -> 6.089 kg (|d| 1.28 > 0.922)"
+};
+
 /// The verdict on the model's adequacy for this log (rules in the header above).
 struct Adequacy {
   bool fits = false;
@@ -362,7 +403,8 @@ struct IdentificationResult {
   std::vector<std::string> not_identifiable;  // names
   std::vector<std::string> at_bound;          // names of free parameters ended at a bound
   WindowCheck window_check;
-  FilterCheck filter_check;  // EstimateMechanical only
+  FilterCheck filter_check;      // EstimateMechanical only
+  SamplingCheck sampling_check;  // EstimateMechanical with the sample kernel only
   Adequacy adequacy;
   int hac_bandwidth = 0;           // Bartlett bandwidth of the robust interval
                                    // [residual blocks] (0: not computed)
@@ -433,6 +475,10 @@ struct EquationErrorOptions {
   /// The filter-window check (see the header): the estimate repeated with the half window
   /// times this factor; 0: no check [-] (0 or >= 2).
   int filter_check_factor = 4;
+  /// The force-sampling check (see the header): with zoh_force off, on a log that allows the
+  /// ZOH average, the estimate repeated with it. false for a log of a loop faster than the log
+  /// (u changes within a logged interval), where the sample kernel is right.
+  bool sampling_check = true;
   RobustLoss loss = RobustLoss::kNone;
   double loss_scale = 3.0;            // in units of the force residual std [-]
   int max_iterations = 100;           // [-]
