@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <stdexcept>
+#include <type_traits>
 #include <utility>
 
 #include <fmt/compile.h>
@@ -43,6 +44,8 @@ constexpr std::size_t kMaxDoubleText = 25;
 template <typename ValueFn>
 void AppendRow(fmt::memory_buffer& out, std::size_t count, ValueFn&& value) {
   for (std::size_t c = 0; c < count; ++c) {
+    // kMaxDoubleText bounds the text of a double only: any other type must not reach here.
+    static_assert(std::is_same_v<std::decay_t<decltype(value(c))>, double>);
     const std::size_t at = out.size();
     out.resize(at + 1 + kMaxDoubleText);
     char* text = out.data() + at;
