@@ -668,6 +668,7 @@ int RunIdentify(const IdentifyArgs& args, std::ostream& out, std::ostream& err) 
                                              .zoh_force = "--zoh",
                                              .instrument_lag = "--iv-lag",
                                              .filter_check = "--filter-check",
+                                             .sampling_check = "--no-sampling-check",
                                              .start_hint = "--free {}=VALUE",
                                              .method_hint = "--method {}"};
     std::map<std::string, std::pair<std::string_view, std::string>> items;
@@ -745,6 +746,7 @@ int RunIdentify(const IdentifyArgs& args, std::ostream& out, std::ostream& err) 
     request.zoh_force = args.zoh_force;
     request.instrument_lag = args.iv_lag;
     request.filter_check = args.filter_check;
+    request.sampling_check = !args.no_sampling_check;
 
     id::IdentifyPlan plan;
     try {
@@ -919,6 +921,11 @@ and compares each parameter: the noise fed back and the sampled-data mismatch mo
 estimate with the filter window, where an open-loop log with white noise does not; a parameter
 that moves gets no robust interval ("filter check fails") and the verdict is "does not fit"
 (rig.csv: M 8.01 kg at m = 10, 5.43 at m = 40, truth 5.9; the time windows cannot see it).
+Without --zoh, on a log with u, p1 and p2, the estimate is also repeated with --zoh's force
+average (the force-sampling check): the kernel's sampled-data bias does not move with the
+filter window, so a parameter that moves here gets no robust interval ("sampling check
+fails") and the verdict is "does not fit". --no-sampling-check for a log of a loop faster than
+the log (u changing within a logged interval), where the kernel is right and --zoh is not.
 --iv-lag N removes that bias with instrumental variables, the regressors N samples earlier
 (beyond the filter windows) as instruments: consistent, but far less precise where the motion
 decorrelates within N samples (rig.csv, --iv-lag 60: M 5.65 kg, robust interval 0.57 ... 10.7).
@@ -1090,6 +1097,9 @@ void AddIdentifyCommand(CLI::App& app, CommandList& commands) {
                        "Equation-error: repeat the estimate with the filter's half window times "
                        "F and check that it agrees (default 4; 0: no check)")
           ->option_text("F");
+  identify->add_flag("--no-sampling-check", a.no_sampling_check,
+                     "Equation-error: no force-sampling check (for a log of a loop faster than "
+                     "the log, where the sample kernel is right and --zoh is not)");
   identify
       ->add_option("--iv-lag", a.iv_lag,
                    "Equation-error: instrumental variables, the regressors N samples earlier as "

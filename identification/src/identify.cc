@@ -59,6 +59,7 @@ void ValidateSettings(const IdentifyOptions& o, const IdentifyOptionNames& names
   only(o.zoh_force, IdentifyMethod::kEquationError, names.zoh_force);
   only(o.instrument_lag != 0, IdentifyMethod::kEquationError, names.instrument_lag);
   only(o.filter_check.has_value(), IdentifyMethod::kEquationError, names.filter_check);
+  only(!o.sampling_check, IdentifyMethod::kEquationError, names.sampling_check);
   if (o.filter_check && (*o.filter_check < 0 || *o.filter_check == 1 || *o.filter_check > 10)) {
     throw FieldError(names.filter_check, "must be 0 (no check) or 2 ... 10",
                      std::to_string(*o.filter_check));
@@ -214,6 +215,7 @@ IdentifyPlan PlanIdentification(const IdentifyOptions& o, const IdentifyOptionNa
     e.zoh_force = o.zoh_force;
     e.instrument_lag = o.instrument_lag;
     if (o.filter_check) e.filter_check_factor = *o.filter_check;
+    e.sampling_check = o.sampling_check;
   }
   return plan;
 }

@@ -404,6 +404,21 @@ TEST(IdentifyCliTest, EquationErrorPrintsNoRobustIntervalThatItsFilterCheckContr
   const Outcome shooting = Bumpless(dir, "identify " + Quote(rig) + " --filter-check 4");
   EXPECT_EQ(shooting.status, 2);
   EXPECT_THAT(shooting.err, HasSubstr("--filter-check: used by --method equation-error only"));
+  // The force-sampling check runs on rig.csv (u, p1, p2 logged) unless turned off.
+  const Outcome on = Bumpless(
+      dir, "identify " + Quote(rig) + " --method equation-error --json " + Quote(dir / "on.json"));
+  EXPECT_THAT(on.out, HasSubstr("\nsampling     ")) << on.out;
+  EXPECT_TRUE(nlohmann::ordered_json::parse(ReadText(dir / "on.json"))["sampling_check"]["run"]
+                  .get<bool>());
+  const Outcome off = Bumpless(dir, "identify " + Quote(rig) +
+                                        " --method equation-error --no-sampling-check --json " +
+                                        Quote(dir / "off.json"));
+  EXPECT_THAT(off.out, ::testing::Not(HasSubstr("\nsampling     "))) << off.out;
+  EXPECT_FALSE(nlohmann::ordered_json::parse(ReadText(dir / "off.json"))["sampling_check"]["run"]
+                   .get<bool>());
+  const Outcome no_check = Bumpless(dir, "identify " + Quote(rig) + " --no-sampling-check");
+  EXPECT_EQ(no_check.status, 2);
+  EXPECT_THAT(no_check.err, HasSubstr("--no-sampling-check: used by --method equation-error only"));
 }
 
 TEST(IdentifyCliTest, ReadsTheRawMtsExportWithAColumnMapping) {

@@ -72,6 +72,7 @@ struct IdentifyArgs {
   bool zoh_force = false;              // equation-error: u held over each sample
   int iv_lag = 0;  // equation-error: instruments = the regressors this many samples earlier
   std::optional<int> filter_check;  // equation-error: filter-check factor (0: none; default 4)
+  bool no_sampling_check = false;   // equation-error: no force-sampling check (a faster loop)
   bool force_bench = false;         // write --out-bench even when not trusted
 };
 

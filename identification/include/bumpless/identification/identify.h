@@ -66,6 +66,7 @@ struct IdentifyOptions {
   bool zoh_force = false;              // equation error (EquationErrorOptions)
   int instrument_lag = 0;              // equation error [samples]
   std::optional<int> filter_check;     // equation error, its factor (0: none); default 4 [-]
+  bool sampling_check = true;          // equation error, the force-sampling check (estimation.h)
   std::stop_token stop;  // a stop request ends the estimation (the methods' options' `stop`)
 };
 
@@ -87,6 +88,7 @@ struct IdentifyOptionNames {
   std::string zoh_force = "zoh_force";
   std::string instrument_lag = "instrument_lag";
   std::string filter_check = "filter_check";
+  std::string sampling_check = "sampling_check";
   /// How to give parameter NAME a start value, "{}" standing for NAME.
   std::string start_hint = "start['{}']";
   /// How to choose method NAME ("shooting", "equation-error"), "{}" standing for NAME: the
@@ -101,7 +103,7 @@ struct IdentifyOptionNames {
 /// not free; a fixed value of an unknown or free parameter; bounds of an unknown or not free parameter, not finite, lower >= upper, or
 /// the start value outside; windows not 0 or 2 ... 100; an instrument lag < 0, inside the
 /// filter windows (< 2 m + 3, 4 m + 6 with zoh_force); a filter_check factor not 0 or
-/// 2 ... 10, or with the shooting method.
+/// 2 ... 10, or with the shooting method; the sampling check turned off with the shooting method.
 void Validate(const IdentifyOptions& o, const IdentifyOptionNames& names = {});
 
 /// Where a parameter that is not free got its value.
