@@ -9,6 +9,7 @@
 
 #include "bumpless/app/atomic_file.h"
 #include "bumpless/core/thread_pool.h"
+#include "bumpless/core/validation.h"
 #include "bumpless/io/config.h"
 
 namespace bumpless::app {
@@ -70,6 +71,16 @@ int RunReportingErrors(std::ostream& err, const std::function<int()>& body) {
     return Fail(err, e.what(), ExitStatusOf(e));
   } catch (const std::invalid_argument& e) {
     return Fail(err, e.what(), kExitBadInput);
+  }
+}
+
+void RethrowAtFlag(const FieldError& e, std::span<const FlagOfField> table) {
+  const std::string& path = e.path();
+  for (const FlagOfField& entry : table) {
+    if (path.starts_with(entry.field) &&
+        (path.size() == entry.field.size() || path[entry.field.size()] == '[')) {
+      throw e.At({"", 0, std::string(entry.flag)});
+    }
   }
 }
 

@@ -227,17 +227,22 @@ struct VerifyFlags {
 
 }  // namespace
 
+// The flags that set the verification's options (verifier.h), by field path.
+constexpr FlagOfField kVerifyFlags[] = {{"verify.options.starts", "--starts"},
+                                        {"verify.options.max_iterations", "--max-iterations"}};
+
 int RunVerify(const VerifyArgs& args, std::ostream& out, std::ostream& err) {
   try {
-    if (args.starts < 1) {
-      return Fail(err, fmt::format("--starts: must be an integer >= 1 (got {})", args.starts),
-                  kExitBadInput);
-    }
-    if (args.max_iterations < 1) {
-      return Fail(
-          err,
-          fmt::format("--max-iterations: must be an integer >= 1 (got {})", args.max_iterations),
-          kExitBadInput);
+    optim::VerificationSetOptions options;
+    options.options.starts = args.starts;
+    options.options.seed = args.seed;
+    options.options.max_iterations = args.max_iterations;
+    options.mutations = args.mutations;
+    try {
+      optim::Validate(options);
+    } catch (const FieldError& e) {
+      RethrowAtFlag(e, kVerifyFlags);
+      throw;
     }
     // 1. Scenario and boxes.
     io::ScenarioFile file;
@@ -256,63 +261,46 @@ int RunVerify(const VerifyArgs& args, std::ostream& out, std::ostream& err) {
     inputs.insert(inputs.end(), set.inputs.begin(), set.inputs.end());
     if (args.json) CheckOutputs(std::vector<std::filesystem::path>{*args.json}, inputs);
 
-    optim::VerifierOptions options;
-    options.starts = args.starts;
-    options.seed = args.seed;
-    options.max_iterations = args.max_iterations;
-
-    // 2. The bounds (bounds_under_test.h); each distinct solve once per box.
-    const std::vector<NamedBound> bounds = optim::ConvergenceBoundsUnderTest(args.mutations);
-    std::vector<ResidualRow> rows(bounds.size() * set.residual.size());
-    for (size_t c = 0; c < set.residual.size(); ++c) {
-      optim::ConvergenceVerifications v =
-          optim::VerifyConvergenceBounds(set.residual[c].box, bounds, options);
-      for (size_t b = 0; b < bounds.size(); ++b) {
-        rows[b * set.residual.size() + c] = {&set.residual[c], &bounds[b], std::move(v.results[b])};
-      }
-    }
-    const std::vector<NamedFrictionBound> friction_bounds =
-        optim::FrictionBoundsUnderTest(args.mutations);
-    std::vector<FrictionRow> friction_rows;
-    for (const NamedFrictionBound& b : friction_bounds) {
-      for (const io::FrictionCase& c : set.friction) {
-        optim::FrictionVerifierOptions fo = c.options;
-        fo.starts = args.starts;
-        fo.seed = args.seed;
-        friction_rows.push_back({&c, &b, optim::VerifyFrictionRestBound(c.box, b.bound, fo)});
-      }
-    }
-    std::optional<optim::PeakGainVerification> kappa;
-    if (set.peak_gains) {
-      kappa = optim::VerifyPeakGains(*set.peak_gains, optim::ComputedPeakGainBound(), options);
-    }
-    std::vector<optim::SimulationCheckRow> sim;
+    // 2. The set (bounds_under_test.h: the bounds, each distinct solve once per box).
+    for (const VerificationCase& c : set.residual) options.residual.push_back(c.box);
+    for (const io::FrictionCase& c : set.friction) options.friction.push_back({c.box, c.options});
+    options.peak_gains = set.peak_gains;
     if (args.simulation && set.simulation) {
       optim::SimulationCheckOptions so;
       so.scenario = file.scenario;
       so.k = set.simulation->k;
       so.zeta = set.simulation->zeta;
       so.models = set.simulation->models;
-      sim = optim::CheckAgainstSimulation(so);
+      options.simulation = std::move(so);
     }
+    optim::VerificationSetResult verified = optim::VerifySet(options);
+    const std::vector<NamedBound>& bounds = verified.bounds;
+    std::vector<ResidualRow> rows;
+    for (size_t i = 0; i < verified.residual.size(); ++i) {
+      rows.push_back({&set.residual[i % set.residual.size()], &bounds[i / set.residual.size()],
+                      std::move(verified.residual[i])});
+    }
+    const std::vector<NamedFrictionBound>& friction_bounds = verified.friction_bounds;
+    std::vector<FrictionRow> friction_rows;
+    for (size_t i = 0; i < verified.friction.size(); ++i) {
+      friction_rows.push_back({&set.friction[i % set.friction.size()],
+                               &friction_bounds[i / set.friction.size()],
+                               std::move(verified.friction[i])});
+    }
+    const std::optional<optim::PeakGainVerification>& kappa = verified.peak_gains;
+    const std::vector<optim::SimulationCheckRow>& sim = verified.simulation;
 
-    // 3. Exit status: the corrected bounds only.
-    bool all_hold = true;
-    for (const ResidualRow& r : rows) {
-      if (r.bound->corrected) all_hold = all_hold && r.result.ok();
-    }
-    for (const FrictionRow& r : friction_rows) {
-      if (r.bound->corrected) all_hold = all_hold && r.result.ok();
-    }
-    if (kappa) all_hold = all_hold && kappa->ok();
+    // 3. Exit status: the corrected bounds only (VerificationSetResult::ok()).
+    const bool all_hold = verified.ok();
     const int status = all_hold ? kExitOk : kExitFailure;
+    const optim::VerifierOptions& solver = options.options;
 
     // 4. Report.
     fmt::memory_buffer text;
     Line(text, "scenario   {}", file.name);
     Line(text, "boxes      {}", set.name);
     Line(text, "solver     {} (mumps), {} starts, seed {}, max {} iterations",
-         optim::IpoptVersion(), options.starts, options.seed, options.max_iterations);
+         optim::IpoptVersion(), solver.starts, solver.seed, solver.max_iterations);
     for (const NamedBound& b : bounds) {
       Line(text, "");
       Line(text, "T_res bound: {}", b.name);
@@ -381,18 +369,16 @@ int RunVerify(const VerifyArgs& args, std::ostream& out, std::ostream& err) {
       }
     }
     Line(text, "");
-    Line(text, "result     {}",
-         all_hold ? "every corrected bound holds"
-                  : "a corrected bound is falsified or inconclusive");
+    Line(text, "result     {}", verified.message);
 
     if (args.json) {
       ordered_json doc;
       doc["scenario"] = file.name;
       doc["boxes"] = set.name;
       doc["solver"] = optim::IpoptVersion();
-      doc["starts"] = options.starts;
-      doc["seed"] = options.seed;
-      doc["max_iterations"] = options.max_iterations;
+      doc["starts"] = solver.starts;
+      doc["seed"] = solver.seed;
+      doc["max_iterations"] = solver.max_iterations;
       ordered_json tres = ordered_json::array();
       for (const ResidualRow& r : rows) tres.push_back(ResidualJson(r));
       doc["t_res"] = std::move(tres);

@@ -72,4 +72,53 @@ ConvergenceVerifications VerifyConvergenceBounds(const ResidualBox& box,
   return out;
 }
 
+void Validate(const VerificationSetOptions& o) {
+  Validate(o.options, "verify.options");
+}
+
+bool VerificationSetResult::ok() const {
+  bool holds = true;
+  const size_t boxes = bounds.empty() ? 0 : residual.size() / bounds.size();
+  for (size_t i = 0; i < residual.size(); ++i) {
+    if (bounds[i / boxes].corrected) holds = holds && residual[i].ok();
+  }
+  const size_t friction_boxes =
+      friction_bounds.empty() ? 0 : friction.size() / friction_bounds.size();
+  for (size_t i = 0; i < friction.size(); ++i) {
+    if (friction_bounds[i / friction_boxes].corrected) holds = holds && friction[i].ok();
+  }
+  if (peak_gains) holds = holds && peak_gains->ok();
+  return holds;
+}
+
+VerificationSetResult VerifySet(const VerificationSetOptions& o) {
+  Validate(o);
+  VerificationSetResult out;
+  out.bounds = ConvergenceBoundsUnderTest(o.mutations);
+  const size_t boxes = o.residual.size();
+  out.residual.resize(out.bounds.size() * boxes);
+  for (size_t c = 0; c < boxes; ++c) {
+    ConvergenceVerifications v = VerifyConvergenceBounds(o.residual[c], out.bounds, o.options);
+    for (size_t b = 0; b < out.bounds.size(); ++b) {
+      out.residual[b * boxes + c] = std::move(v.results[b]);
+    }
+  }
+  out.friction_bounds = FrictionBoundsUnderTest(o.mutations);
+  for (const NamedFrictionBound& b : out.friction_bounds) {
+    for (const FrictionCheck& c : o.friction) {
+      FrictionVerifierOptions fo = c.options;
+      fo.starts = o.options.starts;
+      fo.seed = o.options.seed;
+      out.friction.push_back(VerifyFrictionRestBound(c.box, b.bound, fo));
+    }
+  }
+  if (o.peak_gains) {
+    out.peak_gains = VerifyPeakGains(*o.peak_gains, ComputedPeakGainBound(), o.options);
+  }
+  if (o.simulation) out.simulation = CheckAgainstSimulation(*o.simulation);
+  out.message =
+      out.ok() ? "every corrected bound holds" : "a corrected bound is falsified or inconclusive";
+  return out;
+}
+
 }  // namespace bumpless::optim

@@ -14,11 +14,13 @@
 #include "bumpless/io/verification_boxes.h"
 #include "bumpless/core/program.h"
 #include "bumpless/core/sampled_model.h"
+#include "../optim/small_boxes.h"
 #include "test_files.h"
 
 namespace bumpless::app {
 namespace {
 
+using ::bumpless::testing::kSmallBoxes;
 using io::ReadVerificationBoxesString;
 using io::VerificationCase;
 using io::VerificationSet;
@@ -26,23 +28,6 @@ using ::testing::HasSubstr;
 using testing::ReadText;
 using testing::TempDir;
 using testing::WriteText;
-
-// One complex-root box for the sampled model, and the peak gains.
-constexpr const char* kSmallBoxes = R"(# small
-[[box]]
-name = "small"
-models = ["sampled"]
-k = ["1 N/mm", "2 N/mm"]
-y0 = ["-1 mm", "1 mm"]
-v0 = ["-10 mm/s", "10 mm/s"]
-eps_F = "0.01 N"
-
-[peak_gains]
-k = "1 N/mm"
-y = "1 mm"
-v = "10 mm/s"
-e_F = "1 N"
-)";
 
 struct Outcome {
   int status = -1;
@@ -384,7 +369,12 @@ TEST(VerifyCommandTest, BadOptionsAndOutputsExitTwo) {
   args.starts = 0;
   Outcome r = RunCommand(args);
   EXPECT_EQ(r.status, kExitBadInput);
-  EXPECT_EQ(r.err, "bumpless: --starts: must be an integer >= 1 (got 0)\n");
+  EXPECT_EQ(r.err, "bumpless: --starts: must be >= 1 (got 0)\n");
+  args = SmallArgs(dir);
+  args.max_iterations = -3;
+  r = RunCommand(args);
+  EXPECT_EQ(r.status, kExitBadInput);
+  EXPECT_EQ(r.err, "bumpless: --max-iterations: must be >= 1 (got -3)\n");
   args = SmallArgs(dir);
   args.json = dir / "boxes.toml";  // the input itself
   r = RunCommand(args);

@@ -28,6 +28,7 @@
 #include "bumpless/optim/bounds_under_test.h"
 #include "bumpless/core/residual.h"
 #include "bumpless/core/simulator.h"
+#include "small_boxes.h"
 #include "verifier_mutations.h"
 
 namespace bumpless::optim {
@@ -715,6 +716,98 @@ TEST(DeriveResidualBoxTest, DerivesTheLoadAndTheTolerancesAskedForAndNothingElse
   ResidualBox unreserved = box;
   DeriveResidualBox(unreserved, s.plant, s.controller, d);
   EXPECT_GT(unreserved.eps_y, tolerances.eps_y);
+}
+
+}  // namespace
+}  // namespace bumpless::optim
+
+namespace bumpless::optim {
+namespace {
+
+TEST(VerifySetTest, EveryBoxUnderEveryBoundBoundMajorAndThePeakGains) {
+  // The small box, and a second one beside it (stiffer), so that the layout shows.
+  const io::VerificationSet set = io::ReadVerificationBoxesString(::bumpless::testing::kSmallBoxes,
+                                                                  "small.toml", DefaultScenario());
+  ASSERT_EQ(set.residual.size(), 1u);
+  VerificationSetOptions o;
+  o.residual = {set.residual[0].box, set.residual[0].box};
+  o.residual[1].name = "stiffer";
+  o.residual[1].k = {2e3, 3e3};
+  o.peak_gains = set.peak_gains;
+  o.mutations = true;
+  o.options.starts = 2;
+  const VerificationSetResult r = VerifySet(o);
+  ASSERT_EQ(r.bounds.size(), 3u);
+  EXPECT_TRUE(r.bounds[0].corrected);
+  ASSERT_EQ(r.residual.size(), 6u);
+  // Each box's verifications, solved alone, are the set's at [bound * boxes + box].
+  for (std::size_t c = 0; c < 2; ++c) {
+    const ConvergenceVerifications alone =
+        VerifyConvergenceBounds(o.residual[c], r.bounds, o.options);
+    for (std::size_t b = 0; b < 3; ++b) {
+      const ConvergenceVerification& v = r.residual[b * 2 + c];
+      EXPECT_EQ(v.verdict, alone.results[b].verdict) << b << " " << c;
+      EXPECT_EQ(v.resimulated_margin, alone.results[b].resimulated_margin) << b << " " << c;
+      EXPECT_EQ(v.worst.load.k, alone.results[b].worst.load.k) << b << " " << c;
+    }
+  }
+  ASSERT_TRUE(r.peak_gains.has_value());
+  const PeakGainVerification kappa =
+      VerifyPeakGains(*o.peak_gains, ComputedPeakGainBound(), o.options);
+  EXPECT_EQ(r.peak_gains->verdict, kappa.verdict);
+  EXPECT_EQ(r.peak_gains->resimulated_margin, kappa.resimulated_margin);
+  EXPECT_EQ(r.friction_bounds.size(), 2u);
+  EXPECT_TRUE(r.friction.empty());
+  EXPECT_TRUE(r.simulation.empty());
+  // The corrected bound holds on both boxes, and so do the peak gains.
+  EXPECT_TRUE(r.residual[0].ok() && r.residual[1].ok());
+  EXPECT_TRUE(r.ok());
+  EXPECT_EQ(r.message, "every corrected bound holds");
+}
+
+TEST(VerifySetTest, TheVerdictIsTheCorrectedBoundsAndThePeakGainsOnly) {
+  VerificationSetResult r;
+  r.bounds = ConvergenceBoundsUnderTest(true);        // corrected, then two mutations
+  r.friction_bounds = FrictionBoundsUnderTest(true);  // corrected, then one mutation
+  r.residual.resize(r.bounds.size() * 2);             // two boxes
+  r.friction.resize(r.friction_bounds.size() * 3);    // three friction boxes
+  for (ConvergenceVerification& v : r.residual) v.verdict = Verdict::kHolds;
+  for (FrictionVerification& v : r.friction) v.verdict = Verdict::kHolds;
+  EXPECT_TRUE(r.ok());
+  r.residual[1 * 2 + 1].verdict = Verdict::kFalsified;  // a mutation: not judged
+  r.residual[2 * 2 + 0].verdict = Verdict::kInconclusive;
+  r.friction[1 * 3 + 2].verdict = Verdict::kFalsified;
+  EXPECT_TRUE(r.ok());
+  VerificationSetResult t = r;
+  t.residual[0 * 2 + 1].verdict = Verdict::kInconclusive;  // the corrected T_res on box 1
+  EXPECT_FALSE(t.ok());
+  t = r;
+  t.friction[0 * 3 + 2].verdict = Verdict::kFalsified;  // the corrected friction bound, box 2
+  EXPECT_FALSE(t.ok());
+  t = r;
+  t.peak_gains.emplace();
+  t.peak_gains->verdict = Verdict::kHolds;
+  EXPECT_TRUE(t.ok());
+  t.peak_gains->verdict = Verdict::kInconclusive;
+  EXPECT_FALSE(t.ok());
+}
+
+TEST(VerifySetTest, InvalidSearchOptionsNameTheirField) {
+  const auto path = [](VerificationSetOptions o) {
+    try {
+      VerifySet(o);
+    } catch (const FieldError& e) {
+      return e.path();
+    }
+    return std::string("(accepted)");
+  };
+  VerificationSetOptions o;
+  o.options.starts = 0;
+  EXPECT_EQ(path(o), "verify.options.starts");
+  o = {};
+  o.options.max_iterations = 0;
+  EXPECT_EQ(path(o), "verify.options.max_iterations");
+  EXPECT_EQ(path({}), "(accepted)");  // nothing to verify
 }
 
 }  // namespace

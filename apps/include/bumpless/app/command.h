@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <functional>
 #include <ostream>
+#include <span>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -15,6 +16,10 @@ namespace CLI {
 class App;
 class Option;
 }  // namespace CLI
+
+namespace bumpless {
+class FieldError;  // bumpless/core/validation.h
+}  // namespace bumpless
 
 namespace bumpless::io {
 struct ScenarioFile;  // bumpless/io/config.h
@@ -69,6 +74,18 @@ CLI::Option* AddSeedOption(CLI::App& command, std::uint64_t& seed, const std::st
 /// core), its help "<what> (default: all cores; at most 4 per core; results do not depend on
 /// it)". tune, compare and robustness share it.
 CLI::Option* AddThreadsOption(CLI::App& command, int& threads, std::string_view what);
+
+/// A library option's field path and the flag of a command that sets it: each command keeps one
+/// table of them, so that a library FieldError names the flag, never a parsed message.
+struct FlagOfField {
+  std::string_view field;  // "verify.options.starts"; matches "<field>" and "<field>[i]..."
+  std::string_view flag;   // "--starts"
+};
+
+/// Throws `e` at the flag that set its field (a FieldError whose path is the flag, so its
+/// message is "<flag>: <expected> (got <got>)") when `table` lists the field; returns
+/// otherwise.
+void RethrowAtFlag(const FieldError& e, std::span<const FlagOfField> table);
 
 /// Display name of the scenario built into core (DefaultScenario()).
 inline constexpr const char* kBuiltInScenarioName = "built-in default scenario";
