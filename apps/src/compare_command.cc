@@ -50,6 +50,10 @@ struct CompareFlags {
   int threads = 0;  // policies run at once; 0: all cores
 };
 
+// The flags that set PolicyComparisonOptions' fields, by field path.
+constexpr FlagOfField kCompareFlags[] = {{"compare.threads", "--threads"},
+                                         {"compare.tuned_widths", "--tuned-widths"}};
+
 int RunCompare(const CompareFlags& flags, std::ostream& out, std::ostream& err) {
   return RunReportingErrors(err, [&] {
     const io::ScenarioFile file = LoadCheckedScenario(flags.file);
@@ -57,29 +61,14 @@ int RunCompare(const CompareFlags& flags, std::ostream& out, std::ostream& err) 
       CheckOutputs(std::vector<std::filesystem::path>{flags.json}, file.inputs);
 
     PolicyComparisonOptions options;
-    if (!flags.tuned_widths.empty()) {
-      const int phases = CountForcePhases(file.scenario.program);
-      if (static_cast<int>(flags.tuned_widths.size()) != phases) {
-        return Fail(err,
-                    fmt::format("--tuned-widths: expected one width per force phase ({}), got {}",
-                                phases, flags.tuned_widths.size()),
-                    kExitBadInput);
-      }
-      for (double w : flags.tuned_widths) {
-        if (!(w >= 0.0) || !std::isfinite(w)) {
-          return Fail(err, fmt::format("--tuned-widths: widths must be >= 0 s (got {})", w),
-                      kExitBadInput);
-        }
-      }
-      options.tuned_widths = flags.tuned_widths;
-    }
+    if (!flags.tuned_widths.empty()) options.tuned_widths = flags.tuned_widths;
     options.threads = flags.threads;
     std::vector<PolicyRun> runs;
     try {
       runs = ComparePolicies(file.scenario, options);
-    } catch (const FieldError& e) {  // the flag by its name
-      if (e.path() != "compare.threads") throw;
-      throw std::invalid_argument("--threads: " + e.detail());
+    } catch (const FieldError& e) {  // the flags by their names
+      RethrowAtFlag(e, kCompareFlags);
+      throw;
     }
 
     const double F_tol = file.scenario.switching.F_tol;

@@ -205,6 +205,12 @@ void RobustDeadZoneReport(const TuneFlags& flags, optim::RobustnessOptions o, co
                            {"phases", std::move(phases)}};
 }
 
+// The flags that set TuneOptions' fields, by field path; --stiffness last: the grid's stiffness
+// is the flag's only when given (else the grid file's, whose reader names its line).
+constexpr FlagOfField kTuneFlags[] = {{"tune.threads", "--threads"},
+                                      {"tune.solver.max_evaluations", "--evaluations"},
+                                      {"tune.grid.stiffness", "--stiffness"}};
+
 int RunTune(const TuneFlags& flags, std::ostream& out, std::ostream& err) {
   return RunReportingErrors(err, [&] {
     const io::ScenarioFile file = LoadCheckedScenario(flags.file);
@@ -241,10 +247,7 @@ int RunTune(const TuneFlags& flags, std::ostream& out, std::ostream& err) {
             return Fail(err, fmt::format("--stiffness: {}", e.what()), kExitBadInput);
           }
         }
-        if (!(k > 0.0) || !std::isfinite(k)) {
-          return Fail(err, fmt::format("--stiffness: must be > 0 N/m (got {})", k), kExitBadInput);
-        }
-        options.grid.stiffness.push_back(k);
+        options.grid.stiffness.push_back(k);  // > 0: Validate(TuneOptions)
       }
     }
     options.solver.seed = flags.seed;
@@ -253,11 +256,8 @@ int RunTune(const TuneFlags& flags, std::ostream& out, std::ostream& err) {
     try {
       optim::Validate(options);
     } catch (const FieldError& e) {  // the flags' fields by their flag names
-      for (const auto& [field, flag] :
-           {std::pair<std::string_view, std::string_view>{"tune.threads", "--threads"},
-            {"tune.solver.max_evaluations", "--evaluations"}}) {
-        if (e.path() == field) throw e.At({"", 0, std::string(flag)});
-      }
+      RethrowAtFlag(e, flags.stiffness.empty() ? std::span(kTuneFlags).first(2)
+                                               : std::span<const FlagOfField>(kTuneFlags));
       throw;
     }
     const bool terminal = ::isatty(2) == 1;

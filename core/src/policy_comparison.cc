@@ -1,6 +1,7 @@
 #include "bumpless/core/policy_comparison.h"
 
 #include <algorithm>
+#include <cmath>
 #include <span>
 #include <string>
 #include <utility>
@@ -84,9 +85,7 @@ std::vector<PhaseFriction> AnalysePhaseFriction(const Scenario& s) {
   return out;
 }
 
-std::vector<PolicyRun> ComparePolicies(const Scenario& base,
-                                       const PolicyComparisonOptions& options) {
-  Validate(base, SeriesStorage::kStreamed);  // the runs stream their rows (Run)
+void Validate(const PolicyComparisonOptions& options, const Scenario& base) {
   if (options.threads < 0 || options.threads > MaxThreads()) {
     throw FieldError("compare.threads",
                      "must be in [0, " + std::to_string(MaxThreads()) +
@@ -95,6 +94,29 @@ std::vector<PolicyRun> ComparePolicies(const Scenario& base,
                      std::to_string(options.threads));
   }
   if (options.traces) Validate(*options.traces, "compare.traces");
+  const int phases = CountForcePhases(base.program);
+  for (const auto& [widths, field] : {std::pair{&options.tuned_widths, "compare.tuned_widths"},
+                                      std::pair{&options.robust_widths, "compare.robust_widths"}}) {
+    if (!*widths) continue;
+    const std::vector<double>& w = **widths;
+    if (static_cast<int>(w.size()) != phases) {
+      throw FieldError(field,
+                       "must have one width per force phase (" + std::to_string(phases) + ")",
+                       std::to_string(w.size()));
+    }
+    for (std::size_t i = 0; i < w.size(); ++i) {
+      if (!(w[i] >= 0.0) || !std::isfinite(w[i])) {
+        throw FieldError(std::string(field) + "[" + std::to_string(i) + "]",
+                         "must be a finite width >= 0 s", FieldValueText(w[i]));
+      }
+    }
+  }
+}
+
+std::vector<PolicyRun> ComparePolicies(const Scenario& base,
+                                       const PolicyComparisonOptions& options) {
+  Validate(base, SeriesStorage::kStreamed);  // the runs stream their rows (Run)
+  Validate(options, base);
   std::vector<std::pair<std::string, SwitchingOptions>> policies;
   SwitchingOptions o = base.switching;
   o.policy = SwitchPolicy::kNaive;

@@ -370,10 +370,10 @@ TEST(CompareCommandTest, BadWidthsAreRejected) {
   TempDir dir;
   Outcome r = Bumpless(dir, "compare --tuned-widths 0.5");
   EXPECT_EQ(r.status, 2);
-  EXPECT_EQ(r.err, "bumpless: --tuned-widths: expected one width per force phase (2), got 1\n");
+  EXPECT_EQ(r.err, "bumpless: --tuned-widths: must have one width per force phase (2) (got 1)\n");
   r = Bumpless(dir, "compare --tuned-widths 0.5,-1");
   EXPECT_EQ(r.status, 2);
-  EXPECT_EQ(r.err, "bumpless: --tuned-widths: widths must be >= 0 s (got -1)\n");
+  EXPECT_EQ(r.err, "bumpless: --tuned-widths: must be a finite width >= 0 s (got -1)\n");
 }
 
 }  // namespace
@@ -424,6 +424,10 @@ TEST(TuneCommandTest, BadGridFilesAndFlagsAreRejected) {
   r = Bumpless(dir, "tune --dead-zone-only --stiffness 1000,abc");
   EXPECT_EQ(r.status, 2);
   EXPECT_THAT(r.err, HasSubstr("bumpless: --stiffness: "));
+  // The flag's values by Validate(TuneOptions), named by the flag (not by the grid file's line).
+  r = Bumpless(dir, "tune --dead-zone-only --stiffness 1000,-3");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_EQ(r.err, "bumpless: --stiffness: must be > 0 N/m (got -3)\n");
   r = Bumpless(dir, "tune --dead-zone-only --grid grid.toml --json grid.toml");
   EXPECT_EQ(r.status, 2);
   EXPECT_THAT(r.err, HasSubstr("refusing to overwrite the input file"));

@@ -1,15 +1,18 @@
 // Switching with dead zones (issue 3): the analytic dead zone against the naive switch, the
 // residual oscillation of the nonlinear loop against the sampled model, per-phase dead zones.
 #include <cmath>
+#include <string>
 #include <variant>
 #include <vector>
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include "bumpless/core/dead_zone.h"
 #include "bumpless/core/policy_comparison.h"
 #include "bumpless/core/sampled_model.h"
 #include "bumpless/core/simulator.h"
+#include "bumpless/core/validation.h"
 
 namespace bumpless {
 namespace {
@@ -276,6 +279,47 @@ TEST(PolicyComparisonTest, EveryPolicyRunsWithTheSameMetrics) {
       EXPECT_NEAR(r.cycle_time, 14.5 + r.dead_zone, 2.1e-3) << r.name;
     }
   }
+}
+
+}  // namespace
+}  // namespace bumpless
+
+namespace bumpless {
+namespace {
+
+TEST(PolicyComparisonTest, InvalidWidthsAreRefusedBeforeAnyRunNamingTheField) {
+  // The default program has 2 force phases: one width per phase, each finite and >= 0 s.
+  const Scenario s = DefaultScenario();
+  const auto refused = [&s](PolicyComparisonOptions o) {
+    try {
+      Validate(o, s);
+    } catch (const FieldError& e) {
+      return std::string(e.what());
+    }
+    return std::string("(accepted)");
+  };
+  PolicyComparisonOptions o;
+  EXPECT_EQ(refused(o), "(accepted)");
+  o.tuned_widths = std::vector<double>{0.5, 0.0};
+  EXPECT_EQ(refused(o), "(accepted)");
+  o.tuned_widths = std::vector<double>{0.5};
+  EXPECT_EQ(refused(o), "compare.tuned_widths: must have one width per force phase (2) (got 1)");
+  o.tuned_widths = std::vector<double>{0.5, -1.0};
+  EXPECT_EQ(refused(o), "compare.tuned_widths[1]: must be a finite width >= 0 s (got -1)");
+  o.tuned_widths = std::vector<double>{std::nan(""), 0.5};
+  EXPECT_EQ(refused(o), "compare.tuned_widths[0]: must be a finite width >= 0 s (got nan)");
+  o.tuned_widths.reset();
+  o.robust_widths = std::vector<double>{0.5, 0.5, 0.5};
+  EXPECT_EQ(refused(o), "compare.robust_widths: must have one width per force phase (2) (got 3)");
+  o.robust_widths = std::vector<double>{0.5, INFINITY};
+  EXPECT_EQ(refused(o), "compare.robust_widths[1]: must be a finite width >= 0 s (got inf)");
+  o.robust_widths.reset();
+  o.threads = -1;
+  EXPECT_THAT(refused(o), ::testing::StartsWith("compare.threads: must be in [0, "));
+  // ComparePolicies validates them up front.
+  o = {};
+  o.tuned_widths = std::vector<double>{0.5};
+  EXPECT_THROW(ComparePolicies(s, o), FieldError);
 }
 
 }  // namespace

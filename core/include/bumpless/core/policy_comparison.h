@@ -79,11 +79,16 @@ struct PhaseFriction {
 /// eps_F of s.switching). @throws std::invalid_argument on invalid input.
 std::vector<PhaseFriction> AnalysePhaseFriction(const Scenario& s);
 
+/// @throws FieldError "compare.threads" (outside [0, MaxThreads()]), "compare.traces.<field>",
+/// "compare.tuned_widths" and "compare.robust_widths" (not one width per force phase of `base`),
+/// "compare.tuned_widths[i]", "compare.robust_widths[i]" (a width not finite and >= 0 s).
+void Validate(const PolicyComparisonOptions& options, const Scenario& base);
+
 /// Runs `base` once per policy (base.switching supplies F_tol, eps_F, the fixed width, the
 /// hysteresis bands, the metrics window). Runs that fail keep their status and message. The
 /// policies run in parallel on options.threads threads; the runs are in the order above.
-/// @throws std::invalid_argument on invalid input (FieldError "compare.threads: ..." for the
-///         thread count, "compare.traces.<field>: ..." for the trace options).
+/// @throws std::invalid_argument on invalid input (FieldError: Validate(Scenario) and
+///         Validate(PolicyComparisonOptions)).
 std::vector<PolicyRun> ComparePolicies(const Scenario& base,
                                        const PolicyComparisonOptions& options = {});
 
