@@ -199,34 +199,26 @@ optim::RobustnessOptions SamplingOptionsOf(const SamplingFlags& flags, const Sce
     o.box.push_back({name, lo, hi});
   }
   // The bench's multivariate normal first, then the independent --normal ones.
-  const std::size_t from_bench = bench ? bench->uncertainty.names.size() : 0;
+  std::optional<optim::ParameterGaussian> joint;
   if (bench) {
     o.scenario.plant = bench->plant;
     OverrideSwitching(o.scenario.switching, *bench);
+    joint = optim::GaussianAround(bench->plant, bench->uncertainty.names,
+                                  io::CovarianceOf(bench->uncertainty));
   }
-  if (from_bench + flags.normal.size() > 0) {
-    optim::ParameterGaussian g;
-    const auto n = static_cast<Eigen::Index>(from_bench + flags.normal.size());
-    const auto nb = static_cast<Eigen::Index>(from_bench);
-    g.mean.resize(n);
-    g.covariance = Eigen::MatrixXd::Zero(n, n);
-    if (bench) {
-      const optim::ParameterGaussian b = BenchGaussian(bench->plant, bench->uncertainty);
-      g.names = b.names;
-      g.mean.head(nb) = b.mean;
-      g.covariance.topLeftCorner(nb, nb) = b.covariance;
+  std::vector<optim::NormalParameter> normal;
+  for (const std::string& item : flags.normal) {
+    const auto [name, mean, sd] = NamePair("--normal", item);
+    normal.push_back({name, mean, sd});
+  }
+  try {
+    o.gaussian = optim::CombineGaussians(joint, normal);
+  } catch (const FieldError& e) {  // "normal[i].sd": the i-th --normal
+    for (std::size_t i = 0; i < flags.normal.size(); ++i) {
+      if (e.path() == fmt::format("normal[{}].sd", i))
+        FailFlag("--normal", flags.normal[i], e.detail());
     }
-    for (Eigen::Index j = nb; j < n; ++j) {
-      const std::string& item = flags.normal[static_cast<std::size_t>(j - nb)];
-      const auto [name, mean, sd] = NamePair("--normal", item);
-      if (!(sd >= 0.0) || !std::isfinite(sd)) {
-        FailFlag("--normal", item, "the standard deviation must be a finite number >= 0");
-      }
-      g.names.push_back(name);
-      g.mean[j] = mean;
-      g.covariance(j, j) = sd * sd;
-    }
-    o.gaussian = std::move(g);
+    throw;
   }
   if (flags.control_delay) o.scenario.simulation.control_delay = *flags.control_delay;
   if (flags.delay_probability) {
@@ -525,21 +517,6 @@ int RunRobustness(const RobustnessFlags& flags, std::ostream& out, std::ostream&
 }
 
 }  // namespace
-
-optim::ParameterGaussian BenchGaussian(const PlantParams& plant, const io::PlantUncertainty& u) {
-  io::Validate(u);
-  optim::ParameterGaussian g;
-  g.names = u.names;
-  g.mean.resize(static_cast<Eigen::Index>(u.names.size()));
-  PlantParams copy = plant;
-  for (std::size_t j = 0; j < u.names.size(); ++j) {
-    ForEachField(copy, [&](std::string_view n, double& v, std::string_view) {
-      if (n == u.names[j]) g.mean[static_cast<Eigen::Index>(j)] = v;
-    });
-  }
-  g.covariance = io::CovarianceOf(u);
-  return g;
-}
 
 void AddRobustnessCommand(CLI::App& app, CommandList& commands) {
   auto flags = std::make_shared<RobustnessFlags>();

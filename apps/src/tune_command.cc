@@ -138,8 +138,8 @@ std::optional<optim::RobustnessOptions> RobustOptionsOf(
 
 /// The robust widths of --robust-target on the tuned scenario, printed and in the JSON next to
 /// the analytic and minimal widths of the grid's first scenario. `widths` (the tuned or minimal
-/// ones, one per phase, when measured for every phase) become the widths --out-bench writes:
-/// the robust one of each phase where found.
+/// ones, one per phase, when measured for every phase) become the widths --out-bench writes,
+/// optim::UsedWidths: the robust one of each phase where found.
 void RobustDeadZoneReport(const TuneFlags& flags, optim::RobustnessOptions o, const Scenario& tuned,
                           const std::vector<optim::DeadZoneReport>& zones,
                           std::optional<std::vector<double>>& widths, std::ostream& out,
@@ -160,6 +160,9 @@ void RobustDeadZoneReport(const TuneFlags& flags, optim::RobustnessOptions o, co
       fmt::join(names, ", "));
   out << fmt::format("{:>6} {:>13} {:>12} {:>11} {:>7} {:>22}\n", "phase", "analytic [s]",
                      "minimal [s]", "robust [s]", "exceed", "interval");
+  // The widths --out-bench writes: robust where found, else the tuned or minimal one.
+  const std::optional<std::vector<double>> used =
+      widths ? std::optional(optim::UsedWidths(robust, *widths)) : std::nullopt;
   nlohmann::ordered_json phases = nlohmann::ordered_json::array();
   for (std::size_t p = 0; p < robust.size(); ++p) {
     const optim::RobustWidth& w = robust[p];
@@ -178,19 +181,18 @@ void RobustDeadZoneReport(const TuneFlags& flags, optim::RobustnessOptions o, co
     row["robust_s"] = w.found ? JsonNumber(w.width) : nlohmann::ordered_json(nullptr);
     std::string choice;
     const char* kept = flags.dead_zone_only ? "minimal" : "tuned";
-    if (widths && w.found) {
-      choice = fmt::format("robust width {:.4f} s used (the {} width was {:.4f} s)", w.width, kept,
-                           (*widths)[p]);
-      (*widths)[p] = w.width;
-    } else if (widths) {
+    if (used && w.found) {
+      choice = fmt::format("robust width {:.4f} s used (the {} width was {:.4f} s)", (*used)[p],
+                           kept, (*widths)[p]);
+    } else if (used) {
       choice = fmt::format(
           "no robust width ({}): the {} width {:.4f} s kept, P(bump) not shown <= the target",
-          w.message, kept, (*widths)[p]);
+          w.message, kept, (*used)[p]);
     } else {
       choice = "no width measured for every force phase: nothing written";
     }
     out << "       " << choice << '\n';
-    row["used_s"] = widths ? JsonNumber((*widths)[p]) : nlohmann::ordered_json(nullptr);
+    row["used_s"] = used ? JsonNumber((*used)[p]) : nlohmann::ordered_json(nullptr);
     row["choice"] = choice;
     phases.push_back(std::move(row));
   }
@@ -203,6 +205,7 @@ void RobustDeadZoneReport(const TuneFlags& flags, optim::RobustnessOptions o, co
                            {"delay_probability", o.delay_probability},
                            {"parameters", names},
                            {"phases", std::move(phases)}};
+  widths = used;
 }
 
 // The flags that set TuneOptions' fields, by field path; --stiffness last: the grid's stiffness

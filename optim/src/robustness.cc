@@ -576,6 +576,70 @@ void Validate(const RobustDeadZoneOptions& ro) {
   }
 }
 
+ParameterGaussian GaussianAround(const PlantParams& plant, const std::vector<std::string>& names,
+                                 const Eigen::MatrixXd& covariance) {
+  const auto n = static_cast<Eigen::Index>(names.size());
+  if (covariance.rows() != n || covariance.cols() != n) {
+    throw FieldError("covariance", "must be " + std::to_string(n) + " x " + std::to_string(n),
+                     std::to_string(covariance.rows()) + " x " + std::to_string(covariance.cols()));
+  }
+  ParameterGaussian g;
+  g.names = names;
+  g.mean.resize(n);
+  PlantParams copy = plant;
+  for (Eigen::Index j = 0; j < n; ++j) {
+    const double* field = FieldOf(copy, names[static_cast<std::size_t>(j)]);
+    if (field == nullptr) {
+      throw FieldError(Indexed("names", static_cast<std::size_t>(j)), "must be a plant parameter",
+                       names[static_cast<std::size_t>(j)]);
+    }
+    g.mean[j] = *field;
+  }
+  g.covariance = covariance;
+  return g;
+}
+
+std::optional<ParameterGaussian> CombineGaussians(const std::optional<ParameterGaussian>& joint,
+                                                  const std::vector<NormalParameter>& normal) {
+  const auto nb = static_cast<Eigen::Index>(joint ? joint->names.size() : 0);
+  const auto n = nb + static_cast<Eigen::Index>(normal.size());
+  if (n == 0) return std::nullopt;
+  ParameterGaussian g;
+  g.mean.resize(n);
+  g.covariance = Eigen::MatrixXd::Zero(n, n);
+  if (joint) {
+    g.names = joint->names;
+    g.mean.head(nb) = joint->mean;
+    g.covariance.topLeftCorner(nb, nb) = joint->covariance;
+  }
+  for (Eigen::Index j = nb; j < n; ++j) {
+    const std::size_t i = static_cast<std::size_t>(j - nb);
+    const NormalParameter& p = normal[i];
+    if (!(p.sd >= 0.0) || !std::isfinite(p.sd)) {
+      throw FieldError(Indexed("normal", i) + ".sd",
+                       "the standard deviation must be a finite number >= 0", FieldValueText(p.sd));
+    }
+    g.names.push_back(p.name);
+    g.mean[j] = p.mean;
+    g.covariance(j, j) = p.sd * p.sd;
+  }
+  return g;
+}
+
+std::vector<double> UsedWidths(const std::vector<RobustWidth>& robust,
+                               const std::vector<double>& fallback) {
+  if (fallback.size() < robust.size()) {
+    throw FieldError("fallback",
+                     "must have a width per robust phase (" + std::to_string(robust.size()) + ")",
+                     std::to_string(fallback.size()));
+  }
+  std::vector<double> used = fallback;
+  for (std::size_t p = 0; p < robust.size(); ++p) {
+    if (robust[p].found) used[p] = robust[p].width;
+  }
+  return used;
+}
+
 NominalWidths NominalWidthsOf(const std::vector<DeadZoneReport>& zones, int phases) {
   const auto n = static_cast<std::size_t>(std::max(phases, 0));
   NominalWidths out{std::vector<double>(n, kNaN), std::vector<double>(n, kNaN)};

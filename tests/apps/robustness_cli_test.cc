@@ -214,7 +214,8 @@ TEST(RobustnessBenchTest, TheSampleCovarianceIsTheBenchsCovariance) {
   optim::RobustnessOptions o;
   o.scenario = DefaultScenario();
   o.scenario.plant = bench.scenario.plant;
-  o.gaussian = BenchGaussian(bench.scenario.plant, *bench.uncertainty);
+  o.gaussian = optim::GaussianAround(bench.scenario.plant, bench.uncertainty->names,
+                                     io::CovarianceOf(*bench.uncertainty));
   o.samples = 4000;
   o.seed = 11;
   optim::Validate(o);

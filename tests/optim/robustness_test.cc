@@ -463,3 +463,77 @@ TEST(RobustnessTest, TheStaticForceStepIsCountedAndNamedWhereNoWidthHelps) {
 
 }  // namespace
 }  // namespace bumpless::optim
+
+namespace bumpless::optim {
+namespace {
+
+TEST(RobustnessGaussianTest, TheBenchsNormalIsCentredOnItsPlantAndTheNormalsFollowIt) {
+  PlantParams plant = DefaultPlant();
+  plant.k = 1234.0;
+  plant.M = 5.5;
+  Eigen::MatrixXd c(2, 2);
+  c << 4.0, -1.0, -1.0, 9.0;
+  const ParameterGaussian bench = GaussianAround(plant, {"M", "k"}, c);
+  EXPECT_EQ(bench.names, (std::vector<std::string>{"M", "k"}));
+  EXPECT_EQ(bench.mean[0], 5.5);
+  EXPECT_EQ(bench.mean[1], 1234.0);
+  EXPECT_EQ(bench.covariance, c);
+  // The bench's block first, then one independent variance per --normal: block-diagonal.
+  const std::optional<ParameterGaussian> g =
+      CombineGaussians(bench, {{"b", 80.0, 3.0}, {"F_C", 2.0, 0.5}});
+  ASSERT_TRUE(g.has_value());
+  EXPECT_EQ(g->names, (std::vector<std::string>{"M", "k", "b", "F_C"}));
+  EXPECT_EQ(g->mean, (Eigen::Vector4d(5.5, 1234.0, 80.0, 2.0)));
+  Eigen::MatrixXd expected = Eigen::MatrixXd::Zero(4, 4);
+  expected.topLeftCorner(2, 2) = c;
+  expected(2, 2) = 9.0;
+  expected(3, 3) = 0.25;
+  EXPECT_EQ(g->covariance, expected);
+  const std::optional<ParameterGaussian> alone = CombineGaussians(std::nullopt, {{"k", 1e3, 2.0}});
+  ASSERT_TRUE(alone.has_value());
+  EXPECT_EQ(alone->names, std::vector<std::string>{"k"});
+  EXPECT_EQ(alone->covariance(0, 0), 4.0);
+  EXPECT_FALSE(CombineGaussians(std::nullopt, {}).has_value());
+  EXPECT_FALSE(CombineGaussians(GaussianAround(plant, {}, Eigen::MatrixXd(0, 0)), {}).has_value());
+}
+
+TEST(RobustnessGaussianTest, BadInputNamesTheField) {
+  const auto path = [](const auto& call) {
+    try {
+      call();
+    } catch (const FieldError& e) {
+      return e.path();
+    }
+    return std::string("(no error)");
+  };
+  EXPECT_EQ(path([] {
+              CombineGaussians(std::nullopt, {{"k", 1e3, 1.0}, {"b", 80.0, -1.0}});
+            }),
+            "normal[1].sd");
+  EXPECT_EQ(path([] {
+              CombineGaussians(std::nullopt, {{"k", 1e3, std::nan("")}});
+            }),
+            "normal[0].sd");
+  EXPECT_EQ(path([] {
+              GaussianAround(DefaultPlant(), {"k", "stiffness"}, Eigen::Matrix2d::Identity());
+            }),
+            "names[1]");
+  EXPECT_EQ(path([] { GaussianAround(DefaultPlant(), {"k"}, Eigen::Matrix2d::Identity()); }),
+            "covariance");
+}
+
+TEST(UsedWidthsTest, TheRobustWidthWhereFoundElseTheFallback) {
+  std::vector<RobustWidth> robust(3);
+  robust[0].found = true;
+  robust[0].width = 0.42;
+  robust[1].found = false;
+  robust[1].width = 0.99;  // the largest width searched: not used
+  robust[2].found = true;
+  robust[2].width = 0.17;
+  EXPECT_EQ(UsedWidths(robust, {0.3, 0.5, 0.2}), (std::vector<double>{0.42, 0.5, 0.17}));
+  EXPECT_EQ(UsedWidths({}, {0.3}), std::vector<double>{0.3});
+  EXPECT_THROW(UsedWidths(robust, {0.3, 0.5}), FieldError);
+}
+
+}  // namespace
+}  // namespace bumpless::optim

@@ -65,9 +65,4 @@ nlohmann::ordered_json RobustWidthJson(const optim::RobustWidth& w);
 /// (std::invalid_argument); returns for any other field.
 void RethrowSamplingError(const FieldError& e, const SamplingFlags& flags);
 
-/// The multivariate normal of an identified bench (`--bench`): names u.names, means the
-/// plant's values of those fields, covariance io::CovarianceOf(u) = D R D.
-/// @throws FieldError (io::Validate(u)).
-optim::ParameterGaussian BenchGaussian(const PlantParams& plant, const io::PlantUncertainty& u);
-
 }  // namespace bumpless::app

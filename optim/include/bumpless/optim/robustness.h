@@ -96,6 +96,28 @@ struct ParameterGaussian {
   Eigen::MatrixXd covariance;      // symmetric positive semi-definite [unit_i unit_j]
 };
 
+/// One plant parameter drawn from its own normal distribution (an estimate and its standard
+/// error).
+struct NormalParameter {
+  std::string name;   // PlantParams field
+  double mean = 0.0;  // [unit of the field]
+  double sd = 0.0;    // standard deviation [unit of the field], finite, >= 0
+};
+
+/// The multivariate normal of an identified bench: names `names`, means `plant`'s values of
+/// those fields, covariance `covariance` [unit_i unit_j] (io's CovarianceOf of its
+/// [uncertainty] table).
+/// @throws FieldError "names[i]" (not a plant field), "covariance" (not n x n).
+ParameterGaussian GaussianAround(const PlantParams& plant, const std::vector<std::string>& names,
+                                 const Eigen::MatrixXd& covariance);
+
+/// The rig's normal distribution of a study: `joint` (an identified bench's, when given) first,
+/// then the independent `normal` parameters, the covariance block-diagonal; nullopt when they
+/// name no parameter at all.
+/// @throws FieldError "normal[i].sd" (a standard deviation not finite and >= 0).
+std::optional<ParameterGaussian> CombineGaussians(const std::optional<ParameterGaussian>& joint,
+                                                  const std::vector<NormalParameter>& normal);
+
 inline constexpr int kMaxGaussianRedraws = 1000;
 
 enum class IntervalMethod { kWilson, kClopperPearson };
@@ -290,6 +312,13 @@ struct NominalWidths {
   std::vector<double> minimal;   // [s]
 };
 NominalWidths NominalWidthsOf(const std::vector<DeadZoneReport>& zones, int phases);
+
+/// The widths a bench is written with after a robust dead-zone search (tune --out-bench): per
+/// force phase, the robust width where it was found, else `fallback`'s (the tuned or minimal
+/// width the later phases' searches assumed, RobustDeadZoneOptions::fallback) [s].
+/// @throws FieldError "fallback" (fewer widths than robust phases).
+std::vector<double> UsedWidths(const std::vector<RobustWidth>& robust,
+                               const std::vector<double>& fallback);
 
 /// The robust dead zone (see the header), one per force phase.
 /// @throws FieldError: "robust_dead_zone.target", "robust_dead_zone.max_width", and Validate's.
