@@ -20,6 +20,7 @@
 #include "bumpless/app/atomic_file.h"
 #include "bumpless/app/build_info.h"
 #include "bumpless/app/command.h"
+#include "bumpless/app/result_json.h"
 #include "bumpless/io/config.h"
 #include "bumpless/core/plant_fields.h"
 #include "bumpless/core/units.h"
@@ -302,11 +303,6 @@ id::Log ReadLog(const IdentifyArgs& args) {
 
 std::string Number(double x) {
   return fmt::format("{:.6g}", x);
-}
-
-nlohmann::ordered_json JsonNumber(double x) {
-  if (!std::isfinite(x)) return nullptr;
-  return x;
 }
 
 struct Report {
