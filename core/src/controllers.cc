@@ -14,6 +14,7 @@ ControllerOptions PaperControllerOptions() {
   ControllerOptions o;
   o.velocity_prediction = false;
   o.force.K_f = 300.0;
+  o.force.sampled_force_law = false;  // the paper's law is the continuous-time one
   return o;
 }
 

@@ -77,16 +77,18 @@ TEST(VerifyVerdictsTest, EveryVerdictOfVerifyMutationsIsPinned) {
       scaled + " | real | paper | falsified",
       scaled + " | paper_tolerances | paper | holds",
       "kappa | holds",
-      "simulation | 1000 | 0.50 | sampled | exceeds F_tol",
-      "simulation | 1000 | 0.50 | paper | exceeds F_tol",
       // The switches to force judged by their excess over the hold-ripple floor
-      // (core/switch_floor.h): at zeta = 2 the 1.62 N peaks are within F_tol above it.
+      // (core/switch_floor.h), under the default controller (the sampled-data force law and the
+      // bumpless force start, issue 14): excesses 0.497 and 0.113 N at k = 1000 N/m, 1.21 N at
+      // k = 1e4 N/m, zeta = 0.5 (amplitudes scaled 10x), 0.427 N at zeta = 2 (bumpless verify).
+      "simulation | 1000 | 0.50 | sampled | within",
+      "simulation | 1000 | 0.50 | paper | within",
       "simulation | 1000 | 2.00 | sampled | within",
       "simulation | 1000 | 2.00 | paper | within",
       "simulation | 1e+04 | 0.50 | sampled | exceeds F_tol",
       "simulation | 1e+04 | 0.50 | paper | exceeds F_tol",
-      "simulation | 1e+04 | 2.00 | sampled | exceeds F_tol",
-      "simulation | 1e+04 | 2.00 | paper | exceeds F_tol",
+      "simulation | 1e+04 | 2.00 | sampled | within",
+      "simulation | 1e+04 | 2.00 | paper | within",
   };
   EXPECT_EQ(Verdicts(out.str()), expected) << out.str();
   // The simulation check's rows: the switches to force by their excess over the hold-ripple

@@ -126,10 +126,10 @@ TEST(CommissioningPipelineTest, TheDefaultLogIsCommissionedAndEachMissedLimitFai
   EXPECT_NEAR(run.identified.plant.ra, 0.9 * DefaultPlant().ra, 0.02 * DefaultPlant().ra);
   EXPECT_FALSE(run.identified.model.has_value()) << "the controllers know the identified load";
   EXPECT_TRUE(run.plan.tied) << "F_C free, F_S not: tied";
-  // The static valve: the sampled-data force law for every later step, and the step says why.
+  // The static valve: the sampled-data force law for every later step. It is the bench's default
+  // (issue 14), so the pipeline has nothing to turn on and says nothing.
   EXPECT_TRUE(run.identified.controller.force.sampled_force_law);
-  EXPECT_THAT(run.steps[0].message, HasSubstr(run.force_law_reason));
-  EXPECT_FALSE(run.force_law_reason.empty());
+  EXPECT_TRUE(run.force_law_reason.empty()) << run.force_law_reason;
 
   // Step 2: a minimal width for every dead zone of the program.
   ASSERT_TRUE(run.dead_zone_search.has_value());

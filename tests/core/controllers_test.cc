@@ -16,9 +16,14 @@ namespace {
 // system within 2 % of the initial error.
 constexpr double kQuasiContinuousTol = 0.02;
 
+// The continuous-time laws (DESIGN.md sections 2 and 3) sampled fast, and the program's own
+// force reference from the switch on: pinned, since the defaults (issue 14) are the sampled-data
+// force law and the bumpless force start.
 Scenario QuasiContinuous() {
   Scenario s = DefaultScenario();
   s.controller.Ts = 1e-5;
+  s.controller.force.sampled_force_law = false;
+  s.switching.force_start_periods = 0.0;
   s.simulation.plant_step = 1e-6;
   return s;
 }
@@ -118,6 +123,7 @@ TEST(ControllerTest, ForceLawCancelsTheHydraulicRateInContinuousTime) {
   PlantParams p = DefaultPlant();
   ControllerOptions o;
   o.velocity_prediction = false;
+  o.force.sampled_force_law = false;  // the continuous-time law (DESIGN.md section 3)
   const ForceController law(p, o);
   State x = EquilibriumState(p, 0.02);
   x[kV] = 0.05;

@@ -110,12 +110,15 @@ TEST(FrictionRestTest, PositionLawsFrictionTermDoesNotSwitchOnANoisyVelocity) {
   }
 }
 
-// The force law holding F0 = L(y_sp, 0) (the dead zone), the load at rest.
+// The force law holding F0 = L(y_sp, 0) (the dead zone), the load at rest: the continuous-time
+// law, whose friction term is a term (the sampled-data law, the default since issue 14, has
+// none: SampledForceLawIsNoNoisierWithTheFrictionThanWithout below).
 TEST(FrictionRestTest, ForceLawsFrictionTermDoesNotSwitchOnANoisyVelocity) {
   const PlantParams model = WithFriction(kFriction);
   PlantParams frictionless = model;
   frictionless.F_C = frictionless.F_S = 0.0;
-  const ControllerOptions o;
+  ControllerOptions o;
+  o.force.sampled_force_law = false;
   const ForceReference r{LoadForce(model, 0.05, 0.0), 0.0};
   for (double f_net : {0.0, 10.0, -10.0}) {
     const State rest = RestState(model, 0.05, f_net);

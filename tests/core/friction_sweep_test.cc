@@ -3,9 +3,9 @@
 //
 // F_C = F_S in {0, 5, 20, 50} N x k in {1e3, 1e4, 1e5} N/m x b in {100 N s/m, 2 sqrt(k M)},
 // the friction known to the controllers (their model is the plant, as after identification),
-// the default controller with the sampled-data force law (controllers.h), the default program,
-// the re-initialised switch back and the bumpless start of the force phases (force_start_periods
-// = 0.75). Measured per case: the worst switch-back peak |F - F_expected| (sub-step maxima over
+// the default controller (its sampled-data force law, controllers.h), the default program, the
+// re-initialised switch back and the default bumpless start of the force phases
+// (force_start_periods = kDefaultForceStartPeriods = 0.75, supervisor.h), no override. Measured per case: the worst switch-back peak |F - F_expected| (sub-step maxima over
 // the whole path and the rest after it), the worst position-to-force peak (sub-step maxima over
 // the blend and the window after it), and the load's jerk around the switches back against the
 // program's moves'. The table is printed and recorded; the assertions are the points that hold.
@@ -18,7 +18,7 @@
 // below at its accelerations (5 m/s^2 at every k in the 2 Hz phase, more where it rings).
 //
 // Position-to-force switches. The bumpless start of the force phases (supervisor.h,
-// trajectory.h ForceStartBlend, force_start_periods = 0.75) plans at the switch, from the
+// trajectory.h ForceStartBlend, the default force_start_periods = 0.75) plans at the switch, from the
 // measured F and dF only, a reference that starts there and fades the program's sine in; the
 // window covers the whole blend and metrics_window after it. With the continuous-time force law
 // (column "to-F cont.") what was left was the law's own tracking of the sine, e_F = -2.5 to
@@ -59,9 +59,6 @@
 namespace bumpless {
 namespace {
 
-// The bumpless start of the force phases (supervisor.h, SwitchingOptions::force_start_periods),
-// in periods of the segment's sine [1].
-constexpr double kStartPeriods = 0.75;
 // The position-to-force peak against the hold's ripple floor Kh |a| Ts^2 / 16 [1] (see the
 // header; measured at most 1.24 with the floor of switch_floor.h).
 constexpr double kRippleShare = 1.25;
@@ -81,9 +78,10 @@ Scenario SweepCase(double F, double k, double b, Variant variant = {}) {
       if (auto* f = std::get_if<ForceSineSegment>(&seg)) f->amplitude *= k / 1000.0;
     }
   }
-  s.controller.force.sampled_force_law = variant.sampled_law;
+  // The default controller (the sampled-data force law) and the default bumpless start of the
+  // force phases; only the "before" column turns the law off.
+  if (!variant.sampled_law) s.controller.force.sampled_force_law = false;
   s.switching.policy = SwitchPolicy::kReinitialised;
-  s.switching.force_start_periods = kStartPeriods;
   return s;
 }
 
@@ -121,6 +119,11 @@ Worst Measure(const Scenario& s, const SimulationResult& r) {
 }
 
 TEST(FrictionSweepTest, ReinitialisedSwitchBackWithKnownFriction) {
+  // The sweep runs the defaults a test-bench engineer gets (the header): the sampled-data force
+  // law and the bumpless start of the force phases.
+  ASSERT_TRUE(DefaultScenario().controller.force.sampled_force_law);
+  ASSERT_EQ(DefaultScenario().switching.force_start_periods, kDefaultForceStartPeriods);
+  ASSERT_GT(kDefaultForceStartPeriods, 0.0);
   std::ostringstream table;
   table << "F [N]  k [N/m]  b [N s/m]  back dF [N]  to-F cont. [N]  to-F [N]  ripple [N]  "
            "to-F / ripple  k-scaled to-F [N]  (ripple) [N]  jerk / moves'  dead [s]  feasible\n";

@@ -19,7 +19,10 @@ TEST(FrictionTest, TheLoopReactionIsKhHOverKfM) {
   const PlantParams p = DefaultPlant();
   const double y_sp = 0.05;
   const double Kh = VelocityPressureGain(p, y_sp) * p.S;
-  const ControllerOptions c;  // half-sample prediction, K_f = 1000 1/s
+  ControllerOptions c;  // half-sample prediction, K_f = 1000 1/s
+  // The continuous-time force law, whose loop reaction DESIGN.md section 11 states (the
+  // sampled-data law, the default since issue 14: friction.h point 5).
+  c.force.sampled_force_law = false;
   const FrictionAnalysis a = AnalyseResidualFriction(p, p, c, y_sp, 0.01);
   // 1e-4: the probe of the law moves y by f / k, and Kh with it.
   EXPECT_NEAR(a.c, Kh * 0.5 * c.Ts / (c.force.K_f * p.M), 1e-4 * a.c);

@@ -100,9 +100,14 @@ TEST(MetricsTest, BothDirectionsAreMeasured) {
 // accelerates: F(t_k + s) - F(t_k) - (mean rate) s = Kh a (Ts s - s^2) / 2, whatever the law,
 // so the sub-step deviation has the floor Kh |a| Ts^2 / 8 (2.0 N per m/s^2 at y_sp = 50 mm on
 // the default bench). This is why no switching policy brings that direction under F_tol = 1 N
-// at 1 kHz for the plain sine (issue 14); at Ts = 0.25 ms the same switch reads 0.2 N.
+// at 1 kHz for the plain sine (issue 14); at Ts = 0.25 ms the same switch reads 0.2 N. Pinned to
+// the configuration this is about: the continuous-time force law and the plain sine (the
+// defaults since issue 14, the sampled-data law and the bumpless force start, centre the ripple
+// at half that floor, bumpless/core/switch_floor.h, friction_sweep_test).
 TEST(MetricsTest, TheForceEntryPeakHasTheZeroOrderHoldFloor) {
   Scenario s = DefaultScenario();
+  s.controller.force.sampled_force_law = false;
+  s.switching.force_start_periods = 0.0;
   s.simulation.t_end = 2.35;
   const SimulationResult r = Simulate(s);
   ASSERT_TRUE(r.ok()) << r.message;
@@ -133,6 +138,7 @@ TEST(MetricsTest, ARunThatLeavesTheStrokeHasNoPeaks) {
   Scenario s = DefaultScenario();
   // 400 N on a 1000 N/m spring asks for 0.4 m: the piston hits the end of stroke in the phase.
   s.program.segments = {HoldSegment{0.1}, ForceSineSegment{400.0, 1.0, 1.0, 0.0}, HoldSegment{0.5}};
+  s.switching.force_start_periods = 0.0;  // the window is metrics_window alone (no blend in it)
   const SimulationResult r = Simulate(s);
   ASSERT_EQ(r.status, SimulationStatus::kLeftPhysicalDomain);
   ASSERT_EQ(r.switches.size(), 1u);

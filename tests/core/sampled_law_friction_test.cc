@@ -263,7 +263,9 @@ TEST(SampledLawFrictionTest, TheSampledResidualModelIsTheSampledLawsLoop) {
       const std::string where = std::to_string(k) + (critical ? " critical" : " b = 100");
       ASSERT_TRUE(m.stable && m.mechanical_pair) << where;
       // Against the continuous law's model: a different loop (the test is not vacuous).
-      const SampledResidualModel old = AnalyseSampledForceLoop(p, p, ControllerOptions{}, kYsp);
+      ControllerOptions continuous;
+      continuous.force.sampled_force_law = false;
+      const SampledResidualModel old = AnalyseSampledForceLoop(p, p, continuous, kYsp);
       EXPECT_GT(std::abs(m.load.M - old.load.M), 1e-3 * p.M) << where;
       SwitchingOptions sw;
       const AnalyticDeadZoneModel dz = PrepareAnalyticDeadZone(p, o, sw, kYsp);

@@ -4,6 +4,7 @@
 // valve the laws do not know of, the instabilities it causes, each confirmed by integrating the
 // nonlinear plant under the law, and the valve-aware laws.
 #include <cmath>
+#include <cstdio>
 #include <complex>
 #include <numbers>
 
@@ -59,6 +60,9 @@ TEST(SampledLoopTest, PositionLoopRadiusMatchesTheSimulatedDecay) {
 TEST(SampledLoopTest, AnExcessiveForceGainLeavesTheUnitCircle) {
   const PlantParams p = DefaultPlant();
   ControllerOptions o;
+  // The continuous-time force law (the sampled-data law, the default since issue 14, makes the
+  // force error decay as exp(-K_f Ts) per period at any K_f: controllers.h).
+  o.force.sampled_force_law = false;
   o.force.K_f = 2500.0;
   EXPECT_LT(AnalyseSampledLoop(p, p, o, kYsp, SampledLoop::kForce).spectral_radius, 1.0);
   o.force.K_f = 3500.0;
@@ -130,8 +134,10 @@ double SimulatedForceGrowth(const PlantParams& plant, const PlantParams& model,
 
 TEST(SampledLoopTest, UnknownSlowSecondOrderValveMakesTheFastModeUnstable) {
   // 100 Hz second order, K_f = 1000 1/s, static-valve laws: a fast mode near 276 Hz.
+  // The continuous-time static-valve force law (the sampled-data law: the test below).
   const PlantParams p = ValvedPlant(ValveModel::kSecondOrder, 100.0);
-  const ControllerOptions o;
+  ControllerOptions o;
+  o.force.sampled_force_law = false;
   const SampledLoopModel m = AnalyseSampledLoop(p, StaticModelOf(p), o, kYsp, SampledLoop::kForce);
   ASSERT_FALSE(m.stable);
   const std::complex<double> worst = m.poles_s[m.poles_s.size() - 1];
@@ -147,6 +153,39 @@ TEST(SampledLoopTest, UnknownSlowSecondOrderValveMakesTheFastModeUnstable) {
   EXPECT_NEAR(growth, std::log(m.spectral_radius), 0.3 * std::log(m.spectral_radius));
 }
 
+// The default controller (the sampled-data force law, issue 14) on a plant whose spool the
+// controllers' model lacks: the law predicts a static valve's held period, so it is not the
+// plant's; the sampled-loop analysis linearises the law as it runs against the plant's spool
+// states, and the nonlinear plant's force error decays as it predicts, or faster. With a
+// spool in the model the continuous-time valve-aware laws apply (controllers.h), whose analysis
+// the tests above and below check.
+TEST(SampledLoopTest, TheSampledForceLawAgainstAnUnknownValveDecaysAsAnalysed) {
+  struct Case {
+    ValveModel valve;
+    double f_v, k;  // [Hz], [N/m]
+  };
+  const ControllerOptions o;
+  ASSERT_TRUE(o.force.sampled_force_law);
+  for (const Case& c :
+       {Case{ValveModel::kSecondOrder, 100.0, 1e3}, Case{ValveModel::kSecondOrder, 150.0, 1e5},
+        Case{ValveModel::kFirstOrder, 100.0, 1e3}}) {
+    const PlantParams p = ValvedPlant(c.valve, c.f_v, c.k);
+    const SampledLoopModel m =
+        AnalyseSampledLoop(p, StaticModelOf(p), o, kYsp, SampledLoop::kForce);
+    const double growth = SimulatedForceGrowth(p, StaticModelOf(p), o, 2000);
+    std::printf(
+        "%s %.0f Hz, k = %.0e N/m: %s, rho %.5f; simulated ln growth per period %.5f, "
+        "predicted %.5f\n",
+        c.valve == ValveModel::kFirstOrder ? "1st order" : "2nd order", c.f_v, c.k,
+        m.stable ? "stable" : "UNSTABLE", m.spectral_radius, growth, std::log(m.spectral_radius));
+    EXPECT_EQ(growth < 0.0, m.stable) << c.f_v << " Hz, k = " << c.k;
+    // The analysis does not overstate the margin: the nonlinear plant's force error decays at
+    // least at 70 % of the predicted rate (measured: 1.0x and 0.92x at 150 Hz, k = 1e5 and the
+    // first-order 100 Hz valve; 2.9x, faster, at the second-order 100 Hz valve).
+    EXPECT_LE(growth, 0.7 * std::log(m.spectral_radius)) << c.f_v << " Hz, k = " << c.k;
+  }
+}
+
 TEST(SampledLoopTest, StiffLoadSlowModeWithTheValve) {
   // k = 1e5 N/m, second order 150 Hz. Static-valve laws: the residual mode carries the added
   // mass (M_eff ~ 30 kg, about 9 Hz) and keeps a reduced damping; the nonlinear plant decays at
@@ -156,7 +195,8 @@ TEST(SampledLoopTest, StiffLoadSlowModeWithTheValve) {
   // unstable, and the nonlinear plant grows at the predicted rate. The whole inversion (the
   // valve-aware laws) keeps the 21 Hz mode damped: stable, confirmed by the nonlinear plant.
   const PlantParams p = ValvedPlant(ValveModel::kSecondOrder, 150.0, 1e5);
-  const ControllerOptions o;
+  ControllerOptions o;
+  o.force.sampled_force_law = false;  // the continuous-time law (the sampled-data one: below)
   const SampledResidualModel blind = AnalyseSampledForceLoop(p, StaticModelOf(p), o, kYsp);
   ASSERT_TRUE(blind.stable && blind.mechanical_pair);
   EXPECT_NEAR(std::abs(blind.poles_s[0].imag()) / (2 * std::numbers::pi), 9.2, 0.5);

@@ -2,6 +2,7 @@
 // forms, the flow seen through the saturated opening, the static valve unchanged, automatic
 // differentiation through the valve, and the simulator with the valve states.
 #include <cmath>
+#include <string>
 #include <cstdio>
 #include <numbers>
 
@@ -178,27 +179,41 @@ TEST(ValveSimulationTest, AFastValveConvergesToTheStaticValve) {
   // A spool 6-25x faster than the 160 Hz force loop behaves as the static valve: the force
   // differences shrink with the spool lag (halving the lag about halves them), with the
   // static-valve laws (the plant alone changes) and with the valve-aware laws (whose lead
-  // vanishes with the lag).
-  const SimulationResult ref = Simulate(ShortScenario(DefaultPlant()));
-  ASSERT_TRUE(ref.ok()) << ref.message;
-  for (bool aware : {false, true}) {
-    double previous = INFINITY;
-    for (double f : {1000.0, 2000.0, 4000.0}) {
-      Scenario s = ShortScenario(ValvedPlant(ValveModel::kFirstOrder, f));
-      if (!aware) s.model = DefaultPlant();
-      const SimulationResult r = Simulate(s);
-      ASSERT_TRUE(r.ok()) << r.message;
-      ASSERT_EQ(r.series.rows(), ref.series.rows());
-      ASSERT_GE(r.series.IndexOf("x_v"), 0);
-      EXPECT_EQ(ref.series.IndexOf("x_v"), -1);
-      double dF = 0.0;
-      const auto& F = r.series.column("F");
-      const auto& F_ref = ref.series.column("F");
-      for (std::size_t i = 0; i < F.size(); ++i) dF = std::max(dF, std::abs(F[i] - F_ref[i]));
-      EXPECT_LT(dF, 0.75 * previous) << "f_v = " << f << (aware ? " aware" : " static laws");
-      previous = dF;
+  // vanishes with the lag). The static-valve laws with either force law: the continuous-time one
+  // and the sampled-data one (the default since issue 14). The valve-aware laws have no
+  // sampled-data form (controllers.h: with spool dynamics in the model the continuous-time laws
+  // with the lead apply), so their limit is the continuous-time static-valve run.
+  for (bool sampled : {false, true}) {
+    Scenario ref_case = ShortScenario(DefaultPlant());
+    ref_case.controller.force.sampled_force_law = sampled;
+    const SimulationResult ref = Simulate(ref_case);
+    ASSERT_TRUE(ref.ok()) << ref.message;
+    for (bool aware : {false, true}) {
+      if (sampled && aware) continue;  // no valve-aware sampled-data law
+      const std::string what = std::string(aware ? " aware" : " static laws") +
+                               (sampled ? ", sampled-data force law" : ", continuous-time");
+      double previous = INFINITY;
+      for (double f : {1000.0, 2000.0, 4000.0}) {
+        Scenario s = ShortScenario(ValvedPlant(ValveModel::kFirstOrder, f));
+        s.controller.force.sampled_force_law = sampled;
+        if (!aware) s.model = DefaultPlant();
+        const SimulationResult r = Simulate(s);
+        ASSERT_TRUE(r.ok()) << r.message;
+        ASSERT_EQ(r.series.rows(), ref.series.rows());
+        ASSERT_GE(r.series.IndexOf("x_v"), 0);
+        EXPECT_EQ(ref.series.IndexOf("x_v"), -1);
+        double dF = 0.0;
+        const auto& F = r.series.column("F");
+        const auto& F_ref = ref.series.column("F");
+        for (std::size_t i = 0; i < F.size(); ++i) dF = std::max(dF, std::abs(F[i] - F_ref[i]));
+        std::printf("f_v = %.0f Hz%s: max |F - F_static| %.4g N\n", f, what.c_str(), dF);
+        EXPECT_LT(dF, 0.75 * previous) << "f_v = " << f << what;
+        previous = dF;
+      }
+      // [N] at 4 kHz. The sampled-data law predicts the held period exactly, so an unmodelled
+      // lag moves it more: 0.50 N at 4 kHz (the printed table), against 1 N here.
+      EXPECT_LT(previous, aware ? 3.0 : (sampled ? 1.0 : 0.5)) << what;
     }
-    EXPECT_LT(previous, aware ? 3.0 : 0.5);  // [N] at 4 kHz
   }
 }
 

@@ -433,6 +433,26 @@ TEST(ConfigValuesTest, ControllerPresetThenKeys) {
   EXPECT_FALSE(s.controller.velocity_prediction);
 }
 
+// A preset is a configuration (issue 14): the paper's is the continuous-time force law and the
+// program's sine from the switch to force on; the default's the sampled-data law and the
+// bumpless force start. [switching] keys win over it.
+TEST(ConfigValuesTest, ThePaperPresetIsThePapersSwitchToForceToo) {
+  Scenario s = LoadScenarioFromString("[controller]\npreset = \"paper\"\n", "c.toml");
+  EXPECT_FALSE(s.controller.force.sampled_force_law);
+  EXPECT_EQ(s.switching.force_start_periods, kPaperForceStartPeriods);
+  EXPECT_EQ(kPaperForceStartPeriods, 0.0);
+  s = LoadScenarioFromString(
+      "[controller]\npreset = \"paper\"\n[switching]\nforce_start_periods = 0.5\n", "c.toml");
+  EXPECT_EQ(s.switching.force_start_periods, 0.5);
+  s = LoadScenarioFromString("[controller]\npreset = \"default\"\n", "c.toml");
+  EXPECT_TRUE(s.controller.force.sampled_force_law);
+  EXPECT_EQ(s.switching.force_start_periods, kDefaultForceStartPeriods);
+  EXPECT_GT(kDefaultForceStartPeriods, 0.0);
+  const Scenario none = LoadScenarioFromString("", "c.toml");
+  EXPECT_TRUE(none.controller.force.sampled_force_law);
+  EXPECT_EQ(none.switching.force_start_periods, kDefaultForceStartPeriods);
+}
+
 TEST(ConfigValuesTest, ModelStartsFromTheFinalPlant) {
   const Scenario s = LoadScenarioFromString(
       "[model]\nk = \"4.5 N/mm\"\n\n[plant]\nk = \"5 N/mm\"\nM = 7\n", "m.toml");

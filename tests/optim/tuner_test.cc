@@ -269,7 +269,11 @@ TEST(TunerTest, AnExceptionInAnEvaluationStopsNloptAndIsReported) {
 }
 
 TEST(TunerTest, SampledLoopStabilityFlagsAnExcessiveForceGain) {
-  TuneOptions o = DefaultTuneOptions(DefaultScenario());
+  // The continuous-time force law, whose sampled loop leaves the unit circle at K_f Ts ~ 3 (the
+  // sampled-data law, the default since issue 14, decays as exp(-K_f Ts) per period at any K_f).
+  Scenario base = DefaultScenario();
+  base.controller.force.sampled_force_law = false;
+  TuneOptions o = DefaultTuneOptions(base);
   o.search_widths = false;
   o.variables = {{TunedParameter::kKf, -1, 100.0, 10000.0, std::nullopt, true}};
   const TuneResult fine = EvaluatePoint(o, {1000.0});

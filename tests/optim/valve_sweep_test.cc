@@ -119,8 +119,8 @@ TEST(ValveSweepTest, EveryConfigurationCalledUnstableIsConfirmedAndTunedStableWi
   EXPECT_GE(unstable, 1);  // the fast mode above
 }
 
-// Two baselines on the ideal (static) valve. `still`: today's static-valve laws, the issue's
-// reference (no lead term: tau_v = 0). `led`: the same static plant, its model given a 1 kHz
+// Two baselines on the ideal (static) valve. `still`: the static-valve laws of the issue's time,
+// its reference (no lead term: tau_v = 0; the continuous-time force law, pinned). `led`: the same static plant, its model given a 1 kHz
 // first-order valve, so the laws carry the valve lead's reference feed-forward
 // lambda (tau_v a_ref) with a short tau_v and no spool lag to cover. The lead feed-forward also
 // removes most of the static law's own tracking error (a leftover added mass of 2-3 kg at
@@ -128,8 +128,17 @@ TEST(ValveSweepTest, EveryConfigurationCalledUnstableIsConfirmedAndTunedStableWi
 // held within 2x of both. RMS is of F - F_d at the control instants over whole force phases.
 TEST(ValveSweepTest, ValveAwareForceRmsIsWithinTwiceTheStaticValveAt150HzAndAbove) {
   for (double k : {1e3, 1e4, 1e5}) {
-    const RunSummary still = Summarise(Simulate(ValveScenario({ValveModel::kStatic, 0.0, k})));
+    // The issue's reference, pinned: the continuous-time static-valve law (the sampled-data law,
+    // the default since issue 14, predicts the hold exactly and has no valve-aware
+    // counterpart; its RMS is printed beside, not a target).
+    Scenario still_case = ValveScenario({ValveModel::kStatic, 0.0, k});
+    still_case.controller.force.sampled_force_law = false;
+    const RunSummary still = Summarise(Simulate(still_case));
     ASSERT_TRUE(still.completed) << still.message;
+    const RunSummary sampled = Summarise(Simulate(ValveScenario({ValveModel::kStatic, 0.0, k})));
+    ASSERT_TRUE(sampled.completed) << sampled.message;
+    std::printf("static, k = %g N/m: force RMS %.4f N (continuous-time law), %.4f N (sampled)\n", k,
+                still.force_rms, sampled.force_rms);
     Scenario with_lead = ValveScenario({ValveModel::kStatic, 0.0, k});
     PlantParams lead_model = with_lead.plant;
     lead_model.valve = ValveModel::kFirstOrder;

@@ -45,16 +45,29 @@ def test_compare_runs_every_policy_the_same_for_any_thread_count():
     assert analytic.switch_back.count == 1
     assert analytic.switch_back.force_deviation <= s.switching.F_tol
     # Both directions count: the switch back by its peak, the S1 -> S2 switches by their excess
-    # over the hold-ripple floor (core/switch_floor.h), on the default bench's continuous-time
-    # force law above F_tol.
+    # over the hold-ripple floor (core/switch_floor.h). The default controller (the sampled-data
+    # force law, the bumpless force start; issue 14) keeps the excess within F_tol while the raw
+    # peak is above it.
     assert 0.0 < analytic.switch_to_force_floor < analytic.switch_to_force.force_deviation
     assert analytic.switch_to_force_excess <= (analytic.switch_to_force.force_deviation
                                                - analytic.switch_to_force_floor) + 1e-12
-    assert analytic.switch_to_force_excess > s.switching.F_tol
+    assert analytic.switch_to_force.force_deviation > s.switching.F_tol
+    assert analytic.switch_to_force_excess <= s.switching.F_tol
     assert analytic.within_tolerance(s.switching.F_tol) == (
         analytic.switch_back.force_deviation <= s.switching.F_tol
         and analytic.switch_to_force_excess <= s.switching.F_tol and analytic.residual_rests)
-    assert not analytic.within_tolerance(s.switching.F_tol)
+    assert analytic.within_tolerance(s.switching.F_tol)
+    # The continuous-time force law and the program's sine from the switch on (the paper's
+    # configuration of the force phase): its tracking of the sine adds a bump above the floor.
+    paper_start = bumpless.default_scenario()
+    paper_start.simulation.t_end = 9.5
+    paper_start.controller.force.sampled_force_law = False
+    paper_start.switching.force_start_periods = 0.0
+    assert not paper_start.controller.force.sampled_force_law  # (set through the references)
+    continuous = bumpless.compare(paper_start, threads=2)[4]
+    assert continuous.name == "analytic"
+    assert continuous.switch_to_force_excess > s.switching.F_tol
+    assert not continuous.within_tolerance(s.switching.F_tol)
     assert one[0].switch_back.force_deviation > s.switching.F_tol  # naive: no dead zone
     tuned = bumpless.compare(s, tuned_widths=[1.0, 1.0])
     assert tuned[-1].name == "tuned"

@@ -345,12 +345,19 @@ constexpr std::array<std::string_view, 9> kControllerPaths{"controller.Ts",
                                                            "controller.force.valve_lead",
                                                            "controller.force.sampled_force_law"};
 
-void ApplyController(TableView& view, ControllerOptions& c, Sources& sources) {
+// A preset is a configuration: the controllers and how the switch to force starts (the paper's
+// takes the program's sine from the switch on, supervisor.h kPaperForceStartPeriods); the keys
+// of [controller] and [switching] that follow it override it.
+void ApplyController(TableView& view, ControllerOptions& c, SwitchingOptions& switching,
+                     Sources& sources) {
   sources["controller"] = view.WhereTable();
   if (const std::optional<ControllerPreset> preset = Pick(view, "preset", kPresets)) {
-    c = *preset == ControllerPreset::kPaper ? PaperControllerOptions() : ControllerOptions{};
+    const bool paper = *preset == ControllerPreset::kPaper;
+    c = paper ? PaperControllerOptions() : ControllerOptions{};
+    switching.force_start_periods = paper ? kPaperForceStartPeriods : kDefaultForceStartPeriods;
     for (std::string_view path : kControllerPaths)
       sources[std::string(path)] = view.Where("preset");
+    sources["switching.force_start_periods"] = view.Where("preset");
   }
   auto quantity = [&](std::string_view name, std::string_view si, double& field,
                       std::string_view path) {
@@ -838,7 +845,7 @@ ScenarioFile Build(Loader loader, std::string name) {
   for (const Document& doc : loader.docs) {
     if (const toml::table* t = RootTable(doc, "controller")) {
       TableView view(doc, *t, "controller");
-      ApplyController(view, s.controller, sources);
+      ApplyController(view, s.controller, s.switching, sources);
     }
     if (const toml::table* t = RootTable(doc, "program")) {
       TableView view(doc, *t, "program");

@@ -106,8 +106,8 @@
 // (the fast mode near 276 Hz at 100 Hz and K_f = 1000 1/s); the sampled-loop analysis
 // (sampled_model.h) says so, with the spool states exactly, and the tuner lowers K_f.
 //
-// Sampled-data force law (ForceGains::sampled_force_law, off by default; issue 14, the
-// position-to-force switches). The law above cancels the compression flow of the velocity at the
+// Sampled-data force law (ForceGains::sampled_force_law, on by default, off in the paper's
+// configuration PaperControllerOptions; issue 14, the position-to-force switches). The law above cancels the compression flow of the velocity at the
 // middle of the hold; it leaves e_F ~ -2.5 to -3 N per m/s^2 of load acceleration on the default
 // bench (the hydraulic mode, w_h Ts = 1.6 to 2.1 rad, is not slow against the 1 kHz hold). The
 // sampled law predicts the period instead. Over one hold, with the command held and the valve
@@ -170,9 +170,9 @@ struct PositionGains {
 
 /// Force-loop gain: e_F decays as exp(-K_f t) [1/s].
 struct ForceGains {
-  double K_f = 1000.0;             // [1/s]
-  bool sampled_force_law = false;  // the exact-ZOH force law (see the header; static valve)
-  double valve_lead = 1.0;         // lambda of the force law (see PositionGains::valve_lead) [1]
+  double K_f = 1000.0;            // [1/s]
+  bool sampled_force_law = true;  // the exact-ZOH force law (see the header; static valve)
+  double valve_lead = 1.0;        // lambda of the force law (see PositionGains::valve_lead) [1]
 };
 
 /// Both laws and how they are sampled.
@@ -183,7 +183,8 @@ struct ControllerOptions {
   ForceGains force;
 };
 
-/// The paper's configuration: 1 kHz, no velocity prediction, K_f = 300 1/s.
+/// The paper's configuration: 1 kHz, no velocity prediction, K_f = 300 1/s, the continuous-time
+/// force law (sampled_force_law = false).
 ControllerOptions PaperControllerOptions();
 
 /// Throws std::invalid_argument naming the field, e.g. "controller.position.c1: must be > 0".

@@ -50,6 +50,9 @@
 // whole blend and metrics_window after it (settle_until), and F_expected is the blended
 // reference, planned at the switch from the measured F and the references known before it
 // only. Its cost is the departure from the program's sine during the blend.
+// On by default (kDefaultForceStartPeriods = 0.75 periods, with the sampled-data force law the
+// configuration of the friction sweep, friction_sweep_test); off in the paper's configuration
+// (kPaperForceStartPeriods: the program's sine from the switch on, as in the paper).
 //
 // Watching the residual motion (analytic and re-initialised policies). The width rests on the
 // controllers' model; a plant whose friction the model lacks can make the sampled loop reverse
@@ -110,6 +113,11 @@ struct HysteresisOptions {
   double arm = 5e-3;      // the relay arms once the signal exceeded this [m] or [N]
 };
 
+/// SwitchingOptions::force_start_periods by default, and in the paper's configuration (its
+/// switch to force takes the program's sine from the switch on) [1].
+inline constexpr double kDefaultForceStartPeriods = 0.75;
+inline constexpr double kPaperForceStartPeriods = 0.0;
+
 struct SwitchingOptions {
   SwitchPolicy policy = SwitchPolicy::kAnalytic;
   ResidualModelKind residual_model = ResidualModelKind::kSampled;
@@ -130,8 +138,8 @@ struct SwitchingOptions {
   // The bumpless start of a force phase (trajectory.h, ForceStartBlend): the force reference
   // starts from the measured force and rate at S1 -> S2 and blends into the program's over
   // this many periods of the segment's sine (at most half the segment) [1]; 0: the program's
-  // reference from the switch on.
-  double force_start_periods = 0.0;
+  // reference from the switch on (the paper's switch, kPaperForceStartPeriods).
+  double force_start_periods = kDefaultForceStartPeriods;
 };
 
 /// Throws std::invalid_argument naming the field.
