@@ -51,7 +51,9 @@ Sensor noise is the scenario's [simulation.noise]. --delay-probability Q gives e
 drawn from its own stream, the one-sample control delay with probability Q (the worst cases
 say which ran with it). Per switch: P(peak > F_tol) with its
 two-sided interval at --confidence (a run that fails before the switch's window ends counts as
-a bump), and the margin F_tol - peak [N] (min, 5 %, 50 %, 95 %). Sample i is seeded from
+a bump), and the margin F_tol - peak [N] (min, 5 %, 50 %, 95 %). A switch to force is judged,
+as compare, tune, verify and commission judge it, by its peak above its hold-ripple floor
+Kh |a| Ts^2 / 16 (bumpless/core/switch_floor.h): peak - floor in place of peak. Sample i is seeded from
 (--seed, i): the result does not depend on --threads, nor on the MPI ranks. --target P adds
 the robust dead zone: per force phase the shortest width [s] whose interval's upper end is
 <= P. Exit 0 when the study ran.
@@ -393,7 +395,8 @@ int RunRobustness(const RobustnessFlags& flags, std::ostream& out, std::ostream&
                          fmt::format("[{}, {}]", Pct(s.interval.lo), Pct(s.interval.hi)), s.unknown,
                          s.margin.min, s.margin.q05, s.margin.q50);
     }
-    out << "(margin F_tol - peak over the samples with a known peak)\n";
+    out << "(margin F_tol - (peak - floor) over the samples with a known peak; the floor is a "
+           "switch to force's hold ripple Kh |a| Ts^2 / 16, 0 for a switch back)\n";
     for (const optim::SwitchRobustness& s : r.switches) {
       if (s.static_exceedances == 0) continue;
       out << fmt::format(
@@ -408,9 +411,10 @@ int RunRobustness(const RobustnessFlags& flags, std::ostream& out, std::ostream&
         params += fmt::format(" {}={:.6g}", names[j], w.parameters[j]);
       }
       if (o.delay_probability > 0.0) params += fmt::format(" delay={}", w.control_delay);
-      out << fmt::format("  sample {:<6} seed {:<20} {:<22} peak {:>9.4g} N  margin {:>9.4g} N{}\n",
-                         w.index, w.seed, r.switches[w.worst_switch].id.name, w.peak, w.margin,
-                         params);
+      out << fmt::format(
+          "  sample {:<6} seed {:<20} {:<22} peak {:>9.4g} N  floor {:>9.4g} N  margin {:>9.4g} "
+          "N{}\n",
+          w.index, w.seed, r.switches[w.worst_switch].id.name, w.peak, w.floor, w.margin, params);
     }
     if (flags.target) {
       out << fmt::format("\nrobust dead zone (P(switch-back peak > F_tol) <= {}, {})\n",
@@ -495,6 +499,7 @@ int RunRobustness(const RobustnessFlags& flags, std::ostream& out, std::ostream&
         a["status"] = std::string(ToString(w.status));
         a["switch"] = r.switches[w.worst_switch].id.name;
         a["peak_N"] = JsonNumber(w.peak);
+        a["floor_N"] = JsonNumber(w.floor);
         a["margin_N"] = JsonNumber(w.margin);
         a["control_delay"] = w.control_delay;
         nlohmann::ordered_json p;

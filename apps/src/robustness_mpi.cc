@@ -109,7 +109,8 @@ bool LaunchedByMpirun() {
          std::getenv("PMIX_RANK") != nullptr;
 }
 
-// A sample as 8-byte words: index, seed, status, control delay, the parameters, the peaks.
+// A sample as 8-byte words: index, seed, status, control delay, the parameters, the peaks, the
+// floors (one per peak).
 void Pack(const optim::RobustnessSample& s, std::vector<unsigned char>& out) {
   const auto word = [&out](const void* p) {
     const auto* b = static_cast<const unsigned char*>(p);
@@ -123,6 +124,7 @@ void Pack(const optim::RobustnessSample& s, std::vector<unsigned char>& out) {
   word(&delay);
   for (const double& x : s.parameters) word(&x);
   for (const double& x : s.peaks) word(&x);
+  for (const double& x : s.floors) word(&x);
 }
 
 optim::RobustnessSample Unpack(const unsigned char* p, std::size_t parameters, std::size_t peaks) {
@@ -143,6 +145,8 @@ optim::RobustnessSample Unpack(const unsigned char* p, std::size_t parameters, s
   for (double& x : s.parameters) word(&x);
   s.peaks.resize(peaks);
   for (double& x : s.peaks) word(&x);
+  s.floors.resize(peaks);
+  for (double& x : s.floors) word(&x);
   return s;
 }
 
@@ -213,7 +217,7 @@ std::optional<std::vector<optim::RobustnessSample>> DistributedRun::RunSamples(
   if (!root()) return std::nullopt;
   const std::size_t parameters = optim::SampledParameterNames(o).size();
   const std::size_t peaks = optim::StudiedSwitches(o.scenario).size();
-  const std::size_t record = 8 * (4 + parameters + peaks);
+  const std::size_t record = 8 * (4 + parameters + 2 * peaks);  // peaks and floors
   std::vector<optim::RobustnessSample> samples;
   samples.reserve(o.samples);
   for (std::size_t at = 0; at + record <= all.size(); at += record) {

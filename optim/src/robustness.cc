@@ -17,6 +17,7 @@
 #include "bumpless/core/plant.h"
 #include "bumpless/core/plant_fields.h"
 #include "bumpless/core/program.h"
+#include "bumpless/core/switch_floor.h"
 #include "bumpless/core/thread_pool.h"
 #include "bumpless/core/validation.h"
 #include "bumpless/optim/tuner.h"
@@ -105,6 +106,12 @@ double Quantile(const std::vector<double>& sorted, double q) {  // nearest rank
 bool Exceeds(double peak, double F_tol) {
   return !(peak <= F_tol);
 }  // NaN: unknown, a bump
+
+// What sample `run` is judged by at studied switch `s` [N]: its peak above its floor
+// (JudgeSwitch; the floor is 0 for a switch back); NaN when unknown.
+double Judged(const RobustnessSample& run, std::size_t s) {
+  return run.peaks.at(s) - run.floors.at(s);
+}
 
 void ValidateRange(const Scenario& base, const ParameterRange& r, std::size_t i) {
   const std::string prefix = Indexed("robustness.box", i);
@@ -376,6 +383,19 @@ double SwitchPeak(const std::vector<SwitchEvent>& switches, const SwitchId& id) 
   return seen ? peak : kNaN;
 }
 
+JudgedSwitch JudgeSwitch(const Scenario& s, const SimulationResult& r, const SwitchId& id) {
+  JudgedSwitch out{kNaN, kNaN};
+  for (const SwitchEvent& e : r.switches) {
+    if (e.phase != id.phase || e.to != id.to) continue;
+    if (!e.window_complete) return {kNaN, kNaN};
+    // The rule of switch_floor.h: 0 for a switch back.
+    const double floor = HoldRippleFloor(s.plant, s.controller.Ts, PhasePosition(s, r, e.phase), e);
+    const JudgedSwitch j{e.peak_force_deviation, floor};
+    if (std::isnan(out.peak) || j.excess() > out.excess()) out = j;
+  }
+  return out;
+}
+
 SampleSlice SliceOfSamples(std::size_t samples, int part, int parts) {
   if (!(parts >= 1 && part >= 0 && part < parts)) {
     throw std::invalid_argument("SliceOfSamples: part " + std::to_string(part) + " of " +
@@ -407,11 +427,16 @@ std::vector<RobustnessSample> RunRobustnessSamples(const RobustnessOptions& o, s
     if (o.stop.stop_requested()) {  // not started: cancelled, its peaks unknown
       sample.status = SimulationStatus::kCancelled;
       sample.peaks.assign(ids.size(), kNaN);
+      sample.floors.assign(ids.size(), kNaN);
       return sample;
     }
     const SimulationResult r = Simulate(s, o.stop);
     sample.status = r.status;
-    for (const SwitchId& id : ids) sample.peaks.push_back(SwitchPeak(r.switches, id));
+    for (const SwitchId& id : ids) {
+      const JudgedSwitch j = JudgeSwitch(s, r, id);
+      sample.peaks.push_back(j.peak);
+      sample.floors.push_back(j.floor);
+    }
     return sample;
   });
 }
@@ -476,13 +501,13 @@ RobustnessResult SummariseRobustness(const RobustnessOptions& o,
     std::vector<double> margins;
     double sum = 0.0;
     for (const RobustnessSample& run : runs) {
-      const double peak = run.peaks.at(s);
-      if (Exceeds(peak, r.F_tol)) ++sw.exceedances;
-      if (std::isnan(peak)) {
+      const double judged = Judged(run, s);
+      if (Exceeds(judged, r.F_tol)) ++sw.exceedances;
+      if (std::isnan(judged)) {
         ++sw.unknown;
       } else {
-        margins.push_back(r.F_tol - peak);
-        sum += r.F_tol - peak;
+        margins.push_back(r.F_tol - judged);
+        sum += r.F_tol - judged;
       }
     }
     sw.probability = static_cast<double>(sw.exceedances) / static_cast<double>(sw.samples);
@@ -524,11 +549,13 @@ RobustnessResult SummariseRobustness(const RobustnessOptions& o,
     w.margin = std::numeric_limits<double>::infinity();
     w.peak = kNaN;
     for (std::size_t s = 0; s < run.peaks.size(); ++s) {
-      const double m = std::isnan(run.peaks[s]) ? -std::numeric_limits<double>::infinity()
-                                                : r.F_tol - run.peaks[s];
+      const double judged = Judged(run, s);
+      const double m =
+          std::isnan(judged) ? -std::numeric_limits<double>::infinity() : r.F_tol - judged;
       if (m < w.margin) {
         w.margin = m;
         w.peak = run.peaks[s];
+        w.floor = run.floors.at(s);
         w.worst_switch = static_cast<int>(s);
       }
     }

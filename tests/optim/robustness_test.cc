@@ -9,6 +9,7 @@
 #include <stop_token>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <optional>
 #include <thread>
 #include <random>
@@ -20,6 +21,7 @@
 
 #include "bumpless/core/metrics.h"
 #include "bumpless/core/plant_fields.h"
+#include "bumpless/core/switch_floor.h"
 #include "bumpless/core/validation.h"
 #include "robustness_test_util.h"
 
@@ -74,7 +76,10 @@ TEST(RobustnessTest, EstimateEqualsABruteForceLoopOverTheSameSamples) {
   ASSERT_FALSE(r.worst.empty());
   double smallest = INFINITY;
   for (const RobustnessSample& sample : r.runs) {
-    for (double p : sample.peaks) smallest = std::min(smallest, o.scenario.switching.F_tol - p);
+    for (std::size_t i = 0; i < sample.peaks.size(); ++i) {
+      smallest =
+          std::min(smallest, o.scenario.switching.F_tol - (sample.peaks[i] - sample.floors[i]));
+    }
   }
   EXPECT_EQ(r.worst[0].margin, smallest);
   EXPECT_EQ(
@@ -83,6 +88,53 @@ TEST(RobustnessTest, EstimateEqualsABruteForceLoopOverTheSameSamples) {
         for (const RobustnessSample& sample : r.runs) m = std::max(m, sample.peaks[1]);
         return m;
       }());
+}
+
+// The switch to force is judged as compare, tune, verify and commission judge it (issue 14,
+// bumpless/core/switch_floor.h): its peak above its hold-ripple floor, not its raw peak. The
+// short study's 2 Hz phase at k ~ 1e3 N/m accelerates the load near its resonance, so its raw
+// peaks exceed F_tol while what it adds to the floor does not; a study that counted the raw
+// peak would count those samples.
+TEST(RobustnessTest, ASwitchToForceIsJudgedAboveItsHoldRippleFloor) {
+  RobustnessOptions o = testing::ShortStudy(8);
+  // Loads near the model: a damping error moves the force phase's F itself (the short study's
+  // b on [50, 200] N s/m gives switch-to-force excesses of 6 to 78 N), and this test is about
+  // the floor.
+  o.box = {{"k", 995.0, 1005.0}, {"b", 97.0, 103.0}};
+  o.threads = 2;
+  const RobustnessResult r = StudyRobustness(o);
+  ASSERT_EQ(r.switches.size(), 2u);
+  const SwitchRobustness& to_force = r.switches[0];
+  ASSERT_EQ(to_force.id.to, Mode::kForce);
+  const double F_tol = o.scenario.switching.F_tol;
+  std::size_t over_floor = 0, raw_over = 0;
+  double worst_excess = -INFINITY;
+  for (const RobustnessSample& sample : r.runs) {
+    Scenario s = o.scenario;
+    s.model = o.scenario.plant;
+    for (std::size_t j = 0; j < r.parameter_names.size(); ++j) {
+      ForEachField(s.plant, [&](std::string_view name, double& field, std::string_view) {
+        if (name == r.parameter_names[j]) field = sample.parameters[j];
+      });
+    }
+    const SimulationResult run = Simulate(s);
+    const std::optional<ToForceExcess> e = WorstToForceExcess(s, run);  // the one rule
+    ASSERT_TRUE(e.has_value()) << "sample " << sample.index << ": " << run.message;
+    EXPECT_EQ(sample.peaks[0], e->peak) << "sample " << sample.index;
+    EXPECT_EQ(sample.floors[0], e->floor) << "sample " << sample.index;
+    EXPECT_GT(sample.floors[0], 0.0) << "sample " << sample.index;
+    EXPECT_EQ(sample.floors[1], 0.0) << "sample " << sample.index;  // a switch back has none
+    std::printf("sample %zu: to-force peak %.4g N, floor %.4g N, excess %.4g N\n", sample.index,
+                e->peak, e->floor, e->excess);
+    if (e->excess > F_tol) ++over_floor;
+    if (e->peak > F_tol) ++raw_over;
+    worst_excess = std::max(worst_excess, e->excess);
+  }
+  EXPECT_EQ(to_force.exceedances, over_floor);
+  EXPECT_EQ(to_force.margin.min, F_tol - worst_excess);
+  // Not trivial: the raw peak exceeds F_tol where the excess does not (measured: peaks 5.6 to
+  // 6.4 N over floors 5.2 to 5.3 N, excesses 0.31 to 1.26 N, 3 of 8 above F_tol).
+  EXPECT_GT(raw_over, over_floor);
 }
 
 TEST(RobustnessTest, ResultsAreIdenticalFor1And2And4Threads) {

@@ -176,6 +176,18 @@ std::vector<SwitchId> StudiedSwitches(const Scenario& s);
 /// once); NaN when unknown (no such switch, or its window incomplete).
 double SwitchPeak(const std::vector<SwitchEvent>& switches, const SwitchId& id);
 
+/// What the study judges against F_tol for switch `id` of run `r` of scenario `s`, by the rule
+/// compare, tune, verify and commission apply (bumpless/core/switch_floor.h): a switch back by
+/// its peak (floor 0), a switch to force by its peak above its hold-ripple floor
+/// (HoldRippleFloor of the run's plant at PhasePosition). Of the occurrences, the one with the
+/// largest peak - floor; both NaN when unknown (as SwitchPeak).
+struct JudgedSwitch {
+  double peak = 0.0;   // peak |F - F_expected| [N]
+  double floor = 0.0;  // the hold-ripple floor it is judged above [N]; 0 for a switch back
+  double excess() const { return peak - floor; }  // judged against F_tol [N]
+};
+JudgedSwitch JudgeSwitch(const Scenario& s, const SimulationResult& r, const SwitchId& id);
+
 /// One sample's run.
 struct RobustnessSample {
   std::size_t index = 0;
@@ -184,6 +196,9 @@ struct RobustnessSample {
   int control_delay = 0;           // control periods the sample ran with (0 or 1)
   SimulationStatus status = SimulationStatus::kCompleted;
   std::vector<double> peaks;  // per studied switch [N]; NaN: unknown
+  // Per studied switch, the hold-ripple floor its peak is judged above (JudgeSwitch; 0 for a
+  // switch back) [N]; NaN: unknown. The study counts peaks[i] - floors[i] > F_tol.
+  std::vector<double> floors;
 };
 
 /// The samples [begin, end) that part `part` of `parts` runs when a study of `samples` is split
@@ -237,7 +252,8 @@ struct WorstCase {
   SimulationStatus status = SimulationStatus::kCompleted;
   int worst_switch = 0;  // index into the studied switches
   double peak = 0.0;     // its peak [N]; NaN: unknown
-  double margin = 0.0;   // F_tol - peak [N]; -inf: unknown
+  double floor = 0.0;    // its hold-ripple floor (JudgeSwitch; 0 for a switch back) [N]
+  double margin = 0.0;   // F_tol - (peak - floor) [N]; -inf: unknown
 };
 
 struct RobustnessResult {
