@@ -137,13 +137,14 @@ TEST(CommissioningPipelineTest, TheDefaultLogIsCommissionedAndEachMissedLimitFai
   EXPECT_EQ(run.dead_zone_search->status, optim::TuneStatus::kConverged);
 
   // Step 3: T_res (sampled at every force phase's position, paper once: its box does not
-  // depend on the position), kappa, one simulation-check row per force phase; all hold.
+  // depend on the position), kappa, two simulation-check rows per force phase (its switch back,
+  // its switch to force above the hold-ripple floor); all hold.
   ASSERT_TRUE(run.verification.has_value());
   const int phases = CountForcePhases(run.options.bench.program);
   std::vector<double> positions = ForcePhasePositions(run.options.bench.program);
   std::sort(positions.begin(), positions.end());
   const auto distinct = std::unique(positions.begin(), positions.end()) - positions.begin();
-  ASSERT_EQ(run.verification->rows.size(), static_cast<std::size_t>(distinct + 2 + phases));
+  ASSERT_EQ(run.verification->rows.size(), static_cast<std::size_t>(distinct + 2 + 2 * phases));
   for (const VerificationRow& r : run.verification->rows) {
     EXPECT_EQ(r.verdict, Verdict::kHolds) << r.bound;
     EXPECT_GT(r.starts, 0) << r.bound;

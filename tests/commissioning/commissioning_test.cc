@@ -325,7 +325,7 @@ TEST(SimulationCheckTest, HoldsTheAnalyticDeadZoneAndFalsifiesNoDeadZone) {
   in.stiffness_factors = {1.0, 1.5};
   const VerificationReport ok = SimulationCheck(in);
   EXPECT_EQ(ok.method, kSimulationCheckMethod);
-  ASSERT_EQ(ok.rows.size(), 2u);
+  ASSERT_EQ(ok.rows.size(), 4u);  // per force phase: the switch back, then the switch to force
   for (const VerificationRow& r : ok.rows) {
     EXPECT_EQ(r.verdict, Verdict::kHolds) << r.bound;
     EXPECT_GT(r.margin, 0.0);
@@ -341,11 +341,74 @@ TEST(SimulationCheckTest, HoldsTheAnalyticDeadZoneAndFalsifiesNoDeadZone) {
   // problem) must be falsified.
   in.scenario.switching.policy = SwitchPolicy::kNaive;
   const VerificationReport wrong = SimulationCheck(in);
-  for (const VerificationRow& r : wrong.rows) {
+  ASSERT_EQ(wrong.rows.size(), 4u);
+  for (std::size_t i = 0; i < 2; ++i) {  // the switch-back rows
+    const VerificationRow& r = wrong.rows[i];
     EXPECT_EQ(r.verdict, Verdict::kFalsified) << r.bound;
     EXPECT_LT(r.margin, 0.0);
     EXPECT_THAT(r.worst_case, HasSubstr("k = "));
   }
+}
+
+// Issue 14 ("both switching directions are measured and judged against F_tol, in compare,
+// tune, verify and commission"): commission's own simulation check judges every switch to force
+// too, by the rule of bumpless/core/switch_floor.h: its peak above its hold-ripple floor.
+TEST(SimulationCheckTest, JudgesEverySwitchToForceAboveItsHoldRippleFloor) {
+  VerificationInput in;
+  in.scenario = IdentifiedBench();
+  in.scenario.model.reset();
+  in.stiffness_factors = {1.0, 1.5};
+  const double F_tol = in.scenario.switching.F_tol;
+  const int phases = CountForcePhases(in.scenario.program);
+  // The direct runs of the cases: per phase, the largest peak - floor and the largest raw peak.
+  std::vector<double> excess(static_cast<std::size_t>(phases), -INFINITY), raw = excess;
+  for (double f : in.stiffness_factors) {
+    Scenario s = in.scenario;
+    s.plant.k *= f;
+    const SimulationResult r = Simulate(s);
+    ASSERT_TRUE(r.ok()) << r.message;
+    for (const SwitchEvent& e : r.switches) {
+      if (e.to != Mode::kForce) continue;
+      ASSERT_TRUE(e.window_complete);
+      const auto p = static_cast<std::size_t>(e.phase);
+      const double floor =
+          HoldRippleFloor(s.plant, s.controller.Ts, PhasePosition(s, r, e.phase), e);
+      excess[p] = std::max(excess[p], e.peak_force_deviation - floor);
+      raw[p] = std::max(raw[p], e.peak_force_deviation);
+    }
+  }
+  const VerificationReport report = SimulationCheck(in);
+  ASSERT_EQ(report.rows.size(), static_cast<std::size_t>(2 * phases));
+  bool raw_over = false;
+  for (int p = 0; p < phases; ++p) {
+    const VerificationRow& row = report.rows[static_cast<std::size_t>(phases + p)];
+    EXPECT_THAT(row.bound, HasSubstr("force phase " + std::to_string(p + 1) +
+                                     ": switch-to-force peak - hold-ripple floor"));
+    EXPECT_EQ(row.margin_unit, "N");
+    EXPECT_EQ(row.starts, 2);
+    EXPECT_EQ(row.converged, 2);
+    EXPECT_EQ(row.margin, F_tol - excess[static_cast<std::size_t>(p)]) << row.bound;
+    EXPECT_EQ(row.verdict, Verdict::kHolds) << row.bound;
+    raw_over = raw_over || raw[static_cast<std::size_t>(p)] > F_tol;
+  }
+  // Not trivial: a raw peak above F_tol that the floor accounts for (the default program's 2 Hz
+  // phase accelerates the load near its resonance).
+  EXPECT_TRUE(raw_over);
+  // And a switch to force that does add a bump is falsified: the continuous-time force law
+  // without the bumpless start (e_F ~ -2.5 N per m/s^2 of load acceleration, switch_floor.h).
+  in.scenario.controller.force.sampled_force_law = false;
+  in.scenario.switching.force_start_periods = 0.0;
+  const VerificationReport bumped = SimulationCheck(in);
+  ASSERT_EQ(bumped.rows.size(), static_cast<std::size_t>(2 * phases));
+  bool falsified = false;
+  for (int p = 0; p < phases; ++p) {
+    const VerificationRow& row = bumped.rows[static_cast<std::size_t>(phases + p)];
+    falsified = falsified || row.verdict == Verdict::kFalsified;
+    if (row.verdict == Verdict::kFalsified) {
+      EXPECT_LT(row.margin, 0.0) << row.bound;
+    }
+  }
+  EXPECT_TRUE(falsified);
 }
 
 // Issue 17, deliver 5: the simulation checks run the plant with its servo-valve.
@@ -380,7 +443,7 @@ TEST(SimulationCheckTest, AValvedBenchIsSimulatedWithItsSpool) {
   const SimulationResult direct = Simulate(in.scenario);
   ASSERT_TRUE(direct.ok()) << direct.message;
   const int phases = CountForcePhases(in.scenario.program);
-  ASSERT_EQ(valved.rows.size(), static_cast<std::size_t>(phases));
+  ASSERT_EQ(valved.rows.size(), static_cast<std::size_t>(2 * phases));  // back, then to force
   for (int p = 0; p < phases; ++p) {
     const VerificationRow& row = valved.rows[static_cast<std::size_t>(p)];
     const double peak = SwitchBackPeak(direct, p);
@@ -501,9 +564,9 @@ TEST(IpoptVerificationTest, TheBoundsHoldOnTheBoxesAroundTheIdentifiedLoad) {
   in.scenario = IdentifiedBench();
   in.stiffness_factors = {0.8, 1.0, 1.25};
   const VerificationReport r = IpoptVerification(in);
-  // T_res (sampled at each force phase's position, paper), the peak gains, then one
-  // simulation-check row per dead zone.
-  ASSERT_EQ(r.rows.size(), 6u);
+  // T_res (sampled at each force phase's position, paper), the peak gains, then the
+  // simulation-check rows: per dead zone its switch back, per force phase its switch to force.
+  ASSERT_EQ(r.rows.size(), 8u);
   EXPECT_THAT(r.rows[0].bound, HasSubstr("T_res closed form"));
   EXPECT_THAT(r.rows[0].bound, HasSubstr("dead zone 1 (y_sp = 0.05 m)"));
   EXPECT_THAT(r.rows[0].residual_model, HasSubstr("sampled"));

@@ -11,6 +11,7 @@
 #include "bumpless/commissioning/boxes.h"
 #include "bumpless/optim/bounds_under_test.h"
 #include "bumpless/core/program.h"
+#include "bumpless/core/switch_floor.h"
 #include "bumpless/core/thread_pool.h"
 
 namespace bumpless::commissioning {
@@ -27,6 +28,26 @@ std::vector<double> SwitchBackPeaks(const SimulationResult& r, int phases) {
     }
   }
   return peaks;
+}
+
+/// Per force phase, the largest excess of a position-to-force switch's peak over its
+/// hold-ripple floor [N] (bumpless/core/switch_floor.h, the rule compare, tune, verify and the
+/// specification apply); NaN for a phase without a switch to force or with an incomplete window.
+std::vector<double> ToForceExcesses(const Scenario& s, const SimulationResult& r, int phases) {
+  std::vector<double> excess(static_cast<std::size_t>(phases), kNaN);
+  std::vector<bool> unknown(excess.size(), false);
+  for (const SwitchEvent& e : r.switches) {
+    if (e.to != Mode::kForce || e.phase < 0 || e.phase >= phases) continue;
+    const auto p = static_cast<std::size_t>(e.phase);
+    if (!e.window_complete) unknown[p] = true;
+    const double floor = HoldRippleFloor(s.plant, s.controller.Ts, PhasePosition(s, r, e.phase), e);
+    const double x = e.peak_force_deviation - floor;
+    if (std::isnan(excess[p]) || x > excess[p]) excess[p] = x;
+  }
+  for (std::size_t p = 0; p < excess.size(); ++p) {
+    if (unknown[p]) excess[p] = kNaN;
+  }
+  return excess;
 }
 
 /// The case's stiffness, and its valve when it has spool dynamics (the check simulates it).
@@ -82,17 +103,25 @@ VerificationReport SimulationCheck(const VerificationInput& input) {
 
   const double F_tol = base.switching.F_tol;
   const std::string model(ModelLabel(base.switching.residual_model));
-  for (int p = 0; p < phases; ++p) {
+  // One row per force phase and direction: the switch back by its peak, the switch to force by
+  // its peak above its hold-ripple floor (switch_floor.h), each against F_tol on every case.
+  std::vector<std::vector<double>> back(runs.size()), to_force(runs.size());
+  for (std::size_t i = 0; i < runs.size(); ++i) {
+    back[i] = SwitchBackPeaks(runs[i], phases);
+    to_force[i] = ToForceExcesses(cases[i], runs[i], phases);
+  }
+  const auto add_row = [&](std::string bound, const std::vector<std::vector<double>>& judged,
+                           int p) {
     VerificationRow row;
-    row.bound = fmt::format("dead zone {}: switch-back peak <= F_tol = {:.6g} N", p + 1, F_tol);
+    row.bound = std::move(bound);
     row.residual_model = model;
     row.margin_unit = std::string("N");  // (GCC 12: -Wrestrict false positive on a literal)
     row.margin = std::numeric_limits<double>::infinity();
     bool incomplete = false;
     for (std::size_t i = 0; i < runs.size(); ++i) {
       ++row.starts;
-      const double peak = SwitchBackPeaks(runs[i], phases)[static_cast<std::size_t>(p)];
-      if (!runs[i].ok() || !std::isfinite(peak)) {
+      const double value = judged[i][static_cast<std::size_t>(p)];
+      if (!runs[i].ok() || !std::isfinite(value)) {
         incomplete = true;
         if (!std::isfinite(row.margin) && row.worst_case.empty()) {
           row.worst_case = FormatCase(cases[i].plant) + " (did not complete)";
@@ -100,7 +129,7 @@ VerificationReport SimulationCheck(const VerificationInput& input) {
         continue;
       }
       ++row.converged;
-      const double margin = F_tol - peak;
+      const double margin = F_tol - value;
       if (margin < row.margin) {
         row.margin = margin;
         row.worst_case = FormatCase(cases[i].plant);
@@ -115,6 +144,16 @@ VerificationReport SimulationCheck(const VerificationInput& input) {
       row.verdict = Verdict::kHolds;
     }
     report.rows.push_back(std::move(row));
+  };
+  for (int p = 0; p < phases; ++p) {
+    add_row(fmt::format("dead zone {}: switch-back peak <= F_tol = {:.6g} N", p + 1, F_tol), back,
+            p);
+  }
+  for (int p = 0; p < phases; ++p) {
+    add_row(fmt::format("force phase {}: switch-to-force peak - hold-ripple floor Kh |a| Ts^2 / "
+                        "16 <= F_tol = {:.6g} N",
+                        p + 1, F_tol),
+            to_force, p);
   }
   return report;
 }

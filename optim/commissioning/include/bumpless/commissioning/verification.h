@@ -54,16 +54,19 @@ using Verifier = std::function<VerificationReport(const VerificationInput&)>;
 
 /// Label of SimulationCheck's report.
 inline constexpr const char* kSimulationCheckMethod =
-    "simulation check: the realised switch-back peak of every dead "
-    "zone against F_tol, simulated on the identified bench at the load stiffnesses k_hat x "
-    "verify_stiffness_factors";
+    "simulation check: the realised switch-back peak of every dead zone, and every "
+    "switch-to-force peak above its hold-ripple floor, against F_tol, simulated on the "
+    "identified bench at the load stiffnesses k_hat x verify_stiffness_factors";
 
-/// The closed-loop check: per force phase, the program is simulated at each stiffness
-/// k = factor k_hat (plant and model; the plant with the scenario's servo-valve, spool dynamics
-/// included, issue 17), and the row gives margin = F_tol - max peak [N] over the cases, the
-/// worst case's k (and valve, when it has spool dynamics), and how many runs completed. Verdict: falsified if a completed
-/// run's peak exceeds F_tol, inconclusive if a run did not complete (and none falsified),
-/// holds otherwise. Results do not depend on input.threads.
+/// The closed-loop check: the program is simulated at each stiffness k = factor k_hat (plant
+/// and model; the plant with the scenario's servo-valve, spool dynamics included, issue 17).
+/// Rows: one per dead zone (its switch back, judged by its peak), then one per force phase (its
+/// switch to force, judged by its peak above its hold-ripple floor Kh |a| Ts^2 / 16,
+/// bumpless/core/switch_floor.h, as compare, tune, verify and the specification judge it;
+/// issue 14). Each row gives margin = F_tol - the largest judged value [N] over the cases, the
+/// worst case's k (and valve, when it has spool dynamics), and how many runs completed.
+/// Verdict: falsified if a completed run's value exceeds F_tol, inconclusive if a run did not
+/// complete (and none falsified), holds otherwise. Results do not depend on input.threads.
 VerificationReport SimulationCheck(const VerificationInput& input);
 
 /// The Ipopt verifier (optim/verifier.h) on the boxes around the identified load
