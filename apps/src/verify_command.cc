@@ -62,14 +62,9 @@ struct ResidualRow {
 };
 
 std::string MarginText(const optim::ConvergenceVerification& r) {
-  // Below this fraction of eps_i a margin is rounding: the bound is attained (tight).
-  constexpr double kTight = 1e-9;
   if (r.starts_vacuous == r.starts_total) return "- (no finite T_res claimed)";
-  const double eps = r.worst.component == ResidualComponent::kPosition ? r.worst.tolerances.eps_y
-                                                                       : r.worst.tolerances.eps_v;
-  const bool tight = std::abs(r.resimulated_margin) <= kTight * eps;
   return fmt::format("{:+.3e} {} ({}{})", r.resimulated_margin, UnitOf(r.worst.component),
-                     NameOf(r.worst.component), tight ? ", tight" : "");
+                     NameOf(r.worst.component), r.tight() ? ", tight" : "");
 }
 
 std::string WorstText(const optim::ConvergenceVerification& r) {

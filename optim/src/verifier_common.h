@@ -15,9 +15,8 @@
 namespace bumpless::optim::detail {
 
 inline constexpr double kInf = std::numeric_limits<double>::infinity();
-// A violation counts (is confirmed) only above this fraction of its limit: below it, x(tau) at
-// a tight bound differs from the limit by rounding and integration error (verifier.h, Verdicts).
-inline constexpr double kConfirmRelative = 1e-9;
+// A violation counts (is confirmed) only above this fraction of its limit (verifier.h).
+using optim::kConfirmRelative;
 inline constexpr double kPi = std::numbers::pi;
 
 /// Throws (FailField) unless r is finite, r.lo > min (strict) or >= min, and r.hi >= r.lo.

@@ -810,5 +810,21 @@ TEST(VerifySetTest, InvalidSearchOptionsNameTheirField) {
   EXPECT_EQ(path({}), "(accepted)");  // nothing to verify
 }
 
+// verify prints "tight" where ConvergenceVerification::tight() holds: the re-simulated margin is
+// rounding, within kConfirmRelative of the worst component's own tolerance.
+TEST(ConvergenceVerificationTest, TightMeansAMarginWithinRoundingOfTheWorstComponentsTolerance) {
+  ConvergenceVerification r;
+  r.worst.tolerances.eps_y = 1e-3;  // [m]
+  r.worst.tolerances.eps_v = 1e-1;  // [m/s]
+  r.worst.component = ResidualComponent::kPosition;
+  r.resimulated_margin = -0.5 * kConfirmRelative * 1e-3;
+  EXPECT_TRUE(r.tight());
+  r.resimulated_margin = 2.0 * kConfirmRelative * 1e-3;
+  EXPECT_FALSE(r.tight());
+  // The same margin is rounding against the larger eps_v of a velocity point.
+  r.worst.component = ResidualComponent::kVelocity;
+  EXPECT_TRUE(r.tight());
+}
+
 }  // namespace
 }  // namespace bumpless::optim

@@ -94,6 +94,7 @@
 // thread-safe), so concurrent calls are correct but serialised. The library never prints.
 #pragma once
 
+#include <cmath>
 #include <cstdint>
 #include <functional>
 #include <optional>
@@ -260,6 +261,10 @@ struct ResidualPoint {
   PiecewiseConstantForce e_F;  // the force error found (N pieces on [0, tau]) [N]
 };
 
+/// A violation counts (is confirmed) only above this fraction of its limit eps_i: below it, the
+/// state at a tight bound differs from the limit by rounding and integration error ("Verdicts").
+inline constexpr double kConfirmRelative = 1e-9;
+
 struct ConvergenceVerification {
   Verdict verdict = Verdict::kInconclusive;
   std::string message = "VerifyConvergenceBound was not called.";
@@ -282,6 +287,13 @@ struct ConvergenceVerification {
   double horizon = 0.0;     // tau in [T, T + horizon] [s]
   VerifierOptions options;  // echoed (seed included)
   bool ok() const { return verdict == Verdict::kHolds; }
+  /// The bound is attained at `worst`: its re-simulated margin is within kConfirmRelative of
+  /// eps_i (eps_y for kPosition, eps_v for kVelocity), i.e. rounding.
+  bool tight() const {
+    const double eps = worst.component == ResidualComponent::kPosition ? worst.tolerances.eps_y
+                                                                       : worst.tolerances.eps_v;
+    return std::abs(resimulated_margin) <= kConfirmRelative * eps;
+  }
 };
 
 /// Verifies `bound` on `box`. Deterministic for a given seed.
