@@ -22,6 +22,7 @@ std::size_t SwitchBackBumps(RobustnessOptions o, double width) {
 
 TEST(RobustDeadZoneTest, KeepsTheExceedanceOfAFreshSampleSetBelowTheTarget) {
   RobustnessOptions o = testing::ShortStudy(100);
+  o.scenario = testing::ShortScenarioContinuousLaw();  // its calibration (robustness_test_util.h)
   o.threads = 2;
   const double target = 0.05;
   RobustDeadZoneOptions search;

@@ -27,7 +27,7 @@ constexpr double kHi = 1012.0;  // [N/m]
 
 /// The switch-back peak of the short program at stiffness k [N].
 double SwitchBackPeak(double k) {
-  Scenario s = testing::ShortScenario();
+  Scenario s = testing::ShortScenarioContinuousLaw();
   s.model = s.plant;  // the controllers keep the nominal load
   s.plant.k = k;
   const SimulationResult r = Simulate(s);
@@ -35,7 +35,7 @@ double SwitchBackPeak(double k) {
 }
 
 TEST(RobustnessCoverageTest, TheIntervalsHoldAKnownProbabilityOfSimulatedBumps) {
-  const double F_tol = testing::ShortScenario().switching.F_tol;
+  const double F_tol = testing::ShortScenarioContinuousLaw().switching.F_tol;
   // k*: the peak is within F_tol at lo and above it at hi (checked), bisected to 1e-6 N/m.
   ASSERT_LE(SwitchBackPeak(kLo), F_tol);
   ASSERT_GT(SwitchBackPeak(kHi), F_tol);
@@ -62,7 +62,7 @@ TEST(RobustnessCoverageTest, TheIntervalsHoldAKnownProbabilityOfSimulatedBumps) 
   constexpr std::size_t kSamples = 20;
   constexpr int kStudies = 100;
   RobustnessOptions o;
-  o.scenario = testing::ShortScenario();
+  o.scenario = testing::ShortScenarioContinuousLaw();
   o.box = {{"k", kLo, kHi}};
   o.samples = kSamples;
   o.threads = 2;

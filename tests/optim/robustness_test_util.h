@@ -23,6 +23,20 @@ inline Scenario ShortScenario() {
   return s;
 }
 
+/// ShortScenario under the continuous-time force law with the plain sine from the switch on
+/// (the defaults before issue 14's b4491e5), the configuration on which the statistics tests
+/// (robustness_coverage_test, robust_dead_zone_test) were calibrated: their bump threshold k*
+/// inside [993, 1012] N/m and a robust width within 2 s are that law's. Under the default
+/// sampled-data law the switch-back peak at k = 1012 N/m is 0.948 N (below F_tol, so no k*
+/// there), and 3 of ShortStudy(100)'s samples (b near 198 N s/m against the model's 100) leave
+/// the physical domain in the study.
+inline Scenario ShortScenarioContinuousLaw() {
+  Scenario s = ShortScenario();
+  s.controller.force.sampled_force_law = false;
+  s.switching.force_start_periods = 0.0;
+  return s;
+}
+
 /// k, b, M uniform on a box around the default bench; noise free.
 inline RobustnessOptions ShortStudy(std::size_t samples) {
   RobustnessOptions o;
