@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
+#include <iterator>
 #include <limits>
 #include <sstream>
 #include <string>
@@ -120,6 +121,30 @@ TEST(CsvTest, AStreamedRunIsFormatCsvOfTheHeldSeriesByteForByteInAnyChunking) {
       EXPECT_EQ(writes, static_cast<int>(r.samples) + 1);  // a write per row
     }
   }
+}
+
+// Issue 15's acceptance, "the CSV of simulate is byte-identical before and after the formatting
+// change, for the default scenario": every value of the default run's CSV is the text that the
+// writer before the change (11a4a69: fmt's run-time "{}" per value) gives for that value. The
+// value is read back from the text itself (CsvTest.NumbersRoundTrip), so a writer that changed
+// any value's text (another form, digits, sign of zero) fails here.
+TEST(CsvTest, TheDefaultRunsCsvIsTheRunTimeFormatsTextOfEveryValue) {
+  const std::vector<std::string> lines =
+      SplitLines(io::FormatCsv(Simulate(DefaultScenario()).series));
+  ASSERT_GT(lines.size(), 1000u);
+  std::size_t values = 0;
+  for (std::size_t i = 1; i < lines.size(); ++i) {
+    std::string expected;
+    std::istringstream fields(lines[i]);
+    for (std::string field; std::getline(fields, field, ',');) {
+      if (!expected.empty()) expected += ',';
+      fmt::format_to(std::back_inserter(expected), fmt::runtime("{}"),
+                     std::strtod(field.c_str(), nullptr));
+      ++values;
+    }
+    ASSERT_EQ(lines[i], expected) << "row " << i;
+  }
+  EXPECT_GT(values, 100000u);  // a default simulate formats 211,549 values (csv.cc)
 }
 
 TEST(CsvTest, ASinkRejectsARowOfTheWrongWidth) {
