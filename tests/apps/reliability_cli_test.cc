@@ -353,9 +353,10 @@ TEST(ReliabilityCliTest, AbsurdSizesExitTwoNamingTheKeyOrFlag) {
 }
 
 // Issue 15: simulate writes its CSV while it runs, so its memory does not grow with the
-// program. 60 s and 1200 s of the default bench at 1 kHz (10 RK4 steps per period): held as a
-// series and one CSV string, the longer run would take about 1.14 M rows x 13 x 8 B = 119 MiB
-// more for the series alone.
+// program. 60 s and one hour of the default bench at 1 kHz (10 RK4 steps per period): held as a
+// series and one CSV string, the hour would take about 3.6 M rows x 13 x 8 B = 357 MiB for the
+// series alone. The acceptance: the 1-hour program's peak RSS under 100 MiB (ru_maxrss of the
+// child; 19.3 MB measured, README).
 TEST(ReliabilityCliTest, SimulateTakesConstantMemoryForAnyProgramLength) {
   TempDir dir;
   const auto run = [&](const std::string& seconds) {
@@ -367,14 +368,17 @@ TEST(ReliabilityCliTest, SimulateTakesConstantMemoryForAnyProgramLength) {
     return m;
   };
   const Measured short_run = run("60");
-  const Measured long_run = run("1200");
-  // Every row is there: the header and t = 0, 1 ms, ..., 1200 s.
+  const Measured long_run = run("3600");
+  // Every row is there: the header and t = 0, 1 ms, ..., 3600 s.
   std::ifstream csv(dir / "long.csv");
   std::size_t lines = 0;
   for (std::string line; std::getline(csv, line);) ++lines;
-  EXPECT_EQ(lines, 1u + 1200001u);
+  EXPECT_EQ(lines, 1u + 3600001u);
+#if !defined(__SANITIZE_ADDRESS__)  // ASan's shadow memory and quarantine are not the program's
+  EXPECT_LT(long_run.max_rss_mib, 100.0) << long_run.max_rss_mib << " MiB for 3600 s";
+#endif
   EXPECT_LT(long_run.max_rss_mib - short_run.max_rss_mib, 4.0)
-      << short_run.max_rss_mib << " MiB for 60 s, " << long_run.max_rss_mib << " MiB for 1200 s";
+      << short_run.max_rss_mib << " MiB for 60 s, " << long_run.max_rss_mib << " MiB for 3600 s";
 }
 
 TEST(ReliabilityCliTest, UnknownCommandsAndOptionsAreNamedWithTheNearestOne) {
