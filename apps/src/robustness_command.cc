@@ -145,8 +145,11 @@ namespace {
 
 }  // namespace
 
-SamplingBench ReadSamplingBench(const std::string& path) {
-  io::ScenarioFile file = io::ReadScenarioFile(path);
+SamplingBench ReadSamplingBench(const std::string& path,
+                                const SwitchingOptions& scenario_switching) {
+  Scenario base = DefaultScenario();
+  base.switching = scenario_switching;
+  io::ScenarioFile file = io::ReadScenarioFile(path, base);
   io::CheckScenario(file, [](const Scenario& s) { Validate(s.plant, "plant"); });
   if (!file.uncertainty) {
     throw std::invalid_argument(fmt::format(
@@ -163,35 +166,6 @@ SamplingBench ReadSamplingBench(const std::string& path) {
           file.scenario.switching, std::move(keys)};
 }
 
-namespace {
-
-// The [switching] keys a bench file sets, over the scenario's (ReadSamplingBench).
-void OverrideSwitching(SwitchingOptions& to, const SamplingBench& bench) {
-  const SwitchingOptions& b = bench.switching;
-  for (const std::string& key : bench.switching_keys) {
-    if (key == "policy") to.policy = b.policy;
-    if (key == "residual_model") to.residual_model = b.residual_model;
-    if (key == "F_tol") to.F_tol = b.F_tol;
-    if (key == "eps_F") to.eps_F = b.eps_F;
-    if (key == "fixed_width") to.fixed_width = b.fixed_width;
-    if (key == "supplied_widths") to.supplied_widths = b.supplied_widths;
-    if (key == "max_dead_zone") to.max_dead_zone = b.max_dead_zone;
-    if (key == "entry") to.entry = b.entry;
-    if (key == "entry_threshold") to.entry_threshold = b.entry_threshold;
-    if (key == "metrics_window") to.metrics_window = b.metrics_window;
-    if (key == "reinitialise") to.reinitialise = b.reinitialise;
-    if (key == "path_time_factor") to.path_time_factor = b.path_time_factor;
-    if (key == "max_path_jerk") to.max_path_jerk = b.max_path_jerk;
-    if (key == "rest_velocity") to.rest_velocity = b.rest_velocity;
-    if (key == "force_start_periods") to.force_start_periods = b.force_start_periods;
-    if (key == "hysteresis.signal") to.hysteresis.signal = b.hysteresis.signal;
-    if (key == "hysteresis.release") to.hysteresis.release = b.hysteresis.release;
-    if (key == "hysteresis.arm") to.hysteresis.arm = b.hysteresis.arm;
-  }
-}
-
-}  // namespace
-
 optim::RobustnessOptions SamplingOptionsOf(const SamplingFlags& flags, const Scenario& scenario,
                                            const std::optional<SamplingBench>& bench) {
   optim::RobustnessOptions o;
@@ -204,7 +178,7 @@ optim::RobustnessOptions SamplingOptionsOf(const SamplingFlags& flags, const Sce
   std::optional<optim::ParameterGaussian> joint;
   if (bench) {
     o.scenario.plant = bench->plant;
-    OverrideSwitching(o.scenario.switching, *bench);
+    o.scenario.switching = bench->switching;
     joint = optim::GaussianAround(bench->plant, bench->uncertainty.names,
                                   io::CovarianceOf(bench->uncertainty));
   }
@@ -306,7 +280,8 @@ int RunRobustness(const RobustnessFlags& flags, std::ostream& out, std::ostream&
   return RunReportingErrors(err, [&] {
     const io::ScenarioFile file = LoadCheckedScenario(flags.file);
     std::optional<SamplingBench> bench;
-    if (!flags.sampling.bench.empty()) bench = ReadSamplingBench(flags.sampling.bench);
+    if (!flags.sampling.bench.empty())
+      bench = ReadSamplingBench(flags.sampling.bench, file.scenario.switching);
     std::vector<std::filesystem::path> inputs = file.inputs;
     if (bench) inputs.insert(inputs.end(), bench->inputs.begin(), bench->inputs.end());
     if (!flags.json.empty() && mpi.root())

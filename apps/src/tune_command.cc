@@ -113,7 +113,7 @@ std::optional<optim::RobustnessOptions> RobustOptionsOf(
   }
   std::optional<SamplingBench> bench;
   if (!f.bench.empty()) {
-    bench = ReadSamplingBench(f.bench);
+    bench = ReadSamplingBench(f.bench, scenario.switching);
     inputs.insert(inputs.end(), bench->inputs.begin(), bench->inputs.end());
   }
   optim::RobustnessOptions o = SamplingOptionsOf(f, scenario, bench);

@@ -314,6 +314,18 @@ TEST(RobustnessBenchTest, TheBenchsSwitchingKeysOverrideTheScenarios) {
   EXPECT_EQ(reinit["switching"]["reinitialise"], true);
   EXPECT_EQ(reinit["F_tol_N"], plain["F_tol_N"]);  // a key the bench does not set
   EXPECT_NE(reinit["switches"][1]["margin_N"]["min"], plain["switches"][1]["margin_N"]["min"]);
+
+  // A key the scenario sets away from its default and the bench does not set keeps the
+  // scenario's value (the bench is read over the scenario's switching, not over the defaults).
+  WriteText(dir / "tol.toml", "include = \"" + kScenario + "\"\n[switching]\nF_tol = \"1.5 N\"\n");
+  const Outcome tol = Bumpless(dir,
+                               "robustness tol.toml --bench reinit.toml --samples 2 "
+                               "--threads 1 --json tol.json");
+  ASSERT_EQ(tol.status, 0) << tol.err;
+  const nlohmann::json tol_json = nlohmann::json::parse(ReadText(dir / "tol.json"));
+  ASSERT_NE(DefaultScenario().switching.F_tol, 1.5);
+  EXPECT_EQ(tol_json["F_tol_N"], 1.5);
+  EXPECT_EQ(tol_json["switching"]["policy"], "reinitialised");
 }
 
 TEST(RobustnessBenchTest, IdentifyWritesTheCovarianceThatRobustnessSamples) {

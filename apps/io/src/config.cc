@@ -814,11 +814,11 @@ PlantUncertainty ReadUncertainty(TableView& view, Sources& sources) {
 
 // ---------------------------------------------------------------------------------------------
 
-ScenarioFile Build(Loader loader, std::string name) {
+ScenarioFile Build(Loader loader, std::string name, const Scenario& base) {
   ScenarioFile out;
   out.name = std::move(name);
   out.inputs = std::move(loader.inputs);
-  out.scenario = DefaultScenario();  // what the files do not say keeps the defaults
+  out.scenario = base;  // what the files do not say keeps the base's values
   Scenario& s = out.scenario;
   Sources& sources = out.sources;
 
@@ -959,17 +959,21 @@ Eigen::MatrixXd CovarianceOf(const PlantUncertainty& u) {
 }
 
 ScenarioFile ReadScenarioFile(const std::filesystem::path& file) {
+  return ReadScenarioFile(file, DefaultScenario());
+}
+
+ScenarioFile ReadScenarioFile(const std::filesystem::path& file, const Scenario& base) {
   const std::string name = file.string();
   Loader loader;
   loader.Add(ParseDocument(toml_values::ReadConfigText(file, name), name), true);
-  return Build(std::move(loader), name);
+  return Build(std::move(loader), name, base);
 }
 
 ScenarioFile ReadScenarioString(std::string_view toml, const std::filesystem::path& file_name) {
   const std::string name = file_name.string();
   Loader loader;
   loader.Add(ParseDocument(toml, name), false);
-  return Build(std::move(loader), name);
+  return Build(std::move(loader), name, DefaultScenario());
 }
 
 std::string FileKeyOf(std::string_view core_path) {

@@ -43,11 +43,14 @@ struct SamplingBench {
   PlantParams plant;
   io::PlantUncertainty uncertainty;
   std::vector<std::filesystem::path> inputs;
-  SwitchingOptions switching;               // the bench file's, defaults where it sets none
+  SwitchingOptions switching;               // the scenario's, with the keys the bench sets
   std::vector<std::string> switching_keys;  // the [switching] keys it sets ("policy", ...)
 };
+/// Reads the bench file over `scenario_switching` (io::ReadScenarioFile with a base), so that
+/// `switching` is the scenario's switching with the bench's [switching] keys applied.
 /// @throws std::invalid_argument naming --bench when the file has no [uncertainty].
-SamplingBench ReadSamplingBench(const std::string& path);
+SamplingBench ReadSamplingBench(const std::string& path,
+                                const SwitchingOptions& scenario_switching);
 
 /// The study's scenario (the bench's plant with --bench), box, gaussian (the bench's, then
 /// --normal), delay, samples, confidence and interval; the seed, threads and worst cases are the

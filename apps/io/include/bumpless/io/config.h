@@ -141,6 +141,11 @@ struct ScenarioFile {
 /// @throws ConfigError
 ScenarioFile ReadScenarioFile(const std::filesystem::path& file);
 
+/// The same over `base`: what the files do not say keeps base's values instead of
+/// DefaultScenario()'s (e.g. a bench file's [switching] keys over a run's scenario).
+/// @throws ConfigError
+ScenarioFile ReadScenarioFile(const std::filesystem::path& file, const Scenario& base);
+
 /// The same from text; `file_name` names it in messages and resolves its includes.
 /// @throws ConfigError
 ScenarioFile ReadScenarioString(std::string_view toml, const std::filesystem::path& file_name);
