@@ -178,24 +178,12 @@ void AddSimulateCommand(CLI::App& app, CommandList& commands) {
                         if (!flags->file.empty()) args.file = flags->file;
                         args.out = flags->csv;
                         if (!flags->json.empty()) args.json = flags->json;
+                        // Ranges are Validate(SimulationOptions)'s, named as the flag
+                        // through the source the flag records (RunSimulate).
                         if (flags->plant_step_option->count() > 0) {
-                          if (!(flags->plant_step > 0.0) || !std::isfinite(flags->plant_step)) {
-                            return Fail(err,
-                                        fmt::format("--plant-step: must be a finite number > 0 "
-                                                    "s (got {})",
-                                                    flags->plant_step),
-                                        kExitBadInput);
-                          }
                           args.plant_step = flags->plant_step;
                         }
                         if (flags->decimation_option->count() > 0) {
-                          if (flags->decimation < 1) {
-                            return Fail(err,
-                                        fmt::format("--decimation: must be an integer >= 1 "
-                                                    "(got {})",
-                                                    flags->decimation),
-                                        kExitBadInput);
-                          }
                           args.decimation = flags->decimation;
                         }
                         if (flags->seed_option->count() > 0) args.seed = flags->seed;

@@ -139,7 +139,7 @@ void Validate(const Scenario& s, SeriesStorage storage) {
   Validate(s.switching, "switching");
   const SimulationOptions& o = s.simulation;
   if (!(o.plant_step > 0.0) || !std::isfinite(o.plant_step)) {
-    FailSimulation("plant_step", "must be > 0 s", o.plant_step);
+    FailSimulation("plant_step", "must be a finite number > 0 s", o.plant_step);
   }
   const double ratio = s.controller.Ts / o.plant_step;
   if (ratio < 1.0 - kStepRatioTolerance ||

@@ -140,10 +140,13 @@ TEST(CliTest, BadFlagsExitTwo) {
   EXPECT_THAT(r.err, StartsWith("bumpless: "));
   r = Bumpless(dir, "simulate --decimation 0");
   EXPECT_EQ(r.status, 2);
-  EXPECT_EQ(r.err, "bumpless: --decimation: must be an integer >= 1 (got 0)\n");
+  EXPECT_EQ(r.err, "bumpless: --decimation: must be >= 1 (got 0)\n");
   r = Bumpless(dir, "simulate --plant-step -1e-5");
   EXPECT_EQ(r.status, 2);
   EXPECT_EQ(r.err, "bumpless: --plant-step: must be a finite number > 0 s (got -1e-05)\n");
+  r = Bumpless(dir, "simulate --plant-step inf");  // the library's check, named as the flag
+  EXPECT_EQ(r.status, 2);
+  EXPECT_EQ(r.err, "bumpless: --plant-step: must be a finite number > 0 s (got inf)\n");
   r = Bumpless(dir, "simulate a.toml b.toml");
   EXPECT_EQ(r.status, 2);
 }
