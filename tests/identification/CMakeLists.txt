@@ -11,6 +11,10 @@ if(BUMPLESS_BUILD_IO)
   bumpless_add_test(equation_error_test
     SOURCES equation_error_test.cc
     LIBRARIES bumpless::identification bumpless::io)
+  # Issue 16: the Cramer-Rao bound on M that data/logs/rig.csv allows.
+  bumpless_add_test(cramer_rao_test
+    SOURCES cramer_rao_test.cc
+    LIBRARIES bumpless::identification bumpless::io)
 endif()
 # Issue 16: coverage over 200 seeds, matched and mismatched (~12 s of one core each, release).
 bumpless_add_test(coverage_test

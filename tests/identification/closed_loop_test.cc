@@ -21,6 +21,8 @@
 
 #include <gtest/gtest.h>
 
+#include <Eigen/Dense>
+
 #include "bumpless/core/simulator.h"
 #include "bumpless/identification/estimation.h"
 #include "synthetic_log.h"
@@ -158,6 +160,57 @@ TEST(ClosedLoopTest, TheZohReferenceIVIsUnbiasedOverNoiseSeedsOfTheFedBackLoop) 
   EXPECT_NEAR(M0, 5.9, 0.01 * 5.9);
   EXPECT_LE(std::abs(mean - M0), 3.0 * spread / std::sqrt(kSeeds));
   EXPECT_GE(se, spread);
+}
+
+}  // namespace
+}  // namespace bumpless::identification
+
+namespace bumpless::identification {
+namespace {
+
+// The log length that the Cramer-Rao bound of data/logs/rig.csv asks for (cramer_rao_test: a 95 %
+// half-width of 1 % on M needs 119 s of the same program at its noise, with the motion as
+// logged), checked on that length: the program of rig.toml 15 times (120.4 s), the noise fed
+// back (seed 7, as above). The regression that attains the bound with the motion known (the raw
+// force samples against the simulator's true a and v, the measured y) gives M within 1 % with
+// the truth inside its 95 % interval, and a half-width of at most 1.02 %. Measured (printed,
+// ctest -R MassIsWithin1Percent -V): M 5.8957 kg +- 0.0537 (0.91 %), F noise 17.8 N. The shipped equation-error estimates on the same
+// log are printed by the first test of this file (reference IV with zoh_force: 6.09 kg
+// [5.57, 6.61]): they carry the noise of the differentiated position and a weak instrument, far
+// above this floor.
+TEST(ClosedLoopTest, MassIsWithin1PercentAtTheLogLengthTheBoundAsksFor) {
+  Scenario s = testing::CommissioningScenario(7);
+  s.plant.F_C = s.plant.F_S = 0.0;
+  const std::vector<Segment> once = s.program.segments;
+  for (int r = 1; r < 15; ++r) {
+    s.program.segments.insert(s.program.segments.end(), once.begin(), once.end());
+  }
+  const SimulationResult sim = Simulate(s);
+  ASSERT_TRUE(sim.ok()) << sim.message;
+  const Log log = testing::LogOf(sim, "closed loop, 120 s", true);
+  ASSERT_GT(log.size(), 120000u);
+  const std::vector<double>& a = sim.series.column("a");  // true [m/s^2]
+  const std::vector<double>& v = sim.series.column("v");  // true [m/s]
+  const auto n = static_cast<Eigen::Index>(log.size());
+  const double g = DefaultPlant().g;
+  Eigen::MatrixXd X(n, 4);
+  Eigen::VectorXd F(n);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const auto j = static_cast<std::size_t>(i);
+    X.row(i) << a[j] + g, v[j], log.y[j], 1.0;
+    F[i] = log.F[j];
+  }
+  const Eigen::VectorXd theta = X.colPivHouseholderQr().solve(F);
+  const double s2 = (F - X * theta).squaredNorm() / static_cast<double>(n - 4);
+  const double M = theta[0];
+  const double half_width = 1.959963984540054 * std::sqrt(s2 * (X.transpose() * X).inverse()(0, 0));
+  const double truth_M = 5.9;
+  std::printf("raw F on the true a, v, %.1f s: M %.4f kg +- %.3g (%.2f %%), F noise %.3g N\n",
+              log.t.back() - log.t.front(), M, half_width, 100.0 * half_width / truth_M,
+              std::sqrt(s2));
+  EXPECT_NEAR(M, truth_M, 0.01 * truth_M);
+  EXPECT_LE(std::abs(M - truth_M), half_width);  // the truth inside
+  EXPECT_LE(half_width, 0.0102 * truth_M);
 }
 
 }  // namespace

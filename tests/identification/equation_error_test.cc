@@ -245,9 +245,10 @@ TEST(EquationErrorTest, TheReferenceAsInstrumentRemovesTheNoiseBiasOnANoisyClose
 // (`bumpless simulate` logs them), F_i = M (a_i + g) + b v_i + k y_i + c. Least squares is
 // unbiased and efficient here (white noise, regressors exact and not answering the noise at
 // t_i), and its 95 % half-width on M is +-3.6 %: M within 1 % on this log cannot be promised
-// by the equation-error method (any estimator of it carries this noise and more); it needs a
-// log (3.6 / 1)^2 = 13 times longer (about 100 s) at this noise, or 3.6 times less pressure
-// noise. Multiple shooting gets below it because it also uses the pressure dynamics and the
+// by the equation-error method (any estimator of it carries this noise and more). The
+// Cramer-Rao bound with the stated sensor noise, with the motion known and as logged, is
+// cramer_rao_test: 1.82 % and 1.96 % standard deviation, 118 s of log for a 95 % half-width of
+// 1 %. Multiple shooting gets below it because it also uses the pressure dynamics and the
 // logged command (M 5.908 kg [5.895, 5.922] on this log).
 TEST(EquationErrorTest, TheForceNoiseOfTheRigLogLeavesMassAFloorAbove1Percent) {
   io::LogReadOptions ro;

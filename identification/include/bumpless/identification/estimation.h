@@ -52,6 +52,18 @@
 // mean robust standard error 0.271 kg (5.926 without noise, the bench's nominal ra in the
 // rates; ClosedLoopTest.TheZohReferenceIVIsUnbiasedOverNoiseSeedsOfTheFedBackLoop). On rig.csv (8 s) both intervals hold the truth
 // (5.38 [3.58, 7.19] and 6.65 [4.85, 8.46]): they are wide.
+// The floor on rig.csv (tests/identification/cramer_rao_test.cc, the Cramer-Rao bound from the
+// log's excitation and the sensor noise stated in data/logs/rig.toml: 1 um, 0.1 bar, so 17.8 N
+// of white noise on each force sample): no equation-error estimator can promise M within 1 % on
+// these 8 s. With the motion known exactly the standard deviation of M is at least 0.107 kg
+// (1.82 %), with the motion as logged (the position samples as nuisances, errors in variables)
+// 0.116 kg (1.96 %), a 95 % half-width of 3.8 %: the force noise, not the method. The bound goes
+// as 1 / sqrt(T); a 95 % half-width of 1 % needs 118 s of the same program (15 repetitions: M
+// 5.896 kg +- 0.91 % there with the motion known, closed_loop_test). Shooting's 0.23 % on the
+// same log (M, b, k, F_offset, ra free) comes from the hydraulic mode with beta known; with beta
+// free its bound is 1.76 %, the same floor. This method's own intervals are far above the
+// bound (reference IV with zoh_force on the 120 s loop: +-8.8 %): it differentiates the noisy
+// position and its instrument is weak.
 // Without a reference, instrument_lag = L > 0 takes the measured regressors L samples earlier
 // as instruments, z_j = x_{j-L}: the noise in x_{j-L}, and the state it reflects (which the
 // fed-back noise reaches only after it), is independent of the noise in e_j once L is beyond
