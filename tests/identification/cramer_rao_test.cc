@@ -36,7 +36,8 @@
 // (M, b, k, F_offset, ra free) SE(M) = 0.0135 kg (0.23 %), the hydraulic mode
 // (omega^2 = 4 beta S^2 / (V M)) telling M; with beta free too it tells beta / M only, and
 // SE(M) = 0.1039 kg (1.76 %), the equation-error floor (a little below it: the model predicts
-// the motion from u). Shooting's M within 0.2 % on this log rests on knowing beta (and V0).
+// the motion from u); with V0 free instead of beta 0.1035 kg (1.75 %). Shooting's M within
+// 0.2 % on this log rests on knowing beta and V0.
 #include <cmath>
 #include <cstddef>
 #include <cstdio>
@@ -210,6 +211,9 @@ TEST(CramerRaoTest, TheFullModelResolvesMassWithin1PercentOnlyWhereTheBulkModulu
   const double beta_free = bound({"M", "b", "k", "F_offset", "ra", "beta"});
   EXPECT_GT(beta_free, 0.005 * kTruthM);
   EXPECT_NEAR(beta_free, known_motion, 0.1 * known_motion);
+  // V0 free instead (the dead volumes of a real rig are not known either): the same.
+  const double volume_free = bound({"M", "b", "k", "F_offset", "ra", "V0"});
+  EXPECT_GT(volume_free, 0.005 * kTruthM);
 }
 
 }  // namespace
