@@ -199,7 +199,8 @@ TEST(EquationErrorTest, RejectsALogTooShortForTheFreeParameters) {
 // outside its robust interval. The reference y_d (logged by `bumpless simulate`) as instrument
 // removes that bias: b +1.0 %, k +0.03 %, every truth inside its robust 95 % interval. M is not
 // within 1 %: the reference's slow moves carry little information on M (robust interval about
-// +-30 %; multiple shooting gets it from the pressure dynamics, 5.908 kg [5.895, 5.922]).
+// +-30 %; multiple shooting gets it from the hydraulic mode with beta and V0 known, 5.908 kg
+// [5.882, 5.935], `bumpless identify data/logs/rig.csv --free M,b,k,F_offset,ra`).
 TEST(EquationErrorTest, TheReferenceAsInstrumentRemovesTheNoiseBiasOnANoisyClosedLoopLog) {
   const Log log = io::ReadTextLog(BUMPLESS_DATA_DIR "/logs/rig.csv");
   io::LogReadOptions ro;
@@ -248,8 +249,9 @@ TEST(EquationErrorTest, TheReferenceAsInstrumentRemovesTheNoiseBiasOnANoisyClose
 // by the equation-error method (any estimator of it carries this noise and more). The
 // Cramer-Rao bound with the stated sensor noise, with the motion known and as logged, is
 // cramer_rao_test: 1.82 % and 1.96 % standard deviation, 118 s of log for a 95 % half-width of
-// 1 %. Multiple shooting gets below it because it also uses the pressure dynamics and the
-// logged command (M 5.908 kg [5.895, 5.922] on this log).
+// 1 %. Multiple shooting gets below it from the pressure dynamics and the logged command, with
+// beta and V0 known (M 5.908 kg [5.882, 5.935] on this log, `bumpless identify
+// data/logs/rig.csv --free M,b,k,F_offset,ra`; with beta free its bound is the same floor).
 TEST(EquationErrorTest, TheForceNoiseOfTheRigLogLeavesMassAFloorAbove1Percent) {
   io::LogReadOptions ro;
   ro.columns = {{"t", "t", 0, 1.0, 0.0, "s"},
