@@ -58,9 +58,10 @@ Outputs, in DIR (created if missing), written only once all three are ready:
   report.json  every number of the report
   run.csv      the simulated program's time series
 Specification ([commission] table of FILE): every switch-back peak <= switching.F_tol,
-every position-to-force peak <= switching.F_tol above its hold-ripple floor Kh |a| Ts^2 / 16
-(what a command held over Ts leaves while the program's sine accelerates the load; with a
-static valve the pipeline runs the sampled-data force law, [controller] sampled_force_law),
+every position-to-force peak <= switching.F_tol above its hold-ripple floor M |a| tan^2(w_h Ts / 4)
+(what a command held over Ts leaves while the program's sine accelerates the load; the
+pipeline runs the bench's force law: [controller] sampled_force_law, true by default, false
+kept and noted in the identify step),
 max |y - y_d| over the position phases <= position_max_error (default 0.5 mm), RMS of F - F_d
 of every force phase <= force_rms_error (default 5 N), no bound falsified by the verification.
 Exit status 0 means every step ran and the specification is met; 1 that a step failed or the

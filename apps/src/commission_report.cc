@@ -654,25 +654,26 @@ ReportSection PoliciesSection(const CommissionRun& run) {
   SetStatus(s, run, CommissionStep::kCompare);
   if (!run.policies) return s;
   const double F_tol = run.program_scenario.switching.F_tol;
-  ReportTable t{"policies",
-                "The program on the identified bench under each switching policy (worst "
-                "switch of each direction, maxima over the plant sub-steps; \"tuned\" uses the "
-                "widths of the tuning step). Within F_tol: every switch back's peak, and every "
-                "switch to force's peak above its hold-ripple floor Kh(y_sp) |a| Ts^2 / 16 (the "
-                "floor and excess of the switch that rises most above it)",
-                {{"policy", "policy"},
-                 {"status", "status"},
-                 {"switch_back_peak_N", "switch back: peak |F - F_exp| [N]"},
-                 {"switch_to_force_peak_N", "switch to force: peak |F - F_exp| [N]"},
-                 {"to_force_floor_N", "switch to force: its hold-ripple floor [N]"},
-                 {"to_force_excess_N", "switch to force: peak - floor [N]"},
-                 {"peak_velocity_mm_s", "switch back: peak |v| [mm/s]"},
-                 {"acceleration_jump_m_s2", "switch back: |a - a_exp| [m/s^2]"},
-                 {"peak_jerk_m_s3", "switch back: peak |jerk| [m/s^3]"},
-                 {"dead_zone_s", "dead-zone time [s]"},
-                 {"cycle_time_s", "cycle time [s]"},
-                 {"within_F_tol", "within F_tol"}},
-                {}};
+  ReportTable t{
+      "policies",
+      "The program on the identified bench under each switching policy (worst "
+      "switch of each direction, maxima over the plant sub-steps; \"tuned\" uses the "
+      "widths of the tuning step). Within F_tol: every switch back's peak, and every "
+      "switch to force's peak above its hold-ripple floor M |a| tan^2(w_h(y_sp) Ts / 4) (the "
+      "floor and excess of the switch that rises most above it)",
+      {{"policy", "policy"},
+       {"status", "status"},
+       {"switch_back_peak_N", "switch back: peak |F - F_exp| [N]"},
+       {"switch_to_force_peak_N", "switch to force: peak |F - F_exp| [N]"},
+       {"to_force_floor_N", "switch to force: its hold-ripple floor [N]"},
+       {"to_force_excess_N", "switch to force: peak - floor [N]"},
+       {"peak_velocity_mm_s", "switch back: peak |v| [mm/s]"},
+       {"acceleration_jump_m_s2", "switch back: |a - a_exp| [m/s^2]"},
+       {"peak_jerk_m_s3", "switch back: peak |jerk| [m/s^3]"},
+       {"dead_zone_s", "dead-zone time [s]"},
+       {"cycle_time_s", "cycle time [s]"},
+       {"within_F_tol", "within F_tol"}},
+      {}};
   for (const PolicyRun& p : *run.policies) {
     const bool completed = p.status == SimulationStatus::kCompleted;
     // Each direction's JSON form, as compare --json writes it (null when not completed).

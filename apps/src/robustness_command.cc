@@ -53,7 +53,7 @@ say which ran with it). Per switch: P(peak > F_tol) with its
 two-sided interval at --confidence (a run that fails before the switch's window ends counts as
 a bump), and the margin F_tol - peak [N] (min, 5 %, 50 %, 95 %). A switch to force is judged,
 as compare, tune, verify and commission judge it, by its peak above its hold-ripple floor
-Kh |a| Ts^2 / 16 (bumpless/core/switch_floor.h): peak - floor in place of peak. Sample i is seeded from
+M |a| tan^2(w_h Ts / 4) (bumpless/core/switch_floor.h): peak - floor in place of peak. Sample i is seeded from
 (--seed, i): the result does not depend on --threads, nor on the MPI ranks. --target P adds
 the robust dead zone: per force phase the shortest width [s] whose interval's upper end is
 <= P. Exit 0 when the study ran.
@@ -371,7 +371,7 @@ int RunRobustness(const RobustnessFlags& flags, std::ostream& out, std::ostream&
                          s.margin.min, s.margin.q05, s.margin.q50);
     }
     out << "(margin F_tol - (peak - floor) over the samples with a known peak; the floor is a "
-           "switch to force's hold ripple Kh |a| Ts^2 / 16, 0 for a switch back)\n";
+           "switch to force's hold ripple M |a| tan^2(w_h Ts / 4), 0 for a switch back)\n";
     for (const optim::SwitchRobustness& s : r.switches) {
       if (s.static_exceedances == 0) continue;
       out << fmt::format(

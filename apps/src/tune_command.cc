@@ -377,7 +377,8 @@ int RunTune(const TuneFlags& flags, std::ostream& out, std::ostream& err) {
           d.entry_within ? "" : "  entry exceeds F_tol above its floor");
     }
     if (!entries_within) {
-      out << "note: an S1 -> S2 switch exceeds F_tol above its hold-ripple floor Kh |a| Ts^2 / 16; "
+      out << "note: an S1 -> S2 switch exceeds F_tol above its hold-ripple floor M |a| tan^2(w_h "
+             "Ts / 4); "
              "no dead-zone width changes that direction (the force loop tracking the start of "
              "the force segment)\n";
     }

@@ -203,10 +203,11 @@ violation confirmed by re-simulation; the margin is the re-simulated one), incon
 start did not converge). Exit 0 only when every corrected bound holds.
 Friction boxes ([[friction_box]]: k, zeta, F_C, F_S - F_C, y0, v0, ...) verify the time-to-rest
 bound of the friction analysis (friction.h) the same way; with --mutations also a third of it.
-The simulation check's rows: the worst switch-back peak [N], judged against F_tol as it is; the
-worst switch-to-force peak [N], and for the switch to force that rises most above it its
-hold-ripple floor Kh(y_sp) |a| Ts^2 / 16 [N] and that excess, peak - floor [N], judged against
-F_tol (as compare and commission judge it; sub-step maxima of the metrics window).
+The simulation check's rows: the worst switch-back peak [N], judged against F_tol as it is; then
+the switch to force that rises most above its hold-ripple floor M |a| tan^2(w_h(y_sp) Ts / 4):
+its index among the run's switches (#), its peak, its floor and its excess peak - floor [N],
+judged against F_tol (as compare and commission judge it; sub-step maxima of the metrics
+window). The JSON also has the largest switch-to-force peak of the run (peak_to_force_N).
 )";
 
 struct VerifyFlags {
@@ -343,10 +344,13 @@ int RunVerify(const VerifyArgs& args, std::ostream& out, std::ostream& err) {
     }
     if (!sim.empty()) {
       Line(text, "");
-      Line(text, "simulation check (nonlinear closed loop, analytic dead zone)");
-      Line(text, "{:>9} {:>5} {:>11} {:<8} {:<18} {:>10} {:>10} {:>10} {:>10} {:>9}  {}", "k [N/m]",
-           "zeta", "b [N s/m]", "model", "dead zones [s]", "back [N]", "to-F [N]", "floor [N]",
-           "excess [N]", "F_tol [N]", "result");
+      Line(text,
+           "simulation check (nonlinear closed loop, analytic dead zone): every switch back by "
+           "its peak, every switch to force by its peak above its hold-ripple floor, against "
+           "F_tol; to-F #, peak, floor and excess: the switch to force with the largest excess");
+      Line(text, "{:>9} {:>5} {:>11} {:<8} {:<18} {:>10} {:>6} {:>10} {:>10} {:>10} {:>9}  {}",
+           "k [N/m]", "zeta", "b [N s/m]", "model", "dead zones [s]", "back [N]", "to-F #",
+           "to-F [N]", "floor [N]", "excess [N]", "F_tol [N]", "result");
       for (const optim::SimulationCheckRow& r : sim) {
         std::string widths;
         for (double w : r.widths) widths += fmt::format("{}{:.3f}", widths.empty() ? "" : " ", w);
@@ -357,10 +361,14 @@ int RunVerify(const VerifyArgs& args, std::ostream& out, std::ostream& err) {
         const auto peak = [&r](double x) {
           return r.measured ? fmt::format("{:.4f}", x) : std::string("n/a");
         };
+        const std::string index =
+            r.measured && r.excess_switch >= 0 ? fmt::format("{}", r.excess_switch) : "n/a";
         Line(text,
-             "{:>9.4g} {:>5.2f} {:>11.4g} {:<8} {:<18} {:>10} {:>10} {:>10} {:>10} {:>9.3g}  {}",
-             r.k, r.zeta, r.b, ToString(r.model), widths, peak(r.peak), peak(r.peak_to_force),
-             peak(r.floor_to_force), peak(r.excess_to_force), r.F_tol, result);
+             "{:>9.4g} {:>5.2f} {:>11.4g} {:<8} {:<18} {:>10} {:>6} {:>10} {:>10} {:>10} {:>9.3g} "
+             " {}",
+             r.k, r.zeta, r.b, ToString(r.model), widths, peak(r.peak), index,
+             peak(r.excess_switch_peak), peak(r.floor_to_force), peak(r.excess_to_force), r.F_tol,
+             result);
       }
     }
     Line(text, "");
@@ -417,7 +425,12 @@ int RunVerify(const VerifyArgs& args, std::ostream& out, std::ostream& err) {
         j["dead_zones_s"] = std::move(w);
         j["peak_N"] = r.measured ? JsonNumber(r.peak) : ordered_json(nullptr);
         j["peak_to_force_N"] = r.measured ? JsonNumber(r.peak_to_force) : ordered_json(nullptr);
-        // The switch to force that rises most above its hold-ripple floor (core/switch_floor.h).
+        // The switch to force that rises most above its hold-ripple floor (core/switch_floor.h):
+        // its index, peak, floor and excess.
+        j["to_force_switch"] = r.measured && r.excess_switch >= 0 ? ordered_json(r.excess_switch)
+                                                                  : ordered_json(nullptr);
+        j["to_force_switch_peak_N"] =
+            r.measured ? JsonNumber(r.excess_switch_peak) : ordered_json(nullptr);
         j["floor_to_force_N"] = r.measured ? JsonNumber(r.floor_to_force) : ordered_json(nullptr);
         j["excess_to_force_N"] = r.measured ? JsonNumber(r.excess_to_force) : ordered_json(nullptr);
         j["F_tol_N"] = r.F_tol;

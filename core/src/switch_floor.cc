@@ -1,7 +1,9 @@
 #include "bumpless/core/switch_floor.h"
 
 #include <algorithm>
+#include <cmath>
 #include <cstddef>
+#include <numbers>
 #include <vector>
 
 #include "bumpless/core/hydraulics.h"
@@ -13,7 +15,12 @@ double HoldRippleFloor(const PlantParams& plant, double Ts, double y_sp, const S
   if (e.to != Mode::kForce) return 0.0;
   const double Kh = VelocityPressureGain(plant, y_sp) * plant.S;              // [N/m]
   const double a = std::max(0.0, e.peak_acceleration - e.acceleration_jump);  // [m/s^2]
-  return Kh * a * Ts * Ts / 16.0;
+  // x = w_h Ts / 4, w_h = sqrt(Kh / M): a hold shorter than half the hydraulic period has the
+  // floor M |a| tan^2(x); a longer one has none that a held command is known to reach.
+  const double x = 0.25 * std::sqrt(Kh / plant.M) * Ts;  // [rad]
+  if (!(x < 0.5 * std::numbers::pi)) return 0.0;
+  const double t = std::tan(x);
+  return plant.M * a * t * t;
 }
 
 double PhasePosition(const Scenario& s, const SimulationResult& r, int phase) {

@@ -86,6 +86,8 @@ std::vector<SimulationCheckRow> CheckAgainstSimulation(const SimulationCheckOpti
         if (row.measured) {
           row.peak = back->force_deviation;
           row.peak_to_force = to_force->force_deviation;
+          row.excess_switch = excess->index;
+          row.excess_switch_peak = excess->peak;
           row.floor_to_force = excess->floor;
           row.excess_to_force = excess->excess;
         }

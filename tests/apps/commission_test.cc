@@ -202,10 +202,9 @@ TEST_F(CommissionRunTest, TheFrictionLogPassesWithTheReinitialisedSwitchBack) {
     }
   }
   // Both directions judged (issue 14): the position-to-force switches, under the sampled-data
-  // force law (the default controller's since issue 14: the pipeline has nothing to turn on),
-  // add at most F_tol to their hold-ripple floor.
-  EXPECT_THAT(run.out,
-              ::testing::Not(HasSubstr("sampled-data force law: the continuous-time law leaves")));
+  // force law (the default controller's since issue 14: no continuous-time law to note), add at
+  // most F_tol to their hold-ripple floor.
+  EXPECT_THAT(run.out, ::testing::Not(HasSubstr("continuous-time force law, as the bench sets")));
   bool judged = false;
   for (const auto& c : json["sections"]["summary"]["tables"]["criteria"]) {
     if (c["criterion"].get<std::string>().starts_with("every position-to-force peak")) {

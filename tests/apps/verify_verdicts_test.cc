@@ -78,15 +78,17 @@ TEST(VerifyVerdictsTest, EveryVerdictOfVerifyMutationsIsPinned) {
       scaled + " | paper_tolerances | paper | holds",
       "kappa | holds",
       // The switches to force judged by their excess over the hold-ripple floor
-      // (core/switch_floor.h), under the default controller (the sampled-data force law and the
-      // bumpless force start, issue 14): excesses 0.497 and 0.113 N at k = 1000 N/m, 1.21 N at
-      // k = 1e4 N/m, zeta = 0.5 (amplitudes scaled 10x), 0.427 N at zeta = 2 (bumpless verify).
+      // (core/switch_floor.h, M |a| tan^2(w_h Ts / 4)), under the default controller (the
+      // sampled-data force law and the bumpless force start, issue 14): excesses 0.085 and
+      // -0.007 N at k = 1000 N/m, 0.642 N at k = 1e4 N/m, zeta = 0.5 (amplitudes scaled 10x),
+      // 0.237 N at zeta = 2 (bumpless verify). With the quadratic floor Kh |a| Ts^2 / 16, 12 %
+      // low on this bench, k = 1e4 N/m, zeta = 0.5 read 1.21 N, "exceeds F_tol".
       "simulation | 1000 | 0.50 | sampled | within",
       "simulation | 1000 | 0.50 | paper | within",
       "simulation | 1000 | 2.00 | sampled | within",
       "simulation | 1000 | 2.00 | paper | within",
-      "simulation | 1e+04 | 0.50 | sampled | exceeds F_tol",
-      "simulation | 1e+04 | 0.50 | paper | exceeds F_tol",
+      "simulation | 1e+04 | 0.50 | sampled | within",
+      "simulation | 1e+04 | 0.50 | paper | within",
       "simulation | 1e+04 | 2.00 | sampled | within",
       "simulation | 1e+04 | 2.00 | paper | within",
   };
@@ -100,7 +102,13 @@ TEST(VerifyVerdictsTest, EveryVerdictOfVerifyMutationsIsPinned) {
     const double floor = row["floor_to_force_N"].get<double>();
     const double excess = row["excess_to_force_N"].get<double>();
     EXPECT_GT(floor, 0.0) << row;
+    EXPECT_LE(excess, F_tol) << row;
     EXPECT_LE(excess, row["peak_to_force_N"].get<double>() - floor + 1e-12) << row;
+    // The row's peak, floor and excess are one switch's (the one with the largest excess).
+    const double peak = row["to_force_switch_peak_N"].get<double>();
+    EXPECT_EQ(peak - floor, excess) << row;
+    EXPECT_LE(peak, row["peak_to_force_N"].get<double>()) << row;
+    EXPECT_GE(row["to_force_switch"].get<int>(), 0) << row;
     EXPECT_EQ(row["within"].get<bool>(), row["peak_N"].get<double>() <= F_tol && excess <= F_tol)
         << row;
   }

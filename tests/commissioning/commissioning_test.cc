@@ -71,6 +71,35 @@ TEST(CommissioningTest, AFailingVerifierStopsThePipelineAtItsStep) {
   EXPECT_EQ(events[5].state, StepState::kFailed);
 }
 
+// A bench's explicit force law is kept (issue 14): [controller] sampled_force_law = false with a
+// static valve reaches the later steps as the bench set it (step 3's input here), and step 1
+// says what it costs; before, step 1 turned the sampled-data law on over it.
+TEST(CommissioningTest, ABenchsContinuousTimeForceLawIsKeptAndNoted) {
+  CommissioningOptions options;
+  options.bench = DefaultScenario();
+  options.bench.controller.force.sampled_force_law = false;
+  std::optional<bool> seen;
+  const Verifier recording = [&seen](const VerificationInput& in) -> VerificationReport {
+    seen = in.scenario.controller.force.sampled_force_law;
+    throw std::runtime_error("stop here");
+  };
+  const CommissionRun run = RunCommissioning(options, RigLog(), recording);
+  ASSERT_EQ(run.failed_step(), CommissionStep::kVerify) << run.message();
+  ASSERT_TRUE(seen.has_value());
+  EXPECT_FALSE(*seen);
+  EXPECT_FALSE(run.identified.controller.force.sampled_force_law);
+  EXPECT_THAT(run.force_law_reason, StartsWith("continuous-time force law, as the bench sets it "
+                                               "(controller.force.sampled_force_law = false"));
+  EXPECT_THAT(run.steps[0].message, HasSubstr(run.force_law_reason));
+  // The default bench (the sampled-data law): nothing to note.
+  options.bench.controller.force.sampled_force_law = true;
+  seen.reset();
+  const CommissionRun sampled = RunCommissioning(options, RigLog(), recording);
+  ASSERT_TRUE(seen.has_value());
+  EXPECT_TRUE(*seen);
+  EXPECT_TRUE(sampled.force_law_reason.empty()) << sampled.force_law_reason;
+}
+
 TEST(CommissioningTest, AStopRequestFailsTheStepRunningAndRunsNoOther) {
   CommissioningOptions options;
   options.bench = DefaultScenario();
@@ -497,6 +526,13 @@ TEST(SimulationCheckTest, VerifysGridSimulatesTheScenariosValve) {
   EXPECT_EQ(valved[0].peak_to_force, WorstSwitch(direct.switches, Mode::kForce)->force_deviation);
   EXPECT_EQ(valved[0].floor_to_force, excess->floor);
   EXPECT_EQ(valved[0].excess_to_force, excess->excess);
+  // One switch's peak, floor and excess (verify's row): the one with the largest excess.
+  EXPECT_EQ(valved[0].excess_switch, excess->index);
+  EXPECT_EQ(valved[0].excess_switch_peak, excess->peak);
+  EXPECT_EQ(valved[0].excess_switch_peak - valved[0].floor_to_force, valved[0].excess_to_force);
+  EXPECT_EQ(direct.switches.at(static_cast<std::size_t>(excess->index)).peak_force_deviation,
+            valved[0].excess_switch_peak);
+  EXPECT_LE(valved[0].excess_switch_peak, valved[0].peak_to_force);
   EXPECT_GT(valved[0].floor_to_force, 0.0);
   EXPECT_EQ(valved[0].within(),
             valved[0].peak <= valved[0].F_tol && excess->excess <= valved[0].F_tol);
@@ -567,6 +603,10 @@ TEST(IpoptVerificationTest, TheBoundsHoldOnTheBoxesAroundTheIdentifiedLoad) {
   // T_res (sampled at each force phase's position, paper), the peak gains, then the
   // simulation-check rows: per dead zone its switch back, per force phase its switch to force.
   ASSERT_EQ(r.rows.size(), 8u);
+  // The method says what is checked, both directions of the simulation check included.
+  EXPECT_THAT(r.method, HasSubstr("the realised switch-back peak of every dead zone"));
+  EXPECT_THAT(r.method, HasSubstr("every switch-to-force peak above its hold-ripple floor"));
+  EXPECT_THAT(r.rows[6].bound, HasSubstr("switch-to-force peak - hold-ripple floor"));
   EXPECT_THAT(r.rows[0].bound, HasSubstr("T_res closed form"));
   EXPECT_THAT(r.rows[0].bound, HasSubstr("dead zone 1 (y_sp = 0.05 m)"));
   EXPECT_THAT(r.rows[0].residual_model, HasSubstr("sampled"));

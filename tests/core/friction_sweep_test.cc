@@ -27,14 +27,16 @@
 // loses the compression flow of its velocity, Kh v Ts / 2: 20 to 60 N at 50 N of friction).
 // The sampled-data force law (controllers.h, ForceGains::sampled_force_law; column "to-F") predicts
 // the hold exactly (ZOH of the linearised period, the model's nonlinear period with friction) and
-// centres the ripple that no held command removes: within a hold F bulges from its chord by about
-// Kh a Ts^2 / 8 while the load accelerates at a (the piston's velocity changes linearly while the
-// valve's flow is held). What is left is that ripple, column "ripple" = Kh(y_sp) |a| Ts^2 / 16
-// per switch (switch_floor.h HoldRippleFloor; |a| the window's lower bound on the planned
-// acceleration): a held command cannot track the sine better between samples. Every case is
-// also held to the rule compare, tune, verify and commission apply: the switch's peak at most
-// F_tol above that floor (switch_floor.h WorstToForceExcess; measured: at most 0.366 N, at
-// k = 1e3 N/m, frictionless, b = 100 N s/m). The peak is within F_tol except at k = 1e3 N/m
+// centres the ripple that no held command removes: within a hold F leaves its chord while the
+// load accelerates at a (the piston's velocity changes while the valve's flow is held, and the
+// hydraulic mode, w_h Ts = 1.6 rad, rings within the hold). What is left is that ripple, column
+// "ripple" = M |a| tan^2(w_h(y_sp) Ts / 4) per switch (switch_floor.h HoldRippleFloor, the
+// held command's exact minimum; |a| the window's lower bound on the planned acceleration): a
+// held command cannot track the sine better between samples. Every case is also held to the
+// rule compare, tune, verify and commission apply: the switch's peak at most F_tol above that
+// floor (switch_floor.h WorstToForceExcess; measured: at most 0.031 N, at k = 1e3 N/m,
+// frictionless, b = 100 N s/m; 0.366 N with the quadratic floor Kh |a| Ts^2 / 16 before, 12 %
+// low). The peak is within F_tol except at k = 1e3 N/m
 // (the 2 Hz phase sits at the load's 2.07 Hz resonance, |a| up to 3.7 m/s^2: 3.3 N
 // frictionless) and one case at k = 1e4 N/m (5 N, b = 100 N s/m: 1.07 N). So the test asserts
 // F_tol where the ripple floor allows it, and everywhere at most kRippleShare times the ripple
@@ -59,9 +61,10 @@
 namespace bumpless {
 namespace {
 
-// The position-to-force peak against the hold's ripple floor Kh |a| Ts^2 / 16 [1] (see the
-// header; measured at most 1.24 with the floor of switch_floor.h).
-constexpr double kRippleShare = 1.25;
+// The position-to-force peak against the hold's ripple floor M |a| tan^2(w_h Ts / 4) [1] (see
+// the header; measured 0.93 to 1.10 with the floor of switch_floor.h, 1.24 at most with the
+// quadratic floor before).
+constexpr double kRippleShare = 1.15;
 
 struct Variant {
   bool sampled_law = true;  // ForceGains::sampled_force_law
@@ -87,8 +90,8 @@ Scenario SweepCase(double F, double k, double b, Variant variant = {}) {
 
 struct Worst {
   double back = 0.0, to_force = 0.0, jerk = 0.0;  // sub-step maxima [N], [N], [m/s^3]
-  // The largest to-force peak's share of its switch's ripple floor Kh(y_sp) |a|_max Ts^2 / 16,
-  // and that floor [1], [N] (see the header).
+  // The largest to-force peak's share of its switch's ripple floor (HoldRippleFloor), and that
+  // floor [1], [N] (see the header).
   double ripple_share = 0.0, ripple = 0.0;
   bool within_floor = true;  // every to-force peak <= max(F_tol, kRippleShare x its floor)
   bool floor_allows = true;  // every to-force switch's ripple floor <= F_tol / kRippleShare

@@ -5,11 +5,13 @@
 #include <algorithm>
 #include <cmath>
 #include <memory>
+#include <numbers>
 #include <stop_token>
 #include <vector>
 
 #include <gtest/gtest.h>
 
+#include "bumpless/core/hydraulics.h"
 #include "bumpless/core/integrator.h"
 #include "bumpless/core/policy_comparison.h"
 #include "bumpless/core/simulator.h"
@@ -180,29 +182,100 @@ TEST(PolicyComparisonTest, AStopRequestCancelsEveryRunAndClaimsNoPeak) {
   }
 }
 
-// The hold-ripple floor of a switch to force (switch_floor.h): Kh(y_sp) |a| Ts^2 / 16 with
-// Kh = beta S^2 (1/V1 + 1/V2) written out here from the chambers' volumes, |a| the expected
-// acceleration's lower bound; none for a switch back. 0.99 N per m/s^2 at y_sp = 50 mm on the
-// default bench (the figure its header quotes).
+// The hold-ripple floor of a switch to force (switch_floor.h): M |a| tan^2(w_h Ts / 4), w_h^2 =
+// Kh / M, Kh = beta S^2 (1/V1 + 1/V2) written out here from the chambers' volumes, |a| the
+// expected acceleration's lower bound; none for a switch back. 1.114 N per m/s^2 at y_sp = 50 mm
+// on the default bench (the figure its header quotes), 1.12 times Kh |a| Ts^2 / 16, its limit
+// for w_h Ts -> 0.
 TEST(SwitchFloorTest, TheFloorIsTheHoldRippleAtTheHeldPosition) {
   const PlantParams p = DefaultScenario().plant;
   const double Ts = 1e-3, y_sp = 0.05;
   const double V1 = p.V0 + p.S * y_sp, V2 = p.V0 - p.S * y_sp;
   const double Kh = p.beta * p.S * p.S * (1.0 / V1 + 1.0 / V2);  // [N/m]
+  const double x = 0.25 * std::sqrt(Kh / p.M) * Ts;              // w_h Ts / 4 [rad]
   SwitchEvent e;
   e.to = Mode::kForce;
   e.peak_acceleration = 2.0;
   e.acceleration_jump = 0.5;
-  EXPECT_NEAR(HoldRippleFloor(p, Ts, y_sp, e), Kh * 1.5 * Ts * Ts / 16.0, 1e-12);
-  EXPECT_NEAR(HoldRippleFloor(p, Ts, y_sp, e) / 1.5, 0.99, 0.005);
+  EXPECT_NEAR(HoldRippleFloor(p, Ts, y_sp, e), p.M * 1.5 * std::tan(x) * std::tan(x), 1e-12);
+  EXPECT_NEAR(HoldRippleFloor(p, Ts, y_sp, e) / 1.5, 1.114, 0.005);
+  EXPECT_NEAR(HoldRippleFloor(p, Ts, y_sp, e) / (Kh * 1.5 * Ts * Ts / 16.0), 1.12, 0.01);
   // An acceleration the switch itself causes raises the peak, not the floor.
   e.acceleration_jump = 2.5;
   EXPECT_EQ(HoldRippleFloor(p, Ts, y_sp, e), 0.0);
-  // Half the period, a quarter of the floor.
+  // A short period: the quadratic bulge's half, a quarter of it at half the period.
   e.acceleration_jump = 0.5;
-  EXPECT_NEAR(HoldRippleFloor(p, Ts / 2.0, y_sp, e), HoldRippleFloor(p, Ts, y_sp, e) / 4.0, 1e-12);
+  EXPECT_NEAR(HoldRippleFloor(p, 1e-5, y_sp, e), Kh * 1.5 * 1e-10 / 16.0, 1e-4 * Kh * 1.5e-10);
+  EXPECT_NEAR(HoldRippleFloor(p, 0.5e-5, y_sp, e), HoldRippleFloor(p, 1e-5, y_sp, e) / 4.0,
+              1e-4 * HoldRippleFloor(p, 1e-5, y_sp, e));
+  // A hold of half the hydraulic period or more has no floor.
+  EXPECT_EQ(HoldRippleFloor(p, 4.0 * std::numbers::pi / std::sqrt(Kh / p.M), y_sp, e), 0.0);
   e.to = Mode::kPosition;
   EXPECT_EQ(HoldRippleFloor(p, Ts, y_sp, e), 0.0);
+}
+
+// The floor against a direct measurement of the ripple of held commands (switch_floor.h): the
+// default bench's load driven at a constant a_ref (F_expected = L(y0, 0) + M a_ref held, the
+// load passing y0 = 50 mm half way), each hold's command chosen, from the state at its sample,
+// to minimise that hold's max |F - F_expected| over 100 RK4 sub-steps of the nonlinear plant
+// (golden section on u: max |affine| is convex). The holds settle at the floor: over the second
+// half, max |E| / floor is 1.000 to 1.001 at Ts = 1 ms (Kh |a| Ts^2 / 16 is 12 % low) and 0.988
+// to 1.000 at 2 ms (61 % low), the floor at the hold's own y.
+TEST(SwitchFloorTest, TheFloorIsTheSmallestRippleOfAHeldCommand) {
+  for (const double Ts : {1e-3, 2e-3}) {
+    PlantParams p = DefaultScenario().plant;
+    p.k = 1e-3;  // [N/m]: a free load, so that a_ref stays constant
+    p.b = 0.0;
+    const double a_ref = 4.0, y0 = 0.05;  // [m/s^2], [m]
+    const int holds = static_cast<int>(std::lround(0.2 / Ts)), n = 100;
+    const double F_exp = LoadForce(p, y0, 0.0) + p.M * a_ref;  // [N]
+    State x{};
+    x[kY] = y0;
+    x[kV] = -0.5 * a_ref * holds * Ts;
+    const double dp = F_exp / p.S;
+    x[kP1] = 0.5 * (p.pP + p.pT + dp);
+    x[kP2] = 0.5 * (p.pP + p.pT - dp);
+    const auto hold = [&](double u, State* end) {
+      const auto f = [&](const State& z) { return PlantDerivative<double, 4>(p, z, u); };
+      State z = x;
+      double m = 0.0;
+      for (int i = 0; i < n; ++i) {
+        z = Rk4Step(f, z, Ts / n);
+        m = std::max(m, std::abs(HydraulicForce(p, z) - F_exp));
+      }
+      if (end) *end = z;
+      return m;
+    };
+    double lo_share = 1e300, hi_share = 0.0, hi_quadratic = 0.0;
+    for (int k = 0; k < holds; ++k) {
+      double lo = -p.u_max, hi = p.u_max;
+      for (int it = 0; it < 80; ++it) {
+        const double u1 = lo + 0.382 * (hi - lo), u2 = lo + 0.618 * (hi - lo);
+        if (hold(u1, nullptr) < hold(u2, nullptr)) {
+          hi = u2;
+        } else {
+          lo = u1;
+        }
+      }
+      SwitchEvent e;
+      e.to = Mode::kForce;
+      e.peak_acceleration = a_ref;
+      const double floor = HoldRippleFloor(p, Ts, x[kY], e);
+      const double Kh = VelocityPressureGain(p, x[kY]) * p.S;
+      State end;
+      const double ripple = hold(0.5 * (lo + hi), &end);
+      if (2 * k >= holds) {
+        lo_share = std::min(lo_share, ripple / floor);
+        hi_share = std::max(hi_share, ripple / floor);
+        hi_quadratic = std::max(hi_quadratic, ripple / (Kh * a_ref * Ts * Ts / 16.0));
+      }
+      x = end;
+    }
+    EXPECT_GT(lo_share, 0.98) << "Ts " << Ts;
+    EXPECT_LT(hi_share, 1.005) << "Ts " << Ts;
+    // The quadratic bulge alone (the floor before): too low.
+    EXPECT_GT(hi_quadratic, 1.1) << "Ts " << Ts;
+  }
 }
 
 // PolicyRun::WithinTolerance judges a switch back by its peak and a switch to force by its
@@ -251,7 +324,9 @@ TEST(PolicyComparisonTest, TheExcessIsTheRunsLargestPeakAboveItsFloor) {
       const double f =
           HoldRippleFloor(s.plant, s.controller.Ts, y_sp.at(static_cast<std::size_t>(e.phase)), e);
       EXPECT_GT(f, 0.0) << r.name << ": the sine accelerates the load";
-      EXPECT_LT(f, e.peak_force_deviation) << r.name;
+      // The floor takes Kh at y_sp; the 1 Hz phase moves the load +-50 mm about it, where Kh is
+      // up to 9 % lower (switch_floor.h): its peak is 0.3 % below its floor (2.172 N, 2.179 N).
+      EXPECT_LT(0.99 * f, e.peak_force_deviation) << r.name;
       if (e.peak_force_deviation - f > excess) {
         excess = e.peak_force_deviation - f;
         floor = f;

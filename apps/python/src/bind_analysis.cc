@@ -43,9 +43,10 @@ void BindCompare(py::module_& m) {
       .def_readonly("switch_back", &PolicyRun::switch_back, "S2 -> S1 peaks (SwitchPeaks) or None")
       .def_readonly("switch_to_force", &PolicyRun::switch_to_force,
                     "S1 -> S2 peaks (SwitchPeaks) or None")
-      .def_readonly("switch_to_force_floor", &PolicyRun::switch_to_force_floor,
-                    "hold-ripple floor Kh(y_sp) |a| Ts^2 / 16 of the S1 -> S2 switch that rises "
-                    "most above it [N]; None when not completed")
+      .def_readonly(
+          "switch_to_force_floor", &PolicyRun::switch_to_force_floor,
+          "hold-ripple floor M |a| tan^2(w_h(y_sp) Ts / 4) of the S1 -> S2 switch that rises "
+          "most above it [N]; None when not completed")
       .def_readonly("switch_to_force_excess", &PolicyRun::switch_to_force_excess,
                     "the largest S1 -> S2 peak - floor [N], judged against F_tol; None when not "
                     "completed")

@@ -428,16 +428,17 @@ void RequireReinitialisationOverFriction(CommissionRun& run) {
       upper, s.plant.F_S, s.switching.F_tol);
 }
 
-/// The sampled-data force law for the position-to-force switches (see the header): with a
-/// static valve the continuous-time law's tracking of the program's sine, not the switch, sets
-/// their peaks. A bench that sets it keeps it.
-void RequireSampledForceLaw(CommissionRun& run) {
-  ControllerOptions& c = run.identified.controller;
+/// The bench's force law, as it set it (see the header): the sampled-data law is the default,
+/// so a bench with a static valve and the continuous-time law asked for it ([controller]
+/// sampled_force_law = false, or preset = "paper"). It is kept; the run says what it costs.
+void NoteContinuousForceLaw(CommissionRun& run) {
+  const ControllerOptions& c = run.identified.controller;
   if (c.force.sampled_force_law || run.identified.plant.valve != ValveModel::kStatic) return;
-  c.force.sampled_force_law = true;
   run.force_law_reason =
-      "sampled-data force law: the continuous-time law leaves e_F ~ -2.5 N per m/s^2 of load "
-      "acceleration in the force phases, which the position-to-force criterion judges";
+      "continuous-time force law, as the bench sets it (controller.force.sampled_force_law = "
+      "false, kept): it leaves e_F ~ -2.5 N per m/s^2 of load acceleration in the force phases, "
+      "which the position-to-force criterion judges; the sampled-data law (true, the default) "
+      "leaves only the hold ripple";
 }
 
 void Identify(CommissionRun& run, const id::Log& log, StepOutcome& outcome) {
@@ -456,7 +457,7 @@ void Identify(CommissionRun& run, const id::Log& log, StepOutcome& outcome) {
   run.identified.model.reset();  // the controllers now know the load
   RequireReinitialisationOverFriction(run);
   if (!run.reinitialise_reason.empty()) outcome.message += "; " + run.reinitialise_reason;
-  RequireSampledForceLaw(run);
+  NoteContinuousForceLaw(run);
   if (!run.force_law_reason.empty()) outcome.message += "; " + run.force_law_reason;
   run.valve = ValveOf(run.identified.plant, run.plan.free, &r);
   Validate(run.identified);
@@ -643,8 +644,8 @@ std::vector<CriterionResult> CheckSpecification(const CommissionRun& run) {
                        false,
                        false};
   CriterionResult to_force{
-      "every position-to-force peak |F - F_expected| <= F_tol above its hold-ripple floor Kh |a| "
-      "Ts^2 / 16 (value: the largest peak - floor)",
+      "every position-to-force peak |F - F_expected| <= F_tol above its hold-ripple floor M |a| "
+      "tan^2(w_h Ts / 4) (value: the largest peak - floor)",
       kNaN,
       run.program_scenario.switching.F_tol,
       "N",

@@ -150,8 +150,8 @@ VerificationReport SimulationCheck(const VerificationInput& input) {
             p);
   }
   for (int p = 0; p < phases; ++p) {
-    add_row(fmt::format("force phase {}: switch-to-force peak - hold-ripple floor Kh |a| Ts^2 / "
-                        "16 <= F_tol = {:.6g} N",
+    add_row(fmt::format("force phase {}: switch-to-force peak - hold-ripple floor M |a| "
+                        "tan^2(w_h Ts / 4) <= F_tol = {:.6g} N",
                         p + 1, F_tol),
             to_force, p);
   }
@@ -165,7 +165,9 @@ VerificationReport IpoptVerification(const VerificationInput& input) {
   report.method =
       "Ipopt verifier (optim/verifier.h): tries to break the corrected T_res bound and the peak "
       "gains kappa on boxes around the identified load (4 seeded starts each), then the "
-      "simulation check of every dead zone";
+      "simulation check: the realised switch-back peak of every dead zone, and every "
+      "switch-to-force peak above its hold-ripple floor, against F_tol, at the load stiffnesses "
+      "k_hat x verify_stiffness_factors";
   // An identified valve bandwidth: the boxes cover its 95 % interval (issue 17, deliver 5).
   const BenchBoxes boxes = BoxesAroundBench(input.scenario, input.stiffness_factors,
                                             IdentifiedValveBandwidth(input.identification));

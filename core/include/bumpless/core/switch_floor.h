@@ -16,20 +16,46 @@
 //     velocity): 1.91 and 5.02 N on commissioning.csv (20 N of friction), 2.40 and 3.29 N on
 //     rig.csv, and the same again later in each force phase (its max |F - F_d| 4.29 and 7.12 N);
 //   - the sampled-data law (ForceGains::sampled_force_law) predicts the hold and centres the
-//     ripple no held command removes: within a hold the piston's velocity changes by a Ts while
-//     the valve's flow is held, so F bulges from its chord by Kh a Ts^2 / 8, and the smallest
-//     max |E| a held command gives is half of it,
-//       F_floor = Kh(y_sp) |a| Ts^2 / 16,   Kh = beta S^2 (1/V1 + 1/V2)          [N]
-//     (0.99 N per m/s^2 at y_sp = 50 mm on the default bench; hydraulics.h
-//     VelocityPressureGain). Any controller held over Ts leaves it while the program
-//     accelerates the load; it is not the switch's.
+//     ripple no held command removes (below). Any controller held over Ts leaves it while the
+//     program accelerates the load; it is not the switch's.
+//
+// The ripple of a held command (issue 14, verify at k = 1e4 N/m). Within a hold the valve's
+// flow is held while the piston's velocity changes, so F leaves its chord. With E = F -
+// F_expected (F_expected = F_d + dF_d tau over the hold, metrics.h) and a_ref = (F_expected -
+// L(y, v)) / M the acceleration the expected force gives, the load accelerates at a = a_ref +
+// E / M and, the command held (dE/dt = c - Kh v - dF_d, c constant),
+//   E'' = -Kh a = -w_h^2 (E - E_eq),   w_h^2 = Kh / M,   E_eq = -M a_ref,
+//   Kh = beta S^2 (1/V1 + 1/V2) at y_sp (hydraulics.h VelocityPressureGain) [N/m],
+// a hydraulic oscillator (k, b and the change of a_ref over one hold neglected: k / Kh < 1e-3,
+// b Ts / M <= 0.17 acting on the integral of E, which the centred ripple makes ~0). So E(tau) =
+// E_eq + A cos(w_h (tau - tau_0)). A steady orbit has E(0) = E(Ts) (E is continuous at the
+// samples; only its slope jumps with the command), so tau_0 = Ts / 2 and over the hold
+// cos(.) runs over [cos theta, 1], theta = w_h Ts / 2 < pi. max |E| is smallest when that
+// range is centred on 0, E_eq + A (1 + cos theta) / 2 = 0, and is then
+//   F_floor = |E_eq| (1 - cos theta) / (1 + cos theta) = M |a_ref| tan^2(w_h Ts / 4)      [N]
+// (E(0) = E(Ts) = -E(Ts/2)). For w_h Ts -> 0 it is Kh |a| Ts^2 / 16, the quadratic bulge's half
+// (the floor used before: 12 % low on the default bench, w_h Ts = 1.64 rad at y_sp = 50 mm,
+// where the floor is 1.114 N per m/s^2; 61 % low at Ts = 2 ms). The same bound holds for holds
+// not at a steady orbit: any window of the cosine of length 2 theta has a relative range
+// >= (1 - cos theta) / (1 + cos theta). A hold of w_h Ts >= 2 pi has no floor here (0: the
+// peak is judged as it is). Measured directly (SwitchFloorTest.
+// TheFloorIsTheSmallestRippleOfAHeldCommand): held commands chosen hold by hold to minimise
+// that hold's max |E| over 100 RK4 sub-steps (the nonlinear plant, a load driven at a constant
+// a_ref) settle at 1.000 to 1.001 times M |a_ref| tan^2(w_h Ts / 4), 1.12 times Kh |a_ref| Ts^2 /
+// 16. The sampled-data law reaches it in steady tracking (the k = 1e4 N/m, zeta = 0.5 case of
+// verify, 2 Hz phase: E = +5.39 N at the samples, -5.01 N at mid-hold, a_ref = -4.66 m/s^2,
+// floor 5.19 N; the old floor 4.6 N).
 // So a position-to-force switch is judged by what it adds to that floor:
 //   excess = peak |F - F_expected| - F_floor <= F_tol,
 //   |a| = max(0, |a|_max - |a - a_expected|_max)
 // over the switch's window (metrics.h: sub-step maxima; F_expected the force reference,
-// planned before the switch). |a| is the expected acceleration's lower bound (|a_expected| >=
-// |a| - |a - a_expected| at every sub-step), so an acceleration the switch itself causes raises
-// its peak, not its floor. A switch back (S2 -> S1) has no floor: its peak is judged against
+// planned before the switch), F_floor = M |a| tan^2(w_h Ts / 4). |a| is the lower bound of
+// the expected acceleration a_ref (|a_expected| >= |a| - |a - a_expected| at every sub-step,
+// a_expected = a_ref in force mode), so an acceleration the switch itself causes raises its
+// peak, not its floor. w_h is taken at y_sp: a load that moves far from it in the force phase
+// sees a lower Kh where it accelerates most (k = 1e3 N/m, the default's 1 Hz phase, +-50 mm
+// about y_sp = 50 mm: Kh up to 9 % lower), and its peak can end below the floor (there 2.172 N
+// against 2.179 N, `bumpless compare`): a slightly negative excess. A switch back (S2 -> S1) has no floor: its peak is judged against
 // F_tol as it is. Measured (`bumpless commission --log data/logs/commissioning.csv`, and on
 // rig.csv): peaks 1.10 / 1.26 N and 1.38 / 1.93 N, the largest 0.15 N (commissioning.csv) and
 // 0.24 N (rig.csv) above its floor.
@@ -43,9 +69,9 @@
 
 namespace bumpless {
 
-/// F_floor [N] of the position-to-force switch `e` (see the header): Kh(y_sp) max(0,
-/// e.peak_acceleration - e.acceleration_jump) Ts^2 / 16 for the plant `plant` held at y_sp [m]
-/// by a controller of period Ts [s]. 0 for a switch back (e.to == Mode::kPosition): that
+/// F_floor [N] of the position-to-force switch `e` (see the header): M max(0,
+/// e.peak_acceleration - e.acceleration_jump) tan^2(w_h Ts / 4), w_h = sqrt(Kh(y_sp) / M), for
+/// the plant `plant` held at y_sp [m] by a controller of period Ts [s]; 0 when w_h Ts >= 2 pi. 0 for a switch back (e.to == Mode::kPosition): that
 /// direction has no floor.
 double HoldRippleFloor(const PlantParams& plant, double Ts, double y_sp, const SwitchEvent& e);
 

@@ -10,7 +10,10 @@
 // the motion stays the scenario's (the default program's 50 N at 1000 N/m is 5 cm). The peak is
 // the largest SwitchEvent::peak_force_deviation [N] over the S2 -> S1 switches, judged against
 // F_tol as it is; the S1 -> S2 switches are judged by their excess over the hold-ripple floor
-// (bumpless/core/switch_floor.h: WorstToForceExcess), as compare and commission judge them.
+// (bumpless/core/switch_floor.h: WorstToForceExcess), as compare and commission judge them. A
+// row gives the switch to force with the largest excess (its index, peak, floor and excess,
+// one switch's) and, apart, the largest switch-to-force peak of the run, which may belong to
+// another switch.
 //
 // Units: k [N/m], b [N s/m], peaks and F_tol [N], widths [s].
 #pragma once
@@ -36,15 +39,19 @@ struct SimulationCheckRow {
   ResidualModelKind model = ResidualModelKind::kSampled;
   double amplitude_scale = 1.0;  // k / k_scenario [1]
   SimulationStatus status = SimulationStatus::kCompleted;
-  std::string message;           // the simulation's
-  std::vector<double> widths;    // dead-zone widths, one per force phase [s]
-  bool all_feasible = true;      // every dead zone had a finite analytic width
-  bool measured = false;         // the run completed and saw every switch's window
-  double peak = 0.0;             // max switch-back (S2 -> S1) |F - F_expected| [N]
-  double peak_to_force = 0.0;    // max S1 -> S2 |F - F_expected| [N]
-  double floor_to_force = 0.0;   // F_floor of the S1 -> S2 switch with the largest excess [N]
-  double excess_to_force = 0.0;  // max over S1 -> S2 of peak - F_floor [N]
-  double F_tol = 0.0;            // admissible switch-back peak and S1 -> S2 excess [N]
+  std::string message;         // the simulation's
+  std::vector<double> widths;  // dead-zone widths, one per force phase [s]
+  bool all_feasible = true;    // every dead zone had a finite analytic width
+  bool measured = false;       // the run completed and saw every switch's window
+  double peak = 0.0;           // max switch-back (S2 -> S1) |F - F_expected| [N]
+  double peak_to_force = 0.0;  // max S1 -> S2 |F - F_expected| over the run [N]
+  // The S1 -> S2 switch with the largest excess peak - F_floor (WorstToForceExcess); the three
+  // values below are that one switch's, so they belong together (peak - floor = excess).
+  int excess_switch = -1;           // its SwitchEvent::index (-1: none)
+  double excess_switch_peak = 0.0;  // its peak |F - F_expected| [N]
+  double floor_to_force = 0.0;      // its F_floor [N]
+  double excess_to_force = 0.0;     // its peak - F_floor, the largest over S1 -> S2 [N]
+  double F_tol = 0.0;               // admissible switch-back peak and S1 -> S2 excess [N]
   bool within() const {
     return status == SimulationStatus::kCompleted && measured && peak <= F_tol &&
            excess_to_force <= F_tol;

@@ -29,13 +29,17 @@
 // (CommissionRun::reinitialise_reason, the identify step's message). A bench that sets it
 // keeps it.
 // Position-to-force switches (issue 14, "both directions judged"): under the sampled-data law
-// (ForceGains::sampled_force_law) their peak is the hold ripple F_floor = Kh(y_sp) |a| Ts^2 / 16
-// no held command removes while the program's sine accelerates the load, not a bump of the
-// switch (derived and measured in bumpless/core/switch_floor.h, where compare, verify and tune
-// take it from too). So with a static valve step 1 turns on the sampled-data force law for every
-// later step (CommissionRun::force_law_reason; with spool dynamics the valve-aware law applies
-// instead), and the specification judges each position-to-force switch by what it adds to that
-// floor, peak |F - F_expected| - F_floor <= F_tol (PositionToForceFloor, WorstToForceExcess).
+// (ForceGains::sampled_force_law, the default) their peak is the hold ripple F_floor =
+// M |a| tan^2(w_h(y_sp) Ts / 4) no held command removes while the program's sine accelerates
+// the load, not a bump of the switch (derived and measured in bumpless/core/switch_floor.h,
+// where compare, verify and tune take it from too), and the specification judges each
+// position-to-force switch by what it adds to that floor, peak |F - F_expected| - F_floor <=
+// F_tol (PositionToForceFloor, WorstToForceExcess). The pipeline runs the force law the bench
+// sets: a bench that asks for the continuous-time law with a static valve ([controller]
+// sampled_force_law = false, or preset = "paper") keeps it, and step 1's message says what it
+// costs (CommissionRun::force_law_reason: e_F ~ -2.5 N per m/s^2 of load acceleration, which
+// the criterion then judges). Before the sampled-data law was the default, step 1 turned it on
+// over such a bench; an explicit setting now wins.
 //   5. compare    ComparePolicies on the identified bench (naive, hysteresis, fixed,
 //                 analytic-paper, analytic, and the widths of step 2 as "tuned": TunedWidths)
 // Each step feeds the next. A step that fails (an unusable estimate, an infeasible tuning, a
@@ -231,8 +235,9 @@ struct CommissionRun {
   /// Not empty: the pipeline turned on identified.switching.reinitialise, and why (the
   /// identified static friction can exceed F_tol; see the header).
   std::string reinitialise_reason;
-  /// Not empty: the pipeline turned on identified.controller.force.sampled_force_law, and why
-  /// (the position-to-force switches; see the header).
+  /// Not empty: the bench runs the continuous-time force law with a static valve
+  /// (identified.controller.force.sampled_force_law = false, as the bench set it and kept), and
+  /// what that costs the position-to-force switches (see the header).
   std::string force_law_reason;
   CommissionValve valve;  // the valve of `identified`: assumed from the bench or identified
   optim::TuneOptions tune_options;
@@ -284,8 +289,8 @@ struct CriterionResult {
 };
 
 /// The hold-ripple floor F_floor [N] of a position-to-force switch `e` of `run.program`
-/// (HoldRippleFloor, bumpless/core/switch_floor.h): Kh(y_sp) max(0, |a|_max - |a -
-/// a_expected|_max) Ts^2 / 16 on the simulated plant at the phase's y_sp (PhasePosition: the
+/// (HoldRippleFloor, bumpless/core/switch_floor.h): M max(0, |a|_max - |a - a_expected|_max)
+/// tan^2(w_h(y_sp) Ts / 4) on the simulated plant at the phase's y_sp (PhasePosition: the
 /// held position, its dead zone's y_sp); 0 without a simulated program.
 double PositionToForceFloor(const CommissionRun& run, const SwitchEvent& e);
 

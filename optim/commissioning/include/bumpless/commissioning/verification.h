@@ -61,7 +61,7 @@ inline constexpr const char* kSimulationCheckMethod =
 /// The closed-loop check: the program is simulated at each stiffness k = factor k_hat (plant
 /// and model; the plant with the scenario's servo-valve, spool dynamics included, issue 17).
 /// Rows: one per dead zone (its switch back, judged by its peak), then one per force phase (its
-/// switch to force, judged by its peak above its hold-ripple floor Kh |a| Ts^2 / 16,
+/// switch to force, judged by its peak above its hold-ripple floor M |a| tan^2(w_h Ts / 4),
 /// bumpless/core/switch_floor.h, as compare, tune, verify and the specification judge it;
 /// issue 14). Each row gives margin = F_tol - the largest judged value [N] over the cases, the
 /// worst case's k (and valve, when it has spool dynamics), and how many runs completed.
@@ -73,7 +73,8 @@ VerificationReport SimulationCheck(const VerificationInput& input);
 /// (BoxesAroundBench, boxes.h; with an identified valve bandwidth, over its 95 % interval:
 /// IdentifiedValveBandwidth): the corrected T_res bound with the sampled residual model at every
 /// force phase's position and the paper model (one row per box; its bound names the dead zones
-/// it covers, DescribePhases), the peak gains kappa; then the rows of SimulationCheck.
+/// it covers, DescribePhases), the peak gains kappa; then the rows of SimulationCheck (the
+/// switch backs and the switches to force; its report's method, which the label repeats).
 VerificationReport IpoptVerification(const VerificationInput& input);
 
 /// The verifier RunCommissioning uses by default: IpoptVerification.
