@@ -21,6 +21,7 @@ bumpless_add_module(bumpless_core core
     src/program.cc
     src/residual.cc
     src/sampled_model.cc
+    src/model_margin.cc
     src/simulator.cc
     src/supervisor.cc
     src/thread_pool.cc

@@ -403,6 +403,33 @@ ReportSection VerificationSection(const CommissionRun& run) {
                          Text(r.worst_case), Int(r.starts), Int(r.converged)});
   }
   s.tables.push_back(std::move(rows));
+  ReportTable margins{"model_margins",
+                      "Force loop's margin against model error (bumpless/core/model_margin.h): "
+                      "the true/identified ratios over which the force law stays stable and "
+                      "unsaturated along the program's force cycles, against the parameter's 95 % "
+                      "interval over its estimate",
+                      {{"parameter", "parameter"},
+                       {"estimate", "estimate"},
+                       {"interval_lower", "interval low / estimate"},
+                       {"interval_upper", "interval high / estimate"},
+                       {"margin_lower", "margin low"},
+                       {"margin_upper", "margin high"},
+                       {"limit_below", "limit below"},
+                       {"limit_above", "limit above"},
+                       {"share_used", "share used"},
+                       {"covered", "covered"}},
+                      {}};
+  for (const CommissionMargin& m : run.model_margins) {
+    const auto limit = [](bool open, CycleLimit l) {
+      return Text(open ? std::string("none in the scan") : std::string(ToString(l)));
+    };
+    margins.rows.push_back({Text(m.margin.parameter), Num(m.estimate), Num(m.interval_lower),
+                            Num(m.interval_upper), Num(m.margin.lower), Num(m.margin.upper),
+                            limit(m.margin.lower_open, m.margin.lower_limit),
+                            limit(m.margin.upper_open, m.margin.upper_limit), Num(m.used),
+                            Text(m.covered ? "yes" : "NO")});
+  }
+  s.tables.push_back(std::move(margins));
   return s;
 }
 

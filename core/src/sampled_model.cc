@@ -125,6 +125,7 @@ void AnalyseLoopN(const PlantParams& plant, double Ts, SampledLoopModel& out) {
   const Eigen::Matrix<double, N, 1> Bd = exp_aug.template topRightCorner<N, 1>();
   const Eigen::Matrix<double, N, N> Phi = Ad + Bd * K;
   out.Phi = Phi;
+  out.Bd = Bd;
 
   // z = P x = (y, v, F, valve states, Sigma).
   const double S = plant.S;

@@ -91,6 +91,29 @@ void ExpectEachMissedLimitFails(const CommissionRun& good) {
   EXPECT_FALSE(to_force.ok());
   EXPECT_THAT(to_force.message(), HasSubstr("specification not met: every position-to-force"));
 
+  // The force loop's model-error margin (issue 14): step 3 judged every free b and k against
+  // its 95 % interval; an interval that reaches past the margin's upper end (where the force
+  // loop saturates its valve or goes unstable along the program's cycle) fails, never PASS.
+  const CriterionResult& margin = Criterion(CheckSpecification(good), "model-error margin");
+  EXPECT_TRUE(margin.evaluated);
+  EXPECT_TRUE(margin.pass);
+  EXPECT_LT(margin.value, 1.0);
+  ASSERT_FALSE(good.model_margins.empty());
+  for (const CommissionMargin& m : good.model_margins) {
+    EXPECT_TRUE(m.margin.nominal_passes) << m.margin.parameter;
+    EXPECT_TRUE(m.covered) << m.margin.parameter << ": " << m.margin.message;
+    EXPECT_GT(m.margin.upper, m.interval_upper) << m.margin.parameter;
+  }
+  CommissionRun unsafe = good;
+  CommissionMargin& first = unsafe.model_margins.front();
+  first =
+      JudgeMargin(first.margin, first.estimate, first.interval_lower, 1.05 * first.margin.upper);
+  EXPECT_FALSE(first.covered);
+  EXPECT_GT(first.used, 1.0);
+  EXPECT_FALSE(Criterion(CheckSpecification(unsafe), "model-error margin").pass);
+  EXPECT_FALSE(unsafe.ok());
+  EXPECT_THAT(unsafe.message(), HasSubstr("model-error margin"));
+
   // A program that did not run: its criteria are not evaluated, and the run is not ok.
   CommissionRun not_run = good;
   not_run.program.reset();
@@ -159,7 +182,7 @@ TEST(CommissioningPipelineTest, TheDefaultLogIsCommissionedAndEachMissedLimitFai
   EXPECT_EQ(run.program_scenario.switching.policy, SwitchPolicy::kAnalytic);
   EXPECT_EQ(run.program_scenario.plant.k, run.identified.plant.k);
   const std::vector<CriterionResult> spec = CheckSpecification(run);
-  ASSERT_EQ(spec.size(), 5u);
+  ASSERT_EQ(spec.size(), 6u);  // the model-error margin (issue 14) the sixth
   for (const CriterionResult& c : spec) {
     EXPECT_TRUE(c.evaluated) << c.criterion;
     EXPECT_TRUE(c.pass) << c.criterion << ": " << c.value << " " << c.unit;

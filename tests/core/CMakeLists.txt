@@ -81,3 +81,8 @@ bumpless_add_test(switch_trace_test
 bumpless_add_test(sampled_law_friction_test
   SOURCES sampled_law_friction_test.cc
   LIBRARIES bumpless::core)
+
+# Issue 14: the force loop's margin against model error, against the simulated repro.
+bumpless_add_test(model_margin_test
+  SOURCES model_margin_test.cc
+  LIBRARIES bumpless::core)

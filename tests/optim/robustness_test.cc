@@ -20,6 +20,7 @@
 #include <gtest/gtest.h>
 
 #include "bumpless/core/metrics.h"
+#include "bumpless/core/model_margin.h"
 #include "bumpless/core/plant_fields.h"
 #include "bumpless/core/switch_floor.h"
 #include "bumpless/core/validation.h"
@@ -440,6 +441,35 @@ TEST(RobustnessTest, TheControlDelayIsDrawnPerSampleFromItsOwnStream) {
     o.delay_probability = q;
     EXPECT_EQ(ErrorPath(o), "robustness.delay_probability") << q;
   }
+}
+
+TEST(RobustnessTest, ASampleWhoseForceLoopIsLostCountsAsABumpNotABumplessSwitch) {
+  // Issue 14: under the sampled-data force law the short program's loop is lost near b = 2
+  // b_model (bumpless/core/model_margin.h: the cycle reaches the stroke's end, where the force
+  // loop is unstable at 1 kHz). Such a sample leaves the physical domain before its switch back:
+  // the switch is unknown and counts as an exceedance, never as a bumpless switch.
+  RobustnessOptions o = testing::ShortStudy(2);
+  ASSERT_TRUE(o.scenario.controller.force.sampled_force_law);
+  o.scenario.switching.policy = SwitchPolicy::kSupplied;
+  o.scenario.switching.supplied_widths = {2.0};
+  o.box = {{"k", 997.83, 997.83}, {"b", 197.6, 197.7}, {"M", 5.9127, 5.9127}};
+  const RobustnessResult r = StudyRobustness(o);
+  ASSERT_EQ(r.runs.size(), 2u);
+  for (const RobustnessSample& s : r.runs) {
+    EXPECT_EQ(s.status, SimulationStatus::kLeftPhysicalDomain);
+    EXPECT_TRUE(std::isnan(s.peaks.at(1)));
+  }
+  EXPECT_EQ(r.failed_runs, 2u);
+  const SwitchRobustness& back = r.switches.at(1);
+  EXPECT_EQ(back.id.to, Mode::kPosition);
+  EXPECT_EQ(back.exceedances, 2u);
+  EXPECT_EQ(back.unknown, 2u);
+  EXPECT_EQ(back.interval.hi, 1.0);
+  // The margin had said so before any run: b / b_model = 1.977 lies beyond its upper end.
+  ModelMarginOptions margin;
+  margin.cycles = ProgramForceCycles(o.scenario.program);
+  const ModelMargin m = ForceLoopModelMargin(o.scenario.plant, o.scenario.controller, margin);
+  EXPECT_LT(m.upper, 197.6 / o.scenario.plant.b);
 }
 
 TEST(RobustnessTest, AStopRequestEndsTheStudyAndTheSearchCancelled) {

@@ -22,6 +22,7 @@ namespace {
 namespace id = identification;
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+constexpr double kInf = std::numeric_limits<double>::infinity();
 
 /// Typical step durations [s] on 2 loaded cores with a 15 s log of the default program
 /// (measured: 2, 0.1 / 7, 1.2, 0.4, 2.1 s), shown by a progress display.
@@ -499,6 +500,28 @@ void StudyRobustnessAfterTune(CommissionRun& run, StepOutcome& outcome) {
   outcome.message += "; robustness: " + run.robustness->message;
 }
 
+/// The force loop's model-error margins (CommissionMargin): for every free parameter among b, k
+/// and M, the commissioned scenario's force law with the identified plant as its model, along
+/// the program's force cycles, against the parameter's 95 % interval (robust where computed).
+std::vector<CommissionMargin> ModelMargins(const CommissionRun& run, const Scenario& s) {
+  std::vector<CommissionMargin> out;
+  const std::vector<ForceCycle> cycles = ProgramForceCycles(s.program);
+  if (cycles.empty()) return out;
+  for (const id::ParameterEstimate& p : run.identification->parameters) {
+    if (!p.free || (p.name != "b" && p.name != "k" && p.name != "M")) continue;
+    if (!(p.value > 0.0)) continue;
+    ModelMarginOptions o;
+    o.cycles = cycles;
+    o.parameter = p.name;
+    const double lower = p.has_robust() ? p.robust_ci_lower : p.ci_lower;
+    const double upper = p.has_robust() ? p.robust_ci_upper : p.ci_upper;
+    CommissionMargin m = JudgeMargin(ForceLoopModelMargin(s.plant, s.controller, o), p.value,
+                                     lower / p.value, upper / p.value);
+    out.push_back(std::move(m));
+  }
+  return out;
+}
+
 void Verify(CommissionRun& run, StepOutcome& outcome, const Verifier& verifier) {
   VerificationInput input;
   input.scenario = Commissioned(run);
@@ -516,6 +539,11 @@ void Verify(CommissionRun& run, StepOutcome& outcome, const Verifier& verifier) 
   }
   outcome.message = fmt::format("{} bounds: {} hold, {} falsified, {} inconclusive",
                                 run.verification->rows.size(), holds, falsified, inconclusive);
+  run.model_margins = ModelMargins(run, input.scenario);
+  for (const CommissionMargin& m : run.model_margins) {
+    outcome.message += fmt::format("; margin {}{}", m.margin.message,
+                                   m.covered ? "" : ", does not cover the identified interval");
+  }
 }
 
 void SimulateProgram(CommissionRun& run, StepOutcome& outcome) {
@@ -626,6 +654,26 @@ CommissionRun RunCommissioning(const CommissioningOptions& options, const id::Lo
 // ---------------------------------------------------------------------------------------------
 // Specification.
 
+CommissionMargin JudgeMargin(const ModelMargin& margin, double estimate, double interval_lower,
+                             double interval_upper) {
+  CommissionMargin m;
+  m.margin = margin;
+  m.estimate = estimate;
+  m.interval_lower = interval_lower;
+  m.interval_upper = interval_upper;
+  m.covered = MarginCovers(margin, interval_lower, interval_upper);
+  if (!margin.nominal_passes || !(interval_lower > 0.0)) {
+    m.used = kInf;
+    return m;
+  }
+  const double up =
+      margin.upper > 1.0 ? std::log(std::max(interval_upper, 1.0)) / std::log(margin.upper) : kInf;
+  const double down =
+      margin.lower < 1.0 ? std::log(std::min(interval_lower, 1.0)) / std::log(margin.lower) : kInf;
+  m.used = std::max(up, down);
+  return m;
+}
+
 double PositionToForceFloor(const CommissionRun& run, const SwitchEvent& e) {
   if (!run.program) return 0.0;
   const Scenario& s = run.program_scenario;
@@ -718,6 +766,27 @@ std::vector<CriterionResult> CheckSpecification(const CommissionRun& run) {
     bounds.pass = falsified == 0;
   }
   out.push_back(bounds);
+
+  // The force loop's model-error margins (step 3): the largest share of a margin an identified
+  // interval uses, <= 1.
+  CriterionResult margin{
+      "force loop's model-error margin covers the 95 % interval of every free b, k, M (value: "
+      "the largest share of a margin used, log ratio)",
+      kNaN,
+      1.0,
+      "1",
+      false,
+      false};
+  if (run.verification) {
+    margin.evaluated = true;
+    margin.value = 0.0;
+    margin.pass = true;
+    for (const CommissionMargin& m : run.model_margins) {
+      margin.value = std::max(margin.value, m.used);
+      margin.pass = margin.pass && m.covered;
+    }
+  }
+  out.push_back(margin);
   return out;
 }
 

@@ -68,6 +68,12 @@
 // The same construction gives the sampled position loop (y_d = y_sp held, v_d = a_d = j_d = 0):
 // AnalyseSampledLoop with SampledLoop::kPosition. This is the one sampled-loop analysis of the
 // toolkit; the tuner's stability constraint is its spectral radius.
+//
+// Model error (issue 14). With plant != model the loop at rest stays stable well beyond the
+// damping error at which a force program loses it: along the force cycle the loop turns the
+// error into e_F ~ c (b - b_model) v, the excursion grows, the valve saturates and the cycle
+// reaches the stroke's end, where the hydraulic mode is unstable at 1 kHz. model_margin.h
+// derives and measures this and gives the margin along the cycle (Bd, below, is its input).
 #pragma once
 
 #include <complex>
@@ -124,6 +130,7 @@ struct SampledLoopModel {
   PlantLinearisation plant_jacobian;                  // J, Bu at x_op
   Eigen::RowVector4d K = Eigen::RowVector4d::Zero();  // du/dx of the law at x_op (measured x)
   SampledMatrix Phi;                // Ad + Bd K, N x N, in (y, v, p1, p2[, valve])
+  SampledVector Bd;                 // the held command's effect over a period, N [SI per V]
   SampledMatrix Phi_r;              // reduced (y, v, F[, valve]) transition, N - 1 square
   SampledComplexVector poles_z;     // discrete poles of Phi_r, slowest (smallest |s|) first [1]
   SampledComplexVector poles_s;     // log(z_i) / Ts, same order [1/s]

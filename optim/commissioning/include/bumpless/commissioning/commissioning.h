@@ -52,6 +52,9 @@
 //   max |y - y_d| over the position phases <= position_max_error      (default 0.5 mm)
 //   RMS of F - F_d of every force phase    <= force_rms_error         (default 5 N)
 //   no bound falsified by the verification step
+//   the force loop's model-error margin covers the 95 % interval of every free parameter among
+//   b, k, M (CommissionMargin, step 3): an identified interval that reaches a ratio where the
+//   force loop saturates its valve or goes unstable along the program's force cycle fails
 //
 // Inputs are values: a Scenario (the bench), an identification Log already read, settings.
 // The library reads no file, writes none, prints nothing; the `bumpless commission` command
@@ -73,6 +76,7 @@
 
 #include "bumpless/commissioning/settings.h"
 #include "bumpless/commissioning/verification.h"
+#include "bumpless/core/model_margin.h"
 #include "bumpless/core/policy_comparison.h"
 #include "bumpless/core/simulator.h"
 #include "bumpless/identification/estimation.h"
@@ -221,6 +225,27 @@ struct CommissionRobustness {
 std::optional<optim::ParameterGaussian> IdentifiedGaussian(
     const identification::IdentificationResult& r, const identification::IdentifyPlan& plan);
 
+/// The force loop's margin against model error for one identified load parameter (issue 14; see
+/// bumpless/core/model_margin.h): the range of true/identified ratios over which the commissioned
+/// force law stays stable and unsaturated along the program's force cycles, judged against the
+/// parameter's 95 % interval (robust where computed) as a ratio to its estimate. Computed in
+/// step 3 for every free parameter among b, k and M.
+struct CommissionMargin {
+  ModelMargin margin;
+  double estimate = 0.0;        // the identified value [unit of the parameter]
+  double interval_lower = 0.0;  // the 95 % interval's ends over the estimate [1]
+  double interval_upper = 0.0;  // [1]
+  bool covered = false;         // the interval lies inside the margin (MarginCovers)
+  /// The share of the margin the interval uses, max(log(upper) / log(margin.upper),
+  /// log(lower) / log(margin.lower)) [1]: <= 1 when covered; +inf when the model fails itself.
+  double used = 0.0;
+};
+
+/// The margin judged against an interval [interval_lower, interval_upper] of true/identified
+/// ratios of the parameter whose estimate is `estimate`.
+CommissionMargin JudgeMargin(const ModelMargin& margin, double estimate, double interval_lower,
+                             double interval_upper);
+
 struct CommissionRun;
 /// The study of CommissionRobustness on a run whose step 2 is done (run.robustness not yet set:
 /// the study runs the commissioned policy). @throws FieldError (the study's Validate).
@@ -246,7 +271,8 @@ struct CommissionRun {
   ControllerOptions gains_before;
   ControllerOptions gains_after;
   std::optional<VerificationReport> verification;
-  Scenario program_scenario;  // as simulated in step 4
+  std::vector<CommissionMargin> model_margins;  // step 3: per free parameter among b, k, M
+  Scenario program_scenario;                    // as simulated in step 4
   std::optional<SimulationResult> program;
   std::optional<std::vector<PolicyRun>> policies;
   std::optional<CommissionRobustness> robustness;  // settings.robust_target > 0, step 4 done

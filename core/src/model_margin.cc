@@ -1,0 +1,286 @@
+#include "bumpless/core/model_margin.h"
+
+#include <algorithm>
+#include <cmath>
+#include <complex>
+#include <numbers>
+#include <sstream>
+#include <variant>
+
+#include <Eigen/LU>
+
+#include "bumpless/core/sampled_model.h"
+#include "bumpless/core/validation.h"
+
+namespace bumpless {
+namespace {
+
+using ComplexMatrix = Eigen::Matrix<std::complex<double>, Eigen::Dynamic, Eigen::Dynamic, 0, 6, 6>;
+using ComplexVector = Eigen::Matrix<std::complex<double>, Eigen::Dynamic, 1, 0, 6, 1>;
+
+constexpr int kScanSteps = 64;  // geometric steps from 1 to max_ratio (and to 1 / max_ratio)
+
+// The law's unsaturated output at x for the reference r [V].
+double LawOutput(const PlantParams& model, const ControllerOptions& c, const State& x,
+                 const ForceReference& r) {
+  return InvertValve(model, x, ForceLawNumerator(model, c, x, r));
+}
+
+// The steady response of the loop at rest at `rest` to the reference sine of angular frequency
+// w [rad/s], per newton of amplitude (see the header).
+struct Response {
+  std::complex<double> y;  // [m/N]
+  std::complex<double> F;  // [N/N]
+  std::complex<double> u;  // [V/N]
+};
+
+Response SteadyResponse(const PlantParams& plant, const PlantParams& model,
+                        const ControllerOptions& controller, const SampledLoopModel& rest,
+                        double w) {
+  // The reference gain g = du/dF_d + i w du/d(dF_d) (the laws are linear in the reference; the
+  // increments keep num >= 0, the branch K was taken on).
+  const ForceReference r0{rest.F0, 0.0};
+  const double u0 = LawOutput(model, controller, rest.x_op, r0);
+  const double g_F = LawOutput(model, controller, rest.x_op, {rest.F0 + 1.0, 0.0}) - u0;  // [V/N]
+  const double g_dF = LawOutput(model, controller, rest.x_op, {rest.F0, 1.0}) - u0;       // [V s/N]
+  const std::complex<double> g(g_F, w * g_dF);
+
+  // Reduced coordinates (y, v, F, valve states; the sum mode last), as in sampled_model.cc.
+  const int N = rest.plant_states, R = N - 1;
+  SampledMatrix P = SampledMatrix::Zero(N, N), P_inv = SampledMatrix::Zero(N, N);
+  const double S = plant.S;
+  P(0, 0) = P(1, 1) = P_inv(0, 0) = P_inv(1, 1) = 1.0;
+  P(2, 2) = S;
+  P(2, 3) = -S;
+  P(N - 1, 2) = P(N - 1, 3) = 1.0;
+  P_inv(2, 2) = 0.5 / S;
+  P_inv(2, N - 1) = 0.5;
+  P_inv(3, 2) = -0.5 / S;
+  P_inv(3, N - 1) = 0.5;
+  for (int j = 0; j < N - 4; ++j) P(3 + j, 4 + j) = P_inv(4 + j, 3 + j) = 1.0;
+  SampledVector K = SampledVector::Zero(N);
+  K.head<4>() = rest.K.transpose();
+  const SampledVector Bz = P * rest.Bd;
+  const Eigen::Matrix<double, 1, Eigen::Dynamic, Eigen::RowMajor, 1, 6> Kz = K.transpose() * P_inv;
+  const std::complex<double> z = std::exp(std::complex<double>(0.0, w * controller.Ts));
+  ComplexMatrix A = -rest.Phi_r.cast<std::complex<double>>();
+  A.diagonal().array() += z;
+  const ComplexVector X = A.partialPivLu().solve(Bz.head(R).cast<std::complex<double>>() * g);
+  Response out{X[0], X[2], g};
+  for (int i = 0; i < R; ++i) out.u += Kz[i] * X[i];
+  return out;
+}
+
+CyclePrediction PredictCycle(const PlantParams& plant, const PlantParams& model,
+                             const ControllerOptions& controller, const ForceCycle& cycle,
+                             const ModelMarginOptions& options) {
+  CyclePrediction out;
+  const SampledLoopModel rest =
+      AnalyseSampledLoop(plant, model, controller, cycle.y_sp, SampledLoop::kForce);
+  out.rest_radius = rest.spectral_radius;
+  out.band_radius = rest.spectral_radius;
+  out.worst_position = cycle.y_sp;
+  if (!rest.stable) {
+    out.limit = CycleLimit::kUnstableAtRest;
+    return out;
+  }
+  const double w = 2.0 * std::numbers::pi * cycle.frequency;
+  const double F_max = cycle.amplitude;
+  const Response at_rest = SteadyResponse(plant, model, controller, rest, w);
+  out.excursion = std::abs(at_rest.y) * F_max;
+  out.force_error = std::abs(at_rest.F - 1.0) * F_max;
+  out.peak_command = std::abs(at_rest.u) * F_max + std::abs(rest.u_op);
+
+  const double half = 0.5 * plant.stroke;
+  if (std::abs(cycle.y_sp) + out.excursion >= half) {
+    out.limit = CycleLimit::kLeavesStroke;
+    return out;
+  }
+  // The frozen operating points of the band: each must be stable.
+  for (int i = 0; i < options.band_points; ++i) {
+    const double y =
+        cycle.y_sp - out.excursion + 2.0 * out.excursion * i / (options.band_points - 1);
+    const double rho =
+        AnalyseSampledLoop(plant, model, controller, y, SampledLoop::kForce).spectral_radius;
+    if (rho > out.band_radius) {
+      out.band_radius = rho;
+      out.worst_position = y;
+    }
+  }
+  if (!(out.band_radius < 1.0)) {
+    out.limit = CycleLimit::kUnstableInBand;
+  } else if (!(out.peak_command < options.command_headroom * plant.u_max)) {
+    out.limit = CycleLimit::kValveSaturates;
+  }
+  return out;
+}
+
+double& Parameter(PlantParams& p, const std::string& name) {
+  if (name == "k") return p.k;
+  if (name == "M") return p.M;
+  return p.b;
+}
+
+std::string Num(double x) {
+  std::ostringstream s;
+  s.precision(4);
+  s << x;
+  return s.str();
+}
+
+}  // namespace
+
+std::vector<ForceCycle> ProgramForceCycles(const Program& program) {
+  std::vector<ForceCycle> out;
+  const std::vector<double> y_sp = ForcePhasePositions(program);
+  for (const Segment& seg : program.segments) {
+    if (const auto* f = std::get_if<ForceSineSegment>(&seg)) {
+      out.push_back({y_sp.at(out.size()), std::abs(f->amplitude), f->frequency});
+    }
+  }
+  return out;
+}
+
+std::string_view ToString(CycleLimit limit) {
+  switch (limit) {
+    case CycleLimit::kNone:
+      return "none";
+    case CycleLimit::kUnstableAtRest:
+      return "unstable at rest";
+    case CycleLimit::kLeavesStroke:
+      return "leaves the stroke";
+    case CycleLimit::kUnstableInBand:
+      return "unstable in the band";
+    case CycleLimit::kValveSaturates:
+      return "valve saturates";
+  }
+  return "none";
+}
+
+void Validate(const ModelMarginOptions& o, const PlantParams& model, std::string_view prefix) {
+  const std::string p(prefix);
+  if (o.cycles.empty()) throw FieldError(p + ".cycles", "must hold at least one force cycle");
+  for (std::size_t i = 0; i < o.cycles.size(); ++i) {
+    const ForceCycle& c = o.cycles[i];
+    const std::string at = p + ".cycles[" + std::to_string(i) + "]";
+    if (!std::isfinite(c.y_sp) || !(std::abs(c.y_sp) < 0.5 * model.stroke)) {
+      FailField(at, "y_sp", "must be inside the stroke, |y_sp| < stroke / 2 m", c.y_sp);
+    }
+    if (!std::isfinite(c.amplitude) || c.amplitude < 0.0) {
+      FailField(at, "amplitude", "must be a finite number >= 0 N", c.amplitude);
+    }
+    RequirePositive(at, "frequency", c.frequency, "Hz");
+  }
+  if (o.band_points < 2) FailField(p, "band_points", "must be >= 2", o.band_points);
+  if (o.parameter != "b" && o.parameter != "k" && o.parameter != "M") {
+    throw FieldError(p + ".parameter", "must be \"b\", \"k\" or \"M\"", o.parameter);
+  }
+  if (!std::isfinite(o.max_ratio) || !(o.max_ratio > 1.0)) {
+    FailField(p, "max_ratio", "must be a finite number > 1", o.max_ratio);
+  }
+  if (!(o.command_headroom > 0.0 && o.command_headroom <= 1.0)) {
+    FailField(p, "command_headroom", "must lie in (0, 1]", o.command_headroom);
+  }
+  if (!(o.tolerance > 0.0 && o.tolerance <= 0.1)) {
+    FailField(p, "tolerance", "must lie in (0, 0.1]", o.tolerance);
+  }
+}
+
+std::vector<CyclePrediction> PredictForceCycles(const PlantParams& plant, const PlantParams& model,
+                                                const ControllerOptions& controller,
+                                                const ModelMarginOptions& options) {
+  Validate(plant, "plant");
+  Validate(model, "model");
+  Validate(controller, "controller");
+  Validate(options, plant);
+  std::vector<CyclePrediction> out;
+  out.reserve(options.cycles.size());
+  for (const ForceCycle& c : options.cycles) {
+    out.push_back(PredictCycle(plant, model, controller, c, options));
+  }
+  return out;
+}
+
+ModelMargin ForceLoopModelMargin(const PlantParams& model, const ControllerOptions& controller,
+                                 const ModelMarginOptions& options) {
+  Validate(model, "model");
+  Validate(controller, "controller");
+  Validate(options, model);
+  PlantParams probe = model;
+  if (!(Parameter(probe, options.parameter) > 0.0)) {
+    FailField("model", options.parameter, "must be > 0 for a ratio margin",
+              Parameter(probe, options.parameter));
+  }
+  ModelMargin m;
+  m.parameter = options.parameter;
+  // The first failing cycle's limit at ratio r, kNone if every cycle passes.
+  const auto limit_at = [&](double r, std::vector<CyclePrediction>* keep) {
+    PlantParams plant = model;
+    Parameter(plant, options.parameter) *= r;
+    ++m.evaluations;
+    CycleLimit first = CycleLimit::kNone;
+    for (const ForceCycle& c : options.cycles) {
+      const CyclePrediction p = PredictCycle(plant, model, controller, c, options);
+      if (keep != nullptr) keep->push_back(p);
+      if (first == CycleLimit::kNone) first = p.limit;
+    }
+    return first;
+  };
+  m.nominal_passes = limit_at(1.0, &m.nominal) == CycleLimit::kNone;
+  if (!m.nominal_passes) {
+    for (const CyclePrediction& p : m.nominal) {
+      if (!p.passes()) m.lower_limit = m.upper_limit = p.limit;
+      if (!p.passes()) break;
+    }
+    m.message = options.parameter + " / " + options.parameter +
+                "_model: none (the model itself fails: " + std::string(ToString(m.upper_limit)) +
+                ")";
+    return m;
+  }
+  // One direction: step = max_ratio^(+-1/kScanSteps); returns the bound and sets the limit.
+  const auto search = [&](double direction, CycleLimit& limit, bool& open) {
+    const double step = std::pow(options.max_ratio, direction / kScanSteps);
+    double good = 1.0, bad = 0.0;
+    for (int i = 1; i <= kScanSteps; ++i) {
+      const double r = std::pow(step, i);
+      const CycleLimit l = limit_at(r, nullptr);
+      if (l != CycleLimit::kNone) {
+        bad = r;
+        limit = l;
+        break;
+      }
+      good = r;
+    }
+    if (bad == 0.0) {
+      open = true;
+      return good;
+    }
+    while (std::abs(bad / good - 1.0) > options.tolerance) {
+      const double mid = std::sqrt(good * bad);
+      const CycleLimit l = limit_at(mid, nullptr);
+      if (l == CycleLimit::kNone) {
+        good = mid;
+      } else {
+        bad = mid;
+        limit = l;
+      }
+    }
+    return good;
+  };
+  m.upper = search(+1.0, m.upper_limit, m.upper_open);
+  m.lower = search(-1.0, m.lower_limit, m.lower_open);
+  std::ostringstream msg;
+  msg << options.parameter << " / " << options.parameter << "_model in [" << Num(m.lower) << ", "
+      << Num(m.upper) << "] (below: "
+      << (m.lower_open ? "passes to the scan's end" : std::string(ToString(m.lower_limit)))
+      << "; above: "
+      << (m.upper_open ? "passes to the scan's end" : std::string(ToString(m.upper_limit))) << ")";
+  m.message = msg.str();
+  return m;
+}
+
+bool MarginCovers(const ModelMargin& margin, double lo, double hi) {
+  return margin.nominal_passes && lo >= margin.lower && hi <= margin.upper;
+}
+
+}  // namespace bumpless
