@@ -429,7 +429,8 @@ def identify(log: Union[str, os.PathLike[str], dict[str, npt.ArrayLike]], *,
              plant: Optional[PlantParams] = None, free: Optional[Sequence[str]] = None,
              units: dict[str, str] = {}, dt: float = 0.0,
              bounds: dict[str, tuple[float, float]] = {},
-             method: str = "shooting") -> IdentificationResult: ...
+             method: str = "shooting", zoh: bool = False,
+             reference_instrument: bool = False) -> IdentificationResult: ...
 
 # tune (bind_tune.cc).
 class TuneStatus(enum.Enum):

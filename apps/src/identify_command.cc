@@ -124,7 +124,7 @@ struct Mapping {
   std::string unit;
 };
 
-constexpr const char* kChannelList = "t, u, y, v, p1, p2 or F";
+constexpr const char* kChannelList = "t, u, y, v, p1, p2, F or y_d";
 
 Mapping ParseMapping(std::string_view flag, const std::string& item, std::string_view what) {
   const std::string syntax = fmt::format("expected CH={}[:SCALE[:OFFSET[:UNIT]]]", what);
@@ -316,6 +316,11 @@ struct Report {
   std::vector<id::FixedParameter> fixed;
   bool tied = false;
   std::string force_side;  // equation-error: how the force side is sampled
+  // Equation-error: the instrument, "none" (least squares), "reference" (the log's y_d) or
+  // "lagged regressors"; its lag [samples] and where the reference came from.
+  std::string instrument = "none";
+  int instrument_lag = 0;
+  std::string instrument_source;
 };
 
 /// "[lo, hi]", an end cut at the parameter's bound marked "(bound)".
@@ -486,6 +491,19 @@ std::string FormatJson(const Report& rep, const id::IdentificationResult& r) {
   doc["dt"] = JsonNumber(rep.dt);
   doc["method"] = id::ToString(rep.method);
   if (rep.method == id::IdentifyMethod::kShooting) doc["segment_samples"] = rep.segment;
+  if (rep.method == id::IdentifyMethod::kEquationError) {
+    nlohmann::ordered_json instrument;
+    instrument["kind"] = rep.instrument;
+    instrument["lag"] = rep.instrument == "lagged regressors"
+                            ? nlohmann::ordered_json(rep.instrument_lag)
+                            : nlohmann::ordered_json(nullptr);
+    instrument["channel"] = rep.instrument == "reference" ? nlohmann::ordered_json("y_d")
+                                                          : nlohmann::ordered_json(nullptr);
+    instrument["source"] = rep.instrument == "reference"
+                               ? nlohmann::ordered_json(rep.instrument_source)
+                               : nlohmann::ordered_json(nullptr);
+    doc["instrument"] = std::move(instrument);
+  }
   doc["bench"] = rep.bench;
   doc["gravity"] = GravityLine(r.plant);
   doc["status"] = id::ToString(r.status);
@@ -625,6 +643,7 @@ std::string ChannelList(const id::Log& log) {
   if (log.has_v()) out += ", v";
   if (log.has_pressures()) out += ", p1, p2";
   if (log.has_force()) out += ", F";
+  if (log.has_reference()) out += ", y_d";
   return out;
 }
 
@@ -663,6 +682,7 @@ int RunIdentify(const IdentifyArgs& args, std::ostream& out, std::ostream& err) 
                                              .half_window = "--half-window",
                                              .zoh_force = "--zoh",
                                              .instrument_lag = "--iv-lag",
+                                             .reference_instrument = "--iv-reference",
                                              .filter_check = "--filter-check",
                                              .sampling_check = "--no-sampling-check",
                                              .start_hint = "--free {}=VALUE",
@@ -741,6 +761,7 @@ int RunIdentify(const IdentifyArgs& args, std::ostream& out, std::ostream& err) 
     request.half_window = args.half_window;
     request.zoh_force = args.zoh_force;
     request.instrument_lag = args.iv_lag;
+    request.reference_instrument = args.iv_reference;
     request.filter_check = args.filter_check;
     request.sampling_check = !args.no_sampling_check;
 
@@ -799,8 +820,18 @@ int RunIdentify(const IdentifyArgs& args, std::ostream& out, std::ostream& err) 
                                                : "with the sample-average kernel (1, 4, 1) / 6",
                                    o.differentiator.half_window);
       if (o.instrument_lag > 0) {
+        rep.instrument = "lagged regressors";
+        rep.instrument_lag = o.instrument_lag;
         rep.force_side += fmt::format("; instrumental variables: the regressors {} samples earlier",
                                       o.instrument_lag);
+      } else if (plan.reference_instrument) {
+        rep.instrument = "reference";
+        rep.instrument_source = log.column_label[static_cast<std::size_t>(id::Channel::kYd)];
+        rep.force_side +=
+            fmt::format("; instrumental variables: the reference position y_d ({}) as instrument",
+                        rep.instrument_source);
+      } else {
+        rep.force_side += "; least squares (no instrument)";
       }
     }
 
@@ -870,14 +901,15 @@ constexpr const char* kIdentifyDescription =
 
 constexpr const char* kIdentifyFooter = R"(
 Logs. A CSV / text log whose header row names the columns "name [unit]" is read as is:
-  t [s|ms], u [V|mV], y [m|mm|um], v [m/s|mm/s] (optional), p1, p2 [Pa|kPa|MPa|bar], F [N|kN]
-(y required, t unless --dt; p1 and p2 or F for the hydraulic/force side; u for shooting; other
-columns are ignored), e.g. the CSV that `bumpless simulate` writes. A raw DAQ export is read
+  t [s|ms], u [V|mV], y [m|mm|um], v [m/s|mm/s] (optional), p1, p2 [Pa|kPa|MPa|bar], F [N|kN],
+  y_d [m|mm|um] (optional: the reference position, the command the controller tracked)
+(y required, t unless --dt; p1 and p2 or F for the hydraulic/force side; u for shooting; y_d
+for --iv-reference; other columns are ignored), e.g. the CSV that `bumpless simulate` writes. A raw DAQ export is read
 with a column mapping:
   --skip N         lines before the header row (or before the data with --no-header)
   --no-header      no header row: map the columns by number
   --map CH=COL[:SCALE[:OFFSET[:UNIT]]],...
-                   channel CH (t, u, y, v, p1, p2, F) from field COL (1-based number, or
+                   channel CH (t, u, y, v, p1, p2, F, y_d) from field COL (1-based number, or
                    a header name): CH [UNIT] = SCALE * raw + OFFSET; UNIT defaults to the SI
                    unit of CH. With --map only the mapped channels are read.
   e.g. --skip 7 --no-header --map t=1:0.001:0:s,y=3:10:0:mm,F=4:9806.65:0:N,u=5
@@ -922,9 +954,13 @@ average (the force-sampling check): the kernel's sampled-data bias does not move
 filter window, so a parameter that moves here gets no robust interval ("sampling check
 fails") and the verdict is "does not fit". --no-sampling-check for a log of a loop faster than
 the log (u changing within a logged interval), where the kernel is right and --zoh is not.
---iv-lag N removes that bias with instrumental variables, the regressors N samples earlier
-(beyond the filter windows) as instruments: consistent, but far less precise where the motion
-decorrelates within N samples (rig.csv, --iv-lag 60: M 5.65 kg, robust interval 0.57 ... 10.7).
+Instrumental variables remove the bias of the sensor noise fed back (not the sampled-data bias:
+with u held at the log's rate, add --zoh). --iv-reference takes the log's reference position
+y_d (a y_d column: the command the controller tracked, as rig controllers record it and
+`bumpless simulate` writes it) through the same filter as instrument, independent of the noise;
+--iv-lag N the regressors N samples earlier (beyond the filter windows): consistent, but far
+less precise where the motion decorrelates within N samples (rig.csv, --iv-lag 60: M 5.65 kg,
+robust interval 0.57 ... 10.7). The report and --json ("instrument") say which was used.
 
 Outputs: the table "parameter | estimate | 95 % CI (covariance) | 95 % CI (robust) | unit":
 the covariance interval assumes white residuals; the robust one (a HAC sandwich over residual
@@ -1102,6 +1138,10 @@ void AddIdentifyCommand(CLI::App& app, CommandList& commands) {
                    "instruments (for a closed-loop log whose sensor noise is fed back; N >= 2 m + "
                    "3, 4 m + 6 with --zoh; default 0: least squares)")
       ->option_text("N");
+  identify->add_flag("--iv-reference", a.iv_reference,
+                     "Equation-error: instrumental variables, the log's reference position y_d "
+                     "(the command the controller tracked) as instrument (for a closed-loop log "
+                     "whose sensor noise is fed back; needs a y_d column)");
   identify->add_flag("--force-bench", a.force_bench,
                      "Write --out-bench even when the estimate is not trusted (marked so)");
   for (const char* name : {"--free", "--fix", "--map", "--mat-var", "--bound"}) {

@@ -41,6 +41,7 @@ Log SliceLog(const Log& log, std::size_t first, std::size_t last) {
   out.p1 = Part(log.p1, first, last);
   out.p2 = Part(log.p2, first, last);
   out.F = Part(log.F, first, last);
+  out.y_d = Part(log.y_d, first, last);
   out.line = Part(log.line, first, last);
   out.mat = log.mat;
   out.column_label = log.column_label;
@@ -253,7 +254,8 @@ Adequacy Assess(const IdentificationResult& r, const UncertaintyOptions& options
         "(the smoothing window reaches samples that already answer the noise), a force sampled "
         "differently from the position (--zoh), noise in the filtered position, or dynamics "
         "the model lacks between the two filter bandwidths; multiple shooting (the default "
-        "method) is the estimator for noisy closed-loop logs";
+        "method) is the estimator for noisy closed-loop logs, or instrumental variables with "
+        "the reference position y_d logged (--iv-reference)";
     // With another cause named already (the time windows disagree too), both are likely.
     hint = hint.empty() ? why : hint + "; or " + why;
   }

@@ -58,6 +58,7 @@ void ValidateSettings(const IdentifyOptions& o, const IdentifyOptionNames& names
   };
   only(o.zoh_force, IdentifyMethod::kEquationError, names.zoh_force);
   only(o.instrument_lag != 0, IdentifyMethod::kEquationError, names.instrument_lag);
+  only(o.reference_instrument, IdentifyMethod::kEquationError, names.reference_instrument);
   only(o.filter_check.has_value(), IdentifyMethod::kEquationError, names.filter_check);
   only(!o.sampling_check, IdentifyMethod::kEquationError, names.sampling_check);
   if (o.filter_check && (*o.filter_check < 0 || *o.filter_check == 1 || *o.filter_check > 10)) {
@@ -176,6 +177,24 @@ void Validate(const IdentifyOptions& o, const IdentifyOptionNames& names) {
     throw FieldError(names.instrument_lag, "must be an integer >= 0",
                      std::to_string(o.instrument_lag));
   }
+  if (o.reference_instrument && o.instrument_lag > 0) {
+    throw FieldError(names.reference_instrument,
+                     fmt::format("give one instrument: the reference y_d or the lagged "
+                                 "regressors ({}), not both",
+                                 names.instrument_lag));
+  }
+  if (o.reference_instrument || o.instrument_lag > 0) {
+    const std::string& path =
+        o.reference_instrument ? names.reference_instrument : names.instrument_lag;
+    if (Contains(free, "v_s")) {
+      throw FieldError(path, fmt::format("instrumental variables need a model linear in the free "
+                                         "parameters: v_s cannot be free ({})",
+                                         names.free));
+    }
+    if (o.loss != RobustLoss::kNone) {
+      throw FieldError(path, "instrumental variables take no robust loss (the loss must be none)");
+    }
+  }
   if (o.instrument_lag > 0) {
     const int m = o.half_window.value_or(DifferentiatorOptions{}.half_window);
     const int minimum = o.zoh_force ? 4 * m + 6 : 2 * m + 3;
@@ -195,6 +214,7 @@ IdentifyPlan PlanIdentification(const IdentifyOptions& o, const IdentifyOptionNa
   Validate(o, names);
   IdentifyPlan plan;
   plan.method = o.method;
+  plan.names = names;
   plan.free = o.free.empty() ? DefaultFreeParameters(o.method) : o.free;
   plan.plant = o.bench;
   for (const auto& [name, value] : o.fixed) plan.fixed.push_back(name);
@@ -214,6 +234,7 @@ IdentifyPlan PlanIdentification(const IdentifyOptions& o, const IdentifyOptionNa
     e.differentiator.half_window = o.half_window.value_or(e.differentiator.half_window);
     e.zoh_force = o.zoh_force;
     e.instrument_lag = o.instrument_lag;
+    plan.reference_instrument = o.reference_instrument;
     if (o.filter_check) e.filter_check_factor = *o.filter_check;
     e.sampling_check = o.sampling_check;
   }
@@ -223,9 +244,16 @@ IdentifyPlan PlanIdentification(const IdentifyOptions& o, const IdentifyOptionNa
 Identification RunIdentification(const Log& log, const IdentifyPlan& plan) {
   Identification out;
   out.plan = plan;
-  out.result = plan.method == IdentifyMethod::kShooting
-                   ? EstimateByShooting(log, plan.shooting)
-                   : EstimateMechanical(log, plan.equation_error);
+  RequireLog(log, plan);
+  if (plan.method == IdentifyMethod::kShooting) {
+    out.result = EstimateByShooting(log, plan.shooting);
+  } else if (plan.reference_instrument) {
+    EquationErrorOptions o = plan.equation_error;
+    o.reference = log.y_d;
+    out.result = EstimateMechanical(log, o);
+  } else {
+    out.result = EstimateMechanical(log, plan.equation_error);
+  }
   PlantParams copy = plan.plant;
   ForEachField(copy, [&](const char* name, double& value, const char* unit) {
     if (Contains(plan.free, name)) return;
@@ -256,9 +284,15 @@ std::string Identification::Distrust() const {
 void RequireLog(const Log& log, const IdentifyPlan& plan) {
   if (plan.method == IdentifyMethod::kShooting) {
     RequireShootingLog(log, plan.shooting);
-  } else {
-    RequireEquationErrorLog(log, plan.equation_error);
+    return;
   }
+  if (plan.reference_instrument && !log.has_reference()) {
+    throw LogError(fmt::format(
+        "{}: missing required column 'y_d' (needed by {}: the reference position, the command "
+        "the controller tracked, e.g. a column 'y_d [mm]')",
+        log.source, plan.names.reference_instrument));
+  }
+  RequireEquationErrorLog(log, plan.equation_error);
 }
 
 ParameterUncertainty BenchUncertainty(const IdentificationResult& result, bool tied) {

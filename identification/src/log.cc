@@ -10,9 +10,10 @@
 namespace bumpless::identification {
 namespace {
 
-constexpr std::array<std::string_view, kNumChannels> kNames = {"t", "u", "y", "v", "p1", "p2", "F"};
+constexpr std::array<std::string_view, kNumChannels> kNames = {"t",  "u",  "y", "v",
+                                                               "p1", "p2", "F", "y_d"};
 constexpr std::array<std::string_view, kNumChannels> kSiUnits = {"s",  "V",  "m", "m/s",
-                                                                 "Pa", "Pa", "N"};
+                                                                 "Pa", "Pa", "N", "m"};
 
 int Index(Channel c) {
   return static_cast<int>(c);
@@ -63,6 +64,8 @@ const std::vector<double>& Log::data(Channel c) const {
       return p2;
     case Channel::kF:
       return F;
+    case Channel::kYd:
+      return y_d;
   }
   return t;
 }

@@ -56,6 +56,19 @@ if(TARGET long_log_cli_test)
     BUMPLESS_EXECUTABLE="$<TARGET_FILE:bumpless>")
 endif()
 
+# Issue 16: `identify --iv-reference` on a 120 s closed-loop log with noisy sensors, written by
+# the simulate CSV writer (~20 s of CPU): labelled slow.
+bumpless_add_test(reference_iv_cli_test
+  SOURCES reference_iv_cli_test.cc
+  LIBRARIES bumpless::app nlohmann_json::nlohmann_json
+  LABELS slow)
+if(TARGET reference_iv_cli_test)
+  target_include_directories(reference_iv_cli_test PRIVATE ${PROJECT_SOURCE_DIR}/tests/identification)
+  add_dependencies(reference_iv_cli_test bumpless)
+  target_compile_definitions(reference_iv_cli_test PRIVATE
+    BUMPLESS_EXECUTABLE="$<TARGET_FILE:bumpless>")
+endif()
+
 # Issue 17: `identify --free valve_bandwidth` on a 10 s log of a 150 Hz second-order valve
 # (~15 s of CPU): labelled slow.
 bumpless_add_test(identify_valve_cli_test

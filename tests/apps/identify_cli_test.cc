@@ -203,7 +203,7 @@ TEST(IdentifyCliTest, BadFlagsAreRejectedNamingTheFlagAndTheValue) {
       {"--fix 'M=-1 kg'", "--fix M: must be > 0 kg (got -1)"},
       {"--method newton", "--method: 'newton': expected equation-error or shooting"},
       {"--loss l1", "--loss: 'l1': expected none, huber or cauchy"},
-      {"--map q=3", "--map: 'q=3': unknown channel 'q' (expected t, u, y, v, p1, p2 or F)"},
+      {"--map q=3", "--map: 'q=3': unknown channel 'q' (expected t, u, y, v, p1, p2, F or y_d)"},
       {"--map y=3:x", "--map: 'y=3:x': scale 'x' is not a finite nonzero number"},
       {"--map y=3:10:0:mmm",
        "--map: 'y=3:10:0:mmm': unknown unit 'mmm' for y (accepted: m, cm, mm or um)"},
@@ -275,6 +275,8 @@ TEST(IdentifyCliTest, HelpDocumentsTheMappingAndTheOutputs) {
                            "--dt Q",
                            "--mat-matrix NAME",
                            "NOT identified",
+                           "--iv-reference",
+                           "y_d [m|mm|um]",
                            "Exit status"}) {
     EXPECT_THAT(r.out, HasSubstr(text));
   }
@@ -353,6 +355,77 @@ TEST(IdentifyCliTest, InstrumentalVariablesByLagPutTheTruthInsideTheRobustInterv
   const Outcome shooting = Bumpless(dir, "identify " + Quote(rig) + " --iv-lag 60");
   EXPECT_EQ(shooting.status, 2);
   EXPECT_THAT(shooting.err, HasSubstr("--iv-lag"));
+}
+
+// The reference instrument (--iv-reference) on the closed-loop log data/logs/rig.csv (sensor
+// noise fed back; truth in data/logs/rig.toml: M 5.9 kg, b 140 N s/m, k 2500 N/m, F_offset 0):
+// the log's y_d column, the command the controller tracked (`bumpless simulate` writes it), as
+// instrument, with the force averaged over the ZOH intervals (--zoh: the controller runs at the
+// log's rate). Least squares' M interval excludes the truth; the reference IV's holds it. The
+// column is mapped like any other; without it, or with the shooting method, or with the lagged
+// instrument too, the run is refused naming the flag (and the file).
+TEST(IdentifyCliTest, TheReferenceInstrumentIsTheLogsYdColumn) {
+  TempDir dir;
+  const std::string rig = BUMPLESS_DATA_DIR "/logs/rig.csv";
+  const Outcome ls =
+      Bumpless(dir, "identify " + Quote(rig) + " --method equation-error --json ls.json");
+  ASSERT_NE(ls.status, 2) << ls.err;
+  const auto l = nlohmann::ordered_json::parse(ReadText(dir / "ls.json"));
+  EXPECT_EQ(l["instrument"]["kind"], "none");
+  EXPECT_THAT(ls.out, HasSubstr("; least squares (no instrument))"));
+  const auto& ls_m = l["parameters"]["M"]["ci95"];
+  ASSERT_TRUE(ls_m.is_array()) << ls.out;
+  EXPECT_GT(ls_m[0].get<double>(), 5.9) << ls.out;  // M 8.01 kg: the noise fed back
+  const std::string iv_flags = " --method equation-error --iv-reference --zoh";
+  const Outcome iv = Bumpless(dir, "identify " + Quote(rig) + iv_flags + " --json iv.json");
+  ASSERT_NE(iv.status, 2) << iv.err;
+  EXPECT_THAT(iv.out, HasSubstr("channels t, u, y, v, p1, p2, F, y_d\n"));
+  EXPECT_THAT(iv.out, HasSubstr("; instrumental variables: the reference position y_d (column 9 "
+                                "(y_d)) as instrument)"))
+      << iv.out;
+  const auto j = nlohmann::ordered_json::parse(ReadText(dir / "iv.json"));
+  const nlohmann::ordered_json instrument = {
+      {"kind", "reference"}, {"lag", nullptr}, {"channel", "y_d"}, {"source", "column 9 (y_d)"}};
+  EXPECT_EQ(j["instrument"], instrument);
+  const auto& m = j["parameters"]["M"]["robust_ci95"];
+  ASSERT_TRUE(m.is_array()) << iv.out;
+  EXPECT_LE(m[0].get<double>(), 5.9) << iv.out;
+  EXPECT_GE(m[1].get<double>(), 5.9) << iv.out;
+  for (const auto& [name, truth] :
+       {std::pair<std::string, double>{"b", 140.0}, {"k", 2500.0}, {"F_offset", 0.0}}) {
+    const auto& ci = j["parameters"][name]["robust_ci95"];
+    if (ci.is_null()) continue;
+    EXPECT_LE(ci[0].get<double>(), truth) << name << iv.out;
+    EXPECT_GE(ci[1].get<double>(), truth) << name << iv.out;
+  }
+  // The same channels under other header names, mapped by number (--map reads only the mapped
+  // columns, in SI without a unit): the same estimates.
+  std::string text = ReadText(rig);
+  const std::size_t header_end = text.find('\n');
+  std::string header = text.substr(0, header_end);
+  header.replace(header.find("y_d [m]"), 7, "command [m]");
+  WriteText(dir / "renamed.csv", header + text.substr(header_end));
+  const Outcome mapped =
+      Bumpless(dir, "identify renamed.csv" + iv_flags +
+                        " --map t=1,y=2,v=3,p1=5,p2=6,F=7,u=8,y_d=9 --json mapped.json");
+  ASSERT_EQ(mapped.status, iv.status) << mapped.err;
+  const auto k = nlohmann::ordered_json::parse(ReadText(dir / "mapped.json"));
+  EXPECT_EQ(k["parameters"], j["parameters"]);
+  // Refused, naming the flag: no y_d column (and the file), the shooting method, two instruments.
+  const Outcome missing = Bumpless(dir, "identify renamed.csv" + iv_flags);
+  EXPECT_EQ(missing.status, 2);
+  EXPECT_THAT(missing.err, HasSubstr("renamed.csv: missing required column 'y_d' (needed by "
+                                     "--iv-reference: the reference position"));
+  const Outcome shooting = Bumpless(dir, "identify " + Quote(rig) + " --iv-reference");
+  EXPECT_EQ(shooting.status, 2);
+  EXPECT_THAT(shooting.err, HasSubstr("--iv-reference: used by --method equation-error only"));
+  const Outcome both = Bumpless(dir, "identify " + Quote(rig) + iv_flags + " --iv-lag 60");
+  EXPECT_EQ(both.status, 2);
+  EXPECT_THAT(both.err, HasSubstr("--iv-reference: give one instrument: the reference y_d or the "
+                                  "lagged regressors (--iv-lag), not both"));
+  const Outcome loss = Bumpless(dir, "identify " + Quote(rig) + iv_flags + " --loss huber");
+  EXPECT_EQ(loss.status, 2);
+  EXPECT_THAT(loss.err, HasSubstr("--iv-reference: instrumental variables take no robust loss"));
 }
 
 // Least squares on the closed-loop log data/logs/rig.csv (truth in data/logs/rig.toml): the

@@ -125,6 +125,7 @@ TEST(WindowCheckTest, AStationaryLogAgreesAndAStiffnessStepDoesNot) {
     step.y.push_back(stiff.y[i]);
     step.p1.push_back(stiff.p1[i]);
     step.p2.push_back(stiff.p2[i]);
+    step.y_d.push_back(stiff.y_d[i]);
   }
   ValidateLog(step, 1e-6, 10);
   EquationErrorOptions o = MechanicalOptions(Bench(2500.0, 1, 1).plant);

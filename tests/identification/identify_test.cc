@@ -121,6 +121,8 @@ TEST(IdentifyTest, InvalidEstimatorSettingsNameTheirOption) {
   flags.sigma_F = "--sigma-F";
   flags.zoh_force = "--zoh";
   flags.instrument_lag = "--iv-lag";
+  flags.reference_instrument = "--iv-reference";
+  flags.free = "--free";
   flags.method_hint = "--method {}";
   struct Case {
     IdentifyMethod method;
@@ -152,6 +154,34 @@ TEST(IdentifyTest, InvalidEstimatorSettingsNameTheirOption) {
       {shooting, [](IdentifyOptions& o) { o.instrument_lag = 60; },
        "instrument_lag | used by the equation-error method only",
        "--iv-lag | used by --method equation-error only"},
+      {shooting, [](IdentifyOptions& o) { o.reference_instrument = true; },
+       "reference_instrument | used by the equation-error method only",
+       "--iv-reference | used by --method equation-error only"},
+      {equation_error,
+       [](IdentifyOptions& o) {
+         o.reference_instrument = true;
+         o.instrument_lag = 60;
+       },
+       "reference_instrument | give one instrument: the reference y_d or the lagged regressors "
+       "(instrument_lag), not both",
+       "--iv-reference | give one instrument: the reference y_d or the lagged regressors "
+       "(--iv-lag), not both"},
+      {equation_error,
+       [](IdentifyOptions& o) {
+         o.reference_instrument = true;
+         o.free = {"M", "b", "k", "F_C", "v_s"};
+       },
+       "reference_instrument | instrumental variables need a model linear in the free "
+       "parameters: v_s cannot be free (free)",
+       "--iv-reference | instrumental variables need a model linear in the free parameters: v_s "
+       "cannot be free (--free)"},
+      {equation_error,
+       [](IdentifyOptions& o) {
+         o.instrument_lag = 60;
+         o.loss = RobustLoss::kHuber;
+       },
+       "instrument_lag | instrumental variables take no robust loss (the loss must be none)",
+       "--iv-lag | instrumental variables take no robust loss (the loss must be none)"},
       {shooting, [](IdentifyOptions& o) { o.half_window = 20; },
        "half_window | used by the equation-error method only",
        "--half-window | used by --method equation-error only"},
@@ -259,6 +289,58 @@ TEST(IdentifyTest, IdentifyIsTheEstimatorOnThePlansOptionsAndNamesWhereEachValue
   EXPECT_EQ(u.correlation(4, 4), 1.0);
   EXPECT_EQ(u.correlation(4, 0), u.correlation(3, 0));
   EXPECT_EQ(u.correlation(2, 4), u.correlation(2, 3));
+}
+
+// The reference instrument from the log's y_d: the estimator with EquationErrorOptions::reference
+// = y_d, bit for bit; a log without y_d is refused before any work, naming the file, the column
+// and the option in the caller's spelling.
+TEST(IdentifyTest, TheReferenceInstrumentIsTheLogsReferencePosition) {
+  testing::SyntheticOptions so;
+  so.plant = testing::AcceptanceBench();
+  so.plant.F_C = so.plant.F_S = 0.0;
+  so.duration = 6.0;
+  Log log = testing::MakeSyntheticLog(so);
+  ASSERT_TRUE(log.has_reference());
+  IdentifyOptions o;
+  o.method = IdentifyMethod::kEquationError;
+  o.bench = so.plant;
+  o.free = {"M", "b", "k", "F_offset"};
+  o.windows = 0;
+  o.reference_instrument = true;
+  const IdentifyPlan plan = PlanIdentification(o);
+  EXPECT_TRUE(plan.reference_instrument);
+  EXPECT_TRUE(plan.equation_error.reference.empty());  // the log's, at the run
+  const Identification id = RunIdentification(log, plan);
+  EquationErrorOptions direct = plan.equation_error;
+  direct.reference = log.y_d;
+  const IdentificationResult r = EstimateMechanical(log, direct);
+  ASSERT_EQ(id.result.status, r.status) << id.result.BriefReport();
+  for (const char* name : {"M", "b", "k", "F_offset"}) {
+    EXPECT_EQ(id.result.Parameter(name).value, r.Parameter(name).value) << name;
+    EXPECT_EQ(id.result.Parameter(name).robust_std_error, r.Parameter(name).robust_std_error);
+  }
+  // Least squares is another estimate (no instrument).
+  o.reference_instrument = false;
+  EXPECT_NE(Identify(log, o).result.Parameter("M").value, r.Parameter("M").value);
+  o.reference_instrument = true;
+  log.y_d.clear();
+  log.source = "rig.csv";
+  IdentifyOptionNames flags;
+  flags.reference_instrument = "--iv-reference";
+  for (const bool run : {false, true}) {
+    try {
+      if (run) {
+        Identify(log, o, flags);
+      } else {
+        RequireLog(log, PlanIdentification(o, flags));
+      }
+      ADD_FAILURE() << "no error";
+    } catch (const LogError& e) {
+      EXPECT_EQ(std::string(e.what()),
+                "rig.csv: missing required column 'y_d' (needed by --iv-reference: the reference "
+                "position, the command the controller tracked, e.g. a column 'y_d [mm]')");
+    }
+  }
 }
 
 }  // namespace

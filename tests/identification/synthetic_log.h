@@ -12,7 +12,7 @@
 // (0.3 ... 11 Hz), which the equation-error tests use to excite the mass (Program has hold, move
 // and force-sine segments only).
 //
-// Each log period Ts = 1 ms: log (t, u, y + n_y, p1 + n_p, p2 + n_p) of the true state, where u
+// Each log period Ts = 1 ms: log (t, u, y + n_y, p1 + n_p, p2 + n_p, y_d) of the true state, where u
 // is computed by PositionController (model = the true plant, fed the true state) and held over
 // the period with Ts / h RK4 steps of h = 10 us. With control_per_sample = c > 1 the controller
 // runs c times per log period (period Ts / c) and the log keeps the first command of each
@@ -123,6 +123,7 @@ inline Log MakeSyntheticLog(const SyntheticOptions& o) {
     const double t = static_cast<double>(i) * o.Ts;
     log.t.push_back(t);
     log.y.push_back(x[kY] + o.sigma_y * noise(rng));
+    log.y_d.push_back(ReferenceAt(o.reference, t).y);
     log.p1.push_back(x[kP1] + o.sigma_p * noise(rng));
     log.p2.push_back(x[kP2] + o.sigma_p * noise(rng));
     if (o.log_force) log.F.push_back(o.plant.S * (log.p1.back() - log.p2.back()));
@@ -192,8 +193,8 @@ inline Scenario CommissioningScenario(std::uint64_t seed, double t_end = 0.0) {
   return s;
 }
 
-/// The logged channels (t, u, y, p1, p2, and F = S (p1 - p2) of the noisy pressures when
-/// `with_force`) of a completed run `r`, as a validated log named `source`.
+/// The logged channels (t, u, y, p1, p2, the reference y_d, and F = S (p1 - p2) of the noisy
+/// pressures when `with_force`) of a completed run `r`, as a validated log named `source`.
 /// @throws std::runtime_error if the run did not complete.
 inline Log LogOf(const SimulationResult& r, const std::string& source = "simulated",
                  bool with_force = false) {
@@ -206,6 +207,7 @@ inline Log LogOf(const SimulationResult& r, const std::string& source = "simulat
   log.p1 = r.series.column("p1");
   log.p2 = r.series.column("p2");
   if (with_force) log.F = r.series.column("F");
+  log.y_d = r.series.column("y_d");
   ValidateLog(log, 1e-6, 10);
   return log;
 }

@@ -116,6 +116,40 @@ TEST(LogTest, TheValveInputIsOptionalAndTheShootingMethodAsksForIt) {
   }
 }
 
+// The reference position y_d (the command channel of a rig controller; `bumpless simulate`
+// writes it): read like y from a header, a column mapping (scale, offset, unit) and a MAT
+// variable, converted to SI once; optional.
+TEST(LogTest, TheReferencePositionIsAChannelReadLikeY) {
+  std::string s = "t [s],y [mm],y_d [mm],F [N]\n";
+  for (int i = 0; i < 12; ++i) {
+    s += fmt::format("{},{},{},5\n", 0.001 * i, 1.0 + i, 2.0 * i);
+  }
+  const Log log = ParseTextLog(s, "ref.csv");
+  ASSERT_TRUE(log.has_reference());
+  ASSERT_EQ(log.y_d.size(), 12u);
+  EXPECT_NEAR(log.y_d[3], 6e-3, kTol);
+  EXPECT_EQ(log.column_label[static_cast<std::size_t>(Channel::kYd)], "column 3 (y_d)");
+  EXPECT_EQ(ChannelName(Channel::kYd), "y_d");
+  EXPECT_EQ(ChannelUnit(Channel::kYd), "m");
+  EXPECT_EQ(ChannelFromName("y_d"), Channel::kYd);
+  // Without it the log is valid and has no reference.
+  EXPECT_FALSE(ParseTextLog(GoodLog(), "bench.csv").has_reference());
+  // A raw export: the command channel in volts, 5 mm/V, offset -1 mm.
+  std::string raw;
+  for (int i = 0; i < 10; ++i) raw += fmt::format("{} {} {}\n", i, 0.1 * i, 0.2 * i);
+  LogReadOptions o;
+  o.header_row = false;
+  o.dt = 1e-3;
+  o.columns = {{"y", "", 2, 10.0, 0.0, "mm"}, {"y_d", "", 3, 5.0, -1.0, "mm"}};
+  const Log mapped = ParseTextLog(raw, "raw.txt", o);
+  EXPECT_NEAR(mapped.y_d[4], (5.0 * 0.8 - 1.0) * 1e-3, kTol);
+  EXPECT_EQ(mapped.column_label[static_cast<std::size_t>(Channel::kYd)], "column 3 (y_d)");
+  // A unit that is not a length is refused naming the channel.
+  EXPECT_EQ(ErrorOf("t [s],y [m],y_d [bar]\n0,0,0\n"),
+            "bench.csv:1: column 3 'y_d [bar]': unknown unit 'bar' for y_d (accepted: m, cm, mm "
+            "or um)");
+}
+
 TEST(LogTest, AGivenIntervalPutsTheSamplesOnAUniformGrid) {
   // Without a t column: t_i = i dt.
   std::string s = "y [mm],F [N]\n";
@@ -273,6 +307,13 @@ TEST(LogTest, ReadsMatV5AndV73) {
     ASSERT_EQ(log.size(), 20u);
     EXPECT_NEAR(log.y[3], (6.0 + 0.5) * 1e-3, kTol);
     EXPECT_NEAR(log.u[10], 1.0, kTol);
+    // The same variable as the reference position (the same mapping as any channel).
+    MatReadOptions with_reference = MatOptions();
+    with_reference.variables.push_back({"y_d", "pos_mm", 1.0, 0.0, "mm"});
+    const Log referenced = ReadMatLog(path, with_reference);
+    EXPECT_NEAR(referenced.y_d[3], 6.0e-3, kTol);
+    EXPECT_EQ(referenced.column_label[static_cast<std::size_t>(Channel::kYd)],
+              "variable 'pos_mm' (y_d)");
     std::filesystem::remove(path);
   }
 }

@@ -10,11 +10,11 @@ import bumpless
 CHANNELS = ["t", "u", "y", "v", "p1", "p2", "F"]
 
 
-def rig_arrays(data_dir):
+def rig_arrays(data_dir, channels=CHANNELS):
     header = (data_dir / "logs" / "rig.csv").read_text().splitlines()[0].split(",")
     columns = {h.split(" [")[0]: i for i, h in enumerate(header)}
     raw = np.loadtxt(data_dir / "logs" / "rig.csv", delimiter=",", skiprows=1)
-    return {c: raw[:, columns[c]].copy() for c in CHANNELS}
+    return {c: raw[:, columns[c]].copy() for c in channels}
 
 
 def test_identify_from_arrays_equals_identify_from_the_file(data_dir):
@@ -37,6 +37,26 @@ def test_identify_arrays_in_other_units(data_dir):
                           free=["k", "b"], method="shooting")
     ref = bumpless.identify(si, free=["k", "b"])
     assert r.parameter("k").value == pytest.approx(ref.parameter("k").value, rel=1e-6)
+
+
+def test_identify_with_the_reference_instrument(data_dir):
+    # The equation-error method with the log's y_d (the reference the controller tracked) as
+    # instrument and the ZOH force average, as `bumpless identify --iv-reference --zoh`: the same
+    # estimate from the file and from arrays; without y_d a LogError names the channel.
+    options = dict(method="equation_error", free=["M", "b", "k", "F_offset"], zoh=True,
+                   reference_instrument=True)
+    from_file = bumpless.identify(data_dir / "logs" / "rig.csv", **options)
+    arrays = rig_arrays(data_dir, CHANNELS + ["y_d"])
+    from_arrays = bumpless.identify(arrays, **options)
+    m = from_arrays.parameter("M")
+    assert m.value == from_file.parameter("M").value
+    assert m.robust_ci_lower <= 5.9 <= m.robust_ci_upper, from_arrays.brief_report()
+    least_squares = bumpless.identify(arrays, method="equation_error",
+                                      free=["M", "b", "k", "F_offset"], zoh=True)
+    assert least_squares.parameter("M").value != m.value
+    with pytest.raises(bumpless.LogError, match="missing required column 'y_d' "
+                                                r"\(needed by reference_instrument"):
+        bumpless.identify(rig_arrays(data_dir), **options)
 
 
 def test_identify_refuses_bad_input_naming_the_field(data_dir):

@@ -34,7 +34,7 @@ id::Log LogFromArrays(const py::dict& channels, const std::map<std::string, std:
     const std::string name = py::str(key);
     const std::optional<id::Channel> channel = id::ChannelFromName(name);
     if (!channel) {
-      throw FieldError("log." + name, "must be one of the channels t, u, y, v, p1, p2, F");
+      throw FieldError("log." + name, "must be one of the channels t, u, y, v, p1, p2, F, y_d");
     }
     std::string unit;
     if (const auto u = units.find(name); u != units.end()) unit = u->second;
@@ -194,7 +194,8 @@ void BindIdentify(py::module_& m) {
       [](py::object log_source, std::optional<PlantParams> plant,
          std::optional<std::vector<std::string>> free_parameters,
          std::map<std::string, std::string> units, double dt,
-         std::map<std::string, std::pair<double, double>> bounds, const std::string& method) {
+         std::map<std::string, std::pair<double, double>> bounds, const std::string& method,
+         bool zoh, bool reference_instrument) {
         id::IdentifyOptions options;
         if (method == "shooting") {
           options.method = id::IdentifyMethod::kShooting;
@@ -207,6 +208,8 @@ void BindIdentify(py::module_& m) {
         options.bench = plant.value_or(DefaultPlant());
         if (free_parameters) options.free = *free_parameters;
         for (const auto& [name, b] : bounds) options.bounds[name] = id::Bounds{b.first, b.second};
+        options.zoh_force = zoh;
+        options.reference_instrument = reference_instrument;
         // The library's plan (identify.h), as `bumpless identify` makes it: the defaults, the
         // tie F_S = F_C, the bounds' checks.
         return RunInterruptibly([&](std::stop_token stop) {
@@ -217,17 +220,23 @@ void BindIdentify(py::module_& m) {
       py::arg("log"), py::kw_only(), py::arg("plant") = py::none(), py::arg("free") = py::none(),
       py::arg("units") = std::map<std::string, std::string>{}, py::arg("dt") = 0.0,
       py::arg("bounds") = std::map<std::string, std::pair<double, double>>{},
-      py::arg("method") = "shooting",
-      "identify(log, *, plant=None, free=None, units={}, dt=0.0, bounds={}, method='shooting') "
-      "-> IdentificationResult\n\n"
+      py::arg("method") = "shooting", py::arg("zoh") = false,
+      py::arg("reference_instrument") = false,
+      "identify(log, *, plant=None, free=None, units={}, dt=0.0, bounds={}, method='shooting', "
+      "zoh=False, reference_instrument=False) -> IdentificationResult\n\n"
       "Estimates plant parameters from a log: a file path (CSV / delimited text whose header "
       "names every column 'name [unit]', as `bumpless identify` reads it) or a dict of 1-D arrays "
-      "named t [s], u [V], y [m], v [m/s], p1 [Pa], p2 [Pa], F [N], each in SI or in the unit "
+      "named t [s], u [V], y [m], v [m/s], p1 [Pa], p2 [Pa], F [N], y_d [m] (the reference "
+      "position, the command the controller tracked), each in SI or in the unit "
       "units[name] gives (e.g. {'y': 'mm', 'p1': 'bar'}). dt > 0 [s] puts the samples on a "
       "uniform grid. `plant` gives the bench and the initial values (default: the default bench); "
       "`free` the parameters to estimate (default k, b, F_C, ra for shooting); `bounds` "
       "name -> (lower, upper) in SI. method 'shooting' (multiple shooting on y, p1, p2) or "
-      "'equation_error' (the force balance). Every estimate has its 95 % interval, classical and "
+      "'equation_error' (the force balance); for it, zoh=True averages the force over the "
+      "intervals the logged u is held (a controller at the log's rate, `bumpless identify --zoh`) "
+      "and reference_instrument=True takes the log's y_d as instrument (`--iv-reference`: the "
+      "estimate for a closed-loop log with noisy sensors; LogError without a y_d channel). "
+      "Every estimate has its 95 % interval, classical and "
       "robust. Raises FieldError or LogError on invalid input; a failed estimation is the "
       "result's status. Releases the GIL; Ctrl-C stops the solver at its next iteration "
       "(KeyboardInterrupt).");

@@ -16,7 +16,7 @@
 //                               overrides the bench's start value
 //   --fix NAME=VALUE,...        any ForEachField name; VALUE a plain SI number or
 //                               "<number> <unit>" (units.h)
-//   --map CH=COL[:SCALE[:OFFSET[:UNIT]]],...   text logs: channel CH (t, u, y, v, p1, p2, F)
+//   --map CH=COL[:SCALE[:OFFSET[:UNIT]]],...   text logs: channel CH (t, u, y, v, p1, p2, F, y_d)
 //                               from field COL (1-based number, or a header name):
 //                               CH [UNIT] = SCALE * raw + OFFSET; UNIT defaults to the SI unit
 //   --mat-var CH=VAR[:SCALE[:OFFSET[:UNIT]]],...   MAT logs, the same per MATLAB variable
@@ -71,6 +71,7 @@ struct IdentifyArgs {
   std::optional<int> windows;          // windows of the consistency check (0: none)
   bool zoh_force = false;              // equation-error: u held over each sample
   int iv_lag = 0;  // equation-error: instruments = the regressors this many samples earlier
+  bool iv_reference = false;        // equation-error: instrument = the log's reference y_d
   std::optional<int> filter_check;  // equation-error: filter-check factor (0: none; default 4)
   bool no_sampling_check = false;   // equation-error: no force-sampling check (a faster loop)
   bool force_bench = false;         // write --out-bench even when not trusted

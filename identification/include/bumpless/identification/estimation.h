@@ -64,6 +64,8 @@
 // free its bound is 1.76 %, the same floor. This method's own intervals are far above the
 // bound (reference IV with zoh_force on the 120 s loop: +-8.8 %): it differentiates the noisy
 // position and its instrument is weak.
+// From a log: its y_d column (Log::y_d, the command channel that rig controllers record and
+// `bumpless simulate` writes), IdentifyOptions::reference_instrument, `identify --iv-reference`.
 // Without a reference, instrument_lag = L > 0 takes the measured regressors L samples earlier
 // as instruments, z_j = x_{j-L}: the noise in x_{j-L}, and the state it reflects (which the
 // fed-back noise reaches only after it), is independent of the noise in e_j once L is beyond

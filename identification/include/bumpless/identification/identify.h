@@ -65,8 +65,13 @@ struct IdentifyOptions {
   std::optional<int> half_window;      // equation error, Savitzky-Golay m >= 2 [samples]
   bool zoh_force = false;              // equation error (EquationErrorOptions)
   int instrument_lag = 0;              // equation error [samples]
-  std::optional<int> filter_check;     // equation error, its factor (0: none); default 4 [-]
-  bool sampling_check = true;          // equation error, the force-sampling check (estimation.h)
+  /// Equation error: instrumental variables with the log's reference position y_d (its y_d
+  /// column, Log::y_d) as instrument (EquationErrorOptions::reference, estimation.h): the
+  /// estimate for a closed-loop log with noisy sensors. Needs a y_d column (RequireLog); not
+  /// with instrument_lag, a free v_s or a robust loss.
+  bool reference_instrument = false;
+  std::optional<int> filter_check;  // equation error, its factor (0: none); default 4 [-]
+  bool sampling_check = true;       // equation error, the force-sampling check (estimation.h)
   std::stop_token stop;  // a stop request ends the estimation (the methods' options' `stop`)
 };
 
@@ -87,6 +92,7 @@ struct IdentifyOptionNames {
   std::string half_window = "half_window";
   std::string zoh_force = "zoh_force";
   std::string instrument_lag = "instrument_lag";
+  std::string reference_instrument = "reference_instrument";
   std::string filter_check = "filter_check";
   std::string sampling_check = "sampling_check";
   /// How to give parameter NAME a start value, "{}" standing for NAME.
@@ -97,7 +103,10 @@ struct IdentifyOptionNames {
 };
 
 /// @throws FieldError (paths above) for a setting the other method uses (sigma_y, sigma_p,
-/// segment_samples: shooting; half_window, zoh_force, instrument_lag: equation error); a
+/// segment_samples: shooting; half_window, zoh_force, instrument_lag, reference_instrument:
+/// equation error); both instruments (reference_instrument and instrument_lag > 0), or either
+/// with a free v_s or a robust loss (instrumental variables need a model linear in the free
+/// parameters and take no loss; on the instrument's path); a
 /// segment_samples < 2, max_iterations < 1, half_window < 2, or a sigma not finite and > 0; an
 /// unknown, not estimable or twice-listed free parameter; a start value of a parameter that is
 /// not free; a fixed value of an unknown or free parameter; bounds of an unknown or not free parameter, not finite, lower >= upper, or
@@ -125,7 +134,11 @@ struct IdentifyPlan {
   PlantParams plant;         // the bench with the start and fixed values (F_S = F_C when tied)
   bool tied = false;         // F_S = F_C imposed
   ShootingOptions shooting;  // method kShooting
-  EquationErrorOptions equation_error;  // method kEquationError
+  /// Method kEquationError. With reference_instrument its `reference` is empty here: the
+  /// log's y_d, which RunIdentification puts there.
+  EquationErrorOptions equation_error;
+  bool reference_instrument = false;  // the log's y_d is the instrument (IdentifyOptions)
+  IdentifyOptionNames names;          // the request's names, for the log checks' messages
 };
 
 /// @throws FieldError as Validate.
@@ -160,11 +173,12 @@ struct Identification {
 };
 
 /// The log checks the plan's method makes before it solves (RequireShootingLog or
-/// RequireEquationErrorLog), for a caller that checks its inputs before a longer job.
-/// @throws LogError naming what is missing.
+/// RequireEquationErrorLog, and a y_d column for the reference instrument: "<file>: missing
+/// required column 'y_d' (needed by <names.reference_instrument>: ...)"), for a caller that
+/// checks its inputs before a longer job. @throws LogError naming what is missing.
 void RequireLog(const Log& log, const IdentifyPlan& plan);
 
-/// Runs the plan on `log`. @throws LogError (log lacks a channel or samples),
+/// Runs the plan on `log` (RequireLog first). @throws LogError (log lacks a channel or samples),
 /// std::invalid_argument (options the plan did not cover).
 Identification RunIdentification(const Log& log, const IdentifyPlan& plan);
 

@@ -10,6 +10,8 @@
 //   v       v        m/s    optional
 //   p1, p2  p1, p2   Pa     optional (both or neither)
 //   F       F        N      optional (hydraulic force S dP)
+//   y_d     y_d      m      optional (reference position: the command the controller tracked;
+//                           equation error's reference instrument, estimation.h)
 //
 // A log read from a file keeps where each sample came from (Log::line, Log::column_label), so
 // that every message names the file, the line or MAT element, and the column. ValidateLog
@@ -38,12 +40,12 @@ class LogError : public std::runtime_error {
 };
 
 /// The logged channels.
-enum class Channel { kT, kU, kY, kV, kP1, kP2, kF };
-inline constexpr int kNumChannels = 7;
+enum class Channel { kT, kU, kY, kV, kP1, kP2, kF, kYd };
+inline constexpr int kNumChannels = 8;
 
-/// "t", "u", "y", "v", "p1", "p2", "F".
+/// "t", "u", "y", "v", "p1", "p2", "F", "y_d".
 std::string_view ChannelName(Channel c);
-/// SI unit of a channel: "s", "V", "m", "m/s", "Pa", "Pa", "N".
+/// SI unit of a channel: "s", "V", "m", "m/s", "Pa", "Pa", "N", "m".
 std::string_view ChannelUnit(Channel c);
 /// The channel called `name`, or nullopt.
 std::optional<Channel> ChannelFromName(std::string_view name);
@@ -54,16 +56,18 @@ const UnitDef* ChannelUnitDef(Channel channel, std::string_view unit);
 
 /// A uniformly sampled log in SI units. Optional channels are empty vectors when absent.
 struct Log {
-  std::string source;      // file name (for messages)
-  std::vector<double> t;   // time [s]
-  std::vector<double> u;   // valve command, held over [t_i, t_i+1) [V]
-  std::vector<double> y;   // position [m]
-  std::vector<double> v;   // velocity [m/s] (optional)
-  std::vector<double> p1;  // chamber 1 pressure [Pa] (optional)
-  std::vector<double> p2;  // chamber 2 pressure [Pa] (optional)
-  std::vector<double> F;   // hydraulic force S (p1 - p2) [N] (optional)
-  std::vector<int> line;   // 1-based file line (text) or element number (MAT) per sample
-  bool mat = false;        // `line` holds MAT element numbers
+  std::string source;       // file name (for messages)
+  std::vector<double> t;    // time [s]
+  std::vector<double> u;    // valve command, held over [t_i, t_i+1) [V]
+  std::vector<double> y;    // position [m]
+  std::vector<double> v;    // velocity [m/s] (optional)
+  std::vector<double> p1;   // chamber 1 pressure [Pa] (optional)
+  std::vector<double> p2;   // chamber 2 pressure [Pa] (optional)
+  std::vector<double> F;    // hydraulic force S (p1 - p2) [N] (optional)
+  std::vector<double> y_d;  // reference position, the command the controller tracked [m]
+                            // (optional)
+  std::vector<int> line;    // 1-based file line (text) or element number (MAT) per sample
+  bool mat = false;         // `line` holds MAT element numbers
   /// Where each channel came from, for messages: "column 3 (y)" or "variable 'pos' (y)".
   std::vector<std::string> column_label = std::vector<std::string>(kNumChannels);
   double dt = 0.0;              // median sampling interval [s]
@@ -72,13 +76,14 @@ struct Log {
   double grid_deviation = 0.0;  // with uniform_grid and a logged t: max |t_logged - t_i| [s]
 
   std::size_t size() const { return t.size(); }
-  /// The values of channel c (t, u, y, v, p1, p2 or F).
+  /// The values of channel c (t, u, y, v, p1, p2, F or y_d).
   std::vector<double>& data(Channel c);
   const std::vector<double>& data(Channel c) const;
   bool has_u() const { return !u.empty(); }
   bool has_v() const { return !v.empty(); }
   bool has_pressures() const { return !p1.empty() && !p2.empty(); }
   bool has_force() const { return !F.empty(); }
+  bool has_reference() const { return !y_d.empty(); }
   /// "file.csv:12" for sample i (or "file.mat, element 12").
   std::string Where(std::size_t i) const;
 };

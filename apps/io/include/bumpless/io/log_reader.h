@@ -13,6 +13,10 @@
 //   v       v        m/s                m/s, mm/s                   no
 //   p1, p2  p1, p2   Pa                 Pa, kPa, bar, MPa, GPa      no (both or neither)
 //   F       F        N                  N, daN, kN                  no (hydraulic force S dP)
+//   y_d     y_d      m                  m, cm, mm, um               no (reference position: the
+//                                                                   command the controller
+//                                                                   tracked, e.g. an MTS or Moog
+//                                                                   controller's command channel)
 //
 // The accepted units are those of core's one unit table (bumpless/core/units.h) for the
 // channel's SI unit, the same as in scenario files and flags. Every value read is converted
@@ -67,7 +71,7 @@ using identification::LogError;
 /// Maps one source column (by header name, or by its 1-based field number when `column > 0`)
 /// to a channel, with x = scale * raw + offset in `unit`, then converted to SI.
 struct ColumnMapping {
-  std::string channel;  // "t", "u", "y", "v", "p1", "p2" or "F"
+  std::string channel;  // "t", "u", "y", "v", "p1", "p2", "F" or "y_d"
   std::string name;     // header name of the source column (used when column == 0)
   int column = 0;       // 1-based field number in the row (takes precedence over name)
   double scale = 1.0;   // [unit per raw unit]
