@@ -292,6 +292,18 @@ ReportSection IdentificationSection(const CommissionRecord& record) {
   }
   s.facts.push_back({"verdict", "adequacy", Text(r.adequacy.verdict)});
   s.facts.push_back({"window_check", "window check", Text(r.window_check.message)});
+  if (!r.discontinuities.empty()) {
+    // The log is not one continuous record (log.h, "Discontinuities"): where, and what the
+    // estimate did with the records.
+    std::string joints;
+    for (const id::Discontinuity& d : r.discontinuities) {
+      joints += (joints.empty() ? "" : "; ") + d.message;
+    }
+    s.facts.push_back(
+        {"records", "continuous records",
+         Text(fmt::format("{} records ({}): {}", r.records.size(),
+                          r.records_split ? "estimated over them jointly" : "not split", joints))});
+  }
   s.tables.push_back(std::move(params));
   ReportTable channels{"channels",
                        "Fit per channel: RMS of fitted - measured, NRMSE = RMS / std(measured), "

@@ -412,6 +412,18 @@ std::string FormatText(const Report& rep, const id::IdentificationResult& r) {
                      rep.force_side));
   }
   line(fmt::format("status       {}: {}", id::ToString(r.status), r.message));
+  if (!r.discontinuities.empty()) {
+    std::string list;
+    for (const id::LogRecord& rec : r.records) {
+      list += fmt::format("{}{:.6g}-{:.6g} s{}", list.empty() ? "" : ", ", rec.t_begin, rec.t_end,
+                          rec.used ? "" : " (left out: too short)");
+    }
+    line(fmt::format("records      {} continuous records ({} joint{}): {}; {}", r.records.size(),
+                     r.discontinuities.size(), r.discontinuities.size() > 1 ? "s" : "", list,
+                     r.records_split ? "estimated over them jointly, no segment across a joint"
+                                     : "not split by this method"));
+    for (const id::Discontinuity& d : r.discontinuities) line("joint        " + d.message);
+  }
   line("");
   // The name column fits the longest free name (valve_bandwidth), at least "parameter".
   std::size_t width = 9;
@@ -589,6 +601,25 @@ std::string FormatJson(const Report& rep, const id::IdentificationResult& r) {
   }
   windows["estimates"] = std::move(list);
   doc["window_check"] = std::move(windows);
+  nlohmann::ordered_json joints = nlohmann::ordered_json::array();
+  for (const id::Discontinuity& d : r.discontinuities) {
+    joints.push_back({{"sample", d.sample},
+                      {"t", JsonNumber(d.t)},
+                      {"channel", d.channel},
+                      {"jump", JsonNumber(d.jump)},
+                      {"z", JsonNumber(d.z)},
+                      {"message", d.message}});
+  }
+  doc["discontinuities"] = std::move(joints);
+  nlohmann::ordered_json records = nlohmann::ordered_json::array();
+  for (const id::LogRecord& rec : r.records) {
+    records.push_back({{"first", rec.first},
+                       {"last", rec.last},
+                       {"t", {JsonNumber(rec.t_begin), JsonNumber(rec.t_end)}},
+                       {"used", rec.used}});
+  }
+  doc["records"] = std::move(records);
+  doc["records_split"] = r.records_split;
   const id::FilterCheck& fc = r.filter_check;
   nlohmann::ordered_json filter = nlohmann::ordered_json::object();
   filter["half_window"] = fc.half_window;
@@ -764,6 +795,7 @@ int RunIdentify(const IdentifyArgs& args, std::ostream& out, std::ostream& err) 
     request.reference_instrument = args.iv_reference;
     request.filter_check = args.filter_check;
     request.sampling_check = !args.no_sampling_check;
+    request.discontinuity_check = !args.no_discontinuity_check;
 
     id::IdentifyPlan plan;
     try {
@@ -1132,6 +1164,11 @@ void AddIdentifyCommand(CLI::App& app, CommandList& commands) {
   identify->add_flag("--no-sampling-check", a.no_sampling_check,
                      "Equation-error: no force-sampling check (for a log of a loop faster than "
                      "the log, where the sample kernel is right and --zoh is not)");
+  identify->add_flag("--no-discontinuity-check", a.no_discontinuity_check,
+                     "Take the log as one continuous record: no search for joints (a time gap, "
+                     "or a jump in y, v, p1, p2 or F that the log's own dynamics cannot make; "
+                     "by default shooting estimates over the records jointly and equation error "
+                     "refuses a log with joints)");
   identify
       ->add_option("--iv-lag", a.iv_lag,
                    "Equation-error: instrumental variables, the regressors N samples earlier as "

@@ -11,6 +11,8 @@
 #include <utility>
 #include <vector>
 
+#include <fmt/format.h>
+
 #include "bumpless/identification/estimation.h"
 #include "bumpless/identification/log.h"
 #include "uncertainty.h"
@@ -30,9 +32,22 @@ Adequacy Assess(const IdentificationResult& result, const UncertaintyOptions& op
 
 /// The options of the window [first, last) of the log: per-sample options cut to it (the
 /// equation error's reference, one position per log sample); the others as given.
-inline void CutToWindow(ShootingOptions&, const ShootingOptions&, std::size_t, std::size_t) {}
+/// The joints inside [first, last), as samples of the window.
+inline std::vector<std::size_t> JointsInWindow(const std::vector<std::size_t>& joints,
+                                               std::size_t first, std::size_t last) {
+  std::vector<std::size_t> out;
+  for (std::size_t j : joints) {
+    if (j > first && j < last) out.push_back(j - first);
+  }
+  return out;
+}
+inline void CutToWindow(ShootingOptions& window, const ShootingOptions& full, std::size_t first,
+                        std::size_t last) {
+  window.joints = JointsInWindow(full.joints, first, last);
+}
 inline void CutToWindow(EquationErrorOptions& window, const EquationErrorOptions& full,
                         std::size_t first, std::size_t last) {
+  window.joints = JointsInWindow(full.joints, first, last);
   if (full.reference.empty()) return;
   window.reference.assign(full.reference.begin() + static_cast<std::ptrdiff_t>(first),
                           full.reference.begin() + static_cast<std::ptrdiff_t>(last));
@@ -108,8 +123,37 @@ IdentificationResult EstimateWithChecks(const Log& log, const Options& options,
                                         std::string_view prefix, const Solve& solve) {
   const auto start = std::chrono::steady_clock::now();
   Validate(options, prefix);
-  IdentificationResult result = solve(log, options);
-  if (!options.stop.stop_requested()) AddChecks(log, options, solve, &result);
+  // The joints (log.h, "Discontinuities"): found and given, merged; the solve and the windows
+  // take them through the options.
+  std::vector<Discontinuity> found;
+  if (options.discontinuities.detect) found = FindDiscontinuities(log, options.discontinuities);
+  Options o = options;
+  for (const Discontinuity& d : found) o.joints.push_back(d.sample);
+  for (std::size_t j : options.joints) {
+    if (j == 0 || j >= log.size()) {
+      throw std::invalid_argument(
+          fmt::format("{}.joints: sample {} is not inside the log ({} "
+                      "samples, {})",
+                      prefix, j, log.size(), log.source));
+    }
+    if (std::none_of(found.begin(), found.end(),
+                     [&](const Discontinuity& d) { return d.sample == j; })) {
+      Discontinuity d;
+      d.sample = j;
+      d.t = log.t[j];
+      d.channel = "given";
+      d.message = fmt::format("{}: a joint given at t = {:.6g} s", log.Where(j), log.t[j]);
+      found.push_back(std::move(d));
+    }
+  }
+  std::sort(o.joints.begin(), o.joints.end());
+  o.joints.erase(std::unique(o.joints.begin(), o.joints.end()), o.joints.end());
+  std::sort(found.begin(), found.end(),
+            [](const Discontinuity& a, const Discontinuity& b) { return a.sample < b.sample; });
+  IdentificationResult result = solve(log, o);
+  result.discontinuities = std::move(found);
+  if (result.records.empty()) result.records = Records(log, o.joints);
+  if (!options.stop.stop_requested()) AddChecks(log, o, solve, &result);
   if (options.stop.stop_requested()) result = Cancelled();
   result.solve_time =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

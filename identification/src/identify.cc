@@ -228,6 +228,7 @@ IdentifyPlan PlanIdentification(const IdentifyOptions& o, const IdentifyOptionNa
     s.sigma_y = o.sigma_y.value_or(s.sigma_y);
     s.sigma_p = o.sigma_p.value_or(s.sigma_p);
     if (o.segment_samples) s.segment_samples = static_cast<std::size_t>(*o.segment_samples);
+    s.discontinuities.detect = o.discontinuity_check;
   } else {
     EquationErrorOptions& e = plan.equation_error;
     SetShared(e, plan, o);
@@ -237,6 +238,7 @@ IdentifyPlan PlanIdentification(const IdentifyOptions& o, const IdentifyOptionNa
     plan.reference_instrument = o.reference_instrument;
     if (o.filter_check) e.filter_check_factor = *o.filter_check;
     e.sampling_check = o.sampling_check;
+    e.discontinuities.detect = o.discontinuity_check;
   }
   return plan;
 }

@@ -3,9 +3,12 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <limits>
 #include <utility>
 
 #include <fmt/format.h>
+
+#include "bumpless/core/validation.h"
 
 namespace bumpless::identification {
 namespace {
@@ -21,6 +24,63 @@ int Index(Channel c) {
 
 std::string PercentString(double x) {
   return fmt::format("{:.3g} %", 100.0 * x);
+}
+
+// The median of x (reordered).
+double MedianOf(std::vector<double>& x) {
+  const auto mid = x.begin() + static_cast<std::ptrdiff_t>(x.size() / 2);
+  std::nth_element(x.begin(), mid, x.end());
+  return *mid;
+}
+
+// (median, robust scale) of x: 1.4826 MAD, or 1.2533 mean |x - median| when the MAD is 0
+// (a quantised channel mostly at rest); 0 for a constant x.
+std::pair<double, double> RobustLocationScale(const std::vector<double>& x) {
+  std::vector<double> w = x;
+  const double median = MedianOf(w);
+  double sum = 0.0;
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    w[i] = std::abs(x[i] - median);
+    sum += w[i];
+  }
+  const double mad = MedianOf(w);
+  if (mad > 0.0) return {median, 1.4826 * mad};
+  return {median, x.empty() ? 0.0 : 1.2533 * sum / static_cast<double>(x.size())};
+}
+
+// A value of channel `c` with a readable unit: "38.6 um", "0.21 bar".
+std::string Amount(Channel c, double x) {
+  switch (c) {
+    case Channel::kY:
+      return std::abs(x) < 1e-3 ? fmt::format("{:.3g} um", x * 1e6)
+                                : fmt::format("{:.3g} mm", x * 1e3);
+    case Channel::kV:
+      return fmt::format("{:.3g} mm/s", x * 1e3);
+    case Channel::kP1:
+    case Channel::kP2:
+      return fmt::format("{:.3g} bar", x * 1e-5);
+    case Channel::kF:
+      return fmt::format("{:.4g} N", x);
+    default:
+      return fmt::format("{:.4g} {}", x, ChannelUnit(c));
+  }
+}
+
+std::string_view ChannelWord(Channel c) {
+  switch (c) {
+    case Channel::kY:
+      return "position";
+    case Channel::kV:
+      return "velocity";
+    case Channel::kP1:
+      return "pressure p1";
+    case Channel::kP2:
+      return "pressure p2";
+    case Channel::kF:
+      return "force";
+    default:
+      return ChannelName(c);
+  }
 }
 
 }  // namespace
@@ -130,12 +190,21 @@ void ValidateLog(Log& log, double sampling_tolerance, int min_samples) {
     }
   }
   if (jitter > sampling_tolerance * dt) {
+    // A step of 2 median steps or more is samples missing, not jitter: say so.
+    std::string gap;
+    if (dts[worst - 1] >= 2.0 * dt) {
+      gap = fmt::format(
+          "; a time gap after t = {:.6g} s (about {:.0f} samples missing): the log is not one "
+          "continuous record; cut it there (or re-stamp it with a uniform dt: the joint is then "
+          "found from the states, log.h)",
+          log.t[worst - 1], dts[worst - 1] / dt - 1.0);
+    }
     throw LogError(
         fmt::format("{}: {}: sampling interval {:.6g} s deviates from the median "
                     "{:.6g} s by {} (tolerance {}); jitter max |dt - dt_median| = "
-                    "{:.6g} s",
+                    "{:.6g} s{}",
                     log.Where(worst), label(Channel::kT), dts[worst - 1], dt,
-                    PercentString(jitter / dt), PercentString(sampling_tolerance), jitter));
+                    PercentString(jitter / dt), PercentString(sampling_tolerance), jitter, gap));
   }
   log.dt = dt;
   log.jitter = jitter;
@@ -164,6 +233,164 @@ void PutOnUniformGrid(Log& log, double dt) {
     log.column_label[static_cast<std::size_t>(Index(Channel::kT))] =
         fmt::format("uniform grid (dt = {} s)", dt);
   }
+}
+
+void Validate(const DiscontinuityOptions& o, std::string_view prefix) {
+  const auto check = [&](std::string_view name, double x, double above, std::string_view what) {
+    if (!(x > above) || !std::isfinite(x)) {
+      throw FieldError(fmt::format("{}.{}", prefix, name), std::string(what), fmt::format("{}", x));
+    }
+  };
+  check("jump_threshold", o.jump_threshold, 0.0, "must be a finite number > 0");
+  check("kinematic_threshold", o.kinematic_threshold, 0.0, "must be a finite number > 0");
+  check("time_gap", o.time_gap, 1.0, "must be a finite number > 1");
+}
+
+std::vector<Discontinuity> FindDiscontinuities(const Log& log,
+                                               const DiscontinuityOptions& options) {
+  Validate(options);
+  std::vector<Discontinuity> found;
+  const std::size_t n = log.size();
+  if (n < 5 || log.y.size() != n) return found;
+  // Time: steps back or gaps, against the median step.
+  std::vector<double> steps(n - 1);
+  for (std::size_t i = 1; i < n; ++i) steps[i - 1] = log.t[i] - log.t[i - 1];
+  const double dt = [&] {
+    std::vector<double> sorted = steps;
+    return MedianOf(sorted);
+  }();
+  for (std::size_t j = 1; j < n; ++j) {
+    const double step = steps[j - 1];
+    Discontinuity d;
+    d.sample = j;
+    d.t = log.t[j];
+    d.channel = "t";
+    d.jump = step;
+    d.z = dt > 0.0 ? step / dt : 0.0;
+    if (!(step > 0.0)) {
+      d.message = fmt::format(
+          "{}: the log has a discontinuity at t = {:.6g} s: time goes back from {:.6g} s (a "
+          "step of {:.3g} s, median {:.3g} s): records joined",
+          log.Where(j), log.t[j], log.t[j - 1], step, dt);
+    } else if (dt > 0.0 && step > options.time_gap * dt) {
+      d.message = fmt::format(
+          "{}: the log has a discontinuity at t = {:.6g} s: a time gap of {:.4g} s after "
+          "t = {:.6g} s (about {:.0f} samples missing at the median step {:.3g} s)",
+          log.Where(j), log.t[j], step, log.t[j - 1], step / dt - 1.0, dt);
+    } else {
+      continue;
+    }
+    found.push_back(std::move(d));
+  }
+  // Jumps in the state channels (the statistic T_j of log.h).
+  std::vector<double> d2;
+  for (Channel c : {Channel::kY, Channel::kV, Channel::kP1, Channel::kP2, Channel::kF}) {
+    const std::vector<double>& x = log.data(c);
+    if (x.size() != n) continue;
+    d2.resize(n - 2);  // d2[i] is centred at sample i + 1
+    for (std::size_t i = 0; i + 2 < n; ++i) d2[i] = x[i + 2] - 2.0 * x[i + 1] + x[i];
+    const double s = RobustLocationScale(d2).second;
+    if (!(s > 0.0)) continue;
+    // K at joint j (between j - 1 and j), j = 2 ... n - 2: d2[j - 2] and -d2[j - 1].
+    const auto K = [&](std::size_t j) -> double {
+      if (j < 2 || j + 2 > n) return 0.0;
+      const double a = d2[j - 2], b = -d2[j - 1];
+      if ((a > 0.0) != (b > 0.0) || a == 0.0 || b == 0.0) return 0.0;
+      return std::copysign(std::min(std::abs(a), std::abs(b)), a);
+    };
+    for (std::size_t j = 2; j + 2 <= n; ++j) {
+      const double k = K(j);
+      if (std::abs(k) <= options.jump_threshold * s) continue;
+      const double t = std::abs(k) - std::max(std::abs(K(j - 1)), std::abs(K(j + 1)));
+      const double z = t / s;
+      if (z <= options.jump_threshold) continue;
+      Discontinuity d;
+      d.sample = j;
+      d.t = log.t[j];
+      d.channel = std::string(ChannelName(c));
+      d.jump = k;
+      d.z = z;
+      d.message = fmt::format(
+          "{}: the log has a discontinuity at t = {:.6g} s: {} jumps {} in one sample ({:.3g} "
+          "sigma of the log's own second differences, threshold {:.3g})",
+          log.Where(j), log.t[j], ChannelWord(c), Amount(c, k), z, options.jump_threshold);
+      found.push_back(std::move(d));
+    }
+  }
+  // Kinematics: the position step that the logged velocity does not account for.
+  if (log.v.size() == n) {
+    std::vector<double> e(n - 1);
+    for (std::size_t j = 1; j < n; ++j) {
+      e[j - 1] = (log.y[j] - log.y[j - 1]) - steps[j - 1] * 0.5 * (log.v[j] + log.v[j - 1]);
+    }
+    const auto [median, s] = RobustLocationScale(e);
+    if (s > 0.0) {
+      for (std::size_t j = 1; j < n; ++j) {
+        const double z = std::abs(e[j - 1] - median) / s;
+        if (!(z > options.kinematic_threshold)) continue;
+        // A single outlier in y moves it out and back: e_j and e_{j+1} (or e_{j-1}) of
+        // opposite signs and comparable size. Not a joint: the record goes on.
+        const double ej = e[j - 1] - median;
+        const auto back = [&](std::size_t i) {
+          if (i < 1 || i >= n) return false;
+          const double ei = e[i - 1] - median;
+          return (ei > 0.0) != (ej > 0.0) && std::abs(ei) > 0.5 * std::abs(ej);
+        };
+        if (back(j + 1) || back(j - 1)) continue;
+        Discontinuity d;
+        d.sample = j;
+        d.t = log.t[j];
+        d.channel = "y, v";
+        d.jump = ej;
+        d.z = z;
+        d.message = fmt::format(
+            "{}: the log has a discontinuity at t = {:.6g} s: position moves {} in one sample "
+            "where the logged velocity ({}) accounts for {} ({:.3g} sigma of the log's own "
+            "kinematic residual, threshold {:.3g})",
+            log.Where(j), log.t[j], Amount(Channel::kY, log.y[j] - log.y[j - 1]),
+            Amount(Channel::kV, 0.5 * (log.v[j] + log.v[j - 1])),
+            Amount(Channel::kY, steps[j - 1] * 0.5 * (log.v[j] + log.v[j - 1])), z,
+            options.kinematic_threshold);
+        found.push_back(std::move(d));
+      }
+    }
+  }
+  // One joint per cluster (within 2 samples): a time joint first, else the strongest z
+  // relative to its threshold.
+  const auto strength = [&](const Discontinuity& d) {
+    if (d.channel == "t") return std::numeric_limits<double>::infinity();
+    return d.z / (d.channel == "y, v" ? options.kinematic_threshold : options.jump_threshold);
+  };
+  std::stable_sort(found.begin(), found.end(), [](const Discontinuity& a, const Discontinuity& b) {
+    return a.sample < b.sample;
+  });
+  std::vector<Discontinuity> joints;
+  for (Discontinuity& d : found) {
+    if (!joints.empty() && d.sample <= joints.back().sample + 2) {
+      if (strength(d) > strength(joints.back())) joints.back() = std::move(d);
+      continue;
+    }
+    joints.push_back(std::move(d));
+  }
+  return joints;
+}
+
+std::vector<LogRecord> Records(const Log& log, const std::vector<std::size_t>& joints) {
+  std::vector<LogRecord> out;
+  const std::size_t n = log.size();
+  std::size_t first = 0;
+  for (std::size_t k = 0; k <= joints.size(); ++k) {
+    const std::size_t last = k < joints.size() ? joints[k] : n;
+    if (last <= first || last > n) continue;
+    LogRecord r;
+    r.first = first;
+    r.last = last;
+    r.t_begin = log.t[first];
+    r.t_end = log.t[last - 1];
+    out.push_back(r);
+    first = last;
+  }
+  return out;
 }
 
 void RequireChannel(const Log& log, Channel c, std::string_view what) {

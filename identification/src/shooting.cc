@@ -62,18 +62,21 @@ double IntegrationStep(const ShootingOptions& o, const internal::ParameterSet& s
   return std::min(o.integration_step, kSpoolStepLimit / (2.0 * std::numbers::pi * f_max));
 }
 
-// The spool states at the segment starts (samples 0, L, 2 L, ...), driven by the logged u (held over each period) from rest
-// at the first, with the constants of `p` (zero with a static valve). The spool rows of
+// The spool states at the segment starts `starts` (sorted, the first 0), driven by the logged u
+// (held over each period) from rest at the first sample of each record (`record_start` per
+// segment), with the constants of `p` (zero with a static valve). The spool rows of
 // PlantDerivative depend on u and the spool alone, so the hydraulic part is reset to the
 // measured one at each sample (the model is written once, plant.h).
 template <int N>
 std::vector<ValveState> SpoolAlongTheLogN(const Log& log, const PlantParams& p, double step,
-                                          std::size_t L) {
-  std::vector<ValveState> out((log.size() + L - 1) / L, ValveState::Zero());
+                                          const std::vector<std::size_t>& starts,
+                                          const std::vector<char>& record_start) {
+  std::vector<ValveState> out(starts.size(), ValveState::Zero());
   if constexpr (N > 4) {
     PlantStateT<double, N> x = PlantStateT<double, N>::Zero();
     const State rest = EquilibriumState(p, 0.0);
-    for (std::size_t i = 0; i + 1 < log.size(); ++i) {
+    std::size_t k = 1;
+    for (std::size_t i = 0; i + 1 < log.size() && k < starts.size(); ++i) {
       x.template head<4>() = rest;
       const double dt = log.t[i + 1] - log.t[i];
       const int m = std::max(1, static_cast<int>(std::ceil(dt / step - 1e-9)));
@@ -83,22 +86,63 @@ std::vector<ValveState> SpoolAlongTheLogN(const Log& log, const PlantParams& p, 
         return d;
       };
       for (int s = 0; s < m; ++s) x = Rk4Step(f, x, dt / m);
-      if ((i + 1) % L == 0) out[(i + 1) / L].head<N - 4>() = x.template tail<N - 4>();
+      if (starts[k] == i + 1) {
+        if (record_start[k]) x = PlantStateT<double, N>::Zero();  // a new record starts at rest
+        out[k].head<N - 4>() = x.template tail<N - 4>();
+        ++k;
+      }
     }
   }
   return out;
 }
 
 std::vector<ValveState> SpoolAlongTheLog(const Log& log, const PlantParams& p, double step,
-                                         std::size_t L) {
+                                         const std::vector<std::size_t>& starts,
+                                         const std::vector<char>& record_start) {
   switch (PlantStateSize(p.valve)) {
     case 5:
-      return SpoolAlongTheLogN<5>(log, p, step, L);
+      return SpoolAlongTheLogN<5>(log, p, step, starts, record_start);
     case 6:
-      return SpoolAlongTheLogN<6>(log, p, step, L);
+      return SpoolAlongTheLogN<6>(log, p, step, starts, record_start);
     default:
-      return SpoolAlongTheLogN<4>(log, p, step, L);
+      return SpoolAlongTheLogN<4>(log, p, step, starts, record_start);
   }
+}
+
+// The shooting segments of the records of a log (ShootingOptions::joints): each record cut into
+// L-sample segments, no segment across a joint, a continuity only within a record. In a record
+// followed by another, a last segment shorter than L / 2 joins the one before (a segment of a few
+// samples cannot resolve its own initial state); the log's last record keeps the rule of a log
+// without joints (its last segment the remainder). A record of fewer than 2 samples is left out.
+struct SegmentPlan {
+  std::vector<std::size_t> first, count;
+  std::vector<char> continuity, record_start;
+  std::vector<LogRecord> records;
+};
+
+SegmentPlan PlanSegments(const Log& log, const std::vector<std::size_t>& joints, std::size_t L) {
+  SegmentPlan plan;
+  plan.records = Records(log, joints);
+  for (std::size_t r = 0; r < plan.records.size(); ++r) {
+    LogRecord& rec = plan.records[r];
+    const std::size_t len = rec.last - rec.first;
+    if (len < 2) {
+      rec.used = false;
+      continue;
+    }
+    std::size_t segments = (len + L - 1) / L;
+    const std::size_t tail = len - (segments - 1) * L;
+    const bool last_record = r + 1 == plan.records.size();
+    if (!last_record && segments > 1 && 2 * tail < L) --segments;
+    for (std::size_t k = 0; k < segments; ++k) {
+      const std::size_t first = rec.first + k * L;
+      plan.first.push_back(first);
+      plan.count.push_back(k + 1 < segments ? L : rec.last - first);
+      plan.continuity.push_back(k + 1 < segments ? 1 : 0);
+      plan.record_start.push_back(k == 0 ? 1 : 0);
+    }
+  }
+  return plan;
 }
 
 }  // namespace
@@ -136,6 +180,14 @@ void Validate(const ShootingOptions& o, std::string_view prefix) {
     throw FieldError(field("min_samples_per_parameter"), "must be >= 1");
   }
   Validate(o.uncertainty, field("uncertainty"));
+  Validate(o.discontinuities, field("discontinuities"));
+  for (std::size_t k = 0; k < o.joints.size(); ++k) {
+    if (o.joints[k] == 0 || (k > 0 && o.joints[k] <= o.joints[k - 1])) {
+      throw FieldError(fmt::format("{}[{}]", field("joints"), k),
+                       "first samples of records after the first: > 0 and increasing",
+                       std::to_string(o.joints[k]));
+    }
+  }
   Validate(o.initial, field("initial"));
   internal::ParameterSet(o.initial, o.free, ShootingParameters(), o.bounds, o.static_equals_coulomb,
                          prefix);
@@ -202,21 +254,34 @@ IdentificationResult Solve(const Log& log, const ShootingOptions& options) {
   scale[kXv] = kSpoolScale;
   scale[kXvRate] = kSpoolScale * w_v;
   const std::size_t L = options.segment_samples;
-  const std::size_t n_seg = (n + L - 1) / L;
-  const std::vector<ValveState> spool =
-      SpoolAlongTheLog(log, options.initial, IntegrationStep(options, set), L);
+  SegmentPlan plan = PlanSegments(log, options.joints, L);
+  const std::size_t n_seg = plan.first.size();
+  if (n_seg == 0) {
+    throw LogError(
+        fmt::format("{}: no record of at least 2 samples between the joints", log.source));
+  }
+  // Without joints, the last segment is the only one without a continuity (as ever).
+  const std::vector<ValveState> spool = SpoolAlongTheLog(
+      log, options.initial, IntegrationStep(options, set), plan.first, plan.record_start);
   std::vector<std::array<double, internal::kMaxShootingStates>> states(n_seg);
   const DifferentiatorOptions diff;
   const bool can_diff = n >= static_cast<std::size_t>(2 * diff.half_window + 3);
-  // The velocity at the segment starts only (not the whole log's derivatives: long logs).
+  // Whether the filter window about sample i (i - m ... i + m) crosses a joint.
+  const auto window_crosses = [&](std::size_t i) {
+    const std::size_t m = static_cast<std::size_t>(diff.half_window);
+    return std::any_of(options.joints.begin(), options.joints.end(),
+                       [&](std::size_t j) { return j + m > i && j <= i + m; });
+  };
+  // The velocity at the segment starts only (not the whole log's derivatives: long logs); a
+  // difference forward within the record where the filter window would cross a joint.
   std::vector<double> v_start(n_seg, 0.0);
   {
     const Derivatives dy = can_diff ? Differentiate(log.y, log.dt, diff) : Derivatives{};
     for (std::size_t s = 0; s < n_seg; ++s) {
-      const std::size_t i = s * L;
-      if (can_diff && i >= dy.first && i < dy.last) {
+      const std::size_t i = plan.first[s];
+      if (can_diff && i >= dy.first && i < dy.last && !window_crosses(i)) {
         v_start[s] = dy.dx[i];
-      } else if (i + 1 < n) {
+      } else if (plan.count[s] > 1 || (i + 1 < n && !plan.record_start[s])) {
         v_start[s] = (log.y[i + 1] - log.y[i]) / (log.t[i + 1] - log.t[i]);
       }
     }
@@ -224,7 +289,7 @@ IdentificationResult Solve(const Log& log, const ShootingOptions& options) {
   const double S = options.initial.S;
   const double p_mean = 0.5 * (options.initial.pP + options.initial.pT);
   for (std::size_t s = 0; s < n_seg; ++s) {
-    const std::size_t i = s * L;
+    const std::size_t i = plan.first[s];
     const double v = v_start[s];
     const double p1 = pressures ? log.p1[i] : p_mean + 0.5 * log.F[i] / S;
     const double p2 = pressures ? log.p2[i] : p_mean - 0.5 * log.F[i] / S;
@@ -256,9 +321,9 @@ IdentificationResult Solve(const Log& log, const ShootingOptions& options) {
   std::size_t residuals = 0;
   for (std::size_t s = 0; s < n_seg; ++s) {
     internal::SegmentData d = base;
-    d.first = s * L;
-    d.count = std::min(L, n - d.first);
-    d.continuity = s + 1 < n_seg;
+    d.first = plan.first[s];
+    d.count = plan.count[s];
+    d.continuity = plan.continuity[s] != 0;
     segments.push_back(d);
     residuals += static_cast<std::size_t>(d.NumResiduals());
   }
@@ -342,25 +407,66 @@ IdentificationResult Solve(const Log& log, const ShootingOptions& options) {
     result.message += " (covariance not computed: compute_covariance = false)";
   }
 
-  // Fit per channel from the segment predictions at the solution.
+  // Fit per channel from the segment predictions at the solution, over the samples used (a
+  // record left out has no prediction: its measured values fill `fitted`, and the fit is over
+  // the others).
   const std::size_t k = pressures ? 3 : 2;
   std::vector<std::vector<double>> model(k);
   for (std::vector<double>& m : model) m.reserve(n);
   std::vector<double> outputs, scratch;
+  std::size_t used = 0;
   for (std::size_t s = 0; s < n_seg; ++s) {
     scratch.resize(segments[s].count * static_cast<std::size_t>(segments[s].Outputs()));
     outputs.clear();
     internal::IntegrateSegmentValues(segments[s], theta.data(), states[s].data(), scratch.data(),
                                      &outputs);
     for (std::size_t i = 0; i < outputs.size(); ++i) model[i % k].push_back(outputs[i]);
+    used += segments[s].count;
+  }
+  std::vector<const std::vector<double>*> measured = {&log.y};
+  if (pressures) {
+    measured.push_back(&log.p1);
+    measured.push_back(&log.p2);
+  } else {
+    measured.push_back(&log.F);
+  }
+  std::vector<std::vector<double>> measured_used;
+  if (used < n) {
+    measured_used.resize(k);
+    for (std::size_t c = 0; c < k; ++c) {
+      for (const LogRecord& rec : plan.records) {
+        if (!rec.used) continue;
+        measured_used[c].insert(measured_used[c].end(),
+                                measured[c]->begin() + static_cast<std::ptrdiff_t>(rec.first),
+                                measured[c]->begin() + static_cast<std::ptrdiff_t>(rec.last));
+      }
+      measured[c] = &measured_used[c];
+    }
   }
   const int lags = options.uncertainty.whiteness_lags;
-  result.channels.push_back(internal::FitOf("y", "m", model[0], log.y, 1, lags));
+  result.channels.push_back(internal::FitOf("y", "m", model[0], *measured[0], 1, lags));
   if (pressures) {
-    result.channels.push_back(internal::FitOf("p1", "Pa", model[1], log.p1, 1, lags));
-    result.channels.push_back(internal::FitOf("p2", "Pa", model[2], log.p2, 1, lags));
+    result.channels.push_back(internal::FitOf("p1", "Pa", model[1], *measured[1], 1, lags));
+    result.channels.push_back(internal::FitOf("p2", "Pa", model[2], *measured[2], 1, lags));
   } else {
-    result.channels.push_back(internal::FitOf("F", "N", model[1], log.F, 1, lags));
+    result.channels.push_back(internal::FitOf("F", "N", model[1], *measured[1], 1, lags));
+  }
+  if (used < n) {
+    // One value per log sample: the records left out keep their measured values.
+    const std::vector<const std::vector<double>*> logged =
+        pressures ? std::vector<const std::vector<double>*>{&log.y, &log.p1, &log.p2}
+                  : std::vector<const std::vector<double>*>{&log.y, &log.F};
+    for (std::size_t c = 0; c < k; ++c) {
+      std::vector<double> full;
+      full.reserve(n);
+      std::size_t next = 0;
+      for (const LogRecord& rec : plan.records) {
+        for (std::size_t i = rec.first; i < rec.last; ++i) {
+          full.push_back(rec.used ? model[c][next++] : (*logged[c])[i]);
+        }
+      }
+      model[c] = std::move(full);
+    }
   }
   result.fitted.y = std::move(model[0]);
   if (pressures) {
@@ -369,7 +475,9 @@ IdentificationResult Solve(const Log& log, const ShootingOptions& options) {
   } else {
     result.fitted.F = std::move(model[1]);
   }
-  result.samples_used = n;
+  result.samples_used = used;
+  result.records = std::move(plan.records);
+  result.records_split = true;
   result.hac_block = L;
   result.solve_time =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

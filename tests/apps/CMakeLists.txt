@@ -32,7 +32,7 @@ bumpless_add_test(verify_friction_cli_test
 bumpless_add_test(cli_test
   SOURCES cli_test.cc identify_cli_test.cc reliability_cli_test.cc real_logs_cli_test.cc
   LIBRARIES bumpless::app bumpless::identification bumpless::io nlohmann_json::nlohmann_json
-            PkgConfig::MATIO)
+            PkgConfig::MATIO fmt::fmt)
 target_include_directories(cli_test PRIVATE ${PROJECT_SOURCE_DIR}/tests/identification)
 add_dependencies(cli_test bumpless)
 target_compile_definitions(cli_test PRIVATE

@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include <fmt/format.h>
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 #include <matio.h>
@@ -27,6 +28,7 @@ namespace {
 
 using testing::Bumpless;
 using ::testing::HasSubstr;
+using ::testing::Not;
 using testing::Outcome;
 using testing::Quote;
 using testing::ReadText;
@@ -669,6 +671,60 @@ TEST(IdentifyCliTest, TheTestsCommissioningScenarioIsTheShippedOne) {
   const SimulationResult r = Simulate(identification::testing::CommissioningScenario());
   ASSERT_TRUE(r.ok()) << r.message;
   EXPECT_TRUE(io::FormatCsv(r.series) == ReadText(kLog));
+}
+
+// Issue 16, "a discontinuity inside a log is not detected": data/logs/rig.csv tiled twice (the
+// second copy's t shifted so that t stays uniform; the state jumps at the joint). Before, shooting
+// took 18 iterations and gave k = 1860 N/m, "fits", with a classical interval excluding the truth
+// 2500. Now the joint is reported (text and JSON), the two records are estimated jointly and the
+// truth is inside; equation error, which does not split a log, says "does not fit", exit 1, no
+// bench.
+TEST(IdentifyCliTest, ATiledLogIsSplitAtItsJointOrRefused) {
+  TempDir dir;
+  const std::string rig = ReadText(BUMPLESS_DATA_DIR "/logs/rig.csv");
+  std::string tiled = rig;
+  std::size_t pos = rig.find('\n') + 1;
+  for (int i = 0; pos < rig.size(); ++i) {
+    const std::size_t end = rig.find('\n', pos);
+    tiled += fmt::format("{}", 8.026 + 0.001 * i) +
+             rig.substr(rig.find(',', pos), end + 1 - rig.find(',', pos));
+    pos = end + 1;
+  }
+  WriteText(dir / "tiled.csv", tiled);
+  const std::string bench = " --bench " + Quote(BUMPLESS_DATA_DIR "/logs/rig.toml");
+  const Outcome r = Bumpless(dir, "identify tiled.csv" + bench + " --json tiled.json");
+  ASSERT_EQ(r.status, 0) << r.err << r.out;
+  EXPECT_THAT(r.out, HasSubstr("\nrecords      2 continuous records (1 joint): 0-8.025 s, "
+                               "8.026-16.051 s; estimated over them jointly, no segment across "
+                               "a joint\njoint        tiled.csv:8028: the log has a discontinuity "
+                               "at t = 8.026 s: position moves 38.6 um in one sample"));
+  const auto j = nlohmann::ordered_json::parse(ReadText(dir / "tiled.json"));
+  ASSERT_EQ(j["discontinuities"].size(), 1u);
+  EXPECT_EQ(j["discontinuities"][0]["sample"], 8026);
+  EXPECT_EQ(j["discontinuities"][0]["channel"], "y, v");
+  EXPECT_EQ(j["records"].size(), 2u);
+  EXPECT_TRUE(j["records_split"].get<bool>());
+  const auto& k = j["parameters"]["k"];
+  ASSERT_FALSE(k["robust_ci95"].is_null()) << r.out;
+  EXPECT_LE(k["robust_ci95"][0].get<double>(), 2500.0) << r.out;
+  EXPECT_GE(k["robust_ci95"][1].get<double>(), 2500.0) << r.out;
+  EXPECT_LE(k["ci95"][0].get<double>(), 2500.0) << r.out;
+  EXPECT_GE(k["ci95"][1].get<double>(), 2500.0) << r.out;
+
+  const Outcome ee =
+      Bumpless(dir, "identify tiled.csv" + bench + " --method equation-error --out-bench ee.toml");
+  EXPECT_EQ(ee.status, 1) << ee.err << ee.out;
+  EXPECT_THAT(ee.out, HasSubstr("not split by this method"));
+  EXPECT_THAT(ee.err, HasSubstr("the model does not fit this log: the log is not one continuous "
+                                "record (1 joint: tiled.csv:8028: the log has a discontinuity at "
+                                "t = 8.026 s"));
+  EXPECT_FALSE(std::filesystem::exists(dir / "ee.toml"));
+  // rig.csv itself: one record, no joint.
+  const Outcome one = Bumpless(dir, "identify " + Quote(BUMPLESS_DATA_DIR "/logs/rig.csv") + bench +
+                                        " --windows 0 --json one.json");
+  ASSERT_EQ(one.status, 0) << one.err;
+  EXPECT_THAT(one.out, Not(HasSubstr("\nrecords ")));
+  EXPECT_TRUE(nlohmann::ordered_json::parse(ReadText(dir / "one.json"))["discontinuities"].empty());
 }
 
 }  // namespace

@@ -28,6 +28,9 @@
 //   BM_Shooting4Free             3.10 s   (10 iterations)
 //   BM_Shooting8Free             6.21 s   (11 iterations)
 // Peak memory: 120 B per sample (tests/apps/long_log_cli_test.cc, a 1-hour 1 kHz log: 452 MB).
+#include <cstdint>
+#include <vector>
+
 #include <benchmark/benchmark.h>
 
 #include "bumpless/identification/estimation.h"
@@ -170,6 +173,50 @@ BENCHMARK(BM_EquationErrorChecks)
     ->Args({1, 0})
     ->Args({1, 4})
     ->Unit(benchmark::kMillisecond);
+
+// The discontinuity detection (log.h, issue 16): the detector alone in samples per second, and
+// the estimates with it (Arg 1, the default) and without (Arg 0), so that its cost is measured
+// against what it is part of.
+void BM_FindDiscontinuities(benchmark::State& state) {
+  const Log& log = BenchmarkLog();
+  for (auto _ : state) {
+    const std::vector<Discontinuity> d = FindDiscontinuities(log);
+    benchmark::DoNotOptimize(d.data());
+  }
+  state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(log.size()));
+}
+BENCHMARK(BM_FindDiscontinuities)->Unit(benchmark::kMillisecond);
+
+void BM_EquationErrorDetection(benchmark::State& state) {
+  const Log& log = BenchmarkLog();
+  EquationErrorOptions o;
+  o.initial = DefaultPlant();
+  o.static_equals_coulomb = true;
+  o.free = {"M", "b", "k", "F_offset", "F_C"};
+  o.discontinuities.detect = state.range(0) != 0;
+  for (auto _ : state) {
+    const IdentificationResult r = EstimateMechanical(log, o);
+    benchmark::DoNotOptimize(r.final_cost);
+  }
+  state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(log.size()));
+}
+BENCHMARK(BM_EquationErrorDetection)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
+
+void BM_Shooting4FreeDetection(benchmark::State& state) {
+  const Log& log = BenchmarkLog();
+  ShootingOptions o;
+  o.initial = DefaultPlant();
+  o.static_equals_coulomb = true;
+  o.free = {"k", "b", "F_C", "ra"};
+  o.uncertainty.windows = 0;
+  o.discontinuities.detect = state.range(0) != 0;
+  for (auto _ : state) {
+    const IdentificationResult r = EstimateByShooting(log, o);
+    benchmark::DoNotOptimize(r.final_cost);
+  }
+  state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(log.size()));
+}
+BENCHMARK(BM_Shooting4FreeDetection)->Arg(0)->Arg(1)->Unit(benchmark::kSecond)->Iterations(1);
 
 }  // namespace
 }  // namespace bumpless::identification

@@ -15,6 +15,10 @@ if(BUMPLESS_BUILD_IO)
   bumpless_add_test(cramer_rao_test
     SOURCES cramer_rao_test.cc
     LIBRARIES bumpless::identification bumpless::io)
+  # Issue 16: discontinuities in a log (the project's clean logs, joined records; ~10 s release).
+  bumpless_add_test(discontinuity_test
+    SOURCES discontinuity_test.cc
+    LIBRARIES bumpless::identification bumpless::io fmt::fmt)
 endif()
 # Issue 16: coverage over 200 seeds, matched and mismatched (~12 s of one core each, release).
 bumpless_add_test(coverage_test

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <random>
 #include <string>
+#include <vector>
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -119,6 +120,7 @@ TEST(WindowCheckTest, AStationaryLogAgreesAndAStiffnessStepDoesNot) {
   Log step = testing::MakeSyntheticLog(Bench(2500.0, 8.0, 3));
   const Log stiff = testing::MakeSyntheticLog(Bench(4000.0, 8.0, 4));
   const double t0 = step.t.back() + step.dt;
+  const std::size_t first_of_stiff = step.size();
   for (std::size_t i = 0; i < stiff.size(); ++i) {
     step.t.push_back(t0 + stiff.t[i]);
     step.u.push_back(stiff.u[i]);
@@ -128,7 +130,14 @@ TEST(WindowCheckTest, AStationaryLogAgreesAndAStiffnessStepDoesNot) {
     step.y_d.push_back(stiff.y_d[i]);
   }
   ValidateLog(step, 1e-6, 10);
+  // The joint is found (the second run starts at rest where the first moves: log.h,
+  // "Discontinuities"); equation error would refuse the log for it. This test is about the
+  // window check on a parameter step, so the log is taken as one record here.
+  const std::vector<Discontinuity> joints = FindDiscontinuities(step);
+  ASSERT_EQ(joints.size(), 1u);
+  EXPECT_EQ(joints[0].sample, first_of_stiff);
   EquationErrorOptions o = MechanicalOptions(Bench(2500.0, 1, 1).plant);
+  o.discontinuities.detect = false;
   o.uncertainty.windows = 2;
   const IdentificationResult s = EstimateMechanical(step, o);
   ASSERT_EQ(s.window_check.estimates.size(), 2u) << s.window_check.message;

@@ -416,6 +416,12 @@ struct IdentificationResult {
   FittedOutputs fitted;                       // EstimateByShooting only; empty otherwise
   std::vector<std::string> not_identifiable;  // names
   std::vector<std::string> at_bound;          // names of free parameters ended at a bound
+  // Continuous records (log.h, "Discontinuities"): the joints found and given, the records
+  // they cut the log into (one without joints), and whether the estimate is over the records
+  // jointly (shooting); with joints and not split (equation error) the verdict is "does not fit".
+  std::vector<Discontinuity> discontinuities;
+  std::vector<LogRecord> records;
+  bool records_split = false;
   WindowCheck window_check;
   FilterCheck filter_check;      // EstimateMechanical only
   SamplingCheck sampling_check;  // EstimateMechanical with the sample kernel only
@@ -493,6 +499,12 @@ struct EquationErrorOptions {
   /// ZOH average, the estimate repeated with it. false for a log of a loop faster than the log
   /// (u changes within a logged interval), where the sample kernel is right.
   bool sampling_check = true;
+  /// Joints known to the caller: the first sample of each continuous record after the first
+  /// (sorted, inside the log), besides those FindDiscontinuities finds (log.h). The
+  /// equation-error method does not split a log: with a joint the verdict is "does not fit"
+  /// (its filter windows would cross it).
+  std::vector<std::size_t> joints;
+  DiscontinuityOptions discontinuities;  // the detection (log.h)
   RobustLoss loss = RobustLoss::kNone;
   double loss_scale = 3.0;            // in units of the force residual std [-]
   int max_iterations = 100;           // [-]
@@ -536,6 +548,13 @@ struct ShootingOptions {
   double sigma_p = 1e4;                  // pressure noise std [Pa]
   double sigma_F = 10.0;                 // force noise std, used without pressures [N]
   double continuity_weight = 100.0;      // w_c [-]
+  /// Joints known to the caller: the first sample of each continuous record after the first
+  /// (sorted, inside the log), besides those FindDiscontinuities finds (log.h). The log is
+  /// estimated over its records jointly: no segment crosses a joint, and no continuity ties a
+  /// record's last segment to the next record's first; a record shorter than 2 samples is left
+  /// out.
+  std::vector<std::size_t> joints;
+  DiscontinuityOptions discontinuities;  // the detection (log.h)
   RobustLoss loss = RobustLoss::kNone;   // applied per output residual
   double loss_scale = 3.0;               // Huber/Cauchy scale in units of sigma [-]
   int max_iterations = 50;               // [-]

@@ -72,6 +72,8 @@ struct IdentifyOptions {
   bool reference_instrument = false;
   std::optional<int> filter_check;  // equation error, its factor (0: none); default 4 [-]
   bool sampling_check = true;       // equation error, the force-sampling check (estimation.h)
+  bool discontinuity_check = true;  // find the log's joints (log.h, "Discontinuities"); false:
+                                    // the log is taken as one continuous record
   std::stop_token stop;  // a stop request ends the estimation (the methods' options' `stop`)
 };
 

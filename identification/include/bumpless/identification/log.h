@@ -100,6 +100,99 @@ void ValidateLog(Log& log, double sampling_tolerance, int min_samples);
 /// deviation of a logged t in log.grid_deviation. @throws std::invalid_argument unless dt > 0.
 void PutOnUniformGrid(Log& log, double dt);
 
+/// Discontinuities: where a log is not one continuous record (issue 16).
+///
+/// Real logs join records: a DAQ that concatenates files, a dropped buffer, a re-armed trigger,
+/// a rig stopped and restarted, an unlogged gap while t is re-stamped uniformly. An estimator that
+/// integrates or filters across such a joint fits a state jump the model cannot make (measured:
+/// data/logs/rig.csv tiled twice, the second copy starting at rest where the first ends at
+/// v = -3.9 mm/s, gave k = 1860 N/m against the truth 2500, "fits", a classical interval that
+/// excludes the truth). FindDiscontinuities looks for what the log's own dynamics cannot make.
+///
+/// Time. A step t_j - t_{j-1} <= 0 (time goes back: concatenated records, a re-armed trigger)
+/// or > time_gap x the median step (samples missing: a dropped buffer, a pause).
+///
+/// A jump in a state channel x (y, v, p1, p2, F). The plant's states are continuous: the
+/// position is smooth, a pressure may bend (its rate jumps when u steps at a sample, ZOH) but
+/// not jump. With the second differences d_i = x_{i+1} - 2 x_i + x_{i-1}, a step of size J
+/// between samples j-1 and j gives d_{j-1} = +J and d_j = -J (on top of the motion), i.e. it is
+/// seen from both sides: the lines through (x_{j-2}, x_{j-1}) and through (x_j, x_{j+1}) miss
+/// each other by J at t_{j-1} (-d_j) and at t_j (d_{j-1}). The statistic is
+///
+///   K_j = min(|d_{j-1}|, |d_j|)  if d_{j-1} and -d_j have the same sign, else 0,
+///   T_j = K_j - max(K_{j-1}, K_{j+1}),    z_j = T_j / s,  s = 1.4826 MAD(d)
+///
+/// so that what the dynamics do make does not count: a constant acceleration (d_{j-1} = d_j,
+/// opposite signs for K), a bend at a sample (one second difference alone: K = 0), an
+/// oscillation at the Nyquist rate (K the same at j - 1, j, j + 1: T = 0), and a single outlier
+/// (a spike e gives K_j = K_{j+1} = e: T = 0; a spike is not a joint, the record goes on).
+/// s is the log's own robust scale of the second differences (noise, and the motion's
+/// curvature where it dominates, so a fast log is judged against its own motion; a channel whose
+/// MAD is 0, quantised at rest, falls back on 1.2533 mean |d - median|; a constant one is not
+/// checked). Under white Gaussian noise sigma, d has std sqrt(6) sigma, and the largest z over
+/// 1e6 samples was 3.0-3.4 (3 seeds, /usr/bin/python3 + numpy).
+///
+/// Kinematics (with a logged v). e_j = (y_j - y_{j-1}) - (t_j - t_{j-1}) (v_j + v_{j-1}) / 2, the
+/// position step the logged velocity does not account for, z_j = |e_j - median| / (1.4826 MAD).
+/// A joint where the state jumps moves y by more than v dt in one sample; a single outlier in y
+/// moves it out and back (e_j and e_{j+1} of opposite signs, |e_{j+1}| > |e_j| / 2) and is not
+/// a joint.
+///
+/// Thresholds, from the project's clean logs (the largest z found on each, every channel; the
+/// false-alarm rate that matters is that of real records, whose tails are not Gaussian):
+///   jump       data/logs/rig.csv 2.4, commissioning.csv 2.4 (p2), mts/0A.txt 8.2 (F),
+///              mts/1A.txt 9.7 (F), mts/0A_chirp_slice.txt 7.8, faster/faster.csv 15.6 (the
+///              rig's force, which rings at the sampling rate); threshold 20
+///   kinematic  rig.csv and commissioning.csv 4.6 (the only logs with v); threshold 12
+/// Gaussian false-alarm rates at these thresholds are below 1e-30 per sample; no clean log of
+/// the project fires, the worst real one (FASTER) at 0.78 of the threshold. The tiled rig.csv
+/// fires at its joint (t = 8.026 s): kinematic z = 29.2 (y moves 38.6 um in one sample where the
+/// logged v, -1.93 mm/s on average, accounts for -1.93 um); its jump statistic alone is 11.5
+/// (below 20: without a logged v a joint of that size in a log this fast is within what real
+/// records make, and is not found; DiscontinuityTest.TheTiledRigLogHasOneJointAtTheCopy). The
+/// figures on the clean logs: /usr/bin/python3 + numpy on the same statistics (the C++ test
+/// DiscontinuityTest.NoJointInTheProjectsCleanLogs checks that none fires, and that FASTER fires
+/// at a jump threshold of 15).
+struct DiscontinuityOptions {
+  bool detect = true;                 // false: no detection (the estimators take `joints` only)
+  double jump_threshold = 20.0;       // z of the jump statistic [-]
+  double kinematic_threshold = 12.0;  // z of the kinematic statistic [-]
+  double time_gap = 1.5;              // a time step above this x the median is a gap [-]
+};
+
+/// @throws FieldError "<prefix>.<field>: ..." unless the thresholds are finite and > 0 and
+/// time_gap > 1.
+void Validate(const DiscontinuityOptions& o, std::string_view prefix = "DiscontinuityOptions");
+
+/// A joint between samples `sample` - 1 and `sample`: the first sample of a new record.
+struct Discontinuity {
+  std::size_t sample = 0;  // first sample after the joint [-]
+  double t = 0.0;          // its time [s]
+  std::string channel;     // "t", "y", "v", "p1", "p2", "F", or "y, v" (kinematic)
+  double jump = 0.0;       // the step [unit of the channel; s for t; m for the kinematic]
+  double z = 0.0;          // the statistic [-] (time: the step / median step)
+  std::string message;     // "rig.csv:8028: the log has a discontinuity at t = 8.026 s: ..."
+};
+
+/// The joints of `log` (rules above), sorted by sample; near ones (within 2 samples) merged,
+/// the strongest kept. Needs no validated log (a t not increasing is a joint). A log of fewer
+/// than 5 samples has none.
+std::vector<Discontinuity> FindDiscontinuities(const Log& log,
+                                               const DiscontinuityOptions& options = {});
+
+/// One continuous record of a log: samples [first, last).
+struct LogRecord {
+  std::size_t first = 0;
+  std::size_t last = 0;
+  double t_begin = 0.0;  // [s]
+  double t_end = 0.0;    // [s]
+  bool used = true;      // false: too short for the estimator, left out
+};
+
+/// The records of an n-sample log cut at `joints` (first samples of the records after the
+/// first; sorted, inside (0, n)).
+std::vector<LogRecord> Records(const Log& log, const std::vector<std::size_t>& joints);
+
 /// Throws LogError "<source>: missing required column '<channel>' (needed by <what>)" when the
 /// log lacks channel `c` (no values).
 void RequireChannel(const Log& log, Channel c, std::string_view what);

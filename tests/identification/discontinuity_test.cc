@@ -1,0 +1,297 @@
+// Discontinuities in a log (log.h, "Discontinuities"; issue 16, "a discontinuity inside a log is
+// not detected"): the detector on the project's clean logs (no joint) and on joined records, and
+// what the estimators do with the joints (shooting: over the records jointly; equation error:
+// "does not fit").
+#include <cmath>
+#include <string>
+#include <vector>
+
+#include <fmt/format.h>
+#include <gtest/gtest.h>
+
+#include "bumpless/core/validation.h"
+#include "bumpless/identification/estimation.h"
+#include "bumpless/identification/identify.h"
+#include "bumpless/identification/log.h"
+#include "bumpless/io/config.h"
+#include "bumpless/io/log_reader.h"
+#include "synthetic_log.h"
+
+namespace bumpless::identification {
+namespace {
+
+// The ground truth of data/logs/rig.csv (data/logs/rig.toml).
+constexpr double kTrueK = 2500.0;  // [N/m]
+constexpr double kTrueB = 140.0;   // [N s/m]
+
+Log Rig() {
+  return io::ReadTextLog(BUMPLESS_DATA_DIR "/logs/rig.csv");
+}
+
+PlantParams RigBench() {
+  return io::LoadScenario(BUMPLESS_DATA_DIR "/logs/rig.toml").plant;
+}
+
+// Samples [first, last) of `b` appended to `a`; the appended times shifted by `shift` [s].
+void Append(Log& a, const Log& b, std::size_t first, std::size_t last, double shift) {
+  const auto part = [&](std::vector<double>& to, const std::vector<double>& from) {
+    if (from.empty()) return;
+    to.insert(to.end(), from.begin() + static_cast<std::ptrdiff_t>(first),
+              from.begin() + static_cast<std::ptrdiff_t>(last));
+  };
+  const std::size_t n = a.size();
+  part(a.t, b.t);
+  for (std::size_t i = n; i < a.t.size(); ++i) a.t[i] += shift;
+  part(a.u, b.u);
+  part(a.y, b.y);
+  part(a.v, b.v);
+  part(a.p1, b.p1);
+  part(a.p2, b.p2);
+  part(a.F, b.F);
+  a.line.resize(a.t.size());
+  for (std::size_t i = 0; i < a.line.size(); ++i) a.line[i] = static_cast<int>(i) + 2;
+}
+
+// rig.csv tiled twice, the second copy's t shifted so that t stays uniform: the state jumps at
+// the joint (the first copy ends at v = -3.9 mm/s, the second starts at rest).
+Log TiledRig() {
+  const Log rig = Rig();
+  Log log = rig;
+  log.source = "tiled rig.csv";
+  Append(log, rig, 0, rig.size(), static_cast<double>(rig.size()) * rig.dt);
+  ValidateLog(log, 0.01, 10);
+  return log;
+}
+
+TEST(DiscontinuityTest, NoJointInTheProjectsCleanLogs) {
+  const auto expect_none = [](const Log& log) {
+    const std::vector<Discontinuity> d = FindDiscontinuities(log);
+    EXPECT_TRUE(d.empty()) << log.source << ": " << (d.empty() ? "" : d.front().message);
+  };
+  expect_none(Rig());
+  expect_none(io::ReadTextLog(BUMPLESS_DATA_DIR "/logs/commissioning.csv"));
+  io::LogReadOptions mts;  // data/logs/mts/README.md
+  mts.skip_lines = 7;
+  mts.header_row = false;
+  mts.columns = {{"t", "", 1, 1e-3, 0.0, "s"},
+                 {"y", "", 3, 10.0, 0.0, "mm"},
+                 {"F", "", 4, 9806.65, 0.0, "N"},
+                 {"u", "", 5, 1.0, 0.0, "V"}};
+  for (const char* f : {"0A.txt", "1A.txt", "0A_chirp_slice.txt"}) {
+    expect_none(io::ReadTextLog(std::string(BUMPLESS_DATA_DIR "/logs/mts/") + f, mts));
+  }
+  io::LogReadOptions faster;  // data/logs/faster/README.md
+  faster.columns = {{"t", "t", 0, 1.0, 0.0, "s"},
+                    {"u", "u", 0, 1.0, 0.0, "V"},
+                    {"y", "d", 0, 1.0, 0.0, "mm"},
+                    {"F", "y", 0, 1.0, 0.0, "N"}};
+  faster.dt = 0.007753125881357526;
+  const Log f = io::ReadTextLog(BUMPLESS_DATA_DIR "/logs/faster/faster.csv", faster);
+  expect_none(f);
+  // The FASTER force rings at the sampling rate: its jump statistic reaches 15.6, within the
+  // threshold 20 (log.h); the test is not blind there.
+  DiscontinuityOptions tight;
+  tight.jump_threshold = 15.0;
+  EXPECT_FALSE(FindDiscontinuities(f, tight).empty());
+}
+
+TEST(DiscontinuityTest, ALongContinuousLogHasNoJoint) {
+  // 120 s of the commissioning loop (a 1 kHz closed loop with the noise fed back), with v.
+  Scenario s = testing::CommissioningScenario(11);
+  Program long_program = s.program;
+  for (int k = 0; k < 14; ++k) {
+    long_program.segments.insert(long_program.segments.end(), s.program.segments.begin(),
+                                 s.program.segments.end());
+  }
+  s.program = long_program;
+  const SimulationResult r = Simulate(s);
+  Log log = testing::LogOf(r);
+  log.v = r.series.column("v");
+  ASSERT_GT(log.size(), 100000u);
+  const std::vector<Discontinuity> d = FindDiscontinuities(log);
+  EXPECT_TRUE(d.empty()) << d.front().message;
+}
+
+TEST(DiscontinuityTest, TheTiledRigLogHasOneJointAtTheCopy) {
+  const Log log = TiledRig();
+  const std::vector<Discontinuity> d = FindDiscontinuities(log);
+  ASSERT_EQ(d.size(), 1u);
+  EXPECT_EQ(d[0].sample, 8026u);
+  EXPECT_NEAR(d[0].t, 8.026, 1e-9);
+  EXPECT_EQ(d[0].channel, "y, v");
+  EXPECT_GT(d[0].z, 20.0);
+  EXPECT_TRUE(d[0].message.starts_with(
+      "tiled rig.csv:8028: the log has a discontinuity at t = 8.026 s: position moves 38.6 um"))
+      << d[0].message;
+  // Without the logged velocity, the position step alone (11.5 sigma) is within what real
+  // records make (log.h): not found, and said so in the header.
+  Log no_v = log;
+  no_v.v.clear();
+  EXPECT_TRUE(FindDiscontinuities(no_v).empty());
+}
+
+TEST(DiscontinuityTest, AGapInTimeAndTimeGoingBackAreJoints) {
+  const Log rig = Rig();
+  // 100 samples not logged: the rig ran on, t keeps its true values.
+  Log gap = rig;
+  gap.source = "gap.csv";
+  gap.t.clear();
+  gap.u.clear();
+  gap.y.clear();
+  gap.v.clear();
+  gap.p1.clear();
+  gap.p2.clear();
+  gap.F.clear();
+  Append(gap, rig, 0, 4000, 0.0);
+  Append(gap, rig, 4100, rig.size(), 0.0);
+  std::vector<Discontinuity> d = FindDiscontinuities(gap);
+  ASSERT_EQ(d.size(), 1u);
+  EXPECT_EQ(d[0].sample, 4000u);
+  EXPECT_EQ(d[0].channel, "t");
+  EXPECT_NEAR(d[0].jump, 0.101, 1e-9);
+  EXPECT_EQ(d[0].message,
+            "gap.csv:4002: the log has a discontinuity at t = 4.1 s: a time gap of 0.101 s after "
+            "t = 3.999 s (about 100 samples missing at the median step 0.001 s)");
+  // The reader refuses such a file, naming the line, the time and what it expected.
+  std::string text = "t [s],y [m]\n";
+  for (std::size_t i = 0; i < gap.size(); ++i) {
+    text += fmt::format("{},{}\n", gap.t[i], gap.y[i]);
+  }
+  try {
+    io::ParseTextLog(text, "gap.csv");
+    ADD_FAILURE() << "a gap was read";
+  } catch (const LogError& e) {
+    EXPECT_TRUE(std::string(e.what()).starts_with(
+        "gap.csv:4002: column 1 (t): sampling interval 0.101 s deviates from the median 0.001 s"))
+        << e.what();
+    EXPECT_NE(std::string(e.what()).find("a time gap after t = 3.999 s (about 100 samples "
+                                         "missing): the log is not one continuous record"),
+              std::string::npos)
+        << e.what();
+  }
+  // Two records concatenated without re-stamping: time goes back.
+  Log back = rig;
+  back.source = "back.csv";
+  Append(back, rig, 0, 100, 0.0);
+  d = FindDiscontinuities(back);
+  ASSERT_FALSE(d.empty());
+  EXPECT_EQ(d[0].sample, rig.size());
+  EXPECT_EQ(d[0].channel, "t");
+  EXPECT_TRUE(d[0].message.find("time goes back from 8.025 s") != std::string::npos)
+      << d[0].message;
+}
+
+TEST(DiscontinuityTest, ASpikeIsNotAJoint) {
+  Log log = Rig();
+  log.y[3000] += 100e-6;  // one sample 100 um off (about 100 sigma)
+  EXPECT_TRUE(FindDiscontinuities(log).empty()) << FindDiscontinuities(log).front().message;
+  log.p1[5000] += 5e5;  // and a 5 bar spike
+  EXPECT_TRUE(FindDiscontinuities(log).empty()) << FindDiscontinuities(log).front().message;
+  // A step of the same 100 um at sample 3000 is one.
+  for (std::size_t i = 3001; i < log.size(); ++i) log.y[i] += 100e-6;
+  const std::vector<Discontinuity> d = FindDiscontinuities(log);
+  ASSERT_EQ(d.size(), 1u);
+  EXPECT_EQ(d[0].sample, 3000u);
+}
+
+TEST(DiscontinuityTest, InvalidOptionsNameTheField) {
+  DiscontinuityOptions o;
+  o.time_gap = 1.0;
+  try {
+    Validate(o);
+    ADD_FAILURE();
+  } catch (const FieldError& e) {
+    EXPECT_EQ(e.path(), "DiscontinuityOptions.time_gap");
+  }
+  ShootingOptions s;
+  s.joints = {100, 50};
+  try {
+    Validate(s);
+    ADD_FAILURE();
+  } catch (const FieldError& e) {
+    EXPECT_EQ(e.path(), "ShootingOptions.joints[1]");
+  }
+}
+
+// The repro of the issue: shooting over the tiled rig.csv took 18 iterations and gave k = 1860
+// N/m, "fits", with a classical interval that excluded the truth. Split at the joint, the two
+// records are estimated jointly: the truth inside both intervals, the records reported.
+TEST(DiscontinuityTest, ShootingOverTheTiledRigLogEstimatesOverBothRecords) {
+  const Log log = TiledRig();
+  IdentifyOptions o;
+  o.bench = RigBench();
+  const Identification id = Identify(log, o);
+  const IdentificationResult& r = id.result;
+  ASSERT_EQ(r.status, IdentificationStatus::kConverged) << r.message;
+  ASSERT_EQ(r.discontinuities.size(), 1u);
+  EXPECT_TRUE(r.records_split);
+  ASSERT_EQ(r.records.size(), 2u);
+  EXPECT_EQ(r.records[0].last, 8026u);
+  EXPECT_EQ(r.records[1].first, 8026u);
+  EXPECT_EQ(r.samples_used, log.size());
+  for (const auto& [name, truth] : {std::pair{"k", kTrueK}, std::pair{"b", kTrueB}}) {
+    const ParameterEstimate& p = r.Parameter(name);
+    EXPECT_LE(p.ci_lower, truth) << name << " " << p.value;
+    EXPECT_GE(p.ci_upper, truth) << name << " " << p.value;
+    EXPECT_LE(p.robust_ci_lower, truth) << name;
+    EXPECT_GE(p.robust_ci_upper, truth) << name;
+  }
+  EXPECT_LE(r.iterations, 6);
+  EXPECT_TRUE(r.adequacy.fits) << r.adequacy.verdict;
+
+  // The control: the same log as one record (detection off) is the issue's bias.
+  o.bench = RigBench();
+  IdentifyPlan plan = PlanIdentification(o);
+  plan.shooting.discontinuities.detect = false;
+  const IdentificationResult joined = RunIdentification(log, plan).result;
+  EXPECT_TRUE(joined.discontinuities.empty());
+  EXPECT_FALSE(joined.Parameter("k").ci_lower <= kTrueK && kTrueK <= joined.Parameter("k").ci_upper)
+      << joined.Parameter("k").value;
+}
+
+TEST(DiscontinuityTest, EquationErrorDoesNotSplitAndSaysTheLogDoesNotFit) {
+  const Log log = TiledRig();
+  IdentifyOptions o;
+  o.method = IdentifyMethod::kEquationError;
+  o.bench = RigBench();
+  const Identification id = Identify(log, o);
+  const IdentificationResult& r = id.result;
+  ASSERT_EQ(r.discontinuities.size(), 1u);
+  EXPECT_FALSE(r.records_split);
+  EXPECT_FALSE(r.adequacy.fits);
+  EXPECT_FALSE(id.WritesBench(false));
+  EXPECT_NE(r.adequacy.verdict.find("the log is not one continuous record (1 joint: tiled "
+                                    "rig.csv:8028: the log has a discontinuity at t = 8.026 s"),
+            std::string::npos)
+      << r.adequacy.verdict;
+  EXPECT_TRUE(r.adequacy.hint.starts_with("records joined in one log")) << r.adequacy.hint;
+}
+
+TEST(DiscontinuityTest, ShootingOverAGapSplitsTheRecords) {
+  // An in-memory log with 200 samples missing (t keeps its true values; a reader would refuse
+  // the file, ValidateLog is not run here): two records, each segment inside one.
+  const Log rig = Rig();
+  Log gap = rig;
+  gap.source = "gap";
+  gap.t.clear();
+  gap.u.clear();
+  gap.y.clear();
+  gap.v.clear();
+  gap.p1.clear();
+  gap.p2.clear();
+  gap.F.clear();
+  Append(gap, rig, 0, 4050, 0.0);
+  Append(gap, rig, 4250, rig.size(), 0.0);
+  IdentifyOptions o;
+  o.bench = RigBench();
+  const IdentificationResult r = Identify(gap, o).result;
+  ASSERT_EQ(r.status, IdentificationStatus::kConverged) << r.message;
+  ASSERT_EQ(r.records.size(), 2u);
+  EXPECT_EQ(r.discontinuities.at(0).channel, "t");
+  const ParameterEstimate& k = r.Parameter("k");
+  EXPECT_LE(k.robust_ci_lower, kTrueK);
+  EXPECT_GE(k.robust_ci_upper, kTrueK);
+}
+
+}  // namespace
+}  // namespace bumpless::identification
