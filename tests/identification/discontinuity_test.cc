@@ -48,6 +48,7 @@ void Append(Log& a, const Log& b, std::size_t first, std::size_t last, double sh
   part(a.p1, b.p1);
   part(a.p2, b.p2);
   part(a.F, b.F);
+  part(a.y_d, b.y_d);
   a.line.resize(a.t.size());
   for (std::size_t i = 0; i < a.line.size(); ++i) a.line[i] = static_cast<int>(i) + 2;
 }
