@@ -58,13 +58,7 @@ void Validate(const EquationErrorOptions& o, std::string_view prefix) {
   }
   Validate(o.uncertainty, field("uncertainty"));
   Validate(o.discontinuities, field("discontinuities"));
-  for (std::size_t k = 0; k < o.joints.size(); ++k) {
-    if (o.joints[k] == 0 || (k > 0 && o.joints[k] <= o.joints[k - 1])) {
-      throw FieldError(fmt::format("{}[{}]", field("joints"), k),
-                       "first samples of records after the first: > 0 and increasing",
-                       std::to_string(o.joints[k]));
-    }
-  }
+  ValidateJoints(o.joints, field("joints"));
   if (o.filter_check_factor < 0 || o.filter_check_factor == 1) {
     throw FieldError(field("filter_check_factor"), "must be 0 (no check) or >= 2",
                      std::to_string(o.filter_check_factor));

@@ -246,6 +246,16 @@ void Validate(const DiscontinuityOptions& o, std::string_view prefix) {
   check("time_gap", o.time_gap, 1.0, "must be a finite number > 1");
 }
 
+void ValidateJoints(const std::vector<std::size_t>& joints, std::string_view field) {
+  for (std::size_t k = 0; k < joints.size(); ++k) {
+    if (joints[k] == 0 || (k > 0 && joints[k] <= joints[k - 1])) {
+      throw FieldError(fmt::format("{}[{}]", field, k),
+                       "first samples of records after the first: > 0 and increasing",
+                       std::to_string(joints[k]));
+    }
+  }
+}
+
 std::vector<Discontinuity> FindDiscontinuities(const Log& log,
                                                const DiscontinuityOptions& options) {
   Validate(options);

@@ -181,13 +181,7 @@ void Validate(const ShootingOptions& o, std::string_view prefix) {
   }
   Validate(o.uncertainty, field("uncertainty"));
   Validate(o.discontinuities, field("discontinuities"));
-  for (std::size_t k = 0; k < o.joints.size(); ++k) {
-    if (o.joints[k] == 0 || (k > 0 && o.joints[k] <= o.joints[k - 1])) {
-      throw FieldError(fmt::format("{}[{}]", field("joints"), k),
-                       "first samples of records after the first: > 0 and increasing",
-                       std::to_string(o.joints[k]));
-    }
-  }
+  ValidateJoints(o.joints, field("joints"));
   Validate(o.initial, field("initial"));
   internal::ParameterSet(o.initial, o.free, ShootingParameters(), o.bounds, o.static_equals_coulomb,
                          prefix);

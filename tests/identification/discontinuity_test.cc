@@ -212,6 +212,14 @@ TEST(DiscontinuityTest, InvalidOptionsNameTheField) {
   } catch (const FieldError& e) {
     EXPECT_EQ(e.path(), "ShootingOptions.joints[1]");
   }
+  EquationErrorOptions ee;  // the same rule (ValidateJoints), under its own name
+  ee.joints = {0};
+  try {
+    Validate(ee);
+    ADD_FAILURE();
+  } catch (const FieldError& e) {
+    EXPECT_EQ(e.path(), "EquationErrorOptions.joints[0]");
+  }
 }
 
 // The repro of the issue: shooting over the tiled rig.csv took 18 iterations and gave k = 1860

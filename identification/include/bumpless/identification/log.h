@@ -193,6 +193,11 @@ struct LogRecord {
 /// first; sorted, inside (0, n)).
 std::vector<LogRecord> Records(const Log& log, const std::vector<std::size_t>& joints);
 
+/// Joints given by a caller (the estimators' `joints`): each > 0 and increasing.
+/// @throws FieldError "<field>[k]: first samples of records after the first: > 0 and
+/// increasing" naming the first that is not.
+void ValidateJoints(const std::vector<std::size_t>& joints, std::string_view field);
+
 /// Throws LogError "<source>: missing required column '<channel>' (needed by <what>)" when the
 /// log lacks channel `c` (no values).
 void RequireChannel(const Log& log, Channel c, std::string_view what);
