@@ -32,25 +32,32 @@ PlantParams RigBench() {
   return io::LoadScenario(BUMPLESS_DATA_DIR "/logs/rig.toml").plant;
 }
 
+// Every channel of a log, t first (Log::data).
+constexpr Channel kChannels[] = {Channel::kT,  Channel::kU,  Channel::kY, Channel::kV,
+                                 Channel::kP1, Channel::kP2, Channel::kF, Channel::kYd};
+
 // Samples [first, last) of `b` appended to `a`; the appended times shifted by `shift` [s].
 void Append(Log& a, const Log& b, std::size_t first, std::size_t last, double shift) {
-  const auto part = [&](std::vector<double>& to, const std::vector<double>& from) {
-    if (from.empty()) return;
-    to.insert(to.end(), from.begin() + static_cast<std::ptrdiff_t>(first),
-              from.begin() + static_cast<std::ptrdiff_t>(last));
-  };
   const std::size_t n = a.size();
-  part(a.t, b.t);
+  for (Channel c : kChannels) {
+    const std::vector<double>& from = b.data(c);
+    if (from.empty()) continue;
+    a.data(c).insert(a.data(c).end(), from.begin() + static_cast<std::ptrdiff_t>(first),
+                     from.begin() + static_cast<std::ptrdiff_t>(last));
+  }
   for (std::size_t i = n; i < a.t.size(); ++i) a.t[i] += shift;
-  part(a.u, b.u);
-  part(a.y, b.y);
-  part(a.v, b.v);
-  part(a.p1, b.p1);
-  part(a.p2, b.p2);
-  part(a.F, b.F);
-  part(a.y_d, b.y_d);
   a.line.resize(a.t.size());
   for (std::size_t i = 0; i < a.line.size(); ++i) a.line[i] = static_cast<int>(i) + 2;
+}
+
+// `rig` with samples [from, to) not logged: the rig ran on, t keeps its true values.
+Log WithGap(const Log& rig, std::size_t from, std::size_t to, std::string source) {
+  Log gap = rig;
+  gap.source = std::move(source);
+  for (Channel c : kChannels) gap.data(c).clear();
+  Append(gap, rig, 0, from, 0.0);
+  Append(gap, rig, to, rig.size(), 0.0);
+  return gap;
 }
 
 // rig.csv tiled twice, the second copy's t shifted so that t stays uniform: the state jumps at
@@ -134,17 +141,7 @@ TEST(DiscontinuityTest, TheTiledRigLogHasOneJointAtTheCopy) {
 TEST(DiscontinuityTest, AGapInTimeAndTimeGoingBackAreJoints) {
   const Log rig = Rig();
   // 100 samples not logged: the rig ran on, t keeps its true values.
-  Log gap = rig;
-  gap.source = "gap.csv";
-  gap.t.clear();
-  gap.u.clear();
-  gap.y.clear();
-  gap.v.clear();
-  gap.p1.clear();
-  gap.p2.clear();
-  gap.F.clear();
-  Append(gap, rig, 0, 4000, 0.0);
-  Append(gap, rig, 4100, rig.size(), 0.0);
+  Log gap = WithGap(rig, 4000, 4100, "gap.csv");
   std::vector<Discontinuity> d = FindDiscontinuities(gap);
   ASSERT_EQ(d.size(), 1u);
   EXPECT_EQ(d[0].sample, 4000u);
@@ -280,17 +277,7 @@ TEST(DiscontinuityTest, ShootingOverAGapSplitsTheRecords) {
   // An in-memory log with 200 samples missing (t keeps its true values; a reader would refuse
   // the file, ValidateLog is not run here): two records, each segment inside one.
   const Log rig = Rig();
-  Log gap = rig;
-  gap.source = "gap";
-  gap.t.clear();
-  gap.u.clear();
-  gap.y.clear();
-  gap.v.clear();
-  gap.p1.clear();
-  gap.p2.clear();
-  gap.F.clear();
-  Append(gap, rig, 0, 4050, 0.0);
-  Append(gap, rig, 4250, rig.size(), 0.0);
+  Log gap = WithGap(rig, 4050, 4250, "gap");
   IdentifyOptions o;
   o.bench = RigBench();
   const IdentificationResult r = Identify(gap, o).result;
