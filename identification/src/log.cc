@@ -333,7 +333,11 @@ std::vector<Discontinuity> FindDiscontinuities(const Log& log,
     for (std::size_t j = 1; j < n; ++j) {
       e[j - 1] = (log.y[j] - log.y[j - 1]) - steps[j - 1] * 0.5 * (log.v[j] + log.v[j - 1]);
     }
-    const auto [median, s] = RobustLocationScale(e);
+    // Plain variables, not a structured binding: the lambda below captures median, which
+    // clang before 16 refuses for a binding (the fuzz build).
+    const std::pair<double, double> location_scale = RobustLocationScale(e);
+    const double median = location_scale.first;
+    const double s = location_scale.second;
     if (s > 0.0) {
       for (std::size_t j = 1; j < n; ++j) {
         const double z = std::abs(e[j - 1] - median) / s;
