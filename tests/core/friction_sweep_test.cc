@@ -41,7 +41,9 @@
 // frictionless) and one case at k = 1e4 N/m (5 N, b = 100 N s/m: 1.07 N). So the test asserts
 // F_tol where the ripple floor allows it, and everywhere at most kRippleShare times the ripple
 // floor. Measured
-// (ctest -R FrictionSweep -V): see the table.
+// (ctest -R FrictionSweep -V): see the table. Where in the window the k = 1e3 N/m peaks occur
+// (after the blend: the steady ripple, not the switch) and the control period that brings them
+// within F_tol (Ts = 0.5 ms): FrictionSweepTest.AtHalfAMillisecondTheK1e3CasesAreWithinFTol.
 
 #include <algorithm>
 #include <cmath>
@@ -49,6 +51,8 @@
 #include <optional>
 #include <sstream>
 #include <string>
+#include <utility>
+#include <vector>
 #include <variant>
 
 #include <gtest/gtest.h>
@@ -69,6 +73,7 @@ constexpr double kRippleShare = 1.15;
 struct Variant {
   bool sampled_law = true;  // ForceGains::sampled_force_law
   bool k_scaled = false;    // force amplitudes times k / (1000 N/m)
+  double Ts = 0.0;          // control period [s]; 0: the default controller's
 };
 
 Scenario SweepCase(double F, double k, double b, Variant variant = {}) {
@@ -84,6 +89,7 @@ Scenario SweepCase(double F, double k, double b, Variant variant = {}) {
   // The default controller (the sampled-data force law) and the default bumpless start of the
   // force phases; only the "before" column turns the law off.
   if (!variant.sampled_law) s.controller.force.sampled_force_law = false;
+  if (variant.Ts > 0.0) s.controller.Ts = variant.Ts;
   s.switching.policy = SwitchPolicy::kReinitialised;
   return s;
 }
@@ -225,6 +231,125 @@ TEST(FrictionSweepTest, ReinitialisedSwitchBackWithKnownFriction) {
   RecordProperty("to_force_within_2N", to_force_within_2);
   RecordProperty("cases", cases);
   RecordProperty("worst_to_force_excess_N", std::to_string(worst_excess));
+}
+
+// Where inside its window each position-to-force peak occurs, and what the switch itself does.
+struct ToForceTiming {
+  double peak = 0.0;   // the window's peak |F - F_expected| (sub-step maxima) [N]
+  double after = 0.0;  // end of the control period in which it was reached, after t_s [s]
+  double blend = 0.0;  // the blend's length (settle_until - t_s) [s]
+  // The peak over the switch's own transient, [t_s, t_s + kOwnTransient / K_f] [N].
+  double switch_own = 0.0;
+};
+
+// The switch's own transient: 20 time constants 1 / K_f of the force loop (K_f Ts = 1 at the
+// default 1 ms: the sampled law is deadbeat, e^-20 of the switch's e_F is left), fixed from the
+// loop's dynamics, not from the response.
+constexpr double kOwnTransient = 20.0;
+
+// Runs `s` one control period at a time and returns the result with, per S1 -> S2 switch, when
+// its window's peak was reached (SwitchEvent::peak_force_deviation as it accumulates) and the
+// peak over the switch's own transient.
+std::pair<SimulationResult, std::vector<ToForceTiming>> SimulateTimed(const Scenario& s) {
+  Simulation sim(s);
+  std::vector<ToForceTiming> timing;
+  const double own = kOwnTransient / s.controller.force.K_f;
+  while (sim.Step()) {
+    const std::vector<SwitchEvent>& switches = sim.switches();
+    if (timing.size() < switches.size()) timing.resize(switches.size());
+    for (std::size_t i = 0; i < switches.size(); ++i) {
+      const SwitchEvent& e = switches[i];
+      if (e.to != Mode::kForce) continue;
+      if (e.peak_force_deviation > timing[i].peak) {
+        timing[i].peak = e.peak_force_deviation;
+        timing[i].after = sim.time() - e.t;
+      }
+      if (sim.time() - e.t <= own + 1e-9) timing[i].switch_own = e.peak_force_deviation;
+    }
+  }
+  SimulationResult r = std::move(sim).Finish();
+  for (std::size_t i = 0; i < timing.size() && i < r.switches.size(); ++i) {
+    timing[i].blend = r.switches[i].window_end - r.switches[i].t - s.switching.metrics_window;
+  }
+  return {std::move(r), std::move(timing)};
+}
+
+// The rig recipe of the k = 1e3 N/m cases (README, "Dry friction"): the default program, the
+// default controller and bench, the control period halved, Ts = 0.5 ms (nothing else changes:
+// the plant's RK4 step 10 us still divides it, the dead zones and the sampled force law are
+// computed for the period they run at; K_f stays 1000 1/s, K_f Ts = 0.5: with K_f = 2000 1/s,
+// deadbeat again, the worst peak is 0.785 N instead of 0.793 N, measured, not needed).
+//
+// Why the period (issue 14, the last stop's "left"): at Ts = 1 ms the position-to-force peaks
+// at k = 1e3 N/m are 3.30 / 2.84 / 2.25 / 2.03 N (F = 0 / 5 N, b = 100 / 153.6 N s/m, the 2 Hz
+// phase). Measured here (SimulateTimed): the switch's own transient, the first 20 / K_f = 20 ms,
+// peaks at <= 0.0002 N; each window's peak is reached 0.45-0.51 s after the switch, after the
+// 0.375 s blend, in the 0.2 s of metrics_window where the program's full 2 Hz sine is tracked.
+// There M |a_expected| tan^2(w_h(y) Ts / 4) at the load's position and time (the hold-ripple
+// floor of switch_floor.h, evaluated at that instant from the logged a, F, F_d and y) is 3.232 /
+// 2.829 / 2.223 / 2.017 N: the peak is the steady force-tracking ripple of the held command
+// (at most 0.07 N above its local floor), not the switch. It is not a short window either: run
+// over the whole force phase (metrics_window = 5 s, a diagnostic, not the metric) the same
+// ripple reaches 3.93 / 3.51 / 2.50 / 2.32 N as the 2 Hz sine, near the load's 2.07 Hz
+// resonance, builds up. The window is fixed before the run (the blend the supervisor plans at
+// the switch, 0.75 periods of the program's sine, plus metrics_window = 0.2 s; it is not
+// derived from the force loop's settling, 1 / K_f = 1 ms, which it exceeds 575 times). The
+// floor scales with tan^2(w_h Ts / 4) ~ Ts^2: at 0.5 ms it is 4.2 times lower.
+TEST(FrictionSweepTest, AtHalfAMillisecondTheK1e3CasesAreWithinFTol) {
+  const double M = DefaultPlant().M;
+  const double k = 1e3;
+  double worst_back = 0.0, worst_to_force = 0.0, worst_own = 0.0;
+  std::ostringstream table;
+  table << "Ts [ms]  F [N]  b [N s/m]  back dF [N]  to-F [N]  at [s]  blend [s]  own [N]\n";
+  for (double Ts : {1e-3, 5e-4}) {
+    for (double F : {0.0, 5.0, 20.0, 50.0}) {
+      for (double b : {100.0, 2.0 * std::sqrt(k * M)}) {
+        const Scenario scenario = SweepCase(F, k, b, {.Ts = Ts});
+        const auto [r, timing] = SimulateTimed(scenario);
+        const std::string where = "Ts = " + std::to_string(Ts) + " s, " + std::to_string(F) +
+                                  " N, b = " + std::to_string(b);
+        ASSERT_TRUE(r.ok()) << where << ": " << r.message;
+        const Worst w = Measure(scenario, r);
+        ToForceTiming worst;
+        for (std::size_t i = 0; i < timing.size(); ++i) {
+          if (r.switches[i].to != Mode::kForce) continue;
+          ASSERT_TRUE(r.switches[i].window_complete) << where;
+          // The timing's peak is the metric's (the same accumulation).
+          EXPECT_EQ(timing[i].peak, r.switches[i].peak_force_deviation) << where;
+          // The switch itself is no bump: its own transient is far below F_tol, at both periods.
+          EXPECT_LE(timing[i].switch_own, 0.01) << where;
+          worst_own = std::max(worst_own, timing[i].switch_own);
+          if (timing[i].peak > worst.peak) worst = timing[i];
+        }
+        bool feasible = true;
+        for (const DeadZoneDecision& d : r.dead_zones) feasible = feasible && d.feasible;
+        EXPECT_TRUE(feasible) << where;
+        EXPECT_LE(w.jerk, r.move_peak_jerk) << where;
+        char line[160];
+        std::snprintf(line, sizeof line,
+                      "%7.1f  %5.0f  %9.1f  %11.4g  %8.4g  %6.3f  %9.3f  %7.2g\n", Ts * 1e3, F, b,
+                      w.back, w.to_force, worst.after, worst.blend, worst.switch_own);
+        table << line;
+        if (Ts < 1e-3) {
+          // The recipe (README): every switch back and every switch to force within F_tol.
+          EXPECT_LE(w.back, scenario.switching.F_tol) << where;
+          EXPECT_LE(w.to_force, scenario.switching.F_tol) << where;
+          worst_back = std::max(worst_back, w.back);
+          worst_to_force = std::max(worst_to_force, w.to_force);
+        } else if (w.to_force > scenario.switching.F_tol) {
+          // At 1 ms the peaks above F_tol are reached after the blend, in the steady tracking of
+          // the program's sine (the header), not at the switch.
+          EXPECT_GT(worst.after, worst.blend) << where;
+        }
+      }
+    }
+  }
+  table << "Ts = 0.5 ms: worst switch back " << worst_back << " N, worst switch to force "
+        << worst_to_force << " N; worst own transient " << worst_own << " N\n";
+  std::cout << table.str();
+  // Not vacuous: the 0.5 ms switches to force are not all near zero (measured 0.793 N).
+  EXPECT_GT(worst_to_force, 0.5);
+  RecordProperty("table", table.str());
 }
 
 }  // namespace
