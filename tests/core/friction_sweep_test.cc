@@ -14,8 +14,35 @@
 // stay in stroke": they are not needed, the default program's amplitudes move the load by 10x
 // (k = 1e4 N/m) and 100x (1e5 N/m) less than at k = 1e3 N/m, so the sweep runs the default
 // program as it is. The k-scaled program (the same motion at every k) is run beside it and
-// tabulated (column "k-scaled to-F"), not asserted: its position-to-force peaks are the floor
-// below at its accelerations (5 m/s^2 at every k in the 2 Hz phase, more where it rings).
+// tabulated (column "k-scaled to-F"): its position-to-force peaks are the floor below at its
+// accelerations (5 m/s^2 at every k in the 2 Hz phase, more where it rings).
+//
+// The k-scaled program's excess above its floor (issue 14, "k = 1e5 sits 1.55 N above its
+// floor"; column "ks excess"). Measured on its worst switch (k = 1e5 N/m, frictionless, b =
+// 100 N s/m, the 2 Hz phase, peak 6.777 N 0.226 s after the switch, inside the 0.375 s blend,
+// floor 5.222 N: excess 1.555 N; stepping the run and evaluating M |a_expected| tan^2(w_h(y)
+// Ts / 4) at every control instant of the window, from the logged a, F, F_d and y), two parts:
+//   - 0.467 N is the floor's own looseness. The floor takes |a| = |a|_max - |a - a_expected|_max
+//     (switch_floor.h), and with the model the plant a - a_expected = (F - F_expected) / M, the
+//     ripple itself: the bound subtracts q peak, q = tan^2(w_h(y_sp) Ts / 4) = 0.189 (1.28 N at
+//     6.78 N). At k = 1e3 N/m the largest |a| and |a_expected| coincide and it costs nothing; at
+//     k = 1e5 the blend's own acceleration (y ~ F / k, the blend's curvature) does not, and the
+//     largest M |a_expected| tan^2(.) over the window is 5.689 N. A sub-step maximum of that
+//     floor in the metrics recorder (metrics.h, with the floor at the load's position) removes it.
+//   - 1.088 N is above that local floor: the ripple is not the steady orbit of switch_floor.h
+//     because the frictionless sampled law predicts the hold linearly with the valve's gain
+//     frozen at the sample (controllers.h), and the k-scaled force changes by k v Ts ~ 40 N
+//     within one hold (100 times k = 1e3 N/m's), so the metering edges' sqrt(pressure drop)
+//     changes within it. Measured: with the supply pressure 10 times higher (the same change a
+//     10 times smaller share of the drop) 0.415 N are left; with the model's nonlinear period
+//     (the friction path of the law, switched on by F_C = F_S = 1 mN) peak 6.022 N, floor 5.392
+//     N, excess 0.630 N, 0.394 N above the local floor (the rest: the reference's curvature
+//     F_d'' Ts^2 / 2 = 0.255 N there, which the law's first-order extension does not know). At
+//     k = 1e3 N/m the same change of law moves the 3.300 N peak to 3.227 N. Not made the
+//     default here: it moves every run of the default law (goldens, slow tests).
+// So the k-scaled switches to force are asserted within F_tol above their floor up to the
+// floor's own looseness q peak (measured: at most 0.51 N beyond it, k = 1e5 N/m, b = 2 sqrt(k M),
+// whose excess is 1.650 N: peak 6.541 N, floor 4.891 N).
 //
 // Position-to-force switches. The bumpless start of the force phases (supervisor.h,
 // trajectory.h ForceStartBlend, the default force_start_periods = 0.75) plans at the switch, from the
@@ -135,8 +162,10 @@ TEST(FrictionSweepTest, ReinitialisedSwitchBackWithKnownFriction) {
   ASSERT_GT(kDefaultForceStartPeriods, 0.0);
   std::ostringstream table;
   table << "F [N]  k [N/m]  b [N s/m]  back dF [N]  to-F cont. [N]  to-F [N]  ripple [N]  "
-           "to-F / ripple  k-scaled to-F [N]  (ripple) [N]  jerk / moves'  dead [s]  feasible\n";
-  double worst_excess = 0.0;  // the largest to-force peak above its floor [N]
+           "to-F / ripple  k-scaled to-F [N]  (ripple) [N]  ks excess - q peak [N]  jerk / moves'  "
+           "dead [s]  feasible\n";
+  double worst_excess = 0.0;      // the largest to-force peak above its floor [N]
+  double worst_ks_beyond = -1e9;  // k-scaled: the largest excess - q peak (the header) [N]
   int cases = 0, back_within = 0, to_force_within = 0, to_force_within_2 = 0, floor_allows = 0;
   for (double F : {0.0, 5.0, 20.0, 50.0}) {
     for (double k : {1e3, 1e4, 1e5}) {
@@ -172,12 +201,29 @@ TEST(FrictionSweepTest, ReinitialisedSwitchBackWithKnownFriction) {
         const SimulationResult scaled = Simulate(scaled_case);
         ASSERT_TRUE(scaled.ok()) << scaled.message;
         const Worst ks = Measure(scaled_case, scaled);
+        // Its switches to force within F_tol above their floor, up to the floor's looseness
+        // (the header): excess - q peak, q = tan^2(w_h(y_sp) Ts / 4).
+        double ks_beyond = -1e9;  // the largest excess - q peak [N]
+        for (const SwitchEvent& e : scaled.switches) {
+          if (e.to != Mode::kForce) continue;
+          const double y_sp = PhasePosition(scaled_case, scaled, e.phase);
+          const PlantParams& p = scaled_case.plant;
+          const double w_h = std::sqrt(VelocityPressureGain(p, y_sp) * p.S / p.M);
+          const double q = std::pow(std::tan(w_h * scaled_case.controller.Ts / 4.0), 2);
+          const double floor = HoldRippleFloor(p, scaled_case.controller.Ts, y_sp, e);
+          const double beyond = e.peak_force_deviation - floor - q * e.peak_force_deviation;
+          ks_beyond = std::max(ks_beyond, beyond);
+          worst_ks_beyond = std::max(worst_ks_beyond, beyond);
+          EXPECT_LE(beyond, scaled_case.switching.F_tol)
+              << "k-scaled, " << F << " N, k = " << k << ", b = " << b << ": peak "
+              << e.peak_force_deviation << " N, floor " << floor << " N, q " << q;
+        }
         char line[260];
         std::snprintf(line, sizeof line,
                       "%5.0f  %7.0e  %9.1f  %11.4g  %14.4g  %8.4g  %10.4g  %13.3g  %17.4g  %12.4g  "
-                      "%13.3g  %8.3f  %s\n",
+                      "%22.3g  %13.3g  %8.3f  %s\n",
                       F, k, b, w.back, c.to_force, w.to_force, w.ripple, w.ripple_share,
-                      ks.to_force, ks.ripple, w.jerk / r.move_peak_jerk, dead,
+                      ks.to_force, ks.ripple, ks_beyond, w.jerk / r.move_peak_jerk, dead,
                       feasible ? "yes" : "no");
         table << line;
         const std::string where =
@@ -219,7 +265,10 @@ TEST(FrictionSweepTest, ReinitialisedSwitchBackWithKnownFriction) {
       }
     }
   }
-  table << "worst to-F peak above its floor: " << worst_excess << " N\n";
+  table << "worst to-F peak above its floor: " << worst_excess
+        << " N; k-scaled, above its floor "
+           "less q peak: "
+        << worst_ks_beyond << " N\n";
   std::cout << table.str();
   // The within-F_tol assertion above is not vacuous (measured: 17 of 24 cases within F_tol,
   // 20 within 2 N; the continuous law: 10 and 15).
