@@ -420,8 +420,10 @@ std::string FormatText(const Report& rep, const id::IdentificationResult& r) {
     }
     line(fmt::format("records      {} continuous records ({} joint{}): {}; {}", r.records.size(),
                      r.discontinuities.size(), r.discontinuities.size() > 1 ? "s" : "", list,
-                     r.records_split ? "estimated over them jointly, no segment across a joint"
-                                     : "not split by this method"));
+                     !r.records_split ? "not split by this method"
+                     : rep.method == id::IdentifyMethod::kShooting
+                         ? "estimated over them jointly, no segment across a joint"
+                         : "estimated over them jointly, no filter window across a joint"));
     for (const id::Discontinuity& d : r.discontinuities) line("joint        " + d.message);
   }
   line("");

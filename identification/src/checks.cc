@@ -242,8 +242,8 @@ Adequacy Assess(const IdentificationResult& r, const UncertaintyOptions& options
         "does not support (fix it), or bounds too narrow for this load");
   }
   if (!r.discontinuities.empty() && !r.records_split) {
-    // The estimator cannot split the log (equation error: its filter windows would cross a
-    // joint): an estimate over a joint is not one of this log's records.
+    // An estimator that did not split the log (both estimate over the records jointly today):
+    // an estimate over a joint is not one of this log's records.
     std::vector<std::string> where;
     for (const Discontinuity& d : r.discontinuities) where.push_back(d.message);
     reasons.push_back(fmt::format("the log is not one continuous record ({} joint{}: {})",
@@ -251,8 +251,8 @@ Adequacy Assess(const IdentificationResult& r, const UncertaintyOptions& options
                                   Join(where, "; ")));
     const std::string why =
         "records joined in one log (concatenated files, a dropped buffer, a re-armed trigger, a "
-        "restart, a gap re-stamped uniformly): this method does not split a log; cut it at the "
-        "joints, or use the shooting method, which estimates over the records jointly";
+        "restart, a gap re-stamped uniformly): the estimate was not split at the joints; cut the "
+        "log at the joints";
     hint = hint.empty() ? why : why + "; or " + hint;
   }
   if (r.window_check.windows >= 2 && !r.window_check.consistent) {

@@ -127,6 +127,19 @@ void RequireEquationErrorLog(const Log& log, const EquationErrorOptions& options
 
 namespace {
 
+// The rows of the estimate in one continuous record (log.h, "Discontinuities"): [first, last),
+// every filter stencil of a row (and its instrument's, `lag` samples before) inside the record.
+struct RowRange {
+  std::size_t first = 0, last = 0;
+  int record = 0;  // index into the log's records
+};
+
+std::size_t CountRows(const std::vector<RowRange>& ranges) {
+  std::size_t n = 0;
+  for (const RowRange& r : ranges) n += r.last - r.first;
+  return n;
+}
+
 // Instrumental variables with the reference as instrument (estimation.h, "Instrumental
 // variables"). The model is linear in the free parameters (v_s fixed), so the weighted residual
 // is r = w (e0 + J theta~ - force), J_j = w (model(unit_j) - model(0)) at the measured
@@ -135,7 +148,7 @@ namespace {
 //   theta~ = (Jh^T J)^-1 Jh^T (w force - w e0),  C = s^2 (Jh^T Jh)^-1,  C_rob = HAC over Jh.
 IdentificationResult InstrumentalEstimate(const Log& log, const EquationErrorOptions& options,
                                           const Derivatives& y, const std::vector<double>& force,
-                                          std::size_t first, std::size_t last,
+                                          std::vector<RowRange> ranges,
                                           std::chrono::steady_clock::time_point start) {
   const internal::ParameterSet set(options.initial, options.free, EquationErrorParameters(),
                                    options.bounds, options.static_equals_coulomb,
@@ -154,27 +167,30 @@ IdentificationResult InstrumentalEstimate(const Log& log, const EquationErrorOpt
       lagged ? Derivatives{} : Differentiate(options.reference, log.dt, options.differentiator);
   // The instruments' sample: the reference at i, or the measured regressors L samples before.
   const Derivatives& zd = lagged ? y : yr;
-  first += L;
+  for (RowRange& r : ranges) r.first += L;  // Solve kept only records longer than L rows
   auto model = [&](const std::vector<double>& theta, const Derivatives& d, std::size_t i) {
     const PlantParams p = set.Assemble(theta.data());
     return p.M * d.ddx[i] + LoadForce(p, d.x[i], d.dx[i]);
   };
-  const std::size_t N = last - first;
+  const std::size_t N = CountRows(ranges);
   const auto rows = static_cast<Eigen::Index>(N);
   Eigen::MatrixXd J(rows, n), Z(rows, n);
   Eigen::VectorXd rhs(rows);
   const std::vector<double> zero(set.size(), 0.0);
   std::vector<double> unit(set.size(), 0.0);
-  for (std::size_t i = first; i < last; ++i) {
-    const auto row = static_cast<Eigen::Index>(i - first);
-    const double e0 = model(zero, y, i);
-    const double z0 = model(zero, zd, i - L);
-    rhs[row] = w * (force[i] - e0);
-    for (Eigen::Index j = 0; j < n; ++j) {
-      unit[static_cast<std::size_t>(j)] = 1.0;
-      J(row, j) = w * (model(unit, y, i) - e0);
-      Z(row, j) = w * (model(unit, zd, i - L) - z0);
-      unit[static_cast<std::size_t>(j)] = 0.0;
+  Eigen::Index row = -1;
+  for (const RowRange& range : ranges) {
+    for (std::size_t i = range.first; i < range.last; ++i) {
+      ++row;
+      const double e0 = model(zero, y, i);
+      const double z0 = model(zero, zd, i - L);
+      rhs[row] = w * (force[i] - e0);
+      for (Eigen::Index j = 0; j < n; ++j) {
+        unit[static_cast<std::size_t>(j)] = 1.0;
+        J(row, j) = w * (model(unit, y, i) - e0);
+        Z(row, j) = w * (model(unit, zd, i - L) - z0);
+        unit[static_cast<std::size_t>(j)] = 0.0;
+      }
     }
   }
   // Projection by a column-scaled QR of Z (Z^T Z is ill conditioned in raw units).
@@ -201,12 +217,25 @@ IdentificationResult InstrumentalEstimate(const Log& log, const EquationErrorOpt
     if (cov.ok && options.uncertainty.robust) {
       const std::size_t m = static_cast<std::size_t>(options.differentiator.half_window);
       const auto block = static_cast<Eigen::Index>(2 * m + 1);
-      const Eigen::Index blocks = (rows + block - 1) / block;
+      // Blocks of one filter window each, within a record (none across a joint).
+      Eigen::Index blocks = 0;
+      for (const RowRange& range : ranges) {
+        blocks += (static_cast<Eigen::Index>(range.last - range.first) + block - 1) / block;
+      }
       Eigen::MatrixXd scores = Eigen::MatrixXd::Zero(blocks, n);
-      for (Eigen::Index r = 0; r < rows; ++r) scores.row(r / block) += Jh.row(r) * res[r];
+      std::vector<int> block_record;
+      Eigen::Index r = 0, b0 = 0;
+      for (const RowRange& range : ranges) {
+        const auto len = static_cast<Eigen::Index>(range.last - range.first);
+        for (Eigen::Index k = 0; k < len; ++k, ++r)
+          scores.row(b0 + k / block) += Jh.row(r) * res[r];
+        const Eigen::Index nb = (len + block - 1) / block;
+        block_record.insert(block_record.end(), static_cast<std::size_t>(nb), range.record);
+        b0 += nb;
+      }
       if (blocks > n + 1) {
         cov.robust = internal::HacCovariance(info, scores, options.uncertainty.hac_bandwidth,
-                                             &cov.bandwidth);
+                                             &cov.bandwidth, &block_record);
         if (!cov.robust.allFinite()) cov.robust.resize(0, 0);
       }
     }
@@ -228,9 +257,11 @@ IdentificationResult InstrumentalEstimate(const Log& log, const EquationErrorOpt
   std::vector<double> predicted, measured;
   predicted.reserve(N);
   measured.reserve(N);
-  for (std::size_t i = first; i < last; ++i) {
-    predicted.push_back(result.plant.M * y.ddx[i] + LoadForce(result.plant, y.x[i], y.dx[i]));
-    measured.push_back(force[i]);
+  for (const RowRange& range : ranges) {
+    for (std::size_t i = range.first; i < range.last; ++i) {
+      predicted.push_back(result.plant.M * y.ddx[i] + LoadForce(result.plant, y.x[i], y.dx[i]));
+      measured.push_back(force[i]);
+    }
   }
   const int m = options.differentiator.half_window;
   result.channels.push_back(internal::FitOf("F", "N", predicted, measured, 2 * m + 2,
@@ -276,7 +307,53 @@ IdentificationResult Solve(const Log& log, const EquationErrorOptions& options) 
   } else {
     force = Differentiate(F, log.dt, options.differentiator).x;
   }
-  const std::size_t n_used = last - first;
+  // The records (log.h, "Discontinuities"; EquationErrorOptions::joints): the filters run over
+  // the whole log, and a row is used only where its whole stencil (first samples before it,
+  // n - last after it, and the instrument's lag) lies inside one record, so that no filter
+  // window crosses a joint; a record too short for one row is left out. Without joints: the
+  // rows [first, last), as ever.
+  std::vector<LogRecord> records = Records(log, options.joints);
+  std::vector<RowRange> ranges;
+  {
+    const std::size_t before = first, after = log.size() - last;
+    const std::size_t lag =
+        options.reference.empty() ? static_cast<std::size_t>(options.instrument_lag) : 0;
+    for (std::size_t k = 0; k < records.size(); ++k) {
+      LogRecord& rec = records[k];
+      const std::size_t a = rec.first + before;
+      const std::size_t b = rec.last >= after ? rec.last - after : 0;
+      if (b > a + lag) {
+        ranges.push_back({a, b, static_cast<int>(k)});
+      } else {
+        rec.used = false;
+      }
+    }
+    const std::size_t required = options.min_samples_per_parameter * options.free.size();
+    const std::size_t rows = CountRows(ranges);
+    if (rows - (ranges.size() * lag) < required) {
+      // The records left out, the first five named.
+      std::string left_out;
+      std::size_t count = 0;
+      for (const LogRecord& rec : records) {
+        if (rec.used || ++count > 5) continue;
+        const std::size_t end = rec.last - 1;
+        const int end_line = end < log.line.size() ? log.line[end] : static_cast<int>(end) + 1;
+        left_out += fmt::format("{}{}-{} ({} samples)", left_out.empty() ? "" : ", ",
+                                log.Where(rec.first), end_line, rec.last - rec.first);
+      }
+      if (count > 5) left_out += fmt::format(" and {} more", count - 5);
+      throw LogError(fmt::format(
+          "{}: {} continuous records ({} joints): {} rows whose {}-sample window lies inside one "
+          "record, but at least {} are required for the equation-error method with {} free "
+          "parameters{}",
+          log.source, records.size(), records.size() - 1, rows - ranges.size() * lag,
+          before + after + 1 + lag, required, options.free.size(),
+          left_out.empty()
+              ? ""
+              : fmt::format("; records shorter than the window, left out: {}", left_out)));
+    }
+  }
+  const std::size_t n_used = CountRows(ranges);
 
   // Stage 1: linear least squares on the linear subset, F_S tied to F_C, v_s held.
   std::vector<std::string> linear;
@@ -320,27 +397,37 @@ IdentificationResult Solve(const Log& log, const EquationErrorOptions& options) 
     };
     Eigen::VectorXd row(nl + 1);
     Eigen::VectorXd norms = Eigen::VectorXd::Zero(nl);
-    for (std::size_t i = first; i < last; ++i) {
-      row_of(i, row.data());
-      norms += row.head(nl).cwiseAbs2();
+    for (const RowRange& range : ranges) {
+      for (std::size_t i = range.first; i < range.last; ++i) {
+        row_of(i, row.data());
+        norms += row.head(nl).cwiseAbs2();
+      }
     }
     norms = norms.cwiseSqrt();
     for (Eigen::Index j = 0; j < nl; ++j) norms[j] = norms[j] > 0.0 ? norms[j] : 1.0;
     constexpr Eigen::Index kChunk = 4096;
     Eigen::MatrixXd R = Eigen::MatrixXd::Zero(nl, nl + 1);  // [R Q^T rhs], top nl rows
     Eigen::MatrixXd stack(nl + kChunk, nl + 1);
-    for (std::size_t i0 = first; i0 < last; i0 += static_cast<std::size_t>(kChunk)) {
-      const auto rows = static_cast<Eigen::Index>(
-          std::min<std::size_t>(static_cast<std::size_t>(kChunk), last - i0));
-      stack.topRows(nl) = R;
-      for (Eigen::Index r = 0; r < rows; ++r) {
-        row_of(i0 + static_cast<std::size_t>(r), row.data());
-        stack.row(nl + r).head(nl) = row.head(nl).cwiseQuotient(norms).transpose();
-        stack(nl + r, nl) = row[nl];
-      }
+    // Chunks of kChunk rows, filled across the records' row ranges.
+    Eigen::Index rows = 0;
+    const auto factor = [&]() {
       const Eigen::HouseholderQR<Eigen::MatrixXd> qr(stack.topRows(nl + rows));
       R = qr.matrixQR().topRows(nl).triangularView<Eigen::Upper>();
+      rows = 0;
+    };
+    stack.topRows(nl) = R;
+    for (const RowRange& range : ranges) {
+      for (std::size_t i = range.first; i < range.last; ++i) {
+        row_of(i, row.data());
+        stack.row(nl + rows).head(nl) = row.head(nl).cwiseQuotient(norms).transpose();
+        stack(nl + rows, nl) = row[nl];
+        if (++rows == kChunk) {
+          factor();
+          stack.topRows(nl) = R;
+        }
+      }
     }
+    if (rows > 0) factor();
     const Eigen::MatrixXd Rt = R.leftCols(nl);
     const Eigen::VectorXd sol =
         Rt.colPivHouseholderQr().solve(Eigen::VectorXd(R.col(nl))).cwiseQuotient(norms);
@@ -377,7 +464,10 @@ IdentificationResult Solve(const Log& log, const EquationErrorOptions& options) 
   }
 
   if (!options.reference.empty() || options.instrument_lag > 0) {
-    return InstrumentalEstimate(log, options, y, force, first, last, start);
+    IdentificationResult result = InstrumentalEstimate(log, options, y, force, ranges, start);
+    result.records = std::move(records);
+    result.records_split = true;
+    return result;
   }
 
   // Stage 2: Ceres on the full model.
@@ -398,26 +488,30 @@ IdentificationResult Solve(const Log& log, const EquationErrorOptions& options) 
   if (options.loss == RobustLoss::kNone) {
     // Chunks of samples per residual block (residuals.h, EquationErrorChunkCost).
     constexpr std::size_t kChunk = 1024;
-    for (std::size_t i = first; i < last; i += kChunk) {
-      internal::EquationErrorChunk c;
-      c.set = &set;
-      c.y = y.x.data() + i;
-      c.v = y.dx.data() + i;
-      c.a = y.ddx.data() + i;
-      c.F = force.data() + i;
-      c.count = static_cast<int>(std::min(kChunk, last - i));
-      c.weight = w;
-      problem.AddResidualBlock(new internal::EquationErrorChunkCost(c), nullptr, theta.data());
+    for (const RowRange& range : ranges) {
+      for (std::size_t i = range.first; i < range.last; i += kChunk) {
+        internal::EquationErrorChunk c;
+        c.set = &set;
+        c.y = y.x.data() + i;
+        c.v = y.dx.data() + i;
+        c.a = y.ddx.data() + i;
+        c.F = force.data() + i;
+        c.count = static_cast<int>(std::min(kChunk, range.last - i));
+        c.weight = w;
+        problem.AddResidualBlock(new internal::EquationErrorChunkCost(c), nullptr, theta.data());
+      }
     }
   } else {
     // A robust loss applies per sample: one residual block each.
-    for (std::size_t i = first; i < last; ++i) {
-      ceres::LossFunction* loss = nullptr;
-      if (options.loss == RobustLoss::kHuber) loss = new ceres::HuberLoss(options.loss_scale);
-      if (options.loss == RobustLoss::kCauchy) loss = new ceres::CauchyLoss(options.loss_scale);
-      problem.AddResidualBlock(
-          internal::MakeEquationErrorCost(&set, y.x[i], y.dx[i], y.ddx[i], force[i], w), loss,
-          theta.data());
+    for (const RowRange& range : ranges) {
+      for (std::size_t i = range.first; i < range.last; ++i) {
+        ceres::LossFunction* loss = nullptr;
+        if (options.loss == RobustLoss::kHuber) loss = new ceres::HuberLoss(options.loss_scale);
+        if (options.loss == RobustLoss::kCauchy) loss = new ceres::CauchyLoss(options.loss_scale);
+        problem.AddResidualBlock(
+            internal::MakeEquationErrorCost(&set, y.x[i], y.dx[i], y.ddx[i], force[i], w), loss,
+            theta.data());
+      }
     }
   }
   for (std::size_t j = 0; j < set.size(); ++j) {
@@ -441,8 +535,13 @@ IdentificationResult Solve(const Log& log, const EquationErrorOptions& options) 
   robust.bandwidth = options.uncertainty.hac_bandwidth;
   const int block = static_cast<int>(2 * m + 1);
   if (options.uncertainty.robust) {
-    for (std::size_t i = 0; i < n_used; i += static_cast<std::size_t>(block)) {
-      robust.block_rows.push_back(static_cast<int>(std::min<std::size_t>(block, n_used - i)));
+    // Blocks within a record (none across a joint), the kernel pairing blocks of one record.
+    for (const RowRange& range : ranges) {
+      const std::size_t len = range.last - range.first;
+      for (std::size_t i = 0; i < len; i += static_cast<std::size_t>(block)) {
+        robust.block_rows.push_back(static_cast<int>(std::min<std::size_t>(block, len - i)));
+        robust.block_record.push_back(range.record);
+      }
     }
   }
   if (summary.IsSolutionUsable()) {
@@ -461,15 +560,19 @@ IdentificationResult Solve(const Log& log, const EquationErrorOptions& options) 
   std::vector<double> predicted, measured;
   predicted.reserve(n_used);
   measured.reserve(n_used);
-  for (std::size_t i = first; i < last; ++i) {
-    predicted.push_back(result.plant.M * y.ddx[i] + LoadForce(result.plant, y.x[i], y.dx[i]));
-    measured.push_back(force[i]);
+  for (const RowRange& range : ranges) {
+    for (std::size_t i = range.first; i < range.last; ++i) {
+      predicted.push_back(result.plant.M * y.ddx[i] + LoadForce(result.plant, y.x[i], y.dx[i]));
+      measured.push_back(force[i]);
+    }
   }
   // Whiteness beyond the filter window (the filter correlates the residuals within 2 m + 1).
   result.channels.push_back(internal::FitOf("F", "N", predicted, measured,
                                             2 * static_cast<int>(m) + 2,
                                             options.uncertainty.whiteness_lags));
   result.samples_used = n_used;
+  result.records = std::move(records);
+  result.records_split = true;
   result.hac_block = static_cast<std::size_t>(block);
   result.solve_time =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -644,9 +747,19 @@ IdentificationResult EstimateMechanical(const Log& log, const EquationErrorOptio
   if (options.stop.stop_requested() || result.status == IdentificationStatus::kCancelled) {
     return result;
   }
-  AddFilterCheck(log, options, &result);
+  // The filter and sampling checks re-estimate over the same records: the joints found and
+  // given (result.discontinuities, sorted).
+  const EquationErrorOptions* checked = &options;
+  EquationErrorOptions split;
+  if (!result.discontinuities.empty()) {
+    split = options;
+    split.joints.clear();
+    for (const Discontinuity& d : result.discontinuities) split.joints.push_back(d.sample);
+    checked = &split;
+  }
+  AddFilterCheck(log, *checked, &result);
   if (options.stop.stop_requested()) return internal::Cancelled();
-  AddSamplingCheck(log, options, &result);
+  AddSamplingCheck(log, *checked, &result);
   if (options.stop.stop_requested()) return internal::Cancelled();
   result.adequacy = internal::Assess(result, options.uncertainty);
   result.solve_time =

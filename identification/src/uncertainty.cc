@@ -344,16 +344,34 @@ int AndrewsBandwidth(const Eigen::MatrixXd& scores) {
 }
 
 Eigen::MatrixXd HacCovariance(const Eigen::MatrixXd& information, const Eigen::MatrixXd& scores,
-                              int bandwidth, int* used) {
+                              int bandwidth, int* used, const std::vector<int>* record) {
   const Eigen::Index T = scores.rows(), n = scores.cols();
   const int S = bandwidth > 0 ? static_cast<int>(std::min<Eigen::Index>(bandwidth, T - 1))
                               : AndrewsBandwidth(scores);
   if (used != nullptr) *used = S;
   Eigen::MatrixXd B = scores.transpose() * scores;
+  // The runs of rows of one record [begin, end): the kernel pairs rows within a run only.
+  std::vector<std::pair<Eigen::Index, Eigen::Index>> runs;
+  if (record == nullptr || record->empty()) {
+    runs.emplace_back(0, T);
+  } else {
+    for (Eigen::Index r = 0; r < T; ++r) {
+      if (r == 0 ||
+          (*record)[static_cast<std::size_t>(r)] != (*record)[static_cast<std::size_t>(r - 1)]) {
+        runs.emplace_back(r, r);
+      }
+      runs.back().second = r + 1;
+    }
+  }
   for (int l = 1; l <= S; ++l) {
     const double w = 1.0 - static_cast<double>(l) / (S + 1.0);
-    const Eigen::MatrixXd G = scores.topRows(T - l).transpose() * scores.bottomRows(T - l);
-    B += w * (G + G.transpose());
+    for (const auto& [begin, end] : runs) {
+      const Eigen::Index len = end - begin - l;
+      if (len <= 0) continue;
+      const Eigen::MatrixXd G =
+          scores.middleRows(begin, len).transpose() * scores.middleRows(begin + l, len);
+      B += w * (G + G.transpose());
+    }
   }
   if (T > n) B *= static_cast<double>(T) / static_cast<double>(T - n);
   const Eigen::LDLT<Eigen::MatrixXd> ldlt(information);
@@ -396,7 +414,8 @@ std::vector<int> NullSpaceParameters(const Eigen::MatrixXd& information, int* ra
 }
 
 CovarianceOutcome CovarianceFromInformation(const Eigen::MatrixXd& info,
-                                            const Eigen::MatrixXd& scores, int bandwidth) {
+                                            const Eigen::MatrixXd& scores, int bandwidth,
+                                            const std::vector<int>* record) {
   CovarianceOutcome out;
   const auto n = static_cast<int>(info.rows());
   int rank = 0;
@@ -416,7 +435,7 @@ CovarianceOutcome CovarianceFromInformation(const Eigen::MatrixXd& info,
   out.covariance = 0.5 * (out.covariance + out.covariance.transpose()).eval();
   out.ok = ldlt.info() == Eigen::Success && out.covariance.allFinite();
   if (out.ok && scores.rows() > n + 1) {
-    out.robust = HacCovariance(info, scores, bandwidth, &out.bandwidth);
+    out.robust = HacCovariance(info, scores, bandwidth, &out.bandwidth, record);
     if (!out.robust.allFinite()) out.robust.resize(0, 0);
   }
   if (out.ok) return out;
@@ -434,8 +453,9 @@ CovarianceOutcome ComputeCovariance(ceres::Problem& problem, double* theta, int 
   const Eigen::MatrixXd info = MarginalInformation(
       problem, theta, n, others, robust != nullptr ? &robust->block_rows : nullptr, &scores);
   const int bandwidth = robust != nullptr ? robust->bandwidth : 0;
+  const std::vector<int>* record = robust != nullptr ? &robust->block_record : nullptr;
   if (method == CovarianceAlgorithm::kSchurComplement) {
-    return CovarianceFromInformation(info, scores, bandwidth);
+    return CovarianceFromInformation(info, scores, bandwidth, record);
   }
   CovarianceOutcome out;
   int rank = 0;
@@ -458,7 +478,7 @@ CovarianceOutcome ComputeCovariance(ceres::Problem& problem, double* theta, int 
     out.covariance = c;
     out.ok = out.covariance.allFinite();
     if (out.ok && scores.rows() > n + 1) {
-      out.robust = HacCovariance(info, scores, bandwidth, &out.bandwidth);
+      out.robust = HacCovariance(info, scores, bandwidth, &out.bandwidth, record);
       if (!out.robust.allFinite()) out.robust.resize(0, 0);
     }
     if (out.ok) return out;

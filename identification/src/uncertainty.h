@@ -24,8 +24,11 @@ struct CovarianceOutcome {
 
 /// What the robust (HAC) covariance needs: the number of residuals of each consecutive block
 /// (in the order the residual blocks were added to the problem), and the bandwidth (0: auto).
+/// `block_record`: the continuous record (log.h) of each block, non-decreasing; blocks of
+/// different records are independent and not paired by the kernel (empty: one record).
 struct RobustRequest {
   std::vector<int> block_rows;
+  std::vector<int> block_record;
   int bandwidth = 0;
 };
 
@@ -45,7 +48,8 @@ CovarianceOutcome ComputeCovariance(ceres::Problem& problem, double* theta, int 
 /// the HAC interval of `bandwidth`, 0: automatic) from the marginal information `info` and the
 /// block scores (ComputeCovariance's, from matrices computed elsewhere: the shooting solver's).
 CovarianceOutcome CovarianceFromInformation(const Eigen::MatrixXd& info,
-                                            const Eigen::MatrixXd& scores, int bandwidth);
+                                            const Eigen::MatrixXd& scores, int bandwidth,
+                                            const std::vector<int>* record = nullptr);
 
 /// Marginal information of the first n columns of J^T J (Schur complement of the others).
 /// With `block_rows`, `scores` receives one row per block: the block's efficient score
@@ -57,9 +61,11 @@ Eigen::MatrixXd MarginalInformation(ceres::Problem& problem, double* theta, int 
 
 /// The HAC sandwich I^-1 B I^-1 from the block scores G (T x n) with Bartlett weights,
 /// B = sum_{|l| <= S} (1 - |l| / (S + 1)) sum_b g_b g_{b+l}^T, times T / (T - n); S =
-/// `bandwidth`, or Andrews' (1991) AR(1) plug-in when 0. `used` receives S.
+/// `bandwidth`, or Andrews' (1991) AR(1) plug-in when 0. `used` receives S. With `record`
+/// (one entry per row of G, non-decreasing; null or empty: one record), only blocks of the
+/// same continuous record are paired: records joined in a log are independent runs.
 Eigen::MatrixXd HacCovariance(const Eigen::MatrixXd& information, const Eigen::MatrixXd& scores,
-                              int bandwidth, int* used);
+                              int bandwidth, int* used, const std::vector<int>* record = nullptr);
 
 /// Andrews' AR(1) plug-in bandwidth for the Bartlett kernel on the rows of G.
 int AndrewsBandwidth(const Eigen::MatrixXd& scores);

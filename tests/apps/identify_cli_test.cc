@@ -677,9 +677,9 @@ TEST(IdentifyCliTest, TheTestsCommissioningScenarioIsTheShippedOne) {
 // second copy's t shifted so that t stays uniform; the state jumps at the joint). Before, shooting
 // took 18 iterations and gave k = 1860 N/m, "fits", with a classical interval excluding the truth
 // 2500. Now the joint is reported (text and JSON), the two records are estimated jointly and the
-// truth is inside; equation error, which does not split a log, says "does not fit", exit 1, no
-// bench.
-TEST(IdentifyCliTest, ATiledLogIsSplitAtItsJointOrRefused) {
+// truth is inside; equation error uses the rows whose filter stencil lies inside one record
+// (before: refused, "does not fit", exit 1, no bench).
+TEST(IdentifyCliTest, ATiledLogIsSplitAtItsJointByBothMethods) {
   TempDir dir;
   const std::string rig = ReadText(BUMPLESS_DATA_DIR "/logs/rig.csv");
   std::string tiled = rig;
@@ -711,14 +711,29 @@ TEST(IdentifyCliTest, ATiledLogIsSplitAtItsJointOrRefused) {
   EXPECT_LE(k["ci95"][0].get<double>(), 2500.0) << r.out;
   EXPECT_GE(k["ci95"][1].get<double>(), 2500.0) << r.out;
 
-  const Outcome ee =
-      Bumpless(dir, "identify tiled.csv" + bench + " --method equation-error --out-bench ee.toml");
-  EXPECT_EQ(ee.status, 1) << ee.err << ee.out;
-  EXPECT_THAT(ee.out, HasSubstr("not split by this method"));
-  EXPECT_THAT(ee.err, HasSubstr("the model does not fit this log: the log is not one continuous "
-                                "record (1 joint: tiled.csv:8028: the log has a discontinuity at "
-                                "t = 8.026 s"));
-  EXPECT_FALSE(std::filesystem::exists(dir / "ee.toml"));
+  // Equation error: its rows where the filter stencil lies inside one record, rig.csv's own
+  // twice, so its estimates and verdict are rig.csv's (before: refused, "not one continuous
+  // record").
+  const std::string ee_flags = bench + " --method equation-error --windows 0";
+  const Outcome ee = Bumpless(dir, "identify tiled.csv" + ee_flags + " --json ee.json");
+  const Outcome ee_one = Bumpless(
+      dir, "identify " + Quote(BUMPLESS_DATA_DIR "/logs/rig.csv") + ee_flags + " --json ee1.json");
+  EXPECT_EQ(ee.status, ee_one.status) << ee.err << ee.out;
+  EXPECT_THAT(ee.out, HasSubstr("\nrecords      2 continuous records (1 joint): 0-8.025 s, "
+                                "8.026-16.051 s; estimated over them jointly, no filter window "
+                                "across a joint\n"));
+  EXPECT_THAT(ee.err, Not(HasSubstr("not one continuous record")));
+  const auto je = nlohmann::ordered_json::parse(ReadText(dir / "ee.json"));
+  const auto je1 = nlohmann::ordered_json::parse(ReadText(dir / "ee1.json"));
+  EXPECT_TRUE(je["records_split"].get<bool>());
+  EXPECT_EQ(je["samples_used"].get<int>(), 2 * je1["samples_used"].get<int>());
+  ASSERT_EQ(je1["parameters"].size(), 4u) << ee_one.out;  // M, b, k, F_offset
+  for (const auto& [name, p] : je1["parameters"].items()) {
+    const double se = p["std_error"].get<double>();
+    EXPECT_NEAR(je["parameters"][name]["estimate"].get<double>(), p["estimate"].get<double>(),
+                1e-3 * se)
+        << name;
+  }
   // rig.csv itself: one record, no joint.
   const Outcome one = Bumpless(dir, "identify " + Quote(BUMPLESS_DATA_DIR "/logs/rig.csv") + bench +
                                         " --windows 0 --json one.json");

@@ -1,7 +1,8 @@
 // Discontinuities in a log (log.h, "Discontinuities"; issue 16, "a discontinuity inside a log is
 // not detected"): the detector on the project's clean logs (no joint) and on joined records, and
-// what the estimators do with the joints (shooting: over the records jointly; equation error:
-// "does not fit").
+// what the estimators do with the joints (both estimate over the records jointly: shooting's
+// segments, equation error's filter stencils inside one record).
+#include <algorithm>
 #include <cmath>
 #include <string>
 #include <vector>
@@ -255,22 +256,93 @@ TEST(DiscontinuityTest, ShootingOverTheTiledRigLogEstimatesOverBothRecords) {
       << joined.Parameter("k").value;
 }
 
-TEST(DiscontinuityTest, EquationErrorDoesNotSplitAndSaysTheLogDoesNotFit) {
+// Equation error over the tiled rig.csv: a row is used only where its filter stencil lies inside
+// one record, so the rows are rig.csv's own, twice, and the estimates are rig.csv's (before: "does
+// not fit", refused). The classical and robust errors shrink as for twice the data (the robust
+// blocks and their kernel within a record). The control: detection off, the stencils across the
+// joint move the estimates by many of those tolerances.
+TEST(DiscontinuityTest, EquationErrorOverTheTiledRigLogUsesTheRowsInsideEachRecord) {
+  const Log rig = Rig();
   const Log log = TiledRig();
   IdentifyOptions o;
   o.method = IdentifyMethod::kEquationError;
   o.bench = RigBench();
+  const IdentificationResult one = Identify(rig, o).result;
   const Identification id = Identify(log, o);
   const IdentificationResult& r = id.result;
+  ASSERT_EQ(one.status, IdentificationStatus::kConverged) << one.message;
+  ASSERT_EQ(r.status, IdentificationStatus::kConverged) << r.message;
   ASSERT_EQ(r.discontinuities.size(), 1u);
-  EXPECT_FALSE(r.records_split);
-  EXPECT_FALSE(r.adequacy.fits);
-  EXPECT_FALSE(id.WritesBench(false));
-  EXPECT_NE(r.adequacy.verdict.find("the log is not one continuous record (1 joint: tiled "
-                                    "rig.csv:8028: the log has a discontinuity at t = 8.026 s"),
-            std::string::npos)
+  EXPECT_TRUE(r.records_split);
+  ASSERT_EQ(r.records.size(), 2u);
+  EXPECT_TRUE(r.records[0].used && r.records[1].used);
+  EXPECT_EQ(r.samples_used, 2 * one.samples_used);
+  EXPECT_EQ(r.adequacy.verdict.find("not one continuous record"), std::string::npos)
       << r.adequacy.verdict;
-  EXPECT_TRUE(r.adequacy.hint.starts_with("records joined in one log")) << r.adequacy.hint;
+  for (const ParameterEstimate& p : one.parameters) {
+    if (!p.free) continue;
+    const ParameterEstimate& q = r.Parameter(p.name);
+    fmt::print(
+        "{}: rig.csv {:.9g} +- {:.4g} (robust {:.4g}); tiled {:.9g} +- {:.4g} (robust "
+        "{:.4g})\n",
+        p.name, p.value, p.std_error, p.robust_std_error, q.value, q.std_error, q.robust_std_error);
+    EXPECT_NEAR(q.value, p.value, 1e-3 * p.std_error) << p.name;
+    EXPECT_NEAR(q.std_error * std::sqrt(2.0), p.std_error, 1e-3 * p.std_error) << p.name;
+    ASSERT_TRUE(q.has_robust() && p.has_robust()) << p.name;
+    EXPECT_NEAR(q.robust_std_error * std::sqrt(2.0), p.robust_std_error, 0.05 * p.robust_std_error)
+        << p.name;
+  }
+
+  // The control: the same log as one record, the stencils across the joint.
+  IdentifyPlan plan = PlanIdentification(o);
+  plan.equation_error.discontinuities.detect = false;
+  const IdentificationResult joined = RunIdentification(log, plan).result;
+  ASSERT_EQ(joined.status, IdentificationStatus::kConverged) << joined.message;
+  EXPECT_TRUE(joined.discontinuities.empty());
+  double moved = 0.0;  // the largest move, in rig.csv's standard errors
+  for (const ParameterEstimate& p : one.parameters) {
+    if (!p.free) continue;
+    const double d = std::abs(joined.Parameter(p.name).value - p.value) / p.std_error;
+    fmt::print("across the joint: {} {:.9g} ({:.3g} standard errors from rig.csv's)\n", p.name,
+               joined.Parameter(p.name).value, d);
+    moved = std::max(moved, d);
+  }
+  EXPECT_GT(moved, 0.25);  // 250 x the tolerance the split meets
+}
+
+// Records too short for the equation-error stencil (2 m + 3 = 23 samples at m = 10) are left
+// out; too few rows in all is a LogError naming the file, the rows and the records left out.
+TEST(DiscontinuityTest, EquationErrorLeavesOutRecordsShorterThanItsStencil) {
+  const Log rig = Rig();
+  Log log;
+  log.source = "short.csv";
+  Append(log, rig, 0, 400, 0.0);
+  log.dt = rig.dt;
+  EquationErrorOptions o;
+  o.initial = RigBench();
+  o.free = {"M", "b", "k", "F_offset"};
+  o.uncertainty.windows = 0;
+  o.filter_check_factor = 0;
+  o.joints = {10, 200};  // records of 10, 190 and 200 samples: the first too short
+  const IdentificationResult r = EstimateMechanical(log, o);
+  ASSERT_EQ(r.records.size(), 3u);
+  EXPECT_FALSE(r.records[0].used);
+  EXPECT_TRUE(r.records[1].used && r.records[2].used);
+  EXPECT_EQ(r.samples_used, (190u - 22u) + (200u - 22u));
+  o.joints.clear();
+  for (std::size_t j = 20; j < 400; j += 20) o.joints.push_back(j);  // 20 records of 20
+  try {
+    EstimateMechanical(log, o);
+    ADD_FAILURE();
+  } catch (const LogError& e) {
+    EXPECT_STREQ(e.what(),
+                 "short.csv: 20 continuous records (19 joints): 0 rows whose 23-sample window "
+                 "lies inside one record, but at least 80 are required for the equation-error "
+                 "method with 4 free parameters; records shorter than the window, left out: "
+                 "short.csv:2-21 (20 samples), short.csv:22-41 (20 samples), short.csv:42-61 (20 "
+                 "samples), short.csv:62-81 (20 samples), short.csv:82-101 (20 samples) and 15 "
+                 "more");
+  }
 }
 
 TEST(DiscontinuityTest, ShootingOverAGapSplitsTheRecords) {

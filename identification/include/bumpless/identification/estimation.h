@@ -124,7 +124,9 @@
 // at the solution, Jt the Jacobian with the segment states profiled out (the efficient score,
 // so that the states' own uncertainty is accounted for), and the blocks: one shooting segment
 // (its outputs and continuity residuals), or one filter window (2 m + 1 samples) of the
-// equation-error method. The Bartlett bandwidth S (in blocks) is Andrews' (1991) AR(1) plug-in
+// equation-error method (within one continuous record: with joints, log.h, the equation-error
+// method's blocks and the kernel's pairs g_b g_{b+l} stay within a record, the records being
+// independent runs). The Bartlett bandwidth S (in blocks) is Andrews' (1991) AR(1) plug-in
 // S = 1.1447 (alpha T)^(1/3) unless UncertaintyOptions::hac_bandwidth fixes it. It does not
 // need the residual variance nor the sigmas, and it holds whatever the residuals' correlation
 // within S blocks and under model error (it is the variance of the estimator that minimises
@@ -418,7 +420,8 @@ struct IdentificationResult {
   std::vector<std::string> at_bound;          // names of free parameters ended at a bound
   // Continuous records (log.h, "Discontinuities"): the joints found and given, the records
   // they cut the log into (one without joints), and whether the estimate is over the records
-  // jointly (shooting); with joints and not split (equation error) the verdict is "does not fit".
+  // jointly (both methods: shooting's segments, equation error's filter stencils inside one
+  // record); a result with joints and not split would get "does not fit".
   std::vector<Discontinuity> discontinuities;
   std::vector<LogRecord> records;
   bool records_split = false;
@@ -500,9 +503,14 @@ struct EquationErrorOptions {
   /// (u changes within a logged interval), where the sample kernel is right.
   bool sampling_check = true;
   /// Joints known to the caller: the first sample of each continuous record after the first
-  /// (sorted, inside the log), besides those FindDiscontinuities finds (log.h). The
-  /// equation-error method does not split a log: with a joint the verdict is "does not fit"
-  /// (its filter windows would cross it).
+  /// (sorted, inside the log), besides those FindDiscontinuities finds (log.h). The estimate is
+  /// over the records jointly: the filters run over the whole log, and a sample is a row of the
+  /// regression only where its whole stencil (the filter windows, the ZOH average's and the
+  /// instrument's) lies inside one record, so that no filter window crosses a joint; a record
+  /// too short for one row is left out (LogRecord::used), and too few rows in all is a LogError
+  /// naming the file, the rows and the records left out. The robust interval's blocks and its
+  /// kernel stay within a record; the window check's windows are cut at the joints, the filter
+  /// and force-sampling checks re-estimate over the same records.
   std::vector<std::size_t> joints;
   DiscontinuityOptions discontinuities;  // the detection (log.h)
   RobustLoss loss = RobustLoss::kNone;
