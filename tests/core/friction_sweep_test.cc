@@ -39,7 +39,12 @@
 //     N, excess 0.630 N, 0.394 N above the local floor (the rest: the reference's curvature
 //     F_d'' Ts^2 / 2 = 0.255 N there, which the law's first-order extension does not know). At
 //     k = 1e3 N/m the same change of law moves the 3.300 N peak to 3.227 N. Not made the
-//     default here: it moves every run of the default law (goldens, slow tests).
+//     default here: it moves every run of the default law (goldens, slow tests). Measured with
+//     the law's nonlinear period on in every case (controllers.h, the F_S > 0 test removed; not
+//     landed): both tests of this file pass, the worst to-F excess 0.031 -> 0.009 N, the
+//     k-scaled worst excess 1.650 -> 0.604 N and its excess - q peak 0.51 -> 0.0005 N, the
+//     k = 1e3 N/m peaks 3.300 / 2.248 -> 3.227 / 2.219 N (0.986 of the floor), Ts = 0.5 ms
+//     0.793 -> 0.773 N; the friction cases unchanged (they take that path already).
 // So the k-scaled switches to force are asserted within F_tol above their floor up to the
 // floor's own looseness q peak (measured: at most 0.51 N beyond it, k = 1e5 N/m, b = 2 sqrt(k M),
 // whose excess is 1.650 N: peak 6.541 N, floor 4.891 N).
