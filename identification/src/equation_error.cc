@@ -146,6 +146,14 @@ std::size_t CountRows(const std::vector<RowRange>& ranges) {
 // (y, v, a), theta~ the scaled parameters; the instruments Z_j are the same columns at the
 // reference's (y_d, v_d, a_d) from the same filter, and Jh = Z (Z^T Z)^-1 Z^T J:
 //   theta~ = (Jh^T J)^-1 Jh^T (w force - w e0),  C = s^2 (Jh^T Jh)^-1,  C_rob = HAC over Jh.
+// Streamed (long logs: no N x n matrix is held). Pass 1: the QR of the rows [Z J rhs], chunks of
+// rows stacked under the running triangle R = [R11 R12 R13; 0 ...] and re-factored (Householder,
+// unpivoted: column scaling does not change it). With Z = Q1 R11, Q1^T J = R12 and Q1^T rhs =
+// R13, so Jh^T J = Jh^T Jh = R12^T R12 and Jh^T rhs = R12^T R13: theta~ solves R12 theta~ = R13.
+// Pass 2: the rows again, the structural residual res = J theta~ - rhs and per filter window
+// the sum g = Z^T res; the window's score sum Jh^T res = R12^T R11^-T g. Z^T Z = R11^T R11 and
+// Z^T J = R11^T R12 hold whatever the rank of Z; with Z rank deficient (fewer independent
+// instruments than parameters) the information is J^T Z (Z^T Z)^+ Z^T J, not identifiable.
 IdentificationResult InstrumentalEstimate(const Log& log, const EquationErrorOptions& options,
                                           const Derivatives& y, const std::vector<double>& force,
                                           std::vector<RowRange> ranges,
@@ -174,70 +182,113 @@ IdentificationResult InstrumentalEstimate(const Log& log, const EquationErrorOpt
   };
   const std::size_t N = CountRows(ranges);
   const auto rows = static_cast<Eigen::Index>(N);
-  Eigen::MatrixXd J(rows, n), Z(rows, n);
-  Eigen::VectorXd rhs(rows);
   const std::vector<double> zero(set.size(), 0.0);
   std::vector<double> unit(set.size(), 0.0);
-  Eigen::Index row = -1;
-  for (const RowRange& range : ranges) {
-    for (std::size_t i = range.first; i < range.last; ++i) {
-      ++row;
-      const double e0 = model(zero, y, i);
-      const double z0 = model(zero, zd, i - L);
-      rhs[row] = w * (force[i] - e0);
-      for (Eigen::Index j = 0; j < n; ++j) {
-        unit[static_cast<std::size_t>(j)] = 1.0;
-        J(row, j) = w * (model(unit, y, i) - e0);
-        Z(row, j) = w * (model(unit, zd, i - L) - z0);
-        unit[static_cast<std::size_t>(j)] = 0.0;
+  // Row i of [Z J rhs] (2 n + 1 columns).
+  auto row_of = [&](std::size_t i, double* out) {
+    const double e0 = model(zero, y, i);
+    const double z0 = model(zero, zd, i - L);
+    for (Eigen::Index j = 0; j < n; ++j) {
+      unit[static_cast<std::size_t>(j)] = 1.0;
+      out[j] = w * (model(unit, zd, i - L) - z0);
+      out[n + j] = w * (model(unit, y, i) - e0);
+      unit[static_cast<std::size_t>(j)] = 0.0;
+    }
+    out[2 * n] = w * (force[i] - e0);
+  };
+  const Eigen::Index width = 2 * n + 1;
+  constexpr Eigen::Index kChunk = 1024;
+  Eigen::MatrixXd R = Eigen::MatrixXd::Zero(width, width);
+  {
+    Eigen::MatrixXd stack(width + kChunk, width);
+    Eigen::RowVectorXd row(width);
+    Eigen::Index count = 0;
+    auto fold = [&]() {
+      stack.topRows(width) = R;
+      const Eigen::HouseholderQR<Eigen::MatrixXd> qr(stack.topRows(width + count));
+      R = qr.matrixQR().topRows(width).triangularView<Eigen::Upper>();
+      count = 0;
+    };
+    for (const RowRange& range : ranges) {
+      for (std::size_t i = range.first; i < range.last; ++i) {
+        row_of(i, row.data());
+        stack.row(width + count) = row;
+        if (++count == kChunk) fold();
       }
     }
+    if (count > 0) fold();
   }
-  // Projection by a column-scaled QR of Z (Z^T Z is ill conditioned in raw units).
-  Eigen::VectorXd zn = Z.colwise().norm().transpose();
+  const Eigen::MatrixXd R11 = R.topLeftCorner(n, n);
+  const Eigen::MatrixXd R12 = R.block(0, n, n, n);
+  const Eigen::VectorXd R13 = R.block(0, 2 * n, n, 1);
+  // Column scaling of Z (its column norms are R11's) for the rank and the triangular solves.
+  Eigen::VectorXd zn = R11.colwise().norm().transpose();
   for (Eigen::Index j = 0; j < n; ++j) zn[j] = zn[j] > 0.0 ? 1.0 / zn[j] : 1.0;
-  const Eigen::MatrixXd Zs = Z * zn.asDiagonal();
-  const Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(Zs);
-  const Eigen::MatrixXd Jh = Zs * qr.solve(J);  // P_Z J
-  const Eigen::MatrixXd A = Jh.transpose() * J;
-  const Eigen::VectorXd theta_v = A.colPivHouseholderQr().solve(Jh.transpose() * rhs);
+  const Eigen::MatrixXd R11s = R11 * zn.asDiagonal();
+  const Eigen::ColPivHouseholderQR<Eigen::MatrixXd> zqr(R11s);
+  const bool full_rank_z = zqr.rank() == n;
+  Eigen::MatrixXd info;
+  Eigen::VectorXd theta_v;
+  if (full_rank_z) {
+    info = R12.transpose() * R12;
+    theta_v = R12.colPivHouseholderQr().solve(R13);
+  } else {
+    // P_Z J from the Gram matrices with the pseudo-inverse of the scaled Z^T Z.
+    const Eigen::MatrixXd G = zn.asDiagonal() * R11.transpose() * R12;  // Zs^T J
+    const Eigen::VectorXd h = zn.asDiagonal() * R11.transpose() * R13;  // Zs^T rhs
+    const Eigen::CompleteOrthogonalDecomposition<Eigen::MatrixXd> zz(R11s.transpose() * R11s);
+    info = G.transpose() * zz.solve(G);
+    theta_v = info.colPivHouseholderQr().solve(G.transpose() * zz.solve(h));
+  }
   std::vector<double> theta(theta_v.data(), theta_v.data() + n);
-  const Eigen::VectorXd res = J * theta_v - rhs;  // the structural residual, weighted
+
+  // Pass 2: the structural residual (weighted), its sum of squares and, per filter window
+  // (blocks within a record, none across a joint), Z^T res.
+  const std::size_t mw = static_cast<std::size_t>(options.differentiator.half_window);
+  const auto block = static_cast<Eigen::Index>(2 * mw + 1);
+  Eigen::Index blocks = 0;
+  for (const RowRange& range : ranges) {
+    blocks += (static_cast<Eigen::Index>(range.last - range.first) + block - 1) / block;
+  }
+  const bool robust = options.uncertainty.robust && full_rank_z && theta_v.allFinite();
+  Eigen::MatrixXd g = Eigen::MatrixXd::Zero(robust ? blocks : 0, n);
+  std::vector<int> block_record;
+  double cost = 0.0;
+  {
+    Eigen::RowVectorXd row(width);
+    Eigen::Index b0 = 0;
+    for (const RowRange& range : ranges) {
+      const auto len = static_cast<Eigen::Index>(range.last - range.first);
+      for (Eigen::Index k = 0; k < len; ++k) {
+        row_of(range.first + static_cast<std::size_t>(k), row.data());
+        const double res = row.segment(n, n).dot(theta_v) - row[2 * n];
+        cost += 0.5 * res * res;
+        if (robust) g.row(b0 + k / block) += res * row.head(n);
+      }
+      const Eigen::Index nb = (len + block - 1) / block;
+      block_record.insert(block_record.end(), static_cast<std::size_t>(nb), range.record);
+      b0 += nb;
+    }
+  }
 
   internal::CovarianceOutcome cov;
-  const Eigen::MatrixXd info = Jh.transpose() * Jh;
   int rank = 0;
   cov.not_identifiable = internal::NullSpaceParameters(info, &rank);
   if (cov.not_identifiable.empty() && rank == n && theta_v.allFinite()) {
     const Eigen::VectorXd d = info.diagonal().cwiseSqrt().cwiseInverse();
-    const Eigen::MatrixXd R = d.asDiagonal() * info * d.asDiagonal();
-    const Eigen::LDLT<Eigen::MatrixXd> ldlt(R);
+    const Eigen::MatrixXd Rn = d.asDiagonal() * info * d.asDiagonal();
+    const Eigen::LDLT<Eigen::MatrixXd> ldlt(Rn);
     cov.covariance = d.asDiagonal() * ldlt.solve(Eigen::MatrixXd::Identity(n, n)) * d.asDiagonal();
     cov.ok = ldlt.info() == Eigen::Success && cov.covariance.allFinite();
-    if (cov.ok && options.uncertainty.robust) {
-      const std::size_t m = static_cast<std::size_t>(options.differentiator.half_window);
-      const auto block = static_cast<Eigen::Index>(2 * m + 1);
-      // Blocks of one filter window each, within a record (none across a joint).
-      Eigen::Index blocks = 0;
-      for (const RowRange& range : ranges) {
-        blocks += (static_cast<Eigen::Index>(range.last - range.first) + block - 1) / block;
-      }
-      Eigen::MatrixXd scores = Eigen::MatrixXd::Zero(blocks, n);
-      std::vector<int> block_record;
-      Eigen::Index r = 0, b0 = 0;
-      for (const RowRange& range : ranges) {
-        const auto len = static_cast<Eigen::Index>(range.last - range.first);
-        for (Eigen::Index k = 0; k < len; ++k, ++r)
-          scores.row(b0 + k / block) += Jh.row(r) * res[r];
-        const Eigen::Index nb = (len + block - 1) / block;
-        block_record.insert(block_record.end(), static_cast<std::size_t>(nb), range.record);
-        b0 += nb;
-      }
-      if (blocks > n + 1) {
-        cov.robust = internal::HacCovariance(info, scores, options.uncertainty.hac_bandwidth,
-                                             &cov.bandwidth, &block_record);
-        if (!cov.robust.allFinite()) cov.robust.resize(0, 0);
-      }
+    if (cov.ok && robust && blocks > n + 1) {
+      // scores = g R11^-1 R12, R11^-1 = diag(zn) R11s^-1.
+      const Eigen::MatrixXd gs = g * zn.asDiagonal();
+      const Eigen::MatrixXd x =
+          R11s.triangularView<Eigen::Upper>().transpose().solve(gs.transpose()).transpose();
+      const Eigen::MatrixXd scores = x * R12;
+      cov.robust = internal::HacCovariance(info, scores, options.uncertainty.hac_bandwidth,
+                                           &cov.bandwidth, &block_record);
+      if (!cov.robust.allFinite()) cov.robust.resize(0, 0);
     }
   } else {
     cov.detail = fmt::format("rank {} of {}", rank, n);
@@ -246,7 +297,7 @@ IdentificationResult InstrumentalEstimate(const Log& log, const EquationErrorOpt
   summary.termination_type = theta_v.allFinite() ? ceres::CONVERGENCE : ceres::FAILURE;
   summary.message = "instrumental variables (closed form)";
   summary.iterations.resize(1);
-  summary.initial_cost = summary.final_cost = 0.5 * res.squaredNorm();
+  summary.initial_cost = summary.final_cost = cost;
   summary.num_residuals_reduced = static_cast<int>(rows);
   summary.num_effective_parameters_reduced = static_cast<int>(n);
 

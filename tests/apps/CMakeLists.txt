@@ -42,9 +42,9 @@ if(TARGET bumpless_mpi_transport)
     BUMPLESS_MPI_TRANSPORT_FILE="$<TARGET_FILE:bumpless_mpi_transport>")
 endif()
 
-# Issue 16, long logs: peak RSS of `identify --method equation-error` and of the shooting method
-# on 1-hour 1 kHz logs (3.6 M samples, files of 190 and 330 MB written by the test; ~30 s and a few
-# minutes): labelled slow.
+# Issue 16, long logs: peak RSS of `identify --method equation-error` (least squares and the two
+# instruments) and of the shooting method on 1-hour 1 kHz logs (3.6 M samples, files of 190 to
+# 400 MB written by the test; ~30 s to a few minutes each): labelled slow.
 bumpless_add_test(long_log_cli_test
   SOURCES long_log_cli_test.cc
   LIBRARIES bumpless::app nlohmann_json::nlohmann_json

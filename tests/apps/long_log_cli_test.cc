@@ -17,6 +17,10 @@
 // streamed to "t [s],u [V],y [m],p1 [Pa],p2 [Pa]" (about 250 MB); `identify` frees k, b, ra.
 // Before the segment-wise solver (segment_solver.h) Ceres held the whole Jacobian: about 730 B
 // per sample (190 MB at 240 k samples), some 2.6 GB for this log.
+//
+// Instruments (LongLogInstrumentTest): the shooting log with the reference y_d as a sixth
+// column, `identify --method equation-error --free M,b,k,F_offset --fix F_C=0,F_S=0` with
+// `--iv-reference --zoh` and with `--iv-lag 60`.
 #include <sys/resource.h>
 
 #include <cmath>
@@ -54,15 +58,19 @@ double ChildrenPeakRss() {
 
 // Runs `identify ARGS` on the n-sample log in dir and checks the memory targets: peak
 // RSS under 1 GiB and under 200 B per sample above the `--version` baseline. Prints and records
-// the figures under `label`.
+// the figures under `label`. With `must_fit` false exit 1 (a verdict) is accepted too.
 void IdentifyWithinTheMemoryTarget(const TempDir& dir, const std::string& args, std::size_t n,
-                                   const char* label) {
+                                   const char* label, bool must_fit = true) {
   const Outcome version = Bumpless(dir, "--version");
   ASSERT_EQ(version.status, 0) << version.err;
   const double baseline = ChildrenPeakRss();
   const Outcome r = Bumpless(dir, args);
   const double peak = ChildrenPeakRss();
-  ASSERT_EQ(r.status, 0) << r.err << r.out;
+  if (must_fit) {
+    ASSERT_EQ(r.status, 0) << r.err << r.out;
+  } else {
+    ASSERT_TRUE(r.status == 0 || r.status == 1) << r.err << r.out;
+  }
   const double per_sample = (peak - baseline) / static_cast<double>(n);
   std::printf("1-hour log, %s: %zu samples, peak RSS %.1f MB (baseline %.1f MB), %.0f B/sample\n",
               label, n, peak / 1e6, baseline / 1e6, per_sample);
@@ -150,8 +158,10 @@ PlantParams ShootingTruth() {
   return p;
 }
 
-// Writes the 1-hour closed-loop log of the hydraulic plant; returns the number of samples.
-std::size_t WriteLongShootingLog(const std::filesystem::path& path, const PlantParams& plant) {
+// Writes the 1-hour closed-loop log of the hydraulic plant, with the reference y_d [m] as a
+// sixth column if `reference`; returns the number of samples.
+std::size_t WriteLongShootingLog(const std::filesystem::path& path, const PlantParams& plant,
+                                 bool reference = false) {
   const identification::testing::SyntheticOptions o;
   ControllerOptions co;
   co.Ts = 1e-3;
@@ -164,14 +174,19 @@ std::size_t WriteLongShootingLog(const std::filesystem::path& path, const PlantP
   State x = EquilibriumState(plant, 0.0);
   std::FILE* f = std::fopen(path.c_str(), "w");
   if (f == nullptr) return 0;
-  std::fputs("t [s],u [V],y [m],p1 [Pa],p2 [Pa]\n", f);
+  std::fputs(reference ? "t [s],u [V],y [m],p1 [Pa],p2 [Pa],y_d [m]\n"
+                       : "t [s],u [V],y [m],p1 [Pa],p2 [Pa]\n",
+             f);
   fmt::memory_buffer line;
   for (std::size_t i = 0; i < n; ++i) {
     const double t = static_cast<double>(i) * co.Ts;
-    const double u = controller.Compute(x, identification::testing::ReferenceAt(o.reference, t)).u;
+    const PositionReference r = identification::testing::ReferenceAt(o.reference, t);
+    const double u = controller.Compute(x, r).u;
     line.clear();
-    fmt::format_to(std::back_inserter(line), "{:.3f},{:.17g},{:.17g},{:.17g},{:.17g}\n", t, u,
+    fmt::format_to(std::back_inserter(line), "{:.3f},{:.17g},{:.17g},{:.17g},{:.17g}", t, u,
                    x[kY] + 1e-6 * noise(rng), x[kP1] + 1e4 * noise(rng), x[kP2] + 1e4 * noise(rng));
+    if (reference) fmt::format_to(std::back_inserter(line), ",{:.17g}", r.y);
+    line.push_back('\n');
     std::fwrite(line.data(), 1, line.size(), f);
     auto dx = [&](const State& s) { return PlantDerivative(plant, s, u); };
     for (int k = 0; k < substeps; ++k) x = Rk4Step(dx, x, h);
@@ -205,6 +220,30 @@ TEST(LongLogCliTest, OneHourAt1kHzByShootingStaysUnder1GiBAndAbout200BytesPerSam
     EXPECT_GE(e["robust_ci95"][1].get<double>(), value) << name;
   }
 }
+
+// The instrumental-variable estimates on the same 1-hour closed loop with its reference y_d:
+// `--iv-reference --zoh` and `--iv-lag 60`. Each used to hold its N x n matrices whole (Z, J,
+// the projection: 357 and 326 B per sample on a 481,501-sample loop); both now stream
+// (equation_error.cc, InstrumentalEstimate). The verdict is not what is measured (exit 0 or 1).
+class LongLogInstrumentTest : public ::testing::TestWithParam<const char*> {};
+
+TEST_P(LongLogInstrumentTest, OneHourAt1kHzStaysUnder1GiBAndAbout200BytesPerSample) {
+  TempDir dir;
+  const std::size_t n = WriteLongShootingLog(dir / "hour.csv", ShootingTruth(), true);
+  ASSERT_EQ(n, 3600000u);
+  IdentifyWithinTheMemoryTarget(dir,
+                                std::string("identify hour.csv --method equation-error "
+                                            "--max-log-mib 1024 --free M,b,k,F_offset "
+                                            "--fix F_C=0,F_S=0 ") +
+                                    GetParam(),
+                                n, GetParam(), false);
+}
+
+INSTANTIATE_TEST_SUITE_P(Instruments, LongLogInstrumentTest,
+                         ::testing::Values("--iv-reference --zoh", "--iv-lag 60"),
+                         [](const ::testing::TestParamInfo<const char*>& param) {
+                           return std::string(param.index == 0 ? "ReferenceZoh" : "Lag60");
+                         });
 
 }  // namespace
 }  // namespace bumpless::app

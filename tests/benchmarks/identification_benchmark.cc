@@ -28,6 +28,11 @@
 //   BM_Shooting4Free             3.10 s   (10 iterations)
 //   BM_Shooting8Free             6.21 s   (11 iterations)
 // Peak memory: 120 B per sample (tests/apps/long_log_cli_test.cc, a 1-hour 1 kHz log: 452 MB).
+// The instrumental-variable estimates streamed (issue 16, long logs; 2026-12-24, load average
+// ~8, CPU time, --benchmark_min_time=2, the frozen binaries of the commit before and after run
+// alternately, twice each):
+//   BM_EquationErrorInstrument/0  173-180 k samples/s before, 325-327 k after (--iv-reference --zoh)
+//   BM_EquationErrorInstrument/1  182 k samples/s before, 418 k after (--iv-lag 60)
 #include <cstdint>
 #include <vector>
 
@@ -173,6 +178,30 @@ BENCHMARK(BM_EquationErrorChecks)
     ->Args({1, 0})
     ->Args({1, 4})
     ->Unit(benchmark::kMillisecond);
+
+// The instrumental-variable estimates (issue 16, long logs), in samples per second: Arg 0 the
+// reference instrument with the ZOH force average (`identify --iv-reference --zoh`), Arg 1 the
+// instruments lagged by 60 samples (`--iv-lag 60`), each with the checks `identify` runs.
+void BM_EquationErrorInstrument(benchmark::State& state) {
+  const Log& log = BenchmarkLog();
+  EquationErrorOptions o;
+  o.initial = DefaultPlant();
+  o.static_equals_coulomb = true;
+  o.free = {"M", "b", "k", "F_offset", "F_C"};
+  if (state.range(0) == 0) {
+    o.reference = log.y_d;
+    o.zoh_force = true;
+  } else {
+    o.instrument_lag = 60;
+  }
+  for (auto _ : state) {
+    const IdentificationResult r = EstimateMechanical(log, o);
+    benchmark::DoNotOptimize(r.final_cost);
+    state.counters["M"] = r.Parameter("M").value;
+  }
+  state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(log.size()));
+}
+BENCHMARK(BM_EquationErrorInstrument)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 
 // The discontinuity detection (log.h, issue 16): the detector alone in samples per second, and
 // the estimates with it (Arg 1, the default) and without (Arg 0), so that its cost is measured

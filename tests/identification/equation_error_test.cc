@@ -1,4 +1,5 @@
 // Equation-error method: exact recovery on a noise-free log, identifiability diagnosis, options.
+#include <algorithm>
 #include <cmath>
 #include <memory>
 #include <numbers>
@@ -234,6 +235,78 @@ TEST(EquationErrorTest, TheReferenceAsInstrumentRemovesTheNoiseBiasOnANoisyClose
       ls.Parameter("M").value, ls.Parameter("b").value, ls.Parameter("k").value,
       iv.Parameter("M").value, iv.Parameter("M").robust_ci_lower, iv.Parameter("M").robust_ci_upper,
       iv.Parameter("b").value, iv.Parameter("k").value);
+}
+
+// The instrumental-variable estimates stream their rows (equation_error.cc: a blocked QR of
+// [Z J rhs], then a second pass for the residual; no N x n matrix, issue 16 long logs). Against
+// the two-stage least squares written out densely here on data/logs/rig.csv (no dry friction,
+// so the model is M (a + g) + b v + k y + F_offset, linear; the force filtered like y): the same
+// estimates (relative to the larger of value and standard error) and classical standard errors
+// to 1e-9 relative, for the reference and the lagged
+// instruments. (Against the dense implementation this replaced, on rig.csv through the CLI:
+// estimates within 3e-10, robust standard errors within 6e-10, --iv-reference --zoh and
+// --iv-lag 60.)
+TEST(EquationErrorTest, TheStreamedInstrumentalEstimateIsTheDenseTwoStageLeastSquares) {
+  const Log log = io::ReadTextLog(BUMPLESS_DATA_DIR "/logs/rig.csv");
+  io::LogReadOptions ro;
+  ro.columns = {{"t", "t", 0, 1.0, 0.0, "s"}, {"y", "y_d", 0, 1.0, 0.0, "m"}};
+  const std::vector<double> reference = io::ReadTextLog(BUMPLESS_DATA_DIR "/logs/rig.csv", ro).y;
+  ASSERT_EQ(log.F.size(), log.size());
+  EquationErrorOptions o;
+  o.initial = DefaultPlant();
+  o.free = {"M", "b", "k", "F_offset"};
+  o.uncertainty.windows = 0;
+  o.filter_check_factor = 0;
+  o.sampling_check = false;
+  o.discontinuities.detect = false;
+  const double g = o.initial.g;
+  const Derivatives y = Differentiate(log.y, log.dt, o.differentiator);
+  const Derivatives f = Differentiate(log.F, log.dt, o.differentiator);
+  const Derivatives r = Differentiate(reference, log.dt, o.differentiator);
+  for (const int lag : {0, 60}) {
+    SCOPED_TRACE(lag == 0 ? "reference instrument" : "instruments lagged by 60 samples");
+    EquationErrorOptions iv = o;
+    if (lag == 0) {
+      iv.reference = reference;
+    } else {
+      iv.instrument_lag = lag;
+    }
+    const IdentificationResult streamed = EstimateMechanical(log, iv);
+    ASSERT_EQ(streamed.status, IdentificationStatus::kConverged) << streamed.BriefReport();
+    const std::size_t first = y.first + static_cast<std::size_t>(lag), last = y.last;
+    const auto N = static_cast<Eigen::Index>(last - first);
+    Eigen::MatrixXd X(N, 4), Z(N, 4);
+    Eigen::VectorXd F(N);
+    for (Eigen::Index row = 0; row < N; ++row) {
+      const std::size_t i = first + static_cast<std::size_t>(row);
+      X.row(row) << y.ddx[i] + g, y.dx[i], y.x[i], 1.0;
+      if (lag == 0) {
+        Z.row(row) << r.ddx[i] + g, r.dx[i], r.x[i], 1.0;
+      } else {
+        const std::size_t j = i - static_cast<std::size_t>(lag);
+        Z.row(row) << y.ddx[j] + g, y.dx[j], y.x[j], 1.0;
+      }
+      F[row] = f.x[i];
+    }
+    const Eigen::MatrixXd Xh = Z * (Z.transpose() * Z).ldlt().solve(Z.transpose() * X);
+    const Eigen::MatrixXd A = Xh.transpose() * X;
+    const Eigen::VectorXd theta = A.fullPivLu().solve(Xh.transpose() * F);
+    const Eigen::VectorXd e = F - X * theta;
+    const double s2 = e.squaredNorm() / static_cast<double>(N - 4);
+    const Eigen::MatrixXd C = s2 * (Xh.transpose() * Xh).inverse();
+    ASSERT_EQ(streamed.samples_used, static_cast<std::size_t>(N));
+    const char* names[] = {"M", "b", "k", "F_offset"};
+    for (int j = 0; j < 4; ++j) {
+      const ParameterEstimate& p = streamed.Parameter(names[j]);
+      // Relative to the larger of the value and its standard error: F_offset under the lagged
+      // instruments is 2.9 N with a standard error of about 13 N (differences of 8e-9 N, the
+      // dense normal equations' rounding).
+      const double scale = std::max(std::abs(theta[j]), std::sqrt(C(j, j)));
+      EXPECT_NEAR(p.value, theta[j], 1e-9 * scale) << names[j];
+      EXPECT_NEAR(p.std_error, std::sqrt(C(j, j)), 1e-9 * std::sqrt(C(j, j))) << names[j];
+      EXPECT_GT(p.robust_std_error, 0.0) << names[j];
+    }
+  }
 }
 
 // The window check of the reference IV: each window gets the reference's samples of that window.
