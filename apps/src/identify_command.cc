@@ -1167,10 +1167,10 @@ void AddIdentifyCommand(CLI::App& app, CommandList& commands) {
                      "Equation-error: no force-sampling check (for a log of a loop faster than "
                      "the log, where the sample kernel is right and --zoh is not)");
   identify->add_flag("--no-discontinuity-check", a.no_discontinuity_check,
-                     "Take the log as one continuous record: no search for joints (a time gap, "
-                     "or a jump in y, v, p1, p2 or F that the log's own dynamics cannot make; "
-                     "by default shooting estimates over the records jointly and equation error "
-                     "refuses a log with joints)");
+                     "No search for jumps in y, v, p1, p2 or F that the log's own dynamics cannot "
+                     "make (by default such a jump is a joint between records, and both methods "
+                     "estimate over the records jointly); a time gap or t going back is a joint "
+                     "still");
   identify
       ->add_option("--iv-lag", a.iv_lag,
                    "Equation-error: instrumental variables, the regressors N samples earlier as "

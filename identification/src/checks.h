@@ -125,8 +125,8 @@ IdentificationResult EstimateWithChecks(const Log& log, const Options& options,
   Validate(options, prefix);
   // The joints (log.h, "Discontinuities"): found and given, merged; the solve and the windows
   // take them through the options.
-  std::vector<Discontinuity> found;
-  if (options.discontinuities.detect) found = FindDiscontinuities(log, options.discontinuities);
+  // Without detection, the time column's joints (gaps, time going back) only.
+  std::vector<Discontinuity> found = FindDiscontinuities(log, options.discontinuities);
   Options o = options;
   for (const Discontinuity& d : found) o.joints.push_back(d.sample);
   for (std::size_t j : options.joints) {

@@ -180,9 +180,14 @@ void ValidateLog(Log& log, double sampling_tolerance, int min_samples) {
   std::nth_element(sorted.begin(), sorted.begin() + static_cast<long>(sorted.size() / 2),
                    sorted.end());
   const double dt = sorted[sorted.size() / 2];
+  // A step over time_gap x the median (DiscontinuityOptions' default) is a time gap, samples not
+  // logged (a pause of the DAQ, a dropped buffer): a joint between two records, which
+  // FindDiscontinuities reports and the estimators split at (log.h), not jitter.
+  const double gap = DiscontinuityOptions{}.time_gap * dt;
   double jitter = 0.0;
   std::size_t worst = 0;
   for (std::size_t i = 0; i < dts.size(); ++i) {
+    if (dts[i] > gap) continue;
     const double d = std::abs(dts[i] - dt);
     if (d > jitter) {
       jitter = d;
@@ -190,21 +195,12 @@ void ValidateLog(Log& log, double sampling_tolerance, int min_samples) {
     }
   }
   if (jitter > sampling_tolerance * dt) {
-    // A step of 2 median steps or more is samples missing, not jitter: say so.
-    std::string gap;
-    if (dts[worst - 1] >= 2.0 * dt) {
-      gap = fmt::format(
-          "; a time gap after t = {:.6g} s (about {:.0f} samples missing): the log is not one "
-          "continuous record; cut it there (or re-stamp it with a uniform dt: the joint is then "
-          "found from the states, log.h)",
-          log.t[worst - 1], dts[worst - 1] / dt - 1.0);
-    }
     throw LogError(
         fmt::format("{}: {}: sampling interval {:.6g} s deviates from the median "
                     "{:.6g} s by {} (tolerance {}); jitter max |dt - dt_median| = "
-                    "{:.6g} s{}",
+                    "{:.6g} s",
                     log.Where(worst), label(Channel::kT), dts[worst - 1], dt,
-                    PercentString(jitter / dt), PercentString(sampling_tolerance), jitter, gap));
+                    PercentString(jitter / dt), PercentString(sampling_tolerance), jitter));
   }
   log.dt = dt;
   log.jitter = jitter;
@@ -221,6 +217,26 @@ void PutOnUniformGrid(Log& log, double dt) {
   const double t0 = log.t.empty() ? 0.0 : log.t.front();
   double deviation = 0.0;
   const bool logged = log.t.size() == n && n > 0;
+  if (logged && n > 2) {
+    // A time gap in the logged t (a step over time_gap x its median step): a grid through it
+    // would join the records before and after it as one, the gap's samples unaccounted for.
+    std::vector<double> steps(n - 1);
+    for (std::size_t i = 1; i < n; ++i) steps[i - 1] = log.t[i] - log.t[i - 1];
+    std::vector<double> sorted = steps;
+    const double median = MedianOf(sorted);
+    const double limit = DiscontinuityOptions{}.time_gap * median;
+    for (std::size_t i = 1; i < n && median > 0.0; ++i) {
+      if (!(steps[i - 1] > limit)) continue;
+      const std::string& l = log.column_label[static_cast<std::size_t>(Index(Channel::kT))];
+      throw LogError(fmt::format(
+          "{}: {}: a time gap of {:.4g} s after t = {:.6g} s (about {:.0f} samples missing at "
+          "the median step {:.3g} s): a uniform grid (dt = {} s) cannot run across it; read "
+          "the log with its own time column (no dt): the gap is then a joint between two "
+          "records, and the estimators split there",
+          log.Where(i), l.empty() ? std::string("column (t)") : l, steps[i - 1], log.t[i - 1],
+          steps[i - 1] / median - 1.0, median, dt));
+    }
+  }
   if (!logged) log.t.assign(n, 0.0);
   for (std::size_t i = 0; i < n; ++i) {
     const double t = t0 + static_cast<double>(i) * dt;
@@ -292,6 +308,8 @@ std::vector<Discontinuity> FindDiscontinuities(const Log& log,
     }
     found.push_back(std::move(d));
   }
+  // Without detection, the time column's joints only (log.h).
+  if (!options.detect) return found;
   // Jumps in the state channels (the statistic T_j of log.h).
   std::vector<double> d2;
   for (Channel c : {Channel::kY, Channel::kV, Channel::kP1, Channel::kP2, Channel::kF}) {

@@ -742,5 +742,44 @@ TEST(IdentifyCliTest, ATiledLogIsSplitAtItsJointByBothMethods) {
   EXPECT_TRUE(nlohmann::ordered_json::parse(ReadText(dir / "one.json"))["discontinuities"].empty());
 }
 
+// A test bench's DAQ paused (issue 16): rig.csv with 100 samples not logged (lines 4002-4101
+// dropped, t keeps its true values). Before, the reader refused the file naming the gap; now it
+// is read, the gap is a joint and both methods split there. --dt would put a grid across the
+// gap: refused, naming the file, the line and the way out (exit 2).
+TEST(IdentifyCliTest, AFileWithATimeGapIsSplitThere) {
+  TempDir dir;
+  const std::string rig = ReadText(BUMPLESS_DATA_DIR "/logs/rig.csv");
+  std::string gap;
+  std::size_t pos = 0;
+  for (int line = 1; pos < rig.size(); ++line) {
+    const std::size_t end = rig.find('\n', pos);
+    if (line < 4002 || line > 4101) gap += rig.substr(pos, end + 1 - pos);
+    pos = end + 1;
+  }
+  WriteText(dir / "gap.csv", gap);
+  const std::string bench = " --bench " + Quote(BUMPLESS_DATA_DIR "/logs/rig.toml");
+  const std::string joint =
+      "\njoint        gap.csv:4002: the log has a discontinuity at t = 4.1 s: a time gap of "
+      "0.101 s after t = 3.999 s (about 100 samples missing at the median step 0.001 s)\n";
+  const Outcome r = Bumpless(dir, "identify gap.csv" + bench + " --windows 0");
+  ASSERT_EQ(r.status, 0) << r.err << r.out;
+  EXPECT_THAT(r.out, HasSubstr("\nrecords      2 continuous records (1 joint): 0-3.999 s, "
+                               "4.1-8.025 s; estimated over them jointly, no segment across a "
+                               "joint\n"));
+  EXPECT_THAT(r.out, HasSubstr(joint));
+  const Outcome ee =
+      Bumpless(dir, "identify gap.csv" + bench + " --method equation-error --windows 0");
+  EXPECT_THAT(ee.out, HasSubstr("; estimated over them jointly, no filter window across a "
+                                "joint\n"));
+  EXPECT_THAT(ee.out, HasSubstr(joint));
+  EXPECT_THAT(ee.err, Not(HasSubstr("not one continuous record")));
+  const Outcome grid = Bumpless(dir, "identify gap.csv" + bench + " --dt 1ms");
+  EXPECT_EQ(grid.status, 2) << grid.out;
+  EXPECT_THAT(grid.err, HasSubstr("gap.csv:4002: column 1 (t): a time gap of 0.101 s after "
+                                  "t = 3.999 s (about 100 samples missing at the median step "
+                                  "0.001 s): a uniform grid (dt = 0.001 s) cannot run across "
+                                  "it"));
+}
+
 }  // namespace
 }  // namespace bumpless::app

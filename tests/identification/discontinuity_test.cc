@@ -151,23 +151,12 @@ TEST(DiscontinuityTest, AGapInTimeAndTimeGoingBackAreJoints) {
   EXPECT_EQ(d[0].message,
             "gap.csv:4002: the log has a discontinuity at t = 4.1 s: a time gap of 0.101 s after "
             "t = 3.999 s (about 100 samples missing at the median step 0.001 s)");
-  // The reader refuses such a file, naming the line, the time and what it expected.
-  std::string text = "t [s],y [m]\n";
-  for (std::size_t i = 0; i < gap.size(); ++i) {
-    text += fmt::format("{},{}\n", gap.t[i], gap.y[i]);
-  }
-  try {
-    io::ParseTextLog(text, "gap.csv");
-    ADD_FAILURE() << "a gap was read";
-  } catch (const LogError& e) {
-    EXPECT_TRUE(std::string(e.what()).starts_with(
-        "gap.csv:4002: column 1 (t): sampling interval 0.101 s deviates from the median 0.001 s"))
-        << e.what();
-    EXPECT_NE(std::string(e.what()).find("a time gap after t = 3.999 s (about 100 samples "
-                                         "missing): the log is not one continuous record"),
-              std::string::npos)
-        << e.what();
-  }
+  // Detection off: the time column's joints are joints still (no uniform model runs across a
+  // gap).
+  DiscontinuityOptions off;
+  off.detect = false;
+  ASSERT_EQ(FindDiscontinuities(gap, off).size(), 1u);
+  EXPECT_EQ(FindDiscontinuities(gap, off)[0].channel, "t");
   // Two records concatenated without re-stamping: time goes back.
   Log back = rig;
   back.source = "back.csv";
@@ -345,9 +334,71 @@ TEST(DiscontinuityTest, EquationErrorLeavesOutRecordsShorterThanItsStencil) {
   }
 }
 
+// A test-bench DAQ's pause (issue 16): a file with a time gap is read (before: refused, naming
+// the gap), the gap is a joint, and both estimators split there. What cannot be handled is
+// refused naming the file, the line and what was expected: a uniform grid (dt) across the gap,
+// a step that is jitter rather than a gap.
+TEST(DiscontinuityTest, AFileWithATimeGapIsReadAsTwoRecords) {
+  const Log rig = Rig();
+  const Log cut = WithGap(rig, 4000, 4100, "gap.csv");
+  std::string text = "t [s],u [V],y [m],v [m/s],p1 [Pa],p2 [Pa]\n";
+  for (std::size_t i = 0; i < cut.size(); ++i) {
+    text += fmt::format("{},{},{},{},{},{}\n", cut.t[i], cut.u[i], cut.y[i], cut.v[i], cut.p1[i],
+                        cut.p2[i]);
+  }
+  const Log gap = io::ParseTextLog(text, "gap.csv");
+  EXPECT_EQ(gap.size(), rig.size() - 100);
+  EXPECT_NEAR(gap.dt, rig.dt, 1e-12);
+  EXPECT_LT(gap.jitter, 0.01 * gap.dt);  // measured over the steps that are not the gap
+  for (IdentifyMethod method : {IdentifyMethod::kShooting, IdentifyMethod::kEquationError}) {
+    IdentifyOptions o;
+    o.method = method;
+    o.bench = RigBench();
+    o.discontinuity_check = false;  // the gap is a joint without the search for state jumps
+    const IdentificationResult r = Identify(gap, o).result;
+    ASSERT_TRUE(r.ok()) << r.message;
+    ASSERT_EQ(r.discontinuities.size(), 1u);
+    EXPECT_EQ(r.discontinuities[0].message,
+              "gap.csv:4002: the log has a discontinuity at t = 4.1 s: a time gap of 0.101 s "
+              "after t = 3.999 s (about 100 samples missing at the median step 0.001 s)");
+    ASSERT_EQ(r.records.size(), 2u);
+    EXPECT_TRUE(r.records_split);
+    EXPECT_EQ(r.records[0].last, 4000u);
+    EXPECT_TRUE(r.records[0].used && r.records[1].used);
+    EXPECT_EQ(r.adequacy.verdict.find("not one continuous record"), std::string::npos);
+  }
+  // A uniform grid through the gap would join the records: refused, naming the line.
+  io::LogReadOptions grid;
+  grid.dt = 0.001;
+  try {
+    io::ParseTextLog(text, "gap.csv", grid);
+    ADD_FAILURE() << "a grid across a gap";
+  } catch (const LogError& e) {
+    EXPECT_STREQ(e.what(),
+                 "gap.csv:4002: column 1 (t): a time gap of 0.101 s after t = 3.999 s (about "
+                 "100 samples missing at the median step 0.001 s): a uniform grid (dt = 0.001 s) "
+                 "cannot run across it; read the log with its own time column (no dt): the gap "
+                 "is then a joint between two records, and the estimators split there");
+  }
+  // A step of 1.3 median steps is jitter, not samples missing: refused as before.
+  std::string jitter = "t [s],y [m]\n";
+  for (int i = 0; i < 200; ++i) {
+    jitter += fmt::format("{},{}\n", 0.001 * i + (i >= 100 ? 0.0003 : 0.0), 1e-3 * i);
+  }
+  try {
+    io::ParseTextLog(jitter, "jitter.csv");
+    ADD_FAILURE() << "jitter was read";
+  } catch (const LogError& e) {
+    EXPECT_TRUE(std::string(e.what()).starts_with(
+        "jitter.csv:102: column 1 (t): sampling interval 0.0013 s deviates from the median "
+        "0.001 s by 30 %"))
+        << e.what();
+  }
+}
+
 TEST(DiscontinuityTest, ShootingOverAGapSplitsTheRecords) {
-  // An in-memory log with 200 samples missing (t keeps its true values; a reader would refuse
-  // the file, ValidateLog is not run here): two records, each segment inside one.
+  // An in-memory log with 200 samples missing (t keeps its true values): two records, each
+  // segment inside one.
   const Log rig = Rig();
   Log gap = WithGap(rig, 4050, 4250, "gap");
   IdentifyOptions o;

@@ -71,7 +71,8 @@ struct Log {
   /// Where each channel came from, for messages: "column 3 (y)" or "variable 'pos' (y)".
   std::vector<std::string> column_label = std::vector<std::string>(kNumChannels);
   double dt = 0.0;              // median sampling interval [s]
-  double jitter = 0.0;          // max |t_i+1 - t_i - dt| [s]
+  double jitter = 0.0;          // max |t_i+1 - t_i - dt| over the steps that are not time gaps
+                                // (ValidateLog) [s]
   bool uniform_grid = false;    // t was set by a given dt (t_i = t_0 + i dt)
   double grid_deviation = 0.0;  // with uniform_grid and a logged t: max |t_logged - t_i| [s]
 
@@ -94,10 +95,21 @@ inline constexpr std::size_t kDefaultMaxLogBytes = std::size_t{256} * 1024 * 102
 
 /// The checks every reader applies (time, sampling, finiteness, lengths); also usable on a
 /// log built in memory. @throws LogError.
+///
+/// Time gaps (issue 16). A step over DiscontinuityOptions{}.time_gap (1.5) x the median step is
+/// samples not logged (a test bench's DAQ paused, a dropped buffer): the log is read, dt is the
+/// median step, the jitter is measured over the other steps, and FindDiscontinuities reports the
+/// gap as a joint (channel "t"), where both estimators split the log into records (shooting:
+/// no segment across it; equation error: no filter window). A step between 1 + tolerance and
+/// 1.5 x the median is jitter beyond the tolerance and refused, naming the line.
 void ValidateLog(Log& log, double sampling_tolerance, int min_samples);
 
 /// Puts the samples on t_i = t_0 + i dt (t_0 = t[0], or 0 when t is empty), records the largest
-/// deviation of a logged t in log.grid_deviation. @throws std::invalid_argument unless dt > 0.
+/// deviation of a logged t in log.grid_deviation. @throws std::invalid_argument unless dt > 0;
+/// LogError "<file>:<line>: <t column>: a time gap of ... s after t = ... s ...: a uniform grid
+/// (dt = ... s) cannot run across it; read the log with its own time column ..." when a logged t
+/// has a time gap (a step over 1.5 x its median). Without a logged t there is nothing to see a
+/// gap by: a pause is then found, if at all, from the states (FindDiscontinuities).
 void PutOnUniformGrid(Log& log, double dt);
 
 /// Discontinuities: where a log is not one continuous record (issue 16).
@@ -154,7 +166,10 @@ void PutOnUniformGrid(Log& log, double dt);
 /// DiscontinuityTest.NoJointInTheProjectsCleanLogs checks that none fires, and that FASTER fires
 /// at a jump threshold of 15).
 struct DiscontinuityOptions {
-  bool detect = true;                 // false: no detection (the estimators take `joints` only)
+  bool detect = true;  // false: no search for jumps in the states; the time column's joints (a
+                       // step back or over time_gap x the median) are joints still, since no
+                       // uniformly sampled model runs across them, and the estimators take
+                       // `joints` besides
   double jump_threshold = 20.0;       // z of the jump statistic [-]
   double kinematic_threshold = 12.0;  // z of the kinematic statistic [-]
   double time_gap = 1.5;              // a time step above this x the median is a gap [-]
