@@ -23,7 +23,10 @@
 #include "bumpless/core/policy_comparison.h"
 #include "bumpless/core/program.h"
 #include "bumpless/core/validation.h"
+#include "bumpless/identification/identify.h"
+#include "bumpless/identification/log.h"
 #include "bumpless/io/config.h"
+#include "bumpless/io/log_reader.h"
 #include "bumpless/optim/robustness.h"
 
 namespace bumpless::app {
@@ -243,6 +246,54 @@ TEST(CommissionReportIdentificationTest, AnIntervalCutAtABoundIsFlagged) {
   const std::string html = RenderReportHtml(data, record);
   EXPECT_THAT(html, HasSubstr("robust CI cut at a bound"));
   EXPECT_THAT(html, HasSubstr("covariance CI cut at a bound"));
+}
+
+// Issue 16: the identification section's "records" fact, only for a log with joints (the
+// default report has none, so the golden report never shows it). data/logs/rig.csv tiled twice
+// (the second copy's t shifted so that t stays uniform), identified in process by equation
+// error, which estimates over the two records: the fact names the records, that the estimate is
+// over them jointly, and the joint's message; the same run on rig.csv alone has no such fact.
+TEST(CommissionReportIdentificationTest, ALogWithAJointHasTheRecordsFact) {
+  const identification::Log rig = io::ReadTextLog(BUMPLESS_DATA_DIR "/logs/rig.csv");
+  identification::Log tiled = rig;
+  tiled.source = "tiled rig.csv";
+  const double shift = static_cast<double>(rig.size()) * rig.dt;
+  for (int c = 0; c < identification::kNumChannels; ++c) {
+    const auto channel = static_cast<identification::Channel>(c);
+    const std::vector<double>& from = rig.data(channel);
+    std::vector<double>& to = tiled.data(channel);
+    const std::size_t n = to.size();
+    to.insert(to.end(), from.begin(), from.end());
+    if (channel == identification::Channel::kT) {
+      for (std::size_t i = n; i < to.size(); ++i) to[i] += shift;
+    }
+  }
+  tiled.line.clear();
+  identification::ValidateLog(tiled, 0.01, 10);
+  identification::IdentifyOptions o;
+  o.method = identification::IdentifyMethod::kEquationError;
+  o.bench = io::LoadScenario(BUMPLESS_DATA_DIR "/logs/rig.toml").plant;
+  o.windows = 0;
+  o.filter_check = 0;
+  const auto fact_of = [&](const identification::Log& log) {
+    CommissionRecord record =
+        RecordWith(ValveOf(DefaultPlant(), CommissionSettings{}.free, nullptr));
+    record.inputs.log = log;
+    record.run.identification = identification::Identify(log, o).result;
+    const auto json = nlohmann::json::parse(RenderReportJson(BuildReportData(record, "test")));
+    const auto& facts = json["sections"]["identification"]["facts"];
+    return std::pair{record.run.identification->discontinuities,
+                     facts.contains("records") ? facts["records"].get<std::string>() : ""};
+  };
+  const auto [joints, fact] = fact_of(tiled);
+  ASSERT_EQ(joints.size(), 1u);
+  EXPECT_EQ(fact, "2 records (estimated over them jointly): " + joints[0].message);
+  EXPECT_TRUE(joints[0].message.starts_with(
+      "tiled rig.csv:8027: the log has a discontinuity at t = 8.026 s: position moves 38.6 um"))
+      << joints[0].message;
+  const auto [none, no_fact] = fact_of(rig);
+  EXPECT_TRUE(none.empty());
+  EXPECT_EQ(no_fact, "");
 }
 
 // Issue 12, one JSON form per result type: simulate --json and the report's program tables
