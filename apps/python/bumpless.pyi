@@ -402,6 +402,21 @@ class ChannelFit:
     nrmse: float        # [1]
     fit_percent: float  # [%]
 
+class Discontinuity:
+    sample: int
+    t: float        # [s]
+    channel: str
+    jump: float     # [unit of the channel; s for t]
+    z: float        # [1]
+    message: str
+
+class LogRecord:
+    first: int
+    last: int
+    t_begin: float  # [s]
+    t_end: float    # [s]
+    used: bool
+
 class IdentificationResult:
     status: IdentificationStatus
     message: str
@@ -413,6 +428,9 @@ class IdentificationResult:
     iterations: int
     solve_time: float  # [s]
     samples_used: int
+    discontinuities: list[Discontinuity]
+    records: list[LogRecord]
+    records_split: bool
     correlation: npt.NDArray[np.float64]  # [1] n_free x n_free
     @property
     def fits(self) -> bool: ...
@@ -430,7 +448,11 @@ def identify(log: Union[str, os.PathLike[str], dict[str, npt.ArrayLike]], *,
              units: dict[str, str] = {}, dt: float = 0.0,
              bounds: dict[str, tuple[float, float]] = {},
              method: str = "shooting", zoh: bool = False,
-             reference_instrument: bool = False) -> IdentificationResult: ...
+             reference_instrument: bool = False, sigma_F: Optional[float] = None,
+             max_iterations: Optional[int] = None, half_window: Optional[int] = None,
+             loss: str = "none", windows: Optional[int] = None,
+             filter_check: Optional[int] = None, sampling_check: bool = True,
+             iv_lag: int = 0, discontinuity_check: bool = True) -> IdentificationResult: ...
 
 # tune (bind_tune.cc).
 class TuneStatus(enum.Enum):

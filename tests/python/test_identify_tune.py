@@ -143,3 +143,69 @@ def test_correlation_and_clipped_flags_equal_the_clis_bench(tmp_path, cli, data_
         lo, hi = p.bounds
         assert lo <= p.ci_lower and p.ci_upper <= hi
         assert p.ci_clipped == (p.ci_lower == lo or p.ci_upper == hi)
+
+
+def tiled_rig(data_dir):
+    # rig.csv twice, the second copy's t shifted so that t stays uniform: the state jumps at the
+    # joint (tests/identification/discontinuity_test.cc, TiledRig).
+    rig = rig_arrays(data_dir)
+    n = len(rig["t"])
+    dt = rig["t"][1] - rig["t"][0]
+    tiled = {c: np.concatenate([x, x]) for c, x in rig.items()}
+    tiled["t"][n:] = rig["t"] + n * dt
+    return rig, tiled
+
+
+def test_identify_reports_the_joints_and_records(data_dir):
+    # Issue 16: the result's discontinuities and records; equation error over the two records of
+    # the tiled log gives rig.csv's own estimates (rows whose filter stencil lies inside one
+    # record), and with the search for state jumps off it is one record and the estimates move.
+    rig, tiled = tiled_rig(data_dir)
+    options = dict(method="equation_error", free=["M", "b", "k", "F_offset"], windows=0)
+    one = bumpless.identify(rig, **options)
+    assert one.discontinuities == [] and len(one.records) == 1
+    r = bumpless.identify(tiled, **options)
+    assert len(r.discontinuities) == 1, r.brief_report()
+    d = r.discontinuities[0]
+    assert (d.sample, d.channel) == (len(rig["t"]), "y, v")
+    assert d.t == pytest.approx(tiled["t"][d.sample])
+    assert "the log has a discontinuity at t = 8.026 s" in d.message
+    assert r.records_split
+    assert [(x.first, x.last, x.used) for x in r.records] == [
+        (0, d.sample, True), (d.sample, len(tiled["t"]), True)]
+    assert r.records[1].t_begin == pytest.approx(d.t)
+    assert r.samples_used == 2 * one.samples_used
+    for p in one.parameters:
+        if p.free:
+            assert r.parameter(p.name).value == pytest.approx(p.value, abs=1e-3 * p.std_error)
+    joined = bumpless.identify(tiled, discontinuity_check=False, **options)
+    assert joined.discontinuities == [] and len(joined.records) == 1
+    assert abs(joined.parameter("M").value - one.parameter("M").value) > 0.25 * \
+        one.parameter("M").std_error
+
+
+def test_identify_takes_the_cli_equation_error_settings(data_dir):
+    # The settings of `bumpless identify` for equation error: each reaches the estimator (the
+    # estimate moves, or a bad value is refused naming it).
+    rig = rig_arrays(data_dir)
+    options = dict(method="equation_error", free=["M", "b", "k", "F_offset"], windows=0,
+                   filter_check=0, sampling_check=False)
+    base = bumpless.identify(rig, **options)
+    assert base.usable, base.message
+    wide = bumpless.identify(rig, half_window=40, **options)
+    assert wide.parameter("M").value != base.parameter("M").value
+    lagged = bumpless.identify(rig, iv_lag=60, **options)
+    assert lagged.parameter("M").value != base.parameter("M").value
+    huber = bumpless.identify(rig, loss="huber", **options)
+    assert huber.parameter("M").value != base.parameter("M").value
+    # sigma_F only weights the residuals: the same estimate, the same scaled interval.
+    weighted = bumpless.identify(rig, sigma_F=10.0, **options)
+    assert weighted.parameter("M").value == pytest.approx(base.parameter("M").value, rel=1e-9)
+    capped = bumpless.identify(rig, max_iterations=1, loss="cauchy", **options)
+    assert capped.iterations <= 1
+    with pytest.raises(bumpless.FieldError, match="loss"):
+        bumpless.identify(rig, loss="l1", **options)
+    with pytest.raises(bumpless.FieldError, match="half_window"):
+        bumpless.identify(rig, half_window=1, **options)
+    with pytest.raises(bumpless.FieldError, match="filter_check"):
+        bumpless.identify(rig, method="equation_error", filter_check=1)

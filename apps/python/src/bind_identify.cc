@@ -138,6 +138,25 @@ void BindResult(py::module_& m) {
       .def_readonly("nrmse", &id::ChannelFit::nrmse, "rms / std(measured) [1]")
       .def_readonly("fit_percent", &id::ChannelFit::fit_percent, "100 (1 - nrmse) [%]");
 
+  py::class_<id::Discontinuity>(m, "Discontinuity",
+                                "A joint in a log: where one continuous record ends (log.h)")
+      .def_readonly("sample", &id::Discontinuity::sample, "first sample after the joint")
+      .def_readonly("t", &id::Discontinuity::t, "its time [s]")
+      .def_readonly("channel", &id::Discontinuity::channel,
+                    "'t', 'y', 'v', 'p1', 'p2', 'F', 'y, v' (kinematic) or 'given'")
+      .def_readonly("jump", &id::Discontinuity::jump,
+                    "the step [unit of the channel; s for t; m for the kinematic]")
+      .def_readonly("z", &id::Discontinuity::z, "the statistic (time: step / median step) [1]")
+      .def_readonly("message", &id::Discontinuity::message, "file:line and what was found")
+      .def("__repr__", [](const id::Discontinuity& d) { return d.message; });
+
+  py::class_<id::LogRecord>(m, "LogRecord", "One continuous record of a log: samples [first, last)")
+      .def_readonly("first", &id::LogRecord::first, "first sample")
+      .def_readonly("last", &id::LogRecord::last, "one past the last sample")
+      .def_readonly("t_begin", &id::LogRecord::t_begin, "[s]")
+      .def_readonly("t_end", &id::LogRecord::t_end, "[s]")
+      .def_readonly("used", &id::LogRecord::used, "false: too short for the method, left out");
+
   py::class_<id::IdentificationResult>(m, "IdentificationResult",
                                        "The outcome of identify: a status (never an exception), "
                                        "the estimates with their intervals, the fit.")
@@ -154,6 +173,12 @@ void BindResult(py::module_& m) {
       .def_readonly("solve_time", &id::IdentificationResult::solve_time,
                     "wall time of the estimation [s]")
       .def_readonly("samples_used", &id::IdentificationResult::samples_used, "log samples used")
+      .def_readonly("discontinuities", &id::IdentificationResult::discontinuities,
+                    "list of Discontinuity: the joints found and given (empty: one record)")
+      .def_readonly("records", &id::IdentificationResult::records,
+                    "list of LogRecord: the continuous records the joints cut the log into")
+      .def_readonly("records_split", &id::IdentificationResult::records_split,
+                    "the estimate is over the records jointly")
       .def_readonly("correlation", &id::IdentificationResult::correlation,
                     "correlation of the free parameters, in `parameters` order, of the robust "
                     "covariance when computed, else of the classical one; 0 x 0 without a "
@@ -195,7 +220,10 @@ void BindIdentify(py::module_& m) {
          std::optional<std::vector<std::string>> free_parameters,
          std::map<std::string, std::string> units, double dt,
          std::map<std::string, std::pair<double, double>> bounds, const std::string& method,
-         bool zoh, bool reference_instrument) {
+         bool zoh, bool reference_instrument, std::optional<double> sigma_F,
+         std::optional<int> max_iterations, std::optional<int> half_window, const std::string& loss,
+         std::optional<int> windows, std::optional<int> filter_check, bool sampling_check,
+         int iv_lag, bool discontinuity_check) {
         id::IdentifyOptions options;
         if (method == "shooting") {
           options.method = id::IdentifyMethod::kShooting;
@@ -210,6 +238,24 @@ void BindIdentify(py::module_& m) {
         for (const auto& [name, b] : bounds) options.bounds[name] = id::Bounds{b.first, b.second};
         options.zoh_force = zoh;
         options.reference_instrument = reference_instrument;
+        // The CLI's estimator settings (`bumpless identify --sigma-F ... --no-discontinuity-check`).
+        if (loss == "none") {
+          options.loss = id::RobustLoss::kNone;
+        } else if (loss == "huber") {
+          options.loss = id::RobustLoss::kHuber;
+        } else if (loss == "cauchy") {
+          options.loss = id::RobustLoss::kCauchy;
+        } else {
+          throw FieldError("loss", "must be 'none', 'huber' or 'cauchy'", loss);
+        }
+        options.sigma_F = sigma_F;
+        options.max_iterations = max_iterations;
+        options.half_window = half_window;
+        options.windows = windows;
+        options.filter_check = filter_check;
+        options.sampling_check = sampling_check;
+        options.instrument_lag = iv_lag;
+        options.discontinuity_check = discontinuity_check;
         // The library's plan (identify.h), as `bumpless identify` makes it: the defaults, the
         // tie F_S = F_C, the bounds' checks.
         return RunInterruptibly([&](std::stop_token stop) {
@@ -221,9 +267,15 @@ void BindIdentify(py::module_& m) {
       py::arg("units") = std::map<std::string, std::string>{}, py::arg("dt") = 0.0,
       py::arg("bounds") = std::map<std::string, std::pair<double, double>>{},
       py::arg("method") = "shooting", py::arg("zoh") = false,
-      py::arg("reference_instrument") = false,
+      py::arg("reference_instrument") = false, py::arg("sigma_F") = py::none(),
+      py::arg("max_iterations") = py::none(), py::arg("half_window") = py::none(),
+      py::arg("loss") = "none", py::arg("windows") = py::none(),
+      py::arg("filter_check") = py::none(), py::arg("sampling_check") = true, py::arg("iv_lag") = 0,
+      py::arg("discontinuity_check") = true,
       "identify(log, *, plant=None, free=None, units={}, dt=0.0, bounds={}, method='shooting', "
-      "zoh=False, reference_instrument=False) -> IdentificationResult\n\n"
+      "zoh=False, reference_instrument=False, sigma_F=None, max_iterations=None, "
+      "half_window=None, loss='none', windows=None, filter_check=None, sampling_check=True, "
+      "iv_lag=0, discontinuity_check=True) -> IdentificationResult\n\n"
       "Estimates plant parameters from a log: a file path (CSV / delimited text whose header "
       "names every column 'name [unit]', as `bumpless identify` reads it) or a dict of 1-D arrays "
       "named t [s], u [V], y [m], v [m/s], p1 [Pa], p2 [Pa], F [N], y_d [m] (the reference "
@@ -236,6 +288,13 @@ void BindIdentify(py::module_& m) {
       "intervals the logged u is held (a controller at the log's rate, `bumpless identify --zoh`) "
       "and reference_instrument=True takes the log's y_d as instrument (`--iv-reference`: the "
       "estimate for a closed-loop log with noisy sensors; LogError without a y_d channel). "
+      "The settings of `bumpless identify` (None: the method's default): sigma_F [N] "
+      "(--sigma-F), max_iterations, half_window (equation error's Savitzky-Golay m, "
+      "--half-window), loss ('none', 'huber', 'cauchy'), windows (the window check's K, 0: "
+      "none), filter_check (its factor, 0: none), sampling_check (False: --no-sampling-check), "
+      "iv_lag (instruments L samples back, --iv-lag), discontinuity_check (False: no search for "
+      "state jumps; time gaps are joints still). The result's discontinuities and records say "
+      "where the log is not one continuous record. "
       "Every estimate has its 95 % interval, classical and "
       "robust. Raises FieldError or LogError on invalid input; a failed estimation is the "
       "result's status. Releases the GIL; Ctrl-C stops the solver at its next iteration "
