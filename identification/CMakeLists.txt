@@ -8,6 +8,7 @@ bumpless_add_module(bumpless_identification identification
     src/uncertainty.cc
     src/residuals.cc
     src/equation_error.cc
+    src/past_instruments.cc
     src/sampled_force.cc
     src/segment_solver.cc
     src/shooting.cc

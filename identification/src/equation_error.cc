@@ -17,6 +17,7 @@
 #include "bumpless/identification/estimation.h"
 #include "checks.h"
 #include "parameter_set.h"
+#include "past_instruments.h"
 #include "residuals.h"
 #include "sampled_force.h"
 #include "uncertainty.h"
@@ -83,7 +84,19 @@ void Validate(const EquationErrorOptions& o, std::string_view prefix) {
                        std::to_string(o.instrument_lag));
     }
   }
-  if (!o.reference.empty() || o.instrument_lag > 0) {
+  if (o.past_instruments < 0) {
+    throw FieldError(field("past_instruments"), "must be >= 0 lags",
+                     std::to_string(o.past_instruments));
+  }
+  if (o.past_instruments > 0 && (!o.reference.empty() || o.instrument_lag > 0)) {
+    throw FieldError(field("past_instruments"),
+                     "give one instrument: the reference, a lag or the past samples");
+  }
+  if (o.past_instruments > 64) {
+    throw FieldError(field("past_instruments"), "at most 64 lags",
+                     std::to_string(o.past_instruments));
+  }
+  if (!o.reference.empty() || o.instrument_lag > 0 || o.past_instruments > 0) {
     if (std::find(o.free.begin(), o.free.end(), "v_s") != o.free.end()) {
       throw FieldError(field("reference"),
                        "instrumental variables need a model linear in the free parameters; v_s "
@@ -117,8 +130,12 @@ void RequireEquationErrorLog(const Log& log, const EquationErrorOptions& options
                    ": the zero-order-hold force average (zoh_force) needs the "
                    "channels u, p1 and p2 and a static valve");
   }
+  const std::size_t past = options.past_instruments > 0
+                               ? internal::PastInstrumentGap(options) +
+                                     static_cast<std::size_t>(options.past_instruments)
+                               : 0;
   const std::size_t span =
-      (zoh ? 4 * m + 5 : 2 * m + 3) + static_cast<std::size_t>(options.instrument_lag);
+      (zoh ? 4 * m + 5 : 2 * m + 3) + static_cast<std::size_t>(options.instrument_lag) + past;
   RequireSamples(log, span + options.min_samples_per_parameter * options.free.size(),
                  fmt::format("the equation-error method with {} free parameters and a {}-sample "
                              "window",
@@ -514,6 +531,9 @@ IdentificationResult Solve(const Log& log, const EquationErrorOptions& options) 
     });
   }
 
+  if (options.past_instruments > 0) {
+    return internal::PastInstrumentEstimate(log, options, y, force, first, last, start);
+  }
   if (!options.reference.empty() || options.instrument_lag > 0) {
     IdentificationResult result = InstrumentalEstimate(log, options, y, force, ranges, start);
     result.records = std::move(records);

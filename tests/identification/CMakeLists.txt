@@ -43,3 +43,5 @@ bumpless_add_test(closed_loop_test
   SOURCES closed_loop_test.cc
   LIBRARIES bumpless::identification
   LABELS slow)
+# The force side of --zoh (sampled_force.h, private) for the diagnosis of least squares.
+target_include_directories(closed_loop_test PRIVATE ${PROJECT_SOURCE_DIR}/identification/src)

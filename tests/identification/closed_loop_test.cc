@@ -24,7 +24,10 @@
 #include <Eigen/Dense>
 
 #include "bumpless/core/simulator.h"
+#include "bumpless/core/plant.h"
+#include "bumpless/identification/differentiator.h"
 #include "bumpless/identification/estimation.h"
+#include "sampled_force.h"
 #include "synthetic_log.h"
 
 namespace bumpless::identification {
@@ -277,6 +280,141 @@ TEST(ClosedLoopTest, WithoutInstrumentTheFilterWindowTradesTheNoiseBiasOfMForPre
     EXPECT_GT(bias[0], bias[1]) << seed;
     EXPECT_GT(bias[1], std::abs(bias[2])) << seed;
   }
+}
+
+}  // namespace
+}  // namespace bumpless::identification
+
+namespace bumpless::identification {
+namespace {
+
+// Past-sample instruments (estimation.h, "Past-sample instruments"; identify --iv-past K) on the
+// 120 s fed-back loop above, half window 2, zoh_force, K = 8 lags of y, u, p1, p2, over seeds 7
+// and 100 ... 105. Where the other estimators lose (the first lines printed, seed 7): least
+// squares with the measured regressors and with the simulator's TRUE acceleration through the
+// same filter; the second is worse, so the bias is the force noise fed back into the motion
+// inside the window, not the position noise in a. Then per seed: the estimate, its robust 95 %
+// interval, and the reference IV's (zoh_force, default window) for comparison. What this test
+// holds: every estimate within 3 % (not the 1 % the issue asks: the robust standard error is
+// about 1.2 %, the seeds' spread about 1.9 %, the bound with the motion known 0.46 %), the mean
+// over the seeds within 1 % of the truth, the robust interval holding the truth on at least 6 of
+// the 7 seeds, the seeds' spread within twice the mean robust standard error (the interval is
+// honest to within what 7 seeds can tell), and an interval at least 3 times narrower than the
+// reference IV's. Figures: ctest -R PastSampleInstruments -V.
+TEST(ClosedLoopTest, PastSampleInstrumentsOverSeeds) {
+  auto loop = [](std::uint64_t seed) {
+    Scenario s = testing::CommissioningScenario(seed);
+    s.plant.F_C = s.plant.F_S = 0.0;
+    const std::vector<Segment> once = s.program.segments;
+    for (int r = 1; r < 15; ++r) {
+      s.program.segments.insert(s.program.segments.end(), once.begin(), once.end());
+    }
+    return Simulate(s);
+  };
+  auto options = []() {
+    EquationErrorOptions o;
+    o.initial = DefaultPlant();
+    o.free = {"M", "b", "k", "F_offset"};
+    o.zoh_force = true;
+    o.uncertainty.windows = 0;
+    o.filter_check_factor = 0;
+    return o;
+  };
+  {
+    // Where least squares loses (seed 7): the force side of --zoh (the hat average of F) against
+    // the filtered measured regressors, then with the filtered TRUE acceleration (and velocity)
+    // of the simulator in their place, same filter.
+    const SimulationResult sim = loop(7);
+    ASSERT_TRUE(sim.ok()) << sim.message;
+    const Log log = testing::LogOf(sim, "closed loop, 120 s");
+    const PlantParams bench = DefaultPlant();
+    std::vector<double> F(log.size());
+    for (std::size_t i = 0; i < log.size(); ++i) {
+      State x;
+      x << log.y[i], 0.0, log.p1[i], log.p2[i];
+      F[i] = HydraulicForce(bench, x);
+    }
+    for (const int m : {2, 10}) {
+      DifferentiatorOptions d;
+      d.half_window = m;
+      const Derivatives y = Differentiate(log.y, log.dt, d);
+      PlantParams at_truth = bench;
+      at_truth.M = 5.9;
+      at_truth.k = 2500.0;
+      const std::vector<double> force =
+          Smooth(internal::ZohForceAverage(at_truth, log, F, y.dx, y.first, y.last), d);
+      const std::vector<double> a = Smooth(sim.series.column("a"), d);
+      const std::vector<double> v = Smooth(sim.series.column("v"), d);
+      const std::size_t first = y.first + 1 + static_cast<std::size_t>(m);
+      const std::size_t last = y.last - 1 - static_cast<std::size_t>(m);
+      const auto rows = static_cast<Eigen::Index>(last - first);
+      Eigen::MatrixXd X(rows, 4), Xt(rows, 4);
+      Eigen::VectorXd f(rows);
+      double a_err = 0.0;
+      for (std::size_t i = first; i < last; ++i) {
+        const auto r = static_cast<Eigen::Index>(i - first);
+        X.row(r) << y.ddx[i] + bench.g, y.dx[i], y.x[i], 1.0;
+        Xt.row(r) << a[i] + bench.g, v[i], y.x[i], 1.0;
+        f[r] = force[i];
+        a_err += (y.ddx[i] - a[i]) * (y.ddx[i] - a[i]);
+      }
+      const double M_measured = X.colPivHouseholderQr().solve(f)[0];
+      const double M_true = Xt.colPivHouseholderQr().solve(f)[0];
+      std::printf(
+          "seed 7, m %d, least squares: M %.4f kg (%+.1f %%); with the true a, v: %.4f kg "
+          "(%+.1f %%); rms error of the filtered a %.3f m/s^2\n",
+          m, M_measured, 100.0 * (M_measured / 5.9 - 1.0), M_true, 100.0 * (M_true / 5.9 - 1.0),
+          std::sqrt(a_err / static_cast<double>(rows)));
+      // The true motion does not remove the bias: it is not the position noise in a.
+      EXPECT_GT(M_measured, 1.1 * 5.9) << m;
+      EXPECT_GT(M_true, M_measured) << m;
+    }
+  }
+  const std::vector<std::uint64_t> seeds = {7, 100, 101, 102, 103, 104, 105};
+  double sum = 0.0, sum2 = 0.0, se2 = 0.0;
+  int covered = 0;
+  for (const std::uint64_t seed : seeds) {
+    const SimulationResult sim = loop(seed);
+    ASSERT_TRUE(sim.ok()) << sim.message;
+    const Log log = testing::LogOf(sim, "closed loop, 120 s");
+    EquationErrorOptions o = options();
+    o.differentiator.half_window = 2;
+    o.past_instruments = 8;
+    const IdentificationResult r = EstimateMechanical(log, o);
+    ASSERT_EQ(r.status, IdentificationStatus::kConverged) << r.BriefReport();
+    EquationErrorOptions ref = options();
+    ref.reference = log.y_d;
+    const IdentificationResult rr = EstimateMechanical(log, ref);
+    ASSERT_EQ(rr.status, IdentificationStatus::kConverged) << rr.BriefReport();
+    const ParameterEstimate& M = r.Parameter("M");
+    const ParameterEstimate& Mr = rr.Parameter("M");
+    std::printf(
+        "seed %3d past samples: M %.4f kg (%+.2f %%) robust [%.4f, %.4f] (se %.2f %%), b %.2f, k "
+        "%.1f; reference IV %.4f [%.4f, %.4f]\n",
+        static_cast<int>(seed), M.value, 100.0 * (M.value / 5.9 - 1.0), M.robust_ci_lower,
+        M.robust_ci_upper, 100.0 * M.robust_std_error / 5.9, r.Parameter("b").value,
+        r.Parameter("k").value, Mr.value, Mr.robust_ci_lower, Mr.robust_ci_upper);
+    EXPECT_NEAR(M.value, 5.9, 0.03 * 5.9) << seed;
+    EXPECT_LT(3.0 * (M.robust_ci_upper - M.robust_ci_lower),
+              Mr.robust_ci_upper - Mr.robust_ci_lower)
+        << seed;
+    covered += M.robust_ci_lower <= 5.9 && 5.9 <= M.robust_ci_upper ? 1 : 0;
+    sum += M.value;
+    sum2 += M.value * M.value;
+    se2 += M.robust_std_error * M.robust_std_error;
+  }
+  const auto n = static_cast<double>(seeds.size());
+  const double mean = sum / n;
+  const double spread = std::sqrt((sum2 - n * mean * mean) / (n - 1.0));
+  const double se = std::sqrt(se2 / n);
+  std::printf(
+      "past samples over %zu seeds: mean M %.4f kg (%+.2f %%), spread %.4f (%.2f %%), mean "
+      "robust se %.4f (%.2f %%), robust interval holds 5.9 on %d\n",
+      seeds.size(), mean, 100.0 * (mean / 5.9 - 1.0), spread, 100.0 * spread / 5.9, se,
+      100.0 * se / 5.9, covered);
+  EXPECT_NEAR(mean, 5.9, 0.01 * 5.9);
+  EXPECT_GE(covered, 6);
+  EXPECT_LE(spread, 2.0 * se);
 }
 
 }  // namespace

@@ -411,5 +411,35 @@ TEST(EquationErrorTest, AReferenceOfTheWrongLengthIsRejectedNamingTheField) {
                                                        ::testing::HasSubstr("v_s cannot be free")));
 }
 
+// Past-sample instruments (estimation.h, "Past-sample instruments"): on the noise-free bench
+// log they estimate what least squares does (no noise to remove), and their options are checked
+// naming the field. The noisy fed-back loop: ClosedLoopTest.PastSampleInstrumentsOverSeeds.
+TEST(EquationErrorTest, PastSampleInstrumentsRecoverTheNoiseFreeBench) {
+  const testing::SyntheticOptions so = NoiseFreeBench();
+  const Log log = testing::MakeSyntheticLog(so);
+  EquationErrorOptions o;
+  o.initial = so.plant;
+  o.free = {"M", "b", "k", "F_offset"};
+  o.past_instruments = 8;
+  o.uncertainty.windows = 0;
+  const IdentificationResult r = EstimateMechanical(log, o);
+  ASSERT_EQ(r.status, IdentificationStatus::kConverged) << r.BriefReport();
+  EXPECT_NEAR(r.Parameter("M").value, so.plant.M, 2.0 * kRelTol * so.plant.M) << r.BriefReport();
+  EXPECT_NEAR(r.Parameter("b").value, so.plant.b, kRelTol * so.plant.b) << r.BriefReport();
+  EXPECT_NEAR(r.Parameter("k").value, so.plant.k, kRelTol * so.plant.k) << r.BriefReport();
+
+  EquationErrorOptions bad = o;
+  bad.past_instruments = -1;
+  EXPECT_EQ(FieldErrorOf(bad),
+            "EquationErrorOptions.past_instruments | must be >= 0 lags (got -1)");
+  bad.past_instruments = 65;
+  EXPECT_EQ(FieldErrorOf(bad), "EquationErrorOptions.past_instruments | at most 64 lags (got 65)");
+  bad.past_instruments = 8;
+  bad.instrument_lag = 30;
+  EXPECT_EQ(FieldErrorOf(bad),
+            "EquationErrorOptions.past_instruments | give one instrument: the reference, a lag or "
+            "the past samples");
+}
+
 }  // namespace
 }  // namespace bumpless::identification

@@ -74,6 +74,56 @@
 // 2474 (truths 5.9, 140, 2500 inside; `bumpless identify data/logs/rig.csv --method
 // equation-error --iv-lag 60`). The instrument matrices are held whole (N x n each).
 //
+// Past-sample instruments (EquationErrorOptions::past_instruments = K; `identify --iv-past K`).
+// Where the loss is, measured on the 120 s fed-back loop of closed_loop_test (seed 7, zoh_force,
+// M b k F_offset free; tests/identification/closed_loop_test.cc prints it): least squares gives
+// M +19 % at half window m = 2, +53 % at m = 10, and replacing the measured acceleration by the
+// simulator's TRUE one through the same filter makes it WORSE (+60 % at m = 2, +95 % at m = 10):
+// the bias is not the position noise in a (errors in variables, which attenuate M; at m = 10 its
+// rms is 0.2 m/s^2, 1.2 N of M a against 17.8 N of force noise per sample) but the force noise
+// fed back: every force sample inside the filter window of the equation at t_j has moved the
+// true motion after it, and the window's hat-averaged acceleration contains that response. So a
+// bias compensation from the stated noise levels cannot reach it without the controller's gain
+// on each sensor (not a logged channel), and a smoother of the kinematics (RTS) does not remove
+// it either (any interval estimate of a holds the response to the noise inside the interval):
+// what is needed is an instrument independent of the noise inside the windows. The reference y_d
+// is one, but weak (it hardly excites M); the regressors L samples earlier (instrument_lag) too,
+// through only n columns. Here the instruments are every raw sample just before the windows:
+//
+//   z_j = (1, y_{j-L-l}, u_{j-L-l}, p1_{j-L-l}, p2_{j-L-l}; l = 0 ... K - 1),  centred, scaled,
+//   L = m + 2 (sample kernel: the equation at j holds samples j-m-1 ... j+m+1),
+//       2 m + 3 with zoh_force (its force average reaches j-2m-2 ... j+2m+2),
+//
+// white sensor noise at samples before the window is independent of the noise in e_j, and u_i
+// depends on the noise up to sample i only (the controller is causal), so E[z_j e_j] = 0. The
+// state just before the window predicts the motion inside it (the free response of the
+// hydraulics and the mass); what the noise inside the window does to the motion is the part
+// that is lost (the price against the Cramer-Rao bound). The first stage is the auxiliary model
+// of Young's refined IV learned from the log: x_j ~ Pi^T z_j by least squares (the 4K + 1
+// instruments against the n regressor columns), the instrument zh_j = Pi^T z_j. With 4K + 1 >>
+// n instruments plain two-stage least squares is biased towards least squares (the first stage
+// fits the noise of x: measured +1.4 ... +3.5 % in M at K = 16, growing with K); so Pi is
+// cross-fitted: the log is cut into blocks of 2048 samples, block b in fold b mod 5, and the
+// instruments of fold f come from Pi_{-f} fitted on the other folds (noise independent of fold
+// f's but for the window-wide seams). Then, just identified,
+//
+//   theta = (sum_f Pi_{-f}^T Z_f^T J_f)^-1 sum_f Pi_{-f}^T Z_f^T (w F - w e0),
+//   C = s^2 A^-1 (sum_j zh_j zh_j^T) A^-T,  A = sum_j zh_j J_j^T,  C_rob = A^-1 B A^-T
+//
+// with B the HAC of the scores zh_j e_j over filter windows (as below). Streamed: the
+// sums over samples are formed twice (the first stage, then the scores), no N x n matrix is
+// held. Measured on that loop (half window 2, zoh_force, K = 8; ClosedLoopTest.
+// PastSampleInstrumentsOverSeeds, seeds 7, 100 ... 105): M 5.758 ... 6.049 kg, mean 5.926 kg
+// (+0.44 %: the bench's nominal ra, 10 % above the plant's, in the force average; with the
+// plant's ra the mean is 5.899), spread 0.111 kg (1.88 %), robust standard error 0.072 kg
+// (1.21 %), the robust interval holding 5.9 on 6 of the 7; the reference IV on the same logs
+// +-0.52 kg. So M within 1 % is not reached per log: the floor of this instrument is about
+// 1.2-1.9 % (standard error), against 0.46 % at the bound with the motion known; what is lost is
+// the motion the noise inside the windows causes, which no instrument independent of that noise
+// can predict. The robust interval is about 1.5 times narrower than the seeds' spread (chi^2 of
+// 7 seeds: p about 0.03); not explained yet (not the HAC bandwidth: 7 ... 400 blocks give
+// 1.18 ... 1.26 %).
+//
 // Multiple shooting (EstimateByShooting). The log is cut into segments of `segment_samples`
 // samples; segment s has its own initial state x_s = (y, v, p1, p2) as a parameter block. Over
 // a segment the 4-state model (PlantDerivative) is integrated with RK4, internal step h, the
@@ -495,6 +545,12 @@ struct EquationErrorOptions {
   /// and in the state it reflects is independent of the equation error e_j, i.e. L beyond the
   /// filter windows: L >= 2 m + 3, or 4 m + 6 with zoh_force [samples].
   int instrument_lag = 0;
+  /// > 0 (no reference, no instrument_lag): instrumental variables with the log's own raw
+  /// samples before each equation's filter windows as instruments, this many lags of each of
+  /// y, u (when logged), p1 and p2 (or F), the auxiliary model (first stage) cross-fitted over 5
+  /// folds of the log (see the header, "Past-sample instruments") [-]. Use a short half window
+  /// (2 or 3): the instrument is stronger the shorter the span it must clear.
+  int past_instruments = 0;
   /// The filter-window check (see the header): the estimate repeated with the half window
   /// times this factor; 0: no check [-] (0 or >= 2).
   int filter_check_factor = 4;
