@@ -532,7 +532,17 @@ IdentificationResult Solve(const Log& log, const EquationErrorOptions& options) 
   }
 
   if (options.past_instruments > 0) {
-    return internal::PastInstrumentEstimate(log, options, y, force, first, last, start);
+    // The instruments reach K + gap samples back across the whole log: one record only.
+    if (records.size() > 1) {
+      throw LogError(fmt::format(
+          "{}: {} continuous records ({} joints): the past-sample instruments take a log of one "
+          "continuous record (their lags would reach across a joint)",
+          log.source, records.size(), records.size() - 1));
+    }
+    IdentificationResult result =
+        internal::PastInstrumentEstimate(log, options, y, force, first, last, start);
+    result.records = std::move(records);
+    return result;
   }
   if (!options.reference.empty() || options.instrument_lag > 0) {
     IdentificationResult result = InstrumentalEstimate(log, options, y, force, ranges, start);

@@ -422,6 +422,8 @@ TEST(EquationErrorTest, PastSampleInstrumentsRecoverTheNoiseFreeBench) {
   o.free = {"M", "b", "k", "F_offset"};
   o.past_instruments = 8;
   o.uncertainty.windows = 0;
+  // A noise-free log has a zero MAD, so its second differences read as joints (log.h): one record.
+  o.discontinuities.detect = false;
   const IdentificationResult r = EstimateMechanical(log, o);
   ASSERT_EQ(r.status, IdentificationStatus::kConverged) << r.BriefReport();
   EXPECT_NEAR(r.Parameter("M").value, so.plant.M, 2.0 * kRelTol * so.plant.M) << r.BriefReport();
