@@ -5,12 +5,14 @@
 #include <string>
 #include <string_view>
 #include <utility>
+#include <vector>
 
 #include <fmt/format.h>
 
 #include "bumpless/core/plant_fields.h"
 #include "bumpless/core/validation.h"
 #include "bumpless/identification/free_parameters.h"
+#include "sampled_force.h"
 
 namespace bumpless::identification {
 namespace {
@@ -294,7 +296,24 @@ void RequireLog(const Log& log, const IdentifyPlan& plan) {
         "the controller tracked, e.g. a column 'y_d [mm]')",
         log.source, plan.names.reference_instrument));
   }
-  RequireEquationErrorLog(log, plan.equation_error);
+  // The ZOH force average's channels, named after the caller's option (the CLI's --zoh).
+  const EquationErrorOptions& e = plan.equation_error;
+  if (e.zoh_force && !internal::CanAverageForce(log, e.initial)) {
+    std::vector<std::string> missing;
+    if (!log.has_u()) missing.push_back("'u'");
+    if (log.p1.empty()) missing.push_back("'p1'");
+    if (log.p2.empty()) missing.push_back("'p2'");
+    std::string why = "the bench's valve is not static";
+    if (!missing.empty()) {
+      why = fmt::format("missing required column{} ", missing.size() > 1 ? "s" : "");
+      for (std::size_t i = 0; i < missing.size(); ++i) why += (i > 0 ? ", " : "") + missing[i];
+    }
+    throw LogError(fmt::format(
+        "{}: the zero-order-hold force average ({}) needs the channels u, p1 and p2 and a static "
+        "valve ({})",
+        log.source, plan.names.zoh_force, why));
+  }
+  RequireEquationErrorLog(log, e);
 }
 
 ParameterUncertainty BenchUncertainty(const IdentificationResult& result, bool tied) {

@@ -359,6 +359,28 @@ TEST(IdentifyCliTest, InstrumentalVariablesByLagPutTheTruthInsideTheRobustInterv
   EXPECT_THAT(shooting.err, HasSubstr("--iv-lag"));
 }
 
+// --zoh on a log without the channels of the force average (u, p1, p2): refused, exit 2, naming
+// the flag and the missing columns, not the library's option (zoh_force). rig.csv mapped to
+// fewer columns (--map reads only the mapped ones).
+TEST(IdentifyCliTest, TheZohForceAveragesMissingChannelsNameTheFlag) {
+  TempDir dir;
+  const std::string rig = Quote(BUMPLESS_DATA_DIR "/logs/rig.csv");
+  const std::string base = "identify " + rig + " --method equation-error --zoh --map ";
+  const Outcome none = Bumpless(dir, base + "t=1,y=2,F=7");
+  EXPECT_EQ(none.status, 2) << none.out;
+  EXPECT_THAT(none.err, HasSubstr("rig.csv: the zero-order-hold force average (--zoh) needs the "
+                                  "channels u, p1 and p2 and a static valve (missing required "
+                                  "columns 'u', 'p1', 'p2')"));
+  EXPECT_THAT(none.err, Not(HasSubstr("zoh_force")));
+  const Outcome no_pressures = Bumpless(dir, base + "t=1,y=2,F=7,u=8");
+  EXPECT_EQ(no_pressures.status, 2) << no_pressures.out;
+  EXPECT_THAT(no_pressures.err, HasSubstr("(--zoh) needs the channels u, p1 and p2 and a static "
+                                          "valve (missing required columns 'p1', 'p2')"));
+  // With the channels mapped the same log runs.
+  const Outcome all = Bumpless(dir, base + "t=1,y=2,p1=5,p2=6,F=7,u=8");
+  EXPECT_NE(all.status, 2) << all.err;
+}
+
 // The reference instrument (--iv-reference) on the closed-loop log data/logs/rig.csv (sensor
 // noise fed back; truth in data/logs/rig.toml: M 5.9 kg, b 140 N s/m, k 2500 N/m, F_offset 0):
 // the log's y_d column, the command the controller tracked (`bumpless simulate` writes it), as

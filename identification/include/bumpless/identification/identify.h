@@ -176,8 +176,9 @@ struct Identification {
 
 /// The log checks the plan's method makes before it solves (RequireShootingLog or
 /// RequireEquationErrorLog, and a y_d column for the reference instrument: "<file>: missing
-/// required column 'y_d' (needed by <names.reference_instrument>: ...)"), for a caller that
-/// checks its inputs before a longer job. @throws LogError naming what is missing.
+/// required column 'y_d' (needed by <names.reference_instrument>: ...)", and for zoh_force the
+/// channels u, p1, p2 named after <names.zoh_force>), for a caller that checks its inputs before
+/// a longer job. @throws LogError naming what is missing.
 void RequireLog(const Log& log, const IdentifyPlan& plan);
 
 /// Runs the plan on `log` (RequireLog first). @throws LogError (log lacks a channel or samples),
