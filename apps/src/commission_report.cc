@@ -475,6 +475,7 @@ ReportSection ProgramSection(const CommissionRun& run) {
        {"reason", "reason"},
        {"dead_zone_s", "dead zone [s]"},
        {"peak_force_deviation_N", "peak |F - F_exp| [N]"},
+       {"hold_ripple_floor_N", "hold-ripple floor [N]"},
        {"peak_velocity_mm_s", "peak |v| [mm/s]"},
        {"acceleration_jump_m_s2", "|a - a_exp| [m/s^2]"},
        {"peak_acceleration_m_s2", "peak |a| [m/s^2]"},
@@ -487,7 +488,7 @@ ReportSection ProgramSection(const CommissionRun& run) {
     switches.rows.push_back(
         {Int(e.index + 1), Int(e.phase + 1), FromJson(j.at("t_s")), FromJson(j.at("from")),
          FromJson(j.at("to")), FromJson(j.at("reason")), FromJson(j.at("dead_zone_s")),
-         FromJson(j.at("peak_force_deviation_N")),
+         FromJson(j.at("peak_force_deviation_N")), FromJson(j.at("hold_ripple_floor_N")),
          FromJson(j.at("peak_velocity_m_s"), kMillimetresPerMetre),
          FromJson(j.at("acceleration_jump_m_s2")), FromJson(j.at("peak_acceleration_m_s2")),
          FromJson(j.at("peak_jerk_m_s3")),
@@ -698,7 +699,7 @@ ReportSection PoliciesSection(const CommissionRun& run) {
       "The program on the identified bench under each switching policy (worst "
       "switch of each direction, maxima over the plant sub-steps; \"tuned\" uses the "
       "widths of the tuning step). Within F_tol: every switch back's peak, and every "
-      "switch to force's peak above its hold-ripple floor M |a| tan^2(w_h(y_sp) Ts / 4) (the "
+      "switch to force's peak above its hold-ripple floor max M |a| tan^2(w_h(y) Ts / 4) (the "
       "floor and excess of the switch that rises most above it)",
       {{"policy", "policy"},
        {"status", "status"},

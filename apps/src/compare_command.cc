@@ -34,7 +34,7 @@ Before the table, the friction analysis of every force phase: the friction the l
 the sampled force loop, and whether the residual motion comes to rest; where it does not (a
 limit cycle or creep), no policy claims to be within F_tol. Columns: the worst force peak
 |F - F_expected| [N] of the switches back to position and of the switches to force; for the
-switch to force that rises most above it, its hold-ripple floor M |a| tan^2(w_h(y_sp) Ts / 4) [N] (the
+switch to force that rises most above it, its hold-ripple floor max M |a| tan^2(w_h(y) Ts / 4) [N] (the
 ripple no command held over Ts removes while the program accelerates the load) and that excess,
 peak - floor [N]; the switch-backs' worst velocity [m/s], acceleration jump [m/s^2] and jerk
 [m/s^3]; all maxima over every plant sub-step of the metrics window; the total dead-zone time

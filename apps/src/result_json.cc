@@ -30,6 +30,8 @@ nlohmann::ordered_json ToJson(const SwitchEvent& e) {
   j["acceleration_jump_m_s2"] = peak(e.acceleration_jump);
   j["peak_acceleration_m_s2"] = peak(e.peak_acceleration);
   j["peak_jerk_m_s3"] = peak(e.peak_jerk);
+  // A switch to force's hold-ripple floor (core/switch_floor.h); 0 for a switch back.
+  j["hold_ripple_floor_N"] = peak(e.hold_ripple_floor);
   j["position_error_m"] = JsonNumber(e.position_error);
   return j;
 }

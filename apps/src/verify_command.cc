@@ -204,7 +204,8 @@ start did not converge). Exit 0 only when every corrected bound holds.
 Friction boxes ([[friction_box]]: k, zeta, F_C, F_S - F_C, y0, v0, ...) verify the time-to-rest
 bound of the friction analysis (friction.h) the same way; with --mutations also a third of it.
 The simulation check's rows: the worst switch-back peak [N], judged against F_tol as it is; then
-the switch to force that rises most above its hold-ripple floor M |a| tan^2(w_h(y_sp) Ts / 4):
+the switch to force that rises most above its hold-ripple floor, max M |a| tan^2(w_h(y) Ts / 4)
+over the window (a the expected acceleration, w_h at the load's position y):
 its index among the run's switches (#), its peak, its floor and its excess peak - floor [N],
 judged against F_tol (as compare and commission judge it; sub-step maxima of the metrics
 window). The JSON also has the largest switch-to-force peak of the run (peak_to_force_N).

@@ -3,10 +3,13 @@
 #include <algorithm>
 #include <cmath>
 
+#include "bumpless/core/switch_floor.h"
+
 namespace bumpless {
 
-MetricsRecorder::MetricsRecorder(const PlantParams& model, double window, std::size_t max_switches)
-    : model_(model), window_(window) {
+MetricsRecorder::MetricsRecorder(const PlantParams& model, const PlantParams& plant, double Ts,
+                                 double window, std::size_t max_switches)
+    : model_(model), plant_(plant), Ts_(Ts), window_(window) {
   switches_.reserve(max_switches);
   phases_.reserve(max_switches + 1);
 }
@@ -83,6 +86,10 @@ void MetricsRecorder::Accumulate(double t, const State& x, double a) {
       e.acceleration_jump = std::max(e.acceleration_jump, std::abs(a - a_expected));
       e.peak_acceleration = std::max(e.peak_acceleration, std::abs(a));
       e.peak_jerk = std::max(e.peak_jerk, jerk);
+      if (e.to == Mode::kForce) {  // the floor at the load's position (switch_floor.h)
+        e.hold_ripple_floor = std::max(e.hold_ripple_floor,
+                                       std::abs(a_expected) * HoldRippleGain(plant_, Ts_, x[kY]));
+      }
       return;
     }
   }

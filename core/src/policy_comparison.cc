@@ -50,7 +50,7 @@ PolicyRun Run(const Scenario& base, const std::string& name, const SwitchingOpti
   if (r.ok()) {
     run.switch_back = WorstSwitch(r.switches, Mode::kPosition);
     run.switch_to_force = WorstSwitch(r.switches, Mode::kForce);
-    if (const std::optional<ToForceExcess> x = WorstToForceExcess(s, r)) {
+    if (const std::optional<ToForceExcess> x = WorstToForceExcess(r)) {
       run.switch_to_force_floor = x->floor;
       run.switch_to_force_excess = x->excess;
     }

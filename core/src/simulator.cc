@@ -193,7 +193,7 @@ Simulation::Simulation(const Scenario& scenario, SampleSink* sink)
       position_(model_, scenario.controller),
       force_(model_, scenario.controller),
       supervisor_(scenario.program, model_, scenario.controller, scenario.switching),
-      metrics_(model_, scenario.switching.metrics_window,
+      metrics_(model_, scenario.plant, scenario.controller.Ts, scenario.switching.metrics_window,
                2 * static_cast<std::size_t>(supervisor_.force_phase_count()) + 1),
       rng_(scenario.simulation.noise.seed) {
   const SimulationOptions& opt = scenario_.simulation;

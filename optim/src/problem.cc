@@ -322,8 +322,7 @@ void TuningProblem::ScoreScenario(std::size_t s, const Run& run, ScenarioReport&
     if (e.phase < 0 || e.phase >= phases_) continue;
     if (e.to == Mode::kForce) {
       rep.entry_peaks[static_cast<std::size_t>(e.phase)] = e.peak_force_deviation;
-      rep.entry_floors[static_cast<std::size_t>(e.phase)] =
-          HoldRippleFloor(sc.plant, sc.controller.Ts, y_sp_[static_cast<std::size_t>(e.phase)], e);
+      rep.entry_floors[static_cast<std::size_t>(e.phase)] = e.hold_ripple_floor;
       continue;
     }
     rep.peaks[static_cast<std::size_t>(e.phase)] = e.peak_force_deviation;
@@ -567,7 +566,7 @@ DeadZoneSearchResult TuningProblem::SearchMinimalWidths(const ControllerOptions&
       for (const SwitchEvent& e : cp.switches()) {
         if (e.phase == p && e.to == Mode::kForce) {
           rep.entry_peak = e.peak_force_deviation;
-          rep.entry_floor = HoldRippleFloor(sc.plant, Ts, y_sp, e);
+          rep.entry_floor = e.hold_ripple_floor;
         }
       }
       rep.entry_within = rep.entry_peak - rep.entry_floor <= sc.switching.F_tol;

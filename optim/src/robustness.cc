@@ -383,14 +383,13 @@ double SwitchPeak(const std::vector<SwitchEvent>& switches, const SwitchId& id) 
   return seen ? peak : kNaN;
 }
 
-JudgedSwitch JudgeSwitch(const Scenario& s, const SimulationResult& r, const SwitchId& id) {
+JudgedSwitch JudgeSwitch(const SimulationResult& r, const SwitchId& id) {
   JudgedSwitch out{kNaN, kNaN};
   for (const SwitchEvent& e : r.switches) {
     if (e.phase != id.phase || e.to != id.to) continue;
     if (!e.window_complete) return {kNaN, kNaN};
     // The rule of switch_floor.h: 0 for a switch back.
-    const double floor = HoldRippleFloor(s.plant, s.controller.Ts, PhasePosition(s, r, e.phase), e);
-    const JudgedSwitch j{e.peak_force_deviation, floor};
+    const JudgedSwitch j{e.peak_force_deviation, e.hold_ripple_floor};
     if (std::isnan(out.peak) || j.excess() > out.excess()) out = j;
   }
   return out;
@@ -433,7 +432,7 @@ std::vector<RobustnessSample> RunRobustnessSamples(const RobustnessOptions& o, s
     const SimulationResult r = Simulate(s, o.stop);
     sample.status = r.status;
     for (const SwitchId& id : ids) {
-      const JudgedSwitch j = JudgeSwitch(s, r, id);
+      const JudgedSwitch j = JudgeSwitch(r, id);
       sample.peaks.push_back(j.peak);
       sample.floors.push_back(j.floor);
     }

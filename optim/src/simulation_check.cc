@@ -81,7 +81,7 @@ std::vector<SimulationCheckRow> CheckAgainstSimulation(const SimulationCheckOpti
         }
         const std::optional<SwitchPeaks> back = WorstSwitch(r.switches, Mode::kPosition);
         const std::optional<SwitchPeaks> to_force = WorstSwitch(r.switches, Mode::kForce);
-        const std::optional<ToForceExcess> excess = WorstToForceExcess(s, r);
+        const std::optional<ToForceExcess> excess = WorstToForceExcess(r);
         row.measured = r.ok() && back && to_force && excess;
         if (row.measured) {
           row.peak = back->force_deviation;

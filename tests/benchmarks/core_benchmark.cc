@@ -215,7 +215,7 @@ BENCHMARK(BM_Rk4LatencyFloor);
 void BM_SubStepMetricPerControlPeriod(benchmark::State& state) {
   const PlantParams p = DefaultPlant();
   const bool window = state.range(0) != 0;
-  MetricsRecorder rec(p, window ? 1e9 : 0.0, 4);
+  MetricsRecorder rec(p, p, 1e-3, window ? 1e9 : 0.0, 4);
   SupervisorOutput out;
   out.mode = Mode::kPosition;
   out.position = {0.05, 0.0, 0.0, 0.0};

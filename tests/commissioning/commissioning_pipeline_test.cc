@@ -73,19 +73,22 @@ void ExpectEachMissedLimitFails(const CommissionRun& good) {
   double excess = -1e300;
   for (const SwitchEvent& e : good.program->switches) {
     if (e.to != Mode::kForce) continue;
-    const double floor = PositionToForceFloor(good, e);
+    const double floor = e.hold_ripple_floor;
     EXPECT_GT(floor, 0.0) << "the sine accelerates the load: " << e.peak_acceleration;
-    // The floor takes Kh at y_sp (switch_floor.h); the load moves about it, where Kh is lower:
-    // on rig.csv's identified load the 2 Hz phase's peak ends 1.2 % below it (1.973 N, 1.996 N).
-    EXPECT_LT(0.98 * floor, e.peak_force_deviation);
+    // Kh at the load's position (switch_floor.h). The sampled-data law sits on the floor here:
+    // measured (`bumpless commission`, rig.csv) peak / floor 1.0007 and 0.99989 (1.97258 N
+    // against 1.97279 N). The floor is the undamped hydraulic oscillator's with a_ref frozen
+    // over each hold (b Ts / M = 0.025 and k / Kh ~ 2e-4 on this load neglected, the residue
+    // not isolated further); 1e-3 relative is ten times the measured shortfall (the y_sp floor
+    // before read 1.2 % above this peak, 1.996 N).
+    EXPECT_LE(floor, (1.0 + 1e-3) * e.peak_force_deviation);
     excess = std::max(excess, e.peak_force_deviation - floor);
   }
   EXPECT_EQ(Criterion(CheckSpecification(good), "position-to-force peak").value, excess);
   CommissionRun to_force = good;
   for (SwitchEvent& e : to_force.program->switches) {
     if (e.to != Mode::kForce) continue;
-    e.peak_force_deviation =
-        PositionToForceFloor(to_force, e) + 1.5 * to_force.program_scenario.switching.F_tol;
+    e.peak_force_deviation = e.hold_ripple_floor + 1.5 * to_force.program_scenario.switching.F_tol;
   }
   EXPECT_FALSE(Criterion(CheckSpecification(to_force), "position-to-force peak").pass);
   EXPECT_FALSE(to_force.ok());

@@ -400,9 +400,7 @@ TEST(SimulationCheckTest, JudgesEverySwitchToForceAboveItsHoldRippleFloor) {
       if (e.to != Mode::kForce) continue;
       ASSERT_TRUE(e.window_complete);
       const auto p = static_cast<std::size_t>(e.phase);
-      const double floor =
-          HoldRippleFloor(s.plant, s.controller.Ts, PhasePosition(s, r, e.phase), e);
-      excess[p] = std::max(excess[p], e.peak_force_deviation - floor);
+      excess[p] = std::max(excess[p], e.peak_force_deviation - e.hold_ripple_floor);
       raw[p] = std::max(raw[p], e.peak_force_deviation);
     }
   }
@@ -521,7 +519,7 @@ TEST(SimulationCheckTest, VerifysGridSimulatesTheScenariosValve) {
   EXPECT_EQ(valved[0].peak, WorstSwitch(direct.switches, Mode::kPosition)->force_deviation);
   // The switches to force by their excess over the hold-ripple floor (core/switch_floor.h), as
   // compare and commission judge them; the row is within when both directions are.
-  const std::optional<ToForceExcess> excess = WorstToForceExcess(s, direct);
+  const std::optional<ToForceExcess> excess = WorstToForceExcess(direct);
   ASSERT_TRUE(excess);
   EXPECT_EQ(valved[0].peak_to_force, WorstSwitch(direct.switches, Mode::kForce)->force_deviation);
   EXPECT_EQ(valved[0].floor_to_force, excess->floor);

@@ -27,8 +27,9 @@
 //     ripple itself: the bound subtracts q peak, q = tan^2(w_h(y_sp) Ts / 4) = 0.189 (1.28 N at
 //     6.78 N). At k = 1e3 N/m the largest |a| and |a_expected| coincide and it costs nothing; at
 //     k = 1e5 the blend's own acceleration (y ~ F / k, the blend's curvature) does not, and the
-//     largest M |a_expected| tan^2(.) over the window is 5.689 N. A sub-step maximum of that
-//     floor in the metrics recorder (metrics.h, with the floor at the load's position) removes it.
+//     largest M |a_expected| tan^2(.) over the window is 5.689 N. The metrics recorder now takes
+//     the floor as that sub-step maximum at the load's position (SwitchEvent::hold_ripple_floor,
+//     metrics.h), which removes this part.
 //   - 1.088 N is above that local floor: the ripple is not the steady orbit of switch_floor.h
 //     because the frictionless sampled law predicts the hold linearly with the valve's gain
 //     frozen at the sample (controllers.h), and the k-scaled force changes by k v Ts ~ 40 N
@@ -42,12 +43,15 @@
 //     default here: it moves every run of the default law (goldens, slow tests). Measured with
 //     the law's nonlinear period on in every case (controllers.h, the F_S > 0 test removed; not
 //     landed): both tests of this file pass, the worst to-F excess 0.031 -> 0.009 N, the
-//     k-scaled worst excess 1.650 -> 0.604 N and its excess - q peak 0.51 -> 0.0005 N, the
+//     k-scaled worst excess 1.650 -> 0.604 N and its excess - q peak 0.51 -> 0.0005 N (with the
+//     floor at y_sp), the
 //     k = 1e3 N/m peaks 3.300 / 2.248 -> 3.227 / 2.219 N (0.986 of the floor), Ts = 0.5 ms
 //     0.793 -> 0.773 N; the friction cases unchanged (they take that path already).
-// So the k-scaled switches to force are asserted within F_tol above their floor up to the
-// floor's own looseness q peak (measured: at most 0.51 N beyond it, k = 1e5 N/m, b = 2 sqrt(k M),
-// whose excess is 1.650 N: peak 6.541 N, floor 4.891 N).
+// So the k-scaled switches to force are asserted within 2 F_tol above their floor (the issue's
+// fallback target where 1 N cannot be met), the second part being the default law's: with the
+// floor at y_sp and the bound above (before the recorder took the floor) they were asserted
+// within F_tol above it less q peak (at most 0.51 N, k = 1e5 N/m, b = 2 sqrt(k M), excess 1.650
+// N: peak 6.541 N, floor 4.891 N). Measured with the recorder's floor: column "ks excess".
 //
 // Position-to-force switches. The bumpless start of the force phases (supervisor.h,
 // trajectory.h ForceStartBlend, the default force_start_periods = 0.75) plans at the switch, from the
@@ -62,13 +66,13 @@
 // centres the ripple that no held command removes: within a hold F leaves its chord while the
 // load accelerates at a (the piston's velocity changes while the valve's flow is held, and the
 // hydraulic mode, w_h Ts = 1.6 rad, rings within the hold). What is left is that ripple, column
-// "ripple" = M |a| tan^2(w_h(y_sp) Ts / 4) per switch (switch_floor.h HoldRippleFloor, the
-// held command's exact minimum; |a| the window's lower bound on the planned acceleration): a
-// held command cannot track the sine better between samples. Every case is also held to the
+// "ripple" = max M |a_expected| tan^2(w_h(y) Ts / 4) per switch (SwitchEvent::hold_ripple_floor,
+// switch_floor.h: the held command's exact minimum, at the load's position y, over the window's
+// sub-steps): a held command cannot track the sine better between samples. Every case is also held to the
 // rule compare, tune, verify and commission apply: the switch's peak at most F_tol above that
-// floor (switch_floor.h WorstToForceExcess; measured: at most 0.031 N, at k = 1e3 N/m,
-// frictionless, b = 100 N s/m; 0.366 N with the quadratic floor Kh |a| Ts^2 / 16 before, 12 %
-// low). The peak is within F_tol except at k = 1e3 N/m
+// floor (switch_floor.h WorstToForceExcess; measured: at most 0.085 N, at k = 1e3 N/m,
+// frictionless, b = 100 N s/m; 0.031 N with the floor at y_sp, 0.366 N with the quadratic floor
+// Kh |a| Ts^2 / 16 before, 12 % low). The peak is within F_tol except at k = 1e3 N/m
 // (the 2 Hz phase sits at the load's 2.07 Hz resonance, |a| up to 3.7 m/s^2: 3.3 N
 // frictionless) and one case at k = 1e4 N/m (5 N, b = 100 N s/m: 1.07 N). So the test asserts
 // F_tol where the ripple floor allows it, and everywhere at most kRippleShare times the ripple
@@ -98,8 +102,8 @@ namespace bumpless {
 namespace {
 
 // The position-to-force peak against the hold's ripple floor M |a| tan^2(w_h Ts / 4) [1] (see
-// the header; measured 0.93 to 1.10 with the floor of switch_floor.h, 1.24 at most with the
-// quadratic floor before).
+// the header; measured 0.991 to 1.07 with the floor at the load's position, 0.93 to 1.10 with
+// it at y_sp, 1.24 at most with the quadratic floor before).
 constexpr double kRippleShare = 1.15;
 
 struct Variant {
@@ -128,7 +132,7 @@ Scenario SweepCase(double F, double k, double b, Variant variant = {}) {
 
 struct Worst {
   double back = 0.0, to_force = 0.0, jerk = 0.0;  // sub-step maxima [N], [N], [m/s^3]
-  // The largest to-force peak's share of its switch's ripple floor (HoldRippleFloor), and that
+  // The largest to-force peak's share of its switch's ripple floor (hold_ripple_floor), and that
   // floor [1], [N] (see the header).
   double ripple_share = 0.0, ripple = 0.0;
   bool within_floor = true;  // every to-force peak <= max(F_tol, kRippleShare x its floor)
@@ -137,7 +141,6 @@ struct Worst {
 
 Worst Measure(const Scenario& s, const SimulationResult& r) {
   Worst w;
-  const double Ts = s.controller.Ts;
   const double F_tol = s.switching.F_tol;
   for (const SwitchEvent& e : r.switches) {
     if (e.to == Mode::kPosition) {
@@ -145,8 +148,8 @@ Worst Measure(const Scenario& s, const SimulationResult& r) {
       w.jerk = std::max(w.jerk, e.peak_jerk);
       continue;
     }
-    // The floor of switch_floor.h, from the window's lower bound on the planned acceleration.
-    const double ripple = HoldRippleFloor(s.plant, Ts, PhasePosition(s, r, e.phase), e);
+    // The floor of switch_floor.h, recorded at the load's position (metrics.h).
+    const double ripple = e.hold_ripple_floor;
     w.within_floor =
         w.within_floor && e.peak_force_deviation <= std::max(F_tol, kRippleShare * ripple);
     w.floor_allows = w.floor_allows && kRippleShare * ripple <= F_tol;
@@ -167,10 +170,10 @@ TEST(FrictionSweepTest, ReinitialisedSwitchBackWithKnownFriction) {
   ASSERT_GT(kDefaultForceStartPeriods, 0.0);
   std::ostringstream table;
   table << "F [N]  k [N/m]  b [N s/m]  back dF [N]  to-F cont. [N]  to-F [N]  ripple [N]  "
-           "to-F / ripple  k-scaled to-F [N]  (ripple) [N]  ks excess - q peak [N]  jerk / moves'  "
+           "to-F / ripple  k-scaled to-F [N]  (ripple) [N]  ks excess [N]  jerk / moves'  "
            "dead [s]  feasible\n";
   double worst_excess = 0.0;      // the largest to-force peak above its floor [N]
-  double worst_ks_beyond = -1e9;  // k-scaled: the largest excess - q peak (the header) [N]
+  double worst_ks_beyond = -1e9;  // k-scaled: the largest excess (the header) [N]
   int cases = 0, back_within = 0, to_force_within = 0, to_force_within_2 = 0, floor_allows = 0;
   for (double F : {0.0, 5.0, 20.0, 50.0}) {
     for (double k : {1e3, 1e4, 1e5}) {
@@ -183,7 +186,7 @@ TEST(FrictionSweepTest, ReinitialisedSwitchBackWithKnownFriction) {
         const Worst w = Measure(scenario, r);
         // The rule compare, tune, verify and commission judge a switch to force by
         // (switch_floor.h): its peak above its hold-ripple floor.
-        const std::optional<ToForceExcess> excess = WorstToForceExcess(scenario, r);
+        const std::optional<ToForceExcess> excess = WorstToForceExcess(r);
         ASSERT_TRUE(excess.has_value()) << F << " N, k = " << k << ", b = " << b;
         worst_excess = std::max(worst_excess, excess->excess);
         double dead = 0.0;
@@ -206,22 +209,16 @@ TEST(FrictionSweepTest, ReinitialisedSwitchBackWithKnownFriction) {
         const SimulationResult scaled = Simulate(scaled_case);
         ASSERT_TRUE(scaled.ok()) << scaled.message;
         const Worst ks = Measure(scaled_case, scaled);
-        // Its switches to force within F_tol above their floor, up to the floor's looseness
-        // (the header): excess - q peak, q = tan^2(w_h(y_sp) Ts / 4).
-        double ks_beyond = -1e9;  // the largest excess - q peak [N]
+        // Its switches to force within 2 F_tol above their floor (the header).
+        double ks_beyond = -1e9;  // the largest excess [N]
         for (const SwitchEvent& e : scaled.switches) {
           if (e.to != Mode::kForce) continue;
-          const double y_sp = PhasePosition(scaled_case, scaled, e.phase);
-          const PlantParams& p = scaled_case.plant;
-          const double w_h = std::sqrt(VelocityPressureGain(p, y_sp) * p.S / p.M);
-          const double q = std::pow(std::tan(w_h * scaled_case.controller.Ts / 4.0), 2);
-          const double floor = HoldRippleFloor(p, scaled_case.controller.Ts, y_sp, e);
-          const double beyond = e.peak_force_deviation - floor - q * e.peak_force_deviation;
+          const double beyond = e.peak_force_deviation - e.hold_ripple_floor;
           ks_beyond = std::max(ks_beyond, beyond);
           worst_ks_beyond = std::max(worst_ks_beyond, beyond);
-          EXPECT_LE(beyond, scaled_case.switching.F_tol)
+          EXPECT_LE(beyond, 2.0 * scaled_case.switching.F_tol)
               << "k-scaled, " << F << " N, k = " << k << ", b = " << b << ": peak "
-              << e.peak_force_deviation << " N, floor " << floor << " N, q " << q;
+              << e.peak_force_deviation << " N, floor " << e.hold_ripple_floor << " N";
         }
         char line[260];
         std::snprintf(line, sizeof line,
@@ -271,9 +268,7 @@ TEST(FrictionSweepTest, ReinitialisedSwitchBackWithKnownFriction) {
     }
   }
   table << "worst to-F peak above its floor: " << worst_excess
-        << " N; k-scaled, above its floor "
-           "less q peak: "
-        << worst_ks_beyond << " N\n";
+        << " N; k-scaled, above its floor: " << worst_ks_beyond << " N\n";
   std::cout << table.str();
   // The within-F_tol assertion above is not vacuous (measured: 17 of 24 cases within F_tol,
   // 20 within 2 N; the continuous law: 10 and 15).

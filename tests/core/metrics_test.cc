@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <memory>
 #include <numbers>
 #include <stop_token>
@@ -182,36 +183,123 @@ TEST(PolicyComparisonTest, AStopRequestCancelsEveryRunAndClaimsNoPeak) {
   }
 }
 
-// The hold-ripple floor of a switch to force (switch_floor.h): M |a| tan^2(w_h Ts / 4), w_h^2 =
-// Kh / M, Kh = beta S^2 (1/V1 + 1/V2) written out here from the chambers' volumes, |a| the
-// expected acceleration's lower bound; none for a switch back. 1.114 N per m/s^2 at y_sp = 50 mm
-// on the default bench (the figure its header quotes), 1.12 times Kh |a| Ts^2 / 16, its limit
-// for w_h Ts -> 0.
-TEST(SwitchFloorTest, TheFloorIsTheHoldRippleAtTheHeldPosition) {
+// The hold-ripple gain (switch_floor.h): M tan^2(w_h(y) Ts / 4), w_h(y)^2 = Kh(y) / M, Kh =
+// beta S^2 (1/V1 + 1/V2) written out here from the chambers' volumes at y. 1.114 N per m/s^2 at
+// y = 50 mm on the default bench (the figure its header quotes), 1.12 times Kh Ts^2 / 16, its
+// limit for w_h Ts -> 0; lower towards mid-stroke, where Kh is least.
+TEST(SwitchFloorTest, TheGainIsTheHoldRipplePerUnitAccelerationAtThePosition) {
   const PlantParams p = DefaultScenario().plant;
-  const double Ts = 1e-3, y_sp = 0.05;
-  const double V1 = p.V0 + p.S * y_sp, V2 = p.V0 - p.S * y_sp;
-  const double Kh = p.beta * p.S * p.S * (1.0 / V1 + 1.0 / V2);  // [N/m]
-  const double x = 0.25 * std::sqrt(Kh / p.M) * Ts;              // w_h Ts / 4 [rad]
-  SwitchEvent e;
-  e.to = Mode::kForce;
-  e.peak_acceleration = 2.0;
-  e.acceleration_jump = 0.5;
-  EXPECT_NEAR(HoldRippleFloor(p, Ts, y_sp, e), p.M * 1.5 * std::tan(x) * std::tan(x), 1e-12);
-  EXPECT_NEAR(HoldRippleFloor(p, Ts, y_sp, e) / 1.5, 1.114, 0.005);
-  EXPECT_NEAR(HoldRippleFloor(p, Ts, y_sp, e) / (Kh * 1.5 * Ts * Ts / 16.0), 1.12, 0.01);
-  // An acceleration the switch itself causes raises the peak, not the floor.
-  e.acceleration_jump = 2.5;
-  EXPECT_EQ(HoldRippleFloor(p, Ts, y_sp, e), 0.0);
+  const double Ts = 1e-3;
+  const auto Kh_at = [&p](double y) {
+    const double V1 = p.V0 + p.S * y, V2 = p.V0 - p.S * y;
+    return p.beta * p.S * p.S * (1.0 / V1 + 1.0 / V2);  // [N/m]
+  };
+  for (const double y : {0.0, 0.05, 0.1}) {
+    const double x = 0.25 * std::sqrt(Kh_at(y) / p.M) * Ts;  // w_h Ts / 4 [rad]
+    EXPECT_NEAR(HoldRippleGain(p, Ts, y), p.M * std::tan(x) * std::tan(x), 1e-12) << y;
+  }
+  const double y = 0.05, Kh = Kh_at(y);
+  EXPECT_NEAR(HoldRippleGain(p, Ts, y), 1.114, 0.005);
+  EXPECT_NEAR(HoldRippleGain(p, Ts, y) / (Kh * Ts * Ts / 16.0), 1.12, 0.01);
+  EXPECT_LT(HoldRippleGain(p, Ts, 0.0), HoldRippleGain(p, Ts, y));
   // A short period: the quadratic bulge's half, a quarter of it at half the period.
-  e.acceleration_jump = 0.5;
-  EXPECT_NEAR(HoldRippleFloor(p, 1e-5, y_sp, e), Kh * 1.5 * 1e-10 / 16.0, 1e-4 * Kh * 1.5e-10);
-  EXPECT_NEAR(HoldRippleFloor(p, 0.5e-5, y_sp, e), HoldRippleFloor(p, 1e-5, y_sp, e) / 4.0,
-              1e-4 * HoldRippleFloor(p, 1e-5, y_sp, e));
+  EXPECT_NEAR(HoldRippleGain(p, 1e-5, y), Kh * 1e-10 / 16.0, 1e-4 * Kh * 1e-10);
+  EXPECT_NEAR(HoldRippleGain(p, 0.5e-5, y), HoldRippleGain(p, 1e-5, y) / 4.0,
+              1e-4 * HoldRippleGain(p, 1e-5, y));
   // A hold of half the hydraulic period or more has no floor.
-  EXPECT_EQ(HoldRippleFloor(p, 4.0 * std::numbers::pi / std::sqrt(Kh / p.M), y_sp, e), 0.0);
-  e.to = Mode::kPosition;
-  EXPECT_EQ(HoldRippleFloor(p, Ts, y_sp, e), 0.0);
+  EXPECT_EQ(HoldRippleGain(p, 4.0 * std::numbers::pi / std::sqrt(Kh / p.M), y), 0.0);
+}
+
+// The recorder's floor (metrics.h): the max over the window's sub-steps of |a_expected|
+// HoldRippleGain at the load's position of that sub-step, a_expected = (F_expected - L(y, v)) /
+// M. Fed by hand: a switch to force, then sub-steps that move the load to mid-stroke and back
+// with a force deviation E that does not enter a_expected (a bump raises the peak, not the
+// floor); a switch back has none.
+TEST(SwitchFloorTest, TheRecorderTakesTheFloorAtTheLoadsPositionAtEverySubStep) {
+  const PlantParams p = DefaultScenario().plant;
+  const double Ts = 1e-3, h = 1e-5;
+  MetricsRecorder rec(p, p, Ts, 1.0, 4);
+  const auto state = [&p](double y, double v, double F) {
+    State x;
+    const double mean = 0.5 * (p.pP + p.pT);
+    x << y, v, mean + 0.5 * F / p.S, mean - 0.5 * F / p.S;
+    return x;
+  };
+  SupervisorOutput out;
+  out.mode = Mode::kForce;
+  out.switched = true;
+  out.force = {LoadForce(p, 0.05, 0.0) + p.M * 2.0, 0.0};  // a_expected = 2 m/s^2 at y = 50 mm
+  const State x0 = state(0.05, 0.0, out.force.F);
+  rec.Record(0.0, x0, 2.0, out, 0.0, 0);
+  out.switched = false;
+  double expected = 2.0 * HoldRippleGain(p, Ts, 0.05), peak = 0.0, a_max = 2.0;
+  // The load at mid-stroke with the same F_expected: a_expected there (L changed with y, v),
+  // the gain at y = 0, and a bump E = 30 N on F.
+  for (int i = 1; i < 50; ++i) {
+    const double y = 0.05 * (1.0 - i / 49.0), v = -0.1;
+    const double E = i == 25 ? 30.0 : 0.0;
+    const State x = state(y, v, out.force.F + E);
+    const double a_expected = (out.force.F - LoadForce(p, y, v)) / p.M;
+    expected = std::max(expected, std::abs(a_expected) * HoldRippleGain(p, Ts, y));
+    a_max = std::max(a_max, std::abs(a_expected));
+    peak = std::max(peak, E);
+    rec.RecordSubStep(i * h, x, a_expected + E / p.M);
+  }
+  ASSERT_EQ(rec.switches().size(), 1u);
+  const SwitchEvent& e = rec.switches()[0];
+  EXPECT_NEAR(e.hold_ripple_floor, expected, 1e-12 * expected);
+  EXPECT_NEAR(e.peak_force_deviation, peak, 1e-6);
+  // Not the gain at y_sp: |a_expected| is largest at mid-stroke, where the gain is least.
+  EXPECT_LT(e.hold_ripple_floor, 0.99 * a_max * HoldRippleGain(p, Ts, 0.05));
+  out.mode = Mode::kPosition;
+  out.switched = true;
+  out.position = {0.0, 0.0, 0.0, 0.0};
+  rec.Record(Ts, state(0.0, 0.0, LoadForce(p, 0.0, 0.0)), 0.0, out, 0.1, 0);
+  ASSERT_EQ(rec.switches().size(), 2u);
+  EXPECT_EQ(rec.switches()[1].hold_ripple_floor, 0.0);
+}
+
+// The floor takes Kh where the load is (switch_floor.h). Recomputed here from the run's logged
+// control instants (y, v, F_d; the default scenario logs every sample): at each instant of a
+// switch-to-force window, a_expected = (F_d - L(y, v)) / M. With Kh at the load's y the
+// recorded floor is the max of |a_expected| HoldRippleGain(y) (to the sub-steps between
+// instants) and lies below the peak; with Kh at y_sp (the floor before) it lies above the peak
+// of the 1 Hz phase, whose load moves 50 mm from y_sp = 50 mm towards mid-stroke, where Kh is
+// up to 9 % lower (2.179 N against 2.172 N with the y_sp floor, `bumpless compare`).
+TEST(SwitchFloorTest, TheFloorTakesKhWhereTheLoadIs) {
+  const Scenario s = DefaultScenario();
+  const SimulationResult r = Simulate(s);
+  ASSERT_TRUE(r.ok()) << r.message;
+  const std::vector<double> y_sp = ForcePhasePositions(s.program);
+  const TimeSeries& ts = r.series;
+  const auto &t = ts.column("t"), &y = ts.column("y"), &v = ts.column("v"), &F_d = ts.column("F_d");
+  const double Ts = s.controller.Ts;
+  const PlantParams& model = s.model.value_or(s.plant);
+  int switches = 0, above = 0;
+  for (const SwitchEvent& e : r.switches) {
+    if (e.to != Mode::kForce) continue;
+    ++switches;
+    ASSERT_TRUE(e.window_complete);
+    double at_y = 0.0, at_y_sp = 0.0;
+    for (std::size_t i = 0; i < t.size(); ++i) {
+      if (t[i] < e.t - 1e-12 || t[i] > e.window_end) continue;
+      const double a_expected = std::abs(F_d[i] - LoadForce(model, y[i], v[i])) / model.M;
+      at_y = std::max(at_y, a_expected * HoldRippleGain(s.plant, Ts, y[i]));
+      at_y_sp = std::max(
+          at_y_sp,
+          a_expected * HoldRippleGain(s.plant, Ts, y_sp.at(static_cast<std::size_t>(e.phase))));
+    }
+    EXPECT_GT(at_y, 0.0);
+    // The instants are among the sub-steps; between them the floor moves by less than 0.5 %.
+    EXPECT_GE(e.hold_ripple_floor, at_y * (1.0 - 1e-12)) << e.index;
+    EXPECT_LE(e.hold_ripple_floor, 1.005 * at_y) << e.index;
+    EXPECT_LE(e.hold_ripple_floor, e.peak_force_deviation) << e.index;
+    if (at_y_sp > e.peak_force_deviation) ++above;
+    std::printf("switch %d: peak %.4f N, floor %.4f N (at y_sp: %.4f N)\n", e.index,
+                e.peak_force_deviation, e.hold_ripple_floor, at_y_sp);
+  }
+  EXPECT_EQ(switches, 2);
+  EXPECT_GE(above, 1) << "the y_sp floor would lie above a peak";
 }
 
 // The floor against a direct measurement of the ripple of held commands (switch_floor.h): the
@@ -257,10 +345,7 @@ TEST(SwitchFloorTest, TheFloorIsTheSmallestRippleOfAHeldCommand) {
           lo = u1;
         }
       }
-      SwitchEvent e;
-      e.to = Mode::kForce;
-      e.peak_acceleration = a_ref;
-      const double floor = HoldRippleFloor(p, Ts, x[kY], e);
+      const double floor = a_ref * HoldRippleGain(p, Ts, x[kY]);
       const double Kh = VelocityPressureGain(p, x[kY]) * p.S;
       State end;
       const double ripple = hold(0.5 * (lo + hi), &end);
@@ -308,11 +393,10 @@ TEST(PolicyRunTest, ASwitchToForceIsJudgedByItsExcessOverItsFloor) {
 }
 
 // ComparePolicies fills the excess from the run's own switches: the largest peak - floor over
-// the switches to force, each at its phase's y_sp (recomputed here from the program), and the
+// the switches to force (SwitchEvent::hold_ripple_floor, at the load's position), and the
 // verdict flips exactly where F_tol crosses the larger of the switch-back peak and that excess.
 TEST(PolicyComparisonTest, TheExcessIsTheRunsLargestPeakAboveItsFloor) {
   const Scenario s = DefaultScenario();
-  const std::vector<double> y_sp = ForcePhasePositions(s.program);
   for (const PolicyRun& r : ComparePolicies(s)) {
     ASSERT_EQ(r.status, SimulationStatus::kCompleted) << r.name;
     ASSERT_TRUE(r.switch_to_force_excess && r.switch_to_force_floor && r.switch_back) << r.name;
@@ -321,12 +405,10 @@ TEST(PolicyComparisonTest, TheExcessIsTheRunsLargestPeakAboveItsFloor) {
     for (const SwitchEvent& e : r.switches) {
       if (e.to != Mode::kForce) continue;
       ++count;
-      const double f =
-          HoldRippleFloor(s.plant, s.controller.Ts, y_sp.at(static_cast<std::size_t>(e.phase)), e);
+      const double f = e.hold_ripple_floor;
       EXPECT_GT(f, 0.0) << r.name << ": the sine accelerates the load";
-      // The floor takes Kh at y_sp; the 1 Hz phase moves the load +-50 mm about it, where Kh is
-      // up to 9 % lower (switch_floor.h): its peak is 0.3 % below its floor (2.172 N, 2.179 N).
-      EXPECT_LT(0.99 * f, e.peak_force_deviation) << r.name;
+      // Kh at the load's position (switch_floor.h): no peak below its floor.
+      EXPECT_LE(f, e.peak_force_deviation) << r.name;
       if (e.peak_force_deviation - f > excess) {
         excess = e.peak_force_deviation - f;
         floor = f;

@@ -119,7 +119,7 @@ TEST(RobustnessTest, ASwitchToForceIsJudgedAboveItsHoldRippleFloor) {
       });
     }
     const SimulationResult run = Simulate(s);
-    const std::optional<ToForceExcess> e = WorstToForceExcess(s, run);  // the one rule
+    const std::optional<ToForceExcess> e = WorstToForceExcess(run);  // the one rule
     ASSERT_TRUE(e.has_value()) << "sample " << sample.index << ": " << run.message;
     EXPECT_EQ(sample.peaks[0], e->peak) << "sample " << sample.index;
     EXPECT_EQ(sample.floors[0], e->floor) << "sample " << sample.index;

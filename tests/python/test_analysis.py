@@ -48,9 +48,8 @@ def test_compare_runs_every_policy_the_same_for_any_thread_count():
     # over the hold-ripple floor (core/switch_floor.h). The default controller (the sampled-data
     # force law, the bumpless force start; issue 14) keeps the excess within F_tol while the raw
     # peak is above it.
-    # The floor takes Kh at y_sp; this phase moves the load +-50 mm about it, where Kh is up to
-    # 9 % lower (switch_floor.h): the peak ends 0.3 % below its floor (2.172 N, 2.179 N).
-    assert 0.0 < 0.99 * analytic.switch_to_force_floor < analytic.switch_to_force.force_deviation
+    # The floor takes Kh at the load's position (switch_floor.h): no peak below its floor.
+    assert 0.0 < analytic.switch_to_force_floor <= analytic.switch_to_force.force_deviation
     assert analytic.switch_to_force_excess <= (analytic.switch_to_force.force_deviation
                                                - analytic.switch_to_force_floor) + 1e-12
     assert analytic.switch_to_force.force_deviation > s.switching.F_tol

@@ -674,12 +674,6 @@ CommissionMargin JudgeMargin(const ModelMargin& margin, double estimate, double 
   return m;
 }
 
-double PositionToForceFloor(const CommissionRun& run, const SwitchEvent& e) {
-  if (!run.program) return 0.0;
-  const Scenario& s = run.program_scenario;
-  return HoldRippleFloor(s.plant, s.controller.Ts, PhasePosition(s, *run.program, e.phase), e);
-}
-
 std::vector<CriterionResult> CheckSpecification(const CommissionRun& run) {
   const CommissionSettings& limits = run.options.settings;
   std::vector<CriterionResult> out;
@@ -724,8 +718,7 @@ std::vector<CriterionResult> CheckSpecification(const CommissionRun& run) {
     judge(peak, Mode::kPosition);
     // Position-to-force: what each switch adds to its floor (core/switch_floor.h); unknown
     // when a window was not seen to its end.
-    if (const std::optional<ToForceExcess> x = WorstToForceExcess(run.program_scenario, *program);
-        x && x->count > 0) {
+    if (const std::optional<ToForceExcess> x = WorstToForceExcess(*program); x && x->count > 0) {
       to_force.evaluated = true;
       to_force.value = x->excess;
       to_force.pass = x->excess <= to_force.limit;

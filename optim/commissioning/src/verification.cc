@@ -33,15 +33,14 @@ std::vector<double> SwitchBackPeaks(const SimulationResult& r, int phases) {
 /// Per force phase, the largest excess of a position-to-force switch's peak over its
 /// hold-ripple floor [N] (bumpless/core/switch_floor.h, the rule compare, tune, verify and the
 /// specification apply); NaN for a phase without a switch to force or with an incomplete window.
-std::vector<double> ToForceExcesses(const Scenario& s, const SimulationResult& r, int phases) {
+std::vector<double> ToForceExcesses(const SimulationResult& r, int phases) {
   std::vector<double> excess(static_cast<std::size_t>(phases), kNaN);
   std::vector<bool> unknown(excess.size(), false);
   for (const SwitchEvent& e : r.switches) {
     if (e.to != Mode::kForce || e.phase < 0 || e.phase >= phases) continue;
     const auto p = static_cast<std::size_t>(e.phase);
     if (!e.window_complete) unknown[p] = true;
-    const double floor = HoldRippleFloor(s.plant, s.controller.Ts, PhasePosition(s, r, e.phase), e);
-    const double x = e.peak_force_deviation - floor;
+    const double x = e.peak_force_deviation - e.hold_ripple_floor;
     if (std::isnan(excess[p]) || x > excess[p]) excess[p] = x;
   }
   for (std::size_t p = 0; p < excess.size(); ++p) {
@@ -108,7 +107,7 @@ VerificationReport SimulationCheck(const VerificationInput& input) {
   std::vector<std::vector<double>> back(runs.size()), to_force(runs.size());
   for (std::size_t i = 0; i < runs.size(); ++i) {
     back[i] = SwitchBackPeaks(runs[i], phases);
-    to_force[i] = ToForceExcesses(cases[i], runs[i], phases);
+    to_force[i] = ToForceExcesses(runs[i], phases);
   }
   const auto add_row = [&](std::string bound, const std::vector<std::vector<double>>& judged,
                            int p) {

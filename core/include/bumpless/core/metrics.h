@@ -11,6 +11,10 @@
 //   peak acceleration     max |a|
 //   peak jerk             max |a(t_i) - a(t_{i-1})| / h over consecutive sub-steps
 //   position error        y - y_d at t_s
+//   hold-ripple floor     max M |a_expected| tan^2(w_h(y) Ts / 4), S1 -> S2 only: the ripple no
+//                         command held over Ts removes (switch_floor.h, where it is derived),
+//                         w_h(y)^2 = Kh(y) / M of the simulated plant at the load's position y
+//                         at that sub-step, M its mass (HoldRippleGain)
 // Both directions are recorded (S1 -> S2 and S2 -> S1); both are judged against F_tol.
 //
 // The window is [t_s, t_s + window], or longer when the supervisor says the reference is still
@@ -38,8 +42,8 @@
 // Per phase (a maximal interval of one mode): RMS and max of y - y_d (position) or F - F_d
 // (force; the dead zone, F_d = F0, belongs to the force phase), sampled at the control instants.
 //
-// Cost: outside the windows and moves a sub-step costs one comparison and two stores. No
-// allocation per sample.
+// Cost: outside the windows and moves a sub-step costs one comparison and two stores; inside an
+// S1 -> S2 window the floor adds one square root and one tangent. No allocation per sample.
 #pragma once
 
 #include <optional>
@@ -66,8 +70,11 @@ struct SwitchEvent {
   double peak_acceleration = 0.0;     // max |a| over the window [m/s^2]
   double peak_jerk = 0.0;             // max |da/dt| over the window (sub-step differences) [m/s^3]
   double position_error = 0.0;        // y - y_d at the switch [m]
-  double window_end = 0.0;            // end of the window the peaks cover [s]
-  bool window_complete = false;       // the run saw the whole window (else the peaks are partial)
+  // F_floor of a switch to force [N] (switch_floor.h): max over the window's sub-steps of
+  // |a_expected| HoldRippleGain(plant, Ts, y), the load's position y at each; 0 for a switch back
+  double hold_ripple_floor = 0.0;
+  double window_end = 0.0;       // end of the window the peaks cover [s]
+  bool window_complete = false;  // the run saw the whole window (else the peaks are partial)
 };
 
 /// The worst switch of one direction (maxima over the plant sub-steps, metrics.h).
@@ -103,8 +110,10 @@ struct PhaseMetrics {
 /// further plant sub-step of the period.
 class MetricsRecorder {
  public:
-  /// `model` is the controllers' model (F_expected and a_expected use it); `window` [s].
-  MetricsRecorder(const PlantParams& model, double window, std::size_t max_switches);
+  /// `model` is the controllers' model (F_expected and a_expected use it); `plant` the simulated
+  /// plant and Ts [s] the control period (the hold-ripple floor's w_h and M); `window` [s].
+  MetricsRecorder(const PlantParams& model, const PlantParams& plant, double Ts, double window,
+                  std::size_t max_switches);
 
   /// Control instant t [s]: true state x, true acceleration a [m/s^2], the supervisor's output
   /// at t, the width of the last decided dead zone [s] and the force phase the instant belongs
@@ -135,6 +144,8 @@ class MetricsRecorder {
   void Accumulate(double t, const State& x, double a);
 
   PlantParams model_;
+  PlantParams plant_;  // the simulated plant (the hold-ripple floor)
+  double Ts_;          // control period [s]
   double window_;
   std::vector<SwitchEvent> switches_;
   std::vector<PhaseMetrics> phases_;

@@ -25,7 +25,7 @@
 // L(y, v)) / M the acceleration the expected force gives, the load accelerates at a = a_ref +
 // E / M and, the command held (dE/dt = c - Kh v - dF_d, c constant),
 //   E'' = -Kh a = -w_h^2 (E - E_eq),   w_h^2 = Kh / M,   E_eq = -M a_ref,
-//   Kh = beta S^2 (1/V1 + 1/V2) at y_sp (hydraulics.h VelocityPressureGain) [N/m],
+//   Kh = beta S^2 (1/V1 + 1/V2) at the load's y (hydraulics.h VelocityPressureGain) [N/m],
 // a hydraulic oscillator (k, b and the change of a_ref over one hold neglected: k / Kh < 1e-3,
 // b Ts / M <= 0.17 acting on the integral of E, which the centred ripple makes ~0). So E(tau) =
 // E_eq + A cos(w_h (tau - tau_0)). A steady orbit has E(0) = E(Ts) (E is continuous at the
@@ -47,20 +47,39 @@
 // floor 5.19 N; the old floor 4.6 N).
 // So a position-to-force switch is judged by what it adds to that floor:
 //   excess = peak |F - F_expected| - F_floor <= F_tol,
-//   |a| = max(0, |a|_max - |a - a_expected|_max)
-// over the switch's window (metrics.h: sub-step maxima; F_expected the force reference,
-// planned before the switch), F_floor = M |a| tan^2(w_h Ts / 4). |a| is the lower bound of
-// the expected acceleration a_ref (|a_expected| >= |a| - |a - a_expected| at every sub-step,
-// a_expected = a_ref in force mode), so an acceleration the switch itself causes raises its
-// peak, not its floor. w_h is taken at y_sp: a load that moves far from it in the force phase
-// sees a lower Kh where it accelerates most (k = 1e3 N/m, the default's 1 Hz phase, +-50 mm
-// about y_sp = 50 mm: Kh up to 9 % lower), and its peak can end below the floor (there 2.172 N
-// against 2.179 N, `bumpless compare`): a slightly negative excess. A switch back (S2 -> S1) has no floor: its peak is judged against
-// F_tol as it is. Measured (`bumpless commission --log data/logs/commissioning.csv`, and on
-// rig.csv): peaks 1.10 / 1.26 N and 1.38 / 1.93 N, the largest 0.15 N (commissioning.csv) and
-// 0.24 N (rig.csv) above its floor.
+//   F_floor = max over the window's sub-steps t of M |a_expected(t)| tan^2(w_h(y(t)) Ts / 4),
+//   w_h(y)^2 = Kh(y) / M,  Kh(y) = beta S^2 (1/V1(y) + 1/V2(y))  (VelocityPressureGain)
+// over the switch's window (metrics.h, which records it: SwitchEvent::hold_ripple_floor; every
+// consumer reads that one field). Why the maximum over the sub-steps, each at the load's own
+// position:
+//   - each hold has its own floor, M |a_ref| tan^2(w_h Ts / 4) with the a_ref and the Kh of that
+//     hold (both change little within one: the default 50 mm, 1 Hz motion moves a_ref by at most
+//     w Ts = 0.6 % of its amplitude and y by at most A w Ts = 0.3 mm per 1 ms hold), and the window's peak is at least the
+//     largest of them, whatever the law;
+//   - a_expected is the derivation's a_ref itself, (F_expected - L(y, v)) / M at the state
+//     (metrics.h; F_expected planned before the switch). E enters a = a_ref + E / M, not
+//     a_expected: a bump the switch causes raises the peak, and the floor only through the
+//     motion it causes (k dy + b dv + the model's friction over the window, second order);
+//   - Kh is taken where the load is. Before (issue 14), Kh was taken at y_sp and |a| as the
+//     window's lower bound max(0, |a|_max - |a - a_expected|_max): a load that moves far from
+//     y_sp sees a different Kh where it accelerates most (k = 1e3 N/m, the default's 1 Hz
+//     phase, +-50 mm about y_sp = 50 mm: Kh up to 9 % lower towards mid-stroke, where
+//     1/V1 + 1/V2 is least), so its peak could end below that floor (2.172 N against 2.179 N,
+//     `bumpless compare`; 1.973 against 1.996 N on rig.csv, `bumpless commission`). The lower
+//     bound is <= max |a_expected| (|a_expected| >= |a| - |a - a_expected| at every sub-step).
+//     SwitchFloorTest.TheFloorTakesKhWhereTheLoadIs fails with the y_sp floor.
+// The floor is the undamped oscillator's with a_ref frozen over each hold (b, k and the
+// friction's slope neglected): a law that sits on it can end a hair below. Measured: rig.csv
+// (`bumpless commission`) peak / floor 0.99989 at its 2 Hz switch (1.97258 N against 1.97279
+// N); friction_sweep_test 0.991 at F_C = F_S = 50 N, k = 1e5 N/m, b = 1536 N s/m (8.61 mN
+// against 8.69 mN), every other case 1.00 to 1.07; the default scenario 1.041 and 1.018
+// (`bumpless simulate --json`, hold_ripple_floor_N).
+// A switch back (S2 -> S1) has no floor: its peak is judged against F_tol as it is. Measured
+// (`bumpless commission --log data/logs/commissioning.csv`, and on rig.csv): peaks 1.10 / 1.26
+// N and 1.38 / 1.93 N, the largest 0.15 N (commissioning.csv) and 0.24 N (rig.csv) above its
+// floor (with the y_sp floor).
 //
-// Units: forces [N], Ts [s], y_sp [m].
+// Units: forces [N], Ts [s], y [m].
 #pragma once
 
 #include <optional>
@@ -69,11 +88,12 @@
 
 namespace bumpless {
 
-/// F_floor [N] of the position-to-force switch `e` (see the header): M max(0,
-/// e.peak_acceleration - e.acceleration_jump) tan^2(w_h Ts / 4), w_h = sqrt(Kh(y_sp) / M), for
-/// the plant `plant` held at y_sp [m] by a controller of period Ts [s]; 0 when w_h Ts >= 2 pi. 0 for a switch back (e.to == Mode::kPosition): that
-/// direction has no floor.
-double HoldRippleFloor(const PlantParams& plant, double Ts, double y_sp, const SwitchEvent& e);
+/// M tan^2(w_h(y) Ts / 4) [kg], w_h(y) = sqrt(Kh(y) / M), Kh(y) = VelocityPressureGain(plant, y)
+/// S: the hold-ripple floor per unit of expected acceleration of the plant `plant` at load
+/// position y [m] under a controller of period Ts [s] (see the header); 0 when w_h Ts >= 2 pi
+/// (no floor a held command is known to reach). The metrics recorder (metrics.h) takes F_floor =
+/// max |a_expected| HoldRippleGain over a switch-to-force window's sub-steps.
+double HoldRippleGain(const PlantParams& plant, double Ts, double y);
 
 /// The position-to-force switch of a run that rises most above its floor.
 struct ToForceExcess {
@@ -84,14 +104,9 @@ struct ToForceExcess {
   double excess = 0.0;  // peak - floor [N], the largest over the run's S1 -> S2 switches
 };
 
-/// The y_sp [m] a switch of force phase `phase` holds in run `r` of `s`: the phase's dead-zone
-/// decision (DeadZoneDecision::y_sp, which contact detection may have moved) when the run got
-/// there, else the program's (ForcePhasePositions); 0 for a phase the program does not have.
-double PhasePosition(const Scenario& s, const SimulationResult& r, int phase);
-
-/// The largest excess over the S1 -> S2 switches of run `r` of scenario `s` (its plant, its
-/// controller's Ts; PhasePosition), or nothing when the run did not complete or a window is
-/// incomplete (unknown, never a value: WorstSwitch).
-std::optional<ToForceExcess> WorstToForceExcess(const Scenario& s, const SimulationResult& r);
+/// The largest excess peak - SwitchEvent::hold_ripple_floor over the S1 -> S2 switches of run
+/// `r`, or nothing when the run did not complete or a window is incomplete (unknown, never a
+/// value: WorstSwitch).
+std::optional<ToForceExcess> WorstToForceExcess(const SimulationResult& r);
 
 }  // namespace bumpless

@@ -176,17 +176,17 @@ std::vector<SwitchId> StudiedSwitches(const Scenario& s);
 /// once); NaN when unknown (no such switch, or its window incomplete).
 double SwitchPeak(const std::vector<SwitchEvent>& switches, const SwitchId& id);
 
-/// What the study judges against F_tol for switch `id` of run `r` of scenario `s`, by the rule
-/// compare, tune, verify and commission apply (bumpless/core/switch_floor.h): a switch back by
-/// its peak (floor 0), a switch to force by its peak above its hold-ripple floor
-/// (HoldRippleFloor of the run's plant at PhasePosition). Of the occurrences, the one with the
+/// What the study judges against F_tol for switch `id` of run `r`, by the rule compare, tune,
+/// verify and commission apply (bumpless/core/switch_floor.h): a switch back by its peak (floor
+/// 0), a switch to force by its peak above its hold-ripple floor (SwitchEvent::hold_ripple_floor,
+/// recorded at the load's position, metrics.h). Of the occurrences, the one with the
 /// largest peak - floor; both NaN when unknown (as SwitchPeak).
 struct JudgedSwitch {
   double peak = 0.0;   // peak |F - F_expected| [N]
   double floor = 0.0;  // the hold-ripple floor it is judged above [N]; 0 for a switch back
   double excess() const { return peak - floor; }  // judged against F_tol [N]
 };
-JudgedSwitch JudgeSwitch(const Scenario& s, const SimulationResult& r, const SwitchId& id);
+JudgedSwitch JudgeSwitch(const SimulationResult& r, const SwitchId& id);
 
 /// One sample's run.
 struct RobustnessSample {

@@ -30,11 +30,11 @@
 // keeps it.
 // Position-to-force switches (issue 14, "both directions judged"): under the sampled-data law
 // (ForceGains::sampled_force_law, the default) their peak is the hold ripple F_floor =
-// M |a| tan^2(w_h(y_sp) Ts / 4) no held command removes while the program's sine accelerates
+// max M |a_expected| tan^2(w_h(y) Ts / 4) no held command removes while the program's sine accelerates
 // the load, not a bump of the switch (derived and measured in bumpless/core/switch_floor.h,
 // where compare, verify and tune take it from too), and the specification judges each
 // position-to-force switch by what it adds to that floor, peak |F - F_expected| - F_floor <=
-// F_tol (PositionToForceFloor, WorstToForceExcess). The pipeline runs the force law the bench
+// F_tol (SwitchEvent::hold_ripple_floor, WorstToForceExcess). The pipeline runs the force law the bench
 // sets: a bench that asks for the continuous-time law with a static valve ([controller]
 // sampled_force_law = false, or preset = "paper") keeps it, and step 1's message says what it
 // costs (CommissionRun::force_law_reason: e_F ~ -2.5 N per m/s^2 of load acceleration, which
@@ -313,12 +313,6 @@ struct CriterionResult {
   bool evaluated = false;  // false when the step it needs did not run
   bool pass = false;
 };
-
-/// The hold-ripple floor F_floor [N] of a position-to-force switch `e` of `run.program`
-/// (HoldRippleFloor, bumpless/core/switch_floor.h): M max(0, |a|_max - |a - a_expected|_max)
-/// tan^2(w_h(y_sp) Ts / 4) on the simulated plant at the phase's y_sp (PhasePosition: the
-/// held position, its dead zone's y_sp); 0 without a simulated program.
-double PositionToForceFloor(const CommissionRun& run, const SwitchEvent& e);
 
 /// The specification checks on a run (the summary of the report).
 std::vector<CriterionResult> CheckSpecification(const CommissionRun& run);
