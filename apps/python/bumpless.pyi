@@ -228,6 +228,7 @@ class SwitchEvent:
     peak_acceleration: float     # [m/s^2]
     peak_jerk: float             # [m/s^3]
     position_error: float        # [m]
+    hold_ripple_floor: float     # [N]; S1 -> S2 only, 0 for a switch back
     window_end: float            # [s]
     window_complete: bool
 
@@ -290,6 +291,8 @@ class PolicyRun:
     switch_to_force: Optional[SwitchPeaks]
     switch_to_force_floor: Optional[float]   # [N]
     switch_to_force_excess: Optional[float]  # [N]
+    switch_to_force_excess_index: Optional[int]  # SwitchEvent.index of that switch
+    switch_to_force_excess_peak: Optional[float]  # [N]
     dead_zone: float   # [s]
     cycle_time: float  # [s]
     all_feasible: Optional[bool]

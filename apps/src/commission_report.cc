@@ -700,13 +700,16 @@ ReportSection PoliciesSection(const CommissionRun& run) {
       "switch of each direction, maxima over the plant sub-steps; \"tuned\" uses the "
       "widths of the tuning step). Within F_tol: every switch back's peak, and every "
       "switch to force's peak above its hold-ripple floor max M |a| tan^2(w_h(y) Ts / 4) (the "
-      "floor and excess of the switch that rises most above it)",
+      "switch that rises most above it: its # in the switches table, its peak, floor and "
+      "excess; beside them the run's largest switch-to-force peak)",
       {{"policy", "policy"},
        {"status", "status"},
        {"switch_back_peak_N", "switch back: peak |F - F_exp| [N]"},
-       {"switch_to_force_peak_N", "switch to force: peak |F - F_exp| [N]"},
-       {"to_force_floor_N", "switch to force: its hold-ripple floor [N]"},
-       {"to_force_excess_N", "switch to force: peak - floor [N]"},
+       {"switch_to_force_peak_N", "switch to force: largest peak |F - F_exp| [N]"},
+       {"to_force_switch", "switch to force rising most above its floor: #"},
+       {"to_force_switch_peak_N", "that switch: peak |F - F_exp| [N]"},
+       {"to_force_floor_N", "that switch: hold-ripple floor [N]"},
+       {"to_force_excess_N", "that switch: peak - floor [N]"},
        {"peak_velocity_mm_s", "switch back: peak |v| [mm/s]"},
        {"acceleration_jump_m_s2", "switch back: |a - a_exp| [m/s^2]"},
        {"peak_jerk_m_s3", "switch back: peak |jerk| [m/s^3]"},
@@ -722,17 +725,20 @@ ReportSection PoliciesSection(const CommissionRun& run) {
     const auto cell = [](const nlohmann::ordered_json& peaks, const char* key, double factor) {
       return peaks.is_null() ? ReportValue{} : FromJson(peaks.at(key), factor);
     };
-    t.rows.push_back({Text(p.name), Text(std::string(ToString(p.status))),
-                      cell(back, "peak_force_deviation_N", 1.0),
-                      cell(to_force, "peak_force_deviation_N", 1.0),
-                      p.switch_to_force_floor ? Num(*p.switch_to_force_floor) : ReportValue{},
-                      p.switch_to_force_excess ? Num(*p.switch_to_force_excess) : ReportValue{},
-                      cell(back, "peak_velocity_m_s", kMillimetresPerMetre),
-                      cell(back, "acceleration_jump_m_s2", 1.0), cell(back, "peak_jerk_m_s3", 1.0),
-                      Num(p.dead_zone), Num(p.cycle_time),
-                      Text(!completed                 ? "n/a"
-                           : p.WithinTolerance(F_tol) ? "PASS"
-                                                      : "FAIL")});
+    t.rows.push_back(
+        {Text(p.name), Text(std::string(ToString(p.status))),
+         cell(back, "peak_force_deviation_N", 1.0), cell(to_force, "peak_force_deviation_N", 1.0),
+         // 1-based, as the switches table numbers them.
+         p.switch_to_force_excess_index ? Int(*p.switch_to_force_excess_index + 1) : ReportValue{},
+         p.switch_to_force_excess_peak ? Num(*p.switch_to_force_excess_peak) : ReportValue{},
+         p.switch_to_force_floor ? Num(*p.switch_to_force_floor) : ReportValue{},
+         p.switch_to_force_excess ? Num(*p.switch_to_force_excess) : ReportValue{},
+         cell(back, "peak_velocity_m_s", kMillimetresPerMetre),
+         cell(back, "acceleration_jump_m_s2", 1.0), cell(back, "peak_jerk_m_s3", 1.0),
+         Num(p.dead_zone), Num(p.cycle_time),
+         Text(!completed                 ? "n/a"
+              : p.WithinTolerance(F_tol) ? "PASS"
+                                         : "FAIL")});
   }
   s.tables.push_back(std::move(t));
   s.tables.push_back(SwitchZoomTable(run));

@@ -33,10 +33,12 @@ program's jerk; its window covers the whole path), and tuned when --tuned-widths
 Before the table, the friction analysis of every force phase: the friction the load feels in
 the sampled force loop, and whether the residual motion comes to rest; where it does not (a
 limit cycle or creep), no policy claims to be within F_tol. Columns: the worst force peak
-|F - F_expected| [N] of the switches back to position and of the switches to force; for the
-switch to force that rises most above it, its hold-ripple floor max M |a| tan^2(w_h(y) Ts / 4) [N] (the
-ripple no command held over Ts removes while the program accelerates the load) and that excess,
-peak - floor [N]; the switch-backs' worst velocity [m/s], acceleration jump [m/s^2] and jerk
+|F - F_expected| [N] of the switches back to position; the switch to force that rises most
+above its hold-ripple floor (max M |a| tan^2(w_h(y) Ts / 4) over its window, a the expected
+acceleration, w_h at the load's position y: the ripple no command held over Ts removes while
+the program accelerates the load): its index among the run's switches (to-F #), its peak
+|F - F_expected| [N], its floor [N] and its excess, peak - floor [N] (the JSON also has the
+run's largest switch-to-force peak, switch_to_force); the switch-backs' worst velocity [m/s], acceleration jump [m/s^2] and jerk
 [m/s^3]; all maxima over every plant sub-step of the metrics window; the total dead-zone time
 [s] and the cycle time of the program [s]. Both directions are judged against F_tol: every
 switch back by its peak, every switch to force by its excess over its floor. A run that did
@@ -79,10 +81,10 @@ int RunCompare(const CompareFlags& flags, std::ostream& out, std::ostream& err) 
                          f.analysis.message);
     }
     out << "\n";
-    out << fmt::format("{:<15} {:>11} {:>11} {:>11} {:>11} {:>10} {:>11} {:>11} {:>9} {:>9}  {}\n",
-                       "policy", "back dF [N]", "to-F dF [N]", "floor [N]", "excess [N]",
-                       "|v| [m/s]", "da [m/s^2]", "jerk [m/s3]", "dead [s]", "cycle [s]",
-                       "verdict");
+    out << fmt::format(
+        "{:<15} {:>11} {:>6} {:>11} {:>11} {:>11} {:>10} {:>11} {:>11} {:>9} {:>9}  {}\n", "policy",
+        "back dF [N]", "to-F #", "to-F dF [N]", "floor [N]", "excess [N]", "|v| [m/s]",
+        "da [m/s^2]", "jerk [m/s3]", "dead [s]", "cycle [s]", "verdict");
     bool all_ok = true;
     for (const PolicyRun& r : runs) {
       std::string verdict;
@@ -107,10 +109,13 @@ int RunCompare(const CompareFlags& flags, std::ostream& out, std::ostream& err) 
       const auto number = [](const std::optional<double>& x) {
         return x ? fmt::format("{:.4g}", *x) : std::string("n/a");
       };
+      const std::string index = r.switch_to_force_excess_index
+                                    ? fmt::format("{}", *r.switch_to_force_excess_index)
+                                    : std::string("n/a");
       out << fmt::format(
-          "{:<15} {:>11} {:>11} {:>11} {:>11} {:>10} {:>11} {:>11} {:>9.4f} {:>9.4f}  {}\n", r.name,
-          cell(r.switch_back, &SwitchPeaks::force_deviation),
-          cell(r.switch_to_force, &SwitchPeaks::force_deviation), number(r.switch_to_force_floor),
+          "{:<15} {:>11} {:>6} {:>11} {:>11} {:>11} {:>10} {:>11} {:>11} {:>9.4f} {:>9.4f}  {}\n",
+          r.name, cell(r.switch_back, &SwitchPeaks::force_deviation), index,
+          number(r.switch_to_force_excess_peak), number(r.switch_to_force_floor),
           number(r.switch_to_force_excess), cell(r.switch_back, &SwitchPeaks::velocity),
           cell(r.switch_back, &SwitchPeaks::acceleration_jump),
           cell(r.switch_back, &SwitchPeaks::jerk), r.dead_zone, r.cycle_time, verdict);
@@ -146,10 +151,15 @@ int RunCompare(const CompareFlags& flags, std::ostream& out, std::ostream& err) 
         p["peak_force_deviation_N"] = worst ? JsonNumber(*worst) : nullptr;
         p["switch_back"] = ToJson(r.switch_back);  // null when not completed
         p["switch_to_force"] = ToJson(r.switch_to_force);
-        // The switch to force that rises most above its hold-ripple floor (switch_floor.h).
+        // The switch to force that rises most above its hold-ripple floor (switch_floor.h): its
+        // index, its own peak, its floor and its excess.
         const auto json = [](const std::optional<double>& x) {
           return x ? JsonNumber(*x) : nlohmann::ordered_json(nullptr);
         };
+        p["to_force_switch"] = r.switch_to_force_excess_index
+                                   ? nlohmann::ordered_json(*r.switch_to_force_excess_index)
+                                   : nlohmann::ordered_json(nullptr);
+        p["to_force_switch_peak_N"] = json(r.switch_to_force_excess_peak);
         p["to_force_floor_N"] = json(r.switch_to_force_floor);
         p["to_force_excess_N"] = json(r.switch_to_force_excess);
         p["dead_zone_s"] = JsonNumber(r.dead_zone);
@@ -183,7 +193,8 @@ void AddCompareCommand(CLI::App& app, CommandList& commands) {
   compare
       ->add_option("--json", flags->json,
                    "Also write {\"policies\": [{\"policy\", \"peak_force_deviation_N\", "
-                   "\"switch_back\", \"switch_to_force\", \"to_force_floor_N\", "
+                   "\"switch_back\", \"switch_to_force\", \"to_force_switch\", "
+                   "\"to_force_switch_peak_N\", \"to_force_floor_N\", "
                    "\"to_force_excess_N\", \"dead_zone_s\", "
                    "\"cycle_time_s\", ...}, ...]} (null peaks for a run that failed)")
       ->option_text("PATH");

@@ -53,6 +53,10 @@ PolicyRun Run(const Scenario& base, const std::string& name, const SwitchingOpti
     if (const std::optional<ToForceExcess> x = WorstToForceExcess(r)) {
       run.switch_to_force_floor = x->floor;
       run.switch_to_force_excess = x->excess;
+      if (x->count > 0) {
+        run.switch_to_force_excess_index = x->index;
+        run.switch_to_force_excess_peak = x->peak;
+      }
     }
     run.all_feasible = feasible;
   }

@@ -271,8 +271,9 @@ TEST(CompareCommandTest, ARunThatLeavesTheStrokeHasNullPeaksAndNoVerdict) {
     EXPECT_EQ(p["status"], "left the physical domain") << p["policy"];
     EXPECT_EQ(p["within_F_tol"], false) << p["policy"];
     for (const char* key :
-         {"peak_force_deviation_N", "switch_back", "switch_to_force", "to_force_floor_N",
-          "to_force_excess_N", "all_dead_zones_feasible", "move_peak_jerk_m_s3"}) {
+         {"peak_force_deviation_N", "switch_back", "switch_to_force", "to_force_switch",
+          "to_force_switch_peak_N", "to_force_floor_N", "to_force_excess_N",
+          "all_dead_zones_feasible", "move_peak_jerk_m_s3"}) {
       EXPECT_TRUE(p[key].is_null()) << p["policy"] << " " << key;
     }
   }
@@ -292,7 +293,7 @@ TEST(CompareCommandTest, TheRigLogsBenchIsWithinFtolAboveTheHoldRippleFloor) {
             "include = \"rig_bench.toml\"\n[controller]\nsampled_force_law = true\n");
   const Outcome r = Bumpless(dir, "compare rig.toml --json cmp.json");
   ASSERT_EQ(r.status, 0) << r.err;
-  EXPECT_THAT(r.out, HasSubstr("floor [N]  excess [N]"));
+  EXPECT_THAT(r.out, HasSubstr("to-F # to-F dF [N]   floor [N]  excess [N]"));
   EXPECT_THAT(r.out, ::testing::ContainsRegex("\nanalytic +[^\n]*within F_tol\n"));
   const nlohmann::json j = nlohmann::json::parse(ReadText(dir / "cmp.json"));
   const nlohmann::json& analytic = j["policies"][4];
@@ -300,6 +301,12 @@ TEST(CompareCommandTest, TheRigLogsBenchIsWithinFtolAboveTheHoldRippleFloor) {
   const double F_tol = j["F_tol_N"].get<double>();
   EXPECT_GT(analytic["switch_to_force"]["peak_force_deviation_N"].get<double>(), F_tol);
   EXPECT_LE(analytic["to_force_excess_N"].get<double>(), F_tol);
+  // One switch's peak, floor and excess (the largest excess), beside the run's largest peak.
+  const double peak = analytic["to_force_switch_peak_N"].get<double>();
+  EXPECT_DOUBLE_EQ(peak - analytic["to_force_floor_N"].get<double>(),
+                   analytic["to_force_excess_N"].get<double>());
+  EXPECT_LE(peak, analytic["switch_to_force"]["peak_force_deviation_N"].get<double>());
+  EXPECT_TRUE(analytic["to_force_switch"].is_number_integer());
   EXPECT_LE(analytic["switch_back"]["peak_force_deviation_N"].get<double>(), F_tol);
   EXPECT_EQ(analytic["within_F_tol"], true);
   // Naive still fails, by its switch back.

@@ -400,8 +400,8 @@ TEST(PolicyComparisonTest, TheExcessIsTheRunsLargestPeakAboveItsFloor) {
   for (const PolicyRun& r : ComparePolicies(s)) {
     ASSERT_EQ(r.status, SimulationStatus::kCompleted) << r.name;
     ASSERT_TRUE(r.switch_to_force_excess && r.switch_to_force_floor && r.switch_back) << r.name;
-    double excess = -1e300, floor = 0.0;
-    int count = 0;
+    double excess = -1e300, floor = 0.0, peak = 0.0;
+    int count = 0, index = -1;
     for (const SwitchEvent& e : r.switches) {
       if (e.to != Mode::kForce) continue;
       ++count;
@@ -412,11 +412,18 @@ TEST(PolicyComparisonTest, TheExcessIsTheRunsLargestPeakAboveItsFloor) {
       if (e.peak_force_deviation - f > excess) {
         excess = e.peak_force_deviation - f;
         floor = f;
+        peak = e.peak_force_deviation;
+        index = e.index;
       }
     }
     ASSERT_EQ(count, 2) << r.name;
     EXPECT_DOUBLE_EQ(*r.switch_to_force_excess, excess) << r.name;
     EXPECT_DOUBLE_EQ(*r.switch_to_force_floor, floor) << r.name;
+    // The same switch's index and own peak (compare's "to-F #" and "to-F dF" columns).
+    ASSERT_TRUE(r.switch_to_force_excess_index && r.switch_to_force_excess_peak) << r.name;
+    EXPECT_EQ(*r.switch_to_force_excess_index, index) << r.name;
+    EXPECT_EQ(*r.switch_to_force_excess_peak, peak) << r.name;
+    EXPECT_LE(peak, r.switch_to_force->force_deviation) << r.name;
     EXPECT_LT(excess, r.switch_to_force->force_deviation) << r.name;
     const double worst = std::max(r.switch_back->force_deviation, excess);
     EXPECT_TRUE(r.residual_rests) << r.name << ": frictionless";

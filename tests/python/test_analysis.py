@@ -49,7 +49,10 @@ def test_compare_runs_every_policy_the_same_for_any_thread_count():
     # force law, the bumpless force start; issue 14) keeps the excess within F_tol while the raw
     # peak is above it.
     # The floor takes Kh at the load's position (switch_floor.h): no peak below its floor.
-    assert 0.0 < analytic.switch_to_force_floor <= analytic.switch_to_force.force_deviation
+    assert 0.0 < analytic.switch_to_force_floor <= analytic.switch_to_force_excess_peak
+    assert analytic.switch_to_force_excess_peak <= analytic.switch_to_force.force_deviation
+    assert analytic.switch_to_force_excess == (analytic.switch_to_force_excess_peak
+                                               - analytic.switch_to_force_floor)
     assert analytic.switch_to_force_excess <= (analytic.switch_to_force.force_deviation
                                                - analytic.switch_to_force_floor) + 1e-12
     assert analytic.switch_to_force.force_deviation > s.switching.F_tol

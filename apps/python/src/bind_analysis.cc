@@ -50,6 +50,11 @@ void BindCompare(py::module_& m) {
       .def_readonly("switch_to_force_excess", &PolicyRun::switch_to_force_excess,
                     "the largest S1 -> S2 peak - floor [N], judged against F_tol; None when not "
                     "completed")
+      .def_readonly("switch_to_force_excess_index", &PolicyRun::switch_to_force_excess_index,
+                    "SwitchEvent.index of that switch (the largest excess); None when not "
+                    "completed or without a switch to force")
+      .def_readonly("switch_to_force_excess_peak", &PolicyRun::switch_to_force_excess_peak,
+                    "that switch's own peak [N] (peak - floor = excess); None as above")
       .def_readonly("dead_zone", &PolicyRun::dead_zone, "total dead-zone time decided [s]")
       .def_readonly("cycle_time", &PolicyRun::cycle_time, "duration of the program as run [s]")
       .def_readonly("all_feasible", &PolicyRun::all_feasible,

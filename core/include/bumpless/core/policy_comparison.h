@@ -31,6 +31,11 @@ struct PolicyRun {
   /// switches [N]; nullopt when not completed.
   std::optional<double> switch_to_force_floor;
   std::optional<double> switch_to_force_excess;
+  /// That switch (the largest excess): its SwitchEvent::index and its own peak |F - F_expected|
+  /// [N], so that peak - floor = excess (switch_to_force holds the run's largest peak, which may
+  /// be another switch's); nullopt when not completed or without a switch to force.
+  std::optional<int> switch_to_force_excess_index;
+  std::optional<double> switch_to_force_excess_peak;
   double dead_zone = 0.0;            // total dead-zone time decided [s]
   double cycle_time = 0.0;           // duration of the whole program as run [s]
   std::optional<bool> all_feasible;  // every dead zone had a finite width
