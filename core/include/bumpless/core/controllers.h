@@ -117,8 +117,9 @@
 // so F(t_k + tau) = P(tau) + G(tau) c exactly (ZOH), P and G from the Taylor series of exp(A tau)
 // (kSampledLawTerms terms; |A Ts| ~ w_h Ts <= 2.1 on the default bench). The expected force over
 // the hold is the metrics' first-order extension F_d + dF_d tau (metrics.h), E(tau) = F(tau) -
-// F_d - dF_d tau. Within a hold F bulges from its chord by R ~ Kh a Ts^2 / 8 (the piston's
-// velocity changes linearly while the valve's flow is held), which no held command removes; the
+// F_d - dF_d tau. Within a hold F bulges from its chord by R (Kh a Ts^2 / 8 to leading order in
+// w_h Ts: the piston's velocity changes while the valve's flow is held, and the hydraulic mode
+// rings within the hold), which no held command removes; the
 // law centres it: with e_k = E(0) and R = E(Ts/2) - (e_k + E(Ts)) / 2, it chooses c so that
 //   E(Ts) + R / 2 = phi (e_k + R / 2),   phi = exp(-K_f Ts),
 // i.e. the centred error decays as the continuous law's e_F (exp(-K_f t) at the samples), and in
@@ -136,8 +137,10 @@
 // the Newton step alone left a persistent force error (40 to 100 N at a creeping load with 56 N
 // of stiction, M = 3 kg, k = 4e4 N/m: friction.h point 5). Without friction in the
 // model the linear prediction is used alone. The floor that remains (friction_sweep_test): half
-// the bulge, R / 2 ~ Kh |a| Ts^2 / 16 (the sweep's position-to-force peaks are 0.89 to 1.12 times
-// it, |a| the switch window's peak), so a held command cannot track a sine that accelerates the
+// the bulge, R / 2 = M |a| tan^2(w_h Ts / 4), w_h^2 = Kh / M (derived in switch_floor.h; its
+// limit for w_h Ts -> 0, Kh |a| Ts^2 / 16, is 12 % low at w_h Ts = 1.64 rad; the metrics record
+// it at the load's position, SwitchEvent::hold_ripple_floor, and the sweep's position-to-force
+// peaks are 0.991 to 1.07 times it), so a held command cannot track a sine that accelerates the
 // load at |a| better than that between samples: 3.3 N on the default program at k = 1e3 N/m, whose
 // 2 Hz phase drives the load near its 2.07 Hz resonance at up to 3.7 m/s^2. The static
 // valve only (with spool dynamics the laws above apply).
