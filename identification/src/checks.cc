@@ -1,5 +1,6 @@
 #include "checks.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include <boost/math/distributions/chi_squared.hpp>
@@ -58,7 +59,7 @@ void CompareWindows(WindowCheck* check, IdentificationResult* result) {
   check->q_limit.assign(n, 0.0);
   check->compared.assign(n, 0);
   check->consistent = true;
-  std::vector<std::string> failed_windows, disagree, unchecked, skipped;
+  std::vector<std::string> failed_windows, disagree, unchecked, skipped, outside;
   for (std::size_t w = 0; w < K; ++w) {
     const WindowEstimate& e = check->estimates[w];
     // A window whose estimate ends at a bound, or that does not resolve every parameter, still
@@ -73,6 +74,12 @@ void CompareWindows(WindowCheck* check, IdentificationResult* result) {
   for (std::size_t j = 0; j < n; ++j) {
     double sw = 0.0, swx = 0.0;
     std::vector<std::size_t> used, not_resolved;
+    // The parameter's bounds, when the result has them (a closed-form estimate, the instrumental
+    // variables', is not held inside them).
+    const ParameterEstimate* whole = nullptr;
+    for (const ParameterEstimate& p : result->parameters) {
+      if (p.name == check->names[j]) whole = &p;
+    }
     for (std::size_t w = 0; w < K; ++w) {
       const WindowEstimate& e = check->estimates[w];
       if (e.status == IdentificationStatus::kFailed ||
@@ -83,6 +90,21 @@ void CompareWindows(WindowCheck* check, IdentificationResult* result) {
       if (!(s > 0.0) || !std::isfinite(s) || !std::isfinite(e.value[j])) {
         not_resolved.push_back(w + 1);
         continue;
+      }
+      // A window whose estimate lies outside the parameter's bounds has not identified it: its
+      // interval is wide enough to agree with anything, so comparing it would let the check say
+      // "agree" on no evidence. It makes the check inconclusive (not consistent).
+      if (whole != nullptr && whole->bounds.upper > whole->bounds.lower) {
+        const Bounds& b = whole->bounds;
+        const double tol = 1e-9 * std::max({std::abs(b.lower), std::abs(b.upper), 1.0});
+        if (e.value[j] < b.lower - tol || e.value[j] > b.upper + tol) {
+          check->consistent = false;
+          outside.push_back(fmt::format(
+              "window {} ({:.4g}-{:.4g} s) puts {} at {:.4g}, outside "
+              "its bounds [{:.4g}, {:.4g}]",
+              w + 1, e.t_begin, e.t_end, check->names[j], e.value[j], b.lower, b.upper));
+          continue;
+        }
       }
       used.push_back(w);
       sw += 1.0 / (s * s);
@@ -148,6 +170,7 @@ void CompareWindows(WindowCheck* check, IdentificationResult* result) {
   } else {
     if (!disagree.empty()) parts.push_back("the windows disagree on " + Join(disagree));
     if (!failed_windows.empty()) parts.push_back(Join(failed_windows, "; "));
+    if (!outside.empty()) parts.push_back("inconclusive: " + Join(outside, "; "));
   }
   if (!skipped.empty()) parts.push_back("not resolved (not compared): " + Join(skipped));
   if (!unchecked.empty() && unchecked.size() < n) {

@@ -19,6 +19,7 @@ namespace bumpless::identification {
 namespace {
 
 using ::testing::HasSubstr;
+using ::testing::Not;
 using ::testing::StartsWith;
 
 // Scores of T blocks, n = 2 components, AR(1) with coefficient rho, unit innovations.
@@ -186,6 +187,21 @@ TEST(WindowCheckTest, AWindowThatDoesNotResolveAParameterIsNotCompared) {
   EXPECT_FALSE(c.consistent);
   EXPECT_FALSE(r.Parameter("k").windows_agree);
   EXPECT_THAT(c.message, StartsWith("the windows disagree on k (Q = "));
+  // A window that puts k outside its bounds has not identified it, however wide its interval
+  // (rig.csv, --iv-reference --zoh, window 4: k -9211 +- 56682): inconclusive, not "agree".
+  r.parameters[0].bounds = {0.0, 1e6};
+  c.estimates[1] = window(-9211.0, 56682.0, 141.0, 2.0, IdentificationStatus::kNotIdentifiable);
+  internal::CompareWindows(&c, &r);
+  EXPECT_FALSE(c.consistent) << c.message;
+  EXPECT_EQ(c.compared, (std::vector<int>{2, 3}));
+  EXPECT_THAT(c.message, HasSubstr("inconclusive: window 2 (0-0 s) puts k at -9211, outside its "
+                                   "bounds [0, 1e+06]"));
+  EXPECT_THAT(c.message, Not(HasSubstr("agree")));
+  // Inside the bounds the same wide interval is compared (and agrees).
+  c.estimates[1] = window(9211.0, 56682.0, 141.0, 2.0, IdentificationStatus::kNotIdentifiable);
+  internal::CompareWindows(&c, &r);
+  EXPECT_TRUE(c.consistent) << c.message;
+  EXPECT_EQ(c.compared, (std::vector<int>{3, 3}));
   // Windows that agree with each other but not with the whole record's robust interval (MTS
   // 0A, b: 3105 +- 206 N s/m over the record, 3546 +- 600 and 4135 +- 43 in its halves).
   {

@@ -397,7 +397,10 @@ struct WindowEstimate {
 /// parameters, so that a stationary record that the model fits fails the check with about 5 %
 /// probability). For K_j = 2 this is |x_1 - x_2| <= z sqrt(s_1^2 + s_2^2). A parameter that
 /// fewer than 2 windows resolve is not checked (said in the message). A window whose solver
-/// failed or did not converge fails the check. And the whole record's estimate x (robust error
+/// failed or did not converge fails the check. A window whose estimate lies outside the
+/// parameter's bounds (a closed-form estimate, the instrumental variables', is not held in them)
+/// has not identified it: its interval is so wide that it agrees with anything, so it is not
+/// compared and the check is inconclusive (not consistent), naming the window. And the whole record's estimate x (robust error
 /// s) must agree with the windows' pooled xbar: |x - xbar| <= z sqrt(s^2 + 1 / sum_w s_w^-2),
 /// z the normal quantile at 1 - 0.025 / n_free (a model that misses dynamics can fit the whole
 /// record with a value that no window supports: MTS 0A, b).
@@ -408,7 +411,7 @@ struct WindowCheck {
   std::vector<double> q;           // Q_j [-] (0 when not checked)
   std::vector<double> q_limit;     // the chi^2_{K_j-1} quantile [-] (0 when not checked)
   std::vector<int> compared;       // K_j: the windows that resolve parameter j [-]
-  bool consistent = true;          // every window usable and every Q_j <= q_limit_j
+  bool consistent = true;          // every window usable, inside the bounds, every Q_j <= limit
   std::string message;             // e.g. "windows disagree on k (Q = 41.2 > 9.2), b"
 };
 
