@@ -310,13 +310,8 @@ IdentificationResult InstrumentalEstimate(const Log& log, const EquationErrorOpt
   } else {
     cov.detail = fmt::format("rank {} of {}", rank, n);
   }
-  ceres::Solver::Summary summary;
-  summary.termination_type = theta_v.allFinite() ? ceres::CONVERGENCE : ceres::FAILURE;
-  summary.message = "instrumental variables (closed form)";
-  summary.iterations.resize(1);
-  summary.initial_cost = summary.final_cost = cost;
-  summary.num_residuals_reduced = static_cast<int>(rows);
-  summary.num_effective_parameters_reduced = static_cast<int>(n);
+  const ceres::Solver::Summary summary = internal::ClosedFormSummary(
+      theta_v.allFinite(), "instrumental variables (closed form)", cost, rows, n);
 
   IdentificationResult result;
   internal::FillEstimates(set, theta, summary, cov, N,

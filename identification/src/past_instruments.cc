@@ -172,13 +172,8 @@ IdentificationResult PastInstrumentEstimate(const Log& log, const EquationErrorO
   } else {
     cov.detail = fmt::format("rank {} of {}", rank, n);
   }
-  ceres::Solver::Summary summary;
-  summary.termination_type = theta_v.allFinite() ? ceres::CONVERGENCE : ceres::FAILURE;
-  summary.message = "instrumental variables, past samples (closed form)";
-  summary.iterations.resize(1);
-  summary.initial_cost = summary.final_cost = 0.5 * ss;
-  summary.num_residuals_reduced = static_cast<int>(N);
-  summary.num_effective_parameters_reduced = static_cast<int>(n);
+  const ceres::Solver::Summary summary = ClosedFormSummary(
+      theta_v.allFinite(), "instrumental variables, past samples (closed form)", 0.5 * ss, N, n);
 
   IdentificationResult result;
   FillEstimates(set, theta, summary, cov, N, options.scale_covariance_by_residual_variance,

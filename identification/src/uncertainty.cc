@@ -499,6 +499,18 @@ IdentificationStatus StatusOf(const ceres::Solver::Summary& summary, const Covar
   }
 }
 
+ceres::Solver::Summary ClosedFormSummary(bool finite, const char* message, double cost,
+                                         std::size_t residuals, std::size_t parameters) {
+  ceres::Solver::Summary summary;
+  summary.termination_type = finite ? ceres::CONVERGENCE : ceres::FAILURE;
+  summary.message = message;
+  summary.iterations.resize(1);
+  summary.initial_cost = summary.final_cost = cost;
+  summary.num_residuals_reduced = static_cast<int>(residuals);
+  summary.num_effective_parameters_reduced = static_cast<int>(parameters);
+  return summary;
+}
+
 void FillEstimates(const ParameterSet& set, const std::vector<double>& theta_scaled,
                    const ceres::Solver::Summary& summary, const CovarianceOutcome& cov,
                    std::size_t residuals, bool scale_by_residual_variance,

@@ -77,6 +77,11 @@ std::vector<int> NullSpaceParameters(const Eigen::MatrixXd& information, int* ra
 /// Maps a Ceres summary to a status; `cov` decides kNotIdentifiable.
 IdentificationStatus StatusOf(const ceres::Solver::Summary& summary, const CovarianceOutcome& cov);
 
+/// The summary FillEstimates reads for a closed-form (one-step) estimate: converged when the
+/// estimate is finite, one iteration, cost [N^2 or the residual's unit squared].
+ceres::Solver::Summary ClosedFormSummary(bool finite, const char* message, double cost,
+                                         std::size_t residuals, std::size_t parameters);
+
 /// Fills parameters, plant, not_identifiable, CI, status and message.
 void FillEstimates(const ParameterSet& set, const std::vector<double>& theta_scaled,
                    const ceres::Solver::Summary& summary, const CovarianceOutcome& cov,

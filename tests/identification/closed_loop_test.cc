@@ -39,6 +39,22 @@ struct Truth {
 };
 constexpr Truth kTruth[] = {{"M", 5.9}, {"b", 140.0}, {"k", 2500.0}, {"F_offset", 0.0}};
 
+// One parameter's estimates over seeds: their mean, their spread (sample standard deviation) and
+// the root-mean-square of their robust standard errors, in the parameter's unit.
+struct SeedSpread {
+  double sum = 0.0, sum2 = 0.0, se2 = 0.0;
+  double n = 0.0;
+  void Add(const ParameterEstimate& p) {
+    sum += p.value;
+    sum2 += p.value * p.value;
+    se2 += p.robust_std_error * p.robust_std_error;
+    n += 1.0;
+  }
+  double mean() const { return sum / n; }
+  double spread() const { return std::sqrt((sum2 - n * mean() * mean()) / (n - 1.0)); }
+  double se() const { return std::sqrt(se2 / n); }
+};
+
 TEST(ClosedLoopTest, EquationErrorPrintsNoRobustIntervalThatExcludesTheTruthOnA120sNoisyLoop) {
   Scenario s = testing::CommissioningScenario(7);
   s.plant.F_C = s.plant.F_S = 0.0;  // data/logs/rig.toml: no dry friction
@@ -142,20 +158,15 @@ TEST(ClosedLoopTest, TheZohReferenceIVIsUnbiasedOverNoiseSeedsOfTheFedBackLoop) 
   ASSERT_EQ(r0.status, IdentificationStatus::kConverged) << r0.BriefReport();
   const double M0 = r0.Parameter("M").value;
   constexpr int kSeeds = 10;
-  double sum = 0.0, sum2 = 0.0, se2 = 0.0;
+  SeedSpread spread_of_M;
   for (int k = 0; k < kSeeds; ++k) {
     const SimulationResult sim = loop(100 + static_cast<std::uint64_t>(k), true);
     ASSERT_TRUE(sim.ok()) << sim.message;
     const IdentificationResult r = estimate(sim);
     ASSERT_EQ(r.status, IdentificationStatus::kConverged) << r.BriefReport();
-    const ParameterEstimate& M = r.Parameter("M");
-    sum += M.value;
-    sum2 += M.value * M.value;
-    se2 += M.robust_std_error * M.robust_std_error;
+    spread_of_M.Add(r.Parameter("M"));
   }
-  const double mean = sum / kSeeds;
-  const double spread = std::sqrt((sum2 - kSeeds * mean * mean) / (kSeeds - 1));
-  const double se = std::sqrt(se2 / kSeeds);
+  const double mean = spread_of_M.mean(), spread = spread_of_M.spread(), se = spread_of_M.se();
   std::printf(
       "reference IV, zoh: noise free M %.4f kg; %d seeds fed back: mean %.4f kg, spread %.4f, "
       "mean robust standard error %.4f\n",
@@ -371,7 +382,7 @@ TEST(ClosedLoopTest, PastSampleInstrumentsOverSeeds) {
     }
   }
   const std::vector<std::uint64_t> seeds = {7, 100, 101, 102, 103, 104, 105};
-  double sum = 0.0, sum2 = 0.0, se2 = 0.0;
+  SeedSpread spread_of_M;
   int covered = 0;
   for (const std::uint64_t seed : seeds) {
     const SimulationResult sim = loop(seed);
@@ -399,14 +410,9 @@ TEST(ClosedLoopTest, PastSampleInstrumentsOverSeeds) {
               Mr.robust_ci_upper - Mr.robust_ci_lower)
         << seed;
     covered += M.robust_ci_lower <= 5.9 && 5.9 <= M.robust_ci_upper ? 1 : 0;
-    sum += M.value;
-    sum2 += M.value * M.value;
-    se2 += M.robust_std_error * M.robust_std_error;
+    spread_of_M.Add(M);
   }
-  const auto n = static_cast<double>(seeds.size());
-  const double mean = sum / n;
-  const double spread = std::sqrt((sum2 - n * mean * mean) / (n - 1.0));
-  const double se = std::sqrt(se2 / n);
+  const double mean = spread_of_M.mean(), spread = spread_of_M.spread(), se = spread_of_M.se();
   std::printf(
       "past samples over %zu seeds: mean M %.4f kg (%+.2f %%), spread %.4f (%.2f %%), mean "
       "robust se %.4f (%.2f %%), robust interval holds 5.9 on %d\n",
