@@ -43,5 +43,8 @@ bumpless_add_test(closed_loop_test
   SOURCES closed_loop_test.cc
   LIBRARIES bumpless::identification
   LABELS slow)
-# The force side of --zoh (sampled_force.h, private) for the diagnosis of least squares.
-target_include_directories(closed_loop_test PRIVATE ${PROJECT_SOURCE_DIR}/identification/src)
+# The force side of --zoh (sampled_force.h, private) for the diagnosis of least squares. A slow
+# test is not a target of every preset (sanitize leaves them out).
+if(TARGET closed_loop_test)
+  target_include_directories(closed_loop_test PRIVATE ${PROJECT_SOURCE_DIR}/identification/src)
+endif()
