@@ -292,11 +292,7 @@ IdentificationResult InstrumentalEstimate(const Log& log, const EquationErrorOpt
   int rank = 0;
   cov.not_identifiable = internal::NullSpaceParameters(info, &rank);
   if (cov.not_identifiable.empty() && rank == n && theta_v.allFinite()) {
-    const Eigen::VectorXd d = info.diagonal().cwiseSqrt().cwiseInverse();
-    const Eigen::MatrixXd Rn = d.asDiagonal() * info * d.asDiagonal();
-    const Eigen::LDLT<Eigen::MatrixXd> ldlt(Rn);
-    cov.covariance = d.asDiagonal() * ldlt.solve(Eigen::MatrixXd::Identity(n, n)) * d.asDiagonal();
-    cov.ok = ldlt.info() == Eigen::Success && cov.covariance.allFinite();
+    cov.ok = internal::InverseOfInformation(info, &cov.covariance);
     if (cov.ok && robust && blocks > n + 1) {
       // scores = g R11^-1 R12, R11^-1 = diag(zn) R11s^-1.
       const Eigen::MatrixXd gs = g * zn.asDiagonal();

@@ -156,11 +156,7 @@ IdentificationResult PastInstrumentEstimate(const Log& log, const EquationErrorO
   }
   cov.not_identifiable = NullSpaceParameters(info, &rank);
   if (cov.not_identifiable.empty() && rank == n && theta_v.allFinite()) {
-    const Eigen::VectorXd d = info.diagonal().cwiseSqrt().cwiseInverse();
-    const Eigen::MatrixXd R = d.asDiagonal() * info * d.asDiagonal();
-    const Eigen::LDLT<Eigen::MatrixXd> ldlt(R);
-    cov.covariance = d.asDiagonal() * ldlt.solve(Eigen::MatrixXd::Identity(n, n)) * d.asDiagonal();
-    cov.ok = ldlt.info() == Eigen::Success && cov.covariance.allFinite();
+    cov.ok = InverseOfInformation(info, &cov.covariance);
     if (cov.ok && options.uncertainty.robust && blocks > n + 1) {
       // A^-1 B A^-T as HacCovariance's I^-1 B I^-1 with I = 1 and the scores times A^-T.
       const Eigen::MatrixXd Ainv = qr.inverse();

@@ -413,6 +413,15 @@ std::vector<int> NullSpaceParameters(const Eigen::MatrixXd& information, int* ra
   return out;
 }
 
+bool InverseOfInformation(const Eigen::MatrixXd& info, Eigen::MatrixXd* covariance) {
+  const Eigen::VectorXd d = info.diagonal().cwiseSqrt().cwiseInverse();
+  const Eigen::MatrixXd R = d.asDiagonal() * info * d.asDiagonal();
+  const Eigen::LDLT<Eigen::MatrixXd> ldlt(R);
+  *covariance = d.asDiagonal() * ldlt.solve(Eigen::MatrixXd::Identity(info.rows(), info.cols())) *
+                d.asDiagonal();
+  return ldlt.info() == Eigen::Success && covariance->allFinite();
+}
+
 CovarianceOutcome CovarianceFromInformation(const Eigen::MatrixXd& info,
                                             const Eigen::MatrixXd& scores, int bandwidth,
                                             const std::vector<int>* record) {
@@ -424,16 +433,10 @@ CovarianceOutcome CovarianceFromInformation(const Eigen::MatrixXd& info,
     out.detail = fmt::format("rank {} of {}", rank, n);
     return out;
   }
-  // C = I^-1 = D (D I D)^-1 D with D = diag(I)^-1/2: the scaled matrix has unit diagonal and
-  // passed the eigenvalue test above (smallest > 1e-10 largest), so LDLT is accurate.
-  const Eigen::VectorXd d = info.diagonal().cwiseSqrt().cwiseInverse();
-  const Eigen::MatrixXd R = d.asDiagonal() * info * d.asDiagonal();
-  const Eigen::LDLT<Eigen::MatrixXd> ldlt(R);
-  const Eigen::MatrixXd R_inv = ldlt.solve(
-      Eigen::MatrixXd::Identity(static_cast<Eigen::Index>(n), static_cast<Eigen::Index>(n)));
-  out.covariance = d.asDiagonal() * R_inv * d.asDiagonal();
+  // It passed the eigenvalue test above (smallest > 1e-10 largest).
+  out.ok = InverseOfInformation(info, &out.covariance);
   out.covariance = 0.5 * (out.covariance + out.covariance.transpose()).eval();
-  out.ok = ldlt.info() == Eigen::Success && out.covariance.allFinite();
+  out.ok = out.ok && out.covariance.allFinite();
   if (out.ok && scores.rows() > n + 1) {
     out.robust = HacCovariance(info, scores, bandwidth, &out.bandwidth, record);
     if (!out.robust.allFinite()) out.robust.resize(0, 0);

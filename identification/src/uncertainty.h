@@ -44,6 +44,11 @@ CovarianceOutcome ComputeCovariance(ceres::Problem& problem, double* theta, int 
                                     ceres::CovarianceAlgorithmType algorithm, int num_threads,
                                     const RobustRequest* robust = nullptr);
 
+/// C = I^-1 for an information matrix I that passed NullSpaceParameters' rank test, as
+/// D (D I D)^-1 D with D = diag(I)^-1/2 (the scaled matrix has unit diagonal, so LDLT is
+/// accurate). False when the factorisation fails or C is not finite.
+bool InverseOfInformation(const Eigen::MatrixXd& info, Eigen::MatrixXd* covariance);
+
 /// The diagnosis and the kSchurComplement covariance (and, with scores of more than n + 1 rows,
 /// the HAC interval of `bandwidth`, 0: automatic) from the marginal information `info` and the
 /// block scores (ComputeCovariance's, from matrices computed elsewhere: the shooting solver's).
