@@ -130,10 +130,10 @@ void RequireEquationErrorLog(const Log& log, const EquationErrorOptions& options
                    ": the zero-order-hold force average (zoh_force) needs the "
                    "channels u, p1 and p2 and a static valve");
   }
-  const std::size_t past = options.past_instruments > 0
-                               ? internal::PastInstrumentGap(options) +
-                                     static_cast<std::size_t>(options.past_instruments)
-                               : 0;
+  const std::size_t past =
+      options.past_instruments > 0
+          ? PastInstrumentLag(options) + static_cast<std::size_t>(options.past_instruments)
+          : 0;
   const std::size_t span =
       (zoh ? 4 * m + 5 : 2 * m + 3) + static_cast<std::size_t>(options.instrument_lag) + past;
   RequireSamples(log, span + options.min_samples_per_parameter * options.free.size(),
@@ -144,18 +144,8 @@ void RequireEquationErrorLog(const Log& log, const EquationErrorOptions& options
 
 namespace {
 
-// The rows of the estimate in one continuous record (log.h, "Discontinuities"): [first, last),
-// every filter stencil of a row (and its instrument's, `lag` samples before) inside the record.
-struct RowRange {
-  std::size_t first = 0, last = 0;
-  int record = 0;  // index into the log's records
-};
-
-std::size_t CountRows(const std::vector<RowRange>& ranges) {
-  std::size_t n = 0;
-  for (const RowRange& r : ranges) n += r.last - r.first;
-  return n;
-}
+using internal::CountRows;
+using internal::RowRange;
 
 // Instrumental variables with the reference as instrument (estimation.h, "Instrumental
 // variables"). The model is linear in the free parameters (v_s fixed), so the weighted residual
@@ -375,8 +365,14 @@ IdentificationResult Solve(const Log& log, const EquationErrorOptions& options) 
   std::vector<RowRange> ranges;
   {
     const std::size_t before = first, after = log.size() - last;
+    // The instruments' reach before a row: the lagged regressors' L, or the past samples'
+    // L + K - 1 raw samples where it reaches beyond the filter stencil.
+    const std::size_t past_reach =
+        options.past_instruments > 0 ? internal::PastInstrumentReach(options) : 0;
     const std::size_t lag =
-        options.reference.empty() ? static_cast<std::size_t>(options.instrument_lag) : 0;
+        options.past_instruments > 0 ? (past_reach > before ? past_reach - before : 0)
+        : options.reference.empty()  ? static_cast<std::size_t>(options.instrument_lag)
+                                     : 0;
     for (std::size_t k = 0; k < records.size(); ++k) {
       LogRecord& rec = records[k];
       const std::size_t a = rec.first + before;
@@ -523,16 +519,16 @@ IdentificationResult Solve(const Log& log, const EquationErrorOptions& options) 
   }
 
   if (options.past_instruments > 0) {
-    // The instruments reach K + gap samples back across the whole log: one record only.
-    if (records.size() > 1) {
-      throw LogError(fmt::format(
-          "{}: {} continuous records ({} joints): the past-sample instruments take a log of one "
-          "continuous record (their lags would reach across a joint)",
-          log.source, records.size(), records.size() - 1));
+    // Each record's rows start where the instruments' samples lie inside it (Solve kept only
+    // records longer than that).
+    const std::size_t before = first, reach = internal::PastInstrumentReach(options);
+    if (reach > before) {
+      for (RowRange& r : ranges) r.first += reach - before;
     }
     IdentificationResult result =
-        internal::PastInstrumentEstimate(log, options, y, force, first, last, start);
+        internal::PastInstrumentEstimate(log, options, y, force, ranges, start);
     result.records = std::move(records);
+    result.records_split = true;
     return result;
   }
   if (!options.reference.empty() || options.instrument_lag > 0) {

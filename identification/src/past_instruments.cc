@@ -18,32 +18,25 @@ namespace bumpless::identification::internal {
 
 namespace {
 
-constexpr std::size_t kBlock = 2048;  // samples per cross-fitting block [-]
+constexpr std::size_t kBlock = 2048;  // rows per cross-fitting block, about [-]
 constexpr int kFolds = 5;             // cross-fitting folds [-]
-
-int FoldOf(std::size_t i) {
-  return static_cast<int>((i / kBlock) % kFolds);
-}
 
 }  // namespace
 
-std::size_t PastInstrumentGap(const EquationErrorOptions& options) {
-  const auto m = static_cast<std::size_t>(options.differentiator.half_window);
-  return options.zoh_force ? 2 * m + 3 : m + 2;
+std::size_t CountRows(const std::vector<RowRange>& ranges) {
+  std::size_t n = 0;
+  for (const RowRange& r : ranges) n += r.last - r.first;
+  return n;
 }
 
-IdentificationResult PastInstrumentEstimate(const Log& log, const EquationErrorOptions& options,
-                                            const Derivatives& y, const std::vector<double>& force,
-                                            std::size_t first, std::size_t last,
-                                            std::chrono::steady_clock::time_point start) {
-  const ParameterSet set(options.initial, options.free, EquationErrorParameters(), options.bounds,
-                         options.static_equals_coulomb, "EquationErrorOptions");
-  const auto n = static_cast<Eigen::Index>(set.size());
-  const double w = 1.0 / options.sigma_F;
-  const auto K = static_cast<std::size_t>(options.past_instruments);
-  const std::size_t gap = PastInstrumentGap(options);
+std::size_t PastInstrumentReach(const EquationErrorOptions& options) {
+  return PastInstrumentLag(options) + static_cast<std::size_t>(options.past_instruments) - 1;
+}
 
-  // The instrument channels, centred and scaled by their standard deviation over the log.
+namespace {
+
+// The instrument channels of `log`: y, u (when logged), p1 and p2, or F.
+std::vector<const std::vector<double>*> InstrumentChannels(const Log& log) {
   std::vector<const std::vector<double>*> channels = {&log.y};
   if (log.u.size() == log.size()) channels.push_back(&log.u);
   if (log.has_pressures()) {
@@ -52,6 +45,63 @@ IdentificationResult PastInstrumentEstimate(const Log& log, const EquationErrorO
   } else {
     channels.push_back(&log.F);
   }
+  return channels;
+}
+
+// The cross-fitting folds of the rows of one range: its rows cut into 5 q blocks of near-equal
+// length, q = max(1, round(rows / (5 kBlock))), block k in fold k mod 5; so every fold holds a
+// fifth of every record, and a record's folds do not depend on where it lies in the log.
+class Folds {
+ public:
+  explicit Folds(const RowRange& r)
+      : first_(r.first), rows_(r.last - r.first), blocks_(kFolds * Quotient(rows_)) {}
+  int Of(std::size_t i) const {
+    return static_cast<int>(((i - first_) * blocks_ / rows_) % kFolds);
+  }
+
+ private:
+  static std::size_t Quotient(std::size_t rows) {
+    const std::size_t per = kFolds * kBlock;
+    return std::max<std::size_t>(1, (rows + per / 2) / per);
+  }
+  std::size_t first_, rows_, blocks_;
+};
+
+}  // namespace
+
+}  // namespace bumpless::identification::internal
+
+namespace bumpless::identification {
+
+std::size_t PastInstrumentLag(const EquationErrorOptions& options) {
+  const auto m = static_cast<std::size_t>(options.differentiator.half_window);
+  return options.zoh_force ? 2 * m + 3 : m + 2;
+}
+
+std::string PastInstrumentChannels(const Log& log) {
+  std::string out = "y";
+  if (log.u.size() == log.size()) out += ", u";
+  out += log.has_pressures() ? ", p1, p2" : ", F";
+  return out;
+}
+
+}  // namespace bumpless::identification
+
+namespace bumpless::identification::internal {
+
+IdentificationResult PastInstrumentEstimate(const Log& log, const EquationErrorOptions& options,
+                                            const Derivatives& y, const std::vector<double>& force,
+                                            const std::vector<RowRange>& ranges,
+                                            std::chrono::steady_clock::time_point start) {
+  const ParameterSet set(options.initial, options.free, EquationErrorParameters(), options.bounds,
+                         options.static_equals_coulomb, "EquationErrorOptions");
+  const auto n = static_cast<Eigen::Index>(set.size());
+  const double w = 1.0 / options.sigma_F;
+  const auto K = static_cast<std::size_t>(options.past_instruments);
+  const std::size_t gap = PastInstrumentLag(options);
+
+  // The instrument channels, centred and scaled by their standard deviation over the log.
+  const std::vector<const std::vector<double>*> channels = InstrumentChannels(log);
   std::vector<double> mean(channels.size(), 0.0), scale(channels.size(), 1.0);
   for (std::size_t c = 0; c < channels.size(); ++c) {
     const std::vector<double>& x = *channels[c];
@@ -63,10 +113,10 @@ IdentificationResult PastInstrumentEstimate(const Log& log, const EquationErrorO
     scale[c] = sd > 0.0 ? 1.0 / sd : 1.0;
   }
   const auto nz = static_cast<Eigen::Index>(1 + channels.size() * K);
-  first = std::max(first, gap + K);
-  if (last <= first + static_cast<std::size_t>(nz) + static_cast<std::size_t>(n)) {
+  const std::size_t N = CountRows(ranges);
+  if (N <= static_cast<std::size_t>(nz + n)) {
     throw LogError(
-        fmt::format("{}: too few samples for {} past-sample instruments", log.source, nz));
+        fmt::format("{}: {} rows, too few for {} past-sample instruments", log.source, N, nz));
   }
   Eigen::VectorXd z(nz);
   auto instruments = [&](std::size_t i) {
@@ -98,12 +148,15 @@ IdentificationResult PastInstrumentEstimate(const Log& log, const EquationErrorO
   // Pass 1: per fold, Z^T Z and Z^T [J rhs].
   std::vector<Eigen::MatrixXd> zz(kFolds, Eigen::MatrixXd::Zero(nz, nz));
   std::vector<Eigen::MatrixXd> zx(kFolds, Eigen::MatrixXd::Zero(nz, n + 1));
-  for (std::size_t i = first; i < last; ++i) {
-    instruments(i);
-    regressors(i);
-    const int f = FoldOf(i);
-    zz[static_cast<std::size_t>(f)].selfadjointView<Eigen::Lower>().rankUpdate(z);
-    zx[static_cast<std::size_t>(f)].noalias() += z * row.transpose();
+  for (const RowRange& range : ranges) {
+    const Folds folds(range);
+    for (std::size_t i = range.first; i < range.last; ++i) {
+      instruments(i);
+      regressors(i);
+      const auto f = static_cast<std::size_t>(folds.Of(i));
+      zz[f].selfadjointView<Eigen::Lower>().rankUpdate(z);
+      zx[f].noalias() += z * row.transpose();
+    }
   }
   Eigen::MatrixXd zz_all = Eigen::MatrixXd::Zero(nz, nz), zx_all = Eigen::MatrixXd::Zero(nz, n + 1);
   for (int f = 0; f < kFolds; ++f) {
@@ -128,22 +181,33 @@ IdentificationResult PastInstrumentEstimate(const Log& log, const EquationErrorO
   const Eigen::VectorXd theta_v = qr.solve(b);
   std::vector<double> theta(theta_v.data(), theta_v.data() + n);
 
-  // Pass 2: residuals, the scores over filter windows.
-  const std::size_t N = last - first;
+  // Pass 2: residuals, the scores over filter windows (blocks within a record).
   const std::size_t block = 2 * static_cast<std::size_t>(options.differentiator.half_window) + 1;
-  const auto blocks = static_cast<Eigen::Index>((N + block - 1) / block);
+  Eigen::Index blocks = 0;
+  for (const RowRange& range : ranges) {
+    blocks += static_cast<Eigen::Index>((range.last - range.first + block - 1) / block);
+  }
   Eigen::MatrixXd scores = Eigen::MatrixXd::Zero(blocks, n);
+  std::vector<int> block_record;
+  block_record.reserve(static_cast<std::size_t>(blocks));
   double ss = 0.0;
-  std::vector<double> predicted, measured;
-  predicted.reserve(N);
-  measured.reserve(N);
-  for (std::size_t i = first; i < last; ++i) {
-    instruments(i);
-    regressors(i);
-    const double res = row.head(n).dot(theta_v) - row[n];
-    ss += res * res;
-    const Eigen::VectorXd zh = pi[static_cast<std::size_t>(FoldOf(i))].transpose() * z;
-    scores.row(static_cast<Eigen::Index>((i - first) / block)) += zh.transpose() * res;
+  {
+    Eigen::Index b0 = 0;
+    for (const RowRange& range : ranges) {
+      const Folds folds(range);
+      for (std::size_t i = range.first; i < range.last; ++i) {
+        instruments(i);
+        regressors(i);
+        const double res = row.head(n).dot(theta_v) - row[n];
+        ss += res * res;
+        const Eigen::VectorXd zh = pi[static_cast<std::size_t>(folds.Of(i))].transpose() * z;
+        scores.row(b0 + static_cast<Eigen::Index>((i - range.first) / block)) +=
+            zh.transpose() * res;
+      }
+      const auto nb = static_cast<Eigen::Index>((range.last - range.first + block - 1) / block);
+      block_record.insert(block_record.end(), static_cast<std::size_t>(nb), range.record);
+      b0 += nb;
+    }
   }
 
   CovarianceOutcome cov;
@@ -162,7 +226,7 @@ IdentificationResult PastInstrumentEstimate(const Log& log, const EquationErrorO
       const Eigen::MatrixXd Ainv = qr.inverse();
       const Eigen::MatrixXd transformed = scores * Ainv.transpose();
       cov.robust = HacCovariance(Eigen::MatrixXd::Identity(n, n), transformed,
-                                 options.uncertainty.hac_bandwidth, &cov.bandwidth);
+                                 options.uncertainty.hac_bandwidth, &cov.bandwidth, &block_record);
       if (!cov.robust.allFinite()) cov.robust.resize(0, 0);
     }
   } else {
@@ -175,9 +239,14 @@ IdentificationResult PastInstrumentEstimate(const Log& log, const EquationErrorO
   FillEstimates(set, theta, summary, cov, N, options.scale_covariance_by_residual_variance,
                 &result);
   result.hac_block = block;
-  for (std::size_t i = first; i < last; ++i) {
-    predicted.push_back(result.plant.M * y.ddx[i] + LoadForce(result.plant, y.x[i], y.dx[i]));
-    measured.push_back(force[i]);
+  std::vector<double> predicted, measured;
+  predicted.reserve(N);
+  measured.reserve(N);
+  for (const RowRange& range : ranges) {
+    for (std::size_t i = range.first; i < range.last; ++i) {
+      predicted.push_back(result.plant.M * y.ddx[i] + LoadForce(result.plant, y.x[i], y.dx[i]));
+      measured.push_back(force[i]);
+    }
   }
   const int m = options.differentiator.half_window;
   result.channels.push_back(

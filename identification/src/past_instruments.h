@@ -11,14 +11,26 @@
 
 namespace bumpless::identification::internal {
 
-/// The estimate on samples [first, last) of the equation M a + L(y, v) = force, `y` the
-/// filtered position, `force` the filtered force side; options.past_instruments > 0.
+/// The rows of an equation-error estimate in one continuous record (log.h, "Discontinuities"):
+/// [first, last), every filter stencil of a row (and its instruments') inside the record.
+struct RowRange {
+  std::size_t first = 0, last = 0;
+  int record = 0;  // index into the log's records
+};
+
+/// The rows of all the ranges.
+std::size_t CountRows(const std::vector<RowRange>& ranges);
+
+/// The samples before a record's first row that the past-sample instruments reach, L + K - 1
+/// (PastInstrumentLag) [samples].
+std::size_t PastInstrumentReach(const EquationErrorOptions& options);
+
+/// The estimate over the rows `ranges` (each inside one record, its instruments' samples too)
+/// of the equation M a + L(y, v) = force, `y` the filtered position, `force` the filtered force
+/// side; options.past_instruments > 0.
 IdentificationResult PastInstrumentEstimate(const Log& log, const EquationErrorOptions& options,
                                             const Derivatives& y, const std::vector<double>& force,
-                                            std::size_t first, std::size_t last,
+                                            const std::vector<RowRange>& ranges,
                                             std::chrono::steady_clock::time_point start);
-
-/// The first sample lag L of the instruments (m + 2, or 2 m + 3 with zoh_force) [samples].
-std::size_t PastInstrumentGap(const EquationErrorOptions& options);
 
 }  // namespace bumpless::identification::internal

@@ -300,18 +300,21 @@ namespace bumpless::identification {
 namespace {
 
 // Past-sample instruments (estimation.h, "Past-sample instruments"; identify --iv-past K) on the
-// 120 s fed-back loop above, half window 2, zoh_force, K = 8 lags of y, u, p1, p2, over seeds 7
-// and 100 ... 105. Where the other estimators lose (the first lines printed, seed 7): least
-// squares with the measured regressors and with the simulator's TRUE acceleration through the
-// same filter; the second is worse, so the bias is the force noise fed back into the motion
+// 120 s fed-back loop above, half window 2, zoh_force, K = 8 lags of y, u, p1, p2, over seeds 7,
+// 100 ... 105 and 200 ... 212. Where the other estimators lose (the first lines printed, seed 7):
+// least squares with the measured regressors and with the simulator's TRUE acceleration through
+// the same filter; the second is worse, so the bias is the force noise fed back into the motion
 // inside the window, not the position noise in a. Then per seed: the estimate, its robust 95 %
-// interval, and the reference IV's (zoh_force, default window) for comparison. What this test
-// holds: every estimate within 3 % (not the 1 % the issue asks: the robust standard error is
-// about 1.2 %, the seeds' spread about 1.9 %, the bound with the motion known 0.46 %), the mean
-// over the seeds within 1 % of the truth, the robust interval holding the truth on at least 6 of
-// the 7 seeds, the seeds' spread within twice the mean robust standard error (the interval is
-// honest to within what 7 seeds can tell), and an interval at least 3 times narrower than the
-// reference IV's. Figures: ctest -R PastSampleInstruments -V.
+// interval, and on the first 7 the reference IV's (zoh_force, default window) for comparison.
+// What this test holds: every estimate within 3 % (not the 1 % the issue asks: the robust
+// standard error is about 1.2 %, the bound with the motion known 0.46 %), an interval at least 3
+// times narrower than the reference IV's, and over the 20 seeds the mean within 1 % of the
+// truth, the robust interval holding the truth on at least 17 (95 % coverage: 19 expected,
+// P(<= 16) = 1.6 %) and the seeds' spread within 1.5 times the rms robust standard error (an
+// honest interval: 1; P(> 1.5) = 0.14 % for 19 degrees of freedom). The first 7 seeds alone
+// spread 1.90 % against a robust standard error of 1.21 % and hold the truth on 5: the interval
+// looked 1.5 times too narrow there, which the 13 more do not bear out (figures: ctest -R
+// PastSampleInstruments -V; estimation.h has 40 more seeds).
 TEST(ClosedLoopTest, PastSampleInstrumentsOverSeeds) {
   auto loop = [](std::uint64_t seed) {
     Scenario s = testing::CommissioningScenario(seed);
@@ -381,10 +384,13 @@ TEST(ClosedLoopTest, PastSampleInstrumentsOverSeeds) {
       EXPECT_GT(M_true, M_measured) << m;
     }
   }
-  const std::vector<std::uint64_t> seeds = {7, 100, 101, 102, 103, 104, 105};
+  std::vector<std::uint64_t> seeds = {7, 100, 101, 102, 103, 104, 105};
+  const std::size_t compared = seeds.size();  // with the reference IV
+  for (std::uint64_t seed = 200; seed <= 212; ++seed) seeds.push_back(seed);
   SeedSpread spread_of_M;
   int covered = 0;
-  for (const std::uint64_t seed : seeds) {
+  for (std::size_t s = 0; s < seeds.size(); ++s) {
+    const std::uint64_t seed = seeds[s];
     const SimulationResult sim = loop(seed);
     ASSERT_TRUE(sim.ok()) << sim.message;
     const Log log = testing::LogOf(sim, "closed loop, 120 s");
@@ -393,34 +399,41 @@ TEST(ClosedLoopTest, PastSampleInstrumentsOverSeeds) {
     o.past_instruments = 8;
     const IdentificationResult r = EstimateMechanical(log, o);
     ASSERT_EQ(r.status, IdentificationStatus::kConverged) << r.BriefReport();
-    EquationErrorOptions ref = options();
-    ref.reference = log.y_d;
-    const IdentificationResult rr = EstimateMechanical(log, ref);
-    ASSERT_EQ(rr.status, IdentificationStatus::kConverged) << rr.BriefReport();
     const ParameterEstimate& M = r.Parameter("M");
-    const ParameterEstimate& Mr = rr.Parameter("M");
     std::printf(
         "seed %3d past samples: M %.4f kg (%+.2f %%) robust [%.4f, %.4f] (se %.2f %%), b %.2f, k "
-        "%.1f; reference IV %.4f [%.4f, %.4f]\n",
+        "%.1f",
         static_cast<int>(seed), M.value, 100.0 * (M.value / 5.9 - 1.0), M.robust_ci_lower,
         M.robust_ci_upper, 100.0 * M.robust_std_error / 5.9, r.Parameter("b").value,
-        r.Parameter("k").value, Mr.value, Mr.robust_ci_lower, Mr.robust_ci_upper);
+        r.Parameter("k").value);
     EXPECT_NEAR(M.value, 5.9, 0.03 * 5.9) << seed;
-    EXPECT_LT(3.0 * (M.robust_ci_upper - M.robust_ci_lower),
-              Mr.robust_ci_upper - Mr.robust_ci_lower)
-        << seed;
+    if (s < compared) {
+      EquationErrorOptions ref = options();
+      ref.reference = log.y_d;
+      const IdentificationResult rr = EstimateMechanical(log, ref);
+      ASSERT_EQ(rr.status, IdentificationStatus::kConverged) << rr.BriefReport();
+      const ParameterEstimate& Mr = rr.Parameter("M");
+      std::printf("; reference IV %.4f [%.4f, %.4f]", Mr.value, Mr.robust_ci_lower,
+                  Mr.robust_ci_upper);
+      EXPECT_LT(3.0 * (M.robust_ci_upper - M.robust_ci_lower),
+                Mr.robust_ci_upper - Mr.robust_ci_lower)
+          << seed;
+    }
+    std::printf("\n");
     covered += M.robust_ci_lower <= 5.9 && 5.9 <= M.robust_ci_upper ? 1 : 0;
     spread_of_M.Add(M);
+    if (s + 1 == compared || s + 1 == seeds.size()) {
+      std::printf(
+          "past samples over %zu seeds: mean M %.4f kg (%+.2f %%), spread %.4f (%.2f %%), rms "
+          "robust se %.4f (%.2f %%), spread / se %.2f, robust interval holds 5.9 on %d\n",
+          s + 1, spread_of_M.mean(), 100.0 * (spread_of_M.mean() / 5.9 - 1.0), spread_of_M.spread(),
+          100.0 * spread_of_M.spread() / 5.9, spread_of_M.se(), 100.0 * spread_of_M.se() / 5.9,
+          spread_of_M.spread() / spread_of_M.se(), covered);
+    }
   }
-  const double mean = spread_of_M.mean(), spread = spread_of_M.spread(), se = spread_of_M.se();
-  std::printf(
-      "past samples over %zu seeds: mean M %.4f kg (%+.2f %%), spread %.4f (%.2f %%), mean "
-      "robust se %.4f (%.2f %%), robust interval holds 5.9 on %d\n",
-      seeds.size(), mean, 100.0 * (mean / 5.9 - 1.0), spread, 100.0 * spread / 5.9, se,
-      100.0 * se / 5.9, covered);
-  EXPECT_NEAR(mean, 5.9, 0.01 * 5.9);
-  EXPECT_GE(covered, 6);
-  EXPECT_LE(spread, 2.0 * se);
+  EXPECT_NEAR(spread_of_M.mean(), 5.9, 0.01 * 5.9);
+  EXPECT_GE(covered, 17);
+  EXPECT_LE(spread_of_M.spread(), 1.5 * spread_of_M.se());
 }
 
 }  // namespace

@@ -299,6 +299,84 @@ TEST(DiscontinuityTest, EquationErrorOverTheTiledRigLogUsesTheRowsInsideEachReco
   EXPECT_GT(moved, 0.25);  // 250 x the tolerance the split meets
 }
 
+// The past-sample instruments (estimation.h, "Past-sample instruments") over the tiled rig.csv:
+// a row only where its stencil and its instruments' samples (L + K - 1 = 14 samples before it,
+// --zoh, m = 2, K = 8) lie inside one record, each record's rows dealt to the cross-fitting
+// folds from its own first row, the HAC blocks and their kernel within a record. So the rows,
+// the folds and the first stages are rig.csv's, twice: the estimates are rig.csv's to many
+// digits, the classical errors 1 / sqrt(2) of rig.csv's, the robust ones about that (the
+// bandwidth is chosen from both records).
+TEST(DiscontinuityTest, PastSampleInstrumentsOverTheTiledRigLogAreTheRigsEstimate) {
+  const Log rig = Rig();
+  const Log log = TiledRig();
+  IdentifyOptions o;
+  o.method = IdentifyMethod::kEquationError;
+  o.bench = RigBench();
+  o.free = {"M", "b", "k", "F_offset"};
+  o.zoh_force = true;
+  o.half_window = 2;
+  o.past_instruments = 8;
+  const IdentificationResult one = Identify(rig, o).result;
+  const IdentificationResult r = Identify(log, o).result;
+  ASSERT_TRUE(one.ok()) << one.message;
+  ASSERT_TRUE(r.ok()) << r.message;
+  ASSERT_EQ(r.discontinuities.size(), 1u);
+  EXPECT_TRUE(r.records_split);
+  ASSERT_EQ(r.records.size(), 2u);
+  EXPECT_TRUE(r.records[0].used && r.records[1].used);
+  EXPECT_EQ(r.samples_used, 2 * one.samples_used);
+  EXPECT_EQ(r.adequacy.verdict.find("not one continuous record"), std::string::npos)
+      << r.adequacy.verdict;
+  for (const ParameterEstimate& p : one.parameters) {
+    if (!p.free) continue;
+    const ParameterEstimate& q = r.Parameter(p.name);
+    fmt::print(
+        "past samples, {}: rig.csv {:.9g} +- {:.4g} (robust {:.4g}); tiled {:.9g} +- {:.4g} "
+        "(robust {:.4g})\n",
+        p.name, p.value, p.std_error, p.robust_std_error, q.value, q.std_error, q.robust_std_error);
+    EXPECT_NEAR(q.value, p.value, 1e-6 * p.std_error) << p.name;
+    EXPECT_NEAR(q.std_error * std::sqrt(2.0), p.std_error, 1e-3 * p.std_error) << p.name;
+    ASSERT_TRUE(q.has_robust() && p.has_robust()) << p.name;
+    EXPECT_NEAR(q.robust_std_error * std::sqrt(2.0), p.robust_std_error, 0.05 * p.robust_std_error)
+        << p.name;
+  }
+}
+
+// Many short records (rig.csv cut by given joints into 16 records of about 500 samples, shorter
+// than one cross-fitting block of 2048 rows): every record's rows are dealt to all five folds,
+// so each fold's first stage is fitted on the other four fifths of every record, and the
+// estimate is made (the rows: each record's own, less its stencil and the instruments' reach).
+TEST(DiscontinuityTest, PastSampleInstrumentsTakeManyShortRecords) {
+  const Log rig = Rig();
+  EquationErrorOptions o;
+  o.initial = RigBench();
+  o.free = {"M", "b", "k", "F_offset"};
+  o.zoh_force = true;
+  o.differentiator.half_window = 2;
+  o.past_instruments = 8;
+  o.uncertainty.windows = 0;
+  o.filter_check_factor = 0;
+  const IdentificationResult whole = EstimateMechanical(rig, o);
+  ASSERT_EQ(whole.status, IdentificationStatus::kConverged) << whole.message;
+  for (std::size_t j = 500; j < rig.size(); j += 500) o.joints.push_back(j);
+  const IdentificationResult r = EstimateMechanical(rig, o);
+  ASSERT_EQ(r.status, IdentificationStatus::kConverged) << r.message;
+  ASSERT_EQ(r.records.size(), o.joints.size() + 1);
+  // Rows: the stencil's 2 m + 1 + 1 = 6 samples at each end of a record, and the instruments'
+  // 14 before the first row instead of 6.
+  std::size_t rows = 0;
+  for (const LogRecord& rec : r.records) rows += rec.last - rec.first - 14 - 6;
+  EXPECT_EQ(r.samples_used, rows);
+  const ParameterEstimate& M = r.Parameter("M");
+  const ParameterEstimate& M_whole = whole.Parameter("M");
+  fmt::print("past samples, {} records: M {:.5g} +- {:.3g} (robust); one record {:.5g} +- {:.3g}\n",
+             r.records.size(), M.value, M.robust_std_error, M_whole.value,
+             M_whole.robust_std_error);
+  ASSERT_TRUE(M.has_robust());
+  EXPECT_LT(std::abs(M.value - M_whole.value),
+            2.0 * std::hypot(M.robust_std_error, M_whole.robust_std_error));
+}
+
 // Records too short for the equation-error stencil (2 m + 3 = 23 samples at m = 10) are left
 // out; too few rows in all is a LogError naming the file, the rows and the records left out.
 TEST(DiscontinuityTest, EquationErrorLeavesOutRecordsShorterThanItsStencil) {

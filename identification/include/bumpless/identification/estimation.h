@@ -103,9 +103,18 @@
 // instruments against the n regressor columns), the instrument zh_j = Pi^T z_j. With 4K + 1 >>
 // n instruments plain two-stage least squares is biased towards least squares (the first stage
 // fits the noise of x: measured +1.4 ... +3.5 % in M at K = 16, growing with K); so Pi is
-// cross-fitted: the log is cut into blocks of 2048 samples, block b in fold b mod 5, and the
-// instruments of fold f come from Pi_{-f} fitted on the other folds (noise independent of fold
-// f's but for the window-wide seams). Then, just identified,
+// cross-fitted: the rows of each continuous record are cut into 5 q blocks of near-equal length
+// (q = max(1, round(rows / 10240)): about 2048 rows each on a long record), block k of the
+// record in fold k mod 5, and the instruments of fold f come from Pi_{-f} fitted on the other
+// folds (noise independent of fold f's but for the window-wide seams). Every fold thus holds a
+// fifth of every record, and a record's folds do not depend on where it lies in the log; a
+// record shorter than 5 blocks of the stencil's span has many seams, and its rows' first stage
+// is then partly fitted on their own noise (towards least squares). With joints (log.h) a row is
+// used only where its filter stencils and its instruments' samples (L + K - 1 before it) lie in
+// one record, and the HAC blocks and their kernel stay within a record, as for least squares:
+// rig.csv tiled twice gives rig.csv's estimate to many digits and errors 1 / sqrt(2) of its
+// (DiscontinuityTest.PastSampleInstrumentsOverTheTiledRigLogAreTheRigsEstimate). Then, just
+// identified,
 //
 //   theta = (sum_f Pi_{-f}^T Z_f^T J_f)^-1 sum_f Pi_{-f}^T Z_f^T (w F - w e0),
 //   C = s^2 A^-1 (sum_j zh_j zh_j^T) A^-T,  A = sum_j zh_j J_j^T,  C_rob = A^-1 B A^-T
@@ -113,16 +122,26 @@
 // with B the HAC of the scores zh_j e_j over filter windows (as below). Streamed: the
 // sums over samples are formed twice (the first stage, then the scores), no N x n matrix is
 // held. Measured on that loop (half window 2, zoh_force, K = 8; ClosedLoopTest.
-// PastSampleInstrumentsOverSeeds, seeds 7, 100 ... 105): M 5.758 ... 6.049 kg, mean 5.926 kg
-// (+0.44 %: the bench's nominal ra, 10 % above the plant's, in the force average; with the
-// plant's ra the mean is 5.899), spread 0.111 kg (1.88 %), robust standard error 0.072 kg
-// (1.21 %), the robust interval holding 5.9 on 6 of the 7; the reference IV on the same logs
-// +-0.52 kg. So M within 1 % is not reached per log: the floor of this instrument is about
-// 1.2-1.9 % (standard error), against 0.46 % at the bound with the motion known; what is lost is
-// the motion the noise inside the windows causes, which no instrument independent of that noise
-// can predict. The robust interval is about 1.5 times narrower than the seeds' spread (chi^2 of
-// 7 seeds: p about 0.03); not explained yet (not the HAC bandwidth: 7 ... 400 blocks give
-// 1.18 ... 1.26 %).
+// PastSampleInstrumentsOverSeeds, seeds 7, 100 ... 105 and 200 ... 212): M 5.756 ... 6.049 kg,
+// on 20 seeds mean +0.6 % (the bench's nominal ra, 10 % above the plant's, in the force
+// average: with the plant's ra the first 7 seeds' mean was 5.899 under the earlier fold
+// layout), spread 1.05 times the rms
+// robust standard error of 1.21 %, the robust interval holding 5.9 on 18 of the 20; the
+// reference IV on the first 7 +-0.52 kg. Over 40 more seeds (200 ... 239; a throwaway harness
+// on the same estimator): mean +0.41 %, spread 1.04 %, rms robust standard error 1.22 %,
+// holding 5.9 on 39 of 40, sum of ((M - 5.9) / s)^2 33.2 (chi^2_40: 40). So the interval is
+// honest here; the first 7 seeds alone (spread 1.90 %, holding 5.9 on 5) had made it look 1.5
+// times too narrow. What that harness ruled out as a cause, on the 40 seeds: the first stage's
+// own estimation error (the generated-regressor effect: a delete-one-block jackknife over the
+// 60 cross-fitting blocks, refitting every Pi_{-f} without the block, gives 1.25 % against the
+// HAC's 1.22 %; the first stage of a is weak, R^2 0.09, but N = 1.2e5 rows make its
+// concentration large against the 4K + 1 instruments), the cross-fitting itself (plain 2SLS on
+// the whole-log Pi: spread 1.04 %, mean +0.47 %), a first stage fitted on another seed's log
+// (independent of this log's noise: spread 1.10 %, 1.22 %), and, measured before on the first 7,
+// the HAC bandwidth (7 ... 400 blocks: 1.18 ... 1.26 %). So M within 1 % is not reached per log: the floor of this
+// instrument is about 1.2 % (standard error), against 0.46 % at the bound with the motion
+// known; what is lost is the motion the noise inside the windows causes, which no instrument
+// independent of that noise can predict.
 //
 // Multiple shooting (EstimateByShooting). The log is cut into segments of `segment_samples`
 // samples; segment s has its own initial state x_s = (y, v, p1, p2) as a parameter block. Over
@@ -594,6 +613,15 @@ void Validate(const EquationErrorOptions& o, std::string_view prefix = "Equation
 /// zoh_force, enough samples for the filter windows and the free parameters), for a caller that
 /// checks its inputs before a longer job. @throws LogError naming what is missing.
 void RequireEquationErrorLog(const Log& log, const EquationErrorOptions& options);
+
+/// The first lag L of the past-sample instruments (see the header, "Past-sample instruments"):
+/// m + 2, or 2 m + 3 with zoh_force; the instruments of the equation at j are the samples
+/// j - L ... j - L - K + 1 [samples].
+std::size_t PastInstrumentLag(const EquationErrorOptions& options);
+
+/// The channels whose past samples are the instruments on `log`, e.g. "y, u, p1, p2" (u when
+/// logged; F without pressures).
+std::string PastInstrumentChannels(const Log& log);
 
 /// Equation-error estimate of the mechanical parameters. Needs y and F or (p1, p2); not u.
 /// @throws std::invalid_argument (options), LogError (log lacks a channel or samples).
