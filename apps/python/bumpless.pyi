@@ -455,7 +455,8 @@ def identify(log: Union[str, os.PathLike[str], dict[str, npt.ArrayLike]], *,
              max_iterations: Optional[int] = None, half_window: Optional[int] = None,
              loss: str = "none", windows: Optional[int] = None,
              filter_check: Optional[int] = None, sampling_check: bool = True,
-             iv_lag: int = 0, discontinuity_check: bool = True) -> IdentificationResult: ...
+             iv_lag: int = 0, iv_past: Optional[int] = None,
+             discontinuity_check: bool = True) -> IdentificationResult: ...
 
 # tune (bind_tune.cc).
 class TuneStatus(enum.Enum):

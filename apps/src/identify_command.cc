@@ -316,10 +316,12 @@ struct Report {
   std::vector<id::FixedParameter> fixed;
   bool tied = false;
   std::string force_side;  // equation-error: how the force side is sampled
-  // Equation-error: the instrument, "none" (least squares), "reference" (the log's y_d) or
-  // "lagged regressors"; its lag [samples] and where the reference came from.
+  // Equation-error: the instrument, "none" (least squares), "reference" (the log's y_d),
+  // "lagged regressors" or "past samples"; its lag [samples] and where the reference came from.
   std::string instrument = "none";
-  int instrument_lag = 0;
+  int instrument_lag = 0;           // lagged regressors: the lag; past samples: the first lag L
+  int instrument_lags = 0;          // past samples: K lags per channel
+  std::string instrument_channels;  // past samples: "y, u, p1, p2"
   std::string instrument_source;
 };
 
@@ -508,11 +510,15 @@ std::string FormatJson(const Report& rep, const id::IdentificationResult& r) {
   if (rep.method == id::IdentifyMethod::kEquationError) {
     nlohmann::ordered_json instrument;
     instrument["kind"] = rep.instrument;
-    instrument["lag"] = rep.instrument == "lagged regressors"
+    const bool past = rep.instrument == "past samples";
+    instrument["lag"] = rep.instrument == "lagged regressors" || past
                             ? nlohmann::ordered_json(rep.instrument_lag)
                             : nlohmann::ordered_json(nullptr);
+    instrument["lags"] =
+        past ? nlohmann::ordered_json(rep.instrument_lags) : nlohmann::ordered_json(nullptr);
     instrument["channel"] = rep.instrument == "reference" ? nlohmann::ordered_json("y_d")
-                                                          : nlohmann::ordered_json(nullptr);
+                            : past ? nlohmann::ordered_json(rep.instrument_channels)
+                                   : nlohmann::ordered_json(nullptr);
     instrument["source"] = rep.instrument == "reference"
                                ? nlohmann::ordered_json(rep.instrument_source)
                                : nlohmann::ordered_json(nullptr);
@@ -716,6 +722,7 @@ int RunIdentify(const IdentifyArgs& args, std::ostream& out, std::ostream& err) 
                                              .zoh_force = "--zoh",
                                              .instrument_lag = "--iv-lag",
                                              .reference_instrument = "--iv-reference",
+                                             .past_instruments = "--iv-past",
                                              .filter_check = "--filter-check",
                                              .sampling_check = "--no-sampling-check",
                                              .start_hint = "--free {}=VALUE",
@@ -795,6 +802,7 @@ int RunIdentify(const IdentifyArgs& args, std::ostream& out, std::ostream& err) 
     request.zoh_force = args.zoh_force;
     request.instrument_lag = args.iv_lag;
     request.reference_instrument = args.iv_reference;
+    request.past_instruments = args.iv_past;
     request.filter_check = args.filter_check;
     request.sampling_check = !args.no_sampling_check;
     request.discontinuity_check = !args.no_discontinuity_check;
@@ -858,6 +866,16 @@ int RunIdentify(const IdentifyArgs& args, std::ostream& out, std::ostream& err) 
         rep.instrument_lag = o.instrument_lag;
         rep.force_side += fmt::format("; instrumental variables: the regressors {} samples earlier",
                                       o.instrument_lag);
+      } else if (o.past_instruments > 0) {
+        rep.instrument = "past samples";
+        rep.instrument_lag = static_cast<int>(id::PastInstrumentLag(o));
+        rep.instrument_lags = o.past_instruments;
+        rep.instrument_channels = id::PastInstrumentChannels(log);
+        rep.force_side += fmt::format(
+            "; instrumental variables: the raw samples {} ... {} samples earlier of {} "
+            "(--iv-past {}), first stage cross-fitted over 5 folds",
+            rep.instrument_lag, rep.instrument_lag + o.past_instruments - 1,
+            rep.instrument_channels, o.past_instruments);
       } else if (plan.reference_instrument) {
         rep.instrument = "reference";
         rep.instrument_source = log.column_label[static_cast<std::size_t>(id::Channel::kYd)];
@@ -994,7 +1012,15 @@ y_d (a y_d column: the command the controller tracked, as rig controllers record
 `bumpless simulate` writes it) through the same filter as instrument, independent of the noise;
 --iv-lag N the regressors N samples earlier (beyond the filter windows): consistent, but far
 less precise where the motion decorrelates within N samples (rig.csv, --iv-lag 60: M 5.65 kg,
-robust interval 0.57 ... 10.7). The report and --json ("instrument") say which was used.
+robust interval 0.57 ... 10.7); --iv-past K the log's own raw samples just before each
+equation's filter windows (K lags each of y, u, p1, p2 or F, from L = m + 2 samples back,
+2 m + 3 with --zoh), which the noise inside the windows has not reached, through a first stage
+fitted on the other fifths of each record (cross-fitted). It needs a short window: on 120 s of
+the rig's fed-back loop (--zoh --half-window 2 --iv-past 8, 40 noise seeds) M is 0.41 % above
+the truth on average, spread 1.04 %, robust interval +-2.4 % holding the truth on 39 of 40,
+where --iv-reference's is +-8.8 %; on rig.csv (8 s, same flags) M 5.50 kg [4.87, 6.14], with
+the default --half-window 10 M 6.28 kg [4.15, 8.41] and a window check that is inconclusive.
+The report and --json ("instrument") say which was used.
 
 Outputs: the table "parameter | estimate | 95 % CI (covariance) | 95 % CI (robust) | unit":
 the covariance interval assumes white residuals; the robust one (a HAC sandwich over residual
@@ -1031,6 +1057,8 @@ struct IdentifyFlags {
   int half_window = 0;
   int filter_check = 0;
   CLI::Option* filter_check_option = nullptr;
+  int iv_past = 0;
+  CLI::Option* iv_past_option = nullptr;
   std::string sigma_y, sigma_p, sigma_F, dt;
   CLI::Option* dt_option = nullptr;
   int windows = 0;
@@ -1181,6 +1209,14 @@ void AddIdentifyCommand(CLI::App& app, CommandList& commands) {
                      "Equation-error: instrumental variables, the log's reference position y_d "
                      "(the command the controller tracked) as instrument (for a closed-loop log "
                      "whose sensor noise is fed back; needs a y_d column)");
+  flags->iv_past_option =
+      identify
+          ->add_option("--iv-past", flags->iv_past,
+                       "Equation-error: instrumental variables, K lags of the log's raw y, u, p1, "
+                       "p2 (or F) just before each equation's filter windows as instruments, the "
+                       "first stage cross-fitted (for a closed-loop log whose sensor noise is fed "
+                       "back; K 1 ... 64, e.g. 8, with --half-window 2 or 3; below)")
+          ->option_text("K");
   identify->add_flag("--force-bench", a.force_bench,
                      "Write --out-bench even when the estimate is not trusted (marked so)");
   for (const char* name : {"--free", "--fix", "--map", "--mat-var", "--bound"}) {
@@ -1209,6 +1245,7 @@ void AddIdentifyCommand(CLI::App& app, CommandList& commands) {
                         if (flags->filter_check_option->count() > 0) {
                           args.filter_check = flags->filter_check;
                         }
+                        if (flags->iv_past_option->count() > 0) args.iv_past = flags->iv_past;
                         return RunIdentify(args, out, err);
                       }});
 }

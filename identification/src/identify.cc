@@ -61,6 +61,7 @@ void ValidateSettings(const IdentifyOptions& o, const IdentifyOptionNames& names
   only(o.zoh_force, IdentifyMethod::kEquationError, names.zoh_force);
   only(o.instrument_lag != 0, IdentifyMethod::kEquationError, names.instrument_lag);
   only(o.reference_instrument, IdentifyMethod::kEquationError, names.reference_instrument);
+  only(o.past_instruments.has_value(), IdentifyMethod::kEquationError, names.past_instruments);
   only(o.filter_check.has_value(), IdentifyMethod::kEquationError, names.filter_check);
   only(!o.sampling_check, IdentifyMethod::kEquationError, names.sampling_check);
   if (o.filter_check && (*o.filter_check < 0 || *o.filter_check == 1 || *o.filter_check > 10)) {
@@ -185,9 +186,23 @@ void Validate(const IdentifyOptions& o, const IdentifyOptionNames& names) {
                                  "regressors ({}), not both",
                                  names.instrument_lag));
   }
-  if (o.reference_instrument || o.instrument_lag > 0) {
-    const std::string& path =
-        o.reference_instrument ? names.reference_instrument : names.instrument_lag;
+  if (o.past_instruments) {
+    if (*o.past_instruments < 1 || *o.past_instruments > 64) {
+      throw FieldError(names.past_instruments, "must be an integer 1 ... 64 (lags per channel)",
+                       std::to_string(*o.past_instruments));
+    }
+    if (o.reference_instrument || o.instrument_lag > 0) {
+      throw FieldError(
+          names.past_instruments,
+          fmt::format("give one instrument: the past samples or {} ({}), not both",
+                      o.reference_instrument ? "the reference y_d" : "the lagged regressors",
+                      o.reference_instrument ? names.reference_instrument : names.instrument_lag));
+    }
+  }
+  if (o.reference_instrument || o.instrument_lag > 0 || o.past_instruments) {
+    const std::string& path = o.reference_instrument ? names.reference_instrument
+                              : o.instrument_lag > 0 ? names.instrument_lag
+                                                     : names.past_instruments;
     if (Contains(free, "v_s")) {
       throw FieldError(path, fmt::format("instrumental variables need a model linear in the free "
                                          "parameters: v_s cannot be free ({})",
@@ -237,6 +252,7 @@ IdentifyPlan PlanIdentification(const IdentifyOptions& o, const IdentifyOptionNa
     e.differentiator.half_window = o.half_window.value_or(e.differentiator.half_window);
     e.zoh_force = o.zoh_force;
     e.instrument_lag = o.instrument_lag;
+    e.past_instruments = o.past_instruments.value_or(0);
     plan.reference_instrument = o.reference_instrument;
     if (o.filter_check) e.filter_check_factor = *o.filter_check;
     e.sampling_check = o.sampling_check;

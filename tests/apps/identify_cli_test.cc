@@ -408,8 +408,11 @@ TEST(IdentifyCliTest, TheReferenceInstrumentIsTheLogsYdColumn) {
                                 "(y_d)) as instrument)"))
       << iv.out;
   const auto j = nlohmann::ordered_json::parse(ReadText(dir / "iv.json"));
-  const nlohmann::ordered_json instrument = {
-      {"kind", "reference"}, {"lag", nullptr}, {"channel", "y_d"}, {"source", "column 9 (y_d)"}};
+  const nlohmann::ordered_json instrument = {{"kind", "reference"},
+                                             {"lag", nullptr},
+                                             {"lags", nullptr},
+                                             {"channel", "y_d"},
+                                             {"source", "column 9 (y_d)"}};
   EXPECT_EQ(j["instrument"], instrument);
   const auto& m = j["parameters"]["M"]["robust_ci95"];
   ASSERT_TRUE(m.is_array()) << iv.out;
@@ -450,6 +453,72 @@ TEST(IdentifyCliTest, TheReferenceInstrumentIsTheLogsYdColumn) {
   const Outcome loss = Bumpless(dir, "identify " + Quote(rig) + iv_flags + " --loss huber");
   EXPECT_EQ(loss.status, 2);
   EXPECT_THAT(loss.err, HasSubstr("--iv-reference: instrumental variables take no robust loss"));
+}
+
+// The past-sample instruments (--iv-past K) on the closed-loop log data/logs/rig.csv (sensor noise
+// fed back; truth in data/logs/rig.toml: M 5.9 kg, b 140 N s/m, k 2500 N/m): K lags of the raw
+// y, u, p1, p2 just before each equation's filter windows as instruments, the first stage
+// cross-fitted. The report and --json say which instrument, its first lag L = 2 m + 3 (--zoh,
+// m = 2: 7 samples) and K; the robust interval of M holds the truth (recorded: M 5.50 kg, robust [4.87, 6.14]).
+// Refused, exit 2, naming the flag: K < 1, K > 64, a K that is not an integer, the shooting
+// method; naming both flags: --iv-past with --iv-lag or --iv-reference.
+TEST(IdentifyCliTest, ThePastSampleInstrumentsAreAFlag) {
+  TempDir dir;
+  const std::string rig = Quote(BUMPLESS_DATA_DIR "/logs/rig.csv");
+  const std::string flags = " --method equation-error --zoh --half-window 2 --iv-past 8";
+  const Outcome r = Bumpless(dir, "identify " + rig + flags + " --json past.json");
+  ASSERT_NE(r.status, 2) << r.err;
+  EXPECT_THAT(r.out, HasSubstr("; instrumental variables: the raw samples 7 ... 14 samples "
+                               "earlier of y, u, p1, p2 (--iv-past 8), first stage cross-fitted "
+                               "over 5 folds)"))
+      << r.out;
+  const auto j = nlohmann::ordered_json::parse(ReadText(dir / "past.json"));
+  const nlohmann::ordered_json instrument = {{"kind", "past samples"},
+                                             {"lag", 7},
+                                             {"lags", 8},
+                                             {"channel", "y, u, p1, p2"},
+                                             {"source", nullptr}};
+  EXPECT_EQ(j["instrument"], instrument);
+  const auto& m = j["parameters"]["M"]["robust_ci95"];
+  ASSERT_TRUE(m.is_array()) << r.out;
+  EXPECT_LE(m[0].get<double>(), 5.9) << r.out;
+  EXPECT_GE(m[1].get<double>(), 5.9) << r.out;
+  // Least squares with the same flags otherwise: another estimate.
+  const Outcome ls = Bumpless(dir, "identify " + rig +
+                                       " --method equation-error --zoh --half-window 2 --json "
+                                       "ls.json");
+  ASSERT_NE(ls.status, 2) << ls.err;
+  const auto l = nlohmann::ordered_json::parse(ReadText(dir / "ls.json"));
+  EXPECT_NE(l["parameters"]["M"]["estimate"], j["parameters"]["M"]["estimate"]);
+
+  const std::string base = "identify " + rig + " --method equation-error --zoh --half-window 2";
+  for (const char* bad : {"0", "-1", "65"}) {
+    const Outcome o = Bumpless(dir, base + " --iv-past " + bad);
+    EXPECT_EQ(o.status, 2) << bad << o.out;
+    EXPECT_THAT(o.err, HasSubstr(std::string("--iv-past: must be an integer 1 ... 64 (lags per "
+                                             "channel) (got ") +
+                                 bad + ")"))
+        << bad;
+  }
+  for (const char* bad : {"2.5", "eight"}) {
+    const Outcome o = Bumpless(dir, base + " --iv-past " + bad);
+    EXPECT_EQ(o.status, 2) << bad << o.out;
+    EXPECT_THAT(o.err, HasSubstr("--iv-past")) << bad;
+  }
+  const Outcome lag = Bumpless(dir, base + " --iv-past 8 --iv-lag 60");
+  EXPECT_EQ(lag.status, 2) << lag.out;
+  EXPECT_THAT(lag.err, HasSubstr("--iv-past: give one instrument: the past samples or the lagged "
+                                 "regressors (--iv-lag), not both"));
+  const Outcome ref = Bumpless(dir, base + " --iv-past 8 --iv-reference");
+  EXPECT_EQ(ref.status, 2) << ref.out;
+  EXPECT_THAT(ref.err, HasSubstr("--iv-past: give one instrument: the past samples or the "
+                                 "reference y_d (--iv-reference), not both"));
+  const Outcome shooting = Bumpless(dir, "identify " + rig + " --iv-past 8");
+  EXPECT_EQ(shooting.status, 2) << shooting.out;
+  EXPECT_THAT(shooting.err, HasSubstr("--iv-past: used by --method equation-error only"));
+  const Outcome loss = Bumpless(dir, base + " --iv-past 8 --loss huber");
+  EXPECT_EQ(loss.status, 2) << loss.out;
+  EXPECT_THAT(loss.err, HasSubstr("--iv-past: instrumental variables take no robust loss"));
 }
 
 // Least squares on the closed-loop log data/logs/rig.csv (truth in data/logs/rig.toml): the

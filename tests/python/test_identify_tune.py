@@ -184,6 +184,30 @@ def test_identify_reports_the_joints_and_records(data_dir):
         one.parameter("M").std_error
 
 
+def test_identify_with_the_past_sample_instruments(data_dir):
+    # iv_past=K is `bumpless identify --iv-past K`: K lags of the raw y, u, p1, p2 before each
+    # equation's filter windows as instruments. It reaches the estimator (another estimate than
+    # least squares with the same settings; the robust interval of M holds the truth on rig.csv),
+    # and a bad K, or two instruments, is refused naming the option.
+    rig = rig_arrays(data_dir)
+    options = dict(method="equation_error", free=["M", "b", "k", "F_offset"], zoh=True,
+                   half_window=2)
+    past = bumpless.identify(rig, iv_past=8, **options)
+    assert past.usable, past.message
+    m = past.parameter("M")
+    assert m.robust_ci_lower <= 5.9 <= m.robust_ci_upper, past.brief_report()
+    least_squares = bumpless.identify(rig, **options)
+    assert least_squares.parameter("M").value != m.value
+    for bad in (0, 65):
+        with pytest.raises(bumpless.FieldError) as info:
+            bumpless.identify(rig, iv_past=bad, **options)
+        assert info.value.field == "past_instruments"
+    with pytest.raises(bumpless.FieldError, match="past_instruments: give one instrument"):
+        bumpless.identify(rig, iv_past=8, iv_lag=60, **options)
+    with pytest.raises(TypeError):
+        bumpless.identify(rig, iv_past=2.5, **options)
+
+
 def test_identify_takes_the_cli_equation_error_settings(data_dir):
     # The settings of `bumpless identify` for equation error: each reaches the estimator (the
     # estimate moves, or a bad value is refused naming it).

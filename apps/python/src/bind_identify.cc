@@ -223,7 +223,7 @@ void BindIdentify(py::module_& m) {
          bool zoh, bool reference_instrument, std::optional<double> sigma_F,
          std::optional<int> max_iterations, std::optional<int> half_window, const std::string& loss,
          std::optional<int> windows, std::optional<int> filter_check, bool sampling_check,
-         int iv_lag, bool discontinuity_check) {
+         int iv_lag, std::optional<int> iv_past, bool discontinuity_check) {
         id::IdentifyOptions options;
         if (method == "shooting") {
           options.method = id::IdentifyMethod::kShooting;
@@ -255,6 +255,7 @@ void BindIdentify(py::module_& m) {
         options.filter_check = filter_check;
         options.sampling_check = sampling_check;
         options.instrument_lag = iv_lag;
+        options.past_instruments = iv_past;
         options.discontinuity_check = discontinuity_check;
         // The library's plan (identify.h), as `bumpless identify` makes it: the defaults, the
         // tie F_S = F_C, the bounds' checks.
@@ -271,11 +272,11 @@ void BindIdentify(py::module_& m) {
       py::arg("max_iterations") = py::none(), py::arg("half_window") = py::none(),
       py::arg("loss") = "none", py::arg("windows") = py::none(),
       py::arg("filter_check") = py::none(), py::arg("sampling_check") = true, py::arg("iv_lag") = 0,
-      py::arg("discontinuity_check") = true,
+      py::arg("iv_past") = py::none(), py::arg("discontinuity_check") = true,
       "identify(log, *, plant=None, free=None, units={}, dt=0.0, bounds={}, method='shooting', "
       "zoh=False, reference_instrument=False, sigma_F=None, max_iterations=None, "
       "half_window=None, loss='none', windows=None, filter_check=None, sampling_check=True, "
-      "iv_lag=0, discontinuity_check=True) -> IdentificationResult\n\n"
+      "iv_lag=0, iv_past=None, discontinuity_check=True) -> IdentificationResult\n\n"
       "Estimates plant parameters from a log: a file path (CSV / delimited text whose header "
       "names every column 'name [unit]', as `bumpless identify` reads it) or a dict of 1-D arrays "
       "named t [s], u [V], y [m], v [m/s], p1 [Pa], p2 [Pa], F [N], y_d [m] (the reference "
@@ -292,7 +293,9 @@ void BindIdentify(py::module_& m) {
       "(--sigma-F), max_iterations, half_window (equation error's Savitzky-Golay m, "
       "--half-window), loss ('none', 'huber', 'cauchy'), windows (the window check's K, 0: "
       "none), filter_check (its factor, 0: none), sampling_check (False: --no-sampling-check), "
-      "iv_lag (instruments L samples back, --iv-lag), discontinuity_check (False: no search for "
+      "iv_lag (instruments L samples back, --iv-lag), iv_past (K lags of the raw y, u, p1, p2 "
+      "just before each equation's filter windows as instruments, --iv-past; 1 ... 64, with "
+      "half_window 2 or 3), discontinuity_check (False: no search for "
       "state jumps; time gaps are joints still). The result's discontinuities and records say "
       "where the log is not one continuous record. "
       "Every estimate has its 95 % interval, classical and "

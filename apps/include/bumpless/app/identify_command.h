@@ -72,6 +72,7 @@ struct IdentifyArgs {
   bool zoh_force = false;              // equation-error: u held over each sample
   int iv_lag = 0;  // equation-error: instruments = the regressors this many samples earlier
   bool iv_reference = false;            // equation-error: instrument = the log's reference y_d
+  std::optional<int> iv_past;           // equation-error: K lags of past raw samples (1 ... 64)
   std::optional<int> filter_check;      // equation-error: filter-check factor (0: none; default 4)
   bool no_sampling_check = false;       // equation-error: no force-sampling check (a faster loop)
   bool no_discontinuity_check = false;  // the log taken as one continuous record (no joints)

@@ -70,6 +70,11 @@ struct IdentifyOptions {
   /// estimate for a closed-loop log with noisy sensors. Needs a y_d column (RequireLog); not
   /// with instrument_lag, a free v_s or a robust loss.
   bool reference_instrument = false;
+  /// Equation error: instrumental variables with the log's own raw samples before each
+  /// equation's filter windows, this many lags K of y, u, p1, p2 (or F), as instruments
+  /// (EquationErrorOptions::past_instruments, estimation.h, "Past-sample instruments"); absent:
+  /// none. 1 ... 64; not with instrument_lag or reference_instrument, a free v_s or a robust loss.
+  std::optional<int> past_instruments;
   std::optional<int> filter_check;  // equation error, its factor (0: none); default 4 [-]
   bool sampling_check = true;       // equation error, the force-sampling check (estimation.h)
   bool discontinuity_check = true;  // find the log's joints (log.h, "Discontinuities"); false:
@@ -95,6 +100,7 @@ struct IdentifyOptionNames {
   std::string zoh_force = "zoh_force";
   std::string instrument_lag = "instrument_lag";
   std::string reference_instrument = "reference_instrument";
+  std::string past_instruments = "past_instruments";
   std::string filter_check = "filter_check";
   std::string sampling_check = "sampling_check";
   /// How to give parameter NAME a start value, "{}" standing for NAME.
@@ -105,10 +111,11 @@ struct IdentifyOptionNames {
 };
 
 /// @throws FieldError (paths above) for a setting the other method uses (sigma_y, sigma_p,
-/// segment_samples: shooting; half_window, zoh_force, instrument_lag, reference_instrument:
-/// equation error); both instruments (reference_instrument and instrument_lag > 0), or either
-/// with a free v_s or a robust loss (instrumental variables need a model linear in the free
-/// parameters and take no loss; on the instrument's path); a
+/// segment_samples: shooting; half_window, zoh_force, instrument_lag, reference_instrument,
+/// past_instruments: equation error); two instruments (of reference_instrument, instrument_lag >
+/// 0 and past_instruments; on the later one's path, naming the other), or any with a free v_s or
+/// a robust loss (instrumental variables need a model linear in the free parameters and take no
+/// loss; on the instrument's path); past_instruments not 1 ... 64; a
 /// segment_samples < 2, max_iterations < 1, half_window < 2, or a sigma not finite and > 0; an
 /// unknown, not estimable or twice-listed free parameter; a start value of a parameter that is
 /// not free; a fixed value of an unknown or free parameter; bounds of an unknown or not free parameter, not finite, lower >= upper, or
