@@ -20,7 +20,7 @@
 //
 // Instruments (LongLogInstrumentTest): the shooting log with the reference y_d as a sixth
 // column, `identify --method equation-error --free M,b,k,F_offset --fix F_C=0,F_S=0` with
-// `--iv-reference --zoh` and with `--iv-lag 60`.
+// `--iv-reference --zoh`, with `--iv-lag 60` and with `--iv-past 8 --half-window 2 --zoh`.
 #include <sys/resource.h>
 
 #include <cmath>
@@ -224,7 +224,9 @@ TEST(LongLogCliTest, OneHourAt1kHzByShootingStaysUnder1GiBAndAbout200BytesPerSam
 // The instrumental-variable estimates on the same 1-hour closed loop with its reference y_d:
 // `--iv-reference --zoh` and `--iv-lag 60`. Each used to hold its N x n matrices whole (Z, J,
 // the projection: 357 and 326 B per sample on a 481,501-sample loop); both now stream
-// (equation_error.cc, InstrumentalEstimate). The verdict is not what is measured (exit 0 or 1).
+// (equation_error.cc, InstrumentalEstimate). And the past-sample instruments, `--iv-past 8
+// --half-window 2 --zoh` (past_instruments.cc: two passes, per-fold sums of 33 x 33). The
+// verdict is not what is measured (exit 0 or 1).
 class LongLogInstrumentTest : public ::testing::TestWithParam<const char*> {};
 
 TEST_P(LongLogInstrumentTest, OneHourAt1kHzStaysUnder1GiBAndAbout200BytesPerSample) {
@@ -240,9 +242,12 @@ TEST_P(LongLogInstrumentTest, OneHourAt1kHzStaysUnder1GiBAndAbout200BytesPerSamp
 }
 
 INSTANTIATE_TEST_SUITE_P(Instruments, LongLogInstrumentTest,
-                         ::testing::Values("--iv-reference --zoh", "--iv-lag 60"),
+                         ::testing::Values("--iv-reference --zoh", "--iv-lag 60",
+                                           "--iv-past 8 --half-window 2 --zoh"),
                          [](const ::testing::TestParamInfo<const char*>& param) {
-                           return std::string(param.index == 0 ? "ReferenceZoh" : "Lag60");
+                           return std::string(param.index == 0   ? "ReferenceZoh"
+                                              : param.index == 1 ? "Lag60"
+                                                                 : "PastSamples");
                          });
 
 }  // namespace
