@@ -117,6 +117,7 @@ std::vector<ValveState> SpoolAlongTheLog(const Log& log, const PlantParams& p, d
 struct SegmentPlan {
   std::vector<std::size_t> first, count;
   std::vector<char> continuity, record_start;
+  std::vector<int> record;  // the record of each segment (the robust interval's kernel)
   std::vector<LogRecord> records;
 };
 
@@ -140,6 +141,7 @@ SegmentPlan PlanSegments(const Log& log, const std::vector<std::size_t>& joints,
       plan.count.push_back(k + 1 < segments ? L : rec.last - first);
       plan.continuity.push_back(k + 1 < segments ? 1 : 0);
       plan.record_start.push_back(k == 0 ? 1 : 0);
+      plan.record.push_back(static_cast<int>(r));
     }
   }
   return plan;
@@ -359,12 +361,14 @@ IdentificationResult Solve(const Log& log, const ShootingOptions& options) {
   IdentificationResult result;
   internal::CovarianceOutcome cov;
   if (summary.IsSolutionUsable() && options.compute_covariance) {
-    // The robust interval's residual blocks: one per segment (its outputs and continuity).
+    // The robust interval's residual blocks: one per segment (its outputs and continuity); the
+    // kernel pairs the segments of one record only (records joined in a log are independent).
     if (options.covariance == CovarianceAlgorithm::kSchurComplement) {
       Eigen::MatrixXd scores;
       const Eigen::MatrixXd info = internal::ShootingMarginalInformation(
           problem, theta, states, options.uncertainty.robust ? &scores : nullptr);
-      cov = internal::CovarianceFromInformation(info, scores, options.uncertainty.hac_bandwidth);
+      cov = internal::CovarianceFromInformation(info, scores, options.uncertainty.hac_bandwidth,
+                                                &plan.record);
     } else {
       // The reference: ceres::Covariance on the whole problem at the solution (the Jacobian of
       // the whole log in memory).
@@ -385,6 +389,7 @@ IdentificationResult Solve(const Log& log, const ShootingOptions& options) {
       if (options.uncertainty.robust) {
         for (const internal::SegmentData& d : segments)
           robust.block_rows.push_back(d.NumResiduals());
+        robust.block_record = plan.record;
       }
       cov = internal::ComputeCovariance(whole, theta.data(), static_cast<int>(set.size()), others,
                                         options.covariance, ceres::SPARSE_QR, options.num_threads,

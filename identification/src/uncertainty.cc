@@ -317,23 +317,46 @@ Eigen::MatrixXd MarginalInformation(ceres::Problem& problem, double* theta, int 
   return Att;
 }
 
-int AndrewsBandwidth(const Eigen::MatrixXd& scores) {
+int AndrewsBandwidth(const Eigen::MatrixXd& scores, const std::vector<int>* record) {
   // Andrews (1991), eq. (6.4) with AR(1) approximations of each score component:
   //   alpha = sum_j 4 rho_j^2 s_j^4 / ((1 - rho_j)^6 (1 + rho_j)^2) / sum_j s_j^4 / (1 - rho_j)^4,
   //   S = 1.1447 (alpha T)^(1/3),
   // rho_j the lag-1 autoregression of column j, s_j^2 its innovation variance; rho clipped to
-  // [-0.97, 0.97] and S to [0, T / 2].
+  // [-0.97, 0.97] and S to [0, T / 2]. With records, the lag-1 pairs are those within a record.
   const Eigen::Index T = scores.rows();
   if (T < 4) return 0;
+  const bool joined = record != nullptr && !record->empty() && record->front() != record->back();
+  // Whether row t (t >= 1) and row t - 1 are of one record.
+  const auto paired = [&](Eigen::Index t) {
+    return (*record)[static_cast<std::size_t>(t)] == (*record)[static_cast<std::size_t>(t - 1)];
+  };
   double num = 0.0, den = 0.0;
   for (Eigen::Index j = 0; j < scores.cols(); ++j) {
     const Eigen::VectorXd g = scores.col(j);
-    const double sxx = g.head(T - 1).squaredNorm();
+    double sxx = 0.0, sxy = 0.0, pairs = 0.0;
+    if (!joined) {
+      sxx = g.head(T - 1).squaredNorm();
+      sxy = g.head(T - 1).dot(g.tail(T - 1));
+      pairs = static_cast<double>(T - 1);
+    } else {
+      for (Eigen::Index t = 1; t < T; ++t) {
+        if (!paired(t)) continue;
+        sxx += g[t - 1] * g[t - 1];
+        sxy += g[t - 1] * g[t];
+        pairs += 1.0;
+      }
+    }
     if (!(sxx > 0.0)) continue;
-    double rho = g.head(T - 1).dot(g.tail(T - 1)) / sxx;
-    rho = std::clamp(rho, -0.97, 0.97);
-    const double s2 =
-        (g.tail(T - 1) - rho * g.head(T - 1)).squaredNorm() / static_cast<double>(T - 1);
+    const double rho = std::clamp(sxy / sxx, -0.97, 0.97);
+    double s2 = 0.0;
+    if (!joined) {
+      s2 = (g.tail(T - 1) - rho * g.head(T - 1)).squaredNorm() / pairs;
+    } else {
+      for (Eigen::Index t = 1; t < T; ++t) {
+        if (paired(t)) s2 += (g[t] - rho * g[t - 1]) * (g[t] - rho * g[t - 1]);
+      }
+      s2 /= pairs;
+    }
     const double s4 = s2 * s2;
     num += 4.0 * rho * rho * s4 / (std::pow(1.0 - rho, 6) * std::pow(1.0 + rho, 2));
     den += s4 / std::pow(1.0 - rho, 4);
@@ -347,7 +370,7 @@ Eigen::MatrixXd HacCovariance(const Eigen::MatrixXd& information, const Eigen::M
                               int bandwidth, int* used, const std::vector<int>* record) {
   const Eigen::Index T = scores.rows(), n = scores.cols();
   const int S = bandwidth > 0 ? static_cast<int>(std::min<Eigen::Index>(bandwidth, T - 1))
-                              : AndrewsBandwidth(scores);
+                              : AndrewsBandwidth(scores, record);
   if (used != nullptr) *used = S;
   Eigen::MatrixXd B = scores.transpose() * scores;
   // The runs of rows of one record [begin, end): the kernel pairs rows within a run only.

@@ -68,12 +68,14 @@ Eigen::MatrixXd MarginalInformation(ceres::Problem& problem, double* theta, int 
 /// B = sum_{|l| <= S} (1 - |l| / (S + 1)) sum_b g_b g_{b+l}^T, times T / (T - n); S =
 /// `bandwidth`, or Andrews' (1991) AR(1) plug-in when 0. `used` receives S. With `record`
 /// (one entry per row of G, non-decreasing; null or empty: one record), only blocks of the
-/// same continuous record are paired: records joined in a log are independent runs.
+/// same continuous record are paired (by the kernel and by the bandwidth's AR(1) fit): records
+/// joined in a log are independent runs.
 Eigen::MatrixXd HacCovariance(const Eigen::MatrixXd& information, const Eigen::MatrixXd& scores,
                               int bandwidth, int* used, const std::vector<int>* record = nullptr);
 
-/// Andrews' AR(1) plug-in bandwidth for the Bartlett kernel on the rows of G.
-int AndrewsBandwidth(const Eigen::MatrixXd& scores);
+/// Andrews' AR(1) plug-in bandwidth for the Bartlett kernel on the rows of G; with `record` (as
+/// HacCovariance's), the AR(1) fit pairs consecutive rows of one record only.
+int AndrewsBandwidth(const Eigen::MatrixXd& scores, const std::vector<int>* record = nullptr);
 
 /// Indices whose component in the numerical null space of `information` (scaled to unit
 /// diagonal) exceeds 0.3; `rank` receives the numerical rank.

@@ -245,6 +245,103 @@ TEST(DiscontinuityTest, ShootingOverTheTiledRigLogEstimatesOverBothRecords) {
       << joined.Parameter("k").value;
 }
 
+// The first `samples` of rig.csv, and that record twice with a joint between (the second copy's
+// t shifted so that t stays uniform; the joint given, not searched for).
+struct TwoCopies {
+  Log one, two;
+};
+TwoCopies CopiesOfRig(std::size_t samples) {
+  const Log rig = Rig();
+  TwoCopies c;
+  c.one = rig;
+  for (Channel ch : kChannels) c.one.data(ch).clear();
+  Append(c.one, rig, 0, samples, 0.0);
+  c.one.source = "rig.csv, first 8 s";
+  c.two = c.one;
+  c.two.source = "rig.csv, first 8 s twice";
+  Append(c.two, c.one, 0, samples, static_cast<double>(samples) * rig.dt);
+  ValidateLog(c.one, 0.01, 10);
+  ValidateLog(c.two, 0.01, 10);
+  return c;
+}
+
+// Shooting's robust (HAC) interval over records joined in a log (issue 16): the kernel pairs the
+// segments of one record only, the records being independent runs. On rig.csv's first 8000
+// samples (80 segments of 100) and the same record twice (a joint at 8000, 160 segments, the
+// copies cut alike), with a model error (M 20 % high) so that the residuals are correlated and
+// the sandwich is 7 to 13 times the classical error: the estimates are the record's, the
+// classical errors the record's over sqrt(2), and at a fixed bandwidth the robust variance the
+// record's over 2 times the ratio of the small-sample factors T / (T - n) of 160 and 80 blocks
+// (n = 4 free: robust ratio 0.6980), to 1e-4: the sums over the blocks double, nothing pairs
+// across the joint. Before (the kernel over the 160 segments in a row, the first copy's last
+// segments paired with the second's first), the ratios were 0.6970 (k) and 0.6974 (b) at
+// bandwidth 8, 0.6944 (k) and 0.6892 (b) at 20 (printed by this test on c672c60's library).
+// With the automatic bandwidth (Andrews' AR(1) fit within each record; T doubled, so 11 -> 14
+// blocks) the ratio is about 1 / sqrt(2). The whiteness verdicts are the record's (the lag
+// products within each record).
+TEST(DiscontinuityTest, ShootingsRobustIntervalPairsNoSegmentsAcrossAJoint) {
+  constexpr std::size_t kSamples = 8000;
+  const TwoCopies c = CopiesOfRig(kSamples);
+  IdentifyOptions io;
+  io.bench = RigBench();
+  ShootingOptions o = PlanIdentification(io).shooting;
+  ASSERT_EQ(o.segment_samples, 100u);
+  // A model error, so that the residuals are correlated over segments and the sandwich is well
+  // above the classical interval: M (not free) 50 % above rig.csv's 5.9 kg.
+  o.initial.M *= 1.2;
+  o.uncertainty.windows = 0;
+  o.discontinuities.detect = false;
+  for (const int bandwidth : {8, 20, 0}) {
+    o.uncertainty.hac_bandwidth = bandwidth;
+    o.joints.clear();
+    const IdentificationResult one = EstimateByShooting(c.one, o);
+    o.joints = {kSamples};
+    const IdentificationResult two = EstimateByShooting(c.two, o);
+    ASSERT_EQ(one.status, IdentificationStatus::kConverged) << one.message;
+    ASSERT_EQ(two.status, IdentificationStatus::kConverged) << two.message;
+    ASSERT_EQ(two.records.size(), 2u);
+    const double n = static_cast<double>(o.free.size());
+    // T / (T - n) of 160 blocks over that of 80.
+    const double small_sample = (160.0 / (160.0 - n)) / (80.0 / (80.0 - n));
+    int sandwiches = 0;  // parameters whose robust error is the sandwich's, not the floor
+    for (const ParameterEstimate& p : one.parameters) {
+      if (!p.free) continue;
+      const ParameterEstimate& q = two.Parameter(p.name);
+      fmt::print(
+          "bandwidth {} -> {} / {}: {} one record {:.9g} +- {:.4g} (robust {:.4g}); twice "
+          "{:.9g} +- {:.4g} (robust {:.4g}); robust ratio {:.4f} (1 / sqrt(2) = 0.7071)\n",
+          bandwidth, one.hac_bandwidth, two.hac_bandwidth, p.name, p.value, p.std_error,
+          p.robust_std_error, q.value, q.std_error, q.robust_std_error,
+          q.robust_std_error / p.robust_std_error);
+      EXPECT_NEAR(q.value, p.value, 1e-3 * p.std_error) << p.name;
+      EXPECT_NEAR(q.std_error * std::sqrt(2.0), p.std_error, 1e-3 * p.std_error) << p.name;
+      // The sandwich itself, not the classical floor (robust_std_error = max of the two: F_C,
+      // whose sandwich is below its classical error here).
+      if (!(p.robust_std_error > 1.01 * p.std_error)) continue;
+      ASSERT_GT(q.robust_std_error, 1.01 * q.std_error) << p.name;
+      ++sandwiches;
+      const double ratio2 =
+          q.robust_std_error * q.robust_std_error / (p.robust_std_error * p.robust_std_error);
+      if (bandwidth > 0) {
+        EXPECT_EQ(two.hac_bandwidth, bandwidth);
+        EXPECT_NEAR(ratio2 / (0.5 * small_sample), 1.0, 1e-4) << p.name;
+      } else {
+        EXPECT_NEAR(std::sqrt(ratio2), 1.0 / std::sqrt(2.0), 0.05) << p.name;
+      }
+    }
+    if (bandwidth > 0) {
+      EXPECT_GE(sandwiches, 2);  // k and b
+    }
+    for (const ChannelFit& f : one.channels) {
+      const ChannelFit& g = two.Channel(f.name);
+      EXPECT_EQ(g.white, f.white) << f.name;
+      EXPECT_NEAR(g.max_autocorrelation, f.max_autocorrelation, 0.01 * f.max_autocorrelation)
+          << f.name;
+      EXPECT_NEAR(g.ljung_box / f.ljung_box, 2.0, 0.02) << f.name;
+    }
+  }
+}
+
 // Equation error over the tiled rig.csv: a row is used only where its filter stencil lies inside
 // one record, so the rows are rig.csv's own, twice, and the estimates are rig.csv's (before: "does
 // not fit", refused). The classical and robust errors shrink as for twice the data (the robust

@@ -193,9 +193,12 @@
 // at the solution, Jt the Jacobian with the segment states profiled out (the efficient score,
 // so that the states' own uncertainty is accounted for), and the blocks: one shooting segment
 // (its outputs and continuity residuals), or one filter window (2 m + 1 samples) of the
-// equation-error method (within one continuous record: with joints, log.h, the equation-error
-// method's blocks and the kernel's pairs g_b g_{b+l} stay within a record, the records being
-// independent runs). The Bartlett bandwidth S (in blocks) is Andrews' (1991) AR(1) plug-in
+// equation-error method. With joints (log.h) each block lies within one continuous record, and
+// the kernel's pairs g_b g_{b+l} and the bandwidth's AR(1) fit pair blocks of one record only
+// (both methods), the records being independent runs: a log of two identical records has, at a
+// fixed bandwidth, the robust standard errors of one record over sqrt(2) (times the ratio of
+// the factors T / (T - n)), as the classical ones. The Bartlett
+// bandwidth S (in blocks) is Andrews' (1991) AR(1) plug-in
 // S = 1.1447 (alpha T)^(1/3) unless UncertaintyOptions::hac_bandwidth fixes it. It does not
 // need the residual variance nor the sigmas, and it holds whatever the residuals' correlation
 // within S blocks and under model error (it is the variance of the estimator that minimises
