@@ -147,6 +147,21 @@ namespace {
 using internal::CountRows;
 using internal::RowRange;
 
+// The rows of each record, for the whiteness test (FitOf): consecutive ranges of one record that
+// meet are one run of rows.
+std::vector<std::size_t> RecordLengths(const std::vector<RowRange>& ranges) {
+  std::vector<std::size_t> lengths;
+  for (std::size_t k = 0; k < ranges.size(); ++k) {
+    const RowRange& r = ranges[k];
+    if (k > 0 && ranges[k - 1].record == r.record && ranges[k - 1].last == r.first) {
+      lengths.back() += r.last - r.first;
+    } else {
+      lengths.push_back(r.last - r.first);
+    }
+  }
+  return lengths;
+}
+
 // Instrumental variables with the reference as instrument (estimation.h, "Instrumental
 // variables"). The model is linear in the free parameters (v_s fixed), so the weighted residual
 // is r = w (e0 + J theta~ - force), J_j = w (model(unit_j) - model(0)) at the measured
@@ -314,7 +329,8 @@ IdentificationResult InstrumentalEstimate(const Log& log, const EquationErrorOpt
   }
   const int m = options.differentiator.half_window;
   result.channels.push_back(internal::FitOf("F", "N", predicted, measured, 2 * m + 2,
-                                            options.uncertainty.whiteness_lags));
+                                            options.uncertainty.whiteness_lags,
+                                            RecordLengths(ranges)));
   result.samples_used = N;
   result.solve_time =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -635,9 +651,9 @@ IdentificationResult Solve(const Log& log, const EquationErrorOptions& options) 
     }
   }
   // Whiteness beyond the filter window (the filter correlates the residuals within 2 m + 1).
-  result.channels.push_back(internal::FitOf("F", "N", predicted, measured,
-                                            2 * static_cast<int>(m) + 2,
-                                            options.uncertainty.whiteness_lags));
+  result.channels.push_back(
+      internal::FitOf("F", "N", predicted, measured, 2 * static_cast<int>(m) + 2,
+                      options.uncertainty.whiteness_lags, RecordLengths(ranges)));
   result.samples_used = n_used;
   result.records = std::move(records);
   result.records_split = true;

@@ -442,13 +442,22 @@ IdentificationResult Solve(const Log& log, const ShootingOptions& options) {
       measured[c] = &measured_used[c];
     }
   }
+  // The whiteness test's lag products within each record used.
   const int lags = options.uncertainty.whiteness_lags;
-  result.channels.push_back(internal::FitOf("y", "m", model[0], *measured[0], 1, lags));
+  std::vector<std::size_t> lengths;
+  for (const LogRecord& rec : plan.records) {
+    if (rec.used) lengths.push_back(rec.last - rec.first);
+  }
+  const auto fit = [&](const char* name, const char* unit, std::size_t c) {
+    result.channels.push_back(
+        internal::FitOf(name, unit, model[c], *measured[c], 1, lags, lengths));
+  };
+  fit("y", "m", 0);
   if (pressures) {
-    result.channels.push_back(internal::FitOf("p1", "Pa", model[1], *measured[1], 1, lags));
-    result.channels.push_back(internal::FitOf("p2", "Pa", model[2], *measured[2], 1, lags));
+    fit("p1", "Pa", 1);
+    fit("p2", "Pa", 2);
   } else {
-    result.channels.push_back(internal::FitOf("F", "N", model[1], *measured[1], 1, lags));
+    fit("F", "N", 1);
   }
   if (used < n) {
     // One value per log sample: the records left out keep their measured values.

@@ -647,49 +647,97 @@ void FillEstimates(const ParameterSet& set, const std::vector<double>& theta_sca
 }
 
 ChannelFit FitOf(std::string name, std::string unit, const std::vector<double>& model,
-                 const std::vector<double>& measured, int first_lag, int lags) {
+                 const std::vector<double>& measured, int first_lag, int lags,
+                 const std::vector<std::size_t>& records) {
   ChannelFit c;
   c.name = std::move(name);
   c.unit = std::move(unit);
   c.samples = measured.size();
   if (measured.empty()) return c;
   const std::size_t N = measured.size();
+  // The records' runs [begin, end) of the samples (one without `records`).
+  std::vector<std::pair<std::size_t, std::size_t>> runs;
+  if (records.empty()) {
+    runs.emplace_back(0, N);
+  } else {
+    std::size_t begin = 0;
+    for (const std::size_t len : records) {
+      if (len > 0) runs.emplace_back(begin, begin + len);
+      begin += len;
+    }
+    if (begin != N) {
+      throw std::logic_error(
+          fmt::format("FitOf: records of {} samples in all, {} given", begin, N));
+    }
+  }
   double mean = 0.0;
   for (double x : measured) mean += x;
   mean /= static_cast<double>(N);
-  double se = 0.0, sv = 0.0, emean = 0.0;
-  for (std::size_t i = 0; i < N; ++i) {
-    se += (model[i] - measured[i]) * (model[i] - measured[i]);
-    sv += (measured[i] - mean) * (measured[i] - mean);
-    emean += model[i] - measured[i];
+  double se = 0.0, sv = 0.0;
+  std::vector<double> emean(runs.size(), 0.0);  // the residual's mean in each record
+  for (std::size_t r = 0; r < runs.size(); ++r) {
+    for (std::size_t i = runs[r].first; i < runs[r].second; ++i) {
+      se += (model[i] - measured[i]) * (model[i] - measured[i]);
+      sv += (measured[i] - mean) * (measured[i] - mean);
+      emean[r] += model[i] - measured[i];
+    }
   }
   c.rms = std::sqrt(se / static_cast<double>(N));
   c.nrmse = sv > 0.0 ? std::sqrt(se / sv) : 0.0;
   c.fit_percent = 100.0 * (1.0 - c.nrmse);
-  // Whiteness of e = model - measured (mean removed).
+  // Whiteness of e = model - measured, each record's mean removed, the lag products within each
+  // record: rho_l = c_l / (c_0 q_l), c_l = sum over the records of sum_i e_i e_{i-l}, c_0 =
+  // sum_i e_i^2, and q_l = P_l / (N - l), P_l = sum_r max(0, N_r - l) the pairs at lag l that
+  // the records hold, as a fraction of one N-sample record's. rho_l is then the pooled
+  // autocorrelation of the records on the scale of one record's (q_l = 1 for one record), with
+  // the bound 1.96 / sqrt(N q_l) and the Ljung-Box weight q_l / (N - l) (i.e. 1 / P_l times
+  // rho_l^2 q_l^2) of the pairs actually used.
   first_lag = std::max(first_lag, 1);
-  if (lags <= 0 || N < static_cast<std::size_t>(first_lag + lags) * 4) return c;
-  emean /= static_cast<double>(N);
+  const std::size_t last_lag = static_cast<std::size_t>(first_lag + lags - 1);
+  const auto pairs = [&](std::size_t l) {
+    std::size_t p = 0;
+    for (const auto& [begin, end] : runs) p += end - begin > l ? end - begin - l : 0;
+    return p;
+  };
+  // Too few samples for the lags: the pairs at the last lag and that lag, 4 times the lags
+  // (N >= 4 (first_lag + lags) for one record).
+  if (lags <= 0 || pairs(last_lag) + last_lag < static_cast<std::size_t>(first_lag + lags) * 4) {
+    return c;
+  }
+  for (std::size_t r = 0; r < runs.size(); ++r) {
+    emean[r] /= static_cast<double>(runs[r].second - runs[r].first);
+  }
   double c0 = 0.0, sum_rho2 = 0.0;
-  for (std::size_t i = 0; i < N; ++i) {
-    const double e = model[i] - measured[i] - emean;
-    c0 += e * e;
+  for (std::size_t r = 0; r < runs.size(); ++r) {
+    for (std::size_t i = runs[r].first; i < runs[r].second; ++i) {
+      const double e = model[i] - measured[i] - emean[r];
+      c0 += e * e;
+    }
   }
   c.first_lag = first_lag;
   c.lags = lags;
-  c.autocorrelation_bound = 1.959963984540054 / std::sqrt(static_cast<double>(N));
-  if (!(c0 > 0.0)) return c;
   const double n = static_cast<double>(N);
+  const double one_record_bound = 1.959963984540054 / std::sqrt(n);
+  // The widest of the lags' bounds (the last lag's, with the fewest pairs; 1.96 / sqrt(N) for
+  // one record).
+  const double q_last = static_cast<double>(pairs(last_lag)) / (n - static_cast<double>(last_lag));
+  c.autocorrelation_bound = one_record_bound / std::sqrt(q_last);
+  if (!(c0 > 0.0)) return c;
   for (int l = first_lag; l < first_lag + lags; ++l) {
+    const auto lag = static_cast<std::size_t>(l);
     double cl = 0.0;
-    for (std::size_t i = static_cast<std::size_t>(l); i < N; ++i) {
-      cl += (model[i] - measured[i] - emean) * (model[i - static_cast<std::size_t>(l)] -
-                                                measured[i - static_cast<std::size_t>(l)] - emean);
+    for (std::size_t r = 0; r < runs.size(); ++r) {
+      const auto& [begin, end] = runs[r];
+      for (std::size_t i = begin + lag; i < end; ++i) {
+        cl += (model[i] - measured[i] - emean[r]) * (model[i - lag] - measured[i - lag] - emean[r]);
+      }
     }
-    const double rho = cl / c0;
+    const double q = static_cast<double>(pairs(lag)) / (n - l);
+    if (!(q > 0.0)) continue;
+    const double rho = cl / c0 / q;
     c.max_autocorrelation = std::max(c.max_autocorrelation, std::abs(rho));
-    c.lags_outside += std::abs(rho) > c.autocorrelation_bound;
-    c.ljung_box += rho * rho / (n - l);
+    c.lags_outside += std::abs(rho) > one_record_bound / std::sqrt(q);
+    c.ljung_box += rho * rho / (n - l) * q;
     sum_rho2 += rho * rho;
   }
   c.predictable_fraction = std::min(1.0, sum_rho2);

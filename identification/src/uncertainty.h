@@ -96,9 +96,14 @@ void FillEstimates(const ParameterSet& set, const std::vector<double>& theta_sca
                    IdentificationResult* result);
 
 /// RMS, NRMSE and fit % of model - measured, and the whiteness of the residual at lags
-/// first_lag ... first_lag + lags - 1 (lags = 0: not tested).
+/// first_lag ... first_lag + lags - 1 (lags = 0: not tested). `records`: the lengths of the
+/// continuous records that model and measured join, in order (summing to their size; empty:
+/// one record): the lag products stay within a record, each record's mean removed, the bound
+/// and the Ljung-Box weights from the pairs the records hold (uncertainty.cc). @throws
+/// std::logic_error when the lengths do not add up.
 ChannelFit FitOf(std::string name, std::string unit, const std::vector<double>& model,
-                 const std::vector<double>& measured, int first_lag = 1, int lags = 0);
+                 const std::vector<double>& measured, int first_lag = 1, int lags = 0,
+                 const std::vector<std::size_t>& records = {});
 
 /// Ends a Ceres solve at its next iteration once `stop` is requested (SOLVER_ABORT, termination
 /// USER_FAILURE). Outlives the solve it is handed to.

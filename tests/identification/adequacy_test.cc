@@ -1,6 +1,7 @@
 // The robust interval (HAC), the window-consistency check, estimates at a bound and the
 // adequacy verdict, on synthetic logs whose truth is known.
 #include <cmath>
+#include <cstdio>
 #include <random>
 #include <string>
 #include <vector>
@@ -316,6 +317,114 @@ TEST(AdequacyTest, AValveInputOfTheWrongSignDoesNotFitAndSaysWhy) {
   EXPECT_GT(r.Channel("y").nrmse, 0.5);
   EXPECT_FALSE(r.Channel("y").white);
   EXPECT_FALSE(r.trusted());
+}
+
+// The whiteness test over records joined in a log (FitOf with the records' lengths): the lag
+// products stay within each record, each record's mean removed, and the records'
+// autocorrelations are pooled on one record's scale (estimation.h, ChannelFit).
+std::vector<double> WhiteNoise(std::size_t n, std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<double> z(0.0, 1.0);
+  std::vector<double> e(n);
+  for (double& x : e) x = z(rng);
+  return e;
+}
+
+// A joint does not create a failure: 4 records of white residuals, each about its own level
+// (the offset of each run, -2 ... +2 times the noise; a discontinuity is such a jump). Within the
+// records the residual is white, as each record alone; joined as one record (the test before),
+// the levels about the common mean made every lag's product positive: "correlated".
+TEST(WhitenessTest, AJointDoesNotCreateAFailure) {
+  constexpr std::size_t kRecord = 3000;
+  const double level[] = {2.0, -2.0, 1.0, -1.0};
+  std::vector<double> model, measured;
+  for (std::size_t r = 0; r < 4; ++r) {
+    const std::vector<double> e = WhiteNoise(kRecord, 10 + r);
+    for (std::size_t i = 0; i < kRecord; ++i) {
+      measured.push_back(std::sin(0.01 * static_cast<double>(i)));
+      model.push_back(measured.back() + level[r] + e[i]);
+    }
+  }
+  const std::vector<std::size_t> records(4, kRecord);
+  const ChannelFit split = internal::FitOf("F", "N", model, measured, 1, 20, records);
+  const ChannelFit joined = internal::FitOf("F", "N", model, measured, 1, 20);
+  std::printf(
+      "4 records, levels -2 ... 2: within the records Q %.4g (limit %.4g), max |rho| %.3g "
+      "(bound %.3g); joined Q %.4g, max |rho| %.3g\n",
+      split.ljung_box, split.ljung_box_limit, split.max_autocorrelation,
+      split.autocorrelation_bound, joined.ljung_box, joined.max_autocorrelation);
+  EXPECT_TRUE(split.white) << split.ljung_box;
+  EXPECT_LE(split.lags_outside, 3);
+  EXPECT_LT(split.max_autocorrelation, 3.0 * split.autocorrelation_bound);
+  EXPECT_FALSE(joined.white);
+  EXPECT_GT(joined.max_autocorrelation, 0.5);
+  // Each record alone is white too.
+  for (std::size_t r = 0; r < 4; ++r) {
+    const auto first = model.begin() + static_cast<std::ptrdiff_t>(r * kRecord);
+    const auto m_first = measured.begin() + static_cast<std::ptrdiff_t>(r * kRecord);
+    const ChannelFit one = internal::FitOf("F", "N", std::vector<double>(first, first + kRecord),
+                                           std::vector<double>(m_first, m_first + kRecord), 1, 20);
+    EXPECT_TRUE(one.white) << r << " " << one.ljung_box;
+  }
+  // The lengths must add up to the samples.
+  EXPECT_THROW(internal::FitOf("F", "N", model, measured, 1, 20, {kRecord}), std::logic_error);
+}
+
+// A joint does not hide a failure: a residual correlated at lag 15 within each record (e_i = (w_i
+// + w_{i-15}) / sqrt(2), rho_15 = 0.5) in 1000 records of 30 samples (a log of many short
+// records). Half of the lag-15 pairs a record would have in a row are inside it; pooled on one
+// record's scale, rho_15 is the records' 0.5 and the test fails. Joined as one record, the pairs
+// across the joints (of independent records) diluted it to about 0.25. One record of the same
+// residual (30000 samples) gives the same rho_15 as the records, and one record tiled twice
+// (a joint between identical halves) the same verdict as once.
+TEST(WhitenessTest, AJointDoesNotHideAFailure) {
+  constexpr std::size_t kRecord = 30, kRecords = 1000, kLag = 15;
+  const auto ma = [&](std::size_t n, std::uint64_t seed) {
+    const std::vector<double> w = WhiteNoise(n + kLag, seed);
+    std::vector<double> e(n);
+    for (std::size_t i = 0; i < n; ++i) e[i] = (w[i + kLag] + w[i]) / std::sqrt(2.0);
+    return e;
+  };
+  std::vector<double> model, measured;
+  for (std::size_t r = 0; r < kRecords; ++r) {
+    const std::vector<double> e = ma(kRecord, 100 + r);
+    for (std::size_t i = 0; i < kRecord; ++i) {
+      measured.push_back(0.0);
+      model.push_back(e[i]);
+    }
+  }
+  const std::vector<std::size_t> records(kRecords, kRecord);
+  const ChannelFit split = internal::FitOf("F", "N", model, measured, 1, 20, records);
+  const ChannelFit joined = internal::FitOf("F", "N", model, measured, 1, 20);
+  const std::vector<double> long_e = ma(kRecord * kRecords, 7);
+  const ChannelFit one =
+      internal::FitOf("F", "N", long_e, std::vector<double>(long_e.size(), 0.0), 1, 20);
+  std::printf(
+      "lag-15 correlation, 1000 records of 30: within the records max |rho| %.3g (Q %.4g), "
+      "joined %.3g (Q %.4g), one record of 30000 %.3g (Q %.4g)\n",
+      split.max_autocorrelation, split.ljung_box, joined.max_autocorrelation, joined.ljung_box,
+      one.max_autocorrelation, one.ljung_box);
+  EXPECT_FALSE(split.white);
+  EXPECT_FALSE(one.white);
+  EXPECT_NEAR(split.max_autocorrelation, 0.5, 0.05);
+  EXPECT_NEAR(one.max_autocorrelation, 0.5, 0.05);
+  EXPECT_LT(joined.max_autocorrelation, 0.3);  // diluted by the pairs across the joints
+  // The bound of the records' lags: wider where fewer pairs are inside the records (the last
+  // lag's, 10 of 30 pairs: sqrt(3) times one record's bound).
+  EXPECT_NEAR(
+      split.autocorrelation_bound,
+      1.959963984540054 / std::sqrt(30000.0) * std::sqrt((30000.0 - 20.0) / (1000.0 * 10.0)),
+      1e-12);
+  EXPECT_DOUBLE_EQ(one.autocorrelation_bound, 1.959963984540054 / std::sqrt(30000.0));
+
+  // One record tiled twice: the same correlation, Q about twice (twice the evidence).
+  std::vector<double> tiled = long_e;
+  tiled.insert(tiled.end(), long_e.begin(), long_e.end());
+  const ChannelFit twice = internal::FitOf("F", "N", tiled, std::vector<double>(tiled.size(), 0.0),
+                                           1, 20, {long_e.size(), long_e.size()});
+  EXPECT_FALSE(twice.white);
+  EXPECT_NEAR(twice.max_autocorrelation, one.max_autocorrelation, 1e-3);
+  EXPECT_NEAR(twice.ljung_box / one.ljung_box, 2.0, 0.01);
 }
 
 TEST(AdequacyTest, OptionsAreValidated) {

@@ -382,11 +382,17 @@ struct ChannelFit {
   double fit_percent = 0.0;  // 100 (1 - nrmse) [%] (negative: worse than the mean)
   // Residual whiteness: autocorrelation rho_l of e = model - measured at lags
   // l = first_lag ... first_lag + lags - 1 against the 95 % bound 1.96 / sqrt(samples), and the
-  // Ljung-Box statistic Q = N (N + 2) sum rho_l^2 / (N - l) against chi^2_lags(0.95).
+  // Ljung-Box statistic Q = N (N + 2) sum rho_l^2 / (N - l) against chi^2_lags(0.95). With
+  // joints (records, log.h) the lag products stay within each record (each record's mean
+  // removed) and the records' autocorrelations are pooled: rho_l = c_l / (c_0 q_l), with
+  // q_l = P_l / (N - l) the pairs P_l at lag l inside the records as a fraction of one N-sample
+  // record's; lag l's bound is then 1.96 / sqrt(N q_l) and its Ljung-Box term q_l rho_l^2 /
+  // (N - l) (q_l = 1 for one record: the formulas above). So a joint neither adds the pair
+  // products across it nor dilutes the records' correlation.
   int first_lag = 1;                   // [samples]
   int lags = 0;                        // lags tested (0: not tested) [-]
   double max_autocorrelation = 0.0;    // max |rho_l| [-]
-  double autocorrelation_bound = 0.0;  // 1.96 / sqrt(N) [-]
+  double autocorrelation_bound = 0.0;  // 1.96 / sqrt(N); with joints the last lag's [-]
   int lags_outside = 0;                // lags with |rho_l| above the bound [-]
   double ljung_box = 0.0;              // Q [-]
   double ljung_box_limit = 0.0;        // chi^2_lags(0.95) [-]
