@@ -47,13 +47,7 @@ constexpr std::pair<const char*, double> kTruth[] = {
 
 // The 120 s loop (seed 7) as `bumpless simulate` writes it, in `dir`/loop.csv.
 void WriteLoop(const TempDir& dir) {
-  Scenario s = identification::testing::CommissioningScenario(7);
-  s.plant.F_C = s.plant.F_S = 0.0;  // data/logs/rig.toml
-  const std::vector<Segment> once = s.program.segments;
-  for (int r = 1; r < 15; ++r) {
-    s.program.segments.insert(s.program.segments.end(), once.begin(), once.end());
-  }
-  const SimulationResult sim = Simulate(s);
+  const SimulationResult sim = Simulate(identification::testing::RigLoopScenario(7));
   ASSERT_TRUE(sim.ok()) << sim.message;
   WriteText(dir / "loop.csv", io::FormatCsv(sim.series));
 }

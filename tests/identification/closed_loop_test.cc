@@ -56,14 +56,8 @@ struct SeedSpread {
 };
 
 TEST(ClosedLoopTest, EquationErrorPrintsNoRobustIntervalThatExcludesTheTruthOnA120sNoisyLoop) {
-  Scenario s = testing::CommissioningScenario(7);
-  s.plant.F_C = s.plant.F_S = 0.0;  // data/logs/rig.toml: no dry friction
   // The controllers' model is the nominal bench (DefaultPlant: no dry friction either).
-  const std::vector<Segment> once = s.program.segments;
-  for (int r = 1; r < 15; ++r) {
-    s.program.segments.insert(s.program.segments.end(), once.begin(), once.end());
-  }
-  const SimulationResult sim = Simulate(s);
+  const SimulationResult sim = Simulate(testing::RigLoopScenario(7));
   ASSERT_TRUE(sim.ok()) << sim.message;
   const Log log = testing::LogOf(sim, "closed loop, 120 s");
   ASSERT_GT(log.size(), 119000u);
@@ -133,12 +127,7 @@ namespace {
 // the pressure samples (the rates' square roots barely bend 0.1 bar of noise).
 TEST(ClosedLoopTest, TheZohReferenceIVIsUnbiasedOverNoiseSeedsOfTheFedBackLoop) {
   auto loop = [](std::uint64_t seed, bool noise) {
-    Scenario s = testing::CommissioningScenario(seed);
-    s.plant.F_C = s.plant.F_S = 0.0;
-    const std::vector<Segment> once = s.program.segments;
-    for (int r = 1; r < 15; ++r) {
-      s.program.segments.insert(s.program.segments.end(), once.begin(), once.end());
-    }
+    Scenario s = testing::RigLoopScenario(seed);
     if (!noise) s.simulation.noise.sigma_y = s.simulation.noise.sigma_p = 0.0;
     return Simulate(s);
   };
@@ -193,13 +182,7 @@ namespace {
 // [5.57, 6.61]): they carry the noise of the differentiated position and a weak instrument, far
 // above this floor.
 TEST(ClosedLoopTest, MassIsWithin1PercentAtTheLogLengthTheBoundAsksFor) {
-  Scenario s = testing::CommissioningScenario(7);
-  s.plant.F_C = s.plant.F_S = 0.0;
-  const std::vector<Segment> once = s.program.segments;
-  for (int r = 1; r < 15; ++r) {
-    s.program.segments.insert(s.program.segments.end(), once.begin(), once.end());
-  }
-  const SimulationResult sim = Simulate(s);
+  const SimulationResult sim = Simulate(testing::RigLoopScenario(7));
   ASSERT_TRUE(sim.ok()) << sim.message;
   const Log log = testing::LogOf(sim, "closed loop, 120 s", true);
   ASSERT_GT(log.size(), 120000u);
@@ -253,13 +236,7 @@ namespace {
 // scratch run of the same estimate, not kept.
 TEST(ClosedLoopTest, WithoutInstrumentTheFilterWindowTradesTheNoiseBiasOfMForPrecision) {
   for (const std::uint64_t seed : {std::uint64_t{7}, std::uint64_t{100}}) {
-    Scenario s = testing::CommissioningScenario(seed);
-    s.plant.F_C = s.plant.F_S = 0.0;
-    const std::vector<Segment> once = s.program.segments;
-    for (int r = 1; r < 15; ++r) {
-      s.program.segments.insert(s.program.segments.end(), once.begin(), once.end());
-    }
-    const SimulationResult sim = Simulate(s);
+    const SimulationResult sim = Simulate(testing::RigLoopScenario(seed));
     ASSERT_TRUE(sim.ok()) << sim.message;
     const Log log = testing::LogOf(sim, "closed loop, 120 s");
     std::vector<double> bias;
@@ -316,15 +293,7 @@ namespace {
 // looked 1.5 times too narrow there, which the 13 more do not bear out (figures: ctest -R
 // PastSampleInstruments -V; estimation.h has 40 more seeds).
 TEST(ClosedLoopTest, PastSampleInstrumentsOverSeeds) {
-  auto loop = [](std::uint64_t seed) {
-    Scenario s = testing::CommissioningScenario(seed);
-    s.plant.F_C = s.plant.F_S = 0.0;
-    const std::vector<Segment> once = s.program.segments;
-    for (int r = 1; r < 15; ++r) {
-      s.program.segments.insert(s.program.segments.end(), once.begin(), once.end());
-    }
-    return Simulate(s);
-  };
+  auto loop = [](std::uint64_t seed) { return Simulate(testing::RigLoopScenario(seed)); };
   auto options = []() {
     EquationErrorOptions o;
     o.initial = DefaultPlant();

@@ -5,7 +5,8 @@
 // data/logs/commissioning.{toml,csv} (the acceptance bench of issue 4 under nominal-model
 // controllers: position moves of 0.1 ... 0.6 s and two force sines, 1 um / 0.1 bar sensor noise
 // fed back); tests/apps/identify_cli_test.cc checks that Simulate of this C++ scenario writes the
-// shipped CSV byte for byte, so the two cannot drift apart.
+// shipped CSV byte for byte, so the two cannot drift apart. RigLoopScenario() is the long
+// closed loop of the rig (data/logs/rig.toml) built on it.
 //
 // MakeSyntheticLog(): the stand-in closed loop written before Simulate existed, kept where a test
 // needs what the program language cannot express: a position reference that is a sum of sines
@@ -190,6 +191,21 @@ inline Scenario CommissioningScenario(std::uint64_t seed, double t_end = 0.0) {
   Scenario s = CommissioningScenario();
   s.simulation.noise.seed = seed;
   s.simulation.t_end = t_end;
+  return s;
+}
+
+/// The long closed loop of tests/identification/closed_loop_test.cc and
+/// tests/apps/reference_iv_cli_test.cc: the rig of data/logs/rig.toml (the commissioning
+/// scenario without dry friction: k = 2500 N/m, b = 140 N s/m, M = 5.9 kg, ra 10 % below the
+/// controllers' nominal model), its program repeated `repeats` times (15: 120.4 s at 1 kHz),
+/// the 1 um / 0.1 bar sensor noise of seed `seed` fed back to the controllers.
+inline Scenario RigLoopScenario(std::uint64_t seed, int repeats = 15) {
+  Scenario s = CommissioningScenario(seed);
+  s.plant.F_C = s.plant.F_S = 0.0;  // data/logs/rig.toml: no dry friction
+  const std::vector<Segment> once = s.program.segments;
+  for (int r = 1; r < repeats; ++r) {
+    s.program.segments.insert(s.program.segments.end(), once.begin(), once.end());
+  }
   return s;
 }
 
