@@ -262,7 +262,6 @@ id::Log ReadLog(const IdentifyArgs& args) {
   }
   if (!args.mat_matrix.empty()) FailFlag("--mat-matrix", "used with MAT files only");
   io::LogReadOptions options;
-  if (args.skip < 0) FailFlag("--skip", fmt::format("must be an integer >= 0 (got {})", args.skip));
   options.skip_lines = args.skip;
   options.header_row = !args.no_header;
   options.delimiter = ParseDelimiter(args.delimiter);
@@ -295,6 +294,12 @@ id::Log ReadLog(const IdentifyArgs& args) {
     FailFlag("--no-header",
              "a log without a header row needs --map for y, t (or --dt) and "
              "p1, p2 or F (u for the shooting method)");
+  }
+  try {
+    io::Validate(options);  // the reader's own checks, a field the flags set named by its flag
+  } catch (const FieldError& e) {
+    if (e.path() == "LogReadOptions.skip_lines") FailFlag("--skip", e.detail());
+    throw;
   }
   return io::ReadTextLog(args.log.string(), options);
 }

@@ -215,6 +215,8 @@ TEST(IdentifyCliTest, BadFlagsAreRejectedNamingTheFlagAndTheValue) {
        "--no-header: a log without a header row needs --map for y, t (or --dt) "
        "and p1, p2 or F (u for the shooting method)"},
       {"--dt 0", "--dt: '0': must be > 0 s"},
+      // The reader's own check (io::Validate(LogReadOptions)), named by the flag.
+      {"--skip=-1", "--skip: must be >= 0 (got -1)"},
       {"--bound k=5:1",
        "--bound: 'k=5:1': the lower bound must be below the upper one (got 5 "
        ">= 1 N/m)"},

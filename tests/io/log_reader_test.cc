@@ -266,6 +266,10 @@ TEST(LogTest, InvalidOptionsNameTheField) {
             "LogReadOptions.columns[0].unit | unknown unit 'inch' for y (accepted: m, cm, mm or "
             "um)");
   EXPECT_THROW(ParseTextLog("", "x", o), FieldError);
+  o = {};
+  o.skip_lines = -1;
+  EXPECT_EQ(FieldErrorOf(o), "LogReadOptions.skip_lines | must be >= 0 (got -1)");
+  EXPECT_THROW(ParseTextLog("t [s],y [m]\n0,0\n0.001,0\n", "x", o), FieldError);
 }
 
 // Writes t, u, y (in mm) as doubles to a MAT file of the given version.
