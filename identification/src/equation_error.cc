@@ -142,10 +142,7 @@ void RequireEquationErrorLog(const Log& log, const EquationErrorOptions& options
                              options.free.size(), span));
 }
 
-namespace {
-
-using internal::CountRows;
-using internal::RowRange;
+namespace internal {
 
 // The rows of each record, for the whiteness test (FitOf): consecutive ranges of one record that
 // meet are one run of rows.
@@ -161,6 +158,33 @@ std::vector<std::size_t> RecordLengths(const std::vector<RowRange>& ranges) {
   }
   return lengths;
 }
+
+ChannelFit ForceChannelFit(const PlantParams& plant, const Derivatives& y,
+                           const std::vector<double>& force, const std::vector<RowRange>& ranges,
+                           const EquationErrorOptions& options) {
+  const std::size_t N = CountRows(ranges);
+  std::vector<double> predicted, measured;
+  predicted.reserve(N);
+  measured.reserve(N);
+  for (const RowRange& range : ranges) {
+    for (std::size_t i = range.first; i < range.last; ++i) {
+      predicted.push_back(plant.M * y.ddx[i] + LoadForce(plant, y.x[i], y.dx[i]));
+      measured.push_back(force[i]);
+    }
+  }
+  // Whiteness beyond the filter window (the filter correlates the residuals within 2 m + 1).
+  const int m = options.differentiator.half_window;
+  return FitOf("F", "N", predicted, measured, 2 * m + 2, options.uncertainty.whiteness_lags,
+               RecordLengths(ranges));
+}
+
+}  // namespace internal
+
+namespace {
+
+using internal::CountRows;
+using internal::RecordLengths;
+using internal::RowRange;
 
 // Instrumental variables with the reference as instrument (estimation.h, "Instrumental
 // variables"). The model is linear in the free parameters (v_s fixed), so the weighted residual
@@ -318,19 +342,7 @@ IdentificationResult InstrumentalEstimate(const Log& log, const EquationErrorOpt
   internal::FillEstimates(set, theta, summary, cov, N,
                           options.scale_covariance_by_residual_variance, &result);
   result.hac_block = 2 * static_cast<std::size_t>(options.differentiator.half_window) + 1;
-  std::vector<double> predicted, measured;
-  predicted.reserve(N);
-  measured.reserve(N);
-  for (const RowRange& range : ranges) {
-    for (std::size_t i = range.first; i < range.last; ++i) {
-      predicted.push_back(result.plant.M * y.ddx[i] + LoadForce(result.plant, y.x[i], y.dx[i]));
-      measured.push_back(force[i]);
-    }
-  }
-  const int m = options.differentiator.half_window;
-  result.channels.push_back(internal::FitOf("F", "N", predicted, measured, 2 * m + 2,
-                                            options.uncertainty.whiteness_lags,
-                                            RecordLengths(ranges)));
+  result.channels.push_back(internal::ForceChannelFit(result.plant, y, force, ranges, options));
   result.samples_used = N;
   result.solve_time =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -641,19 +653,7 @@ IdentificationResult Solve(const Log& log, const EquationErrorOptions& options) 
       if (p.name == name) p.initial = value;
     });
   }
-  std::vector<double> predicted, measured;
-  predicted.reserve(n_used);
-  measured.reserve(n_used);
-  for (const RowRange& range : ranges) {
-    for (std::size_t i = range.first; i < range.last; ++i) {
-      predicted.push_back(result.plant.M * y.ddx[i] + LoadForce(result.plant, y.x[i], y.dx[i]));
-      measured.push_back(force[i]);
-    }
-  }
-  // Whiteness beyond the filter window (the filter correlates the residuals within 2 m + 1).
-  result.channels.push_back(
-      internal::FitOf("F", "N", predicted, measured, 2 * static_cast<int>(m) + 2,
-                      options.uncertainty.whiteness_lags, RecordLengths(ranges)));
+  result.channels.push_back(internal::ForceChannelFit(result.plant, y, force, ranges, options));
   result.samples_used = n_used;
   result.records = std::move(records);
   result.records_split = true;

@@ -239,18 +239,7 @@ IdentificationResult PastInstrumentEstimate(const Log& log, const EquationErrorO
   FillEstimates(set, theta, summary, cov, N, options.scale_covariance_by_residual_variance,
                 &result);
   result.hac_block = block;
-  std::vector<double> predicted, measured;
-  predicted.reserve(N);
-  measured.reserve(N);
-  for (const RowRange& range : ranges) {
-    for (std::size_t i = range.first; i < range.last; ++i) {
-      predicted.push_back(result.plant.M * y.ddx[i] + LoadForce(result.plant, y.x[i], y.dx[i]));
-      measured.push_back(force[i]);
-    }
-  }
-  const int m = options.differentiator.half_window;
-  result.channels.push_back(
-      FitOf("F", "N", predicted, measured, 2 * m + 2, options.uncertainty.whiteness_lags));
+  result.channels.push_back(ForceChannelFit(result.plant, y, force, ranges, options));
   result.samples_used = N;
   result.solve_time =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

@@ -21,6 +21,17 @@ struct RowRange {
 /// The rows of all the ranges.
 std::size_t CountRows(const std::vector<RowRange>& ranges);
 
+/// The rows of each record, for the whiteness test (FitOf): consecutive ranges of one record
+/// that meet are one run of rows.
+std::vector<std::size_t> RecordLengths(const std::vector<RowRange>& ranges);
+
+/// The force channel's fit of an equation-error estimate over `ranges` (equation_error.cc): the
+/// model side M a + L(y, v) of `plant` against `force`, whiteness beyond the filter window
+/// (2 m + 2 lags on), its lag products inside each record (RecordLengths).
+ChannelFit ForceChannelFit(const PlantParams& plant, const Derivatives& y,
+                           const std::vector<double>& force, const std::vector<RowRange>& ranges,
+                           const EquationErrorOptions& options);
+
 /// The samples before a record's first row that the past-sample instruments reach, L + K - 1
 /// (PastInstrumentLag) [samples].
 std::size_t PastInstrumentReach(const EquationErrorOptions& options);
