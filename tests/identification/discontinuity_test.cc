@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include <fmt/format.h>
@@ -70,6 +71,34 @@ Log TiledRig() {
   Append(log, rig, 0, rig.size(), static_cast<double>(rig.size()) * rig.dt);
   ValidateLog(log, 0.01, 10);
   return log;
+}
+
+// The estimate over TiledRig (r) against rig.csv's own (one): two records, both used, twice the
+// rows, the verdict not "not one continuous record", each free parameter's value within
+// value_tol of rig.csv's standard error, the classical error 1 / sqrt(2) of rig.csv's (1e-3),
+// the robust one about that (5 %: its bandwidth is chosen from both records).
+void ExpectTheTiledEstimateIsTheRigs(const IdentificationResult& one, const IdentificationResult& r,
+                                     double value_tol, std::string_view label) {
+  ASSERT_EQ(r.discontinuities.size(), 1u);
+  EXPECT_TRUE(r.records_split);
+  ASSERT_EQ(r.records.size(), 2u);
+  EXPECT_TRUE(r.records[0].used && r.records[1].used);
+  EXPECT_EQ(r.samples_used, 2 * one.samples_used);
+  EXPECT_EQ(r.adequacy.verdict.find("not one continuous record"), std::string::npos)
+      << r.adequacy.verdict;
+  for (const ParameterEstimate& p : one.parameters) {
+    if (!p.free) continue;
+    const ParameterEstimate& q = r.Parameter(p.name);
+    fmt::print(
+        "{}{}: rig.csv {:.9g} +- {:.4g} (robust {:.4g}); tiled {:.9g} +- {:.4g} (robust {:.4g})\n",
+        label, p.name, p.value, p.std_error, p.robust_std_error, q.value, q.std_error,
+        q.robust_std_error);
+    EXPECT_NEAR(q.value, p.value, value_tol * p.std_error) << p.name;
+    EXPECT_NEAR(q.std_error * std::sqrt(2.0), p.std_error, 1e-3 * p.std_error) << p.name;
+    ASSERT_TRUE(q.has_robust() && p.has_robust()) << p.name;
+    EXPECT_NEAR(q.robust_std_error * std::sqrt(2.0), p.robust_std_error, 0.05 * p.robust_std_error)
+        << p.name;
+  }
 }
 
 TEST(DiscontinuityTest, NoJointInTheProjectsCleanLogs) {
@@ -358,26 +387,7 @@ TEST(DiscontinuityTest, EquationErrorOverTheTiledRigLogUsesTheRowsInsideEachReco
   const IdentificationResult& r = id.result;
   ASSERT_EQ(one.status, IdentificationStatus::kConverged) << one.message;
   ASSERT_EQ(r.status, IdentificationStatus::kConverged) << r.message;
-  ASSERT_EQ(r.discontinuities.size(), 1u);
-  EXPECT_TRUE(r.records_split);
-  ASSERT_EQ(r.records.size(), 2u);
-  EXPECT_TRUE(r.records[0].used && r.records[1].used);
-  EXPECT_EQ(r.samples_used, 2 * one.samples_used);
-  EXPECT_EQ(r.adequacy.verdict.find("not one continuous record"), std::string::npos)
-      << r.adequacy.verdict;
-  for (const ParameterEstimate& p : one.parameters) {
-    if (!p.free) continue;
-    const ParameterEstimate& q = r.Parameter(p.name);
-    fmt::print(
-        "{}: rig.csv {:.9g} +- {:.4g} (robust {:.4g}); tiled {:.9g} +- {:.4g} (robust "
-        "{:.4g})\n",
-        p.name, p.value, p.std_error, p.robust_std_error, q.value, q.std_error, q.robust_std_error);
-    EXPECT_NEAR(q.value, p.value, 1e-3 * p.std_error) << p.name;
-    EXPECT_NEAR(q.std_error * std::sqrt(2.0), p.std_error, 1e-3 * p.std_error) << p.name;
-    ASSERT_TRUE(q.has_robust() && p.has_robust()) << p.name;
-    EXPECT_NEAR(q.robust_std_error * std::sqrt(2.0), p.robust_std_error, 0.05 * p.robust_std_error)
-        << p.name;
-  }
+  ExpectTheTiledEstimateIsTheRigs(one, r, 1e-3, "");
 
   // The control: the same log as one record, the stencils across the joint.
   IdentifyPlan plan = PlanIdentification(o);
@@ -417,26 +427,7 @@ TEST(DiscontinuityTest, PastSampleInstrumentsOverTheTiledRigLogAreTheRigsEstimat
   const IdentificationResult r = Identify(log, o).result;
   ASSERT_TRUE(one.ok()) << one.message;
   ASSERT_TRUE(r.ok()) << r.message;
-  ASSERT_EQ(r.discontinuities.size(), 1u);
-  EXPECT_TRUE(r.records_split);
-  ASSERT_EQ(r.records.size(), 2u);
-  EXPECT_TRUE(r.records[0].used && r.records[1].used);
-  EXPECT_EQ(r.samples_used, 2 * one.samples_used);
-  EXPECT_EQ(r.adequacy.verdict.find("not one continuous record"), std::string::npos)
-      << r.adequacy.verdict;
-  for (const ParameterEstimate& p : one.parameters) {
-    if (!p.free) continue;
-    const ParameterEstimate& q = r.Parameter(p.name);
-    fmt::print(
-        "past samples, {}: rig.csv {:.9g} +- {:.4g} (robust {:.4g}); tiled {:.9g} +- {:.4g} "
-        "(robust {:.4g})\n",
-        p.name, p.value, p.std_error, p.robust_std_error, q.value, q.std_error, q.robust_std_error);
-    EXPECT_NEAR(q.value, p.value, 1e-6 * p.std_error) << p.name;
-    EXPECT_NEAR(q.std_error * std::sqrt(2.0), p.std_error, 1e-3 * p.std_error) << p.name;
-    ASSERT_TRUE(q.has_robust() && p.has_robust()) << p.name;
-    EXPECT_NEAR(q.robust_std_error * std::sqrt(2.0), p.robust_std_error, 0.05 * p.robust_std_error)
-        << p.name;
-  }
+  ExpectTheTiledEstimateIsTheRigs(one, r, 1e-6, "past samples, ");
 }
 
 // Many short records (rig.csv cut by given joints into 16 records of about 500 samples, shorter
