@@ -165,10 +165,10 @@ TEST(SampledModelTest, AutoDiffJacobianMatchesCentralFiniteDifferences) {
   }
 }
 
-TEST(SampledModelTest, ForceLawGainMatchesCentralFiniteDifferences) {
+// LineariseForceLaw's AutoDiff row against central differences of the double-valued law.
+void ExpectForceLawGainMatchesFiniteDifferences(const PlantParams& plant) {
   const double kFdTol = 1e-6;  // relative to the largest entry
   const double cbrt_eps = std::cbrt(std::numeric_limits<double>::epsilon());
-  const PlantParams plant = DefaultPlant();
   const ControllerOptions o;
   State x = EquilibriumState(plant, kYsp);
   x[kV] = 0.02;  // num_F > 0 well away from 0: one branch of InvertValve
@@ -190,8 +190,25 @@ TEST(SampledModelTest, ForceLawGainMatchesCentralFiniteDifferences) {
   }
   const double Kscale = K.cwiseAbs().maxCoeff();
   for (int j = 0; j < 4; ++j) {
-    EXPECT_NEAR(K[j], fd[j], kFdTol * Kscale) << "column " << j;
+    EXPECT_NEAR(K[j], fd[j], kFdTol * Kscale) << "column " << j << " (F_S = " << plant.F_S << " N)";
   }
+}
+
+TEST(SampledModelTest, ForceLawGainMatchesCentralFiniteDifferences) {
+  ExpectForceLawGainMatchesFiniteDifferences(DefaultPlant());
+}
+
+// With friction in the model the sampled law's nonlinear period prediction (RK4, secant) is
+// differentiated too. Its residual lambda once deduced its return type: with T an AutoDiffScalar
+// that is an expression referencing the lambda's dead locals, so K was read from freed stack
+// (ASan with ASAN_OPTIONS=detect_stack_use_after_return=1: stack-use-after-return; in release K
+// depended on what had used the stack before: NaN force gains in `bumpless verify` once every
+// model took this path, issue 14).
+TEST(SampledModelTest, ForceLawGainWithFrictionMatchesCentralFiniteDifferences) {
+  PlantParams plant = DefaultPlant();
+  plant.F_C = 20.0;
+  plant.F_S = 25.0;
+  ExpectForceLawGainMatchesFiniteDifferences(plant);
 }
 
 TEST(SampledModelTest, InvalidInputThrowsNamingTheField) {

@@ -394,7 +394,10 @@ T SampledForceLawNumerator(const PlantParamsT<T>& model, const ControllerOptions
     const int half = std::max(kSampledLawSteps / 2, static_cast<int>(std::ceil(0.5 * Ts * slope)));
     // The law's equation's residual w1 E(Ts) + wh E(Ts/2) - w0 e_k [N] over the model's
     // nonlinear period with the rate c held.
-    const auto residual = [&](const T& rate) {
+    // The return type is T, not deduced: with T an Eigen::AutoDiffScalar (LineariseForceLaw) the
+    // sum below is an expression object that references the derivatives of the lambda's locals
+    // and temporaries (F_half, the forces), dead once it returns.
+    const auto residual = [&](const T& rate) -> T {
       const T u0 = rate / model.S / ValveInputGain(model, x[kY], x[kP1], x[kP2], rate >= T(0));
       const auto f = [&](const StateT<T>& z) { return PlantDerivative<T, 4>(model, z, u0); };
       StateT<T> z = x;
