@@ -3,13 +3,16 @@
 #include <algorithm>
 #include <cmath>
 #include <complex>
+#include <limits>
 #include <numbers>
 #include <sstream>
+#include <utility>
 #include <variant>
 
 #include <Eigen/LU>
 
 #include "bumpless/core/sampled_model.h"
+#include "bumpless/core/simulator.h"
 #include "bumpless/core/validation.h"
 
 namespace bumpless {
@@ -128,6 +131,22 @@ std::string Num(double x) {
   return s.str();
 }
 
+// "[0.1, 1.498] (below: ...; above: valve saturates)": the margin's interval and its limits.
+std::string Interval(const ModelMargin& m) {
+  std::ostringstream s;
+  if (!m.nominal_passes) {
+    s << "none (the model itself fails: " << ToString(m.upper_limit) << ")";
+    return s.str();
+  }
+  const auto end = [](bool open, CycleLimit limit) {
+    return open ? std::string_view("passes to the scan's end") : ToString(limit);
+  };
+  s << "[" << Num(m.lower) << ", " << Num(m.upper)
+    << "] (below: " << end(m.lower_open, m.lower_limit)
+    << "; above: " << end(m.upper_open, m.upper_limit) << ")";
+  return s.str();
+}
+
 }  // namespace
 
 std::vector<ForceCycle> ProgramForceCycles(const Program& program) {
@@ -232,9 +251,7 @@ ModelMargin ForceLoopModelMargin(const PlantParams& model, const ControllerOptio
       if (!p.passes()) m.lower_limit = m.upper_limit = p.limit;
       if (!p.passes()) break;
     }
-    m.message = options.parameter + " / " + options.parameter +
-                "_model: none (the model itself fails: " + std::string(ToString(m.upper_limit)) +
-                ")";
+    m.message = options.parameter + " / " + options.parameter + "_model: " + Interval(m);
     return m;
   }
   // One direction: step = max_ratio^(+-1/kScanSteps); returns the bound and sets the limit.
@@ -269,18 +286,119 @@ ModelMargin ForceLoopModelMargin(const PlantParams& model, const ControllerOptio
   };
   m.upper = search(+1.0, m.upper_limit, m.upper_open);
   m.lower = search(-1.0, m.lower_limit, m.lower_open);
-  std::ostringstream msg;
-  msg << options.parameter << " / " << options.parameter << "_model in [" << Num(m.lower) << ", "
-      << Num(m.upper) << "] (below: "
-      << (m.lower_open ? "passes to the scan's end" : std::string(ToString(m.lower_limit)))
-      << "; above: "
-      << (m.upper_open ? "passes to the scan's end" : std::string(ToString(m.upper_limit))) << ")";
-  m.message = msg.str();
+  m.message = options.parameter + " / " + options.parameter + "_model in " + Interval(m);
   return m;
 }
 
 bool MarginCovers(const ModelMargin& margin, double lo, double hi) {
   return margin.nominal_passes && lo >= margin.lower && hi <= margin.upper;
+}
+
+namespace {
+
+// "valve saturates (predicted peak command 12.93 V, excursion 0.08945 m, ...)"; the loop at rest
+// unstable has no steady cycle to predict: its spectral radius only.
+std::string Failure(const CyclePrediction& p) {
+  std::ostringstream s;
+  s << ToString(p.limit);
+  if (p.limit == CycleLimit::kUnstableAtRest) {
+    s << " (spectral radius at rest " << Num(p.rest_radius) << ")";
+  } else {
+    s << " (predicted peak command " << Num(p.peak_command) << " V, excursion " << Num(p.excursion)
+      << " m, largest spectral radius " << Num(p.band_radius) << ")";
+  }
+  return s.str();
+}
+
+}  // namespace
+
+ModelMarginCheck CheckModelMargin(const Scenario& s) {
+  const PlantParams& model = s.model ? *s.model : s.plant;
+  ModelMarginCheck out;
+  ModelMarginOptions options;
+  options.cycles = ProgramForceCycles(s.program);
+  out.exact = s.plant.b == model.b && s.plant.k == model.k && s.plant.M == model.M;
+  {
+    PlantParams a = s.plant, b = model;
+    std::vector<double> model_values;
+    ForEachField(b,
+                 [&](std::string_view, double& v, std::string_view) { model_values.push_back(v); });
+    std::size_t i = 0;
+    ForEachField(a, [&](std::string_view name, double& x, std::string_view) {
+      const double y = model_values[i++];
+      if (name != "b" && name != "k" && name != "M" && x != y)
+        out.other_differences.emplace_back(name);
+    });
+    if (a.valve != b.valve) out.other_differences.emplace_back("valve");
+  }
+  out.force_cycles = !options.cycles.empty();
+  if (!out.force_cycles) {
+    out.message = "no force phase: the force loop's model-error margin does not apply";
+    return out;
+  }
+  out.actual = PredictForceCycles(s.plant, model, s.controller, options);
+  const CyclePrediction* failing = nullptr;
+  for (const CyclePrediction& p : out.actual) {
+    if (!p.passes() && failing == nullptr) failing = &p;
+  }
+  out.actual_passes = failing == nullptr;
+  std::vector<std::string> outside;
+  for (const char* name : {"b", "k", "M"}) {
+    ParameterMarginCheck c;
+    c.parameter = name;
+    PlantParams plant = s.plant, m = model;
+    c.plant = Parameter(plant, name);
+    c.model = Parameter(m, name);
+    c.exact = c.plant == c.model;
+    const std::string ratio_name = c.parameter + " / " + c.parameter + "_model";
+    if (c.exact) {
+      c.message = c.parameter + ": exact (plant = model = " + Num(c.model) + ")";
+    } else if (!(c.model > 0.0)) {
+      c.ratio = std::numeric_limits<double>::quiet_NaN();
+      c.inside = false;
+      c.message = c.parameter + ": model " + Num(c.model) + ", plant " + Num(c.plant) +
+                  ": no ratio margin about a model value <= 0";
+    } else {
+      c.ratio = c.plant / c.model;
+      options.parameter = c.parameter;
+      c.margin = ForceLoopModelMargin(model, s.controller, options);
+      c.inside = MarginCovers(*c.margin, c.ratio, c.ratio);
+      c.message = ratio_name + " = " + Num(c.ratio) + (c.inside ? " inside" : " OUTSIDE") +
+                  " the margin " + Interval(*c.margin);
+    }
+    if (!c.inside) outside.push_back(c.message);
+    out.parameters.push_back(std::move(c));
+  }
+  // An exact model has no model error to judge: its predicted cycle is a note, the runs'
+  // own metrics judge the switches.
+  out.inside = outside.empty() && (out.exact || out.actual_passes);
+  std::ostringstream msg;
+  if (out.exact && out.actual_passes) {
+    msg << "model exact ([model] = [plant] in b, k, M): no model error to judge; the force "
+           "cycles pass at the model";
+  } else if (out.exact) {
+    msg << "model exact ([model] = [plant] in b, k, M): no model error to judge (note: the "
+           "linear prediction of a force cycle fails even so: "
+        << Failure(*failing) << ")";
+  } else if (out.inside) {
+    msg << "inside the force loop's model-error margin: every ratio inside, and the actual "
+           "plant's force cycles pass";
+  } else {
+    msg << "OUTSIDE the force loop's model-error margin (bumpless/core/model_margin.h): ";
+    for (std::size_t i = 0; i < outside.size(); ++i) msg << (i > 0 ? "; " : "") << outside[i];
+    if (failing != nullptr) {
+      msg << (outside.empty() ? "" : "; ")
+          << "the actual plant's force cycle fails: " << Failure(*failing);
+    }
+    msg << ": no bumpless claim";
+  }
+  if (!out.other_differences.empty()) {
+    msg << " (plant and model also differ in";
+    for (const std::string& n : out.other_differences) msg << ' ' << n;
+    msg << ", which the margins do not scan)";
+  }
+  out.message = msg.str();
+  return out;
 }
 
 }  // namespace bumpless

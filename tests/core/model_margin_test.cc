@@ -3,10 +3,13 @@
 // against the simulation of issue 14's repro (the robustness tests' short program with a 2 s
 // supplied dead zone, model k = 1000 N/m, b = 100 N s/m, M = 5.9 kg).
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <string>
+#include <vector>
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include "bumpless/core/model_margin.h"
@@ -131,6 +134,82 @@ TEST(ModelMarginTest, ThePredictedCycleMatchesTheSimulatedOneWithAnExactModel) {
   EXPECT_TRUE(p[0].passes());
   EXPECT_NEAR(0.05 + p[0].excursion, sim.y_max, 0.05 * sim.y_max);
   EXPECT_NEAR(p[0].peak_command, sim.peak_command, 0.1 * sim.peak_command);
+}
+
+// CheckModelMargin, what compare, simulate and tune report before their runs: the repro
+// (b_plant / b_model = 1.9766, k and M within 0.3 %) is outside the b margin and inside the k
+// and M margins; an exact model computes no margin and is inside.
+TEST(ModelMarginTest, TheCheckFlagsTheReproOutsideTheBMarginAndAnExactModelInside) {
+  const auto start = std::chrono::steady_clock::now();
+  const ModelMarginCheck repro = CheckModelMargin(Repro(1.9766, true));
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  std::printf("repro: %s\n  %.3f s for the check (3 margins, 1 cycle)\n", repro.message.c_str(),
+              seconds);
+  EXPECT_FALSE(repro.exact);
+  EXPECT_FALSE(repro.inside);
+  ASSERT_EQ(repro.parameters.size(), 3u);
+  const ParameterMarginCheck& b = repro.parameters[0];
+  EXPECT_EQ(b.parameter, "b");
+  EXPECT_DOUBLE_EQ(b.ratio, 197.66 / 100.0);
+  ASSERT_TRUE(b.margin.has_value());
+  EXPECT_FALSE(b.inside);
+  EXPECT_LT(b.margin->upper, b.ratio);
+  // The margin about the model, the one ForceLoopModelMargin gives for b.
+  ModelMarginOptions o = Options();
+  EXPECT_DOUBLE_EQ(b.margin->upper,
+                   ForceLoopModelMargin(Model(), DefaultScenario().controller, o).upper);
+  EXPECT_THAT(repro.message, ::testing::HasSubstr("b / b_model = 1.977 OUTSIDE the margin"));
+  for (std::size_t i : {1u, 2u}) {
+    EXPECT_FALSE(repro.parameters[i].exact) << repro.parameters[i].parameter;
+    EXPECT_TRUE(repro.parameters[i].inside) << repro.parameters[i].message;
+  }
+  EXPECT_EQ(repro.parameters[1].parameter, "k");
+  EXPECT_EQ(repro.parameters[2].parameter, "M");
+  // The actual plant's own cycle (all three ratios at once) fails too, by the valve.
+  ASSERT_EQ(repro.actual.size(), 1u);
+  EXPECT_EQ(repro.actual[0].limit, CycleLimit::kValveSaturates);
+  EXPECT_TRUE(repro.other_differences.empty());
+
+  // An exact model: nothing to scan, every parameter exact, the cycles pass.
+  Scenario exact = Repro(1.0, true);
+  exact.model = exact.plant;
+  const ModelMarginCheck e = CheckModelMargin(exact);
+  EXPECT_TRUE(e.exact);
+  EXPECT_TRUE(e.inside) << e.message;
+  EXPECT_THAT(e.message, ::testing::StartsWith("model exact"));
+  for (const ParameterMarginCheck& p : e.parameters) {
+    EXPECT_TRUE(p.exact) << p.parameter;
+    EXPECT_FALSE(p.margin.has_value()) << p.parameter;
+  }
+  // The built-in scenario (no [model]: the plant itself) too.
+  EXPECT_TRUE(CheckModelMargin(DefaultScenario()).exact);
+  EXPECT_TRUE(CheckModelMargin(DefaultScenario()).inside);
+  // A friction the model lacks is named, not scanned.
+  exact.plant.F_C = exact.plant.F_S = 5.0;
+  EXPECT_EQ(CheckModelMargin(exact).other_differences, (std::vector<std::string>{"F_C", "F_S"}));
+}
+
+// The check's boundary agrees with the simulation as ThePredictedBoundaryBracketsTheSimulatedOne
+// has it: just inside the b margin the repro completes with an unsaturated valve, and 15 % above
+// its end the check says outside and the simulated valve saturates.
+TEST(ModelMarginTest, TheCheckedBoundaryAgreesWithTheSimulation) {
+  const ModelMarginCheck at_repro = CheckModelMargin(Repro(1.9766, true));
+  ASSERT_TRUE(at_repro.parameters[0].margin.has_value());
+  const double upper = at_repro.parameters[0].margin->upper;
+  const double below = 0.99 * upper, above = 1.15 * upper;
+  const ModelMarginCheck in = CheckModelMargin(Repro(below, true));
+  EXPECT_TRUE(in.parameters[0].inside) << in.parameters[0].message;
+  EXPECT_TRUE(in.inside) << in.message;
+  const SimulatedRun inside = Simulated(below, true);
+  EXPECT_TRUE(inside.completed);
+  EXPECT_LT(inside.peak_command, Model().u_max);
+  const ModelMarginCheck out = CheckModelMargin(Repro(above, true));
+  EXPECT_FALSE(out.parameters[0].inside) << out.parameters[0].message;
+  EXPECT_FALSE(out.inside);
+  EXPECT_GE(Simulated(above, true).peak_command, Model().u_max);
+  std::printf("b margin upper %.4f: at %.4f inside, simulated peak |u| %.2f V; at %.4f outside\n",
+              upper, below, inside.peak_command, above);
 }
 
 TEST(ModelMarginTest, InvalidInputThrowsNamingTheField) {

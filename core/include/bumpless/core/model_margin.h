@@ -70,6 +70,7 @@
 // phase (ForceStartBlend) adds a transient it does not bound. Units SI: y [m], F [N], f [Hz], u [V].
 #pragma once
 
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -79,6 +80,8 @@
 #include "bumpless/core/program.h"
 
 namespace bumpless {
+
+struct Scenario;  // simulator.h
 
 /// One force phase's cycle: a sine of amplitude F_max about F0 = L(y_sp, 0).
 struct ForceCycle {
@@ -159,5 +162,48 @@ ModelMargin ForceLoopModelMargin(const PlantParams& model, const ControllerOptio
 
 /// Whether the interval [lo, hi] of a parameter's plant/model ratio lies inside the margin.
 bool MarginCovers(const ModelMargin& margin, double lo, double hi);
+
+/// A scenario's model judged against the force loop's margin (CheckModelMargin): what compare,
+/// simulate and tune report before their runs. One load parameter's part.
+struct ParameterMarginCheck {
+  std::string parameter;  // "b", "k" or "M"
+  double plant = 0.0;     // the plant's value [N s/m, N/m or kg]
+  double model = 0.0;     // the controllers' model's value [same unit]
+  double ratio = 1.0;     // plant / model [1]
+  bool exact = true;      // plant == model: no margin computed (nothing to judge)
+  /// ForceLoopModelMargin about the model for this parameter; only where it is not exact.
+  std::optional<ModelMargin> margin;
+  bool inside = true;   // exact, or MarginCovers(*margin, ratio, ratio)
+  std::string message;  // "b: plant / model 1.977 outside the margin [0.1, 1.498] (...)"
+};
+
+/// The whole check. Cost: one prediction of every force cycle (1 + band_points sampled-loop
+/// analyses each) for the actual plant, plus one margin (a scan of up to 128 ratios and two
+/// bisections, each ratio one prediction) per parameter whose plant and model values differ:
+/// nothing more for an exact model.
+struct ModelMarginCheck {
+  bool force_cycles = false;  // the program has a force phase (else there is nothing to judge)
+  bool exact = true;          // plant == model in b, k and M
+  std::vector<ParameterMarginCheck> parameters;  // b, k, M (empty without force cycles)
+  /// PredictForceCycles with the actual plant against the model (all parameters at once; for
+  /// an exact model the model itself), per cycle; empty without force cycles.
+  std::vector<CyclePrediction> actual;
+  bool actual_passes = true;  // every cycle of `actual` passes
+  /// Plant fields other than b, k, M that differ from the model's (ForEachField names): the
+  /// margins do not scan them; `actual` includes them.
+  std::vector<std::string> other_differences;
+  /// Every parameter inside its margin and, unless exact, the actual plant's cycles pass: only
+  /// then may a run's switch be called bumpless on the model's predictions. (An exact model
+  /// has no model error to judge: a failing `actual` is then a note in the message.)
+  bool inside = true;
+  /// "model exact ([model] = [plant] in b, k, M): ..." or "outside the force loop's model-error
+  /// margin: b plant / model 1.977 ...".
+  std::string message;
+};
+
+/// Checks s.model (s.plant where absent) against the force loop's margin along s.program's
+/// force cycles with s.controller (ModelMarginOptions' defaults otherwise).
+/// @throws FieldError naming the field on invalid plant, model, controller or program.
+ModelMarginCheck CheckModelMargin(const Scenario& s);
 
 }  // namespace bumpless
