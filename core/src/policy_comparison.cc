@@ -72,8 +72,8 @@ std::optional<double> PolicyRun::peak_force_deviation() const {
 }
 
 bool PolicyRun::WithinTolerance(double F_tol) const {
-  return status == SimulationStatus::kCompleted && residual_rests && switch_back &&
-         switch_to_force_excess && switch_back->force_deviation <= F_tol &&
+  return status == SimulationStatus::kCompleted && residual_rests && model_within_margin &&
+         switch_back && switch_to_force_excess && switch_back->force_deviation <= F_tol &&
          *switch_to_force_excess <= F_tol;
 }
 
@@ -117,10 +117,13 @@ void Validate(const PolicyComparisonOptions& options, const Scenario& base) {
   }
 }
 
-std::vector<PolicyRun> ComparePolicies(const Scenario& base,
-                                       const PolicyComparisonOptions& options) {
+std::vector<PolicyRun> ComparePolicies(const Scenario& base, const PolicyComparisonOptions& options,
+                                       ModelMarginCheck* margin) {
   Validate(base, SeriesStorage::kStreamed);  // the runs stream their rows (Run)
   Validate(options, base);
+  // The model against the force loop's margin, before the runs: outside it, no policy claims
+  // F_tol.
+  ModelMarginCheck check = CheckModelMargin(base);
   std::vector<std::pair<std::string, SwitchingOptions>> policies;
   SwitchingOptions o = base.switching;
   o.policy = SwitchPolicy::kNaive;
@@ -155,7 +158,11 @@ std::vector<PolicyRun> ComparePolicies(const Scenario& base,
   bool rests = true;
   for (const PhaseFriction& f : AnalysePhaseFriction(base))
     rests = rests && ComesToRest(f.analysis.rest);
-  for (PolicyRun& r : runs) r.residual_rests = r.residual_rests && rests;
+  for (PolicyRun& r : runs) {
+    r.residual_rests = r.residual_rests && rests;
+    r.model_within_margin = check.inside;
+  }
+  if (margin != nullptr) *margin = std::move(check);
   return runs;
 }
 

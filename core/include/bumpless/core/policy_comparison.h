@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "bumpless/core/friction.h"
+#include "bumpless/core/model_margin.h"
 #include "bumpless/core/simulator.h"
 #include "bumpless/core/switch_floor.h"
 #include "bumpless/core/switch_trace.h"
@@ -42,6 +43,8 @@ struct PolicyRun {
   bool residual_rests = true;        // the friction analysis of every force phase says the
                                      // residual motion comes to rest (friction.h), and every
                                      // watched dead zone stayed within the model's envelopes
+  bool model_within_margin = true;   // the controllers' model lies inside the force loop's
+                                     // model-error margin (CheckModelMargin, model_margin.h)
   double move_peak_jerk = 0.0;       // the load's largest |jerk| during the moves [m/s^3]
   std::vector<SwitchEvent> switches;
   /// With PolicyComparisonOptions::traces: the control-sample trace of each switch of this
@@ -53,7 +56,9 @@ struct PolicyRun {
   /// Both directions measured and judged against F_tol [N] (switch_floor.h): every switch
   /// back's peak <= F_tol, every position-to-force switch's excess over its hold-ripple floor
   /// <= F_tol; and the residual motion comes to rest (residual_rests: no claim over a limit
-  /// cycle or creep). False when not completed.
+  /// cycle or creep); and the model lies inside the force loop's margin (model_within_margin:
+  /// no claim where the force loop is predicted unstable or saturated). False when not
+  /// completed.
   bool WithinTolerance(double F_tol) const;
 };
 
@@ -94,7 +99,10 @@ void Validate(const PolicyComparisonOptions& options, const Scenario& base);
 /// policies run in parallel on options.threads threads; the runs are in the order above.
 /// @throws std::invalid_argument on invalid input (FieldError: Validate(Scenario) and
 ///         Validate(PolicyComparisonOptions)).
+/// Before the runs, CheckModelMargin(base) (model_margin.h) sets every run's
+/// model_within_margin; where `margin` is not null it receives that check.
 std::vector<PolicyRun> ComparePolicies(const Scenario& base,
-                                       const PolicyComparisonOptions& options = {});
+                                       const PolicyComparisonOptions& options = {},
+                                       ModelMarginCheck* margin = nullptr);
 
 }  // namespace bumpless
