@@ -16,8 +16,9 @@
 namespace bumpless::app {
 
 const char* const kExitStatusHelp = R"(
-Exit status: 0 success; 1 the job failed (simulation status not "completed", an estimate not
-converged or not identifiable, a solver failed, an output could not be written); 2 bad input
+Exit status: 0 success; 1 the job failed (simulation status not "completed", the model outside
+the force loop's model-error margin in compare, simulate and tune, an estimate not converged or
+not identifiable, a solver failed, an output could not be written); 2 bad input
 (configuration error, bad option, unreadable log, an output over an input file, an output
 target that is not a regular file). Errors are printed to stderr as "bumpless: <message>",
 configuration errors as "bumpless: file:line: key: what was expected".

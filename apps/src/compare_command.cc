@@ -15,6 +15,7 @@
 #include "bumpless/app/result_json.h"
 #include "bumpless/app/atomic_file.h"
 #include "bumpless/app/command.h"
+#include "bumpless/app/run_summary.h"
 #include "bumpless/io/config.h"
 #include "bumpless/core/policy_comparison.h"
 #include "bumpless/core/thread_pool.h"
@@ -32,7 +33,10 @@ position loop re-initialised from the measured state and a 7th-order path to y_s
 program's jerk; its window covers the whole path), and tuned when --tuned-widths is given.
 Before the table, the friction analysis of every force phase: the friction the load feels in
 the sampled force loop, and whether the residual motion comes to rest; where it does not (a
-limit cycle or creep), no policy claims to be within F_tol. Columns: the worst force peak
+limit cycle or creep), no policy claims to be within F_tol. Before that, the model's check
+against the force loop's margin (bumpless/core/model_margin.h): the plant/model ratios of b, k
+and M against the ranges over which every force cycle is predicted stable and unsaturated;
+outside them no policy claims to be within F_tol and the exit status is 1. Columns: the worst force peak
 |F - F_expected| [N] of the switches back to position; the switch to force that rises most
 above its hold-ripple floor (max M |a| tan^2(w_h(y) Ts / 4) over its window, a the expected
 acceleration, w_h at the load's position y: the ripple no command held over Ts removes while
@@ -66,8 +70,9 @@ int RunCompare(const CompareFlags& flags, std::ostream& out, std::ostream& err) 
     if (!flags.tuned_widths.empty()) options.tuned_widths = flags.tuned_widths;
     options.threads = flags.threads;
     std::vector<PolicyRun> runs;
+    ModelMarginCheck margin;  // before the runs (ComparePolicies)
     try {
-      runs = ComparePolicies(file.scenario, options);
+      runs = ComparePolicies(file.scenario, options, &margin);
     } catch (const FieldError& e) {  // the flags by their names
       RethrowAtFlag(e, kCompareFlags);
       throw;
@@ -75,6 +80,7 @@ int RunCompare(const CompareFlags& flags, std::ostream& out, std::ostream& err) 
 
     const double F_tol = file.scenario.switching.F_tol;
     out << fmt::format("scenario   {}\nF_tol      {} N\n", file.name, F_tol);
+    out << FormatModelMargin(margin);
     const std::vector<PhaseFriction> friction = AnalysePhaseFriction(file.scenario);
     for (const PhaseFriction& f : friction) {
       out << fmt::format("friction   phase {} (y_sp = {:.4g} m): {}\n", f.phase, f.y_sp,
@@ -97,6 +103,10 @@ int RunCompare(const CompareFlags& flags, std::ostream& out, std::ostream& err) 
           verdict =
               "no bumpless claim: the residual motion does not come to rest as the model "
               "predicts";
+        } else if (!r.model_within_margin) {
+          verdict =
+              "no bumpless claim: the model is outside the force loop's model-error margin "
+              "(model above)";
         } else if (r.switch_back && r.switch_to_force_excess) {
           if (r.switch_back->force_deviation > F_tol) verdict += " (switch back)";
           if (*r.switch_to_force_excess > F_tol) verdict += " (switch to force, above its floor)";
@@ -125,6 +135,7 @@ int RunCompare(const CompareFlags& flags, std::ostream& out, std::ostream& err) 
       nlohmann::ordered_json j;
       j["scenario"] = file.name;
       j["F_tol_N"] = file.scenario.switching.F_tol;
+      j["model_margin"] = ToJson(margin);
       j["residual_friction"] = nlohmann::ordered_json::array();
       for (const PhaseFriction& f : friction) {
         nlohmann::ordered_json a;
@@ -170,12 +181,14 @@ int RunCompare(const CompareFlags& flags, std::ostream& out, std::ostream& err) 
         p["all_dead_zones_feasible"] =
             r.all_feasible ? nlohmann::ordered_json(*r.all_feasible) : nullptr;
         p["residual_rests"] = r.residual_rests;
+        p["model_within_margin"] = r.model_within_margin;
         p["within_F_tol"] = r.WithinTolerance(F_tol);
         j["policies"].push_back(std::move(p));
       }
       WriteFileAtomically(flags.json, j.dump(2) + "\n", file.inputs);
       out << fmt::format("\njson       {}\n", flags.json);
     }
+    if (!margin.inside) return Fail(err, "compare: " + margin.message, kExitFailure);
     return all_ok ? kExitOk : kExitFailure;
   });
 }

@@ -73,4 +73,48 @@ nlohmann::ordered_json ToJson(const DeadZoneDecision& d) {
   return j;
 }
 
+nlohmann::ordered_json ToJson(const ModelMarginCheck& c) {
+  nlohmann::ordered_json j;
+  j["inside"] = c.inside;
+  j["exact"] = c.exact;
+  j["force_cycles"] = c.force_cycles;
+  j["message"] = c.message;
+  j["parameters"] = nlohmann::ordered_json::object();
+  for (const ParameterMarginCheck& p : c.parameters) {
+    nlohmann::ordered_json x;
+    x["unit"] = p.parameter == "b" ? "N s/m" : p.parameter == "k" ? "N/m" : "kg";
+    x["plant"] = JsonNumber(p.plant);
+    x["model"] = JsonNumber(p.model);
+    x["ratio"] = JsonNumber(p.ratio);
+    x["exact"] = p.exact;
+    // The margin: null where not computed (an exact parameter) or where the model fails
+    // itself; a bound the scan reached passing is the scan's end (lower_open, upper_open).
+    const bool has = p.margin && p.margin->nominal_passes;
+    x["margin_lower"] = has ? JsonNumber(p.margin->lower) : nlohmann::ordered_json(nullptr);
+    x["margin_upper"] = has ? JsonNumber(p.margin->upper) : nlohmann::ordered_json(nullptr);
+    x["lower_open"] = has ? nlohmann::ordered_json(p.margin->lower_open) : nullptr;
+    x["upper_open"] = has ? nlohmann::ordered_json(p.margin->upper_open) : nullptr;
+    x["lower_limit"] =
+        p.margin ? nlohmann::ordered_json(std::string(ToString(p.margin->lower_limit))) : nullptr;
+    x["upper_limit"] =
+        p.margin ? nlohmann::ordered_json(std::string(ToString(p.margin->upper_limit))) : nullptr;
+    x["inside"] = p.inside;
+    x["message"] = p.message;
+    j["parameters"][p.parameter] = std::move(x);
+  }
+  j["actual_passes"] = c.actual_passes;
+  j["actual_cycles"] = nlohmann::ordered_json::array();
+  for (const CyclePrediction& p : c.actual) {
+    j["actual_cycles"].push_back({{"limit", std::string(ToString(p.limit))},
+                                  {"rest_radius", JsonNumber(p.rest_radius)},
+                                  {"excursion_m", JsonNumber(p.excursion)},
+                                  {"band_radius", JsonNumber(p.band_radius)},
+                                  {"worst_position_m", JsonNumber(p.worst_position)},
+                                  {"peak_command_V", JsonNumber(p.peak_command)},
+                                  {"force_error_N", JsonNumber(p.force_error)}});
+  }
+  j["other_differences"] = c.other_differences;
+  return j;
+}
+
 }  // namespace bumpless::app

@@ -19,7 +19,17 @@ void Line(fmt::memory_buffer& out, fmt::format_string<Args...> format, Args&&...
 
 }  // namespace
 
-std::string FormatSummary(const SimulationResult& result, const RunInfo& info) {
+std::string FormatModelMargin(const ModelMarginCheck& check) {
+  fmt::memory_buffer out;
+  Line(out, "model      {}", check.message);
+  if (!check.exact) {
+    for (const ParameterMarginCheck& p : check.parameters) Line(out, "margin     {}", p.message);
+  }
+  return fmt::to_string(out);
+}
+
+std::string FormatSummary(const SimulationResult& result, const RunInfo& info,
+                          const ModelMarginCheck* model_margin) {
   fmt::memory_buffer out;
   Line(out, "status     {}: {}", ToString(result.status), result.message);
   if (!result.ok()) Line(out, "t_event    {:.6g} s", result.t_event);
@@ -33,6 +43,8 @@ std::string FormatSummary(const SimulationResult& result, const RunInfo& info) {
   Line(out, "seed       {}", result.seed);
   Line(out, "csv        {}", info.csv);
   if (!info.json.empty()) Line(out, "json       {}", info.json);
+  if (model_margin != nullptr)
+    fmt::format_to(std::back_inserter(out), "{}", FormatModelMargin(*model_margin));
 
   Line(out, "");
   Line(out, "switch events ({})", result.switches.size());
@@ -74,7 +86,8 @@ std::string FormatSummary(const SimulationResult& result, const RunInfo& info) {
   return fmt::to_string(out);
 }
 
-std::string FormatResultJson(const SimulationResult& result, const RunInfo& info) {
+std::string FormatResultJson(const SimulationResult& result, const RunInfo& info,
+                             const ModelMarginCheck* model_margin) {
   nlohmann::ordered_json doc;
   doc["status"] = ToString(result.status);
   doc["message"] = result.message;
@@ -91,6 +104,7 @@ std::string FormatResultJson(const SimulationResult& result, const RunInfo& info
   for (const PhaseMetrics& p : result.phases) doc["phases"].push_back(ToJson(p));
   doc["dead_zones"] = nlohmann::ordered_json::array();
   for (const DeadZoneDecision& d : result.dead_zones) doc["dead_zones"].push_back(ToJson(d));
+  if (model_margin != nullptr) doc["model_margin"] = ToJson(*model_margin);
   return doc.dump(2, ' ', false, nlohmann::ordered_json::error_handler_t::replace) + "\n";
 }
 

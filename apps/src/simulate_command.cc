@@ -18,6 +18,7 @@
 #include "bumpless/io/config.h"
 #include "bumpless/io/csv.h"
 #include "bumpless/app/run_summary.h"
+#include "bumpless/core/model_margin.h"
 
 namespace bumpless::app {
 namespace {
@@ -29,7 +30,10 @@ constexpr const char* kSimulateFooter = R"(
 A scenario file (TOML) gives the plant, the controllers' model of it, the position and force
 laws, the test program and the switching policy; see data/README.md. Quantities are SI numbers
 or strings "<number> <unit>", e.g. pP = "210 bar", stroke = "330 mm". The summary on stdout
-lists the status, the outputs, the switch events, the phase metrics and the dead zones.
+lists the status, the outputs, the model's check against the force loop's margin (before
+the run: the plant/model ratios of b, k and M against the ranges over which every force cycle
+is predicted stable and unsaturated, bumpless/core/model_margin.h; exit 1 outside them), the
+switch events, the phase metrics and the dead zones.
 )";
 
 // The command-line values, alive until the command has run.
@@ -88,7 +92,11 @@ int RunSimulate(const SimulateArgs& args, std::ostream& out, std::ostream& err) 
     // 3. Ranges.
     io::CheckScenario(file, [](const Scenario& s) { Validate(s, SeriesStorage::kStreamed); });
 
-    // 4. The run, its CSV streamed to the output's temporary file as it runs (constant memory
+    // 4. The model against the force loop's margin (model_margin.h), before the run.
+    ModelMarginCheck margin;
+    io::CheckScenario(file, [&](const Scenario& s) { margin = CheckModelMargin(s); });
+
+    // 5. The run, its CSV streamed to the output's temporary file as it runs (constant memory
     //    for a program of any length). Simulate throws std::invalid_argument only for invalid
     //    input, which CheckScenario maps back to the file.
     OutputStream csv(args.out, file.inputs);
@@ -96,7 +104,7 @@ int RunSimulate(const SimulateArgs& args, std::ostream& out, std::ostream& err) 
     SimulationResult result;
     io::CheckScenario(file, [&](const Scenario& s) { result = Simulate(s, sink); });
 
-    // 5. Outputs.
+    // 6. Outputs.
     RunInfo info;
     info.scenario = file.name;
     info.csv = args.out.string();
@@ -106,19 +114,20 @@ int RunSimulate(const SimulateArgs& args, std::ostream& out, std::ostream& err) 
     try {
       sink.Flush();
       std::vector<OutputFile> files;
-      if (args.json) files.push_back({*args.json, FormatResultJson(result, info)});
+      if (args.json) files.push_back({*args.json, FormatResultJson(result, info, &margin)});
       OutputStream* const streams[] = {&csv};
       WriteFilesAtomically(files, file.inputs, streams);
     } catch (const OutputError& e) {
       return Fail(err, e.what(), ExitStatusOf(e));
     }
-    out << FormatSummary(result, info);
+    out << FormatSummary(result, info, &margin);
     if (!result.ok()) {
-      return Fail(err,
-                  fmt::format("simulate: {} (the outputs hold the partial run)", result.message),
-                  kExitFailure);
+      Fail(err, fmt::format("simulate: {} (the outputs hold the partial run)", result.message),
+           kExitFailure);
     }
-    return kExitOk;
+    // Outside the margin the run is a prediction the model cannot vouch for: a failed verdict.
+    if (!margin.inside) return Fail(err, "simulate: " + margin.message, kExitFailure);
+    return result.ok() ? kExitOk : kExitFailure;
   } catch (const io::ConfigError& e) {
     return Fail(err, e.what(), kExitBadInput);
   } catch (const OutputError& e) {

@@ -26,6 +26,8 @@
 #include "bumpless/app/atomic_file.h"
 #include "bumpless/app/command.h"
 #include "bumpless/app/robustness_command.h"
+#include "bumpless/app/run_summary.h"
+#include "bumpless/core/model_margin.h"
 #include "bumpless/core/validation.h"
 #include "bumpless/io/config.h"
 #include "bumpless/io/grid.h"
@@ -50,6 +52,9 @@ robustness`; --samples default 200), the robust dead zone is found on the tuned 
 printed next to the analytic and minimal widths (JSON "robust_dead_zone"), and --out-bench
 writes, per force phase, the robust width where it was found and the tuned or minimal width
 where it was not (the later phases' searches assume those), saying which ("used_s", "choice").
+Before the search, the model's check against the force loop's margin (bumpless/core/
+model_margin.h, with the scenario's gains): outside it the tuning is reported not trustworthy
+(JSON "trustworthy": false), --out-bench is not written and the exit status is 1.
 )";
 
 struct TuneFlags {
@@ -274,6 +279,9 @@ int RunTune(const TuneFlags& flags, std::ostream& out, std::ostream& err) {
       };
     }
     const int phases = CountForcePhases(file.scenario.program);
+    // The model against the force loop's margin (model_margin.h), before the search, with the
+    // scenario's gains: outside it the tuning rests on predictions the model cannot vouch for.
+    const ModelMarginCheck margin = CheckModelMargin(file.scenario);
 
     nlohmann::ordered_json j;
     j["scenario"] = file.name;
@@ -285,6 +293,10 @@ int RunTune(const TuneFlags& flags, std::ostream& out, std::ostream& err) {
     bool usable = false;
     out << fmt::format("scenario   {}\ngrid       k = {} N/m\nF_tol      {} N\n", file.name,
                        fmt::join(options.grid.stiffness, ", "), file.scenario.switching.F_tol);
+    out << FormatModelMargin(margin);
+    if (!margin.inside) out << "tuning     NOT TRUSTWORTHY: the model is outside the margin\n";
+    j["model_margin"] = ToJson(margin);
+    j["trustworthy"] = margin.inside;
     std::vector<optim::DeadZoneReport> zones;
     std::optional<std::vector<double>> widths;  // supplied_widths [s]; nullopt: not all phases
     if (flags.dead_zone_only) {
@@ -390,6 +402,12 @@ int RunTune(const TuneFlags& flags, std::ostream& out, std::ostream& err) {
     if (!flags.json.empty()) {
       WriteFileAtomically(flags.json, j.dump(2) + "\n", inputs);
       out << fmt::format("\njson       {}\n", flags.json);
+    }
+    if (!margin.inside) {
+      return Fail(err,
+                  "tune: the tuning is not trustworthy: " + margin.message +
+                      (flags.out_bench.empty() ? "" : "; --out-bench not written"),
+                  kExitFailure);
     }
     if (!flags.out_bench.empty()) {
       if (!usable) {

@@ -133,6 +133,15 @@ endif()
 # Issue 18: `bumpless robustness` (threads, bad input), and under mpirun with 2 ranks against the
 # threaded run, byte for byte (when built with MPI; not under the sanitizers, whose leak check
 # reports Open MPI's own allocations at exit).
+# compare, simulate and tune judge the model against the force loop's margin before their runs
+# (issue 14, bumpless/core/model_margin.h), on the real executable.
+bumpless_add_test(model_margin_cli_test
+  SOURCES model_margin_cli_test.cc
+  LIBRARIES nlohmann_json::nlohmann_json)
+add_dependencies(model_margin_cli_test bumpless)
+target_compile_definitions(model_margin_cli_test PRIVATE
+  BUMPLESS_EXECUTABLE="$<TARGET_FILE:bumpless>")
+
 bumpless_add_test(robustness_cli_test
   SOURCES robustness_cli_test.cc
   LIBRARIES bumpless::app nlohmann_json::nlohmann_json)

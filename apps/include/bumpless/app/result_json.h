@@ -13,6 +13,15 @@
 //                      "acceleration_jump_m_s2", "peak_acceleration_m_s2", "peak_jerk_m_s3"}
 //   PhaseMetrics:     {"index", "mode", "t_begin_s", "t_end_s", "rms_error", "max_error", "unit"}
 //   DeadZoneDecision: {"phase", "t_zm_s", "y0_m", "v0_m_s", "width_s", "feasible", "detail"}
+//   ModelMarginCheck: {"inside", "exact", "force_cycles", "message", "parameters": {"b", "k",
+//                      "M": {"unit", "plant", "model", "ratio", "exact", "margin_lower",
+//                      "margin_upper", "lower_open", "upper_open", "lower_limit",
+//                      "upper_limit", "inside", "message"}},
+//                      "actual_passes", "actual_cycles": [{"limit", "rest_radius",
+//                      "excursion_m", "band_radius", "worst_position_m", "peak_command_V",
+//                      "force_error_N"}], "other_differences"}
+//                     (compare, simulate and tune, before their runs; the margin null where
+//                     the parameter is exact)
 // Non-finite numbers are null (JsonNumber).
 #pragma once
 
@@ -21,6 +30,7 @@
 #include <nlohmann/json.hpp>
 
 #include "bumpless/core/metrics.h"
+#include "bumpless/core/model_margin.h"
 #include "bumpless/core/supervisor.h"
 
 namespace bumpless::app {
@@ -33,5 +43,6 @@ nlohmann::ordered_json ToJson(const SwitchEvent& e);
 nlohmann::ordered_json ToJson(const std::optional<SwitchPeaks>& p);
 nlohmann::ordered_json ToJson(const PhaseMetrics& p);
 nlohmann::ordered_json ToJson(const DeadZoneDecision& d);
+nlohmann::ordered_json ToJson(const ModelMarginCheck& c);
 
 }  // namespace bumpless::app

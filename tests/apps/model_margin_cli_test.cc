@@ -1,0 +1,121 @@
+// compare, simulate and tune judge the scenario's model against the force loop's margin before
+// their runs (bumpless/core/model_margin.h, CheckModelMargin), on the real executable: issue 14's
+// repro (tests/apps/data/robustness_short.toml with [plant] b = 197.66 N s/m against [model]
+// b = 100 N s/m, k and M within 0.3 %) is flagged outside the b margin, no policy claims F_tol,
+// the exit status is 1 (a verdict that fails, as commission's); an exact model is inside, exit 0.
+#include <filesystem>
+#include <string>
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "run_bumpless.h"
+#include "test_files.h"
+
+namespace bumpless::app {
+namespace {
+
+using testing::Bumpless;
+using ::testing::HasSubstr;
+using testing::Outcome;
+using testing::Quote;
+using testing::ReadText;
+using testing::TempDir;
+using testing::WriteText;
+
+const std::string kProgram = BUMPLESS_SOURCE_DIR "/tests/apps/data/robustness_short.toml";
+
+// The short program with [plant] b = b_plant against the repro's [model].
+std::string WithModel(const TempDir& dir, double b_plant) {
+  const std::filesystem::path path = dir / "scenario.toml";
+  WriteText(path, ReadText(kProgram) + "\n[plant]\nk = 997.83\nb = " + std::to_string(b_plant) +
+                      "\nM = 5.9127\n\n[model]\nk = 1000\nb = 100\nM = 5.9\n");
+  return Quote(path.string());
+}
+
+TEST(ModelMarginCliTest, SimulateFlagsTheReproOutsideTheBMargin) {
+  TempDir dir;
+  const Outcome r =
+      Bumpless(dir, "simulate " + WithModel(dir, 197.66) + " --out run.csv --json run.json");
+  EXPECT_EQ(r.status, 1) << r.err;
+  EXPECT_THAT(r.out, HasSubstr("margin     b / b_model = 1.977 OUTSIDE the margin [0.1, 1.498]"));
+  EXPECT_THAT(r.out, HasSubstr("margin     k / k_model = 0.9978 inside"));
+  EXPECT_THAT(r.err, HasSubstr("bumpless: simulate: OUTSIDE the force loop's model-error margin"));
+  EXPECT_THAT(r.err, HasSubstr("b / b_model = 1.977"));
+  const nlohmann::json j = nlohmann::json::parse(ReadText(dir / "run.json"));
+  const nlohmann::json& m = j.at("model_margin");
+  EXPECT_EQ(m.at("inside"), false);
+  EXPECT_EQ(m.at("exact"), false);
+  const nlohmann::json& b = m.at("parameters").at("b");
+  EXPECT_DOUBLE_EQ(b.at("ratio").get<double>(), 1.9766);
+  EXPECT_EQ(b.at("inside"), false);
+  EXPECT_EQ(b.at("upper_limit"), "valve saturates");
+  EXPECT_LT(b.at("margin_upper").get<double>(), 1.9766);
+  EXPECT_EQ(m.at("parameters").at("k").at("inside"), true);
+  EXPECT_EQ(m.at("parameters").at("M").at("inside"), true);
+}
+
+TEST(ModelMarginCliTest, CompareClaimsNoPolicyOutsideTheMargin) {
+  TempDir dir;
+  // The repro: every run leaves the physical domain, and the margin says why beforehand.
+  const Outcome r = Bumpless(dir, "compare " + WithModel(dir, 197.66) + " --json c.json");
+  EXPECT_EQ(r.status, 1) << r.err;
+  EXPECT_THAT(r.out, HasSubstr("margin     b / b_model = 1.977 OUTSIDE"));
+  EXPECT_THAT(r.err, HasSubstr("bumpless: compare: OUTSIDE the force loop's model-error margin"));
+  nlohmann::json j = nlohmann::json::parse(ReadText(dir / "c.json"));
+  EXPECT_EQ(j.at("model_margin").at("parameters").at("b").at("inside"), false);
+  for (const nlohmann::json& p : j.at("policies")) {
+    EXPECT_EQ(p.at("model_within_margin"), false) << p.at("policy");
+    EXPECT_EQ(p.at("within_F_tol"), false) << p.at("policy");
+  }
+  // b_plant / b_model = 1.6, above the margin's 1.498: the runs complete, yet none claims F_tol.
+  const Outcome s = Bumpless(dir, "compare " + WithModel(dir, 160.0) + " --json c.json");
+  EXPECT_EQ(s.status, 1) << s.err;
+  j = nlohmann::json::parse(ReadText(dir / "c.json"));
+  EXPECT_EQ(j.at("model_margin").at("inside"), false);
+  for (const nlohmann::json& p : j.at("policies")) {
+    EXPECT_EQ(p.at("status"), "completed") << p.at("policy");
+    EXPECT_EQ(p.at("within_F_tol"), false) << p.at("policy");
+  }
+  EXPECT_THAT(s.out, HasSubstr("no bumpless claim: the model is outside the force loop's "
+                               "model-error margin"));
+  EXPECT_THAT(s.out, ::testing::Not(HasSubstr("within F_tol")));
+}
+
+TEST(ModelMarginCliTest, AnExactModelIsInside) {
+  TempDir dir;
+  const Outcome r = Bumpless(dir, "compare " + Quote(kProgram) + " --json c.json");
+  EXPECT_EQ(r.status, 0) << r.err;
+  EXPECT_THAT(r.out, HasSubstr("model      model exact ([model] = [plant] in b, k, M)"));
+  EXPECT_THAT(r.out, ::testing::Not(HasSubstr("margin     ")));
+  const nlohmann::json j = nlohmann::json::parse(ReadText(dir / "c.json"));
+  EXPECT_EQ(j.at("model_margin").at("exact"), true);
+  EXPECT_EQ(j.at("model_margin").at("inside"), true);
+  EXPECT_TRUE(j.at("model_margin").at("parameters").at("b").at("margin_upper").is_null());
+  const Outcome s = Bumpless(dir, "simulate " + Quote(kProgram) + " --out run.csv");
+  EXPECT_EQ(s.status, 0) << s.err;
+  EXPECT_THAT(s.out, HasSubstr("model      model exact"));
+  // Inside the margin without being exact (b_plant / b_model = 1.2): exit 0, every ratio shown.
+  const Outcome t = Bumpless(dir, "simulate " + WithModel(dir, 120.0) + " --out run.csv");
+  EXPECT_EQ(t.status, 0) << t.err;
+  EXPECT_THAT(t.out, HasSubstr("model      inside the force loop's model-error margin"));
+  EXPECT_THAT(t.out, HasSubstr("margin     b / b_model = 1.2 inside the margin"));
+}
+
+TEST(ModelMarginCliTest, TuneReportsTheTuningNotTrustworthyOutsideTheMargin) {
+  TempDir dir;
+  const Outcome r = Bumpless(dir, "tune " + WithModel(dir, 160.0) +
+                                      " --dead-zone-only --json t.json --out-bench bench.toml");
+  EXPECT_EQ(r.status, 1) << r.err;
+  EXPECT_THAT(r.out, HasSubstr("tuning     NOT TRUSTWORTHY"));
+  EXPECT_THAT(r.err, HasSubstr("bumpless: tune: the tuning is not trustworthy: OUTSIDE"));
+  EXPECT_THAT(r.err, HasSubstr("--out-bench not written"));
+  EXPECT_FALSE(std::filesystem::exists(dir / "bench.toml"));
+  const nlohmann::json j = nlohmann::json::parse(ReadText(dir / "t.json"));
+  EXPECT_EQ(j.at("trustworthy"), false);
+  EXPECT_EQ(j.at("model_margin").at("parameters").at("b").at("inside"), false);
+}
+
+}  // namespace
+}  // namespace bumpless::app
