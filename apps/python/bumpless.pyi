@@ -297,6 +297,7 @@ class PolicyRun:
     cycle_time: float  # [s]
     all_feasible: Optional[bool]
     residual_rests: bool
+    model_within_margin: bool
     move_peak_jerk: float  # [m/s^3]
     switches: list[SwitchEvent]
     @property
@@ -305,6 +306,58 @@ class PolicyRun:
 
 def compare(scenario: Scenario, *, tuned_widths: Optional[Sequence[float]] = None,
             threads: int = 1) -> list[PolicyRun]: ...
+
+class CycleLimit(enum.Enum):
+    none = 0
+    unstable_at_rest = 1
+    leaves_stroke = 2
+    unstable_in_band = 3
+    valve_saturates = 4
+
+class CyclePrediction:
+    limit: CycleLimit
+    rest_radius: float     # [1]
+    excursion: float       # [m]
+    band_radius: float     # [1]
+    worst_position: float  # [m]
+    peak_command: float    # [V]
+    force_error: float     # [N]
+    @property
+    def passes(self) -> bool: ...
+
+class ModelMargin:
+    parameter: str
+    nominal_passes: bool
+    lower: float  # [1]
+    upper: float  # [1]
+    lower_open: bool
+    upper_open: bool
+    lower_limit: CycleLimit
+    upper_limit: CycleLimit
+    evaluations: int
+    message: str
+
+class ParameterMarginCheck:
+    parameter: str
+    plant: float
+    model: float
+    ratio: float  # [1]
+    exact: bool
+    margin: Optional[ModelMargin]
+    inside: bool
+    message: str
+
+class ModelMarginCheck:
+    force_cycles: bool
+    exact: bool
+    parameters: list[ParameterMarginCheck]
+    actual: list[CyclePrediction]
+    actual_passes: bool
+    other_differences: list[str]
+    inside: bool
+    message: str
+
+def check_model_margin(scenario: Scenario) -> ModelMarginCheck: ...
 
 class RootCase(enum.Enum):
     complex = 0

@@ -79,3 +79,22 @@ def test_compare_runs_every_policy_the_same_for_any_thread_count():
         bumpless.compare(s, threads=-1)
     assert info.value.field == "compare.threads"
     assert math.isfinite(analytic.cycle_time)
+
+
+def test_check_model_margin_flags_a_model_outside_it():
+    # What compare, simulate and tune check before their runs (model_margin.h).
+    s = bumpless.default_scenario()
+    exact = bumpless.check_model_margin(s)
+    assert exact.exact and exact.inside and exact.message.startswith("model exact")
+    assert [p.parameter for p in exact.parameters] == ["b", "k", "M"]
+    assert all(p.margin is None for p in exact.parameters)
+    # The plant's damping 4x the model's: b outside its margin, so no policy claims F_tol.
+    s.model = bumpless.PlantParams(b=s.plant.b)
+    s.plant = bumpless.PlantParams(b=4.0 * s.plant.b)
+    c = bumpless.check_model_margin(s)
+    b = c.parameters[0]
+    assert not c.exact and not c.inside and not b.inside
+    assert b.ratio == 4.0 and b.margin.upper < 4.0 < b.margin.upper * 10
+    assert b.margin.upper_limit != bumpless.CycleLimit.none
+    assert c.parameters[1].exact and c.parameters[1].margin is None
+    assert "b / b_model = 4 OUTSIDE" in c.message

@@ -1,8 +1,9 @@
 // Python bindings of the analyses on a scenario: compare (every switching policy on the same
 // scenario, core's ComparePolicies), compute_dead_zone (the analytic dead zone the supervisor
 // computes at t_ZM, dead_zone.h), and the residual analysis (the closed-form convergence time of
-// the residual load, residual.h; the friction analysis of every force phase, friction.h). The
-// calls that run simulations release the GIL.
+// the residual load, residual.h; the friction analysis of every force phase, friction.h), and
+// check_model_margin (the model against the force loop's margin, model_margin.h). The calls
+// that run simulations release the GIL.
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
@@ -13,6 +14,7 @@
 #include "bindings.h"
 #include "bumpless/core/dead_zone.h"
 #include "bumpless/core/friction.h"
+#include "bumpless/core/model_margin.h"
 #include "bumpless/core/policy_comparison.h"
 #include "bumpless/core/validation.h"
 #include "bumpless/core/residual.h"
@@ -61,6 +63,9 @@ void BindCompare(py::module_& m) {
                     "every dead zone had a finite width (None: not completed)")
       .def_readonly("residual_rests", &PolicyRun::residual_rests,
                     "the residual motion of every force phase comes to rest")
+      .def_readonly("model_within_margin", &PolicyRun::model_within_margin,
+                    "the controllers' model lies inside the force loop's model-error margin "
+                    "(check_model_margin)")
       .def_readonly("move_peak_jerk", &PolicyRun::move_peak_jerk,
                     "the load's largest |jerk| during the moves [m/s^3]")
       .def_readonly("switches", &PolicyRun::switches, "list of SwitchEvent")
@@ -69,7 +74,8 @@ void BindCompare(py::module_& m) {
                              "completed")
       .def("within_tolerance", &PolicyRun::WithinTolerance, py::arg("F_tol"),
            "Both directions measured and judged against F_tol [N] (every switch back's peak, "
-           "every switch to force's excess over its floor), and the residual motion rests.")
+           "every switch to force's excess over its floor), the residual motion rests, and the "
+           "model lies inside the force loop's margin.")
       .def("__repr__", [](const PolicyRun& r) {
         std::string peak = "n/a";
         if (const auto p = r.peak_force_deviation()) peak = py::repr(py::float_(*p));
@@ -99,6 +105,73 @@ void BindCompare(py::module_& m) {
       "[N], |v| [m/s], |a| [m/s^2], jerk [m/s^3], dead-zone total and cycle time [s]. `threads` "
       "policies run at once (0: all cores); the runs are the same for any value. Releases the "
       "GIL; Ctrl-C stops the runs (KeyboardInterrupt). Raises FieldError on invalid input.");
+}
+
+void BindModelMargin(py::module_& m) {
+  py::enum_<CycleLimit>(m, "CycleLimit", "Why a predicted force cycle fails.")
+      .value("none", CycleLimit::kNone)
+      .value("unstable_at_rest", CycleLimit::kUnstableAtRest)
+      .value("leaves_stroke", CycleLimit::kLeavesStroke)
+      .value("unstable_in_band", CycleLimit::kUnstableInBand)
+      .value("valve_saturates", CycleLimit::kValveSaturates);
+  py::class_<CyclePrediction>(m, "CyclePrediction",
+                              "The linear sampled prediction of one force cycle.")
+      .def_readonly("limit", &CyclePrediction::limit, "CycleLimit (none: it passes)")
+      .def_readonly("rest_radius", &CyclePrediction::rest_radius,
+                    "spectral radius of the loop at rest at y_sp [1]")
+      .def_readonly("excursion", &CyclePrediction::excursion, "|y - y_sp| amplitude [m]")
+      .def_readonly("band_radius", &CyclePrediction::band_radius,
+                    "max spectral radius at rest over the band [1]")
+      .def_readonly("worst_position", &CyclePrediction::worst_position,
+                    "where band_radius is reached [m]")
+      .def_readonly("peak_command", &CyclePrediction::peak_command, "peak |u| [V]")
+      .def_readonly("force_error", &CyclePrediction::force_error, "force-error amplitude [N]")
+      .def_property_readonly("passes", &CyclePrediction::passes, "limit is none");
+  py::class_<ModelMargin>(m, "ModelMargin",
+                          "The range of plant/model ratios of one parameter over which every "
+                          "force cycle passes.")
+      .def_readonly("parameter", &ModelMargin::parameter, "'b', 'k' or 'M'")
+      .def_readonly("nominal_passes", &ModelMargin::nominal_passes, "the model itself passes")
+      .def_readonly("lower", &ModelMargin::lower, "smallest ratio that passes [1]")
+      .def_readonly("upper", &ModelMargin::upper, "largest ratio that passes [1]")
+      .def_readonly("lower_open", &ModelMargin::lower_open, "the scan's end passes below")
+      .def_readonly("upper_open", &ModelMargin::upper_open, "the scan's end passes above")
+      .def_readonly("lower_limit", &ModelMargin::lower_limit, "what ends it below (CycleLimit)")
+      .def_readonly("upper_limit", &ModelMargin::upper_limit, "what ends it above (CycleLimit)")
+      .def_readonly("evaluations", &ModelMargin::evaluations, "predictions made [1]")
+      .def_readonly("message", &ModelMargin::message, "the interval in words");
+  py::class_<ParameterMarginCheck>(m, "ParameterMarginCheck",
+                                   "One load parameter's plant/model ratio against its margin.")
+      .def_readonly("parameter", &ParameterMarginCheck::parameter, "'b', 'k' or 'M'")
+      .def_readonly("plant", &ParameterMarginCheck::plant, "the plant's value [SI]")
+      .def_readonly("model", &ParameterMarginCheck::model, "the model's value [SI]")
+      .def_readonly("ratio", &ParameterMarginCheck::ratio, "plant / model [1]")
+      .def_readonly("exact", &ParameterMarginCheck::exact, "plant == model (no margin computed)")
+      .def_readonly("margin", &ParameterMarginCheck::margin, "ModelMargin, or None when exact")
+      .def_readonly("inside", &ParameterMarginCheck::inside, "the ratio lies inside the margin")
+      .def_readonly("message", &ParameterMarginCheck::message, "the verdict in words");
+  py::class_<ModelMarginCheck>(m, "ModelMarginCheck",
+                               "A scenario's model against the force loop's margin.")
+      .def_readonly("force_cycles", &ModelMarginCheck::force_cycles,
+                    "the program has a force phase")
+      .def_readonly("exact", &ModelMarginCheck::exact, "plant == model in b, k and M")
+      .def_readonly("parameters", &ModelMarginCheck::parameters,
+                    "list of ParameterMarginCheck (b, k, M)")
+      .def_readonly("actual", &ModelMarginCheck::actual,
+                    "list of CyclePrediction with the actual plant against the model")
+      .def_readonly("actual_passes", &ModelMarginCheck::actual_passes,
+                    "every cycle of `actual` passes")
+      .def_readonly("other_differences", &ModelMarginCheck::other_differences,
+                    "other plant fields that differ from the model's (not scanned)")
+      .def_readonly("inside", &ModelMarginCheck::inside,
+                    "every ratio inside its margin and the actual cycles pass")
+      .def_readonly("message", &ModelMarginCheck::message, "the verdict in words")
+      .def("__repr__", [](const ModelMarginCheck& c) { return c.message; });
+  m.def("check_model_margin", &CheckModelMargin, py::arg("scenario"),
+        "check_model_margin(scenario) -> ModelMarginCheck\n\n"
+        "The plant/model ratios of b, k and M against the force loop's model-error margin "
+        "along the program's force cycles (what compare, simulate and tune check before their "
+        "runs). Raises FieldError on invalid input.");
 }
 
 void BindDeadZone(py::module_& m) {
@@ -219,6 +292,7 @@ void BindDeadZone(py::module_& m) {
 
 void BindAnalysis(py::module_& m) {
   BindCompare(m);
+  BindModelMargin(m);
   BindDeadZone(m);
 }
 
