@@ -3,7 +3,9 @@
 //
 // Offline tuning (issue 5): the minimal dead-zone widths for the current gains, or a joint
 // search of c1, c2, c3, K_f with the minimal widths at every candidate (optim/tuner.h), over a
-// grid of loads. The grid file: see grid.h.
+// grid of loads. The grid file: see grid.h. The model's check against the force loop's margin
+// (model_margin.h, issue 14) is made before the search and again with the tuned gains, and the
+// tuned one decides whether the tuning is trustworthy (kTuneFooter).
 #include <unistd.h>
 
 #include <charconv>
@@ -52,9 +54,12 @@ robustness`; --samples default 200), the robust dead zone is found on the tuned 
 printed next to the analytic and minimal widths (JSON "robust_dead_zone"), and --out-bench
 writes, per force phase, the robust width where it was found and the tuned or minimal width
 where it was not (the later phases' searches assume those), saying which ("used_s", "choice").
-Before the search, the model's check against the force loop's margin (bumpless/core/
-model_margin.h, with the scenario's gains): outside it the tuning is reported not trustworthy
-(JSON "trustworthy": false), --out-bench is not written and the exit status is 1.
+The model's check against the force loop's margin (bumpless/core/model_margin.h) depends on
+the controller's gains, which the joint search changes: it is made before the search with the
+scenario's gains and again after it on the tuned scenario (JSON "model_margin": {"before",
+"tuned"}; with --dead-zone-only the gains stay and the two agree). The tuned one decides:
+outside it the tuning is reported not trustworthy (JSON "trustworthy": false), --out-bench is
+not written and the exit status is 1.
 )";
 
 struct TuneFlags {
@@ -280,8 +285,10 @@ int RunTune(const TuneFlags& flags, std::ostream& out, std::ostream& err) {
     }
     const int phases = CountForcePhases(file.scenario.program);
     // The model against the force loop's margin (model_margin.h), before the search, with the
-    // scenario's gains: outside it the tuning rests on predictions the model cannot vouch for.
-    const ModelMarginCheck margin = CheckModelMargin(file.scenario);
+    // scenario's gains; after the search it is made again with the tuned gains (the margin's
+    // prediction runs the force law with them), and that one decides whether the tuning rests on
+    // predictions the model can vouch for.
+    const ModelMarginCheck before = CheckModelMargin(file.scenario);
 
     nlohmann::ordered_json j;
     j["scenario"] = file.name;
@@ -293,10 +300,9 @@ int RunTune(const TuneFlags& flags, std::ostream& out, std::ostream& err) {
     bool usable = false;
     out << fmt::format("scenario   {}\ngrid       k = {} N/m\nF_tol      {} N\n", file.name,
                        fmt::join(options.grid.stiffness, ", "), file.scenario.switching.F_tol);
-    out << FormatModelMargin(margin);
-    if (!margin.inside) out << "tuning     NOT TRUSTWORTHY: the model is outside the margin\n";
-    j["model_margin"] = ToJson(margin);
-    j["trustworthy"] = margin.inside;
+    out << "checked    the model's margin with the scenario's gains, before the search\n"
+        << FormatModelMargin(before);
+    j["model_margin"]["before"] = ToJson(before);
     std::vector<optim::DeadZoneReport> zones;
     std::optional<std::vector<double>> widths;  // supplied_widths [s]; nullopt: not all phases
     if (flags.dead_zone_only) {
@@ -398,6 +404,15 @@ int RunTune(const TuneFlags& flags, std::ostream& out, std::ostream& err) {
     if (robust) RobustDeadZoneReport(flags, *robust, tuned, zones, widths, out, j);
     tuned.switching.supplied_widths = widths.value_or(std::vector<double>{});
     j["widths_s"] = widths ? nlohmann::ordered_json(*widths) : nlohmann::ordered_json(nullptr);
+    // The check again on the tuned scenario (its gains; the widths do not enter it): the verdict.
+    const ModelMarginCheck margin = CheckModelMargin(tuned);
+    out << "\nchecked    the model's margin with the tuned gains, after the search\n"
+        << FormatModelMargin(margin);
+    if (!margin.inside) {
+      out << "tuning     NOT TRUSTWORTHY: the model is outside the margin at the tuned gains\n";
+    }
+    j["model_margin"]["tuned"] = ToJson(margin);
+    j["trustworthy"] = margin.inside;
 
     if (!flags.json.empty()) {
       WriteFileAtomically(flags.json, j.dump(2) + "\n", inputs);
@@ -405,8 +420,8 @@ int RunTune(const TuneFlags& flags, std::ostream& out, std::ostream& err) {
     }
     if (!margin.inside) {
       return Fail(err,
-                  "tune: the tuning is not trustworthy: " + margin.message +
-                      (flags.out_bench.empty() ? "" : "; --out-bench not written"),
+                  "tune: the tuning is not trustworthy (the model at the tuned gains): " +
+                      margin.message + (flags.out_bench.empty() ? "" : "; --out-bench not written"),
                   kExitFailure);
     }
     if (!flags.out_bench.empty()) {

@@ -3,6 +3,7 @@
 // repro (tests/apps/data/robustness_short.toml with [plant] b = 197.66 N s/m against [model]
 // b = 100 N s/m, k and M within 0.3 %) is flagged outside the b margin, no policy claims F_tol,
 // the exit status is 1 (a verdict that fails, as commission's); an exact model is inside, exit 0.
+// tune makes the check again with the tuned gains, and that one decides.
 #include <filesystem>
 #include <string>
 
@@ -109,12 +110,58 @@ TEST(ModelMarginCliTest, TuneReportsTheTuningNotTrustworthyOutsideTheMargin) {
                                       " --dead-zone-only --json t.json --out-bench bench.toml");
   EXPECT_EQ(r.status, 1) << r.err;
   EXPECT_THAT(r.out, HasSubstr("tuning     NOT TRUSTWORTHY"));
-  EXPECT_THAT(r.err, HasSubstr("bumpless: tune: the tuning is not trustworthy: OUTSIDE"));
+  EXPECT_THAT(r.err, HasSubstr("bumpless: tune: the tuning is not trustworthy (the model at "
+                               "the tuned gains): OUTSIDE"));
   EXPECT_THAT(r.err, HasSubstr("--out-bench not written"));
   EXPECT_FALSE(std::filesystem::exists(dir / "bench.toml"));
   const nlohmann::json j = nlohmann::json::parse(ReadText(dir / "t.json"));
   EXPECT_EQ(j.at("trustworthy"), false);
-  EXPECT_EQ(j.at("model_margin").at("parameters").at("b").at("inside"), false);
+  const nlohmann::json& m = j.at("model_margin");
+  EXPECT_EQ(m.at("tuned").at("parameters").at("b").at("inside"), false);
+  // --dead-zone-only keeps the gains: the check made again after the search is the one before.
+  EXPECT_EQ(m.at("tuned"), m.at("before"));
+}
+
+// The joint search changes K_f, on which the margin depends: tune judges the model again with
+// the tuned gains, and that check decides. Measured (seed 1, 10 evaluations): b_plant / b_model
+// = 1.6 is outside the margin [0.1, 1.498] at the scenario's K_f = 1000 1/s and inside [0.1,
+// 2.048] at the tuned K_f = 1474 1/s; the repro's 1.977 stays outside ([0.1, 1.799] at 1295 1/s).
+TEST(ModelMarginCliTest, TuneJudgesTheMarginWithTheTunedGains) {
+  TempDir dir;
+  const Outcome r = Bumpless(dir, "tune " + WithModel(dir, 160.0) +
+                                      " --evaluations 10 --json t.json --out-bench bench.toml");
+  EXPECT_EQ(r.status, 0) << r.err;
+  EXPECT_THAT(r.out, HasSubstr("checked    the model's margin with the scenario's gains, before "
+                               "the search\nmodel      OUTSIDE"));
+  EXPECT_THAT(r.out, HasSubstr("checked    the model's margin with the tuned gains, after the "
+                               "search\nmodel      inside"));
+  EXPECT_THAT(r.out, ::testing::Not(HasSubstr("NOT TRUSTWORTHY")));
+  const nlohmann::json j = nlohmann::json::parse(ReadText(dir / "t.json"));
+  EXPECT_NE(j.at("gains").at("K_f_1_s"), j.at("gains_before").at("K_f_1_s"));
+  const nlohmann::json& before = j.at("model_margin").at("before");
+  const nlohmann::json& tuned = j.at("model_margin").at("tuned");
+  EXPECT_EQ(before.at("inside"), false);
+  EXPECT_EQ(before.at("parameters").at("b").at("inside"), false);
+  EXPECT_LT(before.at("parameters").at("b").at("margin_upper").get<double>(), 1.6);
+  EXPECT_EQ(tuned.at("inside"), true);
+  EXPECT_GT(tuned.at("parameters").at("b").at("margin_upper").get<double>(), 1.6);
+  EXPECT_EQ(j.at("trustworthy"), true);
+  // The bench written with the tuned gains, judged by simulate: the same check as tune's tuned one.
+  ASSERT_TRUE(std::filesystem::exists(dir / "bench.toml"));
+  const Outcome s = Bumpless(dir, "simulate bench.toml --out run.csv --json run.json");
+  EXPECT_EQ(s.status, 0) << s.err;
+  EXPECT_EQ(nlohmann::json::parse(ReadText(dir / "run.json")).at("model_margin"), tuned);
+
+  // The repro stays outside at its tuned gains: not trustworthy, no bench, exit 1.
+  const Outcome t = Bumpless(dir, "tune " + WithModel(dir, 197.66) +
+                                      " --evaluations 10 --json t.json --out-bench bench2.toml");
+  EXPECT_EQ(t.status, 1) << t.err;
+  EXPECT_THAT(t.out, HasSubstr("tuning     NOT TRUSTWORTHY: the model is outside the margin at "
+                               "the tuned gains"));
+  EXPECT_FALSE(std::filesystem::exists(dir / "bench2.toml"));
+  const nlohmann::json k = nlohmann::json::parse(ReadText(dir / "t.json"));
+  EXPECT_EQ(k.at("trustworthy"), false);
+  EXPECT_EQ(k.at("model_margin").at("tuned").at("parameters").at("b").at("inside"), false);
 }
 
 }  // namespace
