@@ -16,6 +16,7 @@ MetricsRecorder::MetricsRecorder(const PlantParams& model, const PlantParams& pl
 
 void MetricsRecorder::Record(double t, const State& x, double a, const SupervisorOutput& out,
                              double dead_zone, int phase) {
+  CloseHold(/*complete=*/true);  // the previous control period's hold ran to this instant
   if (out.switched || phases_.empty()) {
     ClosePhase(t);
     phases_.push_back(PhaseMetrics{static_cast<int>(phases_.size()), out.mode, t, t, 0.0, 0.0});
@@ -62,7 +63,25 @@ void MetricsRecorder::Record(double t, const State& x, double a, const Superviso
   j_d_ = out.position.j;
   moving_ = out.mode == Mode::kPosition &&
             (out.position.v != 0.0 || out.position.a != 0.0 || out.position.j != 0.0);
+  if (window_open_ && switches_.back().to == Mode::kForce) {  // this period's hold
+    const HoldRippleGains g = HoldRippleGainsAt(plant_, Ts_, x[kY]);
+    hold_open_ = true;
+    hold_tangent_ = g.tangent;
+    hold_quadratic_ = g.quadratic;
+    hold_expected_ = hold_moment_ = hold_weight_ = 0.0;
+  }
   RecordSubStep(t, x, a);
+}
+
+void MetricsRecorder::CloseHold(bool complete) {
+  if (!hold_open_) return;
+  hold_open_ = false;
+  if (!complete || !window_open_ || hold_weight_ <= 0.0) return;
+  // F_hold = min(frozen-a_ref floor, the motion's), switch_floor.h.
+  const double reference = hold_tangent_ * hold_expected_;
+  const double motion = hold_quadratic_ * std::abs(hold_moment_ / hold_weight_);
+  SwitchEvent& e = switches_.back();
+  e.hold_ripple_floor = std::max(e.hold_ripple_floor, std::min(reference, motion));
 }
 
 void MetricsRecorder::Accumulate(double t, const State& x, double a) {
@@ -72,6 +91,7 @@ void MetricsRecorder::Accumulate(double t, const State& x, double a) {
   if (window_open_) {
     SwitchEvent& e = switches_.back();
     if (t > e.window_end) {
+      CloseHold(/*complete=*/false);  // the window cuts this hold
       window_open_ = false;
       e.window_complete = true;
     } else {
@@ -86,9 +106,11 @@ void MetricsRecorder::Accumulate(double t, const State& x, double a) {
       e.acceleration_jump = std::max(e.acceleration_jump, std::abs(a - a_expected));
       e.peak_acceleration = std::max(e.peak_acceleration, std::abs(a));
       e.peak_jerk = std::max(e.peak_jerk, jerk);
-      if (e.to == Mode::kForce) {  // the floor at the load's position (switch_floor.h)
-        e.hold_ripple_floor = std::max(e.hold_ripple_floor,
-                                       std::abs(a_expected) * HoldRippleGain(plant_, Ts_, x[kY]));
+      if (hold_open_) {  // the hold's floor (switch_floor.h): max |a_expected|, sum w a, sum w
+        const double w = std::max(0.0, std::min(s, Ts_ - s));  // hat weight [s]
+        hold_expected_ = std::max(hold_expected_, std::abs(a_expected));
+        hold_moment_ += w * a;
+        hold_weight_ += w;
       }
       return;
     }
@@ -101,6 +123,7 @@ void MetricsRecorder::ClosePhase(double t) {
 }
 
 void MetricsRecorder::Close(double t, bool program_finished) {
+  CloseHold(/*complete=*/false);  // the run's end cuts the last hold
   ClosePhase(t);
   if (window_open_ && program_finished) {  // the program's end cut the window: all was seen
     switches_.back().window_end = std::min(switches_.back().window_end, t);

@@ -7,14 +7,18 @@
 
 namespace bumpless {
 
-double HoldRippleGain(const PlantParams& plant, double Ts, double y) {
+HoldRippleGains HoldRippleGainsAt(const PlantParams& plant, double Ts, double y) {
   const double Kh = VelocityPressureGain(plant, y) * plant.S;  // [N/m]
   // x = w_h Ts / 4, w_h = sqrt(Kh / M): a hold shorter than half the hydraulic period has the
   // floor M |a| tan^2(x); a longer one has none that a held command is known to reach.
   const double x = 0.25 * std::sqrt(Kh / plant.M) * Ts;  // [rad]
-  if (!(x < 0.5 * std::numbers::pi)) return 0.0;
+  if (!(x < 0.5 * std::numbers::pi)) return {};
   const double t = std::tan(x);
-  return plant.M * t * t;
+  return {plant.M * t * t, plant.M * x * x};
+}
+
+double HoldRippleGain(const PlantParams& plant, double Ts, double y) {
+  return HoldRippleGainsAt(plant, Ts, y).tangent;
 }
 
 std::optional<ToForceExcess> WorstToForceExcess(const SimulationResult& r) {

@@ -66,13 +66,14 @@
 // centres the ripple that no held command removes: within a hold F leaves its chord while the
 // load accelerates at a (the piston's velocity changes while the valve's flow is held, and the
 // hydraulic mode, w_h Ts = 1.6 rad, rings within the hold). What is left is that ripple, column
-// "ripple" = max M |a_expected| tan^2(w_h(y) Ts / 4) per switch (SwitchEvent::hold_ripple_floor,
-// switch_floor.h: the held command's exact minimum, at the load's position y, over the window's
-// sub-steps): a held command cannot track the sine better between samples. Every case is also held to the
-// rule compare, tune, verify and commission apply: the switch's peak at most F_tol above that
-// floor (switch_floor.h WorstToForceExcess; measured: at most 0.085 N, at k = 1e3 N/m,
-// frictionless, b = 100 N s/m; 0.031 N with the floor at y_sp, 0.366 N with the quadratic floor
-// Kh |a| Ts^2 / 16 before, 12 % low). The peak is within F_tol except at k = 1e3 N/m
+// "ripple" = the switch's hold-ripple floor (SwitchEvent::hold_ripple_floor, switch_floor.h: per
+// hold the held command's exact minimum M |a_expected| tan^2(w_h Ts / 4) at the load's position,
+// or the motion's (Kh Ts^2 / 16) |a_w| where that is smaller, as where the load sticks; the max
+// over the window's holds): a held command cannot track the sine better between samples. Every
+// case is also held to the rule compare, tune, verify and commission apply: the switch's peak at
+// most F_tol above that floor (switch_floor.h WorstToForceExcess; measured: at most 0.105 N, at
+// k = 1e3 N/m, frictionless, b = 100 N s/m; 0.085 N before the motion's term, 0.031 N with the
+// floor at y_sp, 0.366 N with the quadratic floor Kh |a| Ts^2 / 16 before, 12 % low). The peak is within F_tol except at k = 1e3 N/m
 // (the 2 Hz phase sits at the load's 2.07 Hz resonance, |a| up to 3.7 m/s^2: 3.3 N
 // frictionless) and one case at k = 1e4 N/m (5 N, b = 100 N s/m: 1.07 N). So the test asserts
 // F_tol where the ripple floor allows it, and everywhere at most kRippleShare times the ripple
@@ -102,8 +103,9 @@ namespace bumpless {
 namespace {
 
 // The position-to-force peak against the hold's ripple floor M |a| tan^2(w_h Ts / 4) [1] (see
-// the header; measured 0.991 to 1.07 with the floor at the load's position, 0.93 to 1.10 with
-// it at y_sp, 1.24 at most with the quadratic floor before).
+// the header; measured 1.0005 to 1.09 with the motion's term where the load sticks, 0.991 to
+// 1.07 before it, 0.93 to 1.10 with the floor at y_sp, 1.24 at most with the quadratic floor
+// before).
 constexpr double kRippleShare = 1.15;
 
 struct Variant {
@@ -137,6 +139,8 @@ struct Worst {
   double ripple_share = 0.0, ripple = 0.0;
   bool within_floor = true;  // every to-force peak <= max(F_tol, kRippleShare x its floor)
   bool floor_allows = true;  // every to-force switch's ripple floor <= F_tol / kRippleShare
+  // The smallest to-force peak / floor (floor > 0) [1]: the floor is a lower bound of the peak.
+  double lowest_share = 1e300;
 };
 
 Worst Measure(const Scenario& s, const SimulationResult& r) {
@@ -153,6 +157,7 @@ Worst Measure(const Scenario& s, const SimulationResult& r) {
     w.within_floor =
         w.within_floor && e.peak_force_deviation <= std::max(F_tol, kRippleShare * ripple);
     w.floor_allows = w.floor_allows && kRippleShare * ripple <= F_tol;
+    if (ripple > 0.0) w.lowest_share = std::min(w.lowest_share, e.peak_force_deviation / ripple);
     if (e.peak_force_deviation > w.to_force) {
       w.to_force = e.peak_force_deviation;
       w.ripple = ripple;
@@ -174,6 +179,7 @@ TEST(FrictionSweepTest, ReinitialisedSwitchBackWithKnownFriction) {
            "dead [s]  feasible\n";
   double worst_excess = 0.0;      // the largest to-force peak above its floor [N]
   double worst_ks_beyond = -1e9;  // k-scaled: the largest excess (the header) [N]
+  double lowest_share = 1e300;    // the smallest to-force peak / floor [1]
   int cases = 0, back_within = 0, to_force_within = 0, to_force_within_2 = 0, floor_allows = 0;
   for (double F : {0.0, 5.0, 20.0, 50.0}) {
     for (double k : {1e3, 1e4, 1e5}) {
@@ -258,6 +264,11 @@ TEST(FrictionSweepTest, ReinitialisedSwitchBackWithKnownFriction) {
           EXPECT_LE(w.to_force, 1.0) << where;
         }
         EXPECT_TRUE(w.within_floor) << where << ": " << w.to_force << " N, ripple " << w.ripple;
+        // No to-force peak below its floor (switch_floor.h: where the load sticks the floor is
+        // the motion's; with the frozen-a_ref floor alone the 50 N, k = 1e5 N/m, b = 1536 N s/m
+        // case had peak / floor 0.991, 8.61 mN against 8.69 mN).
+        EXPECT_GE(w.lowest_share, 1.0) << where;
+        lowest_share = std::min(lowest_share, w.lowest_share);
         // Every case (issue 14 acceptance, as the toolkit judges it): the switch to force adds
         // at most F_tol to its floor.
         EXPECT_LE(excess->excess, scenario.switching.F_tol)
@@ -268,7 +279,8 @@ TEST(FrictionSweepTest, ReinitialisedSwitchBackWithKnownFriction) {
     }
   }
   table << "worst to-F peak above its floor: " << worst_excess
-        << " N; k-scaled, above its floor: " << worst_ks_beyond << " N\n";
+        << " N; k-scaled, above its floor: " << worst_ks_beyond
+        << " N; smallest to-F peak / floor: " << lowest_share << "\n";
   std::cout << table.str();
   // The within-F_tol assertion above is not vacuous (measured: 17 of 24 cases within F_tol,
   // 20 within 2 N; the continuous law: 10 and 15).

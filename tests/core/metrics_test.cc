@@ -210,14 +210,21 @@ TEST(SwitchFloorTest, TheGainIsTheHoldRipplePerUnitAccelerationAtThePosition) {
   EXPECT_EQ(HoldRippleGain(p, 4.0 * std::numbers::pi / std::sqrt(Kh / p.M), y), 0.0);
 }
 
-// The recorder's floor (metrics.h): the max over the window's sub-steps of |a_expected|
-// HoldRippleGain at the load's position of that sub-step, a_expected = (F_expected - L(y, v)) /
-// M. Fed by hand: a switch to force, then sub-steps that move the load to mid-stroke and back
-// with a force deviation E that does not enter a_expected (a bump raises the peak, not the
-// floor); a switch back has none.
-TEST(SwitchFloorTest, TheRecorderTakesTheFloorAtTheLoadsPositionAtEverySubStep) {
+// The recorder's floor (metrics.h, switch_floor.h): per complete hold, the smaller of M tan^2(w_h
+// Ts / 4) max |a_expected| and (Kh Ts^2 / 16) |a_w| (a_w the hat-weighted mean of the plant's a),
+// w_h and Kh at the load's position at the hold's sample; the window's max over its holds. Fed
+// by hand, 100 sub-steps a hold, E = F - F_expected on the centred orbit of switch_floor.h, E(s)
+// = E_eq + A cos(w_h (s - Ts / 2)), E_eq = -M a_ref, A = -2 E_eq / (1 + cos(w_h Ts / 2)), and
+// the load's a = a_ref + E / M: there both terms are the floor, M |a_ref| tan^2(w_h Ts / 4).
+// Hold 1 at y = 50 mm (a_ref = 2 m/s^2), hold 2 at mid-stroke (2.05 m/s^2, where the gain is
+// least) with a bump of 30 N at one sub-step that raises a (a bump raises the peak, not the
+// floor), hold 3 cut by the run's end (adds nothing, though its a_expected is 10 m/s^2); a
+// switch back has none.
+TEST(SwitchFloorTest, TheRecorderTakesEachHoldsFloorAtItsPosition) {
   const PlantParams p = DefaultScenario().plant;
-  const double Ts = 1e-3, h = 1e-5;
+  const double Ts = 1e-3;
+  constexpr int n = 100;
+  const double h = Ts / n;
   MetricsRecorder rec(p, p, Ts, 1.0, 4);
   const auto state = [&p](double y, double v, double F) {
     State x;
@@ -225,38 +232,84 @@ TEST(SwitchFloorTest, TheRecorderTakesTheFloorAtTheLoadsPositionAtEverySubStep) 
     x << y, v, mean + 0.5 * F / p.S, mean - 0.5 * F / p.S;
     return x;
   };
+  // E on the centred orbit at y [N].
+  const auto orbit = [&p, Ts](double y, double a_ref, double s) {
+    const double w = std::sqrt(VelocityPressureGain(p, y) * p.S / p.M);  // w_h [rad/s]
+    const double E_eq = -p.M * a_ref;
+    const double A = -2.0 * E_eq / (1.0 + std::cos(0.5 * w * Ts));
+    return E_eq + A * std::cos(w * (s - 0.5 * Ts));
+  };
   SupervisorOutput out;
   out.mode = Mode::kForce;
   out.switched = true;
-  out.force = {LoadForce(p, 0.05, 0.0) + p.M * 2.0, 0.0};  // a_expected = 2 m/s^2 at y = 50 mm
-  const State x0 = state(0.05, 0.0, out.force.F);
-  rec.Record(0.0, x0, 2.0, out, 0.0, 0);
-  out.switched = false;
-  double expected = 2.0 * HoldRippleGain(p, Ts, 0.05), peak = 0.0, a_max = 2.0;
-  // The load at mid-stroke with the same F_expected: a_expected there (L changed with y, v),
-  // the gain at y = 0, and a bump E = 30 N on F.
-  for (int i = 1; i < 50; ++i) {
-    const double y = 0.05 * (1.0 - i / 49.0), v = -0.1;
-    const double E = i == 25 ? 30.0 : 0.0;
-    const State x = state(y, v, out.force.F + E);
-    const double a_expected = (out.force.F - LoadForce(p, y, v)) / p.M;
-    expected = std::max(expected, std::abs(a_expected) * HoldRippleGain(p, Ts, y));
-    a_max = std::max(a_max, std::abs(a_expected));
-    peak = std::max(peak, E);
-    rec.RecordSubStep(i * h, x, a_expected + E / p.M);
-  }
+  double peak = 0.0;
+  const auto run_hold = [&](int k, double y, double a_ref, int bump_at, int sub_steps) {
+    out.force = {LoadForce(p, y, 0.0) + p.M * a_ref, 0.0};  // a_expected = a_ref at (y, 0)
+    for (int i = 0; i < sub_steps; ++i) {
+      const double E = orbit(y, a_ref, i * h) + (i == bump_at ? 30.0 : 0.0);
+      const State x = state(y, 0.0, out.force.F + E);
+      const double a = a_ref + E / p.M, t = k * Ts + i * h;
+      peak = std::max(peak, std::abs(E));
+      if (i == 0) {
+        rec.Record(t, x, a, out, 0.0, 0);
+        out.switched = false;
+      } else {
+        rec.RecordSubStep(t, x, a);
+      }
+    }
+  };
+  run_hold(0, 0.05, 2.0, -1, n);
+  run_hold(1, 0.0, 2.05, 60, n);
+  run_hold(2, 0.05, 10.0, -1, n / 2);
+  rec.Close(2.5 * Ts, true);
   ASSERT_EQ(rec.switches().size(), 1u);
   const SwitchEvent& e = rec.switches()[0];
-  EXPECT_NEAR(e.hold_ripple_floor, expected, 1e-12 * expected);
+  const double hold1 = 2.0 * HoldRippleGain(p, Ts, 0.05), hold2 = 2.05 * HoldRippleGain(p, Ts, 0.0);
+  ASSERT_GT(hold1, hold2);  // the gain at mid-stroke is the least
+  // Hold 1's floor, to the hat mean's sub-step sum (O(h^2)).
+  EXPECT_NEAR(e.hold_ripple_floor, hold1, 1e-3 * hold1);
   EXPECT_NEAR(e.peak_force_deviation, peak, 1e-6);
-  // Not the gain at y_sp: |a_expected| is largest at mid-stroke, where the gain is least.
-  EXPECT_LT(e.hold_ripple_floor, 0.99 * a_max * HoldRippleGain(p, Ts, 0.05));
+  EXPECT_GT(e.peak_force_deviation, 30.0);
+  // Not the gain at y_sp for hold 2's larger |a_expected|, and not hold 3's cut hold.
+  EXPECT_LT(e.hold_ripple_floor, 0.99 * 2.05 * HoldRippleGain(p, Ts, 0.05));
   out.mode = Mode::kPosition;
   out.switched = true;
   out.position = {0.0, 0.0, 0.0, 0.0};
-  rec.Record(Ts, state(0.0, 0.0, LoadForce(p, 0.0, 0.0)), 0.0, out, 0.1, 0);
-  ASSERT_EQ(rec.switches().size(), 2u);
-  EXPECT_EQ(rec.switches()[1].hold_ripple_floor, 0.0);
+  MetricsRecorder back(p, p, Ts, 1.0, 4);
+  back.Record(0.0, state(0.0, 0.0, LoadForce(p, 0.0, 0.0)), 0.0, out, 0.1, 0);
+  back.Record(Ts, state(0.0, 0.0, LoadForce(p, 0.0, 0.0)), 0.0, out, 0.1, 0);
+  ASSERT_EQ(back.switches().size(), 2u);
+  EXPECT_EQ(back.switches()[0].hold_ripple_floor, 0.0);
+}
+
+// Where the load sticks (switch_floor.h, "the floor the motion allows"): a stuck load, a = 0,
+// leaves E linear in each hold, which a held command keeps at 0, so no ripple is left, while
+// F_expected - L(y, 0) = M 2 m/s^2 gives a_expected = 2 m/s^2. The floor is 0; without the guard
+// (M tan^2(w_h Ts / 4) max |a_expected| alone) it was 2.23 N, above the peak (0: E = 0).
+TEST(SwitchFloorTest, AStuckLoadHasNoFloor) {
+  const PlantParams p = DefaultScenario().plant;
+  const double Ts = 1e-3, y = 0.05, a_expected = 2.0;
+  constexpr int n = 100;
+  MetricsRecorder rec(p, p, Ts, 1.0, 4);
+  SupervisorOutput out;
+  out.mode = Mode::kForce;
+  out.switched = true;
+  out.force = {LoadForce(p, y, 0.0) + p.M * a_expected, 0.0};
+  const double mean = 0.5 * (p.pP + p.pT), dp = out.force.F / p.S;
+  State x;
+  x << y, 0.0, mean + 0.5 * dp, mean - 0.5 * dp;  // F = F_expected, at rest
+  for (int k = 0; k < 5; ++k) {
+    rec.Record(k * Ts, x, 0.0, out, 0.0, 0);
+    out.switched = false;
+    for (int i = 1; i < n; ++i) rec.RecordSubStep(k * Ts + i * Ts / n, x, 0.0);
+  }
+  rec.Close(5 * Ts, true);
+  ASSERT_EQ(rec.switches().size(), 1u);
+  const SwitchEvent& e = rec.switches()[0];
+  EXPECT_LT(e.peak_force_deviation, 1e-9);  // F = F_expected, to the pressures' rounding
+  EXPECT_EQ(e.hold_ripple_floor, 0.0);
+  // What the frozen-a_ref floor alone would have said.
+  EXPECT_GT(a_expected * HoldRippleGain(p, Ts, y), 2.0);
 }
 
 // The floor takes Kh where the load is (switch_floor.h). Recomputed here from the run's logged
@@ -291,7 +344,10 @@ TEST(SwitchFloorTest, TheFloorTakesKhWhereTheLoadIs) {
     }
     EXPECT_GT(at_y, 0.0);
     // The instants are among the sub-steps; between them the floor moves by less than 0.5 %.
-    EXPECT_GE(e.hold_ripple_floor, at_y * (1.0 - 1e-12)) << e.index;
+    // Each hold takes the smaller of that and the motion's floor (switch_floor.h), which the
+    // law's ripple, not quite the centred orbit, puts up to 0.9 % lower here (2.0669 against
+    // 2.0861 N, 3.2331 against 3.2410 N).
+    EXPECT_GE(e.hold_ripple_floor, 0.985 * at_y) << e.index;
     EXPECT_LE(e.hold_ripple_floor, 1.005 * at_y) << e.index;
     EXPECT_LE(e.hold_ripple_floor, e.peak_force_deviation) << e.index;
     if (at_y_sp > e.peak_force_deviation) ++above;

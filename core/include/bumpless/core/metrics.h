@@ -11,10 +11,13 @@
 //   peak acceleration     max |a|
 //   peak jerk             max |a(t_i) - a(t_{i-1})| / h over consecutive sub-steps
 //   position error        y - y_d at t_s
-//   hold-ripple floor     max M |a_expected| tan^2(w_h(y) Ts / 4), S1 -> S2 only: the ripple no
-//                         command held over Ts removes (switch_floor.h, where it is derived),
-//                         w_h(y)^2 = Kh(y) / M of the simulated plant at the load's position y
-//                         at that sub-step, M its mass (HoldRippleGain)
+//   hold-ripple floor     S1 -> S2 only: the ripple no command held over Ts removes
+//                         (switch_floor.h, where it is derived), the max over the window's
+//                         complete holds of min(M tan^2(w_h Ts / 4) max |a_expected|,
+//                         (Kh Ts^2 / 16) |a_w|), a_w the hat-weighted mean of the plant's a over
+//                         the hold's sub-steps, Kh and w_h^2 = Kh / M of the simulated plant at
+//                         the load's position at the hold's sample, M its mass
+//                         (HoldRippleGainsAt)
 // Both directions are recorded (S1 -> S2 and S2 -> S1); both are judged against F_tol.
 //
 // The window is [t_s, t_s + window], or longer when the supervisor says the reference is still
@@ -43,7 +46,8 @@
 // (force; the dead zone, F_d = F0, belongs to the force phase), sampled at the control instants.
 //
 // Cost: outside the windows and moves a sub-step costs one comparison and two stores; inside an
-// S1 -> S2 window the floor adds one square root and one tangent. No allocation per sample.
+// S1 -> S2 window the floor adds a multiply-add per sub-step and one square root and one tangent
+// per control period (BM_SubStepMetricPerControlPeriod). No allocation per sample.
 #pragma once
 
 #include <optional>
@@ -70,8 +74,9 @@ struct SwitchEvent {
   double peak_acceleration = 0.0;     // max |a| over the window [m/s^2]
   double peak_jerk = 0.0;             // max |da/dt| over the window (sub-step differences) [m/s^3]
   double position_error = 0.0;        // y - y_d at the switch [m]
-  // F_floor of a switch to force [N] (switch_floor.h): max over the window's sub-steps of
-  // |a_expected| HoldRippleGain(plant, Ts, y), the load's position y at each; 0 for a switch back
+  // F_floor of a switch to force [N] (switch_floor.h): max over the window's complete holds of
+  // min(tangent max |a_expected|, quadratic |a_w|), HoldRippleGainsAt the hold's y; 0 for a
+  // switch back
   double hold_ripple_floor = 0.0;
   double window_end = 0.0;       // end of the window the peaks cover [s]
   bool window_complete = false;  // the run saw the whole window (else the peaks are partial)
@@ -142,6 +147,9 @@ class MetricsRecorder {
 
  private:
   void Accumulate(double t, const State& x, double a);
+  // Closes the current hold of an S1 -> S2 window: a complete one (it ran to the next control
+  // instant) raises the window's floor to its F_hold (switch_floor.h); a cut one adds nothing.
+  void CloseHold(bool complete);
 
   PlantParams model_;
   PlantParams plant_;  // the simulated plant (the hold-ripple floor)
@@ -164,6 +172,14 @@ class MetricsRecorder {
   double previous_t_ = -1.0;     // [s]; < 0: no previous sub-step
   double move_peak_jerk_ = 0.0;  // [m/s^3]
   double last_t_ = 0.0;          // last time recorded [s]
+  // The current hold of an S1 -> S2 window (the floor, switch_floor.h).
+  bool hold_open_ = false;
+  // HoldRippleGainsAt the load's position at the hold's sample (switch_floor.h) [kg]
+  double hold_tangent_ = 0.0;
+  double hold_quadratic_ = 0.0;
+  double hold_expected_ = 0.0;  // max |a_expected| over its sub-steps [m/s^2]
+  double hold_moment_ = 0.0;    // sum of w(s) a over its sub-steps, w = min(s, Ts - s) [m/s]
+  double hold_weight_ = 0.0;    // sum of w(s) [s]
 };
 
 }  // namespace bumpless

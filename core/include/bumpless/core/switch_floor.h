@@ -68,12 +68,58 @@
 //     `bumpless compare`; 1.973 against 1.996 N on rig.csv, `bumpless commission`). The lower
 //     bound is <= max |a_expected| (|a_expected| >= |a| - |a - a_expected| at every sub-step).
 //     SwitchFloorTest.TheFloorTakesKhWhereTheLoadIs fails with the y_sp floor.
+// Where the load sticks or creeps: the floor the motion allows (issue 14 leftovers). The
+// oscillator above freezes a_ref over the hold and lets E drive the load, a = a_ref + E / M:
+// it neglects the load force's slope dL/dv = b + h'(v). Near v = 0 the friction's slope is
+// F_S / v_t (5e4 N s/m at 50 N, v_t = 1 mm/s; (b + h') Ts / M = 8.7 on the default bench,
+// against 0.17 for b alone), and the load, damped within a fraction of a hold (M / h' = 0.12
+// ms), no longer rings: it creeps at the speed where L(y, v) balances F, a_expected moving with
+// v opposite to E / M. Then M |a_expected| tan^2(w_h Ts / 4) overstates what a held command
+// leaves (friction_sweep_test: peak / floor 0.991 at F_C = F_S = 50 N, k = 1e5 N/m, b = 1536 N
+// s/m, 8.61 mN against 8.69 mN; a stuck load, a = 0, leaves E linear in the hold, which a held
+// command keeps at 0, while F_expected - L(y, 0) != 0 gives a_expected != 0). What holds
+// whatever the damping: within a hold, with the valve's flow held and dF_expected/dt constant,
+//   E'' = -Kh a   (a the plant's acceleration, Kh at the hold's y),
+// so the hold's second difference is fixed by the motion alone, no held command changes it
+// (the command adds a linear term, which cancels):
+//   E(Ts/2) - (E(0) + E(Ts)) / 2 = (Kh / 2) int_0^Ts w(s) a(s) ds,  w(s) = min(s, Ts - s),
+// (Taylor with integral remainder; int w = Ts^2 / 4), and since max |E| >= half of it,
+//   max_hold |E| >= F_motion = (Kh Ts^2 / 16) |a_w|,   a_w = int w a / int w   [N],
+// the hat-weighted mean of the plant's acceleration over the hold (the quadratic bound with
+// the measured a). On the centred orbit above it is the same number (E(0) = E(Ts) = -E(Ts/2) =
+// -F_floor: half the second difference is F_floor), so it removes nothing there; where the
+// load sticks (a -> 0) it goes to 0. But it reads the response: a bump E raises a (a = a_ref +
+// E / M) and would raise F_motion with it, a floor chosen after seeing the response, which
+// flatters. So each hold takes the smaller of the two, neither above what the reference alone
+// demands nor above what the motion allows:
+//   F_hold = min(M tan^2(w_h Ts / 4) max_hold |a_expected|,  (Kh Ts^2 / 16) |a_w|),
+//   F_floor = max over the window's complete holds of F_hold,
+// w_h and Kh at the load's position at the hold's sample (the load moves <= 0.3 mm per 1 ms
+// hold on the default bench). The smaller of two floors is the conservative direction: it
+// only raises the excess. A law that lags (E of the sign opposite a_ref, so the load
+// accelerates less than a_ref) is charged the lower F_motion: conservative, as its lag is in
+// its peak. A hold the window cuts (its end, the run's end) has no second difference and
+// adds nothing. The recorder (metrics.h) keeps per hold max |a_expected|, sum w a and sum w
+// over the sub-steps (uniform: the RK4 steps) and closes the hold at the next control instant:
+// one sqrt and one tan per hold (HoldRippleGains), a multiply-add per sub-step.
+// Measured (friction_sweep_test, FrictionSweepTest.ReinitialisedSwitchBackWithKnownFriction,
+// which now asserts peak >= floor at every switch to force): with the guard the smallest peak /
+// floor over the 24 cases is 1.0005; without it three cases end below their floor, 0.9996 (5 N,
+// k = 1e4 N/m, b = 485.8 N s/m), 0.9953 (20 N, 1e5, 1536) and 0.9912 (50 N, 1e5, 1536: floor
+// 8.689 -> 7.924 mN, peak 8.612 mN). Where the load moves the two terms nearly agree: the
+// default scenario's floors 2.0870 -> 2.0669 N and 3.2423 -> 3.2331 N (peak / floor 1.051 and
+// 1.021; the sampled law's ripple is not exactly the centred orbit), the sweep's k = 1e3 N/m
+// frictionless 3.242 -> 3.233 N, rig.csv's 2 Hz switch 1.97279 -> 1.97074 N (`bumpless
+// commission`; its peak 1.97258 N, below the floor before, is now above it). SwitchFloorTest.AStuckLoadHasNoFloor: a stuck load fed by hand
+// (a = 0, a_expected = 2 m/s^2) has floor 0 (2.233 N without the guard).
+//
 // The floor is the undamped oscillator's with a_ref frozen over each hold (b, k and the
-// friction's slope neglected): a law that sits on it can end a hair below. Measured: rig.csv
-// (`bumpless commission`) peak / floor 0.99989 at its 2 Hz switch (1.97258 N against 1.97279
-// N); friction_sweep_test 0.991 at F_C = F_S = 50 N, k = 1e5 N/m, b = 1536 N s/m (8.61 mN
-// against 8.69 mN), every other case 1.00 to 1.07; the default scenario 1.041 and 1.018
-// (`bumpless simulate --json`, hold_ripple_floor_N).
+// friction's slope neglected) where the load moves, the motion's where it sticks: a law that
+// sits on it can end a hair below (k, b, the valve's flow changing within the hold). Measured
+// before the guard: rig.csv (`bumpless commission`) peak / floor 0.99989 at its 2 Hz switch
+// (1.97258 N against 1.97279 N); friction_sweep_test 0.991 at F_C = F_S = 50 N, k = 1e5 N/m, b
+// = 1536 N s/m (8.61 mN against 8.69 mN), every other case 1.00 to 1.07; the default scenario
+// 1.041 and 1.018 (`bumpless simulate --json`, hold_ripple_floor_N).
 // A switch back (S2 -> S1) has no floor: its peak is judged against F_tol as it is. Measured
 // (`bumpless commission --log data/logs/commissioning.csv`, and on rig.csv): peaks 1.10 / 1.26
 // N and 1.38 / 1.93 N, the largest 0.15 N (commissioning.csv) and 0.24 N (rig.csv) above its
@@ -88,11 +134,20 @@
 
 namespace bumpless {
 
-/// M tan^2(w_h(y) Ts / 4) [kg], w_h(y) = sqrt(Kh(y) / M), Kh(y) = VelocityPressureGain(plant, y)
-/// S: the hold-ripple floor per unit of expected acceleration of the plant `plant` at load
-/// position y [m] under a controller of period Ts [s] (see the header); 0 when w_h Ts >= 2 pi
-/// (no floor a held command is known to reach). The metrics recorder (metrics.h) takes F_floor =
-/// max |a_expected| HoldRippleGain over a switch-to-force window's sub-steps.
+/// The two gains of a hold's floor (see the header) [kg]: F_hold = min(tangent max |a_expected|,
+/// quadratic |a_w|).
+struct HoldRippleGains {
+  double tangent = 0.0;    // M tan^2(w_h Ts / 4): the frozen-a_ref oscillator's [kg]
+  double quadratic = 0.0;  // Kh Ts^2 / 16 = M (w_h Ts / 4)^2: the motion's, on a_w [kg]
+};
+
+/// Both gains at load position y [m] of the plant `plant` under a controller of period Ts [s],
+/// w_h(y) = sqrt(Kh(y) / M), Kh(y) = VelocityPressureGain(plant, y) S; both 0 when w_h Ts >= 2 pi
+/// (no floor a held command is known to reach).
+HoldRippleGains HoldRippleGainsAt(const PlantParams& plant, double Ts, double y);
+
+/// M tan^2(w_h(y) Ts / 4) [kg]: HoldRippleGainsAt(plant, Ts, y).tangent, the hold-ripple floor
+/// per unit of expected acceleration where the load moves freely (see the header).
 double HoldRippleGain(const PlantParams& plant, double Ts, double y);
 
 /// The position-to-force switch of a run that rises most above its floor.
