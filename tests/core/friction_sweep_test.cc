@@ -413,5 +413,94 @@ TEST(FrictionSweepTest, AtHalfAMillisecondTheK1e3CasesAreWithinFTol) {
   RecordProperty("table", table.str());
 }
 
+// The k-scaled program at Ts = 0.5 ms (issue 14 leftovers, "a 1.104 N peak in the window's last
+// control period against a 0.626 N floor"): k = 1e5 N/m, frictionless, the 1 Hz phase (its
+// force amplitude 5 kN, the load +-50 mm about y_sp = 50 mm), b = 100 and 2 sqrt(k M) N s/m.
+// Found by stepping the run (Simulation::Step, the window's peak as it accumulates, the load's
+// state at each instant): the peak is reached in the window's last control period because it
+// is still growing there, not because of the window's edge:
+//   - it grows with the load's speed: from 0.958 N at 0.904 s after the switch (|v| 0.258 m/s)
+//     to 1.104 N at 0.9505 s (0.299 m/s; the window ends at 0.95 s: the 0.75 s blend and
+//     metrics_window = 0.2 s) and, with metrics_window = 0.3 s, to 1.177 N at 1.05 s, past the
+//     sine's zero crossing at 1.0 s where |v| is largest (0.314 m/s) and |a| least. The floor,
+//     M |a| tan^2(w_h Ts / 4), is set where |a| is largest (0.62 N at 0.42 s) and stays;
+//   - not the program's next segment (the phase runs 6 s), not the blend (it ended 0.2 s
+//     before), not a reference discontinuity (the sine is C^1 and the peak grows smoothly over
+//     ~90 control periods), not the metric's boundary (a longer window sees it grow on);
+//   - it is the frictionless sampled law's linear prediction of the hold (controllers.h: the
+//     valve's gain frozen at the sample, used alone without friction in the model): at |v| =
+//     0.3 m/s the k-scaled force changes by k v Ts = 15 N within one hold, so the metering
+//     edges' sqrt(pressure drop) and the chambers' volumes change within it, which the linear
+//     period does not see; the held rate misses by a share of that per hold. Measured: the
+//     same runs with F_C = F_S = 1 mN in plant and model (the law then takes the model's
+//     nonlinear period, its friction path) peak at 0.694 / 0.684 N (b = 100 / 2 sqrt(k M)),
+//     at 0.42 / 0.43 s, where |a| is largest, 0.08 N above the floor (0.618 / 0.607 N); run on
+//     with a 3 s window (a diagnostic) no larger peak comes until 1.21 s, where the load nears
+//     y = 98 mm and |a| and the floor grow again. (Measured: b = 100 N s/m, the peak's growth
+//     printed per control period; b = 2 sqrt(k M): 1.104 N at 0.9505 s, |v| 0.288 m/s; the
+//     longer window 1.168 N at 0.995 s.)
+// Physics of the law as it is (the 1 ms k-scaled excess of the header has the same cause), not a
+// fault of the metric or the program: the switch-to-force rule judges it (excess 0.486 N <= F_tol).
+// The law's hold prediction is another change's (controllers.h); this test pins the mechanism.
+struct GrowingPeak {
+  double peak = 0.0;    // the first switch to force's window peak [N]
+  double floor = 0.0;   // its hold_ripple_floor [N]
+  double at = 0.0;      // when it was reached, after the switch [s]
+  double speed = 0.0;   // |v| at that instant [m/s]
+  double window = 0.0;  // window_end - t_s [s]
+};
+
+GrowingPeak FirstToForcePeak(const Scenario& s) {
+  Simulation sim(s);
+  GrowingPeak g;
+  while (sim.Step()) {
+    const std::vector<SwitchEvent>& switches = sim.switches();
+    if (switches.empty() || switches[0].to != Mode::kForce) continue;
+    if (switches[0].peak_force_deviation > g.peak) {
+      g.peak = switches[0].peak_force_deviation;
+      g.at = sim.time() - switches[0].t;
+      g.speed = std::abs(sim.state()[kV]);
+    }
+  }
+  const SimulationResult r = std::move(sim).Finish();
+  EXPECT_TRUE(r.ok()) << r.message;
+  if (!r.switches.empty()) {
+    EXPECT_TRUE(r.switches[0].window_complete);
+    EXPECT_EQ(r.switches[0].peak_force_deviation, g.peak);
+    g.floor = r.switches[0].hold_ripple_floor;
+    g.window = r.switches[0].window_end - r.switches[0].t;
+  }
+  return g;
+}
+
+TEST(FrictionSweepTest, AtHalfAMillisecondTheKScaledEndOfWindowPeakIsTheLinearHoldPrediction) {
+  const double M = DefaultPlant().M, k = 1e5, Ts = 5e-4;
+  for (const double b : {100.0, 2.0 * std::sqrt(k * M)}) {
+    const Scenario base = SweepCase(0.0, k, b, {.k_scaled = true, .Ts = Ts});
+    Scenario longer = base;
+    longer.switching.metrics_window = base.switching.metrics_window + 0.1;  // [s]
+    Scenario nonlinear = SweepCase(1e-3, k, b, {.k_scaled = true, .Ts = Ts});
+    const GrowingPeak g = FirstToForcePeak(base), l = FirstToForcePeak(longer),
+                      n = FirstToForcePeak(nonlinear);
+    std::printf(
+        "b = %.1f N s/m: peak %.4f N at %.4f s (|v| %.3f m/s, window %.3f s), floor %.4f "
+        "N; window +0.1 s: %.4f N at %.4f s; F_C = F_S = 1 mN: %.4f N at %.4f s, floor "
+        "%.4f N\n",
+        b, g.peak, g.at, g.speed, g.window, g.floor, l.peak, l.at, n.peak, n.at, n.floor);
+    const std::string where = "b = " + std::to_string(b);
+    // In the window's last control period (Simulation::time() is the next instant).
+    EXPECT_GE(g.at, g.window - Ts) << where;
+    EXPECT_GT(g.peak, 1.5 * g.floor) << where;
+    // Still growing: a longer window sees a larger peak, later, at the load's speed.
+    EXPECT_GT(l.peak, g.peak + 0.05) << where;
+    EXPECT_GT(l.at, g.window) << where;
+    EXPECT_GT(g.speed, 0.25) << where;
+    // The law's nonlinear period removes it: the peak is where |a| is largest, near its floor.
+    EXPECT_LT(n.peak, 0.7 * g.peak) << where;
+    EXPECT_LT(n.at, 0.5 * g.window) << where;
+    EXPECT_LT(n.peak - n.floor, 0.1) << where;
+  }
+}
+
 }  // namespace
 }  // namespace bumpless
