@@ -210,16 +210,17 @@ void BM_Rk4LatencyFloor(benchmark::State& state) {
 BENCHMARK(BM_Rk4LatencyFloor);
 
 // The sub-step switching metric (metrics.h) for one control period at the default 10 us plant
-// step: one Record and 99 RecordSubStep calls, with a switch window open (Arg 1: the costly
-// case) or none (Arg 0: between switches and moves). One iteration is one control period.
+// step: one Record and 99 RecordSubStep calls, with no window open (Arg 0: between switches and
+// moves), a switch back's window (Arg 1) or a switch to force's (Arg 2: the costly case, the
+// hold-ripple floor of switch_floor.h on top). One iteration is one control period.
 void BM_SubStepMetricPerControlPeriod(benchmark::State& state) {
   const PlantParams p = DefaultPlant();
   const bool window = state.range(0) != 0;
   MetricsRecorder rec(p, p, 1e-3, window ? 1e9 : 0.0, 4);
   SupervisorOutput out;
-  out.mode = Mode::kPosition;
+  out.mode = state.range(0) == 2 ? Mode::kForce : Mode::kPosition;
   out.position = {0.05, 0.0, 0.0, 0.0};
-  out.force = {LoadForce(p, 0.05, 0.0), 0.0};
+  out.force = {LoadForce(p, 0.05, 0.0) + p.M * 2.0, 0.0};  // a_expected = 2 m/s^2 (to force)
   State x = EquilibriumState(p, 0.05);
   out.switched = true;
   rec.Record(0.0, x, 0.0, out, 0.0, 0);
@@ -237,7 +238,7 @@ void BM_SubStepMetricPerControlPeriod(benchmark::State& state) {
     benchmark::DoNotOptimize(rec.switches().data());
   }
 }
-BENCHMARK(BM_SubStepMetricPerControlPeriod)->Arg(0)->Arg(1);
+BENCHMARK(BM_SubStepMetricPerControlPeriod)->Arg(0)->Arg(1)->Arg(2);
 
 // The re-initialised switch back (issue 14): planning the path at the switch (once per switch
 // back: the bisection on T within the program's jerk), and evaluating it (once per control
