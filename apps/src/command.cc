@@ -8,6 +8,7 @@
 #include <fmt/format.h>
 
 #include "bumpless/app/atomic_file.h"
+#include "bumpless/core/switch_floor.h"
 #include "bumpless/core/thread_pool.h"
 #include "bumpless/core/validation.h"
 #include "bumpless/io/config.h"
@@ -17,6 +18,10 @@ namespace bumpless::app {
 int Fail(std::ostream& err, std::string_view message, int status) {
   err << "bumpless: " << message << '\n';
   return status;
+}
+
+std::string HoldRippleFloorHelp() {
+  return fmt::format("  F_floor = {}\n  ({})\n", kHoldRippleFloorFormula, kHoldRippleFloorSymbols);
 }
 
 CLI::Option* AddThreadsOption(CLI::App& command, int& threads, std::string_view what) {

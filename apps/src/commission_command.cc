@@ -58,8 +58,10 @@ Outputs, in DIR (created if missing), written only once all three are ready:
   report.json  every number of the report
   run.csv      the simulated program's time series
 Specification ([commission] table of FILE): every switch-back peak <= switching.F_tol,
-every position-to-force peak <= switching.F_tol above its hold-ripple floor M |a| tan^2(w_h Ts / 4)
-(what a command held over Ts leaves while the program's sine accelerates the load; the
+every position-to-force peak <= switching.F_tol above its hold-ripple floor
+)";
+constexpr const char* kCommissionFooterAfterFloor =
+    R"((what a command held over Ts leaves while the program's sine accelerates the load; the
 pipeline runs the bench's force law: [controller] sampled_force_law, true by default, false
 kept and noted in the identify step),
 max |y - y_d| over the position phases <= position_max_error (default 0.5 mm), RMS of F - F_d
@@ -231,7 +233,8 @@ void AddCommissionCommand(CLI::App& app, CommandList& commands) {
                        " per core; results do not depend on it)")
       ->check(CLI::Range(1, MaxThreads()))
       ->option_text("N");
-  commission->footer(std::string(kCommissionFooter) + kExitStatusHelp);
+  commission->footer(std::string(kCommissionFooter) + HoldRippleFloorHelp() +
+                     kCommissionFooterAfterFloor + kExitStatusHelp);
   commands.push_back({commission, [flags](std::ostream& out, std::ostream& err) {
                         CommissionOptions o;
                         if (!flags->file.empty()) o.file = flags->file;

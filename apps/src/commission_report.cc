@@ -16,6 +16,7 @@
 
 #include "bumpless/app/build_info.h"
 #include "bumpless/app/result_json.h"
+#include "bumpless/core/switch_floor.h"
 #include "bumpless/io/csv.h"
 #include "bumpless/report/html.h"
 #include "bumpless/report/svg_plot.h"
@@ -696,12 +697,13 @@ ReportSection PoliciesSection(const CommissionRun& run) {
   const double F_tol = run.program_scenario.switching.F_tol;
   ReportTable t{
       "policies",
-      "The program on the identified bench under each switching policy (worst "
-      "switch of each direction, maxima over the plant sub-steps; \"tuned\" uses the "
-      "widths of the tuning step). Within F_tol: every switch back's peak, and every "
-      "switch to force's peak above its hold-ripple floor max M |a| tan^2(w_h(y) Ts / 4) (the "
-      "switch that rises most above it: its # in the switches table, its peak, floor and "
-      "excess; beside them the run's largest switch-to-force peak)",
+      fmt::format("The program on the identified bench under each switching policy (worst "
+                  "switch of each direction, maxima over the plant sub-steps; \"tuned\" uses the "
+                  "widths of the tuning step). Within F_tol: every switch back's peak, and every "
+                  "switch to force's peak above its hold-ripple floor {} ({}; the switch that "
+                  "rises most above it: its # in the switches table, its peak, floor and "
+                  "excess; beside them the run's largest switch-to-force peak)",
+                  kHoldRippleFloorFormula, kHoldRippleFloorSymbols),
       {{"policy", "policy"},
        {"status", "status"},
        {"switch_back_peak_N", "switch back: peak |F - F_exp| [N]"},

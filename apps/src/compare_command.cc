@@ -38,9 +38,11 @@ against the force loop's margin (bumpless/core/model_margin.h): the plant/model 
 and M against the ranges over which every force cycle is predicted stable and unsaturated;
 outside them no policy claims to be within F_tol and the exit status is 1. Columns: the worst force peak
 |F - F_expected| [N] of the switches back to position; the switch to force that rises most
-above its hold-ripple floor (max M |a| tan^2(w_h(y) Ts / 4) over its window, a the expected
-acceleration, w_h at the load's position y: the ripple no command held over Ts removes while
-the program accelerates the load): its index among the run's switches (to-F #), its peak
+above its hold-ripple floor (the ripple no command held over Ts removes while the program
+accelerates the load)
+)";
+constexpr const char* kCompareFooterAfterFloor =
+    R"(its index among the run's switches (to-F #), its peak
 |F - F_expected| [N], its floor [N] and its excess, peak - floor [N] (the JSON also has the
 run's largest switch-to-force peak, switch_to_force); the switch-backs' worst velocity [m/s], acceleration jump [m/s^2] and jerk
 [m/s^3]; all maxima over every plant sub-step of the metrics window; the total dead-zone time
@@ -218,7 +220,8 @@ void AddCompareCommand(CLI::App& app, CommandList& commands) {
       ->delimiter(',')
       ->option_text("W1,W2,...");
   AddThreadsOption(*compare, flags->threads, "Policies simulated at once");
-  compare->footer(std::string(kCompareFooter) + kExitStatusHelp);
+  compare->footer(std::string(kCompareFooter) + HoldRippleFloorHelp() + kCompareFooterAfterFloor +
+                  kExitStatusHelp);
   commands.push_back({compare, [flags](std::ostream& out, std::ostream& err) {
                         return RunCompare(*flags, out, err);
                       }});

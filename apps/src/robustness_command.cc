@@ -27,6 +27,7 @@
 #include "bumpless/app/robustness_command.h"
 #include "bumpless/core/params.h"
 #include "bumpless/core/plant_fields.h"
+#include "bumpless/core/switch_floor.h"
 #include "bumpless/core/thread_pool.h"
 #include "bumpless/core/units.h"
 #include "bumpless/core/validation.h"
@@ -53,10 +54,11 @@ say which ran with it). Per switch: P(peak > F_tol) with its
 two-sided interval at --confidence (a run that fails before the switch's window ends counts as
 a bump), and the margin F_tol - peak [N] (min, 5 %, 50 %, 95 %). A switch to force is judged,
 as compare, tune, verify and commission judge it, by its peak above its hold-ripple floor
-M |a| tan^2(w_h Ts / 4) (bumpless/core/switch_floor.h): peak - floor in place of peak. Sample i is seeded from
-(--seed, i): the result does not depend on --threads, nor on the MPI ranks. --target P adds
-the robust dead zone: per force phase the shortest width [s] whose interval's upper end is
-<= P. Exit 0 when the study ran.
+)";
+constexpr const char* kRobustnessFooterAfterFloor = R"(peak - floor in place of peak. Sample i is
+seeded from (--seed, i): the result does not depend on --threads, nor on the MPI ranks.
+--target P adds the robust dead zone: per force phase the shortest width [s] whose interval's
+upper end is <= P. Exit 0 when the study ran.
 )";
 
 struct RobustnessFlags {
@@ -371,7 +373,8 @@ int RunRobustness(const RobustnessFlags& flags, std::ostream& out, std::ostream&
                          s.margin.min, s.margin.q05, s.margin.q50);
     }
     out << "(margin F_tol - (peak - floor) over the samples with a known peak; the floor is a "
-           "switch to force's hold ripple M |a| tan^2(w_h Ts / 4), 0 for a switch back)\n";
+           "switch to force's hold ripple "
+        << kHoldRippleFloorFormula << ", 0 for a switch back)\n";
     for (const optim::SwitchRobustness& s : r.switches) {
       if (s.static_exceedances == 0) continue;
       out << fmt::format(
@@ -518,7 +521,8 @@ void AddRobustnessCommand(CLI::App& app, CommandList& commands) {
                   "\"margin_N\", ...}], \"worst_cases\": [...], ...}")
       ->option_text("PATH");
   cmd->add_flag("--quiet", flags->quiet, "No progress display on stderr");
-  cmd->footer(std::string(kRobustnessFooter) + kExitStatusHelp);
+  cmd->footer(std::string(kRobustnessFooter) + HoldRippleFloorHelp() + kRobustnessFooterAfterFloor +
+              kExitStatusHelp);
   commands.push_back({cmd, [flags](std::ostream& out, std::ostream& err) {
                         return RunRobustness(*flags, out, err);
                       }});

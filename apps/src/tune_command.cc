@@ -30,6 +30,7 @@
 #include "bumpless/app/robustness_command.h"
 #include "bumpless/app/run_summary.h"
 #include "bumpless/core/model_margin.h"
+#include "bumpless/core/switch_floor.h"
 #include "bumpless/core/validation.h"
 #include "bumpless/io/config.h"
 #include "bumpless/io/grid.h"
@@ -395,9 +396,9 @@ int RunTune(const TuneFlags& flags, std::ostream& out, std::ostream& err) {
           d.entry_within ? "" : "  entry exceeds F_tol above its floor");
     }
     if (!entries_within) {
-      out << "note: an S1 -> S2 switch exceeds F_tol above its hold-ripple floor M |a| tan^2(w_h "
-             "Ts / 4); "
-             "no dead-zone width changes that direction (the force loop tracking the start of "
+      out << "note: an S1 -> S2 switch exceeds F_tol above its hold-ripple floor "
+          << kHoldRippleFloorFormula
+          << "; no dead-zone width changes that direction (the force loop tracking the start of "
              "the force segment)\n";
     }
     j["dead_zone"] = DeadZonesJson(zones);

@@ -204,9 +204,10 @@ start did not converge). Exit 0 only when every corrected bound holds.
 Friction boxes ([[friction_box]]: k, zeta, F_C, F_S - F_C, y0, v0, ...) verify the time-to-rest
 bound of the friction analysis (friction.h) the same way; with --mutations also a third of it.
 The simulation check's rows: the worst switch-back peak [N], judged against F_tol as it is; then
-the switch to force that rises most above its hold-ripple floor, max M |a| tan^2(w_h(y) Ts / 4)
-over the window (a the expected acceleration, w_h at the load's position y):
-its index among the run's switches (#), its peak, its floor and its excess peak - floor [N],
+the switch to force that rises most above its hold-ripple floor
+)";
+constexpr const char* kVerifyFooterAfterFloor =
+    R"(its index among the run's switches (#), its peak, its floor and its excess peak - floor [N],
 judged against F_tol (as compare and commission judge it; sub-step maxima of the metrics
 window). The JSON also has the largest switch-to-force peak of the run (peak_to_force_N).
 )";
@@ -490,7 +491,8 @@ void AddVerifyCommand(CLI::App& app, CommandList& commands) {
       ->add_option("--json", flags->json,
                    "Also write every result with all coordinates as JSON (SI units)")
       ->option_text("PATH");
-  verify->footer(std::string(kVerifyFooter) + kExitStatusHelp);
+  verify->footer(std::string(kVerifyFooter) + HoldRippleFloorHelp() + kVerifyFooterAfterFloor +
+                 kExitStatusHelp);
   commands.push_back({verify, [flags](std::ostream& out, std::ostream& err) {
                         VerifyArgs args;
                         if (!flags->file.empty()) args.file = flags->file;

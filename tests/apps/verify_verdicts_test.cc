@@ -78,7 +78,7 @@ TEST(VerifyVerdictsTest, EveryVerdictOfVerifyMutationsIsPinned) {
       scaled + " | paper_tolerances | paper | holds",
       "kappa | holds",
       // The switches to force judged by their excess over the hold-ripple floor
-      // (core/switch_floor.h, M |a| tan^2(w_h Ts / 4)), under the default controller (the
+      // (core/switch_floor.h, kHoldRippleFloorFormula), under the default controller (the
       // sampled-data force law and the bumpless force start, issue 14): excesses 0.117 and
       // 0.006 N at k = 1000 N/m, 0.386 N at k = 1e4 N/m, zeta = 0.5 (amplitudes scaled 10x),
       // 0.101 N at zeta = 2 (bumpless verify; the floor at the load's position, 0.085, -0.007,

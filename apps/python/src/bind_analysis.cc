@@ -47,8 +47,9 @@ void BindCompare(py::module_& m) {
                     "S1 -> S2 peaks (SwitchPeaks) or None")
       .def_readonly(
           "switch_to_force_floor", &PolicyRun::switch_to_force_floor,
-          "hold-ripple floor max M |a| tan^2(w_h(y) Ts / 4) of the S1 -> S2 switch that rises "
-          "most above it [N]; None when not completed")
+          (HoldRippleFloorDoc() +
+           " of the S1 -> S2 switch that rises most above it [N]; None when not completed")
+              .c_str())
       .def_readonly("switch_to_force_excess", &PolicyRun::switch_to_force_excess,
                     "the largest S1 -> S2 peak - floor [N], judged against F_tol; None when not "
                     "completed")

@@ -155,8 +155,7 @@ void BindEvents(py::module_& m) {
                     "max |da/dt| over the window (sub-step differences) [m/s^3]")
       .def_readonly("position_error", &SwitchEvent::position_error, "y - y_d at the switch [m]")
       .def_readonly("hold_ripple_floor", &SwitchEvent::hold_ripple_floor,
-                    "S1 -> S2: max M |a_expected| tan^2(w_h(y) Ts / 4) over the window, w_h at "
-                    "the load's position (core/switch_floor.h) [N]; 0 for a switch back")
+                    ("S1 -> S2: " + HoldRippleFloorDoc() + " [N]; 0 for a switch back").c_str())
       .def_readonly("window_end", &SwitchEvent::window_end, "end of the window the peaks cover [s]")
       .def_readonly("window_complete", &SwitchEvent::window_complete,
                     "the run saw the whole window (else the peaks are partial)")

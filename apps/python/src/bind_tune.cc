@@ -53,7 +53,7 @@ void BindTune(py::module_& m) {
       .def_readonly("entry_peak", &optim::DeadZoneReport::entry_peak,
                     "S1 -> S2 (position-to-force) peak [N]")
       .def_readonly("entry_floor", &optim::DeadZoneReport::entry_floor,
-                    "hold-ripple floor max M |a| tan^2(w_h(y) Ts / 4) of that switch [N]")
+                    (HoldRippleFloorDoc() + " of that switch [N]").c_str())
       .def_readonly("entry_within", &optim::DeadZoneReport::entry_within,
                     "entry_peak - entry_floor <= F_tol");
 

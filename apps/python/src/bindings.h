@@ -10,6 +10,7 @@
 
 #include <pybind11/pybind11.h>
 
+#include "bumpless/core/switch_floor.h"
 #include "bumpless/identification/log.h"
 
 namespace bumpless::python {
@@ -18,6 +19,16 @@ namespace py = pybind11;
 
 /// Parameter structures and scenarios: PlantParams, the controllers', program's, switching and
 /// simulation options, Scenario; default_scenario, load_scenario, scenario_from_toml.
+/// "hold-ripple floor " kHoldRippleFloorFormula " (" kHoldRippleFloorSymbols ")", for the
+/// docstrings that name a switch to force's floor (bumpless/core/switch_floor.h: written once).
+inline std::string HoldRippleFloorDoc() {
+  return std::string("hold-ripple floor ")
+      .append(kHoldRippleFloorFormula)
+      .append(" (")
+      .append(kHoldRippleFloorSymbols)
+      .append(")");
+}
+
 void BindScenario(py::module_& m);
 
 /// simulate and its result (SimulationResult, TimeSeries, SwitchEvent, PhaseMetrics, ...).

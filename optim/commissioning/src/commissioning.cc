@@ -13,6 +13,7 @@
 #include "bumpless/core/hydraulics.h"
 #include "bumpless/core/params.h"
 #include "bumpless/core/program.h"
+#include "bumpless/core/switch_floor.h"
 #include "bumpless/core/validation.h"
 #include "bumpless/core/thread_pool.h"
 
@@ -686,8 +687,9 @@ std::vector<CriterionResult> CheckSpecification(const CommissionRun& run) {
                        false,
                        false};
   CriterionResult to_force{
-      "every position-to-force peak |F - F_expected| <= F_tol above its hold-ripple floor M |a| "
-      "tan^2(w_h Ts / 4) (value: the largest peak - floor)",
+      fmt::format("every position-to-force peak |F - F_expected| <= F_tol above its hold-ripple "
+                  "floor {} (value: the largest peak - floor)",
+                  kHoldRippleFloorFormula),
       kNaN,
       run.program_scenario.switching.F_tol,
       "N",

@@ -149,9 +149,9 @@ VerificationReport SimulationCheck(const VerificationInput& input) {
             p);
   }
   for (int p = 0; p < phases; ++p) {
-    add_row(fmt::format("force phase {}: switch-to-force peak - hold-ripple floor M |a| "
-                        "tan^2(w_h Ts / 4) <= F_tol = {:.6g} N",
-                        p + 1, F_tol),
+    add_row(fmt::format("force phase {}: switch-to-force peak - hold-ripple floor {} <= F_tol = "
+                        "{:.6g} N",
+                        p + 1, kHoldRippleFloorFormula, F_tol),
             to_force, p);
   }
   return report;

@@ -53,6 +53,11 @@ using CommandList = std::vector<RegisteredCommand>;
 /// The footer every command's --help ends with.
 extern const char* const kExitStatusHelp;
 
+/// The hold-ripple floor of a switch to force for a command's --help, two lines indented by two
+/// and ending in a newline: "  F_floor = " kHoldRippleFloorFormula, then its symbols in
+/// parentheses (bumpless/core/switch_floor.h, the one description of the floor).
+std::string HoldRippleFloorHelp();
+
 /// Writes "bumpless: <message>" and a newline to `err`; returns `status`.
 int Fail(std::ostream& err, std::string_view message, int status);
 

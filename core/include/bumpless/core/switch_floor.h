@@ -47,11 +47,12 @@
 // floor 5.19 N; the old floor 4.6 N).
 // So a position-to-force switch is judged by what it adds to that floor:
 //   excess = peak |F - F_expected| - F_floor <= F_tol,
-//   F_floor = max over the window's sub-steps t of M |a_expected(t)| tan^2(w_h(y(t)) Ts / 4),
+//   F_floor = max over the window's holds of M |a_expected| tan^2(w_h(y) Ts / 4),
 //   w_h(y)^2 = Kh(y) / M,  Kh(y) = beta S^2 (1/V1(y) + 1/V2(y))  (VelocityPressureGain)
-// over the switch's window (metrics.h, which records it: SwitchEvent::hold_ripple_floor; every
-// consumer reads that one field). Why the maximum over the sub-steps, each at the load's own
-// position:
+// over the switch's window, each hold's term guarded by the motion's where the load sticks
+// (below: kHoldRippleFloorFormula is the rule as recorded; metrics.h records it:
+// SwitchEvent::hold_ripple_floor; every consumer reads that one field). Why the maximum over
+// the holds, each at the load's own position:
 //   - each hold has its own floor, M |a_ref| tan^2(w_h Ts / 4) with the a_ref and the Kh of that
 //     hold (both change little within one: the default 50 mm, 1 Hz motion moves a_ref by at most
 //     w Ts = 0.6 % of its amplitude and y by at most A w Ts = 0.3 mm per 1 ms hold), and the window's peak is at least the
@@ -129,10 +130,23 @@
 #pragma once
 
 #include <optional>
+#include <string_view>
 
 #include "bumpless/core/simulator.h"
 
 namespace bumpless {
+
+/// The hold-ripple floor of a switch to force as SwitchEvent::hold_ripple_floor records it (see
+/// the header), in words: every help text, report criterion, table caption and Python docstring
+/// that names the floor reads this one, so none can drift from the recorder's rule.
+inline constexpr std::string_view kHoldRippleFloorFormula =
+    "max over the window's complete holds of min(M tan^2(w_h Ts / 4) max |a_expected|, "
+    "(Kh Ts^2 / 16) |a_w|)";
+
+/// The symbols of kHoldRippleFloorFormula, for texts with room to define them.
+inline constexpr std::string_view kHoldRippleFloorSymbols =
+    "a_expected the expected acceleration, a_w a hold's hat-weighted mean of the plant's "
+    "acceleration, w_h^2 = Kh / M with Kh at the load's position";
 
 /// The two gains of a hold's floor (see the header) [kg]: F_hold = min(tangent max |a_expected|,
 /// quadratic |a_w|).

@@ -29,8 +29,8 @@
 // (CommissionRun::reinitialise_reason, the identify step's message). A bench that sets it
 // keeps it.
 // Position-to-force switches (issue 14, "both directions judged"): under the sampled-data law
-// (ForceGains::sampled_force_law, the default) their peak is the hold ripple F_floor =
-// max M |a_expected| tan^2(w_h(y) Ts / 4) no held command removes while the program's sine accelerates
+// (ForceGains::sampled_force_law, the default) their peak is the hold ripple F_floor
+// (kHoldRippleFloorFormula) no held command removes while the program's sine accelerates
 // the load, not a bump of the switch (derived and measured in bumpless/core/switch_floor.h,
 // where compare, verify and tune take it from too), and the specification judges each
 // position-to-force switch by what it adds to that floor, peak |F - F_expected| - F_floor <=

@@ -61,7 +61,7 @@ inline constexpr const char* kSimulationCheckMethod =
 /// The closed-loop check: the program is simulated at each stiffness k = factor k_hat (plant
 /// and model; the plant with the scenario's servo-valve, spool dynamics included, issue 17).
 /// Rows: one per dead zone (its switch back, judged by its peak), then one per force phase (its
-/// switch to force, judged by its peak above its hold-ripple floor M |a| tan^2(w_h Ts / 4),
+/// switch to force, judged by its peak above its hold-ripple floor, kHoldRippleFloorFormula of
 /// bumpless/core/switch_floor.h, as compare, tune, verify and the specification judge it;
 /// issue 14). Each row gives margin = F_tol - the largest judged value [N] over the cases, the
 /// worst case's k (and valve, when it has spool dynamics), and how many runs completed.
