@@ -75,13 +75,12 @@ void ExpectEachMissedLimitFails(const CommissionRun& good) {
     if (e.to != Mode::kForce) continue;
     const double floor = e.hold_ripple_floor;
     EXPECT_GT(floor, 0.0) << "the sine accelerates the load: " << e.peak_acceleration;
-    // Kh at the load's position (switch_floor.h). The sampled-data law sits on the floor here:
-    // measured (`bumpless commission`, rig.csv) peak / floor 1.0007 and 0.99989 (1.97258 N
-    // against 1.97279 N). The floor is the undamped hydraulic oscillator's with a_ref frozen
-    // over each hold (b Ts / M = 0.025 and k / Kh ~ 2e-4 on this load neglected, the residue
-    // not isolated further); 1e-3 relative is ten times the measured shortfall (the y_sp floor
-    // before read 1.2 % above this peak, 1.996 N).
-    EXPECT_LE(floor, (1.0 + 1e-3) * e.peak_force_deviation);
+    // Kh at the load's position, each hold's floor guarded by the motion's (switch_floor.h).
+    // The sampled-data law sits on the floor here: measured (`bumpless commission`, rig.csv)
+    // peak / floor 1.0013 and 1.0009 (0.995756 N against 0.994424 N, 1.97258 N against
+    // 1.97074 N). Before the motion's guard the 2 Hz floor read 1.97279 N, above its peak
+    // (0.99989), and this check allowed 1e-3 relative; with it no peak is below its floor.
+    EXPECT_LE(floor, e.peak_force_deviation);
     excess = std::max(excess, e.peak_force_deviation - floor);
   }
   EXPECT_EQ(Criterion(CheckSpecification(good), "position-to-force peak").value, excess);
