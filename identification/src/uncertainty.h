@@ -69,7 +69,13 @@ Eigen::MatrixXd MarginalInformation(ceres::Problem& problem, double* theta, int 
 /// `bandwidth`, or Andrews' (1991) AR(1) plug-in when 0. `used` receives S. With `record`
 /// (one entry per row of G, non-decreasing; null or empty: one record), only blocks of the
 /// same continuous record are paired (by the kernel and by the bandwidth's AR(1) fit): records
-/// joined in a log are independent runs.
+/// joined in a log are independent runs. T / (T - n) is a degrees-of-freedom correction (as
+/// HC1's) over all T rows of G, every record's, not per record: the n parameters are one
+/// estimate shared by every record, so the fit uses up n of the log's T degrees of freedom
+/// once, not n per record. Two copies of a record of T blocks thus have 2T / (2T - n), and
+/// robust standard errors of the record's times sqrt((2T / (2T - n)) / (T / (T - n)) / 2)
+/// (80 blocks, n = 4: 0.69798, not 1 / sqrt(2) = 0.70711; DiscontinuityTest.
+/// ShootingsRobustIntervalPairsNoSegmentsAcrossAJoint), as any more data shrinks the factor.
 Eigen::MatrixXd HacCovariance(const Eigen::MatrixXd& information, const Eigen::MatrixXd& scores,
                               int bandwidth, int* used, const std::vector<int>* record = nullptr);
 
