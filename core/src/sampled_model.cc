@@ -6,6 +6,8 @@
 #include <limits>
 #include <sstream>
 #include <stdexcept>
+#include <string>
+#include <string_view>
 
 #include <Eigen/Eigenvalues>
 #include <unsupported/Eigen/AutoDiff>
@@ -18,7 +20,9 @@ namespace bumpless {
 namespace {
 
 // Diagonal similarity D^-1 A D with comparable row and column norms (Osborne's iteration, as
-// LAPACK's dgebal, with powers of 2 so the scaling itself is exact). Returns diag(D).
+// LAPACK's dgebal, with powers of 2 so the scaling itself is exact). Returns diag(D). A row or
+// column with a non-finite norm is left unscaled (the callers refuse such a matrix; on an
+// infinite column norm the iteration below would never end).
 template <int N>
 Eigen::Matrix<double, N, 1> BalancingScale(Eigen::Matrix<double, N, N> A) {
   constexpr double kRadix = 2.0;
@@ -34,7 +38,7 @@ Eigen::Matrix<double, N, 1> BalancingScale(Eigen::Matrix<double, N, N> A) {
         c += std::abs(A(j, i));
         r += std::abs(A(i, j));
       }
-      if (c == 0.0 || r == 0.0) continue;
+      if (c == 0.0 || r == 0.0 || !std::isfinite(c + r)) continue;
       const double s = c + r;
       double f = 1.0;
       while (c < r / kRadix) {
@@ -56,11 +60,25 @@ Eigen::Matrix<double, N, 1> BalancingScale(Eigen::Matrix<double, N, N> A) {
   return d;
 }
 
+// @throws FieldError "plant: must give a sampled loop whose <matrix> ... (<why>)": the plant's
+// loop at these settings cannot be decomposed (every field valid on its own, e.g. b = 1e12 N s/m
+// with M = 5.9 kg at Ts = 1 ms overflows exp(J Ts)).
+[[noreturn]] void FailDecomposition(std::string_view matrix, std::string_view why) {
+  throw FieldError("plant", "must give a sampled loop whose matrix " + std::string(matrix) +
+                                " has an eigen-decomposition (" + std::string(why) + ")");
+}
+
+// The eigenvalues of A (balanced). @throws FieldError (FailDecomposition) naming `matrix` when A
+// is not finite or Eigen's QR iteration does not converge on it.
 template <int N>
-Eigen::Matrix<std::complex<double>, N, 1> Eigenvalues(const Eigen::Matrix<double, N, N>& A) {
+Eigen::Matrix<std::complex<double>, N, 1> Eigenvalues(const Eigen::Matrix<double, N, N>& A,
+                                                      std::string_view matrix) {
+  if (!A.allFinite()) FailDecomposition(matrix, "it has an inf or NaN entry");
   const Eigen::Matrix<double, N, 1> d = BalancingScale<N>(A);
   const Eigen::Matrix<double, N, N> B = d.cwiseInverse().asDiagonal() * A * d.asDiagonal();
-  return Eigen::EigenSolver<Eigen::Matrix<double, N, N>>(B, false).eigenvalues();
+  const Eigen::EigenSolver<Eigen::Matrix<double, N, N>> eig(B, false);
+  if (eig.info() != Eigen::Success) FailDecomposition(matrix, "Eigen's QR iteration failed");
+  return eig.eigenvalues();
 }
 
 // Jacobians of the N-state plant at (x, u) by AutoDiff over the N states and u.
@@ -152,7 +170,7 @@ void AnalyseLoopN(const PlantParams& plant, double Ts, SampledLoopModel& out) {
   out.Phi_r = Phi_r;
   out.sum_mode_z = Phi_z(N - 1, N - 1);
 
-  const Eigen::Matrix<std::complex<double>, R, 1> z = Eigenvalues<R>(Phi_r);
+  const Eigen::Matrix<std::complex<double>, R, 1> z = Eigenvalues<R>(Phi_r, "Phi_r");
   std::array<int, R> order;
   Eigen::Matrix<std::complex<double>, R, 1> s;
   for (int i = 0; i < R; ++i) {
@@ -173,7 +191,7 @@ void AnalyseLoopN(const PlantParams& plant, double Ts, SampledLoopModel& out) {
   }
 
   // The reduction is exact if the reduced block keeps N - 1 of the N eigenvalues of Phi.
-  const Eigen::Matrix<std::complex<double>, N, 1> z_full = Eigenvalues<N>(Phi);
+  const Eigen::Matrix<std::complex<double>, N, 1> z_full = Eigenvalues<N>(Phi, "Phi");
   out.reduction_error = 0.0;
   for (int i = 0; i < R; ++i) {
     out.reduction_error =
@@ -250,7 +268,11 @@ void MechanicalPart(const PlantParams& plant, SampledResidualModel& m) {
   // Slow-subspace projection of (y, v, e_F[, valve]) onto the pair (dead_zone.h): the
   // eigenvectors of Phi_r whose eigenvalues are the pair's.
   const Eigen::Matrix<double, R, R> Phi_r = m.Phi_r;
+  // Phi_r is finite and its balanced eigenvalues converged (AnalyseLoopN), so neither guard
+  // below is known to be reachable; they keep a failure from reading unset eigenvectors or
+  // V.col(-1).
   const Eigen::EigenSolver<Eigen::Matrix<double, R, R>> eig(Phi_r);
+  if (eig.info() != Eigen::Success) FailDecomposition("Phi_r", "Eigen's QR iteration failed");
   const Eigen::Matrix<std::complex<double>, R, 1> z = eig.eigenvalues();
   std::array<int, 2> slow_index{-1, -1};
   for (int k = 0; k < 2; ++k) {
@@ -263,6 +285,13 @@ void MechanicalPart(const PlantParams& plant, SampledResidualModel& m) {
         best = dist;
         slow_index[static_cast<std::size_t>(k)] = i;
       }
+    }
+    if (slow_index[static_cast<std::size_t>(k)] < 0) {
+      FailDecomposition("Phi_r",
+                        "no eigenvalue of it is at a finite distance from the "
+                        "mechanical pair's pole z = " +
+                            FieldValueText(target.real()) + " + " + FieldValueText(target.imag()) +
+                            " i");
     }
   }
   const Eigen::Matrix<std::complex<double>, R, R> V = eig.eigenvectors();

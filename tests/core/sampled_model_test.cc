@@ -5,12 +5,15 @@
 #include "bumpless/core/sampled_model.h"
 
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <stdexcept>
 #include <string>
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+
+#include "bumpless/core/validation.h"
 
 namespace bumpless {
 namespace {
@@ -242,6 +245,33 @@ TEST(SampledModelTest, InvalidInputThrowsNamingTheField) {
   } catch (const std::invalid_argument& e) {
     EXPECT_THAT(e.what(), HasSubstr("model.M"));
   }
+}
+
+// Fields each valid, a loop that cannot be decomposed: b = 1e12 N s/m on M = 5.9 kg at Ts = 1 ms
+// gives a force loop matrix Phi_r with an inf or NaN entry. Before, AnalyseSampledForceLoop and
+// AnalyseSampledLoop(kForce) never returned: the balancing of the eigenvalue solve divided an
+// infinite column norm by 4 forever. Now both throw a FieldError naming the plant and Phi_r.
+// (The position loop of this plant is not refused.)
+TEST(SampledModelTest, ALoopMatrixThatCannotBeDecomposedThrowsNamingThePlant) {
+  PlantParams plant = DefaultPlant();
+  plant.b = 1e12;
+  Validate(plant);  // each field is valid
+  const auto expect_refused = [&](const auto& analyse, const char* what) {
+    try {
+      analyse();
+      ADD_FAILURE() << what << ": b = 1e12 N s/m accepted";
+    } catch (const FieldError& e) {
+      EXPECT_EQ(e.path(), "plant") << what;
+      EXPECT_THAT(e.what(), HasSubstr("has an eigen-decomposition")) << what;
+      EXPECT_THAT(e.what(), HasSubstr("Phi_r")) << what;
+      std::printf("%s: %s\n", what, e.what());
+    }
+  };
+  expect_refused([&] { AnalyseSampledForceLoop(plant, plant, ControllerOptions{}, kYsp); },
+                 "AnalyseSampledForceLoop");
+  expect_refused(
+      [&] { AnalyseSampledLoop(plant, plant, ControllerOptions{}, kYsp, SampledLoop::kForce); },
+      "AnalyseSampledLoop(force)");
 }
 
 TEST(SampledModelTest, SampledLoadGivesALongerDeadZoneThanThePaperModel) {

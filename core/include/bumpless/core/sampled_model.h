@@ -144,7 +144,9 @@ struct SampledLoopModel {
 /// Linearises and discretises the sampled loop at the static phase y_sp [m]. `plant` is the
 /// simulated plant (its valve states included), `model` the controller's model of it.
 /// @throws std::invalid_argument naming the field: invalid plant, model or controller,
-///   |y_sp| >= stroke / 2.
+///   |y_sp| >= stroke / 2; FieldError "plant: must give a sampled loop whose matrix Phi (or
+///   Phi_r) has an eigen-decomposition (...)" when the fields, each valid, make a loop matrix
+///   that is not finite or on which Eigen's QR iteration fails (b = 1e12 N s/m at Ts = 1 ms).
 SampledLoopModel AnalyseSampledLoop(const PlantParams& plant, const PlantParams& model,
                                     const ControllerOptions& controller, double y_sp,
                                     SampledLoop loop);
@@ -184,7 +186,8 @@ struct SampledResidualModel : SampledLoopModel {
 /// Linearises and discretises the force loop at the static phase y_sp [m] (DESIGN.md
 /// section 3). `plant` is the simulated plant, `model` the controller's model of it.
 /// @throws std::invalid_argument naming the field: invalid plant, model or controller,
-///   plant.k <= 0 (no rest point to return to), |y_sp| >= stroke / 2.
+///   plant.k <= 0 (no rest point to return to), |y_sp| >= stroke / 2; FieldError "plant: ..."
+///   when the loop matrix cannot be decomposed (as AnalyseSampledLoop).
 SampledResidualModel AnalyseSampledForceLoop(const PlantParams& plant, const PlantParams& model,
                                              const ControllerOptions& controller, double y_sp);
 
