@@ -323,9 +323,19 @@ std::vector<std::string> TopLevelSvgs(const std::string& html) {
 TEST_F(CommissionRunTest, ReportPassesXmllintAndEverySvgParsesAsXml) {
   const CommandRun run = RunDefault();
   ASSERT_EQ(run.exit_code, 0) << run.err;
-  EXPECT_THAT(HtmlLintProblems(Out(kReportHtmlName), dir_.path()), ::testing::IsEmpty());
   const std::string html = ReadText(Out(kReportHtmlName));
   const std::vector<std::string> svgs = TopLevelSvgs(html);
+  // The page is linted as HTML with each chart emptied to <svg></svg>; the charts are parsed
+  // as XML one by one below. Linting the whole page does not work with libxml2 2.9.14's HTML
+  // parser (Debian 12's xmllint): it reports "error parsing attribute name" inside a valid
+  // 3 kB `d` attribute at some byte offsets and not at others (the report of 72eb446: one
+  // error at line 1789; the same file with one space added before it: none).
+  std::string page = html;
+  for (const std::string& svg : svgs) {
+    page.replace(page.find(svg), svg.size(), "<svg></svg>");
+  }
+  WriteText(dir_.path() / "page.html", page);
+  EXPECT_THAT(HtmlLintProblems(dir_.path() / "page.html", dir_.path()), ::testing::IsEmpty());
   // Identification: position, force, two residuals; program: y, F, v, a; the policy
   // comparison's switch zooms: F - F_exp, v, a for each of the 4 switches.
   EXPECT_EQ(svgs.size(), 8u + 3u * 4u);
