@@ -1,11 +1,14 @@
 // `bumpless tune [FILE] [--grid FILE] [--stiffness K1,K2,...] [--dead-zone-only] [--seed N]
-//                [--evaluations N] [--threads N] [--json PATH] [--out-bench PATH]`
+//                [--evaluations N] [--margin-safety S] [--threads N] [--json PATH]
+//                [--out-bench PATH]`
 //
 // Offline tuning (issue 5): the minimal dead-zone widths for the current gains, or a joint
 // search of c1, c2, c3, K_f with the minimal widths at every candidate (optim/tuner.h), over a
 // grid of loads. The grid file: see grid.h. The model's check against the force loop's margin
-// (model_margin.h, issue 14) is made before the search and again with the tuned gains, and the
-// tuned one decides whether the tuning is trustworthy (kTuneFooter).
+// (model_margin.h, issue 14) is made before the search and again with the tuned gains, on the
+// scenario and on every grid scenario, and the tuned ones decide whether the tuning is
+// trustworthy (kTuneFooter); where the plant differs from the model, the joint search also
+// takes the margin as a constraint (optim/tuner.h, `margin`).
 #include <unistd.h>
 
 #include <charconv>
@@ -58,9 +61,16 @@ where it was not (the later phases' searches assume those), saying which ("used_
 The model's check against the force loop's margin (bumpless/core/model_margin.h) depends on
 the controller's gains, which the joint search changes: it is made before the search with the
 scenario's gains and again after it on the tuned scenario (JSON "model_margin": {"before",
-"tuned"}; with --dead-zone-only the gains stay and the two agree). The tuned one decides:
-outside it the tuning is reported not trustworthy (JSON "trustworthy": false), --out-bench is
-not written and the exit status is 1.
+"tuned"}; with --dead-zone-only the gains stay and the two agree), and after it on every grid
+scenario too (each grid stiffness is the model's there: JSON "model_margin": {"grid": [...]}).
+The tuned ones decide: outside any of them the tuning is reported not trustworthy (JSON
+"trustworthy": false), --out-bench is not written and the exit status is 1.
+Where the plant differs from the model in b, k or M, the joint search also takes the margin as
+a constraint: on the scenario and on every grid scenario, the margin at the candidate gains must
+cover each plant / model ratio r pushed away from 1 by --margin-safety S (default 1: r itself;
+r S above 1, r / S below), JSON "margin_constraint". When no gains the search evaluated cover a
+ratio, tune says so, naming the parameter, the ratio and the best bound reached, and exits 1
+without --out-bench. A matched model adds no constraint.
 )";
 
 struct TuneFlags {
@@ -70,6 +80,7 @@ struct TuneFlags {
   bool dead_zone_only = false;
   std::uint64_t seed = 1;
   int evaluations = 0;
+  double margin_safety = 1.0;  // ConstraintOptions::model_margin_safety [1]
   int threads = 0;
   std::string json;
   std::string out_bench;
@@ -104,6 +115,45 @@ nlohmann::ordered_json DeadZonesJson(const std::vector<optim::DeadZoneReport>& z
                    {"entry_within_F_tol", d.entry_within}});
   }
   return out;
+}
+
+/// The model-margin constraints of the joint search (optim/tuner.h, `margin`), at the tuned
+/// gains and the best over the search.
+nlohmann::ordered_json MarginConstraintJson(const std::vector<optim::MarginConstraintReport>& ms,
+                                            double safety, bool in_search) {
+  nlohmann::ordered_json targets = nlohmann::ordered_json::array();
+  for (const optim::MarginConstraintReport& m : ms) {
+    targets.push_back(
+        {{"scenario", m.scenario < 0 ? nlohmann::ordered_json("base") : nlohmann::ordered_json(m.scenario)},
+         {"model_k_N_m", JsonNumber(m.stiffness)},
+         {"parameter", m.parameter},
+         {"plant", JsonNumber(m.plant)},
+         {"model", JsonNumber(m.model)},
+         {"ratio", JsonNumber(m.ratio)},
+         {"required", JsonNumber(m.required)},
+         {"margin_lower", m.nominal_passes ? JsonNumber(m.lower) : nlohmann::ordered_json(nullptr)},
+         {"margin_upper", m.nominal_passes ? JsonNumber(m.upper) : nlohmann::ordered_json(nullptr)},
+         {"covered", m.covered},
+         {"message", m.message},
+         {"best_bound", JsonNumber(m.best_bound)},
+         {"covered_anywhere", m.covered_anywhere}});
+  }
+  return {{"safety", safety}, {"in_search", in_search}, {"targets", std::move(targets)}};
+}
+
+/// "margin-c   b / b_model = 1.977 on the base scenario (k_model 1000 N/m): the margin must
+/// reach 1.977 (safety 1); at the tuned gains b / b_model upper bound >= 2.966 (...): covered;
+/// the best upper bound over the search 2.966".
+std::string FormatMarginConstraint(const optim::MarginConstraintReport& m, double safety) {
+  return fmt::format(
+      "margin-c   {0} / {0}_model = {1:.4g} on {2} (k_model {3:g} N/m): the margin must reach "
+      "{4:.4g} (safety {5:g}); at the tuned gains {6}: {7}; the best {8} bound over the search "
+      "{9:.4g}\n",
+      m.parameter, m.ratio,
+      m.scenario < 0 ? std::string("the base scenario")
+                     : fmt::format("grid scenario {}", m.scenario),
+      m.stiffness, m.required, safety, m.message, m.covered ? "covered" : "NOT covered",
+      m.ratio > 1.0 ? "upper" : "lower", m.best_bound);
 }
 
 /// The rigs of --robust-target, checked before the tuning runs (exit 2 naming the flag).
@@ -221,9 +271,11 @@ void RobustDeadZoneReport(const TuneFlags& flags, optim::RobustnessOptions o, co
 
 // The flags that set TuneOptions' fields, by field path; --stiffness last: the grid's stiffness
 // is the flag's only when given (else the grid file's, whose reader names its line).
-constexpr FlagOfField kTuneFlags[] = {{"tune.threads", "--threads"},
-                                      {"tune.solver.max_evaluations", "--evaluations"},
-                                      {"tune.grid.stiffness", "--stiffness"}};
+constexpr FlagOfField kTuneFlags[] = {
+    {"tune.threads", "--threads"},
+    {"tune.solver.max_evaluations", "--evaluations"},
+    {"tune.constraints.model_margin_safety", "--margin-safety"},
+    {"tune.grid.stiffness", "--stiffness"}};
 
 int RunTune(const TuneFlags& flags, std::ostream& out, std::ostream& err) {
   return RunReportingErrors(err, [&] {
@@ -267,10 +319,11 @@ int RunTune(const TuneFlags& flags, std::ostream& out, std::ostream& err) {
     options.solver.seed = flags.seed;
     if (flags.evaluations > 0) options.solver.max_evaluations = flags.evaluations;
     options.threads = flags.threads;
+    options.constraints.model_margin_safety = flags.margin_safety;
     try {
       optim::Validate(options);
     } catch (const FieldError& e) {  // the flags' fields by their flag names
-      RethrowAtFlag(e, flags.stiffness.empty() ? std::span(kTuneFlags).first(2)
+      RethrowAtFlag(e, flags.stiffness.empty() ? std::span(kTuneFlags).first(3)
                                                : std::span<const FlagOfField>(kTuneFlags));
       throw;
     }
@@ -306,6 +359,7 @@ int RunTune(const TuneFlags& flags, std::ostream& out, std::ostream& err) {
     j["model_margin"]["before"] = ToJson(before);
     std::vector<optim::DeadZoneReport> zones;
     std::optional<std::vector<double>> widths;  // supplied_widths [s]; nullopt: not all phases
+    std::vector<optim::MarginConstraintReport> uncovered;  // no evaluated gains covered these
     if (flags.dead_zone_only) {
       const optim::DeadZoneSearchResult r = optim::FindMinimalDeadZones(options);
       zones = r.dead_zones;
@@ -319,6 +373,7 @@ int RunTune(const TuneFlags& flags, std::ostream& out, std::ostream& err) {
       j["simulations"] = r.simulations;
       j["wall_time_s"] = r.wall_time;
       widths = optim::SuppliedWidths(zones, phases, optim::ReportedWidth::kMinimal);
+      j["margin_constraint"] = MarginConstraintJson({}, flags.margin_safety, false);
     } else {
       const optim::TuneResult r = optim::Tune(options);
       if (terminal) err << "\n";
@@ -344,7 +399,12 @@ int RunTune(const TuneFlags& flags, std::ostream& out, std::ostream& err) {
             "lead_p", b.position.valve_lead, a.position.valve_lead, "lead_F", b.force.valve_lead,
             a.force.valve_lead);
       }
+      for (const optim::MarginConstraintReport& m : r.margins) {
+        out << FormatMarginConstraint(m, r.model_margin_safety);
+        if (!m.covered_anywhere) uncovered.push_back(m);
+      }
       out << "\n";
+      j["margin_constraint"] = MarginConstraintJson(r.margins, r.model_margin_safety, true);
       j["mode"] = "joint";
       j["status"] = std::string(optim::ToString(r.status));
       j["message"] = r.message;
@@ -409,20 +469,69 @@ int RunTune(const TuneFlags& flags, std::ostream& out, std::ostream& err) {
     const ModelMarginCheck margin = CheckModelMargin(tuned);
     out << "\nchecked    the model's margin with the tuned gains, after the search\n"
         << FormatModelMargin(margin);
-    if (!margin.inside) {
-      out << "tuning     NOT TRUSTWORTHY: the model is outside the margin at the tuned gains\n";
-    }
     j["model_margin"]["tuned"] = ToJson(margin);
-    j["trustworthy"] = margin.inside;
+    // Every grid scenario too (its stiffness the plant's and the model's, BuildScenarioGrid):
+    // the tuned gains serve each of them, and each has its own margin.
+    std::string grid_outside;
+    nlohmann::ordered_json grid_checks = nlohmann::ordered_json::array();
+    {
+      const std::vector<optim::GridPoint> points = optim::GridPoints(options.grid);
+      const std::vector<Scenario> grid = optim::BuildScenarioGrid(tuned, options.grid);
+      for (std::size_t i = 0; i < grid.size(); ++i) {
+        const ModelMarginCheck c = CheckModelMargin(grid[i]);
+        const optim::GridPoint& g = points[i];
+        out << fmt::format(
+                   "checked    grid scenario {} (k = {:g} N/m, frequency x{:g}, amplitude x{:g}) "
+                   "with the tuned gains\n",
+                   i, g.stiffness, g.frequency_scale, g.amplitude_scale)
+            << FormatModelMargin(c);
+        if (!c.inside && grid_outside.empty()) {
+          grid_outside =
+              fmt::format("grid scenario {} (k = {:g} N/m, frequency x{:g}, amplitude x{:g}): {}",
+                          i, g.stiffness, g.frequency_scale, g.amplitude_scale, c.message);
+        }
+        grid_checks.push_back({{"index", i},
+                               {"stiffness_N_m", g.stiffness},
+                               {"frequency_scale", g.frequency_scale},
+                               {"amplitude_scale", g.amplitude_scale},
+                               {"check", ToJson(c)}});
+      }
+    }
+    j["model_margin"]["grid"] = std::move(grid_checks);
+    const bool trustworthy = margin.inside && grid_outside.empty();
+    if (!trustworthy) {
+      out << "tuning     NOT TRUSTWORTHY: the model is outside the margin at the tuned gains"
+          << (margin.inside ? " on " + grid_outside.substr(0, grid_outside.find(')') + 1) : "")
+          << "\n";
+    }
+    j["trustworthy"] = trustworthy;
 
     if (!flags.json.empty()) {
       WriteFileAtomically(flags.json, j.dump(2) + "\n", inputs);
       out << fmt::format("\njson       {}\n", flags.json);
     }
-    if (!margin.inside) {
+    const std::string not_written = flags.out_bench.empty() ? "" : "; --out-bench not written";
+    if (!usable && !uncovered.empty()) {
+      std::string what;
+      for (const optim::MarginConstraintReport& m : uncovered) {
+        what += fmt::format(
+            "{}{} / {}_model = {:.4g} on {} (k_model {:g} N/m; the margin must reach {:.4g}, "
+            "safety {:g}; the best {} bound reached {:.4g})",
+            what.empty() ? "" : "; ", m.parameter, m.parameter, m.ratio,
+            m.scenario < 0 ? std::string("the base scenario")
+                           : fmt::format("grid scenario {}", m.scenario),
+            m.stiffness, m.required, flags.margin_safety, m.ratio > 1.0 ? "upper" : "lower",
+            m.best_bound);
+      }
+      return Fail(err,
+                  "tune: no gains the search evaluated in its box have a force-loop margin that "
+                  "covers " + what + not_written,
+                  kExitFailure);
+    }
+    if (!trustworthy) {
       return Fail(err,
                   "tune: the tuning is not trustworthy (the model at the tuned gains): " +
-                      margin.message + (flags.out_bench.empty() ? "" : "; --out-bench not written"),
+                      (margin.inside ? grid_outside : margin.message) + not_written,
                   kExitFailure);
     }
     if (!flags.out_bench.empty()) {
@@ -477,6 +586,11 @@ void AddTuneCommand(CLI::App& app, CommandList& commands) {
                    "Evaluation budget of the joint search (default 150)")
       ->check(CLI::PositiveNumber)
       ->option_text("N");
+  tune->add_option("--margin-safety", flags->margin_safety,
+                   "Safety factor of the joint search's model-margin constraint, >= 1: the "
+                   "margin must cover each plant / model ratio r as r S above 1 and r / S below "
+                   "(default 1; only where the plant differs from the model)")
+      ->option_text("S");
   AddThreadsOption(*tune, flags->threads, "Simulation threads");
   tune->add_option("--robust-target", flags->robust_target,
                    "Also find the robust dead zone (issue 18) on the tuned gains: per force phase "

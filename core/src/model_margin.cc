@@ -203,6 +203,10 @@ void Validate(const ModelMarginOptions& o, const PlantParams& model, std::string
   if (!(o.tolerance > 0.0 && o.tolerance <= 0.1)) {
     FailField(p, "tolerance", "must lie in (0, 0.1]", o.tolerance);
   }
+  if (!(o.upper_reach >= 1.0)) FailField(p, "upper_reach", "must be >= 1", o.upper_reach);
+  if (!(o.lower_reach >= 0.0 && o.lower_reach <= 1.0)) {
+    FailField(p, "lower_reach", "must lie in [0, 1]", o.lower_reach);
+  }
 }
 
 std::vector<CyclePrediction> PredictForceCycles(const PlantParams& plant, const PlantParams& model,
@@ -267,6 +271,7 @@ ModelMargin ForceLoopModelMargin(const PlantParams& model, const ControllerOptio
         break;
       }
       good = r;
+      if (direction > 0.0 ? r >= options.upper_reach : r <= options.lower_reach) break;
     }
     if (bad == 0.0) {
       open = true;

@@ -30,6 +30,11 @@ constexpr int kSearchDecimation = 1000;
 // Grid widths the scan evaluates at once (in parallel for a single scenario). Fixed, so that the
 // search does the same simulations whatever the thread count.
 constexpr int kScanBatch = 4;
+// The model-margin constraint's scan goes this factor past the requirement and stops there
+// (ModelMarginOptions::upper_reach), so that the constraint keeps a slope of ln 1.5 = 0.41 for
+// COBYLA above the requirement at a fraction of the whole scan's cost (on the repro's b target
+// 30 predictions instead of 117) [1].
+constexpr double kMarginReach = 1.5;
 
 Scenario WithGains(Scenario s, const ControllerOptions& c) {
   s.controller.position = c.position;
@@ -49,11 +54,90 @@ const SwitchEvent* SwitchBack(const SimulationResult& r, int phase) {
   return nullptr;
 }
 
+std::string Short(double v) {
+  std::ostringstream s;
+  s.precision(4);
+  s << v;
+  return s.str();
+}
+
 double Finite(double v, double stand_in) {
   return std::isfinite(v) ? v : stand_in;
 }
 
+double& LoadParameter(PlantParams& p, const std::string& name) {
+  if (name == "k") return p.k;
+  if (name == "M") return p.M;
+  return p.b;
+}
+
+bool SameCycles(const std::vector<ForceCycle>& a, const std::vector<ForceCycle>& b) {
+  if (a.size() != b.size()) return false;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    if (a[i].y_sp != b[i].y_sp || a[i].amplitude != b[i].amplitude ||
+        a[i].frequency != b[i].frequency)
+      return false;
+  }
+  return true;
+}
+
+bool SameModel(const PlantParams& a, const PlantParams& b) {
+  std::vector<double> values;
+  PlantParams x = a, y = b;
+  ForEachField(x, [&](std::string_view, double& v, std::string_view) { values.push_back(v); });
+  std::size_t i = 0;
+  bool same = x.valve == y.valve;
+  ForEachField(y, [&](std::string_view, double& v, std::string_view) {
+    same = same && v == values[i++];
+  });
+  return same;
+}
+
 }  // namespace
+
+std::vector<MarginTarget> MarginTargets(const Scenario& base, const std::vector<Scenario>& grid,
+                                        double safety) {
+  std::vector<MarginTarget> out;
+  const auto add = [&](const Scenario& sc, int index) {
+    const std::vector<ForceCycle> cycles = ProgramForceCycles(sc.program);
+    if (cycles.empty()) return;
+    PlantParams plant = sc.plant;
+    const PlantParams model = sc.model.value_or(sc.plant);
+    for (const char* name : {"b", "k", "M"}) {
+      PlantParams m = model;
+      const double p = LoadParameter(plant, name), q = LoadParameter(m, name);
+      if (p == q || !(q > 0.0)) continue;  // exact; a model value <= 0 fails Validate(Scenario)
+      MarginTarget t;
+      t.report.scenario = index;
+      t.report.stiffness = model.k;
+      t.report.parameter = name;
+      t.report.plant = p;
+      t.report.model = q;
+      t.report.ratio = p / q;
+      t.report.required = t.report.ratio > 1.0 ? t.report.ratio * safety : t.report.ratio / safety;
+      t.model = model;
+      t.options.cycles = cycles;
+      t.options.parameter = name;
+      // Only the side of r, and only to kMarginReach past the requirement (model_margin.h,
+      // upper_reach): whether the margin covers the requirement is the whole scan's answer.
+      if (t.report.ratio > 1.0) {
+        t.options.upper_reach = kMarginReach * t.report.required;
+        t.options.lower_reach = 1.0;
+      } else {
+        t.options.lower_reach = t.report.required / kMarginReach;
+        t.options.upper_reach = 1.0;
+      }
+      const bool seen = std::any_of(out.begin(), out.end(), [&](const MarginTarget& o) {
+        return o.options.parameter == t.options.parameter && o.report.ratio == t.report.ratio &&
+               SameModel(o.model, t.model) && SameCycles(o.options.cycles, t.options.cycles);
+      });
+      if (!seen) out.push_back(std::move(t));
+    }
+  };
+  add(base, -1);
+  for (std::size_t i = 0; i < grid.size(); ++i) add(grid[i], static_cast<int>(i));
+  return out;
+}
 
 TuningProblem::TuningProblem(const TuneOptions& options)
     : options_(options),
@@ -70,6 +154,8 @@ TuningProblem::TuningProblem(const TuneOptions& options)
   }
   options_.progress = nullptr;  // never called from here
   nominal_duration_ = ProgramDuration(options.base.program);
+  margin_targets_ =
+      MarginTargets(options.base, scenarios_, options.constraints.model_margin_safety);
 }
 
 int TuningProblem::simulations() const {
@@ -389,6 +475,48 @@ Outcome TuningProblem::Evaluate(const Candidate& candidate) {
     total += out.scenarios[s].objective;
     out.constraints.insert(out.constraints.end(), g.begin(), g.end());
   }
+  // The model-margin constraints (tuner.h, `margin`), after the scenarios', in target order.
+  const std::size_t m = margin_targets_.size();
+  out.margins.resize(m);
+  std::vector<double> gm(m, 0.0);
+  if (m > 0) pool_.ParallelFor(m, [&](std::size_t i) {
+    const MarginTarget& t = margin_targets_[i];
+    ControllerOptions controller = options_.base.controller;
+    controller.position = c.controller.position;
+    controller.force = c.controller.force;
+    const ModelMargin margin = ForceLoopModelMargin(t.model, controller, t.options);
+    MarginConstraintReport& r = out.margins[i];
+    r = t.report;
+    r.nominal_passes = margin.nominal_passes;
+    r.lower = margin.lower;
+    r.upper = margin.upper;
+    r.covered = MarginCovers(margin, r.required, r.required);
+    const bool side_open = r.ratio > 1.0 ? margin.upper_open : margin.lower_open;
+    const double reach = r.ratio > 1.0 ? t.options.upper_reach : t.options.lower_reach;
+    std::ostringstream msg;
+    msg.precision(4);
+    msg << r.parameter << " / " << r.parameter << "_model ";
+    if (!margin.nominal_passes) {
+      msg << "margin none (the model itself fails: " << ToString(margin.upper_limit) << ")";
+    } else if (r.ratio > 1.0) {
+      msg << "upper bound " << (side_open ? ">= " : "") << margin.upper << " ("
+          << (side_open ? "the scan stops past " + Short(reach) : "above: " +
+                                                                     std::string(ToString(margin.upper_limit)))
+          << ")";
+    } else {
+      msg << "lower bound " << (side_open ? "<= " : "") << margin.lower << " ("
+          << (side_open ? "the scan stops past " + Short(reach) : "below: " +
+                                                                     std::string(ToString(margin.lower_limit)))
+          << ")";
+    }
+    r.message = msg.str();
+    const bool above = r.ratio > 1.0;
+    gm[i] = Finite(above ? std::log(r.required / margin.upper) : std::log(margin.lower / r.required),
+                   kBadConstraint);
+    r.best_bound = above ? margin.upper : margin.lower;
+    r.covered_anywhere = r.covered;
+  });
+  out.constraints.insert(out.constraints.end(), gm.begin(), gm.end());
   out.objective = total / static_cast<double>(n);
   out.max_violation = 0.0;
   bool feasible = true;

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "bumpless/optim/tuner.h"
+#include "bumpless/core/model_margin.h"
 #include "bumpless/core/sampled_model.h"
 #include "bumpless/core/thread_pool.h"
 
@@ -23,6 +24,22 @@ enum ConstraintKind : int {
   kStability = 3,
   kConstraintsPerScenario = 4,
 };
+
+/// One model-margin constraint (tuner.h, `margin`): a scenario's model, its program's force
+/// cycles and one parameter whose plant / model ratio is not 1. The constraints follow the
+/// scenarios' in Outcome::constraints, in this order.
+struct MarginTarget {
+  MarginConstraintReport report;  // scenario, stiffness, parameter, plant, model, ratio, required
+  PlantParams model;              // the scenario's model (its plant where it has none)
+  ModelMarginOptions options;     // cycles and parameter; the rest ModelMarginOptions' defaults
+};
+
+/// The model-margin targets of `base` and `grid` (tuner.h, `margin`): every scenario (the base,
+/// index -1, then the grid's in order) with force cycles, every parameter of b, k, M whose plant
+/// and model values differ; a target whose model, cycles, parameter and ratio equal an earlier
+/// one's is left out (the same margin). `safety` >= 1 sets `required`.
+std::vector<MarginTarget> MarginTargets(const Scenario& base, const std::vector<Scenario>& grid,
+                                        double safety);
 
 /// How the dead zones of a candidate are set.
 struct WidthPlan {
@@ -48,6 +65,9 @@ struct Outcome {
   std::vector<std::vector<double>> widths;       // [scenario][phase] decided widths [s]
   std::vector<std::vector<int>> switch_indices;  // [scenario][phase], -1 if not reached
   std::vector<DeadZoneReport> searched;          // search_widths: the minimal widths at these gains
+  /// Per MarginTarget: the margin at these gains (covered, lower, upper, message set; best_*
+  /// not), its constraint the last margins.size() entries of `constraints`.
+  std::vector<MarginConstraintReport> margins;
 };
 
 /// The sink of every run the tuner makes from a checkpoint (issue 15): the rows are not held,
@@ -79,6 +99,12 @@ class TuningProblem {
   const std::vector<GridPoint>& grid() const { return grid_; }
   const std::vector<Scenario>& scenarios() const { return scenarios_; }
   int simulations() const;
+  const std::vector<MarginTarget>& margin_targets() const { return margin_targets_; }
+  double model_margin_safety() const { return options_.constraints.model_margin_safety; }
+  /// kConstraintsPerScenario per scenario, then one per margin target.
+  std::size_t constraint_count() const {
+    return scenarios_.size() * kConstraintsPerScenario + margin_targets_.size();
+  }
 
   /// The start gains: the base's, with the gain variables' initial values.
   ControllerOptions StartController() const;
@@ -130,6 +156,7 @@ class TuningProblem {
   int phases_ = 0;
   std::vector<ScenarioCache> caches_;
   std::vector<int> simulations_;  // per scenario (each written by its own task)
+  std::vector<MarginTarget> margin_targets_;
   ThreadPool pool_;
 };
 

@@ -103,6 +103,37 @@ nlopt::algorithm ToNlopt(TuneAlgorithm a) {
   return nlopt::LN_COBYLA;
 }
 
+// Keeps, per margin target, the bound nearest its requirement over the points evaluated.
+void TrackMargins(std::vector<MarginConstraintReport>& best, const Outcome& o,
+                  const std::vector<double>& x) {
+  if (best.empty()) {
+    best = o.margins;
+    for (MarginConstraintReport& b : best) b.best_x = x;
+    return;
+  }
+  for (std::size_t i = 0; i < best.size() && i < o.margins.size(); ++i) {
+    const MarginConstraintReport& m = o.margins[i];
+    MarginConstraintReport& b = best[i];
+    const bool nearer = m.ratio > 1.0 ? m.best_bound > b.best_bound : m.best_bound < b.best_bound;
+    if (nearer) {
+      b.best_bound = m.best_bound;
+      b.best_x = x;
+    }
+    b.covered_anywhere = b.covered_anywhere || m.covered;
+  }
+}
+
+// "b / b_model = 1.977 (required 1.977, safety 1) on the base scenario (k_model = 1000 N/m)".
+std::string DescribeTarget(const MarginConstraintReport& m, double safety) {
+  std::ostringstream s;
+  s << m.parameter << " / " << m.parameter << "_model = " << std::setprecision(4) << m.ratio
+    << " (required " << m.required << ", safety factor " << safety << ") on "
+    << (m.scenario < 0 ? std::string("the base scenario")
+                       : "grid scenario " + std::to_string(m.scenario))
+    << " (k_model = " << m.stiffness << " N/m)";
+  return s.str();
+}
+
 // The NLopt side of one Tune call: the evaluation cache, the history, the best point and what
 // stopped the search. The C callbacks below only ever touch it inside try/catch.
 struct Search {
@@ -119,6 +150,8 @@ struct Search {
   };
   std::map<std::vector<double>, Cached> cache;  // by z, exact
   std::vector<EvaluationRecord> history;
+  /// Per margin target, the bound nearest its requirement over every evaluated point (best_*).
+  std::vector<MarginConstraintReport> margin_best;
   std::optional<Outcome> best;
   std::vector<double> best_x;
   int budget = 0;
@@ -152,6 +185,7 @@ struct Search {
     rec.max_violation = o.max_violation;
     rec.feasible = o.feasible;
     history.push_back(rec);
+    TrackMargins(margin_best, o, x);
     Cached& c = cache[key] = Cached{o.objective, o.constraints};
     if (!best || Better(o, *best)) {
       best = std::move(o);
@@ -215,12 +249,22 @@ void ConstraintCallback(unsigned m, double* result, unsigned n, const double* z,
   }
 }
 
-std::string DescribeWorst(const Outcome& o, const std::vector<GridPoint>& grid) {
+std::string DescribeWorst(const Outcome& o, const TuningProblem& problem) {
   static const char* kNames[] = {"switch-back peak > F_tol", "valve |u| above the margin",
                                  "left the physical domain", "sampled loop unstable"};
+  const std::vector<GridPoint>& grid = problem.grid();
   std::size_t worst = 0;
   for (std::size_t i = 1; i < o.constraints.size(); ++i) {
     if (o.constraints[i] > o.constraints[worst]) worst = i;
+  }
+  const std::size_t per_scenario = problem.scenario_count() * kConstraintsPerScenario;
+  if (worst >= per_scenario) {  // a model-margin constraint (tuner.h, `margin`)
+    const MarginConstraintReport& m = o.margins[worst - per_scenario];
+    std::ostringstream msg;
+    msg << "the force loop's model-error margin does not cover "
+        << DescribeTarget(m, problem.model_margin_safety()) << ": " << m.message
+        << ": normalised violation " << o.constraints[worst];
+    return msg.str();
   }
   const std::size_t s = worst / kConstraintsPerScenario;
   const ScenarioReport& r = o.scenarios[s];
@@ -245,6 +289,8 @@ void FillResultAt(TuneResult& r, const TuningProblem& problem, const Outcome& o,
   r.best_feasible = o.feasible;
   r.gains_after = GainsOf(problem, x);
   r.scenarios = o.scenarios;
+  r.margins = o.margins;
+  r.model_margin_safety = problem.model_margin_safety();
   r.dead_zones.clear();
   for (std::size_t s = 0; s < o.scenarios.size(); ++s) {
     for (int p = 0; p < problem.phase_count(); ++p) {
@@ -513,6 +559,11 @@ void Validate(const TuneOptions& o) {
   }
   ValidateNonNegative(o.constraints.tolerance, "constraints.tolerance", "");
   ValidateList(o.constraints.valve_gain_factors, "constraints.valve_gain_factors", "");
+  if (!(o.constraints.model_margin_safety >= 1.0) ||
+      !std::isfinite(o.constraints.model_margin_safety)) {
+    Fail("constraints.model_margin_safety",
+         "must be a finite number >= 1 (got " + Num(o.constraints.model_margin_safety) + ")");
+  }
   const WidthSearchOptions& w = o.width_search;
   if (!(w.initial_width > 0.0) || !std::isfinite(w.initial_width)) {
     Fail("width_search.initial_width", "must be > 0 s (got " + Num(w.initial_width) + ")");
@@ -600,7 +651,7 @@ TuneResult EvaluatePoint(const TuneOptions& options, const std::vector<double>& 
     r.evaluations = 1;
     r.status = o.feasible ? TuneStatus::kConverged : TuneStatus::kInfeasible;
     r.message = o.feasible ? "evaluated: every constraint holds"
-                           : "evaluated: " + DescribeWorst(o, problem.grid());
+                           : "evaluated: " + DescribeWorst(o, problem);
   } catch (const std::exception& e) {
     r.status = TuneStatus::kEvaluationFailed;
     r.message = std::string("evaluation failed: ") + e.what();
@@ -617,6 +668,7 @@ TuneResult Tune(const TuneOptions& options) {
   search.t0 = Clock::now();
   const SolverOptions& so = options.solver;
   r.seed = so.seed;
+  r.model_margin_safety = options.constraints.model_margin_safety;
   r.nlopt_version = NloptVersion();
   r.gains_before = options.base.controller;
   for (const DecisionVariable& v : options.variables) {
@@ -702,8 +754,7 @@ TuneResult Tune(const TuneOptions& options) {
       opt.set_min_objective(ObjectiveCallback, &search);
       opt.add_inequality_mconstraint(
           ConstraintCallback, &search,
-          std::vector<double>(problem.scenario_count() * kConstraintsPerScenario,
-                              options.constraints.tolerance));
+          std::vector<double>(problem.constraint_count(), options.constraints.tolerance));
       opt.set_xtol_rel(so.xtol_rel);
       opt.set_ftol_rel(so.ftol_rel);
       opt.set_initial_step(so.initial_step);
@@ -801,9 +852,28 @@ TuneResult Tune(const TuneOptions& options) {
         status != TuneStatus::kCancelled) {
       status = TuneStatus::kInfeasible;
       how = "no evaluated point satisfies every constraint; least violated: " +
-            DescribeWorst(*search.best, problem.grid()) + " [" + how + "]";
+            DescribeWorst(*search.best, problem) + " [" + how + "]";
     } else if (status == TuneStatus::kRoundoffLimited) {
       how += "; the best point is feasible and usable";
+    }
+    // The margin over the whole search: what the best point's report cannot say.
+    for (std::size_t i = 0; i < r.margins.size() && i < search.margin_best.size(); ++i) {
+      MarginConstraintReport& m = r.margins[i];
+      const MarginConstraintReport& b = search.margin_best[i];
+      m.best_bound = b.best_bound;
+      m.best_x = b.best_x;
+      m.covered_anywhere = b.covered_anywhere;
+      if (m.covered_anywhere) continue;
+      std::ostringstream s;
+      s << std::setprecision(4) << "; none of the " << r.evaluations
+        << " gains evaluated in the search box has a margin covering "
+        << DescribeTarget(m, r.model_margin_safety) << ": the best "
+        << (m.ratio > 1.0 ? "upper" : "lower") << " bound reached is " << b.best_bound << " at";
+      for (std::size_t v = 0; v < r.variable_names.size() && v < b.best_x.size(); ++v) {
+        s << (v > 0 ? "," : "") << " " << r.variable_names[v] << " = " << b.best_x[v] << " "
+          << r.variable_units[v];
+      }
+      how += s.str();
     }
   }
   r.status = status;

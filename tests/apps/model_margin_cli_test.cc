@@ -125,7 +125,9 @@ TEST(ModelMarginCliTest, TuneReportsTheTuningNotTrustworthyOutsideTheMargin) {
 // The joint search changes K_f, on which the margin depends: tune judges the model again with
 // the tuned gains, and that check decides. Measured (seed 1, 10 evaluations): b_plant / b_model
 // = 1.6 is outside the margin [0.1, 1.498] at the scenario's K_f = 1000 1/s and inside [0.1,
-// 2.048] at the tuned K_f = 1474 1/s; the repro's 1.977 stays outside ([0.1, 1.799] at 1295 1/s).
+// 2.048] at the tuned K_f = 1474 1/s. Since the margin is a constraint of the search, the
+// repro's 1.977 is not reached in 10 evaluations (no gains evaluated cover it: reported) and is
+// in 14.
 TEST(ModelMarginCliTest, TuneJudgesTheMarginWithTheTunedGains) {
   TempDir dir;
   const Outcome r = Bumpless(dir, "tune " + WithModel(dir, 160.0) +
@@ -152,16 +154,89 @@ TEST(ModelMarginCliTest, TuneJudgesTheMarginWithTheTunedGains) {
   EXPECT_EQ(s.status, 0) << s.err;
   EXPECT_EQ(nlohmann::json::parse(ReadText(dir / "run.json")).at("model_margin"), tuned);
 
-  // The repro stays outside at its tuned gains: not trustworthy, no bench, exit 1.
+  // The margin is a constraint of the search (optim/tuner.h, `margin`): echoed with its safety
+  // factor, covered at the tuned gains.
+  const nlohmann::json& mc = j.at("margin_constraint");
+  EXPECT_EQ(mc.at("safety"), 1.0);
+  EXPECT_EQ(mc.at("in_search"), true);
+  ASSERT_FALSE(mc.at("targets").empty());
+  EXPECT_EQ(mc.at("targets").at(0).at("scenario"), "base");
+  EXPECT_EQ(mc.at("targets").at(0).at("parameter"), "b");
+  for (const nlohmann::json& t : mc.at("targets")) EXPECT_EQ(t.at("covered"), true) << t;
+
+  // The repro's 1.977: 10 evaluations find no gains whose margin covers it (best 1.845 at K_f
+  // 1332 1/s, measured): tune says so, naming the parameter, the ratio and the best bound, exit
+  // 1, no bench.
   const Outcome t = Bumpless(dir, "tune " + WithModel(dir, 197.66) +
                                       " --evaluations 10 --json t.json --out-bench bench2.toml");
   EXPECT_EQ(t.status, 1) << t.err;
   EXPECT_THAT(t.out, HasSubstr("tuning     NOT TRUSTWORTHY: the model is outside the margin at "
                                "the tuned gains"));
+  EXPECT_THAT(t.err, HasSubstr("bumpless: tune: no gains the search evaluated in its box have a "
+                               "force-loop margin that covers b / b_model = 1.977 on the base "
+                               "scenario (k_model 1000 N/m; the margin must reach 1.977, safety "
+                               "1; the best upper bound reached "));
+  EXPECT_THAT(t.err, HasSubstr("--out-bench not written"));
   EXPECT_FALSE(std::filesystem::exists(dir / "bench2.toml"));
   const nlohmann::json k = nlohmann::json::parse(ReadText(dir / "t.json"));
   EXPECT_EQ(k.at("trustworthy"), false);
+  EXPECT_EQ(k.at("status"), "infeasible");
   EXPECT_EQ(k.at("model_margin").at("tuned").at("parameters").at("b").at("inside"), false);
+  const nlohmann::json& b = k.at("margin_constraint").at("targets").at(0);
+  EXPECT_EQ(b.at("covered_anywhere"), false);
+  EXPECT_LT(b.at("best_bound").get<double>(), 1.9766);
+
+  // 14 evaluations find gains whose margin covers it (K_f 1570 1/s, upper bound 2.209,
+  // measured): the bench is written, and simulate on it confirms the margin and completes.
+  const Outcome u = Bumpless(dir, "tune " + WithModel(dir, 197.66) +
+                                      " --evaluations 14 --json t.json --out-bench bench3.toml");
+  EXPECT_EQ(u.status, 0) << u.err;
+  const nlohmann::json l = nlohmann::json::parse(ReadText(dir / "t.json"));
+  EXPECT_EQ(l.at("trustworthy"), true);
+  const nlohmann::json& lt = l.at("model_margin").at("tuned");
+  EXPECT_GE(lt.at("parameters").at("b").at("margin_upper").get<double>(), 1.9766);
+  ASSERT_TRUE(std::filesystem::exists(dir / "bench3.toml"));
+  const Outcome v = Bumpless(dir, "simulate bench3.toml --out run.csv --json run.json");
+  EXPECT_EQ(v.status, 0) << v.err;
+  const nlohmann::json run = nlohmann::json::parse(ReadText(dir / "run.json"));
+  EXPECT_EQ(run.at("model_margin"), lt);
+  EXPECT_EQ(run.at("model_margin").at("inside"), true);
+  EXPECT_EQ(run.at("status"), "completed");
+}
+
+// Every grid scenario is checked with the tuned gains, not only the scenario itself: with the
+// grid's force amplitudes x1 and x1.3 and b / b_model = 1.4, the scenario's check is inside
+// ([0.1, 1.498]) and the x1.3 scenario's outside ([0.1, 1.123], the valve saturates sooner):
+// not trustworthy, no bench, exit 1 (measured; before, only the scenario was checked and the
+// bench was written).
+TEST(ModelMarginCliTest, TuneChecksEveryGridScenarioWithTheTunedGains) {
+  TempDir dir;
+  WriteText(dir / "grid.toml", "[grid]\nstiffness = [997.83]\namplitude_scale = [1.0, 1.3]\n");
+  const Outcome r = Bumpless(dir, "tune " + WithModel(dir, 140.0) +
+                                      " --dead-zone-only --grid grid.toml --json t.json "
+                                      "--out-bench bench.toml");
+  EXPECT_EQ(r.status, 1) << r.err;
+  EXPECT_THAT(r.out, HasSubstr("checked    grid scenario 1 (k = 997.83 N/m, frequency x1, "
+                               "amplitude x1.3) with the tuned gains\nmodel      OUTSIDE"));
+  EXPECT_THAT(r.out, HasSubstr("tuning     NOT TRUSTWORTHY: the model is outside the margin at "
+                               "the tuned gains on grid scenario 1 (k = 997.83 N/m, frequency "
+                               "x1, amplitude x1.3)"));
+  EXPECT_THAT(r.err, HasSubstr("--out-bench not written"));
+  EXPECT_FALSE(std::filesystem::exists(dir / "bench.toml"));
+  const nlohmann::json j = nlohmann::json::parse(ReadText(dir / "t.json"));
+  EXPECT_EQ(j.at("trustworthy"), false);
+  EXPECT_EQ(j.at("model_margin").at("tuned").at("inside"), true);
+  const nlohmann::json& grid = j.at("model_margin").at("grid");
+  ASSERT_EQ(grid.size(), 2u);
+  EXPECT_EQ(grid.at(0).at("check").at("inside"), true);
+  EXPECT_EQ(grid.at(1).at("amplitude_scale"), 1.3);
+  EXPECT_EQ(grid.at(1).at("check").at("inside"), false);
+  EXPECT_LT(grid.at(1).at("check").at("parameters").at("b").at("margin_upper").get<double>(), 1.4);
+  EXPECT_EQ(j.at("margin_constraint").at("in_search"), false);  // --dead-zone-only: no search
+  // A safety factor below 1 is refused by its flag's name.
+  const Outcome s = Bumpless(dir, "tune " + WithModel(dir, 140.0) + " --margin-safety 0.5");
+  EXPECT_EQ(s.status, 2) << s.err;
+  EXPECT_THAT(s.err, HasSubstr("--margin-safety: must be a finite number >= 1 (got 0.5)"));
 }
 
 }  // namespace

@@ -240,9 +240,55 @@ TEST(ModelMarginTest, InvalidInputThrowsNamingTheField) {
   o = Options();
   o.band_points = 1;
   EXPECT_EQ(path(o), "margin.band_points");
+  o = Options();
+  o.upper_reach = 0.9;
+  EXPECT_EQ(path(o), "margin.upper_reach");
+  o = Options();
+  o.lower_reach = 1.5;
+  EXPECT_EQ(path(o), "margin.lower_reach");
   PlantParams no_damping = Model();
   no_damping.b = 0.0;
   EXPECT_EQ(path(Options(), no_damping), "model.b");
+}
+
+// The reach (the tuner's margin constraint asks only whether a margin reaches a ratio): a scan
+// stopped at the reach agrees with the whole scan on every ratio up to the reach, and a bound
+// short of the reach is the whole scan's, bit for bit; fewer predictions are made.
+TEST(ModelMarginTest, AScanStoppedAtItsReachAgreesWithTheWholeScanUpToIt) {
+  const ControllerOptions c = DefaultScenario().controller;  // b margin [0.1, 1.498] (header)
+  const ModelMargin whole = ForceLoopModelMargin(Model(), c, Options());
+  ASSERT_TRUE(whole.nominal_passes);
+  ASSERT_LT(whole.upper, 1.6);
+  for (const double reach : {1.2, 1.4, 1.6, 2.0}) {
+    ModelMarginOptions o = Options();
+    o.upper_reach = reach;
+    o.lower_reach = 1.0;  // the side below: one step
+    const ModelMargin m = ForceLoopModelMargin(Model(), c, o);
+    EXPECT_LT(m.evaluations, whole.evaluations) << reach;
+    for (const double r : {1.1, 1.3, 1.45, 1.49, 1.5, 1.55, 1.9}) {
+      if (r > reach) continue;
+      EXPECT_EQ(MarginCovers(m, r, r), MarginCovers(whole, r, r)) << "reach " << reach << ", r " << r;
+    }
+    if (whole.upper < reach) {
+      EXPECT_EQ(m.upper, whole.upper) << reach;
+      EXPECT_FALSE(m.upper_open);
+      EXPECT_EQ(m.upper_limit, whole.upper_limit);
+    } else {
+      EXPECT_TRUE(m.upper_open) << reach;
+      EXPECT_GE(m.upper, reach);
+    }
+  }
+  // Below 1 the same: the k margin, reach 0.5.
+  ModelMarginOptions o = Options();
+  o.parameter = "k";
+  const ModelMargin k_whole = ForceLoopModelMargin(Model(), c, o);
+  o.lower_reach = 0.5;
+  o.upper_reach = 1.0;
+  const ModelMargin k = ForceLoopModelMargin(Model(), c, o);
+  EXPECT_LE(k.lower, 0.5);
+  EXPECT_TRUE(k.lower_open);
+  EXPECT_EQ(MarginCovers(k, 0.6, 0.6), MarginCovers(k_whole, 0.6, 0.6));
+  EXPECT_LT(k.evaluations, k_whole.evaluations);
 }
 
 }  // namespace

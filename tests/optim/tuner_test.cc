@@ -10,7 +10,9 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include "bumpless/core/model_margin.h"
 #include "bumpless/core/validation.h"
+#include "robustness_test_util.h"
 
 namespace bumpless::optim {
 namespace {
@@ -220,6 +222,10 @@ TEST(TunerTest, InvalidOptionsThrowNamingTheField) {
   o = good;
   o.solver.max_evaluations = 0;
   EXPECT_THAT(message(o), HasSubstr("tune.solver.max_evaluations: must be >= 1"));
+  o = good;
+  o.constraints.model_margin_safety = 0.5;
+  EXPECT_THAT(message(o),
+              HasSubstr("tune.constraints.model_margin_safety: must be a finite number >= 1"));
   EXPECT_THROW(FindMinimalDeadZones(o), std::invalid_argument);
 }
 
@@ -293,6 +299,162 @@ TEST(TunerTest, SampledLoopStabilityFlagsAnExcessiveForceGain) {
   const TuneResult robust = EvaluatePoint(o, {1000.0});
   EXPECT_GT(robust.scenarios[0].spectral_radius, 1.0);
   EXPECT_FALSE(robust.ok());
+}
+
+// The model-margin constraint (tuner.h, `margin`; issue 14). The short program (one 2 Hz force
+// phase of 50 N at 50 mm) with the plant's b = 160 N s/m against the model's 100: the margin
+// about the model at the scenario's gains is [0.1, 1.498] (model_margin.h), short of 1.6.
+Scenario MismatchedB(double b_plant) {
+  Scenario s = testing::ShortScenario();
+  s.model = s.plant;
+  s.plant.b = b_plant;
+  return s;
+}
+
+// The whole margin (the check `bumpless tune` makes after the search) at `c` on `s`.
+ModelMargin WholeMargin(const Scenario& s, const ControllerOptions& c,
+                        const std::string& parameter) {
+  ModelMarginOptions o;
+  o.cycles = ProgramForceCycles(s.program);
+  o.parameter = parameter;
+  return ForceLoopModelMargin(s.model.value_or(s.plant), c, o);
+}
+
+// With a safety factor 1.25 the margin must reach 2.0. Without the constraint the search's
+// first feasible points (K_f 1122 to 1354 1/s, seed 1) have margins short of 2 (1.498 at the
+// scenario's K_f = 1000 1/s, 1.799 at 1295 1/s: model_margin_cli_test.cc).
+TEST(TunerModelMarginTest, TheTunedGainsMarginCoversThePlantModelRatio) {
+  const Scenario s = MismatchedB(160.0);
+  ASSERT_FALSE(MarginCovers(WholeMargin(s, s.controller, "b"), 1.6, 1.6));
+  TuneOptions o = DefaultTuneOptions(s);
+  o.constraints.model_margin_safety = 1.25;
+  o.solver.max_evaluations = 10;
+  o.threads = 2;
+  const TuneResult r = Tune(o);
+  ASSERT_TRUE(r.ok()) << r.BriefReport();
+  EXPECT_FALSE(r.initial_feasible);
+  // One target: b on the base scenario (the grid's one scenario has the same model: left out).
+  ASSERT_EQ(r.margins.size(), 1u);
+  const MarginConstraintReport& m = r.margins[0];
+  EXPECT_EQ(m.parameter, "b");
+  EXPECT_EQ(m.scenario, -1);
+  EXPECT_DOUBLE_EQ(m.ratio, 1.6);
+  EXPECT_DOUBLE_EQ(m.required, 2.0);
+  EXPECT_EQ(r.model_margin_safety, 1.25);
+  EXPECT_TRUE(m.covered);
+  EXPECT_TRUE(m.covered_anywhere);
+  EXPECT_GE(m.upper, 2.0);
+  // Independently: the whole scan at the tuned gains covers the requirement, and the check after
+  // the search (CheckModelMargin) finds the tuned scenario inside.
+  EXPECT_TRUE(MarginCovers(WholeMargin(s, r.gains_after, "b"), 2.0, 2.0));
+  Scenario tuned = s;
+  tuned.controller = r.gains_after;
+  EXPECT_TRUE(CheckModelMargin(tuned).inside) << CheckModelMargin(tuned).message;
+  // Every point the search judged feasible has a covering margin (the whole scan at its gains,
+  // x = c1, c2, c3, K_f).
+  ASSERT_EQ(r.variable_names, (std::vector<std::string>{"c1", "c2", "c3", "K_f"}));
+  int feasible = 0, uncovered = 0;
+  for (const EvaluationRecord& h : r.history) {
+    ControllerOptions c = s.controller;
+    c.position.c1 = h.x[0];
+    c.position.c2 = h.x[1];
+    c.position.c3 = h.x[2];
+    c.force.K_f = h.x[3];
+    const bool covers = MarginCovers(WholeMargin(s, c, "b"), 2.0, 2.0);
+    uncovered += !covers;
+    if (!h.feasible) continue;
+    ++feasible;
+    EXPECT_TRUE(covers) << "point " << h.index << " feasible with an uncovered margin";
+  }
+  EXPECT_GT(feasible, 0);
+  EXPECT_GT(uncovered, 0);  // the constraint was active somewhere (the start, at least)
+}
+
+// A requirement no gains in the box reach: a status naming the parameter, the ratio and the best
+// bound reached, and that bound is the whole scan's at the point named.
+TEST(TunerModelMarginTest, NoGainsCoveringTheRatioIsReportedWithTheBestBoundReached) {
+  const Scenario s = MismatchedB(160.0);
+  TuneOptions o = DefaultTuneOptions(s);
+  o.constraints.model_margin_safety = 3.0;  // required 4.8
+  o.variables[3].upper = 1500.0;            // K_f <= 1500 1/s: b margin about 2 (header above)
+  o.solver.max_evaluations = 6;
+  o.threads = 2;
+  const TuneResult r = Tune(o);
+  EXPECT_EQ(r.status, TuneStatus::kInfeasible) << r.message;
+  EXPECT_FALSE(r.ok());
+  ASSERT_EQ(r.margins.size(), 1u);
+  const MarginConstraintReport& m = r.margins[0];
+  EXPECT_DOUBLE_EQ(m.required, 4.8);
+  EXPECT_FALSE(m.covered);
+  EXPECT_FALSE(m.covered_anywhere);
+  EXPECT_LT(m.best_bound, 4.8);
+  EXPECT_GT(m.best_bound, 1.0);
+  EXPECT_THAT(r.message, HasSubstr("none of the 6 gains evaluated in the search box has a margin "
+                                   "covering b / b_model = 1.6 (required 4.8, safety factor 3) "
+                                   "on the base scenario"));
+  EXPECT_THAT(r.message, HasSubstr("the best upper bound reached is"));
+  // The best bound is that of the whole scan at the point reported, and no evaluated point had
+  // a larger one.
+  ASSERT_EQ(m.best_x.size(), o.variables.size());
+  const TuneResult at = EvaluatePoint(o, m.best_x);
+  Scenario best = s;
+  best.controller = at.gains_after;
+  EXPECT_EQ(WholeMargin(s, at.gains_after, "b").upper, m.best_bound);
+  for (const EvaluationRecord& h : r.history) {
+    const TuneResult e = EvaluatePoint(o, h.x);
+    if (h.index > 2) break;  // a few (each costs a width search)
+    EXPECT_LE(e.margins.at(0).upper, m.best_bound) << h.index;
+  }
+}
+
+// Each grid stiffness is the model's too (BuildScenarioGrid), with its own margin: a target per
+// distinct model, each covered at the tuned gains.
+TEST(TunerModelMarginTest, EveryGridStiffnessIsAMarginTarget) {
+  const Scenario s = MismatchedB(160.0);
+  TuneOptions o = DefaultTuneOptions(s);
+  o.grid.stiffness = {1000.0, 3000.0};
+  o.solver.max_evaluations = 10;
+  o.threads = 2;
+  const TuneResult r = Tune(o);
+  ASSERT_TRUE(r.ok()) << r.BriefReport();
+  // The base (k 1000), grid scenario 0 (the same model: left out), grid scenario 1 (k 3000).
+  ASSERT_EQ(r.margins.size(), 2u);
+  EXPECT_EQ(r.margins[0].scenario, -1);
+  EXPECT_EQ(r.margins[1].scenario, 1);
+  EXPECT_EQ(r.margins[1].stiffness, 3000.0);
+  const std::vector<Scenario> grid = BuildScenarioGrid(s, o.grid);
+  for (const MarginConstraintReport& m : r.margins) {
+    EXPECT_TRUE(m.covered) << m.scenario << ": " << m.message;
+    const Scenario& at = m.scenario < 0 ? s : grid[static_cast<std::size_t>(m.scenario)];
+    EXPECT_TRUE(MarginCovers(WholeMargin(at, r.gains_after, "b"), 1.6, 1.6)) << m.scenario;
+  }
+  Scenario stiff = grid[1];
+  stiff.controller = r.gains_after;
+  EXPECT_TRUE(CheckModelMargin(stiff).inside) << CheckModelMargin(stiff).message;
+}
+
+// A matched model (every ratio 1) adds no constraint: the search is the one without it, the same
+// bits whether the scenario's [model] is absent or a copy of the plant.
+TEST(TunerModelMarginTest, AMatchedModelAddsNoConstraint) {
+  Scenario s = testing::ShortScenario();
+  TuneOptions o = DefaultTuneOptions(s);
+  o.grid.stiffness = {1000.0, 3000.0};
+  o.solver.max_evaluations = 4;
+  o.threads = 2;
+  const TuneResult a = Tune(o);
+  s.model = s.plant;
+  o.base = s;
+  o.constraints.model_margin_safety = 2.0;  // nothing to apply it to
+  const TuneResult b = Tune(o);
+  EXPECT_TRUE(a.margins.empty());
+  EXPECT_TRUE(b.margins.empty());
+  ASSERT_EQ(a.history.size(), b.history.size());
+  for (std::size_t i = 0; i < a.history.size(); ++i) {
+    EXPECT_EQ(a.history[i].x, b.history[i].x) << i;
+    EXPECT_EQ(a.history[i].objective, b.history[i].objective) << i;
+    EXPECT_EQ(a.history[i].max_violation, b.history[i].max_violation) << i;
+  }
+  EXPECT_EQ(a.x_best, b.x_best);
 }
 
 // The one rule from dead zones to supplied widths (tune --out-bench and commissioning's tuned

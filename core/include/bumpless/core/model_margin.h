@@ -70,6 +70,7 @@
 // phase (ForceStartBlend) adds a transient it does not bound. Units SI: y [m], F [N], f [Hz], u [V].
 #pragma once
 
+#include <limits>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -126,6 +127,16 @@ struct ModelMarginOptions {
   std::string parameter = "b";     // the plant parameter scaled against the model: "b", "k", "M"
   double max_ratio = 10.0;         // the scan's range [1 / max_ratio, max_ratio], > 1 [1]
   double tolerance = 1e-3;         // relative width of the bisection's last bracket, (0, 0.1] [1]
+  /// How far each side's scan goes (ForceLoopModelMargin) [1]: the scan above 1 stops, passing,
+  /// at its first ratio >= upper_reach (>= 1), the one below at its first ratio <= lower_reach
+  /// (in [0, 1]); that bound is then reported open, like the scan's end. The scan ratios and
+  /// the bisections are the whole scan's, so a bound short of the reach is the whole scan's,
+  /// and MarginCovers(margin, r, r) for r in [lower_reach, upper_reach] agrees with the whole
+  /// scan's. Defaults: the whole scan. For a caller that asks only whether the margin reaches a
+  /// ratio (the tuner's margin constraint, optim/tuner.h): 1 on the side it does not need
+  /// costs one prediction there.
+  double upper_reach = std::numeric_limits<double>::infinity();
+  double lower_reach = 0.0;
 };
 
 /// Throws FieldError naming the field ("margin.cycles[0].frequency: must be ...").

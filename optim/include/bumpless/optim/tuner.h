@@ -37,6 +37,20 @@
 //   stability: (rho - max_spectral_radius) / 0.01 <= 0, rho = the spectral radius of both
 //              sampled loops (ZOH at Ts), linearised at rest at the static position of every
 //              force phase (and for each of constraints.valve_gain_factors)
+// and, only where a plant differs from its model in b, k or M (issue 14):
+//   margin:    for the base scenario and every grid scenario (its model: the base's with the
+//              grid's k; each distinct model and program once), per parameter p of b, k, M with
+//              r = plant / model != 1: the force loop's model-error margin [lower, upper] about
+//              that model at the candidate's gains (ForceLoopModelMargin along the program's
+//              force cycles, the defaults of ModelMarginOptions, as CheckModelMargin) must cover
+//              r pushed away from 1 by the safety factor s = constraints.model_margin_safety:
+//              ln(r s / upper) <= 0 for r > 1, ln(lower s / r) <= 0 for r < 1 (the model itself
+//              failing: lower = upper = 1). Reported per target in TuneResult::margins, with the
+//              best bound any evaluated point reached. Only r's side is scanned, and only to
+//              1.5 x the requirement (ModelMarginOptions::upper_reach / lower_reach: the answer
+//              "covered" is the whole scan's; a bound short of the reach is the whole scan's).
+//              A matched model adds no constraint, so the search is then the one without it, bit
+//              for bit. Cost: one such scan per target and evaluation, on the thread pool.
 // The stability check is core's sampled-loop analysis (sampled_model.h, AnalyseSampledLoop):
 // the laws of controllers.h and the plant with its spool states linearised by automatic
 // differentiation, discretised exactly (ZOH at Ts), the decoupled mean-pressure mode removed.
@@ -141,6 +155,13 @@ struct ConstraintOptions {
   /// near 1.013. Factors > 1 % above 1 make the default problem infeasible.
   std::vector<double> valve_gain_factors{1.0};
   double tolerance = 1e-4;  // NLopt's tolerance on the normalised constraints [-]
+  /// The model-margin constraint's safety factor s >= 1 [1] (issue 14, see the header's
+  /// `margin` constraint): the force loop's model-error margin at the candidate's gains must
+  /// cover the plant / model ratio r pushed away from 1 by s, r s above 1 and r / s below. 1
+  /// asks for what `bumpless tune`'s check after the search asks (CheckModelMargin's
+  /// MarginCovers at r): the margin's own allowance for the error of its linear prediction is
+  /// its command headroom (0.8 u_max, model_margin.h, step 4), and a factor above 1 adds to it.
+  double model_margin_safety = 1.0;
 };
 
 /// The 1-D minimal-width search (FindMinimalDeadZones).
@@ -310,6 +331,31 @@ struct ScenarioReport {
   double max_violation = 0.0;    // [-]
 };
 
+/// One model-margin constraint (see the header) at the result's point.
+struct MarginConstraintReport {
+  int scenario = -1;          // grid index (GridPoints order); -1: the base scenario
+  double stiffness = 0.0;     // that scenario's model stiffness k [N/m]
+  std::string parameter;      // "b", "k" or "M"
+  double plant = 0.0;         // the plant's value [N s/m, N/m or kg]
+  double model = 0.0;         // the model's value [same unit]
+  double ratio = 1.0;         // r = plant / model [1]
+  double required = 1.0;      // r s (r > 1) or r / s (r < 1), s the safety factor [1]
+  bool nominal_passes = false;  // the model itself passes at the result's gains
+  /// The margin at the result's gains [1], on r's side only and up to 1.5 x the requirement
+  /// (see the header): the other bound is that of a one-step scan, and a bound at the reach is
+  /// "at least" (its scan stopped passing there).
+  double lower = 1.0;
+  double upper = 1.0;           // [1]
+  bool covered = false;         // MarginCovers(margin, required, required)
+  std::string message;          // "b / b_model upper bound 1.799 (above: valve saturates)"
+  /// Over every point the search evaluated: the bound on r's side nearest the requirement
+  /// (the largest upper for r > 1, the smallest lower for r < 1) [1], the point's x (in the
+  /// variables' units) and whether any point covered the requirement.
+  double best_bound = 1.0;
+  std::vector<double> best_x;
+  bool covered_anywhere = false;
+};
+
 /// The result of FindMinimalDeadZones.
 struct DeadZoneSearchResult {
   TuneStatus status = TuneStatus::kNotRun;  // kConverged, kInfeasible or kEvaluationFailed
@@ -340,6 +386,10 @@ struct TuneResult {
   std::vector<DeadZoneReport> dead_zones;  // at x_best, scenario-major, then phase
   std::vector<ScenarioReport> scenarios;   // at x_best
   std::vector<EvaluationRecord> history;
+  /// The model-margin constraints at x_best (empty for a matched model) and the safety factor
+  /// they used (ConstraintOptions::model_margin_safety) [1].
+  std::vector<MarginConstraintReport> margins;
+  double model_margin_safety = 1.0;
   int evaluations = 0;     // distinct points evaluated
   int simulations = 0;     // simulation runs (full or from a checkpoint)
   double wall_time = 0.0;  // [s]
