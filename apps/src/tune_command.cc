@@ -124,7 +124,8 @@ nlohmann::ordered_json MarginConstraintJson(const std::vector<optim::MarginConst
   nlohmann::ordered_json targets = nlohmann::ordered_json::array();
   for (const optim::MarginConstraintReport& m : ms) {
     targets.push_back(
-        {{"scenario", m.scenario < 0 ? nlohmann::ordered_json("base") : nlohmann::ordered_json(m.scenario)},
+        {{"scenario",
+          m.scenario < 0 ? nlohmann::ordered_json("base") : nlohmann::ordered_json(m.scenario)},
          {"model_k_N_m", JsonNumber(m.stiffness)},
          {"parameter", m.parameter},
          {"plant", JsonNumber(m.plant)},
@@ -271,11 +272,10 @@ void RobustDeadZoneReport(const TuneFlags& flags, optim::RobustnessOptions o, co
 
 // The flags that set TuneOptions' fields, by field path; --stiffness last: the grid's stiffness
 // is the flag's only when given (else the grid file's, whose reader names its line).
-constexpr FlagOfField kTuneFlags[] = {
-    {"tune.threads", "--threads"},
-    {"tune.solver.max_evaluations", "--evaluations"},
-    {"tune.constraints.model_margin_safety", "--margin-safety"},
-    {"tune.grid.stiffness", "--stiffness"}};
+constexpr FlagOfField kTuneFlags[] = {{"tune.threads", "--threads"},
+                                      {"tune.solver.max_evaluations", "--evaluations"},
+                                      {"tune.constraints.model_margin_safety", "--margin-safety"},
+                                      {"tune.grid.stiffness", "--stiffness"}};
 
 int RunTune(const TuneFlags& flags, std::ostream& out, std::ostream& err) {
   return RunReportingErrors(err, [&] {
@@ -525,7 +525,8 @@ int RunTune(const TuneFlags& flags, std::ostream& out, std::ostream& err) {
       }
       return Fail(err,
                   "tune: no gains the search evaluated in its box have a force-loop margin that "
-                  "covers " + what + not_written,
+                  "covers " +
+                      what + not_written,
                   kExitFailure);
     }
     if (!trustworthy) {

@@ -87,9 +87,8 @@ bool SameModel(const PlantParams& a, const PlantParams& b) {
   ForEachField(x, [&](std::string_view, double& v, std::string_view) { values.push_back(v); });
   std::size_t i = 0;
   bool same = x.valve == y.valve;
-  ForEachField(y, [&](std::string_view, double& v, std::string_view) {
-    same = same && v == values[i++];
-  });
+  ForEachField(
+      y, [&](std::string_view, double& v, std::string_view) { same = same && v == values[i++]; });
   return same;
 }
 
@@ -479,43 +478,45 @@ Outcome TuningProblem::Evaluate(const Candidate& candidate) {
   const std::size_t m = margin_targets_.size();
   out.margins.resize(m);
   std::vector<double> gm(m, 0.0);
-  if (m > 0) pool_.ParallelFor(m, [&](std::size_t i) {
-    const MarginTarget& t = margin_targets_[i];
-    ControllerOptions controller = options_.base.controller;
-    controller.position = c.controller.position;
-    controller.force = c.controller.force;
-    const ModelMargin margin = ForceLoopModelMargin(t.model, controller, t.options);
-    MarginConstraintReport& r = out.margins[i];
-    r = t.report;
-    r.nominal_passes = margin.nominal_passes;
-    r.lower = margin.lower;
-    r.upper = margin.upper;
-    r.covered = MarginCovers(margin, r.required, r.required);
-    const bool side_open = r.ratio > 1.0 ? margin.upper_open : margin.lower_open;
-    const double reach = r.ratio > 1.0 ? t.options.upper_reach : t.options.lower_reach;
-    std::ostringstream msg;
-    msg.precision(4);
-    msg << r.parameter << " / " << r.parameter << "_model ";
-    if (!margin.nominal_passes) {
-      msg << "margin none (the model itself fails: " << ToString(margin.upper_limit) << ")";
-    } else if (r.ratio > 1.0) {
-      msg << "upper bound " << (side_open ? ">= " : "") << margin.upper << " ("
-          << (side_open ? "the scan stops past " + Short(reach) : "above: " +
-                                                                     std::string(ToString(margin.upper_limit)))
-          << ")";
-    } else {
-      msg << "lower bound " << (side_open ? "<= " : "") << margin.lower << " ("
-          << (side_open ? "the scan stops past " + Short(reach) : "below: " +
-                                                                     std::string(ToString(margin.lower_limit)))
-          << ")";
-    }
-    r.message = msg.str();
-    const bool above = r.ratio > 1.0;
-    gm[i] = Finite(above ? std::log(r.required / margin.upper) : std::log(margin.lower / r.required),
-                   kBadConstraint);
-    r.best_bound = above ? margin.upper : margin.lower;
-    r.covered_anywhere = r.covered;
-  });
+  if (m > 0)
+    pool_.ParallelFor(m, [&](std::size_t i) {
+      const MarginTarget& t = margin_targets_[i];
+      ControllerOptions controller = options_.base.controller;
+      controller.position = c.controller.position;
+      controller.force = c.controller.force;
+      const ModelMargin margin = ForceLoopModelMargin(t.model, controller, t.options);
+      MarginConstraintReport& r = out.margins[i];
+      r = t.report;
+      r.nominal_passes = margin.nominal_passes;
+      r.lower = margin.lower;
+      r.upper = margin.upper;
+      r.covered = MarginCovers(margin, r.required, r.required);
+      const bool side_open = r.ratio > 1.0 ? margin.upper_open : margin.lower_open;
+      const double reach = r.ratio > 1.0 ? t.options.upper_reach : t.options.lower_reach;
+      std::ostringstream msg;
+      msg.precision(4);
+      msg << r.parameter << " / " << r.parameter << "_model ";
+      if (!margin.nominal_passes) {
+        msg << "margin none (the model itself fails: " << ToString(margin.upper_limit) << ")";
+      } else if (r.ratio > 1.0) {
+        msg << "upper bound " << (side_open ? ">= " : "") << margin.upper << " ("
+            << (side_open ? "the scan stops past " + Short(reach)
+                          : "above: " + std::string(ToString(margin.upper_limit)))
+            << ")";
+      } else {
+        msg << "lower bound " << (side_open ? "<= " : "") << margin.lower << " ("
+            << (side_open ? "the scan stops past " + Short(reach)
+                          : "below: " + std::string(ToString(margin.lower_limit)))
+            << ")";
+      }
+      r.message = msg.str();
+      const bool above = r.ratio > 1.0;
+      gm[i] =
+          Finite(above ? std::log(r.required / margin.upper) : std::log(margin.lower / r.required),
+                 kBadConstraint);
+      r.best_bound = above ? margin.upper : margin.lower;
+      r.covered_anywhere = r.covered;
+    });
   out.constraints.insert(out.constraints.end(), gm.begin(), gm.end());
   out.objective = total / static_cast<double>(n);
   out.max_violation = 0.0;

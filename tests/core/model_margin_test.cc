@@ -267,7 +267,8 @@ TEST(ModelMarginTest, AScanStoppedAtItsReachAgreesWithTheWholeScanUpToIt) {
     EXPECT_LT(m.evaluations, whole.evaluations) << reach;
     for (const double r : {1.1, 1.3, 1.45, 1.49, 1.5, 1.55, 1.9}) {
       if (r > reach) continue;
-      EXPECT_EQ(MarginCovers(m, r, r), MarginCovers(whole, r, r)) << "reach " << reach << ", r " << r;
+      EXPECT_EQ(MarginCovers(m, r, r), MarginCovers(whole, r, r))
+          << "reach " << reach << ", r " << r;
     }
     if (whole.upper < reach) {
       EXPECT_EQ(m.upper, whole.upper) << reach;

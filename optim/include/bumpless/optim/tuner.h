@@ -333,21 +333,21 @@ struct ScenarioReport {
 
 /// One model-margin constraint (see the header) at the result's point.
 struct MarginConstraintReport {
-  int scenario = -1;          // grid index (GridPoints order); -1: the base scenario
-  double stiffness = 0.0;     // that scenario's model stiffness k [N/m]
-  std::string parameter;      // "b", "k" or "M"
-  double plant = 0.0;         // the plant's value [N s/m, N/m or kg]
-  double model = 0.0;         // the model's value [same unit]
-  double ratio = 1.0;         // r = plant / model [1]
-  double required = 1.0;      // r s (r > 1) or r / s (r < 1), s the safety factor [1]
+  int scenario = -1;            // grid index (GridPoints order); -1: the base scenario
+  double stiffness = 0.0;       // that scenario's model stiffness k [N/m]
+  std::string parameter;        // "b", "k" or "M"
+  double plant = 0.0;           // the plant's value [N s/m, N/m or kg]
+  double model = 0.0;           // the model's value [same unit]
+  double ratio = 1.0;           // r = plant / model [1]
+  double required = 1.0;        // r s (r > 1) or r / s (r < 1), s the safety factor [1]
   bool nominal_passes = false;  // the model itself passes at the result's gains
   /// The margin at the result's gains [1], on r's side only and up to 1.5 x the requirement
   /// (see the header): the other bound is that of a one-step scan, and a bound at the reach is
   /// "at least" (its scan stopped passing there).
   double lower = 1.0;
-  double upper = 1.0;           // [1]
-  bool covered = false;         // MarginCovers(margin, required, required)
-  std::string message;          // "b / b_model upper bound 1.799 (above: valve saturates)"
+  double upper = 1.0;    // [1]
+  bool covered = false;  // MarginCovers(margin, required, required)
+  std::string message;   // "b / b_model upper bound 1.799 (above: valve saturates)"
   /// Over every point the search evaluated: the bound on r's side nearest the requirement
   /// (the largest upper for r > 1, the smallest lower for r < 1) [1], the point's x (in the
   /// variables' units) and whether any point covered the requirement.
