@@ -105,7 +105,9 @@ std::vector<MarginTarget> MarginTargets(const Scenario& base, const std::vector<
     for (const char* name : {"b", "k", "M"}) {
       PlantParams m = model;
       const double p = LoadParameter(plant, name), q = LoadParameter(m, name);
-      if (p == q || !(q > 0.0)) continue;  // exact; a model value <= 0 fails Validate(Scenario)
+      // Exact: nothing to judge. About a model value <= 0 there is no ratio margin: the check
+      // after the search (CheckModelMargin) calls that outside, so the tuning is not trusted.
+      if (p == q || !(q > 0.0)) continue;
       MarginTarget t;
       t.report.scenario = index;
       t.report.stiffness = model.k;
