@@ -32,8 +32,9 @@ constexpr int kSearchDecimation = 1000;
 constexpr int kScanBatch = 4;
 // The model-margin constraint's scan goes this factor past the requirement and stops there
 // (ModelMarginOptions::upper_reach), so that the constraint keeps a slope of ln 1.5 = 0.41 for
-// COBYLA above the requirement at a fraction of the whole scan's cost (on the repro's b target
-// 30 predictions instead of 117) [1].
+// COBYLA above the requirement at a fraction of the whole scan's cost: on the repro's b target
+// (required 1.977, tests/apps/model_margin_cli_test.cc) 20 predictions instead of 83 at K_f =
+// 1000 1/s and 33 instead of 119 at 3000 1/s (ModelMargin::evaluations, measured) [1].
 constexpr double kMarginReach = 1.5;
 
 Scenario WithGains(Scenario s, const ControllerOptions& c) {
