@@ -1,12 +1,26 @@
 include(GoogleTest)
 
-# bumpless_add_test(NAME SOURCES a.cc b.cc LIBRARIES lib... [LABELS slow ...])
-# bumpless_add_test(name SOURCES ... LIBRARIES ... [LABELS ...]): a GoogleTest executable whose
-# tests ctest discovers, labelled `fast` unless LABELS says otherwise. An executable labelled
-# only `slow` is not built when BUMPLESS_BUILD_SLOW_TESTS is off (the sanitize preset, which
-# excludes that label anyway); callers test `if(TARGET name)` before touching it.
+# ASAN_OPTIONS of the tests that run with ASan's detect_stack_use_after_return (the sanitize
+# build only): the sanitize test preset's (CMakePresets.json, detect_leaks=1:abort_on_error=1;
+# keep the two alike) and the option, which puts each instrumented frame on a fake stack that
+# outlives the return, so a read of a dead frame is reported ("stack-use-after-return") instead
+# of reading what the dead stack still holds. The bug it finds: a lambda of a law templated on
+# the scalar whose deduced return type was an Eigen::AutoDiffScalar expression holding
+# references to its dead locals (7569c5a, SampledForceLawNumerator); without the option
+# SampledModelTest.ForceLawGainWithFriction... passed in this build. The option doubles those
+# tests' time, so only the executables that test the laws on AutoDiff scalars take it.
+set(BUMPLESS_STACK_USE_AFTER_RETURN_ASAN_OPTIONS
+  "detect_leaks=1:abort_on_error=1:detect_stack_use_after_return=1")
+
+# bumpless_add_test(name SOURCES ... LIBRARIES ... [LABELS ...] [STACK_USE_AFTER_RETURN]): a
+# GoogleTest executable whose tests ctest discovers, labelled `fast` unless LABELS says
+# otherwise. An executable labelled only `slow` is not built when BUMPLESS_BUILD_SLOW_TESTS is
+# off (the sanitize preset, which excludes that label anyway); callers test `if(TARGET name)`
+# before touching it. STACK_USE_AFTER_RETURN: under BUMPLESS_SANITIZE its tests get
+# ASAN_OPTIONS=${BUMPLESS_STACK_USE_AFTER_RETURN_ASAN_OPTIONS} as a test property, which ctest
+# sets over the environment it inherits (the preset's).
 function(bumpless_add_test name)
-  cmake_parse_arguments(ARG "" "" "SOURCES;LIBRARIES;LABELS" ${ARGN})
+  cmake_parse_arguments(ARG "STACK_USE_AFTER_RETURN" "" "SOURCES;LIBRARIES;LABELS" ${ARGN})
   if(ARG_LABELS STREQUAL "slow" AND NOT BUMPLESS_BUILD_SLOW_TESTS)
     return()
   endif()
@@ -20,7 +34,11 @@ function(bumpless_add_test name)
   if(NOT labels)
     set(labels fast)
   endif()
-  gtest_discover_tests(${name} PROPERTIES LABELS "${labels}" DISCOVERY_TIMEOUT 60)
+  set(environment "")
+  if(ARG_STACK_USE_AFTER_RETURN AND BUMPLESS_SANITIZE)
+    set(environment ENVIRONMENT "ASAN_OPTIONS=${BUMPLESS_STACK_USE_AFTER_RETURN_ASAN_OPTIONS}")
+  endif()
+  gtest_discover_tests(${name} PROPERTIES LABELS "${labels}" ${environment} DISCOVERY_TIMEOUT 60)
 endfunction()
 
 # The tests of each module that is built; optim's verifier test and the benchmarks use the apps'

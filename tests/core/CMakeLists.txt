@@ -19,7 +19,8 @@ bumpless_add_test(valve_test
 
 bumpless_add_test(sampled_loop_test
   SOURCES sampled_loop_test.cc
-  LIBRARIES bumpless::core)
+  LIBRARIES bumpless::core
+  STACK_USE_AFTER_RETURN)
 
 bumpless_add_test(residual_test
   SOURCES residual_test.cc
@@ -27,7 +28,8 @@ bumpless_add_test(residual_test
 
 bumpless_add_test(sampled_model_test
   SOURCES sampled_model_test.cc
-  LIBRARIES bumpless::core)
+  LIBRARIES bumpless::core
+  STACK_USE_AFTER_RETURN)
 
 bumpless_add_test(switching_test
   SOURCES switching_test.cc
@@ -41,7 +43,8 @@ bumpless_add_test(switching_sweep_test
 # The residual analysis' position error system against the law and the plant it describes.
 bumpless_add_test(position_error_test
   SOURCES position_error_test.cc
-  LIBRARIES bumpless::core)
+  LIBRARIES bumpless::core
+  STACK_USE_AFTER_RETURN)
 
 bumpless_add_test(friction_test
   SOURCES friction_test.cc
@@ -65,7 +68,8 @@ bumpless_add_test(friction_sweep_test
 # The one exact step of the residual model (residual analysis and verifier).
 bumpless_add_test(residual_step_test
   SOURCES residual_step_test.cc
-  LIBRARIES bumpless::core)
+  LIBRARIES bumpless::core
+  STACK_USE_AFTER_RETURN)
 
 # No chattering at rest (issue 14, point 5): the laws' friction terms with a noisy velocity.
 bumpless_add_test(friction_rest_test
@@ -80,9 +84,11 @@ bumpless_add_test(switch_trace_test
 # The friction analyses under the sampled-data force law (issue 14; friction.h point 5).
 bumpless_add_test(sampled_law_friction_test
   SOURCES sampled_law_friction_test.cc
-  LIBRARIES bumpless::core)
+  LIBRARIES bumpless::core
+  STACK_USE_AFTER_RETURN)
 
 # Issue 14: the force loop's margin against model error, against the simulated repro.
 bumpless_add_test(model_margin_test
   SOURCES model_margin_test.cc
-  LIBRARIES bumpless::core)
+  LIBRARIES bumpless::core
+  STACK_USE_AFTER_RETURN)

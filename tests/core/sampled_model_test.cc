@@ -6,6 +6,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <limits>
 #include <stdexcept>
 #include <string>
@@ -14,6 +15,10 @@
 #include <gtest/gtest.h>
 
 #include "bumpless/core/validation.h"
+
+#if defined(__SANITIZE_ADDRESS__)
+#include <sanitizer/asan_interface.h>
+#endif
 
 namespace bumpless {
 namespace {
@@ -213,6 +218,18 @@ TEST(SampledModelTest, ForceLawGainWithFrictionMatchesCentralFiniteDifferences) 
   plant.F_S = 25.0;
   ExpectForceLawGainMatchesFiniteDifferences(plant);
 }
+
+#if defined(__SANITIZE_ADDRESS__)
+// The test above finds that bug only with ASan's fake stacks on: the sanitize build runs this
+// executable's tests with detect_stack_use_after_return=1 (tests/CMakeLists.txt,
+// STACK_USE_AFTER_RETURN, a test property over the sanitize test preset's ASAN_OPTIONS). The
+// thread has a fake stack exactly when the option is on.
+TEST(SampledModelTest, TheSanitizeBuildRunsTheseTestsWithAsanFakeStacks) {
+  EXPECT_NE(__asan_get_current_fake_stack(), nullptr)
+      << "ASAN_OPTIONS=" << (std::getenv("ASAN_OPTIONS") ? std::getenv("ASAN_OPTIONS") : "")
+      << ": run through ctest, whose ASAN_OPTIONS has detect_stack_use_after_return=1";
+}
+#endif
 
 TEST(SampledModelTest, InvalidInputThrowsNamingTheField) {
   PlantParams plant = DefaultPlant();

@@ -11,7 +11,8 @@ bumpless_add_test(tuner_test
 if(BUMPLESS_BUILD_IO)
   bumpless_add_test(verifier_test
     SOURCES verifier_test.cc verifier_mutations.cc
-    LIBRARIES bumpless::optim bumpless::io Boost::headers)
+    LIBRARIES bumpless::optim bumpless::io Boost::headers
+    STACK_USE_AFTER_RETURN)
 endif()
 
 # Issue 14: Ipopt against the friction time-to-rest bound, boxes over F_C and F_S.
