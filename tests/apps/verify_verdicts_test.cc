@@ -78,12 +78,12 @@ TEST(VerifyVerdictsTest, EveryVerdictOfVerifyMutationsIsPinned) {
       scaled + " | paper_tolerances | paper | holds",
       "kappa | holds",
       // The switches to force judged by their excess over the hold-ripple floor
-      // (core/switch_floor.h, kHoldRippleFloorFormula), under the default controller (the
-      // sampled-data force law and the bumpless force start, issue 14): excesses 0.117 and
-      // 0.006 N at k = 1000 N/m, 0.386 N at k = 1e4 N/m, zeta = 0.5 (amplitudes scaled 10x),
-      // 0.101 N at zeta = 2 (bumpless verify; the floor at the load's position, 0.085, -0.007,
-      // 0.642 and 0.237 N with the floor at y_sp). With the quadratic floor Kh |a| Ts^2 / 16,
-      // 12 % low on this bench, k = 1e4 N/m, zeta = 0.5 read 1.21 N, "exceeds F_tol".
+      // (core/switch_floor.h, kHoldRippleFloorFormula, with the motion's guard of add8807),
+      // under the default controller (the sampled-data force law and the bumpless force start,
+      // issue 14): excesses 0.144 and 0.008 N at k = 1000 N/m, zeta = 0.5 and 2; 0.460 and
+      // 0.131 N at k = 1e4 N/m (amplitudes scaled 10x), zeta = 0.5 and 2; the same for both
+      // models; F_tol = 1 N (`bumpless verify --mutations --json verify.json`,
+      // excess_to_force_N, release build of e9b9bcd).
       "simulation | 1000 | 0.50 | sampled | within",
       "simulation | 1000 | 0.50 | paper | within",
       "simulation | 1000 | 2.00 | sampled | within",
