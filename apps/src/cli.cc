@@ -144,6 +144,7 @@ int RunCli(int argc, const char* const* argv, std::ostream& out, std::ostream& e
   app.set_version_flag("--version", std::string(ToolkitVersion()), "Print the version and exit");
   app.require_subcommand(1);
   app.footer(kExitStatusHelp);
+  app.formatter(MakeHelpFormatter());  // before the commands: they take the app's
 
   CommandList commands;
   AddSimulateCommand(app, commands);

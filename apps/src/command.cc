@@ -1,6 +1,9 @@
 #include "bumpless/app/command.h"
 
+#include <algorithm>
+#include <memory>
 #include <optional>
+#include <sstream>
 #include <stdexcept>
 #include <string>
 
@@ -20,8 +23,105 @@ int Fail(std::ostream& err, std::string_view message, int status) {
   return status;
 }
 
+namespace {
+
+// Columns of `text`: its UTF-8 code points (the bytes that do not continue one).
+std::size_t Columns(std::string_view text) {
+  std::size_t n = 0;
+  for (const char c : text) n += (static_cast<unsigned char>(c) & 0xC0) != 0x80 ? 1 : 0;
+  return n;
+}
+
+// The longest prefix of `text` of at most `columns` columns [bytes].
+std::size_t PrefixBytes(std::string_view text, std::size_t columns) {
+  std::size_t n = 0;
+  for (std::size_t i = 0; i < text.size(); ++i) {
+    if ((static_cast<unsigned char>(text[i]) & 0xC0) == 0x80) continue;
+    if (n == columns) return i;
+    ++n;
+  }
+  return text.size();
+}
+
+// One line (no '\n') broken at spaces into lines of at most `width` columns where its words
+// allow; continuation lines indented by the line's indent, plus 2 when that is not zero.
+void WrapLine(std::string_view line, std::size_t width, std::string& out) {
+  const std::size_t indent = std::min(line.find_first_not_of(' '), line.size());
+  const std::string hanging(indent == 0 ? 0 : indent + 2, ' ');
+  std::string_view rest = line;
+  std::string prefix;  // "" on the first line, `hanging` after
+  while (Columns(prefix) + Columns(rest) > width) {
+    const std::size_t room = width > Columns(prefix) ? width - Columns(prefix) : 0;
+    const std::size_t first_word = prefix.empty() ? indent : 0;  // spaces before it are the indent
+    // The last space within `room` columns that ends a word; else the first one after it.
+    std::size_t cut = rest.rfind(' ', PrefixBytes(rest, room));
+    if (cut == std::string_view::npos || cut <= first_word) cut = rest.find(' ', first_word);
+    if (cut == std::string_view::npos) break;
+    std::string_view head = rest.substr(0, cut);
+    head = head.substr(0, head.find_last_not_of(' ') + 1);
+    out += prefix;
+    out += head;
+    out += '\n';
+    rest = rest.substr(cut);
+    rest.remove_prefix(std::min(rest.find_first_not_of(' '), rest.size()));
+    prefix = hanging;
+    if (rest.empty()) return;
+  }
+  out += prefix;
+  out += rest;
+  out += '\n';
+}
+
+class HelpFormatter final : public CLI::Formatter {
+ public:
+  std::string make_description(const CLI::App* app) const override {
+    return WrapHelpText(CLI::Formatter::make_description(app), kHelpWidth);
+  }
+  std::string make_footer(const CLI::App* app) const override {
+    return WrapHelpText(CLI::Formatter::make_footer(app), kHelpWidth);
+  }
+  // The right column: CLI11 indents each line after the first by the name column.
+  std::string make_option_desc(const CLI::Option* option) const override {
+    return RightColumn(CLI::Formatter::make_option_desc(option));
+  }
+  std::string make_subcommand(const CLI::App* sub) const override {
+    std::ostringstream out;
+    CLI::detail::format_help(out, sub->get_display_name(true), RightColumn(sub->get_description()),
+                             get_column_width());
+    return out.str();
+  }
+
+ private:
+  std::string RightColumn(const std::string& text) const {
+    std::string wrapped = WrapHelpText(text, kHelpWidth - get_column_width());
+    if (!text.empty() && text.back() != '\n' && !wrapped.empty()) wrapped.pop_back();
+    return wrapped;
+  }
+};
+
+}  // namespace
+
+std::string WrapHelpText(std::string_view text, std::size_t width) {
+  std::string out;
+  while (!text.empty()) {
+    const std::size_t end = std::min(text.find('\n'), text.size());
+    WrapLine(text.substr(0, end), width, out);
+    text.remove_prefix(std::min(end + 1, text.size()));
+  }
+  return out;
+}
+
+std::shared_ptr<CLI::Formatter> MakeHelpFormatter() {
+  return std::make_shared<HelpFormatter>();
+}
+
 std::string HoldRippleFloorHelp() {
-  return fmt::format("  F_floor = {}\n  ({})\n", kHoldRippleFloorFormula, kHoldRippleFloorSymbols);
+  // The formula broken before its min(...), which the help's width would otherwise split.
+  std::string formula(kHoldRippleFloorFormula);
+  if (const std::size_t at = formula.find(" of min("); at != std::string::npos) {
+    formula.replace(at + 3, 1, "\n    ");
+  }
+  return fmt::format("  F_floor = {}\n  ({})\n", formula, kHoldRippleFloorSymbols);
 }
 
 CLI::Option* AddThreadsOption(CLI::App& command, int& threads, std::string_view what) {

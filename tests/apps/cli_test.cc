@@ -1,9 +1,12 @@
 // Runs the real `bumpless` executable (BUMPLESS_EXECUTABLE) and checks exit statuses and
 // messages.
+#include <cstddef>
 #include <cstdlib>
 #include <filesystem>
 #include <optional>
+#include <sstream>
 #include <string>
+#include <string_view>
 #include <utility>
 #include <vector>
 
@@ -12,6 +15,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include "bumpless/app/command.h"
+#include "bumpless/core/switch_floor.h"
 #include "run_bumpless.h"
 #include "test_files.h"
 
@@ -20,6 +25,7 @@ namespace {
 
 using testing::Bumpless;
 using ::testing::HasSubstr;
+using testing::OneLine;
 using testing::Outcome;
 using testing::ReadText;
 using ::testing::StartsWith;
@@ -37,11 +43,61 @@ TEST(CliTest, HelpExplainsEveryOptionWithUnits) {
   for (const char* text :
        {"FILE", "--out PATH", "--json PATH", "--plant-step S", "[s]", "--decimation N",
         "bumpless-run.csv in the current directory", "\"210 bar\""}) {
-    EXPECT_THAT(r.out, HasSubstr(text));
+    EXPECT_THAT(OneLine(r.out), HasSubstr(text));
   }
   r = Bumpless(dir, "--version");
   EXPECT_EQ(r.status, 0);
   EXPECT_THAT(r.out, StartsWith("0."));
+}
+
+// The widest line of `text` [columns: UTF-8 code points] and that line.
+std::pair<std::size_t, std::string> WidestLine(const std::string& text) {
+  std::pair<std::size_t, std::string> widest{0, ""};
+  std::istringstream in(text);
+  for (std::string line; std::getline(in, line);) {
+    std::size_t columns = 0;
+    for (const char c : line) columns += (static_cast<unsigned char>(c) & 0xC0) != 0x80 ? 1 : 0;
+    if (columns > widest.first) widest = {columns, line};
+  }
+  return widest;
+}
+
+// Every --help fits in 100 columns: the help formatter (command.h, MakeHelpFormatter) wraps the
+// descriptions and footers, which were up to 310 columns wide (identify's), the floor formula's
+// two lines 115 and 150 (verify, compare, commission, robustness). The words are kept: the
+// formula and its symbols (switch_floor.h) read the same with the line breaks taken out.
+TEST(CliTest, EveryHelpFitsInOneHundredColumns) {
+  constexpr std::size_t kWidest = 100;  // [columns]
+  TempDir dir;
+  for (const std::string command :
+       {"", "simulate", "compare", "tune", "identify", "commission", "verify", "robustness"}) {
+    const Outcome r = Bumpless(dir, command + " --help");
+    ASSERT_EQ(r.status, 0) << command << r.err;
+    const auto [columns, line] = WidestLine(r.out);
+    EXPECT_LE(columns, kWidest) << "bumpless " << command << " --help: " << line;
+    EXPECT_GT(r.out.size(), 500u) << command;  // the help itself, not an error
+    if (command == "verify" || command == "compare" || command == "commission" ||
+        command == "robustness") {
+      EXPECT_THAT(OneLine(r.out), HasSubstr("F_floor = " + std::string(kHoldRippleFloorFormula)))
+          << command;
+      EXPECT_THAT(OneLine(r.out), HasSubstr("(" + std::string(kHoldRippleFloorSymbols) + ")"))
+          << command;
+    }
+  }
+}
+
+// The help formatter's line breaking (WrapHelpText): at the last space that fits, continuation
+// lines indented as the line plus two when it is indented, lines that fit and a word longer than
+// the width left whole, line breaks kept, UTF-8 counted in code points.
+TEST(CliTest, HelpTextWrapsAtSpacesWithAHangingIndent) {
+  EXPECT_EQ(WrapHelpText("one two three", 9), "one two\nthree\n");
+  EXPECT_EQ(WrapHelpText("one two three", 13), "one two three\n");
+  EXPECT_EQ(WrapHelpText("  one two three four", 12), "  one two\n    three\n    four\n");
+  EXPECT_EQ(WrapHelpText("abcdefghij kl", 5), "abcdefghij\nkl\n");
+  EXPECT_EQ(WrapHelpText("a b\n\nc d e\n", 3), "a b\n\nc d\ne\n");
+  EXPECT_EQ(WrapHelpText("one  two", 4), "one\ntwo\n");
+  // "\u00b5m" is two columns, three bytes: "10 \u00b5m" fits in 5 columns.
+  EXPECT_EQ(WrapHelpText("10 \u00b5m x", 5), "10 \u00b5m\nx\n");
 }
 
 // Issue 15, deliver 6: the program does not link matio, whose HDF5 brings curl, GnuTLS, libssl,

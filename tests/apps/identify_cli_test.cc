@@ -282,7 +282,7 @@ TEST(IdentifyCliTest, HelpDocumentsTheMappingAndTheOutputs) {
                            "--iv-reference",
                            "y_d [m|mm|um]",
                            "Exit status"}) {
-    EXPECT_THAT(r.out, HasSubstr(text));
+    EXPECT_THAT(testing::OneLine(r.out), HasSubstr(text));
   }
 }
 

@@ -236,7 +236,8 @@ TEST(ReliabilityCliTest, OutputAtASymlinkFifoOrDeviceIsRefusedAndTheNodeKept) {
   EXPECT_THAT(r.err, HasSubstr("out/run.csv: is a symbolic link"));
   EXPECT_EQ(TypeOf(dir / "out" / "run.csv"), "link");
   EXPECT_EQ(ReadText(dir / "real.csv"), "kept\n");
-  EXPECT_THAT(Bumpless(dir, "--help").out, HasSubstr("there is no \"-\" for standard output"));
+  EXPECT_THAT(testing::OneLine(Bumpless(dir, "--help").out),
+              HasSubstr("there is no \"-\" for standard output"));
 }
 
 TEST(ReliabilityCliTest, TwoOutputsNamingOneFileExitTwoBeforeAnyWork) {
@@ -331,7 +332,7 @@ TEST(ReliabilityCliTest, AbsurdSizesExitTwoNamingTheKeyOrFlag) {
   Outcome r = Bumpless(dir, "tune --dead-zone-only --threads 100000");
   EXPECT_EQ(r.status, 2);
   EXPECT_THAT(r.err, StartsWith("bumpless: --threads: must be in [0, "));
-  EXPECT_THAT(Bumpless(dir, "tune --help").out, HasSubstr("at most 4 per core"));
+  EXPECT_THAT(testing::OneLine(Bumpless(dir, "tune --help").out), HasSubstr("at most 4 per core"));
   const std::vector<std::string> bad_seeds = {
       "-1", "99999999999999999999999", "18446744073709551616", "1.5", "0x10", " 7", "+7"};
   for (const std::string command : {"simulate", "commission", "tune", "verify"}) {

@@ -6,6 +6,7 @@
 
 #include <cstdlib>
 #include <string>
+#include <string_view>
 
 #include "test_files.h"
 
@@ -35,6 +36,19 @@ inline Outcome Bumpless(const TempDir& dir, const std::string& args) {
   r.out = ReadText(dir / ".stdout");
   r.err = ReadText(dir / ".stderr");
   return r;
+}
+
+/// `text` with every run of spaces and line breaks made one space: a --help as one line, whatever
+/// the help formatter's line breaks (app::MakeHelpFormatter wraps at 100 columns).
+inline std::string OneLine(std::string_view text) {
+  std::string out;
+  for (const char c : text) {
+    const char d = c == '\n' ? ' ' : c;
+    if (d == ' ' && (out.empty() || out.back() == ' ')) continue;
+    out += d;
+  }
+  if (!out.empty() && out.back() == ' ') out.pop_back();
+  return out;
 }
 
 }  // namespace bumpless::app::testing

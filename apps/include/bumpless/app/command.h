@@ -6,6 +6,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <functional>
+#include <memory>
 #include <ostream>
 #include <span>
 #include <string>
@@ -14,6 +15,7 @@
 
 namespace CLI {
 class App;
+class Formatter;
 class Option;
 }  // namespace CLI
 
@@ -53,9 +55,26 @@ using CommandList = std::vector<RegisteredCommand>;
 /// The footer every command's --help ends with.
 extern const char* const kExitStatusHelp;
 
-/// The hold-ripple floor of a switch to force for a command's --help, two lines indented by two
+/// The widest line of `bumpless --help` and `bumpless <command> --help` [columns].
+inline constexpr std::size_t kHelpWidth = 100;
+
+/// CLI11's formatter with the help's prose wrapped at spaces to kHelpWidth columns: the
+/// command's description, each option's and subcommand's description (in the right column,
+/// after CLI11's name column) and each footer line. A wrapped line's continuation lines are
+/// indented as the line is, plus two columns when it is indented (a footer's indented formula
+/// reads as one item); lines that fit are left as written, and a single word longer than the
+/// width is not split. RunCli sets it on the app before the commands are added (CLI11's
+/// subcommands take their parent's formatter when they are made).
+std::shared_ptr<CLI::Formatter> MakeHelpFormatter();
+
+/// `text` with each of its lines wider than `width` columns (UTF-8 code points) broken at spaces
+/// as MakeHelpFormatter's formatter breaks them.
+std::string WrapHelpText(std::string_view text, std::size_t width);
+
+/// The hold-ripple floor of a switch to force for a command's --help, two items indented by two
 /// and ending in a newline: "  F_floor = " kHoldRippleFloorFormula, then its symbols in
-/// parentheses (bumpless/core/switch_floor.h, the one description of the floor).
+/// parentheses (bumpless/core/switch_floor.h, the one description of the floor). The formula
+/// is broken before its "min(" onto a line indented by four; the help formatter wraps the rest.
 std::string HoldRippleFloorHelp();
 
 /// Writes "bumpless: <message>" and a newline to `err`; returns `status`.
