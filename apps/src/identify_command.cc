@@ -977,7 +977,8 @@ matrix), a name is a vector variable; or --mat-var CH=VAR[:SCALE[:OFFSET[:UNIT]]
   --dt DT          uniform sampling interval (e.g. "1 ms"): samples are put on t_i = t_0 + i DT
                    (t_0 the first logged time, 0 without a t column). Needed by a log without
                    time stamps; it replaces a logged t (the report gives the largest deviation),
-                   e.g. time stamps rounded to a few digits.
+                   e.g. time stamps rounded to a few digits; a DT that the logged t contradicts
+                   (its mean step more than 1 % away) is refused (exit 2).
 
 Parameters are the plant's field names (M, b, k, g, F_offset, F_C, F_S, v_s, v_t, S, stroke,
 V0, beta, pP, pT, ra, u_max, p_reg; data/README.md). Free ones start from the bench (--bench,

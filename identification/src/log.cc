@@ -159,6 +159,13 @@ void ValidateLog(Log& log, double sampling_tolerance, int min_samples) {
       if (!std::isfinite(x[i])) {
         throw LogError(fmt::format("{}: {}: non-finite value '{}'", log.Where(i), label(c), x[i]));
       }
+      if (std::abs(x[i]) > kMaxLogMagnitude) {
+        throw LogError(fmt::format(
+            "{}: {}: value {:.6g} {} is out of range (|value| > {:g} {}, in SI units): an "
+            "instrument's overload or not-a-number marker (SCPI instruments write 9.9e37), or a "
+            "wrong unit",
+            log.Where(i), label(c), x[i], ChannelUnit(c), kMaxLogMagnitude, ChannelUnit(c)));
+      }
     }
   }
   if (log.p1.empty() != log.p2.empty()) {
@@ -206,12 +213,16 @@ void ValidateLog(Log& log, double sampling_tolerance, int min_samples) {
   log.jitter = jitter;
 }
 
-void PutOnUniformGrid(Log& log, double dt) {
+void PutOnUniformGrid(Log& log, double dt, double tolerance) {
   if (!(dt > 0.0) || !std::isfinite(dt)) {
     throw std::invalid_argument(
         fmt::format("PutOnUniformGrid: dt must be a finite number > 0 s "
                     "(got {})",
                     dt));
+  }
+  if (!(tolerance >= 0.0) || !std::isfinite(tolerance)) {
+    throw std::invalid_argument(fmt::format(
+        "PutOnUniformGrid: tolerance must be a finite number >= 0 (got {})", tolerance));
   }
   const std::size_t n = log.y.size();
   const double t0 = log.t.empty() ? 0.0 : log.t.front();
@@ -235,6 +246,31 @@ void PutOnUniformGrid(Log& log, double dt) {
           "records, and the estimators split there",
           log.Where(i), l.empty() ? std::string("column (t)") : l, steps[i - 1], log.t[i - 1],
           steps[i - 1] / median - 1.0, median, dt));
+    }
+  }
+  if (logged && n > 2) {
+    // A dt that the logged time stamps contradict: the grid would stretch or compress the
+    // record (a dt of 2 ms over a 1 ms log halves every rate the estimators see). Rounded time
+    // stamps (what the grid is for) move the mean step over the whole log by at most a
+    // rounding step / (n - 1), so the mean step is compared, not each step.
+    const double mean = (log.t[n - 1] - log.t[0]) / static_cast<double>(n - 1);
+    const std::string& l = log.column_label[static_cast<std::size_t>(Index(Channel::kT))];
+    if (!(mean > 0.0)) {
+      throw LogError(fmt::format(
+          "{}: {}: the logged time stamps do not increase over the log (t = {:.6g} ... {:.6g} "
+          "s): they cannot be put on a uniform grid (dt = {} s); drop the time column and give "
+          "dt alone",
+          log.Where(n - 1), l.empty() ? std::string("column (t)") : l, log.t[0], log.t[n - 1], dt));
+    }
+    if (!(std::abs(mean - dt) <= tolerance * mean)) {
+      throw LogError(fmt::format(
+          "{}: {}: the logged time stamps step by {:.6g} s on average (t = {:.6g} ... {:.6g} s "
+          "over {} samples), but the sampling interval given is dt = {} s ({} apart, tolerance "
+          "{}): a uniform grid with this dt would rescale the record's time by {:.4g}; give the "
+          "log's own interval (dt = {:.6g} s) or read the log with its own time column (no dt)",
+          log.Where(n - 1), l.empty() ? std::string("column (t)") : l, mean, log.t[0], log.t[n - 1],
+          n, dt, PercentString(std::abs(mean - dt) / mean), PercentString(tolerance), dt / mean,
+          mean));
     }
   }
   if (!logged) log.t.assign(n, 0.0);

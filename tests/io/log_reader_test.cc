@@ -183,6 +183,27 @@ TEST(LogTest, AGivenIntervalPutsTheSamplesOnAUniformGrid) {
                   ::testing::StrEq("LogReadOptions.dt: must be a finite number >= 0 s (got -1)")));
 }
 
+// A dt that the logged time stamps contradict is refused, not used: a 1 ms log read with
+// dt = 2 ms was read on a grid twice as slow (every rate the estimators see halved), reported
+// only as "max |t_logged - t_grid| = 2.999 s" in identify's log line.
+TEST(LogTest, AGivenIntervalThatTheLoggedTimeContradictsIsRefused) {
+  LogReadOptions o;
+  o.dt = 2e-3;
+  EXPECT_EQ(ErrorOf(GoodLog(), o),
+            "bench.csv:13: column 1 (t): the logged time stamps step by 0.001 s on average (t = "
+            "0 ... 0.011 s over 12 samples), but the sampling interval given is dt = 0.002 s "
+            "(100 % apart, tolerance 1 %): a uniform grid with this dt would rescale the "
+            "record's time by 2; give the log's own interval (dt = 0.001 s) or read the log "
+            "with its own time column (no dt)");
+  // Within the sampling tolerance of the mean step: read on the grid, the deviation reported.
+  o.dt = 1.005e-3;
+  const Log log = ParseTextLog(GoodLog(), "bench.csv", o);
+  EXPECT_NEAR(log.t[11], 11 * 1.005e-3, kTol);
+  EXPECT_NEAR(log.grid_deviation, 11 * 0.005e-3, 1e-15);
+  o.dt = 1.02e-3;
+  EXPECT_THAT(ErrorOf(GoodLog(), o), ::testing::HasSubstr("(2 % apart, tolerance 1 %)"));
+}
+
 TEST(LogTest, RejectsUnknownUnit) {
   EXPECT_EQ(ErrorOf("t [s],u [V],y [in]\n0,0,0\n"),
             "bench.csv:1: column 3 'y [in]': unknown unit 'in' for y (accepted: m, cm, mm or "
@@ -199,6 +220,21 @@ TEST(LogTest, RejectsNanAndInf) {
   std::string s2 = GoodLog();
   s2.replace(s2.find("\n0.004000,0.5"), 13, "\n0.004000,inf");
   EXPECT_EQ(ErrorOf(s2), "bench.csv:6: column 2 (u): non-finite value 'inf'");
+}
+
+// A finite value no instrument measures: 1e300 m in y gave identify "solver failed" with NaN
+// NRMSEs (and NaN in --json); SCPI instruments write 9.9e37 for an overload.
+TEST(LogTest, RejectsValuesBeyondAnyMeasurement) {
+  std::string s = GoodLog();
+  s.replace(s.find("\n0.003000,0.5,4.000000"), 22, "\n0.003000,0.5,1e300");
+  EXPECT_EQ(ErrorOf(s),
+            "bench.csv:5: column 3 (y): value 1e+297 m is out of range (|value| > 1e+15 m, in SI "
+            "units): an instrument's overload or not-a-number marker (SCPI instruments write "
+            "9.9e37), or a wrong unit");
+  std::string p = GoodLog();
+  p.replace(p.find("\n0.004000,0.5,5.000000,100"), 26, "\n0.004000,0.5,5.000000,9.9e37");
+  EXPECT_THAT(ErrorOf(p), ::testing::StartsWith("bench.csv:6: column 4 (p1): value 9.9e+42 Pa is "
+                                                "out of range"));
 }
 
 TEST(LogTest, RejectsUnparsableValue) {
@@ -454,6 +490,30 @@ TEST(LogExportTest, AUtf8ByteOrderMarkIsSkipped) {
   ExpectTheGoodLog(ParseTextLog("\xEF\xBB\xBF" + GoodLog(), "excel.csv"));
   EXPECT_EQ(ErrorOf("\xFF\xFEt"),
             "bench.csv:1: the file is UTF-16 text; save it as UTF-8 (or ASCII)");
+}
+
+// A binary file given as a text log (`bumpless commission --log run.mat` reads text only) was
+// reported as "run.mat:1: missing required column 't' (columns: MATLAB 5.0 MAT-file Platform:
+// posix, ..." with its header's bytes; now the message says what the file is.
+TEST(LogExportTest, ABinaryFileIsNotReadAsText) {
+  const std::string path =
+      (std::filesystem::temp_directory_path() / "bumpless_log_test_as_text.mat").string();
+  ASSERT_TRUE(WriteDaqMat(path));
+  try {
+    ReadTextLog(path);
+    FAIL() << "no error";
+  } catch (const LogError& e) {
+    EXPECT_EQ(std::string(e.what()),
+              path +
+                  ":1: a MATLAB MAT file, not a text log: read it as a MAT file (ReadMatLog, "
+                  "with its variables or its matrix's columns mapped to the channels)");
+  }
+  std::remove(path.c_str());
+  std::string nul = GoodLog();
+  nul[nul.find("\n0.003000") + 3] = '\0';
+  EXPECT_EQ(ErrorOf(nul),
+            "bench.csv:5: a NUL byte (offset 2 in the line): a binary file, not a text log (UTF-8 "
+            "or ASCII text, one sample per line); a MAT file is read as a MAT file (ReadMatLog)");
 }
 
 TEST(LogExportTest, TabAndSemicolonSeparatedFilesKeepTheBlankInTheirHeaders) {

@@ -257,7 +257,7 @@ Log ReadMatLog(const std::string& path, const MatReadOptions& options) {
       (*out)[i] = unit.ToSi(m.scale * raw + m.offset);
     }
   }
-  if (options.dt > 0.0) PutOnUniformGrid(log, options.dt);
+  if (options.dt > 0.0) PutOnUniformGrid(log, options.dt, options.sampling_tolerance);
   ValidateLog(log, options.sampling_tolerance, options.min_samples);
   return log;
 }

@@ -280,7 +280,20 @@ class TextLogParser {
       } else if (l.starts_with("\xFF\xFE") || l.starts_with("\xFE\xFF")) {
         throw LogError(
             fmt::format("{}:1: the file is UTF-16 text; save it as UTF-8 (or ASCII)", src_));
+      } else if (l.starts_with("MATLAB 5.0 MAT-file") || l.starts_with("MATLAB 7.3 MAT-file")) {
+        throw LogError(fmt::format(
+            "{}:1: a MATLAB MAT file, not a text log: read it as a MAT file (ReadMatLog, with "
+            "its variables or its matrix's columns mapped to the channels)",
+            src_));
       }
+    }
+    // A binary file (a MAT v4 file, a DAQ's raw format, a spreadsheet) has NUL bytes, which no
+    // text log holds: say so rather than report its bytes as a header or a number.
+    if (l.find('\0') != std::string_view::npos) {
+      throw LogError(fmt::format(
+          "{}:{}: a NUL byte (offset {} in the line): a binary file, not a text log (UTF-8 or "
+          "ASCII text, one sample per line); a MAT file is read as a MAT file (ReadMatLog)",
+          src_, number, l.find('\0')));
     }
     if (skipped_ < o_.skip_lines) {
       ++skipped_;
@@ -309,7 +322,7 @@ class TextLogParser {
       delim_ = o_.delimiter == Delimiter::kAuto ? DetectDelimiter({}) : o_.delimiter;
       Resolve();
     }
-    if (o_.dt > 0.0) PutOnUniformGrid(log_, o_.dt);
+    if (o_.dt > 0.0) PutOnUniformGrid(log_, o_.dt, o_.sampling_tolerance);
     ValidateLog(log_, o_.sampling_tolerance, o_.min_samples);
     return std::move(log_);
   }

@@ -93,8 +93,14 @@ struct Log {
 /// 13 columns for about 6 hours; the samples take about 2x the file's size in memory).
 inline constexpr std::size_t kDefaultMaxLogBytes = std::size_t{256} * 1024 * 1024;
 
-/// The checks every reader applies (time, sampling, finiteness, lengths); also usable on a
-/// log built in memory. @throws LogError.
+/// The largest |value| of a logged sample in SI units, 1e15 (a position of 1e15 m, a pressure of
+/// 1e15 Pa): beyond it a value is no measurement but an instrument's overload or NaN marker
+/// (SCPI's 9.9e37) or a wrong unit, and its squares overflow the estimators' sums (a y of 1e300 m
+/// gave "solver failed" and NaN fit statistics). ValidateLog refuses it, naming the sample.
+inline constexpr double kMaxLogMagnitude = 1e15;
+
+/// The checks every reader applies (time, sampling, finiteness, range, lengths); also usable on
+/// a log built in memory. @throws LogError.
 ///
 /// Time gaps (issue 16). A step over DiscontinuityOptions{}.time_gap (1.5) x the median step is
 /// samples not logged (a test bench's DAQ paused, a dropped buffer): the log is read, dt is the
@@ -110,7 +116,12 @@ void ValidateLog(Log& log, double sampling_tolerance, int min_samples);
 /// (dt = ... s) cannot run across it; read the log with its own time column ..." when a logged t
 /// has a time gap (a step over 1.5 x its median). Without a logged t there is nothing to see a
 /// gap by: a pause is then found, if at all, from the states (FindDiscontinuities).
-void PutOnUniformGrid(Log& log, double dt);
+/// A logged t whose mean step (t_last - t_0) / (n - 1) differs from dt by more than
+/// `tolerance` x dt (relative; the readers pass their sampling_tolerance) is refused too:
+/// LogError "<file>:<last line>: <t column>: the logged time stamps step by ... s on average ...,
+/// but the sampling interval given is dt = ... s ..." (a wrong dt would rescale the record's
+/// time; rounded time stamps move the mean step by at most a rounding step / (n - 1)).
+void PutOnUniformGrid(Log& log, double dt, double tolerance = 0.01);
 
 /// Discontinuities: where a log is not one continuous record (issue 16).
 ///
