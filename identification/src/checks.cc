@@ -183,9 +183,18 @@ Adequacy Assess(const IdentificationResult& r, const UncertaintyOptions& options
   Adequacy a;
   // Gravity: the load carries M g (g along the rod, extension upwards). A fitted F_offset that
   // cancels M g says the axis is horizontal (g = 0), one of +M g0 with g = 0 that it is vertical.
+  // Only an M and an F_offset that the log resolves say so: an M at its bound or not resolved
+  // (a log without motion) makes any F_offset "cancel" M g, and the cause is then elsewhere.
   const PlantParams& p = r.plant;
+  const auto unresolved = [&](std::string_view name) {
+    const auto in = [&](const std::vector<std::string>& names) {
+      return std::find(names.begin(), names.end(), name) != names.end();
+    };
+    return in(r.not_identifiable) || in(r.at_bound);
+  };
   for (const ParameterEstimate& e : r.parameters) {
     if (e.name != "F_offset" || !e.free || !(p.M > 0.0)) continue;
+    if (unresolved("M") || unresolved("F_offset")) continue;
     const double se = std::max(e.has_robust() ? e.robust_std_error : e.std_error, 1e-12);
     constexpr double kG0 = 9.80665;
     if (p.g != 0.0) {

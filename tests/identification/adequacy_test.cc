@@ -302,6 +302,25 @@ TEST(GravityTest, AHorizontalAxisFittedWithGravityIsWarnedAbout) {
   EXPECT_NEAR(h.Parameter("F_offset").value, 0.0, 1.0);
 }
 
+// A log without motion or force (constant columns: a rig at rest, or a channel mapped wrong)
+// resolves neither M nor F_offset, and F_offset = F - M g then "cancels" M g at M's lower
+// bound: the hint and the warning were "wrong g / orientation: F_offset = -0.5788 N cancels
+// the gravity load M g = 0.5788 N ..." (identify --method equation-error on rig.csv's first 3
+// s with y, v, p1 = p2, F and u constant); the cause is the missing excitation.
+TEST(GravityTest, ALogWithoutMotionIsNotBlamedOnGravity) {
+  Log log = testing::MakeSyntheticLog(Bench(2500.0, 8.0, 6));
+  for (double& y : log.y) y = 1e-3;
+  for (double& p : log.p1) p = 1e7;
+  log.p2 = log.p1;
+  const IdentificationResult r = EstimateMechanical(log, MechanicalOptions(DefaultPlant()));
+  ASSERT_FALSE(r.at_bound.empty()) << r.BriefReport();  // M at its lower bound, as on the CLI
+  EXPECT_FALSE(r.adequacy.fits) << r.BriefReport();
+  EXPECT_FALSE(r.not_identifiable.empty()) << r.BriefReport();
+  EXPECT_TRUE(r.adequacy.warnings.empty()) << r.adequacy.warnings.front();
+  EXPECT_THAT(r.adequacy.hint, Not(HasSubstr("gravity"))) << r.adequacy.hint;
+  EXPECT_THAT(r.adequacy.hint, StartsWith("no excitation of ")) << r.adequacy.hint;
+}
+
 TEST(AdequacyTest, AValveInputOfTheWrongSignDoesNotFitAndSaysWhy) {
   Log log = testing::SimulatedLog(testing::CommissioningScenario(4, 3.0));
   for (double& u : log.u) u = -u;
