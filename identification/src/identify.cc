@@ -164,6 +164,11 @@ void Validate(const IdentifyOptions& o, const IdentifyOptionNames& names) {
       throw FieldError(path, "the lower bound must be below the upper one",
                        fmt::format("{} >= {} {}", Number(b.lower), Number(b.upper), unit));
     }
+    if (b.lower < 0.0 && !MayBeNegative(name)) {
+      throw FieldError(
+          path, fmt::format("the lower bound must be >= 0 {} ({} cannot be negative)", unit, name),
+          fmt::format("{} {}", Number(b.lower), unit));
+    }
     const double x = *PlantFieldOf(start, name);
     if (x < b.lower || x > b.upper) {
       throw FieldError(path, fmt::format("the start value {} {} is outside [{}, {}] (give one "

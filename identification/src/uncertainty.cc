@@ -12,6 +12,7 @@
 #include <fmt/format.h>
 
 #include "bumpless/core/validation.h"
+#include "bumpless/identification/free_parameters.h"
 
 namespace bumpless::identification {
 
@@ -161,6 +162,12 @@ ParameterSet::ParameterSet(const PlantParams& base, const std::vector<std::strin
       throw FieldError(fmt::format("{}.bounds[{}]", prefix, name),
                        fmt::format("need finite lower < upper (got [{}, {}]) {}", p.bounds.lower,
                                    p.bounds.upper, p.unit));
+    }
+    if (p.bounds.lower < 0.0 && !MayBeNegative(name)) {
+      throw FieldError(
+          fmt::format("{}.bounds[{}]", prefix, name),
+          fmt::format("the lower bound must be >= 0 {} ({} cannot be negative)", p.unit, name),
+          fmt::format("{} {}", p.bounds.lower, p.unit));
     }
     if (p.initial < p.bounds.lower || p.initial > p.bounds.upper) {
       throw FieldError(fmt::format("{}.initial.{}", prefix, name),

@@ -66,6 +66,21 @@ TEST(IdentifyTest, InvalidRequestsNameTheOptionAndTheEntry) {
   EXPECT_EQ(error(o), "bounds.M | is not free (free): only free parameters have bounds");
   o.bounds = {{"k", {5.0, 1.0}}};
   EXPECT_EQ(error(o), "bounds.k | the lower bound must be below the upper one (got 5 >= 1 N/m)");
+  // Below the parameter's domain (k >= 0): was accepted, and the estimate ended at k = -1e5
+  // N/m on a log without valve excitation.
+  o.bounds = {{"k", {-1e5, 1e5}}};
+  EXPECT_EQ(error(o),
+            "bounds.k | the lower bound must be >= 0 N/m (k cannot be negative) (got "
+            "-100000 N/m)");
+  o.free = {"M", "b", "k", "F_offset"};
+  o.method = IdentifyMethod::kEquationError;
+  o.bounds = {{"M", {-10.0, 10.0}}};
+  EXPECT_EQ(error(o),
+            "bounds.M | the lower bound must be >= 0 kg (M cannot be negative) (got -10 "
+            "kg)");
+  o.bounds = {{"F_offset", {-1e6, 1e6}}, {"M", {0.0, 10.0}}};
+  EXPECT_EQ(error(o), "valid");
+  o = {};
   o.bounds = {{"k", {3000.0, 1e6}}};
   EXPECT_EQ(error(o),
             "bounds.k | the start value 1000 N/m is outside [3000, 1e+06] (give one inside with "

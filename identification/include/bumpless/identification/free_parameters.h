@@ -35,4 +35,12 @@ inline bool TiesStaticToCoulomb(const std::vector<std::string>& free, bool stati
   return has("F_C") && !has("F_S") && !static_given;
 }
 
+/// Whether a parameter's estimate may be negative: F_offset only (a force of either sign). Every
+/// other estimable field is >= 0 or > 0 by the plant's validation (Validate(PlantParams)), so
+/// its bounds may not reach below 0: an estimate at a negative lower bound (k = -1e5 N/m) is a
+/// plant the simulator refuses.
+inline bool MayBeNegative(std::string_view name) {
+  return name == "F_offset";
+}
+
 }  // namespace bumpless::identification
