@@ -46,6 +46,9 @@ constexpr double kSpoolScale = 0.1;   // [1]
 constexpr double kSpoolSigma = 1e-3;  // [1]
 // The spool's largest RK4 step (the simulator's rule, data/README.md): 2 pi f_v h <= 0.5.
 constexpr double kSpoolStepLimit = 0.5;
+// RK4 steps per logged sample at most (RequireShootingLog): 400 x the default 0.25 ms step is
+// a 0.1 s sample interval, 25 times slower than the slowest log of the project (FASTER, 7.75 ms).
+constexpr double kMaxStepsPerSample = 400.0;
 
 bool Positive(double x) {
   return x > 0.0 && std::isfinite(x);
@@ -221,6 +224,17 @@ void RequireShootingLog(const Log& log, const ShootingOptions& options) {
                  "the shooting method: it integrates the model under the "
                  "logged valve input; the equation-error method does not "
                  "need it");
+  // RK4 steps per sample: a log sampled far slower than the hydraulics (a time column in ms
+  // read as s: dt = 1000 s, 4e6 steps per sample) would integrate for hours, not fail.
+  const double steps = std::ceil(log.dt / options.integration_step - 1e-9);
+  if (!(steps <= kMaxStepsPerSample)) {
+    throw LogError(fmt::format(
+        "{}: sampling interval dt = {:.6g} s: {:.3g} RK4 steps of {:g} s per sample, at most {:g} "
+        "(dt <= {:g} s): the hydraulic model needs a log that samples its dynamics (a time "
+        "column in the wrong unit, ms read as s?); the equation-error method has no such limit",
+        log.source, log.dt, steps, options.integration_step, kMaxStepsPerSample,
+        kMaxStepsPerSample * options.integration_step));
+  }
   RequireSamples(log,
                  std::max(2 * options.segment_samples,
                           options.min_samples_per_parameter * options.free.size()),

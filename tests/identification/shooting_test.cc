@@ -183,6 +183,24 @@ TEST(ShootingTest, ReportsParametersWithoutEffectAsNotIdentifiable) {
   EXPECT_TRUE(r.Parameter("k").identifiable);
 }
 
+// A log sampled far slower than the hydraulics (rig.csv's time column x 1e6: dt = 1000 s)
+// ran for more than 300 s without an answer (4e6 RK4 steps per sample); now it is refused at
+// once, naming the log and its interval.
+TEST(ShootingTest, ALogSampledFarSlowerThanTheModelIsRefused) {
+  Log log = testing::SimulatedLog(testing::CommissioningScenario(1, 1.0));
+  for (double& t : log.t) t *= 1e6;
+  log.dt *= 1e6;
+  log.source = "slow.csv";
+  const auto start = std::chrono::steady_clock::now();
+  EXPECT_THAT([&] { EstimateByShooting(log, AcceptanceOptions()); },
+              ::testing::ThrowsMessage<LogError>(::testing::StartsWith(
+                  "slow.csv: sampling interval dt = 1000 s: 4e+06 RK4 steps of 0.00025 s per "
+                  "sample, at most 400 (dt <= 0.1 s): the hydraulic model needs a log")));
+  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(), 5.0);
+  log = testing::SimulatedLog(testing::CommissioningScenario(1, 1.0));
+  EXPECT_NO_THROW(RequireShootingLog(log, AcceptanceOptions()));
+}
+
 TEST(ShootingTest, InvalidOptionsNameTheField) {
   ShootingOptions o;
   o.free = {"k", "S"};

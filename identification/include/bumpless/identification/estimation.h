@@ -680,8 +680,9 @@ struct ShootingOptions {
 void Validate(const ShootingOptions& o, std::string_view prefix = "ShootingOptions");
 
 /// The log checks EstimateByShooting makes before it solves (F or p1 and p2, u, and
-/// max(2 segment_samples, min_samples_per_parameter * free.size()) samples), for a caller that
-/// checks its inputs before a longer job. @throws LogError naming what is missing.
+/// max(2 segment_samples, min_samples_per_parameter * free.size()) samples, and at most 400
+/// RK4 steps of integration_step per sample: dt <= 0.1 s at the default step), for a caller
+/// that checks its inputs before a longer job. @throws LogError naming what is missing.
 void RequireShootingLog(const Log& log, const ShootingOptions& options);
 
 /// Multiple-shooting estimate of the full model. Needs t, u, y and (p1, p2) or F.
