@@ -14,6 +14,7 @@
 // No variant of the equation-error method is within 1 % here; what this test holds is that no
 // variant prints a robust interval that excludes the truth.
 #include <cmath>
+#include <cstdlib>
 #include <cstdint>
 #include <cstdio>
 #include <string>
@@ -291,7 +292,8 @@ namespace {
 // honest interval: 1; P(> 1.5) = 0.14 % for 19 degrees of freedom). The first 7 seeds alone
 // spread 1.90 % against a robust standard error of 1.21 % and hold the truth on 5: the interval
 // looked 1.5 times too narrow there, which the 13 more do not bear out (figures: ctest -R
-// PastSampleInstruments -V; estimation.h has 40 more seeds).
+// PastSampleInstruments -V; estimation.h has 40 more seeds, BUMPLESS_PAST_SEEDS=239, and the
+// plant's ra, BUMPLESS_PAST_RA=plant).
 TEST(ClosedLoopTest, PastSampleInstrumentsOverSeeds) {
   auto loop = [](std::uint64_t seed) { return Simulate(testing::RigLoopScenario(seed)); };
   auto options = []() {
@@ -355,9 +357,20 @@ TEST(ClosedLoopTest, PastSampleInstrumentsOverSeeds) {
   }
   std::vector<std::uint64_t> seeds = {7, 100, 101, 102, 103, 104, 105};
   const std::size_t compared = seeds.size();  // with the reference IV
-  for (std::uint64_t seed = 200; seed <= 212; ++seed) seeds.push_back(seed);
-  SeedSpread spread_of_M;
-  int covered = 0;
+  // BUMPLESS_PAST_SEEDS=N runs the seeds 200 ... N after the first 7 (default 212, 20 seeds in
+  // all; 239 gives the 40 seeds 200 ... 239 of estimation.h's figures, summarised alone too).
+  // BUMPLESS_PAST_RA=plant gives the force average the plant's ra (10 % below the bench's
+  // nominal one, which the test uses as a rig's user would), to measure what the nominal ra
+  // costs in M.
+  std::uint64_t last_seed = 212;
+  if (const char* env = std::getenv("BUMPLESS_PAST_SEEDS")) last_seed = std::stoull(env);
+  ASSERT_GE(last_seed, 212u);
+  for (std::uint64_t seed = 200; seed <= last_seed; ++seed) seeds.push_back(seed);
+  const char* ra_env = std::getenv("BUMPLESS_PAST_RA");
+  const bool plant_ra = ra_env != nullptr && std::string(ra_env) == "plant";
+  std::printf("force average with the %s ra\n", plant_ra ? "plant's" : "bench's nominal");
+  SeedSpread spread_of_M, spread_after;
+  int covered = 0, covered_after = 0;
   for (std::size_t s = 0; s < seeds.size(); ++s) {
     const std::uint64_t seed = seeds[s];
     const SimulationResult sim = loop(seed);
@@ -366,6 +379,7 @@ TEST(ClosedLoopTest, PastSampleInstrumentsOverSeeds) {
     EquationErrorOptions o = options();
     o.differentiator.half_window = 2;
     o.past_instruments = 8;
+    if (plant_ra) o.initial.ra = testing::RigLoopScenario(seed).plant.ra;
     const IdentificationResult r = EstimateMechanical(log, o);
     ASSERT_EQ(r.status, IdentificationStatus::kConverged) << r.BriefReport();
     const ParameterEstimate& M = r.Parameter("M");
@@ -389,8 +403,13 @@ TEST(ClosedLoopTest, PastSampleInstrumentsOverSeeds) {
           << seed;
     }
     std::printf("\n");
-    covered += M.robust_ci_lower <= 5.9 && 5.9 <= M.robust_ci_upper ? 1 : 0;
+    const int holds = M.robust_ci_lower <= 5.9 && 5.9 <= M.robust_ci_upper ? 1 : 0;
+    covered += holds;
     spread_of_M.Add(M);
+    if (s >= compared) {
+      covered_after += holds;
+      spread_after.Add(M);
+    }
     if (s + 1 == compared || s + 1 == seeds.size()) {
       std::printf(
           "past samples over %zu seeds: mean M %.4f kg (%+.2f %%), spread %.4f (%.2f %%), rms "
@@ -400,8 +419,26 @@ TEST(ClosedLoopTest, PastSampleInstrumentsOverSeeds) {
           spread_of_M.spread() / spread_of_M.se(), covered);
     }
   }
+  std::printf(
+      "past samples over the %zu seeds 200 ... %d: mean M %.4f kg (%+.2f %%), spread %.2f %%, rms "
+      "robust se %.2f %%, robust interval holds 5.9 on %d\n",
+      seeds.size() - compared, static_cast<int>(last_seed), spread_after.mean(),
+      100.0 * (spread_after.mean() / 5.9 - 1.0), 100.0 * spread_after.spread() / 5.9,
+      100.0 * spread_after.se() / 5.9, covered_after);
   EXPECT_NEAR(spread_of_M.mean(), 5.9, 0.01 * 5.9);
-  EXPECT_GE(covered, 17);
+  // Coverage: at least c of the n seeds, c the smallest with P(Binomial(n, 0.95) < c) <= 2 %
+  // (17 of 20: P(<= 16) = 1.6 %).
+  const int n = static_cast<int>(seeds.size());
+  double below = 0.0;  // P(X < c)
+  int c = 0;
+  for (; c < n; ++c) {
+    const double p =
+        std::exp(std::lgamma(n + 1.0) - std::lgamma(c + 1.0) - std::lgamma(n - c + 1.0) +
+                 c * std::log(0.95) + (n - c) * std::log(0.05));
+    if (below + p > 0.02) break;
+    below += p;
+  }
+  EXPECT_GE(covered, c) << "of " << n;
   EXPECT_LE(spread_of_M.spread(), 1.5 * spread_of_M.se());
 }
 

@@ -122,16 +122,16 @@
 // with B the HAC of the scores zh_j e_j over filter windows (as below). Streamed: the
 // sums over samples are formed twice (the first stage, then the scores), no N x n matrix is
 // held. Measured on that loop (half window 2, zoh_force, K = 8; ClosedLoopTest.
-// PastSampleInstrumentsOverSeeds, seeds 7, 100 ... 105 and 200 ... 212): M 5.756 ... 6.049 kg,
-// on 20 seeds mean +0.6 % (the bench's nominal ra, 10 % above the plant's, in the force
-// average: with the plant's ra the first 7 seeds' mean was 5.899 under the earlier fold
-// layout), spread 1.05 times the rms
-// robust standard error of 1.21 %, the robust interval holding 5.9 on 18 of the 20; the
-// reference IV on the first 7 +-0.52 kg. Over 40 more seeds (200 ... 239; a throwaway harness
-// on the same estimator): mean +0.41 %, spread 1.04 %, rms robust standard error 1.22 %,
-// holding 5.9 on 39 of 40, sum of ((M - 5.9) / s)^2 33.2 (chi^2_40: 40). So the interval is
+// PastSampleInstrumentsOverSeeds, seeds 7, 100 ... 105, 200 ... 212; e9b9bcd): M 5.756 ...
+// 6.049 kg, mean +0.61 %, spread 1.27 % = 1.05 x the rms robust standard error 1.21 %, 18 of 20
+// holding 5.9; the reference IV on the first 7 +-0.52 kg. The bias is the nominal ra (10 % above
+// the plant's) in the force average: with the plant's ra (BUMPLESS_PAST_RA=plant) the 20 give
+// +0.15 % (the mean's standard error 0.28 %), 19 of 20. Seeds 200 ... 239
+// (BUMPLESS_PAST_SEEDS=239): mean +0.41 %, spread 1.04 %, rms se 1.22 %, 39 of 40 holding 5.9.
+// (Run from build/release/tests/identification: [ENV=...] ./closed_loop_test
+// --gtest_filter='*PastSampleInstrumentsOverSeeds*'.) So the interval is
 // honest here; the first 7 seeds alone (spread 1.90 %, holding 5.9 on 5) had made it look 1.5
-// times too narrow. What that harness ruled out as a cause, on the 40 seeds: the first stage's
+// times too narrow. What 38f89da's harness ruled out as a cause, on the 40 seeds: the first stage's
 // own estimation error (the generated-regressor effect: a delete-one-block jackknife over the
 // 60 cross-fitting blocks, refitting every Pi_{-f} without the block, gives 1.25 % against the
 // HAC's 1.22 %; the first stage of a is weak, R^2 0.09, but N = 1.2e5 rows make its
