@@ -19,6 +19,16 @@ namespace {
 
 using ::testing::HasSubstr;
 
+// Two searches evaluated the same points in the same order with the same results, bit for bit.
+void ExpectSameHistory(const TuneResult& a, const TuneResult& b) {
+  ASSERT_EQ(a.history.size(), b.history.size());
+  for (std::size_t i = 0; i < a.history.size(); ++i) {
+    EXPECT_EQ(a.history[i].x, b.history[i].x) << i;
+    EXPECT_EQ(a.history[i].objective, b.history[i].objective) << i;
+    EXPECT_EQ(a.history[i].max_violation, b.history[i].max_violation) << i;
+  }
+}
+
 // The plant step of the independent re-checks: the base scenario's own 10 us, five times finer
 // than the tuner's 100 us. Peaks differ by ~1e-4 N between the two on the default scenario.
 constexpr double kFineStep = 10e-6;  // [s]
@@ -152,12 +162,7 @@ TEST(TunerTest, SameSeedSameBitsWhateverTheThreadCount) {
   const TuneResult a = Tune(o);
   o.threads = 2;
   const TuneResult b = Tune(o);
-  ASSERT_EQ(a.history.size(), b.history.size());
-  for (std::size_t i = 0; i < a.history.size(); ++i) {
-    EXPECT_EQ(a.history[i].x, b.history[i].x) << i;
-    EXPECT_EQ(a.history[i].objective, b.history[i].objective) << i;
-    EXPECT_EQ(a.history[i].max_violation, b.history[i].max_violation) << i;
-  }
+  ExpectSameHistory(a, b);
   EXPECT_EQ(a.x_best, b.x_best);
   EXPECT_EQ(a.objective_best, b.objective_best);
   EXPECT_EQ(a.status, b.status);
@@ -448,12 +453,7 @@ TEST(TunerModelMarginTest, AMatchedModelAddsNoConstraint) {
   const TuneResult b = Tune(o);
   EXPECT_TRUE(a.margins.empty());
   EXPECT_TRUE(b.margins.empty());
-  ASSERT_EQ(a.history.size(), b.history.size());
-  for (std::size_t i = 0; i < a.history.size(); ++i) {
-    EXPECT_EQ(a.history[i].x, b.history[i].x) << i;
-    EXPECT_EQ(a.history[i].objective, b.history[i].objective) << i;
-    EXPECT_EQ(a.history[i].max_violation, b.history[i].max_violation) << i;
-  }
+  ExpectSameHistory(a, b);
   EXPECT_EQ(a.x_best, b.x_best);
 }
 
