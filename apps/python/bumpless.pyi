@@ -573,6 +573,29 @@ def tune(scenario: Scenario, *, stiffness: Optional[Sequence[float]] = None,
 def find_minimal_dead_zones(scenario: Scenario, *, stiffness: Optional[Sequence[float]] = None,
                             threads: int = 0) -> DeadZoneSearchResult: ...
 
+class GridPoint:
+    stiffness: float        # [N/m]
+    frequency_scale: float  # [1]
+    amplitude_scale: float  # [1]
+
+class GridMarginCheck:
+    index: int
+    grid: GridPoint
+    name: str
+    check: ModelMarginCheck
+
+class TunedMarginCheck:
+    tuned: ModelMarginCheck
+    grid: list[GridMarginCheck]
+    trustworthy: bool
+    first_outside: Optional[int]  # None: trustworthy; -1: the tuned scenario; else grid index
+    outside: str
+    message: str
+
+def check_tuned_model_margin(scenario: Scenario, *, stiffness: Optional[Sequence[float]] = None,
+                             frequency_scale: Sequence[float] = (1.0,),
+                             amplitude_scale: Sequence[float] = (1.0,)) -> TunedMarginCheck: ...
+
 # verify, commission (bind_commission.cc).
 class Verdict(enum.Enum):
     holds = 0

@@ -7,7 +7,7 @@
 // grid of loads. The grid file: see grid.h. The model's check against the force loop's margin
 // (model_margin.h, issue 14) is made before the search and again with the tuned gains, on the
 // scenario and on every grid scenario, and the tuned ones decide whether the tuning is
-// trustworthy (kTuneFooter); where the plant differs from the model, the joint search also
+// trustworthy (optim::CheckTunedModelMargin, kTuneFooter); where the plant differs from the model, the joint search also
 // takes the margin as a constraint (optim/tuner.h, `margin`).
 #include <unistd.h>
 
@@ -465,44 +465,26 @@ int RunTune(const TuneFlags& flags, std::ostream& out, std::ostream& err) {
     if (robust) RobustDeadZoneReport(flags, *robust, tuned, zones, widths, out, j);
     tuned.switching.supplied_widths = widths.value_or(std::vector<double>{});
     j["widths_s"] = widths ? nlohmann::ordered_json(*widths) : nlohmann::ordered_json(nullptr);
-    // The check again on the tuned scenario (its gains; the widths do not enter it): the verdict.
-    const ModelMarginCheck margin = CheckModelMargin(tuned);
+    // The check again on the tuned scenario (its gains; the widths do not enter it) and on every
+    // grid scenario (optim::CheckTunedModelMargin): the verdict.
+    const optim::TunedMarginCheck margin = optim::CheckTunedModelMargin(tuned, options.grid);
     out << "\nchecked    the model's margin with the tuned gains, after the search\n"
-        << FormatModelMargin(margin);
-    j["model_margin"]["tuned"] = ToJson(margin);
-    // Every grid scenario too (its stiffness the plant's and the model's, BuildScenarioGrid):
-    // the tuned gains serve each of them, and each has its own margin.
-    std::string grid_outside;
+        << FormatModelMargin(margin.tuned);
+    j["model_margin"]["tuned"] = ToJson(margin.tuned);
     nlohmann::ordered_json grid_checks = nlohmann::ordered_json::array();
-    {
-      const std::vector<optim::GridPoint> points = optim::GridPoints(options.grid);
-      const std::vector<Scenario> grid = optim::BuildScenarioGrid(tuned, options.grid);
-      for (std::size_t i = 0; i < grid.size(); ++i) {
-        const ModelMarginCheck c = CheckModelMargin(grid[i]);
-        const optim::GridPoint& g = points[i];
-        out << fmt::format(
-                   "checked    grid scenario {} (k = {:g} N/m, frequency x{:g}, amplitude x{:g}) "
-                   "with the tuned gains\n",
-                   i, g.stiffness, g.frequency_scale, g.amplitude_scale)
-            << FormatModelMargin(c);
-        if (!c.inside && grid_outside.empty()) {
-          grid_outside =
-              fmt::format("grid scenario {} (k = {:g} N/m, frequency x{:g}, amplitude x{:g}): {}",
-                          i, g.stiffness, g.frequency_scale, g.amplitude_scale, c.message);
-        }
-        grid_checks.push_back({{"index", i},
-                               {"stiffness_N_m", g.stiffness},
-                               {"frequency_scale", g.frequency_scale},
-                               {"amplitude_scale", g.amplitude_scale},
-                               {"check", ToJson(c)}});
-      }
+    for (const optim::GridMarginCheck& g : margin.grid) {
+      out << "checked    " << g.name << " with the tuned gains\n" << FormatModelMargin(g.check);
+      grid_checks.push_back({{"index", g.index},
+                             {"stiffness_N_m", g.grid.stiffness},
+                             {"frequency_scale", g.grid.frequency_scale},
+                             {"amplitude_scale", g.grid.amplitude_scale},
+                             {"check", ToJson(g.check)}});
     }
     j["model_margin"]["grid"] = std::move(grid_checks);
-    const bool trustworthy = margin.inside && grid_outside.empty();
+    const bool trustworthy = margin.trustworthy;
     if (!trustworthy) {
       out << "tuning     NOT TRUSTWORTHY: the model is outside the margin at the tuned gains"
-          << (margin.inside ? " on " + grid_outside.substr(0, grid_outside.find(')') + 1) : "")
-          << "\n";
+          << (margin.first_outside.value_or(-1) >= 0 ? " on " + margin.outside : "") << "\n";
     }
     j["trustworthy"] = trustworthy;
 
@@ -532,7 +514,7 @@ int RunTune(const TuneFlags& flags, std::ostream& out, std::ostream& err) {
     if (!trustworthy) {
       return Fail(err,
                   "tune: the tuning is not trustworthy (the model at the tuned gains): " +
-                      (margin.inside ? grid_outside : margin.message) + not_written,
+                      margin.message + not_written,
                   kExitFailure);
     }
     if (!flags.out_bench.empty()) {

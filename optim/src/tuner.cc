@@ -442,6 +442,45 @@ std::vector<Scenario> BuildScenarioGrid(const Scenario& base, const ScenarioGrid
   return out;
 }
 
+TunedMarginCheck CheckTunedModelMargin(const Scenario& tuned, const ScenarioGrid& grid) {
+  ValidateList(grid.stiffness, "grid.stiffness", "N/m");
+  ValidateList(grid.frequency_scale, "grid.frequency_scale", "");
+  ValidateList(grid.amplitude_scale, "grid.amplitude_scale", "");
+  TunedMarginCheck out;
+  out.tuned = CheckModelMargin(tuned);
+  if (!out.tuned.inside) {
+    out.first_outside = -1;
+    out.outside = "the tuned scenario";
+    out.message = out.tuned.message;
+  }
+  const std::vector<GridPoint> points = GridPoints(grid);
+  const std::vector<Scenario> scenarios = BuildScenarioGrid(tuned, grid);
+  for (std::size_t i = 0; i < scenarios.size(); ++i) {
+    GridMarginCheck c;
+    c.index = static_cast<int>(i);
+    c.grid = points[i];
+    std::ostringstream name;  // %g, as the CLI's {:g}
+    name << "grid scenario " << i << " (k = " << c.grid.stiffness << " N/m, frequency x"
+         << c.grid.frequency_scale << ", amplitude x" << c.grid.amplitude_scale << ")";
+    c.name = name.str();
+    c.check = CheckModelMargin(scenarios[i]);
+    if (!c.check.inside && !out.first_outside) {
+      out.first_outside = c.index;
+      out.outside = c.name;
+      out.message = c.name + ": " + c.check.message;
+    }
+    out.grid.push_back(std::move(c));
+  }
+  out.trustworthy = !out.first_outside.has_value();
+  if (out.trustworthy) {
+    out.message =
+        "inside the force loop's model-error margin on the tuned scenario and on every grid "
+        "scenario (" +
+        std::to_string(out.grid.size()) + ")";
+  }
+  return out;
+}
+
 TuneOptions DefaultTuneOptions(const Scenario& base) {
   TuneOptions o;
   o.base = base;

@@ -457,6 +457,67 @@ TEST(TunerModelMarginTest, AMatchedModelAddsNoConstraint) {
   EXPECT_EQ(a.x_best, b.x_best);
 }
 
+// `bumpless tune`'s check after the search (CheckTunedModelMargin): the tuned scenario and every
+// grid scenario, each against its own margin, the first outside named. b / b_model = 1.4 with
+// the grid's force amplitudes x1 and x1.3: the scenario is inside its b margin ([0.1, 1.498] at
+// the scenario's gains) and the x1.3 scenario outside its own (the larger cycle saturates the
+// valve sooner), so the tuning is not trustworthy and grid scenario 1 is reported.
+TEST(TunedMarginCheckTest, AGridScenarioOutsideItsMarginIsReported) {
+  const Scenario s = MismatchedB(140.0);
+  ScenarioGrid grid;
+  grid.stiffness = {s.plant.k};
+  grid.amplitude_scale = {1.0, 1.3};
+  const TunedMarginCheck c = CheckTunedModelMargin(s, grid);
+  EXPECT_TRUE(c.tuned.inside) << c.tuned.message;
+  EXPECT_EQ(c.tuned.message, CheckModelMargin(s).message);
+  // Independently: the whole b margin of each grid scenario at the gains, against 1.4.
+  const std::vector<Scenario> built = BuildScenarioGrid(s, grid);
+  ASSERT_EQ(c.grid.size(), built.size());
+  ASSERT_EQ(c.grid.size(), 2u);
+  for (std::size_t i = 0; i < built.size(); ++i) {
+    EXPECT_EQ(c.grid[i].index, static_cast<int>(i));
+    EXPECT_EQ(c.grid[i].grid.amplitude_scale, grid.amplitude_scale[i]);
+    EXPECT_EQ(c.grid[i].check.inside,
+              MarginCovers(WholeMargin(built[i], s.controller, "b"), 1.4, 1.4))
+        << c.grid[i].check.message;
+  }
+  EXPECT_TRUE(c.grid[0].check.inside) << c.grid[0].check.message;
+  EXPECT_FALSE(c.grid[1].check.inside) << c.grid[1].check.message;
+  EXPECT_FALSE(c.trustworthy);
+  EXPECT_EQ(c.first_outside, 1);
+  EXPECT_EQ(c.outside, "grid scenario 1 (k = 1000 N/m, frequency x1, amplitude x1.3)");
+  EXPECT_EQ(c.grid[1].name, c.outside);
+  EXPECT_THAT(c.message, HasSubstr(c.outside + ": OUTSIDE the force loop's model-error margin"));
+  EXPECT_THAT(c.message, HasSubstr("b / b_model = 1.4 OUTSIDE the margin"));
+
+  // The x1 grid alone: every scenario inside, trustworthy, nothing named.
+  grid.amplitude_scale = {1.0};
+  const TunedMarginCheck inside = CheckTunedModelMargin(s, grid);
+  EXPECT_TRUE(inside.trustworthy) << inside.message;
+  EXPECT_EQ(inside.first_outside, std::nullopt);
+  EXPECT_TRUE(inside.outside.empty());
+  ASSERT_EQ(inside.grid.size(), 1u);
+  EXPECT_TRUE(inside.grid[0].check.inside);
+
+  // The tuned scenario outside (b / b_model = 1.6 at the scenario's gains) comes first, in its
+  // own check's words.
+  const TunedMarginCheck outside = CheckTunedModelMargin(MismatchedB(160.0), grid);
+  EXPECT_FALSE(outside.trustworthy);
+  EXPECT_EQ(outside.first_outside, -1);
+  EXPECT_EQ(outside.outside, "the tuned scenario");
+  EXPECT_FALSE(outside.tuned.inside);
+  EXPECT_EQ(outside.message, outside.tuned.message);
+
+  // An invalid grid is refused by its field's name.
+  grid.stiffness = {0.0};
+  try {
+    CheckTunedModelMargin(s, grid);
+    ADD_FAILURE() << "expected a FieldError";
+  } catch (const FieldError& e) {
+    EXPECT_EQ(e.path(), "tune.grid.stiffness[0]");
+  }
+}
+
 // The one rule from dead zones to supplied widths (tune --out-bench and commissioning's tuned
 // row): per phase, the largest width over the grid's scenarios, the minimal or the tuned one.
 TEST(SuppliedWidthsTest, EachPhaseTakesItsLargestWidthOverTheScenarios) {

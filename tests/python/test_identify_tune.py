@@ -1,5 +1,6 @@
 # identify (from a file, from numpy arrays with units) and tune from Python.
 import json
+import pathlib
 import subprocess
 
 import numpy as np
@@ -233,3 +234,54 @@ def test_identify_takes_the_cli_equation_error_settings(data_dir):
         bumpless.identify(rig, half_window=1, **options)
     with pytest.raises(bumpless.FieldError, match="filter_check"):
         bumpless.identify(rig, method="equation_error", filter_check=1)
+
+
+SHORT_PROGRAM = pathlib.Path(__file__).parents[1] / "apps" / "data" / "robustness_short.toml"
+
+
+def short_with_model(b_plant):
+    # The short program with [plant] b = b_plant against the repro's [model] (model_margin.h).
+    return (SHORT_PROGRAM.read_text() + f"\n[plant]\nk = 997.83\nb = {b_plant}\nM = 5.9127\n"
+            "\n[model]\nk = 1000\nb = 100\nM = 5.9\n")
+
+
+def test_check_tuned_model_margin_reports_the_grid_scenario_outside_as_the_cli(tmp_path, cli):
+    # tune's check after the search (optim::CheckTunedModelMargin): b / b_model = 1.4, grid
+    # amplitudes x1 and x1.3. The scenario is inside its margin, the x1.3 scenario outside its
+    # own: not trustworthy, grid scenario 1 named; the same checks as `bumpless tune
+    # --dead-zone-only` (which keeps the gains) writes.
+    text = short_with_model(140.0)
+    s = bumpless.scenario_from_toml(text)
+    c = bumpless.check_tuned_model_margin(s, amplitude_scale=[1.0, 1.3])
+    assert c.tuned.inside, c.tuned.message
+    assert [g.grid.amplitude_scale for g in c.grid] == [1.0, 1.3]
+    assert [g.grid.stiffness for g in c.grid] == [997.83, 997.83]
+    assert [g.check.inside for g in c.grid] == [True, False]
+    assert not c.trustworthy and c.first_outside == 1
+    assert c.outside == "grid scenario 1 (k = 997.83 N/m, frequency x1, amplitude x1.3)"
+    assert c.message.startswith(c.outside + ": OUTSIDE")
+    b = c.grid[1].check.parameters[0]
+    assert b.parameter == "b" and b.margin.upper < b.ratio
+
+    (tmp_path / "s.toml").write_text(text)
+    (tmp_path / "grid.toml").write_text("[grid]\nstiffness = [997.83]\n"
+                                        "amplitude_scale = [1.0, 1.3]\n")
+    out = tmp_path / "t.json"
+    done = subprocess.run([str(cli), "tune", str(tmp_path / "s.toml"), "--dead-zone-only",
+                           "--grid", str(tmp_path / "grid.toml"), "--json", str(out)],
+                          capture_output=True, text=True)
+    assert done.returncode == 1, done.stderr
+    assert c.message in done.stderr
+    j = json.loads(out.read_text())
+    assert j["trustworthy"] is False
+    assert j["model_margin"]["tuned"]["message"] == c.tuned.message
+    for g, e in zip(c.grid, j["model_margin"]["grid"], strict=True):
+        assert g.index == e["index"] and g.check.inside == e["check"]["inside"]
+        assert g.check.message == e["check"]["message"]
+
+    # Without the x1.3 scenario: trustworthy, nothing named. An invalid grid names its field.
+    inside = bumpless.check_tuned_model_margin(s)
+    assert inside.trustworthy and inside.first_outside is None and inside.outside == ""
+    with pytest.raises(bumpless.FieldError) as info:
+        bumpless.check_tuned_model_margin(s, stiffness=[0.0])
+    assert info.value.field == "tune.grid.stiffness[0]"

@@ -1,5 +1,6 @@
 // Python bindings of the tuner: tune (optim's Tune on DefaultTuneOptions(scenario), the grid of
-// stiffnesses, the budget and the seed given). The search releases the GIL; its progress callback
+// stiffnesses, the budget and the seed given), and check_tuned_model_margin (tune's check after
+// the search, optim::CheckTunedModelMargin). The search releases the GIL; its progress callback
 // (called after every evaluation, from the calling thread) takes the GIL back to check for Ctrl-C
 // and stops the search when one came: tune then raises KeyboardInterrupt.
 #include <pybind11/pybind11.h>
@@ -129,6 +130,66 @@ void BindTune(py::module_& m) {
       "for any value); max_time [s] (0: none). Raises FieldError on invalid input; every outcome "
       "of the search is the result's status. Releases the GIL; Ctrl-C stops the search "
       "(KeyboardInterrupt).");
+
+  py::class_<optim::GridPoint>(m, "GridPoint", "One scenario of a tuning grid.")
+      .def_readonly("stiffness", &optim::GridPoint::stiffness, "load stiffness k [N/m]")
+      .def_readonly("frequency_scale", &optim::GridPoint::frequency_scale,
+                    "multiplies every force segment's frequency [1]")
+      .def_readonly("amplitude_scale", &optim::GridPoint::amplitude_scale,
+                    "multiplies every force segment's amplitude [1]");
+
+  py::class_<optim::GridMarginCheck>(m, "GridMarginCheck",
+                                     "The model's check against the force loop's margin on one "
+                                     "grid scenario.")
+      .def_readonly("index", &optim::GridMarginCheck::index, "in the grid's order (k-major)")
+      .def_readonly("grid", &optim::GridMarginCheck::grid, "GridPoint")
+      .def_readonly("name", &optim::GridMarginCheck::name,
+                    "e.g. 'grid scenario 1 (k = 997.83 N/m, frequency x1, amplitude x1.3)'")
+      .def_readonly("check", &optim::GridMarginCheck::check, "ModelMarginCheck")
+      .def("__repr__", [](const optim::GridMarginCheck& c) { return c.name; });
+
+  py::class_<optim::TunedMarginCheck>(m, "TunedMarginCheck",
+                                      "Whether a tuning rests on predictions the model can "
+                                      "vouch for: the tuned scenario and every grid scenario "
+                                      "against their force-loop margins (what `bumpless tune` "
+                                      "reports after its search).")
+      .def_readonly("tuned", &optim::TunedMarginCheck::tuned,
+                    "ModelMarginCheck of the tuned scenario itself")
+      .def_readonly("grid", &optim::TunedMarginCheck::grid,
+                    "list of GridMarginCheck, one per grid scenario, in the grid's order")
+      .def_readonly("trustworthy", &optim::TunedMarginCheck::trustworthy,
+                    "the tuned scenario and every grid scenario inside their margins")
+      .def_readonly("first_outside", &optim::TunedMarginCheck::first_outside,
+                    "None when trustworthy; -1 the tuned scenario; else the grid index")
+      .def_readonly("outside", &optim::TunedMarginCheck::outside,
+                    "the first scenario outside, named ('the tuned scenario' or a grid "
+                    "check's name); '' when trustworthy")
+      .def_readonly("message", &optim::TunedMarginCheck::message, "the verdict in words")
+      .def("__repr__", [](const optim::TunedMarginCheck& c) { return c.message; });
+
+  m.def(
+      "check_tuned_model_margin",
+      [](const Scenario& scenario, std::optional<std::vector<double>> stiffness,
+         std::vector<double> frequency_scale, std::vector<double> amplitude_scale) {
+        optim::ScenarioGrid grid;
+        grid.stiffness = stiffness.value_or(std::vector<double>{scenario.plant.k});
+        grid.frequency_scale = std::move(frequency_scale);
+        grid.amplitude_scale = std::move(amplitude_scale);
+        py::gil_scoped_release release;
+        return optim::CheckTunedModelMargin(scenario, grid);
+      },
+      py::arg("scenario"), py::kw_only(), py::arg("stiffness") = py::none(),
+      py::arg("frequency_scale") = std::vector<double>{1.0},
+      py::arg("amplitude_scale") = std::vector<double>{1.0},
+      "check_tuned_model_margin(scenario, *, stiffness=None, frequency_scale=[1.0], "
+      "amplitude_scale=[1.0]) -> TunedMarginCheck\n\n"
+      "The model's check against the force loop's margin (check_model_margin) on the scenario "
+      "with the gains to judge (e.g. a scenario with tune's gains_after) and on every scenario "
+      "of the grid: every combination of `stiffness` [N/m] (plant and model; default: the "
+      "scenario's), `frequency_scale` and `amplitude_scale` [1] (multiplying every force "
+      "segment's frequency and amplitude). The first scenario outside decides: not trustworthy, "
+      "named in `outside` and `message`. What `bumpless tune` reports after its search. Raises "
+      "FieldError on invalid input ('tune.grid.stiffness[0]: ...'). Releases the GIL.");
 
   m.def(
       "find_minimal_dead_zones",

@@ -76,6 +76,7 @@
 #include <vector>
 
 #include "bumpless/core/controllers.h"
+#include "bumpless/core/model_margin.h"
 #include "bumpless/core/simulator.h"
 #include "bumpless/core/thread_pool.h"
 
@@ -133,6 +134,46 @@ struct GridPoint {
 /// The grid points in order (k-major) and the scenarios built from `base`.
 std::vector<GridPoint> GridPoints(const ScenarioGrid& grid);
 std::vector<Scenario> BuildScenarioGrid(const Scenario& base, const ScenarioGrid& grid);
+
+/// The model's check against the force loop's margin (CheckModelMargin,
+/// bumpless/core/model_margin.h) on one grid scenario.
+struct GridMarginCheck {
+  int index = 0;  // in GridPoints order
+  GridPoint grid;
+  /// "grid scenario 1 (k = 997.83 N/m, frequency x1, amplitude x1.3)" (numbers as %g).
+  std::string name;
+  ModelMarginCheck check;  // CheckModelMargin of BuildScenarioGrid's scenario `index`
+};
+
+/// Whether a tuning rests on predictions the model can vouch for (issue 14): the margin depends
+/// on the gains, and the tuned gains serve every grid scenario, each with its own model (its
+/// stiffness the plant's and the model's, BuildScenarioGrid) and its own margin. What
+/// `bumpless tune` reports after its search (text "checked ...", JSON "model_margin": {"tuned",
+/// "grid"}, "trustworthy").
+struct TunedMarginCheck {
+  ModelMarginCheck tuned;             // CheckModelMargin(tuned): the scenario itself
+  std::vector<GridMarginCheck> grid;  // every grid scenario, in GridPoints order
+  bool trustworthy = true;            // tuned.inside and every grid check inside
+  /// The first scenario outside its margin: nullopt when trustworthy; -1 the tuned scenario
+  /// (checked first); else the grid index.
+  std::optional<int> first_outside;
+  /// That scenario named: "the tuned scenario", or the grid check's `name`; empty when
+  /// trustworthy.
+  std::string outside;
+  /// The verdict in words: where the tuned scenario is outside, its check's message (it names
+  /// the parameter, its ratio and its margin); where a grid scenario is, "<its name>: <its
+  /// check's message>"; "inside the force loop's model-error margin on the tuned scenario and
+  /// on every grid scenario (N)" otherwise.
+  std::string message;
+};
+
+/// CheckModelMargin on `tuned` (the scenario with the gains to judge: Tune's gains_after) and
+/// on every scenario of BuildScenarioGrid(tuned, grid); the first outside decides. Cost: one
+/// CheckModelMargin per scenario (model_margin.h: a margin per parameter whose plant and model
+/// differ, nothing more for an exact model).
+/// @throws FieldError naming the field: "tune.grid.stiffness[0]: must be > 0 N/m (got 0)", or
+///   what CheckModelMargin throws for an invalid scenario.
+TunedMarginCheck CheckTunedModelMargin(const Scenario& tuned, const ScenarioGrid& grid);
 
 /// Weights of the objective [s per unit of each term].
 struct ObjectiveWeights {
