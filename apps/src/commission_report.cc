@@ -416,33 +416,60 @@ ReportSection VerificationSection(const CommissionRun& run) {
                          Text(r.worst_case), Int(r.starts), Int(r.converged)});
   }
   s.tables.push_back(std::move(rows));
+  // The force loop's margins: at the identified load, then at every verified stiffness (the
+  // same columns after the stiffness's own).
+  const std::vector<ReportColumn> margin_columns = {{"parameter", "parameter"},
+                                                    {"estimate", "estimate"},
+                                                    {"interval_lower", "interval low / estimate"},
+                                                    {"interval_upper", "interval high / estimate"},
+                                                    {"margin_lower", "margin low"},
+                                                    {"margin_upper", "margin high"},
+                                                    {"limit_below", "limit below"},
+                                                    {"limit_above", "limit above"},
+                                                    {"share_used", "share used"},
+                                                    {"covered", "covered"}};
+  const auto margin_row = [](const CommissionMargin& m) {
+    const auto limit = [](bool open, CycleLimit l) {
+      return Text(open ? std::string("none in the scan") : std::string(ToString(l)));
+    };
+    return std::vector<ReportValue>{Text(m.margin.parameter),
+                                    Num(m.estimate),
+                                    Num(m.interval_lower),
+                                    Num(m.interval_upper),
+                                    Num(m.margin.lower),
+                                    Num(m.margin.upper),
+                                    limit(m.margin.lower_open, m.margin.lower_limit),
+                                    limit(m.margin.upper_open, m.margin.upper_limit),
+                                    Num(m.used),
+                                    Text(m.covered ? "yes" : "NO")};
+  };
   ReportTable margins{"model_margins",
                       "Force loop's margin against model error (bumpless/core/model_margin.h): "
                       "the true/identified ratios over which the force law stays stable and "
                       "unsaturated along the program's force cycles, against the parameter's 95 % "
                       "interval over its estimate",
-                      {{"parameter", "parameter"},
-                       {"estimate", "estimate"},
-                       {"interval_lower", "interval low / estimate"},
-                       {"interval_upper", "interval high / estimate"},
-                       {"margin_lower", "margin low"},
-                       {"margin_upper", "margin high"},
-                       {"limit_below", "limit below"},
-                       {"limit_above", "limit above"},
-                       {"share_used", "share used"},
-                       {"covered", "covered"}},
+                      margin_columns,
                       {}};
-  for (const CommissionMargin& m : run.model_margins) {
-    const auto limit = [](bool open, CycleLimit l) {
-      return Text(open ? std::string("none in the scan") : std::string(ToString(l)));
-    };
-    margins.rows.push_back({Text(m.margin.parameter), Num(m.estimate), Num(m.interval_lower),
-                            Num(m.interval_upper), Num(m.margin.lower), Num(m.margin.upper),
-                            limit(m.margin.lower_open, m.margin.lower_limit),
-                            limit(m.margin.upper_open, m.margin.upper_limit), Num(m.used),
-                            Text(m.covered ? "yes" : "NO")});
-  }
+  for (const CommissionMargin& m : run.model_margins) margins.rows.push_back(margin_row(m));
   s.tables.push_back(std::move(margins));
+  std::vector<ReportColumn> verified_columns = {{"stiffness_factor", "stiffness factor [-]"},
+                                                {"stiffness_N_m", "k [N/m]"}};
+  verified_columns.insert(verified_columns.end(), margin_columns.begin(), margin_columns.end());
+  ReportTable verified{"verified_model_margins",
+                       "The same margins at every stiffness the verification simulates, k = "
+                       "k_hat x stiffness factor (plant and model): the margin moves with the "
+                       "load's stiffness, the identified intervals stay",
+                       std::move(verified_columns),
+                       {}};
+  for (const StiffnessMargins& at : run.verified_margins) {
+    for (const CommissionMargin& m : at.margins) {
+      std::vector<ReportValue> row{Num(at.factor), Num(at.stiffness)};
+      const std::vector<ReportValue> rest = margin_row(m);
+      row.insert(row.end(), rest.begin(), rest.end());
+      verified.rows.push_back(std::move(row));
+    }
+  }
+  s.tables.push_back(std::move(verified));
   return s;
 }
 

@@ -115,6 +115,37 @@ void ExpectEachMissedLimitFails(const CommissionRun& good) {
   EXPECT_FALSE(Criterion(CheckSpecification(unsafe), "model-error margin").pass);
   EXPECT_FALSE(unsafe.ok());
   EXPECT_THAT(unsafe.message(), HasSubstr("model-error margin"));
+  // The same at every verified stiffness (k_hat x verify_stiffness_factors): one set of
+  // margins per factor, each covering; at the factor 1 the identified stiffness's, bit for bit.
+  const std::vector<double>& factors = good.options.settings.verify_stiffness_factors;
+  const CriterionResult& verified =
+      Criterion(CheckSpecification(good), "at every verified stiffness");
+  EXPECT_TRUE(verified.evaluated);
+  EXPECT_TRUE(verified.pass);
+  EXPECT_LT(verified.value, 1.0);
+  ASSERT_EQ(good.verified_margins.size(), factors.size());
+  for (std::size_t i = 0; i < factors.size(); ++i) {
+    const StiffnessMargins& at = good.verified_margins[i];
+    EXPECT_EQ(at.factor, factors[i]);
+    EXPECT_EQ(at.stiffness, factors[i] * good.identified.plant.k);
+    ASSERT_EQ(at.margins.size(), good.model_margins.size());
+    for (std::size_t j = 0; j < at.margins.size(); ++j) {
+      EXPECT_TRUE(at.margins[j].covered) << at.factor << ": " << at.margins[j].margin.message;
+      if (factors[i] == 1.0) {
+        EXPECT_EQ(at.margins[j].margin.upper, good.model_margins[j].margin.upper);
+        EXPECT_EQ(at.margins[j].used, good.model_margins[j].used);
+      }
+    }
+  }
+  // One verified stiffness whose margin does not cover its interval fails the verdict, though
+  // the identified stiffness's still passes.
+  CommissionRun soft = good;
+  CommissionMargin& last = soft.verified_margins.back().margins.front();
+  last = JudgeMargin(last.margin, last.estimate, last.interval_lower, 1.05 * last.margin.upper);
+  EXPECT_TRUE(Criterion(CheckSpecification(soft), "model-error margin").pass);
+  EXPECT_FALSE(Criterion(CheckSpecification(soft), "at every verified stiffness").pass);
+  EXPECT_FALSE(soft.ok());
+  EXPECT_THAT(soft.message(), HasSubstr("at every verified stiffness"));
 
   // A program that did not run: its criteria are not evaluated, and the run is not ok.
   CommissionRun not_run = good;
@@ -184,7 +215,8 @@ TEST(CommissioningPipelineTest, TheDefaultLogIsCommissionedAndEachMissedLimitFai
   EXPECT_EQ(run.program_scenario.switching.policy, SwitchPolicy::kAnalytic);
   EXPECT_EQ(run.program_scenario.plant.k, run.identified.plant.k);
   const std::vector<CriterionResult> spec = CheckSpecification(run);
-  ASSERT_EQ(spec.size(), 6u);  // the model-error margin (issue 14) the sixth
+  // The model-error margin (issue 14) the sixth, at every verified stiffness the seventh.
+  ASSERT_EQ(spec.size(), 7u);
   for (const CriterionResult& c : spec) {
     EXPECT_TRUE(c.evaluated) << c.criterion;
     EXPECT_TRUE(c.pass) << c.criterion << ": " << c.value << " " << c.unit;

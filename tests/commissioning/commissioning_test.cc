@@ -25,6 +25,7 @@
 #include "bumpless/commissioning/boxes.h"
 #include "bumpless/commissioning/commissioning.h"
 #include "bumpless/commissioning/verification.h"
+#include "bumpless/core/model_margin.h"
 #include "bumpless/core/program.h"
 #include "bumpless/core/simulator.h"
 #include "bumpless/core/switch_floor.h"
@@ -564,6 +565,101 @@ TEST(SimulationCheckTest, ARowJudgesTheSwitchToForceByItsExcessOverItsFloor) {
   row.peak = 0.5;
   row.measured = false;
   EXPECT_FALSE(row.within());
+}
+
+// Step 3's force-loop margins at every verified stiffness (issue 14 leftovers): the verified
+// load is the identified one with k = factor k_hat, and the margin moves with k. On the
+// identified bench (k_hat = 2500 N/m, b = 140 N s/m) the b margin's upper end is 2.425 at k_hat
+// and 1.575 at 0.1 k_hat (measured; 1.751 at 0.3, 2.5 at 1.25), so a damping identified to
+// [0.6, 1.65] x its estimate is covered at k_hat and not at 0.1 k_hat: the criterion of the
+// verified stiffnesses fails while the identified stiffness's passes.
+TEST(CommissionMarginTest, EveryVerifiedStiffnessIsJudgedAndOneOutsideFails) {
+  Scenario s = IdentifiedBench();
+  s.model.reset();  // the commissioned scenario: the controllers know the identified load
+  identification::IdentificationResult id;
+  identification::ParameterEstimate k, b, fixed;
+  k.name = "k";
+  k.free = true;
+  k.value = kTrueK;
+  k.ci_lower = 0.99 * kTrueK;
+  k.ci_upper = 1.01 * kTrueK;
+  b.name = "b";
+  b.free = true;
+  b.value = kTrueB;
+  b.ci_lower = 0.6 * kTrueB;
+  b.ci_upper = 1.65 * kTrueB;
+  fixed.name = "M";  // not free: no margin
+  fixed.value = s.plant.M;
+  id.parameters = {k, b, fixed};
+  const std::vector<double> factors = {0.1, 1.0, 1.25};
+
+  // The stiffness cases are the simulation check's: k = factor k_hat, nothing else changed.
+  const std::vector<Scenario> cases = StiffnessCases(s, factors);
+  ASSERT_EQ(cases.size(), 3u);
+  for (std::size_t i = 0; i < cases.size(); ++i) {
+    EXPECT_EQ(cases[i].plant.k, factors[i] * kTrueK);
+    EXPECT_FALSE(cases[i].model.has_value());
+    EXPECT_EQ(cases[i].plant.b, s.plant.b);
+  }
+
+  const std::vector<CommissionMargin> identified = CommissionModelMargins(s, id);
+  ASSERT_EQ(identified.size(), 2u);  // k and b, in the identification's order
+  const std::vector<StiffnessMargins> verified = StiffnessCaseMargins(s, id, factors);
+  ASSERT_EQ(verified.size(), 3u);
+  for (std::size_t i = 0; i < verified.size(); ++i) {
+    EXPECT_EQ(verified[i].factor, factors[i]);
+    EXPECT_EQ(verified[i].stiffness, factors[i] * kTrueK);
+    ASSERT_EQ(verified[i].margins.size(), 2u);
+    for (const CommissionMargin& m : verified[i].margins) {
+      EXPECT_TRUE(m.margin.nominal_passes) << factors[i] << " " << m.margin.parameter;
+    }
+  }
+  // At k_hat the one formula gives the identified stiffness's margins, bit for bit.
+  for (std::size_t j = 0; j < 2; ++j) {
+    EXPECT_EQ(verified[1].margins[j].margin.upper, identified[j].margin.upper);
+    EXPECT_EQ(verified[1].margins[j].used, identified[j].used);
+  }
+  // b at 0.1 k_hat: the margin ends below the interval's upper end. Independently, the whole
+  // margin about that plant.
+  const CommissionMargin& soft = verified[0].margins[1];
+  EXPECT_EQ(soft.margin.parameter, "b");
+  ModelMarginOptions o;
+  o.cycles = ProgramForceCycles(s.program);
+  o.parameter = "b";
+  const ModelMargin direct = ForceLoopModelMargin(cases[0].plant, s.controller, o);
+  EXPECT_EQ(soft.margin.upper, direct.upper);
+  EXPECT_LT(direct.upper, 1.65);
+  EXPECT_FALSE(soft.covered);
+  EXPECT_GT(soft.used, 1.0);
+  for (const CommissionMargin& m : identified) EXPECT_TRUE(m.covered) << m.margin.message;
+  for (std::size_t i = 1; i < verified.size(); ++i) {
+    for (const CommissionMargin& m : verified[i].margins) {
+      EXPECT_TRUE(m.covered) << factors[i] << ": " << m.margin.message;
+    }
+  }
+
+  // The specification: the identified stiffness passes, the verified stiffnesses fail, and
+  // the value is the largest share used over them.
+  CommissionRun run;
+  run.verification = VerificationReport{};
+  run.model_margins = identified;
+  run.verified_margins = verified;
+  const std::vector<CriterionResult> spec = CheckSpecification(run);
+  const CriterionResult& at_k_hat = testing::Criterion(spec, "covers the 95 % interval");
+  EXPECT_TRUE(at_k_hat.evaluated);
+  EXPECT_TRUE(at_k_hat.pass);
+  const CriterionResult& at_every = testing::Criterion(spec, "at every verified stiffness");
+  EXPECT_TRUE(at_every.evaluated);
+  EXPECT_FALSE(at_every.pass);
+  EXPECT_EQ(at_every.value, soft.used);
+  EXPECT_EQ(at_every.limit, 1.0);
+  // Without the soft case every verified stiffness covers: it passes.
+  run.verified_margins = StiffnessCaseMargins(s, id, {1.0, 1.25});
+  EXPECT_TRUE(testing::Criterion(CheckSpecification(run), "at every verified stiffness").pass);
+  // Before step 3 ran: not evaluated.
+  run.verification.reset();
+  EXPECT_FALSE(
+      testing::Criterion(CheckSpecification(run), "at every verified stiffness").evaluated);
 }
 
 TEST(IpoptVerificationTest, TheBoxesCoverAnIdentifiedValveBandwidth) {

@@ -501,28 +501,6 @@ void StudyRobustnessAfterTune(CommissionRun& run, StepOutcome& outcome) {
   outcome.message += "; robustness: " + run.robustness->message;
 }
 
-/// The force loop's model-error margins (CommissionMargin): for every free parameter among b, k
-/// and M, the commissioned scenario's force law with the identified plant as its model, along
-/// the program's force cycles, against the parameter's 95 % interval (robust where computed).
-std::vector<CommissionMargin> ModelMargins(const CommissionRun& run, const Scenario& s) {
-  std::vector<CommissionMargin> out;
-  const std::vector<ForceCycle> cycles = ProgramForceCycles(s.program);
-  if (cycles.empty()) return out;
-  for (const id::ParameterEstimate& p : run.identification->parameters) {
-    if (!p.free || (p.name != "b" && p.name != "k" && p.name != "M")) continue;
-    if (!(p.value > 0.0)) continue;
-    ModelMarginOptions o;
-    o.cycles = cycles;
-    o.parameter = p.name;
-    const double lower = p.has_robust() ? p.robust_ci_lower : p.ci_lower;
-    const double upper = p.has_robust() ? p.robust_ci_upper : p.ci_upper;
-    CommissionMargin m = JudgeMargin(ForceLoopModelMargin(s.plant, s.controller, o), p.value,
-                                     lower / p.value, upper / p.value);
-    out.push_back(std::move(m));
-  }
-  return out;
-}
-
 void Verify(CommissionRun& run, StepOutcome& outcome, const Verifier& verifier) {
   VerificationInput input;
   input.scenario = Commissioned(run);
@@ -540,10 +518,30 @@ void Verify(CommissionRun& run, StepOutcome& outcome, const Verifier& verifier) 
   }
   outcome.message = fmt::format("{} bounds: {} hold, {} falsified, {} inconclusive",
                                 run.verification->rows.size(), holds, falsified, inconclusive);
-  run.model_margins = ModelMargins(run, input.scenario);
+  run.model_margins = CommissionModelMargins(input.scenario, *run.identification);
   for (const CommissionMargin& m : run.model_margins) {
     outcome.message += fmt::format("; margin {}{}", m.margin.message,
                                    m.covered ? "" : ", does not cover the identified interval");
+  }
+  // The same at every stiffness the simulation check runs (StiffnessCases): the margin moves
+  // with the load's stiffness. Those that do not cover their interval are named.
+  run.verified_margins =
+      StiffnessCaseMargins(input.scenario, *run.identification, input.stiffness_factors);
+  std::string uncovered;
+  for (const StiffnessMargins& at : run.verified_margins) {
+    for (const CommissionMargin& m : at.margins) {
+      if (m.covered) continue;
+      uncovered += fmt::format(
+          "; at k = {:.6g} N/m (k_hat x {:g}) margin {}, does not cover the "
+          "identified interval",
+          at.stiffness, at.factor, m.margin.message);
+    }
+  }
+  if (!run.verified_margins.empty() && !run.verified_margins.front().margins.empty()) {
+    outcome.message += uncovered.empty()
+                           ? fmt::format("; the margins at k_hat x {} cover every interval",
+                                         fmt::join(input.stiffness_factors, ", "))
+                           : uncovered;
   }
 }
 
@@ -650,6 +648,37 @@ CommissionRun RunCommissioning(const CommissioningOptions& options, const id::Lo
     if (outcome.state == StepState::kFailed) break;
   }
   return run;
+}
+
+std::vector<CommissionMargin> CommissionModelMargins(
+    const Scenario& s, const id::IdentificationResult& identification) {
+  std::vector<CommissionMargin> out;
+  const std::vector<ForceCycle> cycles = ProgramForceCycles(s.program);
+  if (cycles.empty()) return out;
+  for (const id::ParameterEstimate& p : identification.parameters) {
+    if (!p.free || (p.name != "b" && p.name != "k" && p.name != "M")) continue;
+    if (!(p.value > 0.0)) continue;
+    ModelMarginOptions o;
+    o.cycles = cycles;
+    o.parameter = p.name;
+    const double lower = p.has_robust() ? p.robust_ci_lower : p.ci_lower;
+    const double upper = p.has_robust() ? p.robust_ci_upper : p.ci_upper;
+    out.push_back(JudgeMargin(ForceLoopModelMargin(s.plant, s.controller, o), p.value,
+                              lower / p.value, upper / p.value));
+  }
+  return out;
+}
+
+std::vector<StiffnessMargins> StiffnessCaseMargins(const Scenario& s,
+                                                   const id::IdentificationResult& identification,
+                                                   const std::vector<double>& stiffness_factors) {
+  const std::vector<Scenario> cases = StiffnessCases(s, stiffness_factors);
+  std::vector<StiffnessMargins> out;
+  for (std::size_t i = 0; i < cases.size(); ++i) {
+    out.push_back(
+        {stiffness_factors[i], cases[i].plant.k, CommissionModelMargins(cases[i], identification)});
+  }
+  return out;
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -772,16 +801,31 @@ std::vector<CriterionResult> CheckSpecification(const CommissionRun& run) {
       "1",
       false,
       false};
-  if (run.verification) {
-    margin.evaluated = true;
-    margin.value = 0.0;
-    margin.pass = true;
-    for (const CommissionMargin& m : run.model_margins) {
-      margin.value = std::max(margin.value, m.used);
-      margin.pass = margin.pass && m.covered;
+  // The same at every verified stiffness (k_hat x verify_stiffness_factors).
+  CriterionResult verified{
+      "force loop's model-error margin at every verified stiffness k_hat x "
+      "verify_stiffness_factors covers the 95 % interval of every free b, k, M (value: the "
+      "largest share of a margin used, log ratio)",
+      kNaN,
+      1.0,
+      "1",
+      false,
+      false};
+  const auto judge_margins = [](CriterionResult& c, const std::vector<CommissionMargin>& ms) {
+    for (const CommissionMargin& m : ms) {
+      c.value = std::max(c.value, m.used);
+      c.pass = c.pass && m.covered;
     }
+  };
+  if (run.verification) {
+    margin.evaluated = verified.evaluated = true;
+    margin.value = verified.value = 0.0;
+    margin.pass = verified.pass = true;
+    judge_margins(margin, run.model_margins);
+    for (const StiffnessMargins& at : run.verified_margins) judge_margins(verified, at.margins);
   }
   out.push_back(margin);
+  out.push_back(verified);
   return out;
 }
 

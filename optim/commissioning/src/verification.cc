@@ -10,6 +10,7 @@
 
 #include "bumpless/commissioning/boxes.h"
 #include "bumpless/optim/bounds_under_test.h"
+#include "bumpless/optim/tuner.h"
 #include "bumpless/core/program.h"
 #include "bumpless/core/switch_floor.h"
 #include "bumpless/core/thread_pool.h"
@@ -80,19 +81,19 @@ VerificationRow RowOf(const optim::ConvergenceVerification& v, std::string_view 
 
 }  // namespace
 
+std::vector<Scenario> StiffnessCases(const Scenario& scenario,
+                                     const std::vector<double>& stiffness_factors) {
+  optim::ScenarioGrid grid;  // frequency and amplitude x1: the program as it is
+  for (double f : stiffness_factors) grid.stiffness.push_back(f * scenario.plant.k);
+  return optim::BuildScenarioGrid(scenario, grid);
+}
+
 VerificationReport SimulationCheck(const VerificationInput& input) {
   VerificationReport report;
   report.method = kSimulationCheckMethod;
   const Scenario& base = input.scenario;
   const int phases = CountForcePhases(base.program);
-  const double k_hat = base.plant.k;
-  std::vector<Scenario> cases;
-  for (double f : input.stiffness_factors) {
-    Scenario s = base;
-    s.plant.k = f * k_hat;
-    if (s.model) s.model->k = f * k_hat;
-    cases.push_back(std::move(s));
-  }
+  const std::vector<Scenario> cases = StiffnessCases(base, input.stiffness_factors);
   const std::vector<SimulationResult> runs = ParallelMap<SimulationResult>(
       cases.size(), input.threads, [&](std::size_t i) { return Simulate(cases[i], input.stop); });
   if (input.stop.stop_requested()) {

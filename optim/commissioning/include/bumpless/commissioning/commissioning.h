@@ -14,7 +14,8 @@
 //   3. verify     the bounds through a Verifier (verification.h): the Ipopt verifier on boxes
 //                 around the identified load (boxes.h), then SimulationCheck: the realised
 //                 switch-back peaks against F_tol on the identified bench at a few load
-//                 stiffnesses, labelled as such
+//                 stiffnesses, labelled as such; and the force loop's model-error margins
+//                 (CommissionMargin) at the identified load and at each of those stiffnesses
 //   4. simulate   the bench's program on the identified plant, the controllers' model being the
 //                 identified plant, automatic switching (analytic dead zone, sampled residual
 //                 model), the tuned gains with tune_gains
@@ -55,6 +56,8 @@
 //   the force loop's model-error margin covers the 95 % interval of every free parameter among
 //   b, k, M (CommissionMargin, step 3): an identified interval that reaches a ratio where the
 //   force loop saturates its valve or goes unstable along the program's force cycle fails
+//   the same at every stiffness the verification simulates, k_hat x verify_stiffness_factors
+//   (StiffnessMargins): the margin moves with the load's stiffness
 //
 // Inputs are values: a Scenario (the bench), an identification Log already read, settings.
 // The library reads no file, writes none, prints nothing; the `bumpless commission` command
@@ -246,6 +249,28 @@ struct CommissionMargin {
 CommissionMargin JudgeMargin(const ModelMargin& margin, double estimate, double interval_lower,
                              double interval_upper);
 
+/// Step 3's margins (CommissionMargin) of the scenario `s` (the commissioned one, or one of its
+/// stiffness cases): for every free parameter among b, k and M of `identification` with an
+/// estimate > 0, ForceLoopModelMargin about s.plant with s.controller along s.program's force
+/// cycles (ModelMarginOptions' defaults otherwise), judged against the parameter's 95 % interval
+/// (robust where computed) over its estimate. Empty without a force phase.
+std::vector<CommissionMargin> CommissionModelMargins(
+    const Scenario& s, const identification::IdentificationResult& identification);
+
+/// Step 3's margins at one stiffness the verification simulates (issue 14 leftovers): the
+/// verified load is the identified one with k = factor k_hat (StiffnessCases, verification.h),
+/// and the force law's margin moves with it, so the identified intervals are judged there too.
+struct StiffnessMargins {
+  double factor = 1.0;                    // CommissionSettings::verify_stiffness_factors[i] [1]
+  double stiffness = 0.0;                 // factor x k_hat [N/m]
+  std::vector<CommissionMargin> margins;  // CommissionModelMargins of that stiffness case
+};
+
+/// CommissionModelMargins of every StiffnessCases(s, stiffness_factors) scenario, in order.
+std::vector<StiffnessMargins> StiffnessCaseMargins(
+    const Scenario& s, const identification::IdentificationResult& identification,
+    const std::vector<double>& stiffness_factors);
+
 struct CommissionRun;
 /// The study of CommissionRobustness on a run whose step 2 is done (run.robustness not yet set:
 /// the study runs the commissioned policy). @throws FieldError (the study's Validate).
@@ -272,7 +297,9 @@ struct CommissionRun {
   ControllerOptions gains_after;
   std::optional<VerificationReport> verification;
   std::vector<CommissionMargin> model_margins;  // step 3: per free parameter among b, k, M
-  Scenario program_scenario;                    // as simulated in step 4
+  /// Step 3: the same at every verified stiffness (verify_stiffness_factors, in order).
+  std::vector<StiffnessMargins> verified_margins;
+  Scenario program_scenario;  // as simulated in step 4
   std::optional<SimulationResult> program;
   std::optional<std::vector<PolicyRun>> policies;
   std::optional<CommissionRobustness> robustness;  // settings.robust_target > 0, step 4 done

@@ -58,8 +58,16 @@ inline constexpr const char* kSimulationCheckMethod =
     "switch-to-force peak above its hold-ripple floor, against F_tol, simulated on the "
     "identified bench at the load stiffnesses k_hat x verify_stiffness_factors";
 
+/// The scenarios of the stiffness cases: `scenario` at k = factor k_hat for each factor, in
+/// order (k_hat = scenario.plant.k; the plant's k, and the model's where it has one:
+/// optim::BuildScenarioGrid on those stiffnesses). SimulationCheck simulates them and step 3 of
+/// the commissioning judges the force loop's margin on them (CommissionRun::verified_margins).
+std::vector<Scenario> StiffnessCases(const Scenario& scenario,
+                                     const std::vector<double>& stiffness_factors);
+
 /// The closed-loop check: the program is simulated at each stiffness k = factor k_hat (plant
-/// and model; the plant with the scenario's servo-valve, spool dynamics included, issue 17).
+/// and model, StiffnessCases; the plant with the scenario's servo-valve, spool dynamics included,
+/// issue 17).
 /// Rows: one per dead zone (its switch back, judged by its peak), then one per force phase (its
 /// switch to force, judged by its peak above its hold-ripple floor, kHoldRippleFloorFormula of
 /// bumpless/core/switch_floor.h, as compare, tune, verify and the specification judge it;
