@@ -170,7 +170,7 @@ int RunCommission(const CommissionOptions& options, std::ostream& out, std::ostr
     }
   }
   if (!passed) {
-    return Fail(err, "commission: the specification is not met (see the report's summary)",
+    return Fail(err, fmt::format("commission: {} (the report's summary)", run.message()),
                 kExitFailure);
   }
   return kExitOk;

@@ -118,14 +118,16 @@ ReportSection SummarySection(const CommissionRun& run) {
                         {"value", "value"},
                         {"limit", "limit"},
                         {"unit", "unit"},
-                        {"result", "result"}},
+                        {"result", "result"},
+                        {"cause", "cause (what was measured, what to change)"}},
                        {}};
   for (const CriterionResult& c : CheckSpecification(run)) {
     criteria.rows.push_back({Text(c.criterion), c.evaluated ? Num(c.value) : ReportValue{},
                              Num(c.limit), Text(c.unit),
                              Text(!c.evaluated ? "not evaluated"
                                   : c.pass     ? "PASS"
-                                               : "FAIL")});
+                                               : "FAIL"),
+                             c.cause.empty() ? ReportValue{} : Text(c.cause)});
   }
   s.tables.push_back(std::move(criteria));
   ReportTable steps{"steps",
@@ -1291,10 +1293,11 @@ std::string RenderReportHtml(const ReportData& data, const CommissionRecord& rec
                       : "Verdict: FAIL, step \"" + data.failed_step + "\" failed";
       box.status = pass ? CellClass::kPass : CellClass::kFail;
       for (const std::vector<ReportValue>& row : s.tables.front().rows) {
-        box.items.emplace_back(FormatReportValue(row[0]),
-                               fmt::format("{} (limit {} {}): {}", FormatReportValue(row[1]),
-                                           FormatReportValue(row[2]), FormatReportValue(row[3]),
-                                           FormatReportValue(row[4])));
+        std::string text = fmt::format("{} (limit {} {}): {}", FormatReportValue(row[1]),
+                                       FormatReportValue(row[2]), FormatReportValue(row[3]),
+                                       FormatReportValue(row[4]));
+        if (const auto* cause = std::get_if<std::string>(&row[5])) text += ": " + *cause;
+        box.items.emplace_back(FormatReportValue(row[0]), std::move(text));
       }
       for (const ReportFact& f : s.facts) {
         if (f.key == "valve") box.items.emplace_back(f.label, FormatReportValue(f.value));

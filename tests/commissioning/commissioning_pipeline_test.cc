@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdio>
 #include <string>
+#include <variant>
 #include <vector>
 
 #include <gmock/gmock.h>
@@ -15,6 +16,7 @@
 #include "bumpless/commissioning/commissioning.h"
 #include "bumpless/core/program.h"
 #include "bumpless/core/simulator.h"
+#include "bumpless/io/config.h"
 #include "commissioning_test_util.h"
 #include "synthetic_log.h"
 
@@ -160,6 +162,87 @@ void ExpectEachMissedLimitFails(const CommissionRun& good) {
   }
   EXPECT_FALSE(not_run.ok());
   EXPECT_EQ(not_run.message(), "step \"simulate\" not run");
+}
+
+// data/logs/rig.toml as the bench, the log its own rig.csv (data/README.md, "bumpless commission
+// data/logs/rig.toml"): its program is rig.csv's identification excitation, position moves and
+// holds only. The verdict is FAIL for two causes, both stated: no force phase (the switching
+// and force criteria are not evaluated) and a position tracking error over the default 0.5 mm.
+// That error is the position loop's, not the identification's: the same program on the true
+// plant (the controllers' model = the plant) gives it too, and without the sensor noise it is
+// still over the limit; at half the control period (a change the cause names) it is within.
+TEST(CommissioningPipelineTest, TheRigTomlProgramFailsForItsStatedCauses) {
+  CommissioningOptions options;
+  options.bench = io::LoadScenario(BUMPLESS_DATA_DIR "/logs/rig.toml");
+  ASSERT_EQ(CountForcePhases(options.bench.program), 0);
+  const CommissionRun run = RunCommissioning(options, RigLog());
+  for (const StepOutcome& s : run.steps) {
+    EXPECT_EQ(s.state, StepState::kDone) << ToString(s.step) << ": " << s.message;
+  }
+  EXPECT_FALSE(run.ok());
+  const std::vector<CriterionResult> spec = CheckSpecification(run);
+  for (const char* what : {"switch-back peak", "position-to-force peak", "force tracking"}) {
+    const CriterionResult& c = Criterion(spec, what);
+    EXPECT_FALSE(c.evaluated) << what;
+    EXPECT_THAT(c.cause, HasSubstr("no force phase")) << what;
+  }
+  const double limit = options.settings.position_max_error;  // [m]
+  const CriterionResult& position = Criterion(spec, "position tracking");
+  ASSERT_TRUE(position.evaluated);
+  EXPECT_FALSE(position.pass);
+  EXPECT_GT(position.value * 1e-3, limit);
+  EXPECT_THAT(position.cause, HasSubstr("position loop's own lag"));
+  EXPECT_THAT(position.cause, HasSubstr("sampled at Ts = 1 ms"));
+  EXPECT_THAT(position.cause,
+              HasSubstr("sensor noise fed back: sigma_y = 1 um, sigma_p = 0.1 bar"));
+  // The worst error lies in the program's move of largest distance / duration^2 (the peak
+  // acceleration of a rest-to-rest move goes as that), or within the cause's look-back after it.
+  double begin = 0.0, fastest = 0.0, fastest_begin = 0.0, fastest_end = 0.0, from = 0.0;
+  for (const Segment& segment : options.bench.program.segments) {
+    const double duration = SegmentDuration(segment);
+    if (const auto* move = std::get_if<MoveSegment>(&segment)) {
+      const double measure = std::abs(move->target - from) / (duration * duration);  // [1/s^2]
+      if (measure > fastest) {
+        fastest = measure;
+        fastest_begin = begin;
+        fastest_end = begin + duration;
+      }
+      from = move->target;
+    }
+    begin += duration;
+  }
+  const std::size_t at = position.cause.find("at t = ");
+  ASSERT_NE(at, std::string::npos) << position.cause;
+  const double t_worst = std::stod(position.cause.substr(at + 7));  // [s]
+  EXPECT_GE(t_worst, fastest_begin) << position.cause;
+  EXPECT_LE(t_worst, fastest_end + 0.1) << position.cause;
+  EXPECT_THAT(run.message(), HasSubstr("no force phase"));
+  EXPECT_THAT(run.message(), HasSubstr("position tracking"));
+  std::printf("rig.toml: position tracking %.6g mm (limit %.6g mm); fastest move [%.4g, %.4g] s\n",
+              position.value, 1e3 * limit, fastest_begin, fastest_end);
+
+  // The same program on rig.toml's true plant, the controllers' model = the plant.
+  Scenario truth = options.bench;
+  truth.model.reset();
+  const auto max_error = [](const Scenario& s) {  // [m]
+    const SimulationResult r = Simulate(s);
+    EXPECT_TRUE(r.ok()) << r.message;
+    double worst = 0.0;
+    for (const PhaseMetrics& p : r.phases) worst = std::max(worst, p.max_error);
+    return worst;
+  };
+  const double true_noisy = max_error(truth);
+  truth.simulation.noise = SensorNoise{};
+  const double true_quiet = max_error(truth);
+  truth.controller.Ts = 0.5e-3;
+  const double true_quiet_half_period = max_error(truth);
+  std::printf("true plant: %.6g mm with the noise, %.6g mm without, %.6g mm at Ts = 0.5 ms\n",
+              1e3 * true_noisy, 1e3 * true_quiet, 1e3 * true_quiet_half_period);
+  // The identified plant adds nothing the criterion can see (measured: 1.71516 against 1.71488
+  // mm, 0.02 %).
+  EXPECT_NEAR(position.value * 1e-3, true_noisy, 0.01 * true_noisy);
+  EXPECT_GT(true_quiet, limit) << "the lag alone is over the limit";
+  EXPECT_LT(true_quiet_half_period, limit);
 }
 
 // One pipeline run (~8 s on 2 loaded cores; the executable is labelled slow): the default

@@ -19,6 +19,8 @@
 #include <variant>
 #include <vector>
 
+#include <fmt/format.h>
+
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
@@ -37,10 +39,12 @@
 namespace bumpless::commissioning {
 namespace {
 
+using testing::Criterion;
 using ::testing::EndsWith;
 using ::testing::HasSubstr;
 using testing::kTrueB;
 using testing::kTrueK;
+using ::testing::Not;
 using testing::RigLog;
 using ::testing::StartsWith;
 
@@ -155,6 +159,71 @@ TEST(CommissioningTest, AStopRequestEndsTheRobustnessStudyOfStepTwoCancelled) {
   EXPECT_EQ(run.robustness->message, "cancelled: a stop was requested");
   EXPECT_GE(tune_seconds, 0.0);
   EXPECT_LT(tune_seconds, 60.0);  // the dead-zone search only, not 200 rigs' study
+}
+
+// A run whose program has no force phase and a move faster than the default bench's position
+// loop follows within 0.5 mm (20 mm in 0.12 s, |a_d| up to 10.4 m/s^2): the specification is
+// not met, and every criterion not met states its cause, each cause once in the message
+// (CriterionResult::cause). Built by hand from one simulation (no identification), so fast.
+TEST(CommissioningTest, ASpecificationNotMetStatesEachCauseOnce) {
+  CommissionRun run;
+  run.program_scenario = DefaultScenario();
+  run.program_scenario.program =
+      Program{0.0, {HoldSegment{0.05}, MoveSegment{0.020, 0.12}, HoldSegment{0.15}}};
+  run.program = Simulate(run.program_scenario);
+  ASSERT_TRUE(run.program->ok()) << run.program->message;
+  for (int i = 0; i < kCommissionStepCount; ++i) {
+    run.steps.push_back({static_cast<CommissionStep>(i), StepState::kDone, {}});
+  }
+  run.verification.emplace();
+  run.verification->rows.push_back(VerificationRow{"a bound", "", Verdict::kHolds, 0.0, "", ""});
+
+  const std::vector<CriterionResult> spec = CheckSpecification(run);
+  for (const char* what : {"switch-back peak", "position-to-force peak", "force tracking"}) {
+    const CriterionResult& c = Criterion(spec, what);
+    EXPECT_FALSE(c.evaluated) << what;
+    EXPECT_THAT(c.cause, HasSubstr("no force phase")) << what;
+  }
+  const CriterionResult& position = Criterion(spec, "position tracking");
+  ASSERT_TRUE(position.evaluated);
+  ASSERT_FALSE(position.pass) << position.value << " mm";
+  // Where the error peaks, from the logged rows (every control sample here): the cause names
+  // that instant, after the move's acceleration.
+  const TimeSeries& series = run.program->series;
+  const std::vector<double>& t = series.column("t");
+  const std::vector<double>& y = series.column("y");
+  const std::vector<double>& y_d = series.column("y_d");
+  std::size_t worst = 0;
+  for (std::size_t i = 0; i < t.size(); ++i) {
+    if (std::abs(y[i] - y_d[i]) > std::abs(y[worst] - y_d[worst])) worst = i;
+  }
+  EXPECT_NEAR(1e3 * std::abs(y[worst] - y_d[worst]), position.value, 1e-6 * position.value)
+      << "the logged rows hold the metric's worst sample (no noise, no decimation)";
+  EXPECT_GT(t[worst], 0.05);
+  EXPECT_LT(t[worst], 0.05 + 0.12 + 0.1) << "within the move or its look-back after it";
+  EXPECT_THAT(position.cause, HasSubstr(fmt::format("at t = {:.4g} s", t[worst])));
+  EXPECT_THAT(position.cause, HasSubstr("|a_d| = "));
+  EXPECT_THAT(position.cause, HasSubstr("c1 = 50, c2 = 50, c3 = 300 1/s sampled at Ts = 1 ms"));
+  EXPECT_THAT(position.cause, HasSubstr("position_max_error"));
+  EXPECT_THAT(position.cause, Not(HasSubstr("noise"))) << "the default bench has none";
+  const CriterionResult& bounds = Criterion(spec, "no bound falsified");
+  EXPECT_TRUE(bounds.pass);
+  EXPECT_TRUE(bounds.cause.empty()) << bounds.cause;
+
+  EXPECT_FALSE(run.ok());
+  const std::string message = run.message();
+  EXPECT_THAT(message, StartsWith("specification not met: not evaluated: every switch-back peak"));
+  EXPECT_THAT(message, HasSubstr("; also: position tracking"));
+  EXPECT_THAT(message, HasSubstr(position.cause));
+  // The no-force-phase cause once, then "the same cause" for the two other criteria.
+  const std::string no_force = Criterion(spec, "switch-back peak").cause;
+  EXPECT_EQ(message.find(no_force), message.rfind(no_force));
+  std::size_t same = 0;
+  for (std::size_t at = message.find("the same cause"); at != std::string::npos;
+       at = message.find("the same cause", at + 1)) {
+    ++same;
+  }
+  EXPECT_EQ(same, 2u);
 }
 
 TEST(CommissioningTest, InvalidSettingsThrowNamingTheField) {

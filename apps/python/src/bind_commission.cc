@@ -106,7 +106,9 @@ void BindCommissionRun(py::module_& m) {
       .def_readonly("limit", &cm::CriterionResult::limit, "[unit]")
       .def_readonly("unit", &cm::CriterionResult::unit, "")
       .def_readonly("evaluated", &cm::CriterionResult::evaluated, "")
-      .def_readonly("passed", &cm::CriterionResult::pass, "");
+      .def_readonly("passed", &cm::CriterionResult::pass, "")
+      .def_readonly("cause", &cm::CriterionResult::cause,
+                    "why it failed or was not evaluated, what to change; empty otherwise");
   py::class_<cm::CommissionRun>(m, "CommissionRun",
                                 "Everything the commissioning did, in order: a step that fails "
                                 "is recorded, never raised.")

@@ -389,14 +389,24 @@ std::string CommissionRun::message() const {
     if (s.state != StepState::kDone) return fmt::format("step \"{}\" not run", ToString(s.step));
   }
   if (steps.empty()) return "no step run";
+  // Every criterion not met, each with its cause; a cause already stated is not repeated.
+  std::string out;
+  std::vector<std::string> stated;
   for (const CriterionResult& c : CheckSpecification(*this)) {
-    if (!c.evaluated) return "specification not met: not evaluated: " + c.criterion;
-    if (!c.pass) {
-      return fmt::format("specification not met: {} ({:.6g} {}, limit {:.6g} {})", c.criterion,
-                         c.value, c.unit, c.limit, c.unit);
+    if (c.evaluated && c.pass) continue;
+    out += out.empty() ? "specification not met: " : "; also: ";
+    out += c.evaluated ? fmt::format("{} ({:.6g} {}, limit {:.6g} {})", c.criterion, c.value,
+                                     c.unit, c.limit, c.unit)
+                       : "not evaluated: " + c.criterion;
+    if (c.cause.empty()) continue;
+    if (Contains(stated, c.cause)) {
+      out += ": the same cause";
+    } else {
+      out += ": " + c.cause;
+      stated.push_back(c.cause);
     }
   }
-  return "specification met";
+  return out.empty() ? "specification met" : out;
 }
 
 namespace {
@@ -684,6 +694,87 @@ std::vector<StiffnessMargins> StiffnessCaseMargins(const Scenario& s,
 // ---------------------------------------------------------------------------------------------
 // Specification.
 
+namespace {
+
+/// CriterionResult::cause of the switching and force criteria on a program without a force
+/// phase: nothing to judge, whatever the rig does.
+std::string NoForcePhaseCause() {
+  return "the simulated program has no force phase (no force_sine segment in the bench file's "
+         "[program], the program step 4 simulates), so there is no switch and no force phase to "
+         "judge: give the bench file the rig's test program (position moves, holds and force "
+         "phases); an identification excitation (position moves only) does not commission the "
+         "switching";
+}
+
+/// The look-back of PositionTrackingCause: the reference's motion within this time before the
+/// worst error [s] (the position loop's error poles, c1 = c2 = 50 1/s by default, settle
+/// within about 0.1 s).
+constexpr double kTrackingLookBack = 0.1;
+
+/// CriterionResult::cause of a position tracking error over its limit: where it peaks and what
+/// the reference did just before (from the program's logged rows, decimated or not), the law's
+/// gains and period and the sensor noise fed back; the plant simulated is the identified one
+/// and the controllers' model equals it (step 4), so the error is the loop's, not the
+/// identification's.
+std::string PositionTrackingCause(const Scenario& s, const SimulationResult& program,
+                                  const CommissionSettings& limits) {
+  const TimeSeries& series = program.series;
+  const int it = series.IndexOf("t"), iy = series.IndexOf("y"), iyd = series.IndexOf("y_d");
+  const int iv = series.IndexOf("v_d"), ia = series.IndexOf("a_d"), im = series.IndexOf("mode");
+  std::string where = "in the position phases";
+  if (series.rows() > 0 && it >= 0 && iy >= 0 && iyd >= 0 && iv >= 0 && ia >= 0 && im >= 0) {
+    const std::vector<double>& t = series.column(static_cast<std::size_t>(it));
+    const std::vector<double>& y = series.column(static_cast<std::size_t>(iy));
+    const std::vector<double>& y_d = series.column(static_cast<std::size_t>(iyd));
+    const std::vector<double>& v_d = series.column(static_cast<std::size_t>(iv));
+    const std::vector<double>& a_d = series.column(static_cast<std::size_t>(ia));
+    const std::vector<double>& mode = series.column(static_cast<std::size_t>(im));
+    std::size_t worst = series.rows();
+    double largest = -1.0;
+    for (std::size_t i = 0; i < series.rows(); ++i) {
+      if (mode[i] != static_cast<double>(Mode::kPosition)) continue;
+      const double e = std::abs(y[i] - y_d[i]);
+      if (e > largest) {
+        largest = e;
+        worst = i;
+      }
+    }
+    if (worst < series.rows()) {
+      double a_max = 0.0, v_max = 0.0;  // [m/s^2], [m/s]
+      for (std::size_t i = worst + 1; i-- > 0 && t[i] >= t[worst] - kTrackingLookBack;) {
+        a_max = std::max(a_max, std::abs(a_d[i]));
+        v_max = std::max(v_max, std::abs(v_d[i]));
+      }
+      where = fmt::format(
+          "at t = {:.4g} s (y_d = {:.4g} mm, logged rows), after the reference accelerated at up "
+          "to |a_d| = {:.3g} m/s^2 and moved at up to |v_d| = {:.3g} m/s within the {:.3g} s "
+          "before",
+          t[worst], 1e3 * y_d[worst], a_max, v_max, kTrackingLookBack);
+    }
+  }
+  const PositionGains& g = s.controller.position;
+  const SensorNoise& n = s.simulation.noise;
+  std::vector<std::string> sigmas;  // the noise the controllers see, where there is some
+  if (n.sigma_y > 0.0) sigmas.push_back(fmt::format("sigma_y = {:.3g} um", 1e6 * n.sigma_y));
+  if (n.sigma_p > 0.0) sigmas.push_back(fmt::format("sigma_p = {:.3g} bar", 1e-5 * n.sigma_p));
+  if (n.sigma_v > 0.0) sigmas.push_back(fmt::format("sigma_v = {:.3g} mm/s", 1e3 * n.sigma_v));
+  const std::string noise =
+      n.feed_back && !sigmas.empty()
+          ? fmt::format(", the bench's sensor noise fed back: {}", fmt::join(sigmas, ", "))
+          : "";
+  return fmt::format(
+      "the largest error is {}; the simulated plant is the identified one and the controllers' "
+      "model equals it, so this is the position loop's own lag behind the program's moves "
+      "(position law c1 = {:.4g}, c2 = {:.4g}, c3 = {:.4g} 1/s sampled at Ts = {:.4g} ms{}), not "
+      "an identification error. To meet the limit: give the program slower moves (a longer "
+      "duration: the lag grows with the reference's acceleration), raise c1, c2, c3 or shorten "
+      "Ts ([controller]), or, if {:.4g} mm is not the rig's requirement, set [commission] "
+      "position_max_error to it",
+      where, g.c1, g.c2, g.c3, 1e3 * s.controller.Ts, noise, 1e3 * limits.position_max_error);
+}
+
+}  // namespace
+
 CommissionMargin JudgeMargin(const ModelMargin& margin, double estimate, double interval_lower,
                              double interval_upper) {
   CommissionMargin m;
@@ -714,7 +805,8 @@ std::vector<CriterionResult> CheckSpecification(const CommissionRun& run) {
                        run.program_scenario.switching.F_tol,
                        "N",
                        false,
-                       false};
+                       false,
+                       {}};
   CriterionResult to_force{
       fmt::format("every position-to-force peak |F - F_expected| <= F_tol above its hold-ripple "
                   "floor {} (value: the largest peak - floor)",
@@ -723,19 +815,22 @@ std::vector<CriterionResult> CheckSpecification(const CommissionRun& run) {
       run.program_scenario.switching.F_tol,
       "N",
       false,
-      false};
+      false,
+      {}};
   CriterionResult position{"position tracking: max |y - y_d| over the position phases <= limit",
                            kNaN,
                            limits.position_max_error * 1e3,
                            "mm",
                            false,
-                           false};
+                           false,
+                           {}};
   CriterionResult force{"force tracking: RMS of F - F_d of every force phase <= limit",
                         kNaN,
                         limits.force_rms_error,
                         "N",
                         false,
-                        false};
+                        false,
+                        {}};
   if (program != nullptr) {
     double worst_position = 0.0, worst_force = 0.0;
     bool any_position = false, any_force = false;
@@ -770,6 +865,12 @@ std::vector<CriterionResult> CheckSpecification(const CommissionRun& run) {
     force.value = any_force ? worst_force : kNaN;
     force.pass = any_force && worst_force <= force.limit;
   }
+  if (program != nullptr && program->ok() && CountForcePhases(run.program_scenario.program) == 0) {
+    for (CriterionResult* c : {&peak, &to_force, &force}) c->cause = NoForcePhaseCause();
+  }
+  if (position.evaluated && !position.pass) {
+    position.cause = PositionTrackingCause(run.program_scenario, *program, limits);
+  }
   out.push_back(peak);
   out.push_back(to_force);
   out.push_back(position);
@@ -778,8 +879,13 @@ std::vector<CriterionResult> CheckSpecification(const CommissionRun& run) {
   // The count of falsified bounds: the rows' margins have their own units (m for T_res, m/s,
   // N for the peak gains), so their minimum is no quantity; each row's margin is in the
   // verification table.
-  CriterionResult bounds{
-      "verification: no bound falsified (falsified bounds = 0)", kNaN, 0.0, "bounds", false, false};
+  CriterionResult bounds{"verification: no bound falsified (falsified bounds = 0)",
+                         kNaN,
+                         0.0,
+                         "bounds",
+                         false,
+                         false,
+                         {}};
   if (run.verification && !run.verification->rows.empty()) {
     int falsified = 0;
     for (const VerificationRow& r : run.verification->rows) {
@@ -800,7 +906,8 @@ std::vector<CriterionResult> CheckSpecification(const CommissionRun& run) {
       1.0,
       "1",
       false,
-      false};
+      false,
+      {}};
   // The same at every verified stiffness (k_hat x verify_stiffness_factors).
   CriterionResult verified{
       "force loop's model-error margin at every verified stiffness k_hat x "
@@ -810,7 +917,8 @@ std::vector<CriterionResult> CheckSpecification(const CommissionRun& run) {
       1.0,
       "1",
       false,
-      false};
+      false,
+      {}};
   const auto judge_margins = [](CriterionResult& c, const std::vector<CommissionMargin>& ms) {
     for (const CommissionMargin& m : ms) {
       c.value = std::max(c.value, m.used);

@@ -310,7 +310,8 @@ struct CommissionRun {
   /// Every step done and every criterion of CheckSpecification evaluated and met.
   bool ok() const;
   /// "specification met", "step \"tune\" failed: <its message>", or
-  /// "specification not met: <the first criterion that fails or was not evaluated>".
+  /// "specification not met: <the first criterion that fails or was not evaluated>[: <its
+  /// cause>]", then "; also: <the next one>[: <its cause>]" for each further one.
   std::string message() const;
 };
 
@@ -339,6 +340,14 @@ struct CriterionResult {
   std::string unit;
   bool evaluated = false;  // false when the step it needs did not run
   bool pass = false;
+  /// Why a criterion failed or could not be evaluated, in words a commissioning engineer can
+  /// act on (what was measured, and what to change); empty when it passed or when a step it
+  /// needs did not run (message() names the step). Stated for: a program without a force phase
+  /// (no switch, no force phase to judge: the bench file's [program] is what step 4 simulates),
+  /// and a position tracking error over its limit (where it peaks, the reference's acceleration
+  /// and velocity before it, the position law's gains and control period, the sensor noise fed
+  /// back).
+  std::string cause;
 };
 
 /// The specification checks on a run (the summary of the report).
