@@ -638,6 +638,7 @@ class CriterionResult:
     unit: str
     evaluated: bool
     passed: bool
+    cause: str  # why it failed or was not evaluated, what to change; "" otherwise
 
 class CommissionRun:
     @property

@@ -24,6 +24,7 @@ def test_commission_gives_the_clis_specification(tmp_path, cli, data_dir):
         assert mine.unit == theirs["unit"] and mine.limit == pytest.approx(theirs["limit"])
         assert mine.value == pytest.approx(theirs["value"], rel=1e-5), mine.criterion
         assert mine.passed == (theirs["result"] == "PASS")
+        assert (mine.cause or None) == theirs["cause"], mine.criterion
     assert run.verification is not None and run.verification.rows
     assert run.program is not None and run.program.ok
 
