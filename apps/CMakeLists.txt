@@ -78,6 +78,7 @@ add_library(bumpless_app STATIC
   src/compare_command.cc
   src/tune_command.cc
   src/commission_command.cc
+  src/log_flags.cc
   src/robustness_command.cc
 )
 add_library(bumpless::app ALIAS bumpless_app)

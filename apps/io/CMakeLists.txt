@@ -2,7 +2,9 @@
 # project's files by linking bumpless::io alone, without the CLI (CLI11) or the report's hashing
 # (OpenSSL):
 #   log readers      CSV / delimited text, raw DAQ exports, MATLAB MAT (matio, loaded at the
-#                    first MAT read) into identification's Log (log_reader.h);
+#                    first MAT read) into identification's Log (log_reader.h); a raw log's
+#                    mapping given as text, the flags of identify and commission and the
+#                    Python keywords (log_mapping.h, setting_text.h);
 #   scenario files   the TOML reader with includes, units and field locations, the writer that
 #                    reads back bit for bit, the [commission] table (config.h; toml++);
 #   grid files       `tune --grid` (grid.h);
@@ -15,6 +17,8 @@
 bumpless_add_module(bumpless_io io
   SOURCES
     src/text_log.cc
+    src/log_mapping.cc
+    src/setting_text.cc
     src/mat_log.cc
     src/matio_library.cc
     src/runtime_library.cc

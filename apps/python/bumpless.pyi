@@ -509,7 +509,10 @@ def identify(log: Union[str, os.PathLike[str], dict[str, npt.ArrayLike]], *,
              loss: str = "none", windows: Optional[int] = None,
              filter_check: Optional[int] = None, sampling_check: bool = True,
              iv_lag: int = 0, iv_past: Optional[int] = None,
-             discontinuity_check: bool = True) -> IdentificationResult: ...
+             discontinuity_check: bool = True, skip: int = 0, no_header: bool = False,
+             delimiter: str = "auto", map: Union[str, Sequence[str], None] = None,
+             mat_var: Union[str, Sequence[str], None] = None,
+             mat_matrix: str = "") -> IdentificationResult: ...
 
 # tune (bind_tune.cc).
 class TuneStatus(enum.Enum):
@@ -663,4 +666,7 @@ def commission(log: Union[str, os.PathLike[str], dict[str, npt.ArrayLike]], *,
                seed: int = 1, tune_gains: bool = False, threads: int = 2,
                free: Optional[Sequence[str]] = None,
                out: Optional[Union[str, os.PathLike[str]]] = None,
-               timestamp: Optional[str] = None) -> CommissionRun: ...
+               timestamp: Optional[str] = None, skip: int = 0, no_header: bool = False,
+               delimiter: str = "auto", map: Union[str, Sequence[str], None] = None,
+               mat_var: Union[str, Sequence[str], None] = None,
+               mat_matrix: str = "") -> CommissionRun: ...

@@ -1,4 +1,3 @@
-#include "bumpless/io/log_reader.h"
 #include "bumpless/app/commission.h"
 
 #include <filesystem>
@@ -15,6 +14,7 @@
 #include "bumpless/app/commission_report.h"
 #include "bumpless/app/sha256.h"
 #include "bumpless/core/validation.h"
+#include "bumpless/io/log_mapping.h"
 
 namespace bumpless::app {
 namespace {
@@ -44,10 +44,7 @@ CommissionInputs LoadCommissionInputs(const CommissionOptions& options) {
     in.files.push_back({i == 0 ? "bench" : "bench include", f, Sha256OfFile(f)});
   }
 
-  io::LogReadOptions log_options;
-  log_options.max_bytes = options.max_log_bytes;
-  log_options.max_bytes_name = "--max-log-mib";
-  in.log = io::ReadTextLog(options.log.string(), log_options);
+  in.log = io::ReadMappedLog(options.log.string(), options.log_mapping);
   // Step 1's own log checks (channels, samples), before the job: a log it cannot use exits 2.
   id::RequireLog(in.log, commissioning::PlanStepOne(in.bench.scenario, in.bench.commission));
   in.files.push_back({"log", options.log, Sha256OfFile(options.log)});

@@ -1,6 +1,7 @@
-// `bumpless commission [FILE] [--log LOG] [--out DIR] [--seed N] [--quiet] [--tune-gains]
-// [--timestamp TEXT] [--threads N]`: identify, tune, verify, simulate, compare, report
-// (commission.h).
+// `bumpless commission [FILE] [--log LOG] [log mapping flags] [--out DIR] [--seed N] [--quiet]
+// [--tune-gains] [--timestamp TEXT] [--threads N]`; the log mapping flags (--skip, --no-header,
+// --delimiter, --map, --mat-var, --mat-matrix, --dt, --max-log-mib) are identify's (log_flags.h).
+// Identify, tune, verify, simulate, compare, report (commission.h).
 #include <unistd.h>
 
 #include <array>
@@ -20,6 +21,7 @@
 #include "bumpless/app/command.h"
 #include "bumpless/app/commission.h"
 #include "bumpless/app/commission_report.h"
+#include "bumpless/app/log_flags.h"
 #include "bumpless/core/thread_pool.h"
 #include "bumpless/io/config.h"
 
@@ -70,13 +72,20 @@ Exit status 0 means every step ran and the specification is met; 1 that a step f
 specification is not met (the report is written in both cases).
 )";
 
+constexpr const char* kCommissionLogsHelp = R"(
+Logs (--log). A CSV / text log whose header row names the columns "name [unit]" (t, u, y and
+p1, p2 or F, in the units `bumpless identify --help` lists) is read as is, e.g. the CSV that
+`bumpless simulate` writes. Other logs take the flags of `bumpless identify`, with the same
+meaning:
+)";
+
 struct CommissionFlags {
   std::string file;
   std::string log = kDefaultCommissioningLog;
   CLI::Option* log_option = nullptr;
   std::string out = kDefaultCommissioningDir;
   std::uint64_t seed = 1;
-  int max_log_mib = 256;
+  LogFlags log_flags;  // the log's mapping, as `bumpless identify` takes it
   bool quiet = false;
   bool tune_gains = false;
   std::string timestamp;
@@ -88,11 +97,11 @@ struct CommissionFlags {
 
 /// The command line the report records: every option with its value, defaults included, but
 /// --threads, which changes no result (reruns on other thread counts give identical bytes).
-std::string CommandLine(const CommissionOptions& o) {
+std::string CommandLine(const CommissionOptions& o, const LogFlags& log_flags) {
   std::string line = "bumpless commission";
   if (o.file) line += " " + o.file->string();
-  line += " --log " + o.log.string() + " --out " + o.out_dir.string() +
-          fmt::format(" --seed {}", o.seed);
+  line += " --log " + o.log.string() + LogFlagsCommandLine(log_flags) + " --out " +
+          o.out_dir.string() + fmt::format(" --seed {}", o.seed);
   if (o.tune_gains) line += " --tune-gains";
   if (o.robust_target) line += fmt::format(" --robust-target {}", *o.robust_target);
   if (o.robust_samples) line += fmt::format(" --robust-samples {}", *o.robust_samples);
@@ -101,7 +110,8 @@ std::string CommandLine(const CommissionOptions& o) {
   return line;
 }
 
-int RunCommission(const CommissionOptions& options, std::ostream& out, std::ostream& err) {
+int RunCommission(const CommissionOptions& options, const LogFlags& log_flags, std::ostream& out,
+                  std::ostream& err) {
   // 1. Inputs: nothing runs and nothing is written unless both are good.
   CommissionInputs inputs;
   try {
@@ -145,7 +155,7 @@ int RunCommission(const CommissionOptions& options, std::ostream& out, std::ostr
 
   // 4. The report, in memory, then all three files.
   try {
-    WriteCommissionReport(record, CommandLine(options));
+    WriteCommissionReport(record, CommandLine(options, log_flags));
   } catch (const ReportError& e) {
     return Fail(err, std::string("commission: ") + e.what(), kExitFailure);
   } catch (const OutputError& e) {
@@ -189,8 +199,9 @@ void AddCommissionCommand(CLI::App& app, CommandList& commands) {
   flags->log_option =
       commission
           ->add_option("--log", flags->log,
-                       std::string("Recorded run (CSV with 't [s]', 'u [V]', 'y [m]' and "
-                                   "'p1 [Pa]', 'p2 [Pa]' or 'F [N]'). Default: ") +
+                       std::string("Recorded run: CSV / text log with 't [s]', 'u [V]', 'y [m]' "
+                                   "and 'p1 [Pa]', 'p2 [Pa]' or 'F [N]', a raw export with --map, "
+                                   "or a MAT file (below). Default: ") +
                            kDefaultCommissioningLog +
                            " (here, else the installed copy, else the source tree's)")
           ->option_text("LOG");
@@ -199,7 +210,7 @@ void AddCommissionCommand(CLI::App& app, CommandList& commands) {
                    std::string("Output directory (created if missing). Default: ") +
                        kDefaultCommissioningDir + "/")
       ->option_text("DIR");
-  AddMaxLogOption(*commission, flags->max_log_mib);
+  AddLogFlags(*commission, flags->log_flags);
   AddSeedOption(*commission, flags->seed,
                 "Seed of the tuner (NLopt, multi-start), in [0, 2^64). Default: 1");
   commission->add_flag("--quiet", flags->quiet, "No progress display on stderr");
@@ -234,7 +245,8 @@ void AddCommissionCommand(CLI::App& app, CommandList& commands) {
       ->check(CLI::Range(1, MaxThreads()))
       ->option_text("N");
   commission->footer(std::string(kCommissionFooter) + HoldRippleFloorHelp() +
-                     kCommissionFooterAfterFloor + kExitStatusHelp);
+                     kCommissionFooterAfterFloor + kCommissionLogsHelp + kLogFlagsHelp +
+                     kExitStatusHelp);
   commands.push_back({commission, [flags](std::ostream& out, std::ostream& err) {
                         CommissionOptions o;
                         if (!flags->file.empty()) o.file = flags->file;
@@ -255,7 +267,7 @@ void AddCommissionCommand(CLI::App& app, CommandList& commands) {
                           }
                         }
                         try {
-                          o.max_log_bytes = MaxLogBytes(flags->max_log_mib);
+                          o.log_mapping = LogMappingOf(flags->log_flags);
                         } catch (const io::ConfigError& e) {
                           return Fail(err, e.what(), kExitBadInput);
                         }
@@ -267,7 +279,7 @@ void AddCommissionCommand(CLI::App& app, CommandList& commands) {
                         o.robust_target = flags->robust_target;
                         o.robust_samples = flags->robust_samples;
                         if (flags->timestamp_option->count() > 0) o.timestamp = flags->timestamp;
-                        return RunCommission(o, out, err);
+                        return RunCommission(o, flags->log_flags, out, err);
                       }});
 }
 

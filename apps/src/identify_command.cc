@@ -20,6 +20,7 @@
 #include "bumpless/app/atomic_file.h"
 #include "bumpless/app/build_info.h"
 #include "bumpless/app/command.h"
+#include "bumpless/app/log_flags.h"
 #include "bumpless/app/result_json.h"
 #include "bumpless/io/config.h"
 #include "bumpless/core/plant_fields.h"
@@ -27,7 +28,9 @@
 #include "bumpless/identification/estimation.h"
 #include "bumpless/identification/identify.h"
 #include "bumpless/identification/log.h"
+#include "bumpless/io/log_mapping.h"
 #include "bumpless/io/log_reader.h"
+#include "bumpless/io/setting_text.h"
 #include "bumpless/identification/solver_info.h"
 
 namespace bumpless::app {
@@ -37,271 +40,17 @@ namespace id = bumpless::identification;
 
 constexpr const char* kDefaultBenchName = "built-in default bench (DESIGN.md section 1)";
 
-/// A bad flag value: "--flag: 'value': what".
-[[noreturn]] void FailFlag(std::string_view flag, std::string_view value, std::string_view what) {
-  throw io::ConfigError({"", 0, std::string(flag)}, fmt::format("'{}': {}", value, what));
-}
-
-[[noreturn]] void FailFlag(std::string_view flag, std::string_view what) {
-  throw io::ConfigError({"", 0, std::string(flag)}, std::string(what));
-}
-
-std::string_view Trim(std::string_view s) {
-  const auto first = s.find_first_not_of(" \t");
-  if (first == std::string_view::npos) return {};
-  const auto last = s.find_last_not_of(" \t");
-  return s.substr(first, last - first + 1);
-}
-
-/// The items of repeated, comma-separated flag values.
-std::vector<std::string> Items(const std::vector<std::string>& values) {
-  std::vector<std::string> out;
-  for (const std::string& v : values) {
-    std::size_t start = 0;
-    while (start <= v.size()) {
-      const std::size_t comma = std::min(v.find(',', start), v.size());
-      const std::string_view item = Trim(std::string_view(v).substr(start, comma - start));
-      if (!item.empty()) out.emplace_back(item);
-      start = comma + 1;
-    }
-  }
-  return out;
-}
-
-std::optional<double> PlainNumber(std::string_view text) {
-  text = Trim(text);
-  if (!text.empty() && text.front() == '+') text.remove_prefix(1);
-  double value = 0.0;
-  const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), value);
-  if (ec != std::errc() || text.empty() || end != text.data() + text.size()) return std::nullopt;
-  return value;
-}
-
-/// A plain SI number or "<number> <unit>" (units.h) for a quantity in `si`.
-double FlagQuantity(std::string_view flag, std::string_view item, std::string_view text,
-                    std::string_view si) {
-  if (const auto plain = PlainNumber(text)) {
-    if (!std::isfinite(*plain))
-      FailFlag(flag, item, fmt::format("expected a finite number [{}]", si));
-    return *plain;
-  }
-  try {
-    return ParseQuantity(text, si);
-  } catch (const UnitError& e) {
-    FailFlag(flag, item, e.what());
-  }
-}
-
 id::IdentifyMethod ParseMethod(std::string_view text) {
   if (text == "shooting") return id::IdentifyMethod::kShooting;
   if (text == "equation-error") return id::IdentifyMethod::kEquationError;
-  FailFlag("--method", text, "expected equation-error or shooting");
+  io::FailSetting("--method", text, "expected equation-error or shooting");
 }
 
 id::RobustLoss ParseLoss(std::string_view text) {
   if (text == "none") return id::RobustLoss::kNone;
   if (text == "huber") return id::RobustLoss::kHuber;
   if (text == "cauchy") return id::RobustLoss::kCauchy;
-  FailFlag("--loss", text, "expected none, huber or cauchy");
-}
-
-io::Delimiter ParseDelimiter(std::string_view text) {
-  if (text == "auto") return io::Delimiter::kAuto;
-  if (text == "comma") return io::Delimiter::kComma;
-  if (text == "semicolon") return io::Delimiter::kSemicolon;
-  if (text == "tab") return io::Delimiter::kTab;
-  if (text == "whitespace") return io::Delimiter::kWhitespace;
-  FailFlag("--delimiter", text, "expected auto, comma, semicolon, tab or whitespace");
-}
-
-// ---- Column and variable mappings. ----
-
-struct Mapping {
-  std::string channel;
-  std::string source;  // field number or header name / MAT variable
-  double scale = 1.0;
-  double offset = 0.0;
-  std::string unit;
-};
-
-constexpr const char* kChannelList = "t, u, y, v, p1, p2, F or y_d";
-
-Mapping ParseMapping(std::string_view flag, const std::string& item, std::string_view what) {
-  const std::string syntax = fmt::format("expected CH={}[:SCALE[:OFFSET[:UNIT]]]", what);
-  const auto eq = item.find('=');
-  if (eq == std::string::npos) FailFlag(flag, item, syntax);
-  Mapping m;
-  m.channel = std::string(Trim(std::string_view(item).substr(0, eq)));
-  if (!id::ChannelFromName(m.channel)) {
-    FailFlag(flag, item,
-             fmt::format("unknown channel '{}' (expected {})", m.channel, kChannelList));
-  }
-  std::vector<std::string> parts;
-  std::string_view rest = std::string_view(item).substr(eq + 1);
-  while (true) {
-    const auto colon = rest.find(':');
-    parts.emplace_back(Trim(rest.substr(0, colon)));
-    if (colon == std::string_view::npos) break;
-    rest = rest.substr(colon + 1);
-  }
-  if (parts.size() > 4 || parts[0].empty()) FailFlag(flag, item, syntax);
-  m.source = parts[0];
-  if (parts.size() > 1) {
-    const auto s = PlainNumber(parts[1]);
-    if (!s || !std::isfinite(*s) || *s == 0.0) {
-      FailFlag(flag, item, fmt::format("scale '{}' is not a finite nonzero number", parts[1]));
-    }
-    m.scale = *s;
-  }
-  if (parts.size() > 2) {
-    const auto o = PlainNumber(parts[2]);
-    if (!o || !std::isfinite(*o)) {
-      FailFlag(flag, item, fmt::format("offset '{}' is not a finite number", parts[2]));
-    }
-    m.offset = *o;
-  }
-  if (parts.size() > 3) {
-    m.unit = parts[3];
-    // The reader's own check gives the list of accepted units.
-    io::LogReadOptions probe;
-    probe.columns = {{m.channel, "", 1, 1.0, 0.0, m.unit}};
-    try {
-      io::Validate(probe);
-    } catch (const FieldError& e) {
-      FailFlag(flag, item, e.detail());
-    }
-  }
-  return m;
-}
-
-std::vector<Mapping> ParseMappings(std::string_view flag, const std::vector<std::string>& values,
-                                   std::string_view what) {
-  std::vector<Mapping> out;
-  for (const std::string& item : Items(values)) {
-    Mapping m = ParseMapping(flag, item, what);
-    for (const Mapping& other : out) {
-      if (other.channel == m.channel) {
-        FailFlag(flag, item, fmt::format("channel '{}' is mapped twice", m.channel));
-      }
-    }
-    out.push_back(std::move(m));
-  }
-  return out;
-}
-
-bool AllDigits(std::string_view s) {
-  return !s.empty() && std::all_of(s.begin(), s.end(), [](char c) { return c >= '0' && c <= '9'; });
-}
-
-// ---- Reading the log. ----
-
-bool HasMatExtension(const std::filesystem::path& p) {
-  std::string ext = p.extension().string();
-  std::transform(ext.begin(), ext.end(), ext.begin(),
-                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-  return ext == ".mat";
-}
-
-/// --dt: a quantity in s, > 0; 0 when absent.
-double GridInterval(const IdentifyArgs& args) {
-  if (!args.dt) return 0.0;
-  const double dt = FlagQuantity("--dt", *args.dt, *args.dt, "s");
-  if (!(dt > 0.0)) FailFlag("--dt", *args.dt, "must be > 0 s");
-  return dt;
-}
-
-id::Log ReadLog(const IdentifyArgs& args) {
-  const double dt = GridInterval(args);
-  const std::size_t max_bytes = MaxLogBytes(args.max_log_mib);
-  const bool mat = HasMatExtension(args.log) || !args.mat_var.empty();
-  if (mat) {
-    if (args.skip != 0) FailFlag("--skip", "not used with MAT files");
-    if (args.no_header) FailFlag("--no-header", "not used with MAT files");
-    if (args.delimiter != "auto") FailFlag("--delimiter", "not used with MAT files");
-    if (!args.map.empty() && !args.mat_var.empty()) {
-      FailFlag("--map", "give --map (matrix columns, variable names) or --mat-var, not both");
-    }
-    io::MatReadOptions options;
-    options.dt = dt;
-    options.max_bytes = max_bytes;
-    options.max_bytes_name = "--max-log-mib";
-    options.matrix = args.mat_matrix;
-    if (!args.mat_var.empty()) {
-      for (const Mapping& m : ParseMappings("--mat-var", args.mat_var, "VAR")) {
-        options.variables.push_back({m.channel, m.source, m.scale, m.offset, m.unit, 0});
-      }
-    } else if (!args.map.empty()) {
-      // The text logs' mapping: a number is a column of the matrix variable (--mat-matrix, or
-      // the file's only matrix), a name a vector variable.
-      for (const Mapping& m : ParseMappings("--map", args.map, "COL")) {
-        int column = 0;
-        std::string variable = m.source;
-        if (AllDigits(m.source)) {
-          std::from_chars(m.source.data(), m.source.data() + m.source.size(), column);
-          if (column < 1) {
-            FailFlag("--map", fmt::format("{}={}", m.channel, m.source),
-                     "column numbers start at 1");
-          }
-          variable = args.mat_matrix;
-        }
-        options.variables.push_back({m.channel, variable, m.scale, m.offset, m.unit, column});
-      }
-    } else {
-      FailFlag("--mat-var", fmt::format("'{}' is a MAT file: name its variables, e.g. --mat-var "
-                                        "t=time,u=valve,y=pos,p1=pA,p2=pB, or map the columns "
-                                        "of its matrix, e.g. --map t=1:0.001:0:s,y=3:10:0:mm",
-                                        args.log.string()));
-    }
-    try {
-      io::Validate(options);
-    } catch (const FieldError& e) {
-      // Only "variables: missing required channel ..." remains possible here.
-      FailFlag(args.mat_var.empty() ? "--map" : "--mat-var", e.detail());
-    }
-    return io::ReadMatLog(args.log.string(), options);
-  }
-  if (!args.mat_matrix.empty()) FailFlag("--mat-matrix", "used with MAT files only");
-  io::LogReadOptions options;
-  options.skip_lines = args.skip;
-  options.header_row = !args.no_header;
-  options.delimiter = ParseDelimiter(args.delimiter);
-  options.dt = dt;
-  options.max_bytes = max_bytes;
-  options.max_bytes_name = "--max-log-mib";
-  for (const Mapping& m : ParseMappings("--map", args.map, "COL")) {
-    io::ColumnMapping c;
-    c.channel = m.channel;
-    if (AllDigits(m.source)) {
-      int column = 0;
-      std::from_chars(m.source.data(), m.source.data() + m.source.size(), column);
-      if (column < 1) {
-        FailFlag("--map", fmt::format("{}={}", m.channel, m.source), "field numbers start at 1");
-      }
-      c.column = column;
-    } else {
-      if (args.no_header) {
-        FailFlag("--map", fmt::format("{}={}", m.channel, m.source),
-                 "a header name needs a header row (drop --no-header, or give a field number)");
-      }
-      c.name = m.source;
-    }
-    c.scale = m.scale;
-    c.offset = m.offset;
-    c.unit = m.unit;
-    options.columns.push_back(c);
-  }
-  if (args.no_header && options.columns.empty()) {
-    FailFlag("--no-header",
-             "a log without a header row needs --map for y, t (or --dt) and "
-             "p1, p2 or F (u for the shooting method)");
-  }
-  try {
-    io::Validate(options);  // the reader's own checks, a field the flags set named by its flag
-  } catch (const FieldError& e) {
-    if (e.path() == "LogReadOptions.skip_lines") FailFlag("--skip", e.detail());
-    throw;
-  }
-  return io::ReadTextLog(args.log.string(), options);
+  io::FailSetting("--loss", text, "expected none, huber or cauchy");
 }
 
 // ---- Output. ----
@@ -734,9 +483,9 @@ int RunIdentify(const IdentifyArgs& args, std::ostream& out, std::ostream& err) 
                                              .method_hint = "--method {}"};
     std::map<std::string, std::pair<std::string_view, std::string>> items;
     auto name_of = [](const std::string& item, std::size_t end) {
-      return std::string(Trim(std::string_view(item).substr(0, end)));
+      return std::string(io::TrimBlanks(std::string_view(item).substr(0, end)));
     };
-    for (const std::string& item : Items(args.free)) {
+    for (const std::string& item : io::SettingItems(args.free)) {
       const auto eq = item.find('=');
       const std::string name = name_of(item, eq);
       items[fmt::format("--free[{}]", request.free.size())] = {"--free", item};
@@ -744,36 +493,37 @@ int RunIdentify(const IdentifyArgs& args, std::ostream& out, std::ostream& err) 
       request.free.push_back(name);
       // An unknown name is the library's error (free[i]): no unit to read a value in.
       if (eq != std::string::npos && FindPlantField(name) != nullptr) {
-        request.start[name] = FlagQuantity("--free", item, std::string_view(item).substr(eq + 1),
-                                           PlantFieldUnit(name));
+        request.start[name] = io::SettingQuantity(
+            "--free", item, std::string_view(item).substr(eq + 1), PlantFieldUnit(name));
         bench.sources["plant." + name] = io::SourceLocation{"", 0, "--free " + name};
       }
     }
-    for (const std::string& item : Items(args.fix)) {
+    for (const std::string& item : io::SettingItems(args.fix)) {
       const auto eq = item.find('=');
       if (eq == std::string::npos) {
-        FailFlag("--fix", item, "expected NAME=VALUE, e.g. M=5.9 or \"M=5.9 kg\"");
+        io::FailSetting("--fix", item, "expected NAME=VALUE, e.g. M=5.9 or \"M=5.9 kg\"");
       }
       const std::string name = name_of(item, eq);
-      if (request.fixed.count(name) > 0) FailFlag("--fix", item, "fixed twice");
+      if (request.fixed.count(name) > 0) io::FailSetting("--fix", item, "fixed twice");
       items["--fix." + name] = {"--fix", item};
       request.fixed[name] = std::numeric_limits<double>::quiet_NaN();
       if (FindPlantField(name) == nullptr ||
           std::find(request.free.begin(), request.free.end(), name) != request.free.end()) {
         continue;  // the library's error, on fixed.NAME
       }
-      request.fixed[name] =
-          FlagQuantity("--fix", item, std::string_view(item).substr(eq + 1), PlantFieldUnit(name));
+      request.fixed[name] = io::SettingQuantity(
+          "--fix", item, std::string_view(item).substr(eq + 1), PlantFieldUnit(name));
       bench.sources["plant." + name] = io::SourceLocation{"", 0, "--fix " + name};
     }
-    for (const std::string& item : Items(args.bound)) {
+    for (const std::string& item : io::SettingItems(args.bound)) {
       const auto eq = item.find('=');
       const auto colon = item.find(':', eq == std::string::npos ? 0 : eq);
       if (eq == std::string::npos || colon == std::string::npos) {
-        FailFlag("--bound", item, "expected NAME=LO:HI, e.g. k=1:1e6 or \"k=1 N/mm:1 kN/mm\"");
+        io::FailSetting("--bound", item,
+                        "expected NAME=LO:HI, e.g. k=1:1e6 or \"k=1 N/mm:1 kN/mm\"");
       }
       const std::string name = name_of(item, eq);
-      if (request.bounds.count(name) > 0) FailFlag("--bound", item, "bounded twice");
+      if (request.bounds.count(name) > 0) io::FailSetting("--bound", item, "bounded twice");
       items["--bound." + name] = {"--bound", item};
       const double nan = std::numeric_limits<double>::quiet_NaN();
       request.bounds[name] = {nan, nan};
@@ -785,9 +535,9 @@ int RunIdentify(const IdentifyArgs& args, std::ostream& out, std::ostream& err) 
       }
       const std::string_view unit = PlantFieldUnit(name);
       request.bounds[name] = {
-          FlagQuantity("--bound", item, std::string_view(item).substr(eq + 1, colon - eq - 1),
-                       unit),
-          FlagQuantity("--bound", item, std::string_view(item).substr(colon + 1), unit)};
+          io::SettingQuantity("--bound", item,
+                              std::string_view(item).substr(eq + 1, colon - eq - 1), unit),
+          io::SettingQuantity("--bound", item, std::string_view(item).substr(colon + 1), unit)};
     }
     request.windows = args.windows;
 
@@ -796,7 +546,7 @@ int RunIdentify(const IdentifyArgs& args, std::ostream& out, std::ostream& err) 
     auto sigma = [&](const std::optional<std::string>& text, std::string_view flag,
                      std::string_view si) -> std::optional<double> {
       if (!text) return std::nullopt;
-      return FlagQuantity(flag, *text, *text, si);
+      return io::SettingQuantity(flag, *text, *text, si);
     };
     request.sigma_y = sigma(args.sigma_y, "--sigma-y", "m");
     request.sigma_p = sigma(args.sigma_p, "--sigma-p", "Pa");
@@ -817,9 +567,9 @@ int RunIdentify(const IdentifyArgs& args, std::ostream& out, std::ostream& err) 
       plan = id::PlanIdentification(request, flag_names);
     } catch (const FieldError& e) {
       if (const auto it = items.find(e.path()); it != items.end()) {
-        FailFlag(it->second.first, it->second.second, e.detail());
+        io::FailSetting(it->second.first, it->second.second, e.detail());
       }
-      FailFlag(e.path(), e.detail());
+      io::FailSetting(e.path(), e.detail());
     }
     if (method == id::IdentifyMethod::kShooting) {
       // The full model: every field must be physical (the equation-error method uses the
@@ -844,7 +594,7 @@ int RunIdentify(const IdentifyArgs& args, std::ostream& out, std::ostream& err) 
     }
 
     // 5. The log.
-    const id::Log log = ReadLog(args);
+    const id::Log log = io::ReadMappedLog(args.log.string(), LogMappingOf(args.log_flags));
 
     // 6. The estimate.
     const id::Identification identification = id::RunIdentification(log, plan);
@@ -956,30 +706,15 @@ constexpr const char* kIdentifyDescription =
     "Estimate plant parameters from a recorded run (multiple shooting or equation error); "
     "print them with 95 % confidence intervals";
 
-constexpr const char* kIdentifyFooter = R"(
+constexpr const char* kIdentifyLogsHelp = R"(
 Logs. A CSV / text log whose header row names the columns "name [unit]" is read as is:
   t [s|ms], u [V|mV], y [m|mm|um], v [m/s|mm/s] (optional), p1, p2 [Pa|kPa|MPa|bar], F [N|kN],
   y_d [m|mm|um] (optional: the reference position, the command the controller tracked)
 (y required, t unless --dt; p1 and p2 or F for the hydraulic/force side; u for shooting; y_d
-for --iv-reference; other columns are ignored), e.g. the CSV that `bumpless simulate` writes. A raw DAQ export is read
-with a column mapping:
-  --skip N         lines before the header row (or before the data with --no-header)
-  --no-header      no header row: map the columns by number
-  --map CH=COL[:SCALE[:OFFSET[:UNIT]]],...
-                   channel CH (t, u, y, v, p1, p2, F, y_d) from field COL (1-based number, or
-                   a header name): CH [UNIT] = SCALE * raw + OFFSET; UNIT defaults to the SI
-                   unit of CH. With --map only the mapped channels are read.
-  e.g. --skip 7 --no-header --map t=1:0.001:0:s,y=3:10:0:mm,F=4:9806.65:0:N,u=5
-A MAT file (v4, v5, v7.3) takes the same --map: a number COL is column COL of its matrix
-variable (samples x channels, as the DAQ export; --mat-matrix NAME, default the file's only
-matrix), a name is a vector variable; or --mat-var CH=VAR[:SCALE[:OFFSET[:UNIT]]],..., e.g.
-  --mat-var t=time,u=valve,y=pos:1:0:mm,p1=pA:1:0:bar,p2=pB:1:0:bar
-  --dt DT          uniform sampling interval (e.g. "1 ms"): samples are put on t_i = t_0 + i DT
-                   (t_0 the first logged time, 0 without a t column). Needed by a log without
-                   time stamps; it replaces a logged t (the report gives the largest deviation),
-                   e.g. time stamps rounded to a few digits; a DT that the logged t contradicts
-                   (its mean step more than 1 % away) is refused (exit 2).
+for --iv-reference; other columns are ignored), e.g. the CSV that `bumpless simulate` writes.
+)";
 
+constexpr const char* kIdentifyFooter = R"(
 Parameters are the plant's field names (M, b, k, g, F_offset, F_C, F_S, v_s, v_t, S, stroke,
 V0, beta, pP, pT, ra, u_max, p_reg; data/README.md). Free ones start from the bench (--bench,
 default: the built-in default bench) or from --free NAME=VALUE; all others keep the bench's
@@ -1065,8 +800,7 @@ struct IdentifyFlags {
   CLI::Option* filter_check_option = nullptr;
   int iv_past = 0;
   CLI::Option* iv_past_option = nullptr;
-  std::string sigma_y, sigma_p, sigma_F, dt;
-  CLI::Option* dt_option = nullptr;
+  std::string sigma_y, sigma_p, sigma_F;
   int windows = 0;
   CLI::Option* windows_option = nullptr;
   CLI::Option* segment_option = nullptr;
@@ -1113,36 +847,7 @@ void AddIdentifyCommand(CLI::App& app, CommandList& commands) {
       ->add_option("--out-bench", flags->out_bench,
                    "Write the identified bench ([plant] TOML) for `bumpless simulate`")
       ->option_text("PATH");
-  identify->add_option("--skip", a.skip, "Text logs: lines before the header row (default 0)")
-      ->option_text("N");
-  identify->add_flag("--no-header", a.no_header,
-                     "Text logs: no header row; the columns are mapped with --map by number");
-  identify
-      ->add_option("--delimiter", a.delimiter,
-                   "Text logs: auto (default: the most frequent of tab, semicolon and "
-                   "comma on the header row, else blanks), comma, semicolon, tab or "
-                   "whitespace")
-      ->option_text("NAME");
-  identify
-      ->add_option("--map", a.map,
-                   "Text logs: CH=COL[:SCALE[:OFFSET[:UNIT]]],... column mapping (below)")
-      ->option_text("LIST");
-  identify
-      ->add_option("--mat-var", a.mat_var,
-                   "MAT logs: CH=VAR[:SCALE[:OFFSET[:UNIT]]],... variable mapping")
-      ->option_text("LIST");
-  identify
-      ->add_option("--mat-matrix", a.mat_matrix,
-                   "MAT logs: the matrix variable whose columns --map numbers (default: "
-                   "the file's only matrix)")
-      ->option_text("NAME");
-  AddMaxLogOption(*identify, a.max_log_mib);
-  flags->dt_option =
-      identify
-          ->add_option("--dt", flags->dt,
-                       "Uniform sampling interval, e.g. \"1 ms\": t_i = t_0 + i DT (a log "
-                       "without time stamps, or with rounded ones)")
-          ->option_text("Q");
+  AddLogFlags(*identify, a.log_flags);
   flags->sigma_y_option =
       identify
           ->add_option("--sigma-y", flags->sigma_y,
@@ -1225,10 +930,11 @@ void AddIdentifyCommand(CLI::App& app, CommandList& commands) {
           ->option_text("K");
   identify->add_flag("--force-bench", a.force_bench,
                      "Write --out-bench even when the estimate is not trusted (marked so)");
-  for (const char* name : {"--free", "--fix", "--map", "--mat-var", "--bound"}) {
+  for (const char* name : {"--free", "--fix", "--bound"}) {
     identify->get_option(name)->delimiter(',');
   }
-  identify->footer(std::string(kIdentifyFooter) + kExitStatusHelp);
+  identify->footer(std::string(kIdentifyLogsHelp) + kLogFlagsHelp + kIdentifyFooter +
+                   kExitStatusHelp);
 
   commands.push_back({identify, [flags](std::ostream& out, std::ostream& err) {
                         IdentifyArgs args = flags->args;
@@ -1236,7 +942,6 @@ void AddIdentifyCommand(CLI::App& app, CommandList& commands) {
                         if (!flags->bench.empty()) args.bench = flags->bench;
                         if (!flags->json.empty()) args.json = flags->json;
                         if (!flags->out_bench.empty()) args.out_bench = flags->out_bench;
-                        if (flags->dt_option->count() > 0) args.dt = flags->dt;
                         if (flags->windows_option->count() > 0) args.windows = flags->windows;
                         if (flags->sigma_y_option->count() > 0) args.sigma_y = flags->sigma_y;
                         if (flags->sigma_p_option->count() > 0) args.sigma_p = flags->sigma_p;

@@ -28,9 +28,11 @@ bumpless_add_test(verify_friction_cli_test
 # identify_cli_test.cc identifies the shipped commissioning log (about 2 s of CPU), writes a MAT
 # file through matio, and compares the log with tests/identification's C++ copy of its scenario.
 # real_logs_cli_test.cc runs the real records of data/logs/mts and data/logs/faster (about 5 s
-# of CPU; issue 16 acceptance).
+# of CPU; issue 16 acceptance). log_flags_cli_test.cc: each bad log flag of identify and
+# commission, refused before any work.
 bumpless_add_test(cli_test
   SOURCES cli_test.cc identify_cli_test.cc reliability_cli_test.cc real_logs_cli_test.cc
+          log_flags_cli_test.cc
   LIBRARIES bumpless::app bumpless::identification bumpless::io nlohmann_json::nlohmann_json
             PkgConfig::MATIO fmt::fmt)
 target_include_directories(cli_test PRIVATE ${PROJECT_SOURCE_DIR}/tests/identification)

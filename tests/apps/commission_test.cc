@@ -8,6 +8,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <charconv>
 #include <chrono>
 #include <cmath>
 #include <cstdlib>
@@ -174,6 +175,77 @@ TEST_F(CommissionRunTest, DefaultRunWritesAllThreeFilesAndARerunGivesIdenticalBy
     names.push_back(e.path().filename().string());
   }
   EXPECT_THAT(names, ::testing::UnorderedElementsAre("report.html", "report.json", "run.csv"));
+}
+
+// Issue 16, logs as they come: the commissioning engineer who identified from a raw DAQ export
+// commissions from the same file with the same flags. The export is the log as a DAQ writes it:
+// two lines of preamble, no header, semicolons, a sample number first, the channels in another
+// order, y in units of 1/1024 m and the pressures in 1/65536 Pa (scales exact in binary, so the
+// mapped file holds the canonical log's doubles), and the acceleration and mode left out. The
+// identified parameters are the canonical log's, bit for bit, and the report's provenance
+// records the mapping.
+TEST_F(CommissionRunTest, ARawExportOfTheLogCommissionsAsTheCanonicalLog) {
+  const std::string csv = ReadText(dir_.path() / "log.csv");
+  std::vector<std::string> header;
+  std::size_t end = csv.find('\n');
+  for (std::size_t at = 0; at < end;) {
+    const std::size_t comma = std::min(csv.find(',', at), end);
+    header.push_back(csv.substr(at, comma - at));
+    at = comma + 1;
+  }
+  const auto column = [&](const std::string& name) {
+    const auto it = std::find(header.begin(), header.end(), name);
+    EXPECT_NE(it, header.end()) << name;
+    return static_cast<std::size_t>(it - header.begin());
+  };
+  // Raw field k (1-based, after the sample number) <- canonical column, raw = value * factor.
+  const std::vector<std::pair<std::string, double>> raw_columns = {
+      {"u [V]", 1.0},           {"t [s]", 1.0},   {"y [m]", 1024.0}, {"p2 [Pa]", 1.0 / 65536},
+      {"p1 [Pa]", 1.0 / 65536}, {"v [m/s]", 1.0}, {"F [N]", 1.0},    {"y_d [m]", 1.0}};
+  std::string raw = "DAQ export, channel list below\nrate 1000 Hz\n";
+  std::size_t line = end + 1;
+  for (int sample = 1; line < csv.size(); ++sample) {
+    end = csv.find('\n', line);
+    std::vector<double> values;
+    for (std::size_t at = line; at <= end;) {
+      const std::size_t comma = std::min(csv.find(',', at), end);
+      values.push_back(std::stod(csv.substr(at, comma - at)));
+      at = comma + 1;
+    }
+    raw += std::to_string(sample);
+    for (const auto& [name, factor] : raw_columns) {
+      char text[32];
+      const auto printed =
+          std::to_chars(text, text + sizeof text, values.at(column(name)) * factor);
+      raw += ';';
+      raw.append(text, printed.ptr);  // the shortest text that reads back exactly
+    }
+    raw += "\n";
+    line = end + 1;
+  }
+  WriteText(dir_.path() / "raw.txt", raw);
+  const std::string mapping =
+      " --skip 2 --no-header --delimiter semicolon --map "
+      "u=2,t=3:1:0:s,y=4:0.0009765625:0:m,p2=5:65536,p1=6:65536:0:Pa,v=7,F=8,y_d=9";
+  const CommandRun canonical = Commission(dir_.path(), "--log log.csv --out a --quiet");
+  ASSERT_EQ(canonical.exit_code, 0) << canonical.err;
+  const CommandRun mapped = Commission(dir_.path(), "--log raw.txt" + mapping + " --out b --quiet");
+  ASSERT_EQ(mapped.exit_code, 0) << mapped.err;
+  const auto a = nlohmann::json::parse(ReadText(dir_.path() / "a" / kReportJsonName));
+  const auto b = nlohmann::json::parse(ReadText(dir_.path() / "b" / kReportJsonName));
+  const auto& params = a["sections"]["identification"]["tables"]["parameters"];
+  ASSERT_EQ(params.size(), 4u);
+  EXPECT_EQ(b["sections"]["identification"]["tables"]["parameters"], params);
+  EXPECT_EQ(b["verdict"], a["verdict"]);
+  EXPECT_EQ(b["provenance"]["command"],
+            "bumpless commission --log raw.txt --skip 2 --no-header --delimiter semicolon --map "
+            "u=2,t=3:1:0:s,y=4:0.0009765625:0:m,p2=5:65536,p1=6:65536:0:Pa,v=7,F=8,y_d=9 --out b "
+            "--seed 1 --quiet");
+  // The same file, read without its mapping, is refused naming its line (exit 2, no report).
+  const CommandRun unmapped = Commission(dir_.path(), "--log raw.txt --out c --quiet");
+  EXPECT_EQ(unmapped.exit_code, 2);
+  EXPECT_THAT(unmapped.err, HasSubstr("raw.txt:1"));
+  EXPECT_FALSE(fs::exists(dir_.path() / "c"));
 }
 
 TEST_F(CommissionRunTest, TheFrictionLogPassesWithTheReinitialisedSwitchBack) {

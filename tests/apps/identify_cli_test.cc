@@ -176,6 +176,7 @@ TEST(IdentifyCliTest, BadFlagsAreRejectedNamingTheFlagAndTheValue) {
     std::string args;
     std::string err;
   };
+  // The log flags' errors: log_flags_cli_test.cc, for identify and commission alike.
   const std::vector<Case> cases = {
       {"--free kk",
        "--free: 'kk': unknown parameter (expected one of M, b, k, g, F_offset, F_C, F_S, v_s, "
@@ -205,18 +206,6 @@ TEST(IdentifyCliTest, BadFlagsAreRejectedNamingTheFlagAndTheValue) {
       {"--fix 'M=-1 kg'", "--fix M: must be > 0 kg (got -1)"},
       {"--method newton", "--method: 'newton': expected equation-error or shooting"},
       {"--loss l1", "--loss: 'l1': expected none, huber or cauchy"},
-      {"--map q=3", "--map: 'q=3': unknown channel 'q' (expected t, u, y, v, p1, p2, F or y_d)"},
-      {"--map y=3:x", "--map: 'y=3:x': scale 'x' is not a finite nonzero number"},
-      {"--map y=3:10:0:mmm",
-       "--map: 'y=3:10:0:mmm': unknown unit 'mmm' for y (accepted: m, cm, mm or um)"},
-      {"--map y=0", "--map: 'y=0': field numbers start at 1"},
-      {"--map y=3,y=4", "--map: 'y=4': channel 'y' is mapped twice"},
-      {"--no-header",
-       "--no-header: a log without a header row needs --map for y, t (or --dt) "
-       "and p1, p2 or F (u for the shooting method)"},
-      {"--dt 0", "--dt: '0': must be > 0 s"},
-      // The reader's own check (io::Validate(LogReadOptions)), named by the flag.
-      {"--skip=-1", "--skip: must be >= 0 (got -1)"},
       {"--bound k=5:1",
        "--bound: 'k=5:1': the lower bound must be below the upper one (got 5 "
        ">= 1 N/m)"},
@@ -231,7 +220,6 @@ TEST(IdentifyCliTest, BadFlagsAreRejectedNamingTheFlagAndTheValue) {
        "--bound: 'k=3000:1e6': the start value 1000 N/m is outside [3000, "
        "1e+06] (give one inside with --free k=VALUE)"},
       {"--windows 1", "--windows: must be 0 (no check) or 2 ... 100 (got 1)"},
-      {"--dt '1 parsec'", "--dt: '1 parsec': unknown unit \"parsec\" (expected s, ms, us or min)"},
       {"--sigma-y '-1 mm'", "--sigma-y: must be > 0 m (got -0.001)"},
       {"--segment 1", "--segment: must be an integer >= 2 (got 1)"},
       {"--half-window 20", "--half-window: used by --method equation-error only"},

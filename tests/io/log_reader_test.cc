@@ -14,6 +14,7 @@
 
 #include "../validation_test_util.h"
 #include "bumpless/core/validation.h"
+#include "bumpless/io/log_mapping.h"
 
 namespace bumpless::io {
 namespace {

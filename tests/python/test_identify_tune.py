@@ -31,6 +31,39 @@ def test_identify_from_arrays_equals_identify_from_the_file(data_dir):
     assert "k" in repr(from_file)
 
 
+def test_identify_reads_a_raw_export_with_the_cli_mapping(data_dir, tmp_path):
+    # The mapping of `bumpless identify --skip --no-header --delimiter --map` (issue 16, logs as
+    # they come): rig.csv as a raw DAQ export (two lines of preamble, no header, semicolons, y
+    # in units of 1/1024 m, a scale exact in binary) read with the same mapping gives the
+    # canonical file's estimate; a bad item raises FieldError naming the keyword.
+    si = rig_arrays(data_dir)
+    rows = ["DAQ export", "rate 1000 Hz"]
+    columns = [si["t"], si["u"], si["y"] * 1024.0, si["v"], si["p1"], si["p2"], si["F"]]
+    for i in range(len(si["t"])):
+        rows.append(";".join(repr(float(c[i])) for c in columns))
+    raw = tmp_path / "raw.txt"
+    raw.write_text("\n".join(rows) + "\n")
+    mapping = dict(skip=2, no_header=True, delimiter="semicolon",
+                   map=["t=1,u=2,y=3:0.0009765625:0:m", "v=4,p1=5,p2=6,F=7"])
+    from_raw = bumpless.identify(raw, **mapping)
+    from_file = bumpless.identify(data_dir / "logs" / "rig.csv")
+    assert from_raw.status == from_file.status
+    for a, b in zip(from_raw.parameters, from_file.parameters):
+        assert (a.name, a.value, a.ci_lower, a.ci_upper) == (b.name, b.value, b.ci_lower, b.ci_upper)
+    with pytest.raises(bumpless.FieldError, match="map: 'y=0': field numbers start at 1") as info:
+        bumpless.identify(raw, skip=2, no_header=True, map="t=1,y=0")
+    assert info.value.field == "map"
+    with pytest.raises(bumpless.FieldError) as info:
+        bumpless.identify(raw, no_header=True)
+    assert info.value.field == "no_header"
+    with pytest.raises(bumpless.FieldError) as info:
+        bumpless.identify(si, map="y=3")
+    assert info.value.field == "map"
+    with pytest.raises(bumpless.FieldError) as info:
+        bumpless.commission(raw, skip=2, no_header=True, map="t=1,q=2")
+    assert info.value.field == "map"
+
+
 def test_identify_arrays_in_other_units(data_dir):
     si = rig_arrays(data_dir)
     scaled = dict(si, y=si["y"] * 1e3, p1=si["p1"] / 1e5, p2=si["p2"] / 1e5)

@@ -151,7 +151,9 @@ void BindCommission(py::module_& m) {
       [](py::object log_source, std::optional<Scenario> bench,
          std::map<std::string, std::string> units, double dt, std::uint64_t seed, bool tune_gains,
          int threads, std::optional<std::vector<std::string>> free_parameters,
-         std::optional<py::object> out, std::optional<std::string> timestamp) {
+         std::optional<py::object> out, std::optional<std::string> timestamp, int skip,
+         bool no_header, const std::string& delimiter, py::object map, py::object mat_var,
+         const std::string& mat_matrix) {
         const auto fspath = [](const py::handle& p) {
           return py::str(py::module_::import("os").attr("fspath")(p)).cast<std::string>();
         };
@@ -163,7 +165,9 @@ void BindCommission(py::module_& m) {
         options.quiet = true;
         options.timestamp = timestamp;
         app::CommissionInputs inputs;
-        inputs.log = LogFromPython(log_source, units, dt);
+        options.log_mapping =
+            LogMappingFromPython(skip, no_header, delimiter, map, mat_var, mat_matrix, dt);
+        inputs.log = LogFromPython(log_source, units, options.log_mapping);
         inputs.bench.scenario = bench.value_or(DefaultScenario());
         inputs.bench.name = bench ? "bench given in Python" : "built-in default bench";
         if (free_parameters) inputs.bench.commission.free = *free_parameters;
@@ -195,10 +199,14 @@ void BindCommission(py::module_& m) {
       py::arg("units") = std::map<std::string, std::string>{}, py::arg("dt") = 0.0,
       py::arg("seed") = 1, py::arg("tune_gains") = false, py::arg("threads") = 2,
       py::arg("free") = py::none(), py::arg("out") = py::none(), py::arg("timestamp") = py::none(),
+      py::arg("skip") = 0, py::arg("no_header") = false, py::arg("delimiter") = "auto",
+      py::arg("map") = py::none(), py::arg("mat_var") = py::none(), py::arg("mat_matrix") = "",
       "commission(log, *, bench=None, units={}, dt=0.0, seed=1, tune_gains=False, threads=2, "
-      "free=None, out=None, timestamp=None) -> CommissionRun\n\n"
-      "The commissioning pipeline of `bumpless commission`: identify the load from `log` (a path "
-      "or a dict of arrays as identify takes), tune the dead zones (or, with tune_gains, the "
+      "free=None, out=None, timestamp=None, skip=0, no_header=False, delimiter='auto', map=None, "
+      "mat_var=None, mat_matrix='') -> CommissionRun\n\n"
+      "The commissioning pipeline of `bumpless commission`: identify the load from `log` (a path, "
+      "read with the mapping skip, no_header, delimiter, map, mat_var, mat_matrix, or a dict of "
+      "arrays, as identify takes them), tune the dead zones (or, with tune_gains, the "
       "gains too; `seed` seeds the tuner), verify the bounds, simulate the bench's program on "
       "the identified plant and compare the policies; then the specification check "
       "(run.specification: switch-back peaks <= F_tol [N], position-to-force peaks <= F_tol above "

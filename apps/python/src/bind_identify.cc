@@ -71,16 +71,60 @@ id::Log LogFromArrays(const py::dict& channels, const std::map<std::string, std:
 }  // namespace
 
 identification::Log LogFromPython(py::object source,
-                                  const std::map<std::string, std::string>& units, double dt) {
-  if (py::isinstance<py::dict>(source)) return LogFromArrays(source.cast<py::dict>(), units, dt);
-  if (!units.empty()) {
-    throw FieldError("units", "applies to arrays only (a file's header names its units)");
+                                  const std::map<std::string, std::string>& units,
+                                  const io::LogMapping& mapping) {
+  const io::LogMappingNames names = io::PythonLogMappingNames();
+  if (py::isinstance<py::dict>(source)) {
+    // Arrays are named by their channels: a file's mapping does not apply.
+    const io::LogMapping none;
+    const std::pair<bool, const std::string&> file_only[] = {
+        {mapping.skip != none.skip, names.skip},
+        {mapping.no_header, names.no_header},
+        {mapping.delimiter != none.delimiter, names.delimiter},
+        {!mapping.map.empty(), names.map},
+        {!mapping.mat_var.empty(), names.mat_var},
+        {!mapping.mat_matrix.empty(), names.mat_matrix}};
+    for (const auto& [given, name] : file_only) {
+      if (given) throw FieldError(name, "applies to files only (arrays are named by channel)");
+    }
+    return LogFromArrays(source.cast<py::dict>(), units, mapping.dt);
   }
-  io::LogReadOptions options;
-  options.dt = dt;
+  if (!units.empty()) {
+    throw FieldError("units", "applies to arrays only (a file's header or map names its units)");
+  }
   const std::string path = py::str(py::module_::import("os").attr("fspath")(source));
   py::gil_scoped_release release;
-  return io::ReadTextLog(path, options);
+  return io::ReadMappedLog(path, mapping, names);
+}
+
+namespace {
+
+/// A keyword that takes one string or a list of them.
+std::vector<std::string> Strings(const py::object& value, std::string_view name) {
+  if (value.is_none()) return {};
+  if (py::isinstance<py::str>(value)) return {value.cast<std::string>()};
+  try {
+    return value.cast<std::vector<std::string>>();
+  } catch (const py::cast_error&) {
+    throw FieldError(std::string(name), "must be a string or a list of strings",
+                     py::str(py::repr(value)).cast<std::string>());
+  }
+}
+
+}  // namespace
+
+io::LogMapping LogMappingFromPython(int skip, bool no_header, const std::string& delimiter,
+                                    const py::object& map, const py::object& mat_var,
+                                    const std::string& mat_matrix, double dt) {
+  io::LogMapping m;
+  m.skip = skip;
+  m.no_header = no_header;
+  m.delimiter = delimiter;
+  m.map = Strings(map, "map");
+  m.mat_var = Strings(mat_var, "mat_var");
+  m.mat_matrix = mat_matrix;
+  m.dt = dt;
+  return m;
 }
 
 namespace {
@@ -223,7 +267,9 @@ void BindIdentify(py::module_& m) {
          bool zoh, bool reference_instrument, std::optional<double> sigma_F,
          std::optional<int> max_iterations, std::optional<int> half_window, const std::string& loss,
          std::optional<int> windows, std::optional<int> filter_check, bool sampling_check,
-         int iv_lag, std::optional<int> iv_past, bool discontinuity_check) {
+         int iv_lag, std::optional<int> iv_past, bool discontinuity_check, int skip, bool no_header,
+         const std::string& delimiter, py::object map, py::object mat_var,
+         const std::string& mat_matrix) {
         id::IdentifyOptions options;
         if (method == "shooting") {
           options.method = id::IdentifyMethod::kShooting;
@@ -232,7 +278,9 @@ void BindIdentify(py::module_& m) {
         } else {
           throw FieldError("method", "must be 'shooting' or 'equation_error'", method);
         }
-        const id::Log log = LogFromPython(log_source, units, dt);
+        const id::Log log = LogFromPython(
+            log_source, units,
+            LogMappingFromPython(skip, no_header, delimiter, map, mat_var, mat_matrix, dt));
         options.bench = plant.value_or(DefaultPlant());
         if (free_parameters) options.free = *free_parameters;
         for (const auto& [name, b] : bounds) options.bounds[name] = id::Bounds{b.first, b.second};
@@ -272,13 +320,20 @@ void BindIdentify(py::module_& m) {
       py::arg("max_iterations") = py::none(), py::arg("half_window") = py::none(),
       py::arg("loss") = "none", py::arg("windows") = py::none(),
       py::arg("filter_check") = py::none(), py::arg("sampling_check") = true, py::arg("iv_lag") = 0,
-      py::arg("iv_past") = py::none(), py::arg("discontinuity_check") = true,
+      py::arg("iv_past") = py::none(), py::arg("discontinuity_check") = true, py::arg("skip") = 0,
+      py::arg("no_header") = false, py::arg("delimiter") = "auto", py::arg("map") = py::none(),
+      py::arg("mat_var") = py::none(), py::arg("mat_matrix") = "",
       "identify(log, *, plant=None, free=None, units={}, dt=0.0, bounds={}, method='shooting', "
       "zoh=False, reference_instrument=False, sigma_F=None, max_iterations=None, "
       "half_window=None, loss='none', windows=None, filter_check=None, sampling_check=True, "
-      "iv_lag=0, iv_past=None, discontinuity_check=True) -> IdentificationResult\n\n"
+      "iv_lag=0, iv_past=None, discontinuity_check=True, skip=0, no_header=False, "
+      "delimiter='auto', map=None, mat_var=None, mat_matrix='') -> IdentificationResult\n\n"
       "Estimates plant parameters from a log: a file path (CSV / delimited text whose header "
-      "names every column 'name [unit]', as `bumpless identify` reads it) or a dict of 1-D arrays "
+      "names every column 'name [unit]', a raw DAQ export or a MAT file, read as `bumpless "
+      "identify` reads it, with its mapping: skip, no_header, delimiter, map "
+      "('CH=COL[:SCALE[:OFFSET[:UNIT]]]' items, a string or a list; a MAT matrix's columns), "
+      "mat_var ('CH=VAR[:SCALE[:OFFSET[:UNIT]]]'), mat_matrix, the flags --skip, --no-header, "
+      "--delimiter, --map, --mat-var, --mat-matrix) or a dict of 1-D arrays "
       "named t [s], u [V], y [m], v [m/s], p1 [Pa], p2 [Pa], F [N], y_d [m] (the reference "
       "position, the command the controller tracked), each in SI or in the unit "
       "units[name] gives (e.g. {'y': 'mm', 'p1': 'bar'}). dt > 0 [s] puts the samples on a "

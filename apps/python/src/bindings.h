@@ -12,6 +12,7 @@
 
 #include "bumpless/core/switch_floor.h"
 #include "bumpless/identification/log.h"
+#include "bumpless/io/log_mapping.h"
 
 namespace bumpless::python {
 
@@ -46,11 +47,19 @@ void BindTune(py::module_& m);
 /// verify, commission (bind_commission.cc).
 void BindCommission(py::module_& m);
 
-/// A log from a path (bumpless_io's text reader, dt > 0: a uniform grid [s]) or from a dict of
-/// 1-D arrays named after the channels, each in units[name] (default SI). @throws FieldError,
-/// identification::LogError.
+/// A log from a path (bumpless_io's readers through `mapping`, as `bumpless identify` reads it:
+/// a text log, a raw export with its column mapping, a MAT file) or from a dict of 1-D arrays
+/// named after the channels, each in units[name] (default SI), mapping.dt > 0 putting them on a
+/// uniform grid [s]. @throws FieldError (a setting, named by its keyword), LogError.
 identification::Log LogFromPython(py::object source,
-                                  const std::map<std::string, std::string>& units, double dt);
+                                  const std::map<std::string, std::string>& units,
+                                  const io::LogMapping& mapping);
+
+/// The log keywords of identify() and commission() (skip, no_header, delimiter, map, mat_var,
+/// mat_matrix, dt; map and mat_var a string or a list of them) as a mapping.
+io::LogMapping LogMappingFromPython(int skip, bool no_header, const std::string& delimiter,
+                                    const py::object& map, const py::object& mat_var,
+                                    const std::string& mat_matrix, double dt);
 
 /// Runs work(stop_token) with the GIL released on a worker thread while the calling thread
 /// looks for Ctrl-C every 50 ms (PyErr_CheckSignals, with the GIL). On a signal it requests the

@@ -22,6 +22,7 @@
 #include <vector>
 
 #include "bumpless/io/config.h"
+#include "bumpless/io/log_mapping.h"
 #include "bumpless/commissioning/commissioning.h"
 #include "bumpless/core/policy_comparison.h"
 #include "bumpless/core/simulator.h"
@@ -57,7 +58,8 @@ inline constexpr const char* kRunCsvName = "run.csv";
 struct CommissionOptions {
   std::optional<std::filesystem::path> file;  // bench/scenario file; absent: the default bench
   std::filesystem::path log = kDefaultCommissioningLog;
-  std::size_t max_log_bytes = identification::kDefaultMaxLogBytes;  // larger logs refused
+  /// How the log is read (a raw export's mapping, a MAT file; the flags of identify, log_flags.h).
+  io::LogMapping log_mapping;
   std::filesystem::path out_dir = kDefaultCommissioningDir;
   std::uint64_t seed = 1;                // the tuner's seed (nlopt::srand and multi-start)
   bool tune_gains = false;               // joint gain + dead-zone search instead of dead zones only
@@ -88,8 +90,8 @@ struct CommissionInputs {
 };
 
 /// Reads and checks the bench (ranges included) and the log, runs nothing, writes nothing.
-/// @throws ConfigError (bench: "file:line: key: what"), identification::LogError (log:
-///         "file:line: column ...: what").
+/// @throws ConfigError (bench: "file:line: key: what"; a bad log mapping: "--map: ..."),
+///         identification::LogError (log: "file:line: column ...: what").
 CommissionInputs LoadCommissionInputs(const CommissionOptions& options);
 
 /// The library's options for these inputs and command-line options.

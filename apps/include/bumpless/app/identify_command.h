@@ -16,10 +16,8 @@
 //                               overrides the bench's start value
 //   --fix NAME=VALUE,...        any ForEachField name; VALUE a plain SI number or
 //                               "<number> <unit>" (units.h)
-//   --map CH=COL[:SCALE[:OFFSET[:UNIT]]],...   text logs: channel CH (t, u, y, v, p1, p2, F, y_d)
-//                               from field COL (1-based number, or a header name):
-//                               CH [UNIT] = SCALE * raw + OFFSET; UNIT defaults to the SI unit
-//   --mat-var CH=VAR[:SCALE[:OFFSET[:UNIT]]],...   MAT logs, the same per MATLAB variable
+//   --map, --mat-var, --skip, ...   the log's mapping (log_flags.h; bumpless/io/log_mapping.h,
+//                               shared with `bumpless commission`)
 //
 // Friction: when F_C is free and F_S is neither free nor fixed by --fix, F_S = F_C is imposed
 // (static_equals_coulomb, no Stribeck peak); the output reports it.
@@ -36,6 +34,7 @@
 #include <vector>
 
 #include "bumpless/app/command.h"
+#include "bumpless/app/log_flags.h"
 #include "bumpless/core/params.h"
 
 namespace bumpless::app {
@@ -48,17 +47,9 @@ struct IdentifyArgs {
   std::vector<std::string> fix;                // "name=value"
   std::optional<std::filesystem::path> json;
   std::optional<std::filesystem::path> out_bench;
-  // Text logs.
-  int skip = 0;                    // lines skipped before the header / data
-  bool no_header = false;          // no "name [unit]" header row (needs --map)
-  std::string delimiter = "auto";  // auto | comma | semicolon | tab | whitespace
-  std::vector<std::string> map;    // "CH=COL[:SCALE[:OFFSET[:UNIT]]]"
-  // MAT logs.
-  std::vector<std::string> mat_var;  // "CH=VAR[:SCALE[:OFFSET[:UNIT]]]"
-  std::string mat_matrix;            // matrix variable of --map columns (MAT logs)
-  // Both.
-  std::optional<std::string> dt;  // uniform sampling interval [s]
-  int max_log_mib = 256;          // larger log files are refused [MiB], >= 1
+  // The log's mapping: --skip, --no-header, --delimiter, --map, --mat-var, --mat-matrix, --dt,
+  // --max-log-mib (log_flags.h, the same as `bumpless commission`'s).
+  LogFlags log_flags;
   // Estimator settings (quantities as "<number> <unit>" or SI numbers).
   std::optional<std::string> sigma_y;  // [m]
   std::optional<std::string> sigma_p;  // [Pa]
