@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
 #include <string>
 
 #include <fmt/format.h>
@@ -310,7 +311,8 @@ TEST(LogTest, InvalidOptionsNameTheField) {
 }
 
 // Writes t, u, y (in mm) as doubles to a MAT file of the given version.
-bool WriteMat(const std::string& path, mat_ft version, bool with_nan) {
+bool WriteMat(const std::string& path, mat_ft version, bool with_nan,
+              matio_compression compression = MAT_COMPRESSION_NONE) {
   mat_t* mat = Mat_CreateVer(path.c_str(), nullptr, version);
   if (mat == nullptr) return false;
   const int n = 20;
@@ -324,7 +326,7 @@ bool WriteMat(const std::string& path, mat_ft version, bool with_nan) {
   size_t dims[2] = {static_cast<size_t>(n), 1};
   for (auto [name, data] : {std::pair{"time", &t}, {"cmd", &u}, {"pos_mm", &y}}) {
     matvar_t* v = Mat_VarCreate(name, MAT_C_DOUBLE, MAT_T_DOUBLE, 2, dims, data->data(), 0);
-    Mat_VarWrite(mat, v, MAT_COMPRESSION_NONE);
+    Mat_VarWrite(mat, v, compression);
     Mat_VarFree(v);
   }
   Mat_Close(mat);
@@ -445,8 +447,122 @@ TEST(LogTest, MatErrorsNameTheVariable) {
     FAIL() << "no error";
   } catch (const LogError& e) {
     EXPECT_EQ(std::string(e.what()),
-              path + ": variable 'valve' (u): missing required variable 'valve'");
+              path +
+                  ": variable 'valve' (u): missing required variable 'valve' (the file holds "
+                  "time, cmd, pos_mm)");
   }
+  std::filesystem::remove(path);
+}
+
+/// The first `bytes` bytes of `from` written to `to`.
+void CopyPrefix(const std::string& from, const std::string& to, std::size_t bytes) {
+  std::ifstream in(from, std::ios::binary);
+  std::string data((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  ASSERT_LE(bytes, data.size());
+  std::ofstream(to, std::ios::binary) << data.substr(0, bytes);
+}
+
+std::string MatErrorOf(const std::string& path) {
+  try {
+    ReadMatLog(path, MatOptions());
+  } catch (const LogError& e) {
+    return e.what();
+  }
+  return "no error";
+}
+
+// Issue 16: a MAT file cut short (a copy interrupted, a file still being written) says so,
+// naming the file, where matio alone answered a variable past the cut as missing ("missing
+// required variable 'pos_mm'"). Level 5 files are checked against their data elements' tags,
+// v7.3 (HDF5) against the superblock's end-of-file address; the intact files still read.
+TEST(LogTest, ATruncatedMatFileSaysItIsTruncated) {
+  const auto dir = std::filesystem::temp_directory_path();
+  const std::string whole = (dir / "bumpless_log_test_whole.mat").string();
+  const std::string cut = (dir / "bumpless_log_test_cut.mat").string();
+  const std::string tail = " (a copy cut short, or a file still being written)";
+  // v5 (MATLAB's format document, "Data Element Format"): the 128-byte header, then three
+  // miMATRIX elements, each an 8-byte tag and its data: array flags (16 bytes), dimensions (16),
+  // the name (8 for "time" and "cmd", packed in their tag; 16 for "pos_mm") and 20 doubles
+  // (8 + 160): 208, 208 and 216 bytes of data. The third starts at 128 + 2 x 216 = 560.
+  ASSERT_TRUE(WriteMat(whole, MAT_FT_MAT5, false));
+  const std::size_t size = std::filesystem::file_size(whole);
+  ASSERT_EQ(size, 128u + 216u + 216u + 224u);
+  ASSERT_EQ(ReadMatLog(whole, MatOptions()).size(), 20u);
+  CopyPrefix(whole, cut, size - 40);
+  const std::size_t third = 560;
+  EXPECT_EQ(
+      MatErrorOf(cut),
+      fmt::format("{}: the MAT file is truncated or corrupt: variable 3 (at byte {}) declares "
+                  "216 bytes of data, but the file ends at byte {}{}",
+                  cut, third, size - 40, tail));
+  CopyPrefix(whole, cut, third + 4);
+  EXPECT_EQ(MatErrorOf(cut),
+            fmt::format("{}: the MAT file is truncated or corrupt: variable 3 starts at byte {}, "
+                        "but the file ends at byte {}, inside its 8-byte tag{}",
+                        cut, third, third + 4, tail));
+  CopyPrefix(whole, cut, 100);
+  EXPECT_EQ(MatErrorOf(cut), cut +
+                                 ": the MAT file is truncated or corrupt: 100 bytes, shorter "
+                                 "than the 128-byte MAT header" +
+                                 tail);
+  // v7 (zlib-compressed elements): the same check.
+  ASSERT_TRUE(WriteMat(whole, MAT_FT_MAT5, false, MAT_COMPRESSION_ZLIB));
+  ASSERT_EQ(ReadMatLog(whole, MatOptions()).size(), 20u);
+  const std::size_t zipped = std::filesystem::file_size(whole);
+  CopyPrefix(whole, cut, zipped - 10);
+  EXPECT_THAT(MatErrorOf(cut),
+              ::testing::StartsWith(cut + ": the MAT file is truncated or corrupt: variable 3 (at "
+                                          "byte "));
+  EXPECT_THAT(MatErrorOf(cut), ::testing::EndsWith(fmt::format("but the file ends at byte {}{}",
+                                                               zipped - 10, tail)));
+  // v7.3 (HDF5): cut anywhere after its superblock.
+  ASSERT_TRUE(WriteMat(whole, MAT_FT_MAT73, false));
+  const std::size_t size73 = std::filesystem::file_size(whole);
+  ASSERT_EQ(ReadMatLog(whole, MatOptions()).size(), 20u);
+  CopyPrefix(whole, cut, size73 / 2);
+  EXPECT_EQ(MatErrorOf(cut),
+            fmt::format("{}: the MAT file is truncated or corrupt: HDF5 records its end at byte "
+                        "{}, but the file has {} bytes{}",
+                        cut, size73, size73 / 2, tail));
+  std::filesystem::remove(whole);
+  std::filesystem::remove(cut);
+}
+
+// The text mapping (log_mapping.h) names each setting as its caller calls it: the flags of the
+// command line by default, the Python keywords with PythonLogMappingNames().
+TEST(LogMappingTest, ErrorsNameTheSettingAsTheCallerCallsIt) {
+  LogMapping m;
+  m.map = {"t=1", "y=0"};
+  const auto error = [&](const LogMappingNames& names) {
+    try {
+      TextLogOptions(m, names);
+    } catch (const FieldError& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_EQ(error({}), "--map: 'y=0': field numbers start at 1");
+  EXPECT_EQ(error(PythonLogMappingNames()), "map: 'y=0': field numbers start at 1");
+  m = {};
+  m.no_header = true;
+  EXPECT_EQ(error(PythonLogMappingNames()),
+            "no_header: a log without a header row needs map for y, t (or dt) and p1, p2 or F "
+            "(u for the shooting method)");
+  // A raw export: 2 lines of preamble, no header, semicolons, y in 1/1024 m, as a DAQ writes.
+  std::string raw = "export\nrate 1 kHz\n";
+  for (int i = 0; i < 12; ++i) raw += fmt::format("{};x;{}\n", i, 1024.0 * 0.5 * i);
+  const auto path = (std::filesystem::temp_directory_path() / "bumpless_mapping_raw.txt").string();
+  std::ofstream(path) << raw;
+  m = {};
+  m.skip = 2;
+  m.no_header = true;
+  m.delimiter = "semicolon";
+  m.map = {"t=1:0.001:0:s,y=3:0.0009765625:0:m"};
+  const Log log = ReadMappedLog(path, m);
+  ASSERT_EQ(log.size(), 12u);
+  EXPECT_EQ(log.y[3], 1.5);
+  EXPECT_NEAR(log.t[11], 0.011, kTol);
+  EXPECT_TRUE(IsMatLog("a.MAT", {}));
   std::filesystem::remove(path);
 }
 
