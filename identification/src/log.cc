@@ -175,26 +175,39 @@ void ValidateLog(Log& log, double sampling_tolerance, int min_samples) {
   if (n < static_cast<std::size_t>(min_samples)) {
     RequireSamples(log, static_cast<std::size_t>(min_samples), "a log (min_samples)");
   }
+  // Time going back (records concatenated, a re-armed trigger) is a joint between two records
+  // (log.h); a time repeated is two samples at one instant, which no record has.
   for (std::size_t i = 1; i < n; ++i) {
-    if (!(log.t[i] > log.t[i - 1])) {
+    if (log.t[i] == log.t[i - 1]) {
       throw LogError(fmt::format("{}: {}: time {} s is not after the previous sample's {} s",
                                  log.Where(i), label(Channel::kT), log.t[i], log.t[i - 1]));
     }
   }
   std::vector<double> dts(n - 1);
   for (std::size_t i = 1; i < n; ++i) dts[i - 1] = log.t[i] - log.t[i - 1];
-  std::vector<double> sorted = dts;
+  // The median of the steps forward (a step back is a joint, not a sampling interval).
+  std::vector<double> sorted;
+  for (const double d : dts) {
+    if (d > 0.0) sorted.push_back(d);
+  }
+  if (sorted.empty()) {
+    throw LogError(
+        fmt::format("{}: {}: time never steps forward ({:.6g} s ... {:.6g} s): no sampling "
+                    "interval",
+                    log.source, label(Channel::kT), log.t.front(), log.t.back()));
+  }
   std::nth_element(sorted.begin(), sorted.begin() + static_cast<long>(sorted.size() / 2),
                    sorted.end());
   const double dt = sorted[sorted.size() / 2];
   // A step over time_gap x the median (DiscontinuityOptions' default) is a time gap, samples not
-  // logged (a pause of the DAQ, a dropped buffer): a joint between two records, which
-  // FindDiscontinuities reports and the estimators split at (log.h), not jitter.
+  // logged (a pause of the DAQ, a dropped buffer), and a step back a concatenation: joints
+  // between two records, which FindDiscontinuities reports and the estimators split at (log.h),
+  // not jitter.
   const double gap = DiscontinuityOptions{}.time_gap * dt;
   double jitter = 0.0;
   std::size_t worst = 0;
   for (std::size_t i = 0; i < dts.size(); ++i) {
-    if (dts[i] > gap) continue;
+    if (dts[i] > gap || dts[i] < 0.0) continue;
     const double d = std::abs(dts[i] - dt);
     if (d > jitter) {
       jitter = d;
@@ -237,8 +250,16 @@ void PutOnUniformGrid(Log& log, double dt, double tolerance) {
     const double median = MedianOf(sorted);
     const double limit = DiscontinuityOptions{}.time_gap * median;
     for (std::size_t i = 1; i < n && median > 0.0; ++i) {
-      if (!(steps[i - 1] > limit)) continue;
       const std::string& l = log.column_label[static_cast<std::size_t>(Index(Channel::kT))];
+      if (steps[i - 1] < 0.0) {
+        // Time going back: records concatenated, which a grid would run together.
+        throw LogError(fmt::format(
+            "{}: {}: time goes back from {:.6g} s to {:.6g} s (records joined): a uniform grid "
+            "(dt = {} s) cannot run across it; read the log with its own time column (no dt): "
+            "the step back is then a joint between two records, and the estimators split there",
+            log.Where(i), l.empty() ? std::string("column (t)") : l, log.t[i - 1], log.t[i], dt));
+      }
+      if (!(steps[i - 1] > limit)) continue;
       throw LogError(fmt::format(
           "{}: {}: a time gap of {:.4g} s after t = {:.6g} s (about {:.0f} samples missing at "
           "the median step {:.3g} s): a uniform grid (dt = {} s) cannot run across it; read "

@@ -754,6 +754,41 @@ TEST(IdentifyCliTest, TheTestsCommissioningScenarioIsTheShippedOne) {
   EXPECT_TRUE(io::FormatCsv(r.series) == ReadText(kLog));
 }
 
+/// Both intervals of k in `j` (identify --json on a rig.csv record) hold the truth, 2500 N/m.
+void ExpectTheIntervalsOfKHoldTheTruth(const nlohmann::ordered_json& j, const std::string& out) {
+  const auto& k = j["parameters"]["k"];
+  ASSERT_FALSE(k["robust_ci95"].is_null()) << out;
+  EXPECT_LE(k["robust_ci95"][0].get<double>(), 2500.0) << out;
+  EXPECT_GE(k["robust_ci95"][1].get<double>(), 2500.0) << out;
+  EXPECT_LE(k["ci95"][0].get<double>(), 2500.0) << out;
+  EXPECT_GE(k["ci95"][1].get<double>(), 2500.0) << out;
+}
+
+/// `identify FILE --method equation-error` where FILE is rig.csv joined with itself (two records
+/// and one joint, however it is seen): its rows are those whose filter stencil lies inside one
+/// record, rig.csv's own twice, so its estimates and exit status are rig.csv's. Returns its run.
+Outcome ExpectTheEquationErrorOfRigCsvTwice(const TempDir& dir, const std::string& file,
+                                            const std::string& bench) {
+  const std::string flags = bench + " --method equation-error --windows 0";
+  const Outcome ee = Bumpless(dir, "identify " + file + flags + " --json ee.json");
+  const Outcome one = Bumpless(
+      dir, "identify " + Quote(BUMPLESS_DATA_DIR "/logs/rig.csv") + flags + " --json ee1.json");
+  EXPECT_EQ(ee.status, one.status) << ee.err << ee.out;
+  EXPECT_THAT(ee.err, Not(HasSubstr("not one continuous record")));
+  const auto je = nlohmann::ordered_json::parse(ReadText(dir / "ee.json"));
+  const auto je1 = nlohmann::ordered_json::parse(ReadText(dir / "ee1.json"));
+  EXPECT_TRUE(je["records_split"].get<bool>());
+  EXPECT_EQ(je["samples_used"].get<int>(), 2 * je1["samples_used"].get<int>());
+  EXPECT_EQ(je1["parameters"].size(), 4u) << one.out;  // M, b, k, F_offset
+  for (const auto& [name, p] : je1["parameters"].items()) {
+    const double se = p["std_error"].get<double>();
+    EXPECT_NEAR(je["parameters"][name]["estimate"].get<double>(), p["estimate"].get<double>(),
+                1e-3 * se)
+        << name;
+  }
+  return ee;
+}
+
 // Issue 16, "a discontinuity inside a log is not detected": data/logs/rig.csv tiled twice (the
 // second copy's t shifted so that t stays uniform; the state jumps at the joint). Before, shooting
 // took 18 iterations and gave k = 1860 N/m, "fits", with a classical interval excluding the truth
@@ -785,36 +820,14 @@ TEST(IdentifyCliTest, ATiledLogIsSplitAtItsJointByBothMethods) {
   EXPECT_EQ(j["discontinuities"][0]["channel"], "y, v");
   EXPECT_EQ(j["records"].size(), 2u);
   EXPECT_TRUE(j["records_split"].get<bool>());
-  const auto& k = j["parameters"]["k"];
-  ASSERT_FALSE(k["robust_ci95"].is_null()) << r.out;
-  EXPECT_LE(k["robust_ci95"][0].get<double>(), 2500.0) << r.out;
-  EXPECT_GE(k["robust_ci95"][1].get<double>(), 2500.0) << r.out;
-  EXPECT_LE(k["ci95"][0].get<double>(), 2500.0) << r.out;
-  EXPECT_GE(k["ci95"][1].get<double>(), 2500.0) << r.out;
+  ExpectTheIntervalsOfKHoldTheTruth(j, r.out);
 
-  // Equation error: its rows where the filter stencil lies inside one record, rig.csv's own
-  // twice, so its estimates and verdict are rig.csv's (before: refused, "not one continuous
+  // Equation error: rig.csv's estimates and verdict (before: refused, "not one continuous
   // record").
-  const std::string ee_flags = bench + " --method equation-error --windows 0";
-  const Outcome ee = Bumpless(dir, "identify tiled.csv" + ee_flags + " --json ee.json");
-  const Outcome ee_one = Bumpless(
-      dir, "identify " + Quote(BUMPLESS_DATA_DIR "/logs/rig.csv") + ee_flags + " --json ee1.json");
-  EXPECT_EQ(ee.status, ee_one.status) << ee.err << ee.out;
+  const Outcome ee = ExpectTheEquationErrorOfRigCsvTwice(dir, "tiled.csv", bench);
   EXPECT_THAT(ee.out, HasSubstr("\nrecords      2 continuous records (1 joint): 0-8.025 s, "
                                 "8.026-16.051 s; estimated over them jointly, no filter window "
                                 "across a joint\n"));
-  EXPECT_THAT(ee.err, Not(HasSubstr("not one continuous record")));
-  const auto je = nlohmann::ordered_json::parse(ReadText(dir / "ee.json"));
-  const auto je1 = nlohmann::ordered_json::parse(ReadText(dir / "ee1.json"));
-  EXPECT_TRUE(je["records_split"].get<bool>());
-  EXPECT_EQ(je["samples_used"].get<int>(), 2 * je1["samples_used"].get<int>());
-  ASSERT_EQ(je1["parameters"].size(), 4u) << ee_one.out;  // M, b, k, F_offset
-  for (const auto& [name, p] : je1["parameters"].items()) {
-    const double se = p["std_error"].get<double>();
-    EXPECT_NEAR(je["parameters"][name]["estimate"].get<double>(), p["estimate"].get<double>(),
-                1e-3 * se)
-        << name;
-  }
   // rig.csv itself: one record, no joint.
   const Outcome one = Bumpless(dir, "identify " + Quote(BUMPLESS_DATA_DIR "/logs/rig.csv") + bench +
                                         " --windows 0 --json one.json");
@@ -860,6 +873,52 @@ TEST(IdentifyCliTest, AFileWithATimeGapIsSplitThere) {
                                   "t = 3.999 s (about 100 samples missing at the median step "
                                   "0.001 s): a uniform grid (dt = 0.001 s) cannot run across "
                                   "it"));
+}
+
+// Logs concatenated as they were recorded (issue 16): rig.csv twice, the second copy's t starting
+// at 0 again (no re-stamping). log.h calls time going back a joint, and the estimators split the
+// log at their joints; before, the reader refused the file ("time 0 s is not after the previous
+// sample's 8.025 s"). Now it is read and the step back is the joint (channel t), at the sample
+// where the kinematic check finds the joint of the re-stamped copy (ATiledLogIsSplitAtItsJoint...):
+// shooting's intervals hold the truth, equation error gives rig.csv's estimates.
+TEST(IdentifyCliTest, ALogWhoseTimeGoesBackIsSplitThere) {
+  TempDir dir;
+  const std::string rig = ReadText(BUMPLESS_DATA_DIR "/logs/rig.csv");
+  WriteText(dir / "back.csv", rig + rig.substr(rig.find('\n') + 1));
+  const std::string bench = " --bench " + Quote(BUMPLESS_DATA_DIR "/logs/rig.toml");
+  const Outcome r = Bumpless(dir, "identify back.csv" + bench + " --json back.json");
+  ASSERT_EQ(r.status, 0) << r.err << r.out;
+  EXPECT_THAT(r.out, HasSubstr("\nrecords      2 continuous records (1 joint): 0-8.025 s, "
+                               "0-8.025 s; estimated over them jointly, no segment across a "
+                               "joint\njoint        back.csv:8028: the log has a discontinuity "
+                               "at t = 0 s: time goes back from 8.025 s (a step of -8.03 s, "
+                               "median 0.001 s): records joined\n"));
+  const auto j = nlohmann::ordered_json::parse(ReadText(dir / "back.json"));
+  ASSERT_EQ(j["discontinuities"].size(), 1u);
+  EXPECT_EQ(j["discontinuities"][0]["sample"], 8026);
+  EXPECT_EQ(j["discontinuities"][0]["channel"], "t");
+  EXPECT_TRUE(j["records_split"].get<bool>());
+  ExpectTheIntervalsOfKHoldTheTruth(j, r.out);
+  const Outcome ee = ExpectTheEquationErrorOfRigCsvTwice(dir, "back.csv", bench);
+  EXPECT_THAT(ee.out, HasSubstr("\nrecords      2 continuous records (1 joint): 0-8.025 s, "
+                                "0-8.025 s; estimated over them jointly, no filter window "
+                                "across a joint\n"));
+  // --dt would run a grid across the joint: refused, naming the line.
+  const Outcome grid = Bumpless(dir, "identify back.csv" + bench + " --dt 1ms");
+  EXPECT_EQ(grid.status, 2) << grid.out;
+  EXPECT_EQ(grid.err,
+            "bumpless: back.csv:8028: column 1 (t): time goes back from 8.025 s to 0 s (records "
+            "joined): a uniform grid (dt = 0.001 s) cannot run across it; read the log with its "
+            "own time column (no dt): the step back is then a joint between two records, and the "
+            "estimators split there\n");
+  // A time repeated is no joint: refused, naming the line.
+  const std::size_t line3 = rig.find('\n', rig.find('\n') + 1) + 1;  // t = 0.001 s
+  WriteText(dir / "repeated.csv", rig.substr(0, line3) + "0" + rig.substr(rig.find(',', line3)));
+  const Outcome twice = Bumpless(dir, "identify repeated.csv" + bench);
+  EXPECT_EQ(twice.status, 2) << twice.out;
+  EXPECT_EQ(twice.err,
+            "bumpless: repeated.csv:3: column 1 (t): time 0 s is not after the previous sample's "
+            "0 s\n");
 }
 
 }  // namespace

@@ -252,6 +252,43 @@ TEST(LogTest, RejectsTimeNotStrictlyIncreasing) {
             "bench.csv:9: column 1 (t): time 0.006 s is not after the previous sample's 0.006 s");
 }
 
+// Issue 16: two logs concatenated without re-stamping (time goes back at the second's first
+// sample) are read as one log of two records, the step back a joint (identification/log.h,
+// ValidateLog); the median step and the jitter are those of the steps forward. With a dt the
+// step back is refused: a grid would run the records together.
+TEST(LogTest, ReadsTimeGoingBackAsAJointBetweenTwoRecords) {
+  const std::string one = GoodLog();
+  const std::string two = one + one.substr(one.find('\n') + 1);
+  const Log log = ParseTextLog(two, "two.csv");
+  ASSERT_EQ(log.size(), 24u);
+  EXPECT_NEAR(log.dt, 1e-3, kTol);
+  EXPECT_LT(log.jitter, 1e-9);
+  const std::vector<Discontinuity> joints = FindDiscontinuities(log);
+  ASSERT_EQ(joints.size(), 1u);
+  EXPECT_EQ(joints[0].sample, 12u);
+  EXPECT_EQ(joints[0].channel, "t");
+  EXPECT_EQ(joints[0].message,
+            "two.csv:14: the log has a discontinuity at t = 0 s: time goes back from 0.011 s (a "
+            "step of -0.011 s, median 0.001 s): records joined");
+  const std::vector<LogRecord> records = Records(log, {joints[0].sample});
+  ASSERT_EQ(records.size(), 2u);
+  EXPECT_EQ(records[1].first, 12u);
+  EXPECT_EQ(records[1].t_begin, 0.0);
+  LogReadOptions grid;
+  grid.dt = 1e-3;
+  EXPECT_EQ(ErrorOf(two, grid),
+            "bench.csv:14: column 1 (t): time goes back from 0.011 s to 0 s (records joined): a "
+            "uniform grid (dt = 0.001 s) cannot run across it; read the log with its own time "
+            "column (no dt): the step back is then a joint between two records, and the "
+            "estimators split there");
+  // A time that only ever steps back has no sampling interval.
+  std::string backwards = "t [s],u [V],y [m]\n";
+  for (int i = 0; i < 12; ++i) backwards += fmt::format("{},0,0\n", 1.0 - 0.001 * i);
+  EXPECT_EQ(ErrorOf(backwards),
+            "bench.csv: column 1 (t): time never steps forward (1 s ... 0.989 s): no sampling "
+            "interval");
+}
+
 TEST(LogTest, RejectsIrregularSamplingAndReportsTheJitter) {
   std::string s = GoodLog();
   s.replace(s.find("\n0.007000"), 9, "\n0.007500");

@@ -15,8 +15,10 @@
 //
 // A log read from a file keeps where each sample came from (Log::line, Log::column_label), so
 // that every message names the file, the line or MAT element, and the column. ValidateLog
-// checks what every reader checks (finite values, strictly increasing t, uniform sampling,
-// enough samples); the estimators' RequireChannel / RequireSamples name what they need.
+// checks what every reader checks (finite values, no time repeated, uniform sampling within
+// each record, enough samples); the estimators' RequireChannel / RequireSamples name what they
+// need. A log may be several records joined (a time gap, time going back: "Discontinuities"
+// below); it is uniformly sampled within each.
 //
 // @throws LogError (a std::runtime_error) with the messages documented in
 // tests/identification/log_test.cc and tests/io/log_reader_test.cc.
@@ -108,14 +110,24 @@ inline constexpr double kMaxLogMagnitude = 1e15;
 /// gap as a joint (channel "t"), where both estimators split the log into records (shooting:
 /// no segment across it; equation error: no filter window). A step between 1 + tolerance and
 /// 1.5 x the median is jitter beyond the tolerance and refused, naming the line.
+///
+/// Time going back (a step t_j < t_{j-1}: logs concatenated without re-stamping, a re-armed
+/// trigger) is read the same way: a joint (FindDiscontinuities, "time goes back"), the median
+/// and the jitter taken over the steps forward. A time repeated (t_j = t_{j-1}: two samples at
+/// one instant, a duplicated line) is refused, "<file>:<line>: <t column>: time ... s is not
+/// after the previous sample's ... s": no record has it, and a joint there could not be told
+/// from a duplicate.
 void ValidateLog(Log& log, double sampling_tolerance, int min_samples);
 
 /// Puts the samples on t_i = t_0 + i dt (t_0 = t[0], or 0 when t is empty), records the largest
 /// deviation of a logged t in log.grid_deviation. @throws std::invalid_argument unless dt > 0;
 /// LogError "<file>:<line>: <t column>: a time gap of ... s after t = ... s ...: a uniform grid
 /// (dt = ... s) cannot run across it; read the log with its own time column ..." when a logged t
-/// has a time gap (a step over 1.5 x its median). Without a logged t there is nothing to see a
-/// gap by: a pause is then found, if at all, from the states (FindDiscontinuities).
+/// has a time gap (a step over 1.5 x its median), and "...: time goes back from ... s to ... s
+/// (records joined): a uniform grid ... cannot run across it ..." when it steps back (a repeated
+/// time is no joint: rounded time stamps repeat, and the grid is for them). Without a logged t
+/// there is nothing to see a gap by: a pause is then found, if at all, from the states
+/// (FindDiscontinuities).
 /// A logged t whose mean step (t_last - t_0) / (n - 1) differs from dt by more than
 /// `tolerance` x dt (relative; the readers pass their sampling_tolerance) is refused too:
 /// LogError "<file>:<last line>: <t column>: the logged time stamps step by ... s on average ...,
@@ -132,8 +144,9 @@ void PutOnUniformGrid(Log& log, double dt, double tolerance = 0.01);
 /// v = -3.9 mm/s, gave k = 1860 N/m against the truth 2500, "fits", a classical interval that
 /// excludes the truth). FindDiscontinuities looks for what the log's own dynamics cannot make.
 ///
-/// Time. A step t_j - t_{j-1} <= 0 (time goes back: concatenated records, a re-armed trigger)
-/// or > time_gap x the median step (samples missing: a dropped buffer, a pause).
+/// Time. A step t_j - t_{j-1} <= 0 (time goes back: concatenated records, a re-armed trigger;
+/// ValidateLog reads a step back and refuses a step of 0, so a validated log has steps back
+/// only) or > time_gap x the median step (samples missing: a dropped buffer, a pause).
 ///
 /// A jump in a state channel x (y, v, p1, p2, F). The plant's states are continuous: the
 /// position is smooth, a pressure may bend (its rate jumps when u steps at a sample, ZOH) but

@@ -47,13 +47,14 @@
 //
 // Validation (every reader; all messages name the file, the line or MAT variable, and the column):
 //   missing required column, unknown unit, unparsable or non-finite value (NaN, inf),
-//   t not strictly increasing, sampling interval deviating from the median by more than
+//   a time repeated (two samples at one t), sampling interval deviating from the median by more than
 //   `sampling_tolerance` (relative; the message reports the jitter max |dt_i - dt_med|),
 //   fewer than `min_samples` samples. The readers never write anything.
-//   A time gap (a step over 1.5 x the median: a DAQ paused, a buffer dropped) is read: it is a
-//   joint between two records, where the estimators split the log (identification/log.h,
-//   ValidateLog); with `dt` > 0 a gap in the logged t is refused naming its line, since a grid
-//   through it would join the records.
+//   A time gap (a step over 1.5 x the median: a DAQ paused, a buffer dropped) and time going
+//   back (logs concatenated, a re-armed trigger) are read: each is a joint between two records,
+//   where the estimators split the log (identification/log.h, ValidateLog); with `dt` > 0 a gap
+//   or a step back in the logged t is refused naming its line, since a grid through it would
+//   join the records.
 //
 // @throws LogError (identification::LogError, a std::runtime_error) with the messages
 // documented in tests/io/log_reader_test.cc.
