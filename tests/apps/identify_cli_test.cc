@@ -754,14 +754,30 @@ TEST(IdentifyCliTest, TheTestsCommissioningScenarioIsTheShippedOne) {
   EXPECT_TRUE(io::FormatCsv(r.series) == ReadText(kLog));
 }
 
-/// Both intervals of k in `j` (identify --json on a rig.csv record) hold the truth, 2500 N/m.
-void ExpectTheIntervalsOfKHoldTheTruth(const nlohmann::ordered_json& j, const std::string& out) {
+/// `identify FILE` (shooting, rig.csv's bench) where FILE is rig.csv joined with itself: exit 0,
+/// `text` in the report, one joint at sample 8026 seen in `channel`, the records split, and both
+/// intervals of k holding the truth, 2500 N/m. Returns the --json document.
+nlohmann::ordered_json ExpectTheJoinedRigCsvIdentified(const TempDir& dir, const std::string& file,
+                                                       const std::string& bench,
+                                                       const std::string& text,
+                                                       const std::string& channel) {
+  const Outcome r = Bumpless(dir, "identify " + file + bench + " --json joined.json");
+  EXPECT_EQ(r.status, 0) << r.err << r.out;
+  EXPECT_THAT(r.out, HasSubstr(text));
+  const auto j = nlohmann::ordered_json::parse(ReadText(dir / "joined.json"));
+  EXPECT_EQ(j["discontinuities"].size(), 1u);
+  EXPECT_EQ(j["discontinuities"][0]["sample"], 8026);
+  EXPECT_EQ(j["discontinuities"][0]["channel"], channel);
+  EXPECT_EQ(j["records"].size(), 2u);
+  EXPECT_TRUE(j["records_split"].get<bool>());
   const auto& k = j["parameters"]["k"];
-  ASSERT_FALSE(k["robust_ci95"].is_null()) << out;
-  EXPECT_LE(k["robust_ci95"][0].get<double>(), 2500.0) << out;
-  EXPECT_GE(k["robust_ci95"][1].get<double>(), 2500.0) << out;
-  EXPECT_LE(k["ci95"][0].get<double>(), 2500.0) << out;
-  EXPECT_GE(k["ci95"][1].get<double>(), 2500.0) << out;
+  EXPECT_FALSE(k["robust_ci95"].is_null()) << r.out;
+  if (k["robust_ci95"].is_null()) return j;
+  EXPECT_LE(k["robust_ci95"][0].get<double>(), 2500.0) << r.out;
+  EXPECT_GE(k["robust_ci95"][1].get<double>(), 2500.0) << r.out;
+  EXPECT_LE(k["ci95"][0].get<double>(), 2500.0) << r.out;
+  EXPECT_GE(k["ci95"][1].get<double>(), 2500.0) << r.out;
+  return j;
 }
 
 /// `identify FILE --method equation-error` where FILE is rig.csv joined with itself (two records
@@ -808,19 +824,13 @@ TEST(IdentifyCliTest, ATiledLogIsSplitAtItsJointByBothMethods) {
   }
   WriteText(dir / "tiled.csv", tiled);
   const std::string bench = " --bench " + Quote(BUMPLESS_DATA_DIR "/logs/rig.toml");
-  const Outcome r = Bumpless(dir, "identify tiled.csv" + bench + " --json tiled.json");
-  ASSERT_EQ(r.status, 0) << r.err << r.out;
-  EXPECT_THAT(r.out, HasSubstr("\nrecords      2 continuous records (1 joint): 0-8.025 s, "
-                               "8.026-16.051 s; estimated over them jointly, no segment across "
-                               "a joint\njoint        tiled.csv:8028: the log has a discontinuity "
-                               "at t = 8.026 s: position moves 38.6 um in one sample"));
-  const auto j = nlohmann::ordered_json::parse(ReadText(dir / "tiled.json"));
-  ASSERT_EQ(j["discontinuities"].size(), 1u);
-  EXPECT_EQ(j["discontinuities"][0]["sample"], 8026);
-  EXPECT_EQ(j["discontinuities"][0]["channel"], "y, v");
-  EXPECT_EQ(j["records"].size(), 2u);
-  EXPECT_TRUE(j["records_split"].get<bool>());
-  ExpectTheIntervalsOfKHoldTheTruth(j, r.out);
+  ExpectTheJoinedRigCsvIdentified(dir, "tiled.csv", bench,
+                                  "\nrecords      2 continuous records (1 joint): 0-8.025 s, "
+                                  "8.026-16.051 s; estimated over them jointly, no segment "
+                                  "across a joint\njoint        tiled.csv:8028: the log has a "
+                                  "discontinuity at t = 8.026 s: position moves 38.6 um in one "
+                                  "sample",
+                                  "y, v");
 
   // Equation error: rig.csv's estimates and verdict (before: refused, "not one continuous
   // record").
@@ -886,19 +896,13 @@ TEST(IdentifyCliTest, ALogWhoseTimeGoesBackIsSplitThere) {
   const std::string rig = ReadText(BUMPLESS_DATA_DIR "/logs/rig.csv");
   WriteText(dir / "back.csv", rig + rig.substr(rig.find('\n') + 1));
   const std::string bench = " --bench " + Quote(BUMPLESS_DATA_DIR "/logs/rig.toml");
-  const Outcome r = Bumpless(dir, "identify back.csv" + bench + " --json back.json");
-  ASSERT_EQ(r.status, 0) << r.err << r.out;
-  EXPECT_THAT(r.out, HasSubstr("\nrecords      2 continuous records (1 joint): 0-8.025 s, "
-                               "0-8.025 s; estimated over them jointly, no segment across a "
-                               "joint\njoint        back.csv:8028: the log has a discontinuity "
-                               "at t = 0 s: time goes back from 8.025 s (a step of -8.03 s, "
-                               "median 0.001 s): records joined\n"));
-  const auto j = nlohmann::ordered_json::parse(ReadText(dir / "back.json"));
-  ASSERT_EQ(j["discontinuities"].size(), 1u);
-  EXPECT_EQ(j["discontinuities"][0]["sample"], 8026);
-  EXPECT_EQ(j["discontinuities"][0]["channel"], "t");
-  EXPECT_TRUE(j["records_split"].get<bool>());
-  ExpectTheIntervalsOfKHoldTheTruth(j, r.out);
+  ExpectTheJoinedRigCsvIdentified(dir, "back.csv", bench,
+                                  "\nrecords      2 continuous records (1 joint): 0-8.025 s, "
+                                  "0-8.025 s; estimated over them jointly, no segment across a "
+                                  "joint\njoint        back.csv:8028: the log has a "
+                                  "discontinuity at t = 0 s: time goes back from 8.025 s (a "
+                                  "step of -8.03 s, median 0.001 s): records joined\n",
+                                  "t");
   const Outcome ee = ExpectTheEquationErrorOfRigCsvTwice(dir, "back.csv", bench);
   EXPECT_THAT(ee.out, HasSubstr("\nrecords      2 continuous records (1 joint): 0-8.025 s, "
                                 "0-8.025 s; estimated over them jointly, no filter window "
