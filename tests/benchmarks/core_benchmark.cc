@@ -132,8 +132,12 @@ void BM_PositionLaw(benchmark::State& state) {
 }
 BENCHMARK(BM_PositionLaw);
 
+// The default force law (the sampled-data law: its linear solution and the two nonlinear
+// periods of its prediction, controllers.h) per control period; range(0) the friction F_C =
+// F_S in the model [N] (20: a steeper friction slope, the same work at the default Ts).
 void BM_ForceLaw(benchmark::State& state) {
-  const PlantParams p = DefaultPlant();
+  PlantParams p = DefaultPlant();
+  p.F_C = p.F_S = static_cast<double>(state.range(0));
   const ForceController law(p, ControllerOptions{});
   State x = EquilibriumState(p, 0.01);
   x[kV] = 0.02;
@@ -143,7 +147,7 @@ void BM_ForceLaw(benchmark::State& state) {
     benchmark::DoNotOptimize(law.Compute(x, r).u);
   }
 }
-BENCHMARK(BM_ForceLaw);
+BENCHMARK(BM_ForceLaw)->Arg(0)->Arg(20);
 
 // One RK4 step of the plant alone (four PlantDerivative evaluations), each step starting from
 // the last: the latency of the simulator's inner loop without the control period's work.

@@ -19,39 +19,28 @@
 //
 // The k-scaled program's excess above its floor (issue 14, "k = 1e5 sits 1.55 N above its
 // floor"; column "ks excess"). Measured on its worst switch (k = 1e5 N/m, frictionless, b =
-// 100 N s/m, the 2 Hz phase, peak 6.777 N 0.226 s after the switch, inside the 0.375 s blend,
-// floor 5.222 N: excess 1.555 N; stepping the run and evaluating M |a_expected| tan^2(w_h(y)
-// Ts / 4) at every control instant of the window, from the logged a, F, F_d and y), two parts:
-//   - 0.467 N is the floor's own looseness. The floor takes |a| = |a|_max - |a - a_expected|_max
-//     (switch_floor.h), and with the model the plant a - a_expected = (F - F_expected) / M, the
-//     ripple itself: the bound subtracts q peak, q = tan^2(w_h(y_sp) Ts / 4) = 0.189 (1.28 N at
-//     6.78 N). At k = 1e3 N/m the largest |a| and |a_expected| coincide and it costs nothing; at
-//     k = 1e5 the blend's own acceleration (y ~ F / k, the blend's curvature) does not, and the
-//     largest M |a_expected| tan^2(.) over the window is 5.689 N. The metrics recorder now takes
-//     the floor as that sub-step maximum at the load's position (SwitchEvent::hold_ripple_floor,
-//     metrics.h), which removes this part.
-//   - 1.088 N is above that local floor: the ripple is not the steady orbit of switch_floor.h
-//     because the frictionless sampled law predicts the hold linearly with the valve's gain
-//     frozen at the sample (controllers.h), and the k-scaled force changes by k v Ts ~ 40 N
-//     within one hold (100 times k = 1e3 N/m's), so the metering edges' sqrt(pressure drop)
-//     changes within it. Measured: with the supply pressure 10 times higher (the same change a
-//     10 times smaller share of the drop) 0.415 N are left; with the model's nonlinear period
-//     (the friction path of the law, switched on by F_C = F_S = 1 mN) peak 6.022 N, floor 5.392
-//     N, excess 0.630 N, 0.394 N above the local floor (the rest: the reference's curvature
-//     F_d'' Ts^2 / 2 = 0.255 N there, which the law's first-order extension does not know). At
-//     k = 1e3 N/m the same change of law moves the 3.300 N peak to 3.227 N. Not made the
-//     default here: it moves every run of the default law (goldens, slow tests). Measured with
-//     the law's nonlinear period on in every case (controllers.h, the F_S > 0 test removed; not
-//     landed): both tests of this file pass, the worst to-F excess 0.031 -> 0.009 N, the
-//     k-scaled worst excess 1.650 -> 0.604 N and its excess - q peak 0.51 -> 0.0005 N (with the
-//     floor at y_sp), the
-//     k = 1e3 N/m peaks 3.300 / 2.248 -> 3.227 / 2.219 N (0.986 of the floor), Ts = 0.5 ms
-//     0.793 -> 0.773 N; the friction cases unchanged (they take that path already).
-// So the k-scaled switches to force are asserted within 2 F_tol above their floor (the issue's
-// fallback target where 1 N cannot be met), the second part being the default law's: with the
-// floor at y_sp and the bound above (before the recorder took the floor) they were asserted
-// within F_tol above it less q peak (at most 0.51 N, k = 1e5 N/m, b = 2 sqrt(k M), excess 1.650
-// N: peak 6.541 N, floor 4.891 N). Measured with the recorder's floor: column "ks excess".
+// 100 N s/m, the 2 Hz phase, 0.21-0.23 s after the switch, inside the 0.375 s blend), against
+// the recorder's floor (the sub-step maximum of M |a_expected| tan^2(w_h(y) Ts / 4) at the load's
+// position, SwitchEvent::hold_ripple_floor, metrics.h), two parts:
+//   - the floor's own looseness before the recorder took it at every sub-step: the window's lower
+//     bound |a|_max - |a - a_expected|_max subtracted q peak, q = tan^2(w_h(y_sp) Ts / 4) = 0.189
+//     (1.28 N at 6.78 N); the recorder's floor removed it (switch_floor.h);
+//   - the frozen valve gain of the law's linear prediction: the k-scaled force changes by k v Ts
+//     ~ 40 N within one hold (100 times k = 1e3 N/m's), so the metering edges' sqrt(pressure
+//     drop) changes within it. With the supply pressure 10 times higher (the same change a 10
+//     times smaller share of the drop) 0.415 N were left of 1.087 N. The law now solves its
+//     equation on the model's nonlinear period for every model (controllers.h; before, only with
+//     friction in the model). Measured (this test, before -> after, both with the floor's
+//     motion term of switch_floor.h): the k-scaled worst excess 1.334 -> 0.455 N (b = 1536 N
+//     s/m: 1.334 -> 0.443 N; b = 100 N s/m: 1.24 -> 0.455 N, peak 6.777 -> 6.022 N, floor 5.533
+//     -> 5.567 N), the rest mostly the reference's curvature F_d'' Ts^2 / 2 (0.255 N there),
+//     which the law's first-order extension does not know; the worst to-F excess of the sweep
+//     0.105 -> 0.016 N; the k = 1e3 N/m peaks 3.300 / 2.248 -> 3.227 / 2.219 N, on their floors
+//     3.233 / 2.222 -> 3.226 / 2.218 N (ratio 1.0003 / 1.0003); the smallest to-F peak / floor
+//     1.0005 -> 1.0002; Ts = 0.5 ms 0.793 -> 0.773 N; the friction cases nearly unchanged (they
+//     took that path already).
+// So the k-scaled switches to force are asserted within F_tol above their floor, the rule the
+// toolkit applies to every switch to force.
 //
 // Position-to-force switches. The bumpless start of the force phases (supervisor.h,
 // trajectory.h ForceStartBlend, the default force_start_periods = 0.75) plans at the switch, from the
@@ -71,10 +60,12 @@
 // or the motion's (Kh Ts^2 / 16) |a_w| where that is smaller, as where the load sticks; the max
 // over the window's holds): a held command cannot track the sine better between samples. Every
 // case is also held to the rule compare, tune, verify and commission apply: the switch's peak at
-// most F_tol above that floor (switch_floor.h WorstToForceExcess; measured: at most 0.105 N, at
-// k = 1e3 N/m, frictionless, b = 100 N s/m; 0.085 N before the motion's term, 0.031 N with the
-// floor at y_sp, 0.366 N with the quadratic floor Kh |a| Ts^2 / 16 before, 12 % low). The peak is within F_tol except at k = 1e3 N/m
-// (the 2 Hz phase sits at the load's 2.07 Hz resonance, |a| up to 3.7 m/s^2: 3.3 N
+// most F_tol above that floor (switch_floor.h WorstToForceExcess; measured: at most 0.016 N, at
+// k = 1e3 N/m, 20 N, b = 100 N s/m; 0.105 N
+// before the law's nonlinear period was used without friction (k = 1e3 N/m, frictionless, b =
+// 100 N s/m), 0.085 N before the motion's term, 0.031 N with the floor at y_sp, 0.366 N with the
+// quadratic floor Kh |a| Ts^2 / 16 before, 12 % low). The peak is within F_tol except at k = 1e3 N/m
+// (the 2 Hz phase sits at the load's 2.07 Hz resonance, |a| up to 3.7 m/s^2: 3.23 N
 // frictionless) and one case at k = 1e4 N/m (5 N, b = 100 N s/m: 1.07 N). So the test asserts
 // F_tol where the ripple floor allows it, and everywhere at most kRippleShare times the ripple
 // floor. Measured
@@ -215,14 +206,14 @@ TEST(FrictionSweepTest, ReinitialisedSwitchBackWithKnownFriction) {
         const SimulationResult scaled = Simulate(scaled_case);
         ASSERT_TRUE(scaled.ok()) << scaled.message;
         const Worst ks = Measure(scaled_case, scaled);
-        // Its switches to force within 2 F_tol above their floor (the header).
+        // Its switches to force within F_tol above their floor (the header).
         double ks_beyond = -1e9;  // the largest excess [N]
         for (const SwitchEvent& e : scaled.switches) {
           if (e.to != Mode::kForce) continue;
           const double beyond = e.peak_force_deviation - e.hold_ripple_floor;
           ks_beyond = std::max(ks_beyond, beyond);
           worst_ks_beyond = std::max(worst_ks_beyond, beyond);
-          EXPECT_LE(beyond, 2.0 * scaled_case.switching.F_tol)
+          EXPECT_LE(beyond, scaled_case.switching.F_tol)
               << "k-scaled, " << F << " N, k = " << k << ", b = " << b << ": peak "
               << e.peak_force_deviation << " N, floor " << e.hold_ripple_floor << " N";
         }
@@ -339,11 +330,13 @@ std::pair<SimulationResult, std::vector<ToForceTiming>> SimulateTimed(const Scen
 // default controller and bench, the control period halved, Ts = 0.5 ms (nothing else changes:
 // the plant's RK4 step 10 us still divides it, the dead zones and the sampled force law are
 // computed for the period they run at; K_f stays 1000 1/s, K_f Ts = 0.5: with K_f = 2000 1/s,
-// deadbeat again, the worst peak is 0.785 N instead of 0.793 N, measured, not needed).
+// deadbeat again, the worst peak was 0.785 N instead of 0.793 N with the law's linear
+// prediction, measured, not needed).
 //
 // Why the period (issue 14, the last stop's "left"): at Ts = 1 ms the position-to-force peaks
-// at k = 1e3 N/m are 3.30 / 2.84 / 2.25 / 2.03 N (F = 0 / 5 N, b = 100 / 153.6 N s/m, the 2 Hz
-// phase). Measured here (SimulateTimed): the switch's own transient, the first 20 / K_f = 20 ms,
+// at k = 1e3 N/m are 3.23 / 2.84 / 2.22 / 2.03 N (F = 0 / 5 N, b = 100 / 153.6 N s/m, the 2 Hz
+// phase; 3.30 / 2.84 / 2.25 / 2.03 N with the law's linear prediction, the frictionless
+// figures below measured with it). Measured here (SimulateTimed): the switch's own transient, the first 20 / K_f = 20 ms,
 // peaks at <= 0.0002 N; each window's peak is reached 0.45-0.51 s after the switch, after the
 // 0.375 s blend, in the 0.2 s of metrics_window where the program's full 2 Hz sine is tracked.
 // There M |a_expected| tan^2(w_h(y) Ts / 4) at the load's position and time (the hold-ripple
@@ -408,7 +401,7 @@ TEST(FrictionSweepTest, AtHalfAMillisecondTheK1e3CasesAreWithinFTol) {
   table << "Ts = 0.5 ms: worst switch back " << worst_back << " N, worst switch to force "
         << worst_to_force << " N; worst own transient " << worst_own << " N\n";
   std::cout << table.str();
-  // Not vacuous: the 0.5 ms switches to force are not all near zero (measured 0.793 N).
+  // Not vacuous: the 0.5 ms switches to force are not all near zero (measured 0.773 N).
   EXPECT_GT(worst_to_force, 0.5);
   RecordProperty("table", table.str());
 }
@@ -416,32 +409,22 @@ TEST(FrictionSweepTest, AtHalfAMillisecondTheK1e3CasesAreWithinFTol) {
 // The k-scaled program at Ts = 0.5 ms (issue 14 leftovers, "a 1.104 N peak in the window's last
 // control period against a 0.626 N floor"): k = 1e5 N/m, frictionless, the 1 Hz phase (its
 // force amplitude 5 kN, the load +-50 mm about y_sp = 50 mm), b = 100 and 2 sqrt(k M) N s/m.
-// Found by stepping the run (Simulation::Step, the window's peak as it accumulates, the load's
-// state at each instant): the peak is reached in the window's last control period because it
-// is still growing there, not because of the window's edge:
-//   - it grows with the load's speed: from 0.958 N at 0.904 s after the switch (|v| 0.258 m/s)
-//     to 1.104 N at 0.9505 s (0.299 m/s; the window ends at 0.95 s: the 0.75 s blend and
-//     metrics_window = 0.2 s) and, with metrics_window = 0.3 s, to 1.177 N at 1.05 s, past the
-//     sine's zero crossing at 1.0 s where |v| is largest (0.314 m/s) and |a| least. The floor,
-//     M |a| tan^2(w_h Ts / 4), is set where |a| is largest (0.62 N at 0.42 s) and stays;
-//   - not the program's next segment (the phase runs 6 s), not the blend (it ended 0.2 s
-//     before), not a reference discontinuity (the sine is C^1 and the peak grows smoothly over
-//     ~90 control periods), not the metric's boundary (a longer window sees it grow on);
-//   - it is the frictionless sampled law's linear prediction of the hold (controllers.h: the
-//     valve's gain frozen at the sample, used alone without friction in the model): at |v| =
-//     0.3 m/s the k-scaled force changes by k v Ts = 15 N within one hold, so the metering
-//     edges' sqrt(pressure drop) and the chambers' volumes change within it, which the linear
-//     period does not see; the held rate misses by a share of that per hold. Measured: the
-//     same runs with F_C = F_S = 1 mN in plant and model (the law then takes the model's
-//     nonlinear period, its friction path) peak at 0.694 / 0.684 N (b = 100 / 2 sqrt(k M)),
-//     at 0.42 / 0.43 s, where |a| is largest, 0.08 N above the floor (0.618 / 0.607 N); run on
-//     with a 3 s window (a diagnostic) no larger peak comes until 1.21 s, where the load nears
-//     y = 98 mm and |a| and the floor grow again. (Measured: b = 100 N s/m, the peak's growth
-//     printed per control period; b = 2 sqrt(k M): 1.104 N at 0.9505 s, |v| 0.288 m/s; the
-//     longer window 1.168 N at 0.995 s.)
-// Physics of the law as it is (the 1 ms k-scaled excess of the header has the same cause), not a
-// fault of the metric or the program: the switch-to-force rule judges it (excess 0.486 N <= F_tol).
-// The law's hold prediction is another change's (controllers.h); this test pins the mechanism.
+// With the law's linear prediction of the hold (the valve's gain frozen at the sample, used alone
+// without friction in the model before the nonlinear period was used for every model) the peak
+// was reached in the window's last control period because it was still growing there with the
+// load's speed (stepping the run, Simulation::Step): 0.958 N at 0.904 s after the switch (|v|
+// 0.258 m/s) -> 1.104 N at 0.9505 s (0.299 m/s; the window ends at 0.95 s: the 0.75 s blend and
+// metrics_window = 0.2 s), with metrics_window = 0.3 s 1.177 N at 1.05 s: at |v| = 0.3 m/s the
+// k-scaled force changes by k v Ts = 15 N within one hold, so the metering edges' sqrt(pressure
+// drop) and the chambers' volumes change within it, which the linear period does not see. Not
+// the program's next segment, not the blend, not a reference discontinuity, not the metric's
+// boundary. The same runs with F_C = F_S = 1 mN (the law then took the model's nonlinear period)
+// peaked at 0.694 / 0.684 N at 0.42 / 0.43 s, where |a| is largest.
+// The law now solves its equation on the model's nonlinear period for every model
+// (controllers.h), so the frictionless runs are the 1 mN ones: measured (this test) peaks
+// 0.6940 / 0.6838 N at 0.4195 / 0.4320 s (|v| 0.103 / 0.098 m/s), 0.076 / 0.077 N above their
+// floors 0.6176 / 0.6070 N, and a window 0.1 s longer sees no larger peak; with F_C = F_S = 1 mN
+// 0.6939 / 0.6838 N at the same instants.
 struct GrowingPeak {
   double peak = 0.0;    // the first switch to force's window peak [N]
   double floor = 0.0;   // its hold_ripple_floor [N]
@@ -473,32 +456,29 @@ GrowingPeak FirstToForcePeak(const Scenario& s) {
   return g;
 }
 
-TEST(FrictionSweepTest, AtHalfAMillisecondTheKScaledEndOfWindowPeakIsTheLinearHoldPrediction) {
+TEST(FrictionSweepTest, AtHalfAMillisecondTheKScaledPeakIsWhereTheAccelerationIsLargest) {
   const double M = DefaultPlant().M, k = 1e5, Ts = 5e-4;
   for (const double b : {100.0, 2.0 * std::sqrt(k * M)}) {
     const Scenario base = SweepCase(0.0, k, b, {.k_scaled = true, .Ts = Ts});
     Scenario longer = base;
     longer.switching.metrics_window = base.switching.metrics_window + 0.1;  // [s]
-    Scenario nonlinear = SweepCase(1e-3, k, b, {.k_scaled = true, .Ts = Ts});
+    const Scenario friction = SweepCase(1e-3, k, b, {.k_scaled = true, .Ts = Ts});
     const GrowingPeak g = FirstToForcePeak(base), l = FirstToForcePeak(longer),
-                      n = FirstToForcePeak(nonlinear);
+                      n = FirstToForcePeak(friction);
     std::printf(
         "b = %.1f N s/m: peak %.4f N at %.4f s (|v| %.3f m/s, window %.3f s), floor %.4f "
         "N; window +0.1 s: %.4f N at %.4f s; F_C = F_S = 1 mN: %.4f N at %.4f s, floor "
         "%.4f N\n",
         b, g.peak, g.at, g.speed, g.window, g.floor, l.peak, l.at, n.peak, n.at, n.floor);
     const std::string where = "b = " + std::to_string(b);
-    // In the window's last control period (Simulation::time() is the next instant).
-    EXPECT_GE(g.at, g.window - Ts) << where;
-    EXPECT_GT(g.peak, 1.5 * g.floor) << where;
-    // Still growing: a longer window sees a larger peak, later, at the load's speed.
-    EXPECT_GT(l.peak, g.peak + 0.05) << where;
-    EXPECT_GT(l.at, g.window) << where;
-    EXPECT_GT(g.speed, 0.25) << where;
-    // The law's nonlinear period removes it: the peak is where |a| is largest, near its floor.
-    EXPECT_LT(n.peak, 0.7 * g.peak) << where;
-    EXPECT_LT(n.at, 0.5 * g.window) << where;
-    EXPECT_LT(n.peak - n.floor, 0.1) << where;
+    ASSERT_GT(g.floor, 0.5) << where;  // not vacuous: the 1 Hz phase's ripple floor
+    // The peak is where |a| is largest, in the window's first half, near its floor ...
+    EXPECT_LT(g.at, 0.5 * g.window) << where;
+    EXPECT_LT(g.peak - g.floor, 0.1) << where;
+    // ... not still growing at the window's end: a longer window sees no larger peak.
+    EXPECT_EQ(l.peak, g.peak) << where;
+    // The frictionless law is the one with friction in the model (the same nonlinear period).
+    EXPECT_NEAR(n.peak, g.peak, 1e-3) << where;
   }
 }
 

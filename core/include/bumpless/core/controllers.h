@@ -126,24 +126,25 @@
 // steady tracking E(0) = E(Ts) = -R / 2, E(Ts/2) = R / 2: the smallest max |E| over the hold a
 // held command can give. Linear in c:
 //   (3/4 + phi/4) E(Ts) + ((1 - phi)/2) E(Ts/2) = (1/4 + 3 phi/4) e_k.
-// With friction in the model the friction changes within the hold (a reversal, or a load that
-// sticks, changes it by up to 2 F_C within |v| < v_t, far inside one period; the compression flow
-// of the velocity lost then misses Kh v Ts / 2 of force), so P is then taken from the model's own
-// nonlinear period (PlantDerivative, RK4 with h (b + F_S / v_t) / M <= 1, at least
-// kSampledLawSteps steps): the law's equation is solved on it by a Newton step with the linear
-// gain from the linear solution's command, then a secant step through both nonlinear periods.
-// The secant matters at a load held or creeping on the friction's steep slope: the command's force
-// then does not accelerate the load, the gain on c is about tau, not the frictionless G(tau), and
-// the Newton step alone left a persistent force error (40 to 100 N at a creeping load with 56 N
-// of stiction, M = 3 kg, k = 4e4 N/m: friction.h point 5). Without friction in the
-// model the linear prediction is used alone. The floor that remains (friction_sweep_test): half
-// the bulge, R / 2 = M |a| tan^2(w_h Ts / 4), w_h^2 = Kh / M (derived in switch_floor.h; its
-// limit for w_h Ts -> 0, Kh |a| Ts^2 / 16, is 12 % low at w_h Ts = 1.64 rad; the metrics record
-// it at the load's position, SwitchEvent::hold_ripple_floor, and the sweep's position-to-force
-// peaks are 0.991 to 1.07 times it), so a held command cannot track a sine that accelerates the
-// load at |a| better than that between samples: 3.3 N on the default program at k = 1e3 N/m, whose
-// 2 Hz phase drives the load near its 2.07 Hz resonance at up to 3.7 m/s^2. The static
-// valve only (with spool dynamics the laws above apply).
+// The linear model freezes what changes within the hold, so the law's equation is then solved on
+// the model's own nonlinear period, for every model (issue 14): PlantDerivative, RK4 with
+// h (b + F_S / v_t) / M <= 1 and at least kSampledLawSteps steps, by a Newton step with the
+// linear gain from the linear solution's command, then a secant step through both nonlinear
+// periods. What the linear model misses: the valve's gain (the metering edges' sqrt(pressure
+// drop) as F moves: k v Ts ~ 40 N per hold at k = 1e5 N/m with the k-scaled program, which left
+// its switches to force up to 1.33 N above their floor, now 0.46 N: friction_sweep_test) and, with
+// friction, the friction (a reversal or a load that sticks changes it by up to 2 F_C within
+// |v| < v_t; the compression flow of the velocity lost then misses Kh v Ts / 2 of force). The
+// secant matters at a load held or creeping on the friction's steep slope: the command's force
+// does not accelerate it, the gain on c is about tau, not G(tau); the Newton step alone left 40
+// to 100 N of force error at a creeping load (56 N of stiction, M = 3 kg, k = 4e4 N/m: friction.h
+// point 5). Cost: 1.9 us per period against 0.16 us for the linear solution alone (CPU time,
+// BM_ForceLaw/0). The floor that remains: half the bulge, R / 2 = M |a| tan^2(w_h Ts / 4), w_h^2
+// = Kh / M (switch_floor.h; the metrics record it at the load's position, SwitchEvent::
+// hold_ripple_floor, or the motion's where the load sticks); the sweep's position-to-force peaks
+// are 1.0002 to 1.09 times it (1.0003 at k = 1e3 N/m), so a held command cannot track better
+// between samples: 3.23 N at k = 1e3 N/m, whose 2 Hz phase drives the load near its 2.07 Hz
+// resonance. Static valve only (see above).
 //
 // The laws are templates on the scalar so that the sampled-data residual model linearises the
 // very code that runs (residual.h); the controller classes are the double-valued front ends.
@@ -196,7 +197,8 @@ void Validate(const ControllerOptions& o, std::string_view prefix = "controller"
 /// Terms of the Taylor series of the period's transition in the sampled force law (|A Ts| <=
 /// w_h Ts ~ 2 on the default bench: the 24th term is 2^24 / 24! ~ 3e-17).
 inline constexpr int kSampledLawTerms = 24;
-/// RK4 steps of the sampled force law's nonlinear period prediction (sliding load with friction).
+/// Fewest RK4 steps of the sampled force law's nonlinear period prediction (every model; more
+/// where the friction's slope at rest F_S / v_t needs them).
 inline constexpr int kSampledLawSteps = 10;
 
 /// Position reference y_d [m], v_d [m/s], a_d [m/s^2], j_d [m/s^3].
@@ -384,43 +386,44 @@ T SampledForceLawNumerator(const PlantParamsT<T>& model, const ControllerOptions
   const double w1 = 0.75 + 0.25 * phi, wh = 0.5 * (1.0 - phi), w0 = 0.25 + 0.75 * phi;
   const T den = T(w1) * G_one + T(wh) * G_half;
   T c = (T(w0) * e_k - T(w1) * E_one - T(wh) * E_half) / den;
-  // A sliding load with friction in the model: the friction changes within the period (a
-  // reversal flips it by 2 F_C within |v| < v_t, far inside one period), which the held h_a
-  // misses. The free response is then taken from the model's own nonlinear period (RK4,
-  // kSampledLawSteps steps, the linear solution's command held), less the linear gain's share.
-  if (ValueOf(model.F_S) > 0.0) {
-    // Steps: h (b + F_S / v_t) / M <= 1 (RK4 is stable to 2.78 on the friction's slope at rest).
-    const double slope = ValueOf((model.b + model.F_S / model.v_t) / model.M);  // [1/s]
-    const int half = std::max(kSampledLawSteps / 2, static_cast<int>(std::ceil(0.5 * Ts * slope)));
-    // The law's equation's residual w1 E(Ts) + wh E(Ts/2) - w0 e_k [N] over the model's
-    // nonlinear period with the rate c held.
-    // The return type is T, not deduced: with T an Eigen::AutoDiffScalar (LineariseForceLaw) the
-    // sum below is an expression object that references the derivatives of the lambda's locals
-    // and temporaries (F_half, the forces), dead once it returns.
-    const auto residual = [&](const T& rate) -> T {
-      const T u0 = rate / model.S / ValveInputGain(model, x[kY], x[kP1], x[kP2], rate >= T(0));
-      const auto f = [&](const StateT<T>& z) { return PlantDerivative<T, 4>(model, z, u0); };
-      StateT<T> z = x;
-      T F_half = F;
-      for (int i = 0; i < 2 * half; ++i) {
-        z = Rk4Step(f, z, Ts / (2 * half));
-        if (i + 1 == half) F_half = HydraulicForce(model, z);
-      }
-      return T(w1) * (HydraulicForce(model, z) - T(r.F + r.dF * Ts)) +
-             T(wh) * (F_half - T(r.F + r.dF * 0.5 * Ts)) - T(w0) * e_k;
-    };
-    // A Newton step with the linear gain den from the linear solution, then a secant step
-    // through both nonlinear periods: the linear gain is the frictionless load's, which a load
-    // held or creeping on the friction's steep slope does not have (the command's force then
-    // does not accelerate it: the gain is about Ts, not den), and a Newton step alone left the
-    // fixed point off by (1 - den / gain) of the correction (friction.h, point 5: 40 to 100 N of
-    // persistent force error at a creeping load, friction_bound_test under the sampled law).
-    const T c_a = c, R_a = residual(c_a);
-    const T c_b = c_a - R_a / den, R_b = residual(c_b);
-    c = c_b;
-    const T dR = R_b - R_a, dc = c_b - c_a;
-    if (ValueOf(dc) != 0.0 && ValueOf(dR / dc) > 0.0) c = c_b - R_b * dc / dR;
-  }
+  // What the linear model freezes over the period changes within it: the valve's gain (the
+  // metering edges' sqrt(pressure drop) as F moves) and, with friction in the model, the
+  // friction (a reversal flips it by 2 F_C within |v| < v_t, far inside one period). So the
+  // law's equation is solved on the model's own nonlinear period (RK4, the command held), with
+  // the linear solution as its start (see the header), for every model.
+  // Steps: h (b + F_S / v_t) / M <= 1 (RK4 is stable to 2.78 on the friction's slope at rest;
+  // without friction h b / M <= 1), and at least kSampledLawSteps (h w_h <= 0.21 on the
+  // default bench, where the friction's slope does not set it).
+  const double slope = ValueOf((model.b + model.F_S / model.v_t) / model.M);  // [1/s]
+  const int half = std::max(kSampledLawSteps / 2, static_cast<int>(std::ceil(0.5 * Ts * slope)));
+  // The law's equation's residual w1 E(Ts) + wh E(Ts/2) - w0 e_k [N] over the model's
+  // nonlinear period with the rate c held.
+  // The return type is T, not deduced: with T an Eigen::AutoDiffScalar (LineariseForceLaw) the
+  // sum below is an expression object that references the derivatives of the lambda's locals
+  // and temporaries (F_half, the forces), dead once it returns.
+  const auto residual = [&](const T& rate) -> T {
+    const T u0 = rate / model.S / ValveInputGain(model, x[kY], x[kP1], x[kP2], rate >= T(0));
+    const auto f = [&](const StateT<T>& z) { return PlantDerivative<T, 4>(model, z, u0); };
+    StateT<T> z = x;
+    T F_half = F;
+    for (int i = 0; i < 2 * half; ++i) {
+      z = Rk4Step(f, z, Ts / (2 * half));
+      if (i + 1 == half) F_half = HydraulicForce(model, z);
+    }
+    return T(w1) * (HydraulicForce(model, z) - T(r.F + r.dF * Ts)) +
+           T(wh) * (F_half - T(r.F + r.dF * 0.5 * Ts)) - T(w0) * e_k;
+  };
+  // A Newton step with the linear gain den from the linear solution, then a secant step
+  // through both nonlinear periods: the linear gain is the frictionless load's, which a load
+  // held or creeping on the friction's steep slope does not have (the command's force then
+  // does not accelerate it: the gain is about Ts, not den), and a Newton step alone left the
+  // fixed point off by (1 - den / gain) of the correction (friction.h, point 5: 40 to 100 N of
+  // persistent force error at a creeping load, friction_bound_test under the sampled law).
+  const T c_a = c, R_a = residual(c_a);
+  const T c_b = c_a - R_a / den, R_b = residual(c_b);
+  c = c_b;
+  const T dR = R_b - R_a, dc = c_b - c_a;
+  if (ValueOf(dc) != 0.0 && ValueOf(dR / dc) > 0.0) c = c_b - R_b * dc / dR;
   return c / model.S;
 }
 

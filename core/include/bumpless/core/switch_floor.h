@@ -114,13 +114,18 @@
 // commission`; its peak 1.97258 N, below the floor before, is now above it). SwitchFloorTest.AStuckLoadHasNoFloor: a stuck load fed by hand
 // (a = 0, a_expected = 2 m/s^2) has floor 0 (2.233 N without the guard).
 //
-// The floor is the undamped oscillator's with a_ref frozen over each hold (b, k and the
-// friction's slope neglected) where the load moves, the motion's where it sticks: a law that
-// sits on it can end a hair below (k, b, the valve's flow changing within the hold). Measured
-// before the guard: rig.csv (`bumpless commission`) peak / floor 0.99989 at its 2 Hz switch
-// (1.97258 N against 1.97279 N); friction_sweep_test 0.991 at F_C = F_S = 50 N, k = 1e5 N/m, b
-// = 1536 N s/m (8.61 mN against 8.69 mN), every other case 1.00 to 1.07; the default scenario
-// 1.041 and 1.018 (`bumpless simulate --json`, hold_ripple_floor_N).
+// The floor is the undamped oscillator's with a_ref frozen over each hold (b, k, the valve's
+// pressure-flow term, the friction's slope neglected) where the load moves, the motion's where
+// it sticks; where the load moves it is exact to ~1e-3: the best held command, searched on the
+// nonlinear plant at the largest-floor hold of steady 2 Hz tracking (k = 1e3 N/m, b = 100 N s/m;
+// a diagnostic, before the motion's term) is 0.9992 of it. The sampled law (controllers.h)
+// sits on it: peak / floor 1.0003 at k = 1e3 N/m (3.227 against 3.226 N, b = 100 N s/m; 2.219
+// against 2.218 N at 153.6 N s/m), the other cases of friction_sweep_test 1.0002 to 1.09 (its
+// smallest 1.00023). Measured before the motion's term and before the law used its nonlinear
+// period without friction: rig.csv (`bumpless commission`) peak / floor 0.99989 at its 2 Hz
+// switch (1.97258 N against 1.97279 N); friction_sweep_test 0.991 at F_C = F_S = 50 N, k = 1e5
+// N/m, b = 1536 N s/m (8.61 mN against 8.69 mN); the default scenario 1.041 and 1.018
+// (`bumpless simulate --json`, hold_ripple_floor_N).
 // A switch back (S2 -> S1) has no floor: its peak is judged against F_tol as it is. Measured
 // (`bumpless commission --log data/logs/commissioning.csv`, and on rig.csv): peaks 1.10 / 1.26
 // N and 1.38 / 1.93 N, the largest 0.15 N (commissioning.csv) and 0.24 N (rig.csv) above its
