@@ -79,20 +79,43 @@ ModelMarginOptions Options() {
   return o;
 }
 
+// Where the simulated cycle is lost under the sampled law (the run leaves the physical domain),
+// measured with Simulated(r) over a grid of r (the scenario of model_margin.h's header, [plant]
+// b = 100 r): on a 0.005 grid every r up to 2.210 completes; from 2.215 the outcome is not
+// monotone in r: over [2.215, 2.55] 14 of 68 ratios complete (valve saturated, y_max 0.155 to
+// 0.157 m: the cycle at the stroke's end) and the rest
+// leave the physical domain at t = 2.03 to 2.10 s; on a 0.001 grid every r in [2.470, 2.527]
+// leaves it. (Before the nonlinear hold prediction for every model the loop was lost from
+// between 1.95 and 1.9766, the issue-14 repro, which now completes.)
+constexpr double kLastCompleting = 2.21;  // largest grid ratio before the first loss [1]
+constexpr double kLost = 2.5;             // inside the 0.001-grid run [2.470, 2.527] [1]
+
 TEST(ModelMarginTest, TheLoopAtRestStaysStableWhereTheForceCycleIsLost) {
   const ControllerOptions c = DefaultScenario().controller;
   ASSERT_TRUE(c.force.sampled_force_law);
-  for (double r : {1.85, 1.9766}) {
+  for (double r : {kLastCompleting, kLost}) {
     const SampledResidualModel m = AnalyseSampledForceLoop(Plant(r), Model(), c, 0.05);
     EXPECT_TRUE(m.stable) << r;
     EXPECT_GT(m.load.b, 0.0) << r;
   }
-  // ... yet the repro (b = 197.66 N s/m) leaves the physical domain, where it completes at 1.95.
-  EXPECT_FALSE(Simulated(1.9766, true).completed);
-  EXPECT_TRUE(Simulated(1.95, true).completed);
+  // ... yet at b = 250 N s/m the cycle leaves the physical domain, where it completes at 221.
+  EXPECT_FALSE(Simulated(kLost, true).completed);
+  EXPECT_TRUE(Simulated(kLastCompleting, true).completed);
   // The stroke's end is unstable even with an exact model: the hydraulic mode at 1 kHz.
   EXPECT_GT(AnalyseSampledLoop(Model(), Model(), c, 0.15, SampledLoop::kForce).spectral_radius,
             1.0);
+}
+
+// How conservative the margin is (ThePredictedBoundaryBracketsTheSimulatedOne's printout, and
+// Simulated(r) on a 0.025 grid of r): under the sampled law the simulated valve first
+// saturates between r = 1.750 (peak |u| 9.76 V) and 1.775 (10 V), 1.17 to 1.185 times the
+// margin's upper end 1.498, and at 1.15 times it (1.723) peaks at 9.51 V: inside the margin the
+// loop is safe, and the margin is conservative by up to 18.5 %, because the sampled law's nonlinear
+// hold prediction lowers the simulated peak command below the linear prediction's (7.84 V
+// simulated at 1.498, where the prediction is 0.8 u_max = 8 V). Under the continuous law the
+// valve saturates within 15 % (10 V at 2.075 = 1.15 x 1.804).
+double Tightness(bool sampled_law) {
+  return sampled_law ? 1.2 : 1.15;
 }
 
 TEST(ModelMarginTest, ThePredictedBoundaryBracketsTheSimulatedOne) {
@@ -109,15 +132,16 @@ TEST(ModelMarginTest, ThePredictedBoundaryBracketsTheSimulatedOne) {
     const SimulatedRun inside = Simulated(m.upper, sampled);
     EXPECT_TRUE(inside.completed);
     EXPECT_LT(inside.peak_command, Model().u_max);
-    // ... and 15 % above it the simulated valve saturates.
-    const SimulatedRun above = Simulated(1.15 * m.upper, sampled);
+    // ... and within the measured tightness above it (see Tightness) the simulated valve
+    // saturates.
+    const double above_ratio = Tightness(sampled) * m.upper;
+    const SimulatedRun above = Simulated(above_ratio, sampled);
     EXPECT_GE(above.peak_command, Model().u_max);
     std::printf("  simulated at %.3f: peak |u| %.2f V, y_max %.4f m; at %.3f: %.2f V, %.4f m\n",
-                m.upper, inside.peak_command, inside.y_max, 1.15 * m.upper, above.peak_command,
+                m.upper, inside.peak_command, inside.y_max, above_ratio, above.peak_command,
                 above.y_max);
-    // Where the simulated loop is lost (the sampled law between 1.95 and 1.9766), the margin
-    // has ended.
-    EXPECT_LT(m.upper, 1.95);
+    // Where the simulated loop is first lost (the sampled law from 2.215), the margin has ended.
+    EXPECT_LT(m.upper, kLastCompleting);
   }
 }
 
@@ -191,13 +215,13 @@ TEST(ModelMarginTest, TheCheckFlagsTheReproOutsideTheBMarginAndAnExactModelInsid
 }
 
 // The check's boundary agrees with the simulation as ThePredictedBoundaryBracketsTheSimulatedOne
-// has it: just inside the b margin the repro completes with an unsaturated valve, and 15 % above
-// its end the check says outside and the simulated valve saturates.
+// has it: just inside the b margin the repro completes with an unsaturated valve, and 20 % above
+// its end (Tightness) the check says outside and the simulated valve saturates.
 TEST(ModelMarginTest, TheCheckedBoundaryAgreesWithTheSimulation) {
   const ModelMarginCheck at_repro = CheckModelMargin(Repro(1.9766, true));
   ASSERT_TRUE(at_repro.parameters[0].margin.has_value());
   const double upper = at_repro.parameters[0].margin->upper;
-  const double below = 0.99 * upper, above = 1.15 * upper;
+  const double below = 0.99 * upper, above = Tightness(true) * upper;
   const ModelMarginCheck in = CheckModelMargin(Repro(below, true));
   EXPECT_TRUE(in.parameters[0].inside) << in.parameters[0].message;
   EXPECT_TRUE(in.inside) << in.message;

@@ -444,15 +444,17 @@ TEST(RobustnessTest, TheControlDelayIsDrawnPerSampleFromItsOwnStream) {
 }
 
 TEST(RobustnessTest, ASampleWhoseForceLoopIsLostCountsAsABumpNotABumplessSwitch) {
-  // Issue 14: under the sampled-data force law the short program's loop is lost near b = 2
+  // Issue 14: under the sampled-data force law the short program's loop is lost beyond b = 2.2
   // b_model (bumpless/core/model_margin.h: the cycle reaches the stroke's end, where the force
-  // loop is unstable at 1 kHz). Such a sample leaves the physical domain before its switch back:
-  // the switch is unknown and counts as an exceedance, never as a bumpless switch.
+  // loop is unstable at 1 kHz), not monotonically in b (model_margin_test.cc, kLost: from
+  // 2.215 most ratios leave the physical domain, some complete saturated), but every ratio on a
+  // 0.001 grid over [2.470, 2.527] does. Such a sample leaves the physical domain before its
+  // switch back: the switch is unknown and counts as an exceedance, never as a bumpless switch.
   RobustnessOptions o = testing::ShortStudy(2);
   ASSERT_TRUE(o.scenario.controller.force.sampled_force_law);
   o.scenario.switching.policy = SwitchPolicy::kSupplied;
   o.scenario.switching.supplied_widths = {2.0};
-  o.box = {{"k", 997.83, 997.83}, {"b", 197.6, 197.7}, {"M", 5.9127, 5.9127}};
+  o.box = {{"k", 997.83, 997.83}, {"b", 248.0, 252.0}, {"M", 5.9127, 5.9127}};
   const RobustnessResult r = StudyRobustness(o);
   ASSERT_EQ(r.runs.size(), 2u);
   for (const RobustnessSample& s : r.runs) {
@@ -465,11 +467,11 @@ TEST(RobustnessTest, ASampleWhoseForceLoopIsLostCountsAsABumpNotABumplessSwitch)
   EXPECT_EQ(back.exceedances, 2u);
   EXPECT_EQ(back.unknown, 2u);
   EXPECT_EQ(back.interval.hi, 1.0);
-  // The margin had said so before any run: b / b_model = 1.977 lies beyond its upper end.
+  // The margin had said so before any run: b / b_model >= 2.48 lies beyond its upper end.
   ModelMarginOptions margin;
   margin.cycles = ProgramForceCycles(o.scenario.program);
   const ModelMargin m = ForceLoopModelMargin(o.scenario.plant, o.scenario.controller, margin);
-  EXPECT_LT(m.upper, 197.6 / o.scenario.plant.b);
+  EXPECT_LT(m.upper, 248.0 / o.scenario.plant.b);
 }
 
 TEST(RobustnessTest, AStopRequestEndsTheStudyAndTheSearchCancelled) {

@@ -3,6 +3,8 @@
 #include "bumpless/optim/tuner.h"
 
 #include <cmath>
+#include <cstdio>
+#include <map>
 #include <optional>
 #include <stdexcept>
 #include <string>
@@ -70,11 +72,43 @@ TEST(TunerTest, DeadZoneOnlyWidthsAreFeasibleAndNearMinimal) {
     for (int p = 0; p < 2; ++p)
       EXPECT_LE(SwitchBackPeak(sim, p), F_tol) << "h " << h << " phase " << p;
   }
-  // Near-minimal: 10 % shorter exceeds F_tol (the other phase at its minimal width).
+  // Near-minimal relative to the search's scan (tuner.h, WidthSearchOptions), with fresh runs
+  // at the tuner's step (the other phase at its minimal width): no grid width below w_min starts
+  // a feasible run of length margin, i.e. every grid width w_j < w_min has a grid width above
+  // F_tol in [w_j, w_j + margin(w_j)]. The switch-back peak is not monotone in the width, so a
+  // shorter width may be feasible without being settled: phase 0's peak (SimulateWith over a
+  // 10 ms grid) is 0.981 N at 0.41 s, 0.483 N at 0.44 s, 0.962 N at 0.49 s, above F_tol from 0.50
+  // to 0.54 s (1.061 N at 0.52 s), 0.990 N at 0.55 s; w_min = 0.548 s, and 0.9 w_min = 0.493 s
+  // peaks at 0.988 N, inside the feasible window [0.41, 0.49] s, under 0.09 s wide against a
+  // margin of 0.2 s. (Before the sampled law's nonlinear hold prediction for every model the same
+  // bump peaked at 1.092 N at 0.52 s, above F_tol from 0.50 to 0.55 s, and 0.9 w_min was not
+  // feasible; the window below it was there too, 0.994 N at 0.49 s.)
+  const double grid = o.width_search.grid_step;
   for (int p = 0; p < 2; ++p) {
-    std::vector<double> shorter = widths;
-    shorter[static_cast<std::size_t>(p)] *= 0.9;
-    EXPECT_GT(SwitchBackPeak(SimulateWith(base, shorter, o.plant_step), p), F_tol) << "phase " << p;
+    const double w_min = widths[static_cast<std::size_t>(p)];
+    std::map<long, double> peaks;  // grid index -> switch-back peak [N]
+    const auto peak_at = [&](long j) {
+      auto it = peaks.find(j);
+      if (it == peaks.end()) {
+        std::vector<double> at = widths;
+        at[static_cast<std::size_t>(p)] = static_cast<double>(j) * grid;
+        it = peaks.emplace(j, SwitchBackPeak(SimulateWith(base, at, o.plant_step), p)).first;
+      }
+      return it->second;
+    };
+    int unsettled = 0;  // grid widths below w_min that are feasible but do not start a run
+    for (long j = 0; static_cast<double>(j) * grid < w_min - 0.5 * base.controller.Ts; ++j) {
+      const double w = static_cast<double>(j) * grid;
+      const double margin = std::max(o.width_search.settle_abs, o.width_search.settle_rel * w);
+      bool broken = false;
+      for (long i = j; !broken && static_cast<double>(i) * grid <= w + margin + 1e-9; ++i) {
+        broken = peak_at(i) > F_tol;
+      }
+      EXPECT_TRUE(broken) << "phase " << p << ": grid width " << w << " s starts a feasible run";
+      if (peak_at(j) <= F_tol) ++unsettled;
+    }
+    std::printf("phase %d: w_min %.3f s, %d feasible unsettled grid widths below it\n", p, w_min,
+                unsettled);
   }
   // Settled: widths spread over [w_min, w_min + margin] stay feasible (off the search's samples).
   for (int p = 0; p < 2; ++p) {

@@ -139,12 +139,12 @@
 // does not accelerate it, the gain on c is about tau, not G(tau); the Newton step alone left 40
 // to 100 N of force error at a creeping load (56 N of stiction, M = 3 kg, k = 4e4 N/m: friction.h
 // point 5). Cost: 1.9 us per period against 0.16 us for the linear solution alone (CPU time,
-// BM_ForceLaw/0). The floor that remains: half the bulge, R / 2 = M |a| tan^2(w_h Ts / 4), w_h^2
-// = Kh / M (switch_floor.h; the metrics record it at the load's position, SwitchEvent::
-// hold_ripple_floor, or the motion's where the load sticks); the sweep's position-to-force peaks
-// are 1.0002 to 1.09 times it (1.0003 at k = 1e3 N/m), so a held command cannot track better
-// between samples: 3.23 N at k = 1e3 N/m, whose 2 Hz phase drives the load near its 2.07 Hz
-// resonance. Static valve only (see above).
+// BM_ForceLaw/0). The floor no held command removes is switch_floor.h's kHoldRippleFloorFormula:
+// max over the window's complete holds of min(M tan^2(w_h Ts / 4) max |a_expected| (half the
+// bulge, w_h^2 = Kh / M), (Kh Ts^2 / 16) |a_w|) (SwitchEvent::hold_ripple_floor). ctest -R
+// FrictionSweep -V (slow): the sweep's position-to-force peaks are 1.00023 to 1.09 times it;
+// at k = 1e3 N/m (its 2 Hz phase near the load's 2.07 Hz resonance) 3.227 N on 3.226 N (b = 100
+// N s/m), 2.219 on 2.218 N (b = 153.6 N s/m). Static valve only (see above).
 //
 // The laws are templates on the scalar so that the sampled-data residual model linearises the
 // very code that runs (residual.h); the controller classes are the double-valued front ends.

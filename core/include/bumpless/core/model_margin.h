@@ -20,22 +20,22 @@
 //     (from b_eff at r = 2: 42.4 and 65.0 N s/m): the same reversal as issue 14's friction
 //     (friction.h).
 //   - The program drives the load at 2 Hz, beside its 2.07 Hz resonance, so a lower b_eff raises
-//     the stroke excursion: y_max 0.090 m at r = 1, 0.107 at 1.5, 0.135 at 1.85, 0.155 at 1.95
-//     (sampled law; continuous: 0.091, 0.102, 0.115, 0.122 at 1.95). The valve saturates
-//     (|u| = u_max = 10 V) from r between 1.6 and 1.7 under the sampled law (peak |u| 9.43 V at
-//     1.6, 32 saturated samples at 1.7) and between 1.85 and 1.9 under the continuous law (9.75
-//     V, 15 samples): the force error is then no longer small (max |e_F| 124 N at r = 1.85,
-//     sampled law).
+//     the stroke excursion: y_max 0.0895 m at r = 1, 0.103 at 1.5, 0.119 at 1.85, 0.126 at 1.95
+//     (sampled law, its nonlinear hold prediction; continuous: 0.091, 0.102, 0.115, 0.122 at
+//     1.95). The valve saturates (|u| = u_max = 10 V) from r between 1.75 and 1.775 under the
+//     sampled law (peak |u| 8.52 V at 1.6, 9.76 V at 1.75) and between 1.85 and 1.9 under the
+//     continuous law (9.75 V at 1.85, 15 samples): the force error is then no longer small.
 //   - The cycle reaches the stroke's end, where the loop is unstable even with an exact model: near
 //     the end a chamber is small, Kh = beta S^2 (1/V1 + 1/V2) large, and the hydraulic mode
 //     reaches the Nyquist frequency at 1 kHz (spectral radius at rest at y = 0.15 m: 1.13 sampled
 //     law, 1.03 continuous law, at r = 1; at r = 1.98 the sampled loop at rest is unstable above
-//     y = 0.147 m). At r = 1.9766 (b = 197.66) the sampled law's cycle enters it, p2 falls below
-//     tank (t = 2.060 s) and the run leaves the physical domain (at 1.95 it completes, max |e_F|
-//     371 N); the continuous law's smaller excursion (0.124 m) stays out of it, with force error
-//     RMS 36.6 N and the valve saturated over 34 samples.
+//     y = 0.147 m). The sampled law's cycle completes to r = 2.21 (y_max 0.152 m at 2.2; the linear
+//     hold prediction's was lost at issue 14's repro 1.9766); from 2.215 it enters it and the run
+//     leaves the physical domain (t = 2.03 to 2.10 s), not monotonically in r: 14 of 68 ratios on a
+//     0.005 grid over [2.215, 2.55] complete, saturated at the stroke's end (y_max 0.155 m), every
+//     r on a 0.001 grid over [2.470, 2.527] is lost. The continuous law's excursion stays out.
 // So the at-rest spectral radius alone would claim a margin to r ~ 2.7 where the loop is lost at
-// 1.98, and the loop's force tracking is gone well before (saturation): the margin must follow
+// 2.2, and the loop's force tracking is gone well before (saturation): the margin must follow
 // the force cycle, and its first limit is the valve.
 //
 // The prediction (PredictForceCycle), linear and sampled, per force cycle (y_sp, F_max, f):
@@ -53,17 +53,17 @@
 //   4. the peak command must stay below command_headroom u_max: a saturated valve ends the linear
 //      picture, and with it any claim about the force error. The steady linear command at y_sp
 //      reads low as the excursion grows into the stroke's stiffer part (and by the force start's
-//      transient): 5.72 V predicted against 5.67 V simulated at r = 1, 8.70 against 9.43 V at
-//      r = 1.6 (sampled law), 8.2 against 9.75 V at r = 1.85 (continuous law), up to 19 % low, so
-//      the default headroom is 0.8.
+//      transient): 8.2 against 9.75 V simulated at r = 1.85 (continuous law), up to 19 % low, so
+//      the default headroom is 0.8. The sampled law's nonlinear hold prediction keeps its cycle
+//      nearer: 5.72 V predicted against 5.68 V at r = 1, 8.70 against 8.52 V at r = 1.6.
 // The margin (ForceLoopModelMargin) scans the ratio r geometrically from 1 up to max_ratio and
 // down to 1 / max_ratio (64 steps each way), then bisects between the last ratio that passes and
 // the first that fails to the relative `tolerance`: the interval is the connected one around
 // r = 1. Predicted on the repro above (tests/core/model_margin_test.cc): b / b_model in [0.1,
 // 1.498] under the sampled law and [0.1, 1.804] under the continuous law, both ended by the
 // valve (command headroom 0.8); at the upper end the simulation completes unsaturated (peak |u|
-// 8.41 and 9.35 V) and 15 % above it the simulated valve saturates: the boundary brackets the
-// simulated one, and lies below the sampled law's simulated loss of the loop (1.95 to 1.9766).
+// 7.84 and 9.35 V) and the valve saturates within 20 % (sampled: from 1.17 to 1.185 x 1.498) and
+// 15 % above it (continuous): inside, safe; the sampled law's margin conservative by up to 18.5 %.
 //
 // Validity: linear about the rest point at y_sp; the moving operating point enters only through
 // the frozen-point check of the band. The peak command is the steady cycle's; the start of a force
