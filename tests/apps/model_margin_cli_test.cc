@@ -125,9 +125,10 @@ TEST(ModelMarginCliTest, TuneReportsTheTuningNotTrustworthyOutsideTheMargin) {
 // The joint search changes K_f, on which the margin depends: tune judges the model again with
 // the tuned gains, and that check decides. Measured (seed 1, 10 evaluations): b_plant / b_model
 // = 1.6 is outside the margin [0.1, 1.498] at the scenario's K_f = 1000 1/s and inside [0.1,
-// 2.048] at the tuned K_f = 1474 1/s. Since the margin is a constraint of the search, the
-// repro's 1.977 is not reached in 10 evaluations (no gains evaluated cover it: reported) and is
-// in 14.
+// 2.048] at the tuned K_f = 1474 1/s. Since the margin is a constraint of the search, b / b_model
+// = 2.6 is not reached in 10 evaluations (no gains evaluated cover it: reported) and is in 14.
+// (The repro's 1.977 was not reached either, until the sampled law's nonlinear hold prediction
+// for every model: its 10-evaluation search now ends covered, exit 0, trustworthy.)
 TEST(ModelMarginCliTest, TuneJudgesTheMarginWithTheTunedGains) {
   TempDir dir;
   const Outcome r = Bumpless(dir, "tune " + WithModel(dir, 160.0) +
@@ -164,17 +165,17 @@ TEST(ModelMarginCliTest, TuneJudgesTheMarginWithTheTunedGains) {
   EXPECT_EQ(mc.at("targets").at(0).at("parameter"), "b");
   for (const nlohmann::json& t : mc.at("targets")) EXPECT_EQ(t.at("covered"), true) << t;
 
-  // The repro's 1.977: 10 evaluations find no gains whose margin covers it (best 1.845 at K_f
-  // 1332 1/s, measured): tune says so, naming the parameter, the ratio and the best bound, exit
+  // b / b_model = 2.6: 10 evaluations find no gains whose margin covers it (best 2.592 at K_f
+  // 1756 1/s, measured): tune says so, naming the parameter, the ratio and the best bound, exit
   // 1, no bench.
-  const Outcome t = Bumpless(dir, "tune " + WithModel(dir, 197.66) +
+  const Outcome t = Bumpless(dir, "tune " + WithModel(dir, 260.0) +
                                       " --evaluations 10 --json t.json --out-bench bench2.toml");
   EXPECT_EQ(t.status, 1) << t.err;
   EXPECT_THAT(t.out, HasSubstr("tuning     NOT TRUSTWORTHY: the model is outside the margin at "
                                "the tuned gains"));
   EXPECT_THAT(t.err, HasSubstr("bumpless: tune: no gains the search evaluated in its box have a "
-                               "force-loop margin that covers b / b_model = 1.977 on the base "
-                               "scenario (k_model 1000 N/m; the margin must reach 1.977, safety "
+                               "force-loop margin that covers b / b_model = 2.6 on the base "
+                               "scenario (k_model 1000 N/m; the margin must reach 2.6, safety "
                                "1; the best upper bound reached "));
   EXPECT_THAT(t.err, HasSubstr("--out-bench not written"));
   EXPECT_FALSE(std::filesystem::exists(dir / "bench2.toml"));
@@ -184,17 +185,17 @@ TEST(ModelMarginCliTest, TuneJudgesTheMarginWithTheTunedGains) {
   EXPECT_EQ(k.at("model_margin").at("tuned").at("parameters").at("b").at("inside"), false);
   const nlohmann::json& b = k.at("margin_constraint").at("targets").at(0);
   EXPECT_EQ(b.at("covered_anywhere"), false);
-  EXPECT_LT(b.at("best_bound").get<double>(), 1.9766);
+  EXPECT_LT(b.at("best_bound").get<double>(), 2.6);
 
-  // 14 evaluations find gains whose margin covers it (K_f 1570 1/s, upper bound 2.209,
+  // 14 evaluations find gains whose margin covers it (K_f 2187 1/s, upper bound 3.483,
   // measured): the bench is written, and simulate on it confirms the margin and completes.
-  const Outcome u = Bumpless(dir, "tune " + WithModel(dir, 197.66) +
+  const Outcome u = Bumpless(dir, "tune " + WithModel(dir, 260.0) +
                                       " --evaluations 14 --json t.json --out-bench bench3.toml");
   EXPECT_EQ(u.status, 0) << u.err;
   const nlohmann::json l = nlohmann::json::parse(ReadText(dir / "t.json"));
   EXPECT_EQ(l.at("trustworthy"), true);
   const nlohmann::json& lt = l.at("model_margin").at("tuned");
-  EXPECT_GE(lt.at("parameters").at("b").at("margin_upper").get<double>(), 1.9766);
+  EXPECT_GE(lt.at("parameters").at("b").at("margin_upper").get<double>(), 2.6);
   ASSERT_TRUE(std::filesystem::exists(dir / "bench3.toml"));
   const Outcome v = Bumpless(dir, "simulate bench3.toml --out run.csv --json run.json");
   EXPECT_EQ(v.status, 0) << v.err;
