@@ -80,10 +80,11 @@ TEST(VerifyVerdictsTest, EveryVerdictOfVerifyMutationsIsPinned) {
       // The switches to force judged by their excess over the hold-ripple floor
       // (core/switch_floor.h, kHoldRippleFloorFormula, with the motion's guard of add8807),
       // under the default controller (the sampled-data force law and the bumpless force start,
-      // issue 14): excesses 0.144 and 0.008 N at k = 1000 N/m, zeta = 0.5 and 2; 0.460 and
-      // 0.131 N at k = 1e4 N/m (amplitudes scaled 10x), zeta = 0.5 and 2; the same for both
+      // issue 14): excesses 0.0014 and 0.0006 N at k = 1000 N/m, zeta = 0.5 and 2; 0.037 and
+      // 0.022 N at k = 1e4 N/m (amplitudes scaled 10x), zeta = 0.5 and 2; the same for both
       // models; F_tol = 1 N (`bumpless verify --mutations --json verify.json`,
-      // excess_to_force_N, release build of e9b9bcd).
+      // excess_to_force_N, release build of 96ed173; with the linear hold prediction, e9b9bcd:
+      // 0.144, 0.008, 0.460, 0.131 N).
       "simulation | 1000 | 0.50 | sampled | within",
       "simulation | 1000 | 0.50 | paper | within",
       "simulation | 1000 | 2.00 | sampled | within",

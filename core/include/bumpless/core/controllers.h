@@ -200,6 +200,11 @@ inline constexpr int kSampledLawTerms = 24;
 /// Fewest RK4 steps of the sampled force law's nonlinear period prediction (every model; more
 /// where the friction's slope at rest F_S / v_t needs them).
 inline constexpr int kSampledLawSteps = 10;
+/// Most RK4 steps of one half of that period. A model whose damping or friction slope asks for
+/// more (h (b + F_S / v_t) / M <= 1: b + F_S / v_t above 2.5e5 Ts^-1 M, 1.5e6 N s/m for the
+/// default 5.9 kg at 1 ms) keeps the linear solution, so the law's cost per period is bounded
+/// (2 x 2 x 250 RK4 steps at most) whatever the model; b = 1e12 N s/m asked for 8.5e7.
+inline constexpr int kSampledLawMaxHalfSteps = 250;
 
 /// Position reference y_d [m], v_d [m/s], a_d [m/s^2], j_d [m/s^3].
 struct PositionReference {
@@ -395,7 +400,9 @@ T SampledForceLawNumerator(const PlantParamsT<T>& model, const ControllerOptions
   // without friction h b / M <= 1), and at least kSampledLawSteps (h w_h <= 0.21 on the
   // default bench, where the friction's slope does not set it).
   const double slope = ValueOf((model.b + model.F_S / model.v_t) / model.M);  // [1/s]
-  const int half = std::max(kSampledLawSteps / 2, static_cast<int>(std::ceil(0.5 * Ts * slope)));
+  const double wanted = std::ceil(0.5 * Ts * slope);             // RK4 steps per half period
+  if (!(wanted <= kSampledLawMaxHalfSteps)) return c / model.S;  // the linear solution
+  const int half = std::max(kSampledLawSteps / 2, static_cast<int>(wanted));
   // The law's equation's residual w1 E(Ts) + wh E(Ts/2) - w0 e_k [N] over the model's
   // nonlinear period with the rate c held.
   // The return type is T, not deduced: with T an Eigen::AutoDiffScalar (LineariseForceLaw) the
