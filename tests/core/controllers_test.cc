@@ -2,6 +2,7 @@
 // quasi-continuous sampling, and tracking at the default 1 kHz.
 #include "bumpless/core/controllers.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include <gtest/gtest.h>
@@ -181,6 +182,100 @@ TEST(ForceLawTest, SampledLawMeetsItsHoldConditionOnThePlant) {
     constexpr double kHoldTol = 0.05;
     EXPECT_LE(std::abs(residual(true)), kHoldTol) << friction << " N";
     EXPECT_GT(std::abs(residual(false)), 10.0 * kHoldTol) << friction << " N";
+  }
+}
+
+// The law's cost per period is bounded whatever the model: its nonlinear period takes
+// SampledLawHalfSteps RK4 steps per half (the damping's and the friction's slope at rest,
+// ceil(0.5 Ts (b + F_S / v_t) / M), and at least kSampledLawSteps / 2), twice per period and
+// twice per law (the Newton and the secant steps), or none where the model asks for more than
+// kSampledLawMaxHalfSteps: the law then returns its linear solution. The case that made the
+// cap: b = 1e12 N s/m asked for 8.5e7 steps per half (SampledModelTest's undecomposable loop,
+// 189 s in release before the cap).
+TEST(ForceLawTest, TheNonlinearPeriodsCostIsBoundedForEveryModel) {
+  const ControllerOptions o;
+  for (double F_S : {0.0, 20.0, 500.0, 1e4}) {
+    for (double b = 1.0; b <= 1e15; b *= 10.0) {
+      PlantParams model = DefaultPlant();
+      model.F_C = model.F_S = F_S;
+      model.b = b;
+      const int half = SampledLawHalfSteps(model, o.Ts);
+      const double wanted = std::ceil(0.5 * o.Ts * (b + F_S / model.v_t) / model.M);
+      if (wanted > kSampledLawMaxHalfSteps) {
+        EXPECT_EQ(half, 0) << "b = " << b << " N s/m, F_S = " << F_S << " N";
+      } else {
+        EXPECT_EQ(half, std::max<int>(kSampledLawSteps / 2, static_cast<int>(wanted)))
+            << "b = " << b << " N s/m, F_S = " << F_S << " N";
+      }
+    }
+  }
+  // The cap's two sides on the frictionless default bench: b = 499 M / Ts asks for exactly
+  // kSampledLawMaxHalfSteps (the nonlinear period runs, and moves the solution off the linear
+  // one); 1 % more, and b = 1e12, keep the linear solution bit for bit.
+  const double b_edge = 2.0 * (kSampledLawMaxHalfSteps - 0.5) * DefaultPlant().M / o.Ts;
+  for (double b : {b_edge, 1.01 * b_edge, 1e12}) {
+    PlantParams model = DefaultPlant();
+    model.b = b;
+    State x = EquilibriumState(model, 0.05);
+    x[kV] = 1e-4;  // [m/s]: b v = 294 N at the edge
+    const ForceReference r{HydraulicForce(model, x) + 5.0, 300.0};
+    const double law = SampledForceLawNumerator(model, o, x, r);
+    const double linear = SampledForceLawLinear(model, o, x, r).c / model.S;
+    ASSERT_TRUE(std::isfinite(law)) << "b = " << b << " N s/m";
+    if (b == b_edge) {
+      EXPECT_EQ(SampledLawHalfSteps(model, o.Ts), kSampledLawMaxHalfSteps);
+      EXPECT_NE(law, linear) << "b = " << b << " N s/m: the nonlinear period did not run";
+    } else {
+      EXPECT_EQ(SampledLawHalfSteps(model, o.Ts), 0) << "b = " << b << " N s/m";
+      EXPECT_EQ(law, linear) << "b = " << b << " N s/m";
+    }
+  }
+}
+
+// The law's linear solution is the exact ZOH solution of its period's linear model for any
+// model: against Eigen's matrix exponential (Pade, scaling and squaring) of the augmented
+// [[A, D], [0, 0]] at Ts/2 and Ts, from light to absurd damping and for a stiff hydraulic mode
+// (10 x the bulk modulus: w_h Ts ~ 6). A Taylor series on Ts itself (before) lost every digit past |A Ts| ~ 10
+// (b = 1e5 N s/m: a linear solution 41 times the nonlinear one).
+TEST(ForceLawTest, TheLinearSolutionIsTheExactZohSolutionForAnyModel) {
+  const ControllerOptions o;
+  for (double stiffness_scale : {1.0, 10.0}) {
+    for (double b : {1.0, 100.0, 1e3, 1e4, 1e5, 1e6, 1e9, 1e12}) {
+      PlantParams model = DefaultPlant();
+      model.b = b;
+      model.beta *= stiffness_scale;
+      State x = EquilibriumState(model, 0.05);
+      x[kV] = 1e-3;  // [m/s]
+      const ForceReference r{HydraulicForce(model, x) + 5.0, 300.0};
+      const double F = HydraulicForce(model, x);
+      const double Kh = VelocityPressureGain(model, x[kY]) * model.S;  // [N/m]
+      const double rest = LoadForce(model, x[kY], x[kV]) - model.k * x[kY] - model.b * x[kV];
+      Eigen::Matrix<double, 5, 5> aug = Eigen::Matrix<double, 5, 5>::Zero();
+      aug.topLeftCorner<3, 3>() << 0.0, 1.0, 0.0, -model.k / model.M, -b / model.M,
+          1.0 / model.M, 0.0, -Kh, 0.0;
+      aug(1, 3) = -rest / model.M;
+      aug(2, 4) = 1.0;
+      const Eigen::Matrix<double, 5, 1> z0(x[kY], x[kV], F, 1.0, 0.0);
+      const auto at = [&](double tau) {  // (P(tau), G(tau))
+        const Eigen::Matrix<double, 5, 5> e = (aug * tau).exp();
+        return std::pair<double, double>{e.row(2).dot(z0), e(2, 4)};
+      };
+      const auto [P_half, G_half] = at(0.5 * o.Ts);
+      const auto [P_one, G_one] = at(o.Ts);
+      const double phi = std::exp(-o.force.K_f * o.Ts);
+      const double w1 = 0.75 + 0.25 * phi, wh = 0.5 * (1.0 - phi), w0 = 0.25 + 0.75 * phi;
+      const double c = (w0 * (F - r.F) - w1 * (P_one - r.F - r.dF * o.Ts) -
+                        wh * (P_half - r.F - r.dF * 0.5 * o.Ts)) /
+                       (w1 * G_one + wh * G_half);
+      const double den = w1 * G_one + wh * G_half;  // [s]
+      const SampledForceLawLinearT<double> linear = SampledForceLawLinear(model, o, x, r);
+      // [N]: the two solutions' difference as a force over the hold, den (c - c_ref); both
+      // cancel forces of ~1e4 N to reach it (1e-9 of them).
+      EXPECT_NEAR(linear.c * std::abs(den), c * std::abs(den), 1e-5)
+          << "b = " << b << " N s/m, bulk modulus x" << stiffness_scale;
+      EXPECT_NEAR(linear.den, den, 1e-7 * std::abs(den))
+          << "b = " << b << " N s/m, bulk modulus x" << stiffness_scale;
+    }
   }
 }
 

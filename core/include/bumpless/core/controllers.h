@@ -114,8 +114,9 @@
 // gain, Kh and the law's friction h_a (LawFriction) frozen at the sample,
 //   d/dt (y, v, F) = A (y, v, F) + (0, -(L_0 + h_a) / M, c),
 //   A = [[0, 1, 0], [-k/M, -b/M, 1/M], [0, -Kh, 0]],   L_0 = M g + F_offset,   c = S G u [N/s],
-// so F(t_k + tau) = P(tau) + G(tau) c exactly (ZOH), P and G from the Taylor series of exp(A tau)
-// (kSampledLawTerms terms; |A Ts| ~ w_h Ts <= 2.1 on the default bench). The expected force over
+// so F(t_k + tau) = P(tau) + G(tau) c exactly (ZOH), P and G from exp(A tau) by scaling and
+// squaring (a Taylor series of kSampledLawTerms terms on a step with |A tau_0| <= 1/2; exact for
+// any b Ts / M or w_h Ts, where |A Ts| ~ w_h Ts <= 2.1 on the default bench). The expected force over
 // the hold is the metrics' first-order extension F_d + dF_d tau (metrics.h), E(tau) = F(tau) -
 // F_d - dF_d tau. Within a hold F bulges from its chord by R (Kh a Ts^2 / 8 to leading order in
 // w_h Ts: the piston's velocity changes while the valve's flow is held, and the hydraulic mode
@@ -194,9 +195,9 @@ ControllerOptions PaperControllerOptions();
 /// Throws std::invalid_argument naming the field, e.g. "controller.position.c1: must be > 0".
 void Validate(const ControllerOptions& o, std::string_view prefix = "controller");
 
-/// Terms of the Taylor series of the period's transition in the sampled force law (|A Ts| <=
-/// w_h Ts ~ 2 on the default bench: the 24th term is 2^24 / 24! ~ 3e-17).
-inline constexpr int kSampledLawTerms = 24;
+/// Terms of the Taylor series of the sampled force law's transition on its scaled step
+/// (|A tau_0|_inf <= 1/2, scaling and squaring: the 15th term is 0.5^15 / 15! ~ 2e-17).
+inline constexpr int kSampledLawTerms = 15;
 /// Fewest RK4 steps of the sampled force law's nonlinear period prediction (every model; more
 /// where the friction's slope at rest F_S / v_t needs them).
 inline constexpr int kSampledLawSteps = 10;
@@ -350,10 +351,31 @@ T PositionLawNumerator(const PlantParamsT<T>& model, const ControllerOptions& o,
   return VelocityPressureGain(model, x[kY]) * v_ff + dalpha1 - c3 * e.e3;
 }
 
-/// num_F of the exact-ZOH force law [Pa/s] (see the header, "Sampled-data force law").
+/// The weights of the sampled force law's hold equation w1 E(Ts) + wh E(Ts/2) = w0 e_k:
+/// (3/4 + phi/4) E(Ts) + ((1 - phi)/2) E(Ts/2) = (1/4 + 3 phi/4) e_k, phi = exp(-K_f Ts).
+struct SampledLawWeightSet {
+  double w1, wh, w0;  // [1]
+};
+inline SampledLawWeightSet SampledLawWeights(double K_f, double Ts) {
+  const double phi = std::exp(-K_f * Ts);
+  return {0.75 + 0.25 * phi, 0.5 * (1.0 - phi), 0.25 + 0.75 * phi};
+}
+
+/// The sampled force law's linear solution: the rate c of the valve's force [N/s] that meets the
+/// law's hold equation on the period's linear model (Kh, the valve gain and the load's rest held),
+/// and that model's gain den = w1 G(Ts) + wh G(Ts/2) [s] on c.
 template <typename T>
-T SampledForceLawNumerator(const PlantParamsT<T>& model, const ControllerOptions& o,
-                           const StateT<T>& x, const ForceReference& r) {
+struct SampledForceLawLinearT {
+  T c;    // [N/s]
+  T den;  // [s]
+};
+
+/// The linear solution of the sampled force law (see the header, "Sampled-data force law"); the
+/// start of the nonlinear solution, and the law itself where SampledLawHalfSteps is 0.
+template <typename T>
+SampledForceLawLinearT<T> SampledForceLawLinear(const PlantParamsT<T>& model,
+                                                const ControllerOptions& o, const StateT<T>& x,
+                                                const ForceReference& r) {
   const double Ts = o.Ts;
   const T Kh = VelocityPressureGain(model, x[kY]) * model.S;  // [N/m]
   const T F = HydraulicForce(model, x);
@@ -361,48 +383,89 @@ T SampledForceLawNumerator(const PlantParamsT<T>& model, const ControllerOptions
   // The load's constant part (M g + F_offset) and the law's friction, held over the period.
   const T rest = LoadForce(model, x[kY], x[kV]) - FrictionForce(model, x[kV]) - model.k * x[kY] -
                  model.b * x[kV] + h_a;
-  // Rows r_n = e_F^T A^n of the period's linear model, A = [[0, 1, 0], [-k/M, -b/M, 1/M],
-  // [0, -Kh, 0]], state (y, v, F), input c = dF/dt of the valve [N/s] on F, d = (0, -rest/M, 0).
-  std::array<T, 3> row{T(0), T(0), T(1)};
-  const T km = model.k / model.M, bm = model.b / model.M, im = T(1) / model.M;
-  const T d_v = -rest / model.M;
-  // Free response P(tau) = sum tau^n/n! r_n z0 + tau^(n+1)/(n+1)! r_n d, gain G(tau) on c.
-  T P_half = F, P_one = F, G_half(0), G_one(0);
-  double c_half = 1.0, c_one = 1.0;  // tau^n / n!
-  for (int n = 0; n < kSampledLawTerms; ++n) {
-    const double q_half = c_half * 0.5 * Ts / (n + 1), q_one = c_one * Ts / (n + 1);
-    const T rd = row[1] * d_v;
-    P_half = P_half + T(q_half) * rd;
-    P_one = P_one + T(q_one) * rd;
-    G_half = G_half + T(q_half) * row[2];
-    G_one = G_one + T(q_one) * row[2];
-    const std::array<T, 3> next{-row[1] * km, row[0] - row[1] * bm - row[2] * Kh, row[1] * im};
-    row = next;
-    c_half = q_half;
-    c_one = q_one;
-    const T rz = row[0] * x[kY] + row[1] * x[kV] + row[2] * F;
-    P_half = P_half + T(c_half) * rz;
-    P_one = P_one + T(c_one) * rz;
+  // The period's linear model d/dt z = A z + D (1, c), z = (y, v, F), A = [[0, 1, 0],
+  // [-k/M, -b/M, 1/M], [0, -Kh, 0]]; D's columns: the load's rest (0, -rest/M, 0) and the
+  // valve's rate c = dF/dt [N/s] on F, (0, 0, 1). Its exact ZOH transition over tau,
+  // [Phi(tau) | Gam(tau)] with Phi = exp(A tau) and Gam = int_0^tau exp(A s) ds D, by scaling and
+  // squaring: the Taylor series on tau_0 = (Ts/2) / 2^q with |A tau_0|_inf <= 1/2
+  // (kSampledLawTerms terms: 0.5^15 / 15! ~ 2e-17), then q doublings Phi(2t) = Phi(t)^2,
+  // Gam(2t) = Phi(t) Gam(t) + Gam(t) to Ts/2, and one more to Ts. Exact whatever b Ts / M or
+  // w_h Ts (a series on Ts itself lost every digit past |A Ts| ~ 10: b = 1e5 N s/m on 5.9 kg at
+  // 1 ms), at q + 1 products of 3 x 3 matrices more.
+  using Mat3 = Eigen::Matrix<T, 3, 3>;
+  using Mat32 = Eigen::Matrix<T, 3, 2>;
+  Mat3 A;
+  A << T(0), T(1), T(0), -model.k / model.M, -model.b / model.M, T(1) / model.M, T(0), -Kh, T(0);
+  Mat32 D;
+  D << T(0), T(0), -rest / model.M, T(0), T(0), T(1);
+  double norm = 0.0;  // |A|_inf [1/s]
+  for (int i = 0; i < 3; ++i) {
+    double row_sum = 0.0;
+    for (int j = 0; j < 3; ++j) row_sum += std::abs(ValueOf(A(i, j)));
+    norm = std::max(norm, row_sum);
   }
-  const double phi = std::exp(-o.force.K_f * Ts);
+  // min: a finite bound on the doublings (q <= 1024 for any finite |A|).
+  const double half_norm = std::min(0.5 * Ts * norm, 1e300);
+  const int q = half_norm > 0.5 ? static_cast<int>(std::ceil(std::log2(half_norm / 0.5))) : 0;
+  const double tau0 = std::ldexp(0.5 * Ts, -q);  // [s]
+  Mat3 Phi = Mat3::Identity(), term = Mat3::Identity();
+  Mat32 Gam = D * T(tau0);
+  for (int n = 1; n < kSampledLawTerms; ++n) {
+    term = (term * A * T(tau0 / n)).eval();  // (A tau0)^n / n!
+    Phi += term;
+    Gam += term * D * T(tau0 / (n + 1));
+  }
+  const auto twice = [](Mat3& P, Mat32& G) {
+    G = (P * G + G).eval();
+    P = (P * P).eval();
+  };
+  for (int i = 0; i < q; ++i) twice(Phi, Gam);
+  const Eigen::Matrix<T, 3, 1> z(x[kY], x[kV], F);
+  const T P_half = Phi.row(2).dot(z) + Gam(2, 0), G_half = Gam(2, 1);
+  twice(Phi, Gam);
+  const T P_one = Phi.row(2).dot(z) + Gam(2, 0), G_one = Gam(2, 1);
   const T e_k = F - T(r.F);
   const T E_half = P_half - T(r.F + r.dF * 0.5 * Ts), E_one = P_one - T(r.F + r.dF * Ts);
-  // (3/4 + phi/4) E(Ts) + ((1 - phi)/2) E(Ts/2) = (1/4 + 3 phi/4) e_k, with E = P + G c.
-  const double w1 = 0.75 + 0.25 * phi, wh = 0.5 * (1.0 - phi), w0 = 0.25 + 0.75 * phi;
+  // w1 E(Ts) + wh E(Ts/2) = w0 e_k, with E = P + G c.
+  const auto [w1, wh, w0] = SampledLawWeights(o.force.K_f, Ts);
   const T den = T(w1) * G_one + T(wh) * G_half;
-  T c = (T(w0) * e_k - T(w1) * E_one - T(wh) * E_half) / den;
+  return {(T(w0) * e_k - T(w1) * E_one - T(wh) * E_half) / den, den};
+}
+
+/// RK4 steps per half period of the sampled force law's nonlinear period for this model at Ts,
+/// or 0 where the model asks for more than kSampledLawMaxHalfSteps (the law then keeps its linear
+/// solution, so its cost per period is bounded whatever the model).
+/// Steps: h (b + F_S / v_t) / M <= 1 (RK4 is stable to 2.78 on the friction's slope at rest;
+/// without friction h b / M <= 1), and at least kSampledLawSteps per period (h w_h <= 0.21 on the
+/// default bench, where the friction's slope does not set it).
+template <typename T>
+int SampledLawHalfSteps(const PlantParamsT<T>& model, double Ts) {
+  const double slope = ValueOf((model.b + model.F_S / model.v_t) / model.M);  // [1/s]
+  const double wanted = std::ceil(0.5 * Ts * slope);  // RK4 steps per half period
+  if (!(wanted <= kSampledLawMaxHalfSteps)) return 0;
+  return std::max(kSampledLawSteps / 2, static_cast<int>(wanted));
+}
+
+/// num_F of the exact-ZOH force law [Pa/s] (see the header, "Sampled-data force law").
+template <typename T>
+T SampledForceLawNumerator(const PlantParamsT<T>& model, const ControllerOptions& o,
+                           const StateT<T>& x, const ForceReference& r) {
+  const double Ts = o.Ts;
+  const SampledForceLawLinearT<T> linear = SampledForceLawLinear(model, o, x, r);
+  const int half = SampledLawHalfSteps(model, Ts);
+  if (half == 0) return linear.c / model.S;
+  const T F = HydraulicForce(model, x);
+  const T e_k = F - T(r.F);
+  // Plain variables, not a structured binding: the lambda below captures them (clang 14).
+  const SampledLawWeightSet w = SampledLawWeights(o.force.K_f, Ts);
+  const double w1 = w.w1, wh = w.wh, w0 = w.w0;
+  const T den = linear.den;
+  T c = linear.c;
   // What the linear model freezes over the period changes within it: the valve's gain (the
   // metering edges' sqrt(pressure drop) as F moves) and, with friction in the model, the
   // friction (a reversal flips it by 2 F_C within |v| < v_t, far inside one period). So the
   // law's equation is solved on the model's own nonlinear period (RK4, the command held), with
   // the linear solution as its start (see the header), for every model.
-  // Steps: h (b + F_S / v_t) / M <= 1 (RK4 is stable to 2.78 on the friction's slope at rest;
-  // without friction h b / M <= 1), and at least kSampledLawSteps (h w_h <= 0.21 on the
-  // default bench, where the friction's slope does not set it).
-  const double slope = ValueOf((model.b + model.F_S / model.v_t) / model.M);  // [1/s]
-  const double wanted = std::ceil(0.5 * Ts * slope);             // RK4 steps per half period
-  if (!(wanted <= kSampledLawMaxHalfSteps)) return c / model.S;  // the linear solution
-  const int half = std::max(kSampledLawSteps / 2, static_cast<int>(wanted));
   // The law's equation's residual w1 E(Ts) + wh E(Ts/2) - w0 e_k [N] over the model's
   // nonlinear period with the rate c held.
   // The return type is T, not deduced: with T an Eigen::AutoDiffScalar (LineariseForceLaw) the
