@@ -61,8 +61,8 @@ Eigen::Matrix<double, N, 1> BalancingScale(Eigen::Matrix<double, N, N> A) {
 }
 
 // @throws FieldError "plant: must give a sampled loop whose <matrix> ... (<why>)": the plant's
-// loop at these settings cannot be decomposed (every field valid on its own, e.g. b = 1e12 N s/m
-// with M = 5.9 kg at Ts = 1 ms overflows exp(J Ts)).
+// loop at these settings cannot be decomposed (every field valid on its own, yet J Ts so large
+// that exp(J Ts) overflows).
 [[noreturn]] void FailDecomposition(std::string_view matrix, std::string_view why) {
   throw FieldError("plant", "must give a sampled loop whose matrix " + std::string(matrix) +
                                 " has an eigen-decomposition (" + std::string(why) + ")");
@@ -176,6 +176,16 @@ void AnalyseLoopN(const PlantParams& plant, double Ts, SampledLoopModel& out) {
   for (int i = 0; i < R; ++i) {
     order[static_cast<std::size_t>(i)] = i;
     s[i] = std::log(z[i]) / Ts;
+    // z = 0: a mode that decays within one period below double precision (exp(s Ts) underflows,
+    // e.g. b = 1e50 N s/m on 5.9 kg at 1 ms); its pole s = -inf makes every derived figure
+    // (the residual load, T_res) inf or NaN.
+    if (!std::isfinite(s[i].real()) || !std::isfinite(s[i].imag())) {
+      std::ostringstream why;
+      why << "must give a sampled loop whose poles are finite (Phi_r has an eigenvalue of "
+          << "modulus " << std::abs(z[i]) << " at Ts = " << Ts
+          << " s: a mode that decays within one period below double precision)";
+      throw FieldError("plant", why.str());
+    }
   }
   std::sort(order.begin(), order.end(),
             [&](int a, int b) { return std::abs(s[a]) < std::abs(s[b]); });

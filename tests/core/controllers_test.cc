@@ -190,7 +190,7 @@ TEST(ForceLawTest, SampledLawMeetsItsHoldConditionOnThePlant) {
 // ceil(0.5 Ts (b + F_S / v_t) / M), and at least kSampledLawSteps / 2), twice per period and
 // twice per law (the Newton and the secant steps), or none where the model asks for more than
 // kSampledLawMaxHalfSteps: the law then returns its linear solution. The case that made the
-// cap: b = 1e12 N s/m asked for 8.5e7 steps per half (SampledModelTest's undecomposable loop,
+// cap: b = 1e12 N s/m asked for 8.5e7 steps per half (a SampledModelTest case took
 // 189 s in release before the cap).
 TEST(ForceLawTest, TheNonlinearPeriodsCostIsBoundedForEveryModel) {
   const ControllerOptions o;

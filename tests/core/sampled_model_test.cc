@@ -264,22 +264,23 @@ TEST(SampledModelTest, InvalidInputThrowsNamingTheField) {
   }
 }
 
-// Fields each valid, a loop that cannot be decomposed: b = 1e12 N s/m on M = 5.9 kg at Ts = 1 ms
-// gives a force loop matrix Phi_r with an inf or NaN entry. Before, AnalyseSampledForceLoop and
-// AnalyseSampledLoop(kForce) never returned: the balancing of the eigenvalue solve divided an
-// infinite column norm by 4 forever. Now both throw a FieldError naming the plant and Phi_r.
-// (The position loop of this plant is not refused.)
-TEST(SampledModelTest, ALoopMatrixThatCannotBeDecomposedThrowsNamingThePlant) {
+// Fields each valid, a loop the analysis cannot represent: b = 1e50 N s/m on M = 5.9 kg at Ts =
+// 1 ms, a mode that decays within one period below double precision (its z pole is 0, s =
+// -inf). Before, AnalyseSampledForceLoop returned "stable" with a NaN residual damping. Now both
+// analyses throw a FieldError naming the plant and Phi_r. (b = 1e12 N s/m made Phi_r inf or NaN
+// while the force law's linear solution was a Taylor series on Ts, which lost every digit past
+// |A Ts| ~ 10; the law's scaling and squaring, controllers.h, decomposes it now.)
+TEST(SampledModelTest, ALoopTheSamplingCannotRepresentThrowsNamingThePlant) {
   PlantParams plant = DefaultPlant();
-  plant.b = 1e12;
+  plant.b = 1e50;
   Validate(plant);  // each field is valid
   const auto expect_refused = [&](const auto& analyse, const char* what) {
     try {
       analyse();
-      ADD_FAILURE() << what << ": b = 1e12 N s/m accepted";
+      ADD_FAILURE() << what << ": b = 1e50 N s/m accepted";
     } catch (const FieldError& e) {
       EXPECT_EQ(e.path(), "plant") << what;
-      EXPECT_THAT(e.what(), HasSubstr("has an eigen-decomposition")) << what;
+      EXPECT_THAT(e.what(), HasSubstr("poles are finite")) << what;
       EXPECT_THAT(e.what(), HasSubstr("Phi_r")) << what;
       std::printf("%s: %s\n", what, e.what());
     }

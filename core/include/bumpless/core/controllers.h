@@ -385,13 +385,14 @@ SampledForceLawLinearT<T> SampledForceLawLinear(const PlantParamsT<T>& model,
                  model.b * x[kV] + h_a;
   // The period's linear model d/dt z = A z + D (1, c), z = (y, v, F), A = [[0, 1, 0],
   // [-k/M, -b/M, 1/M], [0, -Kh, 0]]; D's columns: the load's rest (0, -rest/M, 0) and the
-  // valve's rate c = dF/dt [N/s] on F, (0, 0, 1). Its exact ZOH transition over tau,
-  // [Phi(tau) | Gam(tau)] with Phi = exp(A tau) and Gam = int_0^tau exp(A s) ds D, by scaling and
-  // squaring: the Taylor series on tau_0 = (Ts/2) / 2^q with |A tau_0|_inf <= 1/2
-  // (kSampledLawTerms terms: 0.5^15 / 15! ~ 2e-17), then q doublings Phi(2t) = Phi(t)^2,
-  // Gam(2t) = Phi(t) Gam(t) + Gam(t) to Ts/2, and one more to Ts. Exact whatever b Ts / M or
-  // w_h Ts (a series on Ts itself lost every digit past |A Ts| ~ 10: b = 1e5 N s/m on 5.9 kg at
-  // 1 ms), at q + 1 products of 3 x 3 matrices more.
+  // valve's rate c = dF/dt [N/s] on F, (0, 0, 1). Its exact ZOH transition over tau, with
+  // Em = exp(A tau) - I and Gam = int_0^tau exp(A s) ds D, by scaling and squaring: the Taylor
+  // series on tau_0 = (Ts/2) / 2^q with |A tau_0|_inf <= 1/2 (kSampledLawTerms terms: 0.5^15 /
+  // 15! ~ 2e-17), then q doublings to Ts/2, Em(2t) = Em(t)^2 + 2 Em(t), Gam(2t) = Em(t) Gam(t)
+  // + 2 Gam(t), and one more to Ts. exp - I, not exp: P = F + Em z + Gam d keeps F's digits
+  // where the period moves F little (Ts = 1e-5 s: the law's numerator at rest is then zero to
+  // its rounding, LineariseForceLaw). Exact whatever b Ts / M or w_h Ts (a series on Ts itself
+  // lost every digit past |A Ts| ~ 10: b = 1e5 N s/m on 5.9 kg at 1 ms), at q + 1 doublings.
   using Mat3 = Eigen::Matrix<T, 3, 3>;
   using Mat32 = Eigen::Matrix<T, 3, 2>;
   Mat3 A;
@@ -404,26 +405,26 @@ SampledForceLawLinearT<T> SampledForceLawLinear(const PlantParamsT<T>& model,
     for (int j = 0; j < 3; ++j) row_sum += std::abs(ValueOf(A(i, j)));
     norm = std::max(norm, row_sum);
   }
-  // min: a finite bound on the doublings (q <= 1024 for any finite |A|).
+  // min: a finite bound on the doublings (q <= 1000 for any finite |A|).
   const double half_norm = std::min(0.5 * Ts * norm, 1e300);
   const int q = half_norm > 0.5 ? static_cast<int>(std::ceil(std::log2(half_norm / 0.5))) : 0;
   const double tau0 = std::ldexp(0.5 * Ts, -q);  // [s]
-  Mat3 Phi = Mat3::Identity(), term = Mat3::Identity();
+  Mat3 term = Mat3::Identity(), Em = Mat3::Zero();
   Mat32 Gam = D * T(tau0);
   for (int n = 1; n < kSampledLawTerms; ++n) {
     term = (term * A * T(tau0 / n)).eval();  // (A tau0)^n / n!
-    Phi += term;
+    Em += term;
     Gam += term * D * T(tau0 / (n + 1));
   }
-  const auto twice = [](Mat3& P, Mat32& G) {
-    G = (P * G + G).eval();
-    P = (P * P).eval();
+  const auto twice = [](Mat3& E, Mat32& G) {
+    G = (E * G + T(2) * G).eval();
+    E = (E * E + T(2) * E).eval();
   };
-  for (int i = 0; i < q; ++i) twice(Phi, Gam);
+  for (int i = 0; i < q; ++i) twice(Em, Gam);
   const Eigen::Matrix<T, 3, 1> z(x[kY], x[kV], F);
-  const T P_half = Phi.row(2).dot(z) + Gam(2, 0), G_half = Gam(2, 1);
-  twice(Phi, Gam);
-  const T P_one = Phi.row(2).dot(z) + Gam(2, 0), G_one = Gam(2, 1);
+  const T P_half = F + (Em.row(2).dot(z) + Gam(2, 0)), G_half = Gam(2, 1);
+  twice(Em, Gam);
+  const T P_one = F + (Em.row(2).dot(z) + Gam(2, 0)), G_one = Gam(2, 1);
   const T e_k = F - T(r.F);
   const T E_half = P_half - T(r.F + r.dF * 0.5 * Ts), E_one = P_one - T(r.F + r.dF * Ts);
   // w1 E(Ts) + wh E(Ts/2) = w0 e_k, with E = P + G c.

@@ -146,7 +146,9 @@ struct SampledLoopModel {
 /// @throws std::invalid_argument naming the field: invalid plant, model or controller,
 ///   |y_sp| >= stroke / 2; FieldError "plant: must give a sampled loop whose matrix Phi (or
 ///   Phi_r) has an eigen-decomposition (...)" when the fields, each valid, make a loop matrix
-///   that is not finite or on which Eigen's QR iteration fails (b = 1e12 N s/m at Ts = 1 ms).
+///   that is not finite or on which Eigen's QR iteration fails; FieldError "plant: must give a
+///   sampled loop whose poles are finite (...)" when a mode decays within one period below
+///   double precision (a z pole 0: b = 1e50 N s/m on 5.9 kg at Ts = 1 ms).
 SampledLoopModel AnalyseSampledLoop(const PlantParams& plant, const PlantParams& model,
                                     const ControllerOptions& controller, double y_sp,
                                     SampledLoop loop);
