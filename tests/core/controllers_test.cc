@@ -251,8 +251,8 @@ TEST(ForceLawTest, TheLinearSolutionIsTheExactZohSolutionForAnyModel) {
       const double Kh = VelocityPressureGain(model, x[kY]) * model.S;  // [N/m]
       const double rest = LoadForce(model, x[kY], x[kV]) - model.k * x[kY] - model.b * x[kV];
       Eigen::Matrix<double, 5, 5> aug = Eigen::Matrix<double, 5, 5>::Zero();
-      aug.topLeftCorner<3, 3>() << 0.0, 1.0, 0.0, -model.k / model.M, -b / model.M,
-          1.0 / model.M, 0.0, -Kh, 0.0;
+      aug.topLeftCorner<3, 3>() << 0.0, 1.0, 0.0, -model.k / model.M, -b / model.M, 1.0 / model.M,
+          0.0, -Kh, 0.0;
       aug(1, 3) = -rest / model.M;
       aug(2, 4) = 1.0;
       const Eigen::Matrix<double, 5, 1> z0(x[kY], x[kV], F, 1.0, 0.0);
