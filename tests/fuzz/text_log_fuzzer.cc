@@ -37,10 +37,11 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   options.min_samples = 2;
   try {
     const id::Log log = bumpless::io::ParseTextLog(text, "fuzz.csv", options);
-    // What the readers promise: finite values, time strictly increasing, equal lengths.
+    // What the readers promise: finite values, no repeated time (a step back is a joint,
+    // log.h; c78b4e7), equal lengths.
     for (std::size_t i = 0; i < log.size(); ++i) {
       if (!std::isfinite(log.t[i]) || !std::isfinite(log.y[i])) std::abort();
-      if (i > 0 && !(log.t[i] > log.t[i - 1])) std::abort();
+      if (i > 0 && !(log.t[i] != log.t[i - 1])) std::abort();
     }
     if (log.y.size() != log.size() || log.line.size() != log.size()) std::abort();
   } catch (const id::LogError&) {
