@@ -51,7 +51,8 @@ void MetricsRecorder::Record(double t, const State& x, double a, const Superviso
   ++samples_;
   PhaseMetrics& p = phases_.back();
   p.t_end = t;
-  p.max_error = std::max(p.max_error, std::abs(error));
+  // The position phase's max is RecordSubStep's, over every sub-step (this instant's below).
+  if (out.mode == Mode::kForce) p.max_error = std::max(p.max_error, std::abs(error));
   p.rms_error = std::sqrt(sum_sq_ / static_cast<double>(samples_));
 
   // The reference of this control period, extended to its sub-steps (see the header).
@@ -70,7 +71,7 @@ void MetricsRecorder::Record(double t, const State& x, double a, const Superviso
     hold_quadratic_ = g.quadratic;
     hold_expected_ = hold_moment_ = hold_weight_ = 0.0;
   }
-  RecordSubStep(t, x, a);
+  RecordSubStep(t, x, a, out.position.y);
 }
 
 void MetricsRecorder::CloseHold(bool complete) {

@@ -310,7 +310,11 @@ bool Simulation::IntegratePeriod(double t, double u) {
   for (int i = 0; i < substeps_; ++i) {
     // The sub-step metrics (metrics.h) at x_i: its acceleration is the first RK4 stage's.
     const PlantStateT<double, N> k1 = rhs(x);
-    if (i > 0) metrics_.RecordSubStep(t + i * h_, State(x.template head<4>()), k1[kV]);
+    if (i > 0) {
+      const double t_i = t + i * h_;
+      metrics_.RecordSubStep(t_i, State(x.template head<4>()), k1[kV],
+                             supervisor_.PositionAt(t_i).y);
+    }
     x = Rk4Step(rhs, x, k1, h_);
     const DomainViolation why = CheckDomain(plant, x);
     if (why != DomainViolation::kNone) {

@@ -386,18 +386,22 @@ SupervisorOutput Supervisor::Step(double t, const State& x) {
     }
   } else {
     if (path_active_ && t >= path_end_ - eps) path_active_ = false;
-    const bool moving = stage_ == Stage::kSegment &&
-                        std::holds_alternative<MoveSegment>(program_.segments[segment_]);
-    if (path_active_) {
-      out.position = path_.Evaluate(t);
-      out.settle_until = path_end_;
-    } else {
-      out.position = moving ? move_.Evaluate(t) : HeldPosition();
-    }
+    if (path_active_) out.settle_until = path_end_;
+    out.position = PositionAt(t);
     out.force = ImpliedForce(out.position);
   }
   implied_rate_ = mode_ == Mode::kPosition ? out.force.dF : 0.0;
   return out;
+}
+
+PositionReference Supervisor::PositionAt(double t) const {
+  if (mode_ == Mode::kForce) return HeldPosition();
+  // A path ends in the hold at y_sp (RestingPath::Evaluate), a move at its target: past their
+  // end inside the period they give what the next control instant's Step will.
+  if (path_active_) return path_.Evaluate(t);
+  const bool moving =
+      stage_ == Stage::kSegment && std::holds_alternative<MoveSegment>(program_.segments[segment_]);
+  return moving ? move_.Evaluate(t) : HeldPosition();
 }
 
 void Supervisor::PlanForceStart(double t, const State& x) {

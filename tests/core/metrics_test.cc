@@ -73,6 +73,55 @@ TEST(MetricsTest, SwitchPeaksAreMaximaOverEveryPlantSubStep) {
   EXPECT_EQ(backs, 2);
 }
 
+// The position phase's max |y - y_d| is the rig's (metrics.h): over every plant sub-step, y_d
+// the position reference at the sub-step's own time. Recomputed independently: the run stepped
+// by hand for the plant's true state at each control instant, each period re-integrated from it
+// with the logged (held) command at a quarter of the simulator's RK4 step, y_d written out here
+// from the program's 7th-order move (trajectory.h), not read from the run. A fast move (50 mm in
+// 0.1 s, |a_d| up to 29 m/s^2) on the default bench, no force phase: the recomputed max
+// (6.86241 mm) agrees with the recorder's to 2e-10 m and lies 1.6 um (2.4e-4 of it) above the
+// control instants' max, which is all the recorder took before.
+TEST(MetricsTest, TheTrackingMaxIsOverEveryPlantSubStep) {
+  Scenario s = DefaultScenario();
+  const double t_move = 0.05, T = 0.1, y1 = 0.05;  // [s], [s], [m]
+  s.program.y_start = 0.0;
+  s.program.segments = {HoldSegment{t_move}, MoveSegment{y1, T}, HoldSegment{0.1}};
+  Simulation sim(s);
+  std::vector<State> truth;  // the plant's state at each control instant
+  do {
+    truth.push_back(sim.state());
+  } while (sim.Step());
+  const SimulationResult r = std::move(sim).Finish();
+  ASSERT_TRUE(r.ok()) << r.message;
+  ASSERT_EQ(r.phases.size(), 1u);
+  ASSERT_EQ(r.phases[0].mode, Mode::kPosition);
+  const auto y_d = [&](double t) {  // the move, from rest at 0 to rest at y1 [m]
+    const double tau = std::clamp((t - t_move) / T, 0.0, 1.0);
+    return y1 * tau * tau * tau * tau * (35.0 + tau * (-84.0 + tau * (70.0 - 20.0 * tau)));
+  };
+  const TimeSeries& ts = r.series;  // every control instant (decimation 1)
+  const auto& t = ts.column("t");
+  ASSERT_EQ(truth.size(), t.size());
+  const int n = 4 * static_cast<int>(std::lround(s.controller.Ts / s.simulation.plant_step));
+  const double h = s.controller.Ts / n;
+  double fine = 0.0, samples = 0.0;  // max |y - y_d| over the fine steps, the instants [m]
+  for (std::size_t i = 0; i < t.size(); ++i) {
+    State x = truth[i];
+    samples = std::max(samples, std::abs(x[kY] - y_d(t[i])));
+    if (i + 1 == t.size()) break;  // the run's last instant starts no period
+    const double u = ts.column("u")[i];
+    const auto rhs = [&](const State& z) { return PlantDerivative(s.plant, z, u); };
+    for (int j = 0; j < n; ++j) {
+      fine = std::max(fine, std::abs(x[kY] - y_d(t[i] + j * h)));
+      x = Rk4Step(rhs, x, h);
+    }
+  }
+  const double recorded = r.phases[0].max_error;
+  EXPECT_NEAR(recorded, fine, 1e-7 * fine);
+  EXPECT_GT(recorded - samples, 1e-4 * samples)
+      << "recorded " << recorded << " m, control instants " << samples << " m";
+}
+
 TEST(MetricsTest, NaiveIsStillBadWithTheSubStepMetric) {
   Scenario s = DefaultScenario();  // k = 1e3 N/m
   s.switching.policy = SwitchPolicy::kNaive;
@@ -254,7 +303,7 @@ TEST(SwitchFloorTest, TheRecorderTakesEachHoldsFloorAtItsPosition) {
         rec.Record(t, x, a, out, 0.0, 0);
         out.switched = false;
       } else {
-        rec.RecordSubStep(t, x, a);
+        rec.RecordSubStep(t, x, a, out.position.y);
       }
     }
   };
@@ -301,7 +350,7 @@ TEST(SwitchFloorTest, AStuckLoadHasNoFloor) {
   for (int k = 0; k < 5; ++k) {
     rec.Record(k * Ts, x, 0.0, out, 0.0, 0);
     out.switched = false;
-    for (int i = 1; i < n; ++i) rec.RecordSubStep(k * Ts + i * Ts / n, x, 0.0);
+    for (int i = 1; i < n; ++i) rec.RecordSubStep(k * Ts + i * Ts / n, x, 0.0, out.position.y);
   }
   rec.Close(5 * Ts, true);
   ASSERT_EQ(rec.switches().size(), 1u);

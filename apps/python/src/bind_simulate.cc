@@ -173,8 +173,11 @@ void BindEvents(py::module_& m) {
       .def_readonly("t_begin", &PhaseMetrics::t_begin, "start [s]")
       .def_readonly("t_end", &PhaseMetrics::t_end, "end [s]")
       .def_readonly("rms_error", &PhaseMetrics::rms_error,
-                    "RMS of y - y_d [m] (position) or F - F_d [N] (force)")
-      .def_readonly("max_error", &PhaseMetrics::max_error, "max |.| of the same [m] or [N]")
+                    "RMS of y - y_d [m] (position) or F - F_d [N] (force), at the control "
+                    "instants")
+      .def_readonly("max_error", &PhaseMetrics::max_error,
+                    "max |.| of the same [m] or [N]: position over every plant sub-step (y_d at "
+                    "the sub-step's time), force at the control instants")
       .def("__repr__", [](const PhaseMetrics& p) {
         const char* unit = p.mode == Mode::kPosition ? " m" : " N";
         return "PhaseMetrics(" + std::string(ToString(p.mode)) +

@@ -43,13 +43,22 @@
 // compared with the program's at the same sampling.
 //
 // Per phase (a maximal interval of one mode): RMS and max of y - y_d (position) or F - F_d
-// (force; the dead zone, F_d = F0, belongs to the force phase), sampled at the control instants.
+// (force; the dead zone, F_d = F0, belongs to the force phase). The position phase's max is
+// taken, as the rig sees it, over EVERY plant sub-step, y the plant's and y_d the position
+// reference evaluated at the sub-step's own time (Supervisor::PositionAt: the program's move,
+// the re-planned path or the hold as a function of time, not held at t_k); the control instant
+// is its period's first sub-step. The RMS (of both modes) and the force phase's max are taken
+// at the control instants.
 //
-// Cost: outside the windows and moves a sub-step costs one comparison and two stores; inside an
+// Cost: outside the windows and moves a sub-step costs one comparison and two stores (and, in
+// position mode, a subtraction and a max for the tracking, the simulator evaluating the
+// reference: a 7th-order polynomial in a move or a re-planned path, y_sp in a hold); inside an
 // S1 -> S2 window the floor adds a multiply-add per sub-step and one square root and one tangent
 // per control period (BM_SubStepMetricPerControlPeriod). No allocation per sample.
 #pragma once
 
+#include <algorithm>
+#include <cmath>
 #include <optional>
 #include <vector>
 
@@ -107,8 +116,10 @@ struct PhaseMetrics {
   Mode mode = Mode::kPosition;
   double t_begin = 0.0;    // [s]
   double t_end = 0.0;      // [s]
-  double rms_error = 0.0;  // RMS of y - y_d [m] (position) or F - F_d [N] (force)
-  double max_error = 0.0;  // max |.| of the same [m] or [N]
+  double rms_error = 0.0;  // RMS of y - y_d [m] (position) or F - F_d [N] (force), at the
+                           // control instants
+  double max_error = 0.0;  // max |.| of the same [m] or [N]: position over every plant sub-step
+                           // (y_d at the sub-step's time), force at the control instants
 };
 
 /// Accumulates the metrics: Record once per control instant, then RecordSubStep for every
@@ -125,9 +136,14 @@ class MetricsRecorder {
   /// to. Also the sub-step metrics of the sample at t.
   void Record(double t, const State& x, double a, const SupervisorOutput& out, double dead_zone,
               int phase);
-  /// Plant sub-step at t [s] inside the current control period: true state x and its true
-  /// acceleration a [m/s^2] (see the header). Cheap when no window is open.
-  void RecordSubStep(double t, const State& x, double a) {
+  /// Plant sub-step at t [s] inside the current control period: true state x, its true
+  /// acceleration a [m/s^2] and the position reference at t, y_d [m] (Supervisor::PositionAt;
+  /// used in position mode only, see the header). Cheap when no window is open.
+  void RecordSubStep(double t, const State& x, double a, double y_d) {
+    if (mode_ == Mode::kPosition && !phases_.empty()) {  // max |y - y_d| (see the header)
+      PhaseMetrics& p = phases_.back();
+      p.max_error = std::max(p.max_error, std::abs(x[kY] - y_d));
+    }
     if (window_open_ || moving_) Accumulate(t, x, a);
     previous_a_ = a;
     previous_t_ = t;

@@ -208,6 +208,11 @@ class Supervisor {
   /// The decision at control instant t [s] from the sampled state x.
   SupervisorOutput Step(double t, const State& x);
 
+  /// The position reference of the current control period evaluated at t [s], t_k <= t <
+  /// t_k + Ts after Step(t_k, .): the same function of time Step gave at t_k (the move, the
+  /// re-planned path or the hold), not held at its t_k value; in force mode the held y_sp.
+  /// Step uses it at t_k and the metrics at every plant sub-step (metrics.h).
+  PositionReference PositionAt(double t) const;
   /// True if Step(t, .) will decide a dead zone (a force segment ends at t).
   bool DeadZonePending(double t) const;
   /// The force phase currently running or last run (-1 before the first).
