@@ -238,7 +238,7 @@ TEST(CommissioningPipelineTest, TheRigTomlProgramFailsForItsStatedCauses) {
   const double true_quiet_half_period = max_error(truth);
   std::printf("true plant: %.6g mm with the noise, %.6g mm without, %.6g mm at Ts = 0.5 ms\n",
               1e3 * true_noisy, 1e3 * true_quiet, 1e3 * true_quiet_half_period);
-  // The identified plant adds nothing the criterion can see (measured: 1.71516 against 1.71488
+  // The identified plant adds nothing the criterion can see (measured: 1.71529 against 1.71501
   // mm, 0.02 %).
   EXPECT_NEAR(position.value * 1e-3, true_noisy, 0.01 * true_noisy);
   EXPECT_GT(true_quiet, limit) << "the lag alone is over the limit";
