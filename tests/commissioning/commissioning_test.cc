@@ -193,12 +193,22 @@ TEST(CommissioningTest, ASpecificationNotMetStatesEachCauseOnce) {
   const std::vector<double>& t = series.column("t");
   const std::vector<double>& y = series.column("y");
   const std::vector<double>& y_d = series.column("y_d");
+  const std::vector<double>& v = series.column("v");
+  const std::vector<double>& v_d = series.column("v_d");
   std::size_t worst = 0;
+  double rate = 0.0;  // max |v - v_d| over the logged rows [m/s]
   for (std::size_t i = 0; i < t.size(); ++i) {
     if (std::abs(y[i] - y_d[i]) > std::abs(y[worst] - y_d[worst])) worst = i;
+    rate = std::max(rate, std::abs(v[i] - v_d[i]));
   }
-  EXPECT_NEAR(1e3 * std::abs(y[worst] - y_d[worst]), position.value, 1e-6 * position.value)
-      << "the logged rows hold the metric's worst sample (no noise, no decimation)";
+  // The criterion's value is the max over every plant sub-step (core/metrics.h): at least the
+  // logged rows' worst sample (no noise, no decimation: they are the plant's y at the control
+  // instants), and above it by no more than the error moves within a period (1.37622 against
+  // 1.37604 mm here).
+  const double sample = 1e3 * std::abs(y[worst] - y_d[worst]);  // [mm]
+  EXPECT_GE(position.value, sample);
+  EXPECT_LE(position.value - sample, 1e3 * 2.0 * run.program_scenario.controller.Ts * rate)
+      << position.value << " mm against the samples' " << sample << " mm";
   EXPECT_GT(t[worst], 0.05);
   EXPECT_LT(t[worst], 0.05 + 0.12 + 0.1) << "within the move or its look-back after it";
   EXPECT_THAT(position.cause, HasSubstr(fmt::format("at t = {:.4g} s", t[worst])));
