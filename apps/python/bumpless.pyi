@@ -237,8 +237,8 @@ class PhaseMetrics:
     mode: Mode
     t_begin: float    # [s]
     t_end: float      # [s]
-    rms_error: float  # [m] (position) or [N] (force)
-    max_error: float  # [m] or [N]
+    rms_error: float  # [m] (position) or [N] (force), at the control instants
+    max_error: float  # [m] or [N]: position over every plant sub-step, force at the instants
 
 class DeadZoneDecision:
     phase: int
