@@ -28,8 +28,9 @@ inline Scenario ShortScenario() {
 /// (robustness_coverage_test, robust_dead_zone_test) were calibrated: their bump threshold k*
 /// inside [993, 1012] N/m and a robust width within 2 s are that law's. Under the default
 /// sampled-data law the switch-back peak at k = 1012 N/m is 0.948 N (below F_tol, so no k*
-/// there), and 3 of ShortStudy(100)'s samples (b near 198 N s/m against the model's 100) leave
-/// the physical domain in the study.
+/// there). (3 of ShortStudy(100)'s samples, b near 198 N s/m against the model's 100, left the
+/// physical domain under the sampled law's linear hold prediction, fbc48c3; none do under its
+/// nonlinear prediction, 09beeb4: StudyRobustness(ShortStudy(100)).failed_runs 0.)
 inline Scenario ShortScenarioContinuousLaw() {
   Scenario s = ShortScenario();
   s.controller.force.sampled_force_law = false;
