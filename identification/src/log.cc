@@ -83,6 +83,19 @@ std::string_view ChannelWord(Channel c) {
   }
 }
 
+// The label of channel c in messages: "column 1 (t)", or "column (t)" for a log built in memory.
+std::string Label(const Log& log, Channel c) {
+  const std::string& l = log.column_label[static_cast<std::size_t>(Index(c))];
+  return l.empty() ? fmt::format("column ({})", ChannelName(c)) : l;
+}
+
+// Sample i's time repeats sample i - 1's: two samples at one instant, which no record has (log.h;
+// ValidateLog and FindDiscontinuities say it alike).
+std::string RepeatedTime(const Log& log, std::size_t i) {
+  return fmt::format("{}: {}: time {} s is not after the previous sample's {} s", log.Where(i),
+                     Label(log, Channel::kT), log.t[i], log.t[i - 1]);
+}
+
 }  // namespace
 
 std::string_view ChannelName(Channel c) {
@@ -142,10 +155,7 @@ void ValidateLog(Log& log, double sampling_tolerance, int min_samples) {
     log.line.resize(n);
     for (std::size_t i = 0; i < n; ++i) log.line[i] = static_cast<int>(i) + 1;
   }
-  auto label = [&](Channel c) -> std::string {
-    const std::string& l = log.column_label[static_cast<std::size_t>(Index(c))];
-    return l.empty() ? fmt::format("column ({})", ChannelName(c)) : l;
-  };
+  auto label = [&](Channel c) { return Label(log, c); };
   for (int ci = 0; ci < kNumChannels; ++ci) {
     const Channel c = static_cast<Channel>(ci);
     const std::vector<double>& x = log.data(c);
@@ -178,10 +188,7 @@ void ValidateLog(Log& log, double sampling_tolerance, int min_samples) {
   // Time going back (records concatenated, a re-armed trigger) is a joint between two records
   // (log.h); a time repeated is two samples at one instant, which no record has.
   for (std::size_t i = 1; i < n; ++i) {
-    if (log.t[i] == log.t[i - 1]) {
-      throw LogError(fmt::format("{}: {}: time {} s is not after the previous sample's {} s",
-                                 log.Where(i), label(Channel::kT), log.t[i], log.t[i - 1]));
-    }
+    if (log.t[i] == log.t[i - 1]) throw LogError(RepeatedTime(log, i));
   }
   std::vector<double> dts(n - 1);
   for (std::size_t i = 1; i < n; ++i) dts[i - 1] = log.t[i] - log.t[i - 1];
@@ -335,6 +342,19 @@ std::vector<Discontinuity> FindDiscontinuities(const Log& log,
   std::vector<Discontinuity> found;
   const std::size_t n = log.size();
   if (n < 5 || log.y.size() != n) return found;
+  // A log built in memory need not have passed ValidateLog: a time repeated or not finite is
+  // invalid input, not a joint (log.h), and is refused as ValidateLog refuses it, with the sample.
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!std::isfinite(log.t[i])) {
+      throw LogError(fmt::format("{}: {}: non-finite value '{}' (sample {}, from 0)", log.Where(i),
+                                 Label(log, Channel::kT), log.t[i], i));
+    }
+    if (i > 0 && log.t[i] == log.t[i - 1]) {
+      throw LogError(fmt::format(
+          "{} (sample {}, from 0): a time repeated is two samples at one instant, not a joint",
+          RepeatedTime(log, i), i));
+    }
+  }
   // Time: steps back or gaps, against the median step.
   std::vector<double> steps(n - 1);
   for (std::size_t i = 1; i < n; ++i) steps[i - 1] = log.t[i] - log.t[i - 1];
@@ -350,7 +370,7 @@ std::vector<Discontinuity> FindDiscontinuities(const Log& log,
     d.channel = "t";
     d.jump = step;
     d.z = dt > 0.0 ? step / dt : 0.0;
-    if (!(step > 0.0)) {
+    if (step < 0.0) {
       d.message = fmt::format(
           "{}: the log has a discontinuity at t = {:.6g} s: time goes back from {:.6g} s (a "
           "step of {:.3g} s, median {:.3g} s): records joined",

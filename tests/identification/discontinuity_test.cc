@@ -198,6 +198,72 @@ TEST(DiscontinuityTest, AGapInTimeAndTimeGoingBackAreJoints) {
       << d[0].message;
 }
 
+// A log built in memory need not come through a reader's ValidateLog (issue 16): a time
+// repeated is invalid input there too, not a joint (before: FindDiscontinuities reported a step of
+// 0 as "time goes back", and the estimators split the log there). Refused naming the line, the
+// time column and the sample, as the readers refuse it; so is a time that is not finite.
+TEST(DiscontinuityTest, ARepeatedTimeInALogBuiltInMemoryIsRefusedNotAJoint) {
+  Log log;
+  log.source = "memory";
+  for (int i = 0; i < 50; ++i) {
+    log.t.push_back(1e-3 * i);
+    log.y.push_back(1e-4 * std::sin(0.1 * i));
+  }
+  ASSERT_TRUE(FindDiscontinuities(log).empty());
+  Log repeated = log;
+  repeated.t[5] = repeated.t[4];
+  const auto expect_refused = [](const Log& l, std::string_view message) {
+    try {
+      const std::vector<Discontinuity> d = FindDiscontinuities(l);
+      ADD_FAILURE() << "not refused; joints found: " << d.size()
+                    << (d.empty() ? "" : ": " + d.front().message);
+    } catch (const LogError& e) {
+      EXPECT_EQ(std::string_view(e.what()), message);
+    }
+  };
+  expect_refused(repeated,
+                 "memory:6: column (t): time 0.004 s is not after the previous sample's 0.004 s "
+                 "(sample 5, from 0): a time repeated is two samples at one instant, not a joint");
+  // With the reader's line numbers and column label, the reader's words (log_reader_test).
+  Log from_file = repeated;
+  from_file.source = "bench.csv";
+  from_file.column_label[0] = "column 1 (t)";
+  for (int i = 0; i < 50; ++i) from_file.line.push_back(i + 2);
+  expect_refused(
+      from_file,
+      "bench.csv:7: column 1 (t): time 0.004 s is not after the previous sample's 0.004 "
+      "s (sample 5, from 0): a time repeated is two samples at one instant, not a joint");
+  try {
+    ValidateLog(from_file, 0.01, 10);
+    ADD_FAILURE() << "ValidateLog read a repeated time";
+  } catch (const LogError& e) {
+    EXPECT_STREQ(e.what(),
+                 "bench.csv:7: column 1 (t): time 0.004 s is not after the previous sample's "
+                 "0.004 s");
+  }
+  Log nan = log;
+  nan.t[7] = std::nan("");
+  expect_refused(nan, "memory:8: column (t): non-finite value 'nan' (sample 7, from 0)");
+  // A step back is still a joint (records joined).
+  Log back = log;
+  for (std::size_t i = 25; i < back.size(); ++i) back.t[i] -= 0.02;
+  const std::vector<Discontinuity> d = FindDiscontinuities(back);
+  ASSERT_EQ(d.size(), 1u);
+  EXPECT_EQ(d[0].sample, 25u);
+  EXPECT_EQ(d[0].channel, "t");
+  // The estimators (which call FindDiscontinuities on the log they are given) refuse it too.
+  ShootingOptions o;
+  o.free = {"k"};
+  o.segment_samples = 10;
+  repeated.u.assign(repeated.size(), 0.0);
+  try {
+    EstimateByShooting(repeated, o);
+    ADD_FAILURE() << "shooting ran over a repeated time";
+  } catch (const LogError& e) {
+    EXPECT_TRUE(std::string_view(e.what()).ends_with("not a joint")) << e.what();
+  }
+}
+
 TEST(DiscontinuityTest, ASpikeIsNotAJoint) {
   Log log = Rig();
   log.y[3000] += 100e-6;  // one sample 100 um off (about 100 sigma)

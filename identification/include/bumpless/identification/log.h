@@ -144,9 +144,9 @@ void PutOnUniformGrid(Log& log, double dt, double tolerance = 0.01);
 /// v = -3.9 mm/s, gave k = 1860 N/m against the truth 2500, "fits", a classical interval that
 /// excludes the truth). FindDiscontinuities looks for what the log's own dynamics cannot make.
 ///
-/// Time. A step t_j - t_{j-1} <= 0 (time goes back: concatenated records, a re-armed trigger;
-/// ValidateLog reads a step back and refuses a step of 0, so a validated log has steps back
-/// only) or > time_gap x the median step (samples missing: a dropped buffer, a pause).
+/// Time. A step t_j - t_{j-1} < 0 (time goes back: concatenated records, a re-armed trigger)
+/// or > time_gap x the median step (samples missing: a dropped buffer, a pause). A step of 0 is
+/// no joint but invalid input, refused here as ValidateLog refuses it (below).
 ///
 /// A jump in a state channel x (y, v, p1, p2, F). The plant's states are continuous: the
 /// position is smooth, a pressure may bend (its rate jumps when u steps at a sample, ZOH) but
@@ -214,8 +214,12 @@ struct Discontinuity {
 };
 
 /// The joints of `log` (rules above), sorted by sample; near ones (within 2 samples) merged,
-/// the strongest kept. Needs no validated log (a t not increasing is a joint). A log of fewer
-/// than 5 samples has none.
+/// the strongest kept. Needs no validated log (a step back in t is a joint), but a time repeated
+/// or not finite is invalid input (ValidateLog's rule for every reader): @throws LogError
+/// "<file>:<line>: <t column>: time ... s is not after the previous sample's ... s (sample j,
+/// from 0): a time repeated is two samples at one instant, not a joint", or "...: non-finite
+/// value 'nan' (sample j, from 0)" (a log built in memory without `line`: <line> is j + 1). A log
+/// of fewer than 5 samples has none (and is not checked).
 std::vector<Discontinuity> FindDiscontinuities(const Log& log,
                                                const DiscontinuityOptions& options = {});
 
