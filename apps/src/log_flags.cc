@@ -84,24 +84,16 @@ std::string ShellWord(std::string_view text) {
   return out + "'";
 }
 
-std::string Joined(const std::vector<std::string>& items) {
-  std::string out;
-  for (const std::string& item : items) out += (out.empty() ? "" : ",") + item;
-  return out;
-}
-
 }  // namespace
 
 std::string LogFlagsCommandLine(const LogFlags& flags) {
-  const io::LogMapping& m = flags.mapping;
-  const io::LogMapping defaults;
+  // The mapping's text settings as bumpless_io lists them (ChangedLogSettings, also the Python
+  // report's); --dt and --max-log-mib as typed (the flags' mapping has neither: LogMappingOf).
   std::string line;
-  if (m.skip != defaults.skip) line += fmt::format(" --skip {}", m.skip);
-  if (m.no_header) line += " --no-header";
-  if (m.delimiter != defaults.delimiter) line += " --delimiter " + ShellWord(m.delimiter);
-  if (!m.map.empty()) line += " --map " + ShellWord(Joined(m.map));
-  if (!m.mat_var.empty()) line += " --mat-var " + ShellWord(Joined(m.mat_var));
-  if (!m.mat_matrix.empty()) line += " --mat-matrix " + ShellWord(m.mat_matrix);
+  for (const io::LogSetting& s : io::ChangedLogSettings(flags.mapping)) {
+    line += " " + s.name;
+    if (s.kind != io::LogSetting::Kind::kFlag) line += " " + ShellWord(s.value);
+  }
   if (flags.dt) line += " --dt " + ShellWord(*flags.dt);
   if (flags.max_log_mib != LogFlags{}.max_log_mib) {
     line += fmt::format(" --max-log-mib {}", flags.max_log_mib);

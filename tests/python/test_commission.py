@@ -1,4 +1,5 @@
 # commission and verify from Python against `bumpless commission` (slow: two commissioning runs).
+import ast
 import json
 import subprocess
 
@@ -82,3 +83,49 @@ def test_verify_simulation_check_on_the_default_scenario():
     with pytest.raises(bumpless.FieldError) as info:
         bumpless.verify(bumpless.default_scenario(), method="guess")
     assert info.value.field == "method"
+
+
+def test_commission_records_the_logs_mapping_in_its_provenance(tmp_path, data_dir):
+    # A raw DAQ export of rig.csv (two lines before the data, no header, semicolons, a sample
+    # number first, y in 1/1024 m and the pressures in 65536 Pa: powers of two, so the mapped
+    # values are rig.csv's to the bit), read through the mapping keywords. The report's provenance
+    # records them as `bumpless commission` records its log flags (commission_test.cc,
+    # CommissionRunTest.ARawExport...), in Python's syntax: the recorded call reads the same log.
+    lines = (data_dir / "logs" / "rig.csv").read_text().splitlines()
+    header = [h.split(" [")[0] for h in lines[0].split(",")]
+    fields = [("u", 1.0), ("t", 1.0), ("y", 1024.0), ("p2", 1.0 / 65536), ("p1", 1.0 / 65536),
+              ("v", 1.0), ("F", 1.0), ("y_d", 1.0)]
+    raw = ["DAQ export, channel list below", "rate 1000 Hz"]
+    for sample, line in enumerate(lines[1:], start=1):
+        values = dict(zip(header, (float(x) for x in line.split(","))))
+        raw.append(";".join([str(sample)] + [repr(values[name] * factor)
+                                             for name, factor in fields]))
+    log = tmp_path / "raw.txt"
+    log.write_text("\n".join(raw) + "\n")
+    mapping = {"skip": 2, "no_header": True, "delimiter": "semicolon",
+               "map": ["u=2,t=3:1:0:s", "y=4:0.0009765625:0:m", "p2=5:65536", "p1=6:65536:0:Pa",
+                       "v=7", "F=8", "y_d=9"]}
+    run = bumpless.commission(log, out=tmp_path / "py", seed=1, **mapping)
+    assert run.identification is not None and run.identification.usable, run.message
+    provenance = json.loads((tmp_path / "py" / "report.json").read_text())["provenance"]
+    joined = "u=2,t=3:1:0:s,y=4:0.0009765625:0:m,p2=5:65536,p1=6:65536:0:Pa,v=7,F=8,y_d=9"
+    assert provenance["command"] == (
+        f"bumpless.commission({str(log)!r}, out={str(tmp_path / 'py')!r}, seed=1, "
+        f"tune_gains=False, threads=2, skip=2, no_header=True, delimiter='semicolon', "
+        f"map='{joined}')")
+    # The recorded call's keywords are the mapping given (map as one comma-separated string,
+    # which the keyword takes as it takes the list).
+    call = ast.parse(provenance["command"], mode="eval").body
+    recorded = {k.arg: ast.literal_eval(k.value) for k in call.keywords}
+    assert {k: recorded[k] for k in mapping} == {**mapping, "map": joined}
+
+    # Arrays are named by their channels: their units (and dt, when given) are how they were read.
+    columns = list(zip(*[[float(x) for x in line.split(",")] for line in lines[1:]]))
+    arrays = {name: list(columns[header.index(name)])
+              for name in ("t", "u", "y", "v", "p1", "p2", "F", "y_d")}
+    arrays["y"] = [1e3 * y for y in arrays["y"]]
+    bumpless.commission(arrays, units={"y": "mm"}, out=tmp_path / "arrays", seed=1)
+    provenance = json.loads((tmp_path / "arrays" / "report.json").read_text())["provenance"]
+    assert provenance["command"] == (
+        f"bumpless.commission({{arrays}}, out={str(tmp_path / 'arrays')!r}, seed=1, "
+        f"tune_gains=False, threads=2, units={{'y': 'mm'}})")

@@ -144,6 +144,39 @@ LogMappingNames PythonLogMappingNames() {
           .max_bytes = "max_bytes"};
 }
 
+std::vector<LogSetting> ChangedLogSettings(const LogMapping& mapping,
+                                           const LogMappingNames& names) {
+  using Kind = LogSetting::Kind;
+  const LogMapping defaults;
+  const auto joined = [](const std::vector<std::string>& items) {
+    std::string out;
+    for (const std::string& item : items) out += (out.empty() ? "" : ",") + item;
+    return out;
+  };
+  std::vector<LogSetting> out;
+  if (mapping.skip != defaults.skip) {
+    out.push_back({names.skip, fmt::format("{}", mapping.skip), Kind::kNumber});
+  }
+  if (mapping.no_header) out.push_back({names.no_header, "", Kind::kFlag});
+  if (mapping.delimiter != defaults.delimiter) {
+    out.push_back({names.delimiter, mapping.delimiter, Kind::kText});
+  }
+  if (!mapping.map.empty()) out.push_back({names.map, joined(mapping.map), Kind::kText});
+  if (!mapping.mat_var.empty()) {
+    out.push_back({names.mat_var, joined(mapping.mat_var), Kind::kText});
+  }
+  if (!mapping.mat_matrix.empty()) {
+    out.push_back({names.mat_matrix, mapping.mat_matrix, Kind::kText});
+  }
+  if (mapping.dt != defaults.dt) {
+    out.push_back({names.dt, fmt::format("{}", mapping.dt), Kind::kNumber});
+  }
+  if (mapping.max_bytes != defaults.max_bytes) {
+    out.push_back({names.max_bytes, fmt::format("{}", mapping.max_bytes), Kind::kNumber});
+  }
+  return out;
+}
+
 double ParseLogInterval(std::string_view text, std::string_view name) {
   const double dt = SettingQuantity(name, text, text, "s");
   if (!(dt > 0.0)) FailSetting(name, text, "must be > 0 s");

@@ -23,6 +23,7 @@
 #include "bumpless/commissioning/commissioning.h"
 #include "bumpless/commissioning/verification.h"
 #include "bumpless/core/validation.h"
+#include "bumpless/io/log_mapping.h"
 
 namespace bumpless::python {
 namespace {
@@ -187,7 +188,27 @@ void BindCommission(py::module_& m) {
         }
         command += ", seed=" + std::to_string(seed) +
                    ", tune_gains=" + (tune_gains ? "True" : "False") +
-                   ", threads=" + std::to_string(threads) + ")";
+                   ", threads=" + std::to_string(threads);
+        // How the log was read, as the CLI's provenance records its log flags: the settings
+        // bumpless_io lists (ChangedLogSettings, the CLI's too), in Python's syntax; map and
+        // mat_var as one comma-separated string, which the keywords take back.
+        if (!units.empty()) command += ", units=" + py::repr(py::cast(units)).cast<std::string>();
+        for (const io::LogSetting& s :
+             io::ChangedLogSettings(options.log_mapping, io::PythonLogMappingNames())) {
+          command += ", " + s.name + "=";
+          switch (s.kind) {
+            case io::LogSetting::Kind::kFlag:
+              command += "True";
+              break;
+            case io::LogSetting::Kind::kNumber:
+              command += s.value;
+              break;
+            case io::LogSetting::Kind::kText:
+              command += py::repr(py::str(s.value)).cast<std::string>();
+              break;
+          }
+        }
+        command += ")";
         return RunInterruptibly([&](std::stop_token stop) {
           app::CommissionRecord record = app::RunCommissioningOn(
               options, std::move(inputs), cm::DefaultVerifier(), {}, std::move(stop));
@@ -216,7 +237,10 @@ void BindCommission(py::module_& m) {
       "there whatever the outcome: report.html, report.json and run.csv, all three or none, "
       "never over the log; the directory is checked before the run (ValueError, or RuntimeError "
       "for a target that cannot be written). `timestamp` (text) is printed in the report only "
-      "when given. A failing step is recorded in run.steps, never raised; invalid input raises "
+      "when given. The report's provenance records the call (log, out, seed, tune_gains, "
+      "threads, and the log's units and mapping keywords that differ from their defaults, as "
+      "`bumpless commission` records its log flags). A failing step is recorded in run.steps, "
+      "never raised; invalid input raises "
       "FieldError. Releases the GIL; Ctrl-C stops the pipeline (KeyboardInterrupt, no report "
       "written).");
 }

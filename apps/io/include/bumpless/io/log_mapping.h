@@ -62,6 +62,22 @@ struct LogMappingNames {
 /// max_bytes).
 LogMappingNames PythonLogMappingNames();
 
+/// One setting of a mapping as its caller gave it, for a report's provenance (the CLI's
+/// " --skip 7", Python's ", skip=7": each writes it in its own syntax from these).
+struct LogSetting {
+  enum class Kind { kFlag, kNumber, kText };
+  std::string name;   // as the caller names it (LogMappingNames): "--skip", "skip"
+  std::string value;  // "7"; map / mat_var: the items joined by commas (how both callers take
+                      // them back); "" for the flag no_header
+  Kind kind = Kind::kText;
+};
+
+/// The settings of `mapping` that differ from LogMapping{}'s, in the order of LogMapping, named
+/// as in `names`: how the log was read. dt [s] and max_bytes [bytes] as numbers ("{}": the
+/// shortest text that reads back the same double).
+std::vector<LogSetting> ChangedLogSettings(const LogMapping& mapping,
+                                           const LogMappingNames& names = {});
+
 /// A sampling interval given as text, a plain number [s] or "<number> <unit>" (e.g. "1 ms").
 /// @throws ConfigError "<name>: '<text>': ..." unless it is a quantity of time > 0 s.
 double ParseLogInterval(std::string_view text, std::string_view name = "--dt");
