@@ -212,6 +212,15 @@ TEST(CommissioningTest, ASpecificationNotMetStatesEachCauseOnce) {
   EXPECT_GT(t[worst], 0.05);
   EXPECT_LT(t[worst], 0.05 + 0.12 + 0.1) << "within the move or its look-back after it";
   EXPECT_THAT(position.cause, HasSubstr(fmt::format("at t = {:.4g} s", t[worst])));
+  // The cause says what it names: the logged rows' worst error, which the criterion's sub-step
+  // maximum is at least (before: "(y_d = ..., logged rows)", as if it were the criterion's).
+  EXPECT_THAT(
+      position.cause,
+      StartsWith(fmt::format(
+          "the largest error of the logged rows (every control instant; the criterion's "
+          "maximum, over every plant sub-step, is at least this) is {:.4g} mm at t = {:.4g} "
+          "s (y_d = {:.4g} mm), after the reference accelerated",
+          sample, t[worst], 1e3 * y_d[worst])));
   EXPECT_THAT(position.cause, HasSubstr("|a_d| = "));
   EXPECT_THAT(position.cause, HasSubstr("c1 = 50, c2 = 50, c3 = 300 1/s sampled at Ts = 1 ms"));
   EXPECT_THAT(position.cause, HasSubstr("position_max_error"));

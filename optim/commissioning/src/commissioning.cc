@@ -712,7 +712,8 @@ std::string NoForcePhaseCause() {
 constexpr double kTrackingLookBack = 0.1;
 
 /// CriterionResult::cause of a position tracking error over its limit: where it peaks and what
-/// the reference did just before (from the program's logged rows, decimated or not), the law's
+/// the reference did just before (from the program's logged rows, decimated or not: the
+/// criterion's maximum is over every plant sub-step, at least the rows' worst), the law's
 /// gains and period and the sensor noise fed back; the plant simulated is the identified one
 /// and the controllers' model equals it (step 4), so the error is the loop's, not the
 /// identification's.
@@ -721,7 +722,10 @@ std::string PositionTrackingCause(const Scenario& s, const SimulationResult& pro
   const TimeSeries& series = program.series;
   const int it = series.IndexOf("t"), iy = series.IndexOf("y"), iyd = series.IndexOf("y_d");
   const int iv = series.IndexOf("v_d"), ia = series.IndexOf("a_d"), im = series.IndexOf("mode");
-  std::string where = "in the position phases";
+  // The criterion's value is the maximum over every plant sub-step (core/metrics.h); the
+  // instant named is the logged rows' worst (the rows are every decimation-th control instant),
+  // whose error the sub-step maximum is at least.
+  std::string where = "(the maximum over every plant sub-step) is in the position phases";
   if (series.rows() > 0 && it >= 0 && iy >= 0 && iyd >= 0 && iv >= 0 && ia >= 0 && im >= 0) {
     const std::vector<double>& t = series.column(static_cast<std::size_t>(it));
     const std::vector<double>& y = series.column(static_cast<std::size_t>(iy));
@@ -745,11 +749,16 @@ std::string PositionTrackingCause(const Scenario& s, const SimulationResult& pro
         a_max = std::max(a_max, std::abs(a_d[i]));
         v_max = std::max(v_max, std::abs(v_d[i]));
       }
+      const int decimation = s.simulation.decimation;
+      const std::string rows = decimation == 1
+                                   ? std::string("every control instant")
+                                   : fmt::format("one every {} control instants", decimation);
       where = fmt::format(
-          "at t = {:.4g} s (y_d = {:.4g} mm, logged rows), after the reference accelerated at up "
-          "to |a_d| = {:.3g} m/s^2 and moved at up to |v_d| = {:.3g} m/s within the {:.3g} s "
-          "before",
-          t[worst], 1e3 * y_d[worst], a_max, v_max, kTrackingLookBack);
+          "of the logged rows ({}; the criterion's maximum, over every plant sub-step, is at "
+          "least this) is {:.4g} mm at t = {:.4g} s (y_d = {:.4g} mm), after the reference "
+          "accelerated at up to |a_d| = {:.3g} m/s^2 and moved at up to |v_d| = {:.3g} m/s "
+          "within the {:.3g} s before",
+          rows, 1e3 * largest, t[worst], 1e3 * y_d[worst], a_max, v_max, kTrackingLookBack);
     }
   }
   const PositionGains& g = s.controller.position;
@@ -763,7 +772,7 @@ std::string PositionTrackingCause(const Scenario& s, const SimulationResult& pro
           ? fmt::format(", the bench's sensor noise fed back: {}", fmt::join(sigmas, ", "))
           : "";
   return fmt::format(
-      "the largest error is {}; the simulated plant is the identified one and the controllers' "
+      "the largest error {}; the simulated plant is the identified one and the controllers' "
       "model equals it, so this is the position loop's own lag behind the program's moves "
       "(position law c1 = {:.4g}, c2 = {:.4g}, c3 = {:.4g} 1/s sampled at Ts = {:.4g} ms{}), not "
       "an identification error. To meet the limit: give the program slower moves (a longer "
