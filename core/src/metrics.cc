@@ -51,8 +51,7 @@ void MetricsRecorder::Record(double t, const State& x, double a, const Superviso
   ++samples_;
   PhaseMetrics& p = phases_.back();
   p.t_end = t;
-  // The position phase's max is RecordSubStep's, over every sub-step (this instant's below).
-  if (out.mode == Mode::kForce) p.max_error = std::max(p.max_error, std::abs(error));
+  // The phase's max is RecordSubStep's, over every sub-step (this instant's below).
   p.rms_error = std::sqrt(sum_sq_ / static_cast<double>(samples_));
 
   // The reference of this control period, extended to its sub-steps (see the header).
@@ -71,7 +70,7 @@ void MetricsRecorder::Record(double t, const State& x, double a, const Superviso
     hold_quadratic_ = g.quadratic;
     hold_expected_ = hold_moment_ = hold_weight_ = 0.0;
   }
-  RecordSubStep(t, x, a, out.position.y);
+  RecordSubStep(t, x, a, out.position.y, out.force.F);
 }
 
 void MetricsRecorder::CloseHold(bool complete) {

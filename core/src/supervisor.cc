@@ -377,9 +377,8 @@ SupervisorOutput Supervisor::Step(double t, const State& x) {
   out.finished = stage_ == Stage::kDone;
   if (mode_ == Mode::kForce) {
     out.position = HeldPosition();
-    out.force = stage_ == Stage::kSegment ? force_.Evaluate(t) : ForceReference{force_.F0, 0.0};
+    out.force = ForceAt(t);
     if (stage_ == Stage::kSegment && force_blend_.duration > 0.0) {
-      out.force = force_blend_.Apply(t, out.force);
       // The switch's window covers the whole blend (metrics.h), as a re-planned path's does.
       const double blend_end = force_blend_.t0 + force_blend_.duration;
       if (t < blend_end - eps) out.settle_until = blend_end;
@@ -402,6 +401,15 @@ PositionReference Supervisor::PositionAt(double t) const {
   const bool moving =
       stage_ == Stage::kSegment && std::holds_alternative<MoveSegment>(program_.segments[segment_]);
   return moving ? move_.Evaluate(t) : HeldPosition();
+}
+
+ForceReference Supervisor::ForceAt(double t) const {
+  if (mode_ == Mode::kPosition) return ImpliedForce(PositionAt(t));
+  // The dead zone holds F0; past the segment's end inside the period the sine gives F0 too
+  // (ForceSine::Evaluate), the dead zone's reference.
+  if (stage_ != Stage::kSegment) return {force_.F0, 0.0};
+  const ForceReference program = force_.Evaluate(t);
+  return force_blend_.duration > 0.0 ? force_blend_.Apply(t, program) : program;
 }
 
 void Supervisor::PlanForceStart(double t, const State& x) {

@@ -122,6 +122,69 @@ TEST(MetricsTest, TheTrackingMaxIsOverEveryPlantSubStep) {
       << "recorded " << recorded << " m, control instants " << samples << " m";
 }
 
+// The force phase's max |F - F_d| is the rig's too (metrics.h): over every plant sub-step, F_d
+// the force reference at the sub-step's own time. Recomputed independently: the run stepped by
+// hand for the plant's true state at each control instant of the force phase (the dead zone
+// included), each period re-integrated from it with the logged (held) command by the
+// simulator's RK4 step, F = HydraulicForce(plant, x) (the controllers' model is the plant here)
+// and F_d written out here from the program, F0 + A sin(2 pi f (t - t0)) in the segment and F0
+// after it (no envelope, no start blend), not read from the run. A fast sine (50 N at 10 Hz)
+// on the default bench moves F_d by up to 2 pi f A Ts = 3.1 N within a period: the
+// recomputed max agrees with the recorder's to rounding and lies above the control instants'
+// max, which is all the recorder took before (figures printed).
+TEST(MetricsTest, TheForceTrackingMaxIsOverEveryPlantSubStep) {
+  Scenario s = DefaultScenario();
+  const double t0 = 0.1, A = 50.0, f = 10.0, n_periods = 3.0;  // [s], [N], [Hz], [-]
+  s.program.y_start = 0.0;
+  s.program.segments = {HoldSegment{t0}, ForceSineSegment{A, f, n_periods, 0.0}, HoldSegment{0.3}};
+  s.switching.force_start_periods = 0.0;  // the program's sine from the switch on
+  Simulation sim(s);
+  std::vector<State> truth;  // the plant's state at each control instant
+  do {
+    truth.push_back(sim.state());
+  } while (sim.Step());
+  const SimulationResult r = std::move(sim).Finish();
+  ASSERT_TRUE(r.ok()) << r.message;
+  ASSERT_EQ(r.phases.size(), 3u);
+  const PhaseMetrics& phase = r.phases[1];
+  ASSERT_EQ(phase.mode, Mode::kForce);
+  ASSERT_NEAR(phase.t_begin, t0, 1e-9) << "the force phase starts with its segment";
+  const double F0 = LoadForce(s.plant, s.program.y_start, 0.0);  // [N]
+  const auto F_d = [&](double t) {  // the program's force reference [N]
+    const double tau = t - t0;
+    if (tau < 0.0 || tau >= n_periods / f) return F0;
+    return F0 + A * std::sin(2.0 * std::numbers::pi * f * tau);
+  };
+  const TimeSeries& ts = r.series;  // every control instant (decimation 1)
+  const auto& t = ts.column("t");
+  const auto& mode = ts.column("mode");
+  ASSERT_EQ(truth.size(), t.size());
+  const int n = static_cast<int>(std::lround(s.controller.Ts / s.simulation.plant_step));
+  const double h = s.controller.Ts / n;
+  double fine = 0.0, samples = 0.0;  // max |F - F_d| over the sub-steps, the instants [N]
+  int periods = 0;
+  for (std::size_t i = 0; i + 1 < t.size(); ++i) {
+    if (mode[i] != static_cast<double>(Mode::kForce)) continue;
+    ++periods;
+    State x = truth[i];
+    samples = std::max(samples, std::abs(HydraulicForce(s.plant, x) - F_d(t[i])));
+    const double u = ts.column("u")[i];
+    const auto rhs = [&](const State& z) { return PlantDerivative(s.plant, z, u); };
+    for (int j = 0; j < n; ++j) {
+      fine = std::max(fine, std::abs(HydraulicForce(s.plant, x) - F_d(t[i] + j * h)));
+      x = Rk4Step(rhs, x, h);
+    }
+  }
+  ASSERT_GT(periods, static_cast<int>(n_periods / f / s.controller.Ts) - 2);
+  std::printf(
+      "force phase max |F - F_d|: recorded %.6g N, sub-steps %.6g N, control instants "
+      "%.6g N over %d periods\n",
+      phase.max_error, fine, samples, periods);
+  EXPECT_NEAR(phase.max_error, fine, 1e-9 * fine);
+  EXPECT_GT(phase.max_error - samples, 1e-3 * samples)
+      << "recorded " << phase.max_error << " N, control instants " << samples << " N";
+}
+
 TEST(MetricsTest, NaiveIsStillBadWithTheSubStepMetric) {
   Scenario s = DefaultScenario();  // k = 1e3 N/m
   s.switching.policy = SwitchPolicy::kNaive;
@@ -303,7 +366,7 @@ TEST(SwitchFloorTest, TheRecorderTakesEachHoldsFloorAtItsPosition) {
         rec.Record(t, x, a, out, 0.0, 0);
         out.switched = false;
       } else {
-        rec.RecordSubStep(t, x, a, out.position.y);
+        rec.RecordSubStep(t, x, a, out.position.y, out.force.F);
       }
     }
   };
@@ -350,7 +413,8 @@ TEST(SwitchFloorTest, AStuckLoadHasNoFloor) {
   for (int k = 0; k < 5; ++k) {
     rec.Record(k * Ts, x, 0.0, out, 0.0, 0);
     out.switched = false;
-    for (int i = 1; i < n; ++i) rec.RecordSubStep(k * Ts + i * Ts / n, x, 0.0, out.position.y);
+    for (int i = 1; i < n; ++i)
+      rec.RecordSubStep(k * Ts + i * Ts / n, x, 0.0, out.position.y, out.force.F);
   }
   rec.Close(5 * Ts, true);
   ASSERT_EQ(rec.switches().size(), 1u);

@@ -43,16 +43,19 @@
 // compared with the program's at the same sampling.
 //
 // Per phase (a maximal interval of one mode): RMS and max of y - y_d (position) or F - F_d
-// (force; the dead zone, F_d = F0, belongs to the force phase). The position phase's max is
-// taken, as the rig sees it, over EVERY plant sub-step, y the plant's and y_d the position
-// reference evaluated at the sub-step's own time (Supervisor::PositionAt: the program's move,
-// the re-planned path or the hold as a function of time, not held at t_k); the control instant
-// is its period's first sub-step. The RMS (of both modes) and the force phase's max are taken
-// at the control instants.
+// (force; the dead zone, F_d = F0, belongs to the force phase). The max of both modes is
+// taken, as the rig sees it, over EVERY plant sub-step, against the reference evaluated at the
+// sub-step's own time, not held at t_k: in a position phase y the plant's and y_d
+// Supervisor::PositionAt (the program's move, the re-planned path or the hold as a function of
+// time); in a force phase F = HydraulicForce(model, x) of the plant's state, as at the control
+// instants, and F_d Supervisor::ForceAt (the program's sine through its start blend, F0 in the
+// dead zone). The control instant is its period's first sub-step. The RMS (of both modes) is
+// taken at the control instants.
 //
-// Cost: outside the windows and moves a sub-step costs one comparison and two stores (and, in
-// position mode, a subtraction and a max for the tracking, the simulator evaluating the
-// reference: a 7th-order polynomial in a move or a re-planned path, y_sp in a hold); inside an
+// Cost: outside the windows and moves a sub-step costs one comparison and two stores, and a
+// subtraction and a max for the tracking (position mode), a hydraulic force too (force mode),
+// the simulator evaluating the current mode's reference (a 7th-order polynomial in a move or a
+// re-planned path, y_sp in a hold; a sine and its envelope, F0 in the dead zone); inside an
 // S1 -> S2 window the floor adds a multiply-add per sub-step and one square root and one tangent
 // per control period (BM_SubStepMetricPerControlPeriod). No allocation per sample.
 #pragma once
@@ -118,8 +121,8 @@ struct PhaseMetrics {
   double t_end = 0.0;      // [s]
   double rms_error = 0.0;  // RMS of y - y_d [m] (position) or F - F_d [N] (force), at the
                            // control instants
-  double max_error = 0.0;  // max |.| of the same [m] or [N]: position over every plant sub-step
-                           // (y_d at the sub-step's time), force at the control instants
+  double max_error = 0.0;  // max |.| of the same [m] or [N], over every plant sub-step (y_d
+                           // or F_d at the sub-step's time)
 };
 
 /// Accumulates the metrics: Record once per control instant, then RecordSubStep for every
@@ -137,12 +140,15 @@ class MetricsRecorder {
   void Record(double t, const State& x, double a, const SupervisorOutput& out, double dead_zone,
               int phase);
   /// Plant sub-step at t [s] inside the current control period: true state x, its true
-  /// acceleration a [m/s^2] and the position reference at t, y_d [m] (Supervisor::PositionAt;
-  /// used in position mode only, see the header). Cheap when no window is open.
-  void RecordSubStep(double t, const State& x, double a, double y_d) {
-    if (mode_ == Mode::kPosition && !phases_.empty()) {  // max |y - y_d| (see the header)
+  /// acceleration a [m/s^2] and the references at t: y_d [m] (Supervisor::PositionAt; used in
+  /// position mode only) and F_d [N] (Supervisor::ForceAt; used in force mode only), see the
+  /// header. Cheap when no window is open.
+  void RecordSubStep(double t, const State& x, double a, double y_d, double F_d) {
+    if (!phases_.empty()) {  // max |y - y_d| or |F - F_d| (see the header)
+      const double error =   // y - y_d [m] or F - F_d [N]
+          mode_ == Mode::kPosition ? x[kY] - y_d : HydraulicForce(model_, x) - F_d;
       PhaseMetrics& p = phases_.back();
-      p.max_error = std::max(p.max_error, std::abs(x[kY] - y_d));
+      p.max_error = std::max(p.max_error, std::abs(error));
     }
     if (window_open_ || moving_) Accumulate(t, x, a);
     previous_a_ = a;

@@ -213,6 +213,14 @@ class Supervisor {
   /// re-planned path or the hold), not held at its t_k value; in force mode the held y_sp.
   /// Step uses it at t_k and the metrics at every plant sub-step (metrics.h).
   PositionReference PositionAt(double t) const;
+  /// The force reference of the current control period evaluated at t [s], t_k <= t < t_k + Ts
+  /// after Step(t_k, .), in force mode: the program's sine (through its start blend) or F0 in
+  /// the dead zone and after the segment, as a function of time, not held at its t_k value; in
+  /// position mode the force the position reference implies, L(y_d, v_d) + M a_d at t. Step
+  /// uses it at t_k and the metrics at every plant sub-step (metrics.h).
+  ForceReference ForceAt(double t) const;
+  /// The mode sigma of the current control period (Step's last output.mode).
+  Mode mode() const { return mode_; }
   /// True if Step(t, .) will decide a dead zone (a force segment ends at t).
   bool DeadZonePending(double t) const;
   /// The force phase currently running or last run (-1 before the first).
