@@ -238,7 +238,7 @@ class PhaseMetrics:
     t_begin: float    # [s]
     t_end: float      # [s]
     rms_error: float  # [m] (position) or [N] (force), at the control instants
-    max_error: float  # [m] or [N]: position over every plant sub-step, force at the instants
+    max_error: float  # [m] or [N], over every plant sub-step
 
 class DeadZoneDecision:
     phase: int

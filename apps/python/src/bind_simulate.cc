@@ -176,8 +176,8 @@ void BindEvents(py::module_& m) {
                     "RMS of y - y_d [m] (position) or F - F_d [N] (force), at the control "
                     "instants")
       .def_readonly("max_error", &PhaseMetrics::max_error,
-                    "max |.| of the same [m] or [N]: position over every plant sub-step (y_d at "
-                    "the sub-step's time), force at the control instants")
+                    "max |.| of the same [m] or [N], over every plant sub-step (y_d or F_d at "
+                    "the sub-step's time)")
       .def("__repr__", [](const PhaseMetrics& p) {
         const char* unit = p.mode == Mode::kPosition ? " m" : " N";
         return "PhaseMetrics(" + std::string(ToString(p.mode)) +
