@@ -53,6 +53,52 @@ Recomputed RecomputeSwitchBackPeak(const Scenario& s, const SimulationResult& r,
   return out;
 }
 
+// A run stepped by hand: its result and the plant's true state at each control instant.
+struct RunWithTruth {
+  SimulationResult result;
+  std::vector<State> truth;
+};
+RunWithTruth SimulateRecordingTruth(const Scenario& s) {
+  Simulation sim(s);
+  std::vector<State> truth;
+  do {
+    truth.push_back(sim.state());
+  } while (sim.Step());
+  return {std::move(sim).Finish(), std::move(truth)};
+}
+
+// max |error(x, t)| of the control periods whose logged mode passes `take`: at their control
+// instants (samples) and at n RK4 sub-steps of each period re-integrated from the true state
+// with the logged (held) command (fine); the run's last instant starts no period.
+struct ReintegratedMax {
+  double fine = 0.0;     // [unit of error]
+  double samples = 0.0;  // [unit of error]
+  int periods = 0;
+};
+template <class Take, class Error>
+ReintegratedMax MaxOverReintegratedPeriods(const Scenario& s, const SimulationResult& r,
+                                           const std::vector<State>& truth, int n, Take take,
+                                           Error error) {
+  const TimeSeries& ts = r.series;  // every control instant (decimation 1)
+  const auto& t = ts.column("t");
+  EXPECT_EQ(truth.size(), t.size());
+  const double h = s.controller.Ts / n;
+  ReintegratedMax m;
+  for (std::size_t i = 0; i + 1 < t.size() && i < truth.size(); ++i) {
+    if (!take(ts.column("mode")[i])) continue;
+    ++m.periods;
+    State x = truth[i];
+    m.samples = std::max(m.samples, std::abs(error(x, t[i])));
+    const double u = ts.column("u")[i];
+    const auto rhs = [&](const State& z) { return PlantDerivative(s.plant, z, u); };
+    for (int j = 0; j < n; ++j) {
+      m.fine = std::max(m.fine, std::abs(error(x, t[i] + j * h)));
+      x = Rk4Step(rhs, x, h);
+    }
+  }
+  return m;
+}
+
 TEST(MetricsTest, SwitchPeaksAreMaximaOverEveryPlantSubStep) {
   Scenario s = DefaultScenario();
   s.switching.policy = SwitchPolicy::kNaive;
@@ -86,12 +132,9 @@ TEST(MetricsTest, TheTrackingMaxIsOverEveryPlantSubStep) {
   const double t_move = 0.05, T = 0.1, y1 = 0.05;  // [s], [s], [m]
   s.program.y_start = 0.0;
   s.program.segments = {HoldSegment{t_move}, MoveSegment{y1, T}, HoldSegment{0.1}};
-  Simulation sim(s);
-  std::vector<State> truth;  // the plant's state at each control instant
-  do {
-    truth.push_back(sim.state());
-  } while (sim.Step());
-  const SimulationResult r = std::move(sim).Finish();
+  const RunWithTruth run = SimulateRecordingTruth(s);
+  const SimulationResult& r = run.result;
+  const std::vector<State>& truth = run.truth;  // the plant's state at each control instant
   ASSERT_TRUE(r.ok()) << r.message;
   ASSERT_EQ(r.phases.size(), 1u);
   ASSERT_EQ(r.phases[0].mode, Mode::kPosition);
@@ -99,23 +142,11 @@ TEST(MetricsTest, TheTrackingMaxIsOverEveryPlantSubStep) {
     const double tau = std::clamp((t - t_move) / T, 0.0, 1.0);
     return y1 * tau * tau * tau * tau * (35.0 + tau * (-84.0 + tau * (70.0 - 20.0 * tau)));
   };
-  const TimeSeries& ts = r.series;  // every control instant (decimation 1)
-  const auto& t = ts.column("t");
-  ASSERT_EQ(truth.size(), t.size());
   const int n = 4 * static_cast<int>(std::lround(s.controller.Ts / s.simulation.plant_step));
-  const double h = s.controller.Ts / n;
-  double fine = 0.0, samples = 0.0;  // max |y - y_d| over the fine steps, the instants [m]
-  for (std::size_t i = 0; i < t.size(); ++i) {
-    State x = truth[i];
-    samples = std::max(samples, std::abs(x[kY] - y_d(t[i])));
-    if (i + 1 == t.size()) break;  // the run's last instant starts no period
-    const double u = ts.column("u")[i];
-    const auto rhs = [&](const State& z) { return PlantDerivative(s.plant, z, u); };
-    for (int j = 0; j < n; ++j) {
-      fine = std::max(fine, std::abs(x[kY] - y_d(t[i] + j * h)));
-      x = Rk4Step(rhs, x, h);
-    }
-  }
+  const ReintegratedMax m = MaxOverReintegratedPeriods(
+      s, r, truth, n, [](double) { return true; },
+      [&](const State& x, double t) { return x[kY] - y_d(t); });
+  const double fine = m.fine, samples = m.samples;  // [m]
   const double recorded = r.phases[0].max_error;
   EXPECT_NEAR(recorded, fine, 1e-7 * fine);
   EXPECT_GT(recorded - samples, 1e-4 * samples)
@@ -138,12 +169,9 @@ TEST(MetricsTest, TheForceTrackingMaxIsOverEveryPlantSubStep) {
   s.program.y_start = 0.0;
   s.program.segments = {HoldSegment{t0}, ForceSineSegment{A, f, n_periods, 0.0}, HoldSegment{0.3}};
   s.switching.force_start_periods = 0.0;  // the program's sine from the switch on
-  Simulation sim(s);
-  std::vector<State> truth;  // the plant's state at each control instant
-  do {
-    truth.push_back(sim.state());
-  } while (sim.Step());
-  const SimulationResult r = std::move(sim).Finish();
+  const RunWithTruth run = SimulateRecordingTruth(s);
+  const SimulationResult& r = run.result;
+  const std::vector<State>& truth = run.truth;  // the plant's state at each control instant
   ASSERT_TRUE(r.ok()) << r.message;
   ASSERT_EQ(r.phases.size(), 3u);
   const PhaseMetrics& phase = r.phases[1];
@@ -155,26 +183,12 @@ TEST(MetricsTest, TheForceTrackingMaxIsOverEveryPlantSubStep) {
     if (tau < 0.0 || tau >= n_periods / f) return F0;
     return F0 + A * std::sin(2.0 * std::numbers::pi * f * tau);
   };
-  const TimeSeries& ts = r.series;  // every control instant (decimation 1)
-  const auto& t = ts.column("t");
-  const auto& mode = ts.column("mode");
-  ASSERT_EQ(truth.size(), t.size());
   const int n = static_cast<int>(std::lround(s.controller.Ts / s.simulation.plant_step));
-  const double h = s.controller.Ts / n;
-  double fine = 0.0, samples = 0.0;  // max |F - F_d| over the sub-steps, the instants [N]
-  int periods = 0;
-  for (std::size_t i = 0; i + 1 < t.size(); ++i) {
-    if (mode[i] != static_cast<double>(Mode::kForce)) continue;
-    ++periods;
-    State x = truth[i];
-    samples = std::max(samples, std::abs(HydraulicForce(s.plant, x) - F_d(t[i])));
-    const double u = ts.column("u")[i];
-    const auto rhs = [&](const State& z) { return PlantDerivative(s.plant, z, u); };
-    for (int j = 0; j < n; ++j) {
-      fine = std::max(fine, std::abs(HydraulicForce(s.plant, x) - F_d(t[i] + j * h)));
-      x = Rk4Step(rhs, x, h);
-    }
-  }
+  const ReintegratedMax m = MaxOverReintegratedPeriods(
+      s, r, truth, n, [](double mode) { return mode == static_cast<double>(Mode::kForce); },
+      [&](const State& x, double t) { return HydraulicForce(s.plant, x) - F_d(t); });
+  const double fine = m.fine, samples = m.samples;  // [N]
+  const int periods = m.periods;
   ASSERT_GT(periods, static_cast<int>(n_periods / f / s.controller.Ts) - 2);
   std::printf(
       "force phase max |F - F_d|: recorded %.6g N, sub-steps %.6g N, control instants "
