@@ -172,12 +172,18 @@ void CheckTheBound(const ControllerOptions& controller) {
 }
 
 TEST(FrictionBoundTest, TheTimeToEnterTheToleranceSetIsNeverExceeded) {
-  CheckTheBound(ControllerOptions{});  // default: half-sample prediction
+  // The continuous-time force law with the half-sample velocity prediction: ControllerOptions{}
+  // has the sampled-data law on (controllers.h), so it is turned off here; without that this
+  // test ran the second one's cases again.
+  ControllerOptions controller;
+  controller.force.sampled_force_law = false;
+  ASSERT_TRUE(controller.velocity_prediction);
+  CheckTheBound(controller);
 }
 
 TEST(FrictionBoundTest, TheTimeToEnterTheToleranceSetIsNeverExceededUnderTheSampledLaw) {
-  ControllerOptions controller;
-  controller.force.sampled_force_law = true;
+  const ControllerOptions controller;  // the default: the sampled-data law
+  ASSERT_TRUE(controller.force.sampled_force_law);
   CheckTheBound(controller);
 }
 
