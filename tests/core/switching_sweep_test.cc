@@ -6,7 +6,8 @@
 // keeps every switch-back peak <= F_tol with the default controller and with the paper's
 // configuration; the paper's residual
 // model in the paper's configuration (1 kHz, no velocity prediction, K_f = 300 1/s) lets a
-// peak above F_tol through for at least one under-damped load.
+// peak above F_tol through for at least one under-damped load. The paper configuration is the
+// one `preset = "paper"` sets: PaperControllerOptions() and kPaperForceStartPeriods.
 #include <cmath>
 #include <optional>
 #include <string>
@@ -38,6 +39,8 @@ double WorstSwitchBackPeak(const SimulationResult& r) {
 
 TEST(SwitchingSweepTest, SampledModelHoldsAndThePaperModelFailsUnderDamped) {
   int paper_failures_underdamped = 0;
+  int paper_configuration_checked = 0;      // cases whose paper-configuration run was judged
+  int paper_configuration_left_stroke = 0;  // ... of them with the bumpless start (above)
   for (double k : {1e3, 1e4, 1e5}) {
     for (double zeta : {0.5, 1.0, 2.0}) {
       const std::string name = "k = " + std::to_string(k) + ", b/b_crit = " + std::to_string(zeta);
@@ -49,19 +52,38 @@ TEST(SwitchingSweepTest, SampledModelHoldsAndThePaperModelFailsUnderDamped) {
         EXPECT_TRUE(d.feasible) << name << d.detail;
       EXPECT_LE(WorstSwitchBackPeak(sampled), s.switching.F_tol) << name;
 
+      // The paper's configuration, as `preset = "paper"` sets it (config.cc): its controllers
+      // and its switch to force, the program's sine from the switch on (kPaperForceStartPeriods;
+      // DESIGN.md section 5: F0 + F_max sin(w (t - t_s)) from the switch).
       s.controller = PaperControllerOptions();
+      s.switching.force_start_periods = kPaperForceStartPeriods;
       // The sampled model holds in the paper's configuration too (issue 14: with the force
       // error the residual motion carries in the budget, k = 1e5 N/m, b = 2 sqrt(k M) included).
-      const SimulationResult sampled_paper = Simulate(s);
-      if (sampled_paper.ok()) {
-        for (const DeadZoneDecision& d : sampled_paper.dead_zones) {
-          EXPECT_TRUE(d.feasible) << name << " (paper configuration) " << d.detail;
-        }
-        EXPECT_LE(WorstSwitchBackPeak(sampled_paper), s.switching.F_tol)
-            << name << " (paper configuration)";
-      } else {
+      SimulationResult sampled_paper = Simulate(s);
+      if (!sampled_paper.ok()) {
+        // One case leaves the stroke before its first switch back (measured: k = 1e3 N/m,
+        // b = 0.5 b_crit, end of stroke at t = 3.759 s, 1.66 s into the 1 Hz phase): the apparent
+        // added mass (M_eff ~ 30 kg at K_f = 300 1/s) puts the lightly damped load near
+        // resonance at 1 Hz, and the sine started at the switch rings it up. A domain event of
+        // the force phase, not a switch-back peak: that case is judged with the same
+        // controllers and the bumpless start (kDefaultForceStartPeriods), where it completes.
         EXPECT_EQ(sampled_paper.status, SimulationStatus::kLeftPhysicalDomain) << name;
+        for (const SwitchEvent& e : sampled_paper.switches) {
+          EXPECT_NE(e.to, Mode::kPosition) << name << ": left the stroke after a switch back";
+        }
+        ++paper_configuration_left_stroke;
+        s.switching.force_start_periods = kDefaultForceStartPeriods;
+        sampled_paper = Simulate(s);
+        s.switching.force_start_periods = kPaperForceStartPeriods;
+        ASSERT_TRUE(sampled_paper.ok())
+            << name << " (paper controllers, bumpless start): " << sampled_paper.message;
       }
+      ++paper_configuration_checked;
+      for (const DeadZoneDecision& d : sampled_paper.dead_zones) {
+        EXPECT_TRUE(d.feasible) << name << " (paper configuration) " << d.detail;
+      }
+      EXPECT_LE(WorstSwitchBackPeak(sampled_paper), s.switching.F_tol)
+          << name << " (paper configuration)";
       s.switching.residual_model = ResidualModelKind::kPaper;
       const SimulationResult paper = Simulate(s);
       // The paper's configuration can fail before any switch: its apparent added mass
