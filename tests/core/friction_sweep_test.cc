@@ -8,7 +8,8 @@
 // (force_start_periods = kDefaultForceStartPeriods = 0.75, supervisor.h), no override. Measured per case: the worst switch-back peak |F - F_expected| (sub-step maxima over
 // the whole path and the rest after it), the worst position-to-force peak (sub-step maxima over
 // the blend and the window after it), and the load's jerk around the switches back against the
-// program's moves'. The table is printed and recorded; the assertions are the points that hold.
+// program's moves', and around the switches to force against the moves' and the held command's
+// jerk floor (below). The table is printed and recorded; the assertions are the points that hold.
 //
 // The program. The acceptance's "amplitudes scaled with k as 50 N k / (1000 N/m) if needed to
 // stay in stroke": they are not needed, the default program's amplitudes move the load by 10x
@@ -69,12 +70,27 @@
 // frictionless) and one case at k = 1e4 N/m (5 N, b = 100 N s/m: 1.07 N). So the test asserts
 // F_tol where the ripple floor allows it, and everywhere at most kRippleShare times the ripple
 // floor. Measured
-// (ctest -R FrictionSweep -V): see the table. Where in the window the k = 1e3 N/m peaks occur
+// (ctest -R FrictionSweep -V): see the table.
+//
+// The load's jerk around the switches (issue 14, "no larger than during the program's own moves,
+// at the same sampling"): the recorder's peak_jerk, the sub-step difference of a for moves,
+// switch-backs and switches to force alike (metrics.h). Every switch back is within the moves'
+// (column "back jerk / moves'": at most 0.167). A switch to force is not where the force program
+// accelerates the load more than the moves do (column "to-F jerk / moves'": 6.2 to 13.6 at k =
+// 1e3 N/m): each held command steps dF/dt, and within a hold the jerk runs at -w_h^2 a, so the
+// held command leaves a jerk floor proportional to |a| (switch_floor.h, "The jerk of a held
+// command"; computed here per hold, SplitToForceJerk). It is the force phase's own tracking:
+// the switch's own 20 ms carry at most 1.67 m/s^3; the window's jerk is 0.9967 to 1.203 times
+// its floor where the floor exceeds the moves' (column "to-F jerk / floor"); the rest of the
+// force segment, away from the switch, reaches up to 16.8 times the moves' (column "steady /
+// moves'"). What the switch adds is the start blend's acceleration at k >= 1e4 N/m (window /
+// steady up to 1.47; switch_floor.h). Where in the window the k = 1e3 N/m peaks occur
 // (after the blend: the steady ripple, not the switch) and the control period that brings them
 // within F_tol (Ts = 0.5 ms): FrictionSweepTest.AtHalfAMillisecondTheK1e3CasesAreWithinFTol.
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <iostream>
 #include <optional>
 #include <sstream>
@@ -86,9 +102,11 @@
 #include <gtest/gtest.h>
 
 #include "bumpless/core/hydraulics.h"
+#include "bumpless/core/integrator.h"
 #include "bumpless/core/simulator.h"
 #include "bumpless/core/switch_floor.h"
 #include "bumpless/core/trajectory.h"
+#include "run_with_truth.h"
 
 namespace bumpless {
 namespace {
@@ -98,6 +116,14 @@ namespace {
 // 1.07 before it, 0.93 to 1.10 with the floor at y_sp, 1.24 at most with the quadratic floor
 // before).
 constexpr double kRippleShare = 1.15;
+
+// The switch to force's jerk against the held command's jerk floor (see the header): at most
+// kJerkShare times it (measured up to 1.20 where the floor exceeds the moves' jerk, the stick
+// events of 20 N of friction at k = 1e3 N/m), and not below kJerkFloorShare times it (measured
+// 0.9967 at the lowest: the floor neglects b, k, the valve's pressure-flow term and the change
+// of a_expected within a hold, as the force floor does).
+constexpr double kJerkShare = 1.25;
+constexpr double kJerkFloorShare = 0.99;
 
 struct Variant {
   bool sampled_law = true;  // ForceGains::sampled_force_law
@@ -158,6 +184,79 @@ Worst Measure(const Scenario& s, const SimulationResult& r) {
   return w;
 }
 
+// The load's jerk around the switches to force, recomputed independently of the recorder: the
+// run stepped by hand for the plant's true state at each control instant, each period
+// re-integrated from it with the logged (held) command at the simulator's RK4 step, the
+// acceleration the state's (the velocity component of PlantDerivative, as the recorder takes
+// it) and the jerk its difference over consecutive sub-steps (metrics.h). Per switch to force:
+struct ToForceJerk {
+  double own = 0.0;     // max |jerk| over its own transient, [t_s, t_s + kOwnTransient / K_f]
+  double window = 0.0;  // over its window (= SwitchEvent::peak_jerk) [m/s^3]
+  double steady = 0.0;  // over the rest of its force segment, ]window_end, t_ZM] [m/s^3]
+  double floor = 0.0;   // the held command's jerk floor, max over the window's holds [m/s^3]
+};
+
+// The switch's own transient: 20 time constants 1 / K_f of the force loop (K_f Ts = 1 at the
+// default 1 ms: the sampled law is deadbeat, e^-20 of the switch's e_F is left), fixed from the
+// loop's dynamics, not from the response.
+constexpr double kOwnTransient = 20.0;
+
+std::vector<ToForceJerk> SplitToForceJerk(const Scenario& s, const testing::RunWithTruth& run) {
+  const SimulationResult& r = run.result;
+  const TimeSeries& ts = r.series;  // every control instant (decimation 1)
+  const auto& t = ts.column("t");
+  const auto& u = ts.column("u");
+  const auto& F_d = ts.column("F_d");
+  const double Ts = s.controller.Ts;
+  const int n = static_cast<int>(std::lround(Ts / s.simulation.plant_step));
+  const double h = Ts / n;
+  const PlantParams model = s.model.value_or(s.plant);
+  const double own = kOwnTransient / s.controller.force.K_f;
+  std::vector<ToForceJerk> out(r.switches.size());
+  double a_previous = std::nan("");
+  for (std::size_t i = 0; i + 1 < t.size() && i < run.truth.size(); ++i) {
+    State x = run.truth[i];
+    const auto rhs = [&](const State& z) { return PlantDerivative(s.plant, z, u[i]); };
+    // This hold's jerk floor (see the header): the frozen-a_ref oscillator's and the motion's.
+    const HoldRippleGains g = HoldRippleGainsAt(s.plant, Ts, x[kY]);
+    const double a_expected = (F_d[i] - LoadForce(model, x[kY], x[kV])) / model.M;  // [m/s^2]
+    double integral_a = 0.0;                                                        // [m/s]
+    for (int j = 0; j < n; ++j) {
+      const double tj = t[i] + j * h;
+      const double a = PlantDerivative(s.plant, x, u[i])[kV];
+      const double jerk = std::isnan(a_previous) ? 0.0 : std::abs(a - a_previous) / h;
+      a_previous = a;
+      integral_a += a * h;
+      for (std::size_t m = 0; m < r.switches.size(); ++m) {
+        const SwitchEvent& e = r.switches[m];
+        if (e.to != Mode::kForce) continue;
+        double t_zm = e.window_end;
+        for (const DeadZoneDecision& d : r.dead_zones)
+          if (d.phase == e.phase) t_zm = d.t_zm;
+        ToForceJerk& k = out[m];
+        if (tj >= e.t - 1e-12 && tj <= e.window_end) {
+          k.window = std::max(k.window, jerk);
+          if (tj <= e.t + own) k.own = std::max(k.own, jerk);
+        } else if (tj > e.window_end && tj <= t_zm) {
+          k.steady = std::max(k.steady, jerk);
+        }
+      }
+      x = Rk4Step(rhs, x, h);
+    }
+    // Per unit of acceleration, 2 w_h tan(w_h Ts / 4) = 8 sqrt(quadratic tangent) / (M Ts) and
+    // w_h^2 / 2 = 8 quadratic / (M Ts^2) (HoldRippleGains, switch_floor.h).
+    const double reference =
+        8.0 * std::sqrt(g.quadratic * g.tangent) / (s.plant.M * Ts) * std::abs(a_expected);
+    const double motion = 8.0 * g.quadratic / (s.plant.M * Ts * Ts) * std::abs(integral_a);
+    for (std::size_t m = 0; m < r.switches.size(); ++m) {
+      const SwitchEvent& e = r.switches[m];
+      if (e.to == Mode::kForce && t[i] >= e.t - 1e-12 && t[i + 1] <= e.window_end + 1e-12)
+        out[m].floor = std::max(out[m].floor, std::min(reference, motion));
+    }
+  }
+  return out;
+}
+
 TEST(FrictionSweepTest, ReinitialisedSwitchBackWithKnownFriction) {
   // The sweep runs the defaults a test-bench engineer gets (the header): the sampled-data force
   // law and the bumpless start of the force phases.
@@ -166,11 +265,17 @@ TEST(FrictionSweepTest, ReinitialisedSwitchBackWithKnownFriction) {
   ASSERT_GT(kDefaultForceStartPeriods, 0.0);
   std::ostringstream table;
   table << "F [N]  k [N/m]  b [N s/m]  back dF [N]  to-F cont. [N]  to-F [N]  ripple [N]  "
-           "to-F / ripple  k-scaled to-F [N]  (ripple) [N]  ks excess [N]  jerk / moves'  "
-           "dead [s]  feasible\n";
+           "to-F / ripple  k-scaled to-F [N]  (ripple) [N]  ks excess [N]  back jerk / moves'  "
+           "to-F jerk / moves'  to-F jerk / floor  steady / moves'  dead [s]  feasible\n";
   double worst_excess = 0.0;      // the largest to-force peak above its floor [N]
   double worst_ks_beyond = -1e9;  // k-scaled: the largest excess (the header) [N]
   double lowest_share = 1e300;    // the smallest to-force peak / floor [1]
+  // The jerk of the switches to force (the header): the largest own-transient jerk [m/s^3], the
+  // range of window jerk / jerk floor where the floor exceeds the moves' [1], the largest
+  // window jerk / steady jerk [1], and the cases where the floor allows the moves' jerk.
+  double worst_own_jerk = 0.0, lowest_jerk_share = 1e300, highest_jerk_share = 0.0;
+  double worst_window_over_steady = 0.0;
+  int jerk_floor_allows = 0, jerk_within_moves = 0;
   int cases = 0, back_within = 0, to_force_within = 0, to_force_within_2 = 0, floor_allows = 0;
   for (double F : {0.0, 5.0, 20.0, 50.0}) {
     for (double k : {1e3, 1e4, 1e5}) {
@@ -178,9 +283,11 @@ TEST(FrictionSweepTest, ReinitialisedSwitchBackWithKnownFriction) {
         const double M = DefaultPlant().M;
         const double b = critical ? 2.0 * std::sqrt(k * M) : 100.0;
         const Scenario scenario = SweepCase(F, k, b);
-        const SimulationResult r = Simulate(scenario);
+        const testing::RunWithTruth run = testing::SimulateRecordingTruth(scenario);
+        const SimulationResult& r = run.result;
         ASSERT_TRUE(r.ok()) << F << " N, k = " << k << ", b = " << b << ": " << r.message;
         const Worst w = Measure(scenario, r);
+        const std::vector<ToForceJerk> jerks = SplitToForceJerk(scenario, run);
         // The rule compare, tune, verify and commission judge a switch to force by
         // (switch_floor.h): its peak above its hold-ripple floor.
         const std::optional<ToForceExcess> excess = WorstToForceExcess(r);
@@ -217,16 +324,59 @@ TEST(FrictionSweepTest, ReinitialisedSwitchBackWithKnownFriction) {
               << "k-scaled, " << F << " N, k = " << k << ", b = " << b << ": peak "
               << e.peak_force_deviation << " N, floor " << e.hold_ripple_floor << " N";
         }
-        char line[260];
-        std::snprintf(line, sizeof line,
-                      "%5.0f  %7.0e  %9.1f  %11.4g  %14.4g  %8.4g  %10.4g  %13.3g  %17.4g  %12.4g  "
-                      "%22.3g  %13.3g  %8.3f  %s\n",
-                      F, k, b, w.back, c.to_force, w.to_force, w.ripple, w.ripple_share,
-                      ks.to_force, ks.ripple, ks_beyond, w.jerk / r.move_peak_jerk, dead,
-                      feasible ? "yes" : "no");
-        table << line;
         const std::string where =
             std::to_string(F) + " N, k = " + std::to_string(k) + ", b = " + std::to_string(b);
+        // The switches to force's jerk (the header), at the same sampling as the moves' (the
+        // recorder's sub-step differences), against the held command's jerk floor.
+        const double moves = r.move_peak_jerk;  // [m/s^3]
+        ASSERT_GT(moves, 0.0) << where;
+        double to_force_jerk = 0.0, to_force_floor = 0.0, steady = 0.0;  // [m/s^3]
+        bool case_floor_allows = true, case_within_moves = true;
+        for (std::size_t m = 0; m < r.switches.size(); ++m) {
+          const SwitchEvent& e = r.switches[m];
+          if (e.to != Mode::kForce) continue;
+          const ToForceJerk& j = jerks[m];
+          const std::string at = where + ", switch " + std::to_string(m);
+          // The recomputation is the recorder's jerk.
+          EXPECT_NEAR(j.window, e.peak_jerk, 1e-6 * e.peak_jerk) << at;
+          // The switch itself adds no jerk: over its own transient the load's jerk is no
+          // larger than the moves'.
+          EXPECT_LE(j.own, moves) << at;
+          worst_own_jerk = std::max(worst_own_jerk, j.own);
+          // Over the window: no larger than the moves' where the held command's floor allows
+          // it, and everywhere at most kJerkShare times that floor.
+          EXPECT_LE(e.peak_jerk, std::max(moves, kJerkShare * j.floor))
+              << at << ": " << e.peak_jerk << " m/s^3, floor " << j.floor << " m/s^3, moves' "
+              << moves << " m/s^3";
+          if (kJerkShare * j.floor <= moves) {
+            EXPECT_LE(e.peak_jerk, moves) << at;
+          } else {
+            case_floor_allows = false;
+            // The floor explains it: the window's jerk is not below it (the header).
+            EXPECT_GE(e.peak_jerk, kJerkFloorShare * j.floor) << at;
+            lowest_jerk_share = std::min(lowest_jerk_share, e.peak_jerk / j.floor);
+            highest_jerk_share = std::max(highest_jerk_share, e.peak_jerk / j.floor);
+          }
+          case_within_moves = case_within_moves && e.peak_jerk <= moves;
+          if (j.steady > 0.0)
+            worst_window_over_steady = std::max(worst_window_over_steady, e.peak_jerk / j.steady);
+          if (e.peak_jerk > to_force_jerk) {
+            to_force_jerk = e.peak_jerk;
+            to_force_floor = j.floor;
+          }
+          steady = std::max(steady, j.steady);
+        }
+        if (case_floor_allows) ++jerk_floor_allows;
+        if (case_within_moves) ++jerk_within_moves;
+        char line[400];
+        std::snprintf(line, sizeof line,
+                      "%5.0f  %7.0e  %9.1f  %11.4g  %14.4g  %8.4g  %10.4g  %13.3g  %17.4g  %12.4g  "
+                      "%13.3g  %18.3g  %18.3g  %17.3g  %15.3g  %8.3f  %s\n",
+                      F, k, b, w.back, c.to_force, w.to_force, w.ripple, w.ripple_share,
+                      ks.to_force, ks.ripple, ks_beyond, w.jerk / moves, to_force_jerk / moves,
+                      to_force_floor > 0.0 ? to_force_jerk / to_force_floor : 0.0, steady / moves,
+                      dead, feasible ? "yes" : "no");
+        table << line;
         // Holds on every case: the switch back's measured jerk is no larger than the
         // program's own moves' at the same sampling.
         EXPECT_LE(w.jerk, r.move_peak_jerk) << where;
@@ -272,11 +422,19 @@ TEST(FrictionSweepTest, ReinitialisedSwitchBackWithKnownFriction) {
   table << "worst to-F peak above its floor: " << worst_excess
         << " N; k-scaled, above its floor: " << worst_ks_beyond
         << " N; smallest to-F peak / floor: " << lowest_share << "\n";
+  table << "to-F jerk: own transient at most " << worst_own_jerk
+        << " m/s^3; window / jerk floor in [" << lowest_jerk_share << ", " << highest_jerk_share
+        << "] where the floor exceeds the "
+        << "moves'; window / steady at most " << worst_window_over_steady << "; "
+        << jerk_within_moves << " of " << cases << " cases within the moves' jerk, "
+        << jerk_floor_allows << " where the floor allows it\n";
   std::cout << table.str();
   // The within-F_tol assertion above is not vacuous (measured: 17 of 24 cases within F_tol,
   // 20 within 2 N; the continuous law: 10 and 15).
   EXPECT_GE(floor_allows, 12);
   EXPECT_GE(to_force_within, 17);
+  // The jerk assertion "no larger than the moves'" is not vacuous (the header).
+  EXPECT_GE(jerk_floor_allows, 12);
   RecordProperty("table", table.str());
   RecordProperty("switch_back_within_1N", back_within);
   RecordProperty("to_force_within_1N", to_force_within);
@@ -293,11 +451,6 @@ struct ToForceTiming {
   // The peak over the switch's own transient, [t_s, t_s + kOwnTransient / K_f] [N].
   double switch_own = 0.0;
 };
-
-// The switch's own transient: 20 time constants 1 / K_f of the force loop (K_f Ts = 1 at the
-// default 1 ms: the sampled law is deadbeat, e^-20 of the switch's e_F is left), fixed from the
-// loop's dynamics, not from the response.
-constexpr double kOwnTransient = 20.0;
 
 // Runs `s` one control period at a time and returns the result with, per S1 -> S2 switch, when
 // its window's peak was reached (SwitchEvent::peak_force_deviation as it accumulates) and the

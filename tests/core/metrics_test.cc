@@ -17,6 +17,7 @@
 #include "bumpless/core/policy_comparison.h"
 #include "bumpless/core/simulator.h"
 #include "bumpless/core/switch_floor.h"
+#include "run_with_truth.h"
 
 namespace bumpless {
 namespace {
@@ -54,18 +55,8 @@ Recomputed RecomputeSwitchBackPeak(const Scenario& s, const SimulationResult& r,
 }
 
 // A run stepped by hand: its result and the plant's true state at each control instant.
-struct RunWithTruth {
-  SimulationResult result;
-  std::vector<State> truth;
-};
-RunWithTruth SimulateRecordingTruth(const Scenario& s) {
-  Simulation sim(s);
-  std::vector<State> truth;
-  do {
-    truth.push_back(sim.state());
-  } while (sim.Step());
-  return {std::move(sim).Finish(), std::move(truth)};
-}
+using testing::RunWithTruth;
+using testing::SimulateRecordingTruth;
 
 // max |error(x, t)| of the control periods whose logged mode passes `take`: at their control
 // instants (samples) and at n RK4 sub-steps of each period re-integrated from the true state

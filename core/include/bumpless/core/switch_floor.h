@@ -131,6 +131,56 @@
 // N and 1.38 / 1.93 N, the largest 0.15 N (commissioning.csv) and 0.24 N (rig.csv) above its
 // floor (with the y_sp floor).
 //
+// The jerk of a held command (issue 14, "the measured load jerk around each switch is no larger
+// than during the program's own moves, at the same sampling"). The recorder's peak_jerk is the
+// same sub-step difference |a(t_i) - a(t_{i-1})| / h for moves, switch-backs and switches to
+// force (metrics.h). Within a hold the valve's flow is held, so (the oscillator above) F'' =
+// -Kh a and the load's jerk j = da/dt changes within the hold at dj/dt = -w_h^2 a (k, b and the
+// friction's slope neglected, as above); the command only sets j at the hold's start (a new
+// command steps dF/dt, and so j, at every sample). So over a hold j ranges over w_h^2 |int a|
+// whatever the command, and
+//   max_hold |j| >= J_motion = (w_h^2 / 2) |int_hold a ds|                       [m/s^3],
+// and on the centred orbit that keeps max |E| at F_floor (E symmetric about Ts / 2, so j = E' / M
+// is centred too) max |j| = J_ref = 2 w_h |a_ref| tan(w_h Ts / 4) (-> w_h^2 Ts |a| / 2 for
+// w_h Ts -> 0, so about proportional to Ts); per hold the smaller of the two, as for F_floor,
+// the max over the window's holds (friction_sweep_test computes it; not a recorded field).
+// 2 w_h tan(w_h Ts / 4) = 1425 m/s^3 per m/s^2 at y = 50 mm on the default bench (w_h Ts = 1.64
+// rad). A move holds its commands too: its jerk is the same floor at the move's acceleration
+// (the default program's moves: |a_d| up to 0.225 m/s^2, the 30 mm move in 1 s, 1425 x 0.225 =
+// 321 m/s^3; measured 304 m/s^3, `bumpless compare --json`, move_peak_jerk_m_s3). The force program
+// accelerates the load far more where the load is soft (k = 1e3 N/m: 2 m/s^2 in the 1 Hz
+// phase, up to 3.7 m/s^2 in the 2 Hz phase near the load's 2.07 Hz resonance), so there the
+// force phase's own tracking has 6.2 to 13.6 times the moves' jerk (F_C = F_S <= 20 N), through
+// the whole phase, not at the switch: a held command cannot do better at Ts = 1 ms. Measured
+// (FrictionSweepTest.ReinitialisedSwitchBackWithKnownFriction, `ctest --test-dir build/release
+// -R FrictionSweep -V`, 24 cases, default program and controller):
+//   - the switch's own transient, the first 20 / K_f = 20 ms after it: at most 1.67 m/s^3
+//     (against the moves' 304 to 323 m/s^3): the switch itself adds no jerk;
+//   - over the window (the blend and metrics_window after it), where the floor exceeds the
+//     moves' jerk (k = 1e3 and 1e4 N/m, F_C = F_S <= 20 N): 0.9967 to 1.203 times the floor
+//     (the excess, up to 20 %, the stick events of 20 N of friction at k = 1e3 N/m); e.g. the
+//     default scenario's 4136 m/s^3 against a floor of 4147 m/s^3 (k = 1e3 N/m, b = 100 N s/m,
+//     the 2 Hz switch), 2836 against 2358 m/s^3 with 20 N of friction (the 1 Hz switch);
+//   - the rest of the force segment, away from any switch: up to 4924 m/s^3 (the 2 Hz
+//     phase's resonance builds up), more than the window's at k = 1e3 N/m;
+//   - at k >= 1e4 N/m the window's jerk exceeds the steady phase's, up to 1.47 times (k = 1e4
+//     N/m, b = 100 N s/m, the 2 Hz switch: 944.8 against 644.2 m/s^3), and that much is the
+//     switch's: the start blend (ForceStartBlend, C^3 in force: the demanded jerk is
+//     continuous) fades the sine in over 0.75 of its periods, which adds 2 F_max w s' / T cos +
+//     F_max s'' / T^2 sin to F_d'' (T the blend's length), up to about half the sine's own
+//     F_max w^2, and a spring-dominated load follows it (a ~ F_d'' / k), so its hold-ripple
+//     jerk (and force floor) rises with it. A longer blend removes it: `bumpless simulate` on
+//     data/programs/default.toml with [plant] k = "10 N/mm", b = "100 N s/m", [switching]
+//     policy = "reinitialised" and force_start_periods = 0.75 / 1.5 / 3 gives the 2 Hz switch
+//     944.8 / 699.1 / 644.5 m/s^3 (peak |F - F_expected| 0.742 / 0.551 / 0.508 N), the 1 Hz
+//     switch 329.5 / 290.0 / 266.8 m/s^3. The default stays 0.75 (its goldens and cycle
+//     counts); a bench that wants the switch's jerk at the steady phase's sets a longer blend.
+// So the friction sweep asserts, per switch to force: its own transient's jerk within the
+// moves'; its window's jerk within the moves' where kJerkShare = 1.25 times the floor is
+// (12 of the 24 cases: k = 1e5 N/m, and 50 N of friction, where the load sticks), and
+// everywhere within the larger of the moves' and kJerkShare times the floor; where the floor
+// exceeds the moves', not below 0.99 times it (the floor explains the jerk).
+//
 // Units: forces [N], Ts [s], y [m].
 #pragma once
 
