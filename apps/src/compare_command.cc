@@ -33,7 +33,8 @@ position loop re-initialised from the measured state and a 7th-order path to y_s
 program's jerk; its window covers the whole path), and tuned when --tuned-widths is given.
 Before the table, the friction analysis of every force phase: the friction the load feels in
 the sampled force loop, and whether the residual motion comes to rest; where it does not (a
-limit cycle or creep), no policy claims to be within F_tol. Before that, the model's check
+limit cycle or creep), no policy claims to be within F_tol and the exit status is 1 (no
+bumpless switch can be claimed; identify the friction). Before that, the model's check
 against the force loop's margin (bumpless/core/model_margin.h): the plant/model ratios of b, k
 and M against the ranges over which every force cycle is predicted stable and unsaturated;
 outside them no policy claims to be within F_tol and the exit status is 1. Columns: the worst force peak
@@ -84,9 +85,11 @@ int RunCompare(const CompareFlags& flags, std::ostream& out, std::ostream& err) 
     out << fmt::format("scenario   {}\nF_tol      {} N\n", file.name, F_tol);
     out << FormatModelMargin(margin);
     const std::vector<PhaseFriction> friction = AnalysePhaseFriction(file.scenario);
+    std::vector<int> no_rest;  // force phases whose residual motion does not come to rest
     for (const PhaseFriction& f : friction) {
       out << fmt::format("friction   phase {} (y_sp = {:.4g} m): {}\n", f.phase, f.y_sp,
                          f.analysis.message);
+      if (!ComesToRest(f.analysis.rest)) no_rest.push_back(f.phase);
     }
     out << "\n";
     out << fmt::format(
@@ -191,6 +194,14 @@ int RunCompare(const CompareFlags& flags, std::ostream& out, std::ostream& err) 
       out << fmt::format("\njson       {}\n", flags.json);
     }
     if (!margin.inside) return Fail(err, "compare: " + margin.message, kExitFailure);
+    if (!no_rest.empty()) {  // no bumpless switch can be claimed there (friction above)
+      return Fail(err,
+                  fmt::format("compare: the residual motion of force phase {} does not come to "
+                              "rest (friction above): no bumpless switch can be claimed; "
+                              "identify the friction so that the model carries it",
+                              fmt::join(no_rest, ", ")),
+                  kExitFailure);
+    }
     return all_ok ? kExitOk : kExitFailure;
   });
 }

@@ -370,6 +370,52 @@ TEST(CompareCommandTest, TheRigLogsBenchIsWithinFtolAboveTheHoldRippleFloor) {
   EXPECT_GT(j["policies"][0]["switch_back"]["peak_force_deviation_N"].get<double>(), F_tol);
 }
 
+// Issue 14, "friction unknown to the controllers": 20 N of friction in the plant, none in the
+// controllers' model. The sampled force loop reverses the friction the model lacks: compare
+// says limit cycle for each force phase, with the predicted amplitude and the cause and the
+// advice to identify the friction, no policy claims F_tol, and the exit status is 1 (no
+// bumpless switch can be claimed). Measured (this scenario): loop reaction c = 1.577 / 1.487,
+// predicted amplitude 10.96 / 9.27 mm, 0.147 / 0.124 m/s.
+TEST(CompareCommandTest, FrictionUnknownToTheControllersIsALimitCycleAndNoClaim) {
+  TempDir dir;
+  WriteText(
+      dir / "unknown.toml",
+      "include = " + testing::Quote(BUMPLESS_DATA_DIR "/programs/default.toml") +
+          "\n[plant]\nF_C = \"20 N\"\nF_S = \"20 N\"\n[model]\nF_C = \"0 N\"\nF_S = \"0 N\"\n");
+  const Outcome r = Bumpless(dir, "compare unknown.toml --json cmp.json");
+  EXPECT_EQ(r.status, 1) << r.out << r.err;
+  EXPECT_THAT(r.err, HasSubstr("no bumpless switch can be claimed"));
+  EXPECT_THAT(r.err, HasSubstr("identify the friction"));
+  for (const char* phase : {"friction   phase 0", "friction   phase 1"}) {
+    // The phase's line: the rest class, the cause, the predicted amplitude, the advice.
+    const std::size_t at = r.out.find(phase);
+    ASSERT_NE(at, std::string::npos) << phase << "\n" << r.out;
+    const std::string line = r.out.substr(at, r.out.find('\n', at) - at);
+    EXPECT_THAT(line, HasSubstr("limit cycle")) << line;
+    EXPECT_THAT(line, HasSubstr("the sampled force loop reverses the friction")) << line;
+    EXPECT_THAT(line, HasSubstr("never comes to rest, predicted amplitude")) << line;
+    EXPECT_THAT(line, HasSubstr("Identify the friction")) << line;
+  }
+  // No policy's verdict says within F_tol; each says why there is no claim.
+  EXPECT_THAT(r.out, ::testing::Not(::testing::ContainsRegex("\n[a-z-]+ +[^\n]* within F_tol")));
+  const nlohmann::json j = nlohmann::json::parse(ReadText(dir / "cmp.json"));
+  ASSERT_EQ(j["residual_friction"].size(), 2u);
+  for (const auto& a : j["residual_friction"]) {
+    EXPECT_EQ(a["rest"], "limit cycle") << a["phase"];
+    EXPECT_EQ(a["comes_to_rest"], false) << a["phase"];
+    EXPECT_GT(a["loop_reaction"].get<double>(), 1.0) << a["phase"];
+    EXPECT_GT(a["cycle_position_m"].get<double>(), 0.0) << a["phase"];
+    EXPECT_GT(a["cycle_velocity_m_s"].get<double>(), 0.0) << a["phase"];
+  }
+  ASSERT_EQ(j["policies"].size(), 6u);
+  for (const auto& p : j["policies"]) {
+    EXPECT_EQ(p["status"], "completed") << p["policy"];
+    EXPECT_EQ(p["within_F_tol"], false) << p["policy"];
+    EXPECT_EQ(p["residual_rests"], false) << p["policy"];
+  }
+  EXPECT_THAT(r.out, HasSubstr("no bumpless claim: the residual motion does not come to rest"));
+}
+
 // Issue 17, the baseline: a 200 Hz second-order valve (zeta 0.7) at k = 1e4 N/m unknown to the
 // controllers ([model] valve = "static": the static-valve laws, analysis and dead zone) breaks
 // F_tol, in both directions, with the analytic policy; the same rig with the valve known keeps
