@@ -224,11 +224,13 @@ TEST(CommissioningPipelineTest, TheRigTomlProgramFailsForItsStatedCauses) {
   // The same program on rig.toml's true plant, the controllers' model = the plant.
   Scenario truth = options.bench;
   truth.model.reset();
-  const auto max_error = [](const Scenario& s) {  // [m]
+  const auto max_error = [](const Scenario& s) {  // [m], over the position phases only
     const SimulationResult r = Simulate(s);
     EXPECT_TRUE(r.ok()) << r.message;
     double worst = 0.0;
-    for (const PhaseMetrics& p : r.phases) worst = std::max(worst, p.max_error);
+    for (const PhaseMetrics& p : r.phases) {
+      if (p.mode == Mode::kPosition) worst = std::max(worst, p.max_error);  // a force phase's is N
+    }
     return worst;
   };
   const double true_noisy = max_error(truth);
