@@ -448,6 +448,8 @@ class ParameterEstimate:
     robust_ci_lower: float   # [unit]
     robust_ci_upper: float   # [unit]
     windows_agree: bool
+    ci_contradicted: str         # '' where the log's windows do not contradict the interval
+    robust_ci_contradicted: str  # '' where windows_agree
     ci_clipped: bool
     robust_ci_clipped: bool
 

@@ -7,9 +7,11 @@
 #include <limits>
 #include <map>
 #include <span>
+#include <string>
 #include <string_view>
 #include <tuple>
 #include <utility>
+#include <vector>
 
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
@@ -264,8 +266,9 @@ ReportSection IdentificationSection(const CommissionRecord& record) {
                      "Estimates with robust 95 % confidence intervals (HAC sandwich over the "
                      "shooting segments, never narrower than the covariance interval; empty "
                      "where the log's own windows disagree) and the covariance interval (white "
-                     "residuals assumed); an interval that reached past a parameter bound is cut "
-                     "to it, and flagged",
+                     "residuals assumed; empty where a window's 95 % interval is disjoint from "
+                     "it, or the windows disagree); an interval that reached past a parameter "
+                     "bound is cut to it, and flagged",
                      {{"parameter", "parameter"},
                       {"unit", "unit"},
                       {"initial", "initial"},
@@ -281,20 +284,34 @@ ReportSection IdentificationSection(const CommissionRecord& record) {
                       {"at_bound", "at bound"},
                       {"identifiable", "identifiable"}},
                      {}};
+  std::vector<std::string> withheld;
   for (const id::ParameterEstimate& p : r.parameters) {
     if (!p.free) continue;
     const bool robust = p.identifiable && p.has_robust() && p.windows_agree;
+    const bool covariance = p.identifiable && p.ci_contradicted.empty();
     params.rows.push_back({Text(p.name), Text(p.unit), Num(p.initial), Num(p.value),
                            robust ? Num(p.robust_std_error) : ReportValue{},
                            robust ? Num(p.robust_ci_lower) : ReportValue{},
                            robust ? Num(p.robust_ci_upper) : ReportValue{},
-                           p.identifiable ? Num(p.ci_lower) : ReportValue{},
-                           p.identifiable ? Num(p.ci_upper) : ReportValue{},
-                           robust && p.robust_ci_clipped, p.identifiable && p.ci_clipped,
+                           covariance ? Num(p.ci_lower) : ReportValue{},
+                           covariance ? Num(p.ci_upper) : ReportValue{},
+                           robust && p.robust_ci_clipped, covariance && p.ci_clipped,
                            p.windows_agree, p.at_bound, p.identifiable});
+    // Why, where the record's windows contradict an interval (estimation.h).
+    if (!p.ci_contradicted.empty()) {
+      withheld.push_back(fmt::format("{} covariance interval: {}", p.name, p.ci_contradicted));
+    }
+    if (!p.robust_ci_contradicted.empty()) {
+      withheld.push_back(fmt::format("{} robust interval: {}", p.name, p.robust_ci_contradicted));
+    }
   }
   s.facts.push_back({"verdict", "adequacy", Text(r.adequacy.verdict)});
   s.facts.push_back({"window_check", "window check", Text(r.window_check.message)});
+  if (!withheld.empty()) {
+    std::string text;
+    for (const std::string& w : withheld) text += (text.empty() ? "" : "; ") + w;
+    s.facts.push_back({"intervals_withheld", "intervals withheld", Text(text)});
+  }
   if (!r.discontinuities.empty()) {
     // The log is not one continuous record (log.h, "Discontinuities"): where, and what the
     // estimate did with the records.

@@ -87,14 +87,50 @@ std::string Interval(double lo, double hi, const id::ParameterEstimate& p) {
   return fmt::format("[{}, {}]", end(lo, p.bounds.lower), end(hi, p.bounds.upper));
 }
 
-/// "[lo, hi]" of the robust interval, or why there is none.
+/// Where the table prints no interval: its cell, and the reason the JSON gives; the same words
+/// but where the record's windows contradict the interval, whose intervals the table's
+/// "withheld" lines give in full. Both "" where the interval is printed.
+struct Withheld {
+  std::string cell;
+  std::string reason;
+};
+
+Withheld Because(const std::string& why) {
+  return {why, why};
+}
+
+/// The window check's reason (estimation.h, "Intervals the windows contradict").
+Withheld ContradictedBy(const std::string& reason, const id::ParameterEstimate& p) {
+  return {p.windows_agree ? "n/a (disjoint from a window)" : "n/a (windows disagree)", reason};
+}
+
+Withheld CiWithheld(const id::ParameterEstimate& p) {
+  // The optimum lies on or beyond the bound: an interval about it would say otherwise.
+  if (p.at_bound) return Because("none: not identified");
+  if (!p.identifiable) return Because("not identifiable");
+  if (!p.ci_contradicted.empty()) return ContradictedBy(p.ci_contradicted, p);
+  if (!(p.std_error > 0.0)) return Because("n/a (no covariance)");
+  return {};
+}
+
+Withheld RobustCiWithheld(const id::ParameterEstimate& p) {
+  if (p.at_bound) return Because("none: not identified");
+  if (!p.identifiable) return Because("not identifiable");
+  if (!p.robust_ci_contradicted.empty()) return ContradictedBy(p.robust_ci_contradicted, p);
+  if (!p.filter_agree) return Because("filter check fails");
+  if (!p.sampling_agree) return Because("sampling check fails");
+  if (!p.has_robust()) return Because("n/a");
+  return {};
+}
+
+/// The table's cells: "[lo, hi]", or why there is none.
+std::string CovarianceCi(const id::ParameterEstimate& p) {
+  const std::string why = CiWithheld(p).cell;
+  return why.empty() ? Interval(p.ci_lower, p.ci_upper, p) : why;
+}
 std::string RobustCi(const id::ParameterEstimate& p) {
-  if (!p.identifiable) return "not identifiable";
-  if (!p.windows_agree) return "windows disagree";
-  if (!p.filter_agree) return "filter check fails";
-  if (!p.sampling_agree) return "sampling check fails";
-  if (!p.has_robust()) return "n/a";
-  return Interval(p.robust_ci_lower, p.robust_ci_upper, p);
+  const std::string why = RobustCiWithheld(p).cell;
+  return why.empty() ? Interval(p.robust_ci_lower, p.robust_ci_upper, p) : why;
 }
 
 /// The bench file: [plant], and [uncertainty] when the estimate has a correlation
@@ -192,18 +228,21 @@ std::string FormatText(const Report& rep, const id::IdentificationResult& r) {
                    "95 % CI (covariance)", "95 % CI (robust)", "unit"));
   for (const id::ParameterEstimate& p : r.parameters) {
     if (!p.free) continue;
-    std::string ci = !p.identifiable     ? std::string("not identifiable")
-                     : p.std_error > 0.0 ? Interval(p.ci_lower, p.ci_upper, p)
-                                         : std::string("n/a (no covariance)");
-    std::string value = Number(p.value);
-    std::string robust = RobustCi(p);
-    if (p.at_bound) {
-      // The optimum lies on or beyond the bound: an interval about it would say otherwise.
-      value += " (at bound)";
-      ci = robust = "none: not identified";
+    const std::string value = Number(p.value) + (p.at_bound ? " (at bound)" : "");
+    line(fmt::format("{:<{}} | {:<18} | {:<28} | {:<28} | {}", p.name, width, value,
+                     CovarianceCi(p), RobustCi(p), p.unit));
+  }
+  // The windows' intervals that contradict the ones withheld.
+  for (const id::ParameterEstimate& p : r.parameters) {
+    if (!p.free) continue;
+    const Withheld ci = CiWithheld(p), robust = RobustCiWithheld(p);
+    const bool by_ci = ci.cell != ci.reason, by_robust = robust.cell != robust.reason;
+    if (by_ci && by_robust && ci.reason == robust.reason) {
+      line(fmt::format("withheld     {}, both intervals: {}", p.name, ci.reason));
+      continue;
     }
-    line(fmt::format("{:<{}} | {:<18} | {:<28} | {:<28} | {}", p.name, width, value, ci, robust,
-                     p.unit));
+    if (by_ci) line(fmt::format("withheld     {} covariance interval: {}", p.name, ci.reason));
+    if (by_robust) line(fmt::format("withheld     {} robust interval: {}", p.name, robust.reason));
   }
   if (r.hac_bandwidth > 0 ||
       std::any_of(r.parameters.begin(), r.parameters.end(),
@@ -287,16 +326,22 @@ std::string FormatJson(const Report& rep, const id::IdentificationResult& r) {
     if (!p.free) continue;
     nlohmann::ordered_json j;
     j["estimate"] = JsonNumber(p.value);
-    const bool has_ci = p.identifiable && p.std_error > 0.0;
+    // The table's intervals and their reasons: null and why where the table prints none.
+    const std::string ci_withheld = CiWithheld(p).reason;
+    const std::string robust_withheld = RobustCiWithheld(p).reason;
+    const bool has_ci = ci_withheld.empty(), has_robust = robust_withheld.empty();
+    const auto reason = [](const std::string& why) {
+      return why.empty() ? nlohmann::ordered_json(nullptr) : nlohmann::ordered_json(why);
+    };
     j["ci95"] =
         has_ci ? nlohmann::ordered_json::array({JsonNumber(p.ci_lower), JsonNumber(p.ci_upper)})
                : nlohmann::ordered_json(nullptr);
+    j["ci95_withheld"] = reason(ci_withheld);
     j["std_error"] = has_ci ? JsonNumber(p.std_error) : nlohmann::ordered_json(nullptr);
-    const bool has_robust =
-        p.identifiable && p.has_robust() && p.windows_agree && p.filter_agree && p.sampling_agree;
     j["robust_ci95"] = has_robust ? nlohmann::ordered_json::array({JsonNumber(p.robust_ci_lower),
                                                                    JsonNumber(p.robust_ci_upper)})
                                   : nlohmann::ordered_json(nullptr);
+    j["robust_ci95_withheld"] = reason(robust_withheld);
     j["robust_std_error"] =
         has_robust ? JsonNumber(p.robust_std_error) : nlohmann::ordered_json(nullptr);
     j["ci95_clipped"] = has_ci && p.ci_clipped;

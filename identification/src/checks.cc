@@ -22,6 +22,31 @@ std::string Join(const std::vector<std::string>& items, std::string_view sep = "
   return out;
 }
 
+constexpr double kZ95 = 1.959963984540054;
+
+/// Window w's estimate of parameter j with its 95 % interval and its time span, e.g.
+/// "-238.8 [-243.82, -233.79] at 30.75-61.5 s".
+std::string WindowInterval(const WindowEstimate& e, std::size_t j) {
+  const double x = e.value[j], half = kZ95 * e.robust_std_error[j];
+  return fmt::format("{:.5g} [{:.5g}, {:.5g}] at {:.4g}-{:.4g} s", x, x - half, x + half, e.t_begin,
+                     e.t_end);
+}
+
+/// The rule of estimation.h, "Intervals the windows contradict": the compared windows `used`
+/// whose 95 % interval of parameter j is disjoint from [lo, hi], as "window 2's <interval>".
+std::vector<std::string> Contradicting(const WindowCheck& check, std::size_t j,
+                                       const std::vector<std::size_t>& used, double lo, double hi) {
+  std::vector<std::string> out;
+  for (std::size_t w : used) {
+    const WindowEstimate& e = check.estimates[w];
+    const double half = kZ95 * e.robust_std_error[j];
+    if (e.value[j] + half < lo || e.value[j] - half > hi) {
+      out.push_back(fmt::format("window {}'s {}", w + 1, WindowInterval(e, j)));
+    }
+  }
+  return out;
+}
+
 /// Human name of a channel for the verdict.
 std::string ChannelWord(const std::string& name) {
   if (name == "y") return "position";
@@ -76,10 +101,11 @@ void CompareWindows(WindowCheck* check, IdentificationResult* result) {
     std::vector<std::size_t> used, not_resolved;
     // The parameter's bounds, when the result has them (a closed-form estimate, the instrumental
     // variables', is not held inside them).
-    const ParameterEstimate* whole = nullptr;
-    for (const ParameterEstimate& p : result->parameters) {
+    ParameterEstimate* whole = nullptr;
+    for (ParameterEstimate& p : result->parameters) {
       if (p.name == check->names[j]) whole = &p;
     }
+    if (whole != nullptr) whole->ci_contradicted = whole->robust_ci_contradicted = "";
     for (std::size_t w = 0; w < K; ++w) {
       const WindowEstimate& e = check->estimates[w];
       if (e.status == IdentificationStatus::kFailed ||
@@ -117,48 +143,72 @@ void CompareWindows(WindowCheck* check, IdentificationResult* result) {
       skipped.push_back(fmt::format("{} (window{} {})", check->names[j],
                                     not_resolved.size() > 1 ? "s" : "", Join(numbers)));
     }
+    bool agree = true;
     if (used.size() < 2) {
       unchecked.push_back(check->names[j]);
-      continue;
-    }
-    const double mean = swx / sw;
-    double q = 0.0;
-    for (std::size_t w : used) {
-      const WindowEstimate& e = check->estimates[w];
-      const double z = (e.value[j] - mean) / e.robust_std_error[j];
-      q += z * z;
-    }
-    const double limit =
-        boost::math::quantile(boost::math::chi_squared(static_cast<double>(used.size() - 1)),
-                              1.0 - 0.05 / static_cast<double>(n));
-    check->q[j] = q;
-    check->q_limit[j] = limit;
-    bool agree = q <= limit;
-    if (!agree) {
-      check->consistent = false;
-      disagree.push_back(fmt::format("{} (Q = {:.3g} > {:.3g})", check->names[j], q, limit));
-    }
-    // The whole record's interval must not be contradicted by the windows either: its estimate
-    // against the windows' pooled one, |x - xbar| <= z sqrt(s^2 + 1 / sum_w s_w^-2) (z at the
-    // same 1 - 0.05 / n_free; the two are positively correlated, so this errs towards "agree").
-    // A model that misses dynamics can give a whole-record estimate that no window supports.
-    for (const ParameterEstimate& p : result->parameters) {
-      if (!agree || p.name != check->names[j] || !p.has_robust() || !(p.robust_std_error > 0.0)) {
-        continue;
+    } else {
+      const double mean = swx / sw;
+      double q = 0.0;
+      for (std::size_t w : used) {
+        const WindowEstimate& e = check->estimates[w];
+        const double z = (e.value[j] - mean) / e.robust_std_error[j];
+        q += z * z;
       }
-      const double z =
-          boost::math::quantile(boost::math::normal(), 1.0 - 0.025 / static_cast<double>(n));
-      const double se = std::sqrt(p.robust_std_error * p.robust_std_error + 1.0 / sw);
-      if (std::abs(p.value - mean) > z * se) {
+      const double limit =
+          boost::math::quantile(boost::math::chi_squared(static_cast<double>(used.size() - 1)),
+                                1.0 - 0.05 / static_cast<double>(n));
+      check->q[j] = q;
+      check->q_limit[j] = limit;
+      agree = q <= limit;
+      if (!agree) {
+        check->consistent = false;
+        disagree.push_back(fmt::format("{} (Q = {:.3g} > {:.3g})", check->names[j], q, limit));
+      }
+      // The whole record's interval must not be contradicted by the windows either: its
+      // estimate against the windows' pooled one, |x - xbar| <= z sqrt(s^2 + 1 / sum_w s_w^-2)
+      // (z at the same 1 - 0.05 / n_free; the two are positively correlated, so this errs
+      // towards "agree"). A model that misses dynamics can give a whole-record estimate that no
+      // window supports.
+      if (agree && whole != nullptr && whole->has_robust()) {
+        const double z =
+            boost::math::quantile(boost::math::normal(), 1.0 - 0.025 / static_cast<double>(n));
+        const double se = std::sqrt(whole->robust_std_error * whole->robust_std_error + 1.0 / sw);
+        if (std::abs(whole->value - mean) > z * se) {
+          agree = false;
+          check->consistent = false;
+          disagree.push_back(fmt::format(
+              "{} (the whole record's {:.4g} against the windows' pooled {:.4g} +- {:.3g})",
+              check->names[j], whole->value, mean, z * se));
+        }
+      }
+    }
+    if (whole == nullptr) continue;
+    // And no compared window's 95 % interval may be disjoint from the whole record's robust one
+    // (estimation.h, "Intervals the windows contradict").
+    if (agree && whole->has_robust()) {
+      const std::vector<std::string> against =
+          Contradicting(*check, j, used, whole->robust_ci_lower, whole->robust_ci_upper);
+      if (!against.empty()) {
         agree = false;
         check->consistent = false;
         disagree.push_back(fmt::format(
-            "{} (the whole record's {:.4g} against the windows' pooled {:.4g} +- {:.3g})",
-            check->names[j], p.value, mean, z * se));
+            "{} (the whole record's robust 95 % [{:.5g}, {:.5g}] is "
+            "disjoint from {})",
+            check->names[j], whole->robust_ci_lower, whole->robust_ci_upper, Join(against)));
       }
     }
-    for (ParameterEstimate& p : result->parameters) {
-      if (p.name == check->names[j]) p.windows_agree = agree;
+    whole->windows_agree = agree;
+    if (!agree) {
+      std::vector<std::string> all;
+      for (std::size_t w : used) all.push_back(WindowInterval(check->estimates[w], j));
+      whole->robust_ci_contradicted = "windows disagree: " + Join(all);
+      whole->ci_contradicted = whole->robust_ci_contradicted;
+    } else if (whole->std_error > 0.0) {
+      // The windows agree, but the covariance interval, shorter than the robust one where the
+      // residuals are correlated, can still lie outside a window's.
+      const std::vector<std::string> against =
+          Contradicting(*check, j, used, whole->ci_lower, whole->ci_upper);
+      if (!against.empty()) whole->ci_contradicted = "disjoint from " + Join(against);
     }
   }
   std::vector<std::string> parts;

@@ -89,7 +89,11 @@ std::string IdentificationResult::BriefReport() const {
   std::string out = fmt::format("status: {} ({})\n", ToString(status), message);
   for (const ParameterEstimate& p : parameters) {
     if (!p.free) continue;
-    if (p.identifiable) {
+    if (p.identifiable && !p.ci_contradicted.empty()) {
+      // No interval that the log's windows contradict (estimation.h).
+      out += fmt::format("  {:<9} = {:.6g} {}  95 % CI n/a ({}){}\n", p.name, p.value, p.unit,
+                         p.ci_contradicted, p.at_bound ? "  (at bound)" : "");
+    } else if (p.identifiable) {
       out += fmt::format("  {:<9} = {:.6g} {}  95 % CI [{:.6g}, {:.6g}]{}\n", p.name, p.value,
                          p.unit, p.ci_lower, p.ci_upper, p.at_bound ? "  (at bound)" : "");
     } else {

@@ -629,10 +629,13 @@ TEST(IdentifyCliTest, AMatFileGivesTheSameEstimateAsTheCsv) {
   for (double& y : pos) y *= 1024.0;
   WriteMat(dir / "short.mat",
            {{"time", log.t}, {"valve", log.u}, {"pos", pos}, {"pA", log.p1}, {"pB", log.p2}});
-  const Outcome csv = Bumpless(dir, "identify short.csv --json csv.json");
+  // Two windows: of the default 4 (0.75 s each), the first, mostly the hold, puts k at
+  // 2219 [2015, 2423] N/m, disjoint from the 3 s record's [2496, 2541], so the window check
+  // fails (estimation.h, "Intervals the windows contradict"); this test is about the reader.
+  const Outcome csv = Bumpless(dir, "identify short.csv --windows 2 --json csv.json");
   ASSERT_EQ(csv.status, 0) << csv.err << csv.out;
   const Outcome mat = Bumpless(dir,
-                               "identify short.mat --json mat.json --mat-var "
+                               "identify short.mat --windows 2 --json mat.json --mat-var "
                                "t=time,u=valve,y=pos:0.0009765625,p1=pA,p2=pB");
   ASSERT_EQ(mat.status, 0) << mat.err << mat.out;
   const nlohmann::ordered_json a = nlohmann::ordered_json::parse(ReadText(dir / "csv.json"));

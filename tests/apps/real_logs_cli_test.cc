@@ -16,7 +16,11 @@
 //   stationary for this model (the damper's hysteresis, amplitude and frequency dependent, is
 //   outside it). So the second branch of the acceptance point holds: the window check says so,
 //   the verdict is "does not fit", no bench; no robust interval is printed for b, k, F_C, and
-//   the one printed for F_offset, [-253.6, -238.1], overlaps both halves' intervals.
+//   the one printed for F_offset, [-253.6, -238.1], overlaps both halves' intervals. Nor a
+//   covariance interval (identification/estimation.h, "Intervals the windows contradict"): not
+//   for b, k, F_C, whose windows disagree, and not F_offset's [-246.32, -245.42] (white residuals
+//   assumed, 17 times shorter than the robust one), disjoint from the second half's
+//   [-243.82, -233.79]; each is "n/a (...)" with the windows' intervals.
 // MTS 1A (59,100 samples), the same model and default bounds: b = 10000 N s/m and k = 1e5 N/m
 //   at their upper bounds (b from 0 to 100 x the start 100, k to 100 x 1000): "not identified
 //   (at a bound)", exit 1, no bench (3.2 s CPU: the bounded solver iterates 47 times). With
@@ -37,9 +41,12 @@
 // reader's scaling, the differentiator or the model. The structural assertions (which verdict,
 // which interval is printed, no bench) are what the acceptance points ask for.
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <utility>
+#include <vector>
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -56,6 +63,7 @@ using ::testing::HasSubstr;
 using testing::Outcome;
 using testing::Quote;
 using testing::ReadText;
+using ::testing::StartsWith;
 using testing::TempDir;
 using json = nlohmann::ordered_json;
 
@@ -102,6 +110,31 @@ bool Overlap(std::pair<double, double> a, std::pair<double, double> b) {
   return a.first <= b.second && b.first <= a.second;
 }
 
+// The cells of a parameter table row: name, estimate, covariance CI, robust CI, unit.
+std::vector<std::string> Cells(const std::string& row) {
+  std::vector<std::string> out;
+  std::size_t from = 0;
+  for (std::size_t at; (at = row.find(" | ", from)) != std::string::npos; from = at + 3) {
+    out.push_back(row.substr(from, at - from));
+  }
+  out.push_back(row.substr(from));
+  for (std::string& c : out) c.erase(c.find_last_not_of(' ') + 1);
+  return out;
+}
+
+// [lo, hi] of a printed cell "[lo, hi]" (an end at a bound marked "(bound)"); nullopt when the
+// cell is not an interval.
+std::optional<std::pair<double, double>> CellInterval(const std::string& cell) {
+  if (cell.empty() || cell.front() != '[') return std::nullopt;
+  char* end = nullptr;
+  const double lo = std::strtod(cell.c_str() + 1, &end);
+  const std::size_t comma = cell.find(", ");
+  if (end == cell.c_str() + 1 || comma == std::string::npos) return std::nullopt;
+  const double hi = std::strtod(cell.c_str() + comma + 2, &end);
+  if (end == cell.c_str() + comma + 2) return std::nullopt;
+  return std::pair<double, double>{lo, hi};
+}
+
 TEST(RealLogsCliTest, Mts0aFullRecordHalvesDisagreeSoNoIntervalTheyContradictAndNoBench) {
   TempDir dir;
   const Outcome r = Bumpless(dir, "identify " + Quote(kMts0A) + kMtsArgs +
@@ -141,28 +174,51 @@ TEST(RealLogsCliTest, Mts0aFullRecordHalvesDisagreeSoNoIntervalTheyContradictAnd
   EXPECT_THAT(r.out, HasSubstr("the windows disagree on b (the whole record's 3105"));
   EXPECT_THAT(r.out, HasSubstr("\nlikely cause the record is not stationary"));
 
-  // Never an interval that the record's own windows contradict: a parameter whose windows
-  // disagree has no robust interval (JSON null, "windows disagree" in the table), and every
-  // robust interval printed overlaps both halves' intervals, which overlap each other.
-  int printed = 0;
+  // Never an interval that the record's own windows contradict: every interval printed,
+  // covariance and robust, in the table and in the JSON, overlaps both halves' 95 % intervals;
+  // any other is withheld: JSON null with the reason (the windows' intervals), the table
+  // "n/a (...)" and a "withheld" line with the same reason. A parameter whose windows disagree
+  // has neither interval.
+  std::vector<std::string> printed;
   for (const auto& [name, e] : p.items()) {
-    if (!e["windows_agree"].get<bool>()) {
-      EXPECT_TRUE(e["robust_ci95"].is_null()) << name;
-      EXPECT_THAT(TableRow(r.out, name), HasSubstr(" | windows disagree ")) << name;
-      continue;
+    const std::vector<std::string> cells = Cells(TableRow(r.out, name));
+    ASSERT_EQ(cells.size(), 5u) << name << "\n" << r.out;
+    const bool agree = e["windows_agree"].get<bool>();
+    for (const auto& [key, cell] :
+         {std::pair<std::string, std::string>{"ci95", cells[2]}, {"robust_ci95", cells[3]}}) {
+      const std::string what = name + " " + key;
+      const std::optional<std::pair<double, double>> text = CellInterval(cell);
+      if (e[key].is_null()) {
+        ASSERT_TRUE(e[key + "_withheld"].is_string()) << what;
+        const std::string reason = e[key + "_withheld"].get<std::string>();
+        EXPECT_FALSE(text.has_value()) << what << ": " << cell;
+        EXPECT_EQ(cell, agree ? "n/a (disjoint from a window)" : "n/a (windows disagree)") << what;
+        EXPECT_THAT(reason, StartsWith(agree ? "disjoint from window " : "windows disagree: "))
+            << what;
+        EXPECT_THAT(r.out, HasSubstr("\nwithheld     " + name)) << what;
+        EXPECT_THAT(r.out, HasSubstr(": " + reason + "\n")) << what;
+        continue;
+      }
+      EXPECT_TRUE(agree) << what;
+      EXPECT_TRUE(e[key + "_withheld"].is_null()) << what;
+      const std::pair<double, double> in_json = {e[key][0].get<double>(), e[key][1].get<double>()};
+      ASSERT_TRUE(text.has_value()) << what << ": " << cell;
+      for (const auto& whole : {in_json, *text}) {
+        EXPECT_TRUE(Overlap(whole, WindowInterval(first, name))) << what << ": " << cell;
+        EXPECT_TRUE(Overlap(whole, WindowInterval(second, name))) << what << ": " << cell;
+      }
+      printed.push_back(what);
     }
-    ASSERT_FALSE(e["robust_ci95"].is_null()) << name;
-    ++printed;
-    const std::pair<double, double> whole = {e["robust_ci95"][0].get<double>(),
-                                             e["robust_ci95"][1].get<double>()};
-    EXPECT_TRUE(Overlap(WindowInterval(first, name), WindowInterval(second, name))) << name;
-    EXPECT_TRUE(Overlap(whole, WindowInterval(first, name))) << name;
-    EXPECT_TRUE(Overlap(whole, WindowInterval(second, name))) << name;
   }
   for (const char* name : {"b", "k", "F_C"}) {
     EXPECT_FALSE(p[name]["windows_agree"].get<bool>()) << name;
   }
-  EXPECT_EQ(printed, 1);  // F_offset
+  // F_offset: the halves agree, the robust interval overlaps both; the covariance one,
+  // [-246.32, -245.42] (white residuals assumed), lies outside the second half's.
+  EXPECT_TRUE(p["F_offset"]["windows_agree"].get<bool>());
+  EXPECT_THAT(p["F_offset"]["ci95_withheld"].get<std::string>(),
+              HasSubstr("disjoint from window 2's -238.8 ["));
+  EXPECT_THAT(printed, ::testing::ElementsAre("F_offset robust_ci95"));
 }
 
 TEST(RealLogsCliTest, Mts1aAtTheDefaultBoundsIsNotIdentifiedAndWiderBoundsGiveAVerdict) {

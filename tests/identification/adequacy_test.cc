@@ -144,12 +144,20 @@ TEST(WindowCheckTest, AStationaryLogAgreesAndAStiffnessStepDoesNot) {
   const IdentificationResult s = EstimateMechanical(step, o);
   ASSERT_EQ(s.window_check.estimates.size(), 2u) << s.window_check.message;
   EXPECT_FALSE(s.window_check.consistent);
-  EXPECT_THAT(s.window_check.message, StartsWith("the windows disagree on k (Q = "));
+  // k's halves disagree; and the whole record's M and F_offset, which the joined record bends,
+  // are disjoint from both halves' intervals (estimation.h, "Intervals the windows contradict").
+  EXPECT_THAT(s.window_check.message, StartsWith("the windows disagree on M (the whole record's "
+                                                 "robust 95 % ["));
+  EXPECT_THAT(s.window_check.message, HasSubstr(", k (Q = "));
   EXPECT_FALSE(s.Parameter("k").windows_agree);
+  EXPECT_THAT(s.Parameter("k").robust_ci_contradicted, StartsWith("windows disagree: "));
+  EXPECT_EQ(s.Parameter("k").ci_contradicted, s.Parameter("k").robust_ci_contradicted);
+  EXPECT_FALSE(s.Parameter("M").windows_agree);
   EXPECT_NEAR(s.window_check.estimates[0].value[2], 2500.0, 50.0);  // k of the first half
   EXPECT_NEAR(s.window_check.estimates[1].value[2], 4000.0, 80.0);
   EXPECT_FALSE(s.adequacy.fits);
-  EXPECT_THAT(s.adequacy.verdict, HasSubstr("the windows disagree on k"));
+  EXPECT_THAT(s.adequacy.verdict, HasSubstr("the windows disagree on M ("));
+  EXPECT_THAT(s.adequacy.verdict, HasSubstr(", k (Q = "));
   EXPECT_THAT(s.adequacy.hint, StartsWith("the record is not stationary"));
   EXPECT_FALSE(s.trusted());
 }
@@ -211,6 +219,12 @@ TEST(WindowCheckTest, AWindowThatDoesNotResolveAParameterIsNotCompared) {
     whole.parameters[0].name = "b";
     whole.parameters[0].value = 3104.8;
     whole.parameters[0].robust_std_error = 205.7;
+    const auto interval = [&whole] {
+      ParameterEstimate& b = whole.parameters[0];
+      b.robust_ci_lower = b.value - 1.96 * b.robust_std_error;
+      b.robust_ci_upper = b.value + 1.96 * b.robust_std_error;
+    };
+    interval();
     WindowCheck halves;
     halves.windows = 2;
     halves.names = {"b"};
@@ -226,11 +240,40 @@ TEST(WindowCheckTest, AWindowThatDoesNotResolveAParameterIsNotCompared) {
     EXPECT_FALSE(whole.Parameter("b").windows_agree);
     EXPECT_THAT(halves.message,
                 HasSubstr("b (the whole record's 3105 against the windows' pooled"));
+    EXPECT_THAT(whole.Parameter("b").robust_ci_contradicted,
+                StartsWith("windows disagree: 3546.2 [2946.4, 4146] at 0-0 s, 4134.6 ["));
     // Near the pooled value it agrees.
     whole.parameters[0].value = 4100.0;
+    interval();
     whole.parameters[0].windows_agree = true;
     internal::CompareWindows(&halves, &whole);
     EXPECT_TRUE(halves.consistent) << halves.message;
+    EXPECT_EQ(whole.Parameter("b").robust_ci_contradicted, "");
+    // The same, but a robust interval that misses the second half's, [4091.2, 4178]: it is
+    // contradicted, though the pooled test passes; and a covariance interval that misses it is
+    // withheld alone, the check still consistent.
+    // (4088.7 +- 1.96: within the pooled 4131.5 +- 43.3, below the second half's 4091.2.)
+    whole.parameters[0].value = 4088.7;
+    whole.parameters[0].robust_std_error = 1.0;
+    interval();
+    internal::CompareWindows(&halves, &whole);
+    EXPECT_FALSE(halves.consistent) << halves.message;
+    EXPECT_THAT(halves.message,
+                HasSubstr("the windows disagree on b (the whole record's robust 95 % [4086.7, "
+                          "4090.7] is disjoint from window 2's 4134.6 [4091.2, 4178] at 0-0 s)"));
+    EXPECT_FALSE(whole.Parameter("b").windows_agree);
+    whole.parameters[0].value = 4050.0;
+    whole.parameters[0].robust_std_error = 60.0;
+    interval();
+    whole.parameters[0].std_error = 20.0;
+    whole.parameters[0].ci_lower = 4050.0 - 1.96 * 20.0;
+    whole.parameters[0].ci_upper = 4050.0 + 1.96 * 20.0;
+    internal::CompareWindows(&halves, &whole);
+    EXPECT_TRUE(halves.consistent) << halves.message;
+    EXPECT_TRUE(whole.Parameter("b").windows_agree);
+    EXPECT_EQ(whole.Parameter("b").robust_ci_contradicted, "");
+    EXPECT_THAT(whole.Parameter("b").ci_contradicted,
+                StartsWith("disjoint from window 2's 4134.6 [4091.2, 4178] at 0-0 s"));
   }
   // A window whose solver failed fails the check.
   c.estimates[1] = window(2505.0, 10.0, 141.0, 2.0, IdentificationStatus::kFailed);

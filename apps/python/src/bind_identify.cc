@@ -165,14 +165,24 @@ void BindResult(py::module_& m) {
                     "robust 95 % interval, upper end [unit]")
       .def_readonly("windows_agree", &id::ParameterEstimate::windows_agree,
                     "the disjoint windows' estimates agree")
+      .def_readonly("ci_contradicted", &id::ParameterEstimate::ci_contradicted,
+                    "why the log's windows contradict the covariance interval ('' where they "
+                    "do not; the CLI then prints none)")
+      .def_readonly("robust_ci_contradicted", &id::ParameterEstimate::robust_ci_contradicted,
+                    "why the log's windows contradict the robust interval ('' where they do not; "
+                    "not empty exactly where windows_agree is false)")
       .def_readonly("ci_clipped", &id::ParameterEstimate::ci_clipped,
                     "the covariance interval reached past a bound and was cut to it")
       .def_readonly("robust_ci_clipped", &id::ParameterEstimate::robust_ci_clipped,
                     "the robust interval reached past a bound and was cut to it")
       .def("__repr__", [](const id::ParameterEstimate& p) {
         auto num = [](double x) { return py::repr(py::float_(x)).cast<std::string>(); };
-        return "ParameterEstimate(" + p.name + " = " + num(p.value) + " " + p.unit + ", 95 % [" +
-               num(p.ci_lower) + ", " + num(p.ci_upper) + "]" + (p.free ? "" : ", fixed") + ")";
+        // No interval that the log's windows contradict (estimation.h).
+        const std::string ci = p.ci_contradicted.empty()
+                                   ? "[" + num(p.ci_lower) + ", " + num(p.ci_upper) + "]"
+                                   : "n/a (" + p.ci_contradicted + ")";
+        return "ParameterEstimate(" + p.name + " = " + num(p.value) + " " + p.unit + ", 95 % " +
+               ci + (p.free ? "" : ", fixed") + ")";
       });
 
   py::class_<id::ChannelFit>(m, "ChannelFit", "Fit quality on one output channel.")

@@ -210,6 +210,8 @@ CommissionValve ValveOf(const PlantParams& plant, const std::vector<std::string>
     c.source = ValveConstantSource::kIdentified;
     c.value = p.value;
     const bool robust = p.identifiable && p.has_robust() && p.windows_agree;
+    // No interval that the log's windows contradict (estimation.h): NaN, none printed.
+    if (!robust && !p.ci_contradicted.empty()) return;
     c.ci_lower = robust ? p.robust_ci_lower : p.ci_lower;
     c.ci_upper = robust ? p.robust_ci_upper : p.ci_upper;
   };

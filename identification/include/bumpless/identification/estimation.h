@@ -213,6 +213,29 @@
 // interval is then flagged on every parameter whose windows disagree (windows_agree = false;
 // the tools print no robust interval there), since the record itself contradicts it.
 //
+// Intervals the windows contradict. The tools print no 95 % interval, covariance or robust,
+// that the record's own windows contradict. The rule, for the whole record's interval [lo, hi]
+// of a parameter and each window that the check compares on it (it resolves it, did not fail,
+// stays inside the bounds), whose 95 % interval is x_w +- 1.96 s_w (s_w its robust error):
+//   - the windows disagree on the parameter (Cochran's Q or the whole-against-pooled test
+//     above): both of its intervals are contradicted, the parameter not being one constant over
+//     the record; or
+//   - [lo, hi] is disjoint from a window's interval: two 95 % intervals that share no value
+//     cannot both hold one constant parameter, so the record contradicts the whole-record one.
+// Disjointness, and not "the whole estimate outside a window's interval", because a window
+// holds 1 / K of the samples: on a stationary record that the model fits, with s the whole
+// record's standard error, a window's is about sqrt(K) s and x_w - x has the standard deviation
+// sqrt(K - 1) s, so the whole estimate falls outside the window's interval by chance, with
+// probability 2.4 % a window and parameter at K = 4 (32 % of the runs with 4 windows and 4
+// parameters), while the two intervals are disjoint only beyond 1.96 (1 + sqrt(K)) s, a
+// 3.4-sigma event at K = 4 (0.07 % a window and parameter, 1.1 % of such runs; 4.7 sigma at
+// K = 2), rarer still with the robust interval's larger s. For the
+// robust interval a disjoint window makes the windows disagree (windows_agree = false, in the
+// check's message and the verdict: one rule for both columns). For the covariance interval,
+// which assumes white residuals and is the shorter one where they are correlated, it is
+// withheld alone (ci_contradicted), the robust interval, the verdict and the bench unchanged.
+// The reason, with the windows' intervals, is in ci_contradicted / robust_ci_contradicted.
+//
 // Filter-window check (equation error, FilterCheck). The equation-error estimate is repeated
 // with the Savitzky-Golay half window times EquationErrorOptions::filter_check_factor (default 4:
 // m = 10 -> 40, the -3 dB frequency 72 -> about 18 Hz at 1 kHz) and each free parameter compared,
@@ -358,6 +381,12 @@ struct ParameterEstimate {
   // The window-consistency check: false when the estimates of the disjoint windows disagree on
   // this parameter (the robust interval is then contradicted by the record itself).
   bool windows_agree = true;
+  // Why the record's windows contradict the covariance / the robust 95 % interval, with the
+  // windows' intervals (see "Intervals the windows contradict" above; the tools then print none),
+  // e.g. "disjoint from window 2's -238.8 [-243.82, -233.79] at 30.75-61.5 s"; "" where they do
+  // not. robust_ci_contradicted is not empty exactly where windows_agree is false.
+  std::string ci_contradicted;
+  std::string robust_ci_contradicted;
   // The filter-window check (equation error): false when the estimate with the check's wider
   // filter window disagrees (the robust interval is then contradicted as well).
   bool filter_agree = true;

@@ -161,7 +161,8 @@ struct ValveConstant {
   double value = 0.0;  // [Hz] (bandwidth) or [1] (damping)
   ValveConstantSource source = ValveConstantSource::kUnused;
   // 95 % interval of an identified constant (the robust one where the estimator gives it and
-  // the log's windows agree, else the covariance one); NaN otherwise [unit of value].
+  // the log's windows agree, else the covariance one where they do not contradict it,
+  // identification/estimation.h); NaN otherwise [unit of value].
   double ci_lower = std::numeric_limits<double>::quiet_NaN();
   double ci_upper = std::numeric_limits<double>::quiet_NaN();
 };
