@@ -209,6 +209,9 @@ TEST(IdentifyCliTest, BadFlagsAreRejectedNamingTheFlagAndTheValue) {
       {"--bound k=5:1",
        "--bound: 'k=5:1': the lower bound must be below the upper one (got 5 "
        ">= 1 N/m)"},
+      {"--bound k=5:5",
+       "--bound: 'k=5:5': the lower bound must be below the upper one (got 5 "
+       ">= 5 N/m)"},
       {"--bound 'k=1 bar:1e6'",
        "--bound: 'k=1 bar:1e6': \"bar\" is a unit of Pa, not of N/m "
        "(expected N/m, N/mm, kN/m or kN/mm)"},
