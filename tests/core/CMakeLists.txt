@@ -26,9 +26,10 @@ bumpless_add_test(residual_test
   SOURCES residual_test.cc
   LIBRARIES bumpless::core)
 
+# Boost.Multiprecision (header-only): the 100-digit reference of the conditioning sweep.
 bumpless_add_test(sampled_model_test
   SOURCES sampled_model_test.cc
-  LIBRARIES bumpless::core
+  LIBRARIES bumpless::core Boost::headers
   STACK_USE_AFTER_RETURN)
 
 bumpless_add_test(switching_test

@@ -4,13 +4,18 @@
 // against finite differences.
 #include "bumpless/core/sampled_model.h"
 
+#include <algorithm>
+#include <array>
 #include <cmath>
+#include <complex>
 #include <cstdio>
 #include <cstdlib>
 #include <limits>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
+#include <boost/multiprecision/cpp_bin_float.hpp>
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
@@ -290,6 +295,201 @@ TEST(SampledModelTest, ALoopTheSamplingCannotRepresentThrowsNamingThePlant) {
   expect_refused(
       [&] { AnalyseSampledLoop(plant, plant, ControllerOptions{}, kYsp, SampledLoop::kForce); },
       "AnalyseSampledLoop(force)");
+}
+
+// The reference of the conditioning sweep: the same J, Bu, K and Ts (the analysis's inputs), the
+// ZOH and the poles in 100 decimal digits by another route: exp by a Taylor series on X / 2^q
+// with |X / 2^q| <= 2^-10 (40 terms) and q squarings, unbalanced; Phi_r - I from it; its
+// characteristic polynomial's real root by bisection, the other two from the deflated quadratic;
+// s = log(1 + w) / Ts. Static valve (3 reduced poles).
+using Real = boost::multiprecision::cpp_bin_float_100;
+struct Cx {
+  Real re, im;
+};
+struct ReferencePoles {
+  std::array<std::complex<double>, 3> s;  // [1/s], slowest first
+  double M_eff = 0.0, b_eff = 0.0;        // the header's pair rule [kg], [N s/m]
+  bool pair = false;
+};
+
+ReferencePoles HighPrecisionPoles(const SampledLoopModel& m, const PlantParams& plant) {
+  using Mat = std::array<std::array<Real, 5>, 5>;
+  const auto multiply = [](const Mat& a, const Mat& b) {
+    Mat c{};
+    for (int i = 0; i < 5; ++i)
+      for (int j = 0; j < 5; ++j)
+        for (int k = 0; k < 5; ++k) c[i][j] += a[i][k] * b[k][j];
+    return c;
+  };
+  const Real Ts = m.Ts;
+  Mat X{};
+  for (int i = 0; i < 4; ++i) {
+    for (int j = 0; j < 4; ++j) X[i][j] = Real(m.plant_jacobian.J(i, j)) * Ts;
+    X[i][4] = Real(m.plant_jacobian.Bu[i]) * Ts;
+  }
+  Real norm = 0;
+  for (int i = 0; i < 5; ++i) {
+    Real row = 0;
+    for (int j = 0; j < 5; ++j) row += abs(X[i][j]);
+    norm = std::max(norm, row);
+  }
+  int q = 10;
+  while (norm > ldexp(Real(1), q - 10)) ++q;
+  for (auto& row : X)
+    for (Real& x : row) x = ldexp(x, -q);
+  Mat E{}, term{};
+  for (int i = 0; i < 5; ++i) term[i][i] = 1;
+  for (int n = 1; n <= 40; ++n) {
+    term = multiply(term, X);
+    for (auto& row : term)
+      for (Real& x : row) x /= n;
+    for (int i = 0; i < 5; ++i)
+      for (int j = 0; j < 5; ++j) E[i][j] += term[i][j];
+  }
+  for (int k = 0; k < q; ++k) {  // E <- E^2 + 2 E (E = exp - I)
+    Mat sq = multiply(E, E);
+    for (int i = 0; i < 5; ++i)
+      for (int j = 0; j < 5; ++j) E[i][j] = sq[i][j] + 2 * E[i][j];
+  }
+  // Phi - I = (Ad - I) + Bd K in (y, v, p1, p2), reduced to (y, v, F): rows y, v, S (p1 - p2);
+  // columns y, v and (d/dp1 - d/dp2) / (2 S) (Sigma held).
+  Real Wf[4][4];
+  for (int i = 0; i < 4; ++i)
+    for (int j = 0; j < 4; ++j) Wf[i][j] = E[i][j] + E[i][4] * Real(m.K[j]);
+  const Real S = plant.S;
+  Real W[3][3];
+  for (int j = 0; j < 3; ++j) {
+    const auto col = [&](int i) { return j < 2 ? Wf[i][j] : (Wf[i][2] - Wf[i][3]) / (2 * S); };
+    W[0][j] = col(0);
+    W[1][j] = col(1);
+    W[2][j] = S * (col(2) - col(3));
+  }
+  // det(w I - W) = w^3 + a2 w^2 + a1 w + a0.
+  const Real a2 = -(W[0][0] + W[1][1] + W[2][2]);
+  const Real a1 = W[0][0] * W[1][1] - W[0][1] * W[1][0] + W[0][0] * W[2][2] - W[0][2] * W[2][0] +
+                  W[1][1] * W[2][2] - W[1][2] * W[2][1];
+  const Real a0 = -(W[0][0] * (W[1][1] * W[2][2] - W[1][2] * W[2][1]) -
+                    W[0][1] * (W[1][0] * W[2][2] - W[1][2] * W[2][0]) +
+                    W[0][2] * (W[1][0] * W[2][1] - W[1][1] * W[2][0]));
+  const auto p = [&](const Real& w) { return ((w + a2) * w + a1) * w + a0; };
+  Real lo = -(1 + abs(a0) + abs(a1) + abs(a2)), hi = -lo;
+  for (int it = 0; it < 1200; ++it) {
+    const Real mid = (lo + hi) / 2;
+    (p(mid) < 0 ? lo : hi) = mid;
+  }
+  const Real r = (lo + hi) / 2;
+  const Real B = a2 + r, C = a1 + r * B;  // w^2 + B w + C
+  const Real disc = B * B - 4 * C;
+  std::array<Cx, 3> w;
+  w[0] = Cx{r, 0};
+  if (disc >= 0) {
+    const Real big = -(B + (B >= 0 ? sqrt(disc) : -sqrt(disc))) / 2;
+    w[1] = Cx{big, 0};
+    w[2] = Cx{C / big, 0};
+  } else {
+    w[1] = Cx{-B / 2, sqrt(-disc) / 2};
+    w[2] = Cx{-B / 2, -sqrt(-disc) / 2};
+  }
+  ReferencePoles out;
+  std::array<Cx, 3> s;
+  for (int i = 0; i < 3; ++i) {
+    const Real re = 1 + w[i].re, im = w[i].im;
+    s[i] = Cx{log(re * re + im * im) / 2 / Ts, atan2(im, re) / Ts};
+  }
+  std::sort(s.begin(), s.end(), [](const auto& x, const auto& y) {
+    return x.re * x.re + x.im * x.im < y.re * y.re + y.im * y.im;
+  });
+  for (int i = 0; i < 3; ++i) {
+    out.s[static_cast<std::size_t>(i)] = {static_cast<double>(s[static_cast<std::size_t>(i)].re),
+                                          static_cast<double>(s[static_cast<std::size_t>(i)].im)};
+  }
+  // The pair: the slowest with its conjugate, or with the next real pole.
+  int partner = -1;
+  for (int i = 1; i < 3 && partner < 0; ++i) {
+    const Cx& si = s[static_cast<std::size_t>(i)];
+    if (s[0].im != 0 ? abs(si.im + s[0].im) <= 1e-30 * abs(s[0].im) : si.im == 0) {
+      partner = i;
+    }
+  }
+  out.pair = partner > 0;
+  if (out.pair) {
+    const Cx& s1 = s[0];
+    const Cx& s2 = s[static_cast<std::size_t>(partner)];
+    const Real product = s1.re * s2.re - s1.im * s2.im;
+    const Real M = Real(plant.k) / product;
+    out.M_eff = static_cast<double>(M);
+    out.b_eff = static_cast<double>(-(s1.re + s2.re) * M);
+  }
+  return out;
+}
+
+// Issue 14: from b = 1e12 N s/m the analysis returned finite but meaningless figures (the slow
+// pole -3.7e-6 1/s against the true -1.0e-9 at b = 1e12; M_eff 0.0013 kg at b = 1e20). Over b = 1
+// ... 1e20 N s/m and extremes of k and M, every figure it returns holds kSampledPoleTolerance
+// (each pole, relative) against the 100-digit reference, 3 kSampledPoleTolerance for M_eff and
+// b_eff, or it throws a FieldError naming the plant. Its own error estimate bounds the error.
+TEST(SampledModelTest, ConditioningSweepIsAccurateOrRefused) {
+  struct Case {
+    double b, k, M;
+  };
+  std::vector<Case> cases;
+  for (double b : {1.0, 10.0, 100.0, 153.6, 1e3, 1e4, 3e4, 1e5, 1e6, 1e8, 1e10, 1e12, 1e13, 1e14,
+                   1e15, 1e16, 1e17, 1e18, 1e20}) {
+    cases.push_back({b, 1000.0, 5.9});
+  }
+  for (double k : {1e-3, 1.0, 1e6, 1e8}) {
+    for (double b : {100.0, 1e12}) cases.push_back({b, k, 5.9});
+  }
+  for (double M : {1e-2, 1e4}) {
+    for (double b : {100.0, 1e12}) cases.push_back({b, 1000.0, M});
+  }
+  int refused = 0;
+  for (const Case& c : cases) {
+    PlantParams plant = DefaultPlant();
+    plant.b = c.b;
+    plant.k = c.k;
+    plant.M = c.M;
+    SCOPED_TRACE(testing::Message()
+                 << "b = " << c.b << " N s/m, k = " << c.k << " N/m, M = " << c.M << " kg");
+    SampledResidualModel m;
+    try {
+      m = AnalyseSampledForceLoop(plant, plant, ControllerOptions{}, kYsp);
+    } catch (const FieldError& e) {
+      EXPECT_EQ(e.path(), "plant");
+      EXPECT_THAT(e.what(), HasSubstr("resolved to"));
+      std::printf("b = %g N s/m, k = %g N/m, M = %g kg: refused: %s\n", c.b, c.k, c.M, e.what());
+      ++refused;
+      // What the analysis resolves on the default bench (the header, "Conditioning").
+      if (c.k == 1000.0 && c.M == 5.9) {
+        EXPECT_GT(c.b, 1e15) << e.what();
+      }
+      continue;
+    }
+    const ReferencePoles ref = HighPrecisionPoles(m, plant);
+    double worst = 0.0, worst_estimate = 0.0;
+    for (int i = 0; i < 3; ++i) {
+      const double error = std::abs(m.poles_s[i] - ref.s[static_cast<std::size_t>(i)]) /
+                           std::abs(ref.s[static_cast<std::size_t>(i)]);
+      EXPECT_LE(error, kSampledPoleTolerance) << "pole " << i << ": " << m.poles_s[i] << " against "
+                                              << ref.s[static_cast<std::size_t>(i)];
+      EXPECT_LE(error, std::max(m.poles_s_error[i], 1e-14))
+          << "pole " << i << ": the estimate " << m.poles_s_error[i] << " is below the error";
+      worst = std::max(worst, error);
+      worst_estimate = std::max(worst_estimate, m.poles_s_error[i]);
+    }
+    ASSERT_EQ(m.mechanical_pair, ref.pair);
+    if (ref.pair) {
+      EXPECT_NEAR(m.load.M, ref.M_eff, 3.0 * kSampledPoleTolerance * std::abs(ref.M_eff));
+      EXPECT_NEAR(m.load.b, ref.b_eff, 3.0 * kSampledPoleTolerance * std::abs(ref.b_eff));
+    }
+    std::printf(
+        "b = %g N s/m, k = %g N/m, M = %g kg: s = %.6g%+.6gi, %.6g%+.6gi, %.6g%+.6gi 1/s, worst "
+        "relative error %.2g (estimate %.2g), M_eff = %.6g kg (reference %.6g)\n",
+        c.b, c.k, c.M, m.poles_s[0].real(), m.poles_s[0].imag(), m.poles_s[1].real(),
+        m.poles_s[1].imag(), m.poles_s[2].real(), m.poles_s[2].imag(), worst, worst_estimate,
+        m.load.M, ref.M_eff);
+  }
+  EXPECT_LT(refused, static_cast<int>(cases.size()));
 }
 
 TEST(SampledModelTest, SampledLoadGivesALongerDeadZoneThanThePaperModel) {

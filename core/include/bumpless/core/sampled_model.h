@@ -69,6 +69,44 @@
 // AnalyseSampledLoop with SampledLoop::kPosition. This is the one sampled-loop analysis of the
 // toolkit; the tuner's stability constraint is its spectral radius.
 //
+// Conditioning (issue 14). The poles are eigenvalues of Phi_r, and s = ln(z) / Ts has digits
+// only as far as z has them relative to its distance from 1 and from 0: an error dz in z gives
+//   |ds| / |s| = |dz| / (|z| |ln z|),
+// which is unbounded both as z -> 1 (a slow mode: at b = 1e12 N s/m on the default bench z = 1 -
+// 1e-12, and rounding Phi_r against I alone leaves |dz| ~ 1e-16, a relative 1e-4; Eigen's
+// exponential of the stiff augmented matrix left 3.7e-9, the pole -3.7e-6 1/s against the true
+// -1.0e-9) and as z -> 0 (a mode that decays within a period: the load's fast pole, beyond the
+// hold's Nyquist rate from b ~ 3e4 N s/m, z = -7.9e-25 at b = 1e12, -7.9e-49 at b = 1e20).
+// Hence the construction:
+//   - exp and exp - I of the augmented matrix by one scaling and squaring (E(2t) = E(t)^2 +
+//     2 E(t) for E = exp - I, as the sampled law, controllers.h), so that both Phi = Ad + Bd K
+//     (the small entries) and Phi - I = (Ad - I) + Bd K (the entries against I) keep their
+//     digits; their reductions are Phi_r and Phi_r_minus_I;
+//   - each pole from the matrix that keeps its digits: w = z - 1 from Phi_r - I where |w| <= |z|
+//     (s = log1p(w) / Ts), z from Phi_r otherwise (s = log(z) / Ts);
+//   - each eigenvalue's error, to first order, |y_i|^T dA |x_i| / |y_i^H x_i| (x_i, y_i its right
+//     and left eigenvectors, the componentwise condition number) with the entry errors dA =
+//     kEntryErrorUnits eps |P| (|A| + |Bd| |K|) |P^-1| (A = Ad or Ad - I: forming the sum, the
+//     reduction, 8 rounding units for the exponential) plus the eigensolver's N eps |A|;
+//   - the poles taken from Phi_r checked against its determinant, since their entries' error is
+//     not that bound's when the rounding of the exponential dominates (b = 1e20: Phi_r's
+//     eigenvalue is -5.9e-37, 12 orders above the true -7.9e-49): their product against det(Phi)
+//     / (z_sum x the other poles), with det(Phi) = det(Ad) + K adj(Ad) Bd (Bd K has rank one),
+//     det(Ad) = exp(tr(J) Ts), adj(Ad) = exp(tr(J Ts) I - J Ts) (its diagonal summed without
+//     the cancellation); the relative discrepancy plus the dot product's rounding (eps |K|
+//     |adj| |Bd| against det) is each such pole's relative error in z.
+// AnalyseSampledForceLoop refuses (FieldError naming the plant) a loop with a pole whose
+// estimated relative error in s exceeds kSampledPoleTolerance; AnalyseSampledLoop (the
+// stability check of the tuner and of model_margin.h) reports the estimates, poles_s_error, and
+// refuses only a pole z = 0. On the default bench (SampledModelTest.ConditioningSweep..., the
+// reference in 100 decimal digits) the worst pole holds 1e-13 relative from b = 1 to 1e6 N s/m,
+// 5e-9 at 1e12 (the estimate 4.6e-8), 1.6e-8 at 1e14 (3e-6), 7.2e-7 at 1e15 (2.7e-5); from 1e16
+// the fast pole's estimate exceeds 1e-4 (at 1e18 and 1e20 it has no digits) and the analysis
+// throws. What it still cannot represent is the continuous load of a
+// loop whose fast pole is aliased: from b ~ 3e4 N s/m the mechanical pair (see "Mechanical
+// pair") is the slow pole with the force pole (about -K_f), so M_eff ~ b / K_f (1.0e9 kg at b =
+// 1e12, the exact sampled figure), not the plant's M.
+//
 // Model error (issue 14). With plant != model the loop at rest stays stable well beyond the
 // damping error at which a force program loses it: along the force cycle the loop turns the
 // error into e_F ~ c (b - b_model) v, the excursion grows, the valve saturates and the cycle
@@ -132,14 +170,25 @@ struct SampledLoopModel {
   SampledMatrix Phi;                // Ad + Bd K, N x N, in (y, v, p1, p2[, valve])
   SampledVector Bd;                 // the held command's effect over a period, N [SI per V]
   SampledMatrix Phi_r;              // reduced (y, v, F[, valve]) transition, N - 1 square
+  SampledMatrix Phi_r_minus_I;      // Phi_r - I without the cancellation against I (see the
+                                    // header, "Conditioning")
   SampledComplexVector poles_z;     // discrete poles of Phi_r, slowest (smallest |s|) first [1]
+                                    // (a pole within eps of 1 rounds to 1: see poles_w)
+  SampledComplexVector poles_w;     // z_i - 1 with its digits where |z_i - 1| <= |z_i| [1]
   SampledComplexVector poles_s;     // log(z_i) / Ts, same order [1/s]
+  SampledVector poles_s_error;      // estimated relative error of each s_i (see the header,
+                                    // "Conditioning") [1]
   std::complex<double> sum_mode_z;  // eigenvalue of the decoupled sum mode (1 in theory) [1]
   double reduction_error = 0.0;     // max distance of a reduced pole to the nearest eigenvalue
                                     // of the full Phi (rounding level when exact) [1]
   double spectral_radius = 0.0;     // max |z_i| of the reduced poles [1]
-  bool stable = false;              // spectral_radius < 1
+  bool stable = false;              // every Re s_i < 0 (|z_i| < 1, decided on s where z_i
+                                    // rounds to 1)
 };
+
+/// The relative accuracy in each pole s_i that AnalyseSampledForceLoop guarantees (see the
+/// header, "Conditioning") [1].
+inline constexpr double kSampledPoleTolerance = 1e-4;
 
 /// Linearises and discretises the sampled loop at the static phase y_sp [m]. `plant` is the
 /// simulated plant (its valve states included), `model` the controller's model of it.
@@ -189,7 +238,11 @@ struct SampledResidualModel : SampledLoopModel {
 /// section 3). `plant` is the simulated plant, `model` the controller's model of it.
 /// @throws std::invalid_argument naming the field: invalid plant, model or controller,
 ///   plant.k <= 0 (no rest point to return to), |y_sp| >= stroke / 2; FieldError "plant: ..."
-///   when the loop matrix cannot be decomposed (as AnalyseSampledLoop).
+///   when the loop matrix cannot be decomposed (as AnalyseSampledLoop); FieldError "plant: must
+///   give a sampled loop whose poles are finite and resolved to 0.0001 relative in s ..." when a
+///   pole's estimated relative error exceeds kSampledPoleTolerance (see the header,
+///   "Conditioning": from b = 1e16 N s/m on the default bench, where the load's fast pole, z ~
+///   -8e-37, decays within one period to the rounding of Phi_r).
 SampledResidualModel AnalyseSampledForceLoop(const PlantParams& plant, const PlantParams& model,
                                              const ControllerOptions& controller, double y_sp);
 
