@@ -99,18 +99,22 @@ CyclePrediction PredictCycle(const PlantParams& plant, const PlantParams& model,
     out.limit = CycleLimit::kLeavesStroke;
     return out;
   }
-  // The frozen operating points of the band: each must be stable.
+  // The frozen operating points of the band: each must be stable, decided as at rest on Re s
+  // (SampledLoopModel::stable): a slow pole z = 1 - 1e-20 (b = 1e20 N s/m on the default bench)
+  // has |z| = 1 in double, its s = log1p(z - 1) / Ts < 0 keeps the digits.
+  bool band_stable = true;
   for (int i = 0; i < options.band_points; ++i) {
     const double y =
         cycle.y_sp - out.excursion + 2.0 * out.excursion * i / (options.band_points - 1);
-    const double rho =
-        AnalyseSampledLoop(plant, model, controller, y, SampledLoop::kForce).spectral_radius;
-    if (rho > out.band_radius) {
-      out.band_radius = rho;
+    const SampledLoopModel at =
+        AnalyseSampledLoop(plant, model, controller, y, SampledLoop::kForce);
+    band_stable = band_stable && at.stable;
+    if (at.spectral_radius > out.band_radius) {
+      out.band_radius = at.spectral_radius;
       out.worst_position = y;
     }
   }
-  if (!(out.band_radius < 1.0)) {
+  if (!band_stable) {
     out.limit = CycleLimit::kUnstableInBand;
   } else if (!(out.peak_command < options.command_headroom * plant.u_max)) {
     out.limit = CycleLimit::kValveSaturates;

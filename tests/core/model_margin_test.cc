@@ -236,6 +236,36 @@ TEST(ModelMarginTest, TheCheckedBoundaryAgreesWithTheSimulation) {
               upper, below, inside.peak_command, above);
 }
 
+// The band's frozen points are judged stable as the loop at rest is (SampledLoopModel::stable,
+// every Re s < 0), not on |z| < 1: at b = 1e18 N s/m on the default bench the slow pole is
+// z = 1 - 1e-18, whose |z| rounds to 1 in double while s = log1p(z - 1) / Ts = -1e-15 1/s keeps
+// its digits (sampled_model.h, "Conditioning"). With `spectral_radius < 1` the same loop at the
+// same position (the band's middle point is y_sp) was stable at rest and "unstable in the band".
+TEST(ModelMarginTest, TheBandIsJudgedStableOnReSAsTheLoopAtRest) {
+  const Scenario s = DefaultScenario();
+  PlantParams plant = s.plant;
+  plant.b = 1e18;
+  ModelMarginOptions o;
+  o.cycles = ProgramForceCycles(s.program);
+  ASSERT_FALSE(o.cycles.empty());
+  for (const ForceCycle& cycle : o.cycles) {
+    const SampledLoopModel rest =
+        AnalyseSampledLoop(plant, plant, s.controller, cycle.y_sp, SampledLoop::kForce);
+    // The premise: a stable loop whose radius rounds to 1.
+    EXPECT_TRUE(rest.stable) << cycle.y_sp;
+    EXPECT_EQ(rest.spectral_radius, 1.0) << cycle.y_sp;
+    EXPECT_LT(rest.poles_s[0].real(), 0.0) << cycle.y_sp;
+    EXPECT_LT(std::abs(rest.poles_w[0]), 1e-15) << cycle.y_sp;
+  }
+  const std::vector<CyclePrediction> predicted = PredictForceCycles(plant, plant, s.controller, o);
+  ASSERT_EQ(predicted.size(), o.cycles.size());
+  for (const CyclePrediction& p : predicted) {
+    EXPECT_EQ(p.band_radius, 1.0);
+    EXPECT_NE(p.limit, CycleLimit::kUnstableInBand) << ToString(p.limit);
+    EXPECT_TRUE(p.passes()) << ToString(p.limit);
+  }
+}
+
 TEST(ModelMarginTest, InvalidInputThrowsNamingTheField) {
   const ControllerOptions c = DefaultScenario().controller;
   const auto path = [&](ModelMarginOptions o, PlantParams model = Model()) -> std::string {

@@ -39,7 +39,9 @@
 // the force cycle, and its first limit is the valve.
 //
 // The prediction (PredictForceCycle), linear and sampled, per force cycle (y_sp, F_max, f):
-//   1. the loop at rest at y_sp, Phi = Ad + Bd K (sampled_model.h), must be stable;
+//   1. the loop at rest at y_sp, Phi = Ad + Bd K (sampled_model.h), must be stable (here and in
+//      step 3 SampledLoopModel::stable, every Re s < 0: a slow pole z = 1 - 1e-18 has |z| = 1 in
+//      double, its s keeps the digits; the radii are reported, not compared with 1);
 //   2. its steady response to the reference F_d = F0 + F_max e^{i w t}, dF_d = i w (F_d - F0):
 //      the law's reference gain g = du/dF_d + i w du/d(dF_d) (the laws are linear in F_d, dF_d;
 //      taken by a difference of 1 N and 1 N/s on the num >= 0 branch), then with z = e^{i w Ts}
