@@ -1,5 +1,6 @@
 // Runs the real `bumpless` executable (BUMPLESS_EXECUTABLE) and checks exit statuses and
 // messages.
+#include <algorithm>
 #include <cstddef>
 #include <cstdlib>
 #include <filesystem>
@@ -486,6 +487,32 @@ TEST(CompareCommandTest, BadWidthsAreRejected) {
   r = Bumpless(dir, "compare --tuned-widths 0.5,-1");
   EXPECT_EQ(r.status, 2);
   EXPECT_EQ(r.err, "bumpless: --tuned-widths: must be a finite width >= 0 s (got -1)\n");
+}
+
+// A bench whose sampled force loop the residual analysis cannot resolve (b = 1e18 N s/m: the
+// load's fast pole z ~ -6e-33 decays within one period to the rounding of Phi_r, sampled_model.h
+// "Conditioning") is refused before any run, naming the plant: exit 2 (invalid input), one line,
+// no NaN, no document written. compare computes the analytic widths up front; verify builds the
+// sampled residual model of every box.
+TEST(CompareCommandTest, APlantTheSampledAnalysisCannotResolveExitsTwoNamingThePlant) {
+  TempDir dir;
+  WriteText(dir / "stiff.toml", "include = \"" BUMPLESS_SOURCE_DIR
+                                "/data/programs/default.toml\"\n[plant]\nb = \"1e18 N s/m\"\n");
+  const std::string refusal =
+      "plant: must give a sampled loop whose poles are finite and resolved to 0.0001 relative in "
+      "s = ln(z) / Ts";
+  Outcome r = Bumpless(dir, "compare stiff.toml --json c.json");
+  EXPECT_EQ(r.status, 2) << r.err;
+  EXPECT_THAT(r.err, StartsWith("bumpless: " + refusal)) << r.err;
+  EXPECT_THAT(r.err, HasSubstr("a mode that decays within one period"));
+  EXPECT_THAT(r.err, HasSubstr("plant.b Ts / plant.M = 1.69e+14"));
+  EXPECT_THAT(r.err, ::testing::Not(HasSubstr("nan")));
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(dir / "c.json"));
+  r = Bumpless(dir, "verify stiff.toml");
+  EXPECT_EQ(r.status, 2) << r.err;
+  EXPECT_THAT(r.err, HasSubstr("the sampled residual model cannot be built: " + refusal)) << r.err;
+  EXPECT_THAT(r.err, ::testing::Not(HasSubstr("nan")));
 }
 
 }  // namespace
