@@ -107,6 +107,24 @@
 // pair") is the slow pole with the force pole (about -K_f), so M_eff ~ b / K_f (1.0e9 kg at b =
 // 1e12, the exact sampled figure), not the plant's M.
 //
+// Cost (issue 14, condsampled). AnalyseSampledForceLoop on the default bench at y_sp = 0.05 m,
+// CPU time, the medians of 9 repetitions in five rounds interleaved with main's build, on the
+// shared 2-core machine at a load average of 5 to 10 (`residual_benchmark
+// --benchmark_filter=AnalyseSampledForceLoop --benchmark_repetitions=9
+// --benchmark_report_aggregates_only=true`): 7.2 to 7.5 us (paper controller, defaults:0) and
+// 17.3 to 17.6 us (default controller, defaults:1), against main's (1808d6b: Eigen's exp, the
+// eigenvalues of Phi_r only) 4.4 to 4.5 and 14.5 to 14.9 us: +2.9 us a call (x1.65, x1.19).
+// The added work: the series exponential and its squarings of both exp and exp - I, two
+// eigendecompositions with eigenvectors and their inverses (the error estimates), and the
+// determinant check (a third exponential) when a pole is taken from Phi_r. It does not matter
+// to the callers: a tuner evaluation with new gains makes 4 AnalyseSampledLoop calls per
+// valve-gain factor (SpectralRadius: the force and position loops at each of the 2 force
+// phases) and each simulation 1 AnalyseSampledForceLoop per force phase (the supervisor's
+// analytic dead zone), against a simulation of about 0.2 s CPU (`bumpless simulate --out sim.csv`: 0.19 s
+// user); a robustness sample likewise; CheckModelMargin's b margin on the
+// repro of model_margin.h (83 predictions of one cycle, 1 + 21 analyses each) 83 x 22 x 2.9 us
+// = 5.3 ms (computed from the figures above, not timed).
+//
 // Model error (issue 14). With plant != model the loop at rest stays stable well beyond the
 // damping error at which a force program loses it: along the force cycle the loop turns the
 // error into e_F ~ c (b - b_model) v, the excursion grows, the valve saturates and the cycle
