@@ -673,6 +673,8 @@ DeadZoneSearchResult TuningProblem::SearchMinimalWidths(const ControllerOptions&
   const std::size_t n = scenarios_.size();
   DeadZoneSearchResult result;
   std::vector<std::vector<DeadZoneReport>> reports(n);
+  // Per scenario: why its run ended before a dead zone (the simulation's message), else empty.
+  std::vector<std::string> ended(n);
   // Parallel over scenarios when there are several (measured faster on 2 cores for 3 scenarios
   // than sequential scenarios with parallel scan batches), else over the widths of a batch.
   const bool inner_parallel = n == 1 && pool_.threads() > 1;
@@ -690,7 +692,8 @@ DeadZoneSearchResult TuningProblem::SearchMinimalWidths(const ControllerOptions&
       rep.phase = p;
       rep.switch_index = 2 * p + 1;
       if (!cp.RunUntilDeadZone(p)) {
-        rep.analytic_detail = "the run ended before this dead zone";
+        rep.analytic_detail = "the run ended before this dead zone: " + cp.result().message;
+        if (ended[s].empty()) ended[s] = cp.result().message;
         reports[s].push_back(rep);
         continue;
       }
@@ -759,6 +762,17 @@ DeadZoneSearchResult TuningProblem::SearchMinimalWidths(const ControllerOptions&
   result.message =
       all ? "minimal width found for every dead zone"
           : "no width up to max_width keeps the switch-back peak <= F_tol for " + missing.str();
+  // A run that ended before a dead zone searched no width there: not a verdict on the widths.
+  std::ostringstream lost;
+  for (std::size_t s = 0; s < n; ++s) {
+    if (ended[s].empty()) continue;
+    lost << (lost.tellp() > 0 ? "; " : "") << "scenario " << s << ": " << ended[s];
+  }
+  if (lost.tellp() > 0) {
+    result.status = TuneStatus::kEvaluationFailed;
+    result.message =
+        "the run ended before a dead zone, so no width was searched there (" + lost.str() + ")";
+  }
   result.simulations = simulations();
   result.wall_time = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return result;

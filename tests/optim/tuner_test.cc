@@ -290,6 +290,28 @@ TEST(TunerTest, AnInfeasibleProblemIsAStatusWithAMessage) {
   EXPECT_THAT(s.message, HasSubstr("scenario 0 phase 0"));
 }
 
+// A run that ends before its dead zone (b = 1e8 N s/m on 5.9 kg: the plant's explicit RK4
+// leaves the physical domain within the first period) searched no width: the status says so
+// with the simulation's message, not "no width up to max_width keeps the switch-back peak".
+TEST(TunerTest, ARunThatEndsBeforeItsDeadZoneIsAFailedSearchNotAnInfeasibleWidth) {
+  Scenario base = DefaultScenario();
+  base.plant.b = 1e8;
+  TuneOptions o = DefaultTuneOptions(base);
+  o.threads = 2;
+  const DeadZoneSearchResult r = FindMinimalDeadZones(o);
+  EXPECT_EQ(r.status, TuneStatus::kEvaluationFailed) << r.message;
+  EXPECT_THAT(r.message, HasSubstr("the run ended before a dead zone, so no width was searched "
+                                   "there (scenario 0: left the physical domain at t = "));
+  EXPECT_THAT(r.message, ::testing::Not(HasSubstr("no width up to max_width")));
+  EXPECT_EQ(r.simulations, 0);
+  ASSERT_EQ(r.dead_zones.size(), 2u);
+  for (const DeadZoneReport& z : r.dead_zones) {
+    EXPECT_FALSE(z.minimal_found);
+    EXPECT_THAT(z.analytic_detail,
+                HasSubstr("the run ended before this dead zone: left the physical domain"));
+  }
+}
+
 TEST(TunerTest, AnExceptionInAnEvaluationStopsNloptAndIsReported) {
   TuneOptions o = DefaultTuneOptions(DefaultScenario());
   o.search_widths = false;
