@@ -70,7 +70,7 @@ void MetricsRecorder::Record(double t, const State& x, double a, const Superviso
     hold_quadratic_ = g.quadratic;
     hold_expected_ = hold_moment_ = hold_weight_ = 0.0;
   }
-  RecordSubStep(t, x, a, out.position.y, out.force.F);
+  RecordSubStep(t, x, a, TrackedReference(out));
 }
 
 void MetricsRecorder::CloseHold(bool complete) {

@@ -311,12 +311,11 @@ bool Simulation::IntegratePeriod(double t, double u) {
     // The sub-step metrics (metrics.h) at x_i: its acceleration is the first RK4 stage's.
     const PlantStateT<double, N> k1 = rhs(x);
     if (i > 0) {
-      // The references at t_i (metrics.h): only the current mode's is evaluated and used.
+      // The current mode's reference at t_i (metrics.h): y_d [m] or F_d [N].
       const double t_i = t + i * h_;
-      const bool force = supervisor_.mode() == Mode::kForce;
-      const double y_d = force ? 0.0 : supervisor_.PositionAt(t_i).y;  // [m]
-      const double F_d = force ? supervisor_.ForceAt(t_i).F : 0.0;     // [N]
-      metrics_.RecordSubStep(t_i, State(x.template head<4>()), k1[kV], y_d, F_d);
+      const double reference = supervisor_.mode() == Mode::kForce ? supervisor_.ForceAt(t_i).F
+                                                                  : supervisor_.PositionAt(t_i).y;
+      metrics_.RecordSubStep(t_i, State(x.template head<4>()), k1[kV], reference);
     }
     x = Rk4Step(rhs, x, k1, h_);
     const DomainViolation why = CheckDomain(plant, x);

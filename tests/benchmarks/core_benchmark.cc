@@ -236,7 +236,7 @@ void BM_SubStepMetricPerControlPeriod(benchmark::State& state) {
     rec.Record(t, x, 0.01, out, 0.0, 0);
     for (int i = 1; i < kSubSteps; ++i) {
       x[kV] = 1e-6 * i;
-      rec.RecordSubStep(t + i * h, x, 0.01 * i, out.position.y, out.force.F);
+      rec.RecordSubStep(t + i * h, x, 0.01 * i, TrackedReference(out));
     }
     t += Ts;
     benchmark::DoNotOptimize(rec.switches().data());

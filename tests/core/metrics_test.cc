@@ -371,7 +371,7 @@ TEST(SwitchFloorTest, TheRecorderTakesEachHoldsFloorAtItsPosition) {
         rec.Record(t, x, a, out, 0.0, 0);
         out.switched = false;
       } else {
-        rec.RecordSubStep(t, x, a, out.position.y, out.force.F);
+        rec.RecordSubStep(t, x, a, out.force.F);
       }
     }
   };
@@ -418,8 +418,7 @@ TEST(SwitchFloorTest, AStuckLoadHasNoFloor) {
   for (int k = 0; k < 5; ++k) {
     rec.Record(k * Ts, x, 0.0, out, 0.0, 0);
     out.switched = false;
-    for (int i = 1; i < n; ++i)
-      rec.RecordSubStep(k * Ts + i * Ts / n, x, 0.0, out.position.y, out.force.F);
+    for (int i = 1; i < n; ++i) rec.RecordSubStep(k * Ts + i * Ts / n, x, 0.0, out.force.F);
   }
   rec.Close(5 * Ts, true);
   ASSERT_EQ(rec.switches().size(), 1u);

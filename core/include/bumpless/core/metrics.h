@@ -125,6 +125,12 @@ struct PhaseMetrics {
                            // or F_d at the sub-step's time)
 };
 
+/// The reference a phase of out.mode tracks (PhaseMetrics): y_d = out.position.y [m] in
+/// position mode, F_d = out.force.F [N] in force mode (RecordSubStep's `reference`).
+inline double TrackedReference(const SupervisorOutput& out) {
+  return out.mode == Mode::kPosition ? out.position.y : out.force.F;
+}
+
 /// Accumulates the metrics: Record once per control instant, then RecordSubStep for every
 /// further plant sub-step of the period.
 class MetricsRecorder {
@@ -140,13 +146,13 @@ class MetricsRecorder {
   void Record(double t, const State& x, double a, const SupervisorOutput& out, double dead_zone,
               int phase);
   /// Plant sub-step at t [s] inside the current control period: true state x, its true
-  /// acceleration a [m/s^2] and the references at t: y_d [m] (Supervisor::PositionAt; used in
-  /// position mode only) and F_d [N] (Supervisor::ForceAt; used in force mode only), see the
-  /// header. Cheap when no window is open.
-  void RecordSubStep(double t, const State& x, double a, double y_d, double F_d) {
+  /// acceleration a [m/s^2] and the current mode's reference at t, `reference`: y_d [m]
+  /// (Supervisor::PositionAt) in position mode, F_d [N] (Supervisor::ForceAt) in force mode,
+  /// see the header and TrackedReference. Cheap when no window is open.
+  void RecordSubStep(double t, const State& x, double a, double reference) {
     if (!phases_.empty()) {  // max |y - y_d| or |F - F_d| (see the header)
       const double error =   // y - y_d [m] or F - F_d [N]
-          mode_ == Mode::kPosition ? x[kY] - y_d : HydraulicForce(model_, x) - F_d;
+          mode_ == Mode::kPosition ? x[kY] - reference : HydraulicForce(model_, x) - reference;
       PhaseMetrics& p = phases_.back();
       p.max_error = std::max(p.max_error, std::abs(error));
     }
