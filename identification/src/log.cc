@@ -96,6 +96,25 @@ std::string RepeatedTime(const Log& log, std::size_t i) {
                      Label(log, Channel::kT), log.t[i], log.t[i - 1]);
 }
 
+// The readers' rule for one value, x = channel c's sample i (log.h, ValidateLog): finite and
+// |x| <= kMaxLogMagnitude. The message that refuses it ("<file>:<line>: <column>: ..."), or
+// empty for a good value; ValidateLog and FindDiscontinuities (a log built in memory) say it
+// alike.
+std::string BadValue(const Log& log, Channel c, std::size_t i) {
+  const double x = log.data(c)[i];
+  if (!std::isfinite(x)) {
+    return fmt::format("{}: {}: non-finite value '{}'", log.Where(i), Label(log, c), x);
+  }
+  if (std::abs(x) > kMaxLogMagnitude) {
+    return fmt::format(
+        "{}: {}: value {:.6g} {} is out of range (|value| > {:g} {}, in SI units): an "
+        "instrument's overload or not-a-number marker (SCPI instruments write 9.9e37), or a "
+        "wrong unit",
+        log.Where(i), Label(log, c), x, ChannelUnit(c), kMaxLogMagnitude, ChannelUnit(c));
+  }
+  return {};
+}
+
 }  // namespace
 
 std::string_view ChannelName(Channel c) {
@@ -166,16 +185,7 @@ void ValidateLog(Log& log, double sampling_tolerance, int min_samples) {
           fmt::format("{}: {}: {} values, but t has {}", log.source, label(c), x.size(), n));
     }
     for (std::size_t i = 0; i < n; ++i) {
-      if (!std::isfinite(x[i])) {
-        throw LogError(fmt::format("{}: {}: non-finite value '{}'", log.Where(i), label(c), x[i]));
-      }
-      if (std::abs(x[i]) > kMaxLogMagnitude) {
-        throw LogError(fmt::format(
-            "{}: {}: value {:.6g} {} is out of range (|value| > {:g} {}, in SI units): an "
-            "instrument's overload or not-a-number marker (SCPI instruments write 9.9e37), or a "
-            "wrong unit",
-            log.Where(i), label(c), x[i], ChannelUnit(c), kMaxLogMagnitude, ChannelUnit(c)));
-      }
+      if (std::string bad = BadValue(log, c, i); !bad.empty()) throw LogError(std::move(bad));
     }
   }
   if (log.p1.empty() != log.p2.empty()) {
@@ -342,14 +352,21 @@ std::vector<Discontinuity> FindDiscontinuities(const Log& log,
   std::vector<Discontinuity> found;
   const std::size_t n = log.size();
   if (n < 5 || log.y.size() != n) return found;
-  // A log built in memory need not have passed ValidateLog: a time repeated or not finite is
-  // invalid input, not a joint (log.h), and is refused as ValidateLog refuses it, with the sample.
-  for (std::size_t i = 0; i < n; ++i) {
-    if (!std::isfinite(log.t[i])) {
-      throw LogError(fmt::format("{}: {}: non-finite value '{}' (sample {}, from 0)", log.Where(i),
-                                 Label(log, Channel::kT), log.t[i], i));
+  // A log built in memory need not have passed ValidateLog: a value not finite or out of range
+  // (in any channel of the log's length, the ones searched below) and a time repeated are
+  // invalid input, not joints (log.h), and are refused as ValidateLog refuses them, with the
+  // sample.
+  for (int ci = 0; ci < kNumChannels; ++ci) {
+    const Channel c = static_cast<Channel>(ci);
+    if (log.data(c).size() != n) continue;
+    for (std::size_t i = 0; i < n; ++i) {
+      if (std::string bad = BadValue(log, c, i); !bad.empty()) {
+        throw LogError(fmt::format("{} (sample {}, from 0)", bad, i));
+      }
     }
-    if (i > 0 && log.t[i] == log.t[i - 1]) {
+  }
+  for (std::size_t i = 1; i < n; ++i) {
+    if (log.t[i] == log.t[i - 1]) {
       throw LogError(fmt::format(
           "{} (sample {}, from 0): a time repeated is two samples at one instant, not a joint",
           RepeatedTime(log, i), i));

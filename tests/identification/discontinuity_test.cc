@@ -4,6 +4,7 @@
 // segments, equation error's filter stencils inside one record).
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -261,6 +262,58 @@ TEST(DiscontinuityTest, ARepeatedTimeInALogBuiltInMemoryIsRefusedNotAJoint) {
     ADD_FAILURE() << "shooting ran over a repeated time";
   } catch (const LogError& e) {
     EXPECT_TRUE(std::string_view(e.what()).ends_with("not a joint")) << e.what();
+  }
+}
+
+// A bad value in any channel of a log built in memory (a NaN, an overload marker) is refused
+// as ValidateLog refuses it for a file's log, in the readers' words, with the sample (before:
+// only a non-finite t was; a NaN in y went into the search, whose statistics it poisons).
+TEST(DiscontinuityTest, ABadValueInALogBuiltInMemoryIsRefusedAsTheReadersRefuseIt) {
+  Log log;
+  log.source = "memory";
+  for (int i = 0; i < 50; ++i) {
+    const double y = 1e-4 * std::sin(0.1 * i);
+    log.t.push_back(1e-3 * i);
+    log.u.push_back(0.1);
+    log.y.push_back(y);
+    log.v.push_back(1e-2 * std::cos(0.1 * i));
+    log.p1.push_back(1e7 + 1e5 * y);
+    log.p2.push_back(1e7 - 1e5 * y);
+    log.F.push_back(100.0 * y);
+    log.y_d.push_back(y);
+  }
+  ASSERT_TRUE(FindDiscontinuities(log).empty());
+  for (Channel c : kChannels) {
+    for (const double bad : {std::nan(""), -std::numeric_limits<double>::infinity(), 9.9e37}) {
+      Log l = log;
+      l.data(c)[7] = bad;
+      // ValidateLog's message for the same log (it numbers the lines as FindDiscontinuities does).
+      std::string reader;
+      try {
+        Log validated = l;
+        ValidateLog(validated, 0.01, 10);
+        ADD_FAILURE() << "ValidateLog read " << bad << " in " << ChannelName(c);
+      } catch (const LogError& e) {
+        reader = e.what();
+      }
+      ASSERT_TRUE(reader.starts_with(fmt::format("memory:8: column ({}): ", ChannelName(c))))
+          << reader;
+      try {
+        const std::vector<Discontinuity> d = FindDiscontinuities(l);
+        ADD_FAILURE() << bad << " in " << ChannelName(c)
+                      << " not refused; joints found: " << d.size();
+      } catch (const LogError& e) {
+        EXPECT_EQ(std::string(e.what()), reader + " (sample 7, from 0)");
+      }
+    }
+  }
+  Log nan = log;
+  nan.y[7] = std::nan("");
+  try {
+    FindDiscontinuities(nan);
+    ADD_FAILURE() << "a NaN in y not refused";
+  } catch (const LogError& e) {
+    EXPECT_STREQ(e.what(), "memory:8: column (y): non-finite value 'nan' (sample 7, from 0)");
   }
 }
 

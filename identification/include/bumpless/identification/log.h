@@ -215,11 +215,13 @@ struct Discontinuity {
 
 /// The joints of `log` (rules above), sorted by sample; near ones (within 2 samples) merged,
 /// the strongest kept. Needs no validated log (a step back in t is a joint), but a time repeated
-/// or not finite is invalid input (ValidateLog's rule for every reader): @throws LogError
-/// "<file>:<line>: <t column>: time ... s is not after the previous sample's ... s (sample j,
-/// from 0): a time repeated is two samples at one instant, not a joint", or "...: non-finite
-/// value 'nan' (sample j, from 0)" (a log built in memory without `line`: <line> is j + 1). A log
-/// of fewer than 5 samples has none (and is not checked).
+/// and a value not finite or out of range (|value| > kMaxLogMagnitude) in any channel of the
+/// log's length are invalid input (ValidateLog's rules for every reader, in its words, with the
+/// sample): @throws LogError "<file>:<line>: <t column>: time ... s is not after the previous
+/// sample's ... s (sample j, from 0): a time repeated is two samples at one instant, not a
+/// joint", "<file>:<line>: <column>: non-finite value 'nan' (sample j, from 0)" or "...: value
+/// ... is out of range ... (sample j, from 0)" (a log built in memory without `line`: <line> is
+/// j + 1, <column> "column (y)"). A log of fewer than 5 samples has none (and is not checked).
 std::vector<Discontinuity> FindDiscontinuities(const Log& log,
                                                const DiscontinuityOptions& options = {});
 
