@@ -115,6 +115,18 @@ std::string BadValue(const Log& log, Channel c, std::size_t i) {
   return {};
 }
 
+// The sampling interval of a log from its time steps t_i - t_{i-1}: the median of the steps
+// forward (a step back is a joint between two records, log.h, not a sampling interval); 0 when
+// time never steps forward. The one median step of ValidateLog and FindDiscontinuities.
+double MedianForwardStep(const std::vector<double>& steps) {
+  std::vector<double> forward;
+  forward.reserve(steps.size());
+  for (const double d : steps) {
+    if (d > 0.0) forward.push_back(d);
+  }
+  return forward.empty() ? 0.0 : MedianOf(forward);
+}
+
 }  // namespace
 
 std::string_view ChannelName(Channel c) {
@@ -202,20 +214,13 @@ void ValidateLog(Log& log, double sampling_tolerance, int min_samples) {
   }
   std::vector<double> dts(n - 1);
   for (std::size_t i = 1; i < n; ++i) dts[i - 1] = log.t[i] - log.t[i - 1];
-  // The median of the steps forward (a step back is a joint, not a sampling interval).
-  std::vector<double> sorted;
-  for (const double d : dts) {
-    if (d > 0.0) sorted.push_back(d);
-  }
-  if (sorted.empty()) {
+  const double dt = MedianForwardStep(dts);
+  if (!(dt > 0.0)) {
     throw LogError(
         fmt::format("{}: {}: time never steps forward ({:.6g} s ... {:.6g} s): no sampling "
                     "interval",
                     log.source, label(Channel::kT), log.t.front(), log.t.back()));
   }
-  std::nth_element(sorted.begin(), sorted.begin() + static_cast<long>(sorted.size() / 2),
-                   sorted.end());
-  const double dt = sorted[sorted.size() / 2];
   // A step over time_gap x the median (DiscontinuityOptions' default) is a time gap, samples not
   // logged (a pause of the DAQ, a dropped buffer), and a step back a concatenation: joints
   // between two records, which FindDiscontinuities reports and the estimators split at (log.h),
@@ -372,13 +377,10 @@ std::vector<Discontinuity> FindDiscontinuities(const Log& log,
           RepeatedTime(log, i), i));
     }
   }
-  // Time: steps back or gaps, against the median step.
+  // Time: steps back or gaps, against the median step forward (ValidateLog's).
   std::vector<double> steps(n - 1);
   for (std::size_t i = 1; i < n; ++i) steps[i - 1] = log.t[i] - log.t[i - 1];
-  const double dt = [&] {
-    std::vector<double> sorted = steps;
-    return MedianOf(sorted);
-  }();
+  const double dt = MedianForwardStep(steps);
   for (std::size_t j = 1; j < n; ++j) {
     const double step = steps[j - 1];
     Discontinuity d;

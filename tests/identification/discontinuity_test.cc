@@ -317,6 +317,43 @@ TEST(DiscontinuityTest, ABadValueInALogBuiltInMemoryIsRefusedAsTheReadersRefuseI
   }
 }
 
+// The median step is one definition (ValidateLog's): the median of the steps forward; a step
+// back is a joint, not a sampling interval. Four records joined (three steps back), steps of 1.0
+// and 1.1 ms (10 and 9) and one of 1.6 ms: the median forward is 1.1 ms, so 1.6 ms is jitter
+// (below 1.5 x 1.1 ms), not a gap. Before, FindDiscontinuities took the median over every step,
+// the three back included (1.0 ms): it called the 1.6 ms step a time gap, and its z (step /
+// median) of the joints was against 1.0 ms, where ValidateLog's dt is 1.1 ms.
+TEST(DiscontinuityTest, TheMedianStepIsOverTheStepsForwardAsValidateLogTakesIt) {
+  const std::vector<std::vector<double>> records = {{1.0, 1.1, 1.0, 1.1, 1.0, 1.1},
+                                                    {1.0, 1.1, 1.0, 1.6, 1.1, 1.0},
+                                                    {1.1, 1.0, 1.1, 1.0, 1.1},
+                                                    {1.0, 1.0, 1.1}};  // [ms]
+  Log log;
+  log.source = "memory";
+  std::vector<std::size_t> starts;
+  for (const std::vector<double>& steps : records) {
+    starts.push_back(log.t.size());
+    double t = 0.0;  // each record's clock starts at 0 s
+    log.t.push_back(t);
+    for (const double step : steps) log.t.push_back(t += 1e-3 * step);
+  }
+  log.y.assign(log.t.size(), 0.0);
+  Log validated = log;
+  ValidateLog(validated, 0.5, 10);  // 1.6 ms is 45 % off 1.1 ms: jitter within 50 %
+  ASSERT_NEAR(validated.dt, 1.1e-3, 1e-12);
+  DiscontinuityOptions o;
+  o.detect = false;  // the time column's joints only
+  const std::vector<Discontinuity> d = FindDiscontinuities(log, o);
+  ASSERT_EQ(d.size(), 3u) << d.back().message;
+  for (std::size_t k = 0; k < d.size(); ++k) {
+    EXPECT_EQ(d[k].sample, starts[k + 1]);
+    EXPECT_EQ(d[k].channel, "t");
+    EXPECT_LT(d[k].jump, 0.0);
+    EXPECT_NEAR(d[k].jump / d[k].z, validated.dt, 1e-12 * validated.dt) << d[k].message;
+    EXPECT_NE(d[k].message.find("median 0.0011 s"), std::string::npos) << d[k].message;
+  }
+}
+
 TEST(DiscontinuityTest, ASpikeIsNotAJoint) {
   Log log = Rig();
   log.y[3000] += 100e-6;  // one sample 100 um off (about 100 sigma)

@@ -145,8 +145,10 @@ void PutOnUniformGrid(Log& log, double dt, double tolerance = 0.01);
 /// excludes the truth). FindDiscontinuities looks for what the log's own dynamics cannot make.
 ///
 /// Time. A step t_j - t_{j-1} < 0 (time goes back: concatenated records, a re-armed trigger)
-/// or > time_gap x the median step (samples missing: a dropped buffer, a pause). A step of 0 is
-/// no joint but invalid input, refused here as ValidateLog refuses it (below).
+/// or > time_gap x the median step (samples missing: a dropped buffer, a pause), the median of
+/// the steps forward as ValidateLog takes it (Log::dt of a validated log; a step back is no
+/// sampling interval). A step of 0 is no joint but invalid input, refused here as ValidateLog
+/// refuses it (below).
 ///
 /// A jump in a state channel x (y, v, p1, p2, F). The plant's states are continuous: the
 /// position is smooth, a pressure may bend (its rate jumps when u steps at a sample, ZOH) but
