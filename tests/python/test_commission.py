@@ -129,3 +129,23 @@ def test_commission_records_the_logs_mapping_in_its_provenance(tmp_path, data_di
     assert provenance["command"] == (
         f"bumpless.commission({{arrays}}, out={str(tmp_path / 'arrays')!r}, seed=1, "
         f"tune_gains=False, threads=2, units={{'y': 'mm'}})")
+
+
+def test_commission_records_free_and_timestamp_in_its_provenance(tmp_path, data_dir):
+    # `free` replaces the bench's [commission] free (which the CLI's bench file carries, named
+    # in its provenance) and changes every result; `timestamp` is printed in the report (the
+    # CLI's command line records --timestamp). Both are recorded in the call when given, so that
+    # the recorded call is the one that made the report.
+    log = data_dir / "logs" / "rig.csv"
+    stamp = "2026-12-25 run 3"
+    run = bumpless.commission(log, out=tmp_path / "py", seed=1, free=["k", "b"], timestamp=stamp)
+    assert run.identification is not None, run.message
+    assert [p.name for p in run.identification.parameters if p.free] == ["k", "b"]
+    provenance = json.loads((tmp_path / "py" / "report.json").read_text())["provenance"]
+    assert provenance["timestamp"] == stamp
+    assert provenance["command"] == (
+        f"bumpless.commission({str(log)!r}, out={str(tmp_path / 'py')!r}, seed=1, "
+        f"tune_gains=False, threads=2, free=['k', 'b'], timestamp={stamp!r})")
+    call = ast.parse(provenance["command"], mode="eval").body
+    recorded = {k.arg: ast.literal_eval(k.value) for k in call.keywords}
+    assert recorded["free"] == ["k", "b"] and recorded["timestamp"] == stamp

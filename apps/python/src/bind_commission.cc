@@ -189,6 +189,11 @@ void BindCommission(py::module_& m) {
         command += ", seed=" + std::to_string(seed) +
                    ", tune_gains=" + (tune_gains ? "True" : "False") +
                    ", threads=" + std::to_string(threads);
+        // The parameters identified, when given (instead of the bench's [commission] free,
+        // which the CLI's bench file carries): they change every result.
+        if (free_parameters) {
+          command += ", free=" + py::repr(py::cast(*free_parameters)).cast<std::string>();
+        }
         // How the log was read, as the CLI's provenance records its log flags: the settings
         // bumpless_io lists (ChangedLogSettings, the CLI's too), in Python's syntax; map and
         // mat_var as one comma-separated string, which the keywords take back.
@@ -207,6 +212,10 @@ void BindCommission(py::module_& m) {
               command += py::repr(py::str(s.value)).cast<std::string>();
               break;
           }
+        }
+        // The report prints it (as the CLI's command line records --timestamp).
+        if (timestamp) {
+          command += ", timestamp=" + py::repr(py::str(*timestamp)).cast<std::string>();
         }
         command += ")";
         return RunInterruptibly([&](std::stop_token stop) {
@@ -238,11 +247,10 @@ void BindCommission(py::module_& m) {
       "never over the log; the directory is checked before the run (ValueError, or RuntimeError "
       "for a target that cannot be written). `timestamp` (text) is printed in the report only "
       "when given. The report's provenance records the call (log, out, seed, tune_gains, "
-      "threads, and the log's units and mapping keywords that differ from their defaults, as "
-      "`bumpless commission` records its log flags). A failing step is recorded in run.steps, "
-      "never raised; invalid input raises "
-      "FieldError. Releases the GIL; Ctrl-C stops the pipeline (KeyboardInterrupt, no report "
-      "written).");
+      "threads, free and timestamp when given, and the log's units and mapping keywords that "
+      "differ from their defaults, as `bumpless commission` records its log flags). A failing "
+      "step is recorded in run.steps, never raised; invalid input raises FieldError. Releases "
+      "the GIL; Ctrl-C stops the pipeline (KeyboardInterrupt, no report written).");
 }
 
 }  // namespace bumpless::python
