@@ -58,6 +58,36 @@
 // re-planned path, y_sp in a hold; a sine and its envelope, F0 in the dead zone); inside an
 // S1 -> S2 window the floor adds a multiply-add per sub-step and one square root and one tangent
 // per control period (BM_SubStepMetricPerControlPeriod). No allocation per sample.
+//
+// Measured (CPU time, median; the commit before both sub-step maxima, 5a31064 = 1c5cbff^, the
+// position max alone, 79f8aad = db45a9d^, and both, 1808d6b; one build directory each, 3
+// alternating rounds at a load average of 9-12 on the 2 shared cores, so the walls say little):
+//
+//   cmake --build build/release --target core_benchmark bumpless
+//   build/release/tests/benchmarks/core_benchmark --benchmark_repetitions=5
+//       --benchmark_filter='BM_SubStepMetricPerControlPeriod|BM_SimulateDefaultProgram/0'
+//       --benchmark_report_aggregates_only=true   (one line; the median of the 3 rounds' medians)
+//   perf stat -r 5 -x, -e task-clock bumpless simulate  (the median of 3 sets' means)
+//   /usr/bin/time -f '%e %U %S' bumpless compare        (user + sys, wall; median of 7 runs)
+//
+//                                                      5a31064    79f8aad    1808d6b
+//   recorder, one control period, no window (Arg 0)    105 ns     311 ns     318 ns
+//   the same in a switch back's window (Arg 1)         467 ns     511 ns     511 ns
+//   in a switch to force's window (Arg 2, force mode)  664 ns     663 ns     738 ns
+//   BM_SimulateDefaultProgram/0 (16.2 s at 10 us)      172 ms     173 ms     185 ms
+//   bumpless simulate                                  191.6 ms   187.6 ms   200.2 ms
+//   bumpless compare, CPU                              0.98 s     0.98 s     1.05 s
+//   bumpless compare, wall                             5.38 s     5.08 s     5.51 s
+//
+// The position max costs the recorder about 2 ns a sub-step outside the windows (Arg 0: +206
+// ns over 99 sub-steps), the force max about 0.75 ns (Arg 2: +75 ns), against the plant's
+// RK4 step (README: about 81 ns). The benchmark passes a fixed reference; in the simulator the force
+// max's whole cost is +12 ms (7 %) of the default program and +0.07 s of compare's CPU: over
+// its 10.56 s in force mode (about 1.05 million sub-steps, simulate --json's phases) about 11
+// ns a sub-step, of which the recorder's 0.75 ns, the rest (inferred, not measured alone)
+// evaluating Supervisor::ForceAt (the sine with its rate, the start blend) at every sub-step.
+// The position max's (5.5 s in position mode) is within the noise: +1 ms, and -4 ms for
+// simulate.
 #pragma once
 
 #include <algorithm>
